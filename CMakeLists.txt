@@ -1,0 +1,61 @@
+cmake_minimum_required(VERSION 3.25)
+project(ddrive VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(DDRIVE_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(DDRIVE_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(DDRIVE_BUILD_SERVER "Build the Beast server and the robot emulator" ON)
+option(DDRIVE_BUILD_FUZZ "Build the libFuzzer targets (clang only)" OFF)
+set(DDRIVE_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address,undefined' or 'thread'")
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+# Warnings as errors for every ddrive target, through one interface target.
+add_library(ddrive_warnings INTERFACE)
+target_compile_options(ddrive_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+  -Wnon-virtual-dtor -Wold-style-cast -Wconversion -Wno-sign-conversion -Werror)
+
+if(DDRIVE_SANITIZE)
+  add_compile_options(-fsanitize=${DDRIVE_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${DDRIVE_SANITIZE})
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+add_subdirectory(core)
+add_subdirectory(api)
+if(DDRIVE_BUILD_SERVER)
+  add_subdirectory(server)
+endif()
+
+if(DDRIVE_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+if(DDRIVE_BUILD_TESTS OR DDRIVE_BUILD_BENCH OR DDRIVE_BUILD_FUZZ)
+  add_subdirectory(tests)
+endif()
+
+# Dependencies point one way: core <- api <- server. Enforced here, once every target exists.
+function(ddrive_require_links target)
+  get_target_property(links ${target} LINK_LIBRARIES)
+  foreach(link IN LISTS links)
+    string(REGEX REPLACE "^\\$<LINK_ONLY:(.*)>$" "\\1" link "${link}")
+    if(NOT link IN_LIST ARGN)
+      message(FATAL_ERROR "${target} may link only [${ARGN}], not '${link}'")
+    endif()
+  endforeach()
+endfunction()
+ddrive_require_links(ddrive_core Eigen3::Eigen ddrive_warnings)
+ddrive_require_links(ddrive_api ddrive_core nlohmann_json::nlohmann_json ddrive_warnings)

@@ -1,0 +1,14 @@
+# Transport-neutral API: JSON DTOs, handlers, route table, errors. core + nlohmann-json only.
+find_package(nlohmann_json 3.11 REQUIRED)
+
+add_library(ddrive_api STATIC
+  src/config_json.cc
+  src/frame_codec.cc
+)
+add_library(ddrive::api ALIAS ddrive_api)
+target_include_directories(ddrive_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ddrive_api PUBLIC ddrive_core nlohmann_json::nlohmann_json PRIVATE ddrive_warnings)
+
+# The command-line simulator: the foundation's runner of the shared config.
+add_executable(ddrive-sim src/sim_main.cc)
+target_link_libraries(ddrive-sim PRIVATE ddrive_api ddrive_warnings)

@@ -1,0 +1,28 @@
+// Frames and run metrics as JSON and CSV, with the same field names everywhere.
+#pragma once
+
+#include <span>
+#include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+#include "ddrive/core/simulation.h"
+
+namespace ddrive::api {
+
+// The frame's field names in order: the CSV header and the JSON keys.
+std::span<const std::string_view> frame_fields();
+
+// Appends one frame as a compact JSON object (no allocation beyond `out`'s growth). The
+// gain is "k": [[k11, k12, k13], [k21, k22, k23]].
+void append_frame_json(std::string& out, const Frame& frame);
+nlohmann::json frame_to_json(const Frame& frame);
+
+// CSV: a header line, then one line per frame (the gain as k11..k23 columns).
+std::string csv_header();
+void append_frame_csv(std::string& out, const Frame& frame);
+
+nlohmann::json metrics_to_json(const RunMetrics& metrics);
+
+}  // namespace ddrive::api

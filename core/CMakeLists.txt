@@ -1,0 +1,18 @@
+# The control library. It depends on Eigen only (checked in the top-level CMakeLists.txt).
+add_library(ddrive_core STATIC
+  src/model.cc
+  src/linearization.cc
+  src/riccati.cc
+  src/lqr.cc
+  src/curves.cc
+  src/reference.cc
+  src/trackers.cc
+  src/motor_map.cc
+  src/config.cc
+  src/simulation.cc
+  src/calibration.cc
+)
+add_library(ddrive::core ALIAS ddrive_core)
+target_include_directories(ddrive_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ddrive_core PUBLIC Eigen3::Eigen PRIVATE ddrive_warnings)
+set_target_properties(ddrive_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

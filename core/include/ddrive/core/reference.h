@@ -1,0 +1,49 @@
+// Desired states of the trajectory tracker (report §4.1).
+#pragma once
+
+#include "ddrive/core/curves.h"
+#include "ddrive/core/types.h"
+
+namespace ddrive {
+
+// The report's floor on V_d: the linearized system is uncontrollable at V_d = 0.
+inline constexpr double kMinReferenceSpeed = 1e-5;  // [m/s]
+
+struct DesiredState {
+  Pose pose;             // x_d, y_d [m]; theta_d [rad]: direction of travel along the reference
+  double v = 0.0;        // V_d [m/s], >= kMinReferenceSpeed
+  double omega = 0.0;    // omega_d [rad/s]
+};
+
+// Samples a parameterized trajectory at t_k = k dt and derives its desired state:
+//   theta_d[k] = atan2(y[k+1] - y[k], x[k+1] - x[k])
+//   V_d[k]     = |p[k+1] - p[k]| / dt            (floored at kMinReferenceSpeed)
+//   omega_d[k] = fold(theta_d[k+1] - theta_d[k]) / dt
+// where fold() maps an angle difference into [-pi/2, pi/2]. A reversal of the direction of
+// travel turns theta_d by pi in one step; folding sees it as the line it is (no change),
+// where wrapping alone would give a one-step spike of +-pi/dt (or 2 pi/dt unwrapped).
+// Where the reference stands still, theta_d holds its last value.
+class TrajectoryReference {
+ public:
+  TrajectoryReference(const CurveSpec& x, const CurveSpec& y, double dt);
+
+  // Both curves constant: the reference is a point to reach, not a trajectory.
+  bool is_point() const { return is_point_; }
+
+  // The desired state at step k >= 0. Steps must be asked for in increasing order for the
+  // heading hold to see every stationary stretch; any order gives the same result elsewhere.
+  DesiredState at(long step) noexcept;
+
+  double dt() const { return dt_; }
+
+ private:
+  double heading_between(long step) noexcept;  // theta_d[step], with the hold
+
+  CurveSpec x_;
+  CurveSpec y_;
+  double dt_;  // [s]
+  bool is_point_;
+  double held_heading_ = 0.0;  // [rad]
+};
+
+}  // namespace ddrive
