@@ -4,6 +4,7 @@ find_package(nlohmann_json 3.11 REQUIRED)
 add_library(ddrive_api STATIC
   src/config_json.cc
   src/frame_codec.cc
+  src/robot_protocol.cc
 )
 add_library(ddrive::api ALIAS ddrive_api)
 target_include_directories(ddrive_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
