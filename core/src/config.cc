@@ -1,0 +1,99 @@
+#include "ddrive/core/config.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "ddrive/core/angle.h"
+#include "ddrive/core/riccati.h"
+
+namespace ddrive {
+namespace {
+
+[[noreturn]] void reject(const std::string& pointer, const std::string& message) {
+  throw ConfigError(pointer, pointer + ": " + message);
+}
+
+std::string describe(double value) {
+  std::ostringstream out;
+  out << value;
+  return out.str();
+}
+
+void require_finite(const std::string& pointer, double value) {
+  if (!std::isfinite(value)) reject(pointer, "must be a finite number");
+}
+
+void require_range(const std::string& pointer, double value, double low, double high,
+                   const char* unit) {
+  require_finite(pointer, value);
+  if (value < low || value > high) {
+    reject(pointer, "must be in [" + describe(low) + ", " + describe(high) + "] " + unit +
+                        ", got " + describe(value));
+  }
+}
+
+void require_positive(const std::string& pointer, double value, double high, const char* unit) {
+  require_finite(pointer, value);
+  if (value <= 0.0 || value > high) {
+    reject(pointer, "must be in (0, " + describe(high) + "] " + unit + ", got " + describe(value));
+  }
+}
+
+void validate_curve(const std::string& pointer, const CurveSpec& curve) {
+  require_range(pointer + "/amplitude", curve.amplitude, -ConfigLimits::kMaxCoordinate,
+                ConfigLimits::kMaxCoordinate, "[m]");
+  require_range(pointer + "/frequency", curve.frequency, -1000.0, 1000.0, "[1/s]");
+}
+
+void validate_motor(const std::string& pointer, const MotorDirection& direction) {
+  require_finite(pointer + "/slope", direction.slope);
+  require_finite(pointer + "/deadband", direction.deadband);
+  if (auto problem = check_motor_direction(direction)) {
+    const bool slope = problem->rfind("slope", 0) == 0;
+    reject(pointer + (slope ? "/slope" : "/deadband"), *problem);
+  }
+}
+
+}  // namespace
+
+void validate(const RunConfig& config) {
+  require_range("/dt", config.dt, ConfigLimits::kMinDt, ConfigLimits::kMaxDt, "[s]");
+  require_positive("/duration", config.duration, ConfigLimits::kMaxDuration, "[s]");
+  require_positive("/robot/wheel_radius", config.robot.wheel_radius, 10.0, "[m]");
+  require_positive("/robot/half_track", config.robot.half_track, 10.0, "[m]");
+  require_range("/initial_pose/x", config.initial_pose.x, -ConfigLimits::kMaxCoordinate,
+                ConfigLimits::kMaxCoordinate, "[m]");
+  require_range("/initial_pose/y", config.initial_pose.y, -ConfigLimits::kMaxCoordinate,
+                ConfigLimits::kMaxCoordinate, "[m]");
+  require_range("/initial_pose/theta", config.initial_pose.theta, -kPi, kPi, "[rad]");
+  if (auto problem = check_state_weight(config.q)) reject("/lqr/q", *problem);
+  if (auto problem = check_input_weight(config.r)) reject("/lqr/r", *problem);
+  validate_curve("/trajectory/x", config.trajectory.x);
+  validate_curve("/trajectory/y", config.trajectory.y);
+  require_positive("/trajectory/point_speed", config.trajectory.point_speed,
+                   ConfigLimits::kMaxSpeed, "[m/s]");
+
+  const std::vector<Waypoint>& waypoints = config.path.waypoints;
+  if (waypoints.empty()) reject("/path/waypoints", "must hold at least one waypoint");
+  if (waypoints.size() > ConfigLimits::kMaxWaypoints) {
+    reject("/path/waypoints", "must hold at most " + std::to_string(ConfigLimits::kMaxWaypoints) +
+                                  " waypoints, got " + std::to_string(waypoints.size()));
+  }
+  for (std::size_t i = 0; i < waypoints.size(); ++i) {
+    const std::string pointer = "/path/waypoints/" + std::to_string(i);
+    require_range(pointer + "/0", waypoints[i].x, -ConfigLimits::kMaxCoordinate,
+                  ConfigLimits::kMaxCoordinate, "[m]");
+    require_range(pointer + "/1", waypoints[i].y, -ConfigLimits::kMaxCoordinate,
+                  ConfigLimits::kMaxCoordinate, "[m]");
+  }
+  require_positive("/path/speed", config.path.speed, ConfigLimits::kMaxSpeed, "[m/s]");
+  require_positive("/tolerance", config.tolerance, ConfigLimits::kMaxCoordinate, "[m]");
+
+  const MotorModel& motor = config.constraints.motor;
+  validate_motor("/constraints/motor/left/forward", motor.left.forward);
+  validate_motor("/constraints/motor/left/reverse", motor.left.reverse);
+  validate_motor("/constraints/motor/right/forward", motor.right.forward);
+  validate_motor("/constraints/motor/right/reverse", motor.right.reverse);
+}
+
+}  // namespace ddrive

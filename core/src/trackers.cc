@@ -1,0 +1,101 @@
+#include "ddrive/core/trackers.h"
+
+#include <cmath>
+
+#include "ddrive/core/angle.h"
+
+namespace ddrive {
+namespace {
+
+// The LQR feedback around a feedforward: u = -K e + u_d.
+UnicycleInput feedback(const LqrSolution& lqr, const State& error, double v_d, double omega_d) {
+  Input u;
+  u.noalias() = -lqr.k * error;
+  return UnicycleInput{u(0) + v_d, u(1) + omega_d};
+}
+
+}  // namespace
+
+bool choose_direction(double theta, double& theta_d, double& v_d) noexcept {
+  if (std::abs(wrap_angle(theta_d - theta)) <= 0.5 * kPi) return false;
+  theta_d = wrap_angle(theta_d + kPi);
+  v_d = -v_d;
+  return true;
+}
+
+TrajectoryTracker::TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q,
+                                     const InputWeight& r, double dt, double tolerance)
+    : reference_(reference.x, reference.y, dt),
+      solver_(q, r, dt),
+      point_speed_(reference.point_speed),
+      tolerance_(tolerance) {}
+
+ControlStep TrajectoryTracker::update(long step, const Pose& pose) noexcept {
+  const DesiredState desired = reference_.at(step);
+  ControlStep out;
+  out.desired = desired.pose;
+  const double dx = pose.x - desired.pose.x;
+  const double dy = pose.y - desired.pose.y;
+  out.distance = std::hypot(dx, dy);
+
+  if (reference_.is_point()) {
+    if (out.distance <= tolerance_) {
+      out.done = true;
+      out.desired.theta = pose.theta;
+      out.error.setZero();
+      return out;
+    }
+    // The reference does not move: head for the point at the configured speed.
+    double theta_d = std::atan2(-dy, -dx);
+    double v_d = point_speed_;
+    out.reversed = choose_direction(pose.theta, theta_d, v_d);
+    out.desired.theta = theta_d;
+    out.error << 0.0, 0.0, wrap_angle(pose.theta - theta_d);
+    out.lqr = solver_.solve(v_d, theta_d);
+    out.command = feedback(out.lqr, out.error, v_d, 0.0);
+    return out;
+  }
+
+  double theta_d = desired.pose.theta;
+  double v_d = desired.v;
+  out.reversed = choose_direction(pose.theta, theta_d, v_d);
+  out.desired.theta = theta_d;
+  out.error << dx, dy, wrap_angle(pose.theta - theta_d);
+  out.lqr = solver_.solve(v_d, theta_d);
+  out.command = feedback(out.lqr, out.error, v_d, desired.omega);
+  return out;
+}
+
+PathTracker::PathTracker(std::vector<Waypoint> waypoints, double speed, const StateMatrix& q,
+                         const InputWeight& r, double dt, double tolerance)
+    : waypoints_(std::move(waypoints)), solver_(q, r, dt), speed_(speed), tolerance_(tolerance) {}
+
+ControlStep PathTracker::update(const Pose& pose) noexcept {
+  ControlStep out;
+  // Several waypoints may lie within the tolerance at once: pass all of them.
+  while (next_ < waypoint_count()) {
+    const Waypoint& target = waypoints_[static_cast<std::size_t>(next_)];
+    if (std::hypot(target.x - pose.x, target.y - pose.y) > tolerance_) break;
+    ++next_;
+  }
+  if (next_ >= waypoint_count()) {
+    const Waypoint& last = waypoints_.back();
+    out.done = true;
+    out.waypoint = waypoint_count() - 1;
+    out.desired = Pose{last.x, last.y, pose.theta};
+    out.distance = std::hypot(last.x - pose.x, last.y - pose.y);
+    out.error.setZero();
+    return out;
+  }
+  const Waypoint& target = waypoints_[static_cast<std::size_t>(next_)];
+  const double theta_d = std::atan2(target.y - pose.y, target.x - pose.x);
+  out.waypoint = next_;
+  out.desired = Pose{target.x, target.y, theta_d};
+  out.distance = std::hypot(target.x - pose.x, target.y - pose.y);
+  out.error << 0.0, 0.0, wrap_angle(pose.theta - theta_d);
+  out.lqr = solver_.solve(speed_, theta_d);
+  out.command = feedback(out.lqr, out.error, speed_, 0.0);
+  return out;
+}
+
+}  // namespace ddrive
