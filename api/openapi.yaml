@@ -1,0 +1,629 @@
+openapi: 3.1.0
+info:
+  title: ddrive
+  version: 0.1.0
+  summary: LQR tracking sessions for differential-drive robots, over REST and WebSocket.
+  description: |
+    One process runs many tracking sessions (a tracker, its config, a plant and its recorded
+    frames) and serves them to the dashboard, scripts and supervisors.
+
+    **Authentication.** Every route but `/healthz` and the static files needs the server's token
+    as `Authorization: Bearer TOKEN`. WebSocket upgrades may give it as the `token` query
+    parameter instead (browsers cannot set headers on upgrades). The dashboard is opened at
+    `http://HOST:PORT/?token=TOKEN`, the URL the server prints when it starts.
+
+    **Host and Origin.** The Host header must name the bind address (or `localhost` for a
+    loopback bind) or a configured host name, else 421. A WebSocket upgrade whose Origin names
+    another host gets 403. No CORS headers unless origins are configured.
+
+    **Errors.** Every 4xx and 5xx body is `application/problem+json` (RFC 9457), see
+    `components/schemas/Problem`; `pointer` names the offending field by JSON pointer into the
+    request body (e.g. `/lqr/q`). Bad input changes nothing.
+
+    **Units.** SI throughout: m, s, rad, m/s, rad/s; wheel commands in counts (-255..255).
+
+    **Frames.** One object per control step, the same field names in REST, WebSocket and CSV
+    (see `components/schemas/Frame`). Every frame carries its `step` index, so a client that sees
+    a gap (a slow reader's queue drops the oldest frames) can fill it from
+    `GET /api/v1/sessions/{id}/frames?from=A&to=B`.
+
+    **Session states.** `created` → `running` ⇄ `paused` → `finished` | `stopped` | `faulted`;
+    `reset` returns any state to `created` (frames cleared). Rates: `1`, `2`, `10` (times real
+    time) or `"max"` (as fast as possible).
+  x-websocket-envelopes:
+    description: |
+      WebSocket messages are JSON text frames, each an object with a `type`.
+
+      Session stream, `GET /api/v1/sessions/{id}/stream?token=TOKEN` (server → client):
+        - `{"type":"hello","session":SessionSummary,"config":Config,"frames":[Frame,...]}`
+          first, with every frame recorded so far (a late joiner can draw the whole run). A
+          hello may come again (after a reset): it replaces everything the client holds.
+        - `{"type":"frame","frame":Frame}` once per control step, in step order.
+        - `{"type":"state","id":ID,"state":STATE,"rate":RATE,"step":N,"stop_reason":REASON|null}`
+          on every state change; with `"metrics":Metrics` once the run has ended.
+        - `{"type":"config","config":Config}` after a PATCH of the config.
+        - `{"type":"deleted","id":ID}` before the server closes the stream of a deleted session.
+        - `{"type":"error","status":N,"title":"...","detail":"...","pointer":"..."}` in reply to
+          a client message that was refused (same fields as a Problem).
+      Session stream (client → server): `{"type":"start","rate":1|2|10|"max"}` (rate optional,
+      default 1), `{"type":"pause"}`, `{"type":"stop"}`, `{"type":"reset"}`.
+
+      Fleet stream, `GET /api/v1/stream?token=TOKEN` (server → client):
+        - `{"type":"fleet","sessions":[SessionSummary,...],"estop":BOOL}` on connect and then at
+          5 Hz.
+        - `{"type":"state","id":ID,"state":STATE,"rate":RATE,"step":N,"stop_reason":REASON|null}`
+          on every session's state change.
+        - `{"type":"created","session":SessionSummary}` and `{"type":"deleted","id":ID}`.
+        - `{"type":"estop","engaged":BOOL}` when the emergency stop latch changes.
+        - `{"type":"event","event":NAME,...}` other fleet events (e.g. robots connecting).
+
+      Limits: a client message above 64 KiB closes the stream with code 1009; the server pings
+      an idle stream; a reader whose queue stays full for 5 s is disconnected; on shutdown the
+      server closes every stream with code 1001 (going away).
+servers:
+  - url: http://127.0.0.1:8080
+security:
+  - bearer: []
+paths:
+  /healthz:
+    get:
+      summary: Liveness probe (no token needed).
+      security: []
+      responses:
+        '200':
+          description: The server is up.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  status: {const: ok}
+                  sessions: {type: integer}
+  /metrics:
+    get:
+      summary: Prometheus text metrics.
+      description: |
+        `ddrive_sessions{state}`, `ddrive_steps_total`, `ddrive_steps_per_second`,
+        `ddrive_websocket_clients`, `ddrive_frames_dropped_total`, `ddrive_http_connections`,
+        `ddrive_http_requests_total{route,code}`, `ddrive_http_request_duration_seconds{route}`
+        (histogram).
+      responses:
+        '200':
+          description: Metrics in the Prometheus text exposition format 0.0.4.
+          content:
+            text/plain: {}
+        '401': {$ref: '#/components/responses/Problem'}
+  /api/v1/openapi.yaml:
+    get:
+      summary: This document.
+      responses:
+        '200':
+          description: OpenAPI 3.1 description.
+          content:
+            application/yaml: {}
+  /api/v1/sessions:
+    get:
+      summary: Every session's summary.
+      responses:
+        '200':
+          description: The sessions, oldest first.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  sessions:
+                    type: array
+                    items: {$ref: '#/components/schemas/SessionSummary'}
+    post:
+      summary: Create a session from a config.
+      description: The body is a Config; absent fields take their defaults. The session starts
+        in state `created`.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/Config'}
+      responses:
+        '201':
+          description: Created; `Location` is `/api/v1/sessions/{id}`.
+          headers:
+            Location: {schema: {type: string}}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Session'}
+        '400': {$ref: '#/components/responses/Problem'}
+        '413': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+        '429': {$ref: '#/components/responses/Problem'}
+  /api/v1/sessions/{id}:
+    parameters:
+      - $ref: '#/components/parameters/id'
+    get:
+      summary: Config, state, latest frame and metrics.
+      responses:
+        '200':
+          description: The session.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Session'}
+        '404': {$ref: '#/components/responses/Problem'}
+    patch:
+      summary: Change the config (JSON merge patch, RFC 7396).
+      description: |
+        While `created`, any field. While `paused`, only `lqr`, `constraints` and `tolerance`
+        (retuning mid-run; the new values apply from the next step, the recorded frames stay);
+        another field gives 409 naming it. Other states: 409.
+      requestBody:
+        required: true
+        content:
+          application/merge-patch+json:
+            schema: {type: object}
+          application/json:
+            schema: {type: object}
+      responses:
+        '200':
+          description: The session with its new config.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Session'}
+        '404': {$ref: '#/components/responses/Problem'}
+        '409': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+    delete:
+      summary: Stop and delete the session; its streams get a `deleted` message and close.
+      responses:
+        '204': {description: Deleted.}
+        '404': {$ref: '#/components/responses/Problem'}
+  /api/v1/sessions/{id}/start:
+    parameters:
+      - $ref: '#/components/parameters/id'
+    post:
+      summary: Start (from created) or resume (from paused), at a rate.
+      requestBody:
+        required: false
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              properties:
+                rate: {$ref: '#/components/schemas/Rate'}
+      responses:
+        '200':
+          description: The session summary after the change.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SessionSummary'}
+        '404': {$ref: '#/components/responses/Problem'}
+        '409': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+  /api/v1/sessions/{id}/pause:
+    parameters:
+      - $ref: '#/components/parameters/id'
+    post:
+      summary: Pause a running session.
+      responses:
+        '200':
+          description: The session summary after the change.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SessionSummary'}
+        '404': {$ref: '#/components/responses/Problem'}
+        '409': {$ref: '#/components/responses/Problem'}
+  /api/v1/sessions/{id}/stop:
+    parameters:
+      - $ref: '#/components/parameters/id'
+    post:
+      summary: Stop a created, running or paused session for good (state `stopped`).
+      responses:
+        '200':
+          description: The session summary after the change.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SessionSummary'}
+        '404': {$ref: '#/components/responses/Problem'}
+        '409': {$ref: '#/components/responses/Problem'}
+  /api/v1/sessions/{id}/reset:
+    parameters:
+      - $ref: '#/components/parameters/id'
+    post:
+      summary: Back to `created` with no frames, from any state.
+      responses:
+        '200':
+          description: The session summary after the change.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SessionSummary'}
+        '404': {$ref: '#/components/responses/Problem'}
+  /api/v1/sessions/{id}/bind:
+    parameters:
+      - $ref: '#/components/parameters/id'
+    post:
+      summary: Bind the session to a robot (or back to the simulated plant with null).
+      description: Only while `created`. An unknown robot gives 422 at `/robot`.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              required: [robot]
+              properties:
+                robot: {type: [string, 'null']}
+      responses:
+        '200':
+          description: The session summary after the change.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SessionSummary'}
+        '404': {$ref: '#/components/responses/Problem'}
+        '409': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+  /api/v1/sessions/{id}/frames:
+    parameters:
+      - $ref: '#/components/parameters/id'
+      - name: from
+        in: query
+        description: First step, inclusive (default 0).
+        schema: {type: integer, minimum: 0}
+      - name: to
+        in: query
+        description: Last step, exclusive (default all).
+        schema: {type: integer, minimum: 0}
+      - name: format
+        in: query
+        description: '`csv` as an alternative to `Accept: text/csv`.'
+        schema: {enum: [json, csv]}
+    get:
+      summary: Recorded frames as JSON, or CSV for `Accept text/csv`.
+      responses:
+        '200':
+          description: The frames with from <= step < to.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  id: {type: string}
+                  frames:
+                    type: array
+                    items: {$ref: '#/components/schemas/Frame'}
+            text/csv:
+              schema:
+                type: string
+                description: A header line with the frame's field names (the gain as columns
+                  k11 k12 k13 k21 k22 k23), then one line per frame.
+        '404': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+  /api/v1/sessions/{id}/stream:
+    parameters:
+      - $ref: '#/components/parameters/id'
+      - $ref: '#/components/parameters/token'
+    get:
+      summary: WebSocket stream of one session (see x-websocket-envelopes).
+      responses:
+        '101': {description: Switching protocols.}
+        '403': {$ref: '#/components/responses/Problem'}
+        '404': {$ref: '#/components/responses/Problem'}
+        '426': {$ref: '#/components/responses/Problem'}
+  /api/v1/stream:
+    parameters:
+      - $ref: '#/components/parameters/token'
+    get:
+      summary: WebSocket fleet stream (see x-websocket-envelopes).
+      responses:
+        '101': {description: Switching protocols.}
+        '403': {$ref: '#/components/responses/Problem'}
+        '426': {$ref: '#/components/responses/Problem'}
+  /api/v1/simulate:
+    post:
+      summary: Stateless batch run of a config.
+      description: |
+        Returns every frame and the run's metrics (the summary fields of `ddrive-sim`).
+        `?frames=false` returns the metrics only. Runs with more steps than the server's
+        batch limit (duration / dt) give 422 at `/duration`.
+      parameters:
+        - name: frames
+          in: query
+          schema: {type: boolean, default: true}
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/Config'}
+      responses:
+        '200':
+          description: Frames and metrics.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  frames:
+                    type: array
+                    items: {$ref: '#/components/schemas/Frame'}
+                  metrics: {$ref: '#/components/schemas/Metrics'}
+        '400': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+  /api/v1/gain:
+    post:
+      summary: LQR gain, Riccati solution and closed-loop eigenvalues at one reference.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              required: [v]
+              properties:
+                v: {type: number, description: 'V_d [m/s], may be negative'}
+                theta: {type: number, default: 0, description: 'theta_d [rad] in [-pi, pi]'}
+                dt: {type: number, default: 0.05, description: 'Ts [s] in [0.001, 1]'}
+                q: {$ref: '#/components/schemas/Weight'}
+                r: {$ref: '#/components/schemas/Weight'}
+      responses:
+        '200':
+          description: The solution.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  K: {type: array, description: '2x3, as its two rows; u = -K e'}
+                  P: {type: array, description: 3x3}
+                  eigenvalues:
+                    type: array
+                    description: of A - B K, as [re, im] pairs
+                    items: {type: array, items: {type: number}}
+                  spectral_radius: {type: number}
+                  converged: {type: boolean}
+                  iterations: {type: integer}
+                  residual: {type: number}
+        '422': {$ref: '#/components/responses/Problem'}
+  /api/v1/curves:
+    get:
+      summary: The curve library for trajectory references.
+      responses:
+        '200':
+          description: Curves in display order.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  curves:
+                    type: array
+                    items:
+                      type: object
+                      properties:
+                        name: {type: string, description: the config's `curve` value}
+                        description: {type: string}
+  /api/v1/presets:
+    get:
+      summary: The report's scenarios as ready-to-load configs.
+      responses:
+        '200':
+          description: Presets.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  presets:
+                    type: array
+                    items:
+                      type: object
+                      properties:
+                        name: {type: string}
+                        title: {type: string}
+                        description: {type: string}
+                        config: {$ref: '#/components/schemas/Config'}
+  /api/v1/estop:
+    get:
+      summary: The emergency stop latch.
+      responses:
+        '200':
+          description: Latch state.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  engaged: {type: boolean}
+    post:
+      summary: Engage (stops every running or paused session; starts give 409) or release.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              required: [engaged]
+              properties:
+                engaged: {type: boolean}
+      responses:
+        '200':
+          description: Latch state after the change.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  engaged: {type: boolean}
+                  stopped: {type: integer, description: sessions stopped by this call}
+        '422': {$ref: '#/components/responses/Problem'}
+components:
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
+  parameters:
+    id:
+      name: id
+      in: path
+      required: true
+      schema: {type: string}
+    token:
+      name: token
+      in: query
+      required: false
+      description: The server's token, for WebSocket upgrades from browsers.
+      schema: {type: string}
+  responses:
+    Problem:
+      description: An RFC 9457 problem.
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+  schemas:
+    Problem:
+      type: object
+      properties:
+        type: {type: string, description: '"about:blank"'}
+        title: {type: string, description: the status's reason phrase}
+        status: {type: integer}
+        detail: {type: string, description: what is wrong, for a human}
+        pointer: {type: string, description: JSON pointer of the offending field, when one is}
+        errors:
+          type: array
+          description: the same as pointer and detail, in RFC 9457's example form
+          items:
+            type: object
+            properties:
+              pointer: {type: string}
+              detail: {type: string}
+    Rate:
+      description: Times real time, or as fast as possible.
+      oneOf:
+        - enum: [1, 2, 10]
+        - const: max
+    State:
+      enum: [created, running, paused, finished, stopped, faulted]
+    Weight:
+      description: A diagonal (3 or 2 numbers) or a full symmetric matrix (rows).
+      oneOf:
+        - type: array
+          items: {type: number}
+        - type: array
+          items: {type: array, items: {type: number}}
+    Curve:
+      type: object
+      additionalProperties: false
+      properties:
+        curve: {type: string, description: a name from GET /api/v1/curves}
+        amplitude: {type: number, description: '[m]'}
+        frequency: {type: number, description: '[1/s], multiplies t'}
+    Config:
+      type: object
+      additionalProperties: false
+      description: The run configuration shared with ddrive-sim. Unknown fields, wrong types,
+        non-finite numbers and out-of-range values give 422 naming the field.
+      properties:
+        mode: {enum: [trajectory, path]}
+        dt: {type: number, minimum: 0.001, maximum: 1, description: 'Ts [s]'}
+        duration: {type: number, exclusiveMinimum: 0, maximum: 3600, description: '[s]'}
+        robot:
+          type: object
+          additionalProperties: false
+          properties:
+            wheel_radius: {type: number, description: '[m]'}
+            half_track: {type: number, description: '[m]'}
+        initial_pose:
+          type: object
+          additionalProperties: false
+          properties:
+            x: {type: number}
+            y: {type: number}
+            theta: {type: number, minimum: -3.141592653589793, maximum: 3.141592653589793}
+        lqr:
+          type: object
+          additionalProperties: false
+          properties:
+            q: {$ref: '#/components/schemas/Weight'}
+            r: {$ref: '#/components/schemas/Weight'}
+        trajectory:
+          type: object
+          additionalProperties: false
+          properties:
+            x: {$ref: '#/components/schemas/Curve'}
+            y: {$ref: '#/components/schemas/Curve'}
+            point_speed: {type: number, description: '[m/s]'}
+        path:
+          type: object
+          additionalProperties: false
+          properties:
+            waypoints:
+              type: array
+              maxItems: 10000
+              items: {type: array, minItems: 2, maxItems: 2, items: {type: number}}
+            speed: {type: number, description: '[m/s]'}
+        tolerance: {type: number, minimum: 0, description: '[m]'}
+        constraints:
+          type: object
+          additionalProperties: false
+          properties:
+            enabled: {type: boolean}
+            motor:
+              type: object
+              description: '{"slope","deadband"} for all wheels, or per wheel and direction'
+    Frame:
+      type: object
+      description: One control step. CSV uses the same names, the gain as k11..k23.
+      properties:
+        step: {type: integer}
+        t: {type: number, description: '[s]'}
+        x: {type: number, description: '[m]'}
+        y: {type: number, description: '[m]'}
+        theta: {type: number, description: '[rad]'}
+        x_ref: {type: number}
+        y_ref: {type: number}
+        theta_ref: {type: number}
+        error: {type: number, description: '[m] to the reference or current waypoint'}
+        v: {type: number, description: '[m/s] commanded'}
+        omega: {type: number, description: '[rad/s] commanded'}
+        omega_left: {type: number}
+        omega_right: {type: number}
+        cmd_left: {type: integer, description: '[counts] -255..255'}
+        cmd_right: {type: integer}
+        saturated: {type: boolean}
+        waypoint: {type: integer, description: -1 for trajectories}
+        k: {type: array, description: 'the step''s gain, [[k11,k12,k13],[k21,k22,k23]]'}
+        spectral_radius: {type: number}
+    Metrics:
+      type: object
+      description: The summary of ddrive-sim.
+      properties:
+        steps: {type: integer}
+        mean_error: {type: number}
+        max_error: {type: number}
+        mean_error_after_2s: {type: number}
+        final_error: {type: number}
+        saturated_fraction: {type: number}
+        waypoints_reached: {type: integer}
+        time_to_finish: {type: [number, 'null']}
+        stop_reason: {type: string}
+    SessionSummary:
+      type: object
+      properties:
+        id: {type: string}
+        state: {$ref: '#/components/schemas/State'}
+        rate: {$ref: '#/components/schemas/Rate'}
+        mode: {enum: [trajectory, path]}
+        plant: {enum: [ideal, constrained, robot]}
+        robot: {type: [string, 'null'], description: the bound robot's id}
+        step: {type: integer, description: frames recorded so far}
+        total_steps: {type: integer}
+        stop_reason: {type: [string, 'null']}
+        frame: {description: the latest frame, or null}
+    Session:
+      allOf:
+        - $ref: '#/components/schemas/SessionSummary'
+        - type: object
+          properties:
+            config: {$ref: '#/components/schemas/Config'}
+            frame: {description: the latest frame, or null}
+            metrics: {$ref: '#/components/schemas/Metrics'}
