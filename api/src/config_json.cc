@@ -1,0 +1,330 @@
+#include "ddrive/api/config_json.h"
+
+#include <cmath>
+#include <initializer_list>
+#include <string_view>
+
+namespace ddrive::api {
+namespace {
+
+using nlohmann::json;
+
+[[noreturn]] void reject(const std::string& pointer, const std::string& message) {
+  throw ConfigError(pointer, (pointer.empty() ? std::string("/") : pointer) + ": " + message);
+}
+
+// A JSON object whose members are checked against the fields a config knows.
+class Fields {
+ public:
+  Fields(const json& value, std::string pointer, std::initializer_list<std::string_view> known)
+      : value_(value), pointer_(std::move(pointer)) {
+    if (!value.is_object()) reject(pointer_, "must be an object");
+    for (auto it = value.begin(); it != value.end(); ++it) {
+      bool found = false;
+      for (std::string_view name : known) found = found || it.key() == name;
+      if (!found) reject(pointer_ + "/" + escape(it.key()), "unknown field");
+    }
+  }
+
+  const json* find(std::string_view name) const {
+    auto it = value_.find(name);
+    return it == value_.end() ? nullptr : &*it;
+  }
+  std::string pointer(std::string_view name) const { return pointer_ + "/" + std::string(name); }
+
+  void number(std::string_view name, double& out) const {
+    if (const json* member = find(name)) out = as_number(*member, pointer(name));
+  }
+  void boolean(std::string_view name, bool& out) const {
+    if (const json* member = find(name)) {
+      if (!member->is_boolean()) reject(pointer(name), "must be true or false");
+      out = member->get<bool>();
+    }
+  }
+
+  static double as_number(const json& value, const std::string& pointer) {
+    if (!value.is_number()) reject(pointer, "must be a number");
+    const double number = value.get<double>();
+    if (!std::isfinite(number)) reject(pointer, "must be a finite number");
+    return number;
+  }
+
+ private:
+  // RFC 6901: "~" -> "~0", "/" -> "~1".
+  static std::string escape(const std::string& key) {
+    std::string out;
+    for (char c : key) {
+      if (c == '~') out += "~0";
+      else if (c == '/') out += "~1";
+      else out += c;
+    }
+    return out;
+  }
+
+  const json& value_;
+  std::string pointer_;
+};
+
+// A diagonal given as a vector, or the full matrix as rows.
+template <int N>
+Eigen::Matrix<double, N, N> decode_weight(const json& value, const std::string& pointer) {
+  if (!value.is_array() || value.size() != static_cast<std::size_t>(N)) {
+    reject(pointer, "must be " + std::to_string(N) + " diagonal entries or " +
+                        std::to_string(N) + " rows of " + std::to_string(N));
+  }
+  Eigen::Matrix<double, N, N> matrix = Eigen::Matrix<double, N, N>::Zero();
+  if (!value[0].is_array()) {
+    for (int i = 0; i < N; ++i) {
+      matrix(i, i) = Fields::as_number(value[static_cast<std::size_t>(i)],
+                                       pointer + "/" + std::to_string(i));
+    }
+    return matrix;
+  }
+  for (int i = 0; i < N; ++i) {
+    const json& row = value[static_cast<std::size_t>(i)];
+    const std::string row_pointer = pointer + "/" + std::to_string(i);
+    if (!row.is_array() || row.size() != static_cast<std::size_t>(N)) {
+      reject(row_pointer, "must be a row of " + std::to_string(N) + " numbers");
+    }
+    for (int j = 0; j < N; ++j) {
+      matrix(i, j) = Fields::as_number(row[static_cast<std::size_t>(j)],
+                                       row_pointer + "/" + std::to_string(j));
+    }
+  }
+  return matrix;
+}
+
+void decode_curve(const json& value, const std::string& pointer, CurveSpec& curve) {
+  const Fields fields(value, pointer, {"curve", "amplitude", "frequency"});
+  if (const json* name = fields.find("curve")) {
+    if (!name->is_string()) reject(fields.pointer("curve"), "must be a curve name");
+    const std::optional<Curve> found = curve_from_name(name->get<std::string>());
+    if (!found) {
+      std::string names;
+      for (const CurveInfo& info : curve_catalog()) {
+        names += (names.empty() ? "" : ", ") + std::string(info.name);
+      }
+      reject(fields.pointer("curve"), "unknown curve '" + name->get<std::string>() +
+                                          "'; one of: " + names);
+    }
+    curve.curve = *found;
+  }
+  fields.number("amplitude", curve.amplitude);
+  fields.number("frequency", curve.frequency);
+}
+
+void decode_direction(const Fields& fields, MotorDirection& direction) {
+  fields.number("slope", direction.slope);
+  fields.number("deadband", direction.deadband);
+}
+
+// Layered: "motor" slope/deadband apply to every wheel and direction, a wheel's to both of
+// its directions, a direction's to itself.
+void decode_motor(const json& value, const std::string& pointer, MotorModel& motor) {
+  const Fields fields(value, pointer, {"slope", "deadband", "left", "right"});
+  for (MotorDirection* direction : {&motor.left.forward, &motor.left.reverse,
+                                    &motor.right.forward, &motor.right.reverse}) {
+    decode_direction(fields, *direction);
+  }
+  for (const char* side : {"left", "right"}) {
+    const json* wheel_value = fields.find(side);
+    if (!wheel_value) continue;
+    WheelMotor& wheel = std::string_view(side) == "left" ? motor.left : motor.right;
+    const Fields wheel_fields(*wheel_value, fields.pointer(side),
+                              {"slope", "deadband", "forward", "reverse"});
+    decode_direction(wheel_fields, wheel.forward);
+    decode_direction(wheel_fields, wheel.reverse);
+    for (const char* way : {"forward", "reverse"}) {
+      const json* direction_value = wheel_fields.find(way);
+      if (!direction_value) continue;
+      const Fields direction_fields(*direction_value, wheel_fields.pointer(way),
+                                    {"slope", "deadband"});
+      decode_direction(direction_fields,
+                       std::string_view(way) == "forward" ? wheel.forward : wheel.reverse);
+    }
+  }
+}
+
+void decode_waypoints(const json& value, const std::string& pointer,
+                      std::vector<Waypoint>& waypoints) {
+  if (!value.is_array()) reject(pointer, "must be an array of [x, y] pairs");
+  if (value.size() > ConfigLimits::kMaxWaypoints) {
+    reject(pointer, "must hold at most " + std::to_string(ConfigLimits::kMaxWaypoints) +
+                        " waypoints, got " + std::to_string(value.size()));
+  }
+  waypoints.clear();
+  waypoints.reserve(value.size());
+  for (std::size_t i = 0; i < value.size(); ++i) {
+    const std::string item = pointer + "/" + std::to_string(i);
+    const json& pair = value[i];
+    if (!pair.is_array() || pair.size() != 2) reject(item, "must be an [x, y] pair");
+    waypoints.push_back(Waypoint{Fields::as_number(pair[0], item + "/0"),
+                                 Fields::as_number(pair[1], item + "/1")});
+  }
+}
+
+template <int N>
+json encode_weight(const Eigen::Matrix<double, N, N>& matrix) {
+  const bool diagonal = (matrix - Eigen::Matrix<double, N, N>(matrix.diagonal().asDiagonal()))
+                            .cwiseAbs()
+                            .maxCoeff() == 0.0;
+  json out = json::array();
+  for (int i = 0; i < N; ++i) {
+    if (diagonal) {
+      out.push_back(matrix(i, i));
+      continue;
+    }
+    json row = json::array();
+    for (int j = 0; j < N; ++j) row.push_back(matrix(i, j));
+    out.push_back(row);
+  }
+  return out;
+}
+
+json encode_direction(const MotorDirection& direction) {
+  return json{{"slope", direction.slope}, {"deadband", direction.deadband}};
+}
+
+bool same(const MotorDirection& a, const MotorDirection& b) {
+  return a.slope == b.slope && a.deadband == b.deadband;
+}
+
+json encode_motor(const MotorModel& motor) {
+  const MotorDirection& first = motor.left.forward;
+  if (same(first, motor.left.reverse) && same(first, motor.right.forward) &&
+      same(first, motor.right.reverse)) {
+    return encode_direction(first);
+  }
+  auto wheel = [](const WheelMotor& w) {
+    return json{{"forward", encode_direction(w.forward)}, {"reverse", encode_direction(w.reverse)}};
+  };
+  return json{{"left", wheel(motor.left)}, {"right", wheel(motor.right)}};
+}
+
+json encode_curve(const CurveSpec& curve) {
+  return json{{"curve", std::string(curve_name(curve.curve))},
+              {"amplitude", curve.amplitude},
+              {"frequency", curve.frequency}};
+}
+
+}  // namespace
+
+RunConfig decode_config(const json& document) {
+  RunConfig config;
+  const Fields root(document, "",
+                    {"mode", "dt", "duration", "robot", "initial_pose", "lqr", "trajectory", "path",
+                     "tolerance", "constraints"});
+  if (const json* mode = root.find("mode")) {
+    if (*mode == "trajectory") {
+      config.mode = Mode::kTrajectory;
+    } else if (*mode == "path") {
+      config.mode = Mode::kPath;
+    } else {
+      reject("/mode", "must be \"trajectory\" or \"path\"");
+    }
+  }
+  root.number("dt", config.dt);
+  root.number("duration", config.duration);
+  root.number("tolerance", config.tolerance);
+  if (const json* robot = root.find("robot")) {
+    const Fields fields(*robot, "/robot", {"wheel_radius", "half_track"});
+    fields.number("wheel_radius", config.robot.wheel_radius);
+    fields.number("half_track", config.robot.half_track);
+  }
+  if (const json* pose = root.find("initial_pose")) {
+    const Fields fields(*pose, "/initial_pose", {"x", "y", "theta"});
+    fields.number("x", config.initial_pose.x);
+    fields.number("y", config.initial_pose.y);
+    fields.number("theta", config.initial_pose.theta);
+  }
+  if (const json* lqr = root.find("lqr")) {
+    const Fields fields(*lqr, "/lqr", {"q", "r"});
+    if (const json* q = fields.find("q")) config.q = decode_weight<3>(*q, "/lqr/q");
+    if (const json* r = fields.find("r")) config.r = decode_weight<2>(*r, "/lqr/r");
+  }
+  if (const json* trajectory = root.find("trajectory")) {
+    const Fields fields(*trajectory, "/trajectory", {"x", "y", "point_speed"});
+    if (const json* x = fields.find("x")) decode_curve(*x, "/trajectory/x", config.trajectory.x);
+    if (const json* y = fields.find("y")) decode_curve(*y, "/trajectory/y", config.trajectory.y);
+    fields.number("point_speed", config.trajectory.point_speed);
+  }
+  if (const json* path = root.find("path")) {
+    const Fields fields(*path, "/path", {"waypoints", "speed"});
+    if (const json* waypoints = fields.find("waypoints")) {
+      decode_waypoints(*waypoints, "/path/waypoints", config.path.waypoints);
+    }
+    fields.number("speed", config.path.speed);
+  }
+  if (const json* constraints = root.find("constraints")) {
+    const Fields fields(*constraints, "/constraints", {"enabled", "motor"});
+    fields.boolean("enabled", config.constraints.enabled);
+    if (const json* motor = fields.find("motor")) {
+      decode_motor(*motor, "/constraints/motor", config.constraints.motor);
+    }
+  }
+  validate(config);
+  return config;
+}
+
+// A motor field set at one level of a patch replaces that field at the deeper levels of the
+// base, so that {"motor": {"slope": 14}} changes every wheel even when the base has per-wheel
+// values (which would otherwise keep winning over the general one).
+void clear_overridden_motor_fields(json& base_motor, const json& patch_motor) {
+  if (!base_motor.is_object() || !patch_motor.is_object()) return;
+  for (const char* key : {"slope", "deadband"}) {
+    for (const char* side : {"left", "right"}) {
+      if (!base_motor.contains(side) || !base_motor[side].is_object()) continue;
+      json& wheel = base_motor[side];
+      const bool general = patch_motor.contains(key);
+      const bool per_wheel = patch_motor.contains(side) && patch_motor[side].is_object() &&
+                             patch_motor[side].contains(key);
+      if (general) wheel.erase(key);
+      for (const char* way : {"forward", "reverse"}) {
+        if ((general || per_wheel) && wheel.contains(way) && wheel[way].is_object()) {
+          wheel[way].erase(key);
+        }
+      }
+    }
+  }
+}
+
+RunConfig patch_config(const RunConfig& base, const json& patch) {
+  if (!patch.is_object()) reject("", "a config patch must be an object");
+  json document = encode_config(base);
+  if (patch.contains("constraints") && patch["constraints"].is_object() &&
+      patch["constraints"].contains("motor")) {
+    clear_overridden_motor_fields(document["constraints"]["motor"], patch["constraints"]["motor"]);
+  }
+  document.merge_patch(patch);
+  return decode_config(document);
+}
+
+json encode_config(const RunConfig& config) {
+  json waypoints = json::array();
+  for (const Waypoint& waypoint : config.path.waypoints) {
+    waypoints.push_back(json::array({waypoint.x, waypoint.y}));
+  }
+  return json{
+      {"mode", config.mode == Mode::kPath ? "path" : "trajectory"},
+      {"dt", config.dt},
+      {"duration", config.duration},
+      {"robot",
+       {{"wheel_radius", config.robot.wheel_radius}, {"half_track", config.robot.half_track}}},
+      {"initial_pose",
+       {{"x", config.initial_pose.x},
+        {"y", config.initial_pose.y},
+        {"theta", config.initial_pose.theta}}},
+      {"lqr", {{"q", encode_weight<3>(config.q)}, {"r", encode_weight<2>(config.r)}}},
+      {"trajectory",
+       {{"x", encode_curve(config.trajectory.x)},
+        {"y", encode_curve(config.trajectory.y)},
+        {"point_speed", config.trajectory.point_speed}}},
+      {"path", {{"waypoints", waypoints}, {"speed", config.path.speed}}},
+      {"tolerance", config.tolerance},
+      {"constraints",
+       {{"enabled", config.constraints.enabled},
+        {"motor", encode_motor(config.constraints.motor)}}},
+  };
+}
+
+}  // namespace ddrive::api

@@ -1,0 +1,139 @@
+// ddrive-sim: runs the shared config against a simulated robot, or prints one LQR gain.
+//
+//   ddrive-sim run CONFIG.json [--csv FILE]   frames to CSV, a JSON summary on stdout
+//   ddrive-sim gain --v V --theta TH --dt DT --q 1,1,1 --r 1,1
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "ddrive/api/config_json.h"
+#include "ddrive/api/frame_codec.h"
+#include "ddrive/core/lqr.h"
+#include "ddrive/core/simulation.h"
+
+namespace {
+
+using nlohmann::json;
+
+std::vector<double> parse_list(const std::string& text, const std::string& name) {
+  std::vector<double> values;
+  std::stringstream stream(text);
+  std::string item;
+  while (std::getline(stream, item, ',')) {
+    std::size_t used = 0;
+    double value = 0.0;
+    try {
+      value = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != item.size() || item.empty()) {
+      throw ddrive::ConfigError(name, name + ": '" + item + "' is not a number");
+    }
+    values.push_back(value);
+  }
+  return values;
+}
+
+int run(const std::string& config_path, const std::string& csv_path) {
+  std::ifstream input(config_path);
+  if (!input) {
+    std::cerr << "ddrive-sim: cannot read " << config_path << "\n";
+    return 2;
+  }
+  json document;
+  try {
+    document = json::parse(input);
+  } catch (const json::parse_error& error) {
+    std::cerr << "ddrive-sim: " << config_path << " is not JSON: " << error.what() << "\n";
+    return 2;
+  }
+  ddrive::RunConfig config;
+  try {
+    config = ddrive::api::decode_config(document);
+  } catch (const ddrive::ConfigError& error) {
+    std::cerr << "ddrive-sim: invalid config: " << error.what() << "\n";
+    return 2;
+  }
+  ddrive::Simulation simulation(config);
+  std::string csv;
+  const bool write_csv = !csv_path.empty();
+  if (write_csv) csv = ddrive::api::csv_header();
+  while (std::optional<ddrive::Frame> frame = simulation.step()) {
+    if (write_csv) ddrive::api::append_frame_csv(csv, *frame);
+  }
+  if (write_csv) {
+    std::ofstream out(csv_path, std::ios::binary);
+    out << csv;
+    if (!out) {
+      std::cerr << "ddrive-sim: cannot write " << csv_path << "\n";
+      return 2;
+    }
+  }
+  std::cout << ddrive::api::metrics_to_json(simulation.metrics()).dump(2) << "\n";
+  return simulation.stop_reason() == ddrive::StopReason::kFault ? 3 : 0;
+}
+
+int gain(double v, double theta, double dt, const std::string& q_text, const std::string& r_text) {
+  try {
+    const std::vector<double> q = parse_list(q_text, "--q");
+    const std::vector<double> r = parse_list(r_text, "--r");
+    if (q.size() != 3) throw ddrive::ConfigError("--q", "--q: needs 3 comma-separated weights");
+    if (r.size() != 2) throw ddrive::ConfigError("--r", "--r: needs 2 comma-separated costs");
+    const ddrive::LqrSolver solver(ddrive::StateMatrix(ddrive::State(q[0], q[1], q[2]).asDiagonal()),
+                                   ddrive::InputWeight(ddrive::Input(r[0], r[1]).asDiagonal()),
+                                   dt);
+    const ddrive::LqrSolution solution = solver.solve(v, theta);
+    json k = json::array();
+    for (int i = 0; i < 2; ++i) k.push_back({solution.k(i, 0), solution.k(i, 1), solution.k(i, 2)});
+    json p = json::array();
+    for (int i = 0; i < 3; ++i) p.push_back({solution.p(i, 0), solution.p(i, 1), solution.p(i, 2)});
+    json eigenvalues = json::array();
+    for (const std::complex<double>& value : solution.eigenvalues) {
+      eigenvalues.push_back({{"re", value.real()}, {"im", value.imag()}});
+    }
+    const json out{{"K", k},
+                   {"P", p},
+                   {"eigenvalues", eigenvalues},
+                   {"spectral_radius", solution.spectral_radius},
+                   {"converged", solution.converged},
+                   {"iterations", solution.iterations},
+                   {"residual", solution.residual}};
+    std::cout << out.dump(2) << "\n";
+    return solution.converged ? 0 : 3;
+  } catch (const std::invalid_argument& error) {
+    std::cerr << "ddrive-sim gain: " << error.what() << "\n";
+    return 2;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"ddrive-sim: LQR tracking of a differential-drive robot, simulated"};
+  app.require_subcommand(1);
+
+  std::string config_path;
+  std::string csv_path;
+  CLI::App* run_command = app.add_subcommand("run", "run a config, print the summary as JSON");
+  run_command->add_option("config", config_path, "config file (JSON)")->required();
+  run_command->add_option("--csv", csv_path, "write the frames to this CSV file");
+
+  double v = 0.3;
+  double theta = 0.0;
+  double dt = 0.05;
+  std::string q_text = "1,1,1";
+  std::string r_text = "1,1";
+  CLI::App* gain_command = app.add_subcommand("gain", "print K, P and the closed-loop eigenvalues");
+  gain_command->add_option("--v", v, "V_d [m/s]; --v=-0.5 for a negative value");
+  gain_command->add_option("--theta", theta, "theta_d [rad]");
+  gain_command->add_option("--dt", dt, "control period [s]");
+  gain_command->add_option("--q", q_text, "diagonal of Q, comma-separated");
+  gain_command->add_option("--r", r_text, "diagonal of R, comma-separated");
+
+  CLI11_PARSE(app, argc, argv);
+  if (run_command->parsed()) return run(config_path, csv_path);
+  return gain(v, theta, dt, q_text, r_text);
+}
