@@ -5,8 +5,24 @@ add_library(ddrive_api STATIC
   src/config_json.cc
   src/frame_codec.cc
   src/robot_protocol.cc
+  src/calibration_json.cc
 )
 add_library(ddrive::api ALIAS ddrive_api)
+# The OpenAPI description is embedded so the server serves exactly the file in the tree.
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/openapi.yaml DDRIVE_OPENAPI_YAML)
+configure_file(src/openapi_yaml.cc.in ${CMAKE_CURRENT_BINARY_DIR}/openapi_yaml.cc @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS openapi.yaml)
+# REST: requests, errors, route table and handlers (transport-neutral).
+target_sources(ddrive_api PRIVATE
+  src/http.cc
+  src/problem.cc
+  src/json_input.cc
+  src/registry.cc
+  src/router.cc
+  src/handlers.cc
+  src/presets.cc
+  ${CMAKE_CURRENT_BINARY_DIR}/openapi_yaml.cc
+)
 target_include_directories(ddrive_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ddrive_api PUBLIC ddrive_core nlohmann_json::nlohmann_json PRIVATE ddrive_warnings)
 

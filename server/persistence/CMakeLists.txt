@@ -1,1 +1,6 @@
-# placeholder
+# Persistence: robots, calibrations, saved configurations and run records in SQLite (WAL).
+find_package(SQLite3 REQUIRED)
+
+add_library(ddrive_persistence STATIC src/sqlite.cc src/store.cc)
+target_include_directories(ddrive_persistence PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ddrive_persistence PUBLIC ddrive_api SQLite::SQLite3 PRIVATE ddrive_warnings)

@@ -1,0 +1,353 @@
+#include "ddrive/persistence/store.h"
+
+#include <array>
+#include <nlohmann/json.hpp>
+#include <string_view>
+
+#include "ddrive/api/calibration_json.h"
+
+namespace ddrive::persistence {
+namespace {
+
+// Each migration moves the schema from version i to i + 1; never edit one once released.
+constexpr std::array<std::string_view, 2> kMigrations = {
+    // 1: the first schema.
+    R"sql(
+      CREATE TABLE robots (
+        id TEXT PRIMARY KEY,
+        transport TEXT NOT NULL,
+        ticks_per_rev INTEGER NOT NULL,
+        wheel_radius REAL,
+        half_track REAL,
+        first_seen_ms INTEGER NOT NULL,
+        last_seen_ms INTEGER NOT NULL
+      );
+      CREATE TABLE calibrations (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        robot_id TEXT NOT NULL,
+        created_ms INTEGER NOT NULL,
+        result_json TEXT NOT NULL
+      );
+      CREATE INDEX calibrations_by_robot ON calibrations (robot_id, id);
+      CREATE TABLE configs (
+        name TEXT PRIMARY KEY,
+        config_json TEXT NOT NULL,
+        updated_ms INTEGER NOT NULL
+      );
+      CREATE TABLE runs (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        session_id TEXT NOT NULL,
+        robot_id TEXT,
+        config_json TEXT NOT NULL,
+        state TEXT NOT NULL,
+        metrics_json TEXT NOT NULL DEFAULT '{}',
+        started_ms INTEGER NOT NULL,
+        ended_ms INTEGER
+      );
+      CREATE TABLE run_frames (
+        run_id INTEGER NOT NULL REFERENCES runs (id) ON DELETE CASCADE,
+        step INTEGER NOT NULL,
+        frame_json TEXT NOT NULL,
+        PRIMARY KEY (run_id, step)
+      ) WITHOUT ROWID;
+    )sql",
+    // 2: what the calibration run measured and with which options, beside its result.
+    R"sql(
+      ALTER TABLE calibrations ADD COLUMN meta_json TEXT NOT NULL DEFAULT '{}';
+      CREATE INDEX runs_by_session ON runs (session_id);
+    )sql",
+};
+
+int user_version(Database& db) {
+  auto s = db.prepare("PRAGMA user_version");
+  return s.step() ? static_cast<int>(s.column_int(0)) : 0;
+}
+
+void configure(Database& db) {
+  db.exec("PRAGMA journal_mode=WAL");
+  db.exec("PRAGMA synchronous=NORMAL");
+  db.exec("PRAGMA foreign_keys=ON");
+}
+
+StoredCalibration read_calibration(Statement& s) {
+  StoredCalibration c;
+  c.id = s.column_int(0);
+  c.robot_id = s.column_text(1);
+  c.created_ms = s.column_int(2);
+  c.result = api::calibration_from_json(nlohmann::json::parse(s.column_text(3)));
+  c.meta_json = s.column_text(4);
+  return c;
+}
+
+}  // namespace
+
+int Store::latest_schema_version() { return static_cast<int>(kMigrations.size()); }
+
+std::filesystem::path Store::database_path(const std::filesystem::path& data_dir) {
+  return data_dir / "ddrive.sqlite3";
+}
+
+void Store::migrate(Database& db, int target) {
+  const int current = user_version(db);
+  if (current > latest_schema_version()) {
+    throw std::runtime_error("database schema version " + std::to_string(current) +
+                             " is newer than this build's " +
+                             std::to_string(latest_schema_version()));
+  }
+  for (int version = current; version < target; ++version) {
+    Transaction transaction(db);
+    db.exec(kMigrations[static_cast<std::size_t>(version)]);
+    db.exec("PRAGMA user_version = " + std::to_string(version + 1));
+    transaction.commit();
+  }
+}
+
+void Store::migrate_for_test(const std::filesystem::path& data_dir, int version) {
+  std::filesystem::create_directories(data_dir);
+  Database db(database_path(data_dir));
+  configure(db);
+  migrate(db, version);
+}
+
+Store::Store(const std::filesystem::path& data_dir)
+    : db_((std::filesystem::create_directories(data_dir), database_path(data_dir))) {
+  configure(db_);
+  migrate(db_, latest_schema_version());
+}
+
+int Store::schema_version() {
+  std::lock_guard lock(mutex_);
+  return user_version(db_);
+}
+
+std::string Store::integrity_check() {
+  std::lock_guard lock(mutex_);
+  auto s = db_.prepare("PRAGMA integrity_check");
+  std::string result;
+  while (s.step()) {
+    if (!result.empty()) result += "; ";
+    result += s.column_text(0);
+  }
+  return result;
+}
+
+// --- robots ------------------------------------------------------------------------------
+
+void Store::upsert_robot(const RobotRecord& r) {
+  std::lock_guard lock(mutex_);
+  auto s = db_.prepare(
+      "INSERT INTO robots (id, transport, ticks_per_rev, wheel_radius, half_track, first_seen_ms, "
+      "last_seen_ms) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7) ON CONFLICT (id) DO UPDATE SET "
+      "transport = ?2, ticks_per_rev = ?3, wheel_radius = ?4, half_track = ?5, last_seen_ms = ?7");
+  s.bind(1, std::string_view(r.id)).bind(2, std::string_view(r.transport)).bind(3, r.ticks_per_rev);
+  r.wheel_radius ? s.bind(4, *r.wheel_radius) : s.bind_null(4);
+  r.half_track ? s.bind(5, *r.half_track) : s.bind_null(5);
+  s.bind(6, r.first_seen_ms).bind(7, r.last_seen_ms);
+  s.run();
+}
+
+std::vector<RobotRecord> Store::robots() {
+  std::lock_guard lock(mutex_);
+  auto s = db_.prepare(
+      "SELECT id, transport, ticks_per_rev, wheel_radius, half_track, first_seen_ms, last_seen_ms "
+      "FROM robots ORDER BY id");
+  std::vector<RobotRecord> out;
+  while (s.step()) {
+    RobotRecord r;
+    r.id = s.column_text(0);
+    r.transport = s.column_text(1);
+    r.ticks_per_rev = s.column_int(2);
+    if (!s.column_is_null(3)) r.wheel_radius = s.column_double(3);
+    if (!s.column_is_null(4)) r.half_track = s.column_double(4);
+    r.first_seen_ms = s.column_int(5);
+    r.last_seen_ms = s.column_int(6);
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+bool Store::delete_robot(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  Transaction transaction(db_);
+  db_.prepare("DELETE FROM calibrations WHERE robot_id = ?1").bind(1, std::string_view(id)).run();
+  db_.prepare("DELETE FROM robots WHERE id = ?1").bind(1, std::string_view(id)).run();
+  const bool deleted = db_.changes() > 0;
+  transaction.commit();
+  return deleted;
+}
+
+// --- calibrations ------------------------------------------------------------------------
+
+std::int64_t Store::add_calibration(const std::string& robot_id, const CalibrationResult& result,
+                                    std::int64_t created_ms, const std::string& meta_json) {
+  const std::string result_json = api::calibration_to_json(result).dump();
+  std::lock_guard lock(mutex_);
+  // FULL syncs the WAL at this commit, so an acknowledged calibration survives a power loss.
+  db_.exec("PRAGMA synchronous=FULL");
+  struct Restore {
+    Database& db;
+    ~Restore() {
+      try {
+        db.exec("PRAGMA synchronous=NORMAL");
+      } catch (...) {  // the next calibration sets it again
+      }
+    }
+  } restore{db_};
+  Transaction transaction(db_);
+  db_.prepare(
+         "INSERT INTO calibrations (robot_id, created_ms, result_json, meta_json) "
+         "VALUES (?1, ?2, ?3, ?4)")
+      .bind(1, std::string_view(robot_id))
+      .bind(2, created_ms)
+      .bind(3, std::string_view(result_json))
+      .bind(4, std::string_view(meta_json))
+      .run();
+  const std::int64_t id = db_.last_insert_rowid();
+  transaction.commit();
+  return id;
+}
+
+std::optional<StoredCalibration> Store::latest_calibration(const std::string& robot_id) {
+  auto all = calibrations(robot_id, 1);
+  if (all.empty()) return std::nullopt;
+  return std::move(all.front());
+}
+
+std::vector<StoredCalibration> Store::calibrations(const std::string& robot_id, int limit) {
+  std::lock_guard lock(mutex_);
+  auto s = db_.prepare(
+      "SELECT id, robot_id, created_ms, result_json, meta_json FROM calibrations "
+      "WHERE robot_id = ?1 ORDER BY id DESC LIMIT ?2");
+  s.bind(1, std::string_view(robot_id)).bind(2, limit);
+  std::vector<StoredCalibration> out;
+  while (s.step()) out.push_back(read_calibration(s));
+  return out;
+}
+
+// --- configs -----------------------------------------------------------------------------
+
+void Store::save_config(const std::string& name, const std::string& config_json,
+                        std::int64_t now_ms) {
+  std::lock_guard lock(mutex_);
+  db_.prepare(
+         "INSERT INTO configs (name, config_json, updated_ms) VALUES (?1, ?2, ?3) "
+         "ON CONFLICT (name) DO UPDATE SET config_json = ?2, updated_ms = ?3")
+      .bind(1, std::string_view(name))
+      .bind(2, std::string_view(config_json))
+      .bind(3, now_ms)
+      .run();
+}
+
+std::optional<SavedConfig> Store::config(const std::string& name) {
+  std::lock_guard lock(mutex_);
+  auto s = db_.prepare("SELECT name, config_json, updated_ms FROM configs WHERE name = ?1");
+  s.bind(1, std::string_view(name));
+  if (!s.step()) return std::nullopt;
+  return SavedConfig{s.column_text(0), s.column_text(1), s.column_int(2)};
+}
+
+std::vector<SavedConfig> Store::configs() {
+  std::lock_guard lock(mutex_);
+  auto s = db_.prepare("SELECT name, config_json, updated_ms FROM configs ORDER BY name");
+  std::vector<SavedConfig> out;
+  while (s.step()) out.push_back({s.column_text(0), s.column_text(1), s.column_int(2)});
+  return out;
+}
+
+bool Store::delete_config(const std::string& name) {
+  std::lock_guard lock(mutex_);
+  db_.prepare("DELETE FROM configs WHERE name = ?1").bind(1, std::string_view(name)).run();
+  return db_.changes() > 0;
+}
+
+// --- runs --------------------------------------------------------------------------------
+
+std::int64_t Store::begin_run(const std::string& session_id,
+                              const std::optional<std::string>& robot_id,
+                              const std::string& config_json, std::int64_t started_ms) {
+  std::lock_guard lock(mutex_);
+  db_.prepare(
+         "INSERT INTO runs (session_id, robot_id, config_json, state, started_ms) "
+         "VALUES (?1, ?2, ?3, 'running', ?4)")
+      .bind(1, std::string_view(session_id))
+      .bind(2, robot_id)
+      .bind(3, std::string_view(config_json))
+      .bind(4, started_ms)
+      .run();
+  return db_.last_insert_rowid();
+}
+
+void Store::append_frames(std::int64_t run_id, const std::vector<RunFrame>& frames) {
+  if (frames.empty()) return;
+  std::lock_guard lock(mutex_);
+  Transaction transaction(db_);
+  auto s = db_.prepare(
+      "INSERT OR REPLACE INTO run_frames (run_id, step, frame_json) VALUES (?1, ?2, ?3)");
+  for (const RunFrame& frame : frames) {
+    s.bind(1, run_id).bind(2, frame.step).bind(3, std::string_view(frame.frame_json));
+    s.run();
+  }
+  transaction.commit();
+}
+
+void Store::finish_run(std::int64_t run_id, const std::string& state,
+                       const std::string& metrics_json, std::int64_t ended_ms) {
+  std::lock_guard lock(mutex_);
+  db_.prepare("UPDATE runs SET state = ?2, metrics_json = ?3, ended_ms = ?4 WHERE id = ?1")
+      .bind(1, run_id)
+      .bind(2, std::string_view(state))
+      .bind(3, std::string_view(metrics_json))
+      .bind(4, ended_ms)
+      .run();
+}
+
+RunRecord Store::read_run(Statement& s) {
+  RunRecord r;
+  r.id = s.column_int(0);
+  r.session_id = s.column_text(1);
+  if (!s.column_is_null(2)) r.robot_id = s.column_text(2);
+  r.config_json = s.column_text(3);
+  r.state = s.column_text(4);
+  r.metrics_json = s.column_text(5);
+  r.started_ms = s.column_int(6);
+  if (!s.column_is_null(7)) r.ended_ms = s.column_int(7);
+  r.frame_count = s.column_int(8);
+  return r;
+}
+
+namespace {
+constexpr std::string_view kRunColumns =
+    "SELECT id, session_id, robot_id, config_json, state, metrics_json, started_ms, ended_ms, "
+    "(SELECT COUNT(*) FROM run_frames f WHERE f.run_id = runs.id) FROM runs ";
+}
+
+std::vector<RunRecord> Store::runs(int limit) {
+  std::lock_guard lock(mutex_);
+  auto s = db_.prepare(std::string(kRunColumns) + "ORDER BY id DESC LIMIT ?1");
+  s.bind(1, limit);
+  std::vector<RunRecord> out;
+  while (s.step()) out.push_back(read_run(s));
+  return out;
+}
+
+std::optional<RunRecord> Store::run(std::int64_t run_id) {
+  std::lock_guard lock(mutex_);
+  auto s = db_.prepare(std::string(kRunColumns) + "WHERE id = ?1");
+  s.bind(1, run_id);
+  if (!s.step()) return std::nullopt;
+  return read_run(s);
+}
+
+std::vector<RunFrame> Store::run_frames(std::int64_t run_id, std::int64_t from_step,
+                                        std::int64_t to_step) {
+  std::lock_guard lock(mutex_);
+  auto s = db_.prepare(
+      "SELECT step, frame_json FROM run_frames WHERE run_id = ?1 AND step >= ?2 AND step <= ?3 "
+      "ORDER BY step");
+  s.bind(1, run_id).bind(2, from_step).bind(3, to_step);
+  std::vector<RunFrame> out;
+  while (s.step()) out.push_back({s.column_int(0), s.column_text(1)});
+  return out;
+}
+
+}  // namespace ddrive::persistence

@@ -1,0 +1,240 @@
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sqlite3.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <string>
+
+#include "ddrive/persistence/store.h"
+
+namespace ddrive::persistence {
+namespace {
+
+namespace fs = std::filesystem;
+
+class PersistenceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::random_device random;
+    dir_ = fs::temp_directory_path() /
+           ("ddrive-persistence-" + std::to_string(::getpid()) + "-" + std::to_string(random()));
+    fs::remove_all(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+CalibrationResult sample_calibration(double scale) {
+  CalibrationResult r;
+  DirectionCalibration* all[] = {&r.left.forward, &r.left.reverse, &r.right.forward,
+                                 &r.right.reverse};
+  for (int i = 0; i < 4; ++i) {
+    all[i]->slope = 12.0 + scale + 0.1 * i;
+    all[i]->deadband = 90.0 + i + scale;
+    all[i]->omega_255 = (255.0 - all[i]->deadband) / all[i]->slope;
+    all[i]->intercept = all[i]->deadband + 0.3;
+    all[i]->residual = 0.01 * (i + 1) / 3.0;  // not representable in few digits
+    all[i]->samples = 8;
+  }
+  return r;
+}
+
+void expect_same(const CalibrationResult& a, const CalibrationResult& b) {
+  const DirectionCalibration* x[] = {&a.left.forward, &a.left.reverse, &a.right.forward,
+                                     &a.right.reverse};
+  const DirectionCalibration* y[] = {&b.left.forward, &b.left.reverse, &b.right.forward,
+                                     &b.right.reverse};
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(x[i]->slope, y[i]->slope);  // bit for bit: JSON keeps 17 significant digits
+    EXPECT_EQ(x[i]->deadband, y[i]->deadband);
+    EXPECT_EQ(x[i]->omega_255, y[i]->omega_255);
+    EXPECT_EQ(x[i]->intercept, y[i]->intercept);
+    EXPECT_EQ(x[i]->residual, y[i]->residual);
+    EXPECT_EQ(x[i]->samples, y[i]->samples);
+  }
+}
+
+std::string pragma(const fs::path& file, const char* sql) {
+  sqlite3* db = nullptr;
+  sqlite3_open(file.c_str(), &db);
+  sqlite3_stmt* stmt = nullptr;
+  sqlite3_prepare_v2(db, sql, -1, &stmt, nullptr);
+  std::string out;
+  if (sqlite3_step(stmt) == SQLITE_ROW) {
+    out = reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0));
+  }
+  sqlite3_finalize(stmt);
+  sqlite3_close(db);
+  return out;
+}
+
+TEST_F(PersistenceTest, CreatesAVersionedWalDatabase) {
+  Store store(dir_);
+  EXPECT_EQ(store.schema_version(), Store::latest_schema_version());
+  EXPECT_EQ(store.integrity_check(), "ok");
+  EXPECT_EQ(pragma(Store::database_path(dir_), "PRAGMA journal_mode"), "wal");
+}
+
+TEST_F(PersistenceTest, RobotsUpsertAndDeleteWithTheirCalibrations) {
+  Store store(dir_);
+  store.upsert_robot({"bot-1", "tcp", 1440, 0.0325, 0.063, 1000, 1000});
+  store.upsert_robot({"bot-0", "serial", 360, std::nullopt, std::nullopt, 5, 6});
+  store.upsert_robot({"bot-1", "tcp", 1440, 0.0325, 0.063, 9999, 2000});  // seen again
+  auto robots = store.robots();
+  ASSERT_EQ(robots.size(), 2u);
+  EXPECT_EQ(robots[0].id, "bot-0");
+  EXPECT_FALSE(robots[0].wheel_radius.has_value());
+  EXPECT_EQ(robots[1].first_seen_ms, 1000);  // kept from the first sighting
+  EXPECT_EQ(robots[1].last_seen_ms, 2000);
+  store.add_calibration("bot-1", sample_calibration(0), 1);
+  EXPECT_TRUE(store.delete_robot("bot-1"));
+  EXPECT_FALSE(store.delete_robot("bot-1"));
+  EXPECT_EQ(store.robots().size(), 1u);
+  EXPECT_FALSE(store.latest_calibration("bot-1").has_value());
+}
+
+TEST_F(PersistenceTest, CalibrationsKeepTheirHistory) {
+  {
+    Store store(dir_);
+    EXPECT_FALSE(store.latest_calibration("bot").has_value());
+    for (int i = 0; i < 3; ++i) {
+      store.add_calibration("bot", sample_calibration(i), 100 + i,
+                            "{\"run\":" + std::to_string(i) + "}");
+    }
+    store.add_calibration("other", sample_calibration(7), 5);
+  }
+  Store store(dir_);  // what a restart sees
+  const auto latest = store.latest_calibration("bot");
+  ASSERT_TRUE(latest.has_value());
+  EXPECT_EQ(latest->created_ms, 102);
+  EXPECT_EQ(latest->meta_json, "{\"run\":2}");
+  expect_same(latest->result, sample_calibration(2));
+  const auto history = store.calibrations("bot");
+  ASSERT_EQ(history.size(), 3u);
+  EXPECT_EQ(history[2].created_ms, 100);
+  expect_same(history[2].result, sample_calibration(0));
+}
+
+TEST_F(PersistenceTest, SavedConfigs) {
+  Store store(dir_);
+  store.save_config("figure-8", "{\"mode\":\"trajectory\"}", 1);
+  store.save_config("figure-8", "{\"mode\":\"path\"}", 2);
+  store.save_config("a", "{}", 3);
+  const auto c = store.config("figure-8");
+  ASSERT_TRUE(c.has_value());
+  EXPECT_EQ(c->config_json, "{\"mode\":\"path\"}");
+  EXPECT_EQ(c->updated_ms, 2);
+  EXPECT_EQ(store.configs().size(), 2u);
+  EXPECT_TRUE(store.delete_config("a"));
+  EXPECT_FALSE(store.config("a").has_value());
+}
+
+TEST_F(PersistenceTest, RunRecordsWithFrames) {
+  std::int64_t id = 0;
+  {
+    Store store(dir_);
+    id = store.begin_run("s-1", std::string("bot-1"), "{\"dt\":0.05}", 10);
+    std::vector<RunFrame> frames;
+    for (int step = 0; step < 100; ++step) {
+      frames.push_back({step, "{\"step\":" + std::to_string(step) + "}"});
+    }
+    store.append_frames(id, frames);
+    store.finish_run(id, "finished", "{\"steps\":100}", 20);
+    store.begin_run("s-2", std::nullopt, "{}", 30);
+  }
+  Store store(dir_);
+  const auto runs = store.runs();
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(runs[0].session_id, "s-2");
+  EXPECT_FALSE(runs[0].robot_id.has_value());
+  EXPECT_FALSE(runs[0].ended_ms.has_value());
+  const auto run = store.run(id);
+  ASSERT_TRUE(run.has_value());
+  EXPECT_EQ(run->state, "finished");
+  EXPECT_EQ(run->frame_count, 100);
+  EXPECT_EQ(run->ended_ms, 20);
+  const auto some = store.run_frames(id, 10, 19);
+  ASSERT_EQ(some.size(), 10u);
+  EXPECT_EQ(some.front().frame_json, "{\"step\":10}");
+}
+
+TEST_F(PersistenceTest, MigratesAnOlderSchemaKeepingItsData) {
+  Store::migrate_for_test(dir_, 1);
+  {
+    Database db(Store::database_path(dir_));
+    db.exec(
+        "INSERT INTO calibrations (robot_id, created_ms, result_json) VALUES ('old', 7, "
+        "'{\"left\":{\"forward\":{\"slope\":13,\"deadband\":100},\"reverse\":{\"slope\":13,"
+        "\"deadband\":100}},\"right\":{\"forward\":{\"slope\":14,\"deadband\":90},\"reverse\":"
+        "{\"slope\":13,\"deadband\":100}}}')");
+  }
+  EXPECT_EQ(pragma(Store::database_path(dir_), "PRAGMA user_version"), "1");
+  Store store(dir_);
+  EXPECT_EQ(store.schema_version(), Store::latest_schema_version());
+  const auto old = store.latest_calibration("old");
+  ASSERT_TRUE(old.has_value());
+  EXPECT_EQ(old->meta_json, "{}");
+  EXPECT_EQ(old->result.right.forward.slope, 14.0);
+  EXPECT_NEAR(old->result.right.forward.omega_255, (255.0 - 90.0) / 14.0, 1e-12);
+}
+
+TEST_F(PersistenceTest, RefusesADatabaseFromANewerBuild) {
+  { Store store(dir_); }
+  {
+    Database db(Store::database_path(dir_));
+    db.exec("PRAGMA user_version = 999");
+  }
+  EXPECT_THROW(Store store(dir_), std::runtime_error);
+}
+
+// A writer process acknowledges each calibration on a pipe right after add_calibration()
+// returns, while a second thread of work (frames) keeps the WAL busy; it is killed with -9
+// at a random moment. Everything acknowledged must be there, and the database intact.
+TEST_F(PersistenceTest, AcknowledgedCalibrationsSurviveKill9) {
+  { Store store(dir_); }
+  int pipe_fds[2];
+  ASSERT_EQ(::pipe(pipe_fds), 0);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ::close(pipe_fds[0]);
+    Store store(dir_);
+    const auto run = store.begin_run("s", std::nullopt, "{}", 0);
+    for (int i = 0;; ++i) {
+      std::vector<RunFrame> frames;
+      for (int k = 0; k < 50; ++k) frames.push_back({i * 50 + k, std::string(200, 'f')});
+      store.append_frames(run, frames);
+      store.add_calibration("bot", sample_calibration(i % 10), i);
+      const auto written = ::write(pipe_fds[1], &i, sizeof i);
+      if (written != sizeof i) ::_exit(3);
+    }
+  }
+  ::close(pipe_fds[1]);
+  int last_ack = -1;
+  for (int acks = 0; acks < 25; ++acks) {
+    int i = 0;
+    ASSERT_EQ(::read(pipe_fds[0], &i, sizeof i), static_cast<ssize_t>(sizeof i));
+    last_ack = i;
+  }
+  ::kill(child, SIGKILL);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  ::close(pipe_fds[0]);
+
+  Store store(dir_);
+  EXPECT_EQ(store.integrity_check(), "ok");
+  const auto history = store.calibrations("bot", 100000);
+  ASSERT_GE(static_cast<int>(history.size()), last_ack + 1);
+  for (const auto& c : history) {
+    if (c.created_ms <= last_ack)
+      expect_same(c.result, sample_calibration(static_cast<int>(c.created_ms % 10)));
+  }
+}
+
+}  // namespace
+}  // namespace ddrive::persistence

@@ -1,0 +1,10 @@
+# Tests of the robot bridge, the emulated robot, persistence and the robot protocol (issue 5).
+# Included from tests/server/CMakeLists.txt.
+
+add_executable(robot_protocol_test ${CMAKE_CURRENT_SOURCE_DIR}/../api/robot_protocol_test.cc)
+target_link_libraries(robot_protocol_test PRIVATE ddrive_api GTest::gtest_main ddrive_warnings)
+gtest_discover_tests(robot_protocol_test)
+
+add_executable(persistence_test ${CMAKE_CURRENT_SOURCE_DIR}/persistence_test.cc)
+target_link_libraries(persistence_test PRIVATE ddrive_persistence GTest::gtest_main ddrive_warnings)
+gtest_discover_tests(persistence_test)
