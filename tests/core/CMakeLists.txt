@@ -1,0 +1,15 @@
+add_executable(ddrive_core_tests
+  model_test.cc
+  riccati_test.cc
+  lqr_test.cc
+  reference_test.cc
+  trackers_test.cc
+  motor_map_test.cc
+  calibration_test.cc
+  scenarios_test.cc
+  config_test.cc
+)
+target_link_libraries(ddrive_core_tests PRIVATE ddrive_core GTest::gtest_main ddrive_warnings)
+target_compile_definitions(ddrive_core_tests PRIVATE
+  DDRIVE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+gtest_discover_tests(ddrive_core_tests DISCOVERY_TIMEOUT 30)
