@@ -51,11 +51,89 @@ LqrSolver::LqrSolver(const StateMatrix& q, const InputWeight& r, double dt, Dare
   if (!std::isfinite(dt) || dt <= 0.0) throw std::invalid_argument("dt must be finite and positive");
   // T^T Q T = Q for every rotation T exactly when the xy block is q I with no xy-theta terms.
   rotation_invariant_ = q(0, 0) == q(1, 1) && q(0, 1) == 0.0 && q(0, 2) == 0.0 && q(1, 2) == 0.0;
+  decoupled_ = rotation_invariant_ && r(0, 1) == 0.0;
 }
 
 LqrSolution LqrSolver::solve(double v_d, double theta_d) const noexcept {
+  if (decoupled_) return rotate(solve_decoupled(v_d), theta_d);
   if (rotation_invariant_) return rotate(solve_direct(v_d, 0.0), theta_d);
   return solve_direct(v_d, theta_d);
+}
+
+LqrSolution LqrSolver::solve_decoupled(double v_d) const noexcept {
+  // At theta = 0: A = [[1, 0, 0], [0, 1, V dt], [0, 0, 1]], B = [[dt, 0], [0, 0], [0, dt]],
+  // Q = diag(q, q, q_theta), R = diag(r_v, r_omega): x and (y, theta) do not interact.
+  const double dt = dt_;
+  const double b2 = dt * dt;
+
+  // x: p = p + q - p^2 dt^2 / (r_v + dt^2 p)  <=>  dt^2 p^2 - q dt^2 p - q r_v = 0.
+  const double q_x = q_(0, 0);
+  const double r_v = r_(0, 0);
+  const double p_x = (q_x * b2 + std::sqrt(q_x * q_x * b2 * b2 + 4.0 * b2 * q_x * r_v)) / (2.0 * b2);
+  const double k_x = dt * p_x / (r_v + b2 * p_x);
+
+  // (y, theta): A2 = [[1, V dt], [0, 1]], B2 = [0, dt]^T, Q2 = diag(q, q_theta), R2 = r_omega,
+  // by the doubling algorithm of riccati.cc on 2x2 matrices (G = B2 B2^T / r_omega).
+  const double r_w = r_(1, 1);
+  using Matrix2 = Eigen::Matrix2d;
+  Matrix2 ak;
+  ak << 1.0, v_d * dt, 0.0, 1.0;
+  const Matrix2 a2 = ak;
+  Matrix2 gk;
+  gk << 0.0, 0.0, 0.0, b2 / r_w;
+  Matrix2 hk;
+  hk << q_(1, 1), 0.0, 0.0, q_(2, 2);
+  LqrSolution solution;
+  for (int iteration = 1; iteration <= options_.max_iterations; ++iteration) {
+    Matrix2 w = Matrix2::Identity();
+    w.noalias() += gk * hk;
+    const Matrix2 w_inv = w.inverse();  // closed-form 2x2 inverse: W is well conditioned
+    Matrix2 w_inv_a;
+    w_inv_a.noalias() = w_inv * ak;
+    Matrix2 h_next = hk;
+    h_next.noalias() += ak.transpose() * hk * w_inv_a;
+    Matrix2 g_next = gk;
+    g_next.noalias() += ak * w_inv * gk * ak.transpose();
+    Matrix2 a_next;
+    a_next.noalias() = ak * w_inv_a;
+    const double change = (h_next - hk).norm();
+    const double size = h_next.norm();
+    hk = 0.5 * (h_next + h_next.transpose());
+    gk = 0.5 * (g_next + g_next.transpose());
+    ak = a_next;
+    solution.iterations = iteration;
+    if (!std::isfinite(size)) break;
+    if (change <= options_.tolerance * size) {
+      solution.converged = true;
+      break;
+    }
+  }
+  // K2 = (r_omega + B2^T P2 B2)^{-1} B2^T P2 A2, with B2^T P2 = dt * (row 1 of P2).
+  const Eigen::RowVector2d bt_p = dt * hk.row(1);
+  const double s = r_w + dt * bt_p(1);
+  const Eigen::RowVector2d k2 = (bt_p * a2) / s;
+
+  solution.p << p_x, 0.0, 0.0,  //
+      0.0, hk(0, 0), hk(0, 1),  //
+      0.0, hk(1, 0), hk(1, 1);
+  solution.k << k_x, 0.0, 0.0,  //
+      0.0, k2(0), k2(1);
+  // Residual of the 2x2 equation (the scalar one is solved exactly).
+  const Matrix2 residual2 = a2.transpose() * hk * a2 - (bt_p * a2).transpose() * k2 +
+                            Matrix2(Eigen::Vector2d(q_(1, 1), q_(2, 2)).asDiagonal()) - hk;
+  solution.residual = residual2.norm() / std::max(1.0, solution.p.norm());
+  if (!std::isfinite(solution.residual)) solution.converged = false;
+
+  // A - B K is block diagonal: 1 - dt k_x, and [[1, V dt], [-dt k_y, 1 - dt k_theta]].
+  solution.eigenvalues[0] = std::complex<double>(1.0 - dt * k_x, 0.0);
+  const double m00 = 1.0, m01 = v_d * dt, m10 = -dt * k2(0), m11 = 1.0 - dt * k2(1);
+  const double half_trace = 0.5 * (m00 + m11);
+  const double discriminant = half_trace * half_trace - (m00 * m11 - m01 * m10);
+  const std::complex<double> root = std::sqrt(std::complex<double>(discriminant, 0.0));
+  solution.eigenvalues[1] = half_trace + root;
+  solution.eigenvalues[2] = half_trace - root;
+  solution.spectral_radius = largest_magnitude(solution.eigenvalues);
+  return solution;
 }
 
 LqrSolution LqrSolver::solve_direct(double v_d, double theta_d) const noexcept {

@@ -33,6 +33,32 @@ TEST(LqrSolver, RotationShortcutMatchesTheDirectSolve) {
   }
 }
 
+TEST(LqrSolver, RotationWithoutTheSplitForAFullR) {
+  // R with a cross term couples x and (y, theta) at theta = 0: rotation still applies.
+  InputWeight r;
+  r << 2.0, 0.5, 0.5, 1.0;
+  const LqrSolver solver(StateMatrix::Identity(), r, 0.05);
+  ASSERT_TRUE(solver.rotation_invariant());
+  ASSERT_FALSE(solver.decoupled());
+  const Linearization lin = linearize(-0.4, 2.2, 0.05);
+  const DareSolution direct = solve_dare(lin.a, lin.b, StateMatrix::Identity(), r);
+  const LqrSolution shortcut = solver.solve(-0.4, 2.2);
+  EXPECT_LT((shortcut.p - direct.p).norm(), 1e-10 * direct.p.norm());
+}
+
+TEST(LqrSolver, SplitEigenvaluesMatchTheGeneralSolver) {
+  const LqrSolver solver(State(3.0, 3.0, 0.2).asDiagonal(), Input(0.5, 7.0).asDiagonal(), 0.05);
+  ASSERT_TRUE(solver.decoupled());
+  for (double v : {1e-5, 0.3, -1.5}) {
+    const LqrSolution solution = solver.solve(v, 0.9);
+    const Linearization lin = linearize(v, 0.9, 0.05);
+    const auto general = closed_loop_eigenvalues(lin.a, lin.b, solution.k);
+    double largest = 0.0;
+    for (const auto& value : general) largest = std::max(largest, std::abs(value));
+    EXPECT_NEAR(solution.spectral_radius, largest, 1e-9) << v;
+  }
+}
+
 TEST(LqrSolver, GainDependsOnSpeedAloneUpToRotation) {
   const LqrSolver solver(StateMatrix::Identity(), InputWeight::Identity(), 0.05);
   const LqrSolution at_zero = solver.solve(0.3, 0.0);

@@ -24,7 +24,9 @@ struct LqrSolution {
 // When Q weighs x and y alike with no cross terms on them (Q = [[q, 0, 0], [0, q, 0],
 // [0, 0, q_theta]]), A(theta) = T A(0) T^T and B(theta) = T B(0) with
 // T = blockdiag(Rot(theta), 1), hence P(theta) = T P(0) T^T and K(theta) = K(0) T^T:
-// the solver then solves at theta = 0 and rotates.
+// the solver then solves at theta = 0 and rotates. When R is diagonal too, the problem at
+// theta = 0 splits into x driven by V (a scalar DARE with a closed form) and (y, theta) driven
+// by omega (a 2x2 DARE), which is what the control loop solves for the usual diagonal weights.
 class LqrSolver {
  public:
   // `dt` [s] is the control period.
@@ -41,14 +43,16 @@ class LqrSolver {
   // the previous gain does not stabilize the new (A, B).
   LqrSolution solve_warm(double v_d, double theta_d, const StateMatrix& p_previous) const noexcept;
 
-  // Whether the rotation shortcut applies to this Q.
+  // Whether the rotation shortcut applies to this Q, and the split at theta = 0 to Q and R.
   bool rotation_invariant() const { return rotation_invariant_; }
+  bool decoupled() const { return decoupled_; }
   const StateMatrix& q() const { return q_; }
   const InputWeight& r() const { return r_; }
   double dt() const { return dt_; }
 
  private:
   LqrSolution solve_direct(double v_d, double theta_d) const noexcept;
+  LqrSolution solve_decoupled(double v_d) const noexcept;
   LqrSolution rotate(LqrSolution at_zero, double theta_d) const noexcept;
 
   StateMatrix q_;
@@ -56,6 +60,7 @@ class LqrSolver {
   double dt_;  // [s]
   DareOptions options_;
   bool rotation_invariant_;
+  bool decoupled_;
 };
 
 // Closed-loop eigenvalues of A - B K (complex pairs adjacent) and their largest magnitude.
