@@ -1,0 +1,504 @@
+// The main plot on a plain canvas: equal axes in metres on a 1 m grid, the robot to scale
+// (body, two wheels, heading), the desired pose, both histories, and the waypoints with
+// their tolerance circles, which can be added, dragged and deleted with the pointer.
+//
+// Three layers keep a redraw cheap with a long history: the grid and waypoints (redrawn when
+// the view or the waypoints change), the histories (extended incrementally), and the poses
+// (drawn every frame).
+
+const COLORS = {
+  grid: '#e3e7ee', axis: '#aeb7c5', label: '#6b7688',
+  robot: '#1f5fbf', robotFill: 'rgba(31, 95, 191, 0.18)', wheel: '#17202e',
+  ref: '#d9730d', refTrail: 'rgba(217, 115, 13, 0.45)',
+  wp: '#2e7d32', wpDone: '#9bbf9d', wpFill: 'rgba(46, 125, 50, 0.08)', select: '#ffb000',
+};
+const HIT_PX = 10;
+
+export class FieldView {
+  constructor(canvas, { onWaypointsChange, onCoords } = {}) {
+    this.canvas = canvas;
+    this.ctx = canvas.getContext('2d');
+    this.onWaypointsChange = onWaypointsChange || (() => {});
+    this.onCoords = onCoords || (() => {});
+    this.scene = {
+      mode: 'trajectory', waypoints: [], tolerance: 0.05, point: null,
+      robot: { wheel_radius: 0.0325, half_track: 0.063 }, pose: { x: 0, y: 0, theta: 0 }, editable: false,
+    };
+    this.store = null;
+    this.cursor = null;       // index of the last frame shown; null follows the run
+    this.view = { cx: 0, cy: 0, s: 100 };
+    this.autoFit = true;
+    this.bounds = null;       // fitted world bounds, grown as the run leaves them
+    this.boundsIndex = 0;     // frames already inside the bounds
+    this.selected = -1;
+    this.drag = null;
+    this.width = 0;
+    this.height = 0;
+    this.dpr = 1;
+    this.staticLayer = document.createElement('canvas');
+    this.trailLayer = document.createElement('canvas');
+    this.staticKey = '';
+    this.trail = { key: '', drawn: 0, version: -1 };
+    this.dirty = true;
+    this.requestRender = () => {};
+    this.resize();
+    new ResizeObserver(() => { this.resize(); this.requestRender(); }).observe(canvas);
+    this.bindPointer();
+  }
+
+  // Scene: {mode, waypoints: [[x, y]...], tolerance, point: [x, y] | null, robot, pose, editable}
+  setScene(scene, { refit = false } = {}) {
+    Object.assign(this.scene, scene);
+    this.staticKey = '';
+    if (refit) this.fit();
+    this.dirty = true;
+  }
+
+  setStore(store) { this.store = store; this.fit(); }
+
+  setCursor(index) {
+    this.cursor = index;
+    this.dirty = true;
+  }
+
+  fit() {
+    this.autoFit = true;
+    this.bounds = null;
+    this.boundsIndex = 0;
+    this.dirty = true;
+  }
+
+  resize() {
+    const rect = this.canvas.getBoundingClientRect();
+    this.dpr = window.devicePixelRatio || 1;
+    this.width = Math.max(1, rect.width);
+    this.height = Math.max(1, rect.height);
+    for (const c of [this.canvas, this.staticLayer, this.trailLayer]) {
+      c.width = Math.round(this.width * this.dpr);
+      c.height = Math.round(this.height * this.dpr);
+    }
+    this.staticKey = '';
+    this.trail.key = '';
+    if (this.autoFit) { this.bounds = null; this.boundsIndex = 0; }
+    this.dirty = true;
+  }
+
+  // World <-> canvas (CSS pixels).
+  px(x) { return this.width / 2 + (x - this.view.cx) * this.view.s; }
+  py(y) { return this.height / 2 - (y - this.view.cy) * this.view.s; }
+  wx(px) { return this.view.cx + (px - this.width / 2) / this.view.s; }
+  wy(py) { return this.view.cy - (py - this.height / 2) / this.view.s; }
+
+  shown() {
+    const n = this.store ? this.store.length : 0;
+    return this.cursor === null ? n : Math.min(n, this.cursor + 1);
+  }
+
+  // Grows the fitted bounds over the scene and the frames shown; true when the view moved.
+  updateBounds(n) {
+    if (!this.autoFit) return false;
+    let b = this.bounds;
+    const fresh = !b;
+    if (fresh) {
+      b = { x0: Infinity, x1: -Infinity, y0: Infinity, y1: -Infinity };
+      const add = (x, y) => {
+        if (x < b.x0) b.x0 = x; if (x > b.x1) b.x1 = x;
+        if (y < b.y0) b.y0 = y; if (y > b.y1) b.y1 = y;
+      };
+      add(this.scene.pose.x, this.scene.pose.y);
+      for (const [x, y] of this.scene.waypoints) add(x, y);
+      if (this.scene.point) add(this.scene.point[0], this.scene.point[1]);
+      this.boundsIndex = 0;
+      this.bounds = b;
+      this.scanInto(b, 0, n, add);
+      this.frameBounds();
+      return true;
+    }
+    if (n <= this.boundsIndex) return false;
+    let grew = false;
+    const add = (x, y) => {
+      if (x < b.x0 || x > b.x1 || y < b.y0 || y > b.y1) {
+        b.x0 = Math.min(b.x0, x); b.x1 = Math.max(b.x1, x);
+        b.y0 = Math.min(b.y0, y); b.y1 = Math.max(b.y1, y);
+        grew = true;
+      }
+    };
+    this.scanInto(b, this.boundsIndex, n, add);
+    this.boundsIndex = n;
+    if (grew) {
+      // Grow with room to spare, so a run that keeps widening refits rarely.
+      const mx = (b.x1 - b.x0) * 0.15;
+      const my = (b.y1 - b.y0) * 0.15;
+      b.x0 -= mx; b.x1 += mx; b.y0 -= my; b.y1 += my;
+      this.frameBounds();
+    }
+    return grew;
+  }
+
+  scanInto(b, from, to, add) {
+    if (!this.store) return;
+    const { x, y, x_ref: xr, y_ref: yr } = this.store.cols;
+    for (let i = from; i < to; i++) { add(x[i], y[i]); add(xr[i], yr[i]); }
+    this.boundsIndex = Math.max(this.boundsIndex, to);
+  }
+
+  frameBounds() {
+    const b = this.bounds;
+    const pad = 0.35;  // [m] room for the robot and the tolerance circles
+    const w = Math.max(2, b.x1 - b.x0 + 2 * pad);
+    const h = Math.max(2, b.y1 - b.y0 + 2 * pad);
+    this.view.cx = (b.x0 + b.x1) / 2;
+    this.view.cy = (b.y0 + b.y1) / 2;
+    this.view.s = Math.min(this.width / w, this.height / h) * 0.94;
+  }
+
+  viewKey() { return `${this.width}x${this.height}@${this.dpr}:${this.view.cx},${this.view.cy},${this.view.s}`; }
+
+  // Draws the plot; cheap when nothing changed.
+  render() {
+    const n = this.shown();
+    const store = this.store;
+    const moved = this.updateBounds(n);
+    const vk = this.viewKey();
+    const current = n > 0 ? store.value('waypoint', n - 1) : -1;
+    const sk = `${vk}|${this.scene.waypoints.length}|${current}|${this.selected}|${this.scene.tolerance}|${this.scene.point}|${this.wpVersion || 0}`;
+    if (sk !== this.staticKey) {
+      this.drawStatic(current);
+      this.staticKey = sk;
+    }
+    const version = store ? store.version : -1;
+    if (moved || this.trail.key !== vk || this.trail.version !== version || n < this.trail.drawn) {
+      this.clearLayer(this.trailLayer);
+      this.trail = { key: vk, drawn: 0, version };
+    }
+    if (n > this.trail.drawn) {
+      this.drawTrails(this.trail.drawn, n);
+      this.trail.drawn = n;
+    }
+    const ctx = this.ctx;
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    ctx.clearRect(0, 0, this.canvas.width, this.canvas.height);
+    ctx.drawImage(this.staticLayer, 0, 0);
+    ctx.drawImage(this.trailLayer, 0, 0);
+    ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
+    if (n > 0) {
+      const i = n - 1;
+      const c = store.cols;
+      this.drawDesired(c.x_ref[i], c.y_ref[i], c.theta_ref[i]);
+      this.drawRobot(c.x[i], c.y[i], c.theta[i]);
+    } else {
+      const p = this.scene.pose;
+      this.drawRobot(p.x, p.y, p.theta);
+    }
+    this.dirty = false;
+  }
+
+  clearLayer(layer) {
+    const ctx = layer.getContext('2d');
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    ctx.clearRect(0, 0, layer.width, layer.height);
+  }
+
+  drawStatic(current) {
+    const ctx = this.staticLayer.getContext('2d');
+    this.clearLayer(this.staticLayer);
+    ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
+    ctx.fillStyle = '#ffffff';
+    ctx.fillRect(0, 0, this.width, this.height);
+    this.drawGrid(ctx);
+    const { waypoints, tolerance, point } = this.scene;
+    const rTol = tolerance * this.view.s;
+    if (waypoints.length && this.scene.mode === 'path') {
+      ctx.lineWidth = 1;
+      ctx.strokeStyle = 'rgba(46, 125, 50, 0.35)';
+      ctx.setLineDash([4, 4]);
+      ctx.beginPath();
+      waypoints.forEach(([x, y], i) => (i ? ctx.lineTo(this.px(x), this.py(y)) : ctx.moveTo(this.px(x), this.py(y))));
+      ctx.stroke();
+      ctx.setLineDash([]);
+      const labels = waypoints.length <= 200;
+      ctx.font = '11px system-ui, sans-serif';
+      waypoints.forEach(([x, y], i) => {
+        const done = current >= 0 && i < current;
+        const color = done ? COLORS.wpDone : COLORS.wp;
+        const X = this.px(x);
+        const Y = this.py(y);
+        ctx.beginPath();
+        ctx.arc(X, Y, Math.max(rTol, 1.5), 0, 2 * Math.PI);
+        ctx.fillStyle = COLORS.wpFill;
+        ctx.fill();
+        ctx.lineWidth = i === current ? 2 : 1;
+        ctx.strokeStyle = color;
+        ctx.stroke();
+        ctx.beginPath();
+        ctx.arc(X, Y, i === this.selected ? 5 : 3.5, 0, 2 * Math.PI);
+        ctx.fillStyle = i === this.selected ? COLORS.select : color;
+        ctx.fill();
+        if (labels) {
+          ctx.fillStyle = color;
+          ctx.fillText(String(i + 1), X + 6, Y - 6);
+        }
+      });
+    }
+    if (point && this.scene.mode === 'trajectory') {
+      const X = this.px(point[0]);
+      const Y = this.py(point[1]);
+      ctx.beginPath();
+      ctx.arc(X, Y, Math.max(rTol, 1.5), 0, 2 * Math.PI);
+      ctx.fillStyle = COLORS.wpFill;
+      ctx.fill();
+      ctx.strokeStyle = COLORS.wp;
+      ctx.lineWidth = 1.5;
+      ctx.stroke();
+      ctx.beginPath();
+      ctx.moveTo(X - 6, Y); ctx.lineTo(X + 6, Y); ctx.moveTo(X, Y - 6); ctx.lineTo(X, Y + 6);
+      ctx.stroke();
+    }
+  }
+
+  drawGrid(ctx) {
+    const s = this.view.s;
+    let step = 1;
+    while (step * s < 14) step *= step === 1 ? 5 : 2;  // 1 m, else 5, 10, 20 m…
+    const x0 = Math.floor(this.wx(0) / step) * step;
+    const x1 = this.wx(this.width);
+    const y0 = Math.floor(this.wy(this.height) / step) * step;
+    const y1 = this.wy(0);
+    ctx.lineWidth = 1;
+    ctx.font = '11px system-ui, sans-serif';
+    ctx.fillStyle = COLORS.label;
+    const labelEvery = Math.max(1, Math.ceil(36 / (step * s)));
+    for (let x = x0, k = Math.round(x0 / step); x <= x1; x += step, k++) {
+      const X = Math.round(this.px(x)) + 0.5;
+      ctx.strokeStyle = Math.abs(x) < 1e-9 ? COLORS.axis : COLORS.grid;
+      ctx.beginPath(); ctx.moveTo(X, 0); ctx.lineTo(X, this.height); ctx.stroke();
+      if (k % labelEvery === 0) ctx.fillText(`${+x.toFixed(3)}`, X + 3, this.height - 5);
+    }
+    for (let y = y0, k = Math.round(y0 / step); y <= y1; y += step, k++) {
+      const Y = Math.round(this.py(y)) + 0.5;
+      ctx.strokeStyle = Math.abs(y) < 1e-9 ? COLORS.axis : COLORS.grid;
+      ctx.beginPath(); ctx.moveTo(0, Y); ctx.lineTo(this.width, Y); ctx.stroke();
+      if (k % labelEvery === 0) ctx.fillText(`${+y.toFixed(3)}`, 4, Y - 3);
+    }
+    ctx.fillText(`grid ${step} m`, this.width - 62, 16);
+  }
+
+  drawTrails(from, to) {
+    const ctx = this.trailLayer.getContext('2d');
+    ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
+    ctx.lineJoin = 'round';
+    ctx.lineCap = 'round';
+    const c = this.store.cols;
+    const start = Math.max(0, from - 1);
+    const line = (xs, ys, color, width) => {
+      ctx.strokeStyle = color;
+      ctx.lineWidth = width;
+      ctx.beginPath();
+      ctx.moveTo(this.px(xs[start]), this.py(ys[start]));
+      for (let i = start + 1; i < to; i++) ctx.lineTo(this.px(xs[i]), this.py(ys[i]));
+      ctx.stroke();
+    };
+    // The desired history wide and light underneath, the robot's thin on top: both stay
+    // visible where the robot tracks well.
+    line(c.x_ref, c.y_ref, COLORS.refTrail, 4);
+    line(c.x, c.y, COLORS.robot, 1.6);
+  }
+
+  // The robot to scale: wheels at ±half_track, each 2·wheel_radius long; the body between them.
+  drawRobot(x, y, theta) {
+    const ctx = this.ctx;
+    const s = this.view.s;
+    const R = this.scene.robot.half_track * s;
+    const r = this.scene.robot.wheel_radius * s;
+    ctx.save();
+    ctx.translate(this.px(x), this.py(y));
+    ctx.rotate(-theta);
+    // body
+    ctx.fillStyle = COLORS.robotFill;
+    ctx.strokeStyle = COLORS.robot;
+    ctx.lineWidth = 1.5;
+    ctx.beginPath();
+    roundRect(ctx, -0.9 * R, -0.78 * R, 1.9 * R, 1.56 * R, 0.25 * R);
+    ctx.fill();
+    ctx.stroke();
+    // wheels
+    ctx.fillStyle = COLORS.wheel;
+    const ww = Math.max(1.5, 0.28 * R);
+    ctx.fillRect(-r, -R - ww / 2, 2 * r, ww);
+    ctx.fillRect(-r, R - ww / 2, 2 * r, ww);
+    // heading
+    const len = Math.max(1.6 * R, 14);
+    ctx.strokeStyle = COLORS.robot;
+    ctx.lineWidth = 2;
+    ctx.beginPath();
+    ctx.moveTo(0, 0);
+    ctx.lineTo(len, 0);
+    ctx.stroke();
+    ctx.fillStyle = COLORS.robot;
+    ctx.beginPath();
+    ctx.moveTo(len + 5, 0); ctx.lineTo(len - 3, -4); ctx.lineTo(len - 3, 4);
+    ctx.closePath();
+    ctx.fill();
+    ctx.restore();
+  }
+
+  drawDesired(x, y, theta) {
+    const ctx = this.ctx;
+    const R = Math.max(this.scene.robot.half_track * this.view.s, 5);
+    const X = this.px(x);
+    const Y = this.py(y);
+    ctx.save();
+    ctx.strokeStyle = COLORS.ref;
+    ctx.lineWidth = 1.5;
+    ctx.setLineDash([3, 3]);
+    ctx.beginPath();
+    ctx.arc(X, Y, R, 0, 2 * Math.PI);
+    ctx.stroke();
+    ctx.setLineDash([]);
+    ctx.beginPath();
+    ctx.moveTo(X, Y);
+    ctx.lineTo(X + Math.cos(theta) * Math.max(1.6 * R, 14), Y - Math.sin(theta) * Math.max(1.6 * R, 14));
+    ctx.stroke();
+    ctx.restore();
+  }
+
+  // ---- pointer and keyboard ----
+  hit(px, py) {
+    if (this.scene.mode !== 'path') return -1;
+    let best = -1;
+    let bestD = HIT_PX * HIT_PX;
+    this.scene.waypoints.forEach(([x, y], i) => {
+      const dx = this.px(x) - px;
+      const dy = this.py(y) - py;
+      const d = dx * dx + dy * dy;
+      if (d <= bestD) { bestD = d; best = i; }
+    });
+    return best;
+  }
+
+  local(event) {
+    const rect = this.canvas.getBoundingClientRect();
+    return [event.clientX - rect.left, event.clientY - rect.top];
+  }
+
+  changed(live) {
+    this.wpVersion = (this.wpVersion || 0) + 1;
+    this.dirty = true;
+    this.onWaypointsChange(this.scene.waypoints.map((p) => [...p]), { live });
+    this.requestRender();
+  }
+
+  bindPointer() {
+    const c = this.canvas;
+    const round = (v) => Math.round(v * 100) / 100;
+    c.addEventListener('pointerdown', (event) => {
+      if (event.button !== 0) return;
+      const [px, py] = this.local(event);
+      const i = this.scene.editable ? this.hit(px, py) : -1;
+      c.setPointerCapture(event.pointerId);
+      if (i >= 0) {
+        this.selected = i;
+        this.drag = { kind: 'waypoint', index: i, moved: false };
+      } else {
+        this.drag = { kind: 'pending', x: px, y: py, cx: this.view.cx, cy: this.view.cy };
+      }
+      this.dirty = true;
+      this.requestRender();
+    });
+    c.addEventListener('pointermove', (event) => {
+      const [px, py] = this.local(event);
+      this.onCoords(this.wx(px), this.wy(py));
+      const d = this.drag;
+      if (!d) return;
+      if (d.kind === 'waypoint') {
+        this.scene.waypoints[d.index] = [round(this.wx(px)), round(this.wy(py))];
+        d.moved = true;
+        this.changed(true);
+      } else {
+        if (d.kind === 'pending' && Math.hypot(px - d.x, py - d.y) > 4) d.kind = 'pan';
+        if (d.kind === 'pan') {
+          this.autoFit = false;
+          this.view.cx = d.cx - (px - d.x) / this.view.s;
+          this.view.cy = d.cy + (py - d.y) / this.view.s;
+          this.dirty = true;
+          this.requestRender();
+        }
+      }
+    });
+    c.addEventListener('pointerup', (event) => {
+      const d = this.drag;
+      this.drag = null;
+      if (!d) return;
+      if (d.kind === 'waypoint' && d.moved) this.changed(false);
+      if (d.kind === 'pending' && this.scene.editable && this.scene.mode === 'path') {
+        const [px, py] = this.local(event);
+        this.scene.waypoints.push([round(this.wx(px)), round(this.wy(py))]);
+        this.selected = this.scene.waypoints.length - 1;
+        this.changed(false);
+      }
+    });
+    c.addEventListener('pointercancel', () => { this.drag = null; });
+    c.addEventListener('contextmenu', (event) => {
+      const [px, py] = this.local(event);
+      const i = this.scene.editable ? this.hit(px, py) : -1;
+      if (i < 0) return;
+      event.preventDefault();
+      this.remove(i);
+    });
+    c.addEventListener('wheel', (event) => {
+      event.preventDefault();
+      const [px, py] = this.local(event);
+      this.zoom(Math.exp(-event.deltaY * 0.0015), px, py);
+    }, { passive: false });
+    c.addEventListener('keydown', (event) => {
+      const k = event.key;
+      if ((k === 'Delete' || k === 'Backspace') && this.selected >= 0 && this.scene.editable) {
+        event.preventDefault();
+        this.remove(this.selected);
+      } else if (k === '+' || k === '=') this.zoom(1.25, this.width / 2, this.height / 2);
+      else if (k === '-') this.zoom(0.8, this.width / 2, this.height / 2);
+      else if (k === 'f' || k === '0') { this.fit(); this.requestRender(); }
+      else if (k === 'Escape') { this.selected = -1; this.dirty = true; this.requestRender(); }
+      else if (k.startsWith('Arrow')) {
+        event.preventDefault();
+        const step = 40 / this.view.s;
+        this.autoFit = false;
+        if (k === 'ArrowLeft') this.view.cx -= step;
+        if (k === 'ArrowRight') this.view.cx += step;
+        if (k === 'ArrowUp') this.view.cy += step;
+        if (k === 'ArrowDown') this.view.cy -= step;
+        this.dirty = true;
+        this.requestRender();
+      }
+    });
+  }
+
+  remove(i) {
+    this.scene.waypoints.splice(i, 1);
+    this.selected = -1;
+    this.changed(false);
+  }
+
+  zoom(factor, px, py) {
+    const wx = this.wx(px);
+    const wy = this.wy(py);
+    this.autoFit = false;
+    this.view.s = Math.min(5000, Math.max(2, this.view.s * factor));
+    this.view.cx = wx - (px - this.width / 2) / this.view.s;
+    this.view.cy = wy + (py - this.height / 2) / this.view.s;
+    this.dirty = true;
+    this.requestRender();
+  }
+
+  // The plot as a PNG data URL.
+  toDataURL() { return this.canvas.toDataURL('image/png'); }
+}
+
+function roundRect(ctx, x, y, w, h, r) {
+  ctx.moveTo(x + r, y);
+  ctx.arcTo(x + w, y, x + w, y + h, r);
+  ctx.arcTo(x + w, y + h, x, y + h, r);
+  ctx.arcTo(x, y + h, x, y, r);
+  ctx.arcTo(x, y, x + w, y, r);
+  ctx.closePath();
+}

@@ -1,0 +1,459 @@
+// The dashboard: wires the form, the REST and WebSocket clients, the store and the plots.
+// Incoming frames are only stored; everything is redrawn once per animation frame.
+
+import { Api, ApiError, takeToken, storeToken } from './api.js';
+import { FrameStore } from './store.js';
+import { SessionStream, FleetStream } from './stream.js';
+import { ConfigForm } from './forms.js';
+import { FieldView } from './field.js';
+import { errorPlot, InputPlot, gainPlot } from './plots.js';
+import { SessionsView } from './fleet.js';
+import { download, storeCsv, plotsPng, curlCommand, copyText } from './export.js';
+import { perf } from './perf.js';
+
+const $ = (id) => document.getElementById(id);
+const TERMINAL = new Set(['finished', 'stopped', 'faulted', 'deleted']);
+
+const api = new Api(takeToken());
+const store = new FrameStore();
+
+const run = {
+  id: null,            // the session shown
+  state: '',
+  config: null,        // the config of the run shown
+  stream: null,
+  metrics: null,       // the server's metrics once the run is over
+  cursor: null,        // timeline index, null follows the run
+  replay: null,        // {start, from, rate} while replaying
+};
+
+// ---------------------------------------------------------------- views
+const form = new ConfigForm($('config-form'), { onChange: () => { updateScene(); scheduleDraw(); } });
+const field = new FieldView($('field'), {
+  onWaypointsChange: (waypoints, { live }) => {
+    form.setWaypoints(waypoints, { live });
+    updateScene();
+  },
+  onCoords: (x, y) => { $('field-coords').textContent = `x ${x.toFixed(2)} m, y ${y.toFixed(2)} m`; },
+});
+field.requestRender = () => scheduleDraw();
+field.setStore(store);
+
+const plots = {
+  error: errorPlot($('plot-error')),
+  input: new InputPlot($('plot-input')),
+  gain: gainPlot($('plot-gain')),
+};
+for (const p of Object.values(plots)) p.setStore(store);
+
+const sessionsView = new SessionsView({
+  body: $('sessions-body'),
+  count: $('session-count'),
+  onOpen: (id) => { showView('sim'); openSession(id); },
+  onStop: (id) => api.stop(id).catch(showError),
+  fetchMetrics: (id) => api.session(id).then((s) => s.metrics),
+});
+
+// ---------------------------------------------------------------- drawing
+let rafPending = false;
+function scheduleDraw() {
+  if (rafPending) return;
+  rafPending = true;
+  requestAnimationFrame(draw);
+}
+
+function draw() {
+  rafPending = false;
+  const t0 = performance.now();
+  if (run.replay) stepReplay(t0);
+  field.render();
+  for (const p of Object.values(plots)) p.update();
+  updateReadouts();
+  perf.frame(performance.now() - t0);
+  if (run.replay) scheduleDraw();
+}
+
+const fmt = (v, digits = 3) => (Number.isFinite(v) ? v.toFixed(digits) : '–');
+
+function updateReadouts() {
+  const n = store.length;
+  const m = run.metrics;
+  $('m-mean').textContent = m?.mean_error !== undefined ? `${fmt(m.mean_error)} m` : n ? `${fmt(store.errorSum / n)} m` : '–';
+  $('m-max').textContent = m?.max_error !== undefined ? `${fmt(m.max_error)} m` : n ? `${fmt(store.errorMax)} m` : '–';
+  const sat = m?.saturated_fraction ?? (n ? store.saturatedCount / n : NaN);
+  $('m-sat').textContent = Number.isFinite(sat) ? `${(100 * sat).toFixed(1)} %` : '–';
+  $('m-wp').textContent = waypointText(m, n);
+  $('m-state').textContent = run.state || '–';
+  const i = run.cursor ?? n - 1;
+  $('m-t').textContent = i >= 0 ? `${store.value('t', i).toFixed(2)} s` : '–';
+  if (i >= 0) {
+    const c = store.cols;
+    $('gain-now').textContent = `K = [${fmt(c.k11[i], 2)} ${fmt(c.k12[i], 2)} ${fmt(c.k13[i], 2)}; `
+      + `${fmt(c.k21[i], 2)} ${fmt(c.k22[i], 2)} ${fmt(c.k23[i], 2)}]  ρ = ${fmt(c.spectral_radius[i], 4)}`;
+    form.setCurrentWaypoint(store.value('waypoint', i));
+  }
+  const scrub = $('scrub');
+  scrub.max = String(Math.max(0, n - 1));
+  if (run.cursor === null) scrub.value = scrub.max;
+  const over = TERMINAL.has(run.state);
+  scrub.disabled = !over || n === 0;
+  $('replay-btn').disabled = !over || n === 0;
+  $('scrub-out').textContent = i >= 0 ? `t = ${store.value('t', i).toFixed(2)} s` : 't = –';
+  scrub.setAttribute('aria-valuetext', i >= 0 ? `${store.value('t', i).toFixed(2)} seconds` : 'no run');
+}
+
+function waypointText(m, n) {
+  const mode = run.config?.mode;
+  if (m && m.waypoint_count) return `${m.waypoints_reached} / ${m.waypoint_count}`;
+  if (mode === 'path' && n) {
+    const total = run.config.path?.waypoints?.length ?? 0;
+    const done = TERMINAL.has(run.state) && run.state === 'finished' ? total : Math.max(0, store.value('waypoint', n - 1));
+    return `${done} / ${total}`;
+  }
+  return '–';
+}
+
+// ---------------------------------------------------------------- scene
+function sceneFrom(config, editable) {
+  const t = config.trajectory || {};
+  const point = config.mode === 'trajectory' && t.x?.curve === '1' && t.y?.curve === '1'
+    ? [Number(t.x.amplitude) || 0, Number(t.y.amplitude) || 0] : null;
+  return {
+    mode: config.mode,
+    waypoints: config.mode === 'path' ? (config.path?.waypoints || []).map((p) => [...p]) : [],
+    tolerance: Number(config.tolerance) || 0,
+    point,
+    robot: config.robot || { wheel_radius: 0.0325, half_track: 0.063 },
+    pose: {
+      x: Number(config.initial_pose?.x) || 0,
+      y: Number(config.initial_pose?.y) || 0,
+      theta: Number(config.initial_pose?.theta) || 0,
+    },
+    editable,
+  };
+}
+
+function running() { return run.id !== null && !TERMINAL.has(run.state) && run.state !== ''; }
+
+// The main plot shows the form while no run is live, and the run's config while it is.
+function updateScene() {
+  const config = running() && run.config ? run.config : form.read();
+  field.setScene(sceneFrom(config, form.mode === 'path' && !running()));
+}
+
+// ---------------------------------------------------------------- runs
+function resetRun(config) {
+  stopReplay();
+  store.reset();
+  run.metrics = null;
+  run.cursor = null;
+  field.setCursor(null);
+  for (const p of Object.values(plots)) { p.setMarker(null); p.setStore(store); }
+  if (config) useRunConfig(config);
+  field.fit();
+  scheduleDraw();
+}
+
+function useRunConfig(config) {
+  run.config = config;
+  const duration = Number(config.duration) || 0;
+  for (const p of Object.values(plots)) p.setDuration(duration);
+  const constrained = !!config.constraints?.enabled;
+  const commands = document.querySelector('input[name=input-view][value=commands]');
+  commands.disabled = !constrained;
+  if (!constrained && plots.input.view === 'commands') setInputView('unicycle');
+  updateScene();
+}
+
+function setInputView(view) {
+  const radio = document.querySelector(`input[name=input-view][value=${view}]`);
+  if (radio) radio.checked = true;
+  plots.input.setView(view);
+  scheduleDraw();
+}
+
+function setState(state) {
+  run.state = state;
+  $('end-btn').disabled = !running();
+  $('csv-btn').disabled = run.id === null;
+  $('session-label').textContent = run.id ? `session ${run.id}` : '';
+  updateScene();
+  if (TERMINAL.has(state) && run.id && !run.metrics && state !== 'deleted') fetchMetrics(run.id);
+  scheduleDraw();
+}
+
+async function fetchMetrics(id) {
+  try {
+    const s = await api.session(id);
+    if (id === run.id && s.metrics) { run.metrics = s.metrics; scheduleDraw(); }
+  } catch { /* the live figures stay */ }
+}
+
+function attach(id, config, state = 'created') {
+  run.stream?.close();
+  run.id = id;
+  sessionsView.setOpen(id);
+  resetRun(config);
+  setState(state);
+  run.stream = new SessionStream(api, id, {
+    onReset: (cfg) => {
+      const c = cfg && typeof cfg === 'object' ? (cfg.config || cfg) : run.config;
+      resetRun(c);
+    },
+    onConfig: (cfg) => useRunConfig(cfg.config || cfg),
+    onFrames: (frames) => {
+      for (const f of frames) store.push(f);
+      scheduleDraw();
+    },
+    onState: (s, m) => {
+      if (m.metrics) run.metrics = m.metrics;
+      if (s !== run.state) setState(s);
+    },
+    onError: (problem) => showError(new ApiError(problem.status || 400, problem)),
+    onStatus: (status) => {
+      const el = $('link-status');
+      el.dataset.state = status;
+      el.textContent = status;
+    },
+  });
+}
+
+async function plotPath() {
+  form.clearErrors();
+  hideBanner();
+  const config = form.read();
+  const button = $('plot-btn');
+  button.disabled = true;
+  try {
+    if (running()) await api.stop(run.id).catch(() => {});
+    const { id } = await api.createSession(config);
+    attach(id, config);
+    const rate = $('rate').value;
+    await api.start(id, rate);
+    if (run.id === id && run.state === 'created') setState('running');
+  } catch (error) {
+    if (error instanceof ApiError && error.status >= 400 && error.status < 500 && error.status !== 401) {
+      form.showErrors(error.problems, error.message);
+    } else {
+      showError(error);
+    }
+  } finally {
+    button.disabled = false;
+  }
+}
+
+async function endRun() {
+  if (!run.id) return;
+  try { await api.stop(run.id); } catch (error) { showError(error); }
+}
+
+async function openSession(id) {
+  try {
+    const s = await api.session(id);
+    const config = s.config || null;
+    if (config) form.load(config);
+    attach(String(id), config || form.read(), s.state || 'created');
+  } catch (error) { showError(error); }
+}
+
+// ---------------------------------------------------------------- timeline and replay
+function setCursor(index) {
+  run.cursor = index;
+  field.setCursor(index);
+  const t = index === null ? null : store.value('t', index);
+  for (const p of Object.values(plots)) p.setMarker(t);
+  scheduleDraw();
+}
+
+function startReplay() {
+  if (!store.length) return;
+  const rate = $('rate').value === 'max' ? 20 : Number($('rate').value);
+  run.replay = { start: performance.now(), rate, t0: store.value('t', 0) };
+  $('replay-btn').textContent = 'Stop replay';
+  scheduleDraw();
+}
+
+function stepReplay(now) {
+  const r = run.replay;
+  const t = r.t0 + ((now - r.start) / 1000) * r.rate;
+  const last = store.length - 1;
+  if (t >= store.value('t', last)) { stopReplay(); return; }
+  setCursor(store.indexAt(t));
+}
+
+function stopReplay() {
+  if (!run.replay) return;
+  run.replay = null;
+  $('replay-btn').textContent = 'Replay';
+  setCursor(null);
+}
+
+// ---------------------------------------------------------------- exports
+async function exportCsv() {
+  if (!run.id) return;
+  let text;
+  try {
+    text = await api.framesCsv(run.id);
+  } catch {
+    text = storeCsv(store);
+  }
+  download(`ddrive-session-${run.id}.csv`, text, 'text/csv');
+}
+
+async function exportPng() {
+  const caption = run.id ? `ddrive session ${run.id} (${run.config?.mode}), t = ${$('m-t').textContent}` : 'ddrive';
+  const blob = await plotsPng($('field'), [plots.error.canvas(), plots.input.canvas(), plots.gain.canvas()], caption);
+  download(`ddrive-${run.id ? `session-${run.id}` : 'plots'}.png`, blob, 'image/png');
+}
+
+async function copy(button, text) {
+  const label = button.textContent;
+  if (await copyText(text)) {
+    button.textContent = 'Copied';
+    setTimeout(() => { button.textContent = label; }, 1500);
+  } else {
+    $('copy-text').value = text;
+    $('copy-dialog').showModal();
+    $('copy-text').select();
+  }
+}
+
+// ---------------------------------------------------------------- errors, token
+function showError(error) {
+  const banner = $('banner');
+  banner.textContent = error instanceof ApiError ? `${error.status}: ${error.message}` : String(error.message || error);
+  banner.hidden = false;
+}
+function hideBanner() { $('banner').hidden = true; }
+
+function askToken() {
+  const dialog = $('token-dialog');
+  if (dialog.open) return;
+  $('token-input').value = api.token;
+  dialog.showModal();
+}
+$('token-dialog').addEventListener('close', () => {
+  if ($('token-dialog').returnValue !== 'ok') return;
+  api.token = $('token-input').value.trim();
+  storeToken(api.token);
+  loadCatalog();
+  startFleet();
+});
+api.onUnauthorized = askToken;
+
+// ---------------------------------------------------------------- catalog, fleet, views
+async function loadCatalog() {
+  try {
+    const [curves, presets] = await Promise.all([api.curves(), api.presets()]);
+    form.setCurves(curves);
+    form.load(form.read());
+    renderPresets(presets);
+    hideBanner();
+  } catch (error) {
+    $('presets').textContent = 'unavailable';
+    if (!(error instanceof ApiError && error.status === 401)) showError(error);
+  }
+  updateScene();
+  scheduleDraw();
+}
+
+function renderPresets(presets) {
+  const box = $('presets');
+  box.replaceChildren(...presets.map((p, i) => {
+    const b = document.createElement('button');
+    b.type = 'button';
+    b.textContent = p.title || p.label || p.name || `preset ${i + 1}`;
+    b.dataset.preset = p.name || p.id || String(i);
+    if (p.description) b.title = p.description;
+    b.addEventListener('click', () => {
+      for (const other of box.children) other.classList.toggle('loaded', other === b);
+      form.load(p.config || p);
+      setInputView(p.config?.constraints?.enabled ? 'commands' : plots.input.view === 'commands' ? 'unicycle' : plots.input.view);
+      if (!running()) { field.fit(); }
+      updateScene();
+      scheduleDraw();
+    });
+    return b;
+  }));
+}
+
+let fleet = null;
+function startFleet() {
+  fleet?.close();
+  fleet = new FleetStream(api, {
+    onSessions: (list) => sessionsView.setAll(list),
+    onChange: (event) => sessionsView.change(event),
+  });
+}
+
+async function refreshSessions() {
+  try { sessionsView.setAll(await api.sessions()); } catch (error) { showError(error); }
+}
+
+async function stopAll() {
+  const list = sessionsView.active();
+  await Promise.all(list.map((s) => api.stop(s.id).catch(() => {})));
+  refreshSessions();
+}
+
+let robotsChecked = false;
+async function showRobots() {
+  if (robotsChecked) return;
+  robotsChecked = true;
+  try {
+    const body = await api.get('/api/v1/robots');
+    const list = Array.isArray(body) ? body : body.robots || [];
+    $('robots-body').textContent = list.length ? `${list.length} robot(s) connected.` : 'No robot connected.';
+  } catch (error) {
+    $('robots-body').textContent = error instanceof ApiError && error.status === 404
+      ? 'This server has no robot bridge yet: robots will be listed here once it does.'
+      : `Robots unavailable: ${error.message}`;
+    robotsChecked = !(error instanceof ApiError && error.status === 401);
+  }
+}
+
+function showView(name) {
+  for (const tab of document.querySelectorAll('.view-tab')) {
+    if (tab.dataset.view === name) tab.setAttribute('aria-current', 'page'); else tab.removeAttribute('aria-current');
+  }
+  for (const view of ['sim', 'sessions', 'robots']) $(`view-${view}`).hidden = view !== name;
+  sessionsView.setVisible(name === 'sessions');
+  if (name === 'sessions') refreshSessions();
+  if (name === 'robots') showRobots();
+  if (name === 'sim') { field.resize(); scheduleDraw(); }
+}
+
+// ---------------------------------------------------------------- events
+$('plot-btn').addEventListener('click', plotPath);
+$('end-btn').addEventListener('click', endRun);
+$('replay-btn').addEventListener('click', () => (run.replay ? stopReplay() : startReplay()));
+$('scrub').addEventListener('input', (event) => {
+  run.replay = null;
+  $('replay-btn').textContent = 'Replay';
+  const i = Number(event.target.value);
+  setCursor(i >= store.length - 1 ? null : i);
+});
+$('fit-btn').addEventListener('click', () => { field.fit(); scheduleDraw(); });
+$('csv-btn').addEventListener('click', exportCsv);
+$('png-btn').addEventListener('click', exportPng);
+$('json-btn').addEventListener('click', (e) => copy(e.currentTarget, JSON.stringify(form.read(), null, 2)));
+$('curl-btn').addEventListener('click', (e) => copy(e.currentTarget, curlCommand(form.read(), api.token)));
+$('token-button').addEventListener('click', askToken);
+$('refresh-sessions').addEventListener('click', refreshSessions);
+$('stop-all').addEventListener('click', stopAll);
+for (const tab of document.querySelectorAll('.view-tab')) tab.addEventListener('click', () => showView(tab.dataset.view));
+for (const radio of document.querySelectorAll('input[name=input-view]')) {
+  radio.addEventListener('change', () => { if (radio.checked) setInputView(radio.value); });
+}
+document.addEventListener('keydown', (event) => {
+  if (event.key === 'Enter' && (event.ctrlKey || event.metaKey)) { event.preventDefault(); plotPath(); }
+});
+
+// For the browser tests and for scripting from the console.
+window.ddrive = { api, store, run, form, field, plots, dropStream: () => run.stream?.drop() };
+
+form.load(form.read());
+if (!api.token) askToken();
+loadCatalog();
+startFleet();
+scheduleDraw();

@@ -1,0 +1,198 @@
+// WebSocket clients: one session's stream (config, history, then a frame per step) and the
+// fleet stream (every session's summary). Both reconnect with backoff; a session stream
+// rebuilds the run from the history the server sends on every connect, and fills any gap in
+// the steps (frames the server dropped for a slow reader) from REST.
+
+import { perf } from './perf.js';
+
+const BACKOFF_MS = [250, 500, 1000, 2000, 4000];
+
+class ReconnectingSocket {
+  constructor(url, { onOpen, onMessage, onStatus }) {
+    this.url = url;
+    this.onOpen = onOpen;
+    this.onMessage = onMessage;
+    this.onStatus = onStatus;
+    this.attempt = 0;
+    this.closed = false;
+    this.timer = 0;
+    this.connect();
+  }
+
+  connect() {
+    this.onStatus(this.attempt === 0 ? 'connecting' : 'reconnecting');
+    const ws = new WebSocket(typeof this.url === 'function' ? this.url() : this.url);
+    this.ws = ws;
+    ws.onopen = () => {
+      this.attempt = 0;
+      this.onStatus('live');
+      this.onOpen?.();
+    };
+    ws.onmessage = (event) => {
+      perf.begin();
+      try {
+        this.onMessage(JSON.parse(event.data));
+      } catch (error) {
+        console.error('stream message', error);
+      } finally {
+        perf.end();
+      }
+    };
+    ws.onclose = (event) => {
+      if (this.ws !== ws) return;
+      if (this.closed || event.code === 1000 || event.code === 4404 || event.code === 1008) {
+        this.onStatus('closed', event);
+        return;
+      }
+      const delay = BACKOFF_MS[Math.min(this.attempt, BACKOFF_MS.length - 1)];
+      this.attempt += 1;
+      this.onStatus('reconnecting', event);
+      this.timer = setTimeout(() => this.connect(), delay);
+    };
+  }
+
+  send(message) {
+    if (this.ws?.readyState === WebSocket.OPEN) this.ws.send(JSON.stringify(message));
+  }
+
+  // Drops the connection as a network failure would (reconnects).
+  drop() { this.ws?.close(4000, 'dropped'); }
+
+  close() {
+    this.closed = true;
+    clearTimeout(this.timer);
+    this.ws?.close(1000, 'bye');
+  }
+}
+
+// Decodes a session stream message into {config?, frames?, state?, metrics?}. Accepts a typed
+// envelope ({"type": "config" | "history" | "frame" | "frames" | "state" | "hello", ...}) or a
+// bare frame.
+export function decodeSessionMessage(msg) {
+  if (Array.isArray(msg)) return { frames: msg };
+  if (!msg || typeof msg !== 'object') return {};
+  const out = {};
+  const type = msg.type || msg.kind || msg.event;
+  if (type === undefined && 'step' in msg && 't' in msg) return { frames: [msg] };
+  const data = msg.data && typeof msg.data === 'object' ? msg.data : msg;
+  if (data.config) out.config = data.config;
+  if (Array.isArray(data.frames)) out.frames = data.frames;
+  else if (Array.isArray(data.history)) out.frames = data.history;
+  else if (data.frame) out.frames = [data.frame];
+  else if (type === 'frame' && 'step' in data) out.frames = [data];
+  if (typeof data.state === 'string') out.state = data.state;
+  else if (typeof data.session?.state === 'string') out.state = data.session.state;
+  if (type === 'deleted') out.state = 'deleted';
+  if (type === 'error') out.error = data;
+  if (data.metrics) out.metrics = data.metrics;
+  if (data.stop_reason) out.stopReason = data.stop_reason;
+  out.history = type === 'hello' || type === 'history' || type === 'snapshot';
+  out.type = type;
+  return out;
+}
+
+export class SessionStream {
+  // handlers: onReset(config), onFrames(frames), onState(state, info), onStatus(status)
+  constructor(api, id, handlers) {
+    this.api = api;
+    this.id = id;
+    this.handlers = handlers;
+    this.expected = null;  // the next step to store, null before the history
+    this.pending = [];     // frames held back while a gap is fetched
+    this.filling = false;
+    this.fresh = true;
+    this.socket = new ReconnectingSocket(
+      () => api.wsUrl(`/api/v1/sessions/${encodeURIComponent(id)}/stream`),
+      {
+        onOpen: () => { this.fresh = true; this.pending = []; },
+        onMessage: (msg) => this.handle(msg),
+        onStatus: (status, event) => handlers.onStatus?.(status, event),
+      },
+    );
+  }
+
+  handle(msg) {
+    const m = decodeSessionMessage(msg);
+    if (this.fresh && (m.history || m.frames)) {
+      // First message after a (re)connect: the server replays the run, so start over.
+      this.fresh = false;
+      this.expected = null;
+      this.handlers.onReset?.(m.config || null);
+    } else if (m.config) {
+      this.handlers.onConfig?.(m.config);
+    }
+    if (m.frames?.length) this.accept(m.frames);
+    if (m.state) this.handlers.onState?.(m.state, m);
+    if (m.error) this.handlers.onError?.(m.error);
+  }
+
+  accept(frames) {
+    if (this.filling) { this.pending.push(...frames); return; }
+    let start = 0;
+    for (let i = 0; i < frames.length; i++) {
+      const step = frames[i].step;
+      if (this.expected !== null && step < this.expected) { // a duplicate
+        this.flush(frames, start, i);
+        start = i + 1;
+      } else if (this.expected !== null && step > this.expected) { // a gap
+        this.flush(frames, start, i);
+        this.fill(this.expected, step, frames.slice(i));
+        return;
+      } else {
+        this.expected = step + 1;
+      }
+    }
+    this.flush(frames, start, frames.length);
+  }
+
+  flush(frames, from, to) {
+    if (to > from) this.handlers.onFrames(from === 0 && to === frames.length ? frames : frames.slice(from, to));
+  }
+
+  async fill(from, to, rest) {
+    this.filling = true;
+    this.pending = rest;
+    try {
+      const missing = await this.api.frames(this.id, { from, to });
+      const got = missing.filter((f) => f.step >= from && f.step < to);
+      if (got.length) this.handlers.onFrames(got);
+    } catch (error) {
+      console.error('gap fill', error);
+    }
+    this.expected = to;
+    this.filling = false;
+    const queued = this.pending;
+    this.pending = [];
+    if (queued.length) this.accept(queued);
+  }
+
+  send(message) { this.socket.send(message); }
+  drop() { this.socket.drop(); }
+  close() { this.socket.close(); }
+}
+
+// The fleet stream: {"type": "fleet", "sessions": [...], "estop": bool} at 5 Hz, and
+// "state", "created", "deleted" and "estop" events.
+export class FleetStream {
+  constructor(api, { onSessions, onChange, onEstop, onStatus }) {
+    this.socket = new ReconnectingSocket(() => api.wsUrl('/api/v1/stream'), {
+      onMessage: (msg) => {
+        if (Array.isArray(msg.sessions)) {
+          onSessions(msg.sessions);
+          if (typeof msg.estop === 'boolean') onEstop?.(msg.estop);
+        } else if (msg.type === 'estop') {
+          onEstop?.(!!msg.engaged);
+        } else if (msg.type === 'created' && msg.session) {
+          onChange?.(msg.session);
+        } else if (msg.type === 'deleted') {
+          onChange?.({ id: msg.id, deleted: true });
+        } else if (msg.type === 'state') {
+          onChange?.(msg);
+        }
+      },
+      onStatus: (status) => onStatus?.(status),
+    });
+  }
+
+  close() { this.socket.close(); }
+}
