@@ -1,0 +1,115 @@
+// One robot the bridge knows: connected or not, its link, odometry, calibration, and the one
+// driver (a session or a calibration) allowed to command it. Thread-safe.
+#pragma once
+
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "ddrive/api/robot_protocol.h"
+#include "ddrive/core/calibration.h"
+#include "ddrive/robot/odometry.h"
+#include "ddrive/robot/robot_link.h"
+
+namespace ddrive::robot {
+
+using Clock = std::chrono::steady_clock;
+
+struct RobotCalibration {
+  std::int64_t id = 0;          // in the store, 0 when not stored
+  std::int64_t created_ms = 0;  // [ms since the Unix epoch]
+  CalibrationResult result;
+};
+
+// What a driver reads each control step.
+struct RobotReading {
+  bool connected = false;
+  std::uint64_t epoch = 0;  // connections so far; a change means the link dropped meanwhile
+  Pose pose;
+  WheelSpeeds speeds;                            // [rad/s], measured
+  std::optional<Clock::time_point> last_sample;  // when the last ENC or POSE arrived
+  RobotGeometry geometry;
+  double radians_per_tick = 0.0;
+  std::optional<api::EncMessage> last_enc;
+};
+
+class Robot {
+ public:
+  explicit Robot(std::string id);
+
+  const std::string& id() const { return id_; }
+
+  // --- the link side -------------------------------------------------------------------
+  // A connection said HELLO: the robot gets "CMD <seq> 0 0" before anything else.
+  void attach(std::shared_ptr<RobotLink> link, const api::HelloMessage& hello);
+  // The link is gone (if it is still this robot's link).
+  void detach(const RobotLink* link);
+  void on_enc(const api::EncMessage& enc);
+  void on_pose(const api::PoseMessage& pose);
+  void on_line();  // any line, for the line rate and last seen
+
+  // --- the driver side -----------------------------------------------------------------
+  // Sends CMD with the next seq; false when not connected. Never throws.
+  bool command(int left, int right) noexcept;
+  bool stop() noexcept { return command(0, 0); }
+  // One driver at a time: "session:<id>" or "calibration". False if another holds it.
+  bool claim(const std::string& driver);
+  void release(const std::string& driver);
+  std::optional<std::string> driver() const;
+  void set_pose(const Pose& pose);
+  RobotReading reading() const;
+
+  // --- state ---------------------------------------------------------------------------
+  bool connected() const;
+  std::optional<RobotCalibration> calibration() const;
+  void set_calibration(const RobotCalibration& calibration);
+  // What the store restored: known from a previous run, not connected yet.
+  void restore(const std::string& transport, std::int64_t ticks_per_rev,
+               std::optional<RobotGeometry> geometry, std::int64_t last_seen_ms);
+  std::string transport() const;
+  std::int64_t ticks_per_rev() const;
+  std::optional<RobotGeometry> announced_geometry() const;
+  std::int64_t first_seen_ms() const;
+  std::int64_t last_seen_ms() const;
+
+  // The REST shape: {"id","transport","connected","last_seen","ticks_per_rev","geometry",
+  // "link":{...},"calibration":{...}|null,"driver","session","pose","wheel_speeds"}.
+  nlohmann::json status_json() const;
+
+ private:
+  const std::string id_;
+  mutable std::mutex mutex_;
+  std::shared_ptr<RobotLink> link_;
+  std::string transport_ = "tcp";
+  std::string peer_;
+  std::int64_t ticks_per_rev_ = 0;
+  std::optional<RobotGeometry> announced_geometry_;
+  Odometry odometry_{1, RobotGeometry{}};
+  std::uint64_t epoch_ = 0;
+  std::uint32_t next_seq_ = 0;
+  std::optional<Clock::time_point> last_sample_;
+  std::int64_t first_seen_ms_ = 0;
+  std::int64_t last_seen_ms_ = 0;
+  std::optional<std::string> driver_;
+  std::optional<RobotCalibration> calibration_;
+  bool external_pose_ = false;
+
+  // Command latency: CMD written -> an ENC that says the robot applied it.
+  std::array<Clock::time_point, 64> sent_at_{};
+  std::optional<std::uint32_t> last_acked_;
+  double latency_ms_ = -1.0;  // exponentially weighted mean, -1 until measured
+  double max_latency_ms_ = 0.0;
+  // Line rate over one-second windows.
+  Clock::time_point window_start_{};
+  std::uint64_t window_lines_ = 0;
+  double line_rate_ = 0.0;  // [lines/s]
+};
+
+std::int64_t unix_ms();
+
+}  // namespace ddrive::robot

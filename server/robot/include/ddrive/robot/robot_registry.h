@@ -1,0 +1,90 @@
+// Every robot the bridge knows, by id: the links attach to it, sessions and calibrations
+// claim it, the REST routes read it. Thread-safe.
+#pragma once
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/thread_pool.hpp>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "ddrive/core/calibration.h"
+#include "ddrive/robot/robot.h"
+
+namespace ddrive::robot {
+
+class CalibrationJob;
+
+// What the registry tells the rest of the server; every hook is optional.
+struct RegistryHooks {
+  // A robot said HELLO (persist it). Runs on the blocking pool.
+  std::function<void(const Robot& robot)> robot_seen;
+  // A calibration finished: store it and return its id; it is acknowledged (the job reports
+  // done) only after this returns. Throwing fails the job and keeps the previous calibration.
+  // Runs on the blocking pool.
+  std::function<std::int64_t(const std::string& robot_id, const CalibrationResult& result,
+                             std::int64_t created_ms, const std::string& meta_json)>
+      save_calibration;
+  // A fleet event as a JSON message: {"type":"event","event":NAME,"robot":ID,...}.
+  std::function<void(const std::string& message)> event;
+};
+
+class RobotRegistry {
+ public:
+  RobotRegistry(boost::asio::io_context& ioc, RegistryHooks hooks);
+  ~RobotRegistry();
+
+  boost::asio::io_context& io_context() { return ioc_; }
+
+  // A link said HELLO. The robot it names, now attached to the link; nothing when a connected
+  // robot already has that id (the caller refuses the link).
+  std::shared_ptr<Robot> attach(const api::HelloMessage& hello, std::shared_ptr<RobotLink> link);
+  void detach(const std::shared_ptr<Robot>& robot, const RobotLink* link);
+  void count_refused() { ++refused_; }
+
+  std::shared_ptr<Robot> find(std::string_view id) const;
+  std::vector<std::shared_ptr<Robot>> robots() const;  // by id
+  // Known from the store, not connected yet.
+  void restore(const std::string& id, const std::string& transport, std::int64_t ticks_per_rev,
+               std::optional<RobotGeometry> geometry, std::int64_t last_seen_ms,
+               std::optional<RobotCalibration> calibration);
+  // Forgets a robot that is not connected and not driven. False otherwise.
+  bool forget(std::string_view id);
+
+  // Calibration jobs, one per robot at a time.
+  // @throws api::ApiError 404 (unknown robot), 409 (not connected, driven, latched, running).
+  std::shared_ptr<CalibrationJob> start_calibration(std::string_view id,
+                                                    const CalibrationOptions& options);
+  std::shared_ptr<CalibrationJob> calibration_job(std::string_view id) const;
+  // Runs `work` off the I/O threads (database writes), then `done` on the io_context.
+  void run_blocking(std::function<void()> work);
+
+  // The software stop: every robot gets 0 0 now, calibrations end; while latched nothing
+  // new may start. Releasing starts nothing.
+  void stop_all(const std::string& reason);
+  void set_latched(bool latched);
+  bool latched() const;
+  std::uint64_t refused() const { return refused_; }
+
+  // The fleet event hook, for the links and jobs.
+  void emit(const std::string& event, const std::string& robot_id,
+            nlohmann::json extra = nlohmann::json::object());
+  const RegistryHooks& hooks() const { return hooks_; }
+
+ private:
+  boost::asio::io_context& ioc_;
+  RegistryHooks hooks_;
+  boost::asio::thread_pool blocking_{1};
+  mutable std::mutex mutex_;
+  std::map<std::string, std::shared_ptr<Robot>, std::less<>> robots_;
+  std::map<std::string, std::shared_ptr<CalibrationJob>, std::less<>> jobs_;
+  bool latched_ = false;
+  std::atomic<std::uint64_t> refused_{0};
+};
+
+}  // namespace ddrive::robot

@@ -1,0 +1,180 @@
+// A robot's connection over any Asio stream (a TCP socket, a serial port): reads lines, waits
+// for HELLO, feeds ENC and POSE to the robot, writes CMD lines. The stream's executor must be
+// a strand: every handler runs on it.
+#pragma once
+
+#include <array>
+#include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/write.hpp>
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "ddrive/api/robot_protocol.h"
+#include "ddrive/robot/robot_link.h"
+#include "ddrive/robot/robot_registry.h"
+
+namespace ddrive::robot {
+
+inline constexpr std::chrono::seconds kHelloTimeout{5};
+inline constexpr std::size_t kMaxQueuedBytes = 8 * 1024;  // [bytes] per link
+
+template <class Stream>
+class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamLink<Stream>> {
+ public:
+  StreamLink(Stream stream, RobotRegistry& registry, std::string transport, std::string peer,
+             std::function<void()> on_closed = {})
+      : stream_(std::move(stream)),
+        timer_(stream_.get_executor()),
+        registry_(registry),
+        transport_(std::move(transport)),
+        peer_(std::move(peer)),
+        on_closed_(std::move(on_closed)) {}
+
+  void run() {
+    boost::asio::post(stream_.get_executor(), [self = this->shared_from_this()] {
+      self->timer_.expires_after(kHelloTimeout);
+      self->timer_.async_wait([self](boost::system::error_code ec) { self->on_hello_timeout(ec); });
+      self->do_read();
+    });
+  }
+
+  void send(std::string line) override {
+    boost::asio::post(stream_.get_executor(),
+                      [self = this->shared_from_this(), line = std::move(line)]() mutable {
+                        self->queue(std::move(line));
+                      });
+  }
+
+  void close() override {
+    boost::asio::post(stream_.get_executor(), [self = this->shared_from_this()] {
+      self->closing_ = true;
+      if (!self->writing_) self->do_close();
+    });
+  }
+
+  std::string_view transport() const override { return transport_; }
+  std::string peer() const override { return peer_; }
+
+ private:
+  void do_read() {
+    stream_.async_read_some(
+        boost::asio::buffer(buffer_),
+        [self = this->shared_from_this()](boost::system::error_code ec, std::size_t n) {
+          self->on_read(ec, n);
+        });
+  }
+
+  void on_read(boost::system::error_code ec, std::size_t bytes) {
+    if (ec || closed_) {
+      do_close();
+      return;
+    }
+    counters().bytes_in += bytes;
+    splitter_.feed(
+        std::string_view(buffer_.data(), bytes), [this](std::string_view line) { on_line(line); },
+        [this] { ++counters().malformed; });
+    if (closed_) return;
+    do_read();
+  }
+
+  void on_line(std::string_view line) {
+    if (closed_) return;
+    if (robot_) robot_->on_line();
+    const api::ParsedLine parsed = api::parse_robot_line(line);
+    if (!parsed.ok()) {
+      ++counters().malformed;
+      return;
+    }
+    const api::RobotMessage& message = *parsed.message;
+    if (const auto* enc = std::get_if<api::EncMessage>(&message)) {
+      if (!robot_) return void(++counters().malformed);
+      ++counters().lines;
+      robot_->on_enc(*enc);
+    } else if (const auto* pose = std::get_if<api::PoseMessage>(&message)) {
+      if (!robot_) return void(++counters().malformed);
+      ++counters().lines;
+      robot_->on_pose(*pose);
+    } else if (const auto* hello = std::get_if<api::HelloMessage>(&message)) {
+      if (robot_) return void(++counters().malformed);  // a second HELLO changes nothing
+      ++counters().lines;
+      timer_.cancel();
+      robot_ = registry_.attach(*hello, this->shared_from_this());
+      if (!robot_) {
+        registry_.count_refused();
+        do_close();  // a connected robot already has this id
+      }
+    } else {
+      ++counters().malformed;  // CMD goes the other way
+    }
+  }
+
+  void on_hello_timeout(boost::system::error_code ec) {
+    if (ec || robot_ || closed_) return;
+    do_close();
+  }
+
+  void queue(std::string line) {
+    if (closed_ || closing_) return;
+    if (pending_.size() + line.size() > kMaxQueuedBytes) {
+      ++counters().dropped;
+      return;
+    }
+    pending_ += line;
+    if (!writing_) do_write();
+  }
+
+  void do_write() {
+    if (pending_.empty()) {
+      writing_ = false;
+      if (closing_) do_close();
+      return;
+    }
+    writing_ = true;
+    writing_buffer_.swap(pending_);
+    pending_.clear();
+    boost::asio::async_write(
+        stream_, boost::asio::buffer(writing_buffer_),
+        [self = this->shared_from_this()](boost::system::error_code ec, std::size_t) {
+          self->on_write(ec);
+        });
+  }
+
+  void on_write(boost::system::error_code ec) {
+    if (ec) {
+      writing_ = false;
+      do_close();
+      return;
+    }
+    do_write();
+  }
+
+  void do_close() {
+    if (closed_) return;
+    closed_ = true;
+    boost::system::error_code ignored;
+    timer_.cancel();
+    stream_.close(ignored);
+    if (robot_) registry_.detach(robot_, this);
+    if (on_closed_) on_closed_();
+  }
+
+  Stream stream_;
+  boost::asio::steady_timer timer_;
+  RobotRegistry& registry_;
+  std::string transport_;
+  std::string peer_;
+  std::function<void()> on_closed_;
+  std::shared_ptr<Robot> robot_;
+  std::array<char, 4096> buffer_{};
+  api::LineSplitter splitter_;
+  std::string pending_;
+  std::string writing_buffer_;
+  bool writing_ = false;
+  bool closing_ = false;
+  bool closed_ = false;
+};
+
+}  // namespace ddrive::robot

@@ -1,0 +1,227 @@
+#include "ddrive/robot/robot.h"
+
+#include <cmath>
+
+#include "ddrive/api/calibration_json.h"
+
+namespace ddrive::robot {
+
+std::int64_t unix_ms() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+Robot::Robot(std::string id) : id_(std::move(id)) {}
+
+void Robot::attach(std::shared_ptr<RobotLink> link, const api::HelloMessage& hello) {
+  std::lock_guard lock(mutex_);
+  link_ = std::move(link);
+  transport_ = std::string(link_->transport());
+  peer_ = link_->peer();
+  ticks_per_rev_ = hello.ticks_per_rev;
+  if (hello.wheel_radius && hello.half_track) {
+    announced_geometry_ = RobotGeometry{*hello.wheel_radius, *hello.half_track};
+  }
+  odometry_ = Odometry(ticks_per_rev_, announced_geometry_.value_or(RobotGeometry{}));
+  ++epoch_;
+  last_sample_.reset();
+  last_acked_.reset();
+  window_start_ = Clock::now();
+  window_lines_ = 0;
+  line_rate_ = 0.0;
+  last_seen_ms_ = unix_ms();
+  if (first_seen_ms_ == 0) first_seen_ms_ = last_seen_ms_;
+  // Whatever the robot did before it dropped, it starts from standstill and waits.
+  sent_at_[next_seq_ % sent_at_.size()] = Clock::now();
+  link_->send(api::format_cmd(next_seq_++, 0, 0));
+  ++link_->counters().commands;
+}
+
+void Robot::detach(const RobotLink* link) {
+  std::lock_guard lock(mutex_);
+  if (link_.get() != link) return;
+  link_.reset();
+  last_seen_ms_ = unix_ms();
+}
+
+void Robot::on_line() {
+  const auto now = Clock::now();
+  std::lock_guard lock(mutex_);
+  ++window_lines_;
+  const double elapsed = std::chrono::duration<double>(now - window_start_).count();
+  if (elapsed >= 1.0) {
+    line_rate_ = static_cast<double>(window_lines_) / elapsed;
+    window_lines_ = 0;
+    window_start_ = now;
+    last_seen_ms_ = unix_ms();  // to a second: enough for "last seen", and cheap
+  }
+}
+
+void Robot::on_enc(const api::EncMessage& enc) {
+  const auto now = Clock::now();
+  std::lock_guard lock(mutex_);
+  if (!odometry_.update(enc)) return;
+  if (!external_pose_) last_sample_ = now;
+  if (enc.last_cmd_seq && (!last_acked_ || *enc.last_cmd_seq != *last_acked_)) {
+    const std::uint32_t seq = *enc.last_cmd_seq;
+    // Only seqs still in the ring (sent in the last 64 commands) give a latency.
+    if (next_seq_ - seq <= sent_at_.size() && next_seq_ != seq) {
+      const double ms =
+          std::chrono::duration<double, std::milli>(now - sent_at_[seq % sent_at_.size()]).count();
+      latency_ms_ = latency_ms_ < 0.0 ? ms : 0.9 * latency_ms_ + 0.1 * ms;
+      max_latency_ms_ = std::max(max_latency_ms_, ms);
+    }
+    last_acked_ = seq;
+  }
+}
+
+void Robot::on_pose(const api::PoseMessage& pose) {
+  std::lock_guard lock(mutex_);
+  odometry_.update(pose);
+  external_pose_ = true;
+  last_sample_ = Clock::now();
+}
+
+bool Robot::command(int left, int right) noexcept {
+  try {
+    std::lock_guard lock(mutex_);
+    if (!link_) return false;
+    sent_at_[next_seq_ % sent_at_.size()] = Clock::now();
+    link_->send(api::format_cmd(next_seq_++, left, right));
+    ++link_->counters().commands;
+    return true;
+  } catch (...) {  // allocation failure: the watchdog stops the robot
+    return false;
+  }
+}
+
+bool Robot::claim(const std::string& driver) {
+  std::lock_guard lock(mutex_);
+  if (driver_ && *driver_ != driver) return false;
+  driver_ = driver;
+  return true;
+}
+
+void Robot::release(const std::string& driver) {
+  std::lock_guard lock(mutex_);
+  if (driver_ && *driver_ == driver) driver_.reset();
+}
+
+std::optional<std::string> Robot::driver() const {
+  std::lock_guard lock(mutex_);
+  return driver_;
+}
+
+void Robot::set_pose(const Pose& pose) {
+  std::lock_guard lock(mutex_);
+  odometry_.set_pose(pose);
+}
+
+RobotReading Robot::reading() const {
+  std::lock_guard lock(mutex_);
+  RobotReading r;
+  r.connected = link_ != nullptr;
+  r.epoch = epoch_;
+  r.pose = odometry_.pose();
+  r.speeds = odometry_.speeds();
+  r.last_sample = last_sample_;
+  r.geometry = odometry_.geometry();
+  r.radians_per_tick = odometry_.radians_per_tick();
+  r.last_enc = odometry_.last_sample();
+  return r;
+}
+
+bool Robot::connected() const {
+  std::lock_guard lock(mutex_);
+  return link_ != nullptr;
+}
+
+std::optional<RobotCalibration> Robot::calibration() const {
+  std::lock_guard lock(mutex_);
+  return calibration_;
+}
+
+void Robot::set_calibration(const RobotCalibration& calibration) {
+  std::lock_guard lock(mutex_);
+  calibration_ = calibration;
+}
+
+void Robot::restore(const std::string& transport, std::int64_t ticks_per_rev,
+                    std::optional<RobotGeometry> geometry, std::int64_t last_seen_ms) {
+  std::lock_guard lock(mutex_);
+  if (link_) return;  // it connected before the store was read: the link knows better
+  transport_ = transport;
+  ticks_per_rev_ = ticks_per_rev;
+  announced_geometry_ = geometry;
+  last_seen_ms_ = last_seen_ms;
+  if (first_seen_ms_ == 0) first_seen_ms_ = last_seen_ms;
+}
+
+std::string Robot::transport() const {
+  std::lock_guard lock(mutex_);
+  return transport_;
+}
+std::int64_t Robot::ticks_per_rev() const {
+  std::lock_guard lock(mutex_);
+  return ticks_per_rev_;
+}
+std::optional<RobotGeometry> Robot::announced_geometry() const {
+  std::lock_guard lock(mutex_);
+  return announced_geometry_;
+}
+std::int64_t Robot::first_seen_ms() const {
+  std::lock_guard lock(mutex_);
+  return first_seen_ms_;
+}
+std::int64_t Robot::last_seen_ms() const {
+  std::lock_guard lock(mutex_);
+  return link_ ? unix_ms() : last_seen_ms_;
+}
+
+nlohmann::json Robot::status_json() const {
+  using nlohmann::json;
+  const auto now = Clock::now();
+  std::lock_guard lock(mutex_);
+  json out = {{"id", id_}, {"transport", transport_}, {"connected", link_ != nullptr}};
+  out["peer"] = link_ ? json(peer_) : json(nullptr);
+  out["last_seen"] = link_ ? unix_ms() : last_seen_ms_;
+  out["ticks_per_rev"] = ticks_per_rev_;
+  const RobotGeometry geometry = odometry_.geometry();
+  out["geometry"] = {{"wheel_radius", geometry.wheel_radius},
+                     {"half_track", geometry.half_track},
+                     {"announced", announced_geometry_.has_value()}};
+  json link = {{"line_rate", 0.0}, {"lines", 0}, {"malformed", 0}, {"commands", 0}, {"dropped", 0}};
+  if (link_) {
+    const double idle = std::chrono::duration<double>(now - window_start_).count();
+    link["line_rate"] = idle > 2.0 ? 0.0 : line_rate_;
+    const LinkCounters& c = link_->counters();
+    link["lines"] = c.lines.load();
+    link["malformed"] = c.malformed.load();
+    link["commands"] = c.commands.load();
+    link["dropped"] = c.dropped.load();
+  }
+  link["command_latency_ms"] = latency_ms_ < 0.0 ? json(nullptr) : json(latency_ms_);
+  link["max_command_latency_ms"] = max_latency_ms_;
+  out["link"] = std::move(link);
+  if (calibration_) {
+    json c = api::calibration_to_json(calibration_->result);
+    c["id"] = calibration_->id;
+    c["created"] = calibration_->created_ms;
+    c["age_s"] = static_cast<double>(unix_ms() - calibration_->created_ms) / 1000.0;
+    out["calibration"] = std::move(c);
+  } else {
+    out["calibration"] = nullptr;
+  }
+  out["driver"] = driver_ ? json(*driver_) : json(nullptr);
+  const std::string prefix = "session:";
+  out["session"] = driver_ && driver_->rfind(prefix, 0) == 0 ? json(driver_->substr(prefix.size()))
+                                                             : json(nullptr);
+  const Pose pose = odometry_.pose();
+  out["pose"] = {{"x", pose.x}, {"y", pose.y}, {"theta", pose.theta}};
+  const WheelSpeeds speeds = odometry_.speeds();
+  out["wheel_speeds"] = {{"left", speeds.left}, {"right", speeds.right}};
+  return out;
+}
+
+}  // namespace ddrive::robot

@@ -1,0 +1,151 @@
+#include "ddrive/robot/robot_registry.h"
+
+#include <boost/asio/post.hpp>
+
+#include "ddrive/api/problem.h"
+#include "ddrive/robot/calibration_job.h"
+
+namespace ddrive::robot {
+
+RobotRegistry::RobotRegistry(boost::asio::io_context& ioc, RegistryHooks hooks)
+    : ioc_(ioc), hooks_(std::move(hooks)) {}
+
+RobotRegistry::~RobotRegistry() { blocking_.join(); }
+
+std::shared_ptr<Robot> RobotRegistry::attach(const api::HelloMessage& hello,
+                                             std::shared_ptr<RobotLink> link) {
+  std::shared_ptr<Robot> robot;
+  {
+    std::lock_guard lock(mutex_);
+    auto it = robots_.find(hello.robot_id);
+    if (it == robots_.end()) {
+      it = robots_.emplace(hello.robot_id, std::make_shared<Robot>(hello.robot_id)).first;
+    }
+    robot = it->second;
+    // Checked and attached under the registry's lock, so two links racing for one id
+    // cannot both win.
+    if (robot->connected()) return nullptr;
+    robot->attach(std::move(link), hello);
+  }
+  if (hooks_.robot_seen) {
+    run_blocking([this, robot] { hooks_.robot_seen(*robot); });
+  }
+  emit("robot_connected", robot->id(), {{"transport", robot->transport()}});
+  return robot;
+}
+
+void RobotRegistry::detach(const std::shared_ptr<Robot>& robot, const RobotLink* link) {
+  robot->detach(link);
+  // The last-seen time, for the robots view after a restart.
+  if (hooks_.robot_seen) {
+    run_blocking([this, robot] { hooks_.robot_seen(*robot); });
+  }
+  emit("robot_disconnected", robot->id());
+}
+
+std::shared_ptr<Robot> RobotRegistry::find(std::string_view id) const {
+  std::lock_guard lock(mutex_);
+  const auto it = robots_.find(id);
+  return it == robots_.end() ? nullptr : it->second;
+}
+
+std::vector<std::shared_ptr<Robot>> RobotRegistry::robots() const {
+  std::lock_guard lock(mutex_);
+  std::vector<std::shared_ptr<Robot>> out;
+  out.reserve(robots_.size());
+  for (const auto& [id, robot] : robots_) out.push_back(robot);
+  return out;
+}
+
+void RobotRegistry::restore(const std::string& id, const std::string& transport,
+                            std::int64_t ticks_per_rev, std::optional<RobotGeometry> geometry,
+                            std::int64_t last_seen_ms,
+                            std::optional<RobotCalibration> calibration) {
+  std::lock_guard lock(mutex_);
+  auto it = robots_.find(id);
+  if (it == robots_.end()) it = robots_.emplace(id, std::make_shared<Robot>(id)).first;
+  it->second->restore(transport, ticks_per_rev, geometry, last_seen_ms);
+  if (calibration && !it->second->calibration()) it->second->set_calibration(*calibration);
+}
+
+bool RobotRegistry::forget(std::string_view id) {
+  std::lock_guard lock(mutex_);
+  const auto it = robots_.find(id);
+  if (it == robots_.end() || it->second->connected() || it->second->driver()) return false;
+  robots_.erase(it);
+  return true;
+}
+
+std::shared_ptr<CalibrationJob> RobotRegistry::start_calibration(
+    std::string_view id, const CalibrationOptions& options) {
+  std::lock_guard lock(mutex_);
+  const auto it = robots_.find(id);
+  if (it == robots_.end()) throw api::ApiError(404, "no robot '" + std::string(id) + "'");
+  const auto& robot = it->second;
+  if (latched_) throw api::ApiError(409, "the software stop is engaged");
+  if (!robot->connected()) throw api::ApiError(409, "the robot is not connected");
+  if (!robot->claim(CalibrationJob::kDriver)) {
+    const auto driver = robot->driver();
+    throw api::ApiError(409, driver && *driver == CalibrationJob::kDriver
+                                 ? "a calibration is already running"
+                                 : "the robot is driven by " + driver.value_or("another driver"));
+  }
+  auto job = std::make_shared<CalibrationJob>(*this, robot, options);
+  jobs_[std::string(id)] = job;
+  job->start();
+  return job;
+}
+
+std::shared_ptr<CalibrationJob> RobotRegistry::calibration_job(std::string_view id) const {
+  std::lock_guard lock(mutex_);
+  const auto it = jobs_.find(id);
+  return it == jobs_.end() ? nullptr : it->second;
+}
+
+void RobotRegistry::run_blocking(std::function<void()> work) {
+  boost::asio::post(blocking_, [work = std::move(work)] {
+    try {
+      work();
+    } catch (...) {  // a failed write is reported by the work itself where it matters
+    }
+  });
+}
+
+void RobotRegistry::stop_all(const std::string& reason) {
+  std::vector<std::shared_ptr<Robot>> all;
+  std::vector<std::shared_ptr<CalibrationJob>> jobs;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, robot] : robots_) all.push_back(robot);
+    for (const auto& [id, job] : jobs_) jobs.push_back(job);
+  }
+  for (const auto& robot : all) robot->stop();
+  for (const auto& job : jobs) job->abort(reason);
+}
+
+void RobotRegistry::set_latched(bool latched) {
+  {
+    std::lock_guard lock(mutex_);
+    latched_ = latched;
+  }
+  if (latched) stop_all("stopped by the software stop");
+}
+
+bool RobotRegistry::latched() const {
+  std::lock_guard lock(mutex_);
+  return latched_;
+}
+
+void RobotRegistry::emit(const std::string& event, const std::string& robot_id,
+                         nlohmann::json extra) {
+  if (!hooks_.event) return;
+  try {
+    nlohmann::json message = {{"type", "event"}, {"event", event}};
+    if (!robot_id.empty()) message["robot"] = robot_id;
+    for (auto& [key, value] : extra.items()) message[key] = std::move(value);
+    hooks_.event(message.dump());
+  } catch (...) {  // an event lost is not worth failing the caller
+  }
+}
+
+}  // namespace ddrive::robot
