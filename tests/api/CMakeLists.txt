@@ -1,0 +1,9 @@
+# Config and frame codecs (the contract shared by ddrive-sim, REST, WebSocket and CSV).
+add_executable(ddrive_codec_tests config_json_test.cc frame_codec_test.cc)
+target_link_libraries(ddrive_codec_tests PRIVATE ddrive_api GTest::gtest_main ddrive_warnings)
+gtest_discover_tests(ddrive_codec_tests DISCOVERY_TIMEOUT 30)
+
+# ddrive-sim run as a user runs it.
+add_test(NAME ddrive_sim_cli
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_cli_test.sh $<TARGET_FILE:ddrive-sim>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/data)

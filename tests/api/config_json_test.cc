@@ -1,0 +1,155 @@
+#include "ddrive/api/config_json.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace ddrive::api {
+namespace {
+
+using nlohmann::json;
+
+// The contract's example config (issue: the config and frame contract).
+const char* kExample = R"({ "mode": "trajectory", "dt": 0.05, "duration": 20,
+  "robot": {"wheel_radius": 0.0325, "half_track": 0.063},
+  "initial_pose": {"x": 0, "y": 0, "theta": 0},
+  "lqr": {"q": [1, 1, 1], "r": [1, 1]},
+  "trajectory": {"x": {"curve": "sin", "amplitude": 1, "frequency": 1},
+                 "y": {"curve": "sin", "amplitude": 0.5, "frequency": 2},
+                 "point_speed": 0.3},
+  "path": {"waypoints": [[0, 0], [1, 0.5]], "speed": 0.3},
+  "tolerance": 0.05,
+  "constraints": {"enabled": false, "motor": {"slope": 13, "deadband": 100}} })";
+
+std::string rejected_pointer(const json& document) {
+  try {
+    decode_config(document);
+  } catch (const ConfigError& error) {
+    return error.pointer();
+  }
+  return "(accepted)";
+}
+
+json with(const std::string& pointer, json value) {
+  json document = json::parse(kExample);
+  document[json::json_pointer(pointer)] = std::move(value);
+  return document;
+}
+
+TEST(ConfigJson, DecodesTheContractExample) {
+  const RunConfig config = decode_config(json::parse(kExample));
+  EXPECT_EQ(config.mode, Mode::kTrajectory);
+  EXPECT_DOUBLE_EQ(config.dt, 0.05);
+  EXPECT_EQ(config.trajectory.y.curve, Curve::kSin);
+  EXPECT_DOUBLE_EQ(config.trajectory.y.frequency, 2.0);
+  EXPECT_EQ(config.path.waypoints.size(), 2u);
+  EXPECT_DOUBLE_EQ(config.path.waypoints[1].y, 0.5);
+  EXPECT_DOUBLE_EQ(config.constraints.motor.right.reverse.slope, 13.0);
+  EXPECT_EQ(config.q, StateMatrix::Identity());
+}
+
+TEST(ConfigJson, EmptyObjectTakesTheDefaults) {
+  const RunConfig config = decode_config(json::object());
+  EXPECT_DOUBLE_EQ(config.duration, 20.0);
+  EXPECT_DOUBLE_EQ(config.tolerance, 0.05);
+}
+
+TEST(ConfigJson, RoundTripsThroughEncode) {
+  json document = json::parse(kExample);
+  document["lqr"]["q"] = json::parse("[[2, 0.1, 0], [0.1, 2, 0], [0, 0, 1]]");
+  document["constraints"]["motor"] = json::parse(
+      R"({"left": {"forward": {"slope": 12, "deadband": 95}}, "right": {"deadband": 110}})");
+  const RunConfig config = decode_config(document);
+  const RunConfig again = decode_config(encode_config(config));
+  EXPECT_EQ(again.q, config.q);
+  EXPECT_DOUBLE_EQ(again.constraints.motor.left.forward.slope, 12.0);
+  EXPECT_DOUBLE_EQ(again.constraints.motor.left.reverse.slope, 13.0);  // from the defaults
+  EXPECT_DOUBLE_EQ(again.constraints.motor.right.reverse.deadband, 110.0);
+  EXPECT_EQ(encode_config(again), encode_config(config));
+}
+
+TEST(ConfigJson, MotorLayersFromGeneralToSpecific) {
+  const RunConfig config = decode_config(json::parse(
+      R"({"constraints": {"motor": {"slope": 14, "left": {"deadband": 90,
+          "reverse": {"slope": 15}}}}})"));
+  const MotorModel& m = config.constraints.motor;
+  EXPECT_DOUBLE_EQ(m.right.forward.slope, 14.0);
+  EXPECT_DOUBLE_EQ(m.left.forward.deadband, 90.0);
+  EXPECT_DOUBLE_EQ(m.left.reverse.slope, 15.0);
+  EXPECT_DOUBLE_EQ(m.left.reverse.deadband, 90.0);
+  EXPECT_DOUBLE_EQ(m.right.reverse.deadband, 100.0);
+}
+
+TEST(ConfigJson, NamesUnknownFields) {
+  EXPECT_EQ(rejected_pointer(json::parse(R"({"speed": 1})")), "/speed");
+  EXPECT_EQ(rejected_pointer(with("/robot/mass", 1.0)), "/robot/mass");
+  EXPECT_EQ(rejected_pointer(with("/constraints/motor/left/sideways", 1)),
+            "/constraints/motor/left/sideways");
+}
+
+TEST(ConfigJson, NamesWrongTypes) {
+  EXPECT_EQ(rejected_pointer(with("/dt", "0.05")), "/dt");
+  EXPECT_EQ(rejected_pointer(with("/dt", true)), "/dt");
+  EXPECT_EQ(rejected_pointer(with("/robot", 3)), "/robot");
+  EXPECT_EQ(rejected_pointer(with("/constraints/enabled", 1)), "/constraints/enabled");
+  EXPECT_EQ(rejected_pointer(with("/path/waypoints/1", json::parse("[1]"))), "/path/waypoints/1");
+  EXPECT_EQ(rejected_pointer(with("/path/waypoints/0/1", nullptr)), "/path/waypoints/0/1");
+  EXPECT_EQ(rejected_pointer(with("/trajectory/x/curve", "tan")), "/trajectory/x/curve");
+  EXPECT_EQ(rejected_pointer(with("/mode", "orbit")), "/mode");
+  EXPECT_EQ(rejected_pointer(json::array()), "");
+}
+
+TEST(ConfigJson, NamesNonFiniteNumbers) {
+  EXPECT_EQ(rejected_pointer(with("/duration", std::numeric_limits<double>::infinity())),
+            "/duration");
+  EXPECT_EQ(rejected_pointer(with("/initial_pose/x", std::nan(""))), "/initial_pose/x");
+  // 1e309 overflows a double: nlohmann-json's parser refuses it before the decoder sees it
+  // (the REST layer turns that into a 422 naming the field).
+  EXPECT_THROW(json::parse(R"({"tolerance": 1e309})"), json::out_of_range);
+}
+
+TEST(ConfigJson, NamesOutOfRangeValues) {
+  EXPECT_EQ(rejected_pointer(with("/dt", 0.0001)), "/dt");
+  EXPECT_EQ(rejected_pointer(with("/dt", 1.5)), "/dt");
+  EXPECT_EQ(rejected_pointer(with("/duration", 3601)), "/duration");
+  EXPECT_EQ(rejected_pointer(with("/initial_pose/theta", 4)), "/initial_pose/theta");
+  EXPECT_EQ(rejected_pointer(with("/tolerance", -0.05)), "/tolerance");
+  EXPECT_EQ(rejected_pointer(with("/lqr/q", json::parse("[1, 0, 1]"))), "/lqr/q");
+  EXPECT_EQ(rejected_pointer(with("/lqr/q", json::parse("[1, 1]"))), "/lqr/q");
+  EXPECT_EQ(rejected_pointer(with("/lqr/r", json::parse("[[1, 2], [2, 1]]"))), "/lqr/r");
+  EXPECT_EQ(rejected_pointer(with("/lqr/r", json::parse("[[1, 0], [0.5, 1]]"))), "/lqr/r");
+  json many = json::array();
+  for (int i = 0; i < 10001; ++i) many.push_back({i, 0});
+  EXPECT_EQ(rejected_pointer(with("/path/waypoints", many)), "/path/waypoints");
+}
+
+TEST(ConfigJson, ErrorMessagesSayWhatIsWrong) {
+  try {
+    decode_config(with("/initial_pose/theta", 4));
+    FAIL();
+  } catch (const ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("[-3.14159, 3.14159]"), std::string::npos)
+        << error.what();
+  }
+}
+
+TEST(ConfigJson, PatchAppliesOnlyValidChanges) {
+  const RunConfig base = decode_config(json::parse(kExample));
+  const RunConfig patched = patch_config(base, json::parse(R"({"lqr": {"r": [100, 1]}})"));
+  EXPECT_DOUBLE_EQ(patched.r(0, 0), 100.0);
+  EXPECT_DOUBLE_EQ(patched.q(0, 0), 1.0);
+  EXPECT_THROW(patch_config(base, json::parse(R"({"lqr": {"r": [0, 1]}})")), ConfigError);
+  EXPECT_THROW(patch_config(base, json::parse(R"([1])")), ConfigError);
+}
+
+TEST(ConfigJson, PatchOfAGeneralMotorFieldReachesEveryWheel) {
+  RunConfig base;
+  base.constraints.motor.left.forward.slope = 12.0;
+  const RunConfig patched =
+      patch_config(base, json::parse(R"({"constraints": {"motor": {"slope": 14}}})"));
+  EXPECT_DOUBLE_EQ(patched.constraints.motor.left.forward.slope, 14.0);
+  EXPECT_DOUBLE_EQ(patched.constraints.motor.right.reverse.slope, 14.0);
+}
+
+}  // namespace
+}  // namespace ddrive::api
