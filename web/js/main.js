@@ -218,6 +218,20 @@ function attach(id, config, state = 'created') {
   });
 }
 
+// Leaves the run that is shown (the session stays on the server).
+function detach() {
+  run.stream?.close();
+  run.stream = null;
+  run.id = null;
+  run.config = null;
+  sessionsView.setOpen(null);
+  resetRun(null);
+  setState('');
+  const el = $('link-status');
+  el.dataset.state = 'idle';
+  el.textContent = 'idle';
+}
+
 async function plotPath() {
   form.clearErrors();
   hideBanner();
@@ -367,6 +381,8 @@ function renderPresets(presets) {
     if (p.description) b.title = p.description;
     b.addEventListener('click', () => {
       for (const other of box.children) other.classList.toggle('loaded', other === b);
+      // A run that is over gives way to the preset; a live one stays on screen.
+      if (run.id !== null && !running()) detach();
       form.load(p.config || p);
       setInputView(p.config?.constraints?.enabled ? 'commands' : plots.input.view === 'commands' ? 'unicycle' : plots.input.view);
       if (!running()) { field.fit(); }

@@ -1,0 +1,269 @@
+// The dashboard in Debian's chromium against the real ddrive-server.
+
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import {
+  requirements, startServer, launchBrowser, openDashboard, rest, canvasInk, inkAll,
+  waitState, screenshot, parseCsv, PLOTS,
+} from './harness.mjs';
+
+const missing = requirements();
+const skip = missing.length ? `missing ${missing.join(', ')}` : false;
+
+let server;
+let browser;
+let page;
+
+before(async () => {
+  if (skip) return;
+  server = await startServer();
+  browser = await launchBrowser();
+  page = browser.page;
+  await openDashboard(page, server);
+});
+
+after(async () => {
+  await browser?.close();
+  await server?.stop();
+});
+
+async function loadPreset(name) {
+  await page.click(`#presets button[data-preset="${name}"]`);
+}
+
+async function plot(rate) {
+  await page.selectOption('#rate', String(rate));
+  const before = await page.evaluate(() => window.ddrive.run.id);
+  await page.click('#plot-btn');
+  await page.waitForFunction((id) => window.ddrive.run.id !== null && window.ddrive.run.id !== id, before);
+  return page.evaluate(() => window.ddrive.run.id);
+}
+
+test('the page is served by ddrive-server and lists curves and presets', { skip }, async () => {
+  const curves = await page.$$eval('#f-x-curve option', (options) => options.map((o) => o.value));
+  const { json } = await rest(server, 'GET', '/api/v1/curves');
+  assert.deepEqual(curves, json.curves.map((c) => c.name));
+  const presets = await page.$$eval('#presets button', (buttons) => buttons.map((b) => b.dataset.preset));
+  const listed = (await rest(server, 'GET', '/api/v1/presets')).json.presets.map((p) => p.name);
+  assert.deepEqual(presets, listed);
+  assert.ok(presets.length >= 4, 'the report has four scenarios');
+  assert.deepEqual(browser.errors, []);
+});
+
+test('each preset loads, runs, and every plot draws as frames arrive', { skip }, async () => {
+  const { json } = await rest(server, 'GET', '/api/v1/presets');
+  const blank = await inkAll(page);  // no run yet: empty axes
+  let previous = blank;
+  for (const preset of json.presets) {
+    await loadPreset(preset.name);
+    const c = preset.config;
+    // The form now holds the preset.
+    const mode = await page.getAttribute(`[role=tab][data-mode="${c.mode}"]`, 'aria-selected');
+    assert.equal(mode, 'true', `${preset.name}: mode tab`);
+    assert.equal(await page.isChecked('#f-constraints'), !!c.constraints?.enabled, `${preset.name}: constraints`);
+    assert.equal(Number(await page.inputValue('#f-theta0')), c.initial_pose?.theta ?? 0);
+    if (c.mode === 'path') {
+      assert.equal(await page.locator('#wp-body tr').count(), c.path.waypoints.length);
+    }
+
+    const live = preset.name === 'figure8';
+    const id = await plot(live ? 10 : 'max');
+    if (live) {
+      // Frames arrive and are drawn while the run goes on (figure-8 at 10x takes 2 s).
+      await page.waitForFunction(() => window.ddrive.store.length > 10 && window.ddrive.run.state === 'running', null, { timeout: 20000 });
+      await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+      const mid = await inkAll(page);
+      for (const name of Object.keys(PLOTS)) assert.notEqual(mid[name].hash, blank[name].hash, `figure8: ${name} drawn mid-run`);
+      await screenshot(page, 'preset-figure8-running');
+      previous = mid;
+    }
+    await waitState(page, ['finished', 'stopped', 'faulted']);
+    await page.waitForFunction(() => window.ddrive.run.metrics !== null, null, { timeout: 10000 });
+    await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+    const drawn = await inkAll(page);
+    for (const name of Object.keys(PLOTS)) {
+      assert.ok(drawn[name].ink > blank[name].ink, `${preset.name}: the ${name} plot has curves`);
+      assert.notEqual(drawn[name].hash, previous[name].hash, `${preset.name}: the ${name} plot was redrawn`);
+    }
+    previous = drawn;
+    const frames = (await rest(server, 'GET', `/api/v1/sessions/${id}/frames`)).json.frames;
+    const held = await page.evaluate(() => window.ddrive.store.length);
+    assert.equal(held, frames.length, `${preset.name}: every frame is on the page`);
+    const state = await page.textContent('#m-state');
+    assert.match(state, /finished|stopped/);
+    await screenshot(page, `preset-${preset.name}`);
+  }
+  assert.deepEqual(browser.errors, []);
+});
+
+test('the input view switches mid-run and after it', { skip }, async () => {
+  await loadPreset('forward_backward');
+  await page.fill('#f-duration', '20');
+  await plot(2);
+  await page.waitForFunction(() => window.ddrive.store.length > 20, null, { timeout: 20000 });
+  assert.equal(await page.evaluate(() => window.ddrive.run.state), 'running');
+  const views = ['unicycle', 'wheels', 'commands'];
+  let last = await canvasInk(page, PLOTS.input);
+  for (const view of views) {
+    await page.check(`input[name=input-view][value=${view}]`);
+    await page.waitForFunction((v) => window.ddrive.plots.input.view === v, view);
+    const n = await page.evaluate(() => window.ddrive.store.length);
+    await page.waitForFunction((k) => window.ddrive.store.length > k + 2, n);
+    const legend = await page.textContent('#plot-input .u-legend');
+    assert.match(legend, { unicycle: /V \[m\/s\]/, wheels: /ω_L/, commands: /cmd_L/ }[view]);
+    const ink = await canvasInk(page, PLOTS.input);
+    assert.notEqual(ink.hash, last.hash, `the ${view} view drew`);
+    last = ink;
+  }
+  assert.equal(await page.evaluate(() => window.ddrive.run.state), 'running', 'switched during the run');
+  await page.click('#end-btn');
+  await waitState(page, ['stopped']);
+  await page.check('input[name=input-view][value=unicycle]');
+  await page.waitForFunction(() => window.ddrive.plots.input.view === 'unicycle');
+  assert.notEqual((await canvasInk(page, PLOTS.input)).hash, last.hash, 'switched after the run');
+  await screenshot(page, 'input-views');
+});
+
+test('θ = 4 shows the server\'s message next to the θ field', { skip }, async () => {
+  await loadPreset('figure8');
+  const sessionsBefore = (await rest(server, 'GET', '/api/v1/sessions')).json.sessions.length;
+  await page.fill('#f-theta0', '4');
+  const response = page.waitForResponse((r) => r.url().endsWith('/api/v1/sessions') && r.request().method() === 'POST');
+  await page.click('#plot-btn');
+  const problem = await (await response).json();
+  assert.equal((await response).status(), 422);
+  const message = page.locator('#f-theta0 ~ .field-error, .field:has(#f-theta0) .field-error');
+  await message.waitFor();
+  assert.equal(await message.textContent(), problem.detail);
+  assert.equal(await page.getAttribute('#f-theta0', 'aria-invalid'), 'true');
+  const described = await page.getAttribute('#f-theta0', 'aria-describedby');
+  assert.ok(described.includes(await message.getAttribute('id')), 'the message describes the field');
+  assert.equal(await page.evaluate(() => document.activeElement.id), 'f-theta0');
+  assert.equal((await rest(server, 'GET', '/api/v1/sessions')).json.sessions.length, sessionsBefore, 'nothing created');
+  await screenshot(page, 'theta-error');
+  // Fixing the value clears the message.
+  await page.fill('#f-theta0', '0');
+  assert.equal(await message.count(), 0);
+});
+
+test('waypoints are added by clicking the plot, dragged and deleted', { skip }, async () => {
+  await loadPreset('sine_path');
+  const rows = () => page.locator('#wp-body tr').count();
+  const n = await rows();
+  const box = await page.locator('#field').boundingBox();
+  // An empty spot near the bottom-right corner of the plot.
+  const px = box.width * 0.8;
+  const py = box.height * 0.85;
+  const expected = await page.evaluate(([x, y]) => [window.ddrive.field.wx(x), window.ddrive.field.wy(y)], [px, py]);
+  await page.mouse.click(box.x + px, box.y + py);
+  assert.equal(await rows(), n + 1, 'a click adds a waypoint');
+  const added = await page.evaluate(() => window.ddrive.form.waypoints.at(-1));
+  assert.ok(Math.abs(added[0] - expected[0]) < 0.02 && Math.abs(added[1] - expected[1]) < 0.02, `added at ${added}`);
+  assert.equal(Number(await page.inputValue(`#wp-body tr:nth-child(${n + 1}) input[data-axis="0"]`)), added[0]);
+
+  // Drag it 40 px to the left.
+  const at = await page.evaluate(([x, y]) => [window.ddrive.field.px(x), window.ddrive.field.py(y)], added);
+  await page.mouse.move(box.x + at[0], box.y + at[1]);
+  await page.mouse.down();
+  await page.mouse.move(box.x + at[0] - 20, box.y + at[1], { steps: 3 });
+  await page.mouse.move(box.x + at[0] - 40, box.y + at[1], { steps: 3 });
+  await page.mouse.up();
+  const moved = await page.evaluate(() => window.ddrive.form.waypoints.at(-1));
+  assert.equal(await rows(), n + 1, 'a drag does not add');
+  assert.ok(moved[0] < added[0] - 0.01, `dragged from ${added} to ${moved}`);
+  await screenshot(page, 'waypoint-added');
+
+  // The server takes the edited path.
+  const config = await page.evaluate(() => window.ddrive.form.read());
+  assert.equal(config.path.waypoints.length, n + 1);
+
+  // Right-click deletes it.
+  const now = await page.evaluate(([x, y]) => [window.ddrive.field.px(x), window.ddrive.field.py(y)], moved);
+  await page.mouse.click(box.x + now[0], box.y + now[1], { button: 'right' });
+  assert.equal(await rows(), n, 'a right-click deletes');
+});
+
+test('the CSV export has the rows of GET .../frames', { skip }, async () => {
+  await loadPreset('sine_path');
+  const id = await plot('max');
+  await waitState(page, ['finished', 'stopped']);
+  const download = page.waitForEvent('download');
+  await page.click('#csv-btn');
+  const file = await (await download).path();
+  const csv = parseCsv(fs.readFileSync(file, 'utf8'));
+  const frames = (await rest(server, 'GET', `/api/v1/sessions/${id}/frames`)).json.frames;
+  assert.ok(frames.length > 10);
+  assert.equal(csv.rows.length, frames.length);
+  const col = (name) => csv.header.indexOf(name);
+  for (const name of ['step', 't', 'x', 'y', 'theta', 'error', 'v', 'omega', 'cmd_left', 'saturated', 'waypoint', 'k11', 'k23', 'spectral_radius']) {
+    assert.ok(col(name) >= 0, `CSV column ${name}`);
+  }
+  frames.forEach((f, i) => {
+    const row = csv.rows[i];
+    const close = (name, value) => {
+      const got = Number(row[col(name)]);
+      assert.ok(Math.abs(got - value) <= 1e-9 * Math.max(1, Math.abs(value)), `row ${i} ${name}: ${got} vs ${value}`);
+    };
+    for (const name of ['step', 't', 'x', 'y', 'theta', 'x_ref', 'y_ref', 'theta_ref', 'error', 'v', 'omega',
+      'omega_left', 'omega_right', 'cmd_left', 'cmd_right', 'waypoint', 'spectral_radius']) close(name, f[name]);
+    close('k11', f.k[0][0]);
+    close('k23', f.k[1][2]);
+    assert.equal(row[col('saturated')].trim(), String(f.saturated));
+  });
+});
+
+test('a dropped WebSocket reconnects and redraws the run from its history', { skip }, async () => {
+  await loadPreset('figure8');
+  await page.fill('#f-duration', '8');
+  await plot(2);
+  await page.waitForFunction(() => window.ddrive.store.length > 10, null, { timeout: 20000 });
+  const version = await page.evaluate(() => window.ddrive.store.version);
+  await page.evaluate(() => window.ddrive.dropStream());
+  await page.waitForFunction((v) => window.ddrive.store.version > v && window.ddrive.store.length > 10, version, { timeout: 20000 });
+  await page.waitForSelector('#link-status[data-state=live]');
+  await waitState(page, ['finished']);
+  const steps = await page.evaluate(() => Array.from(window.ddrive.store.col('step')));
+  steps.forEach((s, i) => assert.equal(s, i, 'contiguous steps after the reconnect'));
+  const id = await page.evaluate(() => window.ddrive.run.id);
+  const frames = (await rest(server, 'GET', `/api/v1/sessions/${id}/frames`)).json.frames;
+  assert.equal(steps.length, frames.length);
+});
+
+test('the sessions view lists sessions from the fleet stream and stops them', { skip }, async () => {
+  await loadPreset('figure8');
+  await page.fill('#f-duration', '60');
+  const id = await plot(1);
+  await page.click('.view-tab[data-view=sessions]');
+  const row = page.locator(`#sessions-body tr[data-id="${id}"]`);
+  await row.waitFor();
+  await page.waitForFunction((sid) => document.querySelector(`#sessions-body tr[data-id="${sid}"] .state`)?.textContent === 'running', id);
+  await screenshot(page, 'sessions');
+  await row.locator('button[data-action=stop]').click();
+  await page.waitForFunction((sid) => document.querySelector(`#sessions-body tr[data-id="${sid}"] .state`)?.textContent === 'stopped', id);
+  await row.locator('button[data-action=open]').click();
+  await page.waitForSelector('#view-sim:not([hidden])');
+  assert.equal(await page.evaluate(() => window.ddrive.run.id), id);
+  await page.click('.view-tab[data-view=robots]');
+  await page.waitForFunction(() => !document.querySelector('#robots-body').textContent.includes('Checking'));
+  await page.click('.view-tab[data-view=sim]');
+});
+
+test('the layout on a laptop and a large monitor', { skip }, async () => {
+  await loadPreset('sine_path');
+  await plot('max');
+  await waitState(page, ['finished', 'stopped']);
+  for (const [w, h] of [[1366, 768], [2560, 1440]]) {
+    await page.setViewportSize({ width: w, height: h });
+    await page.waitForFunction(([ww]) => Math.abs(document.querySelector('#field').width / devicePixelRatio - document.querySelector('#field').getBoundingClientRect().width) < 2 && window.innerWidth === ww, [w]);
+    await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+    // Nothing overflows the window sideways, and the run button is on screen.
+    const overflow = await page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
+    assert.ok(overflow <= 0, `no horizontal scroll at ${w}x${h}`);
+    const plotButton = await page.locator('#plot-btn').boundingBox();
+    assert.ok(plotButton.y + plotButton.height <= h, `Plot path visible at ${w}x${h}`);
+    await screenshot(page, `layout-${w}x${h}`);
+  }
+  await page.setViewportSize({ width: 1366, height: 768 });
+  assert.deepEqual(browser.errors, []);
+});

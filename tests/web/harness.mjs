@@ -1,0 +1,166 @@
+// Shared set-up for the browser tests: the real ddrive-server on a free loopback port, Debian's
+// chromium through playwright-core, and small helpers to read canvases and call the REST API.
+
+import { spawn } from 'node:child_process';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { createRequire } from 'node:module';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+export const repo = path.resolve(here, '..', '..');
+export const webDir = path.join(repo, 'web');
+export const artifacts = path.join(here, 'artifacts');
+const require = createRequire(path.join(webDir, 'package.json'));
+const { chromium } = require('playwright-core');
+
+export const TOKEN = 'web-test-token-0123456789abcdef0123456789abcdef';
+const SERVER_BIN = process.env.DDRIVE_SERVER_BIN || path.join(repo, 'build', 'release', 'server', 'ddrive-server');
+const CHROMIUM = process.env.DDRIVE_CHROMIUM || '/usr/bin/chromium';
+
+export function requirements() {
+  const missing = [];
+  if (!fs.existsSync(SERVER_BIN)) missing.push(`ddrive-server (${SERVER_BIN}; set DDRIVE_SERVER_BIN)`);
+  if (!fs.existsSync(CHROMIUM)) missing.push(`chromium (${CHROMIUM})`);
+  return missing;
+}
+
+// Starts ddrive-server on port 0 and resolves {url, port, stop()} once its startup line names
+// the port.
+export async function startServer() {
+  const dataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'ddrive-web-data-'));
+  const child = spawn(SERVER_BIN, [
+    '--bind', '127.0.0.1', '--port', '0', '--token', TOKEN, '--web', webDir, '--data-dir', dataDir,
+  ], { stdio: ['ignore', 'pipe', 'pipe'] });
+  let log = '';
+  const port = await new Promise((resolve, reject) => {
+    const timer = setTimeout(() => reject(new Error(`no startup line in 20 s:\n${log}`)), 20000);
+    const onData = (chunk) => {
+      log += chunk.toString();
+      const m = log.match(/https?:\/\/(?:127\.0\.0\.1|localhost|\[::1\]):(\d+)/) || log.match(/\bport[ =:]+(\d+)/i);
+      if (m && Number(m[1]) > 0) { clearTimeout(timer); resolve(Number(m[1])); }
+    };
+    child.stdout.on('data', onData);
+    child.stderr.on('data', onData);
+    child.on('exit', (code) => { clearTimeout(timer); reject(new Error(`ddrive-server exited with ${code}:\n${log}`)); });
+  });
+  child.stdout.removeAllListeners('data');
+  child.stderr.removeAllListeners('data');
+  child.stdout.resume();
+  child.stderr.resume();
+  const url = `http://127.0.0.1:${port}`;
+  return {
+    url,
+    port,
+    async stop() {
+      if (child.exitCode === null) {
+        const exited = new Promise((resolve) => child.once('exit', resolve));
+        child.kill('SIGTERM');
+        const timer = setTimeout(() => child.kill('SIGKILL'), 5000);
+        await exited;
+        clearTimeout(timer);
+      }
+      fs.rmSync(dataDir, { recursive: true, force: true });
+    },
+  };
+}
+
+export async function launchBrowser(viewport = { width: 1366, height: 768 }) {
+  const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'ddrive-web-chromium-'));
+  const context = await chromium.launchPersistentContext(userDataDir, {
+    executablePath: CHROMIUM,
+    headless: true,
+    viewport,
+    acceptDownloads: true,
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+      '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+  });
+  const page = context.pages()[0] || await context.newPage();
+  const errors = [];
+  page.on('pageerror', (error) => errors.push(error.message));
+  // Script errors only: the browser also logs each 4xx response, which some tests cause on purpose.
+  page.on('console', (msg) => {
+    if (msg.type() === 'error' && !msg.text().startsWith('Failed to load resource')) errors.push(msg.text());
+  });
+  return {
+    context,
+    page,
+    errors,
+    async close() {
+      await context.close();
+      fs.rmSync(userDataDir, { recursive: true, force: true });
+    },
+  };
+}
+
+// REST from the test itself, with the token.
+export async function rest(server, method, route, body, accept = 'application/json') {
+  const response = await fetch(server.url + route, {
+    method,
+    headers: { Authorization: `Bearer ${TOKEN}`, Accept: accept, ...(body ? { 'Content-Type': 'application/json' } : {}) },
+    body: body ? JSON.stringify(body) : undefined,
+  });
+  const text = await response.text();
+  let json = null;
+  try { json = JSON.parse(text); } catch { /* not JSON */ }
+  return { status: response.status, text, json, headers: response.headers };
+}
+
+// A signature of what a canvas shows: the count of pixels that are not background, and a hash.
+export function canvasInk(page, selector) {
+  return page.evaluate((sel) => {
+    const canvas = typeof sel === 'string' ? document.querySelector(sel) : sel;
+    const ctx = canvas.getContext('2d');
+    const { data } = ctx.getImageData(0, 0, canvas.width, canvas.height);
+    let ink = 0;
+    let hash = 0;
+    for (let i = 0; i < data.length; i += 4) {
+      const a = data[i + 3];
+      const white = data[i] > 245 && data[i + 1] > 245 && data[i + 2] > 245;
+      if (a > 0 && !white) ink += 1;
+      hash = (hash * 31 + data[i] + 7 * data[i + 1] + 13 * data[i + 2] + a) | 0;
+    }
+    return { ink, hash };
+  }, selector);
+}
+
+// The four plots' canvases: the main plot and uPlot's for error, inputs and gain.
+export const PLOTS = {
+  main: '#field',
+  error: '#plot-error canvas',
+  input: '#plot-input canvas',
+  gain: '#plot-gain canvas',
+};
+
+export async function inkAll(page) {
+  const out = {};
+  for (const [name, sel] of Object.entries(PLOTS)) out[name] = await canvasInk(page, sel);
+  return out;
+}
+
+export async function openDashboard(page, server) {
+  await page.goto(`${server.url}/?token=${TOKEN}`);
+  await page.waitForSelector('#presets button');
+  await page.waitForFunction(() => document.querySelectorAll('#f-x-curve option').length > 1);
+}
+
+export function runState(page) { return page.evaluate(() => window.ddrive.run.state); }
+
+export async function waitState(page, states, timeout = 60000) {
+  await page.waitForFunction((s) => s.includes(window.ddrive.run.state), states, { timeout, polling: 50 });
+}
+
+export async function screenshot(page, name) {
+  fs.mkdirSync(artifacts, { recursive: true });
+  const file = path.join(artifacts, `${name}.png`);
+  await page.screenshot({ path: file });
+  return file;
+}
+
+// Minimal CSV parsing (no quoted fields in frames).
+export function parseCsv(text) {
+  const lines = text.trim().split(/\r?\n/);
+  const header = lines[0].split(',');
+  return { header, rows: lines.slice(1).map((line) => line.split(',')) };
+}
