@@ -23,6 +23,11 @@ for (const [file, what] of needs) {
   }
 }
 
-const files = fs.readdirSync(here).filter((f) => f.endsWith('.test.mjs')).sort().map((f) => path.join(here, f));
-const result = spawnSync(process.execPath, ['--test', '--test-concurrency=1', ...files], { stdio: 'inherit', cwd: web });
-process.exit(result.status ?? 1);
+// One file at a time (each starts its own server and browser), on any Node from 18 on.
+const files = fs.readdirSync(here).filter((f) => f.endsWith('.test.mjs')).sort();
+let status = 0;
+for (const file of files) {
+  const result = spawnSync(process.execPath, ['--test', path.join(here, file)], { stdio: 'inherit', cwd: web });
+  if (result.status !== 0) status = result.status ?? 1;
+}
+process.exit(status);
