@@ -54,9 +54,12 @@ class Fields {
   static std::string escape(const std::string& key) {
     std::string out;
     for (char c : key) {
-      if (c == '~') out += "~0";
-      else if (c == '/') out += "~1";
-      else out += c;
+      if (c == '~')
+        out += "~0";
+      else if (c == '/')
+        out += "~1";
+      else
+        out += c;
     }
     return out;
   }
@@ -69,14 +72,14 @@ class Fields {
 template <int N>
 Eigen::Matrix<double, N, N> decode_weight(const json& value, const std::string& pointer) {
   if (!value.is_array() || value.size() != static_cast<std::size_t>(N)) {
-    reject(pointer, "must be " + std::to_string(N) + " diagonal entries or " +
-                        std::to_string(N) + " rows of " + std::to_string(N));
+    reject(pointer, "must be " + std::to_string(N) + " diagonal entries or " + std::to_string(N) +
+                        " rows of " + std::to_string(N));
   }
   Eigen::Matrix<double, N, N> matrix = Eigen::Matrix<double, N, N>::Zero();
   if (!value[0].is_array()) {
     for (int i = 0; i < N; ++i) {
-      matrix(i, i) = Fields::as_number(value[static_cast<std::size_t>(i)],
-                                       pointer + "/" + std::to_string(i));
+      matrix(i, i) =
+          Fields::as_number(value[static_cast<std::size_t>(i)], pointer + "/" + std::to_string(i));
     }
     return matrix;
   }
@@ -104,8 +107,8 @@ void decode_curve(const json& value, const std::string& pointer, CurveSpec& curv
       for (const CurveInfo& info : curve_catalog()) {
         names += (names.empty() ? "" : ", ") + std::string(info.name);
       }
-      reject(fields.pointer("curve"), "unknown curve '" + name->get<std::string>() +
-                                          "'; one of: " + names);
+      reject(fields.pointer("curve"),
+             "unknown curve '" + name->get<std::string>() + "'; one of: " + names);
     }
     curve.curve = *found;
   }
@@ -122,8 +125,8 @@ void decode_direction(const Fields& fields, MotorDirection& direction) {
 // its directions, a direction's to itself.
 void decode_motor(const json& value, const std::string& pointer, MotorModel& motor) {
   const Fields fields(value, pointer, {"slope", "deadband", "left", "right"});
-  for (MotorDirection* direction : {&motor.left.forward, &motor.left.reverse,
-                                    &motor.right.forward, &motor.right.reverse}) {
+  for (MotorDirection* direction :
+       {&motor.left.forward, &motor.left.reverse, &motor.right.forward, &motor.right.reverse}) {
     decode_direction(fields, *direction);
   }
   for (const char* side : {"left", "right"}) {
@@ -158,8 +161,8 @@ void decode_waypoints(const json& value, const std::string& pointer,
     const std::string item = pointer + "/" + std::to_string(i);
     const json& pair = value[i];
     if (!pair.is_array() || pair.size() != 2) reject(item, "must be an [x, y] pair");
-    waypoints.push_back(Waypoint{Fields::as_number(pair[0], item + "/0"),
-                                 Fields::as_number(pair[1], item + "/1")});
+    waypoints.push_back(
+        Waypoint{Fields::as_number(pair[0], item + "/0"), Fields::as_number(pair[1], item + "/1")});
   }
 }
 

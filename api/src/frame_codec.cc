@@ -8,9 +8,9 @@ namespace ddrive::api {
 namespace {
 
 constexpr std::array<std::string_view, 19> kFields{
-    "step",  "t",           "x",          "y",           "theta",    "x_ref",    "y_ref",
-    "theta_ref", "error",   "v",          "omega",       "omega_left", "omega_right", "cmd_left",
-    "cmd_right", "saturated", "waypoint", "k",           "spectral_radius"};
+    "step",      "t",         "x",        "y",     "theta",          "x_ref",       "y_ref",
+    "theta_ref", "error",     "v",        "omega", "omega_left",     "omega_right", "cmd_left",
+    "cmd_right", "saturated", "waypoint", "k",     "spectral_radius"};
 
 // Shortest text that reads back to the same double; frames never hold non-finite values,
 // but a stray one is written as 0 rather than as invalid JSON.

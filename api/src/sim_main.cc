@@ -82,9 +82,9 @@ int gain(double v, double theta, double dt, const std::string& q_text, const std
     const std::vector<double> r = parse_list(r_text, "--r");
     if (q.size() != 3) throw ddrive::ConfigError("--q", "--q: needs 3 comma-separated weights");
     if (r.size() != 2) throw ddrive::ConfigError("--r", "--r: needs 2 comma-separated costs");
-    const ddrive::LqrSolver solver(ddrive::StateMatrix(ddrive::State(q[0], q[1], q[2]).asDiagonal()),
-                                   ddrive::InputWeight(ddrive::Input(r[0], r[1]).asDiagonal()),
-                                   dt);
+    const ddrive::LqrSolver solver(
+        ddrive::StateMatrix(ddrive::State(q[0], q[1], q[2]).asDiagonal()),
+        ddrive::InputWeight(ddrive::Input(r[0], r[1]).asDiagonal()), dt);
     const ddrive::LqrSolution solution = solver.solve(v, theta);
     json k = json::array();
     for (int i = 0; i < 2; ++i) k.push_back({solution.k(i, 0), solution.k(i, 1), solution.k(i, 2)});

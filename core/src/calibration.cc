@@ -50,8 +50,7 @@ DirectionCalibration& CalibrationProcedure::slot(int wheel) {
 int CalibrationProcedure::fit_command(int wheel, int index) const {
   const double deadband = static_cast<double>(search_[wheel].stall);
   const double span = kMaxCommand - deadband;
-  const double share =
-      kFitStart + (1.0 - kFitStart) * index / std::max(1, options_.fit_points - 1);
+  const double share = kFitStart + (1.0 - kFitStart) * index / std::max(1, options_.fit_points - 1);
   return std::clamp(static_cast<int>(std::lround(deadband + share * span)),
                     search_[wheel].stall + 1, kMaxCommand);
 }
@@ -88,7 +87,8 @@ void CalibrationProcedure::record(const WheelSpeeds& measured) {
   const int requested[kWheels] = {pending_.left, pending_.right};
   for (int wheel = 0; wheel < kWheels; ++wheel) {
     const double speed = speed_of(measured, wheel);
-    const std::string name = std::string(kWheelNames[wheel]) + " wheel " + kDirectionNames[direction_];
+    const std::string name =
+        std::string(kWheelNames[wheel]) + " wheel " + kDirectionNames[direction_];
     if (!std::isfinite(speed)) {
       phase_ = Phase::kFailed;
       failure_ = name + ": the measured speed is not a number";
@@ -107,8 +107,8 @@ void CalibrationProcedure::record(const WheelSpeeds& measured) {
       case Phase::kFullSpeed:
         if (magnitude < options_.min_omega_255) {
           phase_ = Phase::kFailed;
-          failure_ = name + ": never moves (" + std::to_string(magnitude) +
-                     " rad/s at command 255)";
+          failure_ =
+              name + ": never moves (" + std::to_string(magnitude) + " rad/s at command 255)";
           return;
         }
         slot(wheel).omega_255 = magnitude;
@@ -200,11 +200,16 @@ double CalibrationProcedure::progress() const {
 std::string CalibrationProcedure::phase_name() const {
   const std::string direction = kDirectionNames[direction_];
   switch (phase_) {
-    case Phase::kFullSpeed: return direction + ": full speed";
-    case Phase::kBisect: return direction + ": deadband search";
-    case Phase::kFit: return direction + ": slope fit";
-    case Phase::kDone: return "done";
-    case Phase::kFailed: return "failed";
+    case Phase::kFullSpeed:
+      return direction + ": full speed";
+    case Phase::kBisect:
+      return direction + ": deadband search";
+    case Phase::kFit:
+      return direction + ": slope fit";
+    case Phase::kDone:
+      return "done";
+    case Phase::kFailed:
+      return "failed";
   }
   return "";
 }

@@ -15,7 +15,8 @@ constexpr std::array<CurveInfo, 8> kCatalog{{
     {Curve::kSqrt, "sqrt(t)", "decelerating line"},
     {Curve::kSin, "sin", "sine wave"},
     {Curve::kCos, "cos", "cosine wave"},
-    {Curve::kTriangle, "triangle", "triangle wave of period 2 pi: back and forth at constant speed"},
+    {Curve::kTriangle, "triangle",
+     "triangle wave of period 2 pi: back and forth at constant speed"},
     {Curve::kExpDecay, "exp(-t)", "exponential approach to zero"},
 }};
 
@@ -47,14 +48,30 @@ double evaluate(const CurveSpec& spec, double t) {
   const double s = spec.frequency * t;
   double value = 0.0;
   switch (spec.curve) {
-    case Curve::kConstant: value = 1.0; break;
-    case Curve::kLinear: value = s; break;
-    case Curve::kQuadratic: value = s * s; break;
-    case Curve::kSqrt: value = std::sqrt(std::max(0.0, s)); break;
-    case Curve::kSin: value = std::sin(s); break;
-    case Curve::kCos: value = std::cos(s); break;
-    case Curve::kTriangle: value = triangle(s); break;
-    case Curve::kExpDecay: value = std::exp(-s); break;
+    case Curve::kConstant:
+      value = 1.0;
+      break;
+    case Curve::kLinear:
+      value = s;
+      break;
+    case Curve::kQuadratic:
+      value = s * s;
+      break;
+    case Curve::kSqrt:
+      value = std::sqrt(std::max(0.0, s));
+      break;
+    case Curve::kSin:
+      value = std::sin(s);
+      break;
+    case Curve::kCos:
+      value = std::cos(s);
+      break;
+    case Curve::kTriangle:
+      value = triangle(s);
+      break;
+    case Curve::kExpDecay:
+      value = std::exp(-s);
+      break;
   }
   return spec.amplitude * value;
 }

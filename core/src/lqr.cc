@@ -48,7 +48,8 @@ LqrSolver::LqrSolver(const StateMatrix& q, const InputWeight& r, double dt, Dare
     : q_(q), r_(r), dt_(dt), options_(options) {
   if (auto problem = check_state_weight(q)) throw std::invalid_argument(*problem);
   if (auto problem = check_input_weight(r)) throw std::invalid_argument(*problem);
-  if (!std::isfinite(dt) || dt <= 0.0) throw std::invalid_argument("dt must be finite and positive");
+  if (!std::isfinite(dt) || dt <= 0.0)
+    throw std::invalid_argument("dt must be finite and positive");
   // T^T Q T = Q for every rotation T exactly when the xy block is q I with no xy-theta terms.
   rotation_invariant_ = q(0, 0) == q(1, 1) && q(0, 1) == 0.0 && q(0, 2) == 0.0 && q(1, 2) == 0.0;
   decoupled_ = rotation_invariant_ && r(0, 1) == 0.0;
@@ -69,7 +70,8 @@ LqrSolution LqrSolver::solve_decoupled(double v_d) const noexcept {
   // x: p = p + q - p^2 dt^2 / (r_v + dt^2 p)  <=>  dt^2 p^2 - q dt^2 p - q r_v = 0.
   const double q_x = q_(0, 0);
   const double r_v = r_(0, 0);
-  const double p_x = (q_x * b2 + std::sqrt(q_x * q_x * b2 * b2 + 4.0 * b2 * q_x * r_v)) / (2.0 * b2);
+  const double p_x =
+      (q_x * b2 + std::sqrt(q_x * q_x * b2 * b2 + 4.0 * b2 * q_x * r_v)) / (2.0 * b2);
   const double k_x = dt * p_x / (r_v + b2 * p_x);
 
   // (y, theta): A2 = [[1, V dt], [0, 1]], B2 = [0, dt]^T, Q2 = diag(q, q_theta), R2 = r_omega,

@@ -7,7 +7,9 @@
 namespace ddrive {
 
 TrajectoryReference::TrajectoryReference(const CurveSpec& x, const CurveSpec& y, double dt)
-    : x_(x), y_(y), dt_(dt),
+    : x_(x),
+      y_(y),
+      dt_(dt),
       is_point_(x.curve == Curve::kConstant && y.curve == Curve::kConstant) {}
 
 double TrajectoryReference::heading_between(long step) noexcept {
@@ -26,8 +28,8 @@ DesiredState TrajectoryReference::at(long step) noexcept {
   DesiredState desired;
   desired.pose.x = evaluate(x_, t0);
   desired.pose.y = evaluate(y_, t0);
-  const double length = std::hypot(evaluate(x_, t1) - desired.pose.x,
-                                   evaluate(y_, t1) - desired.pose.y);
+  const double length =
+      std::hypot(evaluate(x_, t1) - desired.pose.x, evaluate(y_, t1) - desired.pose.y);
   desired.v = std::max(length / dt_, kMinReferenceSpeed);
   desired.pose.theta = heading_between(step);
   const double next_heading = heading_between(step + 1);

@@ -79,9 +79,8 @@ DareSolution solve_dare(const StateMatrix& a, const InputMatrix& b, const StateM
   return solve_dare_unchecked(a, b, q, r, options);
 }
 
-DareSolution solve_dare_unchecked(const StateMatrix& a, const InputMatrix& b,
-                                  const StateMatrix& q, const InputWeight& r,
-                                  const DareOptions& options) noexcept {
+DareSolution solve_dare_unchecked(const StateMatrix& a, const InputMatrix& b, const StateMatrix& q,
+                                  const InputWeight& r, const DareOptions& options) noexcept {
   // G_0 = B R^{-1} B^T, by a Cholesky solve of R X = B^T.
   const Eigen::LLT<InputWeight> r_llt(r);
   const Eigen::Matrix<double, 2, 3> r_inv_bt = r_llt.solve(b.transpose());
@@ -105,7 +104,7 @@ DareSolution solve_dare_unchecked(const StateMatrix& a, const InputMatrix& b,
     StateMatrix g_next = gk;
     g_next.noalias() += ak * w_inv_g * ak.transpose();  // G + A W^{-1} G A^T
     StateMatrix a_next;
-    a_next.noalias() = ak * w_inv_a;                    // A W^{-1} A
+    a_next.noalias() = ak * w_inv_a;  // A W^{-1} A
 
     const double change = (h_next - hk).norm();
     const double size = h_next.norm();

@@ -30,10 +30,14 @@ bool finite(const Pose& pose) {
 
 std::string_view stop_reason_name(StopReason reason) {
   switch (reason) {
-    case StopReason::kNone: return "none";
-    case StopReason::kDuration: return "duration";
-    case StopReason::kReached: return "reached";
-    case StopReason::kFault: return "fault";
+    case StopReason::kNone:
+      return "none";
+    case StopReason::kDuration:
+      return "duration";
+    case StopReason::kReached:
+      return "reached";
+    case StopReason::kFault:
+      return "fault";
   }
   return "none";
 }

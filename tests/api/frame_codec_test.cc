@@ -36,7 +36,9 @@ TEST(FrameCodec, CsvRowMatchesTheHeader) {
   const std::string header = csv_header();
   std::string row;
   append_frame_csv(row, sample_frame());
-  const auto count = [](const std::string& line) { return std::count(line.begin(), line.end(), ','); };
+  const auto count = [](const std::string& line) {
+    return std::count(line.begin(), line.end(), ',');
+  };
   EXPECT_EQ(count(header), count(row));
   EXPECT_EQ(header.rfind("step,t,x,y,theta,", 0), 0u);
   EXPECT_NE(header.find(",k11,k12,k13,k21,k22,k23,spectral_radius\n"), std::string::npos);

@@ -108,8 +108,8 @@ void figure_eight_loop(benchmark::State& state, bool warm, double speed_scale) {
     bool have_p = false;
     for (long k = 0; k < 1200; ++k) {
       const DesiredState d = reference.at(k);
-      const LqrSolution solution =
-          warm && have_p ? solver.solve_warm(d.v, d.pose.theta, p) : solver.solve(d.v, d.pose.theta);
+      const LqrSolution solution = warm && have_p ? solver.solve_warm(d.v, d.pose.theta, p)
+                                                  : solver.solve(d.v, d.pose.theta);
       p = solution.p;
       have_p = true;
       benchmark::DoNotOptimize(solution.k.data());
@@ -119,7 +119,9 @@ void figure_eight_loop(benchmark::State& state, bool warm, double speed_scale) {
 void BM_FigureEight60sGainsCold(benchmark::State& state) { figure_eight_loop(state, false, 1.0); }
 void BM_FigureEight60sGainsWarm(benchmark::State& state) { figure_eight_loop(state, true, 1.0); }
 // Amplitude 1e-5 m: the reference barely moves, so V_d sits near the 1e-5 m/s floor.
-void BM_FigureEight60sGainsNearFloor(benchmark::State& state) { figure_eight_loop(state, false, 1e-5); }
+void BM_FigureEight60sGainsNearFloor(benchmark::State& state) {
+  figure_eight_loop(state, false, 1e-5);
+}
 BENCHMARK(BM_FigureEight60sGainsCold)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FigureEight60sGainsWarm)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FigureEight60sGainsNearFloor)->Unit(benchmark::kMillisecond);

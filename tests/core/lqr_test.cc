@@ -117,8 +117,10 @@ TEST(LqrSolver, RejectsBadWeightsAndPeriod) {
   StateMatrix bad_q = StateMatrix::Identity();
   bad_q(0, 0) = -1.0;
   EXPECT_THROW(LqrSolver(bad_q, InputWeight::Identity(), 0.05), std::invalid_argument);
-  EXPECT_THROW(LqrSolver(StateMatrix::Identity(), InputWeight::Zero(), 0.05), std::invalid_argument);
-  EXPECT_THROW(LqrSolver(StateMatrix::Identity(), InputWeight::Identity(), 0.0), std::invalid_argument);
+  EXPECT_THROW(LqrSolver(StateMatrix::Identity(), InputWeight::Zero(), 0.05),
+               std::invalid_argument);
+  EXPECT_THROW(LqrSolver(StateMatrix::Identity(), InputWeight::Identity(), 0.0),
+               std::invalid_argument);
 }
 
 }  // namespace

@@ -16,7 +16,7 @@ TEST(Angle, WrapsIntoMinusPiPi) {
 }
 
 TEST(Angle, FoldsHalfTurns) {
-  EXPECT_NEAR(fold_half_turn(kPi), 0.0, 1e-15);         // a reversal is no change of line
+  EXPECT_NEAR(fold_half_turn(kPi), 0.0, 1e-15);  // a reversal is no change of line
   EXPECT_NEAR(fold_half_turn(kPi + 0.1), 0.1, 1e-12);
   EXPECT_NEAR(fold_half_turn(-kPi + 0.1), 0.1, 1e-12);
   EXPECT_NEAR(fold_half_turn(0.2), 0.2, 1e-15);

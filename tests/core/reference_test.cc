@@ -76,8 +76,8 @@ TEST(TrajectoryReference, StandingStillHoldsHeadingAtTheFloorSpeed) {
 TEST(TrajectoryReference, ConstantCurvesMakeAPoint) {
   EXPECT_TRUE(TrajectoryReference({Curve::kConstant, 5.0, 1.0}, {Curve::kConstant, -2.0, 1.0}, 0.05)
                   .is_point());
-  EXPECT_FALSE(TrajectoryReference({Curve::kConstant, 5.0, 1.0}, {Curve::kSin, 1.0, 1.0}, 0.05)
-                   .is_point());
+  EXPECT_FALSE(
+      TrajectoryReference({Curve::kConstant, 5.0, 1.0}, {Curve::kSin, 1.0, 1.0}, 0.05).is_point());
 }
 
 }  // namespace

@@ -16,7 +16,8 @@ namespace {
 
 double spectral_radius(const StateMatrix& a, const InputMatrix& b, const Gain& k) {
   double largest = 0.0;
-  for (const auto& value : closed_loop_eigenvalues(a, b, k)) largest = std::max(largest, std::abs(value));
+  for (const auto& value : closed_loop_eigenvalues(a, b, k))
+    largest = std::max(largest, std::abs(value));
   return largest;
 }
 
@@ -69,8 +70,7 @@ TEST(Dare, FixedPointOfTheRiccatiRecursion) {
   const InputWeight r = Input(1.0, 3.0).asDiagonal();
   const StateMatrix p = solve_dare(lin.a, lin.b, q, r).p;
   const Gain k = lqr_gain_from_p(lin.a, lin.b, r, p);
-  const StateMatrix next = lin.a.transpose() * p * lin.a -
-                           lin.a.transpose() * p * lin.b * k + q;
+  const StateMatrix next = lin.a.transpose() * p * lin.a - lin.a.transpose() * p * lin.b * k + q;
   EXPECT_LT((next - p).norm(), 1e-10 * p.norm());
 }
 
@@ -103,7 +103,8 @@ TEST(Dare, AgreesWithScipy) {
     const StateMatrix q = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(&v[3]);
     const InputWeight r = Eigen::Map<const Eigen::Matrix<double, 2, 2, Eigen::RowMajor>>(&v[12]);
     const Gain k_scipy = Eigen::Map<const Eigen::Matrix<double, 2, 3, Eigen::RowMajor>>(&v[16]);
-    const StateMatrix p_scipy = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(&v[22]);
+    const StateMatrix p_scipy =
+        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(&v[22]);
     const LqrSolver solver(q, r, v[2]);
     const LqrSolution solution = solver.solve(v[0], v[1]);
     SCOPED_TRACE("row " + std::to_string(rows));

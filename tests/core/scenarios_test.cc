@@ -74,8 +74,8 @@ TEST(Scenarios, ForwardAndBackwardDrivesBackwardsInsteadOfTurningRound) {
     if (frame.v < 0.0) ++backwards;
     max_heading = std::max(max_heading, std::abs(frame.theta));
   }
-  EXPECT_GT(backwards, 100);       // about half of the 400 steps run in reverse
-  EXPECT_LT(max_heading, kPi / 4); // it never turns round
+  EXPECT_GT(backwards, 100);        // about half of the 400 steps run in reverse
+  EXPECT_LT(max_heading, kPi / 4);  // it never turns round
   EXPECT_LT(simulation.metrics().mean_error_after_2s, 0.02);
 }
 

@@ -1,11 +1,10 @@
 // Frames and run metrics as JSON and CSV, with the same field names everywhere.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <span>
 #include <string>
 #include <string_view>
-
-#include <nlohmann/json.hpp>
 
 #include "ddrive/core/simulation.h"
 

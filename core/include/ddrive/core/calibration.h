@@ -16,11 +16,11 @@
 namespace ddrive {
 
 struct CalibrationOptions {
-  double stall_speed = 0.12;  // [rad/s], below this a wheel counts as stalled
-  double settle_time = 0.4;   // [s], to wait after a command changes before measuring
-  double measure_time = 0.6;  // [s], to average encoder speed over
-  int fit_points = 8;         // commands in (L, 255] for the least-squares fit
-  double min_omega_255 = 0.5; // [rad/s], a wheel slower than this at 255 "never moves"
+  double stall_speed = 0.12;   // [rad/s], below this a wheel counts as stalled
+  double settle_time = 0.4;    // [s], to wait after a command changes before measuring
+  double measure_time = 0.6;   // [s], to average encoder speed over
+  int fit_points = 8;          // commands in (L, 255] for the least-squares fit
+  double min_omega_255 = 0.5;  // [rad/s], a wheel slower than this at 255 "never moves"
 };
 
 struct DirectionCalibration {
@@ -47,8 +47,8 @@ struct CalibrationResult {
 // One measurement the procedure asks for: hold these commands for settle_time, then report
 // the mean wheel speeds over measure_time.
 struct CalibrationRequest {
-  int left = 0;   // [counts]
-  int right = 0;  // [counts]
+  int left = 0;               // [counts]
+  int right = 0;              // [counts]
   double settle_time = 0.0;   // [s]
   double measure_time = 0.0;  // [s]
 };
@@ -75,8 +75,8 @@ class CalibrationProcedure {
  private:
   enum class Phase { kFullSpeed, kBisect, kFit, kDone, kFailed };
   struct WheelSearch {
-    int stall = 0;    // largest command known to stall
-    int moving = 255; // smallest command known to move
+    int stall = 0;                                // largest command known to stall
+    int moving = 255;                             // smallest command known to move
     std::vector<std::pair<int, double>> samples;  // (|command|, |speed|) for the fit
   };
 

@@ -36,8 +36,8 @@ struct ConstraintsConfig {
 
 struct RunConfig {
   Mode mode = Mode::kTrajectory;
-  double dt = 0.05;         // [s], Ts
-  double duration = 20.0;   // [s]
+  double dt = 0.05;        // [s], Ts
+  double duration = 20.0;  // [s]
   RobotGeometry robot;
   Pose initial_pose;
   StateMatrix q = StateMatrix::Identity();  // LQR state weight
@@ -50,12 +50,12 @@ struct RunConfig {
 
 // Limits a config must respect; the API rejects anything outside them.
 struct ConfigLimits {
-  static constexpr double kMinDt = 0.001;          // [s]
-  static constexpr double kMaxDt = 1.0;            // [s]
-  static constexpr double kMaxDuration = 3600.0;   // [s]
+  static constexpr double kMinDt = 0.001;         // [s]
+  static constexpr double kMaxDt = 1.0;           // [s]
+  static constexpr double kMaxDuration = 3600.0;  // [s]
   static constexpr std::size_t kMaxWaypoints = 10000;
-  static constexpr double kMaxCoordinate = 1e6;    // [m]
-  static constexpr double kMaxSpeed = 100.0;       // [m/s]
+  static constexpr double kMaxCoordinate = 1e6;  // [m]
+  static constexpr double kMaxSpeed = 100.0;     // [m/s]
 };
 
 // A rejected field: `pointer` is the JSON pointer of the field in the config document

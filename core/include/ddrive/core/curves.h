@@ -9,14 +9,14 @@
 namespace ddrive {
 
 enum class Curve {
-  kConstant,     // "1": f(t) = 1; with both axes constant the reference is a point
-  kLinear,       // "t"
-  kQuadratic,    // "t^2"
-  kSqrt,         // "sqrt(t)"
-  kSin,          // "sin"
-  kCos,          // "cos"
-  kTriangle,     // "triangle": unit triangle wave of period 2*pi, in phase with sin
-  kExpDecay,     // "exp(-t)"
+  kConstant,   // "1": f(t) = 1; with both axes constant the reference is a point
+  kLinear,     // "t"
+  kQuadratic,  // "t^2"
+  kSqrt,       // "sqrt(t)"
+  kSin,        // "sin"
+  kCos,        // "cos"
+  kTriangle,   // "triangle": unit triangle wave of period 2*pi, in phase with sin
+  kExpDecay,   // "exp(-t)"
 };
 
 struct CurveInfo {

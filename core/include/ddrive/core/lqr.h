@@ -10,10 +10,10 @@
 namespace ddrive {
 
 struct LqrSolution {
-  Gain k = Gain::Zero();                // u = -K e, 2x3
-  StateMatrix p = StateMatrix::Zero();  // DARE solution, 3x3
+  Gain k = Gain::Zero();                              // u = -K e, 2x3
+  StateMatrix p = StateMatrix::Zero();                // DARE solution, 3x3
   std::array<std::complex<double>, 3> eigenvalues{};  // of A - B K
-  double spectral_radius = 0.0;         // max |eigenvalue|; below 1 means stable
+  double spectral_radius = 0.0;                       // max |eigenvalue|; below 1 means stable
   bool converged = false;
   int iterations = 0;
   double residual = 0.0;

@@ -10,9 +10,9 @@ namespace ddrive {
 inline constexpr double kMinReferenceSpeed = 1e-5;  // [m/s]
 
 struct DesiredState {
-  Pose pose;             // x_d, y_d [m]; theta_d [rad]: direction of travel along the reference
-  double v = 0.0;        // V_d [m/s], >= kMinReferenceSpeed
-  double omega = 0.0;    // omega_d [rad/s]
+  Pose pose;           // x_d, y_d [m]; theta_d [rad]: direction of travel along the reference
+  double v = 0.0;      // V_d [m/s], >= kMinReferenceSpeed
+  double omega = 0.0;  // omega_d [rad/s]
 };
 
 // Samples a parameterized trajectory at t_k = k dt and derives its desired state:

@@ -9,8 +9,8 @@
 namespace ddrive {
 
 struct DareOptions {
-  int max_iterations = 64;      // doubling steps; each one squares the convergence factor
-  double tolerance = 1e-14;     // on ||H[k+1] - H[k]||_F / ||H[k+1]||_F
+  int max_iterations = 64;   // doubling steps; each one squares the convergence factor
+  double tolerance = 1e-14;  // on ||H[k+1] - H[k]||_F / ||H[k+1]||_F
 };
 
 struct DareSolution {
@@ -38,9 +38,8 @@ DareSolution solve_dare(const StateMatrix& a, const InputMatrix& b, const StateM
 
 // As solve_dare(), for weights already accepted by check_state_weight() and
 // check_input_weight(): it never throws, and reports failure through `converged`.
-DareSolution solve_dare_unchecked(const StateMatrix& a, const InputMatrix& b,
-                                  const StateMatrix& q, const InputWeight& r,
-                                  const DareOptions& options = {}) noexcept;
+DareSolution solve_dare_unchecked(const StateMatrix& a, const InputMatrix& b, const StateMatrix& q,
+                                  const InputWeight& r, const DareOptions& options = {}) noexcept;
 
 // ||A^T P A - A^T P B (R + B^T P B)^{-1} B^T P A + Q - P||_F / max(1, ||P||_F).
 double dare_residual(const StateMatrix& a, const InputMatrix& b, const StateMatrix& q,

@@ -15,23 +15,23 @@ namespace ddrive {
 // REST API, the WebSocket streams and the CSV export.
 struct Frame {
   long step = 0;
-  double t = 0.0;            // [s]
-  double x = 0.0;            // [m]
-  double y = 0.0;            // [m]
-  double theta = 0.0;        // [rad]
-  double x_ref = 0.0;        // [m]
-  double y_ref = 0.0;        // [m]
-  double theta_ref = 0.0;    // [rad]
-  double error = 0.0;        // [m], distance to the reference or the current waypoint
-  double v = 0.0;            // [m/s], commanded
-  double omega = 0.0;        // [rad/s], commanded
-  double omega_left = 0.0;   // [rad/s], commanded
-  double omega_right = 0.0;  // [rad/s], commanded
-  int cmd_left = 0;          // [counts], in [-255, 255]
-  int cmd_right = 0;         // [counts]
-  bool saturated = false;    // a wheel command was capped (constrained plant only)
-  int waypoint = -1;         // index of the waypoint being tracked, -1 for trajectories
-  Gain k = Gain::Zero();     // the step's LQR gain
+  double t = 0.0;                // [s]
+  double x = 0.0;                // [m]
+  double y = 0.0;                // [m]
+  double theta = 0.0;            // [rad]
+  double x_ref = 0.0;            // [m]
+  double y_ref = 0.0;            // [m]
+  double theta_ref = 0.0;        // [rad]
+  double error = 0.0;            // [m], distance to the reference or the current waypoint
+  double v = 0.0;                // [m/s], commanded
+  double omega = 0.0;            // [rad/s], commanded
+  double omega_left = 0.0;       // [rad/s], commanded
+  double omega_right = 0.0;      // [rad/s], commanded
+  int cmd_left = 0;              // [counts], in [-255, 255]
+  int cmd_right = 0;             // [counts]
+  bool saturated = false;        // a wheel command was capped (constrained plant only)
+  int waypoint = -1;             // index of the waypoint being tracked, -1 for trajectories
+  Gain k = Gain::Zero();         // the step's LQR gain
   double spectral_radius = 0.0;  // of A - B K
 };
 
@@ -40,12 +40,12 @@ std::string_view stop_reason_name(StopReason reason);
 
 struct RunMetrics {
   long steps = 0;
-  double mean_error = 0.0;            // [m]
-  double max_error = 0.0;             // [m]
-  double mean_error_after_2s = 0.0;   // [m], over t >= 2 s (0 when the run is shorter)
-  double final_error = 0.0;           // [m]
-  double saturated_fraction = 0.0;    // of the steps
-  int waypoints_reached = 0;          // path: waypoints; point: 1 when reached
+  double mean_error = 0.0;           // [m]
+  double max_error = 0.0;            // [m]
+  double mean_error_after_2s = 0.0;  // [m], over t >= 2 s (0 when the run is shorter)
+  double final_error = 0.0;          // [m]
+  double saturated_fraction = 0.0;   // of the steps
+  int waypoints_reached = 0;         // path: waypoints; point: 1 when reached
   int waypoint_count = 0;
   std::optional<double> time_to_finish;  // [s], when the point or last waypoint was reached
   StopReason stop_reason = StopReason::kNone;

@@ -11,13 +11,13 @@ namespace ddrive {
 
 // What a tracker decides at one control step.
 struct ControlStep {
-  UnicycleInput command;   // u = -K e + u_d
-  Pose desired;            // q_d (or the current waypoint with theta_d towards it)
-  State error;             // e = q - q_d, angle wrapped; what multiplies K
-  double distance = 0.0;   // [m] to the reference point or current waypoint
-  int waypoint = -1;       // index of the waypoint being tracked, -1 for trajectories
-  bool done = false;       // the point or the last waypoint is reached: command is zero
-  bool reversed = false;   // the tracker chose to drive backwards (trajectory only)
+  UnicycleInput command;  // u = -K e + u_d
+  Pose desired;           // q_d (or the current waypoint with theta_d towards it)
+  State error;            // e = q - q_d, angle wrapped; what multiplies K
+  double distance = 0.0;  // [m] to the reference point or current waypoint
+  int waypoint = -1;      // index of the waypoint being tracked, -1 for trajectories
+  bool done = false;      // the point or the last waypoint is reached: command is zero
+  bool reversed = false;  // the tracker chose to drive backwards (trajectory only)
   LqrSolution lqr;
 };
 
@@ -28,8 +28,8 @@ bool choose_direction(double theta, double& theta_d, double& v_d) noexcept;
 class TrajectoryTracker {
  public:
   // @throws std::invalid_argument for weights LqrSolver rejects.
-  TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q,
-                    const InputWeight& r, double dt, double tolerance);
+  TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q, const InputWeight& r,
+                    double dt, double tolerance);
 
   // The control at step k for the measured pose. A moving reference:
   //   e = q - q_d (angle wrapped), u = -K e + [V_d, omega_d].
