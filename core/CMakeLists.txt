@@ -11,6 +11,7 @@ add_library(ddrive_core STATIC
   src/config.cc
   src/simulation.cc
   src/calibration.cc
+  src/scenarios.cc
 )
 add_library(ddrive::core ALIAS ddrive_core)
 target_include_directories(ddrive_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,5 +1,9 @@
 // The report's figures (§6) as scenario tests of the whole loop: tracker, LQR and plant.
+#include "ddrive/core/scenarios.h"
+
 #include <gtest/gtest.h>
+
+#include <set>
 
 #include "ddrive/core/angle.h"
 #include "ddrive/core/simulation.h"
@@ -7,50 +11,8 @@
 namespace ddrive {
 namespace {
 
-RunConfig figure_eight() {
-  RunConfig config;  // the defaults are the figure-8: x = sin t, y = 0.5 sin 2t from (0, 0, 0)
-  config.duration = 20.0;
-  return config;
-}
-
-RunConfig forward_and_backward(bool constraints) {
-  RunConfig config;
-  config.trajectory.x = {Curve::kSin, 1.0, 1.0};
-  config.trajectory.y = {Curve::kConstant, 0.0, 1.0};
-  config.constraints.enabled = constraints;
-  return config;
-}
-
-// Fig. 4: waypoints along y = 0.5 sin x every 0.3 m up to x = 6 m, turning cost 10.
-RunConfig sinusoidal_path() {
-  RunConfig config;
-  config.mode = Mode::kPath;
-  config.duration = 60.0;
-  config.initial_pose = {0.0, 0.0, 0.4};
-  config.r = Input(1.0, 10.0).asDiagonal();
-  config.path.speed = 0.3;
-  config.path.waypoints.clear();
-  for (int i = 0; i <= 20; ++i) config.path.waypoints.push_back({0.3 * i, 0.5 * std::sin(0.3 * i)});
-  config.constraints.enabled = true;
-  return config;
-}
-
-// Fig. 5: eight waypoints around the unit circle at 0.8 m/s, Q = I, R = I, no constraints.
-RunConfig fast_circle() {
-  RunConfig config;
-  config.mode = Mode::kPath;
-  config.duration = 60.0;
-  config.initial_pose = {1.0, 0.0, kPi / 2.0};
-  config.path.speed = 0.8;
-  config.path.waypoints.clear();
-  for (int i = 0; i <= 8; ++i) {
-    config.path.waypoints.push_back({std::cos(kPi * i / 4.0), std::sin(kPi * i / 4.0)});
-  }
-  return config;
-}
-
 TEST(Scenarios, FigureEightTracksWithinOneCentimetre) {
-  Simulation simulation(figure_eight());
+  Simulation simulation(figure_eight_scenario());
   double late_error = 0.0;
   int late_steps = 0;
   for (const Frame& frame : run_to_end(simulation)) {
@@ -67,7 +29,7 @@ TEST(Scenarios, FigureEightTracksWithinOneCentimetre) {
 }
 
 TEST(Scenarios, ForwardAndBackwardDrivesBackwardsInsteadOfTurningRound) {
-  Simulation simulation(forward_and_backward(false));
+  Simulation simulation(forward_backward_scenario(false));
   int backwards = 0;
   double max_heading = 0.0;
   for (const Frame& frame : run_to_end(simulation)) {
@@ -81,7 +43,7 @@ TEST(Scenarios, ForwardAndBackwardDrivesBackwardsInsteadOfTurningRound) {
 
 TEST(Scenarios, ForwardAndBackwardSaturatesUnderConstraints) {
   // x = sin t asks for up to 1 m/s; the robot tops out at 0.388 m/s (report Fig. 3).
-  Simulation simulation(forward_and_backward(true));
+  Simulation simulation(forward_backward_scenario(true));
   run_to_end(simulation);
   const RunMetrics metrics = simulation.metrics();
   EXPECT_GT(metrics.saturated_fraction, 0.3);
@@ -89,7 +51,7 @@ TEST(Scenarios, ForwardAndBackwardSaturatesUnderConstraints) {
 }
 
 TEST(Scenarios, SinusoidalPathUnderConstraintsReachesEveryWaypoint) {
-  Simulation simulation(sinusoidal_path());
+  Simulation simulation(sine_path_scenario());
   int last_waypoint = -1;
   int cmd_max = 0;
   for (const Frame& frame : run_to_end(simulation)) {
@@ -106,7 +68,7 @@ TEST(Scenarios, SinusoidalPathUnderConstraintsReachesEveryWaypoint) {
 }
 
 TEST(Scenarios, FastCircleNeverReachesItsSecondWaypoint) {
-  Simulation simulation(fast_circle());
+  Simulation simulation(fast_circle_scenario());
   run_to_end(simulation);
   const RunMetrics metrics = simulation.metrics();
   EXPECT_EQ(metrics.waypoints_reached, 1);  // the first is where it starts
@@ -115,11 +77,7 @@ TEST(Scenarios, FastCircleNeverReachesItsSecondWaypoint) {
 }
 
 TEST(Scenarios, ConstantPointIsReached) {
-  RunConfig config;
-  config.duration = 60.0;
-  config.trajectory.x = {Curve::kConstant, 5.0, 1.0};
-  config.trajectory.y = {Curve::kConstant, -2.0, 1.0};
-  Simulation simulation(config);
+  Simulation simulation(constant_point_scenario());
   run_to_end(simulation);
   const RunMetrics metrics = simulation.metrics();
   EXPECT_EQ(metrics.stop_reason, StopReason::kReached);
@@ -133,7 +91,7 @@ TEST(Scenarios, ConstantPointIsReached) {
 }
 
 TEST(Scenarios, DeterministicFrames) {
-  Simulation a(sinusoidal_path()), b(sinusoidal_path());
+  Simulation a(sine_path_scenario()), b(sine_path_scenario());
   const std::vector<Frame> fa = run_to_end(a), fb = run_to_end(b);
   ASSERT_EQ(fa.size(), fb.size());
   for (std::size_t i = 0; i < fa.size(); ++i) {
@@ -156,7 +114,7 @@ TEST(Scenarios, NeverEmitsNonFiniteFrames) {
 }
 
 TEST(Controller, FaultsOnANonFinitePoseWithAZeroCommand) {
-  Controller controller(figure_eight());
+  Controller controller(figure_eight_scenario());
   const Frame frame = controller.update(Pose{std::nan(""), 0.0, 0.0});
   EXPECT_TRUE(controller.faulted());
   EXPECT_EQ(controller.stop_reason(), StopReason::kFault);
@@ -165,6 +123,15 @@ TEST(Controller, FaultsOnANonFinitePoseWithAZeroCommand) {
   EXPECT_TRUE(std::isfinite(frame.x));
   // Once stopped, it keeps commanding zero.
   EXPECT_EQ(controller.update(Pose{}).cmd_right, 0);
+}
+
+TEST(Scenarios, EveryScenarioIsValidWithAUniqueId) {
+  std::set<std::string_view> ids;
+  for (const Scenario& scenario : report_scenarios()) {
+    EXPECT_NO_THROW(validate(scenario.config)) << scenario.id;
+    EXPECT_TRUE(ids.insert(scenario.id).second) << scenario.id;
+  }
+  EXPECT_EQ(ids.size(), 5u);
 }
 
 TEST(Controller, RejectsAnInvalidConfig) {
