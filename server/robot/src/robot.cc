@@ -98,7 +98,7 @@ bool Robot::command(int left, int right) noexcept {
 
 bool Robot::claim(const std::string& driver) {
   std::lock_guard lock(mutex_);
-  if (driver_ && *driver_ != driver) return false;
+  if (driver_) return false;  // held, even under the same name: one driver at a time
   driver_ = driver;
   return true;
 }

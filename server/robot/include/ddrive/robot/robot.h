@@ -57,7 +57,7 @@ class Robot {
   // Sends CMD with the next seq; false when not connected. Never throws.
   bool command(int left, int right) noexcept;
   bool stop() noexcept { return command(0, 0); }
-  // One driver at a time: "session:<id>" or "calibration". False if another holds it.
+  // One driver at a time: "session:<id>" or "calibration". False if any driver holds it.
   bool claim(const std::string& driver);
   void release(const std::string& driver);
   std::optional<std::string> driver() const;

@@ -1,0 +1,377 @@
+// The robot bridge over real sockets and pseudo-terminals, against real ddrive-robot processes.
+#include <gtest/gtest.h>
+
+#include <boost/asio/executor_work_guard.hpp>
+#include <boost/asio/io_context.hpp>
+#include <cmath>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#include "ddrive/api/problem.h"
+#include "ddrive/robot/calibration_job.h"
+#include "ddrive/robot/odometry.h"
+#include "ddrive/robot/robot_acceptor.h"
+#include "ddrive/robot/robot_registry.h"
+#include "ddrive/robot/serial_connector.h"
+#include "robot_test_util.h"
+
+namespace ddrive::robot {
+namespace {
+
+using namespace std::chrono_literals;
+using test::Child;
+using test::eventually;
+
+const std::string kRobotExe = DDRIVE_ROBOT_EXE;
+
+// The bridge in this process: a registry, an acceptor on a free port, two I/O threads.
+class Bridge {
+ public:
+  Bridge()
+      : work_(boost::asio::make_work_guard(ioc_)),
+        registry_(ioc_, hooks()),
+        acceptor_(std::make_shared<RobotAcceptor>(
+            ioc_, registry_,
+            boost::asio::ip::tcp::endpoint(boost::asio::ip::make_address("127.0.0.1"), 0))) {
+    acceptor_->run();
+    for (int i = 0; i < 2; ++i) threads_.emplace_back([this] { ioc_.run(); });
+  }
+  ~Bridge() {
+    acceptor_->stop();
+    registry_.stop_all("test over");
+    std::this_thread::sleep_for(20ms);
+    ioc_.stop();
+    for (auto& t : threads_) t.join();
+  }
+
+  std::uint16_t port() const { return acceptor_->port(); }
+  RobotRegistry& registry() { return registry_; }
+  boost::asio::io_context& ioc() { return ioc_; }
+  std::shared_ptr<Robot> connected_robot(const std::string& id,
+                                         std::chrono::milliseconds wait = 5s) {
+    std::shared_ptr<Robot> robot;
+    eventually(
+        [&] {
+          robot = registry_.find(id);
+          return robot && robot->connected() && robot->reading().last_enc.has_value();
+        },
+        wait);
+    return robot && robot->connected() ? robot : nullptr;
+  }
+  std::vector<std::string> events() {
+    std::lock_guard lock(mutex_);
+    return events_;
+  }
+  int saved() {
+    std::lock_guard lock(mutex_);
+    return saved_;
+  }
+  void fail_saves() {
+    std::lock_guard lock(mutex_);
+    fail_saves_ = true;
+  }
+
+ private:
+  RegistryHooks hooks() {
+    RegistryHooks h;
+    h.event = [this](const std::string& message) {
+      std::lock_guard lock(mutex_);
+      events_.push_back(message);
+    };
+    h.save_calibration = [this](const std::string&, const CalibrationResult&, std::int64_t,
+                                const std::string&) -> std::int64_t {
+      std::lock_guard lock(mutex_);
+      if (fail_saves_) throw std::runtime_error("disk full");
+      return ++saved_;
+    };
+    return h;
+  }
+
+  boost::asio::io_context ioc_;
+  boost::asio::executor_work_guard<boost::asio::io_context::executor_type> work_;
+  std::mutex mutex_;
+  std::vector<std::string> events_;
+  int saved_ = 0;
+  bool fail_saves_ = false;
+  RobotRegistry registry_;
+  std::shared_ptr<RobotAcceptor> acceptor_;
+  std::vector<std::thread> threads_;
+};
+
+std::vector<std::string> robot_args(std::uint16_t port, const std::string& id,
+                                    std::vector<std::string> extra = {}) {
+  std::vector<std::string> args = {kRobotExe, "--port", std::to_string(port),
+                                   "--id",    id,       "--trace"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return args;
+}
+
+TEST(RobotOdometry, IntegratesStraightLinesAndTurns) {
+  const RobotGeometry geometry{0.0325, 0.063};
+  Odometry odometry(1000, geometry);
+  odometry.update(api::EncMessage{0, 0, 0, std::nullopt});
+  // One revolution of both wheels: 2 pi r straight ahead, over 1 s.
+  for (int i = 1; i <= 50; ++i)
+    odometry.update(api::EncMessage{i * 20, i * 20, i * 20, std::nullopt});
+  EXPECT_NEAR(odometry.pose().x, 2 * M_PI * geometry.wheel_radius, 1e-9);
+  EXPECT_NEAR(odometry.pose().y, 0.0, 1e-12);
+  EXPECT_NEAR(odometry.speeds().left, 2 * M_PI, 1e-9);
+  // Wheels opposite: a turn in place of r * phi / R.
+  odometry.update(api::EncMessage{1020, 1000 - 100, 1000 + 100, std::nullopt});
+  const double phi = 2 * M_PI * 100 / 1000.0;
+  EXPECT_NEAR(odometry.pose().theta, geometry.wheel_radius * phi / geometry.half_track, 1e-9);
+  EXPECT_NEAR(odometry.pose().x, 2 * M_PI * geometry.wheel_radius, 1e-9);
+  // A sample from the past is dropped.
+  EXPECT_FALSE(odometry.update(api::EncMessage{10, 0, 0, std::nullopt}));
+}
+
+TEST(RobotBridge, AnEmulatedRobotConnectsAndGetsZeroFirst) {
+  Bridge bridge;
+  Child robot(robot_args(bridge.port(), "emu-a"));
+  const auto first = robot.line_with(" cmd ", 5s);
+  ASSERT_TRUE(first.has_value());
+  const auto f = test::fields(*first);
+  ASSERT_EQ(f.size(), 6u);
+  EXPECT_EQ(f[3], "0");  // seq 0
+  EXPECT_EQ(f[4], "0");
+  EXPECT_EQ(f[5], "0");
+  auto r = bridge.connected_robot("emu-a");
+  ASSERT_TRUE(r);
+  std::this_thread::sleep_for(1500ms);
+  const auto status = r->status_json();
+  EXPECT_EQ(status["transport"], "tcp");
+  EXPECT_EQ(status["ticks_per_rev"], 1440);
+  EXPECT_TRUE(status["geometry"]["announced"].get<bool>());
+  EXPECT_NEAR(status["link"]["line_rate"].get<double>(), 50.0, 10.0);
+  EXPECT_EQ(status["link"]["malformed"], 0);
+  EXPECT_FALSE(status["link"]["command_latency_ms"].is_null());  // the 0 0 was echoed
+  robot.kill(SIGKILL);
+  EXPECT_TRUE(eventually([&] { return !r->connected(); }));
+  EXPECT_FALSE(bridge.registry().find("emu-a") == nullptr);  // known, disconnected
+}
+
+TEST(RobotBridge, MalformedOverlongAndBinaryLinesAreCountedAndDropped) {
+  Bridge bridge;
+  test::RawRobot raw(bridge.port());
+  ASSERT_TRUE(raw.connected());
+  ASSERT_TRUE(raw.send("ENC 1 2 3\n"));  // before HELLO: dropped
+  ASSERT_TRUE(raw.send("HELLO raw-1 100\n"));
+  const auto zero = raw.line(2s);
+  ASSERT_TRUE(zero.has_value());
+  EXPECT_EQ(*zero, "CMD 0 0 0");
+  raw.send("ENC 0 0 0\n");
+  raw.send("garbage\n");
+  raw.send("ENC 20 1 x\n");
+  raw.send("CMD 1 2 3\n");                               // the wrong way
+  raw.send("HELLO raw-1 100\n");                         // a second HELLO
+  raw.send(std::string(100000, 'z') + "\n");             // overlong: counted once
+  raw.send(std::string("ENC 40 \x00\xff\x01 5\n", 14));  // binary
+  raw.send("POSE 60 nan 0 0\n");                         // not finite
+  raw.send("\n");                                        // empty
+  raw.send("ENC 80 100 100\r\n");                        // still alive and well-formed
+  auto robot = bridge.registry().find("raw-1");
+  ASSERT_TRUE(robot);
+  ASSERT_TRUE(eventually([&] {
+    const auto e = robot->reading().last_enc;
+    return e && e->t_ms == 80;
+  }));
+  const auto status = robot->status_json();
+  EXPECT_EQ(status["link"]["malformed"], 9) << status.dump();
+  EXPECT_TRUE(robot->connected());
+  EXPECT_GT(robot->reading().pose.x, 0.0);  // the ENC after the garbage moved it
+}
+
+TEST(RobotBridge, ASecondConnectionWithAConnectedIdIsRefused) {
+  Bridge bridge;
+  test::RawRobot first(bridge.port());
+  first.send("HELLO twin 100\n");
+  ASSERT_EQ(first.line(2s).value_or(""), "CMD 0 0 0");
+  test::RawRobot second(bridge.port());
+  second.send("HELLO twin 100\n");
+  EXPECT_FALSE(second.line(2s).has_value());
+  EXPECT_TRUE(second.eof());  // closed without a command
+  EXPECT_EQ(bridge.registry().refused(), 1u);
+  auto robot = bridge.registry().find("twin");
+  ASSERT_TRUE(robot && robot->connected());
+  EXPECT_TRUE(robot->command(10, 20));  // the first link still drives it
+  EXPECT_EQ(first.line(2s).value_or(""), "CMD 1 10 20");
+  // Once the first is gone, the id is free again, and the newcomer gets 0 0 first.
+  first.close();
+  ASSERT_TRUE(eventually([&] { return !robot->connected(); }));
+  test::RawRobot third(bridge.port());
+  third.send("HELLO twin 100\n");
+  EXPECT_EQ(third.line(2s).value_or(""), "CMD 2 0 0");
+}
+
+TEST(RobotBridge, EmulatorWatchdogStopsTheMotorsWhenCommandsStop) {
+  // The test plays the server: one command, then silence on an open connection.
+  test::RawListener server;
+  Child robot(robot_args(server.port(), "dog"));
+  ASSERT_TRUE(server.accept(5s));
+  ASSERT_TRUE(server.line(2s).value_or("").starts_with("HELLO dog 1440"));
+  server.send("CMD 1 200 200\n");
+  const auto cmd = robot.line_with(" cmd 1 ", 2s);
+  ASSERT_TRUE(cmd);
+  const double applied = std::stod(test::fields(*cmd)[0]);
+  const auto stopped = robot.line_with(" stopped ", 2s);
+  ASSERT_TRUE(stopped);
+  EXPECT_NE(stopped->find("watchdog"), std::string::npos);
+  const double after = std::stod(test::fields(*stopped)[0]) - applied;
+  std::printf("watchdog: motors stopped %.1f ms after the last command\n", after);
+  EXPECT_GE(after, 249.0);
+  EXPECT_LE(after, 300.0);
+}
+
+// Known motors, different per wheel and direction.
+const std::vector<std::string> kKnownMotors = {
+    "--left-forward",  "12:90",    "--left-reverse", "14:110", "--right-forward", "13.5:95",
+    "--right-reverse", "12.5:105", "--battery-sag",  "0",      "--noise",         "0.03"};
+
+CalibrationOptions quick_options() {
+  CalibrationOptions options;
+  options.settle_time = 0.2;
+  options.measure_time = 0.3;
+  return options;
+}
+
+TEST(RobotCalibration, RecoversKnownDeadbandAndSlopePerWheelAndDirection) {
+  Bridge bridge;
+  Child emulator(robot_args(bridge.port(), "cal", kKnownMotors));
+  auto robot = bridge.connected_robot("cal");
+  ASSERT_TRUE(robot);
+  auto job = bridge.registry().start_calibration("cal", quick_options());
+  EXPECT_THROW(bridge.registry().start_calibration("cal", quick_options()), api::ApiError);
+  EXPECT_TRUE(robot->driver().has_value());
+  ASSERT_TRUE(eventually([&] { return job->finished(); }, 60s));
+  const auto status = job->status_json();
+  ASSERT_EQ(status["state"], "done") << status.dump();
+  EXPECT_EQ(status["progress"], 1.0);
+  EXPECT_EQ(bridge.saved(), 1);
+  EXPECT_FALSE(robot->driver().has_value());
+  const auto calibration = robot->calibration();
+  ASSERT_TRUE(calibration.has_value());
+  EXPECT_EQ(calibration->id, 1);
+  struct Expected {
+    const char* name;
+    const DirectionCalibration& got;
+    double slope;
+    double deadband;
+  };
+  const auto& r = calibration->result;
+  for (const Expected& e : {Expected{"left forward", r.left.forward, 12, 90},
+                            Expected{"left reverse", r.left.reverse, 14, 110},
+                            Expected{"right forward", r.right.forward, 13.5, 95},
+                            Expected{"right reverse", r.right.reverse, 12.5, 105}}) {
+    std::printf(
+        "%-13s  L %6.1f (true %5.1f, error %+4.1f)  slope %6.3f (true %5.2f, error %+5.2f%%)"
+        "  omega_255 %.3f  residual %.4f\n",
+        e.name, e.got.deadband, e.deadband, e.got.deadband - e.deadband, e.got.slope, e.slope,
+        100.0 * (e.got.slope - e.slope) / e.slope, e.got.omega_255, e.got.residual);
+    EXPECT_NEAR(e.got.deadband, e.deadband, 3.0) << e.name;
+    EXPECT_NEAR(e.got.slope, e.slope, 0.03 * e.slope) << e.name;
+  }
+  bool saw_progress = false;
+  for (const auto& event : bridge.events()) {
+    saw_progress |= event.find("\"event\":\"calibration\"") != std::string::npos;
+  }
+  EXPECT_TRUE(saw_progress);
+}
+
+TEST(RobotCalibration, FailsWithAReasonAndKeepsThePreviousCalibration) {
+  Bridge bridge;
+  {
+    Child emulator(robot_args(bridge.port(), "flaky"));
+    auto robot = bridge.connected_robot("flaky");
+    ASSERT_TRUE(robot);
+    const RobotCalibration previous{41, 1000, {}};
+    robot->set_calibration(previous);
+    auto job = bridge.registry().start_calibration("flaky", quick_options());
+    std::this_thread::sleep_for(600ms);
+    emulator.kill(SIGKILL);
+    ASSERT_TRUE(eventually([&] { return job->finished(); }, 5s));
+    EXPECT_EQ(job->status_json()["state"], "failed");
+    EXPECT_NE(job->status_json()["reason"].get<std::string>().find("disconnected"),
+              std::string::npos);
+    EXPECT_EQ(robot->calibration()->id, 41);
+    EXPECT_FALSE(robot->driver().has_value());
+  }
+  // A wheel that never moves: L = 254 leaves 1/13 rad/s at full command.
+  Child stuck(robot_args(bridge.port(), "stuck", {"--deadband", "254"}));
+  auto robot = bridge.connected_robot("stuck");
+  ASSERT_TRUE(robot);
+  auto job = bridge.registry().start_calibration("stuck", quick_options());
+  ASSERT_TRUE(eventually([&] { return job->finished(); }, 10s));
+  EXPECT_EQ(job->status_json()["state"], "failed");
+  EXPECT_NE(job->status_json()["reason"].get<std::string>().find("never moves"), std::string::npos)
+      << job->status_json().dump();
+  EXPECT_FALSE(robot->calibration().has_value());
+}
+
+TEST(RobotCalibration, AFailedSaveIsNotAcknowledged) {
+  Bridge bridge;
+  bridge.fail_saves();
+  Child emulator(robot_args(bridge.port(), "nodisk"));
+  auto robot = bridge.connected_robot("nodisk");
+  ASSERT_TRUE(robot);
+  CalibrationOptions options = quick_options();
+  options.fit_points = 2;
+  auto job = bridge.registry().start_calibration("nodisk", options);
+  ASSERT_TRUE(eventually([&] { return job->finished(); }, 60s));
+  EXPECT_EQ(job->status_json()["state"], "failed");
+  EXPECT_NE(job->status_json()["reason"].get<std::string>().find("disk full"), std::string::npos);
+  EXPECT_FALSE(robot->calibration().has_value());
+}
+
+TEST(RobotSafety, StopAllZeroesEveryRobotAndLatches) {
+  Bridge bridge;
+  Child emulator(robot_args(bridge.port(), "latch"));
+  auto robot = bridge.connected_robot("latch");
+  ASSERT_TRUE(robot);
+  auto job = bridge.registry().start_calibration("latch", quick_options());
+  ASSERT_TRUE(emulator.line_with(" cmd 1 255 255", 2s));  // full speed
+  const double engaged = test::monotonic_ms();
+  bridge.registry().set_latched(true);
+  const auto stopped = emulator.line_with(" stopped ", 2s);
+  ASSERT_TRUE(stopped);
+  const double took = std::stod(test::fields(*stopped)[0]) - engaged;
+  std::printf("software stop: 0 0 applied %.2f ms after the latch\n", took);
+  EXPECT_LT(took, 50.0);  // within one 20 Hz step
+  ASSERT_TRUE(eventually([&] { return job->finished(); }, 2s));
+  EXPECT_NE(job->status_json()["reason"].get<std::string>().find("software stop"),
+            std::string::npos);
+  EXPECT_THROW(bridge.registry().start_calibration("latch", quick_options()), api::ApiError);
+  while (emulator.line(200ms)) {
+  }                                      // the stops that followed
+  bridge.registry().set_latched(false);  // releasing starts nothing
+  EXPECT_FALSE(emulator.line_with(" cmd ", 300ms).has_value());
+  EXPECT_NO_THROW(bridge.registry().start_calibration("latch", quick_options()));
+}
+
+TEST(RobotBridge, SerialLinkThroughAPseudoTerminalPair) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("ddrive-pty-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string a = (dir / "bridge").string();
+  const std::string b = (dir / "robot").string();
+  Child socat({"/usr/bin/socat", "pty,raw,echo=0,link=" + a, "pty,raw,echo=0,link=" + b});
+  ASSERT_TRUE(eventually([&] { return std::filesystem::exists(a) && std::filesystem::exists(b); }));
+  Bridge bridge;
+  auto connector = std::make_shared<SerialConnector>(bridge.ioc(), bridge.registry(), a, 115200);
+  connector->run();
+  Child robot({kRobotExe, "--serial", b, "--id", "uart-1", "--trace"});
+  auto r = bridge.connected_robot("uart-1");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status_json()["transport"], "serial");
+  EXPECT_TRUE(robot.line_with(" cmd 0 0 0", 2s).has_value());
+  ASSERT_TRUE(r->command(180, -180));
+  EXPECT_TRUE(robot.line_with(" cmd 1 180 -180", 2s).has_value());
+  ASSERT_TRUE(eventually([&] { return r->reading().speeds.left > 4.0; }, 2s));
+  EXPECT_LT(r->reading().speeds.right, -4.0);
+  connector->stop();
+  ASSERT_TRUE(eventually([&] { return !r->connected(); }, 3s));
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace ddrive::robot
