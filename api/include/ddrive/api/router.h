@@ -1,0 +1,71 @@
+// The route table: one list of (method, pattern) -> handler, and the dispatch that matches a
+// request, checks the token and maps every error to a problem response.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "ddrive/api/http.h"
+#include "ddrive/api/registry.h"
+
+namespace ddrive::api {
+
+struct ApiLimits {
+  long max_batch_steps = 200000;  // POST /simulate: duration / dt
+};
+
+// What handlers may use beyond the request.
+struct Context {
+  SessionRegistry& registry;
+  std::string token;  // required on routes that need it; empty disables the check
+  ApiLimits limits;
+  std::function<std::string()> metrics_text;  // Prometheus text for GET /metrics
+};
+
+using Handler = std::function<Response(const Request&, Context&)>;
+
+struct Route {
+  Method method;
+  std::string pattern;  // "/api/v1/sessions/{id}": "{name}" matches one non-empty segment
+  std::string name;     // for metrics and logs, e.g. "session_get"
+  Handler handler;
+  bool needs_token = true;
+  bool websocket = false;  // an upgrade route; the transport hands the upgrade off itself
+};
+
+struct Dispatch {
+  Response response;
+  int route = -1;  // index of the matched route, -1 when none matched
+};
+
+class RouteTable {
+ public:
+  // The API's routes (see api/openapi.yaml).
+  static RouteTable standard();
+
+  // Adds a route (e.g. the robots' endpoints); patterns are matched in order.
+  void add(Route route);
+  const std::vector<Route>& routes() const { return routes_; }
+
+  // The route for a method and path, filling request.params; -1 if none. `path_matched`
+  // tells a 405 from a 404.
+  int match(Request& request, bool& path_matched) const;
+
+  // Matches, checks the token, calls the handler and maps any error it throws. Never throws.
+  Dispatch dispatch(Request& request, Context& context) const;
+
+  // Whether the request carries the token: "Authorization: Bearer T", or for WebSocket
+  // routes also "?token=T". Constant time in the token's content.
+  static bool authorized(const Request& request, std::string_view token, bool allow_query);
+
+ private:
+  std::vector<Route> routes_;
+};
+
+// The OpenAPI description served at /api/v1/openapi.yaml (embedded at build time).
+std::string_view openapi_yaml();
+
+}  // namespace ddrive::api

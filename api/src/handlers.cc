@@ -1,0 +1,369 @@
+#include "ddrive/api/handlers.h"
+
+#include <charconv>
+#include <cmath>
+
+#include "ddrive/api/config_json.h"
+#include "ddrive/api/frame_codec.h"
+#include "ddrive/api/json_input.h"
+#include "ddrive/api/problem.h"
+#include "ddrive/core/angle.h"
+#include "ddrive/core/curves.h"
+#include "ddrive/core/lqr.h"
+
+namespace ddrive::api {
+namespace {
+
+using nlohmann::json;
+
+Response json_response(std::string body, int status = 200) {
+  Response response;
+  response.status = status;
+  response.body = std::move(body);
+  return response;
+}
+
+// The body as JSON; an empty body is `empty` (or an error when that is null).
+json body_json(const Request& request, bool required = true) {
+  // Any Content-Type is read as JSON: curl's -d and fetch() without headers send others.
+  if (request.body.empty()) {
+    if (required) throw ApiError(400, "a JSON body is required");
+    return json::object();
+  }
+  return parse_json(request.body);
+}
+
+const json& require_object(const json& value, const std::string& pointer = {}) {
+  if (!value.is_object()) throw ApiError(422, "must be a JSON object", pointer);
+  return value;
+}
+
+void allow_only(const json& object, std::initializer_list<std::string_view> allowed) {
+  for (const auto& [key, value] : object.items()) {
+    bool known = false;
+    for (std::string_view name : allowed) known = known || name == key;
+    if (!known) throw ApiError(422, "unknown field", "/" + key);
+  }
+}
+
+double finite_number(const json& value, const std::string& pointer) {
+  if (!value.is_number()) throw ApiError(422, "must be a number", pointer);
+  const double number = value.get<double>();
+  if (!std::isfinite(number)) throw ApiError(422, "must be a finite number", pointer);
+  return number;
+}
+
+std::string id_of(const Request& request) { return std::string(request.params[0]); }
+
+std::optional<long> long_param(const Request& request, std::string_view name) {
+  const std::optional<std::string> text = query_param(request.query, name);
+  if (!text) return std::nullopt;
+  long value = 0;
+  const char* end = text->data() + text->size();
+  const auto [ptr, error] = std::from_chars(text->data(), end, value);
+  if (error != std::errc{} || ptr != end || value < 0) {
+    throw ApiError(422,
+                   "query parameter '" + std::string(name) + "' must be a non-negative integer");
+  }
+  return value;
+}
+
+Response session_response(const SessionSnapshot& session, int status = 200) {
+  std::string body;
+  body.reserve(2048);
+  append_session_json(body, session);
+  return json_response(std::move(body), status);
+}
+
+Response summary_response(const SessionSnapshot& session) {
+  std::string body;
+  body.reserve(1024);
+  append_summary_json(body, session);
+  return json_response(std::move(body));
+}
+
+Response control(const Request& request, Context& context, Command command) {
+  Rate rate;
+  if (command == Command::kStart) {
+    const json body = body_json(request, false);
+    require_object(body);
+    allow_only(body, {"rate"});
+    if (const auto it = body.find("rate"); it != body.end()) rate = rate_from_json(*it, "/rate");
+  }
+  return summary_response(context.registry.control(id_of(request), command, rate));
+}
+
+json matrix_json(const auto& matrix) {
+  json rows = json::array();
+  for (Eigen::Index i = 0; i < matrix.rows(); ++i) {
+    json row = json::array();
+    for (Eigen::Index j = 0; j < matrix.cols(); ++j) row.push_back(matrix(i, j));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+}  // namespace
+
+Response handle_healthz(const Request& /*request*/, Context& context) {
+  return json_response(R"({"status":"ok","sessions":)" + std::to_string(context.registry.size()) +
+                       "}");
+}
+
+Response handle_metrics(const Request& /*request*/, Context& context) {
+  Response response;
+  response.content_type = "text/plain; version=0.0.4; charset=utf-8";
+  if (context.metrics_text) response.body = context.metrics_text();
+  return response;
+}
+
+Response handle_openapi(const Request& /*request*/, Context& /*context*/) {
+  Response response;
+  response.content_type = "application/yaml";
+  response.body = std::string(openapi_yaml());
+  return response;
+}
+
+Response handle_list_sessions(const Request& /*request*/, Context& context) {
+  const std::vector<SessionSnapshot> sessions = context.registry.list();
+  std::string body = "{\"sessions\":[";
+  body.reserve(64 + sessions.size() * 900);
+  for (std::size_t i = 0; i < sessions.size(); ++i) {
+    if (i > 0) body += ',';
+    append_summary_json(body, sessions[i]);
+  }
+  body += "]}";
+  return json_response(std::move(body));
+}
+
+Response handle_create_session(const Request& request, Context& context) {
+  const RunConfig config = decode_config(body_json(request));
+  const SessionSnapshot session = context.registry.create(config);
+  Response response = session_response(session, 201);
+  response.headers.emplace_back("Location", "/api/v1/sessions/" + session.id);
+  return response;
+}
+
+Response handle_get_session(const Request& request, Context& context) {
+  return session_response(context.registry.get(request.params[0], true));
+}
+
+Response handle_patch_session(const Request& request, Context& context) {
+  const json patch = body_json(request);
+  require_object(patch);
+  return session_response(context.registry.patch(request.params[0], patch));
+}
+
+Response handle_delete_session(const Request& request, Context& context) {
+  context.registry.remove(request.params[0]);
+  Response response;
+  response.status = 204;
+  response.content_type.clear();
+  return response;
+}
+
+Response handle_start(const Request& request, Context& context) {
+  return control(request, context, Command::kStart);
+}
+Response handle_pause(const Request& request, Context& context) {
+  return control(request, context, Command::kPause);
+}
+Response handle_stop(const Request& request, Context& context) {
+  return control(request, context, Command::kStop);
+}
+Response handle_reset(const Request& request, Context& context) {
+  return control(request, context, Command::kReset);
+}
+
+Response handle_bind(const Request& request, Context& context) {
+  const json body = body_json(request);
+  require_object(body);
+  allow_only(body, {"robot"});
+  const auto it = body.find("robot");
+  if (it == body.end()) throw ApiError(422, "required field", "/robot");
+  std::optional<std::string> robot;
+  if (it->is_string()) {
+    robot = it->get<std::string>();
+  } else if (!it->is_null()) {
+    throw ApiError(422, "must be a robot id (string) or null", "/robot");
+  }
+  return summary_response(context.registry.bind(request.params[0], robot));
+}
+
+Response handle_frames(const Request& request, Context& context) {
+  const long from = long_param(request, "from").value_or(0);
+  const long to = long_param(request, "to").value_or(std::numeric_limits<long>::max());
+  const std::optional<std::string> format = query_param(request.query, "format");
+  if (format && *format != "csv" && *format != "json") {
+    throw ApiError(422, "query parameter 'format' must be csv or json");
+  }
+  const bool csv = format ? *format == "csv" : accepts(request.accept, "text/csv");
+  const std::string id = id_of(request);
+  const std::vector<Frame> frames = context.registry.frames(id, from, to);
+  Response response;
+  if (csv) {
+    response.content_type = "text/csv; charset=utf-8";
+    response.body = csv_header();
+    response.body.reserve(response.body.size() + frames.size() * 220);
+    for (const Frame& frame : frames) append_frame_csv(response.body, frame);
+    return response;
+  }
+  response.body = "{\"id\":";
+  append_json_string(response.body, id);
+  response.body += ",\"frames\":[";
+  response.body.reserve(response.body.size() + frames.size() * 420);
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    if (i > 0) response.body += ',';
+    append_frame_json(response.body, frames[i]);
+  }
+  response.body += "]}";
+  return response;
+}
+
+Response handle_simulate(const Request& request, Context& context) {
+  const RunConfig config = decode_config(body_json(request));
+  const double steps = std::round(config.duration / config.dt);
+  if (steps > static_cast<double>(context.limits.max_batch_steps)) {
+    throw ApiError(422,
+                   "duration / dt is above the batch limit of " +
+                       std::to_string(context.limits.max_batch_steps) + " steps",
+                   "/duration");
+  }
+  const std::optional<std::string> frames_param = query_param(request.query, "frames");
+  const bool with_frames = !frames_param || (*frames_param != "false" && *frames_param != "0");
+  Simulation simulation(config);
+  std::string body = "{\"frames\":[";
+  if (with_frames) body.reserve(static_cast<std::size_t>(steps) * 420 + 512);
+  bool first = true;
+  while (const std::optional<Frame> frame = simulation.step()) {
+    if (!with_frames) continue;
+    if (!first) body += ',';
+    first = false;
+    append_frame_json(body, *frame);
+  }
+  body += "],\"metrics\":";
+  body += dump(metrics_to_json(simulation.metrics()));
+  body += '}';
+  return json_response(std::move(body));
+}
+
+Response handle_gain(const Request& request, Context& /*context*/) {
+  const json body = body_json(request);
+  require_object(body);
+  allow_only(body, {"v", "theta", "dt", "q", "r"});
+  if (!body.contains("v")) throw ApiError(422, "required field", "/v");
+  const double v = finite_number(body["v"], "/v");
+  if (std::abs(v) > ConfigLimits::kMaxSpeed) {
+    throw ApiError(422, "|v| must be at most " + std::to_string(ConfigLimits::kMaxSpeed) + " m/s",
+                   "/v");
+  }
+  const double theta = body.contains("theta") ? finite_number(body["theta"], "/theta") : 0.0;
+  if (theta < -kPi || theta > kPi) throw ApiError(422, "must be in [-pi, pi]", "/theta");
+  // The config decoder knows every rule for dt, Q and R: reuse it and translate its pointers.
+  json document = {{"dt", body.contains("dt") ? body["dt"] : json(0.05)}, {"lqr", json::object()}};
+  if (body.contains("q")) document["lqr"]["q"] = body["q"];
+  if (body.contains("r")) document["lqr"]["r"] = body["r"];
+  RunConfig config;
+  try {
+    config = decode_config(document);
+  } catch (const ConfigError& e) {
+    std::string pointer = e.pointer();
+    if (pointer.starts_with("/lqr")) pointer.erase(0, 4);
+    throw ApiError(422, e.what(), pointer);
+  }
+  const LqrSolver solver(config.q, config.r, config.dt);
+  const LqrSolution solution = solver.solve(v, theta);
+  json eigenvalues = json::array();
+  for (const auto& value : solution.eigenvalues)
+    eigenvalues.push_back({value.real(), value.imag()});
+  const json out = {
+      {"K", matrix_json(solution.k)},          {"P", matrix_json(solution.p)},
+      {"eigenvalues", std::move(eigenvalues)}, {"spectral_radius", solution.spectral_radius},
+      {"converged", solution.converged},       {"iterations", solution.iterations},
+      {"residual", solution.residual}};
+  return json_response(dump(out));
+}
+
+Response handle_curves(const Request& /*request*/, Context& /*context*/) {
+  json curves = json::array();
+  for (const CurveInfo& info : curve_catalog()) {
+    curves.push_back({{"name", info.name}, {"description", info.description}});
+  }
+  return json_response(dump(json{{"curves", std::move(curves)}}));
+}
+
+Response handle_presets(const Request& /*request*/, Context& /*context*/) {
+  static const std::string body = [] {
+    json list = json::array();
+    for (const Preset& preset : presets()) {
+      list.push_back({{"name", preset.name},
+                      {"title", preset.title},
+                      {"description", preset.description},
+                      {"config", encode_config(preset.config)}});
+    }
+    return dump(json{{"presets", std::move(list)}});
+  }();
+  return json_response(body);
+}
+
+Response handle_get_estop(const Request& /*request*/, Context& context) {
+  return json_response(std::string("{\"engaged\":") +
+                       (context.registry.estop_engaged() ? "true" : "false") + "}");
+}
+
+Response handle_set_estop(const Request& request, Context& context) {
+  const json body = body_json(request);
+  require_object(body);
+  allow_only(body, {"engaged"});
+  const auto it = body.find("engaged");
+  if (it == body.end()) throw ApiError(422, "required field", "/engaged");
+  if (!it->is_boolean()) throw ApiError(422, "must be true or false", "/engaged");
+  const int stopped = context.registry.set_estop(it->get<bool>());
+  return json_response(std::string("{\"engaged\":") + (it->get<bool>() ? "true" : "false") +
+                       ",\"stopped\":" + std::to_string(stopped) + "}");
+}
+
+Response handle_upgrade_required(const Request& /*request*/, Context& /*context*/) {
+  Response response = problem(426, "this route is a WebSocket: send an upgrade request");
+  response.headers.emplace_back("Upgrade", "websocket");
+  return response;
+}
+
+StreamCommand parse_stream_command(std::string_view message) {
+  const json body = parse_json(message);
+  require_object(body);
+  const auto type = body.find("type");
+  if (type == body.end()) throw ApiError(422, "required field", "/type");
+  if (!type->is_string()) throw ApiError(422, "must be a string", "/type");
+  const std::string& name = type->get_ref<const std::string&>();
+  StreamCommand command;
+  if (name == "start") {
+    allow_only(body, {"type", "rate"});
+    command.command = Command::kStart;
+    if (const auto it = body.find("rate"); it != body.end()) {
+      command.rate = rate_from_json(*it, "/rate");
+    }
+    return command;
+  }
+  allow_only(body, {"type"});
+  if (name == "pause") {
+    command.command = Command::kPause;
+  } else if (name == "stop") {
+    command.command = Command::kStop;
+  } else if (name == "reset") {
+    command.command = Command::kReset;
+  } else {
+    throw ApiError(422, "type must be start, pause, stop or reset", "/type");
+  }
+  return command;
+}
+
+void append_hello_prefix(std::string& out, const SessionSnapshot& session) {
+  out += "{\"type\":\"hello\",\"session\":";
+  append_summary_json(out, session);
+  out += ",\"config\":";
+  out += session.config_json ? *session.config_json : std::string("null");
+  out += ",\"frames\":[";
+}
+
+}  // namespace ddrive::api
