@@ -1,3 +1,35 @@
+# The Beast server: listener, HTTP and WebSocket sessions, session registry and run loop.
+find_package(Boost 1.74 REQUIRED)
+find_package(OpenSSL REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+add_library(ddrive_server_lib STATIC
+  src/plant.cc
+  src/tracking_session.cc
+  src/fleet_hub.cc
+  src/session_manager.cc
+  src/server_metrics.cc
+  src/rate_limiter.cc
+  src/security.cc
+  src/static_files.cc
+  src/shared_state.cc
+  # The Beast-heavy translation units: keep them few.
+  src/listener.cc
+  src/http_session.cc
+  src/websocket_session.cc
+)
+target_include_directories(ddrive_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# One definition of Beast's string_view everywhere (std::string_view).
+target_compile_definitions(ddrive_server_lib PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW
+  BOOST_ASIO_NO_DEPRECATED)
+target_link_libraries(ddrive_server_lib PUBLIC ddrive_api Boost::headers OpenSSL::SSL
+  OpenSSL::Crypto spdlog::spdlog Threads::Threads PRIVATE ddrive_warnings)
+
+add_executable(ddrive-server src/main.cc)
+target_compile_definitions(ddrive-server PRIVATE DDRIVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(ddrive-server PRIVATE ddrive_server_lib CLI11::CLI11 ddrive_warnings)
 
 # Robots: the bridge library, persistence, and the emulated robot (issue 5).
 add_subdirectory(persistence)

@@ -1,0 +1,322 @@
+#include "http_session.h"
+
+#include <spdlog/spdlog.h>
+
+#include <boost/asio/dispatch.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/beast/core/stream_traits.hpp>
+#include <boost/beast/http/read.hpp>
+#include <boost/beast/http/write.hpp>
+#include <boost/beast/websocket/rfc6455.hpp>
+
+#include "ddrive/api/problem.h"
+#include "websocket_session.h"
+
+namespace ddrive::server {
+namespace {
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+
+template <class Stream>
+Stream make_stream(beast::tcp_stream&& stream, asio::ssl::context* tls) {
+  if constexpr (std::is_same_v<Stream, TlsStream>) {
+    return Stream(std::move(stream), *tls);
+  } else {
+    (void)tls;
+    return std::move(stream);
+  }
+}
+
+bool is_api_path(std::string_view path) {
+  return path.starts_with("/api/") || path == "/healthz" || path == "/metrics";
+}
+
+}  // namespace
+
+template <class Stream>
+HttpSession<Stream>::HttpSession(beast::tcp_stream&& stream, std::shared_ptr<SharedState> state,
+                                 std::string client, asio::ssl::context* tls)
+    : stream_(make_stream<Stream>(std::move(stream), tls)),
+      state_(std::move(state)),
+      client_(std::move(client)) {}
+
+template <class Stream>
+HttpSession<Stream>::~HttpSession() {
+  if (registered_) state_->remove_connection(this);
+}
+
+template <class Stream>
+void HttpSession<Stream>::run() {
+  registered_ = state_->add_connection(this, this->weak_from_this());
+  if (!registered_) return;
+  // Run on the connection's strand from here on.
+  asio::dispatch(stream_.get_executor(), [self = this->shared_from_this()] {
+    if constexpr (std::is_same_v<Stream, TlsStream>) {
+      beast::get_lowest_layer(self->stream_).expires_after(self->state_->limits().read_timeout);
+      self->stream_.async_handshake(
+          asio::ssl::stream_base::server,
+          [self](const boost::system::error_code& ec) { self->on_handshake(ec); });
+    } else {
+      self->do_read();
+    }
+  });
+}
+
+template <class Stream>
+void HttpSession<Stream>::on_handshake(const boost::system::error_code& ec) {
+  if (ec) return;  // a failed handshake just ends the connection
+  do_read();
+}
+
+template <class Stream>
+void HttpSession<Stream>::shutdown() {
+  asio::post(stream_.get_executor(), [self = this->shared_from_this()] {
+    boost::system::error_code ignored;
+    beast::get_lowest_layer(self->stream_)
+        .socket()
+        .shutdown(asio::ip::tcp::socket::shutdown_both, ignored);
+    beast::get_lowest_layer(self->stream_).close();
+  });
+}
+
+template <class Stream>
+void HttpSession<Stream>::do_read() {
+  if (!first_ && buffer_.size() == 0) {
+    wait_idle();
+    return;
+  }
+  first_ = false;
+  parser_.emplace();
+  parser_->header_limit(static_cast<std::uint32_t>(state_->limits().header_bytes));
+  parser_->body_limit(state_->limits().body_bytes);
+  // The whole request (headers and body) within the read timeout: slowloris gets closed.
+  beast::get_lowest_layer(stream_).expires_after(state_->limits().read_timeout);
+  http::async_read(
+      stream_, buffer_, *parser_,
+      [self = this->shared_from_this()](const boost::system::error_code& ec, std::size_t bytes) {
+        self->on_read(ec, bytes);
+      });
+}
+
+template <class Stream>
+void HttpSession<Stream>::wait_idle() {
+  // Keep-alive: wait up to the idle timeout for the next request's first bytes.
+  beast::get_lowest_layer(stream_).expires_after(state_->limits().idle_timeout);
+  stream_.async_read_some(
+      buffer_.prepare(4096),
+      [self = this->shared_from_this()](const boost::system::error_code& ec, std::size_t bytes) {
+        self->on_idle(ec, bytes);
+      });
+}
+
+template <class Stream>
+void HttpSession<Stream>::on_idle(const boost::system::error_code& ec, std::size_t bytes) {
+  if (ec) {
+    do_close();
+    return;
+  }
+  buffer_.commit(bytes);
+  first_ = true;  // bytes are here: read the request under the read timeout
+  do_read();
+}
+
+template <class Stream>
+void HttpSession<Stream>::on_read(const boost::system::error_code& ec, std::size_t /*bytes*/) {
+  if (ec == http::error::end_of_stream || ec == asio::error::eof || ec == beast::error::timeout ||
+      ec == asio::error::operation_aborted) {
+    do_close();
+    return;
+  }
+  if (ec == http::error::header_limit) {
+    send_error(431, "request headers above the limit");
+    return;
+  }
+  if (ec == http::error::body_limit) {
+    send_error(413, "request body above the limit");
+    return;
+  }
+  if (ec) {
+    if (ec.category() == boost::system::error_code(http::error::bad_version).category()) {
+      send_error(400, "malformed HTTP request");
+    } else {
+      do_close();
+    }
+    return;
+  }
+  handle();
+}
+
+template <class Stream>
+void HttpSession<Stream>::send_error(int status, const char* detail) {
+  started_ = std::chrono::steady_clock::now();
+  send(api::problem(status, detail), false, -1);
+}
+
+template <class Stream>
+void HttpSession<Stream>::handle() {
+  started_ = std::chrono::steady_clock::now();
+  const auto& request = parser_->get();
+  const bool keep_alive = request.keep_alive();
+
+  if (!state_->host_policy().host_allowed(request[http::field::host])) {
+    send(api::problem(421, "the Host header does not name this server"), false, -1);
+    return;
+  }
+  api::Request api_request;
+  api_request.method = api::method_from_string(request.method_string());
+  api::set_target(api_request, request.target());
+  api_request.body = request.body();
+  api_request.content_type = request[http::field::content_type];
+  api_request.accept = request[http::field::accept];
+  api_request.authorization = request[http::field::authorization];
+  api_request.websocket_upgrade = beast::websocket::is_upgrade(request);
+
+  if (api_request.websocket_upgrade) {
+    if (upgrade(api_request)) return;
+    // upgrade() has sent its refusal.
+    return;
+  }
+
+  const std::string_view origin = request[http::field::origin];
+  const bool cors = !origin.empty() && state_->host_policy().cors_allowed(origin);
+  api::Response response;
+  int route = -1;
+  if (is_api_path(api_request.path)) {
+    if (cors && api_request.method == api::Method::kOptions) {
+      response.status = 204;
+      response.content_type.clear();
+      response.headers.emplace_back("Access-Control-Allow-Methods", "GET, POST, PATCH, DELETE");
+      response.headers.emplace_back("Access-Control-Allow-Headers", "Authorization, Content-Type");
+      response.headers.emplace_back("Access-Control-Max-Age", "600");
+    } else if (std::optional<int> wait;
+               api_request.path != "/healthz" && (wait = state_->rate_limiter().acquire(client_))) {
+      api::ApiError error(429, "too many requests from this client");
+      error.retry_after = *wait;
+      response = api::error_response(std::make_exception_ptr(error));
+    } else {
+      api::Dispatch dispatch = state_->routes().dispatch(api_request, state_->context());
+      response = std::move(dispatch.response);
+      route = dispatch.route;
+    }
+    response.headers.emplace_back("Cache-Control", "no-store");
+  } else if (const StaticFiles* files = state_->static_files();
+             files && (api_request.method == api::Method::kGet ||
+                       api_request.method == api::Method::kHead)) {
+    response = files->serve(api_request.path, request[http::field::if_none_match]);
+  } else if (!files) {
+    response = api::problem(404, "no web directory is being served");
+  } else {
+    response = api::problem(405, "static files take GET or HEAD");
+    response.headers.emplace_back("Allow", "GET, HEAD");
+  }
+  if (cors) {
+    response.headers.emplace_back("Access-Control-Allow-Origin", std::string(origin));
+    response.headers.emplace_back("Vary", "Origin");
+  }
+  send(std::move(response), keep_alive, route);
+}
+
+template <class Stream>
+bool HttpSession<Stream>::upgrade(api::Request& request) {
+  bool path_matched = false;
+  const int index = state_->routes().match(request, path_matched);
+  const auto refuse = [&](int status, const char* detail) {
+    send(api::problem(status, detail), false, index);
+    return false;
+  };
+  if (index < 0 || !state_->routes().routes()[static_cast<std::size_t>(index)].websocket) {
+    return refuse(404, "no WebSocket at this path");
+  }
+  if (!api::RouteTable::authorized(request, state_->config().token, true)) {
+    return refuse(401, "missing or wrong token (?token=TOKEN)");
+  }
+  if (!state_->host_policy().origin_allowed(parser_->get()[http::field::origin])) {
+    return refuse(403, "WebSocket upgrades from another origin are refused");
+  }
+  std::shared_ptr<TrackingSession> session;
+  const std::string& name = state_->routes().routes()[static_cast<std::size_t>(index)].name;
+  if (name == "session_stream") {
+    session = state_->sessions().find(request.params[0]);
+    if (!session) return refuse(404, "no such session");
+  }
+  state_->metrics().record(index, 101, std::chrono::steady_clock::now() - started_);
+  beast::get_lowest_layer(stream_).expires_never();
+  std::make_shared<WebsocketSession<Stream>>(std::move(stream_), state_, std::move(session))
+      ->run(parser_->release());
+  return true;
+}
+
+template <class Stream>
+void HttpSession<Stream>::send(api::Response&& response, bool keep_alive, int route) {
+  const bool head =
+      parser_ && parser_->is_header_done() && parser_->get().method() == http::verb::head;
+  response_ = {};
+  response_.version(11);
+  response_.result(static_cast<unsigned>(response.status));
+  if (!response.content_type.empty())
+    response_.set(http::field::content_type, response.content_type);
+  for (auto& [name, value] : response.headers) response_.set(name, std::move(value));
+  response_.keep_alive(keep_alive);
+  if (head) {
+    response_.content_length(response.body.size());
+  } else {
+    response_.body() = std::move(response.body);
+    response_.prepare_payload();
+  }
+  state_->metrics().record(route, response.status, std::chrono::steady_clock::now() - started_);
+  http::async_write(
+      stream_, response_,
+      [self = this->shared_from_this(), keep_alive](
+          const boost::system::error_code& ec, std::size_t) { self->on_write(ec, keep_alive); });
+}
+
+template <class Stream>
+void HttpSession<Stream>::on_write(const boost::system::error_code& ec, bool keep_alive) {
+  if (ec) {
+    do_close();
+    return;
+  }
+  if (!keep_alive || state_->stopping()) {
+    drain();
+    return;
+  }
+  response_ = {};
+  do_read();
+}
+
+template <class Stream>
+void HttpSession<Stream>::drain() {
+  // Closing with unread input would reset the connection and could destroy the response
+  // before the client reads it (e.g. a 413 before the body): half-close, then discard input
+  // for a moment.
+  boost::system::error_code ignored;
+  if constexpr (!std::is_same_v<Stream, TlsStream>) {
+    stream_.socket().shutdown(asio::ip::tcp::socket::shutdown_send, ignored);
+  }
+  if (!draining_) beast::get_lowest_layer(stream_).expires_after(std::chrono::seconds(1));
+  draining_ = true;
+  buffer_.clear();
+  stream_.async_read_some(
+      buffer_.prepare(16384),
+      [self = this->shared_from_this()](const boost::system::error_code& ec, std::size_t) {
+        if (ec) {
+          self->do_close();
+        } else {
+          self->drain();
+        }
+      });
+}
+
+template <class Stream>
+void HttpSession<Stream>::do_close() {
+  boost::system::error_code ignored;
+  beast::get_lowest_layer(stream_).socket().shutdown(asio::ip::tcp::socket::shutdown_both, ignored);
+  beast::get_lowest_layer(stream_).close();
+}
+
+template class HttpSession<PlainStream>;
+template class HttpSession<TlsStream>;
+
+}  // namespace ddrive::server

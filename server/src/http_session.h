@@ -1,0 +1,64 @@
+// One HTTP/1.1 connection (plain or TLS): reads a request with its limits beside the read,
+// answers it (REST through the route table, or a static file), or hands a WebSocket upgrade
+// to a WebsocketSession. Modelled on Beast's advanced_server_flex example.
+#pragma once
+
+#include <boost/asio/ssl/context.hpp>
+#include <boost/beast/core/flat_buffer.hpp>
+#include <boost/beast/core/tcp_stream.hpp>
+#include <boost/beast/http/message.hpp>
+#include <boost/beast/http/parser.hpp>
+#include <boost/beast/http/string_body.hpp>
+#include <boost/beast/ssl/ssl_stream.hpp>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "connection.h"
+#include "ddrive/api/http.h"
+#include "shared_state.h"
+
+namespace ddrive::server {
+
+using PlainStream = boost::beast::tcp_stream;
+using TlsStream = boost::beast::ssl_stream<boost::beast::tcp_stream>;
+
+template <class Stream>
+class HttpSession final : public Connection,
+                          public std::enable_shared_from_this<HttpSession<Stream>> {
+ public:
+  // Plain: from the accepted socket's stream. TLS: `tls` is the server's context.
+  HttpSession(boost::beast::tcp_stream&& stream, std::shared_ptr<SharedState> state,
+              std::string client, boost::asio::ssl::context* tls);
+  ~HttpSession() override;
+
+  void run();
+  void shutdown() override;
+
+ private:
+  void on_handshake(const boost::system::error_code& ec);
+  void do_read();
+  void wait_idle();
+  void on_idle(const boost::system::error_code& ec, std::size_t bytes);
+  void on_read(const boost::system::error_code& ec, std::size_t bytes);
+  void handle();
+  bool upgrade(api::Request& request);
+  void send(api::Response&& response, bool keep_alive, int route);
+  void send_error(int status, const char* detail);
+  void on_write(const boost::system::error_code& ec, bool keep_alive);
+  void do_close();
+  void drain();
+
+  Stream stream_;
+  std::shared_ptr<SharedState> state_;
+  std::string client_;  // the peer's address, for the rate limiter
+  boost::beast::flat_buffer buffer_;
+  std::optional<boost::beast::http::request_parser<boost::beast::http::string_body>> parser_;
+  boost::beast::http::response<boost::beast::http::string_body> response_;
+  std::chrono::steady_clock::time_point started_;
+  bool first_ = true;
+  bool registered_ = false;
+  bool draining_ = false;
+};
+
+}  // namespace ddrive::server

@@ -1,0 +1,236 @@
+#include "session_manager.h"
+
+#include <boost/asio/post.hpp>
+#include <cstdio>
+
+#include "ddrive/api/json_input.h"
+#include "ddrive/api/problem.h"
+
+namespace ddrive::server {
+namespace {
+
+namespace asio = boost::asio;
+using api::ApiError;
+
+constexpr auto kFleetPeriod = std::chrono::milliseconds(200);  // 5 Hz
+
+}  // namespace
+
+SessionManager::SessionManager(asio::io_context& io, const Limits& limits)
+    : io_(io),
+      limits_(limits),
+      strand_(asio::make_strand(io)),
+      fleet_timer_(strand_),
+      ids_(std::random_device{}()) {}
+
+SessionManager::~SessionManager() = default;
+
+std::shared_ptr<TrackingSession> SessionManager::find(std::string_view id) {
+  std::lock_guard lock(mutex_);
+  const auto it = by_id_.find(std::string(id));
+  return it == by_id_.end() ? nullptr : it->second;
+}
+
+std::shared_ptr<TrackingSession> SessionManager::require(std::string_view id) {
+  auto session = find(id);
+  if (!session) throw ApiError(404, "no such session");
+  return session;
+}
+
+api::SessionSnapshot SessionManager::create(const RunConfig& config) {
+  std::string id;
+  {
+    std::lock_guard lock(mutex_);
+    if (stopped_) throw ApiError(503, "the server is shutting down");
+    if (sessions_.size() >= limits_.max_sessions) {
+      ApiError error(429, "too many sessions (at most " + std::to_string(limits_.max_sessions) +
+                              "): delete some first");
+      error.retry_after = 1;
+      throw error;
+    }
+    char buffer[17];
+    do {
+      std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(ids_()));
+      id = buffer;
+    } while (by_id_.contains(id));
+  }
+  // Built outside the registry's lock: a config the controller rejects throws here.
+  auto session = std::make_shared<TrackingSession>(
+      io_, id, config, std::make_unique<SimulatedPlant>(config), *this, limits_.max_session_steps);
+  api::SessionSnapshot snapshot = session->snapshot(true);
+  {
+    std::lock_guard lock(mutex_);
+    if (sessions_.size() >= limits_.max_sessions) {
+      ApiError error(429, "too many sessions");
+      error.retry_after = 1;
+      throw error;
+    }
+    sessions_.push_back(session);
+    by_id_.emplace(id, session);
+  }
+  std::string message = R"({"type":"created","session":)";
+  api::append_summary_json(message, snapshot);
+  message += '}';
+  fleet_.broadcast(std::make_shared<const std::string>(std::move(message)), false);
+  return snapshot;
+}
+
+std::vector<api::SessionSnapshot> SessionManager::list() {
+  std::vector<std::shared_ptr<TrackingSession>> sessions;
+  {
+    std::lock_guard lock(mutex_);
+    sessions = sessions_;
+  }
+  std::vector<api::SessionSnapshot> out;
+  out.reserve(sessions.size());
+  for (const auto& session : sessions) out.push_back(session->snapshot(false));
+  return out;
+}
+
+api::SessionSnapshot SessionManager::get(std::string_view id, bool with_metrics) {
+  return require(id)->snapshot(with_metrics);
+}
+
+api::SessionSnapshot SessionManager::patch(std::string_view id, const nlohmann::json& patch) {
+  return require(id)->patch(patch);
+}
+
+void SessionManager::remove(std::string_view id) {
+  std::shared_ptr<TrackingSession> session;
+  {
+    std::lock_guard lock(mutex_);
+    const auto it = by_id_.find(std::string(id));
+    if (it == by_id_.end()) throw ApiError(404, "no such session");
+    session = it->second;
+    by_id_.erase(it);
+    std::erase(sessions_, session);
+  }
+  session->shutdown(1000, true);
+  std::string message = R"({"type":"deleted","id":)";
+  api::append_json_string(message, session->id());
+  message += '}';
+  fleet_.broadcast(std::make_shared<const std::string>(std::move(message)), false);
+}
+
+api::SessionSnapshot SessionManager::control(std::string_view id, api::Command command,
+                                             api::Rate rate) {
+  return require(id)->control(command, rate, estop_.load());
+}
+
+api::SessionSnapshot SessionManager::bind(std::string_view id,
+                                          const std::optional<std::string>& robot) {
+  const auto session = require(id);
+  const RunConfig config = session->config();
+  std::unique_ptr<Plant> plant;
+  if (robot) {
+    PlantFactory factory;
+    {
+      std::lock_guard lock(mutex_);
+      factory = plant_factory_;
+    }
+    if (factory) plant = factory(*robot, config);
+    if (!plant) throw ApiError(422, "no such robot connected", "/robot");
+  } else {
+    plant = std::make_unique<SimulatedPlant>(config);
+  }
+  return session->bind(std::move(plant));
+}
+
+std::vector<Frame> SessionManager::frames(std::string_view id, long from, long to) {
+  return require(id)->frames(from, to);
+}
+
+std::size_t SessionManager::size() {
+  std::lock_guard lock(mutex_);
+  return sessions_.size();
+}
+
+int SessionManager::set_estop(bool engaged) {
+  const bool was = estop_.exchange(engaged);
+  int stopped = 0;
+  if (engaged) {
+    std::vector<std::shared_ptr<TrackingSession>> sessions;
+    {
+      std::lock_guard lock(mutex_);
+      sessions = sessions_;
+    }
+    for (const auto& session : sessions) stopped += session->emergency_stop() ? 1 : 0;
+  }
+  if (was != engaged) {
+    fleet_.broadcast(
+        std::make_shared<const std::string>(std::string(R"({"type":"estop","engaged":)") +
+                                            (engaged ? "true" : "false") + "}"),
+        false);
+  }
+  return stopped;
+}
+
+void SessionManager::set_plant_factory(PlantFactory factory) {
+  std::lock_guard lock(mutex_);
+  plant_factory_ = std::move(factory);
+}
+
+void SessionManager::publish_event(std::string_view event, const nlohmann::json& fields) {
+  nlohmann::json message = fields.is_object() ? fields : nlohmann::json::object();
+  message["type"] = "event";
+  message["event"] = std::string(event);
+  fleet_.broadcast(std::make_shared<const std::string>(api::dump(message)), false);
+}
+
+std::shared_ptr<const std::string> SessionManager::fleet_message() {
+  const std::vector<api::SessionSnapshot> sessions = list();
+  std::string message = R"({"type":"fleet","sessions":[)";
+  message.reserve(64 + sessions.size() * 900);
+  for (std::size_t i = 0; i < sessions.size(); ++i) {
+    if (i > 0) message += ',';
+    api::append_summary_json(message, sessions[i]);
+  }
+  message += "],\"estop\":";
+  message += estop_.load() ? "true" : "false";
+  message += '}';
+  return std::make_shared<const std::string>(std::move(message));
+}
+
+void SessionManager::on_state_change(const std::shared_ptr<const std::string>& state_message) {
+  fleet_.broadcast(state_message, false);
+}
+
+void SessionManager::start() {
+  asio::post(strand_, [this] {
+    fleet_timer_.expires_after(kFleetPeriod);
+    fleet_timer_.async_wait([this](const boost::system::error_code& ec) {
+      if (!ec) tick();
+    });
+  });
+}
+
+void SessionManager::tick() {
+  {
+    std::lock_guard lock(mutex_);
+    if (stopped_) return;
+  }
+  if (++ticks_ % 5 == 0) {  // once a second
+    const long steps = steps_total_.load();
+    steps_per_second_.store(static_cast<double>(steps - last_steps_));
+    last_steps_ = steps;
+  }
+  if (!fleet_.empty()) fleet_.broadcast(fleet_message(), true);
+  fleet_timer_.expires_at(fleet_timer_.expiry() + kFleetPeriod);
+  fleet_timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (!ec) tick();
+  });
+}
+
+void SessionManager::shutdown(std::uint16_t close_code) {
+  std::vector<std::shared_ptr<TrackingSession>> sessions;
+  {
+    std::lock_guard lock(mutex_);
+    stopped_ = true;
+    sessions = sessions_;
+  }
+  for (const auto& session : sessions) session->shutdown(close_code, false);
+  fleet_.close_all(close_code);
+  asio::post(strand_, [this] { fleet_timer_.cancel(); });
+}
+
+}  // namespace ddrive::server

@@ -1,0 +1,96 @@
+// The session registry: creates, finds and removes tracking sessions, runs the fleet stream's
+// 5 Hz summary, and holds the hooks a robot bridge plugs into.
+//
+// Extension points (see also plant.h):
+//   - set_plant_factory(): how "POST /api/v1/sessions/{id}/bind {"robot": ID}" turns a robot
+//     id into a Plant; without a factory every robot id is unknown (422 at /robot).
+//   - set_estop() / estop_engaged(): the stop-all latch; engaging stops every active session
+//     and refuses starts until released (REST: /api/v1/estop).
+//   - publish_event(): a {"type":"event","event":NAME,...} message on the fleet stream.
+#pragma once
+
+#include <atomic>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <random>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "ddrive/api/registry.h"
+#include "fleet_hub.h"
+#include "server_config.h"
+#include "tracking_session.h"
+
+namespace ddrive::server {
+
+// Makes the plant for a robot id, or null when no such robot is connected.
+using PlantFactory =
+    std::function<std::unique_ptr<Plant>(std::string_view robot_id, const RunConfig& config)>;
+
+class SessionManager final : public api::SessionRegistry, public SessionEvents {
+ public:
+  SessionManager(boost::asio::io_context& io, const Limits& limits);
+  ~SessionManager() override;
+
+  // api::SessionRegistry
+  api::SessionSnapshot create(const RunConfig& config) override;
+  std::vector<api::SessionSnapshot> list() override;
+  api::SessionSnapshot get(std::string_view id, bool with_metrics) override;
+  api::SessionSnapshot patch(std::string_view id, const nlohmann::json& patch) override;
+  void remove(std::string_view id) override;
+  api::SessionSnapshot control(std::string_view id, api::Command command, api::Rate rate) override;
+  api::SessionSnapshot bind(std::string_view id, const std::optional<std::string>& robot) override;
+  std::vector<Frame> frames(std::string_view id, long from, long to) override;
+  std::size_t size() override;
+  bool estop_engaged() override { return estop_.load(); }
+  int set_estop(bool engaged) override;
+
+  // The session, or null.
+  std::shared_ptr<TrackingSession> find(std::string_view id);
+
+  void set_plant_factory(PlantFactory factory);
+  void publish_event(std::string_view event, const nlohmann::json& fields);
+  FleetHub& fleet() { return fleet_; }
+  // The fleet message: {"type":"fleet","sessions":[...],"estop":bool}.
+  std::shared_ptr<const std::string> fleet_message();
+
+  // Starts the 5 Hz fleet tick.
+  void start();
+  // Stops every session and closes every stream with `close_code`; the tick ends.
+  void shutdown(std::uint16_t close_code);
+
+  long steps_total() const { return steps_total_.load(); }
+  double steps_per_second() const { return steps_per_second_.load(); }
+
+ private:
+  void on_state_change(const std::shared_ptr<const std::string>& state_message) override;
+  void on_steps(long count) override { steps_total_.fetch_add(count, std::memory_order_relaxed); }
+  std::shared_ptr<TrackingSession> require(std::string_view id);
+  void tick();
+
+  boost::asio::io_context& io_;
+  const Limits limits_;
+  boost::asio::strand<boost::asio::io_context::executor_type> strand_;
+  boost::asio::steady_timer fleet_timer_;  // strand only
+  FleetHub fleet_;
+
+  std::mutex mutex_;
+  std::vector<std::shared_ptr<TrackingSession>> sessions_;  // creation order
+  std::unordered_map<std::string, std::shared_ptr<TrackingSession>> by_id_;
+  std::mt19937_64 ids_;
+  PlantFactory plant_factory_;
+  bool stopped_ = false;
+
+  std::atomic<bool> estop_{false};
+  std::atomic<long> steps_total_{0};
+  std::atomic<double> steps_per_second_{0.0};
+  long last_steps_ = 0;
+  int ticks_ = 0;
+};
+
+}  // namespace ddrive::server

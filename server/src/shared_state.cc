@@ -1,0 +1,88 @@
+#include "shared_state.h"
+
+#include <boost/beast/websocket/rfc6455.hpp>
+#include <cstdio>
+
+namespace ddrive::server {
+
+SharedState::SharedState(boost::asio::io_context& io, ServerConfig config)
+    : config_(std::move(config)),
+      sessions_(io, config_.limits),
+      routes_(api::RouteTable::standard()),
+      context_{sessions_, config_.token, api::ApiLimits{config_.limits.max_batch_steps}, {}},
+      rate_limiter_(config_.limits.rate_limit, config_.limits.rate_burst) {
+  context_.metrics_text = [this] { return metrics_text(); };
+  if (!config_.web_dir.empty()) static_files_.emplace(config_.web_dir);
+  set_port(config_.port);
+}
+
+void SharedState::set_port(std::uint16_t port) {
+  host_policy_ =
+      std::make_unique<HostPolicy>(config_.bind, port, config_.hosts, config_.allowed_origins);
+  std::vector<std::string> names;
+  for (const api::Route& route : routes_.routes()) names.push_back(route.name);
+  metrics_ = std::make_unique<ServerMetrics>(std::move(names));
+}
+
+std::string SharedState::metrics_text() {
+  std::string out;
+  out.reserve(8192);
+  const std::vector<api::SessionSnapshot> sessions = sessions_.list();
+  long by_state[6] = {};
+  for (const auto& session : sessions) ++by_state[static_cast<int>(session.state)];
+  out += "# HELP ddrive_sessions Sessions by state.\n# TYPE ddrive_sessions gauge\n";
+  for (int i = 0; i < 6; ++i) {
+    out += "ddrive_sessions{state=\"";
+    out += api::state_name(static_cast<api::SessionState>(i));
+    out += "\"} ";
+    out += std::to_string(by_state[i]);
+    out += '\n';
+  }
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "# TYPE ddrive_steps_total counter\nddrive_steps_total %ld\n"
+                "# TYPE ddrive_steps_per_second gauge\nddrive_steps_per_second %.1f\n"
+                "# TYPE ddrive_fleet_clients gauge\nddrive_fleet_clients %zu\n"
+                "# TYPE ddrive_estop_engaged gauge\nddrive_estop_engaged %d\n",
+                sessions_.steps_total(), sessions_.steps_per_second(), sessions_.fleet().size(),
+                sessions_.estop_engaged() ? 1 : 0);
+  out += line;
+  metrics_->append_prometheus(out);
+  return out;
+}
+
+bool SharedState::add_connection(Connection* connection, std::weak_ptr<Connection> handle) {
+  std::lock_guard lock(mutex_);
+  if (stopping_.load()) return false;
+  connections_.emplace(connection, std::move(handle));
+  metrics_->connections.store(static_cast<long>(connections_.size()));
+  return true;
+}
+
+void SharedState::remove_connection(Connection* connection) {
+  std::lock_guard lock(mutex_);
+  connections_.erase(connection);
+  metrics_->connections.store(static_cast<long>(connections_.size()));
+}
+
+std::size_t SharedState::connection_count() {
+  std::lock_guard lock(mutex_);
+  return connections_.size();
+}
+
+void SharedState::shutdown() {
+  if (stopping_.exchange(true)) return;
+  const auto going_away =
+      static_cast<std::uint16_t>(boost::beast::websocket::close_code::going_away);
+  sessions_.shutdown(going_away);
+  std::vector<std::shared_ptr<Connection>> live;
+  {
+    std::lock_guard lock(mutex_);
+    for (auto& [pointer, handle] : connections_) {
+      if (auto connection = handle.lock()) live.push_back(std::move(connection));
+    }
+  }
+  for (const auto& connection : live) connection->shutdown();
+}
+
+}  // namespace ddrive::server

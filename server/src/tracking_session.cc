@@ -1,0 +1,337 @@
+#include "tracking_session.h"
+
+#include <algorithm>
+#include <boost/asio/post.hpp>
+
+#include "ddrive/api/config_json.h"
+#include "ddrive/api/frame_codec.h"
+#include "ddrive/api/handlers.h"
+#include "ddrive/api/json_input.h"
+#include "ddrive/api/problem.h"
+
+namespace ddrive::server {
+namespace {
+
+namespace asio = boost::asio;
+using api::ApiError;
+using api::SessionState;
+
+constexpr std::string_view kFramePrefix = R"({"type":"frame","frame":)";
+constexpr int kMaxBatch = 64;  // steps per turn at rate "max", so other sessions get theirs
+
+void check_steps(const RunConfig& config, long max_steps) {
+  const double steps = std::round(config.duration / config.dt);
+  if (steps > static_cast<double>(max_steps)) {
+    throw ApiError(422,
+                   "duration / dt is above the server's limit of " + std::to_string(max_steps) +
+                       " steps per session",
+                   "/duration");
+  }
+}
+
+}  // namespace
+
+TrackingSession::TrackingSession(asio::io_context& io, std::string id, const RunConfig& config,
+                                 std::unique_ptr<Plant> plant, SessionEvents& events,
+                                 long max_steps)
+    : strand_(asio::make_strand(io)),
+      timer_(strand_),
+      id_(std::move(id)),
+      events_(events),
+      max_steps_(max_steps),
+      config_(config),
+      plant_(std::move(plant)) {
+  check_steps(config_, max_steps_);
+  config_json_ = std::make_shared<const std::string>(api::dump(api::encode_config(config_)));
+  rebuild_locked();
+}
+
+void TrackingSession::rebuild_locked() {
+  controller_ = std::make_unique<Controller>(config_);
+  plant_->reset(config_);
+  frames_.clear();
+  frames_.shrink_to_fit();
+  latest_.reset();
+  metrics_.reset();
+  metrics_step_ = -1;
+}
+
+TrackingSession::Clock::duration TrackingSession::period_locked() const {
+  const double seconds = config_.dt / static_cast<double>(std::max(rate_.factor, 1));
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+}
+
+std::shared_ptr<const std::string> TrackingSession::metrics_locked() {
+  const long step = static_cast<long>(frames_.size());
+  if (!metrics_ || metrics_step_ != step || api::is_terminal(state_)) {
+    metrics_ = std::make_shared<const std::string>(
+        api::dump(api::metrics_to_json(controller_->metrics())));
+    metrics_step_ = step;
+  }
+  return metrics_;
+}
+
+api::SessionSnapshot TrackingSession::snapshot_locked(bool with_metrics) {
+  api::SessionSnapshot out;
+  out.id = id_;
+  out.state = state_;
+  out.rate = rate_;
+  out.mode = config_.mode;
+  out.plant = plant_->kind();
+  out.robot = plant_->robot_id();
+  out.step = static_cast<long>(frames_.size());
+  out.total_steps = controller_->total_steps();
+  out.stop_reason = controller_->stop_reason();
+  out.config_json = config_json_;
+  if (latest_) {
+    out.frame_holder = latest_;
+    out.frame_json = std::string_view(*latest_).substr(kFramePrefix.size(),
+                                                       latest_->size() - kFramePrefix.size() - 1);
+  }
+  if (with_metrics) out.metrics_json = metrics_locked();
+  return out;
+}
+
+RunConfig TrackingSession::config() {
+  std::lock_guard lock(mutex_);
+  return config_;
+}
+
+api::SessionSnapshot TrackingSession::snapshot(bool with_metrics) {
+  std::lock_guard lock(mutex_);
+  return snapshot_locked(with_metrics);
+}
+
+void TrackingSession::broadcast_locked(const std::shared_ptr<const std::string>& message,
+                                       bool droppable) {
+  for (const auto& subscriber : subscribers_) subscriber->deliver(message, droppable);
+}
+
+void TrackingSession::set_state_locked(SessionState state) {
+  state_ = state;
+  std::string message;
+  append_state_message(message, snapshot_locked(api::is_terminal(state)));
+  auto shared = std::make_shared<const std::string>(std::move(message));
+  broadcast_locked(shared, false);
+  events_.on_state_change(shared);
+}
+
+void TrackingSession::end_run_locked(SessionState state) {
+  ++generation_;
+  plant_->halt();
+  set_state_locked(state);
+}
+
+api::SessionSnapshot TrackingSession::patch(const nlohmann::json& patch) {
+  std::lock_guard lock(mutex_);
+  if (closed_) throw ApiError(404, "no such session");
+  if (state_ != SessionState::kCreated && state_ != SessionState::kPaused) {
+    throw ApiError(409, std::string("the config can change only while created or paused, not ") +
+                            std::string(api::state_name(state_)));
+  }
+  if (state_ == SessionState::kPaused && patch.is_object()) {
+    // Mid-run, only what does not rewrite the recorded history may change.
+    for (const auto& [key, value] : patch.items()) {
+      if (key != "lqr" && key != "constraints" && key != "tolerance") {
+        throw ApiError(409, "only lqr, constraints and tolerance can change while paused",
+                       "/" + key);
+      }
+    }
+  }
+  RunConfig next = api::patch_config(config_, patch);  // throws, leaving config_ untouched
+  check_steps(next, max_steps_);
+  auto controller = std::make_unique<Controller>(next);
+  if (state_ == SessionState::kPaused) {
+    // Replay the measured poses so the new controller stands where the old one stopped
+    // (step, waypoint, metrics); the new weights apply from the next step.
+    for (const Frame& frame : frames_) controller->update(Pose{frame.x, frame.y, frame.theta});
+  }
+  config_ = std::move(next);
+  config_json_ = std::make_shared<const std::string>(api::dump(api::encode_config(config_)));
+  if (state_ == SessionState::kCreated) {
+    rebuild_locked();
+  } else {
+    controller_ = std::move(controller);
+    metrics_.reset();
+  }
+  std::string message = R"({"type":"config","config":)";
+  message += *config_json_;
+  message += '}';
+  broadcast_locked(std::make_shared<const std::string>(std::move(message)), false);
+  return snapshot_locked(true);
+}
+
+api::SessionSnapshot TrackingSession::control(api::Command command, api::Rate rate,
+                                              bool estop_engaged) {
+  std::lock_guard lock(mutex_);
+  if (closed_) throw ApiError(404, "no such session");
+  const std::string state(api::state_name(state_));
+  switch (command) {
+    case api::Command::kStart:
+      if (estop_engaged) throw ApiError(409, "the emergency stop is engaged");
+      if (api::is_terminal(state_))
+        throw ApiError(409, "the run has ended (" + state + "): reset it first");
+      rate_ = rate;
+      if (state_ != SessionState::kRunning) set_state_locked(SessionState::kRunning);
+      start_loop_locked();
+      break;
+    case api::Command::kPause:
+      if (state_ != SessionState::kRunning)
+        throw ApiError(409, "only a running session can pause, this one is " + state);
+      ++generation_;
+      set_state_locked(SessionState::kPaused);
+      break;
+    case api::Command::kStop:
+      if (api::is_terminal(state_))
+        throw ApiError(409, "the run has already ended (" + state + ")");
+      end_run_locked(SessionState::kStopped);
+      break;
+    case api::Command::kReset: {
+      ++generation_;
+      if (state_ == SessionState::kRunning || state_ == SessionState::kPaused) plant_->halt();
+      rebuild_locked();
+      state_ = SessionState::kCreated;
+      broadcast_locked(hello_locked(), false);
+      set_state_locked(SessionState::kCreated);
+      break;
+    }
+  }
+  return snapshot_locked(false);
+}
+
+api::SessionSnapshot TrackingSession::bind(std::unique_ptr<Plant> plant) {
+  std::lock_guard lock(mutex_);
+  if (closed_) throw ApiError(404, "no such session");
+  if (state_ != SessionState::kCreated)
+    throw ApiError(409, "a session can be bound only while created");
+  plant_ = std::move(plant);
+  plant_->reset(config_);
+  return snapshot_locked(false);
+}
+
+std::vector<Frame> TrackingSession::frames(long from, long to) {
+  std::lock_guard lock(mutex_);
+  const long size = static_cast<long>(frames_.size());
+  from = std::clamp(from, 0L, size);
+  to = std::clamp(to, from, size);
+  return {frames_.begin() + from, frames_.begin() + to};
+}
+
+std::shared_ptr<const std::string> TrackingSession::hello_locked() {
+  std::string message;
+  message.reserve(1024 + frames_.size() * 420);
+  api::append_hello_prefix(message, snapshot_locked(false));
+  for (std::size_t i = 0; i < frames_.size(); ++i) {
+    if (i > 0) message += ',';
+    api::append_frame_json(message, frames_[i]);
+  }
+  message += "]}";
+  return std::make_shared<const std::string>(std::move(message));
+}
+
+void TrackingSession::subscribe(const std::shared_ptr<StreamSubscriber>& subscriber) {
+  std::lock_guard lock(mutex_);
+  if (closed_) {
+    subscriber->close(1000);
+    return;
+  }
+  subscriber->deliver(hello_locked(), false);
+  subscribers_.push_back(subscriber);
+}
+
+void TrackingSession::unsubscribe(const StreamSubscriber* subscriber) {
+  std::lock_guard lock(mutex_);
+  std::erase_if(subscribers_, [subscriber](const auto& s) { return s.get() == subscriber; });
+}
+
+bool TrackingSession::emergency_stop() {
+  std::lock_guard lock(mutex_);
+  if (closed_ || api::is_terminal(state_)) return false;
+  end_run_locked(SessionState::kStopped);
+  return true;
+}
+
+void TrackingSession::shutdown(std::uint16_t close_code, bool deleted) {
+  std::vector<std::shared_ptr<StreamSubscriber>> subscribers;
+  {
+    std::lock_guard lock(mutex_);
+    if (closed_) return;
+    if (!api::is_terminal(state_)) {
+      ++generation_;
+      plant_->halt();
+      state_ = SessionState::kStopped;
+    }
+    closed_ = true;
+    if (deleted) {
+      std::string message = R"({"type":"deleted","id":)";
+      api::append_json_string(message, id_);
+      message += '}';
+      broadcast_locked(std::make_shared<const std::string>(std::move(message)), false);
+    }
+    subscribers.swap(subscribers_);
+  }
+  for (const auto& subscriber : subscribers) subscriber->close(close_code);
+  asio::post(strand_, [self = shared_from_this()] { self->timer_.cancel(); });
+}
+
+void TrackingSession::start_loop_locked() {
+  ++generation_;
+  anchor_time_ = Clock::now();
+  anchor_step_ = static_cast<long>(frames_.size());
+  asio::post(strand_,
+             [self = shared_from_this(), generation = generation_] { self->run(generation); });
+}
+
+void TrackingSession::step_locked() {
+  if (const auto fault = plant_->fault()) {
+    end_run_locked(SessionState::kFaulted);
+    return;
+  }
+  if (controller_->stop_reason() != StopReason::kNone) {
+    end_run_locked(controller_->faulted() ? SessionState::kFaulted : SessionState::kFinished);
+    return;
+  }
+  const Frame frame = controller_->update(plant_->pose());
+  if (controller_->faulted()) {
+    end_run_locked(SessionState::kFaulted);
+    return;
+  }
+  plant_->apply(frame, config_);
+  frames_.push_back(frame);
+  std::string message;
+  message.reserve(480);
+  message += kFramePrefix;
+  api::append_frame_json(message, frame);
+  message += '}';
+  latest_ = std::make_shared<const std::string>(std::move(message));
+  broadcast_locked(latest_, true);
+  events_.on_steps(1);
+  if (controller_->stop_reason() != StopReason::kNone) {
+    end_run_locked(controller_->faulted() ? SessionState::kFaulted : SessionState::kFinished);
+  }
+}
+
+void TrackingSession::run(std::uint64_t generation) {
+  std::unique_lock lock(mutex_);
+  if (generation != generation_ || state_ != SessionState::kRunning) return;
+  if (rate_.is_max()) {
+    for (int i = 0; i < kMaxBatch && generation == generation_; ++i) step_locked();
+    if (generation == generation_) {
+      asio::post(strand_, [self = shared_from_this(), generation] { self->run(generation); });
+    }
+    return;
+  }
+  step_locked();
+  if (generation != generation_) return;
+  const long next = static_cast<long>(frames_.size()) - anchor_step_;
+  const auto deadline = anchor_time_ + next * period_locked();
+  lock.unlock();
+  timer_.expires_at(deadline);
+  timer_.async_wait([self = shared_from_this(), generation](const boost::system::error_code& ec) {
+    if (!ec) self->on_timer(generation);
+  });
+}
+
+void TrackingSession::on_timer(std::uint64_t generation) { run(generation); }
+
+}  // namespace ddrive::server

@@ -1,0 +1,106 @@
+// One tracking session: a controller, its plant, the recorded frames, the run loop and the
+// stream clients. The run loop is a steady timer at Ts / rate on the session's strand; REST
+// handlers and the run loop meet under the session's mutex, so every public method is
+// thread-safe and a request sees the session either before or after a step, never inside one.
+#pragma once
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "ddrive/api/registry.h"
+#include "plant.h"
+#include "stream_subscriber.h"
+
+namespace ddrive::server {
+
+// What the session reports to its owner (the session manager): state changes for the fleet
+// stream and step counts for /metrics. Called with the session's lock held: must not call
+// back into the session.
+class SessionEvents {
+ public:
+  virtual ~SessionEvents() = default;
+  virtual void on_state_change(const std::shared_ptr<const std::string>& state_message) = 0;
+  virtual void on_steps(long count) = 0;
+};
+
+class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
+ public:
+  // @throws ConfigError for a config the controller rejects.
+  TrackingSession(boost::asio::io_context& io, std::string id, const RunConfig& config,
+                  std::unique_ptr<Plant> plant, SessionEvents& events, long max_steps);
+
+  const std::string& id() const { return id_; }
+
+  api::SessionSnapshot snapshot(bool with_metrics);
+  RunConfig config();
+  // @throws ApiError 409 in a state that allows no patch; ConfigError for a bad patch.
+  api::SessionSnapshot patch(const nlohmann::json& patch);
+  // @throws ApiError 409 for a command the state does not allow (or a start under e-stop).
+  api::SessionSnapshot control(api::Command command, api::Rate rate, bool estop_engaged);
+  // Replaces the plant (a robot binding); only while created. @throws ApiError 409.
+  api::SessionSnapshot bind(std::unique_ptr<Plant> plant);
+  std::vector<Frame> frames(long from, long to);
+
+  // Adds a stream client and queues its hello (config and every frame so far) atomically
+  // with respect to steps: the client sees every step exactly once.
+  void subscribe(const std::shared_ptr<StreamSubscriber>& subscriber);
+  void unsubscribe(const StreamSubscriber* subscriber);
+
+  // Stops a created, running or paused session (e-stop); returns whether it did.
+  bool emergency_stop();
+  // Stops the run and closes every stream with `close_code` (after a "deleted" message when
+  // `deleted`). The session does nothing afterwards.
+  void shutdown(std::uint16_t close_code, bool deleted);
+
+ private:
+  using Clock = std::chrono::steady_clock;
+
+  // All *_locked() run with mutex_ held.
+  api::SessionSnapshot snapshot_locked(bool with_metrics);
+  void set_state_locked(api::SessionState state);
+  void end_run_locked(api::SessionState state);
+  void rebuild_locked();  // new controller and plant state for config_, no frames
+  void step_locked();
+  void start_loop_locked();
+  void broadcast_locked(const std::shared_ptr<const std::string>& message, bool droppable);
+  std::shared_ptr<const std::string> hello_locked();
+  std::shared_ptr<const std::string> metrics_locked();
+  Clock::duration period_locked() const;
+
+  // On the strand.
+  void run(std::uint64_t generation);
+  void on_timer(std::uint64_t generation);
+
+  boost::asio::strand<boost::asio::io_context::executor_type> strand_;
+  boost::asio::steady_timer timer_;  // strand only
+  const std::string id_;
+  SessionEvents& events_;
+  const long max_steps_;
+
+  std::mutex mutex_;
+  RunConfig config_;
+  std::shared_ptr<const std::string> config_json_;
+  std::unique_ptr<Controller> controller_;
+  std::unique_ptr<Plant> plant_;
+  std::vector<Frame> frames_;
+  std::shared_ptr<const std::string> latest_;  // {"type":"frame","frame":{...}}
+  std::shared_ptr<const std::string> metrics_;
+  long metrics_step_ = -1;  // frames_.size() when metrics_ was made
+  api::SessionState state_ = api::SessionState::kCreated;
+  api::Rate rate_;
+  std::uint64_t generation_ = 0;  // bumps on every start, pause, stop, reset: old timers quit
+  Clock::time_point anchor_time_;
+  long anchor_step_ = 0;
+  bool closed_ = false;
+  std::vector<std::shared_ptr<StreamSubscriber>> subscribers_;
+};
+
+}  // namespace ddrive::server
