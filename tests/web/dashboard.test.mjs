@@ -88,8 +88,8 @@ test('each preset loads, runs, and every plot draws as frames arrive', { skip },
     }
     previous = drawn;
     const frames = (await rest(server, 'GET', `/api/v1/sessions/${id}/frames`)).json.frames;
-    const held = await page.evaluate(() => window.ddrive.store.length);
-    assert.equal(held, frames.length, `${preset.name}: every frame is on the page`);
+    const steps = await page.evaluate(() => Array.from(window.ddrive.store.col('step')));
+    assert.deepEqual(steps, frames.map((f) => f.step), `${preset.name}: every frame is on the page, in order`);
     const state = await page.textContent('#m-state');
     assert.match(state, /finished|stopped/);
     await screenshot(page, `preset-${preset.name}`);

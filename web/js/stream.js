@@ -86,6 +86,8 @@ export function decodeSessionMessage(msg) {
   if (type === 'error') out.error = data;
   if (data.metrics) out.metrics = data.metrics;
   if (data.stop_reason) out.stopReason = data.stop_reason;
+  const step = Number.isInteger(data.step) ? data.step : data.session?.step;
+  if (Number.isInteger(step)) out.step = step;
   out.history = type === 'hello' || type === 'history' || type === 'snapshot';
   out.type = type;
   return out;
@@ -100,11 +102,19 @@ export class SessionStream {
     this.expected = null;  // the next step to store, null before the history
     this.pending = [];     // frames held back while a gap is fetched
     this.filling = false;
+    this.deferred = [];    // state changes held back until a fill completes
+    this.generation = 0;
     this.fresh = true;
     this.socket = new ReconnectingSocket(
       () => api.wsUrl(`/api/v1/sessions/${encodeURIComponent(id)}/stream`),
       {
-        onOpen: () => { this.fresh = true; this.pending = []; },
+        onOpen: () => {
+          this.fresh = true;
+          this.pending = [];
+          this.deferred = [];
+          this.filling = false;
+          this.generation += 1;  // a fill still in flight belongs to the old connection
+        },
         onMessage: (msg) => this.handle(msg),
         onStatus: (status, event) => handlers.onStatus?.(status, event),
       },
@@ -116,14 +126,30 @@ export class SessionStream {
     if (this.fresh && (m.history || m.frames)) {
       // First message after a (re)connect: the server replays the run, so start over.
       this.fresh = false;
-      this.expected = null;
+      // A hello holds every frame from step 0; a bare frame stream starts where it starts.
+      this.expected = m.history ? 0 : null;
       this.handlers.onReset?.(m.config || null);
     } else if (m.config) {
       this.handlers.onConfig?.(m.config);
     }
     if (m.frames?.length) this.accept(m.frames);
-    if (m.state) this.handlers.onState?.(m.state, m);
+    if (m.state) this.deliverState(m);
     if (m.error) this.handlers.onError?.(m.error);
+  }
+
+  // A state message says how many frames the session has recorded: frames before that step
+  // that never arrived were dropped (after the last frame nothing else would reveal the gap),
+  // so they are fetched before the state is passed on.
+  deliverState(m) {
+    const deliver = () => this.handlers.onState?.(m.state, m);
+    if (this.filling) { this.deferred.push(() => this.deliverState(m)); return; }
+    const from = this.expected ?? 0;
+    if (Number.isInteger(m.step) && m.step > from) {
+      this.fill(from, m.step, []);
+      this.deferred.push(deliver);
+    } else {
+      deliver();
+    }
   }
 
   accept(frames) {
@@ -152,18 +178,26 @@ export class SessionStream {
   async fill(from, to, rest) {
     this.filling = true;
     this.pending = rest;
+    const generation = this.generation;
+    let got = [];
     try {
       const missing = await this.api.frames(this.id, { from, to });
-      const got = missing.filter((f) => f.step >= from && f.step < to);
-      if (got.length) this.handlers.onFrames(got);
+      got = missing.filter((f) => f.step >= from && f.step < to);
     } catch (error) {
       console.error('gap fill', error);
     }
-    this.expected = to;
+    if (generation !== this.generation) return;
+    if (got.length) this.handlers.onFrames(got);
+    this.expected = Math.max(this.expected ?? 0, to);
     this.filling = false;
     const queued = this.pending;
     this.pending = [];
     if (queued.length) this.accept(queued);
+    if (!this.filling) {
+      const deferred = this.deferred;
+      this.deferred = [];
+      for (const run of deferred) run();
+    }
   }
 
   send(message) { this.socket.send(message); }
