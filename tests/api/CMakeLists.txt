@@ -7,3 +7,8 @@ gtest_discover_tests(ddrive_codec_tests DISCOVERY_TIMEOUT 30)
 add_test(NAME ddrive_sim_cli
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_cli_test.sh $<TARGET_FILE:ddrive-sim>
                  ${CMAKE_CURRENT_SOURCE_DIR}/data)
+
+# The REST layer without sockets: parser, errors, route table, handlers, OpenAPI sync.
+add_executable(ddrive_rest_api_tests rest_api_test.cc)
+target_link_libraries(ddrive_rest_api_tests PRIVATE ddrive_api GTest::gtest_main ddrive_warnings)
+gtest_discover_tests(ddrive_rest_api_tests DISCOVERY_TIMEOUT 30)

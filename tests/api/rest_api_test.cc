@@ -1,0 +1,376 @@
+// The REST layer without sockets: requests are built by hand and dispatched through the
+// route table, as the server does.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include "ddrive/api/handlers.h"
+#include "ddrive/api/json_input.h"
+#include "ddrive/api/problem.h"
+#include "ddrive/api/router.h"
+#include "fake_registry.h"
+
+namespace ddrive::api {
+namespace {
+
+using nlohmann::json;
+
+constexpr const char* kToken = "0123456789abcdef0123456789abcdef";
+
+class RestApi : public ::testing::Test {
+ protected:
+  Response call(Method method, std::string_view target, std::string_view body = {},
+                std::string authorization = std::string("Bearer ") + kToken,
+                std::string_view accept = {}) {
+    Request request;
+    request.method = method;
+    set_target(request, target);
+    request.body = body;
+    request.accept = accept;
+    request.authorization = authorization;
+    return routes_.dispatch(request, context_).response;
+  }
+  json call_json(Method method, std::string_view target, std::string_view body = {}) {
+    last_ = call(method, target, body);
+    return json::parse(last_.body);
+  }
+  // A 4xx problem: its status and pointer.
+  void expect_problem(const Response& response, int status, const std::string& pointer = {}) {
+    EXPECT_EQ(response.status, status) << response.body;
+    EXPECT_EQ(response.content_type, "application/problem+json");
+    const json body = json::parse(response.body);
+    EXPECT_EQ(body["status"], status);
+    EXPECT_TRUE(body.contains("title"));
+    EXPECT_TRUE(body.contains("detail"));
+    if (!pointer.empty()) {
+      EXPECT_EQ(body.value("pointer", ""), pointer) << response.body;
+    }
+  }
+  std::string create() {
+    const json session = call_json(Method::kPost, "/api/v1/sessions", R"({"duration": 2})");
+    EXPECT_EQ(last_.status, 201);
+    return session["id"];
+  }
+
+  testing::FakeRegistry registry_;
+  Context context_{registry_, kToken, {}, [] { return std::string("ddrive_up 1\n"); }};
+  RouteTable routes_ = RouteTable::standard();
+  Response last_;
+};
+
+TEST(JsonInput, ParsesOrdinaryDocuments) {
+  const json value = parse_json(R"({"a": [1, 2.5, "x", null, true], "b": {"c": -3}})");
+  EXPECT_EQ(value["a"][1], 2.5);
+  EXPECT_EQ(value["b"]["c"], -3);
+}
+
+TEST(JsonInput, RejectsNestingDeeperThan64WithoutBuildingIt) {
+  std::string ok(64, '[');
+  ok += std::string(64, ']');
+  EXPECT_NO_THROW(parse_json(ok));
+  std::string deep(100000, '[');
+  deep += std::string(100000, ']');
+  try {
+    parse_json(deep);
+    FAIL();
+  } catch (const ApiError& e) {
+    EXPECT_EQ(e.status(), 400);
+  }
+}
+
+TEST(JsonInput, NonFiniteNumbersNameTheField) {
+  for (const char* text :
+       {R"({"lqr": {"q": [1, NaN, 1]}})", R"({"lqr": {"q": [1, Infinity, 1]}})",
+        R"({"lqr": {"q": [1, -Infinity, 1]}})", R"({"lqr": {"q": [1, 1e309, 1]}})",
+        R"({"lqr": {"q": [1, -1e309, 1]}})", R"({"lqr": {"q": [1, nan, 1]}})"}) {
+    try {
+      parse_json(text);
+      FAIL() << text;
+    } catch (const ApiError& e) {
+      EXPECT_EQ(e.status(), 422) << text;
+      EXPECT_EQ(e.pointer(), "/lqr/q/1") << text;
+    }
+  }
+}
+
+TEST(JsonInput, DuplicateKeysAndSyntaxErrors) {
+  try {
+    parse_json(R"({"dt": 0.1, "dt": 0.2})");
+    FAIL();
+  } catch (const ApiError& e) {
+    EXPECT_EQ(e.status(), 422);
+    EXPECT_EQ(e.pointer(), "/dt");
+  }
+  for (const char* text : {"", "{", "{\"a\":}", "[1,]", "nul", "\"\xff\""}) {
+    try {
+      parse_json(text);
+      FAIL() << text;
+    } catch (const ApiError& e) {
+      EXPECT_EQ(e.status(), 400) << text;
+    }
+  }
+}
+
+TEST(Http, QueryAndTokenHelpers) {
+  EXPECT_EQ(query_param("a=1&token=x%2By&b", "token"), "x+y");
+  EXPECT_EQ(query_param("a=1", "token"), std::nullopt);
+  EXPECT_EQ(query_param("token=%zz", "token"), std::nullopt);
+  EXPECT_TRUE(constant_time_equal("secret", "secret"));
+  EXPECT_FALSE(constant_time_equal("secreT", "secret"));
+  EXPECT_FALSE(constant_time_equal("secretlonger", "secret"));
+  EXPECT_FALSE(constant_time_equal("", ""));
+}
+
+TEST_F(RestApi, HealthNeedsNoTokenEverythingElseDoes) {
+  EXPECT_EQ(call(Method::kGet, "/healthz", {}, "").status, 200);
+  expect_problem(call(Method::kGet, "/api/v1/sessions", {}, ""), 401);
+  expect_problem(call(Method::kGet, "/api/v1/sessions", {}, "Bearer wrong"), 401);
+  expect_problem(call(Method::kGet, "/metrics", {}, ""), 401);
+  EXPECT_EQ(call(Method::kGet, "/metrics").body, "ddrive_up 1\n");
+  const Response unauthorized = call(Method::kGet, "/api/v1/curves", {}, "Basic abc");
+  ASSERT_NE(unauthorized.header("WWW-Authenticate"), nullptr);
+  // The query token is for WebSocket upgrades only.
+  expect_problem(call(Method::kGet, std::string("/api/v1/sessions?token=") + kToken, {}, ""), 401);
+}
+
+TEST_F(RestApi, UnknownPathsAndMethods) {
+  expect_problem(call(Method::kGet, "/api/v1/nothing"), 404);
+  const Response response = call(Method::kPut, "/api/v1/sessions");
+  expect_problem(response, 405);
+  ASSERT_NE(response.header("Allow"), nullptr);
+  EXPECT_EQ(*response.header("Allow"), "GET, POST");
+  expect_problem(call(Method::kGet, "/api/v1/sessions/nope"), 404);
+  expect_problem(call(Method::kGet, "/api/v1/sessions/x/stream"), 426);
+}
+
+TEST_F(RestApi, SessionLifecycle) {
+  const std::string id = create();
+  EXPECT_EQ(*last_.header("Location"), "/api/v1/sessions/" + id);
+  json session = call_json(Method::kGet, "/api/v1/sessions/" + id);
+  EXPECT_EQ(session["state"], "created");
+  EXPECT_EQ(session["config"]["duration"], 2.0);
+  EXPECT_TRUE(session["frame"].is_null());
+  EXPECT_EQ(call_json(Method::kGet, "/api/v1/sessions")["sessions"].size(), 1U);
+
+  session = call_json(Method::kPatch, "/api/v1/sessions/" + id, R"({"lqr": {"q": [2, 2, 1]}})");
+  EXPECT_EQ(last_.status, 200);
+  EXPECT_EQ(session["config"]["lqr"]["q"][0], 2.0);
+
+  session = call_json(Method::kPost, "/api/v1/sessions/" + id + "/start", R"({"rate": "max"})");
+  EXPECT_EQ(session["state"], "finished");
+  session = call_json(Method::kGet, "/api/v1/sessions/" + id);
+  EXPECT_EQ(session["frame"]["step"], 39);
+  EXPECT_EQ(session["metrics"]["steps"], 40);
+
+  const json frames = call_json(Method::kGet, "/api/v1/sessions/" + id + "/frames?from=10&to=20");
+  ASSERT_EQ(frames["frames"].size(), 10U);
+  EXPECT_EQ(frames["frames"][0]["step"], 10);
+  const Response csv = call(Method::kGet, "/api/v1/sessions/" + id + "/frames", {},
+                            std::string("Bearer ") + kToken, "text/csv");
+  EXPECT_EQ(csv.content_type.substr(0, 8), "text/csv");
+  EXPECT_EQ(std::count(csv.body.begin(), csv.body.end(), '\n'), 41);
+  expect_problem(call(Method::kGet, "/api/v1/sessions/" + id + "/frames?from=-1"), 422);
+
+  call_json(Method::kPost, "/api/v1/sessions/" + id + "/reset");
+  EXPECT_EQ(call(Method::kDelete, "/api/v1/sessions/" + id).status, 204);
+  expect_problem(call(Method::kGet, "/api/v1/sessions/" + id), 404);
+}
+
+TEST_F(RestApi, StartRejectsBadRates) {
+  const std::string id = create();
+  expect_problem(call(Method::kPost, "/api/v1/sessions/" + id + "/start", R"({"rate": 3})"), 422,
+                 "/rate");
+  expect_problem(call(Method::kPost, "/api/v1/sessions/" + id + "/start", R"({"rate": "fast"})"),
+                 422, "/rate");
+  expect_problem(call(Method::kPost, "/api/v1/sessions/" + id + "/start", R"({"speed": 1})"), 422,
+                 "/speed");
+  EXPECT_EQ(call_json(Method::kGet, "/api/v1/sessions/" + id)["state"], "created");
+}
+
+TEST_F(RestApi, BadConfigsAre422NamingTheFieldAndChangeNothing) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {R"({"unknown": 1})", "/unknown"},
+      {R"({"robot": {"wheel_radius": 0.03, "colour": "red"}})", "/robot/colour"},
+      {R"({"dt": "0.05"})", "/dt"},
+      {R"({"dt": NaN})", "/dt"},
+      {R"({"dt": Infinity})", "/dt"},
+      {R"({"dt": -Infinity})", "/dt"},
+      {R"({"duration": 1e309})", "/duration"},
+      {R"({"dt": 0.0001})", "/dt"},
+      {R"({"dt": 2})", "/dt"},
+      {R"({"duration": 3601})", "/duration"},
+      {R"({"initial_pose": {"theta": 4}})", "/initial_pose/theta"},
+      {R"({"tolerance": -0.1})", "/tolerance"},
+      {R"({"lqr": {"q": [1, -1, 1]}})", "/lqr/q"},
+      {R"({"lqr": {"r": [[1, 2], [2, 1]]}})", "/lqr/r"},
+      {R"({"mode": "teleport"})", "/mode"},
+      {R"({"trajectory": {"x": {"curve": "zigzag"}}})", "/trajectory/x/curve"},
+      {R"({"constraints": {"enabled": 1}})", "/constraints/enabled"},
+  };
+  for (const auto& [body, pointer] : cases) {
+    const Response response = call(Method::kPost, "/api/v1/sessions", body);
+    EXPECT_EQ(response.status, 422) << body << " -> " << response.body;
+    const json problem = json::parse(response.body);
+    EXPECT_TRUE(problem.value("pointer", "").starts_with(pointer))
+        << body << " -> " << response.body;
+  }
+  json many = json::object();
+  many["mode"] = "path";
+  many["path"]["waypoints"] = json::array();
+  for (int i = 0; i < 10001; ++i) many["path"]["waypoints"].push_back({i * 0.01, 0});
+  const Response response = call(Method::kPost, "/api/v1/sessions", dump(many));
+  EXPECT_EQ(response.status, 422) << response.body;
+  EXPECT_TRUE(json::parse(response.body).value("pointer", "").starts_with("/path/waypoints"));
+  EXPECT_EQ(registry_.size(), 0U);
+}
+
+TEST_F(RestApi, DeepNestingIs400AndMalformedJsonToo) {
+  std::string deep = R"({"robot": )";
+  deep += std::string(5000, '[');
+  deep += std::string(5000, ']');
+  deep += '}';
+  expect_problem(call(Method::kPost, "/api/v1/sessions", deep), 400);
+  expect_problem(call(Method::kPost, "/api/v1/sessions", "{"), 400);
+  expect_problem(call(Method::kPost, "/api/v1/sessions", ""), 400);
+  expect_problem(call(Method::kPost, "/api/v1/sessions", "[1, 2]"), 422);
+}
+
+TEST_F(RestApi, PatchIsAllOrNothing) {
+  const std::string id = create();
+  const json before = call_json(Method::kGet, "/api/v1/sessions/" + id)["config"];
+  expect_problem(
+      call(Method::kPatch, "/api/v1/sessions/" + id, R"({"lqr": {"q": [5, 5, 5]}, "dt": 7})"), 422,
+      "/dt");
+  EXPECT_EQ(call_json(Method::kGet, "/api/v1/sessions/" + id)["config"], before);
+}
+
+TEST_F(RestApi, Simulate) {
+  const json result = call_json(Method::kPost, "/api/v1/simulate", R"({"duration": 60})");
+  ASSERT_EQ(last_.status, 200) << last_.body;
+  EXPECT_EQ(result["frames"].size(), 1200U);
+  EXPECT_EQ(result["frames"][1199]["step"], 1199);
+  EXPECT_EQ(result["metrics"]["steps"], 1200);
+  EXPECT_LT(result["metrics"]["mean_error_after_2s"].get<double>(), 0.05);
+  const json metrics_only = call_json(Method::kPost, "/api/v1/simulate?frames=false", "{}");
+  EXPECT_TRUE(metrics_only["frames"].empty());
+  EXPECT_EQ(metrics_only["metrics"]["steps"], 400);
+  context_.limits.max_batch_steps = 100;
+  expect_problem(call(Method::kPost, "/api/v1/simulate", "{}"), 422, "/duration");
+}
+
+TEST_F(RestApi, Gain) {
+  const json gain =
+      call_json(Method::kPost, "/api/v1/gain",
+                R"({"v": 0.5, "theta": 0.3, "dt": 0.05, "q": [1, 1, 1], "r": [1, 1]})");
+  ASSERT_EQ(last_.status, 200) << last_.body;
+  EXPECT_EQ(gain["K"].size(), 2U);
+  EXPECT_EQ(gain["K"][0].size(), 3U);
+  EXPECT_EQ(gain["P"].size(), 3U);
+  EXPECT_EQ(gain["eigenvalues"].size(), 3U);
+  EXPECT_TRUE(gain["converged"].get<bool>());
+  EXPECT_LT(gain["spectral_radius"].get<double>(), 1.0);
+  EXPECT_EQ(call_json(Method::kPost, "/api/v1/gain", R"({"v": -1e-5})")["converged"], true);
+  expect_problem(call(Method::kPost, "/api/v1/gain", R"({"theta": 0})"), 422, "/v");
+  expect_problem(call(Method::kPost, "/api/v1/gain", R"({"v": 1, "theta": 4})"), 422, "/theta");
+  expect_problem(call(Method::kPost, "/api/v1/gain", R"({"v": 1, "dt": 0})"), 422, "/dt");
+  expect_problem(call(Method::kPost, "/api/v1/gain", R"({"v": 1, "q": [1, 1, -1]})"), 422);
+  EXPECT_TRUE(json::parse(call(Method::kPost, "/api/v1/gain", R"({"v": 1, "q": [1, 1, -1]})").body)
+                  .value("pointer", "")
+                  .starts_with("/q"));
+  expect_problem(call(Method::kPost, "/api/v1/gain", R"({"v": 1, "w": 1})"), 422, "/w");
+}
+
+TEST_F(RestApi, CurvesPresetsAndEstop) {
+  const json curves = call_json(Method::kGet, "/api/v1/curves");
+  EXPECT_GE(curves["curves"].size(), 4U);
+  const json presets = call_json(Method::kGet, "/api/v1/presets");
+  ASSERT_GE(presets["presets"].size(), 5U);
+  for (const json& preset : presets["presets"]) {
+    // Every preset loads as a session config.
+    EXPECT_EQ(call(Method::kPost, "/api/v1/sessions", dump(preset["config"])).status, 201)
+        << preset["name"];
+  }
+  EXPECT_EQ(call_json(Method::kPost, "/api/v1/estop", R"({"engaged": true})")["engaged"], true);
+  EXPECT_EQ(call_json(Method::kGet, "/api/v1/estop")["engaged"], true);
+  expect_problem(call(Method::kPost, "/api/v1/estop", R"({"engaged": "yes"})"), 422, "/engaged");
+}
+
+TEST_F(RestApi, SessionCapIs429) {
+  registry_.max_sessions = 1;
+  create();
+  expect_problem(call(Method::kPost, "/api/v1/sessions", "{}"), 429);
+}
+
+TEST_F(RestApi, BindNeedsAKnownRobot) {
+  const std::string id = create();
+  expect_problem(call(Method::kPost, "/api/v1/sessions/" + id + "/bind", R"({"robot": "r1"})"), 422,
+                 "/robot");
+  expect_problem(call(Method::kPost, "/api/v1/sessions/" + id + "/bind", R"({"robot": 5})"), 422,
+                 "/robot");
+  EXPECT_EQ(call(Method::kPost, "/api/v1/sessions/" + id + "/bind", R"({"robot": null})").status,
+            200);
+}
+
+TEST(StreamCommands, Parse) {
+  EXPECT_EQ(parse_stream_command(R"({"type": "start", "rate": 10})").rate.factor, 10);
+  EXPECT_TRUE(parse_stream_command(R"({"type": "start", "rate": "max"})").rate.is_max());
+  EXPECT_EQ(parse_stream_command(R"({"type": "pause"})").command, Command::kPause);
+  EXPECT_EQ(parse_stream_command(R"({"type": "stop"})").command, Command::kStop);
+  EXPECT_EQ(parse_stream_command(R"({"type": "reset"})").command, Command::kReset);
+  EXPECT_THROW(parse_stream_command(R"({"type": "fly"})"), ApiError);
+  EXPECT_THROW(parse_stream_command(R"({"type": "pause", "x": 1})"), ApiError);
+  EXPECT_THROW(parse_stream_command("[]"), ApiError);
+}
+
+TEST(ErrorMapping, EveryErrorBecomesAProblem) {
+  EXPECT_EQ(error_response(std::make_exception_ptr(ConfigError("/dt", "bad"))).status, 422);
+  EXPECT_EQ(error_response(std::make_exception_ptr(std::bad_alloc())).status, 503);
+  EXPECT_EQ(error_response(std::make_exception_ptr(std::runtime_error("x"))).status, 500);
+  ApiError limited(429, "slow down");
+  limited.retry_after = 3;
+  const Response response = error_response(std::make_exception_ptr(limited));
+  ASSERT_NE(response.header("Retry-After"), nullptr);
+  EXPECT_EQ(*response.header("Retry-After"), "3");
+  // A pointer made of a client's invalid UTF-8 still gives valid JSON.
+  const Response odd = problem(422, "bad", "/\xff\xfe");
+  json parsed;
+  EXPECT_NO_THROW(parsed = json::parse(odd.body));
+}
+
+// The OpenAPI description and the route table name the same routes.
+TEST(OpenApi, SpecAndRouteTableAgree) {
+  const std::string yaml(openapi_yaml());
+  std::set<std::string> spec;
+  std::string path;
+  std::istringstream lines(yaml);
+  bool in_paths = false;
+  for (std::string line; std::getline(lines, line);) {
+    if (line == "paths:") {
+      in_paths = true;
+      continue;
+    }
+    if (in_paths && !line.empty() && line[0] != ' ') break;
+    static const std::regex kPath(R"(^  (/\S*):\s*$)");
+    static const std::regex kMethod(R"(^    (get|post|patch|delete|put):\s*$)");
+    std::smatch match;
+    if (std::regex_match(line, match, kPath)) path = match[1];
+    if (std::regex_match(line, match, kMethod)) {
+      std::string method = match[1];
+      std::transform(method.begin(), method.end(), method.begin(), ::toupper);
+      spec.insert(method + " " + path);
+    }
+  }
+  std::set<std::string> table;
+  const RouteTable routes = RouteTable::standard();
+  for (const Route& route : routes.routes()) {
+    table.insert(std::string(method_name(route.method)) + " " + route.pattern);
+  }
+  EXPECT_EQ(spec, table);
+  EXPECT_GE(table.size(), 20U);
+}
+
+}  // namespace
+}  // namespace ddrive::api
