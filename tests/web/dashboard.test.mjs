@@ -267,3 +267,52 @@ test('the layout on a laptop and a large monitor', { skip }, async () => {
   await page.setViewportSize({ width: 1366, height: 768 });
   assert.deepEqual(browser.errors, []);
 });
+
+test('after a run the timeline scrubs and replays', { skip }, async () => {
+  await loadPreset('figure8');
+  await page.fill('#f-duration', '10');
+  await plot('max');
+  await waitState(page, ['finished']);
+  const n = await page.evaluate(() => window.ddrive.store.length);
+  const end = await inkAll(page);
+  // Half way: the robot and the histories go back, the time plots get a cursor.
+  await page.locator('#scrub').fill(String(Math.floor(n / 2)));
+  await page.waitForFunction(() => window.ddrive.run.cursor !== null);
+  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+  const half = await inkAll(page);
+  for (const name of Object.keys(PLOTS)) assert.notEqual(half[name].hash, end[name].hash, `${name} shows the cursor`);
+  const t = await page.evaluate((i) => window.ddrive.store.value('t', i), Math.floor(n / 2));
+  assert.equal(await page.textContent('#scrub-out'), `t = ${t.toFixed(2)} s`);
+  // Replay runs the cursor to the end and lets go of it.
+  await page.selectOption('#rate', '10');
+  await page.click('#replay-btn');
+  await page.waitForFunction(() => window.ddrive.run.replay !== null);
+  await page.waitForFunction(() => window.ddrive.run.replay === null && window.ddrive.run.cursor === null, null, { timeout: 10000 });
+});
+
+test('the plots export as PNG and the config copies as JSON and as a working curl command', { skip }, async () => {
+  await browser.context.grantPermissions(['clipboard-read', 'clipboard-write'], { origin: server.url });
+  await loadPreset('point');
+  await plot('max');
+  await waitState(page, ['finished']);
+  const download = page.waitForEvent('download');
+  await page.click('#png-btn');
+  const png = fs.readFileSync(await (await download).path());
+  assert.deepEqual([...png.subarray(0, 8)], [0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a], 'a PNG');
+  assert.ok(png.length > 5000, 'with something drawn');
+
+  await page.click('#json-btn');
+  await page.waitForFunction(() => document.querySelector('#json-btn').textContent === 'Copied');
+  const json = JSON.parse(await page.evaluate(() => navigator.clipboard.readText()));
+  assert.deepEqual(json, await page.evaluate(() => window.ddrive.form.read()));
+  assert.equal(json.trajectory.x.curve, '1');
+
+  await page.click('#curl-btn');
+  await page.waitForFunction(() => document.querySelector('#curl-btn').textContent === 'Copied');
+  const command = await page.evaluate(() => navigator.clipboard.readText());
+  assert.match(command, /^curl .*\/api\/v1\/simulate/);
+  if (!fs.existsSync('/usr/bin/curl')) return;
+  const { execFileSync } = await import('node:child_process');
+  const out = JSON.parse(execFileSync('bash', ['-c', command], { encoding: 'utf8', timeout: 20000 }));
+  assert.equal(out.metrics.waypoints_reached, 1, 'the curl command runs the config');
+});
