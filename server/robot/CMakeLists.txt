@@ -12,5 +12,13 @@ add_library(ddrive_robot STATIC
   src/calibration_job.cc
 )
 target_include_directories(ddrive_robot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_definitions(ddrive_robot PUBLIC BOOST_ASIO_NO_DEPRECATED)
 target_link_libraries(ddrive_robot PUBLIC ddrive_api Boost::headers Threads::Threads
   PRIVATE ddrive_warnings)
+
+# What ddrive-server adds for robots: the robot-bound plant, the REST routes, persistence and
+# the emulated fleet. It plugs into the server library's extension points.
+find_package(spdlog REQUIRED)
+add_library(ddrive_robot_server STATIC src/robot_plant.cc src/robot_routes.cc src/robot_service.cc)
+target_link_libraries(ddrive_robot_server PUBLIC ddrive_robot ddrive_persistence ddrive_server_lib
+  spdlog::spdlog PRIVATE ddrive_warnings)

@@ -1,0 +1,49 @@
+// The plant of a session bound to a real robot: the step's wheel speeds go out as integer
+// commands through the robot's calibrated motor map, the pose comes back from odometry on
+// its encoders (or from its POSE lines). It holds the robot for its whole life: one session
+// drives a robot at a time.
+#pragma once
+
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "ddrive/robot/robot.h"
+#include "plant.h"
+
+namespace ddrive::robot {
+
+class RobotPlant final : public server::Plant {
+ public:
+  // `robot` must already be claimed for `driver`; the plant releases it when destroyed.
+  RobotPlant(std::shared_ptr<Robot> robot, std::string driver);
+  ~RobotPlant() override;
+  RobotPlant(const RobotPlant&) = delete;
+  RobotPlant& operator=(const RobotPlant&) = delete;
+
+  std::string_view kind() const override { return "robot"; }
+  std::optional<std::string> robot_id() const override { return robot_->id(); }
+  void reset(const RunConfig& config) override;
+  Pose pose() const override;
+  void apply(const Frame& frame, const RunConfig& config) override;
+  void halt() override;
+  std::optional<std::string> fault() const override;
+
+  // The motor map the robot's commands go through: its calibration, else the report's.
+  const MotorModel& motor() const { return motor_; }
+  // {"constraints": {"enabled": true, "motor": {...}}}: what a bound session's config takes,
+  // so that its frames show the commands the robot gets.
+  static nlohmann::json config_patch(const MotorModel& motor);
+
+ private:
+  std::shared_ptr<Robot> robot_;
+  std::string driver_;
+  MotorModel motor_;
+  std::uint64_t epoch_ = 0;
+  double stale_after_ = 0.5;  // [s] without encoder data while running is a fault
+  bool running_ = false;      // between the first apply() and halt()
+  std::optional<std::string> fault_;
+};
+
+}  // namespace ddrive::robot

@@ -1,0 +1,88 @@
+// Everything robot-related in ddrive-server, in one object main() owns: the store (robots,
+// calibrations, saved configs, run records), the registry with its TCP acceptor and serial
+// links, the REST routes, the plant factory for session binding, the fleet events, the
+// software stop for robots, and optionally a fleet of emulated robots for a first run.
+#pragma once
+
+#include <sys/types.h>
+
+#include <boost/asio/io_context.hpp>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ddrive/persistence/store.h"
+#include "ddrive/robot/robot_acceptor.h"
+#include "ddrive/robot/robot_registry.h"
+#include "ddrive/robot/serial_connector.h"
+
+namespace ddrive::server {
+class SharedState;
+}
+
+namespace ddrive::robot {
+
+struct RobotServiceOptions {
+  std::string bind = "127.0.0.1";
+  std::uint16_t port = 9000;        // 0 picks a free port
+  std::vector<std::string> serial;  // DEVICE or DEVICE@BAUD
+  unsigned baud = 115200;           // for devices named without one
+  int emulate = 0;                  // emulated robots to start (ddrive-robot processes)
+  std::string emulator;             // the ddrive-robot executable; empty: next to the server
+
+  // Adds --robot-bind, --robot-port, --serial, --baud, --emulate and --emulator to a CLI11 app.
+  template <class App>
+  void add_flags(App& app) {
+    app.add_option("--robot-bind", bind, "Address the robot bridge listens on")
+        ->capture_default_str();
+    app.add_option("--robot-port", port, "TCP port robots dial in on (0 picks a free one)")
+        ->capture_default_str();
+    app.add_option("--serial", serial, "Serial device of a robot, DEVICE[@BAUD] (repeatable)");
+    app.add_option("--baud", baud, "Default serial baud rate")->capture_default_str();
+    app.add_option("--emulate", emulate, "Start this many emulated robots (ddrive-robot)")
+        ->capture_default_str();
+    app.add_option("--emulator", emulator, "The ddrive-robot executable for --emulate");
+  }
+};
+
+class FleetObserver;
+
+class RobotService {
+ public:
+  RobotService(boost::asio::io_context& io, server::SharedState& state,
+               RobotServiceOptions options);
+  ~RobotService();
+  RobotService(const RobotService&) = delete;
+  RobotService& operator=(const RobotService&) = delete;
+
+  // Opens the store in `data_dir` and restores what it holds, adds the routes (before the
+  // route table is frozen), plugs into the session manager, starts listening and emulating.
+  // @throws persistence::SqliteError, std::runtime_error, boost::system::system_error.
+  void start(const std::string& data_dir);
+  // On SIGTERM, after the sessions stopped: every robot gets 0 0 now, the links close once
+  // that is written, the emulated robots end.
+  void shutdown();
+
+  std::uint16_t port() const { return acceptor_ ? acceptor_->port() : 0; }
+  RobotRegistry& registry() { return *registry_; }
+  persistence::Store* store() { return store_.get(); }
+
+ private:
+  RegistryHooks make_hooks();
+  void restore();
+  void record_run(const std::string& session_id);
+  void spawn_emulators();
+
+  boost::asio::io_context& io_;
+  server::SharedState& state_;
+  RobotServiceOptions options_;
+  std::unique_ptr<persistence::Store> store_;
+  std::unique_ptr<RobotRegistry> registry_;
+  std::shared_ptr<RobotAcceptor> acceptor_;
+  std::vector<std::shared_ptr<SerialConnector>> serial_;
+  std::shared_ptr<FleetObserver> observer_;
+  std::vector<pid_t> emulators_;
+};
+
+}  // namespace ddrive::robot

@@ -1,0 +1,78 @@
+#include "ddrive/robot/robot_plant.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace ddrive::robot {
+
+RobotPlant::RobotPlant(std::shared_ptr<Robot> robot, std::string driver)
+    : robot_(std::move(robot)), driver_(std::move(driver)) {
+  if (const auto calibration = robot_->calibration()) motor_ = calibration->result.motor_model();
+  epoch_ = robot_->reading().epoch;
+}
+
+RobotPlant::~RobotPlant() {
+  robot_->stop();
+  robot_->release(driver_);
+}
+
+nlohmann::json RobotPlant::config_patch(const MotorModel& motor) {
+  auto direction = [](const MotorDirection& d) {
+    return nlohmann::json{{"slope", d.slope}, {"deadband", d.deadband}};
+  };
+  auto wheel = [&](const WheelMotor& w) {
+    return nlohmann::json{{"forward", direction(w.forward)}, {"reverse", direction(w.reverse)}};
+  };
+  return {{"constraints",
+           {{"enabled", true},
+            {"motor", {{"left", wheel(motor.left)}, {"right", wheel(motor.right)}}}}}};
+}
+
+void RobotPlant::reset(const RunConfig& config) {
+  robot_->stop();
+  robot_->set_pose(config.initial_pose);
+  // The calibration may have changed since the binding (a new one applies from the next run).
+  if (const auto calibration = robot_->calibration()) motor_ = calibration->result.motor_model();
+  const RobotReading reading = robot_->reading();
+  epoch_ = reading.epoch;
+  stale_after_ = std::max(0.5, 5.0 * config.dt);
+  running_ = false;
+  fault_.reset();
+}
+
+Pose RobotPlant::pose() const { return robot_->reading().pose; }
+
+void RobotPlant::apply(const Frame& frame, const RunConfig&) {
+  if (fault_) return;
+  running_ = true;
+  // The controller never emits a non-finite command; this is the last gate before the wire.
+  if (!std::isfinite(frame.omega_left) || !std::isfinite(frame.omega_right) ||
+      !std::isfinite(frame.v) || !std::isfinite(frame.omega)) {
+    fault_ = "a non-finite command was refused";
+    robot_->stop();
+    return;
+  }
+  const int left = to_command(motor_.left, frame.omega_left).counts;
+  const int right = to_command(motor_.right, frame.omega_right).counts;
+  if (!robot_->command(left, right)) fault_ = "the robot link is down";
+}
+
+void RobotPlant::halt() {
+  running_ = false;
+  robot_->stop();
+}
+
+std::optional<std::string> RobotPlant::fault() const {
+  if (fault_) return fault_;
+  const RobotReading reading = robot_->reading();
+  if (!reading.connected || reading.epoch != epoch_) return "the robot link dropped";
+  if (running_) {
+    if (!reading.last_sample) return "no encoder data from the robot";
+    const double age = std::chrono::duration<double>(Clock::now() - *reading.last_sample).count();
+    if (age > stale_after_)
+      return "no encoder data from the robot for " + std::to_string(age) + " s";
+  }
+  return std::nullopt;
+}
+
+}  // namespace ddrive::robot

@@ -1,0 +1,257 @@
+#include "ddrive/robot/robot_routes.h"
+
+#include <charconv>
+
+#include "ddrive/api/calibration_json.h"
+#include "ddrive/api/config_json.h"
+#include "ddrive/api/json_input.h"
+#include "ddrive/api/problem.h"
+#include "ddrive/robot/calibration_job.h"
+
+namespace ddrive::robot {
+namespace {
+
+using api::ApiError;
+using api::Context;
+using api::Method;
+using api::Request;
+using api::Response;
+using nlohmann::json;
+
+Response json_response(const json& body, int status = 200) {
+  Response response;
+  response.status = status;
+  response.body = api::dump(body);
+  return response;
+}
+
+json body_or_null(const Request& request) {
+  if (request.body.find_first_not_of(" \t\r\n") == std::string_view::npos) return nullptr;
+  return api::parse_json(request.body);
+}
+
+std::shared_ptr<Robot> require_robot(RobotRegistry& registry, std::string_view id) {
+  auto robot = registry.find(id);
+  if (!robot) throw ApiError(404, "no robot '" + std::string(id) + "'");
+  return robot;
+}
+
+persistence::Store& require_store(persistence::Store* store) {
+  if (!store) throw ApiError(503, "persistence is not available");
+  return *store;
+}
+
+json calibration_json(const std::string& robot_id, const RobotCalibration& c) {
+  json out = api::calibration_to_json(c.result);
+  out["robot"] = robot_id;
+  out["id"] = c.id;
+  out["created"] = c.created_ms;
+  out["age_s"] = static_cast<double>(unix_ms() - c.created_ms) / 1000.0;
+  return out;
+}
+
+json run_json(const persistence::RunRecord& r, bool with_config) {
+  json out = {{"id", r.id},
+              {"session", r.session_id},
+              {"robot", r.robot_id ? json(*r.robot_id) : json(nullptr)},
+              {"state", r.state},
+              {"started", r.started_ms},
+              {"ended", r.ended_ms ? json(*r.ended_ms) : json(nullptr)},
+              {"frames", r.frame_count},
+              {"metrics", json::parse(r.metrics_json, nullptr, false)}};
+  if (with_config) out["config"] = json::parse(r.config_json, nullptr, false);
+  return out;
+}
+
+std::int64_t run_id_param(std::string_view text) {
+  std::int64_t id = 0;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), id);
+  if (ec != std::errc() || ptr != text.data() + text.size() || id <= 0) {
+    throw ApiError(404, "no run '" + std::string(text) + "'");
+  }
+  return id;
+}
+
+}  // namespace
+
+json robot_json(const Robot& robot, api::SessionRegistry& sessions) {
+  json out = robot.status_json();
+  if (!out["driver"].is_null() && out["driver"] != CalibrationJob::kDriver) {
+    for (const auto& session : sessions.list()) {
+      if (session.robot && *session.robot == robot.id()) {
+        out["session"] = session.id;
+        break;
+      }
+    }
+  }
+  return out;
+}
+
+void add_robot_routes(api::RouteTable& routes, RobotRegistry& registry, persistence::Store* store) {
+  auto add = [&routes](Method method, std::string pattern, std::string name, api::Handler handler) {
+    routes.add(api::Route{method, std::move(pattern), std::move(name), std::move(handler)});
+  };
+
+  add(Method::kGet, "/api/v1/robots", "robots_list", [&registry](const Request&, Context& context) {
+    json list = json::array();
+    for (const auto& robot : registry.robots())
+      list.push_back(robot_json(*robot, context.registry));
+    return json_response({{"robots", std::move(list)},
+                          {"estop", context.registry.estop_engaged()},
+                          {"refused", registry.refused()}});
+  });
+
+  add(Method::kGet, "/api/v1/robots/{id}", "robot_get",
+      [&registry](const Request& request, Context& context) {
+        return json_response(
+            robot_json(*require_robot(registry, request.params[0]), context.registry));
+      });
+
+  add(Method::kDelete, "/api/v1/robots/{id}", "robot_delete",
+      [&registry, store](const Request& request, Context&) {
+        const std::string id(request.params[0]);
+        require_robot(registry, id);
+        if (!registry.forget(id)) {
+          throw ApiError(409, "the robot is connected or driven: only a disconnected robot can go");
+        }
+        if (store) store->delete_robot(id);
+        Response response;
+        response.status = 204;
+        return response;
+      });
+
+  add(Method::kPost, "/api/v1/robots/{id}/calibration", "robot_calibrate",
+      [&registry](const Request& request, Context& context) {
+        const std::string id(request.params[0]);
+        require_robot(registry, id);
+        if (context.registry.estop_engaged()) throw ApiError(409, "the software stop is engaged");
+        const CalibrationOptions options = api::decode_calibration_options(body_or_null(request));
+        const auto job = registry.start_calibration(id, options);
+        Response response = json_response(job->status_json(), 202);
+        response.headers.emplace_back("Location", "/api/v1/robots/" + id + "/calibration/job");
+        return response;
+      });
+
+  add(Method::kGet, "/api/v1/robots/{id}/calibration", "robot_calibration_get",
+      [&registry](const Request& request, Context&) {
+        const auto robot = require_robot(registry, request.params[0]);
+        const auto calibration = robot->calibration();
+        if (!calibration) throw ApiError(404, "the robot has no calibration yet");
+        return json_response(calibration_json(robot->id(), *calibration));
+      });
+
+  add(Method::kPut, "/api/v1/robots/{id}/calibration", "robot_calibration_put",
+      [&registry, store](const Request& request, Context&) {
+        const auto robot = require_robot(registry, request.params[0]);
+        const CalibrationResult result = api::calibration_from_json(api::parse_json(request.body));
+        if (robot->driver() && *robot->driver() == CalibrationJob::kDriver) {
+          throw ApiError(409, "a calibration is running");
+        }
+        RobotCalibration calibration{0, unix_ms(), result};
+        // Acknowledged only once committed.
+        calibration.id = require_store(store).add_calibration(
+            robot->id(), result, calibration.created_ms, R"({"source":"manual"})");
+        robot->set_calibration(calibration);
+        return json_response(calibration_json(robot->id(), calibration));
+      });
+
+  add(Method::kGet, "/api/v1/robots/{id}/calibration/job", "robot_calibration_job",
+      [&registry](const Request& request, Context&) {
+        require_robot(registry, request.params[0]);
+        const auto job = registry.calibration_job(request.params[0]);
+        if (!job) throw ApiError(404, "no calibration has run on this robot since the start");
+        return json_response(job->status_json());
+      });
+
+  add(Method::kDelete, "/api/v1/robots/{id}/calibration/job", "robot_calibration_abort",
+      [&registry](const Request& request, Context&) {
+        require_robot(registry, request.params[0]);
+        const auto job = registry.calibration_job(request.params[0]);
+        if (!job) throw ApiError(404, "no calibration has run on this robot since the start");
+        job->abort("aborted by request");
+        return json_response(job->status_json());
+      });
+
+  add(Method::kGet, "/api/v1/robots/{id}/calibrations", "robot_calibrations",
+      [&registry, store](const Request& request, Context&) {
+        const auto robot = require_robot(registry, request.params[0]);
+        json list = json::array();
+        for (const auto& c : require_store(store).calibrations(robot->id())) {
+          json item = calibration_json(robot->id(), RobotCalibration{c.id, c.created_ms, c.result});
+          item["meta"] = json::parse(c.meta_json, nullptr, false);
+          list.push_back(std::move(item));
+        }
+        return json_response({{"calibrations", std::move(list)}});
+      });
+
+  // Saved configurations.
+  add(Method::kGet, "/api/v1/configs", "configs_list", [store](const Request&, Context&) {
+    json list = json::array();
+    for (const auto& c : require_store(store).configs()) {
+      list.push_back({{"name", c.name},
+                      {"updated", c.updated_ms},
+                      {"config", json::parse(c.config_json, nullptr, false)}});
+    }
+    return json_response({{"configs", std::move(list)}});
+  });
+  add(Method::kGet, "/api/v1/configs/{name}", "config_get",
+      [store](const Request& request, Context&) {
+        const auto c = require_store(store).config(std::string(request.params[0]));
+        if (!c) throw ApiError(404, "no saved config '" + std::string(request.params[0]) + "'");
+        return json_response({{"name", c->name},
+                              {"updated", c->updated_ms},
+                              {"config", json::parse(c->config_json, nullptr, false)}});
+      });
+  add(Method::kPut, "/api/v1/configs/{name}", "config_put",
+      [store](const Request& request, Context&) {
+        const std::string name(request.params[0]);
+        if (name.size() > 128) throw ApiError(422, "a config name has at most 128 characters");
+        const RunConfig config = api::decode_config(api::parse_json(request.body));
+        persistence::Store& s = require_store(store);
+        const bool existed = s.config(name).has_value();
+        const std::int64_t now = unix_ms();
+        s.save_config(name, api::dump(api::encode_config(config)), now);
+        return json_response(
+            {{"name", name}, {"updated", now}, {"config", api::encode_config(config)}},
+            existed ? 200 : 201);
+      });
+  add(Method::kDelete, "/api/v1/configs/{name}", "config_delete",
+      [store](const Request& request, Context&) {
+        if (!require_store(store).delete_config(std::string(request.params[0]))) {
+          throw ApiError(404, "no saved config '" + std::string(request.params[0]) + "'");
+        }
+        Response response;
+        response.status = 204;
+        return response;
+      });
+
+  // Run records.
+  add(Method::kGet, "/api/v1/runs", "runs_list", [store](const Request&, Context&) {
+    json list = json::array();
+    for (const auto& r : require_store(store).runs()) list.push_back(run_json(r, false));
+    return json_response({{"runs", std::move(list)}});
+  });
+  add(Method::kGet, "/api/v1/runs/{id}", "run_get", [store](const Request& request, Context&) {
+    const auto r = require_store(store).run(run_id_param(request.params[0]));
+    if (!r) throw ApiError(404, "no run '" + std::string(request.params[0]) + "'");
+    return json_response(run_json(*r, true));
+  });
+  add(Method::kGet, "/api/v1/runs/{id}/frames", "run_frames",
+      [store](const Request& request, Context&) {
+        persistence::Store& s = require_store(store);
+        const std::int64_t id = run_id_param(request.params[0]);
+        if (!s.run(id)) throw ApiError(404, "no run '" + std::string(request.params[0]) + "'");
+        Response response;
+        response.body = "{\"frames\":[";
+        bool first = true;
+        for (const auto& frame : s.run_frames(id)) {
+          if (!first) response.body += ',';
+          first = false;
+          response.body += frame.frame_json;
+        }
+        response.body += "]}";
+        return response;
+      });
+}
+
+}  // namespace ddrive::robot

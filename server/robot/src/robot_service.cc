@@ -1,0 +1,247 @@
+#include "ddrive/robot/robot_service.h"
+
+#include <signal.h>
+#include <spdlog/spdlog.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <climits>
+#include <filesystem>
+
+#include "ddrive/api/frame_codec.h"
+#include "ddrive/api/json_input.h"
+#include "ddrive/api/problem.h"
+#include "ddrive/robot/robot_plant.h"
+#include "ddrive/robot/robot_routes.h"
+#include "shared_state.h"
+#include "stream_subscriber.h"
+
+namespace ddrive::robot {
+namespace fs = std::filesystem;
+
+// Listens to the fleet stream as a client would: the software stop latches the robots too,
+// and every run that ends is recorded. deliver() runs under the sessions' locks, so it only
+// looks at the message and hands work elsewhere.
+class FleetObserver final : public server::StreamSubscriber {
+ public:
+  FleetObserver(RobotRegistry& registry, std::function<void(std::string)> on_run_end)
+      : registry_(registry), on_run_end_(std::move(on_run_end)) {}
+
+  void deliver(std::shared_ptr<const std::string> message, bool droppable) override {
+    if (droppable || !message) return;  // the 5 Hz summaries
+    const std::string_view text = *message;
+    if (text.starts_with(R"({"type":"estop")")) {
+      registry_.set_latched(text.find("true") != std::string_view::npos);
+    } else if (text.starts_with(R"({"type":"state")")) {
+      for (const char* end :
+           {R"("state":"finished")", R"("state":"stopped")", R"("state":"faulted")"}) {
+        if (text.find(end) == std::string_view::npos) continue;
+        try {
+          const auto json = nlohmann::json::parse(text);
+          on_run_end_(json.at("id").get<std::string>());
+        } catch (...) {  // not a state message we understand: no record
+        }
+        break;
+      }
+    }
+  }
+  void close(std::uint16_t) override {}
+
+ private:
+  RobotRegistry& registry_;
+  std::function<void(std::string)> on_run_end_;
+};
+
+RobotService::RobotService(boost::asio::io_context& io, server::SharedState& state,
+                           RobotServiceOptions options)
+    : io_(io), state_(state), options_(std::move(options)) {}
+
+RobotService::~RobotService() {
+  for (const pid_t pid : emulators_) {
+    ::kill(pid, SIGTERM);
+    ::waitpid(pid, nullptr, 0);
+  }
+}
+
+RegistryHooks RobotService::make_hooks() {
+  RegistryHooks hooks;
+  hooks.robot_seen = [this](const Robot& robot) {
+    if (!store_) return;
+    persistence::RobotRecord record;
+    record.id = robot.id();
+    record.transport = robot.transport();
+    record.ticks_per_rev = robot.ticks_per_rev();
+    if (const auto g = robot.announced_geometry()) {
+      record.wheel_radius = g->wheel_radius;
+      record.half_track = g->half_track;
+    }
+    record.first_seen_ms = robot.first_seen_ms();
+    record.last_seen_ms = robot.last_seen_ms();
+    try {
+      store_->upsert_robot(record);
+    } catch (const std::exception& e) {
+      spdlog::warn("robot {}: not stored: {}", robot.id(), e.what());
+    }
+  };
+  hooks.save_calibration = [this](const std::string& robot_id, const CalibrationResult& result,
+                                  std::int64_t created_ms, const std::string& meta) {
+    if (!store_) return std::int64_t{0};
+    return store_->add_calibration(robot_id, result, created_ms, meta);
+  };
+  hooks.event = [this](const std::string& message) {
+    // The registry's message is complete; the session manager adds the envelope itself.
+    try {
+      auto fields = nlohmann::json::parse(message);
+      const std::string name = fields.value("event", "robot");
+      fields.erase("type");
+      fields.erase("event");
+      state_.sessions().publish_event(name, fields);
+    } catch (...) {  // an event lost
+    }
+  };
+  return hooks;
+}
+
+void RobotService::restore() {
+  if (!store_) return;
+  int robots = 0;
+  int calibrations = 0;
+  for (const auto& record : store_->robots()) {
+    std::optional<RobotGeometry> geometry;
+    if (record.wheel_radius && record.half_track) {
+      geometry = RobotGeometry{*record.wheel_radius, *record.half_track};
+    }
+    std::optional<RobotCalibration> calibration;
+    if (const auto stored = store_->latest_calibration(record.id)) {
+      calibration = RobotCalibration{stored->id, stored->created_ms, stored->result};
+      ++calibrations;
+    }
+    registry_->restore(record.id, record.transport, record.ticks_per_rev, geometry,
+                       record.last_seen_ms, calibration);
+    ++robots;
+  }
+  spdlog::info("restored {} robots and {} calibrations from {}", robots, calibrations,
+               "the data directory");
+}
+
+void RobotService::record_run(const std::string& session_id) {
+  if (!store_) return;
+  registry_->run_blocking([this, session_id] {
+    try {
+      auto& sessions = state_.sessions();
+      const api::SessionSnapshot snapshot = sessions.get(session_id, true);
+      const std::vector<Frame> frames = sessions.frames(session_id, 0, LONG_MAX);
+      const std::int64_t now = unix_ms();
+      const std::int64_t started =
+          now - static_cast<std::int64_t>(frames.empty() ? 0.0 : frames.back().t * 1000.0);
+      const auto run = store_->begin_run(
+          session_id, snapshot.robot, snapshot.config_json ? *snapshot.config_json : "{}", started);
+      std::vector<persistence::RunFrame> rows;
+      rows.reserve(frames.size());
+      for (const Frame& frame : frames) {
+        std::string json;
+        api::append_frame_json(json, frame);
+        rows.push_back({frame.step, std::move(json)});
+      }
+      store_->append_frames(run, rows);
+      store_->finish_run(run, std::string(api::state_name(snapshot.state)),
+                         snapshot.metrics_json ? *snapshot.metrics_json : "{}", now);
+    } catch (const std::exception& e) {
+      spdlog::warn("session {}: run not recorded: {}", session_id, e.what());
+    }
+  });
+}
+
+void RobotService::start(const std::string& data_dir) {
+  store_ = std::make_unique<persistence::Store>(fs::path(data_dir));
+  registry_ = std::make_unique<RobotRegistry>(io_, make_hooks());
+  restore();
+
+  add_robot_routes(state_.routes(), *registry_, store_.get());
+
+  state_.sessions().set_plant_factory(
+      [this](std::string_view robot_id, const RunConfig&) -> std::unique_ptr<server::Plant> {
+        auto robot = registry_->find(robot_id);
+        if (!robot) return nullptr;  // 422 at /robot
+        if (!robot->connected()) throw api::ApiError(409, "the robot is not connected", "/robot");
+        if (registry_->latched()) throw api::ApiError(409, "the software stop is engaged");
+        if (!robot->claim("session")) {
+          throw api::ApiError(
+              409, "the robot is already driven (" + robot->driver().value_or("") + ")", "/robot");
+        }
+        return std::make_unique<RobotPlant>(robot, "session");
+      });
+
+  observer_ = std::make_shared<FleetObserver>(
+      *registry_, [this](std::string session_id) { record_run(session_id); });
+  state_.sessions().fleet().subscribe(observer_, std::make_shared<const std::string>("{}"));
+
+  const boost::asio::ip::tcp::endpoint endpoint(boost::asio::ip::make_address(options_.bind),
+                                                options_.port);
+  acceptor_ = std::make_shared<RobotAcceptor>(io_, *registry_, endpoint);
+  acceptor_->run();
+
+  for (const std::string& spec : options_.serial) {
+    std::string device = spec;
+    unsigned baud = options_.baud;
+    if (const auto at = spec.rfind('@'); at != std::string::npos) {
+      device = spec.substr(0, at);
+      baud = static_cast<unsigned>(std::stoul(spec.substr(at + 1)));
+    }
+    auto connector = std::make_shared<SerialConnector>(io_, *registry_, device, baud);
+    connector->run();
+    serial_.push_back(std::move(connector));
+  }
+  if (options_.emulate > 0) spawn_emulators();
+}
+
+void RobotService::spawn_emulators() {
+  std::string exe = options_.emulator;
+  if (exe.empty()) {
+    std::error_code error;
+    const fs::path self = fs::read_symlink("/proc/self/exe", error).parent_path();
+    for (const fs::path& candidate :
+         {self / "ddrive-robot", self / "robot_emulator" / "ddrive-robot"}) {
+      if (fs::exists(candidate, error)) {
+        exe = candidate.string();
+        break;
+      }
+    }
+  }
+  if (exe.empty()) {
+    spdlog::warn("--emulate: ddrive-robot not found next to the server; give --emulator PATH");
+    return;
+  }
+  const std::string port_text = std::to_string(port());
+  std::vector<std::string> args = {
+      exe,    "--port", port_text, "--count", std::to_string(options_.emulate), "--vary",
+      "0.05", "--id",   "emu",     "--seed",  std::to_string(::getpid())};
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    // The emulated robots end with the server, even a killed one.
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (::getppid() != parent) ::_exit(0);
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  if (pid > 0) {
+    emulators_.push_back(pid);
+    spdlog::info("started {} emulated robots (emu-1..emu-{}) on port {}", options_.emulate,
+                 options_.emulate, port_text);
+  }
+}
+
+void RobotService::shutdown() {
+  if (!registry_) return;
+  registry_->stop_all("the server is stopping");
+  if (acceptor_) acceptor_->stop();
+  for (auto& connector : serial_) connector->stop();
+  for (const pid_t pid : emulators_) ::kill(pid, SIGTERM);
+}
+
+}  // namespace ddrive::robot
