@@ -59,8 +59,12 @@ for (const rate of rates) {
       rate, frames_streamed: frames, animation_frames: stats.frames,
       median_ms: +stats.median_ms.toFixed(3), p95_ms: +stats.p95_ms.toFixed(3), max_ms: +stats.max_ms.toFixed(3),
       long_tasks: stats.long_tasks, max_long_task_ms: +stats.max_long_task_ms.toFixed(1),
+      // Frames over 50 ms and how much of each was script (the rest is style, layout, paint
+      // and time the page did not get the CPU).
+      long_animation_frames: stats.long_frames.length,
+      max_script_in_long_frame_ms: +Math.max(0, ...stats.long_frames.map((f) => f.script)).toFixed(1),
     };
-    results[rate] = figures;
+    results[rate] = { ...figures, long_frames: stats.long_frames };
     t.diagnostic(`perf ${JSON.stringify(figures)}`);
     await screenshot(page, `perf-figure8-${rate}`);
   });

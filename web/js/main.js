@@ -189,8 +189,11 @@ async function fetchMetrics(id) {
   } catch { /* the live figures stay */ }
 }
 
+// Shows session `id`; resolves once its stream has sent the history (or after 3 s).
 function attach(id, config, state = 'created') {
   run.stream?.close();
+  let ready;
+  const connected = new Promise((resolve) => { ready = resolve; setTimeout(resolve, 3000); });
   run.id = id;
   sessionsView.setOpen(id);
   resetRun(config);
@@ -199,6 +202,7 @@ function attach(id, config, state = 'created') {
     onReset: (cfg) => {
       const c = cfg && typeof cfg === 'object' ? (cfg.config || cfg) : run.config;
       resetRun(c);
+      ready();
     },
     onConfig: (cfg) => useRunConfig(cfg.config || cfg),
     onFrames: (frames) => {
@@ -216,6 +220,7 @@ function attach(id, config, state = 'created') {
       el.textContent = status;
     },
   });
+  return connected;
 }
 
 // Leaves the run that is shown (the session stays on the server).
@@ -241,7 +246,8 @@ async function plotPath() {
   try {
     if (running()) await api.stop(run.id).catch(() => {});
     const { id } = await api.createSession(config);
-    attach(id, config);
+    // Start once the stream is up, so every step streams in rather than arriving as history.
+    await attach(id, config);
     const rate = $('rate').value;
     await api.start(id, rate);
     if (run.id === id && run.state === 'created') setState('running');

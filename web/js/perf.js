@@ -8,7 +8,8 @@ const state = {
   openedAt: 0,
   samples: [],    // per animation frame [ms]
   longTasks: [],  // durations [ms]
-  observer: null,
+  longFrames: [], // long animation frames: {duration, script} [ms]
+  observers: null,
 };
 
 export const perf = {
@@ -27,14 +28,29 @@ export const perf = {
     state.longTasks = [];
     state.pending = 0;
     state.recording = true;
-    if (!state.observer && typeof PerformanceObserver !== 'undefined') {
-      try {
-        state.observer = new PerformanceObserver((list) => {
-          if (!state.recording) return;
-          for (const entry of list.getEntries()) state.longTasks.push(entry.duration);
+    state.longFrames = [];
+    if (!state.observers && typeof PerformanceObserver !== 'undefined') {
+      state.observers = [];
+      const observe = (type, handle) => {
+        try {
+          const observer = new PerformanceObserver((list) => {
+            if (state.recording) for (const entry of list.getEntries()) handle(entry);
+          });
+          observer.observe({ type, buffered: false });
+          state.observers.push(observer);
+        } catch { /* not supported by this browser */ }
+      };
+      observe('longtask', (entry) => state.longTasks.push(entry.duration));
+      // Long animation frames say how much of a long frame was script, and whose.
+      observe('long-animation-frame', (entry) => {
+        const scripts = entry.scripts || [];
+        state.longFrames.push({
+          duration: entry.duration,
+          script: scripts.reduce((sum, s) => sum + s.duration, 0),
+          render: entry.renderStart ? entry.startTime + entry.duration - entry.renderStart : 0,
+          top: scripts.map((s) => `${s.invoker || s.name} ${Math.round(s.duration)}ms`).slice(0, 3).join(', '),
         });
-        state.observer.observe({ type: 'longtask', buffered: false });
-      } catch { state.observer = null; }
+      });
     }
   },
 
@@ -49,6 +65,7 @@ export const perf = {
       max_ms: sorted.length ? sorted[sorted.length - 1] : 0,
       long_tasks: state.longTasks.length,
       max_long_task_ms: state.longTasks.length ? Math.max(...state.longTasks) : 0,
+      long_frames: state.longFrames,
     };
   },
 };
