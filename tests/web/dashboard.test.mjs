@@ -48,6 +48,7 @@ test('the page is served by ddrive-server and lists curves and presets', { skip 
   const listed = (await rest(server, 'GET', '/api/v1/presets')).json.presets.map((p) => p.name);
   assert.deepEqual(presets, listed);
   assert.ok(presets.length >= 4, 'the report has four scenarios');
+  assert.ok(!page.url().includes('token'), 'the token leaves the address bar');
   assert.deepEqual(browser.errors, []);
 });
 
@@ -247,6 +248,28 @@ test('the sessions view lists sessions from the fleet stream and stops them', { 
   await page.click('.view-tab[data-view=robots]');
   await page.waitForFunction(() => !document.querySelector('#robots-body').textContent.includes('Checking'));
   await page.click('.view-tab[data-view=sim]');
+  // The emergency stop latch shows in the top bar, from the fleet stream.
+  assert.equal((await rest(server, 'POST', '/api/v1/estop', { engaged: true })).status, 200);
+  await page.waitForSelector('#estop:not([hidden])');
+  assert.equal((await rest(server, 'POST', '/api/v1/estop', { engaged: false })).status, 200);
+  await page.waitForSelector('#estop', { state: 'hidden' });
+});
+
+test('without a token in the URL the page asks for one and keeps it for the tab', { skip }, async () => {
+  const other = await browser.context.newPage();
+  try {
+    await other.goto(`${server.url}/`);
+    await other.waitForSelector('#token-dialog[open]');
+    const { TOKEN } = await import('./harness.mjs');
+    await other.fill('#token-input', TOKEN);
+    await other.click('#token-dialog button[value=ok]');
+    await other.waitForSelector('#presets button');
+    await other.reload();
+    await other.waitForSelector('#presets button');
+    assert.equal(await other.isVisible('#token-dialog'), false, 'kept across a reload');
+  } finally {
+    await other.close();
+  }
 });
 
 test('the layout on a laptop and a large monitor', { skip }, async () => {

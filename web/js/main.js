@@ -405,6 +405,7 @@ function startFleet() {
   fleet = new FleetStream(api, {
     onSessions: (list) => sessionsView.setAll(list),
     onChange: (event) => sessionsView.change(event),
+    onEstop: (engaged) => { $('estop').hidden = !engaged; },
   });
 }
 

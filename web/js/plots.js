@@ -39,7 +39,7 @@ class TimePlot {
       height: Math.max(60, this.el.clientHeight - 24),
       pxAlign: 1,
       cursor: { drag: { x: false, y: false }, points: { size: 5 } },
-      legend: { live: true },
+      legend: { live: spec.liveLegend !== false },
       scales: {
         x: { time: false, range: (u, min, max) => [0, Math.max(plot.duration, max || 1)] },
         ...spec.scales,
@@ -197,6 +197,7 @@ export class InputPlot extends TimePlot {
 export function gainPlot(el) {
   const names = ['k11', 'k12', 'k13', 'k21', 'k22', 'k23'];
   return new TimePlot(el, {
+    liveLegend: false,  // seven series: labels only; the caption shows the current values
     columns: [...names, 'spectral_radius'],
     series: [
       ...names.map((n, i) => series(n, PALETTE[i], 'k', 1.2)),
