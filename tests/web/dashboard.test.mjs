@@ -126,6 +126,26 @@ test('the input view switches mid-run and after it', { skip }, async () => {
   await screenshot(page, 'input-views');
 });
 
+test('a run pauses, takes new LQR weights and resumes', { skip }, async () => {
+  await loadPreset('figure8');
+  await page.fill('#f-duration', '20');
+  const id = await plot(2);
+  await page.waitForFunction(() => window.ddrive.store.length > 10, null, { timeout: 20000 });
+  await page.click('#pause-btn');
+  await waitState(page, ['paused']);
+  assert.equal(await page.textContent('#pause-btn'), 'Resume');
+  const paused = await page.evaluate(() => window.ddrive.store.length);
+  await page.fill('#f-rw', '5');
+  await page.click('#pause-btn');
+  await waitState(page, ['running']);
+  await page.waitForFunction((n) => window.ddrive.store.length > n + 5, paused);
+  const { json } = await rest(server, 'GET', `/api/v1/sessions/${id}`);
+  const r = json.config.lqr.r;
+  assert.equal(Array.isArray(r[0]) ? r[1][1] : r[1], 5, 'the new cost is in the session');
+  await page.click('#end-btn');
+  await waitState(page, ['stopped']);
+});
+
 test('θ = 4 shows the server\'s message next to the θ field', { skip }, async () => {
   await loadPreset('figure8');
   const sessionsBefore = (await rest(server, 'GET', '/api/v1/sessions')).json.sessions.length;

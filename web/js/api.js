@@ -124,6 +124,10 @@ export class Api {
   }
   start(id, rate) { return this.action(id, 'start', { rate: rate === 'max' ? 'max' : Number(rate) }); }
   stop(id) { return this.action(id, 'stop'); }
+  pause(id) { return this.action(id, 'pause'); }
+  patch(id, changes) {
+    return this.request('PATCH', `/api/v1/sessions/${encodeURIComponent(id)}`, { body: changes }).then((r) => r.body);
+  }
   remove(id) { return this.request('DELETE', `/api/v1/sessions/${encodeURIComponent(id)}`); }
 
   // Frames of a session, optionally a step range [from, to).

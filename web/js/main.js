@@ -175,6 +175,8 @@ function setInputView(view) {
 function setState(state) {
   run.state = state;
   $('end-btn').disabled = !running();
+  $('pause-btn').disabled = !(state === 'running' || state === 'paused');
+  $('pause-btn').textContent = state === 'paused' ? 'Resume' : 'Pause';
   $('csv-btn').disabled = run.id === null;
   $('session-label').textContent = run.id ? `session ${run.id}` : '';
   updateScene();
@@ -260,6 +262,29 @@ async function plotPath() {
   } finally {
     button.disabled = false;
   }
+}
+
+// Pause, or resume with the LQR weights and tolerance now in the form (retuning mid-run).
+async function pauseOrResume() {
+  if (!run.id) return;
+  const id = run.id;
+  try {
+    if (run.state === 'running') {
+      await api.pause(id);
+      return;
+    }
+    const config = form.read();
+    const changes = { lqr: config.lqr, tolerance: config.tolerance };
+    form.clearErrors();
+    try {
+      await api.patch(id, changes);
+      run.config = { ...run.config, ...changes };
+    } catch (error) {
+      if (error instanceof ApiError && error.status === 422) { form.showErrors(error.problems, error.message); return; }
+      throw error;
+    }
+    await api.start(id, $('rate').value);
+  } catch (error) { showError(error); }
 }
 
 async function endRun() {
@@ -449,6 +474,7 @@ function showView(name) {
 // ---------------------------------------------------------------- events
 $('plot-btn').addEventListener('click', plotPath);
 $('end-btn').addEventListener('click', endRun);
+$('pause-btn').addEventListener('click', pauseOrResume);
 $('replay-btn').addEventListener('click', () => (run.replay ? stopReplay() : startReplay()));
 $('scrub').addEventListener('input', (event) => {
   run.replay = null;
