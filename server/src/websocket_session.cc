@@ -98,8 +98,10 @@ void WebsocketSession<Stream>::on_read(const boost::system::error_code& ec, std:
       session_->control(command.command, command.rate, state_->sessions().estop_engaged());
     } catch (...) {
       const api::Response problem = api::error_response(std::current_exception());
-      std::string message = R"({"type":"error",)";
-      message += std::string_view(problem.body).substr(1);
+      // The problem's fields, with the envelope's type in place of the problem type.
+      constexpr std::string_view kProblemType = R"({"type":"about:blank")";
+      std::string message = R"({"type":"error")";
+      message += std::string_view(problem.body).substr(kProblemType.size());
       on_send(std::make_shared<const std::string>(std::move(message)), false);
     }
   }

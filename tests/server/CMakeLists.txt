@@ -1,4 +1,24 @@
 # Server tests (see tests/server/).
 
+# The Beast server (issue 3): units without sockets, then the real ddrive-server over loopback.
+add_executable(ddrive_server_unit_tests server_units_test.cc)
+target_link_libraries(ddrive_server_unit_tests PRIVATE ddrive_server_lib GTest::gtest_main ddrive_warnings)
+gtest_discover_tests(ddrive_server_unit_tests DISCOVERY_TIMEOUT 30)
+
+find_package(Boost 1.74 REQUIRED)
+find_package(OpenSSL REQUIRED)
+find_package(Threads REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+add_executable(ddrive_server_integration_tests server_api_test.cc server_limits_test.cc)
+target_compile_definitions(ddrive_server_integration_tests PRIVATE
+  DDRIVE_SERVER_BINARY="$<TARGET_FILE:ddrive-server>"
+  DDRIVE_OPENAPI_FILE="${PROJECT_SOURCE_DIR}/api/openapi.yaml"
+  BOOST_BEAST_USE_STD_STRING_VIEW)
+target_link_libraries(ddrive_server_integration_tests PRIVATE Boost::headers OpenSSL::SSL
+  OpenSSL::Crypto nlohmann_json::nlohmann_json Threads::Threads GTest::gtest_main ddrive_warnings)
+add_dependencies(ddrive_server_integration_tests ddrive-server)
+gtest_discover_tests(ddrive_server_integration_tests DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS integration TIMEOUT 60)
+
 # Robots, persistence and the robot protocol (issue 5).
 include(${CMAKE_CURRENT_SOURCE_DIR}/robot_tests.cmake)

@@ -1,0 +1,261 @@
+// The real ddrive-server over loopback: lifecycle, streams, bad input, token/Host/Origin,
+// static files.
+#include "server_harness.h"
+
+namespace ddrive::testing {
+namespace {
+
+std::string create_session(Client& client, const std::string& config) {
+  const Reply reply = client.post("/api/v1/sessions", config);
+  EXPECT_EQ(reply.status, 201) << reply.body;
+  return reply.json_body()["id"];
+}
+
+TEST(Server, StartupLineGivesADashboardUrl) {
+  ServerProcess server;
+  EXPECT_NE(server.startup_line().find("/?token=" + std::string(kToken)), std::string::npos);
+}
+
+TEST(Server, SessionLifecycle) {
+  ServerProcess server;
+  Client client(server.port());
+  EXPECT_EQ(client.request(http::verb::get, "/healthz", {}, {}, false).status, 200);
+  const std::string id = create_session(client, R"({"duration": 1, "dt": 0.05})");
+  const std::string base = "/api/v1/sessions/" + id;
+  EXPECT_EQ(client.get(base).json_body()["state"], "created");
+  EXPECT_EQ(client.get("/api/v1/sessions").json_body()["sessions"].size(), 1U);
+
+  Reply reply = client.post(base + "/start", R"({"rate": "max"})");
+  ASSERT_EQ(reply.status, 200) << reply.body;
+  ASSERT_TRUE(eventually([&] { return client.get(base).json_body()["state"] == "finished"; }));
+  json session = client.get(base).json_body();
+  EXPECT_EQ(session["step"], 20);
+  EXPECT_EQ(session["frame"]["step"], 19);
+  EXPECT_EQ(session["metrics"]["steps"], 20);
+  EXPECT_EQ(session["stop_reason"], "duration");
+
+  const json frames = client.get(base + "/frames").json_body();
+  ASSERT_EQ(frames["frames"].size(), 20U);
+  for (int i = 0; i < 20; ++i) EXPECT_EQ(frames["frames"][i]["step"], i);
+  reply =
+      client.request(http::verb::get, base + "/frames?from=5&to=7", {}, {{"Accept", "text/csv"}});
+  EXPECT_EQ(reply.header(http::field::content_type).substr(0, 8), "text/csv");
+  EXPECT_EQ(std::count(reply.body.begin(), reply.body.end(), '\n'), 3);
+
+  EXPECT_EQ(client.request(http::verb::patch, base, R"({"dt": 0.1})").status, 409);
+  EXPECT_EQ(client.post(base + "/pause").status, 409);
+  EXPECT_EQ(client.post(base + "/reset").json_body()["state"], "created");
+  EXPECT_EQ(client.request(http::verb::patch, base, R"({"dt": 0.1})").json_body()["total_steps"],
+            10);
+
+  // Pause and resume at 1x, retune while paused, stop.
+  ASSERT_EQ(client.post(base + "/start", R"({"rate": 1})").status, 200);
+  EXPECT_EQ(client.post(base + "/pause").json_body()["state"], "paused");
+  reply = client.request(http::verb::patch, base, R"({"lqr": {"q": [10, 10, 1]}})");
+  EXPECT_EQ(reply.status, 200) << reply.body;
+  EXPECT_EQ(client.request(http::verb::patch, base, R"({"duration": 5})").status, 409);
+  EXPECT_EQ(client.post(base + "/start").json_body()["state"], "running");
+  EXPECT_EQ(client.post(base + "/stop").json_body()["state"], "stopped");
+
+  EXPECT_EQ(client.request(http::verb::delete_, base).status, 204);
+  EXPECT_EQ(client.get(base).status, 404);
+}
+
+TEST(Server, StreamAt1xDeliversEveryStepInOrder) {
+  ServerProcess server;
+  Client client(server.port());
+  const std::string id = create_session(client, R"({"duration": 1, "dt": 0.05})");
+  StreamClient stream(server.port(), "/api/v1/sessions/" + id + "/stream?token=" + kToken);
+  const json hello = stream.read();
+  ASSERT_EQ(hello["type"], "hello");
+  EXPECT_EQ(hello["session"]["state"], "created");
+  EXPECT_EQ(hello["config"]["duration"], 1.0);
+  EXPECT_TRUE(hello["frames"].empty());
+
+  stream.send(R"({"type": "start", "rate": 1})");
+  std::vector<long> steps;
+  std::vector<std::string> states;
+  while (states.empty() || states.back() != "finished") {
+    const json message = stream.read();
+    if (message["type"] == "frame") steps.push_back(message["frame"]["step"]);
+    if (message["type"] == "state") states.push_back(message["state"]);
+  }
+  ASSERT_EQ(steps.size(), 20U);
+  for (long i = 0; i < 20; ++i) EXPECT_EQ(steps[static_cast<std::size_t>(i)], i);
+  EXPECT_EQ(states.front(), "running");
+
+  // A refused command answers with an error message on the stream.
+  stream.send(R"({"type": "pause"})");
+  const json error = stream.read();
+  EXPECT_EQ(error["type"], "error");
+  EXPECT_EQ(error["status"], 409);
+  stream.send(R"({"type": "warp"})");
+  EXPECT_EQ(stream.read()["pointer"], "/type");
+}
+
+TEST(Server, LateJoinerGetsTheHistoryThenEveryNextStep) {
+  ServerProcess server;
+  Client client(server.port());
+  const std::string id = create_session(client, R"({"duration": 1.5, "dt": 0.05})");
+  ASSERT_EQ(client.post("/api/v1/sessions/" + id + "/start").status, 200);
+  ASSERT_TRUE(
+      eventually([&] { return client.get("/api/v1/sessions/" + id).json_body()["step"] >= 5; }));
+  StreamClient stream(server.port(), "/api/v1/sessions/" + id + "/stream?token=" + kToken);
+  const json hello = stream.read();
+  ASSERT_EQ(hello["type"], "hello");
+  std::vector<long> steps;
+  for (const json& frame : hello["frames"]) steps.push_back(frame["step"]);
+  EXPECT_GE(steps.size(), 5U);
+  for (;;) {
+    const json message = stream.read();
+    if (message["type"] == "frame") steps.push_back(message["frame"]["step"]);
+    if (message["type"] == "state" && message["state"] == "finished") break;
+  }
+  ASSERT_EQ(steps.size(), 30U);
+  for (long i = 0; i < 30; ++i) EXPECT_EQ(steps[static_cast<std::size_t>(i)], i);
+}
+
+TEST(Server, FleetStreamSummariesAndEvents) {
+  ServerProcess server;
+  Client client(server.port());
+  StreamClient fleet(server.port(), std::string("/api/v1/stream?token=") + kToken);
+  const json first = fleet.read();
+  EXPECT_EQ(first["type"], "fleet");
+  EXPECT_TRUE(first["sessions"].empty());
+  const std::string id = create_session(client, "{}");
+  bool created = false;
+  bool summary = false;
+  while (!created || !summary) {
+    const json message = fleet.read();
+    if (message["type"] == "created") created = message["session"]["id"] == id;
+    if (message["type"] == "fleet" && message["sessions"].size() == 1) summary = true;
+  }
+  EXPECT_EQ(client.post("/api/v1/estop", R"({"engaged": true})").status, 200);
+  for (;;) {
+    const json message = fleet.read();
+    if (message["type"] == "estop") {
+      EXPECT_EQ(message["engaged"], true);
+      break;
+    }
+  }
+  EXPECT_EQ(client.post("/api/v1/sessions/" + id + "/start").status, 409);
+}
+
+TEST(Server, BadInputIsAProblemAndChangesNothing) {
+  ServerProcess server;
+  Client client(server.port());
+  const std::vector<std::pair<std::string, int>> cases = {
+      {R"({"unknown": 1})", 422},
+      {R"({"dt": "fast"})", 422},
+      {R"({"dt": NaN})", 422},
+      {R"({"dt": Infinity})", 422},
+      {R"({"dt": -Infinity})", 422},
+      {R"({"duration": 1e309})", 422},
+      {R"({"dt": 5})", 422},
+      {R"({"duration": 4000})", 422},
+      {R"({"initial_pose": {"theta": -3.5}})", 422},
+      {R"({"tolerance": -1})", 422},
+      {R"({"lqr": {"r": [1, 0]}})", 422},
+      {std::string(100, '[') + std::string(100, ']'), 400},
+      {"{\"a\": ", 400},
+  };
+  for (const auto& [body, status] : cases) {
+    const Reply reply = client.post("/api/v1/sessions", body);
+    EXPECT_EQ(reply.status, status) << body << " -> " << reply.body;
+    EXPECT_EQ(reply.header(http::field::content_type), "application/problem+json");
+    const json problem = reply.json_body();
+    EXPECT_EQ(problem["status"], status);
+    if (status == 422) {
+      EXPECT_TRUE(problem.contains("pointer")) << reply.body;
+    }
+  }
+  json waypoints = json::array();
+  for (int i = 0; i < 10001; ++i) waypoints.push_back({i, 0});
+  const Reply many = client.post(
+      "/api/v1/sessions", json{{"mode", "path"}, {"path", {{"waypoints", waypoints}}}}.dump());
+  EXPECT_EQ(many.status, 422);
+  EXPECT_EQ(client.get("/api/v1/sessions").json_body()["sessions"].size(), 0U);
+}
+
+TEST(Server, TokenHostAndOriginChecks) {
+  ServerProcess server;
+  Client client(server.port());
+  EXPECT_EQ(client.request(http::verb::get, "/api/v1/sessions", {}, {}, false).status, 401);
+  EXPECT_EQ(client
+                .request(http::verb::get, "/api/v1/sessions", {},
+                         {{"Authorization", "Bearer nope"}}, false)
+                .status,
+            401);
+  EXPECT_EQ(
+      client.request(http::verb::get, "/api/v1/sessions", {}, {{"Host", "evil.example:80"}}).status,
+      421);
+  EXPECT_EQ(client
+                .request(http::verb::get, "/api/v1/sessions", {},
+                         {{"Host", "localhost:" + std::to_string(server.port())}})
+                .status,
+            200);
+  // Static files need no token but the right Host.
+  EXPECT_EQ(client.request(http::verb::get, "/", {}, {}, false).status, 200);
+  EXPECT_EQ(client.request(http::verb::get, "/", {}, {{"Host", "rebind.example"}}, false).status,
+            421);
+
+  const std::string fleet = "/api/v1/stream?token=" + std::string(kToken);
+  const std::string self = "http://127.0.0.1:" + std::to_string(server.port());
+  EXPECT_EQ(upgrade_status(server.port(), fleet, "http://evil.example"), 403);
+  EXPECT_EQ(upgrade_status(server.port(), fleet, self), 101);
+  EXPECT_EQ(upgrade_status(server.port(), fleet, ""), 101);
+  EXPECT_EQ(upgrade_status(server.port(), "/api/v1/stream", self), 401);
+  EXPECT_EQ(upgrade_status(server.port(), "/api/v1/stream?token=wrong", self), 401);
+  EXPECT_EQ(upgrade_status(server.port(),
+                           "/api/v1/sessions/none/stream?token=" + std::string(kToken), self),
+            404);
+  // No CORS headers unless configured.
+  const Reply reply =
+      client.request(http::verb::get, "/api/v1/sessions", {}, {{"Origin", "http://evil.example"}});
+  EXPECT_EQ(reply.header(http::field::access_control_allow_origin), "");
+}
+
+TEST(Server, StaticFilesOpenApiAndMetrics) {
+  ServerProcess server;
+  Client client(server.port());
+  Reply reply = client.request(http::verb::get, "/", {}, {}, false);
+  EXPECT_EQ(reply.status, 200);
+  EXPECT_EQ(reply.header(http::field::content_type), "text/html; charset=utf-8");
+  EXPECT_EQ(reply.header(http::field::cache_control), "no-cache");
+  const std::string etag = reply.header(http::field::etag);
+  EXPECT_FALSE(etag.empty());
+  EXPECT_EQ(
+      client.request(http::verb::get, "/index.html", {}, {{"If-None-Match", etag}}, false).status,
+      304);
+  reply = client.request(http::verb::get, "/app.js", {}, {}, false);
+  EXPECT_EQ(reply.header(http::field::content_type), "text/javascript; charset=utf-8");
+  EXPECT_EQ(client.request(http::verb::get, "/../../etc/passwd", {}, {}, false).status, 404);
+  EXPECT_EQ(client.request(http::verb::get, "/%2e%2e/x", {}, {}, false).status, 404);
+  EXPECT_EQ(client.request(http::verb::get, "/missing.css", {}, {}, false).status, 404);
+
+  reply = client.get("/api/v1/openapi.yaml");
+  EXPECT_EQ(reply.status, 200);
+  std::ifstream spec(DDRIVE_OPENAPI_FILE);
+  EXPECT_EQ(reply.body, std::string(std::istreambuf_iterator<char>(spec), {}));
+
+  client.get("/api/v1/curves");
+  reply = client.get("/metrics");
+  EXPECT_NE(reply.body.find("ddrive_sessions{state=\"running\"}"), std::string::npos);
+  EXPECT_NE(reply.body.find("ddrive_http_requests_total{route=\"curves\",code=\"2xx\"} 1"),
+            std::string::npos);
+  EXPECT_NE(reply.body.find("ddrive_frames_dropped_total"), std::string::npos);
+  EXPECT_EQ(client.get("/api/v1/presets").json_body()["presets"].size(), 5U);
+}
+
+TEST(Server, SimulateFigureEight) {
+  ServerProcess server;
+  Client client(server.port());
+  const Reply reply = client.post("/api/v1/simulate", R"({"duration": 60})");
+  ASSERT_EQ(reply.status, 200);
+  const json result = reply.json_body();
+  EXPECT_EQ(result["frames"].size(), 1200U);
+  EXPECT_LT(result["metrics"]["mean_error_after_2s"].get<double>(), 0.01);
+}
+
+}  // namespace
+}  // namespace ddrive::testing

@@ -1,0 +1,189 @@
+// Server parts without sockets: Host/Origin policy, rate limiter, the session registry and its
+// run loop on an io_context.
+#include <gtest/gtest.h>
+
+#include <boost/asio/executor_work_guard.hpp>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "ddrive/api/problem.h"
+#include "rate_limiter.h"
+#include "security.h"
+#include "session_manager.h"
+
+namespace ddrive::server {
+namespace {
+
+using nlohmann::json;
+
+TEST(HostPolicy, LoopbackBind) {
+  const HostPolicy policy("127.0.0.1", 8080, {"robots.lab"}, {"https://ui.lab"});
+  EXPECT_TRUE(policy.host_allowed("127.0.0.1:8080"));
+  EXPECT_TRUE(policy.host_allowed("localhost:8080"));
+  EXPECT_TRUE(policy.host_allowed("localhost"));
+  EXPECT_TRUE(policy.host_allowed("robots.lab:8080"));
+  EXPECT_FALSE(policy.host_allowed("127.0.0.1:9090"));
+  EXPECT_FALSE(policy.host_allowed("evil.example:8080"));
+  EXPECT_FALSE(policy.host_allowed(""));
+  EXPECT_FALSE(policy.host_allowed("localhost:80x"));
+  EXPECT_TRUE(policy.origin_allowed(""));
+  EXPECT_TRUE(policy.origin_allowed("http://127.0.0.1:8080"));
+  EXPECT_TRUE(policy.origin_allowed("https://ui.lab"));
+  EXPECT_FALSE(policy.origin_allowed("http://evil.example"));
+  EXPECT_FALSE(policy.origin_allowed("null"));
+  EXPECT_TRUE(policy.cors_allowed("https://ui.lab"));
+  EXPECT_FALSE(policy.cors_allowed("http://127.0.0.1:8080"));
+}
+
+TEST(HostPolicy, AnyAddressAcceptsIpLiteralsOnly) {
+  const HostPolicy policy("0.0.0.0", 8080, {}, {});
+  EXPECT_TRUE(policy.host_allowed("192.168.1.20:8080"));
+  EXPECT_TRUE(policy.host_allowed("[::1]:8080"));
+  EXPECT_FALSE(policy.host_allowed("attacker.example:8080"));
+}
+
+TEST(Token, Has128BitsOfHex) {
+  const std::string a = generate_token();
+  EXPECT_EQ(a.size(), 32U);
+  EXPECT_NE(a, generate_token());
+}
+
+TEST(RateLimiter, BucketRefills) {
+  RateLimiter limiter(10.0, 3.0);
+  const auto now = RateLimiter::Clock::now();
+  for (int i = 0; i < 3; ++i) EXPECT_FALSE(limiter.acquire("a", now));
+  EXPECT_TRUE(limiter.acquire("a", now));
+  EXPECT_FALSE(limiter.acquire("b", now));
+  EXPECT_FALSE(limiter.acquire("a", now + std::chrono::milliseconds(150)));
+}
+
+// Collects what a stream client would be sent.
+class Recorder final : public StreamSubscriber {
+ public:
+  void deliver(std::shared_ptr<const std::string> message, bool) override {
+    std::lock_guard lock(mutex_);
+    messages_.push_back(json::parse(*message));
+  }
+  void close(std::uint16_t code) override {
+    std::lock_guard lock(mutex_);
+    closed_ = code;
+  }
+  std::vector<json> messages() {
+    std::lock_guard lock(mutex_);
+    return messages_;
+  }
+  int closed() {
+    std::lock_guard lock(mutex_);
+    return closed_;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<json> messages_;
+  int closed_ = 0;
+};
+
+class Registry : public ::testing::Test {
+ protected:
+  Registry() : work_(boost::asio::make_work_guard(io_)), manager_(io_, Limits{}) {
+    thread_ = std::thread([this] { io_.run(); });
+  }
+  ~Registry() override {
+    manager_.shutdown(1001);
+    work_.reset();
+    thread_.join();
+  }
+  template <class Predicate>
+  bool eventually(Predicate done) {
+    for (int i = 0; i < 2000 && !done(); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    return done();
+  }
+
+  boost::asio::io_context io_;
+  boost::asio::executor_work_guard<boost::asio::io_context::executor_type> work_;
+  SessionManager manager_;
+  std::thread thread_;
+};
+
+TEST_F(Registry, RunAtMaxRecordsEveryStepAndStreamsThemInOrder) {
+  RunConfig config;
+  config.duration = 5.0;
+  const std::string id = manager_.create(config).id;
+  auto recorder = std::make_shared<Recorder>();
+  manager_.find(id)->subscribe(recorder);
+  manager_.control(id, api::Command::kStart, api::Rate{0});
+  ASSERT_TRUE(
+      eventually([&] { return manager_.get(id, false).state == api::SessionState::kFinished; }));
+  const auto messages = recorder->messages();
+  ASSERT_FALSE(messages.empty());
+  EXPECT_EQ(messages.front()["type"], "hello");
+  long expected = 0;
+  for (const json& message : messages) {
+    if (message["type"] == "frame") {
+      EXPECT_EQ(message["frame"]["step"], expected++);
+    }
+  }
+  EXPECT_EQ(expected, 100);
+  EXPECT_EQ(messages.back()["type"], "state");
+  EXPECT_EQ(messages.back()["state"], "finished");
+  EXPECT_EQ(manager_.frames(id, 0, 1000).size(), 100U);
+  EXPECT_EQ(manager_.steps_total(), 100);
+}
+
+TEST_F(Registry, PatchWhilePausedKeepsTheHistory) {
+  RunConfig config;
+  config.duration = 60.0;
+  config.dt = 0.01;
+  const std::string id = manager_.create(config).id;
+  manager_.control(id, api::Command::kStart, api::Rate{10});
+  ASSERT_TRUE(eventually([&] { return manager_.get(id, false).step >= 10; }));
+  manager_.control(id, api::Command::kPause, {});
+  const long step = manager_.get(id, false).step;
+  const auto patched = manager_.patch(id, json::parse(R"({"lqr": {"q": [5, 5, 1]}})"));
+  EXPECT_EQ(patched.step, step);
+  EXPECT_EQ(patched.state, api::SessionState::kPaused);
+  EXPECT_THROW(manager_.patch(id, json::parse(R"({"dt": 0.02})")), api::ApiError);
+  manager_.control(id, api::Command::kStart, api::Rate{0});
+  ASSERT_TRUE(
+      eventually([&] { return manager_.get(id, false).state == api::SessionState::kFinished; }));
+  const auto frames = manager_.frames(id, 0, 100000);
+  ASSERT_EQ(frames.size(), 6000U);
+  for (std::size_t i = 0; i < frames.size(); ++i) ASSERT_EQ(frames[i].step, static_cast<long>(i));
+}
+
+TEST_F(Registry, EstopStopsAndLatches) {
+  const std::string id = manager_.create(RunConfig{}).id;
+  manager_.control(id, api::Command::kStart, api::Rate{1});
+  EXPECT_EQ(manager_.set_estop(true), 1);
+  EXPECT_EQ(manager_.get(id, false).state, api::SessionState::kStopped);
+  manager_.control(id, api::Command::kReset, {});
+  EXPECT_THROW(manager_.control(id, api::Command::kStart, api::Rate{1}), api::ApiError);
+  manager_.set_estop(false);
+  EXPECT_NO_THROW(manager_.control(id, api::Command::kStart, api::Rate{1}));
+}
+
+TEST_F(Registry, DeleteClosesStreams) {
+  const std::string id = manager_.create(RunConfig{}).id;
+  auto recorder = std::make_shared<Recorder>();
+  manager_.find(id)->subscribe(recorder);
+  manager_.remove(id);
+  EXPECT_EQ(recorder->closed(), 1000);
+  EXPECT_EQ(recorder->messages().back()["type"], "deleted");
+  EXPECT_THROW(manager_.get(id, false), api::ApiError);
+}
+
+TEST_F(Registry, BindingNeedsAFactory) {
+  const std::string id = manager_.create(RunConfig{}).id;
+  EXPECT_THROW(manager_.bind(id, std::string("r1")), api::ApiError);
+  manager_.set_plant_factory(
+      [](std::string_view robot, const RunConfig& config) -> std::unique_ptr<Plant> {
+        if (robot != "r1") return nullptr;
+        return std::make_unique<SimulatedPlant>(config);
+      });
+  EXPECT_NO_THROW(manager_.bind(id, std::string("r1")));
+  EXPECT_THROW(manager_.bind(id, std::string("r2")), api::ApiError);
+}
+
+}  // namespace
+}  // namespace ddrive::server
