@@ -149,7 +149,14 @@ test('a run pauses, takes new LQR weights and resumes', { skip }, async () => {
 test('θ = 4 shows the server\'s message next to the θ field', { skip }, async () => {
   await loadPreset('figure8');
   const sessionsBefore = (await rest(server, 'GET', '/api/v1/sessions')).json.sessions.length;
+  // Before a run the plot shows the reference path the server computed for the form.
+  await page.waitForFunction(() => window.ddrive.field.preview !== null && window.ddrive.store.length === 0);
   await page.fill('#f-theta0', '4');
+  // Checked as typed, through the server's own validation...
+  const live = page.locator('.field:has(#f-theta0) .field-error');
+  await live.waitFor();
+  assert.equal(await page.evaluate(() => window.ddrive.field.preview), null, 'no preview for a bad config');
+  // ...and again when Plot path sends it.
   const response = page.waitForResponse((r) => r.url().endsWith('/api/v1/sessions') && r.request().method() === 'POST');
   await page.click('#plot-btn');
   const problem = await (await response).json();
@@ -163,9 +170,11 @@ test('θ = 4 shows the server\'s message next to the θ field', { skip }, async 
   assert.equal(await page.evaluate(() => document.activeElement.id), 'f-theta0');
   assert.equal((await rest(server, 'GET', '/api/v1/sessions')).json.sessions.length, sessionsBefore, 'nothing created');
   await screenshot(page, 'theta-error');
-  // Fixing the value clears the message.
+  // Fixing the value clears the message, and the preview comes back.
   await page.fill('#f-theta0', '0');
   assert.equal(await message.count(), 0);
+  await page.waitForFunction(() => window.ddrive.field.preview !== null);
+  await screenshot(page, 'preview');
 });
 
 test('waypoints are added by clicking the plot, dragged and deleted', { skip }, async () => {

@@ -25,6 +25,8 @@ export class FieldView {
       robot: { wheel_radius: 0.0325, half_track: 0.063 }, pose: { x: 0, y: 0, theta: 0 }, editable: false,
     };
     this.store = null;
+    this.preview = null;      // {x, y}: the reference path of the form's config, before a run
+    this.previewVersion = 0;
     this.cursor = null;       // index of the last frame shown; null follows the run
     this.view = { cx: 0, cy: 0, s: 100 };
     this.autoFit = true;
@@ -55,6 +57,16 @@ export class FieldView {
   }
 
   setStore(store) { this.store = store; this.fit(); }
+
+  // The reference path to show while no run is on the plot (null for none).
+  setPreview(points) {
+    this.preview = points;
+    this.previewVersion += 1;
+    this.staticKey = '';
+    if (this.autoFit && (!this.store || this.store.length === 0)) { this.bounds = null; this.boundsIndex = 0; }
+    this.dirty = true;
+    this.requestRender();
+  }
 
   setCursor(index) {
     this.cursor = index;
@@ -108,6 +120,7 @@ export class FieldView {
       add(this.scene.pose.x, this.scene.pose.y);
       for (const [x, y] of this.scene.waypoints) add(x, y);
       if (this.scene.point) add(this.scene.point[0], this.scene.point[1]);
+      if (this.preview) for (let i = 0; i < this.preview.x.length; i++) add(this.preview.x[i], this.preview.y[i]);
       this.boundsIndex = 0;
       this.bounds = b;
       this.scanInto(b, 0, n, add);
@@ -161,9 +174,10 @@ export class FieldView {
     const moved = this.updateBounds(n);
     const vk = this.viewKey();
     const current = n > 0 ? store.value('waypoint', n - 1) : -1;
-    const sk = `${vk}|${this.scene.waypoints.length}|${current}|${this.selected}|${this.scene.tolerance}|${this.scene.point}|${this.wpVersion || 0}`;
+    const previewing = n === 0 && this.preview !== null;
+    const sk = `${vk}|${this.scene.waypoints.length}|${current}|${this.selected}|${this.scene.tolerance}|${this.scene.point}|${this.wpVersion || 0}|${previewing}|${this.previewVersion}`;
     if (sk !== this.staticKey) {
-      this.drawStatic(current);
+      this.drawStatic(current, previewing);
       this.staticKey = sk;
     }
     const version = store ? store.version : -1;
@@ -199,13 +213,24 @@ export class FieldView {
     ctx.clearRect(0, 0, layer.width, layer.height);
   }
 
-  drawStatic(current) {
+  drawStatic(current, previewing) {
     const ctx = this.staticLayer.getContext('2d');
     this.clearLayer(this.staticLayer);
     ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
     ctx.fillStyle = '#ffffff';
     ctx.fillRect(0, 0, this.width, this.height);
     this.drawGrid(ctx);
+    if (previewing && this.preview.x.length > 1) {
+      const { x, y } = this.preview;
+      ctx.strokeStyle = COLORS.refTrail;
+      ctx.lineWidth = 2;
+      ctx.setLineDash([6, 5]);
+      ctx.beginPath();
+      ctx.moveTo(this.px(x[0]), this.py(y[0]));
+      for (let i = 1; i < x.length; i++) ctx.lineTo(this.px(x[i]), this.py(y[i]));
+      ctx.stroke();
+      ctx.setLineDash([]);
+    }
     const { waypoints, tolerance, point } = this.scene;
     const rTol = tolerance * this.view.s;
     if (waypoints.length && this.scene.mode === 'path') {

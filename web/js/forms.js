@@ -255,7 +255,7 @@ export class ConfigForm {
   // ---- errors ----
   // Shows each {pointer, detail} next to its field; anything without a field goes to the
   // form's error line. Returns the first element marked.
-  showErrors(problems, fallback = '') {
+  showErrors(problems, fallback = '', { focus = true } = {}) {
     this.clearErrors();
     let first = null;
     const loose = [];
@@ -271,7 +271,7 @@ export class ConfigForm {
     line.hidden = loose.length === 0;
     line.textContent = loose.join('; ');
     const target = first?.matches('input, select') ? first : first?.querySelector('input, select');
-    target?.focus();
+    if (focus) target?.focus();
     return first;
   }
 

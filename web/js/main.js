@@ -28,11 +28,12 @@ const run = {
 };
 
 // ---------------------------------------------------------------- views
-const form = new ConfigForm($('config-form'), { onChange: () => { updateScene(); scheduleDraw(); } });
+const form = new ConfigForm($('config-form'), { onChange: () => { updateScene(); checkSoon(); scheduleDraw(); } });
 const field = new FieldView($('field'), {
   onWaypointsChange: (waypoints, { live }) => {
     form.setWaypoints(waypoints, { live });
     updateScene();
+    if (!live) checkSoon();
   },
   onCoords: (x, y) => { $('field-coords').textContent = `x ${x.toFixed(2)} m, y ${y.toFixed(2)} m`; },
 });
@@ -91,6 +92,8 @@ function updateReadouts() {
     $('gain-now').textContent = `K = [${fmt(c.k11[i], 2)} ${fmt(c.k12[i], 2)} ${fmt(c.k13[i], 2)}; `
       + `${fmt(c.k21[i], 2)} ${fmt(c.k22[i], 2)} ${fmt(c.k23[i], 2)}]  ρ = ${fmt(c.spectral_radius[i], 4)}`;
     form.setCurrentWaypoint(store.value('waypoint', i));
+  } else {
+    $('gain-now').textContent = '';
   }
   const scrub = $('scrub');
   scrub.max = String(Math.max(0, n - 1));
@@ -139,6 +142,37 @@ function running() { return run.id !== null && !TERMINAL.has(run.state) && run.s
 function updateScene() {
   const config = running() && run.config ? run.config : form.read();
   field.setScene(sceneFrom(config, form.mode === 'path' && !running()));
+}
+
+// ---------------------------------------------------------------- live check and preview
+// The server checks the form as it is edited (a batch run that changes nothing), so a bad field
+// is marked before Plot path; a trajectory's reference path comes back with it for the plot.
+const PREVIEW_MAX_STEPS = 4000;
+let checkTimer = 0;
+let checkSeq = 0;
+function checkSoon() {
+  clearTimeout(checkTimer);
+  checkTimer = setTimeout(checkForm, 300);
+}
+
+async function checkForm() {
+  const seq = ++checkSeq;
+  const config = form.read();
+  const steps = Number(config.duration) / Number(config.dt);
+  const wantPath = config.mode === 'trajectory' && form.point() === null && steps <= PREVIEW_MAX_STEPS;
+  try {
+    const body = await api.post(`/api/v1/simulate${wantPath ? '' : '?frames=false'}`, config);
+    if (seq !== checkSeq) return;
+    form.clearErrors();
+    const frames = wantPath && Array.isArray(body.frames) ? body.frames : null;
+    field.setPreview(frames ? { x: frames.map((f) => f.x_ref), y: frames.map((f) => f.y_ref) } : null);
+  } catch (error) {
+    if (seq !== checkSeq) return;
+    if (error instanceof ApiError && (error.status === 422 || error.status === 400)) {
+      form.showErrors(error.problems, error.message, { focus: false });
+    }
+    field.setPreview(null);
+  }
 }
 
 // ---------------------------------------------------------------- runs
@@ -200,27 +234,30 @@ function attach(id, config, state = 'created') {
   sessionsView.setOpen(id);
   resetRun(config);
   setState(state);
+  const ticket = {};  // tells this stream's callbacks from those of one already left
+  run.ticket = ticket;
+  const mine = (fn) => (...args) => { if (run.ticket === ticket) fn(...args); };
   run.stream = new SessionStream(api, id, {
-    onReset: (cfg) => {
+    onReset: mine((cfg) => {
       const c = cfg && typeof cfg === 'object' ? (cfg.config || cfg) : run.config;
       resetRun(c);
       ready();
-    },
-    onConfig: (cfg) => useRunConfig(cfg.config || cfg),
-    onFrames: (frames) => {
+    }),
+    onConfig: mine((cfg) => useRunConfig(cfg.config || cfg)),
+    onFrames: mine((frames) => {
       for (const f of frames) store.push(f);
       scheduleDraw();
-    },
-    onState: (s, m) => {
+    }),
+    onState: mine((s, m) => {
       if (m.metrics) run.metrics = m.metrics;
       if (s !== run.state) setState(s);
-    },
-    onError: (problem) => showError(new ApiError(problem.status || 400, problem)),
-    onStatus: (status) => {
+    }),
+    onError: mine((problem) => showError(new ApiError(problem.status || 400, problem))),
+    onStatus: mine((status) => {
       const el = $('link-status');
       el.dataset.state = status;
       el.textContent = status;
-    },
+    }),
   });
   return connected;
 }
@@ -229,6 +266,7 @@ function attach(id, config, state = 'created') {
 function detach() {
   run.stream?.close();
   run.stream = null;
+  run.ticket = null;
   run.id = null;
   run.config = null;
   sessionsView.setOpen(null);
@@ -393,6 +431,7 @@ async function loadCatalog() {
     form.setCurves(curves);
     form.load(form.read());
     renderPresets(presets);
+    checkSoon();
     hideBanner();
   } catch (error) {
     $('presets').textContent = 'unavailable';
@@ -415,6 +454,7 @@ function renderPresets(presets) {
       // A run that is over gives way to the preset; a live one stays on screen.
       if (run.id !== null && !running()) detach();
       form.load(p.config || p);
+      checkSoon();
       setInputView(p.config?.constraints?.enabled ? 'commands' : plots.input.view === 'commands' ? 'unicycle' : plots.input.view);
       if (!running()) { field.fit(); }
       updateScene();

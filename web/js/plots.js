@@ -58,6 +58,9 @@ class TimePlot {
     // The legend settles its height after layout; follow it.
     const legend = this.u.root.querySelector('.u-legend');
     if (legend) this.observer.observe(legend);
+    // The time is on the axis; its legend entry only takes room.
+    const first = legend?.querySelector('.u-series');
+    if (first && first.textContent.includes('t [s]')) first.style.display = 'none';
     this.resize();
   }
 
