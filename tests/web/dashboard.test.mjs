@@ -271,6 +271,17 @@ test('the sessions view lists sessions from the fleet stream and stops them', { 
   await screenshot(page, 'sessions');
   await row.locator('button[data-action=stop]').click();
   await page.waitForFunction((sid) => document.querySelector(`#sessions-body tr[data-id="${sid}"] .state`)?.textContent === 'stopped', id);
+  // Stop all: two more sessions started over REST.
+  const others = [];
+  for (let i = 0; i < 2; i++) {
+    const created = await rest(server, 'POST', '/api/v1/sessions', { duration: 60 });
+    assert.equal(created.status, 201);
+    others.push(created.json.id);
+    assert.equal((await rest(server, 'POST', `/api/v1/sessions/${created.json.id}/start`, { rate: 1 })).status, 200);
+  }
+  await page.waitForFunction((ids) => ids.every((sid) => document.querySelector(`#sessions-body tr[data-id="${sid}"] .state`)?.textContent === 'running'), others);
+  await page.click('#stop-all');
+  await page.waitForFunction((ids) => ids.every((sid) => document.querySelector(`#sessions-body tr[data-id="${sid}"] .state`)?.textContent === 'stopped'), others);
   await row.locator('button[data-action=open]').click();
   await page.waitForSelector('#view-sim:not([hidden])');
   assert.equal(await page.evaluate(() => window.ddrive.run.id), id);
