@@ -29,7 +29,7 @@ target_link_libraries(ddrive_server_lib PUBLIC ddrive_api Boost::headers OpenSSL
 
 add_executable(ddrive-server src/main.cc)
 target_compile_definitions(ddrive-server PRIVATE DDRIVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(ddrive-server PRIVATE ddrive_server_lib CLI11::CLI11 ddrive_warnings)
+target_link_libraries(ddrive-server PRIVATE ddrive_server_lib ddrive_robot_server CLI11::CLI11 ddrive_warnings)
 
 # Robots: the bridge library, persistence, and the emulated robot (issue 5).
 add_subdirectory(persistence)

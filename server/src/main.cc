@@ -16,6 +16,7 @@
 
 #include "listener.h"
 #include "security.h"
+#include "ddrive/robot/robot_service.h"
 #include "shared_state.h"
 
 namespace {
@@ -126,6 +127,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--rate-burst", limits.rate_burst, "Burst size of the rate limit")
       ->capture_default_str();
+  ddrive::robot::RobotServiceOptions robot_options;
+  robot_options.add_flags(app);
   CLI11_PARSE(app, argc, argv);
 
   const auto seconds = [](double s) {
@@ -172,6 +175,9 @@ int main(int argc, char** argv) {
     }
 
     auto state = std::make_shared<ddrive::server::SharedState>(io, config);
+    // Robots: the store, the bridge and their routes (before the route table freezes).
+    ddrive::robot::RobotService robots(io, *state, robot_options);
+    robots.start(config.data_dir);
     const asio::ip::tcp::endpoint endpoint(asio::ip::make_address(config.bind), config.port);
     auto listener = std::make_shared<ddrive::server::Listener>(io, endpoint, state, tls.get());
     const std::uint16_t port = listener->port();
@@ -188,6 +194,7 @@ int main(int argc, char** argv) {
     // The one place the token is ever written.
     std::cout << "ddrive-server listening on " << base << " - dashboard: " << base
               << "/?token=" << config.token << std::endl;
+    robots.announce();
     spdlog::info("serving {} on port {} ({} threads), web {}, data {}", scheme, port, threads,
                  config.web_dir.empty() ? "(none)" : config.web_dir, config.data_dir);
 
@@ -209,6 +216,7 @@ int main(int argc, char** argv) {
       spdlog::info("signal {}: stopping sessions and closing connections", signal);
       listener->stop();
       state->shutdown();
+      robots.shutdown();  // every robot gets 0 0 before the exit
       poll_drained();
     });
 

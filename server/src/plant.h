@@ -8,6 +8,7 @@
 #pragma once
 
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -32,10 +33,14 @@ class Plant {
   virtual Pose pose() const = 0;
   // Applies the step's command over `dt` [s] (the frame's v/omega and cmd_left/cmd_right).
   virtual void apply(const Frame& frame, const RunConfig& config) = 0;
-  // Called once when the run ends for any reason: a robot plant sends zero commands.
+  // Called when the run ends for any reason and when it pauses: a robot plant sends zero
+  // commands.
   virtual void halt() {}
   // A fault that must end the run (e.g. the robot link dropped), else nothing.
   virtual std::optional<std::string> fault() const { return std::nullopt; }
+  // A JSON merge patch the plant imposes on the session's config when bound, e.g. a robot's
+  // calibrated motor map, so that the frames show the commands the robot gets.
+  virtual std::optional<nlohmann::json> config_patch() const { return std::nullopt; }
 };
 
 // The ideal unicycle, or the constrained plant when config.constraints.enabled (integer

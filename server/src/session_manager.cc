@@ -120,6 +120,9 @@ api::SessionSnapshot SessionManager::control(std::string_view id, api::Command c
 api::SessionSnapshot SessionManager::bind(std::string_view id,
                                           const std::optional<std::string>& robot) {
   const auto session = require(id);
+  if (session->snapshot(false).state != api::SessionState::kCreated) {
+    throw ApiError(409, "a session can be bound only while created");
+  }
   const RunConfig config = session->config();
   std::unique_ptr<Plant> plant;
   if (robot) {
@@ -130,6 +133,8 @@ api::SessionSnapshot SessionManager::bind(std::string_view id,
     }
     if (factory) plant = factory(*robot, config);
     if (!plant) throw ApiError(422, "no such robot connected", "/robot");
+    // The robot's motor map becomes the config's (409 unless created, like the bind).
+    if (const auto patch = plant->config_patch()) session->patch(*patch);
   } else {
     plant = std::make_unique<SimulatedPlant>(config);
   }

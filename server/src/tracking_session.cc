@@ -171,6 +171,8 @@ api::SessionSnapshot TrackingSession::control(api::Command command, api::Rate ra
       if (estop_engaged) throw ApiError(409, "the emergency stop is engaged");
       if (api::is_terminal(state_))
         throw ApiError(409, "the run has ended (" + state + "): reset it first");
+      if (plant_->kind() == "robot" && rate.factor != 1)
+        throw ApiError(422, "a robot runs in real time: the rate must be 1", "/rate");
       rate_ = rate;
       if (state_ != SessionState::kRunning) set_state_locked(SessionState::kRunning);
       start_loop_locked();
@@ -179,6 +181,7 @@ api::SessionSnapshot TrackingSession::control(api::Command command, api::Rate ra
       if (state_ != SessionState::kRunning)
         throw ApiError(409, "only a running session can pause, this one is " + state);
       ++generation_;
+      plant_->halt();  // a robot stands still while paused
       set_state_locked(SessionState::kPaused);
       break;
     case api::Command::kStop:

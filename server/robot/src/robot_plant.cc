@@ -16,7 +16,7 @@ RobotPlant::~RobotPlant() {
   robot_->release(driver_);
 }
 
-nlohmann::json RobotPlant::config_patch(const MotorModel& motor) {
+nlohmann::json RobotPlant::motor_patch(const MotorModel& motor) {
   auto direction = [](const MotorDirection& d) {
     return nlohmann::json{{"slope", d.slope}, {"deadband", d.deadband}};
   };

@@ -1,5 +1,6 @@
 #include "ddrive/robot/robot_service.h"
 
+#include <fcntl.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
 #include <sys/prctl.h>
@@ -8,6 +9,7 @@
 
 #include <climits>
 #include <filesystem>
+#include <iostream>
 
 #include "ddrive/api/frame_codec.h"
 #include "ddrive/api/json_input.h"
@@ -121,8 +123,8 @@ void RobotService::restore() {
                        record.last_seen_ms, calibration);
     ++robots;
   }
-  spdlog::info("restored {} robots and {} calibrations from {}", robots, calibrations,
-               "the data directory");
+  notes_.push_back("restored " + std::to_string(robots) + " robots and " +
+                   std::to_string(calibrations) + " calibrations");
 }
 
 void RobotService::record_run(const std::string& session_id) {
@@ -179,8 +181,13 @@ void RobotService::start(const std::string& data_dir) {
 
   const boost::asio::ip::tcp::endpoint endpoint(boost::asio::ip::make_address(options_.bind),
                                                 options_.port);
-  acceptor_ = std::make_shared<RobotAcceptor>(io_, *registry_, endpoint);
-  acceptor_->run();
+  try {
+    acceptor_ = std::make_shared<RobotAcceptor>(io_, *registry_, endpoint);
+    acceptor_->run();
+  } catch (const boost::system::system_error& e) {
+    acceptor_.reset();
+    bridge_error_ = options_.bind + ":" + std::to_string(options_.port) + ": " + e.code().message();
+  }
 
   for (const std::string& spec : options_.serial) {
     std::string device = spec;
@@ -193,7 +200,19 @@ void RobotService::start(const std::string& data_dir) {
     connector->run();
     serial_.push_back(std::move(connector));
   }
-  if (options_.emulate > 0) spawn_emulators();
+  if (options_.emulate > 0 && acceptor_) spawn_emulators();
+}
+
+void RobotService::announce() {
+  if (acceptor_) {
+    std::cout << "ddrive-server robot bridge on " << options_.bind << ':' << acceptor_->port()
+              << std::endl;
+  } else {
+    std::cout << "ddrive-server robot bridge off: " << bridge_error_ << std::endl;
+    spdlog::error("the robot bridge cannot listen on {}; use --robot-port", bridge_error_);
+  }
+  for (const auto& note : notes_) spdlog::info("{}", note);
+  for (const auto& warning : warnings_) spdlog::warn("{}", warning);
 }
 
 void RobotService::spawn_emulators() {
@@ -210,7 +229,8 @@ void RobotService::spawn_emulators() {
     }
   }
   if (exe.empty()) {
-    spdlog::warn("--emulate: ddrive-robot not found next to the server; give --emulator PATH");
+    warnings_.push_back(
+        "--emulate: ddrive-robot not found next to the server; give --emulator PATH");
     return;
   }
   const std::string port_text = std::to_string(port());
@@ -223,6 +243,8 @@ void RobotService::spawn_emulators() {
     // The emulated robots end with the server, even a killed one.
     ::prctl(PR_SET_PDEATHSIG, SIGTERM);
     if (::getppid() != parent) ::_exit(0);
+    // Their statistics would mix with the server's output.
+    if (const int null = ::open("/dev/null", O_WRONLY); null >= 0) ::dup2(null, 1);
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -231,8 +253,8 @@ void RobotService::spawn_emulators() {
   }
   if (pid > 0) {
     emulators_.push_back(pid);
-    spdlog::info("started {} emulated robots (emu-1..emu-{}) on port {}", options_.emulate,
-                 options_.emulate, port_text);
+    notes_.push_back("started " + std::to_string(options_.emulate) +
+                     " emulated robots (emu-1..emu-" + std::to_string(options_.emulate) + ")");
   }
 }
 

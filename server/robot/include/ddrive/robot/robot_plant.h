@@ -34,7 +34,8 @@ class RobotPlant final : public server::Plant {
   const MotorModel& motor() const { return motor_; }
   // {"constraints": {"enabled": true, "motor": {...}}}: what a bound session's config takes,
   // so that its frames show the commands the robot gets.
-  static nlohmann::json config_patch(const MotorModel& motor);
+  static nlohmann::json motor_patch(const MotorModel& motor);
+  std::optional<nlohmann::json> config_patch() const override { return motor_patch(motor_); }
 
  private:
   std::shared_ptr<Robot> robot_;

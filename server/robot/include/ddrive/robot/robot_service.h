@@ -59,7 +59,12 @@ class RobotService {
   // Opens the store in `data_dir` and restores what it holds, adds the routes (before the
   // route table is frozen), plugs into the session manager, starts listening and emulating.
   // @throws persistence::SqliteError, std::runtime_error, boost::system::system_error.
+  // A port already in use leaves the bridge off (announced, not fatal): the dashboard and the
+  // simulated sessions still work.
   void start(const std::string& data_dir);
+  // After the server's startup line: the bridge's own line ("ddrive-server robot bridge on
+  // ADDR:PORT") and what start() found, so that nothing precedes the startup line.
+  void announce();
   // On SIGTERM, after the sessions stopped: every robot gets 0 0 now, the links close once
   // that is written, the emulated robots end.
   void shutdown();
@@ -83,6 +88,9 @@ class RobotService {
   std::vector<std::shared_ptr<SerialConnector>> serial_;
   std::shared_ptr<FleetObserver> observer_;
   std::vector<pid_t> emulators_;
+  std::vector<std::string> notes_;     // info lines for announce()
+  std::vector<std::string> warnings_;  // warning lines for announce()
+  std::string bridge_error_;
 };
 
 }  // namespace ddrive::robot
