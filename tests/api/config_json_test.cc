@@ -105,7 +105,8 @@ TEST(ConfigJson, NamesNonFiniteNumbers) {
   EXPECT_EQ(rejected_pointer(with("/initial_pose/x", std::nan(""))), "/initial_pose/x");
   // 1e309 overflows a double: nlohmann-json's parser refuses it before the decoder sees it
   // (the REST layer turns that into a 422 naming the field).
-  EXPECT_THROW(static_cast<void>(json::parse(R"({"tolerance": 1e309})")), json::out_of_range);
+  EXPECT_THROW([[maybe_unused]] const json parsed = json::parse(R"({"tolerance": 1e309})"),
+               json::out_of_range);
 }
 
 TEST(ConfigJson, NamesOutOfRangeValues) {

@@ -51,7 +51,7 @@ TEST(FrameCodec, NeverWritesInvalidNumbers) {
   frame.x = std::nan("");
   std::string out;
   append_frame_json(out, frame);
-  EXPECT_NO_THROW(static_cast<void>(nlohmann::json::parse(out)));
+  EXPECT_NO_THROW([[maybe_unused]] const nlohmann::json parsed = nlohmann::json::parse(out));
 }
 
 TEST(FrameCodec, MetricsCarryTheSummaryFields) {
