@@ -58,6 +58,7 @@ for (const rate of rates) {
     const figures = {
       rate, frames_streamed: frames, animation_frames: stats.frames,
       median_ms: +stats.median_ms.toFixed(3), p95_ms: +stats.p95_ms.toFixed(3), max_ms: +stats.max_ms.toFixed(3),
+      median_messages_ms: +stats.median_messages_ms.toFixed(3), median_draw_ms: +stats.median_draw_ms.toFixed(3),
       long_tasks: stats.long_tasks, max_long_task_ms: +stats.max_long_task_ms.toFixed(1),
       // Frames over 50 ms and how much of each was script (the rest is style, layout, paint
       // and time the page did not get the CPU).

@@ -165,6 +165,25 @@ export class FieldView {
     this.view.s = Math.min(this.width / w, this.height / h) * 0.94;
   }
 
+  sizeKey() { return `${this.width}x${this.height}@${this.dpr}`; }
+
+  // Maps the trail layer drawn for view `old` onto the current view (a zoom out).
+  rescaleTrails(old) {
+    const a = this.view.s / old.s;
+    const bx = (this.width / 2) * (1 - a) + (old.cx - this.view.cx) * this.view.s;
+    const by = (this.height / 2) * (1 - a) - (old.cy - this.view.cy) * this.view.s;
+    if (!this.scratch) this.scratch = document.createElement('canvas');
+    const scratch = this.scratch;
+    scratch.width = this.trailLayer.width;
+    scratch.height = this.trailLayer.height;
+    scratch.getContext('2d').drawImage(this.trailLayer, 0, 0);
+    this.clearLayer(this.trailLayer);
+    const ctx = this.trailLayer.getContext('2d');
+    ctx.setTransform(a, 0, 0, a, bx * this.dpr, by * this.dpr);
+    ctx.drawImage(scratch, 0, 0);
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+  }
+
   viewKey() { return `${this.width}x${this.height}@${this.dpr}:${this.view.cx},${this.view.cy},${this.view.s}`; }
 
   // Draws the plot; cheap when nothing changed.
@@ -181,9 +200,19 @@ export class FieldView {
       this.staticKey = sk;
     }
     const version = store ? store.version : -1;
-    if (moved || this.trail.key !== vk || this.trail.version !== version || n < this.trail.drawn) {
+    const t = this.trail;
+    const sameRun = t.version === version && n >= t.drawn && t.drawn > 0;
+    if (t.key !== vk && sameRun && moved && t.view && t.size === this.sizeKey() && this.view.s <= t.view.s) {
+      // The run grew out of the view: zoom the drawn histories out with the view (one blit)
+      // rather than redrawing every segment, and redraw them crisp once the view settles.
+      this.rescaleTrails(t.view);
+      t.key = vk;
+      t.view = { ...this.view };
+      clearTimeout(this.crispTimer);
+      this.crispTimer = setTimeout(() => { this.trail.key = ''; this.requestRender(); }, 1000);
+    } else if (t.key !== vk || t.version !== version || n < t.drawn) {
       this.clearLayer(this.trailLayer);
-      this.trail = { key: vk, drawn: 0, version };
+      this.trail = { key: vk, drawn: 0, version, view: { ...this.view }, size: this.sizeKey() };
     }
     if (n > this.trail.drawn) {
       this.drawTrails(this.trail.drawn, n);

@@ -70,7 +70,8 @@ function draw() {
   field.render();
   for (const p of Object.values(plots)) p.update();
   updateReadouts();
-  perf.frame(performance.now() - t0);
+  // uPlot draws in a microtask after setData: measure after it.
+  queueMicrotask(() => perf.frame(performance.now() - t0));
   if (run.replay) scheduleDraw();
 }
 
@@ -156,6 +157,8 @@ function checkSoon() {
 }
 
 async function checkForm() {
+  clearTimeout(checkTimer);
+  checkTimer = 0;
   const seq = ++checkSeq;
   const config = form.read();
   const steps = Number(config.duration) / Number(config.dt);
@@ -280,9 +283,12 @@ function detach() {
 async function plotPath() {
   form.clearErrors();
   hideBanner();
-  const config = form.read();
   const button = $('plot-btn');
   button.disabled = true;
+  // A check still waiting brings the reference path, which frames the plot for the run.
+  if (checkTimer) await checkForm();
+  form.clearErrors();
+  const config = form.read();
   try {
     if (running()) await api.stop(run.id).catch(() => {});
     const { id } = await api.createSession(config);

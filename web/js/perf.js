@@ -7,6 +7,8 @@ const state = {
   pending: 0,     // script time since the last animation frame [ms]
   openedAt: 0,
   samples: [],    // per animation frame [ms]
+  messages: [],   // of which handling stream messages
+  draws: [],      // of which redrawing
   longTasks: [],  // durations [ms]
   longFrames: [], // long animation frames: {duration, script} [ms]
   observers: null,
@@ -20,11 +22,15 @@ export const perf = {
   frame(drawMs) {
     if (!state.recording) return;
     state.samples.push(state.pending + drawMs);
+    state.messages.push(state.pending);
+    state.draws.push(drawMs);
     state.pending = 0;
   },
 
   start() {
     state.samples = [];
+    state.messages = [];
+    state.draws = [];
     state.longTasks = [];
     state.pending = 0;
     state.recording = true;
@@ -58,6 +64,7 @@ export const perf = {
     state.recording = false;
     const sorted = [...state.samples].sort((a, b) => a - b);
     const at = (q) => (sorted.length ? sorted[Math.min(sorted.length - 1, Math.floor(q * sorted.length))] : 0);
+    const median = (list) => (list.length ? [...list].sort((a, b) => a - b)[Math.floor(list.length / 2)] : 0);
     return {
       frames: sorted.length,
       median_ms: at(0.5),
@@ -65,6 +72,8 @@ export const perf = {
       max_ms: sorted.length ? sorted[sorted.length - 1] : 0,
       long_tasks: state.longTasks.length,
       max_long_task_ms: state.longTasks.length ? Math.max(...state.longTasks) : 0,
+      median_messages_ms: median(state.messages),
+      median_draw_ms: median(state.draws),
       long_frames: state.longFrames,
     };
   },
