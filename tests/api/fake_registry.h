@@ -2,6 +2,7 @@
 // simulation at once, so a started session is finished when the call returns.
 #pragma once
 
+#include <cmath>
 #include <map>
 #include <memory>
 #include <string>
@@ -17,9 +18,11 @@ namespace ddrive::api::testing {
 class FakeRegistry final : public SessionRegistry {
  public:
   std::size_t max_sessions = 8;
+  long max_steps = 400000;
 
   SessionSnapshot create(const RunConfig& config) override {
     if (sessions_.size() >= max_sessions) throw ApiError(429, "too many sessions");
+    check_steps(config);
     const std::string id = "s" + std::to_string(++next_);
     sessions_[id].config = config;
     return snapshot(id, true);
@@ -35,7 +38,9 @@ class FakeRegistry final : public SessionRegistry {
   SessionSnapshot patch(std::string_view id, const nlohmann::json& patch) override {
     Entry& entry = sessions_.at(require(id));
     if (entry.state != SessionState::kCreated) throw ApiError(409, "not created");
-    entry.config = patch_config(entry.config, patch);
+    RunConfig next = patch_config(entry.config, patch);
+    check_steps(next);
+    entry.config = next;
     return snapshot(std::string(id), true);
   }
   void remove(std::string_view id) override { sessions_.erase(require(id)); }
@@ -94,6 +99,12 @@ class FakeRegistry final : public SessionRegistry {
     std::vector<Frame> frames;
     RunMetrics metrics;
   };
+
+  void check_steps(const RunConfig& config) const {
+    if (std::round(config.duration / config.dt) > static_cast<double>(max_steps)) {
+      throw ApiError(422, "too many steps", "/duration");
+    }
+  }
 
   std::string require(std::string_view id) {
     const std::string key(id);

@@ -4,3 +4,6 @@ find_package(benchmark REQUIRED)
 # SciPy peer measured in the same run.
 add_executable(ddrive_bench_core core_bench.cc)
 target_link_libraries(ddrive_bench_core PRIVATE ddrive_core benchmark::benchmark ddrive_warnings)
+
+# Server benchmarks (issue 3).
+add_subdirectory(server)

@@ -1,0 +1,283 @@
+// Streaming load client: N sessions at 1x with one WebSocket stream each, against a running
+// ddrive-server on loopback. Reports frames lost, frame lateness percentiles and the server's
+// memory per session. Bounded in time; loopback only.
+//
+// Lateness of a frame = arrival - (t0 + step * dt), where t0 is the stream's earliest
+// (arrival - step * dt): how far behind the best arrival on the stream's own 1x schedule it
+// came, so a server that falls behind shows as growing lateness. Sessions are started with
+// their phases spread over one period, as independently started sessions are.
+#include <sys/resource.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+using tcp = asio::ip::tcp;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+struct Options {
+  unsigned short port = 8080;
+  std::string token;
+  int sessions = 100;
+  double duration = 10.0;  // [s] of each session
+  double dt = 0.05;        // [s]
+  int server_pid = 0;
+  double deadline = 0.0;  // [s], 0: duration + 30
+};
+
+long rss_kib(int pid) {
+  if (pid <= 0) return 0;
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::strtol(line.c_str() + 6, nullptr, 10);
+  }
+  return 0;
+}
+
+// Creates sessions over one keep-alive connection.
+std::vector<std::string> create_sessions(const Options& options) {
+  asio::io_context io;
+  beast::tcp_stream stream(io);
+  stream.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), options.port));
+  const std::string body = "{\"duration\":" + std::to_string(options.duration) +
+                           ",\"dt\":" + std::to_string(options.dt) + "}";
+  std::vector<std::string> ids;
+  beast::flat_buffer buffer;
+  for (int i = 0; i < options.sessions; ++i) {
+    http::request<http::string_body> request{http::verb::post, "/api/v1/sessions", 11};
+    request.set(http::field::host, "127.0.0.1:" + std::to_string(options.port));
+    request.set(http::field::authorization, "Bearer " + options.token);
+    request.set(http::field::content_type, "application/json");
+    request.body() = body;
+    request.prepare_payload();
+    http::write(stream, request);
+    http::response<http::string_body> response;
+    http::read(stream, buffer, response);
+    if (response.result_int() != 201) {
+      std::fprintf(stderr, "create failed: %u %s\n", response.result_int(),
+                   response.body().c_str());
+      std::exit(1);
+    }
+    const std::string& text = response.body();
+    const std::size_t at = text.find("\"id\":\"") + 6;
+    ids.push_back(text.substr(at, text.find('"', at) - at));
+  }
+  return ids;
+}
+
+struct Totals {
+  long frames = 0;
+  long lost = 0;
+  long out_of_order = 0;
+  int finished = 0;
+  int failed = 0;
+  std::vector<double> lateness;  // [ms]
+};
+
+class StreamClient : public std::enable_shared_from_this<StreamClient> {
+ public:
+  StreamClient(asio::io_context& io, const Options& options, std::string id, Totals& totals,
+               Clock::time_point start_at)
+      : ws_(asio::make_strand(io)),
+        timer_(io),
+        options_(options),
+        id_(std::move(id)),
+        totals_(totals),
+        start_at_(start_at) {}
+
+  void run() {
+    beast::get_lowest_layer(ws_).expires_after(std::chrono::seconds(30));
+    beast::get_lowest_layer(ws_).async_connect(
+        tcp::endpoint(asio::ip::make_address("127.0.0.1"), options_.port),
+        [self = shared_from_this()](beast::error_code ec) { self->on_connect(ec); });
+  }
+
+ private:
+  void fail(const char* what, beast::error_code ec) {
+    if (done_) return;
+    done_ = true;
+    ++totals_.failed;
+    if (totals_.failed <= 5)
+      std::fprintf(stderr, "stream %s: %s: %s\n", id_.c_str(), what, ec.message().c_str());
+  }
+  void on_connect(beast::error_code ec) {
+    if (ec) return fail("connect", ec);
+    beast::get_lowest_layer(ws_).expires_never();
+    ws_.read_message_max(64 << 20);
+    ws_.async_handshake(
+        "127.0.0.1:" + std::to_string(options_.port),
+        "/api/v1/sessions/" + id_ + "/stream?token=" + options_.token,
+        [self = shared_from_this()](beast::error_code e) { self->on_handshake(e); });
+  }
+  void on_handshake(beast::error_code ec) {
+    if (ec) return fail("handshake", ec);
+    do_read();
+    timer_.expires_at(start_at_);
+    timer_.async_wait([self = shared_from_this()](beast::error_code) {
+      // Back on the stream's strand for the write.
+      asio::post(self->ws_.get_executor(), [self] {
+        self->ws_.async_write(asio::buffer(self->start_message_),
+                              [self](beast::error_code e, std::size_t) {
+                                if (e) self->fail("start", e);
+                              });
+      });
+    });
+  }
+  void do_read() {
+    ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      self->on_read(ec);
+    });
+  }
+  void on_read(beast::error_code ec) {
+    if (ec) return fail("read", ec);
+    const auto now = Clock::now();
+    const auto data = buffer_.cdata();
+    const std::string_view text(static_cast<const char*>(data.data()), data.size());
+    if (text.starts_with(R"({"type":"frame")")) {
+      const std::size_t at = text.find("\"step\":");
+      const long step = std::strtol(text.data() + at + 7, nullptr, 10);
+      if (step != next_step_) {
+        if (step > next_step_)
+          totals_.lost += step - next_step_;
+        else
+          ++totals_.out_of_order;
+      }
+      next_step_ = step + 1;
+      arrivals_.emplace_back(step, now);
+      ++totals_.frames;
+    } else if (text.starts_with(R"({"type":"state")") &&
+               text.find(R"("state":"finished")") != std::string_view::npos) {
+      finish();
+      buffer_.consume(buffer_.size());
+      return;
+    }
+    buffer_.consume(buffer_.size());
+    do_read();
+  }
+  void finish() {
+    done_ = true;
+    ++totals_.finished;
+    const double dt = options_.dt;
+    double t0 = 1e300;
+    for (const auto& [step, at] : arrivals_) {
+      t0 = std::min(t0, std::chrono::duration<double>(at.time_since_epoch()).count() -
+                            static_cast<double>(step) * dt);
+    }
+    for (const auto& [step, at] : arrivals_) {
+      const double expected = t0 + static_cast<double>(step) * dt;
+      const double late =
+          (std::chrono::duration<double>(at.time_since_epoch()).count() - expected) * 1e3;
+      totals_.lateness.push_back(late);
+      if (std::getenv("DDRIVE_LOAD_DUMP"))
+        std::fprintf(stderr, "%s %ld %.2f\n", id_.c_str(), step, late);
+    }
+    arrivals_.clear();
+    arrivals_.shrink_to_fit();
+    ws_.async_close(websocket::close_code::normal,
+                    [self = shared_from_this()](beast::error_code) {});
+  }
+
+  websocket::stream<beast::tcp_stream> ws_;
+  asio::steady_timer timer_;
+  const Options& options_;
+  std::string id_;
+  Totals& totals_;
+  Clock::time_point start_at_;
+  beast::flat_buffer buffer_;
+  const std::string start_message_ = R"({"type":"start","rate":1})";
+  long next_step_ = 0;
+  bool done_ = false;
+  std::vector<std::pair<long, Clock::time_point>> arrivals_;
+};
+
+double percentile(std::vector<double>& values, double p) {
+  if (values.empty()) return 0.0;
+  const std::size_t k =
+      std::min(values.size() - 1, static_cast<std::size_t>(p * static_cast<double>(values.size())));
+  std::nth_element(values.begin(), values.begin() + static_cast<long>(k), values.end());
+  return values[k];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options options;
+  CLI::App app{"ddrive streaming load client (loopback only)"};
+  app.add_option("--port", options.port)->required();
+  app.add_option("--token", options.token)->required();
+  app.add_option("--sessions", options.sessions)->capture_default_str();
+  app.add_option("--duration", options.duration, "Each session's run [s]")->capture_default_str();
+  app.add_option("--dt", options.dt)->capture_default_str();
+  app.add_option("--server-pid", options.server_pid, "For the server's memory");
+  app.add_option("--deadline", options.deadline, "Give up after this many seconds");
+  CLI11_PARSE(app, argc, argv);
+  rlimit limit{};
+  getrlimit(RLIMIT_NOFILE, &limit);
+  limit.rlim_cur = limit.rlim_max;
+  setrlimit(RLIMIT_NOFILE, &limit);
+
+  const long rss_base = rss_kib(options.server_pid);
+  const auto created_at = Clock::now();
+  const std::vector<std::string> ids = create_sessions(options);
+  const double create_seconds = std::chrono::duration<double>(Clock::now() - created_at).count();
+  const long rss_created = rss_kib(options.server_pid);
+
+  asio::io_context io(1);
+  Totals totals;
+  // Connect everything first, start them over the next period with spread phases.
+  const auto first_start = Clock::now() + std::chrono::milliseconds(500 + options.sessions / 2);
+  const auto period = std::chrono::duration<double>(options.dt);
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const auto phase = std::chrono::duration_cast<Clock::duration>(
+        period * (static_cast<double>(i) / static_cast<double>(ids.size())));
+    std::make_shared<StreamClient>(io, options, ids[i], totals, first_start + phase)->run();
+  }
+  long rss_peak = 0;
+  asio::steady_timer sampler(io);
+  std::function<void()> sample = [&] {
+    rss_peak = std::max(rss_peak, rss_kib(options.server_pid));
+    if (totals.finished + totals.failed >= options.sessions) return;
+    sampler.expires_after(std::chrono::milliseconds(500));
+    sampler.async_wait([&](beast::error_code) { sample(); });
+  };
+  sample();
+  const double deadline = options.deadline > 0 ? options.deadline : options.duration + 30.0;
+  io.run_for(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(deadline)));
+
+  const long expected_per_session = std::lround(options.duration / options.dt);
+  const long expected = expected_per_session * options.sessions;
+  const long missing = expected - totals.frames;
+  std::vector<double>& late = totals.lateness;
+  const double p50 = percentile(late, 0.50);
+  const double p99 = percentile(late, 0.99);
+  const double p999 = percentile(late, 0.999);
+  const double worst = late.empty() ? 0.0 : *std::max_element(late.begin(), late.end());
+  std::printf(
+      "{\"sessions\":%d,\"finished\":%d,\"failed\":%d,\"frames\":%ld,\"expected\":%ld,"
+      "\"lost\":%ld,\"missing\":%ld,\"out_of_order\":%ld,\"lateness_ms\":{\"p50\":%.2f,"
+      "\"p99\":%.2f,\"p999\":%.2f,\"max\":%.2f},\"create_seconds\":%.3f,"
+      "\"server_rss_kib\":{\"base\":%ld,\"created\":%ld,\"peak\":%ld},"
+      "\"rss_per_session_kib\":%.1f}\n",
+      options.sessions, totals.finished, totals.failed, totals.frames, expected, totals.lost,
+      missing, totals.out_of_order, p50, p99, p999, worst, create_seconds, rss_base, rss_created,
+      rss_peak,
+      options.sessions > 0 ? static_cast<double>(rss_peak - rss_base) / options.sessions : 0.0);
+  const bool ok = totals.finished == options.sessions && missing == 0 && totals.lost == 0;
+  return ok ? 0 : 2;
+}
