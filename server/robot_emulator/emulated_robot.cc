@@ -113,6 +113,7 @@ void EmulatedRobot::on_connect(error_code ec) {
     socket_.set_option(asio::ip::tcp::no_delay(true), ignored);
   }
   open_ = true;
+  connected_at_ = Clock::now();
   splitter_ = api::LineSplitter{};
   pending_writes_.clear();
   stats_.connected = true;
@@ -210,7 +211,10 @@ void EmulatedRobot::on_tick(error_code ec) {
   if (ec || stopped_) return;
   const auto now = Clock::now();
   advance_to(now);
-  if (open_) {
+  const bool muted =
+      options_.mute_after > 0.0 &&
+      std::chrono::duration<double>(now - connected_at_).count() > options_.mute_after;
+  if (open_ && !muted) {
     std::optional<std::uint32_t> seq;
     if (options_.send_seq) seq = last_seq_;
     send(api::format_enc(robot_ms(now), left_.ticks(), right_.ticks(), seq));

@@ -40,6 +40,7 @@ struct RobotOptions {
   bool send_pose = false;   // also send POSE lines with the ground-truth pose
   bool send_seq = true;     // append the last applied CMD seq to ENC lines
   bool trace = false;       // print events and every CMD on stdout
+  double mute_after = 0.0;  // [s], >0: ENC lines stop this long after connecting (a fault)
   double late_gap = 0.075;  // [s], a CMD arriving longer than this after the previous is late
   std::uint64_t seed = 1;
 };
@@ -113,6 +114,7 @@ class EmulatedRobot : public std::enable_shared_from_this<EmulatedRobot> {
   std::mt19937_64 random_;
   Clock::time_point start_time_;
   Clock::time_point physics_time_;
+  Clock::time_point connected_at_;
   std::optional<Clock::time_point> last_cmd_time_;
   std::optional<std::uint32_t> last_seq_;
   RobotStats stats_;

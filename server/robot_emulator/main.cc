@@ -91,6 +91,7 @@ int main(int argc, char** argv) {
   double tau = base.left.time_constant;
   std::int64_t ticks_per_rev = base.left.ticks_per_rev;
   int watchdog_ms = 250;
+  int reconnect_ms = 300;
 
   app.add_option("--id", base.id, "robot id; with --count N the ids are ID-1..ID-N")
       ->default_str("emu");
@@ -122,8 +123,12 @@ int main(int argc, char** argv) {
   app.add_option("--half-track", base.geometry.half_track, "[m]")->capture_default_str();
   app.add_option("--enc-rate", base.enc_rate, "[Hz] ENC lines")->check(CLI::Range(1.0, 1000.0));
   app.add_option("--watchdog-ms", watchdog_ms, "[ms] command watchdog")->capture_default_str();
+  app.add_option("--reconnect-ms", reconnect_ms, "[ms] wait before reconnecting")
+      ->capture_default_str();
   app.add_flag("--pose", base.send_pose, "also send POSE lines (ground truth, as from a tracker)");
   app.add_flag("--trace", base.trace, "print events and every command on stdout");
+  app.add_option("--mute-after", base.mute_after,
+                 "[s] stop sending ENC lines this long after connecting (an encoder fault)");
   app.add_option("--late-ms", base.late_gap, "[s] a command gap longer than this is late")
       ->transform([](std::string s) { return std::to_string(std::stod(s) / 1000.0); })
       ->default_str("75");
@@ -167,6 +172,7 @@ int main(int argc, char** argv) {
   base.left.motor = left;
   base.right.motor = right;
   base.watchdog = std::chrono::milliseconds(watchdog_ms);
+  base.reconnect_delay = std::chrono::milliseconds(reconnect_ms);
   const bool id_given = app.count("--id") > 0;
   const std::string prefix = id_given ? base.id : "emu";
 

@@ -5,6 +5,7 @@
 #include <boost/asio/io_context.hpp>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <mutex>
 #include <thread>
 
@@ -12,6 +13,7 @@
 #include "ddrive/robot/calibration_job.h"
 #include "ddrive/robot/odometry.h"
 #include "ddrive/robot/robot_acceptor.h"
+#include "ddrive/robot/robot_plant.h"
 #include "ddrive/robot/robot_registry.h"
 #include "ddrive/robot/serial_connector.h"
 #include "robot_test_util.h"
@@ -346,6 +348,34 @@ TEST(RobotSafety, StopAllZeroesEveryRobotAndLatches) {
   bridge.registry().set_latched(false);  // releasing starts nothing
   EXPECT_FALSE(emulator.line_with(" cmd ", 300ms).has_value());
   EXPECT_NO_THROW(bridge.registry().start_calibration("latch", quick_options()));
+}
+
+TEST(RobotSafety, ANonFiniteCommandNeverLeavesTheServer) {
+  Bridge bridge;
+  test::RawRobot raw(bridge.port());
+  raw.send("HELLO nan-1 1000\n");
+  ASSERT_EQ(raw.line(2s).value_or(""), "CMD 0 0 0");
+  raw.send("ENC 0 0 0\n");
+  auto robot = bridge.registry().find("nan-1");
+  ASSERT_TRUE(robot && robot->claim("session"));
+  RobotPlant plant(robot, "session");
+  RunConfig config;
+  plant.reset(config);
+  EXPECT_EQ(raw.line(2s).value_or(""), "CMD 1 0 0");  // reset stands the robot still
+  Frame frame;
+  frame.v = 0.2;
+  frame.omega_left = 6.0;
+  frame.omega_right = 6.5;
+  plant.apply(frame, config);
+  EXPECT_EQ(raw.line(2s).value_or(""), "CMD 2 178 185");  // through the report's motor map
+  frame.omega_right = std::nan("");
+  plant.apply(frame, config);
+  EXPECT_EQ(raw.line(2s).value_or(""), "CMD 3 0 0");  // 0 0 in its place
+  ASSERT_TRUE(plant.fault().has_value());
+  EXPECT_NE(plant.fault()->find("non-finite"), std::string::npos);
+  frame.omega_right = std::numeric_limits<double>::infinity();
+  plant.apply(frame, config);  // a faulted plant sends nothing more
+  EXPECT_FALSE(raw.line(200ms).has_value());
 }
 
 TEST(RobotBridge, SerialLinkThroughAPseudoTerminalPair) {

@@ -203,6 +203,7 @@ class RawRobot {
     }
   }
   bool eof() const { return eof_; }
+  const std::string& pending() const { return buffer_; }
 
  private:
   int fd_ = -1;
@@ -272,5 +273,49 @@ class RawListener {
   std::uint16_t port_ = 0;
   std::string buffer_;
 };
+
+}  // namespace ddrive::test
+
+namespace ddrive::test {
+
+struct HttpResponse {
+  int status = 0;
+  std::string body;
+  std::string headers;
+};
+
+// One HTTP/1.1 request on a fresh loopback connection (Connection: close), blocking.
+inline HttpResponse http(std::uint16_t port, const std::string& method, const std::string& target,
+                         const std::string& token, const std::string& body = {}) {
+  HttpResponse response;
+  RawRobot connection(port);  // a plain TCP client is all it takes
+  if (!connection.connected()) return response;
+  std::string request = method + " " + target +
+                        " HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) +
+                        "\r\nAuthorization: Bearer " + token + "\r\nConnection: close\r\n";
+  if (!body.empty() || method == "POST" || method == "PUT") {
+    request +=
+        "Content-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) + "\r\n";
+  }
+  request += "\r\n" + body;
+  connection.send(request);
+  std::string raw;
+  while (auto l = connection.line(std::chrono::milliseconds(10000))) raw += *l + "\n";
+  raw += connection.pending();
+  const auto end = raw.find("\r\n\r\n");
+  if (raw.size() < 12 || end == std::string::npos) return response;
+  response.status = std::stoi(raw.substr(9, 3));
+  response.headers = raw.substr(0, end);
+  response.body = raw.substr(end + 4);
+  // Chunked bodies do not come from ddrive-server's JSON routes; strip a trailing newline.
+  while (!response.body.empty() && response.body.back() == '\n') response.body.pop_back();
+  return response;
+}
+
+// A free TCP port on loopback (bound, read, closed: free again for a moment).
+inline std::uint16_t free_port() {
+  RawListener listener;
+  return listener.port();
+}
 
 }  // namespace ddrive::test

@@ -10,7 +10,17 @@ target_link_libraries(persistence_test PRIVATE ddrive_persistence GTest::gtest_m
 gtest_discover_tests(persistence_test)
 
 add_executable(robot_bridge_test ${CMAKE_CURRENT_SOURCE_DIR}/robot_bridge_test.cc)
-target_link_libraries(robot_bridge_test PRIVATE ddrive_robot GTest::gtest_main ddrive_warnings)
+target_link_libraries(robot_bridge_test PRIVATE ddrive_robot_server GTest::gtest_main ddrive_warnings)
 target_compile_definitions(robot_bridge_test PRIVATE DDRIVE_ROBOT_EXE="$<TARGET_FILE:ddrive-robot>")
 add_dependencies(robot_bridge_test ddrive-robot)
 gtest_discover_tests(robot_bridge_test PROPERTIES TIMEOUT 120)
+
+find_package(SQLite3 REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+add_executable(robot_server_test ${CMAKE_CURRENT_SOURCE_DIR}/robot_server_test.cc)
+target_link_libraries(robot_server_test PRIVATE nlohmann_json::nlohmann_json SQLite::SQLite3
+  GTest::gtest_main ddrive_warnings)
+target_compile_definitions(robot_server_test PRIVATE DDRIVE_ROBOT_EXE="$<TARGET_FILE:ddrive-robot>"
+  DDRIVE_SERVER_EXE="$<TARGET_FILE:ddrive-server>")
+add_dependencies(robot_server_test ddrive-robot ddrive-server)
+gtest_discover_tests(robot_server_test PROPERTIES TIMEOUT 150 LABELS integration)

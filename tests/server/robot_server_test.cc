@@ -1,0 +1,441 @@
+// Robots through the real ddrive-server over loopback, against real ddrive-robot processes:
+// calibration over REST, restart after kill -9, the sinusoidal waypoint path, and every
+// safety case with the time until the robot applies 0 0.
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <random>
+
+#include "robot_test_util.h"
+
+namespace ddrive::test {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using nlohmann::json;
+
+const std::string kServerExe = DDRIVE_SERVER_EXE;
+const std::string kRobotExe = DDRIVE_ROBOT_EXE;
+const std::string kToken = "robot-test-token-0123456789abcdef";
+constexpr double kStep = 50.0;  // [ms], the sessions' Ts
+
+class TempDir {
+ public:
+  TempDir() {
+    std::random_device random;
+    path_ = fs::temp_directory_path() /
+            ("ddrive-robots-" + std::to_string(::getpid()) + "-" + std::to_string(random()));
+    fs::create_directories(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+class Server {
+ public:
+  Server(const fs::path& data, std::uint16_t robot_port)
+      : child_({kServerExe, "--port", "0", "--robot-port", std::to_string(robot_port), "--token",
+                kToken, "--data-dir", data.string(), "--log-level", "warn", "--threads", "2"}) {
+    if (const auto line = child_.line(10s)) {
+      const auto at = line->find("127.0.0.1:");
+      if (at != std::string::npos)
+        port_ = static_cast<std::uint16_t>(std::stoi(line->substr(at + 10)));
+    }
+    if (const auto line = child_.line(5s)) bridge_line_ = *line;
+  }
+  std::uint16_t port() const { return port_; }
+  const std::string& bridge_line() const { return bridge_line_; }
+  Child& process() { return child_; }
+
+  HttpResponse get(const std::string& target) { return http(port_, "GET", target, kToken); }
+  HttpResponse post(const std::string& target, const std::string& body = "{}") {
+    return http(port_, "POST", target, kToken, body);
+  }
+  HttpResponse put(const std::string& target, const std::string& body) {
+    return http(port_, "PUT", target, kToken, body);
+  }
+  HttpResponse del(const std::string& target) { return http(port_, "DELETE", target, kToken); }
+  json get_json(const std::string& target) {
+    const auto r = get(target);
+    return json::parse(r.body, nullptr, false);
+  }
+
+  // A session on the sinusoidal waypoint path, bound to `robot`; its id.
+  std::string sine_session(const std::string& robot, double duration = 60.0) {
+    const json presets = get_json("/api/v1/presets");
+    json config;
+    for (const auto& p : presets["presets"]) {
+      if (p["name"] == "sine_path") config = p["config"];
+    }
+    config["duration"] = duration;
+    const auto created = post("/api/v1/sessions", config.dump());
+    EXPECT_EQ(created.status, 201) << created.body;
+    const std::string id = json::parse(created.body)["id"];
+    const auto bound = post("/api/v1/sessions/" + id + "/bind", json{{"robot", robot}}.dump());
+    EXPECT_EQ(bound.status, 200) << bound.body;
+    return id;
+  }
+
+ private:
+  Child child_;
+  std::uint16_t port_ = 0;
+  std::string bridge_line_;
+};
+
+std::vector<std::string> robot_args(std::uint16_t port, const std::string& id,
+                                    std::vector<std::string> extra = {}) {
+  std::vector<std::string> args = {kRobotExe, "--port",  std::to_string(port), "--id",
+                                   id,        "--trace", "--reconnect-ms",     "100"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return args;
+}
+
+// A command as the emulator's trace shows it.
+struct TracedCommand {
+  double at = 0.0;  // [ms], CLOCK_MONOTONIC
+  long seq = 0;
+  int left = 0;
+  int right = 0;
+  bool zero() const { return left == 0 && right == 0; }
+};
+
+std::optional<TracedCommand> next_command(Child& robot, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    const auto line =
+        robot.line_with(" cmd ", std::chrono::duration_cast<std::chrono::milliseconds>(
+                                     end - std::chrono::steady_clock::now()));
+    if (!line) return std::nullopt;
+    const auto f = fields(*line);
+    if (f.size() != 6 || f[2] != "cmd") continue;  // e.g. "stopped cmd pose ..."
+    return TracedCommand{std::stod(f[0]), std::stol(f[3]), std::stoi(f[4]), std::stoi(f[5])};
+  }
+  return std::nullopt;
+}
+
+// Waits for a moving command, then for the first 0 0 after it.
+std::optional<TracedCommand> next_moving(Child& robot, std::chrono::milliseconds timeout = 5s) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    auto c = next_command(robot, 1s);
+    if (c && !c->zero()) return c;
+  }
+  return std::nullopt;
+}
+std::optional<TracedCommand> next_zero(Child& robot, std::chrono::milliseconds timeout = 2s) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    auto c = next_command(robot, timeout);
+    if (c && c->zero()) return c;
+  }
+  return std::nullopt;
+}
+
+std::string integrity_check(const fs::path& file) {
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(file.c_str(), &db, SQLITE_OPEN_READWRITE, nullptr) != SQLITE_OK) {
+    sqlite3_close(db);
+    return "cannot open";
+  }
+  sqlite3_stmt* stmt = nullptr;
+  sqlite3_prepare_v2(db, "PRAGMA integrity_check", -1, &stmt, nullptr);
+  std::string out;
+  while (sqlite3_step(stmt) == SQLITE_ROW)
+    out += reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0));
+  sqlite3_finalize(stmt);
+  sqlite3_close(db);
+  return out;
+}
+
+json wait_session_end(Server& server, const std::string& id, std::chrono::milliseconds timeout) {
+  json session;
+  eventually(
+      [&] {
+        session = server.get_json("/api/v1/sessions/" + id);
+        const std::string state = session.value("state", "");
+        return state == "finished" || state == "stopped" || state == "faulted";
+      },
+      timeout);
+  return session;
+}
+
+// Per wheel and direction, different from the report's defaults.
+const std::vector<std::string> kKnownMotors = {
+    "--left-forward", "12:90",           "--left-reverse", "14:110",        "--right-forward",
+    "13.5:95",        "--right-reverse", "12.5:105",       "--battery-sag", "0"};
+
+TEST(RobotServer, CalibratesSurvivesKill9AndTracksTheSinePathOnTheRobot) {
+  TempDir dir;
+  const std::uint16_t robot_port = free_port();
+  Child robot(robot_args(robot_port, "cal-1", kKnownMotors));
+  json before;
+  {
+    Server server(dir.path(), robot_port);
+    ASSERT_NE(server.port(), 0);
+    EXPECT_NE(server.bridge_line().find(std::to_string(robot_port)), std::string::npos);
+    ASSERT_TRUE(eventually(
+        [&] { return server.get_json("/api/v1/robots/cal-1").value("connected", false); }));
+    EXPECT_EQ(server.get("/api/v1/robots/cal-1/calibration").status, 404);
+    const auto started = server.post("/api/v1/robots/cal-1/calibration",
+                                     R"({"settle_time": 0.2, "measure_time": 0.3})");
+    ASSERT_EQ(started.status, 202) << started.body;
+    EXPECT_NE(started.headers.find("/api/v1/robots/cal-1/calibration/job"), std::string::npos);
+    EXPECT_EQ(server.post("/api/v1/robots/cal-1/calibration").status, 409);  // one at a time
+    double progress = 0.0;
+    json job;
+    ASSERT_TRUE(eventually(
+        [&] {
+          job = server.get_json("/api/v1/robots/cal-1/calibration/job");
+          EXPECT_GE(job.value("progress", 0.0), progress);  // never goes back
+          progress = job.value("progress", 0.0);
+          return job.value("state", "") == "done" || job.value("state", "") == "failed";
+        },
+        60s));
+    ASSERT_EQ(job["state"], "done") << job.dump();
+    const auto acknowledged = server.get("/api/v1/robots/cal-1/calibration");
+    ASSERT_EQ(acknowledged.status, 200);
+    server.process().kill(SIGKILL);  // right after the 200
+    server.process().wait();
+    before = json::parse(acknowledged.body);
+  }
+  EXPECT_EQ(integrity_check(dir.path() / "ddrive.sqlite3"), "ok");
+  struct Expected {
+    const char* wheel;
+    const char* direction;
+    double slope;
+    double deadband;
+  };
+  for (const Expected& e :
+       {Expected{"left", "forward", 12, 90}, Expected{"left", "reverse", 14, 110},
+        Expected{"right", "forward", 13.5, 95}, Expected{"right", "reverse", 12.5, 105}}) {
+    const json& c = before[e.wheel][e.direction];
+    const double l = c["deadband"];
+    const double slope = c["slope"];
+    std::printf(
+        "REST calibration %-5s %-7s L %5.1f (error %+4.1f counts)  slope %6.3f (error %+5.2f%%)"
+        "  omega_255 %.3f rad/s  residual %.4f rad/s\n",
+        e.wheel, e.direction, l, l - e.deadband, slope, 100 * (slope - e.slope) / e.slope,
+        c["omega_255"].get<double>(), c["residual"].get<double>());
+    EXPECT_NEAR(l, e.deadband, 3.0);
+    EXPECT_NEAR(slope, e.slope, 0.03 * e.slope);
+  }
+
+  // Restarted on the same data: the calibration is the one acknowledged, bit for bit.
+  Server server(dir.path(), robot_port);
+  const json after = server.get_json("/api/v1/robots/cal-1/calibration");
+  for (const char* key : {"left", "right", "id", "created"})
+    EXPECT_EQ(after[key], before[key]) << key;
+  EXPECT_EQ(server.get_json("/api/v1/robots/cal-1/calibrations")["calibrations"].size(), 1u);
+
+  // The emulated robot reconnects; its first command from the new server is 0 0.
+  ASSERT_TRUE(robot.line_with(" connected", 5s));
+  const auto first = next_command(robot, 2s);
+  ASSERT_TRUE(first);
+  EXPECT_TRUE(first->zero());
+  ASSERT_TRUE(eventually(
+      [&] { return server.get_json("/api/v1/robots/cal-1").value("connected", false); }));
+
+  // A session on the robot uses its calibration and reaches every waypoint.
+  const std::string id = server.sine_session("cal-1");
+  const json config = server.get_json("/api/v1/sessions/" + id)["config"];
+  EXPECT_TRUE(config["constraints"]["enabled"].get<bool>());
+  EXPECT_EQ(config["constraints"]["motor"]["left"]["reverse"]["slope"],
+            before["left"]["reverse"]["slope"]);
+  EXPECT_EQ(server.post("/api/v1/sessions/" + id + "/start", R"({"rate": 10})").status, 422);
+  ASSERT_EQ(server.post("/api/v1/sessions/" + id + "/start").status, 200);
+  const json robots = server.get_json("/api/v1/robots");
+  EXPECT_EQ(robots["robots"][0]["session"], id);
+  const json ended = wait_session_end(server, id, 90s);
+  ASSERT_EQ(ended["state"], "finished") << ended.dump();
+  const json metrics = server.get_json("/api/v1/sessions/" + id)["metrics"];
+  std::printf(
+      "sine path on the calibrated robot: %d of %d waypoints in %.2f s, mean error %.3f m\n",
+      metrics["waypoints_reached"].get<int>(), metrics["waypoint_count"].get<int>(),
+      metrics["time_to_finish"].is_null() ? -1.0 : metrics["time_to_finish"].get<double>(),
+      metrics["mean_error"].get<double>());
+  EXPECT_EQ(metrics["waypoints_reached"], metrics["waypoint_count"]);
+  EXPECT_GT(metrics["waypoint_count"].get<int>(), 10);
+  // The run is recorded with its frames.
+  ASSERT_TRUE(eventually([&] { return !server.get_json("/api/v1/runs")["runs"].empty(); }));
+  const json run = server.get_json("/api/v1/runs")["runs"][0];
+  EXPECT_EQ(run["session"], id);
+  EXPECT_EQ(run["robot"], "cal-1");
+  EXPECT_EQ(run["frames"], metrics["steps"]);
+}
+
+class RobotSafety : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    robot_port_ = free_port();
+    server_ = std::make_unique<Server>(dir_.path(), robot_port_);
+    ASSERT_NE(server_->port(), 0);
+  }
+  // An emulated robot, connected, its 0 0 greeting read.
+  std::unique_ptr<Child> robot(const std::string& id, std::vector<std::string> extra = {}) {
+    auto child = std::make_unique<Child>(robot_args(robot_port_, id, std::move(extra)));
+    EXPECT_TRUE(eventually(
+        [&] { return server_->get_json("/api/v1/robots/" + id).value("connected", false); }));
+    const auto greeting = next_command(*child, 2s);
+    EXPECT_TRUE(greeting && greeting->zero());
+    return child;
+  }
+  // A running session on `id`, once the robot has moved.
+  std::string running(const std::string& id, Child& robot) {
+    const std::string session = server_->sine_session(id);
+    EXPECT_EQ(server_->post("/api/v1/sessions/" + session + "/start").status, 200);
+    EXPECT_TRUE(next_moving(robot).has_value());
+    return session;
+  }
+  // Calls `action`, then measures until the robot applies 0 0 [ms].
+  double time_to_zero(Child& robot, const std::function<void()>& action, const char* name) {
+    const double before = monotonic_ms();
+    action();
+    const auto zero = next_zero(robot);
+    EXPECT_TRUE(zero.has_value()) << name;
+    const double took = zero ? zero->at - before : 1e9;
+    std::printf("safety: %-34s 0 0 applied %6.2f ms after the request\n", name, took);
+    return took;
+  }
+
+  TempDir dir_;
+  std::uint16_t robot_port_ = 0;
+  std::unique_ptr<Server> server_;
+};
+
+TEST_F(RobotSafety, StopPauseAndDeleteSendZeroWithinAStep) {
+  auto r = robot("safe-1");
+  const std::string a = running("safe-1", *r);
+  EXPECT_LT(time_to_zero(
+                *r, [&] { server_->post("/api/v1/sessions/" + a + "/pause"); }, "pause"),
+            kStep);
+  EXPECT_FALSE(next_moving(*r, 300ms).has_value());  // paused: nothing moves
+  server_->post("/api/v1/sessions/" + a + "/start");
+  ASSERT_TRUE(next_moving(*r));
+  EXPECT_LT(time_to_zero(
+                *r, [&] { server_->post("/api/v1/sessions/" + a + "/stop"); }, "stop"),
+            kStep);
+  server_->del("/api/v1/sessions/" + a);  // frees the robot
+  const std::string b = running("safe-1", *r);
+  EXPECT_LT(time_to_zero(
+                *r, [&] { server_->del("/api/v1/sessions/" + b); }, "delete"),
+            kStep);
+  EXPECT_FALSE(next_moving(*r, 300ms).has_value());
+  EXPECT_TRUE(server_->get_json("/api/v1/robots/safe-1")["driver"].is_null());
+}
+
+TEST_F(RobotSafety, OneDriverAtATime) {
+  auto r = robot("solo");
+  const std::string a = running("solo", *r);
+  const json config = server_->get_json("/api/v1/sessions/" + a)["config"];
+  const auto other = server_->post("/api/v1/sessions", config.dump());
+  const std::string b = json::parse(other.body)["id"];
+  const auto refused = server_->post("/api/v1/sessions/" + b + "/bind", R"({"robot": "solo"})");
+  EXPECT_EQ(refused.status, 409) << refused.body;
+  EXPECT_EQ(server_->post("/api/v1/robots/solo/calibration").status, 409);
+  EXPECT_EQ(server_->post("/api/v1/sessions/" + b + "/bind", R"({"robot": "nobody"})").status, 422);
+  EXPECT_EQ(server_->get_json("/api/v1/robots/solo")["session"], a);
+  server_->del("/api/v1/sessions/" + a);
+  EXPECT_EQ(server_->post("/api/v1/sessions/" + b + "/bind", R"({"robot": "solo"})").status, 200);
+}
+
+TEST_F(RobotSafety, SoftwareStopLatchesAndReleasingStartsNothing) {
+  auto r = robot("latch-1");
+  const std::string a = running("latch-1", *r);
+  EXPECT_LT(
+      time_to_zero(
+          *r, [&] { server_->post("/api/v1/estop", R"({"engaged": true})"); }, "software stop"),
+      kStep);
+  EXPECT_EQ(server_->get_json("/api/v1/sessions/" + a)["state"], "stopped");
+  EXPECT_TRUE(server_->get_json("/api/v1/robots")["estop"].get<bool>());
+  server_->post("/api/v1/sessions/" + a + "/reset");
+  EXPECT_EQ(server_->post("/api/v1/sessions/" + a + "/start").status, 409);
+  EXPECT_EQ(server_->post("/api/v1/robots/latch-1/calibration").status, 409);
+  server_->post("/api/v1/estop", R"({"engaged": false})");
+  EXPECT_FALSE(next_moving(*r, 500ms).has_value());  // nothing restarted
+  EXPECT_EQ(server_->get_json("/api/v1/sessions/" + a)["state"], "created");
+}
+
+TEST_F(RobotSafety, ALinkDropFaultsTheSessionAndTheRobotComesBackStopped) {
+  auto r = robot("drop-1");
+  const std::string a = running("drop-1", *r);
+  const double dropped = monotonic_ms();
+  r->kill(SIGKILL);
+  r->wait();
+  json session;
+  ASSERT_TRUE(eventually([&] {
+    session = server_->get_json("/api/v1/sessions/" + a);
+    return session.value("state", "") == "faulted";
+  }));
+  std::printf("safety: %-34s session faulted within %6.2f ms\n", "link drop",
+              monotonic_ms() - dropped);
+  // The robot is back: 0 0 first, then nothing.
+  auto back = std::make_unique<Child>(robot_args(robot_port_, "drop-1"));
+  const auto first = next_command(*back, 5s);
+  ASSERT_TRUE(first);
+  EXPECT_TRUE(first->zero());
+  EXPECT_FALSE(next_moving(*back, 500ms).has_value());
+  EXPECT_EQ(server_->get_json("/api/v1/sessions/" + a)["state"], "faulted");
+}
+
+TEST_F(RobotSafety, AnEncoderFaultStopsTheRobotWithinAStepOfDetection) {
+  auto r = robot("mute-1", {"--mute-after", "1.5"});
+  const std::string a = running("mute-1", *r);
+  // The last moving command, then the 0 0 that the fault sends in its place.
+  std::optional<TracedCommand> last_moving;
+  std::optional<TracedCommand> zero;
+  const auto end = std::chrono::steady_clock::now() + 5s;
+  while (!zero && std::chrono::steady_clock::now() < end) {
+    const auto c = next_command(*r, 1s);
+    if (!c) continue;
+    if (c->zero()) {
+      zero = c;
+    } else {
+      last_moving = c;
+    }
+  }
+  ASSERT_TRUE(zero && last_moving);
+  const double gap = zero->at - last_moving->at;
+  std::printf("safety: %-34s 0 0 applied %6.2f ms after the last step's command\n", "encoder fault",
+              gap);
+  EXPECT_LT(gap, kStep + 20.0);  // the fault's step sends 0 0 instead of a command
+  const json session = wait_session_end(*server_, a, 2s);
+  EXPECT_EQ(session["state"], "faulted");
+}
+
+TEST_F(RobotSafety, SigtermSendsZeroBeforeTheServerExits) {
+  auto r = robot("term-1");
+  running("term-1", *r);
+  const double before = monotonic_ms();
+  server_->process().kill(SIGTERM);
+  const auto zero = next_zero(*r);
+  ASSERT_TRUE(zero);
+  std::printf("safety: %-34s 0 0 applied %6.2f ms after the signal\n", "SIGTERM",
+              zero->at - before);
+  EXPECT_LT(zero->at - before, kStep);
+  const auto status = server_->process().wait(20s);
+  ASSERT_TRUE(status);
+  EXPECT_TRUE(WIFEXITED(*status) && WEXITSTATUS(*status) == 0);
+}
+
+TEST_F(RobotSafety, Kill9StopsTheRobotWithin250Ms) {
+  auto r = robot("nine-1");
+  running("nine-1", *r);
+  const double before = monotonic_ms();
+  server_->process().kill(SIGKILL);
+  const auto stopped = r->line_with(" stopped ", 2s);
+  ASSERT_TRUE(stopped);
+  const double took = std::stod(fields(*stopped)[0]) - before;
+  std::printf("safety: %-34s motors stopped %6.2f ms after the kill (%s)\n",
+              "kill -9 of the server", took, fields(*stopped)[3].c_str());
+  EXPECT_LT(took, 250.0);
+}
+
+}  // namespace
+}  // namespace ddrive::test
