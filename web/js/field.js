@@ -208,16 +208,19 @@ export class FieldView {
       this.rescaleTrails(t.view);
       t.key = vk;
       t.view = { ...this.view };
+      this.rebuild = null;
       clearTimeout(this.crispTimer);
-      this.crispTimer = setTimeout(() => { this.trail.key = ''; this.requestRender(); }, 1000);
+      this.crispTimer = setTimeout(() => this.startRebuild(), 1000);
     } else if (t.key !== vk || t.version !== version || n < t.drawn) {
+      this.rebuild = null;
       this.clearLayer(this.trailLayer);
       this.trail = { key: vk, drawn: 0, version, view: { ...this.view }, size: this.sizeKey() };
     }
     if (n > this.trail.drawn) {
-      this.drawTrails(this.trail.drawn, n);
+      this.drawTrails(this.trailLayer, this.trail.drawn, n);
       this.trail.drawn = n;
     }
+    this.stepRebuild(n, vk, version);
     const ctx = this.ctx;
     ctx.setTransform(1, 0, 0, 1, 0, 0);
     ctx.clearRect(0, 0, this.canvas.width, this.canvas.height);
@@ -337,8 +340,36 @@ export class FieldView {
     ctx.fillText(`grid ${step} m`, this.width - 62, 16);
   }
 
-  drawTrails(from, to) {
-    const ctx = this.trailLayer.getContext('2d');
+  // A crisp redraw of the histories, a slice per frame on a layer of its own, swapped in once
+  // it has caught up: a long run never redraws its whole history in one frame.
+  startRebuild() {
+    const layer = this.spareLayer || document.createElement('canvas');
+    layer.width = this.trailLayer.width;
+    layer.height = this.trailLayer.height;
+    this.clearLayer(layer);
+    this.rebuild = { layer, drawn: 0, key: this.trail.key, version: this.trail.version };
+    this.requestRender();
+  }
+
+  stepRebuild(n, vk, version) {
+    const r = this.rebuild;
+    if (!r) return;
+    if (r.key !== vk || r.version !== version) { this.rebuild = null; return; }
+    const to = Math.min(n, r.drawn + 3000);
+    if (to > r.drawn) this.drawTrails(r.layer, r.drawn, to);
+    r.drawn = to;
+    if (to >= n) {
+      this.spareLayer = this.trailLayer;
+      this.trailLayer = r.layer;
+      this.trail.drawn = n;
+      this.rebuild = null;
+    } else {
+      this.requestRender();
+    }
+  }
+
+  drawTrails(layer, from, to) {
+    const ctx = layer.getContext('2d');
     ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
     ctx.lineJoin = 'round';
     ctx.lineCap = 'round';

@@ -79,4 +79,4 @@ export const perf = {
   },
 };
 
-window.ddrivePerf = perf;
+if (typeof window !== 'undefined') window.ddrivePerf = perf;

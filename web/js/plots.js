@@ -2,6 +2,7 @@
 // spectral radius. Each takes views of the frame store's columns, so a redraw copies nothing.
 
 import uPlot from 'uplot';
+import { Decimator } from './decimate.js';
 
 const FONT = '11px system-ui, sans-serif';
 const AXIS = { stroke: '#5c6778', font: FONT, grid: { stroke: '#eceff3', width: 1 }, ticks: { stroke: '#d6dbe3', width: 1, size: 4 } };
@@ -27,6 +28,7 @@ class TimePlot {
   }
 
   build() {
+    this.decimator = new Decimator(this.spec.columns);
     if (this.u) {
       const legend = this.u.root.querySelector('.u-legend');
       if (legend) this.observer.unobserve(legend);
@@ -65,11 +67,8 @@ class TimePlot {
   }
 
   data() {
-    const store = this.store;
-    const n = store ? store.length : 0;
-    const cols = [store ? store.col('t', n) : new Float64Array(0)];
-    for (const name of this.spec.columns) cols.push(store ? store.col(name, n) : new Float64Array(0));
-    return cols;
+    if (this.store) return this.decimator.data(this.store);
+    return [new Float64Array(0), ...this.spec.columns.map(() => new Float64Array(0))];
   }
 
   setStore(store) { this.store = store; this.shownLength = -1; }
@@ -168,16 +167,26 @@ function drawCommandLimits(u, plot) {
     const { t, saturated, cmd_left: l, cmd_right: r } = store.cols;
     ctx.fillStyle = '#c62828';
     const rad = 2.2 * devicePixelRatio;
+    const yTop = u.valToPos(255, 'n', true);
+    const yBottom = u.valToPos(-255, 'n', true);
+    let lastTop = -Infinity;     // one dot per pixel column and limit, however long the run
+    let lastBottom = -Infinity;
+    ctx.beginPath();
     for (let i = 0; i < store.length; i++) {
       if (!saturated[i]) continue;
-      const x = u.valToPos(t[i], 'x', true);
-      for (const v of [l[i], r[i]]) {
-        if (Math.abs(v) < 255) continue;
-        ctx.beginPath();
-        ctx.arc(x, u.valToPos(v, 'n', true), rad, 0, 2 * Math.PI);
-        ctx.fill();
+      const x = Math.round(u.valToPos(t[i], 'x', true));
+      if ((l[i] >= 255 || r[i] >= 255) && x !== lastTop) {
+        ctx.moveTo(x + rad, yTop);
+        ctx.arc(x, yTop, rad, 0, 2 * Math.PI);
+        lastTop = x;
+      }
+      if ((l[i] <= -255 || r[i] <= -255) && x !== lastBottom) {
+        ctx.moveTo(x + rad, yBottom);
+        ctx.arc(x, yBottom, rad, 0, 2 * Math.PI);
+        lastBottom = x;
       }
     }
+    ctx.fill();
   }
   ctx.restore();
 }

@@ -1,0 +1,78 @@
+// The dashboard's pure modules, in Node: the frame store, the plot decimation and the stream
+// message decoding.
+
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { FrameStore } from '../../web/js/store.js';
+import { Decimator } from '../../web/js/decimate.js';
+import { decodeSessionMessage } from '../../web/js/stream.js';
+
+function frame(step, extra = {}) {
+  return {
+    step, t: step * 0.05, x: Math.sin(step / 10), y: 0, theta: 0, x_ref: 0, y_ref: 0, theta_ref: 0,
+    error: Math.abs(Math.sin(step / 7)), v: 0.3, omega: Math.cos(step / 13), omega_left: 1, omega_right: 2,
+    cmd_left: 0, cmd_right: 0, saturated: false, waypoint: -1, k: [[1, 2, 3], [4, 5, 6]], spectral_radius: 0.9, ...extra,
+  };
+}
+
+test('the store keeps frames column by column and grows', () => {
+  const store = new FrameStore();
+  for (let i = 0; i < 3000; i++) store.push(frame(i, { saturated: i % 10 === 0 }));
+  assert.equal(store.length, 3000);
+  assert.equal(store.saturatedCount, 300);
+  assert.equal(store.value('k23', 5), 6);
+  assert.equal(store.value('k12', 5), 2);
+  assert.equal(store.col('t').length, 3000);
+  assert.equal(store.indexAt(10.02), 200);
+  assert.equal(store.indexAt(-1), 0);
+  assert.equal(store.frame(10).saturated, true);
+  const v = store.version;
+  store.reset();
+  assert.equal(store.length, 0);
+  assert.ok(store.version > v);
+});
+
+test('decimation hands over the raw columns within the budget', () => {
+  const store = new FrameStore();
+  for (let i = 0; i < 100; i++) store.push(frame(i));
+  const data = new Decimator(['error'], 2000).data(store);
+  assert.equal(data[0].length, 100);
+  assert.equal(data[0].buffer, store.cols.t.buffer, 'views, not copies');
+});
+
+test('decimation keeps every extreme, is bounded, and grows incrementally like a rebuild', () => {
+  const store = new FrameStore();
+  const live = new Decimator(['error', 'omega'], 400);
+  for (let i = 0; i < 50000; i++) {
+    store.push(frame(i, i === 31337 ? { error: 99, omega: -99 } : {}));
+    if (i % 997 === 0) live.data(store);
+  }
+  const incremental = live.data(store);
+  const rebuilt = new Decimator(['error', 'omega'], 400).data(store);
+  assert.ok(incremental[0].length <= 400 * 2, `bounded: ${incremental[0].length}`);
+  assert.deepEqual(Array.from(incremental[0]), Array.from(rebuilt[0]));
+  assert.deepEqual(Array.from(incremental[1]), Array.from(rebuilt[1]));
+  assert.equal(Math.max(...incremental[1]), 99, 'the peak survives');
+  assert.equal(Math.min(...incremental[2]), -99, 'the trough survives');
+  for (let i = 1; i < incremental[0].length; i++) assert.ok(incremental[0][i] > incremental[0][i - 1], 'time ascends');
+  assert.equal(incremental[0][0], 0);
+  assert.equal(incremental[0].at(-1), store.value('t', store.length - 1), 'the last frame is shown');
+});
+
+test('stream messages decode from the server envelopes', () => {
+  const hello = decodeSessionMessage({ type: 'hello', session: { id: 'a', state: 'running', step: 2 }, config: { mode: 'path' }, frames: [frame(0), frame(1)] });
+  assert.equal(hello.history, true);
+  assert.equal(hello.state, 'running');
+  assert.equal(hello.step, 2);
+  assert.equal(hello.frames.length, 2);
+  assert.equal(hello.config.mode, 'path');
+  const f = decodeSessionMessage({ type: 'frame', frame: frame(7) });
+  assert.equal(f.frames[0].step, 7);
+  assert.equal(f.history, false);
+  const s = decodeSessionMessage({ type: 'state', id: 'a', state: 'finished', step: 400, metrics: { mean_error: 0.1 } });
+  assert.equal(s.state, 'finished');
+  assert.equal(s.step, 400);
+  assert.equal(s.metrics.mean_error, 0.1);
+  assert.equal(decodeSessionMessage({ type: 'deleted', id: 'a' }).state, 'deleted');
+  assert.equal(decodeSessionMessage({ type: 'error', status: 409, detail: 'no' }).error.status, 409);
+});
