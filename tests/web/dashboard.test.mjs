@@ -288,7 +288,7 @@ test('the sessions view lists sessions from the fleet stream and stops them', { 
   await page.click('.view-tab[data-view=robots]');
   await page.waitForFunction(() => !document.querySelector('#robots-body').textContent.includes('Checking'));
   await page.click('.view-tab[data-view=sim]');
-  // The emergency stop latch shows in the top bar, from the fleet stream.
+  // The software stop latch shows in the top bar, from the fleet stream.
   assert.equal((await rest(server, 'POST', '/api/v1/estop', { engaged: true })).status, 200);
   await page.waitForSelector('#estop:not([hidden])');
   assert.equal((await rest(server, 'POST', '/api/v1/estop', { engaged: false })).status, 200);

@@ -490,19 +490,35 @@ async function stopAll() {
   refreshSessions();
 }
 
-let robotsChecked = false;
+// The robots the server's bridge knows (the robots view grows with the bridge).
 async function showRobots() {
-  if (robotsChecked) return;
-  robotsChecked = true;
+  const box = $('robots-body');
   try {
     const body = await api.get('/api/v1/robots');
     const list = Array.isArray(body) ? body : body.robots || [];
-    $('robots-body').textContent = list.length ? `${list.length} robot(s) connected.` : 'No robot connected.';
+    if (!list.length) {
+      box.textContent = 'No robot has connected to this server.';
+      return;
+    }
+    const table = document.createElement('table');
+    table.className = 'sessions-table';
+    table.innerHTML = '<caption class="sr-only">Robots</caption><thead><tr><th scope="col">id</th>'
+      + '<th scope="col">link</th><th scope="col">transport</th><th scope="col">session</th></tr></thead><tbody></tbody>';
+    const tbody = table.querySelector('tbody');
+    for (const r of list) {
+      const tr = document.createElement('tr');
+      for (const text of [r.id, r.connected ? 'connected' : 'disconnected', r.transport ?? '', r.session ?? '–']) {
+        const td = document.createElement('td');
+        td.textContent = String(text);
+        tr.append(td);
+      }
+      tbody.append(tr);
+    }
+    box.replaceChildren(table);
   } catch (error) {
-    $('robots-body').textContent = error instanceof ApiError && error.status === 404
-      ? 'This server has no robot bridge yet: robots will be listed here once it does.'
+    box.textContent = error instanceof ApiError && error.status === 404
+      ? 'This server has no robot bridge.'
       : `Robots unavailable: ${error.message}`;
-    robotsChecked = !(error instanceof ApiError && error.status === 401);
   }
 }
 

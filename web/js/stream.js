@@ -205,7 +205,7 @@ export class SessionStream {
   close() { this.socket.close(); }
 }
 
-// The fleet stream: {"type": "fleet", "sessions": [...], "estop": bool} at 5 Hz, and
+// The fleet stream: {"type": "fleet", "sessions": [...], "estop": bool} (the software stop) at 5 Hz, and
 // "state", "created", "deleted" and "estop" events.
 export class FleetStream {
   constructor(api, { onSessions, onChange, onEstop, onStatus }) {
