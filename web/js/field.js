@@ -193,7 +193,7 @@ export class FieldView {
     const moved = this.updateBounds(n);
     const vk = this.viewKey();
     const current = n > 0 ? store.value('waypoint', n - 1) : -1;
-    const previewing = n === 0 && this.preview !== null;
+    const previewing = this.preview !== null;
     const sk = `${vk}|${this.scene.waypoints.length}|${current}|${this.selected}|${this.scene.tolerance}|${this.scene.point}|${this.wpVersion || 0}|${previewing}|${this.previewVersion}`;
     if (sk !== this.staticKey) {
       this.drawStatic(current, previewing);
@@ -254,9 +254,9 @@ export class FieldView {
     this.drawGrid(ctx);
     if (previewing && this.preview.x.length > 1) {
       const { x, y } = this.preview;
-      ctx.strokeStyle = COLORS.refTrail;
-      ctx.lineWidth = 2;
-      ctx.setLineDash([6, 5]);
+      ctx.strokeStyle = COLORS.refPreview;
+      ctx.lineWidth = 1.2;
+      ctx.setLineDash([5, 5]);
       ctx.beginPath();
       ctx.moveTo(this.px(x[0]), this.py(y[0]));
       for (let i = 1; i < x.length; i++) ctx.lineTo(this.px(x[i]), this.py(y[i]));
@@ -375,9 +375,10 @@ export class FieldView {
     ctx.lineCap = 'round';
     const c = this.store.cols;
     const start = Math.max(0, from - 1);
-    const line = (xs, ys, color, width) => {
+    const line = (xs, ys, color, width, cap) => {
       ctx.strokeStyle = color;
       ctx.lineWidth = width;
+      ctx.lineCap = cap;
       ctx.beginPath();
       ctx.moveTo(this.px(xs[start]), this.py(ys[start]));
       for (let i = start + 1; i < to; i++) ctx.lineTo(this.px(xs[i]), this.py(ys[i]));
@@ -385,8 +386,9 @@ export class FieldView {
     };
     // The desired history wide and light underneath, the robot's thin on top: both stay
     // visible where the robot tracks well.
-    line(c.x_ref, c.y_ref, COLORS.refTrail, 4);
-    line(c.x, c.y, COLORS.robot, 1.6);
+    // (Opaque, butt-ended: the pieces drawn frame by frame join without marks.)
+    line(c.x_ref, c.y_ref, COLORS.refTrail, 4, 'butt');
+    line(c.x, c.y, COLORS.robot, 1.6, 'round');
   }
 
   // The robot to scale: wheels at ±half_track, each 2·wheel_radius long; the body between them.

@@ -46,6 +46,9 @@ export class ConfigForm {
     this.bindWaypoints();
     form.addEventListener('input', (event) => {
       if (event.target.closest('#wp-body') || event.target.id === 'f-wp-count') return;
+      // The slider and the box are one field.
+      if (event.target.id === 'f-duration') $('f-duration-num').value = event.target.value;
+      if (event.target.id === 'f-duration-num' && event.target.value !== '') $('f-duration').value = event.target.value;
       this.clearError(event.target);
       this.sync();
       this.onChange(this.read(), { field: event.target });
@@ -99,6 +102,7 @@ export class ConfigForm {
     [$('f-qx').value, $('f-qy').value, $('f-qt').value] = q;
     [$('f-rv').value, $('f-rw').value] = r;
     $('f-duration').value = c.duration;
+    $('f-duration-num').value = c.duration;
     $('f-dt').value = c.dt;
     $('f-tol').value = c.tolerance;
     $('f-constraints').checked = !!c.constraints?.enabled;
@@ -119,7 +123,7 @@ export class ConfigForm {
   read() {
     const c = clone(this.base);
     c.mode = this.mode;
-    c.duration = num($('f-duration'));
+    c.duration = num($('f-duration-num'));
     c.dt = num($('f-dt'));
     c.tolerance = num($('f-tol'));
     c.initial_pose = { x: num($('f-x0')), y: num($('f-y0')), theta: num($('f-theta0')) };
@@ -146,7 +150,6 @@ export class ConfigForm {
   }
 
   sync() {
-    $('duration-out').textContent = `${$('f-duration').value} s`;
     $('point-note').hidden = this.point() === null;
   }
 

@@ -151,6 +151,7 @@ function updateScene() {
 const PREVIEW_MAX_STEPS = 4000;
 let checkTimer = 0;
 let checkSeq = 0;
+let previewFor = '';  // the config the preview shows, as JSON
 function checkSoon() {
   clearTimeout(checkTimer);
   checkTimer = setTimeout(checkForm, 300);
@@ -168,12 +169,14 @@ async function checkForm() {
     if (seq !== checkSeq) return;
     form.clearErrors();
     const frames = wantPath && Array.isArray(body.frames) ? body.frames : null;
+    previewFor = frames ? JSON.stringify(config) : '';
     field.setPreview(frames ? { x: frames.map((f) => f.x_ref), y: frames.map((f) => f.y_ref) } : null);
   } catch (error) {
     if (seq !== checkSeq) return;
     if (error instanceof ApiError && (error.status === 422 || error.status === 400)) {
       form.showErrors(error.problems, error.message, { focus: false });
     }
+    previewFor = '';
     field.setPreview(null);
   }
 }
@@ -291,6 +294,8 @@ async function plotPath() {
   const config = form.read();
   try {
     if (running()) await api.stop(run.id).catch(() => {});
+    // The preview stays on for the run when it shows the run's own reference.
+    if (previewFor !== JSON.stringify(config)) field.setPreview(null);
     const { id } = await api.createSession(config);
     // Start once the stream is up, so every step streams in rather than arriving as history.
     await attach(id, config);
@@ -340,6 +345,8 @@ async function openSession(id) {
   try {
     const s = await api.session(id);
     const config = s.config || null;
+    field.setPreview(null);
+    previewFor = '';
     if (config) form.load(config);
     attach(String(id), config || form.read(), s.state || 'created');
   } catch (error) { showError(error); }
