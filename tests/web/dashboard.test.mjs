@@ -52,6 +52,29 @@ test('the page is served by ddrive-server and lists curves and presets', { skip 
   assert.deepEqual(browser.errors, []);
 });
 
+test('every control has a name, and the keyboard reaches the form, the run buttons and the plot', { skip }, async () => {
+  const unnamed = await page.evaluate(() => [...document.querySelectorAll('input, select, button, textarea, canvas[tabindex]')]
+    .filter((el) => !el.closest('[hidden]') && el.type !== 'hidden')
+    .filter((el) => {
+      const byFor = el.id && document.querySelector(`label[for="${el.id}"]`);
+      const wrapped = el.closest('label');
+      const aria = el.getAttribute('aria-label') || el.getAttribute('aria-labelledby');
+      const text = el.tagName === 'BUTTON' && el.textContent.trim();
+      return !(byFor || wrapped || aria || text);
+    })
+    .map((el) => el.outerHTML.slice(0, 80)));
+  assert.deepEqual(unnamed, []);
+  await page.focus('#presets button');
+  const reached = new Set();
+  for (let i = 0; i < 60; i++) {
+    await page.keyboard.press('Tab');
+    reached.add(await page.evaluate(() => document.activeElement.id || document.activeElement.dataset.mode || document.activeElement.name));
+  }
+  for (const id of ['tab-trajectory', 'f-x-curve', 'f-theta0', 'f-qx', 'f-rw', 'f-duration', 'f-constraints', 'rate', 'plot-btn', 'png-btn', 'field', 'fit-btn', 'input-view']) {
+    assert.ok(reached.has(id), `Tab reaches ${id}`);
+  }
+});
+
 test('each preset loads, runs, and every plot draws as frames arrive', { skip }, async () => {
   const { json } = await rest(server, 'GET', '/api/v1/presets');
   const blank = await inkAll(page);  // no run yet: empty axes
