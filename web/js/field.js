@@ -6,6 +6,8 @@
 // the view or the waypoints change), the histories (extended incrementally), and the poses
 // (drawn every frame).
 
+import { bindFieldInput } from './field-input.js';
+
 const COLORS = {
   grid: '#e3e7ee', axis: '#aeb7c5', label: '#6b7688',
   robot: '#1f5fbf', robotFill: 'rgba(31, 95, 191, 0.18)', wheel: '#17202e',
@@ -45,7 +47,7 @@ export class FieldView {
     this.requestRender = () => {};
     this.resize();
     new ResizeObserver(() => { this.resize(); this.requestRender(); }).observe(canvas);
-    this.bindPointer();
+    bindFieldInput(this);
   }
 
   // Scene: {mode, waypoints: [[x, y]...], tolerance, point: [x, y] | null, robot, pose, editable}
@@ -473,91 +475,6 @@ export class FieldView {
     this.dirty = true;
     this.onWaypointsChange(this.scene.waypoints.map((p) => [...p]), { live });
     this.requestRender();
-  }
-
-  bindPointer() {
-    const c = this.canvas;
-    const round = (v) => Math.round(v * 100) / 100;
-    c.addEventListener('pointerdown', (event) => {
-      if (event.button !== 0) return;
-      const [px, py] = this.local(event);
-      const i = this.scene.editable ? this.hit(px, py) : -1;
-      c.setPointerCapture(event.pointerId);
-      if (i >= 0) {
-        this.selected = i;
-        this.drag = { kind: 'waypoint', index: i, moved: false };
-      } else {
-        this.drag = { kind: 'pending', x: px, y: py, cx: this.view.cx, cy: this.view.cy };
-      }
-      this.dirty = true;
-      this.requestRender();
-    });
-    c.addEventListener('pointermove', (event) => {
-      const [px, py] = this.local(event);
-      this.onCoords(this.wx(px), this.wy(py));
-      const d = this.drag;
-      if (!d) return;
-      if (d.kind === 'waypoint') {
-        this.scene.waypoints[d.index] = [round(this.wx(px)), round(this.wy(py))];
-        d.moved = true;
-        this.changed(true);
-      } else {
-        if (d.kind === 'pending' && Math.hypot(px - d.x, py - d.y) > 4) d.kind = 'pan';
-        if (d.kind === 'pan') {
-          this.autoFit = false;
-          this.view.cx = d.cx - (px - d.x) / this.view.s;
-          this.view.cy = d.cy + (py - d.y) / this.view.s;
-          this.dirty = true;
-          this.requestRender();
-        }
-      }
-    });
-    c.addEventListener('pointerup', (event) => {
-      const d = this.drag;
-      this.drag = null;
-      if (!d) return;
-      if (d.kind === 'waypoint' && d.moved) this.changed(false);
-      if (d.kind === 'pending' && this.scene.editable && this.scene.mode === 'path') {
-        const [px, py] = this.local(event);
-        this.scene.waypoints.push([round(this.wx(px)), round(this.wy(py))]);
-        this.selected = this.scene.waypoints.length - 1;
-        this.changed(false);
-      }
-    });
-    c.addEventListener('pointercancel', () => { this.drag = null; });
-    c.addEventListener('contextmenu', (event) => {
-      const [px, py] = this.local(event);
-      const i = this.scene.editable ? this.hit(px, py) : -1;
-      if (i < 0) return;
-      event.preventDefault();
-      this.remove(i);
-    });
-    c.addEventListener('wheel', (event) => {
-      event.preventDefault();
-      const [px, py] = this.local(event);
-      this.zoom(Math.exp(-event.deltaY * 0.0015), px, py);
-    }, { passive: false });
-    c.addEventListener('keydown', (event) => {
-      const k = event.key;
-      if ((k === 'Delete' || k === 'Backspace') && this.selected >= 0 && this.scene.editable) {
-        event.preventDefault();
-        this.remove(this.selected);
-      } else if (k === '+' || k === '=') this.zoom(1.25, this.width / 2, this.height / 2);
-      else if (k === '-') this.zoom(0.8, this.width / 2, this.height / 2);
-      else if (k === 'f' || k === '0') { this.fit(); this.requestRender(); }
-      else if (k === 'Escape') { this.selected = -1; this.dirty = true; this.requestRender(); }
-      else if (k.startsWith('Arrow')) {
-        event.preventDefault();
-        const step = 40 / this.view.s;
-        this.autoFit = false;
-        if (k === 'ArrowLeft') this.view.cx -= step;
-        if (k === 'ArrowRight') this.view.cx += step;
-        if (k === 'ArrowUp') this.view.cy += step;
-        if (k === 'ArrowDown') this.view.cy -= step;
-        this.dirty = true;
-        this.requestRender();
-      }
-    });
   }
 
   remove(i) {

@@ -10,6 +10,9 @@ import { errorPlot, InputPlot, gainPlot } from './plots.js';
 import { SessionsView } from './fleet.js';
 import { download, storeCsv, plotsPng, curlCommand, copyText } from './export.js';
 import { perf } from './perf.js';
+import { FormCheck } from './check.js';
+import { updateReadouts } from './readouts.js';
+import { showRobots } from './robots.js';
 
 const $ = (id) => document.getElementById(id);
 const TERMINAL = new Set(['finished', 'stopped', 'faulted', 'deleted']);
@@ -28,16 +31,17 @@ const run = {
 };
 
 // ---------------------------------------------------------------- views
-const form = new ConfigForm($('config-form'), { onChange: () => { updateScene(); checkSoon(); scheduleDraw(); } });
+const form = new ConfigForm($('config-form'), { onChange: () => { updateScene(); check.soon(); scheduleDraw(); } });
 const field = new FieldView($('field'), {
   onWaypointsChange: (waypoints, { live }) => {
     form.setWaypoints(waypoints, { live });
     updateScene();
-    if (!live) checkSoon();
+    if (!live) check.soon();
   },
   onCoords: (x, y) => { $('field-coords').textContent = `x ${x.toFixed(2)} m, y ${y.toFixed(2)} m`; },
 });
 field.requestRender = () => scheduleDraw();
+const check = new FormCheck(api, form, field);
 field.setStore(store);
 
 const plots = {
@@ -69,52 +73,10 @@ function draw() {
   if (run.replay) stepReplay(t0);
   field.render();
   for (const p of Object.values(plots)) p.update();
-  updateReadouts();
+  updateReadouts(store, run, form, TERMINAL.has(run.state));
   // uPlot draws in a microtask after setData: measure after it.
   queueMicrotask(() => perf.frame(performance.now() - t0));
   if (run.replay) scheduleDraw();
-}
-
-const fmt = (v, digits = 3) => (Number.isFinite(v) ? v.toFixed(digits) : '–');
-
-function updateReadouts() {
-  const n = store.length;
-  const m = run.metrics;
-  $('m-mean').textContent = m?.mean_error !== undefined ? `${fmt(m.mean_error)} m` : n ? `${fmt(store.errorSum / n)} m` : '–';
-  $('m-max').textContent = m?.max_error !== undefined ? `${fmt(m.max_error)} m` : n ? `${fmt(store.errorMax)} m` : '–';
-  const sat = m?.saturated_fraction ?? (n ? store.saturatedCount / n : NaN);
-  $('m-sat').textContent = Number.isFinite(sat) ? `${(100 * sat).toFixed(1)} %` : '–';
-  $('m-wp').textContent = waypointText(m, n);
-  $('m-state').textContent = run.state || '–';
-  const i = run.cursor ?? n - 1;
-  $('m-t').textContent = i >= 0 ? `${store.value('t', i).toFixed(2)} s` : '–';
-  if (i >= 0) {
-    const c = store.cols;
-    $('gain-now').textContent = `K = [${fmt(c.k11[i], 2)} ${fmt(c.k12[i], 2)} ${fmt(c.k13[i], 2)}; `
-      + `${fmt(c.k21[i], 2)} ${fmt(c.k22[i], 2)} ${fmt(c.k23[i], 2)}]  ρ = ${fmt(c.spectral_radius[i], 4)}`;
-    form.setCurrentWaypoint(store.value('waypoint', i));
-  } else {
-    $('gain-now').textContent = '';
-  }
-  const scrub = $('scrub');
-  scrub.max = String(Math.max(0, n - 1));
-  if (run.cursor === null) scrub.value = scrub.max;
-  const over = TERMINAL.has(run.state);
-  scrub.disabled = !over || n === 0;
-  $('replay-btn').disabled = !over || n === 0;
-  $('scrub-out').textContent = i >= 0 ? `t = ${store.value('t', i).toFixed(2)} s` : 't = –';
-  scrub.setAttribute('aria-valuetext', i >= 0 ? `${store.value('t', i).toFixed(2)} seconds` : 'no run');
-}
-
-function waypointText(m, n) {
-  const mode = run.config?.mode;
-  if (m && m.waypoint_count) return `${m.waypoints_reached} / ${m.waypoint_count}`;
-  if (mode === 'path' && n) {
-    const total = run.config.path?.waypoints?.length ?? 0;
-    const done = TERMINAL.has(run.state) && run.state === 'finished' ? total : Math.max(0, store.value('waypoint', n - 1));
-    return `${done} / ${total}`;
-  }
-  return '–';
 }
 
 // ---------------------------------------------------------------- scene
@@ -143,42 +105,6 @@ function running() { return run.id !== null && !TERMINAL.has(run.state) && run.s
 function updateScene() {
   const config = running() && run.config ? run.config : form.read();
   field.setScene(sceneFrom(config, form.mode === 'path' && !running()));
-}
-
-// ---------------------------------------------------------------- live check and preview
-// The server checks the form as it is edited (a batch run that changes nothing), so a bad field
-// is marked before Plot path; a trajectory's reference path comes back with it for the plot.
-const PREVIEW_MAX_STEPS = 4000;
-let checkTimer = 0;
-let checkSeq = 0;
-let previewFor = '';  // the config the preview shows, as JSON
-function checkSoon() {
-  clearTimeout(checkTimer);
-  checkTimer = setTimeout(checkForm, 300);
-}
-
-async function checkForm() {
-  clearTimeout(checkTimer);
-  checkTimer = 0;
-  const seq = ++checkSeq;
-  const config = form.read();
-  const steps = Number(config.duration) / Number(config.dt);
-  const wantPath = config.mode === 'trajectory' && form.point() === null && steps <= PREVIEW_MAX_STEPS;
-  try {
-    const body = await api.post(`/api/v1/simulate${wantPath ? '' : '?frames=false'}`, config);
-    if (seq !== checkSeq) return;
-    form.clearErrors();
-    const frames = wantPath && Array.isArray(body.frames) ? body.frames : null;
-    previewFor = frames ? JSON.stringify(config) : '';
-    field.setPreview(frames ? { x: frames.map((f) => f.x_ref), y: frames.map((f) => f.y_ref) } : null);
-  } catch (error) {
-    if (seq !== checkSeq) return;
-    if (error instanceof ApiError && (error.status === 422 || error.status === 400)) {
-      form.showErrors(error.problems, error.message, { focus: false });
-    }
-    previewFor = '';
-    field.setPreview(null);
-  }
 }
 
 // ---------------------------------------------------------------- runs
@@ -289,13 +215,13 @@ async function plotPath() {
   const button = $('plot-btn');
   button.disabled = true;
   // A check still waiting brings the reference path, which frames the plot for the run.
-  if (checkTimer) await checkForm();
+  if (check.pending) await check.now();
   form.clearErrors();
   const config = form.read();
   try {
     if (running()) await api.stop(run.id).catch(() => {});
     // The preview stays on for the run when it shows the run's own reference.
-    if (previewFor !== JSON.stringify(config)) field.setPreview(null);
+    if (!check.shows(config)) check.clearPreview();
     const { id } = await api.createSession(config);
     // Start once the stream is up, so every step streams in rather than arriving as history.
     await attach(id, config);
@@ -345,8 +271,7 @@ async function openSession(id) {
   try {
     const s = await api.session(id);
     const config = s.config || null;
-    field.setPreview(null);
-    previewFor = '';
+    check.clearPreview();
     if (config) form.load(config);
     attach(String(id), config || form.read(), s.state || 'created');
   } catch (error) { showError(error); }
@@ -444,7 +369,7 @@ async function loadCatalog() {
     form.setCurves(curves);
     form.load(form.read());
     renderPresets(presets);
-    checkSoon();
+    check.soon();
     hideBanner();
   } catch (error) {
     $('presets').textContent = 'unavailable';
@@ -467,7 +392,7 @@ function renderPresets(presets) {
       // A run that is over gives way to the preset; a live one stays on screen.
       if (run.id !== null && !running()) detach();
       form.load(p.config || p);
-      checkSoon();
+      check.soon();
       setInputView(p.config?.constraints?.enabled ? 'commands' : plots.input.view === 'commands' ? 'unicycle' : plots.input.view);
       if (!running()) { field.fit(); }
       updateScene();
@@ -497,38 +422,6 @@ async function stopAll() {
   refreshSessions();
 }
 
-// The robots the server's bridge knows (the robots view grows with the bridge).
-async function showRobots() {
-  const box = $('robots-body');
-  try {
-    const body = await api.get('/api/v1/robots');
-    const list = Array.isArray(body) ? body : body.robots || [];
-    if (!list.length) {
-      box.textContent = 'No robot has connected to this server.';
-      return;
-    }
-    const table = document.createElement('table');
-    table.className = 'sessions-table';
-    table.innerHTML = '<caption class="sr-only">Robots</caption><thead><tr><th scope="col">id</th>'
-      + '<th scope="col">link</th><th scope="col">transport</th><th scope="col">session</th></tr></thead><tbody></tbody>';
-    const tbody = table.querySelector('tbody');
-    for (const r of list) {
-      const tr = document.createElement('tr');
-      for (const text of [r.id, r.connected ? 'connected' : 'disconnected', r.transport ?? '', r.session ?? '–']) {
-        const td = document.createElement('td');
-        td.textContent = String(text);
-        tr.append(td);
-      }
-      tbody.append(tr);
-    }
-    box.replaceChildren(table);
-  } catch (error) {
-    box.textContent = error instanceof ApiError && error.status === 404
-      ? 'This server has no robot bridge.'
-      : `Robots unavailable: ${error.message}`;
-  }
-}
-
 function showView(name) {
   for (const tab of document.querySelectorAll('.view-tab')) {
     if (tab.dataset.view === name) tab.setAttribute('aria-current', 'page'); else tab.removeAttribute('aria-current');
@@ -536,7 +429,7 @@ function showView(name) {
   for (const view of ['sim', 'sessions', 'robots']) $(`view-${view}`).hidden = view !== name;
   sessionsView.setVisible(name === 'sessions');
   if (name === 'sessions') refreshSessions();
-  if (name === 'robots') showRobots();
+  if (name === 'robots') showRobots(api, $('robots-body'));
   if (name === 'sim') { field.resize(); scheduleDraw(); }
 }
 
