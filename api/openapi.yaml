@@ -54,8 +54,11 @@ info:
         - `{"type":"state","id":ID,"state":STATE,"rate":RATE,"step":N,"stop_reason":REASON|null}`
           on every session's state change.
         - `{"type":"created","session":SessionSummary}` and `{"type":"deleted","id":ID}`.
-        - `{"type":"estop","engaged":BOOL}` when the emergency stop latch changes.
-        - `{"type":"event","event":NAME,...}` other fleet events (e.g. robots connecting).
+        - `{"type":"estop","engaged":BOOL}` when the software stop latch changes.
+        - `{"type":"event","event":NAME,...}` other fleet events. Robots send
+          `robot_connected` and `robot_disconnected` (with `robot`), `calibration` (with `robot`
+          and `job`, the job's status, about twice a second and when it ends) and
+          `serial_unavailable` (with `device` and `reason`).
 
       Limits: a client message above 64 KiB closes the stream with code 1009; the server pings
       an idle stream; a reader whose queue stays full for 5 s is disconnected; on shutdown the
@@ -423,7 +426,7 @@ paths:
                         config: {$ref: '#/components/schemas/Config'}
   /api/v1/estop:
     get:
-      summary: The emergency stop latch.
+      summary: The software stop latch.
       responses:
         '200':
           description: Latch state.
@@ -435,6 +438,9 @@ paths:
                   engaged: {type: boolean}
     post:
       summary: Engage (stops every running or paused session; starts give 409) or release.
+      description: A software stop, not an emergency stop. Engaging also sends 0 0 to every
+        robot and ends every calibration; while engaged, sessions and calibrations do not start.
+        Releasing it starts nothing.
       requestBody:
         required: true
         content:
@@ -456,6 +462,214 @@ paths:
                   engaged: {type: boolean}
                   stopped: {type: integer, description: sessions stopped by this call}
         '422': {$ref: '#/components/responses/Problem'}
+  /api/v1/robots:
+    get:
+      summary: Every robot the bridge knows, connected or not (restored from the data directory).
+      responses:
+        '200':
+          description: The fleet.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  robots: {type: array, items: {$ref: '#/components/schemas/Robot'}}
+                  estop: {type: boolean, description: the software stop latch}
+                  refused: {type: integer, description: connections refused for a duplicate id}
+  /api/v1/robots/{id}:
+    parameters:
+      - $ref: '#/components/parameters/id'
+    get:
+      summary: One robot.
+      responses:
+        '200':
+          description: The robot.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Robot'}
+        '404': {$ref: '#/components/responses/Problem'}
+    delete:
+      summary: Forget a robot that is neither connected nor driven, with its calibrations.
+      responses:
+        '204': {description: Forgotten.}
+        '404': {$ref: '#/components/responses/Problem'}
+        '409': {$ref: '#/components/responses/Problem'}
+  /api/v1/robots/{id}/calibration:
+    parameters:
+      - $ref: '#/components/parameters/id'
+    post:
+      summary: Start a calibration job (bisection for L, a least-squares fit of the slope).
+      description: The robot must be connected and not driven (409 otherwise, and while the
+        software stop is engaged). Both wheels turn forwards then backwards for about half a
+        minute with the default options. The result is stored before the job reports done,
+        and used by the robot's sessions from then on; a failed job leaves the previous
+        calibration in place.
+      requestBody:
+        required: false
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/CalibrationOptions'}
+      responses:
+        '202':
+          description: Started; Location names the job.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/CalibrationJob'}
+        '404': {$ref: '#/components/responses/Problem'}
+        '409': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+    get:
+      summary: The calibration in use.
+      responses:
+        '200':
+          description: Per wheel and direction.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Calibration'}
+        '404': {$ref: '#/components/responses/Problem'}
+    put:
+      summary: Set a calibration by hand (stored with synchronous=FULL before the 200).
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/Calibration'}
+      responses:
+        '200':
+          description: Stored and in use.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Calibration'}
+        '404': {$ref: '#/components/responses/Problem'}
+        '409': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+  /api/v1/robots/{id}/calibration/job:
+    parameters:
+      - $ref: '#/components/parameters/id'
+    get:
+      summary: The progress of the robot's calibration job, or how it ended.
+      responses:
+        '200':
+          description: The job.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/CalibrationJob'}
+        '404': {$ref: '#/components/responses/Problem'}
+    delete:
+      summary: Abort the job (the robot gets 0 0; the previous calibration stays).
+      responses:
+        '200':
+          description: The job after the abort.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/CalibrationJob'}
+        '404': {$ref: '#/components/responses/Problem'}
+  /api/v1/robots/{id}/calibrations:
+    parameters:
+      - $ref: '#/components/parameters/id'
+    get:
+      summary: The robot's calibration history, newest first.
+      responses:
+        '200':
+          description: The history.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  calibrations: {type: array, items: {$ref: '#/components/schemas/Calibration'}}
+        '404': {$ref: '#/components/responses/Problem'}
+        '503': {$ref: '#/components/responses/Problem'}
+  /api/v1/configs:
+    get:
+      summary: The saved configurations.
+      responses:
+        '200':
+          description: By name.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  configs: {type: array, items: {$ref: '#/components/schemas/SavedConfig'}}
+  /api/v1/configs/{name}:
+    parameters:
+      - name: name
+        in: path
+        required: true
+        schema: {type: string, maxLength: 128}
+    get:
+      summary: One saved configuration.
+      responses:
+        '200':
+          description: The configuration.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SavedConfig'}
+        '404': {$ref: '#/components/responses/Problem'}
+    put:
+      summary: Save a configuration under a name (validated as for a session).
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/Config'}
+      responses:
+        '200':
+          description: Replaced.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SavedConfig'}
+        '201':
+          description: Created.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SavedConfig'}
+        '422': {$ref: '#/components/responses/Problem'}
+    delete:
+      summary: Delete a saved configuration.
+      responses:
+        '204': {description: Deleted.}
+        '404': {$ref: '#/components/responses/Problem'}
+  /api/v1/runs:
+    get:
+      summary: The recorded runs (every session that ended), newest first.
+      responses:
+        '200':
+          description: The runs.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  runs: {type: array, items: {$ref: '#/components/schemas/Run'}}
+  /api/v1/runs/{id}:
+    parameters:
+      - $ref: '#/components/parameters/id'
+    get:
+      summary: One run with its config.
+      responses:
+        '200':
+          description: The run.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Run'}
+        '404': {$ref: '#/components/responses/Problem'}
+  /api/v1/runs/{id}/frames:
+    parameters:
+      - $ref: '#/components/parameters/id'
+    get:
+      summary: The run's frames.
+      responses:
+        '200':
+          description: Every frame, in step order.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  frames: {type: array, items: {$ref: '#/components/schemas/Frame'}}
+        '404': {$ref: '#/components/responses/Problem'}
 components:
   securitySchemes:
     bearer:
@@ -627,3 +841,112 @@ components:
             config: {$ref: '#/components/schemas/Config'}
             frame: {description: the latest frame, or null}
             metrics: {$ref: '#/components/schemas/Metrics'}
+    Robot:
+      type: object
+      properties:
+        id: {type: string}
+        transport: {enum: [tcp, serial]}
+        connected: {type: boolean}
+        peer: {type: [string, 'null'], description: address:port or device}
+        last_seen: {type: integer, description: '[ms since the Unix epoch]'}
+        ticks_per_rev: {type: integer}
+        geometry:
+          type: object
+          properties:
+            wheel_radius: {type: number, description: '[m]'}
+            half_track: {type: number, description: '[m]'}
+            announced: {type: boolean, description: given in HELLO (else the defaults)}
+        link:
+          type: object
+          properties:
+            line_rate: {type: number, description: '[lines/s] received'}
+            lines: {type: integer}
+            malformed: {type: integer, description: malformed, overlong or binary lines dropped}
+            commands: {type: integer, description: CMD lines sent}
+            dropped: {type: integer, description: lines not sent (write queue full)}
+            command_latency_ms: {type: [number, 'null'], description: CMD sent -> ENC applied, mean}
+            max_command_latency_ms: {type: number}
+        calibration:
+          oneOf:
+            - {$ref: '#/components/schemas/Calibration'}
+            - {type: 'null'}
+        driver: {type: [string, 'null'], description: '"session" or "calibration"'}
+        session: {type: [string, 'null'], description: the id of the session bound to the robot}
+        pose:
+          type: object
+          properties:
+            x: {type: number}
+            y: {type: number}
+            theta: {type: number}
+        wheel_speeds:
+          type: object
+          description: measured by the encoders [rad/s]
+          properties:
+            left: {type: number}
+            right: {type: number}
+    MotorCalibration:
+      type: object
+      required: [slope, deadband]
+      properties:
+        omega_255: {type: number, description: '[rad/s] at command 255'}
+        deadband: {type: number, description: 'L [counts], the largest command that stalls'}
+        slope: {type: number, description: '[counts per rad/s]'}
+        intercept: {type: number, description: '[counts], of the fit'}
+        residual: {type: number, description: '[rad/s], RMS of the fit'}
+        samples: {type: integer}
+    WheelCalibration:
+      type: object
+      required: [forward, reverse]
+      properties:
+        forward: {$ref: '#/components/schemas/MotorCalibration'}
+        reverse: {$ref: '#/components/schemas/MotorCalibration'}
+    Calibration:
+      type: object
+      required: [left, right]
+      properties:
+        left: {$ref: '#/components/schemas/WheelCalibration'}
+        right: {$ref: '#/components/schemas/WheelCalibration'}
+        robot: {type: string}
+        id: {type: integer}
+        created: {type: integer, description: '[ms since the Unix epoch]'}
+        age_s: {type: number}
+    CalibrationOptions:
+      type: object
+      additionalProperties: false
+      properties:
+        settle_time: {type: number, minimum: 0.05, maximum: 10, description: '[s] default 0.4'}
+        measure_time: {type: number, minimum: 0.1, maximum: 10, description: '[s] default 0.6'}
+        fit_points: {type: integer, minimum: 2, maximum: 64, description: default 8}
+        stall_speed: {type: number, description: '[rad/s] below this a wheel stalls, default 0.12'}
+        min_omega_255: {type: number, description: '[rad/s] slower at 255 never moves, default 0.5'}
+    CalibrationJob:
+      type: object
+      properties:
+        robot: {type: string}
+        state: {enum: [running, saving, done, failed]}
+        progress: {type: number, minimum: 0, maximum: 1}
+        phase: {type: string}
+        measurements: {type: integer}
+        started: {type: integer}
+        finished: {type: [integer, 'null']}
+        reason: {type: [string, 'null'], description: why it failed}
+        calibration_id: {type: [integer, 'null']}
+        options: {$ref: '#/components/schemas/CalibrationOptions'}
+    SavedConfig:
+      type: object
+      properties:
+        name: {type: string}
+        updated: {type: integer, description: '[ms since the Unix epoch]'}
+        config: {$ref: '#/components/schemas/Config'}
+    Run:
+      type: object
+      properties:
+        id: {type: integer}
+        session: {type: string}
+        robot: {type: [string, 'null']}
+        state: {$ref: '#/components/schemas/State'}
+        started: {type: integer}
+        ended: {type: [integer, 'null']}
+        frames: {type: integer}
+        metrics: {$ref: '#/components/schemas/Metrics'}
+        config: {$ref: '#/components/schemas/Config'}

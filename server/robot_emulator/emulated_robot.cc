@@ -56,6 +56,15 @@ void EmulatedRobot::stop() {
   });
 }
 
+void EmulatedRobot::reset_stats() {
+  asio::post(strand_, [self = shared_from_this()] {
+    self->stats_.commands = 0;
+    self->stats_.late_commands = 0;
+    self->stats_.max_gap_us = 0;
+    self->stats_.watchdog_trips = 0;
+  });
+}
+
 std::int64_t EmulatedRobot::robot_ms(Clock::time_point now) const {
   return std::chrono::duration_cast<std::chrono::milliseconds>(now - start_time_).count();
 }

@@ -67,6 +67,8 @@ class EmulatedRobot : public std::enable_shared_from_this<EmulatedRobot> {
   void stop();
 
   const RobotStats& stats() const { return stats_; }
+  // Starts the command statistics afresh (a benchmark's measurement window).
+  void reset_stats();
   const std::string& id() const { return options_.id; }
 
  private:

@@ -2,6 +2,8 @@
 //
 //   ddrive-robot --port 9000 --count 5          five robots emu-1..emu-5 with the report's motors
 //   ddrive-robot --serial /dev/pts/7 --id arm   one robot over a serial line
+#include <sys/resource.h>
+
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <boost/asio/io_context.hpp>
@@ -176,6 +178,11 @@ int main(int argc, char** argv) {
   const bool id_given = app.count("--id") > 0;
   const std::string prefix = id_given ? base.id : "emu";
 
+  // One socket per robot: a fleet needs more descriptors than the usual soft limit.
+  if (rlimit limit{}; ::getrlimit(RLIMIT_NOFILE, &limit) == 0 && limit.rlim_cur < limit.rlim_max) {
+    limit.rlim_cur = limit.rlim_max;
+    ::setrlimit(RLIMIT_NOFILE, &limit);
+  }
   boost::asio::io_context ioc;
   std::vector<std::shared_ptr<EmulatedRobot>> robots;
   std::mt19937_64 spread(base.seed);
@@ -197,11 +204,13 @@ int main(int argc, char** argv) {
   for (auto& robot : robots) robot->start();
 
   boost::asio::signal_set signals(ioc, SIGINT, SIGTERM);
+  boost::asio::signal_set reset_signal(ioc, SIGUSR1);
   boost::asio::steady_timer end_timer(ioc);
   boost::asio::steady_timer stats_timer(ioc);
   auto finish = [&] {
     for (auto& robot : robots) robot->stop();
     signals.cancel();
+    reset_signal.cancel();
     end_timer.cancel();
     stats_timer.cancel();
   };
@@ -215,6 +224,15 @@ int main(int argc, char** argv) {
       if (!ec) finish();
     });
   }
+  // SIGUSR1 starts the statistics afresh: a benchmark measures from there.
+  std::function<void()> arm_reset = [&] {
+    reset_signal.async_wait([&](boost::system::error_code ec, int) {
+      if (ec) return;
+      for (auto& robot : robots) robot->reset_stats();
+      arm_reset();
+    });
+  };
+  arm_reset();
   std::function<void()> arm_stats = [&] {
     if (stats_interval <= 0.0) return;
     stats_timer.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(

@@ -340,8 +340,8 @@ TEST(ErrorMapping, EveryErrorBecomesAProblem) {
   EXPECT_NO_THROW(parsed = json::parse(odd.body));
 }
 
-// The OpenAPI description and the route table name the same routes.
-TEST(OpenApi, SpecAndRouteTableAgree) {
+// The routes the OpenAPI description names, as "METHOD /path/{param}".
+std::set<std::string> spec_routes() {
   const std::string yaml(openapi_yaml());
   std::set<std::string> spec;
   std::string path;
@@ -352,7 +352,8 @@ TEST(OpenApi, SpecAndRouteTableAgree) {
       in_paths = true;
       continue;
     }
-    if (in_paths && !line.empty() && line[0] != ' ') break;
+    if (!in_paths) continue;
+    if (!line.empty() && line[0] != ' ') break;
     static const std::regex kPath(R"(^  (/\S*):\s*$)");
     static const std::regex kMethod(R"(^    (get|post|patch|delete|put):\s*$)");
     std::smatch match;
@@ -363,13 +364,19 @@ TEST(OpenApi, SpecAndRouteTableAgree) {
       spec.insert(method + " " + path);
     }
   }
-  std::set<std::string> table;
+  return spec;
+}
+
+// Every route of the table is in the OpenAPI description. (The server adds the robots'
+// routes to the same table; the integration test checks the spec's other routes answer.)
+TEST(OpenApi, SpecNamesEveryRoute) {
+  const std::set<std::string> spec = spec_routes();
   const RouteTable routes = RouteTable::standard();
   for (const Route& route : routes.routes()) {
-    table.insert(std::string(method_name(route.method)) + " " + route.pattern);
+    EXPECT_TRUE(spec.contains(std::string(method_name(route.method)) + " " + route.pattern))
+        << route.pattern;
   }
-  EXPECT_EQ(spec, table);
-  EXPECT_GE(table.size(), 20U);
+  EXPECT_GE(routes.routes().size(), 20U);
 }
 
 }  // namespace

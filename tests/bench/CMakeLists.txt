@@ -7,3 +7,8 @@ target_link_libraries(ddrive_bench_core PRIVATE ddrive_core benchmark::benchmark
 
 # Server benchmarks (issue 3).
 add_subdirectory(server)
+
+# Robot fleet benchmark (issue 5).
+if(DDRIVE_BUILD_SERVER)
+  add_subdirectory(robots)
+endif()

@@ -5,8 +5,11 @@
 #include <boost/asio/io_context.hpp>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <mutex>
+#include <regex>
+#include <set>
 #include <thread>
 
 #include "ddrive/api/problem.h"
@@ -15,6 +18,7 @@
 #include "ddrive/robot/robot_acceptor.h"
 #include "ddrive/robot/robot_plant.h"
 #include "ddrive/robot/robot_registry.h"
+#include "ddrive/robot/robot_routes.h"
 #include "ddrive/robot/serial_connector.h"
 #include "robot_test_util.h"
 
@@ -376,6 +380,42 @@ TEST(RobotSafety, ANonFiniteCommandNeverLeavesTheServer) {
   frame.omega_right = std::numeric_limits<double>::infinity();
   plant.apply(frame, config);  // a faulted plant sends nothing more
   EXPECT_FALSE(raw.line(200ms).has_value());
+}
+
+// api/openapi.yaml and the robot service's routes name the same robot, config and run routes.
+TEST(RobotRoutes, SpecAndRouteTableAgree) {
+  std::ifstream in(DDRIVE_OPENAPI_FILE);
+  std::set<std::string> spec;
+  std::string path;
+  bool in_paths = false;
+  for (std::string line; std::getline(in, line);) {
+    if (line == "paths:") {
+      in_paths = true;
+      continue;
+    }
+    if (in_paths && !line.empty() && line[0] != ' ') break;
+    static const std::regex kPath(R"(^  (/\S*):\s*$)");
+    static const std::regex kMethod(R"(^    (get|post|patch|delete|put):\s*$)");
+    std::smatch match;
+    if (std::regex_match(line, match, kPath)) path = match[1];
+    if (std::regex_match(line, match, kMethod) &&
+        (path.starts_with("/api/v1/robots") || path.starts_with("/api/v1/configs") ||
+         path.starts_with("/api/v1/runs"))) {
+      std::string method = match[1];
+      std::transform(method.begin(), method.end(), method.begin(), ::toupper);
+      spec.insert(method + " " + path);
+    }
+  }
+  boost::asio::io_context ioc;
+  RobotRegistry registry(ioc, {});
+  api::RouteTable table;
+  add_robot_routes(table, registry, nullptr);
+  std::set<std::string> routes;
+  for (const auto& route : table.routes()) {
+    routes.insert(std::string(api::method_name(route.method)) + " " + route.pattern);
+  }
+  EXPECT_EQ(spec, routes);
+  EXPECT_EQ(routes.size(), 16u);
 }
 
 TEST(RobotBridge, SerialLinkThroughAPseudoTerminalPair) {

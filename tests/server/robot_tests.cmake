@@ -11,7 +11,8 @@ gtest_discover_tests(persistence_test)
 
 add_executable(robot_bridge_test ${CMAKE_CURRENT_SOURCE_DIR}/robot_bridge_test.cc)
 target_link_libraries(robot_bridge_test PRIVATE ddrive_robot_server GTest::gtest_main ddrive_warnings)
-target_compile_definitions(robot_bridge_test PRIVATE DDRIVE_ROBOT_EXE="$<TARGET_FILE:ddrive-robot>")
+target_compile_definitions(robot_bridge_test PRIVATE DDRIVE_ROBOT_EXE="$<TARGET_FILE:ddrive-robot>"
+  DDRIVE_OPENAPI_FILE="${PROJECT_SOURCE_DIR}/api/openapi.yaml")
 add_dependencies(robot_bridge_test ddrive-robot)
 gtest_discover_tests(robot_bridge_test PROPERTIES TIMEOUT 120)
 

@@ -1,0 +1,167 @@
+// How many emulated robots one ddrive-server drives at 20 Hz with every command on time.
+//
+// For each fleet size N: a ddrive-server, one ddrive-robot process emulating N robots (on the
+// same machine), N sessions each bound to a robot and started at 1x on a long trajectory.
+// After a warm-up the emulators' statistics are reset (SIGUSR1) and a window is measured: a
+// command is late when it arrives more than --late-ms after the previous one (75 ms = 1.5
+// steps), and a robot is on time when none of its commands was late and its watchdog never
+// fired. A size passes when every robot is on time and the commands add up to N x 20 Hz.
+//
+//   robot_fleet_bench [--counts 100,250,500,750,1000] [--window 10] [--warmup 3]
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "robot_test_util.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using ddrive::test::Child;
+using ddrive::test::http;
+using nlohmann::json;
+
+const std::string kToken = "fleet-bench-token-0123456789abcdef";
+
+struct Outcome {
+  int robots = 0;
+  int connected = 0;
+  long commands = 0;
+  long expected = 0;
+  long late_commands = 0;
+  long late_robots = 0;
+  long watchdog_trips = 0;
+  double max_gap_ms = 0.0;
+  bool ok = false;
+};
+
+Outcome run(int count, double warmup, double window) {
+  Outcome outcome;
+  outcome.robots = count;
+  std::random_device random;
+  const fs::path dir = fs::temp_directory_path() / ("ddrive-fleet-" + std::to_string(random()));
+  fs::create_directories(dir);
+  Child server({DDRIVE_SERVER_EXE, "--port", "0", "--robot-port", "0", "--token", kToken,
+                "--data-dir", (dir / "data").string(), "--log-level", "warn", "--max-sessions",
+                std::to_string(count + 10), "--rate-limit", "0"});
+  std::uint16_t port = 0;
+  std::string robot_port;
+  if (const auto line = server.line(10s); line && line->find("127.0.0.1:") != std::string::npos) {
+    port = static_cast<std::uint16_t>(std::stoi(line->substr(line->find("127.0.0.1:") + 10)));
+  }
+  if (const auto line = server.line(5s); line && line->rfind(':') != std::string::npos) {
+    robot_port = line->substr(line->rfind(':') + 1);
+  }
+  if (port == 0 || robot_port.empty()) {
+    std::fprintf(stderr, "the server did not start\n");
+    return outcome;
+  }
+  Child fleet({DDRIVE_ROBOT_EXE, "--port", robot_port, "--count", std::to_string(count),
+               "--stats-interval", "1", "--late-ms", "75", "--reconnect-ms", "200"});
+  auto get = [&](const std::string& target) {
+    return json::parse(http(port, "GET", target, kToken).body, nullptr, false);
+  };
+  ddrive::test::eventually(
+      [&] {
+        int connected = 0;
+        const json robots = get("/api/v1/robots");  // kept: the loop's range lives in it
+        for (const auto& robot : robots["robots"]) {
+          connected += robot.value("connected", false) ? 1 : 0;
+        }
+        outcome.connected = connected;
+        return connected == count;
+      },
+      60s);
+  if (outcome.connected != count) {
+    std::fprintf(stderr, "only %d of %d robots connected\n", outcome.connected, count);
+    return outcome;
+  }
+  json config;
+  const json presets = get("/api/v1/presets");
+  for (const auto& p : presets["presets"]) {
+    if (p["name"] == "figure8") config = p["config"];
+  }
+  config["duration"] = 600;  // runs through the whole window
+  const std::string body = config.dump();
+  for (int i = 1; i <= count; ++i) {
+    const auto created = http(port, "POST", "/api/v1/sessions", kToken, body);
+    const std::string id = json::parse(created.body, nullptr, false).value("id", "");
+    const std::string robot = "emu-" + std::to_string(i);
+    const auto bound = http(port, "POST", "/api/v1/sessions/" + id + "/bind", kToken,
+                            json{{"robot", robot}}.dump());
+    const auto started = http(port, "POST", "/api/v1/sessions/" + id + "/start", kToken, "{}");
+    if (created.status != 201 || bound.status != 200 || started.status != 200) {
+      std::fprintf(stderr, "session %d: %d %d %d %s\n", i, created.status, bound.status,
+                   started.status, bound.body.c_str());
+      return outcome;
+    }
+  }
+  std::this_thread::sleep_for(std::chrono::duration<double>(warmup));
+  fleet.kill(SIGUSR1);
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(window);
+  std::string last;
+  while (std::chrono::steady_clock::now() < end) {
+    if (auto line = fleet.line(std::chrono::duration_cast<std::chrono::milliseconds>(
+            end - std::chrono::steady_clock::now()))) {
+      last = *line;
+    }
+  }
+  const json stats = json::parse(last, nullptr, false);
+  if (stats.is_object()) {
+    outcome.commands = stats.value("commands", 0L);
+    outcome.late_commands = stats.value("late_commands", 0L);
+    outcome.late_robots = stats.value("late_robots", 0L);
+    outcome.watchdog_trips = stats.value("watchdog_trips", 0L);
+    outcome.max_gap_ms = stats.value("max_gap_ms", 0.0);
+  }
+  // The last statistics line was printed up to a second before the window's end.
+  outcome.expected = static_cast<long>(count * 20.0 * (window - 1.0));
+  outcome.ok = outcome.late_commands == 0 && outcome.watchdog_trips == 0 &&
+               outcome.commands >= outcome.expected;
+  fleet.kill(SIGTERM);
+  fleet.wait();
+  server.kill(SIGTERM);
+  server.wait(20s);
+  fs::remove_all(dir);
+  return outcome;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<int> counts = {100, 250, 500, 750, 1000};
+  double window = 10.0;
+  double warmup = 3.0;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string flag = argv[i];
+    if (flag == "--counts") {
+      counts.clear();
+      std::stringstream in(argv[i + 1]);
+      for (std::string item; std::getline(in, item, ',');) counts.push_back(std::stoi(item));
+    } else if (flag == "--window") {
+      window = std::stod(argv[i + 1]);
+    } else if (flag == "--warmup") {
+      warmup = std::stod(argv[i + 1]);
+    }
+  }
+  std::printf("%8s %10s %10s %8s %11s %9s %10s %6s\n", "robots", "commands", "expected", "late",
+              "late_robots", "watchdog", "max_gap_ms", "ok");
+  int best = 0;
+  for (const int count : counts) {
+    const Outcome o = run(count, warmup, window);
+    std::printf("%8d %10ld %10ld %8ld %11ld %9ld %10.2f %6s\n", o.robots, o.commands, o.expected,
+                o.late_commands, o.late_robots, o.watchdog_trips, o.max_gap_ms,
+                o.ok ? "yes" : "no");
+    std::fflush(stdout);
+    if (o.ok) best = count;
+  }
+  std::printf("{\"largest_fleet_on_time\": %d, \"rate_hz\": 20, \"late_gap_ms\": 75}\n", best);
+  return 0;
+}
