@@ -27,13 +27,15 @@ export function storeCsv(store) {
   return `${lines.join('\n')}\n`;
 }
 
-// One PNG: the main plot on the left, the time plots stacked on the right, and a caption.
-export function plotsPng(mainCanvas, plotCanvases, caption) {
+// One PNG: the main plot on the left, the time plots stacked on the right with their titles,
+// and a caption. plots: [{canvas, title}].
+export function plotsPng(mainCanvas, plots, caption) {
   const dpr = window.devicePixelRatio || 1;
   const pad = Math.round(10 * dpr);
   const head = Math.round(26 * dpr);
-  const rightW = Math.max(...plotCanvases.map((c) => c.width));
-  const rightH = plotCanvases.reduce((h, c) => h + c.height + pad, -pad);
+  const titleH = Math.round(18 * dpr);
+  const rightW = Math.max(...plots.map((p) => p.canvas.width));
+  const rightH = plots.reduce((h, p) => h + titleH + p.canvas.height + pad, -pad);
   const height = Math.max(mainCanvas.height, rightH);
   const out = document.createElement('canvas');
   out.width = mainCanvas.width + rightW + 3 * pad;
@@ -46,9 +48,12 @@ export function plotsPng(mainCanvas, plotCanvases, caption) {
   ctx.fillText(caption, pad, pad + Math.round(14 * dpr));
   ctx.drawImage(mainCanvas, pad, head + pad);
   let y = head + pad;
-  for (const c of plotCanvases) {
-    ctx.drawImage(c, mainCanvas.width + 2 * pad, y);
-    y += c.height + pad;
+  ctx.font = `600 ${Math.round(12 * dpr)}px system-ui, sans-serif`;
+  for (const p of plots) {
+    ctx.fillText(p.title, mainCanvas.width + 2 * pad, y + Math.round(13 * dpr));
+    y += titleH;
+    ctx.drawImage(p.canvas, mainCanvas.width + 2 * pad, y);
+    y += p.canvas.height + pad;
   }
   return new Promise((resolve) => out.toBlob(resolve, 'image/png'));
 }

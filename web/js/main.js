@@ -323,7 +323,12 @@ async function exportCsv() {
 
 async function exportPng() {
   const caption = run.id ? `ddrive session ${run.id} (${run.config?.mode}), t = ${$('m-t').textContent}` : 'ddrive';
-  const blob = await plotsPng($('field'), [plots.error.canvas(), plots.input.canvas(), plots.gain.canvas()], caption);
+  const inputs = { unicycle: 'Inputs: V [m/s], ω [rad/s]', wheels: 'Inputs: ω_L, ω_R [rad/s]', commands: 'Inputs: wheel commands [counts], ±255 limits' };
+  const blob = await plotsPng($('field'), [
+    { canvas: plots.error.canvas(), title: 'Error: distance to the desired position [m]' },
+    { canvas: plots.input.canvas(), title: `${inputs[plots.input.view]} (${plots.input.seriesLabels().join(', ')})` },
+    { canvas: plots.gain.canvas(), title: `Gain ${plots.gain.seriesLabels().join(', ')}` },
+  ], caption);
   download(`ddrive-${run.id ? `session-${run.id}` : 'plots'}.png`, blob, 'image/png');
 }
 

@@ -114,6 +114,8 @@ class TimePlot {
   }
 
   canvas() { return this.u.ctx.canvas; }
+
+  seriesLabels() { return this.spec.series.map((s) => s.label); }
 }
 
 export function errorPlot(el) {
