@@ -25,9 +25,11 @@ const fmt = (v, digits) => (v === null || v === undefined || Number.isNaN(v) ? '
 export class SessionsView {
   // fetchMetrics(id) resolves a finished session's metrics (the summary has no saturated
   // share, the metrics do).
-  constructor({ body, count, onOpen, onStop, fetchMetrics }) {
+  // liveSaturated(id) gives the share for the session the page streams, or null.
+  constructor({ body, count, onOpen, onStop, fetchMetrics, liveSaturated }) {
     this.body = body;
     this.fetchMetrics = fetchMetrics;
+    this.liveSaturated = liveSaturated || (() => null);
     this.metrics = new Map();
     this.count = count;
     this.onOpen = onOpen;
@@ -75,6 +77,8 @@ export class SessionsView {
   // session that has ended (fetched once).
   saturated(s) {
     if (s.saturated !== null && s.saturated !== undefined) return s.saturated;
+    const live = this.liveSaturated(s.id);
+    if (live !== null) return live;
     if (!TERMINAL.has(s.state) || !this.fetchMetrics) return null;
     const known = this.metrics.get(s.id);
     if (known !== undefined) return known?.saturated_fraction ?? null;

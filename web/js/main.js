@@ -57,6 +57,7 @@ const sessionsView = new SessionsView({
   onOpen: (id) => { showView('sim'); openSession(id); },
   onStop: (id) => api.stop(id).catch(showError),
   fetchMetrics: (id) => api.session(id).then((s) => s.metrics),
+  liveSaturated: (id) => (id === run.id && store.length ? store.saturatedCount / store.length : null),
 });
 
 // ---------------------------------------------------------------- drawing
