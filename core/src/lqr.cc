@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "ddrive/core/linearization.h"
+#include "doubling.h"
 
 namespace ddrive {
 namespace {
@@ -78,38 +79,16 @@ LqrSolution LqrSolver::solve_decoupled(double v_d) const noexcept {
   // by the doubling algorithm of riccati.cc on 2x2 matrices (G = B2 B2^T / r_omega).
   const double r_w = r_(1, 1);
   using Matrix2 = Eigen::Matrix2d;
-  Matrix2 ak;
-  ak << 1.0, v_d * dt, 0.0, 1.0;
-  const Matrix2 a2 = ak;
-  Matrix2 gk;
-  gk << 0.0, 0.0, 0.0, b2 / r_w;
-  Matrix2 hk;
-  hk << q_(1, 1), 0.0, 0.0, q_(2, 2);
+  Matrix2 a2;
+  a2 << 1.0, v_d * dt, 0.0, 1.0;
+  Matrix2 g2;
+  g2 << 0.0, 0.0, 0.0, b2 / r_w;
+  const Matrix2 q2 = Eigen::Vector2d(q_(1, 1), q_(2, 2)).asDiagonal();
+  const detail::DoublingResult<2> doubling = detail::structured_doubling<2>(a2, g2, q2, options_);
+  const Matrix2& hk = doubling.h;
   LqrSolution solution;
-  for (int iteration = 1; iteration <= options_.max_iterations; ++iteration) {
-    Matrix2 w = Matrix2::Identity();
-    w.noalias() += gk * hk;
-    const Matrix2 w_inv = w.inverse();  // closed-form 2x2 inverse: W is well conditioned
-    Matrix2 w_inv_a;
-    w_inv_a.noalias() = w_inv * ak;
-    Matrix2 h_next = hk;
-    h_next.noalias() += ak.transpose() * hk * w_inv_a;
-    Matrix2 g_next = gk;
-    g_next.noalias() += ak * w_inv * gk * ak.transpose();
-    Matrix2 a_next;
-    a_next.noalias() = ak * w_inv_a;
-    const double change = (h_next - hk).norm();
-    const double size = h_next.norm();
-    hk = 0.5 * (h_next + h_next.transpose());
-    gk = 0.5 * (g_next + g_next.transpose());
-    ak = a_next;
-    solution.iterations = iteration;
-    if (!std::isfinite(size)) break;
-    if (change <= options_.tolerance * size) {
-      solution.converged = true;
-      break;
-    }
-  }
+  solution.converged = doubling.converged;
+  solution.iterations = doubling.iterations;
   // K2 = (r_omega + B2^T P2 B2)^{-1} B2^T P2 A2, with B2^T P2 = dt * (row 1 of P2).
   const Eigen::RowVector2d bt_p = dt * hk.row(1);
   const double s = r_w + dt * bt_p(1);
@@ -121,8 +100,7 @@ LqrSolution LqrSolver::solve_decoupled(double v_d) const noexcept {
   solution.k << k_x, 0.0, 0.0,  //
       0.0, k2(0), k2(1);
   // Residual of the 2x2 equation (the scalar one is solved exactly).
-  const Matrix2 residual2 = a2.transpose() * hk * a2 - (bt_p * a2).transpose() * k2 +
-                            Matrix2(Eigen::Vector2d(q_(1, 1), q_(2, 2)).asDiagonal()) - hk;
+  const Matrix2 residual2 = a2.transpose() * hk * a2 - (bt_p * a2).transpose() * k2 + q2 - hk;
   solution.residual = residual2.norm() / std::max(1.0, solution.p.norm());
   if (!std::isfinite(solution.residual)) solution.converged = false;
 

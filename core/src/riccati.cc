@@ -21,6 +21,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "doubling.h"
+
 namespace ddrive {
 namespace {
 
@@ -84,43 +86,15 @@ DareSolution solve_dare_unchecked(const StateMatrix& a, const InputMatrix& b, co
   // G_0 = B R^{-1} B^T, by a Cholesky solve of R X = B^T.
   const Eigen::LLT<InputWeight> r_llt(r);
   const Eigen::Matrix<double, 2, 3> r_inv_bt = r_llt.solve(b.transpose());
-  StateMatrix ak = a;
-  StateMatrix gk;
-  gk.noalias() = b * r_inv_bt;
-  StateMatrix hk = q;
+  StateMatrix g;
+  g.noalias() = b * r_inv_bt;
+  const detail::DoublingResult<3> doubling = detail::structured_doubling<3>(a, g, q, options);
 
   DareSolution solution;
-  const StateMatrix identity = StateMatrix::Identity();
-  for (int iteration = 1; iteration <= options.max_iterations; ++iteration) {
-    // W = I + G_k H_k; the three updates need W^{-1} A_k and W^{-1} G_k.
-    StateMatrix w = identity;
-    w.noalias() += gk * hk;
-    const Eigen::PartialPivLU<StateMatrix> w_lu(w);
-    const StateMatrix w_inv_a = w_lu.solve(ak);
-    const StateMatrix w_inv_g = w_lu.solve(gk);
-
-    StateMatrix h_next = hk;
-    h_next.noalias() += ak.transpose() * hk * w_inv_a;  // H + A^T H W^{-1} A
-    StateMatrix g_next = gk;
-    g_next.noalias() += ak * w_inv_g * ak.transpose();  // G + A W^{-1} G A^T
-    StateMatrix a_next;
-    a_next.noalias() = ak * w_inv_a;  // A W^{-1} A
-
-    const double change = (h_next - hk).norm();
-    const double size = h_next.norm();
-    // Keep the iterates symmetric: rounding would otherwise let them drift apart.
-    hk = 0.5 * (h_next + h_next.transpose());
-    gk = 0.5 * (g_next + g_next.transpose());
-    ak = a_next;
-    solution.iterations = iteration;
-    if (!std::isfinite(size)) break;
-    if (change <= options.tolerance * size) {
-      solution.converged = true;
-      break;
-    }
-  }
-  solution.p = hk;
-  solution.residual = dare_residual(a, b, q, r, hk);
+  solution.converged = doubling.converged;
+  solution.iterations = doubling.iterations;
+  solution.p = doubling.h;
+  solution.residual = dare_residual(a, b, q, r, solution.p);
   if (!std::isfinite(solution.residual)) solution.converged = false;
   return solution;
 }
