@@ -76,3 +76,20 @@ test('stream messages decode from the server envelopes', () => {
   assert.equal(decodeSessionMessage({ type: 'deleted', id: 'a' }).state, 'deleted');
   assert.equal(decodeSessionMessage({ type: 'error', status: 409, detail: 'no' }).error.status, 409);
 });
+
+test('stride decimation keeps about a sample per bucket, the latest included, incrementally', () => {
+  const store = new FrameStore();
+  const live = new Decimator(['k11', 'spectral_radius'], 300, 'stride');
+  for (let i = 0; i < 20000; i++) {
+    store.push(frame(i));
+    if (i % 1013 === 0) live.data(store);
+  }
+  const incremental = live.data(store);
+  const rebuilt = new Decimator(['k11', 'spectral_radius'], 300, 'stride').data(store);
+  assert.deepEqual(Array.from(incremental[0]), Array.from(rebuilt[0]));
+  assert.ok(incremental[0].length <= 301, `bounded: ${incremental[0].length}`);
+  assert.equal(incremental[0][0], 0);
+  assert.equal(incremental[0].at(-1), store.value('t', store.length - 1));
+  live.setBudget(600);
+  assert.ok(live.data(store)[0].length > incremental[0].length, 'a wider plot gets more points');
+});

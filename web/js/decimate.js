@@ -1,16 +1,26 @@
 // Keeps a time plot's cost bounded however long the run: past a budget of points, the frames
 // are cut into buckets of consecutive steps and each bucket keeps its first and last sample and,
-// for every series, the samples at its minimum and maximum (so no peak or saturation is lost).
+// for every series, the samples at its minimum and maximum (so no peak or saturation is lost);
+// or, for smooth series ('stride'), only its first sample, a bucket per pixel or so.
 // Buckets are a power of two long and only the last one is recomputed as frames arrive, so an
 // update costs the new frames, except when the bucket length doubles.
 
 export class Decimator {
-  // columns: the store columns plotted against t; budget: the most points handed to the plot.
-  constructor(columns, budget = 2000) {
+  // columns: the store columns plotted against t; budget: the most points handed to the plot;
+  // mode: 'extremes' (default) or 'stride'.
+  constructor(columns, budget = 2000, mode = 'extremes') {
     this.columns = columns;
-    this.budget = budget;
-    this.buckets = Math.max(16, Math.floor(budget / (2 + 2 * columns.length)));
+    this.mode = mode;
+    this.setBudget(budget);
     this.reset();
+  }
+
+  setBudget(budget) {
+    if (budget === this.budget) return;
+    this.budget = budget;
+    const perBucket = this.mode === 'stride' ? 1 : 2 + 2 * this.columns.length;
+    this.buckets = Math.max(16, Math.floor(budget / perBucket));
+    this.size = -1;  // rebuild on the next call
   }
 
   reset() {
@@ -46,6 +56,7 @@ export class Decimator {
         this.committed = this.length;
       }
     }
+    if (this.mode === 'stride' && this.done < n) this.emitIndex(store, n - 1);  // the latest sample
     return [this.out[0].subarray(0, this.length), ...this.out.slice(1).map((a) => a.subarray(0, this.length))];
   }
 
@@ -54,6 +65,10 @@ export class Decimator {
   }
 
   emit(store, i0, i1) {
+    if (this.mode === 'stride') {
+      if (i1 - i0 === this.size) this.emitIndex(store, i0);
+      return;
+    }
     const picks = [i0, i1 - 1];
     for (const name of this.columns) {
       const v = store.cols[name];
@@ -66,23 +81,24 @@ export class Decimator {
       picks.push(lo, hi);
     }
     picks.sort((a, b) => a - b);
-    const need = this.length + picks.length;
-    if (need > this.out[0].length) {
-      const grown = this.out.map((a) => {
-        const b = new Float64Array(need * 2);
-        b.set(a.subarray(0, this.length));
-        return b;
-      });
-      this.out = grown;
-    }
-    const t = store.cols.t;
     let last = -1;
     for (const i of picks) {
       if (i === last) continue;
       last = i;
-      const k = this.length++;
-      this.out[0][k] = t[i];
-      for (let c = 0; c < this.columns.length; c++) this.out[c + 1][k] = store.cols[this.columns[c]][i];
+      this.emitIndex(store, i);
     }
+  }
+
+  emitIndex(store, i) {
+    if (this.length === this.out[0].length) {
+      this.out = this.out.map((a) => {
+        const b = new Float64Array(a.length * 2);
+        b.set(a);
+        return b;
+      });
+    }
+    const k = this.length++;
+    this.out[0][k] = store.cols.t[i];
+    for (let c = 0; c < this.columns.length; c++) this.out[c + 1][k] = store.cols[this.columns[c]][i];
   }
 }

@@ -62,6 +62,12 @@ const sessionsView = new SessionsView({
 
 // ---------------------------------------------------------------- drawing
 let rafPending = false;
+// The time plots share a budget per animation frame: when a burst of frames makes a redraw
+// expensive, the plots left over go first in the next frame (each still redraws at 20 Hz or
+// more), so one frame never carries all of them.
+const PLOT_BUDGET_MS = 3;
+const timePlots = Object.values(plots);
+let nextPlot = 0;
 function scheduleDraw() {
   if (rafPending) return;
   rafPending = true;
@@ -73,11 +79,19 @@ function draw() {
   const t0 = performance.now();
   if (run.replay) stepReplay(t0);
   field.render();
-  for (const p of Object.values(plots)) p.update();
+  let drawn = 0;
+  for (let k = 0; k < timePlots.length; k++) {
+    const p = timePlots[nextPlot];
+    if (p.stale()) {
+      if (drawn > 0 && performance.now() - t0 > PLOT_BUDGET_MS) break;
+      p.update();
+      drawn += 1;
+    }
+    nextPlot = (nextPlot + 1) % timePlots.length;
+  }
   updateReadouts(store, run, form, TERMINAL.has(run.state));
-  // uPlot draws in a microtask after setData: measure after it.
   queueMicrotask(() => perf.frame(performance.now() - t0));
-  if (run.replay) scheduleDraw();
+  if (run.replay || timePlots.some((p) => p.stale())) scheduleDraw();
 }
 
 // ---------------------------------------------------------------- scene

@@ -28,7 +28,7 @@ class TimePlot {
   }
 
   build() {
-    this.decimator = new Decimator(this.spec.columns);
+    this.decimator = new Decimator(this.spec.columns, 2000, this.spec.decimate || 'extremes');
     if (this.u) {
       const legend = this.u.root.querySelector('.u-legend');
       if (legend) this.observer.unobserve(legend);
@@ -67,6 +67,8 @@ class TimePlot {
   }
 
   data() {
+    // Smooth series: about a sample per pixel of plot width is all a line can show.
+    if (this.spec.decimate === 'stride') this.decimator.setBudget(Math.max(200, Math.round(this.el.clientWidth)));
     if (this.store) return this.decimator.data(this.store);
     return [new Float64Array(0), ...this.spec.columns.map(() => new Float64Array(0))];
   }
@@ -75,13 +77,18 @@ class TimePlot {
   setDuration(d) { this.duration = d; this.shownLength = -1; }
 
   // Re-sets the data when the store grew or was reset; returns true when it redrew.
-  update() {
+  stale() {
     const store = this.store;
-    if (!store) return false;
-    if (store.length === this.shownLength && store.version === this.shownVersion) return false;
-    this.shownLength = store.length;
-    this.shownVersion = store.version;
-    this.u.setData(this.data(), true);
+    return !!store && (store.length !== this.shownLength || store.version !== this.shownVersion);
+  }
+
+  // Re-sets the data when the store grew or was reset, and draws now (not in uPlot's
+  // microtask, so the caller can time it); returns true when it redrew.
+  update() {
+    if (!this.stale()) return false;
+    this.shownLength = this.store.length;
+    this.shownVersion = this.store.version;
+    this.u.batch(() => this.u.setData(this.data(), true));
     return true;
   }
 
@@ -212,6 +219,7 @@ export function gainPlot(el) {
   const names = ['k11', 'k12', 'k13', 'k21', 'k22', 'k23'];
   return new TimePlot(el, {
     liveLegend: false,  // seven series: labels only; the caption shows the current values
+    decimate: 'stride', // the gain and ρ vary smoothly with the reference
     columns: [...names, 'spectral_radius'],
     series: [
       ...names.map((n, i) => series(n, PALETTE[i], 'k', 1.2)),
