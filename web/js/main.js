@@ -31,7 +31,9 @@ const run = {
 };
 
 // ---------------------------------------------------------------- views
-const form = new ConfigForm($('config-form'), { onChange: () => { updateScene(); check.soon(); scheduleDraw(); } });
+const form = new ConfigForm($('config-form'), {
+  onChange: () => { updateScene(); syncInputViews(); check.soon(); scheduleDraw(); },
+});
 const field = new FieldView($('field'), {
   onWaypointsChange: (waypoints, { live }) => {
     form.setWaypoints(waypoints, { live });
@@ -139,11 +141,18 @@ function useRunConfig(config) {
   run.config = config;
   const duration = Number(config.duration) || 0;
   for (const p of Object.values(plots)) p.setDuration(duration);
+  syncInputViews();
+  updateScene();
+}
+
+// The integer commands exist under constraints: offered for a constrained run, or before a run
+// when the form has the constraints on.
+function syncInputViews() {
+  const config = run.config || form.read();
   const constrained = !!config.constraints?.enabled;
   const commands = document.querySelector('input[name=input-view][value=commands]');
   commands.disabled = !constrained;
   if (!constrained && plots.input.view === 'commands') setInputView('unicycle');
-  updateScene();
 }
 
 function setInputView(view) {
@@ -244,7 +253,7 @@ async function plotPath() {
     await api.start(id, rate);
     if (run.id === id && run.state === 'created') setState('running');
   } catch (error) {
-    if (error instanceof ApiError && error.status >= 400 && error.status < 500 && error.status !== 401) {
+    if (error instanceof ApiError && (error.status === 422 || error.status === 400)) {
       form.showErrors(error.problems, error.message);
     } else {
       showError(error);
@@ -413,7 +422,9 @@ function renderPresets(presets) {
       if (run.id !== null && !running()) detach();
       form.load(p.config || p);
       check.soon();
-      setInputView(p.config?.constraints?.enabled ? 'commands' : plots.input.view === 'commands' ? 'unicycle' : plots.input.view);
+      syncInputViews();
+      const commands = document.querySelector('input[name=input-view][value=commands]');
+      if (p.config?.constraints?.enabled && !commands.disabled) setInputView('commands');
       if (!running()) { field.fit(); }
       updateScene();
       scheduleDraw();
