@@ -16,7 +16,8 @@ export function summarize(s) {
     error: s.error ?? frame.error ?? metrics.final_error ?? null,
     saturated: s.saturated_fraction ?? s.saturated_share ?? metrics.saturated_fraction ?? null,
     rate: s.rate ?? null,
-    source: s.source ?? s.plant ?? '',
+    source: s.plant ?? s.source ?? '',
+    robot: s.robot ?? null,
   };
 }
 
@@ -92,7 +93,7 @@ export class SessionsView {
     if (!this.visible) return;
     const rows = [...this.sessions.values()];
     if (!rows.length) {
-      this.body.innerHTML = '<tr><td colspan="7" class="muted">no sessions</td></tr>';
+      this.body.innerHTML = '<tr><td colspan="8" class="muted">no sessions</td></tr>';
       return;
     }
     // Rows are updated in place so focus stays on a button across the 5 Hz refresh.
@@ -102,7 +103,7 @@ export class SessionsView {
       if (!tr) {
         tr = document.createElement('tr');
         tr.dataset.id = s.id;
-        tr.innerHTML = '<td class="mono"></td><td></td><td><span class="state"></span></td><td class="num"></td><td class="num"></td><td class="num"></td>'
+        tr.innerHTML = '<td class="mono"></td><td></td><td></td><td><span class="state"></span></td><td class="num"></td><td class="num"></td><td class="num"></td>'
           + `<td><button type="button" data-action="open" data-id="${s.id}">Open</button> `
           + `<button type="button" data-action="stop" data-id="${s.id}" class="danger">Stop</button></td>`;
         tr.querySelector('[data-action=open]').setAttribute('aria-label', `Open session ${s.id}`);
@@ -112,13 +113,14 @@ export class SessionsView {
       const cells = tr.children;
       cells[0].textContent = s.id;
       cells[1].textContent = s.mode;
-      const state = cells[2].firstChild;
+      cells[2].textContent = s.robot ? `robot ${s.robot}` : s.source;
+      const state = cells[3].firstChild;
       state.textContent = s.state;
       state.className = `state state-${s.state}`;
-      cells[3].textContent = fmt(s.t, 1);
-      cells[4].textContent = fmt(s.error, 3);
+      cells[4].textContent = fmt(s.t, 1);
+      cells[5].textContent = fmt(s.error, 3);
       const saturated = this.saturated(s);
-      cells[5].textContent = saturated === null ? '–' : `${(100 * saturated).toFixed(1)} %`;
+      cells[6].textContent = saturated === null ? '–' : `${(100 * saturated).toFixed(1)} %`;
       tr.querySelector('[data-action=stop]').disabled = TERMINAL.has(s.state);
       tr.classList.toggle('open', s.id === this.openId);
       return tr;
