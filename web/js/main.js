@@ -440,6 +440,10 @@ function startFleet() {
     onSessions: (list) => sessionsView.setAll(list),
     onChange: (event) => sessionsView.change(event),
     onEstop: (engaged) => { $('estop').hidden = !engaged; },
+    // Robots connecting or leaving refresh the robots view while it is open.
+    onEvent: (event) => {
+      if (String(event.event || '').startsWith('robot_') && !$('view-robots').hidden) showRobots(api, $('robots-body'));
+    },
   });
 }
 

@@ -208,7 +208,7 @@ export class SessionStream {
 // The fleet stream: {"type": "fleet", "sessions": [...], "estop": bool} (the software stop) at 5 Hz, and
 // "state", "created", "deleted" and "estop" events.
 export class FleetStream {
-  constructor(api, { onSessions, onChange, onEstop, onStatus }) {
+  constructor(api, { onSessions, onChange, onEstop, onEvent, onStatus }) {
     this.socket = new ReconnectingSocket(() => api.wsUrl('/api/v1/stream'), {
       onMessage: (msg) => {
         if (Array.isArray(msg.sessions)) {
@@ -222,6 +222,8 @@ export class FleetStream {
           onChange?.({ id: msg.id, deleted: true });
         } else if (msg.type === 'state') {
           onChange?.(msg);
+        } else if (msg.type === 'event') {
+          onEvent?.(msg);
         }
       },
       onStatus: (status) => onStatus?.(status),
