@@ -265,7 +265,13 @@ void HttpSession<Stream>::send(api::Response&& response, bool keep_alive, int ro
     response_.body() = std::move(response.body);
     response_.prepare_payload();
   }
-  state_->metrics().record(route, response.status, std::chrono::steady_clock::now() - started_);
+  const auto latency = std::chrono::steady_clock::now() - started_;
+  state_->metrics().record(route, response.status, latency);
+  if (parser_ && parser_->is_header_done()) {
+    spdlog::debug("http {} {} {} {} {}us", client_, parser_->get().method_string(),
+                  parser_->get().target(), response.status,
+                  std::chrono::duration_cast<std::chrono::microseconds>(latency).count());
+  }
   http::async_write(
       stream_, response_,
       [self = this->shared_from_this(), keep_alive](

@@ -27,7 +27,7 @@ SessionManager::~SessionManager() = default;
 
 std::shared_ptr<TrackingSession> SessionManager::find(std::string_view id) {
   std::lock_guard lock(mutex_);
-  const auto it = by_id_.find(std::string(id));
+  const auto it = by_id_.find(id);
   return it == by_id_.end() ? nullptr : it->second;
 }
 
@@ -99,7 +99,7 @@ void SessionManager::remove(std::string_view id) {
   std::shared_ptr<TrackingSession> session;
   {
     std::lock_guard lock(mutex_);
-    const auto it = by_id_.find(std::string(id));
+    const auto it = by_id_.find(id);
     if (it == by_id_.end()) throw ApiError(404, "no such session");
     session = it->second;
     by_id_.erase(it);

@@ -81,7 +81,12 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
 
   std::mutex mutex_;
   std::vector<std::shared_ptr<TrackingSession>> sessions_;  // creation order
-  std::unordered_map<std::string, std::shared_ptr<TrackingSession>> by_id_;
+  // Transparent, so a lookup by string_view does not build a string.
+  struct IdHash {
+    using is_transparent = void;
+    std::size_t operator()(std::string_view id) const { return std::hash<std::string_view>{}(id); }
+  };
+  std::unordered_map<std::string, std::shared_ptr<TrackingSession>, IdHash, std::equal_to<>> by_id_;
   std::mt19937_64 ids_;
   PlantFactory plant_factory_;
   bool stopped_ = false;

@@ -63,7 +63,7 @@ TrackingSession::Clock::duration TrackingSession::period_locked() const {
 
 std::shared_ptr<const std::string> TrackingSession::metrics_locked() {
   const long step = static_cast<long>(frames_.size());
-  if (!metrics_ || metrics_step_ != step || api::is_terminal(state_)) {
+  if (!metrics_ || metrics_step_ != step) {
     metrics_ = std::make_shared<const std::string>(
         api::dump(api::metrics_to_json(controller_->metrics())));
     metrics_step_ = step;
@@ -118,6 +118,7 @@ void TrackingSession::set_state_locked(SessionState state) {
 
 void TrackingSession::end_run_locked(SessionState state) {
   ++generation_;
+  metrics_.reset();  // the stop reason changes without a step
   plant_->halt();
   set_state_locked(state);
 }

@@ -1,5 +1,7 @@
 #include "websocket_session.h"
 
+#include <spdlog/spdlog.h>
+
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/beast/core/buffers_to_string.hpp>
@@ -136,6 +138,7 @@ void WebsocketSession<Stream>::on_send(std::shared_ptr<const std::string> messag
     if (!full_since_) full_since_ = now;
     if (now - *full_since_ > limits.ws_stuck_timeout) {
       // Stuck at the cap: the reader is not reading. Close the socket under it.
+      spdlog::warn("stream client stuck at its queue cap: disconnected");
       closing_ = true;
       detach();
       beast::get_lowest_layer(ws_).close();

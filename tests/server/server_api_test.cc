@@ -247,6 +247,50 @@ TEST(Server, StaticFilesOpenApiAndMetrics) {
   EXPECT_EQ(client.get("/api/v1/presets").json_body()["presets"].size(), 5U);
 }
 
+// Every route the OpenAPI description names is in the server's route table (the standard
+// routes and those the server adds, e.g. the robots'): none gets the router's own 404/405.
+TEST(Server, EveryRouteOfTheSpecIsServed) {
+  ServerProcess server;
+  Client client(server.port());
+  std::ifstream spec(DDRIVE_OPENAPI_FILE);
+  std::string path;
+  bool in_paths = false;
+  int checked = 0;
+  for (std::string line; std::getline(spec, line);) {
+    if (line == "paths:") {
+      in_paths = true;
+      continue;
+    }
+    if (!in_paths) continue;
+    if (!line.empty() && line[0] != ' ') break;
+    if (line.size() > 3 && line.starts_with("  /") && line.back() == ':') {
+      path = line.substr(2, line.size() - 3);
+      // Path parameters as an id nobody has.
+      for (std::size_t open = path.find('{'); open != std::string::npos; open = path.find('{')) {
+        path.replace(open, path.find('}', open) - open + 1, "none");
+      }
+      continue;
+    }
+    static const std::vector<std::pair<std::string, http::verb>> kMethods = {
+        {"    get:", http::verb::get},
+        {"    post:", http::verb::post},
+        {"    put:", http::verb::put},
+        {"    patch:", http::verb::patch},
+        {"    delete:", http::verb::delete_}};
+    for (const auto& [text, verb] : kMethods) {
+      if (line != text) continue;
+      const Reply reply = client.request(verb, path);
+      ++checked;
+      if (reply.status == 404 || reply.status == 405) {
+        const std::string detail = reply.json_body().value("detail", "");
+        EXPECT_NE(detail, "no such resource") << text << " " << path;
+        EXPECT_NE(detail, "method not allowed") << text << " " << path;
+      }
+    }
+  }
+  EXPECT_GE(checked, 20);
+}
+
 TEST(Server, SimulateFigureEight) {
   ServerProcess server;
   Client client(server.port());
