@@ -10,6 +10,7 @@
 #include <random>
 
 #include "robot_test_util.h"
+#include "server_harness.h"
 
 namespace ddrive::test {
 namespace {
@@ -435,6 +436,88 @@ TEST_F(RobotSafety, Kill9StopsTheRobotWithin250Ms) {
   std::printf("safety: %-34s motors stopped %6.2f ms after the kill (%s)\n",
               "kill -9 of the server", took, fields(*stopped)[3].c_str());
   EXPECT_LT(took, 250.0);
+}
+
+TEST_F(RobotSafety, TheFleetStreamCarriesRobotEvents) {
+  testing::StreamClient stream(server_->port(), "/api/v1/stream?token=" + kToken);
+  boost::beast::get_lowest_layer(stream.ws()).expires_after(20s);
+  auto r = robot("event-1");
+  auto wait_event = [&](const std::string& name, const std::function<bool(const json&)>& also) {
+    for (int i = 0; i < 200; ++i) {  // the fleet summaries come at 5 Hz: at most 40 s
+      const json message = stream.read();
+      if (message.value("type", "") == "event" &&
+          (name.empty() || message.value("event", "") == name) &&
+          message.value("robot", "") == "event-1" && also(message)) {
+        return true;
+      }
+    }
+    return false;
+  };
+  EXPECT_TRUE(wait_event("robot_connected", [](const json& m) { return m["transport"] == "tcp"; }));
+  ASSERT_EQ(server_
+                ->post("/api/v1/robots/event-1/calibration",
+                       R"({"settle_time": 0.1, "measure_time": 0.2, "fit_points": 2})")
+                .status,
+            202);
+  double progress = -1.0;
+  EXPECT_TRUE(wait_event("calibration", [&](const json& m) {
+    progress = m["job"]["progress"].get<double>();
+    return progress > 0.0;  // pushed while it runs
+  }));
+  r->kill(SIGKILL);
+  // Both, in either order: the link's end and the job it ended.
+  bool failed = false;
+  bool disconnected = false;
+  EXPECT_TRUE(wait_event("", [&](const json& m) {
+    failed |= m["event"] == "calibration" && m["job"]["state"] == "failed";
+    disconnected |= m["event"] == "robot_disconnected";
+    return failed && disconnected;
+  }));
+}
+
+TEST(RobotServer, RobotsCalibrationsAndConfigsAreRestoredOnRestart) {
+  TempDir dir;
+  const std::uint16_t robot_port = free_port();
+  const json manual = {{"left",
+                        {{"forward", {{"slope", 12.5}, {"deadband", 95}}},
+                         {"reverse", {{"slope", 13}, {"deadband", 99}}}}},
+                       {"right",
+                        {{"forward", {{"slope", 13.5}, {"deadband", 101}}},
+                         {"reverse", {{"slope", 14}, {"deadband", 104}}}}}};
+  json config;
+  {
+    Server server(dir.path(), robot_port);
+    Child robot(robot_args(robot_port, "keep-1"));
+    ASSERT_TRUE(eventually(
+        [&] { return server.get_json("/api/v1/robots/keep-1").value("connected", false); }));
+    const auto put = server.put("/api/v1/robots/keep-1/calibration", manual.dump());
+    ASSERT_EQ(put.status, 200) << put.body;
+    EXPECT_EQ(server.put("/api/v1/robots/keep-1/calibration", R"({"left": {}})").status, 422);
+    const json presets = server.get_json("/api/v1/presets");
+    config = presets["presets"][0]["config"];
+    EXPECT_EQ(server.put("/api/v1/configs/mine", config.dump()).status, 201);
+    EXPECT_EQ(server.put("/api/v1/configs/mine", config.dump()).status, 200);
+    EXPECT_EQ(server.put("/api/v1/configs/bad", R"({"dt": -1})").status, 422);
+    EXPECT_EQ(server.del("/api/v1/robots/keep-1").status, 409);  // connected
+    server.process().kill(SIGKILL);
+    server.process().wait();
+  }
+  {
+    Server server(dir.path(), robot_port);  // no robot this time
+    const json robot = server.get_json("/api/v1/robots/keep-1");
+    EXPECT_FALSE(robot["connected"].get<bool>());
+    EXPECT_EQ(robot["ticks_per_rev"], 1440);
+    EXPECT_EQ(robot["calibration"]["right"]["reverse"]["deadband"], 104.0);
+    EXPECT_EQ(server.get_json("/api/v1/configs/mine")["config"], config);
+    EXPECT_EQ(server.get_json("/api/v1/configs")["configs"].size(), 1u);
+    EXPECT_EQ(server.del("/api/v1/robots/keep-1").status, 204);
+    EXPECT_EQ(server.del("/api/v1/configs/mine").status, 204);
+    EXPECT_EQ(server.get("/api/v1/robots/keep-1").status, 404);
+  }
+  Server server(dir.path(), robot_port);
+  EXPECT_TRUE(server.get_json("/api/v1/robots")["robots"].empty());
+  EXPECT_EQ(server.get("/api/v1/configs/mine").status, 404);
+  EXPECT_EQ(integrity_check(dir.path() / "ddrive.sqlite3"), "ok");
 }
 
 }  // namespace

@@ -20,8 +20,9 @@ find_package(SQLite3 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 add_executable(robot_server_test ${CMAKE_CURRENT_SOURCE_DIR}/robot_server_test.cc)
 target_link_libraries(robot_server_test PRIVATE nlohmann_json::nlohmann_json SQLite::SQLite3
-  GTest::gtest_main ddrive_warnings)
+  Boost::headers Threads::Threads GTest::gtest_main ddrive_warnings)
 target_compile_definitions(robot_server_test PRIVATE DDRIVE_ROBOT_EXE="$<TARGET_FILE:ddrive-robot>"
-  DDRIVE_SERVER_EXE="$<TARGET_FILE:ddrive-server>")
+  DDRIVE_SERVER_EXE="$<TARGET_FILE:ddrive-server>" DDRIVE_SERVER_BINARY="$<TARGET_FILE:ddrive-server>"
+  BOOST_BEAST_USE_STD_STRING_VIEW)
 add_dependencies(robot_server_test ddrive-robot ddrive-server)
 gtest_discover_tests(robot_server_test PROPERTIES TIMEOUT 150 LABELS integration)
