@@ -171,6 +171,10 @@ function setState(state) {
   $('session-label').textContent = run.id ? `session ${run.id}` : '';
   updateScene();
   if (TERMINAL.has(state) && run.id && !run.metrics && state !== 'deleted') fetchMetrics(run.id);
+  // A run that ended early (point or last waypoint reached, stopped) fills its time axes.
+  if (TERMINAL.has(state) && store.length) {
+    for (const p of Object.values(plots)) p.setDuration(store.value('t', store.length - 1));
+  }
   scheduleDraw();
 }
 

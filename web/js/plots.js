@@ -40,7 +40,8 @@ class TimePlot {
       width: Math.max(100, this.el.clientWidth),
       height: Math.max(60, this.el.clientHeight - 24),
       pxAlign: 1,
-      cursor: { drag: { x: false, y: false }, points: { size: 5 } },
+      // Hovering one plot shows the same instant on the others.
+      cursor: { drag: { x: false, y: false }, points: { size: 5 }, sync: { key: 'ddrive-t' } },
       legend: { live: spec.liveLegend !== false },
       scales: {
         x: { time: false, range: (u, min, max) => [0, Math.max(plot.duration, max || 1)] },
