@@ -107,7 +107,7 @@ test('each preset loads, runs, and every plot draws as frames arrive', { skip },
     await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
     const drawn = await inkAll(page);
     for (const name of Object.keys(PLOTS)) {
-      assert.ok(drawn[name].ink > blank[name].ink, `${preset.name}: the ${name} plot has curves`);
+      assert.ok(drawn[name].color > blank[name].color + 100, `${preset.name}: the ${name} plot has curves`);
       assert.notEqual(drawn[name].hash, previous[name].hash, `${preset.name}: the ${name} plot was redrawn`);
     }
     previous = drawn;

@@ -107,21 +107,25 @@ export async function rest(server, method, route, body, accept = 'application/js
   return { status: response.status, text, json, headers: response.headers };
 }
 
-// A signature of what a canvas shows: the count of pixels that are not background, and a hash.
+// A signature of what a canvas shows: the count of pixels that are not background, of those
+// in colour (curves and robots; grids, axes and labels are grey), and a hash.
 export function canvasInk(page, selector) {
   return page.evaluate((sel) => {
     const canvas = typeof sel === 'string' ? document.querySelector(sel) : sel;
     const ctx = canvas.getContext('2d');
     const { data } = ctx.getImageData(0, 0, canvas.width, canvas.height);
     let ink = 0;
+    let color = 0;
     let hash = 0;
     for (let i = 0; i < data.length; i += 4) {
       const a = data[i + 3];
       const white = data[i] > 245 && data[i + 1] > 245 && data[i + 2] > 245;
       if (a > 0 && !white) ink += 1;
+      const spread = Math.max(data[i], data[i + 1], data[i + 2]) - Math.min(data[i], data[i + 1], data[i + 2]);
+      if (a > 128 && spread > 60) color += 1;
       hash = (hash * 31 + data[i] + 7 * data[i + 1] + 13 * data[i + 2] + a) | 0;
     }
-    return { ink, hash };
+    return { ink, color, hash };
   }, selector);
 }
 
