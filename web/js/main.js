@@ -4,7 +4,7 @@
 import { Api, ApiError, takeToken, storeToken } from './api.js';
 import { FrameStore } from './store.js';
 import { SessionStream, FleetStream } from './stream.js';
-import { ConfigForm } from './forms.js';
+import { ConfigForm, DEFAULT_CONFIG } from './forms.js';
 import { FieldView } from './field.js';
 import { errorPlot, InputPlot, gainPlot } from './plots.js';
 import { SessionsView } from './fleet.js';
@@ -405,8 +405,9 @@ async function loadCatalog() {
     check.soon();
     hideBanner();
   } catch (error) {
-    $('presets').textContent = 'unavailable';
-    if (!(error instanceof ApiError && error.status === 401)) showError(error);
+    const unauthorized = error instanceof ApiError && error.status === 401;
+    $('presets').textContent = unauthorized ? 'waiting for the access token' : 'unavailable';
+    if (!unauthorized) showError(error);
   }
   updateScene();
   scheduleDraw();
@@ -502,7 +503,7 @@ document.addEventListener('keydown', (event) => {
 // For the browser tests and for scripting from the console.
 window.ddrive = { api, store, run, form, field, plots, dropStream: () => run.stream?.drop() };
 
-form.load(form.read());
+form.load(DEFAULT_CONFIG);
 if (!api.token) askToken();
 loadCatalog();
 startFleet();
