@@ -26,8 +26,13 @@ static_assert(kRefusal.size() - kRefusal.find("\r\n\r\n") - 4 == 112);
 }  // namespace
 
 Listener::Listener(asio::io_context& io, const tcp::endpoint& endpoint,
-                   std::shared_ptr<SharedState> state, asio::ssl::context* tls)
-    : io_(io), acceptor_(asio::make_strand(io)), state_(std::move(state)), tls_(tls) {
+                   std::shared_ptr<SharedState> state, asio::ssl::context* tls,
+                   std::function<asio::io_context&()> contexts)
+    : io_(io),
+      acceptor_(asio::make_strand(io)),
+      state_(std::move(state)),
+      tls_(tls),
+      contexts_(std::move(contexts)) {
   acceptor_.open(endpoint.protocol());
   acceptor_.set_option(asio::socket_base::reuse_address(true));
   acceptor_.bind(endpoint);

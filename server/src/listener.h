@@ -5,6 +5,7 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/ssl/context.hpp>
+#include <functional>
 #include <memory>
 
 #include "shared_state.h"
@@ -14,8 +15,11 @@ namespace ddrive::server {
 class Listener : public std::enable_shared_from_this<Listener> {
  public:
   // Binds and listens. @throws boost::system::system_error when it cannot.
+  // `contexts` gives the context of each accepted connection (e.g. IoPool::next); without
+  // it, connections run on `io`.
   Listener(boost::asio::io_context& io, const boost::asio::ip::tcp::endpoint& endpoint,
-           std::shared_ptr<SharedState> state, boost::asio::ssl::context* tls);
+           std::shared_ptr<SharedState> state, boost::asio::ssl::context* tls,
+           std::function<boost::asio::io_context&()> contexts = {});
 
   std::uint16_t port() const { return acceptor_.local_endpoint().port(); }
   void run();
@@ -30,6 +34,7 @@ class Listener : public std::enable_shared_from_this<Listener> {
   boost::asio::ip::tcp::acceptor acceptor_;  // on its own strand
   std::shared_ptr<SharedState> state_;
   boost::asio::ssl::context* tls_;
+  std::function<boost::asio::io_context&()> contexts_;
 };
 
 }  // namespace ddrive::server

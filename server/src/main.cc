@@ -14,9 +14,10 @@
 #include <iostream>
 #include <thread>
 
+#include "ddrive/robot/robot_service.h"
+#include "io_pool.h"
 #include "listener.h"
 #include "security.h"
-#include "ddrive/robot/robot_service.h"
 #include "shared_state.h"
 
 namespace {
@@ -159,7 +160,9 @@ int main(int argc, char** argv) {
 
     const unsigned threads =
         config.threads > 0 ? config.threads : std::max(1U, std::thread::hardware_concurrency());
-    asio::io_context io(static_cast<int>(threads));
+    ddrive::server::IoPool pool(threads);
+    asio::io_context& io = pool.main();
+    const auto next_context = [&pool]() -> asio::io_context& { return pool.next(); };
 
     std::unique_ptr<asio::ssl::context> tls;
     if (!config.tls_cert.empty() || !config.tls_key.empty()) {
@@ -179,7 +182,9 @@ int main(int argc, char** argv) {
     ddrive::robot::RobotService robots(io, *state, robot_options);
     robots.start(config.data_dir);
     const asio::ip::tcp::endpoint endpoint(asio::ip::make_address(config.bind), config.port);
-    auto listener = std::make_shared<ddrive::server::Listener>(io, endpoint, state, tls.get());
+    state->sessions().set_context_source(next_context);
+    auto listener =
+        std::make_shared<ddrive::server::Listener>(io, endpoint, state, tls.get(), next_context);
     const std::uint16_t port = listener->port();
     state->set_port(port);
     state->sessions().start();
@@ -205,7 +210,7 @@ int main(int argc, char** argv) {
       drain_timer.expires_after(std::chrono::milliseconds(50));
       drain_timer.async_wait([&](const boost::system::error_code&) {
         if (state->connection_count() == 0 || ++drain_polls > 60) {
-          io.stop();
+          pool.stop();
         } else {
           poll_drained();
         }
@@ -220,10 +225,8 @@ int main(int argc, char** argv) {
       poll_drained();
     });
 
-    std::vector<std::thread> pool;
-    for (unsigned i = 1; i < threads; ++i) pool.emplace_back([&io] { io.run(); });
-    io.run();
-    for (auto& thread : pool) thread.join();
+    pool.run();
+    pool.drain();
     spdlog::info("stopped");
     return 0;
   } catch (const std::exception& e) {

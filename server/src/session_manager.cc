@@ -175,6 +175,11 @@ void SessionManager::set_plant_factory(PlantFactory factory) {
   plant_factory_ = std::move(factory);
 }
 
+void SessionManager::set_context_source(std::function<asio::io_context&()> source) {
+  std::lock_guard lock(mutex_);
+  context_source_ = std::move(source);
+}
+
 void SessionManager::publish_event(std::string_view event, const nlohmann::json& fields) {
   nlohmann::json message = fields.is_object() ? fields : nlohmann::json::object();
   message["type"] = "event";

@@ -54,6 +54,8 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
   std::shared_ptr<TrackingSession> find(std::string_view id);
 
   void set_plant_factory(PlantFactory factory);
+  // Where new sessions run (e.g. IoPool::next); without it, on the constructor's context.
+  void set_context_source(std::function<boost::asio::io_context&()> source);
   void publish_event(std::string_view event, const nlohmann::json& fields);
   FleetHub& fleet() { return fleet_; }
   // The fleet message: {"type":"fleet","sessions":[...],"estop":bool}.
@@ -89,6 +91,7 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
   std::unordered_map<std::string, std::shared_ptr<TrackingSession>, IdHash, std::equal_to<>> by_id_;
   std::mt19937_64 ids_;
   PlantFactory plant_factory_;
+  std::function<boost::asio::io_context&()> context_source_;
   bool stopped_ = false;
 
   std::atomic<bool> estop_{false};

@@ -17,7 +17,7 @@ cleanup() {
 }
 trap cleanup EXIT
 
-"$server" --port 0 --token "$token" --rate-limit 0 --data-dir "$work/data" --log-level warn \
+"$server" --port 0 --token "$token" --rate-limit 0 ${DDRIVE_BENCH_ARGS:-} --data-dir "$work/data" --log-level warn \
   >"$work/server.out" 2>"$work/server.err" &
 server_pid=$!
 for _ in $(seq 50); do grep -q listening "$work/server.out" 2>/dev/null && break; sleep 0.1; done
