@@ -323,6 +323,7 @@ test('without a token in the URL the page asks for one and keeps it for the tab'
   try {
     await other.goto(`${server.url}/`);
     await other.waitForSelector('#token-dialog[open]');
+    assert.equal(await other.inputValue('#f-x-amp'), '1', 'the form holds the default config meanwhile');
     const { TOKEN } = await import('./harness.mjs');
     await other.fill('#token-input', TOKEN);
     await other.click('#token-dialog button[value=ok]');
