@@ -44,7 +44,11 @@ Pose RobotPlant::pose() const { return robot_->reading().pose; }
 
 void RobotPlant::apply(const Frame& frame, const RunConfig&) {
   if (fault_) return;
-  running_ = true;
+  if (!running_) {
+    // From the first step of a run (or of a resume) on, a reconnection is a dropped link.
+    epoch_ = robot_->reading().epoch;
+    running_ = true;
+  }
   // The controller never emits a non-finite command; this is the last gate before the wire.
   if (!std::isfinite(frame.omega_left) || !std::isfinite(frame.omega_right) ||
       !std::isfinite(frame.v) || !std::isfinite(frame.omega)) {
@@ -65,7 +69,8 @@ void RobotPlant::halt() {
 std::optional<std::string> RobotPlant::fault() const {
   if (fault_) return fault_;
   const RobotReading reading = robot_->reading();
-  if (!reading.connected || reading.epoch != epoch_) return "the robot link dropped";
+  if (!reading.connected) return "the robot is not connected";
+  if (running_ && reading.epoch != epoch_) return "the robot link dropped";
   if (running_) {
     if (!reading.last_sample) return "no encoder data from the robot";
     const double age = std::chrono::duration<double>(Clock::now() - *reading.last_sample).count();
