@@ -67,7 +67,7 @@ let rafPending = false;
 // The time plots share a budget per animation frame: when a burst of frames makes a redraw
 // expensive, the plots left over go first in the next frame (each still redraws at 20 Hz or
 // more), so one frame never carries all of them.
-const PLOT_BUDGET_MS = 3;
+const PLOT_BUDGET_MS = 2;
 const timePlots = Object.values(plots);
 let nextPlot = 0;
 function scheduleDraw() {
