@@ -104,10 +104,12 @@ export class SessionsView {
         tr = document.createElement('tr');
         tr.dataset.id = s.id;
         tr.innerHTML = '<td class="mono"></td><td></td><td></td><td><span class="state"></span></td><td class="num"></td><td class="num"></td><td class="num"></td>'
-          + `<td><button type="button" data-action="open" data-id="${s.id}">Open</button> `
-          + `<button type="button" data-action="stop" data-id="${s.id}" class="danger">Stop</button></td>`;
-        tr.querySelector('[data-action=open]').setAttribute('aria-label', `Open session ${s.id}`);
-        tr.querySelector('[data-action=stop]').setAttribute('aria-label', `Stop session ${s.id}`);
+          + '<td><button type="button" data-action="open">Open</button> '
+          + '<button type="button" data-action="stop" class="danger">Stop</button></td>';
+        for (const button of tr.querySelectorAll('button')) {
+          button.dataset.id = s.id;  // ids are set as data, never parsed as markup
+          button.setAttribute('aria-label', `${button.textContent} session ${s.id}`);
+        }
       }
       existing.delete(s.id);
       const cells = tr.children;
