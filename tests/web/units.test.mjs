@@ -93,3 +93,63 @@ test('stride decimation keeps about a sample per bucket, the latest included, in
   live.setBudget(600);
   assert.ok(live.data(store)[0].length > incremental[0].length, 'a wider plot gets more points');
 });
+
+// A stand-in for the browser's WebSocket: the test plays the server's messages.
+class FakeSocket {
+  static last = null;
+  static OPEN = 1;
+  constructor(url) {
+    this.url = url;
+    this.readyState = 0;
+    FakeSocket.last = this;
+    queueMicrotask(() => { this.readyState = 1; this.onopen?.(); });
+  }
+  serve(message) { this.onmessage?.({ data: JSON.stringify(message) }); }
+  send() {}
+  close(code = 1000) { this.readyState = 3; this.onclose?.({ code }); }
+}
+
+test('a session stream fills dropped steps from REST, before it passes the end of the run on', async () => {
+  globalThis.WebSocket = FakeSocket;
+  const { SessionStream } = await import('../../web/js/stream.js');
+  const asked = [];
+  const api = {
+    wsUrl: (p) => `ws://test${p}`,
+    frames: async (id, { from, to }) => {
+      asked.push([from, to]);
+      return Array.from({ length: to - from }, (_, k) => frame(from + k));
+    },
+  };
+  const got = [];
+  const states = [];
+  let resets = 0;
+  const stream = new SessionStream(api, 's1', {
+    onReset: () => { resets += 1; got.length = 0; },
+    onFrames: (frames) => { for (const f of frames) got.push(f.step); },
+    onState: (state) => states.push([state, got.length]),
+  });
+  await new Promise((r) => setTimeout(r, 0));
+  const ws = FakeSocket.last;
+  ws.serve({ type: 'hello', session: { id: 's1', state: 'running', step: 3 }, config: {}, frames: [frame(0), frame(1), frame(2)] });
+  ws.serve({ type: 'frame', frame: frame(3) });
+  ws.serve({ type: 'frame', frame: frame(7) });  // 4..6 were dropped
+  ws.serve({ type: 'frame', frame: frame(8) });
+  ws.serve({ type: 'frame', frame: frame(8) });  // a duplicate
+  // 9..11 dropped at the very end: only the state's step tells.
+  ws.serve({ type: 'state', id: 's1', state: 'finished', step: 12 });
+  await new Promise((r) => setTimeout(r, 10));
+  assert.equal(resets, 1);
+  assert.deepEqual(got, Array.from({ length: 12 }, (_, i) => i), 'every step once, in order');
+  assert.deepEqual(asked, [[4, 7], [9, 12]]);
+  assert.deepEqual(states.at(-1), ['finished', 12], 'the end is passed on once the frames are in');
+
+  // A new connection replays the run: the stream starts over from its hello.
+  ws.close(4000);
+  await new Promise((r) => setTimeout(r, 300));
+  const again = FakeSocket.last;
+  assert.notEqual(again, ws, 'reconnected');
+  again.serve({ type: 'hello', session: { id: 's1', state: 'finished', step: 2 }, config: {}, frames: [frame(0), frame(1)] });
+  assert.equal(resets, 2);
+  assert.deepEqual(got, [0, 1]);
+  stream.close();
+});
