@@ -305,6 +305,10 @@ test('the sessions view lists sessions from the fleet stream and stops them', { 
   await page.waitForFunction((ids) => ids.every((sid) => document.querySelector(`#sessions-body tr[data-id="${sid}"] .state`)?.textContent === 'running'), others);
   await page.click('#stop-all');
   await page.waitForFunction((ids) => ids.every((sid) => document.querySelector(`#sessions-body tr[data-id="${sid}"] .state`)?.textContent === 'stopped'), others);
+  // An ended session can be deleted.
+  await page.click(`#sessions-body tr[data-id="${others[0]}"] button[data-action=delete]`);
+  await page.waitForFunction((sid) => !document.querySelector(`#sessions-body tr[data-id="${sid}"]`), others[0]);
+  assert.equal((await rest(server, 'GET', `/api/v1/sessions/${others[0]}`)).status, 404);
   await row.locator('button[data-action=open]').click();
   await page.waitForSelector('#view-sim:not([hidden])');
   assert.equal(await page.evaluate(() => window.ddrive.run.id), id);

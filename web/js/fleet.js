@@ -1,5 +1,5 @@
 // The sessions overview, fed by the fleet stream: every session with its mode, state, current
-// error and saturated share; open one, stop one or all.
+// error and saturated share; open one, stop one or all, delete one that has ended.
 
 const TERMINAL = new Set(['finished', 'stopped', 'faulted']);
 
@@ -27,8 +27,9 @@ export class SessionsView {
   // fetchMetrics(id) resolves a finished session's metrics (the summary has no saturated
   // share, the metrics do).
   // liveSaturated(id) gives the share for the session the page streams, or null.
-  constructor({ body, count, onOpen, onStop, fetchMetrics, liveSaturated }) {
+  constructor({ body, count, onOpen, onStop, onDelete, fetchMetrics, liveSaturated }) {
     this.body = body;
+    this.onDelete = onDelete;
     this.fetchMetrics = fetchMetrics;
     this.liveSaturated = liveSaturated || (() => null);
     this.metrics = new Map();
@@ -44,6 +45,7 @@ export class SessionsView {
       const id = button.dataset.id;
       if (button.dataset.action === 'open') this.onOpen(id);
       else if (button.dataset.action === 'stop') this.onStop(id);
+      else if (button.dataset.action === 'delete') this.onDelete?.(id);
     });
   }
 
@@ -105,7 +107,8 @@ export class SessionsView {
         tr.dataset.id = s.id;
         tr.innerHTML = '<td class="mono"></td><td></td><td></td><td><span class="state"></span></td><td class="num"></td><td class="num"></td><td class="num"></td>'
           + '<td><button type="button" data-action="open">Open</button> '
-          + '<button type="button" data-action="stop" class="danger">Stop</button></td>';
+          + '<button type="button" data-action="stop" class="danger">Stop</button> '
+          + '<button type="button" data-action="delete">Delete</button></td>';
         for (const button of tr.querySelectorAll('button')) {
           button.dataset.id = s.id;  // ids are set as data, never parsed as markup
           button.setAttribute('aria-label', `${button.textContent} session ${s.id}`);
@@ -124,6 +127,7 @@ export class SessionsView {
       const saturated = this.saturated(s);
       cells[6].textContent = saturated === null ? '–' : `${(100 * saturated).toFixed(1)} %`;
       tr.querySelector('[data-action=stop]').disabled = TERMINAL.has(s.state);
+      tr.querySelector('[data-action=delete]').disabled = !TERMINAL.has(s.state);
       tr.classList.toggle('open', s.id === this.openId);
       return tr;
     });

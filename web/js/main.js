@@ -58,6 +58,10 @@ const sessionsView = new SessionsView({
   count: $('session-count'),
   onOpen: (id) => { showView('sim'); openSession(id); },
   onStop: (id) => api.stop(id).catch(showError),
+  onDelete: (id) => {
+    if (id === run.id) detach();
+    api.remove(id).then(refreshSessions, showError);
+  },
   fetchMetrics: (id) => api.session(id).then((s) => s.metrics),
   liveSaturated: (id) => (id === run.id && store.length ? store.saturatedCount / store.length : null),
 });
