@@ -4,7 +4,7 @@
 
 import { ApiError } from './api.js';
 
-const PREVIEW_MAX_STEPS = 4000;
+const PREVIEW_MAX_STEPS = 2400;  // about 1 MB of frames at most per check
 const DELAY_MS = 300;
 
 export class FormCheck {
