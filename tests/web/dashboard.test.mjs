@@ -231,6 +231,16 @@ test('waypoints are added by clicking the plot, dragged and deleted', { skip }, 
   const config = await page.evaluate(() => window.ddrive.form.read());
   assert.equal(config.path.waypoints.length, n + 1);
 
+  // A coordinate out of range is marked in its cell by the server's check.
+  const cell = '#wp-body tr:nth-child(2) input[data-axis="1"]';
+  const before = await page.inputValue(cell);
+  await page.fill(cell, '2e7');
+  const message = page.locator('#wp-body tr:nth-child(2) td:has(input[data-axis="1"]) .field-error');
+  await message.waitFor();
+  assert.match(await message.textContent(), /\S/);
+  await page.fill(cell, before);
+  await message.waitFor({ state: 'detached' });
+
   // Right-click deletes it.
   const now = await page.evaluate(([x, y]) => [window.ddrive.field.px(x), window.ddrive.field.py(y)], moved);
   await page.mouse.click(box.x + now[0], box.y + now[1], { button: 'right' });

@@ -281,6 +281,12 @@ export class ConfigForm {
   // The element for a pointer, or for its closest ancestor that has one.
   fieldFor(pointer) {
     if (typeof pointer !== 'string' || !pointer.startsWith('/')) return null;
+    // A whole waypoint (e.g. not a pair): its x cell.
+    const point = pointer.match(/^\/path\/waypoints\/(\d+)$/);
+    if (point) {
+      const cell = this.form.querySelector(`[data-pointer="/path/waypoints/${point[1]}/0"]`);
+      if (cell) return cell;
+    }
     let p = pointer;
     while (p) {
       const el = this.form.querySelector(`[data-pointer="${CSS.escape(p)}"]`);
