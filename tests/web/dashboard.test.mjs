@@ -313,6 +313,15 @@ test('the sessions view lists sessions from the fleet stream and stops them', { 
     assert.equal((await rest(server, 'POST', `/api/v1/sessions/${created.json.id}/start`, { rate: 1 })).status, 200);
   }
   await page.waitForFunction((ids) => ids.every((sid) => document.querySelector(`#sessions-body tr[data-id="${sid}"] .state`)?.textContent === 'running'), others);
+  // Open one while it runs: the page joins late, draws the history and follows the run.
+  await page.click(`#sessions-body tr[data-id="${others[1]}"] button[data-action=open]`);
+  await page.waitForFunction((sid) => window.ddrive.run.id === sid && window.ddrive.store.length > 0, others[1]);
+  const joined = await page.evaluate(() => window.ddrive.store.length);
+  await page.waitForFunction((n) => window.ddrive.store.length > n + 3, joined);
+  const steps = await page.evaluate(() => Array.from(window.ddrive.store.col('step')));
+  steps.forEach((step, i) => assert.equal(step, i, 'history and live frames join without a gap'));
+  assert.equal(await page.evaluate(() => window.ddrive.run.state), 'running');
+  await page.click('.view-tab[data-view=sessions]');
   await page.click('#stop-all');
   await page.waitForFunction((ids) => ids.every((sid) => document.querySelector(`#sessions-body tr[data-id="${sid}"] .state`)?.textContent === 'stopped'), others);
   // An ended session can be deleted.
