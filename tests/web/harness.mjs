@@ -1,5 +1,5 @@
 // Shared set-up for the browser tests: the real ddrive-server on a free loopback port, Debian's
-// chromium through playwright-core, and small helpers to read canvases and call the REST API.
+// chromium through playwright-core, and small functions to read canvases and call the REST API.
 
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
