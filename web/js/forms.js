@@ -151,6 +151,12 @@ export class ConfigForm {
 
   sync() {
     $('point-note').hidden = this.point() === null;
+    const describe = (id) => {
+      const name = $(id).value;
+      const curve = this.curves.find((c) => c.name === name);
+      return curve?.description ? `${name}: ${curve.description}` : name;
+    };
+    $('curve-note').textContent = this.point() === null ? `X ${describe('f-x-curve')}; Y ${describe('f-y-curve')}` : '';
   }
 
   // ---- mode tabs ----
