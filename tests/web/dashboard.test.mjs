@@ -49,6 +49,10 @@ test('the page is served by ddrive-server and lists curves and presets', { skip 
   assert.deepEqual(presets, listed);
   assert.ok(presets.length >= 4, 'the report has four scenarios');
   assert.ok(!page.url().includes('token'), 'the token leaves the address bar');
+  // Everything comes from ddrive-server itself: the page works offline.
+  const outside = browser.requests.filter((url) => !url.startsWith(server.url) && !/^(data|blob):/.test(url));
+  assert.deepEqual(outside, []);
+  assert.ok(browser.requests.some((url) => url.endsWith('/node_modules/uplot/dist/uPlot.esm.js')), 'uPlot from the server');
   assert.deepEqual(browser.errors, []);
 });
 

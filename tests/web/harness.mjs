@@ -78,6 +78,8 @@ export async function launchBrowser(viewport = { width: 1366, height: 768 }) {
   });
   const page = context.pages()[0] || await context.newPage();
   const errors = [];
+  const requests = [];
+  context.on('request', (request) => requests.push(request.url()));
   page.on('pageerror', (error) => errors.push(error.message));
   // Script errors only: the browser also logs each 4xx response, which some tests cause on purpose.
   page.on('console', (msg) => {
@@ -87,6 +89,7 @@ export async function launchBrowser(viewport = { width: 1366, height: 768 }) {
     context,
     page,
     errors,
+    requests,
     async close() {
       await context.close();
       fs.rmSync(userDataDir, { recursive: true, force: true });
