@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <unistd.h>
+
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/beast/core/stream_traits.hpp>
@@ -243,6 +245,30 @@ bool HttpSession<Stream>::upgrade(api::Request& request) {
   }
   state_->metrics().record(index, 101, std::chrono::steady_clock::now() - started_);
   beast::get_lowest_layer(stream_).expires_never();
+  if constexpr (std::is_same_v<Stream, PlainStream>) {
+    asio::execution_context& here = asio::query(stream_.get_executor(), asio::execution::context);
+    if (session && static_cast<asio::execution_context*>(&session->context()) != &here) {
+      // Move the socket to the session's thread: its frames then reach the client without
+      // crossing threads. (Asio deregisters the old descriptor before closing it.)
+      boost::system::error_code ec;
+      auto& socket = stream_.socket();
+      const auto protocol = socket.local_endpoint(ec).protocol();
+      const int fd = ::dup(socket.native_handle());
+      if (!ec && fd >= 0) {
+        socket.close(ec);
+        asio::ip::tcp::socket moved(asio::make_strand(session->context()));
+        moved.assign(protocol, fd, ec);
+        if (!ec) {
+          std::make_shared<WebsocketSession<Stream>>(PlainStream(std::move(moved)), state_,
+                                                     std::move(session))
+              ->run(parser_->release());
+          return true;
+        }
+      }
+      if (fd >= 0 && ec) ::close(fd);
+      return false;  // the connection is gone
+    }
+  }
   std::make_shared<WebsocketSession<Stream>>(std::move(stream_), state_, std::move(session))
       ->run(parser_->release());
   return true;

@@ -34,7 +34,8 @@ void check_steps(const RunConfig& config, long max_steps) {
 TrackingSession::TrackingSession(asio::io_context& io, std::string id, const RunConfig& config,
                                  std::unique_ptr<Plant> plant, SessionEvents& events,
                                  long max_steps)
-    : strand_(asio::make_strand(io)),
+    : io_(io),
+      strand_(asio::make_strand(io)),
       timer_(strand_),
       id_(std::move(id)),
       events_(events),

@@ -38,6 +38,8 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
                   std::unique_ptr<Plant> plant, SessionEvents& events, long max_steps);
 
   const std::string& id() const { return id_; }
+  // The context the run loop runs on: a stream client does best on the same one.
+  boost::asio::io_context& context() const { return io_; }
 
   api::SessionSnapshot snapshot(bool with_metrics);
   RunConfig config();
@@ -79,6 +81,7 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   void run(std::uint64_t generation);
   void on_timer(std::uint64_t generation);
 
+  boost::asio::io_context& io_;
   boost::asio::strand<boost::asio::io_context::executor_type> strand_;
   boost::asio::steady_timer timer_;  // strand only
   const std::string id_;

@@ -7,6 +7,10 @@
 // came, so a server that falls behind shows as growing lateness. Sessions are started with
 // their phases spread over one period, as independently started sessions are.
 #include <sys/resource.h>
+#include <unistd.h>
+
+#include <iterator>
+#include <sstream>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -40,6 +44,22 @@ struct Options {
   int server_pid = 0;
   double deadline = 0.0;  // [s], 0: duration + 30
 };
+
+// utime + stime of a process [s].
+double cpu_seconds(int pid) {
+  if (pid <= 0) return 0.0;
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  const std::size_t close = text.rfind(')');
+  if (close == std::string::npos) return 0.0;
+  std::istringstream fields(text.substr(close + 2));
+  std::string field;
+  double ticks = 0.0;
+  for (int i = 3; i <= 15 && fields >> field; ++i) {
+    if (i == 14 || i == 15) ticks += std::stod(field);
+  }
+  return ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
 
 long rss_kib(int pid) {
   if (pid <= 0) return 0;
@@ -238,6 +258,7 @@ int main(int argc, char** argv) {
   const double create_seconds = std::chrono::duration<double>(Clock::now() - created_at).count();
   const long rss_created = rss_kib(options.server_pid);
 
+  const double cpu_before = cpu_seconds(options.server_pid);
   asio::io_context io(1);
   Totals totals;
   // Connect everything first, start them over the next period with spread phases.
@@ -260,6 +281,7 @@ int main(int argc, char** argv) {
   const double deadline = options.deadline > 0 ? options.deadline : options.duration + 30.0;
   io.run_for(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(deadline)));
 
+  const double server_cpu = cpu_seconds(options.server_pid) - cpu_before;
   const long expected_per_session = std::lround(options.duration / options.dt);
   const long expected = expected_per_session * options.sessions;
   const long missing = expected - totals.frames;
@@ -273,11 +295,12 @@ int main(int argc, char** argv) {
       "\"lost\":%ld,\"missing\":%ld,\"out_of_order\":%ld,\"lateness_ms\":{\"p50\":%.2f,"
       "\"p99\":%.2f,\"p999\":%.2f,\"max\":%.2f},\"create_seconds\":%.3f,"
       "\"server_rss_kib\":{\"base\":%ld,\"created\":%ld,\"peak\":%ld},"
-      "\"rss_per_session_kib\":%.1f}\n",
+      "\"rss_per_session_kib\":%.1f,\"server_cpu_s\":%.2f,\"server_cpu_us_per_frame\":%.2f}\n",
       options.sessions, totals.finished, totals.failed, totals.frames, expected, totals.lost,
       missing, totals.out_of_order, p50, p99, p999, worst, create_seconds, rss_base, rss_created,
       rss_peak,
-      options.sessions > 0 ? static_cast<double>(rss_peak - rss_base) / options.sessions : 0.0);
+      options.sessions > 0 ? static_cast<double>(rss_peak - rss_base) / options.sessions : 0.0,
+      server_cpu, totals.frames > 0 ? server_cpu * 1e6 / static_cast<double>(totals.frames) : 0.0);
   const bool ok = totals.finished == options.sessions && missing == 0 && totals.lost == 0;
   return ok ? 0 : 2;
 }
