@@ -130,6 +130,13 @@ TEST(RobotOdometry, IntegratesStraightLinesAndTurns) {
   EXPECT_NEAR(odometry.pose().x, 2 * M_PI * geometry.wheel_radius, 1e-9);
   // A sample from the past is dropped.
   EXPECT_FALSE(odometry.update(api::EncMessage{10, 0, 0, std::nullopt}));
+  // Counters restarted by the firmware: no teleport, integration goes on from there.
+  const Pose before = odometry.pose();
+  odometry.update(api::EncMessage{1040, 0, 0, std::nullopt});
+  EXPECT_EQ(odometry.jumps(), 1u);
+  EXPECT_EQ(odometry.pose().x, before.x);
+  odometry.update(api::EncMessage{1060, 10, 10, std::nullopt});
+  EXPECT_GT(odometry.pose().x, before.x);
 }
 
 TEST(RobotBridge, AnEmulatedRobotConnectsAndGetsZeroFirst) {

@@ -1,5 +1,6 @@
 #include "ddrive/robot/odometry.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -11,12 +12,22 @@ Odometry::Odometry(std::int64_t ticks_per_rev, const RobotGeometry& geometry)
 
 bool Odometry::update(const api::EncMessage& enc) {
   if (last_ && enc.t_ms < last_->t_ms) return false;
+  // Differences of int64 counters; a double holds any realistic step exactly.
+  const double d_left =
+      last_ ? static_cast<double>(enc.left_ticks - last_->left_ticks) * radians_per_tick_ : 0.0;
+  const double d_right =
+      last_ ? static_cast<double>(enc.right_ticks - last_->right_ticks) * radians_per_tick_ : 0.0;
+  const double span = last_ ? static_cast<double>(enc.t_ms - last_->t_ms) / 1000.0 : 0.0;  // [s]
+  // A jump no wheel can make (the firmware restarted its counters, a corrupted line): start
+  // again from this sample instead of teleporting the robot.
+  const double limit = kMaxWheelSpeed * std::max(span, 0.001);
+  if (last_ && (std::abs(d_left) > limit || std::abs(d_right) > limit)) {
+    ++jumps_;
+    history_size_ = 0;
+    last_ = enc;
+    return true;
+  }
   if (last_) {
-    // Differences of int64 counters; a double holds any realistic step exactly.
-    const double d_left =
-        static_cast<double>(enc.left_ticks - last_->left_ticks) * radians_per_tick_;
-    const double d_right =
-        static_cast<double>(enc.right_ticks - last_->right_ticks) * radians_per_tick_;
     const double r = geometry_.wheel_radius;
     const double ds = r * (d_left + d_right) / 2.0;
     const double dtheta = r * (d_right - d_left) / (2.0 * geometry_.half_track);

@@ -30,7 +30,10 @@ class Odometry {
   double radians_per_tick() const { return radians_per_tick_; }
   const RobotGeometry& geometry() const { return geometry_; }
 
+  std::uint64_t jumps() const { return jumps_; }  // samples dropped as impossible jumps
+
   static constexpr std::int64_t kSpeedWindow = 100;  // [ms]
+  static constexpr double kMaxWheelSpeed = 200.0;    // [rad/s], about 1900 rpm
 
  private:
   double radians_per_tick_;  // [rad]
@@ -42,6 +45,7 @@ class Odometry {
   std::array<api::EncMessage, 16> history_{};
   std::size_t history_size_ = 0;
   std::size_t history_head_ = 0;
+  std::uint64_t jumps_ = 0;
 };
 
 }  // namespace ddrive::robot
