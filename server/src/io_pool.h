@@ -25,9 +25,14 @@ class IoPool {
 
   // Where the listener, signals and the fleet tick live.
   boost::asio::io_context& main() { return *contexts_.front(); }
-  // The next context, round-robin. Thread-safe.
+  // The next context for a connection, round-robin. Thread-safe.
   boost::asio::io_context& next() {
     return *contexts_[next_.fetch_add(1, std::memory_order_relaxed) % contexts_.size()];
+  }
+  // The next context for a session: a counter of its own, so that the interleaving of
+  // connections and sessions cannot put every session on one context.
+  boost::asio::io_context& next_session() {
+    return *contexts_[next_session_.fetch_add(1, std::memory_order_relaxed) % contexts_.size()];
   }
   std::size_t size() const { return contexts_.size(); }
 
@@ -62,6 +67,7 @@ class IoPool {
   std::vector<std::unique_ptr<boost::asio::io_context>> contexts_;
   std::vector<boost::asio::executor_work_guard<boost::asio::io_context::executor_type>> guards_;
   std::atomic<std::size_t> next_{0};
+  std::atomic<std::size_t> next_session_{0};
 };
 
 }  // namespace ddrive::server

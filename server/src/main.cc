@@ -182,7 +182,8 @@ int main(int argc, char** argv) {
     ddrive::robot::RobotService robots(io, *state, robot_options);
     robots.start(config.data_dir);
     const asio::ip::tcp::endpoint endpoint(asio::ip::make_address(config.bind), config.port);
-    state->sessions().set_context_source(next_context);
+    state->sessions().set_context_source(
+        [&pool]() -> asio::io_context& { return pool.next_session(); });
     auto listener =
         std::make_shared<ddrive::server::Listener>(io, endpoint, state, tls.get(), next_context);
     const std::uint16_t port = listener->port();

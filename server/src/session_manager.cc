@@ -54,9 +54,15 @@ api::SessionSnapshot SessionManager::create(const RunConfig& config) {
       id = buffer;
     } while (by_id_.contains(id));
   }
+  asio::io_context* context = &io_;
+  {
+    std::lock_guard lock(mutex_);
+    if (context_source_) context = &context_source_();
+  }
   // Built outside the registry's lock: a config the controller rejects throws here.
-  auto session = std::make_shared<TrackingSession>(
-      io_, id, config, std::make_unique<SimulatedPlant>(config), *this, limits_.max_session_steps);
+  auto session = std::make_shared<TrackingSession>(*context, id, config,
+                                                   std::make_unique<SimulatedPlant>(config), *this,
+                                                   limits_.max_session_steps);
   api::SessionSnapshot snapshot = session->snapshot(true);
   {
     std::lock_guard lock(mutex_);

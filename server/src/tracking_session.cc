@@ -17,7 +17,9 @@ using api::ApiError;
 using api::SessionState;
 
 constexpr std::string_view kFramePrefix = R"({"type":"frame","frame":)";
-constexpr int kMaxBatch = 64;  // steps per turn at rate "max", so other sessions get theirs
+constexpr int kMaxBatch = 64;
+constexpr std::chrono::milliseconds kTimerGrid{
+    2};  // steps per turn at rate "max", so other sessions get theirs
 
 void check_steps(const RunConfig& config, long max_steps) {
   const double steps = std::round(config.duration / config.dt);
@@ -329,7 +331,14 @@ void TrackingSession::run(std::uint64_t generation) {
   step_locked();
   if (generation != generation_) return;
   const long next = static_cast<long>(frames_.size()) - anchor_step_;
-  const auto deadline = anchor_time_ + next * period_locked();
+  const Clock::duration period = period_locked();
+  auto deadline = anchor_time_ + next * period;
+  if (period >= 5 * kTimerGrid) {
+    // On a grid, the timers of many sessions expire together and one wake-up of the thread
+    // serves them all; a step is then up to one grid late, never early, and never drifts.
+    const auto ticks = (deadline.time_since_epoch() + kTimerGrid - Clock::duration(1)) / kTimerGrid;
+    deadline = Clock::time_point(ticks * std::chrono::duration_cast<Clock::duration>(kTimerGrid));
+  }
   lock.unlock();
   timer_.expires_at(deadline);
   timer_.async_wait([self = shared_from_this(), generation](const boost::system::error_code& ec) {

@@ -9,11 +9,9 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
-#include <iterator>
-#include <sstream>
-
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <atomic>
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
@@ -22,8 +20,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <memory>
+#include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace asio = boost::asio;
@@ -43,6 +44,7 @@ struct Options {
   double dt = 0.05;        // [s]
   int server_pid = 0;
   double deadline = 0.0;  // [s], 0: duration + 30
+  int threads = 2;
 };
 
 // utime + stime of a process [s].
@@ -246,6 +248,8 @@ int main(int argc, char** argv) {
   app.add_option("--dt", options.dt)->capture_default_str();
   app.add_option("--server-pid", options.server_pid, "For the server's memory");
   app.add_option("--deadline", options.deadline, "Give up after this many seconds");
+  app.add_option("--threads", options.threads, "Client threads (one io_context each)")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   rlimit limit{};
   getrlimit(RLIMIT_NOFILE, &limit);
@@ -259,28 +263,53 @@ int main(int argc, char** argv) {
   const long rss_created = rss_kib(options.server_pid);
 
   const double cpu_before = cpu_seconds(options.server_pid);
-  asio::io_context io(1);
-  Totals totals;
+  const int threads = std::max(1, options.threads);
+  std::vector<std::unique_ptr<asio::io_context>> contexts;
+  std::vector<Totals> per_thread(static_cast<std::size_t>(threads));
+  std::atomic<int> ended{0};
+  for (int i = 0; i < threads; ++i) contexts.push_back(std::make_unique<asio::io_context>(1));
   // Connect everything first, start them over the next period with spread phases.
   const auto first_start = Clock::now() + std::chrono::milliseconds(500 + options.sessions / 2);
   const auto period = std::chrono::duration<double>(options.dt);
   for (std::size_t i = 0; i < ids.size(); ++i) {
     const auto phase = std::chrono::duration_cast<Clock::duration>(
         period * (static_cast<double>(i) / static_cast<double>(ids.size())));
-    std::make_shared<StreamClient>(io, options, ids[i], totals, first_start + phase)->run();
+    const std::size_t t = i % static_cast<std::size_t>(threads);
+    std::make_shared<StreamClient>(*contexts[t], options, ids[i], per_thread[t],
+                                   first_start + phase)
+        ->run();
   }
   long rss_peak = 0;
-  asio::steady_timer sampler(io);
+  asio::steady_timer sampler(*contexts[0]);
   std::function<void()> sample = [&] {
     rss_peak = std::max(rss_peak, rss_kib(options.server_pid));
-    if (totals.finished + totals.failed >= options.sessions) return;
+    int done = 0;
+    for (const Totals& t : per_thread) done += t.finished + t.failed;  // racy reads: a hint only
+    if (done >= options.sessions) return;
     sampler.expires_after(std::chrono::milliseconds(500));
     sampler.async_wait([&](beast::error_code) { sample(); });
   };
   sample();
   const double deadline = options.deadline > 0 ? options.deadline : options.duration + 30.0;
-  io.run_for(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(deadline)));
-
+  const auto budget =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(deadline));
+  std::vector<std::thread> pool;
+  for (int i = 0; i < threads; ++i) {
+    pool.emplace_back([&, i] {
+      contexts[static_cast<std::size_t>(i)]->run_for(budget);
+      ++ended;
+    });
+  }
+  for (auto& thread : pool) thread.join();
+  Totals totals;
+  for (Totals& t : per_thread) {
+    totals.frames += t.frames;
+    totals.lost += t.lost;
+    totals.out_of_order += t.out_of_order;
+    totals.finished += t.finished;
+    totals.failed += t.failed;
+    totals.lateness.insert(totals.lateness.end(), t.lateness.begin(), t.lateness.end());
+  }
   const double server_cpu = cpu_seconds(options.server_pid) - cpu_before;
   const long expected_per_session = std::lround(options.duration / options.dt);
   const long expected = expected_per_session * options.sessions;
