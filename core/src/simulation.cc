@@ -112,11 +112,14 @@ Frame Controller::update(const Pose& pose) noexcept {
   frame.theta_ref = control.desired.theta;
   frame.error = control.distance;
   frame.waypoint = control.waypoint;
-  frame.k = control.lqr.k;
-  frame.spectral_radius = control.lqr.spectral_radius;
   if (control.done) {
+    // No gain is solved once there: the frame keeps the last one so plots stay continuous.
+    frame.k = last_gain_;
+    frame.spectral_radius = last_spectral_radius_;
     finished_at_ = frame.t;
   } else {
+    frame.k = control.lqr.k;
+    frame.spectral_radius = control.lqr.spectral_radius;
     const UnicycleInput& u = control.command;
     const WheelSpeeds wheels = to_wheel_speeds(u, config_.robot);
     if (!std::isfinite(u.v) || !std::isfinite(u.omega) || !std::isfinite(wheels.left) ||
@@ -135,6 +138,8 @@ Frame Controller::update(const Pose& pose) noexcept {
     frame.cmd_left = left.counts;
     frame.cmd_right = right.counts;
     frame.saturated = config_.constraints.enabled && (left.saturated || right.saturated);
+    last_gain_ = frame.k;
+    last_spectral_radius_ = frame.spectral_radius;
   }
   metrics_.add(frame);
   ++step_;

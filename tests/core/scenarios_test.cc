@@ -64,6 +64,12 @@ TEST(Scenarios, SinusoidalPathUnderConstraintsReachesEveryWaypoint) {
   EXPECT_EQ(metrics.waypoints_reached, 21);
   EXPECT_LE(metrics.final_error, 0.05);
   EXPECT_LE(cmd_max, 255);
+  // The last frame, at the last waypoint, keeps the gain of the step before it.
+  Simulation again(sine_path_scenario());
+  const std::vector<Frame> frames = run_to_end(again);
+  ASSERT_GE(frames.size(), 2u);
+  EXPECT_EQ(frames.back().k, frames[frames.size() - 2].k);
+  EXPECT_GT(frames.back().spectral_radius, 0.0);
   EXPECT_LT(metrics.saturated_fraction, 0.05);
 }
 

@@ -96,6 +96,8 @@ class Controller {
   long total_steps_;
   bool faulted_ = false;
   std::optional<double> finished_at_;
+  Gain last_gain_ = Gain::Zero();
+  double last_spectral_radius_ = 0.0;
   MetricsAccumulator metrics_;
 };
 
