@@ -144,7 +144,13 @@ TEST_F(PersistenceTest, RunRecordsWithFrames) {
     }
     store.append_frames(id, frames);
     store.finish_run(id, "finished", "{\"steps\":100}", 20);
-    store.begin_run("s-2", std::nullopt, "{}", 30);
+    RunRecord whole;
+    whole.session_id = "s-2";
+    whole.config_json = "{}";
+    whole.state = "stopped";
+    whole.metrics_json = "{\"steps\":2}";
+    whole.started_ms = 30;
+    store.record_run(whole, {{0, "{}"}, {1, "{}"}});
   }
   Store store(dir_);
   const auto runs = store.runs();
@@ -152,6 +158,8 @@ TEST_F(PersistenceTest, RunRecordsWithFrames) {
   EXPECT_EQ(runs[0].session_id, "s-2");
   EXPECT_FALSE(runs[0].robot_id.has_value());
   EXPECT_FALSE(runs[0].ended_ms.has_value());
+  EXPECT_EQ(runs[0].frame_count, 2);
+  EXPECT_EQ(runs[0].state, "stopped");
   const auto run = store.run(id);
   ASSERT_TRUE(run.has_value());
   EXPECT_EQ(run->state, "finished");

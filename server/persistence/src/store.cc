@@ -301,6 +301,30 @@ void Store::finish_run(std::int64_t run_id, const std::string& state,
       .run();
 }
 
+std::int64_t Store::record_run(const RunRecord& run, const std::vector<RunFrame>& frames) {
+  std::lock_guard lock(mutex_);
+  Transaction transaction(db_);
+  auto insert = db_.prepare(
+      "INSERT INTO runs (session_id, robot_id, config_json, state, metrics_json, started_ms, "
+      "ended_ms) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)");
+  insert.bind(1, std::string_view(run.session_id))
+      .bind(2, run.robot_id)
+      .bind(3, std::string_view(run.config_json))
+      .bind(4, std::string_view(run.state))
+      .bind(5, std::string_view(run.metrics_json))
+      .bind(6, run.started_ms);
+  run.ended_ms ? insert.bind(7, *run.ended_ms) : insert.bind_null(7);
+  insert.run();
+  const std::int64_t id = db_.last_insert_rowid();
+  auto s = db_.prepare("INSERT INTO run_frames (run_id, step, frame_json) VALUES (?1, ?2, ?3)");
+  for (const RunFrame& frame : frames) {
+    s.bind(1, id).bind(2, frame.step).bind(3, std::string_view(frame.frame_json));
+    s.run();
+  }
+  transaction.commit();
+  return id;
+}
+
 RunRecord Store::read_run(Statement& s) {
   RunRecord r;
   r.id = s.column_int(0);

@@ -137,8 +137,14 @@ void RobotService::record_run(const std::string& session_id) {
       const std::int64_t now = unix_ms();
       const std::int64_t started =
           now - static_cast<std::int64_t>(frames.empty() ? 0.0 : frames.back().t * 1000.0);
-      const auto run = store_->begin_run(
-          session_id, snapshot.robot, snapshot.config_json ? *snapshot.config_json : "{}", started);
+      persistence::RunRecord run;
+      run.session_id = session_id;
+      run.robot_id = snapshot.robot;
+      run.config_json = snapshot.config_json ? *snapshot.config_json : "{}";
+      run.state = std::string(api::state_name(snapshot.state));
+      run.metrics_json = snapshot.metrics_json ? *snapshot.metrics_json : "{}";
+      run.started_ms = started;
+      run.ended_ms = now;
       std::vector<persistence::RunFrame> rows;
       rows.reserve(frames.size());
       for (const Frame& frame : frames) {
@@ -146,9 +152,7 @@ void RobotService::record_run(const std::string& session_id) {
         api::append_frame_json(json, frame);
         rows.push_back({frame.step, std::move(json)});
       }
-      store_->append_frames(run, rows);
-      store_->finish_run(run, std::string(api::state_name(snapshot.state)),
-                         snapshot.metrics_json ? *snapshot.metrics_json : "{}", now);
+      store_->record_run(run, rows);
     } catch (const std::exception& e) {
       spdlog::warn("session {}: run not recorded: {}", session_id, e.what());
     }
