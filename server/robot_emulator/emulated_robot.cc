@@ -1,12 +1,15 @@
 #include "emulated_robot.h"
 
+#include <sys/socket.h>
 #include <termios.h>
 
 #include <boost/asio/connect.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/write.hpp>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <numbers>
 
 namespace ddrive::emulator {
@@ -120,6 +123,8 @@ void EmulatedRobot::on_connect(error_code ec) {
   if (options_.serial.empty()) {
     error_code ignored;
     socket_.set_option(asio::ip::tcp::no_delay(true), ignored);
+    const int on = 1;
+    ::setsockopt(socket_.native_handle(), SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on);
   }
   open_ = true;
   connected_at_ = Clock::now();
@@ -139,10 +144,54 @@ void EmulatedRobot::do_read() {
     self->on_read(ec, n);
   };
   if (options_.serial.empty()) {
-    socket_.async_read_some(asio::buffer(read_buffer_), std::move(handler));
+    // Readiness, then recvmsg: the kernel's receive timestamps tell when a command reached the
+    // robot, whatever this process's own scheduling delays.
+    socket_.async_wait(asio::ip::tcp::socket::wait_read,
+                       [self = shared_from_this()](error_code ec) { self->on_readable(ec); });
   } else {
     serial_.async_read_some(asio::buffer(read_buffer_), std::move(handler));
   }
+}
+
+void EmulatedRobot::on_readable(error_code ec) {
+  if (stopped_) return;
+  if (ec) {
+    on_link_lost("error");
+    return;
+  }
+  for (;;) {
+    ::iovec iov{read_buffer_.data(), read_buffer_.size()};
+    alignas(::cmsghdr) char control[CMSG_SPACE(sizeof(::timespec))];
+    ::msghdr message{};
+    message.msg_iov = &iov;
+    message.msg_iovlen = 1;
+    message.msg_control = control;
+    message.msg_controllen = sizeof control;
+    const ::ssize_t n = ::recvmsg(socket_.native_handle(), &message, MSG_DONTWAIT);
+    if (n == 0) {
+      on_link_lost("eof");
+      return;
+    }
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      if (errno == EAGAIN || errno == EWOULDBLOCK) break;
+      on_link_lost("error");
+      return;
+    }
+    arrival_.reset();
+    for (::cmsghdr* c = CMSG_FIRSTHDR(&message); c; c = CMSG_NXTHDR(&message, c)) {
+      if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+        ::timespec ts{};
+        std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+        arrival_ = static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+      }
+    }
+    splitter_.feed(
+        std::string_view(read_buffer_.data(), static_cast<std::size_t>(n)),
+        [this](std::string_view line) { on_line(line); }, [] {});
+    if (stopped_ || !open_) return;
+  }
+  do_read();
 }
 
 void EmulatedRobot::on_read(error_code ec, std::size_t bytes) {
@@ -165,12 +214,17 @@ void EmulatedRobot::on_line(std::string_view line) {
 
 void EmulatedRobot::apply_command(const api::CmdMessage& cmd) {
   const auto now = Clock::now();
-  if (last_cmd_time_) {
-    const auto gap = std::chrono::duration_cast<std::chrono::microseconds>(now - *last_cmd_time_);
-    const auto gap_us = static_cast<std::uint64_t>(gap.count());
+  // Arrival on the kernel's clock when it told us (TCP), else when we read it (serial).
+  const double arrival =
+      arrival_.value_or(std::chrono::duration<double>(now.time_since_epoch()).count());
+  if (last_arrival_ && arrival_.has_value() == last_arrival_kernel_) {
+    const double gap = std::max(0.0, arrival - *last_arrival_);  // [s]
+    const auto gap_us = static_cast<std::uint64_t>(gap * 1e6);
     if (gap_us > stats_.max_gap_us) stats_.max_gap_us = gap_us;
-    if (static_cast<double>(gap_us) > options_.late_gap * 1e6) ++stats_.late_commands;
+    if (gap > options_.late_gap) ++stats_.late_commands;
   }
+  last_arrival_ = arrival;
+  last_arrival_kernel_ = arrival_.has_value();
   ++stats_.commands;
   last_cmd_time_ = now;
   last_seq_ = cmd.seq;
@@ -191,6 +245,7 @@ void EmulatedRobot::on_link_lost(const char* why) {
   // A firmware that notices its link is gone stops at once; the watchdog covers the rest.
   set_motors(0, 0, "link-lost");
   last_cmd_time_.reset();
+  last_arrival_.reset();
   do_reconnect();
 }
 

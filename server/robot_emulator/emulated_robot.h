@@ -76,6 +76,7 @@ class EmulatedRobot : public std::enable_shared_from_this<EmulatedRobot> {
   void on_connect(boost::system::error_code ec);
   void do_read();
   void on_read(boost::system::error_code ec, std::size_t bytes);
+  void on_readable(boost::system::error_code ec);
   void on_line(std::string_view line);
   void apply_command(const api::CmdMessage& cmd);
   void on_link_lost(const char* why);
@@ -118,6 +119,9 @@ class EmulatedRobot : public std::enable_shared_from_this<EmulatedRobot> {
   Clock::time_point physics_time_;
   Clock::time_point connected_at_;
   std::optional<Clock::time_point> last_cmd_time_;
+  std::optional<double> arrival_;       // [s], kernel receive time of the bytes being parsed
+  std::optional<double> last_arrival_;  // [s], of the previous command
+  bool last_arrival_kernel_ = false;    // on the kernel's clock
   std::optional<std::uint32_t> last_seq_;
   RobotStats stats_;
 };
