@@ -172,7 +172,7 @@ api::SessionSnapshot TrackingSession::control(api::Command command, api::Rate ra
   const std::string state(api::state_name(state_));
   switch (command) {
     case api::Command::kStart:
-      if (estop_engaged) throw ApiError(409, "the emergency stop is engaged");
+      if (estop_engaged) throw ApiError(409, "the software stop is engaged");
       if (api::is_terminal(state_))
         throw ApiError(409, "the run has ended (" + state + "): reset it first");
       if (plant_->kind() == "robot" && rate.factor != 1)

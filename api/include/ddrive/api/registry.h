@@ -74,7 +74,7 @@ class SessionRegistry {
   virtual std::vector<Frame> frames(std::string_view id, long from, long to) = 0;
   virtual std::size_t size() = 0;
 
-  // The emergency stop latch: engaging stops every running or paused session and refuses
+  // The software stop latch: engaging stops every running or paused session and refuses
   // starts until released. Returns the number of sessions it stopped.
   virtual bool estop_engaged() = 0;
   virtual int set_estop(bool engaged) = 0;
