@@ -520,5 +520,36 @@ TEST(RobotServer, RobotsCalibrationsAndConfigsAreRestoredOnRestart) {
   EXPECT_EQ(integrity_check(dir.path() / "ddrive.sqlite3"), "ok");
 }
 
+// The README's run command: a fleet of emulated robots comes with the server, and goes with it.
+TEST(RobotServer, EmulateStartsAFleetThatEndsWithTheServer) {
+  TempDir dir;
+  Child server({kServerExe, "--port", "0", "--robot-port", "0", "--token", kToken, "--data-dir",
+                dir.path().string(), "--log-level", "warn", "--emulate", "3"});
+  std::uint16_t port = 0;
+  if (const auto line = server.line(10s); line && line->find("127.0.0.1:") != std::string::npos) {
+    port = static_cast<std::uint16_t>(std::stoi(line->substr(line->find("127.0.0.1:") + 10)));
+  }
+  ASSERT_NE(port, 0);
+  const auto bridge = server.line(5s);
+  ASSERT_TRUE(bridge);
+  const std::string robot_port = bridge->substr(bridge->rfind(':') + 1);
+  json robots;
+  ASSERT_TRUE(eventually([&] {
+    robots = json::parse(http(port, "GET", "/api/v1/robots", kToken).body, nullptr, false);
+    int connected = 0;
+    for (const auto& r : robots["robots"]) connected += r.value("connected", false) ? 1 : 0;
+    return connected == 3;
+  }));
+  EXPECT_EQ(robots["robots"][0]["id"], "emu-1");
+  EXPECT_EQ(robots["robots"][2]["id"], "emu-3");
+  server.kill(SIGTERM);
+  const auto status = server.wait(20s);
+  ASSERT_TRUE(status);
+  EXPECT_TRUE(WIFEXITED(*status) && WEXITSTATUS(*status) == 0);
+  // The bracket keeps pgrep from matching its own shell.
+  const std::string pgrep = "pgrep -f 'ddrive-robo[t] --port " + robot_port + " ' > /dev/null";
+  EXPECT_TRUE(eventually([&] { return ::system(pgrep.c_str()) != 0; }, 3s));  // none left
+}
+
 }  // namespace
 }  // namespace ddrive::test

@@ -238,9 +238,17 @@ void RobotService::spawn_emulators() {
     return;
   }
   const std::string port_text = std::to_string(port());
-  std::vector<std::string> args = {
-      exe,    "--port", port_text, "--count", std::to_string(options_.emulate), "--vary",
-      "0.05", "--id",   "emu",     "--seed",  std::to_string(::getpid())};
+  // The report's motors (slope 13, L 100), so that a first session tracks well even
+  // before a calibration; ddrive-robot --vary spreads them for a fleet of its own.
+  std::vector<std::string> args = {exe,
+                                   "--port",
+                                   port_text,
+                                   "--count",
+                                   std::to_string(options_.emulate),
+                                   "--id",
+                                   "emu",
+                                   "--seed",
+                                   std::to_string(::getpid())};
   const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   if (pid == 0) {
