@@ -24,7 +24,10 @@ namespace websocket = beast::websocket;
 template <class Stream>
 WebsocketSession<Stream>::WebsocketSession(Stream&& stream, std::shared_ptr<SharedState> state,
                                            std::shared_ptr<TrackingSession> session)
-    : ws_(std::move(stream)), state_(std::move(state)), session_(std::move(session)) {}
+    : ws_(std::move(stream)),
+      state_(std::move(state)),
+      session_(std::move(session)),
+      stuck_timer_(ws_.get_executor()) {}
 
 template <class Stream>
 WebsocketSession<Stream>::~WebsocketSession() {
@@ -119,6 +122,7 @@ void WebsocketSession<Stream>::detach() {
     state_->sessions().fleet().unsubscribe(this);
   }
   queue_.clear();
+  stuck_timer_.cancel();
 }
 
 template <class Stream>
@@ -134,15 +138,15 @@ void WebsocketSession<Stream>::on_send(std::shared_ptr<const std::string> messag
   if (closing_ || (close_pending_ && droppable)) return;
   const Limits& limits = state_->limits();
   if (queue_.size() >= limits.ws_queue_messages) {
-    const auto now = std::chrono::steady_clock::now();
-    if (!full_since_) full_since_ = now;
-    if (now - *full_since_ > limits.ws_stuck_timeout) {
-      // Stuck at the cap: the reader is not reading. Close the socket under it.
-      spdlog::warn("stream client stuck at its queue cap: disconnected");
-      closing_ = true;
-      detach();
-      beast::get_lowest_layer(ws_).close();
-      return;
+    if (!full_since_) {
+      // At the cap: if the reader does not drain it within the stuck timeout, it goes, even
+      // when no more messages come to notice it.
+      full_since_ = std::chrono::steady_clock::now();
+      stuck_timer_.expires_after(limits.ws_stuck_timeout);
+      stuck_timer_.async_wait(
+          [self = this->shared_from_this()](const boost::system::error_code& ec) {
+            if (!ec) self->disconnect_stuck();
+          });
     }
     // Drop the oldest droppable message that is not in flight: the latest frames win.
     auto victim = queue_.begin() + (writing_ ? 1 : 0);
@@ -154,11 +158,21 @@ void WebsocketSession<Stream>::on_send(std::shared_ptr<const std::string> messag
       state_->metrics().frames_dropped.fetch_add(1, std::memory_order_relaxed);
       return;
     }
-  } else {
+  } else if (full_since_ && queue_.size() <= limits.ws_queue_messages / 2) {
     full_since_.reset();
+    stuck_timer_.cancel();
   }
   queue_.push_back(Queued{std::move(message), droppable});
   if (!writing_ && accepted_) do_write();
+}
+
+template <class Stream>
+void WebsocketSession<Stream>::disconnect_stuck() {
+  if (closing_ || !full_since_) return;
+  // Stuck at the cap: the reader is not reading. Close the socket under it.
+  spdlog::warn("stream client stuck at its queue cap: disconnected");
+  detach();
+  beast::get_lowest_layer(ws_).close();
 }
 
 template <class Stream>
@@ -178,6 +192,12 @@ void WebsocketSession<Stream>::on_write(const boost::system::error_code& ec) {
     return;
   }
   if (!queue_.empty()) queue_.pop_front();
+  // Back to half the cap: the reader keeps up again (a reader that hovers at the cap,
+  // dropping frames, counts as stuck).
+  if (full_since_ && queue_.size() <= state_->limits().ws_queue_messages / 2) {
+    full_since_.reset();
+    stuck_timer_.cancel();
+  }
   if (closing_) return;
   if (!queue_.empty()) {
     do_write();

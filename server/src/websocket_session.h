@@ -4,6 +4,7 @@
 // Beast's websocket chat-multi example.
 #pragma once
 
+#include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core/flat_buffer.hpp>
 #include <boost/beast/http/message.hpp>
 #include <boost/beast/http/string_body.hpp>
@@ -51,6 +52,7 @@ class WebsocketSession final : public Connection,
   void on_write(const boost::system::error_code& ec);
   void do_close(std::uint16_t code);
   void detach();
+  void disconnect_stuck();
 
   boost::beast::websocket::stream<Stream> ws_;
   std::shared_ptr<SharedState> state_;
@@ -62,6 +64,7 @@ class WebsocketSession final : public Connection,
   bool closing_ = false;
   std::optional<std::uint16_t> close_pending_;
   std::optional<std::chrono::steady_clock::time_point> full_since_;
+  boost::asio::steady_timer stuck_timer_;  // armed while the queue is at its cap
   bool registered_ = false;
   bool counted_ = false;
 };

@@ -116,6 +116,42 @@ TEST(Limits, SlowlorisSocketsAreClosedWhileOthersAreServed) {
   EXPECT_EQ(closed, 50);
 }
 
+TEST(Limits, SlowReaderDropsOldFramesThenIsDisconnected) {
+  ServerProcess server({"--ws-queue", "4", "--ws-stuck-timeout", "1"});
+  Client client(server.port());
+  const std::string id =
+      client.post("/api/v1/sessions", R"({"duration": 400, "dt": 0.001})").json_body()["id"];
+  StreamClient stream(server.port(), "/api/v1/sessions/" + id + "/stream?token=" + kToken);
+  ASSERT_EQ(stream.read()["type"], "hello");
+  ASSERT_EQ(client.post("/api/v1/sessions/" + id + "/start", R"({"rate": "max"})").status, 200);
+  // Not reading: the socket buffers fill, the queue reaches its cap and frames drop.
+  const auto dropped = [&] {
+    const std::string text = client.get("/metrics").body;
+    const std::size_t at = text.find("\nddrive_frames_dropped_total ");
+    return at == std::string::npos ? 0L : std::stol(text.substr(at + 29));
+  };
+  EXPECT_TRUE(eventually([&] { return dropped() > 0; }));
+  // Then the server gives up on the reader: reading what was sent ends in an error.
+  beast::error_code ec;
+  long frames = 0;
+  long last_step = -1;
+  bool gap = false;
+  while (!ec) {
+    beast::flat_buffer buffer;
+    stream.ws().read(buffer, ec);
+    if (ec) break;
+    const json message = json::parse(beast::buffers_to_string(buffer.data()));
+    if (message["type"] != "frame") continue;
+    const long step = message["frame"]["step"];
+    gap = gap || step != last_step + 1;  // the client sees the gap by the step index
+    last_step = step;
+    ++frames;
+  }
+  EXPECT_TRUE(ec);
+  EXPECT_GT(frames, 0);
+  EXPECT_TRUE(gap);
+}
+
 TEST(Shutdown, SigtermClosesStreamsAndExitsZero) {
   ServerProcess server;
   Client client(server.port());
