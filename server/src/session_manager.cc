@@ -168,10 +168,10 @@ int SessionManager::set_estop(bool engaged) {
     for (const auto& session : sessions) stopped += session->emergency_stop() ? 1 : 0;
   }
   if (was != engaged) {
-    fleet_.broadcast(
-        std::make_shared<const std::string>(std::string(R"({"type":"estop","engaged":)") +
-                                            (engaged ? "true" : "false") + "}"),
-        false);
+    const auto message = std::make_shared<const std::string>(
+        std::string(R"({"type":"estop","engaged":)") + (engaged ? "true" : "false") + "}");
+    fleet_.broadcast(message, false);
+    if (observer_) observer_->deliver(message, false);
   }
   return stopped;
 }
@@ -209,6 +209,7 @@ std::shared_ptr<const std::string> SessionManager::fleet_message() {
 
 void SessionManager::on_state_change(const std::shared_ptr<const std::string>& state_message) {
   fleet_.broadcast(state_message, false);
+  if (observer_) observer_->deliver(state_message, false);
 }
 
 void SessionManager::start() {

@@ -54,6 +54,9 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
   std::shared_ptr<TrackingSession> find(std::string_view id);
 
   void set_plant_factory(PlantFactory factory);
+  // An in-process listener of state changes and of the stop-all latch (the robot service):
+  // what a fleet stream client gets, without the 5 Hz summaries. Set before start().
+  void set_observer(std::shared_ptr<StreamSubscriber> observer) { observer_ = std::move(observer); }
   // Where new sessions run (e.g. IoPool::next); without it, on the constructor's context.
   void set_context_source(std::function<boost::asio::io_context&()> source);
   void publish_event(std::string_view event, const nlohmann::json& fields);
@@ -91,6 +94,7 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
   std::unordered_map<std::string, std::shared_ptr<TrackingSession>, IdHash, std::equal_to<>> by_id_;
   std::mt19937_64 ids_;
   PlantFactory plant_factory_;
+  std::shared_ptr<StreamSubscriber> observer_;
   std::function<boost::asio::io_context&()> context_source_;
   bool stopped_ = false;
 

@@ -22,9 +22,10 @@
 namespace ddrive::robot {
 namespace fs = std::filesystem;
 
-// Listens to the fleet stream as a client would: the software stop latches the robots too,
-// and every run that ends is recorded. deliver() runs under the sessions' locks, so it only
-// looks at the message and hands work elsewhere.
+// Hears the session manager's state changes and latch as a fleet client would, without the
+// 5 Hz summaries: the software stop latches the robots too, and every run that ends is
+// recorded. deliver() runs under the sessions' locks, so it only looks at the message and
+// hands work elsewhere.
 class FleetObserver final : public server::StreamSubscriber {
  public:
   FleetObserver(RobotRegistry& registry, std::function<void(std::string)> on_run_end)
@@ -181,7 +182,7 @@ void RobotService::start(const std::string& data_dir) {
 
   observer_ = std::make_shared<FleetObserver>(
       *registry_, [this](std::string session_id) { record_run(session_id); });
-  state_.sessions().fleet().subscribe(observer_, std::make_shared<const std::string>("{}"));
+  state_.sessions().set_observer(observer_);
 
   const boost::asio::ip::tcp::endpoint endpoint(boost::asio::ip::make_address(options_.bind),
                                                 options_.port);
