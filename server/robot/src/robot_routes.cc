@@ -1,6 +1,7 @@
 #include "ddrive/robot/robot_routes.h"
 
 #include <charconv>
+#include <map>
 
 #include "ddrive/api/calibration_json.h"
 #include "ddrive/api/config_json.h"
@@ -74,17 +75,27 @@ std::int64_t run_id_param(std::string_view text) {
 
 }  // namespace
 
-json robot_json(const Robot& robot, api::SessionRegistry& sessions) {
-  json out = robot.status_json();
-  if (!out["driver"].is_null() && out["driver"] != CalibrationJob::kDriver) {
-    for (const auto& session : sessions.list()) {
-      if (session.robot && *session.robot == robot.id()) {
-        out["session"] = session.id;
-        break;
-      }
-    }
+namespace {
+// Which session each robot is bound to: one pass over the sessions for the whole fleet.
+std::map<std::string, std::string, std::less<>> bound_sessions(api::SessionRegistry& sessions) {
+  std::map<std::string, std::string, std::less<>> out;
+  for (const auto& session : sessions.list()) {
+    if (session.robot) out.emplace(*session.robot, session.id);
   }
   return out;
+}
+
+json robot_json(const Robot& robot, const std::map<std::string, std::string, std::less<>>& bound) {
+  json out = robot.status_json();
+  if (!out["driver"].is_null() && out["driver"] != CalibrationJob::kDriver) {
+    if (const auto it = bound.find(robot.id()); it != bound.end()) out["session"] = it->second;
+  }
+  return out;
+}
+}  // namespace
+
+json robot_json(const Robot& robot, api::SessionRegistry& sessions) {
+  return robot_json(robot, bound_sessions(sessions));
 }
 
 void add_robot_routes(api::RouteTable& routes, RobotRegistry& registry, persistence::Store* store) {
@@ -94,8 +105,8 @@ void add_robot_routes(api::RouteTable& routes, RobotRegistry& registry, persiste
 
   add(Method::kGet, "/api/v1/robots", "robots_list", [&registry](const Request&, Context& context) {
     json list = json::array();
-    for (const auto& robot : registry.robots())
-      list.push_back(robot_json(*robot, context.registry));
+    const auto bound = bound_sessions(context.registry);
+    for (const auto& robot : registry.robots()) list.push_back(robot_json(*robot, bound));
     return json_response({{"robots", std::move(list)},
                           {"estop", context.registry.estop_engaged()},
                           {"refused", registry.refused()}});
