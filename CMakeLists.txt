@@ -28,6 +28,11 @@ target_compile_options(ddrive_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshad
 if(DDRIVE_SANITIZE)
   add_compile_options(-fsanitize=${DDRIVE_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${DDRIVE_SANITIZE})
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # The sanitizers' instrumentation makes GCC 12 report false "may be used uninitialized"
+    # in std::regex and boost::optional (system headers inlined into our code).
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
   if(DDRIVE_SANITIZE MATCHES "thread" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     # GCC warns that TSan does not model atomic_thread_fence (used by Asio): not a code issue.
     add_compile_options(-Wno-tsan)
