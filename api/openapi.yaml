@@ -807,6 +807,8 @@ components:
         waypoint: {type: integer, description: -1 for trajectories}
         k: {type: array, description: 'the step''s gain, [[k11,k12,k13],[k21,k22,k23]]'}
         spectral_radius: {type: number}
+        measured_left: {type: number, description: '[rad/s] wheel speed that moved the robot into this pose: the simulated plant''s, or the robot''s encoders'}
+        measured_right: {type: number, description: '[rad/s]'}
     Metrics:
       type: object
       description: The summary of ddrive-sim.

@@ -7,10 +7,27 @@
 namespace ddrive::api {
 namespace {
 
-constexpr std::array<std::string_view, 19> kFields{
-    "step",      "t",         "x",        "y",     "theta",          "x_ref",       "y_ref",
-    "theta_ref", "error",     "v",        "omega", "omega_left",     "omega_right", "cmd_left",
-    "cmd_right", "saturated", "waypoint", "k",     "spectral_radius"};
+constexpr std::array<std::string_view, 21> kFields{"step",
+                                                   "t",
+                                                   "x",
+                                                   "y",
+                                                   "theta",
+                                                   "x_ref",
+                                                   "y_ref",
+                                                   "theta_ref",
+                                                   "error",
+                                                   "v",
+                                                   "omega",
+                                                   "omega_left",
+                                                   "omega_right",
+                                                   "cmd_left",
+                                                   "cmd_right",
+                                                   "saturated",
+                                                   "waypoint",
+                                                   "k",
+                                                   "spectral_radius",
+                                                   "measured_left",
+                                                   "measured_right"};
 
 // Shortest text that reads back to the same double; frames never hold non-finite values,
 // but a stray one is written as 0 rather than as invalid JSON.
@@ -48,6 +65,8 @@ void write_fields(const Frame& f, Writer&& write) {
   write(static_cast<long>(f.waypoint));
   write(f.k);
   write(f.spectral_radius);
+  write(f.measured_left);
+  write(f.measured_right);
 }
 
 struct Appender {

@@ -169,14 +169,16 @@ Simulation::Simulation(const RunConfig& config)
 
 std::optional<Frame> Simulation::step() noexcept {
   if (stopped()) return std::nullopt;
-  const Frame frame = controller_.update(pose_);
+  Frame frame = controller_.update(pose_);
   if (controller_.faulted()) return std::nullopt;
+  frame.measured_left = wheels_.left;
+  frame.measured_right = wheels_.right;
   const RunConfig& config = controller_.config();
   UnicycleInput applied{frame.v, frame.omega};
+  wheels_ = WheelSpeeds{frame.omega_left, frame.omega_right};
   if (config.constraints.enabled) {
-    const WheelSpeeds wheels =
-        constrained_wheel_speeds(config.constraints.motor, frame.cmd_left, frame.cmd_right);
-    applied = to_unicycle(wheels, config.robot);
+    wheels_ = constrained_wheel_speeds(config.constraints.motor, frame.cmd_left, frame.cmd_right);
+    applied = to_unicycle(wheels_, config.robot);
   }
   pose_ = step_unicycle(pose_, applied, config.dt);
   return frame;

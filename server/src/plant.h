@@ -31,6 +31,8 @@ class Plant {
   virtual void reset(const RunConfig& config) = 0;
   // The measured pose for the next control step.
   virtual Pose pose() const = 0;
+  // The wheel speeds [rad/s] measured with that pose (over the last step).
+  virtual WheelSpeeds wheel_speeds() const = 0;
   // Applies the step's command over `dt` [s] (the frame's v/omega and cmd_left/cmd_right).
   virtual void apply(const Frame& frame, const RunConfig& config) = 0;
   // Called when the run ends for any reason and when it pauses: a robot plant sends zero
@@ -53,10 +55,12 @@ class SimulatedPlant final : public Plant {
   std::string_view kind() const override { return constrained_ ? "constrained" : "ideal"; }
   void reset(const RunConfig& config) override;
   Pose pose() const override { return pose_; }
+  WheelSpeeds wheel_speeds() const override { return wheels_; }
   void apply(const Frame& frame, const RunConfig& config) override;
 
  private:
   Pose pose_;
+  WheelSpeeds wheels_;  // [rad/s], applied over the last step
   bool constrained_ = false;
 };
 

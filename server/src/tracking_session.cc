@@ -298,7 +298,10 @@ void TrackingSession::step_locked() {
     end_run_locked(controller_->faulted() ? SessionState::kFaulted : SessionState::kFinished);
     return;
   }
-  const Frame frame = controller_->update(plant_->pose());
+  Frame frame = controller_->update(plant_->pose());
+  const WheelSpeeds measured = plant_->wheel_speeds();
+  frame.measured_left = measured.left;
+  frame.measured_right = measured.right;
   if (controller_->faulted()) {
     end_run_locked(SessionState::kFaulted);
     return;

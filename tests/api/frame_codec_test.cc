@@ -41,9 +41,10 @@ TEST(FrameCodec, CsvRowMatchesTheHeader) {
   };
   EXPECT_EQ(count(header), count(row));
   EXPECT_EQ(header.rfind("step,t,x,y,theta,", 0), 0u);
-  EXPECT_NE(header.find(",k11,k12,k13,k21,k22,k23,spectral_radius\n"), std::string::npos);
+  EXPECT_NE(header.find(",k11,k12,k13,k21,k22,k23,spectral_radius,measured_left,measured_right\n"),
+            std::string::npos);
   EXPECT_EQ(row.rfind("7,0.35,0.1,0,-3,", 0), 0u);
-  EXPECT_NE(row.find(",-255,0,true,2,1,2,3,4,5,6,0.95\n"), std::string::npos);
+  EXPECT_NE(row.find(",-255,0,true,2,1,2,3,4,5,6,0.95,0,0\n"), std::string::npos);
 }
 
 TEST(FrameCodec, NeverWritesInvalidNumbers) {

@@ -42,6 +42,8 @@ void RobotPlant::reset(const RunConfig& config) {
 
 Pose RobotPlant::pose() const { return robot_->reading().pose; }
 
+WheelSpeeds RobotPlant::wheel_speeds() const { return robot_->reading().speeds; }
+
 void RobotPlant::apply(const Frame& frame, const RunConfig&) {
   if (fault_) return;
   if (!running_) {

@@ -33,6 +33,10 @@ struct Frame {
   int waypoint = -1;             // index of the waypoint being tracked, -1 for trajectories
   Gain k = Gain::Zero();         // the step's LQR gain
   double spectral_radius = 0.0;  // of A - B K
+  // Wheel speeds that moved the robot into this step's pose: the simulated plant's (stalled
+  // and capped under constraints), or a real robot's from its encoders.
+  double measured_left = 0.0;   // [rad/s]
+  double measured_right = 0.0;  // [rad/s]
 };
 
 enum class StopReason { kNone, kDuration, kReached, kFault };
@@ -125,6 +129,7 @@ class Simulation {
  private:
   Controller controller_;
   Pose pose_;
+  WheelSpeeds wheels_;  // [rad/s], applied over the last step
 };
 
 // Runs a whole simulation and returns every frame.

@@ -26,6 +26,7 @@ class RobotPlant final : public server::Plant {
   std::optional<std::string> robot_id() const override { return robot_->id(); }
   void reset(const RunConfig& config) override;
   Pose pose() const override;
+  WheelSpeeds wheel_speeds() const override;
   void apply(const Frame& frame, const RunConfig& config) override;
   void halt() override;
   std::optional<std::string> fault() const override;
