@@ -68,3 +68,14 @@ function(ddrive_require_links target)
 endfunction()
 ddrive_require_links(ddrive_core Eigen3::Eigen ddrive_warnings)
 ddrive_require_links(ddrive_api ddrive_core nlohmann_json::nlohmann_json ddrive_warnings)
+
+# What the Docker image (and `cmake --install`) carries: the programs and the dashboard.
+foreach(program ddrive-sim ddrive-server ddrive-robot)
+  if(TARGET ${program})
+    install(TARGETS ${program} RUNTIME DESTINATION bin)
+  endif()
+endforeach()
+install(DIRECTORY web/ DESTINATION share/ddrive/web
+        PATTERN node_modules EXCLUDE PATTERN README.md EXCLUDE PATTERN package*.json EXCLUDE)
+install(DIRECTORY web/node_modules/uplot/dist/ DESTINATION share/ddrive/web/node_modules/uplot/dist
+        OPTIONAL)

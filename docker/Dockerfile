@@ -17,9 +17,9 @@ COPY --from=build /src/.ci/install-deps /opt/ddrive/install-deps
 RUN apt-get update -qq && bash /opt/ddrive/install-deps --runtime-only \
  && apt-get install -y -qq --no-install-recommends libspdlog1.10 libfmt9 && rm -rf /var/lib/apt/lists/*
 COPY --from=build /opt/ddrive /opt/ddrive
-COPY --from=build /src/web /opt/ddrive/share/ddrive/web
 EXPOSE 8080 9000
 VOLUME /var/lib/ddrive
 # Inside a container the dashboard must listen beyond loopback; the token still guards it.
-ENTRYPOINT ["/opt/ddrive/bin/ddrive-server", "--bind", "0.0.0.0", "--allowed-host", "localhost", \
-            "--web", "/opt/ddrive/share/ddrive/web", "--data-dir", "/var/lib/ddrive"]
+ENTRYPOINT ["/opt/ddrive/bin/ddrive-server", "--bind", "0.0.0.0", "--host", "localhost", \
+            "--robot-bind", "0.0.0.0", "--web", "/opt/ddrive/share/ddrive/web", \
+            "--data-dir", "/var/lib/ddrive"]
