@@ -1,7 +1,6 @@
 #include "http_session.h"
 
 #include <spdlog/spdlog.h>
-
 #include <unistd.h>
 
 #include <boost/asio/dispatch.hpp>
