@@ -16,9 +16,9 @@ Robot::Robot(std::string id) : id_(std::move(id)) {}
 
 void Robot::attach(std::shared_ptr<RobotLink> link, const api::HelloMessage& hello) {
   std::lock_guard lock(mutex_);
-  link_ = std::move(link);
-  transport_ = std::string(link_->transport());
-  peer_ = link_->peer();
+  link_ = link;
+  transport_ = std::string(link->transport());
+  peer_ = link->peer();
   ticks_per_rev_ = hello.ticks_per_rev;
   if (hello.wheel_radius && hello.half_track) {
     announced_geometry_ = RobotGeometry{*hello.wheel_radius, *hello.half_track};
@@ -34,13 +34,13 @@ void Robot::attach(std::shared_ptr<RobotLink> link, const api::HelloMessage& hel
   if (first_seen_ms_ == 0) first_seen_ms_ = last_seen_ms_;
   // Whatever the robot did before it dropped, it starts from standstill and waits.
   sent_at_[next_seq_ % sent_at_.size()] = Clock::now();
-  link_->send(api::format_cmd(next_seq_++, 0, 0));
-  ++link_->counters().commands;
+  link->send(api::format_cmd(next_seq_++, 0, 0));
+  ++link->counters().commands;
 }
 
 void Robot::detach(const RobotLink* link) {
   std::lock_guard lock(mutex_);
-  if (link_.get() != link) return;
+  if (link_.lock().get() != link) return;
   link_.reset();
   last_seen_ms_ = unix_ms();
 }
@@ -86,10 +86,11 @@ void Robot::on_pose(const api::PoseMessage& pose) {
 bool Robot::command(int left, int right) noexcept {
   try {
     std::lock_guard lock(mutex_);
-    if (!link_) return false;
+    const std::shared_ptr<RobotLink> link = link_.lock();
+    if (!link) return false;
     sent_at_[next_seq_ % sent_at_.size()] = Clock::now();
-    link_->send(api::format_cmd(next_seq_++, left, right));
-    ++link_->counters().commands;
+    link->send(api::format_cmd(next_seq_++, left, right));
+    ++link->counters().commands;
     return true;
   } catch (...) {  // allocation failure: the watchdog stops the robot
     return false;
@@ -121,7 +122,7 @@ void Robot::set_pose(const Pose& pose) {
 RobotReading Robot::reading() const {
   std::lock_guard lock(mutex_);
   RobotReading r;
-  r.connected = link_ != nullptr;
+  r.connected = !link_.expired();
   r.epoch = epoch_;
   r.pose = odometry_.pose();
   r.speeds = odometry_.speeds();
@@ -134,7 +135,7 @@ RobotReading Robot::reading() const {
 
 bool Robot::connected() const {
   std::lock_guard lock(mutex_);
-  return link_ != nullptr;
+  return !link_.expired();
 }
 
 std::optional<RobotCalibration> Robot::calibration() const {
@@ -150,7 +151,7 @@ void Robot::set_calibration(const RobotCalibration& calibration) {
 void Robot::restore(const std::string& transport, std::int64_t ticks_per_rev,
                     std::optional<RobotGeometry> geometry, std::int64_t last_seen_ms) {
   std::lock_guard lock(mutex_);
-  if (link_) return;  // it connected before the store was read: the link knows better
+  if (!link_.expired()) return;  // it connected before the store was read: the link knows better
   transport_ = transport;
   ticks_per_rev_ = ticks_per_rev;
   announced_geometry_ = geometry;
@@ -176,26 +177,27 @@ std::int64_t Robot::first_seen_ms() const {
 }
 std::int64_t Robot::last_seen_ms() const {
   std::lock_guard lock(mutex_);
-  return link_ ? unix_ms() : last_seen_ms_;
+  return !link_.expired() ? unix_ms() : last_seen_ms_;
 }
 
 nlohmann::json Robot::status_json() const {
   using nlohmann::json;
   const auto now = Clock::now();
   std::lock_guard lock(mutex_);
-  json out = {{"id", id_}, {"transport", transport_}, {"connected", link_ != nullptr}};
-  out["peer"] = link_ ? json(peer_) : json(nullptr);
-  out["last_seen"] = link_ ? unix_ms() : last_seen_ms_;
+  const bool connected = !link_.expired();
+  json out = {{"id", id_}, {"transport", transport_}, {"connected", connected}};
+  out["peer"] = connected ? json(peer_) : json(nullptr);
+  out["last_seen"] = connected ? unix_ms() : last_seen_ms_;
   out["ticks_per_rev"] = ticks_per_rev_;
   const RobotGeometry geometry = odometry_.geometry();
   out["geometry"] = {{"wheel_radius", geometry.wheel_radius},
                      {"half_track", geometry.half_track},
                      {"announced", announced_geometry_.has_value()}};
   json link = {{"line_rate", 0.0}, {"lines", 0}, {"malformed", 0}, {"commands", 0}, {"dropped", 0}};
-  if (link_) {
+  if (const std::shared_ptr<RobotLink> live = link_.lock()) {
     const double idle = std::chrono::duration<double>(now - window_start_).count();
     link["line_rate"] = idle > 2.0 ? 0.0 : line_rate_;
-    const LinkCounters& c = link_->counters();
+    const LinkCounters& c = live->counters();
     link["lines"] = c.lines.load();
     link["malformed"] = c.malformed.load();
     link["commands"] = c.commands.load();

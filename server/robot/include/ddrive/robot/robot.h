@@ -84,7 +84,9 @@ class Robot {
  private:
   const std::string id_;
   mutable std::mutex mutex_;
-  std::shared_ptr<RobotLink> link_;
+  // Weak: the link lives by its own pending reads and writes (and holds this robot), so a
+  // strong pointer here would make a cycle that outlives the io_context at shutdown.
+  std::weak_ptr<RobotLink> link_;
   std::string transport_ = "tcp";
   std::string peer_;
   std::int64_t ticks_per_rev_ = 0;
