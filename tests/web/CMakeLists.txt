@@ -7,10 +7,15 @@ if(TARGET ddrive-server)
     add_test(NAME web.dashboard
              COMMAND ${DDRIVE_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/run.mjs
              WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/web)
+    set(DDRIVE_WEB_ENV "DDRIVE_SERVER_BIN=$<TARGET_FILE:ddrive-server>")
+    # The robots view's tests start emulated robots (ddrive-robot).
+    if(TARGET ddrive-robot)
+      list(APPEND DDRIVE_WEB_ENV "DDRIVE_ROBOT_BIN=$<TARGET_FILE:ddrive-robot>")
+    endif()
     set_tests_properties(web.dashboard PROPERTIES
-      ENVIRONMENT "DDRIVE_SERVER_BIN=$<TARGET_FILE:ddrive-server>"
+      ENVIRONMENT "${DDRIVE_WEB_ENV}"
       SKIP_RETURN_CODE 77
-      TIMEOUT 400
+      TIMEOUT 500
       LABELS "web;browser"
       RUN_SERIAL TRUE)
   else()

@@ -17,6 +17,9 @@ const { chromium } = require('playwright-core');
 
 export const TOKEN = 'web-test-token-0123456789abcdef0123456789abcdef';
 const SERVER_BIN = process.env.DDRIVE_SERVER_BIN || path.join(repo, 'build', 'release', 'server', 'ddrive-server');
+// The emulated robot for startServer({ emulate }); the server finds it next to itself (in
+// robot_emulator/) when this is not set.
+const ROBOT_BIN = process.env.DDRIVE_ROBOT_BIN || '';
 const CHROMIUM = process.env.DDRIVE_CHROMIUM || '/usr/bin/chromium';
 
 export function requirements() {
@@ -27,12 +30,17 @@ export function requirements() {
 }
 
 // Starts ddrive-server on port 0 and resolves {url, port, stop()} once its startup line names
-// the port.
-export async function startServer() {
+// the port. The robot bridge takes a free port too; `emulate: N` starts N emulated robots
+// (emu-1..emu-N) that dial in to it.
+export async function startServer({ emulate = 0 } = {}) {
   const dataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'ddrive-web-data-'));
-  const child = spawn(SERVER_BIN, [
-    '--bind', '127.0.0.1', '--port', '0', '--token', TOKEN, '--web', webDir, '--data-dir', dataDir,
-  ], { stdio: ['ignore', 'pipe', 'pipe'] });
+  const args = ['--bind', '127.0.0.1', '--port', '0', '--token', TOKEN, '--web', webDir, '--data-dir', dataDir,
+    '--robot-port', '0'];
+  if (emulate > 0) {
+    args.push('--emulate', String(emulate));
+    if (ROBOT_BIN) args.push('--emulator', ROBOT_BIN);
+  }
+  const child = spawn(SERVER_BIN, args, { stdio: ['ignore', 'pipe', 'pipe'] });
   let log = '';
   const port = await new Promise((resolve, reject) => {
     const timer = setTimeout(() => reject(new Error(`no startup line in 20 s:\n${log}`)), 20000);
@@ -53,6 +61,7 @@ export async function startServer() {
   return {
     url,
     port,
+    pid: child.pid,
     async stop() {
       if (child.exitCode === null) {
         const exited = new Promise((resolve) => child.once('exit', resolve));

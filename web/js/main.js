@@ -12,7 +12,8 @@ import { download, storeCsv, plotsPng, curlCommand, copyText } from './export.js
 import { perf } from './perf.js';
 import { FormCheck } from './check.js';
 import { updateReadouts } from './readouts.js';
-import { showRobots } from './robots.js';
+import { RobotsView } from './robots.js';
+import { SoftwareStop } from './estop.js';
 
 const $ = (id) => document.getElementById(id);
 const TERMINAL = new Set(['finished', 'stopped', 'faulted', 'deleted']);
@@ -24,6 +25,7 @@ const run = {
   id: null,            // the session shown
   state: '',
   config: null,        // the config of the run shown
+  robot: null,         // the robot driving it, null for the simulated plant
   stream: null,
   metrics: null,       // the server's metrics once the run is over
   cursor: null,        // timeline index, null follows the run
@@ -65,6 +67,44 @@ const sessionsView = new SessionsView({
   fetchMetrics: (id) => api.session(id).then((s) => s.metrics),
   liveSaturated: (id) => (id === run.id && store.length ? store.saturatedCount / store.length : null),
 });
+
+const robotsView = new RobotsView(api, {
+  box: $('robots-body'),
+  options: { settle_time: $('cal-settle'), measure_time: $('cal-measure'), fit_points: $('cal-points') },
+  onOpenSession: (id) => { showView('sim'); openSession(id); },
+  onList: () => syncRobotSelect(),
+});
+const softwareStop = new SoftwareStop(api, {
+  banner: $('estop-banner'), pill: $('estop'), engage: $('estop-engage'), release: $('estop-release'), message: $('estop-message'),
+}, {
+  onChange: (engaged) => robotsView.setEstop(engaged),
+  onError: (error) => showError(error),
+});
+
+// The tracking form's robot choice: "Simulated" and the connected robots nothing drives (the
+// one chosen stays listed while it drives the run shown).
+function syncRobotSelect() {
+  const select = $('f-robot');
+  const chosen = select.value;
+  const ids = robotsView.available().map((r) => String(r.id));
+  if (chosen && !ids.includes(chosen) && robotsView.robots.has(chosen)) ids.push(chosen);
+  const want = ['', ...ids.sort()];
+  const have = [...select.options].map((o) => o.value);
+  if (want.join('\n') !== have.join('\n')) {
+    select.replaceChildren(...want.map((id) => {
+      const option = document.createElement('option');
+      option.value = id;
+      option.textContent = id || 'Simulated';
+      return option;
+    }));
+    select.value = want.includes(chosen) ? chosen : '';
+    if (select.value !== chosen) select.dispatchEvent(new Event('change'));
+  }
+  for (const option of select.options) {
+    const r = robotsView.robots.get(option.value);
+    option.disabled = !!r && (!r.connected || (!!r.driver && r.session !== run.id));
+  }
+}
 
 // ---------------------------------------------------------------- drawing
 let rafPending = false;
@@ -172,7 +212,7 @@ function setState(state) {
   $('pause-btn').disabled = !(state === 'running' || state === 'paused');
   $('pause-btn').textContent = state === 'paused' ? 'Resume' : 'Pause';
   $('csv-btn').disabled = run.id === null;
-  $('session-label').textContent = run.id ? `session ${run.id}` : '';
+  $('session-label').textContent = run.id ? `session ${run.id}${run.robot ? ` on ${run.robot}` : ''}` : '';
   updateScene();
   if (TERMINAL.has(state) && run.id && !run.metrics && state !== 'deleted') fetchMetrics(run.id);
   // A run that ended early (point or last waypoint reached, stopped) fills its time axes.
@@ -190,8 +230,9 @@ async function fetchMetrics(id) {
 }
 
 // Shows session `id`; resolves once its stream has sent the history (or after 3 s).
-function attach(id, config, state = 'created') {
+function attach(id, config, state = 'created', robot = null) {
   run.stream?.close();
+  run.robot = robot;
   let ready;
   const connected = new Promise((resolve) => { ready = resolve; setTimeout(resolve, 3000); });
   run.id = id;
@@ -232,6 +273,7 @@ function detach() {
   run.stream = null;
   run.ticket = null;
   run.id = null;
+  run.robot = null;
   run.config = null;
   sessionsView.setOpen(null);
   resetRun(null);
@@ -255,14 +297,25 @@ async function plotPath() {
     // The preview stays on for the run when it shows the run's own reference.
     if (!check.shows(config)) check.clearPreview();
     const { id } = await api.createSession(config);
+    // A robot drives the session from its first step: bound while it is still created.
+    const robot = $('f-robot').value;
+    if (robot) {
+      try {
+        await api.post(`/api/v1/sessions/${encodeURIComponent(id)}/bind`, { robot });
+      } catch (error) {
+        api.remove(id).catch(() => {});
+        throw error;
+      }
+      robotsView.refresh();
+    }
     // Start once the stream is up, so every step streams in rather than arriving as history.
-    await attach(id, config);
+    await attach(id, config, 'created', robot || null);
     const rate = $('rate').value;
     await api.start(id, rate);
     if (run.id === id && run.state === 'created') setState('running');
   } catch (error) {
-    if (error instanceof ApiError && (error.status === 422 || error.status === 400)) {
-      form.showErrors(error.problems, error.message);
+    if (error instanceof ApiError && (error.status === 422 || error.status === 400 || (error.status === 409 && $('f-robot').value))) {
+      form.showErrors(error.problems.length ? error.problems : [{ pointer: '/robot', detail: error.message }], error.message);
     } else {
       showError(error);
     }
@@ -305,7 +358,7 @@ async function openSession(id) {
     const config = s.config || null;
     check.clearPreview();
     if (config) form.load(config);
-    attach(String(id), config || form.read(), s.state || 'created');
+    attach(String(id), config || form.read(), s.state || 'created', s.robot ?? null);
   } catch (error) { showError(error); }
 }
 
@@ -396,6 +449,7 @@ $('token-dialog').addEventListener('close', () => {
   storeToken(api.token);
   loadCatalog();
   startFleet();
+  robotsView.refresh();
 });
 api.onUnauthorized = askToken;
 
@@ -448,11 +502,9 @@ function startFleet() {
   fleet = new FleetStream(api, {
     onSessions: (list) => sessionsView.setAll(list),
     onChange: (event) => sessionsView.change(event),
-    onEstop: (engaged) => { $('estop').hidden = !engaged; },
-    // Robots connecting or leaving refresh the robots view while it is open.
-    onEvent: (event) => {
-      if (String(event.event || '').startsWith('robot_') && !$('view-robots').hidden) showRobots(api, $('robots-body'));
-    },
+    onEstop: (engaged) => softwareStop.set(engaged),
+    // Robots connecting or leaving, and calibration progress.
+    onEvent: (event) => robotsView.event(event),
   });
 }
 
@@ -472,8 +524,8 @@ function showView(name) {
   }
   for (const view of ['sim', 'sessions', 'robots']) $(`view-${view}`).hidden = view !== name;
   sessionsView.setVisible(name === 'sessions');
+  robotsView.setVisible(name === 'robots');
   if (name === 'sessions') refreshSessions();
-  if (name === 'robots') showRobots(api, $('robots-body'));
   if (name === 'sim') { field.resize(); scheduleDraw(); }
 }
 
@@ -496,6 +548,15 @@ $('curl-btn').addEventListener('click', (e) => copy(e.currentTarget, curlCommand
 $('token-button').addEventListener('click', askToken);
 $('refresh-sessions').addEventListener('click', refreshSessions);
 $('stop-all').addEventListener('click', stopAll);
+$('refresh-robots').addEventListener('click', () => robotsView.refresh());
+// The robot list is fetched when the choice is about to be made, not polled.
+$('f-robot').addEventListener('focus', () => robotsView.refresh());
+$('f-robot').addEventListener('pointerdown', () => robotsView.refresh());
+// The run button says where the run goes.
+$('f-robot').addEventListener('change', () => {
+  const robot = $('f-robot').value;
+  $('plot-btn').textContent = robot ? `Plot path on ${robot}` : 'Plot path';
+});
 for (const tab of document.querySelectorAll('.view-tab')) tab.addEventListener('click', () => showView(tab.dataset.view));
 for (const radio of document.querySelectorAll('input[name=input-view]')) {
   radio.addEventListener('change', () => { if (radio.checked) setInputView(radio.value); });
@@ -505,10 +566,11 @@ document.addEventListener('keydown', (event) => {
 });
 
 // For the browser tests and for scripting from the console.
-window.ddrive = { api, store, run, form, field, plots, dropStream: () => run.stream?.drop() };
+window.ddrive = { api, store, run, form, field, plots, robots: robotsView, dropStream: () => run.stream?.drop() };
 
 form.load(DEFAULT_CONFIG);
 if (!api.token) askToken();
 loadCatalog();
 startFleet();
+robotsView.refresh();
 scheduleDraw();

@@ -1,34 +1,478 @@
-// The robots view: the robots the server's bridge knows.
+// The robots view: every robot the bridge knows, with its link figures, calibration and
+// driver, refreshed once a second while the view is shown; calibration jobs with their
+// progress (the fleet stream's `calibration` events, else polling the job), abort, and the
+// result or the reason it failed.
 
-import { ApiError } from './api.js';
+import { ApiError, listOf } from './api.js';
 
-export async function showRobots(api, box) {
-  try {
-    const body = await api.get('/api/v1/robots');
-    const list = Array.isArray(body) ? body : body.robots || [];
-    if (!list.length) {
-      box.textContent = 'No robot has connected to this server.';
+const REFRESH_MS = 1000;
+const POLL_MS = 500;          // a job's progress when the stream has said nothing for a while
+const STREAM_GRACE_MS = 1200;
+const ACTIVE = new Set(['starting', 'running', 'saving']);
+const COLUMNS = 12;
+
+const enc = encodeURIComponent;
+const fmt = (v, digits) => (v === null || v === undefined || !Number.isFinite(Number(v)) ? '–' : Number(v).toFixed(digits));
+
+// "2 s ago", "3 min ago", "5.2 h ago", "4 d ago".
+export function ago(ms) {
+  if (!Number.isFinite(ms)) return '–';
+  const s = Math.max(0, ms / 1000);
+  if (s < 59.5) return `${Math.round(s)} s ago`;
+  if (s < 3570) return `${Math.round(s / 60)} min ago`;
+  if (s < 2 * 86400) return `${(s / 3600).toFixed(s < 36000 ? 1 : 0)} h ago`;
+  return `${Math.round(s / 86400)} d ago`;
+}
+
+const WHEELS = [['left', 'left'], ['right', 'right']];
+const DIRECTIONS = [['forward', 'forward'], ['reverse', 'reverse']];
+
+function motorText(m) { return m ? `${fmt(m.deadband, 0)} · ${fmt(m.slope, 2)}` : '–'; }
+function motorTitle(wheel, dir, m) {
+  if (!m) return `${wheel} ${dir}: not measured`;
+  return `${wheel} wheel ${dir}: L ${fmt(m.deadband, 0)} counts, slope ${fmt(m.slope, 3)} counts·s/rad, `
+    + `ω_255 ${fmt(m.omega_255, 2)} rad/s, residual ${fmt(m.residual, 3)} rad/s, ${m.samples ?? '–'} samples`;
+}
+
+// One line per wheel: "left: forward L 62, slope 14.58, ω_255 11.17 rad/s; reverse ...".
+export function calibrationLines(cal) {
+  if (!cal) return [];
+  return WHEELS.map(([key, name]) => `${name}: ${DIRECTIONS.map(([d, dn]) => {
+    const m = cal[key]?.[d];
+    return m ? `${dn} L ${fmt(m.deadband, 0)}, slope ${fmt(m.slope, 2)}, ω_255 ${fmt(m.omega_255, 2)} rad/s` : `${dn} –`;
+  }).join('; ')}`);
+}
+
+// A calibration as a small table: wheels by direction, "L · slope" per cell.
+function calibrationTable(cal, robotId) {
+  const table = document.createElement('table');
+  table.className = 'cal';
+  const caption = document.createElement('caption');
+  caption.className = 'sr-only';
+  caption.textContent = `Calibration of ${robotId}: L [counts] · slope [counts·s/rad]`;
+  const head = document.createElement('tr');
+  for (const text of ['', 'fwd', 'rev']) {
+    const th = document.createElement('th');
+    th.scope = 'col';
+    th.textContent = text;
+    head.append(th);
+  }
+  table.append(caption, head);
+  for (const [key, name] of WHEELS) {
+    const tr = document.createElement('tr');
+    const th = document.createElement('th');
+    th.scope = 'row';
+    th.textContent = name;
+    tr.append(th);
+    for (const [d, dn] of DIRECTIONS) {
+      const td = document.createElement('td');
+      const m = cal[key]?.[d];
+      td.textContent = motorText(m);
+      td.title = motorTitle(name, dn, m);
+      tr.append(td);
+    }
+    table.append(tr);
+  }
+  return table;
+}
+
+// Whether job `a` (a stream event or a reply) is news over the job `b` already held.
+function newer(a, b) {
+  if (!b || b.state === 'starting') return true;
+  if (a.started !== b.started) return (a.started ?? 0) > (b.started ?? 0);
+  if (!ACTIVE.has(b.state) && ACTIVE.has(a.state)) return false;
+  return (a.measurements ?? 0) >= (b.measurements ?? 0);
+}
+
+export class RobotsView {
+  // box: where the table goes; options: {settle_time, measure_time, fit_points} inputs (empty
+  // means the server's default); onOpenSession(id); onList(robots) after every listing.
+  constructor(api, { box, options = {}, onOpenSession, onList }) {
+    this.api = api;
+    this.box = box;
+    this.options = options;
+    this.onOpenSession = onOpenSession;
+    this.onList = onList;
+    this.robots = new Map();
+    this.jobs = new Map();     // robot id -> {job, heard (ms, last stream event), error}
+    this.estop = false;
+    this.visible = false;
+    this.offset = 0;           // the server's clock minus ours [ms], from a calibration's age
+    this.status = 'loading';   // 'loading' | 'ok' | 'absent' | an error message
+    this.timer = 0;
+    this.pollTimer = 0;
+    this.inflight = null;
+    this.polling = new Set();
+    this.table = null;
+    box.addEventListener('click', (event) => {
+      const button = event.target.closest('button[data-action]');
+      if (!button || button.disabled) return;
+      const { id, action } = button.dataset;
+      if (action === 'calibrate') this.calibrate(id);
+      else if (action === 'abort') this.abort(id);
+      else if (action === 'dismiss') { this.jobs.delete(id); this.render(); }
+      else if (action === 'open') this.onOpenSession?.(button.dataset.session);
+    });
+    for (const input of Object.values(options)) {
+      input.addEventListener('input', () => input.removeAttribute('aria-invalid'));
+    }
+  }
+
+  // The robots that can drive a session now.
+  available() {
+    return [...this.robots.values()].filter((r) => r.connected && !r.driver);
+  }
+
+  setVisible(visible) {
+    this.visible = visible;
+    clearInterval(this.timer);
+    this.timer = 0;
+    if (!visible) return;
+    this.refresh();
+    this.timer = setInterval(() => { if (!document.hidden) this.refresh(); }, REFRESH_MS);
+  }
+
+  setEstop(engaged) {
+    if (engaged === this.estop) return;
+    this.estop = engaged;
+    this.render();
+    if (engaged) this.refresh();  // calibrations end with it
+  }
+
+  // GET /api/v1/robots; one request at a time.
+  refresh() {
+    if (this.inflight) return this.inflight;
+    this.inflight = this.api.get('/api/v1/robots')
+      .then((body) => this.setAll(body), (error) => {
+        this.status = error instanceof ApiError && error.status === 404
+          ? 'absent' : `Robots unavailable: ${error.message}`;
+        this.render();
+      })
+      .finally(() => { this.inflight = null; });
+    return this.inflight;
+  }
+
+  setAll(body) {
+    const list = listOf(body, 'robots');
+    this.status = 'ok';
+    this.robots = new Map(list.map((r) => [String(r.id), r]));
+    const now = Date.now();
+    for (const r of list) {
+      const c = r.calibration;
+      if (c && Number.isFinite(c.created) && Number.isFinite(c.age_s)) this.offset = c.created + 1000 * c.age_s - now;
+      // A job started elsewhere (another page, a script): follow it too.
+      if (r.driver === 'calibration' && !ACTIVE.has(this.jobs.get(String(r.id))?.job?.state)) this.pollJob(String(r.id));
+    }
+    this.onList?.(list);
+    this.render();
+  }
+
+  // A fleet stream event: robot_connected, robot_disconnected, calibration.
+  event(msg) {
+    const id = String(msg.robot ?? msg.job?.robot ?? msg.id ?? '');
+    if (msg.event === 'calibration' && msg.job && id) {
+      this.setJob(id, msg.job, true);
+    } else if (msg.event === 'robot_connected' || msg.event === 'robot_disconnected') {
+      const r = this.robots.get(id);
+      if (r) { r.connected = msg.event === 'robot_connected'; this.render(); }
+      this.refresh();
+    }
+  }
+
+  setJob(id, job, fromStream) {
+    const held = this.jobs.get(id);
+    if (fromStream && held) held.heard = Date.now();
+    if (held?.job && !newer(job, held.job)) return;
+    const wasActive = ACTIVE.has(held?.job?.state);
+    this.jobs.set(id, { job, heard: fromStream ? Date.now() : held?.heard ?? 0, error: '' });
+    // The result is stored before the job says done: the listing has the new figures.
+    if (wasActive && !ACTIVE.has(job.state)) this.refresh();
+    this.schedulePoll();
+    this.render();
+  }
+
+  // Options from the form: only the fields given.
+  readOptions() {
+    const out = {};
+    for (const [name, input] of Object.entries(this.options)) {
+      input.removeAttribute('aria-invalid');
+      if (input.value.trim() !== '') out[name] = Number(input.value);
+    }
+    return out;
+  }
+
+  async calibrate(id) {
+    const options = this.readOptions();
+    this.jobs.set(id, { job: { state: 'starting', progress: 0, phase: 'starting' }, heard: Date.now(), error: '' });
+    this.render();
+    try {
+      const job = await this.api.post(`/api/v1/robots/${enc(id)}/calibration`, options);
+      this.setJob(id, job, false);
+      this.refresh();
+    } catch (error) {
+      // 409 (not connected, driven, the software stop) or 422 (an option out of range).
+      const detail = error instanceof ApiError ? (error.detail || error.title || error.message) : error.message;
+      this.jobs.set(id, { job: null, heard: 0, error: `Calibration refused${error.status ? ` (${error.status})` : ''}: ${detail}` });
+      for (const p of error.problems || []) {
+        const input = this.options[p.pointer.replace(/^\//, '')];
+        if (input) input.setAttribute('aria-invalid', 'true');
+      }
+      this.render();
+    }
+  }
+
+  async abort(id) {
+    try {
+      const job = await this.api.request('DELETE', `/api/v1/robots/${enc(id)}/calibration/job`).then((r) => r.body);
+      if (job && typeof job === 'object') this.setJob(id, job, false);
+    } catch (error) {
+      const held = this.jobs.get(id);
+      if (held) { held.error = `Abort failed: ${error.message}`; this.render(); }
+    }
+    this.refresh();
+  }
+
+  // Polls the jobs the stream has not spoken of for a while, about twice a second.
+  schedulePoll() {
+    const active = [...this.jobs.values()].some((j) => ACTIVE.has(j.job?.state));
+    if (active && !this.pollTimer) {
+      this.pollTimer = setInterval(() => {
+        const now = Date.now();
+        for (const [id, j] of this.jobs) {
+          if (ACTIVE.has(j.job?.state) && j.job.state !== 'starting' && now - j.heard > STREAM_GRACE_MS) this.pollJob(id);
+        }
+        if (![...this.jobs.values()].some((j) => ACTIVE.has(j.job?.state))) {
+          clearInterval(this.pollTimer);
+          this.pollTimer = 0;
+        }
+      }, POLL_MS);
+    }
+  }
+
+  pollJob(id) {
+    if (this.polling.has(id)) return;
+    this.polling.add(id);
+    this.api.get(`/api/v1/robots/${enc(id)}/calibration/job`)
+      .then((job) => this.setJob(id, job, false), () => {})
+      .finally(() => this.polling.delete(id));
+  }
+
+  // ------------------------------------------------------------ rendering
+  render() {
+    if (!this.visible) return;
+    if (this.status !== 'ok') {
+      this.table = null;
+      this.box.textContent = this.status === 'loading' ? 'Checking for a robot bridge…'
+        : this.status === 'absent' ? 'This server has no robot bridge.' : this.status;
       return;
     }
-    const table = document.createElement('table');
-    table.className = 'sessions-table';
-    table.innerHTML = '<caption class="sr-only">Robots</caption><thead><tr><th scope="col">id</th>'
-      + '<th scope="col">link</th><th scope="col">transport</th><th scope="col">session</th></tr></thead><tbody></tbody>';
-    const tbody = table.querySelector('tbody');
-    for (const r of list) {
-      const tr = document.createElement('tr');
-      for (const text of [r.id, r.connected ? 'connected' : 'disconnected', r.transport ?? '', r.session ?? '–']) {
-        const td = document.createElement('td');
-        td.textContent = String(text);
-        tr.append(td);
-      }
-      tbody.append(tr);
+    if (!this.robots.size) {
+      this.table = null;
+      this.box.textContent = 'No robot has connected to this server.';
+      return;
     }
-    box.replaceChildren(table);
-  } catch (error) {
-    box.textContent = error instanceof ApiError && error.status === 404
-      ? 'This server has no robot bridge.'
-      : `Robots unavailable: ${error.message}`;
+    if (!this.table || !this.box.contains(this.table)) this.box.replaceChildren(this.buildTable());
+    const tbody = this.table.tBodies[0];
+    // Rows are updated in place so that focus stays on a button across refreshes.
+    const existing = new Map([...tbody.querySelectorAll('tr[data-id]')].map((tr) => [`${tr.dataset.kind}:${tr.dataset.id}`, tr]));
+    const ordered = [];
+    for (const r of [...this.robots.values()].sort((a, b) => String(a.id).localeCompare(String(b.id), undefined, { numeric: true }))) {
+      const id = String(r.id);
+      let row = existing.get(`robot:${id}`) || this.robotRow(id);
+      existing.delete(`robot:${id}`);
+      this.fillRobot(row, r);
+      ordered.push(row);
+      const job = this.jobs.get(id);
+      if (job) {
+        row = existing.get(`job:${id}`) || this.jobRow(id);
+        existing.delete(`job:${id}`);
+        this.fillJob(row, id, job);
+        ordered.push(row);
+      }
+    }
+    for (const tr of existing.values()) tr.remove();
+    ordered.forEach((tr, i) => { if (tbody.children[i] !== tr) tbody.insertBefore(tr, tbody.children[i] || null); });
+  }
+
+  buildTable() {
+    const table = document.createElement('table');
+    table.className = 'sessions-table robots-table';
+    const caption = document.createElement('caption');
+    caption.className = 'sr-only';
+    caption.textContent = 'Every robot the bridge knows';
+    const thead = document.createElement('thead');
+    const tr = document.createElement('tr');
+    const heads = [
+      ['robot'], ['link'], ['transport, peer'], ['last seen'],
+      ['lines/s', 'num', 'Lines received per second'], ['malformed', 'num', 'Malformed, overlong or binary lines dropped'],
+      ['latency [ms]', 'num', 'Command latency, CMD sent to ENC applied: mean / max'],
+      ['calibration', '', 'Per wheel and direction: L, the largest command that stalls [counts] · slope [counts·s/rad]'],
+      ['calibrated'], ['session'], ['driver'], ['', '', '', 'Actions'],
+    ];
+    for (const [text, cls, title, sr] of heads) {
+      const th = document.createElement('th');
+      th.scope = 'col';
+      if (cls) th.className = cls;
+      if (title) th.title = title;
+      if (sr) {
+        const span = document.createElement('span');
+        span.className = 'sr-only';
+        span.textContent = sr;
+        th.append(span);
+      } else {
+        th.textContent = text;
+      }
+      tr.append(th);
+    }
+    thead.append(tr);
+    table.append(caption, thead, document.createElement('tbody'));
+    this.table = table;
+    return table;
+  }
+
+  robotRow(id) {
+    const tr = document.createElement('tr');
+    tr.dataset.id = id;
+    tr.dataset.kind = 'robot';
+    const classes = ['mono', '', 'mono', '', 'num', 'num', 'num', '', '', '', '', ''];
+    for (const cls of classes) {
+      const td = document.createElement('td');
+      if (cls) td.className = cls;
+      tr.append(td);
+    }
+    const state = document.createElement('span');
+    state.className = 'state';
+    tr.children[1].append(state);
+    const calibrate = document.createElement('button');
+    calibrate.type = 'button';
+    calibrate.dataset.action = 'calibrate';
+    calibrate.dataset.id = id;
+    calibrate.textContent = 'Calibrate';
+    calibrate.setAttribute('aria-label', `Calibrate ${id}`);
+    tr.children[11].append(calibrate);
+    return tr;
+  }
+
+  fillRobot(tr, r) {
+    const id = String(r.id);
+    const cells = tr.children;
+    const now = Date.now() + this.offset;
+    const link = r.link || {};
+    cells[0].textContent = id;
+    const state = cells[1].firstChild;
+    state.textContent = r.connected ? 'connected' : 'disconnected';
+    state.className = `state ${r.connected ? 'state-connected' : 'state-disconnected'}`;
+    cells[2].textContent = [r.transport, r.peer].filter(Boolean).join(' ') || '–';
+    cells[3].textContent = Number.isFinite(r.last_seen) ? ago(now - r.last_seen) : '–';
+    cells[3].title = Number.isFinite(r.last_seen) ? new Date(r.last_seen - this.offset).toLocaleString() : '';
+    cells[4].textContent = fmt(link.line_rate, 1);
+    cells[5].textContent = fmt(link.malformed, 0);
+    cells[6].textContent = `${fmt(link.command_latency_ms, 1)} / ${fmt(link.max_command_latency_ms, 1)}`;
+    const cal = r.calibration;
+    const calKey = cal ? `${cal.id ?? ''}:${cal.created ?? ''}` : 'none';
+    if (cells[7].dataset.cal !== calKey) {
+      cells[7].dataset.cal = calKey;
+      if (cal) cells[7].replaceChildren(calibrationTable(cal, id));
+      else cells[7].textContent = 'none';
+    }
+    cells[8].textContent = cal && Number.isFinite(cal.created) ? ago(now - cal.created) : '–';
+    cells[8].title = cal && Number.isFinite(cal.created) ? `calibration ${cal.id ?? ''} of ${new Date(cal.created - this.offset).toLocaleString()}` : '';
+    const session = r.session ? String(r.session) : '';
+    if (cells[9].dataset.session !== session) {
+      cells[9].dataset.session = session;
+      if (session) {
+        const open = document.createElement('button');
+        open.type = 'button';
+        open.className = 'link-button mono';
+        open.dataset.action = 'open';
+        open.dataset.session = session;
+        open.textContent = session;
+        open.title = 'Open the session in the Simulation view';
+        open.setAttribute('aria-label', `Open session ${session}, driving ${id}`);
+        cells[9].replaceChildren(open);
+      } else {
+        cells[9].textContent = '–';
+      }
+    }
+    cells[10].textContent = r.driver ?? '–';
+    const button = cells[11].firstChild;
+    const job = this.jobs.get(id)?.job;
+    const why = !r.connected ? 'the robot is not connected'
+      : this.estop ? 'the software stop is engaged'
+        : ACTIVE.has(job?.state) || r.driver === 'calibration' ? 'a calibration is running'
+          : r.driver ? `the robot is driven by ${r.driver}${r.session ? ` ${r.session}` : ''}` : '';
+    button.disabled = why !== '';
+    button.title = why ? `Cannot calibrate: ${why}` : 'Measure L and the slope of each wheel and direction (about half a minute with the default options)';
+  }
+
+  jobRow(id) {
+    const tr = document.createElement('tr');
+    tr.dataset.id = id;
+    tr.dataset.kind = 'job';
+    tr.className = 'job-row';
+    const td = document.createElement('td');
+    td.colSpan = COLUMNS;
+    const label = document.createElement('span');
+    label.className = 'job-label';
+    label.textContent = `${id} calibration`;
+    const progress = document.createElement('progress');
+    progress.max = 1;
+    progress.value = 0;
+    progress.setAttribute('aria-label', `Calibration of ${id}`);
+    const status = document.createElement('span');
+    status.className = 'job-status';
+    status.setAttribute('role', 'status');
+    const abort = document.createElement('button');
+    abort.type = 'button';
+    abort.className = 'danger';
+    abort.dataset.action = 'abort';
+    abort.dataset.id = id;
+    abort.textContent = 'Abort';
+    abort.setAttribute('aria-label', `Abort the calibration of ${id}`);
+    const dismiss = document.createElement('button');
+    dismiss.type = 'button';
+    dismiss.dataset.action = 'dismiss';
+    dismiss.dataset.id = id;
+    dismiss.textContent = 'Dismiss';
+    dismiss.setAttribute('aria-label', `Dismiss the calibration result of ${id}`);
+    const result = document.createElement('div');
+    result.className = 'job-result';
+    td.append(label, progress, status, abort, dismiss, result);
+    tr.append(td);
+    return tr;
+  }
+
+  fillJob(tr, id, { job, error }) {
+    const [, progress, status, abort, dismiss, result] = tr.firstChild.children;
+    const active = ACTIVE.has(job?.state);
+    tr.dataset.state = error ? 'refused' : job?.state ?? '';
+    progress.hidden = !job;
+    if (job) progress.value = Math.max(0, Math.min(1, Number(job.progress) || 0));
+    const share = job ? `${Math.round(100 * (Number(job.progress) || 0))} %` : '';
+    if (error) status.textContent = '';
+    else if (active) status.textContent = `${share}, ${job.phase || job.state}${job.measurements ? `, ${job.measurements} measurements` : ''}`;
+    else if (job?.state === 'done') status.textContent = `done${durationText(job)}`;
+    else status.textContent = `failed${durationText(job)}`;
+    abort.hidden = !active || job?.state === 'starting';
+    if (document.activeElement === abort && abort.hidden) dismiss.focus();
+    dismiss.hidden = active;
+    const lines = [];
+    if (error) lines.push(error);
+    else if (job?.state === 'failed') lines.push(`Failed: ${job.reason || 'no reason given'}. The previous calibration stays in use.`);
+    else if (job?.state === 'done') {
+      const cal = this.robots.get(id)?.calibration;
+      const fresh = cal && (job.calibration_id === null || job.calibration_id === undefined || cal.id === job.calibration_id);
+      const which = job.calibration_id === null || job.calibration_id === undefined ? '' : ` ${job.calibration_id}`;
+      lines.push(`Calibration${which} stored and in use${fresh ? ':' : '.'}`);
+      if (fresh) lines.push(...calibrationLines(cal));
+    }
+    const text = lines.join('\n');
+    if (result.textContent !== text) result.textContent = text;
+    result.className = `job-result${error || job?.state === 'failed' ? ' field-error' : ''}`;
   }
 }
 
+function durationText(job) {
+  if (!job || !Number.isFinite(job.started) || !Number.isFinite(job.finished)) return '';
+  return ` in ${((job.finished - job.started) / 1000).toFixed(1)} s`;
+}
