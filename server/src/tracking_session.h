@@ -9,6 +9,7 @@
 #include <boost/asio/strand.hpp>
 #include <chrono>
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -93,7 +94,9 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   std::shared_ptr<const std::string> config_json_;
   std::unique_ptr<Controller> controller_;
   std::unique_ptr<Plant> plant_;
-  std::vector<Frame> frames_;
+  // A deque, not a vector: a vector doubling copies the whole history in one step, and the
+  // sessions started together all double at the same step (a lateness spike at step 512).
+  std::deque<Frame> frames_;
   std::shared_ptr<const std::string> latest_;  // {"type":"frame","frame":{...}}
   std::shared_ptr<const std::string> metrics_;
   long metrics_step_ = -1;  // frames_.size() when metrics_ was made

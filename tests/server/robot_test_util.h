@@ -1,12 +1,17 @@
 // Helpers of the robot tests: child processes with their stdout, raw TCP robots, polling.
 #pragma once
 
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <functional>
@@ -24,6 +29,39 @@ inline double monotonic_ms() {
              std::chrono::steady_clock::now().time_since_epoch())
       .count();
 }
+
+// Newline-terminated lines read from a file descriptor (a pipe or a socket).
+class LineReader {
+ public:
+  // The next line without its newline, or nothing on timeout or end of file (then eof()).
+  std::optional<std::string> line(int fd, std::chrono::milliseconds timeout) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      const auto nl = buffer_.find('\n');
+      if (nl != std::string::npos) {
+        std::string l = buffer_.substr(0, nl);
+        buffer_.erase(0, nl + 1);
+        return l;
+      }
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          end - std::chrono::steady_clock::now());
+      if (left.count() <= 0 || eof_ || fd < 0) return std::nullopt;
+      pollfd p{fd, POLLIN, 0};
+      if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) continue;
+      char chunk[4096];
+      const ssize_t n = ::read(fd, chunk, sizeof chunk);
+      if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR)) eof_ = true;
+      if (n > 0) buffer_.append(chunk, static_cast<std::size_t>(n));
+    }
+  }
+  bool eof() const { return eof_; }
+  // What came after the last newline.
+  const std::string& pending() const { return buffer_; }
+
+ private:
+  bool eof_ = false;
+  std::string buffer_;
+};
 
 // A child process whose stdout is read line by line (stderr goes to the test's stderr).
 class Child {
@@ -76,30 +114,7 @@ class Child {
 
   // The next stdout line, waiting at most `timeout`.
   std::optional<std::string> line(std::chrono::milliseconds timeout) {
-    const auto end = std::chrono::steady_clock::now() + timeout;
-    for (;;) {
-      const auto nl = buffer_.find('\n');
-      if (nl != std::string::npos) {
-        std::string l = buffer_.substr(0, nl);
-        buffer_.erase(0, nl + 1);
-        return l;
-      }
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-          end - std::chrono::steady_clock::now());
-      if (left.count() <= 0 || out_ < 0) return std::nullopt;
-      pollfd p{out_, POLLIN, 0};
-      if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) continue;
-      char chunk[4096];
-      const ssize_t n = ::read(out_, chunk, sizeof chunk);
-      if (n <= 0) {
-        if (n == 0) {
-          ::close(out_);
-          out_ = -1;
-        }
-        continue;
-      }
-      buffer_.append(chunk, static_cast<std::size_t>(n));
-    }
+    return reader_.line(out_, timeout);
   }
   // The first line containing `needle` within `timeout`.
   std::optional<std::string> line_with(const std::string& needle,
@@ -119,7 +134,7 @@ class Child {
   int out_ = -1;
   int status_ = 0;
   bool exited_ = false;
-  std::string buffer_;
+  LineReader reader_;
 };
 
 // Polls `condition` every 5 ms until it holds or `timeout` passes.
@@ -140,15 +155,6 @@ inline std::vector<std::string> fields(const std::string& line) {
   for (std::string f; in >> f;) out.push_back(f);
   return out;
 }
-
-}  // namespace ddrive::test
-
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <netinet/tcp.h>
-#include <sys/socket.h>
-
-namespace ddrive::test {
 
 // A robot written by hand over a blocking socket, to send exactly the bytes a test needs.
 class RawRobot {
@@ -180,36 +186,15 @@ class RawRobot {
   }
   // The next line from the server, or nothing on timeout or EOF (then eof() is true).
   std::optional<std::string> line(std::chrono::milliseconds timeout) {
-    const auto end = std::chrono::steady_clock::now() + timeout;
-    for (;;) {
-      const auto nl = buffer_.find('\n');
-      if (nl != std::string::npos) {
-        std::string l = buffer_.substr(0, nl);
-        buffer_.erase(0, nl + 1);
-        return l;
-      }
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-          end - std::chrono::steady_clock::now());
-      if (left.count() <= 0 || eof_) return std::nullopt;
-      pollfd p{fd_, POLLIN, 0};
-      if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) continue;
-      char chunk[4096];
-      const ssize_t n = ::recv(fd_, chunk, sizeof chunk, 0);
-      if (n <= 0) {
-        eof_ = true;
-        continue;
-      }
-      buffer_.append(chunk, static_cast<std::size_t>(n));
-    }
+    return reader_.line(fd_, timeout);
   }
-  bool eof() const { return eof_; }
-  const std::string& pending() const { return buffer_; }
+  bool eof() const { return reader_.eof(); }
+  const std::string& pending() const { return reader_.pending(); }
 
  private:
   int fd_ = -1;
   bool connected_ = false;
-  bool eof_ = false;
-  std::string buffer_;
+  LineReader reader_;
 };
 
 // A TCP listener on a free loopback port that accepts one connection, for tests that play
@@ -247,36 +232,15 @@ class RawListener {
            static_cast<ssize_t>(bytes.size());
   }
   std::optional<std::string> line(std::chrono::milliseconds timeout) {
-    const auto end = std::chrono::steady_clock::now() + timeout;
-    for (;;) {
-      const auto nl = buffer_.find('\n');
-      if (nl != std::string::npos) {
-        std::string l = buffer_.substr(0, nl);
-        buffer_.erase(0, nl + 1);
-        return l;
-      }
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-          end - std::chrono::steady_clock::now());
-      if (left.count() <= 0) return std::nullopt;
-      pollfd p{peer_, POLLIN, 0};
-      if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) continue;
-      char chunk[4096];
-      const ssize_t n = ::recv(peer_, chunk, sizeof chunk, 0);
-      if (n <= 0) return std::nullopt;
-      buffer_.append(chunk, static_cast<std::size_t>(n));
-    }
+    return reader_.line(peer_, timeout);
   }
 
  private:
   int fd_ = -1;
   int peer_ = -1;
   std::uint16_t port_ = 0;
-  std::string buffer_;
+  LineReader reader_;
 };
-
-}  // namespace ddrive::test
-
-namespace ddrive::test {
 
 struct HttpResponse {
   int status = 0;

@@ -1,5 +1,8 @@
 #include "ddrive/robot/robot_registry.h"
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <boost/asio/post.hpp>
 
 #include "ddrive/api/problem.h"
@@ -8,7 +11,13 @@
 namespace ddrive::robot {
 
 RobotRegistry::RobotRegistry(boost::asio::io_context& ioc, RegistryHooks hooks)
-    : ioc_(ioc), hooks_(std::move(hooks)) {}
+    : ioc_(ioc), hooks_(std::move(hooks)) {
+  // The blocking thread writes SQLite (run records of thousands of frames at a run's end);
+  // niced, it yields the cores to the control steps and the streams instead of delaying them.
+  // Linux nice values are per thread.
+  boost::asio::post(blocking_,
+                    [] { ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10); });
+}
 
 RobotRegistry::~RobotRegistry() { blocking_.join(); }
 
