@@ -4,17 +4,24 @@
 //
 // Three layers keep a redraw cheap with a long history: the grid and waypoints (redrawn when
 // the view or the waypoints change), the histories (extended incrementally), and the poses
-// (drawn every frame).
+// (drawn every frame). The canvas shown is composed from the layers in full only when one of
+// them was redrawn; otherwise only the rectangles that changed (the poses, old and new, and
+// the new pieces of history) are composed again.
 
 import { bindFieldInput } from './field-input.js';
 
 const COLORS = {
   grid: '#e3e7ee', axis: '#aeb7c5', label: '#6b7688',
   robot: '#1f5fbf', robotFill: 'rgba(31, 95, 191, 0.18)', wheel: '#17202e',
-  ref: '#d9730d', refTrail: 'rgba(217, 115, 13, 0.45)',
+  // The desired history: the reference colour at 45 % over white, as an opaque colour (the
+  // legend's swatch); opaque strokes rasterize at about half the cost of translucent ones.
+  ref: '#d9730d', refTrail: '#f2c59a',
   wp: '#2e7d32', wpDone: '#9bbf9d', wpFill: 'rgba(46, 125, 50, 0.08)', select: '#ffb000',
 };
 const HIT_PX = 10;
+const PAD_M = 0.35;         // [m] room around the fitted bounds for the robot and the tolerance circles
+const BOUNDS_SLACK = 0.15;  // [m] how far into that room the run may go before the view refits
+const REBUILD_SLICE = 400;  // frames of history redrawn per animation frame by a crisp rebuild
 
 export class FieldView {
   constructor(canvas, { onWaypointsChange, onCoords } = {}) {
@@ -43,6 +50,8 @@ export class FieldView {
     this.trailLayer = document.createElement('canvas');
     this.staticKey = '';
     this.trail = { key: '', drawn: 0, version: -1 };
+    this.layersChanged = true;  // compose the whole canvas on the next render
+    this.poseRects = [];        // where the poses were drawn [CSS px]
     this.dirty = true;
     this.requestRender = () => {};
     this.resize();
@@ -51,10 +60,12 @@ export class FieldView {
   }
 
   // Scene: {mode, waypoints: [[x, y]...], tolerance, point: [x, y] | null, robot, pose, editable}
+  // A scene equal to the one shown changes nothing (state changes set it again).
   setScene(scene, { refit = false } = {}) {
+    if (refit) this.fit();
+    if (sameScene(this.scene, scene)) return;
     Object.assign(this.scene, scene);
     this.staticKey = '';
-    if (refit) this.fit();
     this.dirty = true;
   }
 
@@ -93,6 +104,7 @@ export class FieldView {
     }
     this.staticKey = '';
     this.trail.key = '';
+    this.layersChanged = true;
     if (this.autoFit) { this.bounds = null; this.boundsIndex = 0; }
     this.dirty = true;
   }
@@ -131,8 +143,10 @@ export class FieldView {
     }
     if (n <= this.boundsIndex) return false;
     let grew = false;
+    // A point within the view's padding needs no refit: it is drawn whole already.
+    const e = BOUNDS_SLACK;
     const add = (x, y) => {
-      if (x < b.x0 || x > b.x1 || y < b.y0 || y > b.y1) {
+      if (x < b.x0 - e || x > b.x1 + e || y < b.y0 - e || y > b.y1 + e) {
         b.x0 = Math.min(b.x0, x); b.x1 = Math.max(b.x1, x);
         b.y0 = Math.min(b.y0, y); b.y1 = Math.max(b.y1, y);
         grew = true;
@@ -159,7 +173,7 @@ export class FieldView {
 
   frameBounds() {
     const b = this.bounds;
-    const pad = 0.35;  // [m] room for the robot and the tolerance circles
+    const pad = PAD_M;
     const w = Math.max(2, b.x1 - b.x0 + 2 * pad);
     const h = Math.max(2, b.y1 - b.y0 + 2 * pad);
     this.view.cx = (b.x0 + b.x1) / 2;
@@ -192,6 +206,11 @@ export class FieldView {
   render() {
     const n = this.shown();
     const store = this.store;
+    const version = store ? store.version : -1;
+    // Nothing new to show: the canvas stays as it is.
+    if (!this.dirty && !this.rebuild && n === this.renderedN && version === this.renderedVersion) return;
+    this.renderedN = n;
+    this.renderedVersion = version;
     const moved = this.updateBounds(n);
     const vk = this.viewKey();
     const current = n > 0 ? store.value('waypoint', n - 1) : -1;
@@ -200,14 +219,15 @@ export class FieldView {
     if (sk !== this.staticKey) {
       this.drawStatic(current, previewing);
       this.staticKey = sk;
+      this.layersChanged = true;
     }
-    const version = store ? store.version : -1;
     const t = this.trail;
     const sameRun = t.version === version && n >= t.drawn && t.drawn > 0;
     if (t.key !== vk && sameRun && moved && t.view && t.size === this.sizeKey() && this.view.s <= t.view.s) {
       // The run grew out of the view: zoom the drawn histories out with the view (one blit)
       // rather than redrawing every segment, and redraw them crisp once the view settles.
       this.rescaleTrails(t.view);
+      this.layersChanged = true;
       t.key = vk;
       t.view = { ...this.view };
       this.rebuild = null;
@@ -217,28 +237,75 @@ export class FieldView {
       this.rebuild = null;
       this.clearLayer(this.trailLayer);
       this.trail = { key: vk, drawn: 0, version, view: { ...this.view }, size: this.sizeKey() };
+      this.layersChanged = true;
     }
+    const rects = [];
     if (n > this.trail.drawn) {
-      this.drawTrails(this.trailLayer, this.trail.drawn, n);
+      const box = this.drawTrails(this.trailLayer, this.trail.drawn, n);
+      if (box) rects.push(box);
       this.trail.drawn = n;
     }
     this.stepRebuild(n, vk, version);
-    const ctx = this.ctx;
-    ctx.setTransform(1, 0, 0, 1, 0, 0);
-    ctx.clearRect(0, 0, this.canvas.width, this.canvas.height);
-    ctx.drawImage(this.staticLayer, 0, 0);
-    ctx.drawImage(this.trailLayer, 0, 0);
-    ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
+    // The poses now, and where they go.
+    let robot;
+    let desired = null;
     if (n > 0) {
       const i = n - 1;
       const c = store.cols;
-      this.drawDesired(c.x_ref[i], c.y_ref[i], c.theta_ref[i]);
-      this.drawRobot(c.x[i], c.y[i], c.theta[i]);
+      robot = [c.x[i], c.y[i], c.theta[i]];
+      desired = [c.x_ref[i], c.y_ref[i], c.theta_ref[i]];
     } else {
       const p = this.scene.pose;
-      this.drawRobot(p.x, p.y, p.theta);
+      robot = [p.x, p.y, p.theta];
     }
+    const poseRects = [this.robotRect(robot[0], robot[1])];
+    if (desired) poseRects.push(this.desiredRect(desired[0], desired[1]));
+    const ctx = this.ctx;
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    if (this.layersChanged) {
+      ctx.clearRect(0, 0, this.canvas.width, this.canvas.height);
+      ctx.drawImage(this.staticLayer, 0, 0);
+      ctx.drawImage(this.trailLayer, 0, 0);
+      this.layersChanged = false;
+    } else {
+      for (const r of [...this.poseRects, ...rects, ...poseRects]) this.compose(r);
+    }
+    this.poseRects = poseRects;
+    ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
+    if (desired) this.drawDesired(...desired);
+    this.drawRobot(...robot);
     this.dirty = false;
+  }
+
+  // Composes the layers again inside rectangle r [CSS px], on whole device pixels.
+  compose(r) {
+    const d = this.dpr;
+    const W = this.canvas.width;
+    const H = this.canvas.height;
+    const x0 = Math.max(0, Math.floor(r.x0 * d));
+    const y0 = Math.max(0, Math.floor(r.y0 * d));
+    const x1 = Math.min(W, Math.ceil(r.x1 * d));
+    const y1 = Math.min(H, Math.ceil(r.y1 * d));
+    if (x1 <= x0 || y1 <= y0) return;
+    const w = x1 - x0;
+    const h = y1 - y0;
+    const ctx = this.ctx;
+    ctx.clearRect(x0, y0, w, h);
+    ctx.drawImage(this.staticLayer, x0, y0, w, h, x0, y0, w, h);
+    ctx.drawImage(this.trailLayer, x0, y0, w, h, x0, y0, w, h);
+  }
+
+  // What drawRobot and drawDesired cover around a pose [CSS px], with a margin.
+  robotRect(x, y) {
+    const R = this.scene.robot.half_track * this.view.s;
+    const r = this.scene.robot.wheel_radius * this.view.s;
+    const reach = Math.max(Math.max(1.6 * R, 14) + 6, Math.hypot(Math.max(R, r), R) + 0.3 * R + 2) + 3;
+    return square(this.px(x), this.py(y), reach);
+  }
+
+  desiredRect(x, y) {
+    const R = Math.max(this.scene.robot.half_track * this.view.s, 5);
+    return square(this.px(x), this.py(y), Math.max(R, 1.6 * R, 14) + 4);
   }
 
   clearLayer(layer) {
@@ -357,19 +424,26 @@ export class FieldView {
     const r = this.rebuild;
     if (!r) return;
     if (r.key !== vk || r.version !== version) { this.rebuild = null; return; }
-    const to = Math.min(n, r.drawn + 3000);
-    if (to > r.drawn) this.drawTrails(r.layer, r.drawn, to);
+    const to = Math.min(n, r.drawn + REBUILD_SLICE);
+    if (to > r.drawn) {
+      this.drawTrails(r.layer, r.drawn, to);
+      // Paths are rasterized when a canvas is next read: reading a pixel here keeps each
+      // slice's share in its own frame rather than all of it in the frame of the swap.
+      r.layer.getContext('2d').getImageData(0, 0, 1, 1);
+    }
     r.drawn = to;
     if (to >= n) {
       this.spareLayer = this.trailLayer;
       this.trailLayer = r.layer;
       this.trail.drawn = n;
       this.rebuild = null;
+      this.layersChanged = true;
     } else {
       this.requestRender();
     }
   }
 
+  // Draws the histories from frame `from` to `to`; returns the rectangle they cover [CSS px].
   drawTrails(layer, from, to) {
     const ctx = layer.getContext('2d');
     ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
@@ -377,20 +451,38 @@ export class FieldView {
     ctx.lineCap = 'round';
     const c = this.store.cols;
     const start = Math.max(0, from - 1);
+    const box = { x0: Infinity, y0: Infinity, x1: -Infinity, y1: -Infinity };
     const line = (xs, ys, color, width, cap) => {
       ctx.strokeStyle = color;
       ctx.lineWidth = width;
       ctx.lineCap = cap;
       ctx.beginPath();
-      ctx.moveTo(this.px(xs[start]), this.py(ys[start]));
-      for (let i = start + 1; i < to; i++) ctx.lineTo(this.px(xs[i]), this.py(ys[i]));
+      let X = this.px(xs[start]);
+      let Y = this.py(ys[start]);
+      ctx.moveTo(X, Y);
+      let x0 = X;
+      let x1 = X;
+      let y0 = Y;
+      let y1 = Y;
+      for (let i = start + 1; i < to; i++) {
+        X = this.px(xs[i]);
+        Y = this.py(ys[i]);
+        ctx.lineTo(X, Y);
+        if (X < x0) x0 = X; else if (X > x1) x1 = X;
+        if (Y < y0) y0 = Y; else if (Y > y1) y1 = Y;
+      }
       ctx.stroke();
+      // Round joins and caps reach half the width past the points; antialiasing a pixel more.
+      const m = width / 2 + 2;
+      box.x0 = Math.min(box.x0, x0 - m); box.x1 = Math.max(box.x1, x1 + m);
+      box.y0 = Math.min(box.y0, y0 - m); box.y1 = Math.max(box.y1, y1 + m);
     };
     // The desired history wide and light underneath, the robot's thin on top: both stay
     // visible where the robot tracks well.
     // (Opaque, butt-ended: the pieces drawn frame by frame join without marks.)
     line(c.x_ref, c.y_ref, COLORS.refTrail, 4, 'butt');
     line(c.x, c.y, COLORS.robot, 1.6, 'round');
+    return Number.isFinite(box.x0) ? box : null;
   }
 
   // The robot to scale: wheels at ±half_track, each 2·wheel_radius long; the body between them.
@@ -496,6 +588,27 @@ export class FieldView {
 
   // The plot as a PNG data URL.
   toDataURL() { return this.canvas.toDataURL('image/png'); }
+}
+
+function square(x, y, reach) {
+  return { x0: x - reach, y0: y - reach, x1: x + reach, y1: y + reach };
+}
+
+// Whether two scenes draw the same (the waypoints compared point by point).
+function sameScene(a, b) {
+  for (const key of ['mode', 'tolerance', 'editable']) if (a[key] !== b[key]) return false;
+  if (String(a.point) !== String(b.point)) return false;
+  const ra = a.robot || {};
+  const rb = b.robot || {};
+  if (ra.wheel_radius !== rb.wheel_radius || ra.half_track !== rb.half_track) return false;
+  const pa = a.pose || {};
+  const pb = b.pose || {};
+  if (pa.x !== pb.x || pa.y !== pb.y || pa.theta !== pb.theta) return false;
+  const wa = a.waypoints || [];
+  const wb = b.waypoints || [];
+  if (wa.length !== wb.length) return false;
+  for (let i = 0; i < wa.length; i++) if (wa[i][0] !== wb[i][0] || wa[i][1] !== wb[i][1]) return false;
+  return true;
 }
 
 function roundRect(ctx, x, y, w, h, r) {

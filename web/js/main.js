@@ -108,12 +108,16 @@ function syncRobotSelect() {
 
 // ---------------------------------------------------------------- drawing
 let rafPending = false;
-// The time plots share a budget per animation frame: when a burst of frames makes a redraw
-// expensive, the plots left over go first in the next frame (each still redraws at 20 Hz or
-// more), so one frame never carries all of them.
-const PLOT_BUDGET_MS = 2;
+// The time plots share a budget per animation frame: a further plot is drawn only while the
+// frame has spent less than PLOT_BUDGET_MS, and a frame whose main plot alone took longer than
+// HEAVY_FRAME_MS (a new view, a rebuilt history) leaves them to the next one. The plots left
+// over go first in the next frame (each still redraws at 20 Hz or more), so one frame never
+// carries all of them.
+const PLOT_BUDGET_MS = 1;
+const HEAVY_FRAME_MS = 3;
 const timePlots = Object.values(plots);
 let nextPlot = 0;
+let plotsDeferred = false;  // never twice in a row
 function scheduleDraw() {
   if (rafPending) return;
   rafPending = true;
@@ -126,7 +130,8 @@ function draw() {
   if (run.replay) stepReplay(t0);
   field.render();
   let drawn = 0;
-  for (let k = 0; k < timePlots.length; k++) {
+  plotsDeferred = !plotsDeferred && performance.now() - t0 > HEAVY_FRAME_MS;
+  for (let k = 0; k < timePlots.length && !plotsDeferred; k++) {
     const p = timePlots[nextPlot];
     if (p.stale()) {
       if (drawn > 0 && performance.now() - t0 > PLOT_BUDGET_MS) break;

@@ -22,6 +22,7 @@ class TimePlot {
     this.shownVersion = -1;
     this.marker = null;      // t of the timeline cursor, or null
     this.duration = 0;
+    this.width = el.clientWidth;  // [CSS px], kept by resize(): a redraw reads no layout
     this.observer = new ResizeObserver(() => this.resize());
     this.observer.observe(el);
     this.build();
@@ -69,7 +70,7 @@ class TimePlot {
 
   data() {
     // Smooth series: about a sample per pixel of plot width is all a line can show.
-    if (this.spec.decimate === 'stride') this.decimator.setBudget(Math.max(200, Math.round(this.el.clientWidth)));
+    if (this.spec.decimate === 'stride') this.decimator.setBudget(Math.max(200, Math.round(this.width)));
     if (this.store) return this.decimator.data(this.store);
     return [new Float64Array(0), ...this.spec.columns.map(() => new Float64Array(0))];
   }
@@ -116,7 +117,8 @@ class TimePlot {
   resize() {
     const legend = this.u.root.querySelector('.u-legend');
     const lh = legend ? legend.offsetHeight : 0;
-    const width = Math.max(100, Math.floor(this.el.clientWidth));
+    this.width = this.el.clientWidth;
+    const width = Math.max(100, Math.floor(this.width));
     const height = Math.max(60, Math.floor(this.el.clientHeight - lh - 2));
     if (width !== this.u.width || height !== this.u.height) this.u.setSize({ width, height });
   }
