@@ -128,6 +128,7 @@ export class RobotsView {
     clearInterval(this.timer);
     this.timer = 0;
     if (!visible) return;
+    this.render();
     this.refresh();
     this.timer = setInterval(() => { if (!document.hidden) this.refresh(); }, REFRESH_MS);
   }
