@@ -45,6 +45,7 @@ struct Options {
   int server_pid = 0;
   double deadline = 0.0;  // [s], 0: duration + 30
   int threads = 2;
+  bool dump = std::getenv("DDRIVE_LOAD_DUMP") != nullptr;  // every frame's lateness to stderr
 };
 
 // utime + stime of a process [s].
@@ -110,6 +111,7 @@ struct Totals {
   int finished = 0;
   int failed = 0;
   std::vector<double> lateness;  // [ms]
+  std::string dump;              // with DDRIVE_LOAD_DUMP: "id step lateness[ms] arrival[s]" lines
 };
 
 class StreamClient : public std::enable_shared_from_this<StreamClient> {
@@ -206,8 +208,13 @@ class StreamClient : public std::enable_shared_from_this<StreamClient> {
       const double late =
           (std::chrono::duration<double>(at.time_since_epoch()).count() - expected) * 1e3;
       totals_.lateness.push_back(late);
-      if (std::getenv("DDRIVE_LOAD_DUMP"))
-        std::fprintf(stderr, "%s %ld %.2f\n", id_.c_str(), step, late);
+      if (options_.dump) {
+        // Printed after the run: writing here would delay the streams still running.
+        char line[96];
+        std::snprintf(line, sizeof line, "%s %ld %.2f %.3f\n", id_.c_str(), step, late,
+                      std::chrono::duration<double>(at.time_since_epoch()).count());
+        totals_.dump += line;
+      }
     }
     arrivals_.clear();
     arrivals_.shrink_to_fit();
@@ -309,6 +316,7 @@ int main(int argc, char** argv) {
     totals.finished += t.finished;
     totals.failed += t.failed;
     totals.lateness.insert(totals.lateness.end(), t.lateness.begin(), t.lateness.end());
+    std::fputs(t.dump.c_str(), stderr);
   }
   const double server_cpu = cpu_seconds(options.server_pid) - cpu_before;
   const long expected_per_session = std::lround(options.duration / options.dt);
