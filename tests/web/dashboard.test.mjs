@@ -95,6 +95,9 @@ test('each preset loads, runs, and every plot draws as frames arrive', { skip },
       assert.equal(await page.locator('#wp-body tr').count(), c.path.waypoints.length);
     }
 
+    // Before the run the main plot shows the preset's reference ahead (dashed orange); the
+    // run replaces it with the histories, so there the robot's blue counts.
+    const loaded = await canvasInk(page, PLOTS.main);
     const live = preset.name === 'figure8';
     const id = await plot(live ? 10 : 'max');
     if (live) {
@@ -111,7 +114,11 @@ test('each preset loads, runs, and every plot draws as frames arrive', { skip },
     await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
     const drawn = await inkAll(page);
     for (const name of Object.keys(PLOTS)) {
-      assert.ok(drawn[name].color > blank[name].color + 100, `${preset.name}: the ${name} plot has curves`);
+      if (name === 'main') {
+        assert.ok(drawn.main.blue > loaded.blue + 100, `${preset.name}: the robot's history is drawn`);
+      } else {
+        assert.ok(drawn[name].color > blank[name].color + 100, `${preset.name}: the ${name} plot has curves`);
+      }
       assert.notEqual(drawn[name].hash, previous[name].hash, `${preset.name}: the ${name} plot was redrawn`);
     }
     previous = drawn;

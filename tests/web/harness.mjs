@@ -128,6 +128,7 @@ export function canvasInk(page, selector) {
     const { data } = ctx.getImageData(0, 0, canvas.width, canvas.height);
     let ink = 0;
     let color = 0;
+    let blue = 0;
     let hash = 0;
     for (let i = 0; i < data.length; i += 4) {
       const a = data[i + 3];
@@ -135,9 +136,11 @@ export function canvasInk(page, selector) {
       if (a > 0 && !white) ink += 1;
       const spread = Math.max(data[i], data[i + 1], data[i + 2]) - Math.min(data[i], data[i + 1], data[i + 2]);
       if (a > 128 && spread > 60) color += 1;
+      // The robot's colour (#1f5fbf, its trail and body): blue well above red and green.
+      if (a > 128 && data[i + 2] > data[i] + 60 && data[i + 2] > data[i + 1] + 30) blue += 1;
       hash = (hash * 31 + data[i] + 7 * data[i + 1] + 13 * data[i + 2] + a) | 0;
     }
-    return { ink, color, hash };
+    return { ink, color, blue, hash };
   }, selector);
 }
 

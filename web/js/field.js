@@ -15,7 +15,7 @@ const COLORS = {
   robot: '#1f5fbf', robotFill: 'rgba(31, 95, 191, 0.18)', wheel: '#17202e',
   // The desired history: the reference colour at 45 % over white, as an opaque colour (the
   // legend's swatch); opaque strokes rasterize at about half the cost of translucent ones.
-  ref: '#d9730d', refTrail: '#f2c59a',
+  ref: '#d9730d', refTrail: '#f2c59a', refPreview: '#d9730d',  // refPreview: dashed, as in the legend
   wp: '#2e7d32', wpDone: '#9bbf9d', wpFill: 'rgba(46, 125, 50, 0.08)', select: '#ffb000',
 };
 const HIT_PX = 10;
