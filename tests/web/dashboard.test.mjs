@@ -1,32 +1,16 @@
 // The dashboard in Debian's chromium against the real ddrive-server.
 
-import { test, before, after } from 'node:test';
+import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import {
-  requirements, startServer, launchBrowser, openDashboard, rest, canvasInk, inkAll,
-  waitState, screenshot, parseCsv, PLOTS,
+  dashboardFixture, rest, canvasInk, inkAll, waitState, screenshot, parseCsv, PLOTS,
 } from './harness.mjs';
-
-const missing = requirements();
-const skip = missing.length ? `missing ${missing.join(', ')}` : false;
 
 let server;
 let browser;
 let page;
-
-before(async () => {
-  if (skip) return;
-  server = await startServer();
-  browser = await launchBrowser();
-  page = browser.page;
-  await openDashboard(page, server);
-});
-
-after(async () => {
-  await browser?.close();
-  await server?.stop();
-});
+const { skip } = dashboardFixture({}, (f) => ({ server, browser, page } = f));
 
 async function loadPreset(name) {
   await page.click(`#presets button[data-preset="${name}"]`);

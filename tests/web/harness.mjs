@@ -7,6 +7,7 @@ import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { createRequire } from 'node:module';
+import { before, after } from 'node:test';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 export const repo = path.resolve(here, '..', '..');
@@ -182,4 +183,26 @@ export function parseCsv(text) {
   const lines = text.trim().split(/\r?\n/);
   const header = lines[0].split(',');
   return { header, rows: lines.slice(1).map((line) => line.split(',')) };
+}
+
+// The set-up most test files share: a server (with `emulate` emulated robots) and a browser on
+// the dashboard, started before the file's tests and stopped after them. `ready` receives
+// {server, browser, page} once they are up; the returned object holds `skip` (a reason, or
+// false).
+export function dashboardFixture({ emulate = 0, viewport } = {}, ready = () => {}) {
+  const missing = requirements();
+  const fixture = { skip: missing.length ? `missing ${missing.join(', ')}` : false, server: null, browser: null, page: null };
+  before(async () => {
+    if (fixture.skip) return;
+    fixture.server = await startServer({ emulate });
+    fixture.browser = await launchBrowser(viewport);
+    fixture.page = fixture.browser.page;
+    await openDashboard(fixture.page, fixture.server);
+    ready(fixture);
+  });
+  after(async () => {
+    await fixture.browser?.close();
+    await fixture.server?.stop();
+  });
+  return fixture;
 }

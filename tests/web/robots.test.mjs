@@ -2,32 +2,15 @@
 // (emu-1, emu-2): the fleet table, a calibration from its button, the software stop, and a
 // session bound to a robot from the tracking form.
 
-import { test, before, after } from 'node:test';
+import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
-import {
-  requirements, startServer, launchBrowser, openDashboard, rest, waitState, screenshot,
-} from './harness.mjs';
-
-const missing = requirements();
-const skip = missing.length ? `missing ${missing.join(', ')}` : false;
+import { dashboardFixture, rest, waitState, screenshot } from './harness.mjs';
 
 let server;
 let browser;
 let page;
-
-before(async () => {
-  if (skip) return;
-  server = await startServer({ emulate: 2 });
-  browser = await launchBrowser();
-  page = browser.page;
-  await openDashboard(page, server);
-});
-
-after(async () => {
-  await browser?.close();
-  await server?.stop();
-});
+const { skip } = dashboardFixture({ emulate: 2 }, (f) => ({ server, browser, page } = f));
 
 const row = (id) => `#robots-body tr[data-kind=robot][data-id="${id}"]`;
 const jobRow = (id) => `#robots-body tr[data-kind=job][data-id="${id}"]`;
