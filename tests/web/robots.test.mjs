@@ -201,12 +201,15 @@ test('a session bound to a robot from the tracking form runs on it, and the robo
   await page.click('.view-tab[data-view=sim]');
   await page.click('#presets button[data-preset="figure8"]');
   await page.fill('#f-duration-num', '4');
-  await page.selectOption('#rate', '1');
+  await page.selectOption('#rate', '10');
   await page.focus('#f-robot');
   await page.waitForFunction(() => [...document.querySelectorAll('#f-robot option')].map((o) => o.value).join() === ',emu-1,emu-2');
   assert.equal(await page.textContent('#f-robot option[value=""]'), 'Simulated');
   await page.selectOption('#f-robot', 'emu-2');
   assert.equal(await page.textContent('#plot-btn'), 'Plot path on emu-2');
+  // A robot runs in real time: the rate goes to 1x and the others are off while it is chosen.
+  assert.equal(await page.inputValue('#rate'), '1');
+  assert.deepEqual(await page.$$eval('#rate option', (os) => os.filter((o) => o.disabled).map((o) => o.value)), ['2', '10', 'max']);
   const before = await page.evaluate(() => window.ddrive.run.id);
   const bound = page.waitForResponse((r) => /\/api\/v1\/sessions\/[^/]+\/bind$/.test(r.url()));
   await page.click('#plot-btn');
@@ -238,6 +241,7 @@ test('a session bound to a robot from the tracking form runs on it, and the robo
   assert.ok(frames.length >= 70, `${frames.length} frames`);
   await page.selectOption('#f-robot', '');
   assert.equal(await page.textContent('#plot-btn'), 'Plot path');
+  assert.equal(await page.$$eval('#rate option', (os) => os.filter((o) => o.disabled).length), 0, 'every rate for the simulator');
   assert.deepEqual(browser.errors, []);
 });
 

@@ -316,7 +316,13 @@ async function plotPath() {
     // Start once the stream is up, so every step streams in rather than arriving as history.
     await attach(id, config, 'created', robot || null);
     const rate = $('rate').value;
-    await api.start(id, rate);
+    try {
+      await api.start(id, rate);
+    } catch (error) {
+      // A bound session that did not start would hold its robot: delete it.
+      if (robot) api.remove(id).then(() => robotsView.refresh()).catch(() => {});
+      throw error;
+    }
     if (run.id === id && run.state === 'created') setState('running');
   } catch (error) {
     if (error instanceof ApiError && (error.status === 422 || error.status === 400 || (error.status === 409 && $('f-robot').value))) {
@@ -557,10 +563,15 @@ $('refresh-robots').addEventListener('click', () => robotsView.refresh());
 // The robot list is fetched when the choice is about to be made, not polled.
 $('f-robot').addEventListener('focus', () => robotsView.refresh());
 $('f-robot').addEventListener('pointerdown', () => robotsView.refresh());
-// The run button says where the run goes.
+// The run button says where the run goes. A robot runs in real time (the server refuses
+// other rates for it), so choosing one sets the rate to 1x and disables the others.
 $('f-robot').addEventListener('change', () => {
   const robot = $('f-robot').value;
   $('plot-btn').textContent = robot ? `Plot path on ${robot}` : 'Plot path';
+  const rate = $('rate');
+  if (robot) rate.value = '1';
+  for (const option of rate.options) option.disabled = !!robot && option.value !== '1';
+  rate.title = robot ? 'A robot runs in real time: 1×' : '';
 });
 for (const tab of document.querySelectorAll('.view-tab')) tab.addEventListener('click', () => showView(tab.dataset.view));
 for (const radio of document.querySelectorAll('input[name=input-view]')) {
