@@ -22,12 +22,14 @@ async function showRobots() {
   await page.waitForSelector('#view-robots:not([hidden])');
 }
 
-// Short calibration options so that a job takes seconds, not half a minute.
+// Shorter calibration options, so that a job takes about ten seconds, not half a minute. The
+// settle time still spans four of the emulated motor's 50 ms time constants: shorter, a probe
+// under the deadband right after one above it still sees the wheel spinning down.
 async function quickOptions() {
   if (!(await page.isVisible('#cal-settle'))) await page.click('.cal-options summary');
-  await page.fill('#cal-settle', '0.05');
-  await page.fill('#cal-measure', '0.1');
-  await page.fill('#cal-points', '2');
+  await page.fill('#cal-settle', '0.2');
+  await page.fill('#cal-measure', '0.3');
+  await page.fill('#cal-points', '3');
 }
 
 test('the robots view lists the emulated robots, connected, with live link figures', { skip }, async () => {
@@ -126,8 +128,13 @@ test('Calibrate measures a robot: the progress bar advances and the new figures 
   // The fleet stream's calibration events fed the bar: hardly any polling.
   assert.ok(polls() - polled <= 2, `${polls() - polled} polls of the job`);
 
-  // The result names the stored figures, as the server has them.
+  // The result names the stored figures, as the server has them; `--emulate` robots have the
+  // report's motors, L = 100 and slope 13 counts s/rad on every wheel and direction.
   const cal = (await rest(server, 'GET', '/api/v1/robots/emu-1/calibration')).json;
+  for (const m of [cal.left.forward, cal.left.reverse, cal.right.forward, cal.right.reverse]) {
+    assert.ok(Math.abs(m.deadband - 100) <= 3, `L ${m.deadband} within 3 counts of 100`);
+    assert.ok(Math.abs(m.slope - 13) <= 0.39, `slope ${m.slope} within 3% of 13`);
+  }
   const job = (await rest(server, 'GET', '/api/v1/robots/emu-1/calibration/job')).json;
   assert.equal(job.state, 'done');
   await page.waitForFunction((sel) => document.querySelector(sel)?.textContent.includes('slope'), `${jobRow('emu-1')} .job-result`);
