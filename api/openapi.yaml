@@ -634,6 +634,8 @@ paths:
   /api/v1/runs:
     get:
       summary: The recorded runs (every session that ended), newest first.
+      description: The server keeps the newest `--max-runs` runs (1000 by default) with their
+        frames; recording a run deletes the oldest beyond that.
       responses:
         '200':
           description: The runs.

@@ -170,6 +170,30 @@ TEST_F(PersistenceTest, RunRecordsWithFrames) {
   EXPECT_EQ(some.front().frame_json, "{\"step\":10}");
 }
 
+TEST_F(PersistenceTest, KeepsOnlyTheNewestRunsWithTheirFrames) {
+  Store store(dir_);
+  std::vector<std::int64_t> ids;
+  for (int i = 0; i < 5; ++i) {
+    RunRecord run;
+    run.session_id = "s-" + std::to_string(i);
+    run.config_json = "{}";
+    run.state = "finished";
+    run.started_ms = i;
+    ids.push_back(store.record_run(run, {{0, "{}"}, {1, "{}"}, {2, "{}"}}, 3));
+  }
+  // Five runs recorded with keep = 3: s-2, s-3 and s-4 stay, newest first.
+  const auto runs = store.runs();
+  ASSERT_EQ(runs.size(), 3u);
+  EXPECT_EQ(runs[0].session_id, "s-4");
+  EXPECT_EQ(runs[2].session_id, "s-2");
+  EXPECT_EQ(runs[2].frame_count, 3);
+  // The two oldest are gone with their frames.
+  EXPECT_FALSE(store.run(ids[0]).has_value());
+  EXPECT_FALSE(store.run(ids[1]).has_value());
+  EXPECT_TRUE(store.run_frames(ids[0]).empty());
+  EXPECT_TRUE(store.run_frames(ids[1]).empty());
+}
+
 TEST_F(PersistenceTest, MigratesAnOlderSchemaKeepingItsData) {
   Store::migrate_for_test(dir_, 1);
   {

@@ -301,7 +301,8 @@ void Store::finish_run(std::int64_t run_id, const std::string& state,
       .run();
 }
 
-std::int64_t Store::record_run(const RunRecord& run, const std::vector<RunFrame>& frames) {
+std::int64_t Store::record_run(const RunRecord& run, const std::vector<RunFrame>& frames,
+                               std::int64_t keep) {
   std::lock_guard lock(mutex_);
   Transaction transaction(db_);
   auto insert = db_.prepare(
@@ -320,6 +321,13 @@ std::int64_t Store::record_run(const RunRecord& run, const std::vector<RunFrame>
   for (const RunFrame& frame : frames) {
     s.bind(1, id).bind(2, frame.step).bind(3, std::string_view(frame.frame_json));
     s.run();
+  }
+  if (keep > 0) {
+    // Ids only grow (AUTOINCREMENT), so the newest runs have the largest; the frames of the
+    // runs deleted go by the foreign key's ON DELETE CASCADE.
+    db_.prepare("DELETE FROM runs WHERE id NOT IN (SELECT id FROM runs ORDER BY id DESC LIMIT ?1)")
+        .bind(1, keep)
+        .run();
   }
   transaction.commit();
   return id;

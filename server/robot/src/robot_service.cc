@@ -153,7 +153,7 @@ void RobotService::record_run(const std::string& session_id) {
         api::append_frame_json(json, frame);
         rows.push_back({frame.step, std::move(json)});
       }
-      store_->record_run(run, rows);
+      store_->record_run(run, rows, options_.max_runs);
     } catch (const std::exception& e) {
       spdlog::warn("session {}: run not recorded: {}", session_id, e.what());
     }

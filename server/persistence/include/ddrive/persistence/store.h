@@ -98,8 +98,11 @@ class Store {
   void append_frames(std::int64_t run_id, const std::vector<RunFrame>& frames);
   void finish_run(std::int64_t run_id, const std::string& state, const std::string& metrics_json,
                   std::int64_t ended_ms);
-  // A whole run at once, in one transaction: readers see it complete or not at all.
-  std::int64_t record_run(const RunRecord& run, const std::vector<RunFrame>& frames);
+  // A whole run at once, in one transaction: readers see it complete or not at all. With
+  // `keep` > 0, the same transaction deletes all but the `keep` newest runs (and their frames),
+  // so that the data directory does not grow without bound.
+  std::int64_t record_run(const RunRecord& run, const std::vector<RunFrame>& frames,
+                          std::int64_t keep = 0);
   std::vector<RunRecord> runs(int limit = 100);  // newest first
   std::optional<RunRecord> run(std::int64_t run_id);
   std::vector<RunFrame> run_frames(std::int64_t run_id, std::int64_t from_step = 0,

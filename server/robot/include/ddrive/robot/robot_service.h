@@ -30,6 +30,7 @@ struct RobotServiceOptions {
   unsigned baud = 115200;           // for devices named without one
   int emulate = 0;                  // emulated robots to start (ddrive-robot processes)
   std::string emulator;             // the ddrive-robot executable; empty: next to the server
+  unsigned max_runs = 1000;         // run records kept in the data directory (0: every one)
 
   // Adds --robot-bind, --robot-port, --serial, --baud, --emulate and --emulator to a CLI11 app.
   template <class App>
@@ -43,6 +44,8 @@ struct RobotServiceOptions {
     app.add_option("--emulate", emulate, "Start this many emulated robots (ddrive-robot)")
         ->capture_default_str();
     app.add_option("--emulator", emulator, "The ddrive-robot executable for --emulate");
+    app.add_option("--max-runs", max_runs, "Run records kept, the oldest go first (0: all)")
+        ->capture_default_str();
   }
 };
 
