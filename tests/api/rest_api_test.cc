@@ -2,16 +2,14 @@
 // route table, as the server does.
 #include <gtest/gtest.h>
 
-#include <fstream>
-#include <regex>
 #include <set>
-#include <sstream>
 
 #include "ddrive/api/handlers.h"
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
 #include "ddrive/api/router.h"
 #include "fake_registry.h"
+#include "openapi_routes.h"
 
 namespace ddrive::api {
 namespace {
@@ -340,37 +338,10 @@ TEST(ErrorMapping, EveryErrorBecomesAProblem) {
   EXPECT_NO_THROW(parsed = json::parse(odd.body));
 }
 
-// The routes the OpenAPI description names, as "METHOD /path/{param}".
-std::set<std::string> spec_routes() {
-  const std::string yaml(openapi_yaml());
-  std::set<std::string> spec;
-  std::string path;
-  std::istringstream lines(yaml);
-  bool in_paths = false;
-  for (std::string line; std::getline(lines, line);) {
-    if (line == "paths:") {
-      in_paths = true;
-      continue;
-    }
-    if (!in_paths) continue;
-    if (!line.empty() && line[0] != ' ') break;
-    static const std::regex kPath(R"(^  (/\S*):\s*$)");
-    static const std::regex kMethod(R"(^    (get|post|patch|delete|put):\s*$)");
-    std::smatch match;
-    if (std::regex_match(line, match, kPath)) path = match[1];
-    if (std::regex_match(line, match, kMethod)) {
-      std::string method = match[1];
-      std::transform(method.begin(), method.end(), method.begin(), ::toupper);
-      spec.insert(method + " " + path);
-    }
-  }
-  return spec;
-}
-
 // Every route of the table is in the OpenAPI description. (The server adds the robots'
 // routes to the same table; the integration test checks the spec's other routes answer.)
 TEST(OpenApi, SpecNamesEveryRoute) {
-  const std::set<std::string> spec = spec_routes();
+  const std::set<std::string> spec = test::openapi_routes(openapi_yaml());
   const RouteTable routes = RouteTable::standard();
   for (const Route& route : routes.routes()) {
     EXPECT_TRUE(spec.contains(std::string(method_name(route.method)) + " " + route.pattern))

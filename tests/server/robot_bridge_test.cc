@@ -6,12 +6,13 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <mutex>
-#include <regex>
 #include <set>
 #include <thread>
 
+#include "../api/openapi_routes.h"
 #include "ddrive/api/problem.h"
 #include "ddrive/robot/calibration_job.h"
 #include "ddrive/robot/odometry.h"
@@ -392,25 +393,13 @@ TEST(RobotSafety, ANonFiniteCommandNeverLeavesTheServer) {
 // api/openapi.yaml and the robot service's routes name the same robot, config and run routes.
 TEST(RobotRoutes, SpecAndRouteTableAgree) {
   std::ifstream in(DDRIVE_OPENAPI_FILE);
+  const std::string yaml{std::istreambuf_iterator<char>(in), {}};
   std::set<std::string> spec;
-  std::string path;
-  bool in_paths = false;
-  for (std::string line; std::getline(in, line);) {
-    if (line == "paths:") {
-      in_paths = true;
-      continue;
-    }
-    if (in_paths && !line.empty() && line[0] != ' ') break;
-    static const std::regex kPath(R"(^  (/\S*):\s*$)");
-    static const std::regex kMethod(R"(^    (get|post|patch|delete|put):\s*$)");
-    std::smatch match;
-    if (std::regex_match(line, match, kPath)) path = match[1];
-    if (std::regex_match(line, match, kMethod) &&
-        (path.starts_with("/api/v1/robots") || path.starts_with("/api/v1/configs") ||
-         path.starts_with("/api/v1/runs"))) {
-      std::string method = match[1];
-      std::transform(method.begin(), method.end(), method.begin(), ::toupper);
-      spec.insert(method + " " + path);
+  for (const std::string& route : test::openapi_routes(yaml)) {
+    const std::string path = route.substr(route.find(' ') + 1);
+    if (path.starts_with("/api/v1/robots") || path.starts_with("/api/v1/configs") ||
+        path.starts_with("/api/v1/runs")) {
+      spec.insert(route);
     }
   }
   boost::asio::io_context ioc;

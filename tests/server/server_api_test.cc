@@ -1,5 +1,9 @@
 // The real ddrive-server over loopback: lifecycle, streams, bad input, token/Host/Origin,
 // static files.
+#include <iterator>
+#include <map>
+
+#include "../api/openapi_routes.h"
 #include "server_harness.h"
 
 namespace ddrive::testing {
@@ -252,40 +256,27 @@ TEST(Server, StaticFilesOpenApiAndMetrics) {
 TEST(Server, EveryRouteOfTheSpecIsServed) {
   ServerProcess server;
   Client client(server.port());
-  std::ifstream spec(DDRIVE_OPENAPI_FILE);
-  std::string path;
-  bool in_paths = false;
+  std::ifstream in(DDRIVE_OPENAPI_FILE);
+  const std::string yaml{std::istreambuf_iterator<char>(in), {}};
+  static const std::map<std::string, http::verb> kVerbs = {{"GET", http::verb::get},
+                                                           {"POST", http::verb::post},
+                                                           {"PUT", http::verb::put},
+                                                           {"PATCH", http::verb::patch},
+                                                           {"DELETE", http::verb::delete_}};
   int checked = 0;
-  for (std::string line; std::getline(spec, line);) {
-    if (line == "paths:") {
-      in_paths = true;
-      continue;
+  for (const std::string& route : test::openapi_routes(yaml)) {
+    const std::size_t space = route.find(' ');
+    std::string path = route.substr(space + 1);
+    // Path parameters as an id nobody has.
+    for (std::size_t open = path.find('{'); open != std::string::npos; open = path.find('{')) {
+      path.replace(open, path.find('}', open) - open + 1, "none");
     }
-    if (!in_paths) continue;
-    if (!line.empty() && line[0] != ' ') break;
-    if (line.size() > 3 && line.starts_with("  /") && line.back() == ':') {
-      path = line.substr(2, line.size() - 3);
-      // Path parameters as an id nobody has.
-      for (std::size_t open = path.find('{'); open != std::string::npos; open = path.find('{')) {
-        path.replace(open, path.find('}', open) - open + 1, "none");
-      }
-      continue;
-    }
-    static const std::vector<std::pair<std::string, http::verb>> kMethods = {
-        {"    get:", http::verb::get},
-        {"    post:", http::verb::post},
-        {"    put:", http::verb::put},
-        {"    patch:", http::verb::patch},
-        {"    delete:", http::verb::delete_}};
-    for (const auto& [text, verb] : kMethods) {
-      if (line != text) continue;
-      const Reply reply = client.request(verb, path);
-      ++checked;
-      if (reply.status == 404 || reply.status == 405) {
-        const std::string detail = reply.json_body().value("detail", "");
-        EXPECT_NE(detail, "no such resource") << text << " " << path;
-        EXPECT_NE(detail, "method not allowed") << text << " " << path;
-      }
+    const Reply reply = client.request(kVerbs.at(route.substr(0, space)), path);
+    ++checked;
+    if (reply.status == 404 || reply.status == 405) {
+      const std::string detail = reply.json_body().value("detail", "");
+      EXPECT_NE(detail, "no such resource") << route;
+      EXPECT_NE(detail, "method not allowed") << route;
     }
   }
   EXPECT_GE(checked, 20);
