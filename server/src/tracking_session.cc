@@ -17,9 +17,9 @@ using api::ApiError;
 using api::SessionState;
 
 constexpr std::string_view kFramePrefix = R"({"type":"frame","frame":)";
-constexpr int kMaxBatch = 64;
-constexpr std::chrono::milliseconds kTimerGrid{
-    2};  // steps per turn at rate "max", so other sessions get theirs
+constexpr int kMaxBatch = 64;  // steps per turn at rate "max", so other sessions get theirs
+// Timer deadlines at 1x..10x round up to this grid, so sessions' timers share wake-ups.
+constexpr std::chrono::milliseconds kTimerGrid{2};
 
 void check_steps(const RunConfig& config, long max_steps) {
   const double steps = std::round(config.duration / config.dt);
