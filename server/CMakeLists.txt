@@ -6,7 +6,6 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
 add_library(ddrive_server_lib STATIC
-  src/plant.cc
   src/tracking_session.cc
   src/fleet_hub.cc
   src/session_manager.cc

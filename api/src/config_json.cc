@@ -1,7 +1,9 @@
 #include "ddrive/api/config_json.h"
 
+#include <array>
 #include <cmath>
 #include <initializer_list>
+#include <sstream>
 #include <string_view>
 
 namespace ddrive::api {
@@ -34,6 +36,32 @@ class Fields {
 
   void number(std::string_view name, double& out) const {
     if (const json* member = find(name)) out = as_number(*member, pointer(name));
+  }
+  // A whole number in [low, high]: a JSON integer, or a float with no fractional part.
+  template <typename Integer>
+  void integer(std::string_view name, Integer& out, double low, double high) const {
+    const json* member = find(name);
+    if (!member) return;
+    const double value = as_number(*member, pointer(name));
+    if (value != std::floor(value)) reject(pointer(name), "must be a whole number");
+    if (value < low || value > high) {
+      std::ostringstream message;
+      message << "must be in [" << low << ", " << high << "], got " << value;
+      reject(pointer(name), message.str());
+    }
+    out = static_cast<Integer>(value);
+  }
+  // A fixed number of numbers, e.g. [left, right].
+  template <std::size_t N>
+  void numbers(std::string_view name, std::array<double, N>& out) const {
+    const json* member = find(name);
+    if (!member) return;
+    if (!member->is_array() || member->size() != N) {
+      reject(pointer(name), "must be an array of " + std::to_string(N) + " numbers");
+    }
+    for (std::size_t i = 0; i < N; ++i) {
+      out[i] = as_number((*member)[i], pointer(name) + "/" + std::to_string(i));
+    }
   }
   void boolean(std::string_view name, bool& out) const {
     if (const json* member = find(name)) {
@@ -204,6 +232,44 @@ json encode_motor(const MotorModel& motor) {
   return json{{"left", wheel(motor.left)}, {"right", wheel(motor.right)}};
 }
 
+void decode_plant(const json& value, PlantConfig& plant) {
+  const Fields fields(value, "/plant",
+                      {"motor_lag", "latency", "encoder_ticks", "motor_gain",
+                       "wheel_radius_scale", "wheel_speed_noise", "pose_source", "pose_noise",
+                       "seed"});
+  fields.number("motor_lag", plant.motor_lag);
+  fields.number("latency", plant.latency);
+  fields.integer("encoder_ticks", plant.encoder_ticks, 0.0, ConfigLimits::kMaxEncoderTicks);
+  fields.numbers("motor_gain", plant.motor_gain);
+  fields.numbers("wheel_radius_scale", plant.wheel_radius_scale);
+  fields.number("wheel_speed_noise", plant.wheel_speed_noise);
+  if (const json* source = fields.find("pose_source")) {
+    if (*source == "odometry") {
+      plant.pose_source = PoseSource::kOdometry;
+    } else if (*source == "external") {
+      plant.pose_source = PoseSource::kExternal;
+    } else {
+      reject(fields.pointer("pose_source"), "must be \"odometry\" or \"external\"");
+    }
+  }
+  fields.numbers("pose_noise", plant.pose_noise);
+  fields.integer("seed", plant.seed, 0.0, static_cast<double>(ConfigLimits::kMaxSeed));
+}
+
+json encode_plant(const PlantConfig& plant) {
+  return json{
+      {"motor_lag", plant.motor_lag},
+      {"latency", plant.latency},
+      {"encoder_ticks", plant.encoder_ticks},
+      {"motor_gain", plant.motor_gain},
+      {"wheel_radius_scale", plant.wheel_radius_scale},
+      {"wheel_speed_noise", plant.wheel_speed_noise},
+      {"pose_source", plant.pose_source == PoseSource::kExternal ? "external" : "odometry"},
+      {"pose_noise", plant.pose_noise},
+      {"seed", plant.seed},
+  };
+}
+
 json encode_curve(const CurveSpec& curve) {
   return json{{"curve", std::string(curve_name(curve.curve))},
               {"amplitude", curve.amplitude},
@@ -216,7 +282,7 @@ RunConfig decode_config(const json& document) {
   RunConfig config;
   const Fields root(document, "",
                     {"mode", "dt", "duration", "robot", "initial_pose", "lqr", "trajectory", "path",
-                     "tolerance", "constraints"});
+                     "tolerance", "constraints", "plant"});
   if (const json* mode = root.find("mode")) {
     if (*mode == "trajectory") {
       config.mode = Mode::kTrajectory;
@@ -265,6 +331,9 @@ RunConfig decode_config(const json& document) {
       decode_motor(*motor, "/constraints/motor", config.constraints.motor);
     }
   }
+  if (const json* plant = root.find("plant"); plant && !plant->is_null()) {
+    decode_plant(*plant, config.plant.emplace());
+  }
   validate(config);
   return config;
 }
@@ -307,7 +376,7 @@ json encode_config(const RunConfig& config) {
   for (const Waypoint& waypoint : config.path.waypoints) {
     waypoints.push_back(json::array({waypoint.x, waypoint.y}));
   }
-  return json{
+  json document{
       {"mode", config.mode == Mode::kPath ? "path" : "trajectory"},
       {"dt", config.dt},
       {"duration", config.duration},
@@ -328,6 +397,8 @@ json encode_config(const RunConfig& config) {
        {{"enabled", config.constraints.enabled},
         {"motor", encode_motor(config.constraints.motor)}}},
   };
+  if (config.plant) document["plant"] = encode_plant(*config.plant);
+  return document;
 }
 
 }  // namespace ddrive::api

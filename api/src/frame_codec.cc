@@ -69,6 +69,9 @@ void write_fields(const Frame& f, Writer&& write) {
   write(f.measured_right);
 }
 
+// Present when the plant knows the true pose apart from the measured one (realistic plant).
+constexpr std::array<std::string_view, 3> kTruePoseFields{"x_true", "y_true", "theta_true"};
+
 struct Appender {
   std::string& out;
   void operator()(double value) const { append_number(out, value); }
@@ -103,6 +106,15 @@ void append_frame_json(std::string& out, const Frame& frame) {
       Appender{out}(value);
     }
   });
+  if (frame.true_pose) {
+    const double values[] = {frame.true_pose->x, frame.true_pose->y, frame.true_pose->theta};
+    for (std::size_t i = 0; i < kTruePoseFields.size(); ++i) {
+      out += ",\"";
+      out += kTruePoseFields[i];
+      out += "\":";
+      append_number(out, values[i]);
+    }
+  }
   out += '}';
 }
 
@@ -112,13 +124,19 @@ nlohmann::json frame_to_json(const Frame& frame) {
   return nlohmann::json::parse(text);
 }
 
-std::string csv_header() {
+std::string csv_header(bool with_true_pose) {
   std::string out;
   for (std::string_view field : kFields) {
     if (!out.empty()) out += ',';
     if (field == "k") {
       out += "k11,k12,k13,k21,k22,k23";
     } else {
+      out += field;
+    }
+  }
+  if (with_true_pose) {
+    for (std::string_view field : kTruePoseFields) {
+      out += ',';
       out += field;
     }
   }
@@ -141,6 +159,12 @@ void append_frame_csv(std::string& out, const Frame& frame) {
       Appender{out}(value);
     }
   });
+  if (frame.true_pose) {
+    for (double value : {frame.true_pose->x, frame.true_pose->y, frame.true_pose->theta}) {
+      out += ',';
+      append_number(out, value);
+    }
+  }
   out += '\n';
 }
 
@@ -148,10 +172,13 @@ nlohmann::json metrics_to_json(const RunMetrics& metrics) {
   nlohmann::json out{
       {"steps", metrics.steps},
       {"mean_error", metrics.mean_error},
+      {"rms_error", metrics.rms_error},
       {"max_error", metrics.max_error},
       {"mean_error_after_2s", metrics.mean_error_after_2s},
       {"final_error", metrics.final_error},
       {"saturated_fraction", metrics.saturated_fraction},
+      {"effort", metrics.effort},
+      {"smoothness", metrics.smoothness},
       {"waypoints_reached", metrics.waypoints_reached},
       {"waypoint_count", metrics.waypoint_count},
       {"time_to_finish", nullptr},

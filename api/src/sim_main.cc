@@ -60,7 +60,7 @@ int run(const std::string& config_path, const std::string& csv_path) {
   ddrive::Simulation simulation(config);
   std::string csv;
   const bool write_csv = !csv_path.empty();
-  if (write_csv) csv = ddrive::api::csv_header();
+  if (write_csv) csv = ddrive::api::csv_header(config.plant.has_value());
   while (std::optional<ddrive::Frame> frame = simulation.step()) {
     if (write_csv) ddrive::api::append_frame_csv(csv, *frame);
   }

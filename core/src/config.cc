@@ -54,6 +54,32 @@ void validate_motor(const std::string& pointer, const MotorDirection& direction)
   }
 }
 
+void validate_plant(const PlantConfig& plant) {
+  require_range("/plant/motor_lag", plant.motor_lag, 0.0, ConfigLimits::kMaxMotorLag, "[s]");
+  require_range("/plant/latency", plant.latency, 0.0, ConfigLimits::kMaxLatency, "[s]");
+  if (plant.encoder_ticks < 0 || plant.encoder_ticks > ConfigLimits::kMaxEncoderTicks) {
+    reject("/plant/encoder_ticks", "must be in [0, " +
+                                       std::to_string(ConfigLimits::kMaxEncoderTicks) +
+                                       "] [ticks per revolution], got " +
+                                       std::to_string(plant.encoder_ticks));
+  }
+  const char* const gain_pointers[] = {"/plant/motor_gain/0", "/plant/motor_gain/1"};
+  const char* const scale_pointers[] = {"/plant/wheel_radius_scale/0",
+                                        "/plant/wheel_radius_scale/1"};
+  for (std::size_t i = 0; i < 2; ++i) {
+    require_range(gain_pointers[i], plant.motor_gain[i], 0.0, 2.0, "[actual / mapped speed]");
+    require_positive(scale_pointers[i], plant.wheel_radius_scale[i], 2.0,
+                     "[true / nominal radius]");
+  }
+  require_range("/plant/wheel_speed_noise", plant.wheel_speed_noise, 0.0,
+                ConfigLimits::kMaxWheelSpeedNoise, "[rad/s]");
+  require_range("/plant/pose_noise/0", plant.pose_noise[0], 0.0, 10.0, "[m]");
+  require_range("/plant/pose_noise/1", plant.pose_noise[1], 0.0, kPi, "[rad]");
+  if (plant.seed > ConfigLimits::kMaxSeed) {
+    reject("/plant/seed", "must be in [0, 2^53], got " + std::to_string(plant.seed));
+  }
+}
+
 }  // namespace
 
 void validate(const RunConfig& config) {
@@ -94,6 +120,7 @@ void validate(const RunConfig& config) {
   validate_motor("/constraints/motor/left/reverse", motor.left.reverse);
   validate_motor("/constraints/motor/right/forward", motor.right.forward);
   validate_motor("/constraints/motor/right/reverse", motor.right.reverse);
+  if (config.plant) validate_plant(*config.plant);
 }
 
 }  // namespace ddrive

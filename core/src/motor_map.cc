@@ -27,6 +27,11 @@ double to_speed(const WheelMotor& motor, int counts) noexcept {
   return sign * (magnitude - direction.deadband) / direction.slope;
 }
 
+WheelSpeeds constrained_wheel_speeds(const MotorModel& motor, int cmd_left,
+                                     int cmd_right) noexcept {
+  return WheelSpeeds{to_speed(motor.left, cmd_left), to_speed(motor.right, cmd_right)};
+}
+
 std::optional<std::string> check_motor_direction(const MotorDirection& direction) {
   std::ostringstream message;
   if (!std::isfinite(direction.slope) || direction.slope <= 0.0) {

@@ -84,4 +84,34 @@ const std::vector<Scenario>& report_scenarios() {
   return scenarios;
 }
 
+
+PlantConfig lab_robot_plant() {
+  PlantConfig plant;
+  plant.motor_lag = 0.06;
+  plant.latency = 0.05;
+  plant.encoder_ticks = 1440;
+  plant.motor_gain = {1.0, 0.95};
+  plant.pose_source = PoseSource::kOdometry;
+  return plant;
+}
+
+RunConfig lab_robot_scenario() {
+  RunConfig config = sine_path_scenario();
+  config.plant = lab_robot_plant();
+  return config;
+}
+
+const std::vector<Scenario>& preset_scenarios() {
+  static const std::vector<Scenario> scenarios = [] {
+    std::vector<Scenario> out = report_scenarios();
+    out.push_back({"lab_robot", "Lab robot, as it really is",
+                   "Fig. 4's sinusoidal path on the report's motors with 60 ms of motor lag, one "
+                   "step of latency, 1440-tick encoders and a 5 % gain error on the right motor; "
+                   "the pose from odometry, the error from the true pose.",
+                   lab_robot_scenario()});
+    return out;
+  }();
+  return scenarios;
+}
+
 }  // namespace ddrive

@@ -9,14 +9,6 @@ namespace {
 
 constexpr double kLateErrorStart = 2.0;  // [s], where "mean error after the start" begins
 
-std::variant<TrajectoryTracker, PathTracker> make_tracker(const RunConfig& config) {
-  if (config.mode == Mode::kPath) {
-    return PathTracker(config.path.waypoints, config.path.speed, config.q, config.r, config.dt,
-                       config.tolerance);
-  }
-  return TrajectoryTracker(config.trajectory, config.q, config.r, config.dt, config.tolerance);
-}
-
 const RunConfig& validated(const RunConfig& config) {
   validate(config);
   return config;
@@ -42,9 +34,10 @@ std::string_view stop_reason_name(StopReason reason) {
   return "none";
 }
 
-void MetricsAccumulator::add(const Frame& frame) {
+void MetricsAccumulator::add(const Frame& frame, bool commanded) {
   ++steps_;
   error_sum_ += frame.error;
+  squared_error_sum_ += frame.error * frame.error;
   max_error_ = std::max(max_error_, frame.error);
   final_error_ = frame.error;
   if (frame.saturated) ++saturated_;
@@ -52,21 +45,31 @@ void MetricsAccumulator::add(const Frame& frame) {
     ++late_steps_;
     late_error_sum_ += frame.error;
   }
+  if (!commanded) return;
+  ++commanded_;
+  effort_sum_ += frame.v * frame.v + frame.omega * frame.omega;
+  if (last_omega_) omega_change_sum_ += std::abs(frame.omega - *last_omega_) / dt_;
+  last_omega_ = frame.omega;
 }
 
-RunMetrics MetricsAccumulator::finish(StopReason reason, int waypoints_reached, int waypoint_count,
+RunMetrics MetricsAccumulator::finish(StopReason reason, const TrackerProgress& progress,
                                       std::optional<double> time_to_finish) const {
   RunMetrics metrics;
   metrics.steps = steps_;
   const double steps = static_cast<double>(std::max(steps_, 1L));
   metrics.mean_error = error_sum_ / steps;
+  metrics.rms_error = std::sqrt(squared_error_sum_ / steps);
   metrics.max_error = max_error_;
   metrics.mean_error_after_2s =
       late_steps_ > 0 ? late_error_sum_ / static_cast<double>(late_steps_) : 0.0;
   metrics.final_error = final_error_;
   metrics.saturated_fraction = static_cast<double>(saturated_) / steps;
-  metrics.waypoints_reached = waypoints_reached;
-  metrics.waypoint_count = waypoint_count;
+  if (commanded_ > 0) {
+    metrics.effort = effort_sum_ / static_cast<double>(commanded_);
+    if (commanded_ > 1) metrics.smoothness = omega_change_sum_ / static_cast<double>(commanded_ - 1);
+  }
+  metrics.waypoints_reached = progress.reached;
+  metrics.waypoint_count = progress.count;
   metrics.time_to_finish = time_to_finish;
   metrics.stop_reason = reason;
   return metrics;
@@ -75,7 +78,8 @@ RunMetrics MetricsAccumulator::finish(StopReason reason, int waypoints_reached, 
 Controller::Controller(const RunConfig& config)
     : config_(validated(config)),
       tracker_(make_tracker(config_)),
-      total_steps_(std::max(1L, std::lround(config_.duration / config_.dt))) {}
+      total_steps_(std::max(1L, std::lround(config_.duration / config_.dt))),
+      metrics_(config_.dt) {}
 
 StopReason Controller::stop_reason() const {
   if (faulted_) return StopReason::kFault;
@@ -84,33 +88,27 @@ StopReason Controller::stop_reason() const {
   return StopReason::kNone;
 }
 
-Frame Controller::update(const Pose& pose) noexcept {
+Frame Controller::update(const Pose& pose, const std::optional<Pose>& true_pose) noexcept {
   Frame frame;
   frame.step = step_;
   frame.t = static_cast<double>(step_) * config_.dt;
   if (stop_reason() != StopReason::kNone) return frame;  // zero command once stopped
-  if (!finite(pose)) {
+  if (!finite(pose) || (true_pose && !finite(*true_pose))) {
     faulted_ = true;
     return frame;
   }
   frame.x = pose.x;
   frame.y = pose.y;
   frame.theta = pose.theta;
+  frame.true_pose = true_pose;
 
-  const ControlStep control = std::visit(
-      [&](auto& tracker) {
-        if constexpr (std::is_same_v<std::decay_t<decltype(tracker)>, PathTracker>) {
-          return tracker.update(pose);
-        } else {
-          return tracker.update(step_, pose);
-        }
-      },
-      tracker_);
-
+  const ControlStep control = tracker_->update(step_, pose);
   frame.x_ref = control.desired.x;
   frame.y_ref = control.desired.y;
   frame.theta_ref = control.desired.theta;
-  frame.error = control.distance;
+  // The tracker measures from the pose it was given; the record measures from the truth.
+  frame.error = true_pose ? std::hypot(true_pose->x - frame.x_ref, true_pose->y - frame.y_ref)
+                          : control.distance;
   frame.waypoint = control.waypoint;
   if (control.done) {
     // No gain is solved once there: the frame keeps the last one so plots stay continuous.
@@ -141,48 +139,32 @@ Frame Controller::update(const Pose& pose) noexcept {
     last_gain_ = frame.k;
     last_spectral_radius_ = frame.spectral_radius;
   }
-  metrics_.add(frame);
+  metrics_.add(frame, !control.done);
   ++step_;
   return frame;
 }
 
 RunMetrics Controller::metrics() const {
-  int reached = 0;
-  int count = 0;
-  if (const auto* path = std::get_if<PathTracker>(&tracker_)) {
-    reached = path->reached();
-    count = path->waypoint_count();
-  } else if (std::get<TrajectoryTracker>(tracker_).is_point()) {
-    reached = finished() ? 1 : 0;
-    count = 1;
-  }
-  return metrics_.finish(stop_reason(), reached, count, finished_at_);
+  return metrics_.finish(stop_reason(), tracker_->progress(), finished_at_);
 }
 
-WheelSpeeds constrained_wheel_speeds(const MotorModel& motor, int cmd_left,
-                                     int cmd_right) noexcept {
-  return WheelSpeeds{to_speed(motor.left, cmd_left), to_speed(motor.right, cmd_right)};
+std::optional<Frame> step_simulation(Controller& controller, SimulatedPlant& plant) noexcept {
+  if (controller.stop_reason() != StopReason::kNone) return std::nullopt;
+  std::optional<Pose> true_pose;
+  if (plant.realistic()) true_pose = plant.true_pose();
+  Frame frame = controller.update(plant.measured_pose(), true_pose);
+  if (controller.faulted()) return std::nullopt;
+  const WheelSpeeds& measured = plant.measured_wheel_speeds();
+  frame.measured_left = measured.left;
+  frame.measured_right = measured.right;
+  plant.apply(frame, controller.config());
+  return frame;
 }
 
 Simulation::Simulation(const RunConfig& config)
-    : controller_(config), pose_(controller_.config().initial_pose) {}
+    : controller_(config), plant_(controller_.config()) {}
 
-std::optional<Frame> Simulation::step() noexcept {
-  if (stopped()) return std::nullopt;
-  Frame frame = controller_.update(pose_);
-  if (controller_.faulted()) return std::nullopt;
-  frame.measured_left = wheels_.left;
-  frame.measured_right = wheels_.right;
-  const RunConfig& config = controller_.config();
-  UnicycleInput applied{frame.v, frame.omega};
-  wheels_ = WheelSpeeds{frame.omega_left, frame.omega_right};
-  if (config.constraints.enabled) {
-    wheels_ = constrained_wheel_speeds(config.constraints.motor, frame.cmd_left, frame.cmd_right);
-    applied = to_unicycle(wheels_, config.robot);
-  }
-  pose_ = step_unicycle(pose_, applied, config.dt);
-  return frame;
-}
+std::optional<Frame> Simulation::step() noexcept { return step_simulation(controller_, plant_); }
 
 std::vector<Frame> run_to_end(Simulation& simulation) {
   std::vector<Frame> frames;

@@ -16,6 +16,15 @@ UnicycleInput feedback(const LqrSolution& lqr, const State& error, double v_d, d
 
 }  // namespace
 
+std::unique_ptr<Tracker> make_tracker(const RunConfig& config) {
+  if (config.mode == Mode::kPath) {
+    return std::make_unique<PathTracker>(config.path.waypoints, config.path.speed, config.q,
+                                         config.r, config.dt, config.tolerance);
+  }
+  return std::make_unique<TrajectoryTracker>(config.trajectory, config.q, config.r, config.dt,
+                                             config.tolerance);
+}
+
 bool choose_direction(double theta, double& theta_d, double& v_d) noexcept {
   if (std::abs(wrap_angle(theta_d - theta)) <= 0.5 * kPi) return false;
   theta_d = wrap_angle(theta_d + kPi);
@@ -40,6 +49,7 @@ ControlStep TrajectoryTracker::update(long step, const Pose& pose) noexcept {
 
   if (reference_.is_point()) {
     if (out.distance <= tolerance_) {
+      reached_ = true;
       out.done = true;
       out.desired.theta = pose.theta;
       out.error.setZero();
@@ -66,11 +76,16 @@ ControlStep TrajectoryTracker::update(long step, const Pose& pose) noexcept {
   return out;
 }
 
+TrackerProgress TrajectoryTracker::progress() const noexcept {
+  if (!is_point()) return {};
+  return {reached_ ? 1 : 0, 1};
+}
+
 PathTracker::PathTracker(std::vector<Waypoint> waypoints, double speed, const StateMatrix& q,
                          const InputWeight& r, double dt, double tolerance)
     : waypoints_(std::move(waypoints)), solver_(q, r, dt), speed_(speed), tolerance_(tolerance) {}
 
-ControlStep PathTracker::update(const Pose& pose) noexcept {
+ControlStep PathTracker::update(long /*step*/, const Pose& pose) noexcept {
   ControlStep out;
   // Several waypoints may lie within the tolerance at once: pass all of them.
   while (next_ < waypoint_count()) {

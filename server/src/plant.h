@@ -1,10 +1,13 @@
-// What a session drives: a simulated robot now, a real one through the robot bridge.
+// What a session drives: a simulated robot (core's SimulatedPlant), or a real one through the
+// robot bridge (server/robot's RobotPlant).
 //
-// Each control step the session reads pose() (the measured pose for step k), runs the
-// controller, and hands the step's frame to apply(): a simulated plant integrates the model,
-// a robot-bound plant sends frame.cmd_left / frame.cmd_right and later reports the pose from
-// odometry. All calls come from the session's strand, one at a time; a plant that does I/O
-// must not block in them (queue the command, return).
+// Each control step the session reads pose() (the measured pose for step k) and true_pose(),
+// runs the controller, and hands the step's frame to apply(): a simulated plant integrates
+// its model, a robot-bound plant sends frame.cmd_left / frame.cmd_right and later reports the
+// pose from odometry. reset(), pose(), true_pose(), wheel_speeds(), apply() and fault() come
+// from the session's run loop or its REST calls, under the session's lock, one at a time;
+// halt() may come from a REST thread or the software stop, and must be safe from any thread.
+// A plant that does I/O must not block (queue the command, return).
 #pragma once
 
 #include <memory>
@@ -14,7 +17,7 @@
 #include <string_view>
 
 #include "ddrive/core/config.h"
-#include "ddrive/core/simulation.h"
+#include "ddrive/core/plant.h"
 
 namespace ddrive::server {
 
@@ -22,15 +25,20 @@ class Plant {
  public:
   virtual ~Plant() = default;
 
-  // "ideal", "constrained" or "robot".
+  // "ideal", "constrained", "realistic" or "robot", as sessions report it.
   virtual std::string_view kind() const = 0;
   // The robot's id for a robot-bound plant, else nothing.
   virtual std::optional<std::string> robot_id() const { return std::nullopt; }
+  // Whether the plant runs in real time (a robot): a session then refuses any other rate.
+  virtual bool real_time() const { return false; }
 
   // Back to the start of a run: the session calls it on creation and on reset.
   virtual void reset(const RunConfig& config) = 0;
   // The measured pose for the next control step.
   virtual Pose pose() const = 0;
+  // Where the robot truly is, when the plant knows it apart from the measured pose (a
+  // realistic simulated plant), else nothing.
+  virtual std::optional<Pose> true_pose() const { return std::nullopt; }
   // The wheel speeds [rad/s] measured with that pose (over the last step).
   virtual WheelSpeeds wheel_speeds() const = 0;
   // Applies the step's command over `dt` [s] (the frame's v/omega and cmd_left/cmd_right).
@@ -45,23 +53,23 @@ class Plant {
   virtual std::optional<nlohmann::json> config_patch() const { return std::nullopt; }
 };
 
-// The ideal unicycle, or the constrained plant when config.constraints.enabled (integer
-// commands through the motor map, stall in the deadband, cap at +-255): what
-// ddrive::Simulation::step does.
+// The simulated robot of core (ideal, constrained or realistic, as the config says).
 class SimulatedPlant final : public Plant {
  public:
-  explicit SimulatedPlant(const RunConfig& config) { reset(config); }
+  explicit SimulatedPlant(const RunConfig& config) : model_(config) {}
 
-  std::string_view kind() const override { return constrained_ ? "constrained" : "ideal"; }
-  void reset(const RunConfig& config) override;
-  Pose pose() const override { return pose_; }
-  WheelSpeeds wheel_speeds() const override { return wheels_; }
-  void apply(const Frame& frame, const RunConfig& config) override;
+  std::string_view kind() const override { return model_.kind(); }
+  void reset(const RunConfig& config) override { model_.reset(config); }
+  Pose pose() const override { return model_.measured_pose(); }
+  std::optional<Pose> true_pose() const override {
+    if (!model_.realistic()) return std::nullopt;
+    return model_.true_pose();
+  }
+  WheelSpeeds wheel_speeds() const override { return model_.measured_wheel_speeds(); }
+  void apply(const Frame& frame, const RunConfig& config) override { model_.apply(frame, config); }
 
  private:
-  Pose pose_;
-  WheelSpeeds wheels_;  // [rad/s], applied over the last step
-  bool constrained_ = false;
+  ddrive::SimulatedPlant model_;
 };
 
 }  // namespace ddrive::server

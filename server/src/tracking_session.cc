@@ -148,7 +148,9 @@ api::SessionSnapshot TrackingSession::patch(const nlohmann::json& patch) {
   if (state_ == SessionState::kPaused) {
     // Replay the measured poses so the new controller stands where the old one stopped
     // (step, waypoint, metrics); the new weights apply from the next step.
-    for (const Frame& frame : frames_) controller->update(Pose{frame.x, frame.y, frame.theta});
+    for (const Frame& frame : frames_) {
+      controller->update(Pose{frame.x, frame.y, frame.theta}, frame.true_pose);
+    }
   }
   config_ = std::move(next);
   config_json_ = std::make_shared<const std::string>(api::dump(api::encode_config(config_)));
@@ -175,7 +177,7 @@ api::SessionSnapshot TrackingSession::control(api::Command command, api::Rate ra
       if (estop_engaged) throw ApiError(409, "the software stop is engaged");
       if (api::is_terminal(state_))
         throw ApiError(409, "the run has ended (" + state + "): reset it first");
-      if (plant_->kind() == "robot" && rate.factor != 1)
+      if (plant_->real_time() && rate.factor != 1)
         throw ApiError(422, "a robot runs in real time: the rate must be 1", "/rate");
       rate_ = rate;
       if (state_ != SessionState::kRunning) set_state_locked(SessionState::kRunning);
@@ -298,7 +300,7 @@ void TrackingSession::step_locked() {
     end_run_locked(controller_->faulted() ? SessionState::kFaulted : SessionState::kFinished);
     return;
   }
-  Frame frame = controller_->update(plant_->pose());
+  Frame frame = controller_->update(plant_->pose(), plant_->true_pose());
   const WheelSpeeds measured = plant_->wheel_speeds();
   frame.measured_left = measured.left;
   frame.measured_right = measured.right;

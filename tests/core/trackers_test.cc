@@ -33,7 +33,7 @@ TEST(PathTracker, SteersTowardsTheWaypointWithHeadingErrorOnly) {
   PathTracker tracker({{0.0, 1.0}}, 0.3, StateMatrix::Identity(), InputWeight::Identity(), 0.05,
                       0.05);
   // At the origin facing +x, the waypoint is straight left: theta_d = pi/2, e = [0, 0, -pi/2].
-  const ControlStep step = tracker.update(Pose{0.0, 0.0, 0.0});
+  const ControlStep step = tracker.update(0, Pose{0.0, 0.0, 0.0});
   EXPECT_NEAR(step.desired.theta, kPi / 2.0, 1e-15);
   EXPECT_NEAR(step.error(2), -kPi / 2.0, 1e-15);
   EXPECT_EQ(step.error(0), 0.0);
@@ -49,11 +49,11 @@ TEST(PathTracker, AdvancesWithinToleranceAndFinishes) {
   PathTracker tracker({{0.0, 0.0}, {0.02, 0.0}, {1.0, 0.0}}, 0.3, StateMatrix::Identity(),
                       InputWeight::Identity(), 0.05, 0.05);
   // The first two waypoints lie within 5 cm of the start: both are passed at once.
-  ControlStep step = tracker.update(Pose{0.0, 0.0, 0.0});
+  ControlStep step = tracker.update(0, Pose{0.0, 0.0, 0.0});
   EXPECT_EQ(step.waypoint, 2);
   EXPECT_EQ(tracker.reached(), 2);
   EXPECT_FALSE(step.done);
-  step = tracker.update(Pose{0.96, 0.0, 0.0});
+  step = tracker.update(1, Pose{0.96, 0.0, 0.0});
   EXPECT_TRUE(step.done);
   EXPECT_EQ(tracker.reached(), 3);
   EXPECT_EQ(step.command.v, 0.0);

@@ -248,7 +248,8 @@ TEST(Server, StaticFilesOpenApiAndMetrics) {
   EXPECT_NE(reply.body.find("ddrive_http_requests_total{route=\"curves\",code=\"2xx\"} 1"),
             std::string::npos);
   EXPECT_NE(reply.body.find("ddrive_frames_dropped_total"), std::string::npos);
-  EXPECT_EQ(client.get("/api/v1/presets").json_body()["presets"].size(), 5U);
+  // The report's five scenarios and the lab robot as it really is.
+  EXPECT_EQ(client.get("/api/v1/presets").json_body()["presets"].size(), 6U);
 }
 
 // Every route the OpenAPI description names is in the server's route table (the standard

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "ddrive/core/model.h"
+
 namespace ddrive::robot {
 
 Odometry::Odometry(std::int64_t ticks_per_rev, const RobotGeometry& geometry)
@@ -28,13 +30,7 @@ bool Odometry::update(const api::EncMessage& enc) {
     return true;
   }
   if (last_) {
-    const double r = geometry_.wheel_radius;
-    const double ds = r * (d_left + d_right) / 2.0;
-    const double dtheta = r * (d_right - d_left) / (2.0 * geometry_.half_track);
-    // Midpoint heading: exact for arcs to second order, and what firmware commonly does.
-    const double heading = pose_.theta + dtheta / 2.0;
-    Pose next{pose_.x + ds * std::cos(heading), pose_.y + ds * std::sin(heading),
-              std::remainder(pose_.theta + dtheta, 2.0 * std::numbers::pi)};
+    const Pose next = integrate_odometry(pose_, d_left, d_right, geometry_);
     if (std::isfinite(next.x) && std::isfinite(next.y) && std::isfinite(next.theta)) pose_ = next;
   }
   last_ = enc;

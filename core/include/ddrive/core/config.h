@@ -1,6 +1,9 @@
 // The run configuration shared by the simulator, the REST API and the CSV export.
 #pragma once
 
+#include <array>
+#include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -34,6 +37,26 @@ struct ConstraintsConfig {
   MotorModel motor;
 };
 
+// Where the controller's pose comes from on the realistic plant.
+enum class PoseSource {
+  kOdometry,  // integrated from the quantized encoders with the nominal geometry (a robot's ENC)
+  kExternal,  // the true pose seen through a noisy sensor (motion capture, a robot's POSE)
+};
+
+// The robot as it really is: what the report's ideal and constrained plants leave out. Left
+// and right pairs are [left, right]. Every random draw comes from `seed`.
+struct PlantConfig {
+  double motor_lag = 0.0;  // [s], first-order time constant of each wheel's speed; 0 = none
+  double latency = 0.0;    // [s], from a command leaving the controller to the wheels; 0 = none
+  int encoder_ticks = 0;   // [ticks per wheel revolution]; 0 = exact wheel angles
+  std::array<double, 2> motor_gain{1.0, 1.0};          // actual / mapped wheel speed
+  std::array<double, 2> wheel_radius_scale{1.0, 1.0};  // true radius / the controller's radius
+  double wheel_speed_noise = 0.0;  // [rad/s], standard deviation, white, per wheel and step
+  PoseSource pose_source = PoseSource::kOdometry;
+  std::array<double, 2> pose_noise{0.0, 0.0};  // [m, rad], the external sensor's std. deviation
+  std::uint64_t seed = 1;
+};
+
 struct RunConfig {
   Mode mode = Mode::kTrajectory;
   double dt = 0.05;        // [s], Ts
@@ -46,6 +69,8 @@ struct RunConfig {
   PathConfig path;
   double tolerance = 0.05;  // [m], reach distance for points and waypoints
   ConstraintsConfig constraints;
+  // Absent: the report's ideal plant, or its constrained one when constraints are enabled.
+  std::optional<PlantConfig> plant;
 };
 
 // Limits a config must respect; the API rejects anything outside them.
@@ -56,6 +81,11 @@ struct ConfigLimits {
   static constexpr std::size_t kMaxWaypoints = 10000;
   static constexpr double kMaxCoordinate = 1e6;  // [m]
   static constexpr double kMaxSpeed = 100.0;     // [m/s]
+  static constexpr double kMaxMotorLag = 1.0;    // [s]
+  static constexpr double kMaxLatency = 1.0;     // [s]
+  static constexpr int kMaxEncoderTicks = 1000000;
+  static constexpr double kMaxWheelSpeedNoise = 100.0;  // [rad/s]
+  static constexpr std::uint64_t kMaxSeed = (std::uint64_t{1} << 53);  // exact in a JSON number
 };
 
 // A rejected field: `pointer` is the JSON pointer of the field in the config document

@@ -42,6 +42,9 @@ WheelCommand to_command(const WheelMotor& motor, double omega) noexcept;
 // The constrained plant: |n| <= L stalls, otherwise the wheel turns at (n - sign(n) L) / slope.
 double to_speed(const WheelMotor& motor, int counts) noexcept;
 
+// The constrained plant's response: the wheel speeds [rad/s] the commands actually produce.
+WheelSpeeds constrained_wheel_speeds(const MotorModel& motor, int cmd_left, int cmd_right) noexcept;
+
 // What is wrong with a motor direction (slope > 0, 0 <= L < 255, omega_255 > 0), if anything.
 std::optional<std::string> check_motor_direction(const MotorDirection& direction);
 

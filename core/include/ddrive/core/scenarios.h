@@ -32,4 +32,14 @@ RunConfig constant_point_scenario();
 // All of them, in the order above.
 const std::vector<Scenario>& report_scenarios();
 
+// The lab robot as it really is: 60 ms motor lag, one step (50 ms) of latency, 1440-tick
+// encoders and a 5 % gain error on the right motor, its pose from odometry.
+PlantConfig lab_robot_plant();
+// Fig. 4's sinusoidal path on the lab robot as it really is: the report's motor map and
+// constraints with lab_robot_plant().
+RunConfig lab_robot_scenario();
+
+// What the dashboard offers: the report's scenarios, then the lab robot.
+const std::vector<Scenario>& preset_scenarios();
+
 }  // namespace ddrive

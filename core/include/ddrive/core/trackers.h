@@ -1,6 +1,7 @@
 // The trajectory tracker (report §4.1) and the path tracker (report §4.2).
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "ddrive/core/config.h"
@@ -21,11 +22,36 @@ struct ControlStep {
   LqrSolution lqr;
 };
 
+// How far along its goals a tracker is: waypoints reached of the path, the constant point
+// (1 of 1 once reached), nothing for a moving reference (0 of 0).
+struct TrackerProgress {
+  int reached = 0;
+  int count = 0;
+};
+
+// The seam between the controller and a control law. A tracker turns the measured pose at
+// step k into the step's command and reference; the controller around it maps the command to
+// the wheels, records the frame and keeps the run's state. Trackers never throw once built.
+class Tracker {
+ public:
+  virtual ~Tracker() = default;
+
+  // The control at step k >= 0 (t = k dt) for the measured pose. Steps come in increasing
+  // order, one call each.
+  virtual ControlStep update(long step, const Pose& pose) noexcept = 0;
+
+  virtual TrackerProgress progress() const noexcept = 0;
+};
+
+// The tracker a config asks for (its mode and options).
+// @throws std::invalid_argument for weights LqrSolver rejects.
+std::unique_ptr<Tracker> make_tracker(const RunConfig& config);
+
 // GetInput (report §4.1): when theta_d is more than pi/2 from theta, driving backwards is
 // shorter: theta_d turns by pi and V_d changes sign. Returns true when it flipped.
 bool choose_direction(double theta, double& theta_d, double& v_d) noexcept;
 
-class TrajectoryTracker {
+class TrajectoryTracker final : public Tracker {
  public:
   // @throws std::invalid_argument for weights LqrSolver rejects.
   TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q, const InputWeight& r,
@@ -35,7 +61,8 @@ class TrajectoryTracker {
   //   e = q - q_d (angle wrapped), u = -K e + [V_d, omega_d].
   // A constant point: V_d = point_speed, omega_d = 0, theta_d towards the point, and the
   // tracker steers its heading as the path tracker does, e = [0, 0, theta - theta_d].
-  ControlStep update(long step, const Pose& pose) noexcept;
+  ControlStep update(long step, const Pose& pose) noexcept override;
+  TrackerProgress progress() const noexcept override;
 
   bool is_point() const { return reference_.is_point(); }
 
@@ -44,9 +71,10 @@ class TrajectoryTracker {
   LqrSolver solver_;
   double point_speed_;  // [m/s]
   double tolerance_;    // [m]
+  bool reached_ = false;  // the constant point
 };
 
-class PathTracker {
+class PathTracker final : public Tracker {
  public:
   // @throws std::invalid_argument for weights LqrSolver rejects.
   PathTracker(std::vector<Waypoint> waypoints, double speed, const StateMatrix& q,
@@ -54,7 +82,9 @@ class PathTracker {
 
   // theta_d = atan2(y_d - y, x_d - x) towards the current waypoint, e = [0, 0, theta - theta_d],
   // u = -K e + [V_d, 0]; the next waypoint once within the tolerance, done after the last.
-  ControlStep update(const Pose& pose) noexcept;
+  // The step does not matter: a path has no timing.
+  ControlStep update(long step, const Pose& pose) noexcept override;
+  TrackerProgress progress() const noexcept override { return {next_, waypoint_count()}; }
 
   int reached() const { return next_; }  // waypoints reached so far
   int waypoint_count() const { return static_cast<int>(waypoints_.size()); }

@@ -24,6 +24,7 @@ class RobotPlant final : public server::Plant {
 
   std::string_view kind() const override { return "robot"; }
   std::optional<std::string> robot_id() const override { return robot_->id(); }
+  bool real_time() const override { return true; }
   void reset(const RunConfig& config) override;
   Pose pose() const override;
   WheelSpeeds wheel_speeds() const override;

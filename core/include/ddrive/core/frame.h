@@ -1,0 +1,44 @@
+// One control step as recorded and streamed, and why a run stopped.
+#pragma once
+
+#include <optional>
+#include <string_view>
+
+#include "ddrive/core/types.h"
+
+namespace ddrive {
+
+// The names are the contract shared by the REST API, the WebSocket streams and the CSV export.
+struct Frame {
+  long step = 0;
+  double t = 0.0;                // [s]
+  double x = 0.0;                // [m], the pose the controller used (measured)
+  double y = 0.0;                // [m]
+  double theta = 0.0;            // [rad]
+  double x_ref = 0.0;            // [m]
+  double y_ref = 0.0;            // [m]
+  double theta_ref = 0.0;        // [rad]
+  double error = 0.0;            // [m], from the true pose to the reference or current waypoint
+  double v = 0.0;                // [m/s], commanded
+  double omega = 0.0;            // [rad/s], commanded
+  double omega_left = 0.0;       // [rad/s], commanded
+  double omega_right = 0.0;      // [rad/s], commanded
+  int cmd_left = 0;              // [counts], in [-255, 255]
+  int cmd_right = 0;             // [counts]
+  bool saturated = false;        // a wheel command was capped (constrained plant only)
+  int waypoint = -1;             // index of the waypoint being tracked, -1 for trajectories
+  Gain k = Gain::Zero();         // the step's LQR gain
+  double spectral_radius = 0.0;  // of A - B K
+  // Wheel speeds that moved the robot into this step's pose: the simulated plant's (stalled
+  // and capped under constraints), its encoders' on the realistic plant, or a real robot's.
+  double measured_left = 0.0;   // [rad/s]
+  double measured_right = 0.0;  // [rad/s]
+  // Where the robot truly was, when that differs from what the controller measured (the
+  // realistic plant): x_true, y_true, theta_true [m, m, rad].
+  std::optional<Pose> true_pose;
+};
+
+enum class StopReason { kNone, kDuration, kReached, kFault };
+std::string_view stop_reason_name(StopReason reason);
+
+}  // namespace ddrive
