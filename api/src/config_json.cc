@@ -234,9 +234,8 @@ json encode_motor(const MotorModel& motor) {
 
 void decode_plant(const json& value, PlantConfig& plant) {
   const Fields fields(value, "/plant",
-                      {"motor_lag", "latency", "encoder_ticks", "motor_gain",
-                       "wheel_radius_scale", "wheel_speed_noise", "pose_source", "pose_noise",
-                       "seed"});
+                      {"motor_lag", "latency", "encoder_ticks", "motor_gain", "wheel_radius_scale",
+                       "wheel_speed_noise", "pose_source", "pose_noise", "seed"});
   fields.number("motor_lag", plant.motor_lag);
   fields.number("latency", plant.latency);
   fields.integer("encoder_ticks", plant.encoder_ticks, 0.0, ConfigLimits::kMaxEncoderTicks);

@@ -58,10 +58,9 @@ void validate_plant(const PlantConfig& plant) {
   require_range("/plant/motor_lag", plant.motor_lag, 0.0, ConfigLimits::kMaxMotorLag, "[s]");
   require_range("/plant/latency", plant.latency, 0.0, ConfigLimits::kMaxLatency, "[s]");
   if (plant.encoder_ticks < 0 || plant.encoder_ticks > ConfigLimits::kMaxEncoderTicks) {
-    reject("/plant/encoder_ticks", "must be in [0, " +
-                                       std::to_string(ConfigLimits::kMaxEncoderTicks) +
-                                       "] [ticks per revolution], got " +
-                                       std::to_string(plant.encoder_ticks));
+    reject("/plant/encoder_ticks",
+           "must be in [0, " + std::to_string(ConfigLimits::kMaxEncoderTicks) +
+               "] [ticks per revolution], got " + std::to_string(plant.encoder_ticks));
   }
   const char* const gain_pointers[] = {"/plant/motor_gain/0", "/plant/motor_gain/1"};
   const char* const scale_pointers[] = {"/plant/wheel_radius_scale/0",

@@ -27,7 +27,8 @@ Pose integrate_arc(const Pose& pose, double s_left, double s_right, double half_
   const double dtheta = (s_right - s_left) / (2.0 * half_track);
   const double half = 0.5 * dtheta;
   // The chord of an arc of length ds turning by dtheta is ds sin(dtheta/2) / (dtheta/2).
-  const double chord = std::abs(half) < 1e-6 ? ds * (1.0 - half * half / 6.0) : ds * std::sin(half) / half;
+  const double chord =
+      std::abs(half) < 1e-6 ? ds * (1.0 - half * half / 6.0) : ds * std::sin(half) / half;
   const double heading = pose.theta + half;
   return Pose{pose.x + chord * std::cos(heading), pose.y + chord * std::sin(heading),
               wrap_angle(pose.theta + dtheta)};

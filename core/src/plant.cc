@@ -111,7 +111,8 @@ void SimulatedPlant::apply_realistic(const Frame& frame, const RunConfig& config
   };
   std::array<Piece, 2> pieces{};
   std::size_t piece_count = 0;
-  if (delay_fraction_ > 0.0) pieces[piece_count++] = {delay_fraction_, target(step_ - delay_steps_ - 1)};
+  if (delay_fraction_ > 0.0)
+    pieces[piece_count++] = {delay_fraction_, target(step_ - delay_steps_ - 1)};
   pieces[piece_count++] = {dt - delay_fraction_, target(step_ - delay_steps_)};
 
   const std::array<double, 2> noise{wheel_noise(), wheel_noise()};

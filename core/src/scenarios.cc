@@ -84,7 +84,6 @@ const std::vector<Scenario>& report_scenarios() {
   return scenarios;
 }
 
-
 PlantConfig lab_robot_plant() {
   PlantConfig plant;
   plant.motor_lag = 0.06;
@@ -107,7 +106,8 @@ const std::vector<Scenario>& preset_scenarios() {
     out.push_back({"lab_robot", "Lab robot, as it really is",
                    "Fig. 4's sinusoidal path on the report's motors with 60 ms of motor lag, one "
                    "step of latency, 1440-tick encoders and a 5 % gain error on the right motor; "
-                   "the pose from odometry, the error from the true pose.",
+                   "the pose from odometry, the error from the true pose: what the report's "
+                   "controller does on the robot it was written for.",
                    lab_robot_scenario()});
     return out;
   }();

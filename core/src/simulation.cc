@@ -66,7 +66,8 @@ RunMetrics MetricsAccumulator::finish(StopReason reason, const TrackerProgress& 
   metrics.saturated_fraction = static_cast<double>(saturated_) / steps;
   if (commanded_ > 0) {
     metrics.effort = effort_sum_ / static_cast<double>(commanded_);
-    if (commanded_ > 1) metrics.smoothness = omega_change_sum_ / static_cast<double>(commanded_ - 1);
+    if (commanded_ > 1)
+      metrics.smoothness = omega_change_sum_ / static_cast<double>(commanded_ - 1);
   }
   metrics.waypoints_reached = progress.reached;
   metrics.waypoint_count = progress.count;

@@ -152,5 +152,51 @@ TEST(ConfigJson, PatchOfAGeneralMotorFieldReachesEveryWheel) {
   EXPECT_DOUBLE_EQ(patched.constraints.motor.right.reverse.slope, 14.0);
 }
 
+TEST(ConfigJson, APlantObjectMakesTheRealisticPlantAndRoundTrips) {
+  json document = json::parse(kExample);
+  EXPECT_FALSE(decode_config(document).plant.has_value());  // absent: the report's plant
+  document["plant"] = json::parse(R"({"motor_lag": 0.06, "latency": 0.05, "encoder_ticks": 1440,
+      "motor_gain": [1.0, 0.95], "pose_source": "external", "pose_noise": [0.01, 0.02],
+      "seed": 42})");
+  const RunConfig config = decode_config(document);
+  ASSERT_TRUE(config.plant.has_value());
+  EXPECT_DOUBLE_EQ(config.plant->motor_lag, 0.06);
+  EXPECT_EQ(config.plant->encoder_ticks, 1440);
+  EXPECT_DOUBLE_EQ(config.plant->motor_gain[1], 0.95);
+  EXPECT_DOUBLE_EQ(config.plant->wheel_radius_scale[0], 1.0);  // a default
+  EXPECT_EQ(config.plant->pose_source, PoseSource::kExternal);
+  EXPECT_EQ(config.plant->seed, 42u);
+  const json encoded = encode_config(config);
+  EXPECT_EQ(encode_config(decode_config(encoded)), encoded);
+  EXPECT_EQ(encoded["plant"]["pose_source"], "external");
+  // A merge patch with null removes it again.
+  EXPECT_FALSE(patch_config(config, json::parse(R"({"plant": null})")).plant.has_value());
+  EXPECT_TRUE(patch_config(RunConfig{}, json::parse(R"({"plant": {"latency": 0.1}})")).plant);
+}
+
+TEST(ConfigJson, NamesTheBadPlantField) {
+  EXPECT_EQ(rejected_pointer(with("/plant", 3)), "/plant");
+  EXPECT_EQ(rejected_pointer(with("/plant/lag", 0.1)), "/plant/lag");
+  EXPECT_EQ(rejected_pointer(with("/plant/motor_lag", -1)), "/plant/motor_lag");
+  EXPECT_EQ(rejected_pointer(with("/plant/latency", 2)), "/plant/latency");
+  EXPECT_EQ(rejected_pointer(with("/plant/encoder_ticks", 12.5)), "/plant/encoder_ticks");
+  EXPECT_EQ(rejected_pointer(with("/plant/encoder_ticks", -3)), "/plant/encoder_ticks");
+  EXPECT_EQ(rejected_pointer(with("/plant/motor_gain", json::array({1.0}))), "/plant/motor_gain");
+  EXPECT_EQ(rejected_pointer(with("/plant/motor_gain", json::array({1.0, "x"}))),
+            "/plant/motor_gain/1");
+  EXPECT_EQ(rejected_pointer(with("/plant/wheel_radius_scale", json::array({0.0, 1.0}))),
+            "/plant/wheel_radius_scale/0");
+  EXPECT_EQ(rejected_pointer(with("/plant/wheel_speed_noise", -0.1)), "/plant/wheel_speed_noise");
+  EXPECT_EQ(rejected_pointer(with("/plant/pose_source", "gps")), "/plant/pose_source");
+  EXPECT_EQ(rejected_pointer(with("/plant/pose_noise", json::array({0.0, 4.0}))),
+            "/plant/pose_noise/1");
+  EXPECT_EQ(rejected_pointer(with("/plant/seed", -1)), "/plant/seed");
+  try {
+    decode_config(with("/plant/motor_lag", -1));
+  } catch (const ConfigError& error) {
+    EXPECT_STREQ(error.what(), "/plant/motor_lag: must be in [0, 1] [s], got -1");
+  }
+}
+
 }  // namespace
 }  // namespace ddrive::api

@@ -47,6 +47,22 @@ TEST(FrameCodec, CsvRowMatchesTheHeader) {
   EXPECT_NE(row.find(",-255,0,true,2,1,2,3,4,5,6,0.95,0,0\n"), std::string::npos);
 }
 
+TEST(FrameCodec, ATruePoseAddsItsThreeFieldsToJsonAndCsv) {
+  Frame frame = sample_frame();
+  frame.true_pose = Pose{1.5, -0.25, 0.125};
+  const nlohmann::json json = frame_to_json(frame);
+  EXPECT_EQ(json.size(), frame_fields().size() + 3);
+  EXPECT_EQ(json["x_true"], 1.5);
+  EXPECT_EQ(json["y_true"], -0.25);
+  EXPECT_EQ(json["theta_true"], 0.125);
+  const std::string header = csv_header(true);
+  EXPECT_NE(header.find(",measured_right,x_true,y_true,theta_true\n"), std::string::npos);
+  std::string row;
+  append_frame_csv(row, frame);
+  EXPECT_NE(row.find(",0,0,1.5,-0.25,0.125\n"), std::string::npos);
+  EXPECT_EQ(std::count(header.begin(), header.end(), ','), std::count(row.begin(), row.end(), ','));
+}
+
 TEST(FrameCodec, NeverWritesInvalidNumbers) {
   Frame frame = sample_frame();
   frame.x = std::nan("");
@@ -61,8 +77,9 @@ TEST(FrameCodec, MetricsCarryTheSummaryFields) {
   metrics.time_to_finish = 12.5;
   metrics.stop_reason = StopReason::kReached;
   const nlohmann::json json = metrics_to_json(metrics);
-  for (const char* field : {"mean_error", "max_error", "mean_error_after_2s", "final_error",
-                            "saturated_fraction", "waypoints_reached", "time_to_finish", "steps"}) {
+  for (const char* field : {"mean_error", "rms_error", "max_error", "mean_error_after_2s",
+                            "final_error", "saturated_fraction", "effort", "smoothness",
+                            "waypoints_reached", "time_to_finish", "steps"}) {
     EXPECT_TRUE(json.contains(field)) << field;
   }
   EXPECT_EQ(json["stop_reason"], "reached");

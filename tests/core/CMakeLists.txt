@@ -8,6 +8,7 @@ add_executable(ddrive_core_tests
   calibration_test.cc
   scenarios_test.cc
   config_test.cc
+  plant_test.cc
 )
 target_link_libraries(ddrive_core_tests PRIVATE ddrive_core GTest::gtest_main ddrive_warnings)
 target_compile_definitions(ddrive_core_tests PRIVATE

@@ -84,7 +84,7 @@ struct ConfigLimits {
   static constexpr double kMaxMotorLag = 1.0;    // [s]
   static constexpr double kMaxLatency = 1.0;     // [s]
   static constexpr int kMaxEncoderTicks = 1000000;
-  static constexpr double kMaxWheelSpeedNoise = 100.0;  // [rad/s]
+  static constexpr double kMaxWheelSpeedNoise = 100.0;                 // [rad/s]
   static constexpr std::uint64_t kMaxSeed = (std::uint64_t{1} << 53);  // exact in a JSON number
 };
 

@@ -14,7 +14,8 @@ Pose step_unicycle(const Pose& pose, const UnicycleInput& input, double dt);
 // Dead reckoning over one interval in which the wheels turned by `d_left` and `d_right` [rad]
 // (from encoders), with the midpoint heading, second-order accurate for arcs:
 //   ds = r (d_L + d_R) / 2,  dtheta = r (d_R - d_L) / (2 R)
-//   x += ds cos(theta + dtheta / 2),  y += ds sin(theta + dtheta / 2),  theta = wrap(theta + dtheta)
+//   x += ds cos(theta + dtheta / 2),  y += ds sin(theta + dtheta / 2),  theta = wrap(theta +
+//   dtheta)
 Pose integrate_odometry(const Pose& pose, double d_left, double d_right,
                         const RobotGeometry& geometry);
 

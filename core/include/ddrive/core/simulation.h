@@ -20,9 +20,9 @@ struct RunMetrics {
   double mean_error_after_2s = 0.0;  // [m], over t >= 2 s (0 when the run is shorter)
   double final_error = 0.0;          // [m]
   double saturated_fraction = 0.0;   // of the steps
-  double effort = 0.0;      // [SI], mean of V^2 + omega^2 over the commanded steps
-  double smoothness = 0.0;  // [rad/s^2], mean |omega[k] - omega[k-1]| / dt
-  int waypoints_reached = 0;  // path: waypoints; point: 1 when reached
+  double effort = 0.0;               // [SI], mean of V^2 + omega^2 over the commanded steps
+  double smoothness = 0.0;           // [rad/s^2], mean |omega[k] - omega[k-1]| / dt
+  int waypoints_reached = 0;         // path: waypoints; point: 1 when reached
   int waypoint_count = 0;
   std::optional<double> time_to_finish;  // [s], when the point or last waypoint was reached
   StopReason stop_reason = StopReason::kNone;

@@ -69,8 +69,8 @@ class TrajectoryTracker final : public Tracker {
  private:
   TrajectoryReference reference_;
   LqrSolver solver_;
-  double point_speed_;  // [m/s]
-  double tolerance_;    // [m]
+  double point_speed_;    // [m/s]
+  double tolerance_;      // [m]
   bool reached_ = false;  // the constant point
 };
 
