@@ -6,6 +6,8 @@ add_library(ddrive_api STATIC
   src/frame_codec.cc
   src/robot_protocol.cc
   src/calibration_json.cc
+  src/scorecard.cc
+  src/standard_suite.cc
 )
 add_library(ddrive::api ALIAS ddrive_api)
 # The OpenAPI description is embedded so the server serves exactly the file in the tree.

@@ -9,6 +9,7 @@ add_library(ddrive_core STATIC
   src/trackers.cc
   src/motor_map.cc
   src/config.cc
+  src/polyline.cc
   src/plant.cc
   src/simulation.cc
   src/calibration.cc

@@ -12,7 +12,7 @@ namespace {
 using nlohmann::json;
 
 [[noreturn]] void reject(const std::string& pointer, const std::string& message) {
-  throw ConfigError(pointer, (pointer.empty() ? std::string("/") : pointer) + ": " + message);
+  throw ConfigError(pointer, message);
 }
 
 // A JSON object whose members are checked against the fields a config knows.

@@ -185,6 +185,8 @@ nlohmann::json metrics_to_json(const RunMetrics& metrics) {
       {"stop_reason", std::string(stop_reason_name(metrics.stop_reason))},
   };
   if (metrics.time_to_finish) out["time_to_finish"] = *metrics.time_to_finish;
+  out["path_deviation_rms"] =
+      metrics.path_deviation_rms ? nlohmann::json(*metrics.path_deviation_rms) : nlohmann::json();
   return out;
 }
 

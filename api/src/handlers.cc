@@ -269,7 +269,7 @@ Response handle_gain(const Request& request, Context& /*context*/) {
   } catch (const ConfigError& e) {
     std::string pointer = e.pointer();
     if (pointer.starts_with("/lqr")) pointer.erase(0, 4);
-    throw ApiError(422, e.what(), pointer);
+    throw ApiError(422, pointer + ": " + e.reason(), pointer);
   }
   const LqrSolver solver(config.q, config.r, config.dt);
   const LqrSolution solution = solver.solve(v, theta);

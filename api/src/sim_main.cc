@@ -1,6 +1,9 @@
-// ddrive-sim: runs the shared config against a simulated robot, or prints one LQR gain.
+// ddrive-sim: runs the shared config against a simulated robot, compares controllers on a
+// scenario suite, or prints one LQR gain.
 //
 //   ddrive-sim run CONFIG.json [--csv FILE]   frames to CSV, a JSON summary on stdout
+//   ddrive-sim compare [SUITE.json] [--markdown] [--csv FILE] [--print-suite]
+//                                             the scorecard (the standard suite by default)
 //   ddrive-sim gain --v V --theta TH --dt DT --q 1,1,1 --r 1,1
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -10,6 +13,8 @@
 
 #include "ddrive/api/config_json.h"
 #include "ddrive/api/frame_codec.h"
+#include "ddrive/api/problem.h"
+#include "ddrive/api/scorecard.h"
 #include "ddrive/core/lqr.h"
 #include "ddrive/core/simulation.h"
 
@@ -30,26 +35,39 @@ std::vector<double> parse_list(const std::string& text, const std::string& name)
       used = 0;
     }
     if (used != item.size() || item.empty()) {
-      throw ddrive::ConfigError(name, name + ": '" + item + "' is not a number");
+      throw ddrive::ConfigError(name, "'" + item + "' is not a number");
     }
     values.push_back(value);
   }
   return values;
 }
 
-int run(const std::string& config_path, const std::string& csv_path) {
-  std::ifstream input(config_path);
+// The JSON document in `path`, or nothing after saying why on stderr.
+std::optional<json> read_json(const std::string& path) {
+  std::ifstream input(path);
   if (!input) {
-    std::cerr << "ddrive-sim: cannot read " << config_path << "\n";
-    return 2;
+    std::cerr << "ddrive-sim: cannot read " << path << "\n";
+    return std::nullopt;
   }
-  json document;
   try {
-    document = json::parse(input);
+    return json::parse(input);
   } catch (const json::parse_error& error) {
-    std::cerr << "ddrive-sim: " << config_path << " is not JSON: " << error.what() << "\n";
-    return 2;
+    std::cerr << "ddrive-sim: " << path << " is not JSON: " << error.what() << "\n";
+    return std::nullopt;
   }
+}
+
+bool write_file(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  if (!out) std::cerr << "ddrive-sim: cannot write " << path << "\n";
+  return static_cast<bool>(out);
+}
+
+int run(const std::string& config_path, const std::string& csv_path) {
+  const std::optional<json> read = read_json(config_path);
+  if (!read) return 2;
+  const json& document = *read;
   ddrive::RunConfig config;
   try {
     config = ddrive::api::decode_config(document);
@@ -64,24 +82,43 @@ int run(const std::string& config_path, const std::string& csv_path) {
   while (std::optional<ddrive::Frame> frame = simulation.step()) {
     if (write_csv) ddrive::api::append_frame_csv(csv, *frame);
   }
-  if (write_csv) {
-    std::ofstream out(csv_path, std::ios::binary);
-    out << csv;
-    if (!out) {
-      std::cerr << "ddrive-sim: cannot write " << csv_path << "\n";
-      return 2;
-    }
-  }
+  if (write_csv && !write_file(csv_path, csv)) return 2;
   std::cout << ddrive::api::metrics_to_json(simulation.metrics()).dump(2) << "\n";
   return simulation.stop_reason() == ddrive::StopReason::kFault ? 3 : 0;
+}
+
+int compare(const std::string& suite_path, bool markdown, const std::string& csv_path,
+            bool print_suite) {
+  if (print_suite) {
+    std::cout << ddrive::api::standard_suite().dump(2) << "\n";
+    return 0;
+  }
+  std::optional<json> document = ddrive::api::standard_suite();
+  if (!suite_path.empty()) document = read_json(suite_path);
+  if (!document) return 2;
+  ddrive::api::Suite suite;
+  try {
+    suite = ddrive::api::decode_suite(*document);
+  } catch (const ddrive::api::ApiError& error) {
+    std::cerr << "ddrive-sim: invalid suite: " << error.what() << "\n";
+    return 2;
+  }
+  const ddrive::api::Scorecard card = ddrive::api::run_suite(suite);
+  if (!csv_path.empty() && !write_file(csv_path, ddrive::api::scorecard_csv(suite, card))) return 2;
+  if (markdown) {
+    std::cout << ddrive::api::scorecard_markdown(suite, card);
+  } else {
+    std::cout << ddrive::api::scorecard_to_json(suite, card).dump(2) << "\n";
+  }
+  return 0;
 }
 
 int gain(double v, double theta, double dt, const std::string& q_text, const std::string& r_text) {
   try {
     const std::vector<double> q = parse_list(q_text, "--q");
     const std::vector<double> r = parse_list(r_text, "--r");
-    if (q.size() != 3) throw ddrive::ConfigError("--q", "--q: needs 3 comma-separated weights");
-    if (r.size() != 2) throw ddrive::ConfigError("--r", "--r: needs 2 comma-separated costs");
+    if (q.size() != 3) throw ddrive::ConfigError("--q", "needs 3 comma-separated weights");
+    if (r.size() != 2) throw ddrive::ConfigError("--r", "needs 2 comma-separated costs");
     const ddrive::LqrSolver solver(
         ddrive::StateMatrix(ddrive::State(q[0], q[1], q[2]).asDiagonal()),
         ddrive::InputWeight(ddrive::Input(r[0], r[1]).asDiagonal()), dt);
@@ -121,6 +158,17 @@ int main(int argc, char** argv) {
   run_command->add_option("config", config_path, "config file (JSON)")->required();
   run_command->add_option("--csv", csv_path, "write the frames to this CSV file");
 
+  std::string suite_path;
+  bool markdown = false;
+  std::string scores_csv;
+  bool print_suite = false;
+  CLI::App* compare_command = app.add_subcommand(
+      "compare", "run a scenario suite x variants x seeds, print the scorecard as JSON");
+  compare_command->add_option("suite", suite_path, "suite file (JSON); the standard suite if none");
+  compare_command->add_flag("--markdown", markdown, "print the tables as Markdown instead");
+  compare_command->add_option("--csv", scores_csv, "write one row per run to this CSV file");
+  compare_command->add_flag("--print-suite", print_suite, "print the standard suite and exit");
+
   double v = 0.3;
   double theta = 0.0;
   double dt = 0.05;
@@ -135,5 +183,6 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   if (run_command->parsed()) return run(config_path, csv_path);
+  if (compare_command->parsed()) return compare(suite_path, markdown, scores_csv, print_suite);
   return gain(v, theta, dt, q_text, r_text);
 }

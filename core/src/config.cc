@@ -10,7 +10,7 @@ namespace ddrive {
 namespace {
 
 [[noreturn]] void reject(const std::string& pointer, const std::string& message) {
-  throw ConfigError(pointer, pointer + ": " + message);
+  throw ConfigError(pointer, message);
 }
 
 std::string describe(double value) {

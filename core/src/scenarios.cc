@@ -59,6 +59,14 @@ RunConfig constant_point_scenario() {
   return config;
 }
 
+RunConfig reverse_point_scenario() {
+  RunConfig config;
+  config.duration = 20.0;
+  config.trajectory.x = {Curve::kConstant, -1.0, 1.0};
+  config.trajectory.y = {Curve::kConstant, 0.0, 1.0};
+  return config;
+}
+
 const std::vector<Scenario>& report_scenarios() {
   static const std::vector<Scenario> scenarios{
       {"figure8", "Figure-8 trajectory",

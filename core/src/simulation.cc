@@ -1,8 +1,10 @@
 #include "ddrive/core/simulation.h"
 
+#include <chrono>
 #include <cmath>
 
 #include "ddrive/core/model.h"
+#include "ddrive/core/polyline.h"
 
 namespace ddrive {
 namespace {
@@ -34,7 +36,8 @@ std::string_view stop_reason_name(StopReason reason) {
   return "none";
 }
 
-void MetricsAccumulator::add(const Frame& frame, bool commanded) {
+void MetricsAccumulator::add(const Frame& frame, bool commanded,
+                             std::optional<double> path_deviation) {
   ++steps_;
   error_sum_ += frame.error;
   squared_error_sum_ += frame.error * frame.error;
@@ -46,6 +49,10 @@ void MetricsAccumulator::add(const Frame& frame, bool commanded) {
     late_error_sum_ += frame.error;
   }
   if (!commanded) return;
+  if (path_deviation) {
+    ++path_steps_;
+    squared_deviation_sum_ += *path_deviation * *path_deviation;
+  }
   ++commanded_;
   effort_sum_ += frame.v * frame.v + frame.omega * frame.omega;
   if (last_omega_) omega_change_sum_ += std::abs(frame.omega - *last_omega_) / dt_;
@@ -68,6 +75,9 @@ RunMetrics MetricsAccumulator::finish(StopReason reason, const TrackerProgress& 
     metrics.effort = effort_sum_ / static_cast<double>(commanded_);
     if (commanded_ > 1)
       metrics.smoothness = omega_change_sum_ / static_cast<double>(commanded_ - 1);
+  }
+  if (path_steps_ > 0) {
+    metrics.path_deviation_rms = std::sqrt(squared_deviation_sum_ / static_cast<double>(path_steps_));
   }
   metrics.waypoints_reached = progress.reached;
   metrics.waypoint_count = progress.count;
@@ -140,7 +150,12 @@ Frame Controller::update(const Pose& pose, const std::optional<Pose>& true_pose)
     last_gain_ = frame.k;
     last_spectral_radius_ = frame.spectral_radius;
   }
-  metrics_.add(frame, !control.done);
+  std::optional<double> deviation;
+  if (config_.mode == Mode::kPath && !control.done) {
+    const Pose& truth = true_pose ? *true_pose : pose;
+    deviation = distance_near_waypoint(config_.path.waypoints, frame.waypoint, truth.x, truth.y);
+  }
+  metrics_.add(frame, !control.done, deviation);
   ++step_;
   return frame;
 }
@@ -149,11 +164,17 @@ RunMetrics Controller::metrics() const {
   return metrics_.finish(stop_reason(), tracker_->progress(), finished_at_);
 }
 
-std::optional<Frame> step_simulation(Controller& controller, SimulatedPlant& plant) noexcept {
+std::optional<Frame> step_simulation(Controller& controller, SimulatedPlant& plant,
+                                     double* controller_time) noexcept {
   if (controller.stop_reason() != StopReason::kNone) return std::nullopt;
   std::optional<Pose> true_pose;
   if (plant.realistic()) true_pose = plant.true_pose();
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point start = controller_time ? Clock::now() : Clock::time_point{};
   Frame frame = controller.update(plant.measured_pose(), true_pose);
+  if (controller_time) {
+    *controller_time += std::chrono::duration<double>(Clock::now() - start).count();
+  }
   if (controller.faulted()) return std::nullopt;
   const WheelSpeeds& measured = plant.measured_wheel_speeds();
   frame.measured_left = measured.left;

@@ -89,15 +89,20 @@ struct ConfigLimits {
 };
 
 // A rejected field: `pointer` is the JSON pointer of the field in the config document
-// (e.g. "/lqr/q"), `message` says what is wrong with it.
+// (e.g. "/lqr/q", empty for the document itself), `reason` says what is wrong with it, and
+// what() says both: "/lqr/q: Q must be symmetric".
 class ConfigError : public std::invalid_argument {
  public:
-  ConfigError(std::string pointer, const std::string& message)
-      : std::invalid_argument(message), pointer_(std::move(pointer)) {}
+  ConfigError(std::string pointer, std::string reason)
+      : std::invalid_argument((pointer.empty() ? std::string("/") : pointer) + ": " + reason),
+        pointer_(std::move(pointer)),
+        reason_(std::move(reason)) {}
   const std::string& pointer() const { return pointer_; }
+  const std::string& reason() const { return reason_; }
 
  private:
   std::string pointer_;
+  std::string reason_;
 };
 
 // @throws ConfigError naming the first field that is out of range or inconsistent.

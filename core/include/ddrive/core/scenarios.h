@@ -29,7 +29,11 @@ RunConfig fast_circle_scenario();
 // §5.1: both curves "1" with amplitudes (5, -2): a constant point at 0.3 m/s.
 RunConfig constant_point_scenario();
 
-// All of them, in the order above.
+// §4.1's example of GetInput: from (0, 0) facing +x, a point behind at (-1, 0) is reached
+// driving backwards, not by turning round.
+RunConfig reverse_point_scenario();
+
+// All of them but the last, in the order above.
 const std::vector<Scenario>& report_scenarios();
 
 // The lab robot as it really is: 60 ms motor lag, one step (50 ms) of latency, 1440-tick

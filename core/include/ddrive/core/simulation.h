@@ -22,6 +22,9 @@ struct RunMetrics {
   double saturated_fraction = 0.0;   // of the steps
   double effort = 0.0;               // [SI], mean of V^2 + omega^2 over the commanded steps
   double smoothness = 0.0;           // [rad/s^2], mean |omega[k] - omega[k-1]| / dt
+  // Path mode: the RMS distance [m] from the robot to the polyline of the waypoints (the
+  // segments into and out of the waypoint tracked), over the steps before the goal.
+  std::optional<double> path_deviation_rms;
   int waypoints_reached = 0;         // path: waypoints; point: 1 when reached
   int waypoint_count = 0;
   std::optional<double> time_to_finish;  // [s], when the point or last waypoint was reached
@@ -34,8 +37,9 @@ class MetricsAccumulator {
   explicit MetricsAccumulator(double dt) : dt_(dt) {}
 
   // A step's frame; `commanded` when it carries a command (not the zero of the step that
-  // reaches the goal), which is what effort and smoothness measure.
-  void add(const Frame& frame, bool commanded);
+  // reaches the goal), which is what effort and smoothness measure; the distance to the
+  // path's polyline [m] in path mode.
+  void add(const Frame& frame, bool commanded, std::optional<double> path_deviation);
   RunMetrics finish(StopReason reason, const TrackerProgress& progress,
                     std::optional<double> time_to_finish) const;
 
@@ -52,6 +56,8 @@ class MetricsAccumulator {
   double final_error_ = 0.0;
   double effort_sum_ = 0.0;
   double omega_change_sum_ = 0.0;
+  long path_steps_ = 0;
+  double squared_deviation_sum_ = 0.0;
   std::optional<double> last_omega_;  // [rad/s]
 };
 
@@ -115,8 +121,10 @@ class Simulation {
 
 // One step of a controller against a simulated plant: the controller reads the plant's
 // measured pose, the frame records what the wheels measured, and the plant takes the
-// command. Returns the frame, or nothing when the controller had stopped or faulted.
-std::optional<Frame> step_simulation(Controller& controller, SimulatedPlant& plant) noexcept;
+// command. Returns the frame, or nothing when the controller had stopped or faulted. With
+// `controller_time`, adds the controller's own time for the step to it [s] (steady clock).
+std::optional<Frame> step_simulation(Controller& controller, SimulatedPlant& plant,
+                                     double* controller_time = nullptr) noexcept;
 
 // Runs a whole simulation and returns every frame.
 std::vector<Frame> run_to_end(Simulation& simulation);

@@ -1,0 +1,195 @@
+// The scorecard: suites decoded with their errors named inside the suite, merge patches and
+// seeds applied, rows equal to direct runs, aggregates and the best per figure.
+#include "ddrive/api/scorecard.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "ddrive/api/config_json.h"
+#include "ddrive/api/problem.h"
+#include "ddrive/core/scenarios.h"
+
+namespace ddrive::api {
+namespace {
+
+using nlohmann::json;
+
+json two_scenarios() {
+  RunConfig realistic = figure_eight_scenario();
+  realistic.duration = 5.0;
+  realistic.plant = lab_robot_plant();
+  realistic.plant->wheel_speed_noise = 0.2;
+  RunConfig ideal = figure_eight_scenario();
+  ideal.duration = 5.0;
+  return json{{"scenarios", json::array({{{"name", "ideal"}, {"config", encode_config(ideal)}},
+                                         {{"name", "noisy"}, {"config", encode_config(realistic)}}})},
+              {"variants", json::array({{{"name", "report LQR"}, {"patch", json::object()}},
+                                        {{"name", "Q x10"}, {"patch", {{"lqr", {{"q", {10, 10, 1}}}}}}}})},
+              {"seeds", json::array({1, 2})}};
+}
+
+// The status and the pointer a suite is refused with.
+std::pair<int, std::string> refusal(const json& suite, const SuiteLimits& limits = {}) {
+  try {
+    decode_suite(suite, limits);
+  } catch (const ApiError& error) {
+    return {error.status(), error.pointer()};
+  }
+  return {0, "(accepted)"};
+}
+
+TEST(Scorecard, AppliesEachVariantsMergePatchAndEachSeed) {
+  const Suite suite = decode_suite(two_scenarios());
+  ASSERT_EQ(suite.run_count(), 8u);  // 2 scenarios x 2 variants x 2 seeds
+  EXPECT_EQ(suite.config(0, 0, 0).q(0, 0), 1.0);
+  EXPECT_EQ(suite.config(0, 1, 0).q(0, 0), 10.0);  // the patch
+  EXPECT_EQ(suite.config(0, 1, 0).q(2, 2), 1.0);   // what it leaves
+  EXPECT_FALSE(suite.config(0, 0, 1).plant.has_value());  // no plant: nothing to seed
+  EXPECT_EQ(suite.config(1, 1, 0).plant->seed, 1u);
+  EXPECT_EQ(suite.config(1, 1, 1).plant->seed, 2u);
+  EXPECT_DOUBLE_EQ(suite.total_steps, 8 * 100.0);  // 5 s at 20 Hz each
+}
+
+TEST(Scorecard, ARowIsTheRunOfItsConfig) {
+  const Suite suite = decode_suite(two_scenarios());
+  const Scorecard card = run_suite(suite);
+  ASSERT_EQ(card.rows.size(), 8u);
+  for (const ScoreRow& row : card.rows) {
+    const std::size_t seed_index = row.seed - 1;
+    Simulation direct(suite.config(row.scenario, row.variant, seed_index));
+    run_to_end(direct);
+    EXPECT_EQ(row.metrics.rms_error, direct.metrics().rms_error);
+    EXPECT_EQ(row.metrics.steps, 100);
+    EXPECT_GT(row.compute_us_mean, 0.0);
+    EXPECT_GE(row.compute_us_p99, 0.0);
+  }
+  // Seeds change the noisy scenario's rows and not the ideal one's.
+  const auto row = [&](std::size_t scenario, std::size_t variant, std::uint64_t seed) {
+    return *std::find_if(card.rows.begin(), card.rows.end(), [&](const ScoreRow& r) {
+      return r.scenario == scenario && r.variant == variant && r.seed == seed;
+    });
+  };
+  EXPECT_EQ(row(0, 0, 1).metrics.rms_error, row(0, 0, 2).metrics.rms_error);
+  EXPECT_NE(row(1, 0, 1).metrics.rms_error, row(1, 0, 2).metrics.rms_error);
+}
+
+TEST(Scorecard, TheSummaryIsTheMeanOfAVariantsRowsAndNamesTheBest) {
+  const Suite suite = decode_suite(two_scenarios());
+  const Scorecard card = run_suite(suite);
+  ASSERT_EQ(card.summary.size(), 2u);
+  for (const ScoreSummary& summary : card.summary) {
+    double sum = 0.0;
+    int rows = 0;
+    for (const ScoreRow& row : card.rows) {
+      if (row.variant != summary.variant) continue;
+      sum += row.metrics.max_error;
+      ++rows;
+    }
+    EXPECT_EQ(summary.rows, 4u);
+    EXPECT_DOUBLE_EQ(summary.max_error, sum / rows);
+    EXPECT_FALSE(summary.time_to_finish.has_value());  // a trajectory has no goal to reach
+  }
+  const json out = scorecard_to_json(suite, card);
+  EXPECT_EQ(out["rows"].size(), 8u);
+  EXPECT_EQ(out["rows"][2]["variant"], "Q x10");
+  EXPECT_EQ(out["rows"][2]["scenario"], "ideal");
+  const bool first_is_better = card.summary[0].rms_error < card.summary[1].rms_error;
+  EXPECT_EQ(out["best"]["rms_error"], first_is_better ? "report LQR" : "Q x10");
+  EXPECT_TRUE(out["best"]["time_to_finish"].is_null());
+  // The CSV has a row per run, the Markdown a row per variant and per scenario.
+  const std::string csv = scorecard_csv(suite, card);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 9);
+  const std::string markdown = scorecard_markdown(suite, card);
+  EXPECT_NE(markdown.find("| Q x10 |"), std::string::npos);
+  EXPECT_NE(markdown.find("| noisy |"), std::string::npos);
+}
+
+TEST(Scorecard, ProgressAndCancel) {
+  const Suite suite = decode_suite(two_scenarios());
+  std::vector<std::size_t> seen;
+  std::atomic<bool> cancel{false};
+  const Scorecard card = run_suite(
+      suite,
+      [&](std::size_t done, std::size_t total) {
+        EXPECT_EQ(total, 8u);
+        seen.push_back(done);
+        if (done == 3) cancel = true;
+      },
+      &cancel);
+  EXPECT_EQ(card.rows.size(), 3u);
+  EXPECT_EQ(seen, (std::vector<std::size_t>{1, 2, 3}));
+}
+
+TEST(Scorecard, NamesTheBadFieldInsideTheSuite) {
+  json suite = two_scenarios();
+  EXPECT_EQ(refusal(json::array()), std::make_pair(422, std::string("")));
+  suite["extra"] = 1;
+  EXPECT_EQ(refusal(suite).second, "/extra");
+  suite = two_scenarios();
+  suite["scenarios"][1]["config"]["lqr"]["q"] = {1, 1, -1};
+  EXPECT_EQ(refusal(suite), std::make_pair(422, std::string("/scenarios/1/config/lqr/q")));
+  suite = two_scenarios();
+  suite["scenarios"][1]["config"]["plant"]["motor_lag"] = -1;
+  EXPECT_EQ(refusal(suite).second, "/scenarios/1/config/plant/motor_lag");
+  suite = two_scenarios();
+  suite["variants"][1]["patch"] = {{"lqr", {{"r", {1, 0}}}}};
+  EXPECT_EQ(refusal(suite).second, "/variants/1/patch/lqr/r");
+  suite = two_scenarios();
+  suite["variants"][1]["patch"] = {{"duration", 0}};
+  EXPECT_EQ(refusal(suite).second, "/variants/1/patch/duration");
+  suite = two_scenarios();
+  suite["variants"][0]["name"] = "Q x10";
+  EXPECT_EQ(refusal(suite).second, "/variants/1/name");  // the second of two same names
+  suite = two_scenarios();
+  suite["seeds"] = {1, -2};
+  EXPECT_EQ(refusal(suite).second, "/seeds/1");
+  suite = two_scenarios();
+  suite["scenarios"] = json::array();
+  EXPECT_EQ(refusal(suite).second, "/scenarios");
+  suite = two_scenarios();
+  suite["scenarios"][0].erase("config");
+  EXPECT_EQ(refusal(suite).second, "/scenarios/0/config");
+  try {
+    suite = two_scenarios();
+    suite["variants"][1]["patch"] = {{"lqr", {{"r", {1, 0}}}}};
+    decode_suite(suite);
+  } catch (const ApiError& error) {
+    EXPECT_NE(std::string(error.what()).find("on scenario 'ideal'"), std::string::npos)
+        << error.what();
+  }
+}
+
+TEST(Scorecard, RefusesSuitesOverItsLimitsWith413) {
+  SuiteLimits limits;
+  limits.max_variants = 1;
+  EXPECT_EQ(refusal(two_scenarios(), limits), std::make_pair(413, std::string("/variants")));
+  limits = {};
+  limits.max_steps = 799;  // the suite asks for 800
+  EXPECT_EQ(refusal(two_scenarios(), limits).first, 413);
+  limits.max_steps = 800;
+  EXPECT_EQ(refusal(two_scenarios(), limits).first, 0);
+}
+
+TEST(Scorecard, TheStandardSuiteRunsTheReportsScenariosAndTheLabRobot) {
+  const Suite suite = decode_suite(standard_suite());
+  EXPECT_EQ(suite.scenarios.size(), 16u);  // 6 report scenarios x 2 plants + 3 lab + 1 line
+  EXPECT_EQ(suite.seeds.size(), 3u);
+  EXPECT_EQ(suite.variants.front().name, "report LQR");
+  // The baseline row of the figure-8 on the ideal plant is the report's Fig. 2 run.
+  ScoreRow row = score_run(suite.config(0, 0, 0));
+  Simulation figure8(figure_eight_scenario());
+  run_to_end(figure8);
+  EXPECT_EQ(row.metrics.mean_error_after_2s, figure8.metrics().mean_error_after_2s);
+  // Every scenario runs clean, and the lab robot's are on the realistic plant.
+  int realistic = 0;
+  for (std::size_t i = 0; i < suite.scenarios.size(); ++i) {
+    row = score_run(suite.config(i, 0, 0));
+    EXPECT_NE(row.metrics.stop_reason, StopReason::kFault) << suite.scenarios[i].name;
+    if (suite.config(i, 0, 0).plant) ++realistic;
+  }
+  EXPECT_EQ(realistic, 4);
+}
+
+}  // namespace
+}  // namespace ddrive::api
