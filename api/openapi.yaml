@@ -386,6 +386,94 @@ paths:
                   iterations: {type: integer}
                   residual: {type: number}
         '422': {$ref: '#/components/responses/Problem'}
+  /api/v1/compare:
+    post:
+      summary: Run a scorecard suite and answer its table.
+      description: |
+        Every scenario x variant x seed of the suite runs on the simulated plant (a variant's
+        patch merged into the scenario's config by RFC 7396, a seed set at `/plant/seed` of a
+        realistic scenario), off the I/O threads. A bad suite gives 422 naming the field inside
+        the suite (`/variants/1/patch/lqr/q`); more than 64 scenarios, 16 variants, 16 seeds or
+        10^6 control steps in all give 413 naming the limit. For a progress bar, use
+        `/api/v1/compare/jobs`.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/Suite'
+      responses:
+        '200':
+          description: One row per run, one summary per variant, and the best variant per figure.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Scorecard'
+        '400':
+          $ref: '#/components/responses/Problem'
+        '413':
+          $ref: '#/components/responses/Problem'
+        '422':
+          $ref: '#/components/responses/Problem'
+  /api/v1/compare/jobs:
+    post:
+      summary: Start a scorecard suite in the background.
+      description: The suite is checked first (422/413 as for `/api/v1/compare`); at most two run at once (429).
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/Suite'
+      responses:
+        '202':
+          description: Started; poll the job at its Location.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/CompareJob'
+        '413':
+          $ref: '#/components/responses/Problem'
+        '422':
+          $ref: '#/components/responses/Problem'
+        '429':
+          $ref: '#/components/responses/Problem'
+  /api/v1/compare/jobs/{id}:
+    parameters:
+      - $ref: '#/components/parameters/id'
+    get:
+      summary: A scorecard job's progress, and its result once done.
+      responses:
+        '200':
+          description: The job.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/CompareJob'
+        '404':
+          $ref: '#/components/responses/Problem'
+    delete:
+      summary: Cancel a scorecard job (before its next run) and forget it.
+      responses:
+        '204':
+          description: Cancelled.
+        '404':
+          $ref: '#/components/responses/Problem'
+  /api/v1/suites/standard:
+    get:
+      summary: The standard scorecard suite.
+      description: |
+        The report's six scenarios on the ideal and the constrained plant, the lab robot as it
+        really is on the figure-8, the sine path and the forward-backward curve, a straight
+        line with a motor gain error; the report's LQR and the controller options as variants;
+        seeds 1, 2, 3. `ddrive-sim compare` runs it when given no suite.
+      responses:
+        '200':
+          description: The suite.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Suite'
   /api/v1/curves:
     get:
       summary: The curve library for trajectory references.
@@ -786,6 +874,8 @@ components:
             motor:
               type: object
               description: '{"slope","deadband"} for all wheels, or per wheel and direction'
+        plant:
+          $ref: '#/components/schemas/PlantConfig'
     Frame:
       type: object
       description: One control step. CSV uses the same names, the gain as k11..k23.
@@ -811,16 +901,37 @@ components:
         spectral_radius: {type: number}
         measured_left: {type: number, description: '[rad/s] wheel speed that moved the robot into this pose: the simulated plant''s, or the robot''s encoders'}
         measured_right: {type: number, description: '[rad/s]'}
+        x_true:
+          type: number
+          description: "[m] where the robot truly was (realistic plant only; x, y, theta are then the measured pose the controller used)"
+        y_true:
+          type: number
+          description: "[m] (realistic plant only)"
+        theta_true:
+          type: number
+          description: "[rad] (realistic plant only)"
     Metrics:
       type: object
       description: The summary of ddrive-sim.
       properties:
         steps: {type: integer}
         mean_error: {type: number}
+        rms_error:
+          type: number
+          description: "[m] RMS of the frames' error"
         max_error: {type: number}
         mean_error_after_2s: {type: number}
         final_error: {type: number}
         saturated_fraction: {type: number}
+        effort:
+          type: number
+          description: "[SI] mean of v^2 + omega^2 over the commanded steps"
+        smoothness:
+          type: number
+          description: "[rad/s^2] mean of |omega[k] - omega[k-1]| / dt"
+        path_deviation_rms:
+          type: [number, 'null']
+          description: "[m] path mode: RMS distance from the robot to the polyline of the waypoints; null for trajectories"
         waypoints_reached: {type: integer}
         time_to_finish: {type: [number, 'null']}
         stop_reason: {type: string}
@@ -954,3 +1065,207 @@ components:
         frames: {type: integer}
         metrics: {$ref: '#/components/schemas/Metrics'}
         config: {$ref: '#/components/schemas/Config'}
+    PlantConfig:
+      type: object
+      additionalProperties: false
+      description: |
+        The robot as it really is. Absent: the report's ideal plant, or its constrained one
+        when constraints are enabled. Present: each wheel follows its commanded speed (through
+        the motor map under constraints) times its motor gain, `latency` later, through a
+        first-order lag; the true pose moves with the true wheel radii; the controller sees
+        odometry from the quantized encoders with the nominal geometry, or an external sensor.
+        Left and right pairs are [left, right].
+      properties:
+        motor_lag:
+          type: number
+          minimum: 0
+          maximum: 1
+          description: "[s] first-order time constant of each wheel's speed; 0 = none"
+        latency:
+          type: number
+          minimum: 0
+          maximum: 1
+          description: "[s] from a command leaving the controller to the wheels; 0 = none"
+        encoder_ticks:
+          type: integer
+          minimum: 0
+          maximum: 1000000
+          description: "[ticks per wheel revolution]; 0 = exact angles"
+        motor_gain:
+          type: array
+          minItems: 2
+          maxItems: 2
+          items:
+            type: number
+            minimum: 0
+            maximum: 2
+          description: actual / mapped wheel speed, left and right (a calibration error)
+        wheel_radius_scale:
+          type: array
+          minItems: 2
+          maxItems: 2
+          items:
+            type: number
+            exclusiveMinimum: 0
+            maximum: 2
+          description: true radius / the controller's radius, left and right
+        wheel_speed_noise:
+          type: number
+          minimum: 0
+          maximum: 100
+          description: "[rad/s] standard deviation, white, per wheel per step"
+        pose_source:
+          enum: [odometry, external]
+          description: odometry (integrated from the encoders, like the robot bridge) or external (a motion-capture-like sensor of the true pose)
+        pose_noise:
+          type: array
+          minItems: 2
+          maxItems: 2
+          items:
+            type: number
+            minimum: 0
+          description: "[m, rad] standard deviation of the external sensor"
+        seed:
+          type: integer
+          minimum: 0
+          maximum: 9007199254740992
+          description: every random draw comes from this seed
+    Suite:
+      type: object
+      additionalProperties: false
+      required: [scenarios]
+      properties:
+        scenarios:
+          type: array
+          minItems: 1
+          maxItems: 64
+          items:
+            type: object
+            additionalProperties: false
+            required: [name, config]
+            properties:
+              name:
+                type: string
+                minLength: 1
+              config:
+                $ref: '#/components/schemas/Config'
+        variants:
+          type: array
+          minItems: 1
+          maxItems: 16
+          description: JSON merge patches of each scenario's config (default one empty patch)
+          items:
+            type: object
+            additionalProperties: false
+            required: [name]
+            properties:
+              name:
+                type: string
+                minLength: 1
+              patch:
+                type: object
+        seeds:
+          type: array
+          minItems: 1
+          maxItems: 16
+          description: each overrides /plant/seed of a realistic scenario (default [1])
+          items:
+            type: integer
+            minimum: 0
+    ScoreFigures:
+      type: object
+      description: The figures a scorecard compares, SI units.
+      properties:
+        rms_error:
+          type: number
+          description: "[m]"
+        mean_error_after_2s:
+          type: number
+          description: "[m]"
+        max_error:
+          type: number
+          description: "[m]"
+        final_error:
+          type: number
+          description: "[m]"
+        path_deviation_rms:
+          type: [number, 'null']
+          description: "[m] path mode only"
+        saturated_fraction:
+          type: number
+        effort:
+          type: number
+          description: "[SI] mean of v^2 + omega^2"
+        smoothness:
+          type: number
+          description: "[rad/s^2] mean of |delta omega| / dt"
+        time_to_finish:
+          type: [number, 'null']
+          description: "[s]"
+        compute_us_mean:
+          type: number
+          description: "[us] the controller's own time per step"
+        compute_us_p99:
+          type: number
+          description: "[us]"
+    Scorecard:
+      type: object
+      properties:
+        rows:
+          type: array
+          items:
+            allOf:
+              - $ref: '#/components/schemas/ScoreFigures'
+              - type: object
+                properties:
+                  scenario:
+                    type: string
+                  variant:
+                    type: string
+                  seed:
+                    type: integer
+                  waypoints_reached:
+                    type: integer
+                  waypoint_count:
+                    type: integer
+                  stop_reason:
+                    type: string
+                  steps:
+                    type: integer
+        summary:
+          type: array
+          description: one per variant, each figure the mean over its rows (time_to_finish over the rows that finished)
+          items:
+            allOf:
+              - $ref: '#/components/schemas/ScoreFigures'
+              - type: object
+                properties:
+                  variant:
+                    type: string
+                  rows:
+                    type: integer
+                  finished:
+                    type: integer
+                  waypoint_share:
+                    type: number
+                    description: mean of waypoints_reached / waypoint_count over the rows with goals
+        best:
+          type: object
+          description: the variant best on each figure (lowest, or highest waypoint_share)
+          additionalProperties:
+            type: [string, 'null']
+    CompareJob:
+      type: object
+      properties:
+        id:
+          type: string
+        state:
+          enum: [running, done, cancelled]
+        done:
+          type: integer
+          description: runs finished
+        total:
+          type: integer
+          description: runs in the suite
+        result:
+          $ref: '#/components/schemas/Scorecard'

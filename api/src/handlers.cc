@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 
+#include "ddrive/api/compare_jobs.h"
 #include "ddrive/api/config_json.h"
 #include "ddrive/api/frame_codec.h"
 #include "ddrive/api/json_input.h"
@@ -282,6 +283,43 @@ Response handle_gain(const Request& request, Context& /*context*/) {
       {"converged", solution.converged},       {"iterations", solution.iterations},
       {"residual", solution.residual}};
   return json_response(dump(out));
+}
+
+Response handle_compare(const Request& request, Context& context) {
+  const Suite suite = decode_suite(body_json(request), context.limits.suite);
+  return json_response(dump(scorecard_to_json(suite, run_suite(suite))));
+}
+
+namespace {
+CompareJobs& compare_jobs(Context& context) {
+  if (!context.compare_jobs) throw ApiError(503, "background scorecards are not available");
+  return *context.compare_jobs;
+}
+}  // namespace
+
+Response handle_compare_job_create(const Request& request, Context& context) {
+  CompareJobs& jobs = compare_jobs(context);
+  const json job = jobs.start(decode_suite(body_json(request), context.limits.suite));
+  Response response = json_response(dump(job), 202);
+  response.headers.emplace_back("Location", "/api/v1/compare/jobs/" + job["id"].get<std::string>());
+  return response;
+}
+
+Response handle_compare_job_get(const Request& request, Context& context) {
+  return json_response(dump(compare_jobs(context).get(request.params[0])));
+}
+
+Response handle_compare_job_delete(const Request& request, Context& context) {
+  compare_jobs(context).remove(request.params[0]);
+  Response response;
+  response.status = 204;
+  response.content_type.clear();
+  return response;
+}
+
+Response handle_standard_suite(const Request& /*request*/, Context& /*context*/) {
+  static const std::string body = dump(standard_suite());
+  return json_response(body);
 }
 
 Response handle_curves(const Request& /*request*/, Context& /*context*/) {

@@ -1,4 +1,5 @@
-// The report's scenarios and the lab robot, served as presets: the same configs the scenario tests check.
+// The report's scenarios and the lab robot, served as presets: the same configs the scenario tests
+// check.
 #include "ddrive/api/handlers.h"
 #include "ddrive/core/scenarios.h"
 

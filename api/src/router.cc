@@ -36,8 +36,9 @@ bool match_pattern(std::string_view pattern, std::string_view path,
 RouteTable RouteTable::standard() {
   RouteTable table;
   const auto add = [&table](Method method, const char* pattern, const char* name, Handler handler,
-                            bool needs_token = true, bool websocket = false) {
-    table.add(Route{method, pattern, name, std::move(handler), needs_token, websocket});
+                            bool needs_token = true, bool websocket = false,
+                            bool blocking = false) {
+    table.add(Route{method, pattern, name, std::move(handler), needs_token, websocket, blocking});
   };
   add(Method::kGet, "/healthz", "healthz", handle_healthz, false);
   add(Method::kGet, "/metrics", "metrics", handle_metrics);
@@ -56,7 +57,13 @@ RouteTable RouteTable::standard() {
   add(Method::kGet, "/api/v1/sessions/{id}/stream", "session_stream", handle_upgrade_required, true,
       true);
   add(Method::kGet, "/api/v1/stream", "fleet_stream", handle_upgrade_required, true, true);
-  add(Method::kPost, "/api/v1/simulate", "simulate", handle_simulate);
+  add(Method::kPost, "/api/v1/simulate", "simulate", handle_simulate, true, false, true);
+  add(Method::kPost, "/api/v1/compare", "compare", handle_compare, true, false, true);
+  add(Method::kPost, "/api/v1/compare/jobs", "compare_job_create", handle_compare_job_create);
+  add(Method::kGet, "/api/v1/compare/jobs/{id}", "compare_job_get", handle_compare_job_get);
+  add(Method::kDelete, "/api/v1/compare/jobs/{id}", "compare_job_delete",
+      handle_compare_job_delete);
+  add(Method::kGet, "/api/v1/suites/standard", "suite_standard", handle_standard_suite);
   add(Method::kPost, "/api/v1/gain", "gain", handle_gain);
   add(Method::kGet, "/api/v1/curves", "curves", handle_curves);
   add(Method::kGet, "/api/v1/presets", "presets", handle_presets);

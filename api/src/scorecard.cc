@@ -35,11 +35,12 @@ void allow_only(const json& object, const std::string& pointer,
 const json& array_of(const json& suite, const char* name, std::size_t limit, const char* what) {
   const std::string pointer = std::string("/") + name;
   const json& value = member(suite, "", name);
-  if (!value.is_array() || value.empty()) refuse(pointer, std::string("must be a non-empty array of ") + what);
+  if (!value.is_array() || value.empty())
+    refuse(pointer, std::string("must be a non-empty array of ") + what);
   if (value.size() > limit) {
     throw ApiError(413,
-                   pointer + ": at most " + std::to_string(limit) + " " + what + " per suite, got " +
-                       std::to_string(value.size()),
+                   pointer + ": at most " + std::to_string(limit) + " " + what +
+                       " per suite, got " + std::to_string(value.size()),
                    pointer);
   }
   return value;
@@ -65,9 +66,11 @@ bool names_a_value(const json& document, const std::string& pointer) {
 
 double percentile(std::vector<double>& values, double share) {
   if (values.empty()) return 0.0;
-  const std::size_t index = std::min(
-      values.size() - 1, static_cast<std::size_t>(std::ceil(share * static_cast<double>(values.size()))) - 1);
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(index), values.end());
+  const std::size_t index =
+      std::min(values.size() - 1,
+               static_cast<std::size_t>(std::ceil(share * static_cast<double>(values.size()))) - 1);
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(index),
+                   values.end());
   return values[index];
 }
 
@@ -79,10 +82,12 @@ struct Figure {
 };
 
 constexpr Figure kFigures[] = {
-    {"rms_error", false, [](const ScoreSummary& s) -> std::optional<double> { return s.rms_error; }},
+    {"rms_error", false,
+     [](const ScoreSummary& s) -> std::optional<double> { return s.rms_error; }},
     {"mean_error_after_2s", false,
      [](const ScoreSummary& s) -> std::optional<double> { return s.mean_error_after_2s; }},
-    {"max_error", false, [](const ScoreSummary& s) -> std::optional<double> { return s.max_error; }},
+    {"max_error", false,
+     [](const ScoreSummary& s) -> std::optional<double> { return s.max_error; }},
     {"final_error", false,
      [](const ScoreSummary& s) -> std::optional<double> { return s.final_error; }},
     {"path_deviation_rms", false,
@@ -176,7 +181,8 @@ Suite decode_suite(const json& document, const SuiteLimits& limits) {
       allow_only(item, pointer, {"name", "patch"});
       SuiteVariant variant{name_of(item, pointer, names),
                            item.contains("patch") ? item["patch"] : json::object()};
-      if (!variant.patch.is_object()) refuse(pointer + "/patch", "must be a JSON merge patch object");
+      if (!variant.patch.is_object())
+        refuse(pointer + "/patch", "must be a JSON merge patch object");
       suite.variants.push_back(std::move(variant));
     }
   } else {
@@ -188,7 +194,8 @@ Suite decode_suite(const json& document, const SuiteLimits& limits) {
     for (std::size_t s = 0; s < seeds.size(); ++s) {
       const json& seed = seeds[s];
       const std::string pointer = "/seeds/" + std::to_string(s);
-      if (!seed.is_number_unsigned() && !(seed.is_number_integer() && seed.get<std::int64_t>() >= 0)) {
+      if (!seed.is_number_unsigned() &&
+          !(seed.is_number_integer() && seed.get<std::int64_t>() >= 0)) {
         refuse(pointer, "must be a whole number in [0, 2^53]");
       }
       const std::uint64_t value = seed.get<std::uint64_t>();
@@ -229,11 +236,11 @@ Suite decode_suite(const json& document, const SuiteLimits& limits) {
     }
   }
   if (suite.total_steps > limits.max_steps) {
-    throw ApiError(413,
-                   "the suite asks for " + std::to_string(static_cast<long long>(suite.total_steps)) +
-                       " control steps, above the limit of " +
-                       std::to_string(static_cast<long long>(limits.max_steps)) +
-                       " (scenarios x variants x seeds x duration / dt)");
+    throw ApiError(413, "the suite asks for " +
+                            std::to_string(static_cast<long long>(suite.total_steps)) +
+                            " control steps, above the limit of " +
+                            std::to_string(static_cast<long long>(limits.max_steps)) +
+                            " (scenarios x variants x seeds x duration / dt)");
   }
   return suite;
 }
@@ -259,7 +266,8 @@ ScoreRow score_run(const RunConfig& config) {
   return row;
 }
 
-Scorecard run_suite(const Suite& suite, const std::function<void(std::size_t, std::size_t)>& progress,
+Scorecard run_suite(const Suite& suite,
+                    const std::function<void(std::size_t, std::size_t)>& progress,
                     const std::atomic<bool>* cancel) {
   Scorecard card;
   const std::size_t total = suite.run_count();
@@ -313,13 +321,15 @@ Scorecard run_suite(const Suite& suite, const std::function<void(std::size_t, st
     }
     if (summary.rows > 0) {
       const double n = static_cast<double>(summary.rows);
-      for (double* figure : {&summary.rms_error, &summary.mean_error_after_2s, &summary.max_error,
-                             &summary.final_error, &summary.saturated_fraction, &summary.effort,
-                             &summary.smoothness, &summary.compute_us_mean, &summary.compute_us_p99}) {
+      for (double* figure :
+           {&summary.rms_error, &summary.mean_error_after_2s, &summary.max_error,
+            &summary.final_error, &summary.saturated_fraction, &summary.effort, &summary.smoothness,
+            &summary.compute_us_mean, &summary.compute_us_p99}) {
         *figure /= n;
       }
     }
-    if (summary.finished > 0) summary.time_to_finish = finish_sum / static_cast<double>(summary.finished);
+    if (summary.finished > 0)
+      summary.time_to_finish = finish_sum / static_cast<double>(summary.finished);
     if (with_goals > 0) summary.waypoint_share /= static_cast<double>(with_goals);
     if (paths > 0) summary.path_deviation_rms = deviation_sum / static_cast<double>(paths);
     card.summary.push_back(summary);
@@ -378,13 +388,15 @@ json scorecard_to_json(const Suite& suite, const Scorecard& card) {
     best[kFigures[f].name] =
         picks[f] ? json(suite.variants[card.summary[*picks[f]].variant].name) : json(nullptr);
   }
-  return json{{"rows", std::move(rows)}, {"summary", std::move(summary)}, {"best", std::move(best)}};
+  return json{
+      {"rows", std::move(rows)}, {"summary", std::move(summary)}, {"best", std::move(best)}};
 }
 
 std::string scorecard_markdown(const Suite& suite, const Scorecard& card) {
   const std::vector<std::optional<std::size_t>> picks = best_per_figure(card);
   std::string out =
-      "| variant | RMS error [mm] | mean error after 2 s [mm] | max error [mm] | final error [mm] | "
+      "| variant | RMS error [mm] | mean error after 2 s [mm] | max error [mm] | final error [mm] "
+      "| "
       "path RMS [mm] | saturated [%] | effort | smoothness [rad/s^2] | time to finish [s] | "
       "waypoints [%] | compute mean / p99 [us] |\n"
       "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
@@ -436,7 +448,8 @@ std::string scorecard_markdown(const Suite& suite, const Scorecard& card) {
         continue;
       }
       out.append(" ").append(fixed(1e3 * error / rows, 1)).append(" mm");
-      if (saturated > 0.0) out.append(", ").append(fixed(1e2 * saturated / rows, 0)).append(" % sat.");
+      if (saturated > 0.0)
+        out.append(", ").append(fixed(1e2 * saturated / rows, 0)).append(" % sat.");
       if (count > 0) {
         const bool whole = reached / rows == std::floor(reached / rows);
         out.append(", ").append(fixed(reached / rows, whole ? 0 : 1)).append("/");

@@ -55,7 +55,8 @@ json build() {
   scenarios.push_back(scenario("sine path, lab robot", on_the_lab_robot(sine_path_scenario())));
   scenarios.push_back(
       scenario("forward-backward, lab robot", on_the_lab_robot(forward_backward_scenario(true))));
-  scenarios.push_back(scenario("straight line, 5 % motor gain error", straight_line_with_gain_error()));
+  scenarios.push_back(
+      scenario("straight line, 5 % motor gain error", straight_line_with_gain_error()));
 
   json variants = json::array({json{{"name", "report LQR"}, {"patch", json::object()}}});
   return json{{"scenarios", std::move(scenarios)},

@@ -34,6 +34,10 @@ bool is_api_path(std::string_view path) {
   return path.starts_with("/api/") || path == "/healthz" || path == "/metrics";
 }
 
+bool runs_blocking(const api::RouteTable& routes, int index) {
+  return index >= 0 && routes.routes()[static_cast<std::size_t>(index)].blocking;
+}
+
 }  // namespace
 
 template <class Stream>
@@ -196,6 +200,10 @@ void HttpSession<Stream>::handle() {
       api::ApiError error(429, "too many requests from this client");
       error.retry_after = *wait;
       response = api::error_response(std::make_exception_ptr(error));
+    } else if (bool path_matched = false;
+               runs_blocking(state_->routes(), state_->routes().match(api_request, path_matched))) {
+      offload(api_request, keep_alive, cors ? origin : std::string_view());
+      return;
     } else {
       api::Dispatch dispatch = state_->routes().dispatch(api_request, state_->context());
       response = std::move(dispatch.response);
@@ -217,6 +225,29 @@ void HttpSession<Stream>::handle() {
     response.headers.emplace_back("Vary", "Origin");
   }
   send(std::move(response), keep_alive, route);
+}
+
+template <class Stream>
+void HttpSession<Stream>::offload(const api::Request& request, bool keep_alive,
+                                  std::string_view cors_origin) {
+  // The request's views point into parser_, which stays as it is until the response is sent:
+  // nothing more is read from this connection meanwhile.
+  asio::post(state_->workers(), [self = this->shared_from_this(), request = api::Request(request),
+                                 keep_alive, origin = std::string(cors_origin)]() mutable {
+    api::Dispatch dispatch = self->state_->routes().dispatch(request, self->state_->context());
+    asio::post(self->stream_.get_executor(), [self, dispatch = std::move(dispatch), keep_alive,
+                                              origin = std::move(origin)]() mutable {
+      api::Response& response = dispatch.response;
+      response.headers.emplace_back("Cache-Control", "no-store");
+      if (!origin.empty()) {
+        response.headers.emplace_back("Access-Control-Allow-Origin", origin);
+        response.headers.emplace_back("Vary", "Origin");
+      }
+      // The read's deadline may have passed while the handler ran: the write gets its own.
+      beast::get_lowest_layer(self->stream_).expires_after(self->state_->limits().read_timeout);
+      self->send(std::move(response), keep_alive, dispatch.route);
+    });
+  });
 }
 
 template <class Stream>

@@ -42,6 +42,8 @@ class HttpSession final : public Connection,
   void on_idle(const boost::system::error_code& ec, std::size_t bytes);
   void on_read(const boost::system::error_code& ec, std::size_t bytes);
   void handle();
+  // Runs a blocking route's handler on the server's workers, then sends its response here.
+  void offload(const api::Request& request, bool keep_alive, std::string_view cors_origin);
   bool upgrade(api::Request& request);
   void send(api::Response&& response, bool keep_alive, int route);
   void send_error(int status, const char* detail);

@@ -227,6 +227,7 @@ int main(int argc, char** argv) {
     });
 
     pool.run();
+    state->join_workers();
     pool.drain();
     spdlog::info("stopped");
     return 0;

@@ -1,17 +1,34 @@
 #include "shared_state.h"
 
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <boost/asio/post.hpp>
 #include <boost/beast/websocket/rfc6455.hpp>
 #include <cstdio>
 
 namespace ddrive::server {
+namespace {
+
+// Linux nice values are per thread: a niced worker yields the cores to the control steps and
+// the streams instead of delaying them.
+void lower_this_threads_priority() {
+  ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10);
+}
+
+}  // namespace
 
 SharedState::SharedState(boost::asio::io_context& io, ServerConfig config)
     : config_(std::move(config)),
       sessions_(io, config_.limits),
       routes_(api::RouteTable::standard()),
-      context_{sessions_, config_.token, api::ApiLimits{config_.limits.max_batch_steps}, {}},
-      rate_limiter_(config_.limits.rate_limit, config_.limits.rate_burst) {
+      context_{sessions_, config_.token, api::ApiLimits{config_.limits.max_batch_steps, {}}, {}},
+      rate_limiter_(config_.limits.rate_limit, config_.limits.rate_burst),
+      compare_jobs_(2, 16, lower_this_threads_priority),
+      workers_(1) {
   context_.metrics_text = [this] { return metrics_text(); };
+  context_.compare_jobs = &compare_jobs_;
+  boost::asio::post(workers_, lower_this_threads_priority);  // its one thread
   if (!config_.web_dir.empty()) static_files_.emplace(config_.web_dir);
   set_port(config_.port);
 }
@@ -68,6 +85,11 @@ void SharedState::remove_connection(Connection* connection) {
 std::size_t SharedState::connection_count() {
   std::lock_guard lock(mutex_);
   return connections_.size();
+}
+
+void SharedState::join_workers() {
+  workers_.stop();
+  workers_.join();
 }
 
 void SharedState::shutdown() {

@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <boost/asio/io_context.hpp>
+#include <boost/asio/thread_pool.hpp>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -12,6 +13,7 @@
 #include <unordered_map>
 
 #include "connection.h"
+#include "ddrive/api/compare_jobs.h"
 #include "ddrive/api/router.h"
 #include "rate_limiter.h"
 #include "security.h"
@@ -35,6 +37,12 @@ class SharedState {
   RateLimiter& rate_limiter() { return rate_limiter_; }
   const HostPolicy& host_policy() const { return *host_policy_; }
   const StaticFiles* static_files() const { return static_files_ ? &*static_files_ : nullptr; }
+  // Where CPU-bound handlers run (Route::blocking), off the I/O threads and at a lower
+  // priority than the control steps and the streams.
+  boost::asio::thread_pool& workers() { return workers_; }
+  // Waits for the handler a worker runs and drops what is queued. Call it from the main
+  // thread once the I/O threads have stopped, before the last reference to this goes.
+  void join_workers();
 
   // Once the port is known (it may have been 0): the Host policy needs it. Also freezes the
   // route table for metrics; routes added later count as "static".
@@ -64,6 +72,9 @@ class SharedState {
   std::mutex mutex_;
   std::unordered_map<Connection*, std::weak_ptr<Connection>> connections_;
   std::atomic<bool> stopping_{false};
+  // Last, so that they are stopped and joined first: their work uses everything above.
+  api::CompareJobs compare_jobs_;
+  boost::asio::thread_pool workers_;
 };
 
 }  // namespace ddrive::server

@@ -2,8 +2,11 @@
 // route table, as the server does.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <set>
+#include <thread>
 
+#include "ddrive/api/compare_jobs.h"
 #include "ddrive/api/handlers.h"
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
@@ -294,6 +297,66 @@ TEST_F(RestApi, CurvesPresetsAndEstop) {
   EXPECT_EQ(call_json(Method::kPost, "/api/v1/estop", R"({"engaged": true})")["engaged"], true);
   EXPECT_EQ(call_json(Method::kGet, "/api/v1/estop")["engaged"], true);
   expect_problem(call(Method::kPost, "/api/v1/estop", R"({"engaged": "yes"})"), 422, "/engaged");
+}
+
+// Two short figure-8s (ideal and constrained) and two variants.
+constexpr const char* kSuite = R"({
+  "scenarios": [{"name": "ideal", "config": {"duration": 2}},
+                {"name": "constrained", "config": {"duration": 2, "constraints": {"enabled": true}}}],
+  "variants": [{"name": "report LQR", "patch": {}},
+               {"name": "R x100", "patch": {"lqr": {"r": [100, 1]}}}],
+  "seeds": [1]})";
+
+TEST_F(RestApi, CompareAnswersTheScorecardAndNamesBadFields) {
+  const json card = call_json(Method::kPost, "/api/v1/compare", kSuite);
+  ASSERT_EQ(last_.status, 200) << last_.body;
+  ASSERT_EQ(card["rows"].size(), 4U);
+  EXPECT_EQ(card["rows"][1]["scenario"], "ideal");
+  EXPECT_EQ(card["rows"][1]["variant"], "R x100");
+  EXPECT_EQ(card["rows"][0]["steps"], 40);
+  EXPECT_EQ(card["summary"].size(), 2U);
+  EXPECT_TRUE(card["best"].contains("rms_error"));
+  json bad = json::parse(kSuite);
+  bad["variants"][1]["patch"]["lqr"]["r"] = {0, 1};
+  expect_problem(call(Method::kPost, "/api/v1/compare", dump(bad)), 422, "/variants/1/patch/lqr/r");
+  bad = json::parse(kSuite);
+  bad["scenarios"][0]["config"]["plant"] = {{"latency", -1}};
+  expect_problem(call(Method::kPost, "/api/v1/compare", dump(bad)), 422,
+                 "/scenarios/0/config/plant/latency");
+  context_.limits.suite.max_steps = 100;  // the suite asks for 4 x 40
+  expect_problem(call(Method::kPost, "/api/v1/compare", kSuite), 413);
+  context_.limits.suite = {};
+  expect_problem(call(Method::kPost, "/api/v1/compare", "[1]"), 422);
+  expect_problem(call(Method::kPost, "/api/v1/compare", "{"), 400);
+  const json standard = call_json(Method::kGet, "/api/v1/suites/standard");
+  EXPECT_EQ(standard["scenarios"].size(), 16U);
+}
+
+TEST_F(RestApi, CompareJobsReportProgressAndTheirResult) {
+  expect_problem(call(Method::kPost, "/api/v1/compare/jobs", kSuite), 503);  // no job runner
+  CompareJobs jobs;
+  context_.compare_jobs = &jobs;
+  const json started = call_json(Method::kPost, "/api/v1/compare/jobs", kSuite);
+  ASSERT_EQ(last_.status, 202) << last_.body;
+  EXPECT_EQ(started["total"], 4);
+  const std::string id = started["id"];
+  ASSERT_NE(last_.header("Location"), nullptr);
+  EXPECT_EQ(*last_.header("Location"), "/api/v1/compare/jobs/" + id);
+  json job;
+  for (int i = 0; i < 1000; ++i) {
+    job = call_json(Method::kGet, "/api/v1/compare/jobs/" + id);
+    if (job["state"] != "running") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_EQ(job["state"], "done");
+  EXPECT_EQ(job["done"], 4);
+  EXPECT_EQ(job["result"]["rows"].size(), 4U);
+  EXPECT_EQ(call(Method::kDelete, "/api/v1/compare/jobs/" + id).status, 204);
+  expect_problem(call(Method::kGet, "/api/v1/compare/jobs/" + id), 404);
+  expect_problem(call(Method::kDelete, "/api/v1/compare/jobs/" + id), 404);
+  json bad = json::parse(kSuite);
+  bad["seeds"] = {"one"};
+  expect_problem(call(Method::kPost, "/api/v1/compare/jobs", dump(bad)), 422, "/seeds/0");
 }
 
 TEST_F(RestApi, SessionCapIs429) {

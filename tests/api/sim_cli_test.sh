@@ -31,5 +31,19 @@ check "gain prints K, P, eigenvalues" "grep -q '\"K\"' '$work/gain.json' && grep
 "$sim" gain --q 1,0,1 2>"$work/err.txt"
 check "gain rejects a zero Q diagonal" "[ $? -eq 2 ] && grep -q 'positive diagonal' '$work/err.txt'"
 
-echo "$((12 - failures)) passed, $failures failed"
+echo '{"plant": {"motor_lag": 0.06, "latency": 0.05, "encoder_ticks": 1440}}' >"$work/lab.json"
+"$sim" run "$work/lab.json" --csv "$work/lab.csv" >/dev/null
+check "a realistic run adds the true pose to the csv" "head -1 '$work/lab.csv' | grep -q ',measured_right,x_true,y_true,theta_true$'"
+
+"$sim" compare --csv "$work/scores.csv" >"$work/card.json"
+check "compare runs the standard suite" "[ $? -eq 0 ] && grep -q '\"variant\": \"report LQR\"' '$work/card.json'"
+check "compare csv has a row per run" "[ \$(wc -l <'$work/scores.csv') -eq 49 ]"  # 16 scenarios x 1 variant x 3 seeds
+"$sim" compare --print-suite >"$work/suite.json"
+"$sim" compare "$work/suite.json" --markdown >"$work/card.md"
+check "a printed suite runs as a file, as markdown" "grep -q '^| report LQR |' '$work/card.md' && grep -q '^| figure-8, ideal |' '$work/card.md'"
+echo '{"scenarios": [{"name": "a", "config": {"lqr": {"r": [0, 1]}}}]}' >"$work/bad-suite.json"
+"$sim" compare "$work/bad-suite.json" 2>"$work/err.txt"
+check "a bad suite exits 2 naming the field" "[ $? -eq 2 ] && grep -q '/scenarios/0/config/lqr/r' '$work/err.txt'"
+
+echo "$((17 - failures)) passed, $failures failed"
 [ "$failures" -eq 0 ]

@@ -1,5 +1,6 @@
 // The real ddrive-server over loopback: lifecycle, streams, bad input, token/Host/Origin,
 // static files.
+#include <atomic>
 #include <iterator>
 #include <map>
 
@@ -291,6 +292,58 @@ TEST(Server, SimulateFigureEight) {
   const json result = reply.json_body();
   EXPECT_EQ(result["frames"].size(), 1200U);
   EXPECT_LT(result["metrics"]["mean_error_after_2s"].get<double>(), 0.01);
+}
+
+TEST(Server, ACompareRunsOffTheIoThreadAndItsJobMatchesIt) {
+  // One I/O thread: a compare on it would hold every other request until it is done.
+  ServerProcess server({"--threads", "1"});
+  json suite = {
+      {"scenarios", json::array()},
+      {"variants", json::array({{{"name", "report LQR"}},
+                                {{"name", "Q x10"}, {"patch", {{"lqr", {{"q", {10, 10, 1}}}}}}}})},
+      {"seeds", json::array({1, 2})}};
+  for (int i = 0; i < 16; ++i) {
+    suite["scenarios"].push_back(
+        {{"name", "figure-8 " + std::to_string(i)},
+         {"config", {{"duration", 600}, {"plant", {{"motor_lag", 0.06}}}}}});
+  }
+  // 16 scenarios x 2 variants x 2 seeds x 12000 steps = 768000 steps: most of a second or more.
+  std::atomic<bool> compared{false};
+  Reply big;
+  std::thread comparing([&] {
+    Client client(server.port());
+    big = client.post("/api/v1/compare", suite.dump());
+    compared = true;
+  });
+  Client client(server.port());
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // the compare is under way
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(client.get("/healthz").status, 200);
+  EXPECT_FALSE(compared.load()) << "the health checks waited for the compare";
+  comparing.join();
+  ASSERT_EQ(big.status, 200) << big.body;
+  EXPECT_EQ(big.json_body()["rows"].size(), 64U);
+
+  // The same suite, shorter, as a background job: the same rows but for the timings.
+  for (json& scenario : suite["scenarios"]) scenario["config"]["duration"] = 5;
+  const Reply sync = client.post("/api/v1/compare", suite.dump());
+  ASSERT_EQ(sync.status, 200);
+  const Reply started = client.post("/api/v1/compare/jobs", suite.dump());
+  ASSERT_EQ(started.status, 202) << started.body;
+  const std::string id = started.json_body()["id"];
+  json job;
+  for (int i = 0; i < 500; ++i) {
+    job = client.get("/api/v1/compare/jobs/" + id).json_body();
+    if (job["state"] != "running") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_EQ(job["state"], "done");
+  const json& rows = job["result"]["rows"];
+  const json expected = sync.json_body()["rows"];
+  ASSERT_EQ(rows.size(), expected.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i]["rms_error"], expected[i]["rms_error"]);
+    EXPECT_EQ(rows[i]["seed"], expected[i]["seed"]);
+  }
 }
 
 }  // namespace

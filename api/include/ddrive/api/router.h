@@ -10,12 +10,16 @@
 
 #include "ddrive/api/http.h"
 #include "ddrive/api/registry.h"
+#include "ddrive/api/scorecard.h"
 
 namespace ddrive::api {
 
 struct ApiLimits {
   long max_batch_steps = 200000;  // POST /simulate: duration / dt
+  SuiteLimits suite;              // POST /compare and /compare/jobs
 };
+
+class CompareJobs;
 
 // What handlers may use beyond the request.
 struct Context {
@@ -23,6 +27,7 @@ struct Context {
   std::string token;  // required on routes that need it; empty disables the check
   ApiLimits limits;
   std::function<std::string()> metrics_text;  // Prometheus text for GET /metrics
+  CompareJobs* compare_jobs = nullptr;        // background scorecards; absent: 503
 };
 
 using Handler = std::function<Response(const Request&, Context&)>;
@@ -34,6 +39,9 @@ struct Route {
   Handler handler;
   bool needs_token = true;
   bool websocket = false;  // an upgrade route; the transport hands the upgrade off itself
+  // CPU-bound (a whole simulation or a suite): the transport runs the handler off its I/O
+  // threads, so that streams and other requests are not delayed behind it.
+  bool blocking = false;
 };
 
 struct Dispatch {

@@ -84,15 +84,15 @@ struct ScoreSummary {
   double smoothness = 0.0;
   std::optional<double> path_deviation_rms;  // over the path rows
   std::optional<double> time_to_finish;
-  std::size_t finished = 0;   // rows that reached their goal
+  std::size_t finished = 0;     // rows that reached their goal
   double waypoint_share = 0.0;  // mean of waypoints_reached / waypoint_count, over rows with goals
   double compute_us_mean = 0.0;
   double compute_us_p99 = 0.0;
 };
 
 struct Scorecard {
-  std::vector<ScoreRow> rows;           // scenario-major, then variant, then seed
-  std::vector<ScoreSummary> summary;    // one per variant
+  std::vector<ScoreRow> rows;         // scenario-major, then variant, then seed
+  std::vector<ScoreSummary> summary;  // one per variant
 };
 
 // Runs one config to its end against the simulated plant, timing the controller.
