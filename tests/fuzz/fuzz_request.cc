@@ -21,7 +21,9 @@ ddrive::api::testing::FakeRegistry& registry() {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace ddrive::api;
   static const RouteTable routes = RouteTable::standard();
-  static Context context{registry(), "fuzz-token", ApiLimits{20000}, [] { return std::string(); }};
+  // Small batch and suite limits keep every input fast (a compare runs its suite inline).
+  static Context context{registry(), "fuzz-token", ApiLimits{20000, SuiteLimits{4, 4, 4, 20000}},
+                         [] { return std::string(); }};
   if (size < 1) return 0;
   static constexpr Method kMethods[] = {Method::kGet,    Method::kPost, Method::kPatch,
                                         Method::kDelete, Method::kPut,  Method::kHead};
