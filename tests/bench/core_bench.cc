@@ -6,6 +6,7 @@
 #include "ddrive/core/linearization.h"
 #include "ddrive/core/lqr.h"
 #include "ddrive/core/reference.h"
+#include "ddrive/core/scenarios.h"
 #include "ddrive/core/simulation.h"
 
 namespace ddrive {
@@ -96,6 +97,25 @@ void BM_FigureEight60s(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_FigureEight60s)->Unit(benchmark::kMillisecond);
+
+// The same run on the lab robot as it really is (constraints, lag, latency, encoders, a gain
+// error) with wheel-speed noise, so that every element of the realistic plant works each step.
+void BM_FigureEight60sRealistic(benchmark::State& state) {
+  RunConfig config = figure_eight_60s();
+  config.constraints.enabled = true;
+  config.plant = lab_robot_plant();
+  config.plant->wheel_speed_noise = 0.1;
+  for (auto _ : state) {
+    Simulation simulation(config);
+    long steps = 0;
+    while (std::optional<Frame> frame = simulation.step()) {
+      benchmark::DoNotOptimize(frame->true_pose);
+      ++steps;
+    }
+    if (steps != 1200) state.SkipWithError("expected 1200 steps");
+  }
+}
+BENCHMARK(BM_FigureEight60sRealistic)->Unit(benchmark::kMillisecond);
 
 // The same loop by hand with the direct solve (Q weighs x and y apart) cold, then warm.
 void figure_eight_loop(benchmark::State& state, bool warm, double speed_scale) {

@@ -21,11 +21,17 @@ PY
 }
 printf '%-40s %12s\n' benchmark median
 for name in BM_GainRotated/v_0_3 BM_GainRotated/v_1e_5 BM_GainDirect/v_0_3 BM_GainDirect/v_1e_5 \
-            BM_GainWarm BM_ClosedLoopEigenvalues BM_FigureEight60s BM_FigureEight60sGainsCold \
+            BM_GainWarm BM_ClosedLoopEigenvalues BM_FigureEight60s BM_FigureEight60sRealistic \
+            BM_FigureEight60sGainsCold \
             BM_FigureEight60sGainsWarm BM_FigureEight60sGainsNearFloor; do
   ns=$(median "$name")
   printf '%-40s %10.3f us\n' "$name" "$(echo "$ns / 1000" | bc -l)"
 done
+scorecard="$build/tests/bench/ddrive_bench_scorecard"
+if [ -x "$scorecard" ]; then
+  "$scorecard" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true 2>/dev/null |
+    grep _median
+fi
 if /usr/bin/python3 -c 'import scipy' 2>/dev/null; then
   scipy_us=$(/usr/bin/python3 "$(dirname "$0")/scipy_peer.py" 0.3)
   ours_ns=$(median BM_GainRotated/v_0_3)

@@ -1,6 +1,7 @@
 // The real ddrive-server over loopback: lifecycle, streams, bad input, token/Host/Origin,
 // static files.
 #include <atomic>
+#include <cmath>
 #include <iterator>
 #include <map>
 
@@ -64,6 +65,40 @@ TEST(Server, SessionLifecycle) {
 
   EXPECT_EQ(client.request(http::verb::delete_, base).status, 204);
   EXPECT_EQ(client.get(base).status, 404);
+}
+
+TEST(Server, ASessionOnTheRealisticPlantRecordsTheTruePoseApart) {
+  ServerProcess server;
+  Client client(server.port());
+  const std::string id = create_session(
+      client, R"({"duration": 2, "plant": {"motor_lag": 0.06, "latency": 0.05,
+                  "encoder_ticks": 1440, "motor_gain": [1.0, 0.95], "seed": 3}})");
+  const std::string base = "/api/v1/sessions/" + id;
+  json session = client.get(base).json_body();
+  EXPECT_EQ(session["plant"], "realistic");
+  EXPECT_EQ(session["config"]["plant"]["encoder_ticks"], 1440);
+  ASSERT_EQ(client.post(base + "/start", R"({"rate": "max"})").status, 200);
+  ASSERT_TRUE(eventually([&] { return client.get(base).json_body()["state"] == "finished"; }));
+  const json frames = client.get(base + "/frames").json_body()["frames"];
+  ASSERT_EQ(frames.size(), 40U);
+  for (const json& frame : frames) {
+    ASSERT_TRUE(frame.contains("x_true")) << frame.dump();
+    EXPECT_DOUBLE_EQ(frame["error"].get<double>(),
+                     std::hypot(frame["x_true"].get<double>() - frame["x_ref"].get<double>(),
+                                frame["y_true"].get<double>() - frame["y_ref"].get<double>()));
+  }
+  // The same config through /simulate gives the same frames: one plant in core for both.
+  const json batch = client.post("/api/v1/simulate", session["config"].dump()).json_body();
+  ASSERT_EQ(batch["frames"].size(), 40U);
+  EXPECT_EQ(batch["frames"][39]["x_true"], frames[39]["x_true"]);
+  EXPECT_EQ(batch["frames"][39]["theta"], frames[39]["theta"]);
+  const Reply csv = client.request(http::verb::get, base + "/frames?format=csv");
+  EXPECT_NE(csv.body.find(",measured_right,x_true,y_true,theta_true\n"), std::string::npos);
+  // The plant is part of the run's history: a paused session may not change it.
+  EXPECT_EQ(client.post(base + "/reset").status, 200);
+  ASSERT_EQ(client.post(base + "/start", R"({"rate": 1})").status, 200);
+  ASSERT_EQ(client.post(base + "/pause").status, 200);
+  EXPECT_EQ(client.request(http::verb::patch, base, R"({"plant": {"latency": 0}})").status, 409);
 }
 
 TEST(Server, StreamAt1xDeliversEveryStepInOrder) {
