@@ -10,6 +10,8 @@ add_library(ddrive_core STATIC
   src/motor_map.cc
   src/config.cc
   src/polyline.cc
+  src/feasibility.cc
+  src/time_scaling.cc
   src/plant.cc
   src/simulation.cc
   src/calibration.cc

@@ -3,6 +3,7 @@
 #include <array>
 #include <cmath>
 #include <initializer_list>
+#include <span>
 #include <sstream>
 #include <string_view>
 
@@ -13,6 +14,39 @@ using nlohmann::json;
 
 [[noreturn]] void reject(const std::string& pointer, const std::string& message) {
   throw ConfigError(pointer, message);
+}
+
+// The names of the config's enums, as the JSON has them.
+constexpr std::pair<std::string_view, PoseSource> kPoseSourceNames[] = {
+    {"odometry", PoseSource::kOdometry}, {"external", PoseSource::kExternal}};
+constexpr std::pair<std::string_view, TimeScalingMode> kTimeScalingNames[] = {
+    {"none", TimeScalingMode::kNone},
+    {"uniform", TimeScalingMode::kUniform},
+    {"auto", TimeScalingMode::kAuto}};
+constexpr std::pair<std::string_view, Allocation> kAllocationNames[] = {
+    {"clip", Allocation::kClip},
+    {"desaturate", Allocation::kDesaturate},
+    {"turn_first", Allocation::kTurnFirst}};
+constexpr std::pair<std::string_view, AntiWindup> kAntiWindupNames[] = {
+    {"conditional", AntiWindup::kConditional},
+    {"clamp", AntiWindup::kClamp},
+    {"none", AntiWindup::kNone}};
+constexpr std::pair<std::string_view, PathFollower> kFollowerNames[] = {
+    {"heading", PathFollower::kHeading}, {"crosstrack", PathFollower::kCrosstrack}};
+template <typename Enum>
+using Names = std::span<const std::pair<std::string_view, Enum>>;
+constexpr Names<PoseSource> kPoseSources{kPoseSourceNames};
+constexpr Names<TimeScalingMode> kTimeScalingModes{kTimeScalingNames};
+constexpr Names<Allocation> kAllocations{kAllocationNames};
+constexpr Names<AntiWindup> kAntiWindups{kAntiWindupNames};
+constexpr Names<PathFollower> kFollowers{kFollowerNames};
+
+template <typename Enum>
+std::string name_of(Enum value, Names<Enum> names) {
+  for (const auto& [text, candidate] : names) {
+    if (candidate == value) return std::string(text);
+  }
+  return std::string(names.front().first);
 }
 
 // A JSON object whose members are checked against the fields a config knows.
@@ -62,6 +96,21 @@ class Fields {
     for (std::size_t i = 0; i < N; ++i) {
       out[i] = as_number((*member)[i], pointer(name) + "/" + std::to_string(i));
     }
+  }
+  // One of the names of an enum: {"name", value} pairs.
+  template <typename Enum>
+  void choice(std::string_view name, Enum& out, Names<Enum> names) const {
+    const json* member = find(name);
+    if (!member) return;
+    std::string list;
+    for (const auto& [text, value] : names) {
+      if (member->is_string() && member->get_ref<const std::string&>() == text) {
+        out = value;
+        return;
+      }
+      list.append(list.empty() ? "\"" : ", \"").append(text).append("\"");
+    }
+    reject(pointer(name), "must be one of " + list);
   }
   void boolean(std::string_view name, bool& out) const {
     if (const json* member = find(name)) {
@@ -242,15 +291,7 @@ void decode_plant(const json& value, PlantConfig& plant) {
   fields.numbers("motor_gain", plant.motor_gain);
   fields.numbers("wheel_radius_scale", plant.wheel_radius_scale);
   fields.number("wheel_speed_noise", plant.wheel_speed_noise);
-  if (const json* source = fields.find("pose_source")) {
-    if (*source == "odometry") {
-      plant.pose_source = PoseSource::kOdometry;
-    } else if (*source == "external") {
-      plant.pose_source = PoseSource::kExternal;
-    } else {
-      reject(fields.pointer("pose_source"), "must be \"odometry\" or \"external\"");
-    }
-  }
+  fields.choice("pose_source", plant.pose_source, kPoseSources);
   fields.numbers("pose_noise", plant.pose_noise);
   fields.integer("seed", plant.seed, 0.0, static_cast<double>(ConfigLimits::kMaxSeed));
 }
@@ -263,10 +304,24 @@ json encode_plant(const PlantConfig& plant) {
       {"motor_gain", plant.motor_gain},
       {"wheel_radius_scale", plant.wheel_radius_scale},
       {"wheel_speed_noise", plant.wheel_speed_noise},
-      {"pose_source", plant.pose_source == PoseSource::kExternal ? "external" : "odometry"},
+      {"pose_source", name_of(plant.pose_source, kPoseSources)},
       {"pose_noise", plant.pose_noise},
       {"seed", plant.seed},
   };
+}
+
+void decode_time_scaling(const json& value, TimeScalingConfig& scaling) {
+  const Fields fields(value, "/trajectory/time_scaling", {"mode", "margin", "max_accel"});
+  fields.choice("mode", scaling.mode, kTimeScalingModes);
+  fields.number("margin", scaling.margin);
+  fields.number("max_accel", scaling.max_accel);
+}
+
+void decode_integral(const json& value, IntegralConfig& integral) {
+  const Fields fields(value, "/lqr/integral", {"q", "limit", "anti_windup"});
+  fields.numbers("q", integral.q);
+  fields.number("limit", integral.limit);
+  fields.choice("anti_windup", integral.anti_windup, kAntiWindups);
 }
 
 json encode_curve(const CurveSpec& curve) {
@@ -306,26 +361,36 @@ RunConfig decode_config(const json& document) {
     fields.number("theta", config.initial_pose.theta);
   }
   if (const json* lqr = root.find("lqr")) {
-    const Fields fields(*lqr, "/lqr", {"q", "r"});
+    const Fields fields(*lqr, "/lqr", {"q", "r", "integral"});
     if (const json* q = fields.find("q")) config.q = decode_weight<3>(*q, "/lqr/q");
     if (const json* r = fields.find("r")) config.r = decode_weight<2>(*r, "/lqr/r");
+    if (const json* integral = fields.find("integral"); integral && !integral->is_null()) {
+      decode_integral(*integral, config.integral.emplace());
+    }
   }
   if (const json* trajectory = root.find("trajectory")) {
-    const Fields fields(*trajectory, "/trajectory", {"x", "y", "point_speed"});
+    const Fields fields(*trajectory, "/trajectory", {"x", "y", "point_speed", "time_scaling"});
     if (const json* x = fields.find("x")) decode_curve(*x, "/trajectory/x", config.trajectory.x);
     if (const json* y = fields.find("y")) decode_curve(*y, "/trajectory/y", config.trajectory.y);
     fields.number("point_speed", config.trajectory.point_speed);
+    if (const json* scaling = fields.find("time_scaling")) {
+      decode_time_scaling(*scaling, config.trajectory.time_scaling);
+    }
   }
   if (const json* path = root.find("path")) {
-    const Fields fields(*path, "/path", {"waypoints", "speed"});
+    const Fields fields(*path, "/path", {"waypoints", "speed", "follower", "margin", "max_accel"});
     if (const json* waypoints = fields.find("waypoints")) {
       decode_waypoints(*waypoints, "/path/waypoints", config.path.waypoints);
     }
     fields.number("speed", config.path.speed);
+    fields.choice("follower", config.path.follower, kFollowers);
+    fields.number("margin", config.path.margin);
+    fields.number("max_accel", config.path.max_accel);
   }
   if (const json* constraints = root.find("constraints")) {
-    const Fields fields(*constraints, "/constraints", {"enabled", "motor"});
+    const Fields fields(*constraints, "/constraints", {"enabled", "motor", "allocation"});
     fields.boolean("enabled", config.constraints.enabled);
+    fields.choice("allocation", config.constraints.allocation, kAllocations);
     if (const json* motor = fields.find("motor")) {
       decode_motor(*motor, "/constraints/motor", config.constraints.motor);
     }
@@ -389,13 +454,29 @@ json encode_config(const RunConfig& config) {
       {"trajectory",
        {{"x", encode_curve(config.trajectory.x)},
         {"y", encode_curve(config.trajectory.y)},
-        {"point_speed", config.trajectory.point_speed}}},
-      {"path", {{"waypoints", waypoints}, {"speed", config.path.speed}}},
+        {"point_speed", config.trajectory.point_speed},
+        {"time_scaling",
+         {{"mode", name_of(config.trajectory.time_scaling.mode, kTimeScalingModes)},
+          {"margin", config.trajectory.time_scaling.margin},
+          {"max_accel", config.trajectory.time_scaling.max_accel}}}}},
+      {"path",
+       {{"waypoints", waypoints},
+        {"speed", config.path.speed},
+        {"follower", name_of(config.path.follower, kFollowers)},
+        {"margin", config.path.margin},
+        {"max_accel", config.path.max_accel}}},
       {"tolerance", config.tolerance},
       {"constraints",
        {{"enabled", config.constraints.enabled},
-        {"motor", encode_motor(config.constraints.motor)}}},
+        {"motor", encode_motor(config.constraints.motor)},
+        {"allocation", name_of(config.constraints.allocation, kAllocations)}}},
   };
+  if (config.integral) {
+    document["lqr"]["integral"] = {
+        {"q", config.integral->q},
+        {"limit", config.integral->limit},
+        {"anti_windup", name_of(config.integral->anti_windup, kAntiWindups)}};
+  }
   if (config.plant) document["plant"] = encode_plant(*config.plant);
   return document;
 }

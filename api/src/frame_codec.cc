@@ -7,7 +7,7 @@
 namespace ddrive::api {
 namespace {
 
-constexpr std::array<std::string_view, 21> kFields{"step",
+constexpr std::array<std::string_view, 22> kFields{"step",
                                                    "t",
                                                    "x",
                                                    "y",
@@ -27,7 +27,8 @@ constexpr std::array<std::string_view, 21> kFields{"step",
                                                    "k",
                                                    "spectral_radius",
                                                    "measured_left",
-                                                   "measured_right"};
+                                                   "measured_right",
+                                                   "tau"};
 
 // Shortest text that reads back to the same double; frames never hold non-finite values,
 // but a stray one is written as 0 rather than as invalid JSON.
@@ -67,6 +68,7 @@ void write_fields(const Frame& f, Writer&& write) {
   write(f.spectral_radius);
   write(f.measured_left);
   write(f.measured_right);
+  write(f.tau);
 }
 
 // Present when the plant knows the true pose apart from the measured one (realistic plant).

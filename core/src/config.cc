@@ -97,6 +97,15 @@ void validate(const RunConfig& config) {
   validate_curve("/trajectory/y", config.trajectory.y);
   require_positive("/trajectory/point_speed", config.trajectory.point_speed,
                    ConfigLimits::kMaxSpeed, "[m/s]");
+  require_positive("/trajectory/time_scaling/margin", config.trajectory.time_scaling.margin, 1.0,
+                   "[share of the wheel limit]");
+  require_positive("/trajectory/time_scaling/max_accel", config.trajectory.time_scaling.max_accel,
+                   ConfigLimits::kMaxAccel, "[m/s^2]");
+  if (config.integral) {
+    require_positive("/lqr/integral/q/0", config.integral->q[0], 1e6, "[weight]");
+    require_positive("/lqr/integral/q/1", config.integral->q[1], 1e6, "[weight]");
+    require_positive("/lqr/integral/limit", config.integral->limit, 1e3, "[m s]");
+  }
 
   const std::vector<Waypoint>& waypoints = config.path.waypoints;
   if (waypoints.empty()) reject("/path/waypoints", "must hold at least one waypoint");
@@ -112,6 +121,8 @@ void validate(const RunConfig& config) {
                   ConfigLimits::kMaxCoordinate, "[m]");
   }
   require_positive("/path/speed", config.path.speed, ConfigLimits::kMaxSpeed, "[m/s]");
+  require_positive("/path/margin", config.path.margin, 1.0, "[share of the wheel limit]");
+  require_positive("/path/max_accel", config.path.max_accel, ConfigLimits::kMaxAccel, "[m/s^2]");
   require_positive("/tolerance", config.tolerance, ConfigLimits::kMaxCoordinate, "[m]");
 
   const MotorModel& motor = config.constraints.motor;

@@ -36,11 +36,13 @@ double distance_near_waypoint(const std::vector<Waypoint>& waypoints, int index,
   if (count == 1) return std::hypot(x - here.x, y - here.y);
   double best = std::numeric_limits<double>::infinity();
   if (index > 0) {
-    best = project_onto_segment(waypoints[static_cast<std::size_t>(index - 1)], here, x, y).distance;
+    best =
+        project_onto_segment(waypoints[static_cast<std::size_t>(index - 1)], here, x, y).distance;
   }
   if (index + 1 < count) {
     best = std::min(
-        best, project_onto_segment(here, waypoints[static_cast<std::size_t>(index + 1)], x, y).distance);
+        best,
+        project_onto_segment(here, waypoints[static_cast<std::size_t>(index + 1)], x, y).distance);
   }
   return best;
 }

@@ -7,35 +7,40 @@
 namespace ddrive {
 
 TrajectoryReference::TrajectoryReference(const CurveSpec& x, const CurveSpec& y, double dt)
+    : TrajectoryReference(x, y, ReferenceTiming(dt)) {}
+
+TrajectoryReference::TrajectoryReference(const CurveSpec& x, const CurveSpec& y,
+                                         ReferenceTiming timing)
     : x_(x),
       y_(y),
-      dt_(dt),
+      timing_(std::move(timing)),
       is_point_(x.curve == Curve::kConstant && y.curve == Curve::kConstant) {}
 
 double TrajectoryReference::heading_between(long step) noexcept {
-  const double t0 = static_cast<double>(step) * dt_;
-  const double t1 = static_cast<double>(step + 1) * dt_;
+  const double t0 = timing_.tau(step);
+  const double t1 = timing_.tau(step + 1);
   const double dx = evaluate(x_, t1) - evaluate(x_, t0);
   const double dy = evaluate(y_, t1) - evaluate(y_, t0);
   // A step shorter than V_floor dt has no direction worth following: hold the last one.
-  if (std::hypot(dx, dy) > kMinReferenceSpeed * dt_) held_heading_ = std::atan2(dy, dx);
+  if (std::hypot(dx, dy) > kMinReferenceSpeed * timing_.dt()) held_heading_ = std::atan2(dy, dx);
   return held_heading_;
 }
 
 DesiredState TrajectoryReference::at(long step) noexcept {
-  const double t0 = static_cast<double>(step) * dt_;
-  const double t1 = static_cast<double>(step + 1) * dt_;
+  const double dt = timing_.dt();
+  const double t0 = timing_.tau(step);
+  const double t1 = timing_.tau(step + 1);
   DesiredState desired;
   desired.pose.x = evaluate(x_, t0);
   desired.pose.y = evaluate(y_, t0);
   const double length =
       std::hypot(evaluate(x_, t1) - desired.pose.x, evaluate(y_, t1) - desired.pose.y);
-  desired.v = std::max(length / dt_, kMinReferenceSpeed);
+  desired.v = std::max(length / dt, kMinReferenceSpeed);
   desired.pose.theta = heading_between(step);
   const double next_heading = heading_between(step + 1);
   // heading_between(step + 1) moved the hold forward; the next call for `step + 1` recomputes
   // the same value from the same samples, so the sequence stays consistent.
-  desired.omega = fold_half_turn(next_heading - desired.pose.theta) / dt_;
+  desired.omega = fold_half_turn(next_heading - desired.pose.theta) / dt;
   return desired;
 }
 

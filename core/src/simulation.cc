@@ -77,7 +77,8 @@ RunMetrics MetricsAccumulator::finish(StopReason reason, const TrackerProgress& 
       metrics.smoothness = omega_change_sum_ / static_cast<double>(commanded_ - 1);
   }
   if (path_steps_ > 0) {
-    metrics.path_deviation_rms = std::sqrt(squared_deviation_sum_ / static_cast<double>(path_steps_));
+    metrics.path_deviation_rms =
+        std::sqrt(squared_deviation_sum_ / static_cast<double>(path_steps_));
   }
   metrics.waypoints_reached = progress.reached;
   metrics.waypoint_count = progress.count;
@@ -88,8 +89,12 @@ RunMetrics MetricsAccumulator::finish(StopReason reason, const TrackerProgress& 
 
 Controller::Controller(const RunConfig& config)
     : config_(validated(config)),
-      tracker_(make_tracker(config_)),
-      total_steps_(std::max(1L, std::lround(config_.duration / config_.dt))),
+      timing_(make_timing(config_)),
+      tracker_(make_tracker(config_, timing_)),
+      total_steps_(timing_.scaled()
+                       ? timing_.steps_to(config_.duration,
+                                          std::lround(ConfigLimits::kMaxDuration / config_.dt))
+                       : std::max(1L, std::lround(config_.duration / config_.dt))),
       metrics_(config_.dt) {}
 
 StopReason Controller::stop_reason() const {
@@ -103,6 +108,7 @@ Frame Controller::update(const Pose& pose, const std::optional<Pose>& true_pose)
   Frame frame;
   frame.step = step_;
   frame.t = static_cast<double>(step_) * config_.dt;
+  frame.tau = timing_.tau(step_);
   if (stop_reason() != StopReason::kNone) return frame;  // zero command once stopped
   if (!finite(pose) || (true_pose && !finite(*true_pose))) {
     faulted_ = true;
@@ -161,7 +167,12 @@ Frame Controller::update(const Pose& pose, const std::optional<Pose>& true_pose)
 }
 
 RunMetrics Controller::metrics() const {
-  return metrics_.finish(stop_reason(), tracker_->progress(), finished_at_);
+  std::optional<double> finished_at = finished_at_;
+  if (!finished_at && timing_.scaled() && out_of_time() &&
+      timing_.tau(total_steps_) >= config_.duration - 1e-9) {
+    finished_at = static_cast<double>(total_steps_) * config_.dt;  // tau reached the duration
+  }
+  return metrics_.finish(stop_reason(), tracker_->progress(), finished_at);
 }
 
 std::optional<Frame> step_simulation(Controller& controller, SimulatedPlant& plant,

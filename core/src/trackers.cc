@@ -16,12 +16,12 @@ UnicycleInput feedback(const LqrSolution& lqr, const State& error, double v_d, d
 
 }  // namespace
 
-std::unique_ptr<Tracker> make_tracker(const RunConfig& config) {
+std::unique_ptr<Tracker> make_tracker(const RunConfig& config, const ReferenceTiming& timing) {
   if (config.mode == Mode::kPath) {
     return std::make_unique<PathTracker>(config.path.waypoints, config.path.speed, config.q,
                                          config.r, config.dt, config.tolerance);
   }
-  return std::make_unique<TrajectoryTracker>(config.trajectory, config.q, config.r, config.dt,
+  return std::make_unique<TrajectoryTracker>(config.trajectory, config.q, config.r, timing,
                                              config.tolerance);
 }
 
@@ -34,8 +34,13 @@ bool choose_direction(double theta, double& theta_d, double& v_d) noexcept {
 
 TrajectoryTracker::TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q,
                                      const InputWeight& r, double dt, double tolerance)
-    : reference_(reference.x, reference.y, dt),
-      solver_(q, r, dt),
+    : TrajectoryTracker(reference, q, r, ReferenceTiming(dt), tolerance) {}
+
+TrajectoryTracker::TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q,
+                                     const InputWeight& r, const ReferenceTiming& timing,
+                                     double tolerance)
+    : reference_(reference.x, reference.y, timing),
+      solver_(q, r, timing.dt()),
       point_speed_(reference.point_speed),
       tolerance_(tolerance) {}
 

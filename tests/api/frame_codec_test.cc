@@ -17,6 +17,7 @@ Frame sample_frame() {
   frame.waypoint = 2;
   frame.k << 1, 2, 3, 4, 5, 6;
   frame.spectral_radius = 0.95;
+  frame.tau = 0.25;  // a time-scaled reference behind t
   return frame;
 }
 
@@ -28,6 +29,7 @@ TEST(FrameCodec, JsonHasEveryFieldWithTheContractNames) {
   EXPECT_EQ(json["cmd_left"], -255);
   EXPECT_EQ(json["saturated"], true);
   EXPECT_EQ(json["k"][1][2], 6.0);
+  EXPECT_EQ(json["tau"], 0.25);
   // Shortest round-trip text: the value reads back exactly.
   EXPECT_EQ(json["error"].get<double>(), 0.012345678901234567);
 }
@@ -41,10 +43,11 @@ TEST(FrameCodec, CsvRowMatchesTheHeader) {
   };
   EXPECT_EQ(count(header), count(row));
   EXPECT_EQ(header.rfind("step,t,x,y,theta,", 0), 0u);
-  EXPECT_NE(header.find(",k11,k12,k13,k21,k22,k23,spectral_radius,measured_left,measured_right\n"),
-            std::string::npos);
+  EXPECT_NE(
+      header.find(",k11,k12,k13,k21,k22,k23,spectral_radius,measured_left,measured_right,tau\n"),
+      std::string::npos);
   EXPECT_EQ(row.rfind("7,0.35,0.1,0,-3,", 0), 0u);
-  EXPECT_NE(row.find(",-255,0,true,2,1,2,3,4,5,6,0.95,0,0\n"), std::string::npos);
+  EXPECT_NE(row.find(",-255,0,true,2,1,2,3,4,5,6,0.95,0,0,0.25\n"), std::string::npos);
 }
 
 TEST(FrameCodec, ATruePoseAddsItsThreeFieldsToJsonAndCsv) {
@@ -56,10 +59,10 @@ TEST(FrameCodec, ATruePoseAddsItsThreeFieldsToJsonAndCsv) {
   EXPECT_EQ(json["y_true"], -0.25);
   EXPECT_EQ(json["theta_true"], 0.125);
   const std::string header = csv_header(true);
-  EXPECT_NE(header.find(",measured_right,x_true,y_true,theta_true\n"), std::string::npos);
+  EXPECT_NE(header.find(",measured_right,tau,x_true,y_true,theta_true\n"), std::string::npos);
   std::string row;
   append_frame_csv(row, frame);
-  EXPECT_NE(row.find(",0,0,1.5,-0.25,0.125\n"), std::string::npos);
+  EXPECT_NE(row.find(",0,0,0.25,1.5,-0.25,0.125\n"), std::string::npos);
   EXPECT_EQ(std::count(header.begin(), header.end(), ','), std::count(row.begin(), row.end(), ','));
 }
 

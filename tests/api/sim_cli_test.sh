@@ -33,7 +33,7 @@ check "gain rejects a zero Q diagonal" "[ $? -eq 2 ] && grep -q 'positive diagon
 
 echo '{"plant": {"motor_lag": 0.06, "latency": 0.05, "encoder_ticks": 1440}}' >"$work/lab.json"
 "$sim" run "$work/lab.json" --csv "$work/lab.csv" >/dev/null
-check "a realistic run adds the true pose to the csv" "head -1 '$work/lab.csv' | grep -q ',measured_right,x_true,y_true,theta_true$'"
+check "a realistic run adds the true pose to the csv" "head -1 '$work/lab.csv' | grep -q ',measured_right,tau,x_true,y_true,theta_true$'"
 
 "$sim" compare --csv "$work/scores.csv" >"$work/card.json"
 check "compare runs the standard suite" "[ $? -eq 0 ] && grep -q '\"variant\": \"report LQR\"' '$work/card.json'"

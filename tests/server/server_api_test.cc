@@ -93,7 +93,7 @@ TEST(Server, ASessionOnTheRealisticPlantRecordsTheTruePoseApart) {
   EXPECT_EQ(batch["frames"][39]["x_true"], frames[39]["x_true"]);
   EXPECT_EQ(batch["frames"][39]["theta"], frames[39]["theta"]);
   const Reply csv = client.request(http::verb::get, base + "/frames?format=csv");
-  EXPECT_NE(csv.body.find(",measured_right,x_true,y_true,theta_true\n"), std::string::npos);
+  EXPECT_NE(csv.body.find(",measured_right,tau,x_true,y_true,theta_true\n"), std::string::npos);
   // The plant is part of the run's history: a paused session may not change it.
   EXPECT_EQ(client.post(base + "/reset").status, 200);
   ASSERT_EQ(client.post(base + "/start", R"({"rate": 1})").status, 200);

@@ -21,20 +21,68 @@ struct Waypoint {
   double y = 0.0;  // [m]
 };
 
+enum class TimeScalingMode {
+  kNone,     // the curve's own timing (the report)
+  kUniform,  // one slow-down factor: the peak wheel demand becomes margin x its limit
+  kAuto,     // per point, as fast as the wheel limits x margin and max_accel allow, never faster
+};
+
+// How fast the reference runs along its curve: tau, the curve's own time, against t.
+struct TimeScalingConfig {
+  TimeScalingMode mode = TimeScalingMode::kNone;
+  double margin = 0.85;    // share of each wheel's limit the reference may ask for
+  double max_accel = 0.5;  // [m/s^2] along the path (auto)
+};
+
 struct TrajectoryConfig {
   CurveSpec x{Curve::kSin, 1.0, 1.0};
   CurveSpec y{Curve::kSin, 0.5, 2.0};
   double point_speed = 0.3;  // [m/s], V_d towards a constant point
+  // With time scaling, RunConfig::duration is how much of the curve to follow, in its own
+  // time tau; the run ends when tau reaches it.
+  TimeScalingConfig time_scaling;
+};
+
+enum class PathFollower {
+  kHeading,     // the report's: steer the heading towards the next waypoint at constant speed
+  kCrosstrack,  // follow the polyline (corners rounded within the tolerance), slowing for turns
 };
 
 struct PathConfig {
   std::vector<Waypoint> waypoints{{0.0, 0.0}, {1.0, 0.5}};
-  double speed = 0.3;  // [m/s], constant V_d
+  double speed = 0.3;  // [m/s], V_d (the top speed of the cross-track follower)
+  PathFollower follower = PathFollower::kHeading;
+  // The cross-track follower's speed profile: the share of the wheel limits a turn may ask
+  // for, and the acceleration along the path.
+  double margin = 0.85;
+  double max_accel = 0.5;  // [m/s^2]
+};
+
+// How a wheel command beyond its limit is brought back within it (constraints on).
+enum class Allocation {
+  kClip,        // each wheel capped alone (the report): the curvature bends
+  kDesaturate,  // both wheel speeds scaled by one factor: the curvature is kept
+  kTurnFirst,   // the turn kept, the forward speed shed first
 };
 
 struct ConstraintsConfig {
   bool enabled = false;  // drive the constrained plant (integer commands, deadband, cap)
   MotorModel motor;
+  Allocation allocation = Allocation::kClip;
+};
+
+enum class AntiWindup {
+  kConditional,  // no integration while a wheel saturates, and the clamp
+  kClamp,        // only the +-limit bound
+  kNone,         // neither (for comparison)
+};
+
+// Integral action (LQI): the error state gains the integrals of the along-track and
+// cross-track position errors, in the desired pose's frame.
+struct IntegralConfig {
+  std::array<double, 2> q{0.5, 0.5};  // their weights in Q: along, cross
+  double limit = 0.5;                 // [m s], bound on each integral
+  AntiWindup anti_windup = AntiWindup::kConditional;
 };
 
 // Where the controller's pose comes from on the realistic plant.
@@ -65,6 +113,7 @@ struct RunConfig {
   Pose initial_pose;
   StateMatrix q = StateMatrix::Identity();  // LQR state weight
   InputWeight r = InputWeight::Identity();  // LQR input weight
+  std::optional<IntegralConfig> integral;   // absent: no integral action (the report)
   TrajectoryConfig trajectory;
   PathConfig path;
   double tolerance = 0.05;  // [m], reach distance for points and waypoints
@@ -81,6 +130,7 @@ struct ConfigLimits {
   static constexpr std::size_t kMaxWaypoints = 10000;
   static constexpr double kMaxCoordinate = 1e6;  // [m]
   static constexpr double kMaxSpeed = 100.0;     // [m/s]
+  static constexpr double kMaxAccel = 100.0;     // [m/s^2]
   static constexpr double kMaxMotorLag = 1.0;    // [s]
   static constexpr double kMaxLatency = 1.0;     // [s]
   static constexpr int kMaxEncoderTicks = 1000000;

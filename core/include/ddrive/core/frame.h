@@ -33,6 +33,7 @@ struct Frame {
   // and capped under constraints), its encoders' on the realistic plant, or a real robot's.
   double measured_left = 0.0;   // [rad/s]
   double measured_right = 0.0;  // [rad/s]
+  double tau = 0.0;             // [s], the reference curve's own time (t without time scaling)
   // Where the robot truly was, when that differs from what the controller measured (the
   // realistic plant): x_true, y_true, theta_true [m, m, rad].
   std::optional<Pose> true_pose;

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "ddrive/core/curves.h"
+#include "ddrive/core/time_scaling.h"
 #include "ddrive/core/types.h"
 
 namespace ddrive {
@@ -15,7 +16,8 @@ struct DesiredState {
   double omega = 0.0;  // omega_d [rad/s]
 };
 
-// Samples a parameterized trajectory at t_k = k dt and derives its desired state:
+// Samples a parameterized trajectory at its own time tau_k (k dt without time scaling) and
+// derives its desired state, p[k] = p(tau_k):
 //   theta_d[k] = atan2(y[k+1] - y[k], x[k+1] - x[k])
 //   V_d[k]     = |p[k+1] - p[k]| / dt            (floored at kMinReferenceSpeed)
 //   omega_d[k] = fold(theta_d[k+1] - theta_d[k]) / dt
@@ -26,6 +28,7 @@ struct DesiredState {
 class TrajectoryReference {
  public:
   TrajectoryReference(const CurveSpec& x, const CurveSpec& y, double dt);
+  TrajectoryReference(const CurveSpec& x, const CurveSpec& y, ReferenceTiming timing);
 
   // Both curves constant: the reference is a point to reach, not a trajectory.
   bool is_point() const { return is_point_; }
@@ -34,14 +37,16 @@ class TrajectoryReference {
   // heading hold to see every stationary stretch; any order gives the same result elsewhere.
   DesiredState at(long step) noexcept;
 
-  double dt() const { return dt_; }
+  double dt() const { return timing_.dt(); }
+  // The curve's own time at step k [s].
+  double tau(long step) const noexcept { return timing_.tau(step); }
 
  private:
   double heading_between(long step) noexcept;  // theta_d[step], with the hold
 
   CurveSpec x_;
   CurveSpec y_;
-  double dt_;  // [s]
+  ReferenceTiming timing_;
   bool is_point_;
   double held_heading_ = 0.0;  // [rad]
 };

@@ -25,9 +25,11 @@ struct RunMetrics {
   // Path mode: the RMS distance [m] from the robot to the polyline of the waypoints (the
   // segments into and out of the waypoint tracked), over the steps before the goal.
   std::optional<double> path_deviation_rms;
-  int waypoints_reached = 0;         // path: waypoints; point: 1 when reached
+  int waypoints_reached = 0;  // path: waypoints; point: 1 when reached
   int waypoint_count = 0;
-  std::optional<double> time_to_finish;  // [s], when the point or last waypoint was reached
+  // [s], when the point or last waypoint was reached, or a time-scaled reference's tau
+  // reached the duration
+  std::optional<double> time_to_finish;
   StopReason stop_reason = StopReason::kNone;
 };
 
@@ -76,7 +78,8 @@ class Controller {
   Frame update(const Pose& pose, const std::optional<Pose>& true_pose = std::nullopt) noexcept;
 
   long step() const { return step_; }
-  long total_steps() const { return total_steps_; }  // duration / dt, rounded
+  // duration / dt, rounded; with time scaling, the steps until tau reaches the duration.
+  long total_steps() const { return total_steps_; }
   bool finished() const { return finished_at_.has_value(); }
   bool faulted() const { return faulted_; }
   bool out_of_time() const { return step_ >= total_steps_; }
@@ -86,6 +89,7 @@ class Controller {
 
  private:
   RunConfig config_;
+  ReferenceTiming timing_;
   std::unique_ptr<Tracker> tracker_;
   long step_ = 0;
   long total_steps_;

@@ -43,9 +43,9 @@ class Tracker {
   virtual TrackerProgress progress() const noexcept = 0;
 };
 
-// The tracker a config asks for (its mode and options).
+// The tracker a config asks for (its mode and options), its reference on `timing`.
 // @throws std::invalid_argument for weights LqrSolver rejects.
-std::unique_ptr<Tracker> make_tracker(const RunConfig& config);
+std::unique_ptr<Tracker> make_tracker(const RunConfig& config, const ReferenceTiming& timing);
 
 // GetInput (report §4.1): when theta_d is more than pi/2 from theta, driving backwards is
 // shorter: theta_d turns by pi and V_d changes sign. Returns true when it flipped.
@@ -56,6 +56,9 @@ class TrajectoryTracker final : public Tracker {
   // @throws std::invalid_argument for weights LqrSolver rejects.
   TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q, const InputWeight& r,
                     double dt, double tolerance);
+  // The reference on a time-scaled timing (time_scaling.h).
+  TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q, const InputWeight& r,
+                    const ReferenceTiming& timing, double tolerance);
 
   // The control at step k for the measured pose. A moving reference:
   //   e = q - q_d (angle wrapped), u = -K e + [V_d, omega_d].

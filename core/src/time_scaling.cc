@@ -1,0 +1,171 @@
+#include "ddrive/core/time_scaling.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "ddrive/core/angle.h"
+#include "ddrive/core/feasibility.h"
+#include "ddrive/core/reference.h"
+
+namespace ddrive {
+namespace {
+
+constexpr std::size_t kMaxSamples = 400000;  // of the curve, for the auto pass
+
+// The auto pass: tau at t = k dt for every step until tau passes the duration, plus the
+// reference's look-ahead.
+std::vector<double> auto_timing(const RunConfig& config) {
+  const TrajectoryConfig& trajectory = config.trajectory;
+  const TimeScalingConfig& scaling = trajectory.time_scaling;
+  const RobotGeometry& robot = config.robot;
+  const WheelLimits limits = wheel_limits(config.constraints.motor);
+  const double dt = config.dt;
+  const double span = config.duration + 3.0 * dt;  // [s of curve time], with the look-ahead
+  double h = 0.25 * dt;                            // the sampling of the curve [s]
+  if (span / h > static_cast<double>(kMaxSamples)) h = span / static_cast<double>(kMaxSamples);
+  const std::size_t samples = static_cast<std::size_t>(std::ceil(span / h)) + 1;
+  const std::size_t pieces = samples - 1;
+
+  // The pieces between samples: their length and heading (held where the curve stands still).
+  std::vector<double> length(pieces), heading(pieces);
+  double x0 = evaluate(trajectory.x, 0.0);
+  double y0 = evaluate(trajectory.y, 0.0);
+  double held = 0.0;
+  for (std::size_t j = 0; j < pieces; ++j) {
+    const double tau = static_cast<double>(j + 1) * h;
+    const double x1 = evaluate(trajectory.x, tau);
+    const double y1 = evaluate(trajectory.y, tau);
+    length[j] = std::hypot(x1 - x0, y1 - y0);
+    if (length[j] > kMinReferenceSpeed * h) held = std::atan2(y1 - y0, x1 - x0);
+    heading[j] = held;
+    x0 = x1;
+    y0 = y1;
+  }
+
+  // Per piece, the largest rate d tau / d t: at most 1, and within margin x each wheel's limit
+  // for the piece's speed and turn per unit of tau (V_c, omega_c).
+  std::vector<double> rate_bound(pieces);
+  for (std::size_t j = 0; j < pieces; ++j) {
+    const double v_curve = length[j] / h;
+    const double w_curve = j > 0 ? fold_half_turn(heading[j] - heading[j - 1]) / h : 0.0;
+    double bound = 1.0;
+    for (const double sign : {-1.0, 1.0}) {  // left, right
+      const double demand = (v_curve + sign * robot.half_track * w_curve) / robot.wheel_radius;
+      const double allowed = scaling.margin * limits.of(sign < 0.0 ? 0 : 1, demand);
+      if (std::abs(demand) * bound > allowed) bound = allowed / std::abs(demand);
+    }
+    rate_bound[j] = bound;
+  }
+  // The along-path speed at each sample, within the bounds of the pieces on either side; then
+  // forward from rest and backward, |dv/dt| <= max_accel: v^2 changes by at most 2 a ds.
+  std::vector<double> speed(samples);
+  for (std::size_t i = 0; i < samples; ++i) {
+    const std::size_t before = i > 0 ? i - 1 : 0;
+    const std::size_t after = std::min(i, pieces - 1);
+    speed[i] = std::min(rate_bound[before] * length[before], rate_bound[after] * length[after]) / h;
+  }
+  const double two_a = 2.0 * scaling.max_accel;
+  speed[0] = 0.0;
+  for (std::size_t i = 1; i < samples; ++i) {
+    speed[i] = std::min(speed[i], std::sqrt(speed[i - 1] * speed[i - 1] + two_a * length[i - 1]));
+  }
+  for (std::size_t i = samples - 1; i-- > 0;) {
+    speed[i] = std::min(speed[i], std::sqrt(speed[i + 1] * speed[i + 1] + two_a * length[i]));
+  }
+
+  // Each piece at constant acceleration from speed[j] to speed[j + 1] (where the curve moves),
+  // or at its rate bound (where it stands still); tau then follows the distance covered.
+  struct Piece {
+    double duration;  // [s] of real time
+    double v0;        // [m/s] at its start
+    double accel;     // [m/s^2]
+    bool moving;
+  };
+  const auto piece = [&](std::size_t j) {
+    const double v0 = speed[j];
+    const double v1 = speed[j + 1];
+    if (length[j] > kMinReferenceSpeed * h && v0 + v1 > 1e-12) {
+      return Piece{2.0 * length[j] / (v0 + v1), v0, (v1 * v1 - v0 * v0) / (2.0 * length[j]), true};
+    }
+    return Piece{h / rate_bound[j], 0.0, 0.0, false};
+  };
+  std::vector<double> tau_of_step;
+  const long max_steps = std::lround(ConfigLimits::kMaxDuration / dt) + 3;
+  double start = 0.0;  // [s], when piece j starts
+  std::size_t j = 0;
+  Piece current = piece(0);
+  long past_end = 0;
+  for (long k = 0; k <= max_steps; ++k) {
+    const double t = static_cast<double>(k) * dt;
+    while (start + current.duration < t && j + 1 < pieces) {
+      start += current.duration;
+      current = piece(++j);
+    }
+    const double into = std::clamp(t - start, 0.0, current.duration);
+    const double share =
+        current.moving
+            ? std::min(1.0, (current.v0 * into + 0.5 * current.accel * into * into) / length[j])
+            : into / current.duration;
+    const double tau = (static_cast<double>(j) + share) * h;
+    tau_of_step.push_back(tau);
+    if (tau >= config.duration - 1e-9 && ++past_end > 2) break;
+    if (j + 1 >= pieces && into >= current.duration) break;  // the samples are used up
+  }
+  return tau_of_step;
+}
+
+}  // namespace
+
+ReferenceTiming ReferenceTiming::uniform(double dt, double factor) {
+  ReferenceTiming timing(dt);
+  timing.factor_ = factor;
+  return timing;
+}
+
+ReferenceTiming ReferenceTiming::table(double dt, std::vector<double> tau) {
+  ReferenceTiming timing(dt);
+  timing.tau_ = std::make_shared<const std::vector<double>>(std::move(tau));
+  return timing;
+}
+
+double ReferenceTiming::tau(long step) const noexcept {
+  if (!tau_) {
+    const double t = static_cast<double>(step) * dt_;
+    return factor_ == 1.0 ? t : t / factor_;
+  }
+  const std::vector<double>& table = *tau_;
+  const long size = static_cast<long>(table.size());
+  if (step < size) return table[static_cast<std::size_t>(std::max(step, 0L))];
+  // Past the table, at its last rate.
+  const double last = table.back();
+  const double slope = size > 1 ? last - table[table.size() - 2] : dt_;
+  return last + slope * static_cast<double>(step - size + 1);
+}
+
+long ReferenceTiming::steps_to(double duration, long max_steps) const noexcept {
+  if (!tau_) {
+    return std::clamp(std::lround(duration * factor_ / dt_), 1L, std::max(1L, max_steps));
+  }
+  const std::vector<double>& table = *tau_;
+  for (long k = 0; k < static_cast<long>(table.size()) && k <= max_steps; ++k) {
+    if (table[static_cast<std::size_t>(k)] >= duration - 1e-9) return std::max(1L, k);
+  }
+  return std::max(1L, std::min(max_steps, static_cast<long>(table.size()) - 1));
+}
+
+ReferenceTiming make_timing(const RunConfig& config) {
+  validate(config);
+  const TimeScalingConfig& scaling = config.trajectory.time_scaling;
+  const bool point = config.trajectory.x.curve == Curve::kConstant &&
+                     config.trajectory.y.curve == Curve::kConstant;
+  if (config.mode != Mode::kTrajectory || point || scaling.mode == TimeScalingMode::kNone) {
+    return ReferenceTiming(config.dt);
+  }
+  if (scaling.mode == TimeScalingMode::kUniform) {
+    const Feasibility raw = scan_feasibility(config, ReferenceTiming(config.dt));
+    return ReferenceTiming::uniform(config.dt, std::max(1.0, raw.peak_ratio / scaling.margin));
+  }
+  return ReferenceTiming::table(config.dt, auto_timing(config));
+}
+
+}  // namespace ddrive
