@@ -4,6 +4,7 @@ add_library(ddrive_core STATIC
   src/linearization.cc
   src/riccati.cc
   src/lqr.cc
+  src/lqi.cc
   src/curves.cc
   src/reference.cc
   src/trackers.cc
@@ -11,6 +12,7 @@ add_library(ddrive_core STATIC
   src/config.cc
   src/polyline.cc
   src/feasibility.cc
+  src/allocation.cc
   src/time_scaling.cc
   src/plant.cc
   src/simulation.cc

@@ -33,11 +33,11 @@ DoublingResult<N> structured_doubling(Eigen::Matrix<double, N, N> ak,
   for (int iteration = 1; iteration <= options.max_iterations; ++iteration) {
     Matrix w = Matrix::Identity();
     w.noalias() += gk * hk;
-    // W = I + G H with G, H >= 0 has real eigenvalues >= 1, so det W >= 1: the closed-form
-    // 2x2 inverse is safe and cheapest; larger sizes solve by LU.
+    // W = I + G H with G, H >= 0 has real eigenvalues >= 1, so det W >= 1: Eigen's closed-form
+    // inverse (cofactors, up to 4x4) is safe and cheapest; larger sizes solve by LU.
     Matrix w_inv_a;
     Matrix w_inv_g;
-    if constexpr (N == 2) {
+    if constexpr (N <= 4) {
       const Matrix w_inv = w.inverse();
       w_inv_a.noalias() = w_inv * ak;
       w_inv_g.noalias() = w_inv * gk;

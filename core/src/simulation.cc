@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "ddrive/core/allocation.h"
 #include "ddrive/core/model.h"
 #include "ddrive/core/polyline.h"
 
@@ -90,6 +91,7 @@ RunMetrics MetricsAccumulator::finish(StopReason reason, const TrackerProgress& 
 Controller::Controller(const RunConfig& config)
     : config_(validated(config)),
       timing_(make_timing(config_)),
+      limits_(wheel_limits(config_.constraints.motor)),
       tracker_(make_tracker(config_, timing_)),
       total_steps_(timing_.scaled()
                        ? timing_.steps_to(config_.duration,
@@ -135,14 +137,24 @@ Frame Controller::update(const Pose& pose, const std::optional<Pose>& true_pose)
   } else {
     frame.k = control.lqr.k;
     frame.spectral_radius = control.lqr.spectral_radius;
-    const UnicycleInput& u = control.command;
-    const WheelSpeeds wheels = to_wheel_speeds(u, config_.robot);
+    UnicycleInput u = control.command;
+    WheelSpeeds wheels = to_wheel_speeds(u, config_.robot);
     if (!std::isfinite(u.v) || !std::isfinite(u.omega) || !std::isfinite(wheels.left) ||
         !std::isfinite(wheels.right) || !control.lqr.k.allFinite()) {
       faulted_ = true;
       frame.k.setZero();
       frame.spectral_radius = 0.0;
       return frame;
+    }
+    bool limited = false;
+    if (config_.constraints.enabled && config_.constraints.allocation != Allocation::kClip) {
+      // What is sent is the allocated command: the frame shows it.
+      const Allocated allocated = allocate(wheels, limits_, config_.constraints.allocation);
+      limited = allocated.limited;
+      if (limited) {
+        wheels = allocated.wheels;
+        u = to_unicycle(wheels, config_.robot);
+      }
     }
     frame.v = u.v;
     frame.omega = u.omega;
@@ -152,7 +164,8 @@ Frame Controller::update(const Pose& pose, const std::optional<Pose>& true_pose)
     const WheelCommand right = to_command(config_.constraints.motor.right, wheels.right);
     frame.cmd_left = left.counts;
     frame.cmd_right = right.counts;
-    frame.saturated = config_.constraints.enabled && (left.saturated || right.saturated);
+    frame.saturated = config_.constraints.enabled && (limited || left.saturated || right.saturated);
+    tracker_->applied(frame.saturated);
     last_gain_ = frame.k;
     last_spectral_radius_ = frame.spectral_radius;
   }

@@ -22,7 +22,7 @@ std::unique_ptr<Tracker> make_tracker(const RunConfig& config, const ReferenceTi
                                          config.r, config.dt, config.tolerance);
   }
   return std::make_unique<TrajectoryTracker>(config.trajectory, config.q, config.r, timing,
-                                             config.tolerance);
+                                             config.tolerance, config.integral);
 }
 
 bool choose_direction(double theta, double& theta_d, double& v_d) noexcept {
@@ -38,11 +38,18 @@ TrajectoryTracker::TrajectoryTracker(const TrajectoryConfig& reference, const St
 
 TrajectoryTracker::TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q,
                                      const InputWeight& r, const ReferenceTiming& timing,
-                                     double tolerance)
+                                     double tolerance,
+                                     const std::optional<IntegralConfig>& integral)
     : reference_(reference.x, reference.y, timing),
       solver_(q, r, timing.dt()),
       point_speed_(reference.point_speed),
-      tolerance_(tolerance) {}
+      tolerance_(tolerance) {
+  if (integral && !reference_.is_point()) integral_.emplace(q, r, *integral, timing.dt());
+}
+
+void TrajectoryTracker::applied(bool saturated) noexcept {
+  if (integral_) integral_->applied(saturated);
+}
 
 ControlStep TrajectoryTracker::update(long step, const Pose& pose) noexcept {
   const DesiredState desired = reference_.at(step);
@@ -76,6 +83,10 @@ ControlStep TrajectoryTracker::update(long step, const Pose& pose) noexcept {
   out.reversed = choose_direction(pose.theta, theta_d, v_d);
   out.desired.theta = theta_d;
   out.error << dx, dy, wrap_angle(pose.theta - theta_d);
+  if (integral_) {
+    out.command = integral_->control(out.error, v_d, desired.omega, theta_d, out.lqr);
+    return out;
+  }
   out.lqr = solver_.solve(v_d, theta_d);
   out.command = feedback(out.lqr, out.error, v_d, desired.omega);
   return out;

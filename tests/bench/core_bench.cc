@@ -4,6 +4,7 @@
 #include <random>
 
 #include "ddrive/core/linearization.h"
+#include "ddrive/core/lqi.h"
 #include "ddrive/core/lqr.h"
 #include "ddrive/core/reference.h"
 #include "ddrive/core/scenarios.h"
@@ -76,6 +77,24 @@ void BM_ClosedLoopEigenvalues(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ClosedLoopEigenvalues);
+
+// The 5-state LQI gain (linearize the augmented model, DARE, K, spectral radius): the
+// decoupled solve of the usual diagonal weights, and the general 5x5 doubling.
+void lqi_gain(benchmark::State& state, const StateMatrix& q) {
+  const LqiSolver solver(q, InputWeight::Identity(), {2.0, 2.0}, 0.05);
+  double theta = 0.0;
+  for (auto _ : state) {
+    theta += 1e-3;
+    const LqiSolution solution = solver.solve(0.3, theta);
+    benchmark::DoNotOptimize(solution.k.data());
+  }
+}
+void BM_LqiGainDecoupled(benchmark::State& state) { lqi_gain(state, StateMatrix::Identity()); }
+void BM_LqiGainGeneral(benchmark::State& state) {
+  lqi_gain(state, StateMatrix(State(1.0, 1.5, 1.0).asDiagonal()));
+}
+BENCHMARK(BM_LqiGainDecoupled);
+BENCHMARK(BM_LqiGainGeneral);
 
 RunConfig figure_eight_60s() {
   RunConfig config;

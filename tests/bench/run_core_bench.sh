@@ -21,7 +21,7 @@ PY
 }
 printf '%-40s %12s\n' benchmark median
 for name in BM_GainRotated/v_0_3 BM_GainRotated/v_1e_5 BM_GainDirect/v_0_3 BM_GainDirect/v_1e_5 \
-            BM_GainWarm BM_ClosedLoopEigenvalues BM_FigureEight60s BM_FigureEight60sRealistic \
+            BM_GainWarm BM_ClosedLoopEigenvalues BM_LqiGainDecoupled BM_LqiGainGeneral BM_FigureEight60s BM_FigureEight60sRealistic \
             BM_FigureEight60sGainsCold \
             BM_FigureEight60sGainsWarm BM_FigureEight60sGainsNearFloor; do
   ns=$(median "$name")

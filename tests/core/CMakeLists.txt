@@ -10,6 +10,7 @@ add_executable(ddrive_core_tests
   config_test.cc
   plant_test.cc
   time_scaling_test.cc
+  lqi_test.cc
 )
 target_link_libraries(ddrive_core_tests PRIVATE ddrive_core GTest::gtest_main ddrive_warnings)
 target_compile_definitions(ddrive_core_tests PRIVATE

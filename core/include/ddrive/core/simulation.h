@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "ddrive/core/config.h"
+#include "ddrive/core/feasibility.h"
 #include "ddrive/core/frame.h"
 #include "ddrive/core/plant.h"
 #include "ddrive/core/trackers.h"
@@ -90,6 +91,7 @@ class Controller {
  private:
   RunConfig config_;
   ReferenceTiming timing_;
+  WheelLimits limits_;  // of the motor map, for the allocation
   std::unique_ptr<Tracker> tracker_;
   long step_ = 0;
   long total_steps_;

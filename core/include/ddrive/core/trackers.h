@@ -2,9 +2,11 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "ddrive/core/config.h"
+#include "ddrive/core/lqi.h"
 #include "ddrive/core/lqr.h"
 #include "ddrive/core/reference.h"
 
@@ -41,6 +43,10 @@ class Tracker {
   virtual ControlStep update(long step, const Pose& pose) noexcept = 0;
 
   virtual TrackerProgress progress() const noexcept = 0;
+
+  // The command of the last update() went out; `saturated` when a wheel asked for more than
+  // its limit. Integral action integrates (or, saturated, may not) here.
+  virtual void applied(bool /*saturated*/) noexcept {}
 };
 
 // The tracker a config asks for (its mode and options), its reference on `timing`.
@@ -56,9 +62,11 @@ class TrajectoryTracker final : public Tracker {
   // @throws std::invalid_argument for weights LqrSolver rejects.
   TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q, const InputWeight& r,
                     double dt, double tolerance);
-  // The reference on a time-scaled timing (time_scaling.h).
+  // The reference on a time-scaled timing (time_scaling.h), with integral action when
+  // `integral` is given (a moving reference only: a point has no position error to integrate).
   TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q, const InputWeight& r,
-                    const ReferenceTiming& timing, double tolerance);
+                    const ReferenceTiming& timing, double tolerance,
+                    const std::optional<IntegralConfig>& integral = std::nullopt);
 
   // The control at step k for the measured pose. A moving reference:
   //   e = q - q_d (angle wrapped), u = -K e + [V_d, omega_d].
@@ -66,12 +74,14 @@ class TrajectoryTracker final : public Tracker {
   // tracker steers its heading as the path tracker does, e = [0, 0, theta - theta_d].
   ControlStep update(long step, const Pose& pose) noexcept override;
   TrackerProgress progress() const noexcept override;
+  void applied(bool saturated) noexcept override;
 
   bool is_point() const { return reference_.is_point(); }
 
  private:
   TrajectoryReference reference_;
   LqrSolver solver_;
+  std::optional<IntegralAction> integral_;
   double point_speed_;    // [m/s]
   double tolerance_;      // [m]
   bool reached_ = false;  // the constant point
