@@ -3,13 +3,16 @@ info:
   title: ddrive
   version: 0.1.0
   summary: LQR tracking sessions for differential-drive robots, over REST and WebSocket.
+  license:
+    name: Proprietary, all rights reserved (no licence has been granted yet)
+    identifier: LicenseRef-Proprietary
   description: |
     One process runs many tracking sessions (a tracker, its config, a plant and its recorded
     frames) and serves them to the dashboard, scripts and supervisors.
 
     **Authentication.** Every route but `/healthz` and the static files needs the server's token
-    as `Authorization: Bearer TOKEN`. WebSocket upgrades may give it as the `token` query
-    parameter instead (browsers cannot set headers on upgrades). The dashboard is opened at
+    as `Authorization: Bearer TOKEN` (else 401). WebSocket upgrades may give it as the `token`
+    query parameter instead (browsers cannot set headers on upgrades). The dashboard is opened at
     `http://HOST:PORT/?token=TOKEN`, the URL the server prints when it starts.
 
     **Host and Origin.** The Host header must name the bind address (or `localhost` for a
@@ -18,7 +21,12 @@ info:
 
     **Errors.** Every 4xx and 5xx body is `application/problem+json` (RFC 9457), see
     `components/schemas/Problem`; `pointer` names the offending field by JSON pointer into the
-    request body (e.g. `/lqr/q`). Bad input changes nothing.
+    request body (e.g. `/lqr/q`). Bad input changes nothing. Besides the responses each
+    operation lists, any route may answer 405 (a method the path does not take; `Allow` lists
+    those it does), 421 (Host), 431 (request headers above the limit) and 503 (the connection
+    cap, the server shutting down, or out of memory). Every route but `/healthz` answers 429
+    (with `Retry-After` [s]) beyond the per-client request rate (`--rate-limit`), and a request
+    body above `--body-limit` gets 413 before any route sees it.
 
     **Units.** SI throughout: m, s, rad, m/s, rad/s; wheel commands in counts (-255..255).
 
@@ -29,48 +37,36 @@ info:
 
     **Session states.** `created` → `running` ⇄ `paused` → `finished` | `stopped` | `faulted`;
     `reset` returns any state to `created` (frames cleared). Rates: `1`, `2`, `10` (times real
-    time) or `"max"` (as fast as possible).
-  x-websocket-envelopes:
-    description: |
-      WebSocket messages are JSON text frames, each an object with a `type`.
+    time) or `"max"` (as fast as possible). A run that ends by itself gives its `stop_reason`:
+    `duration`, `reached` or `fault`, with the fault's text in `fault` (the robot link dropped,
+    its encoders went silent, a non-finite pose or command); a run stopped by request has none.
 
-      Session stream, `GET /api/v1/sessions/{id}/stream?token=TOKEN` (server → client):
-        - `{"type":"hello","session":SessionSummary,"config":Config,"frames":[Frame,...]}`
-          first, with every frame recorded so far (a late joiner can draw the whole run). A
-          hello may come again (after a reset): it replaces everything the client holds.
-        - `{"type":"frame","frame":Frame}` once per control step, in step order.
-        - `{"type":"state","id":ID,"state":STATE,"rate":RATE,"step":N,"stop_reason":REASON|null}`
-          on every state change; with `"metrics":Metrics` once the run has ended.
-        - `{"type":"config","config":Config}` after a PATCH of the config.
-        - `{"type":"deleted","id":ID}` before the server closes the stream of a deleted session.
-        - `{"type":"error","status":N,"title":"...","detail":"...","pointer":"..."}` in reply to
-          a client message that was refused (same fields as a Problem).
-      Session stream (client → server): `{"type":"start","rate":1|2|10|"max"}` (rate optional,
-      default 1), `{"type":"pause"}`, `{"type":"stop"}`, `{"type":"reset"}`.
-
-      Fleet stream, `GET /api/v1/stream?token=TOKEN` (server → client):
-        - `{"type":"fleet","sessions":[SessionSummary,...],"estop":BOOL}` on connect and then at
-          5 Hz.
-        - `{"type":"state","id":ID,"state":STATE,"rate":RATE,"step":N,"stop_reason":REASON|null}`
-          on every session's state change.
-        - `{"type":"created","session":SessionSummary}` and `{"type":"deleted","id":ID}`.
-        - `{"type":"estop","engaged":BOOL}` when the software stop latch changes.
-        - `{"type":"event","event":NAME,...}` other fleet events. Robots send
-          `robot_connected` and `robot_disconnected` (with `robot`), `calibration` (with `robot`
-          and `job`, the job's status, about twice a second and when it ends) and
-          `serial_unavailable` (with `device` and `reason`).
-
-      Limits: a client message above 64 KiB closes the stream with code 1009; the server pings
-      an idle stream; a reader whose queue stays full for 5 s is disconnected; on shutdown the
-      server closes every stream with code 1001 (going away).
+    **WebSocket streams.** Messages are JSON text frames, each an object with a `type`. The 101
+    response of each stream route gives the schema of what the server sends, its request body
+    what the client may send. A client message above 64 KiB closes the stream with code 1009;
+    the server pings an idle stream; a reader whose queue stays full for 5 s is disconnected; on
+    shutdown the server closes every stream with code 1001 (going away).
 servers:
   - url: http://127.0.0.1:8080
 security:
   - bearer: []
+tags:
+  - name: sessions
+    description: Tracking sessions, their control, frames and streams.
+  - name: simulation
+    description: Stateless computations (batch runs, gains) and the reference libraries.
+  - name: robots
+    description: The robot bridge, calibration and the software stop.
+  - name: storage
+    description: Saved configurations and the recorded runs.
+  - name: server
+    description: Liveness, metrics and this document.
 paths:
   /healthz:
     get:
-      summary: Liveness probe (no token needed).
+      operationId: healthz
+      tags: [server]
+      summary: Liveness probe (no token needed, not rate limited).
       security: []
       responses:
         '200':
@@ -79,33 +75,50 @@ paths:
             application/json:
               schema:
                 type: object
+                additionalProperties: false
+                required: [status, sessions]
                 properties:
                   status: {const: ok}
-                  sessions: {type: integer}
+                  sessions: {type: integer, minimum: 0, description: sessions held}
+        '421': {$ref: '#/components/responses/Misdirected'}
   /metrics:
     get:
+      operationId: metrics
+      tags: [server]
       summary: Prometheus text metrics.
       description: |
         `ddrive_sessions{state}`, `ddrive_steps_total`, `ddrive_steps_per_second`,
-        `ddrive_websocket_clients`, `ddrive_frames_dropped_total`, `ddrive_http_connections`,
-        `ddrive_http_requests_total{route,code}`, `ddrive_http_request_duration_seconds{route}`
-        (histogram).
+        `ddrive_fleet_clients`, `ddrive_estop_engaged`, `ddrive_websocket_clients`,
+        `ddrive_frames_dropped_total`, `ddrive_http_connections`,
+        `ddrive_http_connections_refused_total`, `ddrive_http_requests_total{route,code}`,
+        `ddrive_http_request_duration_seconds{route}` (histogram), and
+        `ddrive_http_route_info{route,method,path} 1` for every route of the server's table
+        (`route` is the operationId here).
       responses:
         '200':
           description: Metrics in the Prometheus text exposition format 0.0.4.
           content:
-            text/plain: {}
-        '401': {$ref: '#/components/responses/Problem'}
+            text/plain:
+              schema: {type: string}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/openapi.yaml:
     get:
+      operationId: openapi
+      tags: [server]
       summary: This document.
       responses:
         '200':
           description: OpenAPI 3.1 description.
           content:
-            application/yaml: {}
+            application/yaml:
+              schema: {type: string}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/sessions:
     get:
+      operationId: sessions_list
+      tags: [sessions]
       summary: Every session's summary.
       responses:
         '200':
@@ -114,14 +127,23 @@ paths:
             application/json:
               schema:
                 type: object
+                additionalProperties: false
+                required: [sessions]
                 properties:
                   sessions:
                     type: array
                     items: {$ref: '#/components/schemas/SessionSummary'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
     post:
+      operationId: sessions_create
+      tags: [sessions]
       summary: Create a session from a config.
-      description: The body is a Config; absent fields take their defaults. The session starts
-        in state `created`.
+      description: |
+        The body is a Config; absent fields take their defaults. The session starts in state
+        `created` on the simulated plant. 429 (with `Retry-After`) when the server holds
+        `--max-sessions` sessions already; 422 at `/duration` for a run longer than
+        `--max-session-steps` steps.
       requestBody:
         required: true
         content:
@@ -131,18 +153,24 @@ paths:
         '201':
           description: Created; `Location` is `/api/v1/sessions/{id}`.
           headers:
-            Location: {schema: {type: string}}
+            Location:
+              description: The new session's URL path.
+              required: true
+              schema: {type: string}
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Session'}
-        '400': {$ref: '#/components/responses/Problem'}
-        '413': {$ref: '#/components/responses/Problem'}
-        '422': {$ref: '#/components/responses/Problem'}
-        '429': {$ref: '#/components/responses/Problem'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '413': {$ref: '#/components/responses/ContentTooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/sessions/{id}:
     parameters:
-      - $ref: '#/components/parameters/id'
+      - $ref: '#/components/parameters/SessionId'
     get:
+      operationId: session_get
+      tags: [sessions]
       summary: Config, state, latest frame and metrics.
       responses:
         '200':
@@ -150,39 +178,57 @@ paths:
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Session'}
-        '404': {$ref: '#/components/responses/Problem'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
     patch:
+      operationId: session_patch
+      tags: [sessions]
       summary: Change the config (JSON merge patch, RFC 7396).
       description: |
         While `created`, any field. While `paused`, only `lqr`, `constraints` and `tolerance`
         (retuning mid-run; the new values apply from the next step, the recorded frames stay);
-        another field gives 409 naming it. Other states: 409.
+        another field gives 409 naming it. Other states: 409. The stream's clients get a
+        `config` message.
       requestBody:
         required: true
         content:
           application/merge-patch+json:
-            schema: {type: object}
+            schema: {$ref: '#/components/schemas/ConfigPatch'}
           application/json:
-            schema: {type: object}
+            schema: {$ref: '#/components/schemas/ConfigPatch'}
       responses:
         '200':
           description: The session with its new config.
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Session'}
-        '404': {$ref: '#/components/responses/Problem'}
-        '409': {$ref: '#/components/responses/Problem'}
-        '422': {$ref: '#/components/responses/Problem'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '409': {$ref: '#/components/responses/Conflict'}
+        '413': {$ref: '#/components/responses/ContentTooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
     delete:
+      operationId: session_delete
+      tags: [sessions]
       summary: Stop and delete the session; its streams get a `deleted` message and close.
       responses:
         '204': {description: Deleted.}
-        '404': {$ref: '#/components/responses/Problem'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/sessions/{id}/start:
     parameters:
-      - $ref: '#/components/parameters/id'
+      - $ref: '#/components/parameters/SessionId'
     post:
+      operationId: session_start
+      tags: [sessions]
       summary: Start (from created) or resume (from paused), at a rate.
+      description: |
+        409 once the run has ended (reset it first) and while the software stop is engaged.
+        A session bound to a robot runs in real time: another rate gives 422 at `/rate`.
       requestBody:
         required: false
         content:
@@ -198,26 +244,36 @@ paths:
           content:
             application/json:
               schema: {$ref: '#/components/schemas/SessionSummary'}
-        '404': {$ref: '#/components/responses/Problem'}
-        '409': {$ref: '#/components/responses/Problem'}
-        '422': {$ref: '#/components/responses/Problem'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '409': {$ref: '#/components/responses/Conflict'}
+        '413': {$ref: '#/components/responses/ContentTooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/sessions/{id}/pause:
     parameters:
-      - $ref: '#/components/parameters/id'
+      - $ref: '#/components/parameters/SessionId'
     post:
-      summary: Pause a running session.
+      operationId: session_pause
+      tags: [sessions]
+      summary: Pause a running session (a robot gets 0 0 and stands still).
       responses:
         '200':
           description: The session summary after the change.
           content:
             application/json:
               schema: {$ref: '#/components/schemas/SessionSummary'}
-        '404': {$ref: '#/components/responses/Problem'}
-        '409': {$ref: '#/components/responses/Problem'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '409': {$ref: '#/components/responses/Conflict'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/sessions/{id}/stop:
     parameters:
-      - $ref: '#/components/parameters/id'
+      - $ref: '#/components/parameters/SessionId'
     post:
+      operationId: session_stop
+      tags: [sessions]
       summary: Stop a created, running or paused session for good (state `stopped`).
       responses:
         '200':
@@ -225,12 +281,16 @@ paths:
           content:
             application/json:
               schema: {$ref: '#/components/schemas/SessionSummary'}
-        '404': {$ref: '#/components/responses/Problem'}
-        '409': {$ref: '#/components/responses/Problem'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '409': {$ref: '#/components/responses/Conflict'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/sessions/{id}/reset:
     parameters:
-      - $ref: '#/components/parameters/id'
+      - $ref: '#/components/parameters/SessionId'
     post:
+      operationId: session_reset
+      tags: [sessions]
       summary: Back to `created` with no frames, from any state.
       responses:
         '200':
@@ -238,13 +298,20 @@ paths:
           content:
             application/json:
               schema: {$ref: '#/components/schemas/SessionSummary'}
-        '404': {$ref: '#/components/responses/Problem'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/sessions/{id}/bind:
     parameters:
-      - $ref: '#/components/parameters/id'
+      - $ref: '#/components/parameters/SessionId'
     post:
+      operationId: session_bind
+      tags: [sessions]
       summary: Bind the session to a robot (or back to the simulated plant with null).
-      description: Only while `created`. An unknown robot gives 422 at `/robot`.
+      description: |
+        Only while `created` (409 otherwise). An unknown robot gives 422 at `/robot`; a robot
+        that is not connected, already driven, or held by the software stop gives 409. Binding
+        takes the robot's calibrated motor map into the config.
       requestBody:
         required: true
         content:
@@ -254,19 +321,23 @@ paths:
               additionalProperties: false
               required: [robot]
               properties:
-                robot: {type: [string, 'null']}
+                robot: {type: [string, 'null'], description: 'a robot id, or null for the simulator'}
       responses:
         '200':
           description: The session summary after the change.
           content:
             application/json:
               schema: {$ref: '#/components/schemas/SessionSummary'}
-        '404': {$ref: '#/components/responses/Problem'}
-        '409': {$ref: '#/components/responses/Problem'}
-        '422': {$ref: '#/components/responses/Problem'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '409': {$ref: '#/components/responses/Conflict'}
+        '413': {$ref: '#/components/responses/ContentTooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/sessions/{id}/frames:
     parameters:
-      - $ref: '#/components/parameters/id'
+      - $ref: '#/components/parameters/SessionId'
       - name: from
         in: query
         description: First step, inclusive (default 0).
@@ -280,7 +351,10 @@ paths:
         description: '`csv` as an alternative to `Accept: text/csv`.'
         schema: {enum: [json, csv]}
     get:
-      summary: Recorded frames as JSON, or CSV for `Accept text/csv`.
+      operationId: session_frames
+      tags: [sessions]
+      summary: 'Recorded frames as JSON, or CSV for `Accept: text/csv`.'
+      description: A query parameter that does not parse gives 422.
       responses:
         '200':
           description: The frames with from <= step < to.
@@ -288,48 +362,97 @@ paths:
             application/json:
               schema:
                 type: object
+                additionalProperties: false
+                required: [id, frames]
                 properties:
-                  id: {type: string}
+                  id: {type: string, description: the session's id}
                   frames:
                     type: array
                     items: {$ref: '#/components/schemas/Frame'}
             text/csv:
               schema:
                 type: string
-                description: A header line with the frame's field names (the gain as columns
-                  k11 k12 k13 k21 k22 k23), then one line per frame.
-        '404': {$ref: '#/components/responses/Problem'}
-        '422': {$ref: '#/components/responses/Problem'}
+                description: |
+                  A header line with the frame's field names (the gain as columns k11 k12 k13
+                  k21 k22 k23), then one line per frame.
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/sessions/{id}/stream:
     parameters:
-      - $ref: '#/components/parameters/id'
+      - $ref: '#/components/parameters/SessionId'
       - $ref: '#/components/parameters/token'
     get:
-      summary: WebSocket stream of one session (see x-websocket-envelopes).
+      operationId: session_stream
+      tags: [sessions]
+      summary: WebSocket stream of one session.
+      description: |
+        First a `hello` with the session, its config and every frame recorded so far (a late
+        joiner can draw the whole run); a hello may come again after a reset and replaces
+        everything the client holds. Then a `frame` per control step in step order, a `state`
+        on every state change (with the metrics once the run has ended), a `config` after a
+        PATCH, and `deleted` before the server closes the stream of a deleted session. A client
+        message the server refuses gets an `error` (a problem's fields). A plain GET without
+        an upgrade gets 426.
+      requestBody:
+        required: false
+        description: Not an HTTP body. Once upgraded, each WebSocket message the client may send.
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/StreamCommand'}
       responses:
-        '101': {description: Switching protocols.}
-        '403': {$ref: '#/components/responses/Problem'}
-        '404': {$ref: '#/components/responses/Problem'}
-        '426': {$ref: '#/components/responses/Problem'}
+        '101':
+          description: |
+            Switching protocols. Not an HTTP body: from then on each WebSocket text message
+            the server sends is one of these.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SessionStreamMessage'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '426': {$ref: '#/components/responses/UpgradeRequired'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/stream:
     parameters:
       - $ref: '#/components/parameters/token'
     get:
-      summary: WebSocket fleet stream (see x-websocket-envelopes).
+      operationId: fleet_stream
+      tags: [sessions]
+      summary: WebSocket fleet stream.
+      description: |
+        A `fleet` summary on connect and then at 5 Hz; every session's `state` changes,
+        `created` and `deleted`; `estop` when the software stop latch changes; and `event`s:
+        robots connecting and disconnecting, calibration progress (about twice a second and
+        when a job ends), a serial device that cannot be opened. The server ignores what a
+        fleet client sends. A plain GET without an upgrade gets 426.
       responses:
-        '101': {description: Switching protocols.}
-        '403': {$ref: '#/components/responses/Problem'}
-        '426': {$ref: '#/components/responses/Problem'}
+        '101':
+          description: |
+            Switching protocols. Not an HTTP body: from then on each WebSocket text message
+            the server sends is one of these.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/FleetStreamMessage'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '426': {$ref: '#/components/responses/UpgradeRequired'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/simulate:
     post:
+      operationId: simulate
+      tags: [simulation]
       summary: Stateless batch run of a config.
       description: |
         Returns every frame and the run's metrics (the summary fields of `ddrive-sim`).
-        `?frames=false` returns the metrics only. Runs with more steps than the server's
-        batch limit (duration / dt) give 422 at `/duration`.
+        `?frames=false` returns the metrics only (`frames` is then empty). Runs with more
+        steps than the server's batch limit (duration / dt, `--max-batch-steps`) give 422 at
+        `/duration`.
       parameters:
         - name: frames
           in: query
+          description: '`false` or `0`: no frames, only the metrics.'
           schema: {type: boolean, default: true}
       requestBody:
         required: true
@@ -343,15 +466,22 @@ paths:
             application/json:
               schema:
                 type: object
+                additionalProperties: false
+                required: [frames, metrics]
                 properties:
                   frames:
                     type: array
                     items: {$ref: '#/components/schemas/Frame'}
                   metrics: {$ref: '#/components/schemas/Metrics'}
-        '400': {$ref: '#/components/responses/Problem'}
-        '422': {$ref: '#/components/responses/Problem'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '413': {$ref: '#/components/responses/ContentTooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/gain:
     post:
+      operationId: gain
+      tags: [simulation]
       summary: LQR gain, Riccati solution and closed-loop eigenvalues at one reference.
       requestBody:
         required: true
@@ -362,11 +492,25 @@ paths:
               additionalProperties: false
               required: [v]
               properties:
-                v: {type: number, description: 'V_d [m/s], may be negative'}
-                theta: {type: number, default: 0, description: 'theta_d [rad] in [-pi, pi]'}
-                dt: {type: number, default: 0.05, description: 'Ts [s] in [0.001, 1]'}
-                q: {$ref: '#/components/schemas/Weight'}
-                r: {$ref: '#/components/schemas/Weight'}
+                v:
+                  type: number
+                  minimum: -100
+                  maximum: 100
+                  description: V_d [m/s], may be negative
+                theta:
+                  type: number
+                  default: 0
+                  minimum: -3.141592653589793
+                  maximum: 3.141592653589793
+                  description: theta_d [rad]
+                dt:
+                  type: number
+                  default: 0.05
+                  minimum: 0.001
+                  maximum: 1
+                  description: Ts [s]
+                q: {$ref: '#/components/schemas/StateWeight'}
+                r: {$ref: '#/components/schemas/InputWeight'}
       responses:
         '200':
           description: The solution.
@@ -374,20 +518,41 @@ paths:
             application/json:
               schema:
                 type: object
+                additionalProperties: false
+                required: [K, P, eigenvalues, spectral_radius, converged, iterations, residual]
                 properties:
-                  K: {type: array, description: '2x3, as its two rows; u = -K e'}
-                  P: {type: array, description: 3x3}
-                  eigenvalues:
+                  K: {$ref: '#/components/schemas/Gain'}
+                  P:
+                    description: The DARE's solution, 3x3 as its rows (symmetric).
                     type: array
-                    description: of A - B K, as [re, im] pairs
-                    items: {type: array, items: {type: number}}
-                  spectral_radius: {type: number}
-                  converged: {type: boolean}
-                  iterations: {type: integer}
-                  residual: {type: number}
-        '422': {$ref: '#/components/responses/Problem'}
+                    minItems: 3
+                    maxItems: 3
+                    items: {type: array, minItems: 3, maxItems: 3, items: {type: number}}
+                  eigenvalues:
+                    description: The three eigenvalues of A - B K, as [re, im] pairs.
+                    type: array
+                    minItems: 3
+                    maxItems: 3
+                    items: {type: array, minItems: 2, maxItems: 2, items: {type: number}}
+                  spectral_radius:
+                    type: number
+                    minimum: 0
+                    description: the largest |eigenvalue| of A - B K (below 1 is stable)
+                  converged: {type: boolean, description: whether the DARE solver converged}
+                  iterations: {type: integer, minimum: 0, description: doubling steps taken}
+                  residual:
+                    type: number
+                    minimum: 0
+                    description: the DARE's residual norm at the solution
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '413': {$ref: '#/components/responses/ContentTooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/curves:
     get:
+      operationId: curves
+      tags: [simulation]
       summary: The curve library for trajectory references.
       responses:
         '200':
@@ -396,16 +561,24 @@ paths:
             application/json:
               schema:
                 type: object
+                additionalProperties: false
+                required: [curves]
                 properties:
                   curves:
                     type: array
                     items:
                       type: object
+                      additionalProperties: false
+                      required: [name, description]
                       properties:
-                        name: {type: string, description: the config's `curve` value}
+                        name: {$ref: '#/components/schemas/CurveName'}
                         description: {type: string}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/presets:
     get:
+      operationId: presets
+      tags: [simulation]
       summary: The report's scenarios as ready-to-load configs.
       responses:
         '200':
@@ -414,18 +587,26 @@ paths:
             application/json:
               schema:
                 type: object
+                additionalProperties: false
+                required: [presets]
                 properties:
                   presets:
                     type: array
                     items:
                       type: object
+                      additionalProperties: false
+                      required: [name, title, description, config]
                       properties:
                         name: {type: string}
                         title: {type: string}
                         description: {type: string}
-                        config: {$ref: '#/components/schemas/Config'}
+                        config: {$ref: '#/components/schemas/EffectiveConfig'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/estop:
     get:
+      operationId: estop_get
+      tags: [robots]
       summary: The software stop latch.
       responses:
         '200':
@@ -434,13 +615,20 @@ paths:
             application/json:
               schema:
                 type: object
+                additionalProperties: false
+                required: [engaged]
                 properties:
                   engaged: {type: boolean}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
     post:
+      operationId: estop_set
+      tags: [robots]
       summary: Engage (stops every running or paused session; starts give 409) or release.
-      description: A software stop, not an emergency stop. Engaging also sends 0 0 to every
-        robot and ends every calibration; while engaged, sessions and calibrations do not start.
-        Releasing it starts nothing.
+      description: |
+        A software stop, not an emergency stop. Engaging also sends 0 0 to every robot and ends
+        every calibration; while engaged, sessions and calibrations do not start. Releasing it
+        starts nothing.
       requestBody:
         required: true
         content:
@@ -458,12 +646,20 @@ paths:
             application/json:
               schema:
                 type: object
+                additionalProperties: false
+                required: [engaged, stopped]
                 properties:
                   engaged: {type: boolean}
-                  stopped: {type: integer, description: sessions stopped by this call}
-        '422': {$ref: '#/components/responses/Problem'}
+                  stopped: {type: integer, minimum: 0, description: sessions stopped by this call}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '413': {$ref: '#/components/responses/ContentTooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/robots:
     get:
+      operationId: robots_list
+      tags: [robots]
       summary: Every robot the bridge knows, connected or not (restored from the data directory).
       responses:
         '200':
@@ -472,14 +668,23 @@ paths:
             application/json:
               schema:
                 type: object
+                additionalProperties: false
+                required: [robots, estop, refused]
                 properties:
                   robots: {type: array, items: {$ref: '#/components/schemas/Robot'}}
                   estop: {type: boolean, description: the software stop latch}
-                  refused: {type: integer, description: connections refused for a duplicate id}
+                  refused:
+                    type: integer
+                    minimum: 0
+                    description: connections refused for a duplicate id
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/robots/{id}:
     parameters:
-      - $ref: '#/components/parameters/id'
+      - $ref: '#/components/parameters/RobotId'
     get:
+      operationId: robot_get
+      tags: [robots]
       summary: One robot.
       responses:
         '200':
@@ -487,23 +692,31 @@ paths:
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Robot'}
-        '404': {$ref: '#/components/responses/Problem'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
     delete:
+      operationId: robot_delete
+      tags: [robots]
       summary: Forget a robot that is neither connected nor driven, with its calibrations.
       responses:
         '204': {description: Forgotten.}
-        '404': {$ref: '#/components/responses/Problem'}
-        '409': {$ref: '#/components/responses/Problem'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '409': {$ref: '#/components/responses/Conflict'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/robots/{id}/calibration:
     parameters:
-      - $ref: '#/components/parameters/id'
+      - $ref: '#/components/parameters/RobotId'
     post:
+      operationId: robot_calibrate
+      tags: [robots]
       summary: Start a calibration job (bisection for L, a least-squares fit of the slope).
-      description: The robot must be connected and not driven (409 otherwise, and while the
-        software stop is engaged). Both wheels turn forwards then backwards for about half a
-        minute with the default options. The result is stored before the job reports done,
-        and used by the robot's sessions from then on; a failed job leaves the previous
-        calibration in place.
+      description: |
+        The robot must be connected and not driven (409 otherwise, and while the software stop
+        is engaged). Both wheels turn forwards then backwards for about half a minute with the
+        default options. The result is stored before the job reports done, and used by the
+        robot's sessions from then on; a failed job leaves the previous calibration in place.
       requestBody:
         required: false
         content:
@@ -511,51 +724,78 @@ paths:
             schema: {$ref: '#/components/schemas/CalibrationOptions'}
       responses:
         '202':
-          description: Started; Location names the job.
+          description: Started; `Location` names the job.
+          headers:
+            Location:
+              description: '`/api/v1/robots/{id}/calibration/job`'
+              required: true
+              schema: {type: string}
           content:
             application/json:
               schema: {$ref: '#/components/schemas/CalibrationJob'}
-        '404': {$ref: '#/components/responses/Problem'}
-        '409': {$ref: '#/components/responses/Problem'}
-        '422': {$ref: '#/components/responses/Problem'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '409': {$ref: '#/components/responses/Conflict'}
+        '413': {$ref: '#/components/responses/ContentTooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
     get:
-      summary: The calibration in use.
+      operationId: robot_calibration_get
+      tags: [robots]
+      summary: The calibration in use (404 while the robot has none).
       responses:
         '200':
           description: Per wheel and direction.
           content:
             application/json:
-              schema: {$ref: '#/components/schemas/Calibration'}
-        '404': {$ref: '#/components/responses/Problem'}
+              schema: {$ref: '#/components/schemas/RobotCalibration'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
     put:
+      operationId: robot_calibration_put
+      tags: [robots]
       summary: Set a calibration by hand (stored with synchronous=FULL before the 200).
+      description: 409 while a calibration job runs on the robot.
       requestBody:
         required: true
         content:
           application/json:
-            schema: {$ref: '#/components/schemas/Calibration'}
+            schema: {$ref: '#/components/schemas/CalibrationInput'}
       responses:
         '200':
           description: Stored and in use.
           content:
             application/json:
-              schema: {$ref: '#/components/schemas/Calibration'}
-        '404': {$ref: '#/components/responses/Problem'}
-        '409': {$ref: '#/components/responses/Problem'}
-        '422': {$ref: '#/components/responses/Problem'}
+              schema: {$ref: '#/components/schemas/RobotCalibration'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '409': {$ref: '#/components/responses/Conflict'}
+        '413': {$ref: '#/components/responses/ContentTooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/robots/{id}/calibration/job:
     parameters:
-      - $ref: '#/components/parameters/id'
+      - $ref: '#/components/parameters/RobotId'
     get:
+      operationId: robot_calibration_job
+      tags: [robots]
       summary: The progress of the robot's calibration job, or how it ended.
+      description: 404 when no calibration has run on the robot since the server started.
       responses:
         '200':
           description: The job.
           content:
             application/json:
               schema: {$ref: '#/components/schemas/CalibrationJob'}
-        '404': {$ref: '#/components/responses/Problem'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
     delete:
+      operationId: robot_calibration_abort
+      tags: [robots]
       summary: Abort the job (the robot gets 0 0; the previous calibration stays).
       responses:
         '200':
@@ -563,11 +803,15 @@ paths:
           content:
             application/json:
               schema: {$ref: '#/components/schemas/CalibrationJob'}
-        '404': {$ref: '#/components/responses/Problem'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/robots/{id}/calibrations:
     parameters:
-      - $ref: '#/components/parameters/id'
+      - $ref: '#/components/parameters/RobotId'
     get:
+      operationId: robot_calibrations
+      tags: [robots]
       summary: The robot's calibration history, newest first.
       responses:
         '200':
@@ -576,12 +820,19 @@ paths:
             application/json:
               schema:
                 type: object
+                additionalProperties: false
+                required: [calibrations]
                 properties:
-                  calibrations: {type: array, items: {$ref: '#/components/schemas/Calibration'}}
-        '404': {$ref: '#/components/responses/Problem'}
-        '503': {$ref: '#/components/responses/Problem'}
+                  calibrations:
+                    type: array
+                    items: {$ref: '#/components/schemas/StoredCalibration'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/configs:
     get:
+      operationId: configs_list
+      tags: [storage]
       summary: The saved configurations.
       responses:
         '200':
@@ -590,15 +841,18 @@ paths:
             application/json:
               schema:
                 type: object
+                additionalProperties: false
+                required: [configs]
                 properties:
                   configs: {type: array, items: {$ref: '#/components/schemas/SavedConfig'}}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/configs/{name}:
     parameters:
-      - name: name
-        in: path
-        required: true
-        schema: {type: string, maxLength: 128}
+      - $ref: '#/components/parameters/ConfigName'
     get:
+      operationId: config_get
+      tags: [storage]
       summary: One saved configuration.
       responses:
         '200':
@@ -606,9 +860,14 @@ paths:
           content:
             application/json:
               schema: {$ref: '#/components/schemas/SavedConfig'}
-        '404': {$ref: '#/components/responses/Problem'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
     put:
+      operationId: config_put
+      tags: [storage]
       summary: Save a configuration under a name (validated as for a session).
+      description: A name above 128 characters gives 422.
       requestBody:
         required: true
         content:
@@ -625,17 +884,28 @@ paths:
           content:
             application/json:
               schema: {$ref: '#/components/schemas/SavedConfig'}
-        '422': {$ref: '#/components/responses/Problem'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '413': {$ref: '#/components/responses/ContentTooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
     delete:
+      operationId: config_delete
+      tags: [storage]
       summary: Delete a saved configuration.
       responses:
         '204': {description: Deleted.}
-        '404': {$ref: '#/components/responses/Problem'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/runs:
     get:
+      operationId: runs_list
+      tags: [storage]
       summary: The recorded runs (every session that ended), newest first.
-      description: The server keeps the newest `--max-runs` runs (1000 by default) with their
-        frames; recording a run deletes the oldest beyond that.
+      description: |
+        The server keeps the newest `--max-runs` runs (1000 by default) with their frames;
+        recording a run deletes the oldest beyond that.
       responses:
         '200':
           description: The runs.
@@ -643,12 +913,18 @@ paths:
             application/json:
               schema:
                 type: object
+                additionalProperties: false
+                required: [runs]
                 properties:
-                  runs: {type: array, items: {$ref: '#/components/schemas/Run'}}
+                  runs: {type: array, items: {$ref: '#/components/schemas/RunSummary'}}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/runs/{id}:
     parameters:
-      - $ref: '#/components/parameters/id'
+      - $ref: '#/components/parameters/RunId'
     get:
+      operationId: run_get
+      tags: [storage]
       summary: One run with its config.
       responses:
         '200':
@@ -656,11 +932,15 @@ paths:
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Run'}
-        '404': {$ref: '#/components/responses/Problem'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/runs/{id}/frames:
     parameters:
-      - $ref: '#/components/parameters/id'
+      - $ref: '#/components/parameters/RunId'
     get:
+      operationId: run_frames
+      tags: [storage]
       summary: The run's frames.
       responses:
         '200':
@@ -669,20 +949,43 @@ paths:
             application/json:
               schema:
                 type: object
+                additionalProperties: false
+                required: [frames]
                 properties:
                   frames: {type: array, items: {$ref: '#/components/schemas/Frame'}}
-        '404': {$ref: '#/components/responses/Problem'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
 components:
   securitySchemes:
     bearer:
       type: http
       scheme: bearer
   parameters:
-    id:
+    SessionId:
       name: id
       in: path
       required: true
+      description: A session's id (16 hex digits).
       schema: {type: string}
+    RobotId:
+      name: id
+      in: path
+      required: true
+      description: A robot's id, as its HELLO gave it.
+      schema: {type: string}
+    RunId:
+      name: id
+      in: path
+      required: true
+      description: A recorded run's id; anything but a known positive integer gives 404.
+      schema: {type: integer, minimum: 1}
+    ConfigName:
+      name: name
+      in: path
+      required: true
+      description: The saved configuration's name.
+      schema: {type: string, maxLength: 128}
     token:
       name: token
       in: query
@@ -690,230 +993,563 @@ components:
       description: The server's token, for WebSocket upgrades from browsers.
       schema: {type: string}
   responses:
-    Problem:
-      description: An RFC 9457 problem.
+    BadRequest:
+      description: The body is not JSON (or is missing where one is required).
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    Unauthorized:
+      description: 'Missing or wrong token; `WWW-Authenticate: Bearer`.'
+      headers:
+        WWW-Authenticate:
+          description: '`Bearer`'
+          required: true
+          schema: {type: string}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    Forbidden:
+      description: A WebSocket upgrade from another origin.
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    NotFound:
+      description: No such session, robot, calibration, job, saved config or run.
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    Conflict:
+      description: The resource's state does not allow the request (the detail says why).
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    ContentTooLarge:
+      description: The request body is above `--body-limit` (the server does not read it).
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    Unprocessable:
+      description: A field is missing, unknown, of the wrong type or out of range; `pointer` names it.
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    UpgradeRequired:
+      description: 'A WebSocket route reached without an upgrade; `Upgrade: websocket`.'
+      headers:
+        Upgrade:
+          description: '`websocket`'
+          required: true
+          schema: {type: string}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    Misdirected:
+      description: The Host header does not name this server.
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    TooManyRequests:
+      description: |
+        Above the client's request rate, or (creating a session) at the session cap;
+        `Retry-After` [s].
+      headers:
+        Retry-After:
+          description: '[s] until a request may succeed'
+          required: true
+          schema: {type: integer}
       content:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}
   schemas:
+    # ---- errors -------------------------------------------------------------------------
     Problem:
       type: object
+      description: An RFC 9457 problem document.
+      additionalProperties: false
+      required: [type, title, status, detail]
       properties:
-        type: {type: string, description: '"about:blank"'}
+        type: {const: 'about:blank'}
         title: {type: string, description: the status's reason phrase}
-        status: {type: integer}
-        detail: {type: string, description: what is wrong, for a human}
-        pointer: {type: string, description: JSON pointer of the offending field, when one is}
+        status: {type: integer, minimum: 400, maximum: 599, description: the HTTP status}
+        detail: {type: string, description: 'what is wrong, for a human'}
+        pointer:
+          type: string
+          description: JSON pointer of the offending field in the request body, when there is one
         errors:
           type: array
-          description: the same as pointer and detail, in RFC 9457's example form
+          description: the same pointer and detail, in RFC 9457's example form
+          minItems: 1
           items:
             type: object
+            additionalProperties: false
+            required: [pointer, detail]
             properties:
               pointer: {type: string}
               detail: {type: string}
+    # ---- the config ---------------------------------------------------------------------
     Rate:
       description: Times real time, or as fast as possible.
       oneOf:
         - enum: [1, 2, 10]
         - const: max
-    State:
-      enum: [created, running, paused, finished, stopped, faulted]
-    Weight:
-      description: A diagonal (3 or 2 numbers) or a full symmetric matrix (rows).
+    Mode:
+      description: '`trajectory`: track a timed reference; `path`: visit waypoints in order.'
+      enum: [trajectory, path]
+    StateWeight:
+      description: Q, on (x, y, theta) errors; a diagonal (3 numbers) or the full symmetric 3x3 as rows.
       oneOf:
         - type: array
+          minItems: 3
+          maxItems: 3
           items: {type: number}
         - type: array
-          items: {type: array, items: {type: number}}
+          minItems: 3
+          maxItems: 3
+          items: {type: array, minItems: 3, maxItems: 3, items: {type: number}}
+    InputWeight:
+      description: R, on (v, omega); a diagonal (2 numbers) or the full symmetric 2x2 as rows.
+      oneOf:
+        - type: array
+          minItems: 2
+          maxItems: 2
+          items: {type: number}
+        - type: array
+          minItems: 2
+          maxItems: 2
+          items: {type: array, minItems: 2, maxItems: 2, items: {type: number}}
+    CurveName:
+      description: A curve of GET /api/v1/curves.
+      enum: ['1', t, 't^2', 'sqrt(t)', sin, cos, triangle, 'exp(-t)']
     Curve:
       type: object
+      description: One axis of a trajectory, amplitude * f(frequency * t).
       additionalProperties: false
       properties:
-        curve: {type: string, description: a name from GET /api/v1/curves}
-        amplitude: {type: number, description: '[m]'}
-        frequency: {type: number, description: '[1/s], multiplies t'}
+        curve: {$ref: '#/components/schemas/CurveName'}
+        amplitude: {type: number, minimum: -1000000, maximum: 1000000, description: '[m]'}
+        frequency: {type: number, minimum: -1000, maximum: 1000, description: '[1/s], multiplies t'}
+    MotorDirection:
+      type: object
+      description: The command map of one wheel and direction, n = round(omega * slope + sign(omega) * L).
+      additionalProperties: false
+      properties:
+        slope: {type: number, exclusiveMinimum: 0, description: '[counts per rad/s]'}
+        deadband: {type: number, minimum: 0, exclusiveMaximum: 255, description: 'L [counts]'}
+    WheelMotor:
+      type: object
+      description: One wheel's map; slope and deadband here apply to both directions.
+      additionalProperties: false
+      properties:
+        slope: {type: number, exclusiveMinimum: 0, description: '[counts per rad/s]'}
+        deadband: {type: number, minimum: 0, exclusiveMaximum: 255, description: 'L [counts]'}
+        forward: {$ref: '#/components/schemas/MotorDirection'}
+        reverse: {$ref: '#/components/schemas/MotorDirection'}
+    Motor:
+      type: object
+      description: |
+        Layered: slope and deadband here apply to every wheel and direction, a wheel's to both
+        of its directions, a direction's to itself. The server echoes either the one pair or
+        every wheel and direction.
+      additionalProperties: false
+      properties:
+        slope: {type: number, exclusiveMinimum: 0, description: '[counts per rad/s]'}
+        deadband: {type: number, minimum: 0, exclusiveMaximum: 255, description: 'L [counts]'}
+        left: {$ref: '#/components/schemas/WheelMotor'}
+        right: {$ref: '#/components/schemas/WheelMotor'}
     Config:
       type: object
       additionalProperties: false
-      description: The run configuration shared with ddrive-sim. Unknown fields, wrong types,
-        non-finite numbers and out-of-range values give 422 naming the field.
+      description: |
+        The run configuration shared with ddrive-sim. Every field is optional and takes its
+        default when absent. Unknown fields, wrong types, non-finite numbers and out-of-range
+        values give 422 naming the field.
       properties:
-        mode: {enum: [trajectory, path]}
-        dt: {type: number, minimum: 0.001, maximum: 1, description: 'Ts [s]'}
-        duration: {type: number, exclusiveMinimum: 0, maximum: 3600, description: '[s]'}
+        mode: {$ref: '#/components/schemas/Mode'}
+        dt: {type: number, minimum: 0.001, maximum: 1, description: 'Ts [s], default 0.05'}
+        duration: {type: number, exclusiveMinimum: 0, maximum: 3600, description: '[s], default 20'}
         robot:
           type: object
           additionalProperties: false
           properties:
-            wheel_radius: {type: number, description: '[m]'}
-            half_track: {type: number, description: '[m]'}
+            wheel_radius: {type: number, exclusiveMinimum: 0, maximum: 10, description: 'r [m]'}
+            half_track:
+              type: number
+              exclusiveMinimum: 0
+              maximum: 10
+              description: R [m], half the distance between the wheels
         initial_pose:
           type: object
           additionalProperties: false
           properties:
-            x: {type: number}
-            y: {type: number}
-            theta: {type: number, minimum: -3.141592653589793, maximum: 3.141592653589793}
+            x: {type: number, minimum: -1000000, maximum: 1000000, description: '[m]'}
+            y: {type: number, minimum: -1000000, maximum: 1000000, description: '[m]'}
+            theta:
+              type: number
+              minimum: -3.141592653589793
+              maximum: 3.141592653589793
+              description: '[rad]'
         lqr:
           type: object
           additionalProperties: false
+          description: Q symmetric positive semidefinite with a positive diagonal, R symmetric positive definite.
           properties:
-            q: {$ref: '#/components/schemas/Weight'}
-            r: {$ref: '#/components/schemas/Weight'}
+            q: {$ref: '#/components/schemas/StateWeight'}
+            r: {$ref: '#/components/schemas/InputWeight'}
         trajectory:
           type: object
           additionalProperties: false
+          description: Both axes `1` make a constant point, approached at point_speed.
           properties:
             x: {$ref: '#/components/schemas/Curve'}
             y: {$ref: '#/components/schemas/Curve'}
-            point_speed: {type: number, description: '[m/s]'}
+            point_speed: {type: number, exclusiveMinimum: 0, maximum: 100, description: '[m/s]'}
         path:
           type: object
           additionalProperties: false
           properties:
             waypoints:
               type: array
+              description: '[x, y] pairs [m], visited in order'
+              minItems: 1
               maxItems: 10000
-              items: {type: array, minItems: 2, maxItems: 2, items: {type: number}}
-            speed: {type: number, description: '[m/s]'}
-        tolerance: {type: number, minimum: 0, description: '[m]'}
+              items:
+                type: array
+                minItems: 2
+                maxItems: 2
+                items: {type: number, minimum: -1000000, maximum: 1000000}
+            speed: {type: number, exclusiveMinimum: 0, maximum: 100, description: '[m/s]'}
+        tolerance:
+          type: number
+          exclusiveMinimum: 0
+          maximum: 1000000
+          description: '[m] within which a point or waypoint counts as reached'
         constraints:
           type: object
           additionalProperties: false
+          description: The constrained plant (integer commands, stall in the deadband, cap at +-255).
           properties:
             enabled: {type: boolean}
-            motor:
-              type: object
-              description: '{"slope","deadband"} for all wheels, or per wheel and direction'
+            motor: {$ref: '#/components/schemas/Motor'}
+    ConfigPatch:
+      description: |
+        A JSON merge patch of a Config (RFC 7396): the fields to change, nested as in the
+        Config; the result is validated as a whole.
+      type: object
+    EffectiveConfig:
+      description: A Config as the server holds it, every field present.
+      allOf:
+        - $ref: '#/components/schemas/Config'
+        - type: object
+          required: [mode, dt, duration, robot, initial_pose, lqr, trajectory, path, tolerance, constraints]
+    # ---- frames and metrics -------------------------------------------------------------
+    Gain:
+      description: An LQR gain, 2x3 as its rows [[k11, k12, k13], [k21, k22, k23]]; u = -K e.
+      type: array
+      minItems: 2
+      maxItems: 2
+      items: {type: array, minItems: 3, maxItems: 3, items: {type: number}}
     Frame:
       type: object
-      description: One control step. CSV uses the same names, the gain as k11..k23.
+      description: One control step k. CSV uses the same names, the gain as k11..k23.
+      additionalProperties: false
+      required:
+        - step
+        - t
+        - x
+        - y
+        - theta
+        - x_ref
+        - y_ref
+        - theta_ref
+        - error
+        - v
+        - omega
+        - omega_left
+        - omega_right
+        - cmd_left
+        - cmd_right
+        - saturated
+        - waypoint
+        - k
+        - spectral_radius
+        - measured_left
+        - measured_right
       properties:
-        step: {type: integer}
-        t: {type: number, description: '[s]'}
-        x: {type: number, description: '[m]'}
+        step: {type: integer, minimum: 0, description: the step index k}
+        t: {type: number, minimum: 0, description: '[s] k * Ts'}
+        x: {type: number, description: '[m] the measured pose the step controlled from'}
         y: {type: number, description: '[m]'}
         theta: {type: number, description: '[rad]'}
-        x_ref: {type: number}
-        y_ref: {type: number}
-        theta_ref: {type: number}
-        error: {type: number, description: '[m] to the reference or current waypoint'}
-        v: {type: number, description: '[m/s] commanded'}
-        omega: {type: number, description: '[rad/s] commanded'}
-        omega_left: {type: number}
-        omega_right: {type: number}
-        cmd_left: {type: integer, description: '[counts] -255..255'}
-        cmd_right: {type: integer}
-        saturated: {type: boolean}
-        waypoint: {type: integer, description: -1 for trajectories}
-        k: {type: array, description: 'the step''s gain, [[k11,k12,k13],[k21,k22,k23]]'}
-        spectral_radius: {type: number}
-        measured_left: {type: number, description: '[rad/s] wheel speed that moved the robot into this pose: the simulated plant''s, or the robot''s encoders'}
-        measured_right: {type: number, description: '[rad/s]'}
+        x_ref: {type: number, description: '[m] the reference point (trajectory) or the current waypoint (path)'}
+        y_ref: {type: number, description: '[m]'}
+        theta_ref: {type: number, description: '[rad] the reference heading'}
+        error: {type: number, minimum: 0, description: '[m] from the robot to the reference point or current waypoint'}
+        v: {type: number, description: '[m/s] commanded linear speed'}
+        omega: {type: number, description: '[rad/s] commanded angular speed'}
+        omega_left: {type: number, description: '[rad/s] commanded left wheel speed'}
+        omega_right: {type: number, description: '[rad/s] commanded right wheel speed'}
+        cmd_left: {type: integer, minimum: -255, maximum: 255, description: '[counts] left wheel command'}
+        cmd_right: {type: integer, minimum: -255, maximum: 255, description: '[counts] right wheel command'}
+        saturated: {type: boolean, description: a wheel command was capped at +-255 (constrained plant)}
+        waypoint: {type: integer, minimum: -1, description: 'the waypoint tracked, -1 for trajectories'}
+        k: {$ref: '#/components/schemas/Gain'}
+        spectral_radius: {type: number, minimum: 0, description: 'the largest |eigenvalue| of A - B K'}
+        measured_left:
+          type: number
+          description: |
+            [rad/s] the left wheel speed that moved the robot into this pose: the simulated
+            plant's (stalled and capped under constraints), or the robot's encoders
+        measured_right: {type: number, description: '[rad/s] the same, right wheel'}
+    StopReason:
+      description: Why a run ended by itself; null while it runs and when it was stopped by request.
+      enum: [duration, reached, fault, null]
     Metrics:
       type: object
-      description: The summary of ddrive-sim.
+      description: The run's summary, as ddrive-sim prints it.
+      additionalProperties: false
+      required:
+        - steps
+        - mean_error
+        - max_error
+        - mean_error_after_2s
+        - final_error
+        - saturated_fraction
+        - waypoints_reached
+        - waypoint_count
+        - time_to_finish
+        - stop_reason
       properties:
-        steps: {type: integer}
-        mean_error: {type: number}
-        max_error: {type: number}
-        mean_error_after_2s: {type: number}
-        final_error: {type: number}
-        saturated_fraction: {type: number}
-        waypoints_reached: {type: integer}
-        time_to_finish: {type: [number, 'null']}
-        stop_reason: {type: string}
-    SessionSummary:
+        steps: {type: integer, minimum: 0, description: frames recorded}
+        mean_error: {type: number, minimum: 0, description: '[m] over the run'}
+        max_error: {type: number, minimum: 0, description: '[m]'}
+        mean_error_after_2s: {type: number, minimum: 0, description: '[m] over t >= 2 s (0 when shorter)'}
+        final_error: {type: number, minimum: 0, description: '[m] at the last step'}
+        saturated_fraction: {type: number, minimum: 0, maximum: 1, description: share of steps with a capped command}
+        waypoints_reached: {type: integer, minimum: 0, description: 'path: waypoints; point: 1 once reached'}
+        waypoint_count: {type: integer, minimum: 0, description: 'path: waypoints; point: 1; else 0'}
+        time_to_finish: {type: [number, 'null'], minimum: 0, description: '[s] when the point or last waypoint was reached'}
+        stop_reason:
+          description: '`none` while the run goes on or after a stop by request'
+          enum: [none, duration, reached, fault]
+        fault: {type: string, description: 'what faulted the run (a session''s metrics, when stop_reason is fault)'}
+    # ---- sessions -----------------------------------------------------------------------
+    SessionState:
+      enum: [created, running, paused, finished, stopped, faulted]
+    SessionStatus:
+      description: What a state change says; part of SessionSummary and the state message.
       type: object
+      required: [id, state, rate, step, stop_reason, fault]
       properties:
         id: {type: string}
-        state: {$ref: '#/components/schemas/State'}
+        state: {$ref: '#/components/schemas/SessionState'}
         rate: {$ref: '#/components/schemas/Rate'}
-        mode: {enum: [trajectory, path]}
-        plant: {enum: [ideal, constrained, robot]}
+        step: {type: integer, minimum: 0, description: frames recorded so far}
+        stop_reason: {$ref: '#/components/schemas/StopReason'}
+        fault: {type: [string, 'null'], description: 'what faulted the run, when stop_reason is fault'}
+    SessionFields:
+      description: The summary's fields beyond its status.
+      type: object
+      required: [mode, plant, robot, total_steps, frame]
+      properties:
+        mode: {$ref: '#/components/schemas/Mode'}
+        plant:
+          description: what the session drives
+          enum: [ideal, constrained, robot]
         robot: {type: [string, 'null'], description: the bound robot's id}
-        step: {type: integer, description: frames recorded so far}
-        total_steps: {type: integer}
-        stop_reason: {type: [string, 'null']}
-        frame: {description: the latest frame, or null}
-    Session:
+        total_steps: {type: integer, minimum: 0, description: duration / dt}
+        frame:
+          description: the latest frame, or null before the first step
+          oneOf:
+            - $ref: '#/components/schemas/Frame'
+            - type: 'null'
+    SessionSummary:
+      type: object
+      unevaluatedProperties: false
       allOf:
-        - $ref: '#/components/schemas/SessionSummary'
+        - $ref: '#/components/schemas/SessionStatus'
+        - $ref: '#/components/schemas/SessionFields'
+    Session:
+      description: The summary with the config and the metrics so far.
+      type: object
+      unevaluatedProperties: false
+      allOf:
+        - $ref: '#/components/schemas/SessionStatus'
+        - $ref: '#/components/schemas/SessionFields'
         - type: object
+          required: [config, metrics]
           properties:
-            config: {$ref: '#/components/schemas/Config'}
-            frame: {description: the latest frame, or null}
+            config: {$ref: '#/components/schemas/EffectiveConfig'}
             metrics: {$ref: '#/components/schemas/Metrics'}
+    # ---- robots -------------------------------------------------------------------------
     Robot:
       type: object
+      additionalProperties: false
+      required:
+        - id
+        - transport
+        - connected
+        - peer
+        - last_seen
+        - ticks_per_rev
+        - geometry
+        - link
+        - calibration
+        - driver
+        - session
+        - pose
+        - wheel_speeds
       properties:
         id: {type: string}
         transport: {enum: [tcp, serial]}
         connected: {type: boolean}
-        peer: {type: [string, 'null'], description: address:port or device}
-        last_seen: {type: integer, description: '[ms since the Unix epoch]'}
-        ticks_per_rev: {type: integer}
+        peer: {type: [string, 'null'], description: 'address:port or device, while connected'}
+        last_seen: {type: integer, description: '[ms since the Unix epoch], now while connected'}
+        ticks_per_rev: {type: integer, minimum: 0, description: '[counts] per wheel revolution'}
         geometry:
           type: object
+          additionalProperties: false
+          required: [wheel_radius, half_track, announced]
           properties:
-            wheel_radius: {type: number, description: '[m]'}
-            half_track: {type: number, description: '[m]'}
+            wheel_radius: {type: number, exclusiveMinimum: 0, description: '[m]'}
+            half_track: {type: number, exclusiveMinimum: 0, description: '[m]'}
             announced: {type: boolean, description: given in HELLO (else the defaults)}
         link:
           type: object
+          additionalProperties: false
+          required: [line_rate, lines, malformed, commands, dropped, command_latency_ms, max_command_latency_ms]
           properties:
-            line_rate: {type: number, description: '[lines/s] received'}
-            lines: {type: integer}
-            malformed: {type: integer, description: malformed, overlong or binary lines dropped}
-            commands: {type: integer, description: CMD lines sent}
-            dropped: {type: integer, description: lines not sent (write queue full)}
-            command_latency_ms: {type: [number, 'null'], description: CMD sent -> ENC applied, mean}
-            max_command_latency_ms: {type: number}
+            line_rate: {type: number, minimum: 0, description: '[lines/s] received'}
+            lines: {type: integer, minimum: 0, description: lines received}
+            malformed: {type: integer, minimum: 0, description: 'malformed, overlong or binary lines dropped'}
+            commands: {type: integer, minimum: 0, description: CMD lines sent}
+            dropped: {type: integer, minimum: 0, description: lines not sent (write queue full)}
+            command_latency_ms:
+              type: [number, 'null']
+              minimum: 0
+              description: '[ms] CMD sent to ENC applied, a moving mean; null until measured'
+            max_command_latency_ms: {type: number, minimum: 0, description: '[ms]'}
         calibration:
+          description: the calibration in use, or null
           oneOf:
-            - {$ref: '#/components/schemas/Calibration'}
-            - {type: 'null'}
-        driver: {type: [string, 'null'], description: '"session" or "calibration"'}
+            - $ref: '#/components/schemas/RobotCalibrationInUse'
+            - type: 'null'
+        driver: {type: [string, 'null'], description: '"session" or "calibration", or null'}
         session: {type: [string, 'null'], description: the id of the session bound to the robot}
         pose:
           type: object
+          description: from odometry (or the robot's POSE lines)
+          additionalProperties: false
+          required: [x, y, theta]
           properties:
-            x: {type: number}
-            y: {type: number}
-            theta: {type: number}
+            x: {type: number, description: '[m]'}
+            y: {type: number, description: '[m]'}
+            theta: {type: number, description: '[rad]'}
         wheel_speeds:
           type: object
-          description: measured by the encoders [rad/s]
+          description: measured by the encoders
+          additionalProperties: false
+          required: [left, right]
           properties:
-            left: {type: number}
-            right: {type: number}
+            left: {type: number, description: '[rad/s]'}
+            right: {type: number, description: '[rad/s]'}
     MotorCalibration:
       type: object
-      required: [slope, deadband]
+      description: One wheel and direction, as measured (or set by hand).
+      additionalProperties: false
+      required: [omega_255, deadband, slope, intercept, residual, samples]
       properties:
         omega_255: {type: number, description: '[rad/s] at command 255'}
         deadband: {type: number, description: 'L [counts], the largest command that stalls'}
         slope: {type: number, description: '[counts per rad/s]'}
-        intercept: {type: number, description: '[counts], of the fit'}
-        residual: {type: number, description: '[rad/s], RMS of the fit'}
-        samples: {type: integer}
+        intercept: {type: number, description: '[counts] of the fit'}
+        residual: {type: number, minimum: 0, description: '[rad/s] RMS of the fit'}
+        samples: {type: integer, minimum: 0, description: points of the fit}
     WheelCalibration:
       type: object
+      additionalProperties: false
       required: [forward, reverse]
       properties:
         forward: {$ref: '#/components/schemas/MotorCalibration'}
         reverse: {$ref: '#/components/schemas/MotorCalibration'}
-    Calibration:
+    CalibrationFields:
+      description: Per wheel and direction.
       type: object
       required: [left, right]
       properties:
         left: {$ref: '#/components/schemas/WheelCalibration'}
         right: {$ref: '#/components/schemas/WheelCalibration'}
-        robot: {type: string}
-        id: {type: integer}
+    StoredFields:
+      description: Where a stored calibration came from.
+      type: object
+      required: [id, created, age_s]
+      properties:
+        id: {type: integer, minimum: 0, description: 'in the store, 0 when not stored'}
         created: {type: integer, description: '[ms since the Unix epoch]'}
-        age_s: {type: number}
+        age_s: {type: number, description: '[s] since created'}
+    RobotCalibrationInUse:
+      description: A robot's calibration as GET /api/v1/robots/{id} shows it.
+      type: object
+      unevaluatedProperties: false
+      allOf:
+        - $ref: '#/components/schemas/CalibrationFields'
+        - $ref: '#/components/schemas/StoredFields'
+    RobotCalibration:
+      description: The calibration in use, with the robot's id.
+      type: object
+      unevaluatedProperties: false
+      allOf:
+        - $ref: '#/components/schemas/CalibrationFields'
+        - $ref: '#/components/schemas/StoredFields'
+        - type: object
+          required: [robot]
+          properties:
+            robot: {type: string}
+    StoredCalibration:
+      description: One calibration of the history, with what the store kept beside it.
+      type: object
+      unevaluatedProperties: false
+      allOf:
+        - $ref: '#/components/schemas/CalibrationFields'
+        - $ref: '#/components/schemas/StoredFields'
+        - type: object
+          required: [robot, meta]
+          properties:
+            robot: {type: string}
+            meta:
+              description: |
+                `{"source": "manual"}` for a calibration set by hand, else the job's
+                `measurements` and `options`.
+              type: object
+    MotorCalibrationInput:
+      type: object
+      description: One wheel and direction; what is absent follows from slope and deadband.
+      required: [slope, deadband]
+      properties:
+        slope: {type: number, exclusiveMinimum: 0, description: '[counts per rad/s]'}
+        deadband: {type: number, minimum: 0, exclusiveMaximum: 255, description: 'L [counts]'}
+        omega_255: {type: number, description: '[rad/s] at 255, default from slope and deadband'}
+        intercept: {type: number, description: '[counts], default the deadband'}
+        residual: {type: number, description: '[rad/s], default 0'}
+        samples: {type: integer, description: default 0}
+    CalibrationInput:
+      type: object
+      description: |
+        Per wheel and direction; other fields are ignored, so what GET gives can be PUT
+        back.
+      required: [left, right]
+      properties:
+        left:
+          type: object
+          required: [forward, reverse]
+          properties:
+            forward: {$ref: '#/components/schemas/MotorCalibrationInput'}
+            reverse: {$ref: '#/components/schemas/MotorCalibrationInput'}
+        right:
+          type: object
+          required: [forward, reverse]
+          properties:
+            forward: {$ref: '#/components/schemas/MotorCalibrationInput'}
+            reverse: {$ref: '#/components/schemas/MotorCalibrationInput'}
     CalibrationOptions:
       type: object
       additionalProperties: false
@@ -921,36 +1557,235 @@ components:
         settle_time: {type: number, minimum: 0.05, maximum: 10, description: '[s] default 0.4'}
         measure_time: {type: number, minimum: 0.1, maximum: 10, description: '[s] default 0.6'}
         fit_points: {type: integer, minimum: 2, maximum: 64, description: default 8}
-        stall_speed: {type: number, description: '[rad/s] below this a wheel stalls, default 0.12'}
-        min_omega_255: {type: number, description: '[rad/s] slower at 255 never moves, default 0.5'}
+        stall_speed:
+          type: number
+          exclusiveMinimum: 0
+          maximum: 5
+          description: '[rad/s] below this a wheel stalls, default 0.12'
+        min_omega_255:
+          type: number
+          exclusiveMinimum: 0
+          maximum: 100
+          description: '[rad/s] a wheel slower at 255 never moves, default 0.5'
     CalibrationJob:
       type: object
+      additionalProperties: false
+      required: [robot, state, progress, phase, measurements, started, finished, reason, calibration_id, options]
       properties:
         robot: {type: string}
         state: {enum: [running, saving, done, failed]}
         progress: {type: number, minimum: 0, maximum: 1}
-        phase: {type: string}
-        measurements: {type: integer}
-        started: {type: integer}
-        finished: {type: [integer, 'null']}
+        phase: {type: string, description: the procedure's current step}
+        measurements: {type: integer, minimum: 0}
+        started: {type: integer, description: '[ms since the Unix epoch]'}
+        finished: {type: [integer, 'null'], description: '[ms since the Unix epoch]'}
         reason: {type: [string, 'null'], description: why it failed}
-        calibration_id: {type: [integer, 'null']}
-        options: {$ref: '#/components/schemas/CalibrationOptions'}
+        calibration_id: {type: [integer, 'null'], description: the stored result's id once done}
+        options:
+          description: the options it runs with, every one
+          allOf:
+            - $ref: '#/components/schemas/CalibrationOptions'
+            - type: object
+              required: [settle_time, measure_time, fit_points, stall_speed, min_omega_255]
+    # ---- storage ------------------------------------------------------------------------
     SavedConfig:
       type: object
+      additionalProperties: false
+      required: [name, updated, config]
       properties:
-        name: {type: string}
+        name: {type: string, maxLength: 128}
         updated: {type: integer, description: '[ms since the Unix epoch]'}
-        config: {$ref: '#/components/schemas/Config'}
-    Run:
+        config: {$ref: '#/components/schemas/EffectiveConfig'}
+    RunFields:
+      description: A recorded run.
       type: object
+      required: [id, session, robot, state, stop_reason, fault, started, ended, frames, metrics]
       properties:
-        id: {type: integer}
-        session: {type: string}
-        robot: {type: [string, 'null']}
-        state: {$ref: '#/components/schemas/State'}
-        started: {type: integer}
-        ended: {type: [integer, 'null']}
-        frames: {type: integer}
+        id: {type: integer, minimum: 1}
+        session: {type: string, description: the session's id}
+        robot: {type: [string, 'null'], description: 'the robot it drove, or null (simulated)'}
+        state: {$ref: '#/components/schemas/SessionState'}
+        stop_reason: {$ref: '#/components/schemas/StopReason'}
+        fault: {type: [string, 'null'], description: 'what faulted the run, when stop_reason is fault'}
+        started: {type: integer, description: '[ms since the Unix epoch]'}
+        ended: {type: [integer, 'null'], description: '[ms since the Unix epoch]'}
+        frames: {type: integer, minimum: 0, description: frames recorded}
         metrics: {$ref: '#/components/schemas/Metrics'}
-        config: {$ref: '#/components/schemas/Config'}
+    RunSummary:
+      type: object
+      unevaluatedProperties: false
+      allOf:
+        - $ref: '#/components/schemas/RunFields'
+    Run:
+      description: A recorded run with its config.
+      type: object
+      unevaluatedProperties: false
+      allOf:
+        - $ref: '#/components/schemas/RunFields'
+        - type: object
+          required: [config]
+          properties:
+            config: {$ref: '#/components/schemas/EffectiveConfig'}
+    # ---- WebSocket messages -------------------------------------------------------------
+    StreamCommand:
+      description: What a session stream's client may send.
+      oneOf:
+        - type: object
+          additionalProperties: false
+          required: [type]
+          properties:
+            type: {const: start}
+            rate: {$ref: '#/components/schemas/Rate'}
+        - type: object
+          additionalProperties: false
+          required: [type]
+          properties:
+            type: {enum: [pause, stop, reset]}
+    HelloMessage:
+      description: First on a session stream, and again after a reset.
+      type: object
+      additionalProperties: false
+      required: [type, session, config, frames]
+      properties:
+        type: {const: hello}
+        session: {$ref: '#/components/schemas/SessionSummary'}
+        config: {$ref: '#/components/schemas/EffectiveConfig'}
+        frames: {type: array, items: {$ref: '#/components/schemas/Frame'}, description: every frame so far}
+    FrameMessage:
+      description: One control step.
+      type: object
+      additionalProperties: false
+      required: [type, frame]
+      properties:
+        type: {const: frame}
+        frame: {$ref: '#/components/schemas/Frame'}
+    StateMessage:
+      description: A state change, with the metrics once the run has ended.
+      type: object
+      unevaluatedProperties: false
+      allOf:
+        - $ref: '#/components/schemas/SessionStatus'
+        - type: object
+          required: [type]
+          properties:
+            type: {const: state}
+            metrics: {$ref: '#/components/schemas/Metrics'}
+    ConfigMessage:
+      description: The config after a PATCH.
+      type: object
+      additionalProperties: false
+      required: [type, config]
+      properties:
+        type: {const: config}
+        config: {$ref: '#/components/schemas/EffectiveConfig'}
+    DeletedMessage:
+      description: The session was deleted (a session stream closes after it).
+      type: object
+      additionalProperties: false
+      required: [type, id]
+      properties:
+        type: {const: deleted}
+        id: {type: string}
+    ErrorMessage:
+      description: A client message was refused; the fields of a Problem.
+      type: object
+      additionalProperties: false
+      required: [type, title, status, detail]
+      properties:
+        type: {const: error}
+        title: {type: string}
+        status: {type: integer, minimum: 400, maximum: 599}
+        detail: {type: string}
+        pointer: {type: string}
+        errors:
+          type: array
+          minItems: 1
+          items:
+            type: object
+            additionalProperties: false
+            required: [pointer, detail]
+            properties:
+              pointer: {type: string}
+              detail: {type: string}
+    FleetMessage:
+      description: Every session's summary, on connect and at 5 Hz.
+      type: object
+      additionalProperties: false
+      required: [type, sessions, estop]
+      properties:
+        type: {const: fleet}
+        sessions: {type: array, items: {$ref: '#/components/schemas/SessionSummary'}}
+        estop: {type: boolean, description: the software stop latch}
+    CreatedMessage:
+      type: object
+      additionalProperties: false
+      required: [type, session]
+      properties:
+        type: {const: created}
+        session: {$ref: '#/components/schemas/SessionSummary'}
+    EstopMessage:
+      description: The software stop latch changed.
+      type: object
+      additionalProperties: false
+      required: [type, engaged]
+      properties:
+        type: {const: estop}
+        engaged: {type: boolean}
+    RobotConnectedEvent:
+      type: object
+      additionalProperties: false
+      required: [type, event, robot, transport]
+      properties:
+        type: {const: event}
+        event: {const: robot_connected}
+        robot: {type: string}
+        transport: {enum: [tcp, serial]}
+    RobotDisconnectedEvent:
+      type: object
+      additionalProperties: false
+      required: [type, event, robot]
+      properties:
+        type: {const: event}
+        event: {const: robot_disconnected}
+        robot: {type: string}
+    CalibrationEvent:
+      description: A calibration job's status, about twice a second while it runs and when it ends.
+      type: object
+      additionalProperties: false
+      required: [type, event, robot, job]
+      properties:
+        type: {const: event}
+        event: {const: calibration}
+        robot: {type: string}
+        job: {$ref: '#/components/schemas/CalibrationJob'}
+    SerialUnavailableEvent:
+      description: A serial device could not be opened (once, until it opens again).
+      type: object
+      additionalProperties: false
+      required: [type, event, device, reason]
+      properties:
+        type: {const: event}
+        event: {const: serial_unavailable}
+        device: {type: string}
+        reason: {type: string}
+    SessionStreamMessage:
+      description: What the server sends on a session stream.
+      oneOf:
+        - $ref: '#/components/schemas/HelloMessage'
+        - $ref: '#/components/schemas/FrameMessage'
+        - $ref: '#/components/schemas/StateMessage'
+        - $ref: '#/components/schemas/ConfigMessage'
+        - $ref: '#/components/schemas/DeletedMessage'
+        - $ref: '#/components/schemas/ErrorMessage'
+    FleetStreamMessage:
+      description: What the server sends on the fleet stream.
+      oneOf:
+        - $ref: '#/components/schemas/FleetMessage'
+        - $ref: '#/components/schemas/StateMessage'
+        - $ref: '#/components/schemas/CreatedMessage'
+        - $ref: '#/components/schemas/DeletedMessage'
+        - $ref: '#/components/schemas/EstopMessage'
+        - $ref: '#/components/schemas/RobotConnectedEvent'
+        - $ref: '#/components/schemas/RobotDisconnectedEvent'
+        - $ref: '#/components/schemas/CalibrationEvent'
+        - $ref: '#/components/schemas/SerialUnavailableEvent'

@@ -31,7 +31,7 @@ add_executable(ddrive-server src/main.cc)
 target_compile_definitions(ddrive-server PRIVATE DDRIVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(ddrive-server PRIVATE ddrive_server_lib ddrive_robot_server CLI11::CLI11 ddrive_warnings)
 
-# Robots: the bridge library, persistence, and the emulated robot (issue 5).
+# Robots: the bridge library, persistence, and the emulated robot.
 add_subdirectory(persistence)
 add_subdirectory(robot)
 add_subdirectory(robot_emulator)

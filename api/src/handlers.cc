@@ -23,7 +23,7 @@ Response json_response(std::string body, int status = 200) {
   return response;
 }
 
-// The body as JSON; an empty body is `empty` (or an error when that is null).
+// The body as JSON; an empty body is an empty object, or 400 when `required`.
 json body_json(const Request& request, bool required = true) {
   // Any Content-Type is read as JSON: curl's -d and fetch() without headers send others.
   if (request.body.empty()) {

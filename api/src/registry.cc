@@ -66,6 +66,12 @@ void append_common(std::string& out, const SessionSnapshot& session) {
     out += stop_reason_name(session.stop_reason);
     out += '"';
   }
+  out += ",\"fault\":";
+  if (session.fault) {
+    append_json_string(out, *session.fault);
+  } else {
+    out += "null";
+  }
 }
 
 void append_summary_fields(std::string& out, const SessionSnapshot& session) {

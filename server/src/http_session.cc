@@ -175,8 +175,9 @@ void HttpSession<Stream>::handle() {
   api_request.websocket_upgrade = beast::websocket::is_upgrade(request);
 
   if (api_request.websocket_upgrade) {
-    if (upgrade(api_request)) return;
-    // upgrade() has sent its refusal.
+    // Either a WebSocket session owns the connection now, or upgrade() has sent its refusal
+    // (or found the connection gone): nothing is left to do here either way.
+    upgrade(api_request);
     return;
   }
 
@@ -224,7 +225,8 @@ bool HttpSession<Stream>::upgrade(api::Request& request) {
   bool path_matched = false;
   const int index = state_->routes().match(request, path_matched);
   const auto refuse = [&](int status, const char* detail) {
-    send(api::problem(status, detail), false, index);
+    // As dispatch() maps errors: a 401 says how to authenticate (WWW-Authenticate).
+    send(api::error_response(std::make_exception_ptr(api::ApiError(status, detail))), false, index);
     return false;
   };
   if (index < 0 || !state_->routes().routes()[static_cast<std::size_t>(index)].websocket) {

@@ -42,6 +42,8 @@ class HttpSession final : public Connection,
   void on_idle(const boost::system::error_code& ec, std::size_t bytes);
   void on_read(const boost::system::error_code& ec, std::size_t bytes);
   void handle();
+  // Hands the connection to a WebSocket session (true), or refuses the upgrade with a problem
+  // response (false; also when the connection is gone).
   bool upgrade(api::Request& request);
   void send(api::Response&& response, bool keep_alive, int route);
   void send_error(int status, const char* detail);

@@ -47,6 +47,19 @@ std::string SharedState::metrics_text() {
                 sessions_.steps_total(), sessions_.steps_per_second(), sessions_.fleet().size(),
                 sessions_.estop_engaged() ? 1 : 0);
   out += line;
+  // The route table itself, one series per route: what a client (or the API's contract test)
+  // can hold against api/openapi.yaml, whose operationIds are these route names.
+  out +=
+      "# HELP ddrive_http_route_info The server's routes.\n# TYPE ddrive_http_route_info gauge\n";
+  for (const api::Route& route : routes_.routes()) {
+    out += "ddrive_http_route_info{route=\"";
+    out += route.name;
+    out += "\",method=\"";
+    out += api::method_name(route.method);
+    out += "\",path=\"";
+    out += route.pattern;
+    out += "\"} 1\n";
+  }
   metrics_->append_prometheus(out);
   return out;
 }

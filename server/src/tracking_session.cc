@@ -17,6 +17,8 @@ using api::ApiError;
 using api::SessionState;
 
 constexpr std::string_view kFramePrefix = R"({"type":"frame","frame":)";
+// What Controller::update() met when faulted() turned true.
+constexpr std::string_view kControllerFault = "the controller met a non-finite pose or command";
 constexpr int kMaxBatch = 64;  // steps per turn at rate "max", so other sessions get theirs
 // Timer deadlines at 1x..10x round up to this grid, so sessions' timers share wake-ups.
 constexpr std::chrono::milliseconds kTimerGrid{2};
@@ -57,6 +59,7 @@ void TrackingSession::rebuild_locked() {
   latest_.reset();
   metrics_.reset();
   metrics_step_ = -1;
+  fault_.reset();
 }
 
 TrackingSession::Clock::duration TrackingSession::period_locked() const {
@@ -67,8 +70,11 @@ TrackingSession::Clock::duration TrackingSession::period_locked() const {
 std::shared_ptr<const std::string> TrackingSession::metrics_locked() {
   const long step = static_cast<long>(frames_.size());
   if (!metrics_ || metrics_step_ != step) {
-    metrics_ = std::make_shared<const std::string>(
-        api::dump(api::metrics_to_json(controller_->metrics())));
+    RunMetrics metrics = controller_->metrics();
+    if (fault_) metrics.stop_reason = StopReason::kFault;
+    nlohmann::json json = api::metrics_to_json(metrics);
+    if (fault_) json["fault"] = *fault_;
+    metrics_ = std::make_shared<const std::string>(api::dump(json));
     metrics_step_ = step;
   }
   return metrics_;
@@ -84,7 +90,8 @@ api::SessionSnapshot TrackingSession::snapshot_locked(bool with_metrics) {
   out.robot = plant_->robot_id();
   out.step = static_cast<long>(frames_.size());
   out.total_steps = controller_->total_steps();
-  out.stop_reason = controller_->stop_reason();
+  out.stop_reason = fault_ ? StopReason::kFault : controller_->stop_reason();
+  out.fault = fault_;
   out.config_json = config_json_;
   if (latest_) {
     out.frame_holder = latest_;
@@ -124,6 +131,11 @@ void TrackingSession::end_run_locked(SessionState state) {
   metrics_.reset();  // the stop reason changes without a step
   plant_->halt();
   set_state_locked(state);
+}
+
+void TrackingSession::fault_locked(std::string reason) {
+  fault_ = std::move(reason);
+  end_run_locked(SessionState::kFaulted);
 }
 
 api::SessionSnapshot TrackingSession::patch(const nlohmann::json& patch) {
@@ -290,12 +302,16 @@ void TrackingSession::start_loop_locked() {
 }
 
 void TrackingSession::step_locked() {
-  if (const auto fault = plant_->fault()) {
-    end_run_locked(SessionState::kFaulted);
+  if (std::optional<std::string> fault = plant_->fault()) {
+    fault_locked(std::move(*fault));
+    return;
+  }
+  if (controller_->faulted()) {
+    fault_locked(std::string(kControllerFault));
     return;
   }
   if (controller_->stop_reason() != StopReason::kNone) {
-    end_run_locked(controller_->faulted() ? SessionState::kFaulted : SessionState::kFinished);
+    end_run_locked(SessionState::kFinished);
     return;
   }
   Frame frame = controller_->update(plant_->pose());
@@ -303,7 +319,7 @@ void TrackingSession::step_locked() {
   frame.measured_left = measured.left;
   frame.measured_right = measured.right;
   if (controller_->faulted()) {
-    end_run_locked(SessionState::kFaulted);
+    fault_locked(std::string(kControllerFault));
     return;
   }
   plant_->apply(frame, config_);
@@ -316,9 +332,8 @@ void TrackingSession::step_locked() {
   latest_ = std::make_shared<const std::string>(std::move(message));
   broadcast_locked(latest_, true);
   events_.on_steps(1);
-  if (controller_->stop_reason() != StopReason::kNone) {
-    end_run_locked(controller_->faulted() ? SessionState::kFaulted : SessionState::kFinished);
-  }
+  // A faulted controller has returned above, so a stop here is the duration or the goal.
+  if (controller_->stop_reason() != StopReason::kNone) end_run_locked(SessionState::kFinished);
 }
 
 void TrackingSession::run(std::uint64_t generation) {

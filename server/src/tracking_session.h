@@ -13,6 +13,7 @@
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -70,6 +71,8 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   api::SessionSnapshot snapshot_locked(bool with_metrics);
   void set_state_locked(api::SessionState state);
   void end_run_locked(api::SessionState state);
+  // Ends the run as faulted, keeping `reason` for the snapshot, state message and metrics.
+  void fault_locked(std::string reason);
   void rebuild_locked();  // new controller and plant state for config_, no frames
   void step_locked();
   void start_loop_locked();
@@ -100,6 +103,9 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   std::shared_ptr<const std::string> latest_;  // {"type":"frame","frame":{...}}
   std::shared_ptr<const std::string> metrics_;
   long metrics_step_ = -1;  // frames_.size() when metrics_ was made
+  // What faulted the run (the plant's fault or the controller's); cleared by a rebuild. The
+  // controller knows nothing of the plant's faults, so the session holds their reason.
+  std::optional<std::string> fault_;
   api::SessionState state_ = api::SessionState::kCreated;
   api::Rate rate_;
   std::uint64_t generation_ = 0;  // bumps on every start, pause, stop, reset: old timers quit

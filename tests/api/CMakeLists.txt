@@ -12,3 +12,6 @@ add_test(NAME ddrive_sim_cli
 add_executable(ddrive_rest_api_tests rest_api_test.cc)
 target_link_libraries(ddrive_rest_api_tests PRIVATE ddrive_api GTest::gtest_main ddrive_warnings)
 gtest_discover_tests(ddrive_rest_api_tests DISCOVERY_TIMEOUT 30)
+
+# The OpenAPI description linted, and held against the real server (node).
+add_subdirectory(contract)

@@ -5,10 +5,10 @@ find_package(benchmark REQUIRED)
 add_executable(ddrive_bench_core core_bench.cc)
 target_link_libraries(ddrive_bench_core PRIVATE ddrive_core benchmark::benchmark ddrive_warnings)
 
-# Server benchmarks (issue 3).
+# Server benchmarks: REST and streaming load against ddrive-server.
 add_subdirectory(server)
 
-# Robot fleet benchmark (issue 5).
+# Robot fleet benchmark: many emulated robots driven through the bridge.
 if(DDRIVE_BUILD_SERVER)
   add_subdirectory(robots)
 endif()

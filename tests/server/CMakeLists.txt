@@ -1,6 +1,6 @@
 # Server tests (see tests/server/).
 
-# The Beast server (issue 3): units without sockets, then the real ddrive-server over loopback.
+# The Beast server: units without sockets, then the real ddrive-server over loopback.
 add_executable(ddrive_server_unit_tests server_units_test.cc)
 target_link_libraries(ddrive_server_unit_tests PRIVATE ddrive_server_lib GTest::gtest_main ddrive_warnings)
 gtest_discover_tests(ddrive_server_unit_tests DISCOVERY_TIMEOUT 30)
@@ -20,5 +20,5 @@ add_dependencies(ddrive_server_integration_tests ddrive-server)
 gtest_discover_tests(ddrive_server_integration_tests DISCOVERY_TIMEOUT 30
   PROPERTIES LABELS integration TIMEOUT 60)
 
-# Robots, persistence and the robot protocol (issue 5).
+# Robots, persistence and the robot protocol.
 include(${CMAKE_CURRENT_SOURCE_DIR}/robot_tests.cmake)

@@ -376,6 +376,24 @@ TEST_F(RobotSafety, ALinkDropFaultsTheSessionAndTheRobotComesBackStopped) {
   }));
   std::printf("safety: %-34s session faulted within %6.2f ms\n", "link drop",
               monotonic_ms() - dropped);
+  // The session, its metrics and the run's record say why it ended.
+  EXPECT_EQ(session["stop_reason"], "fault") << session.dump();
+  const std::string fault = session.value("fault", "");
+  EXPECT_TRUE(fault == "the robot is not connected" || fault == "the robot link dropped") << fault;
+  EXPECT_EQ(session["metrics"]["stop_reason"], "fault");
+  EXPECT_EQ(session["metrics"]["fault"], fault);
+  json run;
+  ASSERT_TRUE(eventually([&] {
+    const json runs = server_->get_json("/api/v1/runs");
+    for (const json& record : runs["runs"]) {
+      if (record["session"] == a) run = record;
+    }
+    return run.is_object();
+  }));
+  EXPECT_EQ(run["state"], "faulted");
+  EXPECT_EQ(run["stop_reason"], "fault");
+  EXPECT_EQ(run["fault"], fault);
+  EXPECT_EQ(run["metrics"]["fault"], fault);
   // The robot is back: 0 0 first, then nothing.
   auto back = std::make_unique<Child>(robot_args(robot_port_, "drop-1"));
   const auto first = next_command(*back, 5s);
@@ -408,6 +426,10 @@ TEST_F(RobotSafety, AnEncoderFaultStopsTheRobotWithinAStepOfDetection) {
   EXPECT_LT(gap, kStep + 20.0);  // the fault's step sends 0 0 instead of a command
   const json session = wait_session_end(*server_, a, 2s);
   EXPECT_EQ(session["state"], "faulted");
+  EXPECT_EQ(session["stop_reason"], "fault");
+  EXPECT_EQ(session.value("fault", "").rfind("no encoder data from the robot", 0), 0u)
+      << session.dump();
+  EXPECT_EQ(session["metrics"]["fault"], session["fault"]);
 }
 
 TEST_F(RobotSafety, SigtermSendsZeroBeforeTheServerExits) {

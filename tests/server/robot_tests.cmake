@@ -1,4 +1,4 @@
-# Tests of the robot bridge, the emulated robot, persistence and the robot protocol (issue 5).
+# Tests of the robot bridge, the emulated robot, persistence and the robot protocol.
 # Included from tests/server/CMakeLists.txt.
 
 add_executable(robot_protocol_test ${CMAKE_CURRENT_SOURCE_DIR}/../api/robot_protocol_test.cc)

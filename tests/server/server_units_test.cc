@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <boost/asio/executor_work_guard.hpp>
+#include <cmath>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <thread>
 
 #include "ddrive/api/problem.h"
@@ -183,6 +185,113 @@ TEST_F(Registry, BindingNeedsAFactory) {
       });
   EXPECT_NO_THROW(manager_.bind(id, std::string("r1")));
   EXPECT_THROW(manager_.bind(id, std::string("r2")), api::ApiError);
+}
+
+// The simulated plant until `healthy_steps` commands have been applied; then it reports
+// `reason` as its fault, or (with no reason) measures a non-finite pose, which the controller
+// itself faults on.
+class FailingPlant final : public Plant {
+ public:
+  FailingPlant(const RunConfig& config, long healthy_steps, std::optional<std::string> reason)
+      : inner_(config), healthy_steps_(healthy_steps), reason_(std::move(reason)) {}
+
+  std::string_view kind() const override { return inner_.kind(); }
+  void reset(const RunConfig& config) override {
+    inner_.reset(config);
+    applied_ = 0;
+  }
+  Pose pose() const override {
+    if (!reason_ && applied_ >= healthy_steps_) return Pose{std::nan(""), 0.0, 0.0};
+    return inner_.pose();
+  }
+  WheelSpeeds wheel_speeds() const override { return inner_.wheel_speeds(); }
+  void apply(const Frame& frame, const RunConfig& config) override {
+    inner_.apply(frame, config);
+    ++applied_;
+  }
+  std::optional<std::string> fault() const override {
+    if (reason_ && applied_ >= healthy_steps_) return reason_;
+    return std::nullopt;
+  }
+
+ private:
+  SimulatedPlant inner_;
+  const long healthy_steps_;
+  const std::optional<std::string> reason_;
+  long applied_ = 0;
+};
+
+// Binds a new session to a FailingPlant, runs it at "max" until it faults; the session's id.
+std::string run_until_fault(SessionManager& manager, std::optional<std::string> reason,
+                            const std::shared_ptr<Recorder>& recorder) {
+  manager.set_plant_factory([reason](std::string_view, const RunConfig& config) {
+    return std::make_unique<FailingPlant>(config, 7, reason);
+  });
+  const std::string id = manager.create(RunConfig{}).id;
+  manager.bind(id, std::string("failing"));
+  manager.find(id)->subscribe(recorder);
+  manager.control(id, api::Command::kStart, api::Rate{0});
+  return id;
+}
+
+TEST_F(Registry, APlantFaultEndsTheRunWithItsReasonEverywhere) {
+  auto recorder = std::make_shared<Recorder>();
+  const std::string id = run_until_fault(manager_, "the robot link dropped", recorder);
+  ASSERT_TRUE(
+      eventually([&] { return manager_.get(id, false).state == api::SessionState::kFaulted; }));
+  const api::SessionSnapshot session = manager_.get(id, true);
+  // Seven healthy steps were recorded; the eighth found the fault before it ran.
+  EXPECT_EQ(session.step, 7);
+  EXPECT_EQ(session.stop_reason, StopReason::kFault);
+  EXPECT_EQ(session.fault, "the robot link dropped");
+  const json metrics = json::parse(*session.metrics_json);
+  EXPECT_EQ(metrics["stop_reason"], "fault");
+  EXPECT_EQ(metrics["fault"], "the robot link dropped");
+  EXPECT_EQ(metrics["steps"], 7);
+  std::string body;
+  api::append_session_json(body, session);
+  const json rest = json::parse(body);
+  EXPECT_EQ(rest["stop_reason"], "fault");
+  EXPECT_EQ(rest["fault"], "the robot link dropped");
+  const json state = recorder->messages().back();
+  EXPECT_EQ(state["type"], "state");
+  EXPECT_EQ(state["state"], "faulted");
+  EXPECT_EQ(state["stop_reason"], "fault");
+  EXPECT_EQ(state["fault"], "the robot link dropped");
+  EXPECT_EQ(state["metrics"]["fault"], "the robot link dropped");
+  // A reset forgets the fault with the run.
+  const api::SessionSnapshot reset = manager_.control(id, api::Command::kReset, {});
+  EXPECT_EQ(reset.stop_reason, StopReason::kNone);
+  EXPECT_FALSE(reset.fault.has_value());
+  EXPECT_FALSE(json::parse(*manager_.get(id, true).metrics_json).contains("fault"));
+}
+
+TEST_F(Registry, AControllerFaultIsReportedAsOne) {
+  auto recorder = std::make_shared<Recorder>();
+  const std::string id = run_until_fault(manager_, std::nullopt, recorder);
+  ASSERT_TRUE(
+      eventually([&] { return manager_.get(id, false).state == api::SessionState::kFaulted; }));
+  const api::SessionSnapshot session = manager_.get(id, true);
+  EXPECT_EQ(session.step, 7);  // the step that met the non-finite pose records no frame
+  EXPECT_EQ(session.stop_reason, StopReason::kFault);
+  EXPECT_EQ(session.fault, "the controller met a non-finite pose or command");
+  EXPECT_EQ(json::parse(*session.metrics_json)["stop_reason"], "fault");
+  EXPECT_EQ(recorder->messages().back()["fault"], session.fault.value());
+}
+
+TEST_F(Registry, ARunThatEndsByItselfHasNoFault) {
+  RunConfig config;
+  config.duration = 1.0;
+  const std::string id = manager_.create(config).id;
+  manager_.control(id, api::Command::kStart, api::Rate{0});
+  ASSERT_TRUE(
+      eventually([&] { return manager_.get(id, false).state == api::SessionState::kFinished; }));
+  const api::SessionSnapshot session = manager_.get(id, true);
+  EXPECT_EQ(session.stop_reason, StopReason::kDuration);
+  EXPECT_FALSE(session.fault.has_value());
+  std::string body;
+  api::append_summary_json(body, session);
+  EXPECT_TRUE(json::parse(body)["fault"].is_null());
 }
 
 }  // namespace

@@ -78,7 +78,8 @@ nlohmann::json CalibrationJob::status_json() const {
   out["options"] = {{"settle_time", options_.settle_time},
                     {"measure_time", options_.measure_time},
                     {"fit_points", options_.fit_points},
-                    {"stall_speed", options_.stall_speed}};
+                    {"stall_speed", options_.stall_speed},
+                    {"min_omega_255", options_.min_omega_255}};
   return out;
 }
 

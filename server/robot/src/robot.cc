@@ -216,9 +216,7 @@ nlohmann::json Robot::status_json() const {
     out["calibration"] = nullptr;
   }
   out["driver"] = driver_ ? json(*driver_) : json(nullptr);
-  const std::string prefix = "session:";
-  out["session"] = driver_ && driver_->rfind(prefix, 0) == 0 ? json(driver_->substr(prefix.size()))
-                                                             : json(nullptr);
+  out["session"] = nullptr;
   const Pose pose = odometry_.pose();
   out["pose"] = {{"x", pose.x}, {"y", pose.y}, {"theta", pose.theta}};
   const WheelSpeeds speeds = odometry_.speeds();

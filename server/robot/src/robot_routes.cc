@@ -52,14 +52,26 @@ json calibration_json(const std::string& robot_id, const RobotCalibration& c) {
 }
 
 json run_json(const persistence::RunRecord& r, bool with_config) {
+  json metrics = json::parse(r.metrics_json, nullptr, false);
+  // The metrics hold why the run ended; the record says it as a session's summary does.
+  json stop_reason = nullptr;
+  json fault = nullptr;
+  if (metrics.is_object()) {
+    if (const auto it = metrics.find("stop_reason"); it != metrics.end() && *it != "none") {
+      stop_reason = *it;
+    }
+    if (const auto it = metrics.find("fault"); it != metrics.end()) fault = *it;
+  }
   json out = {{"id", r.id},
               {"session", r.session_id},
               {"robot", r.robot_id ? json(*r.robot_id) : json(nullptr)},
               {"state", r.state},
+              {"stop_reason", std::move(stop_reason)},
+              {"fault", std::move(fault)},
               {"started", r.started_ms},
               {"ended", r.ended_ms ? json(*r.ended_ms) : json(nullptr)},
               {"frames", r.frame_count},
-              {"metrics", json::parse(r.metrics_json, nullptr, false)}};
+              {"metrics", std::move(metrics)}};
   if (with_config) out["config"] = json::parse(r.config_json, nullptr, false);
   return out;
 }
@@ -128,6 +140,7 @@ void add_robot_routes(api::RouteTable& routes, RobotRegistry& registry, persiste
         if (store) store->delete_robot(id);
         Response response;
         response.status = 204;
+        response.content_type.clear();
         return response;
       });
 
@@ -233,6 +246,7 @@ void add_robot_routes(api::RouteTable& routes, RobotRegistry& registry, persiste
         }
         Response response;
         response.status = 204;
+        response.content_type.clear();
         return response;
       });
 

@@ -1,4 +1,4 @@
-# Server benchmarks (issue 3): the streaming load client; rest_bench.sh and stream_bench.sh
+# Server benchmarks: the streaming load client; rest_bench.sh and stream_bench.sh
 # run them against ddrive-server (and nginx for the REST peer).
 if(DDRIVE_BUILD_SERVER)
   find_package(Boost 1.74 REQUIRED)

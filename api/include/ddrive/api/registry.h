@@ -46,6 +46,7 @@ struct SessionSnapshot {
   long step = 0;                     // frames recorded
   long total_steps = 0;
   StopReason stop_reason = StopReason::kNone;
+  std::optional<std::string> fault;  // what faulted the run, when stop_reason is kFault
   std::shared_ptr<const std::string> config_json;   // encode_config(), compact
   std::shared_ptr<const std::string> frame_holder;  // keeps frame_json alive
   std::string_view frame_json;                      // the latest frame, empty when none
@@ -80,12 +81,12 @@ class SessionRegistry {
   virtual int set_estop(bool engaged) = 0;
 };
 
-// Session JSON, assembled from a snapshot's pieces.
-// {"id","state","rate","mode","plant","robot","step","total_steps","stop_reason","frame"}
+// Session JSON, assembled from a snapshot's pieces (the schemas of api/openapi.yaml).
+// {"id","state","rate","step","stop_reason","fault","mode","plant","robot","total_steps","frame"}
 void append_summary_json(std::string& out, const SessionSnapshot& session);
 // The summary with "config" and "metrics" (when the snapshot has them).
 void append_session_json(std::string& out, const SessionSnapshot& session);
-// {"type":"state","id","state","rate","step","stop_reason"[,"metrics"]}
+// {"type":"state","id","state","rate","step","stop_reason","fault"[,"metrics"]}
 void append_state_message(std::string& out, const SessionSnapshot& session);
 
 }  // namespace ddrive::api

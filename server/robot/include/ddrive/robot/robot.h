@@ -57,7 +57,8 @@ class Robot {
   // Sends CMD with the next seq; false when not connected. Never throws.
   bool command(int left, int right) noexcept;
   bool stop() noexcept { return command(0, 0); }
-  // One driver at a time: "session:<id>" or "calibration". False if any driver holds it.
+  // One driver at a time: "session" (a bound session's plant) or "calibration". False if any
+  // driver holds it. Which session drives it is the session registry's to say (robot_json()).
   bool claim(const std::string& driver);
   void release(const std::string& driver);
   std::optional<std::string> driver() const;
@@ -77,8 +78,9 @@ class Robot {
   std::int64_t first_seen_ms() const;
   std::int64_t last_seen_ms() const;
 
-  // The REST shape: {"id","transport","connected","last_seen","ticks_per_rev","geometry",
-  // "link":{...},"calibration":{...}|null,"driver","session","pose","wheel_speeds"}.
+  // The REST shape (Robot in api/openapi.yaml): {"id","transport","connected","peer",
+  // "last_seen","ticks_per_rev","geometry","link":{...},"calibration":{...}|null,"driver",
+  // "session","pose","wheel_speeds"}; "session" is null here, robot_json() fills it in.
   nlohmann::json status_json() const;
 
  private:
