@@ -203,7 +203,7 @@ Response handle_frames(const Request& request, Context& context) {
   Response response;
   if (csv) {
     response.content_type = "text/csv; charset=utf-8";
-    response.body = csv_header();
+    response.body = csv_header(!frames.empty() && frames.front().true_pose.has_value());
     response.body.reserve(response.body.size() + frames.size() * 220);
     for (const Frame& frame : frames) append_frame_csv(response.body, frame);
     return response;
@@ -269,7 +269,7 @@ Response handle_gain(const Request& request, Context& /*context*/) {
   } catch (const ConfigError& e) {
     std::string pointer = e.pointer();
     if (pointer.starts_with("/lqr")) pointer.erase(0, 4);
-    throw ApiError(422, e.what(), pointer);
+    throw ApiError(422, pointer + ": " + e.reason(), pointer);
   }
   const LqrSolver solver(config.q, config.r, config.dt);
   const LqrSolution solution = solver.solve(v, theta);

@@ -59,6 +59,14 @@ RunConfig constant_point_scenario() {
   return config;
 }
 
+RunConfig reverse_point_scenario() {
+  RunConfig config;
+  config.duration = 20.0;
+  config.trajectory.x = {Curve::kConstant, -1.0, 1.0};
+  config.trajectory.y = {Curve::kConstant, 0.0, 1.0};
+  return config;
+}
+
 const std::vector<Scenario>& report_scenarios() {
   static const std::vector<Scenario> scenarios{
       {"figure8", "Figure-8 trajectory",
@@ -81,6 +89,36 @@ const std::vector<Scenario>& report_scenarios() {
        "Both curves \"1\": heads for (5, -2) at 0.3 m/s and stops within 5 cm (report §5.1).",
        constant_point_scenario()},
   };
+  return scenarios;
+}
+
+PlantConfig lab_robot_plant() {
+  PlantConfig plant;
+  plant.motor_lag = 0.06;
+  plant.latency = 0.05;
+  plant.encoder_ticks = 1440;
+  plant.motor_gain = {1.0, 0.95};
+  plant.pose_source = PoseSource::kOdometry;
+  return plant;
+}
+
+RunConfig lab_robot_scenario() {
+  RunConfig config = sine_path_scenario();
+  config.plant = lab_robot_plant();
+  return config;
+}
+
+const std::vector<Scenario>& preset_scenarios() {
+  static const std::vector<Scenario> scenarios = [] {
+    std::vector<Scenario> out = report_scenarios();
+    out.push_back({"lab_robot", "Lab robot, as it really is",
+                   "Fig. 4's sinusoidal path on the report's motors with 60 ms of motor lag, one "
+                   "step of latency, 1440-tick encoders and a 5 % gain error on the right motor; "
+                   "the pose from odometry, the error from the true pose: what the report's "
+                   "controller does on the robot it was written for.",
+                   lab_robot_scenario()});
+    return out;
+  }();
   return scenarios;
 }
 
