@@ -374,7 +374,8 @@ paths:
                 type: string
                 description: |
                   A header line with the frame's field names (the gain as columns k11 k12 k13
-                  k21 k22 k23), then one line per frame.
+                  k21 k22 k23; x_true, y_true, theta_true last on the realistic plant), then one
+                  line per frame.
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '422': {$ref: '#/components/responses/Unprocessable'}
@@ -1230,17 +1231,67 @@ components:
           properties:
             enabled: {type: boolean}
             motor: {$ref: '#/components/schemas/Motor'}
+        plant:
+          description: The realistic plant; absent (or null) for the report's ideal or constrained one.
+          oneOf:
+            - $ref: '#/components/schemas/PlantConfig'
+            - type: 'null'
+    PlantConfig:
+      type: object
+      additionalProperties: false
+      description: |
+        The robot as it really is: each wheel's target speed (the command, times its motor
+        gain) arrives `latency` later and the wheel follows it with a first-order lag; white
+        speed noise per wheel and step; the true pose moves with the true radii; the measured
+        pose is odometry from quantized encoders with the nominal geometry, or the true pose
+        through a noisy external sensor. Pairs are [left, right]. Every random draw comes from
+        `seed`: the same config gives the same run.
+      properties:
+        motor_lag: {type: number, minimum: 0, maximum: 1, description: '[s] time constant of each wheel, 0 for none'}
+        latency: {type: number, minimum: 0, maximum: 1, description: '[s] from a command to the wheels, 0 for none'}
+        encoder_ticks: {type: integer, minimum: 0, maximum: 1000000, description: '[ticks per wheel revolution], 0 for exact angles'}
+        motor_gain:
+          type: array
+          description: actual / mapped wheel speed, [left, right]
+          minItems: 2
+          maxItems: 2
+          items: {type: number, minimum: 0, maximum: 2}
+        wheel_radius_scale:
+          type: array
+          description: true radius / the controller's radius, [left, right]
+          minItems: 2
+          maxItems: 2
+          items: {type: number, exclusiveMinimum: 0, maximum: 2}
+        wheel_speed_noise: {type: number, minimum: 0, maximum: 100, description: '[rad/s] standard deviation per wheel and step'}
+        pose_source:
+          description: '`odometry` from the encoders (a robot''s ENC), or `external`: the true pose through the sensor''s noise (a robot''s POSE)'
+          enum: [odometry, external]
+        pose_noise:
+          type: array
+          description: '[m, rad] the external sensor''s standard deviations'
+          minItems: 2
+          maxItems: 2
+          items: {type: number, minimum: 0}
+        seed: {type: integer, minimum: 0, maximum: 9007199254740992, description: 'of every random draw (at most 2^53)'}
+    EffectivePlantConfig:
+      description: A PlantConfig as the server holds it, every field present.
+      allOf:
+        - $ref: '#/components/schemas/PlantConfig'
+        - type: object
+          required: [motor_lag, latency, encoder_ticks, motor_gain, wheel_radius_scale, wheel_speed_noise, pose_source, pose_noise, seed]
     ConfigPatch:
       description: |
         A JSON merge patch of a Config (RFC 7396): the fields to change, nested as in the
         Config; the result is validated as a whole.
       type: object
     EffectiveConfig:
-      description: A Config as the server holds it, every field present.
+      description: A Config as the server holds it, every field present (`plant` on the realistic plant only).
       allOf:
         - $ref: '#/components/schemas/Config'
         - type: object
           required: [mode, dt, duration, robot, initial_pose, lqr, trajectory, path, tolerance, constraints]
+          properties:
+            plant: {$ref: '#/components/schemas/EffectivePlantConfig'}
     # ---- frames and metrics -------------------------------------------------------------
     Gain:
       description: An LQR gain, 2x3 as its rows [[k11, k12, k13], [k21, k22, k23]]; u = -K e.
@@ -1300,6 +1351,11 @@ components:
             [rad/s] the left wheel speed that moved the robot into this pose: the simulated
             plant's (stalled and capped under constraints), or the robot's encoders
         measured_right: {type: number, description: '[rad/s] the same, right wheel'}
+        x_true:
+          type: number
+          description: '[m] where the robot truly was, on the realistic plant only (x is what the controller measured)'
+        y_true: {type: number, description: '[m] the same, realistic plant only'}
+        theta_true: {type: number, description: '[rad] the same, realistic plant only'}
     StopReason:
       description: Why a run ended by itself; null while it runs and when it was stopped by request.
       enum: [duration, reached, fault, null]
@@ -1310,10 +1366,14 @@ components:
       required:
         - steps
         - mean_error
+        - rms_error
         - max_error
         - mean_error_after_2s
         - final_error
         - saturated_fraction
+        - effort
+        - smoothness
+        - path_deviation_rms
         - waypoints_reached
         - waypoint_count
         - time_to_finish
@@ -1321,10 +1381,19 @@ components:
       properties:
         steps: {type: integer, minimum: 0, description: frames recorded}
         mean_error: {type: number, minimum: 0, description: '[m] over the run'}
+        rms_error: {type: number, minimum: 0, description: '[m] root mean square over the run'}
         max_error: {type: number, minimum: 0, description: '[m]'}
         mean_error_after_2s: {type: number, minimum: 0, description: '[m] over t >= 2 s (0 when shorter)'}
         final_error: {type: number, minimum: 0, description: '[m] at the last step'}
         saturated_fraction: {type: number, minimum: 0, maximum: 1, description: share of steps with a capped command}
+        effort: {type: number, minimum: 0, description: 'mean of V^2 + omega^2 [m^2/s^2 + rad^2/s^2] over the commanded steps'}
+        smoothness: {type: number, minimum: 0, description: '[rad/s^2] mean |omega[k] - omega[k-1]| / dt'}
+        path_deviation_rms:
+          type: [number, 'null']
+          minimum: 0
+          description: |
+            [m] path mode: the RMS distance from the robot to the polyline of the waypoints
+            (the segments into and out of the waypoint tracked) before the goal; else null
         waypoints_reached: {type: integer, minimum: 0, description: 'path: waypoints; point: 1 once reached'}
         waypoint_count: {type: integer, minimum: 0, description: 'path: waypoints; point: 1; else 0'}
         time_to_finish: {type: [number, 'null'], minimum: 0, description: '[s] when the point or last waypoint was reached'}
@@ -1354,7 +1423,7 @@ components:
         mode: {$ref: '#/components/schemas/Mode'}
         plant:
           description: what the session drives
-          enum: [ideal, constrained, robot]
+          enum: [ideal, constrained, realistic, robot]
         robot: {type: [string, 'null'], description: the bound robot's id}
         total_steps: {type: integer, minimum: 0, description: duration / dt}
         frame:

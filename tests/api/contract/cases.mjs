@@ -31,6 +31,12 @@ const HAND_CALIBRATION = {
   right: { forward: { slope: 13, deadband: 95 }, reverse: { slope: 13, deadband: 95 } },
 };
 
+// The realistic plant: a lagging, late, noisy robot measured by odometry from coarse encoders.
+const REALISTIC = { motor_lag: 0.05, latency: 0.02, encoder_ticks: 360, motor_gain: [1.02, 0.98],
+  wheel_speed_noise: 0.05, seed: 7 };
+// The CSV columns of frame fields: the gain as its six entries.
+const csvColumns = (fields) => fields.flatMap((f) => (f === 'k' ? ['k11', 'k12', 'k13', 'k21', 'k22', 'k23'] : [f]));
+
 const hasProblemAt = (pointer) => (response) => assert.equal(response.json.pointer, pointer, response.text);
 
 export const cases = [
@@ -60,6 +66,15 @@ export const cases = [
       assert.equal(r.json.state, 'created');
       assert.equal(r.json.frame, null);
     } },
+  { op: 'sessions_create', status: 201, why: 'the realistic plant, echoed with every field',
+    request: async () => ({ body: { plant: { motor_lag: 0.1, pose_source: 'external', pose_noise: [0.01, 0.02] } } }),
+    check: async (r, c) => {
+      c.sessions.add(r.json.id);
+      assert.equal(r.json.plant, 'realistic');
+      assert.equal(r.json.config.plant.encoder_ticks, 0);  // the default, echoed
+    } },
+  { op: 'sessions_create', status: 422, why: 'a plant field out of range',
+    request: async () => ({ body: { plant: { motor_gain: [1, 3] } } }), check: hasProblemAt('/plant/motor_gain/1') },
   { op: 'sessions_create', status: 400, why: 'no body', request: async () => ({ body: '' }) },
   { op: 'sessions_create', status: 400, why: 'malformed JSON', request: async () => ({ body: MALFORMED }) },
   { op: 'sessions_create', status: 422, why: 'an unknown field', request: async () => ({ body: { lqr: { z: 1 } } }),
@@ -196,11 +211,22 @@ export const cases = [
   { op: 'session_frames', status: 200, why: 'CSV: the header names the frame\'s fields, the gain as k11..k23',
     request: async (c) => ({ params: { id: await c.session('finished') }, headers: { Accept: 'text/csv' } }),
     check: async (r, c) => {
-      const fields = Object.keys(c.spec.doc.components.schemas.Frame.properties)
-        .flatMap((f) => (f === 'k' ? ['k11', 'k12', 'k13', 'k21', 'k22', 'k23'] : [f]));
       const lines = r.text.trim().split('\n');
-      assert.deepEqual(lines[0].split(','), fields);
+      assert.deepEqual(lines[0].split(','), csvColumns(c.spec.doc.components.schemas.Frame.required));
       assert.equal(lines.length, 1 + SHORT.duration / 0.05);
+    } },
+  { op: 'session_frames', status: 200, why: 'a run on the realistic plant: the true pose beside the measured one',
+    request: async (c) => ({ params: { id: await c.session('finished', { config: { plant: REALISTIC } }) } }),
+    check: async (r) => {
+      assert.ok(r.json.frames.every((f) => Number.isFinite(f.x_true) && Number.isFinite(f.theta_true)));
+      // Odometry from 360-tick encoders: the measured pose is not the true one.
+      assert.ok(r.json.frames.some((f) => f.x !== f.x_true || f.y !== f.y_true));
+    } },
+  { op: 'session_frames', status: 200, why: 'CSV of a realistic run: every field of the Frame schema',
+    request: async (c) => ({ params: { id: await c.session('finished', { config: { plant: REALISTIC } }) }, query: { format: 'csv' } }),
+    check: async (r, c) => {
+      const header = r.text.split('\n')[0].split(',');
+      assert.deepEqual(header, csvColumns(Object.keys(c.spec.doc.components.schemas.Frame.properties)));
     } },
   { op: 'session_frames', status: 200, why: '?format=csv', request: async (c) => ({ params: { id: await c.session('finished') }, query: { format: 'csv' } }) },
   { op: 'session_frames', status: 404, why: 'an unknown id', request: async () => ({ params: { id: NONE } }) },

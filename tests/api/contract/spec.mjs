@@ -169,7 +169,15 @@ export class Spec {
       if (node.additionalProperties && typeof node.additionalProperties === 'object') {
         walk(node.additionalProperties, `${where}/additionalProperties`, false);
       }
-      for (const keyword of ['allOf', 'oneOf', 'anyOf']) {
+      // Every branch of an allOf holds of the whole object, so one closed branch closes the
+      // others; the branches of oneOf and anyOf are closed only from above.
+      const closes = (branch) => {
+        const b = resolve(this.doc, branch) || {};
+        return b.additionalProperties === false || b.unevaluatedProperties === false;
+      };
+      const closedAll = closedHere || closedAbove || (node.allOf || []).some(closes);
+      (node.allOf || []).forEach((child, i) => walk(child, `${where}/allOf/${i}`, closedAll));
+      for (const keyword of ['oneOf', 'anyOf']) {
         (node[keyword] || []).forEach((child, i) => walk(child, `${where}/${keyword}/${i}`, closedHere || closedAbove));
       }
     };
