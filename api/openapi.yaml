@@ -4,7 +4,7 @@ info:
   version: 0.1.0
   summary: LQR tracking sessions for differential-drive robots, over REST and WebSocket.
   license:
-    name: Proprietary, all rights reserved (no licence has been granted yet)
+    name: Proprietary, all rights reserved
     identifier: LicenseRef-Proprietary
   description: |
     One process runs many tracking sessions (a tracker, its config, a plant and its recorded

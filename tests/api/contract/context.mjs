@@ -14,14 +14,12 @@ export const LONG = { duration: 600 };
 export const QUICK_CALIBRATION = { settle_time: 0.05, measure_time: 0.1, fit_points: 2 };
 
 export class Context {
-  constructor({ spec, main, limited, serial, emu, bodyLimit, maxSessions }) {
+  constructor({ spec, main, serial, emu, maxSessions }) {
     this.spec = spec;
     this.main = main;  // --emulate 1, --serial, small limits
-    this.limited = limited;  // a rate limit that every request after the first exceeds
     this.serial = serial;  // the socat pair the main server has open
     this.emu = emu;  // the emulated robot's id
-    this.bodyLimit = bodyLimit;
-    this.maxSessions = maxSessions;
+    this.maxSessions = maxSessions;  // its --max-sessions
     this.sessions = new Set();
     this.robots = [];
     this.robotCount = 0;

@@ -140,7 +140,7 @@ before(async () => {
     const { json } = await request(main, 'GET', '/api/v1/robots');
     return json?.robots.find((r) => r.id.startsWith('emu') && r.connected)?.id;
   }, 20000, 'the emulated robot');
-  context = new Context({ spec, main, limited, serial, emu, bodyLimit: BODY_LIMIT, maxSessions: MAX_SESSIONS });
+  context = new Context({ spec, main, serial, emu, maxSessions: MAX_SESSIONS });
   monitor = await Stream.open(main, '/api/v1/stream', { onMessage: messageChecker('fleet_stream') });
 });
 
