@@ -550,6 +550,106 @@ paths:
         '413': {$ref: '#/components/responses/ContentTooLarge'}
         '422': {$ref: '#/components/responses/Unprocessable'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
+  /api/v1/compare:
+    post:
+      operationId: compare
+      tags: [simulation]
+      summary: Run a scorecard suite and answer its table.
+      description: |
+        Every scenario x variant x seed of the suite runs on the simulated plant (a variant's
+        patch merged into the scenario's config by RFC 7396, a seed set at `/plant/seed` of a
+        realistic scenario), on the server's worker thread, off the I/O threads. A bad suite
+        gives 422 naming the field inside the suite (`/variants/1/patch/lqr/q`); more than 64
+        scenarios, 16 variants, 16 seeds or 10^6 control steps in all give 413 naming the
+        limit. For a progress bar, use `/api/v1/compare/jobs`.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/Suite'}
+      responses:
+        '200':
+          description: One row per run, one summary per variant, and the best variant per figure.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Scorecard'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '413': {$ref: '#/components/responses/ContentTooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
+  /api/v1/compare/jobs:
+    post:
+      operationId: compare_job_create
+      tags: [simulation]
+      summary: Start a scorecard suite in the background.
+      description: |
+        The suite is checked first (400, 413 and 422 as for `/api/v1/compare`); at most two
+        run at once (429). The newest 16 jobs are kept.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/Suite'}
+      responses:
+        '202':
+          description: Started; poll the job at its Location.
+          headers:
+            Location:
+              description: '`/api/v1/compare/jobs/{id}`'
+              required: true
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/CompareJob'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '413': {$ref: '#/components/responses/ContentTooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
+  /api/v1/compare/jobs/{id}:
+    parameters:
+      - $ref: '#/components/parameters/CompareJobId'
+    get:
+      operationId: compare_job_get
+      tags: [simulation]
+      summary: A scorecard job's progress, and its result once done.
+      responses:
+        '200':
+          description: The job.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/CompareJob'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
+    delete:
+      operationId: compare_job_delete
+      tags: [simulation]
+      summary: Cancel a scorecard job (before its next run) and forget it.
+      responses:
+        '204': {description: Cancelled.}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
+  /api/v1/suites/standard:
+    get:
+      operationId: suite_standard
+      tags: [simulation]
+      summary: The standard scorecard suite.
+      description: |
+        The report's six scenarios on the ideal and the constrained plant, the lab robot as it
+        really is on the figure-8, the sine path and the forward-backward curve, a straight
+        line with a motor gain error; the report's LQR as its variant; seeds 1, 2, 3.
+        `ddrive-sim compare` runs it when given no suite.
+      responses:
+        '200':
+          description: The suite.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Suite'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/curves:
     get:
       operationId: curves
@@ -981,6 +1081,12 @@ components:
       required: true
       description: A recorded run's id; anything but a known positive integer gives 404.
       schema: {type: integer, minimum: 1}
+    CompareJobId:
+      name: id
+      in: path
+      required: true
+      description: A scorecard job's id (16 hex digits).
+      schema: {type: string}
     ConfigName:
       name: name
       in: path
@@ -1015,7 +1121,7 @@ components:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}
     NotFound:
-      description: No such session, robot, calibration, job, saved config or run.
+      description: No such session, robot, calibration, job, saved config, run or scorecard job.
       content:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}
@@ -1051,8 +1157,8 @@ components:
           schema: {$ref: '#/components/schemas/Problem'}
     TooManyRequests:
       description: |
-        Above the client's request rate, or (creating a session) at the session cap;
-        `Retry-After` [s].
+        Above the client's request rate, at the session cap (creating a session), or with two
+        scorecard jobs running (starting one); `Retry-After` [s].
       headers:
         Retry-After:
           description: '[s] until a request may succeed'
@@ -1695,6 +1801,127 @@ components:
           required: [config]
           properties:
             config: {$ref: '#/components/schemas/EffectiveConfig'}
+    # ---- scorecards ---------------------------------------------------------------------
+    Suite:
+      type: object
+      description: Scenarios x variants x seeds, each a run of the simulated plant.
+      additionalProperties: false
+      required: [scenarios]
+      properties:
+        scenarios:
+          type: array
+          minItems: 1
+          maxItems: 64
+          items:
+            type: object
+            additionalProperties: false
+            required: [name, config]
+            properties:
+              name: {type: string, minLength: 1, description: unique in the suite}
+              config: {$ref: '#/components/schemas/Config'}
+        variants:
+          type: array
+          description: 'JSON merge patches of each scenario''s config (default: one, "as given")'
+          minItems: 1
+          maxItems: 16
+          items:
+            type: object
+            additionalProperties: false
+            required: [name]
+            properties:
+              name: {type: string, minLength: 1, description: unique in the suite}
+              patch: {$ref: '#/components/schemas/ConfigPatch'}
+        seeds:
+          type: array
+          description: each sets /plant/seed of a realistic scenario (default [1])
+          minItems: 1
+          maxItems: 16
+          items: {type: integer, minimum: 0, maximum: 9007199254740992}
+    ScoreFigures:
+      description: The figures a scorecard compares.
+      type: object
+      required: [rms_error, mean_error_after_2s, max_error, final_error, path_deviation_rms, saturated_fraction, effort, smoothness, time_to_finish, compute_us_mean, compute_us_p99]
+      properties:
+        rms_error: {type: number, minimum: 0, description: '[m]'}
+        mean_error_after_2s: {type: number, minimum: 0, description: '[m]'}
+        max_error: {type: number, minimum: 0, description: '[m]'}
+        final_error: {type: number, minimum: 0, description: '[m]'}
+        path_deviation_rms: {type: [number, 'null'], minimum: 0, description: '[m] path mode only'}
+        saturated_fraction: {type: number, minimum: 0, maximum: 1}
+        effort: {type: number, minimum: 0, description: 'mean of V^2 + omega^2 [m^2/s^2 + rad^2/s^2]'}
+        smoothness: {type: number, minimum: 0, description: '[rad/s^2] mean |omega[k] - omega[k-1]| / dt'}
+        time_to_finish: {type: [number, 'null'], minimum: 0, description: '[s]'}
+        compute_us_mean: {type: number, minimum: 0, description: '[us] the controller''s own time per step'}
+        compute_us_p99: {type: number, minimum: 0, description: '[us]'}
+    ScoreRow:
+      description: One run's figures.
+      type: object
+      unevaluatedProperties: false
+      allOf:
+        - $ref: '#/components/schemas/ScoreFigures'
+        - type: object
+          required: [scenario, variant, seed, waypoints_reached, waypoint_count, stop_reason, steps]
+          properties:
+            scenario: {type: string}
+            variant: {type: string}
+            seed: {type: integer, minimum: 0}
+            waypoints_reached: {type: integer, minimum: 0}
+            waypoint_count: {type: integer, minimum: 0}
+            stop_reason: {enum: [none, duration, reached, fault]}
+            steps: {type: integer, minimum: 0}
+    ScoreSummary:
+      description: One variant's figures, each the mean over its rows (time_to_finish over the rows that finished).
+      type: object
+      unevaluatedProperties: false
+      allOf:
+        - $ref: '#/components/schemas/ScoreFigures'
+        - type: object
+          required: [variant, rows, finished, waypoint_share]
+          properties:
+            variant: {type: string}
+            rows: {type: integer, minimum: 0}
+            finished: {type: integer, minimum: 0, description: rows that reached their goal}
+            waypoint_share:
+              type: number
+              minimum: 0
+              maximum: 1
+              description: mean of waypoints_reached / waypoint_count over the rows with goals
+    BestVariants:
+      description: The variant best on each figure (the lowest, the highest waypoint_share), null when none has it.
+      type: object
+      additionalProperties: false
+      required: [rms_error, mean_error_after_2s, max_error, final_error, path_deviation_rms, saturated_fraction, effort, smoothness, time_to_finish, waypoint_share, compute_us_mean, compute_us_p99]
+      properties:
+        rms_error: {type: [string, 'null']}
+        mean_error_after_2s: {type: [string, 'null']}
+        max_error: {type: [string, 'null']}
+        final_error: {type: [string, 'null']}
+        path_deviation_rms: {type: [string, 'null']}
+        saturated_fraction: {type: [string, 'null']}
+        effort: {type: [string, 'null']}
+        smoothness: {type: [string, 'null']}
+        time_to_finish: {type: [string, 'null']}
+        waypoint_share: {type: [string, 'null']}
+        compute_us_mean: {type: [string, 'null']}
+        compute_us_p99: {type: [string, 'null']}
+    Scorecard:
+      type: object
+      additionalProperties: false
+      required: [rows, summary, best]
+      properties:
+        rows: {type: array, items: {$ref: '#/components/schemas/ScoreRow'}, description: 'scenario-major, then variant, then seed'}
+        summary: {type: array, items: {$ref: '#/components/schemas/ScoreSummary'}, description: one per variant}
+        best: {$ref: '#/components/schemas/BestVariants'}
+    CompareJob:
+      type: object
+      additionalProperties: false
+      required: [id, state, done, total]
+      properties:
+        id: {type: string}
+        state: {enum: [running, done, cancelled]}
+        done: {type: integer, minimum: 0, description: runs finished}
+        total: {type: integer, minimum: 0, description: runs in the suite}
+        result: {$ref: '#/components/schemas/Scorecard'}
     # ---- WebSocket messages -------------------------------------------------------------
     StreamCommand:
       description: What a session stream's client may send.

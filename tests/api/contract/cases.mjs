@@ -34,6 +34,12 @@ const HAND_CALIBRATION = {
 // The realistic plant: a lagging, late, noisy robot measured by odometry from coarse encoders.
 const REALISTIC = { motor_lag: 0.05, latency: 0.02, encoder_ticks: 360, motor_gain: [1.02, 0.98],
   wheel_speed_noise: 0.05, seed: 7 };
+// A small scorecard suite: a trajectory on the report's plant and the realistic one, two variants.
+const SUITE = {
+  scenarios: [{ name: 'figure-8', config: { duration: 1 } }, { name: 'realistic', config: { duration: 1, plant: { motor_lag: 0.05 } } }],
+  variants: [{ name: 'report' }, { name: 'Q x10', patch: { lqr: { q: [10, 10, 1] } } }],
+  seeds: [1, 2],
+};
 // The CSV columns of frame fields: the gain as its six entries.
 const csvColumns = (fields) => fields.flatMap((f) => (f === 'k' ? ['k11', 'k12', 'k13', 'k21', 'k22', 'k23'] : [f]));
 
@@ -338,6 +344,55 @@ export const cases = [
   { op: 'gain', status: 400, why: 'malformed JSON', request: async () => ({ body: MALFORMED }) },
   { op: 'gain', status: 422, why: 'no v', request: async () => ({ body: { theta: 0 } }), check: hasProblemAt('/v') },
   { op: 'gain', status: 422, why: 'R not positive definite', request: async () => ({ body: { v: 0.3, r: [1, 0] } }), check: hasProblemAt('/r') },
+
+  { op: 'compare', status: 200, why: 'two variants, a realistic scenario over two seeds',
+    request: async () => ({ body: SUITE }),
+    check: async (r) => {
+      // scenarios x variants x seeds: the report's plant draws nothing, its rows repeat per seed.
+      assert.equal(r.json.rows.length, 2 * 2 * 2);
+      assert.deepEqual(r.json.summary.map((x) => x.variant), ['report', 'Q x10']);
+    } },
+  { op: 'compare', status: 400, why: 'malformed JSON', request: async () => ({ body: MALFORMED }) },
+  { op: 'compare', status: 413, why: 'more than 16 seeds',
+    request: async () => ({ body: { ...SUITE, seeds: Array.from({ length: 17 }, (_, i) => i) } }), check: hasProblemAt('/seeds') },
+  { op: 'compare', status: 422, why: 'a variant that breaks a scenario, named inside the suite',
+    request: async () => ({ body: { ...SUITE, variants: [{ name: 'bad', patch: { dt: 5 } }] } }),
+    check: hasProblemAt('/variants/0/patch/dt') },
+  { op: 'compare_job_create', status: 202, why: 'a suite in the background',
+    request: async () => ({ body: SUITE }),
+    check: async (r, c) => {
+      c.later(() => c.api('DELETE', `/api/v1/compare/jobs/${r.json.id}`));
+      assert.equal(r.headers.get('location'), `/api/v1/compare/jobs/${r.json.id}`);
+      assert.equal(r.json.total, 2 * 2 * 2);
+    } },
+  { op: 'compare_job_create', status: 400, why: 'malformed JSON', request: async () => ({ body: MALFORMED }) },
+  { op: 'compare_job_create', status: 413, why: 'more than 10^6 control steps',
+    request: async () => ({ body: { scenarios: [{ name: 'long', config: { duration: 3600, dt: 0.001 } }] } }) },
+  { op: 'compare_job_create', status: 422, why: 'no scenarios', request: async () => ({ body: { scenarios: [] } }),
+    check: hasProblemAt('/scenarios') },
+  { op: 'compare_job_get', status: 200, why: 'a finished job with its scorecard',
+    request: async (c) => {
+      const { id } = await c.ok('POST', '/api/v1/compare/jobs', SUITE);
+      c.later(() => c.api('DELETE', `/api/v1/compare/jobs/${id}`));
+      await eventually(async () => (await c.ok('GET', `/api/v1/compare/jobs/${id}`)).state === 'done', 30000, 'the job to end');
+      return { params: { id } };
+    },
+    check: async (r) => assert.equal(r.json.result.rows.length, r.json.total) },
+  { op: 'compare_job_get', status: 404, why: 'an unknown id', request: async () => ({ params: { id: NONE } }) },
+  { op: 'compare_job_delete', status: 204, why: 'a job', request: async (c) => ({ params: { id: (await c.ok('POST', '/api/v1/compare/jobs', SUITE)).id } }) },
+  { op: 'compare_job_delete', status: 404, why: 'an unknown id', request: async () => ({ params: { id: NONE } }) },
+  { op: 'compare_job_create', status: 429, why: 'two jobs running already',
+    request: async (c) => {
+      // Each about 0.9 million steps: both still run when the third comes.
+      const long = { scenarios: [{ name: 'long', config: { duration: 3600 } }], variants: Array.from({ length: 13 }, (_, i) => ({ name: `v${i}` })) };
+      for (let i = 0; i < 2; ++i) {
+        const { id } = await c.ok('POST', '/api/v1/compare/jobs', long);
+        c.later(() => c.api('DELETE', `/api/v1/compare/jobs/${id}`));
+      }
+      return { body: SUITE };
+    } },
+  { op: 'suite_standard', status: 200, why: 'the standard suite, a valid request for /compare',
+    check: async (r, c) => assert.equal(c.spec.check(c.spec.requestSchema('compare'), r.json), null) },
 
   { op: 'curves', status: 200, why: 'the library the Curve schema names',
     check: async (r, c) => assert.deepEqual(r.json.curves.map((x) => x.name), c.spec.doc.components.schemas.CurveName.enum) },
