@@ -1302,6 +1302,11 @@ components:
           properties:
             q: {$ref: '#/components/schemas/StateWeight'}
             r: {$ref: '#/components/schemas/InputWeight'}
+            integral:
+              description: Integral action (LQI); absent (or null) for none, as in the report.
+              oneOf:
+                - $ref: '#/components/schemas/IntegralConfig'
+                - type: 'null'
         trajectory:
           type: object
           additionalProperties: false
@@ -1310,6 +1315,7 @@ components:
             x: {$ref: '#/components/schemas/Curve'}
             y: {$ref: '#/components/schemas/Curve'}
             point_speed: {type: number, exclusiveMinimum: 0, maximum: 100, description: '[m/s]'}
+            time_scaling: {$ref: '#/components/schemas/TimeScaling'}
         path:
           type: object
           additionalProperties: false
@@ -1324,7 +1330,27 @@ components:
                 minItems: 2
                 maxItems: 2
                 items: {type: number, minimum: -1000000, maximum: 1000000}
-            speed: {type: number, exclusiveMinimum: 0, maximum: 100, description: '[m/s]'}
+            speed:
+              type: number
+              exclusiveMinimum: 0
+              maximum: 100
+              description: '[m/s] V_d (the top speed of the cross-track follower)'
+            follower:
+              description: |
+                `heading`: the report's, the heading steered towards the next waypoint at
+                constant speed; `crosstrack`: the polyline followed (corners rounded within the
+                tolerance), slowing for turns
+              enum: [heading, crosstrack]
+            margin:
+              type: number
+              exclusiveMinimum: 0
+              maximum: 1
+              description: the share of the wheel limits a turn may ask for (crosstrack), default 0.85
+            max_accel:
+              type: number
+              exclusiveMinimum: 0
+              maximum: 100
+              description: '[m/s^2] along the path (crosstrack), default 0.5'
         tolerance:
           type: number
           exclusiveMinimum: 0
@@ -1337,11 +1363,47 @@ components:
           properties:
             enabled: {type: boolean}
             motor: {$ref: '#/components/schemas/Motor'}
+            allocation:
+              description: |
+                How a wheel command beyond its limit comes back within it: `clip` each wheel
+                alone (the report; the curvature bends), `desaturate` both by one factor (the
+                curvature kept), `turn_first` (the turn kept, the forward speed shed first)
+              enum: [clip, desaturate, turn_first]
         plant:
           description: The realistic plant; absent (or null) for the report's ideal or constrained one.
           oneOf:
             - $ref: '#/components/schemas/PlantConfig'
             - type: 'null'
+    TimeScaling:
+      type: object
+      additionalProperties: false
+      description: |
+        How fast the reference runs along its curve: tau, the curve's own time, against t.
+        With scaling, `duration` is how much of the curve to follow, in tau.
+      properties:
+        mode:
+          description: |
+            `none`: the curve's own timing (the report); `uniform`: one slow-down factor, so
+            that the peak wheel demand is margin x its limit; `auto`: per point, as fast as the
+            wheel limits x margin and max_accel allow, never faster than the curve
+          enum: [none, uniform, auto]
+        margin: {type: number, exclusiveMinimum: 0, maximum: 1, description: 'share of each wheel''s limit the reference may ask for, default 0.85'}
+        max_accel: {type: number, exclusiveMinimum: 0, maximum: 100, description: '[m/s^2] along the path (auto), default 0.5'}
+    IntegralConfig:
+      type: object
+      additionalProperties: false
+      description: The error state gains the integrals of the along-track and cross-track position errors, in the desired pose's frame.
+      properties:
+        q:
+          type: array
+          description: their weights in Q, [along, cross], default [0.5, 0.5]
+          minItems: 2
+          maxItems: 2
+          items: {type: number, exclusiveMinimum: 0, maximum: 1000000}
+        limit: {type: number, exclusiveMinimum: 0, maximum: 1000, description: '[m s] bound on each integral, default 0.5'}
+        anti_windup:
+          description: '`conditional`: no integration while a wheel saturates, and the clamp; `clamp`: only the bound; `none`'
+          enum: [conditional, clamp, none]
     PlantConfig:
       type: object
       additionalProperties: false
@@ -1431,6 +1493,7 @@ components:
         - spectral_radius
         - measured_left
         - measured_right
+        - tau
       properties:
         step: {type: integer, minimum: 0, description: the step index k}
         t: {type: number, minimum: 0, description: '[s] k * Ts'}
@@ -1457,6 +1520,7 @@ components:
             [rad/s] the left wheel speed that moved the robot into this pose: the simulated
             plant's (stalled and capped under constraints), or the robot's encoders
         measured_right: {type: number, description: '[rad/s] the same, right wheel'}
+        tau: {type: number, minimum: 0, description: '[s] the reference curve''s own time (t without time scaling)'}
         x_true:
           type: number
           description: '[m] where the robot truly was, on the realistic plant only (x is what the controller measured)'

@@ -333,6 +333,17 @@ export const cases = [
   { op: 'simulate', status: 200, why: 'the metrics only, a path under constraints',
     request: async () => ({ query: { frames: false }, body: { mode: 'path', duration: 5, constraints: { enabled: true, motor: { left: { forward: PER_WHEEL } } } } }),
     check: async (r) => assert.deepEqual(r.json.frames, []) },
+  { op: 'simulate', status: 200, why: 'time scaling, integral action and a desaturating allocation',
+    request: async () => ({ body: { duration: 3, trajectory: { time_scaling: { mode: 'auto' } },
+      lqr: { integral: { q: [0.5, 0.5], anti_windup: 'clamp' } }, constraints: { enabled: true, allocation: 'desaturate' } } }),
+    check: async (r) => {
+      const last = r.json.frames.at(-1);
+      assert.ok(last.tau > 0 && last.tau <= last.t + 1e-9, `tau ${last.tau} at t ${last.t}`);  // never faster than the curve
+    } },
+  { op: 'simulate', status: 200, why: 'the cross-track path follower',
+    request: async () => ({ body: { mode: 'path', duration: 5, path: { follower: 'crosstrack', margin: 0.5 } } }) },
+  { op: 'simulate', status: 422, why: 'an unknown time scaling',
+    request: async () => ({ body: { trajectory: { time_scaling: { mode: 'fast' } } } }), check: hasProblemAt('/trajectory/time_scaling/mode') },
   { op: 'simulate', status: 400, why: 'malformed JSON', request: async () => ({ body: MALFORMED }) },
   { op: 'simulate', status: 422, why: 'a Q that is not positive semidefinite',
     request: async () => ({ body: { lqr: { q: [[1, 2, 0], [2, 1, 0], [0, 0, 1]] } } }), check: hasProblemAt('/lqr/q') },
