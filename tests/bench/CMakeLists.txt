@@ -9,10 +9,10 @@ target_link_libraries(ddrive_bench_core PRIVATE ddrive_core benchmark::benchmark
 add_executable(ddrive_bench_scorecard scorecard_bench.cc)
 target_link_libraries(ddrive_bench_scorecard PRIVATE ddrive_api benchmark::benchmark ddrive_warnings)
 
-# Server benchmarks (issue 3).
+# Server benchmarks: REST and streaming load against ddrive-server.
 add_subdirectory(server)
 
-# Robot fleet benchmark (issue 5).
+# Robot fleet benchmark: many emulated robots driven through the bridge.
 if(DDRIVE_BUILD_SERVER)
   add_subdirectory(robots)
 endif()
