@@ -635,7 +635,22 @@ paths:
     get:
       summary: The recorded runs (every session that ended), newest first.
       description: The server keeps the newest `--max-runs` runs (1000 by default) with their
-        frames; recording a run deletes the oldest beyond that.
+        frames; recording a run deletes the oldest beyond that. Each listed run has its config's
+        `summary` instead of the config (`GET /api/v1/runs/{id}` has the whole config). Every
+        filter given must match.
+      parameters:
+        - {name: mode, in: query, required: false, schema: {enum: [trajectory, path]}}
+        - name: plant
+          in: query
+          required: false
+          description: the plant as the session named it (`ideal`, `constrained`, `robot`)
+          schema: {type: string}
+        - {name: robot, in: query, required: false, description: a robot id, schema: {type: string}}
+        - name: limit
+          in: query
+          required: false
+          description: the newest this many (100 by default)
+          schema: {type: integer, minimum: 1, maximum: 1000}
       responses:
         '200':
           description: The runs.
@@ -645,6 +660,7 @@ paths:
                 type: object
                 properties:
                   runs: {type: array, items: {$ref: '#/components/schemas/Run'}}
+        '422': {$ref: '#/components/responses/Problem'}
   /api/v1/runs/{id}:
     parameters:
       - $ref: '#/components/parameters/id'
@@ -836,7 +852,28 @@ components:
         step: {type: integer, description: frames recorded so far}
         total_steps: {type: integer}
         stop_reason: {type: [string, 'null']}
-        frame: {description: the latest frame, or null}
+        saturated_fraction:
+          type: number
+          description: share of the steps so far with a wheel command capped at ±255 (the
+            metrics' saturated_fraction of the run so far), 0 without steps
+        saturated_recent:
+          type: number
+          description: the same share over the last 20 steps (1 s at Ts = 0.05 s; fewer at the
+            start of a run), 0 without steps
+        link:
+          description: the robot link of a robot-bound session; null for a simulated one
+          oneOf:
+            - {$ref: '#/components/schemas/LinkFigures'}
+            - {type: 'null'}
+        frame: {description: 'the latest frame, or null'}
+    LinkFigures:
+      type: object
+      properties:
+        connected: {type: boolean}
+        command_latency_ms:
+          type: [number, 'null']
+          description: '[ms] CMD sent -> ENC applied, mean; null until measured'
+        line_rate: {type: number, description: '[lines/s] received from the robot'}
     Session:
       allOf:
         - $ref: '#/components/schemas/SessionSummary'
@@ -952,5 +989,16 @@ components:
         started: {type: integer}
         ended: {type: [integer, 'null']}
         frames: {type: integer}
+        mode: {enum: [trajectory, path, null], description: the config's mode}
+        plant:
+          type: [string, 'null']
+          description: the plant as the session named it (`ideal`, `constrained`, `robot`)
         metrics: {$ref: '#/components/schemas/Metrics'}
-        config: {$ref: '#/components/schemas/Config'}
+        config:
+          description: the whole config (`GET /api/v1/runs/{id}` only)
+          $ref: '#/components/schemas/Config'
+        summary:
+          type: object
+          description: the config as the list gives it (`GET /api/v1/runs` only) - the mode's
+            own reference (`trajectory` or `path`) and, for a path, `path.waypoint_count`
+            instead of `path.waypoints`

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -200,6 +201,13 @@ nlohmann::json parse_json(std::string_view text, std::size_t max_depth) {
     throw ApiError(400, "malformed JSON: " + builder.detail());
   }
   throw ApiError(builder.status(), builder.detail(), builder.pointer());
+}
+
+void append_json_number(std::string& out, double value) {
+  if (!std::isfinite(value)) value = 0.0;
+  char buffer[32];
+  const std::to_chars_result result = std::to_chars(buffer, buffer + sizeof buffer, value);
+  out.append(buffer, result.ptr);
 }
 
 void append_json_string(std::string& out, std::string_view text) {

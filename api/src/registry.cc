@@ -82,6 +82,26 @@ void append_summary_fields(std::string& out, const SessionSnapshot& session) {
   }
   out += ",\"total_steps\":";
   out += std::to_string(session.total_steps);
+  out += ",\"saturated_fraction\":";
+  append_json_number(out, session.saturated_fraction);
+  out += ",\"saturated_recent\":";
+  append_json_number(out, session.saturated_recent);
+  out += ",\"link\":";
+  if (session.link) {
+    out += "{\"connected\":";
+    out += session.link->connected ? "true" : "false";
+    out += ",\"command_latency_ms\":";
+    if (session.link->command_latency_ms) {
+      append_json_number(out, *session.link->command_latency_ms);
+    } else {
+      out += "null";
+    }
+    out += ",\"line_rate\":";
+    append_json_number(out, session.link->line_rate);
+    out += '}';
+  } else {
+    out += "null";
+  }
   out += ",\"frame\":";
   if (session.frame_json.empty()) {
     out += "null";

@@ -201,6 +201,14 @@ int main(int argc, char** argv) {
     std::cout << "ddrive-server listening on " << base << " - dashboard: " << base
               << "/?token=" << config.token << std::endl;
     robots.announce();
+    if (const auto* files = state->static_files()) {
+      if (const auto missing = files->missing_packages(); !missing.empty()) {
+        spdlog::warn(
+            "the dashboard's npm packages are missing ({} in {}): the page shows no plots until "
+            "`npm ci` runs in that directory (or `bash .ci/install-deps`)",
+            missing.front(), files->root().string());
+      }
+    }
     spdlog::info("serving {} on port {} ({} threads), web {}, data {}", scheme, port, threads,
                  config.web_dir.empty() ? "(none)" : config.web_dir, config.data_dir);
 

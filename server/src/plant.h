@@ -13,6 +13,7 @@
 #include <string>
 #include <string_view>
 
+#include "ddrive/api/registry.h"
 #include "ddrive/core/config.h"
 #include "ddrive/core/simulation.h"
 
@@ -40,6 +41,9 @@ class Plant {
   virtual void halt() {}
   // A fault that must end the run (e.g. the robot link dropped), else nothing.
   virtual std::optional<std::string> fault() const { return std::nullopt; }
+  // The robot link's figures for a robot-bound plant (the fleet summary shows them), else
+  // nothing.
+  virtual std::optional<api::LinkFigures> link() const { return std::nullopt; }
   // A JSON merge patch the plant imposes on the session's config when bound, e.g. a robot's
   // calibrated motor map, so that the frames show the commands the robot gets.
   virtual std::optional<nlohmann::json> config_patch() const { return std::nullopt; }

@@ -15,6 +15,18 @@ StaticFiles::StaticFiles(fs::path root) : root_(std::move(root)) {
   if (!error) root_ = canonical;
 }
 
+std::vector<std::string> StaticFiles::missing_packages() const {
+  // What index.html loads from node_modules (its import map and stylesheet).
+  static constexpr std::string_view kRequired[] = {"node_modules/uplot/dist/uPlot.esm.js",
+                                                   "node_modules/uplot/dist/uPlot.min.css"};
+  std::vector<std::string> missing;
+  std::error_code error;
+  for (std::string_view file : kRequired) {
+    if (!fs::is_regular_file(root_ / file, error)) missing.emplace_back(file);
+  }
+  return missing;
+}
+
 std::string_view StaticFiles::mime_type(std::string_view extension) {
   struct Entry {
     std::string_view extension, type;

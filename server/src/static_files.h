@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "ddrive/api/http.h"
 
@@ -20,6 +21,9 @@ class StaticFiles {
   api::Response serve(std::string_view path, std::string_view if_none_match) const;
 
   const std::filesystem::path& root() const { return root_; }
+  // The files of the dashboard's npm packages (`npm ci` in web/ installs them) that the root
+  // lacks, relative to it; without them the page draws no plot and says what to run.
+  std::vector<std::string> missing_packages() const;
   static std::string_view mime_type(std::string_view extension);
 
  private:

@@ -1,6 +1,7 @@
 #include "tracking_session.h"
 
 #include <algorithm>
+#include <bit>
 #include <boost/asio/post.hpp>
 
 #include "ddrive/api/config_json.h"
@@ -57,6 +58,8 @@ void TrackingSession::rebuild_locked() {
   latest_.reset();
   metrics_.reset();
   metrics_step_ = -1;
+  saturated_steps_ = 0;
+  recent_bits_ = 0;
 }
 
 TrackingSession::Clock::duration TrackingSession::period_locked() const {
@@ -85,6 +88,13 @@ api::SessionSnapshot TrackingSession::snapshot_locked(bool with_metrics) {
   out.step = static_cast<long>(frames_.size());
   out.total_steps = controller_->total_steps();
   out.stop_reason = controller_->stop_reason();
+  if (out.step > 0) {
+    const long recent = std::min<long>(out.step, api::kRecentSteps);
+    out.saturated_fraction = static_cast<double>(saturated_steps_) / static_cast<double>(out.step);
+    out.saturated_recent =
+        static_cast<double>(std::popcount(recent_bits_)) / static_cast<double>(recent);
+  }
+  out.link = plant_->link();
   out.config_json = config_json_;
   if (latest_) {
     out.frame_holder = latest_;
@@ -308,6 +318,9 @@ void TrackingSession::step_locked() {
   }
   plant_->apply(frame, config_);
   frames_.push_back(frame);
+  constexpr std::uint32_t kRecentMask = (std::uint32_t{1} << api::kRecentSteps) - 1;
+  recent_bits_ = ((recent_bits_ << 1) | (frame.saturated ? 1U : 0U)) & kRecentMask;
+  if (frame.saturated) ++saturated_steps_;
   std::string message;
   message.reserve(480);
   message += kFramePrefix;

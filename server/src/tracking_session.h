@@ -99,7 +99,9 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   std::deque<Frame> frames_;
   std::shared_ptr<const std::string> latest_;  // {"type":"frame","frame":{...}}
   std::shared_ptr<const std::string> metrics_;
-  long metrics_step_ = -1;  // frames_.size() when metrics_ was made
+  long metrics_step_ = -1;         // frames_.size() when metrics_ was made
+  long saturated_steps_ = 0;       // frames with a capped wheel command
+  std::uint32_t recent_bits_ = 0;  // their flags over the last kRecentSteps frames, newest in bit 0
   api::SessionState state_ = api::SessionState::kCreated;
   api::Rate rate_;
   std::uint64_t generation_ = 0;  // bumps on every start, pause, stop, reset: old timers quit

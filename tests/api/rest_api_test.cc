@@ -312,6 +312,36 @@ TEST_F(RestApi, BindNeedsAKnownRobot) {
             200);
 }
 
+TEST(SessionSummary, CarriesTheSaturationSharesAndTheRobotLink) {
+  SessionSnapshot session;
+  session.id = "a";
+  session.state = SessionState::kRunning;
+  session.plant = "robot";
+  session.robot = "bot-1";
+  session.step = 40;
+  session.saturated_fraction = 0.25;
+  session.saturated_recent = 0.5;
+  session.link = LinkFigures{true, 12.5, 50.0};
+  std::string text;
+  append_summary_json(text, session);
+  const json summary = json::parse(text);
+  EXPECT_EQ(summary["saturated_fraction"], 0.25);
+  EXPECT_EQ(summary["saturated_recent"], 0.5);
+  EXPECT_EQ(summary["link"],
+            json({{"connected", true}, {"command_latency_ms", 12.5}, {"line_rate", 50.0}}));
+  EXPECT_TRUE(summary["frame"].is_null());
+
+  // A simulated session has no link; a robot without an acknowledged command no latency.
+  session.link.reset();
+  text.clear();
+  append_summary_json(text, session);
+  EXPECT_TRUE(json::parse(text)["link"].is_null());
+  session.link = LinkFigures{false, std::nullopt, 0.0};
+  text.clear();
+  append_summary_json(text, session);
+  EXPECT_TRUE(json::parse(text)["link"]["command_latency_ms"].is_null());
+}
+
 TEST(StreamCommands, Parse) {
   EXPECT_EQ(parse_stream_command(R"({"type": "start", "rate": 10})").rate.factor, 10);
   EXPECT_TRUE(parse_stream_command(R"({"type": "start", "rate": "max"})").rate.is_max());

@@ -6,6 +6,8 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <map>
+#include <optional>
 #include <random>
 #include <string>
 
@@ -192,6 +194,73 @@ TEST_F(PersistenceTest, KeepsOnlyTheNewestRunsWithTheirFrames) {
   EXPECT_FALSE(store.run(ids[1]).has_value());
   EXPECT_TRUE(store.run_frames(ids[0]).empty());
   EXPECT_TRUE(store.run_frames(ids[1]).empty());
+}
+
+TEST_F(PersistenceTest, RunsAreFilteredByModePlantAndRobotNewestFirst) {
+  Store store(dir_);
+  struct Row {
+    const char* mode;
+    const char* plant;
+    std::optional<std::string> robot;
+  };
+  const Row rows[] = {{"trajectory", "ideal", std::nullopt},
+                      {"path", "constrained", std::nullopt},
+                      {"path", "robot", std::string("bot-1")},
+                      {"trajectory", "robot", std::string("bot-2")},
+                      {"trajectory", "ideal", std::nullopt}};
+  for (int i = 0; i < 5; ++i) {
+    RunRecord run;
+    run.session_id = "s-" + std::to_string(i);
+    run.robot_id = rows[i].robot;
+    run.config_json = std::string("{\"mode\":\"") + rows[i].mode + "\"}";
+    run.state = "finished";
+    run.plant = rows[i].plant;
+    store.record_run(run, {});
+  }
+  const auto ids = [&](const RunFilter& filter) {
+    std::vector<std::string> out;
+    for (const auto& run : store.runs(filter)) out.push_back(run.session_id);
+    return out;
+  };
+  using Ids = std::vector<std::string>;
+  using Text = std::optional<std::string>;
+  const auto by = [](Text mode, Text plant, Text robot, int limit = 100) {
+    RunFilter filter;
+    filter.mode = std::move(mode);
+    filter.plant = std::move(plant);
+    filter.robot = std::move(robot);
+    filter.limit = limit;
+    return filter;
+  };
+  const Text any;
+  EXPECT_EQ(ids(by(any, any, any)), (Ids{"s-4", "s-3", "s-2", "s-1", "s-0"}));
+  EXPECT_EQ(ids(by("trajectory", any, any)), (Ids{"s-4", "s-3", "s-0"}));
+  EXPECT_EQ(ids(by("path", "robot", any)), (Ids{"s-2"}));
+  EXPECT_EQ(ids(by(any, "robot", any)), (Ids{"s-3", "s-2"}));
+  EXPECT_EQ(ids(by(any, any, "bot-2")), (Ids{"s-3"}));
+  EXPECT_EQ(ids(by("path", any, "bot-2")), Ids{});
+  EXPECT_EQ(ids(by(any, any, any, 2)), (Ids{"s-4", "s-3"}));
+  EXPECT_EQ(store.runs(by(any, "constrained", any)).at(0).plant, "constrained");
+}
+
+TEST_F(PersistenceTest, MigratingToVersion3NamesTheOlderRunsPlants) {
+  Store::migrate_for_test(dir_, 2);
+  {
+    Database db(Store::database_path(dir_));
+    db.exec(
+        "INSERT INTO runs (session_id, robot_id, config_json, state, started_ms) VALUES "
+        "('on-robot', 'bot-1', '{\"constraints\":{\"enabled\":true}}', 'finished', 1), "
+        "('constrained', NULL, '{\"constraints\":{\"enabled\":true}}', 'finished', 2), "
+        "('ideal', NULL, '{\"constraints\":{\"enabled\":false}}', 'finished', 3), "
+        "('not-json', NULL, 'oops', 'finished', 4)");
+  }
+  Store store(dir_);
+  std::map<std::string, std::string> plants;
+  for (const auto& run : store.runs()) plants[run.session_id] = run.plant;
+  EXPECT_EQ(plants, (std::map<std::string, std::string>{{"constrained", "constrained"},
+                                                        {"ideal", "ideal"},
+                                                        {"not-json", ""},
+                                                        {"on-robot", "robot"}}));
 }
 
 TEST_F(PersistenceTest, MigratesAnOlderSchemaKeepingItsData) {

@@ -269,6 +269,19 @@ TEST(RobotServer, CalibratesSurvivesKill9AndTracksTheSinePathOnTheRobot) {
   EXPECT_EQ(run["session"], id);
   EXPECT_EQ(run["robot"], "cal-1");
   EXPECT_EQ(run["frames"], metrics["steps"]);
+  // The list names the plant and the mode, and summarizes the config: the path's waypoints
+  // as their count.
+  EXPECT_EQ(run["plant"], "robot");
+  EXPECT_EQ(run["mode"], "path");
+  EXPECT_EQ(run["summary"]["path"]["waypoint_count"], config["path"]["waypoints"].size());
+  EXPECT_FALSE(run["summary"]["path"].contains("waypoints"));
+  EXPECT_FALSE(run["summary"].contains("trajectory"));
+  EXPECT_EQ(run["summary"]["lqr"], config["lqr"]);
+  EXPECT_EQ(server.get_json("/api/v1/runs?plant=robot&robot=cal-1&mode=path")["runs"].size(), 1u);
+  EXPECT_TRUE(server.get_json("/api/v1/runs?plant=ideal")["runs"].empty());
+  EXPECT_TRUE(server.get_json("/api/v1/runs?robot=cal-2")["runs"].empty());
+  EXPECT_EQ(server.get_json("/api/v1/runs/" + std::to_string(run["id"].get<long>()))["config"],
+            config);
 }
 
 class RobotSafety : public ::testing::Test {
@@ -366,6 +379,15 @@ TEST_F(RobotSafety, SoftwareStopLatchesAndReleasingStartsNothing) {
 TEST_F(RobotSafety, ALinkDropFaultsTheSessionAndTheRobotComesBackStopped) {
   auto r = robot("drop-1");
   const std::string a = running("drop-1", *r);
+  // The summary carries the link's figures while the robot drives the session: the line rate
+  // once a one-second window has passed, the command latency once an ENC acknowledged a CMD.
+  json link;
+  ASSERT_TRUE(eventually([&] {
+    link = server_->get_json("/api/v1/sessions/" + a)["link"];
+    return link.is_object() && link["line_rate"].get<double>() > 0.0 &&
+           link["command_latency_ms"].is_number();
+  })) << link.dump();
+  EXPECT_EQ(link["connected"], true);
   const double dropped = monotonic_ms();
   r->kill(SIGKILL);
   r->wait();
@@ -376,6 +398,8 @@ TEST_F(RobotSafety, ALinkDropFaultsTheSessionAndTheRobotComesBackStopped) {
   }));
   std::printf("safety: %-34s session faulted within %6.2f ms\n", "link drop",
               monotonic_ms() - dropped);
+  EXPECT_EQ(session["link"]["connected"], false);
+  EXPECT_EQ(session["link"]["line_rate"], 0.0);
   // The robot is back: 0 0 first, then nothing.
   auto back = std::make_unique<Child>(robot_args(robot_port_, "drop-1"));
   const auto first = next_command(*back, 5s);

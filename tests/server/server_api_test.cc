@@ -282,6 +282,59 @@ TEST(Server, EveryRouteOfTheSpecIsServed) {
   EXPECT_GE(checked, 20);
 }
 
+TEST(Server, SummariesCarryTheSaturationSharesAndRunsAreListedWithTheirPlant) {
+  ServerProcess server;
+  Client client(server.port());
+  // The default figure-8 asks up to about 1.4 m/s of a plant that caps at 0.388 m/s: the
+  // constrained run saturates often.
+  const std::string id =
+      create_session(client, R"({"duration": 6, "constraints": {"enabled": true}})");
+  const std::string base = "/api/v1/sessions/" + id;
+  ASSERT_EQ(client.post(base + "/start", R"({"rate": "max"})").status, 200);
+  ASSERT_TRUE(eventually([&] { return client.get(base).json_body()["state"] == "finished"; }));
+  const json session = client.get(base).json_body();
+  const json frames = client.get(base + "/frames").json_body()["frames"];
+  ASSERT_EQ(frames.size(), 120U);
+  // Worked out from the frames: the share over the run, and over the last 20 steps.
+  long saturated = 0;
+  long recent = 0;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    if (!frames[i]["saturated"].get<bool>()) continue;
+    ++saturated;
+    if (i + 20 >= frames.size()) ++recent;
+  }
+  EXPECT_GT(saturated, 0);
+  EXPECT_DOUBLE_EQ(session["saturated_fraction"].get<double>(),
+                   static_cast<double>(saturated) / 120.0);
+  EXPECT_DOUBLE_EQ(session["saturated_fraction"].get<double>(),
+                   session["metrics"]["saturated_fraction"].get<double>());
+  EXPECT_DOUBLE_EQ(session["saturated_recent"].get<double>(), static_cast<double>(recent) / 20.0);
+  EXPECT_TRUE(session["link"].is_null());
+  EXPECT_EQ(client.get("/api/v1/sessions").json_body()["sessions"][0]["saturated_fraction"],
+            session["saturated_fraction"]);
+
+  // The run is recorded; the list names its plant and mode and summarizes its config.
+  json runs;
+  ASSERT_TRUE(eventually([&] {
+    runs = client.get("/api/v1/runs").json_body()["runs"];
+    return runs.size() == 1;
+  }));
+  EXPECT_EQ(runs[0]["session"], id);
+  EXPECT_EQ(runs[0]["plant"], "constrained");
+  EXPECT_EQ(runs[0]["mode"], "trajectory");
+  EXPECT_FALSE(runs[0].contains("config"));
+  EXPECT_EQ(runs[0]["summary"]["trajectory"], session["config"]["trajectory"]);
+  EXPECT_FALSE(runs[0]["summary"].contains("path"));
+  EXPECT_EQ(runs[0]["metrics"]["saturated_fraction"], session["metrics"]["saturated_fraction"]);
+  EXPECT_EQ(client.get("/api/v1/runs?mode=trajectory&plant=constrained").json_body()["runs"].size(),
+            1U);
+  EXPECT_TRUE(client.get("/api/v1/runs?mode=path").json_body()["runs"].empty());
+  EXPECT_TRUE(client.get("/api/v1/runs?plant=ideal").json_body()["runs"].empty());
+  EXPECT_EQ(client.get("/api/v1/runs?mode=circle").status, 422);
+  EXPECT_EQ(client.get("/api/v1/runs?limit=0").status, 422);
+  EXPECT_EQ(client.get("/api/v1/runs?limit=1").json_body()["runs"].size(), 1U);
+}
+
 TEST(Server, SimulateFigureEight) {
   ServerProcess server;
   Client client(server.port());

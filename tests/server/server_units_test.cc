@@ -1,8 +1,11 @@
 // Server parts without sockets: Host/Origin policy, rate limiter, the session registry and its
 // run loop on an io_context.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <boost/asio/executor_work_guard.hpp>
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -10,6 +13,7 @@
 #include "rate_limiter.h"
 #include "security.h"
 #include "session_manager.h"
+#include "static_files.h"
 
 namespace ddrive::server {
 namespace {
@@ -46,6 +50,22 @@ TEST(Token, Has128BitsOfHex) {
   const std::string a = generate_token();
   EXPECT_EQ(a.size(), 32U);
   EXPECT_NE(a, generate_token());
+}
+
+TEST(StaticFiles, NamesTheMissingNpmPackagesOfTheDashboard) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::temp_directory_path() / ("ddrive-static-" + std::to_string(::getpid()));
+  fs::create_directories(root);
+  std::ofstream(root / "index.html") << "<!doctype html>";
+  const StaticFiles files(root);
+  EXPECT_EQ(files.missing_packages(),
+            (std::vector<std::string>{"node_modules/uplot/dist/uPlot.esm.js",
+                                      "node_modules/uplot/dist/uPlot.min.css"}));
+  fs::create_directories(root / "node_modules/uplot/dist");
+  std::ofstream(root / "node_modules/uplot/dist/uPlot.esm.js") << "export default 1;";
+  std::ofstream(root / "node_modules/uplot/dist/uPlot.min.css") << "";
+  EXPECT_TRUE(files.missing_packages().empty());
+  fs::remove_all(root);
 }
 
 TEST(RateLimiter, BucketRefills) {

@@ -10,7 +10,7 @@ namespace ddrive::persistence {
 namespace {
 
 // Each migration moves the schema from version i to i + 1; never edit one once released.
-constexpr std::array<std::string_view, 2> kMigrations = {
+constexpr std::array<std::string_view, 3> kMigrations = {
     // 1: the first schema.
     R"sql(
       CREATE TABLE robots (
@@ -55,6 +55,16 @@ constexpr std::array<std::string_view, 2> kMigrations = {
     R"sql(
       ALTER TABLE calibrations ADD COLUMN meta_json TEXT NOT NULL DEFAULT '{}';
       CREATE INDEX runs_by_session ON runs (session_id);
+    )sql",
+    // 3: the plant each run ran on, as its session named it; older runs get what their config
+    // and robot say ('' where the config is not JSON).
+    R"sql(
+      ALTER TABLE runs ADD COLUMN plant TEXT NOT NULL DEFAULT '';
+      UPDATE runs SET plant = CASE
+        WHEN robot_id IS NOT NULL THEN 'robot'
+        WHEN NOT json_valid(config_json) THEN ''
+        WHEN json_extract(config_json, '$.constraints.enabled') = 1 THEN 'constrained'
+        ELSE 'ideal' END;
     )sql",
 };
 
@@ -307,7 +317,7 @@ std::int64_t Store::record_run(const RunRecord& run, const std::vector<RunFrame>
   Transaction transaction(db_);
   auto insert = db_.prepare(
       "INSERT INTO runs (session_id, robot_id, config_json, state, metrics_json, started_ms, "
-      "ended_ms) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)");
+      "ended_ms, plant) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
   insert.bind(1, std::string_view(run.session_id))
       .bind(2, run.robot_id)
       .bind(3, std::string_view(run.config_json))
@@ -315,6 +325,7 @@ std::int64_t Store::record_run(const RunRecord& run, const std::vector<RunFrame>
       .bind(5, std::string_view(run.metrics_json))
       .bind(6, run.started_ms);
   run.ended_ms ? insert.bind(7, *run.ended_ms) : insert.bind_null(7);
+  insert.bind(8, std::string_view(run.plant));
   insert.run();
   const std::int64_t id = db_.last_insert_rowid();
   auto s = db_.prepare("INSERT INTO run_frames (run_id, step, frame_json) VALUES (?1, ?2, ?3)");
@@ -344,19 +355,25 @@ RunRecord Store::read_run(Statement& s) {
   r.started_ms = s.column_int(6);
   if (!s.column_is_null(7)) r.ended_ms = s.column_int(7);
   r.frame_count = s.column_int(8);
+  r.plant = s.column_text(9);
   return r;
 }
 
 namespace {
 constexpr std::string_view kRunColumns =
     "SELECT id, session_id, robot_id, config_json, state, metrics_json, started_ms, ended_ms, "
-    "(SELECT COUNT(*) FROM run_frames f WHERE f.run_id = runs.id) FROM runs ";
+    "(SELECT COUNT(*) FROM run_frames f WHERE f.run_id = runs.id), plant FROM runs ";
 }
 
-std::vector<RunRecord> Store::runs(int limit) {
+std::vector<RunRecord> Store::runs(const RunFilter& filter) {
   std::lock_guard lock(mutex_);
-  auto s = db_.prepare(std::string(kRunColumns) + "ORDER BY id DESC LIMIT ?1");
-  s.bind(1, limit);
+  // A NULL parameter matches every run.
+  auto s = db_.prepare(std::string(kRunColumns) +
+                       "WHERE (?1 IS NULL OR CASE WHEN json_valid(config_json) THEN "
+                       "json_extract(config_json, '$.mode') END = ?1) "
+                       "AND (?2 IS NULL OR plant = ?2) AND (?3 IS NULL OR robot_id = ?3) "
+                       "ORDER BY id DESC LIMIT ?4");
+  s.bind(1, filter.mode).bind(2, filter.plant).bind(3, filter.robot).bind(4, filter.limit);
   std::vector<RunRecord> out;
   while (s.step()) out.push_back(read_run(s));
   return out;

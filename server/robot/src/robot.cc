@@ -180,6 +180,18 @@ std::int64_t Robot::last_seen_ms() const {
   return !link_.expired() ? unix_ms() : last_seen_ms_;
 }
 
+api::LinkFigures Robot::link_figures() const {
+  const auto now = Clock::now();
+  std::lock_guard lock(mutex_);
+  api::LinkFigures out;
+  out.connected = !link_.expired();
+  // A rate from a window that ended over two seconds ago is stale: nothing arrives.
+  const double idle = std::chrono::duration<double>(now - window_start_).count();
+  out.line_rate = out.connected && idle <= 2.0 ? line_rate_ : 0.0;
+  if (latency_ms_ >= 0.0) out.command_latency_ms = latency_ms_;
+  return out;
+}
+
 nlohmann::json Robot::status_json() const {
   using nlohmann::json;
   const auto now = Clock::now();

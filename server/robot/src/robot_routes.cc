@@ -5,6 +5,7 @@
 
 #include "ddrive/api/calibration_json.h"
 #include "ddrive/api/config_json.h"
+#include "ddrive/api/http.h"
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
 #include "ddrive/robot/calibration_job.h"
@@ -51,17 +52,62 @@ json calibration_json(const std::string& robot_id, const RobotCalibration& c) {
   return out;
 }
 
+// The config as a list shows it: the mode's own reference only, and a path's waypoints as
+// their count (a path may hold 10,000 of them).
+json config_summary(json config) {
+  if (!config.is_object()) return nullptr;
+  const bool path = config.contains("mode") && config["mode"] == "path";
+  config.erase(path ? "trajectory" : "path");
+  if (auto it = config.find("path"); it != config.end() && it->is_object()) {
+    const auto waypoints = it->find("waypoints");
+    const std::size_t count =
+        waypoints != it->end() && waypoints->is_array() ? waypoints->size() : 0;
+    it->erase("waypoints");
+    (*it)["waypoint_count"] = count;
+  }
+  return config;
+}
+
+// A run as the list shows it (`config` replaced by its `summary`), or whole.
 json run_json(const persistence::RunRecord& r, bool with_config) {
+  json config = json::parse(r.config_json, nullptr, false);
+  const json mode = config.is_object() && config.contains("mode") ? config["mode"] : json(nullptr);
   json out = {{"id", r.id},
               {"session", r.session_id},
               {"robot", r.robot_id ? json(*r.robot_id) : json(nullptr)},
+              {"mode", mode},
+              {"plant", r.plant.empty() ? json(nullptr) : json(r.plant)},
               {"state", r.state},
               {"started", r.started_ms},
               {"ended", r.ended_ms ? json(*r.ended_ms) : json(nullptr)},
               {"frames", r.frame_count},
               {"metrics", json::parse(r.metrics_json, nullptr, false)}};
-  if (with_config) out["config"] = json::parse(r.config_json, nullptr, false);
+  if (with_config) {
+    out["config"] = std::move(config);
+  } else {
+    out["summary"] = config_summary(std::move(config));
+  }
   return out;
+}
+
+// GET /api/v1/runs?mode=&plant=&robot=&limit=: each given filter must match.
+persistence::RunFilter run_filter(const Request& request) {
+  persistence::RunFilter filter;
+  filter.mode = api::query_param(request.query, "mode");
+  if (filter.mode && *filter.mode != "trajectory" && *filter.mode != "path") {
+    throw ApiError(422, "query parameter 'mode' must be trajectory or path");
+  }
+  filter.plant = api::query_param(request.query, "plant");
+  filter.robot = api::query_param(request.query, "robot");
+  if (const auto limit = api::query_param(request.query, "limit")) {
+    int value = 0;
+    const auto [ptr, ec] = std::from_chars(limit->data(), limit->data() + limit->size(), value);
+    if (ec != std::errc() || ptr != limit->data() + limit->size() || value < 1 || value > 1000) {
+      throw ApiError(422, "query parameter 'limit' must be an integer in [1, 1000]");
+    }
+    filter.limit = value;
+  }
+  return filter;
 }
 
 std::int64_t run_id_param(std::string_view text) {
@@ -237,9 +283,10 @@ void add_robot_routes(api::RouteTable& routes, RobotRegistry& registry, persiste
       });
 
   // Run records.
-  add(Method::kGet, "/api/v1/runs", "runs_list", [store](const Request&, Context&) {
+  add(Method::kGet, "/api/v1/runs", "runs_list", [store](const Request& request, Context&) {
+    const persistence::RunFilter filter = run_filter(request);
     json list = json::array();
-    for (const auto& r : require_store(store).runs()) list.push_back(run_json(r, false));
+    for (const auto& r : require_store(store).runs(filter)) list.push_back(run_json(r, false));
     return json_response({{"runs", std::move(list)}});
   });
   add(Method::kGet, "/api/v1/runs/{id}", "run_get", [store](const Request& request, Context&) {

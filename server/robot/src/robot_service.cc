@@ -143,6 +143,7 @@ void RobotService::record_run(const std::string& session_id) {
       run.robot_id = snapshot.robot;
       run.config_json = snapshot.config_json ? *snapshot.config_json : "{}";
       run.state = std::string(api::state_name(snapshot.state));
+      run.plant = std::string(snapshot.plant);
       run.metrics_json = snapshot.metrics_json ? *snapshot.metrics_json : "{}";
       run.started_ms = started;
       run.ended_ms = now;

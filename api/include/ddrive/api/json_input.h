@@ -3,6 +3,7 @@
 
 #include <cstddef>
 #include <nlohmann/json.hpp>
+#include <string>
 #include <string_view>
 
 namespace ddrive::api {
@@ -18,6 +19,10 @@ nlohmann::json parse_json(std::string_view text, std::size_t max_depth = kMaxJso
 
 // Appends `text` as a JSON string literal (quoted, escaped). Invalid UTF-8 becomes U+FFFD.
 void append_json_string(std::string& out, std::string_view text);
+
+// Appends `value` as the shortest JSON number that reads back to it; a non-finite value (never
+// meant to be sent) is written as 0 rather than as invalid JSON.
+void append_json_number(std::string& out, double value);
 
 // Serializes a json value compactly; invalid UTF-8 in strings becomes U+FFFD (never throws
 // for that reason).

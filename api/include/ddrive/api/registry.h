@@ -33,6 +33,13 @@ void append_rate_json(std::string& out, Rate rate);
 
 enum class Command { kStart, kPause, kStop, kReset };
 
+// The link of a robot-bound session's robot, as a supervisor watches it.
+struct LinkFigures {
+  bool connected = false;
+  std::optional<double> command_latency_ms;  // [ms] CMD sent -> ENC applied, mean; none yet
+  double line_rate = 0.0;                    // [lines/s] received from the robot
+};
+
 // A consistent view of one session, taken under the session's lock. The JSON pieces are
 // shared, immutable buffers the session made once (the config when it changed, the frame
 // when it was stepped), so a view costs a few reference counts.
@@ -46,6 +53,11 @@ struct SessionSnapshot {
   long step = 0;                     // frames recorded
   long total_steps = 0;
   StopReason stop_reason = StopReason::kNone;
+  // Shares of the steps with a wheel command capped at +-255: over the run so far, and over
+  // the last kRecentSteps steps (fewer at the start of a run); 0 without steps.
+  double saturated_fraction = 0.0;
+  double saturated_recent = 0.0;
+  std::optional<LinkFigures> link;                  // for a robot-bound session
   std::shared_ptr<const std::string> config_json;   // encode_config(), compact
   std::shared_ptr<const std::string> frame_holder;  // keeps frame_json alive
   std::string_view frame_json;                      // the latest frame, empty when none
@@ -80,8 +92,12 @@ class SessionRegistry {
   virtual int set_estop(bool engaged) = 0;
 };
 
+// How many of the latest steps `saturated_recent` covers (1 s at Ts = 0.05 s).
+inline constexpr int kRecentSteps = 20;
+
 // Session JSON, assembled from a snapshot's pieces.
-// {"id","state","rate","mode","plant","robot","step","total_steps","stop_reason","frame"}
+// {"id","state","rate","mode","plant","robot","step","total_steps","stop_reason",
+//  "saturated_fraction","saturated_recent","link","frame"}
 void append_summary_json(std::string& out, const SessionSnapshot& session);
 // The summary with "config" and "metrics" (when the snapshot has them).
 void append_session_json(std::string& out, const SessionSnapshot& session);

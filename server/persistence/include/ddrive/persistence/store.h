@@ -53,6 +53,15 @@ struct RunRecord {
   std::int64_t started_ms = 0;
   std::optional<std::int64_t> ended_ms;
   std::int64_t frame_count = 0;
+  std::string plant;  // "ideal", "constrained", "robot", ... as the session named it
+};
+
+// Which runs runs() lists: each given field must match (mode as the config says).
+struct RunFilter {
+  std::optional<std::string> mode;
+  std::optional<std::string> plant;
+  std::optional<std::string> robot;
+  int limit = 100;  // the newest this many
 };
 
 struct RunFrame {
@@ -103,7 +112,7 @@ class Store {
   // so that the data directory does not grow without bound.
   std::int64_t record_run(const RunRecord& run, const std::vector<RunFrame>& frames,
                           std::int64_t keep = 0);
-  std::vector<RunRecord> runs(int limit = 100);  // newest first
+  std::vector<RunRecord> runs(const RunFilter& filter = {});  // newest first
   std::optional<RunRecord> run(std::int64_t run_id);
   std::vector<RunFrame> run_frames(std::int64_t run_id, std::int64_t from_step = 0,
                                    std::int64_t to_step = INT64_MAX);

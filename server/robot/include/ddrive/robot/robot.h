@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 
+#include "ddrive/api/registry.h"
 #include "ddrive/api/robot_protocol.h"
 #include "ddrive/core/calibration.h"
 #include "ddrive/robot/odometry.h"
@@ -76,6 +77,9 @@ class Robot {
   std::optional<RobotGeometry> announced_geometry() const;
   std::int64_t first_seen_ms() const;
   std::int64_t last_seen_ms() const;
+
+  // What the fleet summary shows of the link: connected, command latency, line rate.
+  api::LinkFigures link_figures() const;
 
   // The REST shape: {"id","transport","connected","last_seen","ticks_per_rev","geometry",
   // "link":{...},"calibration":{...}|null,"driver","session","pose","wheel_speeds"}.

@@ -30,6 +30,7 @@ class RobotPlant final : public server::Plant {
   void apply(const Frame& frame, const RunConfig& config) override;
   void halt() override;
   std::optional<std::string> fault() const override;
+  std::optional<api::LinkFigures> link() const override { return robot_->link_figures(); }
 
   // The motor map the robot's commands go through: its calibration, else the report's.
   const MotorModel& motor() const { return motor_; }
