@@ -389,7 +389,7 @@ test('after a run the timeline scrubs and replays', { skip }, async () => {
   const t = await page.evaluate((i) => window.ddrive.store.value('t', i), Math.floor(n / 2));
   assert.equal(await page.textContent('#scrub-out'), `t = ${t.toFixed(2)} s`);
   // Replay runs the cursor to the end and lets go of it.
-  await page.selectOption('#rate', '10');
+  await page.selectOption('#replay-rate', '4');
   await page.click('#replay-btn');
   await page.waitForFunction(() => window.ddrive.run.replay !== null);
   await page.waitForFunction(() => window.ddrive.run.replay === null && window.ddrive.run.cursor === null, null, { timeout: 10000 });

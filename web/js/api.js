@@ -1,6 +1,9 @@
-// REST client for /api/v1: bearer token, JSON bodies, problem+json errors.
+// REST client for /api/v1: bearer token, JSON bodies, problem+json errors. Every call the
+// dashboard makes goes through here, and each method returns what the server sends
+// (api/openapi.yaml), unwrapped from its envelope where it has one.
 
 const TOKEN_KEY = 'ddrive.token';
+const enc = encodeURIComponent;
 
 // The token comes from the startup URL (?token=… or #token=…) and is kept for this tab in
 // sessionStorage; it is removed from the address bar so it is not bookmarked or shared.
@@ -22,43 +25,29 @@ export function storeToken(token) {
   sessionStorage.setItem(TOKEN_KEY, token);
 }
 
-// An HTTP error. `problems` lists {pointer, detail} for each field the server names.
+// An HTTP error from the server's problem document (RFC 9457: type, title, status, detail,
+// and for a bad field its `pointer` with `errors: [{pointer, detail}]`). `problems` lists the
+// fields named; a body that is not a problem (a proxy's page) becomes the detail.
 export class ApiError extends Error {
   constructor(status, body) {
-    const problem = typeof body === 'object' && body ? body : { detail: String(body || '') };
+    const problem = body && typeof body === 'object' ? body : { detail: String(body || '') };
     super(problem.detail || problem.title || `HTTP ${status}`);
     this.status = status;
     this.title = problem.title || '';
     this.detail = problem.detail || '';
-    this.problems = collectProblems(problem);
+    this.problems = Array.isArray(problem.errors)
+      ? problem.errors.map((e) => ({ pointer: String(e.pointer ?? ''), detail: e.detail || problem.detail || '' }))
+      : (typeof problem.pointer === 'string' ? [{ pointer: problem.pointer, detail: problem.detail || '' }] : []);
   }
 }
 
-// Accepts the shapes RFC 9457 servers use: a top-level "pointer", an "errors" or
-// "invalid-params" list of {pointer|name|field, detail|reason|message}.
-function collectProblems(problem) {
-  const out = [];
-  const list = problem.errors || problem['invalid-params'] || problem.invalid_params;
-  if (Array.isArray(list)) {
-    for (const e of list) {
-      const pointer = e.pointer ?? e.name ?? e.field ?? '';
-      out.push({ pointer: String(pointer), detail: e.detail || e.reason || e.message || problem.detail || '' });
-    }
+function query(params) {
+  const q = new URLSearchParams();
+  for (const [key, value] of Object.entries(params)) {
+    if (value !== undefined && value !== null && value !== '') q.set(key, String(value));
   }
-  const pointer = problem.pointer ?? problem.field;
-  if (pointer !== undefined && !out.some((p) => p.pointer === pointer)) {
-    out.unshift({ pointer: String(pointer), detail: problem.detail || problem.title || '' });
-  }
-  return out;
-}
-
-// The list inside a response, whether the server sends a bare array or wraps it.
-export function listOf(body, ...keys) {
-  if (Array.isArray(body)) return body;
-  for (const key of [...keys, 'items', 'data']) {
-    if (body && Array.isArray(body[key])) return body[key];
-  }
-  return [];
+  const s = q.toString();
+  return s ? `?${s}` : '';
 }
 
 export class Api {
@@ -87,7 +76,7 @@ export class Api {
     const init = { method, headers, signal };
     if (body !== undefined) {
       headers['Content-Type'] = 'application/json';
-      init.body = typeof body === 'string' ? body : JSON.stringify(body);
+      init.body = JSON.stringify(body);
     }
     const response = await fetch(this.url(path), init);
     const type = response.headers.get('Content-Type') || '';
@@ -100,52 +89,51 @@ export class Api {
       if (response.status === 401 && this.onUnauthorized) this.onUnauthorized();
       throw new ApiError(response.status, parsed);
     }
-    return { status: response.status, headers: response.headers, body: parsed };
+    return parsed;
   }
 
-  async get(path, opts) { return (await this.request('GET', path, opts)).body; }
-  async post(path, body, opts) { return (await this.request('POST', path, { ...opts, body })).body; }
+  get(path, opts) { return this.request('GET', path, opts); }
+  post(path, body, opts) { return this.request('POST', path, { ...opts, body }); }
 
-  curves() { return this.get('/api/v1/curves').then((b) => listOf(b, 'curves')); }
-  presets() { return this.get('/api/v1/presets').then((b) => listOf(b, 'presets')); }
-  sessions() { return this.get('/api/v1/sessions').then((b) => listOf(b, 'sessions')); }
-  session(id) { return this.get(`/api/v1/sessions/${encodeURIComponent(id)}`); }
+  // ---- catalog
+  async curves() { return (await this.get('/api/v1/curves')).curves; }
+  async presets() { return (await this.get('/api/v1/presets')).presets; }
 
-  // Creates a session and returns its id (from the body, or the Location header).
-  async createSession(config) {
-    const { headers, body } = await this.request('POST', '/api/v1/sessions', { body: config });
-    const id = body?.id ?? body?.session?.id ?? (headers.get('Location') || '').split('/').pop();
-    if (id === undefined || id === '') throw new Error('the server returned no session id');
-    return { id: String(id), body };
-  }
-
-  action(id, verb, body) {
-    return this.post(`/api/v1/sessions/${encodeURIComponent(id)}/${verb}`, body);
-  }
-  start(id, rate) { return this.action(id, 'start', { rate: rate === 'max' ? 'max' : Number(rate) }); }
-  stop(id) { return this.action(id, 'stop'); }
-  pause(id) { return this.action(id, 'pause'); }
-  patch(id, changes) {
-    return this.request('PATCH', `/api/v1/sessions/${encodeURIComponent(id)}`, { body: changes }).then((r) => r.body);
-  }
-  remove(id) { return this.request('DELETE', `/api/v1/sessions/${encodeURIComponent(id)}`); }
-
+  // ---- sessions
+  async sessions() { return (await this.get('/api/v1/sessions')).sessions; }
+  session(id) { return this.get(`/api/v1/sessions/${enc(id)}`); }
+  // The new session (201, with its id).
+  createSession(config) { return this.post('/api/v1/sessions', config); }
+  start(id, rate) { return this.post(`/api/v1/sessions/${enc(id)}/start`, { rate: rate === 'max' ? 'max' : Number(rate) }); }
+  pause(id) { return this.post(`/api/v1/sessions/${enc(id)}/pause`); }
+  stop(id) { return this.post(`/api/v1/sessions/${enc(id)}/stop`); }
+  patch(id, changes) { return this.request('PATCH', `/api/v1/sessions/${enc(id)}`, { body: changes }); }
+  remove(id) { return this.request('DELETE', `/api/v1/sessions/${enc(id)}`); }
+  // Binds a created session to a robot (null: back to the simulator).
+  bind(id, robot) { return this.post(`/api/v1/sessions/${enc(id)}/bind`, { robot }); }
   // Frames of a session, optionally a step range [from, to).
-  async frames(id, range = {}) {
-    const query = rangeQuery(range);
-    const body = await this.get(`/api/v1/sessions/${encodeURIComponent(id)}/frames${query}`);
-    return listOf(body, 'frames');
+  async frames(id, { from, to } = {}) {
+    return (await this.get(`/api/v1/sessions/${enc(id)}/frames${query({ from, to })}`)).frames;
+  }
+  framesCsv(id) { return this.get(`/api/v1/sessions/${enc(id)}/frames`, { accept: 'text/csv' }); }
+
+  // ---- batch runs: {frames, metrics}; without frames only the check and the metrics.
+  simulate(config, { frames = true } = {}) {
+    return this.post(`/api/v1/simulate${frames ? '' : '?frames=false'}`, config);
   }
 
-  framesCsv(id) {
-    return this.get(`/api/v1/sessions/${encodeURIComponent(id)}/frames`, { accept: 'text/csv' });
-  }
-}
+  // ---- the software stop: {engaged, stopped}
+  setEstop(engaged) { return this.post('/api/v1/estop', { engaged }); }
 
-function rangeQuery({ from, to } = {}) {
-  const params = new URLSearchParams();
-  if (from !== undefined) params.set('from', String(from));
-  if (to !== undefined) params.set('to', String(to));
-  const s = params.toString();
-  return s ? `?${s}` : '';
+  // ---- robots: {robots, estop, refused}
+  robots() { return this.get('/api/v1/robots'); }
+  calibrate(id, options) { return this.post(`/api/v1/robots/${enc(id)}/calibration`, options); }
+  calibrationJob(id) { return this.get(`/api/v1/robots/${enc(id)}/calibration/job`); }
+  abortCalibration(id) { return this.request('DELETE', `/api/v1/robots/${enc(id)}/calibration/job`); }
+
+  // ---- recorded runs: the list (newest first, each with its config's summary) filtered by
+  // {mode, plant, robot, limit}; one run with its config; its frames.
+  async runs(filter = {}) { return (await this.get(`/api/v1/runs${query(filter)}`)).runs; }
+  run(id) { return this.get(`/api/v1/runs/${enc(id)}`); }
+  async runFrames(id) { return (await this.get(`/api/v1/runs/${enc(id)}/frames`)).frames; }
 }

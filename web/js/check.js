@@ -41,10 +41,10 @@ export class FormCheck {
     const steps = Number(config.duration) / Number(config.dt);
     const wantPath = config.mode === 'trajectory' && form.point() === null && steps <= PREVIEW_MAX_STEPS;
     try {
-      const body = await this.api.post(`/api/v1/simulate${wantPath ? '' : '?frames=false'}`, config);
+      const body = await this.api.simulate(config, { frames: wantPath });
       if (seq !== this.seq) return;
       form.clearErrors();
-      const frames = wantPath && Array.isArray(body.frames) ? body.frames : null;
+      const frames = wantPath ? body.frames : null;
       this.previewFor = frames ? JSON.stringify(config) : '';
       field.setPreview(frames ? { x: frames.map((f) => f.x_ref), y: frames.map((f) => f.y_ref) } : null);
     } catch (error) {

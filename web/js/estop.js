@@ -31,10 +31,10 @@ export class SoftwareStop {
     const button = engaged ? this.els.engage : this.els.release;
     button.disabled = true;
     try {
-      const body = await this.api.post('/api/v1/estop', { engaged });
-      this.set(typeof body?.engaged === 'boolean' ? body.engaged : engaged);
+      const body = await this.api.setEstop(engaged);
+      this.set(body.engaged);
       if (engaged) {
-        const stopped = Number(body?.stopped) || 0;
+        const stopped = body.stopped;
         this.els.message.textContent = `Stopped ${stopped} session${stopped === 1 ? '' : 's'}; every robot got 0 0.`;
       } else {
         this.els.message.textContent = '';

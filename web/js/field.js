@@ -9,6 +9,7 @@
 // the new pieces of history) are composed again.
 
 import { bindFieldInput } from './field-input.js';
+import { B_COLOR } from './plots.js';
 
 const COLORS = {
   grid: '#e3e7ee', axis: '#aeb7c5', label: '#6b7688',
@@ -17,7 +18,12 @@ const COLORS = {
   // legend's swatch); opaque strokes rasterize at about half the cost of translucent ones.
   ref: '#d9730d', refTrail: '#f2c59a', refPreview: '#d9730d',  // refPreview: dashed, as in the legend
   wp: '#2e7d32', wpDone: '#9bbf9d', wpFill: 'rgba(46, 125, 50, 0.08)', select: '#ffb000',
+  b: B_COLOR, bFill: 'rgba(194, 24, 91, 0.16)',
+  ghost: '#8a94a6', ghostFill: 'rgba(138, 148, 166, 0.15)',
 };
+const ROBOT_A = { line: COLORS.robot, fill: COLORS.robotFill, wheel: COLORS.wheel };
+const ROBOT_B = { line: COLORS.b, fill: COLORS.bFill, wheel: COLORS.b };
+const ROBOT_GHOST = { line: COLORS.ghost, fill: COLORS.ghostFill, wheel: COLORS.ghost };
 const HIT_PX = 10;
 const PAD_M = 0.35;         // [m] room around the fitted bounds for the robot and the tolerance circles
 const BOUNDS_SLACK = 0.15;  // [m] how far into that room the run may go before the view refits
@@ -37,6 +43,8 @@ export class FieldView {
     this.preview = null;      // {x, y}: the reference path of the form's config, before a run
     this.previewVersion = 0;
     this.cursor = null;       // index of the last frame shown; null follows the run
+    this.overlay = null;      // run B: {store, offset, version}, drawn in its own colour
+    this.hoverT = null;       // [s] the instant a time plot's cursor points at, or null
     this.view = { cx: 0, cy: 0, s: 100 };
     this.autoFit = true;
     this.bounds = null;       // fitted world bounds, grown as the run leaves them
@@ -83,6 +91,21 @@ export class FieldView {
 
   setCursor(index) {
     this.cursor = index;
+    this.dirty = true;
+  }
+
+  // Run B over the run shown: its path, and its robot at the time shown less B's offset.
+  setOverlay(overlay) {
+    this.overlay = overlay && overlay.store.length ? overlay : null;
+    this.staticKey = '';
+    if (this.autoFit) { this.bounds = null; this.boundsIndex = 0; }
+    this.dirty = true;
+  }
+
+  // A faded robot where the run was at time t [s] (a time plot's cursor), or none.
+  setHoverTime(t) {
+    if (t === this.hoverT) return;
+    this.hoverT = t;
     this.dirty = true;
   }
 
@@ -135,6 +158,10 @@ export class FieldView {
       for (const [x, y] of this.scene.waypoints) add(x, y);
       if (this.scene.point) add(this.scene.point[0], this.scene.point[1]);
       if (this.preview) for (let i = 0; i < this.preview.x.length; i++) add(this.preview.x[i], this.preview.y[i]);
+      if (this.overlay) {
+        const { x, y } = this.overlay.store.cols;
+        for (let i = 0; i < this.overlay.store.length; i++) add(x[i], y[i]);
+      }
       this.boundsIndex = 0;
       this.bounds = b;
       this.scanInto(b, 0, n, add);
@@ -215,7 +242,7 @@ export class FieldView {
     const vk = this.viewKey();
     const current = n > 0 ? store.value('waypoint', n - 1) : -1;
     const previewing = this.preview !== null;
-    const sk = `${vk}|${this.scene.waypoints.length}|${current}|${this.selected}|${this.scene.tolerance}|${this.scene.point}|${this.wpVersion || 0}|${previewing}|${this.previewVersion}`;
+    const sk = `${vk}|${this.scene.waypoints.length}|${current}|${this.selected}|${this.scene.tolerance}|${this.scene.point}|${this.wpVersion || 0}|${previewing}|${this.previewVersion}|${this.overlay ? this.overlay.version : -1}`;
     if (sk !== this.staticKey) {
       this.drawStatic(current, previewing);
       this.staticKey = sk;
@@ -260,6 +287,12 @@ export class FieldView {
     }
     const poseRects = [this.robotRect(robot[0], robot[1])];
     if (desired) poseRects.push(this.desiredRect(desired[0], desired[1]));
+    // Run B at the same instant, shifted by its offset; the instant a time plot points at.
+    const tShown = n > 0 ? store.value('t', n - 1) : 0;
+    const b = this.overlay ? this.poseAt(this.overlay.store, tShown - this.overlay.offset) : null;
+    if (b) poseRects.push(this.robotRect(b[0], b[1]));
+    const ghost = this.hoverT !== null && store && store.length ? this.poseAt(store, this.hoverT) : null;
+    if (ghost) poseRects.push(this.robotRect(ghost[0], ghost[1]));
     const ctx = this.ctx;
     ctx.setTransform(1, 0, 0, 1, 0, 0);
     if (this.layersChanged) {
@@ -272,9 +305,19 @@ export class FieldView {
     }
     this.poseRects = poseRects;
     ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
+    if (ghost) this.drawRobot(...ghost, ROBOT_GHOST);
+    if (b) this.drawRobot(...b, ROBOT_B);
     if (desired) this.drawDesired(...desired);
-    this.drawRobot(...robot);
+    this.drawRobot(...robot, ROBOT_A);
     this.dirty = false;
+  }
+
+  // The pose [x, y, theta] of `store` at time t, held at its first and last frames.
+  poseAt(store, t) {
+    if (!store.length) return null;
+    const i = t <= store.value('t', 0) ? 0 : store.indexAt(t + 1e-9);
+    const c = store.cols;
+    return [c.x[i], c.y[i], c.theta[i]];
   }
 
   // Composes the layers again inside rectangle r [CSS px], on whole device pixels.
@@ -366,6 +409,7 @@ export class FieldView {
         }
       });
     }
+    if (this.overlay) this.drawOverlayPath(ctx);
     if (point && this.scene.mode === 'trajectory') {
       const X = this.px(point[0]);
       const Y = this.py(point[1]);
@@ -380,6 +424,30 @@ export class FieldView {
       ctx.moveTo(X - 6, Y); ctx.lineTo(X + 6, Y); ctx.moveTo(X, Y - 6); ctx.lineTo(X, Y + 6);
       ctx.stroke();
     }
+  }
+
+  // Run B's robot path, thin in B's colour; points closer than a pixel are skipped.
+  drawOverlayPath(ctx) {
+    const { store } = this.overlay;
+    const { x, y } = store.cols;
+    ctx.strokeStyle = COLORS.b;
+    ctx.lineWidth = 1.6;
+    ctx.lineJoin = 'round';
+    ctx.setLineDash([6, 3]);
+    ctx.beginPath();
+    let X = this.px(x[0]);
+    let Y = this.py(y[0]);
+    ctx.moveTo(X, Y);
+    for (let i = 1; i < store.length; i++) {
+      const nx = this.px(x[i]);
+      const ny = this.py(y[i]);
+      if (Math.abs(nx - X) + Math.abs(ny - Y) < 0.7 && i < store.length - 1) continue;
+      X = nx;
+      Y = ny;
+      ctx.lineTo(X, Y);
+    }
+    ctx.stroke();
+    ctx.setLineDash([]);
   }
 
   drawGrid(ctx) {
@@ -486,7 +554,7 @@ export class FieldView {
   }
 
   // The robot to scale: wheels at ±half_track, each 2·wheel_radius long; the body between them.
-  drawRobot(x, y, theta) {
+  drawRobot(x, y, theta, colors = ROBOT_A) {
     const ctx = this.ctx;
     const s = this.view.s;
     const R = this.scene.robot.half_track * s;
@@ -495,27 +563,27 @@ export class FieldView {
     ctx.translate(this.px(x), this.py(y));
     ctx.rotate(-theta);
     // body
-    ctx.fillStyle = COLORS.robotFill;
-    ctx.strokeStyle = COLORS.robot;
+    ctx.fillStyle = colors.fill;
+    ctx.strokeStyle = colors.line;
     ctx.lineWidth = 1.5;
     ctx.beginPath();
     roundRect(ctx, -0.9 * R, -0.78 * R, 1.9 * R, 1.56 * R, 0.25 * R);
     ctx.fill();
     ctx.stroke();
     // wheels
-    ctx.fillStyle = COLORS.wheel;
+    ctx.fillStyle = colors.wheel;
     const ww = Math.max(1.5, 0.28 * R);
     ctx.fillRect(-r, -R - ww / 2, 2 * r, ww);
     ctx.fillRect(-r, R - ww / 2, 2 * r, ww);
     // heading
     const len = Math.max(1.6 * R, 14);
-    ctx.strokeStyle = COLORS.robot;
+    ctx.strokeStyle = colors.line;
     ctx.lineWidth = 2;
     ctx.beginPath();
     ctx.moveTo(0, 0);
     ctx.lineTo(len, 0);
     ctx.stroke();
-    ctx.fillStyle = COLORS.robot;
+    ctx.fillStyle = colors.line;
     ctx.beginPath();
     ctx.moveTo(len + 5, 0); ctx.lineTo(len - 3, -4); ctx.lineTo(len - 3, 4);
     ctx.closePath();

@@ -1,41 +1,45 @@
-// The sessions overview, fed by the fleet stream: every session with its mode, state, current
-// error and saturated share; open one, stop one or all, delete one that has ended.
+// The sessions overview, fed by the fleet stream: every session with its mode, plant, state,
+// time, current error and saturated share; open one, stop one or all, delete one that ended.
 
-const TERMINAL = new Set(['finished', 'stopped', 'faulted']);
+export const TERMINAL = new Set(['finished', 'stopped', 'faulted']);
 
-// Reads a session summary whatever its nesting ({id, state, frame: {...}, metrics: {...}}).
+// The figures of a session summary (api/openapi.yaml, SessionSummary) the dashboard uses.
+// Fields it does not know (a frame's x_true, say) are ignored.
 export function summarize(s) {
-  const frame = s.frame || s.latest_frame || s.last_frame || {};
-  const metrics = s.metrics || {};
-  const config = s.config || {};
+  const frame = s.frame;
   return {
-    id: String(s.id ?? s.session ?? ''),
-    mode: s.mode ?? config.mode ?? '',
-    state: s.state ?? '',
-    t: s.t ?? frame.t ?? null,
-    error: s.error ?? frame.error ?? metrics.final_error ?? null,
-    saturated: s.saturated_fraction ?? s.saturated_share ?? metrics.saturated_fraction ?? null,
-    rate: s.rate ?? null,
-    source: s.plant ?? s.source ?? '',
-    robot: s.robot ?? null,
+    id: String(s.id),
+    mode: s.mode,
+    state: s.state,
+    plant: s.plant,
+    robot: s.robot,
+    step: s.step,
+    t: frame ? frame.t : null,
+    error: frame ? frame.error : null,
+    x: frame ? frame.x : null,
+    y: frame ? frame.y : null,
+    theta: frame ? frame.theta : null,
+    saturated: s.saturated_fraction,
+    recent: s.saturated_recent,
+    link: s.link,
+    stopReason: s.stop_reason,
   };
 }
 
-const fmt = (v, digits) => (v === null || v === undefined || Number.isNaN(v) ? '–' : Number(v).toFixed(digits));
+const fmt = (v, digits) => (v === null || v === undefined || !Number.isFinite(v) ? '–' : v.toFixed(digits));
+
+// Writes a cell only when its text changes: 500 rows at 5 Hz are mostly unchanged.
+function put(el, text) {
+  if (el.textContent !== text) el.textContent = text;
+}
 
 export class SessionsView {
-  // fetchMetrics(id) resolves a finished session's metrics (the summary has no saturated
-  // share, the metrics do).
-  // liveSaturated(id) gives the share for the session the page streams, or null.
-  constructor({ body, count, onOpen, onStop, onDelete, fetchMetrics, liveSaturated }) {
+  constructor({ body, count, onOpen, onStop, onDelete }) {
     this.body = body;
-    this.onDelete = onDelete;
-    this.fetchMetrics = fetchMetrics;
-    this.liveSaturated = liveSaturated || (() => null);
-    this.metrics = new Map();
     this.count = count;
     this.onOpen = onOpen;
     this.onStop = onStop;
+    this.onDelete = onDelete;
     this.sessions = new Map();
     this.openId = null;
     this.visible = false;
@@ -45,30 +49,28 @@ export class SessionsView {
       const id = button.dataset.id;
       if (button.dataset.action === 'open') this.onOpen(id);
       else if (button.dataset.action === 'stop') this.onStop(id);
-      else if (button.dataset.action === 'delete') this.onDelete?.(id);
+      else if (button.dataset.action === 'delete') this.onDelete(id);
     });
   }
 
   // Replaces the list (a fleet summary or a REST listing).
   setAll(list) {
-    const next = new Map();
-    for (const s of list) {
-      const v = summarize(s);
-      if (v.id) next.set(v.id, v);
-    }
-    for (const id of this.metrics.keys()) if (!next.has(id)) this.metrics.delete(id);
-    this.sessions = next;
+    this.sessions = new Map(list.map((s) => [String(s.id), summarize(s)]));
     this.render();
   }
 
-  // Applies one change (a state event).
-  change(event) {
-    const v = summarize(event);
-    if (!v.id) return;
-    if (event.deleted || event.state === 'deleted' || event.type === 'deleted') this.sessions.delete(v.id);
-    else this.sessions.set(v.id, { ...this.sessions.get(v.id), ...Object.fromEntries(Object.entries(v).filter(([, x]) => x !== null && x !== '')) });
+  // A state event: {id, state, step, stop_reason}.
+  state(event) {
+    const s = this.sessions.get(String(event.id));
+    if (!s) return;
+    s.state = event.state;
+    s.step = event.step;
+    s.stopReason = event.stop_reason;
     this.render();
   }
+
+  created(summary) { this.sessions.set(String(summary.id), summarize(summary)); this.render(); }
+  deleted(id) { this.sessions.delete(String(id)); this.render(); }
 
   active() { return [...this.sessions.values()].filter((s) => !TERMINAL.has(s.state)); }
 
@@ -76,26 +78,12 @@ export class SessionsView {
 
   setVisible(visible) { this.visible = visible; if (visible) this.render(); }
 
-  // The saturated share: from the summary when it has one, else from the metrics of a
-  // session that has ended (fetched once).
-  saturated(s) {
-    if (s.saturated !== null && s.saturated !== undefined) return s.saturated;
-    const live = this.liveSaturated(s.id);
-    if (live !== null) return live;
-    if (!TERMINAL.has(s.state) || !this.fetchMetrics) return null;
-    const known = this.metrics.get(s.id);
-    if (known !== undefined) return known?.saturated_fraction ?? null;
-    this.metrics.set(s.id, null);
-    this.fetchMetrics(s.id).then((m) => { this.metrics.set(s.id, m || null); this.render(); }, () => {});
-    return null;
-  }
-
   render() {
-    this.count.textContent = String(this.sessions.size);
+    put(this.count, String(this.sessions.size));
     if (!this.visible) return;
     const rows = [...this.sessions.values()];
     if (!rows.length) {
-      this.body.innerHTML = '<tr><td colspan="8" class="muted">no sessions</td></tr>';
+      if (!this.body.querySelector('tr:not([data-id])')) this.body.innerHTML = '<tr><td colspan="8" class="muted">no sessions</td></tr>';
       return;
     }
     // Rows are updated in place so focus stays on a button across the 5 Hz refresh.
@@ -113,27 +101,31 @@ export class SessionsView {
           button.dataset.id = s.id;  // ids are set as data, never parsed as markup
           button.setAttribute('aria-label', `${button.textContent} session ${s.id}`);
         }
+        tr.children[0].textContent = s.id;
       }
       existing.delete(s.id);
       const cells = tr.children;
-      cells[0].textContent = s.id;
-      cells[1].textContent = s.mode;
-      cells[2].textContent = s.robot ? `robot ${s.robot}` : s.source;
+      put(cells[1], s.mode);
+      put(cells[2], s.robot ? `robot ${s.robot}` : s.plant);
       const state = cells[3].firstChild;
-      state.textContent = s.state;
-      state.className = `state state-${s.state}`;
-      cells[4].textContent = fmt(s.t, 1);
-      cells[5].textContent = fmt(s.error, 3);
-      const saturated = this.saturated(s);
-      cells[6].textContent = saturated === null ? '–' : `${(100 * saturated).toFixed(1)} %`;
-      tr.querySelector('[data-action=stop]').disabled = TERMINAL.has(s.state);
-      tr.querySelector('[data-action=delete]').disabled = !TERMINAL.has(s.state);
-      tr.classList.toggle('open', s.id === this.openId);
+      if (state.textContent !== s.state) {
+        state.textContent = s.state;
+        state.className = `state state-${s.state}`;
+      }
+      put(cells[4], fmt(s.t, 1));
+      put(cells[5], fmt(s.error, 3));
+      put(cells[6], Number.isFinite(s.saturated) && s.step > 0 ? `${(100 * s.saturated).toFixed(1)} %` : '–');
+      const ended = TERMINAL.has(s.state);
+      const stop = cells[7].children[1];
+      const remove = cells[7].children[2];
+      if (stop.disabled !== ended) stop.disabled = ended;
+      if (remove.disabled !== !ended) remove.disabled = !ended;
+      const open = s.id === this.openId;
+      if (tr.classList.contains('open') !== open) tr.classList.toggle('open', open);
       return tr;
     });
     for (const tr of existing.values()) tr.remove();
-    const placeholder = this.body.querySelector('tr:not([data-id])');
-    placeholder?.remove();
+    this.body.querySelector('tr:not([data-id])')?.remove();
     ordered.forEach((tr, i) => { if (this.body.children[i] !== tr) this.body.insertBefore(tr, this.body.children[i] || null); });
   }
 }

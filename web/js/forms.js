@@ -56,8 +56,9 @@ export class ConfigForm {
     form.addEventListener('submit', (event) => event.preventDefault());
   }
 
+  // The curve library: [{name, description}].
   setCurves(curves) {
-    this.curves = curves.map((c) => (typeof c === 'string' ? { name: c } : c));
+    this.curves = curves;
     for (const id of ['f-x-curve', 'f-y-curve']) {
       const select = $(id);
       const value = select.value;

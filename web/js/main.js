@@ -1,38 +1,37 @@
-// The dashboard: wires the form, the REST and WebSocket clients, the store and the plots.
-// Incoming frames are only stored; everything is redrawn once per animation frame.
+// The dashboard's wiring: the views, the controls and the one animation frame loop. What a
+// run is and does lives in run.js, the timeline in timeline.js, run B in overlay.js, the
+// fleet map and the alerts in fleetmap.js and alerts.js, the history in history.js.
+// Incoming frames and summaries are only stored; everything is redrawn once per animation
+// frame.
 
 import { Api, ApiError, takeToken, storeToken } from './api.js';
 import { FrameStore } from './store.js';
-import { SessionStream, FleetStream } from './stream.js';
+import { FleetStream } from './stream.js';
 import { ConfigForm, DEFAULT_CONFIG } from './forms.js';
 import { FieldView } from './field.js';
-import { errorPlot, InputPlot, gainPlot } from './plots.js';
-import { SessionsView } from './fleet.js';
+import { errorPlot, InputPlot, gainPlot, TimeAxis } from './plots.js';
+import { SessionsView, summarize } from './fleet.js';
+import { FleetMap } from './fleetmap.js';
+import { Alerts } from './alerts.js';
+import { HistoryView } from './history.js';
 import { download, storeCsv, plotsPng, curlCommand, copyText } from './export.js';
 import { perf } from './perf.js';
 import { FormCheck } from './check.js';
 import { updateReadouts } from './readouts.js';
 import { RobotsView } from './robots.js';
 import { SoftwareStop } from './estop.js';
+import { RunController } from './run.js';
+import { Timeline } from './timeline.js';
+import { Overlay } from './overlay.js';
 
 const $ = (id) => document.getElementById(id);
-const TERMINAL = new Set(['finished', 'stopped', 'faulted', 'deleted']);
+// The views, in the order of their tabs; a view is shown by its tab and `view-NAME`.
+const VIEWS = ['sim', 'sessions', 'robots', 'history'];
 
 const api = new Api(takeToken());
 const store = new FrameStore();
 
-const run = {
-  id: null,            // the session shown
-  state: '',
-  config: null,        // the config of the run shown
-  robot: null,         // the robot driving it, null for the simulated plant
-  stream: null,
-  metrics: null,       // the server's metrics once the run is over
-  cursor: null,        // timeline index, null follows the run
-  replay: null,        // {start, from, rate} while replaying
-};
-
-// ---------------------------------------------------------------- views
+// ---------------------------------------------------------------- the Simulation view
 const form = new ConfigForm($('config-form'), {
   onChange: () => { updateScene(); syncInputViews(); check.soon(); scheduleDraw(); },
 });
@@ -48,31 +47,101 @@ field.requestRender = () => scheduleDraw();
 const check = new FormCheck(api, form, field);
 field.setStore(store);
 
+// The time plots share one time axis; a cursor on one shows the instant on the others and on
+// the main plot, a click there moves the timeline's cursor.
+const timeAxis = new TimeAxis();
+const plotHooks = {
+  onHover: (t) => { field.setHoverTime(t); scheduleDraw(); },
+  onPick: (t) => { if (controller.over()) timeline.seek(t); },
+};
 const plots = {
-  error: errorPlot($('plot-error')),
-  input: new InputPlot($('plot-input')),
-  gain: gainPlot($('plot-gain')),
+  error: errorPlot($('plot-error'), timeAxis, plotHooks),
+  input: new InputPlot($('plot-input'), timeAxis, plotHooks),
+  gain: gainPlot($('plot-gain'), timeAxis, plotHooks),
 };
 for (const p of Object.values(plots)) p.setStore(store);
+timeAxis.onChange = (zoom) => {
+  $('zoom-all').disabled = zoom === null;
+  $('zoom-state').textContent = zoom ? `${zoom.min.toFixed(2)}–${zoom.max.toFixed(2)} s` : 'whole run';
+};
 
+const controller = new RunController({
+  api, store, form, check,
+  ui: {
+    robot: () => $('f-robot').value,
+    rate: () => $('rate').value,
+    onReset: (config) => resetRun(config),
+    onConfig: (config) => useRunConfig(config),
+    onFrames: () => scheduleDraw(),
+    onState: () => stateChanged(),
+    onStatus: (status) => {
+      const el = $('link-status');
+      el.dataset.state = status;
+      el.textContent = status;
+    },
+    onOpen: (id) => sessionsView.setOpen(id),
+    showError: (error) => showError(error),
+    showFormErrors: (problems, message) => form.showErrors(problems, message),
+    robotsChanged: () => robotsView.refresh(),
+  },
+});
+const { run } = controller;
+
+const timeline = new Timeline(store, run, { scrub: $('scrub'), play: $('replay-btn'), rate: $('replay-rate') }, {
+  onCursor: (index) => {
+    field.setCursor(index);
+    const t = index === null ? null : store.value('t', index);
+    for (const p of Object.values(plots)) p.setMarker(t);
+    scheduleDraw();
+  },
+});
+
+const overlay = new Overlay({
+  label: $('ab-label'), offset: $('ab-offset'), clear: $('ab-clear'), table: $('ab-table'), metrics: $('metrics'),
+}, {
+  onChange: (b) => {
+    field.setOverlay(b);
+    for (const p of Object.values(plots)) p.setOverlay(b);
+    scheduleDraw();
+  },
+});
+
+// ---------------------------------------------------------------- fleet, robots, history
 const sessionsView = new SessionsView({
   body: $('sessions-body'),
   count: $('session-count'),
-  onOpen: (id) => { showView('sim'); openSession(id); },
+  onOpen: (id) => openSession(id),
   onStop: (id) => api.stop(id).catch(showError),
   onDelete: (id) => {
-    if (id === run.id) detach();
+    if (id === run.id) controller.detach();
     api.remove(id).then(refreshSessions, showError);
   },
-  fetchMetrics: (id) => api.session(id).then((s) => s.metrics),
-  liveSaturated: (id) => (id === run.id && store.length ? store.saturatedCount / store.length : null),
+});
+
+const fleetMap = new FleetMap($('fleet-map'), $('fleet-tip'), {
+  onOpen: (id) => openSession(id),
+  requestDraw: () => scheduleDraw(),
+});
+
+const alerts = new Alerts({
+  list: $('alerts'), none: $('alerts-none'), count: $('alert-count'), pill: $('alert-pill'),
+  error: $('th-error'), saturation: $('th-saturation'), latency: $('th-latency'),
+}, {
+  onOpenSession: (id) => openSession(id),
+  onShowRobot: (id) => showRobot(id),
+  onShowEstop: () => { showView('robots'); $('estop-release').focus(); },
+  onChange: (ids) => fleetMap.setAlerted(ids),
 });
 
 const robotsView = new RobotsView(api, {
   box: $('robots-body'),
   options: { settle_time: $('cal-settle'), measure_time: $('cal-measure'), fit_points: $('cal-points') },
-  onOpenSession: (id) => { showView('sim'); openSession(id); },
-  onList: () => syncRobotSelect(),
+  onOpenSession: (id) => openSession(id),
+  onList: (list) => {
+    syncRobotSelect();
+    alerts.setRobots(list, fleet?.seq ?? 0);
+    historyView.addRobots(list.map((r) => String(r.id)));
+  },
 });
 const softwareStop = new SoftwareStop(api, {
   banner: $('estop-banner'), pill: $('estop'), engage: $('estop-engage'), release: $('estop-release'), message: $('estop-message'),
@@ -80,6 +149,28 @@ const softwareStop = new SoftwareStop(api, {
   onChange: (engaged) => robotsView.setEstop(engaged),
   onError: (error) => showError(error),
 });
+
+const historyView = new HistoryView(api, {
+  body: $('history-body'), status: $('history-status'), mode: $('h-mode'), plant: $('h-plant'), robot: $('h-robot'), refresh: $('refresh-history'),
+}, {
+  onOpen: (r) => { showView('sim'); timeline.stop(); controller.openRecord(r.id); },
+  onOverlay: (r) => overlayRecord(r),
+});
+
+function openSession(id) {
+  showView('sim');
+  controller.openSession(id);
+}
+
+function showRobot(id) {
+  showView('robots');
+  robotsView.refresh().then(() => {
+    const row = document.querySelector(`#robots-body tr[data-kind=robot][data-id="${CSS.escape(id)}"]`);
+    row?.querySelector('button')?.focus();
+    row?.classList.add('flash');
+    setTimeout(() => row?.classList.remove('flash'), 1500);
+  });
+}
 
 // The tracking form's robot choice: "Simulated" and the connected robots nothing drives (the
 // one chosen stays listed while it drives the run shown).
@@ -108,6 +199,7 @@ function syncRobotSelect() {
 
 // ---------------------------------------------------------------- drawing
 let rafPending = false;
+let currentView = 'sim';
 // The time plots share a budget per animation frame: a further plot is drawn only while the
 // frame has spent less than PLOT_BUDGET_MS, and a frame whose main plot alone took longer than
 // HEAVY_FRAME_MS (a new view, a rebuilt history) leaves them to the next one. The plots left
@@ -127,7 +219,12 @@ function scheduleDraw() {
 function draw() {
   rafPending = false;
   const t0 = performance.now();
-  if (run.replay) stepReplay(t0);
+  if (currentView !== 'sim') {
+    fleetMap.draw();
+    queueMicrotask(() => perf.frame(performance.now() - t0));
+    return;
+  }
+  if (run.replay) timeline.step(t0);
   field.render();
   let drawn = 0;
   plotsDeferred = !plotsDeferred && performance.now() - t0 > HEAVY_FRAME_MS;
@@ -140,7 +237,7 @@ function draw() {
     }
     nextPlot = (nextPlot + 1) % timePlots.length;
   }
-  updateReadouts(store, run, form, TERMINAL.has(run.state));
+  updateReadouts({ store, run, form, over: controller.over(), inputView: plots.input.view, overlay: overlay.active ? overlay : null });
   queueMicrotask(() => perf.frame(performance.now() - t0));
   if (run.replay || timePlots.some((p) => p.stale())) scheduleDraw();
 }
@@ -165,19 +262,17 @@ function sceneFrom(config, editable) {
   };
 }
 
-function running() { return run.id !== null && !TERMINAL.has(run.state) && run.state !== ''; }
-
-// The main plot shows the form while no run is live, and the run's config while it is.
+// The main plot shows the form while no run is shown, and the run's config while one is.
 function updateScene() {
-  const config = running() && run.config ? run.config : form.read();
-  field.setScene(sceneFrom(config, form.mode === 'path' && !running()));
+  const shown = (controller.running() || run.record) && run.config;
+  const config = shown ? run.config : form.read();
+  field.setScene(sceneFrom(config, form.mode === 'path' && !shown));
 }
 
-// ---------------------------------------------------------------- runs
+// ---------------------------------------------------------------- the run shown
 function resetRun(config) {
-  stopReplay();
+  timeline.stop();
   store.reset();
-  run.metrics = null;
   run.cursor = null;
   field.setCursor(null);
   for (const p of Object.values(plots)) { p.setMarker(null); p.setStore(store); }
@@ -208,224 +303,83 @@ function setInputView(view) {
   const radio = document.querySelector(`input[name=input-view][value=${view}]`);
   if (radio) radio.checked = true;
   plots.input.setView(view);
+  plots.input.setOverlay(overlay.active ? overlay : null);
   scheduleDraw();
 }
 
-function setState(state) {
-  run.state = state;
-  $('end-btn').disabled = !running();
+function stateChanged() {
+  const state = run.state;
+  $('end-btn').disabled = !controller.running();
   $('pause-btn').disabled = !(state === 'running' || state === 'paused');
   $('pause-btn').textContent = state === 'paused' ? 'Resume' : 'Pause';
-  $('csv-btn').disabled = run.id === null;
-  $('session-label').textContent = run.id ? `session ${run.id}${run.robot ? ` on ${run.robot}` : ''}` : '';
+  $('csv-btn').disabled = run.id === null && run.record === null;
+  $('session-label').textContent = run.record
+    ? `run ${run.record.id} (session ${run.record.session}${run.robot ? ` on ${run.robot}` : ''})`
+    : run.id ? `session ${run.id}${run.robot ? ` on ${run.robot}` : ''}` : '';
   updateScene();
-  if (TERMINAL.has(state) && run.id && !run.metrics && state !== 'deleted') fetchMetrics(run.id);
   // A run that ended early (point or last waypoint reached, stopped) fills its time axes.
-  if (TERMINAL.has(state) && store.length) {
+  if (controller.over() && store.length) {
     for (const p of Object.values(plots)) p.setDuration(store.value('t', store.length - 1));
   }
   scheduleDraw();
 }
 
-async function fetchMetrics(id) {
-  try {
-    const s = await api.session(id);
-    if (id === run.id && s.metrics) { run.metrics = s.metrics; scheduleDraw(); }
-  } catch { /* the live figures stay */ }
-}
-
-// Shows session `id`; resolves once its stream has sent the history (or after 3 s).
-function attach(id, config, state = 'created', robot = null) {
-  run.stream?.close();
-  run.robot = robot;
-  let ready;
-  const connected = new Promise((resolve) => { ready = resolve; setTimeout(resolve, 3000); });
-  run.id = id;
-  sessionsView.setOpen(id);
-  resetRun(config);
-  setState(state);
-  const ticket = {};  // tells this stream's callbacks from those of one already left
-  run.ticket = ticket;
-  const mine = (fn) => (...args) => { if (run.ticket === ticket) fn(...args); };
-  run.stream = new SessionStream(api, id, {
-    onReset: mine((cfg) => {
-      const c = cfg && typeof cfg === 'object' ? (cfg.config || cfg) : run.config;
-      resetRun(c);
-      ready();
-    }),
-    onConfig: mine((cfg) => useRunConfig(cfg.config || cfg)),
-    onFrames: mine((frames) => {
-      for (const f of frames) store.push(f);
-      scheduleDraw();
-    }),
-    onState: mine((s, m) => {
-      if (m.metrics) run.metrics = m.metrics;
-      if (s !== run.state) setState(s);
-    }),
-    onError: mine((problem) => showError(new ApiError(problem.status || 400, problem))),
-    onStatus: mine((status) => {
-      const el = $('link-status');
-      el.dataset.state = status;
-      el.textContent = status;
-    }),
-  });
-  return connected;
-}
-
-// Leaves the run that is shown (the session stays on the server).
-function detach() {
-  run.stream?.close();
-  run.stream = null;
-  run.ticket = null;
-  run.id = null;
-  run.robot = null;
-  run.config = null;
-  sessionsView.setOpen(null);
-  resetRun(null);
-  setState('');
-  const el = $('link-status');
-  el.dataset.state = 'idle';
-  el.textContent = 'idle';
-}
-
 async function plotPath() {
-  form.clearErrors();
   hideBanner();
   const button = $('plot-btn');
   button.disabled = true;
-  // A check still waiting brings the reference path, which frames the plot for the run.
-  if (check.pending) await check.now();
-  form.clearErrors();
-  const config = form.read();
   try {
-    if (running()) await api.stop(run.id).catch(() => {});
-    // The preview stays on for the run when it shows the run's own reference.
-    if (!check.shows(config)) check.clearPreview();
-    const { id } = await api.createSession(config);
-    // A robot drives the session from its first step: bound while it is still created.
-    const robot = $('f-robot').value;
-    if (robot) {
-      try {
-        await api.post(`/api/v1/sessions/${encodeURIComponent(id)}/bind`, { robot });
-      } catch (error) {
-        api.remove(id).catch(() => {});
-        throw error;
-      }
-      robotsView.refresh();
-    }
-    // Start once the stream is up, so every step streams in rather than arriving as history.
-    await attach(id, config, 'created', robot || null);
-    const rate = $('rate').value;
-    try {
-      await api.start(id, rate);
-    } catch (error) {
-      // A bound session that did not start would hold its robot: delete it.
-      if (robot) api.remove(id).then(() => robotsView.refresh()).catch(() => {});
-      throw error;
-    }
-    if (run.id === id && run.state === 'created') setState('running');
-  } catch (error) {
-    if (error instanceof ApiError && (error.status === 422 || error.status === 400 || (error.status === 409 && $('f-robot').value))) {
-      form.showErrors(error.problems.length ? error.problems : [{ pointer: '/robot', detail: error.message }], error.message);
-    } else {
-      showError(error);
-    }
+    await controller.plotPath();
   } finally {
     button.disabled = false;
   }
 }
 
-// Pause, or resume with the LQR weights and tolerance now in the form (retuning mid-run).
-async function pauseOrResume() {
-  if (!run.id) return;
-  const id = run.id;
+// ---------------------------------------------------------------- run B
+// "This config again with a change": the form's config as a batch run.
+async function simulateAsB() {
+  const button = $('ab-simulate');
+  button.disabled = true;
+  form.clearErrors();
+  const config = form.read();
   try {
-    if (run.state === 'running') {
-      await api.pause(id);
-      return;
-    }
-    const config = form.read();
-    const changes = { lqr: config.lqr, tolerance: config.tolerance };
-    form.clearErrors();
-    try {
-      await api.patch(id, changes);
-      run.config = { ...run.config, ...changes };
-    } catch (error) {
-      if (error instanceof ApiError && error.status === 422) { form.showErrors(error.problems, error.message); return; }
-      throw error;
-    }
-    await api.start(id, $('rate').value);
-  } catch (error) { showError(error); }
+    const { frames, metrics } = await api.simulate(config);
+    overlay.load(frames, metrics, config, 'the form, simulated');
+  } catch (error) {
+    if (error instanceof ApiError && (error.status === 422 || error.status === 400)) form.showErrors(error.problems, error.message);
+    else showError(error);
+  } finally {
+    button.disabled = false;
+  }
 }
 
-async function endRun() {
-  if (!run.id) return;
-  try { await api.stop(run.id); } catch (error) { showError(error); }
-}
-
-async function openSession(id) {
+async function overlayRecord(r) {
   try {
-    const s = await api.session(id);
-    const config = s.config || null;
-    check.clearPreview();
-    if (config) form.load(config);
-    attach(String(id), config || form.read(), s.state || 'created', s.robot ?? null);
+    const frames = await api.runFrames(r.id);
+    overlay.load(frames, r.metrics, null, `run ${r.id} (session ${r.session})`);
+    showView('sim');
   } catch (error) { showError(error); }
-}
-
-// ---------------------------------------------------------------- timeline and replay
-function setCursor(index) {
-  run.cursor = index;
-  field.setCursor(index);
-  const t = index === null ? null : store.value('t', index);
-  for (const p of Object.values(plots)) p.setMarker(t);
-  scheduleDraw();
-}
-
-function startReplay() {
-  if (!store.length) return;
-  const rate = $('rate').value === 'max' ? 20 : Number($('rate').value);
-  run.replay = { start: performance.now(), rate, t0: store.value('t', 0) };
-  $('replay-btn').textContent = 'Stop replay';
-  scheduleDraw();
-}
-
-function stepReplay(now) {
-  const r = run.replay;
-  const t = r.t0 + ((now - r.start) / 1000) * r.rate;
-  const last = store.length - 1;
-  if (t >= store.value('t', last)) { stopReplay(); return; }
-  setCursor(store.indexAt(t));
-}
-
-function stopReplay() {
-  if (!run.replay) return;
-  run.replay = null;
-  $('replay-btn').textContent = 'Replay';
-  setCursor(null);
 }
 
 // ---------------------------------------------------------------- exports
 async function exportCsv() {
-  if (!run.id) return;
   let text;
-  try {
-    text = await api.framesCsv(run.id);
-  } catch {
-    text = storeCsv(store);
+  if (run.id !== null) {
+    try { text = await api.framesCsv(run.id); } catch { /* the page's frames below */ }
   }
-  download(`ddrive-session-${run.id}.csv`, text, 'text/csv');
+  download(`ddrive-${run.record ? `run-${run.record.id}` : `session-${run.id}`}.csv`, text ?? storeCsv(store), 'text/csv');
 }
 
 async function exportPng() {
-  const caption = run.id ? `ddrive session ${run.id} (${run.config?.mode}), t = ${$('m-t').textContent}` : 'ddrive';
+  const name = run.record ? `run ${run.record.id}` : run.id ? `session ${run.id}` : '';
+  const caption = name ? `ddrive ${name} (${run.config?.mode}), t = ${$('m-t').textContent}` : 'ddrive';
   const inputs = { unicycle: 'Inputs: V [m/s], ω [rad/s]', wheels: 'Inputs: ω_L, ω_R [rad/s]', commands: 'Inputs: wheel commands [counts], ±255 limits' };
   const blob = await plotsPng($('field'), [
     { canvas: plots.error.canvas(), title: 'Error: distance to the desired position [m]' },
     { canvas: plots.input.canvas(), title: `${inputs[plots.input.view]} (${plots.input.seriesLabels().join(', ')})` },
     { canvas: plots.gain.canvas(), title: `Gain ${plots.gain.seriesLabels().join(', ')}` },
   ], caption);
-  download(`ddrive-${run.id ? `session-${run.id}` : 'plots'}.png`, blob, 'image/png');
+  download(`ddrive-${name ? name.replace(' ', '-') : 'plots'}.png`, blob, 'image/png');
 }
 
 async function copy(button, text) {
@@ -482,24 +436,25 @@ async function loadCatalog() {
   scheduleDraw();
 }
 
+// The presets: {name, title, description, config}.
 function renderPresets(presets) {
   const box = $('presets');
-  box.replaceChildren(...presets.map((p, i) => {
+  box.replaceChildren(...presets.map((p) => {
     const b = document.createElement('button');
     b.type = 'button';
-    b.textContent = p.title || p.label || p.name || `preset ${i + 1}`;
-    b.dataset.preset = p.name || p.id || String(i);
-    if (p.description) b.title = p.description;
+    b.textContent = p.title;
+    b.dataset.preset = p.name;
+    b.title = p.description;
     b.addEventListener('click', () => {
       for (const other of box.children) other.classList.toggle('loaded', other === b);
       // A run that is over gives way to the preset; a live one stays on screen.
-      if (run.id !== null && !running()) detach();
-      form.load(p.config || p);
+      if ((run.id !== null || run.record) && !controller.running()) controller.detach();
+      form.load(p.config);
       check.soon();
       syncInputViews();
       const commands = document.querySelector('input[name=input-view][value=commands]');
-      if (p.config?.constraints?.enabled && !commands.disabled) setInputView('commands');
-      if (!running()) { field.fit(); }
+      if (p.config.constraints?.enabled && !commands.disabled) setInputView('commands');
+      if (!controller.running()) { field.fit(); }
       updateScene();
       scheduleDraw();
     });
@@ -511,16 +466,44 @@ let fleet = null;
 function startFleet() {
   fleet?.close();
   fleet = new FleetStream(api, {
-    onSessions: (list) => sessionsView.setAll(list),
-    onChange: (event) => sessionsView.change(event),
-    onEstop: (engaged) => softwareStop.set(engaged),
+    onFleet: (sessions, estop, seq) => {
+      sessionsView.setAll(sessions);
+      fleetMap.update(sessions);
+      alerts.setSessions([...sessionsView.sessions.values()], seq);
+      softwareStop.set(estop);
+      alerts.setEstop(estop, seq);
+    },
+    onState: (event, seq) => {
+      sessionsView.state(event);
+      fleetMap.state(event);
+      alerts.setSessions([...sessionsView.sessions.values()], seq);
+    },
+    onCreated: (summary, seq) => {
+      sessionsView.created(summary);
+      alerts.setSessions([...sessionsView.sessions.values()], seq);
+    },
+    onDeleted: (id, seq) => {
+      sessionsView.deleted(id);
+      fleetMap.deleted(id);
+      alerts.setSessions([...sessionsView.sessions.values()], seq);
+    },
+    onEstop: (engaged, seq) => { softwareStop.set(engaged); alerts.setEstop(engaged, seq); },
     // Robots connecting or leaving, and calibration progress.
-    onEvent: (event) => robotsView.event(event),
+    onEvent: (event, seq) => {
+      robotsView.event(event);
+      if (event.event === 'robot_connected' || event.event === 'robot_disconnected') {
+        alerts.robotEvent(String(event.robot), event.event === 'robot_connected', seq);
+      }
+    },
   });
 }
 
 async function refreshSessions() {
-  try { sessionsView.setAll(await api.sessions()); } catch (error) { showError(error); }
+  try {
+    const list = await api.sessions();
+    sessionsView.setAll(list);
+    alerts.setSessions(list.map(summarize), fleet?.seq ?? 0);
+  } catch (error) { showError(error); }
 }
 
 async function stopAll() {
@@ -530,36 +513,41 @@ async function stopAll() {
 }
 
 function showView(name) {
+  currentView = name;
   for (const tab of document.querySelectorAll('.view-tab')) {
     if (tab.dataset.view === name) tab.setAttribute('aria-current', 'page'); else tab.removeAttribute('aria-current');
   }
-  for (const view of ['sim', 'sessions', 'robots']) $(`view-${view}`).hidden = view !== name;
+  for (const view of VIEWS) $(`view-${view}`).hidden = view !== name;
+  // The fleet map and the alerts go with the Sessions and the Robots view.
+  const slot = $(`fleet-slot-${name}`);
+  if (slot && !slot.contains($('fleet-panel'))) slot.append($('fleet-panel'));
+  fleetMap.setVisible(!!slot);
   sessionsView.setVisible(name === 'sessions');
   robotsView.setVisible(name === 'robots');
+  historyView.setVisible(name === 'history');
   if (name === 'sessions') refreshSessions();
   if (name === 'sim') { field.resize(); scheduleDraw(); }
 }
 
 // ---------------------------------------------------------------- events
 $('plot-btn').addEventListener('click', plotPath);
-$('end-btn').addEventListener('click', endRun);
-$('pause-btn').addEventListener('click', pauseOrResume);
-$('replay-btn').addEventListener('click', () => (run.replay ? stopReplay() : startReplay()));
-$('scrub').addEventListener('input', (event) => {
-  run.replay = null;
-  $('replay-btn').textContent = 'Replay';
-  const i = Number(event.target.value);
-  setCursor(i >= store.length - 1 ? null : i);
-});
+$('end-btn').addEventListener('click', () => controller.end());
+$('pause-btn').addEventListener('click', () => controller.pauseOrResume());
 $('fit-btn').addEventListener('click', () => { field.fit(); scheduleDraw(); });
 $('csv-btn').addEventListener('click', exportCsv);
 $('png-btn').addEventListener('click', exportPng);
 $('json-btn').addEventListener('click', (e) => copy(e.currentTarget, JSON.stringify(form.read(), null, 2)));
 $('curl-btn').addEventListener('click', (e) => copy(e.currentTarget, curlCommand(form.read(), api.token)));
+$('ab-simulate').addEventListener('click', simulateAsB);
+$('zoom-in').addEventListener('click', () => timeAxis.zoomBy(0.5, run.cursor === null ? null : store.value('t', run.cursor)));
+$('zoom-out').addEventListener('click', () => timeAxis.zoomBy(2, run.cursor === null ? null : store.value('t', run.cursor)));
+$('zoom-all').addEventListener('click', () => timeAxis.reset());
 $('token-button').addEventListener('click', askToken);
+$('alert-pill').addEventListener('click', () => { showView('sessions'); $('alerts-title').focus(); });
 $('refresh-sessions').addEventListener('click', refreshSessions);
 $('stop-all').addEventListener('click', stopAll);
 $('refresh-robots').addEventListener('click', () => robotsView.refresh());
+$('map-ended').addEventListener('change', (e) => fleetMap.setShowEnded(e.target.checked));
 // The robot list is fetched when the choice is about to be made, not polled.
 $('f-robot').addEventListener('focus', () => robotsView.refresh());
 $('f-robot').addEventListener('pointerdown', () => robotsView.refresh());
@@ -582,11 +570,17 @@ document.addEventListener('keydown', (event) => {
 });
 
 // For the browser tests and for scripting from the console.
-window.ddrive = { api, store, run, form, field, plots, robots: robotsView, dropStream: () => run.stream?.drop() };
+window.ddrive = {
+  api, store, run, form, field, plots, timeAxis, overlay, fleetMap, alerts, history: historyView,
+  robots: robotsView, controller, timeline,
+  dropStream: () => run.stream?.drop(),
+};
 
 form.load(DEFAULT_CONFIG);
 if (!api.token) askToken();
 loadCatalog();
 startFleet();
 robotsView.refresh();
+stateChanged();
+timeAxis.onChange(null);
 scheduleDraw();

@@ -1,5 +1,10 @@
 // The time plots (uPlot): error, inputs (three views) and the gain with the closed-loop
 // spectral radius. Each takes views of the frame store's columns, so a redraw copies nothing.
+//
+// The plots share one time axis (TimeAxis): a drag on any plot zooms all of them to that
+// span, a double click (or the zoom buttons) zooms out; the cursor over one shows the same
+// instant on the others (uPlot's cursor sync). A second run (the overlay, B) is drawn over
+// each plot in its own colour, shifted by the overlay's time offset.
 
 import uPlot from 'uplot';
 import { Decimator } from './decimate.js';
@@ -7,17 +12,64 @@ import { Decimator } from './decimate.js';
 const FONT = '11px system-ui, sans-serif';
 const AXIS = { stroke: '#5c6778', font: FONT, grid: { stroke: '#eceff3', width: 1 }, ticks: { stroke: '#d6dbe3', width: 1, size: 4 } };
 const PALETTE = ['#1f5fbf', '#d9730d', '#2e7d32', '#8e24aa', '#c62828', '#00838f', '#6d4c41'];
+// Run B: one colour for all its series, each series in its own dash so they stay apart.
+export const B_COLOR = '#c2185b';
+const B_DASHES = [[], [6, 3], [2, 3], [8, 3, 2, 3], [1, 2], [4, 4], [10, 4]];
+const DRAG_PX = 4;  // a drag shorter than this is a click
 
 function series(label, color, scale, width = 1.5) {
   return { label, stroke: color, width, scale, points: { show: false } };
 }
 
+// The zoom of the time axis every plot shares: null shows the whole run.
+export class TimeAxis {
+  constructor() {
+    this.plots = [];
+    this.zoom = null;      // {min, max} [s]
+    this.onChange = null;  // (zoom) after every change
+  }
+
+  add(plot) { this.plots.push(plot); }
+
+  // The whole span the plots show when not zoomed [s].
+  full() {
+    let max = 1;
+    for (const p of this.plots) max = Math.max(max, p.fullEnd());
+    return { min: 0, max };
+  }
+
+  set(min, max) {
+    const full = this.full();
+    min = Math.max(full.min, min);
+    max = Math.min(full.max, max);
+    this.zoom = max - min < 0.05 || (min <= full.min && max >= full.max) ? null : { min, max };
+    for (const p of this.plots) p.applyZoom();
+    this.onChange?.(this.zoom);
+  }
+
+  reset() { this.set(-Infinity, Infinity); }
+
+  // Zooms by `factor` (< 1 in, > 1 out) around time `at` [s], or the middle of the view.
+  zoomBy(factor, at = null) {
+    const { min, max } = this.zoom || this.full();
+    const c = at ?? (min + max) / 2;
+    this.set(c - (c - min) * factor, c + (max - c) * factor);
+  }
+}
+
 class TimePlot {
   // spec: {series: [...], axes: [...], scales: {...}, columns: [...names], draw(u, plot)}
-  constructor(el, spec) {
+  // axis: the shared TimeAxis; hooks: {onHover(t | null), onPick(t)}.
+  constructor(el, spec, axis, hooks = {}) {
     this.el = el;
     this.spec = spec;
+    this.axis = axis;
+    this.hooks = hooks;
     this.store = null;
+    this.overlay = null;     // run B: {store, offset, version}
+    this.overlayKey = '';
+    this.overlayData = null; // [t + offset, ...columns], decimated
+    this.overlayRange = {};  // scale -> [min, max] of B's series
     this.shownLength = -1;
     this.shownVersion = -1;
     this.marker = null;      // t of the timeline cursor, or null
@@ -25,11 +77,22 @@ class TimePlot {
     this.width = el.clientWidth;  // [CSS px], kept by resize(): a redraw reads no layout
     this.observer = new ResizeObserver(() => this.resize());
     this.observer.observe(el);
+    axis.add(this);
     this.build();
+  }
+
+  // The end of the time axis unzoomed: the run's duration, its last frame, B's end [s].
+  fullEnd() {
+    const n = this.store ? this.store.length : 0;
+    let end = Math.max(this.duration, n ? this.store.value('t', n - 1) : 0);
+    const o = this.overlay;
+    if (o && o.store.length) end = Math.max(end, o.store.value('t', o.store.length - 1) + o.offset);
+    return end;
   }
 
   build() {
     this.decimator = new Decimator(this.spec.columns, 2000, this.spec.decimate || 'extremes');
+    this.overlayKey = '';
     if (this.u) {
       const legend = this.u.root.querySelector('.u-legend');
       if (legend) this.observer.unobserve(legend);
@@ -37,28 +100,74 @@ class TimePlot {
     }
     const spec = this.spec;
     const plot = this;
+    const scales = {
+      x: { time: false, range: () => { const z = plot.axis.zoom || plot.axis.full(); return [z.min, z.max]; } },
+    };
+    // Every y scale also spans run B's series.
+    for (const [key, sc] of Object.entries(spec.scales)) {
+      if (Array.isArray(sc.range)) { scales[key] = sc; continue; }
+      const range = sc.range || ((u, min, max) => uPlot.rangeNum(min, max, 0.1, true));
+      scales[key] = {
+        ...sc,
+        range: (u, min, max) => {
+          const b = plot.overlayRange[key];
+          if (b) {
+            min = min === null || min === undefined ? b[0] : Math.min(min, b[0]);
+            max = max === null || max === undefined ? b[1] : Math.max(max, b[1]);
+          }
+          if (min === null || min === undefined) { min = 0; max = 1; }
+          return range(u, min, max);
+        },
+      };
+    }
     const opts = {
       width: Math.max(100, this.el.clientWidth),
       height: Math.max(60, this.el.clientHeight - 24),
       pxAlign: 1,
-      // Hovering one plot shows the same instant on the others.
-      cursor: { drag: { x: false, y: false }, points: { size: 5 }, sync: { key: 'ddrive-t' } },
-      legend: { live: spec.liveLegend !== false },
-      scales: {
-        x: { time: false, range: (u, min, max) => [0, Math.max(plot.duration, max || 1)] },
-        ...spec.scales,
+      cursor: {
+        // A drag selects a span of time: every plot zooms to it (setSelect below).
+        drag: { x: true, y: false, setScale: false },
+        points: { size: 5 },
+        // Hovering one plot shows the same instant on the others.
+        sync: { key: 'ddrive-t', setSeries: false, filters: { pub: (type) => type === 'mousemove' || type === 'mouseleave' } },
+        bind: {
+          dblclick: () => () => { plot.axis.reset(); return null; },
+        },
       },
+      legend: { live: spec.liveLegend !== false },
+      scales,
       series: [{ label: 't [s]', value: (u, v) => (v == null ? '–' : v.toFixed(2)) }, ...spec.series],
       axes: [{ ...AXIS, label: '', size: 30 }, ...spec.axes.map((a) => ({ ...AXIS, ...a }))],
       hooks: {
         draw: [(u) => {
           spec.draw?.(u, plot);
+          plot.drawOverlay(u);
           plot.drawMarker(u);
+        }],
+        setSelect: [(u) => {
+          if (u.select.width >= DRAG_PX) {
+            const min = u.posToVal(u.select.left, 'x');
+            const max = u.posToVal(u.select.left + u.select.width, 'x');
+            plot.dragged = true;
+            plot.axis.set(min, max);
+          }
+          if (u.select.width > 0) u.setSelect({ left: 0, top: 0, width: 0, height: 0 }, false);
+        }],
+        setCursor: [(u) => {
+          const left = u.cursor.left;
+          plot.hooks.onHover?.(left === undefined || left < 0 ? null : u.posToVal(left, 'x'));
         }],
       },
     };
     this.u = new uPlot(opts, this.data(), this.el);
     this.shownLength = -1;
+    // A click (not the end of a drag) on a plot moves the timeline's cursor there.
+    this.u.over.addEventListener('mousedown', () => { plot.dragged = false; });
+    this.u.over.addEventListener('click', (event) => {
+      if (plot.dragged) return;
+      const rect = plot.u.over.getBoundingClientRect();
+      plot.hooks.onPick?.(plot.u.posToVal(event.clientX - rect.left, 'x'));
+    });
     // The legend settles its height after layout; follow it.
     const legend = this.u.root.querySelector('.u-legend');
     if (legend) this.observer.observe(legend);
@@ -78,7 +187,37 @@ class TimePlot {
   setStore(store) { this.store = store; this.shownLength = -1; }
   setDuration(d) { this.duration = d; this.shownLength = -1; }
 
-  // Re-sets the data when the store grew or was reset; returns true when it redrew.
+  // Run B (null for none): {store, offset, version}; redrawn on the next update.
+  setOverlay(overlay) {
+    this.overlay = overlay && overlay.store.length ? overlay : null;
+    this.overlayKey = '';
+    this.shownLength = -1;
+  }
+
+  // B's decimated series and their ranges per scale, made again when B or its offset changed.
+  prepareOverlay() {
+    const o = this.overlay;
+    const key = o ? `${o.version}:${o.offset}:${this.spec.columns.join()}` : '';
+    if (key === this.overlayKey) return;
+    this.overlayKey = key;
+    this.overlayData = null;
+    this.overlayRange = {};
+    if (!o) return;
+    const data = new Decimator(this.spec.columns, 2000, this.spec.decimate || 'extremes').data(o.store);
+    const t = Float64Array.from(data[0], (v) => v + o.offset);
+    this.overlayData = [t, ...data.slice(1)];
+    this.spec.columns.forEach((name, c) => {
+      const scale = this.spec.series[c].scale;
+      const col = data[c + 1];
+      let lo = Infinity;
+      let hi = -Infinity;
+      for (let i = 0; i < col.length; i++) { if (col[i] < lo) lo = col[i]; if (col[i] > hi) hi = col[i]; }
+      const r = this.overlayRange[scale];
+      this.overlayRange[scale] = r ? [Math.min(r[0], lo), Math.max(r[1], hi)] : [lo, hi];
+    });
+  }
+
+  // Whether the plot has something new to draw.
   stale() {
     const store = this.store;
     return !!store && (store.length !== this.shownLength || store.version !== this.shownVersion);
@@ -90,8 +229,14 @@ class TimePlot {
     if (!this.stale()) return false;
     this.shownLength = this.store.length;
     this.shownVersion = this.store.version;
+    this.prepareOverlay();
     this.u.batch(() => this.u.setData(this.data(), true));
     return true;
+  }
+
+  applyZoom() {
+    const z = this.axis.zoom || this.axis.full();
+    this.u.setScale('x', { min: z.min, max: z.max });
   }
 
   setMarker(t) {
@@ -114,6 +259,34 @@ class TimePlot {
     ctx.restore();
   }
 
+  drawOverlay(u) {
+    const d = this.overlayData;
+    if (!d || d[0].length < 2) return;
+    const { ctx, bbox } = u;
+    const dpr = devicePixelRatio;
+    ctx.save();
+    ctx.beginPath();
+    ctx.rect(bbox.left, bbox.top, bbox.width, bbox.height);
+    ctx.clip();
+    ctx.strokeStyle = B_COLOR;
+    ctx.lineJoin = 'round';
+    const t = d[0];
+    this.spec.columns.forEach((name, c) => {
+      const s = this.spec.series[c];
+      const v = d[c + 1];
+      ctx.lineWidth = (s.width || 1.5) * dpr;
+      ctx.setLineDash(B_DASHES[c % B_DASHES.length].map((x) => x * dpr));
+      ctx.beginPath();
+      for (let i = 0; i < t.length; i++) {
+        const X = u.valToPos(t[i], 'x', true);
+        const Y = u.valToPos(v[i], s.scale, true);
+        if (i === 0) ctx.moveTo(X, Y); else ctx.lineTo(X, Y);
+      }
+      ctx.stroke();
+    });
+    ctx.restore();
+  }
+
   resize() {
     const legend = this.u.root.querySelector('.u-legend');
     const lh = legend ? legend.offsetHeight : 0;
@@ -128,16 +301,16 @@ class TimePlot {
   seriesLabels() { return this.spec.series.map((s) => s.label); }
 }
 
-export function errorPlot(el) {
+export function errorPlot(el, axis, hooks) {
   return new TimePlot(el, {
     columns: ['error'],
     series: [series('error [m]', PALETTE[0], 'm', 1.5)],
     scales: { m: { range: (u, min, max) => [0, Math.max(max, 0.01) * 1.05] } },
     axes: [{ scale: 'm', size: 46 }],
-  });
+  }, axis, hooks);
 }
 
-const INPUT_VIEWS = {
+export const INPUT_VIEWS = {
   unicycle: {
     columns: ['v', 'omega'],
     series: [series('V [m/s]', PALETTE[0], 'v'), series('ω [rad/s]', PALETTE[1], 'w')],
@@ -204,8 +377,8 @@ function drawCommandLimits(u, plot) {
 }
 
 export class InputPlot extends TimePlot {
-  constructor(el, view = 'unicycle') {
-    super(el, INPUT_VIEWS[view]);
+  constructor(el, axis, hooks, view = 'unicycle') {
+    super(el, INPUT_VIEWS[view], axis, hooks);
     this.view = view;
   }
 
@@ -218,17 +391,18 @@ export class InputPlot extends TimePlot {
   }
 }
 
-export function gainPlot(el) {
-  const names = ['k11', 'k12', 'k13', 'k21', 'k22', 'k23'];
+export const GAIN_COLUMNS = ['k11', 'k12', 'k13', 'k21', 'k22', 'k23'];
+
+export function gainPlot(el, axis, hooks) {
   return new TimePlot(el, {
     liveLegend: false,  // seven series: labels only; the caption shows the current values
     decimate: 'stride', // the gain and ρ vary smoothly with the reference
-    columns: [...names, 'spectral_radius'],
+    columns: [...GAIN_COLUMNS, 'spectral_radius'],
     series: [
-      ...names.map((n, i) => series(n, PALETTE[i], 'k', 1.2)),
+      ...GAIN_COLUMNS.map((n, i) => series(n, PALETTE[i], 'k', 1.2)),
       { ...series('ρ(A−BK)', '#17202e', 'rho', 2), dash: [5, 3] },
     ],
     scales: { k: {}, rho: { range: (u, min, max) => [Math.min(min, 0.9), 1.0] } },
     axes: [{ scale: 'k', size: 46 }, { scale: 'rho', side: 1, size: 46, grid: { show: false }, label: 'ρ', labelSize: 14 }],
-  });
+  }, axis, hooks);
 }

@@ -3,7 +3,7 @@
 // progress (the fleet stream's `calibration` events, else polling the job), abort, and the
 // result or the reason it failed.
 
-import { ApiError, listOf } from './api.js';
+import { ApiError } from './api.js';
 
 const REFRESH_MS = 1000;
 const POLL_MS = 500;          // a job's progress when the stream has said nothing for a while
@@ -11,7 +11,6 @@ const STREAM_GRACE_MS = 1200;
 const ACTIVE = new Set(['starting', 'running', 'saving']);
 const COLUMNS = 12;
 
-const enc = encodeURIComponent;
 const fmt = (v, digits) => (v === null || v === undefined || !Number.isFinite(Number(v)) ? '–' : Number(v).toFixed(digits));
 
 // "2 s ago", "3 min ago", "5.2 h ago", "4 d ago".
@@ -143,8 +142,8 @@ export class RobotsView {
   // GET /api/v1/robots; one request at a time.
   refresh() {
     if (this.inflight) return this.inflight;
-    this.inflight = this.api.get('/api/v1/robots')
-      .then((body) => this.setAll(body), (error) => {
+    this.inflight = this.api.robots()
+      .then((body) => this.setAll(body.robots), (error) => {
         this.status = error instanceof ApiError && error.status === 404
           ? 'absent' : `Robots unavailable: ${error.message}`;
         this.render();
@@ -153,8 +152,7 @@ export class RobotsView {
     return this.inflight;
   }
 
-  setAll(body) {
-    const list = listOf(body, 'robots');
+  setAll(list) {
     this.status = 'ok';
     this.robots = new Map(list.map((r) => [String(r.id), r]));
     const now = Date.now();
@@ -168,9 +166,10 @@ export class RobotsView {
     this.render();
   }
 
-  // A fleet stream event: robot_connected, robot_disconnected, calibration.
+  // A fleet stream event: robot_connected, robot_disconnected (with `robot`), calibration
+  // (with `robot` and `job`).
   event(msg) {
-    const id = String(msg.robot ?? msg.job?.robot ?? msg.id ?? '');
+    const id = String(msg.robot ?? '');
     if (msg.event === 'calibration' && msg.job && id) {
       this.setJob(id, msg.job, true);
     } else if (msg.event === 'robot_connected' || msg.event === 'robot_disconnected') {
@@ -207,7 +206,7 @@ export class RobotsView {
     this.jobs.set(id, { job: { state: 'starting', progress: 0, phase: 'starting' }, heard: Date.now(), error: '' });
     this.render();
     try {
-      const job = await this.api.post(`/api/v1/robots/${enc(id)}/calibration`, options);
+      const job = await this.api.calibrate(id, options);
       this.setJob(id, job, false);
       this.refresh();
     } catch (error) {
@@ -224,8 +223,7 @@ export class RobotsView {
 
   async abort(id) {
     try {
-      const job = await this.api.request('DELETE', `/api/v1/robots/${enc(id)}/calibration/job`).then((r) => r.body);
-      if (job && typeof job === 'object') this.setJob(id, job, false);
+      this.setJob(id, await this.api.abortCalibration(id), false);
     } catch (error) {
       const held = this.jobs.get(id);
       if (held) { held.error = `Abort failed: ${error.message}`; this.render(); }
@@ -253,7 +251,7 @@ export class RobotsView {
   pollJob(id) {
     if (this.polling.has(id)) return;
     this.polling.add(id);
-    this.api.get(`/api/v1/robots/${enc(id)}/calibration/job`)
+    this.api.calibrationJob(id)
       .then((job) => this.setJob(id, job, false), () => {})
       .finally(() => this.polling.delete(id));
   }

@@ -65,31 +65,39 @@ class ReconnectingSocket {
   }
 }
 
-// Decodes a session stream message into {config?, frames?, state?, metrics?}. Accepts a typed
-// envelope ({"type": "config" | "history" | "frame" | "frames" | "state" | "hello", ...}) or a
-// bare frame.
+// Decodes a session stream message (api/openapi.yaml, x-websocket-envelopes) into
+// {history, config?, frames?, state?, step?, metrics?, error?}: `hello` (the session, its
+// config and every frame so far), `frame`, `state`, `config`, `deleted` and `error`.
 export function decodeSessionMessage(msg) {
-  if (Array.isArray(msg)) return { frames: msg };
-  if (!msg || typeof msg !== 'object') return {};
-  const out = {};
-  const type = msg.type || msg.kind || msg.event;
-  if (type === undefined && 'step' in msg && 't' in msg) return { frames: [msg] };
-  const data = msg.data && typeof msg.data === 'object' ? msg.data : msg;
-  if (data.config) out.config = data.config;
-  if (Array.isArray(data.frames)) out.frames = data.frames;
-  else if (Array.isArray(data.history)) out.frames = data.history;
-  else if (data.frame) out.frames = [data.frame];
-  else if (type === 'frame' && 'step' in data) out.frames = [data];
-  if (typeof data.state === 'string') out.state = data.state;
-  else if (typeof data.session?.state === 'string') out.state = data.session.state;
-  if (type === 'deleted') out.state = 'deleted';
-  if (type === 'error') out.error = data;
-  if (data.metrics) out.metrics = data.metrics;
-  if (data.stop_reason) out.stopReason = data.stop_reason;
-  const step = Number.isInteger(data.step) ? data.step : data.session?.step;
-  if (Number.isInteger(step)) out.step = step;
-  out.history = type === 'hello' || type === 'history' || type === 'snapshot';
-  out.type = type;
+  const out = { type: msg?.type, history: false };
+  switch (out.type) {
+    case 'hello':
+      out.history = true;
+      out.config = msg.config;
+      out.frames = msg.frames;
+      out.state = msg.session.state;
+      out.step = msg.session.step;
+      break;
+    case 'frame':
+      out.frames = [msg.frame];
+      break;
+    case 'state':
+      out.state = msg.state;
+      out.step = msg.step;
+      if (msg.metrics) out.metrics = msg.metrics;
+      break;
+    case 'config':
+      out.config = msg.config;
+      break;
+    case 'deleted':
+      out.state = 'deleted';
+      break;
+    case 'error':
+      out.error = msg;
+      break;
+    default:
+      break;
+  }
   return out;
 }
 
@@ -123,12 +131,14 @@ export class SessionStream {
 
   handle(msg) {
     const m = decodeSessionMessage(msg);
-    if (this.fresh && (m.history || m.frames)) {
-      // First message after a (re)connect: the server replays the run, so start over.
+    if (m.history) {
+      // A hello (after every connect, and after a reset): it holds every frame from step 0,
+      // so the run starts over from it.
       this.fresh = false;
-      // A hello holds every frame from step 0; a bare frame stream starts where it starts.
-      this.expected = m.history ? 0 : null;
-      this.handlers.onReset?.(m.config || null);
+      this.expected = 0;
+      this.handlers.onReset?.(m.config);
+    } else if (this.fresh) {
+      return;  // nothing before the hello
     } else if (m.config) {
       this.handlers.onConfig?.(m.config);
     }
@@ -205,25 +215,24 @@ export class SessionStream {
   close() { this.socket.close(); }
 }
 
-// The fleet stream: {"type": "fleet", "sessions": [...], "estop": bool} (the software stop) at 5 Hz, and
-// "state", "created", "deleted" and "estop" events.
+// The fleet stream: {"type": "fleet", "sessions": [SessionSummary...], "estop": bool} on
+// connect and at 5 Hz, and the events "state", "created", "deleted", "estop" and "event"
+// (robots connecting and leaving, calibration progress). `seq` counts the messages, so a
+// view can say which message showed it something first.
 export class FleetStream {
-  constructor(api, { onSessions, onChange, onEstop, onEvent, onStatus }) {
+  constructor(api, { onFleet, onState, onCreated, onDeleted, onEstop, onEvent, onStatus }) {
+    this.seq = 0;
     this.socket = new ReconnectingSocket(() => api.wsUrl('/api/v1/stream'), {
       onMessage: (msg) => {
-        if (Array.isArray(msg.sessions)) {
-          onSessions(msg.sessions);
-          if (typeof msg.estop === 'boolean') onEstop?.(msg.estop);
-        } else if (msg.type === 'estop') {
-          onEstop?.(!!msg.engaged);
-        } else if (msg.type === 'created' && msg.session) {
-          onChange?.(msg.session);
-        } else if (msg.type === 'deleted') {
-          onChange?.({ id: msg.id, deleted: true });
-        } else if (msg.type === 'state') {
-          onChange?.(msg);
-        } else if (msg.type === 'event') {
-          onEvent?.(msg);
+        this.seq += 1;
+        switch (msg.type) {
+          case 'fleet': onFleet?.(msg.sessions, msg.estop, this.seq); break;
+          case 'state': onState?.(msg, this.seq); break;
+          case 'created': onCreated?.(msg.session, this.seq); break;
+          case 'deleted': onDeleted?.(msg.id, this.seq); break;
+          case 'estop': onEstop?.(msg.engaged, this.seq); break;
+          case 'event': onEvent?.(msg, this.seq); break;
+          default: break;
         }
       },
       onStatus: (status) => onStatus?.(status),
