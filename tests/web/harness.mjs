@@ -3,6 +3,7 @@
 
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
+import net from 'node:net';
 import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -30,13 +31,14 @@ export function requirements() {
   return missing;
 }
 
-// Starts ddrive-server on port 0 and resolves {url, port, stop()} once its startup line names
-// the port. The robot bridge takes a free port too; `emulate: N` starts N emulated robots
-// (emu-1..emu-N) that dial in to it.
-export async function startServer({ emulate = 0 } = {}) {
+// Starts ddrive-server on port 0 and resolves {url, port, log(), robotPort(), stop()} once its
+// startup line names the port. The robot bridge takes a free port too; `emulate: N` starts N
+// emulated robots (emu-1..emu-N) that dial in to it. `web` serves another copy of the
+// dashboard; `args` go to the server as they are.
+export async function startServer({ emulate = 0, web = process.env.DDRIVE_WEB_DIR || webDir, args: extra = [] } = {}) {
   const dataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'ddrive-web-data-'));
-  const args = ['--bind', '127.0.0.1', '--port', '0', '--token', TOKEN, '--web', webDir, '--data-dir', dataDir,
-    '--robot-port', '0'];
+  const args = ['--bind', '127.0.0.1', '--port', '0', '--token', TOKEN, '--web', web, '--data-dir', dataDir,
+    '--robot-port', '0', ...extra];
   if (emulate > 0) {
     args.push('--emulate', String(emulate));
     if (ROBOT_BIN) args.push('--emulator', ROBOT_BIN);
@@ -56,13 +58,24 @@ export async function startServer({ emulate = 0 } = {}) {
   });
   child.stdout.removeAllListeners('data');
   child.stderr.removeAllListeners('data');
-  child.stdout.resume();
-  child.stderr.resume();
+  const keep = (chunk) => { log += chunk.toString(); };
+  child.stdout.on('data', keep);
+  child.stderr.on('data', keep);
   const url = `http://127.0.0.1:${port}`;
   return {
     url,
     port,
     pid: child.pid,
+    log: () => log,
+    // The robot bridge's port, from the line the server prints after its startup line.
+    async robotPort() {
+      for (let i = 0; i < 200; i++) {
+        const m = log.match(/robot bridge on [\d.]+:(\d+)/);
+        if (m) return Number(m[1]);
+        await new Promise((r) => setTimeout(r, 25));
+      }
+      throw new Error(`no robot bridge line:\n${log}`);
+    },
     async stop() {
       if (child.exitCode === null) {
         const exited = new Promise((resolve) => child.once('exit', resolve));
@@ -205,4 +218,65 @@ export function dashboardFixture({ emulate = 0, viewport } = {}, ready = () => {
     await fixture.server?.stop();
   });
   return fixture;
+}
+
+// A robot of the test's own on the robot bridge (api/robot-protocol.md): HELLO, then an ENC
+// line every 20 ms with encoder ticks of wheels that follow the commands (the report's motors:
+// slope 13, deadband 100), acknowledging the last CMD that arrived at least `ackDelay` ms ago
+// (so the server measures that command latency). close() drops the link.
+export function fakeRobot(port, id, { ackDelay = 0 } = {}) {
+  const TICKS = 1440;
+  let ackDelayMs = ackDelay;
+  const socket = net.connect(port, '127.0.0.1');
+  socket.setNoDelay(true);
+  const pending = [];  // [arrived ms, seq, left, right]
+  let applied = null;
+  let buffer = '';
+  const ticks = [0, 0];
+  const t0 = Date.now();
+  const speed = (n) => (Math.abs(n) <= 100 ? 0 : Math.sign(n) * (Math.abs(n) - 100) / 13);  // [rad/s]
+  socket.on('data', (chunk) => {
+    buffer += chunk.toString();
+    let nl;
+    while ((nl = buffer.indexOf('\n')) >= 0) {
+      const line = buffer.slice(0, nl).trim();
+      buffer = buffer.slice(nl + 1);
+      const m = line.match(/^CMD (\d+) (-?\d+) (-?\d+)$/);
+      if (m) pending.push([Date.now(), Number(m[1]), Number(m[2]), Number(m[3])]);
+    }
+  });
+  socket.on('error', () => {});
+  const connected = new Promise((resolve) => socket.once('connect', () => {
+    socket.write(`HELLO ${id} ${TICKS}\n`);
+    resolve();
+  }));
+  let last = Date.now();
+  const timer = setInterval(() => {
+    const now = Date.now();
+    while (pending.length && now - pending[0][0] >= ackDelayMs) applied = pending.shift();
+    const dt = (now - last) / 1000;
+    last = now;
+    if (applied) {
+      ticks[0] += (speed(applied[2]) * dt * TICKS) / (2 * Math.PI);
+      ticks[1] += (speed(applied[3]) * dt * TICKS) / (2 * Math.PI);
+    }
+    const seq = applied ? ` ${applied[1]}` : '';
+    if (!socket.destroyed) socket.write(`ENC ${now - t0} ${Math.round(ticks[0])} ${Math.round(ticks[1])}${seq}\n`);
+  }, 20);
+  return {
+    connected,
+    setAckDelay(ms) { ackDelayMs = ms; },
+    close() { clearInterval(timer); socket.destroy(); },
+  };
+}
+
+// Runs axe-core (web/node_modules/axe-core) on the page: the WCAG 2.1 A and AA violations,
+// each as "rule: target, ...".
+export async function axeViolations(page) {
+  const loaded = await page.evaluate(() => typeof window.axe !== 'undefined');
+  if (!loaded) await page.addScriptTag({ path: path.join(webDir, 'node_modules', 'axe-core', 'axe.min.js') });
+  const result = await page.evaluate(() => window.axe.run(document, {
+    runOnly: { type: 'tag', values: ['wcag2a', 'wcag2aa', 'wcag21a', 'wcag21aa'] },
+  }));
+  return result.violations.map((v) => `${v.id}: ${v.nodes.map((n) => n.target.join(' ')).join(', ')}`);
 }

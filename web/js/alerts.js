@@ -20,7 +20,7 @@ export function alertsFor(sessions, robots, estop, t) {
   const linked = new Set();
   for (const s of sessions) {
     if (s.state === 'faulted') {
-      out.push({ key: `fault:${s.id}`, kind: 'fault', session: s.id, text: `Session ${s.id} faulted${s.robot ? ` on ${s.robot}` : ''}` });
+      out.push({ key: `fault:${s.id}`, kind: 'fault', session: s.id, robot: s.robot ?? undefined, text: `Session ${s.id} faulted${s.robot ? ` on ${s.robot}` : ''}` });
       continue;
     }
     if (TERMINAL.has(s.state)) continue;

@@ -145,7 +145,7 @@ export class HistoryView {
         tr.append(td);
       }
       const actions = document.createElement('td');
-      for (const [action, label, aria] of [['open', 'Open', `Open run ${r.id}`], ['overlay', 'Overlay as B', `Overlay run ${r.id} as B over the run shown`]]) {
+      for (const [action, label, aria] of [['open', 'Open', `Open run ${r.id}`], ['overlay', 'Overlay as B', `Overlay as B: run ${r.id} over the run shown`]]) {
         const b = document.createElement('button');
         b.type = 'button';
         b.dataset.action = action;
