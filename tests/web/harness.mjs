@@ -134,7 +134,8 @@ export async function rest(server, method, route, body, accept = 'application/js
 }
 
 // A signature of what a canvas shows: the count of pixels that are not background, of those
-// in colour (curves and robots; grids, axes and labels are grey), and a hash.
+// in colour (curves and robots; grids, axes and labels are grey), in the robot's blue and in
+// run B's magenta, and a hash.
 export function canvasInk(page, selector) {
   return page.evaluate((sel) => {
     const canvas = typeof sel === 'string' ? document.querySelector(sel) : sel;
@@ -143,6 +144,7 @@ export function canvasInk(page, selector) {
     let ink = 0;
     let color = 0;
     let blue = 0;
+    let magenta = 0;
     let hash = 0;
     for (let i = 0; i < data.length; i += 4) {
       const a = data[i + 3];
@@ -152,9 +154,12 @@ export function canvasInk(page, selector) {
       if (a > 128 && spread > 60) color += 1;
       // The robot's colour (#1f5fbf, its trail and body): blue well above red and green.
       if (a > 128 && data[i + 2] > data[i] + 60 && data[i + 2] > data[i + 1] + 30) blue += 1;
+      // Run B's colour (#d81b9c, 216 27 156), which no blend of the other curves' colours
+      // comes near.
+      if (a > 128 && Math.abs(data[i] - 216) + Math.abs(data[i + 1] - 27) + Math.abs(data[i + 2] - 156) < 60) magenta += 1;
       hash = (hash * 31 + data[i] + 7 * data[i + 1] + 13 * data[i + 2] + a) | 0;
     }
-    return { ink, color, blue, hash };
+    return { ink, color, blue, magenta, hash };
   }, selector);
 }
 

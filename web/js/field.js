@@ -18,7 +18,7 @@ const COLORS = {
   // legend's swatch); opaque strokes rasterize at about half the cost of translucent ones.
   ref: '#d9730d', refTrail: '#f2c59a', refPreview: '#d9730d',  // refPreview: dashed, as in the legend
   wp: '#2e7d32', wpDone: '#9bbf9d', wpFill: 'rgba(46, 125, 50, 0.08)', select: '#ffb000',
-  b: B_COLOR, bFill: 'rgba(194, 24, 91, 0.16)',
+  b: B_COLOR, bFill: 'rgba(216, 27, 156, 0.16)',
   ghost: '#8a94a6', ghostFill: 'rgba(138, 148, 166, 0.15)',
 };
 const ROBOT_A = { line: COLORS.robot, fill: COLORS.robotFill, wheel: COLORS.wheel };

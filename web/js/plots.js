@@ -13,7 +13,7 @@ const FONT = '11px system-ui, sans-serif';
 const AXIS = { stroke: '#5c6778', font: FONT, grid: { stroke: '#eceff3', width: 1 }, ticks: { stroke: '#d6dbe3', width: 1, size: 4 } };
 const PALETTE = ['#1f5fbf', '#d9730d', '#2e7d32', '#8e24aa', '#c62828', '#00838f', '#6d4c41'];
 // Run B: one colour for all its series, each series in its own dash so they stay apart.
-export const B_COLOR = '#c2185b';
+export const B_COLOR = '#d81b9c';
 const B_DASHES = [[], [6, 3], [2, 3], [8, 3, 2, 3], [1, 2], [4, 4], [10, 4]];
 const DRAG_PX = 4;  // a drag shorter than this is a click
 
@@ -92,7 +92,7 @@ class TimePlot {
 
   build() {
     this.decimator = new Decimator(this.spec.columns, 2000, this.spec.decimate || 'extremes');
-    this.overlayKey = '';
+    this.overlayKey = null;
     if (this.u) {
       const legend = this.u.root.querySelector('.u-legend');
       if (legend) this.observer.unobserve(legend);
@@ -190,7 +190,7 @@ class TimePlot {
   // Run B (null for none): {store, offset, version}; redrawn on the next update.
   setOverlay(overlay) {
     this.overlay = overlay && overlay.store.length ? overlay : null;
-    this.overlayKey = '';
+    this.overlayKey = null;  // made again on the next update, even for none
     this.shownLength = -1;
   }
 

@@ -92,7 +92,9 @@ export function updateReadouts({ store, run, form, over, inputView, overlay }) {
   const scrub = $('scrub');
   const max = String(Math.max(0, n - 1));
   if (scrub.max !== max) scrub.max = max;
-  if (run.cursor === null && scrub.value !== max) scrub.value = max;
+  // The slider shows the cursor (a replay, a click on a plot), or the end.
+  const at = run.cursor === null ? max : String(run.cursor);
+  if (scrub.value !== at) scrub.value = at;
   const disabled = !over || n === 0;
   if (scrub.disabled !== disabled) scrub.disabled = disabled;
   const replay = $('replay-btn');
