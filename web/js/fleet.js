@@ -33,16 +33,35 @@ function put(el, text) {
   if (el.textContent !== text) el.textContent = text;
 }
 
+// Rows drawn above and below the ones in view, so a scroll shows rows at once.
+const OVERSCAN = 8;
+export const ROW_PX = 37;  // the height of a row (css: .sessions-table tbody tr)
+
 export class SessionsView {
-  constructor({ body, count, onOpen, onStop, onDelete }) {
+  // scroller: the element the table scrolls in. Only the rows in view (and a few around) are
+  // in the document: 500 sessions at 5 Hz would otherwise cost a layout of 500 rows each time.
+  constructor({ body, count, scroller, onOpen, onStop, onDelete }) {
     this.body = body;
     this.count = count;
+    this.scroller = scroller;
     this.onOpen = onOpen;
     this.onStop = onStop;
     this.onDelete = onDelete;
     this.sessions = new Map();
     this.openId = null;
     this.visible = false;
+    this.scrollTop = 0;      // kept by the scroll and resize events: a render reads no layout
+    this.viewHeight = 600;
+    this.top = document.createElement('tr');
+    this.bottom = document.createElement('tr');
+    for (const spacer of [this.top, this.bottom]) {
+      spacer.className = 'spacer';
+      spacer.setAttribute('aria-hidden', 'true');
+      spacer.append(document.createElement('td'));
+      spacer.firstChild.colSpan = 8;
+    }
+    scroller.addEventListener('scroll', () => { this.scrollTop = scroller.scrollTop; this.render(); }, { passive: true });
+    new ResizeObserver(() => { this.viewHeight = scroller.clientHeight || 600; this.render(); }).observe(scroller);
     body.addEventListener('click', (event) => {
       const button = event.target.closest('button[data-action]');
       if (!button) return;
@@ -53,9 +72,9 @@ export class SessionsView {
     });
   }
 
-  // Replaces the list (a fleet summary or a REST listing).
-  setAll(list) {
-    this.sessions = new Map(list.map((s) => [String(s.id), summarize(s)]));
+  // Replaces the list with summaries (summarize()) of every session.
+  setAll(summaries) {
+    this.sessions = new Map(summaries.map((s) => [s.id, s]));
     this.render();
   }
 
@@ -78,54 +97,75 @@ export class SessionsView {
 
   setVisible(visible) { this.visible = visible; if (visible) this.render(); }
 
+  row(s) {
+    const tr = document.createElement('tr');
+    tr.dataset.id = s.id;
+    tr.innerHTML = '<td class="mono"></td><td></td><td></td><td><span class="state"></span></td><td class="num"></td><td class="num"></td><td class="num"></td>'
+      + '<td><button type="button" data-action="open">Open</button> '
+      + '<button type="button" data-action="stop" class="danger">Stop</button> '
+      + '<button type="button" data-action="delete">Delete</button></td>';
+    for (const button of tr.querySelectorAll('button')) {
+      button.dataset.id = s.id;  // ids are set as data, never parsed as markup
+      button.setAttribute('aria-label', `${button.textContent} session ${s.id}`);
+    }
+    tr.children[0].textContent = s.id;
+    return tr;
+  }
+
+  fill(tr, s, index) {
+    const cells = tr.children;
+    const rowIndex = String(index + 2);  // the header is row 1
+    if (tr.getAttribute('aria-rowindex') !== rowIndex) tr.setAttribute('aria-rowindex', rowIndex);
+    put(cells[1], s.mode);
+    put(cells[2], s.robot ? `robot ${s.robot}` : s.plant);
+    const state = cells[3].firstChild;
+    if (state.textContent !== s.state) {
+      state.textContent = s.state;
+      state.className = `state state-${s.state}`;
+    }
+    put(cells[4], fmt(s.t, 1));
+    put(cells[5], fmt(s.error, 3));
+    put(cells[6], Number.isFinite(s.saturated) && s.step > 0 ? `${(100 * s.saturated).toFixed(1)} %` : '–');
+    const ended = TERMINAL.has(s.state);
+    const stop = cells[7].children[1];
+    const remove = cells[7].children[2];
+    if (stop.disabled !== ended) stop.disabled = ended;
+    if (remove.disabled !== !ended) remove.disabled = !ended;
+    const open = s.id === this.openId;
+    if (tr.classList.contains('open') !== open) tr.classList.toggle('open', open);
+  }
+
   render() {
     put(this.count, String(this.sessions.size));
     if (!this.visible) return;
     const rows = [...this.sessions.values()];
+    const table = this.body.parentElement;
+    const total = String(rows.length + 1);
+    if (table.getAttribute('aria-rowcount') !== total) table.setAttribute('aria-rowcount', total);
     if (!rows.length) {
-      if (!this.body.querySelector('tr:not([data-id])')) this.body.innerHTML = '<tr><td colspan="8" class="muted">no sessions</td></tr>';
+      if (!this.body.querySelector('tr.empty')) this.body.innerHTML = '<tr class="empty"><td colspan="8" class="muted">no sessions</td></tr>';
       return;
     }
+    // The window of rows in view.
+    const first = Math.max(0, Math.floor(this.scrollTop / ROW_PX) - OVERSCAN);
+    const last = Math.min(rows.length, first + Math.ceil(this.viewHeight / ROW_PX) + 2 * OVERSCAN);
     // Rows are updated in place so focus stays on a button across the 5 Hz refresh.
     const existing = new Map([...this.body.querySelectorAll('tr[data-id]')].map((tr) => [tr.dataset.id, tr]));
-    const ordered = rows.map((s) => {
-      let tr = existing.get(s.id);
-      if (!tr) {
-        tr = document.createElement('tr');
-        tr.dataset.id = s.id;
-        tr.innerHTML = '<td class="mono"></td><td></td><td></td><td><span class="state"></span></td><td class="num"></td><td class="num"></td><td class="num"></td>'
-          + '<td><button type="button" data-action="open">Open</button> '
-          + '<button type="button" data-action="stop" class="danger">Stop</button> '
-          + '<button type="button" data-action="delete">Delete</button></td>';
-        for (const button of tr.querySelectorAll('button')) {
-          button.dataset.id = s.id;  // ids are set as data, never parsed as markup
-          button.setAttribute('aria-label', `${button.textContent} session ${s.id}`);
-        }
-        tr.children[0].textContent = s.id;
-      }
+    const ordered = [this.top];
+    for (let i = first; i < last; i++) {
+      const s = rows[i];
+      const tr = existing.get(s.id) || this.row(s);
       existing.delete(s.id);
-      const cells = tr.children;
-      put(cells[1], s.mode);
-      put(cells[2], s.robot ? `robot ${s.robot}` : s.plant);
-      const state = cells[3].firstChild;
-      if (state.textContent !== s.state) {
-        state.textContent = s.state;
-        state.className = `state state-${s.state}`;
-      }
-      put(cells[4], fmt(s.t, 1));
-      put(cells[5], fmt(s.error, 3));
-      put(cells[6], Number.isFinite(s.saturated) && s.step > 0 ? `${(100 * s.saturated).toFixed(1)} %` : '–');
-      const ended = TERMINAL.has(s.state);
-      const stop = cells[7].children[1];
-      const remove = cells[7].children[2];
-      if (stop.disabled !== ended) stop.disabled = ended;
-      if (remove.disabled !== !ended) remove.disabled = !ended;
-      const open = s.id === this.openId;
-      if (tr.classList.contains('open') !== open) tr.classList.toggle('open', open);
-      return tr;
-    });
+      this.fill(tr, s, i);
+      ordered.push(tr);
+    }
+    ordered.push(this.bottom);
     for (const tr of existing.values()) tr.remove();
-    this.body.querySelector('tr:not([data-id])')?.remove();
+    this.body.querySelector('tr.empty')?.remove();
+    const topPx = `${first * ROW_PX}px`;
+    const bottomPx = `${(rows.length - last) * ROW_PX}px`;
+    if (this.top.style.height !== topPx) this.top.style.height = topPx;
+    if (this.bottom.style.height !== bottomPx) this.bottom.style.height = bottomPx;
     ordered.forEach((tr, i) => { if (this.body.children[i] !== tr) this.body.insertBefore(tr, this.body.children[i] || null); });
   }
 }

@@ -6,13 +6,19 @@
 // One canvas, redrawn only when a summary arrived or the pointer moved: the grid, then a path
 // per state colour for the trails and for the markers, so 500 robots are a dozen strokes.
 
-import { TERMINAL, summarize } from './fleet.js';
+import { TERMINAL } from './fleet.js';
 
 export const STATE_COLORS = {
   running: '#2e7d32', paused: '#a86400', created: '#5c6778',
   finished: '#1f5fbf', stopped: '#6b7688', faulted: '#c62828',
 };
-const TRAIL = 12;        // poses kept per session (2.4 s of summaries at 5 Hz)
+// The trails in each state's colour at 35 % over white, opaque: translucent strokes cost
+// about twice as much to rasterize.
+const TRAIL_COLORS = Object.fromEntries(Object.entries(STATE_COLORS).map(([state, hex]) => {
+  const mix = (i) => Math.round(255 - 0.35 * (255 - parseInt(hex.slice(i, i + 2), 16)));
+  return [state, `rgb(${mix(1)}, ${mix(3)}, ${mix(5)})`];
+}));
+const TRAIL = 8;         // poses kept per session (1.6 s of summaries at 5 Hz)
 const HIT_PX = 12;
 const MIN_SPAN_M = 2;    // [m] the smallest field shown
 const PAD = 0.12;        // share of the span kept around the robots
@@ -72,11 +78,10 @@ export class FleetMap {
 
   setAlerted(ids) { this.alerted = ids; this.changed(); }
 
-  // A fleet summary: every session.
+  // A fleet summary: every session, as summarize() reads it.
   update(list) {
     const seen = new Set();
-    for (const raw of list) {
-      const s = summarize(raw);
+    for (const s of list) {
       seen.add(s.id);
       let e = this.entries.get(s.id);
       if (!e) {
@@ -170,11 +175,9 @@ export class FleetMap {
     if (this.px.length < 2 * list.length) this.px = new Float32Array(4 * list.length + 64);
     const ids = [];
     let k = 0;
-    ctx.lineJoin = 'round';
     for (const [state, group] of groups) {
       const color = STATE_COLORS[state] || '#5c6778';
-      ctx.strokeStyle = color;
-      ctx.globalAlpha = 0.35;
+      ctx.strokeStyle = TRAIL_COLORS[state] || '#c8ccd4';
       ctx.lineWidth = 1.5;
       ctx.beginPath();
       for (const e of group) {
@@ -187,7 +190,6 @@ export class FleetMap {
         }
       }
       ctx.stroke();
-      ctx.globalAlpha = 1;
       const sim = new Path2D();
       const real = new Path2D();
       const rings = new Path2D();

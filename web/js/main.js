@@ -110,6 +110,7 @@ const overlay = new Overlay({
 const sessionsView = new SessionsView({
   body: $('sessions-body'),
   count: $('session-count'),
+  scroller: $('sessions-scroll'),
   onOpen: (id) => openSession(id),
   onStop: (id) => api.stop(id).catch(showError),
   onDelete: (id) => {
@@ -467,9 +468,10 @@ function startFleet() {
   fleet?.close();
   fleet = new FleetStream(api, {
     onFleet: (sessions, estop, seq) => {
-      sessionsView.setAll(sessions);
-      fleetMap.update(sessions);
-      alerts.setSessions([...sessionsView.sessions.values()], seq);
+      const summaries = sessions.map(summarize);
+      sessionsView.setAll(summaries);
+      fleetMap.update(summaries);
+      alerts.setSessions(summaries, seq);
       softwareStop.set(estop);
       alerts.setEstop(estop, seq);
     },
@@ -500,9 +502,9 @@ function startFleet() {
 
 async function refreshSessions() {
   try {
-    const list = await api.sessions();
-    sessionsView.setAll(list);
-    alerts.setSessions(list.map(summarize), fleet?.seq ?? 0);
+    const summaries = (await api.sessions()).map(summarize);
+    sessionsView.setAll(summaries);
+    alerts.setSessions(summaries, fleet?.seq ?? 0);
   } catch (error) { showError(error); }
 }
 
