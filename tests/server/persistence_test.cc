@@ -252,7 +252,8 @@ TEST_F(PersistenceTest, MigratingToVersion3NamesTheOlderRunsPlants) {
         "('on-robot', 'bot-1', '{\"constraints\":{\"enabled\":true}}', 'finished', 1), "
         "('constrained', NULL, '{\"constraints\":{\"enabled\":true}}', 'finished', 2), "
         "('ideal', NULL, '{\"constraints\":{\"enabled\":false}}', 'finished', 3), "
-        "('not-json', NULL, 'oops', 'finished', 4)");
+        "('realistic', NULL, '{\"plant\":{\"motor_lag\":0.06}}', 'finished', 4), "
+        "('not-json', NULL, 'oops', 'finished', 5)");
   }
   Store store(dir_);
   std::map<std::string, std::string> plants;
@@ -260,7 +261,8 @@ TEST_F(PersistenceTest, MigratingToVersion3NamesTheOlderRunsPlants) {
   EXPECT_EQ(plants, (std::map<std::string, std::string>{{"constrained", "constrained"},
                                                         {"ideal", "ideal"},
                                                         {"not-json", ""},
-                                                        {"on-robot", "robot"}}));
+                                                        {"on-robot", "robot"},
+                                                        {"realistic", "realistic"}}));
 }
 
 TEST_F(PersistenceTest, MigratesAnOlderSchemaKeepingItsData) {

@@ -1,5 +1,7 @@
 // The real ddrive-server over loopback: lifecycle, streams, bad input, token/Host/Origin,
 // static files.
+#include <atomic>
+#include <cmath>
 #include <iterator>
 #include <map>
 
@@ -63,6 +65,40 @@ TEST(Server, SessionLifecycle) {
 
   EXPECT_EQ(client.request(http::verb::delete_, base).status, 204);
   EXPECT_EQ(client.get(base).status, 404);
+}
+
+TEST(Server, ASessionOnTheRealisticPlantRecordsTheTruePoseApart) {
+  ServerProcess server;
+  Client client(server.port());
+  const std::string id = create_session(
+      client, R"({"duration": 2, "plant": {"motor_lag": 0.06, "latency": 0.05,
+                  "encoder_ticks": 1440, "motor_gain": [1.0, 0.95], "seed": 3}})");
+  const std::string base = "/api/v1/sessions/" + id;
+  json session = client.get(base).json_body();
+  EXPECT_EQ(session["plant"], "realistic");
+  EXPECT_EQ(session["config"]["plant"]["encoder_ticks"], 1440);
+  ASSERT_EQ(client.post(base + "/start", R"({"rate": "max"})").status, 200);
+  ASSERT_TRUE(eventually([&] { return client.get(base).json_body()["state"] == "finished"; }));
+  const json frames = client.get(base + "/frames").json_body()["frames"];
+  ASSERT_EQ(frames.size(), 40U);
+  for (const json& frame : frames) {
+    ASSERT_TRUE(frame.contains("x_true")) << frame.dump();
+    EXPECT_DOUBLE_EQ(frame["error"].get<double>(),
+                     std::hypot(frame["x_true"].get<double>() - frame["x_ref"].get<double>(),
+                                frame["y_true"].get<double>() - frame["y_ref"].get<double>()));
+  }
+  // The same config through /simulate gives the same frames: one plant in core for both.
+  const json batch = client.post("/api/v1/simulate", session["config"].dump()).json_body();
+  ASSERT_EQ(batch["frames"].size(), 40U);
+  EXPECT_EQ(batch["frames"][39]["x_true"], frames[39]["x_true"]);
+  EXPECT_EQ(batch["frames"][39]["theta"], frames[39]["theta"]);
+  const Reply csv = client.request(http::verb::get, base + "/frames?format=csv");
+  EXPECT_NE(csv.body.find(",measured_right,x_true,y_true,theta_true\n"), std::string::npos);
+  // The plant is part of the run's history: a paused session may not change it.
+  EXPECT_EQ(client.post(base + "/reset").status, 200);
+  ASSERT_EQ(client.post(base + "/start", R"({"rate": 1})").status, 200);
+  ASSERT_EQ(client.post(base + "/pause").status, 200);
+  EXPECT_EQ(client.request(http::verb::patch, base, R"({"plant": {"latency": 0}})").status, 409);
 }
 
 TEST(Server, StreamAt1xDeliversEveryStepInOrder) {
@@ -248,7 +284,8 @@ TEST(Server, StaticFilesOpenApiAndMetrics) {
   EXPECT_NE(reply.body.find("ddrive_http_requests_total{route=\"curves\",code=\"2xx\"} 1"),
             std::string::npos);
   EXPECT_NE(reply.body.find("ddrive_frames_dropped_total"), std::string::npos);
-  EXPECT_EQ(client.get("/api/v1/presets").json_body()["presets"].size(), 5U);
+  // The report's five scenarios and the lab robot as it really is.
+  EXPECT_EQ(client.get("/api/v1/presets").json_body()["presets"].size(), 6U);
 }
 
 // Every route the OpenAPI description names is in the server's route table (the standard
@@ -343,6 +380,58 @@ TEST(Server, SimulateFigureEight) {
   const json result = reply.json_body();
   EXPECT_EQ(result["frames"].size(), 1200U);
   EXPECT_LT(result["metrics"]["mean_error_after_2s"].get<double>(), 0.01);
+}
+
+TEST(Server, ACompareRunsOffTheIoThreadAndItsJobMatchesIt) {
+  // One I/O thread: a compare on it would hold every other request until it is done.
+  ServerProcess server({"--threads", "1"});
+  json suite = {
+      {"scenarios", json::array()},
+      {"variants", json::array({{{"name", "report LQR"}},
+                                {{"name", "Q x10"}, {"patch", {{"lqr", {{"q", {10, 10, 1}}}}}}}})},
+      {"seeds", json::array({1, 2})}};
+  for (int i = 0; i < 16; ++i) {
+    suite["scenarios"].push_back(
+        {{"name", "figure-8 " + std::to_string(i)},
+         {"config", {{"duration", 600}, {"plant", {{"motor_lag", 0.06}}}}}});
+  }
+  // 16 scenarios x 2 variants x 2 seeds x 12000 steps = 768000 steps: most of a second or more.
+  std::atomic<bool> compared{false};
+  Reply big;
+  std::thread comparing([&] {
+    Client client(server.port());
+    big = client.post("/api/v1/compare", suite.dump());
+    compared = true;
+  });
+  Client client(server.port());
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // the compare is under way
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(client.get("/healthz").status, 200);
+  EXPECT_FALSE(compared.load()) << "the health checks waited for the compare";
+  comparing.join();
+  ASSERT_EQ(big.status, 200) << big.body;
+  EXPECT_EQ(big.json_body()["rows"].size(), 64U);
+
+  // The same suite, shorter, as a background job: the same rows but for the timings.
+  for (json& scenario : suite["scenarios"]) scenario["config"]["duration"] = 5;
+  const Reply sync = client.post("/api/v1/compare", suite.dump());
+  ASSERT_EQ(sync.status, 200);
+  const Reply started = client.post("/api/v1/compare/jobs", suite.dump());
+  ASSERT_EQ(started.status, 202) << started.body;
+  const std::string id = started.json_body()["id"];
+  json job;
+  for (int i = 0; i < 500; ++i) {
+    job = client.get("/api/v1/compare/jobs/" + id).json_body();
+    if (job["state"] != "running") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_EQ(job["state"], "done");
+  const json& rows = job["result"]["rows"];
+  const json expected = sync.json_body()["rows"];
+  ASSERT_EQ(rows.size(), expected.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i]["rms_error"], expected[i]["rms_error"]);
+    EXPECT_EQ(rows[i]["seed"], expected[i]["seed"]);
+  }
 }
 
 }  // namespace

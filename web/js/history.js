@@ -39,7 +39,7 @@ export class HistoryView {
     this.onError = onError;
     this.runs = [];
     this.robots = new Set();
-    this.plants = new Set(['ideal', 'constrained', 'robot']);
+    this.plants = new Set(['ideal', 'constrained', 'realistic', 'robot']);
     this.visible = false;
     this.seq = 0;
     for (const select of [els.mode, els.plant, els.robot]) select.addEventListener('change', () => this.refresh());

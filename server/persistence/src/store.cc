@@ -57,12 +57,13 @@ constexpr std::array<std::string_view, 3> kMigrations = {
       CREATE INDEX runs_by_session ON runs (session_id);
     )sql",
     // 3: the plant each run ran on, as its session named it; older runs get what their config
-    // and robot say ('' where the config is not JSON).
+    // and robot say (a plant object is the realistic plant; '' where the config is not JSON).
     R"sql(
       ALTER TABLE runs ADD COLUMN plant TEXT NOT NULL DEFAULT '';
       UPDATE runs SET plant = CASE
         WHEN robot_id IS NOT NULL THEN 'robot'
         WHEN NOT json_valid(config_json) THEN ''
+        WHEN json_type(config_json, '$.plant') = 'object' THEN 'realistic'
         WHEN json_extract(config_json, '$.constraints.enabled') = 1 THEN 'constrained'
         ELSE 'ideal' END;
     )sql",

@@ -53,7 +53,7 @@ struct RunRecord {
   std::int64_t started_ms = 0;
   std::optional<std::int64_t> ended_ms;
   std::int64_t frame_count = 0;
-  std::string plant;  // "ideal", "constrained", "robot", ... as the session named it
+  std::string plant;  // "ideal", "constrained", "realistic", "robot": as the session named it
 };
 
 // Which runs runs() lists: each given field must match (mode as the config says).
