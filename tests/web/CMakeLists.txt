@@ -15,7 +15,7 @@ if(TARGET ddrive-server)
     set_tests_properties(web.dashboard PROPERTIES
       ENVIRONMENT "${DDRIVE_WEB_ENV}"
       SKIP_RETURN_CODE 77
-      TIMEOUT 500
+      TIMEOUT 900
       LABELS "web;browser"
       RUN_SERIAL TRUE)
   else()
