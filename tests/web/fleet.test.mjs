@@ -179,6 +179,7 @@ test('error and saturation above the thresholds the user sets raise alerts that 
 
 test('a fault raises its alert with the first fleet message that reports it; it clears when the session goes, the robot\'s link alert when it is back', { skip }, async () => {
   await showSessions();
+  robotPort ??= await server.robotPort();
   const robot = fakeRobot(robotPort, 'fake-2');
   await robot.connected;
   await robotConnected('fake-2');
@@ -227,6 +228,7 @@ test('a fault raises its alert with the first fleet message that reports it; it 
 
 test('a robot\'s command latency above the threshold raises an alert that clears when the acknowledgements come quick again', { skip }, async () => {
   await showSessions();
+  robotPort ??= await server.robotPort();
   const robot = fakeRobot(robotPort, 'fake-3', { ackDelay: 300 });
   await robot.connected;
   await robotConnected('fake-3');

@@ -301,7 +301,7 @@ export class FleetMap {
     const text = describe(e.s).join('\n');
     if (this.tip.textContent !== text) this.tip.textContent = text;
     this.tip.hidden = false;
-    const left = Math.min(at[0] + 18, this.width - 250);
+    const left = Math.min(at[0] + 18, this.width - 360);
     const top = at[1] + 18 > this.height - 90 ? Math.max(0, at[1] - 100) : at[1] + 18;
     this.tip.style.transform = `translate(${Math.max(0, left)}px, ${top}px)`;
   }
