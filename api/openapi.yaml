@@ -1006,7 +1006,35 @@ paths:
       summary: The recorded runs (every session that ended), newest first.
       description: |
         The server keeps the newest `--max-runs` runs (1000 by default) with their frames;
-        recording a run deletes the oldest beyond that.
+        recording a run deletes the oldest beyond that. Each listed run has its config's
+        `summary` instead of the config (`GET /api/v1/runs/{id}` has the whole config). Every
+        filter given must match.
+      parameters:
+        - name: mode
+          in: query
+          required: false
+          schema:
+            $ref: '#/components/schemas/Mode'
+        - name: plant
+          in: query
+          required: false
+          description: the plant as the session named it (`ideal`, `constrained`, `realistic`, `robot`)
+          schema:
+            type: string
+        - name: robot
+          in: query
+          required: false
+          description: a robot id
+          schema:
+            type: string
+        - name: limit
+          in: query
+          required: false
+          description: the newest this many (100 by default)
+          schema:
+            type: integer
+            minimum: 1
+            maximum: 1000
       responses:
         '200':
           description: The runs.
@@ -1019,6 +1047,7 @@ paths:
                 properties:
                   runs: {type: array, items: {$ref: '#/components/schemas/RunSummary'}}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/runs/{id}:
     parameters:
@@ -1588,7 +1617,7 @@ components:
     SessionFields:
       description: The summary's fields beyond its status.
       type: object
-      required: [mode, plant, robot, total_steps, frame]
+      required: [mode, plant, robot, total_steps, saturated_fraction, saturated_recent, link, frame]
       properties:
         mode: {$ref: '#/components/schemas/Mode'}
         plant:
@@ -1596,11 +1625,39 @@ components:
           enum: [ideal, constrained, realistic, robot]
         robot: {type: [string, 'null'], description: the bound robot's id}
         total_steps: {type: integer, minimum: 0, description: duration / dt}
+        saturated_fraction:
+          type: number
+          minimum: 0
+          maximum: 1
+          description: "share of the steps so far with a wheel command capped at +-255 (the metrics' saturated_fraction of the run so far), 0 without steps"
+        saturated_recent:
+          type: number
+          minimum: 0
+          maximum: 1
+          description: the same share over the last 20 steps (1 s at Ts = 0.05 s; fewer at the start of a run), 0 without steps
+        link:
+          description: the robot link of a robot-bound session; null for a simulated one
+          oneOf:
+            - $ref: '#/components/schemas/LinkFigures'
+            - type: 'null'
         frame:
           description: the latest frame, or null before the first step
           oneOf:
             - $ref: '#/components/schemas/Frame'
             - type: 'null'
+    LinkFigures:
+      description: What the fleet summary shows of a robot's link.
+      type: object
+      additionalProperties: false
+      required: [connected, command_latency_ms, line_rate]
+      properties:
+        connected: {type: boolean}
+        command_latency_ms:
+          type: [number, 'null']
+          description: "[ms] CMD sent -> ENC applied, mean; null until measured"
+        line_rate:
+          type: number
+          description: "[lines/s] received from the robot"
     SessionSummary:
       type: object
       unevaluatedProperties: false
@@ -1838,9 +1895,17 @@ components:
     RunFields:
       description: A recorded run.
       type: object
-      required: [id, session, robot, state, stop_reason, fault, started, ended, frames, metrics]
+      required: [id, session, robot, mode, plant, state, stop_reason, fault, started, ended, frames, metrics]
       properties:
         id: {type: integer, minimum: 1}
+        mode:
+          description: the config's mode
+          oneOf:
+            - $ref: '#/components/schemas/Mode'
+            - type: 'null'
+        plant:
+          type: [string, 'null']
+          description: the plant as the session named it (`ideal`, `constrained`, `realistic`, `robot`)
         session: {type: string, description: the session's id}
         robot: {type: [string, 'null'], description: 'the robot it drove, or null (simulated)'}
         state: {$ref: '#/components/schemas/SessionState'}
@@ -1855,6 +1920,12 @@ components:
       unevaluatedProperties: false
       allOf:
         - $ref: '#/components/schemas/RunFields'
+        - type: object
+          required: [summary]
+          properties:
+            summary:
+              type: object
+              description: the config as the list gives it - the mode's own reference (`trajectory` or `path`) and, for a path, `path.waypoint_count` instead of `path.waypoints`
     Run:
       description: A recorded run with its config.
       type: object

@@ -1,6 +1,7 @@
 #include "tracking_session.h"
 
 #include <algorithm>
+#include <bit>
 #include <boost/asio/post.hpp>
 
 #include "ddrive/api/config_json.h"
@@ -60,6 +61,8 @@ void TrackingSession::rebuild_locked() {
   metrics_.reset();
   metrics_step_ = -1;
   fault_.reset();
+  saturated_steps_ = 0;
+  recent_bits_ = 0;
 }
 
 TrackingSession::Clock::duration TrackingSession::period_locked() const {
@@ -92,6 +95,13 @@ api::SessionSnapshot TrackingSession::snapshot_locked(bool with_metrics) {
   out.total_steps = controller_->total_steps();
   out.stop_reason = fault_ ? StopReason::kFault : controller_->stop_reason();
   out.fault = fault_;
+  if (out.step > 0) {
+    const long recent = std::min<long>(out.step, api::kRecentSteps);
+    out.saturated_fraction = static_cast<double>(saturated_steps_) / static_cast<double>(out.step);
+    out.saturated_recent =
+        static_cast<double>(std::popcount(recent_bits_)) / static_cast<double>(recent);
+  }
+  out.link = plant_->link();
   out.config_json = config_json_;
   if (latest_) {
     out.frame_holder = latest_;
@@ -326,6 +336,9 @@ void TrackingSession::step_locked() {
   }
   plant_->apply(frame, config_);
   frames_.push_back(frame);
+  constexpr std::uint32_t kRecentMask = (std::uint32_t{1} << api::kRecentSteps) - 1;
+  recent_bits_ = ((recent_bits_ << 1) | (frame.saturated ? 1U : 0U)) & kRecentMask;
+  if (frame.saturated) ++saturated_steps_;
   std::string message;
   message.reserve(480);
   message += kFramePrefix;

@@ -102,7 +102,9 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   std::deque<Frame> frames_;
   std::shared_ptr<const std::string> latest_;  // {"type":"frame","frame":{...}}
   std::shared_ptr<const std::string> metrics_;
-  long metrics_step_ = -1;  // frames_.size() when metrics_ was made
+  long metrics_step_ = -1;         // frames_.size() when metrics_ was made
+  long saturated_steps_ = 0;       // frames with a capped wheel command
+  std::uint32_t recent_bits_ = 0;  // their flags over the last kRecentSteps frames, newest in bit 0
   // What faulted the run (the plant's fault or the controller's); cleared by a rebuild. The
   // controller knows nothing of the plant's faults, so the session holds their reason.
   std::optional<std::string> fault_;

@@ -541,6 +541,21 @@ export const cases = [
       assert.equal(byId.get(c.finishedRun.id).stop_reason, 'duration');
       assert.equal(byId.get(c.faultedRun.id).stop_reason, 'fault');
     } },
+  { op: 'runs_list', status: 200, why: 'filtered by mode and plant, newest first, with summaries',
+    request: async (c) => {
+      c.finishedRun ??= await c.recordedRun(await c.session('finished'));
+      return { query: { mode: 'trajectory', plant: 'ideal', limit: 5 } };
+    },
+    check: async (r) => {
+      assert.ok(r.json.runs.length >= 1 && r.json.runs.length <= 5);
+      for (const run of r.json.runs) {
+        assert.equal(run.mode, 'trajectory');
+        assert.equal(run.plant, 'ideal');
+        assert.ok(run.summary && !('config' in run));
+      }
+    } },
+  { op: 'runs_list', status: 422, why: 'an unknown mode', request: async () => ({ query: { mode: 'orbit' } }) },
+  { op: 'runs_list', status: 422, why: 'a limit of 0', request: async () => ({ query: { limit: 0 } }) },
   { op: 'run_get', status: 200, why: 'a faulted robot run keeps why',
     request: async (c) => {
       c.faultedRun ??= await c.recordedRun(await c.session('faulted'));
