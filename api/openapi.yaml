@@ -446,7 +446,8 @@ paths:
       tags: [simulation]
       summary: Stateless batch run of a config.
       description: |
-        Returns every frame and the run's metrics (the summary fields of `ddrive-sim`).
+        Returns every frame, the run's metrics (the summary fields of `ddrive-sim`) and the
+        reference's feasibility against the motor map's limits.
         `?frames=false` returns the metrics only (`frames` is then empty). Runs with more
         steps than the server's batch limit (duration / dt, `--max-batch-steps`) give 422 at
         `/duration`.
@@ -468,12 +469,39 @@ paths:
               schema:
                 type: object
                 additionalProperties: false
-                required: [frames, metrics]
+                required: [frames, metrics, feasibility]
                 properties:
                   frames:
                     type: array
                     items: {$ref: '#/components/schemas/Frame'}
                   metrics: {$ref: '#/components/schemas/Metrics'}
+                  feasibility: {$ref: '#/components/schemas/Feasibility'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '413': {$ref: '#/components/responses/ContentTooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
+  /api/v1/feasibility:
+    post:
+      operationId: feasibility
+      tags: [simulation]
+      summary: Whether the robot can follow a config's reference, before a run.
+      description: |
+        The wheel speeds the reference itself asks for at each step, omega_R = (V_d + R omega_d) / r
+        and omega_L = (V_d - R omega_d) / r, against the motor map's omega_255 per wheel and
+        direction (a bound session's robot calibration is its motor map). A path asks for its
+        speed, a point for point_speed.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/Config'}
+      responses:
+        '200':
+          description: The reference's demands against the limits.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Feasibility'}
         '400': {$ref: '#/components/responses/BadRequest'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '413': {$ref: '#/components/responses/ContentTooLarge'}
@@ -1558,6 +1586,43 @@ components:
     StopReason:
       description: Why a run ended by itself; null while it runs and when it was stopped by request.
       enum: [duration, reached, fault, null]
+    Feasibility:
+      description: The wheel speeds a reference asks for against the motor map's limits.
+      type: object
+      additionalProperties: false
+      required: [feasible, peak_ratio, worst_t, worst_wheel, worst_demand, worst_limit, infeasible_fraction, uniform_time_scale, scaled_peak_ratio]
+      properties:
+        feasible:
+          type: boolean
+          description: peak_ratio <= 1
+        peak_ratio:
+          type: number
+          minimum: 0
+          description: the largest wheel demand over its limit along the run
+        worst_t:
+          type: number
+          description: "[s] where it happens, in the reference's own time"
+        worst_wheel:
+          enum: [left, right]
+        worst_demand:
+          type: number
+          description: "[rad/s] the demand there, signed"
+        worst_limit:
+          type: number
+          description: "[rad/s] the limit there (omega_255 of that wheel and direction)"
+        infeasible_fraction:
+          type: number
+          minimum: 0
+          maximum: 1
+          description: share of the steps with a demand above its limit
+        uniform_time_scale:
+          type: number
+          minimum: 1
+          description: "the slow-down a uniform time scaling needs: max(1, peak_ratio / trajectory.time_scaling.margin)"
+        scaled_peak_ratio:
+          type: number
+          minimum: 0
+          description: the peak once the config's time scaling is applied (peak_ratio without)
     Metrics:
       type: object
       description: The run's summary, as ddrive-sim prints it.
@@ -1665,16 +1730,17 @@ components:
         - $ref: '#/components/schemas/SessionStatus'
         - $ref: '#/components/schemas/SessionFields'
     Session:
-      description: The summary with the config and the metrics so far.
+      description: The summary with the config, its reference's feasibility and the metrics so far.
       type: object
       unevaluatedProperties: false
       allOf:
         - $ref: '#/components/schemas/SessionStatus'
         - $ref: '#/components/schemas/SessionFields'
         - type: object
-          required: [config, metrics]
+          required: [config, feasibility, metrics]
           properties:
             config: {$ref: '#/components/schemas/EffectiveConfig'}
+            feasibility: {$ref: '#/components/schemas/Feasibility'}
             metrics: {$ref: '#/components/schemas/Metrics'}
     # ---- robots -------------------------------------------------------------------------
     Robot:

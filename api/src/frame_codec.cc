@@ -170,6 +170,18 @@ void append_frame_csv(std::string& out, const Frame& frame) {
   out += '\n';
 }
 
+nlohmann::json feasibility_to_json(const Feasibility& feasibility) {
+  return nlohmann::json{{"feasible", feasibility.feasible},
+                        {"peak_ratio", feasibility.peak_ratio},
+                        {"worst_t", feasibility.worst_t},
+                        {"worst_wheel", feasibility.worst_wheel == 0 ? "left" : "right"},
+                        {"worst_demand", feasibility.worst_demand},
+                        {"worst_limit", feasibility.worst_limit},
+                        {"infeasible_fraction", feasibility.infeasible_fraction},
+                        {"uniform_time_scale", feasibility.uniform_time_scale},
+                        {"scaled_peak_ratio", feasibility.scaled_peak_ratio}};
+}
+
 nlohmann::json metrics_to_json(const RunMetrics& metrics) {
   nlohmann::json out{
       {"steps", metrics.steps},

@@ -244,8 +244,15 @@ Response handle_simulate(const Request& request, Context& context) {
   }
   body += "],\"metrics\":";
   body += dump(metrics_to_json(simulation.metrics()));
+  body += ",\"feasibility\":";
+  body += dump(feasibility_to_json(check_feasibility(config)));
   body += '}';
   return json_response(std::move(body));
+}
+
+Response handle_feasibility(const Request& request, Context& /*context*/) {
+  return json_response(
+      dump(feasibility_to_json(check_feasibility(decode_config(body_json(request))))));
 }
 
 Response handle_gain(const Request& request, Context& /*context*/) {

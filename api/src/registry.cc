@@ -131,6 +131,10 @@ void append_session_json(std::string& out, const SessionSnapshot& session) {
     out += ",\"config\":";
     out += *session.config_json;
   }
+  if (session.feasibility_json) {
+    out += ",\"feasibility\":";
+    out += *session.feasibility_json;
+  }
   if (session.metrics_json) {
     out += ",\"metrics\":";
     out += *session.metrics_json;

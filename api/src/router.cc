@@ -65,6 +65,7 @@ RouteTable RouteTable::standard() {
       handle_compare_job_delete);
   add(Method::kGet, "/api/v1/suites/standard", "suite_standard", handle_standard_suite);
   add(Method::kPost, "/api/v1/gain", "gain", handle_gain);
+  add(Method::kPost, "/api/v1/feasibility", "feasibility", handle_feasibility);
   add(Method::kGet, "/api/v1/curves", "curves", handle_curves);
   add(Method::kGet, "/api/v1/presets", "presets", handle_presets);
   add(Method::kGet, "/api/v1/estop", "estop_get", handle_get_estop);

@@ -2,6 +2,7 @@
 // scenario suite, or prints one LQR gain.
 //
 //   ddrive-sim run CONFIG.json [--csv FILE]   frames to CSV, a JSON summary on stdout
+//   ddrive-sim check CONFIG.json              the reference's wheel demands against the limits
 //   ddrive-sim compare [SUITE.json] [--markdown] [--csv FILE] [--print-suite]
 //                                             the scorecard (the standard suite by default)
 //   ddrive-sim gain --v V --theta TH --dt DT --q 1,1,1 --r 1,1
@@ -83,8 +84,25 @@ int run(const std::string& config_path, const std::string& csv_path) {
     if (write_csv) ddrive::api::append_frame_csv(csv, *frame);
   }
   if (write_csv && !write_file(csv_path, csv)) return 2;
-  std::cout << ddrive::api::metrics_to_json(simulation.metrics()).dump(2) << "\n";
+  json summary = ddrive::api::metrics_to_json(simulation.metrics());
+  summary["feasibility"] = ddrive::api::feasibility_to_json(ddrive::check_feasibility(config));
+  std::cout << summary.dump(2) << "\n";
   return simulation.stop_reason() == ddrive::StopReason::kFault ? 3 : 0;
+}
+
+// The wheel speeds the config's reference asks for against the motor map's limits.
+int check(const std::string& config_path) {
+  const std::optional<json> document = read_json(config_path);
+  if (!document) return 2;
+  try {
+    const ddrive::RunConfig config = ddrive::api::decode_config(*document);
+    const ddrive::Feasibility feasibility = ddrive::check_feasibility(config);
+    std::cout << ddrive::api::feasibility_to_json(feasibility).dump(2) << "\n";
+    return feasibility.feasible ? 0 : 1;
+  } catch (const ddrive::ConfigError& error) {
+    std::cerr << "ddrive-sim: invalid config: " << error.what() << "\n";
+    return 2;
+  }
 }
 
 int compare(const std::string& suite_path, bool markdown, const std::string& csv_path,
@@ -158,6 +176,11 @@ int main(int argc, char** argv) {
   run_command->add_option("config", config_path, "config file (JSON)")->required();
   run_command->add_option("--csv", csv_path, "write the frames to this CSV file");
 
+  std::string check_path;
+  CLI::App* check_command = app.add_subcommand(
+      "check", "print the reference's wheel demands against the limits; exit 1 if infeasible");
+  check_command->add_option("config", check_path, "config file (JSON)")->required();
+
   std::string suite_path;
   bool markdown = false;
   std::string scores_csv;
@@ -183,6 +206,7 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   if (run_command->parsed()) return run(config_path, csv_path);
+  if (check_command->parsed()) return check(check_path);
   if (compare_command->parsed()) return compare(suite_path, markdown, scores_csv, print_suite);
   return gain(v, theta, dt, q_text, r_text);
 }

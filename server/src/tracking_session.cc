@@ -48,8 +48,14 @@ TrackingSession::TrackingSession(asio::io_context& io, std::string id, const Run
       config_(config),
       plant_(std::move(plant)) {
   check_steps(config_, max_steps_);
-  config_json_ = std::make_shared<const std::string>(api::dump(api::encode_config(config_)));
+  set_config_json_locked();
   rebuild_locked();
+}
+
+void TrackingSession::set_config_json_locked() {
+  config_json_ = std::make_shared<const std::string>(api::dump(api::encode_config(config_)));
+  feasibility_json_ = std::make_shared<const std::string>(
+      api::dump(api::feasibility_to_json(check_feasibility(config_))));
 }
 
 void TrackingSession::rebuild_locked() {
@@ -103,6 +109,7 @@ api::SessionSnapshot TrackingSession::snapshot_locked(bool with_metrics) {
   }
   out.link = plant_->link();
   out.config_json = config_json_;
+  out.feasibility_json = feasibility_json_;
   if (latest_) {
     out.frame_holder = latest_;
     out.frame_json = std::string_view(*latest_).substr(kFramePrefix.size(),
@@ -175,7 +182,7 @@ api::SessionSnapshot TrackingSession::patch(const nlohmann::json& patch) {
     }
   }
   config_ = std::move(next);
-  config_json_ = std::make_shared<const std::string>(api::dump(api::encode_config(config_)));
+  set_config_json_locked();
   if (state_ == SessionState::kCreated) {
     rebuild_locked();
   } else {

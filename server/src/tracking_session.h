@@ -73,7 +73,8 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   void end_run_locked(api::SessionState state);
   // Ends the run as faulted, keeping `reason` for the snapshot, state message and metrics.
   void fault_locked(std::string reason);
-  void rebuild_locked();  // new controller and plant state for config_, no frames
+  void rebuild_locked();          // new controller and plant state for config_, no frames
+  void set_config_json_locked();  // config_json_ and feasibility_json_ for config_
   void step_locked();
   void start_loop_locked();
   void broadcast_locked(const std::shared_ptr<const std::string>& message, bool droppable);
@@ -95,6 +96,7 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   std::mutex mutex_;
   RunConfig config_;
   std::shared_ptr<const std::string> config_json_;
+  std::shared_ptr<const std::string> feasibility_json_;  // of config_, made with config_json_
   std::unique_ptr<Controller> controller_;
   std::unique_ptr<Plant> plant_;
   // A deque, not a vector: a vector doubling copies the whole history in one step, and the

@@ -45,5 +45,13 @@ echo '{"scenarios": [{"name": "a", "config": {"lqr": {"r": [0, 1]}}}]}' >"$work/
 "$sim" compare "$work/bad-suite.json" 2>"$work/err.txt"
 check "a bad suite exits 2 naming the field" "[ $? -eq 2 ] && grep -q '/scenarios/0/config/lqr/r' '$work/err.txt'"
 
-echo "$((17 - failures)) passed, $failures failed"
+echo '{"constraints": {"enabled": true}}' >"$work/lab-figure8.json"
+"$sim" check "$work/lab-figure8.json" >"$work/check.json"
+check "check exits 1 for the figure-8 on the lab motors" "[ $? -eq 1 ] && grep -q '\"feasible\": false' '$work/check.json'"
+echo '{"trajectory": {"x": {"curve": "t", "amplitude": 0.2}, "y": {"curve": "1", "amplitude": 0}}}' >"$work/line.json"
+"$sim" check "$work/line.json" >/dev/null
+check "check exits 0 for a line at 0.2 m/s" "[ $? -eq 0 ]"
+check "run's summary carries the feasibility" "grep -q '\"feasibility\"' '$work/summary.json'"
+
+echo "$((20 - failures)) passed, $failures failed"
 [ "$failures" -eq 0 ]

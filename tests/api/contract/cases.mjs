@@ -342,6 +342,17 @@ export const cases = [
     } },
   { op: 'simulate', status: 200, why: 'the cross-track path follower',
     request: async () => ({ body: { mode: 'path', duration: 5, path: { follower: 'crosstrack', margin: 0.5 } } }) },
+  { op: 'feasibility', status: 200, why: 'the figure-8 on the lab motors asks for 3.65x the limit',
+    request: async () => ({ body: { constraints: { enabled: true } } }),
+    check: async (r) => {
+      assert.equal(r.json.feasible, false);
+      assert.ok(r.json.peak_ratio > 3.5 && r.json.peak_ratio < 3.8, String(r.json.peak_ratio));
+    } },
+  { op: 'feasibility', status: 200, why: 'a path at 0.3 m/s fits',
+    request: async () => ({ body: { mode: 'path' } }), check: async (r) => assert.equal(r.json.feasible, true) },
+  { op: 'feasibility', status: 400, why: 'malformed JSON', request: async () => ({ body: MALFORMED }) },
+  { op: 'feasibility', status: 422, why: 'an unknown field', request: async () => ({ body: { wheels: 3 } }),
+    check: hasProblemAt('/wheels') },
   { op: 'simulate', status: 422, why: 'an unknown time scaling',
     request: async () => ({ body: { trajectory: { time_scaling: { mode: 'fast' } } } }), check: hasProblemAt('/trajectory/time_scaling/mode') },
   { op: 'simulate', status: 400, why: 'malformed JSON', request: async () => ({ body: MALFORMED }) },

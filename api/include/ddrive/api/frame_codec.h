@@ -6,6 +6,7 @@
 #include <string>
 #include <string_view>
 
+#include "ddrive/core/feasibility.h"
 #include "ddrive/core/simulation.h"
 
 namespace ddrive::api {
@@ -25,5 +26,9 @@ std::string csv_header(bool with_true_pose = false);
 void append_frame_csv(std::string& out, const Frame& frame);
 
 nlohmann::json metrics_to_json(const RunMetrics& metrics);
+
+// {"feasible","peak_ratio","worst_t","worst_wheel":"left"|"right","worst_demand","worst_limit",
+//  "infeasible_fraction","uniform_time_scale","scaled_peak_ratio"}
+nlohmann::json feasibility_to_json(const Feasibility& feasibility);
 
 }  // namespace ddrive::api

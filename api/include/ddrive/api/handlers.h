@@ -24,6 +24,7 @@ Response handle_bind(const Request& request, Context& context);
 Response handle_frames(const Request& request, Context& context);
 Response handle_simulate(const Request& request, Context& context);
 Response handle_gain(const Request& request, Context& context);
+Response handle_feasibility(const Request& request, Context& context);
 Response handle_compare(const Request& request, Context& context);
 Response handle_compare_job_create(const Request& request, Context& context);
 Response handle_compare_job_get(const Request& request, Context& context);

@@ -63,6 +63,8 @@ struct SessionSnapshot {
   std::shared_ptr<const std::string> frame_holder;  // keeps frame_json alive
   std::string_view frame_json;                      // the latest frame, empty when none
   std::shared_ptr<const std::string> metrics_json;  // when asked for, else null
+  // feasibility_to_json() of the config, made with config_json; null when not known.
+  std::shared_ptr<const std::string> feasibility_json;
 };
 
 class SessionRegistry {
@@ -100,7 +102,7 @@ inline constexpr int kRecentSteps = 20;
 // {"id","state","rate","step","stop_reason","fault","mode","plant","robot","total_steps",
 //  "saturated_fraction","saturated_recent","link","frame"}
 void append_summary_json(std::string& out, const SessionSnapshot& session);
-// The summary with "config" and "metrics" (when the snapshot has them).
+// The summary with "config", "feasibility" and "metrics" (when the snapshot has them).
 void append_session_json(std::string& out, const SessionSnapshot& session);
 // {"type":"state","id","state","rate","step","stop_reason","fault"[,"metrics"]}
 void append_state_message(std::string& out, const SessionSnapshot& session);
