@@ -11,6 +11,7 @@ add_library(ddrive_core STATIC
   src/motor_map.cc
   src/config.cc
   src/polyline.cc
+  src/path_follower.cc
   src/feasibility.cc
   src/allocation.cc
   src/time_scaling.cc

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "ddrive/core/angle.h"
+#include "ddrive/core/path_follower.h"
 
 namespace ddrive {
 namespace {
@@ -17,12 +18,23 @@ UnicycleInput feedback(const LqrSolution& lqr, const State& error, double v_d, d
 }  // namespace
 
 std::unique_ptr<Tracker> make_tracker(const RunConfig& config, const ReferenceTiming& timing) {
+  if (config.mode == Mode::kPath && config.path.follower == PathFollower::kCrosstrack &&
+      has_two_distinct_waypoints(config.path.waypoints)) {
+    return std::make_unique<CrosstrackFollower>(config);
+  }
   if (config.mode == Mode::kPath) {
     return std::make_unique<PathTracker>(config.path.waypoints, config.path.speed, config.q,
                                          config.r, config.dt, config.tolerance);
   }
   return std::make_unique<TrajectoryTracker>(config.trajectory, config.q, config.r, timing,
                                              config.tolerance, config.integral);
+}
+
+bool has_two_distinct_waypoints(const std::vector<Waypoint>& waypoints) {
+  for (const Waypoint& w : waypoints) {
+    if (std::hypot(w.x - waypoints.front().x, w.y - waypoints.front().y) > 1e-9) return true;
+  }
+  return false;
 }
 
 bool choose_direction(double theta, double& theta_d, double& v_d) noexcept {

@@ -49,9 +49,13 @@ class Tracker {
   virtual void applied(bool /*saturated*/) noexcept {}
 };
 
-// The tracker a config asks for (its mode and options), its reference on `timing`.
+// The tracker a config asks for, its reference on `timing`: the trajectory tracker, or for a
+// path the cross-track follower (path.follower "crosstrack", with two distinct waypoints or
+// more) or the report's heading follower.
 // @throws std::invalid_argument for weights LqrSolver rejects.
 std::unique_ptr<Tracker> make_tracker(const RunConfig& config, const ReferenceTiming& timing);
+
+bool has_two_distinct_waypoints(const std::vector<Waypoint>& waypoints);
 
 // GetInput (report §4.1): when theta_d is more than pi/2 from theta, driving backwards is
 // shorter: theta_d turns by pi and V_d changes sign. Returns true when it flipped.

@@ -1,0 +1,265 @@
+#include "ddrive/core/path_follower.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "ddrive/core/angle.h"
+#include "ddrive/core/reference.h"
+
+namespace ddrive {
+namespace {
+
+constexpr double kMinRadius = 1e-4;       // [m], of a fillet at a turn of nearly pi
+constexpr double kMaxTurnPerStep = 0.25;  // [rad]: a fillet spans several control steps
+constexpr std::size_t kMaxProfileSamples = 200000;
+constexpr std::size_t kProjectionWindow = 4;  // elements ahead of the last projection
+
+}  // namespace
+
+SmoothedPath::SmoothedPath(const std::vector<Waypoint>& input, double corner_tolerance) {
+  // Consecutive duplicates make no segment.
+  std::vector<Waypoint> points;
+  std::vector<std::size_t> index_of;  // input index -> points index
+  for (const Waypoint& w : input) {
+    if (points.empty() || std::hypot(w.x - points.back().x, w.y - points.back().y) > 1e-9) {
+      points.push_back(w);
+    }
+    index_of.push_back(points.size() - 1);
+  }
+  if (points.size() < 2) throw std::invalid_argument("a path needs two distinct waypoints");
+  const std::size_t n = points.size();
+  std::vector<double> heading(n - 1), length(n - 1);
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    heading[i] = std::atan2(points[i + 1].y - points[i].y, points[i + 1].x - points[i].x);
+    length[i] = std::hypot(points[i + 1].x - points[i].x, points[i + 1].y - points[i].y);
+  }
+  // Each interior corner's fillet: the tangent length it takes from both of its segments.
+  std::vector<double> cut(n, 0.0), radius(n, 0.0), turn(n, 0.0);
+  for (std::size_t i = 1; i + 1 < n; ++i) {
+    turn[i] = wrap_angle(heading[i] - heading[i - 1]);
+    const double half = 0.5 * std::abs(turn[i]);
+    if (half < 1e-9) continue;
+    const double tangent = std::tan(half);
+    // The fillet passes the corner at rho (1 / cos(half) - 1): within the tolerance.
+    double rho = corner_tolerance / (1.0 / std::cos(half) - 1.0);
+    rho = std::min({rho, 0.5 * length[i - 1] / tangent, 0.5 * length[i] / tangent});
+    radius[i] = std::max(rho, kMinRadius);
+    cut[i] = radius[i] * tangent;
+  }
+  double s = 0.0;
+  const auto add = [&](double x, double y, double h, double curvature, double len) {
+    if (len <= 0.0) return;
+    elements_.push_back(Element{x, y, h, curvature, len, s});
+    s += len;
+  };
+  std::vector<double> corner_s(n, 0.0);
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    const double c = std::cos(heading[i]);
+    const double sn = std::sin(heading[i]);
+    const double start = cut[i];
+    const double end = length[i] - cut[i + 1];
+    add(points[i].x + c * start, points[i].y + sn * start, heading[i], 0.0, end - start);
+    if (i + 2 < n && radius[i + 1] > 0.0) {
+      const double curvature = (turn[i + 1] > 0.0 ? 1.0 : -1.0) / radius[i + 1];
+      const double arc = radius[i + 1] * std::abs(turn[i + 1]);
+      corner_s[i + 1] = s + 0.5 * arc;
+      add(points[i].x + c * end, points[i].y + sn * end, heading[i], curvature, arc);
+    } else if (i + 2 < n) {
+      corner_s[i + 1] = s;  // a corner without a turn
+    }
+  }
+  length_ = s;
+  corner_s[n - 1] = length_;
+  waypoint_s_.reserve(input.size());
+  for (std::size_t index : index_of) waypoint_s_.push_back(corner_s[index]);
+}
+
+SmoothedPath::Point SmoothedPath::point_on(const Element& element, double along) const {
+  if (element.curvature == 0.0) {
+    return Point{element.x + along * std::cos(element.heading),
+                 element.y + along * std::sin(element.heading), element.heading, 0.0};
+  }
+  // Centre c = start + (1 / kappa) (-sin h, cos h); p(psi) = c + (1 / kappa) (sin psi, -cos psi).
+  const double inverse = 1.0 / element.curvature;
+  const double cx = element.x - inverse * std::sin(element.heading);
+  const double cy = element.y + inverse * std::cos(element.heading);
+  const double psi = element.heading + element.curvature * along;
+  return Point{cx + inverse * std::sin(psi), cy - inverse * std::cos(psi), wrap_angle(psi),
+               element.curvature};
+}
+
+double SmoothedPath::project_on(const Element& element, double x, double y) const {
+  if (element.curvature == 0.0) {
+    const double along =
+        (x - element.x) * std::cos(element.heading) + (y - element.y) * std::sin(element.heading);
+    return std::clamp(along, 0.0, element.length);
+  }
+  const double inverse = 1.0 / element.curvature;
+  const double cx = element.x - inverse * std::sin(element.heading);
+  const double cy = element.y + inverse * std::cos(element.heading);
+  const double vx = x - cx;
+  const double vy = y - cy;
+  // The tangent heading psi of the point nearest (x, y): (sin psi, -cos psi) along
+  // kappa (x - c).
+  const double psi = element.curvature > 0.0 ? std::atan2(vx, -vy) : std::atan2(-vx, vy);
+  const double along = wrap_angle(psi - element.heading) / element.curvature;
+  return std::clamp(along, 0.0, element.length);
+}
+
+SmoothedPath::Point SmoothedPath::at(double s) const {
+  s = std::clamp(s, 0.0, length_);
+  auto it = std::upper_bound(elements_.begin(), elements_.end(), s,
+                             [](double value, const Element& e) { return value < e.s; });
+  const Element& element = it == elements_.begin() ? elements_.front() : *std::prev(it);
+  return point_on(element, s - element.s);
+}
+
+SmoothedPath::Projection SmoothedPath::project(double x, double y, std::size_t first,
+                                               std::size_t window) const {
+  Projection best;
+  best.distance = std::numeric_limits<double>::infinity();
+  const std::size_t last = std::min(elements_.size(), first + window);
+  for (std::size_t i = std::min(first, elements_.size() - 1); i < last; ++i) {
+    const Element& element = elements_[i];
+    const double along = project_on(element, x, y);
+    const Point point = point_on(element, along);
+    const double distance = std::hypot(x - point.x, y - point.y);
+    if (distance <= best.distance) {  // ties go to the element further on
+      best = Projection{i, element.s + along, distance, point};
+    }
+  }
+  return best;
+}
+
+CrosstrackFollower::CrosstrackFollower(const RunConfig& config)
+    : waypoints_(config.path.waypoints),
+      path_(config.path.waypoints, 0.5 * config.tolerance),
+      solver_(config.q, config.r, config.dt),
+      tolerance_(config.tolerance),
+      dt_(config.dt),
+      max_accel_(config.path.max_accel) {
+  if (config.integral) integral_.emplace(config.q, config.r, *config.integral, config.dt);
+
+  // The speed profile: at most the path's speed; on a fillet of curvature kappa, within
+  // margin x each wheel's limit (constraints on: v (1 +- R kappa) / r within it) and turning at
+  // most kMaxTurnPerStep per step; then |dv/dt| <= max_accel out of each turn and into the next.
+  const double length = path_.length();
+  profile_step_ = std::max(0.01, length / static_cast<double>(kMaxProfileSamples));
+  const std::size_t samples = static_cast<std::size_t>(std::ceil(length / profile_step_)) + 1;
+  const WheelLimits limits = wheel_limits(config.constraints.motor);
+  const RobotGeometry& robot = config.robot;
+  profile_.assign(samples, config.path.speed);
+  for (std::size_t i = 0; i < samples; ++i) {
+    const double kappa = path_.at(static_cast<double>(i) * profile_step_).curvature;
+    double v = config.path.speed;
+    if (kappa != 0.0) v = std::min(v, kMaxTurnPerStep / (std::abs(kappa) * config.dt));
+    if (config.constraints.enabled) {
+      const double right = 1.0 + robot.half_track * kappa;  // wheel speed per V / r
+      const double left = 1.0 - robot.half_track * kappa;
+      v = std::min(v, config.path.margin * limits.of(1, right) * robot.wheel_radius /
+                          std::max(std::abs(right), 1e-12));
+      v = std::min(v, config.path.margin * limits.of(0, left) * robot.wheel_radius /
+                          std::max(std::abs(left), 1e-12));
+    }
+    profile_[i] = v;
+  }
+  // No start from rest: the profile is a function of where the robot is, and a robot at
+  // rest where the profile is zero would stay there.
+  const double two_a_ds = 2.0 * config.path.max_accel * profile_step_;
+  for (std::size_t i = 1; i < samples; ++i) {
+    profile_[i] = std::min(profile_[i], std::sqrt(profile_[i - 1] * profile_[i - 1] + two_a_ds));
+  }
+  for (std::size_t i = samples - 1; i-- > 0;) {
+    profile_[i] = std::min(profile_[i], std::sqrt(profile_[i + 1] * profile_[i + 1] + two_a_ds));
+  }
+}
+
+double CrosstrackFollower::speed_at(double s) const noexcept {
+  const double position =
+      std::clamp(s / profile_step_, 0.0, static_cast<double>(profile_.size() - 1));
+  const std::size_t i = std::min(static_cast<std::size_t>(position), profile_.size() - 1);
+  const std::size_t j = std::min(i + 1, profile_.size() - 1);
+  const double share = position - static_cast<double>(i);
+  return (1.0 - share) * profile_[i] + share * profile_[j];
+}
+
+void CrosstrackFollower::applied(bool saturated) noexcept {
+  if (integral_) integral_->applied(saturated);
+}
+
+ControlStep CrosstrackFollower::update(long step, const Pose& pose) noexcept {
+  const SmoothedPath::Projection here = path_.project(pose.x, pose.y, element_, kProjectionWindow);
+  element_ = here.element;
+  // Waypoints in order: reached within the tolerance, or left behind once passed.
+  const std::vector<double>& waypoint_s = path_.waypoint_s();
+  while (next_ < count()) {
+    const Waypoint& target = waypoints_[static_cast<std::size_t>(next_)];
+    if (std::hypot(target.x - pose.x, target.y - pose.y) <= tolerance_) {
+      ++reached_;
+      ++next_;
+    } else if (next_ + 1 < count() &&
+               here.s > waypoint_s[static_cast<std::size_t>(next_)] + tolerance_) {
+      ++next_;
+    } else {
+      break;
+    }
+  }
+  ControlStep out;
+  if (next_ >= count()) {
+    const Waypoint& last = waypoints_.back();
+    out.done = true;
+    out.waypoint = count() - 1;
+    out.desired = Pose{last.x, last.y, pose.theta};
+    out.distance = std::hypot(last.x - pose.x, last.y - pose.y);
+    out.error.setZero();
+    return out;
+  }
+  const Waypoint& target = waypoints_[static_cast<std::size_t>(next_)];
+  out.waypoint = next_;
+  out.distance = std::hypot(target.x - pose.x, target.y - pose.y);
+  if (approaching_end_ || (here.s >= path_.length() - 1e-9 && next_ + 1 == count())) {
+    // Past the end and not at the last waypoint: the path has nothing more to follow, so head
+    // for the waypoint as the report's follower does, e = [0, 0, theta - theta_d], from now
+    // on, slowing as it comes closer (0.5 m/s per metre left) and while it faces away
+    // (x cos^2 e_theta, turning on the spot when it faces across), so that it spirals onto
+    // the waypoint rather than circling it as in the report's Fig. 5.
+    approaching_end_ = true;
+    const double theta_d = std::atan2(target.y - pose.y, target.x - pose.x);
+    const double heading_error = wrap_angle(pose.theta - theta_d);
+    const double facing = std::max(0.0, std::cos(heading_error));
+    const double v_d =
+        std::max(kMinReferenceSpeed,
+                 std::min(speed_at(path_.length()), 0.5 * out.distance) * facing * facing);
+    out.desired = Pose{target.x, target.y, theta_d};
+    out.error << 0.0, 0.0, heading_error;
+    out.lqr = solver_.solve(v_d, theta_d);
+    Input u;
+    u.noalias() = -out.lqr.k * out.error;
+    out.command = UnicycleInput{u(0) + v_d, u(1)};
+    return out;
+  }
+  const SmoothedPath::Point& point = here.point;
+  out.desired = Pose{point.x, point.y, point.heading};
+  out.error << pose.x - point.x, pose.y - point.y, wrap_angle(pose.theta - point.heading);
+  // From rest at max_accel: the robot starts still, and a start off the path's heading is
+  // then mended at low speed.
+  const double start_ramp = max_accel_ * static_cast<double>(step + 1) * dt_;
+  const double v_d = std::max(std::min(speed_at(here.s), start_ramp), kMinReferenceSpeed);
+  // The turn the path makes over the step ahead, as the trajectory reference's omega_d is
+  // its chords' turn: a curvature that starts mid-step is felt in that step, not the next.
+  const double heading_ahead = path_.at(here.s + v_d * dt_).heading;
+  const double omega_d = wrap_angle(heading_ahead - point.heading) / dt_;
+  if (integral_) {
+    out.command = integral_->control(out.error, v_d, omega_d, point.heading, out.lqr);
+    return out;
+  }
+  out.lqr = solver_.solve(v_d, point.heading);
+  Input u;
+  u.noalias() = -out.lqr.k * out.error;
+  out.command = UnicycleInput{u(0) + v_d, u(1) + omega_d};
+  return out;
+}
+
+}  // namespace ddrive

@@ -1,0 +1,141 @@
+// The cross-track path follower: its smoothed path, its speed profile, and the report's paths.
+#include "ddrive/core/path_follower.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "ddrive/core/angle.h"
+#include "ddrive/core/scenarios.h"
+#include "ddrive/core/simulation.h"
+
+namespace ddrive {
+namespace {
+
+RunConfig crosstrack(RunConfig config) {
+  config.path.follower = PathFollower::kCrosstrack;
+  return config;
+}
+
+TEST(SmoothedPath, ARightAngleIsRoundedThroughHalfTheTolerance) {
+  // (0, 0) -> (1, 0) -> (1, 1): a left turn by pi/2. With 2.5 cm allowed at the corner, the
+  // fillet's radius is 0.025 / (1 / cos(pi/4) - 1) = 0.06036 m; the path is 2 - 2 rho + rho pi/2.
+  const SmoothedPath path({{0.0, 0.0}, {1.0, 0.0}, {1.0, 1.0}}, 0.025);
+  const double rho = 0.025 / (std::sqrt(2.0) - 1.0);
+  EXPECT_NEAR(path.length(), 2.0 - 2.0 * rho + rho * kPi / 2.0, 1e-12);
+  ASSERT_EQ(path.waypoint_s().size(), 3u);
+  const SmoothedPath::Point corner = path.at(path.waypoint_s()[1]);
+  EXPECT_NEAR(std::hypot(corner.x - 1.0, corner.y), 0.025, 1e-12);  // passes within 2.5 cm
+  EXPECT_NEAR(corner.heading, kPi / 4.0, 1e-12);
+  EXPECT_NEAR(corner.curvature, 1.0 / rho, 1e-9);
+  // Continuous in position and heading along the whole path, ending at the last waypoint.
+  SmoothedPath::Point previous = path.at(0.0);
+  for (double s = 0.001; s <= path.length(); s += 0.001) {
+    const SmoothedPath::Point p = path.at(s);
+    EXPECT_LT(std::hypot(p.x - previous.x, p.y - previous.y), 0.0011) << s;
+    EXPECT_LT(std::abs(wrap_angle(p.heading - previous.heading)), 0.001 / rho + 1e-9) << s;
+    previous = p;
+  }
+  EXPECT_NEAR(path.at(path.length()).y, 1.0, 1e-12);
+  // A point beside the first segment projects straight onto it.
+  const SmoothedPath::Projection side = path.project(0.4, -0.1, 0, 3);
+  EXPECT_NEAR(side.s, 0.4, 1e-12);
+  EXPECT_NEAR(side.distance, 0.1, 1e-12);
+  EXPECT_THROW(SmoothedPath({{1.0, 1.0}, {1.0, 1.0}}, 0.025), std::invalid_argument);
+}
+
+TEST(CrosstrackFollower, TheLateralErrorOnAStraightSegmentDecays) {
+  RunConfig config = crosstrack(RunConfig{});
+  config.mode = Mode::kPath;
+  config.duration = 30.0;
+  config.path.waypoints = {{0.0, 0.0}, {6.0, 0.0}};
+  config.initial_pose = {0.0, 0.2, 0.0};  // 20 cm left of the line, parallel to it
+  Simulation simulation(config);
+  const std::vector<Frame> frames = run_to_end(simulation);
+  ASSERT_GT(frames.size(), 100u);
+  // Q = I, R = I at 0.3 m/s: the offset decays by about e every 3.5 s, never growing.
+  double previous = 0.2;
+  for (const Frame& frame : frames) {
+    if (frame.t < 1.0) continue;  // the first second turns the robot towards the line
+    EXPECT_LE(std::abs(frame.y), previous + 1e-9) << frame.t;
+    previous = std::abs(frame.y);
+    if (frame.t >= 15.0) {
+      EXPECT_LT(std::abs(frame.y), 0.005) << frame.t;
+    }
+  }
+  EXPECT_EQ(simulation.metrics().stop_reason, StopReason::kReached);
+  // The first waypoint, 20 cm from the start, is left behind uncounted; the last is reached.
+  EXPECT_EQ(simulation.metrics().waypoints_reached, 1);
+}
+
+TEST(CrosstrackFollower, SlowsBeforeASharpTurnToFitTheWheelLimits) {
+  RunConfig config = crosstrack(RunConfig{});
+  config.mode = Mode::kPath;
+  config.constraints.enabled = true;
+  config.path.speed = 0.3;
+  config.path.waypoints = {{0.0, 0.0}, {2.0, 0.0}, {2.0, 2.0}};
+  const CrosstrackFollower follower(config);
+  const SmoothedPath& path = follower.path();
+  const double corner = path.waypoint_s()[1];
+  const double kappa = path.at(corner).curvature;
+  // On the fillet the outer wheel would turn at v (1 + R kappa) / r: within 0.85 of 11.92 rad/s.
+  const double v = follower.speed_at(corner);
+  EXPECT_LT(v, 0.3);
+  EXPECT_LE(v * (1.0 + 0.063 * kappa) / 0.0325, 0.85 * 155.0 / 13.0 + 1e-9);
+  // On the straights, the path's speed; slowing down ahead of the turn within max_accel.
+  EXPECT_NEAR(follower.speed_at(0.5), 0.3, 1e-12);
+  const double before = corner - 0.2;
+  EXPECT_GT(follower.speed_at(before), v);
+  EXPECT_LE(follower.speed_at(before) * follower.speed_at(before) - v * v, 2.0 * 0.5 * 0.2 + 1e-6);
+}
+
+TEST(CrosstrackFollower, ReachesTheFastCircleTheHeadingFollowerCircles) {
+  // Report Fig. 5: Q = I, R = I at 0.8 m/s on the ideal plant. The heading follower reaches
+  // only its first waypoint; the cross-track one all but the first corner, which it passes
+  // 5.06 cm off after starting 22.5 degrees off the first chord; with integral action all 9.
+  Simulation heading(fast_circle_scenario());
+  run_to_end(heading);
+  EXPECT_EQ(heading.metrics().waypoints_reached, 1);
+  Simulation follower(crosstrack(fast_circle_scenario()));
+  run_to_end(follower);
+  EXPECT_GE(follower.metrics().waypoints_reached, 8);
+  EXPECT_EQ(follower.metrics().stop_reason, StopReason::kReached);
+  RunConfig with_integral = crosstrack(fast_circle_scenario());
+  with_integral.integral = IntegralConfig{{2.0, 2.0}, 0.5, AntiWindup::kConditional};
+  Simulation lqi(with_integral);
+  run_to_end(lqi);
+  EXPECT_EQ(lqi.metrics().waypoints_reached, 9);
+}
+
+TEST(CrosstrackFollower, HoldsTheSinePathCloserThanTheHeadingFollowerAsFast) {
+  // Report Fig. 4 under constraints with its weights: every waypoint, at most 2/3 of the
+  // heading follower's RMS distance to the polyline, in at most 1.1x its time.
+  Simulation heading(sine_path_scenario());
+  run_to_end(heading);
+  Simulation follower(crosstrack(sine_path_scenario()));
+  run_to_end(follower);
+  const RunMetrics h = heading.metrics();
+  const RunMetrics c = follower.metrics();
+  EXPECT_EQ(c.waypoints_reached, 21);
+  ASSERT_TRUE(c.path_deviation_rms && h.path_deviation_rms && c.time_to_finish && h.time_to_finish);
+  EXPECT_LE(*c.path_deviation_rms, 2.0 / 3.0 * *h.path_deviation_rms);
+  EXPECT_LE(*c.time_to_finish, 1.1 * *h.time_to_finish);
+  EXPECT_LT(c.saturated_fraction, 0.01);
+}
+
+TEST(CrosstrackFollower, OffThePathsEndItStillComesToTheLastWaypoint) {
+  // A path whose end the robot passes 20 cm off: it turns back and reaches the last waypoint.
+  RunConfig config = crosstrack(RunConfig{});
+  config.mode = Mode::kPath;
+  config.duration = 60.0;
+  config.path.waypoints = {{0.0, 0.0}, {1.0, 0.0}};
+  config.initial_pose = {0.0, 0.2, 0.0};
+  config.r = Input(1.0, 100.0).asDiagonal();  // turning is dear: it stays off the line
+  Simulation simulation(config);
+  run_to_end(simulation);
+  EXPECT_EQ(simulation.metrics().stop_reason, StopReason::kReached);
+  EXPECT_EQ(simulation.metrics().waypoints_reached, 1);  // the last; the first was 20 cm off
+}
+
+}  // namespace
+}  // namespace ddrive
