@@ -12,7 +12,17 @@ add_library(ddrive_api STATIC
 )
 add_library(ddrive::api ALIAS ddrive_api)
 # The OpenAPI description is embedded so the server serves exactly the file in the tree.
-file(READ ${CMAKE_CURRENT_SOURCE_DIR}/openapi.yaml DDRIVE_OPENAPI_YAML)
+# Split into raw-string pieces below the 65536 characters a literal is guaranteed to hold
+# (clang's -Woverlength-strings); the pieces are joined once, at the first call.
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/openapi.yaml ddrive_openapi_text)
+string(LENGTH "${ddrive_openapi_text}" ddrive_openapi_length)
+set(DDRIVE_OPENAPI_PIECES "")
+set(ddrive_openapi_offset 0)
+while(ddrive_openapi_offset LESS ddrive_openapi_length)
+  string(SUBSTRING "${ddrive_openapi_text}" ${ddrive_openapi_offset} 30000 ddrive_openapi_piece)
+  string(APPEND DDRIVE_OPENAPI_PIECES "      R\"ddrive_openapi(${ddrive_openapi_piece})ddrive_openapi\",\n")
+  math(EXPR ddrive_openapi_offset "${ddrive_openapi_offset} + 30000")
+endwhile()
 configure_file(src/openapi_yaml.cc.in ${CMAKE_CURRENT_BINARY_DIR}/openapi_yaml.cc @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS openapi.yaml)
 # REST: requests, errors, route table and handlers (transport-neutral).

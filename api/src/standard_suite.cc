@@ -1,7 +1,10 @@
 // The standard scorecard suite, beside the presets: the report's scenarios on both of its
-// plants, the lab robot as it really is, and a straight line with a motor gain error.
+// plants, the lab robot as it really is, the cases each controller option is for (a motor gain
+// error on a line and a circle, a fast line that saturates a turning wheel, a slowed figure-8
+// on the lab motors), and the options as variants.
 #include "ddrive/api/config_json.h"
 #include "ddrive/api/scorecard.h"
+#include "ddrive/core/angle.h"
 #include "ddrive/core/scenarios.h"
 
 namespace ddrive::api {
@@ -36,6 +39,47 @@ RunConfig straight_line_with_gain_error() {
   return config;
 }
 
+// x = cos 0.3t, y = sin 0.3t from (1, 0) facing along it: a 1 m circle at 0.3 m/s, the right
+// motor 5 % weak, the pose from an exact external sensor.
+RunConfig circle_with_gain_error() {
+  RunConfig config;
+  config.duration = 25.0;
+  config.initial_pose = {1.0, 0.0, kPi / 2.0};
+  config.trajectory.x = {Curve::kCos, 1.0, 0.3};
+  config.trajectory.y = {Curve::kSin, 1.0, 0.3};
+  PlantConfig plant;
+  plant.motor_gain = {1.0, 0.95};
+  plant.pose_source = PoseSource::kExternal;
+  config.plant = plant;
+  return config;
+}
+
+// x = 0.33 t on the lab motors, starting 1 rad off: near the top speed, the integrals would
+// wind up while the turn saturates a wheel.
+RunConfig fast_line_turned_away() {
+  RunConfig config = straight_line_with_gain_error();
+  config.trajectory.x.amplitude = 0.33;
+  config.initial_pose.theta = 1.0;
+  config.constraints.enabled = true;
+  return config;
+}
+
+// The figure-8 slowed to x = sin 0.3t, y = 0.5 sin 0.6t on the lab motors: saturated at times.
+RunConfig slow_figure_eight_constrained() {
+  RunConfig config = figure_eight_scenario();
+  config.trajectory.x = {Curve::kSin, 1.0, 0.3};
+  config.trajectory.y = {Curve::kSin, 0.5, 0.6};
+  config.constraints.enabled = true;
+  return config;
+}
+
+// A merge patch of several.
+json merged(std::initializer_list<const char*> patches) {
+  json out = json::object();
+  for (const char* patch : patches) out.merge_patch(json::parse(patch));
+  return out;
+}
+
 json build() {
   const std::pair<const char*, RunConfig> report[] = {
       {"figure-8", figure_eight_scenario()},
@@ -57,8 +101,31 @@ json build() {
       scenario("forward-backward, lab robot", on_the_lab_robot(forward_backward_scenario(true))));
   scenarios.push_back(
       scenario("straight line, 5 % motor gain error", straight_line_with_gain_error()));
+  scenarios.push_back(scenario("circle, 5 % motor gain error", circle_with_gain_error()));
+  scenarios.push_back(scenario("fast line on the lab motors, 1 rad off, 5 % motor gain error",
+                               fast_line_turned_away()));
+  scenarios.push_back(scenario("figure-8 at 0.3, constrained", slow_figure_eight_constrained()));
 
-  json variants = json::array({json{{"name", "report LQR"}, {"patch", json::object()}}});
+  // The report's LQR first (the baseline row), then each option alone, then combinations.
+  constexpr const char* kAuto = R"({"trajectory": {"time_scaling": {"mode": "auto"}}})";
+  constexpr const char* kTurnFirst = R"({"constraints": {"allocation": "turn_first"}})";
+  constexpr const char* kLqi = R"({"lqr": {"integral": {"q": [2, 2]}}})";
+  constexpr const char* kCrosstrack = R"({"path": {"follower": "crosstrack"}})";
+  const std::pair<const char*, json> options[] = {
+      {"report LQR", json::object()},
+      {"desaturate", merged({R"({"constraints": {"allocation": "desaturate"}})"})},
+      {"turn first", merged({kTurnFirst})},
+      {"time scaling auto", merged({kAuto})},
+      {"LQI", merged({kLqi})},
+      {"LQI, no anti-windup", merged({kLqi, R"({"lqr": {"integral": {"anti_windup": "none"}}})"})},
+      {"crosstrack", merged({kCrosstrack})},
+      {"auto + turn first", merged({kAuto, kTurnFirst})},
+      {"crosstrack + LQI", merged({kCrosstrack, kLqi})},
+      {"all: auto, turn first, LQI, crosstrack", merged({kAuto, kTurnFirst, kLqi, kCrosstrack})},
+  };
+  json variants = json::array();
+  for (const auto& [name, patch] : options)
+    variants.push_back(json{{"name", name}, {"patch", patch}});
   return json{{"scenarios", std::move(scenarios)},
               {"variants", std::move(variants)},
               {"seeds", json::array({1, 2, 3})}};

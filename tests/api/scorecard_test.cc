@@ -22,11 +22,12 @@ json two_scenarios() {
   realistic.plant->wheel_speed_noise = 0.2;
   RunConfig ideal = figure_eight_scenario();
   ideal.duration = 5.0;
-  return json{{"scenarios", json::array({{{"name", "ideal"}, {"config", encode_config(ideal)}},
-                                         {{"name", "noisy"}, {"config", encode_config(realistic)}}})},
-              {"variants", json::array({{{"name", "report LQR"}, {"patch", json::object()}},
-                                        {{"name", "Q x10"}, {"patch", {{"lqr", {{"q", {10, 10, 1}}}}}}}})},
-              {"seeds", json::array({1, 2})}};
+  return json{
+      {"scenarios", json::array({{{"name", "ideal"}, {"config", encode_config(ideal)}},
+                                 {{"name", "noisy"}, {"config", encode_config(realistic)}}})},
+      {"variants", json::array({{{"name", "report LQR"}, {"patch", json::object()}},
+                                {{"name", "Q x10"}, {"patch", {{"lqr", {{"q", {10, 10, 1}}}}}}}})},
+      {"seeds", json::array({1, 2})}};
 }
 
 // The status and the pointer a suite is refused with.
@@ -43,8 +44,8 @@ TEST(Scorecard, AppliesEachVariantsMergePatchAndEachSeed) {
   const Suite suite = decode_suite(two_scenarios());
   ASSERT_EQ(suite.run_count(), 8u);  // 2 scenarios x 2 variants x 2 seeds
   EXPECT_EQ(suite.config(0, 0, 0).q(0, 0), 1.0);
-  EXPECT_EQ(suite.config(0, 1, 0).q(0, 0), 10.0);  // the patch
-  EXPECT_EQ(suite.config(0, 1, 0).q(2, 2), 1.0);   // what it leaves
+  EXPECT_EQ(suite.config(0, 1, 0).q(0, 0), 10.0);         // the patch
+  EXPECT_EQ(suite.config(0, 1, 0).q(2, 2), 1.0);          // what it leaves
   EXPECT_FALSE(suite.config(0, 0, 1).plant.has_value());  // no plant: nothing to seed
   EXPECT_EQ(suite.config(1, 1, 0).plant->seed, 1u);
   EXPECT_EQ(suite.config(1, 1, 1).plant->seed, 2u);
@@ -173,7 +174,8 @@ TEST(Scorecard, RefusesSuitesOverItsLimitsWith413) {
 
 TEST(Scorecard, TheStandardSuiteRunsTheReportsScenariosAndTheLabRobot) {
   const Suite suite = decode_suite(standard_suite());
-  EXPECT_EQ(suite.scenarios.size(), 16u);  // 6 report scenarios x 2 plants + 3 lab + 1 line
+  EXPECT_EQ(suite.scenarios.size(), 19u);  // 6 report scenarios x 2 plants + 3 lab + 4 option cases
+  EXPECT_EQ(suite.variants.size(), 10u);
   EXPECT_EQ(suite.seeds.size(), 3u);
   EXPECT_EQ(suite.variants.front().name, "report LQR");
   // The baseline row of the figure-8 on the ideal plant is the report's Fig. 2 run.
@@ -188,7 +190,14 @@ TEST(Scorecard, TheStandardSuiteRunsTheReportsScenariosAndTheLabRobot) {
     EXPECT_NE(row.metrics.stop_reason, StopReason::kFault) << suite.scenarios[i].name;
     if (suite.config(i, 0, 0).plant) ++realistic;
   }
-  EXPECT_EQ(realistic, 4);
+  EXPECT_EQ(realistic, 6);  // the 3 lab robot runs, the line, the circle and the fast line
+  // Every variant's patch applies to every scenario (the suite decoded above), and the last
+  // variant turns every option on.
+  const RunConfig all = suite.config(0, suite.variants.size() - 1, 0);
+  EXPECT_EQ(all.trajectory.time_scaling.mode, TimeScalingMode::kAuto);
+  EXPECT_EQ(all.constraints.allocation, Allocation::kTurnFirst);
+  EXPECT_TRUE(all.integral.has_value());
+  EXPECT_EQ(all.path.follower, PathFollower::kCrosstrack);
 }
 
 }  // namespace
