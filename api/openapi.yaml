@@ -56,7 +56,8 @@ info:
         - `{"type":"created","session":SessionSummary}` and `{"type":"deleted","id":ID}`.
         - `{"type":"estop","engaged":BOOL}` when the software stop latch changes.
         - `{"type":"event","event":NAME,...}` other fleet events. Robots send
-          `robot_connected` and `robot_disconnected` (with `robot`), `calibration` (with `robot`
+          `robot_connected` (with `robot`, `transport` and `authenticated`) and
+          `robot_disconnected` (with `robot`), `calibration` (with `robot`
           and `job`, the job's status, about twice a second and when it ends) and
           `serial_unavailable` (with `device` and `reason`).
 
@@ -89,7 +90,9 @@ paths:
         `ddrive_sessions{state}`, `ddrive_steps_total`, `ddrive_steps_per_second`,
         `ddrive_websocket_clients`, `ddrive_frames_dropped_total`, `ddrive_http_connections`,
         `ddrive_http_requests_total{route,code}`, `ddrive_http_request_duration_seconds{route}`
-        (histogram).
+        (histogram), `ddrive_robot_auth_refused_total{reason}` (robot connections refused for
+        their credentials: `no_answer`, `no_key`, `wrong_answer`, `rate_limited`),
+        `ddrive_robot_connections_refused_total` (for an id already connected).
       responses:
         '200':
           description: Metrics in the Prometheus text exposition format 0.0.4.
@@ -476,6 +479,7 @@ paths:
                   robots: {type: array, items: {$ref: '#/components/schemas/Robot'}}
                   estop: {type: boolean, description: the software stop latch}
                   refused: {type: integer, description: connections refused for a duplicate id}
+                  auth: {$ref: '#/components/schemas/RobotAuthPolicy'}
   /api/v1/robots/{id}:
     parameters:
       - $ref: '#/components/parameters/id'
@@ -579,6 +583,50 @@ paths:
                 properties:
                   calibrations: {type: array, items: {$ref: '#/components/schemas/Calibration'}}
         '404': {$ref: '#/components/responses/Problem'}
+        '503': {$ref: '#/components/responses/Problem'}
+  /api/v1/robots/{id}/key:
+    parameters:
+      - $ref: '#/components/parameters/id'
+    post:
+      summary: Enroll a robot, known or not yet, with a fresh key (returned this once).
+      description: |
+        Creates 256 random bits for the id and returns them as hex, once: the key is kept in the
+        server's database (owner-only file) and never returned or logged again. The robot
+        answers each connection's `CHALLENGE <nonce>` with
+        `HELLO <id> <ticks> [<r> <b>] AUTH <hmac>`, hmac = HMAC-SHA256(key, nonce + " " + id)
+        in lower-case hex (`api/robot-protocol.md`). Posting again replaces the key. A robot
+        connected without this key (with none, or with the key it replaces) is sent `0 0` and
+        dropped; its session faults. The key is committed before the response.
+      responses:
+        '201':
+          description: Enrolled.
+          headers:
+            Cache-Control: {schema: {const: no-store}}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/RobotKey'}
+        '200':
+          description: 'The key is replaced: the previous one no longer works.'
+          headers:
+            Cache-Control: {schema: {const: no-store}}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/RobotKey'}
+        '401': {$ref: '#/components/responses/Problem'}
+        '405': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+        '503': {$ref: '#/components/responses/Problem'}
+    delete:
+      summary: Revoke the robot's key.
+      description: |
+        The robot connected with it is sent `0 0` and dropped (its session faults), and it is
+        refused from the next connection on. Committed before the response.
+      responses:
+        '204': {description: Revoked.}
+        '401': {$ref: '#/components/responses/Problem'}
+        '404': {$ref: '#/components/responses/Problem'}
+        '405': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
         '503': {$ref: '#/components/responses/Problem'}
   /api/v1/configs:
     get:
@@ -888,6 +936,8 @@ components:
           properties:
             left: {type: number}
             right: {type: number}
+        has_key: {type: boolean, description: 'enrolled: POST /api/v1/robots/{id}/key gave it a key'}
+        authenticated: {type: boolean, description: 'connected over a link that proved the key'}
     MotorCalibration:
       type: object
       required: [slope, deadband]
@@ -954,3 +1004,18 @@ components:
         frames: {type: integer}
         metrics: {$ref: '#/components/schemas/Metrics'}
         config: {$ref: '#/components/schemas/Config'}
+    RobotKey:
+      type: object
+      required: [robot, key, created, replaced]
+      properties:
+        robot: {type: string, description: 'the robot id: 1 to 32 of [A-Za-z0-9_.-]'}
+        key: {type: string, pattern: '^[0-9a-f]{64}$', description: 'the key, in hex: shown this once'}
+        created: {type: integer, description: '[ms since the Unix epoch]'}
+        replaced: {type: boolean, description: 'the id had a key before, which no longer works'}
+    RobotAuthPolicy:
+      type: object
+      description: Who the robot bridge admits (--robot-auth, --serial-auth).
+      properties:
+        tcp: {enum: [required, 'off'], description: 'robots dialling in over TCP'}
+        serial: {enum: [required, 'off'], description: 'robots on serial links'}
+        refused: {type: integer, description: 'connections refused for their credentials'}

@@ -9,7 +9,7 @@
 namespace ddrive::api {
 namespace {
 
-constexpr std::size_t kMaxFields = 6;
+constexpr std::size_t kMaxFields = 7;  // HELLO id ticks r b AUTH hmac
 
 // Splits on runs of spaces and tabs; returns the field count, or kMaxFields + 1 when there
 // are more fields than any verb takes.
@@ -48,12 +48,10 @@ int parse_double(std::string_view text, double& value) {
   return 0;
 }
 
-bool valid_robot_id(std::string_view id) {
-  if (id.empty() || id.size() > kMaxRobotIdLength) return false;
-  return std::all_of(id.begin(), id.end(), [](char c) {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
-           c == '.' || c == '-';
-  });
+bool lower_hex(std::string_view text, std::size_t length) {
+  return text.size() == length && std::all_of(text.begin(), text.end(), [](char c) {
+           return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f');
+         });
 }
 
 ParsedLine fail(LineError error) { return ParsedLine{std::nullopt, error}; }
@@ -62,6 +60,12 @@ ParsedLine succeed(RobotMessage message) {
 }
 
 ParsedLine parse_hello(const std::array<std::string_view, kMaxFields>& f, std::size_t n) {
+  // "AUTH <hmac>" closes the line when present: 3 or 5 fields without it, 5 or 7 with it.
+  std::optional<std::string_view> auth;
+  if (n >= 5 && f[n - 2] == "AUTH") {
+    auth = f[n - 1];
+    n -= 2;
+  }
   if (n != 3 && n != 5) return fail(LineError::kFieldCount);
   if (!valid_robot_id(f[1])) return fail(LineError::kBadRobotId);
   HelloMessage hello;
@@ -83,7 +87,28 @@ ParsedLine parse_hello(const std::array<std::string_view, kMaxFields>& f, std::s
     hello.wheel_radius = radius;
     hello.half_track = half_track;
   }
+  if (auth) {
+    if (!lower_hex(*auth, kAuthHexLength)) return fail(LineError::kBadAuth);
+    hello.auth = std::string(*auth);
+  }
   return succeed(std::move(hello));
+}
+
+ParsedLine parse_challenge(const std::array<std::string_view, kMaxFields>& f, std::size_t n) {
+  if (n != 2) return fail(LineError::kFieldCount);
+  if (!lower_hex(f[1], kNonceHexLength)) return fail(LineError::kBadAuth);
+  return succeed(ChallengeMessage{std::string(f[1])});
+}
+
+ParsedLine parse_error(const std::array<std::string_view, kMaxFields>& f, std::size_t n) {
+  if (n != 2) return fail(LineError::kFieldCount);
+  const std::string_view reason = f[1];
+  if (reason.size() > kMaxRobotIdLength || !std::all_of(reason.begin(), reason.end(), [](char c) {
+        return (c >= 'a' && c <= 'z') || c == '_';
+      })) {
+    return fail(LineError::kBadReason);
+  }
+  return succeed(ErrorMessage{std::string(reason)});
 }
 
 ParsedLine parse_cmd(const std::array<std::string_view, kMaxFields>& f, std::size_t n) {
@@ -151,6 +176,14 @@ void append_double(std::string& out, double value) {
 
 }  // namespace
 
+bool valid_robot_id(std::string_view id) noexcept {
+  if (id.empty() || id.size() > kMaxRobotIdLength) return false;
+  return std::all_of(id.begin(), id.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+           c == '.' || c == '-';
+  });
+}
+
 std::string_view line_error_name(LineError error) {
   switch (error) {
     case LineError::kEmpty:
@@ -169,6 +202,10 @@ std::string_view line_error_name(LineError error) {
       return "out_of_range";
     case LineError::kBadRobotId:
       return "bad_robot_id";
+    case LineError::kBadAuth:
+      return "bad_auth";
+    case LineError::kBadReason:
+      return "bad_reason";
   }
   return "unknown";
 }
@@ -184,12 +221,14 @@ ParsedLine parse_robot_line(std::string_view line) noexcept {
   const std::size_t n = split_fields(line, fields);
   if (n == 0) return fail(LineError::kEmpty);
   if (n > kMaxFields) return fail(LineError::kFieldCount);
-  try {  // only std::string's allocation in HELLO can throw
+  try {  // only std::string's allocations (HELLO, CHALLENGE, ERR) can throw
     const std::string_view verb = fields[0];
     if (verb == "ENC") return parse_enc(fields, n);
     if (verb == "CMD") return parse_cmd(fields, n);
     if (verb == "POSE") return parse_pose(fields, n);
     if (verb == "HELLO") return parse_hello(fields, n);
+    if (verb == "CHALLENGE") return parse_challenge(fields, n);
+    if (verb == "ERR") return parse_error(fields, n);
   } catch (...) {
     return fail(LineError::kBadRobotId);
   }
@@ -210,6 +249,20 @@ std::string format_cmd(std::uint32_t seq, int left, int right) {
   std::string out;
   out.reserve(24);
   append_cmd(out, seq, left, right);
+  return out;
+}
+
+std::string format_challenge(std::string_view nonce) {
+  std::string out = "CHALLENGE ";
+  out.append(nonce);
+  out.push_back('\n');
+  return out;
+}
+
+std::string format_error(std::string_view reason) {
+  std::string out = "ERR ";
+  out.append(reason);
+  out.push_back('\n');
   return out;
 }
 
@@ -240,9 +293,15 @@ std::string format_robot_line(const RobotMessage& message) {
         out.push_back(' ');
         append_double(out, *m.half_track);
       }
+      if (m.auth) {
+        out.append(" AUTH ");
+        out.append(*m.auth);
+      }
       out.push_back('\n');
       return out;
     }
+    std::string operator()(const ChallengeMessage& m) const { return format_challenge(m.nonce); }
+    std::string operator()(const ErrorMessage& m) const { return format_error(m.reason); }
     std::string operator()(const CmdMessage& m) const { return format_cmd(m.seq, m.left, m.right); }
     std::string operator()(const EncMessage& m) const {
       return format_enc(m.t_ms, m.left_ticks, m.right_ticks, m.last_cmd_seq);

@@ -12,6 +12,8 @@
 #include <cstring>
 #include <numbers>
 
+#include "ddrive/robot/challenge.h"
+
 namespace ddrive::emulator {
 namespace asio = boost::asio;
 using boost::system::error_code;
@@ -133,10 +135,15 @@ void EmulatedRobot::on_connect(error_code ec) {
   stats_.connected = true;
   ++stats_.connects;
   trace("connected");
-  api::HelloMessage hello{options_.id, options_.left.ticks_per_rev, options_.geometry.wheel_radius,
-                          options_.geometry.half_track};
-  send(api::format_robot_line(hello));
+  if (!options_.key) send_hello({});  // with a key, HELLO answers the CHALLENGE
   do_read();
+}
+
+void EmulatedRobot::send_hello(const std::string& nonce) {
+  api::HelloMessage hello{options_.id, options_.left.ticks_per_rev, options_.geometry.wheel_radius,
+                          options_.geometry.half_track, std::nullopt};
+  if (options_.key) hello.auth = robot::challenge_answer(*options_.key, nonce, options_.id);
+  send(api::format_robot_line(hello));
 }
 
 void EmulatedRobot::do_read() {
@@ -209,7 +216,17 @@ void EmulatedRobot::on_read(error_code ec, std::size_t bytes) {
 void EmulatedRobot::on_line(std::string_view line) {
   const api::ParsedLine parsed = api::parse_robot_line(line);
   if (!parsed.ok()) return;  // what a firmware does with noise on its UART: ignore it
-  if (const auto* cmd = std::get_if<api::CmdMessage>(&*parsed.message)) apply_command(*cmd);
+  const api::RobotMessage& message = *parsed.message;
+  if (const auto* cmd = std::get_if<api::CmdMessage>(&message)) {
+    apply_command(*cmd);
+  } else if (const auto* challenge = std::get_if<api::ChallengeMessage>(&message)) {
+    // Every CHALLENGE starts a link on the server's side (a serial line may be reopened while
+    // this end stays open): answer each one.
+    if (options_.key) send_hello(challenge->nonce);
+  } else if (const auto* error = std::get_if<api::ErrorMessage>(&message)) {
+    ++stats_.refusals;
+    trace("refused " + error->reason);  // the server closes the link; reconnecting follows
+  }
 }
 
 void EmulatedRobot::apply_command(const api::CmdMessage& cmd) {

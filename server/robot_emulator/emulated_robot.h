@@ -1,6 +1,7 @@
 // An emulated differential-drive robot speaking the line protocol (api/robot-protocol.md) over
-// TCP or a serial port: HELLO, CMD in, ENC out at its own rate, the 250 ms command watchdog,
-// and reconnection when the link drops.
+// TCP or a serial port: HELLO (with a key, in answer to the server's CHALLENGE), CMD in, ENC
+// out at its own rate, the 250 ms command watchdog, and reconnection when the link drops or
+// the server refuses it.
 #pragma once
 
 #include <atomic>
@@ -15,6 +16,7 @@
 #include <optional>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "ddrive/api/robot_protocol.h"
 #include "ddrive/core/types.h"
@@ -29,6 +31,9 @@ struct RobotOptions {
   std::uint16_t port = 9000;
   std::string serial;
   unsigned baud = 115200;
+  // The enrollment key: HELLO waits for CHALLENGE and carries AUTH. Without one, HELLO goes at
+  // once, without AUTH.
+  std::optional<std::vector<unsigned char>> key;
 
   WheelPhysics left;
   WheelPhysics right;
@@ -52,6 +57,7 @@ struct RobotStats {
   std::atomic<std::uint64_t> max_gap_us{0};
   std::atomic<std::uint64_t> watchdog_trips{0};
   std::atomic<std::uint64_t> connects{0};
+  std::atomic<std::uint64_t> refusals{0};  // ERR lines from the server
   std::atomic<bool> connected{false};
   std::atomic<bool> moving{false};
 };
@@ -78,6 +84,7 @@ class EmulatedRobot : public std::enable_shared_from_this<EmulatedRobot> {
   void on_read(boost::system::error_code ec, std::size_t bytes);
   void on_readable(boost::system::error_code ec);
   void on_line(std::string_view line);
+  void send_hello(const std::string& nonce);
   void apply_command(const api::CmdMessage& cmd);
   void on_link_lost(const char* why);
   void do_reconnect();

@@ -2,6 +2,8 @@
 //
 //   ddrive-robot --port 9000 --count 5          five robots emu-1..emu-5 with the report's motors
 //   ddrive-robot --serial /dev/pts/7 --id arm   one robot over a serial line
+//   ddrive-robot --id lab-3 --key-file lab-3.key   one enrolled robot (the key from
+//                                                  POST /api/v1/robots/lab-3/key)
 #include <sys/resource.h>
 
 #include <CLI/CLI.hpp>
@@ -12,13 +14,17 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <random>
 #include <sstream>
 #include <thread>
+#include <variant>
 #include <vector>
 
+#include "ddrive/robot/challenge.h"
 #include "emulated_robot.h"
 
 namespace {
@@ -37,6 +43,25 @@ bool parse_direction(const std::string& text, ddrive::MotorDirection& out) {
   if (ddrive::check_motor_direction(direction)) return false;
   out = direction;
   return true;
+}
+
+// A key file: "KEY" for a single robot, or lines "ID KEY" for a fleet; blank lines and lines
+// starting with '#' are skipped. Keys by id, "" for the single one; an error message otherwise.
+std::variant<std::map<std::string, std::string>, std::string> read_key_file(
+    const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return "cannot read " + path;
+  std::map<std::string, std::string> keys;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    std::istringstream fields(line);
+    std::vector<std::string> f;
+    for (std::string field; fields >> field;) f.push_back(field);
+    if (f.empty() || f[0].starts_with('#')) continue;
+    if (f.size() > 2) return path + ":" + std::to_string(number) + ": expected KEY or ID KEY";
+    keys[f.size() == 2 ? f[0] : std::string()] = f.back();
+  }
+  return keys;
 }
 
 struct FleetTotals {
@@ -94,12 +119,17 @@ int main(int argc, char** argv) {
   std::int64_t ticks_per_rev = base.left.ticks_per_rev;
   int watchdog_ms = 250;
   int reconnect_ms = 300;
+  std::string key;
+  std::string key_file;
 
   app.add_option("--id", base.id, "robot id; with --count N the ids are ID-1..ID-N")
       ->default_str("emu");
   app.add_option("--host", base.host, "bridge address")->capture_default_str();
   app.add_option("--port", base.port, "bridge TCP port")->capture_default_str();
   app.add_option("--serial", base.serial, "serial device instead of TCP (e.g. /dev/ttyUSB0)");
+  app.add_option("--key", key, "enrollment key (hex) of the one robot: answer the challenge");
+  app.add_option("--key-file", key_file,
+                 "file with the key of the one robot, or lines 'ID KEY' for --count N");
   app.add_option("--baud", base.baud, "serial baud rate")->capture_default_str();
   app.add_option("--count", count, "robots in this process")->check(CLI::Range(1, 100000));
   app.add_option("--first-index", first_index, "index of the first robot id")
@@ -177,6 +207,26 @@ int main(int argc, char** argv) {
   base.reconnect_delay = std::chrono::milliseconds(reconnect_ms);
   const bool id_given = app.count("--id") > 0;
   const std::string prefix = id_given ? base.id : "emu";
+  // Keys by robot id; "" is the key of a single robot.
+  std::map<std::string, std::string> keys;
+  if (!key.empty() && !key_file.empty()) {
+    std::cerr << "ddrive-robot: --key or --key-file, not both\n";
+    return 2;
+  }
+  if (!key.empty()) keys[""] = key;
+  if (!key_file.empty()) {
+    auto read = read_key_file(key_file);
+    if (const auto* error = std::get_if<std::string>(&read)) {
+      std::cerr << "ddrive-robot: --key-file: " << *error << '\n';
+      return 2;
+    }
+    keys = std::get<0>(std::move(read));
+  }
+  if (keys.contains("") && count != 1) {
+    std::cerr << "ddrive-robot: one key is one robot's: with --count N give a --key-file with "
+                 "lines 'ID KEY'\n";
+    return 2;
+  }
 
   // One socket per robot: a fleet needs more descriptors than the usual soft limit.
   if (rlimit limit{}; ::getrlimit(RLIMIT_NOFILE, &limit) == 0 && limit.rlim_cur < limit.rlim_max) {
@@ -191,6 +241,20 @@ int main(int argc, char** argv) {
     RobotOptions options = base;
     options.id = (id_given && count == 1) ? prefix : prefix + '-' + std::to_string(first_index + i);
     options.seed = base.seed * 7919 + static_cast<std::uint64_t>(i);
+    if (!keys.empty()) {
+      auto it = keys.find(options.id);
+      if (it == keys.end()) it = keys.find("");
+      if (it == keys.end()) {
+        std::cerr << "ddrive-robot: no key for " << options.id << " in " << key_file << '\n';
+        return 2;
+      }
+      options.key = ddrive::robot::decode_key(it->second);
+      if (!options.key) {
+        std::cerr << "ddrive-robot: the key of " << options.id
+                  << " is not hex of at least 16 bytes\n";
+        return 2;
+      }
+    }
     if (vary > 0.0) {
       for (auto* direction : {&options.left.motor.forward, &options.left.motor.reverse,
                               &options.right.motor.forward, &options.right.motor.reverse}) {

@@ -38,6 +38,52 @@ TEST(RobotProtocol, ParsesHelloWithAndWithoutGeometry) {
   EXPECT_DOUBLE_EQ(*hello.half_track, 0.063);
 }
 
+TEST(RobotProtocol, ParsesHelloWithAnAnswer) {
+  const std::string answer(64, 'f');
+  const auto bare = message_as<HelloMessage>("HELLO bot-1 1440 AUTH " + answer);
+  EXPECT_EQ(bare.robot_id, "bot-1");
+  EXPECT_FALSE(bare.wheel_radius.has_value());
+  EXPECT_EQ(bare.auth, answer);
+  const auto full = message_as<HelloMessage>("HELLO bot-1 1440 0.0325 0.063 AUTH " + answer + "\r");
+  EXPECT_DOUBLE_EQ(*full.half_track, 0.063);
+  EXPECT_EQ(full.auth, answer);
+  EXPECT_FALSE(message_as<HelloMessage>("HELLO bot-1 1440").auth.has_value());
+
+  // The answer is exactly 64 lower-case hex digits.
+  EXPECT_EQ(error_of("HELLO bot-1 1440 AUTH " + std::string(63, 'a')), LineError::kBadAuth);
+  EXPECT_EQ(error_of("HELLO bot-1 1440 AUTH " + std::string(65, 'a')), LineError::kBadAuth);
+  EXPECT_EQ(error_of("HELLO bot-1 1440 AUTH " + std::string(64, 'A')), LineError::kBadAuth);
+  EXPECT_EQ(error_of("HELLO bot-1 1440 AUTH " + std::string(64, 'g')), LineError::kBadAuth);
+  EXPECT_EQ(error_of("HELLO bot-1 1440 AUTH"), LineError::kFieldCount);
+  EXPECT_EQ(error_of("HELLO bot-1 1440 0.03 AUTH " + answer), LineError::kFieldCount);
+  EXPECT_EQ(error_of("HELLO bot-1 1440 auth " + answer), LineError::kBadNumber);  // verbs are exact
+  EXPECT_EQ(error_of("HELLO bot-1 1440 " + answer + " AUTH"), LineError::kBadNumber);
+}
+
+TEST(RobotProtocol, TheLongestHelloFitsTheLineLimit) {
+  // A 32-character id, the largest ticks, reals as long as to_chars writes them, an answer.
+  const HelloMessage longest{std::string(kMaxRobotIdLength, 'i'), kMaxTicksPerRev,
+                             1.2345678901234567e-05, 9.8765432109876543e-05,
+                             std::string(kAuthHexLength, 'e')};
+  const std::string line = format_robot_line(longest);
+  EXPECT_LE(line.size() - 1, kMaxRobotLine) << line;
+  const auto parsed = message_as<HelloMessage>(std::string_view(line).substr(0, line.size() - 1));
+  EXPECT_EQ(parsed.auth, longest.auth);
+}
+
+TEST(RobotProtocol, ParsesChallengeAndError) {
+  const std::string nonce = "0123456789abcdef0123456789abcdef";
+  EXPECT_EQ(message_as<ChallengeMessage>("CHALLENGE " + nonce).nonce, nonce);
+  EXPECT_EQ(format_challenge(nonce), "CHALLENGE " + nonce + "\n");
+  EXPECT_EQ(error_of("CHALLENGE " + nonce.substr(1)), LineError::kBadAuth);
+  EXPECT_EQ(error_of("CHALLENGE " + nonce + "0"), LineError::kBadAuth);
+  EXPECT_EQ(error_of("CHALLENGE"), LineError::kFieldCount);
+  EXPECT_EQ(message_as<ErrorMessage>("ERR auth").reason, "auth");
+  EXPECT_EQ(format_error("auth"), "ERR auth\n");
+  EXPECT_EQ(error_of("ERR Auth"), LineError::kBadReason);
+  EXPECT_EQ(error_of("ERR auth now"), LineError::kFieldCount);
+}
+
 TEST(RobotProtocol, ParsesCmdEncPose) {
   const auto cmd = message_as<CmdMessage>("CMD 17 -255 120");
   EXPECT_EQ(cmd.seq, 17u);
@@ -110,8 +156,12 @@ TEST(RobotProtocol, RejectsBinaryAndOverlongLines) {
 
 TEST(RobotProtocol, FormatsWhatItParses) {
   const std::vector<RobotMessage> messages = {
-      HelloMessage{"bot-7", 1440, 0.0325, 0.063},
-      HelloMessage{"x", 12, std::nullopt, std::nullopt},
+      HelloMessage{"bot-7", 1440, 0.0325, 0.063, std::nullopt},
+      HelloMessage{"x", 12, std::nullopt, std::nullopt, std::nullopt},
+      HelloMessage{"x", 12, std::nullopt, std::nullopt, std::string(64, 'a')},
+      HelloMessage{"bot-7", 1440, 0.0325, 0.063, std::string(64, '0')},
+      ChallengeMessage{"00112233445566778899aabbccddeeff"},
+      ErrorMessage{"auth"},
       CmdMessage{4294967295u, -255, 255},
       EncMessage{123456, -5, 7, std::nullopt},
       EncMessage{1, 2, 3, 4u},

@@ -32,7 +32,9 @@ using test::eventually;
 
 const std::string kRobotExe = DDRIVE_ROBOT_EXE;
 
-// The bridge in this process: a registry, an acceptor on a free port, two I/O threads.
+// The bridge in this process: a registry, an acceptor on a free port, two I/O threads. Its
+// authentication is off, the policy of a loopback bind: these tests are about the link itself;
+// robot_auth_server_test.cc drives the real server with keys.
 class Bridge {
  public:
   Bridge()
@@ -169,7 +171,8 @@ TEST(RobotBridge, MalformedOverlongAndBinaryLinesAreCountedAndDropped) {
   Bridge bridge;
   test::RawRobot raw(bridge.port());
   ASSERT_TRUE(raw.connected());
-  ASSERT_TRUE(raw.send("ENC 1 2 3\n"));  // before HELLO: dropped
+  EXPECT_EQ(raw.challenge().size(), 32u);  // the bridge speaks first
+  ASSERT_TRUE(raw.send("ENC 1 2 3\n"));    // before HELLO: dropped
   ASSERT_TRUE(raw.send("HELLO raw-1 100\n"));
   const auto zero = raw.line(2s);
   ASSERT_TRUE(zero.has_value());
@@ -177,13 +180,14 @@ TEST(RobotBridge, MalformedOverlongAndBinaryLinesAreCountedAndDropped) {
   raw.send("ENC 0 0 0\n");
   raw.send("garbage\n");
   raw.send("ENC 20 1 x\n");
-  raw.send("CMD 1 2 3\n");                               // the wrong way
-  raw.send("HELLO raw-1 100\n");                         // a second HELLO
-  raw.send(std::string(100000, 'z') + "\n");             // overlong: counted once
-  raw.send(std::string("ENC 40 \x00\xff\x01 5\n", 14));  // binary
-  raw.send("POSE 60 nan 0 0\n");                         // not finite
-  raw.send("\n");                                        // empty
-  raw.send("ENC 80 100 100\r\n");                        // still alive and well-formed
+  raw.send("CMD 1 2 3\n");                                   // the wrong way
+  raw.send("HELLO raw-1 100\n");                             // a second HELLO
+  raw.send("CHALLENGE 00112233445566778899aabbccddeeff\n");  // the wrong way
+  raw.send(std::string(100000, 'z') + "\n");                 // overlong: counted once
+  raw.send(std::string("ENC 40 \x00\xff\x01 5\n", 14));      // binary
+  raw.send("POSE 60 nan 0 0\n");                             // not finite
+  raw.send("\n");                                            // empty
+  raw.send("ENC 80 100 100\r\n");                            // still alive and well-formed
   auto robot = bridge.registry().find("raw-1");
   ASSERT_TRUE(robot);
   ASSERT_TRUE(eventually([&] {
@@ -191,7 +195,7 @@ TEST(RobotBridge, MalformedOverlongAndBinaryLinesAreCountedAndDropped) {
     return e && e->t_ms == 80;
   }));
   const auto status = robot->status_json();
-  EXPECT_EQ(status["link"]["malformed"], 9) << status.dump();
+  EXPECT_EQ(status["link"]["malformed"], 10) << status.dump();
   EXPECT_TRUE(robot->connected());
   EXPECT_GT(robot->reading().pose.x, 0.0);  // the ENC after the garbage moved it
 }
@@ -200,9 +204,11 @@ TEST(RobotBridge, ASecondConnectionWithAConnectedIdIsRefused) {
   Bridge bridge;
   test::RawRobot first(bridge.port());
   first.send("HELLO twin 100\n");
+  ASSERT_FALSE(first.challenge().empty());
   ASSERT_EQ(first.line(2s).value_or(""), "CMD 0 0 0");
   test::RawRobot second(bridge.port());
   second.send("HELLO twin 100\n");
+  ASSERT_FALSE(second.challenge().empty());
   EXPECT_FALSE(second.line(2s).has_value());
   EXPECT_TRUE(second.eof());  // closed without a command
   EXPECT_EQ(bridge.registry().refused(), 1u);
@@ -215,6 +221,7 @@ TEST(RobotBridge, ASecondConnectionWithAConnectedIdIsRefused) {
   ASSERT_TRUE(eventually([&] { return !robot->connected(); }));
   test::RawRobot third(bridge.port());
   third.send("HELLO twin 100\n");
+  ASSERT_FALSE(third.challenge().empty());
   EXPECT_EQ(third.line(2s).value_or(""), "CMD 2 0 0");
 }
 
@@ -366,6 +373,7 @@ TEST(RobotSafety, ANonFiniteCommandNeverLeavesTheServer) {
   Bridge bridge;
   test::RawRobot raw(bridge.port());
   raw.send("HELLO nan-1 1000\n");
+  ASSERT_FALSE(raw.challenge().empty());
   ASSERT_EQ(raw.line(2s).value_or(""), "CMD 0 0 0");
   raw.send("ENC 0 0 0\n");
   auto robot = bridge.registry().find("nan-1");
@@ -411,7 +419,7 @@ TEST(RobotRoutes, SpecAndRouteTableAgree) {
     routes.insert(std::string(api::method_name(route.method)) + " " + route.pattern);
   }
   EXPECT_EQ(spec, routes);
-  EXPECT_EQ(routes.size(), 16u);
+  EXPECT_EQ(routes.size(), 18u);
 }
 
 TEST(RobotBridge, SerialLinkThroughAPseudoTerminalPair) {

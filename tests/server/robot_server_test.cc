@@ -1,143 +1,21 @@
 // Robots through the real ddrive-server over loopback, against real ddrive-robot processes:
 // calibration over REST, restart after kill -9, the sinusoidal waypoint path, and every
-// safety case with the time until the robot applies 0 0.
+// safety case with the time until the robot applies 0 0. The server requires keys and the
+// robots are enrolled, as in a lab (robot_auth_server_test.cc has the refusals).
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <random>
 
-#include "robot_test_util.h"
+#include "robot_server_fixture.h"
 #include "server_harness.h"
 
 namespace ddrive::test {
 namespace {
-
-namespace fs = std::filesystem;
-using namespace std::chrono_literals;
-using nlohmann::json;
-
-const std::string kServerExe = DDRIVE_SERVER_EXE;
-const std::string kRobotExe = DDRIVE_ROBOT_EXE;
-const std::string kToken = "robot-test-token-0123456789abcdef";
-constexpr double kStep = 50.0;  // [ms], the sessions' Ts
-
-class TempDir {
- public:
-  TempDir() {
-    std::random_device random;
-    path_ = fs::temp_directory_path() /
-            ("ddrive-robots-" + std::to_string(::getpid()) + "-" + std::to_string(random()));
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-class Server {
- public:
-  Server(const fs::path& data, std::uint16_t robot_port)
-      : child_({kServerExe, "--port", "0", "--robot-port", std::to_string(robot_port), "--token",
-                kToken, "--data-dir", data.string(), "--log-level", "warn", "--threads", "2"}) {
-    if (const auto line = child_.line(10s)) {
-      const auto at = line->find("127.0.0.1:");
-      if (at != std::string::npos)
-        port_ = static_cast<std::uint16_t>(std::stoi(line->substr(at + 10)));
-    }
-    if (const auto line = child_.line(5s)) bridge_line_ = *line;
-  }
-  std::uint16_t port() const { return port_; }
-  const std::string& bridge_line() const { return bridge_line_; }
-  Child& process() { return child_; }
-
-  HttpResponse get(const std::string& target) { return http(port_, "GET", target, kToken); }
-  HttpResponse post(const std::string& target, const std::string& body = "{}") {
-    return http(port_, "POST", target, kToken, body);
-  }
-  HttpResponse put(const std::string& target, const std::string& body) {
-    return http(port_, "PUT", target, kToken, body);
-  }
-  HttpResponse del(const std::string& target) { return http(port_, "DELETE", target, kToken); }
-  json get_json(const std::string& target) {
-    const auto r = get(target);
-    return json::parse(r.body, nullptr, false);
-  }
-
-  // A session on the sinusoidal waypoint path, bound to `robot`; its id.
-  std::string sine_session(const std::string& robot, double duration = 60.0) {
-    const json presets = get_json("/api/v1/presets");
-    json config;
-    for (const auto& p : presets["presets"]) {
-      if (p["name"] == "sine_path") config = p["config"];
-    }
-    config["duration"] = duration;
-    const auto created = post("/api/v1/sessions", config.dump());
-    EXPECT_EQ(created.status, 201) << created.body;
-    const std::string id = json::parse(created.body)["id"];
-    const auto bound = post("/api/v1/sessions/" + id + "/bind", json{{"robot", robot}}.dump());
-    EXPECT_EQ(bound.status, 200) << bound.body;
-    return id;
-  }
-
- private:
-  Child child_;
-  std::uint16_t port_ = 0;
-  std::string bridge_line_;
-};
-
-std::vector<std::string> robot_args(std::uint16_t port, const std::string& id,
-                                    std::vector<std::string> extra = {}) {
-  std::vector<std::string> args = {kRobotExe, "--port",  std::to_string(port), "--id",
-                                   id,        "--trace", "--reconnect-ms",     "100"};
-  args.insert(args.end(), extra.begin(), extra.end());
-  return args;
-}
-
-// A command as the emulator's trace shows it.
-struct TracedCommand {
-  double at = 0.0;  // [ms], CLOCK_MONOTONIC
-  long seq = 0;
-  int left = 0;
-  int right = 0;
-  bool zero() const { return left == 0 && right == 0; }
-};
-
-std::optional<TracedCommand> next_command(Child& robot, std::chrono::milliseconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    const auto line =
-        robot.line_with(" cmd ", std::chrono::duration_cast<std::chrono::milliseconds>(
-                                     end - std::chrono::steady_clock::now()));
-    if (!line) return std::nullopt;
-    const auto f = fields(*line);
-    if (f.size() != 6 || f[2] != "cmd") continue;  // e.g. "stopped cmd pose ..."
-    return TracedCommand{std::stod(f[0]), std::stol(f[3]), std::stoi(f[4]), std::stoi(f[5])};
-  }
-  return std::nullopt;
-}
-
-// Waits for a moving command, then for the first 0 0 after it.
-std::optional<TracedCommand> next_moving(Child& robot, std::chrono::milliseconds timeout = 5s) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    auto c = next_command(robot, 1s);
-    if (c && !c->zero()) return c;
-  }
-  return std::nullopt;
-}
-std::optional<TracedCommand> next_zero(Child& robot, std::chrono::milliseconds timeout = 2s) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    auto c = next_command(robot, timeout);
-    if (c && c->zero()) return c;
-  }
-  return std::nullopt;
-}
 
 std::string integrity_check(const fs::path& file) {
   sqlite3* db = nullptr;
@@ -175,12 +53,16 @@ const std::vector<std::string> kKnownMotors = {
 TEST(RobotServer, CalibratesSurvivesKill9AndTracksTheSinePathOnTheRobot) {
   TempDir dir;
   const std::uint16_t robot_port = free_port();
-  Child robot(robot_args(robot_port, "cal-1", kKnownMotors));
+  std::unique_ptr<Child> robot;
   json before;
   {
     Server server(dir.path(), robot_port);
     ASSERT_NE(server.port(), 0);
     EXPECT_NE(server.bridge_line().find(std::to_string(robot_port)), std::string::npos);
+    const std::string key_file = write_key_file(dir.path(), "cal-1", server.enroll("cal-1"));
+    std::vector<std::string> args = robot_args(robot_port, "cal-1", kKnownMotors);
+    args.insert(args.end(), {"--key-file", key_file});
+    robot = std::make_unique<Child>(args);
     ASSERT_TRUE(eventually(
         [&] { return server.get_json("/api/v1/robots/cal-1").value("connected", false); }));
     EXPECT_EQ(server.get("/api/v1/robots/cal-1/calibration").status, 404);
@@ -235,13 +117,15 @@ TEST(RobotServer, CalibratesSurvivesKill9AndTracksTheSinePathOnTheRobot) {
     EXPECT_EQ(after[key], before[key]) << key;
   EXPECT_EQ(server.get_json("/api/v1/robots/cal-1/calibrations")["calibrations"].size(), 1u);
 
-  // The emulated robot reconnects; its first command from the new server is 0 0.
-  ASSERT_TRUE(robot.line_with(" connected", 5s));
-  const auto first = next_command(robot, 2s);
+  // The emulated robot reconnects with its key, which the store kept; its first command from
+  // the new server is 0 0.
+  ASSERT_TRUE(robot->line_with(" connected", 5s));
+  const auto first = next_command(*robot, 2s);
   ASSERT_TRUE(first);
   EXPECT_TRUE(first->zero());
   ASSERT_TRUE(eventually(
       [&] { return server.get_json("/api/v1/robots/cal-1").value("connected", false); }));
+  EXPECT_TRUE(server.get_json("/api/v1/robots/cal-1")["authenticated"].get<bool>());
 
   // A session on the robot uses its calibration and reaches every waypoint.
   const std::string id = server.sine_session("cal-1");
@@ -278,9 +162,18 @@ class RobotSafety : public ::testing::Test {
     server_ = std::make_unique<Server>(dir_.path(), robot_port_);
     ASSERT_NE(server_->port(), 0);
   }
-  // An emulated robot, connected, its 0 0 greeting read.
+  // The arguments of an emulated robot `id`, enrolled (once) with its key file.
+  std::vector<std::string> enrolled_args(const std::string& id,
+                                         std::vector<std::string> extra = {}) {
+    if (!keys_.contains(id)) {
+      keys_[id] = write_key_file(dir_.path(), id, server_->enroll(id));
+    }
+    extra.insert(extra.end(), {"--key-file", keys_[id]});
+    return robot_args(robot_port_, id, std::move(extra));
+  }
+  // An emulated robot, enrolled and connected, its 0 0 greeting read.
   std::unique_ptr<Child> robot(const std::string& id, std::vector<std::string> extra = {}) {
-    auto child = std::make_unique<Child>(robot_args(robot_port_, id, std::move(extra)));
+    auto child = std::make_unique<Child>(enrolled_args(id, std::move(extra)));
     EXPECT_TRUE(eventually(
         [&] { return server_->get_json("/api/v1/robots/" + id).value("connected", false); }));
     const auto greeting = next_command(*child, 2s);
@@ -308,6 +201,7 @@ class RobotSafety : public ::testing::Test {
   TempDir dir_;
   std::uint16_t robot_port_ = 0;
   std::unique_ptr<Server> server_;
+  std::map<std::string, std::string> keys_;  // key files by robot id
 };
 
 TEST_F(RobotSafety, StopPauseAndDeleteSendZeroWithinAStep) {
@@ -377,7 +271,7 @@ TEST_F(RobotSafety, ALinkDropFaultsTheSessionAndTheRobotComesBackStopped) {
   std::printf("safety: %-34s session faulted within %6.2f ms\n", "link drop",
               monotonic_ms() - dropped);
   // The robot is back: 0 0 first, then nothing.
-  auto back = std::make_unique<Child>(robot_args(robot_port_, "drop-1"));
+  auto back = std::make_unique<Child>(enrolled_args("drop-1"));
   const auto first = next_command(*back, 5s);
   ASSERT_TRUE(first);
   EXPECT_TRUE(first->zero());
@@ -487,7 +381,10 @@ TEST(RobotServer, RobotsCalibrationsAndConfigsAreRestoredOnRestart) {
   json config;
   {
     Server server(dir.path(), robot_port);
-    Child robot(robot_args(robot_port, "keep-1"));
+    std::vector<std::string> args = robot_args(robot_port, "keep-1");
+    args.insert(args.end(),
+                {"--key-file", write_key_file(dir.path(), "keep-1", server.enroll("keep-1"))});
+    Child robot(args);
     ASSERT_TRUE(eventually(
         [&] { return server.get_json("/api/v1/robots/keep-1").value("connected", false); }));
     const auto put = server.put("/api/v1/robots/keep-1/calibration", manual.dump());
@@ -506,6 +403,8 @@ TEST(RobotServer, RobotsCalibrationsAndConfigsAreRestoredOnRestart) {
     Server server(dir.path(), robot_port);  // no robot this time
     const json robot = server.get_json("/api/v1/robots/keep-1");
     EXPECT_FALSE(robot["connected"].get<bool>());
+    EXPECT_FALSE(robot["authenticated"].get<bool>());
+    EXPECT_TRUE(robot["has_key"].get<bool>());
     EXPECT_EQ(robot["ticks_per_rev"], 1440);
     EXPECT_EQ(robot["calibration"]["right"]["reverse"]["deadband"], 104.0);
     EXPECT_EQ(server.get_json("/api/v1/configs/mine")["config"], config);
@@ -515,7 +414,7 @@ TEST(RobotServer, RobotsCalibrationsAndConfigsAreRestoredOnRestart) {
     EXPECT_EQ(server.get("/api/v1/robots/keep-1").status, 404);
   }
   Server server(dir.path(), robot_port);
-  EXPECT_TRUE(server.get_json("/api/v1/robots")["robots"].empty());
+  EXPECT_TRUE(server.get_json("/api/v1/robots")["robots"].empty());  // its key went with it
   EXPECT_EQ(server.get("/api/v1/configs/mine").status, 404);
   EXPECT_EQ(integrity_check(dir.path() / "ddrive.sqlite3"), "ok");
 }
@@ -542,6 +441,10 @@ TEST(RobotServer, EmulateStartsAFleetThatEndsWithTheServer) {
   }));
   EXPECT_EQ(robots["robots"][0]["id"], "emu-1");
   EXPECT_EQ(robots["robots"][2]["id"], "emu-3");
+  for (const auto& r : robots["robots"]) {  // enrolled by the server, proving their keys
+    EXPECT_TRUE(r["has_key"].get<bool>()) << r["id"];
+    EXPECT_TRUE(r["authenticated"].get<bool>()) << r["id"];
+  }
   server.kill(SIGTERM);
   const auto status = server.wait(20s);
   ASSERT_TRUE(status);

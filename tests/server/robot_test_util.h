@@ -63,15 +63,17 @@ class LineReader {
   std::string buffer_;
 };
 
-// A child process whose stdout is read line by line (stderr goes to the test's stderr).
+// A child process whose stdout is read line by line (stderr goes to the test's stderr, or
+// with `with_stderr` into the same lines).
 class Child {
  public:
-  explicit Child(const std::vector<std::string>& argv) {
+  explicit Child(const std::vector<std::string>& argv, bool with_stderr = false) {
     int fds[2];
     if (::pipe(fds) != 0) return;
     pid_ = ::fork();
     if (pid_ == 0) {
       ::dup2(fds[1], 1);
+      if (with_stderr) ::dup2(fds[1], 2);
       ::close(fds[0]);
       ::close(fds[1]);
       std::vector<char*> args;
@@ -190,6 +192,14 @@ class RawRobot {
   }
   bool eof() const { return reader_.eof(); }
   const std::string& pending() const { return reader_.pending(); }
+  // The nonce of the "CHALLENGE <nonce>" line the bridge sends first on every connection;
+  // empty when the first line is something else or none comes.
+  std::string challenge(std::chrono::milliseconds timeout = std::chrono::milliseconds(2000)) {
+    const auto first = line(timeout);
+    const std::string verb = "CHALLENGE ";
+    if (!first || !first->starts_with(verb)) return {};
+    return first->substr(verb.size());
+  }
 
  private:
   int fd_ = -1;

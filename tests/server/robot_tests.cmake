@@ -1,4 +1,4 @@
-# Tests of the robot bridge, the emulated robot, persistence and the robot protocol (issue 5).
+# Tests of the robot bridge, the emulated robot, persistence and the robot protocol.
 # Included from tests/server/CMakeLists.txt.
 
 add_executable(robot_protocol_test ${CMAKE_CURRENT_SOURCE_DIR}/../api/robot_protocol_test.cc)
@@ -16,11 +16,21 @@ target_compile_definitions(robot_bridge_test PRIVATE DDRIVE_ROBOT_EXE="$<TARGET_
 add_dependencies(robot_bridge_test ddrive-robot)
 gtest_discover_tests(robot_bridge_test PROPERTIES TIMEOUT 120)
 
+# The challenge's answer, the admission rules and the protocol document's worked example.
+add_executable(robot_auth_test ${CMAKE_CURRENT_SOURCE_DIR}/robot_auth_test.cc)
+target_link_libraries(robot_auth_test PRIVATE ddrive_robot GTest::gtest_main ddrive_warnings)
+target_compile_definitions(robot_auth_test PRIVATE
+  DDRIVE_PROTOCOL_DOC="${PROJECT_SOURCE_DIR}/api/robot-protocol.md")
+gtest_discover_tests(robot_auth_test)
+
+# The real server and robots; the authentication cases compute answers with the robots' own
+# code (ddrive_robot_challenge).
 find_package(SQLite3 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
-add_executable(robot_server_test ${CMAKE_CURRENT_SOURCE_DIR}/robot_server_test.cc)
-target_link_libraries(robot_server_test PRIVATE nlohmann_json::nlohmann_json SQLite::SQLite3
-  Boost::headers Threads::Threads GTest::gtest_main ddrive_warnings)
+add_executable(robot_server_test ${CMAKE_CURRENT_SOURCE_DIR}/robot_server_test.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/robot_auth_server_test.cc)
+target_link_libraries(robot_server_test PRIVATE ddrive_robot_challenge nlohmann_json::nlohmann_json
+  SQLite::SQLite3 Boost::headers Threads::Threads GTest::gtest_main ddrive_warnings)
 target_compile_definitions(robot_server_test PRIVATE DDRIVE_ROBOT_EXE="$<TARGET_FILE:ddrive-robot>"
   DDRIVE_SERVER_EXE="$<TARGET_FILE:ddrive-server>" DDRIVE_SERVER_BINARY="$<TARGET_FILE:ddrive-server>"
   BOOST_BEAST_USE_STD_STRING_VIEW)

@@ -1,6 +1,12 @@
 #include "ddrive/persistence/store.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <array>
+#include <cerrno>
+#include <cstring>
 #include <nlohmann/json.hpp>
 #include <string_view>
 
@@ -10,7 +16,7 @@ namespace ddrive::persistence {
 namespace {
 
 // Each migration moves the schema from version i to i + 1; never edit one once released.
-constexpr std::array<std::string_view, 2> kMigrations = {
+constexpr std::array<std::string_view, 3> kMigrations = {
     // 1: the first schema.
     R"sql(
       CREATE TABLE robots (
@@ -56,6 +62,52 @@ constexpr std::array<std::string_view, 2> kMigrations = {
       ALTER TABLE calibrations ADD COLUMN meta_json TEXT NOT NULL DEFAULT '{}';
       CREATE INDEX runs_by_session ON runs (session_id);
     )sql",
+    // 3: enrollment keys, apart from the robots table: a robot may be enrolled before it
+    // first connects.
+    R"sql(
+      CREATE TABLE robot_keys (
+        robot_id TEXT PRIMARY KEY,
+        key_hex TEXT NOT NULL,
+        created_ms INTEGER NOT NULL
+      );
+    )sql",
+};
+
+// The database and its WAL and shared-memory files, created 0600 or tightened to it. SQLite
+// creates the WAL and -shm files with the database file's mode, so the database is made first.
+void restrict_to_owner(const std::filesystem::path& database) {
+  const int fd = ::open(database.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, S_IRUSR | S_IWUSR);
+  if (fd < 0) {
+    throw std::runtime_error("open " + database.string() + ": " + std::strerror(errno));
+  }
+  const int rc = ::fchmod(fd, S_IRUSR | S_IWUSR);
+  const int error = errno;
+  ::close(fd);
+  if (rc != 0) {
+    throw std::runtime_error("chmod " + database.string() + ": " + std::strerror(error));
+  }
+  for (const char* suffix : {"-wal", "-shm"}) {
+    const std::string side = database.string() + suffix;
+    ::chmod(side.c_str(), S_IRUSR | S_IWUSR);  // absent until SQLite makes them: fine
+  }
+}
+
+// synchronous=FULL for one transaction: it syncs the WAL at the commit, so what the caller
+// acknowledges survives a power loss. NORMAL again afterwards.
+class FullSync {
+ public:
+  explicit FullSync(Database& db) : db_(db) { db_.exec("PRAGMA synchronous=FULL"); }
+  ~FullSync() {
+    try {
+      db_.exec("PRAGMA synchronous=NORMAL");
+    } catch (...) {  // the next FULL transaction sets it again
+    }
+  }
+  FullSync(const FullSync&) = delete;
+  FullSync& operator=(const FullSync&) = delete;
+
+ private:
+  Database& db_;
 };
 
 int user_version(Database& db) {
@@ -110,7 +162,8 @@ void Store::migrate_for_test(const std::filesystem::path& data_dir, int version)
 }
 
 Store::Store(const std::filesystem::path& data_dir)
-    : db_((std::filesystem::create_directories(data_dir), database_path(data_dir))) {
+    : db_((std::filesystem::create_directories(data_dir),
+           restrict_to_owner(database_path(data_dir)), database_path(data_dir))) {
   configure(db_);
   migrate(db_, latest_schema_version());
 }
@@ -170,10 +223,43 @@ bool Store::delete_robot(const std::string& id) {
   std::lock_guard lock(mutex_);
   Transaction transaction(db_);
   db_.prepare("DELETE FROM calibrations WHERE robot_id = ?1").bind(1, std::string_view(id)).run();
+  db_.prepare("DELETE FROM robot_keys WHERE robot_id = ?1").bind(1, std::string_view(id)).run();
+  const bool had_key = db_.changes() > 0;
   db_.prepare("DELETE FROM robots WHERE id = ?1").bind(1, std::string_view(id)).run();
-  const bool deleted = db_.changes() > 0;
+  const bool deleted = db_.changes() > 0 || had_key;
   transaction.commit();
   return deleted;
+}
+
+// --- keys --------------------------------------------------------------------------------
+
+void Store::set_robot_key(const RobotKey& key) {
+  std::lock_guard lock(mutex_);
+  FullSync full(db_);
+  db_.prepare(
+         "INSERT INTO robot_keys (robot_id, key_hex, created_ms) VALUES (?1, ?2, ?3) "
+         "ON CONFLICT (robot_id) DO UPDATE SET key_hex = ?2, created_ms = ?3")
+      .bind(1, std::string_view(key.robot_id))
+      .bind(2, std::string_view(key.key_hex))
+      .bind(3, key.created_ms)
+      .run();
+}
+
+bool Store::delete_robot_key(const std::string& robot_id) {
+  std::lock_guard lock(mutex_);
+  FullSync full(db_);
+  db_.prepare("DELETE FROM robot_keys WHERE robot_id = ?1")
+      .bind(1, std::string_view(robot_id))
+      .run();
+  return db_.changes() > 0;
+}
+
+std::vector<RobotKey> Store::robot_keys() {
+  std::lock_guard lock(mutex_);
+  auto s = db_.prepare("SELECT robot_id, key_hex, created_ms FROM robot_keys ORDER BY robot_id");
+  std::vector<RobotKey> out;
+  while (s.step()) out.push_back({s.column_text(0), s.column_text(1), s.column_int(2)});
+  return out;
 }
 
 // --- calibrations ------------------------------------------------------------------------
@@ -182,17 +268,7 @@ std::int64_t Store::add_calibration(const std::string& robot_id, const Calibrati
                                     std::int64_t created_ms, const std::string& meta_json) {
   const std::string result_json = api::calibration_to_json(result).dump();
   std::lock_guard lock(mutex_);
-  // FULL syncs the WAL at this commit, so an acknowledged calibration survives a power loss.
-  db_.exec("PRAGMA synchronous=FULL");
-  struct Restore {
-    Database& db;
-    ~Restore() {
-      try {
-        db.exec("PRAGMA synchronous=NORMAL");
-      } catch (...) {  // the next calibration sets it again
-      }
-    }
-  } restore{db_};
+  FullSync full(db_);  // an acknowledged calibration survives a power loss
   Transaction transaction(db_);
   db_.prepare(
          "INSERT INTO calibrations (robot_id, created_ms, result_json, meta_json) "

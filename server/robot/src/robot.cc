@@ -14,9 +14,11 @@ std::int64_t unix_ms() {
 
 Robot::Robot(std::string id) : id_(std::move(id)) {}
 
-void Robot::attach(std::shared_ptr<RobotLink> link, const api::HelloMessage& hello) {
+void Robot::attach(std::shared_ptr<RobotLink> link, const api::HelloMessage& hello,
+                   bool authenticated) {
   std::lock_guard lock(mutex_);
   link_ = link;
+  authenticated_ = authenticated;
   transport_ = std::string(link->transport());
   peer_ = link->peer();
   ticks_per_rev_ = hello.ticks_per_rev;
@@ -43,6 +45,27 @@ void Robot::detach(const RobotLink* link) {
   if (link_.lock().get() != link) return;
   link_.reset();
   last_seen_ms_ = unix_ms();
+}
+
+bool Robot::disconnect() noexcept {
+  std::shared_ptr<RobotLink> link;
+  {
+    std::lock_guard lock(mutex_);
+    link = link_.lock();
+    if (!link) return false;
+    try {
+      sent_at_[next_seq_ % sent_at_.size()] = Clock::now();
+      link->send(api::format_cmd(next_seq_++, 0, 0));
+      ++link->counters().commands;
+    } catch (...) {  // allocation failure: the close below stops it all the same (watchdog)
+    }
+    // Under the lock: no command() can slip in between the 0 0 and the close.
+    link->close();
+    link_.reset();
+    authenticated_ = false;
+    last_seen_ms_ = unix_ms();
+  }
+  return true;
 }
 
 void Robot::on_line() {
@@ -138,6 +161,11 @@ bool Robot::connected() const {
   return !link_.expired();
 }
 
+bool Robot::authenticated() const {
+  std::lock_guard lock(mutex_);
+  return !link_.expired() && authenticated_;
+}
+
 std::optional<RobotCalibration> Robot::calibration() const {
   std::lock_guard lock(mutex_);
   return calibration_;
@@ -185,7 +213,10 @@ nlohmann::json Robot::status_json() const {
   const auto now = Clock::now();
   std::lock_guard lock(mutex_);
   const bool connected = !link_.expired();
-  json out = {{"id", id_}, {"transport", transport_}, {"connected", connected}};
+  json out = {{"id", id_},
+              {"transport", transport_},
+              {"connected", connected},
+              {"authenticated", connected && authenticated_}};
   out["peer"] = connected ? json(peer_) : json(nullptr);
   out["last_seen"] = connected ? unix_ms() : last_seen_ms_;
   out["ticks_per_rev"] = ticks_per_rev_;

@@ -21,11 +21,18 @@ RobotRegistry::RobotRegistry(boost::asio::io_context& ioc, RegistryHooks hooks)
 
 RobotRegistry::~RobotRegistry() { blocking_.join(); }
 
-std::shared_ptr<Robot> RobotRegistry::attach(const api::HelloMessage& hello,
-                                             std::shared_ptr<RobotLink> link) {
+Admission RobotRegistry::attach(const api::HelloMessage& hello, std::shared_ptr<RobotLink> link,
+                                std::string_view nonce) {
   std::shared_ptr<Robot> robot;
   {
     std::lock_guard lock(mutex_);
+    // The credentials first: a connection without them learns nothing, not even whether the
+    // id is connected, and leaves no robot behind.
+    const AuthVerdict verdict = auth_.check(hello, nonce, link->transport());
+    if (verdict.refusal) {
+      refuse(*link, hello.robot_id, *verdict.refusal);
+      return {nullptr, verdict.refusal};
+    }
     auto it = robots_.find(hello.robot_id);
     if (it == robots_.end()) {
       it = robots_.emplace(hello.robot_id, std::make_shared<Robot>(hello.robot_id)).first;
@@ -33,14 +40,43 @@ std::shared_ptr<Robot> RobotRegistry::attach(const api::HelloMessage& hello,
     robot = it->second;
     // Checked and attached under the registry's lock, so two links racing for one id
     // cannot both win.
-    if (robot->connected()) return nullptr;
-    robot->attach(std::move(link), hello);
+    if (robot->connected()) return {nullptr, std::nullopt};
+    robot->attach(std::move(link), hello, verdict.authenticated);
   }
   if (hooks_.robot_seen) {
     run_blocking([this, robot] { hooks_.robot_seen(*robot); });
   }
-  emit("robot_connected", robot->id(), {{"transport", robot->transport()}});
-  return robot;
+  emit("robot_connected", robot->id(),
+       {{"transport", robot->transport()}, {"authenticated", robot->authenticated()}});
+  return {robot, std::nullopt};
+}
+
+void RobotRegistry::refuse(const RobotLink& link, const std::string& robot_id,
+                           AuthRefusal refusal) {
+  const std::string peer = link.peer();
+  const bool limited = auth_.refuse(peer_address(link.transport(), peer), refusal);
+  if (hooks_.auth_refused) {
+    try {
+      hooks_.auth_refused(peer, robot_id, refusal, limited);
+    } catch (...) {  // a log line lost is not worth failing the refusal
+    }
+  }
+}
+
+void RobotRegistry::set_key(const std::string& id, Bytes key) {
+  std::lock_guard lock(mutex_);
+  auth_.set_key(id, std::move(key));
+  auto it = robots_.find(id);
+  if (it == robots_.end()) it = robots_.emplace(id, std::make_shared<Robot>(id)).first;
+  // Whatever the link proved, it was not this key.
+  it->second->disconnect();
+}
+
+bool RobotRegistry::revoke_key(std::string_view id) {
+  std::lock_guard lock(mutex_);
+  if (!auth_.remove_key(id)) return false;
+  if (const auto it = robots_.find(id); it != robots_.end()) it->second->disconnect();
+  return true;
 }
 
 void RobotRegistry::detach(const std::shared_ptr<Robot>& robot, const RobotLink* link) {
@@ -82,6 +118,7 @@ bool RobotRegistry::forget(std::string_view id) {
   const auto it = robots_.find(id);
   if (it == robots_.end() || it->second->connected() || it->second->driver()) return false;
   robots_.erase(it);
+  auth_.remove_key(id);
   return true;
 }
 

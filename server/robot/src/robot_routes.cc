@@ -2,12 +2,15 @@
 
 #include <charconv>
 #include <map>
+#include <mutex>
 
 #include "ddrive/api/calibration_json.h"
 #include "ddrive/api/config_json.h"
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
+#include "ddrive/api/robot_protocol.h"
 #include "ddrive/robot/calibration_job.h"
+#include "ddrive/robot/challenge.h"
 
 namespace ddrive::robot {
 namespace {
@@ -64,6 +67,16 @@ json run_json(const persistence::RunRecord& r, bool with_config) {
   return out;
 }
 
+// A robot id in a path that may name a robot not known yet (enrollment comes first).
+std::string robot_id_param(std::string_view text) {
+  if (!api::valid_robot_id(text)) {
+    throw ApiError(422,
+                   "a robot id is 1 to 32 characters of A-Z, a-z, 0-9, '_', '.' and '-', got '" +
+                       std::string(text.substr(0, 64)) + "'");
+  }
+  return std::string(text);
+}
+
 std::int64_t run_id_param(std::string_view text) {
   std::int64_t id = 0;
   const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), id);
@@ -85,8 +98,10 @@ std::map<std::string, std::string, std::less<>> bound_sessions(api::SessionRegis
   return out;
 }
 
-json robot_json(const Robot& robot, const std::map<std::string, std::string, std::less<>>& bound) {
+json robot_json(const Robot& robot, const std::map<std::string, std::string, std::less<>>& bound,
+                const RobotAuth& auth) {
   json out = robot.status_json();
+  out["has_key"] = auth.has_key(robot.id());
   if (!out["driver"].is_null() && out["driver"] != CalibrationJob::kDriver) {
     if (const auto it = bound.find(robot.id()); it != bound.end()) out["session"] = it->second;
   }
@@ -94,8 +109,8 @@ json robot_json(const Robot& robot, const std::map<std::string, std::string, std
 }
 }  // namespace
 
-json robot_json(const Robot& robot, api::SessionRegistry& sessions) {
-  return robot_json(robot, bound_sessions(sessions));
+json robot_json(const Robot& robot, api::SessionRegistry& sessions, const RobotAuth& auth) {
+  return robot_json(robot, bound_sessions(sessions), auth);
 }
 
 void add_robot_routes(api::RouteTable& routes, RobotRegistry& registry, persistence::Store* store) {
@@ -106,16 +121,23 @@ void add_robot_routes(api::RouteTable& routes, RobotRegistry& registry, persiste
   add(Method::kGet, "/api/v1/robots", "robots_list", [&registry](const Request&, Context& context) {
     json list = json::array();
     const auto bound = bound_sessions(context.registry);
-    for (const auto& robot : registry.robots()) list.push_back(robot_json(*robot, bound));
+    for (const auto& robot : registry.robots()) {
+      list.push_back(robot_json(*robot, bound, registry.auth()));
+    }
+    const RobotAuth& auth = registry.auth();
     return json_response({{"robots", std::move(list)},
                           {"estop", context.registry.estop_engaged()},
-                          {"refused", registry.refused()}});
+                          {"refused", registry.refused()},
+                          {"auth",
+                           {{"tcp", policy_name(auth.policy("tcp"))},
+                            {"serial", policy_name(auth.policy("serial"))},
+                            {"refused", auth.refused_total()}}}});
   });
 
   add(Method::kGet, "/api/v1/robots/{id}", "robot_get",
       [&registry](const Request& request, Context& context) {
-        return json_response(
-            robot_json(*require_robot(registry, request.params[0]), context.registry));
+        return json_response(robot_json(*require_robot(registry, request.params[0]),
+                                        context.registry, registry.auth()));
       });
 
   add(Method::kDelete, "/api/v1/robots/{id}", "robot_delete",
@@ -193,6 +215,41 @@ void add_robot_routes(api::RouteTable& routes, RobotRegistry& registry, persiste
           list.push_back(std::move(item));
         }
         return json_response({{"calibrations", std::move(list)}});
+      });
+
+  // Enrollment. The key is in this response and nowhere else ever again: not in GET, not in
+  // the logs. It is committed before the response, so an acknowledged key survives a restart.
+  // One change at a time, so that the store and the bridge always hold the same key.
+  auto keys_mutex = std::make_shared<std::mutex>();
+  add(Method::kPost, "/api/v1/robots/{id}/key", "robot_key_create",
+      [&registry, store, keys_mutex](const Request& request, Context&) {
+        const std::string id = robot_id_param(request.params[0]);
+        persistence::Store& s = require_store(store);
+        std::lock_guard lock(*keys_mutex);
+        const bool replaced = registry.auth().has_key(id);
+        const std::string key_hex = random_hex(kKeyBytes);
+        const std::int64_t now = unix_ms();
+        s.set_robot_key({id, key_hex, now});
+        registry.set_key(id, *decode_hex(key_hex));
+        Response response = json_response(
+            {{"robot", id}, {"key", key_hex}, {"created", now}, {"replaced", replaced}},
+            replaced ? 200 : 201);
+        response.headers.emplace_back("Cache-Control", "no-store");
+        return response;
+      });
+
+  add(Method::kDelete, "/api/v1/robots/{id}/key", "robot_key_delete",
+      [&registry, store, keys_mutex](const Request& request, Context&) {
+        const std::string id = robot_id_param(request.params[0]);
+        persistence::Store& s = require_store(store);
+        std::lock_guard lock(*keys_mutex);
+        if (!registry.auth().has_key(id)) throw ApiError(404, "robot '" + id + "' has no key");
+        // Off the disk first: a revocation acknowledged is one that a restart keeps.
+        s.delete_robot_key(id);
+        registry.revoke_key(id);
+        Response response;
+        response.status = 204;
+        return response;
       });
 
   // Saved configurations.

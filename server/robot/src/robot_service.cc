@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
+#include <sys/mman.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -10,10 +11,12 @@
 #include <climits>
 #include <filesystem>
 #include <iostream>
+#include <map>
 
 #include "ddrive/api/frame_codec.h"
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
+#include "ddrive/robot/challenge.h"
 #include "ddrive/robot/robot_plant.h"
 #include "ddrive/robot/robot_routes.h"
 #include "shared_state.h"
@@ -92,6 +95,22 @@ RegistryHooks RobotService::make_hooks() {
     if (!store_) return std::int64_t{0};
     return store_->add_calibration(robot_id, result, created_ms, meta);
   };
+  hooks.auth_refused = [](const std::string& peer, const std::string& robot_id, AuthRefusal refusal,
+                          bool limited) {
+    // The peer and what it claimed; never a key or an answer.
+    if (refusal == AuthRefusal::kRateLimited) {
+      spdlog::debug("robot bridge: refused {}: rate-limited", peer);
+      return;
+    }
+    spdlog::warn("robot bridge: refused {} claiming '{}': {}", peer, robot_id,
+                 refusal_name(refusal));
+    if (limited) {
+      spdlog::warn(
+          "robot bridge: too many wrong answers from the address of {}: its "
+          "connections are refused for a while",
+          peer);
+    }
+  };
   hooks.event = [this](const std::string& message) {
     // The registry's message is complete; the session manager adds the envelope itself.
     try {
@@ -104,6 +123,86 @@ RegistryHooks RobotService::make_hooks() {
     }
   };
   return hooks;
+}
+
+void RobotService::configure_auth() {
+  const auto parse = [](const std::string& flag, const std::string& text) {
+    if (text == "required") return AuthPolicy::kRequired;
+    if (text == "off") return AuthPolicy::kOff;
+    throw std::runtime_error(flag + ": expected 'required' or 'off', got '" + text + "'");
+  };
+  boost::system::error_code ec;
+  const auto address = boost::asio::ip::make_address(options_.bind, ec);
+  if (ec) throw std::runtime_error("--robot-bind: '" + options_.bind + "' is not an IP address");
+  const bool loopback = address.is_loopback();
+  AuthPolicy tcp = loopback ? AuthPolicy::kOff : AuthPolicy::kRequired;
+  if (!options_.robot_auth.empty()) tcp = parse("--robot-auth", options_.robot_auth);
+  if (tcp == AuthPolicy::kOff && !loopback) {
+    // Anyone on the network could drive as any robot.
+    throw std::runtime_error("--robot-auth off: the robot bridge binds to " + options_.bind +
+                             ", beyond this host; off is allowed on loopback only");
+  }
+  const AuthPolicy serial = parse("--serial-auth", options_.serial_auth);
+  if (options_.auth_failures_per_minute < 0.0) {
+    throw std::runtime_error("--robot-auth-failures: must be >= 0");
+  }
+  RobotAuth& auth = registry_->auth();
+  auth.set_policy("tcp", tcp);
+  auth.set_policy("serial", serial);
+  auth.set_failure_limit(options_.auth_failures_per_minute);
+  if (tcp == AuthPolicy::kOff) {
+    warnings_.push_back(
+        "robot bridge: authentication is off (loopback): a robot without a key "
+        "may connect as any id not enrolled; --robot-auth required needs keys");
+  } else {
+    notes_.push_back(
+        "robot bridge: authentication required: robots answer the challenge with "
+        "their key (POST /api/v1/robots/{id}/key)");
+  }
+  if (!options_.serial.empty()) {
+    notes_.push_back(serial == AuthPolicy::kOff
+                         ? "serial links: authentication off (a cable is its own credential); "
+                           "an enrolled robot still needs its key"
+                         : "serial links: authentication required");
+  }
+}
+
+std::string RobotService::enroll(const std::string& id,
+                                 const std::map<std::string, std::string>& stored) {
+  if (const auto it = stored.find(id); it != stored.end() && decode_key(it->second)) {
+    return it->second;
+  }
+  const std::string key_hex = random_hex(kKeyBytes);
+  store_->set_robot_key({id, key_hex, unix_ms()});
+  registry_->set_key(id, *decode_hex(key_hex));
+  return key_hex;
+}
+
+void RobotService::add_metrics() {
+  // The refusals beside the server's own figures: wraps the text source the /metrics route
+  // calls, set before the server serves anything.
+  auto& context = state_.context();
+  context.metrics_text = [base = context.metrics_text, this] {
+    std::string out = base ? base() : std::string();
+    const RobotAuth& auth = registry_->auth();
+    out +=
+        "# HELP ddrive_robot_auth_refused_total Robot connections refused for their "
+        "credentials, by reason.\n# TYPE ddrive_robot_auth_refused_total counter\n";
+    for (const AuthRefusal refusal : {AuthRefusal::kNoAnswer, AuthRefusal::kNoKey,
+                                      AuthRefusal::kWrongAnswer, AuthRefusal::kRateLimited}) {
+      out += "ddrive_robot_auth_refused_total{reason=\"";
+      out += refusal_name(refusal);
+      out += "\"} ";
+      out += std::to_string(auth.refused(refusal));
+      out += '\n';
+    }
+    out +=
+        "# TYPE ddrive_robot_connections_refused_total counter\n"
+        "ddrive_robot_connections_refused_total ";
+    out += std::to_string(registry_->refused());
+    out += '\n';
+    return out;
+  };
 }
 
 void RobotService::restore() {
@@ -124,8 +223,20 @@ void RobotService::restore() {
                        record.last_seen_ms, calibration);
     ++robots;
   }
-  notes_.push_back("restored " + std::to_string(robots) + " robots and " +
-                   std::to_string(calibrations) + " calibrations");
+  int keys = 0;
+  for (const auto& key : store_->robot_keys()) {
+    const auto bytes = decode_key(key.key_hex);
+    if (!bytes) {
+      warnings_.push_back("robot " + key.robot_id +
+                          ": its stored key is not valid hex; enroll it "
+                          "again");
+      continue;
+    }
+    registry_->set_key(key.robot_id, *bytes);
+    ++keys;
+  }
+  notes_.push_back("restored " + std::to_string(robots) + " robots, " + std::to_string(keys) +
+                   " keys and " + std::to_string(calibrations) + " calibrations");
 }
 
 void RobotService::record_run(const std::string& session_id) {
@@ -163,9 +274,11 @@ void RobotService::record_run(const std::string& session_id) {
 void RobotService::start(const std::string& data_dir) {
   store_ = std::make_unique<persistence::Store>(fs::path(data_dir));
   registry_ = std::make_unique<RobotRegistry>(io_, make_hooks());
+  configure_auth();
   restore();
 
   add_robot_routes(state_.routes(), *registry_, store_.get());
+  add_metrics();
 
   state_.sessions().set_plant_factory(
       [this](std::string_view robot_id, const RunConfig&) -> std::unique_ptr<server::Plant> {
@@ -238,6 +351,28 @@ void RobotService::spawn_emulators() {
         "--emulate: ddrive-robot not found next to the server; give --emulator PATH");
     return;
   }
+  // Enrolled like any robot. Their keys reach them through an anonymous in-memory file
+  // inherited as descriptor 3: never on a command line (visible to every user in ps) and never
+  // on disk outside the store.
+  std::string keys;
+  try {
+    std::map<std::string, std::string> stored;
+    for (auto& key : store_->robot_keys()) stored.emplace(key.robot_id, std::move(key.key_hex));
+    for (int i = 1; i <= options_.emulate; ++i) {
+      const std::string id = "emu-" + std::to_string(i);
+      keys += id + ' ' + enroll(id, stored) + '\n';
+    }
+  } catch (const std::exception& e) {
+    warnings_.push_back(std::string("--emulate: the robots could not be enrolled: ") + e.what());
+    return;
+  }
+  const int key_fd = ::memfd_create("ddrive-robot-keys", MFD_CLOEXEC);
+  if (key_fd < 0 ||
+      ::write(key_fd, keys.data(), keys.size()) != static_cast<ssize_t>(keys.size())) {
+    if (key_fd >= 0) ::close(key_fd);
+    warnings_.push_back("--emulate: cannot hand the emulated robots their keys");
+    return;
+  }
   const std::string port_text = std::to_string(port());
   // The report's motors (slope 13, L 100), so that a first session tracks well even
   // before a calibration; ddrive-robot --vary spreads them for a fleet of its own.
@@ -249,7 +384,9 @@ void RobotService::spawn_emulators() {
                                    "--id",
                                    "emu",
                                    "--seed",
-                                   std::to_string(::getpid())};
+                                   std::to_string(::getpid()),
+                                   "--key-file",
+                                   "/dev/fd/3"};
   const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   if (pid == 0) {
@@ -258,16 +395,24 @@ void RobotService::spawn_emulators() {
     if (::getppid() != parent) ::_exit(0);
     // Their statistics would mix with the server's output.
     if (const int null = ::open("/dev/null", O_WRONLY); null >= 0) ::dup2(null, 1);
+    // dup2 clears close-on-exec on the copy; a descriptor already at 3 keeps it, so clear it.
+    if (key_fd == 3) {
+      ::fcntl(3, F_SETFD, 0);
+    } else {
+      ::dup2(key_fd, 3);
+    }
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
     ::execv(argv[0], argv.data());
     ::_exit(127);
   }
+  ::close(key_fd);
   if (pid > 0) {
     emulators_.push_back(pid);
     notes_.push_back("started " + std::to_string(options_.emulate) +
-                     " emulated robots (emu-1..emu-" + std::to_string(options_.emulate) + ")");
+                     " emulated robots (emu-1..emu-" + std::to_string(options_.emulate) +
+                     "), enrolled with their keys");
   }
 }
 

@@ -1,9 +1,13 @@
 // What ddrive keeps across restarts, in one SQLite database (WAL) in the data directory:
-// robots, calibrations with their history, saved configurations, and run records with frames.
+// robots, their keys, calibrations with their history, saved configurations, and run records
+// with frames.
 //
-// Thread-safe: every call takes the store's lock. Calibrations are committed with
-// synchronous=FULL before add_calibration() returns, so a caller acknowledges only what is on
-// disk; the rest uses synchronous=NORMAL (durable across a crash of the process, WAL's default
+// The database holds the robots' keys, so its files are the owner's only (0600, set on open
+// whatever the umask, and tightened on a database made before keys were kept).
+//
+// Thread-safe: every call takes the store's lock. Calibrations and key changes are committed
+// with synchronous=FULL before the call returns, so a caller acknowledges only what is on disk;
+// the rest uses synchronous=NORMAL (durable across a crash of the process, WAL's default
 // trade-off for a power loss).
 #pragma once
 
@@ -27,6 +31,13 @@ struct RobotRecord {
   std::optional<double> half_track;    // [m]
   std::int64_t first_seen_ms = 0;      // [ms since the Unix epoch]
   std::int64_t last_seen_ms = 0;       // [ms since the Unix epoch]
+};
+
+// A robot's enrollment key, as the challenge uses it (robot/challenge.h).
+struct RobotKey {
+  std::string robot_id;
+  std::string key_hex;          // lower-case hex
+  std::int64_t created_ms = 0;  // [ms since the Unix epoch]
 };
 
 struct StoredCalibration {
@@ -65,8 +76,10 @@ class Store {
   // The schema this build writes; older databases are migrated forward on open.
   static int latest_schema_version();
 
-  // Opens (creating when absent) `data_dir`/ddrive.sqlite3 and migrates it.
-  // @throws SqliteError, or std::runtime_error for a database newer than this build.
+  // Opens (creating when absent) `data_dir`/ddrive.sqlite3, owner-only, and migrates it.
+  // @throws SqliteError when SQLite fails.
+  // @throws std::runtime_error for a database newer than this build, or one whose file mode
+  //         cannot be set.
   explicit Store(const std::filesystem::path& data_dir);
 
   static std::filesystem::path database_path(const std::filesystem::path& data_dir);
@@ -77,7 +90,13 @@ class Store {
   // Robots.
   void upsert_robot(const RobotRecord& robot);
   std::vector<RobotRecord> robots();
-  bool delete_robot(const std::string& id);  // with its calibrations
+  bool delete_robot(const std::string& id);  // with its calibrations and its key
+
+  // Keys, one per robot id (a robot may be enrolled before it ever connected). Committed
+  // (synchronous=FULL) before the call returns.
+  void set_robot_key(const RobotKey& key);  // replaces the id's key
+  bool delete_robot_key(const std::string& robot_id);
+  std::vector<RobotKey> robot_keys();  // by id
 
   // Calibrations: returns the new calibration's id once it is committed (synchronous=FULL).
   std::int64_t add_calibration(const std::string& robot_id, const CalibrationResult& result,

@@ -46,9 +46,13 @@ class Robot {
 
   // --- the link side -------------------------------------------------------------------
   // A connection said HELLO: the robot gets "CMD <seq> 0 0" before anything else.
-  void attach(std::shared_ptr<RobotLink> link, const api::HelloMessage& hello);
+  // `authenticated`: the HELLO answered the link's challenge with the robot's key.
+  void attach(std::shared_ptr<RobotLink> link, const api::HelloMessage& hello, bool authenticated);
   // The link is gone (if it is still this robot's link).
   void detach(const RobotLink* link);
+  // Drops the link from the bridge's side: "CMD <seq> 0 0" is the last line it is sent, then
+  // it closes; the robot is not connected from this call on. False if it was not connected.
+  bool disconnect() noexcept;
   void on_enc(const api::EncMessage& enc);
   void on_pose(const api::PoseMessage& pose);
   void on_line();  // any line, for the line rate and last seen
@@ -66,6 +70,8 @@ class Robot {
 
   // --- state ---------------------------------------------------------------------------
   bool connected() const;
+  // Connected over a link that proved the robot's key.
+  bool authenticated() const;
   std::optional<RobotCalibration> calibration() const;
   void set_calibration(const RobotCalibration& calibration);
   // What the store restored: known from a previous run, not connected yet.
@@ -77,8 +83,8 @@ class Robot {
   std::int64_t first_seen_ms() const;
   std::int64_t last_seen_ms() const;
 
-  // The REST shape: {"id","transport","connected","last_seen","ticks_per_rev","geometry",
-  // "link":{...},"calibration":{...}|null,"driver","session","pose","wheel_speeds"}.
+  // The REST shape: {"id","transport","connected","authenticated","last_seen","ticks_per_rev",
+  // "geometry","link":{...},"calibration":{...}|null,"driver","session","pose","wheel_speeds"}.
   nlohmann::json status_json() const;
 
  private:
@@ -89,6 +95,7 @@ class Robot {
   std::weak_ptr<RobotLink> link_;
   std::string transport_ = "tcp";
   std::string peer_;
+  bool authenticated_ = false;  // of the current link
   std::int64_t ticks_per_rev_ = 0;
   std::optional<RobotGeometry> announced_geometry_;
   Odometry odometry_{1, RobotGeometry{}};

@@ -15,6 +15,7 @@
 
 #include "ddrive/core/calibration.h"
 #include "ddrive/robot/robot.h"
+#include "ddrive/robot/robot_auth.h"
 
 namespace ddrive::robot {
 
@@ -32,6 +33,20 @@ struct RegistryHooks {
       save_calibration;
   // A fleet event as a JSON message: {"type":"event","event":NAME,"robot":ID,...}.
   std::function<void(const std::string& message)> event;
+  // A connection was refused for its credentials (log it: never with a key or an answer).
+  // `robot_id` is what the connection claimed, "-" when it did not get that far; `limited`
+  // tells that this failure used up its address's budget.
+  std::function<void(const std::string& peer, const std::string& robot_id, AuthRefusal refusal,
+                     bool limited)>
+      auth_refused;
+};
+
+// What became of a HELLO: the robot, now attached to the link; or a refusal for the
+// credentials (the link answers "ERR auth"); or neither, when a connected robot already has
+// the id (the link closes without a word).
+struct Admission {
+  std::shared_ptr<Robot> robot;
+  std::optional<AuthRefusal> refusal;
 };
 
 class RobotRegistry {
@@ -41,11 +56,28 @@ class RobotRegistry {
 
   boost::asio::io_context& io_context() { return ioc_; }
 
-  // A link said HELLO. The robot it names, now attached to the link; nothing when a connected
-  // robot already has that id (the caller refuses the link).
-  std::shared_ptr<Robot> attach(const api::HelloMessage& hello, std::shared_ptr<RobotLink> link);
+  // A link said HELLO in answer to its challenge `nonce`: checked against the keys and the
+  // policy (auth()), then against the connected robots, and attached, in one step under the
+  // registry's lock, so that a key changed meanwhile cannot be missed. A refusal for the
+  // credentials is counted and reported (hooks().auth_refused) here.
+  Admission attach(const api::HelloMessage& hello, std::shared_ptr<RobotLink> link,
+                   std::string_view nonce);
   void detach(const std::shared_ptr<Robot>& robot, const RobotLink* link);
   void count_refused() { ++refused_; }
+  // A refusal the link decided itself (a rate-limited address, a malformed answer): counted
+  // and reported like those of attach().
+  void refuse(const RobotLink& link, const std::string& robot_id, AuthRefusal refusal);
+
+  // The keys and the policy. Change keys through set_key() and revoke_key() below, which also
+  // drop the robots connected without the new key.
+  RobotAuth& auth() { return auth_; }
+  const RobotAuth& auth() const { return auth_; }
+  // Enrolls `id` with `key` (a robot not known yet becomes known). A robot connected with any
+  // other credential (none, or the key this one replaces) is sent 0 0 and dropped.
+  void set_key(const std::string& id, Bytes key);
+  // Revokes the key of `id`; the robot connected with it is sent 0 0 and dropped. False when
+  // `id` has no key.
+  bool revoke_key(std::string_view id);
 
   std::shared_ptr<Robot> find(std::string_view id) const;
   std::vector<std::shared_ptr<Robot>> robots() const;  // by id
@@ -53,7 +85,7 @@ class RobotRegistry {
   void restore(const std::string& id, const std::string& transport, std::int64_t ticks_per_rev,
                std::optional<RobotGeometry> geometry, std::int64_t last_seen_ms,
                std::optional<RobotCalibration> calibration);
-  // Forgets a robot that is not connected and not driven. False otherwise.
+  // Forgets a robot that is not connected and not driven, with its key. False otherwise.
   bool forget(std::string_view id);
 
   // Calibration jobs, one per robot at a time.
@@ -85,6 +117,7 @@ class RobotRegistry {
   std::map<std::string, std::shared_ptr<CalibrationJob>, std::less<>> jobs_;
   bool latched_ = false;
   std::atomic<std::uint64_t> refused_{0};
+  RobotAuth auth_;
 };
 
 }  // namespace ddrive::robot

@@ -8,6 +8,8 @@
 //   GET    /api/v1/robots/{id}/calibration/job     the job's progress, or its outcome
 //   DELETE /api/v1/robots/{id}/calibration/job     abort the job
 //   GET    /api/v1/robots/{id}/calibrations        the history, newest first
+//   POST   /api/v1/robots/{id}/key                 enroll: a fresh key, returned this once
+//   DELETE /api/v1/robots/{id}/key                 revoke it (the robot connected with it drops)
 //   GET    /api/v1/configs, GET|PUT|DELETE /api/v1/configs/{name}
 //   GET    /api/v1/runs, GET /api/v1/runs/{id}, GET /api/v1/runs/{id}/frames
 #pragma once
@@ -21,7 +23,9 @@ namespace ddrive::robot {
 // `store` may be null (no persistence): the routes that need it answer 503.
 void add_robot_routes(api::RouteTable& routes, RobotRegistry& registry, persistence::Store* store);
 
-// The robot's REST shape with the bound session's id looked up among `sessions`.
-nlohmann::json robot_json(const Robot& robot, api::SessionRegistry& sessions);
+// The robot's REST shape with the bound session's id looked up among `sessions`, and whether
+// `auth` holds a key for it ("has_key").
+nlohmann::json robot_json(const Robot& robot, api::SessionRegistry& sessions,
+                          const RobotAuth& auth);
 
 }  // namespace ddrive::robot

@@ -8,6 +8,7 @@
 
 #include <boost/asio/io_context.hpp>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -31,8 +32,14 @@ struct RobotServiceOptions {
   int emulate = 0;                  // emulated robots to start (ddrive-robot processes)
   std::string emulator;             // the ddrive-robot executable; empty: next to the server
   unsigned max_runs = 1000;         // run records kept in the data directory (0: every one)
+  // Whether robots dialling in must prove their key: "required" or "off"; empty: required
+  // unless the bridge binds to loopback. "off" on any other address is refused at start.
+  std::string robot_auth;
+  std::string serial_auth = "off";       // the same for serial links: a cable is its own credential
+  double auth_failures_per_minute = 10;  // wrong answers per address before refusals (0: no limit)
 
-  // Adds --robot-bind, --robot-port, --serial, --baud, --emulate and --emulator to a CLI11 app.
+  // Adds --robot-bind, --robot-port, --serial, --baud, --emulate, --emulator, --max-runs,
+  // --robot-auth, --serial-auth and --robot-auth-failures to a CLI11 app.
   template <class App>
   void add_flags(App& app) {
     app.add_option("--robot-bind", bind, "Address the robot bridge listens on")
@@ -45,6 +52,15 @@ struct RobotServiceOptions {
         ->capture_default_str();
     app.add_option("--emulator", emulator, "The ddrive-robot executable for --emulate");
     app.add_option("--max-runs", max_runs, "Run records kept, the oldest go first (0: all)")
+        ->capture_default_str();
+    app.add_option("--robot-auth", robot_auth,
+                   "required|off: robots must answer the challenge with their key (default: "
+                   "required unless --robot-bind is loopback; off only on loopback)");
+    app.add_option("--serial-auth", serial_auth, "required|off: the same for serial links")
+        ->capture_default_str();
+    app.add_option("--robot-auth-failures", auth_failures_per_minute,
+                   "Wrong answers per address and minute before its connections are refused "
+                   "(0: no limit)")
         ->capture_default_str();
   }
 };
@@ -78,7 +94,11 @@ class RobotService {
 
  private:
   RegistryHooks make_hooks();
+  void configure_auth();
   void restore();
+  // The key of `id`: its key among `stored` (id -> hex), or a new one, stored and enrolled.
+  std::string enroll(const std::string& id, const std::map<std::string, std::string>& stored);
+  void add_metrics();
   void record_run(const std::string& session_id);
   void spawn_emulators();
 

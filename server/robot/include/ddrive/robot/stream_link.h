@@ -1,6 +1,7 @@
-// A robot's connection over any Asio stream (a TCP socket, a serial port): reads lines, waits
-// for HELLO, feeds ENC and POSE to the robot, writes CMD lines. The stream's executor must be
-// a strand: every handler runs on it.
+// A robot's connection over any Asio stream (a TCP socket, a serial port): sends CHALLENGE,
+// reads lines, waits for HELLO and has the registry admit it (or answers "ERR auth" and
+// closes), feeds ENC and POSE to the robot, writes CMD lines. The stream's executor must be a
+// strand: every handler runs on it.
 #pragma once
 
 #include <array>
@@ -13,6 +14,7 @@
 #include <string>
 
 #include "ddrive/api/robot_protocol.h"
+#include "ddrive/robot/challenge.h"
 #include "ddrive/robot/robot_link.h"
 #include "ddrive/robot/robot_registry.h"
 
@@ -31,14 +33,11 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
         registry_(registry),
         transport_(std::move(transport)),
         peer_(std::move(peer)),
+        address_(peer_address(transport_, peer_)),
         on_closed_(std::move(on_closed)) {}
 
   void run() {
-    boost::asio::post(stream_.get_executor(), [self = this->shared_from_this()] {
-      self->timer_.expires_after(kHelloTimeout);
-      self->timer_.async_wait([self](boost::system::error_code ec) { self->on_hello_timeout(ec); });
-      self->do_read();
-    });
+    boost::asio::post(stream_.get_executor(), [self = this->shared_from_this()] { self->start(); });
   }
 
   void send(std::string line) override {
@@ -59,6 +58,35 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
   std::string peer() const override { return peer_; }
 
  private:
+  void start() {
+    if (registry_.auth().limited(address_)) {
+      // Too many wrong answers from this address lately: refused before any challenge.
+      registry_.refuse(*this, "-", AuthRefusal::kRateLimited);
+      refuse();
+      return;
+    }
+    try {
+      nonce_ = random_hex(kNonceBytes);  // fresh per connection: an answer is good only here
+      queue(api::format_challenge(nonce_));
+    } catch (...) {  // no randomness, no challenge: nobody could be admitted on this link
+      do_close();
+      return;
+    }
+    timer_.expires_after(kHelloTimeout);
+    timer_.async_wait([self = this->shared_from_this()](boost::system::error_code ec) {
+      self->on_hello_timeout(ec);
+    });
+    do_read();
+  }
+
+  // One "ERR auth" line, then the link closes once it is written.
+  void refuse() {
+    timer_.cancel();
+    queue(api::format_error("auth"));
+    closing_ = true;
+    if (!writing_) do_close();
+  }
+
   void do_read() {
     stream_.async_read_some(
         boost::asio::buffer(buffer_),
@@ -81,11 +109,16 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
   }
 
   void on_line(std::string_view line) {
-    if (closed_) return;
+    if (closed_ || closing_) return;
     if (robot_) robot_->on_line();
     const api::ParsedLine parsed = api::parse_robot_line(line);
     if (!parsed.ok()) {
       ++counters().malformed;
+      if (!robot_ && parsed.error == api::LineError::kBadAuth) {
+        // A HELLO whose answer is not even 64 hex digits: a wrong answer, not noise.
+        registry_.refuse(*this, "-", AuthRefusal::kWrongAnswer);
+        refuse();
+      }
       return;
     }
     const api::RobotMessage& message = *parsed.message;
@@ -101,13 +134,15 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
       if (robot_) return void(++counters().malformed);  // a second HELLO changes nothing
       ++counters().lines;
       timer_.cancel();
-      robot_ = registry_.attach(*hello, this->shared_from_this());
+      Admission admission = registry_.attach(*hello, this->shared_from_this(), nonce_);
+      if (admission.refusal) return refuse();  // counted and reported by the registry
+      robot_ = std::move(admission.robot);
       if (!robot_) {
         registry_.count_refused();
         do_close();  // a connected robot already has this id
       }
     } else {
-      ++counters().malformed;  // CMD goes the other way
+      ++counters().malformed;  // CMD, CHALLENGE and ERR go the other way
     }
   }
 
@@ -166,7 +201,9 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
   RobotRegistry& registry_;
   std::string transport_;
   std::string peer_;
+  std::string address_;  // what failures are counted against
   std::function<void()> on_closed_;
+  std::string nonce_;
   std::shared_ptr<Robot> robot_;
   std::array<char, 4096> buffer_{};
   api::LineSplitter splitter_;
