@@ -96,7 +96,7 @@ ParsedLine parse_hello(const std::array<std::string_view, kMaxFields>& f, std::s
 
 ParsedLine parse_challenge(const std::array<std::string_view, kMaxFields>& f, std::size_t n) {
   if (n != 2) return fail(LineError::kFieldCount);
-  if (!lower_hex(f[1], kNonceHexLength)) return fail(LineError::kBadAuth);
+  if (!lower_hex(f[1], kNonceHexLength)) return fail(LineError::kBadNonce);
   return succeed(ChallengeMessage{std::string(f[1])});
 }
 
@@ -204,6 +204,8 @@ std::string_view line_error_name(LineError error) {
       return "bad_robot_id";
     case LineError::kBadAuth:
       return "bad_auth";
+    case LineError::kBadNonce:
+      return "bad_nonce";
     case LineError::kBadReason:
       return "bad_reason";
   }

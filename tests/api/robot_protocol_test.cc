@@ -75,8 +75,8 @@ TEST(RobotProtocol, ParsesChallengeAndError) {
   const std::string nonce = "0123456789abcdef0123456789abcdef";
   EXPECT_EQ(message_as<ChallengeMessage>("CHALLENGE " + nonce).nonce, nonce);
   EXPECT_EQ(format_challenge(nonce), "CHALLENGE " + nonce + "\n");
-  EXPECT_EQ(error_of("CHALLENGE " + nonce.substr(1)), LineError::kBadAuth);
-  EXPECT_EQ(error_of("CHALLENGE " + nonce + "0"), LineError::kBadAuth);
+  EXPECT_EQ(error_of("CHALLENGE " + nonce.substr(1)), LineError::kBadNonce);
+  EXPECT_EQ(error_of("CHALLENGE " + nonce + "0"), LineError::kBadNonce);
   EXPECT_EQ(error_of("CHALLENGE"), LineError::kFieldCount);
   EXPECT_EQ(message_as<ErrorMessage>("ERR auth").reason, "auth");
   EXPECT_EQ(format_error("auth"), "ERR auth\n");

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sqlite3.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -95,6 +96,57 @@ TEST_F(PersistenceTest, RobotsUpsertAndDeleteWithTheirCalibrations) {
   EXPECT_FALSE(store.delete_robot("bot-1"));
   EXPECT_EQ(store.robots().size(), 1u);
   EXPECT_FALSE(store.latest_calibration("bot-1").has_value());
+}
+
+TEST_F(PersistenceTest, RobotKeysAreReplacedDeletedAndGoWithTheirRobot) {
+  Store store(dir_);
+  // A key before the robot ever connected: no robots row needed.
+  store.set_robot_key({"new-1", std::string(64, 'a'), 10});
+  store.set_robot_key({"bot-1", std::string(64, 'b'), 20});
+  store.set_robot_key({"new-1", std::string(64, 'c'), 30});  // replaced
+  auto keys = store.robot_keys();
+  ASSERT_EQ(keys.size(), 2u);
+  EXPECT_EQ(keys[0].robot_id, "bot-1");
+  EXPECT_EQ(keys[1].key_hex, std::string(64, 'c'));
+  EXPECT_EQ(keys[1].created_ms, 30);
+  EXPECT_TRUE(store.delete_robot_key("new-1"));
+  EXPECT_FALSE(store.delete_robot_key("new-1"));
+  // Forgetting a robot forgets its key, with or without a robots row.
+  store.upsert_robot({"bot-1", "tcp", 1440, std::nullopt, std::nullopt, 1, 1});
+  EXPECT_TRUE(store.delete_robot("bot-1"));
+  EXPECT_TRUE(store.robot_keys().empty());
+  store.set_robot_key({"only-key", std::string(64, 'd'), 40});
+  EXPECT_TRUE(store.delete_robot("only-key"));
+  EXPECT_TRUE(store.robot_keys().empty());
+}
+
+// The database holds the keys: its files are the owner's only, whatever the umask, and one
+// made readable by an older build is tightened when opened.
+TEST_F(PersistenceTest, TheDatabaseFilesAreOwnerOnly) {
+  const mode_t previous = ::umask(022);
+  auto mode = [](const fs::path& file) {
+    struct stat st {};
+    return ::stat(file.c_str(), &st) == 0 ? (st.st_mode & 0777) : 01000;
+  };
+  const fs::path db = Store::database_path(dir_);
+  {
+    Store store(dir_);
+    store.set_robot_key({"bot-1", std::string(64, 'a'), 1});  // the WAL exists from here
+    EXPECT_EQ(mode(db), 0600u);
+    EXPECT_EQ(mode(db.string() + "-wal"), 0600u);
+    EXPECT_EQ(mode(db.string() + "-shm"), 0600u);
+  }
+  fs::remove_all(dir_);
+  Store::migrate_for_test(dir_, 2);  // as a build before keys made it
+  ::chmod(db.c_str(), 0644);
+  EXPECT_EQ(mode(db), 0644u);
+  {
+    Store store(dir_);
+    EXPECT_EQ(mode(db), 0600u);
+    EXPECT_EQ(store.schema_version(), Store::latest_schema_version());
+    EXPECT_TRUE(store.robot_keys().empty());
+  }
+  ::umask(previous);
 }
 
 TEST_F(PersistenceTest, CalibrationsKeepTheirHistory) {

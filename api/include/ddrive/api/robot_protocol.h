@@ -82,7 +82,8 @@ enum class LineError {
   kBadNumber,    // a field that is not a number of the expected kind
   kOutOfRange,   // a number outside its range, or a non-finite one
   kBadRobotId,   // an empty, overlong or non-[A-Za-z0-9_.-] robot id
-  kBadAuth,      // an AUTH answer or a CHALLENGE nonce that is not lower-case hex of its length
+  kBadAuth,      // a HELLO's AUTH answer that is not 64 lower-case hex digits
+  kBadNonce,     // a CHALLENGE nonce that is not 32 lower-case hex digits
   kBadReason,    // an ERR reason that is not a lower-case word
 };
 std::string_view line_error_name(LineError error);
