@@ -392,6 +392,40 @@ TEST_F(RobotAuthServer, AKeyIsReturnedOnceAndKeptOwnerOnly) {
   EXPECT_EQ(back->line(2s).value_or(""), "CMD 0 0 0");
 }
 
+TEST_F(RobotAuthServer, TheEmulatedRobotTakesItsKeyFromTheCommandLineOrAFile) {
+  const std::string key = server_->enroll("cli-1");
+  const auto exit_code = [](const std::vector<std::string>& args) {
+    Child child(args);
+    const auto status = child.wait(5s);
+    return status && WIFEXITED(*status) ? WEXITSTATUS(*status) : -1;
+  };
+  const std::string port = std::to_string(robot_port_);
+  EXPECT_EQ(exit_code({kRobotExe, "--port", port, "--id", "cli-1", "--key", "xyz"}), 2);
+  EXPECT_EQ(exit_code({kRobotExe, "--port", port, "--id", "cli-1", "--key", key.substr(0, 30)}),
+            2);  // 15 bytes: shorter than 128 bits
+  EXPECT_EQ(exit_code({kRobotExe, "--port", port, "--count", "2", "--key", key}), 2);
+  EXPECT_EQ(exit_code({kRobotExe, "--port", port, "--key", key, "--key-file", "/dev/null"}), 2);
+  const fs::path fleet = dir_.path() / "fleet.keys";
+  {
+    std::ofstream out(fleet);
+    out << "# the fleet's keys\n\nfleet-1 " << server_->enroll("fleet-1") << "\n";
+  }
+  EXPECT_EQ(exit_code({kRobotExe, "--port", port, "--id", "fleet", "--count", "2", "--key-file",
+                       fleet.string()}),
+            2);  // no key for fleet-2
+  {
+    std::ofstream out(fleet, std::ios::app);
+    out << "fleet-2 " << server_->enroll("fleet-2") << "\n";
+  }
+  Child one(robot_args(robot_port_, "cli-1", {"--key", key}));
+  Child two(robot_args(robot_port_, "fleet", {"--count", "2", "--key-file", fleet.string()}));
+  ASSERT_TRUE(eventually([&] { return connected_ids().size() == 3; }));
+  for (const char* id : {"cli-1", "fleet-1", "fleet-2"}) {
+    EXPECT_TRUE(server_->get_json("/api/v1/robots/" + std::string(id))["authenticated"].get<bool>())
+        << id;
+  }
+}
+
 TEST_F(RobotAuthServer, TheKeyRoutesRefuseBadInputWithProblems) {
   const auto is_problem = [](const HttpResponse& r) {
     return r.headers.find("application/problem+json") != std::string::npos &&
