@@ -105,10 +105,8 @@ RegistryHooks RobotService::make_hooks() {
     spdlog::warn("robot bridge: refused {} claiming '{}': {}", peer, robot_id,
                  refusal_name(refusal));
     if (limited) {
-      spdlog::warn(
-          "robot bridge: too many wrong answers from the address of {}: its "
-          "connections are refused for a while",
-          peer);
+      spdlog::warn("robot bridge: too many wrong answers from the address of {}: refused for now",
+                   peer);
     }
   };
   hooks.event = [this](const std::string& message) {
@@ -227,9 +225,7 @@ void RobotService::restore() {
   for (const auto& key : store_->robot_keys()) {
     const auto bytes = decode_key(key.key_hex);
     if (!bytes) {
-      warnings_.push_back("robot " + key.robot_id +
-                          ": its stored key is not valid hex; enroll it "
-                          "again");
+      warnings_.push_back("robot " + key.robot_id + ": its stored key is not valid; enroll it");
       continue;
     }
     registry_->set_key(key.robot_id, *bytes);
