@@ -144,6 +144,9 @@ void RobotService::configure_auth() {
   if (options_.auth_failures_per_minute < 0.0) {
     throw std::runtime_error("--robot-auth-failures: must be >= 0");
   }
+  // OpenSSL loads its providers on the first HMAC and random bytes (7 to 12 ms here): at
+  // start, rather than in the first robot's HELLO.
+  challenge_answer(Bytes(kKeyBytes), random_hex(kNonceBytes), "warm-up");
   RobotAuth& auth = registry_->auth();
   auth.set_policy("tcp", tcp);
   auth.set_policy("serial", serial);
