@@ -44,6 +44,8 @@ class HttpSession final : public Connection,
   void handle();
   // Runs a blocking route's handler on the server's workers, then sends its response here.
   void offload(const api::Request& request, bool keep_alive, std::string_view cors_origin);
+  // Hands the connection to a WebSocket session (true), or refuses the upgrade with a problem
+  // response (false; also when the connection is gone).
   bool upgrade(api::Request& request);
   void send(api::Response&& response, bool keep_alive, int route);
   void send_error(int status, const char* detail);

@@ -374,14 +374,13 @@ void RobotService::spawn_emulators() {
   }
   const std::string port_text = std::to_string(port());
   // The report's motors (slope 13, L 100), so that a first session tracks well even
-  // before a calibration; ddrive-robot --vary spreads them for a fleet of its own.
+  // before a calibration; ddrive-robot --vary spreads them for a fleet of its own. Without
+  // --id its robots are emu-1..emu-N, even for N = 1: the ids enrolled above.
   std::vector<std::string> args = {exe,
                                    "--port",
                                    port_text,
                                    "--count",
                                    std::to_string(options_.emulate),
-                                   "--id",
-                                   "emu",
                                    "--seed",
                                    std::to_string(::getpid()),
                                    "--key-file",
