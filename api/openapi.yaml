@@ -93,7 +93,10 @@ paths:
         `ddrive_http_connections_refused_total`, `ddrive_http_requests_total{route,code}`,
         `ddrive_http_request_duration_seconds{route}` (histogram), and
         `ddrive_http_route_info{route,method,path} 1` for every route of the server's table
-        (`route` is the operationId here).
+        (`route` is the operationId here), `ddrive_robot_auth_refused_total{reason}` (robot
+        connections refused for their credentials: `no_answer`, `no_key`, `wrong_answer`,
+        `rate_limited`) and `ddrive_robot_connections_refused_total` (for an id already
+        connected).
       responses:
         '200':
           description: Metrics in the Prometheus text exposition format 0.0.4.
@@ -798,7 +801,7 @@ paths:
               schema:
                 type: object
                 additionalProperties: false
-                required: [robots, estop, refused]
+                required: [robots, estop, refused, auth]
                 properties:
                   robots: {type: array, items: {$ref: '#/components/schemas/Robot'}}
                   estop: {type: boolean, description: the software stop latch}
@@ -806,6 +809,7 @@ paths:
                     type: integer
                     minimum: 0
                     description: connections refused for a duplicate id
+                  auth: {$ref: '#/components/schemas/RobotAuthPolicy'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/robots/{id}:
@@ -957,6 +961,58 @@ paths:
                     items: {$ref: '#/components/schemas/StoredCalibration'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
+  /api/v1/robots/{id}/key:
+    parameters:
+      - $ref: '#/components/parameters/RobotId'
+    post:
+      operationId: robot_key_create
+      tags: [robots]
+      summary: Enroll a robot, known or not yet, with a fresh key (returned this once).
+      description: |
+        Creates 256 random bits for the id and returns them as hex, once: the key is kept in the
+        server's database (an owner-only file) and never returned or logged again. The robot
+        answers each connection's `CHALLENGE <nonce>` with
+        `HELLO <id> <ticks> [<r> <b>] AUTH <hmac>`, hmac = HMAC-SHA256(key, nonce + " " + id)
+        in lower-case hex (`api/robot-protocol.md`). Posting again replaces the key. A robot
+        connected without this key (with none, or with the key it replaces) is sent `0 0` and
+        dropped; its session faults. The key is committed before the response. No body.
+      responses:
+        '201':
+          description: Enrolled.
+          headers:
+            Cache-Control:
+              description: '`no-store`: the key is not to be kept by caches'
+              required: true
+              schema: {const: no-store}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/RobotKey'}
+        '200':
+          description: The key is replaced; the previous one no longer works.
+          headers:
+            Cache-Control:
+              description: '`no-store`: the key is not to be kept by caches'
+              required: true
+              schema: {const: no-store}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/RobotKey'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
+    delete:
+      operationId: robot_key_delete
+      tags: [robots]
+      summary: Revoke the robot's key.
+      description: |
+        The robot connected with it is sent `0 0` and dropped (its session faults), and it is
+        refused from its next connection on. Committed before the response.
+      responses:
+        '204': {description: Revoked.}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/configs:
     get:
@@ -1760,6 +1816,8 @@ components:
         - session
         - pose
         - wheel_speeds
+        - has_key
+        - authenticated
       properties:
         id: {type: string}
         transport: {enum: [tcp, serial]}
@@ -1814,6 +1872,8 @@ components:
           properties:
             left: {type: number, description: '[rad/s]'}
             right: {type: number, description: '[rad/s]'}
+        has_key: {type: boolean, description: 'enrolled: POST /api/v1/robots/{id}/key gave it a key'}
+        authenticated: {type: boolean, description: connected over a link that proved the key}
     MotorCalibration:
       type: object
       description: One wheel and direction, as measured (or set by hand).
@@ -2123,6 +2183,24 @@ components:
         done: {type: integer, minimum: 0, description: runs finished}
         total: {type: integer, minimum: 0, description: runs in the suite}
         result: {$ref: '#/components/schemas/Scorecard'}
+    RobotKey:
+      type: object
+      additionalProperties: false
+      required: [robot, key, created, replaced]
+      properties:
+        robot: {type: string, description: 'the robot id: 1 to 32 of [A-Za-z0-9_.-]'}
+        key: {type: string, pattern: '^[0-9a-f]{64}$', description: 'the key in hex, shown this once'}
+        created: {type: integer, description: '[ms since the Unix epoch]'}
+        replaced: {type: boolean, description: the id had a key before (which no longer works)}
+    RobotAuthPolicy:
+      type: object
+      description: Who the robot bridge admits (--robot-auth, --serial-auth).
+      additionalProperties: false
+      required: [tcp, serial, refused]
+      properties:
+        tcp: {enum: [required, 'off'], description: robots dialling in over TCP}
+        serial: {enum: [required, 'off'], description: robots on serial links}
+        refused: {type: integer, minimum: 0, description: connections refused for their credentials}
     # ---- WebSocket messages -------------------------------------------------------------
     StreamCommand:
       description: What a session stream's client may send.
@@ -2231,12 +2309,13 @@ components:
     RobotConnectedEvent:
       type: object
       additionalProperties: false
-      required: [type, event, robot, transport]
+      required: [type, event, robot, transport, authenticated]
       properties:
         type: {const: event}
         event: {const: robot_connected}
         robot: {type: string}
         transport: {enum: [tcp, serial]}
+        authenticated: {type: boolean, description: the link proved the robot's key}
     RobotDisconnectedEvent:
       type: object
       additionalProperties: false

@@ -24,6 +24,7 @@ import { TOKEN, eventually } from './server.mjs';
 import { specFile } from './spec.mjs';
 
 const NONE = 'no-such-id';
+let previousKey;  // robot_key_create 200: the key the new one replaces
 const MALFORMED = '{"duration": ';
 const PER_WHEEL = { slope: 12.5, deadband: 90 };
 const HAND_CALIBRATION = {
@@ -448,6 +449,46 @@ export const cases = [
     check: async (r, c, { params }) => assert.equal((await c.api('GET', `/api/v1/robots/${params.id}`)).status, 404) },
   { op: 'robot_delete', status: 404, why: 'an unknown robot', request: async () => ({ params: { id: NONE } }) },
   { op: 'robot_delete', status: 409, why: 'a connected robot', request: async (c) => ({ params: { id: c.emu } }) },
+
+  // Enrollment keys, on ids of their own: a new key for the emulated robot would drop it.
+  { op: 'robot_key_create', status: 201, why: 'a robot not known yet, shown with has_key but never its key',
+    request: async (c) => {
+      c.later(() => c.api('DELETE', '/api/v1/robots/enrolled-1'));
+      return { params: { id: 'enrolled-1' } };
+    },
+    check: async (r, c) => {
+      assert.equal(r.json.replaced, false);
+      const robot = await c.ok('GET', '/api/v1/robots/enrolled-1');
+      assert.equal(robot.has_key, true);
+      assert.equal(robot.connected, false);
+      assert.ok(!JSON.stringify(await c.ok('GET', '/api/v1/robots')).includes(r.json.key));
+      // --emulate enrolled its robot, which proved its key; a robot without one did not.
+      assert.equal((await c.ok('GET', `/api/v1/robots/${c.emu}`)).authenticated, true);
+      const raw = await c.rawRobot();
+      const keyless = await c.ok('GET', `/api/v1/robots/${raw.id}`);
+      assert.equal(keyless.authenticated, false);
+      assert.equal(keyless.has_key, false);
+    } },
+  { op: 'robot_key_create', status: 200, why: 'a new key replaces the old one',
+    request: async (c) => {
+      c.later(() => c.api('DELETE', '/api/v1/robots/enrolled-2'));
+      previousKey = (await c.ok('POST', '/api/v1/robots/enrolled-2/key')).key;
+      return { params: { id: 'enrolled-2' } };
+    },
+    check: async (r, c) => {
+      assert.equal(r.json.replaced, true);
+      assert.notEqual(r.json.key, previousKey);
+    } },
+  { op: 'robot_key_create', status: 422, why: 'an id no robot can have', request: async () => ({ params: { id: 'bad!id' } }) },
+  { op: 'robot_key_delete', status: 204, why: 'an enrolled robot',
+    request: async (c) => {
+      c.later(() => c.api('DELETE', '/api/v1/robots/enrolled-3'));
+      await c.ok('POST', '/api/v1/robots/enrolled-3/key');
+      return { params: { id: 'enrolled-3' } };
+    },
+    check: async (r, c) => assert.equal((await c.ok('GET', '/api/v1/robots/enrolled-3')).has_key, false) },
+  { op: 'robot_key_delete', status: 404, why: 'a robot without a key', request: async () => ({ params: { id: NONE } }) },
+  { op: 'robot_key_delete', status: 422, why: 'an id no robot can have', request: async () => ({ params: { id: 'x'.repeat(33) } }) },
 
   { op: 'robot_calibrate', status: 202, why: 'a calibration that runs to the end',
     request: async (c) => ({ params: { id: c.emu }, body: QUICK_CALIBRATION }),
