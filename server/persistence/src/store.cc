@@ -16,7 +16,7 @@ namespace ddrive::persistence {
 namespace {
 
 // Each migration moves the schema from version i to i + 1; never edit one once released.
-constexpr std::array<std::string_view, 3> kMigrations = {
+constexpr std::array<std::string_view, 4> kMigrations = {
     // 1: the first schema.
     R"sql(
       CREATE TABLE robots (
