@@ -121,6 +121,18 @@ export class Api {
   simulate(config, { frames = true } = {}) {
     return this.post(`/api/v1/simulate${frames ? '' : '?frames=false'}`, config);
   }
+  // Whether the robot can follow a config's reference: {feasible, peak_ratio, worst_t,
+  // worst_wheel, worst_demand, worst_limit, infeasible_fraction, uniform_time_scale,
+  // scaled_peak_ratio}.
+  feasibility(config, { signal } = {}) { return this.post('/api/v1/feasibility', config, { signal }); }
+
+  // ---- scorecards: the standard suite {scenarios, variants, seeds}; a job {id, state, done,
+  // total, result?} (the Scorecard {rows, summary, best} once done), started (202), polled,
+  // cancelled (204).
+  standardSuite() { return this.get('/api/v1/suites/standard'); }
+  startCompare(suite) { return this.post('/api/v1/compare/jobs', suite); }
+  compareJob(id) { return this.get(`/api/v1/compare/jobs/${enc(id)}`); }
+  cancelCompare(id) { return this.request('DELETE', `/api/v1/compare/jobs/${enc(id)}`); }
 
   // ---- the software stop: {engaged, stopped}
   setEstop(engaged) { return this.post('/api/v1/estop', { engaged }); }

@@ -33,6 +33,25 @@ function num(el) {
   return s === '' ? null : Number(s);
 }
 
+const isObject = (v) => v !== null && typeof v === 'object' && !Array.isArray(v);
+const put = (el, v) => { el.value = v === undefined || v === null ? '' : String(v); };
+
+// Sets `key` of `obj` to the field's number, or leaves it out when the field is empty (the
+// server's default).
+function setNum(obj, key, el) {
+  const v = num(el);
+  if (v === null) delete obj[key]; else obj[key] = v;
+}
+
+// A pair of fields as [a, b], or left out when both are empty (one empty is sent as null, so
+// the server names it).
+function setPair(obj, key, a, b) {
+  const x = num(a);
+  const y = num(b);
+  if (x === null && y === null) delete obj[key]; else obj[key] = [x, y];
+}
+
+
 export class ConfigForm {
   constructor(form, { onChange }) {
     this.form = form;
@@ -50,6 +69,7 @@ export class ConfigForm {
       if (event.target.id === 'f-duration') $('f-duration-num').value = event.target.value;
       if (event.target.id === 'f-duration-num' && event.target.value !== '') $('f-duration').value = event.target.value;
       this.clearError(event.target);
+      this.syncOptions();
       this.sync();
       this.onChange(this.read(), { field: event.target });
     });
@@ -114,6 +134,7 @@ export class ConfigForm {
       $('f-slope').value = motor.slope;
       $('f-deadband').value = motor.deadband;
     }
+    this.loadOptions(c);
     this.clearErrors();
     this.setMode(c.mode || 'trajectory', { silent: true });
     this.renderWaypoints();
@@ -140,7 +161,104 @@ export class ConfigForm {
     if (!$('motor-fields').hidden) {
       c.constraints.motor = { ...c.constraints.motor, slope: num($('f-slope')), deadband: num($('f-deadband')) };
     }
+    this.readOptions(c);
     return c;
+  }
+
+  // ---- the controller options and the realistic plant: each absent from the config (the
+  // report's behaviour) until set, a number left empty takes the server's default.
+  loadOptions(c) {
+    const scaling = c.trajectory?.time_scaling || {};
+    $('f-ts-mode').value = scaling.mode || 'none';
+    put($('f-ts-margin'), scaling.margin);
+    put($('f-ts-accel'), scaling.max_accel);
+    $('f-allocation').value = c.constraints?.allocation || 'clip';
+    const integral = isObject(c.lqr?.integral) ? c.lqr.integral : null;
+    $('f-lqi').checked = !!integral;
+    put($('f-lqi-along'), integral?.q?.[0]);
+    put($('f-lqi-cross'), integral?.q?.[1]);
+    put($('f-lqi-limit'), integral?.limit);
+    $('f-lqi-aw').value = integral?.anti_windup || 'conditional';
+    $('f-follower').value = c.path?.follower || 'heading';
+    put($('f-path-margin'), c.path?.margin);
+    put($('f-path-accel'), c.path?.max_accel);
+    const plant = isObject(c.plant) ? c.plant : null;
+    $('f-plant').checked = !!plant;
+    put($('f-motor-lag'), plant?.motor_lag);
+    put($('f-latency'), plant?.latency);
+    put($('f-ticks'), plant?.encoder_ticks);
+    put($('f-gain-l'), plant?.motor_gain?.[0]);
+    put($('f-gain-r'), plant?.motor_gain?.[1]);
+    put($('f-rscale-l'), plant?.wheel_radius_scale?.[0]);
+    put($('f-rscale-r'), plant?.wheel_radius_scale?.[1]);
+    put($('f-speed-noise'), plant?.wheel_speed_noise);
+    $('f-pose-source').value = plant?.pose_source || 'odometry';
+    put($('f-pose-noise-xy'), plant?.pose_noise?.[0]);
+    put($('f-pose-noise-t'), plant?.pose_noise?.[1]);
+    put($('f-seed'), plant?.seed);
+    // The options in use show, the others fold.
+    const used = (scaling.mode && scaling.mode !== 'none') || (c.constraints?.allocation && c.constraints.allocation !== 'clip')
+      || !!integral || (c.path?.follower && c.path.follower !== 'heading');
+    $('options-details').open = !!used;
+    $('plant-details').open = !!plant;
+    this.syncOptions();
+  }
+
+  readOptions(c) {
+    // Time scaling: left out while it is none with no figure set.
+    const had = isObject(c.trajectory.time_scaling) ? c.trajectory.time_scaling : {};
+    const scaling = { ...had };
+    const mode = $('f-ts-mode').value;
+    if (mode !== 'none' || 'mode' in had) scaling.mode = mode;
+    setNum(scaling, 'margin', $('f-ts-margin'));
+    setNum(scaling, 'max_accel', $('f-ts-accel'));
+    if (Object.keys(scaling).length) c.trajectory.time_scaling = scaling; else delete c.trajectory.time_scaling;
+
+    const allocation = $('f-allocation').value;
+    if (allocation !== 'clip' || 'allocation' in c.constraints) c.constraints.allocation = allocation;
+
+    if ($('f-lqi').checked) {
+      const integral = {};
+      setPair(integral, 'q', $('f-lqi-along'), $('f-lqi-cross'));
+      setNum(integral, 'limit', $('f-lqi-limit'));
+      integral.anti_windup = $('f-lqi-aw').value;
+      c.lqr.integral = integral;
+    }
+
+    const follower = $('f-follower').value;
+    if (follower !== 'heading' || 'follower' in c.path) c.path.follower = follower; else delete c.path.follower;
+    setNum(c.path, 'margin', $('f-path-margin'));
+    setNum(c.path, 'max_accel', $('f-path-accel'));
+
+    if ($('f-plant').checked) {
+      const plant = {};
+      setNum(plant, 'motor_lag', $('f-motor-lag'));
+      setNum(plant, 'latency', $('f-latency'));
+      setNum(plant, 'encoder_ticks', $('f-ticks'));
+      setPair(plant, 'motor_gain', $('f-gain-l'), $('f-gain-r'));
+      setPair(plant, 'wheel_radius_scale', $('f-rscale-l'), $('f-rscale-r'));
+      setNum(plant, 'wheel_speed_noise', $('f-speed-noise'));
+      plant.pose_source = $('f-pose-source').value;
+      setPair(plant, 'pose_noise', $('f-pose-noise-xy'), $('f-pose-noise-t'));
+      setNum(plant, 'seed', $('f-seed'));
+      c.plant = plant;
+    } else {
+      delete c.plant;
+    }
+  }
+
+  // The integral's and the plant's fields show while they are on.
+  syncOptions() {
+    $('lqi-fields').hidden = !$('f-lqi').checked;
+    $('plant-fields').hidden = !$('f-plant').checked;
+  }
+
+  // Sets the time scaling mode (the feasibility banner's one click) as if the user had.
+  setTimeScaling(mode) {
+    $('options-details').open = true;
+    const select = $('f-ts-mode');
+    select.value = mode;
+    select.dispatchEvent(new Event('input', { bubbles: true }));
   }
 
   // The constant point of a trajectory whose curves are both "1", or null.
@@ -272,6 +390,9 @@ export class ConfigForm {
     for (const { pointer, detail } of problems) {
       const el = this.fieldFor(pointer);
       if (el) this.markError(el, detail || 'invalid value', pointer);
+      // A field of a folded card: the card opens to show it.
+      const folded = el?.closest('details');
+      if (folded) folded.open = true;
       // A field on the other mode's panel is marked too, and named in the error line.
       if (!el || el.closest('[hidden]')) loose.push(pointer ? `${pointer}: ${detail}` : detail);
       else first = first || el;

@@ -1,6 +1,7 @@
 // The dashboard's wiring: the views, the controls and the one animation frame loop. What a
 // run is and does lives in run.js, the timeline in timeline.js, run B in overlay.js, the
-// fleet map and the alerts in fleetmap.js and alerts.js, the history in history.js.
+// fleet map and the alerts in fleetmap.js and alerts.js, the history in history.js, the
+// scorecard in scorecard.js, the form's feasibility banner in feasibility.js.
 // Incoming frames and summaries are only stored; everything is redrawn once per animation
 // frame.
 
@@ -23,28 +24,39 @@ import { SoftwareStop } from './estop.js';
 import { RunController } from './run.js';
 import { Timeline } from './timeline.js';
 import { Overlay } from './overlay.js';
+import { ScorecardView } from './scorecard.js';
+import { FeasibilityBanner } from './feasibility.js';
 
 const $ = (id) => document.getElementById(id);
 // The views, in the order of their tabs; a view is shown by its tab and `view-NAME`.
-const VIEWS = ['sim', 'sessions', 'robots', 'history'];
+const VIEWS = ['sim', 'sessions', 'robots', 'history', 'scorecard'];
 
 const api = new Api(takeToken());
 const store = new FrameStore();
 
 // ---------------------------------------------------------------- the Simulation view
 const form = new ConfigForm($('config-form'), {
-  onChange: () => { updateScene(); syncInputViews(); check.soon(); scheduleDraw(); },
+  onChange: () => { updateScene(); syncInputViews(); formChecks(); scheduleDraw(); },
 });
 const field = new FieldView($('field'), {
   onWaypointsChange: (waypoints, { live }) => {
     form.setWaypoints(waypoints, { live });
     updateScene();
-    if (!live) check.soon();
+    if (!live) formChecks();
   },
   onCoords: (x, y) => { $('field-coords').textContent = `x ${x.toFixed(2)} m, y ${y.toFixed(2)} m`; },
 });
 field.requestRender = () => scheduleDraw();
 const check = new FormCheck(api, form, field);
+const feasibility = new FeasibilityBanner(api, form, {
+  box: $('feasibility'), text: $('feasibility-text'), fix: $('feasibility-fix'),
+}, { fix: () => form.setTimeScaling('auto') });
+// The server's checks of the form as it is edited: its fields, and whether the robot can
+// follow its trajectory.
+function formChecks() {
+  check.soon();
+  feasibility.soon();
+}
 field.setStore(store);
 
 // The time plots share one time axis; a cursor on one shows the instant on the others and on
@@ -157,6 +169,32 @@ const historyView = new HistoryView(api, {
   onOpen: (r) => { showView('sim'); timeline.stop(); controller.openRecord(r.id); },
   onOverlay: (r) => overlayRecord(r),
 });
+
+// The scorecard: a row opens as the run shown, two picked rows as A and B.
+const scorecardView = new ScorecardView(api, {
+  source: $('sc-source'), scenarios: $('sc-scenarios'), variants: $('sc-variants'),
+  patchName: $('sc-patch-name'), patch: $('sc-patch'), patchError: $('sc-patch-error'),
+  seeds: $('sc-seeds'), seedsError: $('sc-seeds-error'), run: $('sc-run'), cancel: $('sc-cancel'),
+  progress: $('sc-progress'), progressText: $('sc-progress-text'), status: $('sc-status'), error: $('sc-error'),
+  summary: $('sc-summary'), summaryBody: $('sc-summary-body'), rows: $('sc-rows'), rowsBody: $('sc-rows-body'),
+  overlay: $('sc-overlay'), results: $('sc-results'),
+}, {
+  formConfig: () => form.read(),
+  onOpen: (config, body, label) => showSimulated(config, body, label),
+  onOverlay: (a, b) => {
+    showSimulated(a.config, a.body, a.label);
+    overlay.load(b.body.frames, b.body.metrics, b.config, b.label);
+  },
+  onError: (error) => showError(error),
+});
+
+// A batch run (POST /api/v1/simulate) shown as a run that is over, with a label for it.
+function showSimulated(config, { frames, metrics }, label) {
+  showView('sim');
+  timeline.stop();
+  controller.show(config, frames, metrics, 'finished', { id: null, session: null, label });
+  formChecks();
+}
 
 function openSession(id) {
   showView('sim');
@@ -314,7 +352,7 @@ function stateChanged() {
   $('pause-btn').disabled = !(state === 'running' || state === 'paused');
   $('pause-btn').textContent = state === 'paused' ? 'Resume' : 'Pause';
   $('csv-btn').disabled = run.id === null && run.record === null;
-  $('session-label').textContent = run.record
+  $('session-label').textContent = run.record?.label ? run.record.label : run.record
     ? `run ${run.record.id} (session ${run.record.session}${run.robot ? ` on ${run.robot}` : ''})`
     : run.id ? `session ${run.id}${run.robot ? ` on ${run.robot}` : ''}` : '';
   updateScene();
@@ -368,11 +406,11 @@ async function exportCsv() {
   if (run.id !== null) {
     try { text = await api.framesCsv(run.id); } catch { /* the page's frames below */ }
   }
-  download(`ddrive-${run.record ? `run-${run.record.id}` : `session-${run.id}`}.csv`, text ?? storeCsv(store), 'text/csv');
+  download(`ddrive-${run.record?.label ? 'simulated' : run.record ? `run-${run.record.id}` : `session-${run.id}`}.csv`, text ?? storeCsv(store), 'text/csv');
 }
 
 async function exportPng() {
-  const name = run.record ? `run ${run.record.id}` : run.id ? `session ${run.id}` : '';
+  const name = run.record?.label ? 'simulated' : run.record ? `run ${run.record.id}` : run.id ? `session ${run.id}` : '';
   const caption = name ? `ddrive ${name} (${run.config?.mode}), t = ${$('m-t').textContent}` : 'ddrive';
   const inputs = { unicycle: 'Inputs: V [m/s], ω [rad/s]', wheels: 'Inputs: ω_L, ω_R [rad/s]', commands: 'Inputs: wheel commands [counts], ±255 limits' };
   const blob = await plotsPng($('field'), [
@@ -426,7 +464,7 @@ async function loadCatalog() {
     form.setCurves(curves);
     form.load(form.read());
     renderPresets(presets);
-    check.soon();
+    formChecks();
     hideBanner();
   } catch (error) {
     const unauthorized = error instanceof ApiError && error.status === 401;
@@ -451,7 +489,7 @@ function renderPresets(presets) {
       // A run that is over gives way to the preset; a live one stays on screen.
       if ((run.id !== null || run.record) && !controller.running()) controller.detach();
       form.load(p.config);
-      check.soon();
+      formChecks();
       syncInputViews();
       const commands = document.querySelector('input[name=input-view][value=commands]');
       if (p.config.constraints?.enabled && !commands.disabled) setInputView('commands');
@@ -527,6 +565,7 @@ function showView(name) {
   sessionsView.setVisible(name === 'sessions');
   robotsView.setVisible(name === 'robots');
   historyView.setVisible(name === 'history');
+  scorecardView.setVisible(name === 'scorecard');
   if (name === 'sessions') refreshSessions();
   if (name === 'sim') { field.resize(); scheduleDraw(); }
 }
@@ -574,7 +613,7 @@ document.addEventListener('keydown', (event) => {
 // For the browser tests and for scripting from the console.
 window.ddrive = {
   api, store, run, form, field, plots, timeAxis, overlay, fleetMap, alerts, history: historyView,
-  robots: robotsView, controller, timeline,
+  robots: robotsView, controller, timeline, scorecard: scorecardView, feasibility,
   dropStream: () => run.stream?.drop(),
 };
 

@@ -1,0 +1,420 @@
+// The Scorecard view: a suite (the standard one, some of its scenarios, or the form's config
+// as one scenario) x variants (the standard suite's controller options, and a JSON merge patch
+// typed in) x seeds, run in the background (POST /api/v1/compare/jobs, polled for a progress
+// bar, DELETE to cancel); the summary per variant sorted by the chosen figure with the best per
+// column marked (the server's `best`), and the row of every run, each of which opens that run
+// in the Simulation view (its config simulated again), two of them as A and B.
+
+import { ApiError } from './api.js';
+import { suiteRunConfig } from './patch.js';
+
+const POLL_MS = 200;
+
+// The figures of the summary table, in its order: how each is shown and which way is better.
+// `digits` for toFixed, `percent` for a share shown in %.
+export const FIGURES = [
+  { key: 'rms_error', label: 'RMS error [m]', digits: 4 },
+  { key: 'mean_error_after_2s', label: 'mean error after 2 s [m]', digits: 4 },
+  { key: 'max_error', label: 'max error [m]', digits: 4 },
+  { key: 'final_error', label: 'final error [m]', digits: 4 },
+  { key: 'path_deviation_rms', label: 'path deviation RMS [m]', digits: 4 },
+  { key: 'saturated_fraction', label: 'saturated', percent: true },
+  { key: 'effort', label: 'effort [m²/s² + rad²/s²]', digits: 4 },
+  { key: 'smoothness', label: 'smoothness [rad/s²]', digits: 3 },
+  { key: 'time_to_finish', label: 'finished at [s]', digits: 2 },
+  { key: 'waypoint_share', label: 'waypoints', percent: true, higher: true },
+  { key: 'compute_us_mean', label: 'compute mean [µs]', digits: 2 },
+  { key: 'compute_us_p99', label: 'compute p99 [µs]', digits: 2 },
+];
+
+// The figures of a run's row.
+export const ROW_FIGURES = ['rms_error', 'mean_error_after_2s', 'max_error', 'final_error', 'path_deviation_rms',
+  'saturated_fraction', 'time_to_finish'].map((key) => FIGURES.find((f) => f.key === key));
+
+export function formatFigure(figure, value) {
+  if (value === null || value === undefined || !Number.isFinite(Number(value))) return '–';
+  return figure.percent ? `${(100 * Number(value)).toFixed(1)} %` : Number(value).toFixed(figure.digits);
+}
+
+// Seeds as typed ("1, 2 3"): whole numbers, or null when one is not.
+export function parseSeeds(text) {
+  const parts = String(text).split(/[\s,]+/).filter(Boolean);
+  if (!parts.length) return null;
+  const seeds = parts.map(Number);
+  return seeds.every((s) => Number.isInteger(s) && s >= 0) ? seeds : null;
+}
+
+const make = (tag, props = {}, children = []) => {
+  const el = document.createElement(tag);
+  for (const [k, v] of Object.entries(props)) {
+    if (k === 'dataset') Object.assign(el.dataset, v);
+    else if (k in el && !k.startsWith('aria')) el[k] = v;
+    else el.setAttribute(k, v);
+  }
+  el.append(...children);
+  return el;
+};
+
+export class ScorecardView {
+  // els: {source (the radios' fieldset), scenarios, variants, patchName, patch, patchError,
+  //       seeds, seedsError, run, cancel, progress, progressText, status, error, summary,
+  //       summaryBody, rows, rowsBody, overlay, results}
+  // formConfig() gives the form's config; onOpen(config, body, label) shows a simulated run;
+  // onOverlay(a, b) shows a and draws b over it (each {config, body, label}).
+  constructor(api, els, { formConfig, onOpen, onOverlay, onError }) {
+    this.api = api;
+    this.els = els;
+    this.formConfig = formConfig;
+    this.onOpen = onOpen;
+    this.onOverlay = onOverlay;
+    this.onError = onError;
+    this.standard = null;  // the standard suite, once fetched
+    this.suite = null;     // the suite of the job shown, as sent
+    this.job = null;       // {id, state, done, total, result?}
+    this.card = null;      // the job's result
+    this.sort = { key: 'rms_error', descending: false };
+    this.seq = 0;
+    this.selected = [];    // row indices picked for A and B, in the order picked
+    els.source.addEventListener('change', () => this.syncSource());
+    els.patch.addEventListener('input', () => this.checkPatch());
+    els.seeds.addEventListener('input', () => this.clearFieldError(els.seeds, els.seedsError));
+    els.run.addEventListener('click', () => this.start());
+    els.cancel.addEventListener('click', () => this.cancel());
+    els.overlay.addEventListener('click', () => this.overlaySelected());
+    els.summary.querySelector('thead').addEventListener('click', (event) => {
+      const button = event.target.closest('button[data-sort]');
+      if (!button) return;
+      const key = button.dataset.sort;
+      const figure = FIGURES.find((f) => f.key === key);
+      const first = key === 'variant' ? false : !!figure?.higher;
+      this.sort = this.sort.key === key ? { key, descending: !this.sort.descending } : { key, descending: first };
+      this.renderSummary();
+    });
+    els.rowsBody.addEventListener('click', (event) => {
+      const button = event.target.closest('button[data-open]');
+      if (button) this.openRow(Number(button.dataset.open));
+    });
+    els.rowsBody.addEventListener('change', (event) => {
+      const box = event.target.closest('input[data-pick]');
+      if (!box) return;
+      const index = Number(box.dataset.pick);
+      this.selected = this.selected.filter((i) => i !== index);
+      if (box.checked) this.selected.push(index);
+      // Two at most: a third pick drops the oldest.
+      while (this.selected.length > 2) {
+        const dropped = this.selected.shift();
+        const other = els.rowsBody.querySelector(`input[data-pick="${dropped}"]`);
+        if (other) other.checked = false;
+      }
+      this.syncOverlayButton();
+    });
+    this.buildSummaryHead();
+    this.renderResults();
+  }
+
+  setVisible(visible) {
+    if (visible && !this.standard) this.loadStandard();
+  }
+
+  async loadStandard() {
+    const { els } = this;
+    try {
+      this.standard = await this.api.standardSuite();
+    } catch (error) {
+      els.scenarios.replaceChildren(make('p', { className: 'muted', textContent: 'the standard suite is unavailable' }));
+      this.onError(error);
+      return;
+    }
+    const box = (name, i, label, checked) => make('div', { className: 'check' }, [
+      make('input', { type: 'checkbox', id: `sc-${name}-${i}`, checked, dataset: { index: String(i) } }),
+      make('label', { htmlFor: `sc-${name}-${i}`, textContent: label }),
+    ]);
+    els.scenarios.replaceChildren(...this.standard.scenarios.map((s, i) => box('scenario', i, s.name, true)));
+    els.variants.replaceChildren(...this.standard.variants.map((v, i) => {
+      const row = box('variant', i, v.name, i === 0);
+      row.title = JSON.stringify(v.patch ?? {});
+      return row;
+    }));
+    els.seeds.value = (this.standard.seeds ?? [1]).join(', ');
+    this.syncSource();
+  }
+
+  source() { return this.els.source.querySelector('input[type=radio]:checked')?.value || 'standard'; }
+
+  syncSource() {
+    this.els.scenarios.closest('fieldset').hidden = this.source() !== 'standard';
+  }
+
+  picked(box) { return [...box.querySelectorAll('input[type=checkbox]:checked')].map((el) => Number(el.dataset.index)); }
+
+  // The typed patch: null when empty, an object, or undefined (and marked) when it is not one.
+  checkPatch() {
+    const { patch, patchError } = this.els;
+    this.clearFieldError(patch, patchError);
+    const text = patch.value.trim();
+    if (!text) return null;
+    let value;
+    try {
+      value = JSON.parse(text);
+    } catch (error) {
+      this.fieldError(patch, patchError, `not JSON: ${error.message}`);
+      return undefined;
+    }
+    if (value === null || typeof value !== 'object' || Array.isArray(value)) {
+      this.fieldError(patch, patchError, 'a JSON merge patch is an object, e.g. {"lqr": {"q": [2, 2, 1]}}');
+      return undefined;
+    }
+    return value;
+  }
+
+  fieldError(el, box, message) {
+    el.setAttribute('aria-invalid', 'true');
+    box.textContent = message;
+    box.hidden = false;
+  }
+
+  clearFieldError(el, box) {
+    el.removeAttribute('aria-invalid');
+    box.textContent = '';
+    box.hidden = true;
+  }
+
+  // The suite the controls describe, or null (with the fields marked) when they do not make one.
+  buildSuite() {
+    const { els } = this;
+    const patch = this.checkPatch();
+    const seeds = parseSeeds(els.seeds.value);
+    this.clearFieldError(els.seeds, els.seedsError);
+    if (!seeds) this.fieldError(els.seeds, els.seedsError, 'whole numbers of 0 or more, e.g. 1, 2, 3');
+    if (patch === undefined || !seeds) return null;
+    const variants = this.standard ? this.picked(els.variants).map((i) => structuredClone(this.standard.variants[i])) : [];
+    if (patch) variants.push({ name: els.patchName.value.trim() || 'my patch', patch });
+    if (!variants.length) {
+      this.showError('Pick a variant, or type a patch.');
+      return null;
+    }
+    let scenarios;
+    if (this.source() === 'form') {
+      scenarios = [{ name: 'the form', config: this.formConfig() }];
+    } else {
+      if (!this.standard) { this.showError('The standard suite has not loaded.'); return null; }
+      scenarios = this.picked(els.scenarios).map((i) => structuredClone(this.standard.scenarios[i]));
+      if (!scenarios.length) { this.showError('Pick a scenario.'); return null; }
+    }
+    return { scenarios, variants, seeds };
+  }
+
+  showError(message) {
+    this.els.error.textContent = message;
+    this.els.error.hidden = !message;
+  }
+
+  // The server's 422 placed next to the field its pointer names: the typed patch's variant,
+  // the seeds, else the error line (with the pointer).
+  showProblems(error, suite) {
+    const { els } = this;
+    const typed = suite.variants.length - 1;
+    const hasTyped = suite.variants[typed] && els.patch.value.trim() !== '';
+    const loose = [];
+    for (const { pointer, detail } of error.problems) {
+      const text = detail.startsWith(pointer) ? detail : `${pointer}: ${detail}`;
+      if (hasTyped && (pointer === `/variants/${typed}` || pointer.startsWith(`/variants/${typed}/`))) {
+        this.fieldError(els.patch, els.patchError, text);
+      } else if (pointer.startsWith('/seeds')) {
+        this.fieldError(els.seeds, els.seedsError, text);
+      } else {
+        loose.push(text);
+      }
+    }
+    if (!error.problems.length) loose.push(`${error.status}: ${error.message}`);
+    this.showError(loose.join('; '));
+  }
+
+  async start() {
+    const { els } = this;
+    this.showError('');
+    const suite = this.buildSuite();
+    if (!suite) return;
+    const seq = ++this.seq;
+    els.run.disabled = true;
+    let job;
+    try {
+      job = await this.api.startCompare(suite);
+    } catch (error) {
+      els.run.disabled = false;
+      if (error instanceof ApiError && (error.status === 422 || error.status === 400 || error.status === 413)) this.showProblems(error, suite);
+      else if (error instanceof ApiError) this.showError(`${error.status}: ${error.message}`);
+      else this.onError(error);
+      return;
+    }
+    this.suite = suite;
+    this.card = null;
+    this.selected = [];
+    this.showJob(job);
+    this.renderResults();
+    els.cancel.disabled = false;
+    try {
+      while (job.state === 'running') {
+        await new Promise((r) => setTimeout(r, POLL_MS));
+        if (seq !== this.seq) return;
+        job = await this.api.compareJob(job.id);
+        if (seq !== this.seq) return;
+        this.showJob(job);
+      }
+      if (job.state === 'done') {
+        this.card = job.result;
+        this.renderResults();
+      }
+    } catch (error) {
+      // A job cancelled (and so forgotten) while a poll was under way is not an error.
+      if (seq === this.seq && !(error instanceof ApiError && error.status === 404)) this.showError(`${error.status ?? ''} ${error.message}`.trim());
+    } finally {
+      if (seq === this.seq) {
+        els.run.disabled = false;
+        els.cancel.disabled = true;
+      }
+    }
+  }
+
+  showJob(job) {
+    const { progress, progressText, status } = this.els;
+    this.job = job;
+    const share = job.total > 0 ? job.done / job.total : 0;
+    progress.max = 1;
+    progress.value = share;
+    progress.setAttribute('aria-valuetext', `${Math.round(100 * share)} %`);
+    progressText.textContent = `${job.done} of ${job.total} runs, ${Math.round(100 * share)} %`;
+    status.textContent = job.state === 'running' ? 'Running…' : job.state === 'done' ? `Done: ${job.total} runs.` : `Cancelled after ${job.done} of ${job.total} runs.`;
+  }
+
+  async cancel() {
+    const job = this.job;
+    if (!job || job.state !== 'running') return;
+    this.seq += 1;  // the poll loop stops
+    this.els.cancel.disabled = true;
+    try {
+      await this.api.cancelCompare(job.id);
+    } catch (error) {
+      if (!(error instanceof ApiError && error.status === 404)) this.showError(`${error.status ?? ''} ${error.message}`.trim());
+    }
+    this.showJob({ ...job, state: 'cancelled' });
+    this.els.run.disabled = false;
+  }
+
+  // ---- tables
+  buildSummaryHead() {
+    const tr = make('tr', {}, [
+      make('th', { scope: 'col', dataset: { key: 'variant' } }, [make('button', { type: 'button', className: 'sort', textContent: 'variant', dataset: { sort: 'variant' } })]),
+      make('th', { scope: 'col', className: 'num', textContent: 'rows' }),
+      ...FIGURES.map((f) => make('th', { scope: 'col', className: 'num', dataset: { key: f.key } }, [
+        make('button', { type: 'button', className: 'sort', textContent: f.label, dataset: { sort: f.key }, title: f.higher ? 'higher is better' : 'lower is better' }),
+      ])),
+      make('th', { scope: 'col', className: 'num', textContent: 'finished' }),
+    ]);
+    this.els.summary.querySelector('thead').replaceChildren(tr);
+  }
+
+  renderResults() {
+    const { results, overlay } = this.els;
+    results.hidden = !this.card;
+    overlay.disabled = true;
+    if (!this.card) return;
+    this.renderSummary();
+    this.renderRows();
+  }
+
+  // The summary in the order chosen: by a figure (a missing one last), by name, or as sent.
+  sortedSummary() {
+    const { key, descending } = this.sort;
+    const list = [...this.card.summary];
+    if (key === 'variant') {
+      list.sort((a, b) => a.variant.localeCompare(b.variant));
+    } else {
+      const v = (s) => (Number.isFinite(s[key]) ? s[key] : null);
+      list.sort((a, b) => {
+        const x = v(a);
+        const y = v(b);
+        if (x === null || y === null) return (x === null) - (y === null);
+        return descending ? y - x : x - y;
+      });
+    }
+    if (key === 'variant' && descending) list.reverse();
+    return list;
+  }
+
+  renderSummary() {
+    const { summary, summaryBody } = this.els;
+    const { key, descending } = this.sort;
+    for (const th of summary.querySelectorAll('thead th[data-key]')) {
+      if (th.dataset.key === key) th.setAttribute('aria-sort', descending ? 'descending' : 'ascending');
+      else th.removeAttribute('aria-sort');
+    }
+    const best = this.card.best || {};
+    summaryBody.replaceChildren(...this.sortedSummary().map((s) => make('tr', { dataset: { variant: s.variant } }, [
+      make('th', { scope: 'row', textContent: s.variant }),
+      make('td', { className: 'num', textContent: String(s.rows) }),
+      ...FIGURES.map((f) => {
+        const isBest = best[f.key] === s.variant;
+        const td = make('td', { className: `num${isBest ? ' best' : ''}`, dataset: { key: f.key, value: String(s[f.key]) } },
+          [formatFigure(f, s[f.key])]);
+        if (isBest) td.append(make('span', { className: 'sr-only', textContent: ' (best)' }));
+        return td;
+      }),
+      make('td', { className: 'num', textContent: `${s.finished} of ${s.rows}` }),
+    ])));
+  }
+
+  renderRows() {
+    const { rowsBody } = this.els;
+    rowsBody.replaceChildren(...this.card.rows.map((r, i) => {
+      const name = `${r.scenario} × ${r.variant}, seed ${r.seed}`;
+      return make('tr', { dataset: { index: String(i) } }, [
+        make('td', {}, [make('input', { type: 'checkbox', dataset: { pick: String(i) }, 'aria-label': `Pick ${name} for A/B` })]),
+        make('th', { scope: 'row', textContent: r.scenario }),
+        make('td', { textContent: r.variant }),
+        make('td', { className: 'num', textContent: String(r.seed) }),
+        ...ROW_FIGURES.map((f) => make('td', { className: 'num', dataset: { key: f.key, value: String(r[f.key]) } }, [formatFigure(f, r[f.key])])),
+        make('td', { className: 'num', dataset: { key: 'waypoints' } }, [r.waypoint_count ? `${r.waypoints_reached}/${r.waypoint_count}` : '–']),
+        make('td', { dataset: { key: 'stop_reason' }, textContent: r.stop_reason }),
+        make('td', {}, [make('button', { type: 'button', textContent: 'Open', dataset: { open: String(i) }, 'aria-label': `Open ${name}` })]),
+      ]);
+    }));
+    this.syncOverlayButton();
+  }
+
+  syncOverlayButton() {
+    this.els.overlay.disabled = this.selected.length !== 2;
+  }
+
+  // Row i of the scorecard as a run: its config (the scenario's, the variant's patch merged
+  // in, the seed set) simulated again.
+  async simulateRow(i) {
+    const row = this.card.rows[i];
+    const scenario = this.suite.scenarios.findIndex((s) => s.name === row.scenario);
+    const variant = this.suite.variants.findIndex((v) => v.name === row.variant);
+    const config = suiteRunConfig(this.suite, scenario, variant, row.seed);
+    const body = await this.api.simulate(config);
+    return { config, body, label: `${row.scenario} × ${row.variant}, seed ${row.seed}` };
+  }
+
+  async openRow(i) {
+    try {
+      const { config, body, label } = await this.simulateRow(i);
+      this.onOpen(config, body, label);
+    } catch (error) { this.onError(error); }
+  }
+
+  async overlaySelected() {
+    if (this.selected.length !== 2) return;
+    const button = this.els.overlay;
+    button.disabled = true;
+    try {
+      const [a, b] = await Promise.all(this.selected.map((i) => this.simulateRow(i)));
+      this.onOverlay(a, b);
+    } catch (error) {
+      this.onError(error);
+    } finally {
+      this.syncOverlayButton();
+    }
+  }
+}
