@@ -16,13 +16,14 @@ let browser;
 let page;
 const { skip } = dashboardFixture({ emulate: 1 }, (f) => ({ server, browser, page } = f));
 
-const VIEWS = ['sim', 'sessions', 'robots', 'history'];
+const VIEWS = ['sim', 'sessions', 'robots', 'history', 'scorecard'];
 
 async function show(view) {
   await page.click(`.view-tab[data-view=${view}]`);
   await page.waitForSelector(`#view-${view}:not([hidden])`);
   if (view === 'robots') await page.waitForFunction(() => document.querySelector('#robots-body tr[data-kind=robot]'));
   if (view === 'history') await page.waitForFunction(() => !document.querySelector('#history-status').textContent.startsWith('Loading'));
+  if (view === 'scorecard') await page.waitForSelector('#sc-scenarios input[type=checkbox]');
   await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
 }
 

@@ -197,6 +197,24 @@ test('the scorecard is worked from the keyboard: sort, pick, overlay, open', { s
   assert.equal(await page.evaluate(() => window.ddrive.run.metrics.rms_error), card.rows[1].rms_error);
 });
 
+test('the form\'s config runs as the one scenario of a suite', { skip }, async () => {
+  await page.click('.view-tab[data-view=sim]');
+  await page.click('#presets button[data-preset="point"]');
+  const config = await page.evaluate(() => window.ddrive.form.read());
+  await showScorecard();
+  await page.check('#sc-source-form');
+  assert.equal(await page.isHidden('#sc-scenarios'), true, 'no scenarios to pick');
+  await pick('sc-variants', [VARIANTS[0]]);
+  const started = page.waitForResponse((r) => r.url().endsWith('/api/v1/compare/jobs') && r.request().method() === 'POST');
+  await page.click('#sc-run');
+  assert.deepEqual(JSON.parse((await started).request().postData()).scenarios, [{ name: 'the form', config }]);
+  await page.waitForFunction(() => document.querySelector('#sc-status').textContent === 'Done: 1 run.');
+  assert.deepEqual(await page.$$eval('#sc-rows-body tr th', (ths) => ths.map((th) => th.textContent)), ['the form']);
+  // The point is reached: the row says so.
+  assert.equal(await page.textContent('#sc-rows-body td[data-key=stop_reason]'), 'reached');
+  await page.check('#sc-source-standard');
+});
+
 test('a cancelled job stops and says how far it got', { skip }, async () => {
   await showScorecard();
   await pick('sc-scenarios', await page.$$eval('#sc-scenarios label', (ls) => ls.map((l) => l.textContent)));

@@ -1,11 +1,13 @@
-// The dashboard's pure modules, in Node: the frame store, the plot decimation and the stream
-// message decoding.
+// The dashboard's pure modules, in Node: the frame store, the plot decimation, the stream
+// message decoding, the JSON merge patch of a scorecard's runs and the seeds as typed.
 
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { FrameStore } from '../../web/js/store.js';
 import { Decimator } from '../../web/js/decimate.js';
 import { decodeSessionMessage } from '../../web/js/stream.js';
+import { mergePatch, patchConfig, suiteRunConfig } from '../../web/js/patch.js';
+import { parseSeeds } from '../../web/js/scorecard.js';
 
 function frame(step, extra = {}) {
   return {
@@ -152,4 +154,52 @@ test('a session stream fills dropped steps from REST, before it passes the end o
   assert.equal(resets, 2);
   assert.deepEqual(got, [0, 1]);
   stream.close();
+});
+
+test('a JSON merge patch is RFC 7396\'s (its appendix A) and leaves its arguments alone', () => {
+  const cases = [
+    [{ a: 'b' }, { a: 'c' }, { a: 'c' }],
+    [{ a: 'b' }, { b: 'c' }, { a: 'b', b: 'c' }],
+    [{ a: 'b' }, { a: null }, {}],
+    [{ a: 'b', b: 'c' }, { a: null }, { b: 'c' }],
+    [{ a: ['b'] }, { a: 'c' }, { a: 'c' }],
+    [{ a: 'c' }, { a: ['b'] }, { a: ['b'] }],
+    [{ a: { b: 'c' } }, { a: { b: 'd', c: null } }, { a: { b: 'd' } }],
+    [{ a: [{ b: 'c' }] }, { a: [1] }, { a: [1] }],
+    [['a', 'b'], ['c', 'd'], ['c', 'd']],
+    [{ a: 'b' }, ['c'], ['c']],
+    [{ a: 'foo' }, null, null],
+    [{ a: 'foo' }, 'bar', 'bar'],
+    [{ e: null }, { a: 1 }, { e: null, a: 1 }],
+    [[1, 2], { a: 'b', c: null }, { a: 'b' }],
+    [{}, { a: { bb: { ccc: null } } }, { a: { bb: {} } }],
+  ];
+  for (const [target, patch, want] of cases) {
+    const before = JSON.stringify(target);
+    assert.deepEqual(mergePatch(target, patch), want, `${before} + ${JSON.stringify(patch)}`);
+    assert.equal(JSON.stringify(target), before);
+  }
+});
+
+test('a scorecard run\'s config: the variant merged in, a general motor figure over the per-wheel ones, the seed on a realistic plant', () => {
+  const perWheel = { constraints: { enabled: true, motor: { left: { slope: 12, forward: { slope: 11, deadband: 90 } }, right: { slope: 14 } } } };
+  // As the server's patch_config: the patch's slope replaces every per-wheel slope it covers.
+  assert.deepEqual(patchConfig(perWheel, { constraints: { motor: { slope: 13 } } }).constraints.motor,
+    { left: { forward: { deadband: 90 } }, right: {}, slope: 13 });
+  assert.deepEqual(patchConfig(perWheel, { constraints: { motor: { left: { slope: 10 } } } }).constraints.motor,
+    { left: { slope: 10, forward: { deadband: 90 } }, right: { slope: 14 } });
+  const suite = {
+    scenarios: [{ name: 'ideal', config: { duration: 5 } }, { name: 'lab', config: { duration: 5, plant: { motor_lag: 0.06, seed: 1 } } }],
+    variants: [{ name: 'as given' }, { name: 'auto', patch: { trajectory: { time_scaling: { mode: 'auto' } } } }],
+    seeds: [7],
+  };
+  assert.deepEqual(suiteRunConfig(suite, 0, 0, 7), { duration: 5 }, 'the report\'s plants draw nothing: no seed');
+  assert.deepEqual(suiteRunConfig(suite, 1, 1, 7), { duration: 5, plant: { motor_lag: 0.06, seed: 7 }, trajectory: { time_scaling: { mode: 'auto' } } });
+  assert.equal(suite.scenarios[1].config.plant.seed, 1, 'the suite is left alone');
+});
+
+test('seeds as typed: whole numbers of 0 or more, separated by commas or spaces', () => {
+  assert.deepEqual(parseSeeds('1, 2 3'), [1, 2, 3]);
+  assert.deepEqual(parseSeeds(' 0 '), [0]);
+  for (const bad of ['', '1.5', '-1', 'a', '1,,x']) assert.equal(parseSeeds(bad), null, bad);
 });

@@ -284,7 +284,7 @@ export class ScorecardView {
     progress.value = share;
     progress.setAttribute('aria-valuetext', `${Math.round(100 * share)} %`);
     progressText.textContent = `${job.done} of ${job.total} runs, ${Math.round(100 * share)} %`;
-    status.textContent = job.state === 'running' ? 'Running…' : job.state === 'done' ? `Done: ${job.total} runs.` : `Cancelled after ${job.done} of ${job.total} runs.`;
+    status.textContent = job.state === 'running' ? 'Running…' : job.state === 'done' ? `Done: ${job.total} ${job.total === 1 ? 'run' : 'runs'}.` : `Cancelled after ${job.done} of ${job.total} runs.`;
   }
 
   async cancel() {
