@@ -246,7 +246,12 @@ ControlStep CrosstrackFollower::update(long step, const Pose& pose) noexcept {
   // From rest at max_accel: the robot starts still, and a start off the path's heading is
   // then mended at low speed.
   const double start_ramp = max_accel_ * static_cast<double>(step + 1) * dt_;
-  const double v_d = std::max(std::min(speed_at(here.s), start_ramp), kMinReferenceSpeed);
+  // Slower while facing off the path's heading (x cos^2 e_theta, as in the end approach):
+  // a robot that drives on at full speed while it turns carries its lateral error into the
+  // next corner.
+  const double facing = std::max(0.0, std::cos(out.error(2)));
+  const double v_d =
+      std::max(std::min(speed_at(here.s), start_ramp) * facing * facing, kMinReferenceSpeed);
   // The turn the path makes over the step ahead, as the trajectory reference's omega_d is
   // its chords' turn: a curvature that starts mid-step is felt in that step, not the next.
   const double heading_ahead = path_.at(here.s + v_d * dt_).heading;

@@ -91,14 +91,15 @@ TEST(CrosstrackFollower, SlowsBeforeASharpTurnToFitTheWheelLimits) {
 
 TEST(CrosstrackFollower, ReachesTheFastCircleTheHeadingFollowerCircles) {
   // Report Fig. 5: Q = I, R = I at 0.8 m/s on the ideal plant. The heading follower reaches
-  // only its first waypoint; the cross-track one all but the first corner, which it passes
-  // 5.06 cm off after starting 22.5 degrees off the first chord; with integral action all 9.
+  // only its first waypoint; the cross-track one all 9: it starts 22.5 degrees off the first
+  // chord and slows while it turns (x cos^2 of the heading error), passing the first corner
+  // 4.97 cm off (5.06 cm without slowing: a miss); with integral action all 9 too.
   Simulation heading(fast_circle_scenario());
   run_to_end(heading);
   EXPECT_EQ(heading.metrics().waypoints_reached, 1);
   Simulation follower(crosstrack(fast_circle_scenario()));
   run_to_end(follower);
-  EXPECT_GE(follower.metrics().waypoints_reached, 8);
+  EXPECT_EQ(follower.metrics().waypoints_reached, 9);
   EXPECT_EQ(follower.metrics().stop_reason, StopReason::kReached);
   RunConfig with_integral = crosstrack(fast_circle_scenario());
   with_integral.integral = IntegralConfig{{2.0, 2.0}, 0.5, AntiWindup::kConditional};
