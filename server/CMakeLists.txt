@@ -26,11 +26,9 @@ target_compile_definitions(ddrive_server_lib PUBLIC BOOST_BEAST_USE_STD_STRING_V
 target_link_libraries(ddrive_server_lib PUBLIC ddrive_api Boost::headers OpenSSL::SSL
   OpenSSL::Crypto spdlog::spdlog Threads::Threads PRIVATE ddrive_warnings)
 
-add_executable(ddrive-server src/main.cc)
-target_compile_definitions(ddrive-server PRIVATE DDRIVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(ddrive-server PRIVATE ddrive_server_lib ddrive_robot_server CLI11::CLI11 ddrive_warnings)
-
 # Robots: the bridge library, persistence, and the emulated robot.
 add_subdirectory(persistence)
 add_subdirectory(robot)
 add_subdirectory(robot_emulator)
+# The program: the server library and the robot side, wired together by main().
+add_subdirectory(app)

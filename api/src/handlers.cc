@@ -403,12 +403,4 @@ StreamCommand parse_stream_command(std::string_view message) {
   return command;
 }
 
-void append_hello_prefix(std::string& out, const SessionSnapshot& session) {
-  out += "{\"type\":\"hello\",\"session\":";
-  append_summary_json(out, session);
-  out += ",\"config\":";
-  out += session.config_json ? *session.config_json : std::string("null");
-  out += ",\"frames\":[";
-}
-
 }  // namespace ddrive::api

@@ -53,22 +53,27 @@ std::string_view reason_phrase(int status) {
   }
 }
 
-std::string problem_json(int status, std::string_view detail, std::string_view pointer) {
-  std::string out = R"({"type":"about:blank","title":)";
-  append_json_string(out, reason_phrase(status));
+void append_problem_members(std::string& out, const Problem& problem) {
+  out += ",\"title\":";
+  append_json_string(out, reason_phrase(problem.status));
   out += ",\"status\":";
-  out += std::to_string(status);
+  out += std::to_string(problem.status);
   out += ",\"detail\":";
-  append_json_string(out, detail);
-  if (!pointer.empty()) {
+  append_json_string(out, problem.detail);
+  if (!problem.pointer.empty()) {
     out += ",\"pointer\":";
-    append_json_string(out, pointer);
+    append_json_string(out, problem.pointer);
     out += ",\"errors\":[{\"pointer\":";
-    append_json_string(out, pointer);
+    append_json_string(out, problem.pointer);
     out += ",\"detail\":";
-    append_json_string(out, detail);
+    append_json_string(out, problem.detail);
     out += "}]";
   }
+}
+
+std::string problem_json(int status, std::string_view detail, std::string_view pointer) {
+  std::string out = R"({"type":"about:blank")";
+  append_problem_members(out, Problem{status, std::string(detail), std::string(pointer), {}, {}});
   out += '}';
   return out;
 }
@@ -81,26 +86,36 @@ Response problem(int status, std::string_view detail, std::string_view pointer) 
   return response;
 }
 
-Response error_response(std::exception_ptr error) noexcept {
+Problem problem_of(std::exception_ptr error) noexcept {
   try {
     try {
       std::rethrow_exception(error);
     } catch (const ApiError& e) {
-      Response response = problem(e.status(), e.what(), e.pointer());
-      if (e.retry_after)
-        response.headers.emplace_back("Retry-After", std::to_string(*e.retry_after));
-      if (e.allow) response.headers.emplace_back("Allow", *e.allow);
-      if (e.status() == 401) response.headers.emplace_back("WWW-Authenticate", "Bearer");
-      return response;
+      return Problem{e.status(), e.what(), e.pointer(), e.retry_after, e.allow};
     } catch (const ConfigError& e) {
-      return problem(422, e.what(), e.pointer().empty() ? "/" : e.pointer());
+      return Problem{422, e.what(), e.pointer().empty() ? "/" : e.pointer(), {}, {}};
     } catch (const nlohmann::json::exception& e) {
-      return problem(400, e.what());
+      return Problem{400, e.what(), {}, {}, {}};
     } catch (const std::bad_alloc&) {
-      return problem(503, "out of memory");
+      return Problem{503, "out of memory", {}, {}, {}};
     } catch (...) {
-      return problem(500, "internal error");
+      return Problem{500, "internal error", {}, {}, {}};
     }
+  } catch (...) {  // a string that could not be copied
+    return Problem{};
+  }
+}
+
+Response error_response(std::exception_ptr error) noexcept {
+  try {
+    const Problem mapped = problem_of(error);
+    Response response = problem(mapped.status, mapped.detail, mapped.pointer);
+    if (mapped.retry_after) {
+      response.headers.emplace_back("Retry-After", std::to_string(*mapped.retry_after));
+    }
+    if (mapped.allow) response.headers.emplace_back("Allow", *mapped.allow);
+    if (mapped.status == 401) response.headers.emplace_back("WWW-Authenticate", "Bearer");
+    return response;
   } catch (...) {
     Response response;
     response.status = 500;

@@ -47,9 +47,7 @@ void append_rate_json(std::string& out, Rate rate) {
   }
 }
 
-namespace {
-
-void append_common(std::string& out, const SessionSnapshot& session) {
+void append_state_members(std::string& out, const SessionSnapshot& session) {
   out += "\"id\":";
   append_json_string(out, session.id);
   out += ",\"state\":\"";
@@ -74,8 +72,10 @@ void append_common(std::string& out, const SessionSnapshot& session) {
   }
 }
 
+namespace {
+
 void append_summary_fields(std::string& out, const SessionSnapshot& session) {
-  append_common(out, session);
+  append_state_members(out, session);
   out += ",\"mode\":\"";
   out += session.mode == Mode::kPath ? "path" : "trajectory";
   out += "\",\"plant\":\"";
@@ -135,16 +135,6 @@ void append_session_json(std::string& out, const SessionSnapshot& session) {
     out += ",\"feasibility\":";
     out += *session.feasibility_json;
   }
-  if (session.metrics_json) {
-    out += ",\"metrics\":";
-    out += *session.metrics_json;
-  }
-  out += '}';
-}
-
-void append_state_message(std::string& out, const SessionSnapshot& session) {
-  out += "{\"type\":\"state\",";
-  append_common(out, session);
   if (session.metrics_json) {
     out += ",\"metrics\":";
     out += *session.metrics_json;

@@ -6,6 +6,7 @@
 #include <boost/asio/strand.hpp>
 #include <boost/asio/write.hpp>
 
+#include "ddrive/api/problem.h"
 #include "http_session.h"
 
 namespace ddrive::server {
@@ -14,14 +15,21 @@ namespace {
 namespace asio = boost::asio;
 using asio::ip::tcp;
 
-constexpr std::string_view kRefusal =
-    "HTTP/1.1 503 Service Unavailable\r\n"
-    "Content-Type: application/problem+json\r\n"
-    "Retry-After: 1\r\n"
-    "Connection: close\r\n"
-    "Content-Length: 112\r\n\r\n"
-    R"({"type":"about:blank","title":"Service Unavailable","status":503,"detail":"too many connections, retry shortly"})";
-static_assert(kRefusal.size() - kRefusal.find("\r\n\r\n") - 4 == 112);
+// Written in place of reading a request when the connection cap is reached.
+const std::string& refusal() {
+  static const std::string text = [] {
+    const std::string body = api::problem_json(503, "too many connections, retry shortly");
+    std::string out =
+        "HTTP/1.1 503 Service Unavailable\r\n"
+        "Content-Type: application/problem+json\r\n"
+        "Retry-After: 1\r\n"
+        "Connection: close\r\n"
+        "Content-Length: ";
+    out.append(std::to_string(body.size())).append("\r\n\r\n").append(body);
+    return out;
+  }();
+  return text;
+}
 
 }  // namespace
 
@@ -86,7 +94,7 @@ void Listener::on_accept(const boost::system::error_code& ec, tcp::socket socket
 
 void Listener::refuse(tcp::socket socket) {
   auto shared = std::make_shared<tcp::socket>(std::move(socket));
-  asio::async_write(*shared, asio::buffer(kRefusal.data(), kRefusal.size()),
+  asio::async_write(*shared, asio::buffer(refusal()),
                     [shared](const boost::system::error_code&, std::size_t) {
                       boost::system::error_code ignored;
                       shared->shutdown(tcp::socket::shutdown_send, ignored);

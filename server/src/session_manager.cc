@@ -5,6 +5,7 @@
 
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
+#include "ddrive/api/stream_codec.h"
 
 namespace ddrive::server {
 namespace {
@@ -74,9 +75,8 @@ api::SessionSnapshot SessionManager::create(const RunConfig& config) {
     sessions_.push_back(session);
     by_id_.emplace(id, session);
   }
-  std::string message = R"({"type":"created","session":)";
-  api::append_summary_json(message, snapshot);
-  message += '}';
+  std::string message;
+  api::append_created_message(message, snapshot);
   fleet_.broadcast(std::make_shared<const std::string>(std::move(message)), false);
   return snapshot;
 }
@@ -112,9 +112,8 @@ void SessionManager::remove(std::string_view id) {
     std::erase(sessions_, session);
   }
   session->shutdown(1000, true);
-  std::string message = R"({"type":"deleted","id":)";
-  api::append_json_string(message, session->id());
-  message += '}';
+  std::string message;
+  api::append_deleted_message(message, session->id());
   fleet_.broadcast(std::make_shared<const std::string>(std::move(message)), false);
 }
 
@@ -168,10 +167,10 @@ int SessionManager::set_estop(bool engaged) {
     for (const auto& session : sessions) stopped += session->emergency_stop() ? 1 : 0;
   }
   if (was != engaged) {
-    const auto message = std::make_shared<const std::string>(
-        std::string(R"({"type":"estop","engaged":)") + (engaged ? "true" : "false") + "}");
-    fleet_.broadcast(message, false);
-    if (observer_) observer_->deliver(message, false);
+    std::string message;
+    api::append_estop_message(message, engaged);
+    fleet_.broadcast(std::make_shared<const std::string>(std::move(message)), false);
+    if (observer_) observer_->on_estop_changed(engaged);
   }
   return stopped;
 }
@@ -187,10 +186,9 @@ void SessionManager::set_context_source(std::function<asio::io_context&()> sourc
 }
 
 void SessionManager::publish_event(std::string_view event, const nlohmann::json& fields) {
-  nlohmann::json message = fields.is_object() ? fields : nlohmann::json::object();
-  message["type"] = "event";
-  message["event"] = std::string(event);
-  fleet_.broadcast(std::make_shared<const std::string>(api::dump(message)), false);
+  std::string message;
+  api::append_event_message(message, event, fields);
+  fleet_.broadcast(std::make_shared<const std::string>(std::move(message)), false);
 }
 
 std::shared_ptr<const std::string> SessionManager::fleet_message() {
@@ -207,9 +205,10 @@ std::shared_ptr<const std::string> SessionManager::fleet_message() {
   return std::make_shared<const std::string>(std::move(message));
 }
 
-void SessionManager::on_state_change(const std::shared_ptr<const std::string>& state_message) {
+void SessionManager::on_state_change(std::string_view id, api::SessionState state,
+                                     const std::shared_ptr<const std::string>& state_message) {
   fleet_.broadcast(state_message, false);
-  if (observer_) observer_->deliver(state_message, false);
+  if (observer_ && api::is_terminal(state)) observer_->on_run_ended(id, state);
 }
 
 void SessionManager::start() {

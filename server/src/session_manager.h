@@ -24,6 +24,7 @@
 #include "ddrive/api/registry.h"
 #include "fleet_hub.h"
 #include "server_config.h"
+#include "session_observer.h"
 #include "tracking_session.h"
 
 namespace ddrive::server {
@@ -54,9 +55,9 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
   std::shared_ptr<TrackingSession> find(std::string_view id);
 
   void set_plant_factory(PlantFactory factory);
-  // An in-process listener of state changes and of the stop-all latch (the robot service):
-  // what a fleet stream client gets, without the 5 Hz summaries. Set before start().
-  void set_observer(std::shared_ptr<StreamSubscriber> observer) { observer_ = std::move(observer); }
+  // An in-process listener of runs ending and of the stop-all latch (the robot service).
+  // Set before start().
+  void set_observer(std::shared_ptr<SessionObserver> observer) { observer_ = std::move(observer); }
   // Where new sessions run (e.g. IoPool::next); without it, on the constructor's context.
   void set_context_source(std::function<boost::asio::io_context&()> source);
   void publish_event(std::string_view event, const nlohmann::json& fields);
@@ -73,7 +74,8 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
   double steps_per_second() const { return steps_per_second_.load(); }
 
  private:
-  void on_state_change(const std::shared_ptr<const std::string>& state_message) override;
+  void on_state_change(std::string_view id, api::SessionState state,
+                       const std::shared_ptr<const std::string>& state_message) override;
   void on_steps(long count) override { steps_total_.fetch_add(count, std::memory_order_relaxed); }
   std::shared_ptr<TrackingSession> require(std::string_view id);
   void tick();
@@ -94,7 +96,7 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
   std::unordered_map<std::string, std::shared_ptr<TrackingSession>, IdHash, std::equal_to<>> by_id_;
   std::mt19937_64 ids_;
   PlantFactory plant_factory_;
-  std::shared_ptr<StreamSubscriber> observer_;
+  std::shared_ptr<SessionObserver> observer_;
   std::function<boost::asio::io_context&()> context_source_;
   bool stopped_ = false;
 

@@ -9,6 +9,7 @@
 #include "ddrive/api/handlers.h"
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
+#include "ddrive/api/stream_codec.h"
 
 namespace ddrive::server {
 namespace {
@@ -17,7 +18,6 @@ namespace asio = boost::asio;
 using api::ApiError;
 using api::SessionState;
 
-constexpr std::string_view kFramePrefix = R"({"type":"frame","frame":)";
 // What Controller::update() met when faulted() turned true.
 constexpr std::string_view kControllerFault = "the controller met a non-finite pose or command";
 constexpr int kMaxBatch = 64;  // steps per turn at rate "max", so other sessions get theirs
@@ -112,8 +112,7 @@ api::SessionSnapshot TrackingSession::snapshot_locked(bool with_metrics) {
   out.feasibility_json = feasibility_json_;
   if (latest_) {
     out.frame_holder = latest_;
-    out.frame_json = std::string_view(*latest_).substr(kFramePrefix.size(),
-                                                       latest_->size() - kFramePrefix.size() - 1);
+    out.frame_json = api::frame_in_message(*latest_);
   }
   if (with_metrics) out.metrics_json = metrics_locked();
   return out;
@@ -137,10 +136,10 @@ void TrackingSession::broadcast_locked(const std::shared_ptr<const std::string>&
 void TrackingSession::set_state_locked(SessionState state) {
   state_ = state;
   std::string message;
-  append_state_message(message, snapshot_locked(api::is_terminal(state)));
+  api::append_state_message(message, snapshot_locked(api::is_terminal(state)));
   auto shared = std::make_shared<const std::string>(std::move(message));
   broadcast_locked(shared, false);
-  events_.on_state_change(shared);
+  events_.on_state_change(id_, state, shared);
 }
 
 void TrackingSession::end_run_locked(SessionState state) {
@@ -189,9 +188,8 @@ api::SessionSnapshot TrackingSession::patch(const nlohmann::json& patch) {
     controller_ = std::move(controller);
     metrics_.reset();
   }
-  std::string message = R"({"type":"config","config":)";
-  message += *config_json_;
-  message += '}';
+  std::string message;
+  api::append_config_message(message, *config_json_);
   broadcast_locked(std::make_shared<const std::string>(std::move(message)), false);
   return snapshot_locked(true);
 }
@@ -258,12 +256,7 @@ std::vector<Frame> TrackingSession::frames(long from, long to) {
 std::shared_ptr<const std::string> TrackingSession::hello_locked() {
   std::string message;
   message.reserve(1024 + frames_.size() * 420);
-  api::append_hello_prefix(message, snapshot_locked(false));
-  for (std::size_t i = 0; i < frames_.size(); ++i) {
-    if (i > 0) message += ',';
-    api::append_frame_json(message, frames_[i]);
-  }
-  message += "]}";
+  api::append_hello_message(message, snapshot_locked(false), frames_);
   return std::make_shared<const std::string>(std::move(message));
 }
 
@@ -301,9 +294,8 @@ void TrackingSession::shutdown(std::uint16_t close_code, bool deleted) {
     }
     closed_ = true;
     if (deleted) {
-      std::string message = R"({"type":"deleted","id":)";
-      api::append_json_string(message, id_);
-      message += '}';
+      std::string message;
+      api::append_deleted_message(message, id_);
       broadcast_locked(std::make_shared<const std::string>(std::move(message)), false);
     }
     subscribers.swap(subscribers_);
@@ -348,9 +340,7 @@ void TrackingSession::step_locked() {
   if (frame.saturated) ++saturated_steps_;
   std::string message;
   message.reserve(480);
-  message += kFramePrefix;
-  api::append_frame_json(message, frame);
-  message += '}';
+  api::append_frame_message(message, frame);
   latest_ = std::make_shared<const std::string>(std::move(message));
   broadcast_locked(latest_, true);
   events_.on_steps(1);

@@ -29,7 +29,9 @@ namespace ddrive::server {
 class SessionEvents {
  public:
   virtual ~SessionEvents() = default;
-  virtual void on_state_change(const std::shared_ptr<const std::string>& state_message) = 0;
+  // The session `id` entered `state`; `state_message` is its state message for the streams.
+  virtual void on_state_change(std::string_view id, api::SessionState state,
+                               const std::shared_ptr<const std::string>& state_message) = 0;
   virtual void on_steps(long count) = 0;
 };
 

@@ -11,6 +11,7 @@
 
 #include "ddrive/api/handlers.h"
 #include "ddrive/api/problem.h"
+#include "ddrive/api/stream_codec.h"
 
 namespace ddrive::server {
 namespace {
@@ -102,11 +103,8 @@ void WebsocketSession<Stream>::on_read(const boost::system::error_code& ec, std:
       const api::StreamCommand command = api::parse_stream_command(text);
       session_->control(command.command, command.rate, state_->sessions().estop_engaged());
     } catch (...) {
-      const api::Response problem = api::error_response(std::current_exception());
-      // The problem's fields, with the envelope's type in place of the problem type.
-      constexpr std::string_view kProblemType = R"({"type":"about:blank")";
-      std::string message = R"({"type":"error")";
-      message += std::string_view(problem.body).substr(kProblemType.size());
+      std::string message;
+      api::append_error_message(message, api::problem_of(std::current_exception()));
       on_send(std::make_shared<const std::string>(std::move(message)), false);
     }
   }

@@ -16,52 +16,44 @@
 #include "ddrive/api/frame_codec.h"
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
+#include "ddrive/api/router.h"
 #include "ddrive/robot/challenge.h"
 #include "ddrive/robot/robot_plant.h"
 #include "ddrive/robot/robot_routes.h"
-#include "shared_state.h"
-#include "stream_subscriber.h"
+#include "session_manager.h"
+#include "session_observer.h"
 
 namespace ddrive::robot {
 namespace fs = std::filesystem;
 
-// Hears the session manager's state changes and latch as a fleet client would, without the
-// 5 Hz summaries: the software stop latches the robots too, and every run that ends is
-// recorded. deliver() runs under the sessions' locks, so it only looks at the message and
-// hands work elsewhere.
-class FleetObserver final : public server::StreamSubscriber {
+// Hears the sessions: the software stop latches the robots too, and every run that ends is
+// recorded. Called under the sessions' locks, so it hands the work elsewhere.
+class FleetObserver final : public server::SessionObserver {
  public:
   FleetObserver(RobotRegistry& registry, std::function<void(std::string)> on_run_end)
       : registry_(registry), on_run_end_(std::move(on_run_end)) {}
 
-  void deliver(std::shared_ptr<const std::string> message, bool droppable) override {
-    if (droppable || !message) return;  // the 5 Hz summaries
-    const std::string_view text = *message;
-    if (text.starts_with(R"({"type":"estop")")) {
-      registry_.set_latched(text.find("true") != std::string_view::npos);
-    } else if (text.starts_with(R"({"type":"state")")) {
-      for (const char* end :
-           {R"("state":"finished")", R"("state":"stopped")", R"("state":"faulted")"}) {
-        if (text.find(end) == std::string_view::npos) continue;
-        try {
-          const auto json = nlohmann::json::parse(text);
-          on_run_end_(json.at("id").get<std::string>());
-        } catch (...) {  // not a state message we understand: no record
-        }
-        break;
-      }
+  void on_run_ended(std::string_view session_id, api::SessionState /*state*/) override {
+    try {
+      on_run_end_(std::string(session_id));
+    } catch (...) {  // out of memory: the run goes unrecorded rather than the session down
     }
   }
-  void close(std::uint16_t) override {}
+  void on_estop_changed(bool engaged) override { registry_.set_latched(engaged); }
 
  private:
   RobotRegistry& registry_;
   std::function<void(std::string)> on_run_end_;
 };
 
-RobotService::RobotService(boost::asio::io_context& io, server::SharedState& state,
+RobotService::RobotService(boost::asio::io_context& io, server::SessionManager& sessions,
+                           api::RouteTable& routes, api::Context& context,
                            RobotServiceOptions options)
-    : io_(io), state_(state), options_(std::move(options)) {}
+    : io_(io),
+      sessions_(sessions),
+      routes_(routes),
+      context_(context),
+      options_(std::move(options)) {}
 
 RobotService::~RobotService() {
   for (const pid_t pid : emulators_) {
@@ -116,7 +108,7 @@ RegistryHooks RobotService::make_hooks() {
       const std::string name = fields.value("event", "robot");
       fields.erase("type");
       fields.erase("event");
-      state_.sessions().publish_event(name, fields);
+      sessions_.publish_event(name, fields);
     } catch (...) {  // an event lost
     }
   };
@@ -182,7 +174,7 @@ std::string RobotService::enroll(const std::string& id,
 void RobotService::add_metrics() {
   // The refusals beside the server's own figures: wraps the text source the /metrics route
   // calls, set before the server serves anything.
-  auto& context = state_.context();
+  auto& context = context_;
   context.metrics_text = [base = context.metrics_text, this] {
     std::string out = base ? base() : std::string();
     const RobotAuth& auth = registry_->auth();
@@ -242,7 +234,7 @@ void RobotService::record_run(const std::string& session_id) {
   if (!store_) return;
   registry_->run_blocking([this, session_id] {
     try {
-      auto& sessions = state_.sessions();
+      auto& sessions = sessions_;
       const api::SessionSnapshot snapshot = sessions.get(session_id, true);
       const std::vector<Frame> frames = sessions.frames(session_id, 0, LONG_MAX);
       const std::int64_t now = unix_ms();
@@ -277,10 +269,10 @@ void RobotService::start(const std::string& data_dir) {
   configure_auth();
   restore();
 
-  add_robot_routes(state_.routes(), *registry_, store_.get());
+  add_robot_routes(routes_, *registry_, store_.get());
   add_metrics();
 
-  state_.sessions().set_plant_factory(
+  sessions_.set_plant_factory(
       [this](std::string_view robot_id, const RunConfig&) -> std::unique_ptr<server::Plant> {
         auto robot = registry_->find(robot_id);
         if (!robot) return nullptr;  // 422 at /robot
@@ -295,7 +287,7 @@ void RobotService::start(const std::string& data_dir) {
 
   observer_ = std::make_shared<FleetObserver>(
       *registry_, [this](std::string session_id) { record_run(session_id); });
-  state_.sessions().set_observer(observer_);
+  sessions_.set_observer(observer_);
 
   const boost::asio::ip::tcp::endpoint endpoint(boost::asio::ip::make_address(options_.bind),
                                                 options_.port);

@@ -54,8 +54,4 @@ struct Preset {
 };
 const std::vector<Preset>& presets();
 
-// The hello message of a session stream, up to and without the closing "]}" so the caller
-// can append frames: {"type":"hello","session":{...},"config":{...},"frames":[
-void append_hello_prefix(std::string& out, const SessionSnapshot& session);
-
 }  // namespace ddrive::api

@@ -30,16 +30,32 @@ class ApiError : public std::runtime_error {
 
 std::string_view reason_phrase(int status);
 
+// A problem document's fields (RFC 9457), as every error maps to one.
+struct Problem {
+  int status = 500;
+  std::string detail;
+  std::string pointer;               // the offending field's JSON pointer, or empty
+  std::optional<int> retry_after;    // [s]
+  std::optional<std::string> allow;  // the methods a 405 allows
+};
+
+// The mapping of every error to a problem: ApiError -> its status; ddrive::ConfigError ->
+// 422 with its pointer; nlohmann::json errors -> 400; std::bad_alloc -> 503; anything else ->
+// 500 (without details). Never throws.
+Problem problem_of(std::exception_ptr error) noexcept;
+
+// The problem document's members after "type": ,"title":..,"status":..,"detail":..
+// [,"pointer":..,"errors":[{"pointer","detail"}]] (a leading comma, no braces).
+void append_problem_members(std::string& out, const Problem& problem);
+
+// The problem body alone: {"type":"about:blank",...}.
+std::string problem_json(int status, std::string_view detail, std::string_view pointer = {});
+
 // An application/problem+json response.
 Response problem(int status, std::string_view detail, std::string_view pointer = {});
 
-// The mapping of every error to a response: ApiError -> its status; ddrive::ConfigError ->
-// 422 with its pointer; nlohmann::json errors -> 400; std::bad_alloc -> 503; anything else ->
-// 500 (without details). Never throws.
+// The response for any error: problem_of()'s document with its headers (Retry-After, Allow,
+// WWW-Authenticate for 401). Never throws.
 Response error_response(std::exception_ptr error) noexcept;
-
-// The problem body alone, e.g. for a WebSocket error message: {"type":"about:blank",...}.
-// `extra_type` non-empty prepends "type": extra_type as a message envelope would.
-std::string problem_json(int status, std::string_view detail, std::string_view pointer);
 
 }  // namespace ddrive::api

@@ -104,7 +104,8 @@ inline constexpr int kRecentSteps = 20;
 void append_summary_json(std::string& out, const SessionSnapshot& session);
 // The summary with "config", "feasibility" and "metrics" (when the snapshot has them).
 void append_session_json(std::string& out, const SessionSnapshot& session);
-// {"type":"state","id","state","rate","step","stop_reason","fault"[,"metrics"]}
-void append_state_message(std::string& out, const SessionSnapshot& session);
+// The state's members, "id","state","rate","step","stop_reason","fault" (no braces): the
+// summary's first and the state message's (stream_codec.h).
+void append_state_members(std::string& out, const SessionSnapshot& session);
 
 }  // namespace ddrive::api

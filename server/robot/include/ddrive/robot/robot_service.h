@@ -18,8 +18,12 @@
 #include "ddrive/robot/robot_registry.h"
 #include "ddrive/robot/serial_connector.h"
 
+namespace ddrive::api {
+class RouteTable;
+struct Context;
+}  // namespace ddrive::api
 namespace ddrive::server {
-class SharedState;
+class SessionManager;
 }
 
 namespace ddrive::robot {
@@ -69,8 +73,11 @@ class FleetObserver;
 
 class RobotService {
  public:
-  RobotService(boost::asio::io_context& io, server::SharedState& state,
-               RobotServiceOptions options);
+  // What it plugs into: the session manager (plants for bound robots, run ends, the
+  // software stop, fleet events), the route table (before it is frozen) and the API
+  // context (its /metrics text).
+  RobotService(boost::asio::io_context& io, server::SessionManager& sessions,
+               api::RouteTable& routes, api::Context& context, RobotServiceOptions options);
   ~RobotService();
   RobotService(const RobotService&) = delete;
   RobotService& operator=(const RobotService&) = delete;
@@ -103,7 +110,9 @@ class RobotService {
   void spawn_emulators();
 
   boost::asio::io_context& io_;
-  server::SharedState& state_;
+  server::SessionManager& sessions_;
+  api::RouteTable& routes_;
+  api::Context& context_;
   RobotServiceOptions options_;
   std::unique_ptr<persistence::Store> store_;
   std::unique_ptr<RobotRegistry> registry_;

@@ -179,7 +179,8 @@ int main(int argc, char** argv) {
 
     auto state = std::make_shared<ddrive::server::SharedState>(io, config);
     // Robots: the store, the bridge and their routes (before the route table freezes).
-    ddrive::robot::RobotService robots(io, *state, robot_options);
+    ddrive::robot::RobotService robots(io, state->sessions(), state->routes(), state->context(),
+                                       robot_options);
     robots.start(config.data_dir);
     const asio::ip::tcp::endpoint endpoint(asio::ip::make_address(config.bind), config.port);
     state->sessions().set_context_source(
