@@ -10,6 +10,7 @@ add_library(ddrive_api STATIC
   src/standard_suite.cc
   src/compare_jobs.cc
   src/stream_codec.cc
+  src/json_fields.cc
 )
 add_library(ddrive::api ALIAS ddrive_api)
 # The OpenAPI description is embedded so the server serves exactly the file in the tree.

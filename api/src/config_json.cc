@@ -7,6 +7,8 @@
 #include <sstream>
 #include <string_view>
 
+#include "ddrive/api/json_fields.h"
+
 namespace ddrive::api {
 namespace {
 
@@ -33,8 +35,6 @@ constexpr std::pair<std::string_view, AntiWindup> kAntiWindupNames[] = {
     {"none", AntiWindup::kNone}};
 constexpr std::pair<std::string_view, PathFollower> kFollowerNames[] = {
     {"heading", PathFollower::kHeading}, {"crosstrack", PathFollower::kCrosstrack}};
-template <typename Enum>
-using Names = std::span<const std::pair<std::string_view, Enum>>;
 constexpr Names<PoseSource> kPoseSources{kPoseSourceNames};
 constexpr Names<TimeScalingMode> kTimeScalingModes{kTimeScalingNames};
 constexpr Names<Allocation> kAllocations{kAllocationNames};
@@ -49,102 +49,6 @@ std::string name_of(Enum value, Names<Enum> names) {
   return std::string(names.front().first);
 }
 
-// A JSON object whose members are checked against the fields a config knows.
-class Fields {
- public:
-  Fields(const json& value, std::string pointer, std::initializer_list<std::string_view> known)
-      : value_(value), pointer_(std::move(pointer)) {
-    if (!value.is_object()) reject(pointer_, "must be an object");
-    for (auto it = value.begin(); it != value.end(); ++it) {
-      bool found = false;
-      for (std::string_view name : known) found = found || it.key() == name;
-      if (!found) reject(pointer_ + "/" + escape(it.key()), "unknown field");
-    }
-  }
-
-  const json* find(std::string_view name) const {
-    auto it = value_.find(name);
-    return it == value_.end() ? nullptr : &*it;
-  }
-  std::string pointer(std::string_view name) const { return pointer_ + "/" + std::string(name); }
-
-  void number(std::string_view name, double& out) const {
-    if (const json* member = find(name)) out = as_number(*member, pointer(name));
-  }
-  // A whole number in [low, high]: a JSON integer, or a float with no fractional part.
-  template <typename Integer>
-  void integer(std::string_view name, Integer& out, double low, double high) const {
-    const json* member = find(name);
-    if (!member) return;
-    const double value = as_number(*member, pointer(name));
-    if (value != std::floor(value)) reject(pointer(name), "must be a whole number");
-    if (value < low || value > high) {
-      std::ostringstream message;
-      message << "must be in [" << low << ", " << high << "], got " << value;
-      reject(pointer(name), message.str());
-    }
-    out = static_cast<Integer>(value);
-  }
-  // A fixed number of numbers, e.g. [left, right].
-  template <std::size_t N>
-  void numbers(std::string_view name, std::array<double, N>& out) const {
-    const json* member = find(name);
-    if (!member) return;
-    if (!member->is_array() || member->size() != N) {
-      reject(pointer(name), "must be an array of " + std::to_string(N) + " numbers");
-    }
-    for (std::size_t i = 0; i < N; ++i) {
-      out[i] = as_number((*member)[i], pointer(name) + "/" + std::to_string(i));
-    }
-  }
-  // One of the names of an enum: {"name", value} pairs.
-  template <typename Enum>
-  void choice(std::string_view name, Enum& out, Names<Enum> names) const {
-    const json* member = find(name);
-    if (!member) return;
-    std::string list;
-    for (const auto& [text, value] : names) {
-      if (member->is_string() && member->get_ref<const std::string&>() == text) {
-        out = value;
-        return;
-      }
-      list.append(list.empty() ? "\"" : ", \"").append(text).append("\"");
-    }
-    reject(pointer(name), "must be one of " + list);
-  }
-  void boolean(std::string_view name, bool& out) const {
-    if (const json* member = find(name)) {
-      if (!member->is_boolean()) reject(pointer(name), "must be true or false");
-      out = member->get<bool>();
-    }
-  }
-
-  static double as_number(const json& value, const std::string& pointer) {
-    if (!value.is_number()) reject(pointer, "must be a number");
-    const double number = value.get<double>();
-    if (!std::isfinite(number)) reject(pointer, "must be a finite number");
-    return number;
-  }
-
- private:
-  // RFC 6901: "~" -> "~0", "/" -> "~1".
-  static std::string escape(const std::string& key) {
-    std::string out;
-    for (char c : key) {
-      if (c == '~')
-        out += "~0";
-      else if (c == '/')
-        out += "~1";
-      else
-        out += c;
-    }
-    return out;
-  }
-
-  const json& value_;
-  std::string pointer_;
-};
-
 // A diagonal given as a vector, or the full matrix as rows.
 template <int N>
 Eigen::Matrix<double, N, N> decode_weight(const json& value, const std::string& pointer) {
@@ -155,8 +59,8 @@ Eigen::Matrix<double, N, N> decode_weight(const json& value, const std::string& 
   Eigen::Matrix<double, N, N> matrix = Eigen::Matrix<double, N, N>::Zero();
   if (!value[0].is_array()) {
     for (int i = 0; i < N; ++i) {
-      matrix(i, i) =
-          Fields::as_number(value[static_cast<std::size_t>(i)], pointer + "/" + std::to_string(i));
+      matrix(i, i) = JsonFields::as_number(value[static_cast<std::size_t>(i)],
+                                           pointer + "/" + std::to_string(i));
     }
     return matrix;
   }
@@ -167,15 +71,15 @@ Eigen::Matrix<double, N, N> decode_weight(const json& value, const std::string& 
       reject(row_pointer, "must be a row of " + std::to_string(N) + " numbers");
     }
     for (int j = 0; j < N; ++j) {
-      matrix(i, j) = Fields::as_number(row[static_cast<std::size_t>(j)],
-                                       row_pointer + "/" + std::to_string(j));
+      matrix(i, j) = JsonFields::as_number(row[static_cast<std::size_t>(j)],
+                                           row_pointer + "/" + std::to_string(j));
     }
   }
   return matrix;
 }
 
 void decode_curve(const json& value, const std::string& pointer, CurveSpec& curve) {
-  const Fields fields(value, pointer, {"curve", "amplitude", "frequency"});
+  const JsonFields fields(value, pointer, {"curve", "amplitude", "frequency"});
   if (const json* name = fields.find("curve")) {
     if (!name->is_string()) reject(fields.pointer("curve"), "must be a curve name");
     const std::optional<Curve> found = curve_from_name(name->get<std::string>());
@@ -193,7 +97,7 @@ void decode_curve(const json& value, const std::string& pointer, CurveSpec& curv
   fields.number("frequency", curve.frequency);
 }
 
-void decode_direction(const Fields& fields, MotorDirection& direction) {
+void decode_direction(const JsonFields& fields, MotorDirection& direction) {
   fields.number("slope", direction.slope);
   fields.number("deadband", direction.deadband);
 }
@@ -201,7 +105,7 @@ void decode_direction(const Fields& fields, MotorDirection& direction) {
 // Layered: "motor" slope/deadband apply to every wheel and direction, a wheel's to both of
 // its directions, a direction's to itself.
 void decode_motor(const json& value, const std::string& pointer, MotorModel& motor) {
-  const Fields fields(value, pointer, {"slope", "deadband", "left", "right"});
+  const JsonFields fields(value, pointer, {"slope", "deadband", "left", "right"});
   for (MotorDirection* direction :
        {&motor.left.forward, &motor.left.reverse, &motor.right.forward, &motor.right.reverse}) {
     decode_direction(fields, *direction);
@@ -210,15 +114,15 @@ void decode_motor(const json& value, const std::string& pointer, MotorModel& mot
     const json* wheel_value = fields.find(side);
     if (!wheel_value) continue;
     WheelMotor& wheel = std::string_view(side) == "left" ? motor.left : motor.right;
-    const Fields wheel_fields(*wheel_value, fields.pointer(side),
-                              {"slope", "deadband", "forward", "reverse"});
+    const JsonFields wheel_fields(*wheel_value, fields.pointer(side),
+                                  {"slope", "deadband", "forward", "reverse"});
     decode_direction(wheel_fields, wheel.forward);
     decode_direction(wheel_fields, wheel.reverse);
     for (const char* way : {"forward", "reverse"}) {
       const json* direction_value = wheel_fields.find(way);
       if (!direction_value) continue;
-      const Fields direction_fields(*direction_value, wheel_fields.pointer(way),
-                                    {"slope", "deadband"});
+      const JsonFields direction_fields(*direction_value, wheel_fields.pointer(way),
+                                        {"slope", "deadband"});
       decode_direction(direction_fields,
                        std::string_view(way) == "forward" ? wheel.forward : wheel.reverse);
     }
@@ -238,8 +142,8 @@ void decode_waypoints(const json& value, const std::string& pointer,
     const std::string item = pointer + "/" + std::to_string(i);
     const json& pair = value[i];
     if (!pair.is_array() || pair.size() != 2) reject(item, "must be an [x, y] pair");
-    waypoints.push_back(
-        Waypoint{Fields::as_number(pair[0], item + "/0"), Fields::as_number(pair[1], item + "/1")});
+    waypoints.push_back(Waypoint{JsonFields::as_number(pair[0], item + "/0"),
+                                 JsonFields::as_number(pair[1], item + "/1")});
   }
 }
 
@@ -282,9 +186,10 @@ json encode_motor(const MotorModel& motor) {
 }
 
 void decode_plant(const json& value, PlantConfig& plant) {
-  const Fields fields(value, "/plant",
-                      {"motor_lag", "latency", "encoder_ticks", "motor_gain", "wheel_radius_scale",
-                       "wheel_speed_noise", "pose_source", "pose_noise", "seed"});
+  const JsonFields fields(
+      value, "/plant",
+      {"motor_lag", "latency", "encoder_ticks", "motor_gain", "wheel_radius_scale",
+       "wheel_speed_noise", "pose_source", "pose_noise", "seed"});
   fields.number("motor_lag", plant.motor_lag);
   fields.number("latency", plant.latency);
   fields.integer("encoder_ticks", plant.encoder_ticks, 0.0, ConfigLimits::kMaxEncoderTicks);
@@ -311,14 +216,14 @@ json encode_plant(const PlantConfig& plant) {
 }
 
 void decode_time_scaling(const json& value, TimeScalingConfig& scaling) {
-  const Fields fields(value, "/trajectory/time_scaling", {"mode", "margin", "max_accel"});
+  const JsonFields fields(value, "/trajectory/time_scaling", {"mode", "margin", "max_accel"});
   fields.choice("mode", scaling.mode, kTimeScalingModes);
   fields.number("margin", scaling.margin);
   fields.number("max_accel", scaling.max_accel);
 }
 
 void decode_integral(const json& value, IntegralConfig& integral) {
-  const Fields fields(value, "/lqr/integral", {"q", "limit", "anti_windup"});
+  const JsonFields fields(value, "/lqr/integral", {"q", "limit", "anti_windup"});
   fields.numbers("q", integral.q);
   fields.number("limit", integral.limit);
   fields.choice("anti_windup", integral.anti_windup, kAntiWindups);
@@ -334,9 +239,9 @@ json encode_curve(const CurveSpec& curve) {
 
 RunConfig decode_config(const json& document) {
   RunConfig config;
-  const Fields root(document, "",
-                    {"mode", "dt", "duration", "robot", "initial_pose", "lqr", "trajectory", "path",
-                     "tolerance", "constraints", "plant"});
+  const JsonFields root(document, "",
+                        {"mode", "dt", "duration", "robot", "initial_pose", "lqr", "trajectory",
+                         "path", "tolerance", "constraints", "plant"});
   if (const json* mode = root.find("mode")) {
     if (*mode == "trajectory") {
       config.mode = Mode::kTrajectory;
@@ -350,18 +255,18 @@ RunConfig decode_config(const json& document) {
   root.number("duration", config.duration);
   root.number("tolerance", config.tolerance);
   if (const json* robot = root.find("robot")) {
-    const Fields fields(*robot, "/robot", {"wheel_radius", "half_track"});
+    const JsonFields fields(*robot, "/robot", {"wheel_radius", "half_track"});
     fields.number("wheel_radius", config.robot.wheel_radius);
     fields.number("half_track", config.robot.half_track);
   }
   if (const json* pose = root.find("initial_pose")) {
-    const Fields fields(*pose, "/initial_pose", {"x", "y", "theta"});
+    const JsonFields fields(*pose, "/initial_pose", {"x", "y", "theta"});
     fields.number("x", config.initial_pose.x);
     fields.number("y", config.initial_pose.y);
     fields.number("theta", config.initial_pose.theta);
   }
   if (const json* lqr = root.find("lqr")) {
-    const Fields fields(*lqr, "/lqr", {"q", "r", "integral"});
+    const JsonFields fields(*lqr, "/lqr", {"q", "r", "integral"});
     if (const json* q = fields.find("q")) config.q = decode_weight<3>(*q, "/lqr/q");
     if (const json* r = fields.find("r")) config.r = decode_weight<2>(*r, "/lqr/r");
     if (const json* integral = fields.find("integral"); integral && !integral->is_null()) {
@@ -369,7 +274,7 @@ RunConfig decode_config(const json& document) {
     }
   }
   if (const json* trajectory = root.find("trajectory")) {
-    const Fields fields(*trajectory, "/trajectory", {"x", "y", "point_speed", "time_scaling"});
+    const JsonFields fields(*trajectory, "/trajectory", {"x", "y", "point_speed", "time_scaling"});
     if (const json* x = fields.find("x")) decode_curve(*x, "/trajectory/x", config.trajectory.x);
     if (const json* y = fields.find("y")) decode_curve(*y, "/trajectory/y", config.trajectory.y);
     fields.number("point_speed", config.trajectory.point_speed);
@@ -378,7 +283,8 @@ RunConfig decode_config(const json& document) {
     }
   }
   if (const json* path = root.find("path")) {
-    const Fields fields(*path, "/path", {"waypoints", "speed", "follower", "margin", "max_accel"});
+    const JsonFields fields(*path, "/path",
+                            {"waypoints", "speed", "follower", "margin", "max_accel"});
     if (const json* waypoints = fields.find("waypoints")) {
       decode_waypoints(*waypoints, "/path/waypoints", config.path.waypoints);
     }
@@ -388,7 +294,7 @@ RunConfig decode_config(const json& document) {
     fields.number("max_accel", config.path.max_accel);
   }
   if (const json* constraints = root.find("constraints")) {
-    const Fields fields(*constraints, "/constraints", {"enabled", "motor", "allocation"});
+    const JsonFields fields(*constraints, "/constraints", {"enabled", "motor", "allocation"});
     fields.boolean("enabled", config.constraints.enabled);
     fields.choice("allocation", config.constraints.allocation, kAllocations);
     if (const json* motor = fields.find("motor")) {

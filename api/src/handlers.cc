@@ -6,6 +6,7 @@
 #include "ddrive/api/compare_jobs.h"
 #include "ddrive/api/config_json.h"
 #include "ddrive/api/frame_codec.h"
+#include "ddrive/api/json_fields.h"
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
 #include "ddrive/core/angle.h"
@@ -32,26 +33,6 @@ json body_json(const Request& request, bool required = true) {
     return json::object();
   }
   return parse_json(request.body);
-}
-
-const json& require_object(const json& value, const std::string& pointer = {}) {
-  if (!value.is_object()) throw ApiError(422, "must be a JSON object", pointer);
-  return value;
-}
-
-void allow_only(const json& object, std::initializer_list<std::string_view> allowed) {
-  for (const auto& [key, value] : object.items()) {
-    bool known = false;
-    for (std::string_view name : allowed) known = known || name == key;
-    if (!known) throw ApiError(422, "unknown field", "/" + key);
-  }
-}
-
-double finite_number(const json& value, const std::string& pointer) {
-  if (!value.is_number()) throw ApiError(422, "must be a number", pointer);
-  const double number = value.get<double>();
-  if (!std::isfinite(number)) throw ApiError(422, "must be a finite number", pointer);
-  return number;
 }
 
 std::string id_of(const Request& request) { return std::string(request.params[0]); }
@@ -87,9 +68,8 @@ Response control(const Request& request, Context& context, Command command) {
   Rate rate;
   if (command == Command::kStart) {
     const json body = body_json(request, false);
-    require_object(body);
-    allow_only(body, {"rate"});
-    if (const auto it = body.find("rate"); it != body.end()) rate = rate_from_json(*it, "/rate");
+    const JsonFields fields(body, "", {"rate"});
+    if (const json* value = fields.find("rate")) rate = rate_from_json(*value, "/rate");
   }
   return summary_response(context.registry.control(id_of(request), command, rate));
 }
@@ -151,7 +131,7 @@ Response handle_get_session(const Request& request, Context& context) {
 
 Response handle_patch_session(const Request& request, Context& context) {
   const json patch = body_json(request);
-  require_object(patch);
+  json_object(patch, "");
   return session_response(context.registry.patch(request.params[0], patch));
 }
 
@@ -178,10 +158,8 @@ Response handle_reset(const Request& request, Context& context) {
 
 Response handle_bind(const Request& request, Context& context) {
   const json body = body_json(request);
-  require_object(body);
-  allow_only(body, {"robot"});
-  const auto it = body.find("robot");
-  if (it == body.end()) throw ApiError(422, "required field", "/robot");
+  const JsonFields fields(body, "", {"robot"});
+  const json* it = &fields.require("robot");
   std::optional<std::string> robot;
   if (it->is_string()) {
     robot = it->get<std::string>();
@@ -257,16 +235,12 @@ Response handle_feasibility(const Request& request, Context& /*context*/) {
 
 Response handle_gain(const Request& request, Context& /*context*/) {
   const json body = body_json(request);
-  require_object(body);
-  allow_only(body, {"v", "theta", "dt", "q", "r"});
-  if (!body.contains("v")) throw ApiError(422, "required field", "/v");
-  const double v = finite_number(body["v"], "/v");
-  if (std::abs(v) > ConfigLimits::kMaxSpeed) {
-    throw ApiError(422, "|v| must be at most " + std::to_string(ConfigLimits::kMaxSpeed) + " m/s",
-                   "/v");
-  }
-  const double theta = body.contains("theta") ? finite_number(body["theta"], "/theta") : 0.0;
-  if (theta < -kPi || theta > kPi) throw ApiError(422, "must be in [-pi, pi]", "/theta");
+  const JsonFields fields(body, "", {"v", "theta", "dt", "q", "r"});
+  fields.require("v");
+  double v = 0.0;  // [m/s]
+  fields.number_in("v", v, -ConfigLimits::kMaxSpeed, ConfigLimits::kMaxSpeed, "m/s");
+  double theta = 0.0;  // [rad]
+  fields.number_in("theta", theta, -kPi, kPi, "rad");
   // The config decoder knows every rule for dt, Q and R: reuse it and translate its pointers.
   json document = {{"dt", body.contains("dt") ? body["dt"] : json(0.05)}, {"lqr", json::object()}};
   if (body.contains("q")) document["lqr"]["q"] = body["q"];
@@ -352,20 +326,17 @@ Response handle_presets(const Request& /*request*/, Context& /*context*/) {
 }
 
 Response handle_get_estop(const Request& /*request*/, Context& context) {
-  return json_response(std::string("{\"engaged\":") +
-                       (context.registry.estop_engaged() ? "true" : "false") + "}");
+  return json_response(dump(json{{"engaged", context.registry.estop_engaged()}}));
 }
 
 Response handle_set_estop(const Request& request, Context& context) {
   const json body = body_json(request);
-  require_object(body);
-  allow_only(body, {"engaged"});
-  const auto it = body.find("engaged");
-  if (it == body.end()) throw ApiError(422, "required field", "/engaged");
-  if (!it->is_boolean()) throw ApiError(422, "must be true or false", "/engaged");
-  const int stopped = context.registry.set_estop(it->get<bool>());
-  return json_response(std::string("{\"engaged\":") + (it->get<bool>() ? "true" : "false") +
-                       ",\"stopped\":" + std::to_string(stopped) + "}");
+  const JsonFields fields(body, "", {"engaged"});
+  fields.require("engaged");
+  bool engaged = false;
+  fields.boolean("engaged", engaged);
+  const int stopped = context.registry.set_estop(engaged);
+  return json_response(dump(json{{"engaged", engaged}, {"stopped", stopped}}));
 }
 
 Response handle_upgrade_required(const Request& /*request*/, Context& /*context*/) {
@@ -376,21 +347,18 @@ Response handle_upgrade_required(const Request& /*request*/, Context& /*context*
 
 StreamCommand parse_stream_command(std::string_view message) {
   const json body = parse_json(message);
-  require_object(body);
-  const auto type = body.find("type");
-  if (type == body.end()) throw ApiError(422, "required field", "/type");
-  if (!type->is_string()) throw ApiError(422, "must be a string", "/type");
+  const json* type = &JsonFields(body, "", {"type", "rate"}).require("type");
+  if (!type->is_string()) throw ConfigError("/type", "must be a string");
   const std::string& name = type->get_ref<const std::string&>();
   StreamCommand command;
   if (name == "start") {
-    allow_only(body, {"type", "rate"});
     command.command = Command::kStart;
     if (const auto it = body.find("rate"); it != body.end()) {
       command.rate = rate_from_json(*it, "/rate");
     }
     return command;
   }
-  allow_only(body, {"type"});
+  JsonFields(body, "", {"type"});
   if (name == "pause") {
     command.command = Command::kPause;
   } else if (name == "stop") {

@@ -6,6 +6,7 @@
 #include <set>
 
 #include "ddrive/api/config_json.h"
+#include "ddrive/api/json_fields.h"
 #include "ddrive/api/problem.h"
 
 namespace ddrive::api {
@@ -17,24 +18,10 @@ using nlohmann::json;
   throw ApiError(422, pointer + ": " + reason, pointer);
 }
 
-const json& member(const json& object, const std::string& pointer, const char* name) {
-  const auto it = object.find(name);
-  if (it == object.end()) refuse(pointer + "/" + name, "required field");
-  return *it;
-}
-
-void allow_only(const json& object, const std::string& pointer,
-                std::initializer_list<std::string_view> allowed) {
-  for (const auto& [key, value] : object.items()) {
-    if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
-      refuse(pointer + "/" + key, "unknown field");
-    }
-  }
-}
-
-const json& array_of(const json& suite, const char* name, std::size_t limit, const char* what) {
-  const std::string pointer = std::string("/") + name;
-  const json& value = member(suite, "", name);
+const json& array_of(const JsonFields& suite, const char* name, std::size_t limit,
+                     const char* what) {
+  const std::string pointer = suite.pointer(name);
+  const json& value = suite.require(name);
   if (!value.is_array() || value.empty())
     refuse(pointer, std::string("must be a non-empty array of ") + what);
   if (value.size() > limit) {
@@ -46,8 +33,9 @@ const json& array_of(const json& suite, const char* name, std::size_t limit, con
   return value;
 }
 
-std::string name_of(const json& item, const std::string& pointer, std::set<std::string>& seen) {
-  const json& name = member(item, pointer, "name");
+std::string name_of(const JsonFields& item, const std::string& pointer,
+                    std::set<std::string>& seen) {
+  const json& name = item.require("name");
   if (!name.is_string() || name.get_ref<const std::string&>().empty()) {
     refuse(pointer + "/name", "must be a non-empty string");
   }
@@ -155,32 +143,27 @@ const RunConfig& Suite::config(std::size_t scenario, std::size_t variant, std::s
 }
 
 Suite decode_suite(const json& document, const SuiteLimits& limits) {
-  if (!document.is_object()) refuse("", "a suite must be an object");
-  allow_only(document, "", {"scenarios", "variants", "seeds"});
+  const JsonFields root(document, "", {"scenarios", "variants", "seeds"});
   Suite suite;
 
-  const json& scenarios = array_of(document, "scenarios", limits.max_scenarios, "scenarios");
+  const json& scenarios = array_of(root, "scenarios", limits.max_scenarios, "scenarios");
   std::set<std::string> names;
   for (std::size_t i = 0; i < scenarios.size(); ++i) {
     const std::string pointer = "/scenarios/" + std::to_string(i);
-    const json& item = scenarios[i];
-    if (!item.is_object()) refuse(pointer, "must be an object {name, config}");
-    allow_only(item, pointer, {"name", "config"});
-    SuiteScenario scenario{name_of(item, pointer, names), member(item, pointer, "config")};
+    const JsonFields item(scenarios[i], pointer, {"name", "config"});
+    SuiteScenario scenario{name_of(item, pointer, names), item.require("config")};
     if (!scenario.config.is_object()) refuse(pointer + "/config", "must be a config object");
     suite.scenarios.push_back(std::move(scenario));
   }
 
   if (document.contains("variants")) {
-    const json& variants = array_of(document, "variants", limits.max_variants, "variants");
+    const json& variants = array_of(root, "variants", limits.max_variants, "variants");
     names.clear();
     for (std::size_t j = 0; j < variants.size(); ++j) {
       const std::string pointer = "/variants/" + std::to_string(j);
-      const json& item = variants[j];
-      if (!item.is_object()) refuse(pointer, "must be an object {name, patch}");
-      allow_only(item, pointer, {"name", "patch"});
-      SuiteVariant variant{name_of(item, pointer, names),
-                           item.contains("patch") ? item["patch"] : json::object()};
+      const JsonFields item(variants[j], pointer, {"name", "patch"});
+      const json* patch = item.find("patch");
+      SuiteVariant variant{name_of(item, pointer, names), patch ? *patch : json::object()};
       if (!variant.patch.is_object())
         refuse(pointer + "/patch", "must be a JSON merge patch object");
       suite.variants.push_back(std::move(variant));
@@ -190,7 +173,7 @@ Suite decode_suite(const json& document, const SuiteLimits& limits) {
   }
 
   if (document.contains("seeds")) {
-    const json& seeds = array_of(document, "seeds", limits.max_seeds, "seeds");
+    const json& seeds = array_of(root, "seeds", limits.max_seeds, "seeds");
     for (std::size_t s = 0; s < seeds.size(); ++s) {
       const json& seed = seeds[s];
       const std::string pointer = "/seeds/" + std::to_string(s);

@@ -120,6 +120,9 @@ int compare(const std::string& suite_path, bool markdown, const std::string& csv
   } catch (const ddrive::api::ApiError& error) {
     std::cerr << "ddrive-sim: invalid suite: " << error.what() << "\n";
     return 2;
+  } catch (const ddrive::ConfigError& error) {
+    std::cerr << "ddrive-sim: invalid suite: " << error.what() << "\n";
+    return 2;
   }
   const ddrive::api::Scorecard card = ddrive::api::run_suite(suite);
   if (!csv_path.empty() && !write_file(csv_path, ddrive::api::scorecard_csv(suite, card))) return 2;

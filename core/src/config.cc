@@ -48,9 +48,8 @@ void validate_curve(const std::string& pointer, const CurveSpec& curve) {
 void validate_motor(const std::string& pointer, const MotorDirection& direction) {
   require_finite(pointer + "/slope", direction.slope);
   require_finite(pointer + "/deadband", direction.deadband);
-  if (auto problem = check_motor_direction(direction)) {
-    const bool slope = problem->rfind("slope", 0) == 0;
-    reject(pointer + (slope ? "/slope" : "/deadband"), *problem);
+  if (const auto problem = check_motor_direction(direction)) {
+    reject(pointer + "/" + std::string(problem->field), problem->reason);
   }
 }
 

@@ -32,16 +32,16 @@ WheelSpeeds constrained_wheel_speeds(const MotorModel& motor, int cmd_left,
   return WheelSpeeds{to_speed(motor.left, cmd_left), to_speed(motor.right, cmd_right)};
 }
 
-std::optional<std::string> check_motor_direction(const MotorDirection& direction) {
+std::optional<MotorDirectionProblem> check_motor_direction(const MotorDirection& direction) {
   std::ostringstream message;
   if (!std::isfinite(direction.slope) || direction.slope <= 0.0) {
     message << "slope must be positive [counts per rad/s], got " << direction.slope;
-    return message.str();
+    return MotorDirectionProblem{"slope", message.str()};
   }
   if (!std::isfinite(direction.deadband) || direction.deadband < 0.0 ||
       direction.deadband >= kMaxCommand) {
     message << "deadband must be in [0, 255) [counts], got " << direction.deadband;
-    return message.str();
+    return MotorDirectionProblem{"deadband", message.str()};
   }
   return std::nullopt;
 }

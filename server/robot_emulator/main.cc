@@ -172,7 +172,7 @@ int main(int argc, char** argv) {
   ddrive::WheelMotor motor{{slope, deadband}, {slope, deadband}};
   if (ddrive::check_motor_direction(motor.forward)) {
     std::cerr << "ddrive-robot: --slope/--deadband: "
-              << *ddrive::check_motor_direction(motor.forward) << '\n';
+              << ddrive::check_motor_direction(motor.forward)->reason << '\n';
     return 2;
   }
   ddrive::WheelMotor left = motor;

@@ -412,9 +412,19 @@ TEST(StreamCommands, Parse) {
   EXPECT_EQ(parse_stream_command(R"({"type": "pause"})").command, Command::kPause);
   EXPECT_EQ(parse_stream_command(R"({"type": "stop"})").command, Command::kStop);
   EXPECT_EQ(parse_stream_command(R"({"type": "reset"})").command, Command::kReset);
-  EXPECT_THROW(parse_stream_command(R"({"type": "fly"})"), ApiError);
-  EXPECT_THROW(parse_stream_command(R"({"type": "pause", "x": 1})"), ApiError);
-  EXPECT_THROW(parse_stream_command("[]"), ApiError);
+  // Each refused as 422 naming the field.
+  const auto refused = [](std::string_view message) {
+    try {
+      parse_stream_command(message);
+    } catch (...) {
+      const Problem problem = problem_of(std::current_exception());
+      return std::to_string(problem.status) + " " + problem.pointer;
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(refused(R"({"type": "fly"})"), "422 /type");
+  EXPECT_EQ(refused(R"({"type": "pause", "x": 1})"), "422 /x");
+  EXPECT_EQ(refused("[]"), "422 /");
 }
 
 TEST(ErrorMapping, EveryErrorBecomesAProblem) {

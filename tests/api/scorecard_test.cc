@@ -32,10 +32,12 @@ json two_scenarios() {
 
 // The status and the pointer a suite is refused with.
 std::pair<int, std::string> refusal(const json& suite, const SuiteLimits& limits = {}) {
+  // As the API answers it: the status and the problem's pointer, whichever error it was.
   try {
     decode_suite(suite, limits);
-  } catch (const ApiError& error) {
-    return {error.status(), error.pointer()};
+  } catch (...) {
+    const Problem problem = problem_of(std::current_exception());
+    return {problem.status, problem.pointer};
   }
   return {0, "(accepted)"};
 }
@@ -124,7 +126,7 @@ TEST(Scorecard, ProgressAndCancel) {
 
 TEST(Scorecard, NamesTheBadFieldInsideTheSuite) {
   json suite = two_scenarios();
-  EXPECT_EQ(refusal(json::array()), std::make_pair(422, std::string("")));
+  EXPECT_EQ(refusal(json::array()), std::make_pair(422, std::string("/")));  // the whole suite
   suite["extra"] = 1;
   EXPECT_EQ(refusal(suite).second, "/extra");
   suite = two_scenarios();

@@ -528,7 +528,7 @@ export const cases = [
     request: async (c) => ({ params: { id: c.emu }, body: { left: {}, right: HAND_CALIBRATION.right } }), check: hasProblemAt('/left/forward') },
   { op: 'robot_calibration_put', status: 422, why: 'a deadband of 255',
     request: async (c) => ({ params: { id: c.emu }, body: { ...HAND_CALIBRATION, left: { forward: { slope: 13, deadband: 255 }, reverse: PER_WHEEL } } }),
-    check: hasProblemAt('/left/forward') },
+    check: hasProblemAt('/left/forward/deadband') },
 
   { op: 'robot_calibration_job', status: 200, why: 'a job that runs', request: async (c) => { await c.startCalibration(); return { params: { id: c.emu } }; },
     check: async (r) => assert.equal(r.json.state, 'running') },

@@ -3,6 +3,7 @@
 
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "ddrive/core/types.h"
 
@@ -45,7 +46,14 @@ double to_speed(const WheelMotor& motor, int counts) noexcept;
 // The constrained plant's response: the wheel speeds [rad/s] the commands actually produce.
 WheelSpeeds constrained_wheel_speeds(const MotorModel& motor, int cmd_left, int cmd_right) noexcept;
 
+// What is wrong with a motor direction's parameters: the field ("slope" or "deadband") and
+// the reason, which names the field too ("slope must be positive ...").
+struct MotorDirectionProblem {
+  std::string_view field;
+  std::string reason;
+};
+
 // What is wrong with a motor direction (slope > 0, 0 <= L < 255, omega_255 > 0), if anything.
-std::optional<std::string> check_motor_direction(const MotorDirection& direction);
+std::optional<MotorDirectionProblem> check_motor_direction(const MotorDirection& direction);
 
 }  // namespace ddrive
