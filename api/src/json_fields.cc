@@ -6,21 +6,6 @@ namespace ddrive::api {
 
 using nlohmann::json;
 
-std::string escape_pointer_token(std::string_view key) {
-  std::string out;
-  out.reserve(key.size());
-  for (const char c : key) {
-    if (c == '~') {
-      out += "~0";
-    } else if (c == '/') {
-      out += "~1";
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
-
 const json& json_object(const json& value, const std::string& pointer) {
   if (!value.is_object()) throw ConfigError(pointer, "must be an object");
   return value;

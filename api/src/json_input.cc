@@ -10,6 +10,22 @@
 #include "ddrive/api/problem.h"
 
 namespace ddrive::api {
+
+std::string escape_pointer_token(std::string_view key) {
+  std::string out;
+  out.reserve(key.size());
+  for (const char c : key) {
+    if (c == '~') {
+      out += "~0";
+    } else if (c == '/') {
+      out += "~1";
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
 namespace {
 
 using nlohmann::json;
@@ -101,15 +117,7 @@ class BoundedDomBuilder final : public nlohmann::json_sax<json> {
   }
 
   static void append_escaped(std::string& out, const std::string& name) {
-    for (char c : name) {
-      if (c == '~') {
-        out += "~0";
-      } else if (c == '/') {
-        out += "~1";
-      } else {
-        out += c;
-      }
-    }
+    out += escape_pointer_token(name);
   }
 
   void fail(int status, std::string detail, std::string pointer) {

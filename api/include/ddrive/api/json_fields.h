@@ -13,6 +13,7 @@
 #include <string_view>
 #include <utility>
 
+#include "ddrive/api/json_input.h"
 #include "ddrive/core/config.h"
 
 namespace ddrive::api {
@@ -20,9 +21,6 @@ namespace ddrive::api {
 // The JSON names of an enum's values, e.g. {{"clip", Allocation::kClip}, ...}.
 template <typename Enum>
 using Names = std::span<const std::pair<std::string_view, Enum>>;
-
-// RFC 6901's escaping of one reference token: "~" -> "~0", "/" -> "~1".
-std::string escape_pointer_token(std::string_view key);
 
 // `value` itself. @throws ConfigError at `pointer` unless it is an object.
 const nlohmann::json& json_object(const nlohmann::json& value, const std::string& pointer);

@@ -17,6 +17,9 @@ inline constexpr std::size_t kMaxJsonDepth = 64;
 //         (1e309) or a duplicate key.
 nlohmann::json parse_json(std::string_view text, std::size_t max_depth = kMaxJsonDepth);
 
+// RFC 6901's escaping of one JSON pointer reference token: "~" -> "~0", "/" -> "~1".
+std::string escape_pointer_token(std::string_view key);
+
 // Appends `text` as a JSON string literal (quoted, escaped). Invalid UTF-8 becomes U+FFFD.
 void append_json_string(std::string& out, std::string_view text);
 
