@@ -13,6 +13,7 @@ add_library(ddrive_server_lib STATIC
   src/rate_limiter.cc
   src/security.cc
   src/static_files.cc
+  src/request_handler.cc
   src/shared_state.cc
   # The Beast-heavy translation units: keep them few.
   src/listener.cc

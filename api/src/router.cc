@@ -36,9 +36,9 @@ bool match_pattern(std::string_view pattern, std::string_view path,
 RouteTable RouteTable::standard() {
   RouteTable table;
   const auto add = [&table](Method method, const char* pattern, const char* name, Handler handler,
-                            bool needs_token = true, bool websocket = false,
+                            bool needs_token = true, StreamKind stream = StreamKind::kNone,
                             bool blocking = false) {
-    table.add(Route{method, pattern, name, std::move(handler), needs_token, websocket, blocking});
+    table.add(Route{method, pattern, name, std::move(handler), needs_token, stream, blocking});
   };
   add(Method::kGet, "/healthz", "healthz", handle_healthz, false);
   add(Method::kGet, "/metrics", "metrics", handle_metrics);
@@ -55,10 +55,12 @@ RouteTable RouteTable::standard() {
   add(Method::kPost, "/api/v1/sessions/{id}/bind", "session_bind", handle_bind);
   add(Method::kGet, "/api/v1/sessions/{id}/frames", "session_frames", handle_frames);
   add(Method::kGet, "/api/v1/sessions/{id}/stream", "session_stream", handle_upgrade_required, true,
+      StreamKind::kSession);
+  add(Method::kGet, "/api/v1/stream", "fleet_stream", handle_upgrade_required, true,
+      StreamKind::kFleet);
+  add(Method::kPost, "/api/v1/simulate", "simulate", handle_simulate, true, StreamKind::kNone,
       true);
-  add(Method::kGet, "/api/v1/stream", "fleet_stream", handle_upgrade_required, true, true);
-  add(Method::kPost, "/api/v1/simulate", "simulate", handle_simulate, true, false, true);
-  add(Method::kPost, "/api/v1/compare", "compare", handle_compare, true, false, true);
+  add(Method::kPost, "/api/v1/compare", "compare", handle_compare, true, StreamKind::kNone, true);
   add(Method::kPost, "/api/v1/compare/jobs", "compare_job_create", handle_compare_job_create);
   add(Method::kGet, "/api/v1/compare/jobs/{id}", "compare_job_get", handle_compare_job_get);
   add(Method::kDelete, "/api/v1/compare/jobs/{id}", "compare_job_delete",
@@ -125,7 +127,8 @@ Dispatch RouteTable::dispatch(Request& request, Context& context) const {
       throw error;
     }
     const Route& route = routes_[static_cast<std::size_t>(result.route)];
-    if (route.needs_token && !authorized(request, context.token, route.websocket)) {
+    if (route.needs_token &&
+        !authorized(request, context.token, route.stream != StreamKind::kNone)) {
       throw ApiError(401, "missing or wrong token (Authorization: Bearer TOKEN)");
     }
     result.response = route.handler(request, context);

@@ -11,6 +11,7 @@
 #include <boost/beast/websocket/rfc6455.hpp>
 
 #include "ddrive/api/problem.h"
+#include "request_handler.h"
 #include "websocket_session.h"
 
 namespace ddrive::server {
@@ -28,14 +29,6 @@ Stream make_stream(beast::tcp_stream&& stream, asio::ssl::context* tls) {
     (void)tls;
     return std::move(stream);
   }
-}
-
-bool is_api_path(std::string_view path) {
-  return path.starts_with("/api/") || path == "/healthz" || path == "/metrics";
-}
-
-bool runs_blocking(const api::RouteTable& routes, int index) {
-  return index >= 0 && routes.routes()[static_cast<std::size_t>(index)].blocking;
 }
 
 }  // namespace
@@ -164,68 +157,32 @@ void HttpSession<Stream>::handle() {
   started_ = std::chrono::steady_clock::now();
   const auto& request = parser_->get();
   const bool keep_alive = request.keep_alive();
+  IncomingRequest in;
+  in.request.method = api::method_from_string(request.method_string());
+  api::set_target(in.request, request.target());
+  in.request.body = request.body();
+  in.request.content_type = request[http::field::content_type];
+  in.request.accept = request[http::field::accept];
+  in.request.authorization = request[http::field::authorization];
+  in.request.websocket_upgrade = beast::websocket::is_upgrade(request);
+  in.host = request[http::field::host];
+  in.origin = request[http::field::origin];
+  in.if_none_match = request[http::field::if_none_match];
+  in.client = client_;
 
-  if (!state_->host_policy().host_allowed(request[http::field::host])) {
-    send(api::problem(421, "the Host header does not name this server"), false, -1);
-    return;
-  }
-  api::Request api_request;
-  api_request.method = api::method_from_string(request.method_string());
-  api::set_target(api_request, request.target());
-  api_request.body = request.body();
-  api_request.content_type = request[http::field::content_type];
-  api_request.accept = request[http::field::accept];
-  api_request.authorization = request[http::field::authorization];
-  api_request.websocket_upgrade = beast::websocket::is_upgrade(request);
-
-  if (api_request.websocket_upgrade) {
-    // Either a WebSocket session owns the connection now, or upgrade() has sent its refusal
-    // (or found the connection gone): nothing is left to do here either way.
-    upgrade(api_request);
-    return;
-  }
-
-  const std::string_view origin = request[http::field::origin];
-  const bool cors = !origin.empty() && state_->host_policy().cors_allowed(origin);
-  api::Response response;
-  int route = -1;
-  if (is_api_path(api_request.path)) {
-    if (cors && api_request.method == api::Method::kOptions) {
-      response.status = 204;
-      response.content_type.clear();
-      response.headers.emplace_back("Access-Control-Allow-Methods", "GET, POST, PATCH, DELETE");
-      response.headers.emplace_back("Access-Control-Allow-Headers", "Authorization, Content-Type");
-      response.headers.emplace_back("Access-Control-Max-Age", "600");
-    } else if (std::optional<int> wait;
-               api_request.path != "/healthz" && (wait = state_->rate_limiter().acquire(client_))) {
-      api::ApiError error(429, "too many requests from this client");
-      error.retry_after = *wait;
-      response = api::error_response(std::make_exception_ptr(error));
-    } else if (bool path_matched = false;
-               runs_blocking(state_->routes(), state_->routes().match(api_request, path_matched))) {
-      offload(api_request, keep_alive, cors ? origin : std::string_view());
+  HttpAnswer answer = handle_request(*state_, in);
+  switch (answer.next) {
+    case HttpAnswer::Next::kRespond:
+      send(std::move(answer.response), keep_alive && !answer.close, answer.route);
       return;
-    } else {
-      api::Dispatch dispatch = state_->routes().dispatch(api_request, state_->context());
-      response = std::move(dispatch.response);
-      route = dispatch.route;
-    }
-    response.headers.emplace_back("Cache-Control", "no-store");
-  } else if (const StaticFiles* files = state_->static_files();
-             files && (api_request.method == api::Method::kGet ||
-                       api_request.method == api::Method::kHead)) {
-    response = files->serve(api_request.path, request[http::field::if_none_match]);
-  } else if (!files) {
-    response = api::problem(404, "no web directory is being served");
-  } else {
-    response = api::problem(405, "static files take GET or HEAD");
-    response.headers.emplace_back("Allow", "GET, HEAD");
+    case HttpAnswer::Next::kRunBlocking:
+      offload(in.request, keep_alive, answer.cors_origin);
+      return;
+    case HttpAnswer::Next::kUpgrade:
+      // Either a WebSocket session owns the connection now, or the connection is gone.
+      upgrade(answer.route, std::move(answer.session));
+      return;
   }
-  if (cors) {
-    response.headers.emplace_back("Access-Control-Allow-Origin", std::string(origin));
-    response.headers.emplace_back("Vary", "Origin");
-  }
-  send(std::move(response), keep_alive, route);
 }
 
 template <class Stream>
@@ -238,44 +195,17 @@ void HttpSession<Stream>::offload(const api::Request& request, bool keep_alive,
     api::Dispatch dispatch = self->state_->routes().dispatch(request, self->state_->context());
     asio::post(self->stream_.get_executor(), [self, dispatch = std::move(dispatch), keep_alive,
                                               origin = std::move(origin)]() mutable {
-      api::Response& response = dispatch.response;
-      response.headers.emplace_back("Cache-Control", "no-store");
-      if (!origin.empty()) {
-        response.headers.emplace_back("Access-Control-Allow-Origin", origin);
-        response.headers.emplace_back("Vary", "Origin");
-      }
+      add_api_headers(dispatch.response, origin);
       // The read's deadline may have passed while the handler ran: the write gets its own.
       beast::get_lowest_layer(self->stream_).expires_after(self->state_->limits().read_timeout);
-      self->send(std::move(response), keep_alive, dispatch.route);
+      self->send(std::move(dispatch.response), keep_alive, dispatch.route);
     });
   });
 }
 
 template <class Stream>
-bool HttpSession<Stream>::upgrade(api::Request& request) {
-  bool path_matched = false;
-  const int index = state_->routes().match(request, path_matched);
-  const auto refuse = [&](int status, const char* detail) {
-    // As dispatch() maps errors: a 401 says how to authenticate (WWW-Authenticate).
-    send(api::error_response(std::make_exception_ptr(api::ApiError(status, detail))), false, index);
-    return false;
-  };
-  if (index < 0 || !state_->routes().routes()[static_cast<std::size_t>(index)].websocket) {
-    return refuse(404, "no WebSocket at this path");
-  }
-  if (!api::RouteTable::authorized(request, state_->config().token, true)) {
-    return refuse(401, "missing or wrong token (?token=TOKEN)");
-  }
-  if (!state_->host_policy().origin_allowed(parser_->get()[http::field::origin])) {
-    return refuse(403, "WebSocket upgrades from another origin are refused");
-  }
-  std::shared_ptr<TrackingSession> session;
-  const std::string& name = state_->routes().routes()[static_cast<std::size_t>(index)].name;
-  if (name == "session_stream") {
-    session = state_->sessions().find(request.params[0]);
-    if (!session) return refuse(404, "no such session");
-  }
-  state_->metrics().record(index, 101, std::chrono::steady_clock::now() - started_);
+bool HttpSession<Stream>::upgrade(int route, std::shared_ptr<TrackingSession> session) {
+  state_->metrics().record(route, 101, std::chrono::steady_clock::now() - started_);
   beast::get_lowest_layer(stream_).expires_never();
   if constexpr (std::is_same_v<Stream, PlainStream>) {
     asio::execution_context& here = asio::query(stream_.get_executor(), asio::execution::context);

@@ -17,6 +17,7 @@
 #include "connection.h"
 #include "ddrive/api/http.h"
 #include "shared_state.h"
+#include "tracking_session.h"
 
 namespace ddrive::server {
 
@@ -44,9 +45,9 @@ class HttpSession final : public Connection,
   void handle();
   // Runs a blocking route's handler on the server's workers, then sends its response here.
   void offload(const api::Request& request, bool keep_alive, std::string_view cors_origin);
-  // Hands the connection to a WebSocket session (true), or refuses the upgrade with a problem
-  // response (false; also when the connection is gone).
-  bool upgrade(api::Request& request);
+  // Hands the connection to a WebSocket session of the upgrade route `route` (true), streaming
+  // `session` or the fleet when null; false when the connection is gone.
+  bool upgrade(int route, std::shared_ptr<TrackingSession> session);
   void send(api::Response&& response, bool keep_alive, int route);
   void send_error(int status, const char* detail);
   void on_write(const boost::system::error_code& ec, bool keep_alive);

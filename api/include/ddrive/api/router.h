@@ -32,13 +32,20 @@ struct Context {
 
 using Handler = std::function<Response(const Request&, Context&)>;
 
+// What a WebSocket route streams; the transport hands its upgrade off itself.
+enum class StreamKind {
+  kNone,     // not a WebSocket route
+  kSession,  // one session's frames and events ({id} is the session)
+  kFleet,    // every session's summaries and events
+};
+
 struct Route {
   Method method;
   std::string pattern;  // "/api/v1/sessions/{id}": "{name}" matches one non-empty segment
   std::string name;     // for metrics and logs, e.g. "session_get"
   Handler handler;
   bool needs_token = true;
-  bool websocket = false;  // an upgrade route; the transport hands the upgrade off itself
+  StreamKind stream = StreamKind::kNone;
   // CPU-bound (a whole simulation or a suite): the transport runs the handler off its I/O
   // threads, so that streams and other requests are not delayed behind it.
   bool blocking = false;
