@@ -31,6 +31,7 @@ target_sources(ddrive_api PRIVATE
   src/problem.cc
   src/json_input.cc
   src/registry.cc
+  src/fleet_codec.cc
   src/router.cc
   src/handlers.cc
   src/presets.cc

@@ -421,16 +421,26 @@ paths:
   /api/v1/stream:
     parameters:
       - $ref: '#/components/parameters/token'
+      - name: view
+        in: query
+        description: |
+          The form of the periodic summary: `full` (the default), a `fleet` message of every
+          session's summary with its latest frame; or `map`, a `fleet_map` message of what a
+          map of the fleet, its alerts and its table show, one array per field, with the
+          figures rounded (about a sixth of the bytes). Any other value gives 422 before the
+          upgrade. The events are the same in both.
+        schema: {enum: [full, map], default: full}
     get:
       operationId: fleet_stream
       tags: [sessions]
       summary: WebSocket fleet stream.
       description: |
-        A `fleet` summary on connect and then at 5 Hz; every session's `state` changes,
-        `created` and `deleted`; `estop` when the software stop latch changes; and `event`s:
-        robots connecting and disconnecting, calibration progress (about twice a second and
-        when a job ends), a serial device that cannot be opened. The server ignores what a
-        fleet client sends. A plain GET without an upgrade gets 426.
+        A `fleet` summary (or with `view=map` a `fleet_map` one) on connect and then at 5 Hz;
+        every session's `state` changes, `created` and `deleted`; `estop` when the software
+        stop latch changes; and `event`s: robots connecting and disconnecting, calibration
+        progress (about twice a second and when a job ends), a serial device that cannot be
+        opened. The server ignores what a fleet client sends. A plain GET without an upgrade
+        gets 426.
       responses:
         '101':
           description: |
@@ -441,6 +451,7 @@ paths:
               schema: {$ref: '#/components/schemas/FleetStreamMessage'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
         '426': {$ref: '#/components/responses/UpgradeRequired'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/simulate:
@@ -2291,6 +2302,45 @@ components:
         type: {const: fleet}
         sessions: {type: array, items: {$ref: '#/components/schemas/SessionSummary'}}
         estop: {type: boolean, description: the software stop latch}
+    FleetMapMessage:
+      description: |
+        The fleet stream's map view (`view=map`) of the periodic summary, on connect and at
+        5 Hz: what a map of the fleet, its alerts and its table show of each session, one array
+        per field; entry i of every array is session i (oldest first, as in `fleet`). The
+        figures are rounded to what a supervisor reads; the full view has them exact.
+      type: object
+      additionalProperties: false
+      required: [type, estop, sessions]
+      properties:
+        type: {const: fleet_map}
+        estop: {type: boolean, description: the software stop latch}
+        sessions:
+          type: object
+          additionalProperties: false
+          required: [id, state, mode, plant, robot, step, stop_reason, t, x, y, theta, error,
+                     saturated_fraction, saturated_recent, link]
+          properties:
+            id: {type: array, items: {type: string}}
+            state: {type: array, items: {$ref: '#/components/schemas/SessionState'}}
+            mode: {type: array, items: {$ref: '#/components/schemas/Mode'}}
+            plant: {type: array, items: {enum: [ideal, constrained, realistic, robot]}}
+            robot: {type: array, items: {type: [string, 'null']}, description: the bound robot's id}
+            step: {type: array, items: {type: integer, minimum: 0}, description: frames recorded so far}
+            stop_reason: {type: array, items: {$ref: '#/components/schemas/StopReason'}}
+            t: {type: array, items: {type: [number, 'null']}, description: "[s] the latest frame's time to 1 ms; null before the first step"}
+            x: {type: array, items: {type: [number, 'null']}, description: "[m] the latest frame's x to 0.1 mm; null before the first step"}
+            y: {type: array, items: {type: [number, 'null']}, description: "[m] the latest frame's y to 0.1 mm; null before the first step"}
+            theta: {type: array, items: {type: [number, 'null']}, description: "[rad] the latest frame's theta to 1e-4; null before the first step"}
+            error: {type: array, items: {type: [number, 'null'], minimum: 0}, description: "[m] the latest frame's error to 0.1 mm; null before the first step"}
+            saturated_fraction: {type: array, items: {type: number, minimum: 0, maximum: 1}, description: "the summary's saturated_fraction to 1e-4"}
+            saturated_recent: {type: array, items: {type: number, minimum: 0, maximum: 1}, description: "the summary's saturated_recent to 1e-4"}
+            link:
+              type: array
+              description: "the summary's link, its command latency to 0.01 ms and its line rate to 0.1 lines/s; null for a simulated session"
+              items:
+                oneOf:
+                  - $ref: '#/components/schemas/LinkFigures'
+                  - type: 'null'
     CreatedMessage:
       type: object
       additionalProperties: false
@@ -2357,6 +2407,7 @@ components:
       description: What the server sends on the fleet stream.
       oneOf:
         - $ref: '#/components/schemas/FleetMessage'
+        - $ref: '#/components/schemas/FleetMapMessage'
         - $ref: '#/components/schemas/StateMessage'
         - $ref: '#/components/schemas/CreatedMessage'
         - $ref: '#/components/schemas/DeletedMessage'

@@ -4,40 +4,56 @@
 
 namespace ddrive::server {
 
-void FleetHub::subscribe(const std::shared_ptr<StreamSubscriber>& subscriber,
+void FleetHub::subscribe(const std::shared_ptr<StreamSubscriber>& subscriber, api::FleetView view,
                          std::shared_ptr<const std::string> first) {
   std::lock_guard lock(mutex_);
   subscriber->deliver(std::move(first), false);
-  subscribers_.push_back(subscriber);
+  clients_.push_back({subscriber, view});
 }
 
 void FleetHub::unsubscribe(const StreamSubscriber* subscriber) {
   std::lock_guard lock(mutex_);
-  std::erase_if(subscribers_, [subscriber](const auto& s) { return s.get() == subscriber; });
+  std::erase_if(clients_,
+                [subscriber](const Client& c) { return c.subscriber.get() == subscriber; });
 }
 
 void FleetHub::broadcast(const std::shared_ptr<const std::string>& message, bool droppable) {
   std::lock_guard lock(mutex_);
-  for (const auto& subscriber : subscribers_) subscriber->deliver(message, droppable);
+  for (const Client& client : clients_) client.subscriber->deliver(message, droppable);
+}
+
+void FleetHub::broadcast_summary(const std::shared_ptr<const std::string>& full,
+                                 const std::shared_ptr<const std::string>& map) {
+  std::lock_guard lock(mutex_);
+  for (const Client& client : clients_) {
+    const auto& message = client.view == api::FleetView::kMap ? map : full;
+    if (message) client.subscriber->deliver(message, true);
+  }
+}
+
+bool FleetHub::watched(api::FleetView view) {
+  std::lock_guard lock(mutex_);
+  return std::any_of(clients_.begin(), clients_.end(),
+                     [view](const Client& c) { return c.view == view; });
 }
 
 bool FleetHub::empty() {
   std::lock_guard lock(mutex_);
-  return subscribers_.empty();
+  return clients_.empty();
 }
 
 std::size_t FleetHub::size() {
   std::lock_guard lock(mutex_);
-  return subscribers_.size();
+  return clients_.size();
 }
 
 void FleetHub::close_all(std::uint16_t code) {
-  std::vector<std::shared_ptr<StreamSubscriber>> subscribers;
+  std::vector<Client> clients;
   {
     std::lock_guard lock(mutex_);
-    subscribers.swap(subscribers_);
+    clients.swap(clients_);
   }
-  for (const auto& subscriber : subscribers) subscriber->close(code);
+  for (const Client& client : clients) client.subscriber->close(code);
 }
 
 }  // namespace ddrive::server

@@ -1,4 +1,5 @@
-// The fleet stream's clients: every session's summary at 5 Hz, and events as they happen.
+// The fleet stream's clients: every session's summary at 5 Hz, in the view each client asked
+// for (api/fleet_codec.h), and events as they happen.
 #pragma once
 
 #include <functional>
@@ -7,25 +8,37 @@
 #include <string>
 #include <vector>
 
+#include "ddrive/api/fleet_codec.h"
 #include "stream_subscriber.h"
 
 namespace ddrive::server {
 
 class FleetHub {
  public:
-  // Adds a client; `first` is its first message (the current fleet).
-  void subscribe(const std::shared_ptr<StreamSubscriber>& subscriber,
+  // Adds a client of `view`; `first` is its first message (the current fleet in that view).
+  void subscribe(const std::shared_ptr<StreamSubscriber>& subscriber, api::FleetView view,
                  std::shared_ptr<const std::string> first);
   void unsubscribe(const StreamSubscriber* subscriber);
-  // Queues a message to every client. Fleet summaries are droppable, events are not.
+  // Queues an event to every client; events are not droppable.
   void broadcast(const std::shared_ptr<const std::string>& message, bool droppable);
+  // Queues the periodic summary, droppable: `full` to the clients of the full view, `map` to
+  // those of the map view; a null message is skipped (made only for a view someone watches).
+  void broadcast_summary(const std::shared_ptr<const std::string>& full,
+                         const std::shared_ptr<const std::string>& map);
+  // Whether a client watches `view`.
+  bool watched(api::FleetView view);
   bool empty();
   std::size_t size();
   void close_all(std::uint16_t code);
 
  private:
+  struct Client {
+    std::shared_ptr<StreamSubscriber> subscriber;
+    api::FleetView view;
+  };
+
   std::mutex mutex_;
-  std::vector<std::shared_ptr<StreamSubscriber>> subscribers_;
+  std::vector<Client> clients_;
 };
 
 }  // namespace ddrive::server

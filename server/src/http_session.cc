@@ -10,6 +10,7 @@
 #include <boost/beast/http/write.hpp>
 #include <boost/beast/websocket/rfc6455.hpp>
 
+#include "ddrive/api/fleet_codec.h"
 #include "ddrive/api/problem.h"
 #include "websocket_session.h"
 
@@ -270,10 +271,18 @@ bool HttpSession<Stream>::upgrade(api::Request& request) {
     return refuse(403, "WebSocket upgrades from another origin are refused");
   }
   std::shared_ptr<TrackingSession> session;
+  api::FleetView view = api::FleetView::kFull;
   const std::string& name = state_->routes().routes()[static_cast<std::size_t>(index)].name;
   if (name == "session_stream") {
     session = state_->sessions().find(request.params[0]);
     if (!session) return refuse(404, "no such session");
+  } else {
+    try {
+      view = api::fleet_view_from_query(request.query);
+    } catch (...) {
+      send(api::error_response(std::current_exception()), false, index);
+      return false;
+    }
   }
   state_->metrics().record(index, 101, std::chrono::steady_clock::now() - started_);
   beast::get_lowest_layer(stream_).expires_never();
@@ -301,7 +310,7 @@ bool HttpSession<Stream>::upgrade(api::Request& request) {
       return false;  // the connection is gone
     }
   }
-  std::make_shared<WebsocketSession<Stream>>(std::move(stream_), state_, std::move(session))
+  std::make_shared<WebsocketSession<Stream>>(std::move(stream_), state_, std::move(session), view)
       ->run(parser_->release());
   return true;
 }

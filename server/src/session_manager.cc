@@ -14,6 +14,19 @@ using api::ApiError;
 
 constexpr auto kFleetPeriod = std::chrono::milliseconds(200);  // 5 Hz
 
+std::shared_ptr<const std::string> encode_fleet(const std::vector<api::SessionSnapshot>& sessions,
+                                                bool estop, api::FleetView view) {
+  std::string message;
+  if (view == api::FleetView::kMap) {
+    message.reserve(256 + sessions.size() * 128);
+    api::append_fleet_map_message(message, sessions, estop);
+  } else {
+    message.reserve(64 + sessions.size() * 900);
+    api::append_fleet_message(message, sessions, estop);
+  }
+  return std::make_shared<const std::string>(std::move(message));
+}
+
 }  // namespace
 
 SessionManager::SessionManager(asio::io_context& io, const Limits& limits)
@@ -193,18 +206,8 @@ void SessionManager::publish_event(std::string_view event, const nlohmann::json&
   fleet_.broadcast(std::make_shared<const std::string>(api::dump(message)), false);
 }
 
-std::shared_ptr<const std::string> SessionManager::fleet_message() {
-  const std::vector<api::SessionSnapshot> sessions = list();
-  std::string message = R"({"type":"fleet","sessions":[)";
-  message.reserve(64 + sessions.size() * 900);
-  for (std::size_t i = 0; i < sessions.size(); ++i) {
-    if (i > 0) message += ',';
-    api::append_summary_json(message, sessions[i]);
-  }
-  message += "],\"estop\":";
-  message += estop_.load() ? "true" : "false";
-  message += '}';
-  return std::make_shared<const std::string>(std::move(message));
+std::shared_ptr<const std::string> SessionManager::fleet_message(api::FleetView view) {
+  return encode_fleet(list(), estop_.load(), view);
 }
 
 void SessionManager::on_state_change(const std::shared_ptr<const std::string>& state_message) {
@@ -231,7 +234,18 @@ void SessionManager::tick() {
     steps_per_second_.store(static_cast<double>(steps - last_steps_));
     last_steps_ = steps;
   }
-  if (!fleet_.empty()) fleet_.broadcast(fleet_message(), true);
+  // Each view is made only when a client watches it, from one snapshot of the sessions.
+  if (!fleet_.empty()) {
+    const std::vector<api::SessionSnapshot> sessions = list();
+    const bool estop = estop_.load();
+    std::shared_ptr<const std::string> full;
+    std::shared_ptr<const std::string> map;
+    if (fleet_.watched(api::FleetView::kFull))
+      full = encode_fleet(sessions, estop, api::FleetView::kFull);
+    if (fleet_.watched(api::FleetView::kMap))
+      map = encode_fleet(sessions, estop, api::FleetView::kMap);
+    fleet_.broadcast_summary(full, map);
+  }
   fleet_timer_.expires_at(fleet_timer_.expiry() + kFleetPeriod);
   fleet_timer_.async_wait([this](const boost::system::error_code& ec) {
     if (!ec) tick();

@@ -61,8 +61,9 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
   void set_context_source(std::function<boost::asio::io_context&()> source);
   void publish_event(std::string_view event, const nlohmann::json& fields);
   FleetHub& fleet() { return fleet_; }
-  // The fleet message: {"type":"fleet","sessions":[...],"estop":bool}.
-  std::shared_ptr<const std::string> fleet_message();
+  // The fleet summary in `view`: {"type":"fleet","sessions":[...],"estop":bool}, or the map
+  // view's {"type":"fleet_map",...} (api/fleet_codec.h).
+  std::shared_ptr<const std::string> fleet_message(api::FleetView view);
 
   // Starts the 5 Hz fleet tick.
   void start();

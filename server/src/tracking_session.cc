@@ -114,6 +114,10 @@ api::SessionSnapshot TrackingSession::snapshot_locked(bool with_metrics) {
     out.frame_holder = latest_;
     out.frame_json = std::string_view(*latest_).substr(kFramePrefix.size(),
                                                        latest_->size() - kFramePrefix.size() - 1);
+    if (!frames_.empty()) {  // latest_ is made from frames_.back()
+      const Frame& frame = frames_.back();
+      out.latest = api::LatestPose{frame.t, Pose{frame.x, frame.y, frame.theta}, frame.error};
+    }
   }
   if (with_metrics) out.metrics_json = metrics_locked();
   return out;

@@ -23,10 +23,12 @@ namespace websocket = beast::websocket;
 
 template <class Stream>
 WebsocketSession<Stream>::WebsocketSession(Stream&& stream, std::shared_ptr<SharedState> state,
-                                           std::shared_ptr<TrackingSession> session)
+                                           std::shared_ptr<TrackingSession> session,
+                                           api::FleetView view)
     : ws_(std::move(stream)),
       state_(std::move(state)),
       session_(std::move(session)),
+      view_(view),
       stuck_timer_(ws_.get_executor()) {}
 
 template <class Stream>
@@ -69,8 +71,8 @@ void WebsocketSession<Stream>::on_accept(const boost::system::error_code& ec) {
   if (session_) {
     session_->subscribe(this->shared_from_this());
   } else {
-    state_->sessions().fleet().subscribe(this->shared_from_this(),
-                                         state_->sessions().fleet_message());
+    state_->sessions().fleet().subscribe(this->shared_from_this(), view_,
+                                         state_->sessions().fleet_message(view_));
   }
   if (close_pending_) {
     do_close(*close_pending_);

@@ -27,9 +27,11 @@ class WebsocketSession final : public Connection,
                                public StreamSubscriber,
                                public std::enable_shared_from_this<WebsocketSession<Stream>> {
  public:
-  // `session` is the tracking session of a session stream, null for the fleet stream.
+  // `session` is the tracking session of a session stream, null for the fleet stream, whose
+  // summaries come in `view`.
   WebsocketSession(Stream&& stream, std::shared_ptr<SharedState> state,
-                   std::shared_ptr<TrackingSession> session);
+                   std::shared_ptr<TrackingSession> session,
+                   api::FleetView view = api::FleetView::kFull);
   ~WebsocketSession() override;
 
   void run(boost::beast::http::request<boost::beast::http::string_body> request);
@@ -57,6 +59,7 @@ class WebsocketSession final : public Connection,
   boost::beast::websocket::stream<Stream> ws_;
   std::shared_ptr<SharedState> state_;
   std::shared_ptr<TrackingSession> session_;
+  api::FleetView view_;
   boost::beast::flat_buffer buffer_;
   std::deque<Queued> queue_;  // front is in flight while writing_
   bool writing_ = false;

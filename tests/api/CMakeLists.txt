@@ -1,5 +1,6 @@
 # Config and frame codecs (the contract shared by ddrive-sim, REST, WebSocket and CSV).
-add_executable(ddrive_codec_tests config_json_test.cc frame_codec_test.cc scorecard_test.cc)
+add_executable(ddrive_codec_tests config_json_test.cc frame_codec_test.cc fleet_codec_test.cc
+               scorecard_test.cc)
 target_link_libraries(ddrive_codec_tests PRIVATE ddrive_api GTest::gtest_main ddrive_warnings)
 gtest_discover_tests(ddrive_codec_tests DISCOVERY_TIMEOUT 30)
 

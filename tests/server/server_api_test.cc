@@ -70,8 +70,8 @@ TEST(Server, SessionLifecycle) {
 TEST(Server, ASessionOnTheRealisticPlantRecordsTheTruePoseApart) {
   ServerProcess server;
   Client client(server.port());
-  const std::string id = create_session(
-      client, R"({"duration": 2, "plant": {"motor_lag": 0.06, "latency": 0.05,
+  const std::string id =
+      create_session(client, R"({"duration": 2, "plant": {"motor_lag": 0.06, "latency": 0.05,
                   "encoder_ticks": 1440, "motor_gain": [1.0, 0.95], "seed": 3}})");
   const std::string base = "/api/v1/sessions/" + id;
   json session = client.get(base).json_body();
@@ -179,6 +179,69 @@ TEST(Server, FleetStreamSummariesAndEvents) {
     }
   }
   EXPECT_EQ(client.post("/api/v1/sessions/" + id + "/start").status, 409);
+}
+
+TEST(Server, FleetStreamMapViewBesideTheFullOne) {
+  ServerProcess server;
+  Client client(server.port());
+  const std::string token = std::string("token=") + kToken;
+  StreamClient full(server.port(), "/api/v1/stream?" + token);
+  StreamClient map(server.port(), "/api/v1/stream?view=map&" + token);
+  EXPECT_EQ(full.read()["type"], "fleet");
+  const json first = map.read();
+  EXPECT_EQ(first["type"], "fleet_map");
+  EXPECT_EQ(first["sessions"]["id"], json::array());
+  // A run that ends at once (rate max): every summary after it shows the same last frame, so
+  // the two views can be held against each other.
+  const std::string id = create_session(
+      client, R"({"duration": 2, "initial_pose": {"x": 1.5, "y": -2, "theta": 0.3}})");
+  ASSERT_EQ(client.post("/api/v1/sessions/" + id + "/start", R"({"rate": "max"})").status, 200);
+  // Each client gets the summaries in its own view and every event: reads until it has seen
+  // `created`, the `state` that ends the run and a summary that shows the run finished.
+  const auto until_finished = [&](StreamClient& stream, const std::string& type,
+                                  const std::string& other, auto finished) {
+    bool created = false;
+    bool ended = false;
+    json sessions;
+    while (!created || !ended || sessions.is_null()) {
+      const json message = stream.read();
+      EXPECT_NE(message["type"], other);
+      if (message["type"] == "created" && message["session"]["id"] == id) created = true;
+      if (message["type"] == "state" && message["id"] == id && message["state"] == "finished") {
+        ended = true;
+      }
+      if (message["type"] == type && finished(message["sessions"])) sessions = message["sessions"];
+    }
+    return sessions;
+  };
+  const json columns = until_finished(map, "fleet_map", "fleet", [](const json& s) {
+    return s["state"].size() == 1 && s["state"][0] == "finished";
+  });
+  const json summaries = until_finished(full, "fleet", "fleet_map", [](const json& s) {
+    return s.size() == 1 && s[0]["state"] == "finished";
+  });
+  const json& summary = summaries[0];
+  const json& frame = summary["frame"];
+  ASSERT_TRUE(frame.is_object());
+  EXPECT_EQ(columns["id"][0], id);
+  EXPECT_EQ(columns["step"][0], summary["step"]);
+  EXPECT_EQ(columns["step"][0], 40);  // 2 s at 0.05 s a step
+  EXPECT_EQ(columns["stop_reason"][0], "duration");
+  EXPECT_EQ(columns["plant"][0], summary["plant"]);
+  EXPECT_TRUE(columns["robot"][0].is_null());
+  EXPECT_TRUE(columns["link"][0].is_null());
+  // The same last frame, rounded: t to 1 ms, x, y and error to 0.1 mm, theta to 1e-4 rad.
+  EXPECT_NEAR(columns["t"][0].get<double>(), frame["t"].get<double>(), 0.5e-3);
+  for (const char* field : {"x", "y", "theta", "error"}) {
+    EXPECT_NEAR(columns[field][0].get<double>(), frame[field].get<double>(), 0.5e-4) << field;
+  }
+  EXPECT_NEAR(columns["saturated_fraction"][0].get<double>(),
+              summary["saturated_fraction"].get<double>(), 0.5e-4);
+  // A view the server does not know is refused before the upgrade, naming the parameter.
+  const std::string self = "http://127.0.0.1:" + std::to_string(server.port());
+  EXPECT_EQ(upgrade_status(server.port(), "/api/v1/stream?view=table&" + token, self), 422);
+  EXPECT_EQ(upgrade_status(server.port(), "/api/v1/stream?view=full&" + token, self), 101);
+  EXPECT_EQ(upgrade_status(server.port(), "/api/v1/stream?view=map&" + token, self), 101);
 }
 
 TEST(Server, BadInputIsAProblemAndChangesNothing) {

@@ -322,6 +322,21 @@ export const cases = [
       await stream.next((m) => m.event === 'serial_unavailable' && m.device === c.serial.device, 10000, 'serial_unavailable');
       await stream.next((m) => m.type === 'fleet', 5000, 'a periodic fleet summary');
     } },
+  { op: 'fleet_stream', status: 101, why: 'the map view: its summaries column by column, a session in each column',
+    request: async () => ({ query: { view: 'map' } }),
+    talk: async (c, stream) => {
+      const id = await c.session('created', { config: SHORT });
+      await c.ok('POST', `/api/v1/sessions/${id}/start`, { rate: 'max' });
+      const map = await stream.next((m) => m.type === 'fleet_map' && m.sessions.id.includes(id)
+        && m.sessions.step[m.sessions.id.indexOf(id)] > 0, 5000, 'a fleet_map summary with the run');
+      const i = map.sessions.id.indexOf(id);
+      const n = map.sessions.id.length;
+      for (const [field, column] of Object.entries(map.sessions)) assert.equal(column.length, n, field);
+      assert.ok(Number.isFinite(map.sessions.x[i]) && Number.isFinite(map.sessions.t[i]));
+      assert.equal(map.sessions.link[i], null);
+    } },
+  { op: 'fleet_stream', status: 422, why: 'a view the server does not know', upgrade: true,
+    request: async () => ({ query: { view: 'table' } }) },
   { op: 'fleet_stream', status: 401, why: 'an upgrade with a wrong token', upgrade: true,
     request: async () => ({ query: { token: 'wrong' }, token: false }) },
   { op: 'fleet_stream', status: 403, why: 'an upgrade from another origin', upgrade: true,

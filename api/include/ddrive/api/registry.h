@@ -40,6 +40,13 @@ struct LinkFigures {
   double line_rate = 0.0;                    // [lines/s] received from the robot
 };
 
+// The figures of the latest frame that the fleet stream's map view sends (api/fleet_codec.h).
+struct LatestPose {
+  double t = 0.0;      // [s] the frame's time
+  Pose pose;           // [m, m, rad] the frame's x, y, theta: the pose the tracker measured
+  double error = 0.0;  // [m] the frame's error
+};
+
 // A consistent view of one session, taken under the session's lock. The JSON pieces are
 // shared, immutable buffers the session made once (the config when it changed, the frame
 // when it was stepped), so a view costs a few reference counts.
@@ -62,6 +69,7 @@ struct SessionSnapshot {
   std::shared_ptr<const std::string> config_json;   // encode_config(), compact
   std::shared_ptr<const std::string> frame_holder;  // keeps frame_json alive
   std::string_view frame_json;                      // the latest frame, empty when none
+  std::optional<LatestPose> latest;                 // of frame_json, none when it is empty
   std::shared_ptr<const std::string> metrics_json;  // when asked for, else null
   // feasibility_to_json() of the config, made with config_json; null when not known.
   std::shared_ptr<const std::string> feasibility_json;

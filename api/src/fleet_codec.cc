@@ -1,0 +1,176 @@
+#include "ddrive/api/fleet_codec.h"
+
+#include <charconv>
+#include <cmath>
+#include <optional>
+
+#include "ddrive/api/http.h"
+#include "ddrive/api/json_input.h"
+#include "ddrive/api/problem.h"
+
+namespace ddrive::api {
+namespace {
+
+// The map view's precision, in digits after the point: [s] 1 ms, [m] 0.1 mm, [rad] 1e-4,
+// shares 1e-4 (the table shows 0.1 %), [ms] 0.01, [lines/s] 0.1.
+constexpr int kTimeDecimals = 3;
+constexpr int kPositionDecimals = 4;
+constexpr int kAngleDecimals = 4;
+constexpr int kShareDecimals = 4;
+constexpr int kLatencyDecimals = 2;
+constexpr int kLineRateDecimals = 1;
+
+// One column: "name":[v0,v1,...], each value appended by `write(out, session)`.
+template <typename Write>
+void append_column(std::string& out, std::string_view name,
+                   const std::vector<SessionSnapshot>& sessions, Write&& write) {
+  out += '"';
+  out += name;
+  out += "\":[";
+  for (std::size_t i = 0; i < sessions.size(); ++i) {
+    if (i > 0) out += ',';
+    write(out, sessions[i]);
+  }
+  out += ']';
+}
+
+void append_quoted(std::string& out, std::string_view plain) {
+  out += '"';
+  out += plain;
+  out += '"';
+}
+
+void append_integer(std::string& out, long value) {
+  char buffer[24];
+  const std::to_chars_result result = std::to_chars(buffer, buffer + sizeof buffer, value);
+  out.append(buffer, result.ptr);
+}
+
+}  // namespace
+
+FleetView fleet_view_from_query(std::string_view query) {
+  const std::optional<std::string> view = query_param(query, "view");
+  if (!view || *view == "full") return FleetView::kFull;
+  if (*view == "map") return FleetView::kMap;
+  throw ApiError(422, "query parameter 'view' must be full or map");
+}
+
+void append_rounded(std::string& out, double value, int decimals) {
+  if (!std::isfinite(value)) value = 0.0;
+  char buffer[352];  // fixed notation of the largest double (309 digits) and 9 decimals
+  const std::to_chars_result result =
+      std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::fixed, decimals);
+  const char* end = result.ptr;
+  if (decimals > 0) {
+    while (end[-1] == '0') --end;
+    if (end[-1] == '.') --end;
+  }
+  // A negative value that rounds to zero: "-0" reads back as 0 but is a byte longer.
+  if (end - buffer == 2 && buffer[0] == '-' && buffer[1] == '0') {
+    out += '0';
+    return;
+  }
+  out.append(buffer, static_cast<std::size_t>(end - buffer));
+}
+
+void append_fleet_message(std::string& out, const std::vector<SessionSnapshot>& sessions,
+                          bool estop) {
+  out += R"({"type":"fleet","sessions":[)";
+  for (std::size_t i = 0; i < sessions.size(); ++i) {
+    if (i > 0) out += ',';
+    append_summary_json(out, sessions[i]);
+  }
+  out += "],\"estop\":";
+  out += estop ? "true" : "false";
+  out += '}';
+}
+
+void append_fleet_map_message(std::string& out, const std::vector<SessionSnapshot>& sessions,
+                              bool estop) {
+  using Session = SessionSnapshot;
+  out += R"({"type":"fleet_map","estop":)";
+  out += estop ? "true" : "false";
+  out += ",\"sessions\":{";
+  append_column(out, "id", sessions,
+                [](std::string& o, const Session& s) { append_json_string(o, s.id); });
+  out += ',';
+  append_column(out, "state", sessions,
+                [](std::string& o, const Session& s) { append_quoted(o, state_name(s.state)); });
+  out += ',';
+  append_column(out, "mode", sessions, [](std::string& o, const Session& s) {
+    append_quoted(o, s.mode == Mode::kPath ? "path" : "trajectory");
+  });
+  out += ',';
+  append_column(out, "plant", sessions,
+                [](std::string& o, const Session& s) { append_quoted(o, s.plant); });
+  out += ',';
+  append_column(out, "robot", sessions, [](std::string& o, const Session& s) {
+    if (s.robot) {
+      append_json_string(o, *s.robot);
+    } else {
+      o += "null";
+    }
+  });
+  out += ',';
+  append_column(out, "step", sessions,
+                [](std::string& o, const Session& s) { append_integer(o, s.step); });
+  out += ',';
+  append_column(out, "stop_reason", sessions, [](std::string& o, const Session& s) {
+    if (s.stop_reason == StopReason::kNone) {
+      o += "null";
+    } else {
+      append_quoted(o, stop_reason_name(s.stop_reason));
+    }
+  });
+  // The latest frame's figures, null before the first.
+  const auto latest_column = [&](std::string_view name, double (*value)(const LatestPose&),
+                                 int decimals) {
+    out += ',';
+    append_column(out, name, sessions, [&](std::string& o, const Session& s) {
+      if (s.latest) {
+        append_rounded(o, value(*s.latest), decimals);
+      } else {
+        o += "null";
+      }
+    });
+  };
+  latest_column(
+      "t", [](const LatestPose& p) { return p.t; }, kTimeDecimals);
+  latest_column(
+      "x", [](const LatestPose& p) { return p.pose.x; }, kPositionDecimals);
+  latest_column(
+      "y", [](const LatestPose& p) { return p.pose.y; }, kPositionDecimals);
+  latest_column(
+      "theta", [](const LatestPose& p) { return p.pose.theta; }, kAngleDecimals);
+  latest_column(
+      "error", [](const LatestPose& p) { return p.error; }, kPositionDecimals);
+  out += ',';
+  append_column(out, "saturated_fraction", sessions, [](std::string& o, const Session& s) {
+    append_rounded(o, s.saturated_fraction, kShareDecimals);
+  });
+  out += ',';
+  append_column(out, "saturated_recent", sessions, [](std::string& o, const Session& s) {
+    append_rounded(o, s.saturated_recent, kShareDecimals);
+  });
+  out += ',';
+  append_column(out, "link", sessions, [](std::string& o, const Session& s) {
+    if (!s.link) {
+      o += "null";
+      return;
+    }
+    o += "{\"connected\":";
+    o += s.link->connected ? "true" : "false";
+    o += ",\"command_latency_ms\":";
+    if (s.link->command_latency_ms) {
+      append_rounded(o, *s.link->command_latency_ms, kLatencyDecimals);
+    } else {
+      o += "null";
+    }
+    o += ",\"line_rate\":";
+    append_rounded(o, s.link->line_rate, kLineRateDecimals);
+    o += '}';
+  });
+  out += "}}";
+}
+
+}  // namespace ddrive::api
