@@ -63,6 +63,8 @@ test.after(async () => {
 });
 
 test('the map shows every running session, coloured by state, robots apart from simulated ones; hover, click and keys open one', { skip }, async () => {
+  // The dashboard reads the fleet stream's lean map view (fleet_map messages), not the full one.
+  assert.equal(await page.evaluate(() => window.ddrive.fleetView()), 'map');
   robotPort = await server.robotPort();
   const robot = fakeRobot(robotPort, 'fake-1');
   await robot.connected;

@@ -26,6 +26,34 @@ export function summarize(s) {
   };
 }
 
+// The same figures from the fleet stream's map view (api/openapi.yaml, FleetMapMessage): one
+// array per field, entry i of each is session i. Positions come rounded to 0.1 mm, the time
+// to 1 ms, the shares to 1e-4.
+export function summarizeColumns(c) {
+  const n = c.id.length;
+  const out = new Array(n);
+  for (let i = 0; i < n; i++) {
+    out[i] = {
+      id: String(c.id[i]),
+      mode: c.mode[i],
+      state: c.state[i],
+      plant: c.plant[i],
+      robot: c.robot[i],
+      step: c.step[i],
+      t: c.t[i],
+      error: c.error[i],
+      x: c.x[i],
+      y: c.y[i],
+      theta: c.theta[i],
+      saturated: c.saturated_fraction[i],
+      recent: c.saturated_recent[i],
+      link: c.link[i],
+      stopReason: c.stop_reason[i],
+    };
+  }
+  return out;
+}
+
 const fmt = (v, digits) => (v === null || v === undefined || !Number.isFinite(v) ? '–' : v.toFixed(digits));
 
 // Writes a cell only when its text changes: 500 rows at 5 Hz are mostly unchanged.

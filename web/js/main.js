@@ -464,11 +464,14 @@ function renderPresets(presets) {
 }
 
 let fleet = null;
+// The fleet stream's lean map view; ?fleet_view=full in the page's URL takes the full
+// summaries instead (the benchmark's peer, tests/web/fleet-perf.test.mjs).
+const FLEET_VIEW = new URLSearchParams(window.location.search).get('fleet_view') === 'full' ? 'full' : 'map';
 function startFleet() {
   fleet?.close();
   fleet = new FleetStream(api, {
-    onFleet: (sessions, estop, seq) => {
-      const summaries = sessions.map(summarize);
+    view: FLEET_VIEW,
+    onFleet: (summaries, estop, seq) => {
       sessionsView.setAll(summaries);
       fleetMap.update(summaries);
       alerts.setSessions(summaries, seq);
@@ -576,6 +579,7 @@ window.ddrive = {
   api, store, run, form, field, plots, timeAxis, overlay, fleetMap, alerts, history: historyView,
   robots: robotsView, controller, timeline,
   dropStream: () => run.stream?.drop(),
+  fleetView: () => fleet?.view,
 };
 
 form.load(DEFAULT_CONFIG);

@@ -4,6 +4,7 @@
 // the steps (frames the server dropped for a slow reader) from REST.
 
 import { perf } from './perf.js';
+import { summarize, summarizeColumns } from './fleet.js';
 
 const BACKOFF_MS = [250, 500, 1000, 2000, 4000];
 
@@ -215,18 +216,25 @@ export class SessionStream {
   close() { this.socket.close(); }
 }
 
-// The fleet stream: {"type": "fleet", "sessions": [SessionSummary...], "estop": bool} on
-// connect and at 5 Hz, and the events "state", "created", "deleted", "estop" and "event"
-// (robots connecting and leaving, calibration progress). `seq` counts the messages, so a
-// view can say which message showed it something first.
+// The fleet stream: the fleet's summary on connect and at 5 Hz, and the events "state",
+// "created", "deleted", "estop" and "event" (robots connecting and leaving, calibration
+// progress). `view` picks the summary's form (api/openapi.yaml, fleet_stream): "map" (the
+// default) is {"type": "fleet_map", "sessions": {field: [...]}, "estop"}, the figures the
+// map, the alerts and the table show, column by column, about a sixth of the bytes of "full",
+// {"type": "fleet", "sessions": [SessionSummary...], "estop"}. Either way onFleet gets the
+// sessions as fleet.js summarize() reads them. `seq` counts the messages, so a view can say
+// which message showed it something first.
 export class FleetStream {
-  constructor(api, { onFleet, onState, onCreated, onDeleted, onEstop, onEvent, onStatus }) {
+  constructor(api, { view = 'map', onFleet, onState, onCreated, onDeleted, onEstop, onEvent, onStatus }) {
     this.seq = 0;
-    this.socket = new ReconnectingSocket(() => api.wsUrl('/api/v1/stream'), {
+    this.view = view;
+    const path = view === 'full' ? '/api/v1/stream' : `/api/v1/stream?view=${encodeURIComponent(view)}`;
+    this.socket = new ReconnectingSocket(() => api.wsUrl(path), {
       onMessage: (msg) => {
         this.seq += 1;
         switch (msg.type) {
-          case 'fleet': onFleet?.(msg.sessions, msg.estop, this.seq); break;
+          case 'fleet_map': onFleet?.(summarizeColumns(msg.sessions), msg.estop, this.seq); break;
+          case 'fleet': onFleet?.(msg.sessions.map(summarize), msg.estop, this.seq); break;
           case 'state': onState?.(msg, this.seq); break;
           case 'created': onCreated?.(msg.session, this.seq); break;
           case 'deleted': onDeleted?.(msg.id, this.seq); break;
