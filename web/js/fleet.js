@@ -76,6 +76,7 @@ export class SessionsView {
     this.onStop = onStop;
     this.onDelete = onDelete;
     this.sessions = new Map();
+    this.rows = new Map();     // id -> the row in the document and what it shows
     this.openId = null;
     this.visible = false;
     this.scrollTop = 0;      // kept by the scroll and resize events: a render reads no layout
@@ -102,7 +103,9 @@ export class SessionsView {
 
   // Replaces the list with summaries (summarize()) of every session.
   setAll(summaries) {
-    this.sessions = new Map(summaries.map((s) => [s.id, s]));
+    const sessions = new Map();
+    for (const s of summaries) sessions.set(s.id, s);
+    this.sessions = sessions;
     this.render();
   }
 
@@ -137,30 +140,59 @@ export class SessionsView {
       button.setAttribute('aria-label', `${button.textContent} session ${s.id}`);
     }
     tr.children[0].textContent = s.id;
+    // What the row shows, kept beside it: a refresh compares with these and touches the
+    // document only where a figure changed, by the data of a text node of its own in each
+    // cell (setting textContent replaces the node and relayouts the table: 20-50x slower).
+    const cells = tr.children;
+    const texts = [cells[1], cells[2], cells[3].firstChild, cells[4], cells[5], cells[6]].map((el) => {
+      const node = document.createTextNode('');
+      el.append(node);
+      return node;
+    });
+    this.rows.set(s.id, {
+      tr,
+      texts,
+      state: cells[3].firstChild,
+      stop: cells[7].children[1],
+      remove: cells[7].children[2],
+      text: ['', '', '', '', '', ''],
+      index: -1,
+      ended: null,
+      open: false,
+    });
     return tr;
   }
 
-  fill(tr, s, index) {
-    const cells = tr.children;
-    const rowIndex = String(index + 2);  // the header is row 1
-    if (tr.getAttribute('aria-rowindex') !== rowIndex) tr.setAttribute('aria-rowindex', rowIndex);
-    put(cells[1], s.mode);
-    put(cells[2], s.robot ? `robot ${s.robot}` : s.plant);
-    const state = cells[3].firstChild;
-    if (state.textContent !== s.state) {
-      state.textContent = s.state;
-      state.className = `state state-${s.state}`;
+  fill(row, s, index) {
+    if (row.index !== index) {
+      row.index = index;
+      row.tr.setAttribute('aria-rowindex', String(index + 2));  // the header is row 1
     }
-    put(cells[4], fmt(s.t, 1));
-    put(cells[5], fmt(s.error, 3));
-    put(cells[6], Number.isFinite(s.saturated) && s.step > 0 ? `${(100 * s.saturated).toFixed(1)} %` : '–');
+    const text = [
+      s.mode,
+      s.robot ? `robot ${s.robot}` : s.plant,
+      s.state,
+      fmt(s.t, 1),
+      fmt(s.error, 3),
+      Number.isFinite(s.saturated) && s.step > 0 ? `${(100 * s.saturated).toFixed(1)} %` : '–',
+    ];
+    for (let i = 0; i < text.length; i++) {
+      if (row.text[i] === text[i]) continue;
+      row.text[i] = text[i];
+      row.texts[i].data = text[i];
+      if (i === 2) row.state.className = `state state-${s.state}`;
+    }
     const ended = TERMINAL.has(s.state);
-    const stop = cells[7].children[1];
-    const remove = cells[7].children[2];
-    if (stop.disabled !== ended) stop.disabled = ended;
-    if (remove.disabled !== !ended) remove.disabled = !ended;
+    if (row.ended !== ended) {
+      row.ended = ended;
+      row.stop.disabled = ended;
+      row.remove.disabled = !ended;
+    }
     const open = s.id === this.openId;
-    if (tr.classList.contains('open') !== open) tr.classList.toggle('open', open);
+    if (row.open !== open) {
+      row.open = open;
+      row.tr.classList.toggle('open', open);
+    }
   }
 
   render() {
@@ -171,24 +203,31 @@ export class SessionsView {
     const total = String(rows.length + 1);
     if (table.getAttribute('aria-rowcount') !== total) table.setAttribute('aria-rowcount', total);
     if (!rows.length) {
-      if (!this.body.querySelector('tr.empty')) this.body.innerHTML = '<tr class="empty"><td colspan="8" class="muted">no sessions</td></tr>';
+      if (!this.body.querySelector('tr.empty')) {
+        this.body.innerHTML = '<tr class="empty"><td colspan="8" class="muted">no sessions</td></tr>';
+        this.rows.clear();
+      }
       return;
     }
     // The window of rows in view.
     const first = Math.max(0, Math.floor(this.scrollTop / ROW_PX) - OVERSCAN);
     const last = Math.min(rows.length, first + Math.ceil(this.viewHeight / ROW_PX) + 2 * OVERSCAN);
     // Rows are updated in place so focus stays on a button across the 5 Hz refresh.
-    const existing = new Map([...this.body.querySelectorAll('tr[data-id]')].map((tr) => [tr.dataset.id, tr]));
+    const existing = new Set(this.rows.keys());
     const ordered = [this.top];
     for (let i = first; i < last; i++) {
       const s = rows[i];
-      const tr = existing.get(s.id) || this.row(s);
+      if (!this.rows.has(s.id)) this.row(s);
       existing.delete(s.id);
-      this.fill(tr, s, i);
-      ordered.push(tr);
+      const row = this.rows.get(s.id);
+      this.fill(row, s, i);
+      ordered.push(row.tr);
     }
     ordered.push(this.bottom);
-    for (const tr of existing.values()) tr.remove();
+    for (const id of existing) {
+      this.rows.get(id).tr.remove();
+      this.rows.delete(id);
+    }
     this.body.querySelector('tr.empty')?.remove();
     const topPx = `${first * ROW_PX}px`;
     const bottomPx = `${(rows.length - last) * ROW_PX}px`;
