@@ -427,7 +427,7 @@ paths:
           The form of the periodic summary: `full` (the default), a `fleet` message of every
           session's summary with its latest frame; or `map`, a `fleet_map` message of what a
           map of the fleet, its alerts and its table show, one array per field, with the
-          figures rounded (about a sixth of the bytes). Any other value gives 422 before the
+          figures rounded (about an eighth of the bytes). Any other value gives 422 before the
           upgrade. The events are the same in both.
         schema: {enum: [full, map], default: full}
     get:

@@ -1,5 +1,5 @@
 // The fleet stream's clients: every session's summary at 5 Hz, in the view each client asked
-// for (api/fleet_codec.h), and events as they happen.
+// for (api/stream_codec.h), and events as they happen.
 #pragma once
 
 #include <functional>
@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "ddrive/api/fleet_codec.h"
+#include "ddrive/api/stream_codec.h"
 #include "stream_subscriber.h"
 
 namespace ddrive::server {

@@ -10,8 +10,8 @@
 #include <boost/beast/http/write.hpp>
 #include <boost/beast/websocket/rfc6455.hpp>
 
-#include "ddrive/api/fleet_codec.h"
 #include "ddrive/api/problem.h"
+#include "ddrive/api/stream_codec.h"
 #include "websocket_session.h"
 
 namespace ddrive::server {

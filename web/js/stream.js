@@ -220,7 +220,7 @@ export class SessionStream {
 // "created", "deleted", "estop" and "event" (robots connecting and leaving, calibration
 // progress). `view` picks the summary's form (api/openapi.yaml, fleet_stream): "map" (the
 // default) is {"type": "fleet_map", "sessions": {field: [...]}, "estop"}, the figures the
-// map, the alerts and the table show, column by column, about a sixth of the bytes of "full",
+// map, the alerts and the table show, column by column, about an eighth of the bytes of "full",
 // {"type": "fleet", "sessions": [SessionSummary...], "estop"}. Either way onFleet gets the
 // sessions as fleet.js summarize() reads them. `seq` counts the messages, so a view can say
 // which message showed it something first.

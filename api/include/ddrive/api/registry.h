@@ -40,7 +40,7 @@ struct LinkFigures {
   double line_rate = 0.0;                    // [lines/s] received from the robot
 };
 
-// The figures of the latest frame that the fleet stream's map view sends (api/fleet_codec.h).
+// The figures of the latest frame that the fleet stream's map view sends (api/stream_codec.h).
 struct LatestPose {
   double t = 0.0;      // [s] the frame's time
   Pose pose;           // [m, m, rad] the frame's x, y, theta: the pose the tracker measured
@@ -112,7 +112,8 @@ inline constexpr int kRecentSteps = 20;
 void append_summary_json(std::string& out, const SessionSnapshot& session);
 // The summary with "config", "feasibility" and "metrics" (when the snapshot has them).
 void append_session_json(std::string& out, const SessionSnapshot& session);
-// {"type":"state","id","state","rate","step","stop_reason","fault"[,"metrics"]}
-void append_state_message(std::string& out, const SessionSnapshot& session);
+// The state's members, "id","state","rate","step","stop_reason","fault" (no braces): the
+// summary's first and the state message's (stream_codec.h).
+void append_state_members(std::string& out, const SessionSnapshot& session);
 
 }  // namespace ddrive::api

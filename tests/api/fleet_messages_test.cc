@@ -1,5 +1,3 @@
-#include "ddrive/api/fleet_codec.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,6 +5,7 @@
 
 #include "ddrive/api/frame_codec.h"
 #include "ddrive/api/problem.h"
+#include "ddrive/api/stream_codec.h"
 
 namespace ddrive::api {
 namespace {
