@@ -11,6 +11,7 @@
 #include <boost/beast/websocket/rfc6455.hpp>
 
 #include "ddrive/api/problem.h"
+#include "ddrive/api/stream_codec.h"
 #include "request_handler.h"
 #include "websocket_session.h"
 
@@ -180,7 +181,7 @@ void HttpSession<Stream>::handle() {
       return;
     case HttpAnswer::Next::kUpgrade:
       // Either a WebSocket session owns the connection now, or the connection is gone.
-      upgrade(answer.route, std::move(answer.session));
+      upgrade(answer.route, std::move(answer.session), answer.fleet_view);
       return;
   }
 }
@@ -204,7 +205,8 @@ void HttpSession<Stream>::offload(const api::Request& request, bool keep_alive,
 }
 
 template <class Stream>
-bool HttpSession<Stream>::upgrade(int route, std::shared_ptr<TrackingSession> session) {
+bool HttpSession<Stream>::upgrade(int route, std::shared_ptr<TrackingSession> session,
+                                  api::FleetView view) {
   state_->metrics().record(route, 101, std::chrono::steady_clock::now() - started_);
   beast::get_lowest_layer(stream_).expires_never();
   if constexpr (std::is_same_v<Stream, PlainStream>) {
@@ -231,7 +233,7 @@ bool HttpSession<Stream>::upgrade(int route, std::shared_ptr<TrackingSession> se
       return false;  // the connection is gone
     }
   }
-  std::make_shared<WebsocketSession<Stream>>(std::move(stream_), state_, std::move(session))
+  std::make_shared<WebsocketSession<Stream>>(std::move(stream_), state_, std::move(session), view)
       ->run(parser_->release());
   return true;
 }

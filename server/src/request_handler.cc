@@ -48,6 +48,14 @@ HttpAnswer check_upgrade(SharedState& state, IncomingRequest& in) {
   if (route->stream == api::StreamKind::kSession) {
     answer.session = state.sessions().find(in.request.params[0]);
     if (!answer.session) return refuse(404, "no such session", index);
+  } else {
+    try {
+      answer.fleet_view = api::fleet_view_from_query(in.request.query);
+    } catch (...) {  // a view the fleet stream does not have: 422 naming `view`
+      HttpAnswer refused = respond(api::error_response(std::current_exception()), index);
+      refused.close = true;
+      return refused;
+    }
   }
   return answer;
 }

@@ -10,6 +10,7 @@
 #include <string_view>
 
 #include "ddrive/api/http.h"
+#include "ddrive/api/stream_codec.h"
 #include "shared_state.h"
 #include "tracking_session.h"
 
@@ -36,7 +37,8 @@ struct HttpAnswer {
   int route = -1;           // the matched route's index for metrics; -1 when none
   bool close = false;       // close the connection after the response (wrong Host, refused upgrade)
   std::string cors_origin;  // the request's Origin when CORS allows it, else empty
-  std::shared_ptr<TrackingSession> session;  // kUpgrade to a session stream
+  std::shared_ptr<TrackingSession> session;           // kUpgrade to a session stream
+  api::FleetView fleet_view = api::FleetView::kFull;  // kUpgrade to the fleet stream
 };
 
 // Never throws: every refusal is a problem+json response.

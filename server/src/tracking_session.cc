@@ -113,6 +113,10 @@ api::SessionSnapshot TrackingSession::snapshot_locked(bool with_metrics) {
   if (latest_) {
     out.frame_holder = latest_;
     out.frame_json = api::frame_in_message(*latest_);
+    if (!frames_.empty()) {  // latest_ is made from frames_.back()
+      const Frame& frame = frames_.back();
+      out.latest = api::LatestPose{frame.t, Pose{frame.x, frame.y, frame.theta}, frame.error};
+    }
   }
   if (with_metrics) out.metrics_json = metrics_locked();
   return out;
