@@ -67,7 +67,7 @@ function(ddrive_require_links target)
   endforeach()
 endfunction()
 ddrive_require_links(ddrive_core Eigen3::Eigen ddrive_warnings)
-ddrive_require_links(ddrive_api ddrive_core nlohmann_json::nlohmann_json ddrive_warnings)
+ddrive_require_links(ddrive_api ddrive_core nlohmann_json::nlohmann_json fmt::fmt-header-only ddrive_warnings)
 
 # What the Docker image (and `cmake --install`) carries: the programs and the dashboard.
 foreach(program ddrive-sim ddrive-server ddrive-robot)

@@ -1,9 +1,12 @@
 # Transport-neutral API: JSON DTOs, handlers, route table, errors. core + nlohmann-json only.
 find_package(nlohmann_json 3.11 REQUIRED)
+# fmt for its Dragonbox: the shortest digits of a double, for the frame codecs.
+find_package(fmt REQUIRED)
 
 add_library(ddrive_api STATIC
   src/config_json.cc
   src/frame_codec.cc
+  src/number_text.cc
   src/robot_protocol.cc
   src/calibration_json.cc
   src/scorecard.cc
@@ -37,7 +40,8 @@ target_sources(ddrive_api PRIVATE
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_yaml.cc
 )
 target_include_directories(ddrive_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(ddrive_api PUBLIC ddrive_core nlohmann_json::nlohmann_json PRIVATE ddrive_warnings)
+target_link_libraries(ddrive_api PUBLIC ddrive_core nlohmann_json::nlohmann_json PRIVATE fmt::fmt-header-only
+  ddrive_warnings)
 
 # The command-line simulator: the foundation's runner of the shared config.
 find_package(CLI11 REQUIRED)

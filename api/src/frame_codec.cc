@@ -1,8 +1,9 @@
 #include "ddrive/api/frame_codec.h"
 
 #include <array>
-#include <charconv>
-#include <cmath>
+#include <cstring>
+
+#include "ddrive/api/number_text.h"
 
 namespace ddrive::api {
 namespace {
@@ -29,21 +30,6 @@ constexpr std::array<std::string_view, 22> kFields{"step",
                                                    "measured_left",
                                                    "measured_right",
                                                    "tau"};
-
-// Shortest text that reads back to the same double; frames never hold non-finite values,
-// but a stray one is written as 0 rather than as invalid JSON.
-void append_number(std::string& out, double value) {
-  if (!std::isfinite(value)) value = 0.0;
-  char buffer[32];
-  const std::to_chars_result result = std::to_chars(buffer, buffer + sizeof buffer, value);
-  out.append(buffer, result.ptr);
-}
-
-void append_integer(std::string& out, long value) {
-  char buffer[24];
-  const std::to_chars_result result = std::to_chars(buffer, buffer + sizeof buffer, value);
-  out.append(buffer, result.ptr);
-}
 
 template <typename Writer>
 void write_fields(const Frame& f, Writer&& write) {
@@ -74,50 +60,95 @@ void write_fields(const Frame& f, Writer&& write) {
 // Present when the plant knows the true pose apart from the measured one (realistic plant).
 constexpr std::array<std::string_view, 3> kTruePoseFields{"x_true", "y_true", "theta_true"};
 
-struct Appender {
-  std::string& out;
-  void operator()(double value) const { append_number(out, value); }
-  void operator()(long value) const { append_integer(out, value); }
-  void operator()(bool value) const { out += value ? "true" : "false"; }
+// A frame's text is written into one stack buffer and appended to the output once: no
+// capacity check per character. Room: 31 numbers of kMaxNumberChars, the keys and the
+// punctuation, well within 2 KiB.
+constexpr std::size_t kFrameTextRoom = 2048;
+
+char* put(char* at, std::string_view text) {
+  std::memcpy(at, text.data(), text.size());
+  return at + text.size();
+}
+
+// Writes one value; a Gain as its six numbers separated by `gain_comma` inside `gain_open`
+// and `gain_close`, the rows apart by `gain_row`.
+struct ValueWriter {
+  std::string_view gain_open;
+  std::string_view gain_row;
+  std::string_view gain_close;
+  char* operator()(char* at, double value) const { return write_number(at, value); }
+  char* operator()(char* at, long value) const { return write_integer(at, value); }
+  char* operator()(char* at, bool value) const { return put(at, value ? "true" : "false"); }
+  char* operator()(char* at, const Gain& k) const {
+    at = put(at, gain_open);
+    for (int i = 0; i < 6; ++i) {
+      if (i == 3) {
+        at = put(at, gain_row);
+      } else if (i > 0) {
+        *at++ = ',';
+      }
+      at = write_number(at, k(i / 3, i % 3));
+    }
+    return put(at, gain_close);
+  }
 };
+
+// The frame's keys with their punctuation: {"step": then ,"t": ...
+constexpr std::array<std::string_view, 22> kJsonKeys{R"({"step":)",
+                                                     R"(,"t":)",
+                                                     R"(,"x":)",
+                                                     R"(,"y":)",
+                                                     R"(,"theta":)",
+                                                     R"(,"x_ref":)",
+                                                     R"(,"y_ref":)",
+                                                     R"(,"theta_ref":)",
+                                                     R"(,"error":)",
+                                                     R"(,"v":)",
+                                                     R"(,"omega":)",
+                                                     R"(,"omega_left":)",
+                                                     R"(,"omega_right":)",
+                                                     R"(,"cmd_left":)",
+                                                     R"(,"cmd_right":)",
+                                                     R"(,"saturated":)",
+                                                     R"(,"waypoint":)",
+                                                     R"(,"k":)",
+                                                     R"(,"spectral_radius":)",
+                                                     R"(,"measured_left":)",
+                                                     R"(,"measured_right":)",
+                                                     R"(,"tau":)"};
+constexpr bool keys_name_the_fields() {
+  for (std::size_t i = 0; i < kFields.size(); ++i) {
+    const std::string_view key = kJsonKeys[i];
+    if (key.substr(2, key.size() - 4) != kFields[i]) return false;
+  }
+  return true;
+}
+static_assert(keys_name_the_fields());
+constexpr std::array<std::string_view, 3> kJsonTrueKeys{R"(,"x_true":)", R"(,"y_true":)",
+                                                        R"(,"theta_true":)"};
 
 }  // namespace
 
 std::span<const std::string_view> frame_fields() { return kFields; }
 
 void append_frame_json(std::string& out, const Frame& frame) {
+  char buffer[kFrameTextRoom];
+  char* at = buffer;
   std::size_t index = 0;
-  out += '{';
-  write_fields(frame, [&](const auto& value) {
-    if (index > 0) out += ',';
-    out += '"';
-    out += kFields[index++];
-    out += "\":";
-    using Value = std::decay_t<decltype(value)>;
-    if constexpr (std::is_same_v<Value, Gain>) {
-      out += "[[";
-      for (int row = 0; row < 2; ++row) {
-        if (row == 1) out += "],[";
-        for (int col = 0; col < 3; ++col) {
-          if (col > 0) out += ',';
-          append_number(out, value(row, col));
-        }
-      }
-      out += "]]";
-    } else {
-      Appender{out}(value);
-    }
+  const ValueWriter value{"[[", "],[", "]]"};
+  write_fields(frame, [&](const auto& field) {
+    at = put(at, kJsonKeys[index++]);
+    at = value(at, field);
   });
   if (frame.true_pose) {
     const double values[] = {frame.true_pose->x, frame.true_pose->y, frame.true_pose->theta};
-    for (std::size_t i = 0; i < kTruePoseFields.size(); ++i) {
-      out += ",\"";
-      out += kTruePoseFields[i];
-      out += "\":";
-      append_number(out, values[i]);
+    for (std::size_t i = 0; i < kJsonTrueKeys.size(); ++i) {
+      at = put(at, kJsonTrueKeys[i]);
+      at = write_number(at, values[i]);
     }
   }
-  out += '}';
+  *at++ = '}';
+  out.append(buffer, at);
 }
 
 nlohmann::json frame_to_json(const Frame& frame) {
@@ -147,27 +178,23 @@ std::string csv_header(bool with_true_pose) {
 }
 
 void append_frame_csv(std::string& out, const Frame& frame) {
+  char buffer[kFrameTextRoom];
+  char* at = buffer;
   bool first = true;
-  write_fields(frame, [&](const auto& value) {
-    if (!first) out += ',';
+  const ValueWriter value{"", ",", ""};
+  write_fields(frame, [&](const auto& field) {
+    if (!first) *at++ = ',';
     first = false;
-    using Value = std::decay_t<decltype(value)>;
-    if constexpr (std::is_same_v<Value, Gain>) {
-      for (int i = 0; i < 6; ++i) {
-        if (i > 0) out += ',';
-        append_number(out, value(i / 3, i % 3));
-      }
-    } else {
-      Appender{out}(value);
-    }
+    at = value(at, field);
   });
   if (frame.true_pose) {
-    for (double value : {frame.true_pose->x, frame.true_pose->y, frame.true_pose->theta}) {
-      out += ',';
-      append_number(out, value);
+    for (double pose : {frame.true_pose->x, frame.true_pose->y, frame.true_pose->theta}) {
+      *at++ = ',';
+      at = write_number(at, pose);
     }
   }
-  out += '\n';
+  *at++ = '\n';
+  out.append(buffer, at);
 }
 
 nlohmann::json feasibility_to_json(const Feasibility& feasibility) {

@@ -76,14 +76,39 @@ int run(const std::string& config_path, const std::string& csv_path) {
     std::cerr << "ddrive-sim: invalid config: " << error.what() << "\n";
     return 2;
   }
-  ddrive::Simulation simulation(config);
-  std::string csv;
-  const bool write_csv = !csv_path.empty();
-  if (write_csv) csv = ddrive::api::csv_header(config.plant.has_value());
-  while (std::optional<ddrive::Frame> frame = simulation.step()) {
-    if (write_csv) ddrive::api::append_frame_csv(csv, *frame);
+  // The rows go out through one reused buffer, 64 KiB at a time: no allocation per row and no
+  // copy of the whole run in memory.
+  std::ofstream csv_file;
+  if (!csv_path.empty()) {
+    csv_file.open(csv_path, std::ios::binary);
+    if (!csv_file) {
+      std::cerr << "ddrive-sim: cannot write " << csv_path << "\n";
+      return 2;
+    }
   }
-  if (write_csv && !write_file(csv_path, csv)) return 2;
+  constexpr std::size_t kCsvChunk = 64 * 1024;
+  std::string csv;
+  if (csv_file.is_open()) {
+    csv.reserve(kCsvChunk + 4096);
+    csv = ddrive::api::csv_header(config.plant.has_value());
+  }
+  ddrive::Simulation simulation(config);
+  while (std::optional<ddrive::Frame> frame = simulation.step()) {
+    if (!csv_file.is_open()) continue;
+    ddrive::api::append_frame_csv(csv, *frame);
+    if (csv.size() >= kCsvChunk) {
+      csv_file.write(csv.data(), static_cast<std::streamsize>(csv.size()));
+      csv.clear();
+    }
+  }
+  if (csv_file.is_open()) {
+    csv_file.write(csv.data(), static_cast<std::streamsize>(csv.size()));
+    csv_file.close();
+    if (!csv_file) {
+      std::cerr << "ddrive-sim: cannot write " << csv_path << "\n";
+      return 2;
+    }
+  }
   json summary = ddrive::api::metrics_to_json(simulation.metrics());
   summary["feasibility"] = ddrive::api::feasibility_to_json(ddrive::check_feasibility(config));
   std::cout << summary.dump(2) << "\n";

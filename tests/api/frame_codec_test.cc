@@ -2,6 +2,16 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "ddrive/api/config_json.h"
+#include "ddrive/api/number_text.h"
+#include "frame_text_reference.h"
+
 namespace ddrive::api {
 namespace {
 
@@ -87,6 +97,146 @@ TEST(FrameCodec, MetricsCarryTheSummaryFields) {
   }
   EXPECT_EQ(json["stop_reason"], "reached");
   EXPECT_EQ(json["time_to_finish"], 12.5);
+}
+
+std::string std_text(double value) {
+  char buffer[64];
+  return {buffer, std::to_chars(buffer, buffer + sizeof buffer, value).ptr};
+}
+
+std::string fast_text(double value) {
+  char buffer[kMaxNumberChars + 8];
+  return {buffer, write_number(buffer, value)};
+}
+
+// write_number is std::to_chars' text, byte for byte, wherever the choice between fixed and
+// scientific or the digits could go wrong: the edges of both layouts, every power of ten,
+// integers on both sides of 2^53, subnormals, and a million doubles of random bits (every
+// exponent) and of the magnitudes frames hold.
+TEST(NumberText, WritesWhatToCharsWrites) {
+  std::vector<double> values = {0.0,
+                                -0.0,
+                                1.0,
+                                -1.0,
+                                0.1,
+                                0.35,
+                                255.0,
+                                100.0,
+                                1e-4,
+                                1e-5,
+                                1.5e-5,
+                                0.001,
+                                123456.0,
+                                1e15,
+                                1e16,
+                                1e17,
+                                1e21,
+                                1e22,
+                                1e23,
+                                9007199254740992.0,
+                                9007199254740993.0,
+                                18014398509481988.0,
+                                std::ldexp(1.0, 60),
+                                std::numeric_limits<double>::max(),
+                                std::numeric_limits<double>::min(),
+                                std::numeric_limits<double>::denorm_min(),
+                                std::numeric_limits<double>::epsilon(),
+                                0.012345678901234567,
+                                5e-324,
+                                2.2250738585072014e-308};
+  for (int e = -325; e <= 309; ++e) {
+    const double power = std::pow(10.0, e);
+    for (double scale : {1.0, 1.5, 9.999999, 1.0000001}) values.push_back(scale * power);
+  }
+  for (long i = 0; i < 2000; ++i) {
+    values.push_back(static_cast<double>(i));
+    values.push_back(static_cast<double>((std::int64_t{1} << 53) - 1000 + i));
+  }
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> frame_like(-50.0, 50.0);
+  std::uniform_int_distribution<int> digits(1, 17);
+  for (int i = 0; i < 500000; ++i) {
+    double bits = std::bit_cast<double>(rng());
+    if (!std::isfinite(bits)) bits = 1.0;
+    values.push_back(bits);
+    const double value = frame_like(rng);
+    values.push_back(value);
+    // Short decimals (0.05 * step and the like) as well as 17-digit ones.
+    const double scale = std::pow(10.0, digits(rng) - 3);
+    values.push_back(std::round(value * scale) / scale);
+  }
+  int mismatches = 0;
+  for (double value : values) {
+    if (!std::isfinite(value)) continue;  // 1.5e308 and beyond: the non-finite case is below
+    for (double signed_value : {value, -value}) {
+      const std::string expected = std_text(signed_value);
+      const std::string got = fast_text(signed_value);
+      if (got != expected && ++mismatches <= 10) {
+        ADD_FAILURE() << "for " << expected << " write_number wrote " << got;
+      }
+      ASSERT_LE(got.size(), kMaxNumberChars);
+    }
+  }
+  EXPECT_EQ(mismatches, 0);
+  EXPECT_EQ(fast_text(std::nan("")), "0");
+  EXPECT_EQ(fast_text(-std::numeric_limits<double>::infinity()), "0");
+}
+
+TEST(NumberText, IntegersAsToChars) {
+  for (long value : {0L, 1L, -1L, 9L, 10L, 99L, 100L, -255L, 255L, 12345678L,
+                     std::numeric_limits<long>::max(), std::numeric_limits<long>::min()}) {
+    char expected[32];
+    char got[32];
+    char* expected_end = std::to_chars(expected, expected + sizeof expected, value).ptr;
+    char* got_end = write_integer(got, value);
+    EXPECT_EQ(std::string_view(got, got_end), std::string_view(expected, expected_end));
+  }
+}
+
+// Real runs' frames: the ideal, the constrained and the realistic plant (its true pose adds
+// three columns), a trajectory and a path, over 3000 frames in all.
+std::vector<Frame> run_frames() {
+  const char* configs[] = {
+      R"({"duration": 60, "trajectory": {"x": {"curve": "sin", "amplitude": 1, "frequency": 1},
+          "y": {"curve": "sin", "amplitude": 0.5, "frequency": 2}}})",
+      R"({"duration": 60, "constraints": {"enabled": true}})",
+      R"({"duration": 60, "plant": {"motor_lag": 0.06, "latency": 0.05, "encoder_ticks": 1440}})",
+      R"({"mode": "path", "duration": 40, "path": {"waypoints": [[0, 0], [1, 0.5], [2, -0.5]],
+          "speed": 0.3}, "plant": {"motor_lag": 0.06, "encoder_ticks": 1440}})"};
+  std::vector<Frame> frames;
+  for (const char* text : configs) {
+    Simulation simulation(decode_config(nlohmann::json::parse(text)));
+    while (std::optional<Frame> frame = simulation.step()) frames.push_back(*frame);
+  }
+  return frames;
+}
+
+TEST(FrameCodec, CsvAndJsonAreTheReferenceTextByteForByte) {
+  const std::vector<Frame> frames = run_frames();
+  ASSERT_GT(frames.size(), 3000u);
+  std::size_t with_true_pose = 0;
+  std::string csv;
+  std::string expected_csv;
+  std::string json;
+  std::string expected_json;
+  for (const Frame& frame : frames) {
+    with_true_pose += frame.true_pose ? 1 : 0;
+    append_frame_csv(csv, frame);
+    reference::append_frame_csv(expected_csv, frame);
+    json.clear();
+    expected_json.clear();
+    append_frame_json(json, frame);
+    reference::append_frame_json(expected_json, frame);
+    ASSERT_EQ(json, expected_json) << "step " << frame.step;
+  }
+  EXPECT_GT(with_true_pose, 1000u);
+  EXPECT_EQ(csv, expected_csv);
+  // And the writer appends: what was in the buffer stays.
+  std::string prefix = "kept\n";
+  append_frame_csv(prefix, frames.front());
+  std::string expected = "kept\n";
+  reference::append_frame_csv(expected, frames.front());
+  EXPECT_EQ(prefix, expected);
 }
 
 }  // namespace

@@ -16,3 +16,7 @@ add_subdirectory(server)
 if(DDRIVE_BUILD_SERVER)
   add_subdirectory(robots)
 endif()
+
+# Frame text (api): the CSV row and the JSON frame against the field-by-field reference.
+add_executable(ddrive_bench_frame_codec frame_codec_bench.cc)
+target_link_libraries(ddrive_bench_frame_codec PRIVATE ddrive_api benchmark::benchmark ddrive_warnings)
