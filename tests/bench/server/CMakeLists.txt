@@ -9,3 +9,17 @@ if(DDRIVE_BUILD_SERVER)
   target_link_libraries(ddrive-stream-load PRIVATE Boost::headers CLI11::CLI11 Threads::Threads
     ddrive_warnings)
 endif()
+
+# The bare Beast WebSocket baseline the streaming benchmark measures ddrive-server against.
+if(DDRIVE_BUILD_SERVER)
+  add_executable(ddrive-bare-ws-server bare_ws_server.cc)
+  target_compile_definitions(ddrive-bare-ws-server PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
+  target_link_libraries(ddrive-bare-ws-server PRIVATE Boost::headers CLI11::CLI11
+    Threads::Threads ddrive_warnings)
+endif()
+if(DDRIVE_BUILD_SERVER AND DDRIVE_BUILD_TESTS)
+  # Only that it runs: the load figures come from stream_bench.sh, by hand.
+  add_test(NAME bench.bare_ws_server_smoke
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/bare_ws_smoke.sh
+                   $<TARGET_FILE:ddrive-bare-ws-server> $<TARGET_FILE:ddrive-stream-load>)
+endif()

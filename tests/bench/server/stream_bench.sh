@@ -1,6 +1,8 @@
 #!/bin/sh
 # Streaming benchmark: for each N, a fresh ddrive-server and the load client with N sessions
-# at 1x (one stream each, loopback only). Prints one JSON line per N.
+# at 1x (one stream each, loopback only), then the bare Beast WebSocket baseline
+# (ddrive-bare-ws-server: the same frame bytes at the same rate, nothing else) under the same
+# load. Prints one JSON line per server and N, with "server":"ddrive" or "bare".
 # Usage: tests/bench/server/stream_bench.sh BUILD_DIR [DURATION_S] N...
 set -eu
 build=${1:?build directory}
@@ -9,15 +11,26 @@ shift 2
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 token=streamtoken0123456789abcdef
+load() {  # load NAME PORT PID N
+  printf '{"server":"%s","load_average":"%s",' "$1" "$(cut -d' ' -f1-3 /proc/loadavg)"
+  "$build/tests/bench/server/ddrive-stream-load" --port "$2" --token "$token" \
+    --sessions "$4" --duration "$duration" --server-pid "$3" | sed 's/^{//' || true
+}
+wait_port() {  # wait_port FILE: the port the startup line names
+  for _ in $(seq 100); do grep -q listening "$1" 2>/dev/null && break; sleep 0.1; done
+  sed -n 's/.*127\.0\.0\.1:\([0-9]*\).*/\1/p; s/.*listening on port \([0-9]*\).*/\1/p' "$1" | head -1
+}
 for n in "$@"; do
   "$build/server/ddrive-server" --port 0 --token "$token" --rate-limit 0 --log-level warn \
     --max-sessions $((n + 10)) --max-connections $((n + 100)) --data-dir "$work/data" \
     >"$work/server.out" 2>"$work/server.err" &
   pid=$!
-  for _ in $(seq 50); do grep -q listening "$work/server.out" 2>/dev/null && break; sleep 0.1; done
-  port=$(sed -n 's/.*127\.0\.0\.1:\([0-9]*\).*/\1/p' "$work/server.out" | head -1)
-  "$build/tests/bench/server/ddrive-stream-load" --port "$port" --token "$token" \
-    --sessions "$n" --duration "$duration" --server-pid "$pid" || true
+  load ddrive "$(wait_port "$work/server.out")" "$pid" "$n"
+  kill -TERM "$pid"
+  wait "$pid" || true
+  "$build/tests/bench/server/ddrive-bare-ws-server" --port 0 >"$work/bare.out" 2>"$work/bare.err" &
+  pid=$!
+  load bare "$(wait_port "$work/bare.out")" "$pid" "$n"
   kill -TERM "$pid"
   wait "$pid" || true
 done
