@@ -278,17 +278,17 @@ bool HttpSession<Stream>::upgrade(api::Request& request) {
   state_->metrics().record(index, 101, std::chrono::steady_clock::now() - started_);
   beast::get_lowest_layer(stream_).expires_never();
   if constexpr (std::is_same_v<Stream, PlainStream>) {
-    asio::execution_context& here = asio::query(stream_.get_executor(), asio::execution::context);
-    if (session && static_cast<asio::execution_context*>(&session->context()) != &here) {
-      // Move the socket to the session's thread: its frames then reach the client without
-      // crossing threads. (Asio deregisters the old descriptor before closing it.)
+    if (session) {
+      // Move the socket onto the session's executor: its frames then reach the client's write
+      // queue inline, without a posted handler or a thread crossing per frame. (Asio
+      // deregisters the old descriptor before closing it.)
       boost::system::error_code ec;
       auto& socket = stream_.socket();
       const auto protocol = socket.local_endpoint(ec).protocol();
       const int fd = ::dup(socket.native_handle());
       if (!ec && fd >= 0) {
         socket.close(ec);
-        asio::ip::tcp::socket moved(asio::make_strand(session->context()));
+        asio::ip::tcp::socket moved(session->executor());
         moved.assign(protocol, fd, ec);
         if (!ec) {
           std::make_shared<WebsocketSession<Stream>>(PlainStream(std::move(moved)), state_,

@@ -2,7 +2,9 @@
 // io_context run by several threads wakes the others on every handler (futex traffic and
 // context switches that cost more than the handlers themselves on a small machine); with one
 // context per thread, a connection's handlers stay on one thread and only cross-session
-// messages (a frame to a stream client on another thread) cross.
+// messages (a frame to a stream client on another thread) cross. Each context is run by
+// exactly one thread: tracking sessions and their plain stream clients rely on it in place of
+// a strand.
 #pragma once
 
 #include <atomic>

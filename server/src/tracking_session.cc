@@ -40,8 +40,8 @@ TrackingSession::TrackingSession(asio::io_context& io, std::string id, const Run
                                  std::unique_ptr<Plant> plant, SessionEvents& events,
                                  long max_steps)
     : io_(io),
-      strand_(asio::make_strand(io)),
-      timer_(strand_),
+      executor_(io.get_executor()),
+      timer_(executor_),
       id_(std::move(id)),
       events_(events),
       max_steps_(max_steps),
@@ -309,14 +309,14 @@ void TrackingSession::shutdown(std::uint16_t close_code, bool deleted) {
     subscribers.swap(subscribers_);
   }
   for (const auto& subscriber : subscribers) subscriber->close(close_code);
-  asio::post(strand_, [self = shared_from_this()] { self->timer_.cancel(); });
+  asio::post(executor_, [self = shared_from_this()] { self->timer_.cancel(); });
 }
 
 void TrackingSession::start_loop_locked() {
   ++generation_;
   anchor_time_ = Clock::now();
   anchor_step_ = static_cast<long>(frames_.size());
-  asio::post(strand_,
+  asio::post(executor_,
              [self = shared_from_this(), generation = generation_] { self->run(generation); });
 }
 
@@ -364,7 +364,7 @@ void TrackingSession::run(std::uint64_t generation) {
   if (rate_.is_max()) {
     for (int i = 0; i < kMaxBatch && generation == generation_; ++i) step_locked();
     if (generation == generation_) {
-      asio::post(strand_, [self = shared_from_this(), generation] { self->run(generation); });
+      asio::post(executor_, [self = shared_from_this(), generation] { self->run(generation); });
     }
     return;
   }

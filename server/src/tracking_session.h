@@ -1,12 +1,11 @@
 // One tracking session: a controller, its plant, the recorded frames, the run loop and the
-// stream clients. The run loop is a steady timer at Ts / rate on the session's strand; REST
-// handlers and the run loop meet under the session's mutex, so every public method is
+// stream clients. The run loop is a steady timer at Ts / rate on the session's context (one
+// thread); REST handlers and the run loop meet under the session's mutex, so every public method is
 // thread-safe and a request sees the session either before or after a step, never inside one.
 #pragma once
 
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/steady_timer.hpp>
-#include <boost/asio/strand.hpp>
 #include <chrono>
 #include <cstdint>
 #include <deque>
@@ -42,6 +41,9 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   const std::string& id() const { return id_; }
   // The context the run loop runs on: a stream client does best on the same one.
   boost::asio::io_context& context() const { return io_; }
+  // The executor the run loop runs on. A plain stream client's socket uses it too, so a frame
+  // reaches the client's write queue inline (dispatch) instead of as a posted handler.
+  boost::asio::io_context::executor_type executor() const { return executor_; }
 
   api::SessionSnapshot snapshot(bool with_metrics);
   RunConfig config();
@@ -82,13 +84,16 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   std::shared_ptr<const std::string> metrics_locked();
   Clock::duration period_locked() const;
 
-  // On the strand.
+  // On the session's context (its one thread).
   void run(std::uint64_t generation);
   void on_timer(std::uint64_t generation);
 
   boost::asio::io_context& io_;
-  boost::asio::strand<boost::asio::io_context::executor_type> strand_;
-  boost::asio::steady_timer timer_;  // strand only
+  // The context's own executor, no strand: IoPool runs each context on one thread, which
+  // serializes the session's handlers as a strand would, without a strand's queue, lock and
+  // second scheduling of every completion.
+  boost::asio::io_context::executor_type executor_;
+  boost::asio::steady_timer timer_;  // the context's thread only
   const std::string id_;
   SessionEvents& events_;
   const long max_steps_;

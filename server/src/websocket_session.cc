@@ -127,10 +127,12 @@ void WebsocketSession<Stream>::detach() {
 
 template <class Stream>
 void WebsocketSession<Stream>::deliver(std::shared_ptr<const std::string> message, bool droppable) {
-  asio::post(ws_.get_executor(),
-             [self = this->shared_from_this(), message = std::move(message), droppable]() mutable {
-               self->on_send(std::move(message), droppable);
-             });
+  // Inline when the caller already runs on this stream's strand (the session's run loop, for
+  // a plain session stream): on_send only queues and starts a write, whose completion Asio
+  // never runs inline, and takes no lock. Posted from anywhere else.
+  asio::dispatch(ws_.get_executor(),
+                 [self = this->shared_from_this(), message = std::move(message),
+                  droppable]() mutable { self->on_send(std::move(message), droppable); });
 }
 
 template <class Stream>

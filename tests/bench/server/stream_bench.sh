@@ -3,6 +3,7 @@
 # at 1x (one stream each, loopback only), then the bare Beast WebSocket baseline
 # (ddrive-bare-ws-server: the same frame bytes at the same rate, nothing else) under the same
 # load. Prints one JSON line per server and N, with "server":"ddrive" or "bare".
+# With BEFORE_SERVER=PATH, that ddrive-server binary (an older build) runs first as "before".
 # Usage: tests/bench/server/stream_bench.sh BUILD_DIR [DURATION_S] N...
 set -eu
 build=${1:?build directory}
@@ -20,14 +21,20 @@ wait_port() {  # wait_port FILE: the port the startup line names
   for _ in $(seq 100); do grep -q listening "$1" 2>/dev/null && break; sleep 0.1; done
   sed -n 's/.*127\.0\.0\.1:\([0-9]*\).*/\1/p; s/.*listening on port \([0-9]*\).*/\1/p' "$1" | head -1
 }
-for n in "$@"; do
-  "$build/server/ddrive-server" --port 0 --token "$token" --rate-limit 0 --log-level warn \
+ddrive() {  # ddrive NAME BINARY N
+  n=$3
+  "$2" --port 0 --token "$token" --rate-limit 0 --log-level warn \
     --max-sessions $((n + 10)) --max-connections $((n + 100)) --data-dir "$work/data" \
     >"$work/server.out" 2>"$work/server.err" &
   pid=$!
-  load ddrive "$(wait_port "$work/server.out")" "$pid" "$n"
+  load "$1" "$(wait_port "$work/server.out")" "$pid" "$n"
   kill -TERM "$pid"
   wait "$pid" || true
+  rm -rf "$work/data"
+}
+for n in "$@"; do
+  [ -z "${BEFORE_SERVER:-}" ] || ddrive before "$BEFORE_SERVER" "$n"
+  ddrive ddrive "$build/server/ddrive-server" "$n"
   "$build/tests/bench/server/ddrive-bare-ws-server" --port 0 >"$work/bare.out" 2>"$work/bare.err" &
   pid=$!
   load bare "$(wait_port "$work/bare.out")" "$pid" "$n"
