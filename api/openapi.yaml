@@ -1440,6 +1440,11 @@ components:
             y: {$ref: '#/components/schemas/Curve'}
             point_speed: {type: number, exclusiveMinimum: 0, maximum: 100, description: '[m/s]'}
             time_scaling: {$ref: '#/components/schemas/TimeScaling'}
+            align:
+              description: The start's turn in place; absent (or null) for none, as in the report.
+              oneOf:
+                - $ref: '#/components/schemas/AlignConfig'
+                - type: 'null'
         path:
           type: object
           additionalProperties: false
@@ -1513,6 +1518,19 @@ components:
           enum: [none, uniform, auto]
         margin: {type: number, exclusiveMinimum: 0, maximum: 1, description: 'share of each wheel''s limit the reference may ask for, default 0.85'}
         max_accel: {type: number, exclusiveMinimum: 0, maximum: 100, description: '[m/s^2] along the path (auto), default 0.5'}
+    AlignConfig:
+      type: object
+      additionalProperties: false
+      description: |
+        Before a moving reference starts, the robot turns in place to the curve's initial
+        direction of travel (or its reverse, whichever is nearer) while the reference waits
+        at tau = 0: omega = -clamp(gain x heading error, +-max_omega). Frames of the turn have
+        tau 0 and v 0; the run's time counts it.
+      properties:
+        tolerance: {type: number, exclusiveMinimum: 0, maximum: 3.141592653589793, description: '[rad] the heading error at which the reference starts, default 0.05'}
+        gain: {type: number, exclusiveMinimum: 0, description: '[1/s] at most 1 / dt, default 4'}
+        max_omega: {type: number, exclusiveMinimum: 0, maximum: 100, description: '[rad/s] default 2'}
+        timeout: {type: number, exclusiveMinimum: 0, maximum: 3600, description: '[s] the reference starts then, whatever the heading; default 5'}
     IntegralConfig:
       type: object
       additionalProperties: false

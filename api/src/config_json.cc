@@ -222,6 +222,15 @@ void decode_time_scaling(const json& value, TimeScalingConfig& scaling) {
   fields.number("max_accel", scaling.max_accel);
 }
 
+void decode_align(const json& value, AlignConfig& align) {
+  const JsonFields fields(value, "/trajectory/align",
+                          {"tolerance", "gain", "max_omega", "timeout"});
+  fields.number("tolerance", align.tolerance);
+  fields.number("gain", align.gain);
+  fields.number("max_omega", align.max_omega);
+  fields.number("timeout", align.timeout);
+}
+
 void decode_integral(const json& value, IntegralConfig& integral) {
   const JsonFields fields(value, "/lqr/integral", {"q", "limit", "anti_windup"});
   fields.numbers("q", integral.q);
@@ -274,12 +283,16 @@ RunConfig decode_config(const json& document) {
     }
   }
   if (const json* trajectory = root.find("trajectory")) {
-    const JsonFields fields(*trajectory, "/trajectory", {"x", "y", "point_speed", "time_scaling"});
+    const JsonFields fields(*trajectory, "/trajectory",
+                            {"x", "y", "point_speed", "time_scaling", "align"});
     if (const json* x = fields.find("x")) decode_curve(*x, "/trajectory/x", config.trajectory.x);
     if (const json* y = fields.find("y")) decode_curve(*y, "/trajectory/y", config.trajectory.y);
     fields.number("point_speed", config.trajectory.point_speed);
     if (const json* scaling = fields.find("time_scaling")) {
       decode_time_scaling(*scaling, config.trajectory.time_scaling);
+    }
+    if (const json* align = fields.find("align"); align && !align->is_null()) {
+      decode_align(*align, config.trajectory.align.emplace());
     }
   }
   if (const json* path = root.find("path")) {
@@ -382,6 +395,12 @@ json encode_config(const RunConfig& config) {
         {"q", config.integral->q},
         {"limit", config.integral->limit},
         {"anti_windup", name_of(config.integral->anti_windup, kAntiWindups)}};
+  }
+  if (const std::optional<AlignConfig>& align = config.trajectory.align) {
+    document["trajectory"]["align"] = {{"tolerance", align->tolerance},
+                                       {"gain", align->gain},
+                                       {"max_omega", align->max_omega},
+                                       {"timeout", align->timeout}};
   }
   if (config.plant) document["plant"] = encode_plant(*config.plant);
   return document;

@@ -111,6 +111,7 @@ json build() {
   constexpr const char* kTurnFirst = R"({"constraints": {"allocation": "turn_first"}})";
   constexpr const char* kLqi = R"({"lqr": {"integral": {"q": [2, 2]}}})";
   constexpr const char* kCrosstrack = R"({"path": {"follower": "crosstrack"}})";
+  constexpr const char* kAlign = R"({"trajectory": {"align": {}}})";
   const std::pair<const char*, json> options[] = {
       {"report LQR", json::object()},
       {"desaturate", merged({R"({"constraints": {"allocation": "desaturate"}})"})},
@@ -120,8 +121,10 @@ json build() {
       {"LQI, no anti-windup", merged({kLqi, R"({"lqr": {"integral": {"anti_windup": "none"}}})"})},
       {"crosstrack", merged({kCrosstrack})},
       {"auto + turn first", merged({kAuto, kTurnFirst})},
+      {"auto + align", merged({kAuto, kAlign})},
       {"crosstrack + LQI", merged({kCrosstrack, kLqi})},
-      {"all: auto, turn first, LQI, crosstrack", merged({kAuto, kTurnFirst, kLqi, kCrosstrack})},
+      {"all: auto, align, turn first, LQI, crosstrack",
+       merged({kAuto, kAlign, kTurnFirst, kLqi, kCrosstrack})},
   };
   json variants = json::array();
   for (const auto& [name, patch] : options)

@@ -100,6 +100,13 @@ void validate(const RunConfig& config) {
                    "[share of the wheel limit]");
   require_positive("/trajectory/time_scaling/max_accel", config.trajectory.time_scaling.max_accel,
                    ConfigLimits::kMaxAccel, "[m/s^2]");
+  if (const std::optional<AlignConfig>& align = config.trajectory.align) {
+    require_positive("/trajectory/align/tolerance", align->tolerance, kPi, "[rad]");
+    require_positive("/trajectory/align/gain", align->gain, 1.0 / config.dt, "[1/s] (1 / dt)");
+    require_positive("/trajectory/align/max_omega", align->max_omega, 100.0, "[rad/s]");
+    require_positive("/trajectory/align/timeout", align->timeout, ConfigLimits::kMaxDuration,
+                     "[s]");
+  }
   if (config.integral) {
     require_positive("/lqr/integral/q/0", config.integral->q[0], 1e6, "[weight]");
     require_positive("/lqr/integral/q/1", config.integral->q[1], 1e6, "[weight]");

@@ -26,6 +26,19 @@ double TrajectoryReference::heading_between(long step) noexcept {
   return held_heading_;
 }
 
+std::optional<double> TrajectoryReference::start_heading() const noexcept {
+  constexpr double kMoved = 1e-3;  // [m]
+  const double x0 = evaluate(x_, 0.0);
+  const double y0 = evaluate(y_, 0.0);
+  for (int k = 1; k <= 10000; ++k) {
+    const double tau = static_cast<double>(k) * timing_.dt();
+    const double dx = evaluate(x_, tau) - x0;
+    const double dy = evaluate(y_, tau) - y0;
+    if (std::hypot(dx, dy) >= kMoved) return std::atan2(dy, dx);
+  }
+  return std::nullopt;
+}
+
 DesiredState TrajectoryReference::at(long step) noexcept {
   const double dt = timing_.dt();
   const double t0 = timing_.tau(step);

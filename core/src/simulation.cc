@@ -110,7 +110,8 @@ Frame Controller::update(const Pose& pose, const std::optional<Pose>& true_pose)
   Frame frame;
   frame.step = step_;
   frame.t = static_cast<double>(step_) * config_.dt;
-  frame.tau = timing_.tau(step_);
+  const long reference_step = step_ - held_steps_;
+  frame.tau = timing_.tau(reference_step);
   if (stop_reason() != StopReason::kNone) return frame;  // zero command once stopped
   if (!finite(pose) || (true_pose && !finite(*true_pose))) {
     faulted_ = true;
@@ -121,7 +122,8 @@ Frame Controller::update(const Pose& pose, const std::optional<Pose>& true_pose)
   frame.theta = pose.theta;
   frame.true_pose = true_pose;
 
-  const ControlStep control = tracker_->update(step_, pose);
+  const ControlStep control = tracker_->update(reference_step, pose);
+  if (control.holding) ++held_steps_;
   frame.x_ref = control.desired.x;
   frame.y_ref = control.desired.y;
   frame.theta_ref = control.desired.theta;
@@ -183,7 +185,7 @@ RunMetrics Controller::metrics() const {
   std::optional<double> finished_at = finished_at_;
   if (!finished_at && timing_.scaled() && out_of_time() &&
       timing_.tau(total_steps_) >= config_.duration - 1e-9) {
-    finished_at = static_cast<double>(total_steps_) * config_.dt;  // tau reached the duration
+    finished_at = static_cast<double>(total_steps()) * config_.dt;  // tau reached the duration
   }
   return metrics_.finish(stop_reason(), tracker_->progress(), finished_at);
 }

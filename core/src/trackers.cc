@@ -1,5 +1,6 @@
 #include "ddrive/core/trackers.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "ddrive/core/angle.h"
@@ -57,10 +58,33 @@ TrajectoryTracker::TrajectoryTracker(const TrajectoryConfig& reference, const St
       point_speed_(reference.point_speed),
       tolerance_(tolerance) {
   if (integral && !reference_.is_point()) integral_.emplace(q, r, *integral, timing.dt());
+  if (reference.align && !reference_.is_point()) {
+    start_heading_ = reference_.start_heading();
+    if (start_heading_) align_ = reference.align;
+  }
 }
 
 void TrajectoryTracker::applied(bool saturated) noexcept {
-  if (integral_) integral_->applied(saturated);
+  if (integral_ && !held_) integral_->applied(saturated);
+}
+
+bool TrajectoryTracker::turn_in_place(const Pose& pose, ControlStep& out) noexcept {
+  double theta_d = *start_heading_;
+  double v_d = 0.0;
+  out.reversed = choose_direction(pose.theta, theta_d, v_d);
+  const double heading_error = wrap_angle(pose.theta - theta_d);
+  const double held_time = static_cast<double>(held_steps_) * reference_.dt();  // [s]
+  if (std::abs(heading_error) <= align_->tolerance || held_time >= align_->timeout) {
+    align_.reset();  // the reference starts now, at this step
+    return false;
+  }
+  ++held_steps_;
+  out.holding = true;
+  out.desired.theta = theta_d;
+  out.error << pose.x - out.desired.x, pose.y - out.desired.y, heading_error;
+  out.command = UnicycleInput{
+      0.0, -std::clamp(align_->gain * heading_error, -align_->max_omega, align_->max_omega)};
+  return true;
 }
 
 ControlStep TrajectoryTracker::update(long step, const Pose& pose) noexcept {
@@ -70,6 +94,8 @@ ControlStep TrajectoryTracker::update(long step, const Pose& pose) noexcept {
   const double dx = pose.x - desired.pose.x;
   const double dy = pose.y - desired.pose.y;
   out.distance = std::hypot(dx, dy);
+  held_ = align_ && turn_in_place(pose, out);
+  if (held_) return out;
 
   if (reference_.is_point()) {
     if (out.distance <= tolerance_) {

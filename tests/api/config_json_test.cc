@@ -174,6 +174,37 @@ TEST(ConfigJson, APlantObjectMakesTheRealisticPlantAndRoundTrips) {
   EXPECT_TRUE(patch_config(RunConfig{}, json::parse(R"({"plant": {"latency": 0.1}})")).plant);
 }
 
+TEST(ConfigJson, AlignIsAbsentByDefaultAndRoundTrips) {
+  json document = json::parse(kExample);
+  EXPECT_FALSE(decode_config(document).trajectory.align.has_value());  // the report
+  document["trajectory"]["align"] = json::parse(R"({"tolerance": 0.1})");
+  const RunConfig config = decode_config(document);
+  ASSERT_TRUE(config.trajectory.align.has_value());
+  EXPECT_DOUBLE_EQ(config.trajectory.align->tolerance, 0.1);
+  EXPECT_DOUBLE_EQ(config.trajectory.align->gain, 4.0);  // the defaults for the rest
+  EXPECT_DOUBLE_EQ(config.trajectory.align->max_omega, 2.0);
+  EXPECT_DOUBLE_EQ(config.trajectory.align->timeout, 5.0);
+  const json encoded = encode_config(config);
+  EXPECT_EQ(encode_config(decode_config(encoded)), encoded);
+  EXPECT_FALSE(
+      patch_config(config, json::parse(R"({"trajectory": {"align": null}})")).trajectory.align);
+}
+
+TEST(ConfigJson, NamesTheBadAlignField) {
+  EXPECT_EQ(rejected_pointer(with("/trajectory/align", 1)), "/trajectory/align");
+  EXPECT_EQ(rejected_pointer(with("/trajectory/align/rate", 1)), "/trajectory/align/rate");
+  EXPECT_EQ(rejected_pointer(with("/trajectory/align/tolerance", 0)),
+            "/trajectory/align/tolerance");
+  EXPECT_EQ(rejected_pointer(with("/trajectory/align/tolerance", 4)),
+            "/trajectory/align/tolerance");  // beyond pi
+  EXPECT_EQ(rejected_pointer(with("/trajectory/align/max_omega", "fast")),
+            "/trajectory/align/max_omega");
+  EXPECT_EQ(rejected_pointer(with("/trajectory/align/timeout", -1)), "/trajectory/align/timeout");
+  // The gain is bounded by 1 / dt = 20 /s: beyond it one step would overshoot the heading.
+  EXPECT_EQ(rejected_pointer(with("/trajectory/align/gain", 20)), "(accepted)");
+  EXPECT_EQ(rejected_pointer(with("/trajectory/align/gain", 21)), "/trajectory/align/gain");
+}
+
 TEST(ConfigJson, NamesTheBadPlantField) {
   EXPECT_EQ(rejected_pointer(with("/plant", 3)), "/plant");
   EXPECT_EQ(rejected_pointer(with("/plant/lag", 0.1)), "/plant/lag");

@@ -177,7 +177,7 @@ TEST(Scorecard, RefusesSuitesOverItsLimitsWith413) {
 TEST(Scorecard, TheStandardSuiteRunsTheReportsScenariosAndTheLabRobot) {
   const Suite suite = decode_suite(standard_suite());
   EXPECT_EQ(suite.scenarios.size(), 19u);  // 6 report scenarios x 2 plants + 3 lab + 4 option cases
-  EXPECT_EQ(suite.variants.size(), 10u);
+  EXPECT_EQ(suite.variants.size(), 11u);
   EXPECT_EQ(suite.seeds.size(), 3u);
   EXPECT_EQ(suite.variants.front().name, "report LQR");
   // The baseline row of the figure-8 on the ideal plant is the report's Fig. 2 run.
@@ -197,6 +197,7 @@ TEST(Scorecard, TheStandardSuiteRunsTheReportsScenariosAndTheLabRobot) {
   // variant turns every option on.
   const RunConfig all = suite.config(0, suite.variants.size() - 1, 0);
   EXPECT_EQ(all.trajectory.time_scaling.mode, TimeScalingMode::kAuto);
+  EXPECT_TRUE(all.trajectory.align.has_value());
   EXPECT_EQ(all.constraints.allocation, Allocation::kTurnFirst);
   EXPECT_TRUE(all.integral.has_value());
   EXPECT_EQ(all.path.follower, PathFollower::kCrosstrack);

@@ -218,14 +218,14 @@ test('the form\'s config runs as the one scenario of a suite', { skip }, async (
 test('a cancelled job stops and says how far it got', { skip }, async () => {
   await showScorecard();
   await pick('sc-scenarios', await page.$$eval('#sc-scenarios label', (ls) => ls.map((l) => l.textContent)));
-  // The whole standard suite (570 runs, seconds of work): cancelled long before its end.
+  // The whole standard suite (627 runs, seconds of work): cancelled long before its end.
   await pick('sc-variants', await page.$$eval('#sc-variants label', (ls) => ls.map((l) => l.textContent)));
   await page.fill('#sc-seeds', '1, 2, 3');
   await page.click('#sc-run');
   await page.waitForFunction(() => window.ddrive.scorecard.job?.state === 'running');
   const id = await page.evaluate(() => window.ddrive.scorecard.job.id);
   await page.click('#sc-cancel');
-  await page.waitForFunction(() => /^Cancelled after \d+ of 570 runs\.$/.test(document.querySelector('#sc-status').textContent));
+  await page.waitForFunction(() => /^Cancelled after \d+ of 627 runs\.$/.test(document.querySelector('#sc-status').textContent));
   assert.equal((await rest(server, 'GET', `/api/v1/compare/jobs/${id}`)).status, 404, 'forgotten');
   assert.equal(await page.isDisabled('#sc-run'), false);
 });
@@ -269,6 +269,15 @@ test('the feasibility banner: the report\'s figure-8 under constraints is too fa
   await page.waitForSelector('#feasibility[data-state=ok]');
   assert.match(await page.textContent('#feasibility-text'), /^With time scaling \(auto\) the robot can follow it: the wheels ask for at most \d+ % of their limit/);
   assert.equal(await page.isHidden('#feasibility-fix'), true);
+
+  // The start's turn in place: off until checked, its empty numbers left to the server.
+  assert.equal(await page.isHidden('#align-fields'), true);
+  await page.check('#f-align');
+  assert.equal(await page.isHidden('#align-fields'), false);
+  await page.fill('#f-align-tol', '0.1');
+  assert.deepEqual(await page.evaluate(() => window.ddrive.form.read().trajectory.align), { tolerance: 0.1 });
+  await page.uncheck('#f-align');
+  assert.equal(await page.evaluate(() => window.ddrive.form.read().trajectory.align), undefined);
 
   // The options and the realistic plant in the form, its JSON and the server's checks.
   await page.click('#plant-details summary');

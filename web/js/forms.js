@@ -172,6 +172,12 @@ export class ConfigForm {
     $('f-ts-mode').value = scaling.mode || 'none';
     put($('f-ts-margin'), scaling.margin);
     put($('f-ts-accel'), scaling.max_accel);
+    const align = isObject(c.trajectory?.align) ? c.trajectory.align : null;
+    $('f-align').checked = !!align;
+    put($('f-align-tol'), align?.tolerance);
+    put($('f-align-omega'), align?.max_omega);
+    put($('f-align-gain'), align?.gain);
+    put($('f-align-timeout'), align?.timeout);
     $('f-allocation').value = c.constraints?.allocation || 'clip';
     const integral = isObject(c.lqr?.integral) ? c.lqr.integral : null;
     $('f-lqi').checked = !!integral;
@@ -198,7 +204,7 @@ export class ConfigForm {
     put($('f-seed'), plant?.seed);
     // The options in use show, the others fold.
     const used = (scaling.mode && scaling.mode !== 'none') || (c.constraints?.allocation && c.constraints.allocation !== 'clip')
-      || !!integral || (c.path?.follower && c.path.follower !== 'heading');
+      || !!integral || !!align || (c.path?.follower && c.path.follower !== 'heading');
     $('options-details').open = !!used;
     $('plant-details').open = !!plant;
     this.syncOptions();
@@ -213,6 +219,17 @@ export class ConfigForm {
     setNum(scaling, 'margin', $('f-ts-margin'));
     setNum(scaling, 'max_accel', $('f-ts-accel'));
     if (Object.keys(scaling).length) c.trajectory.time_scaling = scaling; else delete c.trajectory.time_scaling;
+
+    if ($('f-align').checked) {
+      const align = {};
+      setNum(align, 'tolerance', $('f-align-tol'));
+      setNum(align, 'max_omega', $('f-align-omega'));
+      setNum(align, 'gain', $('f-align-gain'));
+      setNum(align, 'timeout', $('f-align-timeout'));
+      c.trajectory.align = align;
+    } else {
+      delete c.trajectory.align;
+    }
 
     const allocation = $('f-allocation').value;
     if (allocation !== 'clip' || 'allocation' in c.constraints) c.constraints.allocation = allocation;
@@ -247,8 +264,9 @@ export class ConfigForm {
     }
   }
 
-  // The integral's and the plant's fields show while they are on.
+  // The turn's, the integral's and the plant's fields show while they are on.
   syncOptions() {
+    $('align-fields').hidden = !$('f-align').checked;
     $('lqi-fields').hidden = !$('f-lqi').checked;
     $('plant-fields').hidden = !$('f-plant').checked;
   }

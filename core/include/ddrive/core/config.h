@@ -34,6 +34,17 @@ struct TimeScalingConfig {
   double max_accel = 0.5;  // [m/s^2] along the path (auto)
 };
 
+// A start facing away from the curve: the robot first turns in place to the curve's initial
+// heading while the reference waits at tau = 0, as Nav2's RotationShimController does before
+// a path. Without it the reference runs off at once and Q = I, R = I mends the sideways
+// error over seconds. The turn: omega = -clamp(gain x heading error, +-max_omega).
+struct AlignConfig {
+  double tolerance = 0.05;  // [rad], the heading error at which the reference starts
+  double gain = 4.0;        // [1/s]; at most 1 / dt (one step would then remove the error)
+  double max_omega = 2.0;   // [rad/s]
+  double timeout = 5.0;     // [s], the reference starts then, whatever the heading
+};
+
 struct TrajectoryConfig {
   CurveSpec x{Curve::kSin, 1.0, 1.0};
   CurveSpec y{Curve::kSin, 0.5, 2.0};
@@ -41,6 +52,7 @@ struct TrajectoryConfig {
   // With time scaling, RunConfig::duration is how much of the curve to follow, in its own
   // time tau; the run ends when tau reaches it.
   TimeScalingConfig time_scaling;
+  std::optional<AlignConfig> align;  // absent: the reference starts at once (the report)
 };
 
 enum class PathFollower {

@@ -1,6 +1,8 @@
 // Desired states of the trajectory tracker (report §4.1).
 #pragma once
 
+#include <optional>
+
 #include "ddrive/core/curves.h"
 #include "ddrive/core/time_scaling.h"
 #include "ddrive/core/types.h"
@@ -36,6 +38,11 @@ class TrajectoryReference {
   // The desired state at step k >= 0. Steps must be asked for in increasing order for the
   // heading hold to see every stationary stretch; any order gives the same result elsewhere.
   DesiredState at(long step) noexcept;
+
+  // The curve's initial direction of travel [rad]: towards the first point, in steps of dt of
+  // its own time, at least 1 mm from where it starts; none when it stays within 1 mm for
+  // 10,000 steps.
+  std::optional<double> start_heading() const noexcept;
 
   double dt() const { return timing_.dt(); }
   // The curve's own time at step k [s].

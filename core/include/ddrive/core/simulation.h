@@ -79,11 +79,12 @@ class Controller {
   Frame update(const Pose& pose, const std::optional<Pose>& true_pose = std::nullopt) noexcept;
 
   long step() const { return step_; }
-  // duration / dt, rounded; with time scaling, the steps until tau reaches the duration.
-  long total_steps() const { return total_steps_; }
+  // duration / dt, rounded; with time scaling, the steps until tau reaches the duration; and
+  // the steps the reference has waited so far (the start's turn in place, AlignConfig).
+  long total_steps() const { return total_steps_ + held_steps_; }
   bool finished() const { return finished_at_.has_value(); }
   bool faulted() const { return faulted_; }
-  bool out_of_time() const { return step_ >= total_steps_; }
+  bool out_of_time() const { return step_ >= total_steps(); }
   StopReason stop_reason() const;
   RunMetrics metrics() const;
   const RunConfig& config() const { return config_; }
@@ -93,7 +94,8 @@ class Controller {
   ReferenceTiming timing_;
   WheelLimits limits_;  // of the motor map, for the allocation
   std::unique_ptr<Tracker> tracker_;
-  long step_ = 0;
+  long step_ = 0;        // of the clock, t = step_ dt
+  long held_steps_ = 0;  // the reference waited; its step is step_ - held_steps_
   long total_steps_;
   bool faulted_ = false;
   std::optional<double> finished_at_;

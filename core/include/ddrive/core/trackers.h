@@ -21,6 +21,9 @@ struct ControlStep {
   int waypoint = -1;      // index of the waypoint being tracked, -1 for trajectories
   bool done = false;      // the point or the last waypoint is reached: command is zero
   bool reversed = false;  // the tracker chose to drive backwards (trajectory only)
+  // The reference waits: the robot turns in place first (AlignConfig). The next update gets
+  // the same step again; no gain is solved (lqr stays zero).
+  bool holding = false;
   LqrSolution lqr;
 };
 
@@ -38,8 +41,9 @@ class Tracker {
  public:
   virtual ~Tracker() = default;
 
-  // The control at step k >= 0 (t = k dt) for the measured pose. Steps come in increasing
-  // order, one call each.
+  // The control at the reference's step k >= 0 (t = k dt when nothing held it) for the
+  // measured pose. Steps come in increasing order, one call each, except that a step comes
+  // again after an update that answered `holding`.
   virtual ControlStep update(long step, const Pose& pose) noexcept = 0;
 
   virtual TrackerProgress progress() const noexcept = 0;
@@ -67,7 +71,8 @@ class TrajectoryTracker final : public Tracker {
   TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q, const InputWeight& r,
                     double dt, double tolerance);
   // The reference on a time-scaled timing (time_scaling.h), with integral action when
-  // `integral` is given (a moving reference only: a point has no position error to integrate).
+  // `integral` is given (a moving reference only: a point has no position error to integrate),
+  // and the start's turn in place when reference.align is given (a moving reference only).
   TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q, const InputWeight& r,
                     const ReferenceTiming& timing, double tolerance,
                     const std::optional<IntegralConfig>& integral = std::nullopt);
@@ -76,6 +81,9 @@ class TrajectoryTracker final : public Tracker {
   //   e = q - q_d (angle wrapped), u = -K e + [V_d, omega_d].
   // A constant point: V_d = point_speed, omega_d = 0, theta_d towards the point, and the
   // tracker steers its heading as the path tracker does, e = [0, 0, theta - theta_d].
+  // With align, before the first moving step: while the heading is more than the tolerance
+  // off the curve's initial direction of travel (or its reverse, whichever is nearer, as
+  // choose_direction would pick), u = [0, -clamp(gain e_theta, +-max_omega)] and `holding`.
   ControlStep update(long step, const Pose& pose) noexcept override;
   TrackerProgress progress() const noexcept override;
   void applied(bool saturated) noexcept override;
@@ -83,12 +91,19 @@ class TrajectoryTracker final : public Tracker {
   bool is_point() const { return reference_.is_point(); }
 
  private:
+  // The start's turn in place (AlignConfig), until done.
+  bool turn_in_place(const Pose& pose, ControlStep& out) noexcept;
+
   TrajectoryReference reference_;
   LqrSolver solver_;
   std::optional<IntegralAction> integral_;
-  double point_speed_;    // [m/s]
-  double tolerance_;      // [m]
-  bool reached_ = false;  // the constant point
+  double point_speed_;                   // [m/s]
+  double tolerance_;                     // [m]
+  bool reached_ = false;                 // the constant point
+  std::optional<AlignConfig> align_;     // while the start's turn is still to come or going on
+  std::optional<double> start_heading_;  // [rad], the curve's initial direction of travel
+  long held_steps_ = 0;                  // of the turn in place so far
+  bool held_ = false;                    // the last update held the reference
 };
 
 class PathTracker final : public Tracker {
