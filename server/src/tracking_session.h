@@ -108,6 +108,9 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   std::unique_ptr<Plant> plant_;
   // A deque, not a vector: a vector doubling copies the whole history in one step, and the
   // sessions started together all double at the same step (a lateness spike at step 512).
+  // Its blocks stay small (two frames): with blocks of 128 frames the sessions started
+  // together allocate theirs at the same step too (p99 at 2,000 sessions 28-31 ms against
+  // 8-14 ms, measured).
   std::deque<Frame> frames_;
   std::shared_ptr<const std::string> latest_;  // {"type":"frame","frame":{...}}
   std::shared_ptr<const std::string> metrics_;
