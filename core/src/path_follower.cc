@@ -206,16 +206,8 @@ ControlStep CrosstrackFollower::update(long step, const Pose& pose) noexcept {
       break;
     }
   }
+  if (next_ >= count()) return path_finished(waypoints_, pose);
   ControlStep out;
-  if (next_ >= count()) {
-    const Waypoint& last = waypoints_.back();
-    out.done = true;
-    out.waypoint = count() - 1;
-    out.desired = Pose{last.x, last.y, pose.theta};
-    out.distance = std::hypot(last.x - pose.x, last.y - pose.y);
-    out.error.setZero();
-    return out;
-  }
   const Waypoint& target = waypoints_[static_cast<std::size_t>(next_)];
   out.waypoint = next_;
   out.distance = std::hypot(target.x - pose.x, target.y - pose.y);

@@ -38,6 +38,17 @@ bool has_two_distinct_waypoints(const std::vector<Waypoint>& waypoints) {
   return false;
 }
 
+ControlStep path_finished(const std::vector<Waypoint>& waypoints, const Pose& pose) noexcept {
+  const Waypoint& last = waypoints.back();
+  ControlStep out;
+  out.done = true;
+  out.waypoint = static_cast<int>(waypoints.size()) - 1;
+  out.desired = Pose{last.x, last.y, pose.theta};
+  out.distance = std::hypot(last.x - pose.x, last.y - pose.y);
+  out.error.setZero();
+  return out;
+}
+
 bool choose_direction(double theta, double& theta_d, double& v_d) noexcept {
   if (std::abs(wrap_angle(theta_d - theta)) <= 0.5 * kPi) return false;
   theta_d = wrap_angle(theta_d + kPi);
@@ -140,24 +151,16 @@ PathTracker::PathTracker(std::vector<Waypoint> waypoints, double speed, const St
     : waypoints_(std::move(waypoints)), solver_(q, r, dt), speed_(speed), tolerance_(tolerance) {}
 
 ControlStep PathTracker::update(long /*step*/, const Pose& pose) noexcept {
-  ControlStep out;
   // Several waypoints may lie within the tolerance at once: pass all of them.
   while (next_ < waypoint_count()) {
     const Waypoint& target = waypoints_[static_cast<std::size_t>(next_)];
     if (std::hypot(target.x - pose.x, target.y - pose.y) > tolerance_) break;
     ++next_;
   }
-  if (next_ >= waypoint_count()) {
-    const Waypoint& last = waypoints_.back();
-    out.done = true;
-    out.waypoint = waypoint_count() - 1;
-    out.desired = Pose{last.x, last.y, pose.theta};
-    out.distance = std::hypot(last.x - pose.x, last.y - pose.y);
-    out.error.setZero();
-    return out;
-  }
+  if (next_ >= waypoint_count()) return path_finished(waypoints_, pose);
   const Waypoint& target = waypoints_[static_cast<std::size_t>(next_)];
   const double theta_d = std::atan2(target.y - pose.y, target.x - pose.x);
+  ControlStep out;
   out.waypoint = next_;
   out.desired = Pose{target.x, target.y, theta_d};
   out.distance = std::hypot(target.x - pose.x, target.y - pose.y);

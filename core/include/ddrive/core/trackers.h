@@ -61,6 +61,10 @@ std::unique_ptr<Tracker> make_tracker(const RunConfig& config, const ReferenceTi
 
 bool has_two_distinct_waypoints(const std::vector<Waypoint>& waypoints);
 
+// A path follower's step once its last waypoint is reached: done, zero command and error, the
+// last waypoint as the reference with the robot's own heading. `waypoints` is not empty.
+ControlStep path_finished(const std::vector<Waypoint>& waypoints, const Pose& pose) noexcept;
+
 // GetInput (report §4.1): when theta_d is more than pi/2 from theta, driving backwards is
 // shorter: theta_d turns by pi and V_d changes sign. Returns true when it flipped.
 bool choose_direction(double theta, double& theta_d, double& v_d) noexcept;
