@@ -356,6 +356,19 @@ export const cases = [
       const last = r.json.frames.at(-1);
       assert.ok(last.tau > 0 && last.tau <= last.t + 1e-9, `tau ${last.tau} at t ${last.t}`);  // never faster than the curve
     } },
+  { op: 'simulate', status: 200, why: 'the start\'s turn in place: the reference waits at tau 0',
+    request: async () => ({ body: { duration: 2, trajectory: { time_scaling: { mode: 'auto' }, align: { tolerance: 0.1 } },
+      constraints: { enabled: true } } }),
+    check: async (r) => {
+      // The figure-8 leaves at pi/4 and the robot faces 0: it turns in place first.
+      const first = r.json.frames[0];
+      assert.equal(first.tau, 0);
+      assert.equal(first.v, 0);
+      assert.ok(first.omega > 0, String(first.omega));
+      assert.ok(r.json.frames.at(-1).tau > 0);
+    } },
+  { op: 'simulate', status: 422, why: 'a turn gain above 1 / dt',
+    request: async () => ({ body: { trajectory: { align: { gain: 50 } } } }), check: hasProblemAt('/trajectory/align/gain') },
   { op: 'simulate', status: 200, why: 'the cross-track path follower',
     request: async () => ({ body: { mode: 'path', duration: 5, path: { follower: 'crosstrack', margin: 0.5 } } }) },
   { op: 'feasibility', status: 200, why: 'the figure-8 on the lab motors asks for 3.65x the limit',
