@@ -1756,7 +1756,7 @@ components:
     SessionStatus:
       description: What a state change says; part of SessionSummary and the state message.
       type: object
-      required: [id, state, rate, step, stop_reason, fault]
+      required: [id, state, rate, step, stop_reason, fault, robot]
       properties:
         id: {type: string}
         state: {$ref: '#/components/schemas/SessionState'}
@@ -1764,16 +1764,16 @@ components:
         step: {type: integer, minimum: 0, description: frames recorded so far}
         stop_reason: {$ref: '#/components/schemas/StopReason'}
         fault: {type: [string, 'null'], description: 'what faulted the run, when stop_reason is fault'}
+        robot: {type: [string, 'null'], description: the bound robot's id}
     SessionFields:
       description: The summary's fields beyond its status.
       type: object
-      required: [mode, plant, robot, total_steps, saturated_fraction, saturated_recent, link, frame]
+      required: [mode, plant, total_steps, saturated_fraction, saturated_recent, link, frame]
       properties:
         mode: {$ref: '#/components/schemas/Mode'}
         plant:
           description: what the session drives
           enum: [ideal, constrained, realistic, robot]
-        robot: {type: [string, 'null'], description: the bound robot's id}
         total_steps: {type: integer, minimum: 0, description: duration / dt}
         saturated_fraction:
           type: number

@@ -70,6 +70,14 @@ void append_state_members(std::string& out, const SessionSnapshot& session) {
   } else {
     out += "null";
   }
+  // The binding is status too: a robot is bound between a session's created message and its
+  // first run, and its alerts name it from the state messages that follow.
+  out += ",\"robot\":";
+  if (session.robot) {
+    append_json_string(out, *session.robot);
+  } else {
+    out += "null";
+  }
 }
 
 namespace {
@@ -80,13 +88,7 @@ void append_summary_fields(std::string& out, const SessionSnapshot& session) {
   out += session.mode == Mode::kPath ? "path" : "trajectory";
   out += "\",\"plant\":\"";
   out += session.plant;
-  out += "\",\"robot\":";
-  if (session.robot) {
-    append_json_string(out, *session.robot);
-  } else {
-    out += "null";
-  }
-  out += ",\"total_steps\":";
+  out += "\",\"total_steps\":";
   out += std::to_string(session.total_steps);
   out += ",\"saturated_fraction\":";
   append_json_number(out, session.saturated_fraction);

@@ -70,12 +70,15 @@ TEST(StreamCodec, EachEventMessageHasItsTypeAndFields) {
   session.state = SessionState::kFaulted;
   session.stop_reason = StopReason::kFault;
   session.fault = "encoders silent";
+  session.robot = "emu-1";
   append_state_message(out, session);
   const json state = json::parse(out);
   EXPECT_EQ(state["type"], "state");
   EXPECT_EQ(state["state"], "faulted");
   EXPECT_EQ(state["stop_reason"], "fault");
   EXPECT_EQ(state["fault"], "encoders silent");
+  // The binding is status: bound after the created message, named by every state message.
+  EXPECT_EQ(state["robot"], "emu-1");
   EXPECT_FALSE(state.contains("mode"));  // a state message is not a summary
   out.clear();
   append_created_message(out, running_session());

@@ -261,8 +261,9 @@ test('run B (the form changed and simulated, or a recorded run) is drawn over th
   // An offset shifts B on the time plots (and on the main plot, B's robot at t - offset).
   const shifted = await canvasInk(page, PLOTS.error);
   await page.fill('#ab-offset', '1.5');
+  // B's series are made again on the next draw after the input.
+  await page.waitForFunction(() => window.ddrive.plots.error.overlayData?.[0]?.[0] === 1.5);
   await frame2();
-  assert.equal(await page.evaluate(() => window.ddrive.plots.error.overlayData[0][0]), 1.5);
   assert.notEqual((await canvasInk(page, PLOTS.error)).hash, shifted.hash, 'B moved on the error plot');
   assert.equal(await page.textContent('#ro-error'), `step 40, t = 2.00 s: error ${(await page.evaluate(() => window.ddrive.store.value('error', 40))).toFixed(4)} m (B ${b.frames[10].error.toFixed(4)} m)`);
   assert.ok((await page.textContent('#field-readout')).includes(`; B robot (${b.frames[10].x.toFixed(3)} m, ${b.frames[10].y.toFixed(3)} m, ${b.frames[10].theta.toFixed(3)} rad) at t = 0.50 s`));

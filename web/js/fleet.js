@@ -116,6 +116,7 @@ export class SessionsView {
     s.state = event.state;
     s.step = event.step;
     s.stopReason = event.stop_reason;
+    if ('robot' in event) s.robot = event.robot;  // bound since its created message
     this.render();
   }
 

@@ -110,6 +110,7 @@ export class FleetMap {
     if (!e) return;
     e.s.state = event.state;
     e.s.stopReason = event.stop_reason;
+    if ('robot' in event) e.s.robot = event.robot;
     this.changed();
   }
 
