@@ -16,11 +16,21 @@ TrajectoryReference::TrajectoryReference(const CurveSpec& x, const CurveSpec& y,
       timing_(std::move(timing)),
       is_point_(x.curve == Curve::kConstant && y.curve == Curve::kConstant) {}
 
+const TrajectoryReference::Sample& TrajectoryReference::sample(double tau) noexcept {
+  for (const Sample& known : samples_) {
+    if (known.tau == tau) return known;
+  }
+  Sample& fresh = samples_[next_sample_];
+  next_sample_ = (next_sample_ + 1) % samples_.size();
+  fresh = Sample{tau, evaluate(x_, tau), evaluate(y_, tau)};
+  return fresh;
+}
+
 double TrajectoryReference::heading_between(long step) noexcept {
-  const double t0 = timing_.tau(step);
-  const double t1 = timing_.tau(step + 1);
-  const double dx = evaluate(x_, t1) - evaluate(x_, t0);
-  const double dy = evaluate(y_, t1) - evaluate(y_, t0);
+  const Sample p0 = sample(timing_.tau(step));
+  const Sample p1 = sample(timing_.tau(step + 1));
+  const double dx = p1.x - p0.x;
+  const double dy = p1.y - p0.y;
   // A step shorter than V_floor dt has no direction worth following: hold the last one.
   if (std::hypot(dx, dy) > kMinReferenceSpeed * timing_.dt()) held_heading_ = std::atan2(dy, dx);
   return held_heading_;
@@ -44,10 +54,11 @@ DesiredState TrajectoryReference::at(long step) noexcept {
   const double t0 = timing_.tau(step);
   const double t1 = timing_.tau(step + 1);
   DesiredState desired;
-  desired.pose.x = evaluate(x_, t0);
-  desired.pose.y = evaluate(y_, t0);
-  const double length =
-      std::hypot(evaluate(x_, t1) - desired.pose.x, evaluate(y_, t1) - desired.pose.y);
+  const Sample p0 = sample(t0);
+  const Sample p1 = sample(t1);
+  desired.pose.x = p0.x;
+  desired.pose.y = p0.y;
+  const double length = std::hypot(p1.x - p0.x, p1.y - p0.y);
   desired.v = std::max(length / dt, kMinReferenceSpeed);
   desired.pose.theta = heading_between(step);
   const double next_heading = heading_between(step + 1);

@@ -1,6 +1,9 @@
 // Desired states of the trajectory tracker (report §4.1).
 #pragma once
 
+#include <array>
+#include <cstddef>
+#include <limits>
 #include <optional>
 
 #include "ddrive/core/curves.h"
@@ -51,11 +54,23 @@ class TrajectoryReference {
  private:
   double heading_between(long step) noexcept;  // theta_d[step], with the hold
 
+  struct Sample {
+    double tau = std::numeric_limits<double>::quiet_NaN();  // [s]; NaN: none yet
+    double x = 0.0;                                         // [m]
+    double y = 0.0;                                         // [m]
+  };
+  // p(tau), from the last samples when tau is one of them: step k asks for p at tau_k,
+  // tau_k+1 and tau_k+2 (each twice), step k + 1 again for two of them, so that of twelve
+  // curve evaluations a step two remain. The same values either way (evaluate is a function).
+  const Sample& sample(double tau) noexcept;
+
   CurveSpec x_;
   CurveSpec y_;
   ReferenceTiming timing_;
   bool is_point_;
   double held_heading_ = 0.0;  // [rad]
+  std::array<Sample, 4> samples_{};
+  std::size_t next_sample_ = 0;  // the one sample() overwrites next
 };
 
 }  // namespace ddrive
