@@ -92,6 +92,8 @@ test('the keyboard reaches every control of every view, and works them', { skip 
   await page.waitForFunction(() => window.ddrive.run.cursor === 0);
   await page.keyboard.press('ArrowRight');
   await page.waitForFunction(() => window.ddrive.run.cursor === 1);
+  // The readouts follow the cursor on the next animation frame's draw.
+  await page.waitForFunction(() => document.getElementById('ro-error').textContent.startsWith('step 1, '));
   assert.match(await page.textContent('#ro-error'), /^step 1, t = 0\.05 s: error /);
   // The main plot's keys (+ zooms in: the view's scale grows).
   const s = await page.evaluate(() => window.ddrive.field.view.s);

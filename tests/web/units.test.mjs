@@ -1,5 +1,6 @@
 // The dashboard's pure modules, in Node: the frame store, the plot decimation, the stream
-// message decoding, the JSON merge patch of a scorecard's runs and the seeds as typed.
+// message decoding, the JSON merge patch of a scorecard's runs, the seeds as typed and the
+// robots' link state between listings and events.
 
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
@@ -8,6 +9,7 @@ import { Decimator } from '../../web/js/decimate.js';
 import { decodeSessionMessage } from '../../web/js/stream.js';
 import { mergePatch, patchConfig, suiteRunConfig } from '../../web/js/patch.js';
 import { parseSeeds } from '../../web/js/scorecard.js';
+import { RobotsView } from '../../web/js/robots.js';
 
 function frame(step, extra = {}) {
   return {
@@ -202,4 +204,36 @@ test('seeds as typed: whole numbers of 0 or more, separated by commas or spaces'
   assert.deepEqual(parseSeeds('1, 2 3'), [1, 2, 3]);
   assert.deepEqual(parseSeeds(' 0 '), [0]);
   for (const bad of ['', '1.5', '-1', 'a', '1,,x']) assert.equal(parseSeeds(bad), null, bad);
+});
+
+test('a robot listing asked before a link event does not undo it; one more listing is asked after it', async () => {
+  // GET /api/v1/robots answered by hand, in the order the test says.
+  const asked = [];
+  const api = { robots: () => new Promise((resolve) => asked.push(resolve)) };
+  const lists = [];
+  const view = new RobotsView(api, { box: { addEventListener() {} }, onList: (list) => lists.push(list.map((r) => [r.id, r.connected])) });
+  view.render = () => {};  // no DOM here: the state is what is under test
+  const settle = () => new Promise((resolve) => setTimeout(resolve, 0));
+  const robot = (connected) => ({ robots: [{ id: 'r1', connected, driver: null }] });
+
+  view.refresh();                                           // listing 1 asked: the robot is there
+  assert.equal(asked.length, 1);
+  view.event({ event: 'robot_disconnected', robot: 'r1' }); // then the link drops
+  assert.equal(asked.length, 1, 'one listing in flight at a time');
+  asked[0](robot(true));                                    // listing 1 answers from before the drop
+  await settle();
+  assert.deepEqual(lists.at(-1), [['r1', false]], 'the event is newer than listing 1');
+  assert.equal(view.robots.get('r1').connected, false);
+  assert.equal(asked.length, 2, 'listing 2 asked after listing 1 came back');
+  asked[1](robot(false));
+  await settle();
+  assert.deepEqual(lists.at(-1), [['r1', false]]);
+  assert.equal(asked.length, 2, 'asked again once, not on every listing');
+
+  // A listing asked after the event is the truth, whatever it says (a reconnect not yet heard).
+  view.refresh();
+  asked[2](robot(true));
+  await settle();
+  assert.deepEqual(lists.at(-1), [['r1', true]]);
+  assert.equal(view.linkEvents.size, 0);
 });

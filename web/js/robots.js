@@ -101,6 +101,9 @@ export class RobotsView {
     this.timer = 0;
     this.pollTimer = 0;
     this.inflight = null;
+    this.asked = 0;            // listings asked so far; a listing is known by its number
+    this.askAgain = false;     // an event came while a listing was in flight
+    this.linkEvents = new Map();  // robot id -> {connected, after}: a link event heard after listing `after` was asked
     this.polling = new Set();
     this.table = null;
     box.addEventListener('click', (event) => {
@@ -139,20 +142,35 @@ export class RobotsView {
     if (engaged) this.refresh();  // calibrations end with it
   }
 
-  // GET /api/v1/robots; one request at a time.
-  refresh() {
-    if (this.inflight) return this.inflight;
+  // GET /api/v1/robots; one request at a time. With `fresh`, a listing asked before now does
+  // not do: one more is asked when the one in flight is back (once, however many ask).
+  refresh({ fresh = false } = {}) {
+    if (this.inflight) {
+      if (fresh) this.askAgain = true;
+      return this.inflight;
+    }
+    const number = ++this.asked;
     this.inflight = this.api.robots()
-      .then((body) => this.setAll(body.robots), (error) => {
+      .then((body) => this.setAll(body.robots, number), (error) => {
         this.status = error instanceof ApiError && error.status === 404
           ? 'absent' : `Robots unavailable: ${error.message}`;
         this.render();
       })
-      .finally(() => { this.inflight = null; });
+      .finally(() => {
+        this.inflight = null;
+        if (this.askAgain) { this.askAgain = false; this.refresh(); }
+      });
     return this.inflight;
   }
 
-  setAll(list) {
+  // number: which listing this is; a link event heard after it was asked wins over it.
+  setAll(list, number = this.asked) {
+    for (const r of list) {
+      const heard = this.linkEvents.get(String(r.id));
+      if (!heard) continue;
+      if (heard.after >= number) r.connected = heard.connected;
+      else this.linkEvents.delete(String(r.id));
+    }
     this.status = 'ok';
     this.robots = new Map(list.map((r) => [String(r.id), r]));
     const now = Date.now();
@@ -173,9 +191,11 @@ export class RobotsView {
     if (msg.event === 'calibration' && msg.job && id) {
       this.setJob(id, msg.job, true);
     } else if (msg.event === 'robot_connected' || msg.event === 'robot_disconnected') {
+      const connected = msg.event === 'robot_connected';
+      this.linkEvents.set(id, { connected, after: this.asked });
       const r = this.robots.get(id);
-      if (r) { r.connected = msg.event === 'robot_connected'; this.render(); }
-      this.refresh();
+      if (r) { r.connected = connected; this.render(); }
+      this.refresh({ fresh: true });
     }
   }
 
