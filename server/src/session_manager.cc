@@ -229,7 +229,7 @@ void SessionManager::tick() {
     if (stopped_) return;
   }
   if (++ticks_ % 5 == 0) {  // once a second
-    const long steps = steps_total_.load();
+    const long steps = steps_total_.total();
     steps_per_second_.store(static_cast<double>(steps - last_steps_));
     last_steps_ = steps;
   }

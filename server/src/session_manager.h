@@ -25,6 +25,7 @@
 #include "fleet_hub.h"
 #include "server_config.h"
 #include "session_observer.h"
+#include "sharded_counter.h"
 #include "tracking_session.h"
 
 namespace ddrive::server {
@@ -71,13 +72,13 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
   // Stops every session and closes every stream with `close_code`; the tick ends.
   void shutdown(std::uint16_t close_code);
 
-  long steps_total() const { return steps_total_.load(); }
+  long steps_total() const { return steps_total_.total(); }
   double steps_per_second() const { return steps_per_second_.load(); }
 
  private:
   void on_state_change(std::string_view id, api::SessionState state,
                        const std::shared_ptr<const std::string>& state_message) override;
-  void on_steps(long count) override { steps_total_.fetch_add(count, std::memory_order_relaxed); }
+  void on_steps(long count) override { steps_total_.add(count); }
   std::shared_ptr<TrackingSession> require(std::string_view id);
   void tick();
 
@@ -102,7 +103,7 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
   bool stopped_ = false;
 
   std::atomic<bool> estop_{false};
-  std::atomic<long> steps_total_{0};
+  ShardedCounter steps_total_;
   std::atomic<double> steps_per_second_{0.0};
   long last_steps_ = 0;
   int ticks_ = 0;

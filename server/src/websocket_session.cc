@@ -30,7 +30,10 @@ WebsocketSession<Stream>::WebsocketSession(Stream&& stream, std::shared_ptr<Shar
       state_(std::move(state)),
       session_(std::move(session)),
       view_(view),
-      stuck_timer_(ws_.get_executor()) {}
+      stuck_timer_(ws_.get_executor()) {
+  using Home = asio::io_context::executor_type;
+  if (const Home* home = ws_.get_executor().template target<Home>()) home_ = *home;
+}
 
 template <class Stream>
 WebsocketSession<Stream>::~WebsocketSession() {
@@ -127,9 +130,14 @@ void WebsocketSession<Stream>::detach() {
 
 template <class Stream>
 void WebsocketSession<Stream>::deliver(std::shared_ptr<const std::string> message, bool droppable) {
-  // Inline when the caller already runs on this stream's strand (the session's run loop, for
-  // a plain session stream): on_send only queues and starts a write, whose completion Asio
-  // never runs inline, and takes no lock. Posted from anywhere else.
+  // Inline when the caller runs on this stream's thread (the session's run loop, for a plain
+  // session stream): on_send only queues and starts a write, whose completion Asio never runs
+  // inline, and takes no lock. A plain call there: going through the type-erased executor
+  // wraps the handler in a function object and copies the executor for every frame.
+  if (home_ && home_->running_in_this_thread()) {
+    on_send(std::move(message), droppable);
+    return;
+  }
   asio::dispatch(ws_.get_executor(),
                  [self = this->shared_from_this(), message = std::move(message),
                   droppable]() mutable { self->on_send(std::move(message), droppable); });
@@ -182,8 +190,10 @@ void WebsocketSession<Stream>::do_write() {
   writing_ = true;
   ws_.text(true);
   ws_.async_write(asio::buffer(*queue_.front().message),
-                  [self = this->shared_from_this()](const boost::system::error_code& ec,
-                                                    std::size_t) { self->on_write(ec); });
+                  with_memory(write_memory_, [self = this->shared_from_this()](
+                                                 const boost::system::error_code& ec, std::size_t) {
+                    self->on_write(ec);
+                  }));
 }
 
 template <class Stream>

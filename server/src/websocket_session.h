@@ -12,9 +12,11 @@
 #include <chrono>
 #include <deque>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "connection.h"
+#include "handler_memory.h"
 #include "http_session.h"
 #include "shared_state.h"
 #include "stream_subscriber.h"
@@ -57,6 +59,10 @@ class WebsocketSession final : public Connection,
   void disconnect_stuck();
 
   boost::beast::websocket::stream<Stream> ws_;
+  // The executor of a plain session stream's socket (the session's context, one thread): a
+  // frame delivered on that thread is queued by a plain call. Empty for the other streams.
+  std::optional<boost::asio::io_context::executor_type> home_;
+  HandlerMemory write_memory_;  // the one write in flight
   std::shared_ptr<SharedState> state_;
   std::shared_ptr<TrackingSession> session_;
   api::FleetView view_;

@@ -1,20 +1,25 @@
-// Server parts without sockets: Host/Origin policy, rate limiter, the session registry and its
-// run loop on an io_context.
+// Server parts without sockets: Host/Origin policy, rate limiter, the handler memory, the
+// sharded step counter, the session registry and its run loop on an io_context.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <boost/asio/executor_work_guard.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <thread>
 
 #include "ddrive/api/problem.h"
+#include "handler_memory.h"
 #include "rate_limiter.h"
 #include "security.h"
 #include "session_manager.h"
+#include "sharded_counter.h"
 #include "static_files.h"
 
 namespace ddrive::server {
@@ -68,6 +73,67 @@ TEST(StaticFiles, NamesTheMissingNpmPackagesOfTheDashboard) {
   std::ofstream(root / "node_modules/uplot/dist/uPlot.min.css") << "";
   EXPECT_TRUE(files.missing_packages().empty());
   fs::remove_all(root);
+}
+
+TEST(HandlerMemory, HoldsOneOperationAtATimeAndAllocatesTheRest) {
+  HandlerMemory memory;
+  HandlerAllocator<char> allocator(memory);
+  char* first = allocator.allocate(1120);  // a WebSocket write's socket operation
+  char* second = allocator.allocate(64);   // while the first is in flight: the heap
+  char* large = allocator.allocate(HandlerMemory::kBytes + 1);
+  EXPECT_NE(first, second);
+  EXPECT_NE(first, large);
+  allocator.deallocate(second, 64);
+  allocator.deallocate(large, HandlerMemory::kBytes + 1);
+  allocator.deallocate(first, 1120);
+  // Freed, the storage serves the next one: the same address as the first.
+  char* again = allocator.allocate(HandlerMemory::kBytes);
+  EXPECT_EQ(again, first);
+  allocator.deallocate(again, HandlerMemory::kBytes);
+}
+
+TEST(HandlerMemory, AsioAllocatesATimersWaitInIt) {
+  boost::asio::io_context io;
+  HandlerMemory memory;
+  HandlerAllocator<char> allocator(memory);
+  char* const storage = allocator.allocate(1);  // where the storage is
+  allocator.deallocate(storage, 1);
+  // While a wait is in flight its operation holds the storage, so a probe gets the heap; each
+  // handler runs with the storage free again (Asio frees the operation first), so the next
+  // wait, started from the handler, takes it again.
+  boost::asio::steady_timer timer(io);
+  int fired = 0;
+  int held = 0;
+  std::function<void()> wait = [&] {
+    timer.expires_after(std::chrono::milliseconds(1));
+    timer.async_wait(with_memory(memory, [&](const boost::system::error_code& ec) {
+      EXPECT_FALSE(ec);
+      if (++fired < 3) wait();
+    }));
+    char* probe = allocator.allocate(1);
+    if (probe != storage) ++held;
+    allocator.deallocate(probe, 1);
+  };
+  wait();
+  io.run();
+  EXPECT_EQ(fired, 3);
+  EXPECT_EQ(held, 3);
+  char* after = allocator.allocate(1);
+  EXPECT_EQ(after, storage);
+  allocator.deallocate(after, 1);
+}
+
+TEST(ShardedCounter, SumsWhatEveryThreadAdds) {
+  ShardedCounter counter;
+  std::vector<std::thread> threads;
+  // 20 threads (more than the shards, so some share one) x 1000 adds of 3: 60,000.
+  for (int t = 0; t < 20; ++t) {
+    threads.emplace_back([&counter] {
+      for (int i = 0; i < 1000; ++i) counter.add(3);
+    });
+  }
+  for (std::thread& thread : threads) thread.join();
+  EXPECT_EQ(counter.total(), 60000);
 }
 
 TEST(RateLimiter, BucketRefills) {
