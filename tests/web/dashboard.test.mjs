@@ -4,7 +4,7 @@ import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import {
-  dashboardFixture, rest, canvasInk, inkAll, waitState, screenshot, parseCsv, PLOTS,
+  dashboardFixture, rest, canvasInk, inkAll, waitState, settled, screenshot, parseCsv, PLOTS,
 } from './harness.mjs';
 
 let server;
@@ -80,14 +80,19 @@ test('each preset loads, runs, and every plot draws as frames arrive', { skip },
     }
 
     // Before the run the main plot shows the preset's reference ahead (dashed orange); the
-    // run replaces it with the histories, so there the robot's blue counts.
+    // run replaces it with the histories, so there the robot's blue counts. The preset is
+    // drawn on the next animation frame (and its reference when the form's check answers):
+    // read before, the plot would still show the previous run's history.
+    await settled(page);
     const loaded = await canvasInk(page, PLOTS.main);
     const live = preset.name === 'figure8';
     const id = await plot(live ? 10 : 'max');
     if (live) {
-      // Frames arrive and are drawn while the run goes on (figure-8 at 10x takes 2 s).
-      await page.waitForFunction(() => window.ddrive.store.length > 10 && window.ddrive.run.state === 'running', null, { timeout: 20000 });
-      await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+      // Frames arrive and are drawn while the run goes on (figure-8 at 10x takes 2 s): every
+      // time plot has drawn frames of this run (each is drawn within a frame's budget, so not
+      // all in the frame that first has them; the main plot goes first in every frame).
+      await page.waitForFunction(() => window.ddrive.store.length > 10 && window.ddrive.run.state === 'running'
+        && Object.values(window.ddrive.plots).every((p) => p.shownLength > 0), null, { timeout: 20000 });
       const mid = await inkAll(page);
       for (const name of Object.keys(PLOTS)) assert.notEqual(mid[name].hash, blank[name].hash, `figure8: ${name} drawn mid-run`);
       await screenshot(page, 'preset-figure8-running');
@@ -95,7 +100,7 @@ test('each preset loads, runs, and every plot draws as frames arrive', { skip },
     }
     await waitState(page, ['finished', 'stopped', 'faulted']);
     await page.waitForFunction(() => window.ddrive.run.metrics !== null, null, { timeout: 10000 });
-    await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+    await settled(page);
     const drawn = await inkAll(page);
     for (const name of Object.keys(PLOTS)) {
       if (name === 'main') {
@@ -128,7 +133,8 @@ test('the input view switches mid-run and after it', { skip }, async () => {
     await page.check(`input[name=input-view][value=${view}]`);
     await page.waitForFunction((v) => window.ddrive.plots.input.view === v, view);
     const n = await page.evaluate(() => window.ddrive.store.length);
-    await page.waitForFunction((k) => window.ddrive.store.length > k + 2, n);
+    // The input plot itself has drawn more frames (it may lag the store by a few frames).
+    await page.waitForFunction((k) => window.ddrive.plots.input.shownLength > k + 2, n);
     const legend = await page.textContent('#plot-input .u-legend');
     assert.match(legend, { unicycle: /V \[m\/s\]/, wheels: /ω_L/, commands: /cmd_L/ }[view]);
     const ink = await canvasInk(page, PLOTS.input);
@@ -197,6 +203,9 @@ test('θ = 4 shows the server\'s message next to the θ field', { skip }, async 
 
 test('waypoints are added by clicking the plot, dragged and deleted', { skip }, async () => {
   await loadPreset('sine_path');
+  // The main plot fits the preset on its next frame, and again when the form's check answers
+  // (the previous preset's reference goes): the view the clicks are aimed with is the last one.
+  await settled(page);
   const rows = () => page.locator('#wp-body tr').count();
   const n = await rows();
   const box = await page.locator('#field').boundingBox();
@@ -210,7 +219,8 @@ test('waypoints are added by clicking the plot, dragged and deleted', { skip }, 
   assert.ok(Math.abs(added[0] - expected[0]) < 0.02 && Math.abs(added[1] - expected[1]) < 0.02, `added at ${added}`);
   assert.equal(Number(await page.inputValue(`#wp-body tr:nth-child(${n + 1}) input[data-axis="0"]`)), added[0]);
 
-  // Drag it 40 px to the left.
+  // Drag it 40 px to the left (once the check of the new waypoint has refitted the view).
+  await settled(page);
   const at = await page.evaluate(([x, y]) => [window.ddrive.field.px(x), window.ddrive.field.py(y)], added);
   await page.mouse.move(box.x + at[0], box.y + at[1]);
   await page.mouse.down();
@@ -236,7 +246,8 @@ test('waypoints are added by clicking the plot, dragged and deleted', { skip }, 
   await page.fill(cell, before);
   await message.waitFor({ state: 'detached' });
 
-  // Right-click deletes it.
+  // Right-click deletes it (aimed in the view as the last check left it).
+  await settled(page);
   const now = await page.evaluate(([x, y]) => [window.ddrive.field.px(x), window.ddrive.field.py(y)], moved);
   await page.mouse.click(box.x + now[0], box.y + now[1], { button: 'right' });
   assert.equal(await rows(), n, 'a right-click deletes');
@@ -325,7 +336,8 @@ test('the sessions view lists sessions from the fleet stream and stops them', { 
   assert.equal((await rest(server, 'GET', `/api/v1/sessions/${others[0]}`)).status, 404);
   await row.locator('button[data-action=open]').click();
   await page.waitForSelector('#view-sim:not([hidden])');
-  assert.equal(await page.evaluate(() => window.ddrive.run.id), id);
+  // The view is shown at the click; the session is, once GET .../sessions/{id} answers.
+  await page.waitForFunction((sid) => window.ddrive.run.id === sid, id);
   await page.click('.view-tab[data-view=robots]');
   await page.waitForFunction(() => !document.querySelector('#robots-body').textContent.includes('Checking'));
   await page.click('.view-tab[data-view=sim]');
@@ -378,12 +390,14 @@ test('after a run the timeline scrubs and replays', { skip }, async () => {
   await page.fill('#f-duration', '10');
   await plot('max');
   await waitState(page, ['finished']);
+  // The end as drawn: the last frames and the time axes set to the run's end.
+  await settled(page);
   const n = await page.evaluate(() => window.ddrive.store.length);
   const end = await inkAll(page);
   // Half way: the robot and the histories go back, the time plots get a cursor.
   await page.locator('#scrub').fill(String(Math.floor(n / 2)));
   await page.waitForFunction(() => window.ddrive.run.cursor !== null);
-  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+  await settled(page);
   const half = await inkAll(page);
   for (const name of Object.keys(PLOTS)) assert.notEqual(half[name].hash, end[name].hash, `${name} shows the cursor`);
   const t = await page.evaluate((i) => window.ddrive.store.value('t', i), Math.floor(n / 2));

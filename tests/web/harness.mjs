@@ -189,6 +189,16 @@ export async function waitState(page, states, timeout = 60000) {
   await page.waitForFunction((s) => s.includes(window.ddrive.run.state), states, { timeout, polling: 50 });
 }
 
+// Waits until the page holds still and has drawn it: no check of the form waiting or under way
+// (its answer moves the main plot's preview and fit) and nothing left to draw (no animation
+// frame asked for, no time plot behind its frames: a frame's budget leaves some plots to the
+// next ones, so two frames are not enough). Call it once the state to read is in the page
+// (after waiting for that state): it does not know of a fetch the page has yet to answer. Not
+// during a live run, whose frames keep coming.
+export async function settled(page, timeout = 30000) {
+  await page.waitForFunction(() => window.ddrive.check.idle && window.ddrive.drawn(), null, { timeout });
+}
+
 export async function screenshot(page, name) {
   fs.mkdirSync(artifacts, { recursive: true });
   const file = path.join(artifacts, `${name}.png`);

@@ -61,6 +61,9 @@ test('the robots view lists the emulated robots, connected, with live link figur
   assert.ok(count() - n >= 2, `refreshed while shown (${count() - n} in 2.6 s)`);
   assert.ok(count() - n <= 5, `about once a second (${count() - n} in 2.6 s)`);
   await page.click('.view-tab[data-view=sim]');
+  // A listing asked just before the view went is no refresh while hidden: counted from once
+  // it is back.
+  await page.waitForFunction(() => window.ddrive.robots.inflight === null);
   n = count();
   await page.waitForTimeout(2100);
   assert.equal(count() - n, 0, 'no refresh while the view is hidden');

@@ -5,7 +5,7 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import {
-  dashboardFixture, rest, fakeRobot, canvasInk, inkAll, waitState, screenshot, PLOTS,
+  dashboardFixture, rest, fakeRobot, canvasInk, inkAll, waitState, settled, screenshot, PLOTS,
 } from './harness.mjs';
 
 let server;
@@ -89,12 +89,13 @@ test('the history lists the recorded runs with their config and metrics, filters
   // Open: the run in the Simulation view, its frames, config and metrics.
   await page.click(`#history-body tr[data-id="${runs.figure8.id}"] button[data-action=open]`);
   await page.waitForFunction((id) => window.ddrive.run.record?.id === id && window.ddrive.store.length === 200, runs.figure8.id);
+  // The readouts and the plots are drawn from it on the next animation frames.
+  await settled(page);
   assert.equal(await page.isVisible('#view-sim'), true);
   assert.equal(await page.textContent('#m-mean'), `${runs.figure8.metrics.mean_error.toFixed(3)} m`);
   assert.equal(await page.textContent('#m-state'), 'finished');
   assert.equal(await page.textContent('#session-label'), `run ${runs.figure8.id} (session ${runs.figure8.session})`);
   assert.equal(await page.inputValue('#f-duration-num'), '10', 'the form holds the run\'s config');
-  await frame2();
   const drawn = await inkAll(page);
   assert.ok(drawn.main.blue > 300, 'the robot\'s history is drawn');
   for (const name of ['error', 'input', 'gain']) assert.ok(drawn[name].color > 100, `the ${name} plot has curves`);
@@ -181,6 +182,8 @@ test('a cursor on one time plot moves the others and the main plot; a drag zooms
   // A click on a plot puts the timeline's cursor there.
   await page.mouse.click(over.x + over.width * 0.5, over.y + over.height / 2);
   await page.waitForFunction(() => window.ddrive.run.cursor !== null);
+  // The cursor moves at the click; the slider follows on the next animation frame.
+  await page.waitForFunction(() => Number(document.querySelector('#scrub').value) === window.ddrive.run.cursor);
   const picked = await page.evaluate(() => ({ i: window.ddrive.run.cursor, t: window.ddrive.store.value('t', window.ddrive.run.cursor), scrub: Number(document.querySelector('#scrub').value) }));
   assert.ok(Math.abs(picked.t - 0.5 * (await scales())[0][1]) <= 0.05 + 2 * pixel, `cursor at ${picked.t}`);
   assert.equal(picked.scrub, picked.i, 'the slider follows');
@@ -225,7 +228,7 @@ test('run B (the form changed and simulated, or a recorded run) is drawn over th
   await page.click('#plot-btn');
   await waitState(page, ['finished']);
   await page.waitForFunction(() => window.ddrive.run.metrics !== null);
-  await frame2();
+  await settled(page);
   const before = await inkAll(page);
   for (const name of Object.keys(PLOTS)) assert.equal(before[name].magenta, 0, `no B on the ${name} plot yet`);
   const a = (await rest(server, 'GET', `/api/v1/sessions/${await page.evaluate(() => window.ddrive.run.id)}`)).json.metrics;
@@ -236,7 +239,8 @@ test('run B (the form changed and simulated, or a recorded run) is drawn over th
   const config = await page.evaluate(() => window.ddrive.form.read());
   await page.click('#ab-simulate');
   await page.waitForFunction(() => window.ddrive.overlay.active);
-  await frame2();
+  // B goes on every plot within a few frames (each time plot within a frame's budget).
+  await settled(page);
   const b = (await rest(server, 'POST', '/api/v1/simulate', config)).json;
   assert.equal(await page.evaluate(() => window.ddrive.overlay.store.length), b.frames.length);
   assert.equal(await page.textContent('#ab-label'), `B: the form, simulated (${b.frames.length} steps)`);
@@ -273,13 +277,14 @@ test('run B (the form changed and simulated, or a recorded run) is drawn over th
   await page.waitForSelector(`#history-body tr[data-id="${runs.capped.id}"]`);
   await page.click(`#history-body tr[data-id="${runs.capped.id}"] button[data-action=overlay]`);
   await page.waitForFunction((id) => document.querySelector('#ab-label').textContent.startsWith(`B: run ${id} `), runs.capped.id);
+  // The label is set with B; the A/B table on the next animation frame.
+  await settled(page);
   assert.equal(await page.isVisible('#view-sim'), true);
   assert.equal(await page.textContent('#ab-b-saturated_fraction'), `${(100 * runs.capped.metrics.saturated_fraction).toFixed(1)} %`);
-  await frame2();
   assert.ok((await canvasInk(page, PLOTS.main)).magenta > 60, 'the recorded B on the main plot');
-  // Clear B: gone from every plot.
+  // Clear B: gone from every plot (each time plot within a frame's budget).
   await page.click('#ab-clear');
-  await frame2();
+  await settled(page);
   const cleared = await inkAll(page);
   for (const name of Object.keys(PLOTS)) assert.equal(cleared[name].magenta, 0, `B gone from the ${name} plot`);
   assert.equal(await page.isVisible('#metrics'), true);

@@ -241,7 +241,9 @@ test('the feasibility banner: the report\'s figure-8 under constraints is too fa
   assert.equal(plain.path.follower, undefined);
 
   await page.click('#presets button[data-preset="figure8"]');
-  await page.waitForTimeout(400);
+  // The banner's check runs 300 ms after the edit; without the constraints it hides the banner
+  // at once, asking nothing.
+  await page.waitForFunction(() => window.ddrive.feasibility.timer === 0);
   assert.equal(await page.isHidden('#feasibility'), true, 'no banner without the constraints');
   const asked = page.waitForResponse((r) => r.url().endsWith('/api/v1/feasibility'));
   await page.check('#f-constraints');

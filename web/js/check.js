@@ -14,10 +14,15 @@ export class FormCheck {
     this.field = field;
     this.timer = 0;
     this.seq = 0;
+    this.answered = 0;     // the newest check whose answer has been taken in (or that failed)
     this.previewFor = '';  // the config the preview shows, as JSON
   }
 
   get pending() { return this.timer !== 0; }
+
+  // No check waits or is under way: the marks, the preview and the main plot's fit are the
+  // form's as it is now.
+  get idle() { return this.timer === 0 && this.answered === this.seq; }
 
   soon() {
     clearTimeout(this.timer);
@@ -53,6 +58,8 @@ export class FormCheck {
         form.showErrors(error.problems, error.message, { focus: false });
       }
       this.clearPreview();
+    } finally {
+      this.answered = Math.max(this.answered, seq);
     }
   }
 }

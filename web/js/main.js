@@ -613,10 +613,17 @@ document.addEventListener('keydown', (event) => {
   if (event.key === 'Enter' && (event.ctrlKey || event.metaKey)) { event.preventDefault(); plotPath(); }
 });
 
+// Whether the view shown has drawn everything the page holds: no animation frame asked for
+// and, in the Simulation view, no time plot behind its frames (the budget leaves some to later
+// frames). Canvases and readouts read after this are those of the state now.
+function drawn() {
+  return !rafPending && (currentView !== 'sim' || !timePlots.some((p) => p.stale()));
+}
+
 // For the browser tests and for scripting from the console.
 window.ddrive = {
   api, store, run, form, field, plots, timeAxis, overlay, fleetMap, alerts, history: historyView,
-  robots: robotsView, controller, timeline, scorecard: scorecardView, feasibility,
+  robots: robotsView, controller, timeline, scorecard: scorecardView, feasibility, check, drawn,
   dropStream: () => run.stream?.drop(),
   fleetView: () => fleet?.view,
 };
