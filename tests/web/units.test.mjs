@@ -1,6 +1,6 @@
 // The dashboard's pure modules, in Node: the frame store, the plot decimation, the stream
-// message decoding, the JSON merge patch of a scorecard's runs, the seeds as typed and the
-// robots' link state between listings and events.
+// message decoding, the JSON merge patch of a scorecard's runs, the seeds as typed, the
+// robots' link state between listings and events, and which of several runs asked for shows.
 
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
@@ -10,6 +10,8 @@ import { decodeSessionMessage } from '../../web/js/stream.js';
 import { mergePatch, patchConfig, suiteRunConfig } from '../../web/js/patch.js';
 import { parseSeeds } from '../../web/js/scorecard.js';
 import { RobotsView } from '../../web/js/robots.js';
+import { RunController } from '../../web/js/run.js';
+import { Overlay } from '../../web/js/overlay.js';
 
 function frame(step, extra = {}) {
   return {
@@ -236,4 +238,78 @@ test('a robot listing asked before a link event does not undo it; one more listi
   await settle();
   assert.deepEqual(lists.at(-1), [['r1', true]]);
   assert.equal(view.linkEvents.size, 0);
+});
+
+test('of runs opened one after the other, the last one asked for shows, whatever order the answers come in', async () => {
+  // GET /api/v1/runs/{id}, .../frames and /api/v1/sessions/{id} answered by hand.
+  const pending = [];
+  const answer = (what) => new Promise((resolve, reject) => pending.push({ what, resolve, reject }));
+  const api = {
+    run: (id) => answer(`run ${id}`), runFrames: (id) => answer(`frames ${id}`), session: (id) => answer(`session ${id}`),
+    wsUrl: (path) => `ws://127.0.0.1${path}`,
+  };
+  const reply = async (what, body) => {
+    const i = pending.findIndex((p) => p.what === what);
+    pending.splice(i, 1)[0].resolve(body);
+    await new Promise((resolve) => setTimeout(resolve, 0));
+  };
+  const shown = [];
+  const errors = [];
+  const store = new FrameStore();
+  const controller = new RunController({
+    api,
+    store,
+    form: { load() {}, clearErrors() {} },
+    check: { clearPreview() {} },
+    ui: {
+      onOpen() {}, onReset: () => store.reset(), onConfig() {}, onFrames() {}, onState() {}, onStatus() {},
+      showError: (error) => errors.push(error.message),
+    },
+  });
+  controller.ui.onState = () => shown.push(controller.run.record?.id ?? controller.run.id);
+  const record = (id) => ({ id, session: `s${id}`, config: { duration: 1 }, metrics: {}, state: 'finished', robot: null });
+
+  controller.openRecord(1);  // asked first, answered last
+  controller.openRecord(2);
+  await reply('run 2', record(2));
+  await reply('frames 2', [frame(0), frame(1)]);
+  assert.equal(controller.run.record.id, 2);
+  await reply('run 1', record(1));
+  await reply('frames 1', [frame(0)]);
+  assert.equal(controller.run.record.id, 2, 'the older answer is dropped');
+  assert.equal(store.length, 2, 'with its frames');
+  assert.deepEqual(shown, [2]);
+
+  // A session asked for, then a recorded run: the session's late answer opens no stream.
+  const saved = globalThis.WebSocket;
+  globalThis.WebSocket = class { close() {} };  // below the layer under test: never connects
+  controller.openSession('7');
+  controller.openRecord(3);
+  await reply('run 3', record(3));
+  await reply('frames 3', [frame(0)]);
+  await reply('session 7', { config: { duration: 1 }, state: 'running', robot: null });
+  assert.equal(controller.run.record.id, 3);
+  assert.equal(controller.run.stream, null);
+  // Nor does an older request's failure speak over the newer one.
+  controller.openRecord(4);
+  controller.detach();  // then the user leaves the run (a preset loaded)
+  pending.find((p) => p.what === 'run 4').reject(new Error('gone'));
+  await new Promise((resolve) => setTimeout(resolve, 0));
+  assert.deepEqual(errors, []);
+  assert.equal(controller.run.record, null);
+  globalThis.WebSocket = saved;
+});
+
+test('run B: a request that a newer one or Clear B came after does not hold', () => {
+  const el = () => ({ addEventListener() {}, toggleAttribute() {}, textContent: '', disabled: false, hidden: false });
+  const overlay = new Overlay({ label: el(), offset: el(), clear: el(), table: el(), metrics: el() }, { onChange() {} });
+  const first = overlay.claim();
+  assert.equal(first(), true);
+  const second = overlay.claim();
+  assert.equal(first(), false, 'a newer request for B');
+  assert.equal(second(), true);
+  overlay.load([frame(0), frame(1)], {}, null, 'B');
+  assert.equal(second(), true, 'loading B is its answer, not a new request');
+  overlay.clear();
+  assert.equal(second(), false, 'Clear B came after it');
 });

@@ -186,6 +186,14 @@ const scorecardView = new ScorecardView(api, {
     overlay.load(b.body.frames, b.body.metrics, b.config, b.label);
   },
   onError: (error) => showError(error),
+  // A row's run comes back after its click: shown unless the run shown (or B) was asked for
+  // anywhere since.
+  claim: (what) => {
+    const run = controller.claim();
+    if (what !== 'overlay') return run;
+    const b = overlay.claim();
+    return () => run() && b();
+  },
 });
 
 // A batch run (POST /api/v1/simulate) shown as a run that is over, with a label for it.
@@ -381,10 +389,12 @@ async function simulateAsB() {
   button.disabled = true;
   form.clearErrors();
   const config = form.read();
+  const holds = overlay.claim();
   try {
     const { frames, metrics } = await api.simulate(config);
-    overlay.load(frames, metrics, config, 'the form, simulated');
+    if (holds()) overlay.load(frames, metrics, config, 'the form, simulated');
   } catch (error) {
+    if (!holds()) return;
     if (error instanceof ApiError && (error.status === 422 || error.status === 400)) form.showErrors(error.problems, error.message);
     else showError(error);
   } finally {
@@ -393,11 +403,13 @@ async function simulateAsB() {
 }
 
 async function overlayRecord(r) {
+  const holds = overlay.claim();
   try {
     const frames = await api.runFrames(r.id);
+    if (!holds()) return;
     overlay.load(frames, r.metrics, null, `run ${r.id} (session ${r.session})`);
     showView('sim');
-  } catch (error) { showError(error); }
+  } catch (error) { if (holds()) showError(error); }
 }
 
 // ---------------------------------------------------------------- exports

@@ -15,6 +15,7 @@ export class Overlay {
     this.config = null;
     this.label = '';
     this.version = 0;      // bumps on every change of B's frames
+    this.claims = 0;       // requests for B so far (see claim())
     els.offset.addEventListener('input', () => {
       const v = Number(els.offset.value);
       const ok = els.offset.value.trim() !== '' && Number.isFinite(v) && Math.abs(v) <= 3600;
@@ -28,6 +29,14 @@ export class Overlay {
 
   get active() { return this.store.length > 0; }
 
+  // A request for B (a recorded run, the form simulated): returns whether it still holds, i.e.
+  // no other request for B and no Clear B came since; an answer to one that no longer holds
+  // is dropped.
+  claim() {
+    const n = ++this.claims;
+    return () => n === this.claims;
+  }
+
   // B from frames (the server's objects), their metrics, the config that made them.
   load(frames, metrics, config, label) {
     this.store.reset();
@@ -40,6 +49,7 @@ export class Overlay {
   }
 
   clear() {
+    this.claims += 1;  // a B still on its way is not wanted either
     if (!this.active) return;
     this.store.reset();
     this.metrics = null;

@@ -30,6 +30,16 @@ export class RunController {
       replay: null,     // {start, t0, rate} while replaying
       ticket: null,
     };
+    this.claims = 0;  // requests for the run to show so far (see claim())
+  }
+
+  // A request for what the run shown is to be (an Open, Plot path, leaving the run): returns
+  // whether it still holds, i.e. no request was made since. Answers come back in any order; one
+  // to a request that no longer holds is dropped, so a slow answer to an older click never
+  // replaces what was asked for after it.
+  claim() {
+    const n = ++this.claims;
+    return () => n === this.claims;
   }
 
   // A session that runs now (or waits to).
@@ -94,6 +104,7 @@ export class RunController {
 
   // Leaves the run that is shown (a session stays on the server).
   detach() {
+    this.claim();
     const r = this.run;
     r.stream?.close();
     Object.assign(r, { stream: null, ticket: null, id: null, record: null, robot: null, config: null, metrics: null });
@@ -106,6 +117,7 @@ export class RunController {
   // Plot path: a new session from the form, bound to the robot chosen, started at the rate.
   async plotPath() {
     const { api, form, check, ui } = this;
+    this.claim();  // an Open still waiting for its answer gives way to the new run
     form.clearErrors();
     // A check still waiting brings the reference path, which frames the plot for the run.
     if (check.pending) await check.now();
@@ -177,21 +189,25 @@ export class RunController {
 
   // A session from the sessions or robots view: its config goes into the form.
   async openSession(id) {
+    const holds = this.claim();
     try {
       const s = await this.api.session(id);
+      if (!holds()) return;
       this.check.clearPreview();
       this.form.load(s.config);
       this.attach(String(id), s.config, s.state, s.robot);
-    } catch (error) { this.ui.showError(error); }
+    } catch (error) { if (holds()) this.ui.showError(error); }
   }
 
   // A recorded run from the history: its frames, config and metrics, over at once.
   async openRecord(runId) {
     const { api, ui } = this;
+    const holds = this.claim();
     try {
       const [record, frames] = await Promise.all([api.run(runId), api.runFrames(runId)]);
+      if (!holds()) return;
       this.show(record.config, frames, record.metrics, record.state, { id: record.id, session: record.session }, record.robot);
-    } catch (error) { ui.showError(error); }
+    } catch (error) { if (holds()) ui.showError(error); }
   }
 
   // Shows a run the page holds whole (no stream).

@@ -60,14 +60,18 @@ export class ScorecardView {
   //       seeds, seedsError, run, cancel, progress, progressText, status, error, summary,
   //       summaryBody, rows, rowsBody, overlay, results}
   // formConfig() gives the form's config; onOpen(config, body, label) shows a simulated run;
-  // onOverlay(a, b) shows a and draws b over it (each {config, body, label}).
-  constructor(api, els, { formConfig, onOpen, onOverlay, onError }) {
+  // onOverlay(a, b) shows a and draws b over it (each {config, body, label}); claim(what) is
+  // called at the click ('open' or 'overlay') and returns whether that request still holds
+  // when its runs come back (by default: no other Open or Overlay of this view since).
+  constructor(api, els, { formConfig, onOpen, onOverlay, onError, claim }) {
     this.api = api;
     this.els = els;
     this.formConfig = formConfig;
     this.onOpen = onOpen;
     this.onOverlay = onOverlay;
     this.onError = onError;
+    let claims = 0;
+    this.claim = claim || (() => { const n = ++claims; return () => n === claims; });
     this.standard = null;  // the standard suite, once fetched
     this.suite = null;     // the suite of the job shown, as sent
     this.job = null;       // {id, state, done, total, result?}
@@ -398,21 +402,23 @@ export class ScorecardView {
   }
 
   async openRow(i) {
+    const holds = this.claim('open');
     try {
       const { config, body, label } = await this.simulateRow(i);
-      this.onOpen(config, body, label);
-    } catch (error) { this.onError(error); }
+      if (holds()) this.onOpen(config, body, label);
+    } catch (error) { if (holds()) this.onError(error); }
   }
 
   async overlaySelected() {
     if (this.selected.length !== 2) return;
     const button = this.els.overlay;
     button.disabled = true;
+    const holds = this.claim('overlay');
     try {
       const [a, b] = await Promise.all(this.selected.map((i) => this.simulateRow(i)));
-      this.onOverlay(a, b);
+      if (holds()) this.onOverlay(a, b);
     } catch (error) {
-      this.onError(error);
+      if (holds()) this.onError(error);
     } finally {
       this.syncOverlayButton();
     }
