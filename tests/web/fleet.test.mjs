@@ -129,7 +129,12 @@ test('the map shows every running session, coloured by state, robots apart from 
   await page.focus('#fleet-map');
   for (let i = 0; i < 5 && (await page.evaluate(() => window.ddrive.fleetMap.hover)) !== onRobot; i++) await page.keyboard.press('ArrowRight');
   assert.equal(await page.evaluate(() => window.ddrive.fleetMap.hover), onRobot, 'the keys reach every robot');
-  assert.ok(await page.isVisible('#fleet-tip'), 'the figures show for the robot picked');
+  // The key picks at once; the figures are drawn on the next animation frame (until then the
+  // tip shows the session the pointer last hovered, if any).
+  await page.waitForFunction((id) => {
+    const tip = document.querySelector('#fleet-tip');
+    return !tip.hidden && tip.textContent.startsWith(`session ${id} · `);
+  }, onRobot);
   await page.keyboard.press('Enter');
   await page.waitForFunction((id) => window.ddrive.run.id === id && !document.querySelector('#view-sim').hidden, onRobot);
 
