@@ -186,6 +186,14 @@ const scorecardView = new ScorecardView(api, {
     overlay.load(b.body.frames, b.body.metrics, b.config, b.label);
   },
   onError: (error) => showError(error),
+  // A row's run comes back after its click: shown unless the run shown (or B) was asked for
+  // anywhere since.
+  claim: (what) => {
+    const run = controller.claim();
+    if (what !== 'overlay') return run;
+    const b = overlay.claim();
+    return () => run() && b();
+  },
 });
 
 // A batch run (POST /api/v1/simulate) shown as a run that is over, with a label for it.
@@ -381,10 +389,12 @@ async function simulateAsB() {
   button.disabled = true;
   form.clearErrors();
   const config = form.read();
+  const holds = overlay.claim();
   try {
     const { frames, metrics } = await api.simulate(config);
-    overlay.load(frames, metrics, config, 'the form, simulated');
+    if (holds()) overlay.load(frames, metrics, config, 'the form, simulated');
   } catch (error) {
+    if (!holds()) return;
     if (error instanceof ApiError && (error.status === 422 || error.status === 400)) form.showErrors(error.problems, error.message);
     else showError(error);
   } finally {
@@ -393,11 +403,13 @@ async function simulateAsB() {
 }
 
 async function overlayRecord(r) {
+  const holds = overlay.claim();
   try {
     const frames = await api.runFrames(r.id);
+    if (!holds()) return;
     overlay.load(frames, r.metrics, null, `run ${r.id} (session ${r.session})`);
     showView('sim');
-  } catch (error) { showError(error); }
+  } catch (error) { if (holds()) showError(error); }
 }
 
 // ---------------------------------------------------------------- exports
@@ -613,10 +625,17 @@ document.addEventListener('keydown', (event) => {
   if (event.key === 'Enter' && (event.ctrlKey || event.metaKey)) { event.preventDefault(); plotPath(); }
 });
 
+// Whether the view shown has drawn everything the page holds: no animation frame asked for
+// and, in the Simulation view, no time plot behind its frames (the budget leaves some to later
+// frames). Canvases and readouts read after this are those of the state now.
+function drawn() {
+  return !rafPending && (currentView !== 'sim' || !timePlots.some((p) => p.stale()));
+}
+
 // For the browser tests and for scripting from the console.
 window.ddrive = {
   api, store, run, form, field, plots, timeAxis, overlay, fleetMap, alerts, history: historyView,
-  robots: robotsView, controller, timeline, scorecard: scorecardView, feasibility,
+  robots: robotsView, controller, timeline, scorecard: scorecardView, feasibility, check, drawn,
   dropStream: () => run.stream?.drop(),
   fleetView: () => fleet?.view,
 };
