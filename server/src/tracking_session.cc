@@ -375,10 +375,9 @@ void TrackingSession::run(std::uint64_t generation) {
   }
   lock.unlock();
   timer_.expires_at(deadline);
-  timer_.async_wait(with_memory(
-      timer_memory_, [self = shared_from_this(), generation](const boost::system::error_code& ec) {
-        if (!ec) self->on_timer(generation);
-      }));
+  timer_.async_wait([self = shared_from_this(), generation](const boost::system::error_code& ec) {
+    if (!ec) self->on_timer(generation);
+  });
 }
 
 void TrackingSession::on_timer(std::uint64_t generation) { run(generation); }

@@ -17,7 +17,6 @@
 #include <vector>
 
 #include "ddrive/api/registry.h"
-#include "handler_memory.h"
 #include "plant.h"
 #include "stream_subscriber.h"
 
@@ -97,7 +96,6 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   // second scheduling of every completion.
   boost::asio::io_context::executor_type executor_;
   boost::asio::steady_timer timer_;  // the context's thread only
-  HandlerMemory timer_memory_;       // its one wait in flight
   const std::string id_;
   SessionEvents& events_;
   const long max_steps_;

@@ -190,10 +190,8 @@ void WebsocketSession<Stream>::do_write() {
   writing_ = true;
   ws_.text(true);
   ws_.async_write(asio::buffer(*queue_.front().message),
-                  with_memory(write_memory_, [self = this->shared_from_this()](
-                                                 const boost::system::error_code& ec, std::size_t) {
-                    self->on_write(ec);
-                  }));
+                  recycled([self = this->shared_from_this()](const boost::system::error_code& ec,
+                                                             std::size_t) { self->on_write(ec); }));
 }
 
 template <class Stream>

@@ -16,10 +16,10 @@
 #include <string>
 
 #include "connection.h"
-#include "handler_memory.h"
 #include "http_session.h"
 #include "shared_state.h"
 #include "stream_subscriber.h"
+#include "thread_block_cache.h"
 #include "tracking_session.h"
 
 namespace ddrive::server {
@@ -62,7 +62,6 @@ class WebsocketSession final : public Connection,
   // The executor of a plain session stream's socket (the session's context, one thread): a
   // frame delivered on that thread is queued by a plain call. Empty for the other streams.
   std::optional<boost::asio::io_context::executor_type> home_;
-  HandlerMemory write_memory_;  // the one write in flight
   std::shared_ptr<SharedState> state_;
   std::shared_ptr<TrackingSession> session_;
   api::FleetView view_;

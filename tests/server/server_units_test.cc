@@ -1,4 +1,4 @@
-// Server parts without sockets: Host/Origin policy, rate limiter, the handler memory, the
+// Server parts without sockets: Host/Origin policy, rate limiter, the handler block cache, the
 // sharded step counter, the session registry and its run loop on an io_context.
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -15,12 +15,12 @@
 #include <thread>
 
 #include "ddrive/api/problem.h"
-#include "handler_memory.h"
 #include "rate_limiter.h"
 #include "security.h"
 #include "session_manager.h"
 #include "sharded_counter.h"
 #include "static_files.h"
+#include "thread_block_cache.h"
 
 namespace ddrive::server {
 namespace {
@@ -75,43 +75,43 @@ TEST(StaticFiles, NamesTheMissingNpmPackagesOfTheDashboard) {
   fs::remove_all(root);
 }
 
-TEST(HandlerMemory, HoldsOneOperationAtATimeAndAllocatesTheRest) {
-  HandlerMemory memory;
-  HandlerAllocator<char> allocator(memory);
+TEST(ThreadBlockCache, HandsBackTheBlockLastFreedOnThisThread) {
+  RecyclingAllocator<char> allocator;
   char* first = allocator.allocate(1120);  // a WebSocket write's socket operation
-  char* second = allocator.allocate(64);   // while the first is in flight: the heap
-  char* large = allocator.allocate(HandlerMemory::kBytes + 1);
+  char* second = allocator.allocate(64);   // one more in flight: another block
   EXPECT_NE(first, second);
-  EXPECT_NE(first, large);
   allocator.deallocate(second, 64);
-  allocator.deallocate(large, HandlerMemory::kBytes + 1);
   allocator.deallocate(first, 1120);
-  // Freed, the storage serves the next one: the same address as the first.
-  char* again = allocator.allocate(HandlerMemory::kBytes);
+  // Last freed, first given: the block still in the cache.
+  char* again = allocator.allocate(ThreadBlockCache::kBlockBytes);
   EXPECT_EQ(again, first);
-  allocator.deallocate(again, HandlerMemory::kBytes);
+  allocator.deallocate(again, ThreadBlockCache::kBlockBytes);
+  // Larger than a block: the heap, never the cache.
+  char* large = allocator.allocate(ThreadBlockCache::kBlockBytes + 1);
+  allocator.deallocate(large, ThreadBlockCache::kBlockBytes + 1);
+  EXPECT_EQ(allocator.allocate(1), first);
+  allocator.deallocate(first, 1);
 }
 
-TEST(HandlerMemory, AsioAllocatesATimersWaitInIt) {
+TEST(ThreadBlockCache, AsioAllocatesATimersWaitFromIt) {
+  // A wait's operation comes from the handler's allocator: in flight it holds the cache's
+  // block, so a probe gets another; each handler runs with the block back (Asio frees the
+  // operation before the call), and the next wait, started from the handler, takes it again.
   boost::asio::io_context io;
-  HandlerMemory memory;
-  HandlerAllocator<char> allocator(memory);
-  char* const storage = allocator.allocate(1);  // where the storage is
-  allocator.deallocate(storage, 1);
-  // While a wait is in flight its operation holds the storage, so a probe gets the heap; each
-  // handler runs with the storage free again (Asio frees the operation first), so the next
-  // wait, started from the handler, takes it again.
+  RecyclingAllocator<char> allocator;
+  char* const cached = allocator.allocate(1);
+  allocator.deallocate(cached, 1);
   boost::asio::steady_timer timer(io);
   int fired = 0;
   int held = 0;
   std::function<void()> wait = [&] {
     timer.expires_after(std::chrono::milliseconds(1));
-    timer.async_wait(with_memory(memory, [&](const boost::system::error_code& ec) {
+    timer.async_wait(recycled([&](const boost::system::error_code& ec) {
       EXPECT_FALSE(ec);
       if (++fired < 3) wait();
     }));
     char* probe = allocator.allocate(1);
-    if (probe != storage) ++held;
+    if (probe != cached) ++held;
     allocator.deallocate(probe, 1);
   };
   wait();
@@ -119,7 +119,7 @@ TEST(HandlerMemory, AsioAllocatesATimersWaitInIt) {
   EXPECT_EQ(fired, 3);
   EXPECT_EQ(held, 3);
   char* after = allocator.allocate(1);
-  EXPECT_EQ(after, storage);
+  EXPECT_EQ(after, cached);
   allocator.deallocate(after, 1);
 }
 
