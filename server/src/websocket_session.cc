@@ -32,7 +32,9 @@ WebsocketSession<Stream>::WebsocketSession(Stream&& stream, std::shared_ptr<Shar
       view_(view),
       stuck_timer_(ws_.get_executor()) {
   using Home = asio::io_context::executor_type;
-  if (const Home* home = ws_.get_executor().template target<Home>()) home_ = *home;
+  // target() points into the type-erased executor: keep that alive while it is read.
+  const auto executor = ws_.get_executor();
+  if (const Home* home = executor.template target<Home>()) home_ = *home;
 }
 
 template <class Stream>
