@@ -218,6 +218,14 @@ void append_json_number(std::string& out, double value) {
   out.append(buffer, result.ptr);
 }
 
+void append_json_string_or_null(std::string& out, const std::optional<std::string>& text) {
+  if (text) {
+    append_json_string(out, *text);
+  } else {
+    out += "null";
+  }
+}
+
 void append_json_string(std::string& out, std::string_view text) {
   bool plain = true;
   for (char c : text) {

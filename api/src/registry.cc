@@ -65,19 +65,11 @@ void append_state_members(std::string& out, const SessionSnapshot& session) {
     out += '"';
   }
   out += ",\"fault\":";
-  if (session.fault) {
-    append_json_string(out, *session.fault);
-  } else {
-    out += "null";
-  }
+  append_json_string_or_null(out, session.fault);
   // The binding is status too: a robot is bound between a session's created message and its
   // first run, and its alerts name it from the state messages that follow.
   out += ",\"robot\":";
-  if (session.robot) {
-    append_json_string(out, *session.robot);
-  } else {
-    out += "null";
-  }
+  append_json_string_or_null(out, session.robot);
 }
 
 namespace {

@@ -184,13 +184,8 @@ void append_fleet_map_message(std::string& out, const std::vector<SessionSnapsho
   append_column(out, "plant", sessions,
                 [](std::string& o, const Session& s) { append_quoted(o, s.plant); });
   out += ',';
-  append_column(out, "robot", sessions, [](std::string& o, const Session& s) {
-    if (s.robot) {
-      append_json_string(o, *s.robot);
-    } else {
-      o += "null";
-    }
-  });
+  append_column(out, "robot", sessions,
+                [](std::string& o, const Session& s) { append_json_string_or_null(o, s.robot); });
   out += ',';
   append_column(out, "step", sessions,
                 [](std::string& o, const Session& s) { append_integer(o, s.step); });

@@ -115,6 +115,14 @@ TEST(JsonInput, DuplicateKeysAndSyntaxErrors) {
   }
 }
 
+TEST(JsonInput, AnOptionalTextIsAStringOrNull) {
+  std::string out;
+  append_json_string_or_null(out, std::nullopt);
+  out += ',';
+  append_json_string_or_null(out, std::string("lab \"2\""));
+  EXPECT_EQ(out, R"(null,"lab \"2\"")");
+}
+
 TEST(Http, QueryAndTokenHelpers) {
   EXPECT_EQ(query_param("a=1&token=x%2By&b", "token"), "x+y");
   EXPECT_EQ(query_param("a=1", "token"), std::nullopt);

@@ -3,6 +3,7 @@
 
 #include <cstddef>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -22,6 +23,8 @@ std::string escape_pointer_token(std::string_view key);
 
 // Appends `text` as a JSON string literal (quoted, escaped). Invalid UTF-8 becomes U+FFFD.
 void append_json_string(std::string& out, std::string_view text);
+// The same for an optional text: null when absent.
+void append_json_string_or_null(std::string& out, const std::optional<std::string>& text);
 
 // Appends `value` as the shortest JSON number that reads back to it; a non-finite value (never
 // meant to be sent) is written as 0 rather than as invalid JSON.
