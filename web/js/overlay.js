@@ -2,6 +2,7 @@
 // shifted by a time offset the user sets: a recorded run from the history, or the form's
 // config run again through POST /api/v1/simulate ("this config with a change").
 
+import { LatestClaim } from './claims.js';
 import { FrameStore } from './store.js';
 
 export class Overlay {
@@ -15,7 +16,7 @@ export class Overlay {
     this.config = null;
     this.label = '';
     this.version = 0;      // bumps on every change of B's frames
-    this.claims = 0;       // requests for B so far (see claim())
+    this.requests = new LatestClaim();  // requests for B (see claim())
     els.offset.addEventListener('input', () => {
       const v = Number(els.offset.value);
       const ok = els.offset.value.trim() !== '' && Number.isFinite(v) && Math.abs(v) <= 3600;
@@ -33,8 +34,7 @@ export class Overlay {
   // no other request for B and no Clear B came since; an answer to one that no longer holds
   // is dropped.
   claim() {
-    const n = ++this.claims;
-    return () => n === this.claims;
+    return this.requests.claim();
   }
 
   // B from frames (the server's objects), their metrics, the config that made them.
@@ -49,7 +49,7 @@ export class Overlay {
   }
 
   clear() {
-    this.claims += 1;  // a B still on its way is not wanted either
+    this.requests.drop();  // a B still on its way is not wanted either
     if (!this.active) return;
     this.store.reset();
     this.metrics = null;

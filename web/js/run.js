@@ -4,6 +4,7 @@
 // drawn of them is the page's business (the `ui` callbacks).
 
 import { ApiError } from './api.js';
+import { LatestClaim } from './claims.js';
 import { SessionStream } from './stream.js';
 
 export const TERMINAL = new Set(['finished', 'stopped', 'faulted', 'deleted']);
@@ -30,7 +31,7 @@ export class RunController {
       replay: null,     // {start, t0, rate} while replaying
       ticket: null,
     };
-    this.claims = 0;  // requests for the run to show so far (see claim())
+    this.requests = new LatestClaim();  // requests for the run to show (see claim())
   }
 
   // A request for what the run shown is to be (an Open, Plot path, leaving the run): returns
@@ -38,8 +39,7 @@ export class RunController {
   // to a request that no longer holds is dropped, so a slow answer to an older click never
   // replaces what was asked for after it.
   claim() {
-    const n = ++this.claims;
-    return () => n === this.claims;
+    return this.requests.claim();
   }
 
   // A session that runs now (or waits to).

@@ -6,6 +6,7 @@
 // in the Simulation view (its config simulated again), two of them as A and B.
 
 import { ApiError } from './api.js';
+import { LatestClaim } from './claims.js';
 import { suiteRunConfig } from './patch.js';
 
 const POLL_MS = 200;
@@ -70,8 +71,8 @@ export class ScorecardView {
     this.onOpen = onOpen;
     this.onOverlay = onOverlay;
     this.onError = onError;
-    let claims = 0;
-    this.claim = claim || (() => { const n = ++claims; return () => n === claims; });
+    const own = new LatestClaim();
+    this.claim = claim || (() => own.claim());
     this.standard = null;  // the standard suite, once fetched
     this.suite = null;     // the suite of the job shown, as sent
     this.job = null;       // {id, state, done, total, result?}
