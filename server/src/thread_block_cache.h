@@ -8,11 +8,17 @@
 // A cache per thread, not storage per connection: at 2,000 sessions a connection's own block
 // is cold by its next frame, 50 ms later, where the block the last write on this thread freed
 // is still in the cache (2 kB of storage per connection measured 20.8 against 19.3 us of
-// server CPU a frame, medians of five runs; this cache 20.7 against 23.4, then 17.5 against
-// 18.1: within the machine's noise, but a malloc and a free fewer per frame).
+// server CPU a frame, medians of five runs).
+//
+// The cache holds as many blocks as the thread has had writes in flight at once, up to
+// kMaxBlocks: the sessions whose timers share a wake-up all write before any write
+// completes (Asio runs completions after the handler that started them), some 40 at 2,000
+// sessions per thread and tick. A cache of 4 blocks sent every write past the fourth to
+// malloc, beyond glibc's thread cache, and its free gave the arena's top back to the
+// system, to be grown again page by page (the profile: malloc, sysmalloc and page faults
+// under the WebSocket write, 4.5 % of the server's samples).
 #pragma once
 
-#include <array>
 #include <cstddef>
 #include <new>
 #include <utility>
@@ -22,11 +28,17 @@ namespace ddrive::server {
 class ThreadBlockCache {
  public:
   static constexpr std::size_t kBlockBytes = 2048;  // larger requests go to the heap as usual
+  static constexpr std::size_t kMaxBlocks = 1024;   // 2 MiB a thread at most
 
   static void* allocate(std::size_t size) {
     if (size > kBlockBytes) return ::operator new(size);
     Slots& slots = local();
-    if (slots.count > 0) return slots.blocks[--slots.count];
+    if (slots.free != nullptr) {
+      FreeBlock* block = slots.free;
+      slots.free = block->next;
+      --slots.count;
+      return block;
+    }
     return ::operator new(kBlockBytes);
   }
 
@@ -35,8 +47,9 @@ class ThreadBlockCache {
   static void deallocate(void* pointer, std::size_t size) noexcept {
     if (size <= kBlockBytes) {
       Slots& slots = local();
-      if (slots.count < slots.blocks.size()) {
-        slots.blocks[slots.count++] = pointer;
+      if (slots.count < kMaxBlocks) {
+        slots.free = ::new (pointer) FreeBlock{slots.free};
+        ++slots.count;
         return;
       }
     }
@@ -44,11 +57,14 @@ class ThreadBlockCache {
   }
 
  private:
+  struct FreeBlock {
+    FreeBlock* next;
+  };
   struct Slots {
-    std::array<void*, 4> blocks{};  // a write in flight per connection; a few at once at most
+    FreeBlock* free = nullptr;  // a stack: the block freed last, still warm, goes out first
     std::size_t count = 0;
     ~Slots() {
-      for (std::size_t i = 0; i < count; ++i) ::operator delete(blocks[i]);
+      while (free != nullptr) ::operator delete(std::exchange(free, free->next));
     }
   };
   static Slots& local() noexcept {

@@ -10,6 +10,7 @@
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
 #include "ddrive/api/stream_codec.h"
+#include "message_pool.h"
 
 namespace ddrive::server {
 namespace {
@@ -20,6 +21,7 @@ using api::SessionState;
 
 // What Controller::update() met when faulted() turned true.
 constexpr std::string_view kControllerFault = "the controller met a non-finite pose or command";
+constexpr std::size_t kFrameMessageBytes = 640;  // above the longest frame message (~570)
 constexpr int kMaxBatch = 64;  // steps per turn at rate "max", so other sessions get theirs
 // Timer deadlines at 1x..10x round up to this grid, so sessions' timers share wake-ups.
 constexpr std::chrono::milliseconds kTimerGrid{2};
@@ -62,7 +64,6 @@ void TrackingSession::rebuild_locked() {
   controller_ = std::make_unique<Controller>(config_);
   plant_->reset(config_);
   frames_.clear();
-  frames_.shrink_to_fit();
   latest_.reset();
   metrics_.reset();
   metrics_step_ = -1;
@@ -210,6 +211,10 @@ api::SessionSnapshot TrackingSession::control(api::Command command, api::Rate ra
         throw ApiError(409, "the run has ended (" + state + "): reset it first");
       if (plant_->real_time() && rate.factor != 1)
         throw ApiError(422, "a robot runs in real time: the rate must be 1", "/rate");
+      // Every step of the run's duration writes into memory taken here, before the state
+      // changes (out of memory: the session stays as it was).
+      frames_.reserve(static_cast<std::size_t>(
+          std::max(0L, controller_->total_steps() - static_cast<long>(frames_.size()))));
       rate_ = rate;
       if (state_ != SessionState::kRunning) set_state_locked(SessionState::kRunning);
       start_loop_locked();
@@ -254,7 +259,7 @@ std::vector<Frame> TrackingSession::frames(long from, long to) {
   const long size = static_cast<long>(frames_.size());
   from = std::clamp(from, 0L, size);
   to = std::clamp(to, from, size);
-  return {frames_.begin() + from, frames_.begin() + to};
+  return frames_.copy(static_cast<std::size_t>(from), static_cast<std::size_t>(to));
 }
 
 std::shared_ptr<const std::string> TrackingSession::hello_locked() {
@@ -342,10 +347,12 @@ void TrackingSession::step_locked() {
   constexpr std::uint32_t kRecentMask = (std::uint32_t{1} << api::kRecentSteps) - 1;
   recent_bits_ = ((recent_bits_ << 1) | (frame.saturated ? 1U : 0U)) & kRecentMask;
   if (frame.saturated) ++saturated_steps_;
-  std::string message;
-  message.reserve(480);
-  api::append_frame_message(message, frame);
-  latest_ = std::make_shared<const std::string>(std::move(message));
+  // The last frame's message goes first: when no write still holds it, the pool hands its
+  // string, still warm from the release, straight back for this one.
+  latest_.reset();
+  std::shared_ptr<std::string> message = make_message(kFrameMessageBytes);
+  api::append_frame_message(*message, frame);
+  latest_ = std::move(message);
   broadcast_locked(latest_, true);
   events_.on_steps(1);
   // A faulted controller has returned above, so a stop here is the duration or the goal.

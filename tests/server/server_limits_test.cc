@@ -117,10 +117,13 @@ TEST(Limits, SlowlorisSocketsAreClosedWhileOthersAreServed) {
 }
 
 TEST(Limits, SlowReaderDropsOldFramesThenIsDisconnected) {
-  ServerProcess server({"--ws-queue", "4", "--ws-stuck-timeout", "1"});
+  // 2,000,000 steps: at "max" the run outlasts the second the reader takes to be found
+  // stuck (400,000 can end within it, and a reader that drains the rest is not stuck).
+  ServerProcess server(
+      {"--ws-queue", "4", "--ws-stuck-timeout", "1", "--max-session-steps", "2000000"});
   Client client(server.port());
   const std::string id =
-      client.post("/api/v1/sessions", R"({"duration": 400, "dt": 0.001})").json_body()["id"];
+      client.post("/api/v1/sessions", R"({"duration": 2000, "dt": 0.001})").json_body()["id"];
   StreamClient stream(server.port(), "/api/v1/sessions/" + id + "/stream?token=" + kToken);
   ASSERT_EQ(stream.read()["type"], "hello");
   ASSERT_EQ(client.post("/api/v1/sessions/" + id + "/start", R"({"rate": "max"})").status, 200);

@@ -6,6 +6,7 @@
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/steady_timer.hpp>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -13,8 +14,11 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <thread>
+#include <vector>
 
 #include "ddrive/api/problem.h"
+#include "frame_history.h"
+#include "message_pool.h"
 #include "rate_limiter.h"
 #include "security.h"
 #include "session_manager.h"
@@ -91,6 +95,111 @@ TEST(ThreadBlockCache, HandsBackTheBlockLastFreedOnThisThread) {
   allocator.deallocate(large, ThreadBlockCache::kBlockBytes + 1);
   EXPECT_EQ(allocator.allocate(1), first);
   allocator.deallocate(first, 1);
+}
+
+TEST(ThreadBlockCache, KeepsEveryBlockOfABurstOfWritesInFlight) {
+  // The sessions sharing a timer wake-up all start their writes before any completes: 100
+  // blocks out at once, all back, and the next 100 are the same blocks, not the heap's.
+  RecyclingAllocator<char> allocator;
+  std::vector<char*> burst;
+  for (int i = 0; i < 100; ++i) burst.push_back(allocator.allocate(1120));
+  for (char* block : burst) allocator.deallocate(block, 1120);
+  std::vector<char*> again;
+  for (int i = 0; i < 100; ++i) again.push_back(allocator.allocate(1120));
+  std::vector<char*> sorted_burst = burst;
+  std::vector<char*> sorted_again = again;
+  std::sort(sorted_burst.begin(), sorted_burst.end());
+  std::sort(sorted_again.begin(), sorted_again.end());
+  EXPECT_EQ(sorted_again, sorted_burst);
+  EXPECT_EQ(again.front(), burst.back());  // a stack: the block freed last goes out first
+  for (char* block : again) allocator.deallocate(block, 1120);
+}
+
+Frame frame_at(long step) {
+  Frame frame;
+  frame.step = step;
+  frame.t = 0.05 * static_cast<double>(step);
+  return frame;
+}
+
+TEST(FrameHistory, KeepsEveryFrameInOrderAndNeverMovesOne) {
+  FrameHistory history;
+  history.reserve(3);  // a run of 3 steps
+  history.push_back(frame_at(0));
+  const Frame* first = &*history.begin();
+  for (long step = 1; step < 700; ++step) history.push_back(frame_at(step));
+  // 3 reserved, then blocks of max(256, recorded / 4) = 256, 256, 256: all 700 in order.
+  EXPECT_EQ(history.size(), 700U);
+  EXPECT_EQ(&*history.begin(), first);  // beyond the reservation, no frame moved
+  EXPECT_EQ(history.back().step, 699);
+  long expected = 0;
+  for (const Frame& frame : history) EXPECT_EQ(frame.step, expected++);
+  EXPECT_EQ(expected, 700);
+}
+
+TEST(FrameHistory, CopiesARangeAcrossBlocks) {
+  FrameHistory history;
+  history.reserve(2);
+  for (long step = 0; step < 300; ++step) history.push_back(frame_at(step));
+  // Blocks [0, 2) and [2, 258) and [258, 300): the range [1, 260) spans all three.
+  const std::vector<Frame> range = history.copy(1, 260);
+  ASSERT_EQ(range.size(), 259U);
+  for (std::size_t i = 0; i < range.size(); ++i) EXPECT_EQ(range[i].step, static_cast<long>(i) + 1);
+  EXPECT_TRUE(history.copy(300, 300).empty());
+  EXPECT_EQ(history.copy(0, 300).back().step, 299);
+}
+
+TEST(FrameHistory, AReservationForTheRestOfARunComesAfterWhatIsRecorded) {
+  FrameHistory history;
+  history.reserve(4);
+  for (long step = 0; step < 2; ++step) history.push_back(frame_at(step));
+  history.reserve(2);  // a resume: the 2 left in the first block are room enough
+  history.reserve(5);  // a longer run after a patch: a block for the 3 more
+  for (long step = 2; step < 7; ++step) history.push_back(frame_at(step));
+  long expected = 0;
+  for (const Frame& frame : history) EXPECT_EQ(frame.step, expected++);
+  EXPECT_EQ(expected, 7);
+  history.clear();
+  EXPECT_TRUE(history.empty());
+  EXPECT_TRUE(history.begin() == history.end());
+}
+
+TEST(MessagePool, AStepGetsBackTheStringItsLastFrameLetGo) {
+  std::shared_ptr<std::string> first = make_message(640);
+  first->assign(500, 'x');
+  const std::string* object = first.get();
+  const char* characters = first->data();
+  std::shared_ptr<const std::string> shared = std::move(first);  // as the session keeps it
+  std::shared_ptr<const std::string> queued = shared;             // and a write queue
+  shared.reset();
+  queued.reset();  // the last owner: the string goes back to this thread's pool
+  std::shared_ptr<std::string> next = make_message(640);
+  EXPECT_EQ(next.get(), object);
+  EXPECT_EQ(next->data(), characters);  // its buffer too: no allocation
+  EXPECT_TRUE(next->empty());
+  EXPECT_GE(next->capacity(), 640U);
+}
+
+TEST(MessagePool, AMessageLetGoOnAnotherThreadJoinsThatThreadsPool) {
+  std::shared_ptr<std::string> message = make_message(64);
+  message->assign("on another thread");
+  const std::string* object = message.get();
+  std::thread([held = std::move(message), object]() mutable {
+    EXPECT_EQ(*held, "on another thread");
+    held.reset();  // pooled there; the pool frees it when the thread ends
+    std::shared_ptr<std::string> there = make_message(64);
+    EXPECT_EQ(there.get(), object);
+    EXPECT_TRUE(there->empty());
+  }).join();
+}
+
+TEST(MessagePool, ALargeStringIsFreedNotPooled) {
+  std::shared_ptr<std::string> large = make_message(64);
+  large->assign(100000, 'y');  // a hello with a long history, say
+  large.reset();
+  // Pooled, it would be the next one out (the pool is a stack).
+  std::shared_ptr<std::string> next = make_message(64);
+  EXPECT_LT(next->capacity(), 100000U);
 }
 
 TEST(ThreadBlockCache, AsioAllocatesATimersWaitFromIt) {

@@ -1,0 +1,104 @@
+#include "message_pool.h"
+
+#include <array>
+#include <new>
+
+namespace ddrive::server {
+namespace {
+
+constexpr std::size_t kMaxPooled = 64;  // per thread and kind: a step gives one, takes one
+constexpr std::size_t kMaxPooledCapacity = 4096;  // [characters]
+// The count's block: shared_ptr's control block with a deleter and an allocator, 32 bytes
+// with libstdc++ (two counts, the vtable, the pointer; the empty deleter and allocator add
+// nothing). Requests up to this size take a block of it.
+constexpr std::size_t kCountBlockBytes = 64;
+
+struct Pools {
+  std::array<std::string*, kMaxPooled> strings{};
+  std::size_t string_count = 0;
+  std::array<void*, kMaxPooled> blocks{};
+  std::size_t block_count = 0;
+  ~Pools();
+};
+
+// Constant-initialized and trivially destructible: still readable while the thread's other
+// objects are destroyed, when a message they held may go after the pools have gone.
+thread_local bool pools_gone = false;
+
+Pools* local_pools() noexcept {
+  if (pools_gone) return nullptr;
+  thread_local Pools pools;
+  return &pools;
+}
+
+Pools::~Pools() {
+  for (std::size_t i = 0; i < string_count; ++i) delete strings[i];
+  for (std::size_t i = 0; i < block_count; ++i) ::operator delete(blocks[i]);
+  pools_gone = true;
+}
+
+// The deleter: the string goes back to the pool of the thread that lets it go last.
+struct Recycle {
+  void operator()(std::string* message) const noexcept {
+    Pools* pools = local_pools();
+    if (pools != nullptr && pools->string_count < kMaxPooled &&
+        message->capacity() <= kMaxPooledCapacity) {
+      pools->strings[pools->string_count++] = message;
+      return;
+    }
+    delete message;
+  }
+};
+
+// The allocator of the shared count's block.
+template <class T>
+struct CountAllocator {
+  using value_type = T;
+
+  CountAllocator() noexcept = default;
+  template <class U>
+  CountAllocator(const CountAllocator<U>& /*other*/) noexcept {}  // NOLINT: rebinding
+
+  T* allocate(std::size_t n) {
+    const std::size_t bytes = sizeof(T) * n;
+    if (bytes > kCountBlockBytes) return static_cast<T*>(::operator new(bytes));
+    Pools* pools = local_pools();
+    if (pools != nullptr && pools->block_count > 0) {
+      return static_cast<T*>(pools->blocks[--pools->block_count]);
+    }
+    return static_cast<T*>(::operator new(kCountBlockBytes));
+  }
+  void deallocate(T* pointer, std::size_t n) noexcept {
+    if (sizeof(T) * n <= kCountBlockBytes) {
+      Pools* pools = local_pools();
+      if (pools != nullptr && pools->block_count < kMaxPooled) {
+        pools->blocks[pools->block_count++] = pointer;
+        return;
+      }
+    }
+    ::operator delete(pointer);
+  }
+
+  template <class U>
+  bool operator==(const CountAllocator<U>& /*other*/) const noexcept {
+    return true;
+  }
+};
+
+}  // namespace
+
+std::shared_ptr<std::string> make_message(std::size_t capacity) {
+  std::string* message = nullptr;
+  Pools* pools = local_pools();
+  if (pools != nullptr && pools->string_count > 0) {
+    message = pools->strings[--pools->string_count];
+    message->clear();
+  } else {
+    message = new std::string;
+  }
+  message->reserve(capacity);  // nothing to do for a pooled string of the same kind
+  // Should the count's block fail to allocate, the deleter takes the string back.
+  return std::shared_ptr<std::string>(message, Recycle{}, CountAllocator<std::string>{});
+}
+
+}  // namespace ddrive::server
