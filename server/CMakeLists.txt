@@ -8,7 +8,6 @@ find_package(Threads REQUIRED)
 add_library(ddrive_server_lib STATIC
   src/tracking_session.cc
   src/message_pool.cc
-  src/frame_history.cc
   src/fleet_hub.cc
   src/session_manager.cc
   src/server_metrics.cc

@@ -21,7 +21,7 @@ using api::SessionState;
 
 // What Controller::update() met when faulted() turned true.
 constexpr std::string_view kControllerFault = "the controller met a non-finite pose or command";
-constexpr std::size_t kFrameMessageBytes = 640;  // above the longest frame message (~570)
+constexpr std::size_t kFrameMessageBytes = 800;  // a frame message: 480-770 characters
 constexpr int kMaxBatch = 64;  // steps per turn at rate "max", so other sessions get theirs
 // Timer deadlines at 1x..10x round up to this grid, so sessions' timers share wake-ups.
 constexpr std::chrono::milliseconds kTimerGrid{2};
@@ -64,6 +64,7 @@ void TrackingSession::rebuild_locked() {
   controller_ = std::make_unique<Controller>(config_);
   plant_->reset(config_);
   frames_.clear();
+  frames_.shrink_to_fit();
   latest_.reset();
   metrics_.reset();
   metrics_step_ = -1;
@@ -211,10 +212,6 @@ api::SessionSnapshot TrackingSession::control(api::Command command, api::Rate ra
         throw ApiError(409, "the run has ended (" + state + "): reset it first");
       if (plant_->real_time() && rate.factor != 1)
         throw ApiError(422, "a robot runs in real time: the rate must be 1", "/rate");
-      // Every step of the run's duration writes into memory taken here, before the state
-      // changes (out of memory: the session stays as it was).
-      frames_.reserve(static_cast<std::size_t>(
-          std::max(0L, controller_->total_steps() - static_cast<long>(frames_.size()))));
       rate_ = rate;
       if (state_ != SessionState::kRunning) set_state_locked(SessionState::kRunning);
       start_loop_locked();
@@ -259,7 +256,7 @@ std::vector<Frame> TrackingSession::frames(long from, long to) {
   const long size = static_cast<long>(frames_.size());
   from = std::clamp(from, 0L, size);
   to = std::clamp(to, from, size);
-  return frames_.copy(static_cast<std::size_t>(from), static_cast<std::size_t>(to));
+  return {frames_.begin() + from, frames_.begin() + to};
 }
 
 std::shared_ptr<const std::string> TrackingSession::hello_locked() {

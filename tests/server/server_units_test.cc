@@ -17,7 +17,6 @@
 #include <vector>
 
 #include "ddrive/api/problem.h"
-#include "frame_history.h"
 #include "message_pool.h"
 #include "rate_limiter.h"
 #include "security.h"
@@ -113,55 +112,6 @@ TEST(ThreadBlockCache, KeepsEveryBlockOfABurstOfWritesInFlight) {
   EXPECT_EQ(sorted_again, sorted_burst);
   EXPECT_EQ(again.front(), burst.back());  // a stack: the block freed last goes out first
   for (char* block : again) allocator.deallocate(block, 1120);
-}
-
-Frame frame_at(long step) {
-  Frame frame;
-  frame.step = step;
-  frame.t = 0.05 * static_cast<double>(step);
-  return frame;
-}
-
-TEST(FrameHistory, KeepsEveryFrameInOrderAndNeverMovesOne) {
-  FrameHistory history;
-  history.reserve(3);  // a run of 3 steps
-  history.push_back(frame_at(0));
-  const Frame* first = &*history.begin();
-  for (long step = 1; step < 700; ++step) history.push_back(frame_at(step));
-  // 3 reserved, then blocks of max(256, recorded / 4) = 256, 256, 256: all 700 in order.
-  EXPECT_EQ(history.size(), 700U);
-  EXPECT_EQ(&*history.begin(), first);  // beyond the reservation, no frame moved
-  EXPECT_EQ(history.back().step, 699);
-  long expected = 0;
-  for (const Frame& frame : history) EXPECT_EQ(frame.step, expected++);
-  EXPECT_EQ(expected, 700);
-}
-
-TEST(FrameHistory, CopiesARangeAcrossBlocks) {
-  FrameHistory history;
-  history.reserve(2);
-  for (long step = 0; step < 300; ++step) history.push_back(frame_at(step));
-  // Blocks [0, 2) and [2, 258) and [258, 300): the range [1, 260) spans all three.
-  const std::vector<Frame> range = history.copy(1, 260);
-  ASSERT_EQ(range.size(), 259U);
-  for (std::size_t i = 0; i < range.size(); ++i) EXPECT_EQ(range[i].step, static_cast<long>(i) + 1);
-  EXPECT_TRUE(history.copy(300, 300).empty());
-  EXPECT_EQ(history.copy(0, 300).back().step, 299);
-}
-
-TEST(FrameHistory, AReservationForTheRestOfARunComesAfterWhatIsRecorded) {
-  FrameHistory history;
-  history.reserve(4);
-  for (long step = 0; step < 2; ++step) history.push_back(frame_at(step));
-  history.reserve(2);  // a resume: the 2 left in the first block are room enough
-  history.reserve(5);  // a longer run after a patch: a block for the 3 more
-  for (long step = 2; step < 7; ++step) history.push_back(frame_at(step));
-  long expected = 0;
-  for (const Frame& frame : history) EXPECT_EQ(frame.step, expected++);
-  EXPECT_EQ(expected, 7);
-  history.clear();
-  EXPECT_TRUE(history.empty());
-  EXPECT_TRUE(history.begin() == history.end());
 }
 
 TEST(MessagePool, AStepGetsBackTheStringItsLastFrameLetGo) {
