@@ -16,7 +16,7 @@
 // sessions per thread and tick. A cache of 4 blocks sent every write past the fourth to
 // malloc, beyond glibc's thread cache, and its free gave the arena's top back to the
 // system, to be grown again page by page (the profile: malloc, sysmalloc and page faults
-// under the WebSocket write, 4.5 % of the server's samples).
+// under the WebSocket write, 3 % of the server's samples at 2,000 sessions).
 #pragma once
 
 #include <cstddef>

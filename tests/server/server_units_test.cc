@@ -3,10 +3,11 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/steady_timer.hpp>
-#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -16,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "allocation_counter.h"
 #include "ddrive/api/problem.h"
 #include "message_pool.h"
 #include "rate_limiter.h"
@@ -120,7 +122,7 @@ TEST(MessagePool, AStepGetsBackTheStringItsLastFrameLetGo) {
   const std::string* object = first.get();
   const char* characters = first->data();
   std::shared_ptr<const std::string> shared = std::move(first);  // as the session keeps it
-  std::shared_ptr<const std::string> queued = shared;             // and a write queue
+  std::shared_ptr<const std::string> queued = shared;            // and a write queue
   shared.reset();
   queued.reset();  // the last owner: the string goes back to this thread's pool
   std::shared_ptr<std::string> next = make_message(640);
@@ -246,6 +248,15 @@ class Registry : public ::testing::Test {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     return done();
   }
+  // A 5 s run (100 steps) started at rate "max", streamed to `client` from its hello on.
+  std::string start_at_max(const std::shared_ptr<StreamSubscriber>& client) {
+    RunConfig config;
+    config.duration = 5.0;
+    const std::string id = manager_.create(config).id;
+    manager_.find(id)->subscribe(client);
+    manager_.control(id, api::Command::kStart, api::Rate{0});
+    return id;
+  }
 
   boost::asio::io_context io_;
   boost::asio::executor_work_guard<boost::asio::io_context::executor_type> work_;
@@ -254,12 +265,8 @@ class Registry : public ::testing::Test {
 };
 
 TEST_F(Registry, RunAtMaxRecordsEveryStepAndStreamsThemInOrder) {
-  RunConfig config;
-  config.duration = 5.0;
-  const std::string id = manager_.create(config).id;
   auto recorder = std::make_shared<Recorder>();
-  manager_.find(id)->subscribe(recorder);
-  manager_.control(id, api::Command::kStart, api::Rate{0});
+  const std::string id = start_at_max(recorder);
   ASSERT_TRUE(
       eventually([&] { return manager_.get(id, false).state == api::SessionState::kFinished; }));
   const auto messages = recorder->messages();
@@ -276,6 +283,42 @@ TEST_F(Registry, RunAtMaxRecordsEveryStepAndStreamsThemInOrder) {
   EXPECT_EQ(messages.back()["state"], "finished");
   EXPECT_EQ(manager_.frames(id, 0, 1000).size(), 100U);
   EXPECT_EQ(manager_.steps_total(), 100);
+}
+
+// Counts, on the session's thread, the allocations of 80 steps: from the 11th frame's
+// delivery to the 91st's.
+class StepAllocations final : public StreamSubscriber {
+ public:
+  void deliver(std::shared_ptr<const std::string> /*message*/, bool droppable) override {
+    if (!droppable) return;
+    ++frames_;
+    if (frames_ == 11) {
+      test::allocations = 0;
+      test::counting_allocations = true;
+    } else if (frames_ == 91) {
+      test::counting_allocations = false;
+      counted_.store(test::allocations);
+    }
+  }
+  void close(std::uint16_t /*code*/) override {}
+  long counted() const { return counted_.load(); }
+
+ private:
+  long frames_ = 0;  // the session's thread only
+  std::atomic<long> counted_{-1};
+};
+
+TEST_F(Registry, AStepAllocatesOnlyTheHistorysBlocks) {
+  // A step writes its frame message into the string of the frame before (the message
+  // pool): what is left is the history, a std::deque of 512-byte blocks, two frames each,
+  // so 80 steps take 40 blocks, and its map of blocks grows a few times: 42 measured (282
+  // before the pool, with make_shared and a 480-character reserve that a 486-character
+  // frame outgrew).
+  auto steps = std::make_shared<StepAllocations>();
+  start_at_max(steps);
+  ASSERT_TRUE(eventually([&] { return steps->counted() >= 0; }));
+  EXPECT_GE(steps->counted(), 40);
+  EXPECT_LE(steps->counted(), 45);
 }
 
 TEST_F(Registry, PatchWhilePausedKeepsTheHistory) {
