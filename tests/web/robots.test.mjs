@@ -54,19 +54,30 @@ test('the robots view lists the emulated robots, connected, with live link figur
   assert.equal(await cell('emu-1', 6), '0', 'no malformed lines');
   assert.match(await cell('emu-1', 7), /^(\d+\.\d|–) \/ (\d+\.\d|–)$/);
 
-  // About once a second while shown, never while hidden.
+  // About once a second while shown, never while hidden: counted on the page's own clock
+  // (Playwright's fake timers), a second at a time, so that no wall-clock time is asserted.
+  // Shown again once the clock is installed, the view's timer is one of the fake ones.
   const count = () => browser.requests.filter((u) => u.endsWith('/api/v1/robots')).length;
-  let n = count();
-  await page.waitForTimeout(2600);
-  assert.ok(count() - n >= 2, `refreshed while shown (${count() - n} in 2.6 s)`);
-  assert.ok(count() - n <= 5, `about once a second (${count() - n} in 2.6 s)`);
+  // Resolves once the listing in flight, if any, is back (evaluate awaits the promise).
+  const settled = () => page.evaluate(() => window.ddrive.robots.inflight);
   await page.click('.view-tab[data-view=sim]');
-  // A listing asked just before the view went is no refresh while hidden: counted from once
-  // it is back.
-  await page.waitForFunction(() => window.ddrive.robots.inflight === null);
+  await settled();
+  await page.clock.install();
+  await showRobots();  // one listing at once
+  await settled();
+  let n = count();
+  for (let second = 0; second < 3; ++second) {
+    await page.clock.runFor(1000);
+    await settled();
+  }
+  assert.equal(count() - n, 3, 'one listing a second while shown');
+  await page.click('.view-tab[data-view=sim]');
+  await settled();
   n = count();
-  await page.waitForTimeout(2100);
+  await page.clock.runFor(3000);
+  await settled();
   assert.equal(count() - n, 0, 'no refresh while the view is hidden');
+  await page.clock.resume();  // time flows again for the tests after this one
   await showRobots();
 
   // Every control has a name.
