@@ -13,11 +13,25 @@ constexpr std::size_t kMaxPooledCapacity = 4096;  // [characters]
 // nothing). Requests up to this size take a block of it.
 constexpr std::size_t kCountBlockBytes = 64;
 
+// At most kMaxPooled pointers, the last given the first taken.
+template <class T>
+class Stack {
+ public:
+  bool push(T* item) noexcept {
+    if (count_ == items_.size()) return false;
+    items_[count_++] = item;
+    return true;
+  }
+  T* pop() noexcept { return count_ == 0 ? nullptr : items_[--count_]; }
+
+ private:
+  std::array<T*, kMaxPooled> items_{};
+  std::size_t count_ = 0;
+};
+
 struct Pools {
-  std::array<std::string*, kMaxPooled> strings{};
-  std::size_t string_count = 0;
-  std::array<void*, kMaxPooled> blocks{};
-  std::size_t block_count = 0;
+  Stack<std::string> strings;
+  Stack<void> blocks;
   ~Pools();
 };
 
@@ -32,8 +46,8 @@ Pools* local_pools() noexcept {
 }
 
 Pools::~Pools() {
-  for (std::size_t i = 0; i < string_count; ++i) delete strings[i];
-  for (std::size_t i = 0; i < block_count; ++i) ::operator delete(blocks[i]);
+  while (std::string* string = strings.pop()) delete string;
+  while (void* block = blocks.pop()) ::operator delete(block);
   pools_gone = true;
 }
 
@@ -41,12 +55,10 @@ Pools::~Pools() {
 struct Recycle {
   void operator()(std::string* message) const noexcept {
     Pools* pools = local_pools();
-    if (pools != nullptr && pools->string_count < kMaxPooled &&
-        message->capacity() <= kMaxPooledCapacity) {
-      pools->strings[pools->string_count++] = message;
-      return;
+    if (pools == nullptr || message->capacity() > kMaxPooledCapacity ||
+        !pools->strings.push(message)) {
+      delete message;
     }
-    delete message;
   }
 };
 
@@ -63,20 +75,12 @@ struct CountAllocator {
     const std::size_t bytes = sizeof(T) * n;
     if (bytes > kCountBlockBytes) return static_cast<T*>(::operator new(bytes));
     Pools* pools = local_pools();
-    if (pools != nullptr && pools->block_count > 0) {
-      return static_cast<T*>(pools->blocks[--pools->block_count]);
-    }
-    return static_cast<T*>(::operator new(kCountBlockBytes));
+    void* block = pools != nullptr ? pools->blocks.pop() : nullptr;
+    return static_cast<T*>(block != nullptr ? block : ::operator new(kCountBlockBytes));
   }
   void deallocate(T* pointer, std::size_t n) noexcept {
-    if (sizeof(T) * n <= kCountBlockBytes) {
-      Pools* pools = local_pools();
-      if (pools != nullptr && pools->block_count < kMaxPooled) {
-        pools->blocks[pools->block_count++] = pointer;
-        return;
-      }
-    }
-    ::operator delete(pointer);
+    Pools* pools = sizeof(T) * n <= kCountBlockBytes ? local_pools() : nullptr;
+    if (pools == nullptr || !pools->blocks.push(pointer)) ::operator delete(pointer);
   }
 
   template <class U>
@@ -88,10 +92,9 @@ struct CountAllocator {
 }  // namespace
 
 std::shared_ptr<std::string> make_message(std::size_t capacity) {
-  std::string* message = nullptr;
   Pools* pools = local_pools();
-  if (pools != nullptr && pools->string_count > 0) {
-    message = pools->strings[--pools->string_count];
+  std::string* message = pools != nullptr ? pools->strings.pop() : nullptr;
+  if (message != nullptr) {
     message->clear();
   } else {
     message = new std::string;

@@ -1,6 +1,6 @@
 // Stream messages whose strings and shared counts are recycled per thread.
 //
-// Every step makes a frame message (about 480 bytes) that the session keeps as its latest
+// Every step makes a frame message (480-770 characters) that the session keeps as its latest
 // frame and each stream client's write queue shares, and lets the step before's go: with
 // make_shared, a malloc and a free of the string's buffer and of the shared block per frame,
 // on memory last touched a period ago. Here the last owner to let a message go gives its

@@ -107,11 +107,7 @@ TEST(ThreadBlockCache, KeepsEveryBlockOfABurstOfWritesInFlight) {
   for (char* block : burst) allocator.deallocate(block, 1120);
   std::vector<char*> again;
   for (int i = 0; i < 100; ++i) again.push_back(allocator.allocate(1120));
-  std::vector<char*> sorted_burst = burst;
-  std::vector<char*> sorted_again = again;
-  std::sort(sorted_burst.begin(), sorted_burst.end());
-  std::sort(sorted_again.begin(), sorted_again.end());
-  EXPECT_EQ(sorted_again, sorted_burst);
+  EXPECT_TRUE(std::is_permutation(again.begin(), again.end(), burst.begin()));
   EXPECT_EQ(again.front(), burst.back());  // a stack: the block freed last goes out first
   for (char* block : again) allocator.deallocate(block, 1120);
 }
