@@ -14,6 +14,7 @@ option(DDRIVE_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(DDRIVE_BUILD_SERVER "Build the Beast server and the robot emulator" ON)
 option(DDRIVE_BUILD_FUZZ "Build the libFuzzer targets (clang only)" OFF)
 set(DDRIVE_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address,undefined' or 'thread'")
+option(DDRIVE_MIMALLOC "Run ddrive-server on mimalloc with 2 MiB pages (off with sanitizers)" ON)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -40,6 +41,12 @@ if(DDRIVE_SANITIZE)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+# The sanitizers bring their own allocator.
+if(DDRIVE_MIMALLOC AND DDRIVE_BUILD_SERVER AND NOT DDRIVE_SANITIZE)
+  find_package(mimalloc 2.0 REQUIRED)
+else()
+  set(DDRIVE_MIMALLOC OFF)
+endif()
 
 add_subdirectory(core)
 add_subdirectory(api)

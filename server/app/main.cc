@@ -14,6 +14,7 @@
 #include <iostream>
 #include <thread>
 
+#include "allocator.h"
 #include "ddrive/robot/robot_service.h"
 #include "io_pool.h"
 #include "listener.h"
@@ -71,6 +72,7 @@ std::string read_token_file(const std::string& path) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  ddrive::server::configure_allocator();
   ServerConfig config;
   std::string token_file;
   double read_timeout = 10.0;

@@ -14,7 +14,7 @@ endif()
 if(DDRIVE_BUILD_SERVER)
   add_executable(ddrive-bare-ws-server bare_ws_server.cc)
   target_compile_definitions(ddrive-bare-ws-server PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
-  target_link_libraries(ddrive-bare-ws-server PRIVATE Boost::headers CLI11::CLI11
+  target_link_libraries(ddrive-bare-ws-server PRIVATE ddrive_allocator Boost::headers CLI11::CLI11
     Threads::Threads ddrive_warnings)
 endif()
 if(DDRIVE_BUILD_SERVER AND DDRIVE_BUILD_TESTS)

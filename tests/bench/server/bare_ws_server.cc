@@ -30,6 +30,8 @@
 #include <unordered_map>
 #include <vector>
 
+#include "allocator.h"
+
 namespace asio = boost::asio;
 namespace beast = boost::beast;
 namespace http = beast::http;
@@ -239,6 +241,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 }  // namespace
 
 int main(int argc, char** argv) {
+  ddrive::server::configure_allocator();  // the same allocator as ddrive-server's
   unsigned short port = 0;
   int threads = 2;
   std::string frame_path;
