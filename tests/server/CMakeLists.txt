@@ -6,6 +6,11 @@ add_executable(ddrive_server_unit_tests server_units_test.cc request_handler_tes
 target_link_libraries(ddrive_server_unit_tests PRIVATE ddrive_server_lib GTest::gtest_main ddrive_warnings)
 gtest_discover_tests(ddrive_server_unit_tests DISCOVERY_TIMEOUT 30)
 
+# The allocator, linked as ddrive-server links it.
+add_executable(ddrive_allocator_test allocator_test.cc)
+target_link_libraries(ddrive_allocator_test PRIVATE ddrive_allocator GTest::gtest_main ddrive_warnings)
+gtest_discover_tests(ddrive_allocator_test DISCOVERY_TIMEOUT 30)
+
 find_package(Boost 1.74 REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(Threads REQUIRED)
