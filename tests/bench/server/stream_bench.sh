@@ -4,6 +4,8 @@
 # (ddrive-bare-ws-server: the same frame bytes at the same rate, nothing else) under the same
 # load. Prints one JSON line per server and N, with "server":"ddrive" or "bare".
 # With BEFORE_SERVER=PATH, that ddrive-server binary (an older build) runs first as "before".
+# With ROUNDS=R, each N runs R rounds, the order of the servers rotating by one each round
+# (a machine that slows down or speeds up over a series then weighs on every server alike).
 # Usage: tests/bench/server/stream_bench.sh BUILD_DIR [DURATION_S] N...
 set -eu
 build=${1:?build directory}
@@ -12,8 +14,10 @@ shift 2
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 token=streamtoken0123456789abcdef
+rounds=${ROUNDS:-1}
 load() {  # load NAME PORT PID N
-  printf '{"server":"%s","load_average":"%s",' "$1" "$(cut -d' ' -f1-3 /proc/loadavg)"
+  printf '{"server":"%s","round":%d,"load_average":"%s",' "$1" "$round" \
+    "$(cut -d' ' -f1-3 /proc/loadavg)"
   "$build/tests/bench/server/ddrive-stream-load" --port "$2" --token "$token" \
     --sessions "$4" --duration "$duration" --server-pid "$3" | sed 's/^{//' || true
 }
@@ -32,12 +36,29 @@ ddrive() {  # ddrive NAME BINARY N
   wait "$pid" || true
   rm -rf "$work/data"
 }
-for n in "$@"; do
-  [ -z "${BEFORE_SERVER:-}" ] || ddrive before "$BEFORE_SERVER" "$n"
-  ddrive ddrive "$build/server/ddrive-server" "$n"
+bare() {  # bare N
   "$build/tests/bench/server/ddrive-bare-ws-server" --port 0 >"$work/bare.out" 2>"$work/bare.err" &
   pid=$!
-  load bare "$(wait_port "$work/bare.out")" "$pid" "$n"
+  load bare "$(wait_port "$work/bare.out")" "$pid" "$1"
   kill -TERM "$pid"
   wait "$pid" || true
+}
+run() {  # run SERVER N
+  case $1 in
+    before) ddrive before "$BEFORE_SERVER" "$2" ;;
+    ddrive) ddrive ddrive "$build/server/ddrive-server" "$2" ;;
+    bare) bare "$2" ;;
+  esac
+}
+servers="ddrive bare"
+[ -z "${BEFORE_SERVER:-}" ] || servers="before ddrive bare"
+for n in "$@"; do
+  round=1
+  order=$servers
+  while [ "$round" -le "$rounds" ]; do
+    for server in $order; do run "$server" "$n"; done
+    first=${order%% *}
+    order="${order#* } $first"
+    round=$((round + 1))
+  done
 done
