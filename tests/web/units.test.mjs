@@ -300,6 +300,59 @@ test('of runs opened one after the other, the last one asked for shows, whatever
   globalThis.WebSocket = saved;
 });
 
+test('Plot path gives way to a run opened while its session is created, and deletes that session', async () => {
+  // POST /api/v1/sessions, GET /api/v1/runs/{id} and .../frames answered by hand.
+  const pending = [];
+  const answer = (what) => new Promise((resolve, reject) => pending.push({ what, resolve, reject }));
+  const reply = async (what, body) => {
+    const i = pending.findIndex((p) => p.what === what);
+    pending.splice(i, 1)[0].resolve(body);
+    await new Promise((resolve) => setTimeout(resolve, 0));
+  };
+  const removed = [];
+  const started = [];
+  const errors = [];
+  const api = {
+    createSession: () => answer('create'),
+    run: (id) => answer(`run ${id}`), runFrames: (id) => answer(`frames ${id}`),
+    start: (id) => { started.push(id); return Promise.resolve(); },
+    remove: (id) => { removed.push(id); return Promise.resolve(); },
+    wsUrl: (path) => `ws://127.0.0.1${path}`,
+  };
+  const store = new FrameStore();
+  const controller = new RunController({
+    api,
+    store,
+    form: { load() {}, clearErrors() {}, read: () => ({ duration: 1 }) },
+    check: { pending: false, shows: () => true, clearPreview() {} },
+    ui: {
+      onOpen() {}, onReset: () => store.reset(), onConfig() {}, onFrames() {}, onState() {}, onStatus() {},
+      robot: () => null, rate: () => 1, robotsChanged() {},
+      showError: (error) => errors.push(error.message), showFormErrors: (problems) => errors.push(problems),
+    },
+  });
+  const record = (id) => ({ id, session: `s${id}`, config: { duration: 1 }, metrics: {}, state: 'finished', robot: null });
+
+  const plotting = controller.plotPath();
+  controller.openRecord(5);  // clicked while the session is being created
+  await reply('run 5', record(5));
+  await reply('frames 5', [frame(0), frame(1)]);
+  await reply('create', { id: 's9' });
+  await plotting;
+  assert.equal(controller.run.record.id, 5, 'the run opened after the click stays');
+  assert.equal(controller.run.stream, null, 'no stream to the new session');
+  assert.equal(store.length, 2);
+  assert.deepEqual(started, [], 'nor is it started');
+  assert.deepEqual(removed, ['s9'], 'it is deleted');
+
+  // Nor does its failure speak over the run shown.
+  const failing = controller.plotPath();
+  controller.openRecord(6);
+  pending.find((p) => p.what === 'create').reject(new Error('too many sessions'));
+  await failing;
+  assert.deepEqual(errors, []);
+});
+
 test('run B: a request that a newer one or Clear B came after does not hold', () => {
   const el = () => ({ addEventListener() {}, toggleAttribute() {}, textContent: '', disabled: false, hidden: false });
   const overlay = new Overlay({ label: el(), offset: el(), clear: el(), table: el(), metrics: el() }, { onChange() {} });

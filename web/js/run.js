@@ -117,18 +117,28 @@ export class RunController {
   // Plot path: a new session from the form, bound to the robot chosen, started at the rate.
   async plotPath() {
     const { api, form, check, ui } = this;
-    this.claim();  // an Open still waiting for its answer gives way to the new run
+    // An Open still waiting for its answer gives way to the new run, and a request made while
+    // this one waits (an Open, leaving the run, another Plot path) wins over it in turn.
+    const holds = this.claim();
     form.clearErrors();
     // A check still waiting brings the reference path, which frames the plot for the run.
     if (check.pending) await check.now();
+    if (!holds()) return;
     form.clearErrors();
     const config = form.read();
     const robot = ui.robot();
     try {
       if (this.running()) await api.stop(this.run.id).catch(() => {});
+      if (!holds()) return;
       // The preview stays on for the run when it shows the run's own reference.
       if (!check.shows(config)) check.clearPreview();
       const { id } = await api.createSession(config);
+      // A session nobody waits for any more is deleted before it starts: none is left
+      // behind created and unseen, holding its robot.
+      const abandon = () => {
+        api.remove(id).then(() => { if (robot) ui.robotsChanged(); }).catch(() => {});
+      };
+      if (!holds()) return abandon();
       // A robot drives the session from its first step: bound while it is still created.
       if (robot) {
         try {
@@ -137,10 +147,12 @@ export class RunController {
           api.remove(id).catch(() => {});
           throw error;
         }
+        if (!holds()) return abandon();
         ui.robotsChanged();
       }
       // Start once the stream is up, so every step streams in rather than arriving as history.
       await this.attach(id, config, 'created', robot || null);
+      if (!holds()) return abandon();
       try {
         await api.start(id, ui.rate());
       } catch (error) {
@@ -150,6 +162,7 @@ export class RunController {
       }
       if (this.run.id === id && this.run.state === 'created') this.setState('running');
     } catch (error) {
+      if (!holds()) return;  // the answer to a request given up speaks over nothing
       if (error instanceof ApiError && (error.status === 422 || error.status === 400 || (error.status === 409 && robot))) {
         ui.showFormErrors(error.problems.length ? error.problems : [{ pointer: '/robot', detail: error.message }], error.message);
       } else {
