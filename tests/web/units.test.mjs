@@ -21,6 +21,23 @@ function frame(step, extra = {}) {
   };
 }
 
+// API calls answered by hand: each call waits in `pending` until reply() (or its reject).
+function handAnswers() {
+  const pending = [];
+  const answer = (what) => new Promise((resolve, reject) => pending.push({ what, resolve, reject }));
+  const reply = async (what, body) => {
+    const i = pending.findIndex((p) => p.what === what);
+    pending.splice(i, 1)[0].resolve(body);
+    await new Promise((resolve) => setTimeout(resolve, 0));
+  };
+  return { pending, answer, reply };
+}
+
+// GET /api/v1/runs/{id} of a finished run.
+function record(id) {
+  return { id, session: `s${id}`, config: { duration: 1 }, metrics: {}, state: 'finished', robot: null };
+}
+
 test('the store keeps frames column by column and grows', () => {
   const store = new FrameStore();
   for (let i = 0; i < 3000; i++) store.push(frame(i, { saturated: i % 10 === 0 }));
@@ -242,16 +259,10 @@ test('a robot listing asked before a link event does not undo it; one more listi
 
 test('of runs opened one after the other, the last one asked for shows, whatever order the answers come in', async () => {
   // GET /api/v1/runs/{id}, .../frames and /api/v1/sessions/{id} answered by hand.
-  const pending = [];
-  const answer = (what) => new Promise((resolve, reject) => pending.push({ what, resolve, reject }));
+  const { pending, answer, reply } = handAnswers();
   const api = {
     run: (id) => answer(`run ${id}`), runFrames: (id) => answer(`frames ${id}`), session: (id) => answer(`session ${id}`),
     wsUrl: (path) => `ws://127.0.0.1${path}`,
-  };
-  const reply = async (what, body) => {
-    const i = pending.findIndex((p) => p.what === what);
-    pending.splice(i, 1)[0].resolve(body);
-    await new Promise((resolve) => setTimeout(resolve, 0));
   };
   const shown = [];
   const errors = [];
@@ -267,7 +278,6 @@ test('of runs opened one after the other, the last one asked for shows, whatever
     },
   });
   controller.ui.onState = () => shown.push(controller.run.record?.id ?? controller.run.id);
-  const record = (id) => ({ id, session: `s${id}`, config: { duration: 1 }, metrics: {}, state: 'finished', robot: null });
 
   controller.openRecord(1);  // asked first, answered last
   controller.openRecord(2);
@@ -302,13 +312,7 @@ test('of runs opened one after the other, the last one asked for shows, whatever
 
 test('Plot path gives way to a run opened while its session is created, and deletes that session', async () => {
   // POST /api/v1/sessions, GET /api/v1/runs/{id} and .../frames answered by hand.
-  const pending = [];
-  const answer = (what) => new Promise((resolve, reject) => pending.push({ what, resolve, reject }));
-  const reply = async (what, body) => {
-    const i = pending.findIndex((p) => p.what === what);
-    pending.splice(i, 1)[0].resolve(body);
-    await new Promise((resolve) => setTimeout(resolve, 0));
-  };
+  const { pending, answer, reply } = handAnswers();
   const removed = [];
   const started = [];
   const errors = [];
@@ -331,7 +335,6 @@ test('Plot path gives way to a run opened while its session is created, and dele
       showError: (error) => errors.push(error.message), showFormErrors: (problems) => errors.push(problems),
     },
   });
-  const record = (id) => ({ id, session: `s${id}`, config: { duration: 1 }, metrics: {}, state: 'finished', robot: null });
 
   const plotting = controller.plotPath();
   controller.openRecord(5);  // clicked while the session is being created
