@@ -6,9 +6,9 @@ namespace ddrive::server {
 // With DDRIVE_MIMALLOC (the default outside the sanitizer builds), ddrive-server runs on
 // mimalloc and asks it for 2 MiB pages (transparent huge pages where the kernel allows them):
 // a running fleet's history grows by ~8 KiB a second a session, and with 4 KiB pages every
-// 4 KiB of it was a page fault (36,000 in 10 s of 2,000 sessions, against 9,000 now; on a
-// virtual machine a fault costs several microseconds). MIMALLOC_LARGE_OS_PAGES in the
-// environment still decides. Without DDRIVE_MIMALLOC this does nothing.
+// 4 KiB of it is a page fault (on a virtual machine a fault costs several microseconds; the
+// counts are in tests/bench/RESULTS.md). MIMALLOC_LARGE_OS_PAGES in the environment still
+// decides. Without DDRIVE_MIMALLOC this does nothing.
 void configure_allocator();
 
 }  // namespace ddrive::server

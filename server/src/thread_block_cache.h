@@ -7,16 +7,14 @@
 //
 // A cache per thread, not storage per connection: at 2,000 sessions a connection's own block
 // is cold by its next frame, 50 ms later, where the block the last write on this thread freed
-// is still in the cache (2 kB of storage per connection measured 20.8 against 19.3 us of
-// server CPU a frame, medians of five runs).
+// is still in the cache.
 //
 // The cache holds as many blocks as the thread has had writes in flight at once, up to
 // kMaxBlocks: the sessions whose timers share a wake-up all write before any write
 // completes (Asio runs completions after the handler that started them), some 40 at 2,000
-// sessions per thread and tick. A cache of 4 blocks sent every write past the fourth to
-// malloc, beyond glibc's thread cache, and its free gave the arena's top back to the
-// system, to be grown again page by page (the profile: malloc, sysmalloc and page faults
-// under the WebSocket write, 3 % of the server's samples at 2,000 sessions).
+// sessions per thread and tick. A shallower cache sends every write past its depth to
+// malloc, beyond glibc's thread cache, and the free gives the arena's top back to the
+// system, to be grown again page by page. (The measurements: tests/bench/RESULTS.md.)
 #pragma once
 
 #include <cstddef>

@@ -1,4 +1,4 @@
-// The run configuration form: fields <-> the config JSON (issue 2's contract), the waypoint
+// The run configuration form: fields <-> the config JSON (api/openapi.yaml's RunConfig), the waypoint
 // table, the mode tabs, and the server's validation messages placed next to the field each
 // names by JSON pointer.
 
