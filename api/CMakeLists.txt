@@ -9,7 +9,9 @@ add_library(ddrive_api STATIC
   src/number_text.cc
   src/robot_protocol.cc
   src/calibration_json.cc
-  src/scorecard.cc
+  src/scorecard_suite.cc
+  src/scorecard_run.cc
+  src/scorecard_format.cc
   src/standard_suite.cc
   src/compare_jobs.cc
   src/stream_codec.cc

@@ -692,6 +692,23 @@ paths:
               schema: {$ref: '#/components/schemas/Suite'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
+  /api/v1/scorecard/figures:
+    get:
+      operationId: scorecard_figures
+      tags: [simulation]
+      summary: The figures a scorecard compares, as every table of it shows them.
+      description: |
+        One entry per figure, in the order the tables show them: its key in the rows, the
+        summary and `best`, its label, the unit it is shown in (the value times
+        `display_scale`, to `decimals`), which way is better, and whether each row carries it.
+      responses:
+        '200':
+          description: The figures.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/ScorecardFigures'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/curves:
     get:
       operationId: curves
@@ -2127,6 +2144,25 @@ components:
           minItems: 1
           maxItems: 16
           items: {type: integer, minimum: 0, maximum: 9007199254740992}
+    ScorecardFigures:
+      type: object
+      additionalProperties: false
+      required: [figures]
+      properties:
+        figures:
+          type: array
+          items:
+            type: object
+            additionalProperties: false
+            required: [name, label, unit, higher_is_better, display_scale, decimals, per_run]
+            properties:
+              name: {type: string, minLength: 1}
+              label: {type: string, minLength: 1}
+              unit: {type: string, description: 'of the shown value; empty for none'}
+              higher_is_better: {type: boolean}
+              display_scale: {type: number, exclusiveMinimum: 0}
+              decimals: {type: integer, minimum: 0}
+              per_run: {type: boolean, description: 'each row carries it (else the summary only)'}
     ScoreFigures:
       description: The figures a scorecard compares.
       type: object
@@ -2150,17 +2186,24 @@ components:
       allOf:
         - $ref: '#/components/schemas/ScoreFigures'
         - type: object
-          required: [scenario, variant, seed, waypoints_reached, waypoint_count, stop_reason, steps]
+          required: [scenario, variant, seed, weight, waypoints_reached, waypoint_count, stop_reason, steps]
           properties:
             scenario: {type: string}
             variant: {type: string}
             seed: {type: integer, minimum: 0}
+            weight:
+              type: number
+              minimum: 1
+              description: |
+                The rows of the scenarios x variants x seeds grid this run stands for: a scenario
+                whose plant draws nothing at random (no `plant`) runs once, with the first seed,
+                for all the seeds.
             waypoints_reached: {type: integer, minimum: 0}
             waypoint_count: {type: integer, minimum: 0}
             stop_reason: {enum: [none, duration, reached, fault]}
             steps: {type: integer, minimum: 0}
     ScoreSummary:
-      description: One variant's figures, each the mean over its rows (time_to_finish over the rows that finished).
+      description: One variant's figures, each the mean over its rows weighted by `weight` and over the rows that have it (time_to_finish over the rows that finished); compute_us_p99 is the 99th percentile over every step of its rows.
       type: object
       unevaluatedProperties: false
       allOf:
@@ -2169,8 +2212,8 @@ components:
           required: [variant, rows, finished, waypoint_share]
           properties:
             variant: {type: string}
-            rows: {type: integer, minimum: 0}
-            finished: {type: integer, minimum: 0, description: rows that reached their goal}
+            rows: {type: integer, minimum: 0, description: runs}
+            finished: {type: integer, minimum: 0, description: runs that reached their goal}
             waypoint_share:
               type: number
               minimum: 0

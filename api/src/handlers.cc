@@ -303,6 +303,11 @@ Response handle_standard_suite(const Request& /*request*/, Context& /*context*/)
   return json_response(body);
 }
 
+Response handle_scorecard_figures(const Request& /*request*/, Context& /*context*/) {
+  static const std::string body = dump(figures_to_json());
+  return json_response(body);
+}
+
 Response handle_curves(const Request& /*request*/, Context& /*context*/) {
   json curves = json::array();
   for (const CurveInfo& info : curve_catalog()) {

@@ -66,6 +66,7 @@ RouteTable RouteTable::standard() {
   add(Method::kDelete, "/api/v1/compare/jobs/{id}", "compare_job_delete",
       handle_compare_job_delete);
   add(Method::kGet, "/api/v1/suites/standard", "suite_standard", handle_standard_suite);
+  add(Method::kGet, "/api/v1/scorecard/figures", "scorecard_figures", handle_scorecard_figures);
   add(Method::kPost, "/api/v1/gain", "gain", handle_gain);
   add(Method::kPost, "/api/v1/feasibility", "feasibility", handle_feasibility);
   add(Method::kGet, "/api/v1/curves", "curves", handle_curves);

@@ -44,20 +44,27 @@ std::pair<int, std::string> refusal(const json& suite, const SuiteLimits& limits
 
 TEST(Scorecard, AppliesEachVariantsMergePatchAndEachSeed) {
   const Suite suite = decode_suite(two_scenarios());
-  ASSERT_EQ(suite.run_count(), 8u);  // 2 scenarios x 2 variants x 2 seeds
+  // The ideal scenario draws nothing at random: once per variant, for both seeds (weight 2);
+  // the noisy one per variant and seed: 2 + 4 runs.
+  ASSERT_EQ(suite.run_count(), 6u);
+  EXPECT_EQ(suite.runs_of(0), 2u);
+  EXPECT_EQ(suite.runs_of(1), 4u);
+  EXPECT_EQ(suite.runs[0].weight, 2.0);
+  EXPECT_EQ(suite.runs[0].seed, 1u);  // the first seed
+  EXPECT_EQ(suite.runs[2].weight, 1.0);
   EXPECT_EQ(suite.config(0, 0, 0).q(0, 0), 1.0);
   EXPECT_EQ(suite.config(0, 1, 0).q(0, 0), 10.0);         // the patch
   EXPECT_EQ(suite.config(0, 1, 0).q(2, 2), 1.0);          // what it leaves
   EXPECT_FALSE(suite.config(0, 0, 1).plant.has_value());  // no plant: nothing to seed
   EXPECT_EQ(suite.config(1, 1, 0).plant->seed, 1u);
   EXPECT_EQ(suite.config(1, 1, 1).plant->seed, 2u);
-  EXPECT_DOUBLE_EQ(suite.total_steps, 8 * 100.0);  // 5 s at 20 Hz each
+  EXPECT_DOUBLE_EQ(suite.total_steps, 6 * 100.0);  // 5 s at 20 Hz each
 }
 
 TEST(Scorecard, ARowIsTheRunOfItsConfig) {
   const Suite suite = decode_suite(two_scenarios());
   const Scorecard card = run_suite(suite);
-  ASSERT_EQ(card.rows.size(), 8u);
+  ASSERT_EQ(card.rows.size(), 6u);
   for (const ScoreRow& row : card.rows) {
     const std::size_t seed_index = row.seed - 1;
     Simulation direct(suite.config(row.scenario, row.variant, seed_index));
@@ -67,14 +74,17 @@ TEST(Scorecard, ARowIsTheRunOfItsConfig) {
     EXPECT_GT(row.compute_us_mean, 0.0);
     EXPECT_GE(row.compute_us_p99, 0.0);
   }
-  // Seeds change the noisy scenario's rows and not the ideal one's.
+  // Seeds change the noisy scenario's rows; the ideal one's would repeat, which is why it ran
+  // once.
   const auto row = [&](std::size_t scenario, std::size_t variant, std::uint64_t seed) {
     return *std::find_if(card.rows.begin(), card.rows.end(), [&](const ScoreRow& r) {
       return r.scenario == scenario && r.variant == variant && r.seed == seed;
     });
   };
-  EXPECT_EQ(row(0, 0, 1).metrics.rms_error, row(0, 0, 2).metrics.rms_error);
   EXPECT_NE(row(1, 0, 1).metrics.rms_error, row(1, 0, 2).metrics.rms_error);
+  Simulation second_seed(suite.config(0, 0, 1));
+  run_to_end(second_seed);
+  EXPECT_EQ(second_seed.metrics().rms_error, row(0, 0, 1).metrics.rms_error);
 }
 
 TEST(Scorecard, TheSummaryIsTheMeanOfAVariantsRowsAndNamesTheBest) {
@@ -82,27 +92,34 @@ TEST(Scorecard, TheSummaryIsTheMeanOfAVariantsRowsAndNamesTheBest) {
   const Scorecard card = run_suite(suite);
   ASSERT_EQ(card.summary.size(), 2u);
   for (const ScoreSummary& summary : card.summary) {
-    double sum = 0.0;
-    int rows = 0;
+    // The full grid's mean: the ideal run counts for its two seeds.
+    double ideal = 0.0;
+    std::vector<double> noisy;
+    std::vector<double> p99s;
     for (const ScoreRow& row : card.rows) {
       if (row.variant != summary.variant) continue;
-      sum += row.metrics.max_error;
-      ++rows;
+      (row.scenario == 0 ? ideal : noisy.emplace_back()) = row.metrics.max_error;
+      p99s.push_back(row.compute_us_p99);
     }
-    EXPECT_EQ(summary.rows, 4u);
-    EXPECT_DOUBLE_EQ(summary.max_error, sum / rows);
+    ASSERT_EQ(noisy.size(), 2u);
+    EXPECT_EQ(summary.rows, 3u);
+    EXPECT_DOUBLE_EQ(summary.max_error, (2.0 * ideal + noisy[0] + noisy[1]) / 4.0);
     EXPECT_FALSE(summary.time_to_finish.has_value());  // a trajectory has no goal to reach
+    // The p99 over every step of the variant lies within the runs' own p99s' range at most.
+    EXPECT_LE(summary.compute_us_p99, *std::max_element(p99s.begin(), p99s.end()) + 1e-9);
+    EXPECT_GT(summary.compute_us_p99, 0.0);
   }
   const json out = scorecard_to_json(suite, card);
-  EXPECT_EQ(out["rows"].size(), 8u);
-  EXPECT_EQ(out["rows"][2]["variant"], "Q x10");
-  EXPECT_EQ(out["rows"][2]["scenario"], "ideal");
+  EXPECT_EQ(out["rows"].size(), 6u);
+  EXPECT_EQ(out["rows"][1]["variant"], "Q x10");
+  EXPECT_EQ(out["rows"][1]["scenario"], "ideal");
+  EXPECT_EQ(out["rows"][1]["weight"], 2.0);
   const bool first_is_better = card.summary[0].rms_error < card.summary[1].rms_error;
   EXPECT_EQ(out["best"]["rms_error"], first_is_better ? "report LQR" : "Q x10");
   EXPECT_TRUE(out["best"]["time_to_finish"].is_null());
   // The CSV has a row per run, the Markdown a row per variant and per scenario.
   const std::string csv = scorecard_csv(suite, card);
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 9);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 7);
   const std::string markdown = scorecard_markdown(suite, card);
   EXPECT_NE(markdown.find("| Q x10 |"), std::string::npos);
   EXPECT_NE(markdown.find("| noisy |"), std::string::npos);
@@ -115,7 +132,7 @@ TEST(Scorecard, ProgressAndCancel) {
   const Scorecard card = run_suite(
       suite,
       [&](std::size_t done, std::size_t total) {
-        EXPECT_EQ(total, 8u);
+        EXPECT_EQ(total, 6u);
         seen.push_back(done);
         if (done == 3) cancel = true;
       },
@@ -168,10 +185,38 @@ TEST(Scorecard, RefusesSuitesOverItsLimitsWith413) {
   limits.max_variants = 1;
   EXPECT_EQ(refusal(two_scenarios(), limits), std::make_pair(413, std::string("/variants")));
   limits = {};
-  limits.max_steps = 799;  // the suite asks for 800
+  limits.max_steps = 599;  // the suite asks for 600 (the ideal scenario runs once a variant)
   EXPECT_EQ(refusal(two_scenarios(), limits).first, 413);
-  limits.max_steps = 800;
+  limits.max_steps = 600;
   EXPECT_EQ(refusal(two_scenarios(), limits).first, 0);
+}
+
+// The figure table drives every writer: each figure is in the summary and `best`, the per-run
+// ones in every row and the CSV's header, and each is a column of the Markdown.
+TEST(Scorecard, OneFigureTableDrivesEveryWriter) {
+  const Suite suite = decode_suite(two_scenarios());
+  const Scorecard card = run_suite(suite);
+  const json out = scorecard_to_json(suite, card);
+  const std::string csv = scorecard_csv(suite, card);
+  const std::string header = csv.substr(0, csv.find('\n'));
+  const std::string markdown = scorecard_markdown(suite, card);
+  const json table = figures_to_json()["figures"];
+  ASSERT_EQ(table.size(), scorecard_figures().size());
+  for (const Figure& figure : scorecard_figures()) {
+    const std::string name(figure.name);
+    EXPECT_EQ(find_figure(name), &figure);
+    EXPECT_TRUE(out["summary"][0].contains(name)) << name;
+    EXPECT_TRUE(out["best"].contains(name)) << name;
+    EXPECT_EQ(out["rows"][0].contains(name), figure.per_run) << name;
+    EXPECT_EQ(header.find("," + name + ",") != std::string::npos, figure.per_run) << name;
+    EXPECT_NE(markdown.find(std::string(figure.label)), std::string::npos) << name;
+  }
+  EXPECT_EQ(find_figure("no such figure"), nullptr);
+  // 12.3456 mm shown as the Markdown shows it: the value x its scale, to its decimals.
+  const Figure& rms = *find_figure("rms_error");
+  EXPECT_EQ(rms.display_scale, 1e3);
+  EXPECT_EQ(rms.decimals, 1);
+  EXPECT_EQ(rms.unit, "mm");
 }
 
 TEST(Scorecard, TheStandardSuiteRunsTheReportsScenariosAndTheLabRobot) {

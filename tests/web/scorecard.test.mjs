@@ -7,7 +7,7 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { dashboardFixture, rest, axeViolations, waitState, screenshot } from './harness.mjs';
-import { FIGURES, ROW_FIGURES, formatFigure } from '../../web/js/scorecard.js';
+import { ROW_FIGURE_NAMES, formatFigure } from '../../web/js/scorecard.js';
 import { feasibilityText } from '../../web/js/feasibility.js';
 
 let server;
@@ -60,15 +60,20 @@ test('a small suite runs as a job to 100 %, and its tables are the job\'s JSON, 
   assert.equal(job.json.state, 'done');
   card = job.json.result;
   assert.equal(card.rows.length, 4);
+  // The tables read the server's figure table: every figure a column, titled by it.
+  const figures = (await rest(server, 'GET', '/api/v1/scorecard/figures')).json.figures;
+  const rowFigures = ROW_FIGURE_NAMES.map((name) => figures.find((f) => f.name === name));
+  const titles = await page.$$eval('#sc-summary thead th[data-key] button', (bs) => bs.map((b) => b.textContent));
+  assert.deepEqual(titles.slice(1), figures.map((f) => (f.unit ? `${f.label} [${f.unit}]` : f.label)));
 
   // Per variant: every figure as the server has it (the value exact, the text its format), the
   // best per column where the server's `best` says.
   for (const s of card.summary) {
     const row = await cells(`#sc-summary-body tr[data-variant="${s.variant}"]`);
-    for (const f of FIGURES) {
-      assert.equal(row[f.key].value, String(s[f.key]), `${s.variant} ${f.key}`);
-      assert.equal(row[f.key].text, formatFigure(f, s[f.key]));
-      assert.equal(row[f.key].best, card.best[f.key] === s.variant, `${s.variant} best at ${f.key}`);
+    for (const f of figures) {
+      assert.equal(row[f.name].value, String(s[f.name]), `${s.variant} ${f.name}`);
+      assert.equal(row[f.name].text, formatFigure(f, s[f.name]));
+      assert.equal(row[f.name].best, card.best[f.name] === s.variant, `${s.variant} best at ${f.name}`);
     }
   }
   // The auto time scaling keeps the wheels within their limits: it saturates less (a worked
@@ -98,9 +103,9 @@ test('a small suite runs as a job to 100 %, and its tables are the job\'s JSON, 
     const head = await page.$$eval(`#sc-rows-body tr[data-index="${i}"] > *`, (els) => els.slice(1, 4).map((el) => el.textContent));
     assert.deepEqual(head, [r.scenario, r.variant, String(r.seed)]);
     const row = await cells(`#sc-rows-body tr[data-index="${i}"]`);
-    for (const f of ROW_FIGURES) {
-      assert.equal(row[f.key].value, String(r[f.key]), `row ${i} ${f.key}`);
-      assert.equal(row[f.key].text, formatFigure(f, r[f.key]));
+    for (const f of rowFigures) {
+      assert.equal(row[f.name].value, String(r[f.name]), `row ${i} ${f.name}`);
+      assert.equal(row[f.name].text, formatFigure(f, r[f.name]));
     }
     assert.equal(row.stop_reason.text, r.stop_reason);
   }

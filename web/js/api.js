@@ -130,6 +130,7 @@ export class Api {
   // total, result?} (the Scorecard {rows, summary, best} once done), started (202), polled,
   // cancelled (204).
   standardSuite() { return this.get('/api/v1/suites/standard'); }
+  scorecardFigures() { return this.get('/api/v1/scorecard/figures'); }
   startCompare(suite) { return this.post('/api/v1/compare/jobs', suite); }
   compareJob(id) { return this.get(`/api/v1/compare/jobs/${enc(id)}`); }
   cancelCompare(id) { return this.request('DELETE', `/api/v1/compare/jobs/${enc(id)}`); }

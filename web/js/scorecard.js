@@ -13,28 +13,20 @@ const POLL_MS = 200;
 
 // The figures of the summary table, in its order: how each is shown and which way is better.
 // `digits` for toFixed, `percent` for a share shown in %.
-export const FIGURES = [
-  { key: 'rms_error', label: 'RMS error [m]', digits: 4 },
-  { key: 'mean_error_after_2s', label: 'mean error after 2 s [m]', digits: 4 },
-  { key: 'max_error', label: 'max error [m]', digits: 4 },
-  { key: 'final_error', label: 'final error [m]', digits: 4 },
-  { key: 'path_deviation_rms', label: 'path deviation RMS [m]', digits: 4 },
-  { key: 'saturated_fraction', label: 'saturated', percent: true },
-  { key: 'effort', label: 'effort [m²/s² + rad²/s²]', digits: 4 },
-  { key: 'smoothness', label: 'smoothness [rad/s²]', digits: 3 },
-  { key: 'time_to_finish', label: 'finished at [s]', digits: 2 },
-  { key: 'waypoint_share', label: 'waypoints', percent: true, higher: true },
-  { key: 'compute_us_mean', label: 'compute mean [µs]', digits: 2 },
-  { key: 'compute_us_p99', label: 'compute p99 [µs]', digits: 2 },
-];
+// The figures come from the server's one table (GET /api/v1/scorecard/figures): each with its
+// name, label, unit as shown, display scale, decimals and which way is better.
+// The figures each run's row shows, of those the server's rows carry.
+export const ROW_FIGURE_NAMES = ['rms_error', 'mean_error_after_2s', 'max_error', 'final_error', 'path_deviation_rms',
+  'saturated_fraction', 'time_to_finish'];
 
-// The figures of a run's row.
-export const ROW_FIGURES = ['rms_error', 'mean_error_after_2s', 'max_error', 'final_error', 'path_deviation_rms',
-  'saturated_fraction', 'time_to_finish'].map((key) => FIGURES.find((f) => f.key === key));
+export function figureTitle(figure) {
+  return figure.unit ? `${figure.label} [${figure.unit}]` : figure.label;
+}
 
+// A figure's value as the tables show it: times its display scale, to its decimals.
 export function formatFigure(figure, value) {
   if (value === null || value === undefined || !Number.isFinite(Number(value))) return '–';
-  return figure.percent ? `${(100 * Number(value)).toFixed(1)} %` : Number(value).toFixed(figure.digits);
+  return (figure.display_scale * Number(value)).toFixed(figure.decimals);
 }
 
 // Seeds as typed ("1, 2 3"): whole numbers, or null when one is not.
@@ -74,6 +66,7 @@ export class ScorecardView {
     const own = new LatestClaim();
     this.claim = claim || (() => own.claim());
     this.standard = null;  // the standard suite, once fetched
+    this.figures = [];     // the server's figure table, once fetched
     this.suite = null;     // the suite of the job shown, as sent
     this.job = null;       // {id, state, done, total, result?}
     this.card = null;      // the job's result
@@ -90,8 +83,8 @@ export class ScorecardView {
       const button = event.target.closest('button[data-sort]');
       if (!button) return;
       const key = button.dataset.sort;
-      const figure = FIGURES.find((f) => f.key === key);
-      const first = key === 'variant' ? false : !!figure?.higher;
+      const figure = this.figures.find((f) => f.name === key);
+      const first = key === 'variant' ? false : !!figure?.higher_is_better;
       this.sort = this.sort.key === key ? { key, descending: !this.sort.descending } : { key, descending: first };
       this.renderSummary();
     });
@@ -113,12 +106,27 @@ export class ScorecardView {
       }
       this.syncOverlayButton();
     });
-    this.buildSummaryHead();
     this.renderResults();
   }
 
   setVisible(visible) {
     if (visible && !this.standard) this.loadStandard();
+    if (visible && !this.figures.length) this.loadFigures();
+  }
+
+  async loadFigures() {
+    try {
+      this.figures = (await this.api.scorecardFigures()).figures;
+    } catch (error) {
+      this.onError(error);
+      return;
+    }
+    this.buildHeads();
+    this.renderResults();
+  }
+
+  rowFigures() {
+    return ROW_FIGURE_NAMES.map((name) => this.figures.find((f) => f.name === name)).filter(Boolean);
   }
 
   async loadStandard() {
@@ -307,23 +315,31 @@ export class ScorecardView {
   }
 
   // ---- tables
-  buildSummaryHead() {
+  buildHeads() {
     const tr = make('tr', {}, [
       make('th', { scope: 'col', dataset: { key: 'variant' } }, [make('button', { type: 'button', className: 'sort', textContent: 'variant', dataset: { sort: 'variant' } })]),
       make('th', { scope: 'col', className: 'num', textContent: 'rows' }),
-      ...FIGURES.map((f) => make('th', { scope: 'col', className: 'num', dataset: { key: f.key } }, [
-        make('button', { type: 'button', className: 'sort', textContent: f.label, dataset: { sort: f.key }, title: f.higher ? 'higher is better' : 'lower is better' }),
+      ...this.figures.map((f) => make('th', { scope: 'col', className: 'num', dataset: { key: f.name } }, [
+        make('button', { type: 'button', className: 'sort', textContent: figureTitle(f), dataset: { sort: f.name }, title: f.higher_is_better ? 'higher is better' : 'lower is better' }),
       ])),
       make('th', { scope: 'col', className: 'num', textContent: 'finished' }),
     ]);
     this.els.summary.querySelector('thead').replaceChildren(tr);
+    const col = (text, num = true) => make('th', { scope: 'col', className: num ? 'num' : '', textContent: text });
+    this.els.rows.querySelector('thead').replaceChildren(make('tr', {}, [
+      make('th', { scope: 'col' }, [make('span', { className: 'sr-only', textContent: 'Pick for A/B' })]),
+      col('scenario', false), col('variant', false), col('seed'),
+      ...this.rowFigures().map((f) => col(figureTitle(f))),
+      col('waypoints'), col('stop', false),
+      make('th', { scope: 'col' }, [make('span', { className: 'sr-only', textContent: 'Open' })]),
+    ]));
   }
 
   renderResults() {
     const { results, overlay } = this.els;
-    results.hidden = !this.card;
+    results.hidden = !this.card || !this.figures.length;
     overlay.disabled = true;
-    if (!this.card) return;
+    if (results.hidden) return;
     this.renderSummary();
     this.renderRows();
   }
@@ -358,10 +374,10 @@ export class ScorecardView {
     summaryBody.replaceChildren(...this.sortedSummary().map((s) => make('tr', { dataset: { variant: s.variant } }, [
       make('th', { scope: 'row', textContent: s.variant }),
       make('td', { className: 'num', textContent: String(s.rows) }),
-      ...FIGURES.map((f) => {
-        const isBest = best[f.key] === s.variant;
-        const td = make('td', { className: `num${isBest ? ' best' : ''}`, dataset: { key: f.key, value: String(s[f.key]) } },
-          [formatFigure(f, s[f.key])]);
+      ...this.figures.map((f) => {
+        const isBest = best[f.name] === s.variant;
+        const td = make('td', { className: `num${isBest ? ' best' : ''}`, dataset: { key: f.name, value: String(s[f.name]) } },
+          [formatFigure(f, s[f.name])]);
         if (isBest) td.append(make('span', { className: 'sr-only', textContent: ' (best)' }));
         return td;
       }),
@@ -378,7 +394,7 @@ export class ScorecardView {
         make('th', { scope: 'row', textContent: r.scenario }),
         make('td', { textContent: r.variant }),
         make('td', { className: 'num', textContent: String(r.seed) }),
-        ...ROW_FIGURES.map((f) => make('td', { className: 'num', dataset: { key: f.key, value: String(r[f.key]) } }, [formatFigure(f, r[f.key])])),
+        ...this.rowFigures().map((f) => make('td', { className: 'num', dataset: { key: f.name, value: String(r[f.name]) } }, [formatFigure(f, r[f.name])])),
         make('td', { className: 'num', dataset: { key: 'waypoints' } }, [r.waypoint_count ? `${r.waypoints_reached}/${r.waypoint_count}` : '–']),
         make('td', { dataset: { key: 'stop_reason' }, textContent: r.stop_reason }),
         make('td', {}, [make('button', { type: 'button', textContent: 'Open', dataset: { open: String(i) }, 'aria-label': `Open ${name}` })]),

@@ -444,6 +444,8 @@ export const cases = [
     } },
   { op: 'suite_standard', status: 200, why: 'the standard suite, a valid request for /compare',
     check: async (r, c) => assert.equal(c.spec.check(c.spec.requestSchema('compare'), r.json), null) },
+  { op: 'scorecard_figures', status: 200, why: 'the figure table the scorecard\'s tables read',
+    check: async (r) => assert.deepEqual(r.json.figures.filter((f) => f.higher_is_better).map((f) => f.name), ['waypoint_share']) },
 
   { op: 'curves', status: 200, why: 'the library the Curve schema names',
     check: async (r, c) => assert.deepEqual(r.json.curves.map((x) => x.name), c.spec.doc.components.schemas.CurveName.enum) },

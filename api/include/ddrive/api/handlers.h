@@ -30,6 +30,7 @@ Response handle_compare_job_create(const Request& request, Context& context);
 Response handle_compare_job_get(const Request& request, Context& context);
 Response handle_compare_job_delete(const Request& request, Context& context);
 Response handle_standard_suite(const Request& request, Context& context);
+Response handle_scorecard_figures(const Request& request, Context& context);
 Response handle_curves(const Request& request, Context& context);
 Response handle_presets(const Request& request, Context& context);
 Response handle_get_estop(const Request& request, Context& context);

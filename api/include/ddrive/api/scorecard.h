@@ -15,7 +15,9 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "ddrive/core/simulation.h"
@@ -39,17 +41,31 @@ struct SuiteVariant {
   nlohmann::json patch;  // a JSON merge patch of the config
 };
 
+// One run of a suite: a scenario x variant x seed. A scenario whose plant draws nothing at
+// random (no `plant`: the report's ideal or constrained robot) runs once per variant, with the
+// first seed, and stands for all the seeds: `weight` is how many rows of the full grid it is.
+struct SuiteRun {
+  std::size_t scenario = 0;
+  std::size_t variant = 0;
+  std::uint64_t seed = 0;
+  double weight = 1.0;
+  RunConfig config;
+};
+
 // A decoded suite with every run's config resolved and validated.
 struct Suite {
   std::vector<SuiteScenario> scenarios;
   std::vector<SuiteVariant> variants;
   std::vector<std::uint64_t> seeds;
-  // configs[(scenario * variants + variant) * seeds + seed]
-  std::vector<RunConfig> configs;
-  double total_steps = 0;  // duration / dt summed over the runs (an upper bound)
+  std::vector<SuiteRun> runs;  // scenario-major, then variant, then seed
+  double total_steps = 0;      // duration / dt summed over the runs (an upper bound)
 
-  std::size_t run_count() const { return configs.size(); }
+  std::size_t run_count() const { return runs.size(); }
+  // The config of (scenario, variant, seeds[seed]); for a scenario that runs once, the one
+  // config whatever the seed.
   const RunConfig& config(std::size_t scenario, std::size_t variant, std::size_t seed) const;
+  // How many runs the scenario has: its variants, or its variants x seeds.
+  std::size_t runs_of(std::size_t scenario) const;
 };
 
 // Decodes and checks a suite: names, patches, seeds, and every scenario x variant x seed
@@ -65,16 +81,19 @@ struct ScoreRow {
   std::size_t scenario = 0;
   std::size_t variant = 0;
   std::uint64_t seed = 0;
+  double weight = 1.0;  // the rows of the full grid it stands for (SuiteRun::weight)
   RunMetrics metrics;
   double compute_us_mean = 0.0;  // [us], the controller's own time per step
   double compute_us_p99 = 0.0;   // [us]
 };
 
-// One variant's figures, each the mean over its rows (time_to_finish over the rows that
-// finished).
+// One variant's figures, each the mean over its rows weighted by what each stands for (so a
+// scenario that ran once counts as often as one that ran per seed), over the rows that have
+// the figure (time_to_finish: those that finished; path_deviation_rms: paths; waypoint_share:
+// rows with goals); compute_us_p99 is the 99th percentile over every step of its rows.
 struct ScoreSummary {
   std::size_t variant = 0;
-  std::size_t rows = 0;
+  std::size_t rows = 0;  // runs
   double rms_error = 0.0;
   double mean_error_after_2s = 0.0;
   double max_error = 0.0;
@@ -84,11 +103,35 @@ struct ScoreSummary {
   double smoothness = 0.0;
   std::optional<double> path_deviation_rms;  // over the path rows
   std::optional<double> time_to_finish;
-  std::size_t finished = 0;     // rows that reached their goal
+  std::size_t finished = 0;     // runs that reached their goal
   double waypoint_share = 0.0;  // mean of waypoints_reached / waypoint_count, over rows with goals
   double compute_us_mean = 0.0;
   double compute_us_p99 = 0.0;
 };
+
+// One figure of the scorecard: the one table that aggregation, `best`, the JSON, the Markdown,
+// the CSV and the dashboard (GET /api/v1/scorecard/figures) all read.
+struct Figure {
+  std::string_view name;   // key in the rows, the summary and `best`; CSV column
+  std::string_view label;  // what a table titles its column, without the unit
+  std::string_view unit;   // of the value as shown (after display_scale), empty for none
+  bool higher_is_better;
+  double display_scale;  // shown value = value x display_scale (m -> mm: 1000)
+  int decimals;          // shown
+  // The run's value, or nothing when the run has none (a trajectory's path deviation).
+  std::optional<double> (*of_row)(const ScoreRow&);
+  std::optional<double> (*of_summary)(const ScoreSummary&);
+  void (*set_summary)(ScoreSummary&, std::optional<double>);
+  bool per_run;  // in each row's JSON and CSV (waypoint_share is the summary's only)
+};
+
+// The figures, in the order every table shows them.
+std::span<const Figure> scorecard_figures();
+// The figure called `name`, or null.
+const Figure* find_figure(std::string_view name);
+// {"figures": [{"name", "label", "unit", "higher_is_better", "display_scale", "decimals",
+//               "per_run"}, ...]}.
+nlohmann::json figures_to_json();
 
 struct Scorecard {
   std::vector<ScoreRow> rows;         // scenario-major, then variant, then seed
