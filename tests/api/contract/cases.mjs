@@ -399,8 +399,10 @@ export const cases = [
   { op: 'compare', status: 200, why: 'two variants, a realistic scenario over two seeds',
     request: async () => ({ body: SUITE }),
     check: async (r) => {
-      // scenarios x variants x seeds: the report's plant draws nothing, its rows repeat per seed.
-      assert.equal(r.json.rows.length, 2 * 2 * 2);
+      // The report's plant draws nothing at random: it runs once a variant, for both seeds
+      // (weight 2); the realistic one per variant and seed.
+      assert.equal(r.json.rows.length, 2 * 1 + 2 * 2);
+      assert.deepEqual(r.json.rows.map((x) => x.weight), [2, 2, 1, 1, 1, 1]);
       assert.deepEqual(r.json.summary.map((x) => x.variant), ['report', 'Q x10']);
     } },
   { op: 'compare', status: 400, why: 'malformed JSON', request: async () => ({ body: MALFORMED }) },
@@ -414,7 +416,7 @@ export const cases = [
     check: async (r, c) => {
       c.later(() => c.api('DELETE', `/api/v1/compare/jobs/${r.json.id}`));
       assert.equal(r.headers.get('location'), `/api/v1/compare/jobs/${r.json.id}`);
-      assert.equal(r.json.total, 2 * 2 * 2);
+      assert.equal(r.json.total, 2 * 1 + 2 * 2);
     } },
   { op: 'compare_job_create', status: 400, why: 'malformed JSON', request: async () => ({ body: MALFORMED }) },
   { op: 'compare_job_create', status: 413, why: 'more than 10^6 control steps',
