@@ -2,6 +2,8 @@
 find_package(nlohmann_json 3.11 REQUIRED)
 # fmt for its Dragonbox: the shortest digits of a double, for the frame codecs.
 find_package(fmt REQUIRED)
+# zstd for the MCAP files' chunks.
+find_package(zstd REQUIRED)
 
 add_library(ddrive_api STATIC
   src/config_json.cc
@@ -14,6 +16,9 @@ add_library(ddrive_api STATIC
   src/compare_jobs.cc
   src/stream_codec.cc
   src/json_fields.cc
+  src/mcap_writer.cc
+  src/run_mcap.cc
+  src/foxglove_protocol.cc
 )
 add_library(ddrive::api ALIAS ddrive_api)
 # The OpenAPI description is embedded so the server serves exactly the file in the tree.
@@ -43,7 +48,7 @@ target_sources(ddrive_api PRIVATE
 )
 target_include_directories(ddrive_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ddrive_api PUBLIC ddrive_core nlohmann_json::nlohmann_json PRIVATE fmt::fmt-header-only
-  ddrive_warnings)
+  zstd::libzstd_shared ddrive_warnings)
 
 # The command-line simulator: the foundation's runner of the shared config.
 find_package(CLI11 REQUIRED)

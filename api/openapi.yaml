@@ -383,6 +383,30 @@ paths:
         '404': {$ref: '#/components/responses/NotFound'}
         '422': {$ref: '#/components/responses/Unprocessable'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
+  /api/v1/sessions/{id}/mcap:
+    parameters:
+      - $ref: '#/components/parameters/SessionId'
+    get:
+      operationId: session_mcap
+      tags: [sessions]
+      summary: The run so far as an MCAP file, for Foxglove and the MCAP tools.
+      description: |
+        Every frame recorded so far (a running session's too), as MCAP (mcap.dev): zstd
+        chunks with message indexes, chunk indexes, statistics and a summary. JSON messages
+        with `jsonschema` schemas on /ddrive/pose and /ddrive/reference (foxglove.PoseInFrame),
+        /ddrive/pose_true (the realistic plant's true pose), /ddrive/frame (the Frame),
+        /ddrive/scene (foxglove.SceneUpdate: the reference curve, or the waypoints with their
+        tolerance) and /ddrive/log (foxglove.Log: the run's events and faults); log times are
+        the run's time t. The config is the metadata record `ddrive.config`.
+      responses:
+        '200':
+          description: The MCAP file (Content-Disposition names it session-ID.mcap).
+          content:
+            application/octet-stream:
+              schema: {type: string, description: 'MCAP bytes: magic 0x89 "MCAP0" CR LF first and last.'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/sessions/{id}/stream:
     parameters:
       - $ref: '#/components/parameters/SessionId'
@@ -1178,6 +1202,23 @@ paths:
                 required: [frames]
                 properties:
                   frames: {type: array, items: {$ref: '#/components/schemas/Frame'}}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
+  /api/v1/runs/{id}/mcap:
+    parameters:
+      - $ref: '#/components/parameters/RunId'
+    get:
+      operationId: run_mcap
+      tags: [storage]
+      summary: The run as an MCAP file, for Foxglove and the MCAP tools.
+      description: The channels and records of GET /api/v1/sessions/{id}/mcap, of the stored run.
+      responses:
+        '200':
+          description: The MCAP file (Content-Disposition names it run-ID.mcap).
+          content:
+            application/octet-stream:
+              schema: {type: string, description: 'MCAP bytes: magic 0x89 "MCAP0" CR LF first and last.'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '429': {$ref: '#/components/responses/TooManyRequests'}

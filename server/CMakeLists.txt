@@ -9,6 +9,8 @@ add_library(ddrive_server_lib STATIC
   src/tracking_session.cc
   src/message_pool.cc
   src/fleet_hub.cc
+  src/foxglove_feed.cc
+  src/foxglove_hub.cc
   src/session_manager.cc
   src/server_metrics.cc
   src/rate_limiter.cc
@@ -20,6 +22,7 @@ add_library(ddrive_server_lib STATIC
   src/listener.cc
   src/http_session.cc
   src/websocket_session.cc
+  src/foxglove_session.cc
 )
 target_include_directories(ddrive_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # One definition of Beast's string_view everywhere (std::string_view).

@@ -1,6 +1,8 @@
 #include "ddrive/api/frame_codec.h"
 
 #include <array>
+#include <charconv>
+#include <cmath>
 #include <cstring>
 
 #include "ddrive/api/number_text.h"
@@ -155,6 +157,222 @@ nlohmann::json frame_to_json(const Frame& frame) {
   std::string text;
   append_frame_json(text, frame);
   return nlohmann::json::parse(text);
+}
+
+namespace {
+
+// A cursor over JSON text for decode_frame_json: whitespace skipped before every token.
+struct Scanner {
+  const char* at;
+  const char* end;
+
+  void skip_space() {
+    while (at < end && (*at == ' ' || *at == '\n' || *at == '\r' || *at == '\t')) ++at;
+  }
+  bool eat(char c) {
+    skip_space();
+    if (at == end || *at != c) return false;
+    ++at;
+    return true;
+  }
+  // A key without escapes (every frame key is plain ASCII).
+  bool key(std::string_view& out) {
+    if (!eat('"')) return false;
+    const char* start = at;
+    while (at < end && *at != '"') {
+      if (*at == '\\') return false;
+      ++at;
+    }
+    if (at == end) return false;
+    out = std::string_view(start, static_cast<std::size_t>(at - start));
+    ++at;
+    return eat(':');
+  }
+  bool number(double& out) {
+    skip_space();
+    const auto [ptr, error] = std::from_chars(at, end, out);
+    if (error != std::errc{} || !std::isfinite(out)) return false;
+    at = ptr;
+    return true;
+  }
+  bool integer(long& out) {
+    double value = 0.0;
+    if (!number(value) || value != std::floor(value) || std::fabs(value) > 9.0e15) return false;
+    out = static_cast<long>(value);
+    return true;
+  }
+  bool boolean(bool& out) {
+    skip_space();
+    const auto rest = static_cast<std::size_t>(end - at);
+    if (rest >= 4 && std::memcmp(at, "true", 4) == 0) {
+      out = true;
+      at += 4;
+      return true;
+    }
+    if (rest >= 5 && std::memcmp(at, "false", 5) == 0) {
+      out = false;
+      at += 5;
+      return true;
+    }
+    return false;
+  }
+  bool gain(Gain& k) {
+    if (!eat('[')) return false;
+    for (int row = 0; row < 2; ++row) {
+      if (row > 0 && !eat(',')) return false;
+      if (!eat('[')) return false;
+      for (int col = 0; col < 3; ++col) {
+        if (col > 0 && !eat(',')) return false;
+        if (!number(k(row, col))) return false;
+      }
+      if (!eat(']')) return false;
+    }
+    return eat(']');
+  }
+  // Skips any one JSON value (an unknown key's), strings and nesting included.
+  bool skip_value() {
+    skip_space();
+    int depth = 0;
+    while (at < end) {
+      const char c = *at;
+      if (c == '"') {
+        ++at;
+        while (at < end && *at != '"') at += (*at == '\\') ? 2 : 1;
+        if (at >= end) return false;
+        ++at;
+      } else if (c == '[' || c == '{') {
+        ++depth;
+        ++at;
+      } else if (c == ']' || c == '}') {
+        if (depth == 0) return true;
+        --depth;
+        ++at;
+      } else if (c == ',' && depth == 0) {
+        return true;
+      } else {
+        ++at;
+      }
+      if (depth == 0 && (c == '"' || c == ']' || c == '}')) return true;
+    }
+    return depth == 0;
+  }
+};
+
+}  // namespace
+
+std::optional<Frame> decode_frame_json(std::string_view text) noexcept {
+  Scanner in{text.data(), text.data() + text.size()};
+  Frame frame;
+  std::uint32_t seen = 0;  // bit i: kFields[i]
+  double true_pose[3] = {0.0, 0.0, 0.0};
+  std::uint32_t true_seen = 0;
+  if (!in.eat('{')) return std::nullopt;
+  if (!in.eat('}')) {
+    do {
+      std::string_view key;
+      if (!in.key(key)) return std::nullopt;
+      std::size_t field = kFields.size();
+      for (std::size_t i = 0; i < kFields.size(); ++i) {
+        if (kFields[i] == key) {
+          field = i;
+          break;
+        }
+      }
+      bool ok = true;
+      long integer = 0;
+      switch (field) {
+        case 0:
+          ok = in.integer(frame.step);
+          break;
+        case 1:
+          ok = in.number(frame.t);
+          break;
+        case 2:
+          ok = in.number(frame.x);
+          break;
+        case 3:
+          ok = in.number(frame.y);
+          break;
+        case 4:
+          ok = in.number(frame.theta);
+          break;
+        case 5:
+          ok = in.number(frame.x_ref);
+          break;
+        case 6:
+          ok = in.number(frame.y_ref);
+          break;
+        case 7:
+          ok = in.number(frame.theta_ref);
+          break;
+        case 8:
+          ok = in.number(frame.error);
+          break;
+        case 9:
+          ok = in.number(frame.v);
+          break;
+        case 10:
+          ok = in.number(frame.omega);
+          break;
+        case 11:
+          ok = in.number(frame.omega_left);
+          break;
+        case 12:
+          ok = in.number(frame.omega_right);
+          break;
+        case 13:
+        case 14:
+        case 16:
+          ok = in.integer(integer) && integer >= -1000000 && integer <= 1000000000;
+          if (field == 13) frame.cmd_left = static_cast<int>(integer);
+          if (field == 14) frame.cmd_right = static_cast<int>(integer);
+          if (field == 16) frame.waypoint = static_cast<int>(integer);
+          break;
+        case 15:
+          ok = in.boolean(frame.saturated);
+          break;
+        case 17:
+          ok = in.gain(frame.k);
+          break;
+        case 18:
+          ok = in.number(frame.spectral_radius);
+          break;
+        case 19:
+          ok = in.number(frame.measured_left);
+          break;
+        case 20:
+          ok = in.number(frame.measured_right);
+          break;
+        case 21:
+          ok = in.number(frame.tau);
+          break;
+        default: {
+          std::size_t pose = kTruePoseFields.size();
+          for (std::size_t i = 0; i < kTruePoseFields.size(); ++i) {
+            if (kTruePoseFields[i] == key) pose = i;
+          }
+          if (pose < kTruePoseFields.size()) {
+            ok = in.number(true_pose[pose]);
+            true_seen |= 1U << pose;
+          } else {
+            ok = in.skip_value();
+          }
+        }
+      }
+      if (!ok) return std::nullopt;
+      if (field < kFields.size()) seen |= 1U << field;
+    } while (in.eat(','));
+    if (!in.eat('}')) return std::nullopt;
+  }
+  in.skip_space();
+  if (in.at != in.end) return std::nullopt;
+  if (seen != (1U << kFields.size()) - 1) return std::nullopt;
+  if (true_seen == 7U) {
+    frame.true_pose = Pose{true_pose[0], true_pose[1], true_pose[2]};
+  } else if (true_seen != 0U) {
+    return std::nullopt;
+  }
+  return frame;
 }
 
 std::string csv_header(bool with_true_pose) {

@@ -9,6 +9,7 @@
 #include "ddrive/api/json_fields.h"
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
+#include "ddrive/api/run_mcap.h"
 #include "ddrive/core/angle.h"
 #include "ddrive/core/curves.h"
 #include "ddrive/core/lqr.h"
@@ -196,6 +197,29 @@ Response handle_frames(const Request& request, Context& context) {
     append_frame_json(response.body, frames[i]);
   }
   response.body += "]}";
+  return response;
+}
+
+Response handle_session_mcap(const Request& request, Context& context) {
+  const std::string id = id_of(request);
+  // The snapshot first: the frames taken after it hold at least its steps, and the end it
+  // names (state, fault) is the end of those frames when the run is over.
+  const SessionSnapshot session = context.registry.get(id, false);
+  const std::string config_json = session.config_json ? *session.config_json : "{}";
+  const RunConfig config = decode_config(parse_json(config_json));
+  const std::vector<Frame> frames =
+      context.registry.frames(id, 0, std::numeric_limits<long>::max());
+  const RunEnd end{is_terminal(session.state) ? state_name(session.state) : std::string_view{},
+                   session.stop_reason, session.fault};
+  mcap::KeyValues metadata{{"session", id},
+                           {"plant", std::string(session.plant)},
+                           {"state", std::string(state_name(session.state))}};
+  if (session.robot) metadata.emplace_back("robot", *session.robot);
+  Response response;
+  response.content_type = "application/octet-stream";
+  response.body = run_to_mcap(config, config_json, frames, end, metadata);
+  response.headers.emplace_back("Content-Disposition",
+                                "attachment; filename=\"session-" + id + ".mcap\"");
   return response;
 }
 

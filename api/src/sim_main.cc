@@ -1,7 +1,8 @@
 // ddrive-sim: runs the shared config against a simulated robot, compares controllers on a
 // scenario suite, or prints one LQR gain.
 //
-//   ddrive-sim run CONFIG.json [--csv FILE]   frames to CSV, a JSON summary on stdout
+//   ddrive-sim run CONFIG.json [--csv FILE] [--mcap FILE]
+//                                             frames to CSV and MCAP, a JSON summary on stdout
 //   ddrive-sim check CONFIG.json              the reference's wheel demands against the limits
 //   ddrive-sim compare [SUITE.json] [--markdown] [--csv FILE] [--print-suite]
 //                                             the scorecard (the standard suite by default)
@@ -14,7 +15,9 @@
 
 #include "ddrive/api/config_json.h"
 #include "ddrive/api/frame_codec.h"
+#include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
+#include "ddrive/api/run_mcap.h"
 #include "ddrive/api/scorecard.h"
 #include "ddrive/core/lqr.h"
 #include "ddrive/core/simulation.h"
@@ -65,7 +68,7 @@ bool write_file(const std::string& path, const std::string& text) {
   return static_cast<bool>(out);
 }
 
-int run(const std::string& config_path, const std::string& csv_path) {
+int run(const std::string& config_path, const std::string& csv_path, const std::string& mcap_path) {
   const std::optional<json> read = read_json(config_path);
   if (!read) return 2;
   const json& document = *read;
@@ -92,8 +95,28 @@ int run(const std::string& config_path, const std::string& csv_path) {
     csv.reserve(kCsvChunk + 4096);
     csv = ddrive::api::csv_header(config.plant.has_value());
   }
+  // The MCAP file goes out a chunk at a time too.
+  std::ofstream mcap_file;
+  std::optional<ddrive::api::RunMcap> mcap;
+  if (!mcap_path.empty()) {
+    mcap_file.open(mcap_path, std::ios::binary);
+    if (!mcap_file) {
+      std::cerr << "ddrive-sim: cannot write " << mcap_path << "\n";
+      return 2;
+    }
+    mcap.emplace(config, ddrive::api::dump(ddrive::api::encode_config(config)),
+                 ddrive::api::mcap::KeyValues{{"source", "ddrive-sim"}});
+  }
+  const auto write_mcap = [&] {
+    const std::string bytes = mcap->take_bytes();
+    mcap_file.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  };
   ddrive::Simulation simulation(config);
   while (std::optional<ddrive::Frame> frame = simulation.step()) {
+    if (mcap) {
+      mcap->add(*frame);
+      if (mcap->pending_bytes() >= kCsvChunk) write_mcap();
+    }
     if (!csv_file.is_open()) continue;
     ddrive::api::append_frame_csv(csv, *frame);
     if (csv.size() >= kCsvChunk) {
@@ -106,6 +129,19 @@ int run(const std::string& config_path, const std::string& csv_path) {
     csv_file.close();
     if (!csv_file) {
       std::cerr << "ddrive-sim: cannot write " << csv_path << "\n";
+      return 2;
+    }
+  }
+  if (mcap) {
+    const ddrive::RunMetrics metrics = simulation.metrics();
+    const bool faulted = metrics.stop_reason == ddrive::StopReason::kFault;
+    mcap->finish(
+        {faulted ? "faulted" : "finished", metrics.stop_reason,
+         faulted ? std::optional<std::string>("a non-finite pose or command") : std::nullopt});
+    write_mcap();
+    mcap_file.close();
+    if (!mcap_file) {
+      std::cerr << "ddrive-sim: cannot write " << mcap_path << "\n";
       return 2;
     }
   }
@@ -203,6 +239,9 @@ int main(int argc, char** argv) {
   CLI::App* run_command = app.add_subcommand("run", "run a config, print the summary as JSON");
   run_command->add_option("config", config_path, "config file (JSON)")->required();
   run_command->add_option("--csv", csv_path, "write the frames to this CSV file");
+  std::string mcap_path;
+  run_command->add_option("--mcap", mcap_path,
+                          "write the run to this MCAP file (for Foxglove and the MCAP tools)");
 
   std::string check_path;
   CLI::App* check_command = app.add_subcommand(
@@ -233,7 +272,7 @@ int main(int argc, char** argv) {
   gain_command->add_option("--r", r_text, "diagonal of R, comma-separated");
 
   CLI11_PARSE(app, argc, argv);
-  if (run_command->parsed()) return run(config_path, csv_path);
+  if (run_command->parsed()) return run(config_path, csv_path, mcap_path);
   if (check_command->parsed()) return check(check_path);
   if (compare_command->parsed()) return compare(suite_path, markdown, scores_csv, print_suite);
   return gain(v, theta, dt, q_text, r_text);

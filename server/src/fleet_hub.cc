@@ -8,7 +8,12 @@ void FleetHub::subscribe(const std::shared_ptr<StreamSubscriber>& subscriber, ap
                          std::shared_ptr<const std::string> first) {
   std::lock_guard lock(mutex_);
   subscriber->deliver(std::move(first), false);
-  clients_.push_back({subscriber, view});
+  clients_.push_back({subscriber, view, false});
+}
+
+void FleetHub::subscribe_events(const std::shared_ptr<StreamSubscriber>& subscriber) {
+  std::lock_guard lock(mutex_);
+  clients_.push_back({subscriber, api::FleetView::kFull, true});
 }
 
 void FleetHub::unsubscribe(const StreamSubscriber* subscriber) {
@@ -26,6 +31,7 @@ void FleetHub::broadcast_summary(const std::shared_ptr<const std::string>& full,
                                  const std::shared_ptr<const std::string>& map) {
   std::lock_guard lock(mutex_);
   for (const Client& client : clients_) {
+    if (client.events_only) continue;
     const auto& message = client.view == api::FleetView::kMap ? map : full;
     if (message) client.subscriber->deliver(message, true);
   }
@@ -34,17 +40,15 @@ void FleetHub::broadcast_summary(const std::shared_ptr<const std::string>& full,
 bool FleetHub::watched(api::FleetView view) {
   std::lock_guard lock(mutex_);
   return std::any_of(clients_.begin(), clients_.end(),
-                     [view](const Client& c) { return c.view == view; });
+                     [view](const Client& c) { return !c.events_only && c.view == view; });
 }
 
-bool FleetHub::empty() {
-  std::lock_guard lock(mutex_);
-  return clients_.empty();
-}
+bool FleetHub::empty() { return size() == 0; }
 
 std::size_t FleetHub::size() {
   std::lock_guard lock(mutex_);
-  return clients_.size();
+  return static_cast<std::size_t>(std::count_if(clients_.begin(), clients_.end(),
+                                                [](const Client& c) { return !c.events_only; }));
 }
 
 void FleetHub::close_all(std::uint16_t code) {

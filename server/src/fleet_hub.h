@@ -18,6 +18,9 @@ class FleetHub {
   // Adds a client of `view`; `first` is its first message (the current fleet in that view).
   void subscribe(const std::shared_ptr<StreamSubscriber>& subscriber, api::FleetView view,
                  std::shared_ptr<const std::string> first);
+  // Adds an in-process listener of the events only (created, deleted, state, estop, event):
+  // no summaries, and it counts in none of watched(), empty() and size().
+  void subscribe_events(const std::shared_ptr<StreamSubscriber>& subscriber);
   void unsubscribe(const StreamSubscriber* subscriber);
   // Queues an event to every client; events are not droppable.
   void broadcast(const std::shared_ptr<const std::string>& message, bool droppable);
@@ -35,6 +38,7 @@ class FleetHub {
   struct Client {
     std::shared_ptr<StreamSubscriber> subscriber;
     api::FleetView view;
+    bool events_only = false;
   };
 
   std::mutex mutex_;

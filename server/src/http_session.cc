@@ -12,6 +12,7 @@
 
 #include "ddrive/api/problem.h"
 #include "ddrive/api/stream_codec.h"
+#include "foxglove_session.h"
 #include "request_handler.h"
 #include "websocket_session.h"
 
@@ -169,6 +170,7 @@ void HttpSession<Stream>::handle() {
   in.host = request[http::field::host];
   in.origin = request[http::field::origin];
   in.if_none_match = request[http::field::if_none_match];
+  in.websocket_protocol = request[http::field::sec_websocket_protocol];
   in.client = client_;
 
   HttpAnswer answer = handle_request(*state_, in);
@@ -181,7 +183,7 @@ void HttpSession<Stream>::handle() {
       return;
     case HttpAnswer::Next::kUpgrade:
       // Either a WebSocket session owns the connection now, or the connection is gone.
-      upgrade(answer.route, std::move(answer.session), answer.fleet_view);
+      upgrade(answer.route, std::move(answer.session), answer.fleet_view, answer.foxglove);
       return;
   }
 }
@@ -206,9 +208,13 @@ void HttpSession<Stream>::offload(const api::Request& request, bool keep_alive,
 
 template <class Stream>
 bool HttpSession<Stream>::upgrade(int route, std::shared_ptr<TrackingSession> session,
-                                  api::FleetView view) {
+                                  api::FleetView view, bool foxglove) {
   state_->metrics().record(route, 101, std::chrono::steady_clock::now() - started_);
   beast::get_lowest_layer(stream_).expires_never();
+  if (foxglove) {
+    std::make_shared<FoxgloveSession<Stream>>(std::move(stream_), state_)->run(parser_->release());
+    return true;
+  }
   if constexpr (std::is_same_v<Stream, PlainStream>) {
     if (session) {
       // Move the socket onto the session's executor: its frames then reach the client's write

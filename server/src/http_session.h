@@ -48,7 +48,8 @@ class HttpSession final : public Connection,
   void offload(const api::Request& request, bool keep_alive, std::string_view cors_origin);
   // Hands the connection to a WebSocket session of the upgrade route `route` (true), streaming
   // `session`, or the fleet in `view` when null; false when the connection is gone.
-  bool upgrade(int route, std::shared_ptr<TrackingSession> session, api::FleetView view);
+  bool upgrade(int route, std::shared_ptr<TrackingSession> session, api::FleetView view,
+               bool foxglove);
   void send(api::Response&& response, bool keep_alive, int route);
   void send_error(int status, const char* detail);
   void on_write(const boost::system::error_code& ec, bool keep_alive);

@@ -3,11 +3,14 @@
 #include <exception>
 #include <optional>
 
+#include "ddrive/api/foxglove_protocol.h"
 #include "ddrive/api/problem.h"
 #include "ddrive/api/router.h"
 
 namespace ddrive::server {
 namespace {
+
+constexpr std::string_view kFoxglovePath = "/foxglove";
 
 bool is_api_path(std::string_view path) {
   return path.starts_with("/api/") || path == "/healthz" || path == "/metrics";
@@ -25,6 +28,31 @@ HttpAnswer refuse(int status, const char* detail, int route) {
   HttpAnswer answer =
       respond(api::error_response(std::make_exception_ptr(api::ApiError(status, detail))), route);
   answer.close = true;
+  return answer;
+}
+
+// GET /foxglove: the Foxglove WebSocket protocol, not one of the API's streams (its messages
+// are the protocol's, api/foxglove_protocol.h), with the API's token and Origin rules. The
+// token comes in the query: Foxglove sends no headers of its own.
+HttpAnswer check_foxglove(SharedState& state, IncomingRequest& in) {
+  if (!in.request.websocket_upgrade) {
+    HttpAnswer answer = respond(api::problem(
+        426, "GET /foxglove is a WebSocket (subprotocol foxglove.websocket.v1): send an upgrade"));
+    answer.response.headers.emplace_back("Upgrade", "websocket");
+    return answer;
+  }
+  if (!api::RouteTable::authorized(in.request, state.config().token, true)) {
+    return refuse(401, "missing or wrong token (?token=TOKEN)", -1);
+  }
+  if (!state.host_policy().origin_allowed(in.origin)) {
+    return refuse(403, "WebSocket upgrades from another origin are refused", -1);
+  }
+  if (!api::foxglove::offers_subprotocol(in.websocket_protocol)) {
+    return refuse(400, "the Foxglove WebSocket speaks subprotocol foxglove.websocket.v1 only", -1);
+  }
+  HttpAnswer answer;
+  answer.next = HttpAnswer::Next::kUpgrade;
+  answer.foxglove = true;
   return answer;
 }
 
@@ -118,6 +146,7 @@ HttpAnswer handle_request(SharedState& state, IncomingRequest& in) noexcept {
       answer.close = true;
       return answer;
     }
+    if (in.request.path == kFoxglovePath) return check_foxglove(state, in);
     if (in.request.websocket_upgrade) return check_upgrade(state, in);
     const bool cors = !in.origin.empty() && state.host_policy().cors_allowed(in.origin);
     const std::string_view cors_origin = cors ? in.origin : std::string_view();

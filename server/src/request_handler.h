@@ -22,7 +22,8 @@ struct IncomingRequest {
   std::string_view host;
   std::string_view origin;
   std::string_view if_none_match;
-  std::string client;  // the peer's address, for the rate limiter
+  std::string_view websocket_protocol;  // Sec-WebSocket-Protocol: the subprotocols offered
+  std::string client;                   // the peer's address, for the rate limiter
 };
 
 struct HttpAnswer {
@@ -39,6 +40,7 @@ struct HttpAnswer {
   std::string cors_origin;  // the request's Origin when CORS allows it, else empty
   std::shared_ptr<TrackingSession> session;           // kUpgrade to a session stream
   api::FleetView fleet_view = api::FleetView::kFull;  // kUpgrade to the fleet stream
+  bool foxglove = false;                              // kUpgrade to the Foxglove WebSocket
 };
 
 // Never throws: every refusal is a problem+json response.

@@ -15,6 +15,7 @@
 #include "connection.h"
 #include "ddrive/api/compare_jobs.h"
 #include "ddrive/api/router.h"
+#include "foxglove_hub.h"
 #include "rate_limiter.h"
 #include "security.h"
 #include "server_config.h"
@@ -31,6 +32,8 @@ class SharedState {
   const ServerConfig& config() const { return config_; }
   const Limits& limits() const { return config_.limits; }
   SessionManager& sessions() { return sessions_; }
+  // The Foxglove WebSocket's channels and clients (GET /foxglove).
+  FoxgloveHub& foxglove() { return *foxglove_; }
   api::RouteTable& routes() { return routes_; }
   api::Context& context() { return context_; }
   ServerMetrics& metrics() { return *metrics_; }
@@ -63,6 +66,7 @@ class SharedState {
  private:
   ServerConfig config_;
   SessionManager sessions_;
+  std::shared_ptr<FoxgloveHub> foxglove_;
   api::RouteTable routes_;
   api::Context context_;
   std::unique_ptr<ServerMetrics> metrics_;

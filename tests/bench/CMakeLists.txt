@@ -20,3 +20,7 @@ endif()
 # Frame text (api): the CSV row and the JSON frame against the field-by-field reference.
 add_executable(ddrive_bench_frame_codec frame_codec_bench.cc)
 target_link_libraries(ddrive_bench_frame_codec PRIVATE ddrive_api benchmark::benchmark ddrive_warnings)
+
+# The MCAP file of a 60 s run (api), beside the CSV and JSON of the same frames.
+add_executable(ddrive_bench_mcap mcap_bench.cc)
+target_link_libraries(ddrive_bench_mcap PRIVATE ddrive_api benchmark::benchmark ddrive_warnings)

@@ -28,3 +28,15 @@ gtest_discover_tests(ddrive_server_integration_tests DISCOVERY_TIMEOUT 30
 
 # Robots, persistence and the robot protocol.
 include(${CMAKE_CURRENT_SOURCE_DIR}/robot_tests.cmake)
+
+# The live Foxglove connection against the real ddrive-server, with @foxglove/ws-protocol's
+# client (node; web/node_modules from npm ci). Exits 77 (skipped) without web/node_modules.
+find_program(DDRIVE_NODE NAMES node nodejs)
+if(DDRIVE_NODE)
+  add_test(NAME server.foxglove COMMAND ${DDRIVE_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/foxglove/run.mjs)
+  set_tests_properties(server.foxglove PROPERTIES
+    ENVIRONMENT "DDRIVE_SERVER_BIN=$<TARGET_FILE:ddrive-server>"
+    SKIP_RETURN_CODE 77
+    TIMEOUT 180
+    LABELS "server;foxglove")
+endif()

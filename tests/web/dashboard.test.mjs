@@ -4,7 +4,7 @@ import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import {
-  dashboardFixture, rest, canvasInk, inkAll, waitState, settled, screenshot, parseCsv, PLOTS,
+  dashboardFixture, rest, canvasInk, inkAll, waitState, settled, screenshot, parseCsv, PLOTS, TOKEN,
 } from './harness.mjs';
 
 let server;
@@ -251,6 +251,23 @@ test('waypoints are added by clicking the plot, dragged and deleted', { skip }, 
   const now = await page.evaluate(([x, y]) => [window.ddrive.field.px(x), window.ddrive.field.py(y)], moved);
   await page.mouse.click(box.x + now[0], box.y + now[1], { button: 'right' });
   assert.equal(await rows(), n, 'a right-click deletes');
+});
+
+test('the MCAP button downloads the server\'s MCAP file of the session', { skip }, async () => {
+  await loadPreset('sine_path');
+  const id = await plot('max');
+  await waitState(page, ['finished', 'stopped']);
+  await page.waitForFunction(() => !document.querySelector('#mcap-btn').disabled);
+  const download = page.waitForEvent('download');
+  await page.click('#mcap-btn');
+  const saved = await download;
+  assert.equal(saved.suggestedFilename(), `ddrive-session-${id}.mcap`);
+  const file = fs.readFileSync(await saved.path());
+  const response = await fetch(`${server.url}/api/v1/sessions/${id}/mcap`, { headers: { Authorization: `Bearer ${TOKEN}` } });
+  const served = Buffer.from(await response.arrayBuffer());
+  // The writer is deterministic: the same run makes the same bytes.
+  assert.ok(file.subarray(0, 8).equals(Buffer.from([0x89, 0x4d, 0x43, 0x41, 0x50, 0x30, 0x0d, 0x0a])));
+  assert.ok(file.equals(served), `${file.length} bytes downloaded, ${served.length} served`);
 });
 
 test('the CSV export has the rows of GET .../frames', { skip }, async () => {

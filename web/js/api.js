@@ -93,6 +93,21 @@ export class Api {
   }
 
   get(path, opts) { return this.request('GET', path, opts); }
+
+  // A binary answer as a Blob (an MCAP file); errors as request()'s.
+  async blob(path) {
+    const headers = { Accept: 'application/octet-stream, application/problem+json' };
+    if (this.token) headers.Authorization = `Bearer ${this.token}`;
+    const response = await fetch(this.url(path), { headers });
+    if (!response.ok) {
+      if (response.status === 401 && this.onUnauthorized) this.onUnauthorized();
+      const text = await response.text();
+      let parsed = text;
+      try { parsed = JSON.parse(text); } catch { /* keep the text */ }
+      throw new ApiError(response.status, parsed);
+    }
+    return response.blob();
+  }
   post(path, body, opts) { return this.request('POST', path, { ...opts, body }); }
 
   // ---- catalog
@@ -116,6 +131,9 @@ export class Api {
     return (await this.get(`/api/v1/sessions/${enc(id)}/frames${query({ from, to })}`)).frames;
   }
   framesCsv(id) { return this.get(`/api/v1/sessions/${enc(id)}/frames`, { accept: 'text/csv' }); }
+  // The run so far as an MCAP file (Foxglove opens it), a session's or a stored run's.
+  sessionMcap(id) { return this.blob(`/api/v1/sessions/${enc(id)}/mcap`); }
+  runMcap(id) { return this.blob(`/api/v1/runs/${enc(id)}/mcap`); }
 
   // ---- batch runs: {frames, metrics}; without frames only the check and the metrics.
   simulate(config, { frames = true } = {}) {

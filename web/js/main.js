@@ -360,6 +360,8 @@ function stateChanged() {
   $('pause-btn').disabled = !(state === 'running' || state === 'paused');
   $('pause-btn').textContent = state === 'paused' ? 'Resume' : 'Pause';
   $('csv-btn').disabled = run.id === null && run.record === null;
+  // MCAP comes from the server: a session's, or a stored run's (a batch run B is neither).
+  $('mcap-btn').disabled = run.id === null && !(run.record && !run.record.label);
   $('session-label').textContent = run.record?.label ? run.record.label : run.record
     ? `run ${run.record.id} (session ${run.record.session}${run.robot ? ` on ${run.robot}` : ''})`
     : run.id ? `session ${run.id}${run.robot ? ` on ${run.robot}` : ''}` : '';
@@ -419,6 +421,20 @@ async function exportCsv() {
     try { text = await api.framesCsv(run.id); } catch { /* the page's frames below */ }
   }
   download(`ddrive-${run.record?.label ? 'simulated' : run.record ? `run-${run.record.id}` : `session-${run.id}`}.csv`, text ?? storeCsv(store), 'text/csv');
+}
+
+async function exportMcap() {
+  const button = $('mcap-btn');
+  button.disabled = true;
+  try {
+    const stored = run.id === null && run.record && !run.record.label;
+    const blob = stored ? await api.runMcap(run.record.id) : await api.sessionMcap(run.id);
+    download(`ddrive-${stored ? `run-${run.record.id}` : `session-${run.id}`}.mcap`, blob);
+  } catch (error) {
+    showError(error);
+  } finally {
+    stateChanged();
+  }
 }
 
 async function exportPng() {
@@ -591,6 +607,7 @@ $('end-btn').addEventListener('click', () => controller.end());
 $('pause-btn').addEventListener('click', () => controller.pauseOrResume());
 $('fit-btn').addEventListener('click', () => { field.fit(); scheduleDraw(); });
 $('csv-btn').addEventListener('click', exportCsv);
+$('mcap-btn').addEventListener('click', exportMcap);
 $('png-btn').addEventListener('click', exportPng);
 $('json-btn').addEventListener('click', (e) => copy(e.currentTarget, JSON.stringify(form.read(), null, 2)));
 $('curl-btn').addEventListener('click', (e) => copy(e.currentTarget, curlCommand(form.read(), api.token)));

@@ -6,10 +6,12 @@
 
 #include "ddrive/api/calibration_json.h"
 #include "ddrive/api/config_json.h"
+#include "ddrive/api/frame_codec.h"
 #include "ddrive/api/http.h"
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
 #include "ddrive/api/robot_protocol.h"
+#include "ddrive/api/run_mcap.h"
 #include "ddrive/robot/calibration_job.h"
 #include "ddrive/robot/challenge.h"
 
@@ -365,6 +367,59 @@ void add_robot_routes(api::RouteTable& routes, RobotRegistry& registry, persiste
     if (!r) throw ApiError(404, "no run '" + std::string(request.params[0]) + "'");
     return json_response(run_json(*r, true));
   });
+  // The run as an MCAP file. Frames are read through the store's public API, a page at a
+  // time, and each is written to the file as it comes: CPU-bound, so off the I/O threads.
+  routes.add(api::Route{
+      Method::kGet, "/api/v1/runs/{id}/mcap", "run_mcap",
+      [store](const Request& request, Context&) {
+        persistence::Store& s = require_store(store);
+        const std::int64_t id = run_id_param(request.params[0]);
+        const auto r = s.run(id);
+        if (!r) throw ApiError(404, "no run '" + std::string(request.params[0]) + "'");
+        const RunConfig config = api::decode_config(api::parse_json(r->config_json));
+        const json record = run_json(*r, false);
+        api::RunEnd end;
+        end.state = r->state;
+        if (record["stop_reason"].is_string()) {
+          const std::string reason = record["stop_reason"].get<std::string>();
+          end.stop_reason = reason == "duration"  ? StopReason::kDuration
+                            : reason == "reached" ? StopReason::kReached
+                            : reason == "fault"   ? StopReason::kFault
+                                                  : StopReason::kNone;
+        }
+        if (record["fault"].is_string()) end.fault = record["fault"].get<std::string>();
+        api::mcap::KeyValues metadata{{"run", std::to_string(r->id)},
+                                      {"session", r->session_id},
+                                      {"plant", r->plant},
+                                      {"state", r->state},
+                                      {"started_ms", std::to_string(r->started_ms)}};
+        if (r->robot_id) metadata.emplace_back("robot", *r->robot_id);
+        api::RunMcap file(config, r->config_json, metadata);
+        Response response;
+        constexpr std::int64_t kPage = 4096;  // [frames] read at a time
+        // Steps are contiguous from 0: a page shorter than asked for is the last one.
+        for (std::int64_t from = 0;;) {
+          const std::vector<persistence::RunFrame> page = s.run_frames(id, from, from + kPage);
+          for (const persistence::RunFrame& frame : page) {
+            const std::optional<Frame> decoded = api::decode_frame_json(frame.frame_json);
+            if (!decoded) {
+              throw ApiError(500, "run " + std::to_string(id) + ": frame " +
+                                      std::to_string(frame.step) + " is not a frame");
+            }
+            file.add(*decoded);
+          }
+          response.body += file.take_bytes();
+          if (page.empty()) break;
+          from = page.back().step + 1;
+        }
+        file.finish(end);
+        response.body += file.take_bytes();
+        response.content_type = "application/octet-stream";
+        response.headers.emplace_back(
+            "Content-Disposition", "attachment; filename=\"run-" + std::to_string(id) + ".mcap\"");
+        return response;
+      },
+      true, api::StreamKind::kNone, true});
   add(Method::kGet, "/api/v1/runs/{id}/frames", "run_frames",
       [store](const Request& request, Context&) {
         persistence::Store& s = require_store(store);

@@ -237,6 +237,13 @@ export const cases = [
     } },
   { op: 'session_frames', status: 200, why: '?format=csv', request: async (c) => ({ params: { id: await c.session('finished') }, query: { format: 'csv' } }) },
   { op: 'session_frames', status: 404, why: 'an unknown id', request: async () => ({ params: { id: NONE } }) },
+  { op: 'session_mcap', status: 200, why: 'a finished run as an MCAP file',
+    request: async (c) => ({ params: { id: await c.session('finished') } }),
+    check: async (r) => {
+      assert.match(r.headers.get('content-disposition'), /^attachment; filename="session-[0-9a-f]+\.mcap"$/);
+      assert.ok(r.text.slice(1).startsWith('MCAP0\r\n') && r.text.endsWith('MCAP0\r\n'), 'the MCAP magic first and last');
+    } },
+  { op: 'session_mcap', status: 404, why: 'an unknown id', request: async () => ({ params: { id: NONE } }) },
   { op: 'session_frames', status: 422, why: 'a negative from', request: async (c) => ({ params: { id: await c.session('created') }, query: { from: -1 } }) },
   { op: 'session_frames', status: 422, why: 'an unknown format', request: async (c) => ({ params: { id: await c.session('created') }, query: { format: 'xml' } }) },
 
@@ -657,4 +664,14 @@ export const cases = [
     },
     check: async (r) => assert.equal(r.json.frames.length, SHORT.duration / 0.05) },
   { op: 'run_frames', status: 404, why: 'an unknown id', request: async () => ({ params: { id: 999999999 } }) },
+  { op: 'run_mcap', status: 200, why: 'a stored run as an MCAP file',
+    request: async (c) => {
+      c.finishedRun ??= await c.recordedRun(await c.session('finished'));
+      return { params: { id: c.finishedRun.id } };
+    },
+    check: async (r) => {
+      assert.match(r.headers.get('content-disposition'), /^attachment; filename="run-\d+\.mcap"$/);
+      assert.ok(r.text.slice(1).startsWith('MCAP0\r\n') && r.text.endsWith('MCAP0\r\n'), 'the MCAP magic first and last');
+    } },
+  { op: 'run_mcap', status: 404, why: 'an unknown id', request: async () => ({ params: { id: 999999999 } }) },
 ];

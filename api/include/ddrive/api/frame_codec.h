@@ -2,6 +2,7 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -19,6 +20,12 @@ std::span<const std::string_view> frame_fields();
 // when the frame has a true pose.
 void append_frame_json(std::string& out, const Frame& frame);
 nlohmann::json frame_to_json(const Frame& frame);
+
+// Reads back a frame that append_frame_json() wrote (any key order, any whitespace; keys it
+// does not know are skipped): every field of the frame must be there, "x_true", "y_true" and
+// "theta_true" together or not at all. Returns nothing for anything else. Allocates nothing:
+// a stored run's frames are read at about the speed they were written.
+std::optional<Frame> decode_frame_json(std::string_view text) noexcept;
 
 // CSV: a header line, then one line per frame (the gain as k11..k23 columns, then
 // x_true, y_true, theta_true for a run on the realistic plant: `with_true_pose`).

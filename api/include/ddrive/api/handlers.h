@@ -22,6 +22,8 @@ Response handle_stop(const Request& request, Context& context);
 Response handle_reset(const Request& request, Context& context);
 Response handle_bind(const Request& request, Context& context);
 Response handle_frames(const Request& request, Context& context);
+// The session's run so far as an MCAP file (run_mcap.h).
+Response handle_session_mcap(const Request& request, Context& context);
 Response handle_simulate(const Request& request, Context& context);
 Response handle_gain(const Request& request, Context& context);
 Response handle_feasibility(const Request& request, Context& context);

@@ -1,0 +1,381 @@
+#include "ddrive/api/mcap_writer.h"
+
+#include <zstd.h>
+
+#include <array>
+#include <bit>
+#include <cstring>
+#include <stdexcept>
+
+namespace ddrive::api::mcap {
+namespace {
+
+// CRC-32 by slicing-by-8 (Intel's, as in zlib's braided variant): eight tables, eight bytes a
+// step. table[0] is the classic byte table; table[k][b] is table[0][b] advanced by k zero bytes.
+struct CrcTables {
+  std::array<std::array<std::uint32_t, 256>, 8> table{};
+  constexpr CrcTables() {
+    for (std::uint32_t b = 0; b < 256; ++b) {
+      std::uint32_t crc = b;
+      for (int bit = 0; bit < 8; ++bit) crc = (crc & 1U) ? (crc >> 1) ^ 0xEDB88320U : crc >> 1;
+      table[0][b] = crc;
+    }
+    for (std::uint32_t b = 0; b < 256; ++b) {
+      for (std::size_t k = 1; k < 8; ++k) {
+        const std::uint32_t previous = table[k - 1][b];
+        table[k][b] = (previous >> 8) ^ table[0][previous & 0xFFU];
+      }
+    }
+  }
+};
+constexpr CrcTables kCrc;
+
+static_assert(std::endian::native == std::endian::little,
+              "the record writer copies integers as they are in memory: little-endian only");
+
+template <typename T>
+void put(std::string& out, T value) {
+  char bytes[sizeof(T)];
+  std::memcpy(bytes, &value, sizeof(T));
+  out.append(bytes, sizeof(T));
+}
+void put_u8(std::string& out, std::uint8_t value) { out.push_back(static_cast<char>(value)); }
+void put_u16(std::string& out, std::uint16_t value) { put(out, value); }
+void put_u32(std::string& out, std::uint32_t value) { put(out, value); }
+void put_u64(std::string& out, std::uint64_t value) { put(out, value); }
+
+// A String: uint32 byte length, then the bytes.
+void put_string(std::string& out, std::string_view text) {
+  put_u32(out, static_cast<std::uint32_t>(text.size()));
+  out.append(text);
+}
+
+// A Map<string, string>: uint32 byte length of the entries, then key, value, key, value...
+void put_key_values(std::string& out, const KeyValues& entries) {
+  std::size_t bytes = 0;
+  for (const auto& [key, value] : entries) bytes += 8 + key.size() + value.size();
+  put_u32(out, static_cast<std::uint32_t>(bytes));
+  for (const auto& [key, value] : entries) {
+    put_string(out, key);
+    put_string(out, value);
+  }
+}
+
+// Starts a record: opcode and a length placeholder; returns where the content starts.
+std::size_t begin_record(std::string& out, Opcode opcode) {
+  put_u8(out, static_cast<std::uint8_t>(opcode));
+  put_u64(out, 0);
+  return out.size();
+}
+// Fills the length of the record whose content starts at `content`.
+void end_record(std::string& out, std::size_t content) {
+  const std::uint64_t length = out.size() - content;
+  std::memcpy(out.data() + content - 8, &length, 8);
+}
+
+void put_schema(std::string& out, const Schema& schema) {
+  const std::size_t content = begin_record(out, Opcode::kSchema);
+  put_u16(out, schema.id);
+  put_string(out, schema.name);
+  put_string(out, schema.encoding);
+  put_string(out, schema.data);  // uint32 length-prefixed bytes: the same layout
+  end_record(out, content);
+}
+
+void put_channel(std::string& out, const Channel& channel) {
+  const std::size_t content = begin_record(out, Opcode::kChannel);
+  put_u16(out, channel.id);
+  put_u16(out, channel.schema_id);
+  put_string(out, channel.topic);
+  put_string(out, channel.message_encoding);
+  put_key_values(out, channel.metadata);
+  end_record(out, content);
+}
+
+}  // namespace
+
+std::uint32_t crc32(std::string_view bytes, std::uint32_t crc) noexcept {
+  const auto& t = kCrc.table;
+  crc = ~crc;
+  const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
+  std::size_t n = bytes.size();
+  while (n >= 8) {
+    std::uint32_t low = 0;
+    std::uint32_t high = 0;
+    std::memcpy(&low, p, 4);
+    std::memcpy(&high, p + 4, 4);
+    low ^= crc;
+    crc = t[7][low & 0xFFU] ^ t[6][(low >> 8) & 0xFFU] ^ t[5][(low >> 16) & 0xFFU] ^
+          t[4][low >> 24] ^ t[3][high & 0xFFU] ^ t[2][(high >> 8) & 0xFFU] ^
+          t[1][(high >> 16) & 0xFFU] ^ t[0][high >> 24];
+    p += 8;
+    n -= 8;
+  }
+  while (n-- > 0) crc = (crc >> 8) ^ t[0][(crc ^ *p++) & 0xFFU];
+  return ~crc;
+}
+
+struct Writer::ZstdContext {
+  ZSTD_CCtx* context = ZSTD_createCCtx();
+  ~ZstdContext() { ZSTD_freeCCtx(context); }
+};
+
+Writer::Writer(WriterOptions options)
+    : options_(std::move(options)), zstd_(std::make_unique<ZstdContext>()) {
+  if (!zstd_->context) throw std::runtime_error("zstd: cannot create a compression context");
+  out_.reserve(options_.chunk_bytes / 4 + 4096);
+  chunk_.reserve(options_.chunk_bytes + 4096);
+  out_.append(kMagic);
+  const std::size_t content = begin_record(out_, Opcode::kHeader);
+  put_string(out_, options_.profile);
+  put_string(out_, options_.library);
+  end_record(out_, content);
+}
+
+Writer::~Writer() = default;
+
+void Writer::check_open() const {
+  if (finished_) throw std::invalid_argument("mcap: the file is finished");
+}
+
+void Writer::add_schema(const Schema& schema) {
+  check_open();
+  if (schema.id == 0) throw std::invalid_argument("mcap: a schema id must not be 0");
+  if (!schemas_.emplace(schema.id, schema).second) {
+    throw std::invalid_argument("mcap: schema id " + std::to_string(schema.id) + " is taken");
+  }
+  put_schema(chunk_, schema);
+}
+
+void Writer::add_channel(const Channel& channel) {
+  check_open();
+  if (channel.schema_id != 0 && !schemas_.contains(channel.schema_id)) {
+    throw std::invalid_argument("mcap: channel " + std::to_string(channel.id) +
+                                " names an unknown schema");
+  }
+  if (!channels_.emplace(channel.id, ChannelState{channel, 0, {}}).second) {
+    throw std::invalid_argument("mcap: channel id " + std::to_string(channel.id) + " is taken");
+  }
+  put_channel(chunk_, channel);
+}
+
+void Writer::write_message(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time,
+                           std::uint64_t publish_time, std::string_view data) {
+  check_open();
+  const auto it = channels_.find(channel_id);
+  if (it == channels_.end()) {
+    throw std::invalid_argument("mcap: unknown channel " + std::to_string(channel_id));
+  }
+  ChannelState& state = it->second;
+  state.index.emplace_back(log_time, chunk_.size());
+  ++state.message_count;
+  // Message: channel_id u16, sequence u32, log_time u64, publish_time u64, data (the rest).
+  put_u8(chunk_, static_cast<std::uint8_t>(Opcode::kMessage));
+  put_u64(chunk_, 2 + 4 + 8 + 8 + data.size());
+  put_u16(chunk_, channel_id);
+  put_u32(chunk_, sequence);
+  put_u64(chunk_, log_time);
+  put_u64(chunk_, publish_time);
+  chunk_.append(data);
+
+  if (!chunk_has_messages_ || log_time < chunk_start_time_) chunk_start_time_ = log_time;
+  if (!chunk_has_messages_ || log_time > chunk_end_time_) chunk_end_time_ = log_time;
+  if (message_count_ == 0 || log_time < start_time_) start_time_ = log_time;
+  if (message_count_ == 0 || log_time > end_time_) end_time_ = log_time;
+  chunk_has_messages_ = true;
+  ++message_count_;
+  if (chunk_.size() >= options_.chunk_bytes) flush_chunk();
+}
+
+void Writer::write_metadata(const std::string& name, const KeyValues& metadata) {
+  check_open();
+  flush_chunk();
+  MetadataIndex index;
+  index.offset = offset();
+  index.name = name;
+  const std::size_t start = out_.size();
+  const std::size_t content = begin_record(out_, Opcode::kMetadata);
+  put_string(out_, name);
+  put_key_values(out_, metadata);
+  end_record(out_, content);
+  index.length = out_.size() - start;
+  metadata_indexes_.push_back(std::move(index));
+}
+
+void Writer::flush_chunk() {
+  if (chunk_.empty()) return;
+  ChunkIndex index;
+  index.start_time = chunk_has_messages_ ? chunk_start_time_ : 0;
+  index.end_time = chunk_has_messages_ ? chunk_end_time_ : 0;
+  index.offset = offset();
+  index.uncompressed_size = chunk_.size();
+
+  std::string_view records = chunk_;
+  std::string_view compression;
+  if (options_.compress) {
+    compressed_.resize(ZSTD_compressBound(chunk_.size()));
+    const std::size_t size =
+        ZSTD_compressCCtx(zstd_->context, compressed_.data(), compressed_.size(), chunk_.data(),
+                          chunk_.size(), options_.zstd_level);
+    if (ZSTD_isError(size)) {
+      throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(size));
+    }
+    compressed_.resize(size);
+    records = compressed_;
+    compression = "zstd";
+  }
+  index.compressed_size = records.size();
+
+  // Chunk: start u64, end u64, uncompressed_size u64, uncompressed_crc u32, compression
+  // String, records (uint64 length-prefixed bytes).
+  const std::size_t start = out_.size();
+  const std::size_t content = begin_record(out_, Opcode::kChunk);
+  put_u64(out_, index.start_time);
+  put_u64(out_, index.end_time);
+  put_u64(out_, chunk_.size());
+  put_u32(out_, crc32(chunk_));
+  put_string(out_, compression);
+  put_u64(out_, records.size());
+  out_.append(records);
+  end_record(out_, content);
+  index.length = out_.size() - start;
+
+  // One MessageIndex for each channel with messages in the chunk, by channel id.
+  const std::uint64_t indexes_start = offset();
+  for (auto& [id, state] : channels_) {
+    if (state.index.empty()) continue;
+    index.message_index_offsets.emplace_back(id, offset());
+    const std::size_t index_content = begin_record(out_, Opcode::kMessageIndex);
+    put_u16(out_, id);
+    put_u32(out_, static_cast<std::uint32_t>(state.index.size() * 16));
+    for (const auto& [time, at] : state.index) {
+      put_u64(out_, time);
+      put_u64(out_, at);
+    }
+    end_record(out_, index_content);
+    state.index.clear();
+  }
+  index.message_index_length = offset() - indexes_start;
+  chunk_indexes_.push_back(std::move(index));
+
+  chunk_.clear();
+  chunk_has_messages_ = false;
+}
+
+void Writer::update_data_crc() {
+  data_crc_ = crc32(std::string_view(out_).substr(data_crc_done_), data_crc_);
+  data_crc_done_ = out_.size();
+}
+
+std::string Writer::take_bytes() {
+  if (!finished_) update_data_crc();
+  written_ += out_.size();
+  data_crc_done_ = 0;
+  std::string bytes;
+  bytes.swap(out_);
+  out_.reserve(options_.chunk_bytes / 4 + 4096);
+  return bytes;
+}
+
+void Writer::finish() {
+  check_open();
+  flush_chunk();
+  update_data_crc();
+  finished_ = true;
+  {
+    const std::size_t content = begin_record(out_, Opcode::kDataEnd);
+    put_u32(out_, data_crc_);
+    end_record(out_, content);
+  }
+
+  // The summary, grouped by opcode; each group's place goes into a Summary Offset.
+  const std::size_t summary_start = out_.size();
+  struct Group {
+    Opcode opcode;
+    std::uint64_t start;
+    std::uint64_t length;
+  };
+  std::vector<Group> groups;
+  const auto group = [&](Opcode opcode, auto&& write) {
+    const std::uint64_t start = offset();
+    write();
+    if (offset() > start) groups.push_back({opcode, start, offset() - start});
+  };
+  group(Opcode::kSchema, [&] {
+    for (const auto& [id, schema] : schemas_) put_schema(out_, schema);
+  });
+  group(Opcode::kChannel, [&] {
+    for (const auto& [id, state] : channels_) put_channel(out_, state.channel);
+  });
+  group(Opcode::kChunkIndex, [&] {
+    for (const ChunkIndex& index : chunk_indexes_) {
+      const std::size_t content = begin_record(out_, Opcode::kChunkIndex);
+      put_u64(out_, index.start_time);
+      put_u64(out_, index.end_time);
+      put_u64(out_, index.offset);
+      put_u64(out_, index.length);
+      put_u32(out_, static_cast<std::uint32_t>(index.message_index_offsets.size() * 10));
+      for (const auto& [id, at] : index.message_index_offsets) {
+        put_u16(out_, id);
+        put_u64(out_, at);
+      }
+      put_u64(out_, index.message_index_length);
+      put_string(out_, options_.compress ? "zstd" : "");
+      put_u64(out_, index.compressed_size);
+      put_u64(out_, index.uncompressed_size);
+      end_record(out_, content);
+    }
+  });
+  group(Opcode::kMetadataIndex, [&] {
+    for (const MetadataIndex& index : metadata_indexes_) {
+      const std::size_t content = begin_record(out_, Opcode::kMetadataIndex);
+      put_u64(out_, index.offset);
+      put_u64(out_, index.length);
+      put_string(out_, index.name);
+      end_record(out_, content);
+    }
+  });
+  group(Opcode::kStatistics, [&] {
+    const std::size_t content = begin_record(out_, Opcode::kStatistics);
+    put_u64(out_, message_count_);
+    put_u16(out_, static_cast<std::uint16_t>(schemas_.size()));
+    put_u32(out_, static_cast<std::uint32_t>(channels_.size()));
+    put_u32(out_, 0);  // attachments
+    put_u32(out_, static_cast<std::uint32_t>(metadata_indexes_.size()));
+    put_u32(out_, static_cast<std::uint32_t>(chunk_indexes_.size()));
+    put_u64(out_, message_count_ > 0 ? start_time_ : 0);
+    put_u64(out_, message_count_ > 0 ? end_time_ : 0);
+    put_u32(out_, static_cast<std::uint32_t>(channels_.size() * 10));
+    for (const auto& [id, state] : channels_) {
+      put_u16(out_, id);
+      put_u64(out_, state.message_count);
+    }
+    end_record(out_, content);
+  });
+
+  const std::uint64_t summary_offset_start = offset();
+  for (const Group& g : groups) {
+    const std::size_t content = begin_record(out_, Opcode::kSummaryOffset);
+    put_u8(out_, static_cast<std::uint8_t>(g.opcode));
+    put_u64(out_, g.start);
+    put_u64(out_, g.length);
+    end_record(out_, content);
+  }
+
+  // Footer: summary_start u64, summary_offset_start u64, summary_crc u32 over the summary,
+  // its offsets and the footer up to the CRC.
+  const std::uint64_t summary_start_offset = written_ + summary_start;
+  put_u8(out_, static_cast<std::uint8_t>(Opcode::kFooter));
+  put_u64(out_, 8 + 8 + 4);
+  put_u64(out_, summary_start_offset);
+  put_u64(out_, summary_offset_start);
+  put_u32(out_, crc32(std::string_view(out_).substr(summary_start)));
+  out_.append(kMagic);
+}
+
+std::string Writer::finish_and_take() {
+  finish();
+  return take_bytes();
+}
+
+}  // namespace ddrive::api::mcap
