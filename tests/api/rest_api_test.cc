@@ -183,6 +183,17 @@ TEST_F(RestApi, SessionLifecycle) {
   EXPECT_EQ(std::count(csv.body.begin(), csv.body.end(), '\n'), 41);
   expect_problem(call(Method::kGet, "/api/v1/sessions/" + id + "/frames?from=-1"), 422);
 
+  // The run as MCAP: the magic first and last, a file name, 404 for an unknown id.
+  const Response mcap = call(Method::kGet, "/api/v1/sessions/" + id + "/mcap");
+  EXPECT_EQ(mcap.status, 200);
+  EXPECT_EQ(mcap.content_type, "application/octet-stream");
+  ASSERT_GT(mcap.body.size(), 16U);
+  EXPECT_EQ(mcap.body.substr(0, 8), std::string("\x89MCAP0\r\n", 8));
+  EXPECT_EQ(mcap.body.substr(mcap.body.size() - 8), std::string("\x89MCAP0\r\n", 8));
+  EXPECT_EQ(*mcap.header("Content-Disposition"),
+            "attachment; filename=\"session-" + id + ".mcap\"");
+  expect_problem(call(Method::kGet, "/api/v1/sessions/nobody/mcap"), 404);
+
   call_json(Method::kPost, "/api/v1/sessions/" + id + "/reset");
   EXPECT_EQ(call(Method::kDelete, "/api/v1/sessions/" + id).status, 204);
   expect_problem(call(Method::kGet, "/api/v1/sessions/" + id), 404);

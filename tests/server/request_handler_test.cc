@@ -117,5 +117,37 @@ TEST_F(RequestHandler, WithoutAWebDirectoryAPageIsA404) {
   EXPECT_EQ(answer(api::Method::kGet, "/index.html").response.status, 404);
 }
 
+TEST_F(RequestHandler, TheFoxgloveUpgradeTakesTheTokenTheOriginRulesAndTheSubprotocol) {
+  const auto foxglove = [this](std::string_view target, std::string_view protocols,
+                               std::string_view origin = {}, bool upgrade = true) {
+    IncomingRequest in;
+    in.request.method = api::Method::kGet;
+    api::set_target(in.request, target);
+    in.request.websocket_upgrade = upgrade;
+    in.host = "127.0.0.1:8080";
+    in.origin = origin;
+    in.websocket_protocol = protocols;
+    in.client = "10.0.0.7";
+    return handle_request(state_, in);
+  };
+  const HttpAnswer ok = foxglove("/foxglove?token=t0k3n", "foxglove.websocket.v1");
+  EXPECT_EQ(ok.next, HttpAnswer::Next::kUpgrade);
+  EXPECT_TRUE(ok.foxglove);
+  EXPECT_FALSE(ok.session);
+  EXPECT_EQ(foxglove("/foxglove", "foxglove.websocket.v1").response.status, 401);
+  EXPECT_EQ(foxglove("/foxglove?token=nope", "foxglove.websocket.v1").response.status, 401);
+  EXPECT_EQ(foxglove("/foxglove?token=t0k3n", "foxglove.websocket.v1", "http://other.example")
+                .response.status,
+            403);
+  EXPECT_TRUE(
+      foxglove("/foxglove?token=t0k3n", "foxglove.websocket.v1", "http://tuner.example").foxglove);
+  const HttpAnswer no_protocol = foxglove("/foxglove?token=t0k3n", "");
+  EXPECT_EQ(no_protocol.response.status, 400);
+  EXPECT_TRUE(no_protocol.close);
+  const HttpAnswer plain = foxglove("/foxglove?token=t0k3n", "", {}, false);
+  EXPECT_EQ(plain.response.status, 426);
+  EXPECT_TRUE(has_header(plain.response, "Upgrade", "websocket"));
+}
+
 }  // namespace
 }  // namespace ddrive::server
