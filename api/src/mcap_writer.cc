@@ -5,15 +5,17 @@
 #include <array>
 #include <bit>
 #include <cstring>
+#include <memory>
 #include <stdexcept>
 
 namespace ddrive::api::mcap {
 namespace {
 
-// CRC-32 by slicing-by-8 (Intel's, as in zlib's braided variant): eight tables, eight bytes a
-// step. table[0] is the classic byte table; table[k][b] is table[0][b] advanced by k zero bytes.
+// CRC-32 by slicing-by-16 (Intel's slicing-by-8, twice as wide): sixteen tables, sixteen bytes
+// a step. table[0] is the classic byte table; table[k][b] is table[0][b] advanced by k zero
+// bytes. 16 KiB of tables: they stay in L1.
 struct CrcTables {
-  std::array<std::array<std::uint32_t, 256>, 8> table{};
+  std::array<std::array<std::uint32_t, 256>, 16> table{};
   constexpr CrcTables() {
     for (std::uint32_t b = 0; b < 256; ++b) {
       std::uint32_t crc = b;
@@ -21,7 +23,7 @@ struct CrcTables {
       table[0][b] = crc;
     }
     for (std::uint32_t b = 0; b < 256; ++b) {
-      for (std::size_t k = 1; k < 8; ++k) {
+      for (std::size_t k = 1; k < 16; ++k) {
         const std::uint32_t previous = table[k - 1][b];
         table[k][b] = (previous >> 8) ^ table[0][previous & 0xFFU];
       }
@@ -99,30 +101,51 @@ std::uint32_t crc32(std::string_view bytes, std::uint32_t crc) noexcept {
   crc = ~crc;
   const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
   std::size_t n = bytes.size();
-  while (n >= 8) {
-    std::uint32_t low = 0;
-    std::uint32_t high = 0;
-    std::memcpy(&low, p, 4);
-    std::memcpy(&high, p + 4, 4);
-    low ^= crc;
-    crc = t[7][low & 0xFFU] ^ t[6][(low >> 8) & 0xFFU] ^ t[5][(low >> 16) & 0xFFU] ^
-          t[4][low >> 24] ^ t[3][high & 0xFFU] ^ t[2][(high >> 8) & 0xFFU] ^
-          t[1][(high >> 16) & 0xFFU] ^ t[0][high >> 24];
-    p += 8;
-    n -= 8;
+  while (n >= 16) {
+    std::uint32_t w[4];
+    std::memcpy(w, p, 16);
+    w[0] ^= crc;
+    crc = t[15][w[0] & 0xFFU] ^ t[14][(w[0] >> 8) & 0xFFU] ^ t[13][(w[0] >> 16) & 0xFFU] ^
+          t[12][w[0] >> 24] ^ t[11][w[1] & 0xFFU] ^ t[10][(w[1] >> 8) & 0xFFU] ^
+          t[9][(w[1] >> 16) & 0xFFU] ^ t[8][w[1] >> 24] ^ t[7][w[2] & 0xFFU] ^
+          t[6][(w[2] >> 8) & 0xFFU] ^ t[5][(w[2] >> 16) & 0xFFU] ^ t[4][w[2] >> 24] ^
+          t[3][w[3] & 0xFFU] ^ t[2][(w[3] >> 8) & 0xFFU] ^ t[1][(w[3] >> 16) & 0xFFU] ^
+          t[0][w[3] >> 24];
+    p += 16;
+    n -= 16;
   }
   while (n-- > 0) crc = (crc >> 8) ^ t[0][(crc ^ *p++) & 0xFFU];
   return ~crc;
 }
 
-struct Writer::ZstdContext {
+namespace {
+
+// One zstd context and output buffer a thread, kept between files: a context's workspace is
+// a few hundred KiB, and a file of a few chunks would otherwise spend more time allocating
+// and faulting it in than compressing.
+struct ZstdScratch {
   ZSTD_CCtx* context = ZSTD_createCCtx();
-  ~ZstdContext() { ZSTD_freeCCtx(context); }
+  std::unique_ptr<char[]> buffer;
+  std::size_t capacity = 0;
+  ~ZstdScratch() { ZSTD_freeCCtx(context); }
+  char* room(std::size_t bytes) {
+    if (bytes > capacity) {
+      buffer = std::make_unique_for_overwrite<char[]>(bytes);
+      capacity = bytes;
+    }
+    return buffer.get();
+  }
 };
 
-Writer::Writer(WriterOptions options)
-    : options_(std::move(options)), zstd_(std::make_unique<ZstdContext>()) {
-  if (!zstd_->context) throw std::runtime_error("zstd: cannot create a compression context");
+ZstdScratch& zstd_scratch() {
+  thread_local ZstdScratch scratch;
+  if (!scratch.context) throw std::runtime_error("zstd: cannot create a compression context");
+  return scratch;
+}
+
+}  // namespace
+
+Writer::Writer(WriterOptions options) : options_(std::move(options)) {
   out_.reserve(options_.chunk_bytes / 4 + 4096);
   chunk_.reserve(options_.chunk_bytes + 4096);
   out_.append(kMagic);
@@ -213,15 +236,15 @@ void Writer::flush_chunk() {
   std::string_view records = chunk_;
   std::string_view compression;
   if (options_.compress) {
-    compressed_.resize(ZSTD_compressBound(chunk_.size()));
-    const std::size_t size =
-        ZSTD_compressCCtx(zstd_->context, compressed_.data(), compressed_.size(), chunk_.data(),
-                          chunk_.size(), options_.zstd_level);
+    ZstdScratch& zstd = zstd_scratch();
+    const std::size_t bound = ZSTD_compressBound(chunk_.size());
+    char* room = zstd.room(bound);
+    const std::size_t size = ZSTD_compressCCtx(zstd.context, room, bound, chunk_.data(),
+                                               chunk_.size(), options_.zstd_level);
     if (ZSTD_isError(size)) {
       throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(size));
     }
-    compressed_.resize(size);
-    records = compressed_;
+    records = std::string_view(room, size);
     compression = "zstd";
   }
   index.compressed_size = records.size();

@@ -123,9 +123,10 @@ TEST_F(WriterRecords, StartsAndEndsWithTheMagicAndTheFooterPointsAtTheSummary) {
   const auto summary_crc = c.read<std::uint32_t>();
   ASSERT_GT(summary_start, 0U);
   ASSERT_GT(summary_offset_start, summary_start);
-  // The CRC covers the summary, its offsets and the footer up to the CRC itself.
+  // The CRC covers the summary, its offsets and the footer up to the CRC: opcode (1), length
+  // (8), summary_start (8), summary_offset_start (8).
   EXPECT_EQ(summary_crc, mcap::crc32(std::string_view(file_).substr(summary_start,
-                                                                    footer + 17 - summary_start)));
+                                                                    footer + 25 - summary_start)));
 
   // Every summary offset names a group of records of its opcode, back to back.
   const auto offsets = records(file_, summary_offset_start, footer);

@@ -80,6 +80,32 @@ void BM_Mcap60sUncompressed(benchmark::State& state) {
 }
 BENCHMARK(BM_Mcap60sUncompressed)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
+// The compression level's share: zstd's fastest positive level (1, the default) against its
+// faster negative ones, and the bytes each makes.
+void BM_Mcap60sZstdLevel(benchmark::State& state) {
+  const RunConfig run = config(false);
+  const std::string config_json = dump(encode_config(run));
+  std::size_t bytes = 0;
+  mcap::WriterOptions options;
+  options.zstd_level = static_cast<int>(state.range(1));
+  for (auto _ : state) {
+    RunMcap file(run, config_json, {}, options);
+    for (const Frame& frame : frames(false)) file.add(frame);
+    file.finish(kEnd);
+    const std::string out = file.take_bytes();
+    bytes = out.size();
+    benchmark::DoNotOptimize(out.data());
+  }
+  report(state, bytes);
+}
+BENCHMARK(BM_Mcap60sZstdLevel)
+    ->Args({0, 3})
+    ->Args({0, 1})
+    ->Args({0, -1})
+    ->Args({0, -3})
+    ->Args({0, -7})
+    ->Unit(benchmark::kMillisecond);
+
 // A stored run: the frames as JSON text, decoded one by one into the file.
 void BM_Mcap60sFromStoredJson(benchmark::State& state) {
   const bool realistic = state.range(0) != 0;

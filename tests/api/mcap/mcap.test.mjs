@@ -159,14 +159,14 @@ test('a finished session: every frame back, the config in the metadata, the end 
 });
 
 test('a path run on the realistic plant: the true pose, the waypoints reached, their discs', async () => {
-  const waypoints = [{ x: 0.5, y: 0 }, { x: 1, y: 0.5 }, { x: 0.5, y: 1 }];
+  const waypoints = [[0.5, 0], [1, 0.5], [0.5, 1]];
   const id = await finishedSession({ mode: 'path', duration: 60, path: { waypoints }, plant: REALISTIC });
   const { frames } = await ok('GET', `/api/v1/sessions/${id}/frames`);
   const { byTopic } = await checkFile(await bytes(`/api/v1/sessions/${id}/mcap`), frames, { truePose: true });
   const messages = byTopic.get('/ddrive/log').map((l) => l.data.message);
   assert.ok(messages.includes('waypoint 0 reached'), messages.join('; '));
   const entity = byTopic.get('/ddrive/scene')[0].data.entities[0];
-  assert.deepEqual(entity.lines[0].points.map((p) => [p.x, p.y]), waypoints.map((w) => [w.x, w.y]));
+  assert.deepEqual(entity.lines[0].points.map((p) => [p.x, p.y]), waypoints);
   assert.equal(entity.cylinders.length, 3);
   assert.equal(entity.cylinders[2].size.x, 0.1);  // 2 x the 5 cm tolerance
 });

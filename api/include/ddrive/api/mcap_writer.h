@@ -155,9 +155,6 @@ class Writer {
   std::uint64_t chunk_start_time_ = 0;
   std::uint64_t chunk_end_time_ = 0;
   bool chunk_has_messages_ = false;
-  std::string compressed_;  // reused between chunks
-  struct ZstdContext;
-  std::unique_ptr<ZstdContext> zstd_;
 
   std::map<std::uint16_t, Schema> schemas_;
   std::map<std::uint16_t, ChannelState> channels_;
