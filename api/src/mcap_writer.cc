@@ -193,12 +193,16 @@ void Writer::write_message(std::uint16_t channel_id, std::uint32_t sequence, std
   state.index.emplace_back(log_time, chunk_.size());
   ++state.message_count;
   // Message: channel_id u16, sequence u32, log_time u64, publish_time u64, data (the rest).
-  put_u8(chunk_, static_cast<std::uint8_t>(Opcode::kMessage));
-  put_u64(chunk_, 2 + 4 + 8 + 8 + data.size());
-  put_u16(chunk_, channel_id);
-  put_u32(chunk_, sequence);
-  put_u64(chunk_, log_time);
-  put_u64(chunk_, publish_time);
+  // The 31 bytes before the data go in one append.
+  char header[1 + 8 + 2 + 4 + 8 + 8];
+  const std::uint64_t length = 2 + 4 + 8 + 8 + data.size();
+  header[0] = static_cast<char>(Opcode::kMessage);
+  std::memcpy(header + 1, &length, 8);
+  std::memcpy(header + 9, &channel_id, 2);
+  std::memcpy(header + 11, &sequence, 4);
+  std::memcpy(header + 15, &log_time, 8);
+  std::memcpy(header + 23, &publish_time, 8);
+  chunk_.append(header, sizeof header);
   chunk_.append(data);
 
   if (!chunk_has_messages_ || log_time < chunk_start_time_) chunk_start_time_ = log_time;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "ddrive/api/frame_codec.h"
 #include "ddrive/api/json_input.h"
@@ -225,13 +226,30 @@ std::uint64_t run_time_ns(double t) {
 }
 
 void append_pose_in_frame(std::string& out, double t, double x, double y, double theta) {
-  out += R"({"timestamp":)";
-  put_time(out, t);
-  out += R"(,"frame_id":")";
-  out += kWorldFrame;
-  out += R"(","pose":)";
-  put_pose(out, x, y, theta);
-  out += '}';
+  // One stack buffer, one append (poses are two of a frame's four messages): 4 doubles, 2
+  // integers and the keys, well within 512 bytes.
+  const std::uint64_t ns = run_time_ns(t);
+  char buffer[512];
+  char* at = buffer;
+  const auto text = [&at](std::string_view piece) {
+    std::memcpy(at, piece.data(), piece.size());
+    at += piece.size();
+  };
+  text(R"({"timestamp":{"sec":)");
+  at = write_integer(at, static_cast<long>(ns / 1000000000U));
+  text(R"(,"nsec":)");
+  at = write_integer(at, static_cast<long>(ns % 1000000000U));
+  static_assert(kWorldFrame == "world");
+  text(R"(},"frame_id":"world","pose":{"position":{"x":)");
+  at = write_number(at, x);
+  text(R"(,"y":)");
+  at = write_number(at, y);
+  text(R"(,"z":0},"orientation":{"x":0,"y":0,"z":)");
+  at = write_number(at, std::sin(theta / 2.0));
+  text(R"(,"w":)");
+  at = write_number(at, std::cos(theta / 2.0));
+  text("}}}");
+  out.append(buffer, at);
 }
 
 void append_scene_update(std::string& out, const RunConfig& config, double t) {
