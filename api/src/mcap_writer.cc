@@ -137,6 +137,13 @@ struct ZstdScratch {
   }
 };
 
+// The chunk buffer a thread's last writer let go: a chunk is a quarter MiB, and the next file
+// written on the thread takes it back instead of faulting in a fresh one.
+std::string& spare_chunk() {
+  thread_local std::string spare;
+  return spare;
+}
+
 ZstdScratch& zstd_scratch() {
   thread_local ZstdScratch scratch;
   if (!scratch.context) throw std::runtime_error("zstd: cannot create a compression context");
@@ -146,6 +153,8 @@ ZstdScratch& zstd_scratch() {
 }  // namespace
 
 Writer::Writer(WriterOptions options) : options_(std::move(options)) {
+  chunk_.swap(spare_chunk());
+  chunk_.clear();
   out_.reserve(options_.chunk_bytes / 4 + 4096);
   chunk_.reserve(options_.chunk_bytes + 4096);
   out_.append(kMagic);
@@ -155,7 +164,10 @@ Writer::Writer(WriterOptions options) : options_(std::move(options)) {
   end_record(out_, content);
 }
 
-Writer::~Writer() = default;
+Writer::~Writer() {
+  std::string& spare = spare_chunk();
+  if (chunk_.capacity() > spare.capacity()) spare.swap(chunk_);
+}
 
 void Writer::check_open() const {
   if (finished_) throw std::invalid_argument("mcap: the file is finished");
@@ -243,8 +255,13 @@ void Writer::flush_chunk() {
     ZstdScratch& zstd = zstd_scratch();
     const std::size_t bound = ZSTD_compressBound(chunk_.size());
     char* room = zstd.room(bound);
-    const std::size_t size = ZSTD_compressCCtx(zstd.context, room, bound, chunk_.data(),
-                                               chunk_.size(), options_.zstd_level);
+    ZSTD_CCtx_reset(zstd.context, ZSTD_reset_session_and_parameters);
+    ZSTD_CCtx_setParameter(zstd.context, ZSTD_c_compressionLevel, options_.zstd_level);
+    if (options_.zstd_hash_log > 0) {
+      ZSTD_CCtx_setParameter(zstd.context, ZSTD_c_hashLog, options_.zstd_hash_log);
+    }
+    const std::size_t size =
+        ZSTD_compress2(zstd.context, room, bound, chunk_.data(), chunk_.size());
     if (ZSTD_isError(size)) {
       throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(size));
     }

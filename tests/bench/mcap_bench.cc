@@ -80,14 +80,16 @@ void BM_Mcap60sUncompressed(benchmark::State& state) {
 }
 BENCHMARK(BM_Mcap60sUncompressed)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
-// The compression level's share: zstd's fastest positive level (1, the default) against its
-// faster negative ones, and the bytes each makes.
+// The compression's share: zstd's fastest positive level (1, the default) with its own match
+// table (hash_log 0: 2^14 entries) and smaller ones (13, the default), against its faster
+// negative levels, and the bytes each makes.
 void BM_Mcap60sZstdLevel(benchmark::State& state) {
   const RunConfig run = config(false);
   const std::string config_json = dump(encode_config(run));
   std::size_t bytes = 0;
   mcap::WriterOptions options;
   options.zstd_level = static_cast<int>(state.range(1));
+  options.zstd_hash_log = static_cast<int>(state.range(2));
   for (auto _ : state) {
     RunMcap file(run, config_json, {}, options);
     for (const Frame& frame : frames(false)) file.add(frame);
@@ -99,11 +101,15 @@ void BM_Mcap60sZstdLevel(benchmark::State& state) {
   report(state, bytes);
 }
 BENCHMARK(BM_Mcap60sZstdLevel)
-    ->Args({0, 3})
-    ->Args({0, 1})
-    ->Args({0, -1})
-    ->Args({0, -3})
-    ->Args({0, -7})
+    ->ArgNames({"realistic", "level", "hash_log"})
+    ->Args({0, 3, 0})
+    ->Args({0, 1, 0})
+    ->Args({0, 1, 13})
+    ->Args({0, 1, 12})
+    ->Args({0, -1, 0})
+    ->Args({0, -1, 12})
+    ->Args({0, -3, 0})
+    ->Args({0, -7, 0})
     ->Unit(benchmark::kMillisecond);
 
 // A stored run: the frames as JSON text, decoded one by one into the file.
