@@ -10,7 +10,7 @@
 //   /ddrive/scene      foxglove.SceneUpdate  the reference curve, or the waypoints' polyline
 //                                            with a disc of the reach tolerance at each
 //   /ddrive/log        foxglove.Log          the run's events and faults
-// Poses are in the frame "world" (x east, y north, z up; the heading a rotation about z).
+// Poses are in the frame "world": the run's x, y plane at z = 0, the heading a rotation about z.
 // The run's config (encode_config) is the metadata record "ddrive.config", key "config".
 #pragma once
 
