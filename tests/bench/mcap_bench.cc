@@ -81,8 +81,8 @@ void BM_Mcap60sUncompressed(benchmark::State& state) {
 BENCHMARK(BM_Mcap60sUncompressed)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 // The compression's share: zstd's fastest positive level (1, the default) with its own match
-// table (hash_log 0: 2^14 entries) and smaller ones (13, the default), against its faster
-// negative levels, and the bytes each makes.
+// table (hash_log 0: 2^14 entries, the default) and smaller ones, against its faster negative
+// levels, and the bytes each makes.
 void BM_Mcap60sZstdLevel(benchmark::State& state) {
   const RunConfig run = config(false);
   const std::string config_json = dump(encode_config(run));

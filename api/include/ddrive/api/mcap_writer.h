@@ -72,10 +72,9 @@ struct WriterOptions {
   std::size_t chunk_bytes = 256 * 1024;  // [bytes] of uncompressed records before a chunk closes
   bool compress = true;                  // zstd; false: chunks stored as they are
   int zstd_level = 1;                    // ZSTD_compress's level (1: fastest of the positive ones)
-  // zstd's match finder table, log2 of its entries (0: the level's own, 14 at level 1 for a
-  // 256 KiB chunk). 2^13 entries (32 KiB) stay in L1: a 60 s run's file in 0.80 of the time
-  // at the same size (tests/bench/mcap_bench.cc).
-  int zstd_hash_log = 13;
+  // zstd's match finder table, log2 of its entries (0: the level's own, 2^14 at level 1 for a
+  // 256 KiB chunk); tests/bench/mcap_bench.cc compares smaller ones.
+  int zstd_hash_log = 0;
 };
 
 class Writer {
