@@ -19,6 +19,7 @@ add_library(ddrive_core STATIC
   src/simulation.cc
   src/calibration.cc
   src/scenarios.cc
+  src/box_qp.cc
 )
 add_library(ddrive::core ALIAS ddrive_core)
 target_include_directories(ddrive_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
