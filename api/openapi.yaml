@@ -1503,6 +1503,36 @@ components:
           oneOf:
             - $ref: '#/components/schemas/PlantConfig'
             - type: 'null'
+        control: {$ref: '#/components/schemas/ControlConfig'}
+    ControlConfig:
+      type: object
+      additionalProperties: false
+      description: The control law, and the controller's belief about the robot.
+      properties:
+        law:
+          description: |
+            `lqr`: the report's LQR (LQI with `lqr.integral`), the default; `mpc`: linear
+            time-varying MPC along the reference (refused with 422 by a build without it)
+          enum: [lqr, mpc]
+        horizon: {type: integer, minimum: 1, maximum: 100, description: '[steps] MPC''s prediction horizon, default 20'}
+        max_iterations: {type: integer, minimum: 1, maximum: 100000, description: 'MPC''s QP iterations per step before it falls back to the LQR law, default 30'}
+        model:
+          description: The robot's dynamics as the controller believes them; absent (or null) for the report's kinematic model.
+          oneOf:
+            - $ref: '#/components/schemas/ControlModel'
+            - type: 'null'
+    ControlModel:
+      type: object
+      additionalProperties: false
+      description: |
+        The wheels' first-order lag and the command's latency, as the realistic plant has them
+        (`plant.motor_lag`, `plant.latency`). With them the LQR law acts on the pose predicted
+        for the moment its command reaches the wheels (from the commands still in flight and the
+        wheels' lag state), and its gain is designed with the wheel speeds as states. Both zero
+        (the defaults) is the report's law, frame for frame.
+      properties:
+        motor_lag: {type: number, minimum: 0, maximum: 1, description: '[s] time constant of each wheel''s speed, default 0'}
+        latency: {type: number, minimum: 0, maximum: 1, description: '[s] from a command leaving the controller to the wheels, default 0'}
     TimeScaling:
       type: object
       additionalProperties: false
@@ -1599,7 +1629,7 @@ components:
       allOf:
         - $ref: '#/components/schemas/Config'
         - type: object
-          required: [mode, dt, duration, robot, initial_pose, lqr, trajectory, path, tolerance, constraints]
+          required: [mode, dt, duration, robot, initial_pose, lqr, trajectory, path, tolerance, constraints, control]
           properties:
             plant: {$ref: '#/components/schemas/EffectivePlantConfig'}
     # ---- frames and metrics -------------------------------------------------------------

@@ -35,7 +35,10 @@ constexpr std::pair<std::string_view, AntiWindup> kAntiWindupNames[] = {
     {"none", AntiWindup::kNone}};
 constexpr std::pair<std::string_view, PathFollower> kFollowerNames[] = {
     {"heading", PathFollower::kHeading}, {"crosstrack", PathFollower::kCrosstrack}};
+constexpr std::pair<std::string_view, ControlLaw> kControlLawNames[] = {{"lqr", ControlLaw::kLqr},
+                                                                        {"mpc", ControlLaw::kMpc}};
 constexpr Names<PoseSource> kPoseSources{kPoseSourceNames};
+constexpr Names<ControlLaw> kControlLaws{kControlLawNames};
 constexpr Names<TimeScalingMode> kTimeScalingModes{kTimeScalingNames};
 constexpr Names<Allocation> kAllocations{kAllocationNames};
 constexpr Names<AntiWindup> kAntiWindups{kAntiWindupNames};
@@ -238,6 +241,29 @@ void decode_integral(const json& value, IntegralConfig& integral) {
   fields.choice("anti_windup", integral.anti_windup, kAntiWindups);
 }
 
+void decode_control(const json& value, ControlConfig& control) {
+  const JsonFields fields(value, "/control", {"law", "horizon", "max_iterations", "model"});
+  fields.choice("law", control.law, kControlLaws);
+  fields.integer("horizon", control.horizon, 1.0, ConfigLimits::kMaxHorizon);
+  fields.integer("max_iterations", control.max_iterations, 1.0, ConfigLimits::kMaxMpcIterations);
+  if (const json* model = fields.find("model"); model && !model->is_null()) {
+    const JsonFields model_fields(*model, "/control/model", {"motor_lag", "latency"});
+    ControlModel& belief = control.model.emplace();
+    model_fields.number("motor_lag", belief.motor_lag);
+    model_fields.number("latency", belief.latency);
+  }
+}
+
+json encode_control(const ControlConfig& control) {
+  json out{{"law", name_of(control.law, kControlLaws)},
+           {"horizon", control.horizon},
+           {"max_iterations", control.max_iterations}};
+  if (control.model) {
+    out["model"] = {{"motor_lag", control.model->motor_lag}, {"latency", control.model->latency}};
+  }
+  return out;
+}
+
 json encode_curve(const CurveSpec& curve) {
   return json{{"curve", std::string(curve_name(curve.curve))},
               {"amplitude", curve.amplitude},
@@ -250,7 +276,7 @@ RunConfig decode_config(const json& document) {
   RunConfig config;
   const JsonFields root(document, "",
                         {"mode", "dt", "duration", "robot", "initial_pose", "lqr", "trajectory",
-                         "path", "tolerance", "constraints", "plant"});
+                         "path", "tolerance", "constraints", "plant", "control"});
   if (const json* mode = root.find("mode")) {
     if (*mode == "trajectory") {
       config.mode = Mode::kTrajectory;
@@ -317,6 +343,7 @@ RunConfig decode_config(const json& document) {
   if (const json* plant = root.find("plant"); plant && !plant->is_null()) {
     decode_plant(*plant, config.plant.emplace());
   }
+  if (const json* control = root.find("control")) decode_control(*control, config.control);
   validate(config);
   return config;
 }
@@ -403,6 +430,7 @@ json encode_config(const RunConfig& config) {
                                        {"timeout", align->timeout}};
   }
   if (config.plant) document["plant"] = encode_plant(*config.plant);
+  document["control"] = encode_control(config.control);
   return document;
 }
 

@@ -78,6 +78,28 @@ void validate_plant(const PlantConfig& plant) {
   }
 }
 
+void validate_control(const ControlConfig& control) {
+  // MPC plugs in beside the LQR law; until a build has it, asking for it is refused.
+  if (control.law == ControlLaw::kMpc) {
+    reject("/control/law", "\"mpc\" is not available in this build; use \"lqr\"");
+  }
+  if (control.horizon < 1 || control.horizon > ConfigLimits::kMaxHorizon) {
+    reject("/control/horizon", "must be in [1, " + std::to_string(ConfigLimits::kMaxHorizon) +
+                                   "] [steps], got " + std::to_string(control.horizon));
+  }
+  if (control.max_iterations < 1 || control.max_iterations > ConfigLimits::kMaxMpcIterations) {
+    reject("/control/max_iterations", "must be in [1, " +
+                                          std::to_string(ConfigLimits::kMaxMpcIterations) +
+                                          "], got " + std::to_string(control.max_iterations));
+  }
+  if (control.model) {
+    require_range("/control/model/motor_lag", control.model->motor_lag, 0.0,
+                  ConfigLimits::kMaxMotorLag, "[s]");
+    require_range("/control/model/latency", control.model->latency, 0.0, ConfigLimits::kMaxLatency,
+                  "[s]");
+  }
+}
+
 }  // namespace
 
 void validate(const RunConfig& config) {
@@ -137,6 +159,7 @@ void validate(const RunConfig& config) {
   validate_motor("/constraints/motor/right/forward", motor.right.forward);
   validate_motor("/constraints/motor/right/reverse", motor.right.reverse);
   if (config.plant) validate_plant(*config.plant);
+  validate_control(config.control);
 }
 
 }  // namespace ddrive

@@ -205,6 +205,64 @@ TEST(ConfigJson, NamesTheBadAlignField) {
   EXPECT_EQ(rejected_pointer(with("/trajectory/align/gain", 21)), "/trajectory/align/gain");
 }
 
+TEST(ConfigJson, ControlDefaultsToTheReportsLawAndRoundTrips) {
+  const RunConfig defaults = decode_config(json::parse(kExample));
+  EXPECT_EQ(defaults.control.law, ControlLaw::kLqr);
+  EXPECT_EQ(defaults.control.horizon, 20);
+  EXPECT_EQ(defaults.control.max_iterations, 30);
+  EXPECT_FALSE(defaults.control.model.has_value());  // absent: the kinematic model
+  EXPECT_EQ(encode_config(defaults)["control"],
+            json::parse(R"({"law": "lqr", "horizon": 20, "max_iterations": 30})"));
+
+  json document = json::parse(kExample);
+  document["control"] = json::parse(
+      R"({"law": "lqr", "horizon": 7, "max_iterations": 4,
+          "model": {"motor_lag": 0.25, "latency": 0.15}})");
+  const RunConfig config = decode_config(document);
+  EXPECT_EQ(config.control.horizon, 7);
+  EXPECT_EQ(config.control.max_iterations, 4);
+  ASSERT_TRUE(config.control.model.has_value());
+  EXPECT_DOUBLE_EQ(config.control.model->motor_lag, 0.25);
+  EXPECT_DOUBLE_EQ(config.control.model->latency, 0.15);
+  EXPECT_EQ(encode_config(config)["control"], document["control"]);
+  EXPECT_EQ(decode_config(encode_config(config)).control.model->latency, 0.15);
+
+  // A model field left out is zero; null removes the model; a patch changes one field.
+  const RunConfig lag_only =
+      patch_config(RunConfig{}, json::parse(R"({"control": {"model": {"motor_lag": 0.1}}})"));
+  ASSERT_TRUE(lag_only.control.model.has_value());
+  EXPECT_EQ(lag_only.control.model->latency, 0.0);
+  const RunConfig later =
+      patch_config(lag_only, json::parse(R"({"control": {"model": {"latency": 0.2}}})"));
+  EXPECT_EQ(later.control.model->motor_lag, 0.1);
+  EXPECT_EQ(later.control.model->latency, 0.2);
+  EXPECT_FALSE(patch_config(later, json::parse(R"({"control": {"model": null}})"))
+                   .control.model.has_value());
+}
+
+TEST(ConfigJson, NamesTheBadControlField) {
+  EXPECT_EQ(rejected_pointer(with("/control", 3)), "/control");
+  EXPECT_EQ(rejected_pointer(with("/control/gain", 1)), "/control/gain");
+  EXPECT_EQ(rejected_pointer(with("/control/law", "pid")), "/control/law");
+  EXPECT_EQ(rejected_pointer(with("/control/horizon", 0)), "/control/horizon");
+  EXPECT_EQ(rejected_pointer(with("/control/horizon", 101)), "/control/horizon");
+  EXPECT_EQ(rejected_pointer(with("/control/horizon", 2.5)), "/control/horizon");
+  EXPECT_EQ(rejected_pointer(with("/control/horizon", "20")), "/control/horizon");
+  EXPECT_EQ(rejected_pointer(with("/control/max_iterations", 0)), "/control/max_iterations");
+  EXPECT_EQ(rejected_pointer(with("/control/max_iterations", -5)), "/control/max_iterations");
+  EXPECT_EQ(rejected_pointer(with("/control/model", "robot")), "/control/model");
+  EXPECT_EQ(rejected_pointer(with("/control/model/lag", 0.1)), "/control/model/lag");
+  EXPECT_EQ(rejected_pointer(with("/control/model/motor_lag", -0.25)), "/control/model/motor_lag");
+  EXPECT_EQ(rejected_pointer(with("/control/model/latency", 1.5)), "/control/model/latency");
+  EXPECT_EQ(rejected_pointer(with("/control/model/latency", "0.1")), "/control/model/latency");
+  try {
+    decode_config(with("/control/model/latency", 1.5));
+    FAIL() << "accepted a latency beyond 1 s";
+  } catch (const ConfigError& error) {
+    EXPECT_STREQ(error.what(), "/control/model/latency: must be in [0, 1] [s], got 1.5");
+  }
+}
+
 TEST(ConfigJson, NamesTheBadPlantField) {
   EXPECT_EQ(rejected_pointer(with("/plant", 3)), "/plant");
   EXPECT_EQ(rejected_pointer(with("/plant/lag", 0.1)), "/plant/lag");

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace ddrive {
 namespace {
 
@@ -73,6 +75,39 @@ TEST(Config, BoundariesAreInclusive) {
   EXPECT_NO_THROW(validate(c));
   c.dt = 1.0;
   EXPECT_NO_THROW(validate(c));
+}
+
+TEST(Config, NamesTheBadControlField) {
+  RunConfig c;
+  c.control.horizon = 0;
+  expect_field(c, "/control/horizon");
+  c.control.horizon = 101;
+  expect_field(c, "/control/horizon");
+  c = {};
+  c.control.max_iterations = 0;
+  expect_field(c, "/control/max_iterations");
+  c = {};
+  c.control.model = ControlModel{-0.01, 0.0};
+  expect_field(c, "/control/model/motor_lag");
+  c.control.model = ControlModel{0.25, 1.01};
+  expect_field(c, "/control/model/latency");
+  c.control.model = ControlModel{std::nan(""), 0.1};
+  expect_field(c, "/control/model/motor_lag");
+  c = {};
+  c.control.law = ControlLaw::kMpc;
+  expect_field(c, "/control/law");
+}
+
+TEST(Config, ControlBoundariesAreInclusive) {
+  RunConfig c;
+  c.control.horizon = 1;
+  c.control.max_iterations = 1;
+  c.control.model = ControlModel{1.0, 1.0};
+  EXPECT_NO_THROW(validate(c));
+  c.control.horizon = 100;
+  c.control.model = ControlModel{0.0, 0.0};
+  EXPECT_NO_THROW(validate(c));
+  EXPECT_TRUE(c.control.model->none());
 }
 
 }  // namespace

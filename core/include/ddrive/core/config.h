@@ -117,6 +117,28 @@ struct PlantConfig {
   std::uint64_t seed = 1;
 };
 
+// The control law that turns the tracking error into the command.
+enum class ControlLaw {
+  kLqr,  // the report's LQR (LQI with lqr.integral)
+  kMpc,  // linear time-varying MPC along the reference, over `horizon` steps
+};
+
+// The controller's belief about the robot's dynamics, which the realistic plant has as
+// PlantConfig::motor_lag and ::latency. Both zero: the report's kinematic model, exactly.
+struct ControlModel {
+  double motor_lag = 0.0;  // [s], first-order time constant of each wheel's speed; 0 = none
+  double latency = 0.0;    // [s], from a command leaving the controller to the wheels; 0 = none
+
+  bool none() const { return motor_lag == 0.0 && latency == 0.0; }
+};
+
+struct ControlConfig {
+  ControlLaw law = ControlLaw::kLqr;
+  int horizon = 20;         // [steps], MPC's prediction horizon
+  int max_iterations = 30;  // MPC's QP iterations per step before it falls back to the LQR law
+  std::optional<ControlModel> model;  // absent: the report's kinematic model
+};
+
 struct RunConfig {
   Mode mode = Mode::kTrajectory;
   double dt = 0.05;        // [s], Ts
@@ -132,6 +154,7 @@ struct RunConfig {
   ConstraintsConfig constraints;
   // Absent: the report's ideal plant, or its constrained one when constraints are enabled.
   std::optional<PlantConfig> plant;
+  ControlConfig control;
 };
 
 // Limits a config must respect; the API rejects anything outside them.
@@ -146,6 +169,8 @@ struct ConfigLimits {
   static constexpr double kMaxMotorLag = 1.0;    // [s]
   static constexpr double kMaxLatency = 1.0;     // [s]
   static constexpr int kMaxEncoderTicks = 1000000;
+  static constexpr int kMaxHorizon = 100;  // [steps]
+  static constexpr int kMaxMpcIterations = 100000;
   static constexpr double kMaxWheelSpeedNoise = 100.0;                 // [rad/s]
   static constexpr std::uint64_t kMaxSeed = (std::uint64_t{1} << 53);  // exact in a JSON number
 };
