@@ -20,6 +20,7 @@ add_library(ddrive_core STATIC
   src/calibration.cc
   src/scenarios.cc
   src/box_qp.cc
+  src/mpc.cc
 )
 add_library(ddrive::core ALIAS ddrive_core)
 target_include_directories(ddrive_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,0 +1,92 @@
+// Linear time-varying model predictive control along the reference, with the wheels' limits.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "ddrive/core/box_qp.h"
+#include "ddrive/core/feasibility.h"
+#include "ddrive/core/types.h"
+
+namespace ddrive {
+
+// The reference at one stage of the horizon, its direction of travel already chosen
+// (choose_direction): V_d [m/s], theta_d [rad], omega_d [rad/s].
+struct MpcStage {
+  double v_d = 0.0;
+  double theta_d = 0.0;
+  double omega_d = 0.0;
+};
+
+struct MpcStep {
+  UnicycleInput command;      // u_0 = u_d[0] + T z_0, valid when converged
+  bool converged = false;     // the QP converged within max_iterations to a finite answer
+  int iterations = 0;         // of the QP
+  double kkt_residual = 0.0;  // of the QP
+  int active_count = 0;       // wheel speeds at a limit over the horizon
+};
+
+// Over a horizon of N stages k = 0..N-1, with e_0 the tracking error now, the error model of
+// the report's linearization along the reference (A[k], B[k] of linearize() at stage k),
+//
+//   e[k+1] = A[k] e[k] + B[k] (u[k] - u_d[k]),   u[k] = T w[k],
+//   T = [[r/2, r/2], [-r/(2R), r/(2R)]]  (V and omega from the wheel speeds [w_L, w_R]),
+//
+// minimizes over the wheel speeds w[0..N-1] [rad/s]
+//
+//   sum_{k=1}^{N-1} e[k]^T Q e[k] + e[N]^T P e[N] + sum_{k=0}^{N-1} du[k]^T R du[k],
+//   du[k] = u[k] - u_d[k],
+//
+// subject to -reverse limit <= w[k] <= forward limit, per wheel (WheelLimits). P is the DARE's
+// solution at the last stage's (A, B), so that with one stage and no active limit the command
+// is the LQR law's u = -K e + u_d. The decision variables are z[k] = w[k] - w_d[k] with
+// w_d = T^{-1} u_d; the condensed QP has H = G^T Qbar G + blockdiag(T^T R T) (2N x 2N) and
+// g = G^T Qbar F e_0, where e = F e_0 + G z stacks e[1..N] and Qbar = blockdiag(Q, .., Q, P).
+// Each solve starts from the previous answer shifted by one stage (wheel speeds and active set).
+class MpcSolver {
+ public:
+  // `limits` bound the wheels; `bounded` false drops the bounds (an unconstrained plant).
+  // @throws std::invalid_argument if horizon is not in [1, 100] or max_iterations < 1.
+  MpcSolver(const StateMatrix& q, const InputWeight& r, double dt, const RobotGeometry& robot,
+            const WheelLimits& limits, bool bounded, int horizon, int max_iterations);
+
+  // The step's command for the error e_0 and the horizon's `stages` (horizon() of them), with
+  // the terminal weight `p`. Never throws, never allocates.
+  MpcStep solve(const State& e0, const std::vector<MpcStage>& stages,
+                const StateMatrix& p) noexcept;
+
+  // Forgets the warm start (the next solve starts from z = 0, no active bound).
+  void reset() noexcept { warm_ = false; }
+
+  int horizon() const { return horizon_; }
+
+  // The last solve's predicted errors e[1..N] (3N) and wheel speeds w[0..N-1] (2N) [rad/s].
+  const Eigen::VectorXd& predicted_errors() const { return predicted_; }
+  const Eigen::VectorXd& wheel_speeds() const { return wheels_; }
+
+ private:
+  StateMatrix q_;
+  InputWeight r_;
+  double dt_;                 // [s]
+  Eigen::Matrix2d t_;         // [V, omega] = T [w_L, w_R]
+  Eigen::Matrix2d t_inv_;     // T^{-1}
+  Eigen::Matrix2d r_wheels_;  // T^T R T
+  double lower_[2];           // [rad/s], per wheel
+  double upper_[2];           // [rad/s]
+  int horizon_;
+  BoxQpOptions options_;
+  BoxQpSolver qp_;
+  bool warm_ = false;
+  Eigen::MatrixXd g_matrix_;  // G, 3N x 2N
+  Eigen::MatrixXd weighted_;  // Qbar G
+  Eigen::MatrixXd h_;         // H
+  Eigen::VectorXd free_;      // F e_0
+  Eigen::VectorXd gradient_;  // g
+  Eigen::VectorXd lo_, hi_, z_;
+  Eigen::VectorXi active_;
+  Eigen::VectorXd wheels_;     // w = z + w_d of the last answer
+  Eigen::VectorXd predicted_;  // e[1..N] of the last answer
+  Eigen::VectorXd w_d_;        // w_d over the horizon
+};
+
+}  // namespace ddrive

@@ -1,0 +1,123 @@
+// Condensed linear time-varying MPC: the error model's prediction is folded into a dense QP
+// in the wheel speeds alone (condensing), which the box-constrained solver solves each step.
+#include "ddrive/core/mpc.h"
+
+#include <Eigen/LU>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "ddrive/core/linearization.h"
+
+namespace ddrive {
+
+MpcSolver::MpcSolver(const StateMatrix& q, const InputWeight& r, double dt,
+                     const RobotGeometry& robot, const WheelLimits& limits, bool bounded,
+                     int horizon, int max_iterations)
+    : q_(q), r_(r), dt_(dt), horizon_(horizon), qp_(2 * std::max(horizon, 1)) {
+  if (horizon < 1 || horizon > 100)
+    throw std::invalid_argument("MPC: horizon must be in [1, 100], got " + std::to_string(horizon));
+  if (max_iterations < 1)
+    throw std::invalid_argument("MPC: max_iterations must be at least 1, got " +
+                                std::to_string(max_iterations));
+  options_.max_iterations = max_iterations;
+  // V = r (w_L + w_R) / 2, omega = r (w_R - w_L) / (2 R)
+  const double radius = robot.wheel_radius;
+  t_ << 0.5 * radius, 0.5 * radius, -0.5 * radius / robot.half_track,
+      0.5 * radius / robot.half_track;
+  t_inv_ = t_.inverse();  // 2x2 with a closed form; det = r^2 / (2 R) > 0
+  r_wheels_ = t_.transpose() * r_ * t_;
+  const double inf = std::numeric_limits<double>::infinity();
+  lower_[0] = bounded ? -limits.left_reverse : -inf;
+  lower_[1] = bounded ? -limits.right_reverse : -inf;
+  upper_[0] = bounded ? limits.left_forward : inf;
+  upper_[1] = bounded ? limits.right_forward : inf;
+  const Eigen::Index n = 2 * horizon, m = 3 * horizon;
+  g_matrix_ = Eigen::MatrixXd::Zero(m, n);
+  weighted_ = Eigen::MatrixXd::Zero(m, n);
+  h_ = Eigen::MatrixXd::Zero(n, n);
+  free_ = Eigen::VectorXd::Zero(m);
+  predicted_ = Eigen::VectorXd::Zero(m);
+  gradient_ = Eigen::VectorXd::Zero(n);
+  lo_ = Eigen::VectorXd::Zero(n);
+  hi_ = Eigen::VectorXd::Zero(n);
+  z_ = Eigen::VectorXd::Zero(n);
+  wheels_ = Eigen::VectorXd::Zero(n);
+  w_d_ = Eigen::VectorXd::Zero(n);
+  active_ = Eigen::VectorXi::Zero(n);
+}
+
+MpcStep MpcSolver::solve(const State& e0, const std::vector<MpcStage>& stages,
+                         const StateMatrix& p) noexcept {
+  MpcStep out;
+  const int n_stages = horizon_;
+  if (static_cast<int>(stages.size()) < n_stages) return out;
+  for (int k = 0; k < n_stages; ++k) {
+    const MpcStage& stage = stages[static_cast<std::size_t>(k)];
+    const Linearization lin = linearize(stage.v_d, stage.theta_d, dt_);
+    const Eigen::Matrix<double, 3, 2> bt = lin.b * t_;  // B[k] T: the wheels' effect on e
+    const Eigen::Index row = 3 * k;
+    // Free response F e_0: e[k+1] = A[k] e[k] with z = 0.
+    if (k == 0) {
+      free_.segment<3>(row) = lin.a * e0;
+    } else {
+      const State previous = free_.segment<3>(row - 3);
+      free_.segment<3>(row) = lin.a * previous;
+    }
+    // G: block (k, j) = A[k] .. A[j+1] B[j] T for j < k, B[k] T on the diagonal.
+    for (int j = 0; j < k; ++j) {
+      const Eigen::Matrix<double, 3, 2> previous = g_matrix_.block<3, 2>(row - 3, 2 * j);
+      g_matrix_.block<3, 2>(row, 2 * j) = lin.a * previous;
+    }
+    g_matrix_.block<3, 2>(row, 2 * k) = bt;
+    // Qbar G, the block row weighted by Q (P on the last stage).
+    const StateMatrix& weight = k == n_stages - 1 ? p : q_;
+    weighted_.block(row, 0, 3, 2 * (k + 1)).noalias() =
+        weight * g_matrix_.block(row, 0, 3, 2 * (k + 1));
+    // The box on z[k] = w[k] - w_d[k].
+    const Eigen::Vector2d w_d = t_inv_ * Eigen::Vector2d(stage.v_d, stage.omega_d);
+    w_d_.segment<2>(2 * k) = w_d;
+    for (int wheel = 0; wheel < 2; ++wheel) {
+      lo_(2 * k + wheel) = lower_[wheel] - w_d(wheel);
+      hi_(2 * k + wheel) = upper_[wheel] - w_d(wheel);
+    }
+  }
+  // H = G^T Qbar G + blockdiag(T^T R T), g = G^T Qbar F e_0.
+  h_.noalias() = g_matrix_.transpose() * weighted_;
+  for (int k = 0; k < n_stages; ++k) h_.block<2, 2>(2 * k, 2 * k) += r_wheels_;
+  gradient_.noalias() = weighted_.transpose() * free_;
+
+  // The warm start: the last answer's wheel speeds and active set, one stage on; the last
+  // stage repeats its predecessor.
+  const Eigen::Index n = 2 * n_stages;
+  if (warm_) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Eigen::Index from = std::min(i + 2, n - 2 + i % 2);
+      z_(i) = wheels_(from) - w_d_(i);
+      active_(i) = active_(from);
+    }
+  } else {
+    z_.setZero();
+    active_.setZero();
+  }
+  const BoxQpResult result = qp_.solve_unchecked(h_, gradient_, lo_, hi_, z_, active_, options_);
+  out.iterations = result.iterations;
+  out.kkt_residual = result.kkt_residual;
+  out.active_count = result.active_count;
+  if (!result.converged || !z_.allFinite()) {
+    warm_ = false;
+    return out;
+  }
+  wheels_ = z_ + w_d_;
+  predicted_.noalias() = g_matrix_ * z_;
+  predicted_ += free_;
+  // u_0 = u_d[0] + T z_0
+  const Eigen::Vector2d du = t_ * z_.head<2>();
+  out.command = UnicycleInput{stages[0].v_d + du(0), stages[0].omega_d + du(1)};
+  out.converged = std::isfinite(out.command.v) && std::isfinite(out.command.omega);
+  warm_ = out.converged;
+  return out;
+}
+
+}  // namespace ddrive
