@@ -126,6 +126,10 @@ constexpr bool keys_name_the_fields() {
 static_assert(keys_name_the_fields());
 constexpr std::array<std::string_view, 3> kJsonTrueKeys{R"(,"x_true":)", R"(,"y_true":)",
                                                         R"(,"theta_true":)"};
+// Present under the MPC law, after the true pose.
+constexpr std::array<std::string_view, 2> kMpcFields{"mpc_iterations", "mpc_fallback"};
+constexpr std::array<std::string_view, 2> kJsonMpcKeys{R"(,"mpc_iterations":)",
+                                                       R"(,"mpc_fallback":)"};
 
 }  // namespace
 
@@ -147,6 +151,12 @@ void append_frame_json(std::string& out, const Frame& frame) {
       at = write_number(at, values[i]);
     }
   }
+  if (frame.mpc) {
+    at = put(at, kJsonMpcKeys[0]);
+    at = write_integer(at, frame.mpc->iterations);
+    at = put(at, kJsonMpcKeys[1]);
+    at = put(at, frame.mpc->fallback ? "true" : "false");
+  }
   *at++ = '}';
   out.append(buffer, at);
 }
@@ -157,7 +167,7 @@ nlohmann::json frame_to_json(const Frame& frame) {
   return nlohmann::json::parse(text);
 }
 
-std::string csv_header(bool with_true_pose) {
+std::string csv_header(bool with_true_pose, bool with_mpc) {
   std::string out;
   for (std::string_view field : kFields) {
     if (!out.empty()) out += ',';
@@ -169,6 +179,12 @@ std::string csv_header(bool with_true_pose) {
   }
   if (with_true_pose) {
     for (std::string_view field : kTruePoseFields) {
+      out += ',';
+      out += field;
+    }
+  }
+  if (with_mpc) {
+    for (std::string_view field : kMpcFields) {
       out += ',';
       out += field;
     }
@@ -192,6 +208,11 @@ void append_frame_csv(std::string& out, const Frame& frame) {
       *at++ = ',';
       at = write_number(at, pose);
     }
+  }
+  if (frame.mpc) {
+    *at++ = ',';
+    at = write_integer(at, frame.mpc->iterations);
+    at = put(at, frame.mpc->fallback ? ",true" : ",false");
   }
   *at++ = '\n';
   out.append(buffer, at);
@@ -224,6 +245,7 @@ nlohmann::json metrics_to_json(const RunMetrics& metrics) {
       {"waypoint_count", metrics.waypoint_count},
       {"time_to_finish", nullptr},
       {"stop_reason", std::string(stop_reason_name(metrics.stop_reason))},
+      {"mpc_fallbacks", metrics.mpc_fallbacks},
   };
   if (metrics.time_to_finish) out["time_to_finish"] = *metrics.time_to_finish;
   out["path_deviation_rms"] =

@@ -182,7 +182,8 @@ Response handle_frames(const Request& request, Context& context) {
   Response response;
   if (csv) {
     response.content_type = "text/csv; charset=utf-8";
-    response.body = csv_header(!frames.empty() && frames.front().true_pose.has_value());
+    response.body = csv_header(!frames.empty() && frames.front().true_pose.has_value(),
+                               !frames.empty() && frames.front().mpc.has_value());
     response.body.reserve(response.body.size() + frames.size() * 220);
     for (const Frame& frame : frames) append_frame_csv(response.body, frame);
     return response;

@@ -90,7 +90,8 @@ int run(const std::string& config_path, const std::string& csv_path) {
   std::string csv;
   if (csv_file.is_open()) {
     csv.reserve(kCsvChunk + 4096);
-    csv = ddrive::api::csv_header(config.plant.has_value());
+    csv = ddrive::api::csv_header(config.plant.has_value(),
+                                  config.control.law == ddrive::ControlLaw::kMpc);
   }
   ddrive::Simulation simulation(config);
   while (std::optional<ddrive::Frame> frame = simulation.step()) {

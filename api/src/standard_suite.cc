@@ -112,6 +112,8 @@ json build() {
   constexpr const char* kLqi = R"({"lqr": {"integral": {"q": [2, 2]}}})";
   constexpr const char* kCrosstrack = R"({"path": {"follower": "crosstrack"}})";
   constexpr const char* kAlign = R"({"trajectory": {"align": {}}})";
+  constexpr const char* kMpc =
+      R"({"control": {"law": "mpc", "horizon": 20, "max_iterations": 30}})";
   const std::pair<const char*, json> options[] = {
       {"report LQR", json::object()},
       {"desaturate", merged({R"({"constraints": {"allocation": "desaturate"}})"})},
@@ -125,6 +127,10 @@ json build() {
       {"crosstrack + LQI", merged({kCrosstrack, kLqi})},
       {"all: auto, align, turn first, LQI, crosstrack",
        merged({kAuto, kAlign, kTurnFirst, kLqi, kCrosstrack})},
+      // MPC plans moving references only (paths and points keep their LQR follower), and its
+      // allocation (turn first) acts on fallback steps alone.
+      {"MPC", merged({kMpc, kTurnFirst})},
+      {"MPC + auto + align", merged({kMpc, kAuto, kAlign, kTurnFirst, kCrosstrack})},
   };
   json variants = json::array();
   for (const auto& [name, patch] : options)

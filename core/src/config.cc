@@ -79,10 +79,6 @@ void validate_plant(const PlantConfig& plant) {
 }
 
 void validate_control(const ControlConfig& control) {
-  // MPC plugs in beside the LQR law; until a build has it, asking for it is refused.
-  if (control.law == ControlLaw::kMpc) {
-    reject("/control/law", "\"mpc\" is not available in this build; use \"lqr\"");
-  }
   if (control.horizon < 1 || control.horizon > ConfigLimits::kMaxHorizon) {
     reject("/control/horizon", "must be in [1, " + std::to_string(ConfigLimits::kMaxHorizon) +
                                    "] [steps], got " + std::to_string(control.horizon));
@@ -160,6 +156,10 @@ void validate(const RunConfig& config) {
   validate_motor("/constraints/motor/right/reverse", motor.right.reverse);
   if (config.plant) validate_plant(*config.plant);
   validate_control(config.control);
+  // MPC plans along a moving reference's future; on a path or a point the follower's LQR law
+  // acts. Integral action has no place in its plan.
+  if (config.control.law == ControlLaw::kMpc && config.integral)
+    reject("/control/law", "\"mpc\" does not combine with lqr.integral");
 }
 
 }  // namespace ddrive

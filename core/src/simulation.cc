@@ -45,6 +45,7 @@ void MetricsAccumulator::add(const Frame& frame, bool commanded,
   max_error_ = std::max(max_error_, frame.error);
   final_error_ = frame.error;
   if (frame.saturated) ++saturated_;
+  if (frame.mpc && frame.mpc->fallback) ++mpc_fallbacks_;
   if (frame.t >= kLateErrorStart - 1e-9) {
     ++late_steps_;
     late_error_sum_ += frame.error;
@@ -85,6 +86,7 @@ RunMetrics MetricsAccumulator::finish(StopReason reason, const TrackerProgress& 
   metrics.waypoint_count = progress.count;
   metrics.time_to_finish = time_to_finish;
   metrics.stop_reason = reason;
+  metrics.mpc_fallbacks = mpc_fallbacks_;
   return metrics;
 }
 
@@ -131,6 +133,7 @@ Frame Controller::update(const Pose& pose, const std::optional<Pose>& true_pose)
   frame.error = true_pose ? std::hypot(true_pose->x - frame.x_ref, true_pose->y - frame.y_ref)
                           : control.distance;
   frame.waypoint = control.waypoint;
+  frame.mpc = control.mpc;
   if (control.done) {
     // No gain is solved once there: the frame keeps the last one so plots stay continuous.
     frame.k = last_gain_;

@@ -27,8 +27,13 @@ std::unique_ptr<Tracker> make_tracker(const RunConfig& config, const ReferenceTi
     return std::make_unique<PathTracker>(config.path.waypoints, config.path.speed, config.q,
                                          config.r, config.dt, config.tolerance);
   }
+  std::optional<MpcSettings> mpc;
+  if (config.control.law == ControlLaw::kMpc) {
+    mpc = MpcSettings{config.control.horizon, config.control.max_iterations, config.robot,
+                      wheel_limits(config.constraints.motor), config.constraints.enabled};
+  }
   return std::make_unique<TrajectoryTracker>(config.trajectory, config.q, config.r, timing,
-                                             config.tolerance, config.integral);
+                                             config.tolerance, config.integral, mpc);
 }
 
 bool has_two_distinct_waypoints(const std::vector<Waypoint>& waypoints) {
@@ -63,7 +68,8 @@ TrajectoryTracker::TrajectoryTracker(const TrajectoryConfig& reference, const St
 TrajectoryTracker::TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q,
                                      const InputWeight& r, const ReferenceTiming& timing,
                                      double tolerance,
-                                     const std::optional<IntegralConfig>& integral)
+                                     const std::optional<IntegralConfig>& integral,
+                                     const std::optional<MpcSettings>& mpc)
     : reference_(reference.x, reference.y, timing),
       solver_(q, r, timing.dt()),
       point_speed_(reference.point_speed),
@@ -73,6 +79,41 @@ TrajectoryTracker::TrajectoryTracker(const TrajectoryConfig& reference, const St
     start_heading_ = reference_.start_heading();
     if (start_heading_) align_ = reference.align;
   }
+  if (mpc && !integral && !reference_.is_point()) {
+    mpc_.emplace(q, r, timing.dt(), mpc->robot, mpc->limits, mpc->bounded, mpc->horizon,
+                 mpc->max_iterations);
+    preview_.emplace(reference.x, reference.y, timing);
+    ahead_.resize(static_cast<std::size_t>(mpc->horizon) + 1);
+    stages_.resize(static_cast<std::size_t>(mpc->horizon));
+  }
+}
+
+const DesiredState& TrajectoryTracker::ahead(long step) noexcept {
+  const long size = static_cast<long>(ahead_.size());
+  while (ahead_next_ <= step) {
+    ahead_[static_cast<std::size_t>(ahead_next_ % size)] = preview_->at(ahead_next_);
+    ++ahead_next_;
+  }
+  return ahead_[static_cast<std::size_t>(step % size)];
+}
+
+void TrajectoryTracker::mpc_control(long step, double v_d, double omega_d,
+                                    ControlStep& out) noexcept {
+  // The horizon's reference: the step's own, then each step ahead with its direction of
+  // travel chosen against the one before it, as the robot would meet it.
+  const int horizon = mpc_->horizon();
+  stages_[0] = MpcStage{v_d, out.desired.theta, omega_d};
+  for (int j = 1; j < horizon; ++j) {
+    const DesiredState& desired = ahead(step + j);
+    MpcStage& stage = stages_[static_cast<std::size_t>(j)];
+    stage = MpcStage{desired.v, desired.pose.theta, desired.omega};
+    choose_direction(stages_[static_cast<std::size_t>(j - 1)].theta_d, stage.theta_d, stage.v_d);
+  }
+  const MpcStage& last = stages_.back();
+  const StateMatrix p = horizon == 1 ? out.lqr.p : solver_.solve(last.v_d, last.theta_d).p;
+  const MpcStep answer = mpc_->solve(out.error, stages_, p);
+  out.mpc = Frame::Mpc{answer.iterations, !answer.converged};
+  out.command = answer.converged ? answer.command : feedback(out.lqr, out.error, v_d, omega_d);
 }
 
 void TrajectoryTracker::applied(bool saturated) noexcept {
@@ -137,6 +178,10 @@ ControlStep TrajectoryTracker::update(long step, const Pose& pose) noexcept {
     return out;
   }
   out.lqr = solver_.solve(v_d, theta_d);
+  if (mpc_) {
+    mpc_control(step, v_d, desired.omega, out);
+    return out;
+  }
   out.command = feedback(out.lqr, out.error, v_d, desired.omega);
   return out;
 }

@@ -95,7 +95,9 @@ TEST(Config, NamesTheBadControlField) {
   expect_field(c, "/control/model/motor_lag");
   c = {};
   c.control.law = ControlLaw::kMpc;
-  expect_field(c, "/control/law");
+  EXPECT_NO_THROW(validate(c));
+  c.integral = IntegralConfig{};
+  expect_field(c, "/control/law");  // MPC has no integral action
 }
 
 TEST(Config, ControlBoundariesAreInclusive) {

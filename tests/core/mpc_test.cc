@@ -10,6 +10,8 @@
 #include "ddrive/core/linearization.h"
 #include "ddrive/core/lqr.h"
 #include "ddrive/core/model.h"
+#include "ddrive/core/scenarios.h"
+#include "ddrive/core/simulation.h"
 
 namespace ddrive {
 namespace {
@@ -181,6 +183,70 @@ TEST(Mpc, NonFiniteInputIsNotConverged) {
   const std::vector<MpcStage> stages(5, MpcStage{0.2, 0.0, 0.0});
   const MpcStep step = mpc.solve(State(std::nan(""), 0.0, 0.0), stages, StateMatrix::Identity());
   EXPECT_FALSE(step.converged);
+}
+
+}  // namespace
+}  // namespace ddrive
+
+namespace ddrive {
+namespace {
+
+RunConfig slow_figure_eight(ControlLaw law) {
+  RunConfig config = figure_eight_scenario();
+  config.trajectory.x = {Curve::kSin, 1.0, 0.3};
+  config.trajectory.y = {Curve::kSin, 0.5, 0.6};
+  config.constraints.enabled = true;
+  config.constraints.allocation = Allocation::kTurnFirst;
+  config.control.law = law;
+  return config;
+}
+
+// In the loop on the report's constrained plant: every step is the MPC's, none falls back,
+// every wheel command is within the motor map's limits (so none is capped), and the run's
+// summary counts no fallback.
+TEST(MpcLaw, DrivesTheConstrainedPlantWithinItsLimits) {
+  Simulation simulation(slow_figure_eight(ControlLaw::kMpc));
+  const std::vector<Frame> frames = run_to_end(simulation);
+  const WheelLimits limits = wheel_limits(simulation.controller().config().constraints.motor);
+  ASSERT_FALSE(frames.empty());
+  int most_iterations = 0;
+  for (const Frame& frame : frames) {
+    ASSERT_TRUE(frame.mpc.has_value());
+    EXPECT_FALSE(frame.mpc->fallback);
+    most_iterations = std::max(most_iterations, frame.mpc->iterations);
+    EXPECT_LE(frame.omega_left, limits.left_forward + 1e-9);
+    EXPECT_GE(frame.omega_left, -limits.left_reverse - 1e-9);
+    EXPECT_LE(frame.omega_right, limits.right_forward + 1e-9);
+    EXPECT_GE(frame.omega_right, -limits.right_reverse - 1e-9);
+    EXPECT_FALSE(frame.saturated);
+  }
+  EXPECT_LE(most_iterations, 30);
+  EXPECT_EQ(simulation.controller().metrics().mpc_fallbacks, 0);
+}
+
+// The LQR law's frames carry no MPC fields: its runs are the report's, frame for frame.
+TEST(MpcLaw, TheLqrLawHasNoMpcFields) {
+  Simulation simulation(slow_figure_eight(ControlLaw::kLqr));
+  for (const Frame& frame : run_to_end(simulation)) EXPECT_FALSE(frame.mpc.has_value());
+}
+
+// One QP iteration a step is too few where the limits bind: those steps fall back to the LQR
+// law with the configured allocation, the frames say so and the summary counts them.
+TEST(MpcLaw, FallsBackToTheLqrLawAndCountsIt) {
+  RunConfig config = slow_figure_eight(ControlLaw::kMpc);
+  config.control.max_iterations = 1;
+  config.initial_pose = {0.3, -0.2, 1.5};  // far off: the limits bind from the start
+  Simulation simulation(config);
+  const std::vector<Frame> frames = run_to_end(simulation);
+  long fallbacks = 0;
+  for (const Frame& frame : frames) {
+    ASSERT_TRUE(frame.mpc.has_value());
+    if (frame.mpc->fallback) ++fallbacks;
+    EXPECT_TRUE(std::isfinite(frame.v) && std::isfinite(frame.omega));
+  }
+  EXPECT_GT(fallbacks, 0);
+  EXPECT_EQ(simulation.controller().metrics().mpc_fallbacks, fallbacks);
+  EXPECT_EQ(simulation.controller().stop_reason(), StopReason::kDuration);
 }
 
 }  // namespace

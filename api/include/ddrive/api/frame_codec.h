@@ -16,13 +16,14 @@ std::span<const std::string_view> frame_fields();
 
 // Appends one frame as a compact JSON object (no allocation beyond `out`'s growth). The
 // gain is "k": [[k11, k12, k13], [k21, k22, k23]]; "x_true", "y_true", "theta_true" follow
-// when the frame has a true pose.
+// when the frame has a true pose, then "mpc_iterations" and "mpc_fallback" under the MPC law.
 void append_frame_json(std::string& out, const Frame& frame);
 nlohmann::json frame_to_json(const Frame& frame);
 
 // CSV: a header line, then one line per frame (the gain as k11..k23 columns, then
-// x_true, y_true, theta_true for a run on the realistic plant: `with_true_pose`).
-std::string csv_header(bool with_true_pose = false);
+// x_true, y_true, theta_true for a run on the realistic plant: `with_true_pose`, then
+// mpc_iterations, mpc_fallback under the MPC law: `with_mpc`).
+std::string csv_header(bool with_true_pose = false, bool with_mpc = false);
 void append_frame_csv(std::string& out, const Frame& frame);
 
 nlohmann::json metrics_to_json(const RunMetrics& metrics);

@@ -37,6 +37,14 @@ struct Frame {
   // Where the robot truly was, when that differs from what the controller measured (the
   // realistic plant): x_true, y_true, theta_true [m, m, rad].
   std::optional<Pose> true_pose;
+  // Under the MPC law (control.law "mpc"): the step's QP iterations, and whether the QP missed
+  // its bound or its answer was not finite, so that the LQR law (with the configured
+  // allocation) gave the command: mpc_iterations, mpc_fallback.
+  struct Mpc {
+    int iterations = 0;
+    bool fallback = false;
+  };
+  std::optional<Mpc> mpc;
 };
 
 enum class StopReason { kNone, kDuration, kReached, kFault };

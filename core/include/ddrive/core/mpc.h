@@ -18,6 +18,16 @@ struct MpcStage {
   double omega_d = 0.0;
 };
 
+// The MPC law's settings from a RunConfig (control.horizon, control.max_iterations, the robot
+// and its wheels' limits; `bounded` when constraints are enabled).
+struct MpcSettings {
+  int horizon = 20;  // [steps]
+  int max_iterations = 30;
+  RobotGeometry robot;
+  WheelLimits limits;
+  bool bounded = true;
+};
+
 struct MpcStep {
   UnicycleInput command;      // u_0 = u_d[0] + T z_0, valid when converged
   bool converged = false;     // the QP converged within max_iterations to a finite answer

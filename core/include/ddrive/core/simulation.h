@@ -32,6 +32,8 @@ struct RunMetrics {
   // reached the duration
   std::optional<double> time_to_finish;
   StopReason stop_reason = StopReason::kNone;
+  // Under the MPC law: the steps whose QP did not converge, commanded by the LQR law instead.
+  long mpc_fallbacks = 0;
 };
 
 // Accumulates RunMetrics frame by frame.
@@ -50,6 +52,7 @@ class MetricsAccumulator {
   double dt_;  // [s]
   long steps_ = 0;
   long saturated_ = 0;
+  long mpc_fallbacks_ = 0;
   long late_steps_ = 0;
   long commanded_ = 0;
   double error_sum_ = 0.0;

@@ -6,8 +6,10 @@
 #include <vector>
 
 #include "ddrive/core/config.h"
+#include "ddrive/core/frame.h"
 #include "ddrive/core/lqi.h"
 #include "ddrive/core/lqr.h"
+#include "ddrive/core/mpc.h"
 #include "ddrive/core/reference.h"
 
 namespace ddrive {
@@ -25,6 +27,8 @@ struct ControlStep {
   // the same step again; no gain is solved (lqr stays zero).
   bool holding = false;
   LqrSolution lqr;
+  // Under the MPC law, for the frame: QP iterations, and whether the LQR law took over.
+  std::optional<Frame::Mpc> mpc;
 };
 
 // How far along its goals a tracker is: waypoints reached of the path, the constant point
@@ -77,9 +81,12 @@ class TrajectoryTracker final : public Tracker {
   // The reference on a time-scaled timing (time_scaling.h), with integral action when
   // `integral` is given (a moving reference only: a point has no position error to integrate),
   // and the start's turn in place when reference.align is given (a moving reference only).
+  // With `mpc` (and no integral action), a moving reference is tracked by MpcSolver over the
+  // reference's next mpc->horizon steps, the LQR law taking any step whose QP fails.
   TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q, const InputWeight& r,
                     const ReferenceTiming& timing, double tolerance,
-                    const std::optional<IntegralConfig>& integral = std::nullopt);
+                    const std::optional<IntegralConfig>& integral = std::nullopt,
+                    const std::optional<MpcSettings>& mpc = std::nullopt);
 
   // The control at step k for the measured pose. A moving reference:
   //   e = q - q_d (angle wrapped), u = -K e + [V_d, omega_d].
@@ -97,6 +104,12 @@ class TrajectoryTracker final : public Tracker {
  private:
   // The start's turn in place (AlignConfig), until done.
   bool turn_in_place(const Pose& pose, ControlStep& out) noexcept;
+  // The MPC's command for the step, `out` holding the step's error, LQR solution and
+  // reference (theta_d and v_d as chosen), or the LQR law's when the QP fails.
+  void mpc_control(long step, double v_d, double omega_d, ControlStep& out) noexcept;
+  // The reference's desired state at step k, from the preview (k >= the last step asked less
+  // the horizon); steps ahead are asked of it in increasing order.
+  const DesiredState& ahead(long step) noexcept;
 
   TrajectoryReference reference_;
   LqrSolver solver_;
@@ -108,6 +121,11 @@ class TrajectoryTracker final : public Tracker {
   std::optional<double> start_heading_;  // [rad], the curve's initial direction of travel
   long held_steps_ = 0;                  // of the turn in place so far
   bool held_ = false;                    // the last update held the reference
+  std::optional<MpcSolver> mpc_;
+  std::optional<TrajectoryReference> preview_;  // a copy of the reference, asked ahead
+  std::vector<DesiredState> ahead_;             // ring of the preview's states, by step
+  long ahead_next_ = 0;                         // the next step the preview computes
+  std::vector<MpcStage> stages_;                // the horizon's reference, directions chosen
 };
 
 class PathTracker final : public Tracker {

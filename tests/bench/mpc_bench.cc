@@ -1,0 +1,61 @@
+// The MPC law's cost per control step, beside the LQR law's on the same runs: whole
+// controller steps (reference, linearizations, the condensed QP, the fallback's gain), timed
+// one by one, with the mean and the 99th percentile as counters [us].
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <vector>
+
+#include "ddrive/core/scenarios.h"
+#include "ddrive/core/simulation.h"
+
+namespace ddrive {
+namespace {
+
+// The figure-8 slowed to x = sin 0.3t, y = 0.5 sin 0.6t on the lab motors (saturated at
+// times under the LQR law), 1.5 rad off at the start so that the limits bind early.
+RunConfig figure_eight(ControlLaw law, int horizon) {
+  RunConfig config = figure_eight_scenario();
+  config.trajectory.x = {Curve::kSin, 1.0, 0.3};
+  config.trajectory.y = {Curve::kSin, 0.5, 0.6};
+  config.initial_pose.theta = 1.5;
+  config.constraints.enabled = true;
+  config.constraints.allocation = Allocation::kTurnFirst;
+  config.control.law = law;
+  config.control.horizon = horizon;
+  return config;
+}
+
+void per_step(benchmark::State& state, ControlLaw law) {
+  const RunConfig config = figure_eight(law, static_cast<int>(state.range(0)));
+  std::vector<double> times;  // [s] per step
+  long fallbacks = 0;
+  for (auto _ : state) {
+    Controller controller(config);
+    SimulatedPlant plant(controller.config());
+    for (;;) {
+      double elapsed = 0.0;
+      if (!step_simulation(controller, plant, &elapsed)) break;
+      times.push_back(elapsed);
+    }
+    fallbacks += controller.metrics().mpc_fallbacks;
+  }
+  std::sort(times.begin(), times.end());
+  double sum = 0.0;
+  for (double t : times) sum += t;
+  const std::size_t count = times.size();
+  state.counters["step_mean_us"] = 1e6 * sum / static_cast<double>(std::max<std::size_t>(count, 1));
+  state.counters["step_p99_us"] = count > 0 ? 1e6 * times[(count - 1) * 99 / 100] : 0.0;
+  state.counters["step_max_us"] = count > 0 ? 1e6 * times.back() : 0.0;
+  state.counters["steps"] = static_cast<double>(count);
+  state.counters["fallbacks"] = static_cast<double>(fallbacks);
+}
+
+void BM_StepMpc(benchmark::State& state) { per_step(state, ControlLaw::kMpc); }
+void BM_StepLqrPeer(benchmark::State& state) { per_step(state, ControlLaw::kLqr); }
+BENCHMARK(BM_StepMpc)->Arg(1)->Arg(10)->Arg(20)->Arg(50)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StepLqrPeer)->Arg(20)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace ddrive
