@@ -1512,7 +1512,15 @@ components:
         law:
           description: |
             `lqr`: the report's LQR (LQI with `lqr.integral`), the default; `mpc`: linear
-            time-varying MPC along the reference (refused with 422 by a build without it)
+            time-varying MPC along a moving reference: over `horizon` steps of the reference's
+            linearization it chooses the wheel speeds within the motor map's exact limits (per
+            wheel and direction; none when constraints are off), stage weights `lqr.q` and
+            `lqr.r`, terminal cost the DARE's P, by a box-constrained QP warm-started from the
+            last step's answer. Under MPC `constraints.allocation` applies only to fallback
+            steps: a step whose QP does not converge within `max_iterations`, or whose answer is
+            not finite, takes the LQR law's command with that allocation (frames:
+            `mpc_fallback`; summary: `mpc_fallbacks`). On a path or a constant point the
+            follower's LQR law acts. Refused (422 at /control/law) with `lqr.integral`.
           enum: [lqr, mpc]
         horizon: {type: integer, minimum: 1, maximum: 100, description: '[steps] MPC''s prediction horizon, default 20'}
         max_iterations: {type: integer, minimum: 1, maximum: 100000, description: 'MPC''s QP iterations per step before it falls back to the LQR law, default 30'}
@@ -1698,6 +1706,8 @@ components:
           description: '[m] where the robot truly was, on the realistic plant only (x is what the controller measured)'
         y_true: {type: number, description: '[m] the same, realistic plant only'}
         theta_true: {type: number, description: '[rad] the same, realistic plant only'}
+        mpc_iterations: {type: integer, minimum: 0, description: 'under control.law mpc only: the step''s QP iterations'}
+        mpc_fallback: {type: boolean, description: 'under control.law mpc only: the QP did not converge (or was not finite), so the LQR law with the configured allocation gave the command'}
     StopReason:
       description: Why a run ended by itself; null while it runs and when it was stopped by request.
       enum: [duration, reached, fault, null]
@@ -1779,6 +1789,7 @@ components:
         stop_reason:
           description: '`none` while the run goes on or after a stop by request'
           enum: [none, duration, reached, fault]
+        mpc_fallbacks: {type: integer, minimum: 0, description: 'steps the MPC law handed to the LQR law (0 under lqr)'}
         fault: {type: string, description: 'what faulted the run (a session''s metrics, when stop_reason is fault)'}
     # ---- sessions -----------------------------------------------------------------------
     SessionState:

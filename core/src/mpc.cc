@@ -29,10 +29,13 @@ MpcSolver::MpcSolver(const StateMatrix& q, const InputWeight& r, double dt,
   t_inv_ = t_.inverse();  // 2x2 with a closed form; det = r^2 / (2 R) > 0
   r_wheels_ = t_.transpose() * r_ * t_;
   const double inf = std::numeric_limits<double>::infinity();
-  lower_[0] = bounded ? -limits.left_reverse : -inf;
-  lower_[1] = bounded ? -limits.right_reverse : -inf;
-  upper_[0] = bounded ? limits.left_forward : inf;
-  upper_[1] = bounded ? limits.right_forward : inf;
+  // A hair inside the limits: the command goes back through V, omega to the wheels, and a
+  // wheel a rounding error above its limit would count as capped.
+  constexpr double kInside = 1.0 - 1e-9;
+  lower_[0] = bounded ? -kInside * limits.left_reverse : -inf;
+  lower_[1] = bounded ? -kInside * limits.right_reverse : -inf;
+  upper_[0] = bounded ? kInside * limits.left_forward : inf;
+  upper_[1] = bounded ? kInside * limits.right_forward : inf;
   const Eigen::Index n = 2 * horizon, m = 3 * horizon;
   g_matrix_ = Eigen::MatrixXd::Zero(m, n);
   weighted_ = Eigen::MatrixXd::Zero(m, n);

@@ -76,6 +76,25 @@ TEST(FrameCodec, ATruePoseAddsItsThreeFieldsToJsonAndCsv) {
   EXPECT_EQ(std::count(header.begin(), header.end(), ','), std::count(row.begin(), row.end(), ','));
 }
 
+// Under the MPC law a frame says how many QP iterations its step took and whether the LQR
+// law took over; the columns come after the true pose's.
+TEST(FrameCodec, TheMpcFieldsFollowInJsonAndCsv) {
+  Frame frame = sample_frame();
+  frame.mpc = Frame::Mpc{4, true};
+  const nlohmann::json json = frame_to_json(frame);
+  EXPECT_EQ(json.size(), frame_fields().size() + 2);
+  EXPECT_EQ(json["mpc_iterations"], 4);
+  EXPECT_EQ(json["mpc_fallback"], true);
+  frame.true_pose = Pose{1.5, -0.25, 0.125};
+  const std::string header = csv_header(true, true);
+  EXPECT_NE(header.find(",theta_true,mpc_iterations,mpc_fallback\n"), std::string::npos);
+  std::string row;
+  append_frame_csv(row, frame);
+  EXPECT_NE(row.find(",0.125,4,true\n"), std::string::npos);
+  EXPECT_EQ(std::count(header.begin(), header.end(), ','), std::count(row.begin(), row.end(), ','));
+  EXPECT_EQ(frame_to_json(frame)["mpc_iterations"], 4);
+}
+
 TEST(FrameCodec, NeverWritesInvalidNumbers) {
   Frame frame = sample_frame();
   frame.x = std::nan("");

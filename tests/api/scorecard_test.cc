@@ -177,7 +177,7 @@ TEST(Scorecard, RefusesSuitesOverItsLimitsWith413) {
 TEST(Scorecard, TheStandardSuiteRunsTheReportsScenariosAndTheLabRobot) {
   const Suite suite = decode_suite(standard_suite());
   EXPECT_EQ(suite.scenarios.size(), 19u);  // 6 report scenarios x 2 plants + 3 lab + 4 option cases
-  EXPECT_EQ(suite.variants.size(), 11u);
+  EXPECT_EQ(suite.variants.size(), 13u);   // 11 LQR variants, then 2 of MPC
   EXPECT_EQ(suite.seeds.size(), 3u);
   EXPECT_EQ(suite.variants.front().name, "report LQR");
   // The baseline row of the figure-8 on the ideal plant is the report's Fig. 2 run.
@@ -193,14 +193,19 @@ TEST(Scorecard, TheStandardSuiteRunsTheReportsScenariosAndTheLabRobot) {
     if (suite.config(i, 0, 0).plant) ++realistic;
   }
   EXPECT_EQ(realistic, 6);  // the 3 lab robot runs, the line, the circle and the fast line
-  // Every variant's patch applies to every scenario (the suite decoded above), and the last
-  // variant turns every option on.
-  const RunConfig all = suite.config(0, suite.variants.size() - 1, 0);
+  // Every variant's patch applies to every scenario (the suite decoded above), the last LQR
+  // variant turns every option on, and the MPC rows follow.
+  const RunConfig all = suite.config(0, 10, 0);
   EXPECT_EQ(all.trajectory.time_scaling.mode, TimeScalingMode::kAuto);
   EXPECT_TRUE(all.trajectory.align.has_value());
   EXPECT_EQ(all.constraints.allocation, Allocation::kTurnFirst);
   EXPECT_TRUE(all.integral.has_value());
   EXPECT_EQ(all.path.follower, PathFollower::kCrosstrack);
+  EXPECT_EQ(suite.config(0, 11, 0).control.law, ControlLaw::kMpc);
+  const RunConfig mpc = suite.config(0, 12, 0);
+  EXPECT_EQ(mpc.control.law, ControlLaw::kMpc);
+  EXPECT_EQ(mpc.trajectory.time_scaling.mode, TimeScalingMode::kAuto);
+  EXPECT_FALSE(mpc.integral.has_value());
 }
 
 }  // namespace
