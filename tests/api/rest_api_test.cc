@@ -338,7 +338,7 @@ TEST_F(RestApi, CompareAnswersTheScorecardAndNamesBadFields) {
   expect_problem(call(Method::kPost, "/api/v1/compare", "{"), 400);
   const json standard = call_json(Method::kGet, "/api/v1/suites/standard");
   EXPECT_EQ(standard["scenarios"].size(), 19U);
-  EXPECT_EQ(standard["variants"].size(), 11U);
+  EXPECT_EQ(standard["variants"].size(), 13U);
 }
 
 TEST_F(RestApi, CompareJobsReportProgressAndTheirResult) {

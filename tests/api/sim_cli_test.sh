@@ -37,7 +37,7 @@ check "a realistic run adds the true pose to the csv" "head -1 '$work/lab.csv' |
 
 "$sim" compare --csv "$work/scores.csv" >"$work/card.json"
 check "compare runs the standard suite" "[ $? -eq 0 ] && grep -q '\"variant\": \"report LQR\"' '$work/card.json'"
-check "compare csv has a row per run" "[ \$(wc -l <'$work/scores.csv') -eq 628 ]"  # 19 scenarios x 11 variants x 3 seeds
+check "compare csv has a row per run" "[ \$(wc -l <'$work/scores.csv') -eq 742 ]"  # 19 scenarios x 13 variants x 3 seeds
 "$sim" compare --print-suite >"$work/suite.json"
 "$sim" compare "$work/suite.json" --markdown >"$work/card.md"
 check "a printed suite runs as a file, as markdown" "grep -q '^| report LQR |' '$work/card.md' && grep -q '^| figure-8, ideal |' '$work/card.md'"
