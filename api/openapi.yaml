@@ -1561,6 +1561,44 @@ components:
           oneOf:
             - $ref: '#/components/schemas/PlantConfig'
             - type: 'null'
+        control: {$ref: '#/components/schemas/ControlConfig'}
+    ControlConfig:
+      type: object
+      additionalProperties: false
+      description: The control law, and the controller's belief about the robot.
+      properties:
+        law:
+          description: |
+            `lqr`: the report's LQR (LQI with `lqr.integral`), the default; `mpc`: linear
+            time-varying MPC along a moving reference: over `horizon` steps of the reference's
+            linearization it chooses the wheel speeds within the motor map's exact limits (per
+            wheel and direction; none when constraints are off), stage weights `lqr.q` and
+            `lqr.r`, terminal cost the DARE's P, by a box-constrained QP warm-started from the
+            last step's answer. Under MPC `constraints.allocation` applies only to fallback
+            steps: a step whose QP does not converge within `max_iterations`, or whose answer is
+            not finite, takes the LQR law's command with that allocation (frames:
+            `mpc_fallback`; summary: `mpc_fallbacks`). On a path or a constant point the
+            follower's LQR law acts. Refused (422 at /control/law) with `lqr.integral`.
+          enum: [lqr, mpc]
+        horizon: {type: integer, minimum: 1, maximum: 100, description: '[steps] MPC''s prediction horizon, default 20'}
+        max_iterations: {type: integer, minimum: 1, maximum: 100000, description: 'MPC''s QP iterations per step before it falls back to the LQR law, default 30'}
+        model:
+          description: The robot's dynamics as the controller believes them; absent (or null) for the report's kinematic model.
+          oneOf:
+            - $ref: '#/components/schemas/ControlModel'
+            - type: 'null'
+    ControlModel:
+      type: object
+      additionalProperties: false
+      description: |
+        The wheels' first-order lag and the command's latency, as the realistic plant has them
+        (`plant.motor_lag`, `plant.latency`). With them the LQR law acts on the pose predicted
+        for the moment its command reaches the wheels (from the commands still in flight and the
+        wheels' lag state), and its gain is designed with the wheel speeds as states. Both zero
+        (the defaults) is the report's law, frame for frame.
+      properties:
+        motor_lag: {type: number, minimum: 0, maximum: 1, description: '[s] time constant of each wheel''s speed, default 0'}
+        latency: {type: number, minimum: 0, maximum: 1, description: '[s] from a command leaving the controller to the wheels, default 0'}
     TimeScaling:
       type: object
       additionalProperties: false
@@ -1657,7 +1695,7 @@ components:
       allOf:
         - $ref: '#/components/schemas/Config'
         - type: object
-          required: [mode, dt, duration, robot, initial_pose, lqr, trajectory, path, tolerance, constraints]
+          required: [mode, dt, duration, robot, initial_pose, lqr, trajectory, path, tolerance, constraints, control]
           properties:
             plant: {$ref: '#/components/schemas/EffectivePlantConfig'}
     # ---- frames and metrics -------------------------------------------------------------
@@ -1726,6 +1764,8 @@ components:
           description: '[m] where the robot truly was, on the realistic plant only (x is what the controller measured)'
         y_true: {type: number, description: '[m] the same, realistic plant only'}
         theta_true: {type: number, description: '[rad] the same, realistic plant only'}
+        mpc_iterations: {type: integer, minimum: 0, description: 'under control.law mpc only: the step''s QP iterations'}
+        mpc_fallback: {type: boolean, description: 'under control.law mpc only: the QP did not converge (or was not finite), so the LQR law with the configured allocation gave the command'}
     StopReason:
       description: Why a run ended by itself; null while it runs and when it was stopped by request.
       enum: [duration, reached, fault, null]
@@ -1807,6 +1847,7 @@ components:
         stop_reason:
           description: '`none` while the run goes on or after a stop by request'
           enum: [none, duration, reached, fault]
+        mpc_fallbacks: {type: integer, minimum: 0, description: 'steps the MPC law handed to the LQR law (0 under lqr)'}
         fault: {type: string, description: 'what faulted the run (a session''s metrics, when stop_reason is fault)'}
     # ---- sessions -----------------------------------------------------------------------
     SessionState:

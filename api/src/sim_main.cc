@@ -93,7 +93,8 @@ int run(const std::string& config_path, const std::string& csv_path, const std::
   std::string csv;
   if (csv_file.is_open()) {
     csv.reserve(kCsvChunk + 4096);
-    csv = ddrive::api::csv_header(config.plant.has_value());
+    csv = ddrive::api::csv_header(config.plant.has_value(),
+                                  config.control.law == ddrive::ControlLaw::kMpc);
   }
   // The MCAP file goes out a chunk at a time too.
   std::ofstream mcap_file;

@@ -78,6 +78,24 @@ void validate_plant(const PlantConfig& plant) {
   }
 }
 
+void validate_control(const ControlConfig& control) {
+  if (control.horizon < 1 || control.horizon > ConfigLimits::kMaxHorizon) {
+    reject("/control/horizon", "must be in [1, " + std::to_string(ConfigLimits::kMaxHorizon) +
+                                   "] [steps], got " + std::to_string(control.horizon));
+  }
+  if (control.max_iterations < 1 || control.max_iterations > ConfigLimits::kMaxMpcIterations) {
+    reject("/control/max_iterations", "must be in [1, " +
+                                          std::to_string(ConfigLimits::kMaxMpcIterations) +
+                                          "], got " + std::to_string(control.max_iterations));
+  }
+  if (control.model) {
+    require_range("/control/model/motor_lag", control.model->motor_lag, 0.0,
+                  ConfigLimits::kMaxMotorLag, "[s]");
+    require_range("/control/model/latency", control.model->latency, 0.0, ConfigLimits::kMaxLatency,
+                  "[s]");
+  }
+}
+
 }  // namespace
 
 void validate(const RunConfig& config) {
@@ -137,6 +155,11 @@ void validate(const RunConfig& config) {
   validate_motor("/constraints/motor/right/forward", motor.right.forward);
   validate_motor("/constraints/motor/right/reverse", motor.right.reverse);
   if (config.plant) validate_plant(*config.plant);
+  validate_control(config.control);
+  // MPC plans along a moving reference's future; on a path or a point the follower's LQR law
+  // acts. Integral action has no place in its plan.
+  if (config.control.law == ControlLaw::kMpc && config.integral)
+    reject("/control/law", "\"mpc\" does not combine with lqr.integral");
 }
 
 }  // namespace ddrive
