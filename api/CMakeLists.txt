@@ -9,6 +9,7 @@ add_library(ddrive_api STATIC
   src/number_text.cc
   src/robot_protocol.cc
   src/calibration_json.cc
+  src/identification_json.cc
   src/scorecard.cc
   src/standard_suite.cc
   src/compare_jobs.cc

@@ -18,6 +18,7 @@ add_library(ddrive_core STATIC
   src/plant.cc
   src/simulation.cc
   src/calibration.cc
+  src/identification.cc
   src/scenarios.cc
 )
 add_library(ddrive::core ALIAS ddrive_core)

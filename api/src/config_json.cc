@@ -190,7 +190,13 @@ void decode_plant(const json& value, PlantConfig& plant) {
       value, "/plant",
       {"motor_lag", "latency", "encoder_ticks", "motor_gain", "wheel_radius_scale",
        "wheel_speed_noise", "pose_source", "pose_noise", "seed"});
-  fields.number("motor_lag", plant.motor_lag);
+  // One number for both wheels, or [left, right].
+  if (const json* lag = fields.find("motor_lag"); lag && lag->is_array()) {
+    fields.numbers("motor_lag", plant.motor_lag);
+  } else if (lag) {
+    fields.number("motor_lag", plant.motor_lag[0]);
+    plant.motor_lag[1] = plant.motor_lag[0];
+  }
   fields.number("latency", plant.latency);
   fields.integer("encoder_ticks", plant.encoder_ticks, 0.0, ConfigLimits::kMaxEncoderTicks);
   fields.numbers("motor_gain", plant.motor_gain);
@@ -202,8 +208,10 @@ void decode_plant(const json& value, PlantConfig& plant) {
 }
 
 json encode_plant(const PlantConfig& plant) {
+  const json lag =
+      plant.motor_lag[0] == plant.motor_lag[1] ? json(plant.motor_lag[0]) : json(plant.motor_lag);
   return json{
-      {"motor_lag", plant.motor_lag},
+      {"motor_lag", lag},
       {"latency", plant.latency},
       {"encoder_ticks", plant.encoder_ticks},
       {"motor_gain", plant.motor_gain},

@@ -6,7 +6,10 @@
 //   ddrive-sim compare [SUITE.json] [--markdown] [--csv FILE] [--print-suite]
 //                                             the scorecard (the standard suite by default)
 //   ddrive-sim gain --v V --theta TH --dt DT --q 1,1,1 --r 1,1
+//   ddrive-sim identify RUN.csv | --plant CONFIG.json [--signal S --duration D --amplitude A
+//                       --seed N]        the identified wheels as JSON
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -14,6 +17,7 @@
 
 #include "ddrive/api/config_json.h"
 #include "ddrive/api/frame_codec.h"
+#include "ddrive/api/identification_json.h"
 #include "ddrive/api/problem.h"
 #include "ddrive/api/scorecard.h"
 #include "ddrive/core/lqr.h"
@@ -192,6 +196,68 @@ int gain(double v, double theta, double dt, const std::string& q_text, const std
   }
 }
 
+// Identifies a recorded run's frames, or the config's simulated plant driven by the
+// excitation: its constraints' motor map times the plant's gains, lags and dead time are the
+// truth, which is printed beside the fit; the excitation starts from the report's map.
+int identify(const std::string& csv_path, const std::string& plant_path,
+             ddrive::ExcitationOptions excitation, const std::string& signal) {
+  using Clock = std::chrono::system_clock;
+  const auto created =
+      std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now().time_since_epoch())
+          .count();
+  try {
+    if (const auto parsed = ddrive::parse_excitation_signal(signal)) {
+      excitation.signal = *parsed;
+    } else {
+      throw ddrive::ConfigError("--signal", "must be prbs, steps or chirp, got " + signal);
+    }
+    ddrive::IdentificationOptions options;
+    ddrive::IdentificationRecord record;
+    std::optional<ddrive::RunConfig> truth;
+    if (!plant_path.empty()) {
+      const std::optional<json> document = read_json(plant_path);
+      if (!document) return 2;
+      truth = ddrive::api::decode_config(*document);
+      ddrive::validate(excitation);
+      options.amplitude = excitation.amplitude;
+      record = ddrive::drive_simulated(
+          *truth, ddrive::make_excitation(excitation, ddrive::MotorModel{}, truth->dt));
+    } else {
+      std::ifstream input(csv_path, std::ios::binary);
+      if (!input) {
+        std::cerr << "ddrive-sim: cannot read " << csv_path << "\n";
+        return 2;
+      }
+      std::stringstream text;
+      text << input.rdbuf();
+      record = ddrive::api::record_from_csv(text.str());
+    }
+    const ddrive::IdentificationResult result = ddrive::identify(record, options);
+    json out = ddrive::api::identification_to_json(result, std::nullopt, created);
+    if (truth) {
+      const ddrive::PlantConfig plant = truth->plant.value_or(ddrive::PlantConfig{});
+      const auto wheel = [&](const ddrive::WheelMotor& motor, std::size_t i) {
+        const auto direction = [&](const ddrive::MotorDirection& d) {
+          return json{{"slope", d.slope / plant.motor_gain[i]}, {"deadband", d.deadband}};
+        };
+        return json{{"time_constant", plant.motor_lag[i]},
+                    {"forward", direction(motor.forward)},
+                    {"reverse", direction(motor.reverse)}};
+      };
+      out["truth"] = {{"wheels",
+                       {{"left", wheel(truth->constraints.motor.left, 0)},
+                        {"right", wheel(truth->constraints.motor.right, 1)}}},
+                      {"latency", plant.latency}};
+      out["excitation"] = ddrive::api::excitation_options_to_json(excitation);
+    }
+    std::cout << out.dump(2) << "\n";
+    return result.ok ? 0 : 1;
+  } catch (const ddrive::ConfigError& error) {
+    std::cerr << "ddrive-sim identify: " << error.what() << "\n";
+    return 2;
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -232,7 +298,29 @@ int main(int argc, char** argv) {
   gain_command->add_option("--q", q_text, "diagonal of Q, comma-separated");
   gain_command->add_option("--r", r_text, "diagonal of R, comma-separated");
 
+  std::string identify_csv;
+  std::string identify_plant;
+  std::string signal = "prbs";
+  ddrive::ExcitationOptions excitation;
+  CLI::App* identify_command = app.add_subcommand(
+      "identify", "fit the wheels' motor map, lag and dead time; print them as JSON");
+  identify_command->add_option("run", identify_csv, "a run's frames (CSV, as run --csv writes)");
+  identify_command->add_option("--plant", identify_plant,
+                               "drive the excitation on this config's simulated plant instead");
+  identify_command->add_option("--signal", signal, "prbs, steps or chirp (with --plant)");
+  identify_command->add_option("--duration", excitation.duration, "[s] (with --plant)");
+  identify_command->add_option("--amplitude", excitation.amplitude,
+                               "share of the range above the deadband (with --plant)");
+  identify_command->add_option("--seed", excitation.seed, "the excitation's seed (with --plant)");
+
   CLI11_PARSE(app, argc, argv);
+  if (identify_command->parsed()) {
+    if (identify_csv.empty() == identify_plant.empty()) {
+      std::cerr << "ddrive-sim identify: give a run's CSV or --plant CONFIG.json\n";
+      return 2;
+    }
+    return identify(identify_csv, identify_plant, excitation, signal);
+  }
   if (run_command->parsed()) return run(config_path, csv_path);
   if (check_command->parsed()) return check(check_path);
   if (compare_command->parsed()) return compare(suite_path, markdown, scores_csv, print_suite);

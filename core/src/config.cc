@@ -54,7 +54,12 @@ void validate_motor(const std::string& pointer, const MotorDirection& direction)
 }
 
 void validate_plant(const PlantConfig& plant) {
-  require_range("/plant/motor_lag", plant.motor_lag, 0.0, ConfigLimits::kMaxMotorLag, "[s]");
+  // One lag for both wheels is written as one number, and named so.
+  if (plant.motor_lag[0] == plant.motor_lag[1]) {
+    require_range("/plant/motor_lag", plant.motor_lag[0], 0.0, ConfigLimits::kMaxMotorLag, "[s]");
+  }
+  require_range("/plant/motor_lag/0", plant.motor_lag[0], 0.0, ConfigLimits::kMaxMotorLag, "[s]");
+  require_range("/plant/motor_lag/1", plant.motor_lag[1], 0.0, ConfigLimits::kMaxMotorLag, "[s]");
   require_range("/plant/latency", plant.latency, 0.0, ConfigLimits::kMaxLatency, "[s]");
   if (plant.encoder_ticks < 0 || plant.encoder_ticks > ConfigLimits::kMaxEncoderTicks) {
     reject("/plant/encoder_ticks",

@@ -116,13 +116,13 @@ void SimulatedPlant::apply_realistic(const Frame& frame, const RunConfig& config
   pieces[piece_count++] = {dt - delay_fraction_, target(step_ - delay_steps_)};
 
   const std::array<double, 2> noise{wheel_noise(), wheel_noise()};
-  const double tau = plant_.motor_lag;
   for (std::size_t p = 0; p < piece_count; ++p) {
     const Piece& piece = pieces[p];
     const double h = piece.duration;
-    const double decay = tau > 0.0 ? std::exp(-h / tau) : 0.0;
     std::array<double, 2> travel{};  // [m], each wheel's contact point
     for (std::size_t i = 0; i < 2; ++i) {
+      const double tau = plant_.motor_lag[i];
+      const double decay = tau > 0.0 ? std::exp(-h / tau) : 0.0;
       const double u = piece.target[i];
       const double gap = speed_[i] - u;
       const double turned = u * h + gap * tau * (1.0 - decay) + noise[i] * h;  // [rad]

@@ -94,7 +94,7 @@ const std::vector<Scenario>& report_scenarios() {
 
 PlantConfig lab_robot_plant() {
   PlantConfig plant;
-  plant.motor_lag = 0.06;
+  plant.motor_lag = {0.06, 0.06};
   plant.latency = 0.05;
   plant.encoder_ticks = 1440;
   plant.motor_gain = {1.0, 0.95};

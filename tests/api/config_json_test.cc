@@ -160,7 +160,8 @@ TEST(ConfigJson, APlantObjectMakesTheRealisticPlantAndRoundTrips) {
       "seed": 42})");
   const RunConfig config = decode_config(document);
   ASSERT_TRUE(config.plant.has_value());
-  EXPECT_DOUBLE_EQ(config.plant->motor_lag, 0.06);
+  EXPECT_DOUBLE_EQ(config.plant->motor_lag[0], 0.06);
+  EXPECT_DOUBLE_EQ(config.plant->motor_lag[1], 0.06);
   EXPECT_EQ(config.plant->encoder_ticks, 1440);
   EXPECT_DOUBLE_EQ(config.plant->motor_gain[1], 0.95);
   EXPECT_DOUBLE_EQ(config.plant->wheel_radius_scale[0], 1.0);  // a default
@@ -172,6 +173,28 @@ TEST(ConfigJson, APlantObjectMakesTheRealisticPlantAndRoundTrips) {
   // A merge patch with null removes it again.
   EXPECT_FALSE(patch_config(config, json::parse(R"({"plant": null})")).plant.has_value());
   EXPECT_TRUE(patch_config(RunConfig{}, json::parse(R"({"plant": {"latency": 0.1}})")).plant);
+}
+
+TEST(ConfigJson, MotorLagIsOneNumberOrOnePerWheel) {
+  json document = json::parse(kExample);
+  document["plant"] = json::parse(R"({"motor_lag": [0.21, 0.18]})");
+  const RunConfig config = decode_config(document);
+  EXPECT_DOUBLE_EQ(config.plant->motor_lag[0], 0.21);
+  EXPECT_DOUBLE_EQ(config.plant->motor_lag[1], 0.18);
+  // Two lags are written as the pair, one lag for both as the number.
+  EXPECT_EQ(encode_config(config)["plant"]["motor_lag"], json::parse("[0.21, 0.18]"));
+  EXPECT_EQ(encode_config(decode_config(encode_config(config))), encode_config(config));
+  document["plant"] = json::parse(R"({"motor_lag": [0.1, 0.1]})");
+  EXPECT_EQ(encode_config(decode_config(document))["plant"]["motor_lag"], 0.1);
+  // A bad lag is named where it is: the number, or the pair's element.
+  EXPECT_EQ(rejected_pointer(with("/plant", json::parse(R"({"motor_lag": -1})"))),
+            "/plant/motor_lag");
+  EXPECT_EQ(rejected_pointer(with("/plant", json::parse(R"({"motor_lag": [0.1, 2]})"))),
+            "/plant/motor_lag/1");
+  EXPECT_EQ(rejected_pointer(with("/plant", json::parse(R"({"motor_lag": [0.1]})"))),
+            "/plant/motor_lag");
+  EXPECT_EQ(rejected_pointer(with("/plant", json::parse(R"({"motor_lag": "fast"})"))),
+            "/plant/motor_lag");
 }
 
 TEST(ConfigJson, AlignIsAbsentByDefaultAndRoundTrips) {

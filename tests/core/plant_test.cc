@@ -71,7 +71,7 @@ TEST(Plant, TheReportsPlantsAreTheUnicycleStepAndTheMotorMap) {
 
 TEST(Plant, TheLagsStepResponseIsTheFirstOrderOne) {
   RunConfig config = neutral_config();
-  config.plant->motor_lag = 0.2;  // four steps
+  config.plant->motor_lag = {0.2, 0.2};  // four steps
   SimulatedPlant plant(config);
   EXPECT_EQ(plant.kind(), "realistic");
   const double u = 10.0;  // [rad/s]
@@ -118,7 +118,7 @@ TEST(Plant, LatencyDelaysTheFirstWheelMotionByItself) {
 TEST(Plant, EncoderSpeedsAreWholeTicksPerStep) {
   RunConfig config = neutral_config();
   config.plant->encoder_ticks = 1440;
-  config.plant->motor_lag = 0.06;
+  config.plant->motor_lag = {0.06, 0.06};
   SimulatedPlant plant(config);
   // One tick per step is 2 pi / 1440 / 0.05 = 0.0873 rad/s of measured speed.
   const double quantum = 2.0 * kPi / 1440.0 / config.dt;
@@ -272,7 +272,8 @@ TEST(Plant, TheLoopNeverEmitsANonFiniteCommandOnExtremePlants) {
       config.duration = 5.0;
       config.constraints.enabled = latency > 0.5;
       config.plant = PlantConfig{
-          lag, latency, 3, {0.0, 2.0}, {0.01, 2.0}, 100.0, PoseSource::kExternal, {10.0, kPi}, 7};
+          {lag, lag},  latency, 3, {0.0, 2.0}, {0.01, 2.0}, 100.0, PoseSource::kExternal,
+          {10.0, kPi}, 7};
       Simulation simulation(config);
       for (const Frame& frame : run_to_end(simulation)) {
         EXPECT_TRUE(std::isfinite(frame.v) && std::isfinite(frame.omega));

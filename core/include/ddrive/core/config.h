@@ -106,9 +106,10 @@ enum class PoseSource {
 // The robot as it really is: what the report's ideal and constrained plants leave out. Left
 // and right pairs are [left, right]. Every random draw comes from `seed`.
 struct PlantConfig {
-  double motor_lag = 0.0;  // [s], first-order time constant of each wheel's speed; 0 = none
-  double latency = 0.0;    // [s], from a command leaving the controller to the wheels; 0 = none
-  int encoder_ticks = 0;   // [ticks per wheel revolution]; 0 = exact wheel angles
+  // [s], first-order time constant of each wheel's speed, [left, right]; 0 = none
+  std::array<double, 2> motor_lag{0.0, 0.0};
+  double latency = 0.0;   // [s], from a command leaving the controller to the wheels; 0 = none
+  int encoder_ticks = 0;  // [ticks per wheel revolution]; 0 = exact wheel angles
   std::array<double, 2> motor_gain{1.0, 1.0};          // actual / mapped wheel speed
   std::array<double, 2> wheel_radius_scale{1.0, 1.0};  // true radius / the controller's radius
   double wheel_speed_noise = 0.0;  // [rad/s], standard deviation, white, per wheel and step

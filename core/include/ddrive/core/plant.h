@@ -22,7 +22,7 @@ namespace ddrive {
 //   produce through the motor map (stall in the deadband, cap at +-255).
 // - realistic (`plant` present): each wheel's target is the commanded speed (constrained or
 //   not) times its motor gain; it reaches the wheel `latency` later, and the wheel's speed
-//   follows it with the first-order lag
+//   follows it with the first-order lag of its own time constant (motor_lag[wheel])
 //     d omega / dt = (target - omega) / motor_lag,
 //   integrated exactly over the pieces of each step on which the target is constant:
 //     omega(h) = target + (omega(0) - target) exp(-h / motor_lag)
