@@ -1557,7 +1557,11 @@ components:
         through a noisy external sensor. Pairs are [left, right]. Every random draw comes from
         `seed`: the same config gives the same run.
       properties:
-        motor_lag: {type: number, minimum: 0, maximum: 1, description: '[s] time constant of each wheel, 0 for none'}
+        motor_lag:
+          description: '[s] time constant of both wheels as one number, or [left, right]; 0 for none'
+          oneOf:
+            - {type: number, minimum: 0, maximum: 1}
+            - {type: array, minItems: 2, maxItems: 2, items: {type: number, minimum: 0, maximum: 1}}
         latency: {type: number, minimum: 0, maximum: 1, description: '[s] from a command to the wheels, 0 for none'}
         encoder_ticks: {type: integer, minimum: 0, maximum: 1000000, description: '[ticks per wheel revolution], 0 for exact angles'}
         motor_gain:

@@ -247,7 +247,15 @@ void EmulatedRobot::apply_command(const api::CmdMessage& cmd) {
   last_seq_ = cmd.seq;
   trace("cmd " + std::to_string(cmd.seq) + ' ' + std::to_string(cmd.left) + ' ' +
         std::to_string(cmd.right));
-  set_motors(cmd.left, cmd.right, "cmd");
+  if (options_.latency > 0.0) {
+    // The motor driver's dead time: the command is applied when it falls due.
+    advance_to(now);
+    in_flight_.push_back({now + std::chrono::duration_cast<Clock::duration>(
+                                    std::chrono::duration<double>(options_.latency)),
+                          cmd.left, cmd.right});
+  } else {
+    set_motors(cmd.left, cmd.right, "cmd");
+  }
   if (!watchdog_armed_) arm_watchdog();
 }
 
@@ -329,6 +337,12 @@ void EmulatedRobot::on_watchdog(error_code ec) {
 
 void EmulatedRobot::set_motors(int left, int right, const char* why) {
   advance_to(Clock::now());
+  // A stop (watchdog, link lost) stops at once: what was in flight is dropped.
+  if (left == 0 && right == 0) in_flight_.clear();
+  switch_motors(left, right, why);
+}
+
+void EmulatedRobot::switch_motors(int left, int right, const char* why) {
   const bool was_moving = left_.command() != 0 || right_.command() != 0;
   left_.set_command(left);
   right_.set_command(right);
@@ -341,6 +355,16 @@ void EmulatedRobot::set_motors(int left, int right, const char* why) {
 }
 
 void EmulatedRobot::advance_to(Clock::time_point now) {
+  while (!in_flight_.empty() && in_flight_.front().due <= now) {
+    const InFlight command = in_flight_.front();
+    in_flight_.pop_front();
+    advance_physics(command.due);
+    switch_motors(command.left, command.right, "cmd");
+  }
+  advance_physics(now);
+}
+
+void EmulatedRobot::advance_physics(Clock::time_point now) {
   const double dt = std::chrono::duration<double>(now - physics_time_).count();
   if (dt <= 0.0) return;
   physics_time_ = now;

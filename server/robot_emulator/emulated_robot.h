@@ -11,6 +11,7 @@
 #include <boost/asio/strand.hpp>
 #include <chrono>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -47,6 +48,7 @@ struct RobotOptions {
   bool trace = false;       // print events and every CMD on stdout
   double mute_after = 0.0;  // [s], >0: ENC lines stop this long after connecting (a fault)
   double late_gap = 0.075;  // [s], a CMD arriving longer than this after the previous is late
+  double latency = 0.0;     // [s], a CMD reaches the motors this long after it arrives
   std::uint64_t seed = 1;
 };
 
@@ -95,7 +97,10 @@ class EmulatedRobot : public std::enable_shared_from_this<EmulatedRobot> {
   void on_watchdog(boost::system::error_code ec);
 
   void set_motors(int left, int right, const char* why);
+  void switch_motors(int left, int right, const char* why);
+  // The physics up to `now`, with the commands in flight applied when they fall due.
   void advance_to(Clock::time_point now);
+  void advance_physics(Clock::time_point now);
   void send(std::string line);
   void do_write();
   void on_write(boost::system::error_code ec, std::size_t bytes);
@@ -124,6 +129,13 @@ class EmulatedRobot : public std::enable_shared_from_this<EmulatedRobot> {
   std::mt19937_64 random_;
   Clock::time_point start_time_;
   Clock::time_point physics_time_;
+  // Commands that arrived but not yet reached the motors (options_.latency): due, left, right.
+  struct InFlight {
+    Clock::time_point due;
+    int left = 0;
+    int right = 0;
+  };
+  std::deque<InFlight> in_flight_;
   Clock::time_point connected_at_;
   std::optional<Clock::time_point> last_cmd_time_;
   std::optional<double> arrival_;       // [s], kernel receive time of the bytes being parsed

@@ -18,6 +18,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -116,6 +117,9 @@ int main(int argc, char** argv) {
   double noise = base.left.noise;
   double sag = base.left.battery_sag;
   double tau = base.left.time_constant;
+  std::optional<double> left_tau;
+  std::optional<double> right_tau;
+  double latency_ms = 0.0;
   std::int64_t ticks_per_rev = base.left.ticks_per_rev;
   int watchdog_ms = 250;
   int reconnect_ms = 300;
@@ -149,6 +153,13 @@ int main(int argc, char** argv) {
   app.add_option("--noise", noise, "[rad/s] wheel speed noise (std dev)")->capture_default_str();
   app.add_option("--battery-sag", sag, "[fraction per hour of driving]")->capture_default_str();
   app.add_option("--time-constant", tau, "[s] motor lag")->capture_default_str();
+  app.add_option("--left-time-constant", left_tau,
+                 "[s] the left motor's lag (else --time-constant)")
+      ->check(CLI::Range(0.0, 10.0));
+  app.add_option("--right-time-constant", right_tau, "[s] the right motor's lag")
+      ->check(CLI::Range(0.0, 10.0));
+  app.add_option("--latency-ms", latency_ms, "[ms] dead time from a CMD's arrival to the motors")
+      ->check(CLI::Range(0.0, 2000.0));
   app.add_option("--slip", base.slip, "[fraction] at most this share of wheel motion is lost")
       ->check(CLI::Range(0.0, 0.9));
   app.add_option("--wheel-radius", base.geometry.wheel_radius, "[m]")->capture_default_str();
@@ -201,6 +212,9 @@ int main(int argc, char** argv) {
     physics->time_constant = tau;
     physics->ticks_per_rev = ticks_per_rev;
   }
+  if (left_tau) base.left.time_constant = *left_tau;
+  if (right_tau) base.right.time_constant = *right_tau;
+  base.latency = latency_ms / 1000.0;
   base.left.motor = left;
   base.right.motor = right;
   base.watchdog = std::chrono::milliseconds(watchdog_ms);

@@ -53,5 +53,20 @@ echo '{"trajectory": {"x": {"curve": "t", "amplitude": 0.2}, "y": {"curve": "1",
 check "check exits 0 for a line at 0.2 m/s" "[ $? -eq 0 ]"
 check "run's summary carries the feasibility" "grep -q '\"feasibility\"' '$work/summary.json'"
 
-echo "$((20 - failures)) passed, $failures failed"
+# identify: a simulated plant's hidden truth, a recorded run, and bad options.
+cat >"$work/truth.json" <<'JSON'
+{"constraints": {"motor": {"left": {"forward": {"slope": 12, "deadband": 90}, "reverse": {"slope": 14, "deadband": 115}},
+                           "right": {"forward": {"slope": 11, "deadband": 125}, "reverse": {"slope": 16, "deadband": 70}}}},
+ "plant": {"motor_lag": [0.2, 0.1], "latency": 0.07, "encoder_ticks": 1440, "wheel_speed_noise": 0.03}}
+JSON
+"$sim" identify --plant "$work/truth.json" >"$work/identified.json"
+check "identify --plant exits 0 with a plant block per wheel" "[ $? -eq 0 ] && grep -q '\"ok\": true' '$work/identified.json' && grep -q '\"motor_lag\": \[' '$work/identified.json' && grep -q '\"truth\"' '$work/identified.json'"
+"$sim" identify "$work/lab.csv" >"$work/forward_only.json"
+check "identify of a forward-only run fails naming the reverse motion" "[ $? -eq 1 ] && grep -q 'no reverse motion above the deadband' '$work/forward_only.json'"
+"$sim" identify --plant "$work/truth.json" --amplitude 2 2>"$work/err.txt"
+check "identify refuses an amplitude above 1 by name" "[ $? -eq 2 ] && grep -q '/amplitude' '$work/err.txt'"
+"$sim" identify --plant "$work/truth.json" --signal sine 2>"$work/err.txt"
+check "identify refuses an unknown signal" "[ $? -eq 2 ] && grep -q 'prbs, steps or chirp' '$work/err.txt'"
+
+echo "$((24 - failures)) passed, $failures failed"
 [ "$failures" -eq 0 ]

@@ -5,6 +5,11 @@ find_package(benchmark REQUIRED)
 add_executable(ddrive_bench_core core_bench.cc)
 target_link_libraries(ddrive_bench_core PRIVATE ddrive_core benchmark::benchmark ddrive_warnings)
 
+# The identification fit on a 20 s record, with a simulation as the peer.
+add_executable(ddrive_bench_identification identification_bench.cc)
+target_link_libraries(ddrive_bench_identification PRIVATE ddrive_core benchmark::benchmark
+                      ddrive_warnings)
+
 # The scorecard end to end (api): the standard suite x 4 variants x 3 seeds.
 add_executable(ddrive_bench_scorecard scorecard_bench.cc)
 target_link_libraries(ddrive_bench_scorecard PRIVATE ddrive_api benchmark::benchmark ddrive_warnings)

@@ -193,6 +193,7 @@ TEST(Identification, FindsFortyEightOfFiftyHiddenRealisticPlants) {
   std::uniform_real_distribution<double> band(60.0, 140.0);
   std::uniform_real_distribution<double> slope(9.0, 17.0);
   int within = 0;
+  Errors worst;
   for (int plant = 0; plant < 50; ++plant) {
     Truth truth;
     for (WheelMotor* wheel : {&truth.motor.left, &truth.motor.right}) {
@@ -214,6 +215,10 @@ TEST(Identification, FindsFortyEightOfFiftyHiddenRealisticPlants) {
     const bool good =
         result.ok && e.lag <= 0.10 && e.latency <= 0.010 && e.slope <= 0.02 && e.deadband <= 3.0;
     if (good) ++within;
+    worst.lag = std::max(worst.lag, e.lag);
+    worst.latency = std::max(worst.latency, e.latency);
+    worst.slope = std::max(worst.slope, e.slope);
+    worst.deadband = std::max(worst.deadband, e.deadband);
     if (!good) {
       std::printf(
           "plant %d outside the goal: lag %.3f latency %.4f s slope %.4f deadband %.2f %s\n", plant,
@@ -221,6 +226,10 @@ TEST(Identification, FindsFortyEightOfFiftyHiddenRealisticPlants) {
           result.messages.empty() ? "" : result.messages[0].c_str());
     }
   }
+  std::printf(
+      "%d of 50 within the goal; worst of 50: lag %.2f %%, latency %.2f ms, slope %.2f %%, "
+      "deadband %.2f counts\n",
+      within, 100.0 * worst.lag, 1e3 * worst.latency, 100.0 * worst.slope, worst.deadband);
   EXPECT_GE(within, 48);
 }
 

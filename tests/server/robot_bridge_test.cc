@@ -4,6 +4,7 @@
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -14,6 +15,7 @@
 
 #include "../api/openapi_routes.h"
 #include "ddrive/api/problem.h"
+#include "ddrive/core/identification.h"
 #include "ddrive/robot/calibration_job.h"
 #include "ddrive/robot/odometry.h"
 #include "ddrive/robot/robot_acceptor.h"
@@ -445,6 +447,92 @@ TEST(RobotBridge, SerialLinkThroughAPseudoTerminalPair) {
   connector->stop();
   ASSERT_TRUE(eventually([&] { return !r->connected(); }, 3s));
   std::filesystem::remove_all(dir);
+}
+
+TEST(RobotBridge, AnEmulatedRobotsLagAndDeadTimeAreIdentifiedThroughTheLink) {
+  // ddrive-robot with a hidden truth: 80 ms from a CMD's arrival to the motors, lags of
+  // 0.2 s and 0.1 s, every wheel and direction its own map. The excitation goes out every
+  // 50 ms through the bridge; the ENC lines (50 Hz, the robot's clock) are read back. The
+  // robot's clock maps onto this one by the least (arrival - robot time) over the samples.
+  Bridge bridge;
+  Child emulator({kRobotExe,
+                  "--port",
+                  std::to_string(bridge.port()),
+                  "--id",
+                  "sysid",
+                  "--latency-ms",
+                  "80",
+                  "--left-time-constant",
+                  "0.2",
+                  "--right-time-constant",
+                  "0.1",
+                  "--left-forward",
+                  "12:90",
+                  "--left-reverse",
+                  "14:115",
+                  "--right-forward",
+                  "11:125",
+                  "--right-reverse",
+                  "16:70",
+                  "--noise",
+                  "0.03",
+                  "--battery-sag",
+                  "0"});
+  const std::shared_ptr<Robot> robot = bridge.connected_robot("sysid");
+  ASSERT_TRUE(robot);
+  ASSERT_TRUE(robot->claim("identification"));
+  ExcitationOptions excitation;
+  excitation.duration = 20.0;
+  const std::vector<std::array<int, 2>> commands = make_excitation(excitation, MotorModel{}, 0.05);
+  IdentificationRecord record;
+  std::vector<TickSample> ticks;
+  double offset = std::numeric_limits<double>::infinity();  // [s], host time - robot time
+  std::int64_t last_ms = -1;
+  double radians_per_tick = 0.0;
+  const auto start = Clock::now();
+  const auto seconds = [&](Clock::time_point t) {
+    return std::chrono::duration<double>(t - start).count();
+  };
+  const auto read = [&] {
+    const RobotReading reading = robot->reading();
+    radians_per_tick = reading.radians_per_tick;
+    if (!reading.last_enc || !reading.last_sample || reading.last_enc->t_ms == last_ms) return;
+    last_ms = reading.last_enc->t_ms;
+    const double robot_t = static_cast<double>(last_ms) / 1000.0;
+    offset = std::min(offset, seconds(*reading.last_sample) - robot_t);
+    ticks.push_back({robot_t, reading.last_enc->left_ticks, reading.last_enc->right_ticks});
+  };
+  for (std::size_t k = 0; k <= commands.size(); ++k) {
+    const auto due = start + std::chrono::milliseconds(50 * static_cast<int>(k));
+    while (Clock::now() < due) {
+      read();
+      std::this_thread::sleep_for(1ms);
+    }
+    const std::array<int, 2> n = k < commands.size() ? commands[k] : std::array<int, 2>{0, 0};
+    const double sent = seconds(Clock::now());
+    ASSERT_TRUE(robot->command(n[0], n[1]));
+    record.commands.push_back({sent, n[0], n[1]});
+  }
+  robot->stop();
+  robot->release("identification");
+  for (TickSample& sample : ticks) sample.t += offset;
+  ASSERT_GT(radians_per_tick, 0.0);
+  const int ticks_per_revolution = static_cast<int>(std::lround(2.0 * M_PI / radians_per_tick));
+  record.speeds = speeds_from_ticks(ticks, ticks_per_revolution);
+  ASSERT_GT(record.speeds.size(), 900u);  // 50 Hz for 20 s
+  const IdentificationResult result = identify(record);
+  EXPECT_TRUE(result.ok) << (result.messages.empty() ? "" : result.messages.front());
+  // The link on one machine adds well under a millisecond; the goal's 10 ms holds.
+  EXPECT_NEAR(result.latency, 0.080, 0.010);
+  EXPECT_NEAR(result.left.time_constant, 0.2, 0.02);
+  EXPECT_NEAR(result.right.time_constant, 0.1, 0.01);
+  EXPECT_NEAR(result.left.forward.slope, 12.0, 0.24);
+  EXPECT_NEAR(result.left.reverse.deadband, 115.0, 3.0);
+  EXPECT_NEAR(result.right.forward.deadband, 125.0, 3.0);
+  EXPECT_NEAR(result.right.reverse.slope, 16.0, 0.32);
+  std::printf("through the bridge: latency %.1f ms, lags %.3f %.3f s, r2 %.4f\n",
+              1e3 * result.latency, result.left.time_constant, result.right.time_constant,
+              result.r2);
 }
 
 }  // namespace

@@ -190,7 +190,10 @@ export class ConfigForm {
     put($('f-path-accel'), c.path?.max_accel);
     const plant = isObject(c.plant) ? c.plant : null;
     $('f-plant').checked = !!plant;
-    put($('f-motor-lag'), plant?.motor_lag);
+    // A per-wheel pair [left, right] shows its left lag and is kept unless the field is edited.
+    const lag = plant?.motor_lag;
+    $('f-motor-lag').dataset.pair = Array.isArray(lag) ? JSON.stringify(lag) : '';
+    put($('f-motor-lag'), Array.isArray(lag) ? lag[0] : lag);
     put($('f-latency'), plant?.latency);
     put($('f-ticks'), plant?.encoder_ticks);
     put($('f-gain-l'), plant?.motor_gain?.[0]);
@@ -250,6 +253,8 @@ export class ConfigForm {
     if ($('f-plant').checked) {
       const plant = {};
       setNum(plant, 'motor_lag', $('f-motor-lag'));
+      const pair = $('f-motor-lag').dataset.pair ? JSON.parse($('f-motor-lag').dataset.pair) : null;
+      if (pair && plant.motor_lag === pair[0]) plant.motor_lag = pair;
       setNum(plant, 'latency', $('f-latency'));
       setNum(plant, 'encoder_ticks', $('f-ticks'));
       setPair(plant, 'motor_gain', $('f-gain-l'), $('f-gain-r'));
