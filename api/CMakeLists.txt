@@ -14,6 +14,7 @@ add_library(ddrive_api STATIC
   src/scorecard_suite.cc
   src/scorecard_run.cc
   src/scorecard_format.cc
+  src/identification_json.cc
   src/standard_suite.cc
   src/compare_jobs.cc
   src/stream_codec.cc
