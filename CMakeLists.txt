@@ -75,7 +75,7 @@ function(ddrive_require_links target)
 endfunction()
 ddrive_require_links(ddrive_core Eigen3::Eigen ddrive_warnings)
 ddrive_require_links(ddrive_api ddrive_core nlohmann_json::nlohmann_json fmt::fmt-header-only
-  ddrive_warnings)
+  NLopt::nlopt ddrive_warnings)
 # Inside server/: the HTTP server library, the robot bridge, persistence and the emulated
 # robot know nothing of each other; only ddrive_robot_server (the robot side's plug-in) and
 # the program in server/app see both the server library and the robot side.

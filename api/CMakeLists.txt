@@ -2,6 +2,8 @@
 find_package(nlohmann_json 3.11 REQUIRED)
 # fmt for its Dragonbox: the shortest digits of a double, for the frame codecs.
 find_package(fmt REQUIRED)
+# NLopt for the tuner's derivative-free search.
+find_package(NLopt REQUIRED)
 
 add_library(ddrive_api STATIC
   src/config_json.cc
@@ -12,6 +14,8 @@ add_library(ddrive_api STATIC
   src/scorecard.cc
   src/standard_suite.cc
   src/compare_jobs.cc
+  src/tune.cc
+  src/tune_jobs.cc
   src/stream_codec.cc
   src/json_fields.cc
 )
@@ -43,7 +47,7 @@ target_sources(ddrive_api PRIVATE
 )
 target_include_directories(ddrive_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ddrive_api PUBLIC ddrive_core nlohmann_json::nlohmann_json PRIVATE fmt::fmt-header-only
-  ddrive_warnings)
+  NLopt::nlopt ddrive_warnings)
 
 # The command-line simulator: the foundation's runner of the shared config.
 find_package(CLI11 REQUIRED)

@@ -674,6 +674,76 @@ paths:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
+  /api/v1/tune/jobs:
+    post:
+      operationId: tune_job_create
+      tags: [simulation]
+      summary: Tune a variant's parameters on a scorecard suite, in the background.
+      description: |
+        Searches the parameters (JSON pointers into the config, each with a range and a linear
+        or log scale) for the lowest objective (a weighted sum of the scorecard's summary
+        figures) under its constraints: NLopt's CRS2 (or ESCH, DIRECT-L, random points), then
+        a BOBYQA (or COBYLA) polish, deterministic per seed. Every member but `suite` is
+        optional; the defaults are the diagonals of `lqr.q` (x and y tied, 0.1-100) and
+        `lqr.r` (0.1-10), `lqr.integral.q` (0.1-30) when the base integrates, all log, and
+        the time-scaling margin (0.6-0.95) when the base scales time; the objective
+        `mean_error_after_2s + path_deviation_rms` with saturation <= 2 % and smoothness and
+        time to finish <= 1.5x the base's; 300 evaluations or 120 s. The document is checked
+        first (400, 413 with the suite limits of `/api/v1/compare` or a budget above 5000
+        evaluations or 900 s, 422 naming the member by pointer); one tune runs at a time
+        (429). The newest 8 jobs are kept.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/Tune'}
+      responses:
+        '202':
+          description: Started; poll the job at its Location.
+          headers:
+            Location:
+              description: '`/api/v1/tune/jobs/{id}`'
+              required: true
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/TuneJob'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '413': {$ref: '#/components/responses/ContentTooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
+  /api/v1/tune/jobs/{id}:
+    parameters:
+      - $ref: '#/components/parameters/TuneJobId'
+    get:
+      operationId: tune_job_get
+      tags: [simulation]
+      summary: A tune's progress (the trace so far), and its answer once done.
+      parameters:
+        - name: since
+          in: query
+          required: false
+          description: Only the trace entries after the first `since` (for a live plot).
+          schema: {type: integer, minimum: 0}
+      responses:
+        '200':
+          description: The job.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/TuneJob'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
+    delete:
+      operationId: tune_job_delete
+      tags: [simulation]
+      summary: Cancel a tune (before its next evaluation) and forget it.
+      responses:
+        '204': {description: Cancelled.}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/suites/standard:
     get:
       operationId: suite_standard
@@ -1210,6 +1280,12 @@ components:
       in: path
       required: true
       description: A scorecard job's id (16 hex digits).
+      schema: {type: string}
+    TuneJobId:
+      name: id
+      in: path
+      required: true
+      description: A tune job's id (16 hex digits).
       schema: {type: string}
     ConfigName:
       name: name
@@ -2212,6 +2288,127 @@ components:
         done: {type: integer, minimum: 0, description: runs finished}
         total: {type: integer, minimum: 0, description: runs in the suite}
         result: {$ref: '#/components/schemas/Scorecard'}
+    Tune:
+      type: object
+      additionalProperties: false
+      required: [suite]
+      properties:
+        suite:
+          description: Scenarios and seeds as for `/api/v1/compare`, without variants.
+          type: object
+        base: {type: object, description: 'the merge patch of the variant tuned and judged against'}
+        parameters:
+          type: array
+          minItems: 1
+          maxItems: 32
+          items:
+            type: object
+            additionalProperties: false
+            required: [pointer, range]
+            properties:
+              pointer:
+                description: a JSON pointer to a number of the config, or several that take one value
+                oneOf:
+                  - {type: string}
+                  - {type: array, minItems: 1, items: {type: string}}
+              range: {type: array, minItems: 2, maxItems: 2, items: {type: number}}
+              scale: {enum: [linear, log]}
+        objective:
+          type: object
+          additionalProperties: false
+          required: [figures]
+          properties:
+            figures:
+              type: object
+              description: summary figure -> weight; the objective is their weighted sum
+              additionalProperties: {type: number}
+            constraints:
+              type: object
+              description: summary figure -> its bound, absolute or as a ratio to the base's
+              additionalProperties:
+                type: object
+                additionalProperties: false
+                properties:
+                  max: {type: number}
+                  max_ratio: {type: number, exclusiveMinimum: 0}
+        budget:
+          type: object
+          additionalProperties: false
+          properties:
+            evaluations: {type: integer, minimum: 1, maximum: 5000}
+            seconds: {type: number, exclusiveMinimum: 0, maximum: 900}
+        seed: {type: integer, minimum: 0}
+        search:
+          type: object
+          additionalProperties: false
+          properties:
+            global: {enum: [crs2, esch, direct_l, random, none]}
+            local: {enum: [bobyqa, cobyla, none]}
+            global_share: {type: number, minimum: 0, maximum: 1}
+        validation_seeds: {type: array, minItems: 1, maxItems: 16, items: {type: integer, minimum: 0}}
+        robust:
+          type: object
+          additionalProperties: false
+          description: each candidate also on perturbed plants; the worst counts
+          properties:
+            motor_gain: {type: number, minimum: 0, maximum: 0.5}
+            latency_steps: {type: integer, minimum: 0, maximum: 20}
+    TuneTraceEntry:
+      type: object
+      additionalProperties: false
+      required: [evaluation, stage, values, objective, score, feasible, best]
+      properties:
+        evaluation: {type: integer, minimum: 1}
+        stage: {enum: [global, local]}
+        values: {type: array, items: {type: number}, description: per parameter}
+        objective: {type: [number, 'null'], description: null when the config validation refused the candidate}
+        score: {type: number, description: the objective with the constraints' penalty}
+        feasible: {type: boolean}
+        best: {type: number, description: the best score so far}
+    TuneScored:
+      type: object
+      required: [objective, score, feasible, violation, rows, summary]
+      properties:
+        objective: {type: [number, 'null']}
+        score: {type: number}
+        feasible: {type: boolean}
+        violation: {type: number, minimum: 0}
+        rows: {type: array, items: {type: object}}
+        summary: {type: array, items: {type: object}, description: one per plant}
+        values: {type: array, items: {type: number}}
+        patch: {type: object, description: the merge patch over the base}
+        variant_patch: {type: object, description: the base with the patch merged}
+    TuneResult:
+      type: object
+      additionalProperties: false
+      required: [parameters, best, base, trace, validation, evaluations, seconds, stopped]
+      properties:
+        parameters: {type: array, items: {type: object}}
+        best: {$ref: '#/components/schemas/TuneScored'}
+        base: {$ref: '#/components/schemas/TuneScored'}
+        trace: {type: array, items: {$ref: '#/components/schemas/TuneTraceEntry'}}
+        validation:
+          type: object
+          required: [seeds]
+          properties:
+            seeds: {type: array, items: {type: integer}}
+            best: {$ref: '#/components/schemas/TuneScored'}
+            base: {$ref: '#/components/schemas/TuneScored'}
+        evaluations: {type: integer, minimum: 0}
+        seconds: {type: number, minimum: 0}
+        stopped: {enum: [evaluations, seconds, converged, cancelled]}
+    TuneJob:
+      type: object
+      additionalProperties: false
+      required: [id, state, done, total, best, trace]
+      properties:
+        id: {type: string}
+        state: {enum: [running, done, cancelled]}
+        done: {type: integer, minimum: 0, description: evaluations so far}
+        total: {type: integer, minimum: 0, description: the budget's evaluations}
+        best: {type: [number, 'null'], description: the best score so far}
+        trace: {type: array, items: {$ref: '#/components/schemas/TuneTraceEntry'}}
+        result: {$ref: '#/components/schemas/TuneResult'}
     RobotKey:
       type: object
       additionalProperties: false

@@ -15,7 +15,7 @@ RUN cmake --preset release -DDDRIVE_BUILD_TESTS=OFF -DDDRIVE_BUILD_BENCH=OFF \
 FROM debian:12 AS runtime
 COPY --from=build /src/.ci/install-deps /opt/ddrive/install-deps
 RUN apt-get update -qq && bash /opt/ddrive/install-deps --runtime-only \
- && apt-get install -y -qq --no-install-recommends libspdlog1.10 libfmt9 libmimalloc2.0 && rm -rf /var/lib/apt/lists/*
+ && apt-get install -y -qq --no-install-recommends libspdlog1.10 libfmt9 libmimalloc2.0 libnlopt0 && rm -rf /var/lib/apt/lists/*
 COPY --from=build /opt/ddrive /opt/ddrive
 EXPOSE 8080 9000
 VOLUME /var/lib/ddrive

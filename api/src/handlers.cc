@@ -9,6 +9,7 @@
 #include "ddrive/api/json_fields.h"
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
+#include "ddrive/api/tune_jobs.h"
 #include "ddrive/core/angle.h"
 #include "ddrive/core/curves.h"
 #include "ddrive/core/lqr.h"
@@ -292,6 +293,37 @@ Response handle_compare_job_get(const Request& request, Context& context) {
 
 Response handle_compare_job_delete(const Request& request, Context& context) {
   compare_jobs(context).remove(request.params[0]);
+  Response response;
+  response.status = 204;
+  response.content_type.clear();
+  return response;
+}
+
+namespace {
+TuneJobs& tune_jobs(Context& context) {
+  if (!context.tune_jobs) throw ApiError(503, "background tunes are not available");
+  return *context.tune_jobs;
+}
+}  // namespace
+
+Response handle_tune_job_create(const Request& request, Context& context) {
+  TuneJobs& jobs = tune_jobs(context);
+  TuneLimits limits;
+  limits.suite = context.limits.suite;
+  const json job = jobs.start(decode_tune(body_json(request), limits));
+  Response response = json_response(dump(job), 202);
+  response.headers.emplace_back("Location", "/api/v1/tune/jobs/" + job["id"].get<std::string>());
+  return response;
+}
+
+Response handle_tune_job_get(const Request& request, Context& context) {
+  const long since = long_param(request, "since").value_or(0);
+  return json_response(
+      dump(tune_jobs(context).get(request.params[0], static_cast<std::size_t>(since))));
+}
+
+Response handle_tune_job_delete(const Request& request, Context& context) {
+  tune_jobs(context).remove(request.params[0]);
   Response response;
   response.status = 204;
   response.content_type.clear();

@@ -65,6 +65,9 @@ RouteTable RouteTable::standard() {
   add(Method::kGet, "/api/v1/compare/jobs/{id}", "compare_job_get", handle_compare_job_get);
   add(Method::kDelete, "/api/v1/compare/jobs/{id}", "compare_job_delete",
       handle_compare_job_delete);
+  add(Method::kPost, "/api/v1/tune/jobs", "tune_job_create", handle_tune_job_create);
+  add(Method::kGet, "/api/v1/tune/jobs/{id}", "tune_job_get", handle_tune_job_get);
+  add(Method::kDelete, "/api/v1/tune/jobs/{id}", "tune_job_delete", handle_tune_job_delete);
   add(Method::kGet, "/api/v1/suites/standard", "suite_standard", handle_standard_suite);
   add(Method::kPost, "/api/v1/gain", "gain", handle_gain);
   add(Method::kPost, "/api/v1/feasibility", "feasibility", handle_feasibility);

@@ -138,6 +138,22 @@ std::string csv_field(const std::string& text) {
 
 }  // namespace
 
+std::optional<double> summary_figure(const ScoreSummary& summary, std::string_view name) {
+  for (const Figure& figure : kFigures) {
+    if (name == figure.name) return figure.of(summary);
+  }
+  return std::nullopt;
+}
+
+const std::vector<std::pair<std::string, bool>>& summary_figures() {
+  static const std::vector<std::pair<std::string, bool>> names = [] {
+    std::vector<std::pair<std::string, bool>> out;
+    for (const Figure& figure : kFigures) out.emplace_back(figure.name, figure.higher_is_better);
+    return out;
+  }();
+  return names;
+}
+
 const RunConfig& Suite::config(std::size_t scenario, std::size_t variant, std::size_t seed) const {
   return configs[(scenario * variants.size() + variant) * seeds.size() + seed];
 }

@@ -5,6 +5,8 @@
 //   ddrive-sim check CONFIG.json              the reference's wheel demands against the limits
 //   ddrive-sim compare [SUITE.json] [--markdown] [--csv FILE] [--print-suite]
 //                                             the scorecard (the standard suite by default)
+//   ddrive-sim tune TUNE.json [--markdown] [--progress]
+//                                             tunes a variant on the scorecard (tune.h)
 //   ddrive-sim gain --v V --theta TH --dt DT --q 1,1,1 --r 1,1
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -16,6 +18,7 @@
 #include "ddrive/api/frame_codec.h"
 #include "ddrive/api/problem.h"
 #include "ddrive/api/scorecard.h"
+#include "ddrive/api/tune.h"
 #include "ddrive/core/lqr.h"
 #include "ddrive/core/simulation.h"
 
@@ -159,6 +162,46 @@ int compare(const std::string& suite_path, bool markdown, const std::string& csv
   return 0;
 }
 
+// The tuner's answer as JSON, or with --markdown the base against the tuned variant as a
+// scorecard; --progress prints each evaluation to stderr.
+int tune(const std::string& tune_path, bool markdown, bool progress) {
+  const std::optional<json> document = read_json(tune_path);
+  if (!document) return 2;
+  ddrive::api::TuneSpec spec;
+  try {
+    spec = ddrive::api::decode_tune(*document);
+  } catch (const ddrive::api::ApiError& error) {
+    std::cerr << "ddrive-sim: invalid tune: " << error.what() << "\n";
+    return 2;
+  } catch (const ddrive::ConfigError& error) {
+    std::cerr << "ddrive-sim: invalid tune: " << error.what() << "\n";
+    return 2;
+  }
+  const json answer = ddrive::api::run_tune(spec, [progress](const ddrive::api::TraceEntry& entry) {
+    if (progress) std::cerr << ddrive::api::trace_entry_to_json(entry).dump() << "\n";
+  });
+  if (!markdown) {
+    std::cout << answer.dump(2) << "\n";
+    return 0;
+  }
+  json suite = (*document)["suite"];
+  suite["variants"] = json::array({{{"name", "base"}, {"patch", spec.base}},
+                                   {{"name", "tuned"}, {"patch", answer["best"]["variant_patch"]}}});
+  const ddrive::api::Suite both = ddrive::api::decode_suite(suite);
+  std::cout << "objective: base " << answer["base"]["objective"].dump() << ", tuned "
+            << answer["best"]["objective"].dump() << " after " << answer["evaluations"].dump()
+            << " evaluations in " << answer["seconds"].get<double>() << " s (stopped: "
+            << answer["stopped"].get<std::string>() << ")\n";
+  if (answer["validation"].contains("best")) {
+    std::cout << "validation seeds " << answer["validation"]["seeds"].dump() << ": base "
+              << answer["validation"]["base"]["objective"].dump() << ", tuned "
+              << answer["validation"]["best"]["objective"].dump() << "\n";
+  }
+  std::cout << "patch: " << answer["best"]["patch"].dump() << "\n\n";
+  std::cout << ddrive::api::scorecard_markdown(both, ddrive::api::run_suite(both));
+  return 0;
+}
+
 int gain(double v, double theta, double dt, const std::string& q_text, const std::string& r_text) {
   try {
     const std::vector<double> q = parse_list(q_text, "--q");
@@ -220,6 +263,16 @@ int main(int argc, char** argv) {
   compare_command->add_option("--csv", scores_csv, "write one row per run to this CSV file");
   compare_command->add_flag("--print-suite", print_suite, "print the standard suite and exit");
 
+  std::string tune_path;
+  bool tune_markdown = false;
+  bool tune_progress = false;
+  CLI::App* tune_command = app.add_subcommand(
+      "tune", "tune a variant's parameters on a suite, print the answer as JSON");
+  tune_command->add_option("tune", tune_path, "tune document (JSON)")->required();
+  tune_command->add_flag("--markdown", tune_markdown,
+                         "print the base against the tuned variant as Markdown instead");
+  tune_command->add_flag("--progress", tune_progress, "print each evaluation to stderr");
+
   double v = 0.3;
   double theta = 0.0;
   double dt = 0.05;
@@ -236,5 +289,6 @@ int main(int argc, char** argv) {
   if (run_command->parsed()) return run(config_path, csv_path);
   if (check_command->parsed()) return check(check_path);
   if (compare_command->parsed()) return compare(suite_path, markdown, scores_csv, print_suite);
+  if (tune_command->parsed()) return tune(tune_path, tune_markdown, tune_progress);
   return gain(v, theta, dt, q_text, r_text);
 }

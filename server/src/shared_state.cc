@@ -25,9 +25,11 @@ SharedState::SharedState(boost::asio::io_context& io, ServerConfig config)
       context_{sessions_, config_.token, api::ApiLimits{config_.limits.max_batch_steps, {}}, {}},
       rate_limiter_(config_.limits.rate_limit, config_.limits.rate_burst),
       compare_jobs_(2, 16, lower_this_threads_priority),
+      tune_jobs_(1, 8, lower_this_threads_priority),
       workers_(1) {
   context_.metrics_text = [this] { return metrics_text(); };
   context_.compare_jobs = &compare_jobs_;
+  context_.tune_jobs = &tune_jobs_;
   boost::asio::post(workers_, lower_this_threads_priority);  // its one thread
   if (!config_.web_dir.empty()) static_files_.emplace(config_.web_dir);
   set_port(config_.port);

@@ -14,6 +14,7 @@
 
 #include "connection.h"
 #include "ddrive/api/compare_jobs.h"
+#include "ddrive/api/tune_jobs.h"
 #include "ddrive/api/router.h"
 #include "rate_limiter.h"
 #include "security.h"
@@ -74,6 +75,7 @@ class SharedState {
   std::atomic<bool> stopping_{false};
   // Last, so that they are stopped and joined first: their work uses everything above.
   api::CompareJobs compare_jobs_;
+  api::TuneJobs tune_jobs_;
   boost::asio::thread_pool workers_;
 };
 

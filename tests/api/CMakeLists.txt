@@ -16,3 +16,8 @@ gtest_discover_tests(ddrive_rest_api_tests DISCOVERY_TIMEOUT 30)
 
 # The OpenAPI description linted, and held against the real server (node).
 add_subdirectory(contract)
+
+# The tuner: search, tune documents, jobs.
+add_executable(ddrive_tune_tests tune_test.cc)
+target_link_libraries(ddrive_tune_tests PRIVATE ddrive_api GTest::gtest_main ddrive_warnings)
+gtest_discover_tests(ddrive_tune_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300)

@@ -20,3 +20,8 @@ endif()
 # Frame text (api): the CSV row and the JSON frame against the field-by-field reference.
 add_executable(ddrive_bench_frame_codec frame_codec_bench.cc)
 target_link_libraries(ddrive_bench_frame_codec PRIVATE ddrive_api benchmark::benchmark ddrive_warnings)
+
+# The tuner (api): 300 evaluations of the default tune on the lab-robot scenarios, against
+# 300 scorecards of the base.
+add_executable(ddrive_bench_tune tune_bench.cc)
+target_link_libraries(ddrive_bench_tune PRIVATE ddrive_api benchmark::benchmark ddrive_warnings)

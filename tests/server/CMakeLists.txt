@@ -15,7 +15,8 @@ find_package(Boost 1.74 REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(Threads REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
-add_executable(ddrive_server_integration_tests server_api_test.cc server_limits_test.cc)
+add_executable(ddrive_server_integration_tests server_api_test.cc server_limits_test.cc
+  tune_server_test.cc)
 target_compile_definitions(ddrive_server_integration_tests PRIVATE
   DDRIVE_SERVER_BINARY="$<TARGET_FILE:ddrive-server>"
   DDRIVE_OPENAPI_FILE="${PROJECT_SOURCE_DIR}/api/openapi.yaml"

@@ -41,6 +41,23 @@ const SUITE = {
   variants: [{ name: 'report' }, { name: 'Q x10', patch: { lqr: { q: [10, 10, 1] } } }],
   seeds: [1, 2],
 };
+// A small tune: the suite's scenarios, one weight, three evaluations.
+const TUNE = {
+  suite: { scenarios: SUITE.scenarios, seeds: [1, 2] },
+  parameters: [{ pointer: ['/lqr/q/0', '/lqr/q/1'], range: [0.1, 10], scale: 'log' }],
+  objective: { figures: { mean_error_after_2s: 1 } },
+  budget: { evaluations: 3 },
+};
+// Starts a tune once the one before has ended (one runs at a time); its id.
+const startTune = async (c, body) => {
+  let id;
+  await eventually(async () => {
+    const started = await c.api('POST', '/api/v1/tune/jobs', { body });
+    id = started.json?.id;
+    return started.status === 202;
+  }, 30000, 'a tune to start');
+  return id;
+};
 // The CSV columns of frame fields: the gain as its six entries.
 const csvColumns = (fields) => fields.flatMap((f) => (f === 'k' ? ['k11', 'k12', 'k13', 'k21', 'k22', 'k23'] : [f]));
 
@@ -441,6 +458,40 @@ export const cases = [
         c.later(() => c.api('DELETE', `/api/v1/compare/jobs/${id}`));
       }
       return { body: SUITE };
+    } },
+  { op: 'tune_job_create', status: 202, why: 'a small tune in the background',
+    request: async () => ({ body: TUNE }),
+    check: async (r, c) => {
+      c.later(() => c.api('DELETE', `/api/v1/tune/jobs/${r.json.id}`));
+      assert.equal(r.headers.get('location'), `/api/v1/tune/jobs/${r.json.id}`);
+      assert.equal(r.json.total, 3);
+    } },
+  { op: 'tune_job_create', status: 400, why: 'malformed JSON', request: async () => ({ body: MALFORMED }) },
+  { op: 'tune_job_create', status: 413, why: 'a budget above 5000 evaluations',
+    request: async () => ({ body: { ...TUNE, budget: { evaluations: 5001 } } }), check: hasProblemAt('/budget/evaluations') },
+  { op: 'tune_job_create', status: 422, why: 'an inverted range, named in the document',
+    request: async () => ({ body: { ...TUNE, parameters: [{ pointer: '/lqr/q/0', range: [10, 1] }] } }),
+    check: hasProblemAt('/parameters/0/range') },
+  { op: 'tune_job_get', status: 200, why: 'a finished tune with its answer',
+    request: async (c) => {
+      const id = await startTune(c, TUNE);
+      c.later(() => c.api('DELETE', `/api/v1/tune/jobs/${id}`));
+      await eventually(async () => (await c.ok('GET', `/api/v1/tune/jobs/${id}`)).state === 'done', 30000, 'the tune to end');
+      return { params: { id } };
+    },
+    check: async (r) => {
+      assert.equal(r.json.result.trace.length, 3);
+      assert.equal(r.json.result.best.rows.length, 2 * 2);
+    } },
+  { op: 'tune_job_get', status: 404, why: 'an unknown id', request: async () => ({ params: { id: NONE } }) },
+  { op: 'tune_job_delete', status: 204, why: 'a tune',
+    request: async (c) => ({ params: { id: await startTune(c, TUNE) } }) },
+  { op: 'tune_job_delete', status: 404, why: 'an unknown id', request: async () => ({ params: { id: NONE } }) },
+  { op: 'tune_job_create', status: 429, why: 'a tune running already',
+    request: async (c) => {
+      const id = await startTune(c, { ...TUNE, budget: { evaluations: 5000 } });
+      c.later(() => c.api('DELETE', `/api/v1/tune/jobs/${id}`));
+      return { body: TUNE };
     } },
   { op: 'suite_standard', status: 200, why: 'the standard suite, a valid request for /compare',
     check: async (r, c) => assert.equal(c.spec.check(c.spec.requestSchema('compare'), r.json), null) },

@@ -20,6 +20,7 @@ struct ApiLimits {
 };
 
 class CompareJobs;
+class TuneJobs;
 
 // What handlers may use beyond the request.
 struct Context {
@@ -28,6 +29,7 @@ struct Context {
   ApiLimits limits;
   std::function<std::string()> metrics_text;  // Prometheus text for GET /metrics
   CompareJobs* compare_jobs = nullptr;        // background scorecards; absent: 503
+  TuneJobs* tune_jobs = nullptr;              // background tunes; absent: 503
 };
 
 using Handler = std::function<Response(const Request&, Context&)>;

@@ -16,6 +16,8 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include "ddrive/core/simulation.h"
@@ -94,6 +96,13 @@ struct Scorecard {
   std::vector<ScoreRow> rows;         // scenario-major, then variant, then seed
   std::vector<ScoreSummary> summary;  // one per variant
 };
+
+// A summary's figure by its name in kFigures order (rms_error, mean_error_after_2s, ...,
+// compute_us_p99): its value, or nothing when the variant has none (path_deviation_rms without
+// path rows, time_to_finish when no row finished), or for a name that is no figure.
+std::optional<double> summary_figure(const ScoreSummary& summary, std::string_view name);
+// Every figure's name, and whether it is better higher.
+const std::vector<std::pair<std::string, bool>>& summary_figures();
 
 // Runs one config to its end against the simulated plant, timing the controller.
 ScoreRow score_run(const RunConfig& config);
