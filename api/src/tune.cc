@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <nlopt.hpp>
 #include <random>
 #include <set>
@@ -272,7 +273,8 @@ json default_parameters(const std::vector<json>& documents) {
 // replaces arrays whole).
 void add_pointer(const std::string& text, const std::string& where,
                  const std::vector<json>& documents, const std::vector<std::string>& names,
-                 json& patch_template, bool& integer) {
+                 json& patch_template, bool& integer,
+                 std::map<std::string, std::string>& differing) {
   json::json_pointer pointer;
   try {
     pointer = json::json_pointer(text);
@@ -305,10 +307,7 @@ void add_pointer(const std::string& text, const std::string& where,
     if (source->is_array()) {
       const json::json_pointer array_pointer(prefix);
       for (std::size_t s = 1; s < documents.size(); ++s) {
-        if (documents[s].at(array_pointer) != *source) {
-          refuse(where, "the scenarios differ in " + prefix +
-                            ", which a merge patch replaces whole: give each its own tune");
-        }
+        if (documents[s].at(array_pointer) != *source) differing.emplace(prefix, where);
       }
       if (!(*target)[token].is_array()) (*target)[token] = *source;
       return;
@@ -320,7 +319,8 @@ void add_pointer(const std::string& text, const std::string& where,
 TuneParameter decode_parameter(const json& item, const std::string& where,
                                const std::vector<json>& documents,
                                const std::vector<std::string>& names, json& patch_template,
-                               std::set<std::string>& seen) {
+                               std::set<std::string>& seen,
+                               std::map<std::string, std::string>& differing) {
   const JsonFields fields(item, where, {"pointer", "range", "scale"});
   TuneParameter parameter;
   const json& pointer = fields.require("pointer");
@@ -339,7 +339,7 @@ TuneParameter decode_parameter(const json& item, const std::string& where,
   for (const auto& [text, at] : pointers) {
     if (!seen.insert(text).second) refuse(at, "'" + text + "' is tuned twice");
     bool integer = false;
-    add_pointer(text, at, documents, names, patch_template, integer);
+    add_pointer(text, at, documents, names, patch_template, integer, differing);
     parameter.integer = parameter.integer || integer;
     parameter.pointers.push_back(text);
   }
@@ -496,9 +496,23 @@ TuneSpec decode_tune(const json& document, const TuneLimits& limits) {
   if (list.size() > 32) too_large("/parameters", "at most 32 parameters");
   spec.patch_template = json::object();
   std::set<std::string> seen;
+  std::map<std::string, std::string> differing;  // arrays the scenarios differ in -> where
   for (std::size_t k = 0; k < list.size(); ++k) {
     spec.parameters.push_back(decode_parameter(list[k], "/parameters/" + std::to_string(k),
-                                               documents, names, spec.patch_template, seen));
+                                               documents, names, spec.patch_template, seen,
+                                               differing));
+  }
+  // A merge patch replaces an array whole: one the scenarios differ in (the sine path's R) is
+  // the same for all of them only when every one of its entries is tuned.
+  for (const auto& [prefix, where] : differing) {
+    const json& array = documents[0].at(json::json_pointer(prefix));
+    for (std::size_t e = 0; e < array.size(); ++e) {
+      if (!seen.contains(prefix + "/" + std::to_string(e))) {
+        refuse(where, "the scenarios differ in " + prefix +
+                          ", which a merge patch replaces whole: tune every entry of it, or "
+                          "give the scenarios their own tunes");
+      }
+    }
   }
 
   // The objective and its constraints.

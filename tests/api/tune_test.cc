@@ -238,6 +238,16 @@ TEST(Tune, RefusesBadInputWithAPointerIntoTheDocument) {
             "/suite/scenarios/0/config/duration");
   EXPECT_EQ(pointer_of(with("/suite/variants", json::array())), "/suite/variants");
   EXPECT_EQ(pointer_of(with("/color", "red")), "/color");
+  // Two scenarios that differ in R: a merge patch of R replaces it whole, so both entries
+  // must be tuned.
+  json two = small_tune();
+  json other = two["suite"]["scenarios"][0];
+  other["name"] = "heavier R";
+  other["config"]["lqr"]["r"] = {1, 10};
+  two["suite"]["scenarios"].push_back(other);
+  EXPECT_EQ(pointer_of(two), "(accepted)");
+  two["parameters"][1]["pointer"] = "/lqr/r/0";
+  EXPECT_EQ(pointer_of(two), "/parameters/1/pointer");
   json budget = small_tune();
   budget["budget"]["evaluations"] = 1e6;
   try {
@@ -272,7 +282,9 @@ TEST(Tune, ACandidateTheValidationRefusesIsInfeasibleAndTheTuneGoesOn) {
 }
 
 TEST(Tune, TheAnswerHoldsTheBestAgainstTheBaseAndIsRepeatable) {
-  const TuneSpec spec = decode_tune(small_tune());
+  json document = small_tune();
+  document["objective"]["constraints"] = json::object();  // the base is feasible then
+  const TuneSpec spec = decode_tune(document);
   const json first = run_tune(spec);
   const json second = run_tune(spec);
   EXPECT_EQ(first["trace"].size(), 40U);
@@ -349,8 +361,10 @@ TEST(Tune, JobsRunInTheBackgroundAndCancel) {
 
 TEST(Tune, ATwoParameterTuneRecoversTheGridsBestWithinItsSpacing) {
   // The grid: 9 x 9 points over the unit box of (q_xy, r) on their log scales, a spacing of
-  // 1/8 in u (3/8 of a decade in q, 1/4 of a decade in r).
+  // 1/8 in u (3/8 of a decade in q, 1/4 of a decade in r); the best of those that saturate
+  // at most 2 % of the time.
   json document = small_tune();
+  document["objective"]["constraints"] = {{"saturated_fraction", {{"max", 0.02}}}};
   const TuneSpec spec = decode_tune(document);
   constexpr int kPoints = 9;
   constexpr double kSpacing = 1.0 / (kPoints - 1);
@@ -366,6 +380,7 @@ TEST(Tune, ATwoParameterTuneRecoversTheGridsBestWithinItsSpacing) {
             {"patch", {{"constraints", {{"allocation", "turn_first"}}},
                        {"lqr", {{"q", {q, q, 1.0}}, {"r", {r, r}}}}}}}});
       const Scorecard card = run_suite(decode_suite(suite));
+      if (card.summary[0].saturated_fraction > 0.02) continue;  // the constraint
       if (card.summary[0].mean_error_after_2s < grid_best) {
         grid_best = card.summary[0].mean_error_after_2s;
         grid_unit = {i * kSpacing, j * kSpacing};
@@ -374,6 +389,8 @@ TEST(Tune, ATwoParameterTuneRecoversTheGridsBestWithinItsSpacing) {
   }
   document["budget"]["evaluations"] = 81;  // what the grid used
   const json answer = run_tune(decode_tune(document));
+  ASSERT_TRUE(std::isfinite(grid_best)) << "no grid point within the constraint";
+  EXPECT_TRUE(answer["best"]["feasible"].get<bool>());
   const double tuned = answer["best"]["objective"].get<double>();
   const std::vector<double> values = answer["best"]["values"];
   EXPECT_LE(tuned, grid_best * 1.001) << "the grid's best: " << grid_best;
