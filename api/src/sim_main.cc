@@ -185,13 +185,14 @@ int tune(const std::string& tune_path, bool markdown, bool progress) {
     return 0;
   }
   json suite = (*document)["suite"];
-  suite["variants"] = json::array({{{"name", "base"}, {"patch", spec.base}},
-                                   {{"name", "tuned"}, {"patch", answer["best"]["variant_patch"]}}});
+  suite["variants"] =
+      json::array({{{"name", "base"}, {"patch", spec.base}},
+                   {{"name", "tuned"}, {"patch", answer["best"]["variant_patch"]}}});
   const ddrive::api::Suite both = ddrive::api::decode_suite(suite);
   std::cout << "objective: base " << answer["base"]["objective"].dump() << ", tuned "
             << answer["best"]["objective"].dump() << " after " << answer["evaluations"].dump()
-            << " evaluations in " << answer["seconds"].get<double>() << " s (stopped: "
-            << answer["stopped"].get<std::string>() << ")\n";
+            << " evaluations in " << answer["seconds"].get<double>()
+            << " s (stopped: " << answer["stopped"].get<std::string>() << ")\n";
   if (answer["validation"].contains("best")) {
     std::cout << "validation seeds " << answer["validation"]["seeds"].dump() << ": base "
               << answer["validation"]["base"]["objective"].dump() << ", tuned "

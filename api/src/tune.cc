@@ -36,9 +36,8 @@ using Clock = std::chrono::steady_clock;
 [[noreturn]] void rethrow_in_document(int status, const std::string& pointer,
                                       const std::string& message) {
   constexpr std::string_view kBase = "/variants/0/patch";
-  const std::string moved = pointer.starts_with(kBase)
-                                ? "/base" + pointer.substr(kBase.size())
-                                : "/suite" + pointer;
+  const std::string moved =
+      pointer.starts_with(kBase) ? "/base" + pointer.substr(kBase.size()) : "/suite" + pointer;
   std::string text = message;
   if (text.starts_with(pointer + ":")) text = moved + text.substr(pointer.size());
   throw ApiError(status, text, moved);
@@ -169,7 +168,8 @@ Evaluation judge(const TuneSpec& spec, const Scorecard& card, const Scorecard& b
       const std::optional<double> reference = summary_figure(theirs, constraint.figure);
       double limit = std::numeric_limits<double>::infinity();
       if (constraint.max) limit = *constraint.max;
-      if (constraint.max_ratio && reference) limit = std::min(limit, *constraint.max_ratio * *reference);
+      if (constraint.max_ratio && reference)
+        limit = std::min(limit, *constraint.max_ratio * *reference);
       double e = 0.0;
       if (!value) {
         if (reference) e = 1.0;
@@ -233,14 +233,15 @@ json scored_json(const Scored& scored) {
 }
 
 const std::pair<std::string_view, GlobalSearch> kGlobals[] = {{"crs2", GlobalSearch::kCrs2},
-                                                             {"esch", GlobalSearch::kEsch},
-                                                             {"direct_l", GlobalSearch::kDirectL},
-                                                             {"random", GlobalSearch::kRandom},
-                                                             {"none", GlobalSearch::kNone}};
-const std::pair<std::string_view, LocalSearch> kLocals[] = {
-    {"bobyqa", LocalSearch::kBobyqa}, {"cobyla", LocalSearch::kCobyla}, {"none", LocalSearch::kNone}};
+                                                              {"esch", GlobalSearch::kEsch},
+                                                              {"direct_l", GlobalSearch::kDirectL},
+                                                              {"random", GlobalSearch::kRandom},
+                                                              {"none", GlobalSearch::kNone}};
+const std::pair<std::string_view, LocalSearch> kLocals[] = {{"bobyqa", LocalSearch::kBobyqa},
+                                                            {"cobyla", LocalSearch::kCobyla},
+                                                            {"none", LocalSearch::kNone}};
 const std::pair<std::string_view, ParameterScale> kScales[] = {{"linear", ParameterScale::kLinear},
-                                                              {"log", ParameterScale::kLog}};
+                                                               {"log", ParameterScale::kLog}};
 
 json default_parameters(const std::vector<json>& documents) {
   json out = json::array({
@@ -249,9 +250,8 @@ json default_parameters(const std::vector<json>& documents) {
       {{"pointer", "/lqr/r/0"}, {"range", {0.1, 10.0}}, {"scale", "log"}},
       {{"pointer", "/lqr/r/1"}, {"range", {0.1, 10.0}}, {"scale", "log"}},
   });
-  const bool integrates = std::all_of(documents.begin(), documents.end(), [](const json& d) {
-    return d["lqr"].contains("integral");
-  });
+  const bool integrates = std::all_of(documents.begin(), documents.end(),
+                                      [](const json& d) { return d["lqr"].contains("integral"); });
   if (integrates) {
     out.push_back({{"pointer", {"/lqr/integral/q/0", "/lqr/integral/q/1"}},
                    {"range", {0.1, 30.0}},
@@ -296,7 +296,8 @@ void add_pointer(const std::string& text, const std::string& where,
   integer = documents[0].at(pointer).is_number_integer();
   // Walk down to the number or the first array.
   std::vector<std::string> tokens;
-  for (json::json_pointer p = pointer; !p.empty(); p = p.parent_pointer()) tokens.push_back(p.back());
+  for (json::json_pointer p = pointer; !p.empty(); p = p.parent_pointer())
+    tokens.push_back(p.back());
   std::reverse(tokens.begin(), tokens.end());
   const json* source = &documents[0];
   json* target = &patch_template;
@@ -427,8 +428,9 @@ double parameter_unit(const TuneParameter& parameter, double value) {
 }
 
 TuneSpec decode_tune(const json& document, const TuneLimits& limits) {
-  const JsonFields root(document, "", {"suite", "base", "parameters", "objective", "budget",
-                                       "seed", "search", "validation_seeds", "robust"});
+  const JsonFields root(document, "",
+                        {"suite", "base", "parameters", "objective", "budget", "seed", "search",
+                         "validation_seeds", "robust"});
   TuneSpec spec;
 
   // The suite with the base as its one variant: decode_suite() checks both.
@@ -463,8 +465,8 @@ TuneSpec decode_tune(const json& document, const TuneLimits& limits) {
   const std::vector<Plant> plants = plants_of(robust);
   if (spec.suite.total_steps * static_cast<double>(plants.size()) > limits.suite.max_steps) {
     too_large("/robust", "the suite on " + std::to_string(plants.size()) + " plants asks for " +
-                             std::to_string(static_cast<long long>(spec.suite.total_steps *
-                                                                   static_cast<double>(plants.size()))) +
+                             std::to_string(static_cast<long long>(
+                                 spec.suite.total_steps * static_cast<double>(plants.size()))) +
                              " control steps per evaluation, above the limit of " +
                              std::to_string(static_cast<long long>(limits.suite.max_steps)));
   }
@@ -524,7 +526,8 @@ TuneSpec decode_tune(const json& document, const TuneLimits& limits) {
   if (const json* given = root.find("objective")) {
     const JsonFields fields(*given, "/objective", {"figures", "constraints"});
     objective["figures"] = fields.require("figures");
-    if (const json* constraints = fields.find("constraints")) objective["constraints"] = *constraints;
+    if (const json* constraints = fields.find("constraints"))
+      objective["constraints"] = *constraints;
   }
   spec.objective = decode_figures(objective["figures"], "/objective/figures");
   spec.constraints = decode_constraints(objective["constraints"], "/objective/constraints");
@@ -544,9 +547,9 @@ TuneSpec decode_tune(const json& document, const TuneLimits& limits) {
     fields.number("seconds", spec.search.budget.seconds);
     if (!(spec.search.budget.seconds > 0.0)) refuse("/budget/seconds", "must be above 0");
     if (spec.search.budget.seconds > limits.max_seconds) {
-      too_large("/budget/seconds",
-                "at most " + std::to_string(static_cast<long long>(limits.max_seconds)) +
-                    " s per tune");
+      too_large(
+          "/budget/seconds",
+          "at most " + std::to_string(static_cast<long long>(limits.max_seconds)) + " s per tune");
     }
   }
   if (const json* seed = root.find("seed")) spec.search.seed = seed_at(*seed, "/seed");
@@ -562,7 +565,8 @@ TuneSpec decode_tune(const json& document, const TuneLimits& limits) {
     if (!seeds->is_array() || seeds->empty())
       refuse("/validation_seeds", "must be a non-empty array of seeds");
     if (seeds->size() > limits.suite.max_seeds) {
-      too_large("/validation_seeds", "at most " + std::to_string(limits.suite.max_seeds) + " seeds");
+      too_large("/validation_seeds",
+                "at most " + std::to_string(limits.suite.max_seeds) + " seeds");
     }
     for (std::size_t k = 0; k < seeds->size(); ++k) {
       const std::string at = "/validation_seeds/" + std::to_string(k);
@@ -580,9 +584,8 @@ TuneSpec decode_tune(const json& document, const TuneLimits& limits) {
   return spec;
 }
 
-SearchResult search(const std::vector<TuneParameter>& parameters,
-                    const std::vector<double>& start, const Evaluate& evaluate,
-                    const SearchOptions& options,
+SearchResult search(const std::vector<TuneParameter>& parameters, const std::vector<double>& start,
+                    const Evaluate& evaluate, const SearchOptions& options,
                     const std::function<void(const TraceEntry&)>& on_step,
                     const std::atomic<bool>* cancel) {
   const std::size_t n = parameters.size();
@@ -611,14 +614,15 @@ SearchResult search(const std::vector<TuneParameter>& parameters,
     entry.evaluation = result.trace.size() + 1;
     entry.stage = stage;
     entry.started = elapsed();
-    for (std::size_t k = 0; k < n; ++k) entry.values.push_back(parameter_value(parameters[k], unit[k]));
+    for (std::size_t k = 0; k < n; ++k)
+      entry.values.push_back(parameter_value(parameters[k], unit[k]));
     entry.result = evaluate(entry.values);
     if (!std::isfinite(entry.result.score)) entry.result.score = std::numeric_limits<double>::max();
     if (!result.best || better(entry.result, result.trace[*result.best].result)) {
       result.best = result.trace.size();
     }
-    entry.best_score =
-        result.best == result.trace.size() ? entry.result.score : result.trace[*result.best].result.score;
+    entry.best_score = result.best == result.trace.size() ? entry.result.score
+                                                          : result.trace[*result.best].result.score;
     result.trace.push_back(entry);
     units.push_back(unit);
     if (on_step) on_step(result.trace.back());
@@ -664,7 +668,8 @@ SearchResult search(const std::vector<TuneParameter>& parameters,
   const std::size_t global_evaluations =
       options.local == LocalSearch::kNone
           ? budget
-          : static_cast<std::size_t>(std::lround(options.global_share * static_cast<double>(budget)));
+          : static_cast<std::size_t>(
+                std::lround(options.global_share * static_cast<double>(budget)));
 
   // The global stage.
   if (options.global == GlobalSearch::kRandom) {
@@ -677,7 +682,7 @@ SearchResult search(const std::vector<TuneParameter>& parameters,
     }
   } else if (options.global != GlobalSearch::kNone && global_evaluations > 0) {
     nlopt::srand(options.seed);
-    const nlopt::algorithm algorithm = options.global == GlobalSearch::kCrs2  ? nlopt::GN_CRS2_LM
+    const nlopt::algorithm algorithm = options.global == GlobalSearch::kCrs2   ? nlopt::GN_CRS2_LM
                                        : options.global == GlobalSearch::kEsch ? nlopt::GN_ESCH
                                                                                : nlopt::GN_DIRECT_L;
     optimize(algorithm, global_evaluations, x, false);

@@ -52,9 +52,8 @@ TuneJobs::~TuneJobs() {
 nlohmann::json TuneJobs::describe(const Job& job, std::size_t since) const {
   const bool finished = job.finished.load();
   const char* state = !finished ? "running" : job.cancel.load() ? "cancelled" : "done";
-  nlohmann::json out{{"id", job.id},
-                     {"state", state},
-                     {"total", job.spec.search.budget.evaluations}};
+  nlohmann::json out{
+      {"id", job.id}, {"state", state}, {"total", job.spec.search.budget.evaluations}};
   std::lock_guard lock(job.mutex);
   out["done"] = job.trace.size();
   out["best"] = job.trace.empty() ? nlohmann::json(nullptr) : job.trace.back()["best"];

@@ -50,12 +50,10 @@ TEST(TuneSearch, UnitMapsInvertEachOther) {
 }
 
 TEST(TuneSearch, RecoversTheOptimumOfAConvexQuadraticInLogQ) {
-  const std::vector<TuneParameter> parameters{log_parameter(0.1, 100.0),
-                                              log_parameter(0.1, 10.0)};
-  for (const auto& [global, local] :
-       {std::pair{GlobalSearch::kCrs2, LocalSearch::kBobyqa},
-        std::pair{GlobalSearch::kEsch, LocalSearch::kCobyla},
-        std::pair{GlobalSearch::kDirectL, LocalSearch::kBobyqa}}) {
+  const std::vector<TuneParameter> parameters{log_parameter(0.1, 100.0), log_parameter(0.1, 10.0)};
+  for (const auto& [global, local] : {std::pair{GlobalSearch::kCrs2, LocalSearch::kBobyqa},
+                                      std::pair{GlobalSearch::kEsch, LocalSearch::kCobyla},
+                                      std::pair{GlobalSearch::kDirectL, LocalSearch::kBobyqa}}) {
     SearchOptions options;
     options.budget.evaluations = 200;
     options.global = global;
@@ -73,8 +71,7 @@ TEST(TuneSearch, RecoversTheOptimumOfAConvexQuadraticInLogQ) {
 }
 
 TEST(TuneSearch, TheSameSeedGivesTheSameTrace) {
-  const std::vector<TuneParameter> parameters{log_parameter(0.1, 100.0),
-                                              log_parameter(0.1, 10.0)};
+  const std::vector<TuneParameter> parameters{log_parameter(0.1, 100.0), log_parameter(0.1, 10.0)};
   SearchOptions options;
   options.budget.evaluations = 80;
   options.seed = 7;
@@ -94,8 +91,7 @@ TEST(TuneSearch, TheSameSeedGivesTheSameTrace) {
 }
 
 TEST(TuneSearch, KeepsToTheBudgetInEvaluationsAndSeconds) {
-  const std::vector<TuneParameter> parameters{log_parameter(0.1, 100.0),
-                                              log_parameter(0.1, 10.0)};
+  const std::vector<TuneParameter> parameters{log_parameter(0.1, 100.0), log_parameter(0.1, 10.0)};
   SearchOptions options;
   options.budget.evaluations = 37;
   for (const GlobalSearch global : {GlobalSearch::kCrs2, GlobalSearch::kRandom}) {
@@ -122,8 +118,7 @@ TEST(TuneSearch, KeepsToTheBudgetInEvaluationsAndSeconds) {
 }
 
 TEST(TuneSearch, CancelStopsBeforeTheNextEvaluation) {
-  const std::vector<TuneParameter> parameters{log_parameter(0.1, 100.0),
-                                              log_parameter(0.1, 10.0)};
+  const std::vector<TuneParameter> parameters{log_parameter(0.1, 100.0), log_parameter(0.1, 10.0)};
   std::atomic<bool> cancel{false};
   SearchOptions options;
   const SearchResult result = search(
@@ -152,17 +147,15 @@ json fast_line_suite(double duration = 10.0) {
 }
 
 json small_tune() {
-  return json{{"suite", fast_line_suite()},
-              {"base", {{"constraints", {{"allocation", "turn_first"}}}}},
-              {"parameters",
-               json::array({{{"pointer", {"/lqr/q/0", "/lqr/q/1"}},
-                             {"range", {0.1, 100.0}},
-                             {"scale", "log"}},
-                            {{"pointer", {"/lqr/r/0", "/lqr/r/1"}},
-                             {"range", {0.1, 10.0}},
-                             {"scale", "log"}}})},
-              {"objective", {{"figures", {{"mean_error_after_2s", 1}}}}},
-              {"budget", {{"evaluations", 40}}}};
+  return json{
+      {"suite", fast_line_suite()},
+      {"base", {{"constraints", {{"allocation", "turn_first"}}}}},
+      {"parameters",
+       json::array(
+           {{{"pointer", {"/lqr/q/0", "/lqr/q/1"}}, {"range", {0.1, 100.0}}, {"scale", "log"}},
+            {{"pointer", {"/lqr/r/0", "/lqr/r/1"}}, {"range", {0.1, 10.0}}, {"scale", "log"}}})},
+      {"objective", {{"figures", {{"mean_error_after_2s", 1}}}}},
+      {"budget", {{"evaluations", 40}}}};
 }
 
 TEST(Tune, TheDefaultsAreTheIssuesParameterSetAndObjective) {
@@ -263,8 +256,9 @@ TEST(Tune, ACandidateTheValidationRefusesIsInfeasibleAndTheTuneGoesOn) {
   json document = small_tune();
   document["base"]["trajectory"] = {{"time_scaling", {{"mode", "auto"}}}};
   // The margin must be within (0, 1]: above it the config is refused.
-  document["parameters"] = json::array(
-      {{{"pointer", "/trajectory/time_scaling/margin"}, {"range", {0.5, 1.5}}, {"scale", "linear"}}});
+  document["parameters"] = json::array({{{"pointer", "/trajectory/time_scaling/margin"},
+                                         {"range", {0.5, 1.5}},
+                                         {"scale", "linear"}}});
   document["budget"]["evaluations"] = 25;
   const json answer = run_tune(decode_tune(document));
   std::size_t refused = 0;
@@ -297,8 +291,7 @@ TEST(Tune, TheAnswerHoldsTheBestAgainstTheBaseAndIsRepeatable) {
   suite["variants"] = json::array({{{"name", "tuned"}, {"patch", first["best"]["variant_patch"]}}});
   const Suite replay = decode_suite(suite);
   const Scorecard card = run_suite(replay);
-  EXPECT_DOUBLE_EQ(card.summary[0].mean_error_after_2s,
-                   first["best"]["objective"].get<double>());
+  EXPECT_DOUBLE_EQ(card.summary[0].mean_error_after_2s, first["best"]["objective"].get<double>());
   EXPECT_EQ(first["best"]["rows"].size(), 1U);
   EXPECT_EQ(first["validation"]["seeds"], json::array({2, 3}));
   EXPECT_EQ(first["validation"]["best"]["rows"].size(), 2U);
@@ -375,10 +368,10 @@ TEST(Tune, ATwoParameterTuneRecoversTheGridsBestWithinItsSpacing) {
       const double q = parameter_value(spec.parameters[0], i * kSpacing);
       const double r = parameter_value(spec.parameters[1], j * kSpacing);
       json suite = fast_line_suite();
-      suite["variants"] = json::array(
-          {{{"name", "grid"},
-            {"patch", {{"constraints", {{"allocation", "turn_first"}}},
-                       {"lqr", {{"q", {q, q, 1.0}}, {"r", {r, r}}}}}}}});
+      suite["variants"] = json::array({{{"name", "grid"},
+                                        {"patch",
+                                         {{"constraints", {{"allocation", "turn_first"}}},
+                                          {"lqr", {{"q", {q, q, 1.0}}, {"r", {r, r}}}}}}}});
       const Scorecard card = run_suite(decode_suite(suite));
       if (card.summary[0].saturated_fraction > 0.02) continue;  // the constraint
       if (card.summary[0].mean_error_after_2s < grid_best) {

@@ -38,8 +38,8 @@ void BM_Tune300Evaluations(benchmark::State& state) {
     benchmark::DoNotOptimize(answer.size());
   }
   state.counters["evaluations"] = static_cast<double>(evaluations);
-  state.counters["runs_per_evaluation"] = static_cast<double>(
-      spec.suite.run_count() * (state.range(0) != 0 ? 4 : 1));
+  state.counters["runs_per_evaluation"] =
+      static_cast<double>(spec.suite.run_count() * (state.range(0) != 0 ? 4 : 1));
 }
 BENCHMARK(BM_Tune300Evaluations)->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->Iterations(1);
 

@@ -14,7 +14,8 @@ json small_tune(int evaluations) {
                        {"config", {{"duration", 5}, {"plant", {{"motor_lag", 0.06}}}}}}})},
         {"seeds", {1}}}},
       {"parameters",
-       json::array({{{"pointer", {"/lqr/q/0", "/lqr/q/1"}}, {"range", {0.1, 100}}, {"scale", "log"}}})},
+       json::array(
+           {{{"pointer", {"/lqr/q/0", "/lqr/q/1"}}, {"range", {0.1, 100}}, {"scale", "log"}}})},
       {"objective", {{"figures", {{"mean_error_after_2s", 1}}}}},
       {"budget", {{"evaluations", evaluations}}}};
 }

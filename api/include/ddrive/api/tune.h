@@ -2,9 +2,9 @@
 // weighted sum of scorecard figures under constraints, over a suite's scenarios and seeds.
 //
 //   {"suite": {"scenarios": [...], "seeds": [1, 2]},          as for compare, without variants
-//    "base": {...a merge patch...},                             the variant tuned and judged against
-//    "parameters": [{"pointer": ["/lqr/q/0", "/lqr/q/1"], "range": [0.1, 100], "scale": "log"}],
-//    "objective": {"figures": {"mean_error_after_2s": 1, "path_deviation_rms": 1},
+//    "base": {...a merge patch...},                             the variant tuned and judged
+//    against "parameters": [{"pointer": ["/lqr/q/0", "/lqr/q/1"], "range": [0.1, 100], "scale":
+//    "log"}], "objective": {"figures": {"mean_error_after_2s": 1, "path_deviation_rms": 1},
 //                  "constraints": {"saturated_fraction": {"max": 0.02},
 //                                  "smoothness": {"max_ratio": 1.5}}},
 //    "budget": {"evaluations": 300, "seconds": 120}, "seed": 1,
@@ -53,9 +53,9 @@ double parameter_value(const TuneParameter& parameter, double unit);
 double parameter_unit(const TuneParameter& parameter, double value);
 
 struct TuneConstraint {
-  std::string figure;                // a summary figure (summary_figure_names())
-  std::optional<double> max;         // g <= max
-  std::optional<double> max_ratio;   // g <= max_ratio x the base's g
+  std::string figure;               // a summary figure (summary_figure_names())
+  std::optional<double> max;        // g <= max
+  std::optional<double> max_ratio;  // g <= max_ratio x the base's g
 };
 
 struct TuneBudget {
@@ -123,12 +123,12 @@ struct Evaluation {
 };
 
 struct TraceEntry {
-  std::size_t evaluation = 0;   // 1, 2, ...
-  std::string stage;            // "global", "local"
-  std::vector<double> values;   // per parameter, in its own units
+  std::size_t evaluation = 0;  // 1, 2, ...
+  std::string stage;           // "global", "local"
+  std::vector<double> values;  // per parameter, in its own units
   Evaluation result;
-  double best_score = 0.0;      // the best so far: the lowest feasible score, else the lowest
-  double started = 0.0;         // [s] after the search began
+  double best_score = 0.0;  // the best so far: the lowest feasible score, else the lowest
+  double started = 0.0;     // [s] after the search began
 };
 
 struct SearchResult {
@@ -147,9 +147,8 @@ using Evaluate = std::function<Evaluation(const std::vector<double>& values)>;
 // on what is left. Deterministic per seed while the seconds do not run out. `on_step` is
 // called after each evaluation; a true `cancel` stops before the next one.
 // @throws std::invalid_argument when there are no parameters.
-SearchResult search(const std::vector<TuneParameter>& parameters,
-                    const std::vector<double>& start, const Evaluate& evaluate,
-                    const SearchOptions& options,
+SearchResult search(const std::vector<TuneParameter>& parameters, const std::vector<double>& start,
+                    const Evaluate& evaluate, const SearchOptions& options,
                     const std::function<void(const TraceEntry&)>& on_step = {},
                     const std::atomic<bool>* cancel = nullptr);
 
