@@ -14,8 +14,8 @@
 
 #include "connection.h"
 #include "ddrive/api/compare_jobs.h"
-#include "ddrive/api/tune_jobs.h"
 #include "ddrive/api/router.h"
+#include "ddrive/api/tune_jobs.h"
 #include "rate_limiter.h"
 #include "security.h"
 #include "server_config.h"
