@@ -137,6 +137,21 @@ const Figure* find_figure(std::string_view name) {
   return nullptr;
 }
 
+std::optional<double> summary_figure(const ScoreSummary& summary, std::string_view name) {
+  const Figure* figure = find_figure(name);
+  return figure ? figure->of_summary(summary) : std::nullopt;
+}
+
+const std::vector<std::pair<std::string, bool>>& summary_figures() {
+  static const std::vector<std::pair<std::string, bool>> names = [] {
+    std::vector<std::pair<std::string, bool>> out;
+    for (const Figure& figure : kFigures)
+      out.emplace_back(std::string(figure.name), figure.higher_is_better);
+    return out;
+  }();
+  return names;
+}
+
 json figures_to_json() {
   json figures = json::array();
   for (const Figure& figure : kFigures) {

@@ -33,3 +33,7 @@ if(DDRIVE_NODE AND TARGET ddrive-server AND TARGET ddrive-sim)
     TIMEOUT 300
     LABELS "api;mcap")
 endif()
+# The tuner: search, tune documents, jobs.
+add_executable(ddrive_tune_tests tune_test.cc)
+target_link_libraries(ddrive_tune_tests PRIVATE ddrive_api GTest::gtest_main ddrive_warnings)
+gtest_discover_tests(ddrive_tune_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300)

@@ -29,3 +29,7 @@ target_link_libraries(ddrive_bench_frame_codec PRIVATE ddrive_api benchmark::ben
 # The MCAP file of a 60 s run (api), beside the CSV and JSON of the same frames.
 add_executable(ddrive_bench_mcap mcap_bench.cc)
 target_link_libraries(ddrive_bench_mcap PRIVATE ddrive_api benchmark::benchmark ddrive_warnings)
+# The tuner (api): 300 evaluations of the default tune on the lab-robot scenarios, against
+# 300 scorecards of the base.
+add_executable(ddrive_bench_tune tune_bench.cc)
+target_link_libraries(ddrive_bench_tune PRIVATE ddrive_api benchmark::benchmark ddrive_warnings)
