@@ -70,6 +70,32 @@ void EmulatedRobot::reset_stats() {
   });
 }
 
+void EmulatedRobot::set_muted(bool muted) {
+  asio::post(strand_, [self = shared_from_this(), muted] {
+    self->muted_ = muted;
+    self->trace(muted ? "muted" : "unmuted");
+  });
+}
+
+void EmulatedRobot::send_malformed(int count) {
+  asio::post(strand_, [self = shared_from_this(), count] {
+    // Each kind the protocol names: an unknown verb, a field count, a number that does not
+    // parse, a byte outside printable ASCII, and a line over the 192-byte limit.
+    static const std::array<std::string, 5> kLines = {"BOGUS 1 2 3\n", "ENC 12\n", "ENC x 1 2\n",
+                                                      std::string("ENC 1 \x01\xff 2\n"),
+                                                      std::string(300, 'A') + "\n"};
+    int sent = 0;
+    for (int i = 0; i < count && self->open_; ++i) {
+      const std::string& line = kLines[static_cast<std::size_t>(i) % kLines.size()];
+      // The write queue's cap drops what does not fit, as it drops ENC lines.
+      if (self->pending_writes_.size() + line.size() > kMaxPendingWrites) break;
+      self->send(line);
+      ++sent;
+    }
+    self->trace("malformed " + std::to_string(sent));
+  });
+}
+
 std::int64_t EmulatedRobot::robot_ms(Clock::time_point now) const {
   return std::chrono::duration_cast<std::chrono::milliseconds>(now - start_time_).count();
 }
@@ -245,8 +271,22 @@ void EmulatedRobot::apply_command(const api::CmdMessage& cmd) {
   ++stats_.commands;
   last_cmd_time_ = now;
   last_seq_ = cmd.seq;
-  trace("cmd " + std::to_string(cmd.seq) + ' ' + std::to_string(cmd.left) + ' ' +
-        std::to_string(cmd.right));
+  if (options_.trace) {
+    // Stamped with the arrival (the kernel's receive time, on the trace's clock) rather than
+    // the read: a command that waited in the socket while the process was stopped shows when
+    // the server's bytes came.
+    double at = monotonic_ms(now);
+    if (arrival_) {
+      const double wall =
+          std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
+              .count();  // [s]
+      at -= std::max(0.0, wall - *arrival_) * 1e3;
+    }
+    std::string line = std::to_string(at) + ' ' + options_.id + " cmd " + std::to_string(cmd.seq) +
+                       ' ' + std::to_string(cmd.left) + ' ' + std::to_string(cmd.right) + '\n';
+    std::fwrite(line.data(), 1, line.size(), stdout);
+    std::fflush(stdout);
+  }
   set_motors(cmd.left, cmd.right, "cmd");
   if (!watchdog_armed_) arm_watchdog();
 }
@@ -293,8 +333,8 @@ void EmulatedRobot::on_tick(error_code ec) {
   const auto now = Clock::now();
   advance_to(now);
   const bool muted =
-      options_.mute_after > 0.0 &&
-      std::chrono::duration<double>(now - connected_at_).count() > options_.mute_after;
+      muted_ || (options_.mute_after > 0.0 &&
+                 std::chrono::duration<double>(now - connected_at_).count() > options_.mute_after);
   if (open_ && !muted) {
     std::optional<std::uint32_t> seq;
     if (options_.send_seq) seq = last_seq_;

@@ -76,6 +76,11 @@ class EmulatedRobot : public std::enable_shared_from_this<EmulatedRobot> {
   // Starts the command statistics afresh (a benchmark's measurement window).
   void reset_stats();
   const std::string& id() const { return options_.id; }
+  // Faults on demand (a test's control channel): ENC lines stop while muted (as with
+  // `mute_after`); `send_malformed` writes `count` lines the protocol drops and counts
+  // (unknown verbs, bad numbers, binary bytes, an overlong line) between the robot's own.
+  void set_muted(bool muted);
+  void send_malformed(int count);
 
  private:
   void do_connect();
@@ -112,6 +117,7 @@ class EmulatedRobot : public std::enable_shared_from_this<EmulatedRobot> {
   bool open_ = false;
   bool stopped_ = false;
   bool watchdog_armed_ = false;
+  bool muted_ = false;
   std::array<char, 512> read_buffer_{};
   api::LineSplitter splitter_;
   std::string write_buffer_;    // being written

@@ -4,13 +4,19 @@
 //   ddrive-robot --serial /dev/pts/7 --id arm   one robot over a serial line
 //   ddrive-robot --id lab-3 --key-file lab-3.key   one enrolled robot (the key from
 //                                                  POST /api/v1/robots/lab-3/key)
+//   ddrive-robot ... --control-stdin   faults on demand, one a line on stdin, for every robot of
+//                                      the process: "mute", "unmute", "malformed N"
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <boost/asio/io_context.hpp>
+#include <boost/asio/posix/stream_descriptor.hpp>
+#include <boost/asio/read_until.hpp>
 #include <boost/asio/signal_set.hpp>
 #include <boost/asio/steady_timer.hpp>
+#include <boost/asio/streambuf.hpp>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -121,6 +127,7 @@ int main(int argc, char** argv) {
   int reconnect_ms = 300;
   std::string key;
   std::string key_file;
+  bool control_stdin = false;
 
   app.add_option("--id", base.id, "robot id; with --count N the ids are ID-1..ID-N")
       ->default_str("emu");
@@ -161,6 +168,8 @@ int main(int argc, char** argv) {
   app.add_flag("--trace", base.trace, "print events and every command on stdout");
   app.add_option("--mute-after", base.mute_after,
                  "[s] stop sending ENC lines this long after connecting (an encoder fault)");
+  app.add_flag("--control-stdin", control_stdin,
+               "read faults from stdin, one a line: mute, unmute, malformed N");
   app.add_option("--late-ms", base.late_gap, "[s] a command gap longer than this is late")
       ->transform([](std::string s) { return std::to_string(std::stod(s) / 1000.0); })
       ->default_str("75");
@@ -271,8 +280,12 @@ int main(int argc, char** argv) {
   boost::asio::signal_set reset_signal(ioc, SIGUSR1);
   boost::asio::steady_timer end_timer(ioc);
   boost::asio::steady_timer stats_timer(ioc);
+  boost::asio::posix::stream_descriptor control(ioc);
+  boost::asio::streambuf control_buffer(256);  // [bytes], a longer line ends the channel
   auto finish = [&] {
     for (auto& robot : robots) robot->stop();
+    boost::system::error_code ignored;
+    control.close(ignored);
     signals.cancel();
     reset_signal.cancel();
     end_timer.cancel();
@@ -308,6 +321,31 @@ int main(int argc, char** argv) {
     });
   };
   arm_stats();
+
+  // The control channel: a line at a time from stdin, until it closes.
+  std::function<void()> read_control = [&] {
+    boost::asio::async_read_until(
+        control, control_buffer, '\n', [&](boost::system::error_code ec, std::size_t n) {
+          if (ec) return;
+          std::istringstream line(std::string(
+              boost::asio::buffers_begin(control_buffer.data()),
+              boost::asio::buffers_begin(control_buffer.data()) + static_cast<std::ptrdiff_t>(n)));
+          control_buffer.consume(n);
+          std::string verb;
+          int lines = 0;
+          line >> verb;
+          for (auto& robot : robots) {
+            if (verb == "mute") robot->set_muted(true);
+            if (verb == "unmute") robot->set_muted(false);
+            if (verb == "malformed" && (line >> lines) && lines > 0) robot->send_malformed(lines);
+          }
+          read_control();
+        });
+  };
+  if (control_stdin) {
+    control.assign(::dup(STDIN_FILENO));
+    read_control();
+  }
 
   std::vector<std::thread> pool;
   for (unsigned i = 1; i < threads; ++i) pool.emplace_back([&ioc] { ioc.run(); });
