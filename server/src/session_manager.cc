@@ -208,10 +208,11 @@ std::shared_ptr<const std::string> SessionManager::fleet_message(api::FleetView 
   return encode_fleet(list(), estop_.load(), view);
 }
 
-void SessionManager::on_state_change(std::string_view id, api::SessionState state,
-                                     const std::shared_ptr<const std::string>& state_message) {
+void SessionManager::on_state_change(std::string_view, api::SessionState,
+                                     const std::shared_ptr<const std::string>& state_message,
+                                     std::shared_ptr<const EndedRun> ended) {
   fleet_.broadcast(state_message, false);
-  if (observer_ && api::is_terminal(state)) observer_->on_run_ended(id, state);
+  if (observer_ && ended) observer_->on_run_ended(std::move(ended));
 }
 
 void SessionManager::start() {

@@ -77,7 +77,8 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
 
  private:
   void on_state_change(std::string_view id, api::SessionState state,
-                       const std::shared_ptr<const std::string>& state_message) override;
+                       const std::shared_ptr<const std::string>& state_message,
+                       std::shared_ptr<const EndedRun> ended) override;
   void on_steps(long count) override { steps_total_.add(count); }
   std::shared_ptr<TrackingSession> require(std::string_view id);
   void tick();

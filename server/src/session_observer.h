@@ -2,18 +2,27 @@
 // the fleet stream's text.
 #pragma once
 
+#include <memory>
 #include <string_view>
+#include <vector>
 
 #include "ddrive/api/registry.h"
 
 namespace ddrive::server {
 
+// A run as it ended: the session's snapshot with its metrics and every frame, taken at the
+// state change, so that a delete or a reset right after it does not change what is recorded.
+struct EndedRun {
+  api::SessionSnapshot snapshot;
+  std::vector<Frame> frames;
+};
+
 class SessionObserver {
  public:
   virtual ~SessionObserver() = default;
-  // A session's run ended: `state` is finished, stopped or faulted. Called with the
+  // A session's run ended: its state is finished, stopped or faulted. Called with the
   // session's lock held: hand the work elsewhere, never call back into the session.
-  virtual void on_run_ended(std::string_view session_id, api::SessionState state) = 0;
+  virtual void on_run_ended(std::shared_ptr<const EndedRun> run) = 0;
   // The stop-all latch was engaged or released.
   virtual void on_estop_changed(bool engaged) = 0;
 };

@@ -141,11 +141,18 @@ void TrackingSession::broadcast_locked(const std::shared_ptr<const std::string>&
 
 void TrackingSession::set_state_locked(SessionState state) {
   state_ = state;
+  const bool ended = api::is_terminal(state);
+  std::shared_ptr<EndedRun> run;
+  if (ended) {
+    run = std::make_shared<EndedRun>();
+    run->snapshot = snapshot_locked(true);
+    run->frames.assign(frames_.begin(), frames_.end());
+  }
   std::string message;
-  api::append_state_message(message, snapshot_locked(api::is_terminal(state)));
+  api::append_state_message(message, ended ? run->snapshot : snapshot_locked(false));
   auto shared = std::make_shared<const std::string>(std::move(message));
   broadcast_locked(shared, false);
-  events_.on_state_change(id_, state, shared);
+  events_.on_state_change(id_, state, shared, std::move(run));
 }
 
 void TrackingSession::end_run_locked(SessionState state) {

@@ -18,6 +18,7 @@
 
 #include "ddrive/api/registry.h"
 #include "plant.h"
+#include "session_observer.h"
 #include "stream_subscriber.h"
 
 namespace ddrive::server {
@@ -28,9 +29,11 @@ namespace ddrive::server {
 class SessionEvents {
  public:
   virtual ~SessionEvents() = default;
-  // The session `id` entered `state`; `state_message` is its state message for the streams.
+  // The session `id` entered `state`; `state_message` is its state message for the streams;
+  // `ended` the run, when `state` ends it (else null).
   virtual void on_state_change(std::string_view id, api::SessionState state,
-                               const std::shared_ptr<const std::string>& state_message) = 0;
+                               const std::shared_ptr<const std::string>& state_message,
+                               std::shared_ptr<const EndedRun> ended) = 0;
   virtual void on_steps(long count) = 0;
 };
 

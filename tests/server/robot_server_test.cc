@@ -350,6 +350,26 @@ TEST_F(RobotSafety, AnEncoderFaultStopsTheRobotWithinAStepOfDetection) {
   EXPECT_EQ(session["metrics"]["fault"], session["fault"]);
 }
 
+// A robot whose encoders go silent gets 0 0 within half a second of its last ENC line, with a
+// control step to spare: the run faults after 0.35 s without encoder data.
+TEST_F(RobotSafety, AnEncoderFaultStopsTheRobotWithinHalfASecond) {
+  Child r(enrolled_args("mute-2", {"--mute-after", "1.5"}));
+  // The greeting comes just after the connection; the last ENC line goes at most 1.5 s after
+  // the connection, so at most 1.5 s after the greeting.
+  const auto greeting = next_command(r, 5s);
+  ASSERT_TRUE(greeting && greeting->zero());
+  const std::string a = server_->sine_session("mute-2");
+  ASSERT_EQ(server_->post("/api/v1/sessions/" + a + "/start").status, 200);
+  ASSERT_TRUE(next_moving(r).has_value());
+  const auto zero = next_zero(r, 3s);
+  ASSERT_TRUE(zero);
+  const double after_mute = zero->at - (greeting->at + 1500.0);
+  std::printf("safety: %-34s 0 0 applied %6.2f ms after the last ENC line at the latest\n",
+              "encoder silent", after_mute);
+  EXPECT_LT(after_mute, 500.0 - kStep);
+  EXPECT_EQ(wait_session_end(*server_, a, 2s)["state"], "faulted");
+}
+
 TEST_F(RobotSafety, SigtermSendsZeroBeforeTheServerExits) {
   auto r = robot("term-1");
   running("term-1", *r);

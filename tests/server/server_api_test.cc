@@ -435,6 +435,39 @@ TEST(Server, SummariesCarryTheSaturationSharesAndRunsAreListedWithTheirPlant) {
   EXPECT_EQ(client.get("/api/v1/runs?limit=1").json_body()["runs"].size(), 1U);
 }
 
+// A run is recorded as it ended, even when its session is deleted or reset before the
+// recorder gets to it. The recorder takes one run at a time: a long run's record (12,000
+// frames) holds it while two short runs end, one deleted and one reset at once.
+TEST(Server, ARunDeletedOrResetAsItEndsIsRecordedAsItEnded) {
+  ServerProcess server;
+  Client client(server.port());
+  const std::string long_run = create_session(client, R"({"duration": 600})");
+  const std::string deleted = create_session(client, R"({"duration": 1})");
+  const std::string reset = create_session(client, R"({"duration": 1})");
+  const auto state = [&](const std::string& id) {
+    return client.get("/api/v1/sessions/" + id).json_body()["state"];
+  };
+  for (const std::string& id : {long_run, deleted, reset}) {
+    ASSERT_EQ(client.post("/api/v1/sessions/" + id + "/start", R"({"rate": "max"})").status, 200);
+    ASSERT_TRUE(eventually([&] { return state(id) == "finished"; }));
+  }
+  EXPECT_EQ(client.request(http::verb::delete_, "/api/v1/sessions/" + deleted).status, 204);
+  EXPECT_EQ(client.post("/api/v1/sessions/" + reset + "/reset").status, 200);
+
+  json runs;
+  ASSERT_TRUE(eventually([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));  // each list reads the store
+    runs = client.get("/api/v1/runs").json_body()["runs"];
+    return runs.size() == 3;
+  })) << runs.dump();
+  for (const json& run : runs) {
+    // 1 s at dt 0.05 is 20 frames; 600 s is 12,000.
+    const bool short_run = run["session"] != long_run;
+    EXPECT_EQ(run["state"], "finished") << run.dump();
+    EXPECT_EQ(run["frames"], short_run ? 20 : 12000) << run.dump();
+  }
+}
+
 TEST(Server, SimulateFigureEight) {
   ServerProcess server;
   Client client(server.port());

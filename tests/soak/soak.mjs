@@ -336,11 +336,13 @@ class RobotProcess {
       const left = Number(f[4]);
       const right = Number(f[5]);
       const zero = left === 0 && right === 0;
+      const seq = Number(f[3]);
       if (!zero) this.lastMoving = at;
+      this.lastCmd = { seq, at };
       for (const w of this.watchers) {
-        if (at < w.since) continue;
+        if (w.minSeq !== undefined ? seq <= w.minSeq : at < w.since) continue;
         if (w.kind === 'admit') w.done({ how: 'cmd', after_ms: at - w.from, first: `${left} ${right}` });
-        else if (w.kind.startsWith('zero') && zero) w.done({ how: 'cmd 0 0', after_ms: at - w.from });
+        else if (w.kind.startsWith('zero') && zero) w.done({ how: 'cmd 0 0', after_ms: at - w.from, seq });
       }
     } else if (event === 'stopped') {
       for (const w of this.watchers) {
@@ -361,9 +363,10 @@ class RobotProcess {
   // The first `kind` event at or after `since` [ms]: {how, after_ms (from `from`)}, or null
   // after `timeout`. Kinds: 'admit' (a command), 'zero' (CMD 0 0, or the robot stopping by
   // itself: its watchdog, its link lost), 'zero-cmd' (CMD 0 0 only).
-  watch(kind, since, timeout, from = since) {
+  // With `minSeq`, commands count by their seq (> minSeq) instead of their time.
+  watch(kind, since, timeout, from = since, minSeq = undefined) {
     return new Promise((resolve) => {
-      const w = { kind, since, from };
+      const w = { kind, since, from, minSeq };
       const timer = setTimeout(() => { this.watchers.delete(w); resolve(null); }, timeout);
       w.done = (result) => { clearTimeout(timer); this.watchers.delete(w); resolve(result); };
       this.watchers.add(w);
@@ -769,12 +772,22 @@ async function robotFault(kind, robot, hold) {
     if (kind === 'stop' || kind === 'mute') {
       // A stopped process runs no watchdog: only the server's 0 0 counts (stamped with its
       // arrival in the socket, read once the process continues).
-      const zero = robot.watch(kind === 'stop' ? 'zero-cmd' : 'zero', at, hold + 3000);
+      const before = robot.lastCmd;
+      const zero = kind === 'stop' && before
+        ? robot.watch('zero-cmd', at, hold + 3000, at, before.seq)
+        : robot.watch('zero', at, hold + 3000);
       if (kind === 'stop') robot.signal('SIGSTOP'); else robot.control('mute');
       const end = sessionAfterFault(robot, session, kind === 'mute' ? /encoder/ : /encoder|link/, hold + 4000);
       await sleep(hold);
       if (kind === 'stop') robot.signal('SIGCONT'); else robot.control('unmute');
       const stopped = await zero;
+      if (kind === 'stop' && stopped && before) {
+        // The commands that waited in the socket were read at once, with one arrival stamp:
+        // the 0 0's own time is the last command read before the stop plus one step per
+        // command between them (the server sends one a step, the 0 0 in its step's place).
+        stopped.after_ms = before.at + (stopped.seq - before.seq) * 50 - at;
+        stopped.how = 'cmd 0 0 (its time from its seq)';
+      }
       const ended = await end;
       faultResults.push({ ...entry, stop: stopped, ok: !!stopped && stopped.after_ms <= 500 && ended.ok, session: ended });
     } else if (kind === 'kill') {

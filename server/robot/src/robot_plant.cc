@@ -35,7 +35,10 @@ void RobotPlant::reset(const RunConfig& config) {
   if (const auto calibration = robot_->calibration()) motor_ = calibration->result.motor_model();
   const RobotReading reading = robot_->reading();
   epoch_ = reading.epoch;
-  stale_after_ = std::max(0.5, 5.0 * config.dt);
+  // Short enough that the fault's 0 0 reaches the robot within half a second of its last ENC
+  // line (the fault is seen at the next step), long enough for seven missed lines at the
+  // protocol's slowest 20 Hz.
+  stale_after_ = std::max(kEncoderStaleAfter, 5.0 * config.dt);
   running_ = false;
   fault_.reset();
 }

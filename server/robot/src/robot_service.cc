@@ -30,12 +30,13 @@ namespace fs = std::filesystem;
 // recorded. Called under the sessions' locks, so it hands the work elsewhere.
 class FleetObserver final : public server::SessionObserver {
  public:
-  FleetObserver(RobotRegistry& registry, std::function<void(std::string)> on_run_end)
+  FleetObserver(RobotRegistry& registry,
+                std::function<void(std::shared_ptr<const server::EndedRun>)> on_run_end)
       : registry_(registry), on_run_end_(std::move(on_run_end)) {}
 
-  void on_run_ended(std::string_view session_id, api::SessionState /*state*/) override {
+  void on_run_ended(std::shared_ptr<const server::EndedRun> run) override {
     try {
-      on_run_end_(std::string(session_id));
+      on_run_end_(std::move(run));
     } catch (...) {  // out of memory: the run goes unrecorded rather than the session down
     }
   }
@@ -43,7 +44,7 @@ class FleetObserver final : public server::SessionObserver {
 
  private:
   RobotRegistry& registry_;
-  std::function<void(std::string)> on_run_end_;
+  std::function<void(std::shared_ptr<const server::EndedRun>)> on_run_end_;
 };
 
 RobotService::RobotService(boost::asio::io_context& io, server::SessionManager& sessions,
@@ -230,13 +231,15 @@ void RobotService::restore() {
                    " keys and " + std::to_string(calibrations) + " calibrations");
 }
 
-void RobotService::record_run(const std::string& session_id) {
-  if (!store_) return;
-  registry_->run_blocking([this, session_id] {
+void RobotService::record_run(std::shared_ptr<const server::EndedRun> ended) {
+  if (!store_ || !ended) return;
+  // The run as it ended, not the session as it is when the worker gets to it: by then it may
+  // have been deleted or reset.
+  registry_->run_blocking([this, ended = std::move(ended)] {
+    const std::string& session_id = ended->snapshot.id;
     try {
-      auto& sessions = sessions_;
-      const api::SessionSnapshot snapshot = sessions.get(session_id, true);
-      const std::vector<Frame> frames = sessions.frames(session_id, 0, LONG_MAX);
+      const api::SessionSnapshot& snapshot = ended->snapshot;
+      const std::vector<Frame>& frames = ended->frames;
       const std::int64_t now = unix_ms();
       const std::int64_t started =
           now - static_cast<std::int64_t>(frames.empty() ? 0.0 : frames.back().t * 1000.0);
@@ -286,7 +289,8 @@ void RobotService::start(const std::string& data_dir) {
       });
 
   observer_ = std::make_shared<FleetObserver>(
-      *registry_, [this](std::string session_id) { record_run(session_id); });
+      *registry_,
+      [this](std::shared_ptr<const server::EndedRun> run) { record_run(std::move(run)); });
   sessions_.set_observer(observer_);
 
   const boost::asio::ip::tcp::endpoint endpoint(boost::asio::ip::make_address(options_.bind),

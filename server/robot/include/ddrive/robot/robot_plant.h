@@ -45,8 +45,9 @@ class RobotPlant final : public server::Plant {
   std::string driver_;
   MotorModel motor_;
   std::uint64_t epoch_ = 0;
-  double stale_after_ = 0.5;  // [s] without encoder data while running is a fault
-  bool running_ = false;      // between the first apply() and halt()
+  static constexpr double kEncoderStaleAfter = 0.35;  // [s], at dt = 0.05
+  double stale_after_ = kEncoderStaleAfter;  // [s] without encoder data while running is a fault
+  bool running_ = false;                     // between the first apply() and halt()
   std::optional<std::string> fault_;
 };
 

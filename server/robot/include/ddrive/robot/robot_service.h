@@ -24,7 +24,8 @@ struct Context;
 }  // namespace ddrive::api
 namespace ddrive::server {
 class SessionManager;
-}
+struct EndedRun;
+}  // namespace ddrive::server
 
 namespace ddrive::robot {
 
@@ -106,7 +107,8 @@ class RobotService {
   // The key of `id`: its key among `stored` (id -> hex), or a new one, stored and enrolled.
   std::string enroll(const std::string& id, const std::map<std::string, std::string>& stored);
   void add_metrics();
-  void record_run(const std::string& session_id);
+  // Records `run` in the store on the blocking worker.
+  void record_run(std::shared_ptr<const server::EndedRun> run);
   void spawn_emulators();
 
   boost::asio::io_context& io_;
