@@ -6,13 +6,16 @@
 //
 //   node tests/soak/soak.mjs MINUTES [--robots N] [--streams M] [--seed S] [--build DIR]
 //                                    [--out DIR] [--warmup S] [--fault-every S] [--lap S]
-//                                    [--server-kills K]
+//                                    [--server-kills K] [--gate CRITERION,...]
+//
+// --gate names the criteria the exit status depends on (default all); the report has them all.
 //
 // Criteria (each a key of the report's `criteria`):
 //   no_crash     no process exits but the ones killed on purpose; no sanitizer report; the
 //                server exits 0 on SIGTERM at the end.
-//   rss          after each start's warm-up, every RSS sample of a 10-minute window (or of the
-//                rest of that start, when shorter) within +-10 % of the window's first 30 s.
+//   rss          after each start's warm-up, no RSS sample of a 10-minute window (or of the
+//                rest of that start, when shorter) 10 % above the window's first 30 s, and
+//                its last 30 s within +-10 % of them.
 //   streams      healthy streams (every session stream but the slow reader's): p99 frame
 //                lateness <= 20 ms and no frame lost. Lateness as in stream_load.cc: arrival -
 //                (t0 + step * dt), t0 the earliest (arrival - step * dt) of the stretch of
@@ -62,16 +65,16 @@ try {
 function parseOptions(argv) {
   const o = {
     minutes: NaN, robots: 20, streams: 50, seed: 1, build: path.join(repo, 'build', 'release'),
-    out: '', warmup: NaN, faultEvery: 6, lap: 20, serverKills: 1, restClients: 2,
+    out: '', warmup: NaN, faultEvery: 6, lap: 20, serverKills: 1, restClients: 2, gate: '',
   };
   const names = { '--robots': 'robots', '--streams': 'streams', '--seed': 'seed', '--build': 'build',
     '--out': 'out', '--warmup': 'warmup', '--fault-every': 'faultEvery', '--lap': 'lap',
-    '--server-kills': 'serverKills', '--rest-clients': 'restClients' };
+    '--server-kills': 'serverKills', '--rest-clients': 'restClients', '--gate': 'gate' };
   for (let i = 0; i < argv.length; ++i) {
     const a = argv[i];
     if (names[a]) {
       const v = argv[++i];
-      o[names[a]] = ['build', 'out'].includes(names[a]) ? v : Number(v);
+      o[names[a]] = ['build', 'out', 'gate'].includes(names[a]) ? v : Number(v);
     } else if (!a.startsWith('-') && Number.isNaN(o.minutes)) {
       o.minutes = Number(a);
     } else {
@@ -887,10 +890,17 @@ function integrityCheck(dataDir) {
 
 // Every run seen to end before `before` [ms], counted per session, against GET /api/v1/runs.
 async function missingRuns(before) {
-  const listed = await call('GET', '/api/v1/runs?limit=1000');
-  if (listed.status !== 200) return { error: `GET /api/v1/runs: ${listed.status}` };
+  // The list holds at most 1000 runs: one list per plant.
   const count = new Map();
-  for (const r of listed.json.runs) count.set(r.session, (count.get(r.session) || 0) + 1);
+  let total = 0;
+  let truncated = false;
+  for (const plant of ['robot', 'ideal', 'constrained', 'realistic']) {
+    const listed = await call('GET', `/api/v1/runs?limit=1000&plant=${plant}`);
+    if (listed.status !== 200) return { error: `GET /api/v1/runs: ${listed.status}` };
+    for (const r of listed.json.runs) count.set(r.session, (count.get(r.session) || 0) + 1);
+    total += listed.json.runs.length;
+    truncated ||= listed.json.runs.length >= 1000;
+  }
   let seen = 0;
   const missing = [];
   for (const [id, ends] of finishedSeen) {
@@ -899,7 +909,7 @@ async function missingRuns(before) {
     const have = count.get(id) || 0;
     if (have < n && missing.length < 20) missing.push({ session: id, seen: n, listed: have });
   }
-  return { seen, listed: listed.json.runs.length, missing, truncated: listed.json.runs.length >= 1000 };
+  return { seen, listed: total, missing, truncated };
 }
 
 async function killServer(robots) {
@@ -1046,8 +1056,13 @@ async function main() {
       const values = inWindow.map((x) => x.mib);
       const min = Math.min(...values);
       const max = Math.max(...values);
-      windows.push({ start: s.epoch, from_s: +w.toFixed(1), to_s: inWindow[inWindow.length - 1].t, reference_mib: ref, min_mib: min, max_mib: max,
-        ok: max <= ref * 1.1 && min >= ref * 0.9 });
+      const lastT = inWindow[inWindow.length - 1].t;
+      const last = inWindow.filter((x) => x.t > lastT - 30).map((x) => x.mib).sort((a, b) => a - b);
+      const end = last[Math.floor(last.length / 2)];
+      // Growth is the failure: no sample above +10 %, and the window ends within +-10 % of
+      // where it began (the allocator giving pages back dips below; that is no leak).
+      windows.push({ start: s.epoch, from_s: +w.toFixed(1), to_s: lastT, reference_mib: ref, end_mib: end, min_mib: min, max_mib: max,
+        ok: max <= ref * 1.1 && end <= ref * 1.1 && end >= ref * 0.9 });
     }
   }
   const svg = path.join(options.out, 'rss.svg');
@@ -1083,8 +1098,10 @@ async function main() {
   c.robot_faults = { ok: robotFaultChecks.every((f) => f.ok), count: robotFaultChecks.length, checks: robotFaultChecks };
 
   report.load_average_end = os.loadavg().map((x) => +x.toFixed(2));
-  report.ok = Object.values(c).every((x) => x.ok);
+  const gate = options.gate ? options.gate.split(',') : Object.keys(c);
+  report.gate = gate;
   report.failed = Object.entries(c).filter(([, x]) => !x.ok).map(([k]) => k);
+  report.ok = report.failed.every((k) => !gate.includes(k));
   fs.writeFileSync(path.join(options.out, 'report.json'), JSON.stringify(report, null, 2));
   fs.writeFileSync(path.join(options.out, 'server.log'), server.log);
   console.log(JSON.stringify(report, null, 2));
