@@ -13,6 +13,7 @@ add_executable(ddrive_core_tests
   lqi_test.cc
   path_follower_test.cc
   align_test.cc
+  model_law_test.cc
 )
 target_link_libraries(ddrive_core_tests PRIVATE ddrive_core GTest::gtest_main ddrive_warnings)
 target_compile_definitions(ddrive_core_tests PRIVATE

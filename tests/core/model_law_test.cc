@@ -1,0 +1,217 @@
+// The lag- and latency-aware law's parts: the landing predictor and the lag-aware gain.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+
+#include "ddrive/core/angle.h"
+#include "ddrive/core/lag_lqr.h"
+#include "ddrive/core/lqi.h"
+#include "ddrive/core/lqr.h"
+#include "ddrive/core/model.h"
+#include "ddrive/core/plant.h"
+#include "ddrive/core/predictor.h"
+
+namespace ddrive {
+namespace {
+
+TEST(LagDiscretization, IsTheExactStepOfTheLag) {
+  // tau = 0.25 s, dt = 0.05 s: a = e^-0.2 = 0.818731, beta = 5 (1 - a) = 0.906346.
+  const LagDiscretization lag = discretize_lag(0.25, 0.05);
+  EXPECT_NEAR(lag.a, 0.8187307531, 1e-10);
+  EXPECT_NEAR(lag.beta, 0.9063462346, 1e-10);
+  const LagDiscretization none = discretize_lag(0.0, 0.05);
+  EXPECT_EQ(none.a, 0.0);
+  EXPECT_EQ(none.beta, 0.0);
+}
+
+TEST(LandingPredictor, WithoutAModelIsTheMeasuredPose) {
+  const LandingPredictor predictor(ControlModel{}, 0.05, RobotGeometry{});
+  const Pose measured{1.0, -2.0, 0.5};
+  const Landing landing = predictor.predict(measured);
+  EXPECT_EQ(landing.pose.x, 1.0);
+  EXPECT_EQ(landing.pose.y, -2.0);
+  EXPECT_EQ(landing.pose.theta, 0.5);
+}
+
+TEST(LandingPredictor, AConstantCommandFromRestLandsWhereTheLagSays) {
+  // Wheels both at W = 8 rad/s from step 0 on: command 0 reaches them at L, so at time t they
+  // have been driven for t - L: omega = W (1 - e^{-(t - L) / tau}), and the wheel turned
+  // W g(t - L) with g(s) = s - tau (1 - e^{-s / tau}). From k dt to k dt + L the robot goes
+  // r W (g(k dt) - g(k dt - L)) straight ahead; k = 6, dt = 0.05, tau = 0.25, L = 0.15:
+  // 0.0325 * 8 * (0.125297 - 0.036939) = 0.022973 m.
+  const auto g = [](double s) { return s <= 0.0 ? 0.0 : s - 0.25 * (1.0 - std::exp(-s / 0.25)); };
+  for (double latency : {0.0, 0.05, 0.12, 0.15, 0.195}) {
+    LandingPredictor predictor(ControlModel{0.25, latency}, 0.05, RobotGeometry{});
+    for (int k = 0; k < 6; ++k) {
+      predictor.predict(Pose{});
+      predictor.sent(WheelSpeeds{8.0, 8.0});
+    }
+    const Landing landing = predictor.predict(Pose{});
+    const double now = 0.3;  // [s], 6 dt
+    const double speed = 8.0 * (1.0 - std::exp(-now / 0.25));
+    EXPECT_NEAR(landing.wheels.left, speed, 1e-12) << latency;
+    EXPECT_NEAR(landing.wheels.right, speed, 1e-12) << latency;
+    EXPECT_NEAR(landing.pose.x, 0.0325 * 8.0 * (g(now) - g(now - latency)), 1e-12) << latency;
+    EXPECT_NEAR(landing.pose.y, 0.0, 1e-15);
+    EXPECT_NEAR(landing.velocity.v, 0.0325 * speed, 1e-12);
+    // The believed speeds now, at 6 dt: driven for 6 dt - L.
+    const double driven_now = std::max(0.0, now - latency);
+    EXPECT_NEAR(predictor.wheels_now().left, 8.0 * (1.0 - std::exp(-driven_now / 0.25)), 1e-12);
+  }
+}
+
+// On the realistic plant with the same lag and a latency of whole steps, exact encoders and
+// the true pose measured, the prediction at step k is the plant's pose at step k + m: the
+// commands in flight are all the wheels see until then.
+TEST(LandingPredictor, PredictsTheRealisticPlantsPoseOverTheLatency) {
+  for (const auto& [lag, latency, dt] : {std::tuple{0.25, 0.15, 0.05}, std::tuple{0.06, 0.05, 0.05},
+                                         std::tuple{0.4, 0.12, 0.04}, std::tuple{0.1, 0.0, 0.02}}) {
+    RunConfig config;
+    config.dt = dt;
+    PlantConfig plant_config;
+    plant_config.motor_lag = lag;
+    plant_config.latency = latency;
+    plant_config.pose_source = PoseSource::kExternal;
+    config.plant = plant_config;
+    SimulatedPlant plant(config);
+    LandingPredictor predictor(ControlModel{lag, latency}, dt, config.robot);
+    const long m = predictor.delay_steps();
+    std::vector<Pose> predicted;
+    std::vector<Pose> truth;
+    for (int k = 0; k < 120; ++k) {
+      predicted.push_back(predictor.predict(plant.measured_pose()).pose);
+      truth.push_back(plant.true_pose());
+      // Wheel commands that turn both ways and reverse: 6 sin(0.1 k) and 9 cos(0.07 k) rad/s.
+      Frame frame;
+      frame.omega_left = 6.0 * std::sin(0.1 * k);
+      frame.omega_right = 9.0 * std::cos(0.07 * k);
+      plant.apply(frame, config);
+      predictor.sent(WheelSpeeds{frame.omega_left, frame.omega_right});
+    }
+    for (std::size_t k = 0; k + static_cast<std::size_t>(m) < truth.size(); ++k) {
+      const Pose& p = predicted[k];
+      const Pose& t = truth[k + static_cast<std::size_t>(m)];
+      ASSERT_NEAR(p.x, t.x, 1e-12) << lag << " " << latency << " at " << k;
+      ASSERT_NEAR(p.y, t.y, 1e-12) << lag << " " << latency << " at " << k;
+      ASSERT_NEAR(std::remainder(p.theta - t.theta, 2.0 * kPi), 0.0, 1e-12);
+    }
+  }
+}
+
+TEST(LandingPredictor, RefusesAModelOutOfRange) {
+  EXPECT_THROW(LandingPredictor(ControlModel{-0.1, 0.0}, 0.05, RobotGeometry{}),
+               std::invalid_argument);
+  EXPECT_THROW(LandingPredictor(ControlModel{0.1, 1.5}, 0.05, RobotGeometry{}),
+               std::invalid_argument);
+  EXPECT_THROW(LandingPredictor(ControlModel{0.1, 0.1}, 0.0, RobotGeometry{}),
+               std::invalid_argument);
+}
+
+// The DARE by its plain fixed-point (value) iteration P <- A^T P A - A^T P B S^{-1} B^T P A + Q,
+// which converges for a stabilizable pair from P = Q; an independent check on the doubling.
+Eigen::MatrixXd gain_by_iteration(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
+                                  const Eigen::MatrixXd& q, const Eigen::MatrixXd& r) {
+  Eigen::MatrixXd p = q;
+  for (int i = 0; i < 200000; ++i) {
+    const Eigen::MatrixXd s = r + b.transpose() * p * b;
+    const Eigen::MatrixXd k = s.ldlt().solve(b.transpose() * p * a);
+    const Eigen::MatrixXd next =
+        a.transpose() * p * a - (b.transpose() * p * a).transpose() * k + q;
+    const double change = (next - p).norm();
+    p = 0.5 * (next + next.transpose());
+    if (change <= 1e-13 * p.norm()) break;
+  }
+  const Eigen::MatrixXd s = r + b.transpose() * p * b;
+  return s.ldlt().solve(b.transpose() * p * a);
+}
+
+Eigen::MatrixXd full_gain(const LagLqrSolution& solution, bool integral) {
+  Eigen::MatrixXd k(2, integral ? 7 : 5);
+  if (integral) {
+    k << solution.k_error, solution.k_integral, solution.k_speed;
+  } else {
+    k << solution.k_error, solution.k_speed;
+  }
+  return k;
+}
+
+TEST(LagLqr, MatchesTheRiccatiIterationAndStabilizes) {
+  StateMatrix q_coupled;
+  q_coupled << 2.0, 0.3, 0.0,  //
+      0.3, 1.0, 0.1,           //
+      0.0, 0.1, 0.5;
+  const StateMatrix q_diagonal = Eigen::Vector3d(1.0, 1.0, 1.0).asDiagonal();
+  const InputWeight r_diagonal = Eigen::Vector2d(1.0, 10.0).asDiagonal();
+  for (const StateMatrix& q : {q_diagonal, q_coupled}) {
+    for (bool integral : {false, true}) {
+      for (double lag : {0.02, 0.06, 0.25, 1.0}) {
+        std::optional<std::array<double, 2>> q_integral;
+        if (integral) q_integral = std::array<double, 2>{2.0, 0.5};
+        const LagLqrSolver solver(q, r_diagonal, 0.05, lag, q_integral);
+        EXPECT_EQ(solver.decoupled(), q == q_diagonal);
+        for (double v : {0.3, -0.2, 1.0}) {
+          for (double theta : {0.0, 1.2, -2.5}) {
+            const LagLqrSolution solution = solver.solve(v, theta);
+            ASSERT_TRUE(solution.converged);
+            EXPECT_LT(solution.residual, 1e-9);
+            EXPECT_LT(solution.spectral_radius, 1.0);
+            Eigen::MatrixXd a;
+            Eigen::MatrixXd b;
+            lag_model(v, theta, 0.05, lag, integral, a, b);
+            Eigen::MatrixXd q_n = Eigen::MatrixXd::Zero(a.rows(), a.rows());
+            q_n.topLeftCorner(3, 3) = q;
+            if (integral) {
+              q_n(3, 3) = 2.0;
+              q_n(4, 4) = 0.5;
+            }
+            const Eigen::MatrixXd expected = gain_by_iteration(a, b, q_n, r_diagonal);
+            const Eigen::MatrixXd k = full_gain(solution, integral);
+            EXPECT_LT((k - expected).norm(), 1e-7 * std::max(1.0, expected.norm()))
+                << "lag " << lag << " v " << v << " theta " << theta << "\n"
+                << k << "\n"
+                << expected;
+            // The closed loop of the model, by an eigensolver of its own.
+            const Eigen::MatrixXd closed = a - b * k;
+            EXPECT_LT(closed.eigenvalues().cwiseAbs().maxCoeff(), 1.0);
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(LagLqr, WithoutLagItsErrorGainIsTheReportsLqr) {
+  // a = beta = 0: d neither moves e nor costs anything, so K on e is the 3-state LQR's.
+  const StateMatrix q = Eigen::Vector3d(1.0, 1.0, 1.0).asDiagonal();
+  const InputWeight r = Eigen::Vector2d(1.0, 10.0).asDiagonal();
+  const LqrSolver lqr(q, r, 0.05);
+  const LagLqrSolver lag(q, r, 0.05, 0.0);
+  for (double v : {0.3, -0.5}) {
+    const LqrSolution expected = lqr.solve(v, 0.7);
+    const LagLqrSolution solution = lag.solve(v, 0.7);
+    EXPECT_LT((solution.k_error - expected.k).norm(), 1e-9);
+    EXPECT_LT(solution.k_speed.norm(), 1e-9);
+  }
+  const LqiSolver lqi(q, r, {2.0, 2.0}, 0.05);
+  const LagLqrSolver lag_integral(q, r, 0.05, 0.0, std::array<double, 2>{2.0, 2.0});
+  const LqiSolution expected = lqi.solve(0.3, -1.0);
+  const LagLqrSolution solution = lag_integral.solve(0.3, -1.0);
+  EXPECT_LT((solution.k_error - expected.k.leftCols<3>()).norm(), 1e-9);
+  EXPECT_LT((solution.k_integral - expected.k.rightCols<2>()).norm(), 1e-9);
+}
+
+TEST(LagLqr, RefusesBadArguments) {
+  const StateMatrix q = StateMatrix::Identity();
+  const InputWeight r = InputWeight::Identity();
+  EXPECT_THROW(LagLqrSolver(q, r, 0.05, -0.1), std::invalid_argument);
+  EXPECT_THROW(LagLqrSolver(q, r, 0.0, 0.1), std::invalid_argument);
+  EXPECT_THROW(LagLqrSolver(q, r, 0.05, 0.1, std::array<double, 2>{0.0, 1.0}),
+               std::invalid_argument);
+  StateMatrix bad = q;
+  bad(2, 2) = 0.0;
+  EXPECT_THROW(LagLqrSolver(bad, r, 0.05, 0.1), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace ddrive
