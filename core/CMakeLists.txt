@@ -7,6 +7,7 @@ add_library(ddrive_core STATIC
   src/lqi.cc
   src/lag_lqr.cc
   src/predictor.cc
+  src/model_law.cc
   src/curves.cc
   src/reference.cc
   src/trackers.cc

@@ -73,6 +73,15 @@ RunConfig slow_figure_eight_constrained() {
   return config;
 }
 
+// The lab robot behind a slow gearmotor and Wi-Fi: 0.25 s of motor lag and 0.15 s of
+// latency (three steps), the rest as lab_robot_plant().
+RunConfig on_a_slow_lab_robot(RunConfig config) {
+  config = on_the_lab_robot(std::move(config));
+  config.plant->motor_lag = 0.25;
+  config.plant->latency = 0.15;
+  return config;
+}
+
 // A merge patch of several.
 json merged(std::initializer_list<const char*> patches) {
   json out = json::object();
@@ -99,6 +108,12 @@ json build() {
   scenarios.push_back(scenario("sine path, lab robot", on_the_lab_robot(sine_path_scenario())));
   scenarios.push_back(
       scenario("forward-backward, lab robot", on_the_lab_robot(forward_backward_scenario(true))));
+  scenarios.push_back(scenario("figure-8, lab robot, lag 0.25 s, latency 0.15 s",
+                               on_a_slow_lab_robot(figure_eight_scenario())));
+  scenarios.push_back(scenario("sine path, lab robot, lag 0.25 s, latency 0.15 s",
+                               on_a_slow_lab_robot(sine_path_scenario())));
+  scenarios.push_back(scenario("forward-backward, lab robot, lag 0.25 s, latency 0.15 s",
+                               on_a_slow_lab_robot(forward_backward_scenario(true))));
   scenarios.push_back(
       scenario("straight line, 5 % motor gain error", straight_line_with_gain_error()));
   scenarios.push_back(scenario("circle, 5 % motor gain error", circle_with_gain_error()));
@@ -112,6 +127,13 @@ json build() {
   constexpr const char* kLqi = R"({"lqr": {"integral": {"q": [2, 2]}}})";
   constexpr const char* kCrosstrack = R"({"path": {"follower": "crosstrack"}})";
   constexpr const char* kAlign = R"({"trajectory": {"align": {}}})";
+  // The slow lab robot's lag and latency as the controller believes them: right, and 30 %
+  // short of and beyond the truth on both (a latency of 2.1 and 3.9 steps for 3).
+  constexpr const char* kModel = R"({"control": {"model": {"motor_lag": 0.25, "latency": 0.15}}})";
+  constexpr const char* kModelLow =
+      R"({"control": {"model": {"motor_lag": 0.175, "latency": 0.105}}})";
+  constexpr const char* kModelHigh =
+      R"({"control": {"model": {"motor_lag": 0.325, "latency": 0.195}}})";
   const std::pair<const char*, json> options[] = {
       {"report LQR", json::object()},
       {"desaturate", merged({R"({"constraints": {"allocation": "desaturate"}})"})},
@@ -125,6 +147,10 @@ json build() {
       {"crosstrack + LQI", merged({kCrosstrack, kLqi})},
       {"all: auto, align, turn first, LQI, crosstrack",
        merged({kAuto, kAlign, kTurnFirst, kLqi, kCrosstrack})},
+      {"all + model (lag 0.25 s, latency 0.15 s)",
+       merged({kAuto, kAlign, kTurnFirst, kLqi, kCrosstrack, kModel})},
+      {"all + model 30 % low", merged({kAuto, kAlign, kTurnFirst, kLqi, kCrosstrack, kModelLow})},
+      {"all + model 30 % high", merged({kAuto, kAlign, kTurnFirst, kLqi, kCrosstrack, kModelHigh})},
   };
   json variants = json::array();
   for (const auto& [name, patch] : options)

@@ -186,8 +186,40 @@ double CrosstrackFollower::speed_at(double s) const noexcept {
 }
 
 void CrosstrackFollower::applied(bool saturated) noexcept {
-  if (integral_) integral_->applied(saturated);
+  if (integral_ && !model_) integral_->applied(saturated);
 }
+
+void CrosstrackFollower::sent(const WheelSpeeds& wheels, bool saturated) noexcept {
+  if (model_) model_->applied(wheels, saturated);
+}
+
+namespace {
+
+// The path's desired states ahead: s[i+1] = s[i] + V(s[i]) dt at the profile's speed, the
+// first at the step's own V_s.
+class PathPreview final : public ReferencePreview {
+ public:
+  PathPreview(const CrosstrackFollower& follower, double s, double v, double dt)
+      : follower_(follower), s_(s), v_(v), dt_(dt) {}
+  DesiredState at(int steps) noexcept override {
+    while (done_ < steps) {
+      s_ += v_ * dt_;
+      v_ = std::max(follower_.speed_at(s_), kMinReferenceSpeed);
+      ++done_;
+    }
+    const SmoothedPath::Point point = follower_.path().at(s_);
+    return DesiredState{Pose{point.x, point.y, point.heading}, v_, v_ * point.curvature};
+  }
+
+ private:
+  const CrosstrackFollower& follower_;
+  double s_;   // [m]
+  double v_;   // [m/s]
+  double dt_;  // [s]
+  int done_ = 0;
+};
+
+}  // namespace
 
 ControlStep CrosstrackFollower::update(long step, const Pose& pose) noexcept {
   const SmoothedPath::Projection here = path_.project(pose.x, pose.y, element_, kProjectionWindow);
@@ -248,6 +280,12 @@ ControlStep CrosstrackFollower::update(long step, const Pose& pose) noexcept {
   // its chords' turn: a curvature that starts mid-step is felt in that step, not the next.
   const double heading_ahead = path_.at(here.s + v_d * dt_).heading;
   const double omega_d = wrap_angle(heading_ahead - point.heading) / dt_;
+  if (model_) {
+    PathPreview ahead(*this, here.s, v_d, dt_);
+    out.command = model_->control(
+        ModelLawInput{pose, out.error, v_d, omega_d, point.heading, false, &ahead}, out.lqr);
+    return out;
+  }
   if (integral_) {
     out.command = integral_->control(out.error, v_d, omega_d, point.heading, out.lqr);
     return out;

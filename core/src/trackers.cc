@@ -10,6 +10,29 @@ namespace ddrive {
 namespace {
 
 // The LQR feedback around a feedforward: u = -K e + u_d.
+// The trajectory's desired states ahead of a step, from a copy of the reference (whose
+// heading hold wants its steps in order).
+class TrajectoryPreview final : public ReferencePreview {
+ public:
+  TrajectoryPreview(const TrajectoryReference& reference, long step)
+      : reference_(reference), step_(step) {}
+  DesiredState at(int steps) noexcept override { return reference_.at(step_ + steps); }
+
+ private:
+  TrajectoryReference reference_;
+  long step_;
+};
+
+// A point or waypoint: the same desired state at every step ahead.
+class ConstantPreview final : public ReferencePreview {
+ public:
+  explicit ConstantPreview(const DesiredState& desired) : desired_(desired) {}
+  DesiredState at(int /*steps*/) noexcept override { return desired_; }
+
+ private:
+  DesiredState desired_;
+};
+
 UnicycleInput feedback(const LqrSolution& lqr, const State& error, double v_d, double omega_d) {
   Input u;
   u.noalias() = -lqr.k * error;
@@ -19,16 +42,23 @@ UnicycleInput feedback(const LqrSolution& lqr, const State& error, double v_d, d
 }  // namespace
 
 std::unique_ptr<Tracker> make_tracker(const RunConfig& config, const ReferenceTiming& timing) {
+  const bool model = ModelLaw::wanted(config);
   if (config.mode == Mode::kPath && config.path.follower == PathFollower::kCrosstrack &&
       has_two_distinct_waypoints(config.path.waypoints)) {
-    return std::make_unique<CrosstrackFollower>(config);
+    auto follower = std::make_unique<CrosstrackFollower>(config);
+    if (model) follower->set_model_law(std::make_unique<ModelLaw>(config, true));
+    return follower;
   }
   if (config.mode == Mode::kPath) {
-    return std::make_unique<PathTracker>(config.path.waypoints, config.path.speed, config.q,
-                                         config.r, config.dt, config.tolerance);
+    auto follower = std::make_unique<PathTracker>(config.path.waypoints, config.path.speed,
+                                                  config.q, config.r, config.dt, config.tolerance);
+    if (model) follower->set_model_law(std::make_unique<ModelLaw>(config, false));
+    return follower;
   }
-  return std::make_unique<TrajectoryTracker>(config.trajectory, config.q, config.r, timing,
-                                             config.tolerance, config.integral);
+  auto tracker = std::make_unique<TrajectoryTracker>(config.trajectory, config.q, config.r, timing,
+                                                     config.tolerance, config.integral);
+  if (model) tracker->set_model_law(std::make_unique<ModelLaw>(config, !tracker->is_point()));
+  return tracker;
 }
 
 bool has_two_distinct_waypoints(const std::vector<Waypoint>& waypoints) {
@@ -76,7 +106,15 @@ TrajectoryTracker::TrajectoryTracker(const TrajectoryConfig& reference, const St
 }
 
 void TrajectoryTracker::applied(bool saturated) noexcept {
-  if (integral_ && !held_) integral_->applied(saturated);
+  if (integral_ && !held_ && !model_) integral_->applied(saturated);
+}
+
+void TrajectoryTracker::sent(const WheelSpeeds& wheels, bool saturated) noexcept {
+  if (model_) model_->applied(wheels, saturated);
+}
+
+void PathTracker::sent(const WheelSpeeds& wheels, bool saturated) noexcept {
+  if (model_) model_->applied(wheels, saturated);
 }
 
 bool TrajectoryTracker::turn_in_place(const Pose& pose, ControlStep& out) noexcept {
@@ -122,6 +160,12 @@ ControlStep TrajectoryTracker::update(long step, const Pose& pose) noexcept {
     out.reversed = choose_direction(pose.theta, theta_d, v_d);
     out.desired.theta = theta_d;
     out.error << 0.0, 0.0, wrap_angle(pose.theta - theta_d);
+    if (model_) {
+      ConstantPreview ahead(DesiredState{out.desired, v_d, 0.0});
+      out.command =
+          model_->control(ModelLawInput{pose, out.error, v_d, 0.0, theta_d, true, &ahead}, out.lqr);
+      return out;
+    }
     out.lqr = solver_.solve(v_d, theta_d);
     out.command = feedback(out.lqr, out.error, v_d, 0.0);
     return out;
@@ -132,6 +176,12 @@ ControlStep TrajectoryTracker::update(long step, const Pose& pose) noexcept {
   out.reversed = choose_direction(pose.theta, theta_d, v_d);
   out.desired.theta = theta_d;
   out.error << dx, dy, wrap_angle(pose.theta - theta_d);
+  if (model_) {
+    TrajectoryPreview ahead(reference_, step);
+    out.command = model_->control(
+        ModelLawInput{pose, out.error, v_d, desired.omega, theta_d, false, &ahead}, out.lqr);
+    return out;
+  }
   if (integral_) {
     out.command = integral_->control(out.error, v_d, desired.omega, theta_d, out.lqr);
     return out;
@@ -165,6 +215,12 @@ ControlStep PathTracker::update(long /*step*/, const Pose& pose) noexcept {
   out.desired = Pose{target.x, target.y, theta_d};
   out.distance = std::hypot(target.x - pose.x, target.y - pose.y);
   out.error << 0.0, 0.0, wrap_angle(pose.theta - theta_d);
+  if (model_) {
+    ConstantPreview ahead(DesiredState{out.desired, speed_, 0.0});
+    out.command = model_->control(
+        ModelLawInput{pose, out.error, speed_, 0.0, theta_d, true, &ahead}, out.lqr);
+    return out;
+  }
   out.lqr = solver_.solve(speed_, theta_d);
   out.command = feedback(out.lqr, out.error, speed_, 0.0);
   return out;

@@ -337,8 +337,8 @@ TEST_F(RestApi, CompareAnswersTheScorecardAndNamesBadFields) {
   expect_problem(call(Method::kPost, "/api/v1/compare", "[1]"), 422);
   expect_problem(call(Method::kPost, "/api/v1/compare", "{"), 400);
   const json standard = call_json(Method::kGet, "/api/v1/suites/standard");
-  EXPECT_EQ(standard["scenarios"].size(), 19U);
-  EXPECT_EQ(standard["variants"].size(), 11U);
+  EXPECT_EQ(standard["scenarios"].size(), 22U);
+  EXPECT_EQ(standard["variants"].size(), 14U);
 }
 
 TEST_F(RestApi, CompareJobsReportProgressAndTheirResult) {

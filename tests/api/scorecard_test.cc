@@ -176,8 +176,9 @@ TEST(Scorecard, RefusesSuitesOverItsLimitsWith413) {
 
 TEST(Scorecard, TheStandardSuiteRunsTheReportsScenariosAndTheLabRobot) {
   const Suite suite = decode_suite(standard_suite());
-  EXPECT_EQ(suite.scenarios.size(), 19u);  // 6 report scenarios x 2 plants + 3 lab + 4 option cases
-  EXPECT_EQ(suite.variants.size(), 11u);
+  // 6 report scenarios x 2 plants + 3 lab robot + 3 slow lab robot + 4 option cases
+  EXPECT_EQ(suite.scenarios.size(), 22u);
+  EXPECT_EQ(suite.variants.size(), 14u);
   EXPECT_EQ(suite.seeds.size(), 3u);
   EXPECT_EQ(suite.variants.front().name, "report LQR");
   // The baseline row of the figure-8 on the ideal plant is the report's Fig. 2 run.
@@ -192,7 +193,8 @@ TEST(Scorecard, TheStandardSuiteRunsTheReportsScenariosAndTheLabRobot) {
     EXPECT_NE(row.metrics.stop_reason, StopReason::kFault) << suite.scenarios[i].name;
     if (suite.config(i, 0, 0).plant) ++realistic;
   }
-  EXPECT_EQ(realistic, 6);  // the 3 lab robot runs, the line, the circle and the fast line
+  // The 3 lab robot runs, the 3 slow lab robot runs, the line, the circle and the fast line.
+  EXPECT_EQ(realistic, 9);
   // Every variant's patch applies to every scenario (the suite decoded above), and the last
   // variant turns every option on.
   const RunConfig all = suite.config(0, suite.variants.size() - 1, 0);
@@ -201,6 +203,15 @@ TEST(Scorecard, TheStandardSuiteRunsTheReportsScenariosAndTheLabRobot) {
   EXPECT_EQ(all.constraints.allocation, Allocation::kTurnFirst);
   EXPECT_TRUE(all.integral.has_value());
   EXPECT_EQ(all.path.follower, PathFollower::kCrosstrack);
+  // The model variants believe the slow lab robot's lag and latency: right, 30 % low, high.
+  const std::pair<double, double> beliefs[] = {{0.25, 0.15}, {0.175, 0.105}, {0.325, 0.195}};
+  for (std::size_t b = 0; b < 3; ++b) {
+    const RunConfig model = suite.config(0, suite.variants.size() - 3 + b, 0);
+    ASSERT_TRUE(model.control.model.has_value());
+    EXPECT_DOUBLE_EQ(model.control.model->motor_lag, beliefs[b].first);
+    EXPECT_DOUBLE_EQ(model.control.model->latency, beliefs[b].second);
+    EXPECT_TRUE(model.integral.has_value());
+  }
 }
 
 }  // namespace

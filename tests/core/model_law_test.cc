@@ -11,6 +11,8 @@
 #include "ddrive/core/model.h"
 #include "ddrive/core/plant.h"
 #include "ddrive/core/predictor.h"
+#include "ddrive/core/scenarios.h"
+#include "ddrive/core/simulation.h"
 
 namespace ddrive {
 namespace {
@@ -211,6 +213,123 @@ TEST(LagLqr, RefusesBadArguments) {
   StateMatrix bad = q;
   bad(2, 2) = 0.0;
   EXPECT_THROW(LagLqrSolver(bad, r, 0.05, 0.1), std::invalid_argument);
+}
+
+// The standard suite's "all" options: auto time scaling, align, turn first, LQI, crosstrack.
+RunConfig all_options(RunConfig config) {
+  config.trajectory.time_scaling.mode = TimeScalingMode::kAuto;
+  config.trajectory.align = AlignConfig{};
+  config.constraints.allocation = Allocation::kTurnFirst;
+  IntegralConfig integral;
+  integral.q = {2.0, 2.0};
+  config.integral = integral;
+  config.path.follower = PathFollower::kCrosstrack;
+  return config;
+}
+
+// The lab robot (1440-tick encoders, a 5 % weak right motor, odometry) with lag and latency.
+RunConfig on_lab_robot(RunConfig config, double lag, double latency, std::uint64_t seed) {
+  config.constraints.enabled = true;
+  config.plant = lab_robot_plant();
+  config.plant->motor_lag = lag;
+  config.plant->latency = latency;
+  config.plant->seed = seed;
+  return config;
+}
+
+RunMetrics run(const RunConfig& config) {
+  Simulation simulation(config);
+  run_to_end(simulation);
+  return simulation.metrics();
+}
+
+TEST(ModelLaw, AZeroModelIsTheReportsLawFrameForFrame) {
+  for (RunConfig config : {all_options(on_lab_robot(figure_eight_scenario(), 0.25, 0.15, 1)),
+                           on_lab_robot(sine_path_scenario(), 0.06, 0.05, 2),
+                           all_options(on_lab_robot(sine_path_scenario(), 0.06, 0.05, 2))}) {
+    Simulation plain(config);
+    config.control.model = ControlModel{0.0, 0.0};
+    Simulation zero(config);
+    const std::vector<Frame> a = run_to_end(plain);
+    const std::vector<Frame> b = run_to_end(zero);
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      ASSERT_EQ(a[i].v, b[i].v) << i;
+      ASSERT_EQ(a[i].omega, b[i].omega) << i;
+      ASSERT_EQ(a[i].cmd_left, b[i].cmd_left) << i;
+      ASSERT_EQ(a[i].k, b[i].k) << i;
+    }
+  }
+}
+
+// x = cos 0.4 t, y = 0.6 sin 0.4 t from (1, 0) facing along it: an ellipse of our own, 25 s.
+RunConfig ellipse() {
+  RunConfig config;
+  config.duration = 25.0;
+  config.initial_pose = {1.0, 0.0, kPi / 2.0};
+  config.trajectory.x = {Curve::kCos, 1.0, 0.4};
+  config.trajectory.y = {Curve::kSin, 0.6, 0.4};
+  return config;
+}
+
+// On the suite's trajectories and curves of our own, with lags and latencies of our own too:
+// the exact model beats the unaware law by 40 % or more, and each of the 9 beliefs (lag and latency
+// each at 0.7, 1 and 1.3 times the truth) neither diverges nor does worse than the unaware law in
+// mean error after 2 s.
+TEST(ModelLaw, EachBeliefWithin30PercentBeatsTheUnawareLaw) {
+  struct Case {
+    const char* name;
+    RunConfig config;
+    double lag;      // [s]
+    double latency;  // [s]
+  };
+  const Case cases[] = {
+      {"figure-8", figure_eight_scenario(), 0.25, 0.15},
+      {"forward-backward", forward_backward_scenario(true), 0.25, 0.15},
+      {"figure-8, lag 0.15, latency 0.1", figure_eight_scenario(), 0.15, 0.1},
+      {"ellipse, lag 0.3, latency 0.12", ellipse(), 0.3, 0.12},
+  };
+  for (const Case& c : cases) {
+    for (std::uint64_t seed : {1u, 7u}) {
+      const RunConfig truth = all_options(on_lab_robot(c.config, c.lag, c.latency, seed));
+      const RunMetrics unaware = run(truth);
+      for (double lag_share : {0.7, 1.0, 1.3}) {
+        for (double latency_share : {0.7, 1.0, 1.3}) {
+          RunConfig believing = truth;
+          believing.control.model = ControlModel{lag_share * c.lag, latency_share * c.latency};
+          const RunMetrics aware = run(believing);
+          const std::string what = std::string(c.name) + ", seed " + std::to_string(seed) +
+                                   ", lag x" + std::to_string(lag_share) + ", latency x" +
+                                   std::to_string(latency_share);
+          EXPECT_NE(aware.stop_reason, StopReason::kFault) << what;
+          EXPECT_LT(aware.max_error, 0.3) << what;
+          EXPECT_LE(aware.mean_error_after_2s, unaware.mean_error_after_2s) << what;
+          if (lag_share == 1.0 && latency_share == 1.0) {
+            EXPECT_LT(aware.mean_error_after_2s, 0.6 * unaware.mean_error_after_2s) << what;
+            EXPECT_LE(aware.saturated_fraction, unaware.saturated_fraction) << what;
+          }
+        }
+      }
+    }
+  }
+}
+
+// The sine path on the slow lab robot (the cross-track follower): no belief diverges; each
+// stays within twice the unaware law's RMS distance to the path.
+TEST(ModelLaw, NoBeliefLosesTheSinePath) {
+  const RunConfig truth = all_options(on_lab_robot(sine_path_scenario(), 0.25, 0.15, 3));
+  const RunMetrics unaware = run(truth);
+  for (double lag_share : {0.7, 1.0, 1.3}) {
+    for (double latency_share : {0.7, 1.0, 1.3}) {
+      RunConfig believing = truth;
+      believing.control.model = ControlModel{lag_share * 0.25, latency_share * 0.15};
+      const RunMetrics aware = run(believing);
+      EXPECT_EQ(aware.stop_reason, StopReason::kReached);
+      ASSERT_TRUE(aware.path_deviation_rms && unaware.path_deviation_rms);
+      EXPECT_LT(*aware.path_deviation_rms, 2.0 * *unaware.path_deviation_rms);
+      EXPECT_LT(aware.max_error, 0.3);
+    }
+  }
 }
 
 }  // namespace

@@ -218,14 +218,14 @@ test('the form\'s config runs as the one scenario of a suite', { skip }, async (
 test('a cancelled job stops and says how far it got', { skip }, async () => {
   await showScorecard();
   await pick('sc-scenarios', await page.$$eval('#sc-scenarios label', (ls) => ls.map((l) => l.textContent)));
-  // The whole standard suite (627 runs, seconds of work): cancelled long before its end.
+  // The whole standard suite (924 runs, seconds of work): cancelled long before its end.
   await pick('sc-variants', await page.$$eval('#sc-variants label', (ls) => ls.map((l) => l.textContent)));
   await page.fill('#sc-seeds', '1, 2, 3');
   await page.click('#sc-run');
   await page.waitForFunction(() => window.ddrive.scorecard.job?.state === 'running');
   const id = await page.evaluate(() => window.ddrive.scorecard.job.id);
   await page.click('#sc-cancel');
-  await page.waitForFunction(() => /^Cancelled after \d+ of 627 runs\.$/.test(document.querySelector('#sc-status').textContent));
+  await page.waitForFunction(() => /^Cancelled after \d+ of 924 runs\.$/.test(document.querySelector('#sc-status').textContent));
   assert.equal((await rest(server, 'GET', `/api/v1/compare/jobs/${id}`)).status, 404, 'forgotten');
   assert.equal(await page.isDisabled('#sc-run'), false);
 });

@@ -73,6 +73,8 @@ class CrosstrackFollower final : public Tracker {
   ControlStep update(long step, const Pose& pose) noexcept override;
   TrackerProgress progress() const noexcept override { return {reached_, count()}; }
   void applied(bool saturated) noexcept override;
+  void sent(const WheelSpeeds& wheels, bool saturated) noexcept override;
+  void set_model_law(std::unique_ptr<ModelLaw> law) { model_ = std::move(law); }
 
   // The speed profile [m/s] at `s` along the path.
   double speed_at(double s) const noexcept;
@@ -85,6 +87,7 @@ class CrosstrackFollower final : public Tracker {
   SmoothedPath path_;
   LqrSolver solver_;
   std::optional<IntegralAction> integral_;
+  std::unique_ptr<ModelLaw> model_;
   double tolerance_;              // [m]
   double dt_;                     // [s]
   double max_accel_;              // [m/s^2]

@@ -8,6 +8,7 @@
 #include "ddrive/core/config.h"
 #include "ddrive/core/lqi.h"
 #include "ddrive/core/lqr.h"
+#include "ddrive/core/model_law.h"
 #include "ddrive/core/reference.h"
 
 namespace ddrive {
@@ -51,6 +52,10 @@ class Tracker {
   // The command of the last update() went out; `saturated` when a wheel asked for more than
   // its limit. Integral action integrates (or, saturated, may not) here.
   virtual void applied(bool /*saturated*/) noexcept {}
+
+  // Every command sent, as its wheel speeds [rad/s] (a turn in place too), before applied():
+  // the lag- and latency-aware law keeps the commands in flight.
+  virtual void sent(const WheelSpeeds& /*wheels*/, bool /*saturated*/) noexcept {}
 };
 
 // The tracker a config asks for, its reference on `timing`: the trajectory tracker, or for a
@@ -91,8 +96,11 @@ class TrajectoryTracker final : public Tracker {
   ControlStep update(long step, const Pose& pose) noexcept override;
   TrackerProgress progress() const noexcept override;
   void applied(bool saturated) noexcept override;
+  void sent(const WheelSpeeds& wheels, bool saturated) noexcept override;
 
   bool is_point() const { return reference_.is_point(); }
+  // The lag- and latency-aware law (model_law.h) in place of the LQR or LQI one.
+  void set_model_law(std::unique_ptr<ModelLaw> law) { model_ = std::move(law); }
 
  private:
   // The start's turn in place (AlignConfig), until done.
@@ -101,6 +109,7 @@ class TrajectoryTracker final : public Tracker {
   TrajectoryReference reference_;
   LqrSolver solver_;
   std::optional<IntegralAction> integral_;
+  std::unique_ptr<ModelLaw> model_;
   double point_speed_;                   // [m/s]
   double tolerance_;                     // [m]
   bool reached_ = false;                 // the constant point
@@ -121,6 +130,8 @@ class PathTracker final : public Tracker {
   // The step does not matter: a path has no timing.
   ControlStep update(long step, const Pose& pose) noexcept override;
   TrackerProgress progress() const noexcept override { return {next_, waypoint_count()}; }
+  void sent(const WheelSpeeds& wheels, bool saturated) noexcept override;
+  void set_model_law(std::unique_ptr<ModelLaw> law) { model_ = std::move(law); }
 
   int reached() const { return next_; }  // waypoints reached so far
   int waypoint_count() const { return static_cast<int>(waypoints_.size()); }
@@ -128,6 +139,7 @@ class PathTracker final : public Tracker {
  private:
   std::vector<Waypoint> waypoints_;
   LqrSolver solver_;
+  std::unique_ptr<ModelLaw> model_;
   double speed_;      // [m/s]
   double tolerance_;  // [m]
   int next_ = 0;      // index of the waypoint being tracked

@@ -1,0 +1,88 @@
+// The lag- and latency-aware law: the report's LQR (or LQI) on the state its command lands
+// on, with the wheels' lag in the model its gain is designed for.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+
+#include "ddrive/core/config.h"
+#include "ddrive/core/lag_lqr.h"
+#include "ddrive/core/lqr.h"
+#include "ddrive/core/predictor.h"
+#include "ddrive/core/reference.h"
+
+namespace ddrive {
+
+// The follower's desired states over the steps ahead of the current one.
+class ReferencePreview {
+ public:
+  virtual ~ReferencePreview() = default;
+  // `steps` >= 0 control steps ahead (0: the current step's), asked in increasing order.
+  virtual DesiredState at(int steps) noexcept = 0;
+};
+
+// What the law gets at one step from its follower.
+struct ModelLawInput {
+  Pose pose;                          // the measured pose
+  State error = State::Zero();        // e = q - q_d, angle wrapped
+  double v_d = 0.0;                   // [m/s], < 0 when the follower drives backwards
+  double omega_d = 0.0;               // [rad/s]
+  double theta_d = 0.0;               // [rad]
+  bool heading = false;               // the follower heads for a point: ahead->at(0)'s position
+  ReferencePreview* ahead = nullptr;  // never null
+};
+
+// With the believed motor lag tau and latency L (RunConfig::control.model), each step:
+//   1. the pose and the lagged chassis speeds w = [V, omega] at t + L, when the command lands
+//      (LandingPredictor, from the commands in flight);
+//   2. the reference then: the follower's desired states ahead at t + L (interpolated between
+//      steps, oriented as the follower drives: reversed when it reverses), or, when it stands
+//      still (a point or waypoint to head for), the heading from the predicted position;
+//   3. e = q(t + L) - q_d(t + L), d = w - u_d, the integrals z (LQI) of e in the desired frame;
+//   4. u = u_ff - K_e e - K_z z - K_d d with K from LagLqrSolver at (V_d, theta_d), and the
+//      feedforward leading the lag, u_ff = u_d + tau du_d/dt (the first-order lag's inverse
+//      on the reference only, whose derivative is known ahead).
+// The integrals and their anti-windup are IntegralAction's (lqi.h). Never throws once built.
+class ModelLaw {
+ public:
+  // From config.control.model (set), Q, R, dt, the geometry, lqr.integral when `integral`,
+  // and the motor map (what the wheels make of a command under constraints).
+  // @throws std::invalid_argument for weights LagLqrSolver rejects or a model out of range.
+  ModelLaw(const RunConfig& config, bool integral);
+
+  // The command for the step; `report` receives K (the error's columns), the closed loop's
+  // spectral radius and the DARE's status.
+  UnicycleInput control(const ModelLawInput& input, LqrSolution& report) noexcept;
+  // The step's command went out as `wheels` [rad/s]; `saturated` when a wheel was capped.
+  // Once per step that called control(), and for every other command sent (a turn in place).
+  void applied(const WheelSpeeds& wheels, bool saturated) noexcept;
+  void reset() noexcept;
+
+  // Whether `config` asks for this law: a model that is not zero.
+  static bool wanted(const RunConfig& config) {
+    return config.control.model.has_value() && !config.control.model->none();
+  }
+
+  const LandingPredictor& predictor() const { return predictor_; }
+  const Eigen::Vector2d& integrals() const { return z_; }  // [m s], along and cross
+
+ private:
+  void reset_integrals() noexcept;
+
+  LandingPredictor predictor_;
+  LagLqrSolver solver_;
+  std::optional<IntegralConfig> integral_;
+  RobotGeometry robot_;
+  bool constrained_;
+  MotorModel motor_;
+  double dt_;          // [s]
+  double motor_lag_;   // [s]
+  double lead_steps_;  // L / dt
+  Eigen::Vector2d z_ = Eigen::Vector2d::Zero();
+  Eigen::Vector2d pending_ = Eigen::Vector2d::Zero();
+  bool has_pending_ = false;
+  double last_theta_ = 0.0;  // [rad]
+  bool has_last_ = false;
+};
+
+}  // namespace ddrive

@@ -1,0 +1,154 @@
+#include "ddrive/core/model_law.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "ddrive/core/angle.h"
+#include "ddrive/core/model.h"
+#include "ddrive/core/motor_map.h"
+
+namespace ddrive {
+namespace {
+
+std::optional<std::array<double, 2>> integral_weights(const RunConfig& config, bool integral) {
+  if (!integral || !config.integral) return std::nullopt;
+  return config.integral->q;
+}
+
+// A desired state as the follower drives it: reversed (theta_d + pi, V_d < 0) when its
+// direction of travel is more than pi/2 from the step's own theta_d, so that a reversal of
+// the curve within the latency keeps the robot's way of driving, as choose_direction does.
+DesiredState oriented(DesiredState desired, double theta_d) noexcept {
+  if (std::abs(wrap_angle(desired.pose.theta - theta_d)) > 0.5 * kPi) {
+    desired.pose.theta = wrap_angle(desired.pose.theta + kPi);
+    desired.v = -desired.v;
+  }
+  return desired;
+}
+
+// (1 - w) a + w b, the angle along the shorter way.
+DesiredState between(const DesiredState& a, const DesiredState& b, double w) noexcept {
+  DesiredState out;
+  out.pose.x = a.pose.x + w * (b.pose.x - a.pose.x);
+  out.pose.y = a.pose.y + w * (b.pose.y - a.pose.y);
+  out.pose.theta = wrap_angle(a.pose.theta + w * wrap_angle(b.pose.theta - a.pose.theta));
+  out.v = a.v + w * (b.v - a.v);
+  out.omega = a.omega + w * (b.omega - a.omega);
+  return out;
+}
+
+}  // namespace
+
+ModelLaw::ModelLaw(const RunConfig& config, bool integral)
+    : predictor_(config.control.model.value_or(ControlModel{}), config.dt, config.robot),
+      solver_(config.q, config.r, config.dt,
+              config.control.model.value_or(ControlModel{}).motor_lag,
+              integral_weights(config, integral)),
+      integral_(integral ? config.integral : std::nullopt),
+      robot_(config.robot),
+      constrained_(config.constraints.enabled),
+      motor_(config.constraints.motor),
+      dt_(config.dt),
+      motor_lag_(config.control.model.value_or(ControlModel{}).motor_lag),
+      lead_steps_(config.control.model.value_or(ControlModel{}).latency / config.dt) {}
+
+UnicycleInput ModelLaw::control(const ModelLawInput& input, LqrSolution& report) noexcept {
+  // 1. Where the command lands.
+  const Landing landing = predictor_.predict(input.pose);
+  const Pose& q = landing.pose;
+
+  // 2. The reference then, and 3. the error.
+  DesiredState desired;
+  DesiredState next;  // a step later, for the lead
+  State error;
+  if (input.heading) {
+    // A point or waypoint to head for: the heading towards it from where the robot will be.
+    const DesiredState goal = input.ahead->at(0);
+    double theta_d = std::atan2(goal.pose.y - q.y, goal.pose.x - q.x);
+    if (input.v_d < 0.0) theta_d = wrap_angle(theta_d + kPi);
+    desired = DesiredState{Pose{goal.pose.x, goal.pose.y, theta_d}, input.v_d, 0.0};
+    next = desired;
+    error << 0.0, 0.0, wrap_angle(q.theta - theta_d);
+  } else {
+    const long whole = static_cast<long>(std::floor(lead_steps_ + 1e-9));
+    const double share = std::max(0.0, lead_steps_ - static_cast<double>(whole));
+    const int first = static_cast<int>(whole);
+    const DesiredState a = oriented(input.ahead->at(first), input.theta_d);
+    const DesiredState b = oriented(input.ahead->at(first + 1), input.theta_d);
+    const DesiredState c = oriented(input.ahead->at(first + 2), input.theta_d);
+    desired = between(a, b, share);
+    next = between(b, c, share);
+    error << q.x - desired.pose.x, q.y - desired.pose.y, wrap_angle(q.theta - desired.pose.theta);
+  }
+  double v_d = desired.v;
+  if (std::abs(v_d) < kMinReferenceSpeed) v_d = std::copysign(kMinReferenceSpeed, v_d);
+  const double theta_d = desired.pose.theta;
+
+  // The integrals restart when the desired frame turns by more than pi/2 in one step.
+  if (integral_) {
+    if (has_last_ && std::abs(wrap_angle(theta_d - last_theta_)) > 0.5 * kPi) reset_integrals();
+    last_theta_ = theta_d;
+    has_last_ = true;
+  }
+
+  // 4. The gain at the landing reference, and the command.
+  const LagLqrSolution gain = solver_.solve(v_d, theta_d);
+  const Eigen::Vector2d speed_deviation(landing.velocity.v - v_d,
+                                        landing.velocity.omega - desired.omega);
+  Input u;
+  u.noalias() = -gain.k_error * error;
+  u.noalias() -= gain.k_speed * speed_deviation;
+  if (integral_) u.noalias() -= gain.k_integral * z_;
+  // The lead: u_d + tau du_d/dt, the reference's own derivative over the step ahead.
+  const double lead = motor_lag_ / dt_;
+  const double v_ff = v_d + lead * (next.v - desired.v);
+  const double omega_ff = desired.omega + lead * (next.omega - desired.omega);
+
+  report.k = gain.k_error;
+  report.spectral_radius = gain.spectral_radius;
+  report.converged = gain.converged;
+  report.iterations = gain.iterations;
+  report.residual = gain.residual;
+  if (integral_) {
+    // The position error in the desired frame: along and across the direction of travel.
+    const double ex = error(0);
+    const double ey = error(1);
+    const double c = std::cos(theta_d);
+    const double s = std::sin(theta_d);
+    pending_ = dt_ * Eigen::Vector2d(c * ex + s * ey, -s * ex + c * ey);
+    has_pending_ = true;
+  }
+  return UnicycleInput{u(0) + v_ff, u(1) + omega_ff};
+}
+
+void ModelLaw::applied(const WheelSpeeds& wheels, bool saturated) noexcept {
+  // What the motors make of the command: the motor map's speeds for its integer counts under
+  // constraints (the deadband stalls, the cap), else the wheel speeds as sent.
+  WheelSpeeds target = wheels;
+  if (constrained_) {
+    const WheelCommand left = to_command(motor_.left, wheels.left);
+    const WheelCommand right = to_command(motor_.right, wheels.right);
+    target = constrained_wheel_speeds(motor_, left.counts, right.counts);
+  }
+  predictor_.sent(target);
+  if (!has_pending_) return;
+  has_pending_ = false;
+  if (integral_->anti_windup == AntiWindup::kConditional && saturated) return;
+  z_ += pending_;
+  if (integral_->anti_windup != AntiWindup::kNone) {
+    z_ = z_.cwiseMax(-integral_->limit).cwiseMin(integral_->limit);
+  }
+}
+
+void ModelLaw::reset_integrals() noexcept {
+  z_.setZero();
+  has_pending_ = false;
+}
+
+void ModelLaw::reset() noexcept {
+  predictor_.reset();
+  reset_integrals();
+  has_last_ = false;
+}
+
+}  // namespace ddrive
