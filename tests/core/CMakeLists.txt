@@ -16,6 +16,7 @@ add_executable(ddrive_core_tests
   box_qp_test.cc
   mpc_test.cc
   identification_test.cc
+  model_law_test.cc
 )
 target_link_libraries(ddrive_core_tests PRIVATE ddrive_core GTest::gtest_main ddrive_warnings)
 target_compile_definitions(ddrive_core_tests PRIVATE

@@ -98,6 +98,12 @@ TEST(Config, NamesTheBadControlField) {
   EXPECT_NO_THROW(validate(c));
   c.integral = IntegralConfig{};
   expect_field(c, "/control/law");  // MPC has no integral action
+  c = {};
+  c.control.law = ControlLaw::kMpc;
+  c.control.model = ControlModel{0.25, 0.15};
+  expect_field(c, "/control/model");  // nor a model of the lag and latency, rather than ignore it
+  c.control.model = ControlModel{0.0, 0.0};  // no model: exactly the kinematic MPC
+  EXPECT_NO_THROW(validate(c));
 }
 
 TEST(Config, ControlBoundariesAreInclusive) {
