@@ -77,7 +77,7 @@ RunConfig slow_figure_eight_constrained() {
 // latency (three steps), the rest as lab_robot_plant().
 RunConfig on_a_slow_lab_robot(RunConfig config) {
   config = on_the_lab_robot(std::move(config));
-  config.plant->motor_lag = 0.25;
+  config.plant->motor_lag = {0.25, 0.25};
   config.plant->latency = 0.15;
   return config;
 }

@@ -21,7 +21,7 @@ RunConfig config(bool realistic) {
   out.duration = 60.0;
   if (realistic) {
     out.plant = PlantConfig{};
-    out.plant->motor_lag = 0.06;
+    out.plant->motor_lag = {0.06, 0.06};
     out.plant->latency = 0.05;
     out.plant->encoder_ticks = 1440;
   }

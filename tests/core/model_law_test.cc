@@ -72,7 +72,7 @@ TEST(LandingPredictor, PredictsTheRealisticPlantsPoseOverTheLatency) {
     RunConfig config;
     config.dt = dt;
     PlantConfig plant_config;
-    plant_config.motor_lag = lag;
+    plant_config.motor_lag = {lag, lag};
     plant_config.latency = latency;
     plant_config.pose_source = PoseSource::kExternal;
     config.plant = plant_config;
@@ -231,7 +231,7 @@ RunConfig all_options(RunConfig config) {
 RunConfig on_lab_robot(RunConfig config, double lag, double latency, std::uint64_t seed) {
   config.constraints.enabled = true;
   config.plant = lab_robot_plant();
-  config.plant->motor_lag = lag;
+  config.plant->motor_lag = {lag, lag};
   config.plant->latency = latency;
   config.plant->seed = seed;
   return config;
