@@ -2367,6 +2367,7 @@ components:
         best: {type: number, description: the best score so far}
     TuneScored:
       type: object
+      additionalProperties: false
       required: [objective, score, feasible, violation, rows, summary]
       properties:
         objective: {type: [number, 'null']}
@@ -2389,6 +2390,7 @@ components:
         trace: {type: array, items: {$ref: '#/components/schemas/TuneTraceEntry'}}
         validation:
           type: object
+          additionalProperties: false
           required: [seeds]
           properties:
             seeds: {type: array, items: {type: integer}}
