@@ -2496,6 +2496,7 @@ components:
         best: {type: number, description: the best score so far}
     TuneScored:
       type: object
+      additionalProperties: false
       required: [objective, score, feasible, violation, rows, summary]
       properties:
         objective: {type: [number, 'null']}
@@ -2518,6 +2519,7 @@ components:
         trace: {type: array, items: {$ref: '#/components/schemas/TuneTraceEntry'}}
         validation:
           type: object
+          additionalProperties: false
           required: [seeds]
           properties:
             seeds: {type: array, items: {type: integer}}
