@@ -421,7 +421,7 @@ TEST(RobotRoutes, SpecAndRouteTableAgree) {
     routes.insert(std::string(api::method_name(route.method)) + " " + route.pattern);
   }
   EXPECT_EQ(spec, routes);
-  EXPECT_EQ(routes.size(), 18u);
+  EXPECT_EQ(routes.size(), 19u);
 }
 
 TEST(RobotBridge, SerialLinkThroughAPseudoTerminalPair) {

@@ -41,7 +41,8 @@ TEST(TuneServer, AJobRunsToItsAnswerThroughTheServer) {
   EXPECT_EQ(job["trace"], result["trace"]);
   EXPECT_LE(result["best"]["objective"].get<double>(), result["base"]["objective"].get<double>());
   EXPECT_EQ(result["best"]["rows"].size(), 2U);
-  EXPECT_EQ(result["validation"]["best"]["rows"].size(), 4U);  // two scenarios x seeds 2, 3
+  // Seeds 2 and 3: the lagging scenario per seed, the figure-8 (no random plant) once for both.
+  EXPECT_EQ(result["validation"]["best"]["rows"].size(), 3U);
   // Only the trace after the first 10.
   EXPECT_EQ(client.get("/api/v1/tune/jobs/" + id + "?since=10").json_body()["trace"].size(), 2U);
 }

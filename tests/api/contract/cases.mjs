@@ -250,7 +250,9 @@ export const cases = [
     request: async (c) => ({ params: { id: await c.session('finished', { config: { plant: REALISTIC } }) }, query: { format: 'csv' } }),
     check: async (r, c) => {
       const header = r.text.split('\n')[0].split(',');
-      assert.deepEqual(header, csvColumns(Object.keys(c.spec.doc.components.schemas.Frame.properties)));
+      // The MPC's fields come only with the MPC law.
+      const fields = Object.keys(c.spec.doc.components.schemas.Frame.properties).filter((f) => !f.startsWith('mpc_'));
+      assert.deepEqual(header, csvColumns(fields));
     } },
   { op: 'session_frames', status: 200, why: '?format=csv', request: async (c) => ({ params: { id: await c.session('finished') }, query: { format: 'csv' } }) },
   { op: 'session_frames', status: 404, why: 'an unknown id', request: async () => ({ params: { id: NONE } }) },
@@ -490,7 +492,8 @@ export const cases = [
     },
     check: async (r) => {
       assert.equal(r.json.result.trace.length, 3);
-      assert.equal(r.json.result.best.rows.length, 2 * 2);
+      // The report's plant runs once for both seeds, the realistic one per seed.
+      assert.equal(r.json.result.best.rows.length, 1 + 2);
     } },
   { op: 'tune_job_get', status: 404, why: 'an unknown id', request: async () => ({ params: { id: NONE } }) },
   { op: 'tune_job_delete', status: 204, why: 'a tune',
