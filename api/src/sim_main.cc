@@ -20,8 +20,8 @@
 
 #include "ddrive/api/config_json.h"
 #include "ddrive/api/frame_codec.h"
-#include "ddrive/api/json_input.h"
 #include "ddrive/api/identification_json.h"
+#include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
 #include "ddrive/api/run_mcap.h"
 #include "ddrive/api/scorecard.h"

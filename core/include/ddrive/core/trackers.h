@@ -9,8 +9,8 @@
 #include "ddrive/core/frame.h"
 #include "ddrive/core/lqi.h"
 #include "ddrive/core/lqr.h"
-#include "ddrive/core/mpc.h"
 #include "ddrive/core/model_law.h"
+#include "ddrive/core/mpc.h"
 #include "ddrive/core/reference.h"
 
 namespace ddrive {
