@@ -5,6 +5,8 @@ add_library(ddrive_core STATIC
   src/riccati.cc
   src/lqr.cc
   src/lqi.cc
+  src/gain_common.cc
+  src/feedback_law.cc
   src/curves.cc
   src/reference.cc
   src/trackers.cc

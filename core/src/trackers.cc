@@ -7,28 +7,24 @@
 #include "ddrive/core/path_follower.h"
 
 namespace ddrive {
-namespace {
-
-// The LQR feedback around a feedforward: u = -K e + u_d.
-UnicycleInput feedback(const LqrSolution& lqr, const State& error, double v_d, double omega_d) {
-  Input u;
-  u.noalias() = -lqr.k * error;
-  return UnicycleInput{u(0) + v_d, u(1) + omega_d};
-}
-
-}  // namespace
 
 std::unique_ptr<Tracker> make_tracker(const RunConfig& config, const ReferenceTiming& timing) {
   if (config.mode == Mode::kPath && config.path.follower == PathFollower::kCrosstrack &&
       has_two_distinct_waypoints(config.path.waypoints)) {
-    return std::make_unique<CrosstrackFollower>(config);
+    return std::make_unique<CrosstrackFollower>(config, make_feedback_law(config));
   }
+  // The heading followers (a path's, a constant point's) steer e = [0, 0, e_theta]: they
+  // take the report's LQR.
+  RunConfig plain = config;
+  plain.integral.reset();
   if (config.mode == Mode::kPath) {
-    return std::make_unique<PathTracker>(config.path.waypoints, config.path.speed, config.q,
-                                         config.r, config.dt, config.tolerance);
+    return std::make_unique<PathTracker>(config.path.waypoints, config.path.speed, config.tolerance,
+                                         make_feedback_law(plain));
   }
-  return std::make_unique<TrajectoryTracker>(config.trajectory, config.q, config.r, timing,
-                                             config.tolerance, config.integral);
+  const bool point = config.trajectory.x.curve == Curve::kConstant &&
+                     config.trajectory.y.curve == Curve::kConstant;
+  return std::make_unique<TrajectoryTracker>(config.trajectory, timing, config.tolerance,
+                                             make_feedback_law(point ? plain : config));
 }
 
 bool has_two_distinct_waypoints(const std::vector<Waypoint>& waypoints) {
@@ -56,6 +52,26 @@ bool choose_direction(double theta, double& theta_d, double& v_d) noexcept {
   return true;
 }
 
+WaypointCursor::WaypointCursor(std::vector<Waypoint> waypoints, double tolerance)
+    : waypoints_(std::move(waypoints)), tolerance_(tolerance) {}
+
+double WaypointCursor::distance(const Pose& pose) const noexcept {
+  const Waypoint& w = target();
+  return std::hypot(w.x - pose.x, w.y - pose.y);
+}
+
+ControlStep WaypointCursor::finished_step(const Pose& pose) const noexcept {
+  return path_finished(waypoints_, pose);
+}
+
+HeadingApproach approach(const Waypoint& target, const Pose& pose) noexcept {
+  HeadingApproach out;
+  out.theta_d = std::atan2(target.y - pose.y, target.x - pose.x);
+  out.distance = std::hypot(target.x - pose.x, target.y - pose.y);
+  out.error << 0.0, 0.0, wrap_angle(pose.theta - out.theta_d);
+  return out;
+}
+
 TrajectoryTracker::TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q,
                                      const InputWeight& r, double dt, double tolerance)
     : TrajectoryTracker(reference, q, r, ReferenceTiming(dt), tolerance) {}
@@ -64,19 +80,34 @@ TrajectoryTracker::TrajectoryTracker(const TrajectoryConfig& reference, const St
                                      const InputWeight& r, const ReferenceTiming& timing,
                                      double tolerance,
                                      const std::optional<IntegralConfig>& integral)
+    : TrajectoryTracker(
+          reference, timing, tolerance,
+          integral &&
+                  !(reference.x.curve == Curve::kConstant && reference.y.curve == Curve::kConstant)
+              ? std::unique_ptr<FeedbackLaw>(std::make_unique<LqiLaw>(q, r, *integral, timing.dt()))
+              : std::unique_ptr<FeedbackLaw>(std::make_unique<LqrLaw>(q, r, timing.dt()))) {}
+
+TrajectoryTracker::TrajectoryTracker(const TrajectoryConfig& reference,
+                                     const ReferenceTiming& timing, double tolerance,
+                                     std::unique_ptr<FeedbackLaw> law)
     : reference_(reference.x, reference.y, timing),
-      solver_(q, r, timing.dt()),
+      law_(std::move(law)),
       point_speed_(reference.point_speed),
       tolerance_(tolerance) {
-  if (integral && !reference_.is_point()) integral_.emplace(q, r, *integral, timing.dt());
   if (reference.align && !reference_.is_point()) {
     start_heading_ = reference_.start_heading();
     if (start_heading_) align_ = reference.align;
   }
 }
 
-void TrajectoryTracker::applied(bool saturated) noexcept {
-  if (integral_ && !held_) integral_->applied(saturated);
+DesiredState TrajectoryTracker::Ahead::at(int steps) noexcept {
+  if (!copy_) copy_.emplace(*reference_);
+  return copy_->at(step_ + steps);
+}
+
+void TrajectoryTracker::applied(const AppliedCommand& command) noexcept {
+  if (commanded_) law_->applied(command);
+  commanded_ = false;
 }
 
 bool TrajectoryTracker::turn_in_place(const Pose& pose, ControlStep& out) noexcept {
@@ -99,15 +130,18 @@ bool TrajectoryTracker::turn_in_place(const Pose& pose, ControlStep& out) noexce
 }
 
 ControlStep TrajectoryTracker::update(long step, const Pose& pose) noexcept {
+  commanded_ = false;
   const DesiredState desired = reference_.at(step);
   ControlStep out;
   out.desired = desired.pose;
   const double dx = pose.x - desired.pose.x;
   const double dy = pose.y - desired.pose.y;
   out.distance = std::hypot(dx, dy);
-  held_ = align_ && turn_in_place(pose, out);
-  if (held_) return out;
+  if (align_ && turn_in_place(pose, out)) return out;
 
+  LawInput input;
+  input.step = step;
+  input.pose = pose;
   if (reference_.is_point()) {
     if (out.distance <= tolerance_) {
       reached_ = true;
@@ -117,13 +151,20 @@ ControlStep TrajectoryTracker::update(long step, const Pose& pose) noexcept {
       return out;
     }
     // The reference does not move: head for the point at the configured speed.
-    double theta_d = std::atan2(-dy, -dx);
+    const HeadingApproach heading = approach(Waypoint{desired.pose.x, desired.pose.y}, pose);
+    double theta_d = heading.theta_d;
     double v_d = point_speed_;
     out.reversed = choose_direction(pose.theta, theta_d, v_d);
     out.desired.theta = theta_d;
     out.error << 0.0, 0.0, wrap_angle(pose.theta - theta_d);
-    out.lqr = solver_.solve(v_d, theta_d);
-    out.command = feedback(out.lqr, out.error, v_d, 0.0);
+    input.error = out.error;
+    input.v_d = v_d;
+    input.omega_d = 0.0;
+    input.theta_d = theta_d;
+    ConstantAhead ahead(DesiredState{out.desired, v_d, 0.0});
+    input.ahead = &ahead;
+    out.command = law_->control(input, out.lqr);
+    commanded_ = true;
     return out;
   }
 
@@ -132,12 +173,14 @@ ControlStep TrajectoryTracker::update(long step, const Pose& pose) noexcept {
   out.reversed = choose_direction(pose.theta, theta_d, v_d);
   out.desired.theta = theta_d;
   out.error << dx, dy, wrap_angle(pose.theta - theta_d);
-  if (integral_) {
-    out.command = integral_->control(out.error, v_d, desired.omega, theta_d, out.lqr);
-    return out;
-  }
-  out.lqr = solver_.solve(v_d, theta_d);
-  out.command = feedback(out.lqr, out.error, v_d, desired.omega);
+  input.error = out.error;
+  input.v_d = v_d;
+  input.omega_d = desired.omega;
+  input.theta_d = theta_d;
+  Ahead ahead(reference_, step);
+  input.ahead = &ahead;
+  out.command = law_->control(input, out.lqr);
+  commanded_ = true;
   return out;
 }
 
@@ -146,27 +189,41 @@ TrackerProgress TrajectoryTracker::progress() const noexcept {
   return {reached_ ? 1 : 0, 1};
 }
 
+PathTracker::PathTracker(std::vector<Waypoint> waypoints, double speed, double tolerance,
+                         std::unique_ptr<FeedbackLaw> law)
+    : cursor_(std::move(waypoints), tolerance), law_(std::move(law)), speed_(speed) {}
+
 PathTracker::PathTracker(std::vector<Waypoint> waypoints, double speed, const StateMatrix& q,
                          const InputWeight& r, double dt, double tolerance)
-    : waypoints_(std::move(waypoints)), solver_(q, r, dt), speed_(speed), tolerance_(tolerance) {}
+    : PathTracker(std::move(waypoints), speed, tolerance, std::make_unique<LqrLaw>(q, r, dt)) {}
 
-ControlStep PathTracker::update(long /*step*/, const Pose& pose) noexcept {
-  // Several waypoints may lie within the tolerance at once: pass all of them.
-  while (next_ < waypoint_count()) {
-    const Waypoint& target = waypoints_[static_cast<std::size_t>(next_)];
-    if (std::hypot(target.x - pose.x, target.y - pose.y) > tolerance_) break;
-    ++next_;
-  }
-  if (next_ >= waypoint_count()) return path_finished(waypoints_, pose);
-  const Waypoint& target = waypoints_[static_cast<std::size_t>(next_)];
-  const double theta_d = std::atan2(target.y - pose.y, target.x - pose.x);
+void PathTracker::applied(const AppliedCommand& command) noexcept {
+  if (commanded_) law_->applied(command);
+  commanded_ = false;
+}
+
+ControlStep PathTracker::update(long step, const Pose& pose) noexcept {
+  commanded_ = false;
+  cursor_.advance(pose);
+  if (cursor_.finished()) return cursor_.finished_step(pose);
+  const Waypoint& target = cursor_.target();
+  const HeadingApproach heading = approach(target, pose);
   ControlStep out;
-  out.waypoint = next_;
-  out.desired = Pose{target.x, target.y, theta_d};
-  out.distance = std::hypot(target.x - pose.x, target.y - pose.y);
-  out.error << 0.0, 0.0, wrap_angle(pose.theta - theta_d);
-  out.lqr = solver_.solve(speed_, theta_d);
-  out.command = feedback(out.lqr, out.error, speed_, 0.0);
+  out.waypoint = cursor_.next();
+  out.desired = Pose{target.x, target.y, heading.theta_d};
+  out.distance = heading.distance;
+  out.error = heading.error;
+  LawInput input;
+  input.step = step;
+  input.pose = pose;
+  input.error = out.error;
+  input.v_d = speed_;
+  input.omega_d = 0.0;
+  input.theta_d = heading.theta_d;
+  ConstantAhead ahead(DesiredState{out.desired, speed_, 0.0});
+  input.ahead = &ahead;
+  out.command = law_->control(input, out.lqr);
+  commanded_ = true;
   return out;
 }
 
