@@ -157,6 +157,47 @@ nlohmann::json frame_to_json(const Frame& frame) {
   return nlohmann::json::parse(text);
 }
 
+std::optional<Frame> frame_from_json(std::string_view json) {
+  const nlohmann::json j = nlohmann::json::parse(json, nullptr, false);
+  if (!j.is_object()) return std::nullopt;
+  try {
+    Frame f;
+    f.step = j.at("step").get<long>();
+    f.t = j.at("t").get<double>();
+    f.x = j.at("x").get<double>();
+    f.y = j.at("y").get<double>();
+    f.theta = j.at("theta").get<double>();
+    f.x_ref = j.at("x_ref").get<double>();
+    f.y_ref = j.at("y_ref").get<double>();
+    f.theta_ref = j.at("theta_ref").get<double>();
+    f.error = j.at("error").get<double>();
+    f.v = j.at("v").get<double>();
+    f.omega = j.at("omega").get<double>();
+    f.omega_left = j.at("omega_left").get<double>();
+    f.omega_right = j.at("omega_right").get<double>();
+    f.cmd_left = j.at("cmd_left").get<int>();
+    f.cmd_right = j.at("cmd_right").get<int>();
+    f.saturated = j.at("saturated").get<bool>();
+    f.waypoint = j.at("waypoint").get<int>();
+    const nlohmann::json& k = j.at("k");
+    for (int i = 0; i < 6; ++i) {
+      f.k(i / 3, i % 3) =
+          k.at(static_cast<std::size_t>(i / 3)).at(static_cast<std::size_t>(i % 3)).get<double>();
+    }
+    f.spectral_radius = j.at("spectral_radius").get<double>();
+    f.measured_left = j.at("measured_left").get<double>();
+    f.measured_right = j.at("measured_right").get<double>();
+    f.tau = j.at("tau").get<double>();
+    if (j.contains("x_true")) {
+      f.true_pose = Pose{j.at("x_true").get<double>(), j.at("y_true").get<double>(),
+                         j.at("theta_true").get<double>()};
+    }
+    return f;
+  } catch (const nlohmann::json::exception&) {
+    return std::nullopt;
+  }
+}
+
 std::string csv_header(bool with_true_pose) {
   std::string out;
   for (std::string_view field : kFields) {

@@ -178,24 +178,51 @@ Response handle_frames(const Request& request, Context& context) {
   }
   const bool csv = format ? *format == "csv" : accepts(request.accept, "text/csv");
   const std::string id = id_of(request);
-  const std::vector<Frame> frames = context.registry.frames(id, from, to);
+  // A piece at a time (older frames come from the run's record): the first here, so that an
+  // unknown session is a 404 and the CSV header knows its columns; the rest while the body
+  // is sent, never the whole run in memory.
+  constexpr long kPiece = 500;  // frames: about 220 kB of JSON
+  const auto piece_end = [to](long next) { return to - next > kPiece ? next + kPiece : to; };
+  const std::vector<Frame> first = context.registry.frames(id, from, piece_end(from));
+  const auto append = [csv](std::string& out, const std::vector<Frame>& frames, bool any) {
+    for (const Frame& frame : frames) {
+      if (csv) {
+        append_frame_csv(out, frame);
+        continue;
+      }
+      if (any) out += ',';
+      any = true;
+      append_frame_json(out, frame);
+    }
+  };
   Response response;
   if (csv) {
     response.content_type = "text/csv; charset=utf-8";
-    response.body = csv_header(!frames.empty() && frames.front().true_pose.has_value());
-    response.body.reserve(response.body.size() + frames.size() * 220);
-    for (const Frame& frame : frames) append_frame_csv(response.body, frame);
+    response.body = csv_header(!first.empty() && first.front().true_pose.has_value());
+  } else {
+    response.body = "{\"id\":";
+    append_json_string(response.body, id);
+    response.body += ",\"frames\":[";
+  }
+  response.body.reserve(response.body.size() + first.size() * (csv ? 220 : 420));
+  append(response.body, first, false);
+  const long next = piece_end(from);
+  if (first.empty() || next >= to) {
+    if (!csv) response.body += "]}";
     return response;
   }
-  response.body = "{\"id\":";
-  append_json_string(response.body, id);
-  response.body += ",\"frames\":[";
-  response.body.reserve(response.body.size() + frames.size() * 420);
-  for (std::size_t i = 0; i < frames.size(); ++i) {
-    if (i > 0) response.body += ',';
-    append_frame_json(response.body, frames[i]);
-  }
-  response.body += "]}";
+  response.body_source = [registry = &context.registry, id, at = next, to, csv, piece_end,
+                          append](std::string& out) mutable {
+    const long end = piece_end(at);
+    const std::vector<Frame> frames = registry->frames(id, at, end);
+    append(out, frames, true);
+    at = end;
+    if (frames.empty() || at >= to) {
+      if (!csv) out += "]}";
+      return false;
+    }
+    return true;
+  };
   return response;
 }
 

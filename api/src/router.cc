@@ -53,7 +53,9 @@ RouteTable RouteTable::standard() {
   add(Method::kPost, "/api/v1/sessions/{id}/stop", "session_stop", handle_stop);
   add(Method::kPost, "/api/v1/sessions/{id}/reset", "session_reset", handle_reset);
   add(Method::kPost, "/api/v1/sessions/{id}/bind", "session_bind", handle_bind);
-  add(Method::kGet, "/api/v1/sessions/{id}/frames", "session_frames", handle_frames);
+  // Older frames come from the run's record: off the I/O threads.
+  add(Method::kGet, "/api/v1/sessions/{id}/frames", "session_frames", handle_frames, true,
+      StreamKind::kNone, true);
   add(Method::kGet, "/api/v1/sessions/{id}/stream", "session_stream", handle_upgrade_required, true,
       StreamKind::kSession);
   add(Method::kGet, "/api/v1/stream", "fleet_stream", handle_upgrade_required, true,

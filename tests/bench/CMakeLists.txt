@@ -20,3 +20,11 @@ endif()
 # Frame text (api): the CSV row and the JSON frame against the field-by-field reference.
 add_executable(ddrive_bench_frame_codec frame_codec_bench.cc)
 target_link_libraries(ddrive_bench_frame_codec PRIVATE ddrive_api benchmark::benchmark ddrive_warnings)
+
+# The run recorder: CPU per frame recorded (the writer thread's included) against a control
+# step and its frame's JSON, in the same run.
+if(DDRIVE_BUILD_SERVER)
+  add_executable(ddrive_bench_recording recording_bench.cc)
+  target_link_libraries(ddrive_bench_recording PRIVATE ddrive_recording benchmark::benchmark
+    ddrive_warnings)
+endif()

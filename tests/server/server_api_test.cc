@@ -417,7 +417,7 @@ TEST(Server, SummariesCarryTheSaturationSharesAndRunsAreListedWithTheirPlant) {
   json runs;
   ASSERT_TRUE(eventually([&] {
     runs = client.get("/api/v1/runs").json_body()["runs"];
-    return runs.size() == 1;
+    return runs.size() == 1 && runs[0]["state"] != "running";
   }));
   EXPECT_EQ(runs[0]["session"], id);
   EXPECT_EQ(runs[0]["plant"], "constrained");

@@ -96,6 +96,9 @@ json run_json(const persistence::RunRecord& r, bool with_config) {
               {"started", r.started_ms},
               {"ended", r.ended_ms ? json(*r.ended_ms) : json(nullptr)},
               {"frames", r.frame_count},
+              {"bytes", r.bytes},
+              {"incomplete", r.incomplete.has_value()},
+              {"incomplete_reason", r.incomplete ? json(*r.incomplete) : json(nullptr)},
               {"metrics", std::move(metrics)}};
   if (with_config) {
     out["config"] = std::move(config);
@@ -365,22 +368,39 @@ void add_robot_routes(api::RouteTable& routes, RobotRegistry& registry, persiste
     if (!r) throw ApiError(404, "no run '" + std::string(request.params[0]) + "'");
     return json_response(run_json(*r, true));
   });
-  add(Method::kGet, "/api/v1/runs/{id}/frames", "run_frames",
-      [store](const Request& request, Context&) {
-        persistence::Store& s = require_store(store);
-        const std::int64_t id = run_id_param(request.params[0]);
-        if (!s.run(id)) throw ApiError(404, "no run '" + std::string(request.params[0]) + "'");
-        Response response;
-        response.body = "{\"frames\":[";
-        bool first = true;
-        for (const auto& frame : s.run_frames(id)) {
-          if (!first) response.body += ',';
-          first = false;
-          response.body += frame.frame_json;
-        }
-        response.body += "]}";
-        return response;
-      });
+  // Streamed a piece at a time (a day-long run is hundreds of MB of JSON), off the I/O threads.
+  routes.add(api::Route{Method::kGet, "/api/v1/runs/{id}/frames", "run_frames",
+                        [store](const Request& request, Context&) {
+                          persistence::Store& s = require_store(store);
+                          const std::int64_t id = run_id_param(request.params[0]);
+                          if (!s.run(id))
+                            throw ApiError(404, "no run '" + std::string(request.params[0]) + "'");
+                          Response response;
+                          response.body = "{\"frames\":[";
+                          response.body_source = [store, id, next = std::int64_t{0},
+                                                  any = false](std::string& out) mutable {
+                            constexpr int kPiece = 500;  // frames: about 220 kB
+                            int count = 0;
+                            bool more = false;
+                            store->visit_frames(id, next, INT64_MAX,
+                                                [&](std::int64_t step, std::string_view json) {
+                                                  if (count == kPiece) {
+                                                    more = true;
+                                                    return false;
+                                                  }
+                                                  if (any) out += ',';
+                                                  any = true;
+                                                  out += json;
+                                                  next = step + 1;
+                                                  ++count;
+                                                  return true;
+                                                });
+                            if (!more) out += "]}";
+                            return more;
+                          };
+                          return response;
+                        },
+                        true, api::StreamKind::kNone, true});
 }
 
 }  // namespace ddrive::robot

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -19,6 +20,9 @@ std::span<const std::string_view> frame_fields();
 // when the frame has a true pose.
 void append_frame_json(std::string& out, const Frame& frame);
 nlohmann::json frame_to_json(const Frame& frame);
+// The frame append_frame_json() wrote (a record's frames read back); nothing when `json` is
+// not such an object.
+std::optional<Frame> frame_from_json(std::string_view json);
 
 // CSV: a header line, then one line per frame (the gain as k11..k23 columns, then
 // x_true, y_true, theta_true for a run on the realistic plant: `with_true_pose`).
