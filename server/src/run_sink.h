@@ -11,6 +11,8 @@
 #include <string>
 #include <string_view>
 
+#include "ddrive/core/simulation.h"
+
 namespace ddrive::server {
 
 struct RunStart {
@@ -33,9 +35,9 @@ class RunTape {
   // Whether the recorder asks for the run's metrics (once a batch): a batch commits the frames
   // that its metrics cover, so a record cut by a crash holds the metrics of its last frame.
   virtual bool wants_metrics() const noexcept = 0;
-  // The metrics after the first `steps` frames: those appended so far.
-  virtual void set_metrics(std::shared_ptr<const std::string> metrics_json,
-                           long steps) noexcept = 0;
+  // The metrics after the first `steps` frames: those appended so far. A copy: the recorder's
+  // thread makes their JSON.
+  virtual void set_metrics(const RunMetrics& metrics, long steps) noexcept = 0;
   // The run ended in `state` ("finished", "stopped", "faulted") after `steps` frames with
   // `metrics_json`; `server_stopped` when the server stopped it (its stop_reason then says so).
   virtual void end(std::string_view state, std::shared_ptr<const std::string> metrics_json,

@@ -276,7 +276,7 @@ api::SessionSnapshot TrackingSession::control(api::Command command, api::Rate ra
       plant_->halt();  // a robot stands still while paused
       set_state_locked(SessionState::kPaused);
       // The frames so far go to disk with the next batch, though no step follows to ask.
-      if (tape_) tape_->set_metrics(metrics_locked(), steps_locked());
+      if (tape_) tape_->set_metrics(controller_->metrics(), steps_locked());
       break;
     case api::Command::kStop:
       if (api::is_terminal(state_))
@@ -438,7 +438,7 @@ void TrackingSession::step_locked() {
   latest_ = std::move(message);
   if (tape_) {
     tape_->append(step, api::frame_in_message(*latest_));
-    if (tape_->wants_metrics()) tape_->set_metrics(metrics_locked(), step + 1);
+    if (tape_->wants_metrics()) tape_->set_metrics(controller_->metrics(), step + 1);
     trim_locked();
   }
   broadcast_locked(latest_, true);
@@ -452,7 +452,9 @@ void TrackingSession::run(std::uint64_t generation) {
   if (generation != generation_ || state_ != SessionState::kRunning) return;
   if (rate_.is_max()) {
     if (tape_ && tape_->backlogged()) {
-      // As fast as the recording goes: the writer catches up before more frames queue.
+      // As fast as the recording goes: the writer catches up before more frames queue. It
+      // writes the frames that metrics cover: answer its request now, not at the next step.
+      if (tape_->wants_metrics()) tape_->set_metrics(controller_->metrics(), steps_locked());
       lock.unlock();
       timer_.expires_after(kRecordBackoff);
       timer_.async_wait(

@@ -61,8 +61,9 @@ void BM_Record(benchmark::State& state) {
   const int sessions = static_cast<int>(state.range(0));
   const long frames_each = state.range(1);
   const std::vector<std::string>& texts = frame_texts();
-  const auto metrics = std::make_shared<const std::string>(
-      api::metrics_to_json(Simulation(figure_eight()).metrics()).dump());
+  const RunMetrics run_metrics = Simulation(figure_eight()).metrics();
+  const auto metrics =
+      std::make_shared<const std::string>(api::metrics_to_json(run_metrics).dump());
   std::random_device random;
   const fs::path dir =
       fs::temp_directory_path() /
@@ -88,10 +89,13 @@ void BM_Record(benchmark::State& state) {
     for (long step = 0; step < frames_each; ++step) {
       const std::string& text = texts[static_cast<std::size_t>(step) % texts.size()];
       for (auto& tape : tapes) {
-        while (tape->backlogged()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        while (tape->backlogged()) {  // as a session at rate "max" waits
+          if (tape->wants_metrics()) tape->set_metrics(run_metrics, step);
+          std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        }
         const auto t0 = std::chrono::steady_clock::now();
         tape->append(step, text);
-        if (tape->wants_metrics()) tape->set_metrics(metrics, step + 1);
+        if (tape->wants_metrics()) tape->set_metrics(run_metrics, step + 1);
         appending += std::chrono::steady_clock::now() - t0;
       }
     }

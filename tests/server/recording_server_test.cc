@@ -7,6 +7,7 @@
 #include <sqlite3.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -162,15 +163,19 @@ long rss_kib(pid_t pid) {
   return -1;
 }
 
-// An hour of run time (72,000 frames) at rate "max" with a 5 s window (100 frames): the
-// server's RSS from the moment the window is full to the end grows by less than 2 MiB, where
-// the frames alone would take 17 MB (240 B each), and every frame is on disk.
+// An hour of run time (72,000 frames; DDRIVE_RECORDING_HOURS=6 for the README's 432,000) at
+// rate "max" with a 5 s window (100 frames): the server's RSS from a tenth of the run (the
+// window long full) to the end grows by less than 2 MiB, where the frames alone would take
+// 17 MB an hour (240 B each), and every frame is on disk.
 TEST(Recording, AnHourAtMaxRateKeepsItsWindowInMemoryAndEveryFrameOnDisk) {
+  const char* hours_text = std::getenv("DDRIVE_RECORDING_HOURS");
+  const long hours = hours_text ? std::max(1L, std::atol(hours_text)) : 1;
+  const long expected_steps = hours * 72000;
   TempDir dir;
   Server server(dir.path(), free_port(), {"--history-window", "5"});
   ASSERT_NE(server.port(), 0);
   json config;
-  config["duration"] = 3600.0;
+  config["duration"] = 3600.0 * static_cast<double>(hours);
   const auto created = server.post("/api/v1/sessions", config.dump());
   ASSERT_EQ(created.status, 201) << created.body;
   const std::string id = json::parse(created.body)["id"];
@@ -179,21 +184,26 @@ TEST(Recording, AnHourAtMaxRateKeepsItsWindowInMemoryAndEveryFrameOnDisk) {
   long start_rss = -1;
   long peak_rss = 0;
   json session;
+  const auto started = std::chrono::steady_clock::now();
   ASSERT_TRUE(eventually(
       [&] {
         session = server.get_json(path);
         const long rss = rss_kib(server.process().pid());
-        if (start_rss < 0 && session.value("step", 0L) >= 7200) start_rss = rss;
+        if (start_rss < 0 && session.value("step", 0L) >= expected_steps / 10) start_rss = rss;
         if (start_rss >= 0) peak_rss = std::max(peak_rss, rss);
         return session.value("state", "") == "finished";
       },
       300s));
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   const long steps = session["metrics"]["steps"];
-  EXPECT_EQ(steps, 72000);
+  std::printf("%ld frames in %.1f s at max rate, recorded as they went (%.0f frames/s)\n", steps,
+              seconds, static_cast<double>(steps) / seconds);
+  EXPECT_EQ(steps, expected_steps);
   std::printf(
-      "72,000 frames at max rate, 5 s window: RSS %ld KiB at step 7,200, peak %ld KiB "
-      "after (+%ld KiB)\n",
-      start_rss, peak_rss, peak_rss - start_rss);
+      "%ld frames at max rate, 5 s window: RSS %ld KiB at a tenth, peak %ld KiB after "
+      "(+%ld KiB)\n",
+      steps, start_rss, peak_rss, peak_rss - start_rss);
   EXPECT_GT(start_rss, 0);
   EXPECT_LT(peak_rss - start_rss, 2048);
   // The record: every frame, complete, finished.
@@ -217,7 +227,8 @@ TEST(Recording, AnHourAtMaxRateKeepsItsWindowInMemoryAndEveryFrameOnDisk) {
   ASSERT_EQ(csv.status, 200);
   EXPECT_NE(csv.headers.find("chunked"), std::string::npos);
   EXPECT_EQ(std::count(csv.body.begin(), csv.body.end(), '\n'), steps);  // the header + rows
-  EXPECT_EQ(csv.body.substr(csv.body.rfind('\n') + 1, 6), "71999,");
+  EXPECT_EQ(csv.body.substr(csv.body.rfind('\n') + 1, std::to_string(steps - 1).size() + 1),
+            std::to_string(steps - 1) + ",");
 }
 
 // The database locked by another process past the server's 5 s busy timeout: a batch fails.

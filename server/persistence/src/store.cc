@@ -7,6 +7,7 @@
 #include <array>
 #include <cerrno>
 #include <cstring>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string_view>
 
@@ -568,26 +569,40 @@ void Store::commit_batch(const RunBatch& batch, const RunRetention& retention) {
   auto chunk = db.prepare(
       "INSERT OR REPLACE INTO run_chunks (run_id, first_step, count, lines) "
       "VALUES (?1, ?2, ?3, ?4)");
-  auto counts = db.prepare(
-      "UPDATE runs SET frames = frames + ?2, bytes = bytes + ?3, updated_ms = ?4 WHERE id = ?1");
+  // One UPDATE a run and batch: the frames and bytes its chunks add, and each field its update
+  // gives (COALESCE keeps the others, and a reason once given).
+  struct RunDelta {
+    std::int64_t frames = 0;
+    std::int64_t bytes = 0;
+    const RunUpdate* update = nullptr;
+  };
+  std::map<std::int64_t, RunDelta> deltas;
   for (const RunChunk& c : batch.chunks) {
     if (c.count <= 0) continue;
     chunk.bind(1, c.run_id).bind(2, c.first_step).bind(3, c.count);
     chunk.bind(4, std::string_view(c.lines));
     chunk.run();
-    counts.bind(1, c.run_id).bind(2, c.count);
-    counts.bind(3, static_cast<std::int64_t>(c.lines.size())).bind(4, batch.now_ms);
-    counts.run();
+    RunDelta& delta = deltas[c.run_id];
+    delta.frames += c.count;
+    delta.bytes += static_cast<std::int64_t>(c.lines.size());
   }
-  // Each given field is set; COALESCE keeps the others (and a reason once given).
+  for (const RunUpdate& u : batch.updates) deltas[u.run_id].update = &u;
   auto update = db.prepare(
-      "UPDATE runs SET metrics_json = COALESCE(?2, metrics_json), state = COALESCE(?3, state), "
-      "ended_ms = COALESCE(?4, ended_ms), incomplete = COALESCE(incomplete, ?5), "
-      "updated_ms = ?6 WHERE id = ?1");
-  for (const RunUpdate& u : batch.updates) {
-    update.bind(1, u.run_id).bind(2, u.metrics_json).bind(3, u.state);
-    u.ended_ms ? update.bind(4, *u.ended_ms) : update.bind_null(4);
-    update.bind(5, u.incomplete).bind(6, batch.now_ms);
+      "UPDATE runs SET frames = frames + ?2, bytes = bytes + ?3, "
+      "metrics_json = COALESCE(?4, metrics_json), state = COALESCE(?5, state), "
+      "ended_ms = COALESCE(?6, ended_ms), incomplete = COALESCE(incomplete, ?7), "
+      "updated_ms = ?8 WHERE id = ?1");
+  for (const auto& [id, delta] : deltas) {
+    update.bind(1, id).bind(2, delta.frames).bind(3, delta.bytes);
+    const RunUpdate* u = delta.update;
+    if (u) {
+      update.bind(4, u->metrics_json).bind(5, u->state);
+      u->ended_ms ? update.bind(6, *u->ended_ms) : update.bind_null(6);
+      update.bind(7, u->incomplete);
+    } else {
+      update.bind_null(4).bind_null(5).bind_null(6).bind_null(7);
+    }
+    update.bind(8, batch.now_ms);
     update.run();
   }
   // Retention: the oldest ended runs go first (ids only grow); a run still recording stays.

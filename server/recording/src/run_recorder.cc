@@ -6,6 +6,8 @@
 #include <optional>
 #include <utility>
 
+#include "ddrive/api/frame_codec.h"
+
 namespace ddrive::recording {
 namespace {
 
@@ -72,12 +74,13 @@ class Tape final : public server::RunTape {
     return want_metrics_.load(std::memory_order_relaxed);
   }
 
-  void set_metrics(std::shared_ptr<const std::string> metrics_json, long steps) noexcept override {
+  void set_metrics(const RunMetrics& metrics, long steps) noexcept override {
     std::lock_guard lock(mutex_);
     if (ended_) return;
     close_open_locked();
     covered_ = closed_.size();
-    metrics_ = std::move(metrics_json);
+    metrics_ = metrics;
+    ++metrics_version_;
     steps_ = steps;
     want_metrics_.store(false, std::memory_order_relaxed);
   }
@@ -89,7 +92,7 @@ class Tape final : public server::RunTape {
       if (ended_) return;
       close_open_locked();
       covered_ = closed_.size();
-      metrics_ = std::move(metrics_json);
+      end_metrics_ = std::move(metrics_json);
       steps_ = steps;
       ended_ = true;
       end_state_ = state;
@@ -123,7 +126,9 @@ class Tape final : public server::RunTape {
   struct Taken {
     std::vector<Segment> segments;
     std::size_t bytes = 0;
-    std::shared_ptr<const std::string> metrics;
+    std::optional<RunMetrics> metrics;  // new since the last batch
+    std::uint64_t metrics_version = 0;
+    std::shared_ptr<const std::string> end_metrics;  // with `end`
     long steps = 0;
     bool end = false;
     std::optional<std::string> incomplete;
@@ -142,9 +147,13 @@ class Tape final : public server::RunTape {
     covered_ = 0;
     queued_ -= out.bytes;
     backlogged_.store(queued_ >= recorder_.options_.backlog_bytes, std::memory_order_relaxed);
-    if (metrics_ != written_metrics_) out.metrics = metrics_;
+    if (metrics_version_ != written_version_) {
+      out.metrics = metrics_;
+      out.metrics_version = metrics_version_;
+    }
     out.steps = steps_;
     out.end = ended_ && !end_written_;
+    if (out.end) out.end_metrics = end_metrics_;
     if (reason_ && !reason_written_) out.incomplete = reason_;
     if (!ended_) want_metrics_.store(true, std::memory_order_relaxed);
     return out;
@@ -163,7 +172,7 @@ class Tape final : public server::RunTape {
       // Those frames are lost for good; the reason goes with the next batch that commits.
       if (frames > 0) drop_locked(frames, "a write failed: " + *error);
     } else {
-      if (taken.metrics) written_metrics_ = taken.metrics;
+      if (taken.metrics) written_version_ = std::max(written_version_, taken.metrics_version);
       if (taken.incomplete) reason_written_ = true;
       if (taken.end) {
         end_written_ = true;
@@ -214,7 +223,7 @@ class Tape final : public server::RunTape {
   const server::RunStart start_;
   std::atomic<std::int64_t> run_id_{0};
   std::atomic<long> settled_{0};
-  std::atomic<bool> want_metrics_{false};
+  std::atomic<bool> want_metrics_{true};  // the first batch asks too
   std::atomic<bool> backlogged_{false};
 
   std::mutex mutex_;
@@ -222,9 +231,11 @@ class Tape final : public server::RunTape {
   std::vector<Segment> closed_;
   std::size_t covered_ = 0;  // closed_[0, covered_) are covered by metrics_
   std::size_t queued_ = 0;   // [B] in open_ and closed_
-  std::shared_ptr<const std::string> metrics_;
-  std::shared_ptr<const std::string> written_metrics_;  // the last committed
-  long steps_ = 0;                                      // the frames metrics_ covers
+  RunMetrics metrics_;
+  std::uint64_t metrics_version_ = 0;  // bumps with each set_metrics()
+  std::uint64_t written_version_ = 0;  // the last committed
+  std::shared_ptr<const std::string> end_metrics_;
+  long steps_ = 0;  // the frames metrics_ covers
   bool ended_ = false;
   bool end_written_ = false;
   bool server_stopped_ = false;
@@ -340,9 +351,11 @@ void RunRecorder::flush() {
       }
       persistence::RunUpdate update;
       update.run_id = id;
-      if (t.metrics) {
+      if (t.end && t.end_metrics) {
         update.metrics_json =
-            t.end && tape->ended_server_stopped() ? server_stopped(*t.metrics) : *t.metrics;
+            tape->ended_server_stopped() ? server_stopped(*t.end_metrics) : *t.end_metrics;
+      } else if (t.metrics) {
+        update.metrics_json = api::metrics_to_json(*t.metrics).dump();
       }
       if (t.end) {
         update.state = tape->end_state();
