@@ -24,7 +24,7 @@ TEST(Config, NamesTheOffendingField) {
   c.dt = 2.0;
   expect_field(c, "/dt");
   c = {};
-  c.duration = 3601.0;
+  c.duration = 86401.0;  // above 24 h
   expect_field(c, "/duration");
   c = {};
   c.initial_pose.theta = 4.0;
