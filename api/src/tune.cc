@@ -14,6 +14,7 @@
 
 #include "ddrive/api/config_json.h"
 #include "ddrive/api/json_fields.h"
+#include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
 
 namespace ddrive::api {
@@ -41,20 +42,6 @@ using Clock = std::chrono::steady_clock;
   std::string text = message;
   if (text.starts_with(pointer + ":")) text = moved + text.substr(pointer.size());
   throw ApiError(status, text, moved);
-}
-
-std::string escape_token(const std::string& token) {
-  std::string out;
-  for (char c : token) {
-    if (c == '~') {
-      out += "~0";
-    } else if (c == '/') {
-      out += "~1";
-    } else {
-      out += c;
-    }
-  }
-  return out;
 }
 
 std::uint64_t seed_at(const json& value, const std::string& pointer) {
@@ -307,7 +294,7 @@ void add_pointer(const std::string& text, const std::string& where,
   json* target = &patch_template;
   std::string prefix;
   for (const std::string& token : tokens) {
-    prefix += "/" + escape_token(token);
+    prefix += "/" + escape_pointer_token(token);
     source = &source->at(token);
     if (source->is_array()) {
       const json::json_pointer array_pointer(prefix);
@@ -370,7 +357,7 @@ std::vector<std::pair<std::string, double>> decode_figures(const json& figures,
   std::vector<std::pair<std::string, double>> out;
   bool any = false;
   for (const auto& [name, weight] : figures.items()) {
-    const std::string at = where + "/" + escape_token(name);
+    const std::string at = where + "/" + escape_pointer_token(name);
     const auto& known = summary_figures();
     if (std::none_of(known.begin(), known.end(), [&](const auto& f) { return f.first == name; }))
       refuse(at, "'" + name + "' is no scorecard figure");
@@ -388,7 +375,7 @@ std::vector<TuneConstraint> decode_constraints(const json& constraints, const st
   if (!constraints.is_object()) refuse(where, "must be an object of figure: {max, max_ratio}");
   std::vector<TuneConstraint> out;
   for (const auto& [name, bound] : constraints.items()) {
-    const std::string at = where + "/" + escape_token(name);
+    const std::string at = where + "/" + escape_pointer_token(name);
     const auto& known = summary_figures();
     if (std::none_of(known.begin(), known.end(), [&](const auto& f) { return f.first == name; }))
       refuse(at, "'" + name + "' is no scorecard figure");
