@@ -356,7 +356,8 @@ std::vector<std::pair<std::string, double>> decode_figures(const json& figures,
   if (figures.empty()) refuse(where, "an objective needs at least one figure");
   std::vector<std::pair<std::string, double>> out;
   bool any = false;
-  for (const auto& [name, weight] : figures.items()) {
+  for (const auto& [key, weight] : figures.items()) {
+    const std::string name = key;  // a named copy: clang 14 cannot capture a structured binding
     const std::string at = where + "/" + escape_pointer_token(name);
     const auto& known = summary_figures();
     if (std::none_of(known.begin(), known.end(), [&](const auto& f) { return f.first == name; }))
@@ -374,7 +375,8 @@ std::vector<std::pair<std::string, double>> decode_figures(const json& figures,
 std::vector<TuneConstraint> decode_constraints(const json& constraints, const std::string& where) {
   if (!constraints.is_object()) refuse(where, "must be an object of figure: {max, max_ratio}");
   std::vector<TuneConstraint> out;
-  for (const auto& [name, bound] : constraints.items()) {
+  for (const auto& [key, bound] : constraints.items()) {
+    const std::string name = key;  // a named copy: clang 14 cannot capture a structured binding
     const std::string at = where + "/" + escape_pointer_token(name);
     const auto& known = summary_figures();
     if (std::none_of(known.begin(), known.end(), [&](const auto& f) { return f.first == name; }))
