@@ -1,6 +1,7 @@
 // The dashboard's pure modules, in Node: the frame store, the plot decimation, the stream
 // message decoding, the JSON merge patch of a scorecard's runs, the seeds as typed, the
-// robots' link state between listings and events, and which of several runs asked for shows.
+// robots' link state between listings and events, which of several runs asked for shows, and
+// the Tune panel's document and where a pointer into it is shown.
 
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
@@ -12,6 +13,7 @@ import { parseSeeds } from '../../web/js/scorecard.js';
 import { RobotsView } from '../../web/js/robots.js';
 import { RunController } from '../../web/js/run.js';
 import { Overlay } from '../../web/js/overlay.js';
+import { parameterRow, readParameter, tuneDocument, problemTarget, parseSeedList, DOCUMENTED_PARAMETERS } from '../../web/js/tune.js';
 
 function frame(step, extra = {}) {
   return {
@@ -368,4 +370,53 @@ test('run B: a request that a newer one or Clear B came after does not hold', ()
   assert.equal(second(), true, 'loading B is its answer, not a new request');
   overlay.clear();
   assert.equal(second(), false, 'Clear B came after it');
+});
+
+test('a tune parameter goes to its table row and back; tied pointers are comma-separated', () => {
+  // Every documented default survives the round trip as the server reads it.
+  for (const p of DOCUMENTED_PARAMETERS) assert.deepEqual(readParameter(parameterRow(p)), p);
+  assert.deepEqual(parameterRow({ pointer: ['/lqr/q/0', '/lqr/q/1'], range: [0.1, 100], scale: 'log' }),
+    { pointer: '/lqr/q/0, /lqr/q/1', lo: '0.1', hi: '100', scale: 'log' });
+  // Spaces or commas tie; an empty bound goes as null, so the server names it by pointer.
+  assert.deepEqual(readParameter({ pointer: ' /lqr/r/0  /lqr/r/1 ', lo: '', hi: '3', scale: 'linear' }),
+    { pointer: ['/lqr/r/0', '/lqr/r/1'], range: [null, 3], scale: 'linear' });
+});
+
+test('a tune document leaves to the server what the panel leaves to it', () => {
+  const scenarios = [{ name: 'a', config: {} }];
+  const objective = { figures: { rms_error: 1 }, constraints: {} };
+  const minimal = tuneDocument({ scenarios, seeds: [1], base: {}, parameters: null, objective, budget: { evaluations: 20, seconds: 60 }, seed: 1, validationSeeds: [], robust: null });
+  assert.deepEqual(minimal, { suite: { scenarios, seeds: [1] }, base: {}, objective, budget: { evaluations: 20, seconds: 60 }, seed: 1 });
+  const full = tuneDocument({ scenarios, seeds: [1, 2], base: { lqr: { integral: { q: [2, 2] } } }, parameters: [{ pointer: '/lqr/q/2', range: [1, 10], scale: 'log' }],
+    objective, budget: { evaluations: 5, seconds: 1 }, seed: 7, validationSeeds: [3], robust: { motor_gain: 0.1, latency_steps: 1 } });
+  assert.deepEqual(full.parameters, [{ pointer: '/lqr/q/2', range: [1, 10], scale: 'log' }]);
+  assert.deepEqual(full.validation_seeds, [3]);
+  assert.deepEqual(full.robust, { motor_gain: 0.1, latency_steps: 1 });
+});
+
+test('a pointer into the tune document names the panel\'s field', () => {
+  assert.deepEqual(problemTarget('/parameters/0/range/0'), { field: 'parameter', index: 0, part: 'lo' });
+  assert.deepEqual(problemTarget('/parameters/2/range/1'), { field: 'parameter', index: 2, part: 'hi' });
+  assert.deepEqual(problemTarget('/parameters/1/range'), { field: 'parameter', index: 1, part: 'lo' });
+  assert.deepEqual(problemTarget('/parameters/1/pointer/1'), { field: 'parameter', index: 1, part: 'pointer' });
+  assert.deepEqual(problemTarget('/parameters/3/scale'), { field: 'parameter', index: 3, part: 'scale' });
+  assert.deepEqual(problemTarget('/parameters'), { field: 'parameters' });
+  assert.deepEqual(problemTarget('/objective/figures/no_such'), { field: 'weight', figure: 'no_such' });
+  assert.deepEqual(problemTarget('/objective/constraints/smoothness/max_ratio'), { field: 'bound', figure: 'smoothness' });
+  assert.deepEqual(problemTarget('/objective/figures'), { field: 'objective' });
+  assert.deepEqual(problemTarget('/budget/evaluations'), { field: 'evaluations' });
+  assert.deepEqual(problemTarget('/budget/seconds'), { field: 'seconds' });
+  assert.deepEqual(problemTarget('/validation_seeds/0'), { field: 'validation' });
+  assert.deepEqual(problemTarget('/robust/latency_steps'), { field: 'latency_steps' });
+  assert.deepEqual(problemTarget('/suite/seeds/1'), { field: 'seeds' });
+  assert.deepEqual(problemTarget('/base/lqr/q'), { field: 'base' });
+  assert.equal(problemTarget(''), null);
+  assert.equal(problemTarget('/search/global'), null);
+});
+
+test('validation seeds as typed: none is the server\'s default, a bad one refuses', () => {
+  assert.deepEqual(parseSeedList(''), []);
+  assert.deepEqual(parseSeedList('3, 4 5'), [3, 4, 5]);
+  assert.equal(parseSeedList('3, -1'), null);
+  assert.equal(parseSeedList('x'), null);
 });

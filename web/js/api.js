@@ -152,6 +152,10 @@ export class Api {
   startCompare(suite) { return this.post('/api/v1/compare/jobs', suite); }
   compareJob(id) { return this.get(`/api/v1/compare/jobs/${enc(id)}`); }
   cancelCompare(id) { return this.request('DELETE', `/api/v1/compare/jobs/${enc(id)}`); }
+  startTune(document) { return this.post('/api/v1/tune/jobs', document); }
+  // The job with the trace entries after the first `since` only (a live plot asks for the new ones).
+  tuneJob(id, since = 0) { return this.get(`/api/v1/tune/jobs/${enc(id)}${since ? `?since=${since}` : ''}`); }
+  cancelTune(id) { return this.request('DELETE', `/api/v1/tune/jobs/${enc(id)}`); }
 
   // ---- the software stop: {engaged, stopped}
   setEstop(engaged) { return this.post('/api/v1/estop', { engaged }); }

@@ -10,7 +10,7 @@ import { FrameStore } from './store.js';
 import { FleetStream } from './stream.js';
 import { ConfigForm, DEFAULT_CONFIG } from './forms.js';
 import { FieldView } from './field.js';
-import { errorPlot, InputPlot, gainPlot, TimeAxis } from './plots.js';
+import { errorPlot, InputPlot, gainPlot, TimeAxis, ConvergencePlot } from './plots.js';
 import { SessionsView, summarize } from './fleet.js';
 import { FleetMap } from './fleetmap.js';
 import { Alerts } from './alerts.js';
@@ -25,6 +25,8 @@ import { RunController } from './run.js';
 import { Timeline } from './timeline.js';
 import { Overlay } from './overlay.js';
 import { ScorecardView } from './scorecard.js';
+import { TuneView } from './tune.js';
+import { mergePatch } from './patch.js';
 import { FeasibilityBanner } from './feasibility.js';
 
 const $ = (id) => document.getElementById(id);
@@ -186,6 +188,7 @@ const scorecardView = new ScorecardView(api, {
     overlay.load(b.body.frames, b.body.metrics, b.config, b.label);
   },
   onError: (error) => showError(error),
+  onLoaded: () => tuneView.loaded(),  // after a fetch: tuneView is built by then
   // A row's run comes back after its click: shown unless the run shown (or B) was asked for
   // anywhere since.
   claim: (what) => {
@@ -194,6 +197,33 @@ const scorecardView = new ScorecardView(api, {
     const b = overlay.claim();
     return () => run() && b();
   },
+});
+
+// The scorecard's Tune panel: its scenarios and seeds are the scorecard's; Apply to form merges
+// the tuned variant (the base with the best patch) into the form's config.
+const tuneView = new TuneView(api, {
+  base: $('tune-base'), baseError: $('tune-base-error'), defaults: $('tune-defaults'),
+  paramsBody: $('tune-params-body'), addParam: $('tune-add-param'), paramsError: $('tune-params-error'), paramsHint: $('tune-params-hint'),
+  objectiveBody: $('tune-objective-body'), objectiveError: $('tune-objective-error'),
+  evaluations: $('tune-evaluations'), evaluationsError: $('tune-evaluations-error'),
+  seconds: $('tune-seconds'), secondsError: $('tune-seconds-error'),
+  seed: $('tune-seed'), seedError: $('tune-seed-error'),
+  validation: $('tune-validation'), validationError: $('tune-validation-error'),
+  robust: $('tune-robust'), motorGain: $('tune-motor-gain'), motorGainError: $('tune-motor-gain-error'),
+  latencySteps: $('tune-latency-steps'), latencyStepsError: $('tune-latency-steps-error'),
+  run: $('tune-run'), cancel: $('tune-cancel'), progress: $('tune-progress'), progressText: $('tune-progress-text'),
+  status: $('tune-status'), error: $('tune-error'), plotText: $('tune-plot-text'),
+  results: $('tune-results'), summary: $('tune-summary'), summaryBody: $('tune-summary-body'),
+  rowsHead: $('tune-rows-head'), rowsBody: $('tune-rows-body'), patch: $('tune-patch'), apply: $('tune-apply'),
+}, {
+  scorecard: scorecardView,
+  plot: new ConvergencePlot($('tune-plot')),
+  onApply: (variantPatch) => {
+    form.load(mergePatch(form.read(), variantPatch));
+    showView('sim');
+    formChecks();
+  },
+  onError: (error) => showError(error),
 });
 
 // A batch run (POST /api/v1/simulate) shown as a run that is over, with a label for it.
@@ -652,7 +682,7 @@ function drawn() {
 // For the browser tests and for scripting from the console.
 window.ddrive = {
   api, store, run, form, field, plots, timeAxis, overlay, fleetMap, alerts, history: historyView,
-  robots: robotsView, controller, timeline, scorecard: scorecardView, feasibility, check, drawn,
+  robots: robotsView, controller, timeline, scorecard: scorecardView, tune: tuneView, feasibility, check, drawn,
   dropStream: () => run.stream?.drop(),
   fleetView: () => fleet?.view,
 };

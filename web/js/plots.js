@@ -406,3 +406,48 @@ export function gainPlot(el, axis, hooks) {
     axes: [{ scale: 'k', size: 46 }, { scale: 'rho', side: 1, size: 46, grid: { show: false }, label: 'ρ', labelSize: 14 }],
   }, axis, hooks);
 }
+
+// A tune's convergence: the best score so far against the evaluation (a line), and each
+// evaluation's own score (points), on a log scale: the scores of a search span decades (a
+// refused or penalized candidate scores far above the rest). A score of 0 or less is not drawn.
+export class ConvergencePlot {
+  // height [CSS px] is fixed: the plot may be built in a hidden view, whose height is 0.
+  constructor(el, { height = 200 } = {}) {
+    this.el = el;
+    this.data = [[], [], []];  // evaluation, best so far, this evaluation's score
+    const positive = (v) => (Number.isFinite(v) && v > 0 ? v : null);
+    this.positive = positive;
+    const value = (u, v) => (v == null ? '–' : v.toPrecision(4));
+    this.u = new uPlot({
+      width: Math.max(100, el.clientWidth),
+      height,
+      pxAlign: 1,
+      cursor: { drag: { x: false, y: false }, points: { size: 5 } },
+      scales: { x: { time: false }, y: { distr: 3 } },
+      series: [
+        { label: 'evaluation', value: (u, v) => (v == null ? '–' : String(v)) },
+        { ...series('best so far', PALETTE[0], 'y', 2), value },
+        { label: 'score', stroke: PALETTE[1], scale: 'y', width: 0, value, paths: () => null, points: { show: true, size: 4, stroke: PALETTE[1], fill: PALETTE[1] } },
+      ],
+      axes: [{ ...AXIS, label: '', size: 30 }, { ...AXIS, size: 56, values: (u, ticks) => ticks.map((t) => (t == null ? '' : t.toPrecision(2))) }],
+    }, this.data, el);
+    this.observer = new ResizeObserver(() => {
+      const width = Math.max(100, el.clientWidth);
+      if (el.clientWidth > 0 && width !== this.u.width) this.u.setSize({ width, height });
+    });
+    this.observer.observe(el);
+  }
+
+  // Trace entries ({evaluation, score, best}) to add; `reset` starts a new tune.
+  append(entries, { reset = false } = {}) {
+    if (reset) this.data = [[], [], []];
+    for (const e of entries) {
+      this.data[0].push(e.evaluation);
+      this.data[1].push(this.positive(e.best));
+      this.data[2].push(this.positive(e.score));
+    }
+    this.u.setData(this.data);
+  }
+
+  get length() { return this.data[0].length; }
+}

@@ -37,7 +37,7 @@ export function parseSeeds(text) {
   return seeds.every((s) => Number.isInteger(s) && s >= 0) ? seeds : null;
 }
 
-const make = (tag, props = {}, children = []) => {
+export const make = (tag, props = {}, children = []) => {
   const el = document.createElement(tag);
   for (const [k, v] of Object.entries(props)) {
     if (k === 'dataset') Object.assign(el.dataset, v);
@@ -48,6 +48,19 @@ const make = (tag, props = {}, children = []) => {
   return el;
 };
 
+// The figure cells of one run's row (the server's row): each figure's value kept in data-value.
+export function figureCells(figures, row) {
+  return figures.map((f) => make('td', { className: 'num', dataset: { key: f.name, value: String(row[f.name]) } }, [formatFigure(f, row[f.name])]));
+}
+
+// A row's waypoints reached and stop reason cells.
+export function endCells(row) {
+  return [
+    make('td', { className: 'num', dataset: { key: 'waypoints' } }, [row.waypoint_count ? `${row.waypoints_reached}/${row.waypoint_count}` : '–']),
+    make('td', { dataset: { key: 'stop_reason' }, textContent: row.stop_reason }),
+  ];
+}
+
 export class ScorecardView {
   // els: {source (the radios' fieldset), scenarios, variants, patchName, patch, patchError,
   //       seeds, seedsError, run, cancel, progress, progressText, status, error, summary,
@@ -55,14 +68,16 @@ export class ScorecardView {
   // formConfig() gives the form's config; onOpen(config, body, label) shows a simulated run;
   // onOverlay(a, b) shows a and draws b over it (each {config, body, label}); claim(what) is
   // called at the click ('open' or 'overlay') and returns whether that request still holds
-  // when its runs come back (by default: no other Open or Overlay of this view since).
-  constructor(api, els, { formConfig, onOpen, onOverlay, onError, claim }) {
+  // when its runs come back (by default: no other Open or Overlay of this view since);
+  // onLoaded() once the standard suite or the figure table has come (the Tune panel reads them).
+  constructor(api, els, { formConfig, onOpen, onOverlay, onError, claim, onLoaded }) {
     this.api = api;
     this.els = els;
     this.formConfig = formConfig;
     this.onOpen = onOpen;
     this.onOverlay = onOverlay;
     this.onError = onError;
+    this.onLoaded = onLoaded || (() => {});
     const own = new LatestClaim();
     this.claim = claim || (() => own.claim());
     this.standard = null;  // the standard suite, once fetched
@@ -123,6 +138,7 @@ export class ScorecardView {
     }
     this.buildHeads();
     this.renderResults();
+    this.onLoaded();
   }
 
   rowFigures() {
@@ -150,6 +166,7 @@ export class ScorecardView {
     }));
     els.seeds.value = (this.standard.seeds ?? [1]).join(', ');
     this.syncSource();
+    this.onLoaded();
   }
 
   source() { return this.els.source.querySelector('input[type=radio]:checked')?.value || 'standard'; }
@@ -196,9 +213,7 @@ export class ScorecardView {
   buildSuite() {
     const { els } = this;
     const patch = this.checkPatch();
-    const seeds = parseSeeds(els.seeds.value);
-    this.clearFieldError(els.seeds, els.seedsError);
-    if (!seeds) this.fieldError(els.seeds, els.seedsError, 'whole numbers of 0 or more, e.g. 1, 2, 3');
+    const seeds = this.seeds();
     if (patch === undefined || !seeds) return null;
     const variants = this.standard ? this.picked(els.variants).map((i) => structuredClone(this.standard.variants[i])) : [];
     if (patch) variants.push({ name: els.patchName.value.trim() || 'my patch', patch });
@@ -206,15 +221,27 @@ export class ScorecardView {
       this.showError('Pick a variant, or type a patch.');
       return null;
     }
-    let scenarios;
-    if (this.source() === 'form') {
-      scenarios = [{ name: 'the form', config: this.formConfig() }];
-    } else {
-      if (!this.standard) { this.showError('The standard suite has not loaded.'); return null; }
-      scenarios = this.picked(els.scenarios).map((i) => structuredClone(this.standard.scenarios[i]));
-      if (!scenarios.length) { this.showError('Pick a scenario.'); return null; }
-    }
-    return { scenarios, variants, seeds };
+    const scenarios = this.scenarios((message) => this.showError(message));
+    return scenarios && { scenarios, variants, seeds };
+  }
+
+  // The scenarios picked (the form's config, or those of the standard suite), or null after
+  // saying why through `refuse(message)`.
+  scenarios(refuse) {
+    if (this.source() === 'form') return [{ name: 'the form', config: this.formConfig() }];
+    if (!this.standard) { refuse('The standard suite has not loaded.'); return null; }
+    const scenarios = this.picked(this.els.scenarios).map((i) => structuredClone(this.standard.scenarios[i]));
+    if (!scenarios.length) { refuse('Pick a scenario.'); return null; }
+    return scenarios;
+  }
+
+  // The seeds typed, or null with the field marked.
+  seeds() {
+    const { seeds, seedsError } = this.els;
+    const parsed = parseSeeds(seeds.value);
+    this.clearFieldError(seeds, seedsError);
+    if (!parsed) this.fieldError(seeds, seedsError, 'whole numbers of 0 or more, e.g. 1, 2, 3');
+    return parsed;
   }
 
   showError(message) {
@@ -394,9 +421,8 @@ export class ScorecardView {
         make('th', { scope: 'row', textContent: r.scenario }),
         make('td', { textContent: r.variant }),
         make('td', { className: 'num', textContent: String(r.seed) }),
-        ...this.rowFigures().map((f) => make('td', { className: 'num', dataset: { key: f.name, value: String(r[f.name]) } }, [formatFigure(f, r[f.name])])),
-        make('td', { className: 'num', dataset: { key: 'waypoints' } }, [r.waypoint_count ? `${r.waypoints_reached}/${r.waypoint_count}` : '–']),
-        make('td', { dataset: { key: 'stop_reason' }, textContent: r.stop_reason }),
+        ...figureCells(this.rowFigures(), r),
+        ...endCells(r),
         make('td', {}, [make('button', { type: 'button', textContent: 'Open', dataset: { open: String(i) }, 'aria-label': `Open ${name}` })]),
       ]);
     }));
