@@ -57,12 +57,11 @@ test('a small tune runs from the panel: progress and convergence drawn live, its
 
   // Every poll's answer, and what the page shows right after it: the page draws each answer's
   // new trace entries, so the plot's points are the trace so far at every poll.
-  const polls = [];
-  const onPoll = async (response) => {
+  const answers = [];  // each poll's {since, entries}, read as it comes (in order)
+  const onPoll = (response) => {
     if (!tuneJobUrl(response) || response.request().method() !== 'GET') return;
     const since = Number(new URL(response.url()).searchParams.get('since') || 0);
-    const job = await response.json();
-    polls.push({ since, done: job.done, state: job.state, entries: job.trace.length });
+    answers.push(response.json().then((job) => ({ since, entries: job.trace.length })));
   };
   page.on('response', onPoll);
   const started = page.waitForResponse((r) => tuneJobsUrl(r) && r.request().method() === 'POST');
@@ -96,6 +95,7 @@ test('a small tune runs from the panel: progress and convergence drawn live, its
     assert.ok(seen[i].progress >= seen[i - 1].progress, 'the progress only grows');
   }
   // Each poll asks only for the entries after those it has: the sum of their entries is the trace.
+  const polls = await Promise.all(answers);
   assert.ok(polls.length >= 1);
   let have = 0;
   for (const p of polls) {
@@ -153,7 +153,10 @@ test('a small tune runs from the panel: progress and convergence drawn live, its
       assert.equal(shown[f.name].text, formatFigure(f, row[f.name]));
     }
   }
+  await page.$eval('#tune-title', (el) => el.scrollIntoView());
   await screenshot(page, 'tune');
+  await page.$eval('#tune-results', (el) => el.scrollIntoView());
+  await screenshot(page, 'tune-results');
   assert.deepEqual(await axeViolations(page), [], 'the view with a tune\'s results');
 
   // Apply to form: the base with the best patch merged into the form's config.
@@ -229,6 +232,8 @@ test('a range the server refuses is shown beside its field, with its pointer', {
   assert.equal(await page.getAttribute('#tune-p0-lo', 'aria-invalid'), 'true');
   assert.equal(await page.getAttribute('#tune-p0-hi', 'aria-invalid'), null);
   assert.equal(await page.isHidden('#tune-error'), true, 'nothing left without its field');
+  await page.$eval('#tune-title', (el) => el.scrollIntoView());
+  await screenshot(page, 'tune-error');
   assert.deepEqual(await axeViolations(page), [], 'the panel with an error shown');
   // An inverted range on the second parameter: its upper bound... the server names it.
   await page.fill('#tune-p0-lo', '0.1');

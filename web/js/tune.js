@@ -128,7 +128,11 @@ export class TuneView {
     this.seq = 0;
     this.rows = DOCUMENTED_PARAMETERS.map(parameterRow);
     this.objectiveBuilt = false;
-    els.defaults.addEventListener('change', () => this.renderParameters());
+    // Checked again: the defaults come back in place of the rows edited.
+    els.defaults.addEventListener('change', () => {
+      this.clearProblems();
+      if (els.defaults.checked) this.showDefaults(); else this.renderParameters();
+    });
     els.base.addEventListener('change', () => { this.clearProblems(); this.showDefaults(); });
     els.addParam.addEventListener('click', () => {
       this.readRows();
