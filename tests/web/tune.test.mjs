@@ -53,7 +53,7 @@ test('a small tune runs from the panel: progress and convergence drawn live, its
   assert.deepEqual(await axeViolations(page), [], 'the view with the Tune panel');
   // Before a run the table shows the documented default parameters, left to the server.
   assert.equal(await page.isChecked('#tune-defaults'), true);
-  assert.equal(await page.$$eval('#tune-params-body tr', (trs) => trs.length), 4);
+  assert.equal(await page.$$eval('#tune-params-body tr[data-index]', (trs) => trs.length), 4);
 
   // Every poll's answer, and what the page shows right after it: the page draws each answer's
   // new trace entries, so the plot's points are the trace so far at every poll.
@@ -126,7 +126,7 @@ test('a small tune runs from the panel: progress and convergence drawn live, its
   // The server's defaults for this base: the table now shows them, integral and margin included.
   assert.deepEqual(result.parameters.map((p) => p.pointer), [
     ['/lqr/q/0', '/lqr/q/1'], ['/lqr/q/2'], ['/lqr/r/0'], ['/lqr/r/1'], ['/lqr/integral/q/0', '/lqr/integral/q/1'], ['/trajectory/time_scaling/margin']]);
-  const table = await page.$$eval('#tune-params-body tr', (trs) => trs.map((tr) => ['pointer', 'lo', 'hi', 'scale'].map((p) => tr.querySelector(`[data-part=${p}]`).value)));
+  const table = await page.$$eval('#tune-params-body tr[data-index]', (trs) => trs.map((tr) => ['pointer', 'lo', 'hi', 'scale'].map((p) => tr.querySelector(`[data-part=${p}]`).value)));
   assert.deepEqual(table, result.parameters.map((p) => [p.pointer.join(', '), String(p.range[0]), String(p.range[1]), p.scale]));
 
   // Tuned against the base: the objective on the search's seeds and on the validation seeds
@@ -217,7 +217,7 @@ test('a long tune is drawn as it runs, and cancelled', { skip }, async () => {
   assert.deepEqual(browser.errors, []);
 });
 
-test('a range the server refuses is shown beside its field, with its pointer', { skip }, async () => {
+test('what the server refuses is shown beside its field, with its pointer: bad ranges, a budget of 0, an objective with no figure', { skip }, async () => {
   await setUp({ evaluations: '5' });
   await page.uncheck('#tune-defaults');
   assert.equal(await page.isEnabled('#tune-p0-lo'), true);
@@ -235,7 +235,7 @@ test('a range the server refuses is shown beside its field, with its pointer', {
   await page.$eval('#tune-title', (el) => el.scrollIntoView());
   await screenshot(page, 'tune-error');
   assert.deepEqual(await axeViolations(page), [], 'the panel with an error shown');
-  // An inverted range on the second parameter: its upper bound... the server names it.
+  // An inverted range on the second parameter, named by the server in that row.
   await page.fill('#tune-p0-lo', '0.1');
   assert.equal(await page.isHidden('#tune-p0-error'), true, 'editing the field clears its error');
   await page.fill('#tune-p1-lo', '50');
@@ -254,6 +254,15 @@ test('a range the server refuses is shown beside its field, with its pointer', {
   assert.equal((await (await budget).json()).pointer, '/budget/evaluations');
   await page.waitForSelector('#tune-evaluations-error:not([hidden])');
   assert.match(await page.textContent('#tune-evaluations-error'), /^\/budget\/evaluations: /);
+  // An objective with no figure: named under the objective's table.
+  await page.fill('#tune-evaluations', '5');
+  await page.fill('#tune-o-mean_error_after_2s-weight', '');
+  await page.fill('#tune-o-path_deviation_rms-weight', '');
+  const empty = page.waitForResponse((r) => tuneJobsUrl(r) && r.status() === 422);
+  await page.click('#tune-run');
+  assert.match((await (await empty).json()).pointer, /^\/objective\/figures/);
+  await page.waitForSelector('#tune-objective-error:not([hidden])');
+  assert.match(await page.textContent('#tune-objective-error'), /^\/objective\/figures/);
   await page.check('#tune-defaults');
   assert.deepEqual(browser.errors, []);
 });

@@ -102,6 +102,13 @@ export function parseSeedList(text) {
   return seeds.every((s) => Number.isInteger(s) && s >= 0) ? seeds : null;
 }
 
+// The row under a table's row that holds its fields' errors, hidden while there is none.
+function errorRow(id, columns) {
+  return make('tr', { className: 'tune-error-row', hidden: true }, [
+    make('td', { colSpan: columns }, [make('p', { id, className: 'field-error', hidden: true })]),
+  ]);
+}
+
 const STOPPED = {
   evaluations: 'the budget\'s evaluations', seconds: 'the budget\'s seconds', converged: 'converged', cancelled: 'cancelled',
 };
@@ -210,7 +217,7 @@ export class TuneView {
   }
 
   readRows() {
-    this.rows = [...this.els.paramsBody.querySelectorAll('tr')].map((tr) => ({
+    this.rows = [...this.els.paramsBody.querySelectorAll('tr[data-index]')].map((tr) => ({
       pointer: tr.querySelector('[data-part=pointer]').value,
       lo: tr.querySelector('[data-part=lo]').value,
       hi: tr.querySelector('[data-part=hi]').value,
@@ -223,7 +230,7 @@ export class TuneView {
     const fixed = defaults.checked;
     if (!fixed) paramsHint.textContent = 'A JSON pointer into the config (several, comma-separated, take one value), its range and scale.';
     addParam.disabled = fixed;
-    paramsBody.replaceChildren(...this.rows.map((row, i) => {
+    paramsBody.replaceChildren(...this.rows.flatMap((row, i) => {
       const id = (part) => `tune-p${i}-${part}`;
       const input = (part, label, props = {}) => make('input', {
         id: id(part), type: 'text', value: row[part], disabled: fixed, spellcheck: false,
@@ -231,38 +238,36 @@ export class TuneView {
       });
       const scale = make('select', { id: id('scale'), disabled: fixed, dataset: { part: 'scale', index: String(i) }, 'aria-label': `Scale of parameter ${i + 1}`, 'aria-describedby': id('error') },
         ['log', 'linear'].map((s) => make('option', { value: s, textContent: s, selected: s === row.scale })));
-      return make('tr', { dataset: { index: String(i) } }, [
+      return [make('tr', { dataset: { index: String(i) } }, [
         make('td', {}, [input('pointer', 'Pointer', { className: 'mono' })]),
         make('td', {}, [input('lo', 'Lowest value', { inputMode: 'decimal', className: 'num-input' })]),
         make('td', {}, [input('hi', 'Highest value', { inputMode: 'decimal', className: 'num-input' })]),
         make('td', {}, [scale]),
-        make('td', {}, [make('button', { type: 'button', textContent: 'Remove', disabled: fixed, dataset: { remove: String(i) }, 'aria-label': `Remove parameter ${i + 1}` })]),
-        make('td', { className: 'tune-error-cell' }, [make('p', { id: id('error'), className: 'field-error', hidden: true })]),
-      ]);
+        make('td', {}, [make('button', { type: 'button', textContent: '✕', title: 'Remove', disabled: fixed, dataset: { remove: String(i) }, 'aria-label': `Remove parameter ${i + 1}` })]),
+      ]), errorRow(id('error'), 5)];
     }));
   }
 
   renderObjective() {
     const { objectiveBody } = this.els;
     const figures = this.scorecard.figures;
-    objectiveBody.replaceChildren(...figures.map((f) => {
+    objectiveBody.replaceChildren(...figures.flatMap((f) => {
       const weight = DOCUMENTED_OBJECTIVE.figures[f.name];
       const bound = DOCUMENTED_OBJECTIVE.constraints[f.name] || {};
       const kind = 'max' in bound ? 'max' : 'max_ratio' in bound ? 'max_ratio' : '';
       // An absolute bound is typed in the figure's unit as the tables show it.
       const shown = kind === 'max' ? String(bound.max * f.display_scale) : kind === 'max_ratio' ? String(bound.max_ratio) : '';
       const id = (part) => `tune-o-${f.name}-${part}`;
-      return make('tr', { dataset: { figure: f.name } }, [
+      return [make('tr', { dataset: { figure: f.name } }, [
         make('th', { scope: 'row', textContent: figureTitle(f) }),
         make('td', {}, [make('input', { id: id('weight'), type: 'text', inputMode: 'decimal', className: 'num-input', value: weight === undefined ? '' : String(weight), dataset: { part: 'weight' }, 'aria-label': `Weight of ${f.label}`, 'aria-describedby': id('error') })]),
         make('td', {}, [make('select', { id: id('kind'), dataset: { part: 'kind' }, 'aria-label': `Constraint on ${f.label}`, 'aria-describedby': id('error') }, [
           make('option', { value: '', textContent: 'none', selected: kind === '' }),
-          make('option', { value: 'max', textContent: `at most${f.unit ? ` [${f.unit}]` : ''}`, selected: kind === 'max' }),
-          make('option', { value: 'max_ratio', textContent: '× the base\'s, at most', selected: kind === 'max_ratio' }),
+          make('option', { value: 'max', textContent: 'at most', selected: kind === 'max' }),
+          make('option', { value: 'max_ratio', textContent: '≤ × base', selected: kind === 'max_ratio' }),
         ])]),
-        make('td', {}, [make('input', { id: id('bound'), type: 'text', inputMode: 'decimal', className: 'num-input', value: shown, dataset: { part: 'bound' }, 'aria-label': `Bound on ${f.label}`, 'aria-describedby': id('error') })]),
-        make('td', { className: 'tune-error-cell' }, [make('p', { id: id('error'), className: 'field-error', hidden: true })]),
-      ]);
+        make('td', {}, [make('input', { id: id('bound'), type: 'text', inputMode: 'decimal', className: 'num-input', value: shown, dataset: { part: 'bound' }, 'aria-label': `Bound on ${f.label}${f.unit ? ` [${f.unit}], or its ratio to the base's` : ', or its ratio to the base\'s'}`, 'aria-describedby': id('error') })]),
+      ]), errorRow(id('error'), 4)];
     }));
   }
 
@@ -270,7 +275,7 @@ export class TuneView {
   readObjective() {
     const figures = {};
     const constraints = {};
-    for (const tr of this.els.objectiveBody.querySelectorAll('tr')) {
+    for (const tr of this.els.objectiveBody.querySelectorAll('tr[data-figure]')) {
       const name = tr.dataset.figure;
       const f = this.scorecard.figures.find((x) => x.name === name);
       const weight = typed(tr.querySelector('[data-part=weight]').value);
@@ -319,22 +324,28 @@ export class TuneView {
     if (!box) return;
     box.textContent = box.textContent ? `${box.textContent}; ${message}` : message;
     box.hidden = false;
+    const row = box.closest('tr.tune-error-row');
+    if (row) row.hidden = false;
+  }
+
+  hideBox(box) {
+    box.textContent = '';
+    box.hidden = true;
+    const row = box.closest('tr.tune-error-row');
+    if (row) row.hidden = true;
   }
 
   clearField(el) {
     if (!el || !el.hasAttribute('aria-invalid')) return;
     el.removeAttribute('aria-invalid');
     const box = document.getElementById((el.getAttribute('aria-describedby') || '').split(' ').pop());
-    if (box && box.classList.contains('field-error')) {
-      box.textContent = '';
-      box.hidden = true;
-    }
+    if (box && box.classList.contains('field-error')) this.hideBox(box);
   }
 
   clearProblems() {
     const root = this.els.run.closest('section');
     for (const el of root.querySelectorAll('[aria-invalid]')) el.removeAttribute('aria-invalid');
-    for (const box of root.querySelectorAll('.field-error')) { box.textContent = ''; box.hidden = true; }
+    for (const box of root.querySelectorAll('.field-error')) this.hideBox(box);
     this.scorecard.clearFieldError(this.scorecard.els.seeds, this.scorecard.els.seedsError);
   }
 
