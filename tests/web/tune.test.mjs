@@ -179,8 +179,17 @@ test('a small tune runs from the panel: progress and convergence drawn live, its
 
 test('a long tune is drawn as it runs, and cancelled', { skip }, async () => {
   await setUp({ evaluations: '5000', seconds: '900' });
+  // On perturbed plants too, validated on seeds of its own.
+  await page.check('#tune-robust');
+  await page.fill('#tune-motor-gain', '0.15');
+  await page.fill('#tune-latency-steps', '2');
+  await page.fill('#tune-validation', '7, 8');
   const started = page.waitForResponse((r) => tuneJobsUrl(r) && r.request().method() === 'POST');
   await page.click('#tune-run');
+  const sent = JSON.parse((await started).request().postData());
+  assert.deepEqual(sent.robust, { motor_gain: 0.15, latency_steps: 2 });
+  assert.deepEqual(sent.validation_seeds, [7, 8]);
+  assert.deepEqual(sent.budget, { evaluations: 5000, seconds: 900 });
   const { id } = await (await started).json();
   assert.equal(await page.isEnabled('#tune-cancel'), true);
   // Drawn live: at three polls with new entries (an evaluation of one short scenario takes a few
@@ -214,6 +223,8 @@ test('a long tune is drawn as it runs, and cancelled', { skip }, async () => {
   assert.equal(await page.isEnabled('#tune-run'), true);
   assert.equal((await rest(server, 'GET', `/api/v1/tune/jobs/${id}`)).status, 404, 'cancelled and forgotten');
   assert.equal(await page.isHidden('#tune-results'), true);
+  await page.uncheck('#tune-robust');
+  await page.fill('#tune-validation', '');
   assert.deepEqual(browser.errors, []);
 });
 

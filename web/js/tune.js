@@ -141,6 +141,9 @@ export class TuneView {
       if (els.defaults.checked) this.showDefaults(); else this.renderParameters();
     });
     els.base.addEventListener('change', () => { this.clearProblems(); this.showDefaults(); });
+    // The server's defaults depend on the scenarios too (the integral weights and the margin
+    // only when every scenario with the base has them); the scenario boxes are in this fieldset.
+    scorecard.els.source.addEventListener('change', () => this.showDefaults());
     els.addParam.addEventListener('click', () => {
       this.readRows();
       this.rows.push({ pointer: '', lo: '', hi: '', scale: 'log' });
