@@ -228,7 +228,7 @@ test('a long tune is drawn as it runs, and cancelled', { skip }, async () => {
   assert.deepEqual(browser.errors, []);
 });
 
-test('what the server refuses is shown beside its field, with its pointer: bad ranges, a budget of 0, an objective with no figure', { skip }, async () => {
+test('what the server refuses is shown beside its field, with its pointer: bad ranges, a budget of 0, a pointer to no number, an objective with no figure', { skip }, async () => {
   await setUp({ evaluations: '5' });
   await page.uncheck('#tune-defaults');
   assert.equal(await page.isEnabled('#tune-p0-lo'), true);
@@ -265,8 +265,25 @@ test('what the server refuses is shown beside its field, with its pointer: bad r
   assert.equal((await (await budget).json()).pointer, '/budget/evaluations');
   await page.waitForSelector('#tune-evaluations-error:not([hidden])');
   assert.match(await page.textContent('#tune-evaluations-error'), /^\/budget\/evaluations: /);
-  // An objective with no figure: named under the objective's table.
+  // A parameter added whose pointer names no number of the config, beside its pointer; removed.
   await page.fill('#tune-evaluations', '5');
+  const before = await page.$$eval('#tune-params-body tr[data-index]', (trs) => trs.length);
+  await page.click('#tune-add-param');
+  const added = before;  // its index
+  assert.equal(await page.evaluate(() => document.activeElement.id), `tune-p${added}-pointer`, 'the new row\'s pointer has the focus');
+  await page.keyboard.type('/lqr/no_such');
+  await page.fill(`#tune-p${added}-lo`, '1');
+  await page.fill(`#tune-p${added}-hi`, '2');
+  const unknown = page.waitForResponse((r) => tuneJobsUrl(r) && r.status() === 422);
+  await page.click('#tune-run');
+  assert.match((await (await unknown).json()).pointer, new RegExp(`^/parameters/${added}/pointer`));
+  await page.waitForSelector(`#tune-p${added}-error:not([hidden])`);
+  assert.match(await page.textContent(`#tune-p${added}-error`), /names no number/);
+  assert.equal(await page.getAttribute(`#tune-p${added}-pointer`, 'aria-invalid'), 'true');
+  await page.click(`#tune-params-body button[data-remove="${added}"]`);
+  assert.equal(await page.$$eval('#tune-params-body tr[data-index]', (trs) => trs.length), before);
+
+  // An objective with no figure: named under the objective's table.
   await page.fill('#tune-o-mean_error_after_2s-weight', '');
   await page.fill('#tune-o-path_deviation_rms-weight', '');
   const empty = page.waitForResponse((r) => tuneJobsUrl(r) && r.status() === 422);

@@ -116,8 +116,8 @@ const STOPPED = {
 export class TuneView {
   // els: {base, defaults, paramsBody, addParam, paramsError, paramsHint, objectiveBody,
   //       objectiveError, evaluations, seconds, seed, validation, robust, motorGain,
-  //       latencySteps, run, cancel, progress, progressText, status, error, plot, plotText,
-  //       results, summaryBody, rowsHead, rowsBody, patch, apply}, and per field its error box
+  //       latencySteps, run, cancel, progress, progressText, status, error, plotText,
+  //       results, summary, summaryBody, rowsHead, rowsBody, patch, apply}, and per field its error box
   //       (`${name}Error`) for evaluations, seconds, seed, validation, motorGain, latencySteps, base.
   // scorecard: the ScorecardView (its scenarios, seeds, standard suite, figure table, patch);
   // plot: a ConvergencePlot; onApply(variantPatch) merges the tuned variant into the form.
@@ -148,7 +148,7 @@ export class TuneView {
       this.readRows();
       this.rows.push({ pointer: '', lo: '', hi: '', scale: 'log' });
       this.renderParameters();
-      els.paramsBody.querySelector('tr:last-child input[data-part=pointer]')?.focus();
+      [...els.paramsBody.querySelectorAll('input[data-part=pointer]')].pop()?.focus();
     });
     els.paramsBody.addEventListener('click', (event) => {
       const button = event.target.closest('button[data-remove]');
