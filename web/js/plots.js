@@ -1,5 +1,6 @@
 // The time plots (uPlot): error, inputs (three views) and the gain with the closed-loop
 // spectral radius. Each takes views of the frame store's columns, so a redraw copies nothing.
+// Apart from them, a tune's convergence plot (ConvergencePlot), in the same style.
 //
 // The plots share one time axis (TimeAxis): a drag on any plot zooms all of them to that
 // span, a double click (or the zoom buttons) zooms out; the cursor over one shows the same
