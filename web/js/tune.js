@@ -446,7 +446,9 @@ export class TuneView {
         this.renderResult();
       }
     } catch (error) {
-      if (seq === this.seq && !(error instanceof ApiError && error.status === 404)) this.showError(`${error.status ?? ''} ${error.message}`.trim());
+      // Gone while polled: cancelled (and so forgotten) from elsewhere.
+      if (seq === this.seq && error instanceof ApiError && error.status === 404) this.els.status.textContent = 'The tune was cancelled elsewhere.';
+      else if (seq === this.seq) this.showError(`${error.status ?? ''} ${error.message}`.trim());
     } finally {
       if (seq === this.seq) {
         els.run.disabled = false;
