@@ -8,6 +8,8 @@ add_library(ddrive_core STATIC
   src/lag_lqr.cc
   src/predictor.cc
   src/model_law.cc
+  src/gain_common.cc
+  src/feedback_law.cc
   src/curves.cc
   src/reference.cc
   src/trackers.cc

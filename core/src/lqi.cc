@@ -9,6 +9,7 @@
 #include "ddrive/core/angle.h"
 #include "ddrive/core/linearization.h"
 #include "doubling.h"
+#include "gain_common.h"
 
 namespace ddrive {
 namespace {
@@ -39,65 +40,6 @@ double spectral_radius_of(const Eigen::Matrix<double, N, N>& m) {
   return solver.eigenvalues().cwiseAbs().maxCoeff();
 }
 
-// The largest |root| of the characteristic polynomial, in closed form (an eigensolver costs
-// more than the rest of the gain): the quadratic's for 2x2, Cardano's cubic for 3x3.
-template <>
-double spectral_radius_of<2>(const Eigen::Matrix2d& m) {
-  const double half_trace = 0.5 * m.trace();
-  const double discriminant = half_trace * half_trace - m.determinant();
-  if (discriminant >= 0.0) {
-    const double root = std::sqrt(discriminant);
-    return std::max(std::abs(half_trace + root), std::abs(half_trace - root));
-  }
-  return std::sqrt(m.determinant());  // a complex pair: |lambda|^2 = det
-}
-
-template <>
-double spectral_radius_of<3>(const Eigen::Matrix3d& m) {
-  // lambda^3 + b lambda^2 + c lambda + d = 0 with b = -tr, c = the sum of the principal 2x2
-  // minors, d = -det; lambda = t - b / 3 gives t^3 + p t + q = 0.
-  const double b = -m.trace();
-  const double c = m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0) + m(0, 0) * m(2, 2) - m(0, 2) * m(2, 0) +
-                   m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1);
-  const double d = -m.determinant();
-  const double p = c - b * b / 3.0;
-  const double q = 2.0 * b * b * b / 27.0 - b * c / 3.0 + d;
-  const double shift = -b / 3.0;
-  const double discriminant = 0.25 * q * q + p * p * p / 27.0;
-  if (discriminant > 0.0) {
-    // One real root and a complex pair.
-    const double root = std::sqrt(discriminant);
-    const double u = std::cbrt(-0.5 * q + root);
-    const double v = std::cbrt(-0.5 * q - root);
-    const double real = u + v + shift;
-    const double pair_re = -0.5 * (u + v) + shift;
-    const double pair_im = 0.5 * std::sqrt(3.0) * (u - v);
-    return std::max(std::abs(real), std::hypot(pair_re, pair_im));
-  }
-  // Three real roots (p <= 0).
-  if (p == 0.0) return std::abs(shift);
-  const double radius = 2.0 * std::sqrt(-p / 3.0);
-  const double cosine = std::clamp(3.0 * q / (p * radius), -1.0, 1.0);
-  const double phi = std::acos(cosine) / 3.0;
-  double largest = 0.0;
-  for (int k = 0; k < 3; ++k) {
-    largest = std::max(largest, std::abs(radius * std::cos(phi - 2.0 * kPi * k / 3.0) + shift));
-  }
-  return largest;
-}
-
-// blockdiag(R(theta), 1, I2): K(theta) = K(0) T^T.
-AugmentedMatrix frame_rotation(double theta) {
-  AugmentedMatrix t = AugmentedMatrix::Identity();
-  const double c = std::cos(theta);
-  const double s = std::sin(theta);
-  t(0, 0) = c;
-  t(0, 1) = -s;
-  t(1, 0) = s;
-  t(1, 1) = c;
-  return t;
-}
-
 }  // namespace
 
 void augmented_model(double v_d, double theta_d, double dt, AugmentedMatrix& a,
@@ -121,17 +63,14 @@ void augmented_model(double v_d, double theta_d, double dt, AugmentedMatrix& a,
 LqiSolver::LqiSolver(const StateMatrix& q, const InputWeight& r,
                      const std::array<double, 2>& q_integral, double dt, DareOptions options)
     : q_(q), r_(r), q_integral_(q_integral), dt_(dt), options_(options) {
-  if (auto problem = check_state_weight(q)) throw std::invalid_argument(*problem);
-  if (auto problem = check_input_weight(r)) throw std::invalid_argument(*problem);
+  detail::check_weights_and_period(q, r, dt);
   for (double weight : q_integral) {
     if (!std::isfinite(weight) || weight <= 0.0) {
       throw std::invalid_argument("the integral weights must be finite and positive");
     }
   }
-  if (!std::isfinite(dt) || dt <= 0.0)
-    throw std::invalid_argument("dt must be finite and positive");
-  rotation_invariant_ = q(0, 0) == q(1, 1) && q(0, 1) == 0.0 && q(0, 2) == 0.0 && q(1, 2) == 0.0;
-  decoupled_ = rotation_invariant_ && r(0, 1) == 0.0;
+  rotation_invariant_ = detail::rotation_invariant(q);
+  decoupled_ = detail::decoupled(q, r);
 }
 
 LqiSolution LqiSolver::solve(double v_d, double theta_d) const noexcept {
@@ -139,7 +78,7 @@ LqiSolution LqiSolver::solve(double v_d, double theta_d) const noexcept {
   LqiSolution at_zero = decoupled_ ? solve_decoupled(v_d) : solve_general(v_d, 0.0);
   if (theta_d == 0.0) return at_zero;
   // P(theta) = T P(0) T^T, K(theta) = K(0) T^T; A - B K is similar to its value at 0.
-  const AugmentedMatrix t = frame_rotation(theta_d);
+  const AugmentedMatrix t = detail::frame_rotation<5>(theta_d);
   LqiSolution rotated = at_zero;
   rotated.p.noalias() = t * at_zero.p * t.transpose();
   rotated.k.noalias() = at_zero.k * t.transpose();
@@ -224,7 +163,7 @@ LqiSolution LqiSolver::solve_decoupled(double v_d) const noexcept {
   Eigen::Matrix3d closed3 = a3;
   closed3.noalias() -= b3 * k3;
   solution.spectral_radius =
-      std::max(spectral_radius_of<2>(closed2), spectral_radius_of<3>(closed3));
+      std::max(detail::spectral_radius_2x2(closed2), detail::spectral_radius_3x3(closed3));
   if (!std::isfinite(solution.residual) || !std::isfinite(solution.spectral_radius)) {
     solution.converged = false;
   }
@@ -236,7 +175,8 @@ IntegralAction::IntegralAction(const StateMatrix& q, const InputWeight& r,
     : solver_(q, r, config.q, dt), config_(config), dt_(dt) {}
 
 UnicycleInput IntegralAction::control(const State& error, double v_d, double omega_d,
-                                      double theta_d, LqrSolution& lqr) noexcept {
+                                      double theta_d, LqrSolution& lqr,
+                                      const Eigen::Vector2d* integrand) noexcept {
   if (has_last_ && std::abs(wrap_angle(theta_d - last_theta_)) > 0.5 * kPi) reset();
   last_theta_ = theta_d;
   has_last_ = true;
@@ -253,7 +193,9 @@ UnicycleInput IntegralAction::control(const State& error, double v_d, double ome
   // The position error in the desired frame: along and across the direction of travel.
   const double c = std::cos(theta_d);
   const double s = std::sin(theta_d);
-  pending_ = dt_ * Eigen::Vector2d(c * error(0) + s * error(1), -s * error(0) + c * error(1));
+  const double ex = integrand ? (*integrand)(0) : error(0);
+  const double ey = integrand ? (*integrand)(1) : error(1);
+  pending_ = dt_ * Eigen::Vector2d(c * ex + s * ey, -s * ex + c * ey);
   has_pending_ = true;
   return UnicycleInput{u(0) + v_d, u(1) + omega_d};
 }

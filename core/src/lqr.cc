@@ -7,29 +7,9 @@
 
 #include "ddrive/core/linearization.h"
 #include "doubling.h"
+#include "gain_common.h"
 
 namespace ddrive {
-namespace {
-
-// T = blockdiag(Rot(theta), 1).
-StateMatrix rotation(double theta) {
-  const double c = std::cos(theta);
-  const double s = std::sin(theta);
-  StateMatrix t;
-  t << c, -s, 0.0,  //
-      s, c, 0.0,    //
-      0.0, 0.0, 1.0;
-  return t;
-}
-
-double largest_magnitude(const std::array<std::complex<double>, 3>& values) {
-  double largest = 0.0;
-  for (const std::complex<double>& value : values) largest = std::max(largest, std::abs(value));
-  return largest;
-}
-
-}  // namespace
-
 std::array<std::complex<double>, 3> closed_loop_eigenvalues(const StateMatrix& a,
                                                             const InputMatrix& b,
                                                             const Gain& k) noexcept {
@@ -47,13 +27,9 @@ std::array<std::complex<double>, 3> closed_loop_eigenvalues(const StateMatrix& a
 
 LqrSolver::LqrSolver(const StateMatrix& q, const InputWeight& r, double dt, DareOptions options)
     : q_(q), r_(r), dt_(dt), options_(options) {
-  if (auto problem = check_state_weight(q)) throw std::invalid_argument(*problem);
-  if (auto problem = check_input_weight(r)) throw std::invalid_argument(*problem);
-  if (!std::isfinite(dt) || dt <= 0.0)
-    throw std::invalid_argument("dt must be finite and positive");
-  // T^T Q T = Q for every rotation T exactly when the xy block is q I with no xy-theta terms.
-  rotation_invariant_ = q(0, 0) == q(1, 1) && q(0, 1) == 0.0 && q(0, 2) == 0.0 && q(1, 2) == 0.0;
-  decoupled_ = rotation_invariant_ && r(0, 1) == 0.0;
+  detail::check_weights_and_period(q, r, dt);
+  rotation_invariant_ = detail::rotation_invariant(q);
+  decoupled_ = detail::decoupled(q, r);
 }
 
 LqrSolution LqrSolver::solve(double v_d, double theta_d) const noexcept {
@@ -106,13 +82,11 @@ LqrSolution LqrSolver::solve_decoupled(double v_d) const noexcept {
 
   // A - B K is block diagonal: 1 - dt k_x, and [[1, V dt], [-dt k_y, 1 - dt k_theta]].
   solution.eigenvalues[0] = std::complex<double>(1.0 - dt * k_x, 0.0);
-  const double m00 = 1.0, m01 = v_d * dt, m10 = -dt * k2(0), m11 = 1.0 - dt * k2(1);
-  const double half_trace = 0.5 * (m00 + m11);
-  const double discriminant = half_trace * half_trace - (m00 * m11 - m01 * m10);
-  const std::complex<double> root = std::sqrt(std::complex<double>(discriminant, 0.0));
-  solution.eigenvalues[1] = half_trace + root;
-  solution.eigenvalues[2] = half_trace - root;
-  solution.spectral_radius = largest_magnitude(solution.eigenvalues);
+  const std::array<std::complex<double>, 2> pair =
+      detail::eigenvalues_2x2(1.0, v_d * dt, -dt * k2(0), 1.0 - dt * k2(1));
+  solution.eigenvalues[1] = pair[0];
+  solution.eigenvalues[2] = pair[1];
+  solution.spectral_radius = detail::largest_magnitude(solution.eigenvalues);
   return solution;
 }
 
@@ -126,7 +100,7 @@ LqrSolution LqrSolver::solve_direct(double v_d, double theta_d) const noexcept {
   solution.residual = dare.residual;
   solution.k = lqr_gain_from_p(lin.a, lin.b, r_, dare.p);
   solution.eigenvalues = closed_loop_eigenvalues(lin.a, lin.b, solution.k);
-  solution.spectral_radius = largest_magnitude(solution.eigenvalues);
+  solution.spectral_radius = detail::largest_magnitude(solution.eigenvalues);
   return solution;
 }
 
@@ -134,57 +108,11 @@ LqrSolution LqrSolver::rotate(LqrSolution at_zero, double theta_d) const noexcep
   if (theta_d == 0.0) return at_zero;
   // P(theta) = T P(0) T^T and K(theta) = K(0) T^T; A - B K is similar to its value at 0,
   // so the eigenvalues and the residual (rotation preserves the Frobenius norm) carry over.
-  const StateMatrix t = rotation(theta_d);
+  const StateMatrix t = detail::frame_rotation<3>(theta_d);
   LqrSolution rotated = at_zero;
   rotated.p.noalias() = t * at_zero.p * t.transpose();
   rotated.k.noalias() = at_zero.k * t.transpose();
   return rotated;
-}
-
-LqrSolution LqrSolver::solve_warm(double v_d, double theta_d,
-                                  const StateMatrix& p_previous) const noexcept {
-  const Linearization lin = linearize(v_d, theta_d, dt_);
-  Gain k = lqr_gain_from_p(lin.a, lin.b, r_, p_previous);
-  if (largest_magnitude(closed_loop_eigenvalues(lin.a, lin.b, k)) >= 1.0) {
-    return solve(v_d, theta_d);
-  }
-  // Hewer's iteration: P_i solves the Stein equation P = Acl^T P Acl + Q + K_i^T R K_i, written
-  // as (I - Acl^T (x) Acl^T) vec(P) = vec(Q + K_i^T R K_i); then K_{i+1} from P_i.
-  using Matrix9 = Eigen::Matrix<double, 9, 9>;
-  using Vector9 = Eigen::Matrix<double, 9, 1>;
-  StateMatrix p = p_previous;
-  LqrSolution solution;
-  for (int iteration = 1; iteration <= options_.max_iterations; ++iteration) {
-    StateMatrix closed_loop = lin.a;
-    closed_loop.noalias() -= lin.b * k;
-    StateMatrix stage = q_;
-    stage.noalias() += k.transpose() * r_ * k;
-    Matrix9 stein = Matrix9::Identity();
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) {
-        stein.block<3, 3>(3 * j, 3 * i) -= closed_loop(i, j) * closed_loop.transpose();
-      }
-    }
-    const Vector9 vec_p = stein.partialPivLu().solve(Eigen::Map<const Vector9>(stage.data()));
-    StateMatrix p_next = Eigen::Map<const StateMatrix>(vec_p.data());
-    p_next = 0.5 * (p_next + p_next.transpose());
-    const double change = (p_next - p).norm();
-    p = p_next;
-    k = lqr_gain_from_p(lin.a, lin.b, r_, p);
-    solution.iterations = iteration;
-    if (!p.allFinite()) break;
-    if (change <= 1e-12 * p.norm()) {
-      solution.converged = true;
-      break;
-    }
-  }
-  solution.p = p;
-  solution.k = k;
-  solution.residual = dare_residual(lin.a, lin.b, q_, r_, p);
-  solution.eigenvalues = closed_loop_eigenvalues(lin.a, lin.b, k);
-  solution.spectral_radius = largest_magnitude(solution.eigenvalues);
-  if (!std::isfinite(solution.residual)) solution.converged = false;
-  return solution;
 }
 
 }  // namespace ddrive

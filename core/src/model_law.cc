@@ -52,7 +52,7 @@ ModelLaw::ModelLaw(const RunConfig& config, bool integral)
       motor_lag_(config.control.model.value_or(ControlModel{}).motor_lag),
       lead_steps_(config.control.model.value_or(ControlModel{}).latency / config.dt) {}
 
-UnicycleInput ModelLaw::control(const ModelLawInput& input, LqrSolution& report) noexcept {
+UnicycleInput ModelLaw::control(const LawInput& input, LqrSolution& report) noexcept {
   // 1. Where the command lands.
   const Landing landing = predictor_.predict(input.pose);
   const Pose& q = landing.pose;
@@ -111,8 +111,8 @@ UnicycleInput ModelLaw::control(const ModelLawInput& input, LqrSolution& report)
   report.residual = gain.residual;
   if (integral_) {
     // The position error in the desired frame: along and across the direction of travel.
-    const double ex = error(0);
-    const double ey = error(1);
+    const double ex = input.integrand ? (*input.integrand)(0) : error(0);
+    const double ey = input.integrand ? (*input.integrand)(1) : error(1);
     const double c = std::cos(theta_d);
     const double s = std::sin(theta_d);
     pending_ = dt_ * Eigen::Vector2d(c * ex + s * ey, -s * ex + c * ey);
@@ -121,19 +121,19 @@ UnicycleInput ModelLaw::control(const ModelLawInput& input, LqrSolution& report)
   return UnicycleInput{u(0) + v_ff, u(1) + omega_ff};
 }
 
-void ModelLaw::applied(const WheelSpeeds& wheels, bool saturated) noexcept {
+void ModelLaw::applied(const AppliedCommand& command) noexcept {
   // What the motors make of the command: the motor map's speeds for its integer counts under
   // constraints (the deadband stalls, the cap), else the wheel speeds as sent.
-  WheelSpeeds target = wheels;
+  WheelSpeeds target = command.wheels;
   if (constrained_) {
-    const WheelCommand left = to_command(motor_.left, wheels.left);
-    const WheelCommand right = to_command(motor_.right, wheels.right);
+    const WheelCommand left = to_command(motor_.left, command.wheels.left);
+    const WheelCommand right = to_command(motor_.right, command.wheels.right);
     target = constrained_wheel_speeds(motor_, left.counts, right.counts);
   }
   predictor_.sent(target);
-  if (!has_pending_) return;
+  if (!has_pending_ || !command.from_law) return;
   has_pending_ = false;
-  if (integral_->anti_windup == AntiWindup::kConditional && saturated) return;
+  if (integral_->anti_windup == AntiWindup::kConditional && command.saturated) return;
   z_ += pending_;
   if (integral_->anti_windup != AntiWindup::kNone) {
     z_ = z_.cwiseMax(-integral_->limit).cwiseMin(integral_->limit);

@@ -134,14 +134,16 @@ SmoothedPath::Projection SmoothedPath::project(double x, double y, std::size_t f
 }
 
 CrosstrackFollower::CrosstrackFollower(const RunConfig& config)
-    : waypoints_(config.path.waypoints),
+    : CrosstrackFollower(config, make_feedback_law(config, FollowerKind::kCrosstrack)) {}
+
+CrosstrackFollower::CrosstrackFollower(const RunConfig& config, std::unique_ptr<FeedbackLaw> law)
+    : cursor_(config.path.waypoints, config.tolerance),
       path_(config.path.waypoints, 0.5 * config.tolerance),
-      solver_(config.q, config.r, config.dt),
+      law_(std::move(law)),
+      end_law_(config.q, config.r, config.dt),
       tolerance_(config.tolerance),
       dt_(config.dt),
       max_accel_(config.path.max_accel) {
-  if (config.integral) integral_.emplace(config.q, config.r, *config.integral, config.dt);
-
   // The speed profile: at most the path's speed; on a fillet of curvature kappa, within
   // margin x each wheel's limit (constraints on: v (1 +- R kappa) / r within it) and turning at
   // most kMaxTurnPerStep per step; then |dv/dt| <= max_accel out of each turn and into the next.
@@ -185,83 +187,71 @@ double CrosstrackFollower::speed_at(double s) const noexcept {
   return (1.0 - share) * profile_[i] + share * profile_[j];
 }
 
-void CrosstrackFollower::applied(bool saturated) noexcept {
-  if (integral_ && !model_) integral_->applied(saturated);
+void CrosstrackFollower::applied(const AppliedCommand& command) noexcept {
+  tell_law(*law_, last_, command);
 }
 
-void CrosstrackFollower::sent(const WheelSpeeds& wheels, bool saturated) noexcept {
-  if (model_) model_->applied(wheels, saturated);
-}
-
-namespace {
-
-// The path's desired states ahead: s[i+1] = s[i] + V(s[i]) dt at the profile's speed, the
-// first at the step's own V_s.
-class PathPreview final : public ReferencePreview {
- public:
-  PathPreview(const CrosstrackFollower& follower, double s, double v, double dt)
-      : follower_(follower), s_(s), v_(v), dt_(dt) {}
-  DesiredState at(int steps) noexcept override {
-    while (done_ < steps) {
-      s_ += v_ * dt_;
-      v_ = std::max(follower_.speed_at(s_), kMinReferenceSpeed);
-      ++done_;
-    }
-    const SmoothedPath::Point point = follower_.path().at(s_);
-    return DesiredState{Pose{point.x, point.y, point.heading}, v_, v_ * point.curvature};
+DesiredState CrosstrackFollower::Ahead::at(int steps) noexcept {
+  steps = std::max(steps, 0);
+  if (steps < done_) {  // asked out of order: again from the current step
+    s_ = s0_;
+    v_ = v0_;
+    done_ = 0;
   }
-
- private:
-  const CrosstrackFollower& follower_;
-  double s_;   // [m]
-  double v_;   // [m/s]
-  double dt_;  // [s]
-  int done_ = 0;
-};
-
-}  // namespace
+  while (done_ < steps) {
+    s_ += v_ * follower_->dt_;
+    v_ = std::max(follower_->speed_at(s_), kMinReferenceSpeed);
+    ++done_;
+  }
+  const SmoothedPath::Point point = follower_->path_.at(s_);
+  DesiredState desired;
+  desired.pose = Pose{point.x, point.y, point.heading};
+  desired.v = v_;
+  desired.omega = v_ * point.curvature;
+  return desired;
+}
 
 ControlStep CrosstrackFollower::update(long step, const Pose& pose) noexcept {
+  last_ = LastCommand::kNone;
   const SmoothedPath::Projection here = path_.project(pose.x, pose.y, element_, kProjectionWindow);
   element_ = here.element;
   // Waypoints in order: reached within the tolerance, or left behind once passed.
   const std::vector<double>& waypoint_s = path_.waypoint_s();
-  while (next_ < count()) {
-    const Waypoint& target = waypoints_[static_cast<std::size_t>(next_)];
-    if (std::hypot(target.x - pose.x, target.y - pose.y) <= tolerance_) {
-      ++reached_;
-      ++next_;
-    } else if (next_ + 1 < count() &&
-               here.s > waypoint_s[static_cast<std::size_t>(next_)] + tolerance_) {
-      ++next_;
-    } else {
-      break;
-    }
-  }
-  if (next_ >= count()) return path_finished(waypoints_, pose);
+  cursor_.advance(pose, [&](int next) {
+    return next + 1 < cursor_.count() &&
+           here.s > waypoint_s[static_cast<std::size_t>(next)] + tolerance_;
+  });
+  if (cursor_.finished()) return cursor_.finished_step(pose);
   ControlStep out;
-  const Waypoint& target = waypoints_[static_cast<std::size_t>(next_)];
-  out.waypoint = next_;
-  out.distance = std::hypot(target.x - pose.x, target.y - pose.y);
-  if (approaching_end_ || (here.s >= path_.length() - 1e-9 && next_ + 1 == count())) {
+  const Waypoint& target = cursor_.target();
+  out.waypoint = cursor_.next();
+  out.distance = cursor_.distance(pose);
+  LawInput input;
+  input.step = step;
+  input.pose = pose;
+  if (approaching_end_ ||
+      (here.s >= path_.length() - 1e-9 && cursor_.next() + 1 == cursor_.count())) {
     // Past the end and not at the last waypoint: the path has nothing more to follow, so head
     // for the waypoint as the report's follower does, e = [0, 0, theta - theta_d], from now
     // on, slowing as it comes closer (0.5 m/s per metre left) and while it faces away
     // (x cos^2 e_theta, turning on the spot when it faces across), so that it spirals onto
     // the waypoint rather than circling it as in the report's Fig. 5.
     approaching_end_ = true;
-    const double theta_d = std::atan2(target.y - pose.y, target.x - pose.x);
-    const double heading_error = wrap_angle(pose.theta - theta_d);
-    const double facing = std::max(0.0, std::cos(heading_error));
+    const HeadingApproach heading = approach(target, pose);
+    const double facing = std::max(0.0, std::cos(heading.error(2)));
     const double v_d =
         std::max(kMinReferenceSpeed,
                  std::min(speed_at(path_.length()), 0.5 * out.distance) * facing * facing);
-    out.desired = Pose{target.x, target.y, theta_d};
-    out.error << 0.0, 0.0, heading_error;
-    out.lqr = solver_.solve(v_d, theta_d);
-    Input u;
-    u.noalias() = -out.lqr.k * out.error;
-    out.command = UnicycleInput{u(0) + v_d, u(1)};
+    out.desired = Pose{target.x, target.y, heading.theta_d};
+    out.error = heading.error;
+    input.error = out.error;
+    input.v_d = v_d;
+    input.omega_d = 0.0;
+    input.theta_d = heading.theta_d;
+    ConstantAhead ahead(DesiredState{out.desired, v_d, 0.0});
+    input.ahead = &ahead;
+    out.command = end_law_.control(input, out.lqr);
+    last_ = LastCommand::kFollower;  // the law keeps the commands in flight
     return out;
   }
   const SmoothedPath::Point& point = here.point;
@@ -280,20 +270,15 @@ ControlStep CrosstrackFollower::update(long step, const Pose& pose) noexcept {
   // its chords' turn: a curvature that starts mid-step is felt in that step, not the next.
   const double heading_ahead = path_.at(here.s + v_d * dt_).heading;
   const double omega_d = wrap_angle(heading_ahead - point.heading) / dt_;
-  if (model_) {
-    PathPreview ahead(*this, here.s, v_d, dt_);
-    out.command = model_->control(
-        ModelLawInput{pose, out.error, v_d, omega_d, point.heading, false, &ahead}, out.lqr);
-    return out;
-  }
-  if (integral_) {
-    out.command = integral_->control(out.error, v_d, omega_d, point.heading, out.lqr);
-    return out;
-  }
-  out.lqr = solver_.solve(v_d, point.heading);
-  Input u;
-  u.noalias() = -out.lqr.k * out.error;
-  out.command = UnicycleInput{u(0) + v_d, u(1) + omega_d};
+  input.error = out.error;
+  input.v_d = v_d;
+  input.omega_d = omega_d;
+  input.theta_d = point.heading;
+  Ahead ahead(*this, here.s, v_d);
+  input.ahead = &ahead;
+  out.command = law_->control(input, out.lqr);
+  out.mpc = law_->mpc_report();
+  last_ = LastCommand::kLaw;
   return out;
 }
 

@@ -170,8 +170,7 @@ Frame Controller::update(const Pose& pose, const std::optional<Pose>& true_pose)
     frame.cmd_left = left.counts;
     frame.cmd_right = right.counts;
     frame.saturated = config_.constraints.enabled && (limited || left.saturated || right.saturated);
-    tracker_->sent(wheels, frame.saturated);
-    tracker_->applied(frame.saturated);
+    tracker_->applied(AppliedCommand{u, wheels, frame.saturated});
     last_gain_ = frame.k;
     last_spectral_radius_ = frame.spectral_radius;
   }

@@ -7,63 +7,29 @@
 #include "ddrive/core/path_follower.h"
 
 namespace ddrive {
-namespace {
-
-// The LQR feedback around a feedforward: u = -K e + u_d.
-// The trajectory's desired states ahead of a step, from a copy of the reference (whose
-// heading hold wants its steps in order).
-class TrajectoryPreview final : public ReferencePreview {
- public:
-  TrajectoryPreview(const TrajectoryReference& reference, long step)
-      : reference_(reference), step_(step) {}
-  DesiredState at(int steps) noexcept override { return reference_.at(step_ + steps); }
-
- private:
-  TrajectoryReference reference_;
-  long step_;
-};
-
-// A point or waypoint: the same desired state at every step ahead.
-class ConstantPreview final : public ReferencePreview {
- public:
-  explicit ConstantPreview(const DesiredState& desired) : desired_(desired) {}
-  DesiredState at(int /*steps*/) noexcept override { return desired_; }
-
- private:
-  DesiredState desired_;
-};
-
-UnicycleInput feedback(const LqrSolution& lqr, const State& error, double v_d, double omega_d) {
-  Input u;
-  u.noalias() = -lqr.k * error;
-  return UnicycleInput{u(0) + v_d, u(1) + omega_d};
-}
-
-}  // namespace
 
 std::unique_ptr<Tracker> make_tracker(const RunConfig& config, const ReferenceTiming& timing) {
-  const bool model = ModelLaw::wanted(config);
   if (config.mode == Mode::kPath && config.path.follower == PathFollower::kCrosstrack &&
       has_two_distinct_waypoints(config.path.waypoints)) {
-    auto follower = std::make_unique<CrosstrackFollower>(config);
-    if (model) follower->set_model_law(std::make_unique<ModelLaw>(config, true));
-    return follower;
+    return std::make_unique<CrosstrackFollower>(
+        config, make_feedback_law(config, FollowerKind::kCrosstrack));
   }
   if (config.mode == Mode::kPath) {
-    auto follower = std::make_unique<PathTracker>(config.path.waypoints, config.path.speed,
-                                                  config.q, config.r, config.dt, config.tolerance);
-    if (model) follower->set_model_law(std::make_unique<ModelLaw>(config, false));
-    return follower;
+    return std::make_unique<PathTracker>(config.path.waypoints, config.path.speed, config.tolerance,
+                                         make_feedback_law(config, FollowerKind::kHeading));
   }
-  std::optional<MpcSettings> mpc;
-  if (config.control.law == ControlLaw::kMpc) {
-    mpc = MpcSettings{config.control.horizon, config.control.max_iterations, config.robot,
-                      wheel_limits(config.constraints.motor), config.constraints.enabled};
-  }
-  auto tracker = std::make_unique<TrajectoryTracker>(config.trajectory, config.q, config.r, timing,
-                                                     config.tolerance, config.integral, mpc);
-  if (model) tracker->set_model_law(std::make_unique<ModelLaw>(config, !tracker->is_point()));
-  return tracker;
+  const bool point = config.trajectory.x.curve == Curve::kConstant &&
+                     config.trajectory.y.curve == Curve::kConstant;
+  return std::make_unique<TrajectoryTracker>(
+      config.trajectory, timing, config.tolerance,
+      make_feedback_law(config, point ? FollowerKind::kPoint : FollowerKind::kTrajectory));
+}
+
+void tell_law(FeedbackLaw& law, LastCommand& last, AppliedCommand command) noexcept {
+  if (last == LastCommand::kNone) return;
+  command.from_law = last == LastCommand::kLaw;
+  law.applied(command);
+  last = LastCommand::kNone;
 }
 
 bool has_two_distinct_waypoints(const std::vector<Waypoint>& waypoints) {
@@ -91,6 +57,26 @@ bool choose_direction(double theta, double& theta_d, double& v_d) noexcept {
   return true;
 }
 
+WaypointCursor::WaypointCursor(std::vector<Waypoint> waypoints, double tolerance)
+    : waypoints_(std::move(waypoints)), tolerance_(tolerance) {}
+
+double WaypointCursor::distance(const Pose& pose) const noexcept {
+  const Waypoint& w = target();
+  return std::hypot(w.x - pose.x, w.y - pose.y);
+}
+
+ControlStep WaypointCursor::finished_step(const Pose& pose) const noexcept {
+  return path_finished(waypoints_, pose);
+}
+
+HeadingApproach approach(const Waypoint& target, const Pose& pose) noexcept {
+  HeadingApproach out;
+  out.theta_d = std::atan2(target.y - pose.y, target.x - pose.x);
+  out.distance = std::hypot(target.x - pose.x, target.y - pose.y);
+  out.error << 0.0, 0.0, wrap_angle(pose.theta - out.theta_d);
+  return out;
+}
+
 TrajectoryTracker::TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q,
                                      const InputWeight& r, double dt, double tolerance)
     : TrajectoryTracker(reference, q, r, ReferenceTiming(dt), tolerance) {}
@@ -98,64 +84,34 @@ TrajectoryTracker::TrajectoryTracker(const TrajectoryConfig& reference, const St
 TrajectoryTracker::TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q,
                                      const InputWeight& r, const ReferenceTiming& timing,
                                      double tolerance,
-                                     const std::optional<IntegralConfig>& integral,
-                                     const std::optional<MpcSettings>& mpc)
+                                     const std::optional<IntegralConfig>& integral)
+    : TrajectoryTracker(
+          reference, timing, tolerance,
+          integral &&
+                  !(reference.x.curve == Curve::kConstant && reference.y.curve == Curve::kConstant)
+              ? std::unique_ptr<FeedbackLaw>(std::make_unique<LqiLaw>(q, r, *integral, timing.dt()))
+              : std::unique_ptr<FeedbackLaw>(std::make_unique<LqrLaw>(q, r, timing.dt()))) {}
+
+TrajectoryTracker::TrajectoryTracker(const TrajectoryConfig& reference,
+                                     const ReferenceTiming& timing, double tolerance,
+                                     std::unique_ptr<FeedbackLaw> law)
     : reference_(reference.x, reference.y, timing),
-      solver_(q, r, timing.dt()),
+      law_(std::move(law)),
       point_speed_(reference.point_speed),
       tolerance_(tolerance) {
-  if (integral && !reference_.is_point()) integral_.emplace(q, r, *integral, timing.dt());
   if (reference.align && !reference_.is_point()) {
     start_heading_ = reference_.start_heading();
     if (start_heading_) align_ = reference.align;
   }
-  if (mpc && !integral && !reference_.is_point()) {
-    mpc_.emplace(q, r, timing.dt(), mpc->robot, mpc->limits, mpc->bounded, mpc->horizon,
-                 mpc->max_iterations);
-    preview_.emplace(reference.x, reference.y, timing);
-    ahead_.resize(static_cast<std::size_t>(mpc->horizon) + 1);
-    stages_.resize(static_cast<std::size_t>(mpc->horizon));
-  }
 }
 
-const DesiredState& TrajectoryTracker::ahead(long step) noexcept {
-  const long size = static_cast<long>(ahead_.size());
-  while (ahead_next_ <= step) {
-    ahead_[static_cast<std::size_t>(ahead_next_ % size)] = preview_->at(ahead_next_);
-    ++ahead_next_;
-  }
-  return ahead_[static_cast<std::size_t>(step % size)];
+DesiredState TrajectoryTracker::Ahead::at(int steps) noexcept {
+  if (!copy_) copy_.emplace(*reference_);
+  return copy_->at(step_ + steps);
 }
 
-void TrajectoryTracker::mpc_control(long step, double v_d, double omega_d,
-                                    ControlStep& out) noexcept {
-  // The horizon's reference: the step's own, then each step ahead with its direction of
-  // travel chosen against the one before it, as the robot would meet it.
-  const int horizon = mpc_->horizon();
-  stages_[0] = MpcStage{v_d, out.desired.theta, omega_d};
-  for (int j = 1; j < horizon; ++j) {
-    const DesiredState& desired = ahead(step + j);
-    MpcStage& stage = stages_[static_cast<std::size_t>(j)];
-    stage = MpcStage{desired.v, desired.pose.theta, desired.omega};
-    choose_direction(stages_[static_cast<std::size_t>(j - 1)].theta_d, stage.theta_d, stage.v_d);
-  }
-  const MpcStage& last = stages_.back();
-  const StateMatrix p = horizon == 1 ? out.lqr.p : solver_.solve(last.v_d, last.theta_d).p;
-  const MpcStep answer = mpc_->solve(out.error, stages_, p);
-  out.mpc = Frame::Mpc{answer.iterations, !answer.converged};
-  out.command = answer.converged ? answer.command : feedback(out.lqr, out.error, v_d, omega_d);
-}
-
-void TrajectoryTracker::applied(bool saturated) noexcept {
-  if (integral_ && !held_ && !model_) integral_->applied(saturated);
-}
-
-void TrajectoryTracker::sent(const WheelSpeeds& wheels, bool saturated) noexcept {
-  if (model_) model_->applied(wheels, saturated);
-}
-
-void PathTracker::sent(const WheelSpeeds& wheels, bool saturated) noexcept {
-  if (model_) model_->applied(wheels, saturated);
+void TrajectoryTracker::applied(const AppliedCommand& command) noexcept {
+  tell_law(*law_, last_, command);
 }
 
 bool TrajectoryTracker::turn_in_place(const Pose& pose, ControlStep& out) noexcept {
@@ -178,15 +134,21 @@ bool TrajectoryTracker::turn_in_place(const Pose& pose, ControlStep& out) noexce
 }
 
 ControlStep TrajectoryTracker::update(long step, const Pose& pose) noexcept {
+  last_ = LastCommand::kNone;
   const DesiredState desired = reference_.at(step);
   ControlStep out;
   out.desired = desired.pose;
   const double dx = pose.x - desired.pose.x;
   const double dy = pose.y - desired.pose.y;
   out.distance = std::hypot(dx, dy);
-  held_ = align_ && turn_in_place(pose, out);
-  if (held_) return out;
+  if (align_ && turn_in_place(pose, out)) {
+    last_ = LastCommand::kFollower;
+    return out;
+  }
 
+  LawInput input;
+  input.step = step;
+  input.pose = pose;
   if (reference_.is_point()) {
     if (out.distance <= tolerance_) {
       reached_ = true;
@@ -196,19 +158,22 @@ ControlStep TrajectoryTracker::update(long step, const Pose& pose) noexcept {
       return out;
     }
     // The reference does not move: head for the point at the configured speed.
-    double theta_d = std::atan2(-dy, -dx);
+    const HeadingApproach heading = approach(Waypoint{desired.pose.x, desired.pose.y}, pose);
+    double theta_d = heading.theta_d;
     double v_d = point_speed_;
     out.reversed = choose_direction(pose.theta, theta_d, v_d);
     out.desired.theta = theta_d;
     out.error << 0.0, 0.0, wrap_angle(pose.theta - theta_d);
-    if (model_) {
-      ConstantPreview ahead(DesiredState{out.desired, v_d, 0.0});
-      out.command =
-          model_->control(ModelLawInput{pose, out.error, v_d, 0.0, theta_d, true, &ahead}, out.lqr);
-      return out;
-    }
-    out.lqr = solver_.solve(v_d, theta_d);
-    out.command = feedback(out.lqr, out.error, v_d, 0.0);
+    input.error = out.error;
+    input.v_d = v_d;
+    input.omega_d = 0.0;
+    input.theta_d = theta_d;
+    input.heading = true;
+    ConstantAhead ahead(DesiredState{out.desired, v_d, 0.0});
+    input.ahead = &ahead;
+    out.command = law_->control(input, out.lqr);
+    out.mpc = law_->mpc_report();
+    last_ = LastCommand::kLaw;
     return out;
   }
 
@@ -217,22 +182,15 @@ ControlStep TrajectoryTracker::update(long step, const Pose& pose) noexcept {
   out.reversed = choose_direction(pose.theta, theta_d, v_d);
   out.desired.theta = theta_d;
   out.error << dx, dy, wrap_angle(pose.theta - theta_d);
-  if (model_) {
-    TrajectoryPreview ahead(reference_, step);
-    out.command = model_->control(
-        ModelLawInput{pose, out.error, v_d, desired.omega, theta_d, false, &ahead}, out.lqr);
-    return out;
-  }
-  if (integral_) {
-    out.command = integral_->control(out.error, v_d, desired.omega, theta_d, out.lqr);
-    return out;
-  }
-  out.lqr = solver_.solve(v_d, theta_d);
-  if (mpc_) {
-    mpc_control(step, v_d, desired.omega, out);
-    return out;
-  }
-  out.command = feedback(out.lqr, out.error, v_d, desired.omega);
+  input.error = out.error;
+  input.v_d = v_d;
+  input.omega_d = desired.omega;
+  input.theta_d = theta_d;
+  Ahead ahead(reference_, step);
+  input.ahead = &ahead;
+  out.command = law_->control(input, out.lqr);
+  out.mpc = law_->mpc_report();
+  last_ = LastCommand::kLaw;
   return out;
 }
 
@@ -241,33 +199,42 @@ TrackerProgress TrajectoryTracker::progress() const noexcept {
   return {reached_ ? 1 : 0, 1};
 }
 
+PathTracker::PathTracker(std::vector<Waypoint> waypoints, double speed, double tolerance,
+                         std::unique_ptr<FeedbackLaw> law)
+    : cursor_(std::move(waypoints), tolerance), law_(std::move(law)), speed_(speed) {}
+
 PathTracker::PathTracker(std::vector<Waypoint> waypoints, double speed, const StateMatrix& q,
                          const InputWeight& r, double dt, double tolerance)
-    : waypoints_(std::move(waypoints)), solver_(q, r, dt), speed_(speed), tolerance_(tolerance) {}
+    : PathTracker(std::move(waypoints), speed, tolerance, std::make_unique<LqrLaw>(q, r, dt)) {}
 
-ControlStep PathTracker::update(long /*step*/, const Pose& pose) noexcept {
-  // Several waypoints may lie within the tolerance at once: pass all of them.
-  while (next_ < waypoint_count()) {
-    const Waypoint& target = waypoints_[static_cast<std::size_t>(next_)];
-    if (std::hypot(target.x - pose.x, target.y - pose.y) > tolerance_) break;
-    ++next_;
-  }
-  if (next_ >= waypoint_count()) return path_finished(waypoints_, pose);
-  const Waypoint& target = waypoints_[static_cast<std::size_t>(next_)];
-  const double theta_d = std::atan2(target.y - pose.y, target.x - pose.x);
+void PathTracker::applied(const AppliedCommand& command) noexcept {
+  tell_law(*law_, last_, command);
+}
+
+ControlStep PathTracker::update(long step, const Pose& pose) noexcept {
+  last_ = LastCommand::kNone;
+  cursor_.advance(pose);
+  if (cursor_.finished()) return cursor_.finished_step(pose);
+  const Waypoint& target = cursor_.target();
+  const HeadingApproach heading = approach(target, pose);
   ControlStep out;
-  out.waypoint = next_;
-  out.desired = Pose{target.x, target.y, theta_d};
-  out.distance = std::hypot(target.x - pose.x, target.y - pose.y);
-  out.error << 0.0, 0.0, wrap_angle(pose.theta - theta_d);
-  if (model_) {
-    ConstantPreview ahead(DesiredState{out.desired, speed_, 0.0});
-    out.command = model_->control(
-        ModelLawInput{pose, out.error, speed_, 0.0, theta_d, true, &ahead}, out.lqr);
-    return out;
-  }
-  out.lqr = solver_.solve(speed_, theta_d);
-  out.command = feedback(out.lqr, out.error, speed_, 0.0);
+  out.waypoint = cursor_.next();
+  out.desired = Pose{target.x, target.y, heading.theta_d};
+  out.distance = heading.distance;
+  out.error = heading.error;
+  LawInput input;
+  input.step = step;
+  input.pose = pose;
+  input.error = out.error;
+  input.v_d = speed_;
+  input.omega_d = 0.0;
+  input.theta_d = heading.theta_d;
+  input.heading = true;
+  ConstantAhead ahead(DesiredState{out.desired, speed_, 0.0});
+  input.ahead = &ahead;
+  out.command = law_->control(input, out.lqr);
+  out.mpc = law_->mpc_report();
+  last_ = LastCommand::kLaw;
   return out;
 }
 

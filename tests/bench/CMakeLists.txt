@@ -2,7 +2,7 @@ find_package(benchmark REQUIRED)
 
 # Core: per-step gain and whole simulations. Run by tests/bench/run_core_bench.sh with the
 # SciPy peer measured in the same run.
-add_executable(ddrive_bench_core core_bench.cc mpc_bench.cc)
+add_executable(ddrive_bench_core core_bench.cc mpc_bench.cc warm_start.cc)
 target_link_libraries(ddrive_bench_core PRIVATE ddrive_core benchmark::benchmark ddrive_warnings)
 
 # The identification fit on a 20 s record, with a simulation as the peer.

@@ -9,6 +9,7 @@
 #include "ddrive/core/reference.h"
 #include "ddrive/core/scenarios.h"
 #include "ddrive/core/simulation.h"
+#include "warm_start.h"
 
 namespace ddrive {
 namespace {
@@ -59,7 +60,7 @@ void BM_GainWarm(benchmark::State& state) {
   double v = 0.3;
   for (auto _ : state) {
     v = v > 0.6 ? 0.3 : v * 1.01;
-    const LqrSolution solution = solver.solve_warm(v, 0.1, p);
+    const LqrSolution solution = bench::solve_warm(solver, v, 0.1, p);
     p = solution.p;
     benchmark::DoNotOptimize(solution.k.data());
   }
@@ -147,7 +148,7 @@ void figure_eight_loop(benchmark::State& state, bool warm, double speed_scale) {
     bool have_p = false;
     for (long k = 0; k < 1200; ++k) {
       const DesiredState d = reference.at(k);
-      const LqrSolution solution = warm && have_p ? solver.solve_warm(d.v, d.pose.theta, p)
+      const LqrSolution solution = warm && have_p ? bench::solve_warm(solver, d.v, d.pose.theta, p)
                                                   : solver.solve(d.v, d.pose.theta);
       p = solution.p;
       have_p = true;

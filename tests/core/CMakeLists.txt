@@ -17,7 +17,10 @@ add_executable(ddrive_core_tests
   mpc_test.cc
   identification_test.cc
   model_law_test.cc
+  feedback_law_test.cc
+  ${CMAKE_SOURCE_DIR}/tests/bench/warm_start.cc
 )
+target_include_directories(ddrive_core_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/bench)
 target_link_libraries(ddrive_core_tests PRIVATE ddrive_core GTest::gtest_main ddrive_warnings)
 target_compile_definitions(ddrive_core_tests PRIVATE
   DDRIVE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")

@@ -128,7 +128,7 @@ TEST(Lqi, RemovesAConstantInputDisturbanceOnAStraightLine) {
     ControlStep step;
     for (long k = 0; k < 2000; ++k) {  // 100 s
       step = tracker.update(k, pose);
-      tracker.applied(false);
+      tracker.applied(AppliedCommand{});
       const UnicycleInput u{step.command.v + disturbance.v, step.command.omega + disturbance.omega};
       pose = step_unicycle(pose, u, 0.05);
     }

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "ddrive/core/linearization.h"
+#include "warm_start.h"
 
 namespace ddrive {
 namespace {
@@ -98,7 +99,7 @@ TEST(LqrSolver, WarmStartAgreesWithTheColdSolve) {
   const LqrSolver solver(q, Input(1.0, 2.0).asDiagonal(), 0.05);
   ASSERT_FALSE(solver.rotation_invariant());
   const LqrSolution previous = solver.solve(0.50, 0.30);
-  const LqrSolution warm = solver.solve_warm(0.52, 0.33, previous.p);
+  const LqrSolution warm = bench::solve_warm(solver, 0.52, 0.33, previous.p);
   const LqrSolution cold = solver.solve(0.52, 0.33);
   EXPECT_TRUE(warm.converged);
   EXPECT_LE(warm.iterations, 6);
@@ -108,7 +109,7 @@ TEST(LqrSolver, WarmStartAgreesWithTheColdSolve) {
 
 TEST(LqrSolver, WarmStartFallsBackWhenThePreviousGainDoesNotStabilize) {
   const LqrSolver solver(StateMatrix::Identity(), InputWeight::Identity(), 0.05);
-  const LqrSolution warm = solver.solve_warm(0.5, 0.0, StateMatrix::Zero());  // K = 0
+  const LqrSolution warm = bench::solve_warm(solver, 0.5, 0.0, StateMatrix::Zero());  // K = 0
   EXPECT_TRUE(warm.converged);
   EXPECT_LT(warm.spectral_radius, 1.0);
 }

@@ -81,8 +81,9 @@ class IntegralAction {
 
   // The command for the error e = q - q_d at the reference (V_d, omega_d, theta_d); `lqr`
   // receives the gain's error columns (2 x 3), the closed loop's spectral radius and status.
+  // The step integrates `integrand` [m] (world frame) in place of e_xy when it is given.
   UnicycleInput control(const State& error, double v_d, double omega_d, double theta_d,
-                        LqrSolution& lqr) noexcept;
+                        LqrSolution& lqr, const Eigen::Vector2d* integrand = nullptr) noexcept;
   void applied(bool saturated) noexcept;
   void reset() noexcept;
 

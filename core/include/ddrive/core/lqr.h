@@ -38,17 +38,13 @@ class LqrSolver {
   // Gain, P, closed-loop eigenvalues and status at the reference (v_d [m/s], theta_d [rad]).
   LqrSolution solve(double v_d, double theta_d) const noexcept;
 
-  // As solve(), starting from a previous solution's P with Newton (Hewer) iterations: each one
-  // solves the Stein equation P = (A-BK)^T P (A-BK) + Q + K^T R K. Falls back to solve() when
-  // the previous gain does not stabilize the new (A, B).
-  LqrSolution solve_warm(double v_d, double theta_d, const StateMatrix& p_previous) const noexcept;
-
   // Whether the rotation shortcut applies to this Q, and the split at theta = 0 to Q and R.
   bool rotation_invariant() const { return rotation_invariant_; }
   bool decoupled() const { return decoupled_; }
   const StateMatrix& q() const { return q_; }
   const InputWeight& r() const { return r_; }
   double dt() const { return dt_; }
+  const DareOptions& options() const { return options_; }
 
  private:
   LqrSolution solve_direct(double v_d, double theta_d) const noexcept;

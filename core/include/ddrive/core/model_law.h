@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "ddrive/core/config.h"
+#include "ddrive/core/feedback_law.h"
 #include "ddrive/core/lag_lqr.h"
 #include "ddrive/core/lqr.h"
 #include "ddrive/core/predictor.h"
@@ -13,37 +14,20 @@
 
 namespace ddrive {
 
-// The follower's desired states over the steps ahead of the current one.
-class ReferencePreview {
- public:
-  virtual ~ReferencePreview() = default;
-  // `steps` >= 0 control steps ahead (0: the current step's), asked in increasing order.
-  virtual DesiredState at(int steps) noexcept = 0;
-};
-
-// What the law gets at one step from its follower.
-struct ModelLawInput {
-  Pose pose;                          // the measured pose
-  State error = State::Zero();        // e = q - q_d, angle wrapped
-  double v_d = 0.0;                   // [m/s], < 0 when the follower drives backwards
-  double omega_d = 0.0;               // [rad/s]
-  double theta_d = 0.0;               // [rad]
-  bool heading = false;               // the follower heads for a point: ahead->at(0)'s position
-  ReferencePreview* ahead = nullptr;  // never null
-};
-
 // With the believed motor lag tau and latency L (RunConfig::control.model), each step:
 //   1. the pose and the lagged chassis speeds w = [V, omega] at t + L, when the command lands
 //      (LandingPredictor, from the commands in flight);
 //   2. the reference then: the follower's desired states ahead at t + L (interpolated between
 //      steps, oriented as the follower drives: reversed when it reverses), or, when it stands
 //      still (a point or waypoint to head for), the heading from the predicted position;
-//   3. e = q(t + L) - q_d(t + L), d = w - u_d, the integrals z (LQI) of e in the desired frame;
+//   3. e = q(t + L) - q_d(t + L), d = w - u_d, the integrals z (LQI) of e in the desired frame
+//      (of LawInput::integrand in its place when the follower gives one: a heading follower's
+//      offset from its leg);
 //   4. u = u_ff - K_e e - K_z z - K_d d with K from LagLqrSolver at (V_d, theta_d), and the
 //      feedforward leading the lag, u_ff = u_d + tau du_d/dt (the first-order lag's inverse
 //      on the reference only, whose derivative is known ahead).
 // The integrals and their anti-windup are IntegralAction's (lqi.h). Never throws once built.
-class ModelLaw {
+class ModelLaw final : public FeedbackLaw {
  public:
   // From config.control.model (set), Q, R, dt, the geometry, lqr.integral when `integral`,
   // and the motor map (what the wheels make of a command under constraints).
@@ -52,11 +36,11 @@ class ModelLaw {
 
   // The command for the step; `report` receives K (the error's columns), the closed loop's
   // spectral radius and the DARE's status.
-  UnicycleInput control(const ModelLawInput& input, LqrSolution& report) noexcept;
-  // The step's command went out as `wheels` [rad/s]; `saturated` when a wheel was capped.
-  // Once per step that called control(), and for every other command sent (a turn in place).
-  void applied(const WheelSpeeds& wheels, bool saturated) noexcept;
-  void reset() noexcept;
+  UnicycleInput control(const LawInput& input, LqrSolution& report) noexcept override;
+  // A command went out as command.wheels [rad/s]: every command sent is in flight (a turn in
+  // place too); the integrals take the step's increment only for the law's own command.
+  void applied(const AppliedCommand& command) noexcept override;
+  void reset() noexcept override;
 
   // Whether `config` asks for this law: a model that is not zero.
   static bool wanted(const RunConfig& config) {

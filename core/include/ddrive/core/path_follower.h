@@ -7,8 +7,7 @@
 
 #include "ddrive/core/config.h"
 #include "ddrive/core/feasibility.h"
-#include "ddrive/core/lqi.h"
-#include "ddrive/core/lqr.h"
+#include "ddrive/core/feedback_law.h"
 #include "ddrive/core/trackers.h"
 
 namespace ddrive {
@@ -61,9 +60,12 @@ class SmoothedPath {
 
 class CrosstrackFollower final : public Tracker {
  public:
-  // From the config's path (waypoints, speed, margin, max_accel), weights, dt, tolerance, the
-  // motor map's limits when constraints are on, and the integral action when configured.
-  // @throws std::invalid_argument for weights LqrSolver rejects or a path SmoothedPath rejects.
+  // From the config's path (waypoints, speed, margin, max_accel), dt, tolerance, the motor
+  // map's limits when constraints are on, and `law` (not null).
+  // @throws std::invalid_argument for a path SmoothedPath rejects.
+  CrosstrackFollower(const RunConfig& config, std::unique_ptr<FeedbackLaw> law);
+  // With the law the config asks for (make_feedback_law()).
+  // @throws std::invalid_argument for weights the law rejects or a path SmoothedPath rejects.
   explicit CrosstrackFollower(const RunConfig& config);
 
   // The reference is the robot's projection on the path ahead: e = q - q_s with q_s its point
@@ -71,32 +73,44 @@ class CrosstrackFollower final : public Tracker {
   // profile there. A waypoint counts when the robot comes within the tolerance of it; one the
   // projection passes by more than the tolerance is left behind uncounted. Done at the last.
   ControlStep update(long step, const Pose& pose) noexcept override;
-  TrackerProgress progress() const noexcept override { return {reached_, count()}; }
-  void applied(bool saturated) noexcept override;
-  void sent(const WheelSpeeds& wheels, bool saturated) noexcept override;
-  void set_model_law(std::unique_ptr<ModelLaw> law) { model_ = std::move(law); }
+  TrackerProgress progress() const noexcept override { return cursor_.progress(); }
+  void applied(const AppliedCommand& command) noexcept override;
 
   // The speed profile [m/s] at `s` along the path.
   double speed_at(double s) const noexcept;
   const SmoothedPath& path() const { return path_; }
 
  private:
-  int count() const { return static_cast<int>(waypoints_.size()); }
+  // The path's desired states ahead: from s along the profile, s[i+1] = s[i] + V(s[i]) dt.
+  class Ahead final : public ReferenceAhead {
+   public:
+    Ahead(const CrosstrackFollower& follower, double s, double v_d)
+        : follower_(&follower), s0_(s), v0_(v_d), s_(s), v_(v_d) {}
+    DesiredState at(int steps) noexcept override;
 
-  std::vector<Waypoint> waypoints_;
+   private:
+    const CrosstrackFollower* follower_;
+    double s0_;     // [m], the current step's
+    double v0_;     // [m/s]
+    double s_;      // [m] at step `done_`
+    double v_;      // [m/s] there
+    int done_ = 0;  // steps ahead s_ is at
+  };
+
+  WaypointCursor cursor_;
   SmoothedPath path_;
-  LqrSolver solver_;
-  std::optional<IntegralAction> integral_;
-  std::unique_ptr<ModelLaw> model_;
+  std::unique_ptr<FeedbackLaw> law_;
+  // Past the path's end the follower heads for the last waypoint, e = [0, 0, e_theta]: with
+  // the report's LQR, whatever the law (there is no path to integrate or predict along).
+  LqrLaw end_law_;
   double tolerance_;              // [m]
   double dt_;                     // [s]
   double max_accel_;              // [m/s^2]
   double profile_step_ = 0.0;     // [m] between samples of the profile
   std::vector<double> profile_;   // [m/s]
   std::size_t element_ = 0;       // where the robot's projection is
-  int next_ = 0;                  // the waypoint being approached
-  int reached_ = 0;               // waypoints come within the tolerance of
   bool approaching_end_ = false;  // past the path's end, heading for its last waypoint
+  LastCommand last_ = LastCommand::kNone;
 };
 
 }  // namespace ddrive

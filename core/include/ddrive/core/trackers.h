@@ -1,16 +1,14 @@
 // The trajectory tracker (report §4.1) and the path tracker (report §4.2).
 #pragma once
 
+#include <algorithm>
 #include <memory>
 #include <optional>
 #include <vector>
 
 #include "ddrive/core/config.h"
-#include "ddrive/core/frame.h"
-#include "ddrive/core/lqi.h"
+#include "ddrive/core/feedback_law.h"
 #include "ddrive/core/lqr.h"
-#include "ddrive/core/model_law.h"
-#include "ddrive/core/mpc.h"
 #include "ddrive/core/reference.h"
 
 namespace ddrive {
@@ -27,7 +25,7 @@ struct ControlStep {
   // The reference waits: the robot turns in place first (AlignConfig). The next update gets
   // the same step again; no gain is solved (lqr stays zero).
   bool holding = false;
-  LqrSolution lqr;
+  LqrSolution lqr;  // what the law reports (FeedbackLaw::control)
   // Under the MPC law, for the frame: QP iterations, and whether the LQR law took over.
   std::optional<Frame::Mpc> mpc;
 };
@@ -39,9 +37,10 @@ struct TrackerProgress {
   int count = 0;
 };
 
-// The seam between the controller and a control law. A tracker turns the measured pose at
-// step k into the step's command and reference; the controller around it maps the command to
-// the wheels, records the frame and keeps the run's state. Trackers never throw once built.
+// The seam between the controller and a follower. A tracker turns the measured pose at step k
+// into the step's reference and error, and has its FeedbackLaw (feedback_law.h) turn those
+// into the command; the controller around it maps the command to the wheels, records the
+// frame and keeps the run's state. Trackers never throw once built.
 class Tracker {
  public:
   virtual ~Tracker() = default;
@@ -53,19 +52,91 @@ class Tracker {
 
   virtual TrackerProgress progress() const noexcept = 0;
 
-  // The command of the last update() went out; `saturated` when a wheel asked for more than
-  // its limit. Integral action integrates (or, saturated, may not) here.
-  virtual void applied(bool /*saturated*/) noexcept {}
+  // The command of the last update() went out as `command` (saturated when a wheel asked for
+  // more than its limit); the tracker tells its law, unless that update finished (from_law
+  // false when the follower's own command went out: a turn in place, an end approach).
+  virtual void applied(const AppliedCommand& command) noexcept = 0;
+};
 
-  // Every command sent, as its wheel speeds [rad/s] (a turn in place too), before applied():
-  // the lag- and latency-aware law keeps the commands in flight.
-  virtual void sent(const WheelSpeeds& /*wheels*/, bool /*saturated*/) noexcept {}
+// What a follower's last update sent, for telling its law (FeedbackLaw::applied).
+enum class LastCommand {
+  kNone,      // nothing (done, or no update since the last applied())
+  kLaw,       // the law's command
+  kFollower,  // the follower's own
+};
+// Tells `law` of `command` as `last` says, and forgets `last`.
+void tell_law(FeedbackLaw& law, LastCommand& last, AppliedCommand command) noexcept;
+
+// Where a path follower is along its waypoints: the one it approaches, and how many it came
+// within the tolerance of. Waypoints are taken in order; every follower shares this cursor.
+class WaypointCursor {
+ public:
+  // `waypoints` is not empty; `tolerance` [m] is the reach distance.
+  WaypointCursor(std::vector<Waypoint> waypoints, double tolerance);
+
+  // Passes, in order, every waypoint `pose` is within the tolerance of (several may be at
+  // once), and those `left_behind(index)` gives up on, uncounted.
+  template <typename LeftBehind>
+  void advance(const Pose& pose, LeftBehind left_behind) noexcept {
+    while (next_ < count()) {
+      if (distance(pose) <= tolerance_) {
+        ++reached_;
+        ++next_;
+      } else if (left_behind(next_)) {
+        ++next_;
+      } else {
+        break;
+      }
+    }
+  }
+  void advance(const Pose& pose) noexcept {
+    advance(pose, [](int) { return false; });
+  }
+
+  bool finished() const { return next_ >= count(); }
+  int next() const { return next_; }        // the waypoint approached; count() once finished
+  int reached() const { return reached_; }  // waypoints come within the tolerance of
+  int count() const { return static_cast<int>(waypoints_.size()); }
+  // The waypoint approached, or the last one once finished.
+  const Waypoint& target() const {
+    return waypoints_[static_cast<std::size_t>(std::min(next_, count() - 1))];
+  }
+  double distance(const Pose& pose) const noexcept;  // [m] from pose to target()
+  const std::vector<Waypoint>& waypoints() const { return waypoints_; }
+  TrackerProgress progress() const { return {reached_, count()}; }
+  // The step once finished: path_finished().
+  ControlStep finished_step(const Pose& pose) const noexcept;
+
+ private:
+  std::vector<Waypoint> waypoints_;
+  double tolerance_;  // [m]
+  int next_ = 0;
+  int reached_ = 0;
+};
+
+// Heading for a waypoint as the report's path follower does: theta_d = atan2(y_w - y, x_w - x),
+// e = [0, 0, wrap(theta - theta_d)], and the distance [m] to it.
+struct HeadingApproach {
+  double theta_d = 0.0;  // [rad]
+  double distance = 0.0;
+  State error = State::Zero();
+};
+HeadingApproach approach(const Waypoint& target, const Pose& pose) noexcept;
+
+// A reference that stands still over the steps ahead (a waypoint or point to head for).
+class ConstantAhead final : public ReferenceAhead {
+ public:
+  explicit ConstantAhead(const DesiredState& desired) : desired_(desired) {}
+  DesiredState at(int /*steps*/) noexcept override { return desired_; }
+
+ private:
+  DesiredState desired_;
 };
 
 // The tracker a config asks for, its reference on `timing`: the trajectory tracker, or for a
 // path the cross-track follower (path.follower "crosstrack", with two distinct waypoints or
-// more) or the report's heading follower.
-// @throws std::invalid_argument for weights LqrSolver rejects.
+// more) or the report's heading follower; each with the law make_feedback_law() builds.
+// @throws std::invalid_argument for weights the law rejects.
 std::unique_ptr<Tracker> make_tracker(const RunConfig& config, const ReferenceTiming& timing);
 
 bool has_two_distinct_waypoints(const std::vector<Waypoint>& waypoints);
@@ -80,18 +151,21 @@ bool choose_direction(double theta, double& theta_d, double& v_d) noexcept;
 
 class TrajectoryTracker final : public Tracker {
  public:
+  // The reference on `timing` (time_scaling.h) with `law` (not null), and the start's turn in
+  // place when reference.align is given (a moving reference only).
+  TrajectoryTracker(const TrajectoryConfig& reference, const ReferenceTiming& timing,
+                    double tolerance, std::unique_ptr<FeedbackLaw> law);
+  // With the report's LQR.
   // @throws std::invalid_argument for weights LqrSolver rejects.
   TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q, const InputWeight& r,
                     double dt, double tolerance);
-  // The reference on a time-scaled timing (time_scaling.h), with integral action when
-  // `integral` is given (a moving reference only: a point has no position error to integrate),
-  // and the start's turn in place when reference.align is given (a moving reference only).
-  // With `mpc` (and no integral action), a moving reference is tracked by MpcSolver over the
-  // reference's next mpc->horizon steps, the LQR law taking any step whose QP fails.
+  // With integral action (LqiLaw) when `integral` is given (a moving reference only: a point
+  // has no position error to integrate), else the report's LQR. Any other law (ModelLaw,
+  // MpcLaw): the constructor above, with make_feedback_law().
+  // @throws std::invalid_argument for weights the law rejects.
   TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q, const InputWeight& r,
                     const ReferenceTiming& timing, double tolerance,
-                    const std::optional<IntegralConfig>& integral = std::nullopt,
-                    const std::optional<MpcSettings>& mpc = std::nullopt);
+                    const std::optional<IntegralConfig>& integral = std::nullopt);
 
   // The control at step k for the measured pose. A moving reference:
   //   e = q - q_d (angle wrapped), u = -K e + [V_d, omega_d].
@@ -102,43 +176,44 @@ class TrajectoryTracker final : public Tracker {
   // choose_direction would pick), u = [0, -clamp(gain e_theta, +-max_omega)] and `holding`.
   ControlStep update(long step, const Pose& pose) noexcept override;
   TrackerProgress progress() const noexcept override;
-  void applied(bool saturated) noexcept override;
-  void sent(const WheelSpeeds& wheels, bool saturated) noexcept override;
+  void applied(const AppliedCommand& command) noexcept override;
 
   bool is_point() const { return reference_.is_point(); }
-  // The lag- and latency-aware law (model_law.h) in place of the LQR or LQI one.
-  void set_model_law(std::unique_ptr<ModelLaw> law) { model_ = std::move(law); }
 
  private:
   // The start's turn in place (AlignConfig), until done.
   bool turn_in_place(const Pose& pose, ControlStep& out) noexcept;
-  // The MPC's command for the step, `out` holding the step's error, LQR solution and
-  // reference (theta_d and v_d as chosen), or the LQR law's when the QP fails.
-  void mpc_control(long step, double v_d, double omega_d, ControlStep& out) noexcept;
-  // The reference's desired state at step k, from the preview (k >= the last step asked less
-  // the horizon); steps ahead are asked of it in increasing order.
-  const DesiredState& ahead(long step) noexcept;
+
+  // The curve's desired states ahead of a step, from a copy of the reference.
+  class Ahead final : public ReferenceAhead {
+   public:
+    Ahead(const TrajectoryReference& reference, long step) : reference_(&reference), step_(step) {}
+    DesiredState at(int steps) noexcept override;
+
+   private:
+    const TrajectoryReference* reference_;
+    std::optional<TrajectoryReference> copy_;  // made at the first at()
+    long step_;
+  };
 
   TrajectoryReference reference_;
-  LqrSolver solver_;
-  std::optional<IntegralAction> integral_;
-  std::unique_ptr<ModelLaw> model_;
+  std::unique_ptr<FeedbackLaw> law_;
   double point_speed_;                   // [m/s]
   double tolerance_;                     // [m]
   bool reached_ = false;                 // the constant point
   std::optional<AlignConfig> align_;     // while the start's turn is still to come or going on
   std::optional<double> start_heading_;  // [rad], the curve's initial direction of travel
   long held_steps_ = 0;                  // of the turn in place so far
-  bool held_ = false;                    // the last update held the reference
-  std::optional<MpcSolver> mpc_;
-  std::optional<TrajectoryReference> preview_;  // a copy of the reference, asked ahead
-  std::vector<DesiredState> ahead_;             // ring of the preview's states, by step
-  long ahead_next_ = 0;                         // the next step the preview computes
-  std::vector<MpcStage> stages_;                // the horizon's reference, directions chosen
+  LastCommand last_ = LastCommand::kNone;
 };
 
+// The report's heading path follower.
 class PathTracker final : public Tracker {
  public:
+  // `waypoints` is not empty; `law` is not null.
+  PathTracker(std::vector<Waypoint> waypoints, double speed, double tolerance,
+              std::unique_ptr<FeedbackLaw> law);
+  // With the report's LQR.
   // @throws std::invalid_argument for weights LqrSolver rejects.
   PathTracker(std::vector<Waypoint> waypoints, double speed, const StateMatrix& q,
               const InputWeight& r, double dt, double tolerance);
@@ -147,20 +222,17 @@ class PathTracker final : public Tracker {
   // u = -K e + [V_d, 0]; the next waypoint once within the tolerance, done after the last.
   // The step does not matter: a path has no timing.
   ControlStep update(long step, const Pose& pose) noexcept override;
-  TrackerProgress progress() const noexcept override { return {next_, waypoint_count()}; }
-  void sent(const WheelSpeeds& wheels, bool saturated) noexcept override;
-  void set_model_law(std::unique_ptr<ModelLaw> law) { model_ = std::move(law); }
+  TrackerProgress progress() const noexcept override { return cursor_.progress(); }
+  void applied(const AppliedCommand& command) noexcept override;
 
-  int reached() const { return next_; }  // waypoints reached so far
-  int waypoint_count() const { return static_cast<int>(waypoints_.size()); }
+  int reached() const { return cursor_.reached(); }  // waypoints reached so far
+  int waypoint_count() const { return cursor_.count(); }
 
  private:
-  std::vector<Waypoint> waypoints_;
-  LqrSolver solver_;
-  std::unique_ptr<ModelLaw> model_;
-  double speed_;      // [m/s]
-  double tolerance_;  // [m]
-  int next_ = 0;      // index of the waypoint being tracked
+  WaypointCursor cursor_;
+  std::unique_ptr<FeedbackLaw> law_;
+  double speed_;  // [m/s]
+  LastCommand last_ = LastCommand::kNone;
 };
 
 }  // namespace ddrive

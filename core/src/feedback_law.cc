@@ -1,0 +1,77 @@
+#include "ddrive/core/feedback_law.h"
+
+#include "ddrive/core/model_law.h"
+#include "ddrive/core/trackers.h"
+
+namespace ddrive {
+
+LqrLaw::LqrLaw(const StateMatrix& q, const InputWeight& r, double dt) : solver_(q, r, dt) {}
+
+UnicycleInput LqrLaw::control(const LawInput& input, LqrSolution& report) noexcept {
+  report = solver_.solve(input.v_d, input.theta_d);
+  // u = -K e + u_d.
+  Input u;
+  u.noalias() = -report.k * input.error;
+  return UnicycleInput{u(0) + input.v_d, u(1) + input.omega_d};
+}
+
+LqiLaw::LqiLaw(const StateMatrix& q, const InputWeight& r, const IntegralConfig& config, double dt)
+    : integral_(q, r, config, dt) {}
+
+UnicycleInput LqiLaw::control(const LawInput& input, LqrSolution& report) noexcept {
+  return integral_.control(input.error, input.v_d, input.omega_d, input.theta_d, report,
+                           input.integrand ? &*input.integrand : nullptr);
+}
+
+void LqiLaw::applied(const AppliedCommand& command) noexcept {
+  if (command.from_law) integral_.applied(command.saturated);
+}
+
+void LqiLaw::reset() noexcept { integral_.reset(); }
+
+MpcLaw::MpcLaw(const StateMatrix& q, const InputWeight& r, double dt, const MpcSettings& settings)
+    : solver_(q, r, dt),
+      mpc_(q, r, dt, settings.robot, settings.limits, settings.bounded, settings.horizon,
+           settings.max_iterations),
+      stages_(static_cast<std::size_t>(settings.horizon)) {}
+
+UnicycleInput MpcLaw::control(const LawInput& input, LqrSolution& report) noexcept {
+  report = solver_.solve(input.v_d, input.theta_d);
+  // The horizon's reference: the step's own, then each step ahead with its direction of
+  // travel chosen against the one before it, as the robot would meet it.
+  const int horizon = mpc_.horizon();
+  stages_[0] = MpcStage{input.v_d, input.theta_d, input.omega_d};
+  for (int j = 1; j < horizon; ++j) {
+    const DesiredState desired = input.ahead->at(j);
+    MpcStage& stage = stages_[static_cast<std::size_t>(j)];
+    stage = MpcStage{desired.v, desired.pose.theta, desired.omega};
+    choose_direction(stages_[static_cast<std::size_t>(j - 1)].theta_d, stage.theta_d, stage.v_d);
+  }
+  const MpcStage& last = stages_.back();
+  const StateMatrix p = horizon == 1 ? report.p : solver_.solve(last.v_d, last.theta_d).p;
+  const MpcStep answer = mpc_.solve(input.error, stages_, p);
+  report_ = Frame::Mpc{answer.iterations, !answer.converged};
+  if (answer.converged) return answer.command;
+  // The LQR law: u = -K e + u_d.
+  Input u;
+  u.noalias() = -report.k * input.error;
+  return UnicycleInput{u(0) + input.v_d, u(1) + input.omega_d};
+}
+
+std::unique_ptr<FeedbackLaw> make_feedback_law(const RunConfig& config, FollowerKind kind) {
+  // The heading followers steer e = [0, 0, e_theta]: no position error to integrate.
+  const bool integral =
+      config.integral && (kind == FollowerKind::kTrajectory || kind == FollowerKind::kCrosstrack);
+  if (ModelLaw::wanted(config)) return std::make_unique<ModelLaw>(config, integral);
+  if (config.control.law == ControlLaw::kMpc && kind == FollowerKind::kTrajectory && !integral) {
+    const MpcSettings settings{config.control.horizon, config.control.max_iterations, config.robot,
+                               wheel_limits(config.constraints.motor), config.constraints.enabled};
+    return std::make_unique<MpcLaw>(config.q, config.r, config.dt, settings);
+  }
+  if (integral) {
+    return std::make_unique<LqiLaw>(config.q, config.r, *config.integral, config.dt);
+  }
+  return std::make_unique<LqrLaw>(config.q, config.r, config.dt);
+}
+
+}  // namespace ddrive
