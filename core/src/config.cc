@@ -149,6 +149,18 @@ void validate(const RunConfig& config) {
     require_range(pointer + "/1", waypoints[i].y, -ConfigLimits::kMaxCoordinate,
                   ConfigLimits::kMaxCoordinate, "[m]");
   }
+  if (config.mode == Mode::kPath && config.path.follower == PathFollower::kCrosstrack) {
+    bool distinct = false;
+    for (const Waypoint& w : waypoints) {
+      distinct =
+          distinct || std::hypot(w.x - waypoints.front().x, w.y - waypoints.front().y) > 1e-9;
+    }
+    if (!distinct) {
+      reject("/path/waypoints",
+             "the crosstrack follower needs two distinct waypoints (a path to "
+             "follow); the heading follower heads for a single one");
+    }
+  }
   require_positive("/path/speed", config.path.speed, ConfigLimits::kMaxSpeed, "[m/s]");
   require_positive("/path/margin", config.path.margin, 1.0, "[share of the wheel limit]");
   require_positive("/path/max_accel", config.path.max_accel, ConfigLimits::kMaxAccel, "[m/s^2]");

@@ -59,9 +59,9 @@ UnicycleInput MpcLaw::control(const LawInput& input, LqrSolution& report) noexce
 }
 
 std::unique_ptr<FeedbackLaw> make_feedback_law(const RunConfig& config, FollowerKind kind) {
-  // The heading followers steer e = [0, 0, e_theta]: no position error to integrate.
-  const bool integral =
-      config.integral && (kind == FollowerKind::kTrajectory || kind == FollowerKind::kCrosstrack);
+  // Every follower integrates: the heading followers their offset from the leg they are on
+  // (LawInput::integrand).
+  const bool integral = config.integral.has_value();
   if (ModelLaw::wanted(config)) return std::make_unique<ModelLaw>(config, integral);
   if (config.control.law == ControlLaw::kMpc && kind == FollowerKind::kTrajectory && !integral) {
     const MpcSettings settings{config.control.horizon, config.control.max_iterations, config.robot,

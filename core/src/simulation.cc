@@ -17,6 +17,13 @@ const RunConfig& validated(const RunConfig& config) {
   return config;
 }
 
+// duration / dt rounded, and one more when that stops short of the duration.
+long unscaled_steps(double duration, double dt) {
+  long steps = std::max(1L, std::lround(duration / dt));
+  if (static_cast<double>(steps) * dt < duration - 1e-9) ++steps;
+  return steps;
+}
+
 bool finite(const Pose& pose) {
   return std::isfinite(pose.x) && std::isfinite(pose.y) && std::isfinite(pose.theta);
 }
@@ -98,7 +105,7 @@ Controller::Controller(const RunConfig& config)
       total_steps_(timing_.scaled()
                        ? timing_.steps_to(config_.duration,
                                           std::lround(ConfigLimits::kMaxDuration / config_.dt))
-                       : std::max(1L, std::lround(config_.duration / config_.dt))),
+                       : unscaled_steps(config_.duration, config_.dt)),
       metrics_(config_.dt) {}
 
 StopReason Controller::stop_reason() const {

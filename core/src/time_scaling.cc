@@ -144,7 +144,10 @@ double ReferenceTiming::tau(long step) const noexcept {
 
 long ReferenceTiming::steps_to(double duration, long max_steps) const noexcept {
   if (!tau_) {
-    return std::clamp(std::lround(duration * factor_ / dt_), 1L, std::max(1L, max_steps));
+    long steps = std::lround(duration * factor_ / dt_);
+    // Rounded down, tau would stop short of the duration by up to half a step.
+    if (factor_ != 1.0 && tau(steps) < duration - 1e-9) ++steps;
+    return std::clamp(steps, 1L, std::max(1L, max_steps));
   }
   const std::vector<double>& table = *tau_;
   for (long k = 0; k < static_cast<long>(table.size()) && k <= max_steps; ++k) {

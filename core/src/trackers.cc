@@ -5,6 +5,7 @@
 
 #include "ddrive/core/angle.h"
 #include "ddrive/core/path_follower.h"
+#include "ddrive/core/polyline.h"
 
 namespace ddrive {
 
@@ -30,6 +31,16 @@ void tell_law(FeedbackLaw& law, LastCommand& last, AppliedCommand command) noexc
   command.from_law = last == LastCommand::kLaw;
   law.applied(command);
   last = LastCommand::kNone;
+}
+
+Eigen::Vector2d offset_from_leg(const Waypoint& from, const Waypoint& to,
+                                const Pose& pose) noexcept {
+  const SegmentProjection projection = project_onto_segment(from, to, pose.x, pose.y);
+  if (projection.length == 0.0) return Eigen::Vector2d::Zero();
+  // lateral x the left normal (-u_y, u_x) of the unit direction u from `from` to `to`.
+  const double ux = (to.x - from.x) / projection.length;
+  const double uy = (to.y - from.y) / projection.length;
+  return projection.lateral * Eigen::Vector2d(-uy, ux);
 }
 
 bool has_two_distinct_waypoints(const std::vector<Waypoint>& waypoints) {
@@ -87,8 +98,7 @@ TrajectoryTracker::TrajectoryTracker(const TrajectoryConfig& reference, const St
                                      const std::optional<IntegralConfig>& integral)
     : TrajectoryTracker(
           reference, timing, tolerance,
-          integral &&
-                  !(reference.x.curve == Curve::kConstant && reference.y.curve == Curve::kConstant)
+          integral
               ? std::unique_ptr<FeedbackLaw>(std::make_unique<LqiLaw>(q, r, *integral, timing.dt()))
               : std::unique_ptr<FeedbackLaw>(std::make_unique<LqrLaw>(q, r, timing.dt()))) {}
 
@@ -158,7 +168,9 @@ ControlStep TrajectoryTracker::update(long step, const Pose& pose) noexcept {
       return out;
     }
     // The reference does not move: head for the point at the configured speed.
-    const HeadingApproach heading = approach(Waypoint{desired.pose.x, desired.pose.y}, pose);
+    const Waypoint point{desired.pose.x, desired.pose.y};
+    const HeadingApproach heading = approach(point, pose);
+    if (!start_) start_ = Waypoint{pose.x, pose.y};
     double theta_d = heading.theta_d;
     double v_d = point_speed_;
     out.reversed = choose_direction(pose.theta, theta_d, v_d);
@@ -169,6 +181,7 @@ ControlStep TrajectoryTracker::update(long step, const Pose& pose) noexcept {
     input.omega_d = 0.0;
     input.theta_d = theta_d;
     input.heading = true;
+    input.integrand = offset_from_leg(*start_, point, pose);
     ConstantAhead ahead(DesiredState{out.desired, v_d, 0.0});
     input.ahead = &ahead;
     out.command = law_->control(input, out.lqr);
@@ -230,6 +243,12 @@ ControlStep PathTracker::update(long step, const Pose& pose) noexcept {
   input.omega_d = 0.0;
   input.theta_d = heading.theta_d;
   input.heading = true;
+  // The leg into the waypoint: from the one before, or from where the robot started.
+  if (!start_) start_ = Waypoint{pose.x, pose.y};
+  const int next = cursor_.next();
+  const Waypoint& from =
+      next > 0 ? cursor_.waypoints()[static_cast<std::size_t>(next - 1)] : *start_;
+  input.integrand = offset_from_leg(from, target, pose);
   ConstantAhead ahead(DesiredState{out.desired, speed_, 0.0});
   input.ahead = &ahead;
   out.command = law_->control(input, out.lqr);

@@ -138,5 +138,35 @@ TEST(CrosstrackFollower, OffThePathsEndItStillComesToTheLastWaypoint) {
   EXPECT_EQ(simulation.metrics().waypoints_reached, 1);  // the last; the first was 20 cm off
 }
 
+TEST(PathConfig, TheCrosstrackFollowerRefusesAPathOfOnePoint) {
+  RunConfig config = crosstrack(sine_path_scenario());
+  config.path.waypoints = {{1.0, 1.0}, {1.0, 1.0}};
+  try {
+    validate(config);
+    FAIL() << "accepted";
+  } catch (const ConfigError& error) {
+    EXPECT_EQ(error.pointer(), "/path/waypoints");
+  }
+  config.path.follower = PathFollower::kHeading;
+  EXPECT_NO_THROW(validate(config));
+}
+
+// lqr.integral on the heading follower integrates its offset from the leg into each waypoint:
+// on the lab robot (its right motor 5 % weak) it changes the run, and still reaches every
+// waypoint of the report's sine path.
+TEST(PathTracker, IntegralActionTakesEffectOnTheHeadingFollower) {
+  RunConfig config = lab_robot_scenario();
+  const auto run = [](const RunConfig& c) {
+    Simulation simulation(c);
+    run_to_end(simulation);
+    return simulation.metrics();
+  };
+  const RunMetrics plain = run(config);
+  config.integral = IntegralConfig{{2.0, 2.0}, 0.5, AntiWindup::kConditional};
+  const RunMetrics lqi = run(config);
+  EXPECT_NE(plain.path_deviation_rms, lqi.path_deviation_rms);
+  EXPECT_EQ(lqi.waypoints_reached, lqi.waypoint_count);
+}
+
 }  // namespace
 }  // namespace ddrive

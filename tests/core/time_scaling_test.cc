@@ -155,5 +155,29 @@ TEST(TimeScaling, AutoTracksTheFigureEightOnTheLabMotorsWithoutSaturating) {
   EXPECT_LT(scaled.metrics().mean_error_after_2s, 0.002);
 }
 
+// The figure-8 for 4 pi s of its own time on the lab motors: in every mode the run stops at
+// the first step whose tau reaches the duration, so that tau(steps) >= 4 pi > tau(steps - 1),
+// and a scaled run reports when it finished.
+TEST(TimeScaling, TheLastTauOfEveryModeReachesTheDuration) {
+  for (const TimeScalingMode mode :
+       {TimeScalingMode::kNone, TimeScalingMode::kUniform, TimeScalingMode::kAuto}) {
+    RunConfig config = figure_eight_scenario();
+    config.constraints.enabled = true;
+    config.duration = 4.0 * kPi;
+    config.trajectory.time_scaling.mode = mode;
+    const ReferenceTiming timing = make_timing(config);
+    Simulation simulation(config);
+    const std::vector<Frame> frames = run_to_end(simulation);
+    ASSERT_FALSE(frames.empty());
+    const long steps = static_cast<long>(frames.size());
+    EXPECT_GE(timing.tau(steps), config.duration - 1e-9) << static_cast<int>(mode);
+    EXPECT_LT(timing.tau(steps - 1), config.duration) << static_cast<int>(mode);
+    EXPECT_EQ(frames.back().tau, timing.tau(steps - 1));
+    if (mode != TimeScalingMode::kNone) {
+      EXPECT_TRUE(simulation.metrics().time_to_finish.has_value()) << static_cast<int>(mode);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace ddrive

@@ -123,6 +123,12 @@ struct HeadingApproach {
 };
 HeadingApproach approach(const Waypoint& target, const Pose& pose) noexcept;
 
+// What a heading follower integrates (LawInput::integrand): the robot's offset [m] (world
+// frame) from the line of the leg `from` -> `to`, perpendicular to it; zero for a leg of no
+// length. Its error [0, 0, e_theta] has no position part, and the leg is the path it keeps to.
+Eigen::Vector2d offset_from_leg(const Waypoint& from, const Waypoint& to,
+                                const Pose& pose) noexcept;
+
 // A reference that stands still over the steps ahead (a waypoint or point to head for).
 class ConstantAhead final : public ReferenceAhead {
  public:
@@ -159,9 +165,9 @@ class TrajectoryTracker final : public Tracker {
   // @throws std::invalid_argument for weights LqrSolver rejects.
   TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q, const InputWeight& r,
                     double dt, double tolerance);
-  // With integral action (LqiLaw) when `integral` is given (a moving reference only: a point
-  // has no position error to integrate), else the report's LQR. Any other law (ModelLaw,
-  // MpcLaw): the constructor above, with make_feedback_law().
+  // With integral action (LqiLaw) when `integral` is given, else the report's LQR. A point's
+  // law integrates the robot's offset from the line from its start to the point. Any other
+  // law (ModelLaw, MpcLaw): the constructor above, with make_feedback_law().
   // @throws std::invalid_argument for weights the law rejects.
   TrajectoryTracker(const TrajectoryConfig& reference, const StateMatrix& q, const InputWeight& r,
                     const ReferenceTiming& timing, double tolerance,
@@ -205,6 +211,7 @@ class TrajectoryTracker final : public Tracker {
   std::optional<double> start_heading_;  // [rad], the curve's initial direction of travel
   long held_steps_ = 0;                  // of the turn in place so far
   LastCommand last_ = LastCommand::kNone;
+  std::optional<Waypoint> start_;  // where a point's approach began
 };
 
 // The report's heading path follower.
@@ -220,7 +227,9 @@ class PathTracker final : public Tracker {
 
   // theta_d = atan2(y_d - y, x_d - x) towards the current waypoint, e = [0, 0, theta - theta_d],
   // u = -K e + [V_d, 0]; the next waypoint once within the tolerance, done after the last.
-  // The step does not matter: a path has no timing.
+  // An integrating law integrates the offset from the leg into the waypoint (offset_from_leg;
+  // the first leg starts where the robot started). The step does not matter: a path has no
+  // timing.
   ControlStep update(long step, const Pose& pose) noexcept override;
   TrackerProgress progress() const noexcept override { return cursor_.progress(); }
   void applied(const AppliedCommand& command) noexcept override;
@@ -233,6 +242,7 @@ class PathTracker final : public Tracker {
   std::unique_ptr<FeedbackLaw> law_;
   double speed_;  // [m/s]
   LastCommand last_ = LastCommand::kNone;
+  std::optional<Waypoint> start_;  // where the robot started
 };
 
 }  // namespace ddrive
