@@ -2,6 +2,8 @@
 // plants, the lab robot as it really is, the cases each controller option is for (a motor gain
 // error on a line and a circle, a fast line that saturates a turning wheel, a slowed figure-8
 // on the lab motors), and the options as variants.
+#include <cmath>
+
 #include "ddrive/api/config_json.h"
 #include "ddrive/api/scorecard.h"
 #include "ddrive/core/angle.h"
@@ -82,6 +84,52 @@ RunConfig on_a_slow_lab_robot(RunConfig config) {
   return config;
 }
 
+// Ten waypoints on a 1.5 m ring at 0.3 m/s on the lab motors, entered from its centre facing
+// across the way to the first one: a start 1.5 m off the path.
+RunConfig ring_from_the_centre() {
+  RunConfig config;
+  config.mode = Mode::kPath;
+  config.duration = 60.0;
+  config.initial_pose = {0.0, 0.0, kPi / 2.0};
+  config.path.speed = 0.3;
+  config.path.waypoints.clear();
+  for (int i = 0; i < 10; ++i) {
+    const double angle = 2.0 * kPi * i / 10.0;
+    config.path.waypoints.push_back({1.5 * std::cos(angle), 1.5 * std::sin(angle)});
+  }
+  config.constraints.enabled = true;
+  return config;
+}
+
+// A 2 m square from (0, 0), anticlockwise, the robot starting 1.2 m below its first side and
+// facing away from it, on the lab motors.
+RunConfig square_from_below() {
+  RunConfig config;
+  config.mode = Mode::kPath;
+  config.duration = 60.0;
+  config.initial_pose = {1.0, -1.2, -kPi / 2.0};
+  config.path.speed = 0.3;
+  config.path.waypoints = {{0.0, 0.0}, {2.0, 0.0}, {2.0, 2.0}, {0.0, 2.0}, {0.0, 0.0}};
+  config.constraints.enabled = true;
+  return config;
+}
+
+// A zigzag with a corner every 0.36 m (0.3 m along, 0.2 m across, turning 67 degrees) and
+// omega ten times as expensive as V, R = diag(1, 10), at 0.3 m/s on the lab robot.
+RunConfig zigzag_expensive_turns() {
+  RunConfig config;
+  config.mode = Mode::kPath;
+  config.duration = 60.0;
+  config.r = Input(1.0, 10.0).asDiagonal();
+  config.initial_pose = {0.0, -0.1, std::atan2(0.2, 0.3)};
+  config.path.speed = 0.3;
+  config.path.waypoints.clear();
+  for (int i = 0; i <= 12; ++i) {
+    config.path.waypoints.push_back({0.3 * i, i % 2 == 0 ? -0.1 : 0.1});
+  }
+  return on_the_lab_robot(config);
+}
+
 // A merge patch of several.
 json merged(std::initializer_list<const char*> patches) {
   json out = json::object();
@@ -120,6 +168,10 @@ json build() {
   scenarios.push_back(scenario("fast line on the lab motors, 1 rad off, 5 % motor gain error",
                                fast_line_turned_away()));
   scenarios.push_back(scenario("figure-8 at 0.3, constrained", slow_figure_eight_constrained()));
+  scenarios.push_back(scenario("ring entered from its centre", ring_from_the_centre()));
+  scenarios.push_back(scenario("square entered 1.2 m off", square_from_below()));
+  scenarios.push_back(scenario("zigzag, corners every 0.36 m, R = diag(1, 10), lab robot",
+                               zigzag_expensive_turns()));
 
   // The report's LQR first (the baseline row), then each option alone, then combinations.
   constexpr const char* kAuto = R"({"trajectory": {"time_scaling": {"mode": "auto"}}})";

@@ -214,44 +214,77 @@ DesiredState CrosstrackFollower::Ahead::at(int steps) noexcept {
 ControlStep CrosstrackFollower::update(long step, const Pose& pose) noexcept {
   last_ = LastCommand::kNone;
   const SmoothedPath::Projection here = path_.project(pose.x, pose.y, element_, kProjectionWindow);
-  element_ = here.element;
-  // Waypoints in order: reached within the tolerance, or left behind once passed.
-  const std::vector<double>& waypoint_s = path_.waypoint_s();
-  cursor_.advance(pose, [&](int next) {
-    return next + 1 < cursor_.count() &&
-           here.s > waypoint_s[static_cast<std::size_t>(next)] + tolerance_;
-  });
+  // Waypoints in order, each reached within the tolerance: none is left behind.
+  cursor_.advance(pose);
   if (cursor_.finished()) return cursor_.finished_step(pose);
   ControlStep out;
   const Waypoint& target = cursor_.target();
   out.waypoint = cursor_.next();
   out.distance = cursor_.distance(pose);
+  if (recovering_ && recovering_for_ != cursor_.next()) recovering_ = false;
+  const double target_s = path_.waypoint_s()[static_cast<std::size_t>(cursor_.next())];
+  // Off the path (further than twice the tolerance: a start away from it, or thrown off) or
+  // past the waypoint it approaches without having come within the tolerance of it (a cut
+  // corner): the projection would leave the waypoint behind. Head for the waypoint instead,
+  // until it is reached, then follow the path on from there.
+  if (!recovering_ && !approaching_end_ &&
+      (here.distance > 2.0 * tolerance_ || here.s > target_s + tolerance_)) {
+    recovering_ = true;
+    recovering_for_ = cursor_.next();
+  }
+  if (!recovering_) element_ = here.element;
   LawInput input;
   input.step = step;
   input.pose = pose;
-  if (approaching_end_ ||
+  if (recovering_ || approaching_end_ ||
       (here.s >= path_.length() - 1e-9 && cursor_.next() + 1 == cursor_.count())) {
-    // Past the end and not at the last waypoint: the path has nothing more to follow, so head
-    // for the waypoint as the report's follower does, e = [0, 0, theta - theta_d], from now
-    // on, slowing as it comes closer (0.5 m/s per metre left) and while it faces away
+    // Heading for the waypoint as the report's follower does, e = [0, 0, theta - theta_d],
+    // slowing as it comes closer to the last (0.5 m/s per metre left) and while it faces away
     // (x cos^2 e_theta, turning on the spot when it faces across), so that it spirals onto
-    // the waypoint rather than circling it as in the report's Fig. 5.
-    approaching_end_ = true;
+    // the waypoint rather than circling it as in the report's Fig. 5. Past the path's end
+    // (not at the last waypoint) there is nothing more to follow: so from then on.
+    if (!recovering_) approaching_end_ = true;
     const HeadingApproach heading = approach(target, pose);
-    const double facing = std::max(0.0, std::cos(heading.error(2)));
-    const double v_d =
-        std::max(kMinReferenceSpeed,
-                 std::min(speed_at(path_.length()), 0.5 * out.distance) * facing * facing);
-    out.desired = Pose{target.x, target.y, heading.theta_d};
-    out.error = heading.error;
+    // Only the last waypoint is slowed for by distance: the robot stops there.
+    const double speed =
+        approaching_end_ ? std::min(speed_at(target_s), 0.5 * out.distance) : speed_at(target_s);
+    double theta_d = heading.theta_d;
+    double v_d = speed;
+    // A waypoint just passed (within 4 tolerances, behind the robot) is backed onto, as
+    // choose_direction drives a point behind: turning round for it costs the most.
+    if (recovering_ && out.distance <= 4.0 * tolerance_) {
+      out.reversed = choose_direction(pose.theta, theta_d, v_d);
+    }
+    out.error << 0.0, 0.0, wrap_angle(pose.theta - theta_d);
+    const double facing = std::max(0.0, std::cos(out.error(2)));
+    // x cos^2 e_theta at the end and within 4 tolerances of the waypoint, slow enough not to
+    // circle it; x cos e_theta further off, fast enough to keep the wheels above their
+    // deadband on the way.
+    const double slowing =
+        approaching_end_ || out.distance <= 4.0 * tolerance_ ? facing * facing : facing;
+    v_d = std::copysign(std::max(kMinReferenceSpeed, std::abs(v_d) * slowing), v_d);
+    out.desired = Pose{target.x, target.y, theta_d};
     input.error = out.error;
     input.v_d = v_d;
     input.omega_d = 0.0;
-    input.theta_d = heading.theta_d;
+    input.theta_d = theta_d;
+    input.heading = true;
     ConstantAhead ahead(DesiredState{out.desired, v_d, 0.0});
     input.ahead = &ahead;
-    out.command = end_law_.control(input, out.lqr);
-    last_ = LastCommand::kFollower;  // the law keeps the commands in flight
+    if (approaching_end_) {
+      out.command = end_law_.control(input, out.lqr);
+      last_ = LastCommand::kFollower;  // the law keeps the commands in flight
+      return out;
+    }
+    // Back onto the path with the follower's own law, as the heading follower heads for a
+    // waypoint: an integrating law integrates the offset from the leg into it.
+    const int next = cursor_.next();
+    const Waypoint& from =
+        next > 0 ? cursor_.waypoints()[static_cast<std::size_t>(next - 1)] : target;
+    input.integrand = offset_from_leg(from, target, pose);
+    out.command = law_->control(input, out.lqr);
+    out.mpc = law_->mpc_report();
+    last_ = LastCommand::kLaw;
     return out;
   }
   const SmoothedPath::Point& point = here.point;

@@ -221,8 +221,10 @@ TEST(Scorecard, OneFigureTableDrivesEveryWriter) {
 
 TEST(Scorecard, TheStandardSuiteRunsTheReportsScenariosAndTheLabRobot) {
   const Suite suite = decode_suite(standard_suite());
-  // 6 report scenarios x 2 plants + 3 lab robot + 3 slow lab robot + 4 option cases
-  EXPECT_EQ(suite.scenarios.size(), 22u);
+  // 6 report scenarios x 2 plants + 3 lab robot + 3 slow lab robot + 4 option cases + 3 paths
+  // the followers were not tuned on (two entered from off the path, a zigzag with expensive
+  // turns)
+  EXPECT_EQ(suite.scenarios.size(), 25u);
   EXPECT_EQ(suite.variants.size(), 16u);  // 11 LQR variants, 2 of MPC, 3 with the model
   EXPECT_EQ(suite.seeds.size(), 3u);
   EXPECT_EQ(suite.variants.front().name, "report LQR");
@@ -238,8 +240,9 @@ TEST(Scorecard, TheStandardSuiteRunsTheReportsScenariosAndTheLabRobot) {
     EXPECT_NE(row.metrics.stop_reason, StopReason::kFault) << suite.scenarios[i].name;
     if (suite.config(i, 0, 0).plant) ++realistic;
   }
-  // The 3 lab robot runs, the 3 slow lab robot runs, the line, the circle and the fast line.
-  EXPECT_EQ(realistic, 9);
+  // The 3 lab robot runs, the 3 slow lab robot runs, the line, the circle, the fast line and
+  // the zigzag.
+  EXPECT_EQ(realistic, 10);
   // Every variant's patch applies to every scenario (the suite decoded above), the last LQR
   // variant turns every option on, and the MPC and model rows follow.
   const RunConfig all = suite.config(0, 10, 0);

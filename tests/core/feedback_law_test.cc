@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "ddrive/core/model_law.h"
 #include "ddrive/core/path_follower.h"
 #include "ddrive/core/scenarios.h"
 #include "ddrive/core/simulation.h"
@@ -68,6 +69,25 @@ TEST(MakeFeedbackLaw, TakesLqiWhenTheConfigAsksForIntegralAction) {
   EXPECT_NE(dynamic_cast<LqiLaw*>(make_feedback_law(config).get()), nullptr);
   config.r(1, 1) = -1.0;
   EXPECT_THROW(make_feedback_law(config), std::invalid_argument);
+}
+
+TEST(MakeFeedbackLaw, BuildsTheModelAndMpcLawsBehindTheSameSeam) {
+  RunConfig config;
+  config.control.law = ControlLaw::kMpc;
+  EXPECT_NE(dynamic_cast<MpcLaw*>(make_feedback_law(config).get()), nullptr);
+  // A point's and a path's followers have no moving reference to plan along: the LQR.
+  for (const FollowerKind kind :
+       {FollowerKind::kPoint, FollowerKind::kHeading, FollowerKind::kCrosstrack}) {
+    EXPECT_NE(dynamic_cast<LqrLaw*>(make_feedback_law(config, kind).get()), nullptr);
+  }
+  config = {};
+  config.control.model = ControlModel{0.25, 0.15};
+  for (const FollowerKind kind : {FollowerKind::kTrajectory, FollowerKind::kPoint,
+                                  FollowerKind::kHeading, FollowerKind::kCrosstrack}) {
+    EXPECT_NE(dynamic_cast<ModelLaw*>(make_feedback_law(config, kind).get()), nullptr);
+  }
+  config.control.model = ControlModel{0.0, 0.0};  // a zero model is the report's law
+  EXPECT_NE(dynamic_cast<LqrLaw*>(make_feedback_law(config).get()), nullptr);
 }
 
 TEST(LqiLaw, IntegratesOnlyOnceTheCommandWentOutUnsaturated) {
@@ -140,7 +160,9 @@ TEST(CrosstrackFollower, ItsStepsAheadMoveAlongThePathAtTheProfilesSpeed) {
   config.path.waypoints = {{0.0, 0.0}, {2.0, 0.0}};
   RecordingLaw::Log log;
   CrosstrackFollower follower(config, std::make_unique<RecordingLaw>(log));
-  for (long k = 0; k < 40; ++k) follower.update(k, Pose{0.5, 0.0, 0.0});
+  // The first waypoint reached at the start, then on the line at x = 0.5 m.
+  follower.update(0, Pose{});
+  for (long k = 1; k < 40; ++k) follower.update(k, Pose{0.5, 0.0, 0.0});
   // On a straight line at its top speed of 0.3 m/s: 15 mm a step ahead.
   ASSERT_EQ(log.ahead.size(), 3u);
   EXPECT_NEAR(log.ahead[0].pose.x, 0.5, 1e-12);

@@ -49,14 +49,15 @@ TEST(CrosstrackFollower, TheLateralErrorOnAStraightSegmentDecays) {
   config.mode = Mode::kPath;
   config.duration = 30.0;
   config.path.waypoints = {{0.0, 0.0}, {6.0, 0.0}};
-  config.initial_pose = {0.0, 0.2, 0.0};  // 20 cm left of the line, parallel to it
+  // At the first waypoint, 0.4 rad off the line: the offset it drives up to decays.
+  config.initial_pose = {0.0, 0.0, 0.4};
   Simulation simulation(config);
   const std::vector<Frame> frames = run_to_end(simulation);
   ASSERT_GT(frames.size(), 100u);
   // Q = I, R = I at 0.3 m/s: the offset decays by about e every 3.5 s, never growing.
   double previous = 0.2;
   for (const Frame& frame : frames) {
-    if (frame.t < 1.0) continue;  // the first second turns the robot towards the line
+    if (frame.t < 3.0) continue;  // the first seconds turn the robot back towards the line
     EXPECT_LE(std::abs(frame.y), previous + 1e-9) << frame.t;
     previous = std::abs(frame.y);
     if (frame.t >= 15.0) {
@@ -64,8 +65,7 @@ TEST(CrosstrackFollower, TheLateralErrorOnAStraightSegmentDecays) {
     }
   }
   EXPECT_EQ(simulation.metrics().stop_reason, StopReason::kReached);
-  // The first waypoint, 20 cm from the start, is left behind uncounted; the last is reached.
-  EXPECT_EQ(simulation.metrics().waypoints_reached, 1);
+  EXPECT_EQ(simulation.metrics().waypoints_reached, 2);
 }
 
 TEST(CrosstrackFollower, SlowsBeforeASharpTurnToFitTheWheelLimits) {
@@ -135,7 +135,8 @@ TEST(CrosstrackFollower, OffThePathsEndItStillComesToTheLastWaypoint) {
   Simulation simulation(config);
   run_to_end(simulation);
   EXPECT_EQ(simulation.metrics().stop_reason, StopReason::kReached);
-  EXPECT_EQ(simulation.metrics().waypoints_reached, 1);  // the last; the first was 20 cm off
+  // Both: the first, 20 cm off at the start, is headed for before the path is followed.
+  EXPECT_EQ(simulation.metrics().waypoints_reached, 2);
 }
 
 TEST(PathConfig, TheCrosstrackFollowerRefusesAPathOfOnePoint) {
@@ -166,6 +167,72 @@ TEST(PathTracker, IntegralActionTakesEffectOnTheHeadingFollower) {
   const RunMetrics lqi = run(config);
   EXPECT_NE(plain.path_deviation_rms, lqi.path_deviation_rms);
   EXPECT_EQ(lqi.waypoints_reached, lqi.waypoint_count);
+}
+
+RunMetrics run_metrics(const RunConfig& config) {
+  Simulation simulation(config);
+  run_to_end(simulation);
+  return simulation.metrics();
+}
+
+// Ten waypoints on a 1.5 m ring, the robot at its centre facing across the way to the first:
+// the projection's nearest point is anywhere on the ring, and taking it would leave waypoints
+// behind. The follower heads for the first waypoint, then follows the ring through all ten.
+TEST(CrosstrackFollower, EnteredFromTheCentreOfARingItReachesEveryWaypoint) {
+  RunConfig config = crosstrack(RunConfig{});
+  config.mode = Mode::kPath;
+  config.duration = 60.0;
+  config.initial_pose = {0.0, 0.0, kPi / 2.0};
+  config.constraints.enabled = true;
+  config.path.waypoints.clear();
+  for (int i = 0; i < 10; ++i) {
+    const double angle = 2.0 * kPi * i / 10.0;
+    config.path.waypoints.push_back({1.5 * std::cos(angle), 1.5 * std::sin(angle)});
+  }
+  const RunMetrics m = run_metrics(config);
+  EXPECT_EQ(m.stop_reason, StopReason::kReached);
+  EXPECT_EQ(m.waypoints_reached, 10);
+}
+
+// A path run ends "reached" only with every waypoint reached: over random starts up to 2 m
+// off a square, either every waypoint counts or the run ran out of time.
+TEST(CrosstrackFollower, ARunEndsReachedOnlyWhenEveryWaypointWasReached) {
+  RunConfig config = crosstrack(RunConfig{});
+  config.mode = Mode::kPath;
+  config.duration = 40.0;
+  config.path.waypoints = {{0.0, 0.0}, {2.0, 0.0}, {2.0, 2.0}, {0.0, 2.0}, {0.0, 0.0}};
+  for (int i = 0; i < 8; ++i) {
+    const double angle = 0.8 * i;
+    config.initial_pose = {1.0 + 2.0 * std::cos(angle), 1.0 + 2.0 * std::sin(angle),
+                           wrap_angle(2.1 * i)};
+    const RunMetrics m = run_metrics(config);
+    if (m.stop_reason == StopReason::kReached) {
+      EXPECT_EQ(m.waypoints_reached, m.waypoint_count) << i;
+    } else {
+      EXPECT_EQ(m.stop_reason, StopReason::kDuration) << i;
+    }
+  }
+}
+
+// A zigzag with a corner every 0.36 m (turning 67 degrees) and omega ten times as dear as V,
+// on the lab robot: the cross-track follower reaches every waypoint, no further from the
+// polyline than the heading follower (which misses most of them).
+TEST(CrosstrackFollower, HoldsAZigzagWithExpensiveTurnsOnTheLabRobot) {
+  RunConfig config;
+  config.mode = Mode::kPath;
+  config.duration = 60.0;
+  config.r = Input(1.0, 10.0).asDiagonal();
+  config.initial_pose = {0.0, -0.1, std::atan2(0.2, 0.3)};
+  config.constraints.enabled = true;
+  config.plant = lab_robot_plant();
+  config.path.waypoints.clear();
+  for (int i = 0; i <= 12; ++i) config.path.waypoints.push_back({0.3 * i, i % 2 == 0 ? -0.1 : 0.1});
+  const RunMetrics heading = run_metrics(config);
+  const RunMetrics follower = run_metrics(crosstrack(config));
+  EXPECT_EQ(follower.stop_reason, StopReason::kReached);
+  EXPECT_EQ(follower.waypoints_reached, 13);
+  ASSERT_TRUE(follower.path_deviation_rms && heading.path_deviation_rms);
+  EXPECT_LE(*follower.path_deviation_rms, *heading.path_deviation_rms);
 }
 
 }  // namespace

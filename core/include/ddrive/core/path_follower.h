@@ -70,8 +70,10 @@ class CrosstrackFollower final : public Tracker {
 
   // The reference is the robot's projection on the path ahead: e = q - q_s with q_s its point
   // and tangent heading, u = -K e + [V_s, V_s kappa_s] with K at (V_s, theta_s), V_s the speed
-  // profile there. A waypoint counts when the robot comes within the tolerance of it; one the
-  // projection passes by more than the tolerance is left behind uncounted. Done at the last.
+  // profile there. A waypoint counts when the robot comes within the tolerance of it, and
+  // none is skipped: off the path (more than twice the tolerance from it) or past the
+  // waypoint approached without reaching it, the follower heads for that waypoint as the
+  // report's follower does, and follows the path on once it is reached. Done at the last.
   ControlStep update(long step, const Pose& pose) noexcept override;
   TrackerProgress progress() const noexcept override { return cursor_.progress(); }
   void applied(const AppliedCommand& command) noexcept override;
@@ -110,6 +112,8 @@ class CrosstrackFollower final : public Tracker {
   std::vector<double> profile_;   // [m/s]
   std::size_t element_ = 0;       // where the robot's projection is
   bool approaching_end_ = false;  // past the path's end, heading for its last waypoint
+  bool recovering_ = false;       // heading for waypoint recovering_for_, off the path
+  int recovering_for_ = 0;
   LastCommand last_ = LastCommand::kNone;
 };
 
