@@ -357,7 +357,11 @@ paths:
       operationId: session_frames
       tags: [sessions]
       summary: 'Recorded frames as JSON, or CSV for `Accept: text/csv`.'
-      description: A query parameter that does not parse gives 422.
+      description: |
+        The session keeps its last `--history-window` seconds of run time (10 minutes by default)
+        in memory; older frames come from the run's record. The body is streamed (chunked), so
+        a day-long run's export is never one string in memory. Frames missing from an
+        incomplete record are missing here too. A query parameter that does not parse gives 422.
       responses:
         '200':
           description: The frames with from <= step < to.
@@ -391,7 +395,8 @@ paths:
       tags: [sessions]
       summary: The run so far as an MCAP file, for Foxglove and the MCAP tools.
       description: |
-        Every frame recorded so far (a running session's too), as MCAP (mcap.dev): zstd
+        Every frame recorded so far (a running session's too; those older than the
+        `--history-window` read from the run's record), streamed (chunked), as MCAP (mcap.dev): zstd
         chunks with message indexes, chunk indexes, statistics and a summary. JSON messages
         with `jsonschema` schemas on /ddrive/pose and /ddrive/reference (foxglove.PoseInFrame),
         /ddrive/pose_true (the realistic plant's true pose), /ddrive/frame (the Frame),
@@ -1209,10 +1214,15 @@ paths:
     get:
       operationId: runs_list
       tags: [storage]
-      summary: The recorded runs (every session that ended), newest first.
+      summary: The recorded runs (every session's run, recorded as it goes), newest first.
       description: |
-        The server keeps the newest `--max-runs` runs (1000 by default) with their frames;
-        recording a run deletes the oldest beyond that. Each listed run has its config's
+        A run is written to disk while it runs, in batches every 250 ms: it is listed from its
+        first batch with state `running`, and its `frames` and `metrics` grow batch by batch.
+        After a kill -9 or a power loss at most the last half second of frames is missing; the
+        next start closes such a run as `stopped` with stop_reason `server_stopped` and the
+        metrics of its last recorded frame.
+        The server keeps the newest `--max-runs` runs (1000 by default) and at most
+        `--max-record-bytes` of frames (8 GiB); the oldest ended runs go first. Each listed run has its config's
         `summary` instead of the config (`GET /api/v1/runs/{id}` has the whole config). Every
         filter given must match.
       parameters:
@@ -1277,10 +1287,10 @@ paths:
     get:
       operationId: run_frames
       tags: [storage]
-      summary: The run's frames.
+      summary: The run's frames (streamed, chunked).
       responses:
         '200':
-          description: Every frame, in step order.
+          description: Every frame recorded so far, in step order (a running run's too).
           content:
             application/json:
               schema:
@@ -1299,7 +1309,7 @@ paths:
       operationId: run_mcap
       tags: [storage]
       summary: The run as an MCAP file, for Foxglove and the MCAP tools.
-      description: The channels and records of GET /api/v1/sessions/{id}/mcap, of the stored run.
+      description: The channels and records of GET /api/v1/sessions/{id}/mcap, of the stored run (a running one's frames so far), streamed (chunked).
       responses:
         '200':
           description: The MCAP file (Content-Disposition names it run-ID.mcap).
@@ -1925,8 +1935,8 @@ components:
         waypoint_count: {type: integer, minimum: 0, description: 'path: waypoints; point: 1; else 0'}
         time_to_finish: {type: [number, 'null'], minimum: 0, description: '[s] when the point or last waypoint was reached'}
         stop_reason:
-          description: '`none` while the run goes on or after a stop by request'
-          enum: [none, duration, reached, fault]
+          description: '`none` while the run goes on or after a stop by request; `server_stopped` in a run record the server''s stop (or a crash) cut short'
+          enum: [none, duration, reached, fault, server_stopped]
         mpc_fallbacks: {type: integer, minimum: 0, description: 'steps the MPC law handed to the LQR law (0 under lqr)'}
         fault: {type: string, description: 'what faulted the run (a session''s metrics, when stop_reason is fault)'}
     # ---- sessions -----------------------------------------------------------------------
@@ -2229,7 +2239,8 @@ components:
     RunFields:
       description: A recorded run.
       type: object
-      required: [id, session, robot, mode, plant, state, stop_reason, fault, started, ended, frames, metrics]
+      required: [id, session, robot, mode, plant, state, stop_reason, fault, started, ended, frames, bytes,
+        incomplete, incomplete_reason, metrics]
       properties:
         id: {type: integer, minimum: 1}
         mode:
@@ -2243,11 +2254,16 @@ components:
         session: {type: string, description: the session's id}
         robot: {type: [string, 'null'], description: 'the robot it drove, or null (simulated)'}
         state: {$ref: '#/components/schemas/SessionState'}
-        stop_reason: {$ref: '#/components/schemas/StopReason'}
+        stop_reason:
+          description: as a session's; `server_stopped` for a run the server's stop cut short (SIGTERM, or a kill or crash found at the next start)
+          enum: [duration, reached, fault, server_stopped, null]
         fault: {type: [string, 'null'], description: 'what faulted the run, when stop_reason is fault'}
         started: {type: integer, description: '[ms since the Unix epoch]'}
-        ended: {type: [integer, 'null'], description: '[ms since the Unix epoch]'}
-        frames: {type: integer, minimum: 0, description: frames recorded}
+        ended: {type: [integer, 'null'], description: '[ms since the Unix epoch]; null while it runs; a run cut by a crash ends at its last batch'}
+        frames: {type: integer, minimum: 0, description: frames recorded (on disk) so far}
+        bytes: {type: integer, minimum: 0, description: '[B] of frame text the record holds'}
+        incomplete: {type: boolean, description: 'frames are missing from the record: a write failed (a full disk) or the recording queue was full; the run itself went on'}
+        incomplete_reason: {type: [string, 'null'], description: why frames are missing, or null}
         metrics: {$ref: '#/components/schemas/Metrics'}
     RunSummary:
       type: object
@@ -2582,7 +2598,7 @@ components:
         type: {const: hello}
         session: {$ref: '#/components/schemas/SessionSummary'}
         config: {$ref: '#/components/schemas/EffectiveConfig'}
-        frames: {type: array, items: {$ref: '#/components/schemas/Frame'}, description: every frame so far}
+        frames: {type: array, items: {$ref: '#/components/schemas/Frame'}, description: 'the frames in the session''s memory (its last `--history-window` seconds): the first one''s step is where they start; `GET /api/v1/sessions/{id}/frames` gives those before'}
     FrameMessage:
       description: One control step.
       type: object

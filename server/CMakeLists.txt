@@ -33,6 +33,8 @@ target_link_libraries(ddrive_server_lib PUBLIC ddrive_api Boost::headers OpenSSL
 
 # Robots: the bridge library, persistence, and the emulated robot.
 add_subdirectory(persistence)
+# Runs recorded as they go, into the store.
+add_subdirectory(recording)
 add_subdirectory(robot)
 add_subdirectory(robot_emulator)
 # The program: the server library and the robot side, wired together by main().

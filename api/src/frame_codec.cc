@@ -276,6 +276,8 @@ std::optional<Frame> decode_frame_json(std::string_view text) noexcept {
   std::uint32_t seen = 0;  // bit i: kFields[i]
   double true_pose[3] = {0.0, 0.0, 0.0};
   std::uint32_t true_seen = 0;
+  Frame::Mpc mpc;
+  std::uint32_t mpc_seen = 0;
   if (!in.eat('{')) return std::nullopt;
   if (!in.eat('}')) {
     do {
@@ -364,6 +366,13 @@ std::optional<Frame> decode_frame_json(std::string_view text) noexcept {
           if (pose < kTruePoseFields.size()) {
             ok = in.number(true_pose[pose]);
             true_seen |= 1U << pose;
+          } else if (key == kMpcFields[0]) {
+            ok = in.integer(integer) && integer >= 0 && integer <= 1000000000;
+            mpc.iterations = static_cast<int>(integer);
+            mpc_seen |= 1U;
+          } else if (key == kMpcFields[1]) {
+            ok = in.boolean(mpc.fallback);
+            mpc_seen |= 2U;
           } else {
             ok = in.skip_value();
           }
@@ -380,6 +389,11 @@ std::optional<Frame> decode_frame_json(std::string_view text) noexcept {
   if (true_seen == 7U) {
     frame.true_pose = Pose{true_pose[0], true_pose[1], true_pose[2]};
   } else if (true_seen != 0U) {
+    return std::nullopt;
+  }
+  if (mpc_seen == 3U) {
+    frame.mpc = mpc;
+  } else if (mpc_seen != 0U) {
     return std::nullopt;
   }
   return frame;

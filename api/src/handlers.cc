@@ -180,48 +180,98 @@ Response handle_frames(const Request& request, Context& context) {
   }
   const bool csv = format ? *format == "csv" : accepts(request.accept, "text/csv");
   const std::string id = id_of(request);
-  const std::vector<Frame> frames = context.registry.frames(id, from, to);
+  // A piece at a time (older frames come from the run's record): the first here, so that an
+  // unknown session is a 404 and the CSV header knows its columns; the rest while the body
+  // is sent, never the whole run in memory.
+  constexpr long kPiece = 500;  // frames: about 220 kB of JSON
+  const auto piece_end = [to](long next) { return to - next > kPiece ? next + kPiece : to; };
+  const std::vector<Frame> first = context.registry.frames(id, from, piece_end(from));
+  const auto append = [csv](std::string& out, const std::vector<Frame>& frames, bool any) {
+    for (const Frame& frame : frames) {
+      if (csv) {
+        append_frame_csv(out, frame);
+        continue;
+      }
+      if (any) out += ',';
+      any = true;
+      append_frame_json(out, frame);
+    }
+  };
   Response response;
   if (csv) {
     response.content_type = "text/csv; charset=utf-8";
-    response.body = csv_header(!frames.empty() && frames.front().true_pose.has_value(),
-                               !frames.empty() && frames.front().mpc.has_value());
-    response.body.reserve(response.body.size() + frames.size() * 220);
-    for (const Frame& frame : frames) append_frame_csv(response.body, frame);
+    response.body = csv_header(!first.empty() && first.front().true_pose.has_value(),
+                               !first.empty() && first.front().mpc.has_value());
+  } else {
+    response.body = "{\"id\":";
+    append_json_string(response.body, id);
+    response.body += ",\"frames\":[";
+  }
+  response.body.reserve(response.body.size() + first.size() * (csv ? 220 : 420));
+  append(response.body, first, false);
+  const long next = piece_end(from);
+  if (first.empty() || next >= to) {
+    if (!csv) response.body += "]}";
     return response;
   }
-  response.body = "{\"id\":";
-  append_json_string(response.body, id);
-  response.body += ",\"frames\":[";
-  response.body.reserve(response.body.size() + frames.size() * 420);
-  for (std::size_t i = 0; i < frames.size(); ++i) {
-    if (i > 0) response.body += ',';
-    append_frame_json(response.body, frames[i]);
-  }
-  response.body += "]}";
+  response.body_source = [registry = &context.registry, id, at = next, to, csv, piece_end,
+                          append](std::string& out) mutable {
+    const long end = piece_end(at);
+    const std::vector<Frame> frames = registry->frames(id, at, end);
+    append(out, frames, true);
+    at = end;
+    if (frames.empty() || at >= to) {
+      if (!csv) out += "]}";
+      return false;
+    }
+    return true;
+  };
   return response;
 }
 
 Response handle_session_mcap(const Request& request, Context& context) {
   const std::string id = id_of(request);
-  // The snapshot first: the frames taken after it hold at least its steps, and the end it
-  // names (state, fault) is the end of those frames when the run is over.
+  // The snapshot first: its steps are the file's frames, and the end it names (state, fault)
+  // is the end of those frames when the run is over.
   const SessionSnapshot session = context.registry.get(id, false);
   const std::string config_json = session.config_json ? *session.config_json : "{}";
   const RunConfig config = decode_config(parse_json(config_json));
-  const std::vector<Frame> frames =
-      context.registry.frames(id, 0, std::numeric_limits<long>::max());
-  const RunEnd end{is_terminal(session.state) ? state_name(session.state) : std::string_view{},
-                   session.stop_reason, session.fault};
   mcap::KeyValues metadata{{"session", id},
                            {"plant", std::string(session.plant)},
                            {"state", std::string(state_name(session.state))}};
   if (session.robot) metadata.emplace_back("robot", *session.robot);
+  // What the pieces share: the file, and the snapshot the end's views point into.
+  struct Export {
+    Export(SessionSnapshot snapshot, const RunConfig& config, std::string_view json,
+           const mcap::KeyValues& metadata)
+        : session(std::move(snapshot)), file(config, json, metadata) {}
+    SessionSnapshot session;
+    RunMcap file;
+    long next = 0;  // the step the next piece starts at
+  };
+  auto out = std::make_shared<Export>(session, config, config_json, metadata);
   Response response;
   response.content_type = "application/octet-stream";
-  response.body = run_to_mcap(config, config_json, frames, end, metadata);
   response.headers.emplace_back("Content-Disposition",
                                 "attachment; filename=\"session-" + id + ".mcap\"");
+  response.body = out->file.take_bytes();
+  // A piece at a time while the body is sent (older frames come from the run's record): a
+  // long run's file is never one string in memory.
+  response.body_source = [registry = &context.registry, id, out](std::string& body) {
+    constexpr long kPiece = 4096;  // [frames]
+    const long to = std::min(out->session.step, out->next + kPiece);
+    const std::vector<Frame> frames = registry->frames(id, out->next, to);
+    for (const Frame& frame : frames) out->file.add(frame);
+    out->next += static_cast<long>(frames.size());
+    const bool more = !frames.empty() && out->next < out->session.step;
+    if (!more) {
+      const SessionSnapshot& s = out->session;
+      out->file.finish(RunEnd{is_terminal(s.state) ? state_name(s.state) : std::string_view{},
+                              s.stop_reason, s.fault});
+    }
+    body += out->file.take_bytes();
+    return more;
+  };
   return response;
 }
 

@@ -124,4 +124,15 @@ bool constant_time_equal(std::string_view a, std::string_view b) noexcept {
   return difference == 0 && n > 0;
 }
 
+std::string drain_body(Response& response) {
+  std::string out = std::move(response.body);
+  response.body.clear();
+  if (response.body_source) {
+    while (response.body_source(out)) {
+    }
+    response.body_source = nullptr;
+  }
+  return out;
+}
+
 }  // namespace ddrive::api

@@ -53,8 +53,11 @@ RouteTable RouteTable::standard() {
   add(Method::kPost, "/api/v1/sessions/{id}/stop", "session_stop", handle_stop);
   add(Method::kPost, "/api/v1/sessions/{id}/reset", "session_reset", handle_reset);
   add(Method::kPost, "/api/v1/sessions/{id}/bind", "session_bind", handle_bind);
-  add(Method::kGet, "/api/v1/sessions/{id}/frames", "session_frames", handle_frames);
-  // A long run's file is CPU-bound (about 6 ms a minute of run): off the I/O threads.
+  // Older frames come from the run's record: off the I/O threads.
+  add(Method::kGet, "/api/v1/sessions/{id}/frames", "session_frames", handle_frames, true,
+      StreamKind::kNone, true);
+  // A long run's file is CPU-bound (about 6 ms a minute of run), its older frames read from
+  // the run's record: off the I/O threads.
   add(Method::kGet, "/api/v1/sessions/{id}/mcap", "session_mcap", handle_session_mcap, true,
       StreamKind::kNone, true);
   add(Method::kGet, "/api/v1/sessions/{id}/stream", "session_stream", handle_upgrade_required, true,

@@ -15,6 +15,8 @@
 #include <thread>
 
 #include "allocator.h"
+#include "ddrive/persistence/store.h"
+#include "ddrive/recording/run_recorder.h"
 #include "ddrive/robot/robot_service.h"
 #include "io_pool.h"
 #include "listener.h"
@@ -130,8 +132,15 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--rate-burst", limits.rate_burst, "Burst size of the rate limit")
       ->capture_default_str();
+  app.add_option("--history-window", limits.history_window,
+                 "Seconds of run time a session keeps in memory; older frames are read back "
+                 "from the run's record")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   ddrive::robot::RobotServiceOptions robot_options;
   robot_options.add_flags(app);
+  ddrive::recording::RunRecorderOptions record_options;
+  record_options.add_flags(app);
   CLI11_PARSE(app, argc, argv);
 
   const auto seconds = [](double s) {
@@ -179,11 +188,21 @@ int main(int argc, char** argv) {
       tls->use_private_key_file(config.tls_key, asio::ssl::context::pem);
     }
 
+    // The store, then the recorder that writes every run into it as it goes: both outlive the
+    // sessions (declared first, destroyed last).
+    ddrive::persistence::Store store{fs::path(config.data_dir)};
+    ddrive::recording::RunRecorder recorder(store, record_options);
+    const int interrupted = recorder.start();
     auto state = std::make_shared<ddrive::server::SharedState>(io, config);
-    // Robots: the store, the bridge and their routes (before the route table freezes).
+    state->sessions().set_run_sink(&recorder);
+    auto& context = state->context();
+    context.metrics_text = [base = context.metrics_text, &recorder] {
+      return (base ? base() : std::string()) + recorder.metrics_text();
+    };
+    // Robots: the bridge and their routes (before the route table freezes).
     ddrive::robot::RobotService robots(io, state->sessions(), state->routes(), state->context(),
                                        robot_options);
-    robots.start(config.data_dir);
+    robots.start(store);
     const asio::ip::tcp::endpoint endpoint(asio::ip::make_address(config.bind), config.port);
     state->sessions().set_context_source(
         [&pool]() -> asio::io_context& { return pool.next_session(); });
@@ -204,6 +223,10 @@ int main(int argc, char** argv) {
     std::cout << "ddrive-server listening on " << base << " - dashboard: " << base
               << "/?token=" << config.token << std::endl;
     robots.announce();
+    if (interrupted > 0) {
+      spdlog::warn("{} runs were cut short by the last stop: closed as server_stopped",
+                   interrupted);
+    }
     if (const auto* files = state->static_files()) {
       if (const auto missing = files->missing_packages(); !missing.empty()) {
         spdlog::warn(
@@ -240,6 +263,7 @@ int main(int argc, char** argv) {
     pool.run();
     state->join_workers();
     pool.drain();
+    recorder.stop();  // the runs the shutdown ended, written
     spdlog::info("stopped");
     return 0;
   } catch (const std::exception& e) {

@@ -5,7 +5,9 @@
 
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/post.hpp>
+#include <boost/asio/write.hpp>
 #include <boost/beast/core/stream_traits.hpp>
+#include <boost/beast/http/chunk_encode.hpp>
 #include <boost/beast/http/read.hpp>
 #include <boost/beast/http/write.hpp>
 #include <boost/beast/websocket/rfc6455.hpp>
@@ -255,6 +257,12 @@ void HttpSession<Stream>::send(api::Response&& response, bool keep_alive, int ro
     response_.set(http::field::content_type, response.content_type);
   for (auto& [name, value] : response.headers) response_.set(name, std::move(value));
   response_.keep_alive(keep_alive);
+  if (response.body_source && !head) {
+    const auto latency = std::chrono::steady_clock::now() - started_;
+    state_->metrics().record(route, response.status, latency);
+    send_stream(std::move(response), keep_alive);
+    return;
+  }
   if (head) {
     response_.content_length(response.body.size());
   } else {
@@ -272,6 +280,94 @@ void HttpSession<Stream>::send(api::Response&& response, bool keep_alive, int ro
       stream_, response_,
       [self = this->shared_from_this(), keep_alive](
           const boost::system::error_code& ec, std::size_t) { self->on_write(ec, keep_alive); });
+}
+
+template <class Stream>
+void HttpSession<Stream>::send_stream(api::Response&& response, bool keep_alive) {
+  stream_header_ = {};
+  stream_header_.version(11);
+  stream_header_.result(response_.result());
+  for (const auto& field : response_) stream_header_.set(field.name_string(), field.value());
+  stream_header_.keep_alive(keep_alive);
+  stream_header_.chunked(true);
+  response_ = {};
+  source_ = std::move(response.body_source);
+  piece_ = std::move(response.body);
+  stream_serializer_.emplace(stream_header_);
+  // Each write gets the read timeout as its deadline: a client that stops reading is cut.
+  beast::get_lowest_layer(stream_).expires_after(state_->limits().read_timeout);
+  http::async_write_header(stream_, *stream_serializer_,
+                           [self = this->shared_from_this(), keep_alive](
+                               const boost::system::error_code& ec, std::size_t) {
+                             if (ec) {
+                               self->do_close();
+                               return;
+                             }
+                             if (!self->piece_.empty()) {
+                               self->on_piece(true, false, keep_alive);
+                             } else {
+                               self->do_next_piece(keep_alive);
+                             }
+                           });
+}
+
+template <class Stream>
+void HttpSession<Stream>::do_next_piece(bool keep_alive) {
+  // The source reads the store: on the workers, then back here to write.
+  asio::post(state_->workers(), [self = this->shared_from_this(), keep_alive] {
+    bool more = false;
+    bool failed = false;
+    self->piece_.clear();
+    try {
+      constexpr std::size_t kPieceBytes = 64 * 1024;
+      do {
+        more = self->source_(self->piece_);
+      } while (more && self->piece_.size() < kPieceBytes);
+    } catch (const std::exception& e) {
+      spdlog::warn("http {}: a streamed response was cut short: {}", self->client_, e.what());
+      failed = true;
+    }
+    asio::post(self->stream_.get_executor(),
+               [self, more, failed, keep_alive] { self->on_piece(more, failed, keep_alive); });
+  });
+}
+
+template <class Stream>
+void HttpSession<Stream>::on_piece(bool more, bool failed, bool keep_alive) {
+  if (failed) {
+    source_ = nullptr;
+    do_close();  // the client sees the chunked body end without its last chunk
+    return;
+  }
+  beast::get_lowest_layer(stream_).expires_after(state_->limits().read_timeout);
+  const auto self = this->shared_from_this();
+  if (!piece_.empty()) {
+    asio::async_write(stream_, http::make_chunk(asio::buffer(piece_)),
+                      [self, more, keep_alive](const boost::system::error_code& ec, std::size_t) {
+                        self->piece_.clear();
+                        if (ec) {
+                          self->source_ = nullptr;
+                          self->do_close();
+                          return;
+                        }
+                        if (more) {
+                          self->do_next_piece(keep_alive);
+                        } else {
+                          self->on_piece(false, false, keep_alive);
+                        }
+                      });
+    return;
+  }
+  if (more) {
+    do_next_piece(keep_alive);
+    return;
+  }
+  source_ = nullptr;
+  asio::async_write(stream_, http::make_chunk_last(),
+                    [self, keep_alive](const boost::system::error_code& ec, std::size_t) {
+                      self->stream_serializer_.reset();
+                      self->on_write(ec, keep_alive);
+                    });
 }
 
 template <class Stream>

@@ -6,8 +6,10 @@
 #include <boost/asio/ssl/context.hpp>
 #include <boost/beast/core/flat_buffer.hpp>
 #include <boost/beast/core/tcp_stream.hpp>
+#include <boost/beast/http/empty_body.hpp>
 #include <boost/beast/http/message.hpp>
 #include <boost/beast/http/parser.hpp>
+#include <boost/beast/http/serializer.hpp>
 #include <boost/beast/http/string_body.hpp>
 #include <boost/beast/ssl/ssl_stream.hpp>
 #include <memory>
@@ -51,6 +53,11 @@ class HttpSession final : public Connection,
   bool upgrade(int route, std::shared_ptr<TrackingSession> session, api::FleetView view,
                bool foxglove);
   void send(api::Response&& response, bool keep_alive, int route);
+  // A body from a source: the header with chunked encoding, then each piece the source makes
+  // on the workers, written as one chunk, one write in flight.
+  void send_stream(api::Response&& response, bool keep_alive);
+  void do_next_piece(bool keep_alive);
+  void on_piece(bool more, bool failed, bool keep_alive);
   void send_error(int status, const char* detail);
   void on_write(const boost::system::error_code& ec, bool keep_alive);
   void do_close();
@@ -62,6 +69,11 @@ class HttpSession final : public Connection,
   boost::beast::flat_buffer buffer_;
   std::optional<boost::beast::http::request_parser<boost::beast::http::string_body>> parser_;
   boost::beast::http::response<boost::beast::http::string_body> response_;
+  api::BodySource source_;  // the streamed body's
+  std::string piece_;       // the chunk being written
+  boost::beast::http::response<boost::beast::http::empty_body> stream_header_;
+  std::optional<boost::beast::http::response_serializer<boost::beast::http::empty_body>>
+      stream_serializer_;
   std::chrono::steady_clock::time_point started_;
   bool first_ = true;
   bool registered_ = false;

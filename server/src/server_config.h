@@ -20,10 +20,11 @@ struct Limits {
   std::chrono::milliseconds ws_stuck_timeout{5000};  // at the cap this long -> disconnected
   std::chrono::milliseconds ws_idle_timeout{30000};  // ping after this, close if no pong
   std::size_t max_sessions = 1000;                   // -> 429 beyond
-  long max_session_steps = 400000;                   // duration / dt of one session -> 422 beyond
-  long max_batch_steps = 200000;                     // POST /simulate -> 422 beyond
-  double rate_limit = 500.0;                         // [requests/s] per client address, 0 = off
-  double rate_burst = 1000.0;                        // [requests] bucket size
+  long max_session_steps = 1728000;  // duration / dt of one session (24 h at Ts) -> 422 beyond
+  long max_batch_steps = 200000;     // POST /simulate -> 422 beyond
+  double history_window = 600.0;     // [s] of run time a session keeps in memory; older: the record
+  double rate_limit = 500.0;         // [requests/s] per client address, 0 = off
+  double rate_burst = 1000.0;        // [requests] bucket size
 };
 
 struct ServerConfig {

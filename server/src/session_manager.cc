@@ -1,6 +1,7 @@
 #include "session_manager.h"
 
 #include <boost/asio/post.hpp>
+#include <cmath>
 #include <cstdio>
 
 #include "ddrive/api/json_input.h"
@@ -74,9 +75,12 @@ api::SessionSnapshot SessionManager::create(const RunConfig& config) {
     if (context_source_) context = &context_source_();
   }
   // Built outside the registry's lock: a config the controller rejects throws here.
-  auto session = std::make_shared<TrackingSession>(*context, id, config,
-                                                   std::make_unique<SimulatedPlant>(config), *this,
-                                                   limits_.max_session_steps);
+  // The window in steps of this config's dt, at least one step.
+  const long window_steps =
+      std::max(1L, std::lround(limits_.history_window / std::max(config.dt, 1e-6)));
+  auto session = std::make_shared<TrackingSession>(
+      *context, id, config, std::make_unique<SimulatedPlant>(config), *this,
+      limits_.max_session_steps, run_sink_, window_steps);
   api::SessionSnapshot snapshot = session->snapshot(true);
   {
     std::lock_guard lock(mutex_);

@@ -59,6 +59,9 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
   // An in-process listener of runs ending and of the stop-all latch (the robot service).
   // Set before start().
   void set_observer(std::shared_ptr<SessionObserver> observer) { observer_ = std::move(observer); }
+  // Where new sessions record their runs as they go (the run recorder); set before start().
+  // Without one, a session keeps its whole run in memory.
+  void set_run_sink(RunSink* sink) { run_sink_ = sink; }
   // Where new sessions run (e.g. IoPool::next); without it, on the constructor's context.
   void set_context_source(std::function<boost::asio::io_context&()> source);
   void publish_event(std::string_view event, const nlohmann::json& fields);
@@ -100,6 +103,7 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
   std::mt19937_64 ids_;
   PlantFactory plant_factory_;
   std::shared_ptr<SessionObserver> observer_;
+  RunSink* run_sink_ = nullptr;
   std::function<boost::asio::io_context&()> context_source_;
   bool stopped_ = false;
 

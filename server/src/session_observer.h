@@ -4,17 +4,16 @@
 
 #include <memory>
 #include <string_view>
-#include <vector>
 
 #include "ddrive/api/registry.h"
 
 namespace ddrive::server {
 
-// A run as it ended: the session's snapshot with its metrics and every frame, taken at the
-// state change, so that a delete or a reset right after it does not change what is recorded.
+// A run as it ended: the session's snapshot with its metrics, taken at the state change, so
+// that a delete or a reset right after it does not change what is heard. (The run's frames
+// are in its record: the run recorder writes them as they come.)
 struct EndedRun {
   api::SessionSnapshot snapshot;
-  std::vector<Frame> frames;
 };
 
 class SessionObserver {

@@ -25,6 +25,8 @@ constexpr std::size_t kFrameMessageBytes = 800;  // a frame message: 480-770 cha
 constexpr int kMaxBatch = 64;  // steps per turn at rate "max", so other sessions get theirs
 // Timer deadlines at 1x..10x round up to this grid, so sessions' timers share wake-ups.
 constexpr std::chrono::milliseconds kTimerGrid{2};
+// How long a session at rate "max" waits for a backlogged recorder before stepping again.
+constexpr std::chrono::milliseconds kRecordBackoff{2};
 
 void check_steps(const RunConfig& config, long max_steps) {
   const double steps = std::round(config.duration / config.dt);
@@ -40,7 +42,7 @@ void check_steps(const RunConfig& config, long max_steps) {
 
 TrackingSession::TrackingSession(asio::io_context& io, std::string id, const RunConfig& config,
                                  std::unique_ptr<Plant> plant, SessionEvents& events,
-                                 long max_steps)
+                                 long max_steps, RunSink* sink, long window_steps)
     : io_(io),
       executor_(io.get_executor()),
       timer_(executor_),
@@ -48,7 +50,9 @@ TrackingSession::TrackingSession(asio::io_context& io, std::string id, const Run
       events_(events),
       max_steps_(max_steps),
       config_(config),
-      plant_(std::move(plant)) {
+      plant_(std::move(plant)),
+      sink_(sink),
+      window_steps_(sink ? window_steps : 0) {
   check_steps(config_, max_steps_);
   set_config_json_locked();
   rebuild_locked();
@@ -65,6 +69,8 @@ void TrackingSession::rebuild_locked() {
   plant_->reset(config_);
   frames_.clear();
   frames_.shrink_to_fit();
+  first_step_ = 0;
+  tape_.reset();
   latest_.reset();
   metrics_.reset();
   metrics_step_ = -1;
@@ -79,7 +85,7 @@ TrackingSession::Clock::duration TrackingSession::period_locked() const {
 }
 
 std::shared_ptr<const std::string> TrackingSession::metrics_locked() {
-  const long step = static_cast<long>(frames_.size());
+  const long step = steps_locked();
   if (!metrics_ || metrics_step_ != step) {
     RunMetrics metrics = controller_->metrics();
     if (fault_) metrics.stop_reason = StopReason::kFault;
@@ -99,7 +105,7 @@ api::SessionSnapshot TrackingSession::snapshot_locked(bool with_metrics) {
   out.mode = config_.mode;
   out.plant = plant_->kind();
   out.robot = plant_->robot_id();
-  out.step = static_cast<long>(frames_.size());
+  out.step = steps_locked();
   out.total_steps = controller_->total_steps();
   out.stop_reason = fault_ ? StopReason::kFault : controller_->stop_reason();
   out.fault = fault_;
@@ -146,7 +152,6 @@ void TrackingSession::set_state_locked(SessionState state) {
   if (ended) {
     run = std::make_shared<EndedRun>();
     run->snapshot = snapshot_locked(true);
-    run->frames.assign(frames_.begin(), frames_.end());
   }
   std::string message;
   api::append_state_message(message, ended ? run->snapshot : snapshot_locked(false));
@@ -160,6 +165,37 @@ void TrackingSession::end_run_locked(SessionState state) {
   metrics_.reset();  // the stop reason changes without a step
   plant_->halt();
   set_state_locked(state);
+  end_tape_locked(api::state_name(state), false);
+}
+
+void TrackingSession::begin_tape_locked() {
+  if (!sink_ || tape_) return;
+  RunStart start;
+  start.session_id = id_;
+  start.robot_id = plant_->robot_id();
+  start.plant = std::string(plant_->kind());
+  start.config_json = config_json_;
+  start.started_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
+                         std::chrono::system_clock::now().time_since_epoch())
+                         .count();
+  try {
+    tape_ = sink_->begin(std::move(start));
+  } catch (...) {  // out of memory: the run goes on unrecorded, every frame kept
+  }
+}
+
+void TrackingSession::end_tape_locked(std::string_view state, bool server_stopped) {
+  if (!tape_) return;
+  tape_->end(state, metrics_locked(), steps_locked(), server_stopped);
+}
+
+void TrackingSession::trim_locked() {
+  if (!tape_ || window_steps_ <= 0) return;
+  const long settled = tape_->settled_steps();
+  while (static_cast<long>(frames_.size()) > window_steps_ && first_step_ < settled) {
+    frames_.pop_front();
+    ++first_step_;
+  }
 }
 
 void TrackingSession::fault_locked(std::string reason) {
@@ -188,7 +224,22 @@ api::SessionSnapshot TrackingSession::patch(const nlohmann::json& patch) {
   auto controller = std::make_unique<Controller>(next);
   if (state_ == SessionState::kPaused) {
     // Replay the measured poses so the new controller stands where the old one stopped
-    // (step, waypoint, metrics); the new weights apply from the next step.
+    // (step, waypoint, metrics); the new weights apply from the next step. The frames before
+    // the window come back from the record.
+    if (first_step_ > 0) {
+      if (!tape_) throw ApiError(409, "the run's older frames are not recorded");
+      long expected = 0;
+      tape_->visit(0, first_step_, [&](long step, std::string_view json) {
+        const std::optional<Frame> frame = api::decode_frame_json(json);
+        if (!frame || step != expected) return false;
+        controller->update(Pose{frame->x, frame->y, frame->theta}, frame->true_pose);
+        ++expected;
+        return true;
+      });
+      if (expected != first_step_) {
+        throw ApiError(409, "the record lacks frames of this run: its config cannot change");
+      }
+    }
     for (const Frame& frame : frames_) {
       controller->update(Pose{frame.x, frame.y, frame.theta}, frame.true_pose);
     }
@@ -220,6 +271,7 @@ api::SessionSnapshot TrackingSession::control(api::Command command, api::Rate ra
       if (plant_->real_time() && rate.factor != 1)
         throw ApiError(422, "a robot runs in real time: the rate must be 1", "/rate");
       rate_ = rate;
+      begin_tape_locked();
       if (state_ != SessionState::kRunning) set_state_locked(SessionState::kRunning);
       start_loop_locked();
       break;
@@ -229,6 +281,8 @@ api::SessionSnapshot TrackingSession::control(api::Command command, api::Rate ra
       ++generation_;
       plant_->halt();  // a robot stands still while paused
       set_state_locked(SessionState::kPaused);
+      // The frames so far go to disk with the next batch, though no step follows to ask.
+      if (tape_) tape_->set_metrics(controller_->metrics(), steps_locked());
       break;
     case api::Command::kStop:
       if (api::is_terminal(state_))
@@ -237,7 +291,10 @@ api::SessionSnapshot TrackingSession::control(api::Command command, api::Rate ra
       break;
     case api::Command::kReset: {
       ++generation_;
-      if (state_ == SessionState::kRunning || state_ == SessionState::kPaused) plant_->halt();
+      if (state_ == SessionState::kRunning || state_ == SessionState::kPaused) {
+        plant_->halt();
+        end_tape_locked("stopped", false);
+      }
       rebuild_locked();
       state_ = SessionState::kCreated;
       broadcast_locked(hello_locked(), false);
@@ -259,11 +316,37 @@ api::SessionSnapshot TrackingSession::bind(std::unique_ptr<Plant> plant) {
 }
 
 std::vector<Frame> TrackingSession::frames(long from, long to) {
+  std::vector<Frame> out;
+  std::shared_ptr<RunTape> tape;
+  long first = 0;
+  {
+    std::lock_guard lock(mutex_);
+    const long size = steps_locked();
+    from = std::clamp(from, 0L, size);
+    to = std::clamp(to, from, size);
+    first = first_step_;
+    const long begin = std::max(from, first) - first;
+    const long end = std::max(to, first) - first;
+    if (from >= first) return {frames_.begin() + begin, frames_.begin() + end};
+    out.assign(frames_.begin() + begin, frames_.begin() + end);
+    tape = tape_;
+  }
+  // Older than the window: from the record, outside the session's lock.
+  std::vector<Frame> older;
+  if (tape) {
+    older.reserve(static_cast<std::size_t>(std::min(to, first) - from));
+    tape->visit(from, std::min(to, first), [&older](long, std::string_view json) {
+      if (std::optional<Frame> frame = api::decode_frame_json(json)) older.push_back(*frame);
+      return true;
+    });
+  }
+  older.insert(older.end(), out.begin(), out.end());
+  return older;
+}
+
+long TrackingSession::frames_in_memory() {
   std::lock_guard lock(mutex_);
-  const long size = static_cast<long>(frames_.size());
-  from = std::clamp(from, 0L, size);
-  to = std::clamp(to, from, size);
-  return {frames_.begin() + from, frames_.begin() + to};
+  return static_cast<long>(frames_.size());
 }
 
 std::shared_ptr<const std::string> TrackingSession::hello_locked() {
@@ -303,6 +386,7 @@ void TrackingSession::shutdown(std::uint16_t close_code, bool deleted) {
     if (!api::is_terminal(state_)) {
       ++generation_;
       plant_->halt();
+      if (state_ != SessionState::kCreated) end_tape_locked("stopped", !deleted);
       state_ = SessionState::kStopped;
     }
     closed_ = true;
@@ -320,7 +404,7 @@ void TrackingSession::shutdown(std::uint16_t close_code, bool deleted) {
 void TrackingSession::start_loop_locked() {
   ++generation_;
   anchor_time_ = Clock::now();
-  anchor_step_ = static_cast<long>(frames_.size());
+  anchor_step_ = steps_locked();
   asio::post(executor_,
              [self = shared_from_this(), generation = generation_] { self->run(generation); });
 }
@@ -347,6 +431,7 @@ void TrackingSession::step_locked() {
     return;
   }
   plant_->apply(frame, config_);
+  const long step = steps_locked();
   frames_.push_back(frame);
   constexpr std::uint32_t kRecentMask = (std::uint32_t{1} << api::kRecentSteps) - 1;
   recent_bits_ = ((recent_bits_ << 1) | (frame.saturated ? 1U : 0U)) & kRecentMask;
@@ -357,6 +442,11 @@ void TrackingSession::step_locked() {
   std::shared_ptr<std::string> message = make_message(kFrameMessageBytes);
   api::append_frame_message(*message, frame);
   latest_ = std::move(message);
+  if (tape_) {
+    tape_->append(step, api::frame_in_message(*latest_));
+    if (tape_->wants_metrics()) tape_->set_metrics(controller_->metrics(), step + 1);
+    trim_locked();
+  }
   broadcast_locked(latest_, true);
   events_.on_steps(1);
   // A faulted controller has returned above, so a stop here is the duration or the goal.
@@ -367,6 +457,18 @@ void TrackingSession::run(std::uint64_t generation) {
   std::unique_lock lock(mutex_);
   if (generation != generation_ || state_ != SessionState::kRunning) return;
   if (rate_.is_max()) {
+    if (tape_ && tape_->backlogged()) {
+      // As fast as the recording goes: the writer catches up before more frames queue. It
+      // writes the frames that metrics cover: answer its request now, not at the next step.
+      if (tape_->wants_metrics()) tape_->set_metrics(controller_->metrics(), steps_locked());
+      lock.unlock();
+      timer_.expires_after(kRecordBackoff);
+      timer_.async_wait(
+          [self = shared_from_this(), generation](const boost::system::error_code& ec) {
+            if (!ec) self->on_timer(generation);
+          });
+      return;
+    }
     for (int i = 0; i < kMaxBatch && generation == generation_; ++i) step_locked();
     if (generation == generation_) {
       asio::post(executor_, [self = shared_from_this(), generation] { self->run(generation); });
@@ -375,7 +477,7 @@ void TrackingSession::run(std::uint64_t generation) {
   }
   step_locked();
   if (generation != generation_) return;
-  const long next = static_cast<long>(frames_.size()) - anchor_step_;
+  const long next = steps_locked() - anchor_step_;
   const Clock::duration period = period_locked();
   auto deadline = anchor_time_ + next * period;
   if (period >= 5 * kTimerGrid) {

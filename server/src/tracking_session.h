@@ -18,6 +18,7 @@
 
 #include "ddrive/api/registry.h"
 #include "plant.h"
+#include "run_sink.h"
 #include "session_observer.h"
 #include "stream_subscriber.h"
 
@@ -40,8 +41,12 @@ class SessionEvents {
 class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
  public:
   // @throws ConfigError for a config the controller rejects.
+  // With a `sink`, each run is recorded as it goes and the session keeps at least its last
+  // `window_steps` frames in memory (those not yet on disk too); older frames are read back
+  // from the record. Without one (or with window_steps 0) it keeps every frame.
   TrackingSession(boost::asio::io_context& io, std::string id, const RunConfig& config,
-                  std::unique_ptr<Plant> plant, SessionEvents& events, long max_steps);
+                  std::unique_ptr<Plant> plant, SessionEvents& events, long max_steps,
+                  RunSink* sink = nullptr, long window_steps = 0);
 
   const std::string& id() const { return id_; }
   // The context the run loop runs on: a stream client does best on the same one.
@@ -58,7 +63,11 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   api::SessionSnapshot control(api::Command command, api::Rate rate, bool estop_engaged);
   // Replaces the plant (a robot binding); only while created. @throws ApiError 409.
   api::SessionSnapshot bind(std::unique_ptr<Plant> plant);
+  // Frames with from <= step < to: the window's from memory, older ones from the record.
+  // @throws std::exception when the record cannot be read.
   std::vector<Frame> frames(long from, long to);
+  // Frames held in memory (the window), for tests and /metrics.
+  long frames_in_memory();
 
   // Adds a stream client and queues its hello (config and every frame so far) atomically
   // with respect to steps: the client sees every step exactly once.
@@ -83,6 +92,11 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   void rebuild_locked();          // new controller and plant state for config_, no frames
   void set_config_json_locked();  // config_json_ and feasibility_json_ for config_
   void step_locked();
+  long steps_locked() const { return first_step_ + static_cast<long>(frames_.size()); }
+  // Forgets the frames beyond the window that the record holds.
+  void trim_locked();
+  void begin_tape_locked();
+  void end_tape_locked(std::string_view state, bool server_stopped);
   void start_loop_locked();
   void broadcast_locked(const std::shared_ptr<const std::string>& message, bool droppable);
   std::shared_ptr<const std::string> hello_locked();
@@ -115,6 +129,10 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   // together allocate theirs at the same step too (p99 at 2,000 sessions 28-31 ms against
   // 8-14 ms, measured).
   std::deque<Frame> frames_;
+  long first_step_ = 0;  // the step of frames_.front(): those before are in the record only
+  RunSink* const sink_;
+  const long window_steps_;
+  std::shared_ptr<RunTape> tape_;  // the run's record, from its first start until a reset
   std::shared_ptr<const std::string> latest_;  // {"type":"frame","frame":{...}}
   std::shared_ptr<const std::string> metrics_;
   long metrics_step_ = -1;         // frames_.size() when metrics_ was made

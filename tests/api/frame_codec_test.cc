@@ -95,6 +95,34 @@ TEST(FrameCodec, TheMpcFieldsFollowInJsonAndCsv) {
   EXPECT_EQ(frame_to_json(frame)["mpc_iterations"], 4);
 }
 
+// A record's frames are read back from their JSON: the same frame, bit for bit (the text
+// keeps the shortest digits that round-trip), so its CSV row is the same too.
+TEST(FrameCodec, JsonReadsBackTheSameFrame) {
+  for (const int variant : {0, 1, 2}) {
+    Frame frame = sample_frame();
+    frame.measured_left = 1.0 / 3.0;
+    if (variant >= 1) frame.true_pose = Pose{1.5, -0.25, 0.1 + 0.2};
+    if (variant == 2) frame.mpc = Frame::Mpc{7, true};
+    std::string json;
+    append_frame_json(json, frame);
+    const std::optional<Frame> back = decode_frame_json(json);
+    ASSERT_TRUE(back.has_value());
+    std::string again;
+    append_frame_json(again, *back);
+    EXPECT_EQ(again, json);
+    std::string row;
+    std::string row_back;
+    append_frame_csv(row, frame);
+    append_frame_csv(row_back, *back);
+    EXPECT_EQ(row_back, row);
+    EXPECT_EQ(back->measured_left, frame.measured_left);
+    EXPECT_EQ(back->k, frame.k);
+    EXPECT_EQ(back->mpc.has_value(), frame.mpc.has_value());
+  }
+  EXPECT_FALSE(decode_frame_json("{\"step\":1}").has_value());
+  EXPECT_FALSE(decode_frame_json("not json").has_value());
+}
+
 TEST(FrameCodec, NeverWritesInvalidNumbers) {
   Frame frame = sample_frame();
   frame.x = std::nan("");

@@ -32,7 +32,9 @@ class RestApi : public ::testing::Test {
     request.body = body;
     request.accept = accept;
     request.authorization = authorization;
-    return routes_.dispatch(request, context_).response;
+    Response response = routes_.dispatch(request, context_).response;
+    response.body = drain_body(response);  // a streamed body, whole
+    return response;
   }
   json call_json(Method method, std::string_view target, std::string_view body = {}) {
     last_ = call(method, target, body);

@@ -33,3 +33,10 @@ target_link_libraries(ddrive_bench_mcap PRIVATE ddrive_api benchmark::benchmark 
 # 300 scorecards of the base.
 add_executable(ddrive_bench_tune tune_bench.cc)
 target_link_libraries(ddrive_bench_tune PRIVATE ddrive_api benchmark::benchmark ddrive_warnings)
+# The run recorder: CPU per frame recorded (the writer thread's included) against a control
+# step and its frame's JSON, in the same run.
+if(DDRIVE_BUILD_SERVER)
+  add_executable(ddrive_bench_recording recording_bench.cc)
+  target_link_libraries(ddrive_bench_recording PRIVATE ddrive_recording benchmark::benchmark
+    ddrive_warnings)
+endif()

@@ -248,6 +248,137 @@ TEST_F(PersistenceTest, KeepsOnlyTheNewestRunsWithTheirFrames) {
   EXPECT_TRUE(store.run_frames(ids[1]).empty());
 }
 
+// --- runs recorded as they go --------------------------------------------------------------
+
+// `count` frames from `first`, one a line, as the recorder writes a chunk.
+RunChunk chunk(std::int64_t run, std::int64_t first, std::int64_t count) {
+  RunChunk c{run, first, count, {}};
+  for (std::int64_t step = first; step < first + count; ++step) {
+    c.lines += "{\"step\":" + std::to_string(step) + "}\n";
+  }
+  return c;
+}
+
+RunRecord recorded(const std::string& session) {
+  RunRecord r;
+  r.session_id = session;
+  r.config_json = "{\"mode\":\"trajectory\"}";
+  r.plant = "ideal";
+  r.started_ms = 1000;
+  return r;
+}
+
+TEST_F(PersistenceTest, ChunkedRunsReadBackFrameByFrameAcrossChunks) {
+  Store store(dir_);
+  const std::int64_t id = store.open_run(recorded("s-1"));
+  EXPECT_EQ(store.run(id)->state, "running");
+  RunBatch batch;
+  batch.now_ms = 2000;
+  batch.chunks = {chunk(id, 0, 5), chunk(id, 5, 3), chunk(id, 10, 2)};  // 8, 9 lost
+  batch.updates = {{id, std::string("{\"steps\":12}"), std::nullopt, std::nullopt,
+                    std::string("a write failed")}};
+  store.commit_batch(batch);
+  const auto run = store.run(id);
+  ASSERT_TRUE(run);
+  EXPECT_EQ(run->frame_count, 10);  // 5 + 3 + 2
+  EXPECT_EQ(run->incomplete, "a write failed");
+  EXPECT_EQ(run->metrics_json, "{\"steps\":12}");
+  // Steps 4..10: across three chunks and the gap.
+  const auto some = store.run_frames(id, 4, 10);
+  std::vector<std::int64_t> steps;
+  for (const auto& f : some) {
+    steps.push_back(f.step);
+    EXPECT_EQ(f.frame_json, "{\"step\":" + std::to_string(f.step) + "}");
+  }
+  EXPECT_EQ(steps, (std::vector<std::int64_t>{4, 5, 6, 7, 10}));
+  EXPECT_EQ(store.run_frames(id).size(), 10u);
+  // A reason once given is kept; a later batch ends the run.
+  RunBatch end;
+  end.now_ms = 3000;
+  end.updates = {{id, std::string("{\"steps\":12,\"stop_reason\":\"duration\"}"),
+                  std::string("finished"), 2990, std::string("another reason")}};
+  store.commit_batch(end);
+  EXPECT_EQ(store.run(id)->incomplete, "a write failed");
+  EXPECT_EQ(store.run(id)->state, "finished");
+  EXPECT_EQ(store.run(id)->ended_ms, 2990);
+  EXPECT_EQ(store.integrity_check(), "ok");
+}
+
+TEST_F(PersistenceTest, RunsCutByACrashCloseAsServerStoppedWithTheirLastMetrics) {
+  std::int64_t id = 0;
+  {
+    Store store(dir_);
+    id = store.open_run(recorded("s-1"));
+    RunBatch batch;
+    batch.now_ms = 5000;
+    batch.chunks = {chunk(id, 0, 40)};
+    batch.updates = {{id, std::string("{\"steps\":40,\"stop_reason\":\"none\"}"), {}, {}, {}}};
+    store.commit_batch(batch);
+  }  // the process "dies": the run is still running
+  Store store(dir_);
+  EXPECT_EQ(store.close_interrupted_runs(), 1);
+  EXPECT_EQ(store.close_interrupted_runs(), 0);
+  const auto run = store.run(id);
+  ASSERT_TRUE(run);
+  EXPECT_EQ(run->state, "stopped");
+  EXPECT_EQ(run->ended_ms, 5000);  // its last batch's time
+  EXPECT_EQ(run->frame_count, 40);
+  EXPECT_NE(run->metrics_json.find("\"stop_reason\":\"server_stopped\""), std::string::npos);
+  EXPECT_NE(run->metrics_json.find("\"steps\":40"), std::string::npos);
+}
+
+TEST_F(PersistenceTest, RetentionDropsTheOldestEndedRunsByCountAndBytes) {
+  Store store(dir_);
+  std::vector<std::int64_t> ids;
+  for (int i = 0; i < 6; ++i) {
+    ids.push_back(store.open_run(recorded("s-" + std::to_string(i))));
+    RunBatch batch;
+    batch.chunks = {chunk(ids.back(), 0, 100)};
+    // Run 0 keeps running: it is never deleted while recording.
+    if (i > 0) batch.updates = {{ids.back(), std::string("{}"), std::string("finished"), 1, {}}};
+    store.commit_batch(batch);
+  }
+  const std::int64_t per_run = store.run(ids[1])->bytes;
+  EXPECT_EQ(per_run, 10 * 11 + 90 * 12);  // "{"step":N}\n": 11 B for N < 10, 12 up to 99
+  // At most 4 runs: the oldest ended ones (1 and 2) go, the running one stays.
+  store.commit_batch({}, {4, 0});
+  std::vector<std::string> kept;
+  for (const auto& r : store.runs()) kept.push_back(r.session_id);
+  EXPECT_EQ(kept, (std::vector<std::string>{"s-5", "s-4", "s-3", "s-0"}));
+  EXPECT_TRUE(store.run_frames(ids[1]).empty());
+  // At most 2.5 runs' bytes: 3 and 4 go (s-0, running, and s-5 stay: 2 runs' bytes).
+  store.commit_batch({}, {0, per_run * 5 / 2});
+  kept.clear();
+  for (const auto& r : store.runs()) kept.push_back(r.session_id);
+  EXPECT_EQ(kept, (std::vector<std::string>{"s-5", "s-0"}));
+  EXPECT_EQ(store.recorded_bytes(), 2 * per_run);
+  EXPECT_EQ(store.integrity_check(), "ok");
+}
+
+TEST_F(PersistenceTest, AFullDatabaseFailsTheWholeBatchAndKeepsTheRecordConsistent) {
+  Store store(dir_);
+  const std::int64_t id = store.open_run(recorded("s-1"));
+  RunBatch first;
+  first.chunks = {chunk(id, 0, 10)};
+  store.commit_batch(first);
+  store.limit_pages_for_test(1);  // SQLite's own "database or disk is full"
+  RunBatch big;
+  big.chunks = {chunk(id, 10, 20000)};  // far more than a page
+  try {
+    store.commit_batch(big);
+    ADD_FAILURE() << "the batch fit";
+  } catch (const SqliteError& e) {
+    EXPECT_EQ(e.code() & 0xff, SQLITE_FULL) << e.what();
+  }
+  // Nothing of the failed batch: the count and the frames agree.
+  EXPECT_EQ(store.run(id)->frame_count, 10);
+  EXPECT_EQ(store.run_frames(id).size(), 10u);
+  store.limit_pages_for_test(0);
+  store.commit_batch(big);
+  EXPECT_EQ(store.run(id)->frame_count, 20010);
+  EXPECT_EQ(store.integrity_check(), "ok");
+}
+
 TEST_F(PersistenceTest, RunsAreFilteredByModePlantAndRobotNewestFirst) {
   Store store(dir_);
   struct Row {

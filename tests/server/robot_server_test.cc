@@ -147,8 +147,11 @@ TEST(RobotServer, CalibratesSurvivesKill9AndTracksTheSinePathOnTheRobot) {
       metrics["mean_error"].get<double>());
   EXPECT_EQ(metrics["waypoints_reached"], metrics["waypoint_count"]);
   EXPECT_GT(metrics["waypoint_count"].get<int>(), 10);
-  // The run is recorded with its frames.
-  ASSERT_TRUE(eventually([&] { return !server.get_json("/api/v1/runs")["runs"].empty(); }));
+  // The run is recorded with its frames (as it went; its end with the next batch).
+  ASSERT_TRUE(eventually([&] {
+    const json runs = server.get_json("/api/v1/runs")["runs"];
+    return !runs.empty() && runs[0]["state"] != "running";
+  }));
   const json run = server.get_json("/api/v1/runs")["runs"][0];
   EXPECT_EQ(run["session"], id);
   EXPECT_EQ(run["robot"], "cal-1");
@@ -302,7 +305,7 @@ TEST_F(RobotSafety, ALinkDropFaultsTheSessionAndTheRobotComesBackStopped) {
   ASSERT_TRUE(eventually([&] {
     const json runs = server_->get_json("/api/v1/runs");
     for (const json& record : runs["runs"]) {
-      if (record["session"] == a) run = record;
+      if (record["session"] == a && record["state"] != "running") run = record;
     }
     return run.is_object();
   }));

@@ -281,7 +281,22 @@ inline HttpResponse http(std::uint16_t port, const std::string& method, const st
   response.status = std::stoi(raw.substr(9, 3));
   response.headers = raw.substr(0, end);
   response.body = raw.substr(end + 4);
-  // Chunked bodies do not come from ddrive-server's JSON routes; strip a trailing newline.
+  if (response.headers.find("Transfer-Encoding: chunked") != std::string::npos ||
+      response.headers.find("transfer-encoding: chunked") != std::string::npos) {
+    // A streamed body: SIZE CRLF DATA CRLF ... 0 CRLF CRLF.
+    std::string decoded;
+    std::size_t at = 0;
+    while (at < response.body.size()) {
+      const std::size_t line_end = response.body.find("\r\n", at);
+      if (line_end == std::string::npos) break;
+      const std::size_t size = std::stoul(response.body.substr(at, line_end - at), nullptr, 16);
+      if (size == 0) break;
+      decoded += response.body.substr(line_end + 2, size);
+      at = line_end + 2 + size + 2;
+    }
+    response.body = std::move(decoded);
+  }
+  // Strip a trailing newline (the line reader's).
   while (!response.body.empty() && response.body.back() == '\n') response.body.pop_back();
   return response;
 }

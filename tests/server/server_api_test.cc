@@ -1,5 +1,6 @@
 // The real ddrive-server over loopback: lifecycle, streams, bad input, token/Host/Origin,
 // static files.
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <iterator>
@@ -417,7 +418,7 @@ TEST(Server, SummariesCarryTheSaturationSharesAndRunsAreListedWithTheirPlant) {
   json runs;
   ASSERT_TRUE(eventually([&] {
     runs = client.get("/api/v1/runs").json_body()["runs"];
-    return runs.size() == 1;
+    return runs.size() == 1 && runs[0]["state"] != "running";
   }));
   EXPECT_EQ(runs[0]["session"], id);
   EXPECT_EQ(runs[0]["plant"], "constrained");
@@ -458,7 +459,10 @@ TEST(Server, ARunDeletedOrResetAsItEndsIsRecordedAsItEnded) {
   ASSERT_TRUE(eventually([&] {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));  // each list reads the store
     runs = client.get("/api/v1/runs").json_body()["runs"];
-    return runs.size() == 3;
+    // Listed from their first batch on: each record's end comes with a later one.
+    return runs.size() == 3 && std::all_of(runs.begin(), runs.end(), [](const json& run) {
+             return run["state"] != "running";
+           });
   })) << runs.dump();
   for (const json& run : runs) {
     // 1 s at dt 0.05 is 20 frames; 600 s is 12,000.

@@ -28,7 +28,8 @@ async function recorded(config, { robot = null, rate = 'max' } = {}) {
   if (robot) assert.equal((await rest(server, 'POST', `/api/v1/sessions/${id}/bind`, { robot })).status, 200);
   assert.equal((await rest(server, 'POST', `/api/v1/sessions/${id}/start`, { rate })).status, 200);
   for (let i = 0; i < 600; i++) {
-    const run = (await rest(server, 'GET', '/api/v1/runs')).json.runs.find((r) => r.session === id);
+    // Listed from its first batch on: the record with its end.
+    const run = (await rest(server, 'GET', '/api/v1/runs')).json.runs.find((r) => r.session === id && r.state !== 'running');
     if (run) return run;
     await new Promise((r) => setTimeout(r, 50));
   }

@@ -68,7 +68,7 @@ class ReconnectingSocket {
 
 // Decodes a session stream message (api/openapi.yaml, x-websocket-envelopes) into
 // {history, config?, frames?, state?, step?, metrics?, error?}: `hello` (the session, its
-// config and every frame so far), `frame`, `state`, `config`, `deleted` and `error`.
+// config and the frames it keeps in memory), `frame`, `state`, `config`, `deleted` and `error`.
 export function decodeSessionMessage(msg) {
   const out = { type: msg?.type, history: false };
   switch (out.type) {
@@ -133,8 +133,9 @@ export class SessionStream {
   handle(msg) {
     const m = decodeSessionMessage(msg);
     if (m.history) {
-      // A hello (after every connect, and after a reset): it holds every frame from step 0,
-      // so the run starts over from it.
+      // A hello (after every connect, and after a reset): the run starts over from it. It
+      // holds the frames the session keeps in memory; those before its first (a run longer
+      // than the server's --history-window) are a gap, fetched from the record like any other.
       this.fresh = false;
       this.expected = 0;
       this.handlers.onReset?.(m.config);

@@ -7,6 +7,7 @@
 #include <array>
 #include <cerrno>
 #include <cstring>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string_view>
 
@@ -16,7 +17,7 @@ namespace ddrive::persistence {
 namespace {
 
 // Each migration moves the schema from version i to i + 1; never edit one once released.
-constexpr std::array<std::string_view, 4> kMigrations = {
+constexpr std::array<std::string_view, 5> kMigrations = {
     // 1: the first schema.
     R"sql(
       CREATE TABLE robots (
@@ -81,6 +82,26 @@ constexpr std::array<std::string_view, 4> kMigrations = {
         key_hex TEXT NOT NULL,
         created_ms INTEGER NOT NULL
       );
+    )sql",
+    // 5: runs recorded as they go, a chunk of frames a row; each run keeps its frame count and
+    // bytes (for the list and the retention), why it is incomplete, and its last batch's time.
+    R"sql(
+      CREATE TABLE run_chunks (
+        run_id INTEGER NOT NULL REFERENCES runs (id) ON DELETE CASCADE,
+        first_step INTEGER NOT NULL,
+        count INTEGER NOT NULL,
+        lines TEXT NOT NULL,
+        PRIMARY KEY (run_id, first_step)
+      ) WITHOUT ROWID;
+      ALTER TABLE runs ADD COLUMN frames INTEGER NOT NULL DEFAULT 0;
+      ALTER TABLE runs ADD COLUMN bytes INTEGER NOT NULL DEFAULT 0;
+      ALTER TABLE runs ADD COLUMN incomplete TEXT;
+      ALTER TABLE runs ADD COLUMN updated_ms INTEGER;
+      UPDATE runs SET
+        frames = (SELECT COUNT(*) FROM run_frames f WHERE f.run_id = runs.id),
+        bytes = (SELECT COALESCE(SUM(LENGTH(frame_json)), 0) FROM run_frames f
+                 WHERE f.run_id = runs.id);
+      CREATE INDEX runs_by_state ON runs (state);
     )sql",
 };
 
@@ -174,9 +195,14 @@ void Store::migrate_for_test(const std::filesystem::path& data_dir, int version)
 
 Store::Store(const std::filesystem::path& data_dir)
     : db_((std::filesystem::create_directories(data_dir),
-           restrict_to_owner(database_path(data_dir)), database_path(data_dir))) {
+           restrict_to_owner(database_path(data_dir)), database_path(data_dir))),
+      recording_db_(database_path(data_dir)) {
   configure(db_);
   migrate(db_, latest_schema_version());
+  configure(recording_db_);
+  // Its own connection: every batch syncs the WAL at its commit, so a batch acknowledged is
+  // on disk even through a power loss; one fsync a batch, whatever the frames in it.
+  recording_db_.exec("PRAGMA synchronous=FULL");
 }
 
 int Store::schema_version() {
@@ -374,6 +400,12 @@ void Store::append_frames(std::int64_t run_id, const std::vector<RunFrame>& fram
     s.bind(1, run_id).bind(2, frame.step).bind(3, std::string_view(frame.frame_json));
     s.run();
   }
+  db_.prepare(
+         "UPDATE runs SET frames = (SELECT COUNT(*) FROM run_frames WHERE run_id = ?1), "
+         "bytes = (SELECT COALESCE(SUM(LENGTH(frame_json)), 0) FROM run_frames WHERE run_id = ?1) "
+         "WHERE id = ?1")
+      .bind(1, run_id)
+      .run();
   transaction.commit();
 }
 
@@ -394,7 +426,7 @@ std::int64_t Store::record_run(const RunRecord& run, const std::vector<RunFrame>
   Transaction transaction(db_);
   auto insert = db_.prepare(
       "INSERT INTO runs (session_id, robot_id, config_json, state, metrics_json, started_ms, "
-      "ended_ms, plant) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
+      "ended_ms, plant, frames, bytes) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)");
   insert.bind(1, std::string_view(run.session_id))
       .bind(2, run.robot_id)
       .bind(3, std::string_view(run.config_json))
@@ -403,6 +435,9 @@ std::int64_t Store::record_run(const RunRecord& run, const std::vector<RunFrame>
       .bind(6, run.started_ms);
   run.ended_ms ? insert.bind(7, *run.ended_ms) : insert.bind_null(7);
   insert.bind(8, std::string_view(run.plant));
+  std::int64_t bytes = 0;
+  for (const RunFrame& frame : frames) bytes += static_cast<std::int64_t>(frame.frame_json.size());
+  insert.bind(9, static_cast<std::int64_t>(frames.size())).bind(10, bytes);
   insert.run();
   const std::int64_t id = db_.last_insert_rowid();
   auto s = db_.prepare("INSERT INTO run_frames (run_id, step, frame_json) VALUES (?1, ?2, ?3)");
@@ -433,13 +468,15 @@ RunRecord Store::read_run(Statement& s) {
   if (!s.column_is_null(7)) r.ended_ms = s.column_int(7);
   r.frame_count = s.column_int(8);
   r.plant = s.column_text(9);
+  r.bytes = s.column_int(10);
+  if (!s.column_is_null(11)) r.incomplete = s.column_text(11);
   return r;
 }
 
 namespace {
 constexpr std::string_view kRunColumns =
     "SELECT id, session_id, robot_id, config_json, state, metrics_json, started_ms, ended_ms, "
-    "(SELECT COUNT(*) FROM run_frames f WHERE f.run_id = runs.id), plant FROM runs ";
+    "frames, plant, bytes, incomplete FROM runs ";
 }
 
 std::vector<RunRecord> Store::runs(const RunFilter& filter) {
@@ -466,14 +503,169 @@ std::optional<RunRecord> Store::run(std::int64_t run_id) {
 
 std::vector<RunFrame> Store::run_frames(std::int64_t run_id, std::int64_t from_step,
                                         std::int64_t to_step) {
+  std::vector<RunFrame> out;
+  visit_frames(run_id, from_step, to_step, [&out](std::int64_t step, std::string_view json) {
+    out.push_back({step, std::string(json)});
+    return true;
+  });
+  return out;
+}
+
+void Store::visit_frames(
+    std::int64_t run_id, std::int64_t from_step, std::int64_t to_step,
+    const std::function<bool(std::int64_t step, std::string_view json)>& visit) {
   std::lock_guard lock(mutex_);
-  auto s = db_.prepare(
+  // A run has frames a row (recorded at its end) or chunks (recorded as it went).
+  auto rows = db_.prepare(
       "SELECT step, frame_json FROM run_frames WHERE run_id = ?1 AND step >= ?2 AND step <= ?3 "
       "ORDER BY step");
-  s.bind(1, run_id).bind(2, from_step).bind(3, to_step);
-  std::vector<RunFrame> out;
-  while (s.step()) out.push_back({s.column_int(0), s.column_text(1)});
-  return out;
+  rows.bind(1, run_id).bind(2, from_step).bind(3, to_step);
+  while (rows.step()) {
+    if (!visit(rows.column_int(0), rows.column_text(1))) return;
+  }
+  // From the chunk holding from_step (the last to start at or before it, found backwards on
+  // the key) on: a range of a long run reads the chunks it needs, not those before.
+  auto chunks = db_.prepare(
+      "SELECT first_step, count, lines FROM run_chunks WHERE run_id = ?1 AND first_step >= "
+      "COALESCE((SELECT MAX(first_step) FROM run_chunks WHERE run_id = ?1 AND first_step <= ?2), "
+      "0) AND first_step <= ?3 ORDER BY first_step");
+  chunks.bind(1, run_id).bind(2, from_step).bind(3, to_step);
+  while (chunks.step()) {
+    std::int64_t step = chunks.column_int(0);
+    const std::string lines = chunks.column_text(2);
+    std::size_t at = 0;
+    while (at < lines.size() && step <= to_step) {
+      std::size_t end = lines.find('\n', at);
+      if (end == std::string::npos) end = lines.size();
+      if (step >= from_step && !visit(step, std::string_view(lines).substr(at, end - at))) {
+        return;
+      }
+      at = end + 1;
+      ++step;
+    }
+  }
+}
+
+// --- recording as it goes ----------------------------------------------------------------
+
+std::int64_t Store::open_run(const RunRecord& run) {
+  std::lock_guard lock(recording_mutex_);
+  auto s = recording_db_.prepare(
+      "INSERT INTO runs (session_id, robot_id, config_json, state, metrics_json, started_ms, "
+      "plant, updated_ms) VALUES (?1, ?2, ?3, 'running', '{}', ?4, ?5, ?4)");
+  s.bind(1, std::string_view(run.session_id))
+      .bind(2, run.robot_id)
+      .bind(3, std::string_view(run.config_json))
+      .bind(4, run.started_ms)
+      .bind(5, std::string_view(run.plant));
+  s.run();
+  return recording_db_.last_insert_rowid();
+}
+
+void Store::commit_batch(const RunBatch& batch, const RunRetention& retention) {
+  std::lock_guard lock(recording_mutex_);
+  Database& db = recording_db_;
+  Transaction transaction(db);
+  auto chunk = db.prepare(
+      "INSERT OR REPLACE INTO run_chunks (run_id, first_step, count, lines) "
+      "VALUES (?1, ?2, ?3, ?4)");
+  // One UPDATE a run and batch: the frames and bytes its chunks add, and each field its update
+  // gives (COALESCE keeps the others, and a reason once given).
+  struct RunDelta {
+    std::int64_t frames = 0;
+    std::int64_t bytes = 0;
+    const RunUpdate* update = nullptr;
+  };
+  std::map<std::int64_t, RunDelta> deltas;
+  for (const RunChunk& c : batch.chunks) {
+    if (c.count <= 0) continue;
+    chunk.bind(1, c.run_id).bind(2, c.first_step).bind(3, c.count);
+    chunk.bind(4, std::string_view(c.lines));
+    chunk.run();
+    RunDelta& delta = deltas[c.run_id];
+    delta.frames += c.count;
+    delta.bytes += static_cast<std::int64_t>(c.lines.size());
+  }
+  for (const RunUpdate& u : batch.updates) deltas[u.run_id].update = &u;
+  auto update = db.prepare(
+      "UPDATE runs SET frames = frames + ?2, bytes = bytes + ?3, "
+      "metrics_json = COALESCE(?4, metrics_json), state = COALESCE(?5, state), "
+      "ended_ms = COALESCE(?6, ended_ms), incomplete = COALESCE(incomplete, ?7), "
+      "updated_ms = ?8 WHERE id = ?1");
+  for (const auto& [id, delta] : deltas) {
+    update.bind(1, id).bind(2, delta.frames).bind(3, delta.bytes);
+    const RunUpdate* u = delta.update;
+    if (u) {
+      update.bind(4, u->metrics_json).bind(5, u->state);
+      u->ended_ms ? update.bind(6, *u->ended_ms) : update.bind_null(6);
+      update.bind(7, u->incomplete);
+    } else {
+      update.bind_null(4).bind_null(5).bind_null(6).bind_null(7);
+    }
+    update.bind(8, batch.now_ms);
+    update.run();
+  }
+  // Retention: the oldest ended runs go first (ids only grow); a run still recording stays.
+  // Their chunks go by the foreign key's ON DELETE CASCADE.
+  if (retention.max_runs > 0) {
+    auto count = db.prepare("SELECT COUNT(*) FROM runs");
+    const std::int64_t runs = count.step() ? count.column_int(0) : 0;
+    count.reset();
+    if (runs > retention.max_runs) {
+      db.prepare(
+            "DELETE FROM runs WHERE id IN (SELECT id FROM runs WHERE state != 'running' "
+            "ORDER BY id LIMIT ?1)")
+          .bind(1, runs - retention.max_runs)
+          .run();
+    }
+  }
+  if (retention.max_bytes > 0) {
+    auto total = db.prepare("SELECT COALESCE(SUM(bytes), 0) FROM runs");
+    std::int64_t bytes = total.step() ? total.column_int(0) : 0;
+    total.reset();
+    if (bytes > retention.max_bytes) {
+      std::int64_t last = 0;  // the newest id that goes
+      auto oldest = db.prepare("SELECT id, bytes FROM runs WHERE state != 'running' ORDER BY id");
+      while (bytes > retention.max_bytes && oldest.step()) {
+        last = oldest.column_int(0);
+        bytes -= oldest.column_int(1);
+      }
+      oldest.reset();
+      if (last > 0) {
+        db.prepare("DELETE FROM runs WHERE id <= ?1 AND state != 'running'").bind(1, last).run();
+      }
+    }
+  }
+  transaction.commit();
+}
+
+int Store::close_interrupted_runs() {
+  std::lock_guard lock(recording_mutex_);
+  recording_db_
+      .prepare(
+          "UPDATE runs SET state = 'stopped', ended_ms = COALESCE(updated_ms, started_ms), "
+          "metrics_json = json_set(CASE WHEN json_valid(metrics_json) THEN metrics_json "
+          "ELSE '{}' END, '$.stop_reason', 'server_stopped') WHERE state = 'running'")
+      .run();
+  return recording_db_.changes();
+}
+
+std::int64_t Store::recorded_bytes() {
+  std::lock_guard lock(mutex_);
+  auto s = db_.prepare("SELECT COALESCE(SUM(bytes), 0) FROM runs");
+  return s.step() ? s.column_int(0) : 0;
+}
+
+void Store::limit_pages_for_test(std::int64_t pages) {
+  std::lock_guard lock(recording_mutex_);
+  if (pages <= 0) {
+    recording_db_.exec("PRAGMA max_page_count = 1073741823");
+    return;
+  }
+  auto count = recording_db_.prepare("PRAGMA page_count");
+  const std::int64_t now = count.step() ? count.column_int(0) : 0;
+  count.reset();
+  recording_db_.exec("PRAGMA max_page_count = " + std::to_string(now + pages));
 }
 
 }  // namespace ddrive::persistence

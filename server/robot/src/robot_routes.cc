@@ -98,6 +98,9 @@ json run_json(const persistence::RunRecord& r, bool with_config) {
               {"started", r.started_ms},
               {"ended", r.ended_ms ? json(*r.ended_ms) : json(nullptr)},
               {"frames", r.frame_count},
+              {"bytes", r.bytes},
+              {"incomplete", r.incomplete.has_value()},
+              {"incomplete_reason", r.incomplete ? json(*r.incomplete) : json(nullptr)},
               {"metrics", std::move(metrics)}};
   if (with_config) {
     out["config"] = std::move(config);
@@ -105,6 +108,23 @@ json run_json(const persistence::RunRecord& r, bool with_config) {
     out["summary"] = config_summary(std::move(config));
   }
   return out;
+}
+
+// How a run record ended, for its MCAP file's last log message; views into `r`. A run the
+// server's stop cut short ("server_stopped") ends "stopped" without a reason of the law's.
+api::RunEnd run_end(const persistence::RunRecord& r) {
+  api::RunEnd end;
+  end.state = r.state;
+  const json record = run_json(r, false);
+  if (record["stop_reason"].is_string()) {
+    const std::string reason = record["stop_reason"].get<std::string>();
+    end.stop_reason = reason == "duration"  ? StopReason::kDuration
+                      : reason == "reached" ? StopReason::kReached
+                      : reason == "fault"   ? StopReason::kFault
+                                            : StopReason::kNone;
+  }
+  if (record["fault"].is_string()) end.fault = record["fault"].get<std::string>();
+  return end;
 }
 
 // GET /api/v1/runs?mode=&plant=&robot=&limit=: each given filter must match.
@@ -367,8 +387,9 @@ void add_robot_routes(api::RouteTable& routes, RobotRegistry& registry, persiste
     if (!r) throw ApiError(404, "no run '" + std::string(request.params[0]) + "'");
     return json_response(run_json(*r, true));
   });
-  // The run as an MCAP file. Frames are read through the store's public API, a page at a
-  // time, and each is written to the file as it comes: CPU-bound, so off the I/O threads.
+  // The run as an MCAP file, streamed: a piece of frames at a time is read from the record
+  // and written to the file while the body is sent, so a day-long run's file is never one
+  // string. CPU-bound, so off the I/O threads.
   routes.add(api::Route{
       Method::kGet, "/api/v1/runs/{id}/mcap", "run_mcap",
       [store](const Request& request, Context&) {
@@ -377,65 +398,86 @@ void add_robot_routes(api::RouteTable& routes, RobotRegistry& registry, persiste
         const auto r = s.run(id);
         if (!r) throw ApiError(404, "no run '" + std::string(request.params[0]) + "'");
         const RunConfig config = api::decode_config(api::parse_json(r->config_json));
-        const json record = run_json(*r, false);
-        api::RunEnd end;
-        end.state = r->state;
-        if (record["stop_reason"].is_string()) {
-          const std::string reason = record["stop_reason"].get<std::string>();
-          end.stop_reason = reason == "duration"  ? StopReason::kDuration
-                            : reason == "reached" ? StopReason::kReached
-                            : reason == "fault"   ? StopReason::kFault
-                                                  : StopReason::kNone;
-        }
-        if (record["fault"].is_string()) end.fault = record["fault"].get<std::string>();
         api::mcap::KeyValues metadata{{"run", std::to_string(r->id)},
                                       {"session", r->session_id},
                                       {"plant", r->plant},
                                       {"state", r->state},
                                       {"started_ms", std::to_string(r->started_ms)}};
         if (r->robot_id) metadata.emplace_back("robot", *r->robot_id);
-        api::RunMcap file(config, r->config_json, metadata);
+        // What the pieces share: the file, and the record the end's views point into.
+        struct Export {
+          Export(const persistence::RunRecord& run, const RunConfig& config,
+                 const api::mcap::KeyValues& metadata)
+              : record(run), file(config, run.config_json, metadata) {}
+          persistence::RunRecord record;
+          api::RunMcap file;
+          std::int64_t next = 0;  // the step the next piece starts at
+        };
+        auto out = std::make_shared<Export>(*r, config, metadata);
         Response response;
-        constexpr std::int64_t kPage = 4096;  // [frames] read at a time
-        // Steps are contiguous from 0: a page shorter than asked for is the last one.
-        for (std::int64_t from = 0;;) {
-          const std::vector<persistence::RunFrame> page = s.run_frames(id, from, from + kPage);
-          for (const persistence::RunFrame& frame : page) {
-            const std::optional<Frame> decoded = api::decode_frame_json(frame.frame_json);
-            if (!decoded) {
-              throw ApiError(500, "run " + std::to_string(id) + ": frame " +
-                                      std::to_string(frame.step) + " is not a frame");
-            }
-            file.add(*decoded);
-          }
-          response.body += file.take_bytes();
-          if (page.empty()) break;
-          from = page.back().step + 1;
-        }
-        file.finish(end);
-        response.body += file.take_bytes();
+        response.body = out->file.take_bytes();
+        response.body_source = [store, out](std::string& body) {
+          constexpr std::int64_t kPiece = 4096;  // [frames]
+          std::int64_t count = 0;
+          const std::int64_t run = out->record.id;
+          store->visit_frames(run, out->next, out->next + kPiece - 1,
+                              [&](std::int64_t step, std::string_view text) {
+                                const std::optional<Frame> frame = api::decode_frame_json(text);
+                                if (!frame) {
+                                  throw std::runtime_error("run " + std::to_string(run) +
+                                                           ": frame " + std::to_string(step) +
+                                                           " is not a frame");
+                                }
+                                out->file.add(*frame);
+                                out->next = step + 1;
+                                ++count;
+                                return true;
+                              });
+          // Steps are contiguous from 0: a piece shorter than asked for is the last one.
+          const bool more = count == kPiece;
+          if (!more) out->file.finish(run_end(out->record));
+          body += out->file.take_bytes();
+          return more;
+        };
         response.content_type = "application/octet-stream";
         response.headers.emplace_back(
             "Content-Disposition", "attachment; filename=\"run-" + std::to_string(id) + ".mcap\"");
         return response;
       },
       true, api::StreamKind::kNone, true});
-  add(Method::kGet, "/api/v1/runs/{id}/frames", "run_frames",
-      [store](const Request& request, Context&) {
-        persistence::Store& s = require_store(store);
-        const std::int64_t id = run_id_param(request.params[0]);
-        if (!s.run(id)) throw ApiError(404, "no run '" + std::string(request.params[0]) + "'");
-        Response response;
-        response.body = "{\"frames\":[";
-        bool first = true;
-        for (const auto& frame : s.run_frames(id)) {
-          if (!first) response.body += ',';
-          first = false;
-          response.body += frame.frame_json;
-        }
-        response.body += "]}";
-        return response;
-      });
+  // Streamed a piece at a time (a day-long run is hundreds of MB of JSON), off the I/O threads.
+  routes.add(api::Route{Method::kGet, "/api/v1/runs/{id}/frames", "run_frames",
+                        [store](const Request& request, Context&) {
+                          persistence::Store& s = require_store(store);
+                          const std::int64_t id = run_id_param(request.params[0]);
+                          if (!s.run(id))
+                            throw ApiError(404, "no run '" + std::string(request.params[0]) + "'");
+                          Response response;
+                          response.body = "{\"frames\":[";
+                          response.body_source = [store, id, next = std::int64_t{0},
+                                                  any = false](std::string& out) mutable {
+                            constexpr int kPiece = 500;  // frames: about 220 kB
+                            int count = 0;
+                            bool more = false;
+                            store->visit_frames(id, next, INT64_MAX,
+                                                [&](std::int64_t step, std::string_view json) {
+                                                  if (count == kPiece) {
+                                                    more = true;
+                                                    return false;
+                                                  }
+                                                  if (any) out += ',';
+                                                  any = true;
+                                                  out += json;
+                                                  next = step + 1;
+                                                  ++count;
+                                                  return true;
+                                                });
+                            if (!more) out += "]}";
+                            return more;
+                          };
+                          return response;
+                        },
+                        true, api::StreamKind::kNone, true});
 }
 
 }  // namespace ddrive::robot

@@ -26,25 +26,17 @@
 namespace ddrive::robot {
 namespace fs = std::filesystem;
 
-// Hears the sessions: the software stop latches the robots too, and every run that ends is
-// recorded. Called under the sessions' locks, so it hands the work elsewhere.
+// Hears the sessions: the software stop latches the robots too. (The run recorder records
+// the runs.)
 class FleetObserver final : public server::SessionObserver {
  public:
-  FleetObserver(RobotRegistry& registry,
-                std::function<void(std::shared_ptr<const server::EndedRun>)> on_run_end)
-      : registry_(registry), on_run_end_(std::move(on_run_end)) {}
+  explicit FleetObserver(RobotRegistry& registry) : registry_(registry) {}
 
-  void on_run_ended(std::shared_ptr<const server::EndedRun> run) override {
-    try {
-      on_run_end_(std::move(run));
-    } catch (...) {  // out of memory: the run goes unrecorded rather than the session down
-    }
-  }
+  void on_run_ended(std::shared_ptr<const server::EndedRun> /*run*/) override {}
   void on_estop_changed(bool engaged) override { registry_.set_latched(engaged); }
 
  private:
   RobotRegistry& registry_;
-  std::function<void(std::shared_ptr<const server::EndedRun>)> on_run_end_;
 };
 
 RobotService::RobotService(boost::asio::io_context& io, server::SessionManager& sessions,
@@ -231,48 +223,13 @@ void RobotService::restore() {
                    " keys and " + std::to_string(calibrations) + " calibrations");
 }
 
-void RobotService::record_run(std::shared_ptr<const server::EndedRun> ended) {
-  if (!store_ || !ended) return;
-  // The run as it ended, not the session as it is when the worker gets to it: by then it may
-  // have been deleted or reset.
-  registry_->run_blocking([this, ended = std::move(ended)] {
-    const std::string& session_id = ended->snapshot.id;
-    try {
-      const api::SessionSnapshot& snapshot = ended->snapshot;
-      const std::vector<Frame>& frames = ended->frames;
-      const std::int64_t now = unix_ms();
-      const std::int64_t started =
-          now - static_cast<std::int64_t>(frames.empty() ? 0.0 : frames.back().t * 1000.0);
-      persistence::RunRecord run;
-      run.session_id = session_id;
-      run.robot_id = snapshot.robot;
-      run.config_json = snapshot.config_json ? *snapshot.config_json : "{}";
-      run.state = std::string(api::state_name(snapshot.state));
-      run.plant = std::string(snapshot.plant);
-      run.metrics_json = snapshot.metrics_json ? *snapshot.metrics_json : "{}";
-      run.started_ms = started;
-      run.ended_ms = now;
-      std::vector<persistence::RunFrame> rows;
-      rows.reserve(frames.size());
-      for (const Frame& frame : frames) {
-        std::string json;
-        api::append_frame_json(json, frame);
-        rows.push_back({frame.step, std::move(json)});
-      }
-      store_->record_run(run, rows, options_.max_runs);
-    } catch (const std::exception& e) {
-      spdlog::warn("session {}: run not recorded: {}", session_id, e.what());
-    }
-  });
-}
-
-void RobotService::start(const std::string& data_dir) {
-  store_ = std::make_unique<persistence::Store>(fs::path(data_dir));
+void RobotService::start(persistence::Store& store) {
+  store_ = &store;
   registry_ = std::make_unique<RobotRegistry>(io_, make_hooks());
   configure_auth();
   restore();
 
-  add_robot_routes(routes_, *registry_, store_.get());
+  add_robot_routes(routes_, *registry_, store_);
   add_metrics();
 
   sessions_.set_plant_factory(
@@ -288,9 +245,7 @@ void RobotService::start(const std::string& data_dir) {
         return std::make_unique<RobotPlant>(robot, "session");
       });
 
-  observer_ = std::make_shared<FleetObserver>(
-      *registry_,
-      [this](std::shared_ptr<const server::EndedRun> run) { record_run(std::move(run)); });
+  observer_ = std::make_shared<FleetObserver>(*registry_);
   sessions_.set_observer(observer_);
 
   const boost::asio::ip::tcp::endpoint endpoint(boost::asio::ip::make_address(options_.bind),

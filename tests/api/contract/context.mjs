@@ -82,11 +82,12 @@ export class Context {
     return robot.id;
   }
 
-  // The record of a run that ended, once the server has stored it.
+  // The record of a run that ended, once the server has stored its end (a run is listed from
+  // its first batch on, `running` until the batch with its end).
   async recordedRun(sessionId) {
     return eventually(async () => {
       const { json } = await this.api('GET', '/api/v1/runs');
-      return json?.runs.find((run) => run.session === sessionId) || null;
+      return json?.runs.find((run) => run.session === sessionId && run.state !== 'running') || null;
     }, 10000, `the run record of session ${sessionId}`);
   }
 

@@ -184,12 +184,43 @@ test('a running session: the frames so far, and no end in the log yet', async ()
 
 test('a stored run: the same file from the record', async () => {
   const session = await finishedSession({ duration: 5 });
-  const run = await eventually(async () => (await ok('GET', '/api/v1/runs')).runs.find((r) => r.session === session), 10000, 'the run record');
+  // A run is listed from its first batch on, while it records: the finished record.
+  const run = await eventually(async () => (await ok('GET', '/api/v1/runs')).runs.find((r) => r.session === session && r.state === 'finished'), 10000, 'the run record');
   const { frames } = await ok('GET', `/api/v1/runs/${run.id}/frames`);
   assert.equal(frames.length, 100);
   const { reader } = await checkFile(await bytes(`/api/v1/runs/${run.id}/mcap`), frames);
   assert.equal((await metadata(reader))['ddrive.run'].run, String(run.id));
   assert.equal((await request(server, 'GET', '/api/v1/runs/999999/mcap')).status, 404);
+});
+
+// A session keeps only its last --history-window seconds of frames in memory: a run ten times
+// as long (1 s window = 20 frames; 30 s = 600 frames) exports whole, its older frames read
+// from the record, from the session and from the stored run alike.
+test('a run longer than the history window: every frame in both files', async () => {
+  const windowed = await startServer(['--history-window', '1']);
+  try {
+    const call = async (method, target, body) => {
+      const response = await request(windowed, method, target, { body });
+      assert.ok(response.status < 300, `${method} ${target}: ${response.status} ${response.text}`);
+      return response;
+    };
+    const file = async (target) => {
+      const response = await fetch(windowed.url + target, { headers: { Authorization: `Bearer ${TOKEN}` } });
+      assert.equal(response.status, 200, target);
+      return new Uint8Array(await response.arrayBuffer());
+    };
+    const { id } = (await call('POST', '/api/v1/sessions', { duration: 30 })).json;
+    await call('POST', `/api/v1/sessions/${id}/start`, { rate: 'max' });
+    await eventually(async () => (await call('GET', `/api/v1/sessions/${id}`)).json.state === 'finished', 20000, 'the run to end');
+    const { frames } = (await call('GET', `/api/v1/sessions/${id}/frames`)).json;
+    assert.equal(frames.length, 600);
+    assert.deepEqual(frames.map((f) => f.step), [...Array(600).keys()]);
+    await checkFile(await file(`/api/v1/sessions/${id}/mcap`), frames);
+    const run = await eventually(async () => (await call('GET', '/api/v1/runs')).json.runs.find((r) => r.session === id && r.state === 'finished'), 10000, 'the run record');
+    await checkFile(await file(`/api/v1/runs/${run.id}/mcap`), frames);
+  } finally {
+    await windowed.stop();
+  }
 });
 
 test('cut inside a chunk, the stream reader reads every whole chunk before the cut', async () => {

@@ -23,8 +23,9 @@ nlohmann::json frame_to_json(const Frame& frame);
 
 // Reads back a frame that append_frame_json() wrote (any key order, any whitespace; keys it
 // does not know are skipped): every field of the frame must be there, "x_true", "y_true" and
-// "theta_true" together or not at all. Returns nothing for anything else. Allocates nothing:
-// a stored run's frames are read at about the speed they were written.
+// "theta_true" together or not at all, "mpc_iterations" and "mpc_fallback" likewise. Returns
+// nothing for anything else. Allocates nothing: a stored run's frames are read at about the speed
+// they were written.
 std::optional<Frame> decode_frame_json(std::string_view text) noexcept;
 
 // CSV: a header line, then one line per frame (the gain as k11..k23 columns, then

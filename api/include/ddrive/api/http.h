@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -33,14 +34,25 @@ struct Request {
 // Splits a request target into path and query.
 void set_target(Request& request, std::string_view target);
 
+// A body made piece by piece while it is sent (chunked transfer encoding), so that a long
+// export is never one string in memory. Each call appends the next piece to `out` (at least
+// one byte, unless done) and returns false once nothing follows. Called on the server's
+// workers, one call at a time. @throws to cut the response short (the connection closes).
+using BodySource = std::function<bool(std::string& out)>;
+
 struct Response {
   int status = 200;
   std::string content_type = "application/json";
   std::string body;
   std::vector<std::pair<std::string, std::string>> headers;  // beyond type and length
+  BodySource body_source;  // when set, the body follows `body` from it
 
   const std::string* header(std::string_view name) const;
 };
+
+// Every piece of a streamed body at once: `body` then the source's pieces (tests, and the
+// transports without chunked encoding).
+std::string drain_body(Response& response);
 
 // The value of `name` in an application/x-www-form-urlencoded query, percent-decoded.
 // Nothing when absent or when its escapes are malformed.

@@ -9,13 +9,20 @@
 // with synchronous=FULL before the call returns, so a caller acknowledges only what is on disk;
 // the rest uses synchronous=NORMAL (durable across a crash of the process, WAL's default
 // trade-off for a power loss).
+//
+// Runs recorded as they go (the run recorder) write through a second connection with its own
+// lock: commit_batch() syncs its WAL (synchronous=FULL, one fsync a batch) while readers on the
+// first connection go on reading the last committed state (WAL's snapshot isolation), so a
+// listing never waits for a recording's fsync.
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "ddrive/core/calibration.h"
@@ -64,7 +71,42 @@ struct RunRecord {
   std::int64_t started_ms = 0;
   std::optional<std::int64_t> ended_ms;
   std::int64_t frame_count = 0;
-  std::string plant;  // "ideal", "constrained", "realistic", "robot": as the session named it
+  std::string plant;       // "ideal", "constrained", "realistic", "robot": as the session named it
+  std::int64_t bytes = 0;  // [B] the frames' text
+  // Why frames are missing from the record (a failed write, a full queue); none when the
+  // record holds every frame the run made.
+  std::optional<std::string> incomplete;
+};
+
+// Frames [first_step, first_step + count) of one run, as JSON objects one a line: what the run
+// recorder writes in one row, so that a frame costs a copy rather than a row.
+struct RunChunk {
+  std::int64_t run_id = 0;
+  std::int64_t first_step = 0;
+  std::int64_t count = 0;
+  std::string lines;  // `count` frame objects, each followed by '\n'
+};
+
+// What a recorded run's row becomes in a batch (each given field is set).
+struct RunUpdate {
+  std::int64_t run_id = 0;
+  std::optional<std::string> metrics_json;  // the metrics at the last frame of the batch
+  std::optional<std::string> state;         // the run's state once it ended
+  std::optional<std::int64_t> ended_ms;
+  std::optional<std::string> incomplete;  // why frames are missing (kept once set)
+};
+
+// One recorder batch: committed in one transaction, whole or not at all.
+struct RunBatch {
+  std::vector<RunChunk> chunks;
+  std::vector<RunUpdate> updates;
+  std::int64_t now_ms = 0;  // [ms since the Unix epoch] the batch's time, kept as `updated`
+};
+
+// How much of the data directory the run records may hold; the oldest ended runs go first.
+struct RunRetention {
+  std::int64_t max_runs = 0;   // 0: no limit
+  std::int64_t max_bytes = 0;  // [B] of frame text, 0: no limit
 };
 
 // Which runs runs() lists: each given field must match (mode as the config says).
@@ -133,8 +175,31 @@ class Store {
                           std::int64_t keep = 0);
   std::vector<RunRecord> runs(const RunFilter& filter = {});  // newest first
   std::optional<RunRecord> run(std::int64_t run_id);
+  // Frames with from_step <= step <= to_step, by step; a run recorded as it went is read from
+  // its chunks, so this holds every frame committed so far.
   std::vector<RunFrame> run_frames(std::int64_t run_id, std::int64_t from_step = 0,
                                    std::int64_t to_step = INT64_MAX);
+  // The same frames one at a time, without holding them all: `visit` returns false to stop.
+  // The store's lock is held meanwhile: `visit` must not call the store.
+  void visit_frames(std::int64_t run_id, std::int64_t from_step, std::int64_t to_step,
+                    const std::function<bool(std::int64_t step, std::string_view json)>& visit);
+
+  // Recording as it goes, on the recording connection (see above). A run opened here is
+  // "running" until a batch ends it.
+  std::int64_t open_run(const RunRecord& run);
+  // One transaction with synchronous=FULL: the chunks, the counts and bytes they add to their
+  // runs, the updates, then the retention. @throws SqliteError (the transaction rolled back:
+  // nothing of the batch is in the record).
+  void commit_batch(const RunBatch& batch, const RunRetention& retention = {});
+  // At start: runs still "running" were cut by a crash or a kill. Each becomes "stopped" with
+  // stop_reason "server_stopped" in its metrics (the metrics of its last committed frame), and
+  // ends at its last batch's time. Returns how many.
+  int close_interrupted_runs();
+  // [B] the frame text of every run.
+  std::int64_t recorded_bytes();
+  // Makes the recording connection's writes fail as on a full disk once the file holds
+  // `pages` pages (SQLite's max_page_count); 0 lifts it. For tests of a failed write.
+  void limit_pages_for_test(std::int64_t pages);
 
   // Applies the migrations up to `version` only; for tests of the migration path.
   static void migrate_for_test(const std::filesystem::path& data_dir, int version);
@@ -145,6 +210,8 @@ class Store {
 
   std::mutex mutex_;
   Database db_;
+  std::mutex recording_mutex_;  // taken without mutex_, never with it
+  Database recording_db_;
 };
 
 }  // namespace ddrive::persistence

@@ -1,5 +1,5 @@
-// Everything robot-related in ddrive-server, in one object main() owns: the store (robots,
-// calibrations, saved configs, run records), the registry with its TCP acceptor and serial
+// Everything robot-related in ddrive-server, in one object main() owns: robots, calibrations
+// and saved configs in the store main() opens, the registry with its TCP acceptor and serial
 // links, the REST routes, the plant factory for session binding, the fleet events, the
 // software stop for robots, and optionally a fleet of emulated robots for a first run.
 #pragma once
@@ -36,14 +36,13 @@ struct RobotServiceOptions {
   unsigned baud = 115200;           // for devices named without one
   int emulate = 0;                  // emulated robots to start (ddrive-robot processes)
   std::string emulator;             // the ddrive-robot executable; empty: next to the server
-  unsigned max_runs = 1000;         // run records kept in the data directory (0: every one)
   // Whether robots dialling in must prove their key: "required" or "off"; empty: required
   // unless the bridge binds to loopback. "off" on any other address is refused at start.
   std::string robot_auth;
   std::string serial_auth = "off";       // the same for serial links: a cable is its own credential
   double auth_failures_per_minute = 10;  // wrong answers per address before refusals (0: no limit)
 
-  // Adds --robot-bind, --robot-port, --serial, --baud, --emulate, --emulator, --max-runs,
+  // Adds --robot-bind, --robot-port, --serial, --baud, --emulate, --emulator,
   // --robot-auth, --serial-auth and --robot-auth-failures to a CLI11 app.
   template <class App>
   void add_flags(App& app) {
@@ -56,8 +55,6 @@ struct RobotServiceOptions {
     app.add_option("--emulate", emulate, "Start this many emulated robots (ddrive-robot)")
         ->capture_default_str();
     app.add_option("--emulator", emulator, "The ddrive-robot executable for --emulate");
-    app.add_option("--max-runs", max_runs, "Run records kept, the oldest go first (0: all)")
-        ->capture_default_str();
     app.add_option("--robot-auth", robot_auth,
                    "required|off: robots must answer the challenge with their key (default: "
                    "required unless --robot-bind is loopback; off only on loopback)");
@@ -83,12 +80,12 @@ class RobotService {
   RobotService(const RobotService&) = delete;
   RobotService& operator=(const RobotService&) = delete;
 
-  // Opens the store in `data_dir` and restores what it holds, adds the routes (before the
-  // route table is frozen), plugs into the session manager, starts listening and emulating.
+  // Restores what `store` holds (it outlives the service), adds the routes (before the route
+  // table is frozen), plugs into the session manager, starts listening and emulating.
   // @throws persistence::SqliteError, std::runtime_error, boost::system::system_error.
   // A port already in use leaves the bridge off (announced, not fatal): the dashboard and the
   // simulated sessions still work.
-  void start(const std::string& data_dir);
+  void start(persistence::Store& store);
   // After the server's startup line: the bridge's own line ("ddrive-server robot bridge on
   // ADDR:PORT") and what start() found, so that nothing precedes the startup line.
   void announce();
@@ -98,7 +95,7 @@ class RobotService {
 
   std::uint16_t port() const { return acceptor_ ? acceptor_->port() : 0; }
   RobotRegistry& registry() { return *registry_; }
-  persistence::Store* store() { return store_.get(); }
+  persistence::Store* store() { return store_; }
 
  private:
   RegistryHooks make_hooks();
@@ -107,8 +104,6 @@ class RobotService {
   // The key of `id`: its key among `stored` (id -> hex), or a new one, stored and enrolled.
   std::string enroll(const std::string& id, const std::map<std::string, std::string>& stored);
   void add_metrics();
-  // Records `run` in the store on the blocking worker.
-  void record_run(std::shared_ptr<const server::EndedRun> run);
   void spawn_emulators();
 
   boost::asio::io_context& io_;
@@ -116,7 +111,7 @@ class RobotService {
   api::RouteTable& routes_;
   api::Context& context_;
   RobotServiceOptions options_;
-  std::unique_ptr<persistence::Store> store_;
+  persistence::Store* store_ = nullptr;
   std::unique_ptr<RobotRegistry> registry_;
   std::shared_ptr<RobotAcceptor> acceptor_;
   std::vector<std::shared_ptr<SerialConnector>> serial_;

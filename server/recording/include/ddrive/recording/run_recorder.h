@@ -1,0 +1,118 @@
+// The run recorder: every session's run written to the store while it runs.
+//
+// A session hands each frame's JSON to its tape (server/run_sink.h): a copy into the tape's
+// open segment under the tape's own lock, nothing else on the control step's thread. The
+// recorder's writer thread takes every tape's segments each `period` (250 ms) and commits them
+// in one transaction with synchronous=FULL (Store::commit_batch): one fsync a batch, a chunk row
+// a segment. A batch commits the frames that the metrics beside it cover, so a record cut by a
+// kill -9 or a power loss ends at a frame with its metrics, at most about two periods (0.5 s)
+// before the cut.
+//
+// The queue is bounded (`queue_bytes` over every tape): a frame that finds it full is dropped,
+// and so are the frames of a batch whose write fails (a full disk, a read-only file); the run
+// goes on, its record is marked incomplete with the reason, /metrics counts them and the log
+// says why. A session at rate "max" waits for a backlogged writer instead (RunTape::backlogged).
+//
+// Retention after every batch: at most `max_runs` runs and `max_bytes` of frame text; the
+// oldest ended runs go first.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "ddrive/persistence/store.h"
+#include "run_sink.h"
+
+namespace ddrive::recording {
+
+struct RunRecorderOptions {
+  unsigned max_runs = 1000;                            // runs kept (0: every one)
+  std::int64_t max_bytes = std::int64_t{8} << 30;      // [B] of frame text kept (0: no limit)
+  std::size_t queue_bytes = std::size_t{64} << 20;     // [B] queued over every tape
+  std::chrono::milliseconds period{250};               // between batches
+  std::size_t backlog_bytes = std::size_t{512} << 10;  // [B] queued by one tape: "backlogged"
+
+  // Adds --max-runs, --max-record-bytes and --record-queue-bytes to a CLI11 app.
+  template <class App>
+  void add_flags(App& app) {
+    app.add_option("--max-runs", max_runs, "Run records kept, the oldest go first (0: all)")
+        ->capture_default_str();
+    app.add_option("--max-record-bytes", max_bytes,
+                   "Bytes of recorded frames kept, the oldest runs go first (0: no limit)")
+        ->capture_default_str();
+    app.add_option("--record-queue-bytes", queue_bytes,
+                   "Bytes of frames queued for the disk over every session; beyond, frames "
+                   "are dropped and their runs marked incomplete")
+        ->capture_default_str();
+  }
+};
+
+// What /metrics shows of the recorder.
+struct RecorderCounters {
+  std::uint64_t frames = 0;          // committed
+  std::uint64_t dropped = 0;         // lost: the queue full, or their batch failed
+  std::uint64_t batches = 0;         // committed
+  std::uint64_t write_failures = 0;  // batches that failed
+  std::uint64_t incomplete_runs = 0;
+  std::uint64_t queued_bytes = 0;   // [B] now
+  double last_batch_seconds = 0.0;  // [s] the last commit's wall time
+};
+
+class Tape;
+
+class RunRecorder final : public server::RunSink {
+ public:
+  RunRecorder(persistence::Store& store, RunRecorderOptions options);
+  ~RunRecorder() override;
+  RunRecorder(const RunRecorder&) = delete;
+  RunRecorder& operator=(const RunRecorder&) = delete;
+
+  // Closes the runs a crash left "running" (server_stopped) and starts the writer thread.
+  // Returns how many runs it closed. @throws persistence::SqliteError.
+  int start();
+  // Writes what is queued (the runs the sessions' shutdown ended among it), then the writer
+  // thread ends. Idempotent.
+  void stop();
+
+  std::shared_ptr<server::RunTape> begin(server::RunStart start) override;
+
+  RecorderCounters counters() const;
+  // The counters as Prometheus text (ddrive_record_*).
+  std::string metrics_text() const;
+
+  // One batch now, on the caller's thread (tests, and stop()).
+  void flush();
+
+ private:
+  friend class Tape;
+  void run();
+  void wake();
+  void note_incomplete();
+  void log_failure(const std::string& what);
+
+  persistence::Store& store_;
+  const RunRecorderOptions options_;
+  std::atomic<std::size_t> queued_bytes_{0};
+  std::atomic<std::uint64_t> dropped_{0};
+  std::atomic<std::uint64_t> incomplete_runs_{0};
+  std::atomic<bool> urgent_{false};
+
+  std::mutex flush_mutex_;  // one batch at a time
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::vector<std::shared_ptr<Tape>> tapes_;  // recording, or their end not yet written
+  bool stopping_ = false;
+  std::thread writer_;
+  RecorderCounters written_;  // frames, batches, failures, last_batch_seconds (under mutex_)
+  std::chrono::steady_clock::time_point last_log_{};
+  std::uint64_t unlogged_failures_ = 0;
+};
+
+}  // namespace ddrive::recording

@@ -1,0 +1,459 @@
+#include "ddrive/recording/run_recorder.h"
+
+#include <spdlog/spdlog.h>
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <utility>
+
+#include "ddrive/api/frame_codec.h"
+
+namespace ddrive::recording {
+namespace {
+
+std::int64_t unix_ms() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+// Consecutive frames, one JSON object a line.
+struct Segment {
+  long first_step = 0;
+  long count = 0;
+  std::string lines;
+};
+
+// The metrics with stop_reason "server_stopped": the server ended the run, not its config.
+std::string server_stopped(const std::string& metrics_json) {
+  nlohmann::json metrics = nlohmann::json::parse(metrics_json, nullptr, false);
+  if (!metrics.is_object()) metrics = nlohmann::json::object();
+  metrics["stop_reason"] = "server_stopped";
+  return metrics.dump();
+}
+
+}  // namespace
+
+// One run's record: what the session appended and the writer has not taken yet.
+class Tape final : public server::RunTape {
+ public:
+  Tape(RunRecorder& recorder, server::RunStart start)
+      : recorder_(recorder), start_(std::move(start)) {}
+
+  void append(long step, std::string_view json) noexcept override {
+    const std::size_t bytes = json.size() + 1;
+    bool wake = false;
+    {
+      std::lock_guard lock(mutex_);
+      if (recorder_.queued_bytes_.load(std::memory_order_relaxed) + bytes >
+          recorder_.options_.queue_bytes) {
+        drop_locked(1, "the recording queue was full");
+        return;
+      }
+      try {
+        if (open_.count > 0 && step != open_.first_step + open_.count) close_open_locked();
+        if (open_.count == 0) open_.first_step = step;
+        open_.lines.append(json);
+        open_.lines.push_back('\n');
+        ++open_.count;
+      } catch (...) {  // out of memory: this frame is lost, the run goes on
+        drop_locked(1, "out of memory");
+        return;
+      }
+      const std::size_t before = queued_;
+      queued_ += bytes;
+      wake =
+          before < recorder_.options_.backlog_bytes && queued_ >= recorder_.options_.backlog_bytes;
+      backlogged_.store(queued_ >= recorder_.options_.backlog_bytes, std::memory_order_relaxed);
+    }
+    recorder_.queued_bytes_.fetch_add(bytes, std::memory_order_relaxed);
+    if (wake) recorder_.wake();
+  }
+
+  bool wants_metrics() const noexcept override {
+    return want_metrics_.load(std::memory_order_relaxed);
+  }
+
+  void set_metrics(const RunMetrics& metrics, long steps) noexcept override {
+    std::lock_guard lock(mutex_);
+    if (ended_) return;
+    close_open_locked();
+    covered_ = closed_.size();
+    metrics_ = metrics;
+    ++metrics_version_;
+    steps_ = steps;
+    want_metrics_.store(false, std::memory_order_relaxed);
+  }
+
+  void end(std::string_view state, std::shared_ptr<const std::string> metrics_json, long steps,
+           bool server_stopped) noexcept override {
+    {
+      std::lock_guard lock(mutex_);
+      if (ended_) return;
+      close_open_locked();
+      covered_ = closed_.size();
+      end_metrics_ = std::move(metrics_json);
+      steps_ = steps;
+      ended_ = true;
+      end_state_ = state;
+      server_stopped_ = server_stopped;
+      ended_ms_ = unix_ms();
+      want_metrics_.store(false, std::memory_order_relaxed);
+    }
+    recorder_.wake();
+  }
+
+  long settled_steps() const noexcept override { return settled_.load(std::memory_order_acquire); }
+
+  bool backlogged() const noexcept override {
+    return backlogged_.load(std::memory_order_relaxed) ||
+           recorder_.queued_bytes_.load(std::memory_order_relaxed) * 2 >
+               recorder_.options_.queue_bytes;
+  }
+
+  void visit(long from, long to,
+             const std::function<bool(long step, std::string_view json)>& visit) override {
+    const std::int64_t id = run_id_.load(std::memory_order_acquire);
+    if (id == 0 || to <= from) return;
+    recorder_.store_.visit_frames(id, from, to - 1,
+                                  [&visit](std::int64_t step, std::string_view json) {
+                                    return visit(static_cast<long>(step), json);
+                                  });
+  }
+
+  // --- the writer's side --------------------------------------------------------------
+
+  struct Taken {
+    std::vector<Segment> segments;
+    std::size_t bytes = 0;
+    std::optional<RunMetrics> metrics;  // new since the last batch
+    std::uint64_t metrics_version = 0;
+    std::shared_ptr<const std::string> end_metrics;  // with `end`
+    long steps = 0;
+    bool end = false;
+    std::optional<std::string> incomplete;
+  };
+
+  // What the next batch writes of this tape: the segments its latest metrics cover.
+  Taken take() {
+    Taken out;
+    std::lock_guard lock(mutex_);
+    out.segments.reserve(covered_);
+    for (std::size_t i = 0; i < covered_; ++i) {
+      out.bytes += closed_[i].lines.size();
+      out.segments.push_back(std::move(closed_[i]));
+    }
+    closed_.erase(closed_.begin(), closed_.begin() + static_cast<std::ptrdiff_t>(covered_));
+    covered_ = 0;
+    queued_ -= out.bytes;
+    backlogged_.store(queued_ >= recorder_.options_.backlog_bytes, std::memory_order_relaxed);
+    if (metrics_version_ != written_version_) {
+      out.metrics = metrics_;
+      out.metrics_version = metrics_version_;
+    }
+    out.steps = steps_;
+    out.end = ended_ && !end_written_;
+    if (out.end) out.end_metrics = end_metrics_;
+    if (reason_ && !reason_written_) out.incomplete = reason_;
+    if (!ended_) want_metrics_.store(true, std::memory_order_relaxed);
+    return out;
+  }
+
+  // The batch with `taken` committed (or failed with `error`).
+  void settle(const Taken& taken, const std::string* error) {
+    long settled = settled_.load(std::memory_order_relaxed);
+    long frames = 0;
+    for (const Segment& segment : taken.segments) {
+      settled = std::max(settled, segment.first_step + segment.count);
+      frames += segment.count;
+    }
+    std::lock_guard lock(mutex_);
+    if (error) {
+      // Those frames are lost for good; the reason goes with the next batch that commits.
+      if (frames > 0) drop_locked(frames, "a write failed: " + *error);
+    } else {
+      if (taken.metrics) written_version_ = std::max(written_version_, taken.metrics_version);
+      if (taken.incomplete) reason_written_ = true;
+      if (taken.end) {
+        end_written_ = true;
+        settled = std::max(settled, steps_);
+      }
+    }
+    if (ended_ && closed_.empty() && open_.count == 0) settled = std::max(settled, steps_);
+    settled_.store(settled, std::memory_order_release);
+  }
+
+  bool done() {
+    std::lock_guard lock(mutex_);
+    return end_written_;
+  }
+  bool ended_server_stopped() {
+    std::lock_guard lock(mutex_);
+    return server_stopped_;
+  }
+  std::string end_state() {
+    std::lock_guard lock(mutex_);
+    return end_state_;
+  }
+  std::int64_t ended_ms() {
+    std::lock_guard lock(mutex_);
+    return ended_ms_;
+  }
+
+  const server::RunStart& start() const { return start_; }
+  std::int64_t run_id() const { return run_id_.load(std::memory_order_acquire); }
+  void set_run_id(std::int64_t id) { run_id_.store(id, std::memory_order_release); }
+
+ private:
+  void close_open_locked() {
+    if (open_.count == 0) return;
+    closed_.push_back(std::move(open_));
+    open_ = Segment{};
+  }
+  void drop_locked(long frames, std::string reason) {
+    close_open_locked();  // the next frame starts a segment after the gap
+    recorder_.dropped_.fetch_add(static_cast<std::uint64_t>(frames), std::memory_order_relaxed);
+    if (!reason_) {
+      reason_ = std::move(reason);
+      recorder_.note_incomplete();
+    }
+  }
+
+  RunRecorder& recorder_;
+  const server::RunStart start_;
+  std::atomic<std::int64_t> run_id_{0};
+  std::atomic<long> settled_{0};
+  std::atomic<bool> want_metrics_{true};  // the first batch asks too
+  std::atomic<bool> backlogged_{false};
+
+  std::mutex mutex_;
+  Segment open_;
+  std::vector<Segment> closed_;
+  std::size_t covered_ = 0;  // closed_[0, covered_) are covered by metrics_
+  std::size_t queued_ = 0;   // [B] in open_ and closed_
+  RunMetrics metrics_;
+  std::uint64_t metrics_version_ = 0;  // bumps with each set_metrics()
+  std::uint64_t written_version_ = 0;  // the last committed
+  std::shared_ptr<const std::string> end_metrics_;
+  long steps_ = 0;  // the frames metrics_ covers
+  bool ended_ = false;
+  bool end_written_ = false;
+  bool server_stopped_ = false;
+  std::string end_state_;
+  std::int64_t ended_ms_ = 0;
+  std::optional<std::string> reason_;  // why frames are missing
+  bool reason_written_ = false;
+};
+
+RunRecorder::RunRecorder(persistence::Store& store, RunRecorderOptions options)
+    : store_(store), options_(options) {}
+
+RunRecorder::~RunRecorder() { stop(); }
+
+int RunRecorder::start() {
+  const int closed = store_.close_interrupted_runs();
+  std::lock_guard lock(mutex_);
+  if (!writer_.joinable() && !stopping_) writer_ = std::thread([this] { run(); });
+  return closed;
+}
+
+void RunRecorder::stop() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  wake_.notify_all();
+  if (writer_.joinable()) writer_.join();
+  flush();  // what the sessions' shutdown ended after the writer's last batch
+}
+
+std::shared_ptr<server::RunTape> RunRecorder::begin(server::RunStart start) {
+  auto tape = std::make_shared<Tape>(*this, std::move(start));
+  {
+    std::lock_guard lock(mutex_);
+    tapes_.push_back(tape);
+  }
+  return tape;
+}
+
+void RunRecorder::wake() {
+  urgent_.store(true, std::memory_order_relaxed);
+  wake_.notify_one();
+}
+
+void RunRecorder::note_incomplete() { incomplete_runs_.fetch_add(1, std::memory_order_relaxed); }
+
+void RunRecorder::log_failure(const std::string& what) {
+  // The first failure at once, then at most one line every 10 s with the count.
+  const auto now = std::chrono::steady_clock::now();
+  std::lock_guard lock(mutex_);
+  ++unlogged_failures_;
+  if (last_log_ != std::chrono::steady_clock::time_point{} &&
+      now - last_log_ < std::chrono::seconds(10)) {
+    return;
+  }
+  spdlog::error(
+      "recording: a batch of frames could not be written ({} failed since the last line): {}; "
+      "the runs go on, their records are marked incomplete",
+      unlogged_failures_, what);
+  unlogged_failures_ = 0;
+  last_log_ = now;
+}
+
+void RunRecorder::run() {
+  std::unique_lock lock(mutex_);
+  while (!stopping_) {
+    wake_.wait_for(lock, options_.period,
+                   [this] { return stopping_ || urgent_.load(std::memory_order_relaxed); });
+    if (stopping_) break;
+    urgent_.store(false, std::memory_order_relaxed);
+    lock.unlock();
+    flush();
+    lock.lock();
+  }
+}
+
+void RunRecorder::flush() {
+  std::lock_guard flushing(flush_mutex_);
+  std::vector<std::shared_ptr<Tape>> tapes;
+  {
+    std::lock_guard lock(mutex_);
+    tapes = tapes_;
+  }
+  if (tapes.empty()) return;
+  const auto started = std::chrono::steady_clock::now();
+  persistence::RunBatch batch;
+  batch.now_ms = unix_ms();
+  std::vector<std::pair<Tape*, Tape::Taken>> taken;
+  taken.reserve(tapes.size());
+  std::optional<std::string> open_error;
+  for (const auto& tape : tapes) {
+    if (tape->run_id() == 0) {
+      try {
+        persistence::RunRecord record;
+        const server::RunStart& start = tape->start();
+        record.session_id = start.session_id;
+        record.robot_id = start.robot_id;
+        record.config_json = start.config_json ? *start.config_json : "{}";
+        record.plant = start.plant;
+        record.started_ms = start.started_ms;
+        tape->set_run_id(store_.open_run(record));
+      } catch (const std::exception& e) {
+        open_error = e.what();
+      }
+    }
+    Tape::Taken t = tape->take();
+    const std::int64_t id = tape->run_id();
+    if (id != 0) {
+      for (Segment& segment : t.segments) {
+        batch.chunks.push_back({id, segment.first_step, segment.count, std::move(segment.lines)});
+        segment.lines = std::string();
+      }
+      persistence::RunUpdate update;
+      update.run_id = id;
+      if (t.end && t.end_metrics) {
+        update.metrics_json =
+            tape->ended_server_stopped() ? server_stopped(*t.end_metrics) : *t.end_metrics;
+      } else if (t.metrics) {
+        update.metrics_json = api::metrics_to_json(*t.metrics).dump();
+      }
+      if (t.end) {
+        update.state = tape->end_state();
+        update.ended_ms = tape->ended_ms();
+      }
+      update.incomplete = t.incomplete;
+      if (update.metrics_json || update.state || update.incomplete)
+        batch.updates.push_back(std::move(update));
+    }
+    taken.emplace_back(tape.get(), std::move(t));
+  }
+  std::optional<std::string> batch_error;
+  if (!batch.chunks.empty() || !batch.updates.empty()) {
+    try {
+      store_.commit_batch(batch,
+                          {static_cast<std::int64_t>(options_.max_runs), options_.max_bytes});
+    } catch (const std::exception& e) {
+      batch_error = e.what();
+    }
+  }
+  const std::optional<std::string>& error = batch_error ? batch_error : open_error;
+  std::size_t bytes = 0;
+  std::uint64_t frames = 0;
+  for (auto& [tape, t] : taken) {
+    // A tape whose row could not be made loses what it took, as a failed batch does.
+    const std::string* reason = tape->run_id() == 0 ? (open_error ? &*open_error : nullptr)
+                                                    : (batch_error ? &*batch_error : nullptr);
+    const bool failed = reason != nullptr;
+    tape->settle(t, reason);
+    bytes += t.bytes;
+    if (!failed) {
+      for (const Segment& segment : t.segments) frames += static_cast<std::uint64_t>(segment.count);
+    }
+  }
+  queued_bytes_.fetch_sub(bytes, std::memory_order_relaxed);
+  {
+    std::lock_guard lock(mutex_);
+    std::erase_if(tapes_, [](const std::shared_ptr<Tape>& tape) { return tape->done(); });
+    if (error) {
+      ++written_.write_failures;
+    } else {
+      ++written_.batches;
+      written_.frames += frames;
+    }
+    written_.last_batch_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  }
+  if (error) log_failure(*error);
+}
+
+RecorderCounters RunRecorder::counters() const {
+  RecorderCounters out;
+  {
+    std::lock_guard lock(mutex_);
+    out = written_;
+  }
+  out.dropped = dropped_.load(std::memory_order_relaxed);
+  out.incomplete_runs = incomplete_runs_.load(std::memory_order_relaxed);
+  out.queued_bytes = queued_bytes_.load(std::memory_order_relaxed);
+  return out;
+}
+
+std::string RunRecorder::metrics_text() const {
+  const RecorderCounters c = counters();
+  std::string out;
+  const auto line = [&out](std::string_view name, std::string_view type, std::string_view help,
+                           const std::string& value) {
+    out += "# HELP ";
+    out += name;
+    out += ' ';
+    out += help;
+    out += "\n# TYPE ";
+    out += name;
+    out += ' ';
+    out += type;
+    out += '\n';
+    out += name;
+    out += ' ';
+    out += value;
+    out += '\n';
+  };
+  line("ddrive_record_frames_total", "counter", "Frames committed to the run records.",
+       std::to_string(c.frames));
+  line("ddrive_record_dropped_frames_total", "counter",
+       "Frames lost to the records: the recording queue full, or their batch's write failed.",
+       std::to_string(c.dropped));
+  line("ddrive_record_batches_total", "counter", "Batches of frames committed.",
+       std::to_string(c.batches));
+  line("ddrive_record_write_failures_total", "counter",
+       "Batches whose write failed (a full disk, a read-only database).",
+       std::to_string(c.write_failures));
+  line("ddrive_record_incomplete_runs_total", "counter",
+       "Runs whose record misses frames (marked incomplete).", std::to_string(c.incomplete_runs));
+  line("ddrive_record_queued_bytes", "gauge", "Bytes of frames waiting for the disk.",
+       std::to_string(c.queued_bytes));
+  line("ddrive_record_last_batch_seconds", "gauge", "Wall time of the last batch's commit.",
+       std::to_string(c.last_batch_seconds));
+  return out;
+}
+
+}  // namespace ddrive::recording

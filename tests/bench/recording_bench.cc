@@ -1,0 +1,155 @@
+// What recording a run costs per frame, against what making the frame costs, in the same run.
+//
+// Record/sessions:N: N tapes of the real run recorder on a real SQLite file (WAL,
+// synchronous=FULL batches every 250 ms), each fed a real run's frames (the figure-8 on the
+// ideal plant, as append_frame_json wrote them) with its metrics once a batch, as a session
+// does; a tape the writer has not caught up with waits, as a session at rate "max" does.
+// cpu_ns_per_frame is the process's CPU (user + system, the writer thread's included) over
+// every frame appended and committed, from the first append to the last commit; session_ns
+// is the part spent appending (the control step's side).
+// Peer: StepAndEncode, a control step of the same run and its frame's JSON (what a session
+// does per frame without recording).
+#include <benchmark/benchmark.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include "ddrive/api/config_json.h"
+#include "ddrive/api/frame_codec.h"
+#include "ddrive/core/simulation.h"
+#include "ddrive/recording/run_recorder.h"
+
+namespace ddrive {
+namespace {
+
+namespace fs = std::filesystem;
+
+RunConfig figure_eight() {
+  return api::decode_config(nlohmann::json::parse(R"({"mode": "trajectory", "dt": 0.05,
+    "duration": 100, "trajectory": {"x": {"curve": "sin", "amplitude": 1, "frequency": 1},
+                                    "y": {"curve": "sin", "amplitude": 0.5, "frequency": 2}}})"));
+}
+
+const std::vector<std::string>& frame_texts() {
+  static const std::vector<std::string> texts = [] {
+    Simulation simulation(figure_eight());
+    std::vector<std::string> out;
+    while (std::optional<Frame> frame = simulation.step()) {
+      out.emplace_back();
+      api::append_frame_json(out.back(), *frame);
+    }
+    return out;
+  }();
+  return texts;
+}
+
+double cpu_seconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  const auto seconds = [](const timeval& t) {
+    return static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_usec) * 1e-6;
+  };
+  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+}
+
+void BM_Record(benchmark::State& state) {
+  const int sessions = static_cast<int>(state.range(0));
+  const long frames_each = state.range(1);
+  const std::vector<std::string>& texts = frame_texts();
+  const RunMetrics run_metrics = Simulation(figure_eight()).metrics();
+  const auto metrics =
+      std::make_shared<const std::string>(api::metrics_to_json(run_metrics).dump());
+  std::random_device random;
+  const fs::path dir =
+      fs::temp_directory_path() /
+      ("ddrive-record-bench-" + std::to_string(::getpid()) + "-" + std::to_string(random()));
+  double cpu_per_frame = 0.0;
+  double session_per_frame = 0.0;
+  double dropped = 0.0;
+  for (auto _ : state) {
+    fs::remove_all(dir);
+    persistence::Store store(dir);
+    recording::RunRecorder recorder(store, {});
+    recorder.start();
+    std::vector<std::shared_ptr<server::RunTape>> tapes;
+    for (int i = 0; i < sessions; ++i) {
+      server::RunStart start;
+      start.session_id = "bench-" + std::to_string(i);
+      start.plant = "ideal";
+      start.config_json = std::make_shared<const std::string>("{}");
+      tapes.push_back(recorder.begin(std::move(start)));
+    }
+    const double cpu_start = cpu_seconds();
+    std::chrono::steady_clock::duration appending{};
+    for (long step = 0; step < frames_each; ++step) {
+      const std::string& text = texts[static_cast<std::size_t>(step) % texts.size()];
+      for (auto& tape : tapes) {
+        while (tape->backlogged()) {  // as a session at rate "max" waits
+          if (tape->wants_metrics()) tape->set_metrics(run_metrics, step);
+          std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        }
+        const auto t0 = std::chrono::steady_clock::now();
+        tape->append(step, text);
+        if (tape->wants_metrics()) tape->set_metrics(run_metrics, step + 1);
+        appending += std::chrono::steady_clock::now() - t0;
+      }
+    }
+    for (auto& tape : tapes) tape->end("finished", metrics, frames_each, false);
+    recorder.stop();
+    const double total = static_cast<double>(sessions) * static_cast<double>(frames_each);
+    cpu_per_frame = (cpu_seconds() - cpu_start) / total * 1e9;
+    session_per_frame = std::chrono::duration<double, std::nano>(appending).count() / total;
+    const recording::RecorderCounters counters = recorder.counters();
+    dropped = static_cast<double>(counters.dropped);
+    if (counters.frames != static_cast<std::uint64_t>(total)) {
+      state.SkipWithError("not every frame was committed");
+    }
+  }
+  fs::remove_all(dir);
+  state.counters["cpu_ns_per_frame"] = cpu_per_frame;
+  state.counters["session_ns"] = session_per_frame;
+  state.counters["dropped"] = dropped;
+}
+BENCHMARK(BM_Record)
+    ->Name("Record/sessions")
+    ->Args({1, 200000})
+    ->Args({100, 4000})
+    ->Args({1000, 400})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
+
+// The peer: a control step of the same run and its frame's JSON.
+void BM_StepAndEncode(benchmark::State& state) {
+  const RunConfig config = figure_eight();
+  std::optional<Simulation> simulation(std::in_place, config);
+  std::string text;
+  text.reserve(2048);
+  const double cpu_start = cpu_seconds();
+  long frames = 0;
+  for (auto _ : state) {
+    std::optional<Frame> frame = simulation->step();
+    if (!frame) {
+      state.PauseTiming();
+      simulation.emplace(config);
+      state.ResumeTiming();
+      continue;
+    }
+    text.clear();
+    api::append_frame_json(text, *frame);
+    benchmark::DoNotOptimize(text.data());
+    ++frames;
+  }
+  state.counters["cpu_ns_per_frame"] =
+      (cpu_seconds() - cpu_start) / static_cast<double>(frames) * 1e9;
+}
+BENCHMARK(BM_StepAndEncode);
+
+}  // namespace
+}  // namespace ddrive
+
+BENCHMARK_MAIN();
