@@ -2263,7 +2263,7 @@ components:
         frames: {type: integer, minimum: 0, description: frames recorded (on disk) so far}
         bytes: {type: integer, minimum: 0, description: '[B] of frame text the record holds'}
         incomplete: {type: boolean, description: 'frames are missing from the record: a write failed (a full disk) or the recording queue was full; the run itself went on'}
-        incomplete_reason: {type: [string, 'null'], description: why frames are missing, or null}
+        incomplete_reason: {type: [string, 'null'], description: 'why frames are missing, or null'}
         metrics: {$ref: '#/components/schemas/Metrics'}
     RunSummary:
       type: object

@@ -125,6 +125,11 @@ TEST(Limits, SlowReaderDropsOldFramesThenIsDisconnected) {
   const std::string id =
       client.post("/api/v1/sessions", R"({"duration": 2000, "dt": 0.001})").json_body()["id"];
   StreamClient stream(server.port(), "/api/v1/sessions/" + id + "/stream?token=" + kToken);
+  // A small receive buffer, not one the kernel grows to tens of MB: the socket fills within a
+  // fraction of a second of not reading.
+  beast::get_lowest_layer(stream.ws())
+      .socket()
+      .set_option(asio::socket_base::receive_buffer_size(65536));
   ASSERT_EQ(stream.read()["type"], "hello");
   ASSERT_EQ(client.post("/api/v1/sessions/" + id + "/start", R"({"rate": "max"})").status, 200);
   // Not reading: the socket buffers fill, the queue reaches its cap and frames drop.
@@ -134,6 +139,15 @@ TEST(Limits, SlowReaderDropsOldFramesThenIsDisconnected) {
     return at == std::string::npos ? 0L : std::stol(text.substr(at + 29));
   };
   EXPECT_TRUE(eventually([&] { return dropped() > 0; }));
+  // Still not reading until the server lets the reader go (its client count back to 0): a
+  // session at rate "max" goes at its recording's pace, in bursts that the queue drains
+  // between until the socket buffers are full, and a reader that drains is not stuck.
+  const auto clients = [&] {
+    const std::string text = client.get("/metrics").body;
+    const std::size_t at = text.find("\nddrive_websocket_clients ");
+    return at == std::string::npos ? -1L : std::stol(text.substr(at + 26));
+  };
+  EXPECT_TRUE(eventually([&] { return clients() == 0; }));
   // Then the server gives up on the reader: reading what was sent ends in an error.
   beast::error_code ec;
   long frames = 0;
