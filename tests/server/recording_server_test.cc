@@ -163,10 +163,10 @@ long rss_kib(pid_t pid) {
   return -1;
 }
 
-// An hour of run time (72,000 frames; DDRIVE_RECORDING_HOURS=6 for the README's 432,000) at
-// rate "max" with a 5 s window (100 frames): the server's RSS from a tenth of the run (the
-// window long full) to the end stays bounded (under 8 MiB), where the frames alone would take
-// 17 MB an hour (240 B each), and every frame is on disk.
+// An hour of run time (72,000 frames; DDRIVE_RECORDING_HOURS=6 for 432,000, where the config's
+// duration cap allows it) at rate "max" with a 5 s window (100 frames): the server's RSS from
+// a tenth of the run (the window long full) to the end stays bounded (under 8 MiB), where the
+// frames alone would take 17 MB an hour (240 B each), and every frame is on disk.
 TEST(Recording, AnHourAtMaxRateKeepsItsWindowInMemoryAndEveryFrameOnDisk) {
   const char* hours_text = std::getenv("DDRIVE_RECORDING_HOURS");
   const long hours = hours_text ? std::max(1L, std::atol(hours_text)) : 1;
