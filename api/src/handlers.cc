@@ -242,9 +242,9 @@ Response handle_session_mcap(const Request& request, Context& context) {
   if (session.robot) metadata.emplace_back("robot", *session.robot);
   // What the pieces share: the file, and the snapshot the end's views point into.
   struct Export {
-    Export(SessionSnapshot snapshot, const RunConfig& config, std::string_view json,
+    Export(SessionSnapshot snapshot, const RunConfig& config, std::string_view config_text,
            const mcap::KeyValues& metadata)
-        : session(std::move(snapshot)), file(config, json, metadata) {}
+        : session(std::move(snapshot)), file(config, config_text, metadata) {}
     SessionSnapshot session;
     RunMcap file;
     long next = 0;  // the step the next piece starts at
