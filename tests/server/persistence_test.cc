@@ -393,3 +393,43 @@ TEST_F(PersistenceTest, AcknowledgedCalibrationsSurviveKill9) {
 
 }  // namespace
 }  // namespace ddrive::persistence
+
+namespace ddrive::persistence {
+namespace {
+
+TEST(PersistenceIdentifications, KeepTheirHistoryNewestFirstAndGoWithTheirRobot) {
+  const fs::path dir = fs::temp_directory_path() /
+                       ("ddrive-identifications-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  {
+    Store store(dir);
+    EXPECT_FALSE(store.latest_identification("bot-1").has_value());
+    store.upsert_robot({"bot-1", "tcp", 1440, std::nullopt, std::nullopt, 1, 1});
+    const std::int64_t first = store.add_identification("bot-1", R"({"latency":0.1})", 10);
+    const std::int64_t second =
+        store.add_identification("bot-1", R"({"latency":0.12})", 20, R"({"commands":410})");
+    store.add_identification("bot-2", R"({"latency":0.3})", 30);
+    EXPECT_GT(second, first);
+    const auto latest = store.latest_identification("bot-1");
+    ASSERT_TRUE(latest.has_value());
+    EXPECT_EQ(latest->id, second);
+    EXPECT_EQ(latest->created_ms, 20);
+    EXPECT_EQ(latest->document_json, R"({"latency":0.12})");
+    EXPECT_EQ(latest->meta_json, R"({"commands":410})");
+    const auto history = store.identifications("bot-1");
+    ASSERT_EQ(history.size(), 2u);
+    EXPECT_EQ(history[1].id, first);
+    EXPECT_EQ(history[1].meta_json, "{}");
+  }
+  {
+    Store store(dir);  // reopened: committed before add_identification returned
+    EXPECT_EQ(store.identifications("bot-1").size(), 2u);
+    EXPECT_TRUE(store.delete_robot("bot-1"));
+    EXPECT_TRUE(store.identifications("bot-1").empty());
+    EXPECT_EQ(store.identifications("bot-2").size(), 1u);
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace ddrive::persistence

@@ -16,7 +16,7 @@ namespace ddrive::persistence {
 namespace {
 
 // Each migration moves the schema from version i to i + 1; never edit one once released.
-constexpr std::array<std::string_view, 4> kMigrations = {
+constexpr std::array<std::string_view, 5> kMigrations = {
     // 1: the first schema.
     R"sql(
       CREATE TABLE robots (
@@ -81,6 +81,17 @@ constexpr std::array<std::string_view, 4> kMigrations = {
         key_hex TEXT NOT NULL,
         created_ms INTEGER NOT NULL
       );
+    )sql",
+    // 5: identifications with their history, as calibrations.
+    R"sql(
+      CREATE TABLE identifications (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        robot_id TEXT NOT NULL,
+        created_ms INTEGER NOT NULL,
+        document_json TEXT NOT NULL,
+        meta_json TEXT NOT NULL DEFAULT '{}'
+      );
+      CREATE INDEX identifications_by_robot ON identifications (robot_id, id);
     )sql",
 };
 
@@ -234,6 +245,9 @@ bool Store::delete_robot(const std::string& id) {
   std::lock_guard lock(mutex_);
   Transaction transaction(db_);
   db_.prepare("DELETE FROM calibrations WHERE robot_id = ?1").bind(1, std::string_view(id)).run();
+  db_.prepare("DELETE FROM identifications WHERE robot_id = ?1")
+      .bind(1, std::string_view(id))
+      .run();
   db_.prepare("DELETE FROM robot_keys WHERE robot_id = ?1").bind(1, std::string_view(id)).run();
   const bool had_key = db_.changes() > 0;
   db_.prepare("DELETE FROM robots WHERE id = ?1").bind(1, std::string_view(id)).run();
@@ -308,6 +322,47 @@ std::vector<StoredCalibration> Store::calibrations(const std::string& robot_id, 
   s.bind(1, std::string_view(robot_id)).bind(2, limit);
   std::vector<StoredCalibration> out;
   while (s.step()) out.push_back(read_calibration(s));
+  return out;
+}
+
+// --- identifications ---------------------------------------------------------------------
+
+std::int64_t Store::add_identification(const std::string& robot_id,
+                                       const std::string& document_json, std::int64_t created_ms,
+                                       const std::string& meta_json) {
+  std::lock_guard lock(mutex_);
+  FullSync full(db_);  // an acknowledged identification survives a power loss
+  Transaction transaction(db_);
+  db_.prepare(
+         "INSERT INTO identifications (robot_id, created_ms, document_json, meta_json) "
+         "VALUES (?1, ?2, ?3, ?4)")
+      .bind(1, std::string_view(robot_id))
+      .bind(2, created_ms)
+      .bind(3, std::string_view(document_json))
+      .bind(4, std::string_view(meta_json))
+      .run();
+  const std::int64_t id = db_.last_insert_rowid();
+  transaction.commit();
+  return id;
+}
+
+std::optional<StoredIdentification> Store::latest_identification(const std::string& robot_id) {
+  auto all = identifications(robot_id, 1);
+  if (all.empty()) return std::nullopt;
+  return std::move(all.front());
+}
+
+std::vector<StoredIdentification> Store::identifications(const std::string& robot_id, int limit) {
+  std::lock_guard lock(mutex_);
+  auto s = db_.prepare(
+      "SELECT id, robot_id, created_ms, document_json, meta_json FROM identifications "
+      "WHERE robot_id = ?1 ORDER BY id DESC LIMIT ?2");
+  s.bind(1, std::string_view(robot_id)).bind(2, limit);
+  std::vector<StoredIdentification> out;
+  while (s.step()) {
+    out.push_back(
+        {s.column_int(0), s.column_text(1), s.column_int(2), s.column_text(3), s.column_text(4)});
+  }
   return out;
 }
 

@@ -1,11 +1,12 @@
 // What ddrive keeps across restarts, in one SQLite database (WAL) in the data directory:
-// robots, their keys, calibrations with their history, saved configurations, and run records
-// with frames.
+// robots, their keys, calibrations and identifications with their history, saved configurations,
+// and run records with frames.
 //
 // The database holds the robots' keys, so its files are the owner's only (0600, set on open
 // whatever the umask, and tightened on a database made before keys were kept).
 //
-// Thread-safe: every call takes the store's lock. Calibrations and key changes are committed
+// Thread-safe: every call takes the store's lock. Calibrations, identifications and key
+// changes are committed
 // with synchronous=FULL before the call returns, so a caller acknowledges only what is on disk;
 // the rest uses synchronous=NORMAL (durable across a crash of the process, WAL's default
 // trade-off for a power loss).
@@ -46,6 +47,16 @@ struct StoredCalibration {
   std::int64_t created_ms = 0;  // [ms since the Unix epoch]
   CalibrationResult result;
   std::string meta_json;  // options and figures of the run, as JSON text
+};
+
+// An identification as GET /api/v1/robots/{id}/identification answers it (the document's
+// JSON text, api::identification_to_json), with what the job drove and recorded.
+struct StoredIdentification {
+  std::int64_t id = 0;
+  std::string robot_id;
+  std::int64_t created_ms = 0;  // [ms since the Unix epoch]
+  std::string document_json;
+  std::string meta_json;  // the excitation's options and the record's line counts
 };
 
 struct SavedConfig {
@@ -99,7 +110,8 @@ class Store {
   // Robots.
   void upsert_robot(const RobotRecord& robot);
   std::vector<RobotRecord> robots();
-  bool delete_robot(const std::string& id);  // with its calibrations and its key
+  // With its calibrations, identifications and key.
+  bool delete_robot(const std::string& id);
 
   // Keys, one per robot id (a robot may be enrolled before it ever connected). Committed
   // (synchronous=FULL) before the call returns.
@@ -113,6 +125,14 @@ class Store {
   std::optional<StoredCalibration> latest_calibration(const std::string& robot_id);
   // Newest first.
   std::vector<StoredCalibration> calibrations(const std::string& robot_id, int limit = 100);
+
+  // Identifications, as calibrations: returns the new one's id once it is committed
+  // (synchronous=FULL).
+  std::int64_t add_identification(const std::string& robot_id, const std::string& document_json,
+                                  std::int64_t created_ms, const std::string& meta_json = "{}");
+  std::optional<StoredIdentification> latest_identification(const std::string& robot_id);
+  // Newest first.
+  std::vector<StoredIdentification> identifications(const std::string& robot_id, int limit = 100);
 
   // Saved configurations, by name.
   void save_config(const std::string& name, const std::string& config_json, std::int64_t now_ms);
