@@ -3,6 +3,8 @@
 #include <array>
 #include <cmath>
 #include <initializer_list>
+#include <memory>
+#include <mutex>
 #include <span>
 #include <sstream>
 #include <string_view>
@@ -188,7 +190,49 @@ json encode_motor(const MotorModel& motor) {
   return json{{"left", wheel(motor.left)}, {"right", wheel(motor.right)}};
 }
 
+std::mutex& resolver_mutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+std::shared_ptr<const PlantResolver>& resolver_slot() {
+  static std::shared_ptr<const PlantResolver> resolver;
+  return resolver;
+}
+
+void decode_plant_fields(const json& value, PlantConfig& plant);
+
+// {"robot": ID, ...}: the robot's identified block, the other fields beside "robot" over it.
+void decode_robot_plant(const json& value, PlantConfig& plant) {
+  const json& robot = value["robot"];
+  if (!robot.is_string()) reject("/plant/robot", "must be a robot id (string)");
+  const std::string& id = robot.get_ref<const std::string&>();
+  std::shared_ptr<const PlantResolver> resolver;
+  {
+    std::lock_guard lock(resolver_mutex());
+    resolver = resolver_slot();
+  }
+  std::optional<json> block;
+  if (resolver && *resolver) block = (*resolver)(id);
+  if (!block || !block->is_object()) {
+    reject("/plant/robot", "robot '" + id.substr(0, 64) +
+                               "' is unknown or has no identification (POST "
+                               "/api/v1/robots/{id}/identification makes one)");
+  }
+  for (const auto& [key, member] : value.items()) {
+    if (key != "robot") (*block)[key] = member;
+  }
+  decode_plant_fields(*block, plant);
+}
+
 void decode_plant(const json& value, PlantConfig& plant) {
+  if (value.is_object() && value.contains("robot")) {
+    decode_robot_plant(value, plant);
+    return;
+  }
+  decode_plant_fields(value, plant);
+}
+
+void decode_plant_fields(const json& value, PlantConfig& plant) {
   const JsonFields fields(
       value, "/plant",
       {"motor_lag", "latency", "encoder_ticks", "motor_gain", "wheel_radius_scale",
@@ -279,6 +323,12 @@ json encode_curve(const CurveSpec& curve) {
 }
 
 }  // namespace
+
+void set_plant_resolver(PlantResolver resolver) {
+  auto next = resolver ? std::make_shared<const PlantResolver>(std::move(resolver)) : nullptr;
+  std::lock_guard lock(resolver_mutex());
+  resolver_slot() = std::move(next);
+}
 
 RunConfig decode_config(const json& document) {
   RunConfig config;
@@ -384,6 +434,10 @@ RunConfig patch_config(const RunConfig& base, const json& patch) {
   if (patch.contains("constraints") && patch["constraints"].is_object() &&
       patch["constraints"].contains("motor")) {
     clear_overridden_motor_fields(document["constraints"]["motor"], patch["constraints"]["motor"]);
+  }
+  if (const auto plant = patch.find("plant");
+      plant != patch.end() && plant->is_object() && plant->contains("robot")) {
+    document.erase("plant");
   }
   document.merge_patch(patch);
   return decode_config(document);
