@@ -1084,6 +1084,118 @@ paths:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
+  /api/v1/robots/{id}/identification:
+    parameters:
+      - $ref: '#/components/parameters/RobotId'
+    post:
+      operationId: robot_identify
+      tags: [robots]
+      summary: Start an identification job (the wheels' motor map, time constants and the dead time).
+      description: |
+        The robot must be connected and not driven (409 otherwise: a session drives it, a
+        calibration or an identification runs, or the software stop is engaged). Both wheels
+        follow an excitation for `duration` seconds, straight and turning in place, forward and
+        reverse, each motion followed by its mirror so that the robot stays near its start; the
+        job records every CMD and every ENC and POSE line with the robot's timestamps, then fits
+        per wheel and direction the slope and deadband, per wheel the time constant and for the
+        robot the dead time. A result whose data suffice is stored (synchronous=FULL) before the
+        job reports done and is the robot's identification from then on; one whose data do not
+        suffice fails the job with the fit's messages and is stored as nothing. A disconnect,
+        an abort or the software stop fails the job, and the previous identification stays.
+      requestBody:
+        required: false
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/IdentificationOptions'}
+      responses:
+        '202':
+          description: Started; `Location` names the job.
+          headers:
+            Location:
+              description: '`/api/v1/robots/{id}/identification/job`'
+              required: true
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/IdentificationJob'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '409': {$ref: '#/components/responses/Conflict'}
+        '413': {$ref: '#/components/responses/ContentTooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
+    get:
+      operationId: robot_identification_get
+      tags: [robots]
+      summary: The identification in use (404 while the robot has none).
+      description: '`"plant": {"robot": ID}` in any config resolves to its `plant` block.'
+      responses:
+        '200':
+          description: The newest identification whose data sufficed.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/StoredIdentification'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
+  /api/v1/robots/{id}/identification/job:
+    parameters:
+      - $ref: '#/components/parameters/RobotId'
+    get:
+      operationId: robot_identification_job
+      tags: [robots]
+      summary: The progress of the robot's identification job, or how it ended.
+      description: 404 when no identification has run on the robot since the server started.
+      responses:
+        '200':
+          description: The job.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/IdentificationJob'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
+    delete:
+      operationId: robot_identification_abort
+      tags: [robots]
+      summary: Abort the job (the robot gets 0 0; the previous identification stays).
+      responses:
+        '200':
+          description: The job after the abort.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/IdentificationJob'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
+  /api/v1/robots/{id}/identifications:
+    parameters:
+      - $ref: '#/components/parameters/RobotId'
+    get:
+      operationId: robot_identifications
+      tags: [robots]
+      summary: The robot's identification history, newest first.
+      responses:
+        '200':
+          description: The history.
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [identifications]
+                properties:
+                  identifications:
+                    type: array
+                    items:
+                      allOf:
+                        - $ref: '#/components/schemas/StoredIdentification'
+                        - type: object
+                          required: [meta]
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/robots/{id}/key:
     parameters:
       - $ref: '#/components/parameters/RobotId'
@@ -1291,6 +1403,40 @@ paths:
                   frames: {type: array, items: {$ref: '#/components/schemas/Frame'}}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
+  /api/v1/runs/{id}/identification:
+    parameters:
+      - $ref: '#/components/parameters/RunId'
+    post:
+      operationId: run_identify
+      tags: [storage]
+      summary: Fit a recorded run's frames as `ddrive-sim identify RUN.csv` does (not stored).
+      description: |
+        Each frame's command leaves at its `t`; its measured wheel speeds are the means over
+        the step before. The answer is an identification of the run's robot (or of none); a
+        run that cannot support the fit has `ok` false and the messages that say why.
+      requestBody:
+        required: false
+        content:
+          application/json:
+            schema: {type: object, additionalProperties: false}
+      responses:
+        '200':
+          description: The fit.
+          content:
+            application/json:
+              schema:
+                allOf:
+                  - $ref: '#/components/schemas/Identification'
+                  - type: object
+                    required: [run]
+                    properties:
+                      run: {type: integer, minimum: 1}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '413': {$ref: '#/components/responses/ContentTooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/runs/{id}/mcap:
     parameters:
@@ -1759,6 +1905,13 @@ components:
           maxItems: 2
           items: {type: number, minimum: 0}
         seed: {type: integer, minimum: 0, maximum: 9007199254740992, description: 'of every random draw (at most 2^53)'}
+        robot:
+          type: string
+          description: |
+            A robot's identified plant (GET /api/v1/robots/{id}/identification, its `plant`),
+            the other fields given here in its place; the config echoed back holds the
+            resolved numbers. An unknown robot, or one without an identification, is refused
+            at /plant/robot.
     EffectivePlantConfig:
       description: A PlantConfig as the server holds it, every field present.
       allOf:
@@ -2061,7 +2214,7 @@ components:
           oneOf:
             - $ref: '#/components/schemas/RobotCalibrationInUse'
             - type: 'null'
-        driver: {type: [string, 'null'], description: '"session" or "calibration", or null'}
+        driver: {type: [string, 'null'], description: '"session", "calibration" or "identification", or null'}
         session: {type: [string, 'null'], description: the id of the session bound to the robot}
         pose:
           type: object
@@ -2217,6 +2370,128 @@ components:
             - $ref: '#/components/schemas/CalibrationOptions'
             - type: object
               required: [settle_time, measure_time, fit_points, stall_speed, min_omega_255]
+    IdentificationOptions:
+      type: object
+      additionalProperties: false
+      properties:
+        duration: {type: number, exclusiveMinimum: 0, maximum: 120, description: '[s] of excitation, default 20'}
+        signal:
+          enum: [prbs, steps, chirp]
+          description: 'prbs holds levels for random multiples of 0.15 s, steps for 1 s with a stop between, chirp sweeps 0.2 to 3 Hz; default prbs'
+        amplitude:
+          type: number
+          exclusiveMinimum: 0
+          maximum: 1
+          description: the largest command as a share of the motor map's range above the deadband, default 0.6
+        seed: {type: integer, minimum: 0, maximum: 9007199254740992, description: 'of the excitation, default 1'}
+    IdentifiedDirection:
+      type: object
+      additionalProperties: false
+      required: [slope, deadband, levels, samples]
+      properties:
+        slope: {type: number, description: '[counts per rad/s]'}
+        deadband: {type: number, description: 'L [counts]'}
+        levels: {type: integer, minimum: 0, description: distinct command magnitudes above the deadband}
+        samples: {type: integer, minimum: 0, description: speed samples under such a command}
+    IdentifiedWheel:
+      type: object
+      additionalProperties: false
+      required: [time_constant, forward, reverse, r2, rmse]
+      properties:
+        time_constant: {type: number, description: '[s]'}
+        forward: {$ref: '#/components/schemas/IdentifiedDirection'}
+        reverse: {$ref: '#/components/schemas/IdentifiedDirection'}
+        r2: {type: [number, 'null'], description: of the simulated against the measured speed}
+        rmse: {type: [number, 'null'], description: '[rad/s]'}
+    Identification:
+      description: |
+        A fit of the wheels: per wheel and direction the motor map, per wheel the time
+        constant, the robot's dead time, the fit's quality and what is missing from the data.
+        `plant` and `motor` are blocks any config accepts (as `plant` and
+        `constraints.motor`), null when the fit failed.
+      type: object
+      required: [robot, created, ok, wheels, latency, fit, messages, plant, motor]
+      properties:
+        robot: {type: [string, 'null']}
+        created: {type: integer, description: '[ms since the Unix epoch]'}
+        ok: {type: boolean, description: the data sufficed and the fit explains them}
+        wheels:
+          type: object
+          additionalProperties: false
+          required: [left, right]
+          properties:
+            left: {$ref: '#/components/schemas/IdentifiedWheel'}
+            right: {$ref: '#/components/schemas/IdentifiedWheel'}
+        latency: {type: number, description: '[s] the dead time from a command to the wheels'}
+        fit:
+          type: object
+          additionalProperties: false
+          required: [r2, rmse]
+          properties:
+            r2: {type: [number, 'null']}
+            rmse: {type: [number, 'null'], description: '[rad/s]'}
+        messages: {type: array, items: {type: string}, description: what to change in the data}
+        plant:
+          oneOf:
+            - $ref: '#/components/schemas/EffectivePlantConfig'
+            - type: 'null'
+        motor:
+          oneOf:
+            - $ref: '#/components/schemas/Motor'
+            - type: 'null'
+        id: {type: integer, description: in the store}
+        run: {type: integer}
+        meta: {description: the excitation's options and the record's line counts}
+    StoredIdentification:
+      allOf:
+        - $ref: '#/components/schemas/Identification'
+        - type: object
+          required: [id]
+    IdentificationJob:
+      type: object
+      additionalProperties: false
+      required: [robot, state, progress, started, finished, reason, messages, options, commands, encoder_lines, pose_lines, identification_id, result, series]
+      properties:
+        robot: {type: string}
+        state: {enum: [running, fitting, saving, done, failed]}
+        progress: {type: number, minimum: 0, maximum: 1}
+        started: {type: integer, description: '[ms since the Unix epoch]'}
+        finished: {type: [integer, 'null'], description: '[ms since the Unix epoch]'}
+        reason: {type: [string, 'null'], description: why it failed}
+        messages: {type: array, items: {type: string}, description: the fit's sufficiency messages}
+        options:
+          description: the options it runs with, every one
+          allOf:
+            - $ref: '#/components/schemas/IdentificationOptions'
+            - type: object
+              required: [duration, signal, amplitude, seed]
+        commands: {type: integer, minimum: 0, description: CMD lines sent and recorded}
+        encoder_lines: {type: integer, minimum: 0, description: ENC lines recorded (known once fitting)}
+        pose_lines: {type: integer, minimum: 0, description: POSE lines recorded (known once fitting)}
+        identification_id: {type: [integer, 'null'], description: the stored result's id once done}
+        result:
+          description: the fit once made (also when its data did not suffice), else null
+          oneOf:
+            - $ref: '#/components/schemas/Identification'
+            - type: 'null'
+        series:
+          description: the measured and the fitted model's wheel speeds for a plot, once fitted
+          oneOf:
+            - type: 'null'
+            - type: object
+              additionalProperties: false
+              required: [t, measured, simulated]
+              properties:
+                t: {type: array, items: {type: number}, description: '[s] on the job''s clock'}
+                measured: {$ref: '#/components/schemas/WheelSeries'}
+                simulated: {$ref: '#/components/schemas/WheelSeries'}
+    WheelSeries:
+      type: object
+      additionalProperties: false
+      required: [left, right]
+      properties:
+        left: {type: array, items: {type: [number, 'null']}, description: '[rad/s]'}
+        right: {type: array, items: {type: [number, 'null']}, description: '[rad/s]'}
     # ---- storage ------------------------------------------------------------------------
     SavedConfig:
       type: object
@@ -2730,6 +3005,18 @@ components:
         event: {const: calibration}
         robot: {type: string}
         job: {$ref: '#/components/schemas/CalibrationJob'}
+    IdentificationEvent:
+      description: An identification job's status (without its result and series), about twice a second while it runs and when it ends.
+      type: object
+      additionalProperties: false
+      required: [type, event, robot, job]
+      properties:
+        type: {const: event}
+        event: {const: identification}
+        robot: {type: string}
+        job:
+          type: object
+          description: an IdentificationJob without `result` and `series`
     SerialUnavailableEvent:
       description: A serial device could not be opened (once, until it opens again).
       type: object
@@ -2761,4 +3048,5 @@ components:
         - $ref: '#/components/schemas/RobotConnectedEvent'
         - $ref: '#/components/schemas/RobotDisconnectedEvent'
         - $ref: '#/components/schemas/CalibrationEvent'
+        - $ref: '#/components/schemas/IdentificationEvent'
         - $ref: '#/components/schemas/SerialUnavailableEvent'

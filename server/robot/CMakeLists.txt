@@ -18,6 +18,7 @@ add_library(ddrive_robot STATIC
   src/robot_acceptor.cc
   src/serial_connector.cc
   src/calibration_job.cc
+  src/identification_job.cc
 )
 target_include_directories(ddrive_robot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(ddrive_robot PUBLIC BOOST_ASIO_NO_DEPRECATED)
@@ -27,6 +28,7 @@ target_link_libraries(ddrive_robot PUBLIC ddrive_api ddrive_robot_challenge Boos
 # What ddrive-server adds for robots: the robot-bound plant, the REST routes, persistence and
 # the emulated fleet. It plugs into the server library's extension points.
 find_package(spdlog REQUIRED)
-add_library(ddrive_robot_server STATIC src/robot_plant.cc src/robot_routes.cc src/robot_service.cc)
+add_library(ddrive_robot_server STATIC src/robot_plant.cc src/robot_routes.cc src/robot_service.cc
+  src/identification_routes.cc)
 target_link_libraries(ddrive_robot_server PUBLIC ddrive_robot ddrive_persistence ddrive_server_lib
   spdlog::spdlog PRIVATE ddrive_warnings)

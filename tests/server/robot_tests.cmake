@@ -36,3 +36,15 @@ target_compile_definitions(robot_server_test PRIVATE DDRIVE_ROBOT_EXE="$<TARGET_
   BOOST_BEAST_USE_STD_STRING_VIEW)
 add_dependencies(robot_server_test ddrive-robot ddrive-server)
 gtest_discover_tests(robot_server_test PROPERTIES TIMEOUT 150 LABELS integration)
+
+# Identification through the real server and robots with a hidden truth; its run-frames case
+# holds the REST fit to ddrive-sim identify's.
+add_executable(robot_identification_test
+  ${CMAKE_CURRENT_SOURCE_DIR}/robot_identification_test.cc)
+target_link_libraries(robot_identification_test PRIVATE nlohmann_json::nlohmann_json
+  Boost::headers Threads::Threads GTest::gtest_main ddrive_warnings)
+target_compile_definitions(robot_identification_test PRIVATE
+  DDRIVE_ROBOT_EXE="$<TARGET_FILE:ddrive-robot>" DDRIVE_SERVER_EXE="$<TARGET_FILE:ddrive-server>"
+  DDRIVE_SIM_EXE="$<TARGET_FILE:ddrive-sim>" BOOST_BEAST_USE_STD_STRING_VIEW)
+add_dependencies(robot_identification_test ddrive-robot ddrive-server ddrive-sim)
+gtest_discover_tests(robot_identification_test PROPERTIES TIMEOUT 150 LABELS integration)

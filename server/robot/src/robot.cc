@@ -86,6 +86,12 @@ void Robot::on_enc(const api::EncMessage& enc) {
   std::lock_guard lock(mutex_);
   if (!odometry_.update(enc)) return;
   if (!external_pose_) last_sample_ = now;
+  if (trace_ && trace_->enc.size() < RobotTrace::kMaxLines) {
+    try {
+      trace_->enc.push_back({now, enc});
+    } catch (...) {  // out of memory: the trace has a gap, which the fit's checks see
+    }
+  }
   if (enc.last_cmd_seq && (!last_acked_ || *enc.last_cmd_seq != *last_acked_)) {
     const std::uint32_t seq = *enc.last_cmd_seq;
     // Only seqs still in the ring (sent in the last 64 commands) give a latency.
@@ -104,6 +110,24 @@ void Robot::on_pose(const api::PoseMessage& pose) {
   odometry_.update(pose);
   external_pose_ = true;
   last_sample_ = Clock::now();
+  if (trace_ && trace_->pose.size() < RobotTrace::kMaxLines) {
+    try {
+      trace_->pose.push_back({*last_sample_, pose});
+    } catch (...) {  // out of memory: the trace has a gap
+    }
+  }
+}
+
+void Robot::begin_trace() {
+  std::lock_guard lock(mutex_);
+  trace_.emplace();
+}
+
+RobotTrace Robot::take_trace() {
+  std::lock_guard lock(mutex_);
+  RobotTrace out = trace_ ? std::move(*trace_) : RobotTrace{};
+  trace_.reset();
+  return out;
 }
 
 bool Robot::command(int left, int right) noexcept {
@@ -174,6 +198,16 @@ std::optional<RobotCalibration> Robot::calibration() const {
 void Robot::set_calibration(const RobotCalibration& calibration) {
   std::lock_guard lock(mutex_);
   calibration_ = calibration;
+}
+
+std::optional<RobotIdentification> Robot::identification() const {
+  std::lock_guard lock(mutex_);
+  return identification_;
+}
+
+void Robot::set_identification(const RobotIdentification& identification) {
+  std::lock_guard lock(mutex_);
+  identification_ = identification;
 }
 
 void Robot::restore(const std::string& transport, std::int64_t ticks_per_rev,

@@ -7,6 +7,7 @@
 
 #include "ddrive/api/problem.h"
 #include "ddrive/robot/calibration_job.h"
+#include "ddrive/robot/identification_job.h"
 
 namespace ddrive::robot {
 
@@ -148,6 +149,33 @@ std::shared_ptr<CalibrationJob> RobotRegistry::calibration_job(std::string_view 
   return it == jobs_.end() ? nullptr : it->second;
 }
 
+std::shared_ptr<IdentificationJob> RobotRegistry::start_identification(
+    std::string_view id, const ExcitationOptions& options) {
+  std::lock_guard lock(mutex_);
+  const auto it = robots_.find(id);
+  if (it == robots_.end()) throw api::ApiError(404, "no robot '" + std::string(id) + "'");
+  const auto& robot = it->second;
+  if (latched_) throw api::ApiError(409, "the software stop is engaged");
+  if (!robot->connected()) throw api::ApiError(409, "the robot is not connected");
+  if (!robot->claim(IdentificationJob::kDriver)) {
+    const auto driver = robot->driver().value_or("another driver");
+    throw api::ApiError(
+        409, driver == IdentificationJob::kDriver ? "an identification is already running"
+             : driver == CalibrationJob::kDriver  ? "a calibration is running"
+                                                  : "the robot is driven by " + driver);
+  }
+  auto job = std::make_shared<IdentificationJob>(*this, robot, options);
+  identification_jobs_[std::string(id)] = job;
+  job->start();
+  return job;
+}
+
+std::shared_ptr<IdentificationJob> RobotRegistry::identification_job(std::string_view id) const {
+  std::lock_guard lock(mutex_);
+  const auto it = identification_jobs_.find(id);
+  return it == identification_jobs_.end() ? nullptr : it->second;
+}
+
 void RobotRegistry::run_blocking(std::function<void()> work) {
   boost::asio::post(blocking_, [work = std::move(work)] {
     try {
@@ -160,13 +188,16 @@ void RobotRegistry::run_blocking(std::function<void()> work) {
 void RobotRegistry::stop_all(const std::string& reason) {
   std::vector<std::shared_ptr<Robot>> all;
   std::vector<std::shared_ptr<CalibrationJob>> jobs;
+  std::vector<std::shared_ptr<IdentificationJob>> identifications;
   {
     std::lock_guard lock(mutex_);
     for (const auto& [id, robot] : robots_) all.push_back(robot);
     for (const auto& [id, job] : jobs_) jobs.push_back(job);
+    for (const auto& [id, job] : identification_jobs_) identifications.push_back(job);
   }
   for (const auto& robot : all) robot->stop();
   for (const auto& job : jobs) job->abort(reason);
+  for (const auto& job : identifications) job->abort(reason);
 }
 
 void RobotRegistry::set_latched(bool latched) {

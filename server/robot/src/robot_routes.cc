@@ -14,6 +14,7 @@
 #include "ddrive/api/run_mcap.h"
 #include "ddrive/robot/calibration_job.h"
 #include "ddrive/robot/challenge.h"
+#include "ddrive/robot/identification_job.h"
 
 namespace ddrive::robot {
 namespace {
@@ -162,7 +163,8 @@ json robot_json(const Robot& robot, const std::map<std::string, std::string, std
                 const RobotAuth& auth) {
   json out = robot.status_json();
   out["has_key"] = auth.has_key(robot.id());
-  if (!out["driver"].is_null() && out["driver"] != CalibrationJob::kDriver) {
+  if (!out["driver"].is_null() && out["driver"] != CalibrationJob::kDriver &&
+      out["driver"] != IdentificationJob::kDriver) {
     if (const auto it = bound.find(robot.id()); it != bound.end()) out["session"] = it->second;
   }
   return out;

@@ -13,11 +13,13 @@
 #include <iostream>
 #include <map>
 
+#include "ddrive/api/config_json.h"
 #include "ddrive/api/frame_codec.h"
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
 #include "ddrive/api/router.h"
 #include "ddrive/robot/challenge.h"
+#include "ddrive/robot/identification_routes.h"
 #include "ddrive/robot/robot_plant.h"
 #include "ddrive/robot/robot_routes.h"
 #include "session_manager.h"
@@ -25,6 +27,20 @@
 
 namespace ddrive::robot {
 namespace fs = std::filesystem;
+
+namespace {
+// Each known robot's latest identification back in use.
+void restore_identifications(persistence::Store& store, RobotRegistry& registry) {
+  for (const auto& robot : registry.robots()) {
+    const auto stored = store.latest_identification(robot->id());
+    if (!stored) continue;
+    nlohmann::json document = nlohmann::json::parse(stored->document_json, nullptr, false);
+    if (!document.is_object()) continue;
+    document["id"] = stored->id;
+    robot->set_identification(RobotIdentification{stored->id, stored->created_ms, document});
+  }
+}
+}  // namespace
 
 // Hears the sessions: the software stop latches the robots too, and every run that ends is
 // recorded. Called under the sessions' locks, so it hands the work elsewhere.
@@ -57,6 +73,7 @@ RobotService::RobotService(boost::asio::io_context& io, server::SessionManager& 
       options_(std::move(options)) {}
 
 RobotService::~RobotService() {
+  api::set_plant_resolver(nullptr);  // it reads the registry, which goes with this
   for (const pid_t pid : emulators_) {
     ::kill(pid, SIGTERM);
     ::waitpid(pid, nullptr, 0);
@@ -87,6 +104,11 @@ RegistryHooks RobotService::make_hooks() {
                                   std::int64_t created_ms, const std::string& meta) {
     if (!store_) return std::int64_t{0};
     return store_->add_calibration(robot_id, result, created_ms, meta);
+  };
+  hooks.save_identification = [this](const std::string& robot_id, const std::string& document,
+                                     std::int64_t created_ms, const std::string& meta) {
+    if (!store_) return std::int64_t{0};
+    return store_->add_identification(robot_id, document, created_ms, meta);
   };
   hooks.auth_refused = [](const std::string& peer, const std::string& robot_id, AuthRefusal refusal,
                           bool limited) {
@@ -271,8 +293,20 @@ void RobotService::start(const std::string& data_dir) {
   registry_ = std::make_unique<RobotRegistry>(io_, make_hooks());
   configure_auth();
   restore();
+  restore_identifications(*store_, *registry_);
 
   add_robot_routes(routes_, *registry_, store_.get());
+  add_identification_routes(routes_, *registry_, store_.get());
+  // "plant": {"robot": ID} in any config (sessions, simulate, the scorecard) is that robot's
+  // identified plant block.
+  api::set_plant_resolver(
+      [registry = registry_.get()](std::string_view id) -> std::optional<nlohmann::json> {
+        const auto robot = registry->find(id);
+        if (!robot) return std::nullopt;
+        const auto identification = robot->identification();
+        if (!identification || !identification->document.contains("plant")) return std::nullopt;
+        return identification->document["plant"];
+      });
   add_metrics();
 
   sessions_.set_plant_factory(

@@ -1,5 +1,6 @@
-// One robot the bridge knows: connected or not, its link, odometry, calibration, and the one
-// driver (a session or a calibration) allowed to command it. Thread-safe.
+// One robot the bridge knows: connected or not, its link, odometry, calibration and
+// identification, and the one driver (a session, a calibration or an identification) allowed
+// to command it. Thread-safe.
 #pragma once
 
 #include <array>
@@ -10,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "ddrive/api/registry.h"
 #include "ddrive/api/robot_protocol.h"
@@ -27,6 +29,14 @@ struct RobotCalibration {
   CalibrationResult result;
 };
 
+// The identification in use: the document GET /api/v1/robots/{id}/identification answers
+// (api::identification_to_json with "id"), whose plant block "plant": {"robot": ID} resolves to.
+struct RobotIdentification {
+  std::int64_t id = 0;          // in the store
+  std::int64_t created_ms = 0;  // [ms since the Unix epoch]
+  nlohmann::json document;
+};
+
 // What a driver reads each control step.
 struct RobotReading {
   bool connected = false;
@@ -37,6 +47,21 @@ struct RobotReading {
   RobotGeometry geometry;
   double radians_per_tick = 0.0;
   std::optional<api::EncMessage> last_enc;
+};
+
+// Every ENC and POSE line a robot sent while traced, each with the time it arrived here.
+struct RobotTrace {
+  struct Enc {
+    Clock::time_point arrived;
+    api::EncMessage enc;
+  };
+  struct Pose {
+    Clock::time_point arrived;
+    api::PoseMessage pose;
+  };
+  static constexpr std::size_t kMaxLines = 1'000'000;  // per kind: 120 s at 1 kHz is 120,000
+  std::vector<Enc> enc;
+  std::vector<Pose> pose;
 };
 
 class Robot {
@@ -69,6 +94,10 @@ class Robot {
   std::optional<std::string> driver() const;
   void set_pose(const Pose& pose);
   RobotReading reading() const;
+  // Keeps every ENC and POSE line from now on (an identification records them all, not the
+  // last one each step); take_trace() hands them over and stops keeping them.
+  void begin_trace();
+  RobotTrace take_trace();
 
   // --- state ---------------------------------------------------------------------------
   bool connected() const;
@@ -76,6 +105,8 @@ class Robot {
   bool authenticated() const;
   std::optional<RobotCalibration> calibration() const;
   void set_calibration(const RobotCalibration& calibration);
+  std::optional<RobotIdentification> identification() const;
+  void set_identification(const RobotIdentification& identification);
   // What the store restored: known from a previous run, not connected yet.
   void restore(const std::string& transport, std::int64_t ticks_per_rev,
                std::optional<RobotGeometry> geometry, std::int64_t last_seen_ms);
@@ -113,7 +144,9 @@ class Robot {
   std::int64_t last_seen_ms_ = 0;
   std::optional<std::string> driver_;
   std::optional<RobotCalibration> calibration_;
+  std::optional<RobotIdentification> identification_;
   bool external_pose_ = false;
+  std::optional<RobotTrace> trace_;
 
   // Command latency: CMD written -> an ENC that says the robot applied it.
   std::array<Clock::time_point, 64> sent_at_{};

@@ -14,12 +14,14 @@
 #include <vector>
 
 #include "ddrive/core/calibration.h"
+#include "ddrive/core/identification.h"
 #include "ddrive/robot/robot.h"
 #include "ddrive/robot/robot_auth.h"
 
 namespace ddrive::robot {
 
 class CalibrationJob;
+class IdentificationJob;
 
 // What the registry tells the rest of the server; every hook is optional.
 struct RegistryHooks {
@@ -31,6 +33,13 @@ struct RegistryHooks {
   std::function<std::int64_t(const std::string& robot_id, const CalibrationResult& result,
                              std::int64_t created_ms, const std::string& meta_json)>
       save_calibration;
+  // An identification finished with data that suffice: store its document (JSON text, as
+  // GET .../identification answers it) and return its id; the job reports done only after
+  // this returns. Throwing fails the job and keeps the previous identification. Runs on the
+  // blocking pool.
+  std::function<std::int64_t(const std::string& robot_id, const std::string& document_json,
+                             std::int64_t created_ms, const std::string& meta_json)>
+      save_identification;
   // A fleet event as a JSON message: {"type":"event","event":NAME,"robot":ID,...}.
   std::function<void(const std::string& message)> event;
   // A connection was refused for its credentials (log it: never with a key or an answer).
@@ -93,11 +102,16 @@ class RobotRegistry {
   std::shared_ptr<CalibrationJob> start_calibration(std::string_view id,
                                                     const CalibrationOptions& options);
   std::shared_ptr<CalibrationJob> calibration_job(std::string_view id) const;
+  // Identification jobs, one per robot at a time, as calibrations.
+  // @throws api::ApiError 404 (unknown robot), 409 (not connected, driven, latched, running).
+  std::shared_ptr<IdentificationJob> start_identification(std::string_view id,
+                                                          const ExcitationOptions& options);
+  std::shared_ptr<IdentificationJob> identification_job(std::string_view id) const;
   // Runs `work` off the I/O threads (database writes), then `done` on the io_context.
   void run_blocking(std::function<void()> work);
 
-  // The software stop: every robot gets 0 0 now, calibrations end; while latched nothing
-  // new may start. Releasing starts nothing.
+  // The software stop: every robot gets 0 0 now, calibrations and identifications end; while
+  // latched nothing new may start. Releasing starts nothing.
   void stop_all(const std::string& reason);
   void set_latched(bool latched);
   bool latched() const;
@@ -115,6 +129,7 @@ class RobotRegistry {
   mutable std::mutex mutex_;
   std::map<std::string, std::shared_ptr<Robot>, std::less<>> robots_;
   std::map<std::string, std::shared_ptr<CalibrationJob>, std::less<>> jobs_;
+  std::map<std::string, std::shared_ptr<IdentificationJob>, std::less<>> identification_jobs_;
   bool latched_ = false;
   std::atomic<std::uint64_t> refused_{0};
   RobotAuth auth_;

@@ -1,0 +1,332 @@
+#include "ddrive/robot/identification_job.h"
+
+#include <algorithm>
+#include <boost/asio/post.hpp>
+#include <cmath>
+#include <limits>
+
+#include "ddrive/api/identification_json.h"
+#include "ddrive/robot/robot_registry.h"
+
+namespace ddrive::robot {
+namespace asio = boost::asio;
+
+std::string_view job_state_name(IdentificationJob::State state) {
+  switch (state) {
+    case IdentificationJob::State::kRunning:
+      return "running";
+    case IdentificationJob::State::kFitting:
+      return "fitting";
+    case IdentificationJob::State::kSaving:
+      return "saving";
+    case IdentificationJob::State::kDone:
+      return "done";
+    case IdentificationJob::State::kFailed:
+      return "failed";
+  }
+  return "unknown";
+}
+
+namespace {
+
+constexpr double kStepSeconds = 0.05;  // [s], IdentificationJob::kPeriod
+
+// The measured and simulated speeds, every k-th sample so that at most `points` remain.
+nlohmann::json series_json(const std::vector<SpeedSample>& measured,
+                           const std::vector<SpeedSample>& simulated, std::size_t points) {
+  using nlohmann::json;
+  const auto number = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  json t = json::array();
+  json ml = json::array();
+  json mr = json::array();
+  json sl = json::array();
+  json sr = json::array();
+  const std::size_t every = std::max<std::size_t>(1, (measured.size() + points - 1) / points);
+  for (std::size_t k = 0; k < measured.size(); k += every) {
+    t.push_back(measured[k].t_end);
+    ml.push_back(number(measured[k].left));
+    mr.push_back(number(measured[k].right));
+    sl.push_back(k < simulated.size() ? number(simulated[k].left) : json(nullptr));
+    sr.push_back(k < simulated.size() ? number(simulated[k].right) : json(nullptr));
+  }
+  return json{{"t", std::move(t)},
+              {"measured", {{"left", std::move(ml)}, {"right", std::move(mr)}}},
+              {"simulated", {{"left", std::move(sl)}, {"right", std::move(sr)}}}};
+}
+
+}  // namespace
+
+IdentificationJob::IdentificationJob(RobotRegistry& registry, std::shared_ptr<Robot> robot,
+                                     ExcitationOptions options)
+    : registry_(registry),
+      robot_(std::move(robot)),
+      options_(options),
+      strand_(asio::make_strand(registry.io_context())),
+      timer_(strand_) {
+  if (const auto calibration = robot_->calibration()) prior_ = calibration->result.motor_model();
+  excitation_ = make_excitation(options_, prior_, kStepSeconds);
+  commands_.reserve(excitation_.size() + 64);
+  started_ms_ = unix_ms();
+}
+
+void IdentificationJob::start() {
+  asio::post(strand_, [self = shared_from_this()] {
+    self->epoch_ = self->robot_->reading().epoch;
+    self->robot_->begin_trace();
+    self->start_ = Clock::now();
+    self->timer_.expires_at(self->start_);
+    self->on_tick({});
+  });
+}
+
+void IdentificationJob::abort(const std::string& reason) {
+  {
+    std::lock_guard lock(mutex_);
+    if (state_ != State::kRunning) return;
+    abort_requested_ = true;
+    abort_reason_ = reason;
+    robot_->stop();  // now, not at the next tick; under the lock, after any tick's command
+  }
+  asio::post(strand_, [self = shared_from_this()] {
+    self->timer_.cancel();
+    self->on_tick({});
+  });
+}
+
+IdentificationJob::State IdentificationJob::state() const {
+  std::lock_guard lock(mutex_);
+  return state_;
+}
+
+bool IdentificationJob::finished() const {
+  const State s = state();
+  return s == State::kDone || s == State::kFailed;
+}
+
+nlohmann::json IdentificationJob::status_json() const {
+  using nlohmann::json;
+  std::lock_guard lock(mutex_);
+  json out = {{"robot", robot_->id()},      {"state", job_state_name(state_)},
+              {"progress", progress_},      {"started", started_ms_},
+              {"messages", messages_},      {"options", api::excitation_options_to_json(options_)},
+              {"commands", command_count_}, {"encoder_lines", encoder_lines_},
+              {"pose_lines", pose_lines_}};
+  out["finished"] = finished_ms_ ? json(finished_ms_) : json(nullptr);
+  out["reason"] = reason_.empty() ? json(nullptr) : json(reason_);
+  out["identification_id"] = identification_id_ ? json(identification_id_) : json(nullptr);
+  out["result"] = result_;
+  out["series"] = series_;
+  return out;
+}
+
+void IdentificationJob::schedule() {
+  timer_.expires_at(timer_.expiry() + kPeriod);
+  timer_.async_wait(
+      [self = shared_from_this()](boost::system::error_code ec) { self->on_tick(ec); });
+}
+
+void IdentificationJob::on_tick(boost::system::error_code ec) {
+  bool abort_now = false;
+  std::string abort_reason;
+  {
+    std::lock_guard lock(mutex_);
+    if (state_ != State::kRunning) return;
+    abort_now = abort_requested_;
+    abort_reason = abort_reason_;
+  }
+  if (abort_now) {
+    finish(State::kFailed, abort_reason);
+    return;
+  }
+  if (ec == asio::error::operation_aborted) return;
+  const RobotReading reading = robot_->reading();
+  if (!reading.connected || reading.epoch != epoch_) {
+    finish(State::kFailed, "the robot disconnected during identification");
+    return;
+  }
+  const auto now = Clock::now();
+  const double elapsed = std::chrono::duration<double>(now - start_).count();  // [s]
+  const double silent = reading.last_sample
+                            ? std::chrono::duration<double>(now - *reading.last_sample).count()
+                            : elapsed;
+  if (elapsed > kSilence && silent > kSilence) {
+    finish(State::kFailed, "the robot sends no encoder counts");
+    return;
+  }
+  // Whole steps: the excitation's, then the settling tail's.
+  const std::size_t total =
+      excitation_.size() + static_cast<std::size_t>(std::lround(kSettle / kStepSeconds));
+  if (tick_ >= total) {
+    finish(State::kFitting, "");
+    return;
+  }
+  // After the excitation, 0 0 until the wheels have settled: still sent every step, so the
+  // robot's watchdog stays fed and each is in the record.
+  const std::array<int, 2> n =
+      tick_ < excitation_.size() ? excitation_[tick_] : std::array<int, 2>{0, 0};
+  double sent = 0.0;  // [s]
+  bool delivered = false;
+  {
+    // An abort between its flag and its 0 0 must not be followed by this command: both
+    // happen under the lock, so the robot's last command is the abort's 0 0.
+    std::lock_guard lock(mutex_);
+    abort_now = abort_requested_;
+    abort_reason = abort_reason_;
+    if (!abort_now) {
+      sent = std::chrono::duration<double>(Clock::now() - start_).count();
+      delivered = robot_->command(n[0], n[1]);
+    }
+  }
+  if (abort_now) {
+    finish(State::kFailed, abort_reason);
+    return;
+  }
+  if (!delivered) {
+    finish(State::kFailed, "the robot disconnected during identification");
+    return;
+  }
+  commands_.push_back({sent, n[0], n[1]});
+  ++tick_;
+  {
+    std::lock_guard lock(mutex_);
+    progress_ = static_cast<double>(tick_) / static_cast<double>(total);
+    command_count_ = commands_.size();
+  }
+  if (now - last_publish_ >= std::chrono::milliseconds(500)) {
+    last_publish_ = now;
+    publish();
+  }
+  schedule();
+}
+
+void IdentificationJob::publish() {
+  nlohmann::json status = status_json();
+  status.erase("series");  // the plot's data are for GET, not for every fleet client
+  status.erase("result");
+  registry_.emit("identification", robot_->id(), {{"job", std::move(status)}});
+}
+
+void IdentificationJob::finish(State state, const std::string& reason) {
+  robot_->stop();
+  timer_.cancel();
+  {
+    std::lock_guard lock(mutex_);
+    state_ = state;
+    reason_ = reason;
+    if (state == State::kFailed) finished_ms_ = unix_ms();
+  }
+  if (state == State::kFailed) {
+    robot_->take_trace();  // stops keeping lines
+    robot_->release(kDriver);
+    publish();
+    return;
+  }
+  // The robot stays claimed while the fit runs (50 ms at most): a second job started on it
+  // meanwhile would race this one to the store.
+  registry_.run_blocking([self = shared_from_this()] {
+    try {
+      self->fit();
+    } catch (const std::exception& e) {  // out of memory: the job ends rather than hangs
+      {
+        std::lock_guard lock(self->mutex_);
+        self->state_ = State::kFailed;
+        self->reason_ = std::string("the fit failed: ") + e.what();
+        self->finished_ms_ = unix_ms();
+      }
+      self->robot_->release(kDriver);
+      self->publish();
+    }
+  });
+}
+
+void IdentificationJob::fit() {
+  const RobotTrace trace = robot_->take_trace();
+  const std::int64_t ticks_per_rev = robot_->ticks_per_rev();
+  const auto fail = [this](const std::string& reason, std::vector<std::string> messages,
+                           nlohmann::json result, nlohmann::json series) {
+    {
+      std::lock_guard lock(mutex_);
+      state_ = State::kFailed;
+      reason_ = reason;
+      messages_ = std::move(messages);
+      result_ = std::move(result);
+      series_ = std::move(series);
+      finished_ms_ = unix_ms();
+    }
+    robot_->release(kDriver);
+    publish();
+  };
+  {
+    std::lock_guard lock(mutex_);
+    encoder_lines_ = trace.enc.size();
+    pose_lines_ = trace.pose.size();
+  }
+  if (ticks_per_rev <= 0 || ticks_per_rev > std::numeric_limits<int>::max()) {
+    fail("the robot announced no encoder resolution (ticks_per_rev)", {}, nullptr, nullptr);
+    return;
+  }
+  // The robot's clock onto the job's: the least link delay over the lines counts as none.
+  double offset = std::numeric_limits<double>::infinity();  // [s], job time - robot time
+  for (const RobotTrace::Enc& line : trace.enc) {
+    const double arrived = std::chrono::duration<double>(line.arrived - start_).count();
+    offset = std::min(offset, arrived - static_cast<double>(line.enc.t_ms) / 1000.0);
+  }
+  std::vector<TickSample> ticks;
+  ticks.reserve(trace.enc.size());
+  for (const RobotTrace::Enc& line : trace.enc) {
+    ticks.push_back({static_cast<double>(line.enc.t_ms) / 1000.0 + offset, line.enc.left_ticks,
+                     line.enc.right_ticks});
+  }
+  IdentificationRecord record;
+  record.commands = commands_;
+  record.speeds = speeds_from_ticks(ticks, static_cast<int>(ticks_per_rev));
+  IdentificationOptions options;
+  options.amplitude = options_.amplitude;
+  const IdentificationResult result = identify(record, options);
+  const std::int64_t created_ms = unix_ms();
+  nlohmann::json document = api::identification_to_json(result, robot_->id(), created_ms);
+  nlohmann::json series = series_json(record.speeds, result.simulated, kSeriesPoints);
+  if (!result.ok) {
+    const std::string reason = result.messages.empty()
+                                   ? std::string("the fit does not explain the data")
+                                   : "the data do not suffice: " + result.messages.front();
+    fail(reason, result.messages, std::move(document), std::move(series));
+    return;
+  }
+  {
+    std::lock_guard lock(mutex_);
+    state_ = State::kSaving;
+    messages_ = result.messages;
+  }
+  // Stored first, acknowledged after: done means it is on disk.
+  const nlohmann::json meta = {{"options", api::excitation_options_to_json(options_)},
+                               {"commands", commands_.size()},
+                               {"encoder_lines", trace.enc.size()},
+                               {"pose_lines", trace.pose.size()}};
+  std::int64_t id = 0;
+  try {
+    if (registry_.hooks().save_identification) {
+      id = registry_.hooks().save_identification(robot_->id(), document.dump(), created_ms,
+                                                 meta.dump());
+    }
+  } catch (const std::exception& e) {
+    fail(std::string("the identification could not be stored: ") + e.what(), result.messages,
+         std::move(document), std::move(series));
+    return;
+  }
+  document["id"] = id;
+  robot_->set_identification(RobotIdentification{id, created_ms, document});
+  {
+    std::lock_guard lock(mutex_);
+    state_ = State::kDone;
+    progress_ = 1.0;
+    identification_id_ = id;
+    result_ = std::move(document);
+    series_ = std::move(series);
+    finished_ms_ = unix_ms();
+  }
+  robot_->release(kDriver);
+  publish();
+}
+
+}  // namespace ddrive::robot
