@@ -1188,11 +1188,7 @@ paths:
                 properties:
                   identifications:
                     type: array
-                    items:
-                      allOf:
-                        - $ref: '#/components/schemas/StoredIdentification'
-                        - type: object
-                          required: [meta]
+                    items: {$ref: '#/components/schemas/StoredIdentificationWithMeta'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
@@ -1425,13 +1421,7 @@ paths:
           description: The fit.
           content:
             application/json:
-              schema:
-                allOf:
-                  - $ref: '#/components/schemas/Identification'
-                  - type: object
-                    required: [run]
-                    properties:
-                      run: {type: integer, minimum: 1}
+              schema: {$ref: '#/components/schemas/RunIdentification'}
         '400': {$ref: '#/components/responses/BadRequest'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
@@ -2403,7 +2393,7 @@ components:
         reverse: {$ref: '#/components/schemas/IdentifiedDirection'}
         r2: {type: [number, 'null'], description: of the simulated against the measured speed}
         rmse: {type: [number, 'null'], description: '[rad/s]'}
-    Identification:
+    IdentificationFields:
       description: |
         A fit of the wheels: per wheel and direction the motor map, per wheel the time
         constant, the robot's dead time, the fit's quality and what is missing from the data.
@@ -2439,14 +2429,45 @@ components:
           oneOf:
             - $ref: '#/components/schemas/Motor'
             - type: 'null'
-        id: {type: integer, description: in the store}
-        run: {type: integer}
-        meta: {description: the excitation's options and the record's line counts}
-    StoredIdentification:
+    Identification:
+      description: A fit, as the job made it.
+      type: object
+      unevaluatedProperties: false
       allOf:
-        - $ref: '#/components/schemas/Identification'
+        - $ref: '#/components/schemas/IdentificationFields'
+    StoredIdentification:
+      description: A fit the store holds, with its id.
+      type: object
+      unevaluatedProperties: false
+      allOf:
+        - $ref: '#/components/schemas/IdentificationFields'
         - type: object
           required: [id]
+          properties:
+            id: {type: integer, minimum: 1, description: in the store}
+    StoredIdentificationWithMeta:
+      description: One identification of the history, with what the store kept beside it.
+      type: object
+      unevaluatedProperties: false
+      allOf:
+        - $ref: '#/components/schemas/IdentificationFields'
+        - type: object
+          required: [id, meta]
+          properties:
+            id: {type: integer, minimum: 1, description: in the store}
+            meta:
+              description: the excitation's options and the record's line counts
+              type: object
+    RunIdentification:
+      description: A recorded run's frames fitted.
+      type: object
+      unevaluatedProperties: false
+      allOf:
+        - $ref: '#/components/schemas/IdentificationFields'
+        - type: object
+          required: [run]
+          properties:
+            run: {type: integer, minimum: 1, description: the run's id}
     IdentificationJob:
       type: object
       additionalProperties: false

@@ -312,3 +312,63 @@ TEST(ConfigJson, NamesTheBadPlantField) {
 
 }  // namespace
 }  // namespace ddrive::api
+
+namespace ddrive::api {
+namespace {
+
+// "plant": {"robot": ID} through a resolver that knows one robot, as the server's knows its
+// identified ones; reset afterwards so that the other tests see none.
+class PlantRobotTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    set_plant_resolver([](std::string_view robot) -> std::optional<nlohmann::json> {
+      if (robot != "lab-3") return std::nullopt;
+      return nlohmann::json{{"motor_lag", {0.21, 0.18}}, {"latency", 0.12}};
+    });
+  }
+  void TearDown() override { set_plant_resolver(nullptr); }
+};
+
+TEST_F(PlantRobotTest, ARobotNameResolvesToItsIdentifiedPlantAndFieldsBesideItWin) {
+  const RunConfig config = decode_config(nlohmann::json::parse(
+      R"({"plant": {"robot": "lab-3", "wheel_speed_noise": 0.03, "latency": 0.1}})"));
+  ASSERT_TRUE(config.plant.has_value());
+  EXPECT_EQ(config.plant->motor_lag[0], 0.21);
+  EXPECT_EQ(config.plant->motor_lag[1], 0.18);
+  EXPECT_EQ(config.plant->latency, 0.1);  // given beside "robot"
+  EXPECT_EQ(config.plant->wheel_speed_noise, 0.03);
+  // Echoed with the numbers, not the name.
+  const nlohmann::json echoed = encode_config(config)["plant"];
+  EXPECT_FALSE(echoed.contains("robot"));
+  EXPECT_EQ(echoed["motor_lag"], nlohmann::json({0.21, 0.18}));
+}
+
+TEST_F(PlantRobotTest, AnUnknownRobotOrANameThatIsNoStringIsRefusedAtPlantRobot) {
+  EXPECT_EQ(rejected_pointer(nlohmann::json::parse(R"({"plant": {"robot": "lab-4"}})")),
+            "/plant/robot");
+  EXPECT_EQ(rejected_pointer(nlohmann::json::parse(R"({"plant": {"robot": 3}})")), "/plant/robot");
+  // A field beside it is checked as in any plant block.
+  EXPECT_EQ(rejected_pointer(nlohmann::json::parse(R"({"plant": {"robot": "lab-3", "x": 1}})")),
+            "/plant/x");
+  set_plant_resolver(nullptr);  // no robots at all (ddrive-sim)
+  EXPECT_EQ(rejected_pointer(nlohmann::json::parse(R"({"plant": {"robot": "lab-3"}})")),
+            "/plant/robot");
+}
+
+TEST_F(PlantRobotTest, APatchNamingARobotReplacesThePlantBlock) {
+  const RunConfig base = decode_config(
+      nlohmann::json::parse(R"({"plant": {"motor_lag": 0.05, "wheel_speed_noise": 0.2}})"));
+  const RunConfig patched =
+      patch_config(base, nlohmann::json::parse(R"({"plant": {"robot": "lab-3"}})"));
+  ASSERT_TRUE(patched.plant.has_value());
+  EXPECT_EQ(patched.plant->motor_lag[1], 0.18);
+  EXPECT_EQ(patched.plant->wheel_speed_noise, 0.0);  // the base's noise went with its block
+  // A patch without "robot" still merges.
+  const RunConfig merged =
+      patch_config(patched, nlohmann::json::parse(R"({"plant": {"seed": 9}})"));
+  EXPECT_EQ(merged.plant->motor_lag[1], 0.18);
+  EXPECT_EQ(merged.plant->seed, 9u);
+}
+
+}  // namespace
+}  // namespace ddrive::api

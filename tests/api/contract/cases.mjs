@@ -24,6 +24,22 @@ import { TOKEN, eventually } from './server.mjs';
 import { specFile } from './spec.mjs';
 
 const NONE = 'no-such-id';
+
+// Starts an identification job on the emulated robot; aborted after the case if still running.
+async function startIdentification(c, options = { duration: 20 }) {
+  await c.ok('POST', `/api/v1/robots/${c.emu}/identification`, options);
+  c.later(async () => {
+    await c.api('DELETE', `/api/v1/robots/${c.emu}/identification/job`);
+    await identificationEnded(c);
+  });
+}
+
+async function identificationEnded(c, timeout = 60000) {
+  return eventually(async () => {
+    const { json } = await c.api('GET', `/api/v1/robots/${c.emu}/identification/job`);
+    return json && (json.state === 'done' || json.state === 'failed') ? json : null;
+  }, timeout, `the identification job of ${c.emu} to end`);
+}
 let previousKey;  // robot_key_create 200: the key the new one replaces
 const MALFORMED = '{"duration": ';
 const PER_WHEEL = { slope: 12.5, deadband: 90 };
@@ -642,6 +658,46 @@ export const cases = [
     } },
   { op: 'robot_calibrations', status: 404, why: 'an unknown robot', request: async () => ({ params: { id: NONE } }) },
 
+  { op: 'robot_identify', status: 202, why: 'an identification that runs to the end',
+    request: async (c) => ({ params: { id: c.emu }, body: { duration: 8, seed: 3 } }),
+    check: async (r, c) => {
+      assert.equal(r.headers.get('location'), `/api/v1/robots/${c.emu}/identification/job`);
+      const job = await identificationEnded(c);
+      assert.equal(job.state, 'done', job.reason);
+      assert.ok(job.identification_id > 0);
+    } },
+  { op: 'robot_identify', status: 400, why: 'malformed JSON', request: async (c) => ({ params: { id: c.emu }, body: MALFORMED }) },
+  { op: 'robot_identify', status: 404, why: 'an unknown robot', request: async () => ({ params: { id: NONE } }) },
+  { op: 'robot_identify', status: 409, why: 'a robot that is not connected', request: async (c) => ({ params: { id: await c.goneRobot() } }) },
+  { op: 'robot_identify', status: 409, why: 'a robot driven by a session',
+    request: async (c) => { await c.session('created', { robot: c.emu }); return { params: { id: c.emu } }; } },
+  { op: 'robot_identify', status: 422, why: 'a duration above 120 s', request: async (c) => ({ params: { id: c.emu }, body: { duration: 121 } }),
+    check: hasProblemAt('/duration') },
+  { op: 'robot_identify', status: 422, why: 'an unknown signal', request: async (c) => ({ params: { id: c.emu }, body: { signal: 'noise' } }),
+    check: hasProblemAt('/signal') },
+  { op: 'robot_identification_get', status: 200, why: 'the identification the job stored', request: async (c) => ({ params: { id: c.emu } }),
+    check: async (r, c) => { assert.equal(r.json.robot, c.emu); assert.ok(r.json.ok); } },
+  { op: 'robot_identification_get', status: 404, why: 'a robot with no identification', request: async (c) => ({ params: { id: await c.goneRobot() } }) },
+  { op: 'robot_identification_job', status: 200, why: 'a job that runs',
+    request: async (c) => { await startIdentification(c); return { params: { id: c.emu } }; },
+    check: async (r) => assert.equal(r.json.state, 'running') },
+  { op: 'robot_identification_job', status: 404, why: 'no job since the start', request: async (c) => ({ params: { id: await c.goneRobot() } }) },
+  { op: 'robot_identification_abort', status: 200, why: 'a running job',
+    request: async (c) => { await startIdentification(c); return { params: { id: c.emu } }; },
+    check: async (r, c) => {
+      const job = await identificationEnded(c);
+      assert.equal(job.state, 'failed');
+      assert.equal(job.reason, 'aborted by request');
+    } },
+  { op: 'robot_identification_abort', status: 404, why: 'no job since the start', request: async (c) => ({ params: { id: await c.goneRobot() } }) },
+  { op: 'robot_identifications', status: 200, why: 'the job\'s identification with its options',
+    request: async (c) => ({ params: { id: c.emu } }),
+    check: async (r) => {
+      assert.ok(r.json.identifications.length >= 1);
+      assert.equal(r.json.identifications[0].meta.options.seed, 3);
+    } },
+  { op: 'robot_identifications', status: 404, why: 'an unknown robot', request: async () => ({ params: { id: NONE } }) },
+
   // ---- storage -------------------------------------------------------------------------
   { op: 'config_put', status: 201, why: 'a new name',
     request: async (c) => { c.later(() => c.api('DELETE', '/api/v1/configs/contract-a')); return { params: { name: 'contract-a' }, body: { duration: 3 } }; },
@@ -722,6 +778,21 @@ export const cases = [
     },
     check: async (r) => assert.equal(r.json.frames.length, SHORT.duration / 0.05) },
   { op: 'run_frames', status: 404, why: 'an unknown id', request: async () => ({ params: { id: 999999999 } }) },
+  { op: 'run_identify', status: 200, why: 'a finished run\'s frames fitted',
+    request: async (c) => {
+      c.finishedRun ??= await c.recordedRun(await c.session('finished'));
+      return { params: { id: c.finishedRun.id } };
+    },
+    check: async (r, c) => { assert.equal(r.json.run, c.finishedRun.id); assert.equal(typeof r.json.ok, 'boolean'); } },
+  { op: 'run_identify', status: 400, why: 'malformed JSON', request: async (c) => {
+    c.finishedRun ??= await c.recordedRun(await c.session('finished'));
+    return { params: { id: c.finishedRun.id }, body: MALFORMED };
+  } },
+  { op: 'run_identify', status: 404, why: 'an unknown id', request: async () => ({ params: { id: 999999999 } }) },
+  { op: 'run_identify', status: 422, why: 'a field it does not know', request: async (c) => {
+    c.finishedRun ??= await c.recordedRun(await c.session('finished'));
+    return { params: { id: c.finishedRun.id }, body: { x: 1 } };
+  }, check: hasProblemAt('/x') },
   { op: 'run_mcap', status: 200, why: 'a stored run as an MCAP file',
     request: async (c) => {
       c.finishedRun ??= await c.recordedRun(await c.session('finished'));
