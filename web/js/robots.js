@@ -1,7 +1,8 @@
 // The robots view: every robot the bridge knows, with its link figures, calibration and
 // driver, refreshed once a second while the view is shown; calibration jobs with their
 // progress (the fleet stream's `calibration` events, else polling the job), abort, and the
-// result or the reason it failed.
+// result or the reason it failed; identification jobs the same way, with the fitted numbers,
+// the sufficiency messages and the measured wheel speeds against the fitted model's.
 
 import { ApiError } from './api.js';
 
@@ -10,6 +11,61 @@ const POLL_MS = 500;          // a job's progress when the stream has said nothi
 const STREAM_GRACE_MS = 1200;
 const ACTIVE = new Set(['starting', 'running', 'saving']);
 const COLUMNS = 12;
+const IDENT_ACTIVE = new Set(['starting', 'running', 'fitting', 'saving']);
+const SVG = 'http://www.w3.org/2000/svg';
+
+// The fitted numbers of an identification, one line each.
+export function identificationLines(result) {
+  if (!result) return [];
+  const lines = [];
+  for (const side of ['left', 'right']) {
+    const w = result.wheels?.[side];
+    if (!w) continue;
+    const dir = (d) => `L ${fmt(d?.deadband, 1)} · slope ${fmt(d?.slope, 2)}`;
+    lines.push(`${side}: time constant ${fmt(w.time_constant, 3)} s; forward ${dir(w.forward)}; reverse ${dir(w.reverse)}`);
+  }
+  lines.push(`dead time ${fmt(1000 * Number(result.latency), 1)} ms; fit R² ${fmt(result.fit?.r2, 4)}, RMSE ${fmt(result.fit?.rmse, 3)} rad/s`);
+  return lines;
+}
+
+// The measured wheel speeds (solid) against the fitted model's (dashed), both wheels.
+function seriesPlot(series, id) {
+  const svg = document.createElementNS(SVG, 'svg');
+  const width = 600;
+  const height = 160;
+  svg.setAttribute('viewBox', `0 0 ${width} ${height}`);
+  svg.setAttribute('class', 'ident-plot');
+  svg.setAttribute('role', 'img');
+  svg.setAttribute('aria-label', `Measured and fitted wheel speeds of ${id}`);
+  const t = series?.t || [];
+  const all = ['measured', 'simulated'].flatMap((k) => ['left', 'right'].flatMap((w) => series?.[k]?.[w] || []))
+    .filter((v) => Number.isFinite(v));
+  if (t.length < 2 || !all.length) return svg;
+  const t0 = t[0];
+  const t1 = t[t.length - 1];
+  const peak = Math.max(1e-9, ...all.map(Math.abs));
+  const x = (v) => (6 + (width - 12) * (v - t0) / Math.max(1e-9, t1 - t0)).toFixed(1);
+  const y = (v) => (height / 2 - (height / 2 - 6) * v / peak).toFixed(1);
+  const line = (values, colour, dashed, title) => {
+    let d = '';
+    values.forEach((v, i) => { if (Number.isFinite(v)) d += `${d && Number.isFinite(values[i - 1]) ? 'L' : 'M'}${x(t[i])},${y(v)}`; });
+    const path = document.createElementNS(SVG, 'path');
+    path.setAttribute('d', d);
+    path.setAttribute('fill', 'none');
+    path.setAttribute('stroke', colour);
+    path.setAttribute('stroke-width', '1.2');
+    if (dashed) path.setAttribute('stroke-dasharray', '4 3');
+    const name = document.createElementNS(SVG, 'title');
+    name.textContent = title;
+    path.append(name);
+    svg.append(path);
+  };
+  line(series.measured.left, '#1f77b4', false, 'left wheel, measured [rad/s]');
+  line(series.simulated.left, '#0b3c61', true, 'left wheel, fitted model [rad/s]');
+  line(series.measured.right, '#d62728', false, 'right wheel, measured [rad/s]');
+  line(series.simulated.right, '#6b1010', true, 'right wheel, fitted model [rad/s]');
+  return svg;
+}
 
 const fmt = (v, digits) => (v === null || v === undefined || !Number.isFinite(Number(v)) ? '–' : Number(v).toFixed(digits));
 
@@ -94,6 +150,8 @@ export class RobotsView {
     this.onList = onList;
     this.robots = new Map();
     this.jobs = new Map();     // robot id -> {job, heard (ms, last stream event), error}
+    this.idents = new Map();   // robot id -> {job, error}: identification jobs
+    this.identTimer = 0;
     this.estop = false;
     this.visible = false;
     this.offset = 0;           // the server's clock minus ours [ms], from a calibration's age
@@ -113,6 +171,9 @@ export class RobotsView {
       if (action === 'calibrate') this.calibrate(id);
       else if (action === 'abort') this.abort(id);
       else if (action === 'dismiss') { this.jobs.delete(id); this.render(); }
+      else if (action === 'identify') this.identify(id);
+      else if (action === 'abort-ident') this.abortIdentification(id);
+      else if (action === 'dismiss-ident') { this.idents.delete(id); this.render(); }
       else if (action === 'open') this.onOpenSession?.(button.dataset.session);
     });
     for (const input of Object.values(options)) {
@@ -179,6 +240,7 @@ export class RobotsView {
       if (c && Number.isFinite(c.created) && Number.isFinite(c.age_s)) this.offset = c.created + 1000 * c.age_s - now;
       // A job started elsewhere (another page, a script): follow it too.
       if (r.driver === 'calibration' && !ACTIVE.has(this.jobs.get(String(r.id))?.job?.state)) this.pollJob(String(r.id));
+      if (r.driver === 'identification' && !IDENT_ACTIVE.has(this.idents.get(String(r.id))?.job?.state)) this.pollIdentification(String(r.id));
     }
     this.onList?.(list);
     this.render();
@@ -190,6 +252,11 @@ export class RobotsView {
     const id = String(msg.robot ?? '');
     if (msg.event === 'calibration' && msg.job && id) {
       this.setJob(id, msg.job, true);
+    } else if (msg.event === 'identification' && msg.job && id) {
+      // The stream's status has no result or series: the job's GET has them once it ends.
+      const held = this.idents.get(id)?.job;
+      if (!IDENT_ACTIVE.has(msg.job.state)) this.pollIdentification(id);
+      else if (!held || (Number(msg.job.progress) || 0) >= (Number(held.progress) || 0)) this.setIdentification(id, msg.job);
     } else if (msg.event === 'robot_connected' || msg.event === 'robot_disconnected') {
       const connected = msg.event === 'robot_connected';
       this.linkEvents.set(id, { connected, after: this.asked });
@@ -251,6 +318,120 @@ export class RobotsView {
     this.refresh();
   }
 
+  // ------------------------------------------------------------ identification
+  async identify(id) {
+    this.idents.set(id, { job: { state: 'starting', progress: 0 }, error: '' });
+    this.render();
+    try {
+      this.setIdentification(id, await this.api.post(`/api/v1/robots/${encodeURIComponent(id)}/identification`, {}));
+      this.refresh();
+    } catch (error) {
+      const detail = error instanceof ApiError ? (error.detail || error.title || error.message) : error.message;
+      this.idents.set(id, { job: null, error: `Identification refused${error.status ? ` (${error.status})` : ''}: ${detail}` });
+      this.render();
+    }
+  }
+
+  async abortIdentification(id) {
+    try {
+      this.setIdentification(id, await this.api.request('DELETE', `/api/v1/robots/${encodeURIComponent(id)}/identification/job`));
+    } catch (error) {
+      const held = this.idents.get(id);
+      if (held) { held.error = `Abort failed: ${error.message}`; this.render(); }
+    }
+    this.refresh();
+  }
+
+  setIdentification(id, job) {
+    const wasActive = IDENT_ACTIVE.has(this.idents.get(id)?.job?.state);
+    this.idents.set(id, { job, error: '' });
+    if (wasActive && !IDENT_ACTIVE.has(job.state)) this.refresh();
+    if (IDENT_ACTIVE.has(job.state) && !this.identTimer) {
+      this.identTimer = setInterval(() => {
+        const active = [...this.idents].filter(([, j]) => IDENT_ACTIVE.has(j.job?.state) && j.job.state !== 'starting');
+        for (const [robot] of active) this.pollIdentification(robot);
+        if (!active.length) { clearInterval(this.identTimer); this.identTimer = 0; }
+      }, POLL_MS);
+    }
+    this.render();
+  }
+
+  pollIdentification(id) {
+    const key = `ident:${id}`;
+    if (this.polling.has(key)) return;
+    this.polling.add(key);
+    this.api.get(`/api/v1/robots/${encodeURIComponent(id)}/identification/job`)
+      .then((job) => this.setIdentification(id, job), () => {})
+      .finally(() => this.polling.delete(key));
+  }
+
+  identRow(id) {
+    const tr = document.createElement('tr');
+    tr.dataset.id = id;
+    tr.dataset.kind = 'ident';
+    tr.className = 'job-row';
+    const td = document.createElement('td');
+    td.colSpan = COLUMNS;
+    const label = document.createElement('span');
+    label.className = 'job-label';
+    label.textContent = `${id} identification`;
+    const progress = document.createElement('progress');
+    progress.max = 1;
+    progress.value = 0;
+    progress.setAttribute('aria-label', `Identification of ${id}`);
+    const status = document.createElement('span');
+    status.className = 'job-status';
+    status.setAttribute('role', 'status');
+    const abort = document.createElement('button');
+    abort.type = 'button';
+    abort.className = 'danger';
+    abort.dataset.action = 'abort-ident';
+    abort.dataset.id = id;
+    abort.textContent = 'Abort';
+    abort.setAttribute('aria-label', `Abort the identification of ${id}`);
+    const dismiss = document.createElement('button');
+    dismiss.type = 'button';
+    dismiss.dataset.action = 'dismiss-ident';
+    dismiss.dataset.id = id;
+    dismiss.textContent = 'Dismiss';
+    dismiss.setAttribute('aria-label', `Dismiss the identification result of ${id}`);
+    const result = document.createElement('div');
+    result.className = 'job-result';
+    const plot = document.createElement('div');
+    td.append(label, progress, status, abort, dismiss, result, plot);
+    tr.append(td);
+    return tr;
+  }
+
+  fillIdent(tr, id, { job, error }) {
+    const [, progress, status, abort, dismiss, result, plot] = tr.firstChild.children;
+    const active = IDENT_ACTIVE.has(job?.state);
+    tr.dataset.state = error ? 'refused' : job?.state ?? '';
+    progress.hidden = !job;
+    if (job) progress.value = Math.max(0, Math.min(1, Number(job.progress) || 0));
+    const share = job ? `${Math.round(100 * (Number(job.progress) || 0))} %` : '';
+    if (error) status.textContent = '';
+    else if (active) status.textContent = `${share}, ${job.state}${job.commands ? `, ${job.commands} commands` : ''}`;
+    else status.textContent = `${job?.state ?? ''}${durationText(job)}`;
+    abort.hidden = !active || job?.state !== 'running';
+    if (document.activeElement === abort && abort.hidden) dismiss.focus();
+    dismiss.hidden = active;
+    const lines = [];
+    if (error) lines.push(error);
+    else if (job?.state === 'failed') lines.push(`Failed: ${job.reason || 'no reason given'}. The previous identification stays in use.`);
+    else if (job?.state === 'done') lines.push(`Identification ${job.identification_id ?? ''} stored and in use ("plant": {"robot": "${id}"}):`);
+    if (!active && job?.result) lines.push(...identificationLines(job.result));
+    for (const message of job?.messages || []) lines.push(`• ${message}`);
+    const text = lines.join('\n');
+    if (result.textContent !== text) result.textContent = text;
+    result.className = `job-result${error || job?.state === 'failed' ? ' field-error' : ''}`;
+    const key = job?.series ? `${job.identification_id ?? ''}:${job.finished ?? ''}` : '';
+    if (plot.dataset.key !== key) {
+      plot.dataset.key = key;
+      plot.replaceChildren(...(job?.series ? [seriesPlot(job.series, id)] : []));
+    }
+  }
+
   // Polls the jobs the stream has not spoken of for a while, about twice a second.
   schedulePoll() {
     const active = [...this.jobs.values()].some((j) => ACTIVE.has(j.job?.state));
@@ -306,6 +487,13 @@ export class RobotsView {
         row = existing.get(`job:${id}`) || this.jobRow(id);
         existing.delete(`job:${id}`);
         this.fillJob(row, id, job);
+        ordered.push(row);
+      }
+      const ident = this.idents.get(id);
+      if (ident) {
+        row = existing.get(`ident:${id}`) || this.identRow(id);
+        existing.delete(`ident:${id}`);
+        this.fillIdent(row, id, ident);
         ordered.push(row);
       }
     }
@@ -368,7 +556,13 @@ export class RobotsView {
     calibrate.dataset.id = id;
     calibrate.textContent = 'Calibrate';
     calibrate.setAttribute('aria-label', `Calibrate ${id}`);
-    tr.children[11].append(calibrate);
+    const identify = document.createElement('button');
+    identify.type = 'button';
+    identify.dataset.action = 'identify';
+    identify.dataset.id = id;
+    identify.textContent = 'Identify';
+    identify.setAttribute('aria-label', `Identify ${id}`);
+    tr.children[11].append(calibrate, ' ', identify);
     return tr;
   }
 
@@ -422,6 +616,15 @@ export class RobotsView {
           : r.driver ? `the robot is driven by ${r.driver}${r.session ? ` ${r.session}` : ''}` : '';
     button.disabled = why !== '';
     button.title = why ? `Cannot calibrate: ${why}` : 'Measure L and the slope of each wheel and direction (about half a minute with the default options)';
+    const identify = cells[11].querySelector('button[data-action="identify"]');
+    const ident = this.idents.get(id)?.job;
+    const identWhy = !r.connected ? 'the robot is not connected'
+      : this.estop ? 'the software stop is engaged'
+        : IDENT_ACTIVE.has(ident?.state) || r.driver === 'identification' ? 'an identification is running'
+          : r.driver ? `the robot is driven by ${r.driver}${r.session ? ` ${r.session}` : ''}` : '';
+    identify.disabled = identWhy !== '';
+    identify.title = identWhy ? `Cannot identify: ${identWhy}`
+      : 'Fit each wheel\'s motor map and time constant and the dead time (20 s of excitation; the robot stays near its start)';
   }
 
   jobRow(id) {
