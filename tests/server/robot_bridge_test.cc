@@ -17,6 +17,7 @@
 #include "ddrive/api/problem.h"
 #include "ddrive/core/identification.h"
 #include "ddrive/robot/calibration_job.h"
+#include "ddrive/robot/identification_routes.h"
 #include "ddrive/robot/odometry.h"
 #include "ddrive/robot/robot_acceptor.h"
 #include "ddrive/robot/robot_plant.h"
@@ -400,7 +401,8 @@ TEST(RobotSafety, ANonFiniteCommandNeverLeavesTheServer) {
   EXPECT_FALSE(raw.line(200ms).has_value());
 }
 
-// api/openapi.yaml and the robot service's routes name the same robot, config and run routes.
+// api/openapi.yaml and the robot service's routes (its own and identification's) name the same
+// robot, config and run routes.
 TEST(RobotRoutes, SpecAndRouteTableAgree) {
   std::ifstream in(DDRIVE_OPENAPI_FILE);
   const std::string yaml{std::istreambuf_iterator<char>(in), {}};
@@ -416,12 +418,13 @@ TEST(RobotRoutes, SpecAndRouteTableAgree) {
   RobotRegistry registry(ioc, {});
   api::RouteTable table;
   add_robot_routes(table, registry, nullptr);
+  add_identification_routes(table, registry, nullptr);
   std::set<std::string> routes;
   for (const auto& route : table.routes()) {
     routes.insert(std::string(api::method_name(route.method)) + " " + route.pattern);
   }
   EXPECT_EQ(spec, routes);
-  EXPECT_EQ(routes.size(), 19u);
+  EXPECT_EQ(routes.size(), 25u);  // 19, and the 6 of identification
 }
 
 TEST(RobotBridge, SerialLinkThroughAPseudoTerminalPair) {
