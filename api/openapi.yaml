@@ -2429,6 +2429,27 @@ components:
           oneOf:
             - $ref: '#/components/schemas/Motor'
             - type: 'null'
+        geometry:
+          description: |
+            From the robot's POSE lines beside its ENC lines (a job's fit only): each wheel's
+            radius scale (true / announced radius, also in `plant.wheel_radius_scale`) from the
+            distance along the heading, then the effective half-track from the turns; null
+            without POSE lines or without enough of both motions.
+          oneOf:
+            - type: 'null'
+            - type: object
+              additionalProperties: false
+              required: [wheel_radius_scale, half_track, announced_half_track, samples]
+              properties:
+                wheel_radius_scale:
+                  type: array
+                  minItems: 2
+                  maxItems: 2
+                  items: {type: number}
+                  description: '[left, right]'
+                half_track: {type: number, description: '[m] effective'}
+                announced_half_track: {type: number, description: '[m] as HELLO gave it (or the default)'}
+                samples: {type: integer, minimum: 0, description: POSE lines paired with an ENC line}
     Identification:
       description: A fit, as the job made it.
       type: object

@@ -172,6 +172,7 @@ TEST_F(RobotIdentification, IdentifiesEmulatedRobotsWithAHiddenTruthWithinTheGoa
         EXPECT_NEAR(l, deadband, 3.0) << truth.id << " " << wheels[w] << " " << directions[d];
       }
     }
+    EXPECT_TRUE(result["geometry"].is_null());  // no POSE lines
     // The plant block has the fitted numbers, [left, right].
     EXPECT_EQ(result["plant"]["motor_lag"][0], result["wheels"]["left"]["time_constant"]);
     EXPECT_EQ(result["plant"]["motor_lag"][1], result["wheels"]["right"]["time_constant"]);
@@ -248,6 +249,31 @@ TEST_F(RobotIdentification, IdentifiesEmulatedRobotsWithAHiddenTruthWithinTheGoa
   restart_server();
   const json after = server_->get_json("/api/v1/robots/id-a/identification");
   EXPECT_EQ(after, before);
+}
+
+TEST_F(RobotIdentification, PoseLinesFitEachWheelsRadiusScaleAndTheHalfTrack) {
+  // Wheels that slip by a uniform share in [0, 0.1] of each step's motion: the ground moves
+  // 0.95 of what the encoders count, on both wheels; the half-track is the announced one.
+  auto r = robot("pose-1", {"--pose", "--slip", "0.1", "--wheel-radius", "0.04", "--half-track",
+                            "0.09", "--battery-sag", "0"});
+  ASSERT_EQ(server_->post("/api/v1/robots/pose-1/identification", R"({"duration": 12})").status,
+            202);
+  const json job = wait_job(*server_, "pose-1");
+  ASSERT_EQ(job["state"], "done") << job.dump().substr(0, 2000);
+  EXPECT_GT(job["pose_lines"].get<int>(), 500);  // 50 Hz for 12.5 s
+  const json& geometry = job["result"]["geometry"];
+  ASSERT_TRUE(geometry.is_object()) << job["result"].dump();
+  const double left = geometry["wheel_radius_scale"][0];
+  const double right = geometry["wheel_radius_scale"][1];
+  const double half_track = geometry["half_track"];
+  std::printf("pose fit: radius scales %.4f %.4f (truth 0.95), half-track %.4f m (truth 0.09)\n",
+              left, right, half_track);
+  EXPECT_NEAR(left, 0.95, 0.01);
+  EXPECT_NEAR(right, 0.95, 0.01);
+  EXPECT_NEAR(half_track, 0.09, 0.02 * 0.09);
+  EXPECT_EQ(geometry["announced_half_track"], 0.09);
+  EXPECT_EQ(job["result"]["plant"]["wheel_radius_scale"], geometry["wheel_radius_scale"]);
+  // Without POSE lines there is no geometry (the other robots of these tests).
 }
 
 TEST_F(RobotIdentification, BadOptionsAreRefusedWithAPointer) {

@@ -1,9 +1,11 @@
 #include "ddrive/robot/identification_job.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <boost/asio/post.hpp>
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 #include "ddrive/api/identification_json.h"
 #include "ddrive/robot/robot_registry.h"
@@ -52,6 +54,60 @@ nlohmann::json series_json(const std::vector<SpeedSample>& measured,
   return json{{"t", std::move(t)},
               {"measured", {{"left", std::move(ml)}, {"right", std::move(mr)}}},
               {"simulated", {{"left", std::move(sl)}, {"right", std::move(sr)}}}};
+}
+
+// Each wheel's radius scale and the effective half-track from POSE lines beside ENC lines of
+// the same robot time: over each stride of poses, the distance along the heading
+// ds = (r/2)(k_l dphi_l + k_r dphi_r) and the turn dtheta = (r/(2b))(k_r dphi_r - k_l dphi_l),
+// with the wheel angles dphi [rad] from the ticks and r, the announced radius. k_l, k_r are a
+// linear least-squares fit of ds; then 1/b one of dtheta. Null without enough of either motion.
+nlohmann::json geometry_json(const RobotTrace& trace, std::int64_t ticks_per_rev,
+                             const RobotGeometry& geometry) {
+  constexpr std::size_t kStride = 5;  // poses per difference: 0.1 s at 50 Hz
+  struct Sample {
+    double x, y, theta, left, right;  // [m, m, rad, rad, rad]
+  };
+  std::vector<Sample> samples;
+  std::size_t e = 0;
+  const double per_tick = 2.0 * std::numbers::pi / static_cast<double>(ticks_per_rev);
+  for (const RobotTrace::Pose& line : trace.pose) {
+    while (e < trace.enc.size() && trace.enc[e].enc.t_ms < line.pose.t_ms) ++e;
+    if (e == trace.enc.size()) break;
+    if (trace.enc[e].enc.t_ms != line.pose.t_ms) continue;
+    samples.push_back({line.pose.x, line.pose.y, line.pose.theta,
+                       static_cast<double>(trace.enc[e].enc.left_ticks) * per_tick,
+                       static_cast<double>(trace.enc[e].enc.right_ticks) * per_tick});
+  }
+  const double r = geometry.wheel_radius;  // [m]
+  Eigen::Matrix2d normal = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+  std::vector<std::array<double, 3>> turns;  // dphi_l, dphi_r, dtheta
+  for (std::size_t k = kStride; k < samples.size(); k += kStride) {
+    const Sample& a = samples[k - kStride];
+    const Sample& b = samples[k];
+    const double dtheta = std::remainder(b.theta - a.theta, 2.0 * std::numbers::pi);
+    const double heading = a.theta + dtheta / 2.0;
+    const double ds = (b.x - a.x) * std::cos(heading) + (b.y - a.y) * std::sin(heading);
+    const Eigen::Vector2d row(r / 2.0 * (b.left - a.left), r / 2.0 * (b.right - a.right));
+    normal += row * row.transpose();
+    rhs += row * ds;
+    turns.push_back({b.left - a.left, b.right - a.right, dtheta});
+  }
+  // Both wheels moved along the heading, and not only together: the scales separate.
+  if (samples.size() < 4 * kStride || std::abs(normal.determinant()) < 1e-12) return nullptr;
+  const Eigen::Vector2d scale = normal.ldlt().solve(rhs);
+  double aa = 0.0;
+  double ay = 0.0;
+  for (const auto& turn : turns) {
+    const double a = r / 2.0 * (scale(1) * turn[1] - scale(0) * turn[0]);
+    aa += a * a;
+    ay += a * turn[2];
+  }
+  if (aa < 1e-9 || ay <= 0.0 || !scale.allFinite()) return nullptr;
+  return nlohmann::json{{"wheel_radius_scale", {scale(0), scale(1)}},
+                        {"half_track", aa / ay},
+                        {"announced_half_track", geometry.half_track},
+                        {"samples", samples.size()}};
 }
 
 }  // namespace
@@ -285,6 +341,13 @@ void IdentificationJob::fit() {
   const IdentificationResult result = identify(record, options);
   const std::int64_t created_ms = unix_ms();
   nlohmann::json document = api::identification_to_json(result, robot_->id(), created_ms);
+  // With POSE lines: the wheels' radius scales (into the plant block) and the half-track.
+  document["geometry"] = trace.pose.empty()
+                             ? nlohmann::json(nullptr)
+                             : geometry_json(trace, ticks_per_rev, robot_->reading().geometry);
+  if (document["geometry"].is_object() && document["plant"].is_object()) {
+    document["plant"]["wheel_radius_scale"] = document["geometry"]["wheel_radius_scale"];
+  }
   nlohmann::json series = series_json(record.speeds, result.simulated, kSeriesPoints);
   if (!result.ok) {
     const std::string reason = result.messages.empty()
