@@ -1,10 +1,12 @@
 // Identifies a robot through its link: drives core's excitation (make_excitation, the one
-// ddrive-sim identify --plant drives) on both wheels, one command every kStep, records every
+// ddrive-sim identify --plant drives) on both wheels, one command every kPeriod, records every
 // CMD as it leaves and every ENC and POSE line with the robot's own timestamps, then fits the
-// wheels' motor map, time constants and the dead time with core's identify(). A result whose
-// data suffice is stored before the job reports done; one that does not is reported failed
-// with the fit's messages and stored as nothing. A disconnect, the software stop or an abort
-// ends it with a reason, the robot gets 0 0 and the previous identification stays in use.
+// wheels' motor map, time constants and the dead time with core's identify(), and with POSE
+// lines each wheel's radius scale and the effective half-track (the result's "geometry"). A
+// result whose data suffice is stored before the job reports done; one whose data do not is
+// reported failed with the fit's messages and stored as nothing. A disconnect, the software
+// stop or an abort ends it with a reason, the robot gets 0 0 and the previous identification
+// stays in use.
 //
 // The robot's clock is mapped onto this one by the least (arrival - robot time) over the ENC
 // lines: the fastest line's link delay is taken as none, so the dead time fitted is the one
