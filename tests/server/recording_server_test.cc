@@ -250,6 +250,8 @@ TEST(Recording, AFailedWriteFaultsNothingAndMarksTheRecordIncomplete) {
   {
     sqlite3* db = nullptr;
     ASSERT_EQ(sqlite3_open((dir.path() / "ddrive.sqlite3").c_str(), &db), SQLITE_OK);
+    // The recorder may be inside a batch's transaction right now: wait for it, not fail.
+    sqlite3_busy_timeout(db, 5000);
     ASSERT_EQ(sqlite3_exec(db, "BEGIN EXCLUSIVE", nullptr, nullptr, nullptr), SQLITE_OK);
     std::this_thread::sleep_for(6500ms);
     sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
