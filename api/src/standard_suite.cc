@@ -201,8 +201,9 @@ json build() {
       {"crosstrack + LQI", merged({kCrosstrack, kLqi})},
       {"all: auto, align, turn first, LQI, crosstrack",
        merged({kAuto, kAlign, kTurnFirst, kLqi, kCrosstrack})},
-      // MPC plans moving references only (paths and points keep their LQR follower), and its
-      // allocation (turn first) acts on fallback steps alone.
+      // MPC plans over each follower's reference ahead (a path's, a trajectory's; a waypoint or
+      // point headed for stands still), and its allocation (turn first) acts on fallback steps
+      // alone.
       {"MPC", merged({kMpc, kTurnFirst})},
       {"MPC + auto + align", merged({kMpc, kAuto, kAlign, kTurnFirst, kCrosstrack})},
       {"all + model (lag 0.25 s, latency 0.15 s)",

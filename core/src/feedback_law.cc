@@ -58,12 +58,12 @@ UnicycleInput MpcLaw::control(const LawInput& input, LqrSolution& report) noexce
   return UnicycleInput{u(0) + input.v_d, u(1) + input.omega_d};
 }
 
-std::unique_ptr<FeedbackLaw> make_feedback_law(const RunConfig& config, FollowerKind kind) {
+std::unique_ptr<FeedbackLaw> make_feedback_law(const RunConfig& config, FollowerKind /*kind*/) {
   // Every follower integrates: the heading followers their offset from the leg they are on
   // (LawInput::integrand).
   const bool integral = config.integral.has_value();
   if (ModelLaw::wanted(config)) return std::make_unique<ModelLaw>(config, integral);
-  if (config.control.law == ControlLaw::kMpc && kind == FollowerKind::kTrajectory && !integral) {
+  if (config.control.law == ControlLaw::kMpc && !integral) {
     const MpcSettings settings{config.control.horizon, config.control.max_iterations, config.robot,
                                wheel_limits(config.constraints.motor), config.constraints.enabled};
     return std::make_unique<MpcLaw>(config.q, config.r, config.dt, settings);

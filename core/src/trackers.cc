@@ -43,6 +43,17 @@ Eigen::Vector2d offset_from_leg(const Waypoint& from, const Waypoint& to,
   return projection.lateral * Eigen::Vector2d(-uy, ux);
 }
 
+Eigen::Vector2d leg_integrand(const Waypoint& from, const Waypoint& to, const Pose& pose,
+                              double theta_d, double heading_error, double tolerance) noexcept {
+  const Eigen::Vector2d offset = offset_from_leg(from, to, pose);
+  if (std::abs(heading_error) > kIntegratingHeadingError ||
+      offset.norm() > kIntegratingOffset * tolerance) {
+    return Eigen::Vector2d::Zero();
+  }
+  const Eigen::Vector2d normal(-std::sin(theta_d), std::cos(theta_d));
+  return offset.dot(normal) * normal;
+}
+
 bool has_two_distinct_waypoints(const std::vector<Waypoint>& waypoints) {
   for (const Waypoint& w : waypoints) {
     if (std::hypot(w.x - waypoints.front().x, w.y - waypoints.front().y) > 1e-9) return true;
@@ -181,7 +192,7 @@ ControlStep TrajectoryTracker::update(long step, const Pose& pose) noexcept {
     input.omega_d = 0.0;
     input.theta_d = theta_d;
     input.heading = true;
-    input.integrand = offset_from_leg(*start_, point, pose);
+    input.integrand = leg_integrand(*start_, point, pose, theta_d, out.error(2), tolerance_);
     ConstantAhead ahead(DesiredState{out.desired, v_d, 0.0});
     input.ahead = &ahead;
     out.command = law_->control(input, out.lqr);
@@ -240,6 +251,15 @@ ControlStep PathTracker::update(long step, const Pose& pose) noexcept {
   input.pose = pose;
   input.error = out.error;
   input.v_d = speed_;
+  // An integrating law's gain turns harder on e_theta than the report's LQR, and at the
+  // report's constant speed it saturates a wheel and circles a waypoint it comes within a
+  // few tolerances of while facing past it (the lab motors, a ring or square entered from
+  // off it). It slows there as the cross-track follower does, x cos^2 e_theta, so that it
+  // spirals onto the waypoint. The report's LQR keeps the report's constant speed.
+  if (law_->integrates() && heading.distance <= kSlowingDistance * cursor_.tolerance()) {
+    const double facing = std::max(0.0, std::cos(heading.error(2)));
+    input.v_d = std::max(kMinReferenceSpeed, speed_ * facing * facing);
+  }
   input.omega_d = 0.0;
   input.theta_d = heading.theta_d;
   input.heading = true;
@@ -248,8 +268,9 @@ ControlStep PathTracker::update(long step, const Pose& pose) noexcept {
   const int next = cursor_.next();
   const Waypoint& from =
       next > 0 ? cursor_.waypoints()[static_cast<std::size_t>(next - 1)] : *start_;
-  input.integrand = offset_from_leg(from, target, pose);
-  ConstantAhead ahead(DesiredState{out.desired, speed_, 0.0});
+  input.integrand =
+      leg_integrand(from, target, pose, heading.theta_d, out.error(2), cursor_.tolerance());
+  ConstantAhead ahead(DesiredState{out.desired, input.v_d, 0.0});
   input.ahead = &ahead;
   out.command = law_->control(input, out.lqr);
   out.mpc = law_->mpc_report();

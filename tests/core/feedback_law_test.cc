@@ -74,11 +74,10 @@ TEST(MakeFeedbackLaw, TakesLqiWhenTheConfigAsksForIntegralAction) {
 TEST(MakeFeedbackLaw, BuildsTheModelAndMpcLawsBehindTheSameSeam) {
   RunConfig config;
   config.control.law = ControlLaw::kMpc;
-  EXPECT_NE(dynamic_cast<MpcLaw*>(make_feedback_law(config).get()), nullptr);
-  // A point's and a path's followers have no moving reference to plan along: the LQR.
-  for (const FollowerKind kind :
-       {FollowerKind::kPoint, FollowerKind::kHeading, FollowerKind::kCrosstrack}) {
-    EXPECT_NE(dynamic_cast<LqrLaw*>(make_feedback_law(config, kind).get()), nullptr);
+  // Every follower plans along its own reference ahead: none falls back to the LQR.
+  for (const FollowerKind kind : {FollowerKind::kTrajectory, FollowerKind::kPoint,
+                                  FollowerKind::kHeading, FollowerKind::kCrosstrack}) {
+    EXPECT_NE(dynamic_cast<MpcLaw*>(make_feedback_law(config, kind).get()), nullptr);
   }
   config = {};
   config.control.model = ControlModel{0.25, 0.15};
@@ -169,6 +168,41 @@ TEST(CrosstrackFollower, ItsStepsAheadMoveAlongThePathAtTheProfilesSpeed) {
   EXPECT_NEAR(log.ahead[1].pose.x - log.ahead[0].pose.x, 0.3 * 0.05, 1e-12);
   EXPECT_NEAR(log.ahead[2].pose.x - log.ahead[1].pose.x, 0.3 * 0.05, 1e-12);
   EXPECT_EQ(log.ahead[2].omega, 0.0);
+}
+
+// MPC on a path plans along the cross-track follower's path ahead: every step of the run
+// reports its QP (none silently the LQR), and it still reaches every waypoint of the report's
+// sine path, on the ideal and on the constrained plant.
+TEST(MpcLaw, RunsOnTheCrosstrackFollowersPath) {
+  for (const bool constrained : {false, true}) {
+    RunConfig config = sine_path_scenario();
+    config.constraints.enabled = constrained;
+    config.path.follower = PathFollower::kCrosstrack;
+    config.control.law = ControlLaw::kMpc;
+    Simulation simulation(config);
+    const std::vector<Frame> frames = run_to_end(simulation);
+    ASSERT_FALSE(frames.empty());
+    int planned = 0;
+    for (const Frame& frame : frames) planned += frame.mpc ? 1 : 0;
+    // The steps that run the law: all but the end's approach (the follower's own LQR).
+    EXPECT_GT(planned, static_cast<int>(frames.size()) / 2) << constrained;
+    const RunMetrics m = simulation.metrics();
+    EXPECT_EQ(m.stop_reason, StopReason::kReached) << constrained;
+    EXPECT_EQ(m.waypoints_reached, m.waypoint_count) << constrained;
+  }
+}
+
+// The heading follower under MPC: its horizon stands still at the waypoint (ConstantAhead);
+// it still reaches every waypoint of the sine path.
+TEST(MpcLaw, RunsOnTheHeadingFollower) {
+  RunConfig config = sine_path_scenario();
+  config.control.law = ControlLaw::kMpc;
+  Simulation simulation(config);
+  const std::vector<Frame> frames = run_to_end(simulation);
+  ASSERT_FALSE(frames.empty());
+  EXPECT_TRUE(frames.front().mpc.has_value());
+  const RunMetrics m = simulation.metrics();
+  EXPECT_EQ(m.waypoints_reached, m.waypoint_count);
 }
 
 }  // namespace

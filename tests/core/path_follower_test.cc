@@ -235,5 +235,36 @@ TEST(CrosstrackFollower, HoldsAZigzagWithExpensiveTurnsOnTheLabRobot) {
   EXPECT_LE(*follower.path_deviation_rms, *heading.path_deviation_rms);
 }
 
+RunConfig square_on_the_lab_motors(double side, const Pose& start) {
+  RunConfig config;
+  config.mode = Mode::kPath;
+  config.duration = 60.0;
+  config.constraints.enabled = true;
+  config.initial_pose = start;
+  config.path.waypoints = {{0.0, 0.0}, {side, 0.0}, {side, side}, {0.0, side}, {0.0, 0.0}};
+  return config;
+}
+
+// The heading follower with LQI entered from off its path: while it turns towards the first
+// waypoint (or is thrown off a leg) its integrals are held, so they do not wind up and drive
+// it round the waypoint; it reaches every waypoint of squares of 1.5-2.5 m entered 0.8-1.5 m
+// below their first side, facing away, across and along it.
+TEST(PathTracker, WithIntegralActionEnteredOffThePathItReachesEveryWaypoint) {
+  const double sides[] = {1.5, 2.0, 2.5};
+  const double offsets[] = {0.8, 1.2, 1.5};
+  const double headings[] = {-kPi / 2.0, 0.0, kPi};
+  for (const double side : sides) {
+    for (const double offset : offsets) {
+      for (const double heading : headings) {
+        RunConfig config = square_on_the_lab_motors(side, Pose{0.5 * side, -offset, heading});
+        config.integral = IntegralConfig{{2.0, 2.0}, 0.5, AntiWindup::kConditional};
+        const RunMetrics m = run_metrics(config);
+        EXPECT_EQ(m.waypoints_reached, 5) << side << " " << offset << " " << heading;
+        EXPECT_EQ(m.stop_reason, StopReason::kReached) << side << " " << offset << " " << heading;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace ddrive

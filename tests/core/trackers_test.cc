@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "ddrive/core/angle.h"
 
 namespace ddrive {
@@ -89,6 +91,31 @@ TEST(TrajectoryTracker, ConstantPointHeadsForItAtThePointSpeed) {
   EXPECT_NEAR(step.command.omega, 0.0, 1e-12);
   EXPECT_NEAR(step.distance, std::hypot(5.0, 2.0), 1e-12);
   EXPECT_TRUE(tracker.update(1, Pose{4.97, -1.98, 0.0}).done);
+}
+
+// What a heading follower integrates: only the offset across its heading, and nothing while
+// it faces away from the waypoint or is far off the leg.
+TEST(LegIntegrand, IsTheOffsetAcrossTheHeadingHeldWhileTurningOrFarOff) {
+  const Waypoint from{0.0, 0.0};
+  const Waypoint to{2.0, 0.0};
+  const double tolerance = 0.05;
+  // 0.1 m left of the leg, heading 0.2 rad across it: n = (-sin 0.2, cos 0.2),
+  // d = (0, 0.1), n . d = 0.1 cos 0.2, the integrand (n . d) n.
+  const Pose pose{1.0, 0.1, 0.0};
+  const Eigen::Vector2d z = leg_integrand(from, to, pose, 0.2, 0.1, tolerance);
+  EXPECT_NEAR(z(0), -0.1 * std::cos(0.2) * std::sin(0.2), 1e-15);
+  EXPECT_NEAR(z(1), 0.1 * std::cos(0.2) * std::cos(0.2), 1e-15);
+  // Nothing along the heading: the integral does not drive the speed.
+  EXPECT_NEAR(z.dot(Eigen::Vector2d(std::cos(0.2), std::sin(0.2))), 0.0, 1e-15);
+  // Facing more than kIntegratingHeadingError away from the waypoint: held.
+  EXPECT_EQ(leg_integrand(from, to, pose, 0.2, kIntegratingHeadingError + 0.01, tolerance),
+            Eigen::Vector2d::Zero());
+  // Further than kIntegratingOffset tolerances off the leg: held.
+  const Pose far{1.0, kIntegratingOffset * tolerance + 0.01, 0.0};
+  EXPECT_EQ(leg_integrand(from, to, far, 0.0, 0.0, tolerance), Eigen::Vector2d::Zero());
+  // Just within: integrated.
+  const Pose near{1.0, kIntegratingOffset * tolerance - 0.01, 0.0};
+  EXPECT_GT(leg_integrand(from, to, near, 0.0, 0.0, tolerance)(1), 0.0);
 }
 
 }  // namespace

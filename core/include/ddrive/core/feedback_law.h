@@ -85,6 +85,9 @@ class FeedbackLaw {
 
   // Forget the state carried between steps (integrals, commands in flight, warm starts).
   virtual void reset() noexcept {}
+
+  // The law integrates the error (LQI, the model's law with lqr.integral).
+  virtual bool integrates() const noexcept { return false; }
 };
 
 // The report's LQR: u = -K e + [V_d, omega_d], K from the DARE at (V_d, theta_d).
@@ -111,6 +114,7 @@ class LqiLaw final : public FeedbackLaw {
   UnicycleInput control(const LawInput& input, LqrSolution& report) noexcept override;
   void applied(const AppliedCommand& command) noexcept override;
   void reset() noexcept override;
+  bool integrates() const noexcept override { return true; }
 
   const IntegralAction& integral() const { return integral_; }
 
@@ -149,9 +153,10 @@ enum class FollowerKind {
 
 // The law a config asks for, for a follower of `kind`, with the config's Q, R and dt:
 //   - control.model (not zero): ModelLaw, with integral action when lqr.integral is given;
-//   - control.law "mpc" on a moving reference: MpcLaw (a path's and a point's followers keep
-//     the report's LQR: they have no reference that moves ahead; validate() refuses MPC with
-//     lqr.integral and with control.model);
+//   - control.law "mpc": MpcLaw, for every follower: its horizon is the follower's
+//     LawInput::ahead (the cross-track follower's path ahead at its speed profile; a waypoint
+//     or point headed for stands still over it); validate() refuses MPC with lqr.integral and
+//     with control.model;
 //   - lqr.integral: LqiLaw;
 //   - else the report's LQR.
 // @throws std::invalid_argument for weights the law's solver rejects.

@@ -41,6 +41,7 @@ class ModelLaw final : public FeedbackLaw {
   // place too); the integrals take the step's increment only for the law's own command.
   void applied(const AppliedCommand& command) noexcept override;
   void reset() noexcept override;
+  bool integrates() const noexcept override { return integral_.has_value(); }
 
   // Whether `config` asks for this law: a model that is not zero.
   static bool wanted(const RunConfig& config) {

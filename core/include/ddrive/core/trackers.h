@@ -94,8 +94,9 @@ class WaypointCursor {
   }
 
   bool finished() const { return next_ >= count(); }
-  int next() const { return next_; }        // the waypoint approached; count() once finished
-  int reached() const { return reached_; }  // waypoints come within the tolerance of
+  int next() const { return next_; }               // the waypoint approached; count() once finished
+  int reached() const { return reached_; }         // waypoints come within the tolerance of
+  double tolerance() const { return tolerance_; }  // [m]
   int count() const { return static_cast<int>(waypoints_.size()); }
   // The waypoint approached, or the last one once finished.
   const Waypoint& target() const {
@@ -128,6 +129,22 @@ HeadingApproach approach(const Waypoint& target, const Pose& pose) noexcept;
 // length. Its error [0, 0, e_theta] has no position part, and the leg is the path it keeps to.
 Eigen::Vector2d offset_from_leg(const Waypoint& from, const Waypoint& to,
                                 const Pose& pose) noexcept;
+
+// What a heading follower's integrating law integrates at a step that heads along theta_d
+// [rad] with heading error e_theta [rad]: the part of offset_from_leg across theta_d,
+// (n . d) n with n = (-sin theta_d, cos theta_d), so that the integral acts on the turn and
+// not on the speed; zero (the integrals held) while |e_theta| > kIntegratingHeadingError or
+// the robot is more than kIntegratingOffset tolerances off the leg. A robot turning towards a
+// waypoint, or thrown off its leg, is not off it by a steady bias: integrating then winds the
+// integrals up, and a wound-up integral drives the robot round the waypoint instead of onto
+// it (seen on the lab motors entering a ring from its centre).
+inline constexpr double kIntegratingHeadingError = 0.5;  // [rad]
+inline constexpr double kIntegratingOffset = 4.0;        // tolerances
+// Within this many tolerances of its waypoint an integrating heading follower slows while it
+// faces away from it (PathTracker::update).
+inline constexpr double kSlowingDistance = 4.0;  // tolerances
+Eigen::Vector2d leg_integrand(const Waypoint& from, const Waypoint& to, const Pose& pose,
+                              double theta_d, double heading_error, double tolerance) noexcept;
 
 // A reference that stands still over the steps ahead (a waypoint or point to head for).
 class ConstantAhead final : public ReferenceAhead {
