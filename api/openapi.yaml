@@ -1653,8 +1653,10 @@ components:
             last step's answer. Under MPC `constraints.allocation` applies only to fallback
             steps: a step whose QP does not converge within `max_iterations`, or whose answer is
             not finite, takes the LQR law's command with that allocation (frames:
-            `mpc_fallback`; summary: `mpc_fallbacks`). On a path or a constant point the
-            follower's LQR law acts. Refused (422 at /control/law) with `lqr.integral`.
+            `mpc_fallback`; summary: `mpc_fallbacks`). On a path or a constant point it plans
+            along the follower's reference ahead (the cross-track follower's path at its speed
+            profile; a waypoint or point headed for stands still over the horizon). Refused
+            (422 at /control/law) with `lqr.integral`.
           enum: [lqr, mpc]
         horizon: {type: integer, minimum: 1, maximum: 100, description: '[steps] MPC''s prediction horizon, default 20'}
         max_iterations: {type: integer, minimum: 1, maximum: 100000, description: 'MPC''s QP iterations per step before it falls back to the LQR law, default 30'}
