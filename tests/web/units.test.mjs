@@ -230,7 +230,8 @@ test('seeds as typed: whole numbers of 0 or more, separated by commas or spaces'
 test('a robot listing asked before a link event does not undo it; one more listing is asked after it', async () => {
   // GET /api/v1/robots answered by hand, in the order the test says.
   const asked = [];
-  const api = { robots: () => new Promise((resolve) => asked.push(resolve)) };
+  // Whether r1 has an identification (GET .../identification) is asked too, and never answered.
+  const api = { robots: () => new Promise((resolve) => asked.push(resolve)), get: () => new Promise(() => {}) };
   const lists = [];
   const view = new RobotsView(api, { box: { addEventListener() {} }, onList: (list) => lists.push(list.map((r) => [r.id, r.connected])) });
   view.render = () => {};  // no DOM here: the state is what is under test

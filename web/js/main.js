@@ -152,6 +152,7 @@ const robotsView = new RobotsView(api, {
   box: $('robots-body'),
   options: { settle_time: $('cal-settle'), measure_time: $('cal-measure'), fit_points: $('cal-points') },
   onOpenSession: (id) => openSession(id),
+  onTune: (id) => tuneForRobot(id),
   onList: (list) => {
     syncRobotSelect();
     alerts.setRobots(list, fleet?.seq ?? 0);
@@ -215,6 +216,7 @@ const tuneView = new TuneView(api, {
   status: $('tune-status'), error: $('tune-error'), plotText: $('tune-plot-text'),
   results: $('tune-results'), summary: $('tune-summary'), summaryBody: $('tune-summary-body'),
   rowsHead: $('tune-rows-head'), rowsBody: $('tune-rows-body'), patch: $('tune-patch'), apply: $('tune-apply'),
+  robot: $('tune-robot'), robotText: $('tune-robot-text'), robotClear: $('tune-robot-clear'),
 }, {
   scorecard: scorecardView,
   plot: new ConvergencePlot($('tune-plot')),
@@ -232,6 +234,14 @@ function showSimulated(config, { frames, metrics }, label) {
   timeline.stop();
   controller.show(config, frames, metrics, 'finished', { id: null, session: null, label });
   formChecks();
+}
+
+// The Robots view's "Tune for this robot": the Scorecard view's Tune panel on its identified plant.
+function tuneForRobot(id) {
+  tuneView.setRobot(id);
+  showView('scorecard');
+  $('tune-title').scrollIntoView({ block: 'start' });
+  $('tune-robot').focus({ preventScroll: true });
 }
 
 function openSession(id) {

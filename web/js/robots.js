@@ -141,17 +141,20 @@ function newer(a, b) {
 
 export class RobotsView {
   // box: where the table goes; options: {settle_time, measure_time, fit_points} inputs (empty
-  // means the server's default); onOpenSession(id); onList(robots) after every listing.
-  constructor(api, { box, options = {}, onOpenSession, onList }) {
+  // means the server's default); onOpenSession(id); onList(robots) after every listing;
+  // onTune(id) opens the Tune panel for the robot's identified plant.
+  constructor(api, { box, options = {}, onOpenSession, onList, onTune }) {
     this.api = api;
     this.box = box;
     this.options = options;
     this.onOpenSession = onOpenSession;
     this.onList = onList;
+    this.onTune = onTune;
     this.robots = new Map();
     this.jobs = new Map();     // robot id -> {job, heard (ms, last stream event), error}
     this.idents = new Map();   // robot id -> {job, error}: identification jobs
     this.identTimer = 0;
+    this.identified = new Map();  // robot id -> whether it has an identification in use
     this.estop = false;
     this.visible = false;
     this.offset = 0;           // the server's clock minus ours [ms], from a calibration's age
@@ -174,6 +177,7 @@ export class RobotsView {
       else if (action === 'identify') this.identify(id);
       else if (action === 'abort-ident') this.abortIdentification(id);
       else if (action === 'dismiss-ident') { this.idents.delete(id); this.render(); }
+      else if (action === 'tune') this.onTune?.(id);
       else if (action === 'open') this.onOpenSession?.(button.dataset.session);
     });
     for (const input of Object.values(options)) {
@@ -241,6 +245,7 @@ export class RobotsView {
       // A job started elsewhere (another page, a script): follow it too.
       if (r.driver === 'calibration' && !ACTIVE.has(this.jobs.get(String(r.id))?.job?.state)) this.pollJob(String(r.id));
       if (r.driver === 'identification' && !IDENT_ACTIVE.has(this.idents.get(String(r.id))?.job?.state)) this.pollIdentification(String(r.id));
+      if (!this.identified.has(String(r.id))) this.checkIdentification(String(r.id));
     }
     this.onList?.(list);
     this.render();
@@ -345,6 +350,7 @@ export class RobotsView {
   setIdentification(id, job) {
     const wasActive = IDENT_ACTIVE.has(this.idents.get(id)?.job?.state);
     this.idents.set(id, { job, error: '' });
+    if (job.state === 'done') this.identified.set(id, true);
     if (wasActive && !IDENT_ACTIVE.has(job.state)) this.refresh();
     if (IDENT_ACTIVE.has(job.state) && !this.identTimer) {
       this.identTimer = setInterval(() => {
@@ -363,6 +369,19 @@ export class RobotsView {
     this.api.get(`/api/v1/robots/${encodeURIComponent(id)}/identification/job`)
       .then((job) => this.setIdentification(id, job), () => {})
       .finally(() => this.polling.delete(key));
+  }
+
+  // Whether the robot has an identification in use (GET .../identification, 404 while none):
+  // asked once per robot (undefined while asked); a job done here or elsewhere (the stream)
+  // tells of a new one.
+  checkIdentification(id) {
+    this.identified.set(id, undefined);
+    this.api.get(`/api/v1/robots/${encodeURIComponent(id)}/identification`)
+      .then(() => this.identified.set(id, true), (error) => {
+        if (error instanceof ApiError && error.status === 404) this.identified.set(id, this.identified.get(id) || false);
+        else this.identified.delete(id);  // asked again with the next listing
+      })
+      .finally(() => this.render());
   }
 
   identRow(id) {
@@ -562,7 +581,13 @@ export class RobotsView {
     identify.dataset.id = id;
     identify.textContent = 'Identify';
     identify.setAttribute('aria-label', `Identify ${id}`);
-    tr.children[11].append(calibrate, ' ', identify);
+    const tune = document.createElement('button');
+    tune.type = 'button';
+    tune.dataset.action = 'tune';
+    tune.dataset.id = id;
+    tune.textContent = 'Tune for this robot';
+    tune.setAttribute('aria-label', `Tune for this robot: ${id}`);
+    tr.children[11].append(calibrate, ' ', identify, ' ', tune);
     return tr;
   }
 
@@ -625,6 +650,10 @@ export class RobotsView {
     identify.disabled = identWhy !== '';
     identify.title = identWhy ? `Cannot identify: ${identWhy}`
       : 'Fit each wheel\'s motor map and time constant and the dead time (20 s of excitation; the robot stays near its start)';
+    const tune = cells[11].querySelector('button[data-action="tune"]');
+    tune.disabled = !this.identified.get(id);
+    tune.title = tune.disabled ? 'Cannot tune for it: the robot has no identification (Identify makes one)'
+      : `Open the scorecard's Tune panel with every scenario on ${id}'s identified plant ("plant": {"robot": "${id}"})`;
   }
 
   jobRow(id) {

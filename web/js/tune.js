@@ -117,7 +117,8 @@ export class TuneView {
   // els: {base, defaults, paramsBody, addParam, paramsError, paramsHint, objectiveBody,
   //       objectiveError, evaluations, seconds, seed, validation, robust, motorGain,
   //       latencySteps, run, cancel, progress, progressText, status, error, plotText,
-  //       results, summary, summaryBody, rowsHead, rowsBody, patch, apply}, and per field its error box
+  //       results, summary, summaryBody, rowsHead, rowsBody, patch, apply, robot, robotText,
+  //       robotClear}, and per field its error box
   //       (`${name}Error`) for evaluations, seconds, seed, validation, motorGain, latencySteps, base.
   // scorecard: the ScorecardView (its scenarios, seeds, standard suite, figure table, patch);
   // plot: a ConvergencePlot; onApply(variantPatch) merges the tuned variant into the form.
@@ -135,6 +136,8 @@ export class TuneView {
     this.seq = 0;
     this.rows = DOCUMENTED_PARAMETERS.map(parameterRow);
     this.objectiveBuilt = false;
+    this.robot = null;    // the robot tuned for (its identified plant in the base), or null
+    els.robotClear.addEventListener('click', () => { this.setRobot(null); els.base.focus(); });
     // Checked again: the defaults come back in place of the rows edited.
     els.defaults.addEventListener('change', () => {
       this.clearProblems();
@@ -166,7 +169,11 @@ export class TuneView {
     els.run.addEventListener('click', () => this.start());
     els.cancel.addEventListener('click', () => this.cancel());
     els.apply.addEventListener('click', () => {
-      if (this.result) this.onApply(this.result.best.variant_patch, this.result.best.patch);
+      if (!this.result) return;
+      // A tune for a robot tunes the controller for its plant: the form keeps its own plant.
+      const variant = structuredClone(this.result.best.variant_patch);
+      if (this.doc?.base?.plant?.robot !== undefined) delete variant.plant;
+      this.onApply(variant, this.result.best.patch);
     });
     this.syncRobust();
     this.renderParameters();
@@ -188,22 +195,39 @@ export class TuneView {
     }
   }
 
+  // Tunes for a robot: the base gets {"plant": {"robot": id}}, so every scenario runs on the
+  // robot's identified plant (the server puts it in place of the scenario's plant block); null
+  // tunes on the scenarios' own plants again.
+  setRobot(id) {
+    const { robot, robotText } = this.els;
+    this.robot = id === null || id === undefined ? null : String(id);
+    robot.hidden = this.robot === null;
+    robotText.textContent = this.robot === null ? ''
+      : `Tunes for robot ${this.robot}: every scenario runs on its identified plant ("plant": {"robot": "${this.robot}"} in the base).`;
+    this.clearProblems();
+    this.showDefaults();
+  }
+
   // ---- the document
   basePatch() {
     const { base } = this.els;
+    let patch;
     if (base.value === 'typed') {
-      const patch = this.scorecard.checkPatch();
+      patch = this.scorecard.checkPatch();
       if (patch === undefined) return undefined;
-      return patch || {};
+      patch = patch || {};
+    } else {
+      const variant = this.scorecard.standard?.variants[Number(base.value)];
+      patch = variant ? structuredClone(variant.patch ?? {}) : {};
     }
-    const variant = this.scorecard.standard?.variants[Number(base.value)];
-    return variant ? structuredClone(variant.patch ?? {}) : {};
+    if (this.robot !== null) patch.plant = { robot: this.robot };
+    return patch;
   }
 
   // What the server's defaults depend on: the base and the scenarios.
   defaultsKey() {
     const scenarios = this.scorecard.scenarios(() => {}) || [];
-    return JSON.stringify([this.els.base.value === 'typed' ? this.scorecard.els.patch.value : this.els.base.value, scenarios.map((s) => s.name)]);
+    return JSON.stringify([this.els.base.value === 'typed' ? this.scorecard.els.patch.value : this.els.base.value, scenarios.map((s) => s.name), this.robot]);
   }
 
   // The table shows the server's defaults for this base once a run told them, else the
@@ -477,7 +501,8 @@ export class TuneView {
       status.textContent = job.done >= job.total ? 'Validating the best on the validation seeds…' : 'Tuning…';
     } else if (job.state === 'done') {
       const r = job.result;
-      status.textContent = `Done: ${r.evaluations} ${r.evaluations === 1 ? 'evaluation' : 'evaluations'} in ${r.seconds.toFixed(1)} s (stopped: ${STOPPED[r.stopped] || r.stopped}).`;
+      const robot = this.doc?.base?.plant?.robot;
+      status.textContent = `Done: ${r.evaluations} ${r.evaluations === 1 ? 'evaluation' : 'evaluations'} in ${r.seconds.toFixed(1)} s (stopped: ${STOPPED[r.stopped] || r.stopped})${robot ? `, on robot ${robot}'s identified plant` : ''}.`;
     } else {
       status.textContent = `Cancelled after ${job.done} of ${job.total} evaluations.`;
     }
