@@ -80,7 +80,8 @@ std::string integrity(const fs::path& file) {
 
 json sine_config(Server& server, double duration) {
   json config;
-  for (const auto& p : server.get_json("/api/v1/presets")["presets"]) {
+  const json presets = server.get_json("/api/v1/presets");  // outlives the loop over its array
+  for (const auto& p : presets["presets"]) {
     if (p["name"] == "sine_path") config = p["config"];
   }
   config["duration"] = duration;
@@ -207,7 +208,11 @@ TEST(Recording, AnHourAtMaxRateKeepsItsWindowInMemoryAndEveryFrameOnDisk) {
   EXPECT_GT(start_rss, 0);
   // Bounded: the frames alone would add 17 MB an hour. The goal is 2 MiB; measured here 2.5 to
   // 5.4 MiB (server/README.md), so the bound is looser than the goal.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  // A sanitizer's quarantine and shadow memory hold freed blocks: RSS says nothing here.
+#else
   EXPECT_LT(peak_rss - start_rss, 8192);
+#endif
   // The record: every frame, complete, finished.
   json run;
   ASSERT_TRUE(eventually(
