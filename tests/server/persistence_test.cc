@@ -529,8 +529,8 @@ namespace ddrive::persistence {
 namespace {
 
 TEST(PersistenceIdentifications, KeepTheirHistoryNewestFirstAndGoWithTheirRobot) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("ddrive-identifications-" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("ddrive-identifications-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   {
     Store store(dir);
