@@ -421,6 +421,8 @@ TEST_F(RobotIdentification, ARecordedRunIsFittedAsDdriveSimIdentifyFitsItsCsv) {
       [&] {
         const json runs = server_->get_json("/api/v1/runs?limit=1");
         if (runs["runs"].empty() || runs["runs"][0]["session"] != session) return false;
+        // Listed from its first frame on (recorded as it goes): fitted once it has ended.
+        if (runs["runs"][0]["ended"].is_null()) return false;
         run = runs["runs"][0]["id"];
         return true;
       },
