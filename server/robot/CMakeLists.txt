@@ -17,6 +17,7 @@ add_library(ddrive_robot STATIC
   src/robot_registry.cc
   src/robot_acceptor.cc
   src/serial_connector.cc
+  src/robot_job.cc
   src/calibration_job.cc
   src/identification_job.cc
 )

@@ -8,71 +8,25 @@
 namespace ddrive::robot {
 namespace asio = boost::asio;
 
-std::string_view job_state_name(CalibrationJob::State state) {
-  switch (state) {
-    case CalibrationJob::State::kRunning:
-      return "running";
-    case CalibrationJob::State::kSaving:
-      return "saving";
-    case CalibrationJob::State::kDone:
-      return "done";
-    case CalibrationJob::State::kFailed:
-      return "failed";
-  }
-  return "unknown";
-}
-
 CalibrationJob::CalibrationJob(RobotRegistry& registry, std::shared_ptr<Robot> robot,
                                CalibrationOptions options)
-    : registry_(registry),
-      robot_(std::move(robot)),
+    : RobotJob(registry, std::move(robot), kDriver, "calibration"),
       options_(options),
-      procedure_(options),
-      strand_(asio::make_strand(registry.io_context())),
-      timer_(strand_) {
-  started_ms_ = unix_ms();
+      procedure_(options) {
   phase_ = procedure_.phase_name();
 }
 
-void CalibrationJob::start() {
-  asio::post(strand_, [self = shared_from_this()] {
-    self->epoch_ = self->robot_->reading().epoch;
-    self->timer_.expires_after(std::chrono::milliseconds(0));
-    self->do_tick();
-  });
-}
-
-void CalibrationJob::abort(const std::string& reason) {
-  {
-    std::lock_guard lock(mutex_);
-    if (state_ != State::kRunning) return;
-    abort_requested_ = true;
-    abort_reason_ = reason;
-  }
-  robot_->stop();  // now, not at the next tick
-  asio::post(strand_, [self = shared_from_this()] {
-    self->timer_.cancel();
-    self->on_tick({});
-  });
-}
-
-CalibrationJob::State CalibrationJob::state() const {
-  std::lock_guard lock(mutex_);
-  return state_;
-}
-
-bool CalibrationJob::finished() const {
-  const State s = state();
-  return s == State::kDone || s == State::kFailed;
+void CalibrationJob::begin() {
+  // The first command one period after the start.
+  timer_.expires_after(std::chrono::milliseconds(0));
+  schedule();
 }
 
 nlohmann::json CalibrationJob::status_json() const {
   std::lock_guard lock(mutex_);
-  nlohmann::json out = {{"robot", robot_->id()},         {"state", job_state_name(state_)},
-                        {"progress", progress_},         {"phase", phase_},
-                        {"measurements", measurements_}, {"started", started_ms_}};
-  out["finished"] = finished_ms_ ? nlohmann::json(finished_ms_) : nlohmann::json(nullptr);
-  out["reason"] = reason_.empty() ? nlohmann::json(nullptr) : nlohmann::json(reason_);
+  nlohmann::json out = common_json();
+  out["phase"] = phase_;
+  out["measurements"] = measurements_;
   out["calibration_id"] =
       calibration_id_ ? nlohmann::json(calibration_id_) : nlohmann::json(nullptr);
   out["options"] = {{"settle_time", options_.settle_time},
@@ -83,33 +37,8 @@ nlohmann::json CalibrationJob::status_json() const {
   return out;
 }
 
-void CalibrationJob::do_tick() {
-  timer_.expires_at(timer_.expiry() + kPeriod);
-  timer_.async_wait(
-      [self = shared_from_this()](boost::system::error_code ec) { self->on_tick(ec); });
-}
-
 void CalibrationJob::on_tick(boost::system::error_code ec) {
-  if (ec == asio::error::operation_aborted) {
-    bool requested = false;
-    {
-      std::lock_guard lock(mutex_);
-      requested = abort_requested_;
-    }
-    if (!requested) return;
-  }
-  bool abort_now = false;
-  std::string abort_reason;
-  {
-    std::lock_guard lock(mutex_);
-    if (state_ != State::kRunning) return;
-    abort_now = abort_requested_;
-    abort_reason = abort_reason_;
-  }
-  if (abort_now) {
-    finish(State::kFailed, abort_reason);
-    return;
-  }
+  if (!tick_continues(ec)) return;
   const RobotReading reading = robot_->reading();
   if (!reading.connected || reading.epoch != epoch_) {
     finish(State::kFailed, "the robot disconnected during calibration");
@@ -158,40 +87,34 @@ void CalibrationJob::on_tick(boost::system::error_code ec) {
       measurements_ = procedure_.measurements();
     }
   }
-  if (now - last_publish_ >= std::chrono::milliseconds(500)) {
-    last_publish_ = now;
-    publish();
-  }
-  do_tick();
-}
-
-void CalibrationJob::publish() {
-  nlohmann::json status = status_json();
-  registry_.emit("calibration", robot_->id(), {{"job", std::move(status)}});
+  publish_throttled(now);
+  schedule();
 }
 
 void CalibrationJob::finish(State state, const std::string& reason) {
   robot_->stop();
   timer_.cancel();
-  {
-    std::lock_guard lock(mutex_);
-    state_ = state;
-    reason_ = reason;
+  const auto update = [this] {
     phase_ = procedure_.phase_name();
     measurements_ = procedure_.measurements();
-    if (state != State::kSaving) finished_ms_ = unix_ms();
-  }
+  };
   if (state != State::kSaving) {
-    robot_->release(kDriver);
-    publish();
+    end_job(state, reason, update);
     return;
+  }
+  {
+    std::lock_guard lock(mutex_);
+    update();
+    state_ = state;
+    reason_ = reason;
   }
   // Stored first, acknowledged after: done means it is on disk.
   const CalibrationResult result = procedure_.result();
   const std::int64_t created_ms = unix_ms();
   nlohmann::json meta = {{"measurements", procedure_.measurements()},
                          {"options", status_json()["options"]}};
-  registry_.run_blocking([self = shared_from_this(), result, created_ms, meta = meta.dump()] {
+  registry_.run_blocking([self = shared_self<CalibrationJob>(), result, created_ms,
+                          meta = meta.dump()] {
     std::int64_t id = 0;
     std::string failure;
     try {
@@ -203,14 +126,7 @@ void CalibrationJob::finish(State state, const std::string& reason) {
     }
     asio::post(self->strand_, [self, id, created_ms, failure] {
       if (!failure.empty()) {
-        {
-          std::lock_guard lock(self->mutex_);
-          self->state_ = State::kFailed;
-          self->reason_ = failure;
-          self->finished_ms_ = unix_ms();
-        }
-        self->robot_->release(kDriver);
-        self->publish();
+        self->end_job(State::kFailed, failure);
         return;
       }
       self->on_saved(id, created_ms);
@@ -220,15 +136,7 @@ void CalibrationJob::finish(State state, const std::string& reason) {
 
 void CalibrationJob::on_saved(std::int64_t id, std::int64_t created_ms) {
   robot_->set_calibration(RobotCalibration{id, created_ms, procedure_.result()});
-  {
-    std::lock_guard lock(mutex_);
-    state_ = State::kDone;
-    progress_ = 1.0;
-    calibration_id_ = id;
-    finished_ms_ = unix_ms();
-  }
-  robot_->release(kDriver);
-  publish();
+  end_job(State::kDone, "", [this, id] { calibration_id_ = id; });
 }
 
 }  // namespace ddrive::robot

@@ -2,7 +2,6 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <boost/asio/post.hpp>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -11,23 +10,6 @@
 #include "ddrive/robot/robot_registry.h"
 
 namespace ddrive::robot {
-namespace asio = boost::asio;
-
-std::string_view job_state_name(IdentificationJob::State state) {
-  switch (state) {
-    case IdentificationJob::State::kRunning:
-      return "running";
-    case IdentificationJob::State::kFitting:
-      return "fitting";
-    case IdentificationJob::State::kSaving:
-      return "saving";
-    case IdentificationJob::State::kDone:
-      return "done";
-    case IdentificationJob::State::kFailed:
-      return "failed";
-  }
-  return "unknown";
-}
 
 namespace {
 
@@ -114,87 +96,46 @@ nlohmann::json geometry_json(const RobotTrace& trace, std::int64_t ticks_per_rev
 
 IdentificationJob::IdentificationJob(RobotRegistry& registry, std::shared_ptr<Robot> robot,
                                      ExcitationOptions options)
-    : registry_(registry),
-      robot_(std::move(robot)),
-      options_(options),
-      strand_(asio::make_strand(registry.io_context())),
-      timer_(strand_) {
+    : RobotJob(registry, std::move(robot), kDriver, "identification"), options_(options) {
   if (const auto calibration = robot_->calibration()) prior_ = calibration->result.motor_model();
   excitation_ = make_excitation(options_, prior_, kStepSeconds);
   commands_.reserve(excitation_.size() + 64);
-  started_ms_ = unix_ms();
 }
 
-void IdentificationJob::start() {
-  asio::post(strand_, [self = shared_from_this()] {
-    self->epoch_ = self->robot_->reading().epoch;
-    self->robot_->begin_trace();
-    self->start_ = Clock::now();
-    self->timer_.expires_at(self->start_);
-    self->on_tick({});
-  });
-}
-
-void IdentificationJob::abort(const std::string& reason) {
-  {
-    std::lock_guard lock(mutex_);
-    if (state_ != State::kRunning) return;
-    abort_requested_ = true;
-    abort_reason_ = reason;
-    robot_->stop();  // now, not at the next tick; under the lock, after any tick's command
-  }
-  asio::post(strand_, [self = shared_from_this()] {
-    self->timer_.cancel();
-    self->on_tick({});
-  });
-}
-
-IdentificationJob::State IdentificationJob::state() const {
-  std::lock_guard lock(mutex_);
-  return state_;
-}
-
-bool IdentificationJob::finished() const {
-  const State s = state();
-  return s == State::kDone || s == State::kFailed;
+void IdentificationJob::begin() {
+  // The first command now.
+  robot_->begin_trace();
+  start_ = Clock::now();
+  timer_.expires_at(start_);
+  on_tick({});
 }
 
 nlohmann::json IdentificationJob::status_json() const {
   using nlohmann::json;
   std::lock_guard lock(mutex_);
-  json out = {{"robot", robot_->id()},      {"state", job_state_name(state_)},
-              {"progress", progress_},      {"started", started_ms_},
-              {"messages", messages_},      {"options", api::excitation_options_to_json(options_)},
-              {"commands", command_count_}, {"encoder_lines", encoder_lines_},
-              {"pose_lines", pose_lines_}};
-  out["finished"] = finished_ms_ ? json(finished_ms_) : json(nullptr);
-  out["reason"] = reason_.empty() ? json(nullptr) : json(reason_);
+  json out = common_json();
+  out["messages"] = messages_;
+  out["options"] = api::excitation_options_to_json(options_);
+  out["commands"] = command_count_;
+  out["encoder_lines"] = encoder_lines_;
+  out["pose_lines"] = pose_lines_;
   out["identification_id"] = identification_id_ ? json(identification_id_) : json(nullptr);
   out["result"] = result_;
   out["series"] = series_;
   return out;
 }
 
-void IdentificationJob::schedule() {
-  timer_.expires_at(timer_.expiry() + kPeriod);
-  timer_.async_wait(
-      [self = shared_from_this()](boost::system::error_code ec) { self->on_tick(ec); });
+nlohmann::json IdentificationJob::event_json() const {
+  nlohmann::json status = status_json();
+  status.erase("series");
+  status.erase("result");
+  return status;
 }
 
 void IdentificationJob::on_tick(boost::system::error_code ec) {
+  if (!tick_continues(ec)) return;
   bool abort_now = false;
   std::string abort_reason;
-  {
-    std::lock_guard lock(mutex_);
-    if (state_ != State::kRunning) return;
-    abort_now = abort_requested_;
-    abort_reason = abort_reason_;
-  }
-  if (abort_now) {
-    finish(State::kFailed, abort_reason);
-    return;
-  }
-  if (ec == asio::error::operation_aborted) return;
   const RobotReading reading = robot_->reading();
   if (!reading.connected || reading.epoch != epoch_) {
     finish(State::kFailed, "the robot disconnected during identification");
@@ -248,49 +189,30 @@ void IdentificationJob::on_tick(boost::system::error_code ec) {
     progress_ = static_cast<double>(tick_) / static_cast<double>(total);
     command_count_ = commands_.size();
   }
-  if (now - last_publish_ >= std::chrono::milliseconds(500)) {
-    last_publish_ = now;
-    publish();
-  }
+  publish_throttled(now);
   schedule();
-}
-
-void IdentificationJob::publish() {
-  nlohmann::json status = status_json();
-  status.erase("series");  // the plot's data are for GET, not for every fleet client
-  status.erase("result");
-  registry_.emit("identification", robot_->id(), {{"job", std::move(status)}});
 }
 
 void IdentificationJob::finish(State state, const std::string& reason) {
   robot_->stop();
   timer_.cancel();
+  if (state == State::kFailed) {
+    robot_->take_trace();  // stops keeping lines
+    end_job(state, reason);
+    return;
+  }
   {
     std::lock_guard lock(mutex_);
     state_ = state;
     reason_ = reason;
-    if (state == State::kFailed) finished_ms_ = unix_ms();
-  }
-  if (state == State::kFailed) {
-    robot_->take_trace();  // stops keeping lines
-    robot_->release(kDriver);
-    publish();
-    return;
   }
   // The robot stays claimed while the fit runs (50 ms at most): a second job started on it
   // meanwhile would race this one to the store.
-  registry_.run_blocking([self = shared_from_this()] {
+  registry_.run_blocking([self = shared_self<IdentificationJob>()] {
     try {
       self->fit();
     } catch (const std::exception& e) {  // out of memory: the job ends rather than hangs
-      {
-        std::lock_guard lock(self->mutex_);
-        self->state_ = State::kFailed;
-        self->reason_ = std::string("the fit failed: ") + e.what();
-        self->finished_ms_ = unix_ms();
-      }
-      self->robot_->release(kDriver);
-      self->publish();
+      self->end_job(State::kFailed, std::string("the fit failed: ") + e.what());
     }
   });
 }
@@ -300,17 +222,11 @@ void IdentificationJob::fit() {
   const std::int64_t ticks_per_rev = robot_->ticks_per_rev();
   const auto fail = [this](const std::string& reason, std::vector<std::string> messages,
                            nlohmann::json result, nlohmann::json series) {
-    {
-      std::lock_guard lock(mutex_);
-      state_ = State::kFailed;
-      reason_ = reason;
+    end_job(State::kFailed, reason, [&] {
       messages_ = std::move(messages);
       result_ = std::move(result);
       series_ = std::move(series);
-      finished_ms_ = unix_ms();
-    }
-    robot_->release(kDriver);
-    publish();
+    });
   };
   {
     std::lock_guard lock(mutex_);
@@ -379,17 +295,11 @@ void IdentificationJob::fit() {
   }
   document["id"] = id;
   robot_->set_identification(RobotIdentification{id, created_ms, document});
-  {
-    std::lock_guard lock(mutex_);
-    state_ = State::kDone;
-    progress_ = 1.0;
+  end_job(State::kDone, "", [&] {
     identification_id_ = id;
     result_ = std::move(document);
     series_ = std::move(series);
-    finished_ms_ = unix_ms();
-  }
-  robot_->release(kDriver);
-  publish();
+  });
 }
 
 }  // namespace ddrive::robot

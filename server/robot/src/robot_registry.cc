@@ -123,57 +123,57 @@ bool RobotRegistry::forget(std::string_view id) {
   return true;
 }
 
-std::shared_ptr<CalibrationJob> RobotRegistry::start_calibration(
-    std::string_view id, const CalibrationOptions& options) {
-  std::lock_guard lock(mutex_);
+std::shared_ptr<Robot> RobotRegistry::claim_for_job(std::string_view id, const char* driver,
+                                                    const char* already_running) {
   const auto it = robots_.find(id);
   if (it == robots_.end()) throw api::ApiError(404, "no robot '" + std::string(id) + "'");
   const auto& robot = it->second;
   if (latched_) throw api::ApiError(409, "the software stop is engaged");
   if (!robot->connected()) throw api::ApiError(409, "the robot is not connected");
-  if (!robot->claim(CalibrationJob::kDriver)) {
-    const auto driver = robot->driver();
-    throw api::ApiError(409, driver && *driver == CalibrationJob::kDriver
-                                 ? "a calibration is already running"
-                                 : "the robot is driven by " + driver.value_or("another driver"));
+  if (!robot->claim(driver)) {
+    const auto current = robot->driver().value_or("another driver");
+    throw api::ApiError(409, current == driver ? already_running
+                             : current == CalibrationJob::kDriver
+                                 ? "a calibration is running"
+                                 : "the robot is driven by " + current);
   }
-  auto job = std::make_shared<CalibrationJob>(*this, robot, options);
-  jobs_[std::string(id)] = job;
+  return robot;
+}
+
+template <class Job, class Options>
+std::shared_ptr<Job> RobotRegistry::start_job(JobMap<Job>& jobs, std::string_view id,
+                                              const Options& options, const char* already_running) {
+  std::lock_guard lock(mutex_);
+  auto job =
+      std::make_shared<Job>(*this, claim_for_job(id, Job::kDriver, already_running), options);
+  jobs[std::string(id)] = job;
   job->start();
   return job;
 }
 
-std::shared_ptr<CalibrationJob> RobotRegistry::calibration_job(std::string_view id) const {
+template <class Job>
+std::shared_ptr<Job> RobotRegistry::find_job(const JobMap<Job>& jobs, std::string_view id) const {
   std::lock_guard lock(mutex_);
-  const auto it = jobs_.find(id);
-  return it == jobs_.end() ? nullptr : it->second;
+  const auto it = jobs.find(id);
+  return it == jobs.end() ? nullptr : it->second;
+}
+
+std::shared_ptr<CalibrationJob> RobotRegistry::start_calibration(
+    std::string_view id, const CalibrationOptions& options) {
+  return start_job(calibration_jobs_, id, options, "a calibration is already running");
+}
+
+std::shared_ptr<CalibrationJob> RobotRegistry::calibration_job(std::string_view id) const {
+  return find_job(calibration_jobs_, id);
 }
 
 std::shared_ptr<IdentificationJob> RobotRegistry::start_identification(
     std::string_view id, const ExcitationOptions& options) {
-  std::lock_guard lock(mutex_);
-  const auto it = robots_.find(id);
-  if (it == robots_.end()) throw api::ApiError(404, "no robot '" + std::string(id) + "'");
-  const auto& robot = it->second;
-  if (latched_) throw api::ApiError(409, "the software stop is engaged");
-  if (!robot->connected()) throw api::ApiError(409, "the robot is not connected");
-  if (!robot->claim(IdentificationJob::kDriver)) {
-    const auto driver = robot->driver().value_or("another driver");
-    throw api::ApiError(
-        409, driver == IdentificationJob::kDriver ? "an identification is already running"
-             : driver == CalibrationJob::kDriver  ? "a calibration is running"
-                                                  : "the robot is driven by " + driver);
-  }
-  auto job = std::make_shared<IdentificationJob>(*this, robot, options);
-  identification_jobs_[std::string(id)] = job;
-  job->start();
-  return job;
+  return start_job(identification_jobs_, id, options, "an identification is already running");
 }
 
 std::shared_ptr<IdentificationJob> RobotRegistry::identification_job(std::string_view id) const {
-  std::lock_guard lock(mutex_);
-  const auto it = identification_jobs_.find(id);
-  return it == identification_jobs_.end() ? nullptr : it->second;
+  return find_job(identification_jobs_, id);
 }
 
 void RobotRegistry::run_blocking(std::function<void()> work) {
@@ -187,17 +187,15 @@ void RobotRegistry::run_blocking(std::function<void()> work) {
 
 void RobotRegistry::stop_all(const std::string& reason) {
   std::vector<std::shared_ptr<Robot>> all;
-  std::vector<std::shared_ptr<CalibrationJob>> jobs;
-  std::vector<std::shared_ptr<IdentificationJob>> identifications;
+  std::vector<std::shared_ptr<RobotJob>> jobs;
   {
     std::lock_guard lock(mutex_);
     for (const auto& [id, robot] : robots_) all.push_back(robot);
-    for (const auto& [id, job] : jobs_) jobs.push_back(job);
-    for (const auto& [id, job] : identification_jobs_) identifications.push_back(job);
+    for (const auto& [id, job] : calibration_jobs_) jobs.push_back(job);
+    for (const auto& [id, job] : identification_jobs_) jobs.push_back(job);
   }
   for (const auto& robot : all) robot->stop();
   for (const auto& job : jobs) job->abort(reason);
-  for (const auto& job : identifications) job->abort(reason);
 }
 
 void RobotRegistry::set_latched(bool latched) {

@@ -5,75 +5,47 @@
 // previous calibration in place.
 #pragma once
 
-#include <boost/asio/steady_timer.hpp>
-#include <boost/asio/strand.hpp>
-#include <chrono>
 #include <memory>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
 #include "ddrive/core/calibration.h"
 #include "ddrive/robot/robot.h"
+#include "ddrive/robot/robot_job.h"
 
 namespace ddrive::robot {
 
-class RobotRegistry;
-
-class CalibrationJob : public std::enable_shared_from_this<CalibrationJob> {
+// Its states: running, saving, then done or failed (never fitting).
+class CalibrationJob final : public RobotJob {
  public:
-  enum class State { kRunning, kSaving, kDone, kFailed };
   static constexpr const char* kDriver = "calibration";
-  static constexpr std::chrono::milliseconds kPeriod{50};
 
   // The robot must already be claimed for kDriver.
   CalibrationJob(RobotRegistry& registry, std::shared_ptr<Robot> robot, CalibrationOptions options);
 
-  void start();
-  // Ends the job (thread-safe); the robot gets 0 0.
-  void abort(const std::string& reason);
-
-  State state() const;
-  bool finished() const;
   // {"robot","state","progress","phase","measurements","started","finished","reason",
-  //  "calibration_id"}
-  nlohmann::json status_json() const;
+  //  "calibration_id","options"}
+  nlohmann::json status_json() const override;
 
  private:
-  void do_tick();
-  void on_tick(boost::system::error_code ec);
-  void finish(State state, const std::string& reason);
+  void begin() override;
+  void on_tick(boost::system::error_code ec) override;
+  void finish(State state, const std::string& reason) override;
   void on_saved(std::int64_t id, std::int64_t created_ms);
-  void publish();
 
-  RobotRegistry& registry_;
-  std::shared_ptr<Robot> robot_;
   CalibrationOptions options_;
   CalibrationProcedure procedure_;
-  boost::asio::strand<boost::asio::io_context::executor_type> strand_;
-  boost::asio::steady_timer timer_;
-  std::uint64_t epoch_ = 0;
 
   // The measurement in progress.
   std::optional<CalibrationRequest> request_;
   Clock::time_point request_start_{};
   std::optional<api::EncMessage> window_start_;
 
-  mutable std::mutex mutex_;  // guards what status_json() reads
-  State state_ = State::kRunning;
-  double progress_ = 0.0;
+  // Under mutex_, with the shared status.
   std::string phase_;
   int measurements_ = 0;
-  std::string reason_;
-  std::int64_t started_ms_ = 0;
-  std::int64_t finished_ms_ = 0;
   std::int64_t calibration_id_ = 0;
-  bool abort_requested_ = false;
-  std::string abort_reason_;
-  Clock::time_point last_publish_{};
 };
-
-std::string_view job_state_name(CalibrationJob::State state);
 
 }  // namespace ddrive::robot

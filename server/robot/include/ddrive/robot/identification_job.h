@@ -13,28 +13,23 @@
 // from a command leaving the server to the wheels' response (the link and the driver).
 #pragma once
 
-#include <boost/asio/steady_timer.hpp>
-#include <boost/asio/strand.hpp>
-#include <chrono>
+#include <array>
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "ddrive/core/identification.h"
 #include "ddrive/robot/robot.h"
+#include "ddrive/robot/robot_job.h"
 
 namespace ddrive::robot {
 
-class RobotRegistry;
-
-class IdentificationJob : public std::enable_shared_from_this<IdentificationJob> {
+// Its states: running, fitting, saving, then done or failed. Its step is kPeriod.
+class IdentificationJob final : public RobotJob {
  public:
-  enum class State { kRunning, kFitting, kSaving, kDone, kFailed };
   static constexpr const char* kDriver = "identification";
-  static constexpr std::chrono::milliseconds kPeriod{50};  // the excitation's step
   // [s] recorded after the excitation's last command, at 0 0: the lag's tail of the last step.
   static constexpr double kSettle = 0.5;
   // [s] of encoder silence while running that fails the job.
@@ -45,59 +40,42 @@ class IdentificationJob : public std::enable_shared_from_this<IdentificationJob>
   IdentificationJob(RobotRegistry& registry, std::shared_ptr<Robot> robot,
                     ExcitationOptions options);
 
-  void start();
-  // Ends the job while it drives (thread-safe); the robot gets 0 0 now. Once fitting, the
-  // robot is no longer driven and the fit runs to its end.
-  void abort(const std::string& reason);
+  // abort() ends the job while it drives; once fitting, the robot is no longer driven and
+  // the fit runs to its end.
 
-  State state() const;
-  bool finished() const;
   // {"robot", "state", "progress", "started", "finished", "reason", "messages", "options",
   //  "commands", "encoder_lines", "pose_lines", "identification_id", "result", "series"}:
   // "result" is the fit (identification_to_json) once made, "series" the measured and
   // simulated wheel speeds at most kSeriesPoints of them, for a plot.
-  nlohmann::json status_json() const;
+  nlohmann::json status_json() const override;
 
   static constexpr std::size_t kSeriesPoints = 400;
 
  private:
-  void schedule();
-  void on_tick(boost::system::error_code ec);
+  void begin() override;
+  void on_tick(boost::system::error_code ec) override;
   // Ends the driving: kFailed with `reason`, or kFitting (the fit and the store follow).
-  void finish(State state, const std::string& reason);
+  void finish(State state, const std::string& reason) override;
+  // The status without "series" and "result": the plot's data are for GET, not for every
+  // fleet client.
+  nlohmann::json event_json() const override;
   void fit();  // on the registry's blocking worker
-  void publish();
 
-  RobotRegistry& registry_;
-  std::shared_ptr<Robot> robot_;
   ExcitationOptions options_;
   MotorModel prior_;
   std::vector<std::array<int, 2>> excitation_;
-  boost::asio::strand<boost::asio::io_context::executor_type> strand_;
-  boost::asio::steady_timer timer_;
-  std::uint64_t epoch_ = 0;
   Clock::time_point start_{};
   std::size_t tick_ = 0;
   std::vector<IdentificationCommand> commands_;  // as they left, on the job's clock [s]
 
-  mutable std::mutex mutex_;  // guards what status_json() reads
-  State state_ = State::kRunning;
-  double progress_ = 0.0;
-  std::string reason_;
+  // Under mutex_, with the shared status.
   std::vector<std::string> messages_;
-  std::int64_t started_ms_ = 0;
-  std::int64_t finished_ms_ = 0;
   std::int64_t identification_id_ = 0;
   std::size_t command_count_ = 0;
   std::size_t encoder_lines_ = 0;
   std::size_t pose_lines_ = 0;
   nlohmann::json result_;  // null until fitted
   nlohmann::json series_;  // null until fitted
-  bool abort_requested_ = false;
-  std::string abort_reason_;
-  Clock::time_point last_publish_{};
 };
-
-std::string_view job_state_name(IdentificationJob::State state);
 
 }  // namespace ddrive::robot

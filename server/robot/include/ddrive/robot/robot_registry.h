@@ -22,6 +22,7 @@ namespace ddrive::robot {
 
 class CalibrationJob;
 class IdentificationJob;
+class RobotJob;
 
 // What the registry tells the rest of the server; every hook is optional.
 struct RegistryHooks {
@@ -123,13 +124,27 @@ class RobotRegistry {
   const RegistryHooks& hooks() const { return hooks_; }
 
  private:
+  template <class Job>
+  using JobMap = std::map<std::string, std::shared_ptr<Job>, std::less<>>;
+  // Under mutex_: the robot `id`, claimed for `driver`.
+  // @throws api::ApiError 404 (unknown robot), 409 (latched, not connected, driven: by
+  // `driver` itself, `already_running`).
+  std::shared_ptr<Robot> claim_for_job(std::string_view id, const char* driver,
+                                       const char* already_running);
+  // A job of `Job` on the claimed robot, started and kept as the robot's latest in `jobs`.
+  template <class Job, class Options>
+  std::shared_ptr<Job> start_job(JobMap<Job>& jobs, std::string_view id, const Options& options,
+                                 const char* already_running);
+  template <class Job>
+  std::shared_ptr<Job> find_job(const JobMap<Job>& jobs, std::string_view id) const;
+
   boost::asio::io_context& ioc_;
   RegistryHooks hooks_;
   boost::asio::thread_pool blocking_{1};
   mutable std::mutex mutex_;
   std::map<std::string, std::shared_ptr<Robot>, std::less<>> robots_;
-  std::map<std::string, std::shared_ptr<CalibrationJob>, std::less<>> jobs_;
-  std::map<std::string, std::shared_ptr<IdentificationJob>, std::less<>> identification_jobs_;
+  JobMap<CalibrationJob> calibration_jobs_;  // each robot's latest
+  JobMap<IdentificationJob> identification_jobs_;
   bool latched_ = false;
   std::atomic<std::uint64_t> refused_{0};
   RobotAuth auth_;
