@@ -1,62 +1,17 @@
 #include "ddrive/robot/identification_routes.h"
 
-#include <charconv>
-
 #include "ddrive/api/frame_codec.h"
 #include "ddrive/api/identification_json.h"
 #include "ddrive/api/json_fields.h"
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
 #include "ddrive/robot/identification_job.h"
+#include "route_helpers.h"
 
 namespace ddrive::robot {
 namespace {
 
-using api::ApiError;
-using api::Context;
-using api::Method;
-using api::Request;
-using api::Response;
-using nlohmann::json;
-
-Response json_response(const json& body, int status = 200) {
-  Response response;
-  response.status = status;
-  response.body = api::dump(body);
-  return response;
-}
-
-json body_or_null(const Request& request) {
-  if (request.body.find_first_not_of(" \t\r\n") == std::string_view::npos) return nullptr;
-  return api::parse_json(request.body);
-}
-
-std::shared_ptr<Robot> require_robot(RobotRegistry& registry, std::string_view id) {
-  auto robot = registry.find(id);
-  if (!robot) throw ApiError(404, "no robot '" + std::string(id) + "'");
-  return robot;
-}
-
-persistence::Store& require_store(persistence::Store* store) {
-  if (!store) throw ApiError(503, "persistence is not available");
-  return *store;
-}
-
-std::shared_ptr<IdentificationJob> require_job(RobotRegistry& registry, std::string_view id) {
-  require_robot(registry, id);
-  auto job = registry.identification_job(id);
-  if (!job) throw ApiError(404, "no identification has run on this robot since the start");
-  return job;
-}
-
-std::int64_t run_id_param(std::string_view text) {
-  std::int64_t id = 0;
-  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), id);
-  if (ec != std::errc() || ptr != text.data() + text.size() || id <= 0) {
-    throw ApiError(404, "no run '" + std::string(text) + "'");
-  }
-  return id;
-}
+using namespace routes;  // the routes' shared words and helpers
 
 // A stored document with its id and meta, as the history lists it.
 json stored_json(const persistence::StoredIdentification& stored, bool with_meta) {
@@ -69,12 +24,12 @@ json stored_json(const persistence::StoredIdentification& stored, bool with_meta
 
 }  // namespace
 
-void add_identification_routes(api::RouteTable& routes, RobotRegistry& registry,
+void add_identification_routes(api::RouteTable& table, RobotRegistry& registry,
                                persistence::Store* store) {
-  auto add = [&routes](Method method, std::string pattern, std::string name, api::Handler handler,
-                       bool blocking = false) {
-    routes.add(api::Route{method, std::move(pattern), std::move(name), std::move(handler), true,
-                          api::StreamKind::kNone, blocking});
+  auto add = [&table](Method method, std::string pattern, std::string name, api::Handler handler,
+                      bool blocking = false) {
+    table.add(api::Route{method, std::move(pattern), std::move(name), std::move(handler), true,
+                         api::StreamKind::kNone, blocking});
   };
 
   add(Method::kPost, "/api/v1/robots/{id}/identification", "robot_identify",
@@ -84,10 +39,8 @@ void add_identification_routes(api::RouteTable& routes, RobotRegistry& registry,
         // The body first: a bad one is refused with its pointer whatever the robot's state.
         const ExcitationOptions options = api::decode_excitation_options(body_or_null(request));
         if (context.registry.estop_engaged()) throw ApiError(409, "the software stop is engaged");
-        const auto job = registry.start_identification(id, options);
-        Response response = json_response(job->status_json(), 202);
-        response.headers.emplace_back("Location", "/api/v1/robots/" + id + "/identification/job");
-        return response;
+        return routes::job_accepted(registry.start_identification(id, options)->status_json(), id,
+                                    "identification");
       });
 
   add(Method::kGet, "/api/v1/robots/{id}/identification", "robot_identification_get",
@@ -98,17 +51,10 @@ void add_identification_routes(api::RouteTable& routes, RobotRegistry& registry,
         return json_response(identification->document);
       });
 
-  add(Method::kGet, "/api/v1/robots/{id}/identification/job", "robot_identification_job",
-      [&registry](const Request& request, Context&) {
-        return json_response(require_job(registry, request.params[0])->status_json());
-      });
-
-  add(Method::kDelete, "/api/v1/robots/{id}/identification/job", "robot_identification_abort",
-      [&registry](const Request& request, Context&) {
-        const auto job = require_job(registry, request.params[0]);
-        job->abort("aborted by request");
-        return json_response(job->status_json());
-      });
+  routes::add_job_routes(
+      table, registry, "identification", "identification",
+      "no identification has run on this robot since the start",
+      [](RobotRegistry& r, std::string_view id) { return r.identification_job(id); });
 
   add(Method::kGet, "/api/v1/robots/{id}/identifications", "robot_identifications",
       [&registry, store](const Request& request, Context&) {

@@ -15,39 +15,12 @@
 #include "ddrive/robot/calibration_job.h"
 #include "ddrive/robot/challenge.h"
 #include "ddrive/robot/identification_job.h"
+#include "route_helpers.h"
 
 namespace ddrive::robot {
 namespace {
 
-using api::ApiError;
-using api::Context;
-using api::Method;
-using api::Request;
-using api::Response;
-using nlohmann::json;
-
-Response json_response(const json& body, int status = 200) {
-  Response response;
-  response.status = status;
-  response.body = api::dump(body);
-  return response;
-}
-
-json body_or_null(const Request& request) {
-  if (request.body.find_first_not_of(" \t\r\n") == std::string_view::npos) return nullptr;
-  return api::parse_json(request.body);
-}
-
-std::shared_ptr<Robot> require_robot(RobotRegistry& registry, std::string_view id) {
-  auto robot = registry.find(id);
-  if (!robot) throw ApiError(404, "no robot '" + std::string(id) + "'");
-  return robot;
-}
-
-persistence::Store& require_store(persistence::Store* store) {
-  if (!store) throw ApiError(503, "persistence is not available");
-  return *store;
-}
+using namespace routes;  // the routes' shared words and helpers
 
 json calibration_json(const std::string& robot_id, const RobotCalibration& c) {
   json out = api::calibration_to_json(c.result);
@@ -158,15 +131,6 @@ std::string robot_id_param(std::string_view text) {
   return std::string(text);
 }
 
-std::int64_t run_id_param(std::string_view text) {
-  std::int64_t id = 0;
-  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), id);
-  if (ec != std::errc() || ptr != text.data() + text.size() || id <= 0) {
-    throw ApiError(404, "no run '" + std::string(text) + "'");
-  }
-  return id;
-}
-
 }  // namespace
 
 namespace {
@@ -195,9 +159,9 @@ json robot_json(const Robot& robot, api::SessionRegistry& sessions, const RobotA
   return robot_json(robot, bound_sessions(sessions), auth);
 }
 
-void add_robot_routes(api::RouteTable& routes, RobotRegistry& registry, persistence::Store* store) {
-  auto add = [&routes](Method method, std::string pattern, std::string name, api::Handler handler) {
-    routes.add(api::Route{method, std::move(pattern), std::move(name), std::move(handler)});
+void add_robot_routes(api::RouteTable& table, RobotRegistry& registry, persistence::Store* store) {
+  auto add = [&table](Method method, std::string pattern, std::string name, api::Handler handler) {
+    table.add(api::Route{method, std::move(pattern), std::move(name), std::move(handler)});
   };
 
   add(Method::kGet, "/api/v1/robots", "robots_list", [&registry](const Request&, Context& context) {
@@ -242,10 +206,8 @@ void add_robot_routes(api::RouteTable& routes, RobotRegistry& registry, persiste
         require_robot(registry, id);
         if (context.registry.estop_engaged()) throw ApiError(409, "the software stop is engaged");
         const CalibrationOptions options = api::decode_calibration_options(body_or_null(request));
-        const auto job = registry.start_calibration(id, options);
-        Response response = json_response(job->status_json(), 202);
-        response.headers.emplace_back("Location", "/api/v1/robots/" + id + "/calibration/job");
-        return response;
+        return routes::job_accepted(registry.start_calibration(id, options)->status_json(), id,
+                                    "calibration");
       });
 
   add(Method::kGet, "/api/v1/robots/{id}/calibration", "robot_calibration_get",
@@ -271,22 +233,10 @@ void add_robot_routes(api::RouteTable& routes, RobotRegistry& registry, persiste
         return json_response(calibration_json(robot->id(), calibration));
       });
 
-  add(Method::kGet, "/api/v1/robots/{id}/calibration/job", "robot_calibration_job",
-      [&registry](const Request& request, Context&) {
-        require_robot(registry, request.params[0]);
-        const auto job = registry.calibration_job(request.params[0]);
-        if (!job) throw ApiError(404, "no calibration has run on this robot since the start");
-        return json_response(job->status_json());
-      });
-
-  add(Method::kDelete, "/api/v1/robots/{id}/calibration/job", "robot_calibration_abort",
-      [&registry](const Request& request, Context&) {
-        require_robot(registry, request.params[0]);
-        const auto job = registry.calibration_job(request.params[0]);
-        if (!job) throw ApiError(404, "no calibration has run on this robot since the start");
-        job->abort("aborted by request");
-        return json_response(job->status_json());
-      });
+  routes::add_job_routes(
+      table, registry, "calibration", "calibration",
+      "no calibration has run on this robot since the start",
+      [](RobotRegistry& r, std::string_view id) { return r.calibration_job(id); });
 
   add(Method::kGet, "/api/v1/robots/{id}/calibrations", "robot_calibrations",
       [&registry, store](const Request& request, Context&) {
@@ -392,7 +342,7 @@ void add_robot_routes(api::RouteTable& routes, RobotRegistry& registry, persiste
   // The run as an MCAP file, streamed: a piece of frames at a time is read from the record
   // and written to the file while the body is sent, so a day-long run's file is never one
   // string. CPU-bound, so off the I/O threads.
-  routes.add(api::Route{
+  table.add(api::Route{
       Method::kGet, "/api/v1/runs/{id}/mcap", "run_mcap",
       [store](const Request& request, Context&) {
         persistence::Store& s = require_store(store);
@@ -448,38 +398,38 @@ void add_robot_routes(api::RouteTable& routes, RobotRegistry& registry, persiste
       },
       true, api::StreamKind::kNone, true});
   // Streamed a piece at a time (a day-long run is hundreds of MB of JSON), off the I/O threads.
-  routes.add(api::Route{Method::kGet, "/api/v1/runs/{id}/frames", "run_frames",
-                        [store](const Request& request, Context&) {
-                          persistence::Store& s = require_store(store);
-                          const std::int64_t id = run_id_param(request.params[0]);
-                          if (!s.run(id))
-                            throw ApiError(404, "no run '" + std::string(request.params[0]) + "'");
-                          Response response;
-                          response.body = "{\"frames\":[";
-                          response.body_source = [store, id, next = std::int64_t{0},
-                                                  any = false](std::string& out) mutable {
-                            constexpr int kPiece = 500;  // frames: about 220 kB
-                            int count = 0;
-                            bool more = false;
-                            store->visit_frames(id, next, INT64_MAX,
-                                                [&](std::int64_t step, std::string_view json) {
-                                                  if (count == kPiece) {
-                                                    more = true;
-                                                    return false;
-                                                  }
-                                                  if (any) out += ',';
-                                                  any = true;
-                                                  out += json;
-                                                  next = step + 1;
-                                                  ++count;
-                                                  return true;
-                                                });
-                            if (!more) out += "]}";
-                            return more;
-                          };
-                          return response;
-                        },
-                        true, api::StreamKind::kNone, true});
+  table.add(api::Route{Method::kGet, "/api/v1/runs/{id}/frames", "run_frames",
+                       [store](const Request& request, Context&) {
+                         persistence::Store& s = require_store(store);
+                         const std::int64_t id = run_id_param(request.params[0]);
+                         if (!s.run(id))
+                           throw ApiError(404, "no run '" + std::string(request.params[0]) + "'");
+                         Response response;
+                         response.body = "{\"frames\":[";
+                         response.body_source = [store, id, next = std::int64_t{0},
+                                                 any = false](std::string& out) mutable {
+                           constexpr int kPiece = 500;  // frames: about 220 kB
+                           int count = 0;
+                           bool more = false;
+                           store->visit_frames(id, next, INT64_MAX,
+                                               [&](std::int64_t step, std::string_view json) {
+                                                 if (count == kPiece) {
+                                                   more = true;
+                                                   return false;
+                                                 }
+                                                 if (any) out += ',';
+                                                 any = true;
+                                                 out += json;
+                                                 next = step + 1;
+                                                 ++count;
+                                                 return true;
+                                               });
+                           if (!more) out += "]}";
+                           return more;
+                         };
+                         return response;
+                       },
+                       true, api::StreamKind::kNone, true});
 }
 
 }  // namespace ddrive::robot
