@@ -6,6 +6,7 @@
 // in the Simulation view (its config simulated again), two of them as A and B.
 
 import { ApiError } from './api.js';
+import { JobPoller } from './job-poller.js';
 import { LatestClaim } from './claims.js';
 import { suiteRunConfig } from './patch.js';
 
@@ -86,7 +87,7 @@ export class ScorecardView {
     this.job = null;       // {id, state, done, total, result?}
     this.card = null;      // the job's result
     this.sort = { key: 'rms_error', descending: false };
-    this.seq = 0;
+    this.poller = new JobPoller(POLL_MS);
     this.selected = [];    // row indices picked for A and B, in the order picked
     els.source.addEventListener('change', () => this.syncSource());
     els.patch.addEventListener('input', () => this.checkPatch());
@@ -275,7 +276,7 @@ export class ScorecardView {
     this.showError('');
     const suite = this.buildSuite();
     if (!suite) return;
-    const seq = ++this.seq;
+    const ticket = this.poller.begin();
     els.run.disabled = true;
     let job;
     try {
@@ -294,22 +295,17 @@ export class ScorecardView {
     this.renderResults();
     els.cancel.disabled = false;
     try {
-      while (job.state === 'running') {
-        await new Promise((r) => setTimeout(r, POLL_MS));
-        if (seq !== this.seq) return;
-        job = await this.api.compareJob(job.id);
-        if (seq !== this.seq) return;
-        this.showJob(job);
-      }
+      job = await this.poller.follow(ticket, job, (j) => this.api.compareJob(j.id), (j) => this.showJob(j));
+      if (!job) return;
       if (job.state === 'done') {
         this.card = job.result;
         this.renderResults();
       }
     } catch (error) {
       // A job cancelled (and so forgotten) while a poll was under way is not an error.
-      if (seq === this.seq && !(error instanceof ApiError && error.status === 404)) this.showError(`${error.status ?? ''} ${error.message}`.trim());
+      if (this.poller.current(ticket) && !(error instanceof ApiError && error.status === 404)) this.showError(`${error.status ?? ''} ${error.message}`.trim());
     } finally {
-      if (seq === this.seq) {
+      if (this.poller.current(ticket)) {
         els.run.disabled = false;
         els.cancel.disabled = true;
       }
@@ -330,13 +326,8 @@ export class ScorecardView {
   async cancel() {
     const job = this.job;
     if (!job || job.state !== 'running') return;
-    this.seq += 1;  // the poll loop stops
     this.els.cancel.disabled = true;
-    try {
-      await this.api.cancelCompare(job.id);
-    } catch (error) {
-      if (!(error instanceof ApiError && error.status === 404)) this.showError(`${error.status ?? ''} ${error.message}`.trim());
-    }
+    await this.poller.cancel(job, (j) => this.api.cancelCompare(j.id), (text) => this.showError(text));
     this.showJob({ ...job, state: 'cancelled' });
     this.els.run.disabled = false;
   }

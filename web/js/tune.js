@@ -8,6 +8,7 @@
 // the field its pointer names.
 
 import { ApiError } from './api.js';
+import { JobPoller } from './job-poller.js';
 import { make, figureCells, endCells, figureTitle, formatFigure, ROW_FIGURE_NAMES } from './scorecard.js';
 
 const POLL_MS = 200;
@@ -133,7 +134,7 @@ export class TuneView {
     this.trace = [];      // every trace entry so far
     this.result = null;   // the job's result, once done
     this.learned = new Map();  // base and scenarios -> the server's default parameters
-    this.seq = 0;
+    this.poller = new JobPoller(POLL_MS);
     this.rows = DOCUMENTED_PARAMETERS.map(parameterRow);
     this.objectiveBuilt = false;
     this.robot = null;    // the robot tuned for (its identified plant in the base), or null
@@ -432,7 +433,7 @@ export class TuneView {
     this.showError('');
     const doc = this.build();
     if (!doc) return;
-    const seq = ++this.seq;
+    const ticket = this.poller.begin();
     els.run.disabled = true;
     let job;
     try {
@@ -453,13 +454,8 @@ export class TuneView {
     this.showJob(job);
     els.cancel.disabled = false;
     try {
-      while (job.state === 'running') {
-        await new Promise((r) => setTimeout(r, POLL_MS));
-        if (seq !== this.seq) return;
-        job = await this.api.tuneJob(job.id, this.trace.length);
-        if (seq !== this.seq) return;
-        this.showJob(job);
-      }
+      job = await this.poller.follow(ticket, job, (j) => this.api.tuneJob(j.id, this.trace.length), (j) => this.showJob(j));
+      if (!job) return;
       if (job.state === 'done') {
         this.result = job.result;
         // What the server chose when left to its defaults: the table shows it from now on.
@@ -471,10 +467,11 @@ export class TuneView {
       }
     } catch (error) {
       // Gone while polled: cancelled (and so forgotten) from elsewhere.
-      if (seq === this.seq && error instanceof ApiError && error.status === 404) this.els.status.textContent = 'The tune was cancelled elsewhere.';
-      else if (seq === this.seq) this.showError(`${error.status ?? ''} ${error.message}`.trim());
+      const current = this.poller.current(ticket);
+      if (current && error instanceof ApiError && error.status === 404) this.els.status.textContent = 'The tune was cancelled elsewhere.';
+      else if (current) this.showError(`${error.status ?? ''} ${error.message}`.trim());
     } finally {
-      if (seq === this.seq) {
+      if (this.poller.current(ticket)) {
         els.run.disabled = false;
         els.cancel.disabled = true;
       }
@@ -511,13 +508,8 @@ export class TuneView {
   async cancel() {
     const job = this.job;
     if (!job || job.state !== 'running') return;
-    this.seq += 1;  // the poll loop stops
     this.els.cancel.disabled = true;
-    try {
-      await this.api.cancelTune(job.id);
-    } catch (error) {
-      if (!(error instanceof ApiError && error.status === 404)) this.showError(`${error.status ?? ''} ${error.message}`.trim());
-    }
+    await this.poller.cancel(job, (j) => this.api.cancelTune(j.id), (text) => this.showError(text));
     this.showJob({ ...job, trace: [], state: 'cancelled' });
     this.els.run.disabled = false;
   }
