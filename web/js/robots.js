@@ -385,65 +385,21 @@ export class RobotsView {
   }
 
   identRow(id) {
-    const tr = document.createElement('tr');
-    tr.dataset.id = id;
-    tr.dataset.kind = 'ident';
-    tr.className = 'job-row';
-    const td = document.createElement('td');
-    td.colSpan = COLUMNS;
-    const label = document.createElement('span');
-    label.className = 'job-label';
-    label.textContent = `${id} identification`;
-    const progress = document.createElement('progress');
-    progress.max = 1;
-    progress.value = 0;
-    progress.setAttribute('aria-label', `Identification of ${id}`);
-    const status = document.createElement('span');
-    status.className = 'job-status';
-    status.setAttribute('role', 'status');
-    const abort = document.createElement('button');
-    abort.type = 'button';
-    abort.className = 'danger';
-    abort.dataset.action = 'abort-ident';
-    abort.dataset.id = id;
-    abort.textContent = 'Abort';
-    abort.setAttribute('aria-label', `Abort the identification of ${id}`);
-    const dismiss = document.createElement('button');
-    dismiss.type = 'button';
-    dismiss.dataset.action = 'dismiss-ident';
-    dismiss.dataset.id = id;
-    dismiss.textContent = 'Dismiss';
-    dismiss.setAttribute('aria-label', `Dismiss the identification result of ${id}`);
-    const result = document.createElement('div');
-    result.className = 'job-result';
-    const plot = document.createElement('div');
-    td.append(label, progress, status, abort, dismiss, result, plot);
-    tr.append(td);
-    return tr;
+    return jobRowFor(id, { kind: 'ident', noun: 'identification', abort: 'abort-ident', dismiss: 'dismiss-ident', extra: [document.createElement('div')] });
   }
 
   fillIdent(tr, id, { job, error }) {
-    const [, progress, status, abort, dismiss, result, plot] = tr.firstChild.children;
+    const plot = tr.firstChild.children[6];
     const active = IDENT_ACTIVE.has(job?.state);
-    tr.dataset.state = error ? 'refused' : job?.state ?? '';
-    progress.hidden = !job;
-    if (job) progress.value = Math.max(0, Math.min(1, Number(job.progress) || 0));
-    const share = job ? `${Math.round(100 * (Number(job.progress) || 0))} %` : '';
-    if (error) status.textContent = '';
-    else if (active) status.textContent = `${share}, ${job.state}${job.commands ? `, ${job.commands} commands` : ''}`;
-    else status.textContent = `${job?.state ?? ''}${durationText(job)}`;
-    abort.hidden = !active || job?.state !== 'running';
-    if (document.activeElement === abort && abort.hidden) dismiss.focus();
-    dismiss.hidden = active;
     const lines = [];
     if (error) lines.push(error);
     else if (job?.state === 'failed') lines.push(`Failed: ${job.reason || 'no reason given'}. The previous identification stays in use.`);
     else if (job?.state === 'done') lines.push(`Identification ${job.identification_id ?? ''} stored and in use ("plant": {"robot": "${id}"}):`);
     if (!active && job?.result) lines.push(...identificationLines(job.result));
     for (const message of job?.messages || []) lines.push(`• ${message}`);
-    const text = lines.join('\n');
-    if (result.textContent !== text) result.textContent = text;
-    result.className = `job-result${error || job?.state === 'failed' ? ' field-error' : ''}`;
+    fillJobRow(tr, { job, error, active, lines, abortShown: active && job?.state === 'running',
+      status: active ? `${progressShare(job)}, ${job.state}${job.commands ? `, ${job.commands} commands` : ''}`
+        : `${job?.state ?? ''}${durationText(job)}` });
     const key = job?.series ? `${job.identification_id ?? ''}:${job.finished ?? ''}` : '';
     if (plot.dataset.key !== key) {
       plot.dataset.key = key;
@@ -569,24 +525,9 @@ export class RobotsView {
     const state = document.createElement('span');
     state.className = 'state';
     tr.children[1].append(state);
-    const calibrate = document.createElement('button');
-    calibrate.type = 'button';
-    calibrate.dataset.action = 'calibrate';
-    calibrate.dataset.id = id;
-    calibrate.textContent = 'Calibrate';
-    calibrate.setAttribute('aria-label', `Calibrate ${id}`);
-    const identify = document.createElement('button');
-    identify.type = 'button';
-    identify.dataset.action = 'identify';
-    identify.dataset.id = id;
-    identify.textContent = 'Identify';
-    identify.setAttribute('aria-label', `Identify ${id}`);
-    const tune = document.createElement('button');
-    tune.type = 'button';
-    tune.dataset.action = 'tune';
-    tune.dataset.id = id;
-    tune.textContent = 'Tune for this robot';
-    tune.setAttribute('aria-label', `Tune for this robot: ${id}`);
+    const calibrate = actionButton(id, 'calibrate', 'Calibrate', `Calibrate ${id}`);
+    const identify = actionButton(id, 'identify', 'Identify', `Identify ${id}`);
+    const tune = actionButton(id, 'tune', 'Tune for this robot', `Tune for this robot: ${id}`);
     tr.children[11].append(calibrate, ' ', identify, ' ', tune);
     return tr;
   }
@@ -657,56 +598,11 @@ export class RobotsView {
   }
 
   jobRow(id) {
-    const tr = document.createElement('tr');
-    tr.dataset.id = id;
-    tr.dataset.kind = 'job';
-    tr.className = 'job-row';
-    const td = document.createElement('td');
-    td.colSpan = COLUMNS;
-    const label = document.createElement('span');
-    label.className = 'job-label';
-    label.textContent = `${id} calibration`;
-    const progress = document.createElement('progress');
-    progress.max = 1;
-    progress.value = 0;
-    progress.setAttribute('aria-label', `Calibration of ${id}`);
-    const status = document.createElement('span');
-    status.className = 'job-status';
-    status.setAttribute('role', 'status');
-    const abort = document.createElement('button');
-    abort.type = 'button';
-    abort.className = 'danger';
-    abort.dataset.action = 'abort';
-    abort.dataset.id = id;
-    abort.textContent = 'Abort';
-    abort.setAttribute('aria-label', `Abort the calibration of ${id}`);
-    const dismiss = document.createElement('button');
-    dismiss.type = 'button';
-    dismiss.dataset.action = 'dismiss';
-    dismiss.dataset.id = id;
-    dismiss.textContent = 'Dismiss';
-    dismiss.setAttribute('aria-label', `Dismiss the calibration result of ${id}`);
-    const result = document.createElement('div');
-    result.className = 'job-result';
-    td.append(label, progress, status, abort, dismiss, result);
-    tr.append(td);
-    return tr;
+    return jobRowFor(id, { kind: 'job', noun: 'calibration', abort: 'abort', dismiss: 'dismiss' });
   }
 
   fillJob(tr, id, { job, error }) {
-    const [, progress, status, abort, dismiss, result] = tr.firstChild.children;
     const active = ACTIVE.has(job?.state);
-    tr.dataset.state = error ? 'refused' : job?.state ?? '';
-    progress.hidden = !job;
-    if (job) progress.value = Math.max(0, Math.min(1, Number(job.progress) || 0));
-    const share = job ? `${Math.round(100 * (Number(job.progress) || 0))} %` : '';
-    if (error) status.textContent = '';
-    else if (active) status.textContent = `${share}, ${job.phase || job.state}${job.measurements ? `, ${job.measurements} measurements` : ''}`;
-    else if (job?.state === 'done') status.textContent = `done${durationText(job)}`;
-    else status.textContent = `failed${durationText(job)}`;
-    abort.hidden = !active || job?.state === 'starting';
-    if (document.activeElement === abort && abort.hidden) dismiss.focus();
-    dismiss.hidden = active;
     const lines = [];
     if (error) lines.push(error);
     else if (job?.state === 'failed') lines.push(`Failed: ${job.reason || 'no reason given'}. The previous calibration stays in use.`);
@@ -717,10 +613,74 @@ export class RobotsView {
       lines.push(`Calibration${which} stored and in use${fresh ? ':' : '.'}`);
       if (fresh) lines.push(...calibrationLines(cal));
     }
-    const text = lines.join('\n');
-    if (result.textContent !== text) result.textContent = text;
-    result.className = `job-result${error || job?.state === 'failed' ? ' field-error' : ''}`;
+    fillJobRow(tr, { job, error, active, lines, abortShown: active && job?.state !== 'starting',
+      status: active ? `${progressShare(job)}, ${job.phase || job.state}${job.measurements ? `, ${job.measurements} measurements` : ''}`
+        : job?.state === 'done' ? `done${durationText(job)}` : `failed${durationText(job)}` });
   }
+}
+
+// A job's row under its robot (a calibration, an identification): its label, progress bar,
+// status, Abort and Dismiss (data-action `abort` and `dismiss`), the result's text, then
+// `extra` (the identification's plot).
+function jobRowFor(id, { kind, noun, abort: abortAction, dismiss: dismissAction, extra = [] }) {
+  const Noun = noun[0].toUpperCase() + noun.slice(1);
+  const tr = document.createElement('tr');
+  tr.dataset.id = id;
+  tr.dataset.kind = kind;
+  tr.className = 'job-row';
+  const td = document.createElement('td');
+  td.colSpan = COLUMNS;
+  const label = document.createElement('span');
+  label.className = 'job-label';
+  label.textContent = `${id} ${noun}`;
+  const progress = document.createElement('progress');
+  progress.max = 1;
+  progress.value = 0;
+  progress.setAttribute('aria-label', `${Noun} of ${id}`);
+  const status = document.createElement('span');
+  status.className = 'job-status';
+  status.setAttribute('role', 'status');
+  const abort = actionButton(id, abortAction, 'Abort', `Abort the ${noun} of ${id}`);
+  abort.className = 'danger';
+  const dismiss = actionButton(id, dismissAction, 'Dismiss', `Dismiss the ${noun} result of ${id}`);
+  const result = document.createElement('div');
+  result.className = 'job-result';
+  td.append(label, progress, status, abort, dismiss, result, ...extra);
+  tr.append(td);
+  return tr;
+}
+
+// A button of `action` for robot `id`, the click handler's data-action and data-id.
+function actionButton(id, action, text, label) {
+  const button = document.createElement('button');
+  button.type = 'button';
+  button.dataset.action = action;
+  button.dataset.id = id;
+  button.textContent = text;
+  button.setAttribute('aria-label', label);
+  return button;
+}
+
+// What a job's row shows alike for both jobs: the state, the bar, the `status` line (none with
+// an error), Abort while `abortShown`, Dismiss once not `active`, and the result's `lines`
+// (marked as an error on a refusal or a failure).
+function fillJobRow(tr, { job, error, active, status: statusText, abortShown, lines }) {
+  const [, progress, status, abort, dismiss, result] = tr.firstChild.children;
+  tr.dataset.state = error ? 'refused' : job?.state ?? '';
+  progress.hidden = !job;
+  if (job) progress.value = Math.max(0, Math.min(1, Number(job.progress) || 0));
+  status.textContent = error ? '' : statusText;
+  abort.hidden = !abortShown;
+  if (document.activeElement === abort && abort.hidden) dismiss.focus();
+  dismiss.hidden = active;
+  const text = lines.join('\n');
+  if (result.textContent !== text) result.textContent = text;
+  result.className = `job-result${error || job?.state === 'failed' ? ' field-error' : ''}`;
+}
+
+// A running job's progress as a share, e.g. "40 %".
+function progressShare(job) {
+  return `${Math.round(100 * (Number(job.progress) || 0))} %`;
 }
 
 function durationText(job) {
