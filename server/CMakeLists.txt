@@ -24,7 +24,8 @@ add_library(ddrive_server_lib STATIC
   src/websocket_session.cc
   src/foxglove_session.cc
 )
-target_include_directories(ddrive_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_include_directories(ddrive_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # One definition of Beast's string_view everywhere (std::string_view).
 target_compile_definitions(ddrive_server_lib PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW
   BOOST_ASIO_NO_DEPRECATED)

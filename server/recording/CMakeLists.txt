@@ -1,5 +1,5 @@
 # The run recorder: every session's run written to the store while it runs, on its own thread.
-# It sees the server library's sink interface (run_sink.h) and the store, nothing of robots.
+# It sees the server library's sink interface (ddrive/server/run_sink.h) and the store, nothing of robots.
 find_package(spdlog REQUIRED)
 find_package(Threads REQUIRED)
 add_library(ddrive_recording STATIC src/run_recorder.cc)

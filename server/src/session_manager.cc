@@ -7,6 +7,7 @@
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
 #include "ddrive/api/stream_codec.h"
+#include "model_plant.h"
 
 namespace ddrive::server {
 namespace {
@@ -78,9 +79,9 @@ api::SessionSnapshot SessionManager::create(const RunConfig& config) {
   // The window in steps of this config's dt, at least one step.
   const long window_steps =
       std::max(1L, std::lround(limits_.history_window / std::max(config.dt, 1e-6)));
-  auto session = std::make_shared<TrackingSession>(
-      *context, id, config, std::make_unique<SimulatedPlant>(config), *this,
-      limits_.max_session_steps, run_sink_, window_steps);
+  auto session =
+      std::make_shared<TrackingSession>(*context, id, config, std::make_unique<ModelPlant>(config),
+                                        *this, limits_.max_session_steps, run_sink_, window_steps);
   api::SessionSnapshot snapshot = session->snapshot(true);
   {
     std::lock_guard lock(mutex_);
@@ -158,7 +159,7 @@ api::SessionSnapshot SessionManager::bind(std::string_view id,
     // The robot's motor map becomes the config's (409 unless created, like the bind).
     if (const auto patch = plant->config_patch()) session->patch(*patch);
   } else {
-    plant = std::make_unique<SimulatedPlant>(config);
+    plant = std::make_unique<ModelPlant>(config);
   }
   return session->bind(std::move(plant));
 }

@@ -1,7 +1,7 @@
 // The session registry: creates, finds and removes tracking sessions, runs the fleet stream's
 // 5 Hz summary, and holds the hooks a robot bridge plugs into.
 //
-// Extension points (see also plant.h):
+// Extension points (see also ddrive/server/plant.h):
 //   - set_plant_factory(): how "POST /api/v1/sessions/{id}/bind {"robot": ID}" turns a robot
 //     id into a Plant; without a factory every robot id is unknown (422 at /robot).
 //   - set_estop() / estop_engaged(): the stop-all latch; engaging stops every active session

@@ -17,8 +17,8 @@
 #include <vector>
 
 #include "ddrive/api/registry.h"
-#include "plant.h"
-#include "run_sink.h"
+#include "ddrive/server/plant.h"
+#include "ddrive/server/run_sink.h"
 #include "session_observer.h"
 #include "stream_subscriber.h"
 

@@ -20,6 +20,7 @@
 #include "allocation_counter.h"
 #include "ddrive/api/problem.h"
 #include "message_pool.h"
+#include "model_plant.h"
 #include "rate_limiter.h"
 #include "security.h"
 #include "session_manager.h"
@@ -365,7 +366,7 @@ TEST_F(Registry, BindingNeedsAFactory) {
   manager_.set_plant_factory(
       [](std::string_view robot, const RunConfig& config) -> std::unique_ptr<Plant> {
         if (robot != "r1") return nullptr;
-        return std::make_unique<SimulatedPlant>(config);
+        return std::make_unique<ModelPlant>(config);
       });
   EXPECT_NO_THROW(manager_.bind(id, std::string("r1")));
   EXPECT_THROW(manager_.bind(id, std::string("r2")), api::ApiError);
@@ -399,7 +400,7 @@ class FailingPlant final : public Plant {
   }
 
  private:
-  SimulatedPlant inner_;
+  ModelPlant inner_;
   const long healthy_steps_;
   const std::optional<std::string> reason_;
   long applied_ = 0;

@@ -1,6 +1,6 @@
 // The run recorder: every session's run written to the store while it runs.
 //
-// A session hands each frame's JSON to its tape (server/run_sink.h): a copy into the tape's
+// A session hands each frame's JSON to its tape (ddrive/server/run_sink.h): a copy into the tape's
 // open segment under the tape's own lock, nothing else on the control step's thread. The
 // recorder's writer thread takes every tape's segments each `period` (250 ms) and commits them
 // in one transaction with synchronous=FULL (Store::commit_batch): one fsync a batch, a chunk row
@@ -28,7 +28,7 @@
 #include <vector>
 
 #include "ddrive/persistence/store.h"
-#include "run_sink.h"
+#include "ddrive/server/run_sink.h"
 
 namespace ddrive::recording {
 

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "ddrive/robot/robot.h"
-#include "plant.h"
+#include "ddrive/server/plant.h"
 
 namespace ddrive::robot {
 

@@ -1,5 +1,6 @@
-// What a session drives: a simulated robot (core's SimulatedPlant), or a real one through the
-// robot bridge (server/robot's RobotPlant).
+// What a session drives: a simulated robot (ModelPlant, around core's SimulatedPlant), or a real
+// one through the robot bridge (server/robot's RobotPlant). The one server header the robot side
+// builds on.
 //
 // Each control step the session reads pose() (the measured pose for step k) and true_pose(),
 // runs the controller, and hands the step's frame to apply(): a simulated plant integrates
@@ -18,7 +19,7 @@
 
 #include "ddrive/api/registry.h"
 #include "ddrive/core/config.h"
-#include "ddrive/core/plant.h"
+#include "ddrive/core/frame.h"
 
 namespace ddrive::server {
 
@@ -55,25 +56,6 @@ class Plant {
   // A JSON merge patch the plant imposes on the session's config when bound, e.g. a robot's
   // calibrated motor map, so that the frames show the commands the robot gets.
   virtual std::optional<nlohmann::json> config_patch() const { return std::nullopt; }
-};
-
-// The simulated robot of core (ideal, constrained or realistic, as the config says).
-class SimulatedPlant final : public Plant {
- public:
-  explicit SimulatedPlant(const RunConfig& config) : model_(config) {}
-
-  std::string_view kind() const override { return model_.kind(); }
-  void reset(const RunConfig& config) override { model_.reset(config); }
-  Pose pose() const override { return model_.measured_pose(); }
-  std::optional<Pose> true_pose() const override {
-    if (!model_.realistic()) return std::nullopt;
-    return model_.true_pose();
-  }
-  WheelSpeeds wheel_speeds() const override { return model_.measured_wheel_speeds(); }
-  void apply(const Frame& frame, const RunConfig& config) override { model_.apply(frame, config); }
-
- private:
-  ddrive::SimulatedPlant model_;
 };
 
 }  // namespace ddrive::server
