@@ -89,6 +89,10 @@ if(TARGET ddrive_server_lib)
   # The run recorder sees the server library's sink and the store, nothing of robots.
   ddrive_require_links(ddrive_recording ddrive_persistence ddrive_server_lib spdlog::spdlog
     Threads::Threads ddrive_warnings)
+  # The robot side's plug-in: the server library's public headers (ddrive/server/plant.h),
+  # never its internals; it reaches the sessions through robot::SessionHooks.
+  ddrive_require_links(ddrive_robot_server ddrive_robot ddrive_persistence ddrive_server_lib
+    spdlog::spdlog ddrive_warnings)
   ddrive_require_links(ddrive_robot_emulator ddrive_api ddrive_robot_challenge Boost::headers
     Threads::Threads ddrive_warnings)
 endif()

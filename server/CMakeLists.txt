@@ -24,13 +24,21 @@ add_library(ddrive_server_lib STATIC
   src/websocket_session.cc
   src/foxglove_session.cc
 )
+# What others build on is in include/ddrive/server (the Plant a robot side implements, the sink
+# a recorder implements); src/ is the library's own.
 target_include_directories(ddrive_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
-  ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # One definition of Beast's string_view everywhere (std::string_view).
 target_compile_definitions(ddrive_server_lib PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW
   BOOST_ASIO_NO_DEPRECATED)
 target_link_libraries(ddrive_server_lib PUBLIC ddrive_api Boost::headers OpenSSL::SSL
   OpenSSL::Crypto spdlog::spdlog Threads::Threads PRIVATE ddrive_warnings)
+
+# The library's own headers, for the program that wires it (server/app) and the white-box tests:
+# not for the robot side or the recorder (checked at the end of the top CMakeLists.txt).
+add_library(ddrive_server_internals INTERFACE)
+target_include_directories(ddrive_server_internals INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(ddrive_server_internals INTERFACE ddrive_server_lib)
 
 # Robots: the bridge library, persistence, and the emulated robot.
 add_subdirectory(persistence)

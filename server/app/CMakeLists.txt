@@ -12,9 +12,9 @@ if(DDRIVE_MIMALLOC)
   target_link_libraries(ddrive_allocator PUBLIC mimalloc)
 endif()
 
-add_executable(ddrive-server main.cc)
+add_executable(ddrive-server main.cc session_hooks.cc)
 target_compile_definitions(ddrive-server PRIVATE DDRIVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(ddrive-server PRIVATE ddrive_allocator ddrive_server_lib ddrive_robot_server
+target_link_libraries(ddrive-server PRIVATE ddrive_allocator ddrive_server_internals ddrive_robot_server
   ddrive_recording
   CLI11::CLI11 ddrive_warnings)
 # Where the README, the tests and the image expect it, beside robot_emulator/ddrive-robot.

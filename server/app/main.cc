@@ -21,6 +21,7 @@
 #include "io_pool.h"
 #include "listener.h"
 #include "security.h"
+#include "session_hooks.h"
 #include "shared_state.h"
 
 namespace {
@@ -200,7 +201,8 @@ int main(int argc, char** argv) {
       return (base ? base() : std::string()) + recorder.metrics_text();
     };
     // Robots: the bridge and their routes (before the route table freezes).
-    ddrive::robot::RobotService robots(io, state->sessions(), state->routes(), state->context(),
+    ddrive::app::SessionManagerHooks session_hooks(state->sessions());
+    ddrive::robot::RobotService robots(io, session_hooks, state->routes(), state->context(),
                                        robot_options);
     robots.start(store);
     const asio::ip::tcp::endpoint endpoint(asio::ip::make_address(config.bind), config.port);

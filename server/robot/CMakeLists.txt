@@ -30,6 +30,7 @@ target_link_libraries(ddrive_robot PUBLIC ddrive_api ddrive_robot_challenge Boos
 # the emulated fleet. It plugs into the server library's extension points.
 find_package(spdlog REQUIRED)
 add_library(ddrive_robot_server STATIC src/robot_plant.cc src/robot_routes.cc src/robot_service.cc
+  src/emulator_launcher.cc
   src/identification_routes.cc)
 target_link_libraries(ddrive_robot_server PUBLIC ddrive_robot ddrive_persistence ddrive_server_lib
   spdlog::spdlog PRIVATE ddrive_warnings)

@@ -4,7 +4,7 @@
 add_executable(ddrive_server_unit_tests server_units_test.cc request_handler_test.cc
   foxglove_feed_test.cc
   allocation_counter.cc)
-target_link_libraries(ddrive_server_unit_tests PRIVATE ddrive_server_lib GTest::gtest_main ddrive_warnings)
+target_link_libraries(ddrive_server_unit_tests PRIVATE ddrive_server_internals GTest::gtest_main ddrive_warnings)
 gtest_discover_tests(ddrive_server_unit_tests DISCOVERY_TIMEOUT 30)
 
 # The allocator, linked as ddrive-server links it.

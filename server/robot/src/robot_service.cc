@@ -1,15 +1,7 @@
 #include "ddrive/robot/robot_service.h"
 
-#include <fcntl.h>
-#include <signal.h>
 #include <spdlog/spdlog.h>
-#include <sys/mman.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <climits>
-#include <filesystem>
 #include <iostream>
 #include <map>
 
@@ -22,11 +14,8 @@
 #include "ddrive/robot/identification_routes.h"
 #include "ddrive/robot/robot_plant.h"
 #include "ddrive/robot/robot_routes.h"
-#include "session_manager.h"
-#include "session_observer.h"
 
 namespace ddrive::robot {
-namespace fs = std::filesystem;
 
 namespace {
 // Each known robot's latest identification back in use.
@@ -42,20 +31,7 @@ void restore_identifications(persistence::Store& store, RobotRegistry& registry)
 }
 }  // namespace
 
-// Hears the sessions: the software stop latches the robots too. (The run recorder records
-// the runs.)
-class FleetObserver final : public server::SessionObserver {
- public:
-  explicit FleetObserver(RobotRegistry& registry) : registry_(registry) {}
-
-  void on_run_ended(std::shared_ptr<const server::EndedRun> /*run*/) override {}
-  void on_estop_changed(bool engaged) override { registry_.set_latched(engaged); }
-
- private:
-  RobotRegistry& registry_;
-};
-
-RobotService::RobotService(boost::asio::io_context& io, server::SessionManager& sessions,
+RobotService::RobotService(boost::asio::io_context& io, SessionHooks& sessions,
                            api::RouteTable& routes, api::Context& context,
                            RobotServiceOptions options)
     : io_(io),
@@ -66,10 +42,6 @@ RobotService::RobotService(boost::asio::io_context& io, server::SessionManager& 
 
 RobotService::~RobotService() {
   api::set_plant_resolver(nullptr);  // it reads the registry, which goes with this
-  for (const pid_t pid : emulators_) {
-    ::kill(pid, SIGTERM);
-    ::waitpid(pid, nullptr, 0);
-  }
 }
 
 RegistryHooks RobotService::make_hooks() {
@@ -279,8 +251,9 @@ void RobotService::start(persistence::Store& store) {
         return std::make_unique<RobotPlant>(robot, "session");
       });
 
-  observer_ = std::make_shared<FleetObserver>(*registry_);
-  sessions_.set_observer(observer_);
+  // The software stop latches the robots too.
+  sessions_.on_estop_changed(
+      [registry = registry_.get()](bool engaged) { registry->set_latched(engaged); });
 
   const boost::asio::ip::tcp::endpoint endpoint(boost::asio::ip::make_address(options_.bind),
                                                 options_.port);
@@ -319,26 +292,13 @@ void RobotService::announce() {
 }
 
 void RobotService::spawn_emulators() {
-  std::string exe = options_.emulator;
-  if (exe.empty()) {
-    std::error_code error;
-    const fs::path self = fs::read_symlink("/proc/self/exe", error).parent_path();
-    for (const fs::path& candidate :
-         {self / "ddrive-robot", self / "robot_emulator" / "ddrive-robot"}) {
-      if (fs::exists(candidate, error)) {
-        exe = candidate.string();
-        break;
-      }
-    }
-  }
+  const std::string exe = EmulatorLauncher::find_executable(options_.emulator);
   if (exe.empty()) {
     warnings_.push_back(
         "--emulate: ddrive-robot not found next to the server; give --emulator PATH");
     return;
   }
-  // Enrolled like any robot. Their keys reach them through an anonymous in-memory file
-  // inherited as descriptor 3: never on a command line (visible to every user in ps) and never
-  // on disk outside the store.
+  // Enrolled like any robot, as emu-1..emu-N (the ids ddrive-robot gives them).
   std::string keys;
   try {
     std::map<std::string, std::string> stored;
@@ -351,53 +311,12 @@ void RobotService::spawn_emulators() {
     warnings_.push_back(std::string("--emulate: the robots could not be enrolled: ") + e.what());
     return;
   }
-  const int key_fd = ::memfd_create("ddrive-robot-keys", MFD_CLOEXEC);
-  if (key_fd < 0 ||
-      ::write(key_fd, keys.data(), keys.size()) != static_cast<ssize_t>(keys.size())) {
-    if (key_fd >= 0) ::close(key_fd);
-    warnings_.push_back("--emulate: cannot hand the emulated robots their keys");
+  if (const auto failure = emulators_.launch(exe, port(), options_.emulate, keys)) {
+    warnings_.push_back("--emulate: " + *failure);
     return;
   }
-  const std::string port_text = std::to_string(port());
-  // The report's motors (slope 13, L 100), so that a first session tracks well even
-  // before a calibration; ddrive-robot --vary spreads them for a fleet of its own. Without
-  // --id its robots are emu-1..emu-N, even for N = 1: the ids enrolled above.
-  std::vector<std::string> args = {exe,
-                                   "--port",
-                                   port_text,
-                                   "--count",
-                                   std::to_string(options_.emulate),
-                                   "--seed",
-                                   std::to_string(::getpid()),
-                                   "--key-file",
-                                   "/dev/fd/3"};
-  const pid_t parent = ::getpid();
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    // The emulated robots end with the server, even a killed one.
-    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
-    if (::getppid() != parent) ::_exit(0);
-    // Their statistics would mix with the server's output.
-    if (const int null = ::open("/dev/null", O_WRONLY); null >= 0) ::dup2(null, 1);
-    // dup2 clears close-on-exec on the copy; a descriptor already at 3 keeps it, so clear it.
-    if (key_fd == 3) {
-      ::fcntl(3, F_SETFD, 0);
-    } else {
-      ::dup2(key_fd, 3);
-    }
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  ::close(key_fd);
-  if (pid > 0) {
-    emulators_.push_back(pid);
-    notes_.push_back("started " + std::to_string(options_.emulate) +
-                     " emulated robots (emu-1..emu-" + std::to_string(options_.emulate) +
-                     "), enrolled with their keys");
-  }
+  notes_.push_back("started " + std::to_string(options_.emulate) + " emulated robots (emu-1..emu-" +
+                   std::to_string(options_.emulate) + "), enrolled with their keys");
 }
 
 void RobotService::shutdown() {
@@ -405,7 +324,7 @@ void RobotService::shutdown() {
   registry_->stop_all("the server is stopping");
   if (acceptor_) acceptor_->stop();
   for (auto& connector : serial_) connector->stop();
-  for (const pid_t pid : emulators_) ::kill(pid, SIGTERM);
+  emulators_.stop();
 }
 
 }  // namespace ddrive::robot

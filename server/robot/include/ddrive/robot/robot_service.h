@@ -4,8 +4,6 @@
 // software stop for robots, and optionally a fleet of emulated robots for a first run.
 #pragma once
 
-#include <sys/types.h>
-
 #include <boost/asio/io_context.hpp>
 #include <cstdint>
 #include <map>
@@ -14,18 +12,16 @@
 #include <vector>
 
 #include "ddrive/persistence/store.h"
+#include "ddrive/robot/emulator_launcher.h"
 #include "ddrive/robot/robot_acceptor.h"
 #include "ddrive/robot/robot_registry.h"
 #include "ddrive/robot/serial_connector.h"
+#include "ddrive/robot/session_hooks.h"
 
 namespace ddrive::api {
 class RouteTable;
 struct Context;
 }  // namespace ddrive::api
-namespace ddrive::server {
-class SessionManager;
-struct EndedRun;
-}  // namespace ddrive::server
 
 namespace ddrive::robot {
 
@@ -67,15 +63,13 @@ struct RobotServiceOptions {
   }
 };
 
-class FleetObserver;
-
 class RobotService {
  public:
-  // What it plugs into: the session manager (plants for bound robots, run ends, the
-  // software stop, fleet events), the route table (before it is frozen) and the API
-  // context (its /metrics text).
-  RobotService(boost::asio::io_context& io, server::SessionManager& sessions,
-               api::RouteTable& routes, api::Context& context, RobotServiceOptions options);
+  // What it plugs into: the sessions (plants for bound robots, the software stop, fleet
+  // events), the route table (before it is frozen) and the API context (its /metrics text).
+  // `sessions` outlives the service.
+  RobotService(boost::asio::io_context& io, SessionHooks& sessions, api::RouteTable& routes,
+               api::Context& context, RobotServiceOptions options);
   ~RobotService();
   RobotService(const RobotService&) = delete;
   RobotService& operator=(const RobotService&) = delete;
@@ -107,7 +101,7 @@ class RobotService {
   void spawn_emulators();
 
   boost::asio::io_context& io_;
-  server::SessionManager& sessions_;
+  SessionHooks& sessions_;
   api::RouteTable& routes_;
   api::Context& context_;
   RobotServiceOptions options_;
@@ -115,11 +109,10 @@ class RobotService {
   std::unique_ptr<RobotRegistry> registry_;
   std::shared_ptr<RobotAcceptor> acceptor_;
   std::vector<std::shared_ptr<SerialConnector>> serial_;
-  std::shared_ptr<FleetObserver> observer_;
-  std::vector<pid_t> emulators_;
   std::vector<std::string> notes_;     // info lines for announce()
   std::vector<std::string> warnings_;  // warning lines for announce()
   std::string bridge_error_;
+  EmulatorLauncher emulators_;  // last: its processes end first
 };
 
 }  // namespace ddrive::robot
