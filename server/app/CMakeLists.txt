@@ -12,7 +12,7 @@ if(DDRIVE_MIMALLOC)
   target_link_libraries(ddrive_allocator PUBLIC mimalloc)
 endif()
 
-add_executable(ddrive-server main.cc session_hooks.cc)
+add_executable(ddrive-server main.cc server_flags.cc session_hooks.cc)
 target_compile_definitions(ddrive-server PRIVATE DDRIVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(ddrive-server PRIVATE ddrive_allocator ddrive_server_internals ddrive_robot_server
   ddrive_recording
