@@ -41,6 +41,19 @@ export class ApiError extends Error {
   }
 }
 
+// Hands each of the error's problems to `place(pointer, text)` (the text leads with its
+// pointer); what it does not place (it returns false), or without problems the status and
+// message, comes back as one line.
+export function placeProblems(error, place) {
+  const loose = [];
+  for (const { pointer, detail } of error.problems) {
+    const text = detail.startsWith(pointer) ? detail : `${pointer}: ${detail}`;
+    if (!place(pointer, text)) loose.push(text);
+  }
+  if (!error.problems.length) loose.push(`${error.status}: ${error.message}`);
+  return loose.join('; ');
+}
+
 function query(params) {
   const q = new URLSearchParams();
   for (const [key, value] of Object.entries(params)) {

@@ -5,7 +5,7 @@
 // column marked (the server's `best`), and the row of every run, each of which opens that run
 // in the Simulation view (its config simulated again), two of them as A and B.
 
-import { ApiError } from './api.js';
+import { ApiError, placeProblems } from './api.js';
 import { JobPoller } from './job-poller.js';
 import { LatestClaim } from './claims.js';
 import { suiteRunConfig } from './patch.js';
@@ -256,19 +256,16 @@ export class ScorecardView {
     const { els } = this;
     const typed = suite.variants.length - 1;
     const hasTyped = suite.variants[typed] && els.patch.value.trim() !== '';
-    const loose = [];
-    for (const { pointer, detail } of error.problems) {
-      const text = detail.startsWith(pointer) ? detail : `${pointer}: ${detail}`;
+    this.showError(placeProblems(error, (pointer, text) => {
       if (hasTyped && (pointer === `/variants/${typed}` || pointer.startsWith(`/variants/${typed}/`))) {
         this.fieldError(els.patch, els.patchError, text);
       } else if (pointer.startsWith('/seeds')) {
         this.fieldError(els.seeds, els.seedsError, text);
       } else {
-        loose.push(text);
+        return false;
       }
-    }
-    if (!error.problems.length) loose.push(`${error.status}: ${error.message}`);
-    this.showError(loose.join('; '));
+      return true;
+    }));
   }
 
   async start() {

@@ -7,7 +7,7 @@
 // search never saw, and the best patch applied to the form. The server's 422 is shown beside
 // the field its pointer names.
 
-import { ApiError } from './api.js';
+import { ApiError, placeProblems } from './api.js';
 import { JobPoller } from './job-poller.js';
 import { make, figureCells, endCells, figureTitle, formatFigure, ROW_FIGURE_NAMES } from './scorecard.js';
 
@@ -412,18 +412,12 @@ export class TuneView {
   }
 
   showProblems(error) {
-    const loose = [];
-    for (const { pointer, detail } of error.problems) {
-      const text = detail.startsWith(pointer) ? detail : `${pointer}: ${detail}`;
+    this.showError(placeProblems(error, (pointer, text) => {
       const where = this.fieldOf(problemTarget(pointer));
-      if (where?.el) {
-        this.fieldError(where.el, where.box, text);
-      } else {
-        loose.push(text);
-      }
-    }
-    if (!error.problems.length) loose.push(`${error.status}: ${error.message}`);
-    this.showError(loose.join('; '));
+      if (!where?.el) return false;
+      this.fieldError(where.el, where.box, text);
+      return true;
+    }));
   }
 
   // ---- the job
