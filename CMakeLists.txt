@@ -85,7 +85,8 @@ if(TARGET ddrive_server_lib)
     spdlog::spdlog Threads::Threads ddrive_warnings)
   ddrive_require_links(ddrive_robot ddrive_api ddrive_robot_challenge Boost::headers
     Threads::Threads ddrive_warnings)
-  ddrive_require_links(ddrive_persistence ddrive_api SQLite::SQLite3 ddrive_warnings)
+  ddrive_require_links(ddrive_persistence ddrive_api SQLite::SQLite3 zstd::libzstd_shared
+    ddrive_warnings)
   # The run recorder sees the server library's sink and the store, nothing of robots.
   ddrive_require_links(ddrive_recording ddrive_persistence ddrive_server_lib spdlog::spdlog
     Threads::Threads ddrive_warnings)

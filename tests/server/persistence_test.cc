@@ -339,7 +339,11 @@ TEST_F(PersistenceTest, RetentionDropsTheOldestEndedRunsByCountAndBytes) {
     store.commit_batch(batch);
   }
   const std::int64_t per_run = store.run(ids[1])->bytes;
-  EXPECT_EQ(per_run, 10 * 11 + 90 * 12);  // "{"step":N}\n": 11 B for N < 10, 12 up to 99
+  // The bytes as stored: each run's chunk is the same text, "{"step":N}\n" for N = 0..99
+  // (10 * 11 + 90 * 12 = 1190 B), compressed to a part of it.
+  EXPECT_GT(per_run, 0);
+  EXPECT_LT(per_run, 10 * 11 + 90 * 12);
+  for (const std::int64_t id : ids) EXPECT_EQ(store.run(id)->bytes, per_run);
   // At most 4 runs: the oldest ended ones (1 and 2) go, the running one stays.
   store.commit_batch({}, {4, 0});
   std::vector<std::string> kept;
@@ -560,6 +564,42 @@ TEST(PersistenceIdentifications, KeepTheirHistoryNewestFirstAndGoWithTheirRobot)
     EXPECT_EQ(store.identifications("bot-2").size(), 1u);
   }
   fs::remove_all(dir);
+}
+
+// A chunk written by a build before compression (schema 6: the lines as text) reads back after
+// the migration beside the chunks written compressed since, in one run.
+TEST_F(PersistenceTest, TextChunksOfAnOlderBuildReadBesideCompressedOnes) {
+  Store::migrate_for_test(dir_, 6);
+  {
+    Database db(Store::database_path(dir_));
+    db.exec(
+        "INSERT INTO runs (id, session_id, config_json, state, started_ms, frames, bytes) "
+        "VALUES (7, 'old', '{}', 'running', 1, 2, 22)");
+    db.exec(
+        "INSERT INTO run_chunks (run_id, first_step, count, lines) VALUES "
+        "(7, 0, 2, '{\"step\":0}\n{\"step\":1}\n')");
+  }
+  Store store(dir_);
+  RunBatch batch;
+  batch.now_ms = 2;
+  batch.chunks = {chunk(7, 2, 400)};
+  store.commit_batch(batch);
+  const auto frames = store.run_frames(7);
+  ASSERT_EQ(frames.size(), 402u);
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    EXPECT_EQ(frames[i].frame_json, "{\"step\":" + std::to_string(i) + "}");
+  }
+  // The new frames' text, `{"step":N}` and a newline each: 8 * 11 (N = 2..9) + 90 * 12
+  // (10..99) + 302 * 13 (100..401) = 5094 bytes of repeated keys, stored in a small part of it.
+  const std::int64_t text_bytes = static_cast<std::int64_t>(chunk(7, 2, 400).lines.size());
+  EXPECT_EQ(text_bytes, 5094);
+  const std::int64_t stored = store.run(7)->bytes - 22;
+  EXPECT_GT(stored, 0);
+  EXPECT_LT(stored * 3, text_bytes);
+  EXPECT_EQ(pragma(Store::database_path(dir_), "SELECT codec FROM run_chunks WHERE first_step = 2"),
+            "1");
+  EXPECT_EQ(pragma(Store::database_path(dir_), "SELECT codec FROM run_chunks WHERE first_step = 0"),
+            "0");
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 // locked by another process beyond the busy timeout) faults nothing.
 #include <gtest/gtest.h>
 #include <sqlite3.h>
+#include <zstd.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -17,7 +18,7 @@
 namespace ddrive::test {
 namespace {
 
-// The rows of a query on the database file, each as its text columns.
+// The rows of a query on the database file, each as its columns' bytes.
 std::vector<std::vector<std::string>> query(const fs::path& file, const std::string& sql) {
   std::vector<std::vector<std::string>> rows;
   sqlite3* db = nullptr;
@@ -34,14 +35,25 @@ std::vector<std::vector<std::string>> query(const fs::path& file, const std::str
   while (stmt && sqlite3_step(stmt) == SQLITE_ROW) {
     std::vector<std::string> row;
     for (int i = 0; i < sqlite3_column_count(stmt); ++i) {
-      const auto* text = sqlite3_column_text(stmt, i);
-      row.emplace_back(text ? reinterpret_cast<const char*>(text) : "");
+      const auto* bytes = static_cast<const char*>(sqlite3_column_blob(stmt, i));
+      row.emplace_back(
+          bytes ? std::string(bytes, static_cast<std::size_t>(sqlite3_column_bytes(stmt, i)))
+                : std::string());
     }
     rows.push_back(std::move(row));
   }
   sqlite3_finalize(stmt);
   sqlite3_close(db);
   return rows;
+}
+
+// A chunk stored as one zstd frame, decompressed (empty when it is not one).
+std::string unzstd(const std::string& stored) {
+  const unsigned long long size = ZSTD_getFrameContentSize(stored.data(), stored.size());
+  if (size == ZSTD_CONTENTSIZE_ERROR || size == ZSTD_CONTENTSIZE_UNKNOWN) return {};
+  std::string out(static_cast<std::size_t>(size), '\0');
+  const std::size_t got = ZSTD_decompress(out.data(), out.size(), stored.data(), stored.size());
+  return ZSTD_isError(got) ? std::string() : out;
 }
 
 // The session's run in the file: its chunks must be contiguous from step 0 with the frame
@@ -53,13 +65,14 @@ long contiguous_frames(const fs::path& file, const std::string& session) {
     return -1;
   }
   long next = 0;
-  for (const auto& chunk : query(file,
-                                 "SELECT first_step, count, lines FROM run_chunks "
-                                 "WHERE run_id = " +
-                                     run[0][0] + " ORDER BY first_step")) {
+  for (auto& chunk : query(file,
+                           "SELECT first_step, count, lines, codec FROM run_chunks "
+                           "WHERE run_id = " +
+                               run[0][0] + " ORDER BY first_step")) {
     if (std::stol(chunk[0]) != next) return -1;
-    // Each line is the frame of its step.
+    // Each line is the frame of its step; codec 1 stores the lines as one zstd frame.
     const long count = std::stol(chunk[1]);
+    if (chunk[3] == "1") chunk[2] = unzstd(chunk[2]);
     std::size_t at = 0;
     for (long i = 0; i < count; ++i) {
       const std::size_t end = chunk[2].find('\n', at);

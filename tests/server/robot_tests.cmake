@@ -26,12 +26,14 @@ gtest_discover_tests(robot_auth_test)
 # The real server and robots; the authentication cases compute answers with the robots' own
 # code (ddrive_robot_challenge); the recording cases read the SQLite file itself.
 find_package(SQLite3 REQUIRED)
+find_package(zstd REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 add_executable(robot_server_test ${CMAKE_CURRENT_SOURCE_DIR}/robot_server_test.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/robot_auth_server_test.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/recording_server_test.cc)
 target_link_libraries(robot_server_test PRIVATE ddrive_robot_challenge nlohmann_json::nlohmann_json
-  SQLite::SQLite3 Boost::headers Threads::Threads GTest::gtest_main ddrive_warnings)
+  SQLite::SQLite3 zstd::libzstd_shared Boost::headers Threads::Threads GTest::gtest_main
+  ddrive_warnings)
 target_compile_definitions(robot_server_test PRIVATE DDRIVE_ROBOT_EXE="$<TARGET_FILE:ddrive-robot>"
   DDRIVE_SERVER_EXE="$<TARGET_FILE:ddrive-server>" DDRIVE_SERVER_BINARY="$<TARGET_FILE:ddrive-server>"
   BOOST_BEAST_USE_STD_STRING_VIEW)

@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <zstd.h>
 
 #include <array>
 #include <cerrno>
@@ -17,7 +18,7 @@ namespace ddrive::persistence {
 namespace {
 
 // Each migration moves the schema from version i to i + 1; never edit one once released.
-constexpr std::array<std::string_view, 6> kMigrations = {
+constexpr std::array<std::string_view, 7> kMigrations = {
     // 1: the first schema.
     R"sql(
       CREATE TABLE robots (
@@ -114,7 +115,46 @@ constexpr std::array<std::string_view, 6> kMigrations = {
       );
       CREATE INDEX identifications_by_robot ON identifications (robot_id, id);
     )sql",
+    // 7: a chunk's frames may be stored as one zstd frame of its lines (codec 1); 0 is the text.
+    R"sql(
+      ALTER TABLE run_chunks ADD COLUMN codec INTEGER NOT NULL DEFAULT 0;
+    )sql",
 };
+
+// The codecs of run_chunks.lines.
+constexpr std::int64_t kChunkText = 0;
+constexpr std::int64_t kChunkZstd = 1;
+// zstd's fastest level: frames of one run repeat their keys, so even it stores them in about a
+// sixth of their text, and it costs less CPU than writing the pages it saves.
+constexpr int kChunkZstdLevel = 1;
+
+void free_compressor(ZSTD_CCtx* context) { ZSTD_freeCCtx(context); }
+
+// `lines` as one zstd frame, in `out` (reused); the view is into `out`.
+std::string_view compress_chunk(ZSTD_CCtx* context, std::string_view lines, std::string& out) {
+  out.resize(ZSTD_compressBound(lines.size()));
+  const std::size_t size = ZSTD_compressCCtx(context, out.data(), out.size(), lines.data(),
+                                             lines.size(), kChunkZstdLevel);
+  if (ZSTD_isError(size)) {
+    throw std::runtime_error(std::string("compressing a chunk of frames: ") +
+                             ZSTD_getErrorName(size));
+  }
+  return std::string_view(out.data(), size);
+}
+
+// A stored zstd chunk's lines, in `out` (reused); the view is into `out`.
+std::string_view decompress_chunk(std::string_view stored, std::string& out) {
+  const unsigned long long size = ZSTD_getFrameContentSize(stored.data(), stored.size());
+  if (size == ZSTD_CONTENTSIZE_ERROR || size == ZSTD_CONTENTSIZE_UNKNOWN) {
+    throw std::runtime_error("a stored chunk of frames is not a zstd frame");
+  }
+  out.resize(static_cast<std::size_t>(size));
+  const std::size_t got = ZSTD_decompress(out.data(), out.size(), stored.data(), stored.size());
+  if (ZSTD_isError(got) || got != out.size()) {
+    throw std::runtime_error("a stored chunk of frames does not decompress");
+  }
+  return std::string_view(out);
+}
 
 // The database and its WAL and shared-memory files, created 0600 or tightened to it. SQLite
 // creates the WAL and -shm files with the database file's mode, so the database is made first.
@@ -207,13 +247,19 @@ void Store::migrate_for_test(const std::filesystem::path& data_dir, int version)
 Store::Store(const std::filesystem::path& data_dir)
     : db_((std::filesystem::create_directories(data_dir),
            restrict_to_owner(database_path(data_dir)), database_path(data_dir))),
-      recording_db_(database_path(data_dir)) {
+      recording_db_(database_path(data_dir)),
+      compressor_(ZSTD_createCCtx(), free_compressor) {
+  if (!compressor_) throw std::runtime_error("out of memory for the recording's compressor");
   configure(db_);
   migrate(db_, latest_schema_version());
   configure(recording_db_);
   // Its own connection: every batch syncs the WAL at its commit, so a batch acknowledged is
   // on disk even through a power loss; one fsync a batch, whatever the frames in it.
   recording_db_.exec("PRAGMA synchronous=FULL");
+  // It appends at the end of run_chunks and updates a few rows of runs: the path to the last
+  // leaf is all it reads back. SQLite's default cache (2 MiB) would fill with pages written
+  // once, growing the server's memory with the first 2 MiB of every database.
+  recording_db_.exec("PRAGMA cache_size=-256");
 }
 
 int Store::schema_version() {
@@ -581,18 +627,26 @@ void Store::visit_frames(
   // From the chunk holding from_step (the last to start at or before it, found backwards on
   // the key) on: a range of a long run reads the chunks it needs, not those before.
   auto chunks = db_.prepare(
-      "SELECT first_step, count, lines FROM run_chunks WHERE run_id = ?1 AND first_step >= "
+      "SELECT first_step, count, lines, codec FROM run_chunks WHERE run_id = ?1 AND first_step >= "
       "COALESCE((SELECT MAX(first_step) FROM run_chunks WHERE run_id = ?1 AND first_step <= ?2), "
       "0) AND first_step <= ?3 ORDER BY first_step");
   chunks.bind(1, run_id).bind(2, from_step).bind(3, to_step);
+  std::string text;  // a compressed chunk's lines, reused from chunk to chunk
   while (chunks.step()) {
     std::int64_t step = chunks.column_int(0);
-    const std::string lines = chunks.column_text(2);
+    std::string_view lines = chunks.column_blob(2);
+    const std::int64_t codec = chunks.column_int(3);
+    if (codec == kChunkZstd) {
+      lines = decompress_chunk(lines, text);
+    } else if (codec != kChunkText) {
+      throw std::runtime_error("a stored chunk of frames has codec " + std::to_string(codec) +
+                               ", unknown to this build");
+    }
     std::size_t at = 0;
     while (at < lines.size() && step <= to_step) {
       std::size_t end = lines.find('\n', at);
       if (end == std::string::npos) end = lines.size();
-      if (step >= from_step && !visit(step, std::string_view(lines).substr(at, end - at))) {
+      if (step >= from_step && !visit(step, lines.substr(at, end - at))) {
         return;
       }
       at = end + 1;
@@ -622,8 +676,8 @@ void Store::commit_batch(const RunBatch& batch, const RunRetention& retention) {
   Database& db = recording_db_;
   Transaction transaction(db);
   auto chunk = db.prepare(
-      "INSERT OR REPLACE INTO run_chunks (run_id, first_step, count, lines) "
-      "VALUES (?1, ?2, ?3, ?4)");
+      "INSERT OR REPLACE INTO run_chunks (run_id, first_step, count, lines, codec) "
+      "VALUES (?1, ?2, ?3, ?4, ?5)");
   // One UPDATE a run and batch: the frames and bytes its chunks add, and each field its update
   // gives (COALESCE keeps the others, and a reason once given).
   struct RunDelta {
@@ -634,12 +688,13 @@ void Store::commit_batch(const RunBatch& batch, const RunRetention& retention) {
   std::map<std::int64_t, RunDelta> deltas;
   for (const RunChunk& c : batch.chunks) {
     if (c.count <= 0) continue;
+    const std::string_view stored = compress_chunk(compressor_.get(), c.lines, compressed_);
     chunk.bind(1, c.run_id).bind(2, c.first_step).bind(3, c.count);
-    chunk.bind(4, std::string_view(c.lines));
+    chunk.bind_blob(4, stored).bind(5, kChunkZstd);
     chunk.run();
     RunDelta& delta = deltas[c.run_id];
     delta.frames += c.count;
-    delta.bytes += static_cast<std::int64_t>(c.lines.size());
+    delta.bytes += static_cast<std::int64_t>(stored.size());
   }
   for (const RunUpdate& u : batch.updates) deltas[u.run_id].update = &u;
   auto update = db.prepare(

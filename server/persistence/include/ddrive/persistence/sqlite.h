@@ -38,6 +38,8 @@ class Statement {
   Statement& bind(int index, std::string_view value);
   Statement& bind(int index, const char* value) { return bind(index, std::string_view(value)); }
   Statement& bind_null(int index);
+  // A BLOB of `value`'s bytes, not copied: `value` must outlive the statement's next run().
+  Statement& bind_blob(int index, std::string_view value);
   Statement& bind(int index, const std::optional<std::string>& value);
 
   // True while a row is available; false once the statement is done.
@@ -49,6 +51,8 @@ class Statement {
   std::int64_t column_int(int index) const;
   double column_double(int index) const;
   std::string column_text(int index) const;
+  // The column's bytes (TEXT or BLOB), valid until the next step() or reset().
+  std::string_view column_blob(int index) const;
   bool column_is_null(int index) const;
 
  private:

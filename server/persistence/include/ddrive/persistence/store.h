@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -28,6 +29,8 @@
 
 #include "ddrive/core/calibration.h"
 #include "ddrive/persistence/sqlite.h"
+
+struct ZSTD_CCtx_s;  // <zstd.h>
 
 namespace ddrive::persistence {
 
@@ -83,7 +86,7 @@ struct RunRecord {
   std::optional<std::int64_t> ended_ms;
   std::int64_t frame_count = 0;
   std::string plant;       // "ideal", "constrained", "realistic", "robot": as the session named it
-  std::int64_t bytes = 0;  // [B] the frames' text
+  std::int64_t bytes = 0;  // [B] the frames as stored (compressed)
   // Why frames are missing from the record (a failed write, a full queue); none when the
   // record holds every frame the run made.
   std::optional<std::string> incomplete;
@@ -117,7 +120,7 @@ struct RunBatch {
 // How much of the data directory the run records may hold; the oldest ended runs go first.
 struct RunRetention {
   std::int64_t max_runs = 0;   // 0: no limit
-  std::int64_t max_bytes = 0;  // [B] of frame text, 0: no limit
+  std::int64_t max_bytes = 0;  // [B] of frames as stored, 0: no limit
 };
 
 // Which runs runs() lists: each given field must match (mode as the config says).
@@ -232,6 +235,10 @@ class Store {
   Database db_;
   std::mutex recording_mutex_;  // taken without mutex_, never with it
   Database recording_db_;
+  // The batches' zstd context and output, reused under recording_mutex_ (a context costs more
+  // to make than to compress a chunk with).
+  std::unique_ptr<ZSTD_CCtx_s, void (*)(ZSTD_CCtx_s*)> compressor_;
+  std::string compressed_;
 };
 
 }  // namespace ddrive::persistence
