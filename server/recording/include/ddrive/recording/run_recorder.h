@@ -45,7 +45,8 @@ struct RunRecorderOptions {
     app.add_option("--max-runs", max_runs, "Run records kept, the oldest go first (0: all)")
         ->capture_default_str();
     app.add_option("--max-record-bytes", max_bytes,
-                   "Bytes of recorded frames kept, the oldest runs go first (0: no limit)")
+                   "Bytes of recorded frames kept as stored (compressed), the oldest runs go first "
+                   "(0: no limit)")
         ->capture_default_str();
     app.add_option("--record-queue-bytes", queue_bytes,
                    "Bytes of frames queued for the disk over every session; beyond, frames "
