@@ -1677,7 +1677,7 @@ components:
       properties:
         mode: {$ref: '#/components/schemas/Mode'}
         dt: {type: number, minimum: 0.001, maximum: 1, description: 'Ts [s], default 0.05'}
-        duration: {type: number, exclusiveMinimum: 0, maximum: 3600, description: '[s], default 20'}
+        duration: {type: number, exclusiveMinimum: 0, maximum: 86400, description: '[s], default 20'}
         robot:
           type: object
           additionalProperties: false
@@ -1850,7 +1850,7 @@ components:
         tolerance: {type: number, exclusiveMinimum: 0, maximum: 3.141592653589793, description: '[rad] the heading error at which the reference starts, default 0.05'}
         gain: {type: number, exclusiveMinimum: 0, description: '[1/s] at most 1 / dt, default 4'}
         max_omega: {type: number, exclusiveMinimum: 0, maximum: 100, description: '[rad/s] default 2'}
-        timeout: {type: number, exclusiveMinimum: 0, maximum: 3600, description: '[s] the reference starts then, whatever the heading; default 5'}
+        timeout: {type: number, exclusiveMinimum: 0, maximum: 86400, description: '[s] the reference starts then, whatever the heading; default 5'}
     IntegralConfig:
       type: object
       additionalProperties: false

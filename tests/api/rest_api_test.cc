@@ -223,7 +223,7 @@ TEST_F(RestApi, BadConfigsAre422NamingTheFieldAndChangeNothing) {
       {R"({"duration": 1e309})", "/duration"},
       {R"({"dt": 0.0001})", "/dt"},
       {R"({"dt": 2})", "/dt"},
-      {R"({"duration": 3601})", "/duration"},
+      {R"({"duration": 86401})", "/duration"},
       {R"({"initial_pose": {"theta": 4}})", "/initial_pose/theta"},
       {R"({"tolerance": -0.1})", "/tolerance"},
       {R"({"lqr": {"q": [1, -1, 1]}})", "/lqr/q"},

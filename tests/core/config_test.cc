@@ -26,7 +26,7 @@ TEST(Config, NamesTheOffendingField) {
   c.dt = 2.0;
   expect_field(c, "/dt");
   c = {};
-  c.duration = 3601.0;
+  c.duration = ConfigLimits::kMaxDuration + 1.0;  // a second past 24 h
   expect_field(c, "/duration");
   c = {};
   c.initial_pose.theta = 4.0;
@@ -70,7 +70,7 @@ TEST(Config, NamesTheOffendingField) {
 TEST(Config, BoundariesAreInclusive) {
   RunConfig c;
   c.dt = 0.001;
-  c.duration = 3600.0;
+  c.duration = ConfigLimits::kMaxDuration;
   c.initial_pose.theta = -3.14159265358979;
   EXPECT_NO_THROW(validate(c));
   c.dt = 1.0;

@@ -256,7 +256,7 @@ TEST(Server, BadInputIsAProblemAndChangesNothing) {
       {R"({"dt": -Infinity})", 422},
       {R"({"duration": 1e309})", 422},
       {R"({"dt": 5})", 422},
-      {R"({"duration": 4000})", 422},
+      {R"({"duration": 86401})", 422},
       {R"({"initial_pose": {"theta": -3.5}})", 422},
       {R"({"tolerance": -1})", 422},
       {R"({"lqr": {"r": [1, 0]}})", 422},
