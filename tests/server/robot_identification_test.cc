@@ -1,6 +1,6 @@
 // Identification through the real ddrive-server over loopback, against real ddrive-robot
-// processes with a hidden truth: the REST job end to end with the figures of issue 21's goal
-// (time constant within 10 %, dead time within 10 ms, slope within 2 %, deadband within 3
+// processes with a hidden truth: the REST job end to end with the figures of the identification's
+// goal (time constant within 10 %, dead time within 10 ms, slope within 2 %, deadband within 3
 // counts), the result stored and restored across a restart, "plant": {"robot": ID} resolved in
 // sessions, simulate and the scorecard, the refusals, the abort and a robot killed mid-job.
 #include <gtest/gtest.h>
