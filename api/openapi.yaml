@@ -808,6 +808,48 @@ paths:
               schema: {$ref: '#/components/schemas/ScorecardFigures'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
+  /api/v1/scorecard/run-config:
+    post:
+      operationId: scorecard_run_config
+      tags: [simulation]
+      summary: The config one run of a suite is made with.
+      description: |
+        The scenario's config with the variant's patch merged in as the scorecard merges it
+        (RFC 7396, a patch's motor slope or deadband replacing the per-wheel ones it covers),
+        the seed at `/plant/seed` of a plant that draws at random and a robot's plant
+        resolved: what `/api/v1/simulate` runs again to open a scorecard row. The suite is
+        checked whole (its errors named inside it, `/suite/variants/1/patch/lqr/q`); an unknown
+        scenario or variant name, or a seed not in the suite's `seeds`, gives 422 at
+        `/scenario`, `/variant` or `/seed`. Absent, the seed is the suite's first.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              required: [suite, scenario, variant]
+              properties:
+                suite: {$ref: '#/components/schemas/Suite'}
+                scenario: {type: string, description: a scenario's name in the suite}
+                variant: {type: string, description: a variant's name in the suite}
+                seed: {type: integer, minimum: 0, description: one of the suite's seeds}
+      responses:
+        '200':
+          description: The run's config, every field present.
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [config]
+                properties:
+                  config: {$ref: '#/components/schemas/Config'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '413': {$ref: '#/components/responses/ContentTooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/curves:
     get:
       operationId: curves

@@ -1,5 +1,6 @@
 #include "ddrive/api/handlers.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 
@@ -408,6 +409,50 @@ Response handle_tune_job_delete(const Request& request, Context& context) {
 Response handle_standard_suite(const Request& /*request*/, Context& /*context*/) {
   static const std::string body = dump(standard_suite());
   return json_response(body);
+}
+
+// The config that one run of a suite is made with, as the scorecard makes it: the scenario's
+// config, the variant's patch merged (with the motor rule of patch_config), the seed set on a
+// plant that draws at random, a robot's plant resolved. The dashboard opens a scorecard row or
+// applies a tuned variant with it, so the page keeps no copy of those rules.
+Response handle_scorecard_run_config(const Request& request, Context& context) {
+  const json body = body_json(request);
+  const JsonFields fields(body, "", {"suite", "scenario", "variant", "seed"});
+  const json& document = fields.object("suite");
+  Suite suite;
+  try {
+    suite = decode_suite(document, context.limits.suite);
+  } catch (const ApiError& e) {
+    throw ApiError(e.status(), e.what(), e.pointer().empty() ? "" : "/suite" + e.pointer());
+  }
+  const auto index_of = [&fields](const auto& items, std::string_view member) {
+    const json& name = fields.require(member);
+    const std::string pointer = fields.pointer(member);
+    if (!name.is_string())
+      throw ApiError(422, pointer + ": must be a name of the suite's", pointer);
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      if (items[i].name == name.get<std::string>()) return i;
+    }
+    throw ApiError(422,
+                   pointer + ": no " + std::string(member) + " of the suite is named \"" +
+                       name.get<std::string>() + "\"",
+                   pointer);
+  };
+  const std::size_t scenario = index_of(suite.scenarios, "scenario");
+  const std::size_t variant = index_of(suite.variants, "variant");
+  std::size_t seed = 0;
+  if (fields.find("seed")) {
+    std::uint64_t value = 0;
+    fields.integer("seed", value, 0.0, 9007199254740991.0);
+    const auto found = std::find(suite.seeds.begin(), suite.seeds.end(), value);
+    if (found == suite.seeds.end()) {
+      throw ApiError(422, "/seed: " + std::to_string(value) + " is not one of the suite's seeds",
+                     "/seed");
+    }
+    seed = static_cast<std::size_t>(found - suite.seeds.begin());
+  }
+  return json_response(
+      dump(json{{"config", encode_config(suite.config(scenario, variant, seed))}}));
 }
 
 Response handle_scorecard_figures(const Request& /*request*/, Context& /*context*/) {

@@ -76,6 +76,9 @@ RouteTable RouteTable::standard() {
   add(Method::kDelete, "/api/v1/tune/jobs/{id}", "tune_job_delete", handle_tune_job_delete);
   add(Method::kGet, "/api/v1/suites/standard", "suite_standard", handle_standard_suite);
   add(Method::kGet, "/api/v1/scorecard/figures", "scorecard_figures", handle_scorecard_figures);
+  // Checks every run's config of the suite: off the I/O threads, as the scorecard is.
+  add(Method::kPost, "/api/v1/scorecard/run-config", "scorecard_run_config",
+      handle_scorecard_run_config, true, StreamKind::kNone, true);
   add(Method::kPost, "/api/v1/gain", "gain", handle_gain);
   add(Method::kPost, "/api/v1/feasibility", "feasibility", handle_feasibility);
   add(Method::kGet, "/api/v1/curves", "curves", handle_curves);

@@ -7,10 +7,12 @@
 #include <thread>
 
 #include "ddrive/api/compare_jobs.h"
+#include "ddrive/api/config_json.h"
 #include "ddrive/api/handlers.h"
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
 #include "ddrive/api/router.h"
+#include "ddrive/api/scorecard.h"
 #include "fake_registry.h"
 #include "openapi_routes.h"
 
@@ -327,6 +329,64 @@ constexpr const char* kSuite = R"({
   "variants": [{"name": "report LQR", "patch": {}},
                {"name": "R x100", "patch": {"lqr": {"r": [100, 1]}}}],
   "seeds": [1]})";
+
+// A row's config as the scorecard runs it. The scenario's motor has per-wheel slopes; the
+// variant's general slope 11 replaces them rather than hiding behind them (patch_config's
+// motor rule), the realistic plant gets the row's seed, every other field is the scenario's.
+TEST_F(RestApi, ScorecardRunConfigIsTheRowsConfigAsRun) {
+  const json suite = json::parse(R"({
+    "scenarios": [{"name": "lab", "config": {"duration": 2, "plant": {"motor_lag": 0.05},
+                   "constraints": {"enabled": true, "motor": {"left": {"slope": 14},
+                                                              "right": {"slope": 12}}}}},
+                  {"name": "ideal", "config": {"duration": 3}}],
+    "variants": [{"name": "report"},
+                 {"name": "slope 11", "patch": {"constraints": {"motor": {"slope": 11}}}}],
+    "seeds": [4, 9]})");
+  const json body = {{"suite", suite}, {"scenario", "lab"}, {"variant", "slope 11"}, {"seed", 9}};
+  const json answer = call_json(Method::kPost, "/api/v1/scorecard/run-config", dump(body));
+  ASSERT_EQ(last_.status, 200) << last_.body;
+  const json& config = answer["config"];
+  EXPECT_EQ(config["duration"], 2.0);
+  EXPECT_EQ(config["plant"]["seed"], 9);
+  EXPECT_EQ(config["plant"]["motor_lag"], 0.05);
+  const json& motor = config["constraints"]["motor"];
+  EXPECT_EQ(motor["slope"], 11.0);
+  EXPECT_FALSE(motor.contains("left") && motor["left"].contains("slope")) << motor.dump();
+  // The same config the suite's run is made with, field for field.
+  const Suite decoded = decode_suite(suite);
+  EXPECT_EQ(config, encode_config(decoded.config(0, 1, 1)));
+  // The seed is the suite's first when absent; a plant that draws nothing takes none.
+  json first = body;
+  first.erase("seed");
+  EXPECT_EQ(call_json(Method::kPost, "/api/v1/scorecard/run-config",
+                      dump(first))["config"]["plant"]["seed"],
+            4);
+  json ideal = body;
+  ideal["scenario"] = "ideal";
+  EXPECT_FALSE(
+      call_json(Method::kPost, "/api/v1/scorecard/run-config", dump(ideal))["config"].contains(
+          "plant"));
+  // Refusals, each naming its field.
+  json bad = body;
+  bad["scenario"] = "circle";
+  expect_problem(call(Method::kPost, "/api/v1/scorecard/run-config", dump(bad)), 422, "/scenario");
+  bad = body;
+  bad["variant"] = 3;
+  expect_problem(call(Method::kPost, "/api/v1/scorecard/run-config", dump(bad)), 422, "/variant");
+  bad = body;
+  bad["seed"] = 5;
+  expect_problem(call(Method::kPost, "/api/v1/scorecard/run-config", dump(bad)), 422, "/seed");
+  bad = body;
+  bad["suite"]["variants"][1]["patch"]["dt"] = 5;
+  expect_problem(call(Method::kPost, "/api/v1/scorecard/run-config", dump(bad)), 422,
+                 "/suite/variants/1/patch/dt");
+  bad = body;
+  bad["extra"] = 1;
+  expect_problem(call(Method::kPost, "/api/v1/scorecard/run-config", dump(bad)), 422, "/extra");
+  bad = body;
+  bad.erase("suite");
+  expect_problem(call(Method::kPost, "/api/v1/scorecard/run-config", dump(bad)), 422, "/suite");
+}
 
 TEST_F(RestApi, CompareAnswersTheScorecardAndNamesBadFields) {
   const json card = call_json(Method::kPost, "/api/v1/compare", kSuite);

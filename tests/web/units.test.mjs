@@ -1,5 +1,5 @@
 // The dashboard's pure modules, in Node: the frame store, the plot decimation, the stream
-// message decoding, the JSON merge patch of a scorecard's runs, the seeds as typed, the
+// message decoding, the JSON merge patch, the seeds as typed, the
 // robots' link state between listings and events, which of several runs asked for shows, and
 // the Tune panel's document and where a pointer into it is shown.
 
@@ -8,7 +8,7 @@ import assert from 'node:assert/strict';
 import { FrameStore } from '../../web/js/store.js';
 import { Decimator } from '../../web/js/decimate.js';
 import { decodeSessionMessage } from '../../web/js/stream.js';
-import { mergePatch, patchConfig, suiteRunConfig } from '../../web/js/patch.js';
+import { mergePatch } from '../../web/js/patch.js';
 import { parseSeeds } from '../../web/js/scorecard.js';
 import { RobotsView } from '../../web/js/robots.js';
 import { RunController } from '../../web/js/run.js';
@@ -202,23 +202,6 @@ test('a JSON merge patch is RFC 7396\'s (its appendix A) and leaves its argument
     assert.deepEqual(mergePatch(target, patch), want, `${before} + ${JSON.stringify(patch)}`);
     assert.equal(JSON.stringify(target), before);
   }
-});
-
-test('a scorecard run\'s config: the variant merged in, a general motor figure over the per-wheel ones, the seed on a realistic plant', () => {
-  const perWheel = { constraints: { enabled: true, motor: { left: { slope: 12, forward: { slope: 11, deadband: 90 } }, right: { slope: 14 } } } };
-  // As the server's patch_config: the patch's slope replaces every per-wheel slope it covers.
-  assert.deepEqual(patchConfig(perWheel, { constraints: { motor: { slope: 13 } } }).constraints.motor,
-    { left: { forward: { deadband: 90 } }, right: {}, slope: 13 });
-  assert.deepEqual(patchConfig(perWheel, { constraints: { motor: { left: { slope: 10 } } } }).constraints.motor,
-    { left: { slope: 10, forward: { deadband: 90 } }, right: { slope: 14 } });
-  const suite = {
-    scenarios: [{ name: 'ideal', config: { duration: 5 } }, { name: 'lab', config: { duration: 5, plant: { motor_lag: 0.06, seed: 1 } } }],
-    variants: [{ name: 'as given' }, { name: 'auto', patch: { trajectory: { time_scaling: { mode: 'auto' } } } }],
-    seeds: [7],
-  };
-  assert.deepEqual(suiteRunConfig(suite, 0, 0, 7), { duration: 5 }, 'the report\'s plants draw nothing: no seed');
-  assert.deepEqual(suiteRunConfig(suite, 1, 1, 7), { duration: 5, plant: { motor_lag: 0.06, seed: 7 }, trajectory: { time_scaling: { mode: 'auto' } } });
-  assert.equal(suite.scenarios[1].config.plant.seed, 1, 'the suite is left alone');
 });
 
 test('seeds as typed: whole numbers of 0 or more, separated by commas or spaces', () => {

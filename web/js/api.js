@@ -149,6 +149,8 @@ export class Api {
   // cancelled (204).
   standardSuite() { return this.get('/api/v1/suites/standard'); }
   scorecardFigures() { return this.get('/api/v1/scorecard/figures'); }
+  // The config one run of a suite is made with {config}: {suite, scenario, variant, seed}.
+  scorecardRunConfig(request) { return this.post('/api/v1/scorecard/run-config', request); }
   startCompare(suite) { return this.post('/api/v1/compare/jobs', suite); }
   compareJob(id) { return this.get(`/api/v1/compare/jobs/${enc(id)}`); }
   cancelCompare(id) { return this.request('DELETE', `/api/v1/compare/jobs/${enc(id)}`); }

@@ -7,7 +7,6 @@
 
 import { ApiError } from './api.js';
 import { LatestClaim } from './claims.js';
-import { suiteRunConfig } from './patch.js';
 
 const POLL_MS = 200;
 
@@ -433,13 +432,13 @@ export class ScorecardView {
     this.els.overlay.disabled = this.selected.length !== 2;
   }
 
-  // Row i of the scorecard as a run: its config (the scenario's, the variant's patch merged
-  // in, the seed set) simulated again.
+  // Row i of the scorecard as a run: its config as the server made it (the scenario's, the
+  // variant's patch merged in, the seed set) simulated again.
   async simulateRow(i) {
     const row = this.card.rows[i];
-    const scenario = this.suite.scenarios.findIndex((s) => s.name === row.scenario);
-    const variant = this.suite.variants.findIndex((v) => v.name === row.variant);
-    const config = suiteRunConfig(this.suite, scenario, variant, row.seed);
+    const { config } = await this.api.scorecardRunConfig({
+      suite: this.suite, scenario: row.scenario, variant: row.variant, seed: row.seed,
+    });
     const body = await this.api.simulate(config);
     return { config, body, label: `${row.scenario} × ${row.variant}, seed ${row.seed}` };
   }

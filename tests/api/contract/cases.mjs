@@ -523,6 +523,25 @@ export const cases = [
     } },
   { op: 'suite_standard', status: 200, why: 'the standard suite, a valid request for /compare',
     check: async (r, c) => assert.equal(c.spec.check(c.spec.requestSchema('compare'), r.json), null) },
+  { op: 'scorecard_run_config', status: 200, why: 'a row\'s config: the patch merged, the seed set on the realistic plant',
+    request: async () => ({ body: { suite: SUITE, scenario: 'realistic', variant: 'Q x10', seed: 2 } }),
+    check: async (r) => {
+      assert.deepEqual(r.json.config.lqr.q, [10, 10, 1]);
+      assert.equal(r.json.config.plant.seed, 2);
+      assert.equal(r.json.config.plant.motor_lag, 0.05);
+      assert.equal(r.json.config.duration, 1);
+    } },
+  { op: 'scorecard_run_config', status: 400, why: 'malformed JSON', request: async () => ({ body: MALFORMED }) },
+  { op: 'scorecard_run_config', status: 413, why: 'a suite past its limits, named inside it',
+    request: async () => ({ body: { suite: { ...SUITE, seeds: Array.from({ length: 17 }, (_, i) => i) }, scenario: 'realistic', variant: 'report' } }),
+    check: hasProblemAt('/suite/seeds') },
+  { op: 'scorecard_run_config', status: 422, why: 'a variant that breaks a scenario, named inside the suite',
+    request: async () => ({ body: { suite: { ...SUITE, variants: [{ name: 'bad', patch: { dt: 5 } }] }, scenario: 'figure-8', variant: 'bad' } }),
+    check: hasProblemAt('/suite/variants/0/patch/dt') },
+  { op: 'scorecard_run_config', status: 422, why: 'no scenario of that name',
+    request: async () => ({ body: { suite: SUITE, scenario: 'circle', variant: 'report' } }), check: hasProblemAt('/scenario') },
+  { op: 'scorecard_run_config', status: 422, why: 'a seed the suite does not run',
+    request: async () => ({ body: { suite: SUITE, scenario: 'realistic', variant: 'report', seed: 3 } }), check: hasProblemAt('/seed') },
   { op: 'scorecard_figures', status: 200, why: 'the figure table the scorecard\'s tables read',
     check: async (r) => assert.deepEqual(r.json.figures.filter((f) => f.higher_is_better).map((f) => f.name), ['waypoint_share']) },
 
