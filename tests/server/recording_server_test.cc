@@ -5,6 +5,7 @@
 // locked by another process beyond the busy timeout) faults nothing.
 #include <gtest/gtest.h>
 #include <sqlite3.h>
+#include <zstd.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -17,7 +18,7 @@
 namespace ddrive::test {
 namespace {
 
-// The rows of a query on the database file, each as its text columns.
+// The rows of a query on the database file, each as its columns' bytes.
 std::vector<std::vector<std::string>> query(const fs::path& file, const std::string& sql) {
   std::vector<std::vector<std::string>> rows;
   sqlite3* db = nullptr;
@@ -34,14 +35,25 @@ std::vector<std::vector<std::string>> query(const fs::path& file, const std::str
   while (stmt && sqlite3_step(stmt) == SQLITE_ROW) {
     std::vector<std::string> row;
     for (int i = 0; i < sqlite3_column_count(stmt); ++i) {
-      const auto* text = sqlite3_column_text(stmt, i);
-      row.emplace_back(text ? reinterpret_cast<const char*>(text) : "");
+      const auto* bytes = static_cast<const char*>(sqlite3_column_blob(stmt, i));
+      row.emplace_back(
+          bytes ? std::string(bytes, static_cast<std::size_t>(sqlite3_column_bytes(stmt, i)))
+                : std::string());
     }
     rows.push_back(std::move(row));
   }
   sqlite3_finalize(stmt);
   sqlite3_close(db);
   return rows;
+}
+
+// A chunk stored as one zstd frame, decompressed (empty when it is not one).
+std::string unzstd(const std::string& stored) {
+  const unsigned long long size = ZSTD_getFrameContentSize(stored.data(), stored.size());
+  if (size == ZSTD_CONTENTSIZE_ERROR || size == ZSTD_CONTENTSIZE_UNKNOWN) return {};
+  std::string out(static_cast<std::size_t>(size), '\0');
+  const std::size_t got = ZSTD_decompress(out.data(), out.size(), stored.data(), stored.size());
+  return ZSTD_isError(got) ? std::string() : out;
 }
 
 // The session's run in the file: its chunks must be contiguous from step 0 with the frame
@@ -53,13 +65,14 @@ long contiguous_frames(const fs::path& file, const std::string& session) {
     return -1;
   }
   long next = 0;
-  for (const auto& chunk : query(file,
-                                 "SELECT first_step, count, lines FROM run_chunks "
-                                 "WHERE run_id = " +
-                                     run[0][0] + " ORDER BY first_step")) {
+  for (auto& chunk : query(file,
+                           "SELECT first_step, count, lines, codec FROM run_chunks "
+                           "WHERE run_id = " +
+                               run[0][0] + " ORDER BY first_step")) {
     if (std::stol(chunk[0]) != next) return -1;
-    // Each line is the frame of its step.
+    // Each line is the frame of its step; codec 1 stores the lines as one zstd frame.
     const long count = std::stol(chunk[1]);
+    if (chunk[3] == "1") chunk[2] = unzstd(chunk[2]);
     std::size_t at = 0;
     for (long i = 0; i < count; ++i) {
       const std::size_t end = chunk[2].find('\n', at);
@@ -164,9 +177,9 @@ long rss_kib(pid_t pid) {
   return -1;
 }
 
-// An hour of run time (72,000 frames; DDRIVE_RECORDING_HOURS=6 for 432,000, where the config's
-// duration cap allows it) at rate "max" with a 5 s window (100 frames): the server's RSS from
-// a tenth of the run (the window long full) to the end stays bounded (under 8 MiB), where the
+// An hour of run time (72,000 frames; DDRIVE_RECORDING_HOURS=6 for 432,000, the goal's 6 h;
+// up to 24) at rate "max" with a 5 s window (100 frames): the server's RSS from
+// a tenth of the run (the window long full) to the end stays bounded (under 3 MiB), where the
 // frames alone would take 17 MB an hour (240 B each), and every frame is on disk.
 TEST(Recording, AnHourAtMaxRateKeepsItsWindowInMemoryAndEveryFrameOnDisk) {
   const char* hours_text = std::getenv("DDRIVE_RECORDING_HOURS");
@@ -206,12 +219,12 @@ TEST(Recording, AnHourAtMaxRateKeepsItsWindowInMemoryAndEveryFrameOnDisk) {
       "(+%ld KiB)\n",
       steps, start_rss, peak_rss, peak_rss - start_rss);
   EXPECT_GT(start_rss, 0);
-  // Bounded: the frames alone would add 17 MB an hour. The goal is 2 MiB; measured here 2.5 to
-  // 5.4 MiB (server/README.md), so the bound is looser than the goal.
+  // Bounded: the frames alone would add 17 MB an hour. The goal is 2 MiB; measured here +1.5 to
+  // +1.7 MiB over 1 h and 6 h (server/README.md); the bound leaves a loaded machine's margin.
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
   // A sanitizer's quarantine and shadow memory hold freed blocks: RSS says nothing here.
 #else
-  EXPECT_LT(peak_rss - start_rss, 8192);
+  EXPECT_LT(peak_rss - start_rss, 3072);
 #endif
   // The record: every frame, complete, finished.
   json run;
