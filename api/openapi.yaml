@@ -631,7 +631,7 @@ paths:
         patch merged into the scenario's config by RFC 7396, a seed set at `/plant/seed` of a
         realistic scenario), on the server's worker thread, off the I/O threads. A bad suite
         gives 422 naming the field inside the suite (`/variants/1/patch/lqr/q`); more than 64
-        scenarios, 16 variants, 16 seeds or 10^6 control steps in all give 413 naming the
+        scenarios, 24 variants, 16 seeds or 10^6 control steps in all give 413 naming the
         limit. For a progress bar, use `/api/v1/compare/jobs`.
       requestBody:
         required: true
@@ -2627,7 +2627,7 @@ components:
           type: array
           description: 'JSON merge patches of each scenario''s config (default: one, "as given")'
           minItems: 1
-          maxItems: 16
+          maxItems: 24
           items:
             type: object
             additionalProperties: false

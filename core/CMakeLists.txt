@@ -27,6 +27,8 @@ add_library(ddrive_core STATIC
   src/scenarios.cc
   src/box_qp.cc
   src/mpc.cc
+  src/mpc_model_law.cc
+  src/landing_reference.cc
 )
 add_library(ddrive::core ALIAS ddrive_core)
 target_include_directories(ddrive_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

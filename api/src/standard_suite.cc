@@ -210,6 +210,9 @@ json build() {
        merged({kAuto, kAlign, kTurnFirst, kLqi, kCrosstrack, kModel})},
       {"all + model 30 % low", merged({kAuto, kAlign, kTurnFirst, kLqi, kCrosstrack, kModelLow})},
       {"all + model 30 % high", merged({kAuto, kAlign, kTurnFirst, kLqi, kCrosstrack, kModelHigh})},
+      // MPC with the model: the lag and the commands in flight in its prediction.
+      {"MPC + auto + align + model",
+       merged({kMpc, kAuto, kAlign, kTurnFirst, kCrosstrack, kModel})},
   };
   json variants = json::array();
   for (const auto& [name, patch] : options)

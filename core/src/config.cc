@@ -177,10 +177,6 @@ void validate(const RunConfig& config) {
   // acts. Integral action has no place in its plan.
   if (config.control.law == ControlLaw::kMpc && config.integral)
     reject("/control/law", "\"mpc\" does not combine with lqr.integral");
-  // The MPC's prediction is kinematic: a believed lag and latency would be ignored.
-  if (config.control.law == ControlLaw::kMpc && config.control.model &&
-      !config.control.model->none())
-    reject("/control/model", "\"mpc\" does not predict the lag and latency: use law \"lqr\"");
 }
 
 }  // namespace ddrive

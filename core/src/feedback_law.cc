@@ -1,6 +1,7 @@
 #include "ddrive/core/feedback_law.h"
 
 #include "ddrive/core/model_law.h"
+#include "ddrive/core/mpc_model_law.h"
 #include "ddrive/core/trackers.h"
 
 namespace ddrive {
@@ -31,6 +32,8 @@ void LqiLaw::reset() noexcept { integral_.reset(); }
 
 MpcLaw::MpcLaw(const StateMatrix& q, const InputWeight& r, double dt, const MpcSettings& settings)
     : solver_(q, r, dt),
+      dt_(dt),
+      robot_(settings.robot),
       mpc_(q, r, dt, settings.robot, settings.limits, settings.bounded, settings.horizon,
            settings.max_iterations),
       stages_(static_cast<std::size_t>(settings.horizon)) {}
@@ -51,7 +54,11 @@ UnicycleInput MpcLaw::control(const LawInput& input, LqrSolution& report) noexce
   const StateMatrix p = horizon == 1 ? report.p : solver_.solve(last.v_d, last.theta_d).p;
   const MpcStep answer = mpc_.solve(input.error, stages_, p);
   report_ = Frame::Mpc{answer.iterations, !answer.converged};
-  if (answer.converged) return answer.command;
+  if (answer.converged) {
+    mpc_plan_path(input.pose, WheelSpeeds{}, mpc_.wheel_speeds(), dt_, robot_, LagDiscretization{},
+                  *report_);
+    return answer.command;
+  }
   // The LQR law: u = -K e + u_d.
   Input u;
   u.noalias() = -report.k * input.error;
@@ -62,6 +69,9 @@ std::unique_ptr<FeedbackLaw> make_feedback_law(const RunConfig& config, Follower
   // Every follower integrates: the heading followers their offset from the leg they are on
   // (LawInput::integrand).
   const bool integral = config.integral.has_value();
+  if (config.control.law == ControlLaw::kMpc && !integral && ModelLaw::wanted(config)) {
+    return std::make_unique<ModelMpcLaw>(config);
+  }
   if (ModelLaw::wanted(config)) return std::make_unique<ModelLaw>(config, integral);
   if (config.control.law == ControlLaw::kMpc && !integral) {
     const MpcSettings settings{config.control.horizon, config.control.max_iterations, config.robot,

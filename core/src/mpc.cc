@@ -3,25 +3,41 @@
 #include "ddrive/core/mpc.h"
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
 
+#include "ddrive/core/config.h"
+#include "ddrive/core/lag_lqr.h"
 #include "ddrive/core/linearization.h"
+#include "ddrive/core/model.h"
 
 namespace ddrive {
 
 MpcSolver::MpcSolver(const StateMatrix& q, const InputWeight& r, double dt,
                      const RobotGeometry& robot, const WheelLimits& limits, bool bounded,
-                     int horizon, int max_iterations)
-    : q_(q), r_(r), dt_(dt), horizon_(horizon), qp_(2 * std::max(horizon, 1)) {
+                     int horizon, int max_iterations, std::optional<double> motor_lag)
+    : q_(q),
+      r_(r),
+      dt_(dt),
+      lagged_(motor_lag.has_value()),
+      motor_lag_(motor_lag.value_or(0.0)),
+      horizon_(horizon),
+      qp_(2 * std::max(horizon, 1)) {
   if (horizon < 1 || horizon > 100)
     throw std::invalid_argument("MPC: horizon must be in [1, 100], got " + std::to_string(horizon));
   if (max_iterations < 1)
     throw std::invalid_argument("MPC: max_iterations must be at least 1, got " +
                                 std::to_string(max_iterations));
+  if (!std::isfinite(motor_lag_) || motor_lag_ < 0.0 || motor_lag_ > ConfigLimits::kMaxMotorLag)
+    throw std::invalid_argument("MPC: motor_lag must be in [0, 1] s");
   options_.max_iterations = max_iterations;
+  q_lag_.setZero();
+  q_lag_.topLeftCorner<3, 3>() = q;
+  lag_a_ = Eigen::MatrixXd::Zero(5, 5);
+  lag_b_ = Eigen::MatrixXd::Zero(5, 2);
   // V = r (w_L + w_R) / 2, omega = r (w_R - w_L) / (2 R)
   const double radius = robot.wheel_radius;
   t_ << 0.5 * radius, 0.5 * radius, -0.5 * radius / robot.half_track,
@@ -36,7 +52,7 @@ MpcSolver::MpcSolver(const StateMatrix& q, const InputWeight& r, double dt,
   lower_[1] = bounded ? -kInside * limits.right_reverse : -inf;
   upper_[0] = bounded ? kInside * limits.left_forward : inf;
   upper_[1] = bounded ? kInside * limits.right_forward : inf;
-  const Eigen::Index n = 2 * horizon, m = 3 * horizon;
+  const Eigen::Index n = 2 * horizon, m = (lagged_ ? 5 : 3) * horizon;
   g_matrix_ = Eigen::MatrixXd::Zero(m, n);
   weighted_ = Eigen::MatrixXd::Zero(m, n);
   h_ = Eigen::MatrixXd::Zero(n, n);
@@ -55,7 +71,7 @@ MpcStep MpcSolver::solve(const State& e0, const std::vector<MpcStage>& stages,
                          const StateMatrix& p) noexcept {
   MpcStep out;
   const int n_stages = horizon_;
-  if (static_cast<int>(stages.size()) < n_stages) return out;
+  if (lagged_ || static_cast<int>(stages.size()) < n_stages) return out;
   for (int k = 0; k < n_stages; ++k) {
     const MpcStage& stage = stages[static_cast<std::size_t>(k)];
     const Linearization lin = linearize(stage.v_d, stage.theta_d, dt_);
@@ -86,6 +102,50 @@ MpcStep MpcSolver::solve(const State& e0, const std::vector<MpcStage>& stages,
       hi_(2 * k + wheel) = upper_[wheel] - w_d(wheel);
     }
   }
+  return solve_condensed(stages[0]);
+}
+
+MpcStep MpcSolver::solve(const LagState& x0, const std::vector<MpcStage>& stages,
+                         const LagMatrix& p) noexcept {
+  MpcStep out;
+  const int n_stages = horizon_;
+  if (!lagged_ || static_cast<int>(stages.size()) < n_stages + 1) return out;
+  for (int k = 0; k < n_stages; ++k) {
+    const MpcStage& stage = stages[static_cast<std::size_t>(k)];
+    const MpcStage& next = stages[static_cast<std::size_t>(k + 1)];
+    // lag_model() writes into matrices of its own size: no allocation after the first.
+    lag_model(stage.v_d, stage.theta_d, dt_, motor_lag_, false, lag_a_, lag_b_);
+    const Eigen::Matrix<double, 5, 5> a = lag_a_;
+    const Eigen::Matrix<double, 5, 2> bt = lag_b_ * t_;  // B_5[k] T
+    const Eigen::Index row = 5 * k;
+    // Free response: x[k+1] = A x[k] + c[k] with z = 0, c[k] the reference's own change of speed.
+    LagState previous = x0;
+    if (k > 0) previous = free_.segment<5>(row - 5);
+    LagState free = a * previous;
+    free(3) += stage.v_d - next.v_d;
+    free(4) += stage.omega_d - next.omega_d;
+    free_.segment<5>(row) = free;
+    for (int j = 0; j < k; ++j) {
+      const Eigen::Matrix<double, 5, 2> before = g_matrix_.block<5, 2>(row - 5, 2 * j);
+      g_matrix_.block<5, 2>(row, 2 * j) = a * before;
+    }
+    g_matrix_.block<5, 2>(row, 2 * k) = bt;
+    const LagMatrix& weight = k == n_stages - 1 ? p : q_lag_;
+    weighted_.block(row, 0, 5, 2 * (k + 1)).noalias() =
+        weight * g_matrix_.block(row, 0, 5, 2 * (k + 1));
+    const Eigen::Vector2d w_d = t_inv_ * Eigen::Vector2d(stage.v_d, stage.omega_d);
+    w_d_.segment<2>(2 * k) = w_d;
+    for (int wheel = 0; wheel < 2; ++wheel) {
+      lo_(2 * k + wheel) = lower_[wheel] - w_d(wheel);
+      hi_(2 * k + wheel) = upper_[wheel] - w_d(wheel);
+    }
+  }
+  return solve_condensed(stages[0]);
+}
+
+MpcStep MpcSolver::solve_condensed(const MpcStage& first) noexcept {
+  MpcStep out;
+  const int n_stages = horizon_;
   // H = G^T Qbar G + blockdiag(T^T R T), g = G^T Qbar F e_0.
   h_.noalias() = g_matrix_.transpose() * weighted_;
   for (int k = 0; k < n_stages; ++k) h_.block<2, 2>(2 * k, 2 * k) += r_wheels_;
@@ -117,10 +177,38 @@ MpcStep MpcSolver::solve(const State& e0, const std::vector<MpcStage>& stages,
   predicted_ += free_;
   // u_0 = u_d[0] + T z_0
   const Eigen::Vector2d du = t_ * z_.head<2>();
-  out.command = UnicycleInput{stages[0].v_d + du(0), stages[0].omega_d + du(1)};
+  out.command = UnicycleInput{first.v_d + du(0), first.omega_d + du(1)};
   out.converged = std::isfinite(out.command.v) && std::isfinite(out.command.omega);
   warm_ = out.converged;
   return out;
+}
+
+void mpc_plan_path(const Pose& start, const WheelSpeeds& wheels_now,
+                   const Eigen::Ref<const Eigen::VectorXd>& planned, double dt,
+                   const RobotGeometry& robot, const LagDiscretization& lag,
+                   Frame::Mpc& out) noexcept {
+  const int stages = static_cast<int>(planned.size() / 2);
+  constexpr int kMax = Frame::Mpc::kMaxPathPoints;
+  const int stride = std::max(4, (stages + kMax - 1) / kMax);
+  out.path_points = 0;
+  Pose pose = start;
+  double left = wheels_now.left;
+  double right = wheels_now.right;
+  for (int k = 0; k < stages; ++k) {
+    const double target_left = planned(2 * k);
+    const double target_right = planned(2 * k + 1);
+    // Over the step: travel dt (beta w + (1 - beta) u), then w = a w + (1 - a) u.
+    const double turned_left = dt * (lag.beta * left + (1.0 - lag.beta) * target_left);
+    const double turned_right = dt * (lag.beta * right + (1.0 - lag.beta) * target_right);
+    left = lag.a * left + (1.0 - lag.a) * target_left;
+    right = lag.a * right + (1.0 - lag.a) * target_right;
+    pose = integrate_arc(pose, robot.wheel_radius * turned_left,
+                         robot.wheel_radius * turned_right, robot.half_track);
+    if (((k + 1) % stride == 0 || k + 1 == stages) && out.path_points < kMax) {
+      auto& point = out.path[static_cast<std::size_t>(out.path_points++)];
+      point = {static_cast<float>(pose.x), static_cast<float>(pose.y)};
+    }
+  }
 }
 
 }  // namespace ddrive

@@ -351,7 +351,7 @@ TEST_F(RestApi, CompareAnswersTheScorecardAndNamesBadFields) {
   expect_problem(call(Method::kPost, "/api/v1/compare", "{"), 400);
   const json standard = call_json(Method::kGet, "/api/v1/suites/standard");
   EXPECT_EQ(standard["scenarios"].size(), 25U);
-  EXPECT_EQ(standard["variants"].size(), 16U);
+  EXPECT_EQ(standard["variants"].size(), 17U);
 }
 
 TEST_F(RestApi, CompareJobsReportProgressAndTheirResult) {

@@ -101,7 +101,11 @@ TEST(Config, NamesTheBadControlField) {
   c = {};
   c.control.law = ControlLaw::kMpc;
   c.control.model = ControlModel{0.25, 0.15};
-  expect_field(c, "/control/model");  // nor a model of the lag and latency, rather than ignore it
+  EXPECT_NO_THROW(validate(c));  // MPC predicts the lag and latency
+  c.control.model = ControlModel{-0.01, 0.15};
+  expect_field(c, "/control/model/motor_lag");  // under MPC the model's bounds hold alike
+  c.control.model = ControlModel{0.25, 1.01};
+  expect_field(c, "/control/model/latency");
   c.control.model = ControlModel{0.0, 0.0};  // no model: exactly the kinematic MPC
   EXPECT_NO_THROW(validate(c));
 }

@@ -27,7 +27,7 @@ namespace ddrive::api {
 
 struct SuiteLimits {
   std::size_t max_scenarios = 64;
-  std::size_t max_variants = 16;
+  std::size_t max_variants = 24;
   std::size_t max_seeds = 16;
   double max_steps = 1e6;  // over every run of the suite
 };

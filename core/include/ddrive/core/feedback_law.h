@@ -138,6 +138,8 @@ class MpcLaw final : public FeedbackLaw {
 
  private:
   LqrSolver solver_;
+  double dt_;  // [s]
+  RobotGeometry robot_;
   MpcSolver mpc_;
   std::vector<MpcStage> stages_;  // the horizon's reference, directions chosen
   std::optional<Frame::Mpc> report_;
@@ -152,11 +154,11 @@ enum class FollowerKind {
 };
 
 // The law a config asks for, for a follower of `kind`, with the config's Q, R and dt:
+//   - control.law "mpc" with control.model (not zero): ModelMpcLaw (mpc_model_law.h);
 //   - control.model (not zero): ModelLaw, with integral action when lqr.integral is given;
 //   - control.law "mpc": MpcLaw, for every follower: its horizon is the follower's
 //     LawInput::ahead (the cross-track follower's path ahead at its speed profile; a waypoint
-//     or point headed for stands still over it); validate() refuses MPC with lqr.integral and
-//     with control.model;
+//     or point headed for stands still over it); validate() refuses MPC with lqr.integral;
 //   - lqr.integral: LqiLaw;
 //   - else the report's LQR.
 // @throws std::invalid_argument for weights the law's solver rejects.

@@ -1,6 +1,7 @@
 // One control step as recorded and streamed, and why a run stopped.
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string_view>
 
@@ -41,8 +42,14 @@ struct Frame {
   // its bound or its answer was not finite, so that the LQR law (with the configured
   // allocation) gave the command: mpc_iterations, mpc_fallback.
   struct Mpc {
+    static constexpr int kMaxPathPoints = 16;
     int iterations = 0;
     bool fallback = false;
+    // The plan's path ahead, for drawing: the positions [m] the planned wheel speeds lead to
+    // (mpc.h, MpcPlanPath), every `stride`-th step of the horizon and its last; none on a
+    // fallback step. mpc_path, JSON only.
+    int path_points = 0;
+    std::array<std::array<float, 2>, kMaxPathPoints> path{};
   };
   std::optional<Mpc> mpc;
 };

@@ -2,10 +2,13 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <vector>
 
 #include "ddrive/core/box_qp.h"
 #include "ddrive/core/feasibility.h"
+#include "ddrive/core/frame.h"
+#include "ddrive/core/predictor.h"
 #include "ddrive/core/types.h"
 
 namespace ddrive {
@@ -53,31 +56,67 @@ struct MpcStep {
 // w_d = T^{-1} u_d; the condensed QP has H = G^T Qbar G + blockdiag(T^T R T) (2N x 2N) and
 // g = G^T Qbar F e_0, where e = F e_0 + G z stacks e[1..N] and Qbar = blockdiag(Q, .., Q, P).
 // Each solve starts from the previous answer shifted by one stage (wheel speeds and active set).
+//
+// With the wheels' lag in the model (`motor_lag` given: control.model), the state is lag_model()'s
+// x = [e; d] (lag_lqr.h, N = 5), d = w_lag - u_d the lagged chassis speeds' deviation from the
+// reference's, and the prediction is
+//
+//   x[k+1] = A_5[k] x[k] + B_5[k] T z[k] + c[k],   c[k] = [0, 0, 0, u_d[k] - u_d[k+1]],
+//
+// c[k] because d is a deviation from a reference speed that moves on (lag_model() leaves it out:
+// the LQR's feedforward leads the lag instead; here the QP leads it). The cost is as above with
+// Q_5 = blockdiag(Q, 0) and P 5 x 5 (the 5-state DARE's). x_0 is the state the step's command
+// lands on (LandingPredictor: the commands in flight already taken), so the stages are the
+// reference from that moment on.
 class MpcSolver {
  public:
-  // `limits` bound the wheels; `bounded` false drops the bounds (an unconstrained plant).
+  using LagState = Eigen::Matrix<double, 5, 1>;   // x = [e; d]
+  using LagMatrix = Eigen::Matrix<double, 5, 5>;  // P on x
+
+  // `limits` bound the wheels; `bounded` false drops the bounds (an unconstrained plant);
+  // `motor_lag` [s] puts the wheels' lag in the prediction (the state x = [e; d]).
   // @throws std::invalid_argument if horizon is not in [1, 100] or max_iterations < 1.
+  // @throws std::invalid_argument if motor_lag is not finite and in [0, 1] s.
   MpcSolver(const StateMatrix& q, const InputWeight& r, double dt, const RobotGeometry& robot,
-            const WheelLimits& limits, bool bounded, int horizon, int max_iterations);
+            const WheelLimits& limits, bool bounded, int horizon, int max_iterations,
+            std::optional<double> motor_lag = std::nullopt);
 
   // The step's command for the error e_0 and the horizon's `stages` (horizon() of them), with
-  // the terminal weight `p`. Never throws, never allocates.
+  // the terminal weight `p`. Never throws, never allocates. Not converged when the solver
+  // has the lag in its model.
   MpcStep solve(const State& e0, const std::vector<MpcStage>& stages,
                 const StateMatrix& p) noexcept;
+
+  // With the lag in the model: the command for the landing state x_0 = [e_0; d_0] and the
+  // stages k = 0..N (horizon() + 1 of them; stage N gives u_d[N] for c[N-1]), with the 5 x 5
+  // terminal weight `p`. Never throws, never allocates. Not converged without the lag.
+  MpcStep solve(const LagState& x0, const std::vector<MpcStage>& stages,
+                const LagMatrix& p) noexcept;
 
   // Forgets the warm start (the next solve starts from z = 0, no active bound).
   void reset() noexcept { warm_ = false; }
 
   int horizon() const { return horizon_; }
+  // 3, or 5 with the lag in the model.
+  int state_size() const { return lagged_ ? 5 : 3; }
 
-  // The last solve's predicted errors e[1..N] (3N) and wheel speeds w[0..N-1] (2N) [rad/s].
+  // The last solve's predicted states x[1..N] (3N, or 5N with the lag: e and d of each stage)
+  // and wheel speeds w[0..N-1] (2N) [rad/s].
   const Eigen::VectorXd& predicted_errors() const { return predicted_; }
   const Eigen::VectorXd& wheel_speeds() const { return wheels_; }
 
  private:
+  // H, g, the warm start, the QP and the answer, once G, Qbar G, F x_0 and the box are built.
+  MpcStep solve_condensed(const MpcStage& first) noexcept;
+
   StateMatrix q_;
   InputWeight r_;
   double dt_;                 // [s]
+  bool lagged_ = false;
+  double motor_lag_ = 0.0;    // [s]
+  Eigen::MatrixXd lag_a_;     // A_5[k], 5 x 5
+  Eigen::MatrixXd lag_b_;     // B_5[k], 5 x 2
+  LagMatrix q_lag_;           // blockdiag(Q, 0)
   Eigen::Matrix2d t_;         // [V, omega] = T [w_L, w_R]
   Eigen::Matrix2d t_inv_;     // T^{-1}
   Eigen::Matrix2d r_wheels_;  // T^T R T
@@ -87,16 +126,27 @@ class MpcSolver {
   BoxQpOptions options_;
   BoxQpSolver qp_;
   bool warm_ = false;
-  Eigen::MatrixXd g_matrix_;  // G, 3N x 2N
+  Eigen::MatrixXd g_matrix_;  // G, 3N (5N) x 2N
   Eigen::MatrixXd weighted_;  // Qbar G
   Eigen::MatrixXd h_;         // H
-  Eigen::VectorXd free_;      // F e_0
+  Eigen::VectorXd free_;      // F e_0 (F x_0 + the sum of c)
   Eigen::VectorXd gradient_;  // g
   Eigen::VectorXd lo_, hi_, z_;
   Eigen::VectorXi active_;
   Eigen::VectorXd wheels_;     // w = z + w_d of the last answer
-  Eigen::VectorXd predicted_;  // e[1..N] of the last answer
+  Eigen::VectorXd predicted_;  // e[1..N] (x[1..N]) of the last answer
   Eigen::VectorXd w_d_;        // w_d over the horizon
 };
+
+// The path a plan drives, for the frame (Frame::Mpc::path): from `start`, with the wheels
+// turning at `wheels_now` [rad/s], each stage's planned wheel speeds `planned` (2N, [w_L, w_R]
+// per stage, MpcSolver::wheel_speeds()) held for dt through the lag `lag` (a = beta = 0: none)
+// and driven along the arc of the nominal geometry (integrate_arc). Writes the position after
+// every stride-th stage and after the last, stride = max(4, ceil(N / Frame::Mpc::kMaxPathPoints)),
+// so at most kMaxPathPoints of them. Never throws, never allocates.
+void mpc_plan_path(const Pose& start, const WheelSpeeds& wheels_now,
+                   const Eigen::Ref<const Eigen::VectorXd>& planned, double dt,
+                   const RobotGeometry& robot, const LagDiscretization& lag,
+                   Frame::Mpc& out) noexcept;
 
 }  // namespace ddrive

@@ -1,0 +1,73 @@
+// MPC with the controller's model of the robot (control.law "mpc" with control.model): the
+// wheels' lag in the prediction, and the commands in flight before it.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "ddrive/core/config.h"
+#include "ddrive/core/feedback_law.h"
+#include "ddrive/core/model_law.h"
+#include "ddrive/core/mpc.h"
+
+namespace ddrive {
+
+// With the believed motor lag tau and latency L, each step:
+//   1. the pose and the lagged chassis speeds w = [V, omega] at t + L, when the command lands
+//      (ModelLaw's LandingPredictor, from the commands in flight);
+//   2. the reference from then on: stages k = 0..N at t + L + k dt, the follower's desired
+//      states ahead interpolated between steps, each oriented against the one before it (a
+//      point or waypoint headed for: the heading towards it from the predicted position, for
+//      every stage);
+//   3. x_0 = [e; d] with e = q(t + L) - q_d(t + L), d = w - u_d, and the QP of MpcSolver with
+//      the lag (mpc.h): x = [e; d], terminal weight the 5-state DARE's P at the last stage
+//      (lag_model() with Q_5 = blockdiag(Q, 0)).
+// A step whose QP does not converge takes the lag- and latency-aware LQR law's command
+// (ModelLaw without integrals), which also gives `report` (its K on e, its spectral radius).
+// The allocation applies to those steps only. Never throws once built.
+class ModelMpcLaw final : public FeedbackLaw {
+ public:
+  // From config.control (the model set, the horizon, max_iterations), Q, R, dt, the geometry
+  // and the motor map's limits when constraints are enabled.
+  // @throws std::invalid_argument as ModelLaw's and MpcSolver's constructors.
+  explicit ModelMpcLaw(const RunConfig& config);
+
+  UnicycleInput control(const LawInput& input, LqrSolution& report) noexcept override;
+  // Every command sent is in flight, the fallback's and the follower's own alike.
+  void applied(const AppliedCommand& command) noexcept override { fallback_.applied(command); }
+  void reset() noexcept override;
+  std::optional<Frame::Mpc> mpc_report() const noexcept override { return report_; }
+
+  const MpcSolver& solver() const { return mpc_; }
+  // The last step's x_0 = [e; d] and stages (horizon + 1).
+  const MpcSolver::LagState& landing_state() const { return x0_; }
+  const std::vector<MpcStage>& stages() const { return stages_; }
+  // The terminal weight the last step used.
+  const MpcSolver::LagMatrix& terminal_weight() const { return p_; }
+
+ private:
+  ModelLaw fallback_;  // its predictor holds the commands in flight
+  MpcSolver mpc_;
+  StateMatrix q_;
+  InputWeight r_;
+  double dt_;         // [s]
+  double motor_lag_;  // [s]
+  double lead_steps_;  // L / dt
+  RobotGeometry robot_;
+  Eigen::MatrixXd lag_a_;            // lag_model()'s A_5 at the last stage, sized once
+  Eigen::MatrixXd lag_b_;            // and B_5
+  std::vector<DesiredState> ahead_;  // the follower's steps ahead, horizon + 2 of them
+  std::vector<MpcStage> stages_;     // at t + L + k dt, k = 0..N
+  MpcSolver::LagState x0_ = MpcSolver::LagState::Zero();
+  MpcSolver::LagMatrix p_ = MpcSolver::LagMatrix::Zero();
+  std::optional<Frame::Mpc> report_;
+};
+
+// P of the DARE of lag_model()'s pair (A_5, B_5) with Q_5 = blockdiag(Q, 0) and R
+// (riccati.cc's doubling): MPC's terminal weight with the lag. Never throws; P is not finite
+// when the doubling did not converge.
+MpcSolver::LagMatrix lag_terminal_weight(const MpcSolver::LagMatrix& a,
+                                         const Eigen::Matrix<double, 5, 2>& b, const StateMatrix& q,
+                                         const InputWeight& r) noexcept;
+
+}  // namespace ddrive

@@ -1,0 +1,124 @@
+#include "ddrive/core/mpc_model_law.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "ddrive/core/angle.h"
+#include "ddrive/core/feasibility.h"
+#include "ddrive/core/lag_lqr.h"
+#include "ddrive/core/landing_reference.h"
+#include "ddrive/core/model.h"
+#include "ddrive/core/predictor.h"
+#include "doubling.h"
+
+namespace ddrive {
+namespace {
+
+const ControlModel& model_of(const RunConfig& config) {
+  static const ControlModel kNone{};
+  return config.control.model ? *config.control.model : kNone;
+}
+
+}  // namespace
+
+MpcSolver::LagMatrix lag_terminal_weight(const MpcSolver::LagMatrix& a,
+                                         const Eigen::Matrix<double, 5, 2>& b, const StateMatrix& q,
+                                         const InputWeight& r) noexcept {
+  MpcSolver::LagMatrix q5 = MpcSolver::LagMatrix::Zero();
+  q5.topLeftCorner<3, 3>() = q;
+  // G = B R^{-1} B^T, then the doubling iteration of riccati.cc.
+  const Eigen::Matrix<double, 2, 5> r_inv_bt = r.llt().solve(b.transpose());
+  MpcSolver::LagMatrix g;
+  g.noalias() = b * r_inv_bt;
+  const detail::DoublingResult<5> doubling = detail::structured_doubling<5>(a, g, q5, {});
+  if (!doubling.converged) {
+    return MpcSolver::LagMatrix::Constant(std::numeric_limits<double>::quiet_NaN());
+  }
+  return doubling.h;
+}
+
+ModelMpcLaw::ModelMpcLaw(const RunConfig& config)
+    : fallback_(config, false),
+      mpc_(config.q, config.r, config.dt, config.robot, wheel_limits(config.constraints.motor),
+           config.constraints.enabled, config.control.horizon, config.control.max_iterations,
+           model_of(config).motor_lag),
+      q_(config.q),
+      r_(config.r),
+      dt_(config.dt),
+      motor_lag_(model_of(config).motor_lag),
+      lead_steps_(model_of(config).latency / config.dt),
+      robot_(config.robot),
+      lag_a_(Eigen::MatrixXd::Zero(5, 5)),
+      lag_b_(Eigen::MatrixXd::Zero(5, 2)),
+      ahead_(static_cast<std::size_t>(config.control.horizon + 2)),
+      stages_(static_cast<std::size_t>(config.control.horizon + 1)) {}
+
+void ModelMpcLaw::reset() noexcept {
+  fallback_.reset();
+  mpc_.reset();
+  report_.reset();
+}
+
+UnicycleInput ModelMpcLaw::control(const LawInput& input, LqrSolution& report) noexcept {
+  // The fallback's command (and the frame's gain): the lag- and latency-aware LQR law.
+  const UnicycleInput fallback = fallback_.control(input, report);
+
+  // 1. Where the command lands.
+  const Landing landing = fallback_.predictor().predict(input.pose);
+  const Pose& q = landing.pose;
+  const int horizon = mpc_.horizon();
+
+  // 2. The reference from then on, and 3. the landing state.
+  State error = State::Zero();
+  if (input.heading) {
+    // A point or waypoint to head for: it stands still, the heading towards it from where the
+    // robot will be.
+    const DesiredState goal = input.ahead->at(0);
+    double theta_d = std::atan2(goal.pose.y - q.y, goal.pose.x - q.x);
+    if (input.v_d < 0.0) theta_d = wrap_angle(theta_d + kPi);
+    for (MpcStage& stage : stages_) stage = MpcStage{input.v_d, theta_d, 0.0};
+    error << 0.0, 0.0, wrap_angle(q.theta - theta_d);
+  } else {
+    // Stage k at t + L + k dt lies between the follower's steps whole + k and whole + k + 1.
+    const long whole = static_cast<long>(std::floor(lead_steps_ + 1e-9));
+    const double share = std::max(0.0, lead_steps_ - static_cast<double>(whole));
+    const int first = static_cast<int>(whole);
+    double theta = input.theta_d;
+    for (std::size_t i = 0; i < ahead_.size(); ++i) {
+      ahead_[i] = oriented_like(input.ahead->at(first + static_cast<int>(i)), theta);
+      theta = ahead_[i].pose.theta;
+    }
+    for (std::size_t k = 0; k < stages_.size(); ++k) {
+      const DesiredState desired = interpolated(ahead_[k], ahead_[k + 1], share);
+      stages_[k] = MpcStage{desired.v, desired.pose.theta, desired.omega};
+      if (k == 0) {
+        error << q.x - desired.pose.x, q.y - desired.pose.y,
+            wrap_angle(q.theta - desired.pose.theta);
+      }
+    }
+    MpcStage& now = stages_[0];
+    if (std::abs(now.v_d) < kMinReferenceSpeed) {
+      now.v_d = std::copysign(kMinReferenceSpeed, now.v_d);
+    }
+  }
+  x0_.head<3>() = error;
+  x0_(3) = landing.velocity.v - stages_[0].v_d;
+  x0_(4) = landing.velocity.omega - stages_[0].omega_d;
+
+  const MpcStage& last = stages_[static_cast<std::size_t>(horizon - 1)];
+  // The terminal weight at the last stage (V_d floored as the LQR's).
+  double v_last = last.v_d;
+  if (std::abs(v_last) < kMinReferenceSpeed) v_last = std::copysign(kMinReferenceSpeed, v_last);
+  lag_model(v_last, last.theta_d, dt_, motor_lag_, false, lag_a_, lag_b_);
+  p_ = lag_terminal_weight(lag_a_, lag_b_, q_, r_);
+  const MpcStep answer = mpc_.solve(x0_, stages_, p_);
+  report_ = Frame::Mpc{answer.iterations, !answer.converged};
+  if (!answer.converged) return fallback;
+  mpc_plan_path(q, landing.wheels, mpc_.wheel_speeds(), dt_, robot_,
+                discretize_lag(motor_lag_, dt_), *report_);
+  return answer.command;
+}
+
+}  // namespace ddrive
