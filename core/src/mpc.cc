@@ -105,8 +105,8 @@ MpcStep MpcSolver::solve(const State& e0, const std::vector<MpcStage>& stages,
   return solve_condensed(stages[0]);
 }
 
-MpcStep MpcSolver::solve(const LagState& x0, const std::vector<MpcStage>& stages,
-                         const LagMatrix& p) noexcept {
+MpcStep MpcSolver::solve_lagged(const LagState& x0, const std::vector<MpcStage>& stages,
+                                const LagMatrix& p) noexcept {
   MpcStep out;
   const int n_stages = horizon_;
   if (!lagged_ || static_cast<int>(stages.size()) < n_stages + 1) return out;
@@ -202,8 +202,8 @@ void mpc_plan_path(const Pose& start, const WheelSpeeds& wheels_now,
     const double turned_right = dt * (lag.beta * right + (1.0 - lag.beta) * target_right);
     left = lag.a * left + (1.0 - lag.a) * target_left;
     right = lag.a * right + (1.0 - lag.a) * target_right;
-    pose = integrate_arc(pose, robot.wheel_radius * turned_left,
-                         robot.wheel_radius * turned_right, robot.half_track);
+    pose = integrate_arc(pose, robot.wheel_radius * turned_left, robot.wheel_radius * turned_right,
+                         robot.half_track);
     if (((k + 1) % stride == 0 || k + 1 == stages) && out.path_points < kMax) {
       auto& point = out.path[static_cast<std::size_t>(out.path_points++)];
       point = {static_cast<float>(pose.x), static_cast<float>(pose.y)};

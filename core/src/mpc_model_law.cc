@@ -113,7 +113,7 @@ UnicycleInput ModelMpcLaw::control(const LawInput& input, LqrSolution& report) n
   if (std::abs(v_last) < kMinReferenceSpeed) v_last = std::copysign(kMinReferenceSpeed, v_last);
   lag_model(v_last, last.theta_d, dt_, motor_lag_, false, lag_a_, lag_b_);
   p_ = lag_terminal_weight(lag_a_, lag_b_, q_, r_);
-  const MpcStep answer = mpc_.solve(x0_, stages_, p_);
+  const MpcStep answer = mpc_.solve_lagged(x0_, stages_, p_);
   report_ = Frame::Mpc{answer.iterations, !answer.converged};
   if (!answer.converged) return fallback;
   mpc_plan_path(q, landing.wheels, mpc_.wheel_speeds(), dt_, robot_,

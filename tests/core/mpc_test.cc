@@ -251,3 +251,224 @@ TEST(MpcLaw, FallsBackToTheLqrLawAndCountsIt) {
 
 }  // namespace
 }  // namespace ddrive
+
+#include "ddrive/core/lag_lqr.h"
+#include "ddrive/core/mpc_model_law.h"
+
+namespace ddrive {
+namespace {
+
+using LagState = MpcSolver::LagState;
+using LagMatrix = MpcSolver::LagMatrix;
+using LagInput = Eigen::Matrix<double, 5, 2>;
+
+// The finite-horizon LQR of the augmented system x = [e; d] (lag_model()), with the affine
+// term c[k] = [0, 0, 0, u_d[k] - u_d[k+1]], by the backward recursion from V_N = x^T P x:
+// with V_{k+1}(x) = x^T P x + 2 s^T x and x' = A x + B du + c,
+//   S = R + B^T P B,  K = S^{-1} B^T P A,  kff = S^{-1} B^T (P c + s),  du = -K x - kff,
+//   P_k = Q_5 + A^T P (A - B K),
+//   s_k = K^T R kff + (A - B K)^T (P (c - B kff) + s),
+// and u_0 = u_d[0] + du_0 at x_0.
+UnicycleInput lagged_finite_horizon_lqr(const std::vector<MpcStage>& stages, double lag,
+                                        const StateMatrix& q, const InputWeight& r,
+                                        const LagMatrix& p_terminal, const LagState& x0) {
+  const int horizon = static_cast<int>(stages.size()) - 1;
+  LagMatrix q5 = LagMatrix::Zero();
+  q5.topLeftCorner<3, 3>() = q;
+  LagMatrix p = p_terminal;
+  LagState s = LagState::Zero();
+  Eigen::Matrix<double, 2, 5> k = Eigen::Matrix<double, 2, 5>::Zero();
+  Input kff = Input::Zero();
+  for (int stage = horizon - 1; stage >= 0; --stage) {
+    const MpcStage& now = stages[static_cast<std::size_t>(stage)];
+    const MpcStage& next = stages[static_cast<std::size_t>(stage + 1)];
+    Eigen::MatrixXd a_dynamic, b_dynamic;
+    lag_model(now.v_d, now.theta_d, kDt, lag, false, a_dynamic, b_dynamic);
+    const LagMatrix a = a_dynamic;
+    const LagInput b = b_dynamic;
+    LagState c = LagState::Zero();
+    c(3) = now.v_d - next.v_d;
+    c(4) = now.omega_d - next.omega_d;
+    const InputWeight s_matrix = r + b.transpose() * p * b;
+    k = s_matrix.llt().solve(b.transpose() * p * a);
+    kff = s_matrix.llt().solve(b.transpose() * (p * c + s));
+    const LagMatrix closed = a - b * k;
+    const LagState s_next = k.transpose() * r * kff + closed.transpose() * (p * (c - b * kff) + s);
+    p = q5 + a.transpose() * p * closed;
+    s = s_next;
+  }
+  const Input du = -k * x0 - kff;
+  return UnicycleInput{stages[0].v_d + du(0), stages[0].omega_d + du(1)};
+}
+
+// With the lag in the model and no active bound, the first command is the finite-horizon LQR
+// of the augmented (affine) system x = [e; d] with terminal cost P, to 1e-9: over random
+// references (whose speed changes give c), landing states, weights, lags and horizons 1 to 40.
+TEST(MpcWithTheModel, UnboundedEqualsTheAugmentedFiniteHorizonLqr) {
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> err(-0.2, 0.2), log_weight(-1.0, 2.0), lag_of(0.0, 0.5);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int horizon = 1 + trial % 40;
+    const double lag = trial % 10 == 0 ? 0.0 : lag_of(rng);  // a = beta = 0 among them
+    const StateMatrix q = State(std::pow(10.0, log_weight(rng)), std::pow(10.0, log_weight(rng)),
+                                std::pow(10.0, log_weight(rng)))
+                              .asDiagonal();
+    const InputWeight r =
+        Input(std::pow(10.0, log_weight(rng)), std::pow(10.0, log_weight(rng))).asDiagonal();
+    const std::vector<MpcStage> stages = random_stages(rng, horizon + 1);
+    Eigen::MatrixXd a_dynamic, b_dynamic;
+    const MpcStage& last = stages[static_cast<std::size_t>(horizon - 1)];
+    lag_model(last.v_d, last.theta_d, kDt, lag, false, a_dynamic, b_dynamic);
+    const LagMatrix p = lag_terminal_weight(a_dynamic, b_dynamic, q, r);
+    ASSERT_TRUE(p.allFinite());
+    LagState x0;
+    x0 << err(rng), err(rng), 5.0 * err(rng), err(rng), 5.0 * err(rng);
+    MpcSolver mpc(q, r, kDt, RobotGeometry{}, lab_limits(), false, horizon, 30, lag);
+    ASSERT_EQ(mpc.state_size(), 5);
+    const MpcStep step = mpc.solve_lagged(x0, stages, p);
+    SCOPED_TRACE("trial " + std::to_string(trial) + ", horizon " + std::to_string(horizon) +
+                 ", lag " + std::to_string(lag));
+    ASSERT_TRUE(step.converged);
+    EXPECT_EQ(step.active_count, 0);
+    const UnicycleInput expected = lagged_finite_horizon_lqr(stages, lag, q, r, p, x0);
+    EXPECT_NEAR(step.command.v, expected.v, 1e-9);
+    EXPECT_NEAR(step.command.omega, expected.omega, 1e-9);
+  }
+}
+
+// The terminal weight solves the 5-state DARE: P = A^T P A - A^T P B S^{-1} B^T P A + Q_5, and
+// horizon 1 with it is one step of the lag-aware LQR (LagLqrSolver's K on [e; d]) where the
+// reference's speed does not change (c = 0).
+TEST(MpcWithTheModel, HorizonOneIsTheLagAwareLqrStep) {
+  std::mt19937 rng(24);
+  std::uniform_real_distribution<double> err(-0.1, 0.1);
+  const StateMatrix q = State(10.0, 10.0, 1.0).asDiagonal();
+  const InputWeight r = Input(1.0, 0.5).asDiagonal();
+  const double lag = 0.25;
+  const LagLqrSolver lag_lqr(q, r, kDt, lag);
+  for (int trial = 0; trial < 50; ++trial) {
+    std::vector<MpcStage> stages = random_stages(rng, 1);
+    stages.push_back(stages[0]);
+    Eigen::MatrixXd a_dynamic, b_dynamic;
+    lag_model(stages[0].v_d, stages[0].theta_d, kDt, lag, false, a_dynamic, b_dynamic);
+    const LagMatrix a = a_dynamic;
+    const LagInput b = b_dynamic;
+    const LagMatrix p = lag_terminal_weight(a, b, q, r);
+    LagMatrix q5 = LagMatrix::Zero();
+    q5.topLeftCorner<3, 3>() = q;
+    const InputWeight s_matrix = r + b.transpose() * p * b;
+    const LagMatrix residual = a.transpose() * p * a -
+                               a.transpose() * p * b * s_matrix.llt().solve(b.transpose() * p * a) +
+                               q5 - p;
+    EXPECT_LT(residual.norm(), 1e-9 * std::max(1.0, p.norm()));
+    LagState x0;
+    x0 << err(rng), err(rng), err(rng), err(rng), err(rng);
+    MpcSolver mpc(q, r, kDt, RobotGeometry{}, lab_limits(), false, 1, 30, lag);
+    const MpcStep step = mpc.solve_lagged(x0, stages, p);
+    ASSERT_TRUE(step.converged);
+    const LagLqrSolution gain = lag_lqr.solve(stages[0].v_d, stages[0].theta_d);
+    const Input du = -gain.k_error * x0.head<3>() - gain.k_speed * x0.tail<2>();
+    EXPECT_NEAR(step.command.v, stages[0].v_d + du(0), 1e-8);
+    EXPECT_NEAR(step.command.omega, stages[0].omega_d + du(1), 1e-8);
+  }
+}
+
+// The 3-state and the 5-state calls do not mix: each answers not converged for the other.
+TEST(MpcWithTheModel, TheStateSizeMustMatch) {
+  const std::vector<MpcStage> stages(6, MpcStage{0.2, 0.0, 0.0});
+  MpcSolver kinematic(StateMatrix::Identity(), InputWeight::Identity(), kDt, RobotGeometry{},
+                      lab_limits(), true, 5, 30);
+  MpcSolver lagged(StateMatrix::Identity(), InputWeight::Identity(), kDt, RobotGeometry{},
+                   lab_limits(), true, 5, 30, 0.25);
+  EXPECT_FALSE(kinematic.solve_lagged(LagState::Zero(), stages, LagMatrix::Identity()).converged);
+  EXPECT_FALSE(
+      lagged.solve(State(State::Zero()), stages, StateMatrix(StateMatrix::Identity())).converged);
+  EXPECT_TRUE(lagged.solve_lagged(LagState::Zero(), stages, LagMatrix::Identity()).converged);
+  EXPECT_THROW(MpcSolver(StateMatrix::Identity(), InputWeight::Identity(), kDt, RobotGeometry{},
+                         lab_limits(), true, 5, 30, -0.1),
+               std::invalid_argument);
+  EXPECT_THROW(MpcSolver(StateMatrix::Identity(), InputWeight::Identity(), kDt, RobotGeometry{},
+                         lab_limits(), true, 5, 30, 1.5),
+               std::invalid_argument);
+}
+
+// The figure-8 on the lab motors, time-scaled to the wheels and aligned first, with the slow
+// robot's lag (0.25 s) and latency (0.15 s, three steps) and nothing else wrong: with the model
+// in its prediction MPC tracks to a small fraction of the blind MPC's error (the scorecard's
+// suite measured 12.0 against 89.9 mm). Every step converges or falls back to the model law,
+// a converged step carries the plan's path, and no wheel command is capped.
+TEST(MpcLaw, TheModelInThePredictionPays) {
+  auto run = [](bool with_model) {
+    RunConfig config = figure_eight_scenario();
+    config.constraints.enabled = true;
+    config.constraints.allocation = Allocation::kTurnFirst;
+    config.trajectory.time_scaling.mode = TimeScalingMode::kAuto;
+    config.trajectory.align = AlignConfig{};
+    config.control.law = ControlLaw::kMpc;
+    PlantConfig plant;
+    plant.motor_lag = {0.25, 0.25};
+    plant.latency = 0.15;
+    config.plant = plant;
+    if (with_model) config.control.model = ControlModel{0.25, 0.15};
+    Simulation simulation(config);
+    const std::vector<Frame> frames = run_to_end(simulation);
+    for (const Frame& frame : frames) {
+      if (!frame.mpc) continue;  // the align's turn in place is the follower's own
+      EXPECT_FALSE(frame.saturated);
+      if (!frame.mpc->fallback) {
+        EXPECT_GT(frame.mpc->path_points, 0);
+      }
+    }
+    return simulation.controller().metrics().mean_error_after_2s;
+  };
+  const double blind = run(false);
+  const double aware = run(true);
+  RecordProperty("blind_mm", std::to_string(1e3 * blind));
+  RecordProperty("aware_mm", std::to_string(1e3 * aware));
+  EXPECT_LT(aware, 0.25 * blind);
+}
+
+// A model of zero is no model: the kinematic MPC, frame for frame.
+TEST(MpcLaw, AZeroModelIsTheKinematicMpc) {
+  RunConfig config = slow_figure_eight(ControlLaw::kMpc);
+  Simulation plain(config);
+  config.control.model = ControlModel{0.0, 0.0};
+  Simulation zero(config);
+  const std::vector<Frame> a = run_to_end(plain);
+  const std::vector<Frame> b = run_to_end(zero);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].v, b[i].v);
+    EXPECT_EQ(a[i].omega, b[i].omega);
+  }
+}
+
+// The plan's path: at most kMaxPathPoints, every 4th stage and the last at horizon 20, and
+// with no lag the positions of the planned wheel speeds' arcs: straight ahead at V for equal
+// wheels.
+TEST(MpcPlanPath, DecimatesTheHorizonAlongThePlannedArcs) {
+  const RobotGeometry robot;
+  Eigen::VectorXd planned = Eigen::VectorXd::Constant(40, 8.0);  // [rad/s], both wheels
+  Frame::Mpc out;
+  mpc_plan_path(Pose{1.0, 2.0, 0.0}, WheelSpeeds{}, planned, kDt, robot, LagDiscretization{}, out);
+  ASSERT_EQ(out.path_points, 5);  // stages 4, 8, 12, 16, 20
+  for (int i = 0; i < out.path_points; ++i) {
+    const double travelled = 8.0 * robot.wheel_radius * kDt * 4.0 * (i + 1);  // [m]
+    EXPECT_NEAR(out.path[static_cast<std::size_t>(i)][0], 1.0 + travelled, 1e-6);
+    EXPECT_NEAR(out.path[static_cast<std::size_t>(i)][1], 2.0, 1e-6);
+  }
+  // Horizon 100: stride ceil(100 / 16) = 7, 14 points and the last.
+  mpc_plan_path(Pose{}, WheelSpeeds{}, Eigen::VectorXd::Constant(200, 1.0), kDt, robot,
+                LagDiscretization{}, out);
+  EXPECT_EQ(out.path_points, 15);
+  EXPECT_LE(out.path_points, Frame::Mpc::kMaxPathPoints);
+  // With the lag the wheels start at rest and the robot falls behind the lag-free plan.
+  Frame::Mpc lagged;
+  mpc_plan_path(Pose{}, WheelSpeeds{}, planned, kDt, robot, discretize_lag(0.25, kDt), lagged);
+  mpc_plan_path(Pose{}, WheelSpeeds{}, planned, kDt, robot, LagDiscretization{}, out);
+  EXPECT_LT(lagged.path[4][0], out.path[4][0]);
+  EXPECT_GT(lagged.path[4][0], 0.0);
+}
+
+}  // namespace
+}  // namespace ddrive

@@ -90,8 +90,8 @@ class MpcSolver {
   // With the lag in the model: the command for the landing state x_0 = [e_0; d_0] and the
   // stages k = 0..N (horizon() + 1 of them; stage N gives u_d[N] for c[N-1]), with the 5 x 5
   // terminal weight `p`. Never throws, never allocates. Not converged without the lag.
-  MpcStep solve(const LagState& x0, const std::vector<MpcStage>& stages,
-                const LagMatrix& p) noexcept;
+  MpcStep solve_lagged(const LagState& x0, const std::vector<MpcStage>& stages,
+                       const LagMatrix& p) noexcept;
 
   // Forgets the warm start (the next solve starts from z = 0, no active bound).
   void reset() noexcept { warm_ = false; }
@@ -111,7 +111,7 @@ class MpcSolver {
 
   StateMatrix q_;
   InputWeight r_;
-  double dt_;                 // [s]
+  double dt_;  // [s]
   bool lagged_ = false;
   double motor_lag_ = 0.0;    // [s]
   Eigen::MatrixXd lag_a_;     // A_5[k], 5 x 5

@@ -50,8 +50,8 @@ class ModelMpcLaw final : public FeedbackLaw {
   MpcSolver mpc_;
   StateMatrix q_;
   InputWeight r_;
-  double dt_;         // [s]
-  double motor_lag_;  // [s]
+  double dt_;          // [s]
+  double motor_lag_;   // [s]
   double lead_steps_;  // L / dt
   RobotGeometry robot_;
   Eigen::MatrixXd lag_a_;            // lag_model()'s A_5 at the last stage, sized once
