@@ -1802,7 +1802,10 @@ components:
             `mpc_fallback`; summary: `mpc_fallbacks`). On a path or a constant point it plans
             along the follower's reference ahead (the cross-track follower's path at its speed
             profile; a waypoint or point headed for stands still over the horizon). Refused
-            (422 at /control/law) with `lqr.integral`.
+            (422 at /control/law) with `lqr.integral`. With `model` the prediction has the
+            wheels' lag as states and starts where the command lands (after the commands in
+            flight), its terminal cost the lag model's DARE; fallback steps take the model's
+            lag- and latency-aware LQR law.
           enum: [lqr, mpc]
         horizon: {type: integer, minimum: 1, maximum: 100, description: '[steps] MPC''s prediction horizon, default 20'}
         max_iterations: {type: integer, minimum: 1, maximum: 100000, description: 'MPC''s QP iterations per step before it falls back to the LQR law, default 30'}
@@ -2001,6 +2004,11 @@ components:
         theta_true: {type: number, description: '[rad] the same, realistic plant only'}
         mpc_iterations: {type: integer, minimum: 0, description: 'under control.law mpc only: the step''s QP iterations'}
         mpc_fallback: {type: boolean, description: 'under control.law mpc only: the QP did not converge (or was not finite), so the LQR law with the configured allocation gave the command'}
+        mpc_path:
+          type: array
+          maxItems: 16
+          description: '[m] under control.law mpc only, JSON only (not in CSV), absent on a fallback step: the plan''s path for drawing, the positions the planned wheel speeds lead to (with control.model''s lag, from where the command lands), every 4th step of the horizon (every ceil(horizon / 16)-th beyond 64) and its last, to 0.1 mm'
+          items: {type: array, minItems: 2, maxItems: 2, items: {type: number}}
     StopReason:
       description: Why a run ended by itself; null while it runs and when it was stopped by request.
       enum: [duration, reached, fault, null]

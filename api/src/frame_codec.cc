@@ -1,5 +1,6 @@
 #include "ddrive/api/frame_codec.h"
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
@@ -132,6 +133,13 @@ constexpr std::array<std::string_view, 3> kJsonTrueKeys{R"(,"x_true":)", R"(,"y_
 constexpr std::array<std::string_view, 2> kMpcFields{"mpc_iterations", "mpc_fallback"};
 constexpr std::array<std::string_view, 2> kJsonMpcKeys{R"(,"mpc_iterations":)",
                                                        R"(,"mpc_fallback":)"};
+// The plan's path under MPC (JSON only): [[x, y], ...] [m] to 0.1 mm, at most
+// Frame::Mpc::kMaxPathPoints of them (room: 16 x 2 numbers of 12 characters and punctuation).
+constexpr std::string_view kMpcPathField = "mpc_path";
+
+double path_coordinate(float value) {
+  return std::round(static_cast<double>(value) * 1e4) / 1e4;
+}
 
 }  // namespace
 
@@ -158,6 +166,19 @@ void append_frame_json(std::string& out, const Frame& frame) {
     at = write_integer(at, frame.mpc->iterations);
     at = put(at, kJsonMpcKeys[1]);
     at = put(at, frame.mpc->fallback ? "true" : "false");
+    const int points = std::min(frame.mpc->path_points, Frame::Mpc::kMaxPathPoints);
+    if (points > 0) {
+      at = put(at, R"(,"mpc_path":[)");
+      for (int i = 0; i < points; ++i) {
+        const auto& point = frame.mpc->path[static_cast<std::size_t>(i)];
+        at = put(at, i > 0 ? ",[" : "[");
+        at = write_number(at, path_coordinate(point[0]));
+        *at++ = ',';
+        at = write_number(at, path_coordinate(point[1]));
+        *at++ = ']';
+      }
+      *at++ = ']';
+    }
   }
   *at++ = '}';
   out.append(buffer, at);
@@ -237,6 +258,22 @@ struct Scanner {
       }
       if (!eat(']')) return false;
     }
+    return eat(']');
+  }
+  // [[x, y], ...] of at most Frame::Mpc::kMaxPathPoints finite points.
+  bool path(Frame::Mpc& mpc) {
+    if (!eat('[')) return false;
+    mpc.path_points = 0;
+    if (eat(']')) return true;
+    do {
+      if (mpc.path_points >= Frame::Mpc::kMaxPathPoints) return false;
+      double x = 0.0;
+      double y = 0.0;
+      if (!eat('[') || !number(x) || !eat(',') || !number(y) || !eat(']')) return false;
+      if (!(std::abs(x) <= 1e9 && std::abs(y) <= 1e9)) return false;
+      mpc.path[static_cast<std::size_t>(mpc.path_points++)] = {static_cast<float>(x),
+                                                               static_cast<float>(y)};
+    } while (eat(','));
     return eat(']');
   }
   // Skips any one JSON value (an unknown key's), strings and nesting included.
@@ -373,6 +410,9 @@ std::optional<Frame> decode_frame_json(std::string_view text) noexcept {
           } else if (key == kMpcFields[1]) {
             ok = in.boolean(mpc.fallback);
             mpc_seen |= 2U;
+          } else if (key == kMpcPathField) {
+            ok = in.path(mpc);
+            mpc_seen |= 4U;
           } else {
             ok = in.skip_value();
           }
@@ -391,7 +431,7 @@ std::optional<Frame> decode_frame_json(std::string_view text) noexcept {
   } else if (true_seen != 0U) {
     return std::nullopt;
   }
-  if (mpc_seen == 3U) {
+  if (mpc_seen == 3U || mpc_seen == 7U) {
     frame.mpc = mpc;
   } else if (mpc_seen != 0U) {
     return std::nullopt;

@@ -95,6 +95,50 @@ TEST(FrameCodec, TheMpcFieldsFollowInJsonAndCsv) {
   EXPECT_EQ(frame_to_json(frame)["mpc_iterations"], 4);
 }
 
+// The plan's path is JSON only: [[x, y], ...] to 0.1 mm, read back to the same text; the CSV
+// row does not change. A path without the MPC fields, or longer than kMaxPathPoints, is refused.
+TEST(FrameCodec, TheMpcPathIsJsonOnly) {
+  Frame frame = sample_frame();
+  frame.mpc = Frame::Mpc{3, false};
+  std::string row_without;
+  append_frame_csv(row_without, frame);
+  frame.mpc->path_points = 3;
+  frame.mpc->path[0] = {1.23456f, -0.5f};
+  frame.mpc->path[1] = {1.3f, -0.45f};
+  frame.mpc->path[2] = {-1000.25f, 2.0f};
+  const nlohmann::json json = frame_to_json(frame);
+  ASSERT_TRUE(json.contains("mpc_path"));
+  ASSERT_EQ(json["mpc_path"].size(), 3U);
+  EXPECT_DOUBLE_EQ(json["mpc_path"][0][0].get<double>(), 1.2346);  // 0.1 mm
+  EXPECT_DOUBLE_EQ(json["mpc_path"][0][1].get<double>(), -0.5);
+  EXPECT_DOUBLE_EQ(json["mpc_path"][2][0].get<double>(), -1000.25);
+  std::string row;
+  append_frame_csv(row, frame);
+  EXPECT_EQ(row, row_without);
+  std::string text;
+  append_frame_json(text, frame);
+  const std::optional<Frame> back = decode_frame_json(text);
+  ASSERT_TRUE(back.has_value() && back->mpc.has_value());
+  EXPECT_EQ(back->mpc->path_points, 3);
+  std::string again;
+  append_frame_json(again, *back);
+  EXPECT_EQ(again, text);
+  // Without a path (a fallback step) no key at all.
+  frame.mpc->path_points = 0;
+  EXPECT_FALSE(frame_to_json(frame).contains("mpc_path"));
+  // Refused: a path without mpc_iterations and mpc_fallback, 17 points, a point of 3 numbers.
+  nlohmann::json bad = json;
+  bad.erase("mpc_iterations");
+  bad.erase("mpc_fallback");
+  EXPECT_FALSE(decode_frame_json(bad.dump()).has_value());
+  bad = json;
+  bad["mpc_path"] = nlohmann::json::array();
+  for (int i = 0; i < Frame::Mpc::kMaxPathPoints + 1; ++i) bad["mpc_path"].push_back({0.0, 0.0});
+  EXPECT_FALSE(decode_frame_json(bad.dump()).has_value());
+  bad["mpc_path"] = {{0.0, 0.0, 1.0}};
+  EXPECT_FALSE(decode_frame_json(bad.dump()).has_value());
+}
+
 // A record's frames are read back from their JSON: the same frame, bit for bit (the text
 // keeps the shortest digits that round-trip), so its CSV row is the same too.
 TEST(FrameCodec, JsonReadsBackTheSameFrame) {

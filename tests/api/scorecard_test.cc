@@ -259,12 +259,20 @@ TEST(Scorecard, TheStandardSuiteRunsTheReportsScenariosAndTheLabRobot) {
   // The model variants believe the slow lab robot's lag and latency: right, 30 % low, high.
   const std::pair<double, double> beliefs[] = {{0.25, 0.15}, {0.175, 0.105}, {0.325, 0.195}};
   for (std::size_t b = 0; b < 3; ++b) {
-    const RunConfig model = suite.config(0, suite.variants.size() - 3 + b, 0);
+    const RunConfig model = suite.config(0, 13 + b, 0);
     ASSERT_TRUE(model.control.model.has_value());
     EXPECT_DOUBLE_EQ(model.control.model->motor_lag, beliefs[b].first);
     EXPECT_DOUBLE_EQ(model.control.model->latency, beliefs[b].second);
     EXPECT_TRUE(model.integral.has_value());
   }
+  // MPC with the model: the MPC row's options and the right belief, no integrals.
+  const RunConfig mpc_model = suite.config(0, 16, 0);
+  EXPECT_EQ(mpc_model.control.law, ControlLaw::kMpc);
+  EXPECT_EQ(mpc_model.trajectory.time_scaling.mode, TimeScalingMode::kAuto);
+  ASSERT_TRUE(mpc_model.control.model.has_value());
+  EXPECT_DOUBLE_EQ(mpc_model.control.model->motor_lag, 0.25);
+  EXPECT_DOUBLE_EQ(mpc_model.control.model->latency, 0.15);
+  EXPECT_FALSE(mpc_model.integral.has_value());
 }
 
 }  // namespace

@@ -17,13 +17,15 @@ std::span<const std::string_view> frame_fields();
 
 // Appends one frame as a compact JSON object (no allocation beyond `out`'s growth). The
 // gain is "k": [[k11, k12, k13], [k21, k22, k23]]; "x_true", "y_true", "theta_true" follow
-// when the frame has a true pose, then "mpc_iterations" and "mpc_fallback" under the MPC law.
+// when the frame has a true pose, then "mpc_iterations" and "mpc_fallback" under the MPC law,
+// and "mpc_path": [[x, y], ...] (to 0.1 mm) when the step's plan has a path.
 void append_frame_json(std::string& out, const Frame& frame);
 nlohmann::json frame_to_json(const Frame& frame);
 
 // Reads back a frame that append_frame_json() wrote (any key order, any whitespace; keys it
 // does not know are skipped): every field of the frame must be there, "x_true", "y_true" and
-// "theta_true" together or not at all, "mpc_iterations" and "mpc_fallback" likewise. Returns
+// "theta_true" together or not at all, "mpc_iterations" and "mpc_fallback" likewise, and
+// "mpc_path" (at most Frame::Mpc::kMaxPathPoints points) only with them. Returns
 // nothing for anything else. Allocates nothing: a stored run's frames are read at about the speed
 // they were written.
 std::optional<Frame> decode_frame_json(std::string_view text) noexcept;
