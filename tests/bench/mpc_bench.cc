@@ -15,7 +15,7 @@ namespace {
 
 // The figure-8 slowed to x = sin 0.3t, y = 0.5 sin 0.6t on the lab motors (saturated at
 // times under the LQR law), 1.5 rad off at the start so that the limits bind early.
-RunConfig figure_eight(ControlLaw law, int horizon) {
+RunConfig figure_eight(ControlLaw law, int horizon, bool model = false) {
   RunConfig config = figure_eight_scenario();
   config.trajectory.x = {Curve::kSin, 1.0, 0.3};
   config.trajectory.y = {Curve::kSin, 0.5, 0.6};
@@ -24,11 +24,20 @@ RunConfig figure_eight(ControlLaw law, int horizon) {
   config.constraints.allocation = Allocation::kTurnFirst;
   config.control.law = law;
   config.control.horizon = horizon;
+  if (model) {
+    // The slow robot (lag 0.25 s, latency 0.15 s), believed exactly: the lag's two states
+    // in the prediction (x = [e; d], 5N rows), the commands in flight, the 5-state DARE's P.
+    PlantConfig plant;
+    plant.motor_lag = {0.25, 0.25};
+    plant.latency = 0.15;
+    config.plant = plant;
+    config.control.model = ControlModel{0.25, 0.15};
+  }
   return config;
 }
 
-void per_step(benchmark::State& state, ControlLaw law) {
-  const RunConfig config = figure_eight(law, static_cast<int>(state.range(0)));
+void per_step(benchmark::State& state, ControlLaw law, bool model = false) {
+  const RunConfig config = figure_eight(law, static_cast<int>(state.range(0)), model);
   std::vector<double> times;  // [s] per step
   long fallbacks = 0;
   for (auto _ : state) {
@@ -56,6 +65,11 @@ void BM_StepMpc(benchmark::State& state) { per_step(state, ControlLaw::kMpc); }
 void BM_StepLqrPeer(benchmark::State& state) { per_step(state, ControlLaw::kLqr); }
 BENCHMARK(BM_StepMpc)->Arg(1)->Arg(10)->Arg(20)->Arg(50)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StepLqrPeer)->Arg(20)->Unit(benchmark::kMillisecond);
+// With control.model, beside the model law (the lag-aware LQR) on the same slow plant.
+void BM_StepMpcModel(benchmark::State& state) { per_step(state, ControlLaw::kMpc, true); }
+void BM_StepModelLawPeer(benchmark::State& state) { per_step(state, ControlLaw::kLqr, true); }
+BENCHMARK(BM_StepMpcModel)->Arg(20)->Arg(50)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StepModelLawPeer)->Arg(20)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace ddrive

@@ -276,17 +276,20 @@ export class FieldView {
     // The poses now, and where they go.
     let robot;
     let desired = null;
+    let plan = null;
     if (n > 0) {
       const i = n - 1;
       const c = store.cols;
       robot = [c.x[i], c.y[i], c.theta[i]];
       desired = [c.x_ref[i], c.y_ref[i], c.theta_ref[i]];
+      plan = store.mpcPath ? store.mpcPath(i) : null;
     } else {
       const p = this.scene.pose;
       robot = [p.x, p.y, p.theta];
     }
     const poseRects = [this.robotRect(robot[0], robot[1])];
     if (desired) poseRects.push(this.desiredRect(desired[0], desired[1]));
+    if (plan) poseRects.push(this.planRect(robot, plan));
     // Run B at the same instant, shifted by its offset; the instant a time plot points at.
     const tShown = n > 0 ? store.value('t', n - 1) : 0;
     const b = this.overlay ? this.poseAt(this.overlay.store, tShown - this.overlay.offset) : null;
@@ -308,6 +311,7 @@ export class FieldView {
     if (ghost) this.drawRobot(...ghost, ROBOT_GHOST);
     if (b) this.drawRobot(...b, ROBOT_B);
     if (desired) this.drawDesired(...desired);
+    if (plan) this.drawPlan(robot, plan);
     this.drawRobot(...robot, ROBOT_A);
     this.dirty = false;
   }
@@ -344,6 +348,37 @@ export class FieldView {
     const r = this.scene.robot.wheel_radius * this.view.s;
     const reach = Math.max(Math.max(1.6 * R, 14) + 6, Math.hypot(Math.max(R, r), R) + 0.3 * R + 2) + 3;
     return square(this.px(x), this.py(y), reach);
+  }
+
+  // What drawPlan covers: the robot's position and the plan's points [CSS px], with a margin.
+  planRect(robot, plan) {
+    let x0 = this.px(robot[0]);
+    let x1 = x0;
+    let y0 = this.py(robot[1]);
+    let y1 = y0;
+    for (const [x, y] of plan) {
+      const X = this.px(x);
+      const Y = this.py(y);
+      x0 = Math.min(x0, X); x1 = Math.max(x1, X);
+      y0 = Math.min(y0, Y); y1 = Math.max(y1, Y);
+    }
+    return { x0: x0 - 4, y0: y0 - 4, x1: x1 + 4, y1: y1 + 4 };
+  }
+
+  // MPC's predicted path over its horizon: a dashed line from the robot through the plan's
+  // points (the frame's mpc_path).
+  drawPlan(robot, plan) {
+    const ctx = this.ctx;
+    ctx.save();
+    ctx.strokeStyle = COLORS.robot;
+    ctx.globalAlpha = 0.8;
+    ctx.lineWidth = 1.5;
+    ctx.setLineDash([4, 3]);
+    ctx.beginPath();
+    ctx.moveTo(this.px(robot[0]), this.py(robot[1]));
+    for (const [x, y] of plan) ctx.lineTo(this.px(x), this.py(y));
+    ctx.stroke();
+    ctx.restore();
   }
 
   desiredRect(x, y) {

@@ -185,6 +185,14 @@ export class ConfigForm {
     put($('f-lqi-cross'), integral?.q?.[1]);
     put($('f-lqi-limit'), integral?.limit);
     $('f-lqi-aw').value = integral?.anti_windup || 'conditional';
+    const control = isObject(c.control) ? c.control : {};
+    $('f-law').value = control.law || 'lqr';
+    put($('f-horizon'), control.horizon);
+    put($('f-max-iter'), control.max_iterations);
+    const model = isObject(control.model) ? control.model : null;
+    $('f-model').checked = !!model;
+    put($('f-model-lag'), model?.motor_lag);
+    put($('f-model-latency'), model?.latency);
     $('f-follower').value = c.path?.follower || 'heading';
     put($('f-path-margin'), c.path?.margin);
     put($('f-path-accel'), c.path?.max_accel);
@@ -207,7 +215,8 @@ export class ConfigForm {
     put($('f-seed'), plant?.seed);
     // The options in use show, the others fold.
     const used = (scaling.mode && scaling.mode !== 'none') || (c.constraints?.allocation && c.constraints.allocation !== 'clip')
-      || !!integral || !!align || (c.path?.follower && c.path.follower !== 'heading');
+      || !!integral || !!align || (c.path?.follower && c.path.follower !== 'heading')
+      || (control.law && control.law !== 'lqr') || !!model;
     $('options-details').open = !!used;
     $('plant-details').open = !!plant;
     this.syncOptions();
@@ -245,6 +254,22 @@ export class ConfigForm {
       c.lqr.integral = integral;
     }
 
+    // control: left out while it is the report's LQR with nothing set.
+    const control = isObject(c.control) ? { ...c.control } : {};
+    const law = $('f-law').value;
+    if (law !== 'lqr' || 'law' in control) control.law = law;
+    setNum(control, 'horizon', $('f-horizon'));
+    setNum(control, 'max_iterations', $('f-max-iter'));
+    if ($('f-model').checked) {
+      const model = {};
+      setNum(model, 'motor_lag', $('f-model-lag'));
+      setNum(model, 'latency', $('f-model-latency'));
+      control.model = model;
+    } else {
+      delete control.model;
+    }
+    if (Object.keys(control).length) c.control = control; else delete c.control;
+
     const follower = $('f-follower').value;
     if (follower !== 'heading' || 'follower' in c.path) c.path.follower = follower; else delete c.path.follower;
     setNum(c.path, 'margin', $('f-path-margin'));
@@ -273,6 +298,8 @@ export class ConfigForm {
   syncOptions() {
     $('align-fields').hidden = !$('f-align').checked;
     $('lqi-fields').hidden = !$('f-lqi').checked;
+    $('mpc-fields').hidden = $('f-law').value !== 'mpc';
+    $('model-fields').hidden = !$('f-model').checked;
     $('plant-fields').hidden = !$('f-plant').checked;
   }
 

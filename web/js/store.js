@@ -25,6 +25,7 @@ export class FrameStore {
     this.errorSum = 0;
     this.errorMax = 0;
     this.maxWaypoint = -1;
+    this.paths = [];  // MPC's plan per frame, [[x, y], ...] (frame.mpc_path), where it has one
     this.version += 1;
     this.grow(1024);
   }
@@ -57,6 +58,7 @@ export class FrameStore {
     } else {
       for (const name of GAIN) c[name][i] = Number(frame[name] ?? 0);
     }
+    if (Array.isArray(frame.mpc_path) && frame.mpc_path.length) this.paths[i] = frame.mpc_path;
     this.length = i + 1;
     if (frame.saturated) this.saturatedCount += 1;
     const e = c.error[i];
@@ -64,6 +66,9 @@ export class FrameStore {
     if (e > this.errorMax) this.errorMax = e;
     if (c.waypoint[i] > this.maxWaypoint) this.maxWaypoint = c.waypoint[i];
   }
+
+  // MPC's predicted path at frame i, [[x, y], ...] [m], or null (no MPC, a fallback step).
+  mpcPath(i) { return this.paths[i] || null; }
 
   // A view of one column over the first n frames (all by default).
   col(name, n = this.length) { return this.cols[name].subarray(0, n); }
