@@ -137,9 +137,7 @@ constexpr std::array<std::string_view, 2> kJsonMpcKeys{R"(,"mpc_iterations":)",
 // Frame::Mpc::kMaxPathPoints of them (room: 16 x 2 numbers of 12 characters and punctuation).
 constexpr std::string_view kMpcPathField = "mpc_path";
 
-double path_coordinate(float value) {
-  return std::round(static_cast<double>(value) * 1e4) / 1e4;
-}
+double path_coordinate(float value) { return std::round(static_cast<double>(value) * 1e4) / 1e4; }
 
 }  // namespace
 

@@ -225,7 +225,8 @@ TEST(Scorecard, TheStandardSuiteRunsTheReportsScenariosAndTheLabRobot) {
   // the followers were not tuned on (two entered from off the path, a zigzag with expensive
   // turns)
   EXPECT_EQ(suite.scenarios.size(), 25u);
-  EXPECT_EQ(suite.variants.size(), 17u);  // 11 LQR variants, 2 of MPC, 3 with the model, MPC with it
+  // 11 LQR variants, 2 of MPC, 3 with the model, MPC with the model.
+  EXPECT_EQ(suite.variants.size(), 17u);
   EXPECT_EQ(suite.seeds.size(), 3u);
   EXPECT_EQ(suite.variants.front().name, "report LQR");
   // The baseline row of the figure-8 on the ideal plant is the report's Fig. 2 run.
