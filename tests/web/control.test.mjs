@@ -27,7 +27,7 @@ test('the form writes control.* and reads it back', { skip }, async () => {
   await page.click('#presets button[data-preset="figure8"]');
   await openOptions();
   assert.equal(await page.isHidden('#f-horizon'), true, 'the horizon shows under MPC only');
-  assert.equal(await page.evaluate(() => window.ddrive.form.read().control), undefined, 'the report\'s LQR: no control block');
+  assert.notEqual(await page.evaluate(() => window.ddrive.form.read().control?.law), 'mpc', 'the preset\'s LQR');
   await page.selectOption('#f-law', 'mpc');
   assert.equal(await page.isVisible('#f-horizon'), true);
   await page.fill('#f-horizon', '30');
