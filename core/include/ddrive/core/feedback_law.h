@@ -126,7 +126,8 @@ class LqiLaw final : public FeedbackLaw {
 // ahead (LawInput::ahead, steps 1..N-1 after the step's own), each with its direction of travel
 // chosen against the one before it as the robot would meet it; the terminal weight is the
 // DARE's P at the last stage. A step whose QP does not converge takes the LQR law's command.
-// `report` is the LQR solution at the step's own reference either way.
+// `report` is the LQR solution at the step's own reference either way; a converged step's
+// mpc_report() has the plan's path from the measured pose (mpc_plan_path(), no lag).
 class MpcLaw final : public FeedbackLaw {
  public:
   // @throws std::invalid_argument as LqrSolver's and MpcSolver's constructors.
