@@ -39,17 +39,24 @@ RunConfig figure_eight(ControlLaw law, int horizon, bool model = false) {
 void per_step(benchmark::State& state, ControlLaw law, bool model = false) {
   const RunConfig config = figure_eight(law, static_cast<int>(state.range(0)), model);
   std::vector<double> times;  // [s] per step
+  // [s], each step of the run its fastest over the iterations: what is left of a step when the
+  // scheduler's preemptions on a loaded machine (ms each, whichever step they hit) are not.
+  std::vector<double> best;
   long fallbacks = 0;
   for (auto _ : state) {
     Controller controller(config);
     SimulatedPlant plant(controller.config());
-    for (;;) {
+    for (std::size_t k = 0;; ++k) {
       double elapsed = 0.0;
       if (!step_simulation(controller, plant, &elapsed)) break;
       times.push_back(elapsed);
+      if (k >= best.size()) best.push_back(elapsed);
+      best[k] = std::min(best[k], elapsed);
     }
     fallbacks += controller.metrics().mpc_fallbacks;
   }
+  std::sort(best.begin(), best.end());
+  state.counters["best_p99_us"] = best.empty() ? 0.0 : 1e6 * best[(best.size() - 1) * 99 / 100];
   std::sort(times.begin(), times.end());
   double sum = 0.0;
   for (double t : times) sum += t;
