@@ -631,7 +631,7 @@ paths:
         patch merged into the scenario's config by RFC 7396, a seed set at `/plant/seed` of a
         realistic scenario), on the server's worker thread, off the I/O threads. A bad suite
         gives 422 naming the field inside the suite (`/variants/1/patch/lqr/q`); more than 64
-        scenarios, 16 variants, 16 seeds or 10^6 control steps in all give 413 naming the
+        scenarios, 24 variants, 16 seeds or 10^6 control steps in all give 413 naming the
         limit. For a progress bar, use `/api/v1/compare/jobs`.
       requestBody:
         required: true
@@ -1844,7 +1844,10 @@ components:
             `mpc_fallback`; summary: `mpc_fallbacks`). On a path or a constant point it plans
             along the follower's reference ahead (the cross-track follower's path at its speed
             profile; a waypoint or point headed for stands still over the horizon). Refused
-            (422 at /control/law) with `lqr.integral`.
+            (422 at /control/law) with `lqr.integral`. With `model` the prediction has the
+            wheels' lag as states and starts where the command lands (after the commands in
+            flight), its terminal cost the lag model's DARE; fallback steps take the model's
+            lag- and latency-aware LQR law.
           enum: [lqr, mpc]
         horizon: {type: integer, minimum: 1, maximum: 100, description: '[steps] MPC''s prediction horizon, default 20'}
         max_iterations: {type: integer, minimum: 1, maximum: 100000, description: 'MPC''s QP iterations per step before it falls back to the LQR law, default 30'}
@@ -2043,6 +2046,11 @@ components:
         theta_true: {type: number, description: '[rad] the same, realistic plant only'}
         mpc_iterations: {type: integer, minimum: 0, description: 'under control.law mpc only: the step''s QP iterations'}
         mpc_fallback: {type: boolean, description: 'under control.law mpc only: the QP did not converge (or was not finite), so the LQR law with the configured allocation gave the command'}
+        mpc_path:
+          type: array
+          maxItems: 16
+          description: '[m] under control.law mpc only, JSON only (not in CSV), absent on a fallback step: the plan''s path for drawing, the positions the planned wheel speeds lead to (with control.model''s lag, from where the command lands), every 4th step of the horizon (every ceil(horizon / 16)-th beyond 64) and its last, to 0.1 mm'
+          items: {type: array, minItems: 2, maxItems: 2, items: {type: number}}
     StopReason:
       description: Why a run ended by itself; null while it runs and when it was stopped by request.
       enum: [duration, reached, fault, null]
@@ -2669,7 +2677,7 @@ components:
           type: array
           description: 'JSON merge patches of each scenario''s config (default: one, "as given")'
           minItems: 1
-          maxItems: 16
+          maxItems: 24
           items:
             type: object
             additionalProperties: false

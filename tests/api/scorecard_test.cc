@@ -225,7 +225,8 @@ TEST(Scorecard, TheStandardSuiteRunsTheReportsScenariosAndTheLabRobot) {
   // the followers were not tuned on (two entered from off the path, a zigzag with expensive
   // turns)
   EXPECT_EQ(suite.scenarios.size(), 25u);
-  EXPECT_EQ(suite.variants.size(), 16u);  // 11 LQR variants, 2 of MPC, 3 with the model
+  // 11 LQR variants, 2 of MPC, 3 with the model, MPC with the model.
+  EXPECT_EQ(suite.variants.size(), 17u);
   EXPECT_EQ(suite.seeds.size(), 3u);
   EXPECT_EQ(suite.variants.front().name, "report LQR");
   // The baseline row of the figure-8 on the ideal plant is the report's Fig. 2 run.
@@ -259,12 +260,20 @@ TEST(Scorecard, TheStandardSuiteRunsTheReportsScenariosAndTheLabRobot) {
   // The model variants believe the slow lab robot's lag and latency: right, 30 % low, high.
   const std::pair<double, double> beliefs[] = {{0.25, 0.15}, {0.175, 0.105}, {0.325, 0.195}};
   for (std::size_t b = 0; b < 3; ++b) {
-    const RunConfig model = suite.config(0, suite.variants.size() - 3 + b, 0);
+    const RunConfig model = suite.config(0, 13 + b, 0);
     ASSERT_TRUE(model.control.model.has_value());
     EXPECT_DOUBLE_EQ(model.control.model->motor_lag, beliefs[b].first);
     EXPECT_DOUBLE_EQ(model.control.model->latency, beliefs[b].second);
     EXPECT_TRUE(model.integral.has_value());
   }
+  // MPC with the model: the MPC row's options and the right belief, no integrals.
+  const RunConfig mpc_model = suite.config(0, 16, 0);
+  EXPECT_EQ(mpc_model.control.law, ControlLaw::kMpc);
+  EXPECT_EQ(mpc_model.trajectory.time_scaling.mode, TimeScalingMode::kAuto);
+  ASSERT_TRUE(mpc_model.control.model.has_value());
+  EXPECT_DOUBLE_EQ(mpc_model.control.model->motor_lag, 0.25);
+  EXPECT_DOUBLE_EQ(mpc_model.control.model->latency, 0.15);
+  EXPECT_FALSE(mpc_model.integral.has_value());
 }
 
 }  // namespace

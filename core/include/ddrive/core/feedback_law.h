@@ -126,7 +126,8 @@ class LqiLaw final : public FeedbackLaw {
 // ahead (LawInput::ahead, steps 1..N-1 after the step's own), each with its direction of travel
 // chosen against the one before it as the robot would meet it; the terminal weight is the
 // DARE's P at the last stage. A step whose QP does not converge takes the LQR law's command.
-// `report` is the LQR solution at the step's own reference either way.
+// `report` is the LQR solution at the step's own reference either way; a converged step's
+// mpc_report() has the plan's path from the measured pose (mpc_plan_path(), no lag).
 class MpcLaw final : public FeedbackLaw {
  public:
   // @throws std::invalid_argument as LqrSolver's and MpcSolver's constructors.
@@ -138,6 +139,8 @@ class MpcLaw final : public FeedbackLaw {
 
  private:
   LqrSolver solver_;
+  double dt_;  // [s]
+  RobotGeometry robot_;
   MpcSolver mpc_;
   std::vector<MpcStage> stages_;  // the horizon's reference, directions chosen
   std::optional<Frame::Mpc> report_;
@@ -152,11 +155,11 @@ enum class FollowerKind {
 };
 
 // The law a config asks for, for a follower of `kind`, with the config's Q, R and dt:
+//   - control.law "mpc" with control.model (not zero): ModelMpcLaw (mpc_model_law.h);
 //   - control.model (not zero): ModelLaw, with integral action when lqr.integral is given;
 //   - control.law "mpc": MpcLaw, for every follower: its horizon is the follower's
 //     LawInput::ahead (the cross-track follower's path ahead at its speed profile; a waypoint
-//     or point headed for stands still over it); validate() refuses MPC with lqr.integral and
-//     with control.model;
+//     or point headed for stands still over it); validate() refuses MPC with lqr.integral;
 //   - lqr.integral: LqiLaw;
 //   - else the report's LQR.
 // @throws std::invalid_argument for weights the law's solver rejects.
