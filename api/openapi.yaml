@@ -2048,8 +2048,8 @@ components:
         mpc_fallback: {type: boolean, description: 'under control.law mpc only: the QP did not converge (or was not finite), so the LQR law with the configured allocation gave the command'}
         mpc_path:
           type: array
-          maxItems: 16
-          description: '[m] under control.law mpc only, JSON only (not in CSV), absent on a fallback step: the plan''s path for drawing, the positions the planned wheel speeds lead to (with control.model''s lag, from where the command lands), every 4th step of the horizon (every ceil(horizon / 16)-th beyond 64) and its last, to 0.1 mm'
+          maxItems: 8
+          description: '[m] under control.law mpc only, JSON only (not in CSV), absent on a fallback step: the plan''s path for drawing, the positions the planned wheel speeds lead to (with control.model''s lag, from where the command lands), every 4th step of the horizon (every ceil(horizon / 8)-th beyond 32) and its last, to 0.1 mm'
           items: {type: array, minItems: 2, maxItems: 2, items: {type: number}}
     StopReason:
       description: Why a run ended by itself; null while it runs and when it was stopped by request.

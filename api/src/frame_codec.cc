@@ -134,7 +134,7 @@ constexpr std::array<std::string_view, 2> kMpcFields{"mpc_iterations", "mpc_fall
 constexpr std::array<std::string_view, 2> kJsonMpcKeys{R"(,"mpc_iterations":)",
                                                        R"(,"mpc_fallback":)"};
 // The plan's path under MPC (JSON only): [[x, y], ...] [m] to 0.1 mm, at most
-// Frame::Mpc::kMaxPathPoints of them (room: 16 x 2 numbers of 12 characters and punctuation).
+// Frame::Mpc::kMaxPathPoints of them (room: 8 x 2 numbers of 12 characters and punctuation).
 constexpr std::string_view kMpcPathField = "mpc_path";
 
 double path_coordinate(float value) { return std::round(static_cast<double>(value) * 1e4) / 1e4; }

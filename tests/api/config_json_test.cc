@@ -112,7 +112,7 @@ TEST(ConfigJson, NamesNonFiniteNumbers) {
 TEST(ConfigJson, NamesOutOfRangeValues) {
   EXPECT_EQ(rejected_pointer(with("/dt", 0.0001)), "/dt");
   EXPECT_EQ(rejected_pointer(with("/dt", 1.5)), "/dt");
-  EXPECT_EQ(rejected_pointer(with("/duration", 3601)), "/duration");
+  EXPECT_EQ(rejected_pointer(with("/duration", 86401)), "/duration");
   EXPECT_EQ(rejected_pointer(with("/initial_pose/theta", 4)), "/initial_pose/theta");
   EXPECT_EQ(rejected_pointer(with("/tolerance", -0.05)), "/tolerance");
   EXPECT_EQ(rejected_pointer(with("/lqr/q", json::parse("[1, 0, 1]"))), "/lqr/q");

@@ -457,10 +457,10 @@ TEST(MpcPlanPath, DecimatesTheHorizonAlongThePlannedArcs) {
     EXPECT_NEAR(out.path[static_cast<std::size_t>(i)][0], 1.0 + travelled, 1e-6);
     EXPECT_NEAR(out.path[static_cast<std::size_t>(i)][1], 2.0, 1e-6);
   }
-  // Horizon 100: stride ceil(100 / 16) = 7, 14 points and the last.
+  // Horizon 100: stride ceil(100 / 8) = 13, stages 13, 26, ..., 91 (7 points) and the last.
   mpc_plan_path(Pose{}, WheelSpeeds{}, Eigen::VectorXd::Constant(200, 1.0), kDt, robot,
                 LagDiscretization{}, out);
-  EXPECT_EQ(out.path_points, 15);
+  EXPECT_EQ(out.path_points, 8);
   EXPECT_LE(out.path_points, Frame::Mpc::kMaxPathPoints);
   // With the lag the wheels start at rest and the robot falls behind the lag-free plan.
   Frame::Mpc lagged;

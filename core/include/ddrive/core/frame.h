@@ -42,7 +42,7 @@ struct Frame {
   // its bound or its answer was not finite, so that the LQR law (with the configured
   // allocation) gave the command: mpc_iterations, mpc_fallback.
   struct Mpc {
-    static constexpr int kMaxPathPoints = 16;
+    static constexpr int kMaxPathPoints = 8;  // 64 B in every frame kept in a window
     int iterations = 0;
     bool fallback = false;
     // The plan's path ahead, for drawing: the positions [m] the planned wheel speeds lead to
