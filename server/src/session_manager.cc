@@ -54,6 +54,7 @@ std::shared_ptr<TrackingSession> SessionManager::require(std::string_view id) {
 
 api::SessionSnapshot SessionManager::create(const RunConfig& config) {
   std::string id;
+  double phase = 0.0;
   {
     std::lock_guard lock(mutex_);
     if (stopped_) throw ApiError(503, "the server is shutting down");
@@ -68,6 +69,7 @@ api::SessionSnapshot SessionManager::create(const RunConfig& config) {
       std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(ids_()));
       id = buffer;
     } while (by_id_.contains(id));
+    phase = phase_of(created_++);
   }
   asio::io_context* context = &io_;
   {
@@ -80,7 +82,7 @@ api::SessionSnapshot SessionManager::create(const RunConfig& config) {
       std::max(1L, std::lround(limits_.history_window / std::max(config.dt, 1e-6)));
   auto session = std::make_shared<TrackingSession>(
       *context, id, config, std::make_unique<SimulatedPlant>(config), *this,
-      limits_.max_session_steps, run_sink_, window_steps);
+      limits_.max_session_steps, run_sink_, window_steps, phase);
   api::SessionSnapshot snapshot = session->snapshot(true);
   {
     std::lock_guard lock(mutex_);
@@ -96,6 +98,14 @@ api::SessionSnapshot SessionManager::create(const RunConfig& config) {
   api::append_created_message(message, snapshot);
   fleet_.broadcast(std::make_shared<const std::string>(std::move(message)), false);
   return snapshot;
+}
+
+double SessionManager::phase_of(std::uint64_t k) {
+  // 1 / golden ratio in 0.64 fixed point: k times it wraps modulo 2^64 exactly, so the
+  // phase of the billionth session is as exact as the first's.
+  constexpr std::uint64_t kInverseGolden = 0x9E3779B97F4A7C15ULL;
+  // Its top 53 bits: a double's mantissa, so the phase stays below 1.
+  return static_cast<double>((k * kInverseGolden) >> 11) * 0x1p-53;
 }
 
 std::vector<api::SessionSnapshot> SessionManager::list() {

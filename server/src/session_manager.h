@@ -13,6 +13,7 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -75,6 +76,12 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
   // Stops every session and closes every stream with `close_code`; the tick ends.
   void shutdown(std::uint16_t close_code);
 
+  // The timer phase of the k-th session created, in [0, 1) of its period: k times the golden
+  // ratio's fraction, modulo 1. The first n sessions get phases whose gaps are below
+  // golden^2 / n = 2.62 / n (the three-gap theorem), so a fleet created at once steps spread
+  // evenly over the period whatever its size.
+  static double phase_of(std::uint64_t k);
+
   long steps_total() const { return steps_total_.total(); }
   double steps_per_second() const { return steps_per_second_.load(); }
 
@@ -101,6 +108,7 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
   };
   std::unordered_map<std::string, std::shared_ptr<TrackingSession>, IdHash, std::equal_to<>> by_id_;
   std::mt19937_64 ids_;
+  std::uint64_t created_ = 0;  // sessions created so far: the next one's phase
   PlantFactory plant_factory_;
   std::shared_ptr<SessionObserver> observer_;
   RunSink* run_sink_ = nullptr;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <boost/asio/post.hpp>
+#include <cmath>
 
 #include "ddrive/api/config_json.h"
 #include "ddrive/api/frame_codec.h"
@@ -42,13 +43,14 @@ void check_steps(const RunConfig& config, long max_steps) {
 
 TrackingSession::TrackingSession(asio::io_context& io, std::string id, const RunConfig& config,
                                  std::unique_ptr<Plant> plant, SessionEvents& events,
-                                 long max_steps, RunSink* sink, long window_steps)
+                                 long max_steps, RunSink* sink, long window_steps, double phase)
     : io_(io),
       executor_(io.get_executor()),
       timer_(executor_),
       id_(std::move(id)),
       events_(events),
       max_steps_(max_steps),
+      phase_(phase - std::floor(phase)),
       config_(config),
       plant_(std::move(plant)),
       sink_(sink),
@@ -403,8 +405,20 @@ void TrackingSession::shutdown(std::uint16_t close_code, bool deleted) {
 
 void TrackingSession::start_loop_locked() {
   ++generation_;
-  anchor_time_ = Clock::now();
+  const Clock::time_point now = Clock::now();
+  anchor_time_ = now;
   anchor_step_ = steps_locked();
+  const Clock::duration period = period_locked();
+  if (!rate_.is_max() && period > Clock::duration::zero()) {
+    // The first step waits for the session's phase (at most one period): sessions started
+    // together, by a script or a fleet, then step spread over the period, not in a burst
+    // that makes the last of them late by the burst's length.
+    const auto offset =
+        std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period) * phase_);
+    anchor_time_ =
+        Clock::time_point(((now.time_since_epoch() - offset) / period) * period + offset);
+    if (anchor_time_ < now) anchor_time_ += period;
+  }
   asio::post(executor_,
              [self = shared_from_this(), generation = generation_] { self->run(generation); });
 }
@@ -475,17 +489,12 @@ void TrackingSession::run(std::uint64_t generation) {
     }
     return;
   }
-  step_locked();
-  if (generation != generation_) return;
-  const long next = steps_locked() - anchor_step_;
-  const Clock::duration period = period_locked();
-  auto deadline = anchor_time_ + next * period;
-  if (period >= 5 * kTimerGrid) {
-    // On a grid, the timers of many sessions expire together and one wake-up of the thread
-    // serves them all; a step is then up to one grid late, never early, and never drifts.
-    const auto ticks = (deadline.time_since_epoch() + kTimerGrid - Clock::duration(1)) / kTimerGrid;
-    deadline = Clock::time_point(ticks * std::chrono::duration_cast<Clock::duration>(kTimerGrid));
+  // The first step waits for the anchor (the session's phase); a timer never fires early.
+  if (steps_locked() > anchor_step_ || Clock::now() >= anchor_time_) {
+    step_locked();
+    if (generation != generation_) return;
   }
+  const Clock::time_point deadline = deadline_locked(steps_locked() - anchor_step_);
   lock.unlock();
   timer_.expires_at(deadline);
   timer_.async_wait([self = shared_from_this(), generation](const boost::system::error_code& ec) {
@@ -494,5 +503,22 @@ void TrackingSession::run(std::uint64_t generation) {
 }
 
 void TrackingSession::on_timer(std::uint64_t generation) { run(generation); }
+
+TrackingSession::Clock::time_point TrackingSession::deadline_locked(long next) const {
+  const Clock::duration period = period_locked();
+  auto deadline = anchor_time_ + next * period;
+  if (period >= 5 * kTimerGrid) {
+    // On a grid, the timers of many sessions expire together and one wake-up of the thread
+    // serves them all; a step is then up to one grid late, never early, and never drifts.
+    const auto ticks = (deadline.time_since_epoch() + kTimerGrid - Clock::duration(1)) / kTimerGrid;
+    deadline = Clock::time_point(ticks * std::chrono::duration_cast<Clock::duration>(kTimerGrid));
+  }
+  return deadline;
+}
+
+std::chrono::steady_clock::time_point TrackingSession::next_step_at() {
+  std::lock_guard lock(mutex_);
+  return deadline_locked(steps_locked() - anchor_step_);
+}
 
 }  // namespace ddrive::server

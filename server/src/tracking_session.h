@@ -44,9 +44,12 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   // With a `sink`, each run is recorded as it goes and the session keeps at least its last
   // `window_steps` frames in memory (those not yet on disk too); older frames are read back
   // from the record. Without one (or with window_steps 0) it keeps every frame.
+  // `phase` in [0, 1): where in each period (Ts / rate) the run loop steps, as a fraction of
+  // the period from the steady clock's epoch. Sessions given spread phases step spread over
+  // the period instead of in one burst (SessionManager hands them out).
   TrackingSession(boost::asio::io_context& io, std::string id, const RunConfig& config,
                   std::unique_ptr<Plant> plant, SessionEvents& events, long max_steps,
-                  RunSink* sink = nullptr, long window_steps = 0);
+                  RunSink* sink = nullptr, long window_steps = 0, double phase = 0.0);
 
   const std::string& id() const { return id_; }
   // The context the run loop runs on: a stream client does best on the same one.
@@ -68,6 +71,8 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   std::vector<Frame> frames(long from, long to);
   // Frames held in memory (the window), for tests and /metrics.
   long frames_in_memory();
+  // When the run loop takes its next step (at a rate other than "max"; while running).
+  std::chrono::steady_clock::time_point next_step_at();
 
   // Adds a stream client and queues its hello (config and every frame so far) atomically
   // with respect to steps: the client sees every step exactly once.
@@ -102,6 +107,8 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   std::shared_ptr<const std::string> hello_locked();
   std::shared_ptr<const std::string> metrics_locked();
   Clock::duration period_locked() const;
+  // The deadline of the step `next` steps after the anchor's.
+  Clock::time_point deadline_locked(long next) const;
 
   // On the session's context (its one thread).
   void run(std::uint64_t generation);
@@ -116,6 +123,7 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   const std::string id_;
   SessionEvents& events_;
   const long max_steps_;
+  const double phase_;  // of the period, [0, 1)
 
   std::mutex mutex_;
   RunConfig config_;

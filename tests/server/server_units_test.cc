@@ -4,10 +4,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/steady_timer.hpp>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -315,6 +317,49 @@ TEST_F(Registry, AStepAllocatesOnlyTheHistorysBlocks) {
   ASSERT_TRUE(eventually([&] { return steps->counted() >= 0; }));
   EXPECT_GE(steps->counted(), 40);
   EXPECT_LE(steps->counted(), 45);
+}
+
+TEST(SessionPhase, TheFirstNSessionsLeaveNoGapAboveTwoPointSixTwoOverN) {
+  // The golden-ratio sequence's gaps after n points take at most three lengths, the largest
+  // below golden^2 / n = 2.618 / n; an even spread would be 1 / n.
+  std::vector<double> phases;
+  for (std::uint64_t k = 0; k < 2000; ++k) {
+    const double phase = SessionManager::phase_of(k);
+    ASSERT_GE(phase, 0.0);
+    ASSERT_LT(phase, 1.0);
+    phases.push_back(phase);
+    const std::size_t n = phases.size();
+    if (n != 2 && n != 10 && n != 100 && n != 1000 && n != 2000) continue;
+    std::vector<double> sorted = phases;
+    std::sort(sorted.begin(), sorted.end());
+    double widest = 1.0 - sorted.back() + sorted.front();  // the gap across the wrap
+    for (std::size_t i = 1; i < n; ++i) widest = std::max(widest, sorted[i] - sorted[i - 1]);
+    EXPECT_LT(widest, 2.618 / static_cast<double>(n)) << n << " sessions";
+  }
+}
+
+TEST_F(Registry, SessionsStartedTogetherStepSpreadOverThePeriod) {
+  // 100 sessions created and started in one burst at 1x (Ts 50 ms). Their timers wake on a
+  // 2 ms grid: 25 slots of the period. Spread phases put about 100 / 25 = 4 sessions in each
+  // slot (3 to 5 for the golden-ratio sequence); sessions anchored at their start instant
+  // would share one or two slots and step in one burst.
+  constexpr int kSessions = 100;
+  constexpr auto kPeriod = std::chrono::milliseconds(50);
+  constexpr auto kGrid = std::chrono::milliseconds(2);
+  RunConfig config;
+  config.duration = 600.0;
+  std::vector<std::string> ids;
+  for (int i = 0; i < kSessions; ++i) ids.push_back(manager_.create(config).id);
+  for (const std::string& id : ids) manager_.control(id, api::Command::kStart, api::Rate{1});
+  std::array<int, kPeriod / kGrid> slots{};
+  for (const std::string& id : ids) {
+    const auto offset = manager_.find(id)->next_step_at().time_since_epoch() % kPeriod;
+    ++slots[static_cast<std::size_t>(offset / kGrid)];
+  }
+  for (std::size_t slot = 0; slot < slots.size(); ++slot) {
+    EXPECT_GE(slots[slot], 2) << "slot " << slot;
+    EXPECT_LE(slots[slot], 6) << "slot " << slot;
+  }
 }
 
 TEST_F(Registry, PatchWhilePausedKeepsTheHistory) {
