@@ -4,6 +4,8 @@
 # (ddrive-bare-ws-server: the same frame bytes at the same rate, nothing else) under the same
 # load. Prints one JSON line per server and N, with "server":"ddrive" or "bare".
 # With BEFORE_SERVER=PATH, that ddrive-server binary (an older build) runs first as "before".
+# With FLEET=K, K fleet stream clients (FLEET_VIEW=map|full, map by default) watch ddrive's
+# 5 Hz summaries, their lateness reported too (the bare server has no fleet stream).
 # With ROUNDS=R, each N runs R rounds, the order of the servers rotating by one each round
 # (a machine that slows down or speeds up over a series then weighs on every server alike).
 # Usage: tests/bench/server/stream_bench.sh BUILD_DIR [DURATION_S] N...
@@ -16,10 +18,12 @@ trap 'rm -rf "$work"' EXIT
 token=streamtoken0123456789abcdef
 rounds=${ROUNDS:-1}
 load() {  # load NAME PORT PID N
+  fleet=""
+  [ "$1" = bare ] || fleet="--fleet-clients ${FLEET:-0} --fleet-view ${FLEET_VIEW:-map}"
   printf '{"server":"%s","round":%d,"load_average":"%s",' "$1" "$round" \
     "$(cut -d' ' -f1-3 /proc/loadavg)"
   "$build/tests/bench/server/ddrive-stream-load" --port "$2" --token "$token" \
-    --sessions "$4" --duration "$duration" --server-pid "$3" | sed 's/^{//' || true
+    --sessions "$4" --duration "$duration" --server-pid "$3" $fleet | sed 's/^{//' || true
 }
 wait_port() {  # wait_port FILE: the port the startup line names
   for _ in $(seq 100); do grep -q listening "$1" 2>/dev/null && break; sleep 0.1; done

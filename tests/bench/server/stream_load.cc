@@ -45,6 +45,10 @@ struct Options {
   int server_pid = 0;
   double deadline = 0.0;  // [s], 0: duration + 30
   int threads = 2;
+  // Fleet stream clients (/api/v1/stream) in this view ("map" or "full"); 0: none. Their
+  // summaries' lateness against the 5 Hz schedule is reported as "fleet_lateness_ms".
+  int fleet_clients = 0;
+  std::string fleet_view = "map";
   bool dump = std::getenv("DDRIVE_LOAD_DUMP") != nullptr;  // every frame's lateness to stderr
 };
 
@@ -235,6 +239,70 @@ class StreamClient : public std::enable_shared_from_this<StreamClient> {
   std::vector<std::pair<long, Clock::time_point>> arrivals_;
 };
 
+// A fleet stream client: the arrival of each periodic summary, its lateness against the 5 Hz
+// schedule measured as the frames' is (from the earliest arrival less k periods).
+class FleetClient : public std::enable_shared_from_this<FleetClient> {
+ public:
+  FleetClient(asio::io_context& io, const Options& options, Clock::time_point until)
+      : ws_(asio::make_strand(io)), options_(options), until_(until) {}
+
+  void run() {
+    beast::get_lowest_layer(ws_).async_connect(
+        tcp::endpoint(asio::ip::make_address("127.0.0.1"), options_.port),
+        [self = shared_from_this()](beast::error_code ec) {
+          if (ec) return;
+          beast::get_lowest_layer(self->ws_).expires_never();
+          self->ws_.read_message_max(256 << 20);
+          self->ws_.async_handshake(
+              "127.0.0.1:" + std::to_string(self->options_.port),
+              "/api/v1/stream?view=" + self->options_.fleet_view + "&token=" + self->options_.token,
+              [self](beast::error_code e) {
+                if (!e) self->do_read();
+              });
+        });
+  }
+  // Lateness of every summary [ms], after the run.
+  std::vector<double> lateness() const {
+    std::vector<double> out;
+    double t0 = 1e300;
+    for (std::size_t k = 0; k < arrivals_.size(); ++k) {
+      t0 = std::min(t0, arrivals_[k] - static_cast<double>(k) * kPeriod);
+    }
+    for (std::size_t k = 0; k < arrivals_.size(); ++k) {
+      out.push_back((arrivals_[k] - t0 - static_cast<double>(k) * kPeriod) * 1e3);
+    }
+    return out;
+  }
+
+ private:
+  static constexpr double kPeriod = 0.2;  // [s]
+  void do_read() {
+    ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec) return;
+      const auto now = Clock::now();
+      const auto data = self->buffer_.cdata();
+      const std::string_view text(static_cast<const char*>(data.data()), data.size());
+      // The first summary comes on connect, off the schedule: counted from the second.
+      if (text.starts_with(R"({"type":"fleet)") && ++self->summaries_ > 1) {
+        self->arrivals_.push_back(std::chrono::duration<double>(now.time_since_epoch()).count());
+      }
+      self->buffer_.consume(self->buffer_.size());
+      if (now < self->until_) {
+        self->do_read();
+      } else {
+        self->ws_.async_close(websocket::close_code::normal, [self](beast::error_code) {});
+      }
+    });
+  }
+
+  websocket::stream<beast::tcp_stream> ws_;
+  const Options& options_;
+  Clock::time_point until_;
+  beast::flat_buffer buffer_;
+  long summaries_ = 0;
+  std::vector<double> arrivals_;  // [s] on the steady clock
+};
+
 double percentile(std::vector<double>& values, double p) {
   if (values.empty()) return 0.0;
   const std::size_t k =
@@ -256,6 +324,10 @@ int main(int argc, char** argv) {
   app.add_option("--server-pid", options.server_pid, "For the server's memory");
   app.add_option("--deadline", options.deadline, "Give up after this many seconds");
   app.add_option("--threads", options.threads, "Client threads (one io_context each)")
+      ->capture_default_str();
+  app.add_option("--fleet-clients", options.fleet_clients, "Fleet stream clients")
+      ->capture_default_str();
+  app.add_option("--fleet-view", options.fleet_view, "Their view: map or full")
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   rlimit limit{};
@@ -286,6 +358,20 @@ int main(int argc, char** argv) {
                                    first_start + phase)
         ->run();
   }
+  // The fleet clients watch from the first start to the last frame.
+  std::vector<std::shared_ptr<FleetClient>> fleet;
+  const auto fleet_until = first_start + std::chrono::duration_cast<Clock::duration>(
+                                             std::chrono::duration<double>(options.duration));
+  // On a thread of their own: reading a summary of every session does not delay the frames'
+  // reads, which would count as the server's lateness.
+  asio::io_context fleet_context(1);
+  for (int i = 0; i < options.fleet_clients; ++i) {
+    fleet.push_back(std::make_shared<FleetClient>(fleet_context, options, fleet_until));
+    fleet.back()->run();
+  }
+  std::thread fleet_thread([&] {
+    fleet_context.run_for(std::chrono::seconds(static_cast<long>(options.duration) + 30));
+  });
   long rss_peak = 0;
   asio::steady_timer sampler(*contexts[0]);
   std::function<void()> sample = [&] {
@@ -308,6 +394,8 @@ int main(int argc, char** argv) {
     });
   }
   for (auto& thread : pool) thread.join();
+  fleet_context.stop();
+  fleet_thread.join();
   Totals totals;
   for (Totals& t : per_thread) {
     totals.frames += t.frames;
@@ -327,17 +415,33 @@ int main(int argc, char** argv) {
   const double p99 = percentile(late, 0.99);
   const double p999 = percentile(late, 0.999);
   const double worst = late.empty() ? 0.0 : *std::max_element(late.begin(), late.end());
+  std::vector<double> fleet_late;
+  for (const auto& client : fleet) {
+    const std::vector<double> l = client->lateness();
+    fleet_late.insert(fleet_late.end(), l.begin(), l.end());
+  }
+  char fleet_json[160] = "";
+  if (!fleet.empty()) {
+    const double fleet_max =
+        fleet_late.empty() ? 0.0 : *std::max_element(fleet_late.begin(), fleet_late.end());
+    std::snprintf(fleet_json, sizeof fleet_json,
+                  ",\"fleet_summaries\":%zu,\"fleet_lateness_ms\":{\"p50\":%.2f,\"p99\":%.2f,"
+                  "\"max\":%.2f}",
+                  fleet_late.size(), percentile(fleet_late, 0.5), percentile(fleet_late, 0.99),
+                  fleet_max);
+  }
   std::printf(
       "{\"sessions\":%d,\"finished\":%d,\"failed\":%d,\"frames\":%ld,\"expected\":%ld,"
       "\"lost\":%ld,\"missing\":%ld,\"out_of_order\":%ld,\"lateness_ms\":{\"p50\":%.2f,"
       "\"p99\":%.2f,\"p999\":%.2f,\"max\":%.2f},\"create_seconds\":%.3f,"
       "\"server_rss_kib\":{\"base\":%ld,\"created\":%ld,\"peak\":%ld},"
-      "\"rss_per_session_kib\":%.1f,\"server_cpu_s\":%.2f,\"server_cpu_us_per_frame\":%.2f}\n",
+      "\"rss_per_session_kib\":%.1f,\"server_cpu_s\":%.2f,\"server_cpu_us_per_frame\":%.2f%s}\n",
       options.sessions, totals.finished, totals.failed, totals.frames, expected, totals.lost,
       missing, totals.out_of_order, p50, p99, p999, worst, create_seconds, rss_base, rss_created,
       rss_peak,
       options.sessions > 0 ? static_cast<double>(rss_peak - rss_base) / options.sessions : 0.0,
-      server_cpu, totals.frames > 0 ? server_cpu * 1e6 / static_cast<double>(totals.frames) : 0.0);
+      server_cpu, totals.frames > 0 ? server_cpu * 1e6 / static_cast<double>(totals.frames) : 0.0,
+      fleet_json);
   const bool ok = totals.finished == options.sessions && missing == 0 && totals.lost == 0;
   return ok ? 0 : 2;
 }
