@@ -1,5 +1,8 @@
 #include "session_manager.h"
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <boost/asio/post.hpp>
 #include <cmath>
 #include <cstdio>
@@ -34,11 +37,15 @@ std::shared_ptr<const std::string> encode_fleet(const std::vector<api::SessionSn
 SessionManager::SessionManager(asio::io_context& io, const Limits& limits)
     : io_(io),
       limits_(limits),
-      strand_(asio::make_strand(io)),
-      fleet_timer_(strand_),
+      fleet_work_(asio::make_work_guard(fleet_io_)),
+      fleet_timer_(fleet_io_),
       ids_(std::random_device{}()) {}
 
-SessionManager::~SessionManager() = default;
+SessionManager::~SessionManager() {
+  asio::post(fleet_io_, [this] { fleet_timer_.cancel(); });
+  fleet_work_.reset();
+  if (fleet_thread_.joinable()) fleet_thread_.join();
+}
 
 std::shared_ptr<TrackingSession> SessionManager::find(std::string_view id) {
   std::lock_guard lock(mutex_);
@@ -230,11 +237,18 @@ void SessionManager::on_state_change(std::string_view, api::SessionState,
 }
 
 void SessionManager::start() {
-  asio::post(strand_, [this] {
+  if (fleet_thread_.joinable()) return;
+  asio::post(fleet_io_, [this] {
     fleet_timer_.expires_after(kFleetPeriod);
     fleet_timer_.async_wait([this](const boost::system::error_code& ec) {
       if (!ec) tick();
     });
+  });
+  fleet_thread_ = std::thread([this] {
+    // Nice 10 for this thread only (Linux): about a tenth of an I/O thread's weight when both
+    // want a core. Not allowed (a sandbox): the tick still runs, at the I/O threads' priority.
+    static_cast<void>(setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), 10));
+    fleet_io_.run();
   });
 }
 
@@ -275,7 +289,7 @@ void SessionManager::shutdown(std::uint16_t close_code) {
   }
   for (const auto& session : sessions) session->shutdown(close_code, false);
   fleet_.close_all(close_code);
-  asio::post(strand_, [this] { fleet_timer_.cancel(); });
+  asio::post(fleet_io_, [this] { fleet_timer_.cancel(); });
 }
 
 }  // namespace ddrive::server

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <atomic>
+#include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
@@ -19,6 +20,7 @@
 #include <mutex>
 #include <random>
 #include <string>
+#include <thread>
 #include <unordered_map>
 #include <vector>
 
@@ -71,8 +73,12 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
   // view's {"type":"fleet_map",...} (api/stream_codec.h).
   std::shared_ptr<const std::string> fleet_message(api::FleetView view);
 
-  // Starts the 5 Hz fleet tick.
+  // Starts the 5 Hz fleet tick on a thread of its own, below the I/O threads' priority: a
+  // summary of thousands of sessions (their snapshots, 0.5 to 2 MB of text) never holds up an
+  // I/O thread's timers and sockets, and on a busy machine it waits for them, not they for it.
   void start();
+  // Whether the calling thread is the fleet tick's (for tests).
+  bool on_fleet_thread() const { return std::this_thread::get_id() == fleet_thread_.get_id(); }
   // Stops every session and closes every stream with `close_code`; the tick ends.
   void shutdown(std::uint16_t close_code);
 
@@ -95,8 +101,9 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
 
   boost::asio::io_context& io_;
   const Limits limits_;
-  boost::asio::strand<boost::asio::io_context::executor_type> strand_;
-  boost::asio::steady_timer fleet_timer_;  // strand only
+  boost::asio::io_context fleet_io_{1};  // the fleet tick's, run by fleet_thread_
+  boost::asio::executor_work_guard<boost::asio::io_context::executor_type> fleet_work_;
+  boost::asio::steady_timer fleet_timer_;  // fleet_thread_ only
   FleetHub fleet_;
 
   std::mutex mutex_;
@@ -120,6 +127,7 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
   std::atomic<double> steps_per_second_{0.0};
   long last_steps_ = 0;
   int ticks_ = 0;
+  std::thread fleet_thread_;  // last: joined before the members it uses go
 };
 
 }  // namespace ddrive::server

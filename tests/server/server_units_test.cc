@@ -362,6 +362,41 @@ TEST_F(Registry, SessionsStartedTogetherStepSpreadOverThePeriod) {
   }
 }
 
+// Notes, for each periodic summary it is sent, whether the fleet tick's thread sent it.
+class SummaryThreads final : public StreamSubscriber {
+ public:
+  explicit SummaryThreads(const SessionManager& manager) : manager_(manager) {}
+  void deliver(std::shared_ptr<const std::string> message, bool droppable) override {
+    if (!droppable || !message->starts_with(R"({"type":"fleet)")) return;
+    (manager_.on_fleet_thread() ? on_fleet_thread_ : elsewhere_).fetch_add(1);
+  }
+  void close(std::uint16_t) override {}
+  std::atomic<int> on_fleet_thread_{0};
+  std::atomic<int> elsewhere_{0};
+
+ private:
+  const SessionManager& manager_;
+};
+
+TEST_F(Registry, TheFleetSummaryIsMadeOffTheIoThreads) {
+  // The fixture's one I/O thread (running io_, where the sessions step) is held by a handler
+  // until two periodic summaries have come: a summary made by a handler on the I/O thread
+  // would wait behind it and never come. They come, from the fleet tick's own thread.
+  for (int i = 0; i < 3; ++i) manager_.create(RunConfig{});
+  auto threads = std::make_shared<SummaryThreads>(manager_);
+  manager_.fleet().subscribe(threads, api::FleetView::kMap,
+                             manager_.fleet_message(api::FleetView::kMap));
+  manager_.start();
+  std::atomic<bool> held{false};
+  std::atomic<bool> released{false};
+  boost::asio::post(io_, [&] {
+    held = true;
+    released = eventually([&] { return threads->on_fleet_thread_.load() >= 2; });
+  });
+  ASSERT_TRUE(eventually([&] { return held && released; }));
+  EXPECT_EQ(threads->elsewhere_.load(), 0);
+}
+
 TEST_F(Registry, PatchWhilePausedKeepsTheHistory) {
   RunConfig config;
   config.duration = 60.0;
