@@ -1,5 +1,8 @@
 #include "session_manager.h"
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <boost/asio/post.hpp>
 #include <cmath>
 #include <cstdio>
@@ -35,11 +38,15 @@ std::shared_ptr<const std::string> encode_fleet(const std::vector<api::SessionSn
 SessionManager::SessionManager(asio::io_context& io, const Limits& limits)
     : io_(io),
       limits_(limits),
-      strand_(asio::make_strand(io)),
-      fleet_timer_(strand_),
+      fleet_work_(asio::make_work_guard(fleet_io_)),
+      fleet_timer_(fleet_io_),
       ids_(std::random_device{}()) {}
 
-SessionManager::~SessionManager() = default;
+SessionManager::~SessionManager() {
+  asio::post(fleet_io_, [this] { fleet_timer_.cancel(); });
+  fleet_work_.reset();
+  if (fleet_thread_.joinable()) fleet_thread_.join();
+}
 
 std::shared_ptr<TrackingSession> SessionManager::find(std::string_view id) {
   std::lock_guard lock(mutex_);
@@ -55,6 +62,7 @@ std::shared_ptr<TrackingSession> SessionManager::require(std::string_view id) {
 
 api::SessionSnapshot SessionManager::create(const RunConfig& config) {
   std::string id;
+  double phase = 0.0;
   {
     std::lock_guard lock(mutex_);
     if (stopped_) throw ApiError(503, "the server is shutting down");
@@ -69,6 +77,7 @@ api::SessionSnapshot SessionManager::create(const RunConfig& config) {
       std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(ids_()));
       id = buffer;
     } while (by_id_.contains(id));
+    phase = phase_of(created_++);
   }
   asio::io_context* context = &io_;
   {
@@ -79,9 +88,9 @@ api::SessionSnapshot SessionManager::create(const RunConfig& config) {
   // The window in steps of this config's dt, at least one step.
   const long window_steps =
       std::max(1L, std::lround(limits_.history_window / std::max(config.dt, 1e-6)));
-  auto session =
-      std::make_shared<TrackingSession>(*context, id, config, std::make_unique<ModelPlant>(config),
-                                        *this, limits_.max_session_steps, run_sink_, window_steps);
+  auto session = std::make_shared<TrackingSession>(
+      *context, id, config, std::make_unique<ModelPlant>(config), *this,
+      limits_.max_session_steps, run_sink_, window_steps, phase);
   api::SessionSnapshot snapshot = session->snapshot(true);
   {
     std::lock_guard lock(mutex_);
@@ -97,6 +106,14 @@ api::SessionSnapshot SessionManager::create(const RunConfig& config) {
   api::append_created_message(message, snapshot);
   fleet_.broadcast(std::make_shared<const std::string>(std::move(message)), false);
   return snapshot;
+}
+
+double SessionManager::phase_of(std::uint64_t k) {
+  // 1 / golden ratio in 0.64 fixed point: k times it wraps modulo 2^64 exactly, so the
+  // phase of the billionth session is as exact as the first's.
+  constexpr std::uint64_t kInverseGolden = 0x9E3779B97F4A7C15ULL;
+  // Its top 53 bits: a double's mantissa, so the phase stays below 1.
+  return static_cast<double>((k * kInverseGolden) >> 11) * 0x1p-53;
 }
 
 std::vector<api::SessionSnapshot> SessionManager::list() {
@@ -221,11 +238,18 @@ void SessionManager::on_state_change(std::string_view, api::SessionState,
 }
 
 void SessionManager::start() {
-  asio::post(strand_, [this] {
+  if (fleet_thread_.joinable()) return;
+  asio::post(fleet_io_, [this] {
     fleet_timer_.expires_after(kFleetPeriod);
     fleet_timer_.async_wait([this](const boost::system::error_code& ec) {
       if (!ec) tick();
     });
+  });
+  fleet_thread_ = std::thread([this] {
+    // Nice 10 for this thread only (Linux): about a tenth of an I/O thread's weight when both
+    // want a core. Not allowed (a sandbox): the tick still runs, at the I/O threads' priority.
+    static_cast<void>(setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), 10));
+    fleet_io_.run();
   });
 }
 
@@ -266,7 +290,7 @@ void SessionManager::shutdown(std::uint16_t close_code) {
   }
   for (const auto& session : sessions) session->shutdown(close_code, false);
   fleet_.close_all(close_code);
-  asio::post(strand_, [this] { fleet_timer_.cancel(); });
+  asio::post(fleet_io_, [this] { fleet_timer_.cancel(); });
 }
 
 }  // namespace ddrive::server

@@ -4,10 +4,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/steady_timer.hpp>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -316,6 +318,84 @@ TEST_F(Registry, AStepAllocatesOnlyTheHistorysBlocks) {
   ASSERT_TRUE(eventually([&] { return steps->counted() >= 0; }));
   EXPECT_GE(steps->counted(), 40);
   EXPECT_LE(steps->counted(), 45);
+}
+
+TEST(SessionPhase, TheFirstNSessionsLeaveNoGapAboveTwoPointSixTwoOverN) {
+  // The golden-ratio sequence's gaps after n points take at most three lengths, the largest
+  // below golden^2 / n = 2.618 / n; an even spread would be 1 / n.
+  std::vector<double> phases;
+  for (std::uint64_t k = 0; k < 2000; ++k) {
+    const double phase = SessionManager::phase_of(k);
+    ASSERT_GE(phase, 0.0);
+    ASSERT_LT(phase, 1.0);
+    phases.push_back(phase);
+    const std::size_t n = phases.size();
+    if (n != 2 && n != 10 && n != 100 && n != 1000 && n != 2000) continue;
+    std::vector<double> sorted = phases;
+    std::sort(sorted.begin(), sorted.end());
+    double widest = 1.0 - sorted.back() + sorted.front();  // the gap across the wrap
+    for (std::size_t i = 1; i < n; ++i) widest = std::max(widest, sorted[i] - sorted[i - 1]);
+    EXPECT_LT(widest, 2.618 / static_cast<double>(n)) << n << " sessions";
+  }
+}
+
+TEST_F(Registry, SessionsStartedTogetherStepSpreadOverThePeriod) {
+  // 100 sessions created and started in one burst at 1x (Ts 50 ms). Their timers wake on a
+  // 2 ms grid: 25 slots of the period. Spread phases put about 100 / 25 = 4 sessions in each
+  // slot (3 to 5 for the golden-ratio sequence); sessions anchored at their start instant
+  // would share one or two slots and step in one burst.
+  constexpr int kSessions = 100;
+  constexpr auto kPeriod = std::chrono::milliseconds(50);
+  constexpr auto kGrid = std::chrono::milliseconds(2);
+  RunConfig config;
+  config.duration = 600.0;
+  std::vector<std::string> ids;
+  for (int i = 0; i < kSessions; ++i) ids.push_back(manager_.create(config).id);
+  for (const std::string& id : ids) manager_.control(id, api::Command::kStart, api::Rate{1});
+  std::array<int, kPeriod / kGrid> slots{};
+  for (const std::string& id : ids) {
+    const auto offset = manager_.find(id)->next_step_at().time_since_epoch() % kPeriod;
+    ++slots[static_cast<std::size_t>(offset / kGrid)];
+  }
+  for (std::size_t slot = 0; slot < slots.size(); ++slot) {
+    EXPECT_GE(slots[slot], 2) << "slot " << slot;
+    EXPECT_LE(slots[slot], 6) << "slot " << slot;
+  }
+}
+
+// Notes, for each periodic summary it is sent, whether the fleet tick's thread sent it.
+class SummaryThreads final : public StreamSubscriber {
+ public:
+  explicit SummaryThreads(const SessionManager& manager) : manager_(manager) {}
+  void deliver(std::shared_ptr<const std::string> message, bool droppable) override {
+    if (!droppable || !message->starts_with(R"({"type":"fleet)")) return;
+    (manager_.on_fleet_thread() ? on_fleet_thread_ : elsewhere_).fetch_add(1);
+  }
+  void close(std::uint16_t) override {}
+  std::atomic<int> on_fleet_thread_{0};
+  std::atomic<int> elsewhere_{0};
+
+ private:
+  const SessionManager& manager_;
+};
+
+TEST_F(Registry, TheFleetSummaryIsMadeOffTheIoThreads) {
+  // The fixture's one I/O thread (running io_, where the sessions step) is held by a handler
+  // until two periodic summaries have come: a summary made by a handler on the I/O thread
+  // would wait behind it and never come. They come, from the fleet tick's own thread.
+  for (int i = 0; i < 3; ++i) manager_.create(RunConfig{});
+  auto threads = std::make_shared<SummaryThreads>(manager_);
+  manager_.fleet().subscribe(threads, api::FleetView::kMap,
+                             manager_.fleet_message(api::FleetView::kMap));
+  manager_.start();
+  std::atomic<bool> held{false};
+  std::atomic<bool> released{false};
+  boost::asio::post(io_, [&] {
+    held = true;
+    released = eventually([&] { return threads->on_fleet_thread_.load() >= 2; });
+  });
+  ASSERT_TRUE(eventually([&] { return held && released; }));
+  EXPECT_EQ(threads->elsewhere_.load(), 0);
 }
 
 TEST_F(Registry, PatchWhilePausedKeepsTheHistory) {
