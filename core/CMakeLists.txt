@@ -21,6 +21,7 @@ add_library(ddrive_core STATIC
   src/allocation.cc
   src/time_scaling.cc
   src/plant.cc
+  src/twin.cc
   src/simulation.cc
   src/calibration.cc
   src/identification.cc

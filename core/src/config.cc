@@ -173,6 +173,9 @@ void validate(const RunConfig& config) {
   validate_motor("/constraints/motor/right/reverse", motor.right.reverse);
   if (config.plant) validate_plant(*config.plant);
   validate_control(config.control);
+  if (config.twin) {
+    require_positive("/twin/window", config.twin->window, ConfigLimits::kMaxTwinWindow, "[s]");
+  }
   // MPC plans along a moving reference's future; on a path or a point the follower's LQR law
   // acts. Integral action has no place in its plan.
   if (config.control.law == ControlLaw::kMpc && config.integral)

@@ -71,6 +71,12 @@ void SimulatedPlant::apply(const Frame& frame, const RunConfig& config) noexcept
   measured_ = true_pose_;
 }
 
+void SimulatedPlant::set_pose(const Pose& pose) noexcept {
+  true_pose_ = pose;
+  measured_ = pose;
+  odometry_ = pose;
+}
+
 double SimulatedPlant::wheel_noise() noexcept {
   if (plant_.wheel_speed_noise <= 0.0) return 0.0;
   return plant_.wheel_speed_noise * normal_(wheel_random_);

@@ -18,6 +18,7 @@ add_executable(ddrive_core_tests
   identification_test.cc
   model_law_test.cc
   feedback_law_test.cc
+  twin_test.cc
   ${CMAKE_SOURCE_DIR}/tests/bench/warm_start.cc
 )
 target_include_directories(ddrive_core_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/bench)

@@ -140,6 +140,13 @@ struct ControlConfig {
   std::optional<ControlModel> model;  // absent: the report's kinematic model
 };
 
+// A robot's twin (a session bound to a robot only): a simulated plant fed the commands the
+// robot is sent, put back on the measured pose every `window` seconds. The config's `plant`
+// is the twin's (absent: the nominal plant, the motor map without lag).
+struct TwinConfig {
+  double window = 2.0;  // [s], between re-anchorings on the measured pose
+};
+
 struct RunConfig {
   Mode mode = Mode::kTrajectory;
   double dt = 0.05;        // [s], Ts
@@ -156,6 +163,7 @@ struct RunConfig {
   // Absent: the report's ideal plant, or its constrained one when constraints are enabled.
   std::optional<PlantConfig> plant;
   ControlConfig control;
+  std::optional<TwinConfig> twin;  // absent: no twin (ignored unless bound to a robot)
 };
 
 // Limits a config must respect; the API rejects anything outside them.
@@ -173,6 +181,7 @@ struct ConfigLimits {
   static constexpr int kMaxHorizon = 100;  // [steps]
   static constexpr int kMaxMpcIterations = 100000;
   static constexpr double kMaxWheelSpeedNoise = 100.0;                 // [rad/s]
+  static constexpr double kMaxTwinWindow = 600.0;                      // [s]
   static constexpr std::uint64_t kMaxSeed = (std::uint64_t{1} << 53);  // exact in a JSON number
 };
 

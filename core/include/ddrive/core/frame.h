@@ -45,6 +45,14 @@ struct Frame {
     bool fallback = false;
   };
   std::optional<Mpc> mpc;
+  // When the session runs the robot's twin: the twin's pose for this step (before it is put
+  // back on the measured pose) and twin_error, the distance [m] from the measured pose to it:
+  // x_twin, y_twin, theta_twin, twin_error.
+  struct Twin {
+    Pose pose;
+    double error = 0.0;  // [m]
+  };
+  std::optional<Twin> twin;
 };
 
 enum class StopReason { kNone, kDuration, kReached, kFault };

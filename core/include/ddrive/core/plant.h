@@ -60,6 +60,10 @@ class SimulatedPlant {
   // a paused run may switch its constraints. Never throws.
   void apply(const Frame& frame, const RunConfig& config) noexcept;
 
+  // Puts the robot on `pose` (true, measured and odometry alike), the wheels' speeds, angles
+  // and the commands in flight kept: a twin re-anchored on a measured pose. Never throws.
+  void set_pose(const Pose& pose) noexcept;
+
  private:
   void apply_realistic(const Frame& frame, const RunConfig& config) noexcept;
   Pose sense(const Pose& pose) noexcept;  // the external sensor

@@ -34,6 +34,9 @@ struct RunMetrics {
   StopReason stop_reason = StopReason::kNone;
   // Under the MPC law: the steps whose QP did not converge, commanded by the LQR law instead.
   long mpc_fallbacks = 0;
+  // With the robot's twin (a robot-bound session): the mean and the largest twin_error [m].
+  std::optional<double> twin_error_mean;
+  std::optional<double> twin_error_max;
 };
 
 // Accumulates RunMetrics frame by frame.
