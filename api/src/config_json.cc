@@ -334,7 +334,7 @@ RunConfig decode_config(const json& document) {
   RunConfig config;
   const JsonFields root(document, "",
                         {"mode", "dt", "duration", "robot", "initial_pose", "lqr", "trajectory",
-                         "path", "tolerance", "constraints", "plant", "control"});
+                         "path", "tolerance", "constraints", "plant", "control", "twin"});
   if (const json* mode = root.find("mode")) {
     if (*mode == "trajectory") {
       config.mode = Mode::kTrajectory;
@@ -402,6 +402,10 @@ RunConfig decode_config(const json& document) {
     decode_plant(*plant, config.plant.emplace());
   }
   if (const json* control = root.find("control")) decode_control(*control, config.control);
+  if (const json* twin = root.find("twin"); twin && !twin->is_null()) {
+    const JsonFields fields(*twin, "/twin", {"window"});
+    fields.number("window", config.twin.emplace().window);
+  }
   validate(config);
   return config;
 }
@@ -493,6 +497,7 @@ json encode_config(const RunConfig& config) {
   }
   if (config.plant) document["plant"] = encode_plant(*config.plant);
   document["control"] = encode_control(config.control);
+  if (config.twin) document["twin"] = {{"window", config.twin->window}};
   return document;
 }
 

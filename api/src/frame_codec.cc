@@ -132,6 +132,15 @@ constexpr std::array<std::string_view, 3> kJsonTrueKeys{R"(,"x_true":)", R"(,"y_
 constexpr std::array<std::string_view, 2> kMpcFields{"mpc_iterations", "mpc_fallback"};
 constexpr std::array<std::string_view, 2> kJsonMpcKeys{R"(,"mpc_iterations":)",
                                                        R"(,"mpc_fallback":)"};
+// Present when the session runs the robot's twin, after the MPC's.
+constexpr std::array<std::string_view, 4> kTwinFields{"x_twin", "y_twin", "theta_twin",
+                                                      "twin_error"};
+constexpr std::array<std::string_view, 4> kJsonTwinKeys{R"(,"x_twin":)", R"(,"y_twin":)",
+                                                        R"(,"theta_twin":)", R"(,"twin_error":)"};
+
+std::array<double, 4> twin_values(const Frame::Twin& twin) {
+  return {twin.pose.x, twin.pose.y, twin.pose.theta, twin.error};
+}
 
 }  // namespace
 
@@ -158,6 +167,13 @@ void append_frame_json(std::string& out, const Frame& frame) {
     at = write_integer(at, frame.mpc->iterations);
     at = put(at, kJsonMpcKeys[1]);
     at = put(at, frame.mpc->fallback ? "true" : "false");
+  }
+  if (frame.twin) {
+    const std::array<double, 4> values = twin_values(*frame.twin);
+    for (std::size_t i = 0; i < kJsonTwinKeys.size(); ++i) {
+      at = put(at, kJsonTwinKeys[i]);
+      at = write_number(at, values[i]);
+    }
   }
   *at++ = '}';
   out.append(buffer, at);
@@ -278,6 +294,8 @@ std::optional<Frame> decode_frame_json(std::string_view text) noexcept {
   std::uint32_t true_seen = 0;
   Frame::Mpc mpc;
   std::uint32_t mpc_seen = 0;
+  double twin[4] = {0.0, 0.0, 0.0, 0.0};
+  std::uint32_t twin_seen = 0;
   if (!in.eat('{')) return std::nullopt;
   if (!in.eat('}')) {
     do {
@@ -363,7 +381,14 @@ std::optional<Frame> decode_frame_json(std::string_view text) noexcept {
           for (std::size_t i = 0; i < kTruePoseFields.size(); ++i) {
             if (kTruePoseFields[i] == key) pose = i;
           }
-          if (pose < kTruePoseFields.size()) {
+          std::size_t twin_field = kTwinFields.size();
+          for (std::size_t i = 0; i < kTwinFields.size(); ++i) {
+            if (kTwinFields[i] == key) twin_field = i;
+          }
+          if (twin_field < kTwinFields.size()) {
+            ok = in.number(twin[twin_field]);
+            twin_seen |= 1U << twin_field;
+          } else if (pose < kTruePoseFields.size()) {
             ok = in.number(true_pose[pose]);
             true_seen |= 1U << pose;
           } else if (key == kMpcFields[0]) {
@@ -396,10 +421,15 @@ std::optional<Frame> decode_frame_json(std::string_view text) noexcept {
   } else if (mpc_seen != 0U) {
     return std::nullopt;
   }
+  if (twin_seen == 15U) {
+    frame.twin = Frame::Twin{Pose{twin[0], twin[1], twin[2]}, twin[3]};
+  } else if (twin_seen != 0U) {
+    return std::nullopt;
+  }
   return frame;
 }
 
-std::string csv_header(bool with_true_pose, bool with_mpc) {
+std::string csv_header(bool with_true_pose, bool with_mpc, bool with_twin) {
   std::string out;
   for (std::string_view field : kFields) {
     if (!out.empty()) out += ',';
@@ -417,6 +447,12 @@ std::string csv_header(bool with_true_pose, bool with_mpc) {
   }
   if (with_mpc) {
     for (std::string_view field : kMpcFields) {
+      out += ',';
+      out += field;
+    }
+  }
+  if (with_twin) {
+    for (std::string_view field : kTwinFields) {
       out += ',';
       out += field;
     }
@@ -445,6 +481,12 @@ void append_frame_csv(std::string& out, const Frame& frame) {
     *at++ = ',';
     at = write_integer(at, frame.mpc->iterations);
     at = put(at, frame.mpc->fallback ? ",true" : ",false");
+  }
+  if (frame.twin) {
+    for (double value : twin_values(*frame.twin)) {
+      *at++ = ',';
+      at = write_number(at, value);
+    }
   }
   *at++ = '\n';
   out.append(buffer, at);
@@ -482,6 +524,8 @@ nlohmann::json metrics_to_json(const RunMetrics& metrics) {
   if (metrics.time_to_finish) out["time_to_finish"] = *metrics.time_to_finish;
   out["path_deviation_rms"] =
       metrics.path_deviation_rms ? nlohmann::json(*metrics.path_deviation_rms) : nlohmann::json();
+  if (metrics.twin_error_mean) out["twin_error_mean"] = *metrics.twin_error_mean;
+  if (metrics.twin_error_max) out["twin_error_max"] = *metrics.twin_error_max;
   return out;
 }
 

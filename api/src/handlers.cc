@@ -201,7 +201,8 @@ Response handle_frames(const Request& request, Context& context) {
   if (csv) {
     response.content_type = "text/csv; charset=utf-8";
     response.body = csv_header(!first.empty() && first.front().true_pose.has_value(),
-                               !first.empty() && first.front().mpc.has_value());
+                               !first.empty() && first.front().mpc.has_value(),
+                               !first.empty() && first.front().twin.has_value());
   } else {
     response.body = "{\"id\":";
     append_json_string(response.body, id);

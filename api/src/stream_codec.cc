@@ -219,6 +219,15 @@ void append_fleet_map_message(std::string& out, const std::vector<SessionSnapsho
       "theta", [](const LatestPose& p) { return p.pose.theta; }, kAngleDecimals);
   latest_column(
       "error", [](const LatestPose& p) { return p.error; }, kPositionDecimals);
+  // Null without a frame or without a twin.
+  out += ',';
+  append_column(out, "twin_error", sessions, [](std::string& o, const Session& s) {
+    if (s.latest && s.latest->twin_error) {
+      append_rounded(o, *s.latest->twin_error, kPositionDecimals);
+    } else {
+      o += "null";
+    }
+  });
   out += ',';
   append_column(out, "saturated_fraction", sessions, [](std::string& o, const Session& s) {
     append_rounded(o, s.saturated_fraction, kShareDecimals);

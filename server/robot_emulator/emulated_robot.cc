@@ -156,6 +156,7 @@ void EmulatedRobot::on_connect(error_code ec) {
   }
   open_ = true;
   connected_at_ = Clock::now();
+  moving_since_.reset();
   splitter_ = api::LineSplitter{};
   pending_writes_.clear();
   stats_.connected = true;
@@ -387,6 +388,7 @@ void EmulatedRobot::switch_motors(int left, int right, const char* why) {
   left_.set_command(left);
   right_.set_command(right);
   const bool moving = left != 0 || right != 0;
+  if (moving && !moving_since_) moving_since_ = physics_time_;
   stats_.moving = moving;
   if (was_moving && !moving) {
     trace(std::string("stopped ") + why + " pose " + std::to_string(truth_.x) + ' ' +
@@ -408,13 +410,21 @@ void EmulatedRobot::advance_physics(Clock::time_point now) {
   const double dt = std::chrono::duration<double>(now - physics_time_).count();
   if (dt <= 0.0) return;
   physics_time_ = now;
+  const double since_moving =
+      moving_since_ ? std::chrono::duration<double>(now - *moving_since_).count() : -1.0;
+  if (options_.stall_after > 0.0 && since_moving >= options_.stall_after && !left_.stalled()) {
+    left_.set_stalled(true);
+    trace("stalled left");
+  }
+  const double left_ground =
+      options_.slip_at > 0.0 && since_moving >= options_.slip_at ? 1.0 - options_.slip_step : 1.0;
   const double before_left = left_.angle();
   const double before_right = right_.angle();
   left_.advance(dt);
   right_.advance(dt);
   // The ground moves less than the wheels when they slip; the encoders do not see it.
   std::uniform_real_distribution<double> slip(0.0, options_.slip);
-  const double d_left = (left_.angle() - before_left) * (1.0 - slip(random_));
+  const double d_left = (left_.angle() - before_left) * (1.0 - slip(random_)) * left_ground;
   const double d_right = (right_.angle() - before_right) * (1.0 - slip(random_));
   const double r = options_.geometry.wheel_radius;
   const double ds = r * (d_left + d_right) / 2.0;

@@ -49,6 +49,13 @@ struct RobotOptions {
   double mute_after = 0.0;  // [s], >0: ENC lines stop this long after connecting (a fault)
   double late_gap = 0.075;  // [s], a CMD arriving longer than this after the previous is late
   double latency = 0.0;     // [s], a CMD reaches the motors this long after it arrives
+  // Faults for the twin to find, timed from the first moving command after connecting:
+  // >0, the left wheel stalls (stops turning, the encoder sees it) this long after it;
+  double stall_after = 0.0;  // [s]
+  // >0, from this long after it the left wheel's ground motion loses `slip_step` of the
+  // wheel's (the encoder does not see it; POSE lines do).
+  double slip_at = 0.0;     // [s]
+  double slip_step = 0.3;   // [fraction]
   std::uint64_t seed = 1;
 };
 
@@ -143,6 +150,7 @@ class EmulatedRobot : public std::enable_shared_from_this<EmulatedRobot> {
   };
   std::deque<InFlight> in_flight_;
   Clock::time_point connected_at_;
+  std::optional<Clock::time_point> moving_since_;  // the first moving command since connecting
   std::optional<Clock::time_point> last_cmd_time_;
   std::optional<double> arrival_;       // [s], kernel receive time of the bytes being parsed
   std::optional<double> last_arrival_;  // [s], of the previous command

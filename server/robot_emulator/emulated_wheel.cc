@@ -16,6 +16,10 @@ void EmulatedWheel::set_command(int counts) {
 
 void EmulatedWheel::advance(double dt) {
   if (dt <= 0.0) return;
+  if (stalled_) {
+    speed_ = 0.0;
+    return;
+  }
   double target = target_ * battery_;
   if (target != 0.0 && physics_.noise > 0.0) target += physics_.noise * normal_(random_);
   // Exact solution of the lag over dt with a constant target: speed relaxes exponentially.

@@ -26,6 +26,9 @@ class EmulatedWheel {
   int command() const { return command_; }
   // Advances the wheel by dt [s] at the current command; noise is drawn once per call.
   void advance(double dt);
+  // A stalled wheel is blocked: it stops at once and turns no more, whatever the command.
+  void set_stalled(bool stalled) { stalled_ = stalled; }
+  bool stalled() const { return stalled_; }
 
   double angle() const { return angle_; }      // [rad], cumulative
   double speed() const { return speed_; }      // [rad/s], actual
@@ -42,6 +45,7 @@ class EmulatedWheel {
   double speed_ = 0.0;    // [rad/s]
   double angle_ = 0.0;    // [rad]
   double battery_ = 1.0;  // [fraction]
+  bool stalled_ = false;
 };
 
 }  // namespace ddrive::emulator

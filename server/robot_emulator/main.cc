@@ -169,6 +169,13 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 2000.0));
   app.add_option("--slip", base.slip, "[fraction] at most this share of wheel motion is lost")
       ->check(CLI::Range(0.0, 0.9));
+  app.add_option("--stall-after", base.stall_after,
+                 "[s] the left wheel stalls this long after the first moving command");
+  app.add_option("--slip-at", base.slip_at,
+                 "[s] the left wheel slips from this long after the first moving command");
+  app.add_option("--slip-factor", base.slip_step, "[fraction] of its ground motion then lost")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   app.add_option("--wheel-radius", base.geometry.wheel_radius, "[m]")->capture_default_str();
   app.add_option("--half-track", base.geometry.half_track, "[m]")->capture_default_str();
   app.add_option("--enc-rate", base.enc_rate, "[Hz] ENC lines")->check(CLI::Range(1.0, 1000.0));

@@ -55,6 +55,9 @@ class Plant {
   // A JSON merge patch the plant imposes on the session's config when bound, e.g. a robot's
   // calibrated motor map, so that the frames show the commands the robot gets.
   virtual std::optional<nlohmann::json> config_patch() const { return std::nullopt; }
+  // The robot's identified motor map, which its twin takes when the session's config has a
+  // plant (a robot-bound plant with an identification), else nothing.
+  virtual std::optional<MotorModel> identified_motor() const { return std::nullopt; }
 };
 
 // The simulated robot of core (ideal, constrained or realistic, as the config says).

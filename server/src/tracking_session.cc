@@ -67,6 +67,7 @@ void TrackingSession::set_config_json_locked() {
 void TrackingSession::rebuild_locked() {
   controller_ = std::make_unique<Controller>(config_);
   plant_->reset(config_);
+  rebuild_twin_locked();
   frames_.clear();
   frames_.shrink_to_fit();
   first_step_ = 0;
@@ -79,6 +80,25 @@ void TrackingSession::rebuild_locked() {
   recent_bits_ = 0;
 }
 
+void TrackingSession::rebuild_twin_locked() {
+  twin_.reset();
+  if (!config_.twin || !plant_->robot_id()) return;
+  try {
+    twin_ = std::make_unique<Twin>(Twin::plant_config(config_, plant_->identified_motor()),
+                                   config_.twin->window);
+  } catch (const ConfigError&) {  // an identified map the config rules refuse: no twin
+  }
+}
+
+RunMetrics TrackingSession::run_metrics_locked() const {
+  RunMetrics metrics = controller_->metrics();
+  if (twin_ && twin_->steps() > 0) {
+    metrics.twin_error_mean = twin_->error_mean();
+    metrics.twin_error_max = twin_->error_max();
+  }
+  return metrics;
+}
+
 TrackingSession::Clock::duration TrackingSession::period_locked() const {
   const double seconds = config_.dt / static_cast<double>(std::max(rate_.factor, 1));
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
@@ -87,7 +107,7 @@ TrackingSession::Clock::duration TrackingSession::period_locked() const {
 std::shared_ptr<const std::string> TrackingSession::metrics_locked() {
   const long step = steps_locked();
   if (!metrics_ || metrics_step_ != step) {
-    RunMetrics metrics = controller_->metrics();
+    RunMetrics metrics = run_metrics_locked();
     if (fault_) metrics.stop_reason = StopReason::kFault;
     nlohmann::json json = api::metrics_to_json(metrics);
     if (fault_) json["fault"] = *fault_;
@@ -124,6 +144,7 @@ api::SessionSnapshot TrackingSession::snapshot_locked(bool with_metrics) {
     if (!frames_.empty()) {  // latest_ is made from frames_.back()
       const Frame& frame = frames_.back();
       out.latest = api::LatestPose{frame.t, Pose{frame.x, frame.y, frame.theta}, frame.error};
+      if (frame.twin) out.latest->twin_error = frame.twin->error;
     }
   }
   if (with_metrics) out.metrics_json = metrics_locked();
@@ -282,7 +303,7 @@ api::SessionSnapshot TrackingSession::control(api::Command command, api::Rate ra
       plant_->halt();  // a robot stands still while paused
       set_state_locked(SessionState::kPaused);
       // The frames so far go to disk with the next batch, though no step follows to ask.
-      if (tape_) tape_->set_metrics(controller_->metrics(), steps_locked());
+      if (tape_) tape_->set_metrics(run_metrics_locked(), steps_locked());
       break;
     case api::Command::kStop:
       if (api::is_terminal(state_))
@@ -312,6 +333,7 @@ api::SessionSnapshot TrackingSession::bind(std::unique_ptr<Plant> plant) {
     throw ApiError(409, "a session can be bound only while created");
   plant_ = std::move(plant);
   plant_->reset(config_);
+  rebuild_twin_locked();
   return snapshot_locked(false);
 }
 
@@ -422,7 +444,11 @@ void TrackingSession::step_locked() {
     end_run_locked(SessionState::kFinished);
     return;
   }
-  Frame frame = controller_->update(plant_->pose(), plant_->true_pose());
+  const Pose pose = plant_->pose();
+  Frame frame = controller_->update(pose, plant_->true_pose());
+  // The twin's prediction of this step, from the commands before it (then re-anchored on
+  // the measured pose when its window is up).
+  if (twin_) frame.twin = twin_->observe(pose);
   const WheelSpeeds measured = plant_->wheel_speeds();
   frame.measured_left = measured.left;
   frame.measured_right = measured.right;
@@ -431,6 +457,7 @@ void TrackingSession::step_locked() {
     return;
   }
   plant_->apply(frame, config_);
+  if (twin_) twin_->apply(frame);  // the command the robot was just sent
   const long step = steps_locked();
   frames_.push_back(frame);
   constexpr std::uint32_t kRecentMask = (std::uint32_t{1} << api::kRecentSteps) - 1;
@@ -444,7 +471,7 @@ void TrackingSession::step_locked() {
   latest_ = std::move(message);
   if (tape_) {
     tape_->append(step, api::frame_in_message(*latest_));
-    if (tape_->wants_metrics()) tape_->set_metrics(controller_->metrics(), step + 1);
+    if (tape_->wants_metrics()) tape_->set_metrics(run_metrics_locked(), step + 1);
     trim_locked();
   }
   broadcast_locked(latest_, true);
@@ -460,7 +487,7 @@ void TrackingSession::run(std::uint64_t generation) {
     if (tape_ && tape_->backlogged()) {
       // As fast as the recording goes: the writer catches up before more frames queue. It
       // writes the frames that metrics cover: answer its request now, not at the next step.
-      if (tape_->wants_metrics()) tape_->set_metrics(controller_->metrics(), steps_locked());
+      if (tape_->wants_metrics()) tape_->set_metrics(run_metrics_locked(), steps_locked());
       lock.unlock();
       timer_.expires_after(kRecordBackoff);
       timer_.async_wait(

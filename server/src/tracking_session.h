@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "ddrive/api/registry.h"
+#include "ddrive/core/twin.h"
 #include "plant.h"
 #include "run_sink.h"
 #include "session_observer.h"
@@ -90,6 +91,8 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   // Ends the run as faulted, keeping `reason` for the snapshot, state message and metrics.
   void fault_locked(std::string reason);
   void rebuild_locked();          // new controller and plant state for config_, no frames
+  void rebuild_twin_locked();     // the robot's twin for config_ and plant_, or none
+  RunMetrics run_metrics_locked() const;  // the controller's, with the twin's figures
   void set_config_json_locked();  // config_json_ and feasibility_json_ for config_
   void step_locked();
   long steps_locked() const { return first_step_ + static_cast<long>(frames_.size()); }
@@ -123,6 +126,8 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   std::shared_ptr<const std::string> feasibility_json_;  // of config_, made with config_json_
   std::unique_ptr<Controller> controller_;
   std::unique_ptr<Plant> plant_;
+  // A robot-bound session's twin when config_.twin asks for one (core/twin.h), else null.
+  std::unique_ptr<Twin> twin_;
   // A deque, not a vector: a vector doubling copies the whole history in one step, and the
   // sessions started together all double at the same step (a lateness spike at step 512).
   // Its blocks stay small (two frames): with blocks of 128 frames the sessions started

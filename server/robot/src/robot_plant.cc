@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "ddrive/api/identification_json.h"
+
 namespace ddrive::robot {
 
 RobotPlant::RobotPlant(std::shared_ptr<Robot> robot, std::string driver)
@@ -64,6 +66,16 @@ void RobotPlant::apply(const Frame& frame, const RunConfig&) {
   const int left = to_command(motor_.left, frame.omega_left).counts;
   const int right = to_command(motor_.right, frame.omega_right).counts;
   if (!robot_->command(left, right)) fault_ = "the robot link is down";
+}
+
+std::optional<MotorModel> RobotPlant::identified_motor() const {
+  const auto identification = robot_->identification();
+  if (!identification || !identification->document.contains("motor")) return std::nullopt;
+  try {
+    return api::identified_motor(identification->document);
+  } catch (const ConfigError&) {  // a stored document this build no longer reads
+    return std::nullopt;
+  }
 }
 
 void RobotPlant::halt() {

@@ -30,8 +30,9 @@ std::optional<Frame> decode_frame_json(std::string_view text) noexcept;
 
 // CSV: a header line, then one line per frame (the gain as k11..k23 columns, then
 // x_true, y_true, theta_true for a run on the realistic plant: `with_true_pose`, then
-// mpc_iterations, mpc_fallback under the MPC law: `with_mpc`).
-std::string csv_header(bool with_true_pose = false, bool with_mpc = false);
+// mpc_iterations, mpc_fallback under the MPC law: `with_mpc`, then x_twin, y_twin,
+// theta_twin, twin_error with the robot's twin: `with_twin`).
+std::string csv_header(bool with_true_pose = false, bool with_mpc = false, bool with_twin = false);
 void append_frame_csv(std::string& out, const Frame& frame);
 
 nlohmann::json metrics_to_json(const RunMetrics& metrics);

@@ -45,6 +45,7 @@ struct LatestPose {
   double t = 0.0;      // [s] the frame's time
   Pose pose;           // [m, m, rad] the frame's x, y, theta: the pose the tracker measured
   double error = 0.0;  // [m] the frame's error
+  std::optional<double> twin_error;  // [m] the frame's, when the session runs a twin
 };
 
 // A consistent view of one session, taken under the session's lock. The JSON pieces are

@@ -39,6 +39,7 @@ class RobotPlant final : public server::Plant {
   // so that its frames show the commands the robot gets.
   static nlohmann::json motor_patch(const MotorModel& motor);
   std::optional<nlohmann::json> config_patch() const override { return motor_patch(motor_); }
+  std::optional<MotorModel> identified_motor() const override;
 
  private:
   std::shared_ptr<Robot> robot_;
