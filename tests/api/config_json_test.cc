@@ -372,3 +372,37 @@ TEST_F(PlantRobotTest, APatchNamingARobotReplacesThePlantBlock) {
 
 }  // namespace
 }  // namespace ddrive::api
+
+namespace ddrive::api {
+namespace {
+
+TEST(ConfigJson, TwinIsAbsentByDefaultAndRoundTrips) {
+  json document = json::parse(kExample);
+  EXPECT_FALSE(decode_config(document).twin.has_value());
+  document["twin"] = json::object();
+  const RunConfig defaults = decode_config(document);
+  ASSERT_TRUE(defaults.twin.has_value());
+  EXPECT_EQ(defaults.twin->window, 2.0);  // [s], the default window
+  document["twin"] = json{{"window", 0.5}};
+  const RunConfig config = decode_config(document);
+  EXPECT_EQ(config.twin->window, 0.5);
+  const json encoded = encode_config(config);
+  EXPECT_EQ(encoded["twin"], json({{"window", 0.5}}));
+  EXPECT_EQ(encode_config(decode_config(encoded)), encoded);
+  EXPECT_FALSE(encode_config(decode_config(json::parse(kExample))).contains("twin"));
+  EXPECT_FALSE(patch_config(config, json::parse(R"({"twin": null})")).twin);
+  EXPECT_EQ(patch_config(config, json::parse(R"({"twin": {"window": 4}})")).twin->window, 4.0);
+}
+
+TEST(ConfigJson, NamesTheBadTwinField) {
+  EXPECT_EQ(rejected_pointer(with("/twin", 2)), "/twin");
+  EXPECT_EQ(rejected_pointer(with("/twin/span", 2)), "/twin/span");
+  EXPECT_EQ(rejected_pointer(with("/twin/window", 0)), "/twin/window");
+  EXPECT_EQ(rejected_pointer(with("/twin/window", -1)), "/twin/window");
+  EXPECT_EQ(rejected_pointer(with("/twin/window", "2")), "/twin/window");
+  EXPECT_EQ(rejected_pointer(with("/twin/window", 600)), "(accepted)");  // the limit itself
+  EXPECT_EQ(rejected_pointer(with("/twin/window", 600.5)), "/twin/window");
+}
+
+}  // namespace
+}  // namespace ddrive::api

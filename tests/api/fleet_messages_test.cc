@@ -54,8 +54,9 @@ std::vector<SessionSnapshot> sample_sessions() {
   robot_frame.y = 0.5;
   robot_frame.theta = -1.0;
   robot_frame.error = 0.3;
+  robot_frame.twin = Frame::Twin{Pose{-2.49, 0.5, -1.0}, 0.012345678};  // its twin runs
   out[2].latest = LatestPose{robot_frame.t, Pose{robot_frame.x, robot_frame.y, robot_frame.theta},
-                             robot_frame.error};
+                             robot_frame.error, robot_frame.twin->error};
   static const std::string robot_frame_json = frame_to_json(robot_frame).dump();
   out[2].frame_json = robot_frame_json;
   return out;
@@ -140,11 +141,13 @@ TEST(FleetCodec, TheMapViewHasAColumnPerFieldAndARowPerSession) {
   const json& s = message["sessions"];
   for (const char* column :
        {"id", "state", "mode", "plant", "robot", "step", "stop_reason", "t", "x", "y", "theta",
-        "error", "saturated_fraction", "saturated_recent", "link"}) {
+        "error", "twin_error", "saturated_fraction", "saturated_recent", "link"}) {
     ASSERT_TRUE(s.contains(column)) << column;
     EXPECT_EQ(s[column].size(), 3U) << column;
   }
-  EXPECT_EQ(s.size(), 15U);
+  EXPECT_EQ(s.size(), 16U);
+  // The twin's error only where a twin runs, rounded as the error is (0.012345678 -> 0.0123).
+  EXPECT_EQ(s["twin_error"], json({nullptr, nullptr, 0.0123}));
   EXPECT_EQ(s["id"], json({"a0", "b1", "c\"2"}));
   EXPECT_EQ(s["state"], json({"created", "running", "faulted"}));
   EXPECT_EQ(s["mode"], json({"trajectory", "path", "trajectory"}));
@@ -174,7 +177,7 @@ TEST(FleetCodec, AnEmptyFleetHasEmptyColumns) {
   const json message = json::parse(map_message({}, false));
   EXPECT_EQ(message["type"], "fleet_map");
   EXPECT_EQ(message["estop"], false);
-  EXPECT_EQ(message["sessions"].size(), 15U);
+  EXPECT_EQ(message["sessions"].size(), 16U);
   for (const auto& [name, column] : message["sessions"].items()) {
     EXPECT_EQ(column, json::array()) << name;
   }

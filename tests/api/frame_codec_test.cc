@@ -95,14 +95,51 @@ TEST(FrameCodec, TheMpcFieldsFollowInJsonAndCsv) {
   EXPECT_EQ(frame_to_json(frame)["mpc_iterations"], 4);
 }
 
+// With the robot's twin: x_twin, y_twin, theta_twin, twin_error, after the MPC's fields.
+TEST(FrameCodec, TheTwinFieldsFollowInJsonAndCsv) {
+  Frame frame = sample_frame();
+  frame.twin = Frame::Twin{Pose{0.75, -0.5, 0.25}, 0.0625};
+  const nlohmann::json json = frame_to_json(frame);
+  EXPECT_EQ(json.size(), frame_fields().size() + 4);
+  EXPECT_EQ(json["x_twin"], 0.75);
+  EXPECT_EQ(json["y_twin"], -0.5);
+  EXPECT_EQ(json["theta_twin"], 0.25);
+  EXPECT_EQ(json["twin_error"], 0.0625);
+  frame.mpc = Frame::Mpc{4, false};
+  const std::string header = csv_header(false, true, true);
+  EXPECT_NE(header.find(",mpc_fallback,x_twin,y_twin,theta_twin,twin_error\n"), std::string::npos);
+  std::string row;
+  append_frame_csv(row, frame);
+  EXPECT_NE(row.find(",4,false,0.75,-0.5,0.25,0.0625\n"), std::string::npos);
+  EXPECT_EQ(std::count(header.begin(), header.end(), ','), std::count(row.begin(), row.end(), ','));
+  // Read back, the same frame; a twin with a field missing is no frame.
+  std::string text;
+  append_frame_json(text, frame);
+  const std::optional<Frame> back = decode_frame_json(text);
+  ASSERT_TRUE(back && back->twin);
+  EXPECT_EQ(back->twin->pose.x, 0.75);
+  EXPECT_EQ(back->twin->error, 0.0625);
+  nlohmann::json partial = json;
+  partial.erase("theta_twin");
+  EXPECT_FALSE(decode_frame_json(partial.dump()).has_value());
+  // The summary's figures, only with a twin.
+  RunMetrics metrics;
+  EXPECT_FALSE(metrics_to_json(metrics).contains("twin_error_mean"));
+  metrics.twin_error_mean = 0.004;
+  metrics.twin_error_max = 0.02;
+  EXPECT_EQ(metrics_to_json(metrics)["twin_error_mean"], 0.004);
+  EXPECT_EQ(metrics_to_json(metrics)["twin_error_max"], 0.02);
+}
+
 // A record's frames are read back from their JSON: the same frame, bit for bit (the text
 // keeps the shortest digits that round-trip), so its CSV row is the same too.
 TEST(FrameCodec, JsonReadsBackTheSameFrame) {
-  for (const int variant : {0, 1, 2}) {
+  for (const int variant : {0, 1, 2, 3}) {
     Frame frame = sample_frame();
     frame.measured_left = 1.0 / 3.0;
     if (variant >= 1) frame.true_pose = Pose{1.5, -0.25, 0.1 + 0.2};
     if (variant == 2) frame.mpc = Frame::Mpc{7, true};
+    if (variant == 3) frame.twin = Frame::Twin{Pose{1.0 / 3.0, -0.25, 0.1 + 0.2}, 0.1 + 0.7};
     std::string json;
     append_frame_json(json, frame);
     const std::optional<Frame> back = decode_frame_json(json);

@@ -49,3 +49,13 @@ target_compile_definitions(robot_identification_test PRIVATE
   DDRIVE_SIM_EXE="$<TARGET_FILE:ddrive-sim>" BOOST_BEAST_USE_STD_STRING_VIEW)
 add_dependencies(robot_identification_test ddrive-robot ddrive-server ddrive-sim)
 gtest_discover_tests(robot_identification_test PROPERTIES TIMEOUT 150 LABELS integration)
+
+# The robot's twin through the real server and robots with a hidden truth.
+add_executable(robot_twin_test ${CMAKE_CURRENT_SOURCE_DIR}/robot_twin_test.cc)
+target_link_libraries(robot_twin_test PRIVATE nlohmann_json::nlohmann_json
+  Boost::headers Threads::Threads GTest::gtest_main ddrive_warnings)
+target_compile_definitions(robot_twin_test PRIVATE
+  DDRIVE_ROBOT_EXE="$<TARGET_FILE:ddrive-robot>" DDRIVE_SERVER_EXE="$<TARGET_FILE:ddrive-server>"
+  BOOST_BEAST_USE_STD_STRING_VIEW)
+add_dependencies(robot_twin_test ddrive-robot ddrive-server)
+gtest_discover_tests(robot_twin_test PROPERTIES TIMEOUT 240 LABELS integration)
