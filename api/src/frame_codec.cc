@@ -483,9 +483,9 @@ void append_frame_csv(std::string& out, const Frame& frame) {
     at = put(at, frame.mpc->fallback ? ",true" : ",false");
   }
   if (frame.twin) {
-    for (double value : twin_values(*frame.twin)) {
+    for (double number : twin_values(*frame.twin)) {
       *at++ = ',';
-      at = write_number(at, value);
+      at = write_number(at, number);
     }
   }
   *at++ = '\n';
