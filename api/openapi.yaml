@@ -1784,6 +1784,28 @@ components:
             - $ref: '#/components/schemas/PlantConfig'
             - type: 'null'
         control: {$ref: '#/components/schemas/ControlConfig'}
+        twin:
+          description: The robot's twin; absent (or null) for none.
+          oneOf:
+            - $ref: '#/components/schemas/TwinConfig'
+            - type: 'null'
+    TwinConfig:
+      type: object
+      additionalProperties: false
+      description: |
+        On a session bound to a robot: a simulated plant fed the commands the robot is sent,
+        put back on the robot's measured pose every `window` seconds; its frames carry
+        `x_twin`, `y_twin`, `theta_twin` and `twin_error`, its summary `twin_error_mean` and
+        `twin_error_max`. On a bound session the config's `plant` is the twin's:
+        `{"robot": ID}` that robot's identified plant (with the identification's motor map),
+        absent the nominal plant (the session's motor map, no lag). Ignored on a simulated
+        session.
+      properties:
+        window:
+          type: number
+          exclusiveMinimum: 0
+          maximum: 600
+          description: '[s] between re-anchorings on the measured pose, default 2; shorter than dt re-anchors every step'
     ControlConfig:
       type: object
       additionalProperties: false
@@ -2001,6 +2023,10 @@ components:
         theta_true: {type: number, description: '[rad] the same, realistic plant only'}
         mpc_iterations: {type: integer, minimum: 0, description: 'under control.law mpc only: the step''s QP iterations'}
         mpc_fallback: {type: boolean, description: 'under control.law mpc only: the QP did not converge (or was not finite), so the LQR law with the configured allocation gave the command'}
+        x_twin: {type: number, description: '[m] with the robot''s twin only: the twin''s pose for this step, before it is put back on the measured pose'}
+        y_twin: {type: number, description: '[m] the same, with the twin only'}
+        theta_twin: {type: number, description: '[rad] the same, with the twin only'}
+        twin_error: {type: number, minimum: 0, description: '[m] with the twin only: the distance from the measured pose (x, y) to the twin''s'}
     StopReason:
       description: Why a run ended by itself; null while it runs and when it was stopped by request.
       enum: [duration, reached, fault, null]
@@ -2083,6 +2109,8 @@ components:
           description: '`none` while the run goes on or after a stop by request; `server_stopped` in a run record the server''s stop (or a crash) cut short'
           enum: [none, duration, reached, fault, server_stopped]
         mpc_fallbacks: {type: integer, minimum: 0, description: 'steps the MPC law handed to the LQR law (0 under lqr)'}
+        twin_error_mean: {type: number, minimum: 0, description: '[m] with the robot''s twin only: the mean of the frames'' twin_error'}
+        twin_error_max: {type: number, minimum: 0, description: '[m] with the twin only: the largest twin_error'}
         fault: {type: string, description: 'what faulted the run (a session''s metrics, when stop_reason is fault)'}
     # ---- sessions -----------------------------------------------------------------------
     SessionState:
@@ -2999,7 +3027,7 @@ components:
           type: object
           additionalProperties: false
           required: [id, state, mode, plant, robot, step, stop_reason, t, x, y, theta, error,
-                     saturated_fraction, saturated_recent, link]
+                     twin_error, saturated_fraction, saturated_recent, link]
           properties:
             id: {type: array, items: {type: string}}
             state: {type: array, items: {$ref: '#/components/schemas/SessionState'}}
@@ -3013,6 +3041,7 @@ components:
             y: {type: array, items: {type: [number, 'null']}, description: "[m] the latest frame's y to 0.1 mm; null before the first step"}
             theta: {type: array, items: {type: [number, 'null']}, description: "[rad] the latest frame's theta to 1e-4; null before the first step"}
             error: {type: array, items: {type: [number, 'null'], minimum: 0}, description: "[m] the latest frame's error to 0.1 mm; null before the first step"}
+            twin_error: {type: array, items: {type: [number, 'null'], minimum: 0}, description: "[m] the latest frame's twin_error to 0.1 mm; null before the first step or without a twin"}
             saturated_fraction: {type: array, items: {type: number, minimum: 0, maximum: 1}, description: "the summary's saturated_fraction to 1e-4"}
             saturated_recent: {type: array, items: {type: number, minimum: 0, maximum: 1}, description: "the summary's saturated_recent to 1e-4"}
             link:

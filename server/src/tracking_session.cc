@@ -143,8 +143,10 @@ api::SessionSnapshot TrackingSession::snapshot_locked(bool with_metrics) {
     out.frame_json = api::frame_in_message(*latest_);
     if (!frames_.empty()) {  // latest_ is made from frames_.back()
       const Frame& frame = frames_.back();
-      out.latest = api::LatestPose{frame.t, Pose{frame.x, frame.y, frame.theta}, frame.error};
-      if (frame.twin) out.latest->twin_error = frame.twin->error;
+      std::optional<double> twin_error;
+      if (frame.twin) twin_error = frame.twin->error;
+      out.latest = api::LatestPose{frame.t, Pose{frame.x, frame.y, frame.theta}, frame.error,
+                                   twin_error};
     }
   }
   if (with_metrics) out.metrics_json = metrics_locked();
