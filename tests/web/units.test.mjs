@@ -421,3 +421,31 @@ test('validation seeds as typed: none is the server\'s default, a bad one refuse
   assert.equal(parseSeedList('3, -1'), null);
   assert.equal(parseSeedList('x'), null);
 });
+
+test('alerts: the twin diverges above the user\'s threshold, only while the run is live', async () => {
+  const { alertsFor, DEFAULT_THRESHOLDS } = await import('../../web/js/alerts.js');
+  const { summarize, summarizeColumns } = await import('../../web/js/fleet.js');
+  assert.equal(DEFAULT_THRESHOLDS.twin, 0.03);
+  const frame = { t: 3, x: 0, y: 0, theta: 0, error: 0.01, twin_error: 0.045 };
+  const running = summarize({ id: 's1', state: 'running', robot: 'emu-1', frame, link: null });
+  assert.equal(running.twinError, 0.045);
+  const [alert] = alertsFor([running], new Map(), false, DEFAULT_THRESHOLDS);
+  assert.equal(alert.kind, 'twin');
+  assert.equal(alert.session, 's1');
+  assert.equal(alert.robot, 'emu-1');
+  assert.match(alert.text, /twin diverges on emu-1, twin_error 0\.045 m, above 0\.030 m/);
+  // Below the threshold, without a twin, or once the run has ended: nothing.
+  assert.equal(alertsFor([running], new Map(), false, { ...DEFAULT_THRESHOLDS, twin: 0.05 }).length, 0);
+  const noTwin = summarize({ id: 's2', state: 'running', frame: { ...frame, twin_error: undefined } });
+  assert.equal(noTwin.twinError, null);
+  assert.equal(alertsFor([noTwin], new Map(), false, DEFAULT_THRESHOLDS).length, 0);
+  assert.equal(alertsFor([{ ...running, state: 'finished' }], new Map(), false, DEFAULT_THRESHOLDS).length, 0);
+  // The map view's column says the same.
+  const columns = {
+    id: ['s1'], mode: ['trajectory'], state: ['running'], plant: ['robot'], robot: ['emu-1'], step: [60],
+    t: [3], error: [0.01], twin_error: [0.045], x: [0], y: [0], theta: [0],
+    saturated_fraction: [0], saturated_recent: [0], link: [null], stop_reason: [null],
+  };
+  assert.equal(summarizeColumns(columns)[0].twinError, 0.045);
+  assert.equal(alertsFor(summarizeColumns(columns), new Map(), false, DEFAULT_THRESHOLDS)[0].kind, 'twin');
+});

@@ -1,5 +1,7 @@
 // What needs a supervisor's attention, from the fleet stream and the robot list: a session
-// faulted, its error or its saturation above a threshold the user sets, a robot's link lost
+// faulted, its error, its saturation or its robot's twin_error (the twin diverges: the robot
+// did what its model says it should not, a wheel slipping or stalled, the robot lifted or
+// blocked) above a threshold the user sets, a robot's link lost
 // or its command latency high, the software stop latched. Each alert links to its session or
 // robot and goes away when its cause does; the list is worked out again from the state on
 // every fleet message, so nothing has to be cleared by hand.
@@ -7,7 +9,7 @@
 import { TERMINAL } from './fleet.js';
 
 const KEY = 'ddrive.alerts';
-export const DEFAULT_THRESHOLDS = { error: 0.2, saturation: 0.5, latency: 100 };  // [m], share, [ms]
+export const DEFAULT_THRESHOLDS = { error: 0.2, saturation: 0.5, latency: 100, twin: 0.03 };  // [m], share, [ms], [m]
 
 const fmt = (v, digits) => (Number.isFinite(v) ? v.toFixed(digits) : '–');
 
@@ -27,6 +29,9 @@ export function alertsFor(sessions, robots, estop, t) {
     const live = s.state === 'running' || s.state === 'paused';
     if (live && Number.isFinite(s.error) && s.error > t.error) {
       out.push({ key: `error:${s.id}`, kind: 'error', session: s.id, text: `Session ${s.id}: error ${fmt(s.error, 3)} m, above ${fmt(t.error, 3)} m` });
+    }
+    if (live && Number.isFinite(s.twinError) && s.twinError > t.twin) {
+      out.push({ key: `twin:${s.id}`, kind: 'twin', session: s.id, robot: s.robot ?? undefined, text: `Session ${s.id}: twin diverges${s.robot ? ` on ${s.robot}` : ''}, twin_error ${fmt(s.twinError, 3)} m, above ${fmt(t.twin, 3)} m` });
     }
     if (s.state === 'running' && Number.isFinite(s.recent) && s.recent > t.saturation) {
       out.push({ key: `saturation:${s.id}`, kind: 'saturation', session: s.id, text: `Session ${s.id}: ${fmt(100 * s.recent, 0)} % of the last 20 steps saturated, above ${fmt(100 * t.saturation, 0)} %` });
@@ -51,7 +56,7 @@ export function alertsFor(sessions, robots, estop, t) {
 }
 
 export class Alerts {
-  // els: {list, none, count, pill, error, saturation, latency}; onOpenSession(id),
+  // els: {list, none, count, pill, error, saturation, latency, twin}; onOpenSession(id),
   // onShowRobot(id), onShowEstop(), onChange(alerted session ids).
   constructor(els, { onOpenSession, onShowRobot, onShowEstop, onChange }) {
     this.els = els;
@@ -68,7 +73,8 @@ export class Alerts {
     els.error.value = String(this.thresholds.error);
     els.saturation.value = String(100 * this.thresholds.saturation);
     els.latency.value = String(this.thresholds.latency);
-    for (const [name, input, scale] of [['error', els.error, 1], ['saturation', els.saturation, 0.01], ['latency', els.latency, 1]]) {
+    els.twin.value = String(this.thresholds.twin);
+    for (const [name, input, scale] of [['error', els.error, 1], ['saturation', els.saturation, 0.01], ['latency', els.latency, 1], ['twin', els.twin, 1]]) {
       input.addEventListener('input', () => {
         const v = Number(input.value);
         const ok = input.value.trim() !== '' && Number.isFinite(v) && v >= 0;

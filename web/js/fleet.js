@@ -19,6 +19,7 @@ export function summarize(s) {
     x: frame ? frame.x : null,
     y: frame ? frame.y : null,
     theta: frame ? frame.theta : null,
+    twinError: frame?.twin_error ?? null,  // with the robot's twin only
     saturated: s.saturated_fraction,
     recent: s.saturated_recent,
     link: s.link,
@@ -45,6 +46,7 @@ export function summarizeColumns(c) {
       x: c.x[i],
       y: c.y[i],
       theta: c.theta[i],
+      twinError: c.twin_error ? c.twin_error[i] : null,
       saturated: c.saturated_fraction[i],
       recent: c.saturated_recent[i],
       link: c.link[i],

@@ -141,6 +141,7 @@ const fleetMap = new FleetMap($('fleet-map'), $('fleet-tip'), {
 const alerts = new Alerts({
   list: $('alerts'), none: $('alerts-none'), count: $('alert-count'), pill: $('alert-pill'),
   error: $('th-error'), saturation: $('th-saturation'), latency: $('th-latency'),
+  twin: $('th-twin'),
 }, {
   onOpenSession: (id) => openSession(id),
   onShowRobot: (id) => showRobot(id),
