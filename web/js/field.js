@@ -24,6 +24,8 @@ const COLORS = {
 const ROBOT_A = { line: COLORS.robot, fill: COLORS.robotFill, wheel: COLORS.wheel };
 const ROBOT_B = { line: COLORS.b, fill: COLORS.bFill, wheel: COLORS.b };
 const ROBOT_GHOST = { line: COLORS.ghost, fill: COLORS.ghostFill, wheel: COLORS.ghost };
+// The robot's twin, beside the robot: where the commands should have taken it.
+const ROBOT_TWIN = { line: '#0f8b8d', fill: 'rgba(15, 139, 141, 0.12)', wheel: '#0f8b8d' };
 const HIT_PX = 10;
 const PAD_M = 0.35;         // [m] room around the fitted bounds for the robot and the tolerance circles
 const BOUNDS_SLACK = 0.15;  // [m] how far into that room the run may go before the view refits
@@ -276,17 +278,20 @@ export class FieldView {
     // The poses now, and where they go.
     let robot;
     let desired = null;
+    let twin = null;
     if (n > 0) {
       const i = n - 1;
       const c = store.cols;
       robot = [c.x[i], c.y[i], c.theta[i]];
       desired = [c.x_ref[i], c.y_ref[i], c.theta_ref[i]];
+      if (store.hasTwin) twin = [c.x_twin[i], c.y_twin[i], c.theta_twin[i]];
     } else {
       const p = this.scene.pose;
       robot = [p.x, p.y, p.theta];
     }
     const poseRects = [this.robotRect(robot[0], robot[1])];
     if (desired) poseRects.push(this.desiredRect(desired[0], desired[1]));
+    if (twin) poseRects.push(this.robotRect(twin[0], twin[1]));
     // Run B at the same instant, shifted by its offset; the instant a time plot points at.
     const tShown = n > 0 ? store.value('t', n - 1) : 0;
     const b = this.overlay ? this.poseAt(this.overlay.store, tShown - this.overlay.offset) : null;
@@ -306,6 +311,7 @@ export class FieldView {
     this.poseRects = poseRects;
     ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
     if (ghost) this.drawRobot(...ghost, ROBOT_GHOST);
+    if (twin) this.drawRobot(...twin, ROBOT_TWIN);
     if (b) this.drawRobot(...b, ROBOT_B);
     if (desired) this.drawDesired(...desired);
     this.drawRobot(...robot, ROBOT_A);

@@ -205,6 +205,10 @@ export class ConfigForm {
     put($('f-pose-noise-xy'), plant?.pose_noise?.[0]);
     put($('f-pose-noise-t'), plant?.pose_noise?.[1]);
     put($('f-seed'), plant?.seed);
+    $('f-plant-robot').checked = typeof plant?.robot === 'string';
+    const twin = isObject(c.twin) ? c.twin : null;
+    $('f-twin').checked = !!twin;
+    put($('f-twin-window'), twin?.window);
     // The options in use show, the others fold.
     const used = (scaling.mode && scaling.mode !== 'none') || (c.constraints?.allocation && c.constraints.allocation !== 'clip')
       || !!integral || !!align || (c.path?.follower && c.path.follower !== 'heading');
@@ -267,6 +271,15 @@ export class ConfigForm {
     } else {
       delete c.plant;
     }
+    // "This robot's identified plant": {"robot": ID}, the server resolves the numbers.
+    const robot = $('f-robot').value;
+    if ($('f-plant-robot').checked && robot) c.plant = { robot };
+    if ($('f-twin').checked) {
+      c.twin = {};
+      setNum(c.twin, 'window', $('f-twin-window'));
+    } else {
+      delete c.twin;
+    }
   }
 
   // The turn's, the integral's and the plant's fields show while they are on.
@@ -274,6 +287,7 @@ export class ConfigForm {
     $('align-fields').hidden = !$('f-align').checked;
     $('lqi-fields').hidden = !$('f-lqi').checked;
     $('plant-fields').hidden = !$('f-plant').checked;
+    $('twin-fields').hidden = !$('f-twin').checked;
   }
 
   // Sets the time scaling mode (the feasibility banner's one click) as if the user had.

@@ -8,6 +8,9 @@ export const COLUMNS = [
   'k11', 'k12', 'k13', 'k21', 'k22', 'k23', 'spectral_radius',
 ];
 const GAIN = ['k11', 'k12', 'k13', 'k21', 'k22', 'k23'];
+// The robot's twin (a robot-bound session with config.twin): kept beside the columns, 0 in
+// frames without it; hasTwin says whether any frame had it.
+export const TWIN_COLUMNS = ['x_twin', 'y_twin', 'theta_twin', 'twin_error'];
 const SCALARS = COLUMNS.filter((name) => !GAIN.includes(name));
 
 export class FrameStore {
@@ -25,12 +28,13 @@ export class FrameStore {
     this.errorSum = 0;
     this.errorMax = 0;
     this.maxWaypoint = -1;
+    this.hasTwin = false;
     this.version += 1;
     this.grow(1024);
   }
 
   grow(capacity) {
-    for (const name of COLUMNS) {
+    for (const name of [...COLUMNS, ...TWIN_COLUMNS]) {
       const next = new Float64Array(capacity);
       if (this.cols[name]) next.set(this.cols[name].subarray(0, this.length));
       this.cols[name] = next;
@@ -57,6 +61,9 @@ export class FrameStore {
     } else {
       for (const name of GAIN) c[name][i] = Number(frame[name] ?? 0);
     }
+    const twin = frame.twin_error !== undefined;
+    if (twin) this.hasTwin = true;
+    for (const name of TWIN_COLUMNS) c[name][i] = twin ? Number(frame[name] ?? 0) : 0;
     this.length = i + 1;
     if (frame.saturated) this.saturatedCount += 1;
     const e = c.error[i];
