@@ -60,7 +60,7 @@ class RobotTwin : public ::testing::Test {
   }
   // Reads what the robot traced so far (its pipe must not fill while a run goes on).
   void drain(Child& robot) {
-    while (const auto line = robot.line(0ms)) traced_.push_back(*line);
+    while (const auto line = robot.line(1ms)) traced_.push_back(*line);
   }
   void identify(const std::string& id, Child& robot) {
     ASSERT_EQ(server_->post("/api/v1/robots/" + id + "/identification", R"({"duration": 20})")
@@ -77,8 +77,12 @@ class RobotTwin : public ::testing::Test {
         40s));
     ASSERT_EQ(job["state"], "done") << job.dump().substr(0, 2000);
   }
-  // Runs `config` on robot `id` to its end; the session's id.
+  // Runs `config` on robot `id` to its end; the session's id. The previous run's session is
+  // deleted first: a session holds its robot until then.
   std::string run(const std::string& id, Child& robot, const json& config) {
+    if (!last_.empty()) {
+      EXPECT_EQ(server_->del("/api/v1/sessions/" + last_).status, 204);
+    }
     const auto created = server_->post("/api/v1/sessions", config.dump());
     EXPECT_EQ(created.status, 201) << created.body;
     const std::string session = json::parse(created.body)["id"];
@@ -105,6 +109,7 @@ class RobotTwin : public ::testing::Test {
         std::chrono::milliseconds(static_cast<long>(1000.0 * duration) + 10000)));
     EXPECT_EQ(fleet_checked, config.contains("twin"));
     drain(robot);
+    last_ = session;
     return session;
   }
   json frames(const std::string& session) {
@@ -119,6 +124,7 @@ class RobotTwin : public ::testing::Test {
   std::unique_ptr<Server> server_;
   std::map<std::string, std::string> keys_;
   std::vector<std::string> traced_;
+  std::string last_;  // the last run's session
 };
 
 TEST_F(RobotTwin, AfterIdentificationTheTwinFollowsAFigureEightWithinTheGoal) {
@@ -216,7 +222,10 @@ TEST_F(RobotTwin, ASlipOnlyPoseLinesSeeShowsInTheTwin) {
   // robot that has the report's motors) parts from the pose they give.
   auto r = robot("twin-s", {"--pose", "--slip-at", "5", "--slip-factor", "0.4", "--noise",
                             "0.03", "--battery-sag", "0", "--time-constant", "0.01"});
-  const std::string session = run("twin-s", *r, figure_eight(10));
+  // POSE lines are the emulator's ground truth, which starts at (0, 0, 0): so does the run.
+  json config = figure_eight(10);
+  config["initial_pose"]["theta"] = 0;
+  const std::string session = run("twin-s", *r, config);
   double before = 0.0;
   double after = 0.0;
   for (const json& frame : frames(session)) {
