@@ -176,13 +176,23 @@ TEST_F(RobotTwin, AfterIdentificationTheTwinFollowsAFigureEightWithinTheGoal) {
   const json runs = server_->get_json("/api/v1/runs?robot=twin-a");
   ASSERT_TRUE(runs.contains("runs")) << runs.dump().substr(0, 500);
 
-  // A wheel that stalls mid-run: the robot reconnects with the same truth and a left wheel
-  // that stops 8 s after its first moving command.
+}
+
+TEST_F(RobotTwin, AStalledWheelRaisesTwinErrorAboveTheThresholdWithinASecond) {
+  auto r = robot("twin-c", kTruth);
+  identify("twin-c", *r);
+  json identified = figure_eight(15);
+  identified["plant"] = {{"robot", "twin-c"}};
+  // The robot reconnects with the same truth and a left wheel that stops 8 s after its first
+  // moving command (the identification's, before, do not count: the clock starts anew).
   r.reset();
+  ASSERT_TRUE(eventually(
+      [&] { return !server_->get_json("/api/v1/robots/twin-c").value("connected", true); }));
   std::vector<std::string> stalling = kTruth;
   stalling.insert(stalling.end(), {"--stall-after", "8"});
-  r = robot("twin-a", stalling);
-  const std::string stalled = run("twin-a", *r, identified);
+  r = robot("twin-c", stalling);
+  const std::string stalled = run("twin-c", *r, identified);
+  ASSERT_EQ(metrics(stalled)["stop_reason"], "duration") << metrics(stalled).dump();
   double first_moving_ms = -1.0;
   double stalled_ms = -1.0;
   for (const std::string& line : traced_) {
@@ -192,7 +202,7 @@ TEST_F(RobotTwin, AfterIdentificationTheTwinFollowsAFigureEightWithinTheGoal) {
     }
     if (f.size() >= 4 && f[2] == "stalled" && f[3] == "left") stalled_ms = std::stod(f[0]);
   }
-  ASSERT_GE(first_moving_ms, 0.0);
+  ASSERT_GE(first_moving_ms, 0.0) << traced_.size() << " lines traced";
   ASSERT_GE(stalled_ms, 0.0) << "the emulator did not stall";
   // The first frame's command is the first moving one: it left at t = 0 of the run.
   const double stall_t = (stalled_ms - first_moving_ms) / 1000.0;
