@@ -60,7 +60,8 @@ class RobotTwin : public ::testing::Test {
   }
   // Reads what the robot traced so far (its pipe must not fill while a run goes on).
   void drain(Child& robot) {
-    while (const auto line = robot.line(1ms)) traced_.push_back(*line);
+    // 5 ms: the reader rounds what is left of its timeout down to whole milliseconds.
+    while (const auto line = robot.line(5ms)) traced_.push_back(*line);
   }
   void identify(const std::string& id, Child& robot) {
     ASSERT_EQ(server_->post("/api/v1/robots/" + id + "/identification", R"({"duration": 20})")
