@@ -181,7 +181,7 @@ test('error and saturation above the thresholds the user sets raise alerts that 
   await page.fill('#th-error', '0.2');
   await page.fill('#th-saturation', '50');
   // The thresholds are kept for the next visit.
-  assert.deepEqual(await page.evaluate(() => JSON.parse(localStorage.getItem('ddrive.alerts'))), { error: 0.2, saturation: 0.5, latency: 100 });
+  assert.deepEqual(await page.evaluate(() => JSON.parse(localStorage.getItem('ddrive.alerts'))), { error: 0.2, saturation: 0.5, latency: 100, twin: 0.03 });
 });
 
 test('a fault raises its alert with the first fleet message that reports it; it clears when the session goes, the robot\'s link alert when it is back', { skip }, async () => {
