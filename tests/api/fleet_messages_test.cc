@@ -35,7 +35,8 @@ std::vector<SessionSnapshot> sample_sessions() {
   frame.theta = 3.14159265;
   frame.true_pose = Pose{1.3, 0.1, 3.0};
   frame.error = 0.012345678;
-  out[1].latest = LatestPose{frame.t, Pose{frame.x, frame.y, frame.theta}, frame.error, std::nullopt};
+  out[1].latest =
+      LatestPose{frame.t, Pose{frame.x, frame.y, frame.theta}, frame.error, std::nullopt};
   static const std::string frame_json = frame_to_json(frame).dump();
   out[1].frame_json = frame_json;
 
@@ -204,7 +205,8 @@ TEST(FleetCodec, TheMapViewIsAFractionOfTheFullOne) {
     sessions[i].state = SessionState::kRunning;
     sessions[i].step = 1001;
     sessions[i].frame_json = frames[i];
-    sessions[i].latest = LatestPose{frame.t, Pose{frame.x, frame.y, frame.theta}, frame.error, std::nullopt};
+    sessions[i].latest =
+        LatestPose{frame.t, Pose{frame.x, frame.y, frame.theta}, frame.error, std::nullopt};
   }
   const std::string full = full_message(sessions, false);
   const std::string map = map_message(sessions, false);

@@ -18,11 +18,26 @@ namespace {
 
 // The hidden truth of the emulated robot: lags, dead time and motor maps none of which the
 // report's map (slope 13, deadband 100) or a twin without lag knows.
-const std::vector<std::string> kTruth = {
-    "--latency-ms", "60",         "--left-time-constant", "0.15",       "--right-time-constant",
-    "0.09",         "--left-forward", "12:90",            "--left-reverse", "14:110",
-    "--right-forward", "11.5:120", "--right-reverse",     "15:85",      "--noise",
-    "0.03",         "--ticks-per-rev", "1440",            "--battery-sag", "0"};
+const std::vector<std::string> kTruth = {"--latency-ms",
+                                         "60",
+                                         "--left-time-constant",
+                                         "0.15",
+                                         "--right-time-constant",
+                                         "0.09",
+                                         "--left-forward",
+                                         "12:90",
+                                         "--left-reverse",
+                                         "14:110",
+                                         "--right-forward",
+                                         "11.5:120",
+                                         "--right-reverse",
+                                         "15:85",
+                                         "--noise",
+                                         "0.03",
+                                         "--ticks-per-rev",
+                                         "1440",
+                                         "--battery-sag",
+                                         "0"};
 
 // The dashboard's default threshold of the "twin diverges" alert (web/js/alerts.js) [m].
 constexpr double kAlertThreshold = 0.03;
@@ -64,9 +79,9 @@ class RobotTwin : public ::testing::Test {
     while (const auto line = robot.line(5ms)) traced_.push_back(*line);
   }
   void identify(const std::string& id, Child& robot) {
-    ASSERT_EQ(server_->post("/api/v1/robots/" + id + "/identification", R"({"duration": 20})")
-                  .status,
-              202);
+    ASSERT_EQ(
+        server_->post("/api/v1/robots/" + id + "/identification", R"({"duration": 20})").status,
+        202);
     json job;
     ASSERT_TRUE(eventually(
         [&] {
@@ -176,7 +191,6 @@ TEST_F(RobotTwin, AfterIdentificationTheTwinFollowsAFigureEightWithinTheGoal) {
   // The recorded run keeps the summary's twin figures.
   const json runs = server_->get_json("/api/v1/runs?robot=twin-a");
   ASSERT_TRUE(runs.contains("runs")) << runs.dump().substr(0, 500);
-
 }
 
 TEST_F(RobotTwin, AStalledWheelRaisesTwinErrorAboveTheThresholdWithinASecond) {
@@ -220,9 +234,10 @@ TEST_F(RobotTwin, AStalledWheelRaisesTwinErrorAboveTheThresholdWithinASecond) {
     }
   }
   ASSERT_TRUE(raised.has_value()) << "twin_error never rose above the threshold";
-  std::printf("twin, left wheel stalled at t = %.3f s: twin_error above %.0f mm at %.3f s "
-              "(%.0f ms later), %.2f mm at most before\n",
-              stall_t, 1e3 * kAlertThreshold, *raised, 1e3 * (*raised - stall_t), 1e3 * before);
+  std::printf(
+      "twin, left wheel stalled at t = %.3f s: twin_error above %.0f mm at %.3f s "
+      "(%.0f ms later), %.2f mm at most before\n",
+      stall_t, 1e3 * kAlertThreshold, *raised, 1e3 * (*raised - stall_t), 1e3 * before);
   EXPECT_LT(*raised - stall_t, 1.0);
   EXPECT_LT(before, kAlertThreshold);
 }
@@ -231,8 +246,8 @@ TEST_F(RobotTwin, ASlipOnlyPoseLinesSeeShowsInTheTwin) {
   // From 5 s on the left wheel's ground motion loses 40 % of what it turns: the encoders do
   // not see it, the robot's POSE lines do, and the twin (nominal, with the report's map on a
   // robot that has the report's motors) parts from the pose they give.
-  auto r = robot("twin-s", {"--pose", "--slip-at", "5", "--slip-factor", "0.4", "--noise",
-                            "0.03", "--battery-sag", "0", "--time-constant", "0.01"});
+  auto r = robot("twin-s", {"--pose", "--slip-at", "5", "--slip-factor", "0.4", "--noise", "0.03",
+                            "--battery-sag", "0", "--time-constant", "0.01"});
   // POSE lines are the emulator's ground truth, which starts at (0, 0, 0): so does the run.
   json config = figure_eight(10);
   config["initial_pose"]["theta"] = 0;
@@ -245,9 +260,10 @@ TEST_F(RobotTwin, ASlipOnlyPoseLinesSeeShowsInTheTwin) {
     if (t < 5.0) before = std::max(before, e);
     if (t >= 5.0 && t < 6.0) after = std::max(after, e);
   }
-  std::printf("twin, left wheel slipping 40 %% from t = 5 s: twin_error at most %.2f mm before, "
-              "%.2f mm within the second after\n",
-              1e3 * before, 1e3 * after);
+  std::printf(
+      "twin, left wheel slipping 40 %% from t = 5 s: twin_error at most %.2f mm before, "
+      "%.2f mm within the second after\n",
+      1e3 * before, 1e3 * after);
   EXPECT_LT(before, kAlertThreshold);
   EXPECT_GT(after, kAlertThreshold);
 }
