@@ -54,8 +54,8 @@ struct RobotOptions {
   double stall_after = 0.0;  // [s]
   // >0, from this long after it the left wheel's ground motion loses `slip_step` of the
   // wheel's (the encoder does not see it; POSE lines do).
-  double slip_at = 0.0;     // [s]
-  double slip_step = 0.3;   // [fraction]
+  double slip_at = 0.0;    // [s]
+  double slip_step = 0.3;  // [fraction]
   std::uint64_t seed = 1;
 };
 

@@ -145,8 +145,8 @@ api::SessionSnapshot TrackingSession::snapshot_locked(bool with_metrics) {
       const Frame& frame = frames_.back();
       std::optional<double> twin_error;
       if (frame.twin) twin_error = frame.twin->error;
-      out.latest = api::LatestPose{frame.t, Pose{frame.x, frame.y, frame.theta}, frame.error,
-                                   twin_error};
+      out.latest =
+          api::LatestPose{frame.t, Pose{frame.x, frame.y, frame.theta}, frame.error, twin_error};
     }
   }
   if (with_metrics) out.metrics_json = metrics_locked();

@@ -91,10 +91,12 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   // Ends the run as faulted, keeping `reason` for the snapshot, state message and metrics.
   void fault_locked(std::string reason);
   void rebuild_locked();          // new controller and plant state for config_, no frames
-  void rebuild_twin_locked();     // the robot's twin for config_ and plant_, or none
-  RunMetrics run_metrics_locked() const;  // the controller's, with the twin's figures
   void set_config_json_locked();  // config_json_ and feasibility_json_ for config_
   void step_locked();
+  // The robot's twin for config_ and plant_, or none.
+  void rebuild_twin_locked();
+  // The controller's metrics, with the twin's figures.
+  RunMetrics run_metrics_locked() const;
   long steps_locked() const { return first_step_ + static_cast<long>(frames_.size()); }
   // Forgets the frames beyond the window that the record holds.
   void trim_locked();
