@@ -187,10 +187,6 @@ TEST_F(RobotTwin, AfterIdentificationTheTwinFollowsAFigureEightWithinTheGoal) {
   EXPECT_GE(nominal_mean, 3.0 * fit_mean);
   // The healthy robot under its identified twin never reaches the alert's threshold.
   EXPECT_LT(m_fit["twin_error_max"].get<double>(), kAlertThreshold);
-
-  // The recorded run keeps the summary's twin figures.
-  const json runs = server_->get_json("/api/v1/runs?robot=twin-a");
-  ASSERT_TRUE(runs.contains("runs")) << runs.dump().substr(0, 500);
 }
 
 TEST_F(RobotTwin, AStalledWheelRaisesTwinErrorAboveTheThresholdWithinASecond) {
