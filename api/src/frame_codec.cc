@@ -64,9 +64,9 @@ void write_fields(const Frame& f, Writer&& write) {
 constexpr std::array<std::string_view, 3> kTruePoseFields{"x_true", "y_true", "theta_true"};
 
 // A frame's text is written into one stack buffer and appended to the output once: no
-// capacity check per character. Room: 31 numbers of kMaxNumberChars, the keys and the
-// punctuation, well within 2 KiB.
-constexpr std::size_t kFrameTextRoom = 2048;
+// capacity check per character. Room: 35 numbers of kMaxNumberChars (the twin's 4 among
+// them), MPC's path of 8 points (16 more), the keys and the punctuation: under 2 KiB, in 4.
+constexpr std::size_t kFrameTextRoom = 4096;
 
 char* put(char* at, std::string_view text) {
   std::memcpy(at, text.data(), text.size());
@@ -138,6 +138,15 @@ constexpr std::array<std::string_view, 2> kJsonMpcKeys{R"(,"mpc_iterations":)",
 constexpr std::string_view kMpcPathField = "mpc_path";
 
 double path_coordinate(float value) { return std::round(static_cast<double>(value) * 1e4) / 1e4; }
+// Present when the session runs the robot's twin, after the MPC's.
+constexpr std::array<std::string_view, 4> kTwinFields{"x_twin", "y_twin", "theta_twin",
+                                                      "twin_error"};
+constexpr std::array<std::string_view, 4> kJsonTwinKeys{R"(,"x_twin":)", R"(,"y_twin":)",
+                                                        R"(,"theta_twin":)", R"(,"twin_error":)"};
+
+std::array<double, 4> twin_values(const Frame::Twin& twin) {
+  return {twin.pose.x, twin.pose.y, twin.pose.theta, twin.error};
+}
 
 }  // namespace
 
@@ -176,6 +185,13 @@ void append_frame_json(std::string& out, const Frame& frame) {
         *at++ = ']';
       }
       *at++ = ']';
+    }
+  }
+  if (frame.twin) {
+    const std::array<double, 4> values = twin_values(*frame.twin);
+    for (std::size_t i = 0; i < kJsonTwinKeys.size(); ++i) {
+      at = put(at, kJsonTwinKeys[i]);
+      at = write_number(at, values[i]);
     }
   }
   *at++ = '}';
@@ -313,6 +329,8 @@ std::optional<Frame> decode_frame_json(std::string_view text) noexcept {
   std::uint32_t true_seen = 0;
   Frame::Mpc mpc;
   std::uint32_t mpc_seen = 0;
+  double twin[4] = {0.0, 0.0, 0.0, 0.0};
+  std::uint32_t twin_seen = 0;
   if (!in.eat('{')) return std::nullopt;
   if (!in.eat('}')) {
     do {
@@ -398,7 +416,14 @@ std::optional<Frame> decode_frame_json(std::string_view text) noexcept {
           for (std::size_t i = 0; i < kTruePoseFields.size(); ++i) {
             if (kTruePoseFields[i] == key) pose = i;
           }
-          if (pose < kTruePoseFields.size()) {
+          std::size_t twin_field = kTwinFields.size();
+          for (std::size_t i = 0; i < kTwinFields.size(); ++i) {
+            if (kTwinFields[i] == key) twin_field = i;
+          }
+          if (twin_field < kTwinFields.size()) {
+            ok = in.number(twin[twin_field]);
+            twin_seen |= 1U << twin_field;
+          } else if (pose < kTruePoseFields.size()) {
             ok = in.number(true_pose[pose]);
             true_seen |= 1U << pose;
           } else if (key == kMpcFields[0]) {
@@ -434,10 +459,15 @@ std::optional<Frame> decode_frame_json(std::string_view text) noexcept {
   } else if (mpc_seen != 0U) {
     return std::nullopt;
   }
+  if (twin_seen == 15U) {
+    frame.twin = Frame::Twin{Pose{twin[0], twin[1], twin[2]}, twin[3]};
+  } else if (twin_seen != 0U) {
+    return std::nullopt;
+  }
   return frame;
 }
 
-std::string csv_header(bool with_true_pose, bool with_mpc) {
+std::string csv_header(bool with_true_pose, bool with_mpc, bool with_twin) {
   std::string out;
   for (std::string_view field : kFields) {
     if (!out.empty()) out += ',';
@@ -455,6 +485,12 @@ std::string csv_header(bool with_true_pose, bool with_mpc) {
   }
   if (with_mpc) {
     for (std::string_view field : kMpcFields) {
+      out += ',';
+      out += field;
+    }
+  }
+  if (with_twin) {
+    for (std::string_view field : kTwinFields) {
       out += ',';
       out += field;
     }
@@ -483,6 +519,12 @@ void append_frame_csv(std::string& out, const Frame& frame) {
     *at++ = ',';
     at = write_integer(at, frame.mpc->iterations);
     at = put(at, frame.mpc->fallback ? ",true" : ",false");
+  }
+  if (frame.twin) {
+    for (double number : twin_values(*frame.twin)) {
+      *at++ = ',';
+      at = write_number(at, number);
+    }
   }
   *at++ = '\n';
   out.append(buffer, at);
@@ -520,6 +562,8 @@ nlohmann::json metrics_to_json(const RunMetrics& metrics) {
   if (metrics.time_to_finish) out["time_to_finish"] = *metrics.time_to_finish;
   out["path_deviation_rms"] =
       metrics.path_deviation_rms ? nlohmann::json(*metrics.path_deviation_rms) : nlohmann::json();
+  if (metrics.twin_error_mean) out["twin_error_mean"] = *metrics.twin_error_mean;
+  if (metrics.twin_error_max) out["twin_error_max"] = *metrics.twin_error_max;
   return out;
 }
 

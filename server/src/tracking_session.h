@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "ddrive/api/registry.h"
+#include "ddrive/core/twin.h"
 #include "ddrive/server/plant.h"
 #include "ddrive/server/run_sink.h"
 #include "session_observer.h"
@@ -97,6 +98,10 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   void rebuild_locked();          // new controller and plant state for config_, no frames
   void set_config_json_locked();  // config_json_ and feasibility_json_ for config_
   void step_locked();
+  // The robot's twin for config_ and plant_, or none.
+  void rebuild_twin_locked();
+  // The controller's metrics, with the twin's figures.
+  RunMetrics run_metrics_locked() const;
   long steps_locked() const { return first_step_ + static_cast<long>(frames_.size()); }
   // Forgets the frames beyond the window that the record holds.
   void trim_locked();
@@ -131,6 +136,8 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   std::shared_ptr<const std::string> feasibility_json_;  // of config_, made with config_json_
   std::unique_ptr<Controller> controller_;
   std::unique_ptr<Plant> plant_;
+  // A robot-bound session's twin when config_.twin asks for one (core/twin.h), else null.
+  std::unique_ptr<Twin> twin_;
   // A deque, not a vector: a vector doubling copies the whole history in one step, and the
   // sessions started together all double at the same step (a lateness spike at step 512).
   // Its blocks stay small (two frames): with blocks of 128 frames the sessions started
