@@ -92,7 +92,7 @@ UnicycleInput ModelLaw::control(const LawInput& input, LqrSolution& report) noex
   }
 
   // 4. The gain at the landing reference, and the command.
-  const LagLqrSolution gain = solver_.solve(v_d, theta_d);
+  const LagLqrSolution gain = solver_.solve_warm(v_d, theta_d);
   const Eigen::Vector2d speed_deviation(landing.velocity.v - v_d,
                                         landing.velocity.omega - desired.omega);
   Input u;
@@ -147,6 +147,7 @@ void ModelLaw::reset_integrals() noexcept {
 
 void ModelLaw::reset() noexcept {
   predictor_.reset();
+  solver_.reset_warm();
   reset_integrals();
   has_last_ = false;
 }

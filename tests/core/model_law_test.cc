@@ -3,6 +3,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <vector>
 
 #include "ddrive/core/angle.h"
 #include "ddrive/core/lag_lqr.h"
@@ -179,6 +180,56 @@ TEST(LagLqr, MatchesTheRiccatiIterationAndStabilizes) {
           }
         }
       }
+    }
+  }
+}
+
+// The warm start (Newton's method from the last P) answers the cold solve's gain along a
+// reference whose V_d drifts, jumps and reverses: each answer a solution of the DARE (its
+// residual as the warm start's bound) whose closed loop is stable, whichever way it came.
+TEST(LagLqr, WarmStartIsTheColdSolutionAlongAMovingReference) {
+  const StateMatrix q = Eigen::Vector3d(1.0, 1.0, 1.0).asDiagonal();
+  const InputWeight r = Eigen::Vector2d(1.0, 10.0).asDiagonal();
+  std::vector<double> speeds;
+  // Drifts between 0.05 and 0.3 m/s (at most 0.0063 m/s a step), then reverses through 0.
+  for (int k = 0; k < 150; ++k) speeds.push_back(0.175 + 0.125 * std::sin(0.05 * k));
+  for (int k = 0; k < 150; ++k) speeds.push_back(0.3 * std::sin(0.05 * k));
+  for (double v : {0.3, 0.3, 1.0, -0.8, 0.05, 0.05001, 0.5}) speeds.push_back(v);  // jumps
+  for (bool integral : {false, true}) {
+    for (double lag : {0.06, 0.25}) {
+      std::optional<std::array<double, 2>> q_integral;
+      if (integral) q_integral = std::array<double, 2>{2.0, 2.0};
+      LagLqrSolver solver(q, r, 0.05, lag, q_integral);
+      ASSERT_TRUE(solver.decoupled());
+      for (std::size_t k = 0; k < speeds.size(); ++k) {
+        double v = speeds[k];
+        if (std::abs(v) < kMinReferenceSpeed) v = std::copysign(kMinReferenceSpeed, v);
+        const double theta = 0.01 * static_cast<double>(k);
+        const LagLqrSolution cold = solver.solve(v, theta);
+        const LagLqrSolution warm = solver.solve_warm(v, theta);
+        ASSERT_TRUE(warm.converged) << "v " << v;
+        EXPECT_LE(warm.residual, LagLqrSolver::kWarmResidual);
+        EXPECT_LT(warm.spectral_radius, 1.0);
+        const Eigen::MatrixXd k_cold = full_gain(cold, integral);
+        const Eigen::MatrixXd k_warm = full_gain(warm, integral);
+        EXPECT_LT((k_warm - k_cold).norm(), 1e-8 * k_cold.norm()) << "v " << v;
+        // The closed loop of the full model by an eigensolver of its own.
+        Eigen::MatrixXd a;
+        Eigen::MatrixXd b;
+        lag_model(v, theta, 0.05, lag, integral, a, b);
+        const Eigen::MatrixXd closed = a - b * k_warm;
+        EXPECT_LT(closed.eigenvalues().cwiseAbs().maxCoeff(), 1.0);
+        // The drift is warm throughout: one cold solve, the first. (Through V_d = 0 and on
+        // the jumps the last gain may not stabilize, A's V_d dt having flipped, and the solve
+        // starts afresh; the answer is the same either way.)
+        if (k < 150) {
+          EXPECT_EQ(solver.cold_solves(), 1) << "step " << k;
+        }
+      }
+      solver.reset_warm();
+      const LagLqrSolution again = solver.solve_warm(0.3, 0.0);
+      EXPECT_LT((full_gain(again, integral) - full_gain(solver.solve(0.3, 0.0), integral)).norm(),
+                1e-12);
     }
   }
 }

@@ -48,14 +48,47 @@ class LagLqrSolver {
                const std::optional<std::array<double, 2>>& q_integral = std::nullopt,
                DareOptions options = {});
 
+  // The gain at (V_d [m/s], theta_d [rad]), from scratch: the DARE by doubling.
   LagLqrSolution solve(double v_d, double theta_d) const noexcept;
+
+  // The same gain, warm-started from the last call's: V_d moves the block omega drives only
+  // (the block V drives is the same at every reference and solved once, in the constructor),
+  // and from the last P of that block Newton's method for the DARE (Hewer's iteration: the
+  // closed loop's Stein equation P = A_K^T P A_K + Q + K^T R K, then K from P) converges in
+  // two or three steps. The same V_d as the last call's answers the last gain; a Newton step
+  // that does not contract, an unstable closed loop or a residual above kWarmResidual falls
+  // back to solve(). Weights that are not decoupled always take solve().
+  LagLqrSolution solve_warm(double v_d, double theta_d) noexcept;
+  // Forget the warm start (the next solve_warm() solves from scratch).
+  void reset_warm() noexcept { warm_valid_ = false; }
+  // How many solve_warm() calls solved from scratch (the first, and each fallback).
+  long cold_solves() const { return cold_solves_; }
 
   bool integral() const { return q_integral_.has_value(); }
   bool decoupled() const { return decoupled_; }
 
+  // The relative DARE residual (dare_residual()'s) a warm-started block must reach.
+  static constexpr double kWarmResidual = 1e-11;
+  // At most this many Newton steps per warm start.
+  static constexpr int kWarmIterations = 6;
+
  private:
   LagLqrSolution solve_general(double v_d, double theta_d) const noexcept;
   LagLqrSolution solve_decoupled(double v_d) const noexcept;
+  // The block omega drives at V_d: (y, theta, d_omega), or with integrals
+  // (y, theta, z_cross, d_omega); its matrices, padded to 4 x 4 (the last row and column
+  // unused without integrals).
+  struct CrossBlock {
+    Eigen::Matrix4d p = Eigen::Matrix4d::Zero();
+    Eigen::RowVector4d k = Eigen::RowVector4d::Zero();
+    bool converged = false;
+    int iterations = 0;
+    double residual = 0.0;
+    double spectral_radius = 0.0;
+  };
+  CrossBlock cross_cold(double v_d) const noexcept;
+  bool cross_warm(double v_d, CrossBlock& block) const noexcept;
+  LagLqrSolution combine(const CrossBlock& cross) const noexcept;
 
   StateMatrix q_;
   InputWeight r_;
@@ -67,6 +100,18 @@ class LagLqrSolver {
   DareOptions options_;
   bool rotation_invariant_;
   bool decoupled_;
+  // The block V drives, at every reference the same (decoupled weights only): its gains on
+  // (x, z_along, d_V) (z_along's zero without integrals) and status.
+  Eigen::RowVector3d along_k_ = Eigen::RowVector3d::Zero();
+  bool along_converged_ = false;
+  int along_iterations_ = 0;
+  double along_residual_ = 0.0;
+  double along_spectral_radius_ = 0.0;
+  // The warm start: the last cross block and its V_d.
+  CrossBlock warm_;
+  double warm_v_ = 0.0;  // [m/s]
+  bool warm_valid_ = false;
+  long cold_solves_ = 0;
 };
 
 // The pair (A_N, B_N) above at (V_d, theta_d): N = 7 with integrals, else 5.
