@@ -53,8 +53,33 @@ ModelLaw::ModelLaw(const RunConfig& config, bool integral)
       lead_steps_(config.control.model.value_or(ControlModel{}).latency / config.dt) {}
 
 UnicycleInput ModelLaw::control(const LawInput& input, LqrSolution& report) noexcept {
-  // 1. Where the command lands.
-  const Landing landing = predictor_.predict(input.pose);
+  // 0. What the robot made of the last step beyond the model: along its heading and its turn.
+  if (has_expected_) {
+    const double c0 = std::cos(expected_.theta);
+    const double s0 = std::sin(expected_.theta);
+    const Eigen::Vector2d seen(
+        (c0 * (input.pose.x - expected_.x) + s0 * (input.pose.y - expected_.y)) / dt_,
+        wrap_angle(input.pose.theta - expected_.theta) / dt_);
+    // A weak motor's share of the speed: as large backwards as forwards, per metre driven.
+    if (std::abs(expected_speed_) > kBiasMinSpeed) {
+      bias_ += (dt_ / kBiasTime) * (seen / expected_speed_ - bias_);
+    }
+  }
+  measured_ = input.pose;
+  // 1. Where the command lands, the bias carried over the latency.
+  Landing landing = predictor_.predict(input.pose);
+  const double latency = predictor_.latency();
+  if (latency > 0.0) {
+    // Over the latency at about the landing's speed.
+    const Eigen::Vector2d travel = bias_ * (landing.velocity.v * latency);
+    const double heading = landing.pose.theta + 0.5 * travel(1);
+    landing.pose.x += travel(0) * std::cos(heading);
+    landing.pose.y += travel(0) * std::sin(heading);
+    landing.pose.theta = wrap_angle(landing.pose.theta + travel(1));
+  }
+  const Eigen::Vector2d offset = bias_ * landing.velocity.v;
+  landing.velocity.v += offset(0);
+  landing.velocity.omega += offset(1);
   const Pose& q = landing.pose;
 
   // 2. The reference then, and 3. the error.
@@ -69,6 +94,11 @@ UnicycleInput ModelLaw::control(const LawInput& input, LqrSolution& report) noex
     desired = DesiredState{Pose{goal.pose.x, goal.pose.y, theta_d}, input.v_d, 0.0};
     next = desired;
     error << 0.0, 0.0, wrap_angle(q.theta - theta_d);
+  } else if (input.ahead->nearest(q, desired, next)) {
+    // A path: its point nearest where the robot will be (no error along the path).
+    desired = oriented(desired, input.theta_d);
+    next = oriented(next, input.theta_d);
+    error << q.x - desired.pose.x, q.y - desired.pose.y, wrap_angle(q.theta - desired.pose.theta);
   } else {
     const long whole = static_cast<long>(std::floor(lead_steps_ + 1e-9));
     const double share = std::max(0.0, lead_steps_ - static_cast<double>(whole));
@@ -130,6 +160,9 @@ void ModelLaw::applied(const AppliedCommand& command) noexcept {
     const WheelCommand right = to_command(motor_.right, command.wheels.right);
     target = constrained_wheel_speeds(motor_, left.counts, right.counts);
   }
+  expected_ = predictor_.next_pose(measured_, target);
+  expected_speed_ = to_unicycle(predictor_.wheels_now(), robot_).v;
+  has_expected_ = true;
   predictor_.sent(target);
   if (!has_pending_ || !command.from_law) return;
   has_pending_ = false;
@@ -148,6 +181,8 @@ void ModelLaw::reset_integrals() noexcept {
 void ModelLaw::reset() noexcept {
   predictor_.reset();
   solver_.reset_warm();
+  bias_.setZero();
+  has_expected_ = false;
   reset_integrals();
   has_last_ = false;
 }

@@ -211,6 +211,18 @@ DesiredState CrosstrackFollower::Ahead::at(int steps) noexcept {
   return desired;
 }
 
+bool CrosstrackFollower::Ahead::nearest(const Pose& pose, DesiredState& at,
+                                        DesiredState& next) noexcept {
+  const SmoothedPath& path = follower_->path_;
+  const SmoothedPath::Projection here =
+      path.project(pose.x, pose.y, follower_->element_, kProjectionWindow);
+  const SmoothedPath::Point ahead = path.at(here.s + v0_ * follower_->dt_);
+  at = DesiredState{Pose{here.point.x, here.point.y, here.point.heading}, v0_,
+                    v0_ * here.point.curvature};
+  next = DesiredState{Pose{ahead.x, ahead.y, ahead.heading}, v0_, v0_ * ahead.curvature};
+  return true;
+}
+
 ControlStep CrosstrackFollower::update(long step, const Pose& pose) noexcept {
   last_ = LastCommand::kNone;
   const SmoothedPath::Projection here = path_.project(pose.x, pose.y, element_, kProjectionWindow);

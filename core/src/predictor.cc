@@ -83,6 +83,20 @@ Landing LandingPredictor::predict(const Pose& measured) const noexcept {
   return out;
 }
 
+Pose LandingPredictor::next_pose(const Pose& measured, const WheelSpeeds& command) const noexcept {
+  // Over [k dt, (k + 1) dt]: command k - m - 1 for f, then command k - m (this one when m = 0).
+  const long k = step_;
+  Pose pose = measured;
+  WheelSpeeds wheels = wheels_;
+  if (delay_fraction_ > 0.0) {
+    advance(delay_fraction_, decay_fraction_, target(k - delay_steps_ - 1), wheels, &pose);
+  }
+  const WheelSpeeds& last = delay_steps_ == 0 ? command : target(k - delay_steps_);
+  advance(dt_ - delay_fraction_, delay_fraction_ > 0.0 ? decay_rest_ : decay_step_, last, wheels,
+          &pose);
+  return pose;
+}
+
 void LandingPredictor::sent(const WheelSpeeds& command) noexcept {
   const long k = step_;
   targets_[static_cast<std::size_t>(k) % targets_.size()] = command;

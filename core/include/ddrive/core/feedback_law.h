@@ -26,6 +26,13 @@ class ReferenceAhead {
   // The desired state `steps` >= 0 control steps ahead of the current one (0: the current
   // step's). Asked in increasing order of `steps` within a step, it costs one evaluation each.
   virtual DesiredState at(int steps) noexcept = 0;
+  // For a reference that is a place rather than a time (a path followed from the robot's
+  // projection on it): its desired state at the point nearest `pose`, and a step further on;
+  // false (the default) for a reference in time, which at() answers.
+  virtual bool nearest(const Pose& /*pose*/, DesiredState& /*at*/,
+                       DesiredState& /*next*/) noexcept {
+    return false;
+  }
 };
 
 // What a law gets at one control step.

@@ -63,6 +63,17 @@ class ModelLaw final : public FeedbackLaw {
   double dt_;          // [s]
   double motor_lag_;   // [s]
   double lead_steps_;  // L / dt
+  // The chassis speeds the robot makes beyond the believed ones per m/s of believed speed
+  // (a weak motor): each measured pose against the one the model expected a step before,
+  // per the believed speed over that step, low-passed over kBiasTime (while it moves faster
+  // than kBiasMinSpeed); they join the landing's speeds and its travel over the latency.
+  static constexpr double kBiasTime = 1.0;       // [s]
+  static constexpr double kBiasMinSpeed = 0.05;  // [m/s]
+  double expected_speed_ = 0.0;                  // [m/s]
+  Eigen::Vector2d bias_ = Eigen::Vector2d::Zero();
+  Pose measured_;
+  Pose expected_;
+  bool has_expected_ = false;
   Eigen::Vector2d z_ = Eigen::Vector2d::Zero();
   Eigen::Vector2d pending_ = Eigen::Vector2d::Zero();
   bool has_pending_ = false;

@@ -89,6 +89,8 @@ class CrosstrackFollower final : public Tracker {
     Ahead(const CrosstrackFollower& follower, double s, double v_d)
         : follower_(&follower), s0_(s), v0_(v_d), s_(s), v_(v_d) {}
     DesiredState at(int steps) noexcept override;
+    // The path's point nearest `pose` (near the robot's projection), at the step's V_d.
+    bool nearest(const Pose& pose, DesiredState& at, DesiredState& next) noexcept override;
 
    private:
     const CrosstrackFollower* follower_;

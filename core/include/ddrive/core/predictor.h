@@ -52,6 +52,10 @@ class LandingPredictor {
   // The state at k dt + L from the pose measured at k dt.
   Landing predict(const Pose& measured) const noexcept;
 
+  // The pose at (k + 1) dt from the pose measured at k dt, with `target` step k's command
+  // (not yet sent): what the next measurement should read if the robot is as believed.
+  Pose next_pose(const Pose& measured, const WheelSpeeds& target) const noexcept;
+
   // The wheel speeds [rad/s] step k's command asks of the motors: it joins the commands in
   // flight and the believed wheel speeds advance to (k + 1) dt. Once per step, after predict().
   void sent(const WheelSpeeds& target) noexcept;
