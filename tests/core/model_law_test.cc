@@ -1,4 +1,6 @@
 // The lag- and latency-aware law's parts: the landing predictor and the lag-aware gain.
+#include "ddrive/core/model_law.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -109,6 +111,49 @@ TEST(LandingPredictor, RefusesAModelOutOfRange) {
                std::invalid_argument);
   EXPECT_THROW(LandingPredictor(ControlModel{0.1, 0.1}, 0.0, RobotGeometry{}),
                std::invalid_argument);
+}
+
+// A reference that stands still (the law's command is not what this test sends).
+class StillAhead final : public ReferenceAhead {
+ public:
+  DesiredState at(int /*steps*/) noexcept override { return DesiredState{Pose{}, 0.3, 0.0}; }
+};
+
+// A 5 % weak right motor, driven straight at 8 rad/s a wheel, forwards then backwards: the right
+// wheel makes 7.6 rad/s, so per m/s of the believed V = 8 r the robot makes
+//   dV = r (7.6 - 8) / 2 / (8 r) = -0.025  and  d omega = r (7.6 - 8) / (2 h) / (8 r) = -0.025 / h,
+// the same backwards; the estimate settles there (low-passed over kBiasTime, after 20 s
+// exp(-20) of the start is left, and the plant's pose is exact).
+TEST(ModelLaw, EstimatesAWeakMotorsShareOfTheSpeed) {
+  RunConfig config;
+  PlantConfig plant_config;
+  plant_config.motor_lag = {0.25, 0.25};
+  plant_config.latency = 0.15;
+  plant_config.motor_gain = {1.0, 0.95};
+  plant_config.pose_source = PoseSource::kExternal;
+  config.plant = plant_config;
+  config.control.model = ControlModel{0.25, 0.15};
+  SimulatedPlant plant(config);
+  ModelLaw law(config, false);
+  StillAhead ahead;
+  for (double wheel : {8.0, -8.0}) {
+    for (int k = 0; k < 400; ++k) {
+      LawInput input;
+      input.step = k;
+      input.pose = plant.measured_pose();
+      input.v_d = 0.3;
+      input.ahead = &ahead;
+      LqrSolution report;
+      law.control(input, report);
+      Frame frame;
+      frame.omega_left = wheel;
+      frame.omega_right = wheel;
+      plant.apply(frame, config);
+      law.applied(AppliedCommand{UnicycleInput{}, WheelSpeeds{wheel, wheel}, false, true});
+    }
+    EXPECT_NEAR(law.speed_bias()(0), -0.025, 1e-3) << wheel;
+    EXPECT_NEAR(law.speed_bias()(1), -0.025 / config.robot.half_track, 1e-2) << wheel;
+  }
 }
 
 // The DARE by its plain fixed-point (value) iteration P <- A^T P A - A^T P B S^{-1} B^T P A + Q,

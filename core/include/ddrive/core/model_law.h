@@ -50,6 +50,8 @@ class ModelLaw final : public FeedbackLaw {
 
   const LandingPredictor& predictor() const { return predictor_; }
   const Eigen::Vector2d& integrals() const { return z_; }  // [m s], along and cross
+  // The chassis speeds [m/s, rad/s] beyond the believed ones, per m/s of believed speed.
+  const Eigen::Vector2d& speed_bias() const { return bias_; }
 
  private:
   void reset_integrals() noexcept;
