@@ -114,12 +114,11 @@ UnicycleInput ModelLaw::control(const LawInput& input, LqrSolution& report) noex
   if (std::abs(v_d) < kMinReferenceSpeed) v_d = std::copysign(kMinReferenceSpeed, v_d);
   const double theta_d = desired.pose.theta;
 
-  // The integrals restart when the desired frame turns by more than pi/2 in one step.
-  if (integral_) {
-    if (has_last_ && std::abs(wrap_angle(theta_d - last_theta_)) > 0.5 * kPi) reset_integrals();
-    last_theta_ = theta_d;
-    has_last_ = true;
-  }
+  // The integrals are kept when the desired frame turns by pi (backing onto a waypoint): what
+  // they hold is mostly a motor's gain error, whose turn flips with the direction of travel as
+  // the integral's gain on the reversed frame does, so the same z asks the right correction.
+  // (The unaware LQI restarts them there; on the slow lab robot's sine path the model law
+  // restarting them never settled.)
 
   // 4. The gain at the landing reference, and the command.
   const LagLqrSolution gain = solver_.solve_warm(v_d, theta_d);
@@ -184,7 +183,6 @@ void ModelLaw::reset() noexcept {
   bias_.setZero();
   has_expected_ = false;
   reset_integrals();
-  has_last_ = false;
 }
 
 }  // namespace ddrive

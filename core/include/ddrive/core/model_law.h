@@ -79,8 +79,6 @@ class ModelLaw final : public FeedbackLaw {
   Eigen::Vector2d z_ = Eigen::Vector2d::Zero();
   Eigen::Vector2d pending_ = Eigen::Vector2d::Zero();
   bool has_pending_ = false;
-  double last_theta_ = 0.0;  // [rad]
-  bool has_last_ = false;
 };
 
 }  // namespace ddrive
