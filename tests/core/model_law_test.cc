@@ -1,8 +1,11 @@
 // The lag- and latency-aware law's parts: the landing predictor and the lag-aware gain.
+#include "ddrive/core/model_law.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <vector>
 
 #include "ddrive/core/angle.h"
 #include "ddrive/core/lag_lqr.h"
@@ -110,6 +113,49 @@ TEST(LandingPredictor, RefusesAModelOutOfRange) {
                std::invalid_argument);
 }
 
+// A reference that stands still (the law's command is not what this test sends).
+class StillAhead final : public ReferenceAhead {
+ public:
+  DesiredState at(int /*steps*/) noexcept override { return DesiredState{Pose{}, 0.3, 0.0}; }
+};
+
+// A 5 % weak right motor, driven straight at 8 rad/s a wheel, forwards then backwards: the right
+// wheel makes 7.6 rad/s, so per m/s of the believed V = 8 r the robot makes
+//   dV = r (7.6 - 8) / 2 / (8 r) = -0.025  and  d omega = r (7.6 - 8) / (2 h) / (8 r) = -0.025 / h,
+// the same backwards; the estimate settles there (low-passed over kBiasTime, after 20 s
+// exp(-20) of the start is left, and the plant's pose is exact).
+TEST(ModelLaw, EstimatesAWeakMotorsShareOfTheSpeed) {
+  RunConfig config;
+  PlantConfig plant_config;
+  plant_config.motor_lag = {0.25, 0.25};
+  plant_config.latency = 0.15;
+  plant_config.motor_gain = {1.0, 0.95};
+  plant_config.pose_source = PoseSource::kExternal;
+  config.plant = plant_config;
+  config.control.model = ControlModel{0.25, 0.15};
+  SimulatedPlant plant(config);
+  ModelLaw law(config, false);
+  StillAhead ahead;
+  for (double wheel : {8.0, -8.0}) {
+    for (int k = 0; k < 400; ++k) {
+      LawInput input;
+      input.step = k;
+      input.pose = plant.measured_pose();
+      input.v_d = 0.3;
+      input.ahead = &ahead;
+      LqrSolution report;
+      law.control(input, report);
+      Frame frame;
+      frame.omega_left = wheel;
+      frame.omega_right = wheel;
+      plant.apply(frame, config);
+      law.applied(AppliedCommand{UnicycleInput{}, WheelSpeeds{wheel, wheel}, false, true});
+    }
+    EXPECT_NEAR(law.speed_bias()(0), -0.025, 1e-3) << wheel;
+    EXPECT_NEAR(law.speed_bias()(1), -0.025 / config.robot.half_track, 1e-2) << wheel;
+  }
+}
+
 // The DARE by its plain fixed-point (value) iteration P <- A^T P A - A^T P B S^{-1} B^T P A + Q,
 // which converges for a stabilizable pair from P = Q; an independent check on the doubling.
 Eigen::MatrixXd gain_by_iteration(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
@@ -179,6 +225,56 @@ TEST(LagLqr, MatchesTheRiccatiIterationAndStabilizes) {
           }
         }
       }
+    }
+  }
+}
+
+// The warm start (Newton's method from the last P) answers the cold solve's gain along a
+// reference whose V_d drifts, jumps and reverses: each answer a solution of the DARE (its
+// residual as the warm start's bound) whose closed loop is stable, whichever way it came.
+TEST(LagLqr, WarmStartIsTheColdSolutionAlongAMovingReference) {
+  const StateMatrix q = Eigen::Vector3d(1.0, 1.0, 1.0).asDiagonal();
+  const InputWeight r = Eigen::Vector2d(1.0, 10.0).asDiagonal();
+  std::vector<double> speeds;
+  // Drifts between 0.05 and 0.3 m/s (at most 0.0063 m/s a step), then reverses through 0.
+  for (int k = 0; k < 150; ++k) speeds.push_back(0.175 + 0.125 * std::sin(0.05 * k));
+  for (int k = 0; k < 150; ++k) speeds.push_back(0.3 * std::sin(0.05 * k));
+  for (double v : {0.3, 0.3, 1.0, -0.8, 0.05, 0.05001, 0.5}) speeds.push_back(v);  // jumps
+  for (bool integral : {false, true}) {
+    for (double lag : {0.06, 0.25}) {
+      std::optional<std::array<double, 2>> q_integral;
+      if (integral) q_integral = std::array<double, 2>{2.0, 2.0};
+      LagLqrSolver solver(q, r, 0.05, lag, q_integral);
+      ASSERT_TRUE(solver.decoupled());
+      for (std::size_t k = 0; k < speeds.size(); ++k) {
+        double v = speeds[k];
+        if (std::abs(v) < kMinReferenceSpeed) v = std::copysign(kMinReferenceSpeed, v);
+        const double theta = 0.01 * static_cast<double>(k);
+        const LagLqrSolution cold = solver.solve(v, theta);
+        const LagLqrSolution warm = solver.solve_warm(v, theta);
+        ASSERT_TRUE(warm.converged) << "v " << v;
+        EXPECT_LE(warm.residual, LagLqrSolver::kWarmResidual);
+        EXPECT_LT(warm.spectral_radius, 1.0);
+        const Eigen::MatrixXd k_cold = full_gain(cold, integral);
+        const Eigen::MatrixXd k_warm = full_gain(warm, integral);
+        EXPECT_LT((k_warm - k_cold).norm(), 1e-8 * k_cold.norm()) << "v " << v;
+        // The closed loop of the full model by an eigensolver of its own.
+        Eigen::MatrixXd a;
+        Eigen::MatrixXd b;
+        lag_model(v, theta, 0.05, lag, integral, a, b);
+        const Eigen::MatrixXd closed = a - b * k_warm;
+        EXPECT_LT(closed.eigenvalues().cwiseAbs().maxCoeff(), 1.0);
+        // The drift is warm throughout: one cold solve, the first. (Through V_d = 0 and on
+        // the jumps the last gain may not stabilize, A's V_d dt having flipped, and the solve
+        // starts afresh; the answer is the same either way.)
+        if (k < 150) {
+          EXPECT_EQ(solver.cold_solves(), 1) << "step " << k;
+        }
+      }
+      solver.reset_warm();
+      const LagLqrSolution again = solver.solve_warm(0.3, 0.0);
+      EXPECT_LT((full_gain(again, integral) - full_gain(solver.solve(0.3, 0.0), integral)).norm(),
+                1e-12);
     }
   }
 }
