@@ -309,15 +309,16 @@ class StepAllocations final : public StreamSubscriber {
 
 TEST_F(Registry, AStepAllocatesOnlyTheHistorysBlocks) {
   // A step writes its frame message into the string of the frame before (the message
-  // pool): what is left is the history, a std::deque of 512-byte blocks, two frames each,
-  // so 80 steps take 40 blocks, and its map of blocks grows a few times: 42 measured (282
-  // before the pool, with make_shared and a 480-character reserve that a 486-character
-  // frame outgrew).
+  // pool): what is left is the history, a std::deque whose blocks hold 512 bytes of frames
+  // (libstdc++: 512 / sizeof(Frame) frames a block, at least one), and its map of blocks,
+  // which grows a few times. So 80 steps take ceil(80 / per block) blocks and a few more.
+  const long per_block = std::max(1L, static_cast<long>(512 / sizeof(Frame)));
+  const long blocks = (80 + per_block - 1) / per_block;
   auto steps = std::make_shared<StepAllocations>();
   start_at_max(steps);
   ASSERT_TRUE(eventually([&] { return steps->counted() >= 0; }));
-  EXPECT_GE(steps->counted(), 40);
-  EXPECT_LE(steps->counted(), 45);
+  EXPECT_GE(steps->counted(), blocks);
+  EXPECT_LE(steps->counted(), blocks + 5);
 }
 
 TEST(SessionPhase, TheFirstNSessionsLeaveNoGapAboveTwoPointSixTwoOverN) {

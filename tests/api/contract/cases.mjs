@@ -266,8 +266,10 @@ export const cases = [
     request: async (c) => ({ params: { id: await c.session('finished', { config: { plant: REALISTIC } }) }, query: { format: 'csv' } }),
     check: async (r, c) => {
       const header = r.text.split('\n')[0].split(',');
-      // The MPC's fields come only with the MPC law.
-      const fields = Object.keys(c.spec.doc.components.schemas.Frame.properties).filter((f) => !f.startsWith('mpc_'));
+      // The MPC's fields come only with the MPC law, the twin's only with a robot's twin.
+      const twin = ['x_twin', 'y_twin', 'theta_twin', 'twin_error'];
+      const fields = Object.keys(c.spec.doc.components.schemas.Frame.properties)
+        .filter((f) => !f.startsWith('mpc_') && !twin.includes(f));
       assert.deepEqual(header, csvColumns(fields));
     } },
   { op: 'session_frames', status: 200, why: '?format=csv', request: async (c) => ({ params: { id: await c.session('finished') }, query: { format: 'csv' } }) },
