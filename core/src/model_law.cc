@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "ddrive/core/angle.h"
+#include "ddrive/core/landing_reference.h"
 #include "ddrive/core/model.h"
 #include "ddrive/core/motor_map.h"
 
@@ -13,28 +14,6 @@ namespace {
 std::optional<std::array<double, 2>> integral_weights(const RunConfig& config, bool integral) {
   if (!integral || !config.integral) return std::nullopt;
   return config.integral->q;
-}
-
-// A desired state as the follower drives it: reversed (theta_d + pi, V_d < 0) when its
-// direction of travel is more than pi/2 from the step's own theta_d, so that a reversal of
-// the curve within the latency keeps the robot's way of driving, as choose_direction does.
-DesiredState oriented(DesiredState desired, double theta_d) noexcept {
-  if (std::abs(wrap_angle(desired.pose.theta - theta_d)) > 0.5 * kPi) {
-    desired.pose.theta = wrap_angle(desired.pose.theta + kPi);
-    desired.v = -desired.v;
-  }
-  return desired;
-}
-
-// (1 - w) a + w b, the angle along the shorter way.
-DesiredState between(const DesiredState& a, const DesiredState& b, double w) noexcept {
-  DesiredState out;
-  out.pose.x = a.pose.x + w * (b.pose.x - a.pose.x);
-  out.pose.y = a.pose.y + w * (b.pose.y - a.pose.y);
-  out.pose.theta = wrap_angle(a.pose.theta + w * wrap_angle(b.pose.theta - a.pose.theta));
-  out.v = a.v + w * (b.v - a.v);
-  out.omega = a.omega + w * (b.omega - a.omega);
-  return out;
 }
 
 }  // namespace
@@ -96,18 +75,18 @@ UnicycleInput ModelLaw::control(const LawInput& input, LqrSolution& report) noex
     error << 0.0, 0.0, wrap_angle(q.theta - theta_d);
   } else if (input.ahead->nearest(q, desired, next)) {
     // A path: its point nearest where the robot will be (no error along the path).
-    desired = oriented(desired, input.theta_d);
-    next = oriented(next, input.theta_d);
+    desired = oriented_like(desired, input.theta_d);
+    next = oriented_like(next, input.theta_d);
     error << q.x - desired.pose.x, q.y - desired.pose.y, wrap_angle(q.theta - desired.pose.theta);
   } else {
     const long whole = static_cast<long>(std::floor(lead_steps_ + 1e-9));
     const double share = std::max(0.0, lead_steps_ - static_cast<double>(whole));
     const int first = static_cast<int>(whole);
-    const DesiredState a = oriented(input.ahead->at(first), input.theta_d);
-    const DesiredState b = oriented(input.ahead->at(first + 1), input.theta_d);
-    const DesiredState c = oriented(input.ahead->at(first + 2), input.theta_d);
-    desired = between(a, b, share);
-    next = between(b, c, share);
+    const DesiredState a = oriented_like(input.ahead->at(first), input.theta_d);
+    const DesiredState b = oriented_like(input.ahead->at(first + 1), input.theta_d);
+    const DesiredState c = oriented_like(input.ahead->at(first + 2), input.theta_d);
+    desired = interpolated(a, b, share);
+    next = interpolated(b, c, share);
     error << q.x - desired.pose.x, q.y - desired.pose.y, wrap_angle(q.theta - desired.pose.theta);
   }
   double v_d = desired.v;
