@@ -94,15 +94,19 @@ MpcStep MpcSolver::solve(const State& e0, const std::vector<MpcStage>& stages,
     const StateMatrix& weight = k == n_stages - 1 ? p : q_;
     weighted_.block(row, 0, 3, 2 * (k + 1)).noalias() =
         weight * g_matrix_.block(row, 0, 3, 2 * (k + 1));
-    // The box on z[k] = w[k] - w_d[k].
-    const Eigen::Vector2d w_d = t_inv_ * Eigen::Vector2d(stage.v_d, stage.omega_d);
-    w_d_.segment<2>(2 * k) = w_d;
-    for (int wheel = 0; wheel < 2; ++wheel) {
-      lo_(2 * k + wheel) = lower_[wheel] - w_d(wheel);
-      hi_(2 * k + wheel) = upper_[wheel] - w_d(wheel);
-    }
+    set_stage_box(k, stage);
   }
   return solve_condensed(stages[0]);
+}
+
+// The box on z[k] = w[k] - w_d[k]: the wheels' limits less the stage's desired wheel speeds.
+void MpcSolver::set_stage_box(int k, const MpcStage& stage) noexcept {
+  const Eigen::Vector2d w_d = t_inv_ * Eigen::Vector2d(stage.v_d, stage.omega_d);
+  w_d_.segment<2>(2 * k) = w_d;
+  for (int wheel = 0; wheel < 2; ++wheel) {
+    lo_(2 * k + wheel) = lower_[wheel] - w_d(wheel);
+    hi_(2 * k + wheel) = upper_[wheel] - w_d(wheel);
+  }
 }
 
 MpcStep MpcSolver::solve_lagged(const LagState& x0, const std::vector<MpcStage>& stages,
@@ -133,12 +137,7 @@ MpcStep MpcSolver::solve_lagged(const LagState& x0, const std::vector<MpcStage>&
     const LagMatrix& weight = k == n_stages - 1 ? p : q_lag_;
     weighted_.block(row, 0, 5, 2 * (k + 1)).noalias() =
         weight * g_matrix_.block(row, 0, 5, 2 * (k + 1));
-    const Eigen::Vector2d w_d = t_inv_ * Eigen::Vector2d(stage.v_d, stage.omega_d);
-    w_d_.segment<2>(2 * k) = w_d;
-    for (int wheel = 0; wheel < 2; ++wheel) {
-      lo_(2 * k + wheel) = lower_[wheel] - w_d(wheel);
-      hi_(2 * k + wheel) = upper_[wheel] - w_d(wheel);
-    }
+    set_stage_box(k, stage);
   }
   return solve_condensed(stages[0]);
 }

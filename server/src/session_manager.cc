@@ -89,8 +89,8 @@ api::SessionSnapshot SessionManager::create(const RunConfig& config) {
   const long window_steps =
       std::max(1L, std::lround(limits_.history_window / std::max(config.dt, 1e-6)));
   auto session = std::make_shared<TrackingSession>(
-      *context, id, config, std::make_unique<ModelPlant>(config), *this,
-      limits_.max_session_steps, run_sink_, window_steps, phase);
+      *context, id, config, std::make_unique<ModelPlant>(config), *this, limits_.max_session_steps,
+      run_sink_, window_steps, phase);
   api::SessionSnapshot snapshot = session->snapshot(true);
   {
     std::lock_guard lock(mutex_);

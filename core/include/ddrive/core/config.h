@@ -168,8 +168,8 @@ struct RunConfig {
 
 // Limits a config must respect; the API rejects anything outside them.
 struct ConfigLimits {
-  static constexpr double kMinDt = 0.001;         // [s]
-  static constexpr double kMaxDt = 1.0;           // [s]
+  static constexpr double kMinDt = 0.001;          // [s]
+  static constexpr double kMaxDt = 1.0;            // [s]
   static constexpr double kMaxDuration = 86400.0;  // [s], 24 h: a shift-long run is one run
   static constexpr std::size_t kMaxWaypoints = 10000;
   static constexpr double kMaxCoordinate = 1e6;  // [m]

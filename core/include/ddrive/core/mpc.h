@@ -108,6 +108,7 @@ class MpcSolver {
  private:
   // H, g, the warm start, the QP and the answer, once G, Qbar G, F x_0 and the box are built.
   MpcStep solve_condensed(const MpcStage& first) noexcept;
+  void set_stage_box(int k, const MpcStage& stage) noexcept;
 
   StateMatrix q_;
   InputWeight r_;
