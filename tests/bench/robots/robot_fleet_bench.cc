@@ -6,12 +6,18 @@
 // command is late when it arrives more than --late-ms after the previous one (75 ms = 1.5
 // steps), and a robot is on time when none of its commands was late and its watchdog never
 // fired. A size passes when every robot is on time and the commands add up to N x 20 Hz.
+// With --streams M, the streaming load client runs beside the fleet on the same server: M
+// simulated sessions at 1x with one WebSocket stream each, through the warm-up and the window
+// (a supervised fleet with its dashboards open); its frames lost and lateness are reported.
+// --rounds R runs each size R times (a size holds when it passes in every round).
 //
 //   robot_fleet_bench [--counts 100,250,500,750,1000] [--window 10] [--warmup 3]
+//                     [--streams 0] [--rounds 1]
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
@@ -39,10 +45,16 @@ struct Outcome {
   long late_robots = 0;
   long watchdog_trips = 0;
   double max_gap_ms = 0.0;
+  long stream_frames = 0;  // of the streaming load beside the fleet, when there is one
+  long stream_lost = 0;
+  double stream_p99_ms = 0.0;
   bool ok = false;
 };
 
-Outcome run(int count, double warmup, double window) {
+// Seconds the streaming load needs to create its sessions and start every stream.
+constexpr double kStreamStartup = 4.0;  // [s]
+
+Outcome run(int count, double warmup, double window, int streams) {
   Outcome outcome;
   outcome.robots = count;
   std::random_device random;
@@ -50,7 +62,8 @@ Outcome run(int count, double warmup, double window) {
   fs::create_directories(dir);
   Child server({DDRIVE_SERVER_EXE, "--port", "0", "--robot-port", "0", "--token", kToken,
                 "--data-dir", (dir / "data").string(), "--log-level", "warn", "--max-sessions",
-                std::to_string(count + 10), "--rate-limit", "0"});
+                std::to_string(count + streams + 10), "--max-connections",
+                std::to_string(count + streams + 100), "--rate-limit", "0"});
   std::uint16_t port = 0;
   std::string robot_port;
   if (const auto line = server.line(10s); line && line->find("127.0.0.1:") != std::string::npos) {
@@ -103,6 +116,16 @@ Outcome run(int count, double warmup, double window) {
       return outcome;
     }
   }
+  std::unique_ptr<Child> load;
+  if (streams > 0) {
+    // Its sessions run through the warm-up and the window and end a second after it.
+    const double duration = kStreamStartup + warmup + window + 1.0;
+    load = std::make_unique<Child>(std::vector<std::string>{
+        DDRIVE_STREAM_LOAD_EXE, "--port", std::to_string(port), "--token", kToken, "--sessions",
+        std::to_string(streams), "--duration", std::to_string(duration), "--server-pid",
+        std::to_string(server.pid())});
+    std::this_thread::sleep_for(std::chrono::duration<double>(kStreamStartup));
+  }
   std::this_thread::sleep_for(std::chrono::duration<double>(warmup));
   fleet.kill(SIGUSR1);
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(window);
@@ -125,6 +148,18 @@ Outcome run(int count, double warmup, double window) {
   outcome.expected = static_cast<long>(count * 20.0 * (window - 1.0));
   outcome.ok = outcome.late_commands == 0 && outcome.watchdog_trips == 0 &&
                outcome.commands >= outcome.expected;
+  if (load) {
+    while (auto line = load->line(60s)) {
+      const json report = json::parse(*line, nullptr, false);
+      if (!report.is_object() || !report.contains("frames")) continue;
+      outcome.stream_frames = report.value("frames", 0L);
+      outcome.stream_lost = report.value("lost", 0L) + report.value("missing", 0L);
+      if (report.contains("lateness_ms")) {
+        outcome.stream_p99_ms = report["lateness_ms"].value("p99", 0.0);
+      }
+      break;
+    }
+  }
   fleet.kill(SIGTERM);
   fleet.wait();
   server.kill(SIGTERM);
@@ -139,6 +174,8 @@ int main(int argc, char** argv) {
   std::vector<int> counts = {100, 250, 500, 750, 1000};
   double window = 10.0;
   double warmup = 3.0;
+  int streams = 0;
+  int rounds = 1;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--counts") {
@@ -149,19 +186,32 @@ int main(int argc, char** argv) {
       window = std::stod(argv[i + 1]);
     } else if (flag == "--warmup") {
       warmup = std::stod(argv[i + 1]);
+    } else if (flag == "--streams") {
+      streams = std::stoi(argv[i + 1]);
+    } else if (flag == "--rounds") {
+      rounds = std::stoi(argv[i + 1]);
     }
   }
-  std::printf("%8s %10s %10s %8s %11s %9s %10s %6s\n", "robots", "commands", "expected", "late",
-              "late_robots", "watchdog", "max_gap_ms", "ok");
+  std::printf("%5s %8s %10s %10s %8s %11s %9s %10s %14s %11s %13s %6s\n", "round", "robots",
+              "commands", "expected", "late", "late_robots", "watchdog", "max_gap_ms",
+              "stream_frames", "stream_lost", "stream_p99_ms", "ok");
   int best = 0;
   for (const int count : counts) {
-    const Outcome o = run(count, warmup, window);
-    std::printf("%8d %10ld %10ld %8ld %11ld %9ld %10.2f %6s\n", o.robots, o.commands, o.expected,
-                o.late_commands, o.late_robots, o.watchdog_trips, o.max_gap_ms,
-                o.ok ? "yes" : "no");
-    std::fflush(stdout);
-    if (o.ok) best = count;
+    bool held = true;
+    for (int round = 1; round <= rounds; ++round) {
+      const Outcome o = run(count, warmup, window, streams);
+      std::printf("%5d %8d %10ld %10ld %8ld %11ld %9ld %10.2f %14ld %11ld %13.2f %6s\n", round,
+                  o.robots, o.commands, o.expected, o.late_commands, o.late_robots,
+                  o.watchdog_trips, o.max_gap_ms, o.stream_frames, o.stream_lost, o.stream_p99_ms,
+                  o.ok ? "yes" : "no");
+      std::fflush(stdout);
+      held = held && o.ok;
+    }
+    if (held) best = count;
   }
-  std::printf("{\"largest_fleet_on_time\": %d, \"rate_hz\": 20, \"late_gap_ms\": 75}\n", best);
+  std::printf(
+      "{\"largest_fleet_on_time\": %d, \"rate_hz\": 20, \"late_gap_ms\": 75, \"streams\": %d, "
+      "\"rounds\": %d}\n",
+      best, streams, rounds);
   return 0;
 }
