@@ -4,7 +4,7 @@
 
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { dashboardFixture, rest, waitState, settled, screenshot } from './harness.mjs';
+import { dashboardFixture, plotRun, rest, waitState, settled, screenshot } from './harness.mjs';
 
 let server;
 let browser;
@@ -15,13 +15,7 @@ async function openOptions() {
   await page.evaluate(() => { document.getElementById('options-details').open = true; });
 }
 
-async function plot(rate) {
-  await page.selectOption('#rate', String(rate));
-  const before = await page.evaluate(() => window.ddrive.run.id);
-  await page.click('#plot-btn');
-  await page.waitForFunction((id) => window.ddrive.run.id !== null && window.ddrive.run.id !== id, before);
-  return page.evaluate(() => window.ddrive.run.id);
-}
+function plot(rate) { return plotRun(page, rate); }
 
 test('the form writes control.* and reads it back', { skip }, async () => {
   await page.click('#presets button[data-preset="figure8"]');

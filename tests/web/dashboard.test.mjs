@@ -4,7 +4,7 @@ import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import {
-  dashboardFixture, rest, canvasInk, inkAll, waitState, settled, screenshot, parseCsv, PLOTS, TOKEN,
+  dashboardFixture, plotRun, rest, canvasInk, inkAll, waitState, settled, screenshot, parseCsv, PLOTS, TOKEN,
 } from './harness.mjs';
 
 let server;
@@ -16,13 +16,7 @@ async function loadPreset(name) {
   await page.click(`#presets button[data-preset="${name}"]`);
 }
 
-async function plot(rate) {
-  await page.selectOption('#rate', String(rate));
-  const before = await page.evaluate(() => window.ddrive.run.id);
-  await page.click('#plot-btn');
-  await page.waitForFunction((id) => window.ddrive.run.id !== null && window.ddrive.run.id !== id, before);
-  return page.evaluate(() => window.ddrive.run.id);
-}
+function plot(rate) { return plotRun(page, rate); }
 
 test('the page is served by ddrive-server and lists curves and presets', { skip }, async () => {
   const curves = await page.$$eval('#f-x-curve option', (options) => options.map((o) => o.value));

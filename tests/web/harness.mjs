@@ -183,6 +183,33 @@ export async function openDashboard(page, server) {
   await page.waitForFunction(() => document.querySelectorAll('#f-x-curve option').length > 1);
 }
 
+// Plot path at `rate` (the rate select's value) and waits for the run it starts: a session other
+// than the one shown before. Returns its id.
+export async function plotRun(page, rate) {
+  await page.selectOption('#rate', String(rate));
+  const before = await page.evaluate(() => window.ddrive.run.id);
+  await page.click('#plot-btn');
+  await page.waitForFunction((id) => window.ddrive.run.id !== null && window.ddrive.run.id !== id, before);
+  return page.evaluate(() => window.ddrive.run.id);
+}
+
+// A job's progress bar in the table row `rowSelector`, sampled every `every` ms until the row's
+// state is done or failed, or `timeout` ms from `t0` have passed. Returns the bar's values, with
+// the last state seen as `.state`.
+export async function sampleJobBar(page, rowSelector, { t0 = Date.now(), timeout, every }) {
+  const samples = [];
+  for (;;) {
+    const s = await page.evaluate((sel) => {
+      const tr = document.querySelector(sel);
+      return { value: tr.querySelector('progress').value, state: tr.dataset.state };
+    }, rowSelector);
+    samples.push(s.value);
+    if (s.state === 'done' || s.state === 'failed' || Date.now() - t0 > timeout) { samples.state = s.state; break; }
+    await page.waitForTimeout(every);
+  }
+  return samples;
+}
+
 export function runState(page) { return page.evaluate(() => window.ddrive.run.state); }
 
 export async function waitState(page, states, timeout = 60000) {

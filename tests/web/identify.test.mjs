@@ -5,7 +5,7 @@
 
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { dashboardFixture, rest, axeViolations, screenshot } from './harness.mjs';
+import { dashboardFixture, rest, sampleJobBar, axeViolations, screenshot } from './harness.mjs';
 import { ROW_FIGURE_NAMES } from '../../web/js/scorecard.js';
 
 let server;
@@ -33,16 +33,7 @@ test('Identify fits a robot: the bar advances, then the fitted numbers and the p
   await page.click(identifyButton('emu-1'));
   await page.waitForSelector(`${identRow('emu-1')} progress`);
   await page.waitForFunction((sel) => document.querySelector(sel)?.disabled, identifyButton('emu-1'));
-  const samples = [];
-  for (;;) {
-    const s = await page.evaluate((sel) => {
-      const tr = document.querySelector(sel);
-      return { value: tr.querySelector('progress').value, state: tr.dataset.state };
-    }, identRow('emu-1'));
-    samples.push(s.value);
-    if (s.state === 'done' || s.state === 'failed' || Date.now() - t0 > 60000) { samples.state = s.state; break; }
-    await page.waitForTimeout(250);
-  }
+  const samples = await sampleJobBar(page, identRow('emu-1'), { t0, timeout: 60000, every: 250 });
   assert.equal(samples.state, 'done', `the job ended done (${samples.join(', ')})`);
   for (let i = 1; i < samples.length; i++) assert.ok(samples[i] >= samples[i - 1], 'the bar never goes back');
   assert.ok(new Set(samples.filter((v) => v > 0 && v < 1)).size >= 3, 'the bar went through several steps');

@@ -5,7 +5,7 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
-import { dashboardFixture, rest, waitState, screenshot } from './harness.mjs';
+import { dashboardFixture, rest, sampleJobBar, waitState, screenshot } from './harness.mjs';
 
 let server;
 let browser;
@@ -124,16 +124,7 @@ test('Calibrate measures a robot: the progress bar advances and the new figures 
   assert.ok(await page.isDisabled(calibrateButton('emu-1')), 'Calibrate is off while the job runs');
   await page.waitForFunction((sel) => document.querySelector(sel).textContent === 'calibration', `${row('emu-1')} td:nth-child(11)`);
   // Sample the bar until the job ends.
-  const samples = [];
-  for (;;) {
-    const s = await page.evaluate((sel) => {
-      const tr = document.querySelector(sel);
-      return { value: tr.querySelector('progress').value, state: tr.dataset.state };
-    }, jobRow('emu-1'));
-    samples.push(s.value);
-    if (s.state === 'done' || s.state === 'failed' || Date.now() - t0 > 40000) { samples.state = s.state; break; }
-    await page.waitForTimeout(150);
-  }
+  const samples = await sampleJobBar(page, jobRow('emu-1'), { t0, timeout: 40000, every: 150 });
   assert.equal(samples.state, 'done', `the job ended done (${samples.join(', ')})`);
   const between = new Set(samples.filter((v) => v > 0 && v < 1));
   assert.ok(between.size >= 3, `the bar went through several steps: ${[...between].join(', ')}`);

@@ -1,13 +1,12 @@
-// The dashboard's wiring: the views, the controls and the one animation frame loop. What a
-// run is and does lives in run.js, the timeline in timeline.js, run B in overlay.js, the
-// fleet map and the alerts in fleetmap.js and alerts.js, the history in history.js, the
-// scorecard in scorecard.js, the form's feasibility banner in feasibility.js.
-// Incoming frames and summaries are only stored; everything is redrawn once per animation
-// frame.
+// The dashboard's wiring: the views and the controls. What a run is and does lives in run.js,
+// the animation-frame loop in frame-loop.js, the main plot's scene in scene.js, the timeline in
+// timeline.js, run B in overlay.js, the fleet stream's fan-out in fleet-feed.js, the fleet map
+// and the alerts in fleetmap.js and alerts.js, the history in history.js, the scorecard in
+// scorecard.js, the form's feasibility banner in feasibility.js, the robot choice in
+// robot-select.js, the exports of the run shown in run-export.js.
 
 import { Api, ApiError, takeToken, storeToken } from './api.js';
 import { FrameStore } from './store.js';
-import { FleetStream } from './stream.js';
 import { ConfigForm, DEFAULT_CONFIG } from './forms.js';
 import { FieldView } from './field.js';
 import { errorPlot, InputPlot, gainPlot, TimeAxis, ConvergencePlot } from './plots.js';
@@ -15,8 +14,7 @@ import { SessionsView, summarize } from './fleet.js';
 import { FleetMap } from './fleetmap.js';
 import { Alerts } from './alerts.js';
 import { HistoryView } from './history.js';
-import { download, storeCsv, plotsPng, curlCommand, copyText } from './export.js';
-import { perf } from './perf.js';
+import { curlCommand } from './export.js';
 import { FormCheck } from './check.js';
 import { updateReadouts } from './readouts.js';
 import { RobotsView } from './robots.js';
@@ -28,6 +26,11 @@ import { ScorecardView } from './scorecard.js';
 import { TuneView } from './tune.js';
 import { mergePatch } from './patch.js';
 import { FeasibilityBanner } from './feasibility.js';
+import { FrameLoop } from './frame-loop.js';
+import { shownScene } from './scene.js';
+import { openFleetFeed } from './fleet-feed.js';
+import { syncRobotSelect, wireRobotSelect } from './robot-select.js';
+import { RunExport, copy } from './run-export.js';
 
 const $ = (id) => document.getElementById(id);
 // The views, in the order of their tabs; a view is shown by its tab and `view-NAME`.
@@ -155,7 +158,7 @@ const robotsView = new RobotsView(api, {
   onOpenSession: (id) => openSession(id),
   onTune: (id) => tuneForRobot(id),
   onList: (list) => {
-    syncRobotSelect();
+    syncRobotSelect(robotsView, run.id);
     alerts.setRobots(list, fleet?.seq ?? 0);
     historyView.addRobots(list.map((r) => String(r.id)));
   },
@@ -260,102 +263,14 @@ function showRobot(id) {
   });
 }
 
-// The tracking form's robot choice: "Simulated" and the connected robots nothing drives (the
-// one chosen stays listed while it drives the run shown).
-function syncRobotSelect() {
-  const select = $('f-robot');
-  const chosen = select.value;
-  const ids = robotsView.available().map((r) => String(r.id));
-  if (chosen && !ids.includes(chosen) && robotsView.robots.has(chosen)) ids.push(chosen);
-  const want = ['', ...ids.sort()];
-  const have = [...select.options].map((o) => o.value);
-  if (want.join('\n') !== have.join('\n')) {
-    select.replaceChildren(...want.map((id) => {
-      const option = document.createElement('option');
-      option.value = id;
-      option.textContent = id || 'Simulated';
-      return option;
-    }));
-    select.value = want.includes(chosen) ? chosen : '';
-    if (select.value !== chosen) select.dispatchEvent(new Event('change'));
-  }
-  for (const option of select.options) {
-    const r = robotsView.robots.get(option.value);
-    option.disabled = !!r && (!r.connected || (!!r.driver && r.session !== run.id));
-  }
-}
+// ---------------------------------------------------------------- drawing, the scene
+const frameLoop = new FrameLoop({
+  run, field, plots: Object.values(plots), timeline, fleetMap,
+  readouts: () => updateReadouts({ store, run, form, over: controller.over(), inputView: plots.input.view, overlay: overlay.active ? overlay : null }),
+});
+function scheduleDraw() { frameLoop.schedule(); }
 
-// ---------------------------------------------------------------- drawing
-let rafPending = false;
-let currentView = 'sim';
-// The time plots share a budget per animation frame: a further plot is drawn only while the
-// frame has spent less than PLOT_BUDGET_MS, and a frame whose main plot alone took longer than
-// HEAVY_FRAME_MS (a new view, a rebuilt history) leaves them to the next one. The plots left
-// over go first in the next frame (each still redraws at 20 Hz or more), so one frame never
-// carries all of them.
-const PLOT_BUDGET_MS = 1;
-const HEAVY_FRAME_MS = 3;
-const timePlots = Object.values(plots);
-let nextPlot = 0;
-let plotsDeferred = false;  // never twice in a row
-function scheduleDraw() {
-  if (rafPending) return;
-  rafPending = true;
-  requestAnimationFrame(draw);
-}
-
-function draw() {
-  rafPending = false;
-  const t0 = performance.now();
-  if (currentView !== 'sim') {
-    fleetMap.draw();
-    queueMicrotask(() => perf.frame(performance.now() - t0));
-    return;
-  }
-  if (run.replay) timeline.step(t0);
-  field.render();
-  let drawn = 0;
-  plotsDeferred = !plotsDeferred && performance.now() - t0 > HEAVY_FRAME_MS;
-  for (let k = 0; k < timePlots.length && !plotsDeferred; k++) {
-    const p = timePlots[nextPlot];
-    if (p.stale()) {
-      if (drawn > 0 && performance.now() - t0 > PLOT_BUDGET_MS) break;
-      p.update();
-      drawn += 1;
-    }
-    nextPlot = (nextPlot + 1) % timePlots.length;
-  }
-  updateReadouts({ store, run, form, over: controller.over(), inputView: plots.input.view, overlay: overlay.active ? overlay : null });
-  queueMicrotask(() => perf.frame(performance.now() - t0));
-  if (run.replay || timePlots.some((p) => p.stale())) scheduleDraw();
-}
-
-// ---------------------------------------------------------------- scene
-function sceneFrom(config, editable) {
-  const t = config.trajectory || {};
-  const point = config.mode === 'trajectory' && t.x?.curve === '1' && t.y?.curve === '1'
-    ? [Number(t.x.amplitude) || 0, Number(t.y.amplitude) || 0] : null;
-  return {
-    mode: config.mode,
-    waypoints: config.mode === 'path' ? (config.path?.waypoints || []).map((p) => [...p]) : [],
-    tolerance: Number(config.tolerance) || 0,
-    point,
-    robot: config.robot || { wheel_radius: 0.0325, half_track: 0.063 },
-    pose: {
-      x: Number(config.initial_pose?.x) || 0,
-      y: Number(config.initial_pose?.y) || 0,
-      theta: Number(config.initial_pose?.theta) || 0,
-    },
-    editable,
-  };
-}
-
-// The main plot shows the form while no run is shown, and the run's config while one is.
-function updateScene() {
-  const shown = (controller.running() || run.record) && run.config;
-  const config = shown ? run.config : form.read();
-  field.setScene(sceneFrom(config, form.mode === 'path' && !shown));
-}
+function updateScene() { field.setScene(shownScene(controller, form)); }
 
 // ---------------------------------------------------------------- the run shown
 function resetRun(config) {
@@ -456,51 +371,10 @@ async function overlayRecord(r) {
 }
 
 // ---------------------------------------------------------------- exports
-async function exportCsv() {
-  let text;
-  if (run.id !== null) {
-    try { text = await api.framesCsv(run.id); } catch { /* the page's frames below */ }
-  }
-  download(`ddrive-${run.record?.label ? 'simulated' : run.record ? `run-${run.record.id}` : `session-${run.id}`}.csv`, text ?? storeCsv(store), 'text/csv');
-}
-
-async function exportMcap() {
-  const button = $('mcap-btn');
-  button.disabled = true;
-  try {
-    const stored = run.id === null && run.record && !run.record.label;
-    const blob = stored ? await api.runMcap(run.record.id) : await api.sessionMcap(run.id);
-    download(`ddrive-${stored ? `run-${run.record.id}` : `session-${run.id}`}.mcap`, blob);
-  } catch (error) {
-    showError(error);
-  } finally {
-    stateChanged();
-  }
-}
-
-async function exportPng() {
-  const name = run.record?.label ? 'simulated' : run.record ? `run ${run.record.id}` : run.id ? `session ${run.id}` : '';
-  const caption = name ? `ddrive ${name} (${run.config?.mode}), t = ${$('m-t').textContent}` : 'ddrive';
-  const inputs = { unicycle: 'Inputs: V [m/s], ω [rad/s]', wheels: 'Inputs: ω_L, ω_R [rad/s]', commands: 'Inputs: wheel commands [counts], ±255 limits' };
-  const blob = await plotsPng($('field'), [
-    { canvas: plots.error.canvas(), title: 'Error: distance to the desired position [m]' },
-    { canvas: plots.input.canvas(), title: `${inputs[plots.input.view]} (${plots.input.seriesLabels().join(', ')})` },
-    { canvas: plots.gain.canvas(), title: `Gain ${plots.gain.seriesLabels().join(', ')}` },
-  ], caption);
-  download(`ddrive-${name ? name.replace(' ', '-') : 'plots'}.png`, blob, 'image/png');
-}
-
-async function copy(button, text) {
-  const label = button.textContent;
-  if (await copyText(text)) {
-    button.textContent = 'Copied';
-    setTimeout(() => { button.textContent = label; }, 1500);
-  } else {
-    $('copy-text').value = text;
-    $('copy-dialog').showModal();
-    $('copy-text').select();
-  }
-}
+const runExport = new RunExport({ api, run, store, plots }, {
+  onError: (error) => showError(error),
+  onDone: () => stateChanged(),
+});
 
 // ---------------------------------------------------------------- errors, token
 function showError(error) {
@@ -571,43 +445,9 @@ function renderPresets(presets) {
 }
 
 let fleet = null;
-// The fleet stream's lean map view; ?fleet_view=full in the page's URL takes the full
-// summaries instead (the benchmark's peer, tests/web/fleet-perf.test.mjs).
-const FLEET_VIEW = new URLSearchParams(window.location.search).get('fleet_view') === 'full' ? 'full' : 'map';
 function startFleet() {
   fleet?.close();
-  fleet = new FleetStream(api, {
-    view: FLEET_VIEW,
-    onFleet: (summaries, estop, seq) => {
-      sessionsView.setAll(summaries);
-      fleetMap.update(summaries);
-      alerts.setSessions(summaries, seq);
-      softwareStop.set(estop);
-      alerts.setEstop(estop, seq);
-    },
-    onState: (event, seq) => {
-      sessionsView.state(event);
-      fleetMap.state(event);
-      alerts.setSessions([...sessionsView.sessions.values()], seq);
-    },
-    onCreated: (summary, seq) => {
-      sessionsView.created(summary);
-      alerts.setSessions([...sessionsView.sessions.values()], seq);
-    },
-    onDeleted: (id, seq) => {
-      sessionsView.deleted(id);
-      fleetMap.deleted(id);
-      alerts.setSessions([...sessionsView.sessions.values()], seq);
-    },
-    onEstop: (engaged, seq) => { softwareStop.set(engaged); alerts.setEstop(engaged, seq); },
-    // Robots connecting or leaving, and calibration progress.
-    onEvent: (event, seq) => {
-      robotsView.event(event);
-      if (event.event === 'robot_connected' || event.event === 'robot_disconnected') {
-        alerts.robotEvent(String(event.robot), event.event === 'robot_connected', seq);
-      }
-    },
-  });
+  fleet = openFleetFeed(api, { sessionsView, fleetMap, alerts, softwareStop, robotsView });
 }
 
 async function refreshSessions() {
@@ -625,7 +465,7 @@ async function stopAll() {
 }
 
 function showView(name) {
-  currentView = name;
+  frameLoop.view = name;
   for (const tab of document.querySelectorAll('.view-tab')) {
     if (tab.dataset.view === name) tab.setAttribute('aria-current', 'page'); else tab.removeAttribute('aria-current');
   }
@@ -647,9 +487,9 @@ $('plot-btn').addEventListener('click', plotPath);
 $('end-btn').addEventListener('click', () => controller.end());
 $('pause-btn').addEventListener('click', () => controller.pauseOrResume());
 $('fit-btn').addEventListener('click', () => { field.fit(); scheduleDraw(); });
-$('csv-btn').addEventListener('click', exportCsv);
-$('mcap-btn').addEventListener('click', exportMcap);
-$('png-btn').addEventListener('click', exportPng);
+$('csv-btn').addEventListener('click', () => runExport.csv());
+$('mcap-btn').addEventListener('click', () => runExport.mcap());
+$('png-btn').addEventListener('click', () => runExport.png());
 $('json-btn').addEventListener('click', (e) => copy(e.currentTarget, JSON.stringify(form.read(), null, 2)));
 $('curl-btn').addEventListener('click', (e) => copy(e.currentTarget, curlCommand(form.read(), api.token)));
 $('ab-simulate').addEventListener('click', simulateAsB);
@@ -662,19 +502,7 @@ $('refresh-sessions').addEventListener('click', refreshSessions);
 $('stop-all').addEventListener('click', stopAll);
 $('refresh-robots').addEventListener('click', () => robotsView.refresh());
 $('map-ended').addEventListener('change', (e) => fleetMap.setShowEnded(e.target.checked));
-// The robot list is fetched when the choice is about to be made, not polled.
-$('f-robot').addEventListener('focus', () => robotsView.refresh());
-$('f-robot').addEventListener('pointerdown', () => robotsView.refresh());
-// The run button says where the run goes. A robot runs in real time (the server refuses
-// other rates for it), so choosing one sets the rate to 1x and disables the others.
-$('f-robot').addEventListener('change', () => {
-  const robot = $('f-robot').value;
-  $('plot-btn').textContent = robot ? `Plot path on ${robot}` : 'Plot path';
-  const rate = $('rate');
-  if (robot) rate.value = '1';
-  for (const option of rate.options) option.disabled = !!robot && option.value !== '1';
-  rate.title = robot ? 'A robot runs in real time: 1×' : '';
-});
+wireRobotSelect(robotsView);
 for (const tab of document.querySelectorAll('.view-tab')) tab.addEventListener('click', () => showView(tab.dataset.view));
 for (const radio of document.querySelectorAll('input[name=input-view]')) {
   radio.addEventListener('change', () => { if (radio.checked) setInputView(radio.value); });
@@ -683,17 +511,11 @@ document.addEventListener('keydown', (event) => {
   if (event.key === 'Enter' && (event.ctrlKey || event.metaKey)) { event.preventDefault(); plotPath(); }
 });
 
-// Whether the view shown has drawn everything the page holds: no animation frame asked for
-// and, in the Simulation view, no time plot behind its frames (the budget leaves some to later
-// frames). Canvases and readouts read after this are those of the state now.
-function drawn() {
-  return !rafPending && (currentView !== 'sim' || !timePlots.some((p) => p.stale()));
-}
-
 // For the browser tests and for scripting from the console.
 window.ddrive = {
   api, store, run, form, field, plots, timeAxis, overlay, fleetMap, alerts, history: historyView,
-  robots: robotsView, controller, timeline, scorecard: scorecardView, tune: tuneView, feasibility, check, drawn,
+  robots: robotsView, controller, timeline, scorecard: scorecardView, tune: tuneView, feasibility, check,
+  drawn: () => frameLoop.drawn(),
   dropStream: () => run.stream?.drop(),
   fleetView: () => fleet?.view,
 };
