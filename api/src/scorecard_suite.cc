@@ -52,6 +52,100 @@ bool names_a_value(const json& document, const std::string& pointer) {
   }
 }
 
+// /scenarios: named config objects, each name once.
+std::vector<SuiteScenario> decode_scenarios(const JsonFields& root, const SuiteLimits& limits) {
+  const json& scenarios = array_of(root, "scenarios", limits.max_scenarios, "scenarios");
+  std::vector<SuiteScenario> out;
+  std::set<std::string> names;
+  for (std::size_t i = 0; i < scenarios.size(); ++i) {
+    const std::string pointer = "/scenarios/" + std::to_string(i);
+    const JsonFields item(scenarios[i], pointer, {"name", "config"});
+    SuiteScenario scenario{name_of(item, pointer, names), item.require("config")};
+    if (!scenario.config.is_object()) refuse(pointer + "/config", "must be a config object");
+    out.push_back(std::move(scenario));
+  }
+  return out;
+}
+
+// /variants: named merge patches, each name once; without them the scenarios as given.
+std::vector<SuiteVariant> decode_variants(const JsonFields& root, const SuiteLimits& limits) {
+  if (!root.find("variants")) return {{"as given", json::object()}};
+  const json& variants = array_of(root, "variants", limits.max_variants, "variants");
+  std::vector<SuiteVariant> out;
+  std::set<std::string> names;
+  for (std::size_t j = 0; j < variants.size(); ++j) {
+    const std::string pointer = "/variants/" + std::to_string(j);
+    const JsonFields item(variants[j], pointer, {"name", "patch"});
+    const json* patch = item.find("patch");
+    SuiteVariant variant{name_of(item, pointer, names), patch ? *patch : json::object()};
+    if (!variant.patch.is_object()) refuse(pointer + "/patch", "must be a JSON merge patch object");
+    out.push_back(std::move(variant));
+  }
+  return out;
+}
+
+// /seeds: whole numbers in [0, 2^53]; without them the one seed 1.
+std::vector<std::uint64_t> decode_seeds(const JsonFields& root, const SuiteLimits& limits) {
+  if (!root.find("seeds")) return {1};
+  const json& seeds = array_of(root, "seeds", limits.max_seeds, "seeds");
+  std::vector<std::uint64_t> out;
+  for (std::size_t s = 0; s < seeds.size(); ++s) {
+    const json& seed = seeds[s];
+    const std::string pointer = "/seeds/" + std::to_string(s);
+    if (!seed.is_number_unsigned() &&
+        !(seed.is_number_integer() && seed.get<std::int64_t>() >= 0)) {
+      refuse(pointer, "must be a whole number in [0, 2^53]");
+    }
+    const std::uint64_t value = seed.get<std::uint64_t>();
+    if (value > ConfigLimits::kMaxSeed) refuse(pointer, "must be a whole number in [0, 2^53]");
+    out.push_back(value);
+  }
+  return out;
+}
+
+// Scenario i's config decoded, an error named inside /scenarios/i/config.
+RunConfig scenario_config(const Suite& suite, std::size_t i) {
+  try {
+    return decode_config(suite.scenarios[i].config);
+  } catch (const ConfigError& error) {
+    refuse("/scenarios/" + std::to_string(i) + "/config" + error.pointer(), error.reason());
+  }
+}
+
+// Variant j's patch on a scenario's config, an error named inside /variants/j/patch.
+RunConfig patched_config(const Suite& suite, const RunConfig& base, std::size_t i, std::size_t j) {
+  const SuiteVariant& variant = suite.variants[j];
+  try {
+    return patch_config(base, variant.patch);
+  } catch (const ConfigError& error) {
+    // Name the patch's own field when it has the one that failed, else the patch.
+    std::string pointer = "/variants/" + std::to_string(j) + "/patch";
+    if (names_a_value(variant.patch, error.pointer())) pointer += error.pointer();
+    refuse(pointer, "on scenario '" + suite.scenarios[i].name + "': " + error.what());
+  }
+}
+
+// Every run, scenario-major, with its config validated and its steps counted.
+void expand_runs(Suite& suite) {
+  suite.runs.reserve(suite.scenarios.size() * suite.variants.size() * suite.seeds.size());
+  for (std::size_t i = 0; i < suite.scenarios.size(); ++i) {
+    const RunConfig base = scenario_config(suite, i);
+    for (std::size_t j = 0; j < suite.variants.size(); ++j) {
+      const RunConfig patched = patched_config(suite, base, i, j);
+      // The report's plants draw nothing at random: their rows would repeat per seed.
+      const bool seeded = patched.plant.has_value();
+      const std::size_t seed_runs = seeded ? suite.seeds.size() : 1;
+      const double weight = seeded ? 1.0 : static_cast<double>(suite.seeds.size());
+      for (std::size_t s = 0; s < seed_runs; ++s) {
+        SuiteRun run{i, j, suite.seeds[s], weight, patched};
+        if (run.config.plant) run.config.plant->seed = run.seed;
+        suite.total_steps += std::max(1.0, std::round(run.config.duration / run.config.dt));
+        suite.runs.push_back(std::move(run));
+      }
+    }
+  }
+}
+
 }  // namespace
 
 const RunConfig& Suite::config(std::size_t scenario, std::size_t variant, std::size_t seed) const {
@@ -72,83 +166,10 @@ std::size_t Suite::runs_of(std::size_t scenario) const {
 Suite decode_suite(const json& document, const SuiteLimits& limits) {
   const JsonFields root(document, "", {"scenarios", "variants", "seeds"});
   Suite suite;
-
-  const json& scenarios = array_of(root, "scenarios", limits.max_scenarios, "scenarios");
-  std::set<std::string> names;
-  for (std::size_t i = 0; i < scenarios.size(); ++i) {
-    const std::string pointer = "/scenarios/" + std::to_string(i);
-    const JsonFields item(scenarios[i], pointer, {"name", "config"});
-    SuiteScenario scenario{name_of(item, pointer, names), item.require("config")};
-    if (!scenario.config.is_object()) refuse(pointer + "/config", "must be a config object");
-    suite.scenarios.push_back(std::move(scenario));
-  }
-
-  if (document.contains("variants")) {
-    const json& variants = array_of(root, "variants", limits.max_variants, "variants");
-    names.clear();
-    for (std::size_t j = 0; j < variants.size(); ++j) {
-      const std::string pointer = "/variants/" + std::to_string(j);
-      const JsonFields item(variants[j], pointer, {"name", "patch"});
-      const json* patch = item.find("patch");
-      SuiteVariant variant{name_of(item, pointer, names), patch ? *patch : json::object()};
-      if (!variant.patch.is_object())
-        refuse(pointer + "/patch", "must be a JSON merge patch object");
-      suite.variants.push_back(std::move(variant));
-    }
-  } else {
-    suite.variants.push_back({"as given", json::object()});
-  }
-
-  if (document.contains("seeds")) {
-    const json& seeds = array_of(root, "seeds", limits.max_seeds, "seeds");
-    for (std::size_t s = 0; s < seeds.size(); ++s) {
-      const json& seed = seeds[s];
-      const std::string pointer = "/seeds/" + std::to_string(s);
-      if (!seed.is_number_unsigned() &&
-          !(seed.is_number_integer() && seed.get<std::int64_t>() >= 0)) {
-        refuse(pointer, "must be a whole number in [0, 2^53]");
-      }
-      const std::uint64_t value = seed.get<std::uint64_t>();
-      if (value > ConfigLimits::kMaxSeed) refuse(pointer, "must be a whole number in [0, 2^53]");
-      suite.seeds.push_back(value);
-    }
-  } else {
-    suite.seeds.push_back(1);
-  }
-
-  suite.runs.reserve(suite.scenarios.size() * suite.variants.size() * suite.seeds.size());
-  for (std::size_t i = 0; i < suite.scenarios.size(); ++i) {
-    const SuiteScenario& scenario = suite.scenarios[i];
-    const std::string scenario_pointer = "/scenarios/" + std::to_string(i) + "/config";
-    RunConfig base;
-    try {
-      base = decode_config(scenario.config);
-    } catch (const ConfigError& error) {
-      refuse(scenario_pointer + error.pointer(), error.reason());
-    }
-    for (std::size_t j = 0; j < suite.variants.size(); ++j) {
-      const SuiteVariant& variant = suite.variants[j];
-      RunConfig patched;
-      try {
-        patched = patch_config(base, variant.patch);
-      } catch (const ConfigError& error) {
-        // Name the patch's own field when it has the one that failed, else the patch.
-        std::string pointer = "/variants/" + std::to_string(j) + "/patch";
-        if (names_a_value(variant.patch, error.pointer())) pointer += error.pointer();
-        refuse(pointer, "on scenario '" + scenario.name + "': " + error.what());
-      }
-      // The report's plants draw nothing at random: their rows would repeat per seed.
-      const bool seeded = patched.plant.has_value();
-      const std::size_t seed_runs = seeded ? suite.seeds.size() : 1;
-      const double weight = seeded ? 1.0 : static_cast<double>(suite.seeds.size());
-      for (std::size_t s = 0; s < seed_runs; ++s) {
-        SuiteRun run{i, j, suite.seeds[s], weight, patched};
-        if (run.config.plant) run.config.plant->seed = run.seed;
-        suite.total_steps += std::max(1.0, std::round(run.config.duration / run.config.dt));
-        suite.runs.push_back(std::move(run));
-      }
-    }
-  }
+  suite.scenarios = decode_scenarios(root, limits);
+  suite.variants = decode_variants(root, limits);
+  suite.seeds = decode_seeds(root, limits);
+  expand_runs(suite);
   if (suite.total_steps > limits.max_steps) {
     throw ApiError(413, "the suite asks for " +
                             std::to_string(static_cast<long long>(suite.total_steps)) +
