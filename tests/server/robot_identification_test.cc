@@ -11,7 +11,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "robot_server_fixture.h"
+#include "enrolled_robots_fixture.h"
 
 namespace ddrive::test {
 namespace {
@@ -35,26 +35,9 @@ struct Truth {
       std::snprintf(text, sizeof text, "%g:%g", m.first, m.second);
       return std::string(text);
     };
-    return {"--latency-ms",
-            std::to_string(static_cast<int>(std::lround(latency * 1000.0))),
-            "--left-time-constant",
-            std::to_string(lag_left),
-            "--right-time-constant",
-            std::to_string(lag_right),
-            "--left-forward",
-            map(motor[0]),
-            "--left-reverse",
-            map(motor[1]),
-            "--right-forward",
-            map(motor[2]),
-            "--right-reverse",
-            map(motor[3]),
-            "--noise",
-            "0.03",
-            "--ticks-per-rev",
-            "1440",
-            "--battery-sag",
-            "0"};
+    return hidden_truth_args(std::to_string(static_cast<int>(std::lround(latency * 1000.0))),
+                             std::to_string(lag_left), std::to_string(lag_right),
+                             {map(motor[0]), map(motor[1]), map(motor[2]), map(motor[3])});
   }
 };
 
@@ -84,39 +67,7 @@ std::string problem_pointer(const HttpResponse& r) {
   return body.is_object() ? body.value("pointer", std::string("(none)")) : "(not json)";
 }
 
-class RobotIdentification : public ::testing::Test {
- protected:
-  void SetUp() override {
-    robot_port_ = free_port();
-    server_ = std::make_unique<Server>(dir_.path(), robot_port_);
-    ASSERT_NE(server_->port(), 0);
-  }
-  std::vector<std::string> enrolled_args(const std::string& id,
-                                         std::vector<std::string> extra = {}) {
-    if (!keys_.contains(id)) keys_[id] = write_key_file(dir_.path(), id, server_->enroll(id));
-    extra.insert(extra.end(), {"--key-file", keys_[id]});
-    return robot_args(robot_port_, id, std::move(extra));
-  }
-  // An emulated robot, enrolled and connected, its 0 0 greeting read.
-  std::unique_ptr<Child> robot(const std::string& id, std::vector<std::string> extra = {}) {
-    auto child = std::make_unique<Child>(enrolled_args(id, std::move(extra)));
-    EXPECT_TRUE(eventually(
-        [&] { return server_->get_json("/api/v1/robots/" + id).value("connected", false); }));
-    const auto greeting = next_command(*child, 2s);
-    EXPECT_TRUE(greeting && greeting->zero());
-    return child;
-  }
-  void restart_server() {
-    server_.reset();
-    server_ = std::make_unique<Server>(dir_.path(), robot_port_);
-    ASSERT_NE(server_->port(), 0);
-  }
-
-  TempDir dir_;
-  std::uint16_t robot_port_ = 0;
-  std::unique_ptr<Server> server_;
-  std::map<std::string, std::string> keys_;
-};
+class RobotIdentification : public EnrolledRobotsTest {};
 
 TEST_F(RobotIdentification, IdentifiesEmulatedRobotsWithAHiddenTruthWithinTheGoal) {
   std::vector<std::unique_ptr<Child>> robots;

@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
-#include "robot_server_fixture.h"
+#include "enrolled_robots_fixture.h"
 #include "server_harness.h"
 
 namespace ddrive::test {
@@ -171,31 +171,8 @@ TEST(RobotServer, CalibratesSurvivesKill9AndTracksTheSinePathOnTheRobot) {
             config);
 }
 
-class RobotSafety : public ::testing::Test {
+class RobotSafety : public EnrolledRobotsTest {
  protected:
-  void SetUp() override {
-    robot_port_ = free_port();
-    server_ = std::make_unique<Server>(dir_.path(), robot_port_);
-    ASSERT_NE(server_->port(), 0);
-  }
-  // The arguments of an emulated robot `id`, enrolled (once) with its key file.
-  std::vector<std::string> enrolled_args(const std::string& id,
-                                         std::vector<std::string> extra = {}) {
-    if (!keys_.contains(id)) {
-      keys_[id] = write_key_file(dir_.path(), id, server_->enroll(id));
-    }
-    extra.insert(extra.end(), {"--key-file", keys_[id]});
-    return robot_args(robot_port_, id, std::move(extra));
-  }
-  // An emulated robot, enrolled and connected, its 0 0 greeting read.
-  std::unique_ptr<Child> robot(const std::string& id, std::vector<std::string> extra = {}) {
-    auto child = std::make_unique<Child>(enrolled_args(id, std::move(extra)));
-    EXPECT_TRUE(eventually(
-        [&] { return server_->get_json("/api/v1/robots/" + id).value("connected", false); }));
-    const auto greeting = next_command(*child, 2s);
-    EXPECT_TRUE(greeting && greeting->zero());
-    return child;
-  }
   // A running session on `id`, once the robot has moved.
   std::string running(const std::string& id, Child& robot) {
     const std::string session = server_->sine_session(id);
@@ -213,11 +190,6 @@ class RobotSafety : public ::testing::Test {
     std::printf("safety: %-34s 0 0 applied %6.2f ms after the request\n", name, took);
     return took;
   }
-
-  TempDir dir_;
-  std::uint16_t robot_port_ = 0;
-  std::unique_ptr<Server> server_;
-  std::map<std::string, std::string> keys_;  // key files by robot id
 };
 
 TEST_F(RobotSafety, StopPauseAndDeleteSendZeroWithinAStep) {

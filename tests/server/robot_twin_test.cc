@@ -11,33 +11,15 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
-#include "robot_server_fixture.h"
+#include "enrolled_robots_fixture.h"
 
 namespace ddrive::test {
 namespace {
 
 // The hidden truth of the emulated robot: lags, dead time and motor maps none of which the
 // report's map (slope 13, deadband 100) or a twin without lag knows.
-const std::vector<std::string> kTruth = {"--latency-ms",
-                                         "60",
-                                         "--left-time-constant",
-                                         "0.15",
-                                         "--right-time-constant",
-                                         "0.09",
-                                         "--left-forward",
-                                         "12:90",
-                                         "--left-reverse",
-                                         "14:110",
-                                         "--right-forward",
-                                         "11.5:120",
-                                         "--right-reverse",
-                                         "15:85",
-                                         "--noise",
-                                         "0.03",
-                                         "--ticks-per-rev",
-                                         "1440",
-                                         "--battery-sag",
-                                         "0"};
+const std::vector<std::string> kTruth =
+    hidden_truth_args("60", "0.15", "0.09", {"12:90", "14:110", "11.5:120", "15:85"});
 
 // The dashboard's default threshold of the "twin diverges" alert (web/js/alerts.js) [m].
 constexpr double kAlertThreshold = 0.03;
@@ -55,24 +37,8 @@ json figure_eight(double duration) {
               {"twin", {{"window", 2}}}};
 }
 
-class RobotTwin : public ::testing::Test {
+class RobotTwin : public EnrolledRobotsTest {
  protected:
-  void SetUp() override {
-    robot_port_ = free_port();
-    server_ = std::make_unique<Server>(dir_.path(), robot_port_);
-    ASSERT_NE(server_->port(), 0);
-  }
-  // An emulated robot, enrolled and connected, its 0 0 greeting read.
-  std::unique_ptr<Child> robot(const std::string& id, std::vector<std::string> extra) {
-    if (!keys_.contains(id)) keys_[id] = write_key_file(dir_.path(), id, server_->enroll(id));
-    extra.insert(extra.end(), {"--key-file", keys_[id]});
-    auto child = std::make_unique<Child>(robot_args(robot_port_, id, std::move(extra)));
-    EXPECT_TRUE(eventually(
-        [&] { return server_->get_json("/api/v1/robots/" + id).value("connected", false); }));
-    const auto greeting = next_command(*child, 2s);
-    EXPECT_TRUE(greeting && greeting->zero());
-    return child;
-  }
   // Reads what the robot traced so far (its pipe must not fill while a run goes on).
   void drain(Child& robot) {
     // 5 ms: the reader rounds what is left of its timeout down to whole milliseconds.
@@ -135,10 +101,6 @@ class RobotTwin : public ::testing::Test {
     return server_->get_json("/api/v1/sessions/" + session)["metrics"];
   }
 
-  TempDir dir_;
-  std::uint16_t robot_port_ = 0;
-  std::unique_ptr<Server> server_;
-  std::map<std::string, std::string> keys_;
   std::vector<std::string> traced_;
   std::string last_;  // the last run's session
 };
