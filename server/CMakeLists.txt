@@ -45,6 +45,8 @@ add_subdirectory(persistence)
 # Runs recorded as they go, into the store.
 add_subdirectory(recording)
 add_subdirectory(robot)
+# The programs' flag tables (header-only, CLI11).
+add_subdirectory(cli)
 add_subdirectory(robot_emulator)
 # The program: the server library and the robot side, wired together by main().
 add_subdirectory(app)
