@@ -1,4 +1,4 @@
-#include "emulated_robot.h"
+#include "ddrive/emulator/emulated_robot.h"
 
 #include <sys/socket.h>
 #include <termios.h>

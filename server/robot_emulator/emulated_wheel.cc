@@ -1,4 +1,4 @@
-#include "emulated_wheel.h"
+#include "ddrive/emulator/emulated_wheel.h"
 
 #include <algorithm>
 #include <cmath>

@@ -28,11 +28,13 @@
 #include <random>
 #include <sstream>
 #include <thread>
+#include <tuple>
 #include <variant>
 #include <vector>
 
+#include "ddrive/cli/flag_table.h"
+#include "ddrive/emulator/emulated_robot.h"
 #include "ddrive/robot/challenge.h"
-#include "emulated_robot.h"
 
 namespace {
 
@@ -106,10 +108,14 @@ void print_totals(const FleetTotals& t) {
   std::fflush(stdout);
 }
 
-}  // namespace
+// A flag given wrong: main() prints "ddrive-robot: " and the message, and exits with 2.
+struct Refusal {
+  std::string message;
+};
 
-int main(int argc, char** argv) {
-  CLI::App app{"ddrive-robot: emulated differential-drive robots for the ddrive robot bridge"};
+// The flags as given: the first robot's options, the process's own settings, and what is
+// checked before it goes into every robot's options.
+struct EmulatorFlags {
   RobotOptions base;
   int count = 1;
   int first_index = 1;
@@ -117,261 +123,335 @@ int main(int argc, char** argv) {
   double duration = 0.0;        // [s], 0 = until SIGINT/SIGTERM
   double stats_interval = 0.0;  // [s], 0 = only at exit
   double vary = 0.0;            // [fraction]
-  double slope = 13.0;
-  double deadband = 100.0;
-  std::string left_forward, left_reverse, right_forward, right_reverse;
+  double slope = 13.0;          // [counts per rad/s]
+  double deadband = 100.0;      // [counts]
+  std::string left_forward, left_reverse, right_forward, right_reverse;  // SLOPE:L
   double noise = base.left.noise;
   double sag = base.left.battery_sag;
   double tau = base.left.time_constant;
   std::optional<double> left_tau;
   std::optional<double> right_tau;
   double latency_ms = 0.0;
+  double late_ms = 75.0;
   std::int64_t ticks_per_rev = base.left.ticks_per_rev;
   int watchdog_ms = 250;
   int reconnect_ms = 300;
   std::string key;
   std::string key_file;
   bool control_stdin = false;
+  bool id_given = false;       // --id was given
+  bool late_ms_given = false;  // --late-ms was given
 
-  app.add_option("--id", base.id, "robot id; with --count N the ids are ID-1..ID-N")
-      ->default_str("emu");
-  app.add_option("--host", base.host, "bridge address")->capture_default_str();
-  app.add_option("--port", base.port, "bridge TCP port")->capture_default_str();
-  app.add_option("--serial", base.serial, "serial device instead of TCP (e.g. /dev/ttyUSB0)");
-  app.add_option("--key", key, "enrollment key (hex) of the one robot: answer the challenge");
-  app.add_option("--key-file", key_file,
-                 "file with the key of the one robot, or lines 'ID KEY' for --count N");
-  app.add_option("--baud", base.baud, "serial baud rate")->capture_default_str();
-  app.add_option("--count", count, "robots in this process")->check(CLI::Range(1, 100000));
-  app.add_option("--first-index", first_index, "index of the first robot id")
-      ->capture_default_str();
-  app.add_option("--threads", threads, "I/O threads")->check(CLI::Range(1u, 64u));
-  app.add_option("--slope", slope, "[counts per rad/s] every wheel and direction")
-      ->capture_default_str();
-  app.add_option("--deadband", deadband, "L [counts] every wheel and direction")
-      ->capture_default_str();
-  app.add_option("--left-forward", left_forward, "SLOPE:L for the left wheel turning forward");
-  app.add_option("--left-reverse", left_reverse, "SLOPE:L for the left wheel in reverse");
-  app.add_option("--right-forward", right_forward, "SLOPE:L for the right wheel forward");
-  app.add_option("--right-reverse", right_reverse, "SLOPE:L for the right wheel in reverse");
-  app.add_option("--vary", vary, "[fraction] spread slopes and deadbands randomly per robot")
-      ->check(CLI::Range(0.0, 0.3));
-  app.add_option("--ticks-per-rev", ticks_per_rev, "encoder resolution")->capture_default_str();
-  app.add_option("--noise", noise, "[rad/s] wheel speed noise (std dev)")->capture_default_str();
-  app.add_option("--battery-sag", sag, "[fraction per hour of driving]")->capture_default_str();
-  app.add_option("--time-constant", tau, "[s] motor lag")->capture_default_str();
-  app.add_option("--left-time-constant", left_tau,
-                 "[s] the left motor's lag (else --time-constant)")
-      ->check(CLI::Range(0.0, 10.0));
-  app.add_option("--right-time-constant", right_tau, "[s] the right motor's lag")
-      ->check(CLI::Range(0.0, 10.0));
-  app.add_option("--latency-ms", latency_ms, "[ms] dead time from a CMD's arrival to the motors")
-      ->check(CLI::Range(0.0, 2000.0));
-  app.add_option("--slip", base.slip, "[fraction] at most this share of wheel motion is lost")
-      ->check(CLI::Range(0.0, 0.9));
-  app.add_option("--stall-after", base.stall_after,
-                 "[s] the left wheel stalls this long after the first moving command");
-  app.add_option("--slip-at", base.slip_at,
-                 "[s] the left wheel slips from this long after the first moving command");
-  app.add_option("--slip-factor", base.slip_step, "[fraction] of its ground motion then lost")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  app.add_option("--wheel-radius", base.geometry.wheel_radius, "[m]")->capture_default_str();
-  app.add_option("--half-track", base.geometry.half_track, "[m]")->capture_default_str();
-  app.add_option("--enc-rate", base.enc_rate, "[Hz] ENC lines")->check(CLI::Range(1.0, 1000.0));
-  app.add_option("--watchdog-ms", watchdog_ms, "[ms] command watchdog")->capture_default_str();
-  app.add_option("--reconnect-ms", reconnect_ms, "[ms] wait before reconnecting")
-      ->capture_default_str();
-  app.add_flag("--pose", base.send_pose, "also send POSE lines (ground truth, as from a tracker)");
-  app.add_flag("--trace", base.trace, "print events and every command on stdout");
-  app.add_option("--mute-after", base.mute_after,
-                 "[s] stop sending ENC lines this long after connecting (an encoder fault)");
-  app.add_flag("--control-stdin", control_stdin,
-               "read faults from stdin, one a line: mute, unmute, malformed N");
-  app.add_option("--late-ms", base.late_gap, "[s] a command gap longer than this is late")
-      ->transform([](std::string s) { return std::to_string(std::stod(s) / 1000.0); })
-      ->default_str("75");
-  app.add_option("--duration", duration, "[s] exit after this long (0: on SIGINT/SIGTERM)");
-  app.add_option("--stats-interval", stats_interval, "[s] print fleet statistics this often");
-  app.add_option("--seed", base.seed, "random seed")->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  void add_flags(CLI::App& app);
+  // After parsing: whether --id and --late-ms were given.
+  void parsed(const CLI::App& app) {
+    id_given = app.count("--id") > 0;
+    late_ms_given = app.count("--late-ms") > 0;
+  }
+};
 
-  ddrive::WheelMotor motor{{slope, deadband}, {slope, deadband}};
-  if (ddrive::check_motor_direction(motor.forward)) {
-    std::cerr << "ddrive-robot: --slope/--deadband: "
-              << ddrive::check_motor_direction(motor.forward)->reason << '\n';
-    return 2;
+void EmulatorFlags::add_flags(CLI::App& app) {
+  using ddrive::cli::kDefault;
+  using ddrive::cli::kNoDefault;
+  using Flag = ddrive::cli::Flag<std::string, bool, int, unsigned, double, std::optional<double>,
+                                 std::int64_t, std::uint16_t, std::uint64_t>;
+  const Flag flags[] = {
+      {"--id", &base.id, "robot id; with --count N the ids are ID-1..ID-N", kDefault, {}, "emu"},
+      {"--host", &base.host, "bridge address"},
+      {"--port", &base.port, "bridge TCP port"},
+      {"--serial", &base.serial, "serial device instead of TCP (e.g. /dev/ttyUSB0)", kNoDefault},
+      {"--key", &key, "enrollment key (hex) of the one robot: answer the challenge", kNoDefault},
+      {"--key-file", &key_file,
+       "file with the key of the one robot, or lines 'ID KEY' for --count N", kNoDefault},
+      {"--baud", &base.baud, "serial baud rate"},
+      {"--count", &count, "robots in this process", kNoDefault, CLI::Range(1, 100000)},
+      {"--first-index", &first_index, "index of the first robot id"},
+      {"--threads", &threads, "I/O threads", kNoDefault, CLI::Range(1u, 64u)},
+      {"--slope", &slope, "[counts per rad/s] every wheel and direction"},
+      {"--deadband", &deadband, "L [counts] every wheel and direction"},
+      {"--left-forward", &left_forward, "SLOPE:L for the left wheel turning forward", kNoDefault},
+      {"--left-reverse", &left_reverse, "SLOPE:L for the left wheel in reverse", kNoDefault},
+      {"--right-forward", &right_forward, "SLOPE:L for the right wheel forward", kNoDefault},
+      {"--right-reverse", &right_reverse, "SLOPE:L for the right wheel in reverse", kNoDefault},
+      {"--vary", &vary, "[fraction] spread slopes and deadbands randomly per robot", kNoDefault,
+       CLI::Range(0.0, 0.3)},
+      {"--ticks-per-rev", &ticks_per_rev, "encoder resolution"},
+      {"--noise", &noise, "[rad/s] wheel speed noise (std dev)"},
+      {"--battery-sag", &sag, "[fraction per hour of driving]"},
+      {"--time-constant", &tau, "[s] motor lag"},
+      {"--left-time-constant", &left_tau, "[s] the left motor's lag (else --time-constant)",
+       kNoDefault, CLI::Range(0.0, 10.0)},
+      {"--right-time-constant", &right_tau, "[s] the right motor's lag", kNoDefault,
+       CLI::Range(0.0, 10.0)},
+      {"--latency-ms", &latency_ms, "[ms] dead time from a CMD's arrival to the motors", kNoDefault,
+       CLI::Range(0.0, 2000.0)},
+      {"--slip", &base.slip, "[fraction] at most this share of wheel motion is lost", kNoDefault,
+       CLI::Range(0.0, 0.9)},
+      {"--stall-after", &base.stall_after,
+       "[s] the left wheel stalls this long after the first moving command", kNoDefault},
+      {"--slip-at", &base.slip_at,
+       "[s] the left wheel slips from this long after the first moving command", kNoDefault},
+      {"--slip-factor", &base.slip_step, "[fraction] of its ground motion then lost", kDefault,
+       CLI::Range(0.0, 1.0)},
+      {"--wheel-radius", &base.geometry.wheel_radius, "[m]"},
+      {"--half-track", &base.geometry.half_track, "[m]"},
+      {"--enc-rate", &base.enc_rate, "[Hz] ENC lines", kNoDefault, CLI::Range(1.0, 1000.0)},
+      {"--watchdog-ms", &watchdog_ms, "[ms] command watchdog"},
+      {"--reconnect-ms", &reconnect_ms, "[ms] wait before reconnecting"},
+      {"--pose", &base.send_pose, "also send POSE lines (ground truth, as from a tracker)",
+       kNoDefault},
+      {"--trace", &base.trace, "print events and every command on stdout", kNoDefault},
+      {"--mute-after", &base.mute_after,
+       "[s] stop sending ENC lines this long after connecting (an encoder fault)", kNoDefault},
+      {"--control-stdin", &control_stdin,
+       "read faults from stdin, one a line: mute, unmute, malformed N", kNoDefault},
+      {"--late-ms", &late_ms, "[ms] a command gap longer than this is late", kDefault, {}, "75"},
+      {"--duration", &duration, "[s] exit after this long (0: on SIGINT/SIGTERM)", kNoDefault},
+      {"--stats-interval", &stats_interval, "[s] print fleet statistics this often", kNoDefault},
+      {"--seed", &base.seed, "random seed"},
+  };
+  ddrive::cli::add_flags(app, flags);
+}
+
+// The motors (--slope and --deadband, then each wheel's and direction's own map), the wheels'
+// physics, the dead time, the watchdog and the reconnection delay into flags.base.
+// @throws Refusal for a motor map or an encoder resolution out of range, or --serial with
+// more than one robot.
+void apply_physics(EmulatorFlags& flags) {
+  RobotOptions& base = flags.base;
+  const ddrive::WheelMotor motor{{flags.slope, flags.deadband}, {flags.slope, flags.deadband}};
+  if (const auto problem = ddrive::check_motor_direction(motor.forward)) {
+    throw Refusal{"--slope/--deadband: " + problem->reason};
   }
   ddrive::WheelMotor left = motor;
   ddrive::WheelMotor right = motor;
-  for (auto [text, target, name] :
-       {std::tuple{&left_forward, &left.forward, "--left-forward"},
-        std::tuple{&left_reverse, &left.reverse, "--left-reverse"},
-        std::tuple{&right_forward, &right.forward, "--right-forward"},
-        std::tuple{&right_reverse, &right.reverse, "--right-reverse"}}) {
+  const std::tuple<const std::string*, ddrive::MotorDirection*, const char*> maps[] = {
+      {&flags.left_forward, &left.forward, "--left-forward"},
+      {&flags.left_reverse, &left.reverse, "--left-reverse"},
+      {&flags.right_forward, &right.forward, "--right-forward"},
+      {&flags.right_reverse, &right.reverse, "--right-reverse"}};
+  for (const auto& [text, target, name] : maps) {
     if (!text->empty() && !parse_direction(*text, *target)) {
-      std::cerr << "ddrive-robot: " << name << ": expected SLOPE:L with slope > 0, 0 <= L < 255\n";
-      return 2;
+      throw Refusal{std::string(name) + ": expected SLOPE:L with slope > 0, 0 <= L < 255"};
     }
   }
-  if (ticks_per_rev <= 0 || ticks_per_rev > ddrive::api::kMaxTicksPerRev) {
-    std::cerr << "ddrive-robot: --ticks-per-rev out of range\n";
-    return 2;
+  if (flags.ticks_per_rev <= 0 || flags.ticks_per_rev > ddrive::api::kMaxTicksPerRev) {
+    throw Refusal{"--ticks-per-rev out of range"};
   }
-  if (!base.serial.empty() && count != 1) {
-    std::cerr << "ddrive-robot: --serial drives one robot (--count 1)\n";
-    return 2;
+  if (!base.serial.empty() && flags.count != 1) {
+    throw Refusal{"--serial drives one robot (--count 1)"};
   }
   for (auto* physics : {&base.left, &base.right}) {
-    physics->noise = noise;
-    physics->battery_sag = sag;
-    physics->time_constant = tau;
-    physics->ticks_per_rev = ticks_per_rev;
+    physics->noise = flags.noise;
+    physics->battery_sag = flags.sag;
+    physics->time_constant = flags.tau;
+    physics->ticks_per_rev = flags.ticks_per_rev;
   }
-  if (left_tau) base.left.time_constant = *left_tau;
-  if (right_tau) base.right.time_constant = *right_tau;
-  base.latency = latency_ms / 1000.0;
+  if (flags.left_tau) base.left.time_constant = *flags.left_tau;
+  if (flags.right_tau) base.right.time_constant = *flags.right_tau;
+  base.latency = flags.latency_ms / 1000.0;
+  if (flags.late_ms_given) base.late_gap = flags.late_ms / 1000.0;
   base.left.motor = left;
   base.right.motor = right;
-  base.watchdog = std::chrono::milliseconds(watchdog_ms);
-  base.reconnect_delay = std::chrono::milliseconds(reconnect_ms);
-  const bool id_given = app.count("--id") > 0;
-  const std::string prefix = id_given ? base.id : "emu";
-  // Keys by robot id; "" is the key of a single robot.
+  base.watchdog = std::chrono::milliseconds(flags.watchdog_ms);
+  base.reconnect_delay = std::chrono::milliseconds(flags.reconnect_ms);
+}
+
+// The keys by robot id from --key or --key-file; "" is the key of a single robot.
+// @throws Refusal for both flags, a key file that cannot be read, or one key for many robots.
+std::map<std::string, std::string> read_keys(const EmulatorFlags& flags) {
   std::map<std::string, std::string> keys;
-  if (!key.empty() && !key_file.empty()) {
-    std::cerr << "ddrive-robot: --key or --key-file, not both\n";
-    return 2;
+  if (!flags.key.empty() && !flags.key_file.empty()) {
+    throw Refusal{"--key or --key-file, not both"};
   }
-  if (!key.empty()) keys[""] = key;
-  if (!key_file.empty()) {
-    auto read = read_key_file(key_file);
+  if (!flags.key.empty()) keys[""] = flags.key;
+  if (!flags.key_file.empty()) {
+    auto read = read_key_file(flags.key_file);
     if (const auto* error = std::get_if<std::string>(&read)) {
-      std::cerr << "ddrive-robot: --key-file: " << *error << '\n';
-      return 2;
+      throw Refusal{"--key-file: " + *error};
     }
     keys = std::get<0>(std::move(read));
   }
-  if (keys.contains("") && count != 1) {
-    std::cerr << "ddrive-robot: one key is one robot's: with --count N give a --key-file with "
-                 "lines 'ID KEY'\n";
-    return 2;
+  if (keys.contains("") && flags.count != 1) {
+    throw Refusal{"one key is one robot's: with --count N give a --key-file with lines 'ID KEY'"};
   }
+  return keys;
+}
 
-  // One socket per robot: a fleet needs more descriptors than the usual soft limit.
-  if (rlimit limit{}; ::getrlimit(RLIMIT_NOFILE, &limit) == 0 && limit.rlim_cur < limit.rlim_max) {
-    limit.rlim_cur = limit.rlim_max;
-    ::setrlimit(RLIMIT_NOFILE, &limit);
-  }
-  boost::asio::io_context ioc;
-  std::vector<std::shared_ptr<EmulatedRobot>> robots;
+// Every robot's options: its id (ID-i, or ID alone for one robot given --id), seed and key,
+// and with --vary its motor maps spread at random.
+// @throws Refusal for a robot the keys have none for, or a key that is not hex of 16 bytes.
+std::vector<RobotOptions> fleet_options(const EmulatorFlags& flags,
+                                        const std::map<std::string, std::string>& keys) {
+  const RobotOptions& base = flags.base;
+  const std::string prefix = flags.id_given ? base.id : "emu";
+  std::vector<RobotOptions> fleet;
   std::mt19937_64 spread(base.seed);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  for (int i = 0; i < count; ++i) {
+  for (int i = 0; i < flags.count; ++i) {
     RobotOptions options = base;
-    options.id = (id_given && count == 1) ? prefix : prefix + '-' + std::to_string(first_index + i);
+    options.id = (flags.id_given && flags.count == 1)
+                     ? prefix
+                     : prefix + '-' + std::to_string(flags.first_index + i);
     options.seed = base.seed * 7919 + static_cast<std::uint64_t>(i);
     if (!keys.empty()) {
       auto it = keys.find(options.id);
       if (it == keys.end()) it = keys.find("");
-      if (it == keys.end()) {
-        std::cerr << "ddrive-robot: no key for " << options.id << " in " << key_file << '\n';
-        return 2;
-      }
+      if (it == keys.end()) throw Refusal{"no key for " + options.id + " in " + flags.key_file};
       options.key = ddrive::robot::decode_key(it->second);
       if (!options.key) {
-        std::cerr << "ddrive-robot: the key of " << options.id
-                  << " is not hex of at least 16 bytes\n";
-        return 2;
+        throw Refusal{"the key of " + options.id + " is not hex of at least 16 bytes"};
       }
     }
-    if (vary > 0.0) {
+    if (flags.vary > 0.0) {
       for (auto* direction : {&options.left.motor.forward, &options.left.motor.reverse,
                               &options.right.motor.forward, &options.right.motor.reverse}) {
-        direction->slope *= 1.0 + vary * unit(spread);
+        direction->slope *= 1.0 + flags.vary * unit(spread);
         direction->deadband =
-            std::clamp(direction->deadband * (1.0 + vary * unit(spread)), 0.0, 250.0);
+            std::clamp(direction->deadband * (1.0 + flags.vary * unit(spread)), 0.0, 250.0);
       }
     }
-    robots.push_back(std::make_shared<EmulatedRobot>(ioc, std::move(options)));
+    fleet.push_back(std::move(options));
   }
-  for (auto& robot : robots) robot->start();
+  return fleet;
+}
 
-  boost::asio::signal_set signals(ioc, SIGINT, SIGTERM);
-  boost::asio::signal_set reset_signal(ioc, SIGUSR1);
-  boost::asio::steady_timer end_timer(ioc);
-  boost::asio::steady_timer stats_timer(ioc);
-  boost::asio::posix::stream_descriptor control(ioc);
-  boost::asio::streambuf control_buffer(256);  // [bytes], a longer line ends the channel
-  auto finish = [&] {
-    for (auto& robot : robots) robot->stop();
-    boost::system::error_code ignored;
-    control.close(ignored);
-    signals.cancel();
-    reset_signal.cancel();
-    end_timer.cancel();
-    stats_timer.cancel();
-  };
-  signals.async_wait([&](boost::system::error_code ec, int) {
-    if (!ec) finish();
-  });
-  if (duration > 0.0) {
-    end_timer.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-        std::chrono::duration<double>(duration)));
-    end_timer.async_wait([&](boost::system::error_code ec) {
+// One socket per robot: a fleet needs more descriptors than the usual soft limit.
+void raise_file_limit() {
+  if (rlimit limit{}; ::getrlimit(RLIMIT_NOFILE, &limit) == 0 && limit.rlim_cur < limit.rlim_max) {
+    limit.rlim_cur = limit.rlim_max;
+    ::setrlimit(RLIMIT_NOFILE, &limit);
+  }
+}
+
+std::chrono::steady_clock::duration as_duration(double s) {
+  return std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(s));
+}
+
+// The process's event loop around its robots: SIGINT/SIGTERM or --duration end it, SIGUSR1
+// starts the statistics afresh, --stats-interval prints them, --control-stdin reads faults.
+class FleetLoop {
+ public:
+  FleetLoop(boost::asio::io_context& ioc, std::vector<std::shared_ptr<EmulatedRobot>>& robots)
+      : robots_(robots),
+        signals_(ioc, SIGINT, SIGTERM),
+        reset_signal_(ioc, SIGUSR1),
+        end_timer_(ioc),
+        stats_timer_(ioc),
+        control_(ioc) {}
+
+  // Arms the end (on a signal, or after `duration` [s] when > 0), the statistics' reset and
+  // printing (every `stats_interval` [s] when > 0), and the control channel on stdin.
+  void arm(double duration, double stats_interval, bool control_stdin) {
+    signals_.async_wait([this](boost::system::error_code ec, int) {
       if (!ec) finish();
     });
+    if (duration > 0.0) {
+      end_timer_.expires_after(as_duration(duration));
+      end_timer_.async_wait([this](boost::system::error_code ec) {
+        if (!ec) finish();
+      });
+    }
+    arm_reset();
+    stats_interval_ = stats_interval;
+    arm_stats();
+    if (control_stdin) {
+      control_.assign(::dup(STDIN_FILENO));
+      read_control();
+    }
+  }
+
+ private:
+  void finish() {
+    for (auto& robot : robots_) robot->stop();
+    boost::system::error_code ignored;
+    control_.close(ignored);
+    signals_.cancel();
+    reset_signal_.cancel();
+    end_timer_.cancel();
+    stats_timer_.cancel();
   }
   // SIGUSR1 starts the statistics afresh: a benchmark measures from there.
-  std::function<void()> arm_reset = [&] {
-    reset_signal.async_wait([&](boost::system::error_code ec, int) {
+  void arm_reset() {
+    reset_signal_.async_wait([this](boost::system::error_code ec, int) {
       if (ec) return;
-      for (auto& robot : robots) robot->reset_stats();
+      for (auto& robot : robots_) robot->reset_stats();
       arm_reset();
     });
-  };
-  arm_reset();
-  std::function<void()> arm_stats = [&] {
-    if (stats_interval <= 0.0) return;
-    stats_timer.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-        std::chrono::duration<double>(stats_interval)));
-    stats_timer.async_wait([&](boost::system::error_code ec) {
+  }
+  void arm_stats() {
+    if (stats_interval_ <= 0.0) return;
+    stats_timer_.expires_after(as_duration(stats_interval_));
+    stats_timer_.async_wait([this](boost::system::error_code ec) {
       if (ec) return;
-      print_totals(totals(robots));
+      print_totals(totals(robots_));
       arm_stats();
     });
-  };
-  arm_stats();
-
+  }
   // The control channel: a line at a time from stdin, until it closes.
-  std::function<void()> read_control = [&] {
+  void read_control() {
     boost::asio::async_read_until(
-        control, control_buffer, '\n', [&](boost::system::error_code ec, std::size_t n) {
+        control_, control_buffer_, '\n', [this](boost::system::error_code ec, std::size_t n) {
           if (ec) return;
           std::istringstream line(std::string(
-              boost::asio::buffers_begin(control_buffer.data()),
-              boost::asio::buffers_begin(control_buffer.data()) + static_cast<std::ptrdiff_t>(n)));
-          control_buffer.consume(n);
+              boost::asio::buffers_begin(control_buffer_.data()),
+              boost::asio::buffers_begin(control_buffer_.data()) + static_cast<std::ptrdiff_t>(n)));
+          control_buffer_.consume(n);
           std::string verb;
           int lines = 0;
           line >> verb;
-          for (auto& robot : robots) {
+          for (auto& robot : robots_) {
             if (verb == "mute") robot->set_muted(true);
             if (verb == "unmute") robot->set_muted(false);
             if (verb == "malformed" && (line >> lines) && lines > 0) robot->send_malformed(lines);
           }
           read_control();
         });
-  };
-  if (control_stdin) {
-    control.assign(::dup(STDIN_FILENO));
-    read_control();
   }
 
+  std::vector<std::shared_ptr<EmulatedRobot>>& robots_;
+  boost::asio::signal_set signals_;
+  boost::asio::signal_set reset_signal_;
+  boost::asio::steady_timer end_timer_;
+  boost::asio::steady_timer stats_timer_;
+  boost::asio::posix::stream_descriptor control_;
+  boost::asio::streambuf control_buffer_{256};  // [bytes], a longer line ends the channel
+  double stats_interval_ = 0.0;                 // [s]
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"ddrive-robot: emulated differential-drive robots for the ddrive robot bridge"};
+  EmulatorFlags flags;
+  flags.add_flags(app);
+  CLI11_PARSE(app, argc, argv);
+  flags.parsed(app);
+
+  std::vector<RobotOptions> fleet;
+  try {
+    apply_physics(flags);
+    fleet = fleet_options(flags, read_keys(flags));
+  } catch (const Refusal& refusal) {
+    std::cerr << "ddrive-robot: " << refusal.message << '\n';
+    return 2;
+  }
+
+  raise_file_limit();
+  boost::asio::io_context ioc;
+  std::vector<std::shared_ptr<EmulatedRobot>> robots;
+  for (RobotOptions& options : fleet) {
+    robots.push_back(std::make_shared<EmulatedRobot>(ioc, std::move(options)));
+  }
+  for (auto& robot : robots) robot->start();
+  FleetLoop loop(ioc, robots);
+  loop.arm(flags.duration, flags.stats_interval, flags.control_stdin);
+
   std::vector<std::thread> pool;
-  for (unsigned i = 1; i < threads; ++i) pool.emplace_back([&ioc] { ioc.run(); });
+  for (unsigned i = 1; i < flags.threads; ++i) pool.emplace_back([&ioc] { ioc.run(); });
   ioc.run();
   for (auto& thread : pool) thread.join();
-  if (!base.trace || stats_interval > 0.0) print_totals(totals(robots));
+  if (!flags.base.trace || flags.stats_interval > 0.0) print_totals(totals(robots));
   return 0;
 }

@@ -21,7 +21,7 @@
 
 #include "ddrive/api/robot_protocol.h"
 #include "ddrive/core/types.h"
-#include "emulated_wheel.h"
+#include "ddrive/emulator/emulated_wheel.h"
 
 namespace ddrive::emulator {
 
