@@ -19,7 +19,7 @@ import os from 'node:os';
 import path from 'node:path';
 import { createRequire } from 'node:module';
 import {
-  requirements, startServer, launchBrowser, rest, screenshot, artifacts, webDir, TOKEN,
+  requirements, startServer, launchBrowser, rest, screenshot, artifacts, webDir, TOKEN, frameFigures,
 } from './harness.mjs';
 
 const WebSocket = createRequire(path.join(webDir, 'package.json'))('ws');
@@ -126,12 +126,7 @@ async function measure(page, view) {
   const profiled = await profile(page, PROFILE_SECONDS, path.join(artifacts, `fleet-perf-${view}.cpuprofile`));
   await screenshot(page, `fleet-perf-${view}`);
   return {
-    view, fleet_messages: messages, animation_frames: stats.frames,
-    median_ms: +stats.median_ms.toFixed(3), p95_ms: +stats.p95_ms.toFixed(3), max_ms: +stats.max_ms.toFixed(3),
-    median_messages_ms: +stats.median_messages_ms.toFixed(3), median_draw_ms: +stats.median_draw_ms.toFixed(3),
-    long_tasks: stats.long_tasks, max_long_task_ms: +stats.max_long_task_ms.toFixed(1),
-    long_animation_frames: stats.long_frames.length,
-    max_script_in_long_frame_ms: +Math.max(0, ...stats.long_frames.map((f) => f.script)).toFixed(1),
+    view, fleet_messages: messages, ...frameFigures(stats),
     profile: profiled, long_frames: stats.long_frames,
   };
 }

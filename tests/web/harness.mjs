@@ -210,6 +210,28 @@ export async function sampleJobBar(page, rowSelector, { t0 = Date.now(), timeout
   return samples;
 }
 
+// Checks exactly those checkboxes of #`box` whose labels are in `names`.
+export async function checkOnly(page, box, names) {
+  for (const el of await page.$$(`#${box} input[type=checkbox]`)) {
+    const label = await el.evaluate((input) => input.labels[0].textContent);
+    if ((await el.isChecked()) !== names.includes(label)) await el.click();
+  }
+}
+
+// The figures the perf tests report of a sample of window.ddrivePerf (its stop()'s answer).
+export function frameFigures(stats) {
+  return {
+    animation_frames: stats.frames,
+    median_ms: +stats.median_ms.toFixed(3), p95_ms: +stats.p95_ms.toFixed(3), max_ms: +stats.max_ms.toFixed(3),
+    median_messages_ms: +stats.median_messages_ms.toFixed(3), median_draw_ms: +stats.median_draw_ms.toFixed(3),
+    long_tasks: stats.long_tasks, max_long_task_ms: +stats.max_long_task_ms.toFixed(1),
+    // Frames over 50 ms and how much of each was script (the rest is style, layout, paint
+    // and time the page did not get the CPU).
+    long_animation_frames: stats.long_frames.length,
+    max_script_in_long_frame_ms: +Math.max(0, ...stats.long_frames.map((f) => f.script)).toFixed(1),
+  };
+}
+
 export function runState(page) { return page.evaluate(() => window.ddrive.run.state); }
 
 export async function waitState(page, states, timeout = 60000) {

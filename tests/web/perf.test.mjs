@@ -10,7 +10,7 @@ import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
 import {
-  requirements, startServer, launchBrowser, openDashboard, waitState, screenshot, artifacts,
+  requirements, startServer, launchBrowser, openDashboard, waitState, screenshot, artifacts, frameFigures,
 } from './harness.mjs';
 
 const missing = requirements();
@@ -56,14 +56,7 @@ for (const rate of rates) {
     assert.equal(frames, 1200, 'a 60 s run at Ts = 0.05 s has 1200 frames');
     assert.ok(stats.frames > 0, 'animation frames were sampled');
     const figures = {
-      rate, frames_streamed: frames, animation_frames: stats.frames,
-      median_ms: +stats.median_ms.toFixed(3), p95_ms: +stats.p95_ms.toFixed(3), max_ms: +stats.max_ms.toFixed(3),
-      median_messages_ms: +stats.median_messages_ms.toFixed(3), median_draw_ms: +stats.median_draw_ms.toFixed(3),
-      long_tasks: stats.long_tasks, max_long_task_ms: +stats.max_long_task_ms.toFixed(1),
-      // Frames over 50 ms and how much of each was script (the rest is style, layout, paint
-      // and time the page did not get the CPU).
-      long_animation_frames: stats.long_frames.length,
-      max_script_in_long_frame_ms: +Math.max(0, ...stats.long_frames.map((f) => f.script)).toFixed(1),
+      rate, frames_streamed: frames, ...frameFigures(stats),
     };
     results[rate] = { ...figures, long_frames: stats.long_frames };
     t.diagnostic(`perf ${JSON.stringify(figures)}`);

@@ -6,7 +6,7 @@
 
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { dashboardFixture, rest, axeViolations, waitState, screenshot } from './harness.mjs';
+import { dashboardFixture, checkOnly, rest, axeViolations, waitState, screenshot } from './harness.mjs';
 import { ROW_FIGURE_NAMES, formatFigure } from '../../web/js/scorecard.js';
 import { feasibilityText } from '../../web/js/feasibility.js';
 
@@ -25,12 +25,7 @@ async function showScorecard() {
   await page.waitForSelector('#view-scorecard:not([hidden]) #sc-scenarios input[type=checkbox]');
 }
 
-async function pick(box, names) {
-  for (const el of await page.$$(`#${box} input[type=checkbox]`)) {
-    const label = await el.evaluate((input) => input.labels[0].textContent);
-    if ((await el.isChecked()) !== names.includes(label)) await el.click();
-  }
-}
+function pick(box, names) { return checkOnly(page, box, names); }
 
 // The table's cells of one row: {key: {value, text}}.
 const cells = (selector) => page.$$eval(`${selector} td[data-key]`, (tds) => Object.fromEntries(

@@ -7,7 +7,7 @@
 
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { dashboardFixture, rest, axeViolations, screenshot } from './harness.mjs';
+import { dashboardFixture, checkOnly, rest, axeViolations, screenshot } from './harness.mjs';
 import { ROW_FIGURE_NAMES, formatFigure } from '../../web/js/scorecard.js';
 
 let server;
@@ -27,12 +27,7 @@ async function showScorecard() {
   await page.waitForSelector('#tune-objective-body tr[data-figure]');
 }
 
-async function pickOnly(box, names) {
-  for (const el of await page.$$(`#${box} input[type=checkbox]`)) {
-    const label = await el.evaluate((input) => input.labels[0].textContent);
-    if ((await el.isChecked()) !== names.includes(label)) await el.click();
-  }
-}
+function pickOnly(box, names) { return checkOnly(page, box, names); }
 
 async function setUp({ evaluations, seconds = '60' }) {
   await showScorecard();
