@@ -183,6 +183,55 @@ export async function openDashboard(page, server) {
   await page.waitForFunction(() => document.querySelectorAll('#f-x-curve option').length > 1);
 }
 
+// Plot path at `rate` (the rate select's value) and waits for the run it starts: a session other
+// than the one shown before. Returns its id.
+export async function plotRun(page, rate) {
+  await page.selectOption('#rate', String(rate));
+  const before = await page.evaluate(() => window.ddrive.run.id);
+  await page.click('#plot-btn');
+  await page.waitForFunction((id) => window.ddrive.run.id !== null && window.ddrive.run.id !== id, before);
+  return page.evaluate(() => window.ddrive.run.id);
+}
+
+// A job's progress bar in the table row `rowSelector`, sampled every `every` ms until the row's
+// state is done or failed, or `timeout` ms from `t0` have passed. Returns the bar's values, with
+// the last state seen as `.state`.
+export async function sampleJobBar(page, rowSelector, { t0 = Date.now(), timeout, every }) {
+  const samples = [];
+  for (;;) {
+    const s = await page.evaluate((sel) => {
+      const tr = document.querySelector(sel);
+      return { value: tr.querySelector('progress').value, state: tr.dataset.state };
+    }, rowSelector);
+    samples.push(s.value);
+    if (s.state === 'done' || s.state === 'failed' || Date.now() - t0 > timeout) { samples.state = s.state; break; }
+    await page.waitForTimeout(every);
+  }
+  return samples;
+}
+
+// Checks exactly those checkboxes of #`box` whose labels are in `names`.
+export async function checkOnly(page, box, names) {
+  for (const el of await page.$$(`#${box} input[type=checkbox]`)) {
+    const label = await el.evaluate((input) => input.labels[0].textContent);
+    if ((await el.isChecked()) !== names.includes(label)) await el.click();
+  }
+}
+
+// The figures the perf tests report of a sample of window.ddrivePerf (its stop()'s answer).
+export function frameFigures(stats) {
+  return {
+    animation_frames: stats.frames,
+    median_ms: +stats.median_ms.toFixed(3), p95_ms: +stats.p95_ms.toFixed(3), max_ms: +stats.max_ms.toFixed(3),
+    median_messages_ms: +stats.median_messages_ms.toFixed(3), median_draw_ms: +stats.median_draw_ms.toFixed(3),
+    long_tasks: stats.long_tasks, max_long_task_ms: +stats.max_long_task_ms.toFixed(1),
+    // Frames over 50 ms and how much of each was script (the rest is style, layout, paint
+    // and time the page did not get the CPU).
+    long_animation_frames: stats.long_frames.length,
+    max_script_in_long_frame_ms: +Math.max(0, ...stats.long_frames.map((f) => f.script)).toFixed(1),
+  };
+}
+
 export function runState(page) { return page.evaluate(() => window.ddrive.run.state); }
 
 export async function waitState(page, states, timeout = 60000) {
