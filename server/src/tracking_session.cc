@@ -486,7 +486,7 @@ void TrackingSession::step_locked() {
   api::append_frame_message(*message, frame);
   latest_ = std::move(message);
   if (tape_) {
-    tape_->append(step, api::frame_in_message(*latest_));
+    tape_->append(step, frame);
     if (tape_->wants_metrics()) tape_->set_metrics(run_metrics_locked(), step + 1);
     trim_locked();
   }

@@ -2,11 +2,10 @@
 //
 // Record/sessions:N: N tapes of the real run recorder on a real SQLite file (WAL,
 // synchronous=FULL batches every 250 ms), each fed a real run's frames (the figure-8 on the
-// ideal plant, as append_frame_json wrote them) with its metrics once a batch, as a session
-// does; a tape the writer has not caught up with waits, as a session at rate "max" does.
-// cpu_ns_per_frame is the process's CPU (user + system, the writer thread's included) over
-// every frame appended and committed, from the first append to the last commit; session_ns
-// is the part spent appending (the control step's side).
+// ideal plant) with its metrics once a batch, as a session does; a tape the writer has not caught
+// up with waits, as a session at rate "max" does. cpu_ns_per_frame is the process's CPU (user +
+// system, the writer thread's included) over every frame appended and committed, from the first
+// append to the last commit; session_ns is the part spent appending (the control step's side).
 // Peer: StepAndEncode, a control step of the same run and its frame's JSON (what a session
 // does per frame without recording).
 #include <benchmark/benchmark.h>
@@ -35,17 +34,14 @@ RunConfig figure_eight() {
                                     "y": {"curve": "sin", "amplitude": 0.5, "frequency": 2}}})"));
 }
 
-const std::vector<std::string>& frame_texts() {
-  static const std::vector<std::string> texts = [] {
+const std::vector<Frame>& run_frames() {
+  static const std::vector<Frame> frames = [] {
     Simulation simulation(figure_eight());
-    std::vector<std::string> out;
-    while (std::optional<Frame> frame = simulation.step()) {
-      out.emplace_back();
-      api::append_frame_json(out.back(), *frame);
-    }
+    std::vector<Frame> out;
+    while (std::optional<Frame> frame = simulation.step()) out.push_back(*frame);
     return out;
   }();
-  return texts;
+  return frames;
 }
 
 double cpu_seconds() {
@@ -60,7 +56,7 @@ double cpu_seconds() {
 void BM_Record(benchmark::State& state) {
   const int sessions = static_cast<int>(state.range(0));
   const long frames_each = state.range(1);
-  const std::vector<std::string>& texts = frame_texts();
+  const std::vector<Frame>& frames = run_frames();
   const RunMetrics run_metrics = Simulation(figure_eight()).metrics();
   const auto metrics =
       std::make_shared<const std::string>(api::metrics_to_json(run_metrics).dump());
@@ -71,6 +67,7 @@ void BM_Record(benchmark::State& state) {
   double cpu_per_frame = 0.0;
   double session_per_frame = 0.0;
   double dropped = 0.0;
+  double stored = 0.0;
   for (auto _ : state) {
     fs::remove_all(dir);
     persistence::Store store(dir);
@@ -87,20 +84,21 @@ void BM_Record(benchmark::State& state) {
     const double cpu_start = cpu_seconds();
     std::chrono::steady_clock::duration appending{};
     for (long step = 0; step < frames_each; ++step) {
-      const std::string& text = texts[static_cast<std::size_t>(step) % texts.size()];
+      const Frame& frame = frames[static_cast<std::size_t>(step) % frames.size()];
       for (auto& tape : tapes) {
         while (tape->backlogged()) {  // as a session at rate "max" waits
           if (tape->wants_metrics()) tape->set_metrics(run_metrics, step);
           std::this_thread::sleep_for(std::chrono::milliseconds(1));
         }
         const auto t0 = std::chrono::steady_clock::now();
-        tape->append(step, text);
+        tape->append(step, frame);
         if (tape->wants_metrics()) tape->set_metrics(run_metrics, step + 1);
         appending += std::chrono::steady_clock::now() - t0;
       }
     }
     for (auto& tape : tapes) tape->end("finished", metrics, frames_each, false);
     recorder.stop();
+    stored = static_cast<double>(store.recorded_bytes());
     const double total = static_cast<double>(sessions) * static_cast<double>(frames_each);
     cpu_per_frame = (cpu_seconds() - cpu_start) / total * 1e9;
     session_per_frame = std::chrono::duration<double, std::nano>(appending).count() / total;
@@ -114,6 +112,8 @@ void BM_Record(benchmark::State& state) {
   state.counters["cpu_ns_per_frame"] = cpu_per_frame;
   state.counters["session_ns"] = session_per_frame;
   state.counters["dropped"] = dropped;
+  state.counters["stored_B_per_frame"] =
+      stored / (static_cast<double>(sessions) * static_cast<double>(frames_each));
 }
 BENCHMARK(BM_Record)
     ->Name("Record/sessions")

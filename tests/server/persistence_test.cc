@@ -5,13 +5,21 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <bit>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
 #include <string>
 
+#include "ddrive/api/config_json.h"
+#include "ddrive/api/frame_codec.h"
+#include "ddrive/core/simulation.h"
+#include "ddrive/persistence/frame_columns.h"
 #include "ddrive/persistence/store.h"
 
 namespace ddrive::persistence {
@@ -252,7 +260,7 @@ TEST_F(PersistenceTest, KeepsOnlyTheNewestRunsWithTheirFrames) {
 
 // `count` frames from `first`, one a line, as the recorder writes a chunk.
 RunChunk chunk(std::int64_t run, std::int64_t first, std::int64_t count) {
-  RunChunk c{run, first, count, {}};
+  RunChunk c{run, first, count, {}, {}};
   for (std::int64_t step = first; step < first + count; ++step) {
     c.lines += "{\"step\":" + std::to_string(step) + "}\n";
   }
@@ -600,6 +608,268 @@ TEST_F(PersistenceTest, TextChunksOfAnOlderBuildReadBesideCompressedOnes) {
             "1");
   EXPECT_EQ(pragma(Store::database_path(dir_), "SELECT codec FROM run_chunks WHERE first_step = 0"),
             "0");
+}
+
+// --- chunks as columns (codec 2) -----------------------------------------------------------
+
+// Real runs' frames of every shape a frame takes: the ideal plant's, the constrained plant's
+// (saturated steps), the realistic plant's (a true pose), a path's (waypoint indexes), MPC's
+// (iterations, fallback, a path ahead); the twin's part is set by hand on every third frame of
+// the last run, as a session with a twin sets it, and some MPC frames carry no path.
+std::vector<Frame> varied_frames() {
+  const char* configs[] = {
+      R"({"duration": 20, "trajectory": {"x": {"curve": "sin", "amplitude": 1, "frequency": 1},
+          "y": {"curve": "sin", "amplitude": 0.5, "frequency": 2}}})",
+      R"({"duration": 20, "constraints": {"enabled": true}})",
+      R"({"duration": 20, "plant": {"motor_lag": 0.06, "latency": 0.05, "encoder_ticks": 1440,
+          "pose_source": "external", "pose_noise": [0.002, 0.01]}})",
+      R"({"mode": "path", "duration": 20, "path": {"waypoints": [[0, 0], [1, 0.5], [2, -0.5]],
+          "speed": 0.3}, "plant": {"motor_lag": 0.06, "encoder_ticks": 1440}})",
+      R"({"duration": 10, "control": {"law": "mpc"}})"};
+  std::vector<Frame> frames;
+  for (const char* text : configs) {
+    Simulation simulation(api::decode_config(nlohmann::json::parse(text)));
+    while (std::optional<Frame> frame = simulation.step()) frames.push_back(*frame);
+  }
+  const std::size_t mpc_from = frames.size() - 200;  // the MPC run's 200 frames (10 s at 0.05)
+  for (std::size_t i = mpc_from; i < frames.size(); i += 3) {
+    frames[i].twin = Frame::Twin{{frames[i].x + 1e-3, frames[i].y - 2e-3, -frames[i].theta}, 3e-3};
+  }
+  for (std::size_t i = mpc_from + 1; i < frames.size(); i += 7) {
+    if (frames[i].mpc) frames[i].mpc->path_points = 0;
+  }
+  return frames;
+}
+
+std::string json_of(const Frame& frame) {
+  std::string text;
+  api::append_frame_json(text, frame);
+  return text;
+}
+
+// Every field of `a` has the bits of `b`'s (doubles compared as bits: -0.0 and NaN included).
+void expect_same_bits(const Frame& a, const Frame& b) {
+  const auto same = [](double x, double y) {
+    return std::bit_cast<std::uint64_t>(x) == std::bit_cast<std::uint64_t>(y);
+  };
+  EXPECT_EQ(a.step, b.step);
+  const double da[] = {a.t,
+                       a.x,
+                       a.y,
+                       a.theta,
+                       a.x_ref,
+                       a.y_ref,
+                       a.theta_ref,
+                       a.error,
+                       a.v,
+                       a.omega,
+                       a.omega_left,
+                       a.omega_right,
+                       a.spectral_radius,
+                       a.measured_left,
+                       a.measured_right,
+                       a.tau};
+  const double db[] = {b.t,
+                       b.x,
+                       b.y,
+                       b.theta,
+                       b.x_ref,
+                       b.y_ref,
+                       b.theta_ref,
+                       b.error,
+                       b.v,
+                       b.omega,
+                       b.omega_left,
+                       b.omega_right,
+                       b.spectral_radius,
+                       b.measured_left,
+                       b.measured_right,
+                       b.tau};
+  for (std::size_t i = 0; i < std::size(da); ++i) EXPECT_TRUE(same(da[i], db[i])) << "double " << i;
+  for (int i = 0; i < 6; ++i) EXPECT_TRUE(same(a.k(i / 3, i % 3), b.k(i / 3, i % 3)));
+  EXPECT_EQ(a.cmd_left, b.cmd_left);
+  EXPECT_EQ(a.cmd_right, b.cmd_right);
+  EXPECT_EQ(a.saturated, b.saturated);
+  EXPECT_EQ(a.waypoint, b.waypoint);
+  ASSERT_EQ(a.true_pose.has_value(), b.true_pose.has_value());
+  if (a.true_pose) {
+    EXPECT_TRUE(same(a.true_pose->x, b.true_pose->x));
+    EXPECT_TRUE(same(a.true_pose->y, b.true_pose->y));
+    EXPECT_TRUE(same(a.true_pose->theta, b.true_pose->theta));
+  }
+  ASSERT_EQ(a.mpc.has_value(), b.mpc.has_value());
+  if (a.mpc) {
+    EXPECT_EQ(a.mpc->iterations, b.mpc->iterations);
+    EXPECT_EQ(a.mpc->fallback, b.mpc->fallback);
+    EXPECT_EQ(a.mpc->path_points, b.mpc->path_points);
+    for (std::size_t p = 0; p < Frame::Mpc::kMaxPathPoints; ++p) {
+      for (std::size_t c = 0; c < 2; ++c) {
+        EXPECT_EQ(std::bit_cast<std::uint32_t>(a.mpc->path[p][c]),
+                  std::bit_cast<std::uint32_t>(b.mpc->path[p][c]));
+      }
+    }
+  }
+  ASSERT_EQ(a.twin.has_value(), b.twin.has_value());
+  if (a.twin) {
+    EXPECT_TRUE(same(a.twin->pose.x, b.twin->pose.x));
+    EXPECT_TRUE(same(a.twin->pose.y, b.twin->pose.y));
+    EXPECT_TRUE(same(a.twin->pose.theta, b.twin->pose.theta));
+    EXPECT_TRUE(same(a.twin->error, b.twin->error));
+  }
+}
+
+TEST(FrameColumns, RoundTripIsExactForEveryShapeOfFrame) {
+  std::vector<Frame> frames = varied_frames();
+  std::size_t saturated = 0, true_pose = 0, waypoints = 0, mpc = 0, twin = 0;
+  for (const Frame& f : frames) {
+    saturated += f.saturated ? 1 : 0;
+    true_pose += f.true_pose ? 1 : 0;
+    waypoints += f.waypoint >= 0 ? 1 : 0;
+    mpc += f.mpc && f.mpc->path_points > 0 ? 1 : 0;
+    twin += f.twin ? 1 : 0;
+  }
+  // Each shape is there (the runs above make every one of them).
+  EXPECT_GT(saturated, 0u);
+  EXPECT_GT(true_pose, 0u);
+  EXPECT_GT(waypoints, 0u);
+  EXPECT_GT(mpc, 0u);
+  EXPECT_GT(twin, 0u);
+  // Values no run makes but a double may hold: the bits come back, whatever they are.
+  frames[5].x = -0.0;
+  frames[6].y = std::numeric_limits<double>::denorm_min();
+  frames[7].theta = std::numeric_limits<double>::quiet_NaN();
+  frames[8].v = -std::numeric_limits<double>::infinity();
+  frames[9].cmd_left = -255;
+  frames[10].step = 123456789;  // not the step it is recorded as: kept as it is
+  std::string columns;
+  encode_frame_columns(frames, 40, columns);
+  // The header (count, words) and 8 bytes a word a frame.
+  EXPECT_EQ(columns.size(), 8 + 8 * kFrameColumnWords * frames.size());
+  std::vector<Frame> back;
+  decode_frame_columns(columns, 40, back);
+  ASSERT_EQ(back.size(), frames.size());
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    SCOPED_TRACE(i);
+    expect_same_bits(back[i], frames[i]);
+  }
+  // A cut or foreign blob is refused, not read as frames.
+  EXPECT_THROW(
+      decode_frame_columns(std::string_view(columns).substr(0, columns.size() - 1), 40, back),
+      std::runtime_error);
+  EXPECT_THROW(decode_frame_columns("{\"step\":0}\n", 0, back), std::runtime_error);
+  std::string other_layout = columns;
+  other_layout[4] = 44;  // a layout of 44 words a frame
+  EXPECT_THROW(decode_frame_columns(other_layout, 40, back), std::runtime_error);
+}
+
+// One run with a chunk of each codec a build has written: the text of schema 6 (codec 0),
+// the zstd text of schema 7's first builds (codec 1), the columns (codec 2). Every frame reads
+// back as the JSON append_frame_json() makes of it, across the chunks' edges and within a
+// columns chunk.
+TEST_F(PersistenceTest, ColumnChunksReadBesideTheTextAndZstdChunksOfOlderBuilds) {
+  const std::vector<Frame> frames = varied_frames();
+  const std::size_t n = frames.size();
+  ASSERT_GT(n, 1200u);
+  // Steps 0-1 as text (codec 0), 2..601 as zstd text (codec 1), 602.. as columns (codec 2);
+  // each frame renumbered to its step, as a run records them.
+  std::vector<Frame> steps = frames;
+  for (std::size_t i = 0; i < n; ++i) steps[i].step = static_cast<long>(i);
+  std::vector<std::string> texts;
+  for (const Frame& f : steps) texts.push_back(json_of(f));
+  Store::migrate_for_test(dir_, 6);
+  {
+    Database db(Store::database_path(dir_));
+    db.exec(
+        "INSERT INTO runs (id, session_id, config_json, state, started_ms, frames, bytes) "
+        "VALUES (7, 'old', '{}', 'running', 1, 2, 0)");
+    auto insert = db.prepare(
+        "INSERT INTO run_chunks (run_id, first_step, count, lines) VALUES (7, 0, 2, ?1)");
+    const std::string lines = texts[0] + "\n" + texts[1] + "\n";
+    insert.bind(1, std::string_view(lines));
+    insert.run();
+  }
+  Store store(dir_);
+  RunBatch text_batch;
+  text_batch.now_ms = 2;
+  RunChunk zstd_text{7, 2, 600, {}, {}};
+  for (std::size_t i = 2; i < 602; ++i) zstd_text.lines += texts[i] + "\n";
+  text_batch.chunks = {zstd_text};
+  store.commit_batch(text_batch);
+  const std::int64_t text_stored = store.run(7)->bytes;
+  RunBatch column_batch;
+  column_batch.now_ms = 3;
+  RunChunk columns{7, 602, 600, {}, {}};
+  columns.frames.assign(steps.begin() + 602, steps.begin() + 1202);
+  RunChunk rest{7, 1202, static_cast<std::int64_t>(n - 1202), {}, {}};
+  rest.frames.assign(steps.begin() + 1202, steps.end());
+  column_batch.chunks = {columns, rest};
+  store.commit_batch(column_batch);
+  const std::int64_t column_stored = store.run(7)->bytes - text_stored;
+  const auto codec_of = [this](int first) {
+    const std::string sql =
+        "SELECT codec FROM run_chunks WHERE first_step = " + std::to_string(first);
+    return pragma(Store::database_path(dir_), sql.c_str());
+  };
+  EXPECT_EQ(codec_of(0), "0");
+  EXPECT_EQ(codec_of(2), "1");
+  EXPECT_EQ(codec_of(602), "2");
+  EXPECT_EQ(codec_of(1202), "2");
+  EXPECT_GT(text_stored, 0);
+  EXPECT_GT(column_stored, 0);
+  const auto all = store.run_frames(7);
+  ASSERT_EQ(all.size(), n);
+  for (std::size_t i = 0; i < n; ++i) {
+    ASSERT_EQ(all[i].step, static_cast<std::int64_t>(i));
+    ASSERT_EQ(all[i].frame_json, texts[i]) << "step " << i;
+  }
+  // A range starting and ending inside column chunks, and one across every codec's edge.
+  const auto inner = store.run_frames(7, 700, 1300);
+  ASSERT_EQ(inner.size(), 601u);
+  EXPECT_EQ(inner.front().frame_json, texts[700]);
+  EXPECT_EQ(inner.back().frame_json, texts[1300]);
+  const auto edges = store.run_frames(7, 1, 603);
+  ASSERT_EQ(edges.size(), 603u);
+  for (std::size_t i = 0; i < edges.size(); ++i) EXPECT_EQ(edges[i].frame_json, texts[i + 1]);
+  // A visit that stops stops within a column chunk.
+  long seen = 0;
+  store.visit_frames(7, 610, 2000, [&seen](std::int64_t, std::string_view) { return ++seen < 5; });
+  EXPECT_EQ(seen, 5);
+  EXPECT_EQ(store.integrity_check(), "ok");
+}
+
+// The columns of like frames store in less than the zstd of their text: the same 400 frames of
+// the figure-8, once as the zstd of their JSON lines (the earlier codec) and once as columns.
+TEST_F(PersistenceTest, ColumnsOfARunStoreInLessThanItsZstdText) {
+  const std::vector<Frame> frames = varied_frames();
+  Store store(dir_);
+  const std::int64_t a = store.open_run(recorded("a"));
+  const std::int64_t b = store.open_run(recorded("b"));
+  RunChunk text{a, 0, 400, {}, {}};
+  RunChunk columns{b, 0, 400, {}, {}};
+  for (long i = 0; i < 400; ++i) {
+    Frame f = frames[static_cast<std::size_t>(i)];
+    f.step = i;
+    text.lines += json_of(f) + "\n";
+    columns.frames.push_back(f);
+  }
+  RunBatch batch;
+  batch.chunks = {text, columns};
+  store.commit_batch(batch);
+  const std::int64_t text_bytes = store.run(a)->bytes;
+  const std::int64_t column_bytes = store.run(b)->bytes;
+  std::printf("400 frames of the figure-8: %zu B of JSON, %lld B as zstd text, %lld B as columns\n",
+              text.lines.size(), static_cast<long long>(text_bytes),
+              static_cast<long long>(column_bytes));
+  EXPECT_LT(column_bytes, text_bytes);
+  EXPECT_EQ(store.run_frames(a).size(), 400u);
+  const auto back = store.run_frames(b);
+  ASSERT_EQ(back.size(), 400u);
+  std::size_t at = 0;
+  for (const RunFrame& f : back) {
+    const std::size_t end = text.lines.find('\n', at);
+    EXPECT_EQ(f.frame_json, text.lines.substr(at, end - at));
+    at = end + 1;
+  }
 }
 
 }  // namespace

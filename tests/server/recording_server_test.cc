@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "ddrive/persistence/frame_columns.h"
 #include "robot_server_fixture.h"
 
 namespace ddrive::test {
@@ -70,8 +71,19 @@ long contiguous_frames(const fs::path& file, const std::string& session) {
                            "WHERE run_id = " +
                                run[0][0] + " ORDER BY first_step")) {
     if (std::stol(chunk[0]) != next) return -1;
-    // Each line is the frame of its step; codec 1 stores the lines as one zstd frame.
+    // Each line is the frame of its step; codec 1 stores the lines as one zstd frame, codec 2
+    // the frames as columns in one zstd frame (each frame's step must be its own).
     const long count = std::stol(chunk[1]);
+    if (chunk[3] == "2") {
+      std::vector<Frame> frames;
+      persistence::decode_frame_columns(unzstd(chunk[2]), next, frames);
+      if (static_cast<long>(frames.size()) != count) return -1;
+      for (long i = 0; i < count; ++i) {
+        if (frames[static_cast<std::size_t>(i)].step != next + i) return -1;
+      }
+      next += count;
+      continue;
+    }
     if (chunk[3] == "1") chunk[2] = unzstd(chunk[2]);
     std::size_t at = 0;
     for (long i = 0; i < count; ++i) {

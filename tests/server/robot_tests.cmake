@@ -31,7 +31,8 @@ find_package(nlohmann_json 3.11 REQUIRED)
 add_executable(robot_server_test ${CMAKE_CURRENT_SOURCE_DIR}/robot_server_test.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/robot_auth_server_test.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/recording_server_test.cc)
-target_link_libraries(robot_server_test PRIVATE ddrive_robot_challenge nlohmann_json::nlohmann_json
+target_link_libraries(robot_server_test PRIVATE ddrive_robot_challenge ddrive_persistence
+  nlohmann_json::nlohmann_json
   SQLite::SQLite3 zstd::libzstd_shared Boost::headers Threads::Threads GTest::gtest_main
   ddrive_warnings)
 target_compile_definitions(robot_server_test PRIVATE DDRIVE_ROBOT_EXE="$<TARGET_FILE:ddrive-robot>"
@@ -61,3 +62,9 @@ target_compile_definitions(robot_twin_test PRIVATE
   BOOST_BEAST_USE_STD_STRING_VIEW)
 add_dependencies(robot_twin_test ddrive-robot ddrive-server)
 gtest_discover_tests(robot_twin_test PROPERTIES TIMEOUT 240 LABELS integration)
+
+# The run recorder on a real SQLite file (its allocations counted as the server's units count).
+add_executable(run_recorder_test ${CMAKE_CURRENT_SOURCE_DIR}/run_recorder_test.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/allocation_counter.cc)
+target_link_libraries(run_recorder_test PRIVATE ddrive_recording GTest::gtest_main ddrive_warnings)
+gtest_discover_tests(run_recorder_test)

@@ -10,9 +10,13 @@
 #include <cstring>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <string_view>
+#include <vector>
 
 #include "ddrive/api/calibration_json.h"
+#include "ddrive/api/frame_codec.h"
+#include "ddrive/persistence/frame_columns.h"
 
 namespace ddrive::persistence {
 namespace {
@@ -121,11 +125,15 @@ constexpr std::array<std::string_view, 7> kMigrations = {
     )sql",
 };
 
-// The codecs of run_chunks.lines.
-constexpr std::int64_t kChunkText = 0;
-constexpr std::int64_t kChunkZstd = 1;
+// The codecs of run_chunks.lines (the column has no schema of its own: a chunk says how it is
+// stored, so the chunks of older builds read beside the new ones).
+constexpr std::int64_t kChunkText = 0;  // the frames' JSON, one a line
+constexpr std::int64_t kChunkZstd = 1;  // the same text as one zstd frame
+constexpr std::int64_t kChunkColumns =
+    2;  // the frames as columns (frame_columns.h), one zstd frame
 // zstd's fastest level: frames of one run repeat their keys, so even it stores them in about a
-// sixth of their text, and it costs less CPU than writing the pages it saves.
+// sixth of their text, and it costs less CPU than writing the pages it saves. The columns'
+// planes are mostly runs of zeros, which every level finds.
 constexpr int kChunkZstdLevel = 1;
 
 void free_compressor(ZSTD_CCtx* context) { ZSTD_freeCCtx(context); }
@@ -257,9 +265,11 @@ Store::Store(const std::filesystem::path& data_dir)
   // on disk even through a power loss; one fsync a batch, whatever the frames in it.
   recording_db_.exec("PRAGMA synchronous=FULL");
   // It appends at the end of run_chunks and updates a few rows of runs: the path to the last
-  // leaf is all it reads back. SQLite's default cache (2 MiB) would fill with pages written
-  // once, growing the server's memory with the first 2 MiB of every database.
-  recording_db_.exec("PRAGMA cache_size=-256");
+  // leaf and the pages a batch writes are what it reads back. A cache below a batch's pages
+  // (256 KiB: 64 pages) reads them back from the WAL again and again, a pread a page (43,000
+  // for 200,000 frames at rate max, 7,000 with 1 MiB, a third of the writer's CPU); SQLite's
+  // default (2 MiB) would hold more pages written once than it saves reads.
+  recording_db_.exec("PRAGMA cache_size=-1024");
 }
 
 int Store::schema_version() {
@@ -631,11 +641,26 @@ void Store::visit_frames(
       "COALESCE((SELECT MAX(first_step) FROM run_chunks WHERE run_id = ?1 AND first_step <= ?2), "
       "0) AND first_step <= ?3 ORDER BY first_step");
   chunks.bind(1, run_id).bind(2, from_step).bind(3, to_step);
-  std::string text;  // a compressed chunk's lines, reused from chunk to chunk
+  std::string text;            // a compressed chunk's lines, reused from chunk to chunk
+  std::vector<Frame> decoded;  // a chunk's frames, from its columns
+  std::string json;            // one of them as JSON
   while (chunks.step()) {
     std::int64_t step = chunks.column_int(0);
     std::string_view lines = chunks.column_blob(2);
     const std::int64_t codec = chunks.column_int(3);
+    if (codec == kChunkColumns) {
+      decode_frame_columns(decompress_chunk(lines, text), step, decoded);
+      for (const Frame& frame : decoded) {
+        if (step > to_step) break;
+        if (step >= from_step) {
+          json.clear();
+          api::append_frame_json(json, frame);
+          if (!visit(step, json)) return;
+        }
+        ++step;
+      }
+      continue;
+    }
     if (codec == kChunkZstd) {
       lines = decompress_chunk(lines, text);
     } else if (codec != kChunkText) {
@@ -688,9 +713,20 @@ void Store::commit_batch(const RunBatch& batch, const RunRetention& retention) {
   std::map<std::int64_t, RunDelta> deltas;
   for (const RunChunk& c : batch.chunks) {
     if (c.count <= 0) continue;
-    const std::string_view stored = compress_chunk(compressor_.get(), c.lines, compressed_);
+    std::string_view stored;
+    std::int64_t codec = kChunkZstd;
+    if (!c.frames.empty()) {
+      if (static_cast<std::int64_t>(c.frames.size()) != c.count) {
+        throw std::invalid_argument("a chunk's count is not its frames'");
+      }
+      encode_frame_columns(c.frames, c.first_step, columns_);
+      stored = compress_chunk(compressor_.get(), columns_, compressed_);
+      codec = kChunkColumns;
+    } else {
+      stored = compress_chunk(compressor_.get(), c.lines, compressed_);
+    }
     chunk.bind(1, c.run_id).bind(2, c.first_step).bind(3, c.count);
-    chunk.bind_blob(4, stored).bind(5, kChunkZstd);
+    chunk.bind_blob(4, stored).bind(5, codec);
     chunk.run();
     RunDelta& delta = deltas[c.run_id];
     delta.frames += c.count;

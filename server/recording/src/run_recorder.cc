@@ -17,12 +17,15 @@ std::int64_t unix_ms() {
       .count();
 }
 
-// Consecutive frames, one JSON object a line.
+// Consecutive frames.
 struct Segment {
   long first_step = 0;
   long count = 0;
-  std::string lines;
+  std::vector<Frame> frames;
 };
+
+// [B] a queued frame holds.
+constexpr std::size_t kFrameBytes = sizeof(Frame);
 
 // The metrics with stop_reason "server_stopped": the server ended the run, not its config.
 std::string server_stopped(const std::string& metrics_json) {
@@ -40,8 +43,8 @@ class Tape final : public server::RunTape {
   Tape(RunRecorder& recorder, server::RunStart start)
       : recorder_(recorder), start_(std::move(start)) {}
 
-  void append(long step, std::string_view json) noexcept override {
-    const std::size_t bytes = json.size() + 1;
+  void append(long step, const Frame& frame) noexcept override {
+    const std::size_t bytes = kFrameBytes;
     bool wake = false;
     {
       std::lock_guard lock(mutex_);
@@ -53,8 +56,7 @@ class Tape final : public server::RunTape {
       try {
         if (open_.count > 0 && step != open_.first_step + open_.count) close_open_locked();
         if (open_.count == 0) open_.first_step = step;
-        open_.lines.append(json);
-        open_.lines.push_back('\n');
+        open_.frames.push_back(frame);  // into a reused buffer: no allocation once warm
         ++open_.count;
       } catch (...) {  // out of memory: this frame is lost, the run goes on
         drop_locked(1, "out of memory");
@@ -140,7 +142,7 @@ class Tape final : public server::RunTape {
     std::lock_guard lock(mutex_);
     out.segments.reserve(covered_);
     for (std::size_t i = 0; i < covered_; ++i) {
-      out.bytes += closed_[i].lines.size();
+      out.bytes += closed_[i].frames.size() * kFrameBytes;
       out.segments.push_back(std::move(closed_[i]));
     }
     closed_.erase(closed_.begin(), closed_.begin() + static_cast<std::ptrdiff_t>(covered_));
@@ -200,6 +202,15 @@ class Tape final : public server::RunTape {
     return ended_ms_;
   }
 
+  // A segment's buffer back from the writer once its batch is done: the next segment fills it
+  // rather than growing a new one (the larger of the two is kept).
+  void recycle(std::vector<Frame>&& frames) {
+    std::lock_guard lock(mutex_);
+    if (frames.capacity() <= spare_.capacity()) return;
+    spare_ = std::move(frames);
+    spare_.clear();
+  }
+
   const server::RunStart& start() const { return start_; }
   std::int64_t run_id() const { return run_id_.load(std::memory_order_acquire); }
   void set_run_id(std::int64_t id) { run_id_.store(id, std::memory_order_release); }
@@ -209,6 +220,8 @@ class Tape final : public server::RunTape {
     if (open_.count == 0) return;
     closed_.push_back(std::move(open_));
     open_ = Segment{};
+    open_.frames = std::move(spare_);
+    spare_ = std::vector<Frame>();
   }
   void drop_locked(long frames, std::string reason) {
     close_open_locked();  // the next frame starts a segment after the gap
@@ -229,8 +242,9 @@ class Tape final : public server::RunTape {
   std::mutex mutex_;
   Segment open_;
   std::vector<Segment> closed_;
-  std::size_t covered_ = 0;  // closed_[0, covered_) are covered by metrics_
-  std::size_t queued_ = 0;   // [B] in open_ and closed_
+  std::vector<Frame> spare_;  // a buffer for the next segment, empty
+  std::size_t covered_ = 0;   // closed_[0, covered_) are covered by metrics_
+  std::size_t queued_ = 0;    // [B] in open_ and closed_
   RunMetrics metrics_;
   std::uint64_t metrics_version_ = 0;  // bumps with each set_metrics()
   std::uint64_t written_version_ = 0;  // the last committed
@@ -326,6 +340,7 @@ void RunRecorder::flush() {
   batch.now_ms = unix_ms();
   std::vector<std::pair<Tape*, Tape::Taken>> taken;
   taken.reserve(tapes.size());
+  std::vector<Tape*> chunk_tapes;  // batch.chunks[i] is chunk_tapes[i]'s
   std::optional<std::string> open_error;
   for (const auto& tape : tapes) {
     if (tape->run_id() == 0) {
@@ -346,8 +361,13 @@ void RunRecorder::flush() {
     const std::int64_t id = tape->run_id();
     if (id != 0) {
       for (Segment& segment : t.segments) {
-        batch.chunks.push_back({id, segment.first_step, segment.count, std::move(segment.lines)});
-        segment.lines = std::string();
+        persistence::RunChunk chunk;
+        chunk.run_id = id;
+        chunk.first_step = segment.first_step;
+        chunk.count = segment.count;
+        chunk.frames = std::move(segment.frames);
+        batch.chunks.push_back(std::move(chunk));
+        chunk_tapes.push_back(tape.get());
       }
       persistence::RunUpdate update;
       update.run_id = id;
@@ -375,6 +395,9 @@ void RunRecorder::flush() {
     } catch (const std::exception& e) {
       batch_error = e.what();
     }
+  }
+  for (std::size_t i = 0; i < batch.chunks.size(); ++i) {
+    chunk_tapes[i]->recycle(std::move(batch.chunks[i].frames));
   }
   const std::optional<std::string>& error = batch_error ? batch_error : open_error;
   std::size_t bytes = 0;

@@ -1,5 +1,5 @@
 // Where a session records its run while it runs (the run recorder, server/recording, implements
-// it). The session hands each frame's JSON to its tape on the control step's thread; the
+// it). The session hands each frame to its tape on the control step's thread; the
 // recorder's own thread writes the tapes to disk in batches. Without a sink a session keeps its
 // whole run in memory.
 #pragma once
@@ -29,9 +29,9 @@ class RunTape {
  public:
   virtual ~RunTape() = default;
 
-  // The frame of step `step` (0, 1, 2, ... in order), as append_frame_json() wrote it. A frame
-  // the queue has no room for is dropped, and the record is marked incomplete.
-  virtual void append(long step, std::string_view json) noexcept = 0;
+  // The frame of step `step` (0, 1, 2, ... in order), a copy. A frame the queue has no room for
+  // is dropped, and the record is marked incomplete.
+  virtual void append(long step, const Frame& frame) noexcept = 0;
   // Whether the recorder asks for the run's metrics (once a batch): a batch commits the frames
   // that its metrics cover, so a record cut by a crash holds the metrics of its last frame.
   virtual bool wants_metrics() const noexcept = 0;
@@ -49,7 +49,8 @@ class RunTape {
   // real time) waits for the writer rather than growing the queue.
   virtual bool backlogged() const noexcept = 0;
 
-  // The committed frames with from <= step < to, by step, as JSON text; `visit` returns false
+  // The committed frames with from <= step < to, by step, as JSON text (append_frame_json()'s,
+  // the same text as the streams sent of them); `visit` returns false
   // to stop. Runs on the caller's thread (a REST worker), never under the session's lock.
   // @throws std::exception when the record cannot be read.
   virtual void visit(long from, long to,

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "ddrive/core/calibration.h"
+#include "ddrive/core/frame.h"
 #include "ddrive/persistence/sqlite.h"
 
 struct ZSTD_CCtx_s;  // <zstd.h>
@@ -92,13 +93,16 @@ struct RunRecord {
   std::optional<std::string> incomplete;
 };
 
-// Frames [first_step, first_step + count) of one run, as JSON objects one a line: what the run
-// recorder writes in one row, so that a frame costs a copy rather than a row.
+// Frames [first_step, first_step + count) of one run: what the run recorder writes in one row,
+// so that a frame costs a copy rather than a row. The recorder gives the frames themselves,
+// stored as columns (frame_columns.h, codec 2); `lines` is the older form, the frames' JSON
+// objects one a line (stored as one zstd frame, codec 1), used when `frames` is empty.
 struct RunChunk {
   std::int64_t run_id = 0;
   std::int64_t first_step = 0;
   std::int64_t count = 0;
-  std::string lines;  // `count` frame objects, each followed by '\n'
+  std::string lines;          // `count` frame objects, each followed by '\n'
+  std::vector<Frame> frames;  // `count` frames, or none
 };
 
 // What a recorded run's row becomes in a batch (each given field is set).
@@ -235,9 +239,10 @@ class Store {
   Database db_;
   std::mutex recording_mutex_;  // taken without mutex_, never with it
   Database recording_db_;
-  // The batches' zstd context and output, reused under recording_mutex_ (a context costs more
-  // to make than to compress a chunk with).
+  // The batches' zstd context, columns and output, reused under recording_mutex_ (a context
+  // costs more to make than to compress a chunk with).
   std::unique_ptr<ZSTD_CCtx_s, void (*)(ZSTD_CCtx_s*)> compressor_;
+  std::string columns_;
   std::string compressed_;
 };
 

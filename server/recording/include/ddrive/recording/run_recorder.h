@@ -1,12 +1,13 @@
 // The run recorder: every session's run written to the store while it runs.
 //
-// A session hands each frame's JSON to its tape (ddrive/server/run_sink.h): a copy into the tape's
-// open segment under the tape's own lock, nothing else on the control step's thread. The
+// A session hands each frame to its tape (ddrive/server/run_sink.h): a copy into the tape's open
+// segment (a buffer the writer hands back after its batch) under the tape's own lock, nothing
+// else on the control step's thread. The
 // recorder's writer thread takes every tape's segments each `period` (250 ms) and commits them
 // in one transaction with synchronous=FULL (Store::commit_batch): one fsync a batch, a chunk row
-// a segment. A batch commits the frames that the metrics beside it cover, so a record cut by a
-// kill -9 or a power loss ends at a frame with its metrics, at most about two periods (0.5 s)
-// before the cut.
+// a segment, its frames as columns (persistence/frame_columns.h). A batch commits the frames that
+// the metrics beside it cover, so a record cut by a kill -9 or a power loss ends at a frame with
+// its metrics, at most about two periods (0.5 s) before the cut.
 //
 // The queue is bounded (`queue_bytes` over every tape): a frame that finds it full is dropped,
 // and so are the frames of a batch whose write fails (a full disk, a read-only file); the run

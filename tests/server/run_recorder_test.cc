@@ -1,0 +1,155 @@
+// The run recorder on a real SQLite file: the frames a session appends come back from the
+// record as the very text its stream sent of them, and appending costs no allocation once a
+// tape's buffers are warm (the writer hands each batch's buffer back).
+#include "ddrive/recording/run_recorder.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <random>
+
+#include "allocation_counter.h"
+#include "ddrive/api/config_json.h"
+#include "ddrive/api/frame_codec.h"
+#include "ddrive/api/stream_codec.h"
+#include "ddrive/core/simulation.h"
+#include "ddrive/persistence/store.h"
+
+namespace ddrive::recording {
+namespace {
+
+namespace fs = std::filesystem;
+
+class RunRecorderTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::random_device random;
+    dir_ = fs::temp_directory_path() /
+           ("ddrive-recorder-" + std::to_string(::getpid()) + "-" + std::to_string(random()));
+    fs::remove_all(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+std::vector<Frame> frames_of(const char* config_text) {
+  Simulation simulation(api::decode_config(nlohmann::json::parse(config_text)));
+  std::vector<Frame> frames;
+  while (std::optional<Frame> frame = simulation.step()) frames.push_back(*frame);
+  return frames;
+}
+
+std::shared_ptr<server::RunTape> begin(RunRecorder& recorder, const std::string& session) {
+  server::RunStart start;
+  start.session_id = session;
+  start.plant = "realistic";
+  start.config_json = std::make_shared<const std::string>("{}");
+  return recorder.begin(std::move(start));
+}
+
+// Two runs recorded at once as sessions record them (metrics when asked, batches between),
+// the realistic plant's (a true pose) and MPC's (iterations, a path ahead): each frame read
+// back from the record, through the tape and through a second store on the file as a
+// restarted server reads it, is the frame's text in the stream message the session sent.
+TEST_F(RunRecorderTest, RecordedFramesReadBackAsTheTextTheStreamSent) {
+  const std::vector<Frame> realistic = frames_of(
+      R"({"duration": 30, "plant": {"motor_lag": 0.06, "latency": 0.05, "encoder_ticks": 1440,
+          "pose_source": "external", "pose_noise": [0.002, 0.01]}})");
+  const std::vector<Frame> mpc = frames_of(R"({"duration": 10, "control": {"law": "mpc"}})");
+  const std::vector<const std::vector<Frame>*> runs = {&realistic, &mpc};
+  std::vector<std::int64_t> ids;
+  {
+    persistence::Store store(dir_);
+    RunRecorder recorder(store, {});
+    recorder.start();
+    std::vector<std::shared_ptr<server::RunTape>> tapes = {begin(recorder, "a"),
+                                                           begin(recorder, "b")};
+    const RunMetrics metrics;
+    for (std::size_t step = 0; step < realistic.size(); ++step) {
+      for (std::size_t r = 0; r < runs.size(); ++r) {
+        if (step >= runs[r]->size()) continue;
+        tapes[r]->append(static_cast<long>(step), (*runs[r])[step]);
+        if (tapes[r]->wants_metrics()) tapes[r]->set_metrics(metrics, static_cast<long>(step) + 1);
+      }
+      if (step % 97 == 0) recorder.flush();  // batches of odd sizes, as the writer's clock cuts
+    }
+    for (std::size_t r = 0; r < runs.size(); ++r) {
+      tapes[r]->end("finished", std::make_shared<const std::string>("{}"),
+                    static_cast<long>(runs[r]->size()), false);
+    }
+    recorder.stop();
+    EXPECT_EQ(recorder.counters().frames, realistic.size() + mpc.size());
+    EXPECT_EQ(recorder.counters().dropped, 0u);
+    for (std::size_t r = 0; r < runs.size(); ++r) {
+      std::vector<std::string> seen;
+      tapes[r]->visit(0, static_cast<long>(runs[r]->size()),
+                      [&seen](long step, std::string_view json) {
+                        EXPECT_EQ(step, static_cast<long>(seen.size()));
+                        seen.emplace_back(json);
+                        return true;
+                      });
+      ASSERT_EQ(seen.size(), runs[r]->size());
+      for (std::size_t i = 0; i < seen.size(); ++i) {
+        std::string message;
+        api::append_frame_message(message, (*runs[r])[i]);
+        ASSERT_EQ(seen[i], api::frame_in_message(message)) << "run " << r << " step " << i;
+      }
+    }
+    for (const auto& run : store.runs()) ids.push_back(run.id);
+  }
+  persistence::Store reopened(dir_);
+  ASSERT_EQ(ids.size(), 2u);
+  for (std::int64_t id : ids) {
+    const auto run = reopened.run(id);
+    ASSERT_TRUE(run);
+    const std::vector<Frame>& frames = run->session_id == "a" ? realistic : mpc;
+    EXPECT_EQ(run->frame_count, static_cast<std::int64_t>(frames.size()));
+    const auto back = reopened.run_frames(id);
+    ASSERT_EQ(back.size(), frames.size());
+    for (std::size_t i = 0; i < back.size(); ++i) {
+      std::string json;
+      api::append_frame_json(json, frames[i]);
+      ASSERT_EQ(back[i].frame_json, json) << run->session_id << " step " << i;
+    }
+  }
+  EXPECT_EQ(reopened.integrity_check(), "ok");
+}
+
+// Once a tape's segment buffer has come back from a batch, a session appends a batch's frames
+// without an allocation: the frame is copied into the buffer the last batch used.
+TEST_F(RunRecorderTest, AppendingAllocatesNothingOnceTheBuffersAreWarm) {
+  const std::vector<Frame> frames =
+      frames_of(R"({"duration": 20, "plant": {"motor_lag": 0.06, "encoder_ticks": 1440}})");
+  persistence::Store store(dir_);
+  RunRecorder recorder(store, {});  // no writer thread: the test cuts the batches
+  const std::shared_ptr<server::RunTape> tape = begin(recorder, "warm");
+  const RunMetrics metrics;
+  constexpr long kBatch = 100;
+  long step = 0;
+  long allocations_in_batch[4] = {};
+  for (long& allocations : allocations_in_batch) {
+    for (long i = 0; i < kBatch; ++i, ++step) {
+      test::allocations = 0;
+      test::counting_allocations = true;
+      tape->append(step, frames[static_cast<std::size_t>(step)]);
+      test::counting_allocations = false;
+      allocations += test::allocations;
+    }
+    tape->set_metrics(metrics, step);  // the segment closes, as at the writer's request
+    recorder.flush();
+  }
+  // The first batch grows its buffer (a vector doubling to 100 frames: 8 allocations); the
+  // second grows another, since a segment opens before the writer has taken the one it
+  // follows; from then on, the two buffers take turns.
+  EXPECT_GT(allocations_in_batch[0], 0);
+  EXPECT_EQ(allocations_in_batch[2], 0);
+  EXPECT_EQ(allocations_in_batch[3], 0);
+  EXPECT_EQ(recorder.counters().frames, static_cast<std::uint64_t>(4 * kBatch));
+  EXPECT_EQ(tape->settled_steps(), 4 * kBatch);
+  EXPECT_EQ(store.run_frames(store.runs().at(0).id).size(), static_cast<std::size_t>(4 * kBatch));
+}
+
+}  // namespace
+}  // namespace ddrive::recording
