@@ -129,8 +129,8 @@ constexpr std::array<std::string_view, 7> kMigrations = {
 // stored, so the chunks of older builds read beside the new ones).
 constexpr std::int64_t kChunkText = 0;  // the frames' JSON, one a line
 constexpr std::int64_t kChunkZstd = 1;  // the same text as one zstd frame
-constexpr std::int64_t kChunkColumns =
-    2;  // the frames as columns (frame_columns.h), one zstd frame
+// The frames as columns (frame_columns.h), one zstd frame.
+constexpr std::int64_t kChunkColumns = 2;
 // zstd's fastest level: frames of one run repeat their keys, so even it stores them in about a
 // sixth of their text, and it costs less CPU than writing the pages it saves. The columns'
 // planes are mostly runs of zeros, which every level finds.

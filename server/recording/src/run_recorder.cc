@@ -93,6 +93,8 @@ class Tape final : public server::RunTape {
       std::lock_guard lock(mutex_);
       if (ended_) return;
       close_open_locked();
+      open_.frames = std::vector<Frame>();  // no more frames: the buffers go
+      spare_ = std::vector<Frame>();
       covered_ = closed_.size();
       end_metrics_ = std::move(metrics_json);
       steps_ = steps;
@@ -204,9 +206,10 @@ class Tape final : public server::RunTape {
 
   // A segment's buffer back from the writer once its batch is done: the next segment fills it
   // rather than growing a new one (the larger of the two is kept).
+  // An ended run's tape keeps none: a finished session may stay for long.
   void recycle(std::vector<Frame>&& frames) {
     std::lock_guard lock(mutex_);
-    if (frames.capacity() <= spare_.capacity()) return;
+    if (ended_ || frames.capacity() <= spare_.capacity()) return;
     spare_ = std::move(frames);
     spare_.clear();
   }
