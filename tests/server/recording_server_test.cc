@@ -232,7 +232,7 @@ TEST(Recording, AnHourAtMaxRateKeepsItsWindowInMemoryAndEveryFrameOnDisk) {
       steps, start_rss, peak_rss, peak_rss - start_rss);
   EXPECT_GT(start_rss, 0);
   // Bounded: the frames alone would add 17 MB an hour. The goal is 2 MiB; measured here +1.5 to
-  // +3.8 MiB over 1 h and 6 h (server/README.md), so the bound is looser than the goal.
+  // +4.2 MiB over 1 h and 6 h (server/README.md), so the bound is looser than the goal.
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
   // A sanitizer's quarantine and shadow memory hold freed blocks: RSS says nothing here.
 #else
