@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "ddrive/persistence/frame_columns.h"
 #include "robot_server_fixture.h"
 
 namespace ddrive::test {
@@ -70,8 +71,19 @@ long contiguous_frames(const fs::path& file, const std::string& session) {
                            "WHERE run_id = " +
                                run[0][0] + " ORDER BY first_step")) {
     if (std::stol(chunk[0]) != next) return -1;
-    // Each line is the frame of its step; codec 1 stores the lines as one zstd frame.
+    // Each line is the frame of its step; codec 1 stores the lines as one zstd frame, codec 2
+    // the frames as columns in one zstd frame (each frame's step must be its own).
     const long count = std::stol(chunk[1]);
+    if (chunk[3] == "2") {
+      std::vector<Frame> frames;
+      persistence::decode_frame_columns(unzstd(chunk[2]), next, frames);
+      if (static_cast<long>(frames.size()) != count) return -1;
+      for (long i = 0; i < count; ++i) {
+        if (frames[static_cast<std::size_t>(i)].step != next + i) return -1;
+      }
+      next += count;
+      continue;
+    }
     if (chunk[3] == "1") chunk[2] = unzstd(chunk[2]);
     std::size_t at = 0;
     for (long i = 0; i < count; ++i) {
@@ -220,7 +232,7 @@ TEST(Recording, AnHourAtMaxRateKeepsItsWindowInMemoryAndEveryFrameOnDisk) {
       steps, start_rss, peak_rss, peak_rss - start_rss);
   EXPECT_GT(start_rss, 0);
   // Bounded: the frames alone would add 17 MB an hour. The goal is 2 MiB; measured here +1.5 to
-  // +3.8 MiB over 1 h and 6 h (server/README.md), so the bound is looser than the goal.
+  // +4.2 MiB over 1 h and 6 h (server/README.md), so the bound is looser than the goal.
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
   // A sanitizer's quarantine and shadow memory hold freed blocks: RSS says nothing here.
 #else
