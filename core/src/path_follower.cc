@@ -15,6 +15,17 @@ constexpr double kMinRadius = 1e-4;       // [m], of a fillet at a turn of nearl
 constexpr double kMaxTurnPerStep = 0.25;  // [rad]: a fillet spans several control steps
 constexpr std::size_t kMaxProfileSamples = 200000;
 constexpr std::size_t kProjectionWindow = 4;  // elements ahead of the last projection
+// On the path the follower steers for it at atan(lateral offset / lookahead) from its tangent
+// (kLookahead tolerances; with a law that does not integrate, down to kMinLookahead tolerances
+// ahead of the waypoint approached). The LQR's own pull across the path is weak when omega is
+// expensive: with R = diag(1, 10), K_omega,y = 0.31 per metre at 0.3 m/s, so a 5 % weak motor
+// (0.12 rad/s) held the robot 0.38 m off. Steering for the path adds K_omega,theta / lookahead
+// (0.54 / 0.2 m = 2.7 per metre), and the offset a bias leaves scales with the lookahead.
+constexpr double kLookahead = 4.0;     // tolerances
+constexpr double kMinLookahead = 1.0;  // tolerances
+// Off the path by more than half the tolerance, the speed comes down in proportion, to at
+// least this share: a weak motor's turn grows with the speed, and so does the offset it holds.
+constexpr double kMinOffPathSpeedShare = 0.25;
 
 }  // namespace
 
@@ -188,6 +199,7 @@ double CrosstrackFollower::speed_at(double s) const noexcept {
 }
 
 void CrosstrackFollower::applied(const AppliedCommand& command) noexcept {
+  last_omega_ = command.command.omega;
   tell_law(*law_, last_, command);
 }
 
@@ -251,9 +263,10 @@ ControlStep CrosstrackFollower::update(long step, const Pose& pose) noexcept {
   if (recovering_ || approaching_end_ ||
       (here.s >= path_.length() - 1e-9 && cursor_.next() + 1 == cursor_.count())) {
     // Heading for the waypoint as the report's follower does, e = [0, 0, theta - theta_d],
-    // slowing as it comes closer to the last (0.5 m/s per metre left) and while it faces away
-    // (x cos^2 e_theta, turning on the spot when it faces across), so that it spirals onto
-    // the waypoint rather than circling it as in the report's Fig. 5. Past the path's end
+    // slowing as it comes closer to the last (0.5 m/s per metre left), turning on the spot
+    // while it faces away and never faster than its turn reaches the waypoint (below), so
+    // that it comes onto the waypoint rather than circling it as in the report's Fig. 5.
+    // Past the path's end
     // (not at the last waypoint) there is nothing more to follow: so from then on.
     if (!recovering_) approaching_end_ = true;
     const HeadingApproach heading = approach(target, pose);
@@ -268,13 +281,20 @@ ControlStep CrosstrackFollower::update(long step, const Pose& pose) noexcept {
       out.reversed = choose_direction(pose.theta, theta_d, v_d);
     }
     out.error << 0.0, 0.0, wrap_angle(pose.theta - theta_d);
-    const double facing = std::max(0.0, std::cos(out.error(2)));
-    // x cos^2 e_theta at the end and within 4 tolerances of the waypoint, slow enough not to
-    // circle it; x cos e_theta further off, fast enough to keep the wheels above their
-    // deadband on the way.
-    const double slowing =
-        approaching_end_ || out.distance <= 4.0 * tolerance_ ? facing * facing : facing;
-    v_d = std::copysign(std::max(kMinReferenceSpeed, std::abs(v_d) * slowing), v_d);
+    // At the speed while it faces the waypoint within pi/2, turning on the spot beyond: a
+    // robot that turns as it drives towards the path gets there sooner (the way in from a
+    // ring's centre is most of its RMS distance), one facing away would drive off.
+    double reach_speed = std::abs(out.error(2)) <= 0.5 * kPi ? std::abs(v_d) : 0.0;
+    // And no faster than the last command's turn omega lets it reach the waypoint: the circle
+    // tangent to the heading through the waypoint has radius d / (2 |sin e_theta|), the robot
+    // turns on one of radius |V / omega|. Faster, it circles the waypoint (the report's Fig. 5;
+    // with omega expensive, R = diag(1, 10), it circled a waypoint of the lab sine path for
+    // 250 steps at 6 cm).
+    const double sine = std::abs(std::sin(out.error(2)));
+    if (sine > 1e-9) {
+      reach_speed = std::min(reach_speed, std::abs(last_omega_) * out.distance / (2.0 * sine));
+    }
+    v_d = std::copysign(std::max(kMinReferenceSpeed, reach_speed), v_d);
     out.desired = Pose{target.x, target.y, theta_d};
     input.error = out.error;
     input.v_d = v_d;
@@ -301,7 +321,20 @@ ControlStep CrosstrackFollower::update(long step, const Pose& pose) noexcept {
   }
   const SmoothedPath::Point& point = here.point;
   out.desired = Pose{point.x, point.y, point.heading};
-  out.error << pose.x - point.x, pose.y - point.y, wrap_angle(pose.theta - point.heading);
+  // Steering for the path: theta_ref = theta_s - atan(n / L), n the offset left of the path
+  // [m], L the lookahead (kLookahead). A law without integral action has only this to hold a
+  // bias off the waypoints, so L shortens to the distance left to the waypoint approached
+  // (kMinLookahead at least), as the heading follower's aim does; an integrating law removes
+  // the bias itself, and that stiffer pull, with a lagging robot, makes it swing about the
+  // path (lag 0.25 s, latency 0.15 s: 30.7 against 16.8 mm on the lab sine path).
+  const double lateral =
+      -(pose.x - point.x) * std::sin(point.heading) + (pose.y - point.y) * std::cos(point.heading);
+  double lookahead = kLookahead * tolerance_;
+  if (!law_->integrates()) {
+    lookahead = std::clamp(target_s - here.s, kMinLookahead * tolerance_, lookahead);
+  }
+  const double theta_ref = wrap_angle(point.heading - std::atan(lateral / lookahead));
+  out.error << pose.x - point.x, pose.y - point.y, wrap_angle(pose.theta - theta_ref);
   // From rest at max_accel: the robot starts still, and a start off the path's heading is
   // then mended at low speed.
   const double start_ramp = max_accel_ * static_cast<double>(step + 1) * dt_;
@@ -309,8 +342,10 @@ ControlStep CrosstrackFollower::update(long step, const Pose& pose) noexcept {
   // a robot that drives on at full speed while it turns carries its lateral error into the
   // next corner.
   const double facing = std::max(0.0, std::cos(out.error(2)));
-  const double v_d =
-      std::max(std::min(speed_at(here.s), start_ramp) * facing * facing, kMinReferenceSpeed);
+  const double off_path =
+      std::clamp(0.5 * tolerance_ / std::max(here.distance, 1e-9), kMinOffPathSpeedShare, 1.0);
+  const double v_d = std::max(std::min(speed_at(here.s), start_ramp) * facing * facing * off_path,
+                              kMinReferenceSpeed);
   // The turn the path makes over the step ahead, as the trajectory reference's omega_d is
   // its chords' turn: a curvature that starts mid-step is felt in that step, not the next.
   const double heading_ahead = path_.at(here.s + v_d * dt_).heading;

@@ -117,6 +117,7 @@ class CrosstrackFollower final : public Tracker {
   bool recovering_ = false;       // heading for waypoint recovering_for_, off the path
   int recovering_for_ = 0;
   LastCommand last_ = LastCommand::kNone;
+  double last_omega_ = 0.0;
 };
 
 }  // namespace ddrive
