@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <string>
 
 #include "ddrive/core/angle.h"
 #include "ddrive/core/scenarios.h"
@@ -54,14 +56,18 @@ TEST(CrosstrackFollower, TheLateralErrorOnAStraightSegmentDecays) {
   Simulation simulation(config);
   const std::vector<Frame> frames = run_to_end(simulation);
   ASSERT_GT(frames.size(), 100u);
-  // Q = I, R = I at 0.3 m/s: the offset decays by about e every 3.5 s, never growing.
-  double previous = 0.2;
+  // Q = I, R = I at 0.3 m/s, steering for the line at atan(offset / 0.2 m): the offset
+  // overshoots the line once the robot is turned back (the steering is stiffer and less
+  // damped than the LQR alone), by under 1 cm, and each swing is smaller than the last
+  // (measured: 9.4 mm at 3.5 s, 2.5 mm at 5.9 s, 0.6 mm at 8.1 s).
   for (const Frame& frame : frames) {
     if (frame.t < 3.0) continue;  // the first seconds turn the robot back towards the line
-    EXPECT_LE(std::abs(frame.y), previous + 1e-9) << frame.t;
-    previous = std::abs(frame.y);
+    EXPECT_LT(std::abs(frame.y), 0.01) << frame.t;
+    if (frame.t >= 6.0) {
+      EXPECT_LT(std::abs(frame.y), 0.003) << frame.t;
+    }
     if (frame.t >= 15.0) {
-      EXPECT_LT(std::abs(frame.y), 0.005) << frame.t;
+      EXPECT_LT(std::abs(frame.y), 0.0002) << frame.t;
     }
   }
   EXPECT_EQ(simulation.metrics().stop_reason, StopReason::kReached);
@@ -128,10 +134,14 @@ TEST(CrosstrackFollower, OffThePathsEndItStillComesToTheLastWaypoint) {
   // A path whose end the robot passes 20 cm off: it turns back and reaches the last waypoint.
   RunConfig config = crosstrack(RunConfig{});
   config.mode = Mode::kPath;
-  config.duration = 60.0;
+  // Turning is dear: it stays off the line. Heading for the first waypoint it turns at
+  // 0.16 rad/s at most and drives no faster than that turn reaches the waypoint, so the
+  // first waypoint alone takes about 35 s (it took under 60 s for both before that bound,
+  // which the lab robot's circling asked for); 120 s, 98 s measured.
+  config.duration = 120.0;
   config.path.waypoints = {{0.0, 0.0}, {1.0, 0.0}};
   config.initial_pose = {0.0, 0.2, 0.0};
-  config.r = Input(1.0, 100.0).asDiagonal();  // turning is dear: it stays off the line
+  config.r = Input(1.0, 100.0).asDiagonal();
   Simulation simulation(config);
   run_to_end(simulation);
   EXPECT_EQ(simulation.metrics().stop_reason, StopReason::kReached);
@@ -263,6 +273,109 @@ TEST(PathTracker, WithIntegralActionEnteredOffThePathItReachesEveryWaypoint) {
         EXPECT_EQ(m.stop_reason, StopReason::kReached) << side << " " << offset << " " << heading;
       }
     }
+  }
+}
+
+// The goal the cross-track follower is held to, against the heading follower with the same
+// options (the same law: the report's LQR, or LQI): it reaches every waypoint, the run ends
+// `reached` only then, and its RMS distance to the polyline is no larger.
+void expect_holds_against_the_heading_follower(const RunConfig& config, const std::string& name) {
+  const RunMetrics heading = run_metrics(config);
+  const RunMetrics follower = run_metrics(crosstrack(config));
+  EXPECT_EQ(follower.waypoints_reached, follower.waypoint_count) << name;
+  EXPECT_EQ(follower.stop_reason == StopReason::kReached,
+            follower.waypoints_reached == follower.waypoint_count)
+      << name;
+  ASSERT_TRUE(follower.path_deviation_rms && heading.path_deviation_rms) << name;
+  EXPECT_LE(*follower.path_deviation_rms, *heading.path_deviation_rms) << name;
+}
+
+RunConfig with_integral(RunConfig config) {
+  config.integral = IntegralConfig{{2.0, 2.0}, 0.5, AntiWindup::kConditional};
+  return config;
+}
+
+// Sine paths the suite does not have, on the lab robot (R = diag(1, 10), 60 ms lag, a step of
+// latency): one period of amplitude 0.5 m over 6 m (21 waypoints) or 0.3 m over 4 m (17),
+// at 0.2 and 0.3 m/s, the right or the left motor 5 % weak. A weak motor's turn (0.12 rad/s
+// at 0.3 m/s) held the plain LQR's cross-track follower 0.38 m off a straight path in
+// equilibrium (K_omega,y = 0.31 per metre); steering for the path at atan(offset / lookahead)
+// holds it within the tolerance, and the integral then removes the rest.
+TEST(CrosstrackFollower, HoldsSinePathsOnTheLabRobotWithEitherMotorWeak) {
+  struct Shape {
+    double amplitude;  // [m]
+    double length;     // [m]
+    int waypoints;
+  };
+  const Shape shapes[] = {{0.5, 6.0, 21}, {0.3, 4.0, 17}};
+  const double speeds[] = {0.2, 0.3};
+  for (const Shape& shape : shapes) {
+    for (const double speed : speeds) {
+      for (const bool weak_left : {false, true}) {
+        RunConfig config = lab_robot_scenario();
+        config.path.speed = speed;
+        config.plant->motor_gain =
+            weak_left ? std::array<double, 2>{0.95, 1.0} : std::array<double, 2>{1.0, 0.95};
+        config.path.waypoints.clear();
+        for (int i = 0; i < shape.waypoints; ++i) {
+          const double share = static_cast<double>(i) / (shape.waypoints - 1);
+          config.path.waypoints.push_back(
+              {shape.length * share, shape.amplitude * std::sin(2.0 * kPi * share)});
+        }
+        const Waypoint& first = config.path.waypoints[1];
+        config.initial_pose = {0.0, 0.0, std::atan2(first.y, first.x)};
+        const std::string name = std::to_string(shape.amplitude) + " m, " + std::to_string(speed) +
+                                 " m/s, weak " + (weak_left ? "left" : "right");
+        expect_holds_against_the_heading_follower(config, name);
+        expect_holds_against_the_heading_follower(with_integral(config), name + ", LQI");
+      }
+    }
+  }
+}
+
+// The report's sine path on the lab robot with turns as cheap as speed, R = diag(1, 1).
+TEST(CrosstrackFollower, HoldsTheLabSinePathWithCheapTurns) {
+  RunConfig config = lab_robot_scenario();
+  config.r = Input(1.0, 1.0).asDiagonal();
+  expect_holds_against_the_heading_follower(config, "R = diag(1, 1)");
+  expect_holds_against_the_heading_follower(with_integral(config), "R = diag(1, 1), LQI");
+}
+
+RunConfig ring_from_its_centre(double radius, double heading) {
+  RunConfig config;
+  config.mode = Mode::kPath;
+  config.duration = 60.0;
+  config.initial_pose = {0.0, 0.0, heading};
+  config.constraints.enabled = true;
+  config.path.waypoints.clear();
+  for (int i = 0; i < 10; ++i) {
+    const double angle = 2.0 * kPi * i / 10.0;
+    config.path.waypoints.push_back({radius * std::cos(angle), radius * std::sin(angle)});
+  }
+  return config;
+}
+
+// Rings of 1 m and 2 m entered from their centre on the report's motors, facing across the
+// way to the first waypoint or away from it; and the 1 m ring on the lab robot with
+// R = diag(1, 10), facing across or at it. Most of the RMS is the way in: the follower heads
+// for the first waypoint at speed while it faces it within pi/2 (turning as it drives, as the
+// heading follower does), turning on the spot only beyond.
+TEST(CrosstrackFollower, EnteredFromTheCentreOfOtherRingsItHoldsAgainstTheHeadingFollower) {
+  for (const double radius : {1.0, 2.0}) {
+    for (const double heading : {kPi / 2.0, kPi}) {
+      const RunConfig config = ring_from_its_centre(radius, heading);
+      const std::string name = std::to_string(radius) + " m, facing " + std::to_string(heading);
+      expect_holds_against_the_heading_follower(config, name);
+      expect_holds_against_the_heading_follower(with_integral(config), name + ", LQI");
+    }
+  }
+  for (const double heading : {kPi / 2.0, 0.0}) {
+    RunConfig config = ring_from_its_centre(1.0, heading);
+    config.r = Input(1.0, 10.0).asDiagonal();
+    config.plant = lab_robot_plant();
+    const std::string name = "lab robot, facing " + std::to_string(heading);
+    expect_holds_against_the_heading_follower(config, name);
+    expect_holds_against_the_heading_follower(with_integral(config), name + ", LQI");
   }
 }
 
