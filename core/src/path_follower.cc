@@ -27,6 +27,14 @@ constexpr double kMinLookahead = 1.0;  // tolerances
 // least this share: a weak motor's turn grows with the speed, and so does the offset it holds.
 constexpr double kMinOffPathSpeedShare = 0.25;
 
+// The heading to steer for the path from `pose` off its point `point`: theta_s - atan(n / L),
+// n the offset left of the path [m], L the lookahead [m].
+double steered_heading(const SmoothedPath::Point& point, const Pose& pose, double lookahead) {
+  const double lateral =
+      -(pose.x - point.x) * std::sin(point.heading) + (pose.y - point.y) * std::cos(point.heading);
+  return wrap_angle(point.heading - std::atan(lateral / lookahead));
+}
+
 }  // namespace
 
 SmoothedPath::SmoothedPath(const std::vector<Waypoint>& input, double corner_tolerance) {
@@ -229,9 +237,12 @@ bool CrosstrackFollower::Ahead::nearest(const Pose& pose, DesiredState& at,
   const SmoothedPath::Projection here =
       path.project(pose.x, pose.y, follower_->element_, kProjectionWindow);
   const SmoothedPath::Point ahead = path.at(here.s + v0_ * follower_->dt_);
-  at = DesiredState{Pose{here.point.x, here.point.y, here.point.heading}, v0_,
-                    v0_ * here.point.curvature};
-  next = DesiredState{Pose{ahead.x, ahead.y, ahead.heading}, v0_, v0_ * ahead.curvature};
+  // Steering for the path from `pose` as the follower's own step does.
+  const double lookahead = follower_->lookahead_;
+  at = DesiredState{Pose{here.point.x, here.point.y, steered_heading(here.point, pose, lookahead)},
+                    v0_, v0_ * here.point.curvature};
+  next = DesiredState{Pose{ahead.x, ahead.y, steered_heading(ahead, pose, lookahead)}, v0_,
+                      v0_ * ahead.curvature};
   return true;
 }
 
@@ -327,13 +338,11 @@ ControlStep CrosstrackFollower::update(long step, const Pose& pose) noexcept {
   // (kMinLookahead at least), as the heading follower's aim does; an integrating law removes
   // the bias itself, and that stiffer pull, with a lagging robot, makes it swing about the
   // path (lag 0.25 s, latency 0.15 s: 30.7 against 16.8 mm on the lab sine path).
-  const double lateral =
-      -(pose.x - point.x) * std::sin(point.heading) + (pose.y - point.y) * std::cos(point.heading);
-  double lookahead = kLookahead * tolerance_;
+  lookahead_ = kLookahead * tolerance_;
   if (!law_->integrates()) {
-    lookahead = std::clamp(target_s - here.s, kMinLookahead * tolerance_, lookahead);
+    lookahead_ = std::clamp(target_s - here.s, kMinLookahead * tolerance_, lookahead_);
   }
-  const double theta_ref = wrap_angle(point.heading - std::atan(lateral / lookahead));
+  const double theta_ref = steered_heading(point, pose, lookahead_);
   out.error << pose.x - point.x, pose.y - point.y, wrap_angle(pose.theta - theta_ref);
   // From rest at max_accel: the robot starts still, and a start off the path's heading is
   // then mended at low speed.

@@ -118,6 +118,7 @@ class CrosstrackFollower final : public Tracker {
   int recovering_for_ = 0;
   LastCommand last_ = LastCommand::kNone;
   double last_omega_ = 0.0;
+  double lookahead_ = 0.0;  // [m], of the step's steering for the path
 };
 
 }  // namespace ddrive
