@@ -1865,8 +1865,10 @@ components:
             not finite, takes the LQR law's command with that allocation (frames:
             `mpc_fallback`; summary: `mpc_fallbacks`). On a path or a constant point it plans
             along the follower's reference ahead (the cross-track follower's path at its speed
-            profile; a waypoint or point headed for stands still over the horizon). Refused
-            (422 at /control/law) with `lqr.integral`. With `model` the prediction has the
+            profile; a waypoint or point headed for stands still over the horizon). With
+            `lqr.integral` the plan's state gains LQI's integrals (stage weight `lqr.integral.q`,
+            terminal cost the augmented DARE's P, LQI's anti-windup), and fallback steps take
+            the integrating law. With `model` the prediction has the
             wheels' lag as states and starts where the command lands (after the commands in
             flight), its terminal cost the lag model's DARE; fallback steps take the model's
             lag- and latency-aware LQR law.

@@ -213,6 +213,8 @@ json build() {
       // MPC with the model: the lag and the commands in flight in its prediction.
       {"MPC + auto + align + model",
        merged({kMpc, kAuto, kAlign, kTurnFirst, kCrosstrack, kModel})},
+      // "all + model" with law mpc: the integrals in the plan's state as well.
+      {"MPC + all + model", merged({kMpc, kAuto, kAlign, kTurnFirst, kLqi, kCrosstrack, kModel})},
   };
   json variants = json::array();
   for (const auto& [name, patch] : options)

@@ -176,10 +176,6 @@ void validate(const RunConfig& config) {
   if (config.twin) {
     require_positive("/twin/window", config.twin->window, ConfigLimits::kMaxTwinWindow, "[s]");
   }
-  // MPC plans along a moving reference's future; on a path or a point the follower's LQR law
-  // acts. Integral action has no place in its plan.
-  if (config.control.law == ControlLaw::kMpc && config.integral)
-    reject("/control/law", "\"mpc\" does not combine with lqr.integral");
 }
 
 }  // namespace ddrive

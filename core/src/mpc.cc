@@ -12,18 +12,21 @@
 #include "ddrive/core/config.h"
 #include "ddrive/core/lag_lqr.h"
 #include "ddrive/core/linearization.h"
+#include "ddrive/core/lqi.h"
 #include "ddrive/core/model.h"
 
 namespace ddrive {
 
 MpcSolver::MpcSolver(const StateMatrix& q, const InputWeight& r, double dt,
                      const RobotGeometry& robot, const WheelLimits& limits, bool bounded,
-                     int horizon, int max_iterations, std::optional<double> motor_lag)
+                     int horizon, int max_iterations, std::optional<double> motor_lag,
+                     std::optional<std::array<double, 2>> q_integral)
     : q_(q),
       r_(r),
       dt_(dt),
       lagged_(motor_lag.has_value()),
       motor_lag_(motor_lag.value_or(0.0)),
+      integral_(q_integral.has_value()),
       horizon_(horizon),
       qp_(2 * std::max(horizon, 1)) {
   if (horizon < 1 || horizon > 100)
@@ -33,11 +36,25 @@ MpcSolver::MpcSolver(const StateMatrix& q, const InputWeight& r, double dt,
                                 std::to_string(max_iterations));
   if (!std::isfinite(motor_lag_) || motor_lag_ < 0.0 || motor_lag_ > ConfigLimits::kMaxMotorLag)
     throw std::invalid_argument("MPC: motor_lag must be in [0, 1] s");
+  if (q_integral) {
+    for (double weight : *q_integral) {
+      if (!std::isfinite(weight) || weight <= 0.0)
+        throw std::invalid_argument("MPC: the integral weights must be finite and positive");
+    }
+  }
   options_.max_iterations = max_iterations;
   q_lag_.setZero();
   q_lag_.topLeftCorner<3, 3>() = q;
-  lag_a_ = Eigen::MatrixXd::Zero(5, 5);
-  lag_b_ = Eigen::MatrixXd::Zero(5, 2);
+  const std::array<double, 2> weights = q_integral.value_or(std::array<double, 2>{0.0, 0.0});
+  q_integral_.setZero();
+  q_integral_.topLeftCorner<3, 3>() = q;
+  q_integral_(3, 3) = weights[0];
+  q_integral_(4, 4) = weights[1];
+  q_lag_integral_.setZero();
+  q_lag_integral_.topLeftCorner<5, 5>() = q_integral_;
+  const Eigen::Index lag_size = integral_ ? 7 : 5;
+  lag_a_ = Eigen::MatrixXd::Zero(lag_size, lag_size);
+  lag_b_ = Eigen::MatrixXd::Zero(lag_size, 2);
   // V = r (w_L + w_R) / 2, omega = r (w_R - w_L) / (2 R)
   const double radius = robot.wheel_radius;
   t_ << 0.5 * radius, 0.5 * radius, -0.5 * radius / robot.half_track,
@@ -52,7 +69,7 @@ MpcSolver::MpcSolver(const StateMatrix& q, const InputWeight& r, double dt,
   lower_[1] = bounded ? -kInside * limits.right_reverse : -inf;
   upper_[0] = bounded ? kInside * limits.left_forward : inf;
   upper_[1] = bounded ? kInside * limits.right_forward : inf;
-  const Eigen::Index n = 2 * horizon, m = (lagged_ ? 5 : 3) * horizon;
+  const Eigen::Index n = 2 * horizon, m = state_size() * horizon;
   g_matrix_ = Eigen::MatrixXd::Zero(m, n);
   weighted_ = Eigen::MatrixXd::Zero(m, n);
   h_ = Eigen::MatrixXd::Zero(n, n);
@@ -67,33 +84,56 @@ MpcSolver::MpcSolver(const StateMatrix& q, const InputWeight& r, double dt,
   active_ = Eigen::VectorXi::Zero(n);
 }
 
+template <int N>
+void MpcSolver::stack_stage(int k, const Eigen::Matrix<double, N, N>& a,
+                            const Eigen::Matrix<double, N, 2>& bt,
+                            const Eigen::Matrix<double, N, 1>& free,
+                            const Eigen::Matrix<double, N, N>& weight) noexcept {
+  const Eigen::Index row = N * k;
+  free_.segment<N>(row) = free;
+  // G: block (k, j) = A[k] .. A[j+1] B[j] T for j < k, B[k] T on the diagonal.
+  for (int j = 0; j < k; ++j) {
+    const Eigen::Matrix<double, N, 2> before = g_matrix_.block<N, 2>(row - N, 2 * j);
+    g_matrix_.block<N, 2>(row, 2 * j) = a * before;
+  }
+  g_matrix_.block<N, 2>(row, 2 * k) = bt;
+  // Qbar G, the block row weighted by Q (P on the last stage).
+  weighted_.block(row, 0, N, 2 * (k + 1)).noalias() =
+      weight * g_matrix_.block(row, 0, N, 2 * (k + 1));
+}
+
 MpcStep MpcSolver::solve(const State& e0, const std::vector<MpcStage>& stages,
                          const StateMatrix& p) noexcept {
   MpcStep out;
   const int n_stages = horizon_;
-  if (lagged_ || static_cast<int>(stages.size()) < n_stages) return out;
+  if (lagged_ || integral_ || static_cast<int>(stages.size()) < n_stages) return out;
   for (int k = 0; k < n_stages; ++k) {
     const MpcStage& stage = stages[static_cast<std::size_t>(k)];
     const Linearization lin = linearize(stage.v_d, stage.theta_d, dt_);
     const Eigen::Matrix<double, 3, 2> bt = lin.b * t_;  // B[k] T: the wheels' effect on e
-    const Eigen::Index row = 3 * k;
     // Free response F e_0: e[k+1] = A[k] e[k] with z = 0.
-    if (k == 0) {
-      free_.segment<3>(row) = lin.a * e0;
-    } else {
-      const State previous = free_.segment<3>(row - 3);
-      free_.segment<3>(row) = lin.a * previous;
-    }
-    // G: block (k, j) = A[k] .. A[j+1] B[j] T for j < k, B[k] T on the diagonal.
-    for (int j = 0; j < k; ++j) {
-      const Eigen::Matrix<double, 3, 2> previous = g_matrix_.block<3, 2>(row - 3, 2 * j);
-      g_matrix_.block<3, 2>(row, 2 * j) = lin.a * previous;
-    }
-    g_matrix_.block<3, 2>(row, 2 * k) = bt;
-    // Qbar G, the block row weighted by Q (P on the last stage).
-    const StateMatrix& weight = k == n_stages - 1 ? p : q_;
-    weighted_.block(row, 0, 3, 2 * (k + 1)).noalias() =
-        weight * g_matrix_.block(row, 0, 3, 2 * (k + 1));
+    const State previous = k == 0 ? e0 : State(free_.segment<3>(3 * k - 3));
+    const State free = lin.a * previous;
+    stack_stage<3>(k, lin.a, bt, free, k == n_stages - 1 ? p : q_);
+    set_stage_box(k, stage);
+  }
+  return solve_condensed(stages[0]);
+}
+
+MpcStep MpcSolver::solve_integral(const IntegralState& x0, const std::vector<MpcStage>& stages,
+                                  const IntegralMatrix& p) noexcept {
+  MpcStep out;
+  const int n_stages = horizon_;
+  if (lagged_ || !integral_ || static_cast<int>(stages.size()) < n_stages) return out;
+  AugmentedMatrix a;
+  Eigen::Matrix<double, 5, 2> b;
+  for (int k = 0; k < n_stages; ++k) {
+    const MpcStage& stage = stages[static_cast<std::size_t>(k)];
+    augmented_model(stage.v_d, stage.theta_d, dt_, a, b);
+    const Eigen::Matrix<double, 5, 2> bt = b * t_;
+    const IntegralState previous = k == 0 ? x0 : IntegralState(free_.segment<5>(5 * k - 5));
+    const IntegralState free = a * previous;
+    stack_stage<5>(k, a, bt, free, k == n_stages - 1 ? p : q_integral_);
     set_stage_box(k, stage);
   }
   return solve_condensed(stages[0]);
@@ -113,7 +153,7 @@ MpcStep MpcSolver::solve_lagged(const LagState& x0, const std::vector<MpcStage>&
                                 const LagMatrix& p) noexcept {
   MpcStep out;
   const int n_stages = horizon_;
-  if (!lagged_ || static_cast<int>(stages.size()) < n_stages + 1) return out;
+  if (!lagged_ || integral_ || static_cast<int>(stages.size()) < n_stages + 1) return out;
   for (int k = 0; k < n_stages; ++k) {
     const MpcStage& stage = stages[static_cast<std::size_t>(k)];
     const MpcStage& next = stages[static_cast<std::size_t>(k + 1)];
@@ -121,22 +161,35 @@ MpcStep MpcSolver::solve_lagged(const LagState& x0, const std::vector<MpcStage>&
     lag_model(stage.v_d, stage.theta_d, dt_, motor_lag_, false, lag_a_, lag_b_);
     const Eigen::Matrix<double, 5, 5> a = lag_a_;
     const Eigen::Matrix<double, 5, 2> bt = lag_b_ * t_;  // B_5[k] T
-    const Eigen::Index row = 5 * k;
     // Free response: x[k+1] = A x[k] + c[k] with z = 0, c[k] the reference's own change of speed.
-    LagState previous = x0;
-    if (k > 0) previous = free_.segment<5>(row - 5);
+    const LagState previous = k == 0 ? x0 : LagState(free_.segment<5>(5 * k - 5));
     LagState free = a * previous;
     free(3) += stage.v_d - next.v_d;
     free(4) += stage.omega_d - next.omega_d;
-    free_.segment<5>(row) = free;
-    for (int j = 0; j < k; ++j) {
-      const Eigen::Matrix<double, 5, 2> before = g_matrix_.block<5, 2>(row - 5, 2 * j);
-      g_matrix_.block<5, 2>(row, 2 * j) = a * before;
-    }
-    g_matrix_.block<5, 2>(row, 2 * k) = bt;
-    const LagMatrix& weight = k == n_stages - 1 ? p : q_lag_;
-    weighted_.block(row, 0, 5, 2 * (k + 1)).noalias() =
-        weight * g_matrix_.block(row, 0, 5, 2 * (k + 1));
+    stack_stage<5>(k, a, bt, free, k == n_stages - 1 ? p : q_lag_);
+    set_stage_box(k, stage);
+  }
+  return solve_condensed(stages[0]);
+}
+
+MpcStep MpcSolver::solve_lagged_integral(const LagIntegralState& x0,
+                                         const std::vector<MpcStage>& stages,
+                                         const LagIntegralMatrix& p) noexcept {
+  MpcStep out;
+  const int n_stages = horizon_;
+  if (!lagged_ || !integral_ || static_cast<int>(stages.size()) < n_stages + 1) return out;
+  for (int k = 0; k < n_stages; ++k) {
+    const MpcStage& stage = stages[static_cast<std::size_t>(k)];
+    const MpcStage& next = stages[static_cast<std::size_t>(k + 1)];
+    lag_model(stage.v_d, stage.theta_d, dt_, motor_lag_, true, lag_a_, lag_b_);
+    const LagIntegralMatrix a = lag_a_;
+    const Eigen::Matrix<double, 7, 2> bt = lag_b_ * t_;  // B_7[k] T
+    // x = [e; z; d]: c[k] on d.
+    const LagIntegralState previous = k == 0 ? x0 : LagIntegralState(free_.segment<7>(7 * k - 7));
+    LagIntegralState free = a * previous;
+    free(5) += stage.v_d - next.v_d;
+    free(6) += stage.omega_d - next.omega_d;
+    stack_stage<7>(k, a, bt, free, k == n_stages - 1 ? p : q_lag_integral_);
     set_stage_box(k, stage);
   }
   return solve_condensed(stages[0]);

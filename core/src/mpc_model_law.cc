@@ -21,6 +21,31 @@ const ControlModel& model_of(const RunConfig& config) {
   return config.control.model ? *config.control.model : kNone;
 }
 
+std::optional<std::array<double, 2>> integral_weights(const RunConfig& config) {
+  if (!config.integral) return std::nullopt;
+  return config.integral->q;
+}
+
+}  // namespace
+
+namespace {
+
+// G = B R^{-1} B^T, then the doubling iteration of riccati.cc; NaN when it did not converge.
+template <int N>
+Eigen::Matrix<double, N, N> doubling_weight(const Eigen::Matrix<double, N, N>& a,
+                                            const Eigen::Matrix<double, N, 2>& b,
+                                            const Eigen::Matrix<double, N, N>& q,
+                                            const InputWeight& r) noexcept {
+  const Eigen::Matrix<double, 2, N> r_inv_bt = r.llt().solve(b.transpose());
+  Eigen::Matrix<double, N, N> g;
+  g.noalias() = b * r_inv_bt;
+  const detail::DoublingResult<N> doubling = detail::structured_doubling<N>(a, g, q, {});
+  if (!doubling.converged) {
+    return Eigen::Matrix<double, N, N>::Constant(std::numeric_limits<double>::quiet_NaN());
+  }
+  return doubling.h;
+}
+
 }  // namespace
 
 MpcSolver::LagMatrix lag_terminal_weight(const MpcSolver::LagMatrix& a,
@@ -28,32 +53,35 @@ MpcSolver::LagMatrix lag_terminal_weight(const MpcSolver::LagMatrix& a,
                                          const InputWeight& r) noexcept {
   MpcSolver::LagMatrix q5 = MpcSolver::LagMatrix::Zero();
   q5.topLeftCorner<3, 3>() = q;
-  // G = B R^{-1} B^T, then the doubling iteration of riccati.cc.
-  const Eigen::Matrix<double, 2, 5> r_inv_bt = r.llt().solve(b.transpose());
-  MpcSolver::LagMatrix g;
-  g.noalias() = b * r_inv_bt;
-  const detail::DoublingResult<5> doubling = detail::structured_doubling<5>(a, g, q5, {});
-  if (!doubling.converged) {
-    return MpcSolver::LagMatrix::Constant(std::numeric_limits<double>::quiet_NaN());
-  }
-  return doubling.h;
+  return doubling_weight<5>(a, b, q5, r);
+}
+
+MpcSolver::LagIntegralMatrix lag_integral_terminal_weight(
+    const MpcSolver::LagIntegralMatrix& a, const Eigen::Matrix<double, 7, 2>& b,
+    const StateMatrix& q, const InputWeight& r, const std::array<double, 2>& q_integral) noexcept {
+  MpcSolver::LagIntegralMatrix q7 = MpcSolver::LagIntegralMatrix::Zero();
+  q7.topLeftCorner<3, 3>() = q;
+  q7(3, 3) = q_integral[0];
+  q7(4, 4) = q_integral[1];
+  return doubling_weight<7>(a, b, q7, r);
 }
 
 ModelMpcLaw::ModelMpcLaw(const RunConfig& config)
-    : fallback_(config, false),
+    : fallback_(config, config.integral.has_value()),
       mpc_(config.q, config.r, config.dt, config.robot, wheel_limits(config.constraints.motor),
            config.constraints.enabled, config.control.horizon, config.control.max_iterations,
-           model_of(config).motor_lag),
+           model_of(config).motor_lag, integral_weights(config)),
       q_(config.q),
       r_(config.r),
       dt_(config.dt),
       motor_lag_(model_of(config).motor_lag),
       lead_steps_(model_of(config).latency / config.dt),
       robot_(config.robot),
-      lag_a_(Eigen::MatrixXd::Zero(5, 5)),
-      lag_b_(Eigen::MatrixXd::Zero(5, 2)),
+      lag_a_(Eigen::MatrixXd::Zero(config.integral ? 7 : 5, config.integral ? 7 : 5)),
+      lag_b_(Eigen::MatrixXd::Zero(config.integral ? 7 : 5, 2)),
       ahead_(static_cast<std::size_t>(config.control.horizon + 2)),
-      stages_(static_cast<std::size_t>(config.control.horizon + 1)) {}
+      stages_(static_cast<std::size_t>(config.control.horizon + 1)),
+      q_integral_(integral_weights(config)) {}
 
 void ModelMpcLaw::reset() noexcept {
   fallback_.reset();
@@ -111,9 +139,17 @@ UnicycleInput ModelMpcLaw::control(const LawInput& input, LqrSolution& report) n
   // The terminal weight at the last stage (V_d floored as the LQR's).
   double v_last = last.v_d;
   if (std::abs(v_last) < kMinReferenceSpeed) v_last = std::copysign(kMinReferenceSpeed, v_last);
-  lag_model(v_last, last.theta_d, dt_, motor_lag_, false, lag_a_, lag_b_);
-  p_ = lag_terminal_weight(lag_a_, lag_b_, q_, r_);
-  const MpcStep answer = mpc_.solve_lagged(x0_, stages_, p_);
+  lag_model(v_last, last.theta_d, dt_, motor_lag_, q_integral_.has_value(), lag_a_, lag_b_);
+  MpcStep answer;
+  if (q_integral_) {
+    // x = [e; z; d]: the fallback's integrals, before this step's increment.
+    x0_integral_ << x0_.head<3>(), fallback_.integrals(), x0_.tail<2>();
+    p_integral_ = lag_integral_terminal_weight(lag_a_, lag_b_, q_, r_, *q_integral_);
+    answer = mpc_.solve_lagged_integral(x0_integral_, stages_, p_integral_);
+  } else {
+    p_ = lag_terminal_weight(lag_a_, lag_b_, q_, r_);
+    answer = mpc_.solve_lagged(x0_, stages_, p_);
+  }
   report_ = Frame::Mpc{answer.iterations, !answer.converged};
   if (!answer.converged) return fallback;
   mpc_plan_path(q, landing.wheels, mpc_.wheel_speeds(), dt_, robot_,

@@ -225,8 +225,8 @@ TEST(Scorecard, TheStandardSuiteRunsTheReportsScenariosAndTheLabRobot) {
   // the followers were not tuned on (two entered from off the path, a zigzag with expensive
   // turns)
   EXPECT_EQ(suite.scenarios.size(), 25u);
-  // 11 LQR variants, 2 of MPC, 3 with the model, MPC with the model.
-  EXPECT_EQ(suite.variants.size(), 17u);
+  // 11 LQR variants, 2 of MPC, 3 with the model, MPC with the model, and with every option.
+  EXPECT_EQ(suite.variants.size(), 18u);
   EXPECT_EQ(suite.seeds.size(), 3u);
   EXPECT_EQ(suite.variants.front().name, "report LQR");
   // The baseline row of the figure-8 on the ideal plant is the report's Fig. 2 run.
@@ -274,6 +274,19 @@ TEST(Scorecard, TheStandardSuiteRunsTheReportsScenariosAndTheLabRobot) {
   EXPECT_DOUBLE_EQ(mpc_model.control.model->motor_lag, 0.25);
   EXPECT_DOUBLE_EQ(mpc_model.control.model->latency, 0.15);
   EXPECT_FALSE(mpc_model.integral.has_value());
+  // MPC with every option and the model: "all + model" under law mpc.
+  const RunConfig mpc_all = suite.config(0, 17, 0);
+  const RunConfig all_model = suite.config(0, 13, 0);
+  EXPECT_EQ(mpc_all.control.law, ControlLaw::kMpc);
+  EXPECT_EQ(mpc_all.trajectory.time_scaling.mode, all_model.trajectory.time_scaling.mode);
+  EXPECT_EQ(mpc_all.trajectory.align.has_value(), all_model.trajectory.align.has_value());
+  EXPECT_EQ(mpc_all.constraints.allocation, all_model.constraints.allocation);
+  ASSERT_TRUE(mpc_all.integral.has_value());
+  EXPECT_EQ(mpc_all.integral->q, all_model.integral->q);
+  EXPECT_EQ(mpc_all.path.follower, PathFollower::kCrosstrack);
+  ASSERT_TRUE(mpc_all.control.model.has_value());
+  EXPECT_DOUBLE_EQ(mpc_all.control.model->motor_lag, 0.25);
+  EXPECT_DOUBLE_EQ(mpc_all.control.model->latency, 0.15);
 }
 
 }  // namespace

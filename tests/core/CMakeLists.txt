@@ -15,6 +15,7 @@ add_executable(ddrive_core_tests
   align_test.cc
   box_qp_test.cc
   mpc_test.cc
+  mpc_integral_test.cc
   identification_test.cc
   model_law_test.cc
   feedback_law_test.cc

@@ -97,7 +97,12 @@ TEST(Config, NamesTheBadControlField) {
   c.control.law = ControlLaw::kMpc;
   EXPECT_NO_THROW(validate(c));
   c.integral = IntegralConfig{};
-  expect_field(c, "/control/law");  // MPC has no integral action
+  EXPECT_NO_THROW(validate(c));  // MPC plans with the integrals in its state
+  c.integral->q = {0.0, 1.0};
+  expect_field(c, "/lqr/integral/q/0");  // under MPC the integral's bounds hold alike
+  c.control.model = ControlModel{0.25, 0.15};
+  c.integral = IntegralConfig{};
+  EXPECT_NO_THROW(validate(c));  // and with the model
   c = {};
   c.control.law = ControlLaw::kMpc;
   c.control.model = ControlModel{0.25, 0.15};

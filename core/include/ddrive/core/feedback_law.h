@@ -135,17 +135,27 @@ class LqiLaw final : public FeedbackLaw {
 // DARE's P at the last stage. A step whose QP does not converge takes the LQR law's command.
 // `report` is the LQR solution at the step's own reference either way; a converged step's
 // mpc_report() has the plan's path from the measured pose (mpc_plan_path(), no lag).
+// With MpcSettings::integral the plan's state is LQI's [e; z] (terminal weight LqiSolver's P at
+// the last stage), the integrals z kept and anti-wound by IntegralAction (lqi.h) as LqiLaw's,
+// and a step that does not converge takes the LQI law's command.
 class MpcLaw final : public FeedbackLaw {
  public:
   // @throws std::invalid_argument as LqrSolver's and MpcSolver's constructors.
   MpcLaw(const StateMatrix& q, const InputWeight& r, double dt, const MpcSettings& settings);
 
   UnicycleInput control(const LawInput& input, LqrSolution& report) noexcept override;
-  void reset() noexcept override { mpc_.reset(); }
+  void applied(const AppliedCommand& command) noexcept override;
+  void reset() noexcept override;
   std::optional<Frame::Mpc> mpc_report() const noexcept override { return report_; }
+  bool integrates() const noexcept override { return integral_.has_value(); }
+
+  const MpcSolver& solver() const { return mpc_; }
+  // The integrals and their anti-windup, with MpcSettings::integral.
+  const std::optional<IntegralAction>& integral() const { return integral_; }
 
  private:
   LqrSolver solver_;
+  std::optional<IntegralAction> integral_;
   double dt_;  // [s]
   RobotGeometry robot_;
   MpcSolver mpc_;
@@ -166,7 +176,8 @@ enum class FollowerKind {
 //   - control.model (not zero): ModelLaw, with integral action when lqr.integral is given;
 //   - control.law "mpc": MpcLaw, for every follower: its horizon is the follower's
 //     LawInput::ahead (the cross-track follower's path ahead at its speed profile; a waypoint
-//     or point headed for stands still over it); validate() refuses MPC with lqr.integral;
+//     or point headed for stands still over it); with lqr.integral (either MPC) the plan has
+//     the integrals in its state;
 //   - lqr.integral: LqiLaw;
 //   - else the report's LQR.
 // @throws std::invalid_argument for weights the law's solver rejects.

@@ -88,6 +88,7 @@ class IntegralAction {
   void reset() noexcept;
 
   const Eigen::Vector2d& integrals() const { return z_; }  // [m s], along and cross
+  const LqiSolver& solver() const { return solver_; }
 
  private:
   LqiSolver solver_;

@@ -2,10 +2,12 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <optional>
 #include <vector>
 
 #include "ddrive/core/box_qp.h"
+#include "ddrive/core/config.h"
 #include "ddrive/core/feasibility.h"
 #include "ddrive/core/frame.h"
 #include "ddrive/core/predictor.h"
@@ -29,6 +31,8 @@ struct MpcSettings {
   RobotGeometry robot;
   WheelLimits limits;
   bool bounded = true;
+  // lqr.integral: integral action in the plan (the state gains the integrals, as LQI's).
+  std::optional<IntegralConfig> integral;
 };
 
 struct MpcStep {
@@ -68,18 +72,35 @@ struct MpcStep {
 // Q_5 = blockdiag(Q, 0) and P 5 x 5 (the 5-state DARE's). x_0 is the state the step's command
 // lands on (LandingPredictor: the commands in flight already taken), so the stages are the
 // reference from that moment on.
+//
+// With integral action (`q_integral` given: lqr.integral), the state gains LQI's integrals
+// z = [z_along, z_cross] [m s] of the position error in the desired frame (lqi.h):
+//
+//   z[k+1] = z[k] + dt R(theta_d[k])^T e_xy[k],
+//
+// kinematic: x = [e; z] (5), A_5[k], B_5[k] of augmented_model(); with the lag: x = [e; z; d]
+// (7), lag_model() with integrals, c[k] on d as above. The stage weight is blockdiag(Q, Q_z)
+// (blockdiag(Q, Q_z, 0) with the lag) and P the augmented DARE's, so that with one stage and no
+// active limit the command is one LQI step, u = -K [e; z] + u_d.
 class MpcSolver {
  public:
-  using LagState = Eigen::Matrix<double, 5, 1>;   // x = [e; d]
-  using LagMatrix = Eigen::Matrix<double, 5, 5>;  // P on x
+  using LagState = Eigen::Matrix<double, 5, 1>;           // x = [e; d]
+  using LagMatrix = Eigen::Matrix<double, 5, 5>;          // P on x
+  using IntegralState = Eigen::Matrix<double, 5, 1>;      // x = [e; z]
+  using IntegralMatrix = Eigen::Matrix<double, 5, 5>;     // P on x
+  using LagIntegralState = Eigen::Matrix<double, 7, 1>;   // x = [e; z; d]
+  using LagIntegralMatrix = Eigen::Matrix<double, 7, 7>;  // P on x
 
   // `limits` bound the wheels; `bounded` false drops the bounds (an unconstrained plant);
-  // `motor_lag` [s] puts the wheels' lag in the prediction (the state x = [e; d]).
+  // `motor_lag` [s] puts the wheels' lag in the prediction (the state x = [e; d]);
+  // `q_integral` weighs the integrals z_along, z_cross in it (x = [e; z] or [e; z; d]).
   // @throws std::invalid_argument if horizon is not in [1, 100] or max_iterations < 1.
   // @throws std::invalid_argument if motor_lag is not finite and in [0, 1] s.
+  // @throws std::invalid_argument if a weight of q_integral is not finite and positive.
   MpcSolver(const StateMatrix& q, const InputWeight& r, double dt, const RobotGeometry& robot,
             const WheelLimits& limits, bool bounded, int horizon, int max_iterations,
-            std::optional<double> motor_lag = std::nullopt);
+            std::optional<double> motor_lag = std::nullopt,
+            std::optional<std::array<double, 2>> q_integral = std::nullopt);
 
   // The step's command for the error e_0 and the horizon's `stages` (horizon() of them), with
   // the terminal weight `p`. Never throws, never allocates. Not converged when the solver
@@ -93,14 +114,26 @@ class MpcSolver {
   MpcStep solve_lagged(const LagState& x0, const std::vector<MpcStage>& stages,
                        const LagMatrix& p) noexcept;
 
+  // With integral action and no lag: the command for x_0 = [e_0; z_0] and horizon() stages,
+  // with the 5 x 5 terminal weight `p` (LqiSolver's P). Never throws, never allocates. Not
+  // converged for a solver of another state.
+  MpcStep solve_integral(const IntegralState& x0, const std::vector<MpcStage>& stages,
+                         const IntegralMatrix& p) noexcept;
+
+  // With integral action and the lag: the command for x_0 = [e_0; z_0; d_0] and horizon() + 1
+  // stages, with the 7 x 7 terminal weight `p`. Never throws, never allocates. Not converged
+  // for a solver of another state.
+  MpcStep solve_lagged_integral(const LagIntegralState& x0, const std::vector<MpcStage>& stages,
+                                const LagIntegralMatrix& p) noexcept;
+
   // Forgets the warm start (the next solve starts from z = 0, no active bound).
   void reset() noexcept { warm_ = false; }
 
   int horizon() const { return horizon_; }
-  // 3, or 5 with the lag in the model.
-  int state_size() const { return lagged_ ? 5 : 3; }
+  // 3, plus 2 with the lag in the model, plus 2 with integral action.
+  int state_size() const { return 3 + (lagged_ ? 2 : 0) + (integral_ ? 2 : 0); }
 
-  // The last solve's predicted states x[1..N] (3N, or 5N with the lag: e and d of each stage)
+  // The last solve's predicted states x[1..N] (state_size() N: x of each stage)
   // and wheel speeds w[0..N-1] (2N) [rad/s].
   const Eigen::VectorXd& predicted_errors() const { return predicted_; }
   const Eigen::VectorXd& wheel_speeds() const { return wheels_; }
@@ -109,20 +142,29 @@ class MpcSolver {
   // H, g, the warm start, the QP and the answer, once G, Qbar G, F x_0 and the box are built.
   MpcStep solve_condensed(const MpcStage& first) noexcept;
   void set_stage_box(int k, const MpcStage& stage) noexcept;
+  // Stage k's rows: F x_0 (`free`, x[k+1] with z = 0), G (A[k] times the row above, B[k] T on
+  // the diagonal) and Qbar G (`weight`: Q, or P on the last stage).
+  template <int N>
+  void stack_stage(int k, const Eigen::Matrix<double, N, N>& a,
+                   const Eigen::Matrix<double, N, 2>& bt, const Eigen::Matrix<double, N, 1>& free,
+                   const Eigen::Matrix<double, N, N>& weight) noexcept;
 
   StateMatrix q_;
   InputWeight r_;
   double dt_;  // [s]
   bool lagged_ = false;
-  double motor_lag_ = 0.0;    // [s]
-  Eigen::MatrixXd lag_a_;     // A_5[k], 5 x 5
-  Eigen::MatrixXd lag_b_;     // B_5[k], 5 x 2
-  LagMatrix q_lag_;           // blockdiag(Q, 0)
-  Eigen::Matrix2d t_;         // [V, omega] = T [w_L, w_R]
-  Eigen::Matrix2d t_inv_;     // T^{-1}
-  Eigen::Matrix2d r_wheels_;  // T^T R T
-  double lower_[2];           // [rad/s], per wheel
-  double upper_[2];           // [rad/s]
+  double motor_lag_ = 0.0;  // [s]
+  bool integral_ = false;
+  Eigen::MatrixXd lag_a_;             // A_5[k], 5 x 5 (A_7[k] with integrals)
+  Eigen::MatrixXd lag_b_;             // B_5[k], 5 x 2 (B_7[k])
+  LagMatrix q_lag_;                   // blockdiag(Q, 0)
+  IntegralMatrix q_integral_;         // blockdiag(Q, Q_z)
+  LagIntegralMatrix q_lag_integral_;  // blockdiag(Q, Q_z, 0)
+  Eigen::Matrix2d t_;                 // [V, omega] = T [w_L, w_R]
+  Eigen::Matrix2d t_inv_;             // T^{-1}
+  Eigen::Matrix2d r_wheels_;          // T^T R T
+  double lower_[2];                   // [rad/s], per wheel
+  double upper_[2];                   // [rad/s]
   int horizon_;
   BoxQpOptions options_;
   BoxQpSolver qp_;

@@ -2,6 +2,7 @@
 // wheels' lag in the prediction, and the commands in flight before it.
 #pragma once
 
+#include <array>
 #include <optional>
 #include <vector>
 
@@ -22,9 +23,12 @@ namespace ddrive {
 //   3. x_0 = [e; d] with e = q(t + L) - q_d(t + L), d = w - u_d, and the QP of MpcSolver with
 //      the lag (mpc.h): x = [e; d], terminal weight the 5-state DARE's P at the last stage
 //      (lag_model() with Q_5 = blockdiag(Q, 0)).
+// With lqr.integral the state is x = [e; z; d] (lag_model() with integrals), z the fallback's
+// integrals (ModelLaw's: its anti-windup, kept through a reversed frame), the stage weight
+// blockdiag(Q, Q_z, 0) and the terminal weight the 7-state DARE's P.
 // A step whose QP does not converge takes the lag- and latency-aware LQR law's command
-// (ModelLaw without integrals), which also gives `report` (its K on e, its spectral radius).
-// The allocation applies to those steps only. Never throws once built.
+// (ModelLaw, with integrals when lqr.integral is given), which also gives `report` (its K on e,
+// its spectral radius). The allocation applies to those steps only. Never throws once built.
 class ModelMpcLaw final : public FeedbackLaw {
  public:
   // From config.control (the model set, the horizon, max_iterations), Q, R, dt, the geometry
@@ -37,6 +41,7 @@ class ModelMpcLaw final : public FeedbackLaw {
   void applied(const AppliedCommand& command) noexcept override { fallback_.applied(command); }
   void reset() noexcept override;
   std::optional<Frame::Mpc> mpc_report() const noexcept override { return report_; }
+  bool integrates() const noexcept override { return fallback_.integrates(); }
 
   const MpcSolver& solver() const { return mpc_; }
   // The last step's x_0 = [e; d] and stages (horizon + 1).
@@ -44,6 +49,10 @@ class ModelMpcLaw final : public FeedbackLaw {
   const std::vector<MpcStage>& stages() const { return stages_; }
   // The terminal weight the last step used.
   const MpcSolver::LagMatrix& terminal_weight() const { return p_; }
+  // With lqr.integral: the last step's x_0 = [e; z; d] and terminal weight.
+  const MpcSolver::LagIntegralState& integral_landing_state() const { return x0_integral_; }
+  const MpcSolver::LagIntegralMatrix& integral_terminal_weight() const { return p_integral_; }
+  const ModelLaw& fallback() const { return fallback_; }
 
  private:
   ModelLaw fallback_;  // its predictor holds the commands in flight
@@ -60,6 +69,9 @@ class ModelMpcLaw final : public FeedbackLaw {
   std::vector<MpcStage> stages_;     // at t + L + k dt, k = 0..N
   MpcSolver::LagState x0_ = MpcSolver::LagState::Zero();
   MpcSolver::LagMatrix p_ = MpcSolver::LagMatrix::Zero();
+  std::optional<std::array<double, 2>> q_integral_;  // lqr.integral's weights
+  MpcSolver::LagIntegralState x0_integral_ = MpcSolver::LagIntegralState::Zero();
+  MpcSolver::LagIntegralMatrix p_integral_ = MpcSolver::LagIntegralMatrix::Zero();
   std::optional<Frame::Mpc> report_;
 };
 
@@ -69,5 +81,12 @@ class ModelMpcLaw final : public FeedbackLaw {
 MpcSolver::LagMatrix lag_terminal_weight(const MpcSolver::LagMatrix& a,
                                          const Eigen::Matrix<double, 5, 2>& b, const StateMatrix& q,
                                          const InputWeight& r) noexcept;
+
+// P of the DARE of lag_model()'s pair with integrals (A_7, B_7, x = [e; z; d]) with
+// Q_7 = blockdiag(Q, Q_z, 0), Q_z = diag(q_integral), and R: MPC's terminal weight with the lag
+// and integral action. Never throws; P is not finite when the doubling did not converge.
+MpcSolver::LagIntegralMatrix lag_integral_terminal_weight(
+    const MpcSolver::LagIntegralMatrix& a, const Eigen::Matrix<double, 7, 2>& b,
+    const StateMatrix& q, const InputWeight& r, const std::array<double, 2>& q_integral) noexcept;
 
 }  // namespace ddrive

@@ -1,0 +1,440 @@
+// MPC with integral action (control.law "mpc" with lqr.integral): the plan's state gains LQI's
+// integrals, in the kinematic and the lag- and latency-aware condensation.
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+#include "ddrive/core/angle.h"
+#include "ddrive/core/config.h"
+#include "ddrive/core/feedback_law.h"
+#include "ddrive/core/lag_lqr.h"
+#include "ddrive/core/lqi.h"
+#include "ddrive/core/lqr.h"
+#include "ddrive/core/mpc.h"
+#include "ddrive/core/mpc_model_law.h"
+#include "ddrive/core/scenarios.h"
+#include "ddrive/core/simulation.h"
+
+namespace ddrive {
+namespace {
+
+constexpr double kDt = 0.05;  // [s]
+
+using IntegralState = MpcSolver::IntegralState;
+using IntegralMatrix = MpcSolver::IntegralMatrix;
+using LagIntegralState = MpcSolver::LagIntegralState;
+using LagIntegralMatrix = MpcSolver::LagIntegralMatrix;
+
+std::vector<MpcStage> random_stages(std::mt19937& rng, int count) {
+  std::uniform_real_distribution<double> speed(-0.35, 0.35), angle(-3.1, 3.1), turn(-1.0, 1.0);
+  std::vector<MpcStage> stages;
+  MpcStage stage{speed(rng), angle(rng), turn(rng)};
+  for (int k = 0; k < count; ++k) {
+    stages.push_back(stage);
+    stage.theta_d += stage.omega_d * kDt;
+    stage.v_d += 0.01 * turn(rng);
+    stage.omega_d += 0.05 * turn(rng);
+  }
+  return stages;
+}
+
+WheelLimits lab_limits() { return wheel_limits(MotorModel{}); }
+
+double log_uniform(std::mt19937& rng) {
+  std::uniform_real_distribution<double> exponent(-1.0, 2.0);
+  return std::pow(10.0, exponent(rng));
+}
+
+// The finite-horizon LQ problem of an affine time-varying system x' = A[k] x + B[k] du + c[k]
+// with stage weight Q on x[1..N-1], P on x[N] and R on du, by the backward recursion from
+// V_N(x) = x^T P x: with V_{k+1}(x) = x^T P x + 2 s^T x,
+//   S = R + B^T P B,  K = S^{-1} B^T P A,  kff = S^{-1} B^T (P c + s),  du = -K x - kff,
+//   P_k = Q + A^T P (A - B K),
+//   s_k = K^T R kff + (A - B K)^T (P (c - B kff) + s);
+// the answer is du_0 at x_0. With c = 0 it is the backward Riccati recursion of the
+// finite-horizon LQR (LQI on x = [e; z]).
+struct StageModel {
+  Eigen::MatrixXd a, b;
+  Eigen::VectorXd c;
+};
+
+Input finite_horizon_du(const std::vector<StageModel>& models, const Eigen::MatrixXd& q,
+                        const InputWeight& r, const Eigen::MatrixXd& p_terminal,
+                        const Eigen::VectorXd& x0) {
+  Eigen::MatrixXd p = p_terminal;
+  Eigen::VectorXd s = Eigen::VectorXd::Zero(x0.size());
+  Eigen::MatrixXd k;
+  Input kff = Input::Zero();
+  for (int stage = static_cast<int>(models.size()) - 1; stage >= 0; --stage) {
+    const StageModel& m = models[static_cast<std::size_t>(stage)];
+    const Eigen::Matrix2d s_matrix = r + m.b.transpose() * p * m.b;
+    k = s_matrix.llt().solve(m.b.transpose() * p * m.a);
+    kff = s_matrix.llt().solve(m.b.transpose() * (p * m.c + s));
+    const Eigen::MatrixXd closed = m.a - m.b * k;
+    const Eigen::VectorXd s_next =
+        k.transpose() * r * kff + closed.transpose() * (p * (m.c - m.b * kff) + s);
+    p = q + m.a.transpose() * p * closed;
+    s = s_next;
+  }
+  return -k * x0 - kff;
+}
+
+// With integral action, no lag and no active bound, the first command is the finite-horizon
+// LQI's (the backward Riccati recursion of x = [e; z] over the stages' augmented_model(),
+// terminal cost LqiSolver's P at the last stage) to 1e-9: random references, errors,
+// integrals, weights (Q, R and Q_z) and horizons 1 to 40.
+TEST(MpcWithIntegrals, UnboundedEqualsTheFiniteHorizonLqi) {
+  std::mt19937 rng(2001);
+  std::uniform_real_distribution<double> err(-0.2, 0.2);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int horizon = 1 + trial % 40;
+    const StateMatrix q = State(log_uniform(rng), log_uniform(rng), log_uniform(rng)).asDiagonal();
+    const InputWeight r = Input(log_uniform(rng), log_uniform(rng)).asDiagonal();
+    const std::array<double, 2> q_z{log_uniform(rng), log_uniform(rng)};
+    const std::vector<MpcStage> stages = random_stages(rng, horizon);
+    const LqiSolver lqi(q, r, q_z, kDt);
+    const LqiSolution terminal = lqi.solve(stages.back().v_d, stages.back().theta_d);
+    ASSERT_TRUE(terminal.converged);
+    IntegralState x0;
+    x0 << err(rng), err(rng), 5.0 * err(rng), 0.5 * err(rng), 0.5 * err(rng);
+    MpcSolver mpc(q, r, kDt, RobotGeometry{}, lab_limits(), false, horizon, 30, std::nullopt, q_z);
+    ASSERT_EQ(mpc.state_size(), 5);
+    const MpcStep step = mpc.solve_integral(x0, stages, terminal.p);
+    SCOPED_TRACE("trial " + std::to_string(trial) + ", horizon " + std::to_string(horizon));
+    ASSERT_TRUE(step.converged);
+    EXPECT_EQ(step.active_count, 0);
+
+    std::vector<StageModel> models;
+    for (const MpcStage& stage : stages) {
+      AugmentedMatrix a;
+      Eigen::Matrix<double, 5, 2> b;
+      augmented_model(stage.v_d, stage.theta_d, kDt, a, b);
+      models.push_back({a, b, Eigen::VectorXd::Zero(5)});
+    }
+    AugmentedMatrix q5 = AugmentedMatrix::Zero();
+    q5.topLeftCorner<3, 3>() = q;
+    q5(3, 3) = q_z[0];
+    q5(4, 4) = q_z[1];
+    const Input du = finite_horizon_du(models, q5, r, terminal.p, x0);
+    EXPECT_NEAR(step.command.v, stages[0].v_d + du(0), 1e-9);
+    EXPECT_NEAR(step.command.omega, stages[0].omega_d + du(1), 1e-9);
+  }
+}
+
+// Horizon 1 with P LQI's DARE solution at the stage is one LQI step, u = -K [e; z] + u_d with
+// LqiSolver's K: K = (R + B_5^T P B_5)^{-1} B_5^T P A_5 is the DARE's own gain.
+TEST(MpcWithIntegrals, HorizonOneIsOneLqiStep) {
+  std::mt19937 rng(2002);
+  std::uniform_real_distribution<double> err(-0.1, 0.1);
+  const StateMatrix q = State(10.0, 10.0, 1.0).asDiagonal();
+  const InputWeight r = Input(1.0, 0.5).asDiagonal();
+  const std::array<double, 2> q_z{2.0, 2.0};
+  const LqiSolver lqi(q, r, q_z, kDt);
+  for (int trial = 0; trial < 100; ++trial) {
+    const std::vector<MpcStage> stages = random_stages(rng, 1);
+    const LqiSolution solution = lqi.solve(stages[0].v_d, stages[0].theta_d);
+    IntegralState x0;
+    x0 << err(rng), err(rng), err(rng), err(rng), err(rng);
+    MpcSolver mpc(q, r, kDt, RobotGeometry{}, lab_limits(), false, 1, 30, std::nullopt, q_z);
+    const MpcStep step = mpc.solve_integral(x0, stages, solution.p);
+    ASSERT_TRUE(step.converged);
+    const Input u = -solution.k * x0;
+    EXPECT_NEAR(step.command.v, stages[0].v_d + u(0), 1e-9);
+    EXPECT_NEAR(step.command.omega, stages[0].omega_d + u(1), 1e-9);
+  }
+}
+
+// With the lag and integral action, x = [e; z; d] (lag_model() with integrals) and the affine
+// term c[k] on d: no active bound gives the finite-horizon LQ answer to 1e-9, with the
+// 7-state DARE's P as terminal cost.
+TEST(MpcWithIntegrals, WithTheLagUnboundedEqualsTheFiniteHorizonLqi) {
+  std::mt19937 rng(2003);
+  std::uniform_real_distribution<double> err(-0.2, 0.2), lag_of(0.0, 0.5);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int horizon = 1 + trial % 40;
+    const double lag = trial % 10 == 0 ? 0.0 : lag_of(rng);
+    const StateMatrix q = State(log_uniform(rng), log_uniform(rng), log_uniform(rng)).asDiagonal();
+    const InputWeight r = Input(log_uniform(rng), log_uniform(rng)).asDiagonal();
+    const std::array<double, 2> q_z{log_uniform(rng), log_uniform(rng)};
+    const std::vector<MpcStage> stages = random_stages(rng, horizon + 1);
+    Eigen::MatrixXd a_dynamic, b_dynamic;
+    const MpcStage& last = stages[static_cast<std::size_t>(horizon - 1)];
+    lag_model(last.v_d, last.theta_d, kDt, lag, true, a_dynamic, b_dynamic);
+    const LagIntegralMatrix p = lag_integral_terminal_weight(a_dynamic, b_dynamic, q, r, q_z);
+    ASSERT_TRUE(p.allFinite());
+    LagIntegralState x0;
+    x0 << err(rng), err(rng), 5.0 * err(rng), 0.5 * err(rng), 0.5 * err(rng), err(rng),
+        5.0 * err(rng);
+    MpcSolver mpc(q, r, kDt, RobotGeometry{}, lab_limits(), false, horizon, 30, lag, q_z);
+    ASSERT_EQ(mpc.state_size(), 7);
+    const MpcStep step = mpc.solve_lagged_integral(x0, stages, p);
+    SCOPED_TRACE("trial " + std::to_string(trial) + ", horizon " + std::to_string(horizon) +
+                 ", lag " + std::to_string(lag));
+    ASSERT_TRUE(step.converged);
+    EXPECT_EQ(step.active_count, 0);
+
+    std::vector<StageModel> models;
+    for (int k = 0; k < horizon; ++k) {
+      const MpcStage& now = stages[static_cast<std::size_t>(k)];
+      const MpcStage& next = stages[static_cast<std::size_t>(k + 1)];
+      StageModel m;
+      lag_model(now.v_d, now.theta_d, kDt, lag, true, m.a, m.b);
+      m.c = Eigen::VectorXd::Zero(7);
+      m.c(5) = now.v_d - next.v_d;
+      m.c(6) = now.omega_d - next.omega_d;
+      models.push_back(m);
+    }
+    Eigen::MatrixXd q7 = Eigen::MatrixXd::Zero(7, 7);
+    q7.topLeftCorner<3, 3>() = q;
+    q7(3, 3) = q_z[0];
+    q7(4, 4) = q_z[1];
+    const Input du = finite_horizon_du(models, q7, r, p, x0);
+    EXPECT_NEAR(step.command.v, stages[0].v_d + du(0), 1e-9);
+    EXPECT_NEAR(step.command.omega, stages[0].omega_d + du(1), 1e-9);
+  }
+}
+
+// The 7-state terminal weight solves the DARE, and horizon 1 with it is one step of the lag-
+// aware LQI (LagLqrSolver with integrals: K_error e + K_integral z + K_speed d) where the
+// reference's speed does not change (c = 0).
+TEST(MpcWithIntegrals, WithTheLagHorizonOneIsTheLagAwareLqiStep) {
+  std::mt19937 rng(2004);
+  std::uniform_real_distribution<double> err(-0.1, 0.1);
+  const StateMatrix q = State(10.0, 10.0, 1.0).asDiagonal();
+  const InputWeight r = Input(1.0, 0.5).asDiagonal();
+  const std::array<double, 2> q_z{2.0, 2.0};
+  const double lag = 0.25;
+  const LagLqrSolver lag_lqi(q, r, kDt, lag, q_z);
+  for (int trial = 0; trial < 50; ++trial) {
+    std::vector<MpcStage> stages = random_stages(rng, 1);
+    stages.push_back(stages[0]);
+    Eigen::MatrixXd a_dynamic, b_dynamic;
+    lag_model(stages[0].v_d, stages[0].theta_d, kDt, lag, true, a_dynamic, b_dynamic);
+    const LagIntegralMatrix a = a_dynamic;
+    const Eigen::Matrix<double, 7, 2> b = b_dynamic;
+    const LagIntegralMatrix p = lag_integral_terminal_weight(a, b, q, r, q_z);
+    LagIntegralMatrix q7 = LagIntegralMatrix::Zero();
+    q7.topLeftCorner<3, 3>() = q;
+    q7(3, 3) = q_z[0];
+    q7(4, 4) = q_z[1];
+    const InputWeight s_matrix = r + b.transpose() * p * b;
+    const LagIntegralMatrix residual =
+        a.transpose() * p * a -
+        a.transpose() * p * b * s_matrix.llt().solve(b.transpose() * p * a) + q7 - p;
+    EXPECT_LT(residual.norm(), 1e-9 * std::max(1.0, p.norm()));
+    LagIntegralState x0;
+    for (int i = 0; i < 7; ++i) x0(i) = err(rng);
+    MpcSolver mpc(q, r, kDt, RobotGeometry{}, lab_limits(), false, 1, 30, lag, q_z);
+    const MpcStep step = mpc.solve_lagged_integral(x0, stages, p);
+    ASSERT_TRUE(step.converged);
+    const LagLqrSolution gain = lag_lqi.solve(stages[0].v_d, stages[0].theta_d);
+    const Input du = -gain.k_error * x0.head<3>() - gain.k_integral * x0.segment<2>(3) -
+                     gain.k_speed * x0.tail<2>();
+    EXPECT_NEAR(step.command.v, stages[0].v_d + du(0), 1e-8);
+    EXPECT_NEAR(step.command.omega, stages[0].omega_d + du(1), 1e-8);
+  }
+}
+
+// Each call answers for its own state only; integral weights must be finite and positive.
+TEST(MpcWithIntegrals, TheStateSizeMustMatch) {
+  const std::vector<MpcStage> stages(6, MpcStage{0.2, 0.0, 0.0});
+  const std::array<double, 2> q_z{1.0, 1.0};
+  MpcSolver kinematic(StateMatrix::Identity(), InputWeight::Identity(), kDt, RobotGeometry{},
+                      lab_limits(), true, 5, 30, std::nullopt, q_z);
+  MpcSolver lagged(StateMatrix::Identity(), InputWeight::Identity(), kDt, RobotGeometry{},
+                   lab_limits(), true, 5, 30, 0.25, q_z);
+  EXPECT_EQ(lagged.state_size(), 7);
+  EXPECT_FALSE(kinematic.solve(State(State::Zero()), stages, StateMatrix(StateMatrix::Identity()))
+                   .converged);
+  EXPECT_FALSE(kinematic
+                   .solve_lagged(MpcSolver::LagState::Zero(), stages,
+                                 MpcSolver::LagMatrix(MpcSolver::LagMatrix::Identity()))
+                   .converged);
+  EXPECT_FALSE(
+      lagged.solve_integral(IntegralState::Zero(), stages, IntegralMatrix::Identity()).converged);
+  EXPECT_FALSE(
+      kinematic
+          .solve_lagged_integral(LagIntegralState::Zero(), stages, LagIntegralMatrix::Identity())
+          .converged);
+  EXPECT_TRUE(kinematic.solve_integral(IntegralState::Zero(), stages, IntegralMatrix::Identity())
+                  .converged);
+  EXPECT_TRUE(
+      lagged.solve_lagged_integral(LagIntegralState::Zero(), stages, LagIntegralMatrix::Identity())
+          .converged);
+  EXPECT_THROW(MpcSolver(StateMatrix::Identity(), InputWeight::Identity(), kDt, RobotGeometry{},
+                         lab_limits(), true, 5, 30, std::nullopt, std::array<double, 2>{0.0, 1.0}),
+               std::invalid_argument);
+  EXPECT_THROW(MpcSolver(StateMatrix::Identity(), InputWeight::Identity(), kDt, RobotGeometry{},
+                         lab_limits(), true, 5, 30, 0.25, std::array<double, 2>{1.0, std::nan("")}),
+               std::invalid_argument);
+}
+
+// The law a config asks for: MPC with lqr.integral integrates, kinematic or with the model.
+TEST(MpcWithIntegrals, TheConfigGetsTheIntegratingMpc) {
+  RunConfig config;
+  config.control.law = ControlLaw::kMpc;
+  config.integral = IntegralConfig{};
+  EXPECT_NO_THROW(validate(config));
+  const std::unique_ptr<FeedbackLaw> kinematic = make_feedback_law(config);
+  ASSERT_NE(dynamic_cast<MpcLaw*>(kinematic.get()), nullptr);
+  EXPECT_TRUE(kinematic->integrates());
+  config.control.model = ControlModel{0.25, 0.15};
+  const std::unique_ptr<FeedbackLaw> model = make_feedback_law(config);
+  ASSERT_NE(dynamic_cast<ModelMpcLaw*>(model.get()), nullptr);
+  EXPECT_TRUE(model->integrates());
+  config.integral.reset();
+  EXPECT_FALSE(make_feedback_law(config)->integrates());
+}
+
+// x = 0.2 t along y = 0, the right motor 5 % weak, exact odometry, no wheel limits.
+RunConfig weak_motor_line(ControlLaw law, bool integral) {
+  RunConfig config;
+  config.duration = 25.0;
+  config.trajectory.x = {Curve::kLinear, 0.2, 1.0};
+  config.trajectory.y = {Curve::kConstant, 0.0, 1.0};
+  PlantConfig plant;
+  plant.motor_gain = {1.0, 0.95};
+  config.plant = plant;
+  config.control.law = law;
+  if (integral) config.integral = IntegralConfig{};
+  return config;
+}
+
+// The steady offset a law without integral action keeps on the weak-motor line. The stages
+// are all alike (V_d = 0.2, theta_d = 0) and P solves their DARE, so the unbounded MPC's
+// command is the LQR's, u = u_d - K e. At rest in the reference's frame e_theta = 0 (else
+// e_y drifts), and the wheels, w_L = (V - omega R) / r, w_R = (V + omega R) / r, the right one
+// made 0.95 w_R, drive straight at V_d:
+//   omega_true = r (0.95 w_R - w_L) / (2 R) = 0  =>  omega R = 0.05 V / 1.95,
+//   V_true = r (w_L + 0.95 w_R) / 2 = (1.95 V - 0.05 omega R) / 2 = V_d,
+// and -K[:, x, y] (e_x, e_y) = (V - V_d, omega) gives the offset.
+double weak_motor_offset(const RunConfig& config) {
+  const double v_d = 0.2;
+  const double half_track = config.robot.half_track;
+  const double v = 2.0 * v_d / (1.95 - 0.05 * 0.05 / 1.95);
+  const double omega = 0.05 * v / (1.95 * half_track);
+  const Gain k = LqrSolver(config.q, config.r, config.dt).solve(v_d, 0.0).k;
+  const Eigen::Matrix2d k_xy = k.leftCols<2>();
+  const Eigen::Vector2d e_xy = k_xy.lu().solve(-Eigen::Vector2d(v - v_d, omega));
+  return e_xy.norm();
+}
+
+// The weak motor's steady offset: the MPC without integrals settles on the worked-out offset
+// above (to 1 %); with lqr.integral it is gone (under 1 % of it by the end), and the run is LQI's
+// frame for frame (an LTI reference with no bound: the MPC is the LQI law).
+TEST(MpcWithIntegrals, RemovesTheWeakMotorsSteadyOffset) {
+  const RunConfig blind_config = weak_motor_line(ControlLaw::kMpc, false);
+  const double offset = weak_motor_offset(blind_config);
+  ASSERT_GT(offset, 0.005);  // [m], several millimetres: worth removing
+  Simulation blind(blind_config);
+  const std::vector<Frame> blind_frames = run_to_end(blind);
+  EXPECT_NEAR(blind_frames.back().error, offset, 0.01 * offset);
+
+  Simulation integrating(weak_motor_line(ControlLaw::kMpc, true));
+  const std::vector<Frame> frames = run_to_end(integrating);
+  EXPECT_LT(frames.back().error, 0.01 * offset);
+  RecordProperty("offset_mm", std::to_string(1e3 * offset));
+  RecordProperty("final_mm", std::to_string(1e3 * frames.back().error));
+
+  Simulation lqi(weak_motor_line(ControlLaw::kLqr, true));
+  const std::vector<Frame> lqi_frames = run_to_end(lqi);
+  ASSERT_EQ(frames.size(), lqi_frames.size());
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    ASSERT_TRUE(frames[i].mpc.has_value());
+    EXPECT_FALSE(frames[i].mpc->fallback);
+    EXPECT_NEAR(frames[i].v, lqi_frames[i].v, 1e-8);
+    EXPECT_NEAR(frames[i].omega, lqi_frames[i].omega, 1e-8);
+  }
+}
+
+// Instances of our own: circles of other radii and speeds on the lab motors (bounded MPC),
+// the weak motor on either side, by exact odometry with wheel-speed noise of several seeds.
+// Integral action takes most of the weak motor's offset away: MPC with lqr.integral has under
+// half the mean error after 2 s of MPC without, every step within the wheels' limits.
+TEST(MpcWithIntegrals, WeakMotorCirclesOfOurOwn) {
+  struct Instance {
+    double radius;  // [m]
+    double speed;   // [m/s]
+    bool weak_left;
+    std::uint64_t seed;
+  };
+  const Instance instances[] = {
+      {0.6, 0.15, false, 7}, {1.5, 0.25, true, 8}, {0.8, 0.3, true, 9}, {2.0, 0.1, false, 10}};
+  for (const Instance& instance : instances) {
+    auto run = [&instance](bool integral) {
+      RunConfig config;
+      config.duration = 30.0;
+      const double rate = instance.speed / instance.radius;  // [rad/s]
+      config.initial_pose = {instance.radius, 0.0, kPi / 2.0};
+      config.trajectory.x = {Curve::kCos, instance.radius, rate};
+      config.trajectory.y = {Curve::kSin, instance.radius, rate};
+      config.constraints.enabled = true;
+      config.constraints.allocation = Allocation::kTurnFirst;
+      PlantConfig plant;
+      plant.motor_gain =
+          instance.weak_left ? std::array<double, 2>{0.95, 1.0} : std::array<double, 2>{1.0, 0.95};
+      plant.wheel_speed_noise = 0.05;
+      plant.seed = instance.seed;
+      config.plant = plant;
+      config.control.law = ControlLaw::kMpc;
+      if (integral) config.integral = IntegralConfig{};
+      Simulation simulation(config);
+      for (const Frame& frame : run_to_end(simulation)) EXPECT_FALSE(frame.saturated);
+      return simulation.controller().metrics().mean_error_after_2s;
+    };
+    SCOPED_TRACE("radius " + std::to_string(instance.radius) + ", speed " +
+                 std::to_string(instance.speed));
+    const double without = run(false);
+    const double with = run(true);
+    EXPECT_LT(with, 0.5 * without);
+  }
+}
+
+// The slow lab robot (lag 0.25 s, latency 0.15 s, believed exactly) with its 5 % weak motor on
+// circles of our own: MPC with the model and integral action has under half the mean error
+// after 2 s of MPC with the model alone.
+TEST(MpcWithIntegrals, WithTheModelTheWeakMotorsOffsetGoes) {
+  struct Instance {
+    double radius;  // [m]
+    double speed;   // [m/s]
+    bool weak_left;
+  };
+  const Instance instances[] = {{1.0, 0.2, false}, {0.7, 0.15, true}};
+  for (const Instance& instance : instances) {
+    auto run = [&instance](bool integral) {
+      RunConfig config;
+      config.duration = 30.0;
+      const double rate = instance.speed / instance.radius;  // [rad/s]
+      config.initial_pose = {instance.radius, 0.0, kPi / 2.0};
+      config.trajectory.x = {Curve::kCos, instance.radius, rate};
+      config.trajectory.y = {Curve::kSin, instance.radius, rate};
+      config.constraints.enabled = true;
+      config.constraints.allocation = Allocation::kTurnFirst;
+      PlantConfig plant = lab_robot_plant();
+      plant.motor_lag = {0.25, 0.25};
+      plant.latency = 0.15;
+      plant.motor_gain =
+          instance.weak_left ? std::array<double, 2>{0.95, 1.0} : std::array<double, 2>{1.0, 0.95};
+      config.plant = plant;
+      config.control.law = ControlLaw::kMpc;
+      config.control.model = ControlModel{0.25, 0.15};
+      if (integral) config.integral = IntegralConfig{};
+      Simulation simulation(config);
+      run_to_end(simulation);
+      return simulation.controller().metrics().mean_error_after_2s;
+    };
+    SCOPED_TRACE("radius " + std::to_string(instance.radius));
+    const double without = run(false);
+    const double with = run(true);
+    RecordProperty("without_mm", std::to_string(1e3 * without));
+    RecordProperty("with_mm", std::to_string(1e3 * with));
+    EXPECT_LT(with, 0.5 * without);
+  }
+}
+
+}  // namespace
+}  // namespace ddrive
