@@ -103,6 +103,9 @@ UnicycleInput ModelLaw::control(const LawInput& input, LqrSolution& report) noex
   const LagLqrSolution gain = solver_.solve_warm(v_d, theta_d);
   const Eigen::Vector2d speed_deviation(landing.velocity.v - v_d,
                                         landing.velocity.omega - desired.omega);
+  landing_ = landing;
+  error_ = error;
+  speed_deviation_ = speed_deviation;
   Input u;
   u.noalias() = -gain.k_error * error;
   u.noalias() -= gain.k_speed * speed_deviation;

@@ -142,8 +142,12 @@ UnicycleInput ModelMpcLaw::control(const LawInput& input, LqrSolution& report) n
   lag_model(v_last, last.theta_d, dt_, motor_lag_, q_integral_.has_value(), lag_a_, lag_b_);
   MpcStep answer;
   if (q_integral_) {
-    // x = [e; z; d]: the fallback's integrals, before this step's increment.
-    x0_integral_ << x0_.head<3>(), fallback_.integrals(), x0_.tail<2>();
+    // x = [e; z; d], the fallback's state where the command lands, so that z is the integral
+    // of the very e the plan starts from: its landing (with the weak motor's speed bias), its
+    // reference there (on a path the point nearest the landing), its integrals before this
+    // step's increment.
+    x0_integral_ << fallback_.landing_error(), fallback_.integrals(),
+        fallback_.landing_speed_deviation();
     p_integral_ = lag_integral_terminal_weight(lag_a_, lag_b_, q_, r_, *q_integral_);
     answer = mpc_.solve_lagged_integral(x0_integral_, stages_, p_integral_);
   } else {
@@ -152,7 +156,8 @@ UnicycleInput ModelMpcLaw::control(const LawInput& input, LqrSolution& report) n
   }
   report_ = Frame::Mpc{answer.iterations, !answer.converged};
   if (!answer.converged) return fallback;
-  mpc_plan_path(q, landing.wheels, mpc_.wheel_speeds(), dt_, robot_,
+  const Landing& start = q_integral_ ? fallback_.landing() : landing;
+  mpc_plan_path(start.pose, start.wheels, mpc_.wheel_speeds(), dt_, robot_,
                 discretize_lag(motor_lag_, dt_), *report_);
   return answer.command;
 }

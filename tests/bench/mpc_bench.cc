@@ -15,7 +15,7 @@ namespace {
 
 // The figure-8 slowed to x = sin 0.3t, y = 0.5 sin 0.6t on the lab motors (saturated at
 // times under the LQR law), 1.5 rad off at the start so that the limits bind early.
-RunConfig figure_eight(ControlLaw law, int horizon, bool model = false) {
+RunConfig figure_eight(ControlLaw law, int horizon, bool model = false, bool integral = false) {
   RunConfig config = figure_eight_scenario();
   config.trajectory.x = {Curve::kSin, 1.0, 0.3};
   config.trajectory.y = {Curve::kSin, 0.5, 0.6};
@@ -33,11 +33,13 @@ RunConfig figure_eight(ControlLaw law, int horizon, bool model = false) {
     config.plant = plant;
     config.control.model = ControlModel{0.25, 0.15};
   }
+  // LQI's integrals in the state as well (x = [e; z], with the model [e; z; d]).
+  if (integral) config.integral = IntegralConfig{{2.0, 2.0}};
   return config;
 }
 
-void per_step(benchmark::State& state, ControlLaw law, bool model = false) {
-  const RunConfig config = figure_eight(law, static_cast<int>(state.range(0)), model);
+void per_step(benchmark::State& state, ControlLaw law, bool model = false, bool integral = false) {
+  const RunConfig config = figure_eight(law, static_cast<int>(state.range(0)), model, integral);
   std::vector<double> times;  // [s] per step
   // [s], each step of the run its fastest over the iterations: what is left of a step when the
   // scheduler's preemptions on a loaded machine (ms each, whichever step they hit) are not.
@@ -77,6 +79,18 @@ void BM_StepMpcModel(benchmark::State& state) { per_step(state, ControlLaw::kMpc
 void BM_StepModelLawPeer(benchmark::State& state) { per_step(state, ControlLaw::kLqr, true); }
 BENCHMARK(BM_StepMpcModel)->Arg(20)->Arg(50)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StepModelLawPeer)->Arg(20)->Unit(benchmark::kMillisecond);
+// With lqr.integral (q = [2, 2], the standard suite's): kinematic and with the model, beside the
+// model law with the same integrals.
+void BM_StepMpcIntegral(benchmark::State& state) { per_step(state, ControlLaw::kMpc, false, true); }
+void BM_StepMpcModelIntegral(benchmark::State& state) {
+  per_step(state, ControlLaw::kMpc, true, true);
+}
+void BM_StepModelLawIntegralPeer(benchmark::State& state) {
+  per_step(state, ControlLaw::kLqr, true, true);
+}
+BENCHMARK(BM_StepMpcIntegral)->Arg(20)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StepMpcModelIntegral)->Arg(20)->Arg(50)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StepModelLawIntegralPeer)->Arg(20)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace ddrive

@@ -52,6 +52,11 @@ class ModelLaw final : public FeedbackLaw {
   const Eigen::Vector2d& integrals() const { return z_; }  // [m s], along and cross
   // The chassis speeds [m/s, rad/s] beyond the believed ones, per m/s of believed speed.
   const Eigen::Vector2d& speed_bias() const { return bias_; }
+  // The last control()'s state where its command lands: the landing (the bias taken in), the
+  // error e at the landing reference and d = w - u_d [m/s, rad/s] (what K multiplies).
+  const Landing& landing() const { return landing_; }
+  const State& landing_error() const { return error_; }
+  const Eigen::Vector2d& landing_speed_deviation() const { return speed_deviation_; }
 
  private:
   void reset_integrals() noexcept;
@@ -76,6 +81,9 @@ class ModelLaw final : public FeedbackLaw {
   Pose measured_;
   Pose expected_;
   bool has_expected_ = false;
+  Landing landing_;
+  State error_ = State::Zero();
+  Eigen::Vector2d speed_deviation_ = Eigen::Vector2d::Zero();
   Eigen::Vector2d z_ = Eigen::Vector2d::Zero();
   Eigen::Vector2d pending_ = Eigen::Vector2d::Zero();
   bool has_pending_ = false;

@@ -23,8 +23,9 @@ namespace ddrive {
 //   3. x_0 = [e; d] with e = q(t + L) - q_d(t + L), d = w - u_d, and the QP of MpcSolver with
 //      the lag (mpc.h): x = [e; d], terminal weight the 5-state DARE's P at the last stage
 //      (lag_model() with Q_5 = blockdiag(Q, 0)).
-// With lqr.integral the state is x = [e; z; d] (lag_model() with integrals), z the fallback's
-// integrals (ModelLaw's: its anti-windup, kept through a reversed frame), the stage weight
+// With lqr.integral the state is x = [e; z; d] (lag_model() with integrals), all three the
+// fallback's (ModelLaw's landing with its speed bias, its reference there, its integrals with
+// their anti-windup), so that z integrates the e the plan starts from; the stage weight is
 // blockdiag(Q, Q_z, 0) and the terminal weight the 7-state DARE's P.
 // A step whose QP does not converge takes the lag- and latency-aware LQR law's command
 // (ModelLaw, with integrals when lqr.integral is given), which also gives `report` (its K on e,
