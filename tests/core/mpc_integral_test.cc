@@ -438,3 +438,39 @@ TEST(MpcWithIntegrals, WithTheModelTheWeakMotorsOffsetGoes) {
 
 }  // namespace
 }  // namespace ddrive
+
+namespace ddrive {
+namespace {
+
+// law mpc with lqr.integral on the cross-track follower (the combination validate() once
+// refused): the lab robot's sine path (5 % weak motor, lag, latency, encoders), the MPC
+// planning along the path ahead with the integrals of the offset in its state. It reaches
+// every waypoint, with a lower RMS distance to the path than MPC without integral action
+// (50.5 mm against 138.9 mm, as the suite's "MPC + all" and "MPC + auto + align", whose time
+// scaling and align a path does not use), and no step falls back or saturates.
+TEST(MpcWithIntegrals, FollowsTheCrosstrackPathOnTheLabRobot) {
+  auto run = [](bool integral) {
+    RunConfig config = sine_path_scenario();
+    config.constraints.enabled = true;
+    config.constraints.allocation = Allocation::kTurnFirst;
+    config.plant = lab_robot_plant();
+    config.path.follower = PathFollower::kCrosstrack;
+    config.control.law = ControlLaw::kMpc;
+    if (integral) config.integral = IntegralConfig{{2.0, 2.0}};
+    validate(config);
+    Simulation simulation(config);
+    for (const Frame& frame : run_to_end(simulation)) EXPECT_FALSE(frame.saturated);
+    EXPECT_EQ(simulation.controller().metrics().mpc_fallbacks, 0);
+    return simulation.controller().metrics();
+  };
+  const RunMetrics without = run(false);
+  const RunMetrics with = run(true);
+  ASSERT_TRUE(with.path_deviation_rms.has_value() && without.path_deviation_rms.has_value());
+  EXPECT_EQ(with.waypoints_reached, with.waypoint_count);
+  EXPECT_LT(*with.path_deviation_rms, *without.path_deviation_rms);
+  RecordProperty("with_mm", std::to_string(1e3 * *with.path_deviation_rms));
+  RecordProperty("without_mm", std::to_string(1e3 * *without.path_deviation_rms));
+}
+
+}  // namespace
+}  // namespace ddrive
