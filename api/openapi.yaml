@@ -314,7 +314,9 @@ paths:
       description: |
         Only while `created` (409 otherwise). An unknown robot gives 422 at `/robot`; a robot
         that is not connected, already driven, or held by the software stop gives 409. Binding
-        takes the robot's calibrated motor map into the config.
+        takes the robot's calibrated motor map into the config, and, when the robot has an
+        identification and the config no `control.model`, the identified lag and dead time as
+        `control.model` (`"model": "robot"`, resolved to its numbers).
       requestBody:
         required: true
         content:
@@ -1874,9 +1876,22 @@ components:
         horizon: {type: integer, minimum: 1, maximum: 100, description: '[steps] MPC''s prediction horizon, default 20'}
         max_iterations: {type: integer, minimum: 1, maximum: 100000, description: 'MPC''s QP iterations per step before it falls back to the LQR law, default 30'}
         model:
-          description: The robot's dynamics as the controller believes them; absent (or null) for the report's kinematic model.
+          description: |
+            The robot's dynamics as the controller believes them; absent (or null) for the
+            report's kinematic model. `"robot"` is a robot's identified model: its wheels' lag
+            (the mean of the two time constants) and its dead time from the identification in
+            use (`GET /api/v1/robots/{id}/identification`), of the robot the session is bound to,
+            else of the robot `plant.robot` names (simulate, the scorecard's scenarios and
+            variants); the config echoed back holds the numbers. Refused (422 at
+            /control/model) with no robot to take it from, or a robot that is unknown or has no
+            identification. Binding a session to an identified robot makes its model the
+            default: a config without `model` takes the robot's numbers at the bind (an explicit
+            `{"motor_lag": 0, "latency": 0}` keeps the report's law); a robot without an
+            identification, and every unbound session, keep the report's kinematic model.
           oneOf:
             - $ref: '#/components/schemas/ControlModel'
+            - type: string
+              enum: [robot]
             - type: 'null'
     ControlModel:
       type: object

@@ -293,17 +293,42 @@ void decode_integral(const json& value, IntegralConfig& integral) {
   fields.choice("anti_windup", integral.anti_windup, kAntiWindups);
 }
 
-void decode_control(const json& value, ControlConfig& control) {
+// The robot "model": "robot" takes its belief from, as ConfigContext orders them.
+std::string model_robot(const json& document, const ConfigContext& context) {
+  if (context.bound_robot) return *context.bound_robot;
+  if (std::optional<std::string> robot = plant_robot_of(document)) return *robot;
+  if (context.plant_robot) return *context.plant_robot;
+  reject("/control/model",
+         "\"robot\" is a robot's identified model: bind the session to a robot, or name one in "
+         "\"plant\": {\"robot\": ID}");
+}
+
+void decode_control(const json& value, const json& document, const ConfigContext& context,
+                    ControlConfig& control) {
   const JsonFields fields(value, "/control", {"law", "horizon", "max_iterations", "model"});
   fields.choice("law", control.law, kControlLaws);
   fields.integer("horizon", control.horizon, 1.0, ConfigLimits::kMaxHorizon);
   fields.integer("max_iterations", control.max_iterations, 1.0, ConfigLimits::kMaxMpcIterations);
-  if (const json* model = fields.find("model"); model && !model->is_null()) {
-    const JsonFields model_fields(*model, "/control/model", {"motor_lag", "latency"});
-    ControlModel& belief = control.model.emplace();
-    model_fields.number("motor_lag", belief.motor_lag);
-    model_fields.number("latency", belief.latency);
+  const json* model = fields.find("model");
+  if (!model || model->is_null()) return;
+  if (model->is_string()) {
+    if (*model != "robot") {
+      reject("/control/model", "must be {\"motor_lag\", \"latency\"}, \"robot\" or null");
+    }
+    const std::string id = model_robot(document, context);
+    const std::optional<ControlModel> identified = identified_control_model(id);
+    if (!identified) {
+      reject("/control/model", "robot '" + id.substr(0, 64) +
+                                   "' is unknown or has no identification (POST "
+                                   "/api/v1/robots/{id}/identification makes one)");
+    }
+    control.model = *identified;
+    return;
   }
+  const JsonFields model_fields(*model, "/control/model", {"motor_lag", "latency"});
+  ControlModel& belief = control.model.emplace();
+  model_fields.number("motor_lag", belief.motor_lag);
+  model_fields.number("latency", belief.latency);
 }
 
 json encode_control(const ControlConfig& control) {
@@ -330,7 +355,31 @@ void set_plant_resolver(PlantResolver resolver) {
   resolver_slot() = std::move(next);
 }
 
-RunConfig decode_config(const json& document) {
+std::optional<std::string> plant_robot_of(const json& document) {
+  if (!document.is_object()) return std::nullopt;
+  const auto plant = document.find("plant");
+  if (plant == document.end() || !plant->is_object()) return std::nullopt;
+  const auto robot = plant->find("robot");
+  if (robot == plant->end() || !robot->is_string()) return std::nullopt;
+  return robot->get<std::string>();
+}
+
+std::optional<ControlModel> identified_control_model(std::string_view id) {
+  std::shared_ptr<const PlantResolver> resolver;
+  {
+    std::lock_guard lock(resolver_mutex());
+    resolver = resolver_slot();
+  }
+  if (!resolver || !*resolver) return std::nullopt;
+  const std::optional<json> block = (*resolver)(id);
+  if (!block || !block->is_object()) return std::nullopt;
+  // The plant block as encode_plant() writes it: the lag one number or [left, right].
+  PlantConfig plant;
+  decode_plant_fields(*block, plant);
+  return ControlModel{0.5 * (plant.motor_lag[0] + plant.motor_lag[1]), plant.latency};
+}
+
+RunConfig decode_config(const json& document, const ConfigContext& context) {
   RunConfig config;
   const JsonFields root(document, "",
                         {"mode", "dt", "duration", "robot", "initial_pose", "lqr", "trajectory",
@@ -401,7 +450,9 @@ RunConfig decode_config(const json& document) {
   if (const json* plant = root.find("plant"); plant && !plant->is_null()) {
     decode_plant(*plant, config.plant.emplace());
   }
-  if (const json* control = root.find("control")) decode_control(*control, config.control);
+  if (const json* control = root.find("control")) {
+    decode_control(*control, document, context, config.control);
+  }
   if (const json* twin = root.find("twin"); twin && !twin->is_null()) {
     const JsonFields fields(*twin, "/twin", {"window"});
     fields.number("window", config.twin.emplace().window);
@@ -432,7 +483,7 @@ void clear_overridden_motor_fields(json& base_motor, const json& patch_motor) {
   }
 }
 
-RunConfig patch_config(const RunConfig& base, const json& patch) {
+RunConfig patch_config(const RunConfig& base, const json& patch, const ConfigContext& context) {
   if (!patch.is_object()) reject("", "a config patch must be an object");
   json document = encode_config(base);
   if (patch.contains("constraints") && patch["constraints"].is_object() &&
@@ -444,7 +495,7 @@ RunConfig patch_config(const RunConfig& base, const json& patch) {
     document.erase("plant");
   }
   document.merge_patch(patch);
-  return decode_config(document);
+  return decode_config(document, context);
 }
 
 json encode_config(const RunConfig& config) {

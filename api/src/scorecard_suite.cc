@@ -130,7 +130,9 @@ Suite decode_suite(const json& document, const SuiteLimits& limits) {
       const SuiteVariant& variant = suite.variants[j];
       RunConfig patched;
       try {
-        patched = patch_config(base, variant.patch);
+        // "control": {"model": "robot"} in a variant: the scenario's plant robot.
+        patched =
+            patch_config(base, variant.patch, {std::nullopt, plant_robot_of(scenario.config)});
       } catch (const ConfigError& error) {
         // Name the patch's own field when it has the one that failed, else the patch.
         std::string pointer = "/variants/" + std::to_string(j) + "/patch";

@@ -105,7 +105,12 @@ std::optional<Suite> candidate_suite(const TuneSpec& spec, const std::vector<Run
   suite.runs.reserve(bases.size() * plants.size() * seeds.size());
   try {
     for (std::size_t i = 0; i < bases.size(); ++i) {
-      const RunConfig patched = patch.empty() ? bases[i] : patch_config(bases[i], patch);
+      // "control": {"model": "robot"} in a candidate: the scenario's plant robot.
+      const RunConfig patched =
+          patch.empty()
+              ? bases[i]
+              : patch_config(bases[i], patch,
+                             {std::nullopt, plant_robot_of(spec.suite.scenarios[i].config)});
       for (std::size_t j = 0; j < plants.size(); ++j) {
         RunConfig config = perturbed(patched, plants[j]);
         validate(config);

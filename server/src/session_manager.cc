@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "ddrive/api/config_json.h"
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
 #include "ddrive/api/stream_codec.h"
@@ -175,6 +176,15 @@ api::SessionSnapshot SessionManager::bind(std::string_view id,
     if (!plant) throw ApiError(422, "no such robot connected", "/robot");
     // The robot's motor map becomes the config's (409 unless created, like the bind).
     if (const auto patch = plant->config_patch()) session->patch(*patch);
+    // The robot's identified model becomes the controller's belief when the config has none
+    // ("model": "robot", resolved to its numbers); without an identification, the report's law.
+    if (!session->config().control.model) {
+      if (const std::optional<ControlModel> model = api::identified_control_model(*robot)) {
+        session->patch(
+            {{"control",
+              {{"model", {{"motor_lag", model->motor_lag}, {"latency", model->latency}}}}}});
+      }
+    }
   } else {
     plant = std::make_unique<ModelPlant>(config);
   }

@@ -244,7 +244,9 @@ api::SessionSnapshot TrackingSession::patch(const nlohmann::json& patch) {
       }
     }
   }
-  RunConfig next = api::patch_config(config_, patch);  // throws, leaving config_ untouched
+  // "control": {"model": "robot"}: the bound robot's identified model. Throws, leaving
+  // config_ untouched.
+  RunConfig next = api::patch_config(config_, patch, {plant_->robot_id(), std::nullopt});
   check_steps(next, max_steps_);
   auto controller = std::make_unique<Controller>(next);
   if (state_ == SessionState::kPaused) {

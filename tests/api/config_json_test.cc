@@ -355,6 +355,52 @@ TEST_F(PlantRobotTest, AnUnknownRobotOrANameThatIsNoStringIsRefusedAtPlantRobot)
             "/plant/robot");
 }
 
+// "control": {"model": "robot"}: the identified lag (the mean of the wheels', (0.21 + 0.18) / 2
+// = 0.195 s) and dead time (0.12 s) of the bound robot, else of the plant's robot.
+TEST_F(PlantRobotTest, ModelRobotIsTheIdentifiedLagAndDeadTimeOfTheBoundOrThePlantRobot) {
+  const auto expect_lab3 = [](const RunConfig& config) {
+    ASSERT_TRUE(config.control.model.has_value());
+    EXPECT_DOUBLE_EQ(config.control.model->motor_lag, 0.5 * (0.21 + 0.18));
+    EXPECT_EQ(config.control.model->latency, 0.12);
+  };
+  const nlohmann::json on_plant =
+      nlohmann::json::parse(R"({"plant": {"robot": "lab-3"}, "control": {"model": "robot"}})");
+  expect_lab3(decode_config(on_plant));
+  // Echoed with the numbers, which decode to the same.
+  const nlohmann::json echoed = encode_config(decode_config(on_plant));
+  EXPECT_TRUE(echoed["control"]["model"].is_object());
+  expect_lab3(decode_config(echoed));
+  // A bound session: its robot, with no plant robot and over another one.
+  const nlohmann::json bare = nlohmann::json::parse(R"({"control": {"model": "robot"}})");
+  expect_lab3(decode_config(bare, {"lab-3", std::nullopt}));
+  EXPECT_EQ(rejected_pointer(bare), "/control/model");  // unbound, no robot named
+  try {
+    decode_config(on_plant, {"lab-4", std::nullopt});  // the bound robot wins: not identified
+    ADD_FAILURE() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.pointer(), "/control/model");
+  }
+  // A suite's base: the scenario's plant robot, which the patched document no longer names.
+  const RunConfig base = decode_config(nlohmann::json::parse(R"({"plant": {"robot": "lab-3"}})"));
+  const nlohmann::json patch = nlohmann::json::parse(R"({"control": {"model": "robot"}})");
+  expect_lab3(patch_config(base, patch, {std::nullopt, "lab-3"}));
+  EXPECT_THROW(patch_config(base, patch), ConfigError);
+  // Not a model.
+  for (const char* text : {R"({"control": {"model": "lab-3"}})", R"({"control": {"model": 1}})",
+                           R"({"control": {"model": ["robot"]}})"}) {
+    EXPECT_EQ(rejected_pointer(nlohmann::json::parse(text)), "/control/model") << text;
+  }
+  // No robots at all (ddrive-sim): refused at the model, not the plant, when only the model
+  // names a robot.
+  set_plant_resolver(nullptr);
+  try {
+    decode_config(bare, {"lab-3", std::nullopt});
+    ADD_FAILURE() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.pointer(), "/control/model");
+  }
+}
+
 TEST_F(PlantRobotTest, APatchNamingARobotReplacesThePlantBlock) {
   const RunConfig base = decode_config(
       nlohmann::json::parse(R"({"plant": {"motor_lag": 0.05, "wheel_speed_noise": 0.2}})"));

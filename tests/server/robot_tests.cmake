@@ -61,3 +61,13 @@ target_compile_definitions(robot_twin_test PRIVATE
   BOOST_BEAST_USE_STD_STRING_VIEW)
 add_dependencies(robot_twin_test ddrive-robot ddrive-server)
 gtest_discover_tests(robot_twin_test PROPERTIES TIMEOUT 240 LABELS integration)
+
+# "control": {"model": "robot"} through the real server and a robot with a hidden lag.
+add_executable(robot_model_test ${CMAKE_CURRENT_SOURCE_DIR}/robot_model_test.cc)
+target_link_libraries(robot_model_test PRIVATE nlohmann_json::nlohmann_json
+  Boost::headers Threads::Threads GTest::gtest_main ddrive_warnings)
+target_compile_definitions(robot_model_test PRIVATE
+  DDRIVE_ROBOT_EXE="$<TARGET_FILE:ddrive-robot>" DDRIVE_SERVER_EXE="$<TARGET_FILE:ddrive-server>"
+  BOOST_BEAST_USE_STD_STRING_VIEW)
+add_dependencies(robot_model_test ddrive-robot ddrive-server)
+gtest_discover_tests(robot_model_test PROPERTIES TIMEOUT 240 LABELS integration)

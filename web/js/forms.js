@@ -191,6 +191,7 @@ export class ConfigForm {
     put($('f-max-iter'), control.max_iterations);
     const model = isObject(control.model) ? control.model : null;
     $('f-model').checked = !!model;
+    $('f-model-robot').checked = control.model === 'robot';
     put($('f-model-lag'), model?.motor_lag);
     put($('f-model-latency'), model?.latency);
     $('f-follower').value = c.path?.follower || 'heading';
@@ -220,7 +221,7 @@ export class ConfigForm {
     // The options in use show, the others fold.
     const used = (scaling.mode && scaling.mode !== 'none') || (c.constraints?.allocation && c.constraints.allocation !== 'clip')
       || !!integral || !!align || (c.path?.follower && c.path.follower !== 'heading')
-      || (control.law && control.law !== 'lqr') || !!model;
+      || (control.law && control.law !== 'lqr') || !!model || control.model === 'robot';
     $('options-details').open = !!used;
     $('plant-details').open = !!plant;
     this.syncOptions();
@@ -272,6 +273,8 @@ export class ConfigForm {
     } else {
       delete control.model;
     }
+    // "The robot's identified model": the server resolves the numbers (and echoes them).
+    if ($('f-model-robot').checked) control.model = 'robot';
     if (Object.keys(control).length) c.control = control; else delete c.control;
 
     const follower = $('f-follower').value;
@@ -312,7 +315,7 @@ export class ConfigForm {
     $('align-fields').hidden = !$('f-align').checked;
     $('lqi-fields').hidden = !$('f-lqi').checked;
     $('mpc-fields').hidden = $('f-law').value !== 'mpc';
-    $('model-fields').hidden = !$('f-model').checked;
+    $('model-fields').hidden = !$('f-model').checked || $('f-model-robot').checked;
     $('plant-fields').hidden = !$('f-plant').checked;
     $('twin-fields').hidden = !$('f-twin').checked;
   }

@@ -1,0 +1,257 @@
+// "control": {"model": "robot"} through the real ddrive-server over loopback, against a real
+// ddrive-robot process with a hidden lag and dead time: after an identification, "robot"
+// resolves to the identified numbers (the mean of the wheels' time constants and the dead
+// time) in sessions, PATCH, simulate and the scorecard, and the config echoed holds them; a
+// session bound to the identified robot takes them as its default; the robot's model tracks
+// a figure-eight better than the report's kinematic law on the same robot; "robot" without a
+// robot, or on one without an identification, is refused at /control/model.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "robot_server_fixture.h"
+
+namespace ddrive::test {
+namespace {
+
+// The hidden truth: a slow gearmotor behind a slow link (the issue's lag 0.25 s and latency
+// 0.15 s, one wheel a little faster), motor maps the report's (slope 13, deadband 100) does
+// not know.
+constexpr double kLagLeft = 0.25;   // [s]
+constexpr double kLagRight = 0.20;  // [s]
+constexpr double kLatency = 0.15;   // [s]
+const std::vector<std::string> kTruth = {"--latency-ms",
+                                         "150",
+                                         "--left-time-constant",
+                                         "0.25",
+                                         "--right-time-constant",
+                                         "0.20",
+                                         "--left-forward",
+                                         "12:90",
+                                         "--left-reverse",
+                                         "14:110",
+                                         "--right-forward",
+                                         "11.5:120",
+                                         "--right-reverse",
+                                         "15:85",
+                                         "--noise",
+                                         "0.03",
+                                         "--ticks-per-rev",
+                                         "1440",
+                                         "--battery-sag",
+                                         "0"};
+
+// A figure-eight the robot can follow: x = 0.6 sin(0.3 t), y = 0.3 sin(0.6 t), at most
+// 0.6 * 0.3 * sqrt(2) = 0.25 m/s, below the wheels' 0.39 m/s; the robot starts on the curve,
+// facing along it (atan2(0.18, 0.18) = pi/4).
+json figure_eight(double duration) {
+  return json{{"mode", "trajectory"},
+              {"duration", duration},
+              {"initial_pose", {{"x", 0}, {"y", 0}, {"theta", 0.7853981633974483}}},
+              {"trajectory",
+               {{"x", {{"curve", "sin"}, {"amplitude", 0.6}, {"frequency", 0.3}}},
+                {"y", {{"curve", "sin"}, {"amplitude", 0.3}, {"frequency", 0.6}}}}}};
+}
+
+std::string problem_pointer(const HttpResponse& r) {
+  const json body = json::parse(r.body, nullptr, false);
+  return body.is_object() ? body.value("pointer", std::string("(none)")) : "(not json)";
+}
+
+bool is_problem(const HttpResponse& r) {
+  return r.headers.find("application/problem+json") != std::string::npos;
+}
+
+class RobotModel : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    robot_port_ = free_port();
+    server_ = std::make_unique<Server>(dir_.path(), robot_port_);
+    ASSERT_NE(server_->port(), 0);
+  }
+  // An emulated robot, enrolled and connected, its 0 0 greeting read.
+  std::unique_ptr<Child> robot(const std::string& id, std::vector<std::string> extra) {
+    if (!keys_.contains(id)) keys_[id] = write_key_file(dir_.path(), id, server_->enroll(id));
+    extra.insert(extra.end(), {"--key-file", keys_[id]});
+    auto child = std::make_unique<Child>(robot_args(robot_port_, id, std::move(extra)));
+    EXPECT_TRUE(eventually(
+        [&] { return server_->get_json("/api/v1/robots/" + id).value("connected", false); }));
+    const auto greeting = next_command(*child, 2s);
+    EXPECT_TRUE(greeting && greeting->zero());
+    return child;
+  }
+  // Reads what the robot traced so far (its pipe must not fill while a run goes on).
+  static void drain(Child& robot) {
+    while (robot.line(5ms)) {
+    }
+  }
+  void identify(const std::string& id, Child& robot) {
+    ASSERT_EQ(
+        server_->post("/api/v1/robots/" + id + "/identification", R"({"duration": 20})").status,
+        202);
+    json job;
+    ASSERT_TRUE(eventually(
+        [&] {
+          drain(robot);
+          job = server_->get_json("/api/v1/robots/" + id + "/identification/job");
+          const std::string state = job.value("state", "");
+          return state == "done" || state == "failed";
+        },
+        40s));
+    ASSERT_EQ(job["state"], "done") << job.dump().substr(0, 2000);
+  }
+  // A session of `config` bound to robot `id`: its id and the bind's answer. The previous
+  // session is deleted first: a session holds its robot until then.
+  std::pair<std::string, HttpResponse> bind(const std::string& id, const json& config) {
+    if (!last_.empty()) EXPECT_EQ(server_->del("/api/v1/sessions/" + last_).status, 204);
+    const auto created = server_->post("/api/v1/sessions", config.dump());
+    EXPECT_EQ(created.status, 201) << created.body;
+    last_ = json::parse(created.body)["id"];
+    return {last_,
+            server_->post("/api/v1/sessions/" + last_ + "/bind", json{{"robot", id}}.dump())};
+  }
+  // Runs the bound session to its end; its metrics.
+  json run(const std::string& session, Child& robot, double duration) {
+    EXPECT_EQ(server_->post("/api/v1/sessions/" + session + "/start", R"({"rate": 1})").status,
+              200);
+    EXPECT_TRUE(eventually(
+        [&] {
+          drain(robot);
+          const std::string state =
+              server_->get_json("/api/v1/sessions/" + session).value("state", "");
+          return state == "finished" || state == "faulted";
+        },
+        std::chrono::milliseconds(static_cast<long>(1000.0 * duration) + 10000)));
+    drain(robot);
+    return server_->get_json("/api/v1/sessions/" + session)["metrics"];
+  }
+
+  TempDir dir_;
+  std::uint16_t robot_port_ = 0;
+  std::unique_ptr<Server> server_;
+  std::map<std::string, std::string> keys_;
+  std::string last_;
+};
+
+TEST_F(RobotModel, RobotWithoutARobotOrAnIdentificationIsRefusedAtControlModel) {
+  auto r = robot("plain", kTruth);  // connected, never identified
+  const json robot_model = {{"model", "robot"}};
+  // Unbound and no plant robot: no robot to take the model from.
+  for (const char* route : {"/api/v1/sessions", "/api/v1/simulate"}) {
+    json config = figure_eight(2);
+    config["control"] = robot_model;
+    const auto refused = server_->post(route, config.dump());
+    EXPECT_EQ(refused.status, 422) << route << " " << refused.body;
+    EXPECT_TRUE(is_problem(refused)) << refused.headers;
+    EXPECT_EQ(problem_pointer(refused), "/control/model") << route;
+  }
+  // Not a model: another string, a number.
+  for (const json& model : {json("lab"), json(3)}) {
+    json config = figure_eight(2);
+    config["control"] = {{"model", model}};
+    const auto refused = server_->post("/api/v1/simulate", config.dump());
+    EXPECT_EQ(refused.status, 422) << model.dump() << " " << refused.body;
+    EXPECT_EQ(problem_pointer(refused), "/control/model") << model.dump();
+  }
+  // A scorecard variant asking for it on a scenario without a robot.
+  const json suite = {
+      {"scenarios", json::array({{{"name", "eight"}, {"config", figure_eight(2)}}})},
+      {"variants", json::array({{{"name", "robot's"}, {"patch", {{"control", robot_model}}}}})}};
+  const auto refused_suite = server_->post("/api/v1/compare", suite.dump());
+  EXPECT_EQ(refused_suite.status, 422) << refused_suite.body;
+  EXPECT_EQ(problem_pointer(refused_suite), "/variants/0/patch/control/model");
+
+  // Bound to a robot without an identification: no default model (the report's law) ...
+  const auto [session, bound] = bind("plain", figure_eight(2));
+  ASSERT_EQ(bound.status, 200) << bound.body;
+  const json config = server_->get_json("/api/v1/sessions/" + session)["config"];
+  EXPECT_FALSE(config["control"].contains("model")) << config["control"].dump();
+  // ... and "robot" is refused, the config left as it was.
+  const auto patched = http(server_->port(), "PATCH", "/api/v1/sessions/" + session, kToken,
+                            json{{"control", robot_model}}.dump());
+  EXPECT_EQ(patched.status, 422) << patched.body;
+  EXPECT_TRUE(is_problem(patched));
+  EXPECT_EQ(problem_pointer(patched), "/control/model");
+  EXPECT_EQ(server_->get_json("/api/v1/sessions/" + session)["config"], config);
+}
+
+TEST_F(RobotModel, AfterIdentificationRobotIsTheIdentifiedModelAndTracksBetter) {
+  auto r = robot("slow", kTruth);
+  identify("slow", *r);
+  const json identified = server_->get_json("/api/v1/robots/slow/identification");
+  const double lag = 0.5 * (identified["wheels"]["left"]["time_constant"].get<double>() +
+                            identified["wheels"]["right"]["time_constant"].get<double>());
+  const double latency = identified["latency"];
+  std::printf("identified: lag %.4f s (truth mean %.3f), dead time %.1f ms (truth %.0f)\n", lag,
+              0.5 * (kLagLeft + kLagRight), 1e3 * latency, 1e3 * kLatency);
+  // The identification's own goal (10 %, 10 ms): the numbers are the robot's.
+  EXPECT_NEAR(lag, 0.5 * (kLagLeft + kLagRight), 0.1 * 0.5 * (kLagLeft + kLagRight));
+  EXPECT_NEAR(latency, kLatency, 0.010);
+  const auto expect_identified = [&](const json& model, const std::string& where) {
+    ASSERT_TRUE(model.is_object()) << where << " " << model.dump();
+    EXPECT_DOUBLE_EQ(model["motor_lag"].get<double>(), lag) << where;
+    EXPECT_EQ(model["latency"], identified["latency"]) << where;
+  };
+
+  // simulate: the robot plant.robot names; echoed with its numbers.
+  json on_plant = figure_eight(2);
+  on_plant["plant"] = {{"robot", "slow"}};
+  on_plant["control"] = {{"model", "robot"}};
+  const auto simulated = server_->post("/api/v1/simulate?frames=false", on_plant.dump());
+  ASSERT_EQ(simulated.status, 200) << simulated.body.substr(0, 500);
+  expect_identified(json::parse(simulated.body)["config"]["control"]["model"], "simulate");
+  // The scorecard: a variant's "robot" on a scenario's plant robot.
+  const json suite = {
+      {"scenarios", json::array({{{"name", "eight on slow"},
+                                  {"config", {{"duration", 1}, {"plant", {{"robot", "slow"}}}}}}})},
+      {"variants",
+       json::array({{{"name", "robot's"}, {"patch", {{"control", {{"model", "robot"}}}}}}})}};
+  const auto scorecard = server_->post("/api/v1/compare", suite.dump());
+  EXPECT_EQ(scorecard.status, 200) << scorecard.body.substr(0, 500);
+  // An unbound session on the plant robot's identification.
+  const auto created = server_->post("/api/v1/sessions", on_plant.dump());
+  ASSERT_EQ(created.status, 201) << created.body;
+  expect_identified(json::parse(created.body)["config"]["control"]["model"], "session");
+  EXPECT_EQ(
+      server_->del("/api/v1/sessions/" + json::parse(created.body)["id"].get<std::string>()).status,
+      204);
+
+  constexpr double kDuration = 20.0;  // [s]
+  // Bound with no model: the identified one is the default, echoed with its numbers.
+  const auto [aware, bound] = bind("slow", figure_eight(kDuration));
+  ASSERT_EQ(bound.status, 200) << bound.body;
+  expect_identified(server_->get_json("/api/v1/sessions/" + aware)["config"]["control"]["model"],
+                    "bound default");
+  // A PATCH to "robot" on the bound session resolves to the same.
+  const auto patched = http(server_->port(), "PATCH", "/api/v1/sessions/" + aware, kToken,
+                            json{{"control", {{"model", "robot"}}}}.dump());
+  ASSERT_EQ(patched.status, 200) << patched.body;
+  expect_identified(json::parse(patched.body)["config"]["control"]["model"], "PATCH");
+  const json m_aware = run(aware, *r, kDuration);
+  ASSERT_EQ(m_aware["stop_reason"], "duration") << m_aware.dump();
+
+  // The report's kinematic law on the same robot: a model of zeros is kept at the bind.
+  json unaware_config = figure_eight(kDuration);
+  unaware_config["control"] = {{"model", {{"motor_lag", 0}, {"latency", 0}}}};
+  const auto [unaware, unaware_bound] = bind("slow", unaware_config);
+  ASSERT_EQ(unaware_bound.status, 200) << unaware_bound.body;
+  const json kept = server_->get_json("/api/v1/sessions/" + unaware)["config"]["control"]["model"];
+  EXPECT_EQ(kept, (json{{"motor_lag", 0.0}, {"latency", 0.0}}));
+  const json m_unaware = run(unaware, *r, kDuration);
+  ASSERT_EQ(m_unaware["stop_reason"], "duration") << m_unaware.dump();
+
+  const double e_aware = m_aware["mean_error_after_2s"];
+  const double e_unaware = m_unaware["mean_error_after_2s"];
+  std::printf(
+      "figure-eight %.0f s on the slow robot: robot's model %.1f mm (%.0f %% saturated), "
+      "report's law %.1f mm (%.0f %% saturated), %.1fx\n",
+      kDuration, 1e3 * e_aware, 100.0 * m_aware["saturated_fraction"].get<double>(),
+      1e3 * e_unaware, 100.0 * m_unaware["saturated_fraction"].get<double>(), e_unaware / e_aware);
+  // MEASURED
+  EXPECT_LT(e_aware, 0.5 * e_unaware);
+}
+
+}  // namespace
+}  // namespace ddrive::test
