@@ -27,6 +27,7 @@ ModelLaw::ModelLaw(const RunConfig& config, bool integral)
       robot_(config.robot),
       constrained_(config.constraints.enabled),
       motor_(config.constraints.motor),
+      limits_(wheel_limits(config.constraints.motor)),
       dt_(config.dt),
       motor_lag_(config.control.model.value_or(ControlModel{}).motor_lag),
       lead_steps_(config.control.model.value_or(ControlModel{}).latency / config.dt) {}
@@ -62,6 +63,7 @@ UnicycleInput ModelLaw::control(const LawInput& input, LqrSolution& report) noex
   const Pose& q = landing.pose;
 
   // 2. The reference then, and 3. the error.
+  bool on_path = false;
   DesiredState desired;
   DesiredState next;  // a step later, for the lead
   State error;
@@ -75,6 +77,7 @@ UnicycleInput ModelLaw::control(const LawInput& input, LqrSolution& report) noex
     error << 0.0, 0.0, wrap_angle(q.theta - theta_d);
   } else if (input.ahead->nearest(q, desired, next)) {
     // A path: its point nearest where the robot will be (no error along the path).
+    on_path = true;
     desired = oriented_like(desired, input.theta_d);
     next = oriented_like(next, input.theta_d);
     error << q.x - desired.pose.x, q.y - desired.pose.y, wrap_angle(q.theta - desired.pose.theta);
@@ -99,6 +102,13 @@ UnicycleInput ModelLaw::control(const LawInput& input, LqrSolution& report) noex
   // (The unaware LQI restarts them there; on the slow lab robot's sine path the model law
   // restarting them never settled.)
 
+  // On the path there is no error along it, so the along integral has nothing to act on: what
+  // it holds was charged heading for a waypoint (the approach's distance, not a steady error).
+  // Kept, it asks a speed the path does not for the rest of the run (the slow lab robot's sine
+  // path believing 1.3x its lag: +0.19 m/s, about half the steps saturated, where the
+  // conditional anti-windup freezes it), so it restarts at each step on the path.
+  if (on_path) z_(0) = 0.0;
+
   // 4. The gain at the landing reference, and the command.
   const LagLqrSolution gain = solver_.solve_warm(v_d, theta_d);
   const Eigen::Vector2d speed_deviation(landing.velocity.v - v_d,
@@ -109,8 +119,18 @@ UnicycleInput ModelLaw::control(const LawInput& input, LqrSolution& report) noex
   if (integral_) u.noalias() -= gain.k_integral * z_;
   // The lead: u_d + tau du_d/dt, the reference's own derivative over the step ahead.
   const double lead = motor_lag_ / dt_;
-  const double v_ff = v_d + lead * (next.v - desired.v);
-  const double omega_ff = desired.omega + lead * (next.omega - desired.omega);
+  double lead_v = lead * (next.v - desired.v);
+  double lead_omega = lead * (next.omega - desired.omega);
+  if (constrained_) {
+    // No more lead than the wheels can give: a corner's step in omega_d led by tau / dt asks
+    // several times the turn the wheels can make (the zigzag's corners).
+    const double share =
+        lead_share(UnicycleInput{v_d, desired.omega}, UnicycleInput{lead_v, lead_omega});
+    lead_v *= share;
+    lead_omega *= share;
+  }
+  const double v_ff = v_d + lead_v;
+  const double omega_ff = desired.omega + lead_omega;
 
   report.k = gain.k_error;
   report.spectral_radius = gain.spectral_radius;
@@ -123,10 +143,16 @@ UnicycleInput ModelLaw::control(const LawInput& input, LqrSolution& report) noex
     const double ey = input.integrand ? (*input.integrand)(1) : error(1);
     const double c = std::cos(theta_d);
     const double s = std::sin(theta_d);
-    pending_ = dt_ * Eigen::Vector2d(c * ex + s * ey, -s * ex + c * ey);
+    pending_ = dt_ * Eigen::Vector2d(on_path ? 0.0 : c * ex + s * ey, -s * ex + c * ey);
     has_pending_ = true;
   }
-  return UnicycleInput{u(0) + v_ff, u(1) + omega_ff};
+  // The weak motor's turn, cancelled: the estimate's turn per m/s of believed speed at the
+  // command's speed. Through the lagged speeds alone (K_d d) the law cancels only part of it,
+  // and the 5 % weak motor of the slow lab robot's sine path turns it off by 53 mm before
+  // its first waypoint (the unaware law: 48 mm). Its share along the path is left to the
+  // prediction: on a plant without a weak motor, a wrong lag makes one up.
+  const double turn_bias = bias_(1) * v_ff;
+  return UnicycleInput{u(0) + v_ff, u(1) + omega_ff - turn_bias};
 }
 
 void ModelLaw::applied(const AppliedCommand& command) noexcept {
@@ -149,6 +175,25 @@ void ModelLaw::applied(const AppliedCommand& command) noexcept {
   if (integral_->anti_windup != AntiWindup::kNone) {
     z_ = z_.cwiseMax(-integral_->limit).cwiseMin(integral_->limit);
   }
+}
+
+double ModelLaw::lead_share(const UnicycleInput& reference,
+                            const UnicycleInput& lead) const noexcept {
+  const WheelSpeeds w0 = to_wheel_speeds(reference, robot_);
+  const WheelSpeeds dw = to_wheel_speeds(lead, robot_);
+  const double from[2] = {w0.left, w0.right};
+  const double by[2] = {dw.left, dw.right};
+  const double forward[2] = {limits_.left_forward, limits_.right_forward};
+  const double reverse[2] = {limits_.left_reverse, limits_.right_reverse};
+  double share = 1.0;
+  for (int i = 0; i < 2; ++i) {
+    // The reference alone beyond a wheel's limit: no lead on top of it.
+    if (from[i] >= forward[i] || from[i] <= -reverse[i]) return 0.0;
+    const double to = from[i] + by[i];
+    if (to > forward[i]) share = std::min(share, (forward[i] - from[i]) / by[i]);
+    if (to < -reverse[i]) share = std::min(share, (-reverse[i] - from[i]) / by[i]);
+  }
+  return std::clamp(share, 0.0, 1.0);
 }
 
 void ModelLaw::reset_integrals() noexcept {

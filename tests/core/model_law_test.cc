@@ -5,6 +5,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "ddrive/core/angle.h"
@@ -410,11 +411,12 @@ TEST(ModelLaw, EachBeliefWithin30PercentBeatsTheUnawareLaw) {
   }
 }
 
-// The sine path on the slow lab robot (the cross-track follower): no belief diverges (the
-// error stays under 0.3 m), and a run that ends "reached" reached every waypoint. The model
-// does not pay here: each belief stays within 2.5x the unaware law's RMS distance to the path
-// (measured 2.2-2.4x: 63.6-68.0 mm against 28.4 mm), and none reaches all 21 waypoints in
-// the 60 s, where the unaware law does.
+// The sine path on the slow lab robot (the cross-track follower), the wrong-model goal:
+// no belief diverges (the error stays under 0.3 m), each reaches every waypoint, and each is
+// no worse than the unaware law in mean error after 2 s. What makes it: the along integral
+// held at zero on the path (believing 1.3x the lag, the charge it kept from heading for a
+// waypoint saturated half the steps) and the weak motor's turn cancelled in the command.
+// Measured: 7.6-12.0 mm (RMS distance to the path 15.3-18.3 mm) against 24.8 mm (28.4 mm).
 TEST(ModelLaw, NoBeliefLosesTheSinePath) {
   const RunConfig truth = all_options(on_lab_robot(sine_path_scenario(), 0.25, 0.15, 3));
   const RunMetrics unaware = run(truth);
@@ -429,8 +431,13 @@ TEST(ModelLaw, NoBeliefLosesTheSinePath) {
       if (aware.stop_reason == StopReason::kReached) {
         EXPECT_EQ(aware.waypoints_reached, aware.waypoint_count);
       }
+      EXPECT_EQ(aware.waypoints_reached, 21) << lag_share << " " << latency_share;
       ASSERT_TRUE(aware.path_deviation_rms && unaware.path_deviation_rms);
-      EXPECT_LT(*aware.path_deviation_rms, 2.5 * *unaware.path_deviation_rms);
+      std::printf("sine path, lag %.1fx latency %.1fx: %.1f mm (path %.1f mm) against %.1f mm\n",
+                  lag_share, latency_share, 1e3 * aware.mean_error_after_2s,
+                  1e3 * *aware.path_deviation_rms, 1e3 * unaware.mean_error_after_2s);
+      EXPECT_LE(aware.mean_error_after_2s, unaware.mean_error_after_2s)
+          << lag_share << " " << latency_share;
       EXPECT_LT(aware.max_error, 0.3);
     }
   }

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "ddrive/core/config.h"
+#include "ddrive/core/feasibility.h"
 #include "ddrive/core/feedback_law.h"
 #include "ddrive/core/lag_lqr.h"
 #include "ddrive/core/lqr.h"
@@ -24,8 +25,12 @@ namespace ddrive {
 //      (of LawInput::integrand in its place when the follower gives one: a heading follower's
 //      offset from its leg);
 //   4. u = u_ff - K_e e - K_z z - K_d d with K from LagLqrSolver at (V_d, theta_d), and the
-//      feedforward leading the lag, u_ff = u_d + tau du_d/dt (the first-order lag's inverse
-//      on the reference only, whose derivative is known ahead).
+//      feedforward leading the lag, u_ff = u_d + s tau du_d/dt (the first-order lag's inverse
+//      on the reference only, whose derivative is known ahead), s in [0, 1] the largest share
+//      of the lead whose wheel speeds stay within the motor map's limits under constraints
+//      (0 when u_d alone is beyond them; 1 without constraints).
+//   5. the weak motor's turn (speed_bias()(1) per m/s) subtracted from the command's omega.
+// On a path (the nearest point, no error along it) the along integral is held at zero.
 // The integrals and their anti-windup are IntegralAction's (lqi.h). Never throws once built.
 class ModelLaw final : public FeedbackLaw {
  public:
@@ -55,6 +60,8 @@ class ModelLaw final : public FeedbackLaw {
 
  private:
   void reset_integrals() noexcept;
+  // The share s of the lead `lead` [m/s, rad/s] on `reference` within the wheel limits.
+  double lead_share(const UnicycleInput& reference, const UnicycleInput& lead) const noexcept;
 
   LandingPredictor predictor_;
   LagLqrSolver solver_;
@@ -62,9 +69,10 @@ class ModelLaw final : public FeedbackLaw {
   RobotGeometry robot_;
   bool constrained_;
   MotorModel motor_;
-  double dt_;          // [s]
-  double motor_lag_;   // [s]
-  double lead_steps_;  // L / dt
+  WheelLimits limits_;  // of motor_, for the lead
+  double dt_;           // [s]
+  double motor_lag_;    // [s]
+  double lead_steps_;   // L / dt
   // The chassis speeds the robot makes beyond the believed ones per m/s of believed speed
   // (a weak motor): each measured pose against the one the model expected a step before,
   // per the believed speed over that step, low-passed over kBiasTime (while it moves faster
