@@ -116,7 +116,9 @@ RunConfig scenario_config(const Suite& suite, std::size_t i) {
 RunConfig patched_config(const Suite& suite, const RunConfig& base, std::size_t i, std::size_t j) {
   const SuiteVariant& variant = suite.variants[j];
   try {
-    return patch_config(base, variant.patch);
+    // "control": {"model": "robot"} in a variant: the scenario's plant robot.
+    return patch_config(base, variant.patch,
+                        {std::nullopt, plant_robot_of(suite.scenarios[i].config)});
   } catch (const ConfigError& error) {
     // Name the patch's own field when it has the one that failed, else the patch.
     std::string pointer = "/variants/" + std::to_string(j) + "/patch";
