@@ -35,7 +35,8 @@
 //   robot_faults the malformed flood and the wrong key leave the robot's link and its run
 //                alone; the wrong key gets ERR auth.
 
-import { spawn, execFileSync } from 'node:child_process';
+import { spawn, execFile } from 'node:child_process';
+import { promisify } from 'node:util';
 import crypto from 'node:crypto';
 import fs from 'node:fs';
 import net from 'node:net';
@@ -487,7 +488,7 @@ class StreamClient {
       // A pause, a stop or the end: the next frames (after a resume) have a new anchor.
       if (message.state !== 'running') this.end();
       if (this.session && sessionStates.has(this.session)) {
-        sessionStates.set(this.session, { state: message.state, fault: message.fault ?? message.metrics?.fault ?? null });
+        sessionStates.set(this.session, { ...sessionStates.get(this.session), state: message.state, fault: message.fault ?? message.metrics?.fault ?? null });
       }
       else if (!this.stretch) this.stretch = null;
     } else if (message.type === 'deleted') {
@@ -578,7 +579,7 @@ async function driveRobot(robot) {
     sessionStates.set(id, { state: 'created' });
     const started = await call('POST', `/api/v1/sessions/${id}/start`, {});
     if (started.status === 200) {
-      sessionStates.set(id, { state: 'running' });
+      sessionStates.set(id, { state: 'running', lapEnd: mono() + options.lap * 1000 });
       const ended = await waitForEnd(id, epoch, options.lap * 1000 + 10000);
       if (ended) {
         sawEnd(id, mono());
@@ -748,11 +749,20 @@ function logFault(entry) {
   return entry;
 }
 
-// A robot whose session runs and moves it, and which no fault holds; from `start` on.
-function pickRobot(robots, start) {
+// Whether a robot's session runs and moves it, no fault holds it, and its lap has at least
+// `left` [ms] to go: a lap that ends by its duration before the server can see a fault ends
+// "finished", which says nothing about the fault.
+function faultable(r, left) {
+  const s = r.session ? sessionStates.get(r.session) : null;
+  return !r.faulted && r.connected && r.moving() && s?.state === 'running' &&
+    (s.lapEnd === undefined || s.lapEnd - mono() > left);
+}
+
+// A robot that can take a fault held `hold` [ms]; from `start` on.
+function pickRobot(robots, start, hold = 0) {
   for (let i = 0; i < robots.length; ++i) {
     const r = robots[(start + i) % robots.length];
-    if (!r.faulted && r.connected && r.session && r.moving() && sessionStates.get(r.session)?.state === 'running') return r;
+    if (faultable(r, hold + 1500)) return r;
   }
   return null;
 }
@@ -858,7 +868,8 @@ async function wrongKey(robot, spareId) {
 async function softwareStop(robots, hold) {
   const at = mono();
   const entry = logFault({ at_s: rel(at), kind: 'estop', hold_ms: Math.round(hold) });
-  const moving = robots.filter((r) => r.moving() && !r.faulted && r.session);
+  // The software stop acts at once: a lap with a second to go is stopped, not finished.
+  const moving = robots.filter((r) => faultable(r, 1000));
   const watches = moving.map((r) => r.watch('zero', at, 3000));
   const sessions = moving.map((r) => r.session);
   estopEngaged = true;
@@ -867,25 +878,41 @@ async function softwareStop(robots, hold) {
   await sleep(hold);
   await until(() => moving.every((r, i) => r.lastEnd?.id === sessions[i]), 2000);
   const states = moving.map((r, i) => (r.lastEnd?.id === sessions[i] ? r.lastEnd.state : 'still running'));
+  const faults = moving.map((r, i) => (r.lastEnd?.id === sessions[i] ? r.lastEnd.fault : null));
   await call('POST', '/api/v1/estop', { engaged: false });
   estopEngaged = false;
   moving.forEach((r, i) => {
     const stop = stops[i];
     const state = states[i];
-    faultResults.push({ ...entry, robot: r.id, stop, session: { state }, ok: engaged.status === 200 && !!stop && stop.after_ms <= 500 && state === 'stopped' });
+    faultResults.push({ ...entry, robot: r.id, stop, session: { state, fault: faults[i] }, ok: engaged.status === 200 && !!stop && stop.after_ms <= 500 && state === 'stopped' });
   });
 }
 
-function integrityCheck(dataDir) {
+// sqlite3 on the data folder's file, off the event loop (an hour's file takes seconds to
+// check, and a synchronous call held every stream's clock that long).
+const sqlite3 = promisify(execFile);
+async function integrityCheck(dataDir) {
   const files = fs.readdirSync(dataDir).filter((f) => /\.(db|sqlite3?)$/.test(f));
-  return files.map((file) => {
+  return Promise.all(files.map(async (file) => {
     try {
-      const out = execFileSync('sqlite3', ['-readonly', path.join(dataDir, file), 'PRAGMA integrity_check;'], { encoding: 'utf8', timeout: 60000 }).trim();
-      return { file, result: out };
+      const { stdout } = await sqlite3('sqlite3', ['-readonly', path.join(dataDir, file), 'PRAGMA integrity_check;'], { encoding: 'utf8', timeout: 60000 });
+      return { file, result: stdout.trim() };
     } catch (e) {
       return { file, result: `sqlite3 failed: ${String(e.stderr || e.message).trim()}` };
     }
-  });
+  }));
+}
+
+// Runs per session in the file itself, when the REST list cannot hold them all.
+async function runsInFile(dataDir) {
+  const count = new Map();
+  const file = path.join(dataDir, 'ddrive.sqlite3');
+  const { stdout } = await sqlite3('sqlite3', ['-readonly', '-separator', ' ', file, 'SELECT session_id, count(*) FROM runs GROUP BY session_id;'], { encoding: 'utf8', timeout: 60000, maxBuffer: 64 << 20 });
+  for (const line of stdout.split('\n')) {
+    const [id, n] = line.split(' ');
+    if (id) count.set(id, Number(n));
+  }
+  return count;
 }
 
 // Every run seen to end before `before` [ms], counted per session, against GET /api/v1/runs.
@@ -901,6 +928,17 @@ async function missingRuns(before) {
     total += listed.json.runs.length;
     truncated ||= listed.json.runs.length >= 1000;
   }
+  // More runs than one list holds: count them in the file (the server is down or has just
+  // started on it, and a run that ended before the kill is committed there).
+  const source = truncated ? 'sqlite file' : 'GET /api/v1/runs';
+  if (truncated) {
+    try {
+      count.clear();
+      for (const [id, n] of await runsInFile(server.dataDir)) count.set(id, n);
+    } catch (e) {
+      return { error: `sqlite3: ${String(e.stderr || e.message).trim()}` };
+    }
+  }
   let seen = 0;
   const missing = [];
   for (const [id, ends] of finishedSeen) {
@@ -909,7 +947,7 @@ async function missingRuns(before) {
     const have = count.get(id) || 0;
     if (have < n && missing.length < 20) missing.push({ session: id, seen: n, listed: have });
   }
-  return { seen, listed: total, missing, truncated };
+  return { seen, listed: total, counted_in: source, missing, truncated };
 }
 
 async function killServer(robots) {
@@ -924,7 +962,7 @@ async function killServer(robots) {
   moving.forEach((r, i) => {
     faultResults.push({ ...entry, robot: r.id, stop: stops[i], ok: !!stops[i] && stops[i].after_ms <= 500 });
   });
-  const integrity = integrityCheck(server.dataDir);
+  const integrity = await integrityCheck(server.dataDir);
   const robotsSince = mono();
   // Robots dial in again from the server's start on: the watch begins there, the time counts
   // from when it is ready.
@@ -977,7 +1015,7 @@ async function faultScheduler(robots, spareId, endAt) {
     } else if (kind === 'wrong-key') {
       track(wrongKey(start % 2 ? pickRobot(robots, start) : null, spareId));
     } else {
-      const robot = pickRobot(robots, start);
+      const robot = pickRobot(robots, start, hold);
       if (!robot) { logFault({ at_s: rel(mono()), kind, skipped: 'no robot running' }); continue; }
       track(robotFault(kind, robot, hold));
     }
