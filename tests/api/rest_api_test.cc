@@ -410,8 +410,11 @@ TEST_F(RestApi, CompareAnswersTheScorecardAndNamesBadFields) {
   expect_problem(call(Method::kPost, "/api/v1/compare", "[1]"), 422);
   expect_problem(call(Method::kPost, "/api/v1/compare", "{"), 400);
   const json standard = call_json(Method::kGet, "/api/v1/suites/standard");
+  // The route answers the suite the scorecard runs, whole: the scenarios and variants that
+  // scorecard_test.cc checks one by one.
+  EXPECT_EQ(standard, ddrive::api::standard_suite());
   EXPECT_EQ(standard["scenarios"].size(), 25U);
-  EXPECT_EQ(standard["variants"].size(), 17U);
+  EXPECT_GE(standard["variants"].size(), 18U);
 }
 
 TEST_F(RestApi, CompareJobsReportProgressAndTheirResult) {
