@@ -1,5 +1,6 @@
 // The fixture of the tests that drive enrolled emulated robots through a real ddrive-server
-// (robot_server_test's safety cases, robot_identification_test, robot_twin_test): a server
+// (robot_server_test's safety cases, robot_identification_test, robot_twin_test,
+// robot_model_test): a server
 // with `--robot-auth required` on a free robot port, robots enrolled once each and connected,
 // and the arguments that give a robot a hidden truth.
 #pragma once
@@ -9,6 +10,7 @@
 #include <array>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -46,6 +48,18 @@ inline std::vector<std::string> hidden_truth_args(const std::string& latency_ms,
           "0"};
 }
 
+// A figure-eight the robot can follow: x = 0.6 sin(0.3 t), y = 0.3 sin(0.6 t), at most
+// 0.6 * 0.3 * sqrt(2) = 0.25 m/s, below the wheels' 0.39 m/s; the robot starts on the curve,
+// facing along it (atan2(0.18, 0.18) = pi/4).
+inline nlohmann::json figure_eight_config(double duration) {
+  return nlohmann::json{{"mode", "trajectory"},
+                        {"duration", duration},
+                        {"initial_pose", {{"x", 0}, {"y", 0}, {"theta", 0.7853981633974483}}},
+                        {"trajectory",
+                         {{"x", {{"curve", "sin"}, {"amplitude", 0.6}, {"frequency", 0.3}}},
+                          {"y", {{"curve", "sin"}, {"amplitude", 0.3}, {"frequency", 0.6}}}}}};
+}
+
 class EnrolledRobotsTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -68,6 +82,28 @@ class EnrolledRobotsTest : public ::testing::Test {
     const auto greeting = next_command(*child, 2s);
     EXPECT_TRUE(greeting && greeting->zero());
     return child;
+  }
+  // Reads what the robot traced so far (its pipe must not fill while a run goes on).
+  virtual void drain(Child& robot) {
+    // 5 ms: the reader rounds what is left of its timeout down to whole milliseconds.
+    while (robot.line(5ms)) {
+    }
+  }
+  // A 20 s identification of robot `id` through the server, to its end (done).
+  void identify(const std::string& id, Child& robot) {
+    ASSERT_EQ(
+        server_->post("/api/v1/robots/" + id + "/identification", R"({"duration": 20})").status,
+        202);
+    nlohmann::json job;
+    ASSERT_TRUE(eventually(
+        [&] {
+          drain(robot);
+          job = server_->get_json("/api/v1/robots/" + id + "/identification/job");
+          const std::string state = job.value("state", "");
+          return state == "done" || state == "failed";
+        },
+        40s));
+    ASSERT_EQ(job["state"], "done") << job.dump().substr(0, 2000);
   }
   // A new server process on the same data directory and robot port.
   void restart_server() {

@@ -11,7 +11,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
-#include "robot_server_fixture.h"
+#include "enrolled_robots_fixture.h"
 
 namespace ddrive::test {
 namespace {
@@ -23,38 +23,8 @@ namespace {
 constexpr double kLagLeft = 0.25;   // [s]
 constexpr double kLagRight = 0.20;  // [s]
 constexpr double kLatency = 0.15;   // [s]
-const std::vector<std::string> kTruth = {"--latency-ms",
-                                         "150",
-                                         "--left-time-constant",
-                                         "0.25",
-                                         "--right-time-constant",
-                                         "0.20",
-                                         "--left-forward",
-                                         "13:100",
-                                         "--left-reverse",
-                                         "13:100",
-                                         "--right-forward",
-                                         "13:100",
-                                         "--right-reverse",
-                                         "13:100",
-                                         "--noise",
-                                         "0.03",
-                                         "--ticks-per-rev",
-                                         "1440",
-                                         "--battery-sag",
-                                         "0"};
-
-// A figure-eight the robot can follow: x = 0.6 sin(0.3 t), y = 0.3 sin(0.6 t), at most
-// 0.6 * 0.3 * sqrt(2) = 0.25 m/s, below the wheels' 0.39 m/s; the robot starts on the curve,
-// facing along it (atan2(0.18, 0.18) = pi/4).
-json figure_eight(double duration) {
-  return json{{"mode", "trajectory"},
-              {"duration", duration},
-              {"initial_pose", {{"x", 0}, {"y", 0}, {"theta", 0.7853981633974483}}},
-              {"trajectory",
-               {{"x", {{"curve", "sin"}, {"amplitude", 0.6}, {"frequency", 0.3}}},
-                {"y", {{"curve", "sin"}, {"amplitude", 0.3}, {"frequency", 0.6}}}}}};
-}
+const std::vector<std::string> kTruth =
+    hidden_truth_args("150", "0.25", "0.20", {"13:100", "13:100", "13:100", "13:100"});
 
 std::string problem_pointer(const HttpResponse& r) {
   const json body = json::parse(r.body, nullptr, false);
@@ -65,44 +35,8 @@ bool is_problem(const HttpResponse& r) {
   return r.headers.find("application/problem+json") != std::string::npos;
 }
 
-class RobotModel : public ::testing::Test {
+class RobotModel : public EnrolledRobotsTest {
  protected:
-  void SetUp() override {
-    robot_port_ = free_port();
-    server_ = std::make_unique<Server>(dir_.path(), robot_port_);
-    ASSERT_NE(server_->port(), 0);
-  }
-  // An emulated robot, enrolled and connected, its 0 0 greeting read.
-  std::unique_ptr<Child> robot(const std::string& id, std::vector<std::string> extra) {
-    if (!keys_.contains(id)) keys_[id] = write_key_file(dir_.path(), id, server_->enroll(id));
-    extra.insert(extra.end(), {"--key-file", keys_[id]});
-    auto child = std::make_unique<Child>(robot_args(robot_port_, id, std::move(extra)));
-    EXPECT_TRUE(eventually(
-        [&] { return server_->get_json("/api/v1/robots/" + id).value("connected", false); }));
-    const auto greeting = next_command(*child, 2s);
-    EXPECT_TRUE(greeting && greeting->zero());
-    return child;
-  }
-  // Reads what the robot traced so far (its pipe must not fill while a run goes on).
-  static void drain(Child& robot) {
-    while (robot.line(5ms)) {
-    }
-  }
-  void identify(const std::string& id, Child& robot) {
-    ASSERT_EQ(
-        server_->post("/api/v1/robots/" + id + "/identification", R"({"duration": 20})").status,
-        202);
-    json job;
-    ASSERT_TRUE(eventually(
-        [&] {
-          drain(robot);
-          job = server_->get_json("/api/v1/robots/" + id + "/identification/job");
-          const std::string state = job.value("state", "");
-          return state == "done" || state == "failed";
-        },
-        40s));
-    ASSERT_EQ(job["state"], "done") << job.dump().substr(0, 2000);
-  }
   // A session of `config` bound to robot `id`: its id and the bind's answer. The previous
   // session is deleted first: a session holds its robot until then.
   std::pair<std::string, HttpResponse> bind(const std::string& id, const json& config) {
@@ -137,10 +71,6 @@ class RobotModel : public ::testing::Test {
     return server_->get_json("/api/v1/sessions/" + session)["metrics"];
   }
 
-  TempDir dir_;
-  std::uint16_t robot_port_ = 0;
-  std::unique_ptr<Server> server_;
-  std::map<std::string, std::string> keys_;
   std::string last_;
 };
 
@@ -149,7 +79,7 @@ TEST_F(RobotModel, RobotWithoutARobotOrAnIdentificationIsRefusedAtControlModel) 
   const json robot_model = {{"model", "robot"}};
   // Unbound and no plant robot: no robot to take the model from.
   for (const char* route : {"/api/v1/sessions", "/api/v1/simulate"}) {
-    json config = figure_eight(2);
+    json config = figure_eight_config(2);
     config["control"] = robot_model;
     const auto refused = server_->post(route, config.dump());
     EXPECT_EQ(refused.status, 422) << route << " " << refused.body;
@@ -158,7 +88,7 @@ TEST_F(RobotModel, RobotWithoutARobotOrAnIdentificationIsRefusedAtControlModel) 
   }
   // Not a model: another string, a number.
   for (const json& model : {json("lab"), json(3)}) {
-    json config = figure_eight(2);
+    json config = figure_eight_config(2);
     config["control"] = {{"model", model}};
     const auto refused = server_->post("/api/v1/simulate", config.dump());
     EXPECT_EQ(refused.status, 422) << model.dump() << " " << refused.body;
@@ -166,14 +96,14 @@ TEST_F(RobotModel, RobotWithoutARobotOrAnIdentificationIsRefusedAtControlModel) 
   }
   // A scorecard variant asking for it on a scenario without a robot.
   const json suite = {
-      {"scenarios", json::array({{{"name", "eight"}, {"config", figure_eight(2)}}})},
+      {"scenarios", json::array({{{"name", "eight"}, {"config", figure_eight_config(2)}}})},
       {"variants", json::array({{{"name", "robot's"}, {"patch", {{"control", robot_model}}}}})}};
   const auto refused_suite = server_->post("/api/v1/compare", suite.dump());
   EXPECT_EQ(refused_suite.status, 422) << refused_suite.body;
   EXPECT_EQ(problem_pointer(refused_suite), "/variants/0/patch/control/model");
 
   // Bound to a robot without an identification: no default model (the report's law) ...
-  const auto [session, bound] = bind("plain", figure_eight(2));
+  const auto [session, bound] = bind("plain", figure_eight_config(2));
   ASSERT_EQ(bound.status, 200) << bound.body;
   const json config = server_->get_json("/api/v1/sessions/" + session)["config"];
   EXPECT_FALSE(config["control"].contains("model")) << config["control"].dump();
@@ -206,7 +136,7 @@ TEST_F(RobotModel, AfterIdentificationRobotIsTheIdentifiedModelAndTracksBetter) 
 
   // simulate: the robot plant.robot names; its run is the run with the identified numbers
   // (the plant's noise is seeded: the same run twice is the same to the bit).
-  json on_plant = figure_eight(2);
+  json on_plant = figure_eight_config(2);
   on_plant["plant"] = {{"robot", "slow"}};
   on_plant["control"] = {{"model", "robot"}};
   json explicit_numbers = on_plant;
@@ -246,7 +176,7 @@ TEST_F(RobotModel, AfterIdentificationRobotIsTheIdentifiedModelAndTracksBetter) 
 
   constexpr double kDuration = 20.0;  // [s]
   // Bound with no model: the identified one is the default, echoed with its numbers.
-  const auto [aware, bound] = bind("slow", figure_eight(kDuration));
+  const auto [aware, bound] = bind("slow", figure_eight_config(kDuration));
   ASSERT_EQ(bound.status, 200) << bound.body;
   expect_identified(server_->get_json("/api/v1/sessions/" + aware)["config"]["control"]["model"],
                     "bound default");
@@ -259,7 +189,7 @@ TEST_F(RobotModel, AfterIdentificationRobotIsTheIdentifiedModelAndTracksBetter) 
   ASSERT_EQ(m_aware["stop_reason"], "duration") << m_aware.dump();
 
   // The report's kinematic law on the same robot: a model of zeros is kept at the bind.
-  json unaware_config = figure_eight(kDuration);
+  json unaware_config = figure_eight_config(kDuration);
   unaware_config["control"] = {{"model", {{"motor_lag", 0}, {"latency", 0}}}};
   const auto [unaware, unaware_bound] = bind("slow", unaware_config);
   ASSERT_EQ(unaware_bound.status, 200) << unaware_bound.body;

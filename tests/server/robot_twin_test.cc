@@ -24,40 +24,19 @@ const std::vector<std::string> kTruth =
 // The dashboard's default threshold of the "twin diverges" alert (web/js/alerts.js) [m].
 constexpr double kAlertThreshold = 0.03;
 
-// A figure-eight the robot can follow: x = 0.6 sin(0.3 t), y = 0.3 sin(0.6 t), at most
-// 0.6 * 0.3 * sqrt(2) = 0.25 m/s, below the wheels' 0.39 m/s; the robot starts on the curve,
-// facing along it (atan2(0.18, 0.18) = pi/4).
+// The figure-eight with the twin on, its window 2 s.
 json figure_eight(double duration) {
-  return json{{"mode", "trajectory"},
-              {"duration", duration},
-              {"initial_pose", {{"x", 0}, {"y", 0}, {"theta", 0.7853981633974483}}},
-              {"trajectory",
-               {{"x", {{"curve", "sin"}, {"amplitude", 0.6}, {"frequency", 0.3}}},
-                {"y", {{"curve", "sin"}, {"amplitude", 0.3}, {"frequency", 0.6}}}}},
-              {"twin", {{"window", 2}}}};
+  json config = figure_eight_config(duration);
+  config["twin"] = {{"window", 2}};
+  return config;
 }
 
 class RobotTwin : public EnrolledRobotsTest {
  protected:
-  // Reads what the robot traced so far (its pipe must not fill while a run goes on).
-  void drain(Child& robot) {
+  // Keeps what the robot traced, for the checks of the commands it was sent.
+  void drain(Child& robot) override {
     // 5 ms: the reader rounds what is left of its timeout down to whole milliseconds.
     while (const auto line = robot.line(5ms)) traced_.push_back(*line);
-  }
-  void identify(const std::string& id, Child& robot) {
-    ASSERT_EQ(
-        server_->post("/api/v1/robots/" + id + "/identification", R"({"duration": 20})").status,
-        202);
-    json job;
-    ASSERT_TRUE(eventually(
-        [&] {
-          drain(robot);
-          job = server_->get_json("/api/v1/robots/" + id + "/identification/job");
-          const std::string state = job.value("state", "");
-          return state == "done" || state == "failed";
-        },
-        40s));
-    ASSERT_EQ(job["state"], "done") << job.dump().substr(0, 2000);
   }
   // Runs `config` on robot `id` to its end; the session's id. The previous run's session is
   // deleted first: a session holds its robot until then.

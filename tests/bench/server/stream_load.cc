@@ -358,13 +358,14 @@ int main(int argc, char** argv) {
                                    first_start + phase)
         ->run();
   }
-  // The fleet clients watch from the first start to the last frame.
+  // The fleet clients watch from the first start to the last frame, on a thread of their own:
+  // reading a summary of every session does not delay the frames' reads, which would count as
+  // the server's lateness. Their context is declared first so that it outlives them (a client
+  // destroyed after its context touched freed memory at exit, and the report was lost).
+  asio::io_context fleet_context(1);
   std::vector<std::shared_ptr<FleetClient>> fleet;
   const auto fleet_until = first_start + std::chrono::duration_cast<Clock::duration>(
                                              std::chrono::duration<double>(options.duration));
-  // On a thread of their own: reading a summary of every session does not delay the frames'
-  // reads, which would count as the server's lateness.
-  asio::io_context fleet_context(1);
   for (int i = 0; i < options.fleet_clients; ++i) {
     fleet.push_back(std::make_shared<FleetClient>(fleet_context, options, fleet_until));
     fleet.back()->run();
@@ -442,6 +443,7 @@ int main(int argc, char** argv) {
       options.sessions > 0 ? static_cast<double>(rss_peak - rss_base) / options.sessions : 0.0,
       server_cpu, totals.frames > 0 ? server_cpu * 1e6 / static_cast<double>(totals.frames) : 0.0,
       fleet_json);
+  std::fflush(stdout);  // the report reaches a pipe whatever happens after
   const bool ok = totals.finished == options.sessions && missing == 0 && totals.lost == 0;
   return ok ? 0 : 2;
 }
