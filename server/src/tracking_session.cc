@@ -28,6 +28,9 @@ constexpr int kMaxBatch = 64;  // steps per turn at rate "max", so other session
 constexpr std::chrono::milliseconds kTimerGrid{2};
 // How long a session at rate "max" waits for a backlogged recorder before stepping again.
 constexpr std::chrono::milliseconds kRecordBackoff{2};
+// How long a step whose session another thread holds waits before it tries again (after one
+// try behind the handlers already ready on the thread): below the timer grid.
+constexpr std::chrono::microseconds kBusyRetry{500};
 
 void check_steps(const RunConfig& config, long max_steps) {
   const double steps = std::round(config.duration / config.dt);
@@ -445,8 +448,9 @@ void TrackingSession::start_loop_locked() {
         Clock::time_point(((now.time_since_epoch() - offset) / period) * period + offset);
     if (anchor_time_ < now) anchor_time_ += period;
   }
-  asio::post(executor_,
-             [self = shared_from_this(), generation = generation_] { self->run(generation); });
+  asio::post(executor_, [self = shared_from_this(), generation = generation_.load()] {
+    self->run(generation);
+  });
 }
 
 void TrackingSession::step_locked() {
@@ -499,7 +503,12 @@ void TrackingSession::step_locked() {
 }
 
 void TrackingSession::run(std::uint64_t generation) {
-  std::unique_lock lock(mutex_);
+  std::unique_lock lock(mutex_, std::try_to_lock);
+  if (!lock.owns_lock()) {
+    retry_busy(generation);
+    return;
+  }
+  busy_retries_ = 0;
   if (generation != generation_ || state_ != SessionState::kRunning) return;
   if (rate_.is_max()) {
     if (tape_ && tape_->backlogged()) {
@@ -534,6 +543,21 @@ void TrackingSession::run(std::uint64_t generation) {
 }
 
 void TrackingSession::on_timer(std::uint64_t generation) { run(generation); }
+
+void TrackingSession::retry_busy(std::uint64_t generation) {
+  // A run that has since stopped or restarted must not re-arm the timer its successor uses.
+  if (generation != generation_.load(std::memory_order_relaxed)) return;
+  if (busy_retries_++ == 0) {
+    // Most holders (a snapshot for REST or the fleet summary) are done by the time the
+    // handlers already ready on this thread have run.
+    asio::post(executor_, [self = shared_from_this(), generation] { self->run(generation); });
+    return;
+  }
+  timer_.expires_after(kBusyRetry);
+  timer_.async_wait([self = shared_from_this(), generation](const boost::system::error_code& ec) {
+    if (!ec) self->on_timer(generation);
+  });
+}
 
 TrackingSession::Clock::time_point TrackingSession::deadline_locked(long next) const {
   const Clock::duration period = period_locked();

@@ -4,6 +4,7 @@
 // thread-safe and a request sees the session either before or after a step, never inside one.
 #pragma once
 
+#include <atomic>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <chrono>
@@ -115,9 +116,13 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   // The deadline of the step `next` steps after the anchor's.
   Clock::time_point deadline_locked(long next) const;
 
-  // On the session's context (its one thread).
+  // On the session's context (its one thread). A step never waits for the session's lock:
+  // while another thread holds it, waiting would stall every session of the thread, and
+  // the holder may be a thread the scheduler has set aside (the fleet summary's, at nice 10,
+  // preempted inside a snapshot). The step tries again instead (retry_busy).
   void run(std::uint64_t generation);
   void on_timer(std::uint64_t generation);
+  void retry_busy(std::uint64_t generation);
 
   boost::asio::io_context& io_;
   // The context's own executor, no strand: IoPool runs each context on one thread, which
@@ -158,7 +163,10 @@ class TrackingSession : public std::enable_shared_from_this<TrackingSession> {
   std::optional<std::string> fault_;
   api::SessionState state_ = api::SessionState::kCreated;
   api::Rate rate_;
-  std::uint64_t generation_ = 0;  // bumps on every start, pause, stop, reset: old timers quit
+  // Bumps on every start, pause, stop, reset: old timers quit. Changed under mutex_; read
+  // without it only by retry_busy().
+  std::atomic<std::uint64_t> generation_{0};
+  int busy_retries_ = 0;  // the context's thread only: tries in a row that found the lock held
   Clock::time_point anchor_time_;
   long anchor_step_ = 0;
   bool closed_ = false;

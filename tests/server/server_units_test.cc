@@ -11,9 +11,11 @@
 #include <boost/asio/steady_timer.hpp>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <thread>
@@ -397,6 +399,80 @@ TEST_F(Registry, TheFleetSummaryIsMadeOffTheIoThreads) {
   });
   ASSERT_TRUE(eventually([&] { return held && released; }));
   EXPECT_EQ(threads->elsewhere_.load(), 0);
+}
+
+// Holds its session's lock from inside deliver() until released: a thread set aside by the
+// scheduler inside a session's lock (the fleet summary's snapshot runs at nice 10), which a
+// real stream client never is.
+class LockHolder final : public StreamSubscriber {
+ public:
+  void deliver(std::shared_ptr<const std::string> /*message*/, bool /*droppable*/) override {
+    std::unique_lock lock(mutex_);
+    holding_ = true;
+    changed_.notify_all();
+    changed_.wait(lock, [this] { return released_; });
+  }
+  void close(std::uint16_t /*code*/) override {}
+  void wait_until_holding() {
+    std::unique_lock lock(mutex_);
+    changed_.wait(lock, [this] { return holding_; });
+  }
+  void release() {
+    std::lock_guard lock(mutex_);
+    released_ = true;
+    changed_.notify_all();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  bool holding_ = false;
+  bool released_ = false;
+};
+
+TEST_F(Registry, ASessionHeldByAnotherThreadDoesNotStallTheOthersOnItsThread) {
+  // Two sessions step on the fixture's one I/O thread, at 10x (a step every 5 ms). While
+  // another thread holds `held`'s lock, its steps come due: a step that waited for the lock
+  // would hold the I/O thread, and `other` would send no frame until the lock is let go.
+  RunConfig config;
+  config.duration = 600.0;
+  const std::string held = manager_.create(config).id;
+  const std::string other = manager_.create(config).id;
+  auto held_frames = std::make_shared<Recorder>();
+  auto other_frames = std::make_shared<Recorder>();
+  manager_.find(held)->subscribe(held_frames);
+  manager_.find(other)->subscribe(other_frames);
+  manager_.control(held, api::Command::kStart, api::Rate{10});
+  manager_.control(other, api::Command::kStart, api::Rate{10});
+  ASSERT_TRUE(eventually([&] { return manager_.get(held, false).step >= 5; }));
+
+  auto holder = std::make_shared<LockHolder>();
+  std::thread holding([&] { manager_.find(held)->subscribe(holder); });
+  holder->wait_until_holding();
+  const auto frame_count = [](Recorder& recorder) {
+    const auto messages = recorder.messages();
+    return std::count_if(messages.begin(), messages.end(),
+                         [](const json& m) { return m["type"] == "frame"; });
+  };
+  const auto before = frame_count(*other_frames);
+  // 20 more frames of the other session: 20 of the held session's periods, each due with
+  // its lock held.
+  const bool others_stepped = eventually([&] { return frame_count(*other_frames) >= before + 20; });
+  holder->release();
+  holding.join();
+  EXPECT_TRUE(others_stepped);
+
+  // The held session goes on where it stopped: every step once, in order.
+  const long resumed = manager_.get(held, false).step;
+  ASSERT_TRUE(eventually([&] { return manager_.get(held, false).step >= resumed + 5; }));
+  manager_.control(held, api::Command::kPause, {});
+  long expected = 0;
+  for (const json& message : held_frames->messages()) {
+    if (message["type"] == "frame") {
+      EXPECT_EQ(message["frame"]["step"], expected++);
+    }
+  }
+  EXPECT_EQ(expected, manager_.get(held, false).step);
 }
 
 TEST_F(Registry, PatchWhilePausedKeepsTheHistory) {
