@@ -113,7 +113,8 @@ MpcStep MpcSolver::solve(const State& e0, const std::vector<MpcStage>& stages,
     const Eigen::Matrix<double, 3, 2> bt = lin.b * t_;  // B[k] T: the wheels' effect on e
     // Free response F e_0: e[k+1] = A[k] e[k] with z = 0.
     const State previous = k == 0 ? e0 : State(free_.segment<3>(3 * k - 3));
-    const State free = lin.a * previous;
+    State free = lin.a * previous;
+    free.noalias() += lin.b * Eigen::Vector2d(stage.v_lead, stage.omega_lead);
     stack_stage<3>(k, lin.a, bt, free, k == n_stages - 1 ? p : q_);
     set_stage_box(k, stage);
   }
@@ -132,16 +133,19 @@ MpcStep MpcSolver::solve_integral(const IntegralState& x0, const std::vector<Mpc
     augmented_model(stage.v_d, stage.theta_d, dt_, a, b);
     const Eigen::Matrix<double, 5, 2> bt = b * t_;
     const IntegralState previous = k == 0 ? x0 : IntegralState(free_.segment<5>(5 * k - 5));
-    const IntegralState free = a * previous;
+    IntegralState free = a * previous;
+    free.noalias() += b * Eigen::Vector2d(stage.v_lead, stage.omega_lead);
     stack_stage<5>(k, a, bt, free, k == n_stages - 1 ? p : q_integral_);
     set_stage_box(k, stage);
   }
   return solve_condensed(stages[0]);
 }
 
-// The box on z[k] = w[k] - w_d[k]: the wheels' limits less the stage's desired wheel speeds.
+// The box on z[k] = w[k] - w_ref[k]: the wheels' limits less the stage's reference wheel speeds.
 void MpcSolver::set_stage_box(int k, const MpcStage& stage) noexcept {
-  const Eigen::Vector2d w_d = t_inv_ * Eigen::Vector2d(stage.v_d, stage.omega_d);
+  const Eigen::Vector2d w_d =
+      t_inv_ * Eigen::Vector2d(stage.v_d + stage.v_lead,
+                               stage.omega_d + stage.omega_lead + stage.omega_trim);
   w_d_.segment<2>(2 * k) = w_d;
   for (int wheel = 0; wheel < 2; ++wheel) {
     lo_(2 * k + wheel) = lower_[wheel] - w_d(wheel);
@@ -164,6 +168,8 @@ MpcStep MpcSolver::solve_lagged(const LagState& x0, const std::vector<MpcStage>&
     // Free response: x[k+1] = A x[k] + c[k] with z = 0, c[k] the reference's own change of speed.
     const LagState previous = k == 0 ? x0 : LagState(free_.segment<5>(5 * k - 5));
     LagState free = a * previous;
+    free.noalias() +=
+        Eigen::Matrix<double, 5, 2>(lag_b_) * Eigen::Vector2d(stage.v_lead, stage.omega_lead);
     free(3) += stage.v_d - next.v_d;
     free(4) += stage.omega_d - next.omega_d;
     stack_stage<5>(k, a, bt, free, k == n_stages - 1 ? p : q_lag_);
@@ -187,6 +193,8 @@ MpcStep MpcSolver::solve_lagged_integral(const LagIntegralState& x0,
     // x = [e; z; d]: c[k] on d.
     const LagIntegralState previous = k == 0 ? x0 : LagIntegralState(free_.segment<7>(7 * k - 7));
     LagIntegralState free = a * previous;
+    free.noalias() +=
+        Eigen::Matrix<double, 7, 2>(lag_b_) * Eigen::Vector2d(stage.v_lead, stage.omega_lead);
     free(5) += stage.v_d - next.v_d;
     free(6) += stage.omega_d - next.omega_d;
     stack_stage<7>(k, a, bt, free, k == n_stages - 1 ? p : q_lag_integral_);
@@ -227,9 +235,10 @@ MpcStep MpcSolver::solve_condensed(const MpcStage& first) noexcept {
   wheels_ = z_ + w_d_;
   predicted_.noalias() = g_matrix_ * z_;
   predicted_ += free_;
-  // u_0 = u_d[0] + T z_0
+  // u_0 = u_ref[0] + T z_0
   const Eigen::Vector2d du = t_ * z_.head<2>();
-  out.command = UnicycleInput{first.v_d + du(0), first.omega_d + du(1)};
+  out.command = UnicycleInput{first.v_d + first.v_lead + du(0),
+                              first.omega_d + first.omega_lead + first.omega_trim + du(1)};
   out.converged = std::isfinite(out.command.v) && std::isfinite(out.command.omega);
   warm_ = out.converged;
   return out;

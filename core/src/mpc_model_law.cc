@@ -77,6 +77,7 @@ ModelMpcLaw::ModelMpcLaw(const RunConfig& config)
       motor_lag_(model_of(config).motor_lag),
       lead_steps_(model_of(config).latency / config.dt),
       robot_(config.robot),
+      constrained_(config.constraints.enabled),
       lag_a_(Eigen::MatrixXd::Zero(config.integral ? 7 : 5, config.integral ? 7 : 5)),
       lag_b_(Eigen::MatrixXd::Zero(config.integral ? 7 : 5, 2)),
       ahead_(static_cast<std::size_t>(config.control.horizon + 2)),
@@ -124,6 +125,36 @@ UnicycleInput ModelMpcLaw::control(const LawInput& input, LqrSolution& report) n
       if (k == 0) {
         error << q.x - desired.pose.x, q.y - desired.pose.y,
             wrap_angle(q.theta - desired.pose.theta);
+      }
+    }
+    // The input each stage is taken about, as the model law's feedforward: u_d led by
+    // s tau du_d/dt (s within the wheels under constraints), with the weak motor's estimated
+    // turn cancelled. About u_d alone the QP pays R for the lead the lag needs and leads it
+    // partly (horizon 1: the LQR step without its lead), and the plan, whose lag model has no
+    // weak motor, drifts by its turn: the slow lab figure-8 26.0 mm, against 5.7 mm for the
+    // model law. On a path (the follower's nearest point) neither: there the stages are the
+    // follower's speed profile, whose steps at the corners are no reference speed to lead, and
+    // a turn estimated from them is no motor's.
+    DesiredState nearest;
+    DesiredState nearest_next;
+    const bool on_path = input.ahead->nearest(q, nearest, nearest_next);
+    if (!on_path) {
+      const double lead = motor_lag_ / dt_;
+      const double turn_bias = fallback_.speed_bias()(1);
+      for (std::size_t k = 0; k + 1 < stages_.size(); ++k) {
+        MpcStage& stage = stages_[k];
+        const MpcStage& next = stages_[k + 1];
+        double lead_v = lead * (next.v_d - stage.v_d);
+        double lead_omega = lead * (next.omega_d - stage.omega_d);
+        if (constrained_) {
+          const double s = fallback_.lead_share(UnicycleInput{stage.v_d, stage.omega_d},
+                                                UnicycleInput{lead_v, lead_omega});
+          lead_v *= s;
+          lead_omega *= s;
+        }
+        stage.v_lead = lead_v;
+        stage.omega_lead = lead_omega;
+        stage.omega_trim = -turn_bias * (stage.v_d + lead_v);
       }
     }
     MpcStage& now = stages_[0];

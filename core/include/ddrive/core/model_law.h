@@ -62,11 +62,12 @@ class ModelLaw final : public FeedbackLaw {
   const Landing& landing() const { return landing_; }
   const State& landing_error() const { return error_; }
   const Eigen::Vector2d& landing_speed_deviation() const { return speed_deviation_; }
+  // The share s in [0, 1] of the lead `lead` [m/s, rad/s] on `reference` whose wheel speeds
+  // are within the motor map's limits (0 when `reference` alone is beyond them).
+  double lead_share(const UnicycleInput& reference, const UnicycleInput& lead) const noexcept;
 
  private:
   void reset_integrals() noexcept;
-  // The share s of the lead `lead` [m/s, rad/s] on `reference` within the wheel limits.
-  double lead_share(const UnicycleInput& reference, const UnicycleInput& lead) const noexcept;
 
   LandingPredictor predictor_;
   LagLqrSolver solver_;

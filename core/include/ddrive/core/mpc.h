@@ -21,6 +21,13 @@ struct MpcStage {
   double v_d = 0.0;
   double theta_d = 0.0;
   double omega_d = 0.0;
+  // The input the stage's cost is taken about, beyond u_d: u_ref = u_d + [v_lead, omega_lead]
+  // [m/s, rad/s] (a lead of the wheels' lag; 0: about u_d). In the prediction through B[k].
+  double v_lead = 0.0;
+  double omega_lead = 0.0;
+  // [rad/s] on u_ref's omega and not in the prediction: a turn the plant adds that the model
+  // does not have (a weak motor's), cancelled.
+  double omega_trim = 0.0;
 };
 
 // The MPC law's settings from a RunConfig (control.horizon, control.max_iterations, the robot
@@ -36,7 +43,7 @@ struct MpcSettings {
 };
 
 struct MpcStep {
-  UnicycleInput command;      // u_0 = u_d[0] + T z_0, valid when converged
+  UnicycleInput command;      // u_0 = u_ref[0] + T z_0, valid when converged
   bool converged = false;     // the QP converged within max_iterations to a finite answer
   int iterations = 0;         // of the QP
   double kkt_residual = 0.0;  // of the QP
@@ -60,6 +67,9 @@ struct MpcStep {
 // w_d = T^{-1} u_d; the condensed QP has H = G^T Qbar G + blockdiag(T^T R T) (2N x 2N) and
 // g = G^T Qbar F e_0, where e = F e_0 + G z stacks e[1..N] and Qbar = blockdiag(Q, .., Q, P).
 // Each solve starts from the previous answer shifted by one stage (wheel speeds and active set).
+// With a stage's lead l[k] = [v_lead, omega_lead] the input is taken about u_ref = u_d + l:
+// du[k] = u[k] - u_ref[k] in the cost and z[k] = w[k] - T^{-1} u_ref[k], with B[k] l[k] in the
+// free response (and omega_trim on u_ref's omega only, outside the prediction).
 //
 // With the wheels' lag in the model (`motor_lag` given: control.model), the state is lag_model()'s
 // x = [e; d] (lag_lqr.h, N = 5), d = w_lag - u_d the lagged chassis speeds' deviation from the

@@ -23,6 +23,11 @@ namespace ddrive {
 //   3. x_0 = [e; d] with e = q(t + L) - q_d(t + L), d = w - u_d, and the QP of MpcSolver with
 //      the lag (mpc.h): x = [e; d], terminal weight the 5-state DARE's P at the last stage
 //      (lag_model() with Q_5 = blockdiag(Q, 0)).
+//   4. on a reference in time (not a path's nearest point), each stage's input taken about
+//      ModelLaw's feedforward rather than u_d: the lead s tau du_d/dt (MpcStage::v_lead,
+//      omega_lead; s ModelLaw::lead_share()'s under constraints) and the weak motor's turn
+//      cancelled (omega_trim = -speed_bias()(1) (V_d + v_lead)), so that with horizon 1 and no
+//      active bound the command is the model law's but for the lead's remainder the plan sees.
 // With lqr.integral the state is x = [e; z; d] (lag_model() with integrals), all three the
 // fallback's (ModelLaw's landing with its speed bias, its reference there, its integrals with
 // their anti-windup), so that z integrates the e the plan starts from; the stage weight is
@@ -64,6 +69,7 @@ class ModelMpcLaw final : public FeedbackLaw {
   double motor_lag_;   // [s]
   double lead_steps_;  // L / dt
   RobotGeometry robot_;
+  bool constrained_;                 // the lead within the wheels' limits
   Eigen::MatrixXd lag_a_;            // lag_model()'s A_5 at the last stage, sized once
   Eigen::MatrixXd lag_b_;            // and B_5
   std::vector<DesiredState> ahead_;  // the follower's steps ahead, horizon + 2 of them
