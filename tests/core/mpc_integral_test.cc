@@ -198,6 +198,73 @@ TEST(MpcWithIntegrals, WithTheLagUnboundedEqualsTheFiniteHorizonLqi) {
   }
 }
 
+// Each stage's input taken about u_ref = u_d + l (MpcStage::v_lead, omega_lead) with a trim t
+// on its omega outside the prediction: the decision is du = u - u_ref, so the LQ problem is the
+// one above with c[k] + B[k] l[k] for c[k], and the command u_ref[0] + t[0] + du_0 with no
+// active bound, to 1e-9, with the lag and without it (x = [e; d]: 5 states, and x = [e; z; d]:
+// 7), horizons 1 to 40. With l = t = 0 it is the test above.
+TEST(MpcWithIntegrals, ALeadAndATrimAreTheFiniteHorizonLqiAboutThem) {
+  std::mt19937 rng(2005);
+  std::uniform_real_distribution<double> err(-0.2, 0.2), lag_of(0.05, 0.5), lead(-0.1, 0.1);
+  for (int trial = 0; trial < 160; ++trial) {
+    const int horizon = 1 + trial % 40;
+    const bool integral = trial % 2 == 0;
+    const int n = integral ? 7 : 5;
+    const double lag = lag_of(rng);
+    const StateMatrix q = State(log_uniform(rng), log_uniform(rng), log_uniform(rng)).asDiagonal();
+    const InputWeight r = Input(log_uniform(rng), log_uniform(rng)).asDiagonal();
+    const std::array<double, 2> q_z{log_uniform(rng), log_uniform(rng)};
+    std::vector<MpcStage> stages = random_stages(rng, horizon + 1);
+    for (MpcStage& stage : stages) {
+      stage.v_lead = lead(rng);
+      stage.omega_lead = 5.0 * lead(rng);
+      stage.omega_trim = lead(rng);
+    }
+    Eigen::MatrixXd a_last, b_last;
+    const MpcStage& last = stages[static_cast<std::size_t>(horizon - 1)];
+    lag_model(last.v_d, last.theta_d, kDt, lag, integral, a_last, b_last);
+    Eigen::VectorXd x0(n);
+    for (int i = 0; i < n; ++i) x0(i) = err(rng);
+    SCOPED_TRACE("trial " + std::to_string(trial) + ", horizon " + std::to_string(horizon) +
+                 (integral ? ", x = [e; z; d]" : ", x = [e; d]"));
+    MpcStep step;
+    Eigen::MatrixXd p;
+    Eigen::MatrixXd q_n = Eigen::MatrixXd::Zero(n, n);
+    q_n.topLeftCorner<3, 3>() = q;
+    if (integral) {
+      const LagIntegralMatrix p7 = lag_integral_terminal_weight(a_last, b_last, q, r, q_z);
+      MpcSolver mpc(q, r, kDt, RobotGeometry{}, lab_limits(), false, horizon, 30, lag, q_z);
+      step = mpc.solve_lagged_integral(LagIntegralState(x0), stages, p7);
+      p = p7;
+      q_n(3, 3) = q_z[0];
+      q_n(4, 4) = q_z[1];
+    } else {
+      const MpcSolver::LagMatrix p5 = lag_terminal_weight(a_last, b_last, q, r);
+      MpcSolver mpc(q, r, kDt, RobotGeometry{}, lab_limits(), false, horizon, 30, lag);
+      step = mpc.solve_lagged(MpcSolver::LagState(x0), stages, p5);
+      p = p5;
+    }
+    ASSERT_TRUE(p.allFinite());
+    ASSERT_TRUE(step.converged);
+    EXPECT_EQ(step.active_count, 0);
+    std::vector<StageModel> models;
+    for (int k = 0; k < horizon; ++k) {
+      const MpcStage& now = stages[static_cast<std::size_t>(k)];
+      const MpcStage& next = stages[static_cast<std::size_t>(k + 1)];
+      StageModel m;
+      lag_model(now.v_d, now.theta_d, kDt, lag, integral, m.a, m.b);
+      m.c = m.b * Input(now.v_lead, now.omega_lead);  // the lead, through B
+      m.c(n - 2) += now.v_d - next.v_d;
+      m.c(n - 1) += now.omega_d - next.omega_d;
+      models.push_back(m);
+    }
+    const Input du = finite_horizon_du(models, q_n, r, p, x0);
+    EXPECT_NEAR(step.command.v, stages[0].v_d + stages[0].v_lead + du(0), 1e-9);
+    EXPECT_NEAR(step.command.omega,
+                stages[0].omega_d + stages[0].omega_lead + stages[0].omega_trim + du(1), 1e-9);
+  }
+}
+
 // The 7-state terminal weight solves the DARE, and horizon 1 with it is one step of the lag-
 // aware LQI (LagLqrSolver with integrals: K_error e + K_integral z + K_speed d) where the
 // reference's speed does not change (c = 0).
@@ -470,6 +537,55 @@ TEST(MpcWithIntegrals, FollowsTheCrosstrackPathOnTheLabRobot) {
   EXPECT_LT(*with.path_deviation_rms, *without.path_deviation_rms);
   RecordProperty("with_mm", std::to_string(1e3 * *with.path_deviation_rms));
   RecordProperty("without_mm", std::to_string(1e3 * *without.path_deviation_rms));
+}
+
+}  // namespace
+}  // namespace ddrive
+
+namespace ddrive {
+namespace {
+
+// The slow lab robot of the standard suite (lag 0.25 s, latency 0.15 s, 1440-tick encoders
+// and odometry, 5 % weak right motor) with "all + model"'s options (time scaling auto, align,
+// turn first, LQI with q_z = [2, 2], the model believed exactly), the law lqr against mpc.
+// About u_d the MPC left the lag's lead to the QP, which pays R for it, and its plan drifted
+// by the weak motor's turn; taken about the model law's feedforward it tracks as that law
+// does (the standard suite, every seed alike: the figure-8 5.70 mm for the model law and
+// 6.90 mm for MPC, which was 26.02 mm; forward-backward 5.25 against 4.07 mm, which was
+// 10.9 mm). So MPC is within 1.5x the model law's error on the figure-8 (8.55 mm; it was 4.6x)
+// and within 0.5 mm of it or below on forward-backward, and it never saturates a wheel.
+TEST(MpcWithIntegrals, WithTheModelTracksAsTheModelLawOnTheSlowLabRobot) {
+  auto run = [](RunConfig config, ControlLaw law) {
+    config.constraints.enabled = true;
+    config.constraints.allocation = Allocation::kTurnFirst;
+    config.trajectory.time_scaling.mode = TimeScalingMode::kAuto;
+    config.trajectory.align = AlignConfig{};
+    PlantConfig plant = lab_robot_plant();
+    plant.motor_lag = {0.25, 0.25};
+    plant.latency = 0.15;
+    config.plant = plant;
+    config.integral = IntegralConfig{{2.0, 2.0}};
+    config.control.model = ControlModel{0.25, 0.15};
+    config.control.law = law;
+    validate(config);
+    Simulation simulation(config);
+    const std::vector<Frame> frames = run_to_end(simulation);
+    if (law == ControlLaw::kMpc) {
+      for (const Frame& frame : frames) EXPECT_FALSE(frame.saturated);
+    }
+    return simulation.controller().metrics().mean_error_after_2s;
+  };
+  const double figure_eight_lqr = run(figure_eight_scenario(), ControlLaw::kLqr);
+  const double figure_eight_mpc = run(figure_eight_scenario(), ControlLaw::kMpc);
+  RecordProperty("figure_eight_model_law_mm", std::to_string(1e3 * figure_eight_lqr));
+  RecordProperty("figure_eight_mpc_mm", std::to_string(1e3 * figure_eight_mpc));
+  EXPECT_LT(figure_eight_mpc, 1.5 * figure_eight_lqr);
+
+  const double back_and_forth_lqr = run(forward_backward_scenario(true), ControlLaw::kLqr);
+  const double back_and_forth_mpc = run(forward_backward_scenario(true), ControlLaw::kMpc);
+  RecordProperty("forward_backward_model_law_mm", std::to_string(1e3 * back_and_forth_lqr));
+  RecordProperty("forward_backward_mpc_mm", std::to_string(1e3 * back_and_forth_mpc));
+  EXPECT_LT(back_and_forth_mpc, back_and_forth_lqr + 0.5e-3);
 }
 
 }  // namespace
