@@ -133,8 +133,8 @@ UnicycleInput ModelMpcLaw::control(const LawInput& input, LqrSolution& report) n
     // partly (horizon 1: the LQR step without its lead), and the plan, whose lag model has no
     // weak motor, drifts by its turn: the slow lab figure-8 26.0 mm, against 5.7 mm for the
     // model law. On a path (the follower's nearest point) neither: there the stages are the
-    // follower's speed profile, whose steps at the corners are no reference speed to lead, and
-    // a turn estimated from them is no motor's.
+    // follower's speed profile, and on the standard suite cancelling the turn there lost the
+    // ideal fast circle (104 -> 324 mm, 2 of 9 waypoints) and the zigzag (42 -> 244 mm).
     DesiredState nearest;
     DesiredState nearest_next;
     const bool on_path = input.ahead->nearest(q, nearest, nearest_next);

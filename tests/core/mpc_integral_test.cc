@@ -4,8 +4,10 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 
 #include "ddrive/core/angle.h"
@@ -586,6 +588,56 @@ TEST(MpcWithIntegrals, WithTheModelTracksAsTheModelLawOnTheSlowLabRobot) {
   RecordProperty("forward_backward_model_law_mm", std::to_string(1e3 * back_and_forth_lqr));
   RecordProperty("forward_backward_mpc_mm", std::to_string(1e3 * back_and_forth_mpc));
   EXPECT_LT(back_and_forth_mpc, back_and_forth_lqr + 0.5e-3);
+}
+
+}  // namespace
+}  // namespace ddrive
+
+namespace ddrive {
+namespace {
+
+// Horizon 1 with the model and integral action is the model law's step: at a constant V_d and
+// omega_d (a circle of our own, 1 m at 0.2 m/s) there is no lead and c = 0, so the one-stage
+// QP without bounds answers u_d - K [e; z; d] with K of the 7-state DARE (LagLqrSolver's, the
+// test above) and the weak motor's estimated turn cancelled as the model law cancels it; the
+// slow lab robot with its 5 % weak motor, constraints off. The two runs' commands agree step
+// for step to 1e-9 (7e-15 measured: the closed loop does not grow the difference); without
+// the turn cancelled in the MPC's input they part by up to 0.024 rad/s.
+TEST(MpcWithIntegrals, WithTheModelHorizonOneIsTheModelLawsStep) {
+  auto run = [](ControlLaw law) {
+    RunConfig config;
+    config.duration = 20.0;
+    config.initial_pose = {1.0, 0.0, kPi / 2.0};
+    config.trajectory.x = {Curve::kCos, 1.0, 0.2};
+    config.trajectory.y = {Curve::kSin, 1.0, 0.2};
+    config.constraints.enabled = false;
+    PlantConfig plant = lab_robot_plant();
+    plant.motor_lag = {0.25, 0.25};
+    plant.latency = 0.15;
+    config.plant = plant;
+    config.integral = IntegralConfig{{2.0, 2.0}};
+    config.control.model = ControlModel{0.25, 0.15};
+    config.control.law = law;
+    config.control.horizon = 1;
+    validate(config);
+    Simulation simulation(config);
+    return run_to_end(simulation);
+  };
+  const std::vector<Frame> model_law = run(ControlLaw::kLqr);
+  const std::vector<Frame> mpc = run(ControlLaw::kMpc);
+  ASSERT_EQ(model_law.size(), mpc.size());
+  ASSERT_GT(mpc.size(), 300u);
+  double largest = 0.0;
+  for (std::size_t i = 0; i < mpc.size(); ++i) {
+    ASSERT_TRUE(mpc[i].mpc.has_value());
+    EXPECT_FALSE(mpc[i].mpc->fallback);
+    largest = std::max({largest, std::abs(mpc[i].v - model_law[i].v),
+                        std::abs(mpc[i].omega - model_law[i].omega)});
+  }
+  std::ostringstream largest_text;
+  largest_text << largest;
+  RecordProperty("largest_difference", largest_text.str());
+  EXPECT_LT(largest, 1e-9);
 }
 
 }  // namespace
