@@ -5,12 +5,15 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <thread>
 
+#include "ddrive/robot/challenge.h"
 #include "enrolled_robots_fixture.h"
 #include "server_harness.h"
 
@@ -171,8 +174,75 @@ TEST(RobotServer, CalibratesSurvivesKill9AndTracksTheSinePathOnTheRobot) {
             config);
 }
 
+// The ENC lines of a robot written by hand: "ENC <t_ms> 0 0" every 20 ms (50 Hz) on a clock
+// of its own from 0, from another thread, until paused.
+class EncFeeder {
+ public:
+  explicit EncFeeder(RawRobot& robot)
+      : robot_(robot), start_(std::chrono::steady_clock::now()), thread_([this] { run(); }) {}
+  ~EncFeeder() {
+    done_ = true;
+    thread_.join();
+  }
+  EncFeeder(const EncFeeder&) = delete;
+  EncFeeder& operator=(const EncFeeder&) = delete;
+
+  // Stops sending; the t_ms of the last line sent.
+  long pause() {
+    paused_ = true;
+    std::this_thread::sleep_for(30ms);  // a line being sent has gone
+    return last_.load();
+  }
+  void resume() { paused_ = false; }
+
+ private:
+  void run() {
+    while (!done_) {
+      if (!paused_) {
+        const long t = static_cast<long>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                             std::chrono::steady_clock::now() - start_)
+                                             .count());
+        robot_.send("ENC " + std::to_string(t) + " 0 0\n");
+        last_ = t;
+      }
+      std::this_thread::sleep_for(20ms);
+    }
+  }
+
+  RawRobot& robot_;
+  const std::chrono::steady_clock::time_point start_;
+  std::atomic<bool> done_{false};
+  std::atomic<bool> paused_{false};
+  std::atomic<long> last_{0};
+  std::thread thread_;
+};
+
 class RobotSafety : public EnrolledRobotsTest {
  protected:
+  // A robot written by hand: enrolled, its challenge answered with its key, its greeting read.
+  std::unique_ptr<RawRobot> raw_robot(const std::string& id) {
+    const auto key = robot::decode_hex(server_->enroll(id));
+    EXPECT_TRUE(key.has_value());
+    auto raw = std::make_unique<RawRobot>(robot_port_);
+    const std::string nonce = raw->challenge();
+    EXPECT_EQ(nonce.size(), 32u);
+    raw->send("HELLO " + id + " 1000 AUTH " +
+              robot::challenge_answer(key.value_or(robot::Bytes(32)), nonce, id) + "\n");
+    EXPECT_EQ(raw->line(2s).value_or(""), "CMD 0 0 0");
+    return raw;
+  }
+  // The commands a hand-written robot has been sent and not read yet: {count, a 0 0 among them}.
+  static std::pair<int, bool> drain_commands(RawRobot& raw) {
+    int count = 0;
+    bool zero = false;
+    while (const auto line = raw.line(20ms)) {
+      const auto f = fields(*line);
+      if (f.size() != 4 || f[0] != "CMD") continue;
+      ++count;
+      zero = zero || (f[2] == "0" && f[3] == "0");
+    }
+    return {count, zero};
+  }
   // A running session on `id`, once the robot has moved.
   std::string running(const std::string& id, Child& robot) {
     const std::string session = server_->sine_session(id);
@@ -343,6 +413,76 @@ TEST_F(RobotSafety, AnEncoderFaultStopsTheRobotWithinHalfASecond) {
               "encoder silent", after_mute);
   EXPECT_LT(after_mute, 500.0 - kStep);
   EXPECT_EQ(wait_session_end(*server_, a, 2s)["state"], "faulted");
+}
+
+// The encoder timeout counts from when the robot sent its last line (its t_ms, through the
+// least delay the link has shown), not from when the server read it: a line that waited
+// 280 ms (in a queue, a socket, for a thread) is 280 ms old when it is read. Counted in control
+// steps: the 0 0 comes with the step 0.35 s after the line was sent, 70 ms after it arrived,
+// one or two steps; counted from its reading it would come 0.35 s after, six or seven steps.
+TEST_F(RobotSafety, AnEncoderLineReadLateIsAsOldAsItsStamp) {
+  auto raw = raw_robot("late-1");
+  EncFeeder enc(*raw);
+  const std::string a = server_->sine_session("late-1");
+  drain_commands(*raw);  // the binding's 0 0
+  ASSERT_EQ(server_->post("/api/v1/sessions/" + a + "/start").status, 200);
+  std::this_thread::sleep_for(1s);  // a second of steps: the link's least delay is known
+  ASSERT_FALSE(drain_commands(*raw).second) << "faulted while the robot was sending";
+  const long last = enc.pause();
+  // The robot's next line, stamped 20 ms after its last, reaches the server 280 ms after that.
+  std::this_thread::sleep_for(250ms);
+  const auto [before, zero_before] = drain_commands(*raw);
+  if (zero_before) GTEST_SKIP() << "the run faulted before the late line: too slow a machine";
+  ASSERT_GT(before, 0);
+  raw->send("ENC " + std::to_string(last + 20) + " 0 0\n");
+  int after = 0;  // commands after the late line, before its 0 0
+  std::optional<std::string> zero;
+  const auto end = std::chrono::steady_clock::now() + 3s;
+  while (!zero && std::chrono::steady_clock::now() < end) {
+    const auto line = raw->line(1s);
+    if (!line) continue;
+    const auto f = fields(*line);
+    if (f.size() != 4 || f[0] != "CMD") continue;
+    if (f[2] == "0" && f[3] == "0") {
+      zero = line;
+    } else {
+      ++after;
+    }
+  }
+  ASSERT_TRUE(zero.has_value());
+  std::printf("safety: %-34s 0 0 after %d more commands\n", "encoder line read late", after);
+  EXPECT_LE(after, 4);
+  const json session = wait_session_end(*server_, a, 2s);
+  EXPECT_EQ(session["state"], "faulted");
+  EXPECT_EQ(session.value("fault", "").rfind("no encoder data from the robot", 0), 0u)
+      << session.dump();
+}
+
+// A server that was not running (stopped, or starved on a loaded machine, its robots with it)
+// does not blame its robots for the silence it was not there to hear: stopped for 0.6 s, over
+// the 0.35 s encoder timeout, while the robot sent nothing either, it finds the robot's lines
+// coming again once it runs, and the run goes on.
+TEST_F(RobotSafety, AServerThatDidNotRunDoesNotFaultTheRobotForItsSilence) {
+  auto raw = raw_robot("stall-1");
+  EncFeeder enc(*raw);
+  const std::string a = server_->sine_session("stall-1");
+  drain_commands(*raw);  // the binding's 0 0
+  ASSERT_EQ(server_->post("/api/v1/sessions/" + a + "/start").status, 200);
+  std::this_thread::sleep_for(500ms);
+  ASSERT_FALSE(drain_commands(*raw).second);
+  enc.pause();
+  server_->process().kill(SIGSTOP);
+  std::this_thread::sleep_for(600ms);
+  server_->process().kill(SIGCONT);
+  // The robot runs again a little after the server: its first step after the stop comes first.
+  std::this_thread::sleep_for(20ms);
+  enc.resume();
+  std::this_thread::sleep_for(1s);
+  const auto [count, zero] = drain_commands(*raw);
+  EXPECT_GT(count, 10);  // the missed steps and a second's more
+  EXPECT_FALSE(zero) << "the robot was stopped";
+  const json session = server_->get_json("/api/v1/sessions/" + a);
+  EXPECT_EQ(session["state"], "running") << session.dump();
 }
 
 TEST_F(RobotSafety, SigtermSendsZeroBeforeTheServerExits) {

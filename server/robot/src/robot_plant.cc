@@ -7,6 +7,10 @@
 
 namespace ddrive::robot {
 
+namespace {
+double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+}  // namespace
+
 RobotPlant::RobotPlant(std::shared_ptr<Robot> robot, std::string driver)
     : robot_(std::move(robot)), driver_(std::move(driver)) {
   if (const auto calibration = robot_->calibration()) motor_ = calibration->result.motor_model();
@@ -41,6 +45,7 @@ void RobotPlant::reset(const RunConfig& config) {
   // line (the fault is seen at the next step), long enough for seven missed lines at the
   // protocol's slowest 20 Hz.
   stale_after_ = std::max(kEncoderStaleAfter, 5.0 * config.dt);
+  dt_ = config.dt;
   running_ = false;
   fault_.reset();
 }
@@ -51,11 +56,15 @@ WheelSpeeds RobotPlant::wheel_speeds() const { return robot_->reading().speeds; 
 
 void RobotPlant::apply(const Frame& frame, const RunConfig&) {
   if (fault_) return;
+  const Clock::time_point now = Clock::now();
   if (!running_) {
     // From the first step of a run (or of a resume) on, a reconnection is a dropped link.
     epoch_ = robot_->reading().epoch;
     running_ = true;
+    last_step_ = now;
   }
+  if (stalled(now)) observing_since_ = now;
+  last_step_ = now;
   // The controller never emits a non-finite command; this is the last gate before the wire.
   if (!std::isfinite(frame.omega_left) || !std::isfinite(frame.omega_right) ||
       !std::isfinite(frame.v) || !std::isfinite(frame.omega)) {
@@ -78,6 +87,10 @@ std::optional<MotorModel> RobotPlant::identified_motor() const {
   }
 }
 
+bool RobotPlant::stalled(Clock::time_point now) const {
+  return seconds(now - last_step_) > kStallSteps * dt_;
+}
+
 void RobotPlant::halt() {
   running_ = false;
   robot_->stop();
@@ -90,7 +103,13 @@ std::optional<std::string> RobotPlant::fault() const {
   if (running_ && reading.epoch != epoch_) return "the robot link dropped";
   if (running_) {
     if (!reading.last_sample) return "no encoder data from the robot";
-    const double age = std::chrono::duration<double>(Clock::now() - *reading.last_sample).count();
+    const Clock::time_point now = Clock::now();
+    // Late, or just after being late: the lines that would say the robot is alive may be
+    // waiting to be read (or to be sent, by a robot starved as this server was).
+    if (stalled(now) || seconds(now - observing_since_) < kStallGraceSteps * dt_) {
+      return std::nullopt;
+    }
+    const double age = seconds(now - *reading.last_sample);
     if (age > stale_after_)
       return "no encoder data from the robot for " + std::to_string(age) + " s";
   }

@@ -42,8 +42,11 @@ struct RobotReading {
   bool connected = false;
   std::uint64_t epoch = 0;  // connections so far; a change means the link dropped meanwhile
   Pose pose;
-  WheelSpeeds speeds;                            // [rad/s], measured
-  std::optional<Clock::time_point> last_sample;  // when the last ENC or POSE arrived
+  WheelSpeeds speeds;  // [rad/s], measured
+  // When the last ENC or POSE left the robot, on this clock: its t_ms through the least
+  // delay seen on this link (a line read late, behind others in the socket, is as old as it
+  // says, not as fresh as its reading).
+  std::optional<Clock::time_point> last_sample;
   RobotGeometry geometry;
   double radians_per_tick = 0.0;
   std::optional<api::EncMessage> last_enc;
@@ -140,6 +143,13 @@ class Robot {
   std::uint64_t epoch_ = 0;
   std::uint32_t next_seq_ = 0;
   std::optional<Clock::time_point> last_sample_;
+  // The robot's clock against this one: arrival minus t_ms, the least seen on this link, let
+  // rise by kClockDrift of the time since (a robot clock slower than ours), [ns].
+  std::optional<Clock::duration> clock_offset_;
+  Clock::time_point clock_offset_at_{};
+  static constexpr Clock::rep kClockDrift = 1000;  // 1 / (allowed drift): 1,000 ppm
+  // When a line stamped `t_ms` [ms, the robot's clock] that arrived at `now` was sent.
+  Clock::time_point sent_time(std::int64_t t_ms, Clock::time_point now);
   std::int64_t first_seen_ms_ = 0;
   std::int64_t last_seen_ms_ = 0;
   std::optional<std::string> driver_;

@@ -42,6 +42,9 @@ class RobotPlant final : public server::Plant {
   std::optional<MotorModel> identified_motor() const override;
 
  private:
+  // Whether the step at `now` comes over kStallSteps periods after the last one.
+  bool stalled(Clock::time_point now) const;
+
   std::shared_ptr<Robot> robot_;
   std::string driver_;
   MotorModel motor_;
@@ -49,6 +52,15 @@ class RobotPlant final : public server::Plant {
   static constexpr double kEncoderStaleAfter = 0.35;  // [s], at dt = 0.05
   double stale_after_ = kEncoderStaleAfter;  // [s] without encoder data while running is a fault
   bool running_ = false;                     // between the first apply() and halt()
+  // Silence is the robot's fault only while this server was there to hear it: after a step
+  // that came over kStallSteps periods late (the process or the machine was not running it,
+  // nor the links' reads, nor perhaps the robot), the encoders get kStallGraceSteps periods
+  // of steps on time to be heard again before their age counts.
+  static constexpr double kStallSteps = 2.0;
+  static constexpr double kStallGraceSteps = 3.0;
+  double dt_ = 0.05;                     // [s], the run's period
+  Clock::time_point last_step_{};        // the last apply()
+  Clock::time_point observing_since_{};  // the first step after the last stall
   std::optional<std::string> fault_;
 };
 
