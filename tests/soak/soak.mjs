@@ -158,6 +158,7 @@ const admissions = [];        // readmission entries
 const persistence = [];       // one per server kill
 const bindingViolations = [];
 const robotFaultChecks = [];  // malformed and wrong key
+const unprovoked = [];        // robot runs that ended faulted with no fault injected on them
 const rest = { requests: 0, by_status: {}, undocumented: [], errors_outside_restart: [] };
 let stopping = false;         // the load winds down
 let estopEngaged = false;
@@ -361,6 +362,8 @@ class RobotProcess {
       ++this.disconnects;
     } else if (event === 'malformed') {
       this.malformedSent = Number(f[3]);
+    } else if (event === 'muted') {
+      this.mutedAt = at;  // when the encoders went silent, on the robot's own thread
     }
   }
 
@@ -585,6 +588,11 @@ async function driveRobot(robot) {
         sawEnd(id, mono());
         const got = await call('GET', `/api/v1/sessions/${id}`);
         robot.lastEnd = { id, state: got.json?.state ?? ended.state, fault: got.json?.fault ?? ended.fault ?? null, at: mono() };
+        // A run faulted while nothing was done to its robot, the fleet or the server.
+        if (robot.lastEnd.state === 'faulted' && !robot.faulted && !estopEngaged && server.ready &&
+            !inRestartWindow(mono()) && unprovoked.length < 50) {
+          unprovoked.push({ at_s: rel(mono()), robot: robot.id, session: id, fault: robot.lastEnd.fault });
+        }
       }
     }
     await sleep(300);  // the stream's last messages
@@ -786,6 +794,7 @@ async function robotFault(kind, robot, hold) {
       // A stopped process runs no watchdog: only the server's 0 0 counts (stamped with its
       // arrival in the socket, read once the process continues).
       const before = robot.lastCmd;
+      robot.mutedAt = undefined;
       const zero = kind === 'stop' && before
         ? robot.watch('zero-cmd', at, hold + 3000, at, before.seq)
         : robot.watch('zero', at, hold + 3000);
@@ -800,6 +809,13 @@ async function robotFault(kind, robot, hold) {
         // command between them (the server sends one a step, the 0 0 in its step's place).
         stopped.after_ms = before.at + (stopped.seq - before.seq) * 50 - at;
         stopped.how = 'cmd 0 0 (its time from its seq)';
+      }
+      if (kind === 'mute' && stopped && robot.mutedAt !== undefined) {
+        // The fault is the encoders' silence: it begins when the robot reads `mute` on its
+        // stdin, which a loaded machine delays. Both figures are kept.
+        entry.muted_after_ms = +(robot.mutedAt - at).toFixed(1);
+        stopped.after_request_ms = stopped.after_ms;
+        stopped.after_ms = +(stopped.after_ms - Math.max(0, entry.muted_after_ms)).toFixed(1);
       }
       const ended = await end;
       faultResults.push({ ...entry, stop: stopped, ok: !!stopped && stopped.after_ms <= 500 && ended.ok, session: ended });
@@ -829,7 +845,7 @@ async function robotFault(kind, robot, hold) {
       const counted = (after.json?.link?.malformed ?? 0) - (before.json?.link?.malformed ?? 0);
       const state = robot.lastEnd?.id === session ? robot.lastEnd.state : sessionStates.get(session)?.state;
       robotFaultChecks.push({ ...entry, counted, link_kept: robot.disconnects === disconnects,
-        session_state: state ?? 'ended', ok: robot.disconnects === disconnects && counted > 0 && state !== 'faulted' });
+        session_state: state ?? 'ended', fault: robot.lastEnd?.id === session ? robot.lastEnd.fault : null, ok: robot.disconnects === disconnects && counted > 0 && state !== 'faulted' });
     }
   } finally {
     robot.faulted = false;
@@ -1119,8 +1135,8 @@ async function main() {
     harness_event_loop_delay_ms: { p99: +(eventLoop.percentile(99) / 1e6).toFixed(1), max: +(eventLoop.max / 1e6).toFixed(1) } };
 
   const stopTimes = faultResults.filter((f) => f.stop).map((f) => f.stop.after_ms);
-  c.fault_stop = { ok: faultResults.length > 0 && faultResults.every((f) => f.ok), faults: faultResults.length,
-    failed: faultResults.filter((f) => !f.ok), max_stop_ms: stopTimes.length ? +Math.max(...stopTimes).toFixed(1) : null,
+  c.fault_stop = { ok: faultResults.length > 0 && faultResults.every((f) => f.ok) && unprovoked.length === 0, faults: faultResults.length,
+    failed: faultResults.filter((f) => !f.ok), unprovoked, max_stop_ms: stopTimes.length ? +Math.max(...stopTimes).toFixed(1) : null,
     by_kind: Object.fromEntries(['stop', 'kill', 'mute', 'estop', 'server-kill'].map((k) => {
       const of = faultResults.filter((f) => f.kind === k);
       const t = of.filter((f) => f.stop).map((f) => f.stop.after_ms);
