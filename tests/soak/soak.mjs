@@ -983,16 +983,19 @@ async function killServer(robots) {
   // Robots dial in again from the server's start on: the watch begins there, the time counts
   // from when it is ready.
   let readyAt = Infinity;
-  const watches2 = robots.filter((r) => !r.faulted).map((r) => ({ robot: r.id, got: r.watch('admit', robotsSince, 8000) }));
+  // The watch lasts until 8 s after the server is ready, however long it took to start (on an
+  // hour's file it can take seconds): a fixed 8 s from before the start left a robot admitted
+  // 2 s after readiness reported as never admitted.
+  const watches2 = robots.filter((r) => !r.faulted).map((r) => ({ robot: r.id, got: r.watch('admit', robotsSince, 120000) }));
   readyAt = await server.start();
   window[1] = readyAt + 3000;
   const admitted = await Promise.all(watches2.map(async ({ robot, got }) => {
-    const g = await got;
+    const g = await Promise.race([got, sleep(Math.max(0, readyAt + 8000 - mono())).then(() => null)]);
     if (g) g.after_ms = Math.max(0, g.after_ms - (readyAt - robotsSince));
     return { robot, got: g };
   }));
   for (const { robot, got } of admitted) {
-    admissions.push({ at_s: rel(readyAt), robot, after: 'server restarted', ...got, ok: !!got && got.after_ms <= 2000 && got.first === '0 0' });
+    admissions.push({ at_s: rel(readyAt), robot, after: 'server restarted', start_ms: Math.round(readyAt - robotsSince), ...got, ok: !!got && got.after_ms <= 2000 && got.first === '0 0' });
   }
   const runs = await missingRuns(at);
   persistence.push({ at_s: rel(at), down_ms: Math.round(readyAt - robotsSince), integrity, runs,
