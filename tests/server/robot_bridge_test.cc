@@ -401,6 +401,47 @@ TEST(RobotSafety, ANonFiniteCommandNeverLeavesTheServer) {
   EXPECT_FALSE(raw.line(200ms).has_value());
 }
 
+// A robot's silence counts only while the bridge listens: its threads held for 0.6 s (over
+// the 0.35 s encoder timeout) while the robot goes on sending, a plant stepped on time on
+// another thread (a session's) finds no fault; once the bridge runs, the lines that waited in
+// the socket are read. Without the bridge's heartbeat the plant faults 0.35 s into the hold.
+TEST(RobotSafety, ABridgeHeldUpDoesNotFaultARobotThatKeptSending) {
+  Bridge bridge;
+  Child emulator(robot_args(bridge.port(), "held-1"));
+  auto robot = bridge.connected_robot("held-1");
+  ASSERT_TRUE(robot && robot->claim("session"));
+  RobotPlant plant(robot, "session");
+  RunConfig config;
+  plant.reset(config);
+  const Frame still;  // 0 0 each step: the link's traffic without moving
+  // Steps at the config's period for `span`; the first fault, if any.
+  auto step_for = [&](std::chrono::milliseconds span) -> std::optional<std::string> {
+    const auto end = std::chrono::steady_clock::now() + span;
+    while (std::chrono::steady_clock::now() < end) {
+      if (auto fault = plant.fault()) return fault;
+      plant.apply(still, config);
+      while (emulator.line(0ms)) {
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return std::nullopt;
+  };
+  const auto before = step_for(500ms);
+  ASSERT_FALSE(before.has_value()) << *before;
+  // Both of the bridge's threads held up, as by a burst of other work on them.
+  for (int i = 0; i < 2; ++i) {
+    boost::asio::post(bridge.ioc(), [] { std::this_thread::sleep_for(600ms); });
+  }
+  const auto held = step_for(1500ms);
+  EXPECT_FALSE(held.has_value()) << *held;
+  // A robot that does fall silent is still found out, the bridge listening.
+  emulator.kill(SIGSTOP);
+  const auto fault = step_for(2s);
+  emulator.kill(SIGCONT);
+  ASSERT_TRUE(fault.has_value());
+  EXPECT_EQ(fault->rfind("no encoder data from the robot", 0), 0u) << *fault;
+}
+
 // api/openapi.yaml and the robot service's routes (its own and identification's) name the same
 // robot, config and run routes.
 TEST(RobotRoutes, SpecAndRouteTableAgree) {

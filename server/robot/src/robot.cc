@@ -143,6 +143,11 @@ Clock::time_point Robot::sent_time(std::int64_t t_ms, Clock::time_point now) {
   return std::min(sent, now);
 }
 
+void Robot::set_heard(std::shared_ptr<const std::atomic<Clock::rep>> heard) {
+  std::lock_guard lock(mutex_);
+  heard_ = std::move(heard);
+}
+
 void Robot::begin_trace() {
   std::lock_guard lock(mutex_);
   trace_.emplace();
@@ -199,6 +204,7 @@ RobotReading Robot::reading() const {
   r.pose = odometry_.pose();
   r.speeds = odometry_.speeds();
   r.last_sample = last_sample_;
+  if (heard_) r.heard = Clock::time_point(Clock::duration(heard_->load(std::memory_order_relaxed)));
   r.geometry = odometry_.geometry();
   r.radians_per_tick = odometry_.radians_per_tick();
   r.last_enc = odometry_.last_sample();

@@ -109,7 +109,11 @@ std::optional<std::string> RobotPlant::fault() const {
     if (stalled(now) || seconds(now - observing_since_) < kStallGraceSteps * dt_) {
       return std::nullopt;
     }
-    const double age = seconds(now - *reading.last_sample);
+    // Counted until the bridge last listened: while its threads are held up the lines wait in
+    // the socket, and this step (on another thread) would blame the robot for them.
+    Clock::time_point until = now;
+    if (reading.heard) until = std::min(now, *reading.heard + kHeardSlack);
+    const double age = seconds(until - *reading.last_sample);
     if (age > stale_after_)
       return "no encoder data from the robot for " + std::to_string(age) + " s";
   }

@@ -12,7 +12,8 @@
 namespace ddrive::robot {
 
 RobotRegistry::RobotRegistry(boost::asio::io_context& ioc, RegistryHooks hooks)
-    : ioc_(ioc), hooks_(std::move(hooks)) {
+    : ioc_(ioc), hooks_(std::move(hooks)), heartbeat_(ioc) {
+  beat();
   // The blocking thread writes SQLite (run records of thousands of frames at a run's end);
   // niced, it yields the cores to the control steps and the streams instead of delaying them.
   // Linux nice values are per thread.
@@ -21,6 +22,20 @@ RobotRegistry::RobotRegistry(boost::asio::io_context& ioc, RegistryHooks hooks)
 }
 
 RobotRegistry::~RobotRegistry() { blocking_.join(); }
+
+void RobotRegistry::beat() {
+  heard_->store(Clock::now().time_since_epoch().count(), std::memory_order_relaxed);
+  heartbeat_.expires_after(kHeartbeat);
+  heartbeat_.async_wait([this](const boost::system::error_code& ec) {
+    if (!ec) beat();  // aborted: the registry is going, `this` with it
+  });
+}
+
+std::shared_ptr<Robot> RobotRegistry::make_robot(const std::string& id) const {
+  auto robot = std::make_shared<Robot>(id);
+  robot->set_heard(heard_);
+  return robot;
+}
 
 Admission RobotRegistry::attach(const api::HelloMessage& hello, std::shared_ptr<RobotLink> link,
                                 std::string_view nonce) {
@@ -36,7 +51,7 @@ Admission RobotRegistry::attach(const api::HelloMessage& hello, std::shared_ptr<
     }
     auto it = robots_.find(hello.robot_id);
     if (it == robots_.end()) {
-      it = robots_.emplace(hello.robot_id, std::make_shared<Robot>(hello.robot_id)).first;
+      it = robots_.emplace(hello.robot_id, make_robot(hello.robot_id)).first;
     }
     robot = it->second;
     // Checked and attached under the registry's lock, so two links racing for one id
@@ -68,7 +83,7 @@ void RobotRegistry::set_key(const std::string& id, Bytes key) {
   std::lock_guard lock(mutex_);
   auth_.set_key(id, std::move(key));
   auto it = robots_.find(id);
-  if (it == robots_.end()) it = robots_.emplace(id, std::make_shared<Robot>(id)).first;
+  if (it == robots_.end()) it = robots_.emplace(id, make_robot(id)).first;
   // Whatever the link proved, it was not this key.
   it->second->disconnect();
 }
@@ -109,7 +124,7 @@ void RobotRegistry::restore(const std::string& id, const std::string& transport,
                             std::optional<RobotCalibration> calibration) {
   std::lock_guard lock(mutex_);
   auto it = robots_.find(id);
-  if (it == robots_.end()) it = robots_.emplace(id, std::make_shared<Robot>(id)).first;
+  if (it == robots_.end()) it = robots_.emplace(id, make_robot(id)).first;
   it->second->restore(transport, ticks_per_rev, geometry, last_seen_ms);
   if (calibration && !it->second->calibration()) it->second->set_calibration(*calibration);
 }

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -47,6 +48,9 @@ struct RobotReading {
   // delay seen on this link (a line read late, behind others in the socket, is as old as it
   // says, not as fresh as its reading).
   std::optional<Clock::time_point> last_sample;
+  // When the bridge's threads last ran (its heartbeat), if the robot has a bridge: silence
+  // after it is the bridge's, not the robot's.
+  std::optional<Clock::time_point> heard;
   RobotGeometry geometry;
   double radians_per_tick = 0.0;
   std::optional<api::EncMessage> last_enc;
@@ -101,6 +105,8 @@ class Robot {
   // last one each step); take_trace() hands them over and stops keeping them.
   void begin_trace();
   RobotTrace take_trace();
+  // The heartbeat of the bridge that reads this robot's links (RobotRegistry::kHeartbeat).
+  void set_heard(std::shared_ptr<const std::atomic<Clock::rep>> heard);
 
   // --- state ---------------------------------------------------------------------------
   bool connected() const;
@@ -157,6 +163,7 @@ class Robot {
   std::optional<RobotIdentification> identification_;
   bool external_pose_ = false;
   std::optional<RobotTrace> trace_;
+  std::shared_ptr<const std::atomic<Clock::rep>> heard_;
 
   // Command latency: CMD written -> an ENC that says the robot applied it.
   std::array<Clock::time_point, 64> sent_at_{};

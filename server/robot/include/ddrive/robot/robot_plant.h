@@ -57,6 +57,8 @@ class RobotPlant final : public server::Plant {
   // nor the links' reads, nor perhaps the robot), the encoders get kStallGraceSteps periods
   // of steps on time to be heard again before their age counts.
   static constexpr double kStallSteps = 2.0;
+  // A heartbeat this much older than now is not late yet (two of its periods).
+  static constexpr Clock::duration kHeardSlack = std::chrono::milliseconds(40);
   static constexpr double kStallGraceSteps = 3.0;
   double dt_ = 0.05;                     // [s], the run's period
   Clock::time_point last_step_{};        // the last apply()

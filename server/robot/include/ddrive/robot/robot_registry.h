@@ -2,7 +2,9 @@
 // claim it, the REST routes read it. Thread-safe.
 #pragma once
 
+#include <atomic>
 #include <boost/asio/io_context.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <boost/asio/thread_pool.hpp>
 #include <functional>
 #include <map>
@@ -118,6 +120,10 @@ class RobotRegistry {
   bool latched() const;
   std::uint64_t refused() const { return refused_; }
 
+  // Every kHeartbeat the bridge's io_context stamps the time (Robot::reading().heard): a
+  // robot's silence counts only while the threads that read its link were running.
+  static constexpr std::chrono::milliseconds kHeartbeat{20};
+
   // The fleet event hook, for the links and jobs.
   void emit(const std::string& event, const std::string& robot_id,
             nlohmann::json extra = nlohmann::json::object());
@@ -138,8 +144,16 @@ class RobotRegistry {
   template <class Job>
   std::shared_ptr<Job> find_job(const JobMap<Job>& jobs, std::string_view id) const;
 
+  // A robot known from now on, with the bridge's heartbeat.
+  std::shared_ptr<Robot> make_robot(const std::string& id) const;
+  void beat();
+
   boost::asio::io_context& ioc_;
   RegistryHooks hooks_;
+  // [Clock ticks since its epoch]; shared with the robots, which may outlive the registry.
+  std::shared_ptr<std::atomic<Clock::rep>> heard_ =
+      std::make_shared<std::atomic<Clock::rep>>(Clock::now().time_since_epoch().count());
+  boost::asio::steady_timer heartbeat_;
   boost::asio::thread_pool blocking_{1};
   mutable std::mutex mutex_;
   std::map<std::string, std::shared_ptr<Robot>, std::less<>> robots_;
