@@ -150,7 +150,7 @@ class Robot {
   std::uint32_t next_seq_ = 0;
   std::optional<Clock::time_point> last_sample_;
   // The robot's clock against this one: arrival minus t_ms, the least seen on this link, let
-  // rise by kClockDrift of the time since (a robot clock slower than ours), [ns].
+  // rise by 1/kClockDrift of the time since (a robot clock slower than ours)
   std::optional<Clock::duration> clock_offset_;
   Clock::time_point clock_offset_at_{};
   static constexpr Clock::rep kClockDrift = 1000;  // 1 / (allowed drift): 1,000 ppm

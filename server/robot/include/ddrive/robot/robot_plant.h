@@ -57,9 +57,9 @@ class RobotPlant final : public server::Plant {
   // nor the links' reads, nor perhaps the robot), the encoders get kStallGraceSteps periods
   // of steps on time to be heard again before their age counts.
   static constexpr double kStallSteps = 2.0;
-  // A heartbeat this much older than now is not late yet (two of its periods).
-  static constexpr Clock::duration kHeardSlack = std::chrono::milliseconds(40);
   static constexpr double kStallGraceSteps = 3.0;
+  // The bridge's heartbeat this much older than now is not late yet (two of its periods).
+  static constexpr Clock::duration kHeardSlack = std::chrono::milliseconds(40);
   double dt_ = 0.05;                     // [s], the run's period
   Clock::time_point last_step_{};        // the last apply()
   Clock::time_point observing_since_{};  // the first step after the last stall
