@@ -158,6 +158,7 @@ const admissions = [];        // readmission entries
 const persistence = [];       // one per server kill
 const bindingViolations = [];
 const robotFaultChecks = [];  // malformed and wrong key
+const unprovoked = [];        // robot runs that ended faulted with no fault injected on them
 const rest = { requests: 0, by_status: {}, undocumented: [], errors_outside_restart: [] };
 let stopping = false;         // the load winds down
 let estopEngaged = false;
@@ -361,6 +362,8 @@ class RobotProcess {
       ++this.disconnects;
     } else if (event === 'malformed') {
       this.malformedSent = Number(f[3]);
+    } else if (event === 'muted') {
+      this.mutedAt = at;  // when the encoders went silent, on the robot's own thread
     }
   }
 
@@ -585,6 +588,11 @@ async function driveRobot(robot) {
         sawEnd(id, mono());
         const got = await call('GET', `/api/v1/sessions/${id}`);
         robot.lastEnd = { id, state: got.json?.state ?? ended.state, fault: got.json?.fault ?? ended.fault ?? null, at: mono() };
+        // A run faulted while nothing was done to its robot, the fleet or the server.
+        if (robot.lastEnd.state === 'faulted' && !robot.faulted && !estopEngaged && server.ready &&
+            !inRestartWindow(mono()) && unprovoked.length < 50) {
+          unprovoked.push({ at_s: rel(mono()), robot: robot.id, session: id, fault: robot.lastEnd.fault });
+        }
       }
     }
     await sleep(300);  // the stream's last messages
@@ -786,6 +794,7 @@ async function robotFault(kind, robot, hold) {
       // A stopped process runs no watchdog: only the server's 0 0 counts (stamped with its
       // arrival in the socket, read once the process continues).
       const before = robot.lastCmd;
+      robot.mutedAt = undefined;
       const zero = kind === 'stop' && before
         ? robot.watch('zero-cmd', at, hold + 3000, at, before.seq)
         : robot.watch('zero', at, hold + 3000);
@@ -800,6 +809,13 @@ async function robotFault(kind, robot, hold) {
         // command between them (the server sends one a step, the 0 0 in its step's place).
         stopped.after_ms = before.at + (stopped.seq - before.seq) * 50 - at;
         stopped.how = 'cmd 0 0 (its time from its seq)';
+      }
+      if (kind === 'mute' && stopped && robot.mutedAt !== undefined) {
+        // The fault is the encoders' silence: it begins when the robot reads `mute` on its
+        // stdin, which a loaded machine delays. Both figures are kept.
+        entry.muted_after_ms = +(robot.mutedAt - at).toFixed(1);
+        stopped.after_request_ms = stopped.after_ms;
+        stopped.after_ms = +(stopped.after_ms - Math.max(0, entry.muted_after_ms)).toFixed(1);
       }
       const ended = await end;
       faultResults.push({ ...entry, stop: stopped, ok: !!stopped && stopped.after_ms <= 500 && ended.ok, session: ended });
@@ -829,7 +845,7 @@ async function robotFault(kind, robot, hold) {
       const counted = (after.json?.link?.malformed ?? 0) - (before.json?.link?.malformed ?? 0);
       const state = robot.lastEnd?.id === session ? robot.lastEnd.state : sessionStates.get(session)?.state;
       robotFaultChecks.push({ ...entry, counted, link_kept: robot.disconnects === disconnects,
-        session_state: state ?? 'ended', ok: robot.disconnects === disconnects && counted > 0 && state !== 'faulted' });
+        session_state: state ?? 'ended', fault: robot.lastEnd?.id === session ? robot.lastEnd.fault : null, ok: robot.disconnects === disconnects && counted > 0 && state !== 'faulted' });
     }
   } finally {
     robot.faulted = false;
@@ -967,16 +983,19 @@ async function killServer(robots) {
   // Robots dial in again from the server's start on: the watch begins there, the time counts
   // from when it is ready.
   let readyAt = Infinity;
-  const watches2 = robots.filter((r) => !r.faulted).map((r) => ({ robot: r.id, got: r.watch('admit', robotsSince, 8000) }));
+  // The watch lasts until 8 s after the server is ready, however long it took to start (on an
+  // hour's file it can take seconds): a fixed 8 s from before the start left a robot admitted
+  // 2 s after readiness reported as never admitted.
+  const watches2 = robots.filter((r) => !r.faulted).map((r) => ({ robot: r.id, got: r.watch('admit', robotsSince, 120000) }));
   readyAt = await server.start();
   window[1] = readyAt + 3000;
   const admitted = await Promise.all(watches2.map(async ({ robot, got }) => {
-    const g = await got;
+    const g = await Promise.race([got, sleep(Math.max(0, readyAt + 8000 - mono())).then(() => null)]);
     if (g) g.after_ms = Math.max(0, g.after_ms - (readyAt - robotsSince));
     return { robot, got: g };
   }));
   for (const { robot, got } of admitted) {
-    admissions.push({ at_s: rel(readyAt), robot, after: 'server restarted', ...got, ok: !!got && got.after_ms <= 2000 && got.first === '0 0' });
+    admissions.push({ at_s: rel(readyAt), robot, after: 'server restarted', start_ms: Math.round(readyAt - robotsSince), ...got, ok: !!got && got.after_ms <= 2000 && got.first === '0 0' });
   }
   const runs = await missingRuns(at);
   persistence.push({ at_s: rel(at), down_ms: Math.round(readyAt - robotsSince), integrity, runs,
@@ -1119,8 +1138,8 @@ async function main() {
     harness_event_loop_delay_ms: { p99: +(eventLoop.percentile(99) / 1e6).toFixed(1), max: +(eventLoop.max / 1e6).toFixed(1) } };
 
   const stopTimes = faultResults.filter((f) => f.stop).map((f) => f.stop.after_ms);
-  c.fault_stop = { ok: faultResults.length > 0 && faultResults.every((f) => f.ok), faults: faultResults.length,
-    failed: faultResults.filter((f) => !f.ok), max_stop_ms: stopTimes.length ? +Math.max(...stopTimes).toFixed(1) : null,
+  c.fault_stop = { ok: faultResults.length > 0 && faultResults.every((f) => f.ok) && unprovoked.length === 0, faults: faultResults.length,
+    failed: faultResults.filter((f) => !f.ok), unprovoked, max_stop_ms: stopTimes.length ? +Math.max(...stopTimes).toFixed(1) : null,
     by_kind: Object.fromEntries(['stop', 'kill', 'mute', 'estop', 'server-kill'].map((k) => {
       const of = faultResults.filter((f) => f.kind === k);
       const t = of.filter((f) => f.stop).map((f) => f.stop.after_ms);

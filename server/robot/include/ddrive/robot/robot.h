@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -42,8 +43,14 @@ struct RobotReading {
   bool connected = false;
   std::uint64_t epoch = 0;  // connections so far; a change means the link dropped meanwhile
   Pose pose;
-  WheelSpeeds speeds;                            // [rad/s], measured
-  std::optional<Clock::time_point> last_sample;  // when the last ENC or POSE arrived
+  WheelSpeeds speeds;  // [rad/s], measured
+  // When the last ENC or POSE left the robot, on this clock: its t_ms through the least
+  // delay seen on this link (a line read late, behind others in the socket, is as old as it
+  // says, not as fresh as its reading).
+  std::optional<Clock::time_point> last_sample;
+  // When the bridge's threads last ran (its heartbeat), if the robot has a bridge: silence
+  // after it is the bridge's, not the robot's.
+  std::optional<Clock::time_point> heard;
   RobotGeometry geometry;
   double radians_per_tick = 0.0;
   std::optional<api::EncMessage> last_enc;
@@ -98,6 +105,8 @@ class Robot {
   // last one each step); take_trace() hands them over and stops keeping them.
   void begin_trace();
   RobotTrace take_trace();
+  // The heartbeat of the bridge that reads this robot's links (RobotRegistry::kHeartbeat).
+  void set_heard(std::shared_ptr<const std::atomic<Clock::rep>> heard);
 
   // --- state ---------------------------------------------------------------------------
   bool connected() const;
@@ -140,6 +149,13 @@ class Robot {
   std::uint64_t epoch_ = 0;
   std::uint32_t next_seq_ = 0;
   std::optional<Clock::time_point> last_sample_;
+  // The robot's clock against this one: arrival minus t_ms, the least seen on this link, let
+  // rise by 1/kClockDrift of the time since (a robot clock slower than ours)
+  std::optional<Clock::duration> clock_offset_;
+  Clock::time_point clock_offset_at_{};
+  static constexpr Clock::rep kClockDrift = 1000;  // 1 / (allowed drift): 1,000 ppm
+  // When a line stamped `t_ms` [ms, the robot's clock] that arrived at `now` was sent.
+  Clock::time_point sent_time(std::int64_t t_ms, Clock::time_point now);
   std::int64_t first_seen_ms_ = 0;
   std::int64_t last_seen_ms_ = 0;
   std::optional<std::string> driver_;
@@ -147,6 +163,7 @@ class Robot {
   std::optional<RobotIdentification> identification_;
   bool external_pose_ = false;
   std::optional<RobotTrace> trace_;
+  std::shared_ptr<const std::atomic<Clock::rep>> heard_;
 
   // Command latency: CMD written -> an ENC that says the robot applied it.
   std::array<Clock::time_point, 64> sent_at_{};
