@@ -22,6 +22,7 @@ add_library(ddrive_core STATIC
   src/time_scaling.cc
   src/plant.cc
   src/twin.cc
+  src/controller.cc
   src/simulation.cc
   src/calibration.cc
   src/identification.cc

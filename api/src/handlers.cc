@@ -15,6 +15,7 @@
 #include "ddrive/core/angle.h"
 #include "ddrive/core/curves.h"
 #include "ddrive/core/lqr.h"
+#include "ddrive/core/simulation.h"
 
 namespace ddrive::api {
 namespace {

@@ -5,6 +5,8 @@
 #include <cmath>
 
 #include "ddrive/api/scorecard.h"
+#include "ddrive/core/controller.h"
+#include "ddrive/core/simulation.h"
 
 namespace ddrive::api {
 namespace {

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "ddrive/api/registry.h"
+#include "ddrive/core/controller.h"
 #include "ddrive/core/twin.h"
 #include "ddrive/server/plant.h"
 #include "ddrive/server/run_sink.h"

@@ -12,6 +12,7 @@
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
 #include "ddrive/api/registry.h"
+#include "ddrive/core/simulation.h"
 
 namespace ddrive::api::testing {
 

@@ -10,6 +10,7 @@
 
 #include "ddrive/api/config_json.h"
 #include "ddrive/api/number_text.h"
+#include "ddrive/core/simulation.h"
 #include "frame_text_reference.h"
 
 namespace ddrive::api {

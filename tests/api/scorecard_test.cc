@@ -9,6 +9,7 @@
 #include "ddrive/api/config_json.h"
 #include "ddrive/api/problem.h"
 #include "ddrive/core/scenarios.h"
+#include "ddrive/core/simulation.h"
 
 namespace ddrive::api {
 namespace {

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "ddrive/core/scenarios.h"
+#include "ddrive/core/simulation.h"
 
 namespace ddrive::api {
 namespace {

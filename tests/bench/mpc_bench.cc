@@ -7,6 +7,7 @@
 #include <chrono>
 #include <vector>
 
+#include "ddrive/core/controller.h"
 #include "ddrive/core/scenarios.h"
 #include "ddrive/core/simulation.h"
 

@@ -6,6 +6,7 @@
 #include <set>
 
 #include "ddrive/core/angle.h"
+#include "ddrive/core/controller.h"
 #include "ddrive/core/simulation.h"
 
 namespace ddrive {

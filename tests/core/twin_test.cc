@@ -9,6 +9,7 @@
 #include <limits>
 #include <vector>
 
+#include "ddrive/core/controller.h"
 #include "ddrive/core/scenarios.h"
 #include "ddrive/core/simulation.h"
 

@@ -7,8 +7,8 @@
 #include <string>
 #include <string_view>
 
+#include "ddrive/core/controller.h"
 #include "ddrive/core/feasibility.h"
-#include "ddrive/core/simulation.h"
 
 namespace ddrive::api {
 

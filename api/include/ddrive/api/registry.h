@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "ddrive/core/config.h"
-#include "ddrive/core/simulation.h"
+#include "ddrive/core/controller.h"
 
 namespace ddrive::api {
 

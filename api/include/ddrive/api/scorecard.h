@@ -21,7 +21,7 @@
 #include <utility>
 #include <vector>
 
-#include "ddrive/core/simulation.h"
+#include "ddrive/core/controller.h"
 
 namespace ddrive::api {
 

@@ -11,7 +11,7 @@
 #include <string>
 #include <string_view>
 
-#include "ddrive/core/simulation.h"
+#include "ddrive/core/controller.h"
 
 namespace ddrive::server {
 
