@@ -23,6 +23,7 @@ add_library(ddrive_core STATIC
   src/plant.cc
   src/twin.cc
   src/controller.cc
+  src/control_step.cc
   src/simulation.cc
   src/calibration.cc
   src/identification.cc

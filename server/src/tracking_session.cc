@@ -11,6 +11,7 @@
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
 #include "ddrive/api/stream_codec.h"
+#include "ddrive/core/control_step.h"
 #include "message_pool.h"
 
 namespace ddrive::server {
@@ -28,6 +29,16 @@ constexpr int kMaxBatch = 64;  // steps per turn at rate "max", so other session
 constexpr std::chrono::milliseconds kTimerGrid{2};
 // How long a session at rate "max" waits for a backlogged recorder before stepping again.
 constexpr std::chrono::milliseconds kRecordBackoff{2};
+
+// The session's plant as core's control step reads and drives it.
+struct ControlledSessionPlant {
+  Plant& plant;
+
+  PlantReading reading() const {
+    return PlantReading{plant.pose(), plant.true_pose(), plant.wheel_speeds()};
+  }
+  void apply(const Frame& frame, const RunConfig& config) { plant.apply(frame, config); }
+};
 
 void check_steps(const RunConfig& config, long max_steps) {
   const double steps = std::round(config.duration / config.dt);
@@ -462,20 +473,19 @@ void TrackingSession::step_locked() {
     end_run_locked(SessionState::kFinished);
     return;
   }
-  const Pose pose = plant_->pose();
-  Frame frame = controller_->update(pose, plant_->true_pose());
-  // The twin's prediction of this step, from the commands before it (then re-anchored on
-  // the measured pose when its window is up).
-  if (twin_) frame.twin = twin_->observe(pose);
-  const WheelSpeeds measured = plant_->wheel_speeds();
-  frame.measured_left = measured.left;
-  frame.measured_right = measured.right;
-  if (controller_->faulted()) {
+  ControlledSessionPlant plant{*plant_};
+  std::optional<Frame> stepped = control_step(*controller_, plant, config_);
+  if (!stepped) {  // not stopped (checked above): the controller faulted
     fault_locked(std::string(kControllerFault));
     return;
   }
-  plant_->apply(frame, config_);
-  if (twin_) twin_->apply(frame);  // the command the robot was just sent
+  Frame& frame = *stepped;
+  if (twin_) {
+    // The twin's prediction of this step, from the commands before it (then re-anchored on
+    // the measured pose, the frame's, when its window is up); then the command just sent.
+    frame.twin = twin_->observe(Pose{frame.x, frame.y, frame.theta});
+    twin_->apply(frame);
+  }
   const long step = steps_locked();
   frames_.push_back(frame);
   constexpr std::uint32_t kRecentMask = (std::uint32_t{1} << api::kRecentSteps) - 1;

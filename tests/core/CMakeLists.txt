@@ -9,6 +9,7 @@ add_executable(ddrive_core_tests
   scenarios_test.cc
   config_test.cc
   plant_test.cc
+  control_step_test.cc
   time_scaling_test.cc
   lqi_test.cc
   path_follower_test.cc

@@ -4,12 +4,14 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <random>
 #include <string_view>
 #include <vector>
 
 #include "ddrive/core/config.h"
 #include "ddrive/core/frame.h"
+#include "ddrive/core/plant_reading.h"
 
 namespace ddrive {
 
@@ -54,6 +56,12 @@ class SimulatedPlant {
   // The wheel speeds [rad/s] measured over the last step: those that moved the robot on the
   // report's plants, the encoders' on the realistic one.
   const WheelSpeeds& measured_wheel_speeds() const { return measured_speeds_; }
+  // What a control step reads (control_step.h): the measured pose and wheel speeds, and the
+  // true pose on the realistic plant, where it differs from the measured one.
+  PlantReading reading() const {
+    return PlantReading{measured_, realistic_ ? std::optional<Pose>(true_pose_) : std::nullopt,
+                        measured_speeds_};
+  }
 
   // Drives the robot over one step of config.dt with the step's command (frame.v, frame.omega,
   // frame.omega_left/right, frame.cmd_left/right). `config` is the session's current one:
