@@ -20,6 +20,7 @@ add_library(ddrive_core STATIC
   src/feasibility.cc
   src/allocation.cc
   src/time_scaling.cc
+  src/speed_profile.cc
   src/plant.cc
   src/twin.cc
   src/controller.cc

@@ -7,6 +7,7 @@
 
 #include "ddrive/core/angle.h"
 #include "ddrive/core/reference.h"
+#include "ddrive/core/speed_profile.h"
 
 namespace ddrive {
 namespace {
@@ -177,24 +178,15 @@ CrosstrackFollower::CrosstrackFollower(const RunConfig& config, std::unique_ptr<
     double v = config.path.speed;
     if (kappa != 0.0) v = std::min(v, kMaxTurnPerStep / (std::abs(kappa) * config.dt));
     if (config.constraints.enabled) {
-      const double right = 1.0 + robot.half_track * kappa;  // wheel speed per V / r
-      const double left = 1.0 - robot.half_track * kappa;
-      v = std::min(v, config.path.margin * limits.of(1, right) * robot.wheel_radius /
-                          std::max(std::abs(right), 1e-12));
-      v = std::min(v, config.path.margin * limits.of(0, left) * robot.wheel_radius /
-                          std::max(std::abs(left), 1e-12));
+      // Each wheel turns at V (1 -+ R kappa) / r.
+      const WheelSpeeds per_speed{1.0 - robot.half_track * kappa, 1.0 + robot.half_track * kappa};
+      v = wheel_limited_scale(limits, config.path.margin, per_speed, robot.wheel_radius, v);
     }
     profile_[i] = v;
   }
   // No start from rest: the profile is a function of where the robot is, and a robot at
   // rest where the profile is zero would stay there.
-  const double two_a_ds = 2.0 * config.path.max_accel * profile_step_;
-  for (std::size_t i = 1; i < samples; ++i) {
-    profile_[i] = std::min(profile_[i], std::sqrt(profile_[i - 1] * profile_[i - 1] + two_a_ds));
-  }
-  for (std::size_t i = samples - 1; i-- > 0;) {
-    profile_[i] = std::min(profile_[i], std::sqrt(profile_[i + 1] * profile_[i + 1] + two_a_ds));
-  }
+  limit_acceleration(profile_, profile_step_, config.path.max_accel);
 }
 
 double CrosstrackFollower::speed_at(double s) const noexcept {

@@ -6,6 +6,7 @@
 #include "ddrive/core/angle.h"
 #include "ddrive/core/feasibility.h"
 #include "ddrive/core/reference.h"
+#include "ddrive/core/speed_profile.h"
 
 namespace ddrive {
 namespace {
@@ -48,13 +49,9 @@ std::vector<double> auto_timing(const RunConfig& config) {
   for (std::size_t j = 0; j < pieces; ++j) {
     const double v_curve = length[j] / h;
     const double w_curve = j > 0 ? fold_half_turn(heading[j] - heading[j - 1]) / h : 0.0;
-    double bound = 1.0;
-    for (const double sign : {-1.0, 1.0}) {  // left, right
-      const double demand = (v_curve + sign * robot.half_track * w_curve) / robot.wheel_radius;
-      const double allowed = scaling.margin * limits.of(sign < 0.0 ? 0 : 1, demand);
-      if (std::abs(demand) * bound > allowed) bound = allowed / std::abs(demand);
-    }
-    rate_bound[j] = bound;
+    const WheelSpeeds demand{(v_curve - robot.half_track * w_curve) / robot.wheel_radius,
+                             (v_curve + robot.half_track * w_curve) / robot.wheel_radius};
+    rate_bound[j] = wheel_limited_scale(limits, scaling.margin, demand, 1.0, 1.0);
   }
   // The along-path speed at each sample, within the bounds of the pieces on either side; then
   // forward from rest and backward, |dv/dt| <= max_accel: v^2 changes by at most 2 a ds.
@@ -64,14 +61,8 @@ std::vector<double> auto_timing(const RunConfig& config) {
     const std::size_t after = std::min(i, pieces - 1);
     speed[i] = std::min(rate_bound[before] * length[before], rate_bound[after] * length[after]) / h;
   }
-  const double two_a = 2.0 * scaling.max_accel;
   speed[0] = 0.0;
-  for (std::size_t i = 1; i < samples; ++i) {
-    speed[i] = std::min(speed[i], std::sqrt(speed[i - 1] * speed[i - 1] + two_a * length[i - 1]));
-  }
-  for (std::size_t i = samples - 1; i-- > 0;) {
-    speed[i] = std::min(speed[i], std::sqrt(speed[i + 1] * speed[i + 1] + two_a * length[i]));
-  }
+  limit_acceleration(speed, length, scaling.max_accel);
 
   // Each piece at constant acceleration from speed[j] to speed[j + 1] (where the curve moves),
   // or at its rate bound (where it stands still); tau then follows the distance covered.

@@ -10,6 +10,7 @@ add_executable(ddrive_core_tests
   config_test.cc
   plant_test.cc
   control_step_test.cc
+  speed_profile_test.cc
   time_scaling_test.cc
   lqi_test.cc
   path_follower_test.cc
