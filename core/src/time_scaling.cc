@@ -13,22 +13,27 @@ namespace {
 
 constexpr std::size_t kMaxSamples = 400000;  // of the curve, for the auto pass
 
-// The auto pass: tau at t = k dt for every step until tau passes the duration, plus the
+// The curve cut into pieces of h [s of curve time] from tau = 0, over the run and the
 // reference's look-ahead.
-std::vector<double> auto_timing(const RunConfig& config) {
+struct CurvePieces {
+  double h = 0.0;               // [s of curve time]
+  std::vector<double> length;   // [m]
+  std::vector<double> heading;  // [rad], held where the curve stands still
+};
+
+CurvePieces sample_curve(const RunConfig& config) {
   const TrajectoryConfig& trajectory = config.trajectory;
-  const TimeScalingConfig& scaling = trajectory.time_scaling;
-  const RobotGeometry& robot = config.robot;
-  const WheelLimits limits = wheel_limits(config.constraints.motor);
   const double dt = config.dt;
   const double span = config.duration + 3.0 * dt;  // [s of curve time], with the look-ahead
-  double h = 0.25 * dt;                            // the sampling of the curve [s]
-  if (span / h > static_cast<double>(kMaxSamples)) h = span / static_cast<double>(kMaxSamples);
-  const std::size_t samples = static_cast<std::size_t>(std::ceil(span / h)) + 1;
-  const std::size_t pieces = samples - 1;
-
-  // The pieces between samples: their length and heading (held where the curve stands still).
-  std::vector<double> length(pieces), heading(pieces);
+  CurvePieces curve;
+  curve.h = 0.25 * dt;  // the sampling of the curve [s]
+  if (span / curve.h > static_cast<double>(kMaxSamples)) {
+    curve.h = span / static_cast<double>(kMaxSamples);
+  }
+  const double h = curve.h;
+  const std::size_t pieces = static_cast<std::size_t>(std::ceil(span / h));
+  curve.length.resize(pieces);
+  curve.heading.resize(pieces);
   double x0 = evaluate(trajectory.x, 0.0);
   double y0 = evaluate(trajectory.y, 0.0);
   double held = 0.0;
@@ -36,42 +41,69 @@ std::vector<double> auto_timing(const RunConfig& config) {
     const double tau = static_cast<double>(j + 1) * h;
     const double x1 = evaluate(trajectory.x, tau);
     const double y1 = evaluate(trajectory.y, tau);
-    length[j] = std::hypot(x1 - x0, y1 - y0);
-    if (length[j] > kMinReferenceSpeed * h) held = std::atan2(y1 - y0, x1 - x0);
-    heading[j] = held;
+    curve.length[j] = std::hypot(x1 - x0, y1 - y0);
+    if (curve.length[j] > kMinReferenceSpeed * h) held = std::atan2(y1 - y0, x1 - x0);
+    curve.heading[j] = held;
     x0 = x1;
     y0 = y1;
   }
+  return curve;
+}
 
-  // Per piece, the largest rate d tau / d t: at most 1, and within margin x each wheel's limit
-  // for the piece's speed and turn per unit of tau (V_c, omega_c).
+// Per piece, the largest rate d tau / d t: at most 1, and within margin x each wheel's limit
+// for the piece's speed and turn per unit of tau (V_c, omega_c).
+std::vector<double> rate_bounds(const RunConfig& config, const CurvePieces& curve) {
+  const RobotGeometry& robot = config.robot;
+  const WheelLimits limits = wheel_limits(config.constraints.motor);
+  const double margin = config.trajectory.time_scaling.margin;
+  const double h = curve.h;
+  const std::size_t pieces = curve.length.size();
   std::vector<double> rate_bound(pieces);
   for (std::size_t j = 0; j < pieces; ++j) {
-    const double v_curve = length[j] / h;
-    const double w_curve = j > 0 ? fold_half_turn(heading[j] - heading[j - 1]) / h : 0.0;
+    const double v_curve = curve.length[j] / h;
+    const double w_curve =
+        j > 0 ? fold_half_turn(curve.heading[j] - curve.heading[j - 1]) / h : 0.0;
     const WheelSpeeds demand{(v_curve - robot.half_track * w_curve) / robot.wheel_radius,
                              (v_curve + robot.half_track * w_curve) / robot.wheel_radius};
-    rate_bound[j] = wheel_limited_scale(limits, scaling.margin, demand, 1.0, 1.0);
+    rate_bound[j] = wheel_limited_scale(limits, margin, demand, 1.0, 1.0);
   }
-  // The along-path speed at each sample, within the bounds of the pieces on either side; then
-  // forward from rest and backward, |dv/dt| <= max_accel: v^2 changes by at most 2 a ds.
+  return rate_bound;
+}
+
+// The along-path speed [m/s] at each sample, within the bounds of the pieces on either side;
+// then from rest, |dv/dt| <= max_accel [m/s^2] forward and backward.
+std::vector<double> sample_speeds(const CurvePieces& curve, const std::vector<double>& rate_bound,
+                                  double max_accel) {
+  const std::size_t pieces = curve.length.size();
+  const std::size_t samples = pieces + 1;
   std::vector<double> speed(samples);
   for (std::size_t i = 0; i < samples; ++i) {
     const std::size_t before = i > 0 ? i - 1 : 0;
     const std::size_t after = std::min(i, pieces - 1);
-    speed[i] = std::min(rate_bound[before] * length[before], rate_bound[after] * length[after]) / h;
+    speed[i] = std::min(rate_bound[before] * curve.length[before],
+                        rate_bound[after] * curve.length[after]) /
+               curve.h;
   }
   speed[0] = 0.0;
-  limit_acceleration(speed, length, scaling.max_accel);
+  limit_acceleration(speed, curve.length, max_accel);
+  return speed;
+}
 
-  // Each piece at constant acceleration from speed[j] to speed[j + 1] (where the curve moves),
-  // or at its rate bound (where it stands still); tau then follows the distance covered.
+// tau at t = k dt for every step until tau passes the duration (and two steps more, for the
+// look-ahead): each piece at constant acceleration from speed[j] to speed[j + 1] (where the
+// curve moves), or at its rate bound (where it stands still); tau follows the distance covered.
+std::vector<double> tau_of_steps(const RunConfig& config, const CurvePieces& curve,
+                                 const std::vector<double>& rate_bound,
+                                 const std::vector<double>& speed) {
   struct Piece {
     double duration;  // [s] of real time
     double v0;        // [m/s] at its start
     double accel;     // [m/s^2]
     bool moving;
   };
+  const double h = curve.h;
+  const std::vector<double>& length = curve.length;
+  const std::size_t pieces = length.size();
   const auto piece = [&](std::size_t j) {
     const double v0 = speed[j];
     const double v1 = speed[j + 1];
@@ -80,6 +112,7 @@ std::vector<double> auto_timing(const RunConfig& config) {
     }
     return Piece{h / rate_bound[j], 0.0, 0.0, false};
   };
+  const double dt = config.dt;
   std::vector<double> tau_of_step;
   const long max_steps = std::lround(ConfigLimits::kMaxDuration / dt) + 3;
   double start = 0.0;  // [s], when piece j starts
@@ -103,6 +136,16 @@ std::vector<double> auto_timing(const RunConfig& config) {
     if (j + 1 >= pieces && into >= current.duration) break;  // the samples are used up
   }
   return tau_of_step;
+}
+
+// The auto pass: tau at t = k dt for every step until tau passes the duration, plus the
+// reference's look-ahead.
+std::vector<double> auto_timing(const RunConfig& config) {
+  const CurvePieces curve = sample_curve(config);
+  const std::vector<double> rate_bound = rate_bounds(config, curve);
+  const std::vector<double> speed =
+      sample_speeds(curve, rate_bound, config.trajectory.time_scaling.max_accel);
+  return tau_of_steps(config, curve, rate_bound, speed);
 }
 
 }  // namespace
