@@ -149,50 +149,44 @@ void MpcSolver::set_stage_box(int k, const MpcStage& stage) noexcept {
   }
 }
 
-MpcStep MpcSolver::solve_lagged(const LagState& x0, const std::vector<MpcStage>& stages,
-                                const LagMatrix& p) noexcept {
-  MpcStep out;
+template <int N>
+MpcStep MpcSolver::solve_lagged_stages(const Eigen::Matrix<double, N, 1>& x0,
+                                       const std::vector<MpcStage>& stages,
+                                       const Eigen::Matrix<double, N, N>& p,
+                                       const Eigen::Matrix<double, N, N>& q) noexcept {
+  using Vector = Eigen::Matrix<double, N, 1>;
   const int n_stages = horizon_;
-  if (!lagged_ || integral_ || static_cast<int>(stages.size()) < n_stages + 1) return out;
   for (int k = 0; k < n_stages; ++k) {
     const MpcStage& stage = stages[static_cast<std::size_t>(k)];
     const MpcStage& next = stages[static_cast<std::size_t>(k + 1)];
     // lag_model() writes into matrices of its own size: no allocation after the first.
-    lag_model(stage.v_d, stage.theta_d, dt_, motor_lag_, false, lag_a_, lag_b_);
-    const Eigen::Matrix<double, 5, 5> a = lag_a_;
-    const Eigen::Matrix<double, 5, 2> bt = lag_b_ * t_;  // B_5[k] T
-    // Free response: x[k+1] = A x[k] + c[k] with z = 0, c[k] the reference's own change of speed.
-    const LagState previous = k == 0 ? x0 : LagState(free_.segment<5>(5 * k - 5));
-    LagState free = a * previous;
-    free(3) += stage.v_d - next.v_d;
-    free(4) += stage.omega_d - next.omega_d;
-    stack_stage<5>(k, a, bt, free, k == n_stages - 1 ? p : q_lag_);
+    lag_model(stage.v_d, stage.theta_d, dt_, motor_lag_, N == 7, lag_a_, lag_b_);
+    const Eigen::Matrix<double, N, N> a = lag_a_;
+    const Eigen::Matrix<double, N, 2> bt = lag_b_ * t_;  // B_N[k] T
+    // Free response: x[k+1] = A x[k] + c[k] with z = 0, c[k] the reference's own change of
+    // speed, on d (the last two states).
+    const Vector previous = k == 0 ? x0 : Vector(free_.segment<N>(N * k - N));
+    Vector free = a * previous;
+    free(N - 2) += stage.v_d - next.v_d;
+    free(N - 1) += stage.omega_d - next.omega_d;
+    stack_stage<N>(k, a, bt, free, k == n_stages - 1 ? p : q);
     set_stage_box(k, stage);
   }
   return solve_condensed(stages[0]);
 }
 
+MpcStep MpcSolver::solve_lagged(const LagState& x0, const std::vector<MpcStage>& stages,
+                                const LagMatrix& p) noexcept {
+  if (!lagged_ || integral_ || static_cast<int>(stages.size()) < horizon_ + 1) return MpcStep{};
+  return solve_lagged_stages<5>(x0, stages, p, q_lag_);
+}
+
 MpcStep MpcSolver::solve_lagged_integral(const LagIntegralState& x0,
                                          const std::vector<MpcStage>& stages,
                                          const LagIntegralMatrix& p) noexcept {
-  MpcStep out;
-  const int n_stages = horizon_;
-  if (!lagged_ || !integral_ || static_cast<int>(stages.size()) < n_stages + 1) return out;
-  for (int k = 0; k < n_stages; ++k) {
-    const MpcStage& stage = stages[static_cast<std::size_t>(k)];
-    const MpcStage& next = stages[static_cast<std::size_t>(k + 1)];
-    lag_model(stage.v_d, stage.theta_d, dt_, motor_lag_, true, lag_a_, lag_b_);
-    const LagIntegralMatrix a = lag_a_;
-    const Eigen::Matrix<double, 7, 2> bt = lag_b_ * t_;  // B_7[k] T
-    // x = [e; z; d]: c[k] on d.
-    const LagIntegralState previous = k == 0 ? x0 : LagIntegralState(free_.segment<7>(7 * k - 7));
-    LagIntegralState free = a * previous;
-    free(5) += stage.v_d - next.v_d;
-    free(6) += stage.omega_d - next.omega_d;
-    stack_stage<7>(k, a, bt, free, k == n_stages - 1 ? p : q_lag_integral_);
-    set_stage_box(k, stage);
-  }
-  return solve_condensed(stages[0]);
+  if (!lagged_ || !integral_ || static_cast<int>(stages.size()) < horizon_ + 1) return MpcStep{};
+  // x = [e; z; d]: c[k] on d.
+  return solve_lagged_stages<7>(x0, stages, p, q_lag_integral_);
 }
 
 MpcStep MpcSolver::solve_condensed(const MpcStage& first) noexcept {

@@ -18,6 +18,7 @@
 #include "ddrive/core/mpc_model_law.h"
 #include "ddrive/core/scenarios.h"
 #include "ddrive/core/simulation.h"
+#include "mpc_test_stages.h"
 
 namespace ddrive {
 namespace {
@@ -29,24 +30,26 @@ using IntegralMatrix = MpcSolver::IntegralMatrix;
 using LagIntegralState = MpcSolver::LagIntegralState;
 using LagIntegralMatrix = MpcSolver::LagIntegralMatrix;
 
-std::vector<MpcStage> random_stages(std::mt19937& rng, int count) {
-  std::uniform_real_distribution<double> speed(-0.35, 0.35), angle(-3.1, 3.1), turn(-1.0, 1.0);
-  std::vector<MpcStage> stages;
-  MpcStage stage{speed(rng), angle(rng), turn(rng)};
-  for (int k = 0; k < count; ++k) {
-    stages.push_back(stage);
-    stage.theta_d += stage.omega_d * kDt;
-    stage.v_d += 0.01 * turn(rng);
-    stage.omega_d += 0.05 * turn(rng);
-  }
-  return stages;
-}
+using mpc_testing::expect_command;
+using mpc_testing::lab_limits;
 
-WheelLimits lab_limits() { return wheel_limits(MotorModel{}); }
+std::vector<MpcStage> random_stages(std::mt19937& rng, int count) {
+  return mpc_testing::random_stages(rng, count, kDt);
+}
 
 double log_uniform(std::mt19937& rng) {
   std::uniform_real_distribution<double> exponent(-1.0, 2.0);
   return std::pow(10.0, exponent(rng));
+}
+
+// blockdiag(Q, Q_z, 0) over `size` states: the stage weight of x = [e; z] (5) or [e; z; d] (7).
+Eigen::MatrixXd integral_stage_weight(const StateMatrix& q, const std::array<double, 2>& q_z,
+                                      int size) {
+  Eigen::MatrixXd weight = Eigen::MatrixXd::Zero(size, size);
+  weight.topLeftCorner<3, 3>() = q;
+  weight(3, 3) = q_z[0];
+  weight(4, 4) = q_z[1];
+  return weight;
 }
 
 // The finite-horizon LQ problem of an affine time-varying system x' = A[k] x + B[k] du + c[k]
@@ -115,13 +118,8 @@ TEST(MpcWithIntegrals, UnboundedEqualsTheFiniteHorizonLqi) {
       augmented_model(stage.v_d, stage.theta_d, kDt, a, b);
       models.push_back({a, b, Eigen::VectorXd::Zero(5)});
     }
-    AugmentedMatrix q5 = AugmentedMatrix::Zero();
-    q5.topLeftCorner<3, 3>() = q;
-    q5(3, 3) = q_z[0];
-    q5(4, 4) = q_z[1];
-    const Input du = finite_horizon_du(models, q5, r, terminal.p, x0);
-    EXPECT_NEAR(step.command.v, stages[0].v_d + du(0), 1e-9);
-    EXPECT_NEAR(step.command.omega, stages[0].omega_d + du(1), 1e-9);
+    const Input du = finite_horizon_du(models, integral_stage_weight(q, q_z, 5), r, terminal.p, x0);
+    expect_command(step, stages[0], du, 1e-9);
   }
 }
 
@@ -143,8 +141,7 @@ TEST(MpcWithIntegrals, HorizonOneIsOneLqiStep) {
     const MpcStep step = mpc.solve_integral(x0, stages, solution.p);
     ASSERT_TRUE(step.converged);
     const Input u = -solution.k * x0;
-    EXPECT_NEAR(step.command.v, stages[0].v_d + u(0), 1e-9);
-    EXPECT_NEAR(step.command.omega, stages[0].omega_d + u(1), 1e-9);
+    expect_command(step, stages[0], u, 1e-9);
   }
 }
 
@@ -188,13 +185,8 @@ TEST(MpcWithIntegrals, WithTheLagUnboundedEqualsTheFiniteHorizonLqi) {
       m.c(6) = now.omega_d - next.omega_d;
       models.push_back(m);
     }
-    Eigen::MatrixXd q7 = Eigen::MatrixXd::Zero(7, 7);
-    q7.topLeftCorner<3, 3>() = q;
-    q7(3, 3) = q_z[0];
-    q7(4, 4) = q_z[1];
-    const Input du = finite_horizon_du(models, q7, r, p, x0);
-    EXPECT_NEAR(step.command.v, stages[0].v_d + du(0), 1e-9);
-    EXPECT_NEAR(step.command.omega, stages[0].omega_d + du(1), 1e-9);
+    const Input du = finite_horizon_du(models, integral_stage_weight(q, q_z, 7), r, p, x0);
+    expect_command(step, stages[0], du, 1e-9);
   }
 }
 
@@ -217,10 +209,7 @@ TEST(MpcWithIntegrals, WithTheLagHorizonOneIsTheLagAwareLqiStep) {
     const LagIntegralMatrix a = a_dynamic;
     const Eigen::Matrix<double, 7, 2> b = b_dynamic;
     const LagIntegralMatrix p = lag_integral_terminal_weight(a, b, q, r, q_z);
-    LagIntegralMatrix q7 = LagIntegralMatrix::Zero();
-    q7.topLeftCorner<3, 3>() = q;
-    q7(3, 3) = q_z[0];
-    q7(4, 4) = q_z[1];
+    const LagIntegralMatrix q7 = integral_stage_weight(q, q_z, 7);
     const InputWeight s_matrix = r + b.transpose() * p * b;
     const LagIntegralMatrix residual =
         a.transpose() * p * a -
@@ -234,8 +223,7 @@ TEST(MpcWithIntegrals, WithTheLagHorizonOneIsTheLagAwareLqiStep) {
     const LagLqrSolution gain = lag_lqi.solve(stages[0].v_d, stages[0].theta_d);
     const Input du = -gain.k_error * x0.head<3>() - gain.k_integral * x0.segment<2>(3) -
                      gain.k_speed * x0.tail<2>();
-    EXPECT_NEAR(step.command.v, stages[0].v_d + du(0), 1e-8);
-    EXPECT_NEAR(step.command.omega, stages[0].omega_d + du(1), 1e-8);
+    expect_command(step, stages[0], du, 1e-8);
   }
 }
 

@@ -12,23 +12,18 @@
 #include "ddrive/core/model.h"
 #include "ddrive/core/scenarios.h"
 #include "ddrive/core/simulation.h"
+#include "mpc_test_stages.h"
 
 namespace ddrive {
 namespace {
 
 constexpr double kDt = 0.05;  // [s]
 
+using mpc_testing::expect_command;
+using mpc_testing::lab_limits;
+
 std::vector<MpcStage> random_stages(std::mt19937& rng, int count) {
-  std::uniform_real_distribution<double> speed(-0.35, 0.35), angle(-3.1, 3.1), turn(-1.0, 1.0);
-  std::vector<MpcStage> stages;
-  MpcStage stage{speed(rng), angle(rng), turn(rng)};
-  for (int k = 0; k < count; ++k) {
-    stages.push_back(stage);
-    stage.theta_d += stage.omega_d * kDt;
-    stage.v_d += 0.01 * turn(rng);
-    stage.omega_d += 0.05 * turn(rng);
-  }
-  return stages;
+  return mpc_testing::random_stages(rng, count, kDt);
 }
 
 // The finite-horizon LQR of the same problem, by the backward Riccati recursion from
@@ -49,8 +44,6 @@ UnicycleInput finite_horizon_lqr(const std::vector<MpcStage>& stages, const Stat
   const Input u = -k * e0;
   return UnicycleInput{stages[0].v_d + u(0), stages[0].omega_d + u(1)};
 }
-
-WheelLimits lab_limits() { return wheel_limits(MotorModel{}); }
 
 // With no bound, the MPC is the finite-horizon LQR with terminal cost P: the same first
 // command to 1e-9, over random references, errors and weights, horizons 1 to 40.
@@ -119,8 +112,7 @@ TEST(Mpc, HorizonOneIsTheLqrLaw) {
     const MpcStep step = mpc.solve(e0, stages, solution.p);
     ASSERT_TRUE(step.converged);
     const Input u = -solution.k * e0;
-    EXPECT_NEAR(step.command.v, stages[0].v_d + u(0), 1e-9);
-    EXPECT_NEAR(step.command.omega, stages[0].omega_d + u(1), 1e-9);
+    expect_command(step, stages[0], u, 1e-9);
   }
 }
 
@@ -368,8 +360,7 @@ TEST(MpcWithTheModel, HorizonOneIsTheLagAwareLqrStep) {
     ASSERT_TRUE(step.converged);
     const LagLqrSolution gain = lag_lqr.solve(stages[0].v_d, stages[0].theta_d);
     const Input du = -gain.k_error * x0.head<3>() - gain.k_speed * x0.tail<2>();
-    EXPECT_NEAR(step.command.v, stages[0].v_d + du(0), 1e-8);
-    EXPECT_NEAR(step.command.omega, stages[0].omega_d + du(1), 1e-8);
+    expect_command(step, stages[0], du, 1e-8);
   }
 }
 

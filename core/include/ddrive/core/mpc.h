@@ -144,6 +144,14 @@ class MpcSolver {
   void set_stage_box(int k, const MpcStage& stage) noexcept;
   // Stage k's rows: F x_0 (`free`, x[k+1] with z = 0), G (A[k] times the row above, B[k] T on
   // the diagonal) and Qbar G (`weight`: Q, or P on the last stage).
+  // The lag-aware condensations, x = [e; d] (N = 5) or [e; z; d] (N = 7): x[k+1] = A_N[k] x[k]
+  // + B_N[k] T z[k] + c[k], c[k] the reference's change of speed on d, the last two states;
+  // `q` the stage weight. Both differ only in N.
+  template <int N>
+  MpcStep solve_lagged_stages(const Eigen::Matrix<double, N, 1>& x0,
+                              const std::vector<MpcStage>& stages,
+                              const Eigen::Matrix<double, N, N>& p,
+                              const Eigen::Matrix<double, N, N>& q) noexcept;
   template <int N>
   void stack_stage(int k, const Eigen::Matrix<double, N, N>& a,
                    const Eigen::Matrix<double, N, 2>& bt, const Eigen::Matrix<double, N, 1>& free,
