@@ -96,6 +96,8 @@ if(TARGET ddrive_server_lib)
     spdlog::spdlog ddrive_warnings)
   ddrive_require_links(ddrive_robot_emulator ddrive_api ddrive_robot_challenge Boost::headers
     Threads::Threads ddrive_warnings)
+  # The allocator knows nothing of the server: mimalloc only.
+  ddrive_require_links(ddrive_allocator mimalloc ddrive_warnings)
 endif()
 
 # What the Docker image (and `cmake --install`) carries: the programs and the dashboard.

@@ -48,5 +48,7 @@ add_subdirectory(robot)
 # The programs' flag tables (header-only, CLI11).
 add_subdirectory(cli)
 add_subdirectory(robot_emulator)
+# The process's allocator (mimalloc with large pages), for the program and its baseline.
+add_subdirectory(allocator)
 # The program: the server library and the robot side, wired together by main().
 add_subdirectory(app)

@@ -1,17 +1,6 @@
 # ddrive-server: main() owns the I/O contexts, the shared state and the robot service; the
 # libraries it wires together know nothing of each other beyond their interfaces.
 
-# The allocator ddrive-server (and the bare baseline it is measured against) runs on.
-add_library(ddrive_allocator STATIC allocator.cc)
-target_include_directories(ddrive_allocator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ddrive_allocator PRIVATE ddrive_warnings)
-if(DDRIVE_MIMALLOC)
-  target_compile_definitions(ddrive_allocator PUBLIC DDRIVE_MIMALLOC)
-  # PUBLIC: the executable itself must link libmimalloc, ahead of libc, for its malloc to
-  # replace glibc's.
-  target_link_libraries(ddrive_allocator PUBLIC mimalloc)
-endif()
-
 add_executable(ddrive-server main.cc server_flags.cc session_hooks.cc)
 target_compile_definitions(ddrive-server PRIVATE DDRIVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(ddrive-server PRIVATE ddrive_allocator ddrive_server_internals ddrive_robot_server

@@ -14,7 +14,7 @@
 #include <iostream>
 #include <thread>
 
-#include "allocator.h"
+#include "ddrive/allocator/allocator.h"
 #include "ddrive/persistence/store.h"
 #include "ddrive/recording/run_recorder.h"
 #include "ddrive/robot/robot_service.h"

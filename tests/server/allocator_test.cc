@@ -1,7 +1,7 @@
-// The allocator ddrive-server runs on (server/app/allocator.h), linked the way the server
+// The allocator ddrive-server runs on (ddrive/allocator/allocator.h), linked the way the server
 // links it: the process's malloc must be mimalloc's, with its 2 MiB pages on. A link that let
 // glibc's malloc win would pass every other test and lose the page-fault cut silently.
-#include "allocator.h"
+#include "ddrive/allocator/allocator.h"
 
 #include <gtest/gtest.h>
 

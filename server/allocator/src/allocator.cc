@@ -1,4 +1,4 @@
-#include "allocator.h"
+#include "ddrive/allocator/allocator.h"
 
 #ifdef DDRIVE_MIMALLOC
 #include <mimalloc.h>

@@ -30,7 +30,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "allocator.h"
+#include "ddrive/allocator/allocator.h"
 
 namespace asio = boost::asio;
 namespace beast = boost::beast;
