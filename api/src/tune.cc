@@ -425,13 +425,10 @@ double parameter_unit(const TuneParameter& parameter, double value) {
   return std::clamp(u, 0.0, 1.0);
 }
 
-TuneSpec decode_tune(const json& document, const TuneLimits& limits) {
-  const JsonFields root(document, "",
-                        {"suite", "base", "parameters", "objective", "budget", "seed", "search",
-                         "validation_seeds", "robust"});
-  TuneSpec spec;
+namespace {
 
-  // The suite with the base as its one variant: decode_suite() checks both.
+// The suite with the base as its one variant: decode_suite() checks both.
+void decode_tune_suite(const JsonFields& root, const TuneLimits& limits, TuneSpec& spec) {
   const json& suite_document = root.object("suite");
   if (suite_document.contains("variants")) {
     refuse("/suite/variants", "a tune's suite has no variants: the base is the variant tuned");
@@ -450,7 +447,12 @@ TuneSpec decode_tune(const json& document, const TuneLimits& limits) {
   } catch (const ConfigError& error) {
     rethrow_in_document(422, error.pointer(), error.what());
   }
+}
 
+// The robust plants (none without "robust"): the suite on all of them within the limit of
+// steps, and every scenario's config with the base applied valid on each. Returns those configs.
+std::vector<RunConfig> decode_robust(const JsonFields& root, const TuneLimits& limits,
+                                     TuneSpec& spec) {
   std::optional<RobustOptions> robust;
   if (const json* value = root.find("robust")) {
     const JsonFields fields(*value, "/robust", {"motor_gain", "latency_steps"});
@@ -479,8 +481,12 @@ TuneSpec decode_tune(const json& document, const TuneLimits& limits) {
       }
     }
   }
+  return bases;
+}
 
-  // The parameters, checked against every scenario's config with the base applied.
+// The parameters, checked against every scenario's config with the base applied (`bases`).
+void decode_tune_parameters(const JsonFields& root, const std::vector<RunConfig>& bases,
+                            TuneSpec& spec) {
   std::vector<json> documents;
   std::vector<std::string> names;
   for (std::size_t i = 0; i < bases.size(); ++i) {
@@ -514,8 +520,10 @@ TuneSpec decode_tune(const json& document, const TuneLimits& limits) {
       }
     }
   }
+}
 
-  // The objective and its constraints.
+// The objective and its constraints.
+void decode_objective(const JsonFields& root, TuneSpec& spec) {
   json objective = {{"figures", {{"mean_error_after_2s", 1.0}, {"path_deviation_rms", 1.0}}},
                     {"constraints",
                      {{"saturated_fraction", {{"max", 0.02}}},
@@ -529,8 +537,10 @@ TuneSpec decode_tune(const json& document, const TuneLimits& limits) {
   }
   spec.objective = decode_figures(objective["figures"], "/objective/figures");
   spec.constraints = decode_constraints(objective["constraints"], "/objective/constraints");
+}
 
-  // The budget, the seed and the search.
+// The budget, the seed and the search.
+void decode_search(const JsonFields& root, const TuneLimits& limits, TuneSpec& spec) {
   if (const json* budget = root.find("budget")) {
     const JsonFields fields(*budget, "/budget", {"evaluations", "seconds"});
     double evaluations = static_cast<double>(spec.search.budget.evaluations);
@@ -557,8 +567,10 @@ TuneSpec decode_tune(const json& document, const TuneLimits& limits) {
     fields.choice("local", spec.search.local, Names<LocalSearch>(kLocals));
     fields.number_in("global_share", spec.search.global_share, 0.0, 1.0);
   }
+}
 
-  // Validation seeds: none the search sees; by default the two after its largest.
+// Validation seeds: none the search sees; by default the two after its largest.
+void decode_validation_seeds(const JsonFields& root, const TuneLimits& limits, TuneSpec& spec) {
   if (const json* seeds = root.find("validation_seeds")) {
     if (!seeds->is_array() || seeds->empty())
       refuse("/validation_seeds", "must be a non-empty array of seeds");
@@ -579,6 +591,21 @@ TuneSpec decode_tune(const json& document, const TuneLimits& limits) {
     const std::uint64_t last = *std::max_element(spec.suite.seeds.begin(), spec.suite.seeds.end());
     spec.validation_seeds = {last + 1, last + 2};
   }
+}
+
+}  // namespace
+
+TuneSpec decode_tune(const json& document, const TuneLimits& limits) {
+  const JsonFields root(document, "",
+                        {"suite", "base", "parameters", "objective", "budget", "seed", "search",
+                         "validation_seeds", "robust"});
+  TuneSpec spec;
+  decode_tune_suite(root, limits, spec);
+  const std::vector<RunConfig> bases = decode_robust(root, limits, spec);
+  decode_tune_parameters(root, bases, spec);
+  decode_objective(root, spec);
+  decode_search(root, limits, spec);
+  decode_validation_seeds(root, limits, spec);
   return spec;
 }
 
