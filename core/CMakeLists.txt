@@ -20,8 +20,11 @@ add_library(ddrive_core STATIC
   src/feasibility.cc
   src/allocation.cc
   src/time_scaling.cc
+  src/speed_profile.cc
   src/plant.cc
   src/twin.cc
+  src/controller.cc
+  src/control_step.cc
   src/simulation.cc
   src/calibration.cc
   src/identification.cc
