@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
+#include <span>
 #include <string>
 
 #include "ddrive/api/config_json.h"
@@ -391,6 +392,58 @@ TEST_F(PersistenceTest, AFullDatabaseFailsTheWholeBatchAndKeepsTheRecordConsiste
   EXPECT_EQ(store.integrity_check(), "ok");
 }
 
+// The recording connection keeps the runs' count and bytes from batch to batch for the
+// retention; runs the other connection adds or deletes, runs opened between batches and a
+// batch that failed must all be in them, or the retention keeps too many or deletes too few.
+TEST_F(PersistenceTest, RetentionCountsWhatEitherConnectionChangedBetweenBatches) {
+  Store store(dir_);
+  const auto ended = [&store](const std::string& session) {
+    const std::int64_t id = store.open_run(recorded(session));
+    RunBatch batch;
+    batch.chunks = {chunk(id, 0, 100)};
+    batch.updates = {{id, std::string("{}"), std::string("finished"), 1, {}}};
+    store.commit_batch(batch, {3, 0});
+    return id;
+  };
+  const auto kept = [&store] {
+    std::vector<std::string> sessions;
+    for (const auto& r : store.runs()) sessions.push_back(r.session_id);
+    return sessions;
+  };
+  for (int i = 0; i < 3; ++i) ended("s-" + std::to_string(i));
+  EXPECT_EQ(kept(), (std::vector<std::string>{"s-2", "s-1", "s-0"}));
+  // A run recorded whole at its end, on the other connection: 4 runs, so the next batch's
+  // retention (at most 3) deletes the oldest.
+  RunRecord whole = recorded("whole");
+  whole.state = "finished";
+  whole.metrics_json = "{}";
+  store.record_run(whole, {{0, "{\"step\":0}"}});
+  store.commit_batch({}, {3, 0});
+  EXPECT_EQ(kept(), (std::vector<std::string>{"whole", "s-2", "s-1"}));
+  // A run opened on the recording connection between batches counts too: s-1 goes.
+  ended("s-3");
+  EXPECT_EQ(kept(), (std::vector<std::string>{"s-3", "whole", "s-2"}));
+  // A batch that fails (the file full) changes nothing, the count and bytes included.
+  const std::int64_t open = store.open_run(recorded("s-4"));
+  store.limit_pages_for_test(1);
+  RunBatch big;
+  big.chunks = {chunk(open, 0, 20000)};
+  EXPECT_THROW(store.commit_batch(big, {3, 0}), SqliteError);
+  store.limit_pages_for_test(0);
+  // 4 runs with s-4 (running, kept): one ended run goes, the oldest.
+  store.commit_batch({}, {3, 0});
+  EXPECT_EQ(kept(), (std::vector<std::string>{"s-4", "s-3", "whole"}));
+  // The bytes: a limit one byte below what is stored deletes exactly the oldest ended run
+  // ("whole", the other connection's, of its one frame's text).
+  const std::int64_t before = store.recorded_bytes();
+  const std::int64_t whole_bytes = store.runs().back().bytes;
+  ASSERT_GT(whole_bytes, 0);
+  store.commit_batch({}, {0, before - 1});
+  EXPECT_EQ(kept(), (std::vector<std::string>{"s-4", "s-3"}));
+  EXPECT_EQ(store.recorded_bytes(), before - whole_bytes);
+  EXPECT_EQ(store.integrity_check(), "ok");
+}
+
 TEST_F(PersistenceTest, RunsAreFilteredByModePlantAndRobotNewestFirst) {
   Store store(dir_);
   struct Row {
@@ -760,6 +813,47 @@ TEST(FrameColumns, RoundTripIsExactForEveryShapeOfFrame) {
   std::string other_layout = columns;
   other_layout[4] = 44;  // a layout of 44 words a frame
   EXPECT_THROW(decode_frame_columns(other_layout, 40, back), std::runtime_error);
+}
+
+// The columns are written eight frames at a time, a word a plane; the layout must stay the
+// one the header describes, byte for byte, so chunks of every build read alike. The reference
+// here is that description: a chunk of one frame is its words as they are (the delta to zeros),
+// byte b of word w at 8 + 8 w + b; in a chunk of n frames, byte b of word w of frame i is at
+// 8 + 8 w n + b n + i, the XOR of frame i's and frame i - 1's words.
+TEST(FrameColumns, WordAtATimeColumnsAreTheDescribedLayoutByteForByte) {
+  const std::vector<Frame> all = varied_frames();
+  for (const std::size_t n : {std::size_t{0}, std::size_t{1}, std::size_t{7}, std::size_t{8},
+                              std::size_t{9}, std::size_t{16}, std::size_t{23}, all.size()}) {
+    SCOPED_TRACE(n);
+    ASSERT_LE(n, all.size());
+    const std::int64_t first = 40;
+    std::vector<std::string> single(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      encode_frame_columns(std::span<const Frame>(&all[i], 1), first + static_cast<std::int64_t>(i),
+                           single[i]);
+      ASSERT_EQ(single[i].size(), 8 + 8 * kFrameColumnWords);
+    }
+    std::string expected(8 + 8 * kFrameColumnWords * n, '\0');
+    expected[0] = static_cast<char>(n & 0xff);
+    expected[1] = static_cast<char>((n >> 8) & 0xff);
+    expected[4] = static_cast<char>(kFrameColumnWords);
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t w = 0; w < kFrameColumnWords; ++w) {
+        for (std::size_t b = 0; b < 8; ++b) {
+          const char now = single[i][8 + 8 * w + b];
+          const char before = i == 0 ? '\0' : single[i - 1][8 + 8 * w + b];
+          expected[8 + 8 * w * n + b * n + i] = static_cast<char>(now ^ before);
+        }
+      }
+    }
+    std::string columns = "left over from a larger chunk, to be overwritten";
+    encode_frame_columns(std::span<const Frame>(all.data(), n), first, columns);
+    EXPECT_EQ(columns, expected);
+    std::vector<Frame> back;
+    decode_frame_columns(columns, first, back);
+    ASSERT_EQ(back.size(), n);
+    for (std::size_t i = 0; i < n; ++i) expect_same_bits(back[i], all[i]);
+  }
 }
 
 // One run with a chunk of each codec a build has written: the text of schema 6 (codec 0),

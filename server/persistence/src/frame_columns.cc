@@ -1,7 +1,9 @@
 #include "ddrive/persistence/frame_columns.h"
 
+#include <algorithm>
 #include <array>
 #include <bit>
+#include <cstring>
 #include <stdexcept>
 
 namespace ddrive::persistence {
@@ -122,6 +124,30 @@ std::uint32_t get_u32(const char* at) {
   return value;
 }
 
+// The 8 x 8 bytes of `rows` transposed in place: byte b of rows[j] becomes byte j of
+// rows[b]. Three rounds of swapping the off-diagonal blocks (4 x 4, 2 x 2, 1 x 1), each a few
+// masks and shifts on whole words.
+void transpose_bytes(std::array<std::uint64_t, 8>& rows) {
+  for (std::size_t j = 0; j < 4; ++j) {
+    const std::uint64_t a = rows[j];
+    const std::uint64_t c = rows[j + 4];
+    rows[j] = (a & 0x00000000ffffffffULL) | (c << 32);
+    rows[j + 4] = (c & 0xffffffff00000000ULL) | (a >> 32);
+  }
+  for (const std::size_t j : {std::size_t{0}, std::size_t{1}, std::size_t{4}, std::size_t{5}}) {
+    const std::uint64_t a = rows[j];
+    const std::uint64_t c = rows[j + 2];
+    rows[j] = (a & 0x0000ffff0000ffffULL) | ((c << 16) & 0xffff0000ffff0000ULL);
+    rows[j + 2] = ((a >> 16) & 0x0000ffff0000ffffULL) | (c & 0xffff0000ffff0000ULL);
+  }
+  for (const std::size_t j : {std::size_t{0}, std::size_t{2}, std::size_t{4}, std::size_t{6}}) {
+    const std::uint64_t a = rows[j];
+    const std::uint64_t c = rows[j + 1];
+    rows[j] = (a & 0x00ff00ff00ff00ffULL) | ((c << 8) & 0xff00ff00ff00ff00ULL);
+    rows[j + 1] = ((a >> 8) & 0x00ff00ff00ff00ffULL) | (c & 0xff00ff00ff00ff00ULL);
+  }
+}
+
 }  // namespace
 
 void encode_frame_columns(std::span<const Frame> frames, std::int64_t first_step,
@@ -133,17 +159,35 @@ void encode_frame_columns(std::span<const Frame> frames, std::int64_t first_step
   put_u32(header, static_cast<std::uint32_t>(n));
   put_u32(header + 4, static_cast<std::uint32_t>(kFrameColumnWords));
   char* planes = header + kHeaderBytes;
+  // Eight frames at a time: their deltas of word w, transposed, are 8 bytes of each of w's 8
+  // planes, stored as one word each (the planes' bytes are the frames' order, and x86-64 and
+  // every target of this build store a word lowest byte first). Byte by byte, a frame was 360
+  // stores into as many planes.
+  static_assert(std::endian::native == std::endian::little,
+                "the planes are stored a word at a time, lowest byte first");
+  std::array<std::array<std::uint64_t, 8>, kFrameColumnWords> block{};
   Words previous{};
-  for (std::size_t i = 0; i < n; ++i) {
-    const Words words = to_words(frames[i], first_step + static_cast<std::int64_t>(i));
+  for (std::size_t base = 0; base < n; base += 8) {
+    const std::size_t m = std::min<std::size_t>(8, n - base);
+    for (std::size_t j = 0; j < m; ++j) {
+      const Words words =
+          to_words(frames[base + j], first_step + static_cast<std::int64_t>(base + j));
+      for (std::size_t w = 0; w < kFrameColumnWords; ++w) block[w][j] = words[w] ^ previous[w];
+      previous = words;
+    }
     for (std::size_t w = 0; w < kFrameColumnWords; ++w) {
-      const std::uint64_t delta = words[w] ^ previous[w];
-      char* column = planes + 8 * w * n + i;
-      for (std::size_t b = 0; b < 8; ++b) {
-        column[b * n] = static_cast<char>((delta >> (8 * b)) & 0xff);
+      char* column = planes + 8 * w * n + base;
+      if (m == 8) {
+        transpose_bytes(block[w]);
+        for (std::size_t b = 0; b < 8; ++b) std::memcpy(column + b * n, &block[w][b], 8);
+        continue;
+      }
+      for (std::size_t j = 0; j < m; ++j) {
+        for (std::size_t b = 0; b < 8; ++b) {
+          column[b * n + j] = static_cast<char>((block[w][j] >> (8 * b)) & 0xff);
+        }
       }
     }
-    previous = words;
   }
 }
 

@@ -136,6 +136,11 @@ constexpr std::int64_t kChunkColumns = 2;
 // planes are mostly runs of zeros, which every level finds.
 constexpr int kChunkZstdLevel = 1;
 
+// The recording connection's page cache: 256 pages (1 MiB at SQLite's 4 KiB pages) and 3 a
+// run in the batch (its last leaf, and the neighbours a split reads).
+constexpr std::int64_t kRecordingCachePages = 256;
+constexpr std::int64_t kCachePagesPerRun = 3;
+
 void free_compressor(ZSTD_CCtx* context) { ZSTD_freeCCtx(context); }
 
 // `lines` as one zstd frame, in `out` (reused); the view is into `out`.
@@ -264,12 +269,18 @@ Store::Store(const std::filesystem::path& data_dir)
   // Its own connection: every batch syncs the WAL at its commit, so a batch acknowledged is
   // on disk even through a power loss; one fsync a batch, whatever the frames in it.
   recording_db_.exec("PRAGMA synchronous=FULL");
-  // It appends at the end of run_chunks and updates a few rows of runs: the path to the last
-  // leaf and the pages a batch writes are what it reads back. A cache below a batch's pages
-  // (256 KiB: 64 pages) reads them back from the WAL again and again, a pread a page (43,000
-  // for 200,000 frames at rate max, 7,000 with 1 MiB, a third of the writer's CPU); SQLite's
-  // default (2 MiB) would hold more pages written once than it saves reads.
-  recording_db_.exec("PRAGMA cache_size=-1024");
+  // One run appends at the end of its part of run_chunks and updates its row of runs: the
+  // path to its last leaf and the pages a batch writes are what it reads back. A cache below a
+  // batch's pages (256 KiB: 64 pages) reads them back from the WAL again and again, a pread a
+  // page (43,000 for 200,000 frames at rate max, 7,000 with 1 MiB, a third of the writer's
+  // CPU); more, for one run, would hold pages written once. commit_batch() adds pages for
+  // each run in the batch.
+  recording_db_.exec("PRAGMA cache_size=" + std::to_string(kRecordingCachePages));
+  recording_cache_pages_ = kRecordingCachePages;
+  // Every batch rewrites the last leaf of each run it records (run_chunks is keyed by run):
+  // a checkpoint every 1,000 pages (SQLite's default) copied each leaf to the file about once
+  // per batch at 2,000 runs; every 4,000 pages (16 MiB of WAL) copies each once per few batches.
+  recording_db_.exec("PRAGMA wal_autocheckpoint=4000");
 }
 
 int Store::schema_version() {
@@ -693,15 +704,34 @@ std::int64_t Store::open_run(const RunRecord& run) {
       .bind(4, run.started_ms)
       .bind(5, std::string_view(run.plant));
   s.run();
+  if (totals_) ++totals_->runs;
   return recording_db_.last_insert_rowid();
 }
 
 void Store::commit_batch(const RunBatch& batch, const RunRetention& retention) {
   std::lock_guard lock(recording_mutex_);
   Database& db = recording_db_;
+  // The cache holds the last leaf of each run in the batch (and the leaves beside it that a
+  // split reads), so that a batch reads none back: runs' chunks are apart in the key order,
+  // and a cache below the batch's leaves read each of them back and wrote some twice (a
+  // spill mid-transaction), a pread and a pwrite a run per batch. It grows with the runs
+  // recorded and shrinks again when they end.
+  std::int64_t runs_in_batch = 0;
+  for (std::size_t i = 0; i < batch.chunks.size(); ++i) {
+    if (i == 0 || batch.chunks[i].run_id != batch.chunks[i - 1].run_id) ++runs_in_batch;
+  }
+  const std::int64_t cache_pages = kRecordingCachePages + kCachePagesPerRun * runs_in_batch;
+  if (cache_pages > recording_cache_pages_ || cache_pages * 2 < recording_cache_pages_) {
+    db.exec("PRAGMA cache_size=" + std::to_string(cache_pages));
+    recording_cache_pages_ = cache_pages;
+  }
   Transaction transaction(db);
+  // A plain INSERT: a tape's steps only grow, so a chunk never meets its key again. OR REPLACE
+  // made every insert a statement that may delete (REPLACE) and abort (the foreign key), which
+  // SQLite guards with a statement journal: a temporary file written a page at a time, about 18
+  // pages a batch at 1,000 tapes.
   auto chunk = db.prepare(
-      "INSERT OR REPLACE INTO run_chunks (run_id, first_step, count, lines, codec) "
+      "INSERT INTO run_chunks (run_id, first_step, count, lines, codec) "
       "VALUES (?1, ?2, ?3, ?4, ?5)");
   // One UPDATE a run and batch: the frames and bytes its chunks add, and each field its update
   // gives (COALESCE keeps the others, and a reason once given).
@@ -752,37 +782,67 @@ void Store::commit_batch(const RunBatch& batch, const RunRetention& retention) {
     update.run();
   }
   // Retention: the oldest ended runs go first (ids only grow); a run still recording stays.
-  // Their chunks go by the foreign key's ON DELETE CASCADE.
-  if (retention.max_runs > 0) {
-    auto count = db.prepare("SELECT COUNT(*) FROM runs");
-    const std::int64_t runs = count.step() ? count.column_int(0) : 0;
-    count.reset();
-    if (runs > retention.max_runs) {
-      db.prepare(
-            "DELETE FROM runs WHERE id IN (SELECT id FROM runs WHERE state != 'running' "
-            "ORDER BY id LIMIT ?1)")
-          .bind(1, runs - retention.max_runs)
-          .run();
+  // Their chunks go by the foreign key's ON DELETE CASCADE. The count and bytes of every run
+  // are kept from batch to batch rather than counted and summed over the runs table each time
+  // (that scan read the table's pages back from the file, about 120 preads a batch at 1,000
+  // runs); they are counted again when another connection has committed since (data_version).
+  const bool retain = retention.max_runs > 0 || retention.max_bytes > 0;
+  std::int64_t seen = 0;  // data_version
+  std::int64_t runs = 0;
+  std::int64_t bytes = 0;
+  if (retain) {
+    auto version = db.prepare("PRAGMA data_version");
+    seen = version.step() ? version.column_int(0) : 0;
+    version.reset();
+    if (!totals_ || seen != totals_->data_version) {
+      auto count = db.prepare("SELECT COUNT(*), COALESCE(SUM(bytes), 0) FROM runs");
+      if (count.step()) {
+        runs = count.column_int(0);
+        bytes = count.column_int(1);
+      }
+      count.reset();  // after the UPDATE above: this batch's bytes are in the sum
+    } else {
+      runs = totals_->runs;
+      bytes = totals_->bytes;
+      for (const auto& entry : deltas) bytes += entry.second.bytes;
     }
   }
-  if (retention.max_bytes > 0) {
-    auto total = db.prepare("SELECT COALESCE(SUM(bytes), 0) FROM runs");
-    std::int64_t bytes = total.step() ? total.column_int(0) : 0;
-    total.reset();
-    if (bytes > retention.max_bytes) {
-      std::int64_t last = 0;  // the newest id that goes
-      auto oldest = db.prepare("SELECT id, bytes FROM runs WHERE state != 'running' ORDER BY id");
-      while (bytes > retention.max_bytes && oldest.step()) {
-        last = oldest.column_int(0);
-        bytes -= oldest.column_int(1);
-      }
-      oldest.reset();
-      if (last > 0) {
-        db.prepare("DELETE FROM runs WHERE id <= ?1 AND state != 'running'").bind(1, last).run();
-      }
+  // Deletes `sql` (bound to `bound`), returning the rows' bytes.
+  const auto delete_runs = [&db, &runs, &bytes](const char* sql, std::int64_t bound) {
+    auto s = db.prepare(sql);
+    s.bind(1, bound);
+    while (s.step()) {
+      --runs;
+      bytes -= s.column_int(0);
+    }
+    s.reset();
+  };
+  if (retention.max_runs > 0 && runs > retention.max_runs) {
+    delete_runs(
+        "DELETE FROM runs WHERE id IN (SELECT id FROM runs WHERE state != 'running' "
+        "ORDER BY id LIMIT ?1) RETURNING bytes",
+        runs - retention.max_runs);
+  }
+  if (retention.max_bytes > 0 && bytes > retention.max_bytes) {
+    std::int64_t last = 0;  // the newest id that goes
+    std::int64_t left = bytes;
+    auto oldest = db.prepare("SELECT id, bytes FROM runs WHERE state != 'running' ORDER BY id");
+    while (left > retention.max_bytes && oldest.step()) {
+      last = oldest.column_int(0);
+      left -= oldest.column_int(1);
+    }
+    oldest.reset();
+    if (last > 0) {
+      delete_runs("DELETE FROM runs WHERE id <= ?1 AND state != 'running' RETURNING bytes", last);
     }
   }
-  transaction.commit();
+  try {
+    transaction.commit();
+  } catch (...) {
+    totals_.reset();  // counted again by the next batch
+    throw;
+  }
+  if (retain) totals_ = RunTotals{seen, runs, bytes};
 }
 
 int Store::close_interrupted_runs() {

@@ -244,6 +244,15 @@ class Store {
   std::unique_ptr<ZSTD_CCtx_s, void (*)(ZSTD_CCtx_s*)> compressor_;
   std::string columns_;
   std::string compressed_;
+  // The runs' count and bytes as of the recording connection's last commit, for the
+  // retention; valid while no other connection has committed (its data_version unchanged).
+  struct RunTotals {
+    std::int64_t data_version = 0;
+    std::int64_t runs = 0;
+    std::int64_t bytes = 0;  // [B]
+  };
+  std::optional<RunTotals> totals_;
+  std::int64_t recording_cache_pages_ = 0;  // the recording connection's cache_size
 };
 
 }  // namespace ddrive::persistence
