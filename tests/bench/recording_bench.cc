@@ -6,6 +6,7 @@
 // up with waits, as a session at rate "max" does. cpu_ns_per_frame is the process's CPU (user +
 // system, the writer thread's included) over every frame appended and committed, from the first
 // append to the last commit; session_ns is the part spent appending (the control step's side).
+// RecordPaced (below) is the server's case: many tapes at a session's rate.
 // Peer: StepAndEncode, a control step of the same run and its frame's JSON (what a session
 // does per frame without recording).
 #include <benchmark/benchmark.h>
@@ -13,6 +14,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <random>
 #include <thread>
@@ -120,6 +122,82 @@ BENCHMARK(BM_Record)
     ->Args({1, 200000})
     ->Args({100, 4000})
     ->Args({1000, 400})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
+
+// [B] the process's resident set now.
+double resident_bytes() {
+  long pages = 0;
+  long resident = 0;
+  if (std::FILE* statm = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(statm, "%ld %ld", &pages, &resident) != 2) resident = 0;
+    std::fclose(statm);
+  }
+  return static_cast<double>(resident) * static_cast<double>(::sysconf(_SC_PAGESIZE));
+}
+
+// RecordPaced/sessions/hz/seconds: the server's case, where a batch holds few frames of each
+// of many runs: N tapes each given a frame every 1/hz s (all of them at each tick, as sessions
+// on their timers are) for `seconds`, then ended. cpu_ns_per_frame as above (the appending
+// thread sleeps between ticks, so it is the recording's CPU alone); rss_KiB_per_session is
+// the resident set the tapes and the recording's cache added by the last tick, over N (run
+// this one alone: memory the benchmarks before it freed would be counted as reused).
+void BM_RecordPaced(benchmark::State& state) {
+  const int sessions = static_cast<int>(state.range(0));
+  const long hz = state.range(1);
+  const long steps = hz * state.range(2);
+  const std::vector<Frame>& frames = run_frames();
+  const RunMetrics run_metrics = Simulation(figure_eight()).metrics();
+  const auto metrics =
+      std::make_shared<const std::string>(api::metrics_to_json(run_metrics).dump());
+  std::random_device random;
+  const fs::path dir =
+      fs::temp_directory_path() /
+      ("ddrive-record-bench-" + std::to_string(::getpid()) + "-" + std::to_string(random()));
+  double cpu_per_frame = 0.0;
+  double rss_per_session = 0.0;
+  for (auto _ : state) {
+    fs::remove_all(dir);
+    persistence::Store store(dir);
+    recording::RunRecorder recorder(store, {});
+    recorder.start();
+    const double rss_start = resident_bytes();
+    std::vector<std::shared_ptr<server::RunTape>> tapes;
+    for (int i = 0; i < sessions; ++i) {
+      server::RunStart start;
+      start.session_id = "bench-" + std::to_string(i);
+      start.plant = "ideal";
+      start.config_json = std::make_shared<const std::string>("{}");
+      tapes.push_back(recorder.begin(std::move(start)));
+    }
+    const double cpu_start = cpu_seconds();
+    const auto tick = std::chrono::nanoseconds(1'000'000'000 / hz);
+    auto next = std::chrono::steady_clock::now();
+    for (long step = 0; step < steps; ++step) {
+      const Frame& frame = frames[static_cast<std::size_t>(step) % frames.size()];
+      for (auto& tape : tapes) {
+        tape->append(step, frame);
+        if (tape->wants_metrics()) tape->set_metrics(run_metrics, step + 1);
+      }
+      next += tick;
+      std::this_thread::sleep_until(next);
+    }
+    rss_per_session = (resident_bytes() - rss_start) / static_cast<double>(sessions);
+    for (auto& tape : tapes) tape->end("finished", metrics, steps, false);
+    recorder.stop();
+    const double total = static_cast<double>(sessions) * static_cast<double>(steps);
+    cpu_per_frame = (cpu_seconds() - cpu_start) / total * 1e9;
+    if (recorder.counters().frames != static_cast<std::uint64_t>(total)) {
+      state.SkipWithError("not every frame was committed");
+    }
+  }
+  fs::remove_all(dir);
+  state.counters["cpu_ns_per_frame"] = cpu_per_frame;
+  state.counters["rss_KiB_per_session"] = rss_per_session / 1024.0;
+}
+BENCHMARK(BM_RecordPaced)
+    ->Name("RecordPaced/sessions_hz_seconds")
+    ->Args({2000, 20, 6})
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 
