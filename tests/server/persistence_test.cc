@@ -444,6 +444,32 @@ TEST_F(PersistenceTest, RetentionCountsWhatEitherConnectionChangedBetweenBatches
   EXPECT_EQ(store.integrity_check(), "ok");
 }
 
+// Runs begun together get their rows in one transaction: all of them, in order, or none.
+TEST_F(PersistenceTest, RunsOpenedTogetherAreAllListedOrNoneWhenTheWriteFails) {
+  Store store(dir_);
+  const std::vector<std::int64_t> ids =
+      store.open_runs({recorded("a"), recorded("b"), recorded("c")});
+  ASSERT_EQ(ids.size(), 3u);
+  EXPECT_LT(ids[0], ids[1]);
+  EXPECT_LT(ids[1], ids[2]);
+  for (std::size_t i = 0; i < 3; ++i) {
+    const auto run = store.run(ids[i]);
+    ASSERT_TRUE(run);
+    EXPECT_EQ(run->session_id, std::string(1, static_cast<char>('a' + i)));
+    EXPECT_EQ(run->state, "running");
+  }
+  // Configs far larger than the page left: the second run's row does not fit, and the first
+  // is not kept without it.
+  std::vector<RunRecord> big(2, recorded("big"));
+  for (RunRecord& r : big) r.config_json = "{\"pad\":\"" + std::string(40000, 'x') + "\"}";
+  store.limit_pages_for_test(12);
+  EXPECT_THROW(store.open_runs(big), SqliteError);
+  store.limit_pages_for_test(0);
+  EXPECT_EQ(store.runs().size(), 3u);
+  EXPECT_TRUE(store.open_runs({}).empty());
+  EXPECT_EQ(store.integrity_check(), "ok");
+}
+
 TEST_F(PersistenceTest, RunsAreFilteredByModePlantAndRobotNewestFirst) {
   Store store(dir_);
   struct Row {

@@ -151,5 +151,56 @@ TEST_F(RunRecorderTest, AppendingAllocatesNothingOnceTheBuffersAreWarm) {
   EXPECT_EQ(store.run_frames(store.runs().at(0).id).size(), static_cast<std::size_t>(4 * kBatch));
 }
 
+// Many sessions begun together (their rows opened in one transaction by the next batch) each
+// have their run, with every frame they appended, and the retention counts them all.
+TEST_F(RunRecorderTest, ManyRunsBegunTogetherEachKeepEveryFrame) {
+  const std::vector<Frame> frames = frames_of(R"({"mode": "trajectory", "dt": 0.05,
+    "duration": 1, "trajectory": {"x": {"curve": "sin", "amplitude": 1, "frequency": 1},
+                                  "y": {"curve": "sin", "amplitude": 0.5, "frequency": 2}}})");
+  ASSERT_EQ(frames.size(), 20u);  // 1 s at 20 Hz
+  persistence::Store store(dir_);
+  RunRecorderOptions options;
+  options.max_runs = 250;  // fewer than the runs: the oldest ended ones go, never a running one
+  RunRecorder recorder(store, options);
+  constexpr int kRuns = 300;
+  std::vector<std::shared_ptr<server::RunTape>> tapes;
+  for (int i = 0; i < kRuns; ++i) tapes.push_back(begin(recorder, "s-" + std::to_string(i)));
+  const RunMetrics metrics{};
+  for (std::size_t step = 0; step < frames.size(); ++step) {
+    for (auto& tape : tapes) {
+      tape->append(static_cast<long>(step), frames[step]);
+      if (tape->wants_metrics()) tape->set_metrics(metrics, static_cast<long>(step) + 1);
+    }
+    if (step % 5 == 4) recorder.flush();  // a batch every 5 frames, as at 20 Hz
+  }
+  // A batch writes the frames metrics cover: the last batch asked, the sessions answer.
+  for (auto& tape : tapes) {
+    EXPECT_TRUE(tape->wants_metrics());
+    tape->set_metrics(metrics, 20);
+  }
+  recorder.flush();
+  persistence::RunFilter all;
+  all.limit = 1000;
+  // Running: all 300 kept, whatever max_runs says.
+  const auto running = store.runs(all);
+  ASSERT_EQ(running.size(), static_cast<std::size_t>(kRuns));
+  for (const auto& run : running) {
+    EXPECT_EQ(run.state, "running");
+    EXPECT_EQ(run.frame_count, 20) << run.session_id;
+    EXPECT_FALSE(run.incomplete);
+  }
+  EXPECT_EQ(recorder.counters().frames, static_cast<std::uint64_t>(kRuns) * 20);
+  EXPECT_EQ(recorder.counters().dropped, 0u);
+  const auto json = std::make_shared<const std::string>("{}");
+  for (auto& tape : tapes) tape->end("finished", json, 20, false);
+  recorder.stop();
+  // Ended: the 50 oldest go, the newest 250 stay with every frame.
+  const auto kept = store.runs(all);
+  ASSERT_EQ(kept.size(), 250u);
+  EXPECT_EQ(kept.back().session_id, "s-50");
+  EXPECT_EQ(store.run_frames(kept.back().id).size(), 20u);
+  EXPECT_EQ(store.integrity_check(), "ok");
+}
+
 }  // namespace
 }  // namespace ddrive::recording

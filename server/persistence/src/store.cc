@@ -693,19 +693,30 @@ void Store::visit_frames(
 
 // --- recording as it goes ----------------------------------------------------------------
 
-std::int64_t Store::open_run(const RunRecord& run) {
+std::int64_t Store::open_run(const RunRecord& run) { return open_runs({run}).front(); }
+
+std::vector<std::int64_t> Store::open_runs(const std::vector<RunRecord>& runs) {
+  std::vector<std::int64_t> ids;
+  if (runs.empty()) return ids;
   std::lock_guard lock(recording_mutex_);
+  // One transaction (one fsync) for all: 2,000 sessions created together made 2,000 commits,
+  // seconds of fsyncs before the writer's first batch.
+  Transaction transaction(recording_db_);
   auto s = recording_db_.prepare(
       "INSERT INTO runs (session_id, robot_id, config_json, state, metrics_json, started_ms, "
       "plant, updated_ms) VALUES (?1, ?2, ?3, 'running', '{}', ?4, ?5, ?4)");
-  s.bind(1, std::string_view(run.session_id))
-      .bind(2, run.robot_id)
-      .bind(3, std::string_view(run.config_json))
-      .bind(4, run.started_ms)
-      .bind(5, std::string_view(run.plant));
-  s.run();
-  if (totals_) ++totals_->runs;
-  return recording_db_.last_insert_rowid();
+  for (const RunRecord& run : runs) {
+    s.bind(1, std::string_view(run.session_id))
+        .bind(2, run.robot_id)
+        .bind(3, std::string_view(run.config_json))
+        .bind(4, run.started_ms)
+        .bind(5, std::string_view(run.plant));
+    s.run();
+    ids.push_back(recording_db_.last_insert_rowid());
+  }
+  transaction.commit();
+  if (totals_) totals_->runs += static_cast<std::int64_t>(ids.size());
+  return ids;
 }
 
 void Store::commit_batch(const RunBatch& batch, const RunRetention& retention) {

@@ -345,21 +345,33 @@ void RunRecorder::flush() {
   taken.reserve(tapes.size());
   std::vector<Tape*> chunk_tapes;  // batch.chunks[i] is chunk_tapes[i]'s
   std::optional<std::string> open_error;
-  for (const auto& tape : tapes) {
-    if (tape->run_id() == 0) {
-      try {
-        persistence::RunRecord record;
-        const server::RunStart& start = tape->start();
-        record.session_id = start.session_id;
-        record.robot_id = start.robot_id;
-        record.config_json = start.config_json ? *start.config_json : "{}";
-        record.plant = start.plant;
-        record.started_ms = start.started_ms;
-        tape->set_run_id(store_.open_run(record));
-      } catch (const std::exception& e) {
-        open_error = e.what();
-      }
+  {
+    // The rows of the runs begun since the last batch, in one transaction: sessions created
+    // together (2,000 of them) made as many commits and fsyncs before this batch's.
+    std::vector<Tape*> opening;
+    std::vector<persistence::RunRecord> records;
+    for (const auto& tape : tapes) {
+      if (tape->run_id() != 0) continue;
+      persistence::RunRecord record;
+      const server::RunStart& start = tape->start();
+      record.session_id = start.session_id;
+      record.robot_id = start.robot_id;
+      record.config_json = start.config_json ? *start.config_json : "{}";
+      record.plant = start.plant;
+      record.started_ms = start.started_ms;
+      records.push_back(std::move(record));
+      opening.push_back(tape.get());
     }
+    try {
+      const std::vector<std::int64_t> ids = store_.open_runs(records);
+      for (std::size_t i = 0; i < opening.size() && i < ids.size(); ++i) {
+        opening[i]->set_run_id(ids[i]);
+      }
+    } catch (const std::exception& e) {
+      open_error = e.what();
+    }
+  }
+  for (const auto& tape : tapes) {
     Tape::Taken t = tape->take();
     const std::int64_t id = tape->run_id();
     if (id != 0) {

@@ -214,6 +214,8 @@ class Store {
   // Recording as it goes, on the recording connection (see above). A run opened here is
   // "running" until a batch ends it.
   std::int64_t open_run(const RunRecord& run);
+  // The same for several runs in one transaction (one fsync); their ids in order.
+  std::vector<std::int64_t> open_runs(const std::vector<RunRecord>& runs);
   // One transaction with synchronous=FULL: the chunks, the counts and bytes they add to their
   // runs, the updates, then the retention. @throws SqliteError (the transaction rolled back:
   // nothing of the batch is in the record).
