@@ -214,6 +214,8 @@ class Store {
   // Recording as it goes, on the recording connection (see above). A run opened here is
   // "running" until a batch ends it.
   std::int64_t open_run(const RunRecord& run);
+  // The same for several runs in one transaction (one fsync); their ids in order.
+  std::vector<std::int64_t> open_runs(const std::vector<RunRecord>& runs);
   // One transaction with synchronous=FULL: the chunks, the counts and bytes they add to their
   // runs, the updates, then the retention. @throws SqliteError (the transaction rolled back:
   // nothing of the batch is in the record).
@@ -244,6 +246,15 @@ class Store {
   std::unique_ptr<ZSTD_CCtx_s, void (*)(ZSTD_CCtx_s*)> compressor_;
   std::string columns_;
   std::string compressed_;
+  // The runs' count and bytes as of the recording connection's last commit, for the
+  // retention; valid while no other connection has committed (its data_version unchanged).
+  struct RunTotals {
+    std::int64_t data_version = 0;
+    std::int64_t runs = 0;
+    std::int64_t bytes = 0;  // [B]
+  };
+  std::optional<RunTotals> totals_;
+  std::int64_t recording_cache_pages_ = 0;  // the recording connection's cache_size
 };
 
 }  // namespace ddrive::persistence
