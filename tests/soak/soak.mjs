@@ -159,6 +159,7 @@ const persistence = [];       // one per server kill
 const bindingViolations = [];
 const robotFaultChecks = [];  // malformed and wrong key
 const unprovoked = [];        // robot runs that ended faulted with no fault injected on them
+let unprovokedCount = 0;      // all of them (the list keeps the first 50)
 const rest = { requests: 0, by_status: {}, undocumented: [], errors_outside_restart: [] };
 let stopping = false;         // the load winds down
 let estopEngaged = false;
@@ -590,8 +591,9 @@ async function driveRobot(robot) {
         robot.lastEnd = { id, state: got.json?.state ?? ended.state, fault: got.json?.fault ?? ended.fault ?? null, at: mono() };
         // A run faulted while nothing was done to its robot, the fleet or the server.
         if (robot.lastEnd.state === 'faulted' && !robot.faulted && !estopEngaged && server.ready &&
-            !inRestartWindow(mono()) && unprovoked.length < 50) {
-          unprovoked.push({ at_s: rel(mono()), robot: robot.id, session: id, fault: robot.lastEnd.fault });
+            !inRestartWindow(mono())) {
+          ++unprovokedCount;
+          if (unprovoked.length < 50) unprovoked.push({ at_s: rel(mono()), robot: robot.id, session: id, fault: robot.lastEnd.fault });
         }
       }
     }
@@ -1139,7 +1141,7 @@ async function main() {
 
   const stopTimes = faultResults.filter((f) => f.stop).map((f) => f.stop.after_ms);
   c.fault_stop = { ok: faultResults.length > 0 && faultResults.every((f) => f.ok) && unprovoked.length === 0, faults: faultResults.length,
-    failed: faultResults.filter((f) => !f.ok), unprovoked, max_stop_ms: stopTimes.length ? +Math.max(...stopTimes).toFixed(1) : null,
+    failed: faultResults.filter((f) => !f.ok), unprovoked, unprovoked_count: unprovokedCount, max_stop_ms: stopTimes.length ? +Math.max(...stopTimes).toFixed(1) : null,
     by_kind: Object.fromEntries(['stop', 'kill', 'mute', 'estop', 'server-kill'].map((k) => {
       const of = faultResults.filter((f) => f.kind === k);
       const t = of.filter((f) => f.stop).map((f) => f.stop.after_ms);
