@@ -1,12 +1,14 @@
 // The robot bridge over real sockets and pseudo-terminals, against real ddrive-robot processes.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <limits>
 #include <mutex>
@@ -35,19 +37,20 @@ using test::eventually;
 
 const std::string kRobotExe = DDRIVE_ROBOT_EXE;
 
-// The bridge in this process: a registry, an acceptor on a free port, two I/O threads. Its
+// The bridge in this process: a registry, an acceptor on a free port, two I/O threads (or as
+// many as asked: the server runs its bridge on one). Its
 // authentication is off, the policy of a loopback bind: these tests are about the link itself;
 // robot_auth_server_test.cc drives the real server with keys.
 class Bridge {
  public:
-  Bridge()
+  explicit Bridge(int threads = 2)
       : work_(boost::asio::make_work_guard(ioc_)),
         registry_(ioc_, hooks()),
         acceptor_(std::make_shared<RobotAcceptor>(
             ioc_, registry_,
             boost::asio::ip::tcp::endpoint(boost::asio::ip::make_address("127.0.0.1"), 0))) {
     acceptor_->run();
-    for (int i = 0; i < 2; ++i) threads_.emplace_back([this] { ioc_.run(); });
+    for (int i = 0; i < threads; ++i) threads_.emplace_back([this] { ioc_.run(); });
   }
   ~Bridge() {
     acceptor_->stop();
@@ -440,6 +443,65 @@ TEST(RobotSafety, ABridgeHeldUpDoesNotFaultARobotThatKeptSending) {
   emulator.kill(SIGCONT);
   ASSERT_TRUE(fault.has_value());
   EXPECT_EQ(fault->rfind("no encoder data from the robot", 0), 0u) << *fault;
+}
+
+// The bridge's one thread behind its queue: a burst of short handlers, each putting itself
+// back at the queue's end, so that every pass through the queue takes kPass. The heartbeat
+// runs once a pass, on time by its own measure, while a read goes through the queue twice (the
+// reactor's pass, then the link's strand) and its lines come out up to two passes old by their
+// stamps. A plant stepped on another thread (a session's) must not blame the robot for the
+// lines that wait in the socket; without the link's unread bytes counted it faults within the
+// first second (age up to 2 kPass = 0.8 s against the 0.35 s timeout). A robot that does fall
+// silent has nothing waiting and is still faulted, later by at most the bridge's own delay.
+TEST(RobotSafety, ALinkWithBytesWaitingIsNotSilentWhileTheBridgeRunsBehind) {
+  Bridge bridge(1);
+  Child emulator(robot_args(bridge.port(), "behind-1"));
+  auto robot = bridge.connected_robot("behind-1");
+  ASSERT_TRUE(robot && robot->claim("session"));
+  RobotPlant plant(robot, "session");
+  RunConfig config;
+  plant.reset(config);
+  const Frame still;
+  auto step_for = [&](std::chrono::milliseconds span) -> std::optional<std::string> {
+    const auto end = std::chrono::steady_clock::now() + span;
+    while (std::chrono::steady_clock::now() < end) {
+      if (auto fault = plant.fault()) return fault;
+      plant.apply(still, config);
+      while (emulator.line(0ms)) {
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return std::nullopt;
+  };
+  const auto before = step_for(500ms);
+  ASSERT_FALSE(before.has_value()) << *before;
+
+  auto lines = [&] { return robot->status_json()["link"]["lines"].get<std::uint64_t>(); };
+  const std::uint64_t lines_before = lines();
+  // 40 handlers of 10 ms: a pass of 0.4 s, longer than the encoder timeout.
+  constexpr int kHandlers = 40;
+  constexpr auto kHandlerWork = 10ms;
+  std::atomic<bool> busy{true};
+  std::function<void()> work = [&] {
+    if (!busy.load()) return;
+    std::this_thread::sleep_for(kHandlerWork);
+    boost::asio::post(bridge.ioc(), work);
+  };
+  for (int i = 0; i < kHandlers; ++i) boost::asio::post(bridge.ioc(), work);
+  const auto behind = step_for(3s);
+  EXPECT_FALSE(behind.has_value()) << *behind;
+  // Lines were read through it, late: the robot was heard, not only excused.
+  EXPECT_GT(lines(), lines_before);
+
+  // Silent under the same load: faulted, naming the encoders.
+  emulator.kill(SIGSTOP);
+  const auto fault = step_for(3s);
+  emulator.kill(SIGCONT);
+  busy.store(false);
+  ASSERT_TRUE(fault.has_value());
+  EXPECT_EQ(fault->rfind("no encoder data from the robot", 0), 0u) << *fault;
+  // The last handlers run out before `work` goes out of scope.
+  std::this_thread::sleep_for(3 * kHandlers * kHandlerWork);
 }
 
 // api/openapi.yaml and the robot service's routes (its own and identification's) name the same

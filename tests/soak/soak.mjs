@@ -204,8 +204,11 @@ class Server {
     this.child = child;
     this.expectExit = false;
     let out = '';
+    // Each start's output in full beside the report (OUT/server-N.log).
+    const logFile = fs.createWriteStream(path.join(options.out, `server-${epoch}.log`));
     const keep = (chunk) => {
       const text = chunk.toString();
+      logFile.write(text);
       out += text;
       this.log = (this.log + text).slice(-200000);
       if (SANITIZER.test(text)) crashes.push({ what: 'sanitizer report', at_s: rel(mono()), excerpt: text.slice(0, 2000) });

@@ -211,6 +211,15 @@ RobotReading Robot::reading() const {
   return r;
 }
 
+std::size_t Robot::unread() const noexcept {
+  std::shared_ptr<RobotLink> link;
+  {
+    std::lock_guard lock(mutex_);
+    link = link_.lock();
+  }
+  return link ? link->unread() : 0;
+}
+
 bool Robot::connected() const {
   std::lock_guard lock(mutex_);
   return !link_.expired();

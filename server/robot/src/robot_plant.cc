@@ -1,5 +1,7 @@
 #include "ddrive/robot/robot_plant.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -114,8 +116,19 @@ std::optional<std::string> RobotPlant::fault() const {
     Clock::time_point until = now;
     if (reading.heard) until = std::min(now, *reading.heard + kHeardSlack);
     const double age = seconds(until - *reading.last_sample);
-    if (age > stale_after_)
-      return "no encoder data from the robot for " + std::to_string(age) + " s";
+    if (age <= stale_after_) {
+      behind_logged_ = false;
+      return std::nullopt;
+    }
+    // Bytes waiting in the link: the robot sent and the bridge's thread has not read them yet
+    // (behind its queue, its heartbeat on time among the reads). Their lines, once read, are
+    // aged by their stamps; a robot that sends nothing has nothing waiting and is faulted here.
+    const std::size_t waiting = robot_->unread();
+    if (waiting == 0) return "no encoder data from the robot for " + std::to_string(age) + " s";
+    if (!behind_logged_.exchange(true)) {  // once a spell: a wave is one line a robot
+      spdlog::info("robot {}: its last line read is {:.3f} s old, {} bytes wait in its link",
+                   robot_->id(), age, waiting);
+    }
   }
   return std::nullopt;
 }

@@ -101,6 +101,9 @@ class Robot {
   std::optional<std::string> driver() const;
   void set_pose(const Pose& pose);
   RobotReading reading() const;
+  // [bytes] the robot sent that wait in its link, not read yet (RobotLink::unread()): a robot
+  // with bytes waiting is not silent, whatever its last line's age. 0 when not connected.
+  std::size_t unread() const noexcept;
   // Keeps every ENC and POSE line from now on (an identification records them all, not the
   // last one each step); take_trace() hands them over and stops keeping them.
   void begin_trace();

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <atomic>
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -27,6 +28,9 @@ class RobotLink {
   virtual void close() = 0;
   virtual std::string_view transport() const = 0;  // "tcp" or "serial"
   virtual std::string peer() const = 0;            // address:port or device
+  // [bytes] that arrived from the robot and wait, not read yet by the bridge (its thread
+  // behind its queue); thread-safe, never blocks. 0 when closed or not known.
+  virtual std::size_t unread() const noexcept { return 0; }
   LinkCounters& counters() { return counters_; }
 
  private:

@@ -4,6 +4,7 @@
 // drives a robot at a time.
 #pragma once
 
+#include <atomic>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -64,6 +65,8 @@ class RobotPlant final : public server::Plant {
   Clock::time_point last_step_{};        // the last apply()
   Clock::time_point observing_since_{};  // the first step after the last stall
   std::optional<std::string> fault_;
+  // Whether this spell of bytes waiting past the timeout (the bridge behind) has been logged.
+  mutable std::atomic<bool> behind_logged_{false};
 };
 
 }  // namespace ddrive::robot

@@ -1,17 +1,24 @@
 // A robot's connection over any Asio stream (a TCP socket, a serial port): sends CHALLENGE,
 // reads lines, waits for HELLO and has the registry admit it (or answers "ERR auth" and
 // closes), feeds ENC and POSE to the robot, writes CMD lines. The stream's executor must be a
-// strand: every handler runs on it.
+// strand: every handler runs on it. A TCP link waits for its socket to be readable and reads it
+// in that handler, so what has arrived stays in the socket (unread(), for the silence judged on
+// other threads) until the lines are handled, not in a buffer behind the strand's queue.
 #pragma once
 
+#include <sys/ioctl.h>
+
 #include <array>
+#include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/write.hpp>
 #include <chrono>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <type_traits>
 
 #include "ddrive/api/robot_protocol.h"
 #include "ddrive/robot/challenge.h"
@@ -22,6 +29,9 @@ namespace ddrive::robot {
 
 inline constexpr std::chrono::seconds kHelloTimeout{5};
 inline constexpr std::size_t kMaxQueuedBytes = 8 * 1024;  // [bytes] per link
+// Reads of the buffer's size per wake-up: a robot sending faster than that waits for the
+// next turn, behind the others, rather than holding the thread.
+inline constexpr int kReadsPerWake = 8;
 
 template <class Stream>
 class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamLink<Stream>> {
@@ -57,8 +67,30 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
   std::string_view transport() const override { return transport_; }
   std::string peer() const override { return peer_; }
 
+  std::size_t unread() const noexcept override {
+    // Under the lock the descriptor cannot be closed (and its number reused) meanwhile.
+    std::lock_guard lock(fd_mutex_);
+    if (fd_ < 0) return 0;
+    int bytes = 0;
+    if (::ioctl(fd_, FIONREAD, &bytes) != 0 || bytes < 0) return 0;
+    return static_cast<std::size_t>(bytes);
+  }
+
  private:
+  // Sockets can wait for readability; a serial port only reads (its bytes leave the device's
+  // queue when read, before the handler runs).
+  static constexpr bool kWaitsToRead = std::is_same_v<Stream, boost::asio::ip::tcp::socket>;
+
   void start() {
+    {
+      std::lock_guard lock(fd_mutex_);
+      fd_ = stream_.native_handle();
+    }
+    if constexpr (kWaitsToRead) {
+      boost::system::error_code ec;
+      stream_.non_blocking(true, ec);  // the reads in on_readable() return would_block when done
+      if (ec) return do_close();
+    }
     if (registry_.auth().limited(address_)) {
       // Too many wrong answers from this address lately: refused before any challenge.
       registry_.refuse(*this, "-", AuthRefusal::kRateLimited);
@@ -88,24 +120,56 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
   }
 
   void do_read() {
-    stream_.async_read_some(
-        boost::asio::buffer(buffer_),
-        [self = this->shared_from_this()](boost::system::error_code ec, std::size_t n) {
-          self->on_read(ec, n);
+    if constexpr (kWaitsToRead) {
+      stream_.async_wait(Stream::wait_read,
+                         [self = this->shared_from_this()](boost::system::error_code ec) {
+                           self->on_readable(ec);
+                         });
+    } else {
+      stream_.async_read_some(
+          boost::asio::buffer(buffer_),
+          [self = this->shared_from_this()](boost::system::error_code ec, std::size_t n) {
+            self->on_read(ec, n);
+          });
+    }
+  }
+
+  void on_readable(boost::system::error_code ec) {
+    if (ec || closed_) return do_close();
+    for (int i = 0; i < kReadsPerWake; ++i) {
+      boost::system::error_code read_ec;
+      const std::size_t bytes = stream_.read_some(boost::asio::buffer(buffer_), read_ec);
+      if (read_ec == boost::asio::error::would_block || read_ec == boost::asio::error::try_again)
+        break;
+      if (read_ec) return do_close();  // the end of the stream among them
+      feed(bytes);
+      if (closed_) return;
+      if (i + 1 == kReadsPerWake) {
+        // More may be waiting: read on at the queue's back, without waiting for an edge of
+        // readiness that came before the wait.
+        return boost::asio::post(stream_.get_executor(), [self = this->shared_from_this()] {
+          self->on_readable(boost::system::error_code());
         });
+      }
+    }
+    // Drained: the next bytes make the socket readable again. (The server's bridge context is
+    // run by one thread, so no other thread's reactor takes that readiness before the wait is
+    // queued; with more, such bytes would wait for the robot's next ones.)
+    do_read();
   }
 
   void on_read(boost::system::error_code ec, std::size_t bytes) {
-    if (ec || closed_) {
-      do_close();
-      return;
-    }
+    if (ec || closed_) return do_close();
+    feed(bytes);
+    if (closed_) return;
+    do_read();
+  }
+
+  void feed(std::size_t bytes) {
     counters().bytes_in += bytes;
     splitter_.feed(
         std::string_view(buffer_.data(), bytes), [this](std::string_view line) { on_line(line); },
         [this] { ++counters().malformed; });
-    if (closed_) return;
-    do_read();
   }
 
   void on_line(std::string_view line) {
@@ -191,7 +255,11 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
     closed_ = true;
     boost::system::error_code ignored;
     timer_.cancel();
-    stream_.close(ignored);
+    {
+      std::lock_guard lock(fd_mutex_);
+      fd_ = -1;
+      stream_.close(ignored);
+    }
     if (robot_) registry_.detach(robot_, this);
     if (on_closed_) on_closed_();
   }
@@ -212,6 +280,8 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
   bool writing_ = false;
   bool closing_ = false;
   bool closed_ = false;
+  mutable std::mutex fd_mutex_;
+  int fd_ = -1;  // the stream's descriptor while open, for unread() (guarded by fd_mutex_)
 };
 
 }  // namespace ddrive::robot
