@@ -125,8 +125,9 @@ std::optional<std::string> RobotPlant::fault() const {
     // aged by their stamps; a robot that sends nothing has nothing waiting and is faulted here.
     const std::size_t waiting = robot_->unread();
     if (waiting == 0) return "no encoder data from the robot for " + std::to_string(age) + " s";
-    if (!behind_logged_.exchange(true)) {  // once a spell: a wave is one line a robot
-      spdlog::info("robot {}: its last line read is {:.3f} s old, {} bytes wait in its link",
+    // The bridge this far behind is near the encoder's timeout: worth a warning, once a spell.
+    if (!behind_logged_.exchange(true)) {
+      spdlog::warn("robot {}: its last line read is {:.3f} s old, {} bytes wait in its link",
                    robot_->id(), age, waiting);
     }
   }
