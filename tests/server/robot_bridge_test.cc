@@ -20,6 +20,7 @@
 #include "ddrive/core/identification.h"
 #include "ddrive/robot/calibration_job.h"
 #include "ddrive/robot/identification_routes.h"
+#include "ddrive/robot/link_clock.h"
 #include "ddrive/robot/odometry.h"
 #include "ddrive/robot/robot_acceptor.h"
 #include "ddrive/robot/robot_plant.h"
@@ -36,6 +37,52 @@ using test::Child;
 using test::eventually;
 
 const std::string kRobotExe = DDRIVE_ROBOT_EXE;
+
+// A robot sending every 50 ms over a link of 2 ms: how old (now - sent) each line reads when
+// its clock runs at `rate` of ours, through `seconds` of our time.
+double worst_age_ms(double rate, double seconds) {
+  LinkClock clock;
+  const LinkClock::Clock::time_point start{std::chrono::hours(1)};
+  double worst = 0.0;
+  for (int k = 0; k * 0.05 <= seconds; ++k) {
+    const double t = k * 0.05;  // [s], ours
+    const auto t_ms = static_cast<std::int64_t>(std::llround(1000.0 * t * rate));
+    const LinkClock::Clock::time_point now =
+        start + std::chrono::microseconds(std::llround(1e6 * t)) + std::chrono::milliseconds(2);
+    const double age =
+        std::chrono::duration<double, std::milli>(now - clock.sent(t_ms, now)).count();
+    worst = std::max(worst, age);
+  }
+  return worst;
+}
+
+TEST(LinkClock, ARobotClockHalfAPercentSlowReadsOnTimeThroughAnHour) {
+  // A ceramic resonator's 0.5 %: the stamps fall behind ours by 18 s in an hour. The estimate
+  // of the link's delay may rise 5 % of the time between lines (2.5 ms each 50 ms), ten times
+  // the 0.25 ms the clock loses in that time, so each line reads on time (within the stamps'
+  // rounding to 1 ms).
+  // An allowance of 0.1 % would read 14.4 s old at the end: every robot faulted as silent.
+  EXPECT_LT(worst_age_ms(0.995, 3600.0), 1.5);
+  EXPECT_LT(worst_age_ms(1.005, 3600.0), 1.5);  // a fast clock: the least delay follows down
+  EXPECT_LT(worst_age_ms(0.96, 600.0), 1.5);    // 4 % slow, still inside the allowance
+}
+
+TEST(LinkClock, ALineThatWaitedReadsAsOldAsItsWait) {
+  LinkClock clock;
+  const LinkClock::Clock::time_point start{std::chrono::hours(1)};
+  for (int k = 0; k < 100; ++k) {  // 5 s of lines, 2 ms on the link
+    const auto now = start + k * std::chrono::milliseconds(50) + std::chrono::milliseconds(2);
+    EXPECT_EQ(clock.sent(50 * k, now), now);  // the least delay is the link's own
+  }
+  // The next line (stamped at 5,000 ms) is read 300 ms late. The estimate may rise by 5 % of the
+  // 350 ms since the last line, 17.5 ms: the line reads 300 - 17.5 = 282.5 ms old.
+  const auto late = start + std::chrono::milliseconds(5000 + 2 + 300);
+  EXPECT_EQ(late - clock.sent(5000, late), std::chrono::microseconds(282500));
+  // A restarted robot's clock starts from zero: after reset() its first line is on time.
+  clock.reset();
+  const auto after = late + std::chrono::seconds(1);
+  EXPECT_EQ(clock.sent(0, after), after);
+}
 
 // The bridge in this process: a registry, an acceptor on a free port, two I/O threads (or as
 // many as asked: the server runs its bridge on one). Its

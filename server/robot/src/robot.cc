@@ -28,7 +28,7 @@ void Robot::attach(std::shared_ptr<RobotLink> link, const api::HelloMessage& hel
   odometry_ = Odometry(ticks_per_rev_, announced_geometry_.value_or(RobotGeometry{}));
   ++epoch_;
   last_sample_.reset();
-  clock_offset_.reset();  // a new link may be a restarted robot, its clock from zero
+  link_clock_.reset();
   last_acked_.reset();
   window_start_ = Clock::now();
   window_lines_ = 0;
@@ -86,7 +86,7 @@ void Robot::on_enc(const api::EncMessage& enc) {
   const auto now = Clock::now();
   std::lock_guard lock(mutex_);
   if (!odometry_.update(enc)) return;
-  const Clock::time_point sent = sent_time(enc.t_ms, now);
+  const Clock::time_point sent = link_clock_.sent(enc.t_ms, now);
   if (!external_pose_) last_sample_ = sent;
   if (trace_ && trace_->enc.size() < RobotTrace::kMaxLines) {
     try {
@@ -112,35 +112,13 @@ void Robot::on_pose(const api::PoseMessage& pose) {
   const auto now = Clock::now();
   odometry_.update(pose);
   external_pose_ = true;
-  last_sample_ = sent_time(pose.t_ms, now);
+  last_sample_ = link_clock_.sent(pose.t_ms, now);
   if (trace_ && trace_->pose.size() < RobotTrace::kMaxLines) {
     try {
       trace_->pose.push_back({now, pose});
     } catch (...) {  // out of memory: the trace has a gap
     }
   }
-}
-
-Clock::time_point Robot::sent_time(std::int64_t t_ms, Clock::time_point now) {
-  // The least delay is the link's own (loopback, a UART's bytes); anything above it is time
-  // the line waited: in the robot's queue, the socket, or for this server's thread. Measuring
-  // silence from the reading would add that wait to the encoder timeout.
-  const Clock::duration offset =
-      now.time_since_epoch() -
-      std::chrono::duration_cast<Clock::duration>(std::chrono::milliseconds(t_ms));
-  if (!clock_offset_) {
-    clock_offset_ = offset;
-  } else {
-    // Let the estimate rise by the drift a slow robot clock could have since: without it, a
-    // robot clock 100 ppm slow would read 0.36 s stale after an hour.
-    const Clock::duration allowed = *clock_offset_ + (now - clock_offset_at_) / kClockDrift;
-    clock_offset_ = std::min(allowed, offset);
-  }
-  clock_offset_at_ = now;
-  const Clock::time_point sent = Clock::time_point(std::chrono::duration_cast<Clock::duration>(
-                                     std::chrono::milliseconds(t_ms))) +
-                                 *clock_offset_;
-  return std::min(sent, now);
 }
 
 void Robot::set_heard(std::shared_ptr<const std::atomic<Clock::rep>> heard) {

@@ -17,6 +17,7 @@
 #include "ddrive/api/registry.h"
 #include "ddrive/api/robot_protocol.h"
 #include "ddrive/core/calibration.h"
+#include "ddrive/robot/link_clock.h"
 #include "ddrive/robot/odometry.h"
 #include "ddrive/robot/robot_link.h"
 
@@ -152,13 +153,7 @@ class Robot {
   std::uint64_t epoch_ = 0;
   std::uint32_t next_seq_ = 0;
   std::optional<Clock::time_point> last_sample_;
-  // The robot's clock against this one: arrival minus t_ms, the least seen on this link, let
-  // rise by 1/kClockDrift of the time since (a robot clock slower than ours)
-  std::optional<Clock::duration> clock_offset_;
-  Clock::time_point clock_offset_at_{};
-  static constexpr Clock::rep kClockDrift = 1000;  // 1 / (allowed drift): 1,000 ppm
-  // When a line stamped `t_ms` [ms, the robot's clock] that arrived at `now` was sent.
-  Clock::time_point sent_time(std::int64_t t_ms, Clock::time_point now);
+  LinkClock link_clock_;  // when each line was sent, from its stamp
   std::int64_t first_seen_ms_ = 0;
   std::int64_t last_seen_ms_ = 0;
   std::optional<std::string> driver_;
