@@ -1,5 +1,5 @@
 // The robot's twin through the real ddrive-server over loopback, against real ddrive-robot
-// processes with a hidden truth (issue 21's goals): after an identification the twin follows a
+// processes with a hidden truth: after an identification the twin follows a
 // 30 s figure-eight within 10 mm on average at 2 s windows, and the nominal plant's twin
 // misses it by at least three times that; a wheel that stalls mid-run raises twin_error above
 // the alert's threshold within a second, while the healthy run stays below it; the frames,
