@@ -483,19 +483,27 @@ void clear_overridden_motor_fields(json& base_motor, const json& patch_motor) {
   }
 }
 
-RunConfig patch_config(const RunConfig& base, const json& patch, const ConfigContext& context) {
-  if (!patch.is_object()) reject("", "a config patch must be an object");
-  json document = encode_config(base);
-  if (patch.contains("constraints") && patch["constraints"].is_object() &&
-      patch["constraints"].contains("motor")) {
-    clear_overridden_motor_fields(document["constraints"]["motor"], patch["constraints"]["motor"]);
+json merge_config_patch(json document, const json& patch) {
+  const auto constraints = patch.find("constraints");
+  const auto base_constraints = document.find("constraints");
+  if (constraints != patch.end() && constraints->is_object() && constraints->contains("motor") &&
+      base_constraints != document.end() && base_constraints->is_object()) {
+    // find(), not operator[]: a document without a motor block stays without one.
+    if (const auto motor = base_constraints->find("motor"); motor != base_constraints->end()) {
+      clear_overridden_motor_fields(*motor, constraints->at("motor"));
+    }
   }
-  if (const auto plant = patch.find("plant");
-      plant != patch.end() && plant->is_object() && plant->contains("robot")) {
+  if (const auto plant = patch.find("plant"); plant != patch.end() && plant->is_object() &&
+                                              plant->contains("robot") && document.is_object()) {
     document.erase("plant");
   }
   document.merge_patch(patch);
-  return decode_config(document, context);
+  return document;
+}
+
+RunConfig patch_config(const RunConfig& base, const json& patch, const ConfigContext& context) {
+  if (!patch.is_object()) reject("", "a config patch must be an object");
+  return decode_config(merge_config_patch(encode_config(base), patch), context);
 }
 
 json encode_config(const RunConfig& config) {

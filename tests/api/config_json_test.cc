@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <vector>
 
 namespace ddrive::api {
 namespace {
@@ -150,6 +152,62 @@ TEST(ConfigJson, PatchOfAGeneralMotorFieldReachesEveryWheel) {
       patch_config(base, json::parse(R"({"constraints": {"motor": {"slope": 14}}})"));
   EXPECT_DOUBLE_EQ(patched.constraints.motor.left.forward.slope, 14.0);
   EXPECT_DOUBLE_EQ(patched.constraints.motor.right.reverse.slope, 14.0);
+}
+
+// merge_config_patch on documents without motor or plant blocks is RFC 7396's merge: the
+// cases of its appendix A, and neither argument changed (both are taken by value or const).
+TEST(ConfigJson, MergeConfigPatchIsRfc7396OnOtherFields) {
+  const std::vector<std::array<const char*, 3>> cases = {
+      {R"({"a": "b"})", R"({"a": "c"})", R"({"a": "c"})"},
+      {R"({"a": "b"})", R"({"b": "c"})", R"({"a": "b", "b": "c"})"},
+      {R"({"a": "b"})", R"({"a": null})", R"({})"},
+      {R"({"a": "b", "b": "c"})", R"({"a": null})", R"({"b": "c"})"},
+      {R"({"a": ["b"]})", R"({"a": "c"})", R"({"a": "c"})"},
+      {R"({"a": "c"})", R"({"a": ["b"]})", R"({"a": ["b"]})"},
+      {R"({"a": {"b": "c"}})", R"({"a": {"b": "d", "c": null}})", R"({"a": {"b": "d"}})"},
+      {R"({"a": [{"b": "c"}]})", R"({"a": [1]})", R"({"a": [1]})"},
+      {R"(["a", "b"])", R"(["c", "d"])", R"(["c", "d"])"},
+      {R"({"a": "b"})", R"(["c"])", R"(["c"])"},
+      {R"({"a": "foo"})", "null", "null"},
+      {R"({"a": "foo"})", R"("bar")", R"("bar")"},
+      {R"({"e": null})", R"({"a": 1})", R"({"e": null, "a": 1})"},
+      {R"([1, 2])", R"({"a": "b", "c": null})", R"({"a": "b"})"},
+      {R"({})", R"({"a": {"bb": {"ccc": null}}})", R"({"a": {"bb": {}}})"},
+  };
+  for (const auto& [target, patch, want] : cases) {
+    EXPECT_EQ(merge_config_patch(json::parse(target), json::parse(patch)), json::parse(want))
+        << target << " + " << patch;
+  }
+}
+
+// The motor-field rule: a slope or deadband the patch sets at one level of the motor block
+// replaces it at the deeper levels the patch covers, and leaves the rest as written.
+TEST(ConfigJson, MergeConfigPatchReplacesThePerWheelMotorFieldsItCovers) {
+  const json document = json::parse(R"({"constraints": {"enabled": true, "motor": {
+      "left": {"slope": 14, "deadband": 90, "forward": {"slope": 15, "deadband": 80}},
+      "right": {"slope": 12, "reverse": {"deadband": 85}}}}})");
+  // General: every wheel's slope goes (its own and its ways'), the deadbands stay.
+  EXPECT_EQ(
+      merge_config_patch(document, json::parse(R"({"constraints": {"motor": {"slope": 11}}})")),
+      json::parse(R"({"constraints": {"enabled": true, "motor": {"slope": 11,
+                "left": {"deadband": 90, "forward": {"deadband": 80}},
+                "right": {"reverse": {"deadband": 85}}}}})"));
+  // One wheel's deadband: that wheel's ways lose theirs, the other wheel is untouched.
+  EXPECT_EQ(merge_config_patch(
+                document, json::parse(R"({"constraints": {"motor": {"left": {"deadband": 70}}}})")),
+            json::parse(R"({"constraints": {"enabled": true, "motor": {
+          "left": {"slope": 14, "deadband": 70, "forward": {"slope": 15}},
+          "right": {"slope": 12, "reverse": {"deadband": 85}}}}})"));
+  // A document without a motor block gets only the patch's.
+  EXPECT_EQ(merge_config_patch(json::parse(R"({"duration": 3})"),
+                               json::parse(R"({"constraints": {"motor": {"slope": 11}}})")),
+            json::parse(R"({"duration": 3, "constraints": {"motor": {"slope": 11}}})"));
+  // A robot's name is kept as written; a patch naming a robot replaces the plant block.
+  const json on_robot = json::parse(R"({"plant": {"robot": "lab-3", "seed": 4}})");
+  EXPECT_EQ(merge_config_patch(on_robot, json::parse(R"({"lqr": {"q": [2, 2, 1]}})")),
+            json::parse(R"({"plant": {"robot": "lab-3", "seed": 4}, "lqr": {"q": [2, 2, 1]}})"));
+  EXPECT_EQ(merge_config_patch(on_robot, json::parse(R"({"plant": {"robot": "lab-4"}})")),
+            json::parse(R"({"plant": {"robot": "lab-4"}})"));
 }
 
 TEST(ConfigJson, APlantObjectMakesTheRealisticPlantAndRoundTrips) {

@@ -48,6 +48,15 @@ std::optional<ControlModel> identified_control_model(std::string_view id);
 // The robot a config document's "plant": {"robot": ID} names, if any.
 std::optional<std::string> plant_robot_of(const nlohmann::json& document);
 
+// A config document with a JSON merge patch (RFC 7396) merged in, as patch_config() and the
+// scorecard merge it: a motor "slope" or "deadband" the patch sets at one level of
+// /constraints/motor (general, or a wheel's) replaces that field at the deeper levels of the
+// document's (a wheel's, a wheel's forward and reverse), and a patch's "plant" naming a
+// "robot" replaces the document's plant block instead of merging into it. The document's
+// other fields stay as they are written (a robot's name is not resolved); nothing is
+// validated.
+nlohmann::json merge_config_patch(nlohmann::json document, const nlohmann::json& patch);
+
 // Applies a JSON merge patch (RFC 7396) of config fields to `base` and validates the result;
 // `base` is left untouched when anything is wrong. A patch's "plant" naming a "robot" replaces
 // the base's plant block instead of merging into it (the base's numbers would override the
