@@ -852,6 +852,49 @@ paths:
         '413': {$ref: '#/components/responses/ContentTooLarge'}
         '422': {$ref: '#/components/responses/Unprocessable'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
+  /api/v1/config/merge:
+    post:
+      operationId: config_merge
+      tags: [simulation]
+      summary: A config with a merge patch merged in, as the scorecard merges a variant.
+      description: |
+        `patch` merged into `config` as the scorecard merges a variant's patch into a
+        scenario's config: RFC 7396 (a member set to null removes it, an array or any other
+        value replaces the config's), a patch's motor slope or deadband replacing the
+        per-wheel ones it covers (`{"constraints": {"motor": {"slope": 11}}}` sets every
+        wheel's, forward and reverse), and a patch's `plant` naming a `robot` replacing the
+        config's plant block. The config's fields the patch does not touch stay as written: a
+        robot's name for its plant (`"plant": {"robot": ID}`) is kept, not resolved. The
+        result is checked as `POST /api/v1/sessions` checks a config; a refusal names the
+        field in the part it came from (`/patch/lqr/q`, `/config/dt`). The dashboard applies
+        a tuned variant to its form with it.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              required: [config, patch]
+              properties:
+                config: {$ref: '#/components/schemas/Config'}
+                patch: {$ref: '#/components/schemas/ConfigPatch'}
+      responses:
+        '200':
+          description: The merged config, its fields as written (absent ones stay absent).
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [config]
+                properties:
+                  config: {$ref: '#/components/schemas/Config'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '413': {$ref: '#/components/responses/ContentTooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /api/v1/curves:
     get:
       operationId: curves

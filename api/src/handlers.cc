@@ -457,6 +457,52 @@ Response handle_scorecard_run_config(const Request& request, Context& context) {
       dump(json{{"config", encode_config(suite.config(scenario, variant, seed))}}));
 }
 
+namespace {
+
+// Whether `document` holds the field at `pointer` (false for a pointer it cannot hold).
+bool holds(const json& document, const std::string& pointer) {
+  try {
+    return document.contains(json::json_pointer(pointer));
+  } catch (const json::exception&) {
+    return false;
+  }
+}
+
+// Where a field of the merged config came from, for the pointer of its refusal: the patch's
+// when the patch sets it or the object it sits in (a field left at its default under a patched
+// block), else the config's.
+std::string merged_field_pointer(const json& config, const json& patch,
+                                 const std::string& pointer) {
+  if (holds(patch, pointer)) return "/patch" + pointer;
+  if (holds(config, pointer)) return "/config" + pointer;
+  for (std::size_t end = pointer.rfind('/'); end != 0 && end != std::string::npos;
+       end = pointer.rfind('/', end - 1)) {
+    if (holds(patch, pointer.substr(0, end))) return "/patch" + pointer;
+  }
+  return "/config" + pointer;
+}
+
+}  // namespace
+
+// A config with a merge patch merged in as the scorecard merges a variant's (merge_config_patch:
+// RFC 7396 and the motor-field rule), the config's own fields kept as written, and the result
+// checked as POST /api/v1/sessions checks a config. The dashboard applies a tuned variant to
+// its form with it, so the page keeps no copy of the merge.
+Response handle_merge_config(const Request& request, Context& /*context*/) {
+  const json body = body_json(request);
+  const JsonFields fields(body, "", {"config", "patch"});
+  const json& config = fields.object("config");
+  const json& patch = fields.object("patch");
+  json merged = merge_config_patch(config, patch);
+  try {
+    (void)decode_config(merged);
+  } catch (const ConfigError& e) {
+    const std::string pointer = merged_field_pointer(config, patch, e.pointer());
+    throw ApiError(422, pointer + ": " + e.reason(), pointer);
+  }
+  return json_response(dump(json{{"config", std::move(merged)}}));
+}
+
 Response handle_scorecard_figures(const Request& /*request*/, Context& /*context*/) {
   static const std::string body = dump(figures_to_json());
   return json_response(body);

@@ -79,6 +79,7 @@ RouteTable RouteTable::standard() {
   // Checks every run's config of the suite: off the I/O threads, as the scorecard is.
   add(Method::kPost, "/api/v1/scorecard/run-config", "scorecard_run_config",
       handle_scorecard_run_config, true, StreamKind::kNone, true);
+  add(Method::kPost, "/api/v1/config/merge", "config_merge", handle_merge_config);
   add(Method::kPost, "/api/v1/gain", "gain", handle_gain);
   add(Method::kPost, "/api/v1/feasibility", "feasibility", handle_feasibility);
   add(Method::kGet, "/api/v1/curves", "curves", handle_curves);

@@ -388,6 +388,109 @@ TEST_F(RestApi, ScorecardRunConfigIsTheRowsConfigAsRun) {
   expect_problem(call(Method::kPost, "/api/v1/scorecard/run-config", dump(bad)), 422, "/suite");
 }
 
+// POST /api/v1/config/merge: the scorecard's merge of a variant into a config, the config's
+// fields kept as written, the result checked as a session's config.
+TEST_F(RestApi, ConfigMergeIsTheScorecardsMergeOverTheConfigAsWritten) {
+  const auto merge = [this](const json& config, const json& patch) {
+    const json answer = call_json(Method::kPost, "/api/v1/config/merge",
+                                  dump({{"config", config}, {"patch", patch}}));
+    EXPECT_EQ(last_.status, 200) << last_.body;
+    return answer["config"];
+  };
+  const json config = json::parse(R"({
+    "duration": 5, "mode": "path",
+    "path": {"waypoints": [[0, 0], [1, 0], [1, 1]], "speed": 0.3},
+    "lqr": {"q": [1, 1, 1], "r": [1, 1],
+            "integral": {"q": [0.5, 0.5], "limit": 0.2, "anti_windup": "clamp"}},
+    "trajectory": {"time_scaling": {"mode": "auto", "margin": 0.9}},
+    "constraints": {"enabled": true, "motor": {"left": {"slope": 14, "forward": {"deadband": 80}},
+                                               "right": {"slope": 12}}}})");
+  const json patch = json::parse(R"({
+    "lqr": {"q": [4, 4, 2], "integral": null},
+    "path": {"waypoints": [[2, 2]]},
+    "trajectory": {"time_scaling": {"margin": 0.8}},
+    "constraints": {"motor": {"slope": 11}}})");
+  const json merged = merge(config, patch);
+  // Arrays replace, null removes, objects merge member by member.
+  EXPECT_EQ(merged["lqr"], json::parse(R"({"q": [4, 4, 2], "r": [1, 1]})"));
+  EXPECT_EQ(merged["path"]["waypoints"], json::parse("[[2, 2]]"));
+  EXPECT_EQ(merged["trajectory"]["time_scaling"],
+            json::parse(R"({"mode": "auto", "margin": 0.8})"));
+  // The motor rule: the patch's slope replaces every wheel's; the left's deadband stays.
+  EXPECT_EQ(merged["constraints"]["motor"],
+            json::parse(R"({"slope": 11, "left": {"forward": {"deadband": 80}}, "right": {}})"));
+  // Only what the config or the patch wrote: no field filled with its default.
+  EXPECT_FALSE(merged.contains("dt"));
+  EXPECT_EQ(merged["duration"], 5);
+  // The config it stands for is the one the scorecard makes of the same config and patch.
+  EXPECT_EQ(encode_config(decode_config(merged)),
+            encode_config(patch_config(decode_config(config), patch)));
+  // A patch that mends a bad field of the config: its value wins, so the merge stands.
+  EXPECT_EQ(merge(json::parse(R"({"dt": 5})"), json::parse(R"({"dt": 0.02})")),
+            json::parse(R"({"dt": 0.02})"));
+}
+
+// A robot's name for its plant stays as written (the server resolves it only to check it).
+TEST_F(RestApi, ConfigMergeKeepsARobotsPlantByName) {
+  // One identified robot, as the server's resolver knows its robots; none again afterwards.
+  struct OneRobot {
+    OneRobot() {
+      set_plant_resolver([](std::string_view robot) -> std::optional<json> {
+        if (robot != "lab-3") return std::nullopt;
+        return json{{"motor_lag", {0.21, 0.18}}, {"latency", 0.12}};
+      });
+    }
+    ~OneRobot() { set_plant_resolver(nullptr); }
+    OneRobot(const OneRobot&) = delete;
+    OneRobot& operator=(const OneRobot&) = delete;
+  } resolver;
+  const json body =
+      json::parse(R"({"config": {"plant": {"robot": "lab-3"}, "control": {"model": "robot"}},
+                                    "patch": {"lqr": {"q": [2, 2, 1]}}})");
+  const json answer = call_json(Method::kPost, "/api/v1/config/merge", dump(body));
+  EXPECT_EQ(last_.status, 200) << last_.body;
+  EXPECT_EQ(answer["config"],
+            json::parse(R"({"plant": {"robot": "lab-3"}, "control": {"model": "robot"},
+                                              "lqr": {"q": [2, 2, 1]}})"));
+  // A robot the server knows nothing of is refused where it was named.
+  json unknown = body;
+  unknown["config"]["plant"]["robot"] = "lab-4";
+  expect_problem(call(Method::kPost, "/api/v1/config/merge", dump(unknown)), 422,
+                 "/config/plant/robot");
+  unknown = body;
+  unknown["patch"]["plant"] = {{"robot", "lab-4"}};
+  expect_problem(call(Method::kPost, "/api/v1/config/merge", dump(unknown)), 422,
+                 "/patch/plant/robot");
+}
+
+TEST_F(RestApi, ConfigMergeNamesTheBadFieldInThePartItCameFrom) {
+  const auto refused = [this](const std::string& body, int status, const std::string& pointer) {
+    expect_problem(call(Method::kPost, "/api/v1/config/merge", body), status, pointer);
+  };
+  refused(R"({"config": {}, "patch": {"lqr": {"q": [1, -1, 1]}}})", 422, "/patch/lqr/q");
+  refused(R"({"config": {}, "patch": {"lqr": {"colour": 1}}})", 422, "/patch/lqr/colour");
+  refused(R"({"config": {}, "patch": {"constraints": {"motor": {"slope": "x"}}}})", 422,
+          "/patch/constraints/motor/slope");
+  refused(R"({"config": {"dt": 5}, "patch": {"lqr": {"q": [2, 2, 1]}}})", 422, "/config/dt");
+  refused(R"({"config": {"lqr": {"q": [1, -1, 1]}}, "patch": {"lqr": {"r": [2, 2]}}})", 422,
+          "/config/lqr/q");
+  refused(R"({"config": {"control": {"model": "robot"}}, "patch": {}})", 422,
+          "/config/control/model");
+  refused(R"({"config": [], "patch": {}})", 422, "/config");
+  refused(R"({"config": {}, "patch": [1]})", 422, "/patch");
+  refused(R"({"config": {}, "patch": null})", 422, "/patch");
+  refused(R"({"patch": {}})", 422, "/config");
+  refused(R"({"config": {}})", 422, "/patch");
+  refused(R"({"config": {}, "patch": {}, "robot": "lab-3"})", 422, "/robot");
+  refused(R"({"config": {}, "patch": )", 400, "");
+  refused("", 400, "");
+  std::string deep = R"({"config": {}, "patch": {"lqr": )";
+  deep += std::string(100, '[');
+  deep += std::string(100, ']');
+  deep += "}}";
+  refused(deep, 400, "");
+}
+
 TEST_F(RestApi, CompareAnswersTheScorecardAndNamesBadFields) {
   const json card = call_json(Method::kPost, "/api/v1/compare", kSuite);
   ASSERT_EQ(last_.status, 200) << last_.body;

@@ -544,6 +544,24 @@ export const cases = [
     request: async () => ({ body: { suite: SUITE, scenario: 'circle', variant: 'report' } }), check: hasProblemAt('/scenario') },
   { op: 'scorecard_run_config', status: 422, why: 'a seed the suite does not run',
     request: async () => ({ body: { suite: SUITE, scenario: 'realistic', variant: 'report', seed: 3 } }), check: hasProblemAt('/seed') },
+  { op: 'config_merge', status: 200, why: 'a tuned variant over a form\'s config: the patch\'s slope over the per-wheel ones, null removes, the rest as written',
+    request: async () => ({ body: {
+      config: { duration: 5, constraints: { enabled: true, motor: HAND_CALIBRATION }, trajectory: { time_scaling: { mode: 'auto' } } },
+      patch: { lqr: { q: [2, 2, 1] }, constraints: { motor: { slope: 11 } }, trajectory: { time_scaling: null } },
+    } }),
+    check: async (r) => assert.deepEqual(r.json.config, {
+      duration: 5, lqr: { q: [2, 2, 1] }, trajectory: {},
+      constraints: { enabled: true, motor: {
+        slope: 11,
+        left: { forward: { deadband: 90 }, reverse: { deadband: 90 } },
+        right: { forward: { deadband: 95 }, reverse: { deadband: 95 } },
+      } },
+    }) },
+  { op: 'config_merge', status: 400, why: 'malformed JSON', request: async () => ({ body: MALFORMED }) },
+  { op: 'config_merge', status: 422, why: 'a patch that breaks the config, named inside the patch',
+    request: async () => ({ body: { config: {}, patch: { lqr: { q: [1, -1, 1] } } } }), check: hasProblemAt('/patch/lqr/q') },
+  { op: 'config_merge', status: 422, why: 'a bad field of the config the patch leaves alone, named inside the config',
+    request: async () => ({ body: { config: { dt: 5 }, patch: { lqr: { q: [2, 2, 1] } } } }), check: hasProblemAt('/config/dt') },
   { op: 'scorecard_figures', status: 200, why: 'the figure table the scorecard\'s tables read',
     check: async (r) => assert.deepEqual(r.json.figures.filter((f) => f.higher_is_better).map((f) => f.name), ['waypoint_share']) },
 

@@ -37,6 +37,7 @@ Response handle_tune_job_delete(const Request& request, Context& context);
 Response handle_standard_suite(const Request& request, Context& context);
 Response handle_scorecard_figures(const Request& request, Context& context);
 Response handle_scorecard_run_config(const Request& request, Context& context);
+Response handle_merge_config(const Request& request, Context& context);
 Response handle_curves(const Request& request, Context& context);
 Response handle_presets(const Request& request, Context& context);
 Response handle_get_estop(const Request& request, Context& context);
