@@ -1,9 +1,10 @@
 // The Scorecard view's Tune panel in Debian's chromium against the real ddrive-server: a small
 // tune (1 scenario x 1 seed, 20 evaluations) started from the panel, its progress and its
 // convergence plot drawn from every poll, its rows and validation equal to the job's JSON, the
-// server's default parameters learned for the base, the best patch applied to the form; a
-// long tune watched as it grows and cancelled; bad ranges and a budget of 0 refused by the
-// server and shown beside their fields.
+// server's default parameters learned for the base, the best patch applied to the form (merged
+// by the server, a variant's motor slope over the form's per-wheel ones); a long tune watched
+// as it grows and cancelled; bad ranges and a budget of 0 refused by the server and shown
+// beside their fields.
 
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
@@ -154,10 +155,19 @@ test('a small tune runs from the panel: progress and convergence drawn live, its
   await screenshot(page, 'tune-results');
   assert.deepEqual(await axeViolations(page), [], 'the view with a tune\'s results');
 
-  // Apply to form: the base with the best patch merged into the form's config.
+  // Apply to form: the server merges the tuned variant (the base with the best patch) into the
+  // form's config, and the form loads its answer.
   const patch = result.best.variant_patch;
+  const typed = await page.evaluate(() => window.ddrive.form.read());
+  const merging = page.waitForResponse((r) => r.url().endsWith('/api/v1/config/merge'));
   await page.click('#tune-apply');
+  const merged = await merging;
+  assert.equal(merged.status(), 200, await merged.text());
+  assert.deepEqual(JSON.parse(merged.request().postData()), { config: typed, patch });
+  const { config } = await merged.json();
   await page.waitForSelector('#view-sim:not([hidden])');
+  assert.deepEqual(config.lqr.q, patch.lqr.q);
+  assert.equal(config.constraints.allocation, patch.constraints.allocation);
   const q = result.best.patch.lqr.q;
   const r = result.best.patch.lqr.r;
   assert.deepEqual(await Promise.all(['#f-qx', '#f-qy', '#f-qt', '#f-rv', '#f-rw'].map((s) => page.inputValue(s))), [...q, ...r].map(String));
@@ -169,6 +179,70 @@ test('a small tune runs from the panel: progress and convergence drawn live, its
   assert.equal(read.trajectory.time_scaling.mode, 'auto');
   // The tied weights took one value.
   assert.equal(q[0], q[1]);
+  // What the variant does not set is the form's as it was.
+  for (const key of Object.keys(typed).filter((k) => !(k in patch))) assert.deepEqual(read[key], typed[key], key);
+  assert.deepEqual(read.trajectory.x, typed.trajectory.x);
+  assert.deepEqual(read.path.waypoints, typed.path.waypoints);
+  assert.equal(await page.isHidden('#tune-error'), true);
+  assert.deepEqual(browser.errors, []);
+});
+
+// The merge is the scorecard's: a variant's motor slope replaces the per-wheel slopes of the
+// form's config, which would otherwise win over it (a merge patch alone keeps them); the rest
+// of the form's config stays as it was. A form the server refuses is named in the panel and
+// left as it is.
+test('Apply to form: the server\'s merge, a variant\'s motor slope over the form\'s per-wheel ones, a refusal shown in the panel', { skip }, async () => {
+  await setUp({ evaluations: '5' });
+  await page.fill('#sc-patch', '{"constraints": {"motor": {"slope": 11}}}');
+  await page.selectOption('#tune-base', 'typed');
+  // The form: a hand calibration's per-wheel slopes and the left wheel's deadband, a path.
+  const own = {
+    mode: 'path', duration: 7, path: { waypoints: [[0, 0], [1, 0], [1, 1]], speed: 0.25 },
+    constraints: { enabled: true, motor: { left: { slope: 14, deadband: 90 }, right: { slope: 12 } } },
+  };
+  await page.evaluate((config) => window.ddrive.form.load(config), own);
+  const typed = await page.evaluate(() => window.ddrive.form.read());
+  assert.deepEqual(typed.constraints.motor, own.constraints.motor, 'the form keeps a motor block it does not show');
+  await page.click('#tune-run');
+  await page.waitForSelector('#tune-results:not([hidden])', { timeout: 60000 });
+  const id = await page.evaluate(() => window.ddrive.tune.job.id);
+  const { result } = (await rest(server, 'GET', `/api/v1/tune/jobs/${id}`)).json;
+  const patch = result.best.variant_patch;
+  assert.deepEqual(patch.constraints, { motor: { slope: 11 } });
+
+  const merging = page.waitForResponse((r) => r.url().endsWith('/api/v1/config/merge'));
+  await page.click('#tune-apply');
+  assert.equal((await merging).status(), 200);
+  await page.waitForSelector('#view-sim:not([hidden])');
+  const read = await page.evaluate(() => window.ddrive.form.read());
+  // Slope 11 on every wheel: the per-wheel slopes gone, the left deadband (no slope) kept.
+  assert.deepEqual(read.constraints, { enabled: true, motor: { slope: 11, left: { deadband: 90 }, right: {} } });
+  assert.deepEqual(read.lqr.q, patch.lqr.q);
+  assert.deepEqual(read.lqr.r, patch.lqr.r);
+  assert.equal(read.mode, 'path');
+  assert.equal(read.duration, 7);
+  assert.deepEqual(read.path.waypoints, own.path.waypoints);
+  assert.equal(read.path.speed, 0.25);
+  // A config the server runs as it is.
+  const run = await rest(server, 'POST', '/api/v1/simulate?frames=false', read);
+  assert.equal(run.status, 200, run.text);
+
+  // A form the server refuses (a step of 5 s): named in the panel, the form left as it is.
+  await page.evaluate((config) => window.ddrive.form.load(config), { ...own, dt: 5 });
+  const bad = await page.evaluate(() => window.ddrive.form.read());
+  await page.click('.view-tab[data-view=scorecard]');
+  const refusing = page.waitForResponse((r) => r.url().endsWith('/api/v1/config/merge'));
+  await page.click('#tune-apply');
+  const refused = await refusing;
+  assert.equal(refused.status(), 422);
+  assert.equal((await refused.json()).pointer, '/config/dt');
+  await page.waitForSelector('#tune-error:not([hidden])');
+  assert.match(await page.textContent('#tune-error'), /^Apply to form: 422: \/config\/dt: /);
+  assert.ok(await page.isVisible('#view-scorecard'), 'the view stays');
+  assert.deepEqual(await page.evaluate(() => window.ddrive.form.read()), bad);
+  assert.equal(await page.isEnabled('#tune-apply'), true);
+  await page.fill('#sc-patch', '');
+  await page.evaluate(() => window.ddrive.form.load({}));
   assert.deepEqual(browser.errors, []);
 });
 

@@ -1,14 +1,13 @@
 // The dashboard's pure modules, in Node: the frame store, the plot decimation, the stream
-// message decoding, the JSON merge patch, the seeds as typed, the
-// robots' link state between listings and events, which of several runs asked for shows, and
-// the Tune panel's document and where a pointer into it is shown.
+// message decoding, the seeds as typed, the robots' link state between listings and events,
+// which of several runs asked for shows, and the Tune panel's document and where a pointer
+// into it is shown.
 
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { FrameStore } from '../../web/js/store.js';
 import { Decimator } from '../../web/js/decimate.js';
 import { decodeSessionMessage } from '../../web/js/stream.js';
-import { mergePatch } from '../../web/js/patch.js';
 import { parseSeeds } from '../../web/js/scorecard.js';
 import { RobotsView } from '../../web/js/robots.js';
 import { RunController } from '../../web/js/run.js';
@@ -177,31 +176,6 @@ test('a session stream fills dropped steps from REST, before it passes the end o
   assert.equal(resets, 2);
   assert.deepEqual(got, [0, 1]);
   stream.close();
-});
-
-test('a JSON merge patch is RFC 7396\'s (its appendix A) and leaves its arguments alone', () => {
-  const cases = [
-    [{ a: 'b' }, { a: 'c' }, { a: 'c' }],
-    [{ a: 'b' }, { b: 'c' }, { a: 'b', b: 'c' }],
-    [{ a: 'b' }, { a: null }, {}],
-    [{ a: 'b', b: 'c' }, { a: null }, { b: 'c' }],
-    [{ a: ['b'] }, { a: 'c' }, { a: 'c' }],
-    [{ a: 'c' }, { a: ['b'] }, { a: ['b'] }],
-    [{ a: { b: 'c' } }, { a: { b: 'd', c: null } }, { a: { b: 'd' } }],
-    [{ a: [{ b: 'c' }] }, { a: [1] }, { a: [1] }],
-    [['a', 'b'], ['c', 'd'], ['c', 'd']],
-    [{ a: 'b' }, ['c'], ['c']],
-    [{ a: 'foo' }, null, null],
-    [{ a: 'foo' }, 'bar', 'bar'],
-    [{ e: null }, { a: 1 }, { e: null, a: 1 }],
-    [[1, 2], { a: 'b', c: null }, { a: 'b' }],
-    [{}, { a: { bb: { ccc: null } } }, { a: { bb: {} } }],
-  ];
-  for (const [target, patch, want] of cases) {
-    const before = JSON.stringify(target);
-    assert.deepEqual(mergePatch(target, patch), want, `${before} + ${JSON.stringify(patch)}`);
-    assert.equal(JSON.stringify(target), before);
-  }
 });
 
 test('seeds as typed: whole numbers of 0 or more, separated by commas or spaces', () => {

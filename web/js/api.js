@@ -164,6 +164,9 @@ export class Api {
   scorecardFigures() { return this.get('/api/v1/scorecard/figures'); }
   // The config one run of a suite is made with {config}: {suite, scenario, variant, seed}.
   scorecardRunConfig(request) { return this.post('/api/v1/scorecard/run-config', request); }
+  // A config with a merge patch merged in as the scorecard merges a variant {config}; the
+  // config's other fields as written.
+  mergeConfig(config, patch) { return this.post('/api/v1/config/merge', { config, patch }); }
   startCompare(suite) { return this.post('/api/v1/compare/jobs', suite); }
   compareJob(id) { return this.get(`/api/v1/compare/jobs/${enc(id)}`); }
   cancelCompare(id) { return this.request('DELETE', `/api/v1/compare/jobs/${enc(id)}`); }

@@ -24,7 +24,6 @@ import { Timeline } from './timeline.js';
 import { Overlay } from './overlay.js';
 import { ScorecardView } from './scorecard.js';
 import { TuneView } from './tune.js';
-import { mergePatch } from './patch.js';
 import { FeasibilityBanner } from './feasibility.js';
 import { FrameLoop } from './frame-loop.js';
 import { shownScene } from './scene.js';
@@ -224,8 +223,11 @@ const tuneView = new TuneView(api, {
 }, {
   scorecard: scorecardView,
   plot: new ConvergencePlot($('tune-plot')),
-  onApply: (variantPatch) => {
-    form.load(mergePatch(form.read(), variantPatch));
+  // The server merges (POST /api/v1/config/merge, the scorecard's merge with its motor-field
+  // rule); the form's fields it does not touch come back as typed (a robot's name for its plant).
+  onApply: async (variantPatch) => {
+    const { config } = await api.mergeConfig(form.read(), variantPatch);
+    form.load(config);
     showView('sim');
     formChecks();
   },

@@ -122,7 +122,8 @@ export class TuneView {
   //       robotClear}, and per field its error box
   //       (`${name}Error`) for evaluations, seconds, seed, validation, motorGain, latencySteps, base.
   // scorecard: the ScorecardView (its scenarios, seeds, standard suite, figure table, patch);
-  // plot: a ConvergencePlot; onApply(variantPatch) merges the tuned variant into the form.
+  // plot: a ConvergencePlot; onApply(variantPatch) merges the tuned variant into the form (a
+  // promise; its ApiError is shown in the panel).
   constructor(api, els, { scorecard, plot, onApply, onError }) {
     this.api = api;
     this.els = els;
@@ -169,13 +170,7 @@ export class TuneView {
     els.robust.addEventListener('change', () => this.syncRobust());
     els.run.addEventListener('click', () => this.start());
     els.cancel.addEventListener('click', () => this.cancel());
-    els.apply.addEventListener('click', () => {
-      if (!this.result) return;
-      // A tune for a robot tunes the controller for its plant: the form keeps its own plant.
-      const variant = structuredClone(this.result.best.variant_patch);
-      if (this.doc?.base?.plant?.robot !== undefined) delete variant.plant;
-      this.onApply(variant, this.result.best.patch);
-    });
+    els.apply.addEventListener('click', () => this.apply());
     this.syncRobust();
     this.renderParameters();
   }
@@ -418,6 +413,26 @@ export class TuneView {
       this.fieldError(where.el, where.box, text);
       return true;
     }));
+  }
+
+  // Apply to form: the tuned variant handed to onApply, which has the server merge it; the
+  // server's refusal is shown in the panel.
+  async apply() {
+    const { els } = this;
+    if (!this.result) return;
+    // A tune for a robot tunes the controller for its plant: the form keeps its own plant.
+    const variant = structuredClone(this.result.best.variant_patch);
+    if (this.doc?.base?.plant?.robot !== undefined) delete variant.plant;
+    this.showError('');
+    els.apply.disabled = true;
+    try {
+      await this.onApply(variant, this.result.best.patch);
+    } catch (error) {
+      if (error instanceof ApiError) this.showError(`Apply to form: ${error.status}: ${error.message}`);
+      else this.onError(error);
+    } finally {
+      els.apply.disabled = !this.result;
+    }
   }
 
   // ---- the job
