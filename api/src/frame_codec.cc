@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <type_traits>
 
 #include "ddrive/api/number_text.h"
 
@@ -34,30 +35,45 @@ constexpr std::array<std::string_view, 22> kFields{"step",
                                                    "measured_right",
                                                    "tau"};
 
+// The frame's members in kFields order, each handed to `visit` by reference (const for a const
+// frame): the one list the encoders and the decoder walk.
+template <typename FrameRef, typename Visit>
+void visit_fields(FrameRef& f, Visit&& visit) {
+  visit(f.step);
+  visit(f.t);
+  visit(f.x);
+  visit(f.y);
+  visit(f.theta);
+  visit(f.x_ref);
+  visit(f.y_ref);
+  visit(f.theta_ref);
+  visit(f.error);
+  visit(f.v);
+  visit(f.omega);
+  visit(f.omega_left);
+  visit(f.omega_right);
+  visit(f.cmd_left);
+  visit(f.cmd_right);
+  visit(f.saturated);
+  visit(f.waypoint);
+  visit(f.k);
+  visit(f.spectral_radius);
+  visit(f.measured_left);
+  visit(f.measured_right);
+  visit(f.tau);
+}
+
+// The fields' values in kFields order; the int members (the counts, the waypoint) as long,
+// the one integer type the writers take.
 template <typename Writer>
 void write_fields(const Frame& f, Writer&& write) {
-  write(f.step);
-  write(f.t);
-  write(f.x);
-  write(f.y);
-  write(f.theta);
-  write(f.x_ref);
-  write(f.y_ref);
-  write(f.theta_ref);
-  write(f.error);
-  write(f.v);
-  write(f.omega);
-  write(f.omega_left);
-  write(f.omega_right);
-  write(static_cast<long>(f.cmd_left));
-  write(static_cast<long>(f.cmd_right));
-  write(f.saturated);
-  write(static_cast<long>(f.waypoint));
-  write(f.k);
-  write(f.spectral_radius);
-  write(f.measured_left);
-  write(f.measured_right);
-  write(f.tau);
+  visit_fields(f, [&](const auto& member) {
+    if constexpr (std::is_same_v<std::remove_cvref_t<decltype(member)>, int>) {
+      write(static_cast<long>(member));
+    } else {
+      write(member);
+    }
+  });
 }
 
 // Present when the plant knows the true pose apart from the measured one (realistic plant).
@@ -319,151 +335,121 @@ struct Scanner {
   }
 };
 
+// One member's value: a whole number, a number, a boolean or the gain's rows. The int members
+// (the counts, the waypoint) take whole numbers in [-1e6, 1e9].
+bool read_value(Scanner& in, long& out) { return in.integer(out); }
+bool read_value(Scanner& in, double& out) { return in.number(out); }
+bool read_value(Scanner& in, bool& out) { return in.boolean(out); }
+bool read_value(Scanner& in, Gain& out) { return in.gain(out); }
+bool read_value(Scanner& in, int& out) {
+  long integer = 0;
+  if (!in.integer(integer) || integer < -1000000 || integer > 1000000000) return false;
+  out = static_cast<int>(integer);
+  return true;
+}
+
+// The value of kFields[field] into its member of `frame`.
+bool read_field(Scanner& in, Frame& frame, std::size_t field) {
+  std::size_t index = 0;
+  bool ok = false;
+  visit_fields(frame, [&](auto& member) {
+    if (index++ == field) ok = read_value(in, member);
+  });
+  return ok;
+}
+
+// The index of `key` in `names`, or names.size() when it is not there.
+template <std::size_t N>
+std::size_t index_of(const std::array<std::string_view, N>& names, std::string_view key) {
+  return static_cast<std::size_t>(std::find(names.begin(), names.end(), key) - names.begin());
+}
+
+// The parts a frame has only sometimes (the true pose, the MPC's, the twin's), gathered key by
+// key: a part is kept only when all of its keys came (the MPC's path may be missing), and one
+// given in part refuses the frame.
+struct OptionalParts {
+  double true_pose[3] = {0.0, 0.0, 0.0};
+  std::uint32_t true_seen = 0;  // bit i: kTruePoseFields[i]
+  Frame::Mpc mpc;
+  std::uint32_t mpc_seen = 0;  // bits: mpc_iterations, mpc_fallback, mpc_path
+  double twin[4] = {0.0, 0.0, 0.0, 0.0};
+  std::uint32_t twin_seen = 0;  // bit i: kTwinFields[i]
+
+  // The value of `key`, which is none of kFields; an unknown key's value is skipped.
+  bool read(Scanner& in, std::string_view key) {
+    if (const std::size_t i = index_of(kTwinFields, key); i < kTwinFields.size()) {
+      twin_seen |= 1U << i;
+      return in.number(twin[i]);
+    }
+    if (const std::size_t i = index_of(kTruePoseFields, key); i < kTruePoseFields.size()) {
+      true_seen |= 1U << i;
+      return in.number(true_pose[i]);
+    }
+    if (key == kMpcFields[0]) {
+      mpc_seen |= 1U;
+      long integer = 0;
+      if (!in.integer(integer) || integer < 0 || integer > 1000000000) return false;
+      mpc.iterations = static_cast<int>(integer);
+      return true;
+    }
+    if (key == kMpcFields[1]) {
+      mpc_seen |= 2U;
+      return in.boolean(mpc.fallback);
+    }
+    if (key == kMpcPathField) {
+      mpc_seen |= 4U;
+      return in.path(mpc);
+    }
+    return in.skip_value();
+  }
+
+  // Puts the whole parts into `frame`; false when one came in part.
+  bool complete(Frame& frame) const {
+    if (true_seen == 7U) {
+      frame.true_pose = Pose{true_pose[0], true_pose[1], true_pose[2]};
+    } else if (true_seen != 0U) {
+      return false;
+    }
+    if (mpc_seen == 3U || mpc_seen == 7U) {
+      frame.mpc = mpc;
+    } else if (mpc_seen != 0U) {
+      return false;
+    }
+    if (twin_seen == 15U) {
+      frame.twin = Frame::Twin{Pose{twin[0], twin[1], twin[2]}, twin[3]};
+    } else if (twin_seen != 0U) {
+      return false;
+    }
+    return true;
+  }
+};
+
 }  // namespace
 
 std::optional<Frame> decode_frame_json(std::string_view text) noexcept {
   Scanner in{text.data(), text.data() + text.size()};
   Frame frame;
   std::uint32_t seen = 0;  // bit i: kFields[i]
-  double true_pose[3] = {0.0, 0.0, 0.0};
-  std::uint32_t true_seen = 0;
-  Frame::Mpc mpc;
-  std::uint32_t mpc_seen = 0;
-  double twin[4] = {0.0, 0.0, 0.0, 0.0};
-  std::uint32_t twin_seen = 0;
+  OptionalParts parts;
   if (!in.eat('{')) return std::nullopt;
   if (!in.eat('}')) {
     do {
       std::string_view key;
       if (!in.key(key)) return std::nullopt;
-      std::size_t field = kFields.size();
-      for (std::size_t i = 0; i < kFields.size(); ++i) {
-        if (kFields[i] == key) {
-          field = i;
-          break;
-        }
+      const std::size_t field = index_of(kFields, key);
+      if (field < kFields.size()) {
+        if (!read_field(in, frame, field)) return std::nullopt;
+        seen |= 1U << field;
+      } else if (!parts.read(in, key)) {
+        return std::nullopt;
       }
-      bool ok = true;
-      long integer = 0;
-      switch (field) {
-        case 0:
-          ok = in.integer(frame.step);
-          break;
-        case 1:
-          ok = in.number(frame.t);
-          break;
-        case 2:
-          ok = in.number(frame.x);
-          break;
-        case 3:
-          ok = in.number(frame.y);
-          break;
-        case 4:
-          ok = in.number(frame.theta);
-          break;
-        case 5:
-          ok = in.number(frame.x_ref);
-          break;
-        case 6:
-          ok = in.number(frame.y_ref);
-          break;
-        case 7:
-          ok = in.number(frame.theta_ref);
-          break;
-        case 8:
-          ok = in.number(frame.error);
-          break;
-        case 9:
-          ok = in.number(frame.v);
-          break;
-        case 10:
-          ok = in.number(frame.omega);
-          break;
-        case 11:
-          ok = in.number(frame.omega_left);
-          break;
-        case 12:
-          ok = in.number(frame.omega_right);
-          break;
-        case 13:
-        case 14:
-        case 16:
-          ok = in.integer(integer) && integer >= -1000000 && integer <= 1000000000;
-          if (field == 13) frame.cmd_left = static_cast<int>(integer);
-          if (field == 14) frame.cmd_right = static_cast<int>(integer);
-          if (field == 16) frame.waypoint = static_cast<int>(integer);
-          break;
-        case 15:
-          ok = in.boolean(frame.saturated);
-          break;
-        case 17:
-          ok = in.gain(frame.k);
-          break;
-        case 18:
-          ok = in.number(frame.spectral_radius);
-          break;
-        case 19:
-          ok = in.number(frame.measured_left);
-          break;
-        case 20:
-          ok = in.number(frame.measured_right);
-          break;
-        case 21:
-          ok = in.number(frame.tau);
-          break;
-        default: {
-          std::size_t pose = kTruePoseFields.size();
-          for (std::size_t i = 0; i < kTruePoseFields.size(); ++i) {
-            if (kTruePoseFields[i] == key) pose = i;
-          }
-          std::size_t twin_field = kTwinFields.size();
-          for (std::size_t i = 0; i < kTwinFields.size(); ++i) {
-            if (kTwinFields[i] == key) twin_field = i;
-          }
-          if (twin_field < kTwinFields.size()) {
-            ok = in.number(twin[twin_field]);
-            twin_seen |= 1U << twin_field;
-          } else if (pose < kTruePoseFields.size()) {
-            ok = in.number(true_pose[pose]);
-            true_seen |= 1U << pose;
-          } else if (key == kMpcFields[0]) {
-            ok = in.integer(integer) && integer >= 0 && integer <= 1000000000;
-            mpc.iterations = static_cast<int>(integer);
-            mpc_seen |= 1U;
-          } else if (key == kMpcFields[1]) {
-            ok = in.boolean(mpc.fallback);
-            mpc_seen |= 2U;
-          } else if (key == kMpcPathField) {
-            ok = in.path(mpc);
-            mpc_seen |= 4U;
-          } else {
-            ok = in.skip_value();
-          }
-        }
-      }
-      if (!ok) return std::nullopt;
-      if (field < kFields.size()) seen |= 1U << field;
     } while (in.eat(','));
     if (!in.eat('}')) return std::nullopt;
   }
   in.skip_space();
   if (in.at != in.end) return std::nullopt;
   if (seen != (1U << kFields.size()) - 1) return std::nullopt;
-  if (true_seen == 7U) {
-    frame.true_pose = Pose{true_pose[0], true_pose[1], true_pose[2]};
-  } else if (true_seen != 0U) {
-    return std::nullopt;
-  }
-  if (mpc_seen == 3U || mpc_seen == 7U) {
-    frame.mpc = mpc;
-  } else if (mpc_seen != 0U) {
-    return std::nullopt;
-  }
-  if (twin_seen == 15U) {
-    frame.twin = Frame::Twin{Pose{twin[0], twin[1], twin[2]}, twin[3]};
-  } else if (twin_seen != 0U) {
-    return std::nullopt;
-  }
+  if (!parts.complete(frame)) return std::nullopt;
   return frame;
 }
 
