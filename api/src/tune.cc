@@ -609,72 +609,82 @@ TuneSpec decode_tune(const json& document, const TuneLimits& limits) {
   return spec;
 }
 
-SearchResult search(const std::vector<TuneParameter>& parameters, const std::vector<double>& start,
-                    const Evaluate& evaluate, const SearchOptions& options,
-                    const std::function<void(const TraceEntry&)>& on_step,
-                    const std::atomic<bool>* cancel) {
-  const std::size_t n = parameters.size();
-  if (n == 0) throw std::invalid_argument("search: no parameters");
-  const Clock::time_point begin = Clock::now();
-  const auto elapsed = [&begin] {
-    return std::chrono::duration<double>(Clock::now() - begin).count();
-  };
-  SearchResult result;
-  std::vector<std::vector<double>> units;  // per trace entry
+namespace {
+
+// One search under way: its trace, its best and its clock, shared by the stages; each
+// evaluation goes through run_one(), which keeps the trace and tells on_step.
+class SearchRun {
+ public:
+  SearchRun(const std::vector<TuneParameter>& parameters, const Evaluate& evaluate,
+            const SearchOptions& options, const std::function<void(const TraceEntry&)>& on_step,
+            const std::atomic<bool>* cancel)
+      : parameters_(parameters),
+        evaluate_(evaluate),
+        options_(options),
+        on_step_(on_step),
+        cancel_(cancel),
+        begin_(Clock::now()) {}
+
+  // [s] since the search began.
+  double elapsed() const { return std::chrono::duration<double>(Clock::now() - begin_).count(); }
 
   // Stops before an evaluation: cancelled, out of evaluations or of seconds.
-  const auto should_stop = [&]() -> bool {
-    if (!result.stopped.empty()) return true;
-    if (cancel && cancel->load()) {
-      result.stopped = "cancelled";
-    } else if (result.trace.size() >= options.budget.evaluations) {
-      result.stopped = "evaluations";
-    } else if (elapsed() >= options.budget.seconds) {
-      result.stopped = "seconds";
+  bool should_stop() {
+    if (!result_.stopped.empty()) return true;
+    if (cancel_ && cancel_->load()) {
+      result_.stopped = "cancelled";
+    } else if (result_.trace.size() >= options_.budget.evaluations) {
+      result_.stopped = "evaluations";
+    } else if (elapsed() >= options_.budget.seconds) {
+      result_.stopped = "seconds";
     }
-    return !result.stopped.empty();
-  };
-  const auto run_one = [&](const std::vector<double>& unit, const char* stage) -> double {
+    return !result_.stopped.empty();
+  }
+
+  // Evaluates the point `unit` of the unit box; returns its score (a non-finite one as the
+  // largest double, so that the algorithms can compare it).
+  double run_one(const std::vector<double>& unit, const char* stage) {
     TraceEntry entry;
-    entry.evaluation = result.trace.size() + 1;
+    entry.evaluation = result_.trace.size() + 1;
     entry.stage = stage;
     entry.started = elapsed();
-    for (std::size_t k = 0; k < n; ++k)
-      entry.values.push_back(parameter_value(parameters[k], unit[k]));
-    entry.result = evaluate(entry.values);
+    for (std::size_t k = 0; k < parameters_.size(); ++k)
+      entry.values.push_back(parameter_value(parameters_[k], unit[k]));
+    entry.result = evaluate_(entry.values);
     if (!std::isfinite(entry.result.score)) entry.result.score = std::numeric_limits<double>::max();
-    if (!result.best || better(entry.result, result.trace[*result.best].result)) {
-      result.best = result.trace.size();
+    if (!result_.best || better(entry.result, result_.trace[*result_.best].result)) {
+      result_.best = result_.trace.size();
     }
-    entry.best_score = result.best == result.trace.size() ? entry.result.score
-                                                          : result.trace[*result.best].result.score;
-    result.trace.push_back(entry);
-    units.push_back(unit);
-    if (on_step) on_step(result.trace.back());
+    entry.best_score = result_.best == result_.trace.size()
+                           ? entry.result.score
+                           : result_.trace[*result_.best].result.score;
+    result_.trace.push_back(entry);
+    units_.push_back(unit);
+    if (on_step_) on_step_(result_.trace.back());
     return entry.result.score;
-  };
+  }
 
-  std::vector<double> x(n);
-  for (std::size_t k = 0; k < n; ++k) x[k] = parameter_unit(parameters[k], start[k]);
+  // Uniform random points from `unit` on, until `max_evaluations` are done or the budget stops.
+  void random_stage(std::vector<double> unit, std::size_t max_evaluations) {
+    std::mt19937_64 random(options_.seed);
+    std::uniform_real_distribution<double> uniform(0.0, 1.0);
+    while (result_.trace.size() < max_evaluations && !should_stop()) {
+      run_one(unit, "global");
+      for (double& u : unit) u = uniform(random);
+    }
+  }
 
-  // The NLopt objective: stops by nlopt::forced_stop, which optimize() rethrows.
-  const char* stage = "global";
-  std::function<double(const std::vector<double>&)> objective =
-      [&](const std::vector<double>& unit) -> double {
-    if (should_stop()) throw nlopt::forced_stop();
-    return run_one(unit, stage);
-  };
-  const auto call = [](const std::vector<double>& unit, std::vector<double>& /*grad*/,
-                       void* data) -> double {
-    return (*static_cast<std::function<double(const std::vector<double>&)>*>(data))(unit);
-  };
-  const auto optimize = [&](nlopt::algorithm algorithm, std::size_t evaluations,
-                            std::vector<double> from, bool local) {
-    nlopt::opt opt(algorithm, static_cast<unsigned>(n));
+  // One NLopt stage over the unit box from `from`; a local one starts with steps of 0.1 and
+  // stops on steps under 1e-4.
+  void nlopt_stage(nlopt::algorithm algorithm, const char* stage, std::size_t max_evaluations,
+                   std::vector<double> from, bool local) {
+    stage_ = stage;
+    const auto n = static_cast<unsigned>(parameters_.size());
+    nlopt::opt opt(algorithm, n);
     opt.set_lower_bounds(std::vector<double>(n, 0.0));
     opt.set_upper_bounds(std::vector<double>(n, 1.0));
-    opt.set_min_objective(call, &objective);
-    opt.set_maxeval(static_cast<int>(evaluations));
+    opt.set_min_objective(objective, this);
+    opt.set_maxeval(static_cast<int>(max_evaluations));
     if (local) {
       opt.set_initial_step(0.1);
       opt.set_xtol_abs(1e-4);
@@ -687,7 +697,61 @@ SearchResult search(const std::vector<TuneParameter>& parameters, const std::vec
     } catch (const std::exception&) {
       // roundoff-limited or a failure of the algorithm: the trace so far stands
     }
-  };
+  }
+
+  std::size_t evaluations() const { return result_.trace.size(); }
+  // The unit point of the best evaluation, `otherwise` before the first.
+  std::vector<double> best_unit(const std::vector<double>& otherwise) const {
+    return result_.best ? units_[*result_.best] : otherwise;
+  }
+
+  // The result, with why it stopped when no budget stopped it.
+  SearchResult finish() {
+    if (result_.stopped.empty()) {
+      result_.stopped =
+          result_.trace.size() >= options_.budget.evaluations ? "evaluations" : "converged";
+    }
+    result_.seconds = elapsed();
+    return std::move(result_);
+  }
+
+ private:
+  // The NLopt objective: stops by nlopt::forced_stop, which optimize() rethrows.
+  static double objective(const std::vector<double>& unit, std::vector<double>& /*grad*/,
+                          void* data) {
+    SearchRun& run = *static_cast<SearchRun*>(data);
+    if (run.should_stop()) throw nlopt::forced_stop();
+    return run.run_one(unit, run.stage_);
+  }
+
+  const std::vector<TuneParameter>& parameters_;
+  const Evaluate& evaluate_;
+  const SearchOptions& options_;
+  const std::function<void(const TraceEntry&)>& on_step_;
+  const std::atomic<bool>* cancel_;
+  Clock::time_point begin_;
+  const char* stage_ = "global";  // the NLopt stage's, for the trace
+  SearchResult result_;
+  std::vector<std::vector<double>> units_;  // per trace entry
+};
+
+nlopt::algorithm global_algorithm(GlobalSearch global) {
+  return global == GlobalSearch::kCrs2   ? nlopt::GN_CRS2_LM
+         : global == GlobalSearch::kEsch ? nlopt::GN_ESCH
+                                         : nlopt::GN_DIRECT_L;
+}
+
+}  // namespace
+
+SearchResult search(const std::vector<TuneParameter>& parameters, const std::vector<double>& start,
+                    const Evaluate& evaluate, const SearchOptions& options,
+                    const std::function<void(const TraceEntry&)>& on_step,
+                    const std::atomic<bool>* cancel) {
+  const std::size_t n = parameters.size();
+  if (n == 0) throw std::invalid_argument("search: no parameters");
+  SearchRun run(parameters, evaluate, options, on_step, cancel);
+  std::vector<double> x(n);
+  for (std::size_t k = 0; k < n; ++k) x[k] = parameter_unit(parameters[k], start[k]);
 
   const std::size_t budget = options.budget.evaluations;
   const std::size_t global_evaluations =
@@ -696,36 +760,20 @@ SearchResult search(const std::vector<TuneParameter>& parameters, const std::vec
           : static_cast<std::size_t>(
                 std::lround(options.global_share * static_cast<double>(budget)));
 
-  // The global stage.
+  // The global stage; the random one evaluates the start first, as the NLopt stages do.
   if (options.global == GlobalSearch::kRandom) {
-    std::mt19937_64 random(options.seed);
-    std::uniform_real_distribution<double> uniform(0.0, 1.0);
-    std::vector<double> unit = x;  // the start first, as the NLopt stages do
-    while (result.trace.size() < global_evaluations && !should_stop()) {
-      run_one(unit, "global");
-      for (double& u : unit) u = uniform(random);
-    }
+    run.random_stage(x, global_evaluations);
   } else if (options.global != GlobalSearch::kNone && global_evaluations > 0) {
     nlopt::srand(options.seed);
-    const nlopt::algorithm algorithm = options.global == GlobalSearch::kCrs2   ? nlopt::GN_CRS2_LM
-                                       : options.global == GlobalSearch::kEsch ? nlopt::GN_ESCH
-                                                                               : nlopt::GN_DIRECT_L;
-    optimize(algorithm, global_evaluations, x, false);
+    run.nlopt_stage(global_algorithm(options.global), "global", global_evaluations, x, false);
   }
 
   // The local polish from the best point so far, on what is left.
-  if (options.local != LocalSearch::kNone && !should_stop()) {
-    stage = "local";
-    const std::vector<double> from = result.best ? units[*result.best] : x;
-    const std::size_t left = budget - result.trace.size();
-    optimize(options.local == LocalSearch::kBobyqa ? nlopt::LN_BOBYQA : nlopt::LN_COBYLA, left,
-             from, true);
+  if (options.local != LocalSearch::kNone && !run.should_stop()) {
+    run.nlopt_stage(options.local == LocalSearch::kBobyqa ? nlopt::LN_BOBYQA : nlopt::LN_COBYLA,
+                    "local", budget - run.evaluations(), run.best_unit(x), true);
   }
-  if (result.stopped.empty()) {
-    result.stopped = result.trace.size() >= budget ? "evaluations" : "converged";
-  }
-  result.seconds = elapsed();
-  return result;
+  return run.finish();
 }
 
 json trace_entry_to_json(const TraceEntry& entry) {
