@@ -786,29 +786,36 @@ json trace_entry_to_json(const TraceEntry& entry) {
               {"best", entry.best_score}};
 }
 
-json run_tune(const TuneSpec& spec, const std::function<void(const TraceEntry&)>& on_step,
-              const std::atomic<bool>* cancel) {
-  const std::vector<Plant> plants = plants_of(spec.robust);
-  const std::vector<RunConfig> bases = base_configs(spec.suite);
+namespace {
 
-  // The patch of a candidate: its values written into the template at every pointer.
-  const auto patch_of = [&spec](const std::vector<double>& values) {
-    json patch = spec.patch_template;
-    for (std::size_t k = 0; k < spec.parameters.size(); ++k) {
-      for (const std::string& pointer : spec.parameters[k].pointers) {
-        json& slot = patch[json::json_pointer(pointer)];
-        if (spec.parameters[k].integer) {
-          slot = static_cast<long long>(values[k]);
-        } else {
-          slot = values[k];
-        }
+// The patch of a candidate: its values written into the template at every pointer.
+json candidate_patch(const TuneSpec& spec, const std::vector<double>& values) {
+  json patch = spec.patch_template;
+  for (std::size_t k = 0; k < spec.parameters.size(); ++k) {
+    for (const std::string& pointer : spec.parameters[k].pointers) {
+      json& slot = patch[json::json_pointer(pointer)];
+      if (spec.parameters[k].integer) {
+        slot = static_cast<long long>(values[k]);
+      } else {
+        slot = values[k];
       }
     }
-    return patch;
-  };
-  // Scores a patch over the base on `seeds`, judged against `base` (itself when null).
-  const auto score_patch = [&](const json& patch, const std::vector<std::uint64_t>& seeds,
-                               const Scored* base) {
+  }
+  return patch;
+}
+
+// Scores patches over the base on the tune's plants.
+struct PatchScorer {
+  explicit PatchScorer(const TuneSpec& tune)
+      : spec(tune), plants(plants_of(tune.robust)), bases(base_configs(tune.suite)) {}
+
+  const TuneSpec& spec;
+  std::vector<Plant> plants;
+  std::vector<RunConfig> bases;
+
+  // `patch` over the base on `seeds`, judged against `base` (itself when null).
+  Scored score_patch(const json& patch, const std::vector<std::uint64_t>& seeds,
+                     const Scored* base) const {
     Scored scored;
     scored.suite = candidate_suite(spec, bases, plants, patch, seeds);
     if (!scored.suite) {
@@ -821,20 +828,58 @@ json run_tune(const TuneSpec& spec, const std::function<void(const TraceEntry&)>
     const Evaluation reference = base ? base->evaluation : scored.evaluation;
     score(scored.evaluation, reference);
     return scored;
-  };
+  }
+};
 
-  const Scored base = score_patch(json::object(), spec.suite.seeds, nullptr);
-  const json documents0 = encode_config(bases[0]);
+// The search's start: each parameter's value (its first pointer's) in the first scenario's
+// config with the base applied.
+std::vector<double> start_values(const TuneSpec& spec, const RunConfig& base) {
+  const json document = encode_config(base);
   std::vector<double> start;
   for (const TuneParameter& parameter : spec.parameters) {
-    start.push_back(documents0.at(json::json_pointer(parameter.pointers[0])).get<double>());
+    start.push_back(document.at(json::json_pointer(parameter.pointers[0])).get<double>());
   }
+  return start;
+}
+
+json parameters_json(const std::vector<TuneParameter>& tuned) {
+  json parameters = json::array();
+  for (const TuneParameter& parameter : tuned) {
+    json pointers = json::array();
+    for (const std::string& pointer : parameter.pointers) pointers.push_back(pointer);
+    parameters.push_back({{"pointer", std::move(pointers)},
+                          {"range", {parameter.lo, parameter.hi}},
+                          {"scale", parameter.scale == ParameterScale::kLog ? "log" : "linear"}});
+  }
+  return parameters;
+}
+
+// The best and the base on the seeds the search never saw (not after a cancel).
+json validation_json(const PatchScorer& scorer, const json& best_patch,
+                     const std::atomic<bool>* cancel) {
+  json validation{{"seeds", scorer.spec.validation_seeds}};
+  if (!(cancel && cancel->load())) {
+    const Scored base = scorer.score_patch(json::object(), scorer.spec.validation_seeds, nullptr);
+    const Scored best = scorer.score_patch(best_patch, scorer.spec.validation_seeds, &base);
+    validation["base"] = scored_json(base);
+    validation["best"] = scored_json(best);
+  }
+  return validation;
+}
+
+}  // namespace
+
+json run_tune(const TuneSpec& spec, const std::function<void(const TraceEntry&)>& on_step,
+              const std::atomic<bool>* cancel) {
+  const PatchScorer scorer(spec);
+  const Scored base = scorer.score_patch(json::object(), spec.suite.seeds, nullptr);
+  const std::vector<double> start = start_values(spec, scorer.bases[0]);
 
   Scored best = base;
   std::vector<double> best_values = start;
   bool have_best = false;
   const Evaluate evaluate = [&](const std::vector<double>& values) {
-    Scored scored = score_patch(patch_of(values), spec.suite.seeds, &base);
+    Scored scored = scorer.score_patch(candidate_patch(spec, values), spec.suite.seeds, &base);
     const Evaluation evaluation = scored.evaluation;
     if (!have_best || better(evaluation, best.evaluation)) {
       best = std::move(scored);
@@ -845,18 +890,9 @@ json run_tune(const TuneSpec& spec, const std::function<void(const TraceEntry&)>
   };
   const SearchResult found = search(spec.parameters, start, evaluate, spec.search, on_step, cancel);
 
-  json parameters = json::array();
-  for (const TuneParameter& parameter : spec.parameters) {
-    json pointers = json::array();
-    for (const std::string& pointer : parameter.pointers) pointers.push_back(pointer);
-    parameters.push_back({{"pointer", std::move(pointers)},
-                          {"range", {parameter.lo, parameter.hi}},
-                          {"scale", parameter.scale == ParameterScale::kLog ? "log" : "linear"}});
-  }
   json trace = json::array();
   for (const TraceEntry& entry : found.trace) trace.push_back(trace_entry_to_json(entry));
-
-  const json best_patch = have_best ? patch_of(best_values) : json::object();
+  const json best_patch = have_best ? candidate_patch(spec, best_values) : json::object();
   json variant_patch = spec.base;
   variant_patch.merge_patch(best_patch);
   json best_json = scored_json(best);
@@ -866,20 +902,11 @@ json run_tune(const TuneSpec& spec, const std::function<void(const TraceEntry&)>
   json base_json = scored_json(base);
   base_json["values"] = values_json(start);
 
-  // The best and the base on the seeds the search never saw.
-  json validation{{"seeds", spec.validation_seeds}};
-  if (!(cancel && cancel->load())) {
-    const Scored base_validated = score_patch(json::object(), spec.validation_seeds, nullptr);
-    const Scored best_validated = score_patch(best_patch, spec.validation_seeds, &base_validated);
-    validation["base"] = scored_json(base_validated);
-    validation["best"] = scored_json(best_validated);
-  }
-
-  return json{{"parameters", std::move(parameters)},
+  return json{{"parameters", parameters_json(spec.parameters)},
               {"best", std::move(best_json)},
               {"base", std::move(base_json)},
               {"trace", std::move(trace)},
-              {"validation", std::move(validation)},
+              {"validation", validation_json(scorer, best_patch, cancel)},
               {"evaluations", found.trace.size()},
               {"seconds", found.seconds},
               {"stopped", found.stopped}};
