@@ -321,25 +321,111 @@ std::string Writer::take_bytes() {
   return bytes;
 }
 
+namespace {
+
+// The summary's records, each from the Writer's private records of the file (ChunkIndex,
+// MetadataIndex, the channels' ChannelState by id), which is why they take them as `auto`.
+
+void put_data_end(std::string& out, std::uint32_t data_crc) {
+  const std::size_t content = begin_record(out, Opcode::kDataEnd);
+  put_u32(out, data_crc);
+  end_record(out, content);
+}
+
+void put_chunk_index(std::string& out, const auto& index, std::string_view compression) {
+  const std::size_t content = begin_record(out, Opcode::kChunkIndex);
+  put_u64(out, index.start_time);
+  put_u64(out, index.end_time);
+  put_u64(out, index.offset);
+  put_u64(out, index.length);
+  put_u32(out, static_cast<std::uint32_t>(index.message_index_offsets.size() * 10));
+  for (const auto& [id, at] : index.message_index_offsets) {
+    put_u16(out, id);
+    put_u64(out, at);
+  }
+  put_u64(out, index.message_index_length);
+  put_string(out, compression);
+  put_u64(out, index.compressed_size);
+  put_u64(out, index.uncompressed_size);
+  end_record(out, content);
+}
+
+void put_metadata_index(std::string& out, const auto& index) {
+  const std::size_t content = begin_record(out, Opcode::kMetadataIndex);
+  put_u64(out, index.offset);
+  put_u64(out, index.length);
+  put_string(out, index.name);
+  end_record(out, content);
+}
+
+// The file's counts and time span [ns], and the message count of each channel by id.
+struct Statistics {
+  std::uint64_t message_count = 0;
+  std::size_t schemas = 0;
+  std::size_t metadata = 0;
+  std::size_t chunks = 0;
+  std::uint64_t start_time = 0;
+  std::uint64_t end_time = 0;
+};
+
+void put_statistics(std::string& out, const Statistics& statistics, const auto& channels) {
+  const std::size_t content = begin_record(out, Opcode::kStatistics);
+  put_u64(out, statistics.message_count);
+  put_u16(out, static_cast<std::uint16_t>(statistics.schemas));
+  put_u32(out, static_cast<std::uint32_t>(channels.size()));
+  put_u32(out, 0);  // attachments
+  put_u32(out, static_cast<std::uint32_t>(statistics.metadata));
+  put_u32(out, static_cast<std::uint32_t>(statistics.chunks));
+  put_u64(out, statistics.message_count > 0 ? statistics.start_time : 0);
+  put_u64(out, statistics.message_count > 0 ? statistics.end_time : 0);
+  put_u32(out, static_cast<std::uint32_t>(channels.size() * 10));
+  for (const auto& [id, state] : channels) {
+    put_u16(out, id);
+    put_u64(out, state.message_count);
+  }
+  end_record(out, content);
+}
+
+// Where a group of the summary's records of one opcode is in the file.
+struct SummaryGroup {
+  Opcode opcode;
+  std::uint64_t start;
+  std::uint64_t length;
+};
+
+void put_summary_offsets(std::string& out, const std::vector<SummaryGroup>& groups) {
+  for (const SummaryGroup& group : groups) {
+    const std::size_t content = begin_record(out, Opcode::kSummaryOffset);
+    put_u8(out, static_cast<std::uint8_t>(group.opcode));
+    put_u64(out, group.start);
+    put_u64(out, group.length);
+    end_record(out, content);
+  }
+}
+
+// Footer: summary_start u64, summary_offset_start u64, summary_crc u32 over the summary, its
+// offsets and the footer up to the CRC (the bytes of `out` from `summary_start_in_out` on).
+void put_footer(std::string& out, std::uint64_t summary_start, std::uint64_t summary_offset_start,
+                std::size_t summary_start_in_out) {
+  put_u8(out, static_cast<std::uint8_t>(Opcode::kFooter));
+  put_u64(out, 8 + 8 + 4);
+  put_u64(out, summary_start);
+  put_u64(out, summary_offset_start);
+  put_u32(out, crc32(std::string_view(out).substr(summary_start_in_out)));
+}
+
+}  // namespace
+
 void Writer::finish() {
   check_open();
   flush_chunk();
   update_data_crc();
   finished_ = true;
-  {
-    const std::size_t content = begin_record(out_, Opcode::kDataEnd);
-    put_u32(out_, data_crc_);
-    end_record(out_, content);
-  }
+  put_data_end(out_, data_crc_);
 
   // The summary, grouped by opcode; each group's place goes into a Summary Offset.
   const std::size_t summary_start = out_.size();
-  struct Group {
-    Opcode opcode;
-    std::uint64_t start;
-    std::uint64_t length;
-  };
-  std::vector<Group> groups;
+  std::vector<SummaryGroup> groups;
   const auto group = [&](Opcode opcode, auto&& write) {
     const std::uint64_t start = offset();
     write();
@@ -352,68 +438,25 @@ void Writer::finish() {
     for (const auto& [id, state] : channels_) put_channel(out_, state.channel);
   });
   group(Opcode::kChunkIndex, [&] {
-    for (const ChunkIndex& index : chunk_indexes_) {
-      const std::size_t content = begin_record(out_, Opcode::kChunkIndex);
-      put_u64(out_, index.start_time);
-      put_u64(out_, index.end_time);
-      put_u64(out_, index.offset);
-      put_u64(out_, index.length);
-      put_u32(out_, static_cast<std::uint32_t>(index.message_index_offsets.size() * 10));
-      for (const auto& [id, at] : index.message_index_offsets) {
-        put_u16(out_, id);
-        put_u64(out_, at);
-      }
-      put_u64(out_, index.message_index_length);
-      put_string(out_, options_.compress ? "zstd" : "");
-      put_u64(out_, index.compressed_size);
-      put_u64(out_, index.uncompressed_size);
-      end_record(out_, content);
-    }
+    for (const ChunkIndex& index : chunk_indexes_)
+      put_chunk_index(out_, index, options_.compress ? "zstd" : "");
   });
   group(Opcode::kMetadataIndex, [&] {
-    for (const MetadataIndex& index : metadata_indexes_) {
-      const std::size_t content = begin_record(out_, Opcode::kMetadataIndex);
-      put_u64(out_, index.offset);
-      put_u64(out_, index.length);
-      put_string(out_, index.name);
-      end_record(out_, content);
-    }
+    for (const MetadataIndex& index : metadata_indexes_) put_metadata_index(out_, index);
   });
   group(Opcode::kStatistics, [&] {
-    const std::size_t content = begin_record(out_, Opcode::kStatistics);
-    put_u64(out_, message_count_);
-    put_u16(out_, static_cast<std::uint16_t>(schemas_.size()));
-    put_u32(out_, static_cast<std::uint32_t>(channels_.size()));
-    put_u32(out_, 0);  // attachments
-    put_u32(out_, static_cast<std::uint32_t>(metadata_indexes_.size()));
-    put_u32(out_, static_cast<std::uint32_t>(chunk_indexes_.size()));
-    put_u64(out_, message_count_ > 0 ? start_time_ : 0);
-    put_u64(out_, message_count_ > 0 ? end_time_ : 0);
-    put_u32(out_, static_cast<std::uint32_t>(channels_.size() * 10));
-    for (const auto& [id, state] : channels_) {
-      put_u16(out_, id);
-      put_u64(out_, state.message_count);
-    }
-    end_record(out_, content);
+    const Statistics statistics{.message_count = message_count_,
+                                .schemas = schemas_.size(),
+                                .metadata = metadata_indexes_.size(),
+                                .chunks = chunk_indexes_.size(),
+                                .start_time = start_time_,
+                                .end_time = end_time_};
+    put_statistics(out_, statistics, channels_);
   });
 
   const std::uint64_t summary_offset_start = offset();
-  for (const Group& g : groups) {
-    const std::size_t content = begin_record(out_, Opcode::kSummaryOffset);
-    put_u8(out_, static_cast<std::uint8_t>(g.opcode));
-    put_u64(out_, g.start);
-    put_u64(out_, g.length);
-    end_record(out_, content);
-  }
-
-  // Footer: summary_start u64, summary_offset_start u64, summary_crc u32 over the summary,
-  // its offsets and the footer up to the CRC.
-  const std::uint64_t summary_start_offset = written_ + summary_start;
-  put_u8(out_, static_cast<std::uint8_t>(Opcode::kFooter));
-  put_u64(out_, 8 + 8 + 4);
-  put_u64(out_, summary_start_offset);
-  put_u64(out_, summary_offset_start);
-  put_u32(out_, crc32(std::string_view(out_).substr(summary_start)));
+  put_summary_offsets(out_, groups);
+  put_footer(out_, written_ + summary_start, summary_offset_start, summary_start);
   out_.append(kMagic);
 }
 
