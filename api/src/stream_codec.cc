@@ -165,12 +165,12 @@ void append_fleet_message(std::string& out, const std::vector<SessionSnapshot>& 
   out += '}';
 }
 
-void append_fleet_map_message(std::string& out, const std::vector<SessionSnapshot>& sessions,
-                              bool estop) {
-  using Session = SessionSnapshot;
-  out += R"({"type":"fleet_map","estop":)";
-  out += estop ? "true" : "false";
-  out += ",\"sessions\":{";
+namespace {
+
+using Session = SessionSnapshot;
+
+// The sessions' own columns: id, state, mode, plant, robot, step and stop_reason.
+void append_identity_columns(std::string& out, const std::vector<Session>& sessions) {
   append_column(out, "id", sessions,
                 [](std::string& o, const Session& s) { append_json_string(o, s.id); });
   out += ',';
@@ -197,7 +197,11 @@ void append_fleet_map_message(std::string& out, const std::vector<SessionSnapsho
       append_quoted(o, stop_reason_name(s.stop_reason));
     }
   });
-  // The latest frame's figures, null before the first.
+}
+
+// The latest frame's figures, each column after a comma: t, x, y, theta, error, null before
+// the first frame; twin_error, null without a frame or without a twin.
+void append_latest_columns(std::string& out, const std::vector<Session>& sessions) {
   const auto latest_column = [&](std::string_view name, double (*value)(const LatestPose&),
                                  int decimals) {
     out += ',';
@@ -219,7 +223,6 @@ void append_fleet_map_message(std::string& out, const std::vector<SessionSnapsho
       "theta", [](const LatestPose& p) { return p.pose.theta; }, kAngleDecimals);
   latest_column(
       "error", [](const LatestPose& p) { return p.error; }, kPositionDecimals);
-  // Null without a frame or without a twin.
   out += ',';
   append_column(out, "twin_error", sessions, [](std::string& o, const Session& s) {
     if (s.latest && s.latest->twin_error) {
@@ -228,6 +231,36 @@ void append_fleet_map_message(std::string& out, const std::vector<SessionSnapsho
       o += "null";
     }
   });
+}
+
+// One session's link: {"connected", "command_latency_ms", "line_rate"}, null without one.
+void append_link(std::string& out, const Session& s) {
+  if (!s.link) {
+    out += "null";
+    return;
+  }
+  out += "{\"connected\":";
+  out += s.link->connected ? "true" : "false";
+  out += ",\"command_latency_ms\":";
+  if (s.link->command_latency_ms) {
+    append_rounded(out, *s.link->command_latency_ms, kLatencyDecimals);
+  } else {
+    out += "null";
+  }
+  out += ",\"line_rate\":";
+  append_rounded(out, s.link->line_rate, kLineRateDecimals);
+  out += '}';
+}
+
+}  // namespace
+
+void append_fleet_map_message(std::string& out, const std::vector<SessionSnapshot>& sessions,
+                              bool estop) {
+  out += R"({"type":"fleet_map","estop":)";
+  out += estop ? "true" : "false";
+  out += ",\"sessions\":{";
+  append_identity_columns(out, sessions);
+  append_latest_columns(out, sessions);
   out += ',';
   append_column(out, "saturated_fraction", sessions, [](std::string& o, const Session& s) {
     append_rounded(o, s.saturated_fraction, kShareDecimals);
@@ -237,23 +270,7 @@ void append_fleet_map_message(std::string& out, const std::vector<SessionSnapsho
     append_rounded(o, s.saturated_recent, kShareDecimals);
   });
   out += ',';
-  append_column(out, "link", sessions, [](std::string& o, const Session& s) {
-    if (!s.link) {
-      o += "null";
-      return;
-    }
-    o += "{\"connected\":";
-    o += s.link->connected ? "true" : "false";
-    o += ",\"command_latency_ms\":";
-    if (s.link->command_latency_ms) {
-      append_rounded(o, *s.link->command_latency_ms, kLatencyDecimals);
-    } else {
-      o += "null";
-    }
-    o += ",\"line_rate\":";
-    append_rounded(o, s.link->line_rate, kLineRateDecimals);
-    o += '}';
-  });
+  append_column(out, "link", sessions, append_link);
   out += "}}";
 }
 
