@@ -379,73 +379,95 @@ std::optional<ControlModel> identified_control_model(std::string_view id) {
   return ControlModel{0.5 * (plant.motor_lag[0] + plant.motor_lag[1]), plant.latency};
 }
 
+namespace {
+
+// The config's sections, each decoded onto the defaults in `config`: a section leaves
+// untouched what it does not name.
+
+void decode_mode(const json& mode, RunConfig& config) {
+  if (mode == "trajectory") {
+    config.mode = Mode::kTrajectory;
+  } else if (mode == "path") {
+    config.mode = Mode::kPath;
+  } else {
+    reject("/mode", "must be \"trajectory\" or \"path\"");
+  }
+}
+
+void decode_robot(const json& robot, RunConfig& config) {
+  const JsonFields fields(robot, "/robot", {"wheel_radius", "half_track"});
+  fields.number("wheel_radius", config.robot.wheel_radius);
+  fields.number("half_track", config.robot.half_track);
+}
+
+void decode_initial_pose(const json& pose, RunConfig& config) {
+  const JsonFields fields(pose, "/initial_pose", {"x", "y", "theta"});
+  fields.number("x", config.initial_pose.x);
+  fields.number("y", config.initial_pose.y);
+  fields.number("theta", config.initial_pose.theta);
+}
+
+void decode_lqr(const json& lqr, RunConfig& config) {
+  const JsonFields fields(lqr, "/lqr", {"q", "r", "integral"});
+  if (const json* q = fields.find("q")) config.q = decode_weight<3>(*q, "/lqr/q");
+  if (const json* r = fields.find("r")) config.r = decode_weight<2>(*r, "/lqr/r");
+  if (const json* integral = fields.find("integral"); integral && !integral->is_null()) {
+    decode_integral(*integral, config.integral.emplace());
+  }
+}
+
+void decode_trajectory(const json& trajectory, RunConfig& config) {
+  const JsonFields fields(trajectory, "/trajectory",
+                          {"x", "y", "point_speed", "time_scaling", "align"});
+  if (const json* x = fields.find("x")) decode_curve(*x, "/trajectory/x", config.trajectory.x);
+  if (const json* y = fields.find("y")) decode_curve(*y, "/trajectory/y", config.trajectory.y);
+  fields.number("point_speed", config.trajectory.point_speed);
+  if (const json* scaling = fields.find("time_scaling")) {
+    decode_time_scaling(*scaling, config.trajectory.time_scaling);
+  }
+  if (const json* align = fields.find("align"); align && !align->is_null()) {
+    decode_align(*align, config.trajectory.align.emplace());
+  }
+}
+
+void decode_path(const json& path, RunConfig& config) {
+  const JsonFields fields(path, "/path", {"waypoints", "speed", "follower", "margin", "max_accel"});
+  if (const json* waypoints = fields.find("waypoints")) {
+    decode_waypoints(*waypoints, "/path/waypoints", config.path.waypoints);
+  }
+  fields.number("speed", config.path.speed);
+  fields.choice("follower", config.path.follower, kFollowers);
+  fields.number("margin", config.path.margin);
+  fields.number("max_accel", config.path.max_accel);
+}
+
+void decode_constraints(const json& constraints, RunConfig& config) {
+  const JsonFields fields(constraints, "/constraints", {"enabled", "motor", "allocation"});
+  fields.boolean("enabled", config.constraints.enabled);
+  fields.choice("allocation", config.constraints.allocation, kAllocations);
+  if (const json* motor = fields.find("motor")) {
+    decode_motor(*motor, "/constraints/motor", config.constraints.motor);
+  }
+}
+
+}  // namespace
+
 RunConfig decode_config(const json& document, const ConfigContext& context) {
   RunConfig config;
   const JsonFields root(document, "",
                         {"mode", "dt", "duration", "robot", "initial_pose", "lqr", "trajectory",
                          "path", "tolerance", "constraints", "plant", "control", "twin"});
-  if (const json* mode = root.find("mode")) {
-    if (*mode == "trajectory") {
-      config.mode = Mode::kTrajectory;
-    } else if (*mode == "path") {
-      config.mode = Mode::kPath;
-    } else {
-      reject("/mode", "must be \"trajectory\" or \"path\"");
-    }
-  }
+  if (const json* mode = root.find("mode")) decode_mode(*mode, config);
   root.number("dt", config.dt);
   root.number("duration", config.duration);
   root.number("tolerance", config.tolerance);
-  if (const json* robot = root.find("robot")) {
-    const JsonFields fields(*robot, "/robot", {"wheel_radius", "half_track"});
-    fields.number("wheel_radius", config.robot.wheel_radius);
-    fields.number("half_track", config.robot.half_track);
-  }
-  if (const json* pose = root.find("initial_pose")) {
-    const JsonFields fields(*pose, "/initial_pose", {"x", "y", "theta"});
-    fields.number("x", config.initial_pose.x);
-    fields.number("y", config.initial_pose.y);
-    fields.number("theta", config.initial_pose.theta);
-  }
-  if (const json* lqr = root.find("lqr")) {
-    const JsonFields fields(*lqr, "/lqr", {"q", "r", "integral"});
-    if (const json* q = fields.find("q")) config.q = decode_weight<3>(*q, "/lqr/q");
-    if (const json* r = fields.find("r")) config.r = decode_weight<2>(*r, "/lqr/r");
-    if (const json* integral = fields.find("integral"); integral && !integral->is_null()) {
-      decode_integral(*integral, config.integral.emplace());
-    }
-  }
-  if (const json* trajectory = root.find("trajectory")) {
-    const JsonFields fields(*trajectory, "/trajectory",
-                            {"x", "y", "point_speed", "time_scaling", "align"});
-    if (const json* x = fields.find("x")) decode_curve(*x, "/trajectory/x", config.trajectory.x);
-    if (const json* y = fields.find("y")) decode_curve(*y, "/trajectory/y", config.trajectory.y);
-    fields.number("point_speed", config.trajectory.point_speed);
-    if (const json* scaling = fields.find("time_scaling")) {
-      decode_time_scaling(*scaling, config.trajectory.time_scaling);
-    }
-    if (const json* align = fields.find("align"); align && !align->is_null()) {
-      decode_align(*align, config.trajectory.align.emplace());
-    }
-  }
-  if (const json* path = root.find("path")) {
-    const JsonFields fields(*path, "/path",
-                            {"waypoints", "speed", "follower", "margin", "max_accel"});
-    if (const json* waypoints = fields.find("waypoints")) {
-      decode_waypoints(*waypoints, "/path/waypoints", config.path.waypoints);
-    }
-    fields.number("speed", config.path.speed);
-    fields.choice("follower", config.path.follower, kFollowers);
-    fields.number("margin", config.path.margin);
-    fields.number("max_accel", config.path.max_accel);
-  }
+  if (const json* robot = root.find("robot")) decode_robot(*robot, config);
+  if (const json* pose = root.find("initial_pose")) decode_initial_pose(*pose, config);
+  if (const json* lqr = root.find("lqr")) decode_lqr(*lqr, config);
+  if (const json* trajectory = root.find("trajectory")) decode_trajectory(*trajectory, config);
+  if (const json* path = root.find("path")) decode_path(*path, config);
   if (const json* constraints = root.find("constraints")) {
-    const JsonFields fields(*constraints, "/constraints", {"enabled", "motor", "allocation"});
-    fields.boolean("enabled", config.constraints.enabled);
-    fields.choice("allocation", config.constraints.allocation, kAllocations);
-    if (const json* motor = fields.find("motor")) {
-      decode_motor(*motor, "/constraints/motor", config.constraints.motor);
-    }
+    decode_constraints(*constraints, config);
   }
   if (const json* plant = root.find("plant"); plant && !plant->is_null()) {
     decode_plant(*plant, config.plant.emplace());
