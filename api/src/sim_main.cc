@@ -75,84 +75,126 @@ bool write_file(const std::string& path, const std::string& text) {
   return static_cast<bool>(out);
 }
 
+// The run's files go out a chunk at a time: no copy of the whole run in memory.
+constexpr std::size_t kWriteChunk = 64 * 1024;  // [bytes]
+
+// The frames as CSV rows through one reused buffer: no allocation per row. Nothing without a
+// path.
+class CsvOutput {
+ public:
+  // Opens the file and starts the rows with the header; false after saying why.
+  bool open(const std::string& path, const ddrive::RunConfig& config) {
+    if (path.empty()) return true;
+    path_ = path;
+    file_.open(path, std::ios::binary);
+    if (!file_) {
+      std::cerr << "ddrive-sim: cannot write " << path << "\n";
+      return false;
+    }
+    rows_.reserve(kWriteChunk + 4096);
+    rows_ += ddrive::api::csv_header(config.plant.has_value(),
+                                     config.control.law == ddrive::ControlLaw::kMpc);
+    return true;
+  }
+
+  void add(const ddrive::Frame& frame) {
+    if (!file_.is_open()) return;
+    ddrive::api::append_frame_csv(rows_, frame);
+    if (rows_.size() >= kWriteChunk) write_rows();
+  }
+
+  // Writes the rows left and closes the file; false after saying why.
+  bool close() {
+    if (!file_.is_open()) return true;
+    write_rows();
+    file_.close();
+    if (!file_) {
+      std::cerr << "ddrive-sim: cannot write " << path_ << "\n";
+      return false;
+    }
+    return true;
+  }
+
+ private:
+  void write_rows() {
+    file_.write(rows_.data(), static_cast<std::streamsize>(rows_.size()));
+    rows_.clear();
+  }
+
+  std::string path_;
+  std::ofstream file_;
+  std::string rows_;
+};
+
+// The run as an MCAP file (run_mcap.h). Nothing without a path.
+class McapOutput {
+ public:
+  // Opens the file and starts the recording; false after saying why.
+  bool open(const std::string& path, const ddrive::RunConfig& config) {
+    if (path.empty()) return true;
+    path_ = path;
+    file_.open(path, std::ios::binary);
+    if (!file_) {
+      std::cerr << "ddrive-sim: cannot write " << path << "\n";
+      return false;
+    }
+    mcap_.emplace(config, ddrive::api::dump(ddrive::api::encode_config(config)),
+                  ddrive::api::mcap::KeyValues{{"source", "ddrive-sim"}});
+    return true;
+  }
+
+  void add(const ddrive::Frame& frame) {
+    if (!mcap_) return;
+    mcap_->add(frame);
+    if (mcap_->pending_bytes() >= kWriteChunk) write_taken();
+  }
+
+  // Records how the run ended, writes the rest and closes the file; false after saying why.
+  bool finish(const ddrive::RunMetrics& metrics) {
+    if (!mcap_) return true;
+    const bool faulted = metrics.stop_reason == ddrive::StopReason::kFault;
+    mcap_->finish(
+        {faulted ? "faulted" : "finished", metrics.stop_reason,
+         faulted ? std::optional<std::string>("a non-finite pose or command") : std::nullopt});
+    write_taken();
+    file_.close();
+    if (!file_) {
+      std::cerr << "ddrive-sim: cannot write " << path_ << "\n";
+      return false;
+    }
+    return true;
+  }
+
+ private:
+  void write_taken() {
+    const std::string bytes = mcap_->take_bytes();
+    file_.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  }
+
+  std::string path_;
+  std::ofstream file_;
+  std::optional<ddrive::api::RunMcap> mcap_;
+};
+
 int run(const std::string& config_path, const std::string& csv_path, const std::string& mcap_path) {
   const std::optional<json> read = read_json(config_path);
   if (!read) return 2;
-  const json& document = *read;
   ddrive::RunConfig config;
   try {
-    config = ddrive::api::decode_config(document);
+    config = ddrive::api::decode_config(*read);
   } catch (const ddrive::ConfigError& error) {
     std::cerr << "ddrive-sim: invalid config: " << error.what() << "\n";
     return 2;
   }
-  // The rows go out through one reused buffer, 64 KiB at a time: no allocation per row and no
-  // copy of the whole run in memory.
-  std::ofstream csv_file;
-  if (!csv_path.empty()) {
-    csv_file.open(csv_path, std::ios::binary);
-    if (!csv_file) {
-      std::cerr << "ddrive-sim: cannot write " << csv_path << "\n";
-      return 2;
-    }
-  }
-  constexpr std::size_t kCsvChunk = 64 * 1024;
-  std::string csv;
-  if (csv_file.is_open()) {
-    csv.reserve(kCsvChunk + 4096);
-    csv = ddrive::api::csv_header(config.plant.has_value(),
-                                  config.control.law == ddrive::ControlLaw::kMpc);
-  }
-  // The MCAP file goes out a chunk at a time too.
-  std::ofstream mcap_file;
-  std::optional<ddrive::api::RunMcap> mcap;
-  if (!mcap_path.empty()) {
-    mcap_file.open(mcap_path, std::ios::binary);
-    if (!mcap_file) {
-      std::cerr << "ddrive-sim: cannot write " << mcap_path << "\n";
-      return 2;
-    }
-    mcap.emplace(config, ddrive::api::dump(ddrive::api::encode_config(config)),
-                 ddrive::api::mcap::KeyValues{{"source", "ddrive-sim"}});
-  }
-  const auto write_mcap = [&] {
-    const std::string bytes = mcap->take_bytes();
-    mcap_file.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  };
+  CsvOutput csv;
+  McapOutput mcap;
+  if (!csv.open(csv_path, config) || !mcap.open(mcap_path, config)) return 2;
   ddrive::Simulation simulation(config);
   while (std::optional<ddrive::Frame> frame = simulation.step()) {
-    if (mcap) {
-      mcap->add(*frame);
-      if (mcap->pending_bytes() >= kCsvChunk) write_mcap();
-    }
-    if (!csv_file.is_open()) continue;
-    ddrive::api::append_frame_csv(csv, *frame);
-    if (csv.size() >= kCsvChunk) {
-      csv_file.write(csv.data(), static_cast<std::streamsize>(csv.size()));
-      csv.clear();
-    }
+    mcap.add(*frame);
+    csv.add(*frame);
   }
-  if (csv_file.is_open()) {
-    csv_file.write(csv.data(), static_cast<std::streamsize>(csv.size()));
-    csv_file.close();
-    if (!csv_file) {
-      std::cerr << "ddrive-sim: cannot write " << csv_path << "\n";
-      return 2;
-    }
-  }
-  if (mcap) {
-    const ddrive::RunMetrics metrics = simulation.metrics();
-    const bool faulted = metrics.stop_reason == ddrive::StopReason::kFault;
-    mcap->finish(
-        {faulted ? "faulted" : "finished", metrics.stop_reason,
-         faulted ? std::optional<std::string>("a non-finite pose or command") : std::nullopt});
-    write_mcap();
-    mcap_file.close();
-    if (!mcap_file) {
-      std::cerr << "ddrive-sim: cannot write " << mcap_path << "\n";
-      return 2;
-    }
-  }
+  if (!csv.close() || !mcap.finish(simulation.metrics())) return 2;
   json summary = ddrive::api::metrics_to_json(simulation.metrics());
   summary["feasibility"] = ddrive::api::feasibility_to_json(ddrive::check_feasibility(config));
   std::cout << summary.dump(2) << "\n";
