@@ -381,85 +381,132 @@ int identify(const std::string& csv_path, const std::string& plant_path,
   }
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{"ddrive-sim: LQR tracking of a differential-drive robot, simulated"};
-  app.require_subcommand(1);
-
+// Each subcommand's arguments, as its options fill them.
+struct RunArgs {
   std::string config_path;
   std::string csv_path;
-  CLI::App* run_command = app.add_subcommand("run", "run a config, print the summary as JSON");
-  run_command->add_option("config", config_path, "config file (JSON)")->required();
-  run_command->add_option("--csv", csv_path, "write the frames to this CSV file");
   std::string mcap_path;
-  run_command->add_option("--mcap", mcap_path,
-                          "write the run to this MCAP file (for Foxglove and the MCAP tools)");
-
-  std::string check_path;
-  CLI::App* check_command = app.add_subcommand(
-      "check", "print the reference's wheel demands against the limits; exit 1 if infeasible");
-  check_command->add_option("config", check_path, "config file (JSON)")->required();
-
+};
+struct CompareArgs {
   std::string suite_path;
   bool markdown = false;
-  std::string scores_csv;
+  std::string csv_path;
   bool print_suite = false;
-  CLI::App* compare_command = app.add_subcommand(
-      "compare", "run a scenario suite x variants x seeds, print the scorecard as JSON");
-  compare_command->add_option("suite", suite_path, "suite file (JSON); the standard suite if none");
-  compare_command->add_flag("--markdown", markdown, "print the tables as Markdown instead");
-  compare_command->add_option("--csv", scores_csv, "write one row per run to this CSV file");
-  compare_command->add_flag("--print-suite", print_suite, "print the standard suite and exit");
-
-  std::string tune_path;
-  bool tune_markdown = false;
-  bool tune_progress = false;
-  CLI::App* tune_command = app.add_subcommand(
-      "tune", "tune a variant's parameters on a suite, print the answer as JSON");
-  tune_command->add_option("tune", tune_path, "tune document (JSON)")->required();
-  tune_command->add_flag("--markdown", tune_markdown,
-                         "print the base against the tuned variant as Markdown instead");
-  tune_command->add_flag("--progress", tune_progress, "print each evaluation to stderr");
-
+};
+struct TuneArgs {
+  std::string path;
+  bool markdown = false;
+  bool progress = false;
+};
+struct GainArgs {
   double v = 0.3;
   double theta = 0.0;
   double dt = 0.05;
   std::string q_text = "1,1,1";
   std::string r_text = "1,1";
-  CLI::App* gain_command = app.add_subcommand("gain", "print K, P and the closed-loop eigenvalues");
-  gain_command->add_option("--v", v, "V_d [m/s]; --v=-0.5 for a negative value");
-  gain_command->add_option("--theta", theta, "theta_d [rad]");
-  gain_command->add_option("--dt", dt, "control period [s]");
-  gain_command->add_option("--q", q_text, "diagonal of Q, comma-separated");
-  gain_command->add_option("--r", r_text, "diagonal of R, comma-separated");
-
-  std::string identify_csv;
-  std::string identify_plant;
+};
+struct IdentifyArgs {
+  std::string csv_path;
+  std::string plant_path;
   std::string signal = "prbs";
   ddrive::ExcitationOptions excitation;
-  CLI::App* identify_command = app.add_subcommand(
+};
+
+CLI::App* add_run_command(CLI::App& app, RunArgs& args) {
+  CLI::App* command = app.add_subcommand("run", "run a config, print the summary as JSON");
+  command->add_option("config", args.config_path, "config file (JSON)")->required();
+  command->add_option("--csv", args.csv_path, "write the frames to this CSV file");
+  command->add_option("--mcap", args.mcap_path,
+                      "write the run to this MCAP file (for Foxglove and the MCAP tools)");
+  return command;
+}
+
+CLI::App* add_check_command(CLI::App& app, std::string& config_path) {
+  CLI::App* command = app.add_subcommand(
+      "check", "print the reference's wheel demands against the limits; exit 1 if infeasible");
+  command->add_option("config", config_path, "config file (JSON)")->required();
+  return command;
+}
+
+CLI::App* add_compare_command(CLI::App& app, CompareArgs& args) {
+  CLI::App* command = app.add_subcommand(
+      "compare", "run a scenario suite x variants x seeds, print the scorecard as JSON");
+  command->add_option("suite", args.suite_path, "suite file (JSON); the standard suite if none");
+  command->add_flag("--markdown", args.markdown, "print the tables as Markdown instead");
+  command->add_option("--csv", args.csv_path, "write one row per run to this CSV file");
+  command->add_flag("--print-suite", args.print_suite, "print the standard suite and exit");
+  return command;
+}
+
+CLI::App* add_tune_command(CLI::App& app, TuneArgs& args) {
+  CLI::App* command = app.add_subcommand(
+      "tune", "tune a variant's parameters on a suite, print the answer as JSON");
+  command->add_option("tune", args.path, "tune document (JSON)")->required();
+  command->add_flag("--markdown", args.markdown,
+                    "print the base against the tuned variant as Markdown instead");
+  command->add_flag("--progress", args.progress, "print each evaluation to stderr");
+  return command;
+}
+
+CLI::App* add_gain_command(CLI::App& app, GainArgs& args) {
+  CLI::App* command = app.add_subcommand("gain", "print K, P and the closed-loop eigenvalues");
+  command->add_option("--v", args.v, "V_d [m/s]; --v=-0.5 for a negative value");
+  command->add_option("--theta", args.theta, "theta_d [rad]");
+  command->add_option("--dt", args.dt, "control period [s]");
+  command->add_option("--q", args.q_text, "diagonal of Q, comma-separated");
+  command->add_option("--r", args.r_text, "diagonal of R, comma-separated");
+  return command;
+}
+
+CLI::App* add_identify_command(CLI::App& app, IdentifyArgs& args) {
+  CLI::App* command = app.add_subcommand(
       "identify", "fit the wheels' motor map, lag and dead time; print them as JSON");
-  identify_command->add_option("run", identify_csv, "a run's frames (CSV, as run --csv writes)");
-  identify_command->add_option("--plant", identify_plant,
-                               "drive the excitation on this config's simulated plant instead");
-  identify_command->add_option("--signal", signal, "prbs, steps or chirp (with --plant)");
-  identify_command->add_option("--duration", excitation.duration, "[s] (with --plant)");
-  identify_command->add_option("--amplitude", excitation.amplitude,
-                               "share of the range above the deadband (with --plant)");
-  identify_command->add_option("--seed", excitation.seed, "the excitation's seed (with --plant)");
+  command->add_option("run", args.csv_path, "a run's frames (CSV, as run --csv writes)");
+  command->add_option("--plant", args.plant_path,
+                      "drive the excitation on this config's simulated plant instead");
+  command->add_option("--signal", args.signal, "prbs, steps or chirp (with --plant)");
+  command->add_option("--duration", args.excitation.duration, "[s] (with --plant)");
+  command->add_option("--amplitude", args.excitation.amplitude,
+                      "share of the range above the deadband (with --plant)");
+  command->add_option("--seed", args.excitation.seed, "the excitation's seed (with --plant)");
+  return command;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"ddrive-sim: LQR tracking of a differential-drive robot, simulated"};
+  app.require_subcommand(1);
+  RunArgs run_args;
+  CLI::App* run_command = add_run_command(app, run_args);
+  std::string check_path;
+  CLI::App* check_command = add_check_command(app, check_path);
+  CompareArgs compare_args;
+  CLI::App* compare_command = add_compare_command(app, compare_args);
+  TuneArgs tune_args;
+  CLI::App* tune_command = add_tune_command(app, tune_args);
+  GainArgs gain_args;
+  add_gain_command(app, gain_args);
+  IdentifyArgs identify_args;
+  CLI::App* identify_command = add_identify_command(app, identify_args);
 
   CLI11_PARSE(app, argc, argv);
   if (identify_command->parsed()) {
-    if (identify_csv.empty() == identify_plant.empty()) {
+    if (identify_args.csv_path.empty() == identify_args.plant_path.empty()) {
       std::cerr << "ddrive-sim identify: give a run's CSV or --plant CONFIG.json\n";
       return 2;
     }
-    return identify(identify_csv, identify_plant, excitation, signal);
+    return identify(identify_args.csv_path, identify_args.plant_path, identify_args.excitation,
+                    identify_args.signal);
   }
-  if (run_command->parsed()) return run(config_path, csv_path, mcap_path);
+  if (run_command->parsed()) {
+    return run(run_args.config_path, run_args.csv_path, run_args.mcap_path);
+  }
   if (check_command->parsed()) return check(check_path);
-  if (compare_command->parsed()) return compare(suite_path, markdown, scores_csv, print_suite);
-  if (tune_command->parsed()) return tune(tune_path, tune_markdown, tune_progress);
-  return gain(v, theta, dt, q_text, r_text);
+  if (compare_command->parsed()) {
+    return compare(compare_args.suite_path, compare_args.markdown, compare_args.csv_path,
+                   compare_args.print_suite);
+  }
+  if (tune_command->parsed()) return tune(tune_args.path, tune_args.markdown, tune_args.progress);
+  return gain(gain_args.v, gain_args.theta, gain_args.dt, gain_args.q_text, gain_args.r_text);
 }
