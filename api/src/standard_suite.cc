@@ -137,7 +137,9 @@ json merged(std::initializer_list<const char*> patches) {
   return out;
 }
 
-json build() {
+// The report's scenarios ideal and constrained, then on the lab robot, then the cases the
+// options are for.
+json standard_scenarios() {
   const std::pair<const char*, RunConfig> report[] = {
       {"figure-8", figure_eight_scenario()},
       {"forward-backward", forward_backward_scenario(false)},
@@ -172,8 +174,11 @@ json build() {
   scenarios.push_back(scenario("square entered 1.2 m off", square_from_below()));
   scenarios.push_back(scenario("zigzag, corners every 0.36 m, R = diag(1, 10), lab robot",
                                zigzag_expensive_turns()));
+  return scenarios;
+}
 
-  // The report's LQR first (the baseline row), then each option alone, then combinations.
+// The report's LQR first (the baseline row), then each option alone, then combinations.
+json standard_variants() {
   constexpr const char* kAuto = R"({"trajectory": {"time_scaling": {"mode": "auto"}}})";
   constexpr const char* kTurnFirst = R"({"constraints": {"allocation": "turn_first"}})";
   constexpr const char* kLqi = R"({"lqr": {"integral": {"q": [2, 2]}}})";
@@ -219,8 +224,12 @@ json build() {
   json variants = json::array();
   for (const auto& [name, patch] : options)
     variants.push_back(json{{"name", name}, {"patch", patch}});
-  return json{{"scenarios", std::move(scenarios)},
-              {"variants", std::move(variants)},
+  return variants;
+}
+
+json build() {
+  return json{{"scenarios", standard_scenarios()},
+              {"variants", standard_variants()},
               {"seeds", json::array({1, 2, 3})}};
 }
 
