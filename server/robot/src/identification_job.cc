@@ -92,6 +92,24 @@ nlohmann::json geometry_json(const RobotTrace& trace, std::int64_t ticks_per_rev
                         {"samples", samples.size()}};
 }
 
+// The ENC lines' counts with their times on the job's clock [s]: the robot's clock shifted by
+// the least (arrival - robot time) over the lines, the fastest line's link delay counted as
+// none.
+std::vector<TickSample> ticks_on_job_clock(const RobotTrace& trace, Clock::time_point start) {
+  double offset = std::numeric_limits<double>::infinity();  // [s], job time - robot time
+  for (const RobotTrace::Enc& line : trace.enc) {
+    const double arrived = std::chrono::duration<double>(line.arrived - start).count();
+    offset = std::min(offset, arrived - static_cast<double>(line.enc.t_ms) / 1000.0);
+  }
+  std::vector<TickSample> ticks;
+  ticks.reserve(trace.enc.size());
+  for (const RobotTrace::Enc& line : trace.enc) {
+    ticks.push_back({static_cast<double>(line.enc.t_ms) / 1000.0 + offset, line.enc.left_ticks,
+                     line.enc.right_ticks});
+  }
+  return ticks;
+}
+
 }  // namespace
 
 IdentificationJob::IdentificationJob(RobotRegistry& registry, std::shared_ptr<Robot> robot,
@@ -220,42 +238,39 @@ void IdentificationJob::finish(State state, const std::string& reason) {
 void IdentificationJob::fit() {
   const RobotTrace trace = robot_->take_trace();
   const std::int64_t ticks_per_rev = robot_->ticks_per_rev();
-  const auto fail = [this](const std::string& reason, std::vector<std::string> messages,
-                           nlohmann::json result, nlohmann::json series) {
-    end_job(State::kFailed, reason, [&] {
-      messages_ = std::move(messages);
-      result_ = std::move(result);
-      series_ = std::move(series);
-    });
-  };
   {
     std::lock_guard lock(mutex_);
     encoder_lines_ = trace.enc.size();
     pose_lines_ = trace.pose.size();
   }
   if (ticks_per_rev <= 0 || ticks_per_rev > std::numeric_limits<int>::max()) {
-    fail("the robot announced no encoder resolution (ticks_per_rev)", {}, nullptr, nullptr);
+    fail_fit("the robot announced no encoder resolution (ticks_per_rev)", {}, nullptr, nullptr);
     return;
-  }
-  // The robot's clock onto the job's: the least link delay over the lines counts as none.
-  double offset = std::numeric_limits<double>::infinity();  // [s], job time - robot time
-  for (const RobotTrace::Enc& line : trace.enc) {
-    const double arrived = std::chrono::duration<double>(line.arrived - start_).count();
-    offset = std::min(offset, arrived - static_cast<double>(line.enc.t_ms) / 1000.0);
-  }
-  std::vector<TickSample> ticks;
-  ticks.reserve(trace.enc.size());
-  for (const RobotTrace::Enc& line : trace.enc) {
-    ticks.push_back({static_cast<double>(line.enc.t_ms) / 1000.0 + offset, line.enc.left_ticks,
-                     line.enc.right_ticks});
   }
   IdentificationRecord record;
   record.commands = commands_;
-  record.speeds = speeds_from_ticks(ticks, static_cast<int>(ticks_per_rev));
+  record.speeds =
+      speeds_from_ticks(ticks_on_job_clock(trace, start_), static_cast<int>(ticks_per_rev));
   IdentificationOptions options;
   options.amplitude = options_.amplitude;
   const IdentificationResult result = identify(record, options);
   const std::int64_t created_ms = unix_ms();
+  nlohmann::json document = result_document(result, trace, ticks_per_rev, created_ms);
+  nlohmann::json series = series_json(record.speeds, result.simulated, kSeriesPoints);
+  if (!result.ok) {
+    const std::string reason = result.messages.empty()
+                                   ? std::string("the fit does not explain the data")
+                                   : "the data do not suffice: " + result.messages.front();
+    fail_fit(reason, result.messages, std::move(document), std::move(series));
+    return;
+  }
+  save(result, trace, std::move(document), std::move(series), created_ms);
+}
+
+nlohmann::json IdentificationJob::result_document(const IdentificationResult& result,
+                                                  const RobotTrace& trace,
+                                                  std::int64_t ticks_per_rev,
+                                                  std::int64_t created_ms) const {
   nlohmann::json document = api::identification_to_json(result, robot_->id(), created_ms);
   // With POSE lines: the wheels' radius scales (into the plant block) and the half-track.
   document["geometry"] = trace.pose.empty()
@@ -264,14 +279,12 @@ void IdentificationJob::fit() {
   if (document["geometry"].is_object() && document["plant"].is_object()) {
     document["plant"]["wheel_radius_scale"] = document["geometry"]["wheel_radius_scale"];
   }
-  nlohmann::json series = series_json(record.speeds, result.simulated, kSeriesPoints);
-  if (!result.ok) {
-    const std::string reason = result.messages.empty()
-                                   ? std::string("the fit does not explain the data")
-                                   : "the data do not suffice: " + result.messages.front();
-    fail(reason, result.messages, std::move(document), std::move(series));
-    return;
-  }
+  return document;
+}
+
+void IdentificationJob::save(const IdentificationResult& result, const RobotTrace& trace,
+                             nlohmann::json document, nlohmann::json series,
+                             std::int64_t created_ms) {
   {
     std::lock_guard lock(mutex_);
     state_ = State::kSaving;
@@ -289,8 +302,8 @@ void IdentificationJob::fit() {
                                                  meta.dump());
     }
   } catch (const std::exception& e) {
-    fail(std::string("the identification could not be stored: ") + e.what(), result.messages,
-         std::move(document), std::move(series));
+    fail_fit(std::string("the identification could not be stored: ") + e.what(), result.messages,
+             std::move(document), std::move(series));
     return;
   }
   document["id"] = id;
@@ -298,6 +311,15 @@ void IdentificationJob::fit() {
   end_job(State::kDone, "", [&] {
     identification_id_ = id;
     result_ = std::move(document);
+    series_ = std::move(series);
+  });
+}
+
+void IdentificationJob::fail_fit(const std::string& reason, std::vector<std::string> messages,
+                                 nlohmann::json result, nlohmann::json series) {
+  end_job(State::kFailed, reason, [&] {
+    messages_ = std::move(messages);
+    result_ = std::move(result);
     series_ = std::move(series);
   });
 }

@@ -59,7 +59,18 @@ class IdentificationJob final : public RobotJob {
   // The status without "series" and "result": the plot's data are for GET, not for every
   // fleet client.
   nlohmann::json event_json() const override;
-  void fit();  // on the registry's blocking worker
+  // On the registry's blocking worker: the trace's fit, then save() or fail_fit().
+  void fit();
+  // identification_to_json of `result`, with POSE lines in `trace` its "geometry" and the
+  // wheels' radius scales in its plant block.
+  nlohmann::json result_document(const IdentificationResult& result, const RobotTrace& trace,
+                                 std::int64_t ticks_per_rev, std::int64_t created_ms) const;
+  // Stores a fit whose data suffice, then ends the job done (or failed, when the store throws).
+  void save(const IdentificationResult& result, const RobotTrace& trace, nlohmann::json document,
+            nlohmann::json series, std::int64_t created_ms);
+  // Ends the job failed with the fit's messages, document and series (null before a fit).
+  void fail_fit(const std::string& reason, std::vector<std::string> messages, nlohmann::json result,
+                nlohmann::json series);
 
   ExcitationOptions options_;
   MotorModel prior_;
