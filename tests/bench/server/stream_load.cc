@@ -311,10 +311,8 @@ double percentile(std::vector<double>& values, double p) {
   return values[k];
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  Options options;
+// The flags into `options`; false on --help or a bad flag, with the exit code CLI11 gives it.
+bool parse_options(int argc, char** argv, Options& options, int& exit_code) {
   CLI::App app{"ddrive streaming load client (loopback only)"};
   app.add_option("--port", options.port)->required();
   app.add_option("--token", options.token)->required();
@@ -329,23 +327,48 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--fleet-view", options.fleet_view, "Their view: map or full")
       ->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    exit_code = app.exit(e);
+    return false;
+  }
+  return true;
+}
+
+// As many open files as the hard limit allows: a socket per stream.
+void raise_file_limit() {
   rlimit limit{};
   getrlimit(RLIMIT_NOFILE, &limit);
   limit.rlim_cur = limit.rlim_max;
   setrlimit(RLIMIT_NOFILE, &limit);
+}
 
-  const long rss_base = rss_kib(options.server_pid);
-  const auto created_at = Clock::now();
-  const std::vector<std::string> ids = create_sessions(options);
-  const double create_seconds = std::chrono::duration<double>(Clock::now() - created_at).count();
-  const long rss_created = rss_kib(options.server_pid);
+// The server's resident set [KiB]: before the sessions, once they are created, and the
+// largest sampled while they stream.
+struct Memory {
+  long base = 0;
+  long created = 0;
+  long peak = 0;
+};
 
+// What the streams and the fleet clients saw, once every thread has ended.
+struct StreamsResult {
+  Totals totals;                   // of every stream
+  std::vector<double> fleet_late;  // [ms], every fleet summary's lateness
+  bool fleet = false;              // there were fleet clients
+  long rss_peak = 0;               // [KiB]
+  double server_cpu = 0.0;         // [s] while streaming
+};
+
+// Streams every session at 1x over `options.threads` client threads, the fleet clients on a
+// thread of their own, until the last stream ends or the deadline.
+StreamsResult stream(const Options& options, const std::vector<std::string>& ids) {
+  StreamsResult result;
   const double cpu_before = cpu_seconds(options.server_pid);
   const int threads = std::max(1, options.threads);
   std::vector<std::unique_ptr<asio::io_context>> contexts;
   std::vector<Totals> per_thread(static_cast<std::size_t>(threads));
-  std::atomic<int> ended{0};
   for (int i = 0; i < threads; ++i) contexts.push_back(std::make_unique<asio::io_context>(1));
   // Connect everything first, start them over the next period with spread phases.
   const auto first_start = Clock::now() + std::chrono::milliseconds(500 + options.sessions / 2);
@@ -373,10 +396,9 @@ int main(int argc, char** argv) {
   std::thread fleet_thread([&] {
     fleet_context.run_for(std::chrono::seconds(static_cast<long>(options.duration) + 30));
   });
-  long rss_peak = 0;
   asio::steady_timer sampler(*contexts[0]);
   std::function<void()> sample = [&] {
-    rss_peak = std::max(rss_peak, rss_kib(options.server_pid));
+    result.rss_peak = std::max(result.rss_peak, rss_kib(options.server_pid));
     int done = 0;
     for (const Totals& t : per_thread) done += t.finished + t.failed;  // racy reads: a hint only
     if (done >= options.sessions) return;
@@ -389,40 +411,46 @@ int main(int argc, char** argv) {
       std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(deadline));
   std::vector<std::thread> pool;
   for (int i = 0; i < threads; ++i) {
-    pool.emplace_back([&, i] {
-      contexts[static_cast<std::size_t>(i)]->run_for(budget);
-      ++ended;
-    });
+    pool.emplace_back([&, i] { contexts[static_cast<std::size_t>(i)]->run_for(budget); });
   }
   for (auto& thread : pool) thread.join();
   fleet_context.stop();
   fleet_thread.join();
-  Totals totals;
   for (Totals& t : per_thread) {
-    totals.frames += t.frames;
-    totals.lost += t.lost;
-    totals.out_of_order += t.out_of_order;
-    totals.finished += t.finished;
-    totals.failed += t.failed;
-    totals.lateness.insert(totals.lateness.end(), t.lateness.begin(), t.lateness.end());
+    result.totals.frames += t.frames;
+    result.totals.lost += t.lost;
+    result.totals.out_of_order += t.out_of_order;
+    result.totals.finished += t.finished;
+    result.totals.failed += t.failed;
+    result.totals.lateness.insert(result.totals.lateness.end(), t.lateness.begin(),
+                                  t.lateness.end());
     std::fputs(t.dump.c_str(), stderr);
   }
-  const double server_cpu = cpu_seconds(options.server_pid) - cpu_before;
+  result.server_cpu = cpu_seconds(options.server_pid) - cpu_before;
+  for (const auto& client : fleet) {
+    const std::vector<double> l = client->lateness();
+    result.fleet_late.insert(result.fleet_late.end(), l.begin(), l.end());
+  }
+  result.fleet = !fleet.empty();
+  return result;
+}
+
+// The report, one line of JSON on stdout; the exit code: 0 when every session finished with
+// every frame, else 2.
+int report(const Options& options, StreamsResult& result, double create_seconds,
+           const Memory& rss) {
+  const Totals& totals = result.totals;
   const long expected_per_session = std::lround(options.duration / options.dt);
   const long expected = expected_per_session * options.sessions;
   const long missing = expected - totals.frames;
-  std::vector<double>& late = totals.lateness;
+  std::vector<double>& late = result.totals.lateness;
   const double p50 = percentile(late, 0.50);
   const double p99 = percentile(late, 0.99);
   const double p999 = percentile(late, 0.999);
   const double worst = late.empty() ? 0.0 : *std::max_element(late.begin(), late.end());
-  std::vector<double> fleet_late;
-  for (const auto& client : fleet) {
-    const std::vector<double> l = client->lateness();
-    fleet_late.insert(fleet_late.end(), l.begin(), l.end());
-  }
+  std::vector<double>& fleet_late = result.fleet_late;
   char fleet_json[160] = "";
-  if (!fleet.empty()) {
+  if (result.fleet) {
     const double fleet_max =
         fleet_late.empty() ? 0.0 : *std::max_element(fleet_late.begin(), fleet_late.end());
     std::snprintf(fleet_json, sizeof fleet_json,
@@ -431,6 +459,7 @@ int main(int argc, char** argv) {
                   fleet_late.size(), percentile(fleet_late, 0.5), percentile(fleet_late, 0.99),
                   fleet_max);
   }
+  const double server_cpu = result.server_cpu;
   std::printf(
       "{\"sessions\":%d,\"finished\":%d,\"failed\":%d,\"frames\":%ld,\"expected\":%ld,"
       "\"lost\":%ld,\"missing\":%ld,\"out_of_order\":%ld,\"lateness_ms\":{\"p50\":%.2f,"
@@ -438,12 +467,31 @@ int main(int argc, char** argv) {
       "\"server_rss_kib\":{\"base\":%ld,\"created\":%ld,\"peak\":%ld},"
       "\"rss_per_session_kib\":%.1f,\"server_cpu_s\":%.2f,\"server_cpu_us_per_frame\":%.2f%s}\n",
       options.sessions, totals.finished, totals.failed, totals.frames, expected, totals.lost,
-      missing, totals.out_of_order, p50, p99, p999, worst, create_seconds, rss_base, rss_created,
-      rss_peak,
-      options.sessions > 0 ? static_cast<double>(rss_peak - rss_base) / options.sessions : 0.0,
+      missing, totals.out_of_order, p50, p99, p999, worst, create_seconds, rss.base, rss.created,
+      rss.peak,
+      options.sessions > 0 ? static_cast<double>(rss.peak - rss.base) / options.sessions : 0.0,
       server_cpu, totals.frames > 0 ? server_cpu * 1e6 / static_cast<double>(totals.frames) : 0.0,
       fleet_json);
   std::fflush(stdout);  // the report reaches a pipe whatever happens after
   const bool ok = totals.finished == options.sessions && missing == 0 && totals.lost == 0;
   return ok ? 0 : 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options options;
+  if (int exit_code = 0; !parse_options(argc, argv, options, exit_code)) return exit_code;
+  raise_file_limit();
+
+  Memory rss;
+  rss.base = rss_kib(options.server_pid);
+  const auto created_at = Clock::now();
+  const std::vector<std::string> ids = create_sessions(options);
+  const double create_seconds = std::chrono::duration<double>(Clock::now() - created_at).count();
+  rss.created = rss_kib(options.server_pid);
+
+  StreamsResult result = stream(options, ids);
+  rss.peak = result.rss_peak;
+  return report(options, result, create_seconds, rss);
 }
