@@ -105,6 +105,91 @@ class WriterRecords : public ::testing::Test {
     file_ += writer.take_bytes();
     chunks_ = writer.chunk_count();
   }
+
+  // The messages met so far, walking the chunks in file order.
+  struct MessageWalk {
+    std::map<std::uint16_t, std::uint64_t> counts;  // by channel
+    std::uint64_t last_time = 0;
+    bool first = true;
+  };
+
+  // The records of Chunk record `chunk`, decompressed and checked against its CRC; each of
+  // its messages within the chunk's time range and in time order across chunks.
+  static std::string checked_chunk(const Record& chunk, MessageWalk& walk) {
+    Cursor c{chunk.content};
+    const auto start = c.read<std::uint64_t>();
+    const auto end = c.read<std::uint64_t>();
+    const auto size = c.read<std::uint64_t>();
+    const auto crc = c.read<std::uint32_t>();
+    EXPECT_EQ(c.read_string(), "zstd");
+    std::string inner = decompress(c.read_bytes(c.read<std::uint64_t>()), size);
+    EXPECT_EQ(crc, mcap::crc32(inner));
+    EXPECT_LE(start, end);
+    for (const Record& r : records(inner, 0, inner.size())) {
+      if (r.opcode != Opcode::kMessage) continue;
+      Cursor m{r.content};
+      const auto channel = m.read<std::uint16_t>();
+      m.read<std::uint32_t>();
+      const auto time = m.read<std::uint64_t>();
+      EXPECT_GE(time, start);
+      EXPECT_LE(time, end);
+      EXPECT_TRUE(walk.first || time >= walk.last_time);
+      walk.first = false;
+      walk.last_time = time;
+      ++walk.counts[channel];
+    }
+    return inner;
+  }
+
+  // The message indexes after the chunk all[chunk] (records `inner`): one per channel with
+  // messages, each entry at a Message record of that channel and time.
+  static void expect_message_indexes(const std::vector<Record>& all, std::size_t chunk,
+                                     const std::string& inner) {
+    for (std::size_t j = chunk + 1; j < all.size() && all[j].opcode == Opcode::kMessageIndex; ++j) {
+      Cursor x{all[j].content};
+      const auto channel = x.read<std::uint16_t>();
+      const auto bytes = x.read<std::uint32_t>();
+      for (std::uint32_t e = 0; e < bytes / 16; ++e) {
+        const auto time = x.read<std::uint64_t>();
+        const auto at = x.read<std::uint64_t>();
+        Cursor m{inner, at};
+        EXPECT_EQ(m.read<std::uint8_t>(), 0x05);
+        m.read<std::uint64_t>();
+        EXPECT_EQ(m.read<std::uint16_t>(), channel);
+        m.read<std::uint32_t>();
+        EXPECT_EQ(m.read<std::uint64_t>(), time);
+      }
+    }
+  }
+
+  // After the data section (all[data_end] its DataEnd): each chunk index names its chunk's
+  // place (a key of `chunks`) and length; the statistics count it all.
+  void expect_chunk_indexes_and_statistics(const std::vector<Record>& all, std::size_t data_end,
+                                           const std::map<std::size_t, std::string>& chunks) {
+    for (std::size_t i = data_end + 1; i < all.size(); ++i) {
+      Cursor c{all[i].content};
+      if (all[i].opcode == Opcode::kChunkIndex) {
+        c.read<std::uint64_t>();
+        c.read<std::uint64_t>();
+        const auto offset = c.read<std::uint64_t>();
+        const auto length = c.read<std::uint64_t>();
+        EXPECT_TRUE(chunks.contains(offset));
+        Cursor chunk{file_, offset};
+        EXPECT_EQ(chunk.read<std::uint8_t>(), 0x06);
+        EXPECT_EQ(chunk.read<std::uint64_t>() + 9, length);
+      } else if (all[i].opcode == Opcode::kStatistics) {
+        EXPECT_EQ(c.read<std::uint64_t>(), 1000U);
+        EXPECT_EQ(c.read<std::uint16_t>(), 1U);
+        EXPECT_EQ(c.read<std::uint32_t>(), 2U);
+        EXPECT_EQ(c.read<std::uint32_t>(), 0U);
+        EXPECT_EQ(c.read<std::uint32_t>(), 1U);
+        EXPECT_EQ(c.read<std::uint32_t>(), chunks_);
+        EXPECT_EQ(c.read<std::uint64_t>(), 0U);
+        EXPECT_EQ(c.read<std::uint64_t>(), 999000000U);
+      }
+    }
+  }
+
   std::string file_;
   std::uint32_t chunks_ = 0;
 };
@@ -166,81 +251,19 @@ TEST_F(WriterRecords, DataSectionHoldsCheckedChunksAndIndexesThatPointAtTheirMes
   EXPECT_EQ(all.front().opcode, Opcode::kHeader);
 
   std::map<std::size_t, std::string> chunk_records;  // chunk offset -> its records
-  std::map<std::uint16_t, std::uint64_t> counts;
-  std::uint64_t last_time = 0;
-  bool first = true;
+  MessageWalk walk;
   for (std::size_t i = 0; i < data_end; ++i) {
     if (all[i].opcode != Opcode::kChunk) continue;
-    Cursor c{all[i].content};
-    const auto start = c.read<std::uint64_t>();
-    const auto end = c.read<std::uint64_t>();
-    const auto size = c.read<std::uint64_t>();
-    const auto crc = c.read<std::uint32_t>();
-    EXPECT_EQ(c.read_string(), "zstd");
-    const std::string inner = decompress(c.read_bytes(c.read<std::uint64_t>()), size);
-    EXPECT_EQ(crc, mcap::crc32(inner));
-    EXPECT_LE(start, end);
-    for (const Record& r : records(inner, 0, inner.size())) {
-      if (r.opcode != Opcode::kMessage) continue;
-      Cursor m{r.content};
-      const auto channel = m.read<std::uint16_t>();
-      m.read<std::uint32_t>();
-      const auto time = m.read<std::uint64_t>();
-      EXPECT_GE(time, start);
-      EXPECT_LE(time, end);
-      EXPECT_TRUE(first || time >= last_time);
-      first = false;
-      last_time = time;
-      ++counts[channel];
-    }
-    // The message indexes after the chunk: one per channel with messages, each entry at a
-    // Message record of that channel and time.
-    for (std::size_t j = i + 1; j < all.size() && all[j].opcode == Opcode::kMessageIndex; ++j) {
-      Cursor x{all[j].content};
-      const auto channel = x.read<std::uint16_t>();
-      const auto bytes = x.read<std::uint32_t>();
-      for (std::uint32_t e = 0; e < bytes / 16; ++e) {
-        const auto time = x.read<std::uint64_t>();
-        const auto at = x.read<std::uint64_t>();
-        Cursor m{inner, at};
-        EXPECT_EQ(m.read<std::uint8_t>(), 0x05);
-        m.read<std::uint64_t>();
-        EXPECT_EQ(m.read<std::uint16_t>(), channel);
-        m.read<std::uint32_t>();
-        EXPECT_EQ(m.read<std::uint64_t>(), time);
-      }
-    }
+    const std::string inner = checked_chunk(all[i], walk);
+    expect_message_indexes(all, i, inner);
     chunk_records[all[i].offset] = inner;
   }
   EXPECT_EQ(chunk_records.size(), chunks_);
   EXPECT_GT(chunks_, 3U) << "4 KiB chunks of 1000 messages";
   // i % 3 == 0 went to channel 2: 334 of 1000.
-  EXPECT_EQ(counts[2], 334U);
-  EXPECT_EQ(counts[1], 666U);
-
-  // Each chunk index names its chunk's place and length; the statistics count it all.
-  for (std::size_t i = data_end + 1; i < all.size(); ++i) {
-    Cursor c{all[i].content};
-    if (all[i].opcode == Opcode::kChunkIndex) {
-      c.read<std::uint64_t>();
-      c.read<std::uint64_t>();
-      const auto offset = c.read<std::uint64_t>();
-      const auto length = c.read<std::uint64_t>();
-      EXPECT_TRUE(chunk_records.contains(offset));
-      Cursor chunk{file_, offset};
-      EXPECT_EQ(chunk.read<std::uint8_t>(), 0x06);
-      EXPECT_EQ(chunk.read<std::uint64_t>() + 9, length);
-    } else if (all[i].opcode == Opcode::kStatistics) {
-      EXPECT_EQ(c.read<std::uint64_t>(), 1000U);
-      EXPECT_EQ(c.read<std::uint16_t>(), 1U);
-      EXPECT_EQ(c.read<std::uint32_t>(), 2U);
-      EXPECT_EQ(c.read<std::uint32_t>(), 0U);
-      EXPECT_EQ(c.read<std::uint32_t>(), 1U);
-      EXPECT_EQ(c.read<std::uint32_t>(), chunks_);
-      EXPECT_EQ(c.read<std::uint64_t>(), 0U);
-      EXPECT_EQ(c.read<std::uint64_t>(), 999000000U);
-    }
-  }
+  EXPECT_EQ(walk.counts[2], 334U);
+  EXPECT_EQ(walk.counts[1], 666U);
+  expect_chunk_indexes_and_statistics(all, data_end, chunk_records);
 }
 
 TEST(Writer, RefusesUnknownChannelsTakenIdsAndWritesAfterFinish) {

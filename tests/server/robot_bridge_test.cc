@@ -602,42 +602,25 @@ TEST(RobotBridge, SerialLinkThroughAPseudoTerminalPair) {
   std::filesystem::remove_all(dir);
 }
 
-TEST(RobotBridge, AnEmulatedRobotsLagAndDeadTimeAreIdentifiedThroughTheLink) {
-  // ddrive-robot with a hidden truth: 80 ms from a CMD's arrival to the motors, lags of
-  // 0.2 s and 0.1 s, every wheel and direction its own map. The excitation goes out every
-  // 50 ms through the bridge; the ENC lines (50 Hz, the robot's clock) are read back. The
-  // robot's clock maps onto this one by the least (arrival - robot time) over the samples.
-  Bridge bridge;
-  Child emulator({kRobotExe,
-                  "--port",
-                  std::to_string(bridge.port()),
-                  "--id",
-                  "sysid",
-                  "--latency-ms",
-                  "80",
-                  "--left-time-constant",
-                  "0.2",
-                  "--right-time-constant",
-                  "0.1",
-                  "--left-forward",
-                  "12:90",
-                  "--left-reverse",
-                  "14:115",
-                  "--right-forward",
-                  "11:125",
-                  "--right-reverse",
-                  "16:70",
-                  "--noise",
-                  "0.03",
-                  "--battery-sag",
-                  "0"});
-  const std::shared_ptr<Robot> robot = bridge.connected_robot("sysid");
-  ASSERT_TRUE(robot);
-  ASSERT_TRUE(robot->claim("identification"));
-  ExcitationOptions excitation;
-  excitation.duration = 20.0;
-  const std::vector<std::array<int, 2>> commands = make_excitation(excitation, MotorModel{}, 0.05);
-  IdentificationRecord record;
+// A hidden truth for ddrive-robot: 80 ms from a CMD's arrival to the motors, lags of 0.2 s
+// and 0.1 s, every wheel and direction its own map.
+const std::vector<std::pair<std::string, std::string>> kHiddenTruth = {
+    {"--latency-ms", "80"},
+    {"--left-time-constant", "0.2"},
+    {"--right-time-constant", "0.1"},
+    {"--left-forward", "12:90"},
+    {"--left-reverse", "14:115"},
+    {"--right-forward", "11:125"},
+    {"--right-reverse", "16:70"},
+    {"--noise", "0.03"},
+    {"--battery-sag", "0"}};
+
+// The excitation `commands` sent to `robot` through the bridge, one every 50 ms, then 0 0, into
+// `record` as they left [s on this clock], and the ENC lines (50 Hz, the robot's clock) read
+// back meanwhile into its speeds. The robot's clock maps onto this one by the least
+// (arrival - robot time) over the samples. The robot is stopped and released at the end.
+void drive_excitation(Robot& robot, const std::vector<std::array<int, 2>>& commands,
+                      IdentificationRecord& record) {
   std::vector<TickSample> ticks;
   double offset = std::numeric_limits<double>::infinity();  // [s], host time - robot time
   std::int64_t last_ms = -1;
@@ -647,7 +630,7 @@ TEST(RobotBridge, AnEmulatedRobotsLagAndDeadTimeAreIdentifiedThroughTheLink) {
     return std::chrono::duration<double>(t - start).count();
   };
   const auto read = [&] {
-    const RobotReading reading = robot->reading();
+    const RobotReading reading = robot.reading();
     radians_per_tick = reading.radians_per_tick;
     if (!reading.last_enc || !reading.last_sample || reading.last_enc->t_ms == last_ms) return;
     last_ms = reading.last_enc->t_ms;
@@ -663,15 +646,33 @@ TEST(RobotBridge, AnEmulatedRobotsLagAndDeadTimeAreIdentifiedThroughTheLink) {
     }
     const std::array<int, 2> n = k < commands.size() ? commands[k] : std::array<int, 2>{0, 0};
     const double sent = seconds(Clock::now());
-    ASSERT_TRUE(robot->command(n[0], n[1]));
+    ASSERT_TRUE(robot.command(n[0], n[1]));
     record.commands.push_back({sent, n[0], n[1]});
   }
-  robot->stop();
-  robot->release("identification");
+  robot.stop();
+  robot.release("identification");
   for (TickSample& sample : ticks) sample.t += offset;
   ASSERT_GT(radians_per_tick, 0.0);
   const int ticks_per_revolution = static_cast<int>(std::lround(2.0 * M_PI / radians_per_tick));
   record.speeds = speeds_from_ticks(ticks, ticks_per_revolution);
+}
+
+TEST(RobotBridge, AnEmulatedRobotsLagAndDeadTimeAreIdentifiedThroughTheLink) {
+  // ddrive-robot with kHiddenTruth. The excitation goes out every 50 ms through the bridge;
+  // the ENC lines are read back.
+  Bridge bridge;
+  std::vector<std::string> args = {kRobotExe, "--port", std::to_string(bridge.port()), "--id",
+                                   "sysid"};
+  for (const auto& [flag, value] : kHiddenTruth) args.insert(args.end(), {flag, value});
+  Child emulator(args);
+  const std::shared_ptr<Robot> robot = bridge.connected_robot("sysid");
+  ASSERT_TRUE(robot);
+  ASSERT_TRUE(robot->claim("identification"));
+  ExcitationOptions excitation;
+  excitation.duration = 20.0;
+  IdentificationRecord record;
+  ASSERT_NO_FATAL_FAILURE(
+      drive_excitation(*robot, make_excitation(excitation, MotorModel{}, 0.05), record));
   ASSERT_GT(record.speeds.size(), 900u);  // 50 Hz for 20 s
   const IdentificationResult result = identify(record);
   EXPECT_TRUE(result.ok) << (result.messages.empty() ? "" : result.messages.front());

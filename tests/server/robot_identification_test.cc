@@ -67,24 +67,24 @@ std::string problem_pointer(const HttpResponse& r) {
   return body.is_object() ? body.value("pointer", std::string("(none)")) : "(not json)";
 }
 
-class RobotIdentification : public EnrolledRobotsTest {};
-
-TEST_F(RobotIdentification, IdentifiesEmulatedRobotsWithAHiddenTruthWithinTheGoal) {
-  std::vector<std::unique_ptr<Child>> robots;
-  for (const Truth& truth : kTruths) robots.push_back(robot(truth.id, truth.args()));
-  // All four at once: each job drives its own robot.
-  for (const Truth& truth : kTruths) {
-    const auto started = server_->post("/api/v1/robots/" + truth.id + "/identification",
-                                       json{{"duration", 20}, {"seed", truth.seed}}.dump());
-    ASSERT_EQ(started.status, 202) << started.body;
-    EXPECT_NE(started.headers.find("/api/v1/robots/" + truth.id + "/identification/job"),
-              std::string::npos);
-    EXPECT_EQ(json::parse(started.body)["state"], "running");
+class RobotIdentification : public EnrolledRobotsTest {
+ protected:
+  // A 20 s identification of each truth's robot, all four at once: each job drives its own
+  // robot.
+  void start_identifications() {
+    for (const Truth& truth : kTruths) {
+      const auto started = server_->post("/api/v1/robots/" + truth.id + "/identification",
+                                         json{{"duration", 20}, {"seed", truth.seed}}.dump());
+      ASSERT_EQ(started.status, 202) << started.body;
+      EXPECT_NE(started.headers.find("/api/v1/robots/" + truth.id + "/identification/job"),
+                std::string::npos);
+      EXPECT_EQ(json::parse(started.body)["state"], "running");
+    }
   }
-  EXPECT_EQ(server_->get_json("/api/v1/robots/id-a")["driver"], "identification");
-  EXPECT_TRUE(server_->get_json("/api/v1/robots/id-a")["session"].is_null());
-  for (const Truth& truth : kTruths) {
-    const json job = wait_job(*server_, truth.id);
+
+  // The finished job of `truth`'s robot: done, every command and line counted, the fit within
+  // the goal, its plant block and the series for the plot.
+  static void expect_identified_within_the_goal(const json& job, const Truth& truth) {
     ASSERT_EQ(job["state"], "done") << job.dump().substr(0, 2000);
     // 20 s of 50 ms steps and the 0.5 s settling tail at 0 0: 410 commands; 50 Hz of ENC.
     EXPECT_EQ(job["commands"], 410);
@@ -101,6 +101,20 @@ TEST_F(RobotIdentification, IdentifiesEmulatedRobotsWithAHiddenTruthWithinTheGoa
         result["fit"]["r2"].get<double>());
     // The link on one machine adds well under a millisecond to the robot's own dead time.
     EXPECT_NEAR(latency, truth.latency, 0.010) << truth.id;
+    expect_wheels_within_the_goal(result, truth);
+    EXPECT_TRUE(result["geometry"].is_null());  // no POSE lines
+    // The plant block has the fitted numbers, [left, right].
+    EXPECT_EQ(result["plant"]["motor_lag"][0], result["wheels"]["left"]["time_constant"]);
+    EXPECT_EQ(result["plant"]["motor_lag"][1], result["wheels"]["right"]["time_constant"]);
+    EXPECT_EQ(result["plant"]["latency"], result["latency"]);
+    // The series for the plot: at most 400 points, measured beside simulated.
+    EXPECT_LE(job["series"]["t"].size(), 400u);
+    EXPECT_EQ(job["series"]["t"].size(), job["series"]["simulated"]["left"].size());
+  }
+
+  // Each wheel's time constant within 10 %, each direction's slope within 2 % and deadband
+  // within 3 counts of the truth.
+  static void expect_wheels_within_the_goal(const json& result, const Truth& truth) {
     const char* wheels[] = {"left", "right"};
     const char* directions[] = {"forward", "reverse"};
     for (int w = 0; w < 2; ++w) {
@@ -123,21 +137,84 @@ TEST_F(RobotIdentification, IdentifiesEmulatedRobotsWithAHiddenTruthWithinTheGoa
         EXPECT_NEAR(l, deadband, 3.0) << truth.id << " " << wheels[w] << " " << directions[d];
       }
     }
-    EXPECT_TRUE(result["geometry"].is_null());  // no POSE lines
-    // The plant block has the fitted numbers, [left, right].
-    EXPECT_EQ(result["plant"]["motor_lag"][0], result["wheels"]["left"]["time_constant"]);
-    EXPECT_EQ(result["plant"]["motor_lag"][1], result["wheels"]["right"]["time_constant"]);
-    EXPECT_EQ(result["plant"]["latency"], result["latency"]);
-    // The series for the plot: at most 400 points, measured beside simulated.
-    EXPECT_LE(job["series"]["t"].size(), 400u);
-    EXPECT_EQ(job["series"]["t"].size(), job["series"]["simulated"]["left"].size());
-    // What GET answers is what the job stored.
+  }
+
+  // What GET answers is what the job stored, the one identification of the robot.
+  void expect_stored(const json& job, const Truth& truth) {
     const json in_use = server_->get_json("/api/v1/robots/" + truth.id + "/identification");
     EXPECT_EQ(in_use["id"], job["identification_id"]);
-    EXPECT_EQ(in_use["wheels"], result["wheels"]);
+    EXPECT_EQ(in_use["wheels"], job["result"]["wheels"]);
     const json history = server_->get_json("/api/v1/robots/" + truth.id + "/identifications");
     ASSERT_EQ(history["identifications"].size(), 1u);
     EXPECT_EQ(history["identifications"][0]["meta"]["options"]["seed"], truth.seed);
+  }
+
+  // "plant": {"robot": ID} is the identified plant, echoed with its numbers; fields beside
+  // "robot" take the place of the identification's. Sessions, PATCH, simulate and the
+  // scorecard resolve it.
+  void expect_plant_robot_resolved() {
+    const json identified = server_->get_json("/api/v1/robots/id-a/identification")["plant"];
+    const auto created = server_->post(
+        "/api/v1/sessions",
+        json{{"duration", 2}, {"plant", {{"robot", "id-a"}, {"wheel_speed_noise", 0.02}}}}.dump());
+    ASSERT_EQ(created.status, 201) << created.body;
+    const json echoed = json::parse(created.body)["config"]["plant"];
+    EXPECT_EQ(echoed["motor_lag"], identified["motor_lag"]);
+    EXPECT_EQ(echoed["latency"], identified["latency"]);
+    EXPECT_EQ(echoed["wheel_speed_noise"], 0.02);
+    EXPECT_FALSE(echoed.contains("robot"));
+    // A patch naming a robot replaces the plant block, rather than merging into it.
+    const std::string session = json::parse(created.body)["id"];
+    const auto patched = http(server_->port(), "PATCH", "/api/v1/sessions/" + session, kToken,
+                              json{{"plant", {{"robot", "id-b"}}}}.dump());
+    ASSERT_EQ(patched.status, 200) << patched.body;
+    const json patched_plant = json::parse(patched.body)["config"]["plant"];
+    EXPECT_EQ(patched_plant["motor_lag"],
+              server_->get_json("/api/v1/robots/id-b/identification")["plant"]["motor_lag"]);
+    EXPECT_EQ(patched_plant["wheel_speed_noise"], 0.0);
+    const auto simulated =
+        server_->post("/api/v1/simulate?frames=false",
+                      json{{"duration", 2}, {"plant", {{"robot", "id-c"}}}}.dump());
+    EXPECT_EQ(simulated.status, 200) << simulated.body.substr(0, 500);
+    const json suite = {
+        {"scenarios",
+         json::array(
+             {{{"name", "lab"}, {"config", {{"duration", 1}, {"plant", {{"robot", "id-d"}}}}}}})},
+        {"variants", json::array({{{"name", "report"}}})}};
+    const auto scorecard = server_->post("/api/v1/compare", suite.dump());
+    EXPECT_EQ(scorecard.status, 200) << scorecard.body.substr(0, 500);
+  }
+
+  // A robot that is not known, or not a string, is refused at /plant/robot.
+  void expect_plant_robot_refused() {
+    for (const std::string& body :
+         {json{{"plant", {{"robot", "nobody"}}}}.dump(), json{{"plant", {{"robot", 3}}}}.dump()}) {
+      const auto refused = server_->post("/api/v1/sessions", body);
+      EXPECT_EQ(refused.status, 422) << refused.body;
+      EXPECT_EQ(problem_pointer(refused), "/plant/robot");
+      const auto refused_simulate = server_->post("/api/v1/simulate", body);
+      EXPECT_EQ(refused_simulate.status, 422);
+      EXPECT_EQ(problem_pointer(refused_simulate), "/plant/robot");
+    }
+    const json bad_suite = {
+        {"scenarios",
+         json::array({{{"name", "lab"}, {"config", {{"plant", {{"robot", "nobody"}}}}}}})}};
+    const auto refused_suite = server_->post("/api/v1/compare", bad_suite.dump());
+    EXPECT_EQ(refused_suite.status, 422);
+    EXPECT_EQ(problem_pointer(refused_suite), "/scenarios/0/config/plant/robot");
+  }
+};
+
+TEST_F(RobotIdentification, IdentifiesEmulatedRobotsWithAHiddenTruthWithinTheGoal) {
+  std::vector<std::unique_ptr<Child>> robots;
+  for (const Truth& truth : kTruths) robots.push_back(robot(truth.id, truth.args()));
+  ASSERT_NO_FATAL_FAILURE(start_identifications());
+  EXPECT_EQ(server_->get_json("/api/v1/robots/id-a")["driver"], "identification");
+  EXPECT_TRUE(server_->get_json("/api/v1/robots/id-a")["session"].is_null());
+  for (const Truth& truth : kTruths) {
+    const json job = wait_job(*server_, truth.id);
+    ASSERT_NO_FATAL_FAILURE(expect_identified_within_the_goal(job, truth));
+    ASSERT_NO_FATAL_FAILURE(expect_stored(job, truth));
   }
   // The robots were kept near their start: each motion is followed by its mirror.
   for (const Truth& truth : kTruths) {
@@ -146,53 +223,8 @@ TEST_F(RobotIdentification, IdentifiesEmulatedRobotsWithAHiddenTruthWithinTheGoa
     std::printf("identify %s: ended %.3f m from its start\n", truth.id.c_str(), distance);
     EXPECT_TRUE(server_->get_json("/api/v1/robots/" + truth.id)["driver"].is_null());
   }
-
-  // "plant": {"robot": ID} is the identified plant, echoed with its numbers; fields beside
-  // "robot" take the place of the identification's.
-  const json identified = server_->get_json("/api/v1/robots/id-a/identification")["plant"];
-  const auto created = server_->post(
-      "/api/v1/sessions",
-      json{{"duration", 2}, {"plant", {{"robot", "id-a"}, {"wheel_speed_noise", 0.02}}}}.dump());
-  ASSERT_EQ(created.status, 201) << created.body;
-  const json echoed = json::parse(created.body)["config"]["plant"];
-  EXPECT_EQ(echoed["motor_lag"], identified["motor_lag"]);
-  EXPECT_EQ(echoed["latency"], identified["latency"]);
-  EXPECT_EQ(echoed["wheel_speed_noise"], 0.02);
-  EXPECT_FALSE(echoed.contains("robot"));
-  // A patch naming a robot replaces the plant block, rather than merging into it.
-  const std::string session = json::parse(created.body)["id"];
-  const auto patched = http(server_->port(), "PATCH", "/api/v1/sessions/" + session, kToken,
-                            json{{"plant", {{"robot", "id-b"}}}}.dump());
-  ASSERT_EQ(patched.status, 200) << patched.body;
-  const json patched_plant = json::parse(patched.body)["config"]["plant"];
-  EXPECT_EQ(patched_plant["motor_lag"],
-            server_->get_json("/api/v1/robots/id-b/identification")["plant"]["motor_lag"]);
-  EXPECT_EQ(patched_plant["wheel_speed_noise"], 0.0);
-  const auto simulated =
-      server_->post("/api/v1/simulate?frames=false",
-                    json{{"duration", 2}, {"plant", {{"robot", "id-c"}}}}.dump());
-  EXPECT_EQ(simulated.status, 200) << simulated.body.substr(0, 500);
-  const json suite = {
-      {"scenarios", json::array({{{"name", "lab"},
-                                  {"config", {{"duration", 1}, {"plant", {{"robot", "id-d"}}}}}}})},
-      {"variants", json::array({{{"name", "report"}}})}};
-  const auto scorecard = server_->post("/api/v1/compare", suite.dump());
-  EXPECT_EQ(scorecard.status, 200) << scorecard.body.substr(0, 500);
-  for (const std::string& body :
-       {json{{"plant", {{"robot", "nobody"}}}}.dump(), json{{"plant", {{"robot", 3}}}}.dump()}) {
-    const auto refused = server_->post("/api/v1/sessions", body);
-    EXPECT_EQ(refused.status, 422) << refused.body;
-    EXPECT_EQ(problem_pointer(refused), "/plant/robot");
-    const auto refused_simulate = server_->post("/api/v1/simulate", body);
-    EXPECT_EQ(refused_simulate.status, 422);
-    EXPECT_EQ(problem_pointer(refused_simulate), "/plant/robot");
-  }
-  const json bad_suite = {
-      {"scenarios",
-       json::array({{{"name", "lab"}, {"config", {{"plant", {{"robot", "nobody"}}}}}}})}};
-  const auto refused_suite = server_->post("/api/v1/compare", bad_suite.dump());
-  EXPECT_EQ(refused_suite.status, 422);
-  EXPECT_EQ(problem_pointer(refused_suite), "/scenarios/0/config/plant/robot");
+  ASSERT_NO_FATAL_FAILURE(expect_plant_robot_resolved());
+  expect_plant_robot_refused();
 
   // Restarted on the same data: the identification in use is the one acknowledged.
   const json before = server_->get_json("/api/v1/robots/id-a/identification");

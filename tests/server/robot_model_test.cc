@@ -71,6 +71,67 @@ class RobotModel : public EnrolledRobotsTest {
     return server_->get_json("/api/v1/sessions/" + session)["metrics"];
   }
 
+  // `model` is the identified one (the mean time constant `lag` [s] and the identification
+  // `identified`'s latency), the place it was read from named by `where`.
+  static void expect_identified(const json& model, double lag, const json& identified,
+                                const std::string& where) {
+    ASSERT_TRUE(model.is_object()) << where << " " << model.dump();
+    EXPECT_DOUBLE_EQ(model["motor_lag"].get<double>(), lag) << where;
+    EXPECT_EQ(model["latency"], identified["latency"]) << where;
+  }
+
+  // simulate: the robot plant.robot names; its run is the run with the identified numbers
+  // (the plant's noise is seeded: the same run twice is the same to the bit), and without the
+  // model the run differs: the model is in use.
+  void expect_simulate_takes_the_model(double lag, double latency) {
+    json explicit_numbers = on_plant();
+    explicit_numbers["control"]["model"] = {{"motor_lag", lag}, {"latency", latency}};
+    const auto simulated = server_->post("/api/v1/simulate?frames=false", on_plant().dump());
+    ASSERT_EQ(simulated.status, 200) << simulated.body.substr(0, 500);
+    const auto simulated_numbers =
+        server_->post("/api/v1/simulate?frames=false", explicit_numbers.dump());
+    ASSERT_EQ(simulated_numbers.status, 200) << simulated_numbers.body.substr(0, 500);
+    for (const char* metric : {"mean_error_after_2s", "max_error", "effort"}) {
+      EXPECT_EQ(json::parse(simulated.body)["metrics"][metric],
+                json::parse(simulated_numbers.body)["metrics"][metric])
+          << metric;
+    }
+    json no_model = on_plant();
+    no_model.erase("control");
+    const auto simulated_unaware = server_->post("/api/v1/simulate?frames=false", no_model.dump());
+    ASSERT_EQ(simulated_unaware.status, 200);
+    EXPECT_NE(json::parse(simulated.body)["metrics"]["effort"],
+              json::parse(simulated_unaware.body)["metrics"]["effort"]);
+  }
+
+  // The scorecard takes a variant's "robot" on a scenario's plant robot, and an unbound
+  // session the plant robot's identification.
+  void expect_scorecard_and_session_take_the_model(double lag, const json& identified) {
+    const json suite = {
+        {"scenarios",
+         json::array({{{"name", "eight on slow"},
+                       {"config", {{"duration", 1}, {"plant", {{"robot", "slow"}}}}}}})},
+        {"variants",
+         json::array({{{"name", "robot's"}, {"patch", {{"control", {{"model", "robot"}}}}}}})}};
+    const auto scorecard = server_->post("/api/v1/compare", suite.dump());
+    EXPECT_EQ(scorecard.status, 200) << scorecard.body.substr(0, 500);
+    const auto created = server_->post("/api/v1/sessions", on_plant().dump());
+    ASSERT_EQ(created.status, 201) << created.body;
+    expect_identified(json::parse(created.body)["config"]["control"]["model"], lag, identified,
+                      "session");
+    EXPECT_EQ(server_->del("/api/v1/sessions/" + json::parse(created.body)["id"].get<std::string>())
+                  .status,
+              204);
+  }
+
+  // A figure-eight of 2 s on robot "slow"'s plant with control.model "robot".
+  static json on_plant() {
+    json config = figure_eight_config(2);
+    config["plant"] = {{"robot", "slow"}};
+    config["control"] = {{"model", "robot"}};
+    return config;
+  }
+
   std::string last_;
 };
 
@@ -128,63 +189,21 @@ TEST_F(RobotModel, AfterIdentificationRobotIsTheIdentifiedModelAndTracksBetter) 
   // The identification's own goal (10 %, 10 ms): the numbers are the robot's.
   EXPECT_NEAR(lag, 0.5 * (kLagLeft + kLagRight), 0.1 * 0.5 * (kLagLeft + kLagRight));
   EXPECT_NEAR(latency, kLatency, 0.010);
-  const auto expect_identified = [&](const json& model, const std::string& where) {
-    ASSERT_TRUE(model.is_object()) << where << " " << model.dump();
-    EXPECT_DOUBLE_EQ(model["motor_lag"].get<double>(), lag) << where;
-    EXPECT_EQ(model["latency"], identified["latency"]) << where;
-  };
-
-  // simulate: the robot plant.robot names; its run is the run with the identified numbers
-  // (the plant's noise is seeded: the same run twice is the same to the bit).
-  json on_plant = figure_eight_config(2);
-  on_plant["plant"] = {{"robot", "slow"}};
-  on_plant["control"] = {{"model", "robot"}};
-  json explicit_numbers = on_plant;
-  explicit_numbers["control"]["model"] = {{"motor_lag", lag}, {"latency", latency}};
-  const auto simulated = server_->post("/api/v1/simulate?frames=false", on_plant.dump());
-  ASSERT_EQ(simulated.status, 200) << simulated.body.substr(0, 500);
-  const auto simulated_numbers =
-      server_->post("/api/v1/simulate?frames=false", explicit_numbers.dump());
-  ASSERT_EQ(simulated_numbers.status, 200) << simulated_numbers.body.substr(0, 500);
-  for (const char* metric : {"mean_error_after_2s", "max_error", "effort"}) {
-    EXPECT_EQ(json::parse(simulated.body)["metrics"][metric],
-              json::parse(simulated_numbers.body)["metrics"][metric])
-        << metric;
-  }
-  // Without the model the run differs: the model is in use.
-  json no_model = on_plant;
-  no_model.erase("control");
-  const auto simulated_unaware = server_->post("/api/v1/simulate?frames=false", no_model.dump());
-  ASSERT_EQ(simulated_unaware.status, 200);
-  EXPECT_NE(json::parse(simulated.body)["metrics"]["effort"],
-            json::parse(simulated_unaware.body)["metrics"]["effort"]);
-  // The scorecard: a variant's "robot" on a scenario's plant robot.
-  const json suite = {
-      {"scenarios", json::array({{{"name", "eight on slow"},
-                                  {"config", {{"duration", 1}, {"plant", {{"robot", "slow"}}}}}}})},
-      {"variants",
-       json::array({{{"name", "robot's"}, {"patch", {{"control", {{"model", "robot"}}}}}}})}};
-  const auto scorecard = server_->post("/api/v1/compare", suite.dump());
-  EXPECT_EQ(scorecard.status, 200) << scorecard.body.substr(0, 500);
-  // An unbound session on the plant robot's identification.
-  const auto created = server_->post("/api/v1/sessions", on_plant.dump());
-  ASSERT_EQ(created.status, 201) << created.body;
-  expect_identified(json::parse(created.body)["config"]["control"]["model"], "session");
-  EXPECT_EQ(
-      server_->del("/api/v1/sessions/" + json::parse(created.body)["id"].get<std::string>()).status,
-      204);
+  ASSERT_NO_FATAL_FAILURE(expect_simulate_takes_the_model(lag, latency));
+  ASSERT_NO_FATAL_FAILURE(expect_scorecard_and_session_take_the_model(lag, identified));
 
   constexpr double kDuration = 20.0;  // [s]
   // Bound with no model: the identified one is the default, echoed with its numbers.
   const auto [aware, bound] = bind("slow", figure_eight_config(kDuration));
   ASSERT_EQ(bound.status, 200) << bound.body;
   expect_identified(server_->get_json("/api/v1/sessions/" + aware)["config"]["control"]["model"],
-                    "bound default");
+                    lag, identified, "bound default");
   // A PATCH to "robot" on the bound session resolves to the same.
   const auto patched = http(server_->port(), "PATCH", "/api/v1/sessions/" + aware, kToken,
                             json{{"control", {{"model", "robot"}}}}.dump());
   ASSERT_EQ(patched.status, 200) << patched.body;
-  expect_identified(json::parse(patched.body)["config"]["control"]["model"], "PATCH");
+  expect_identified(json::parse(patched.body)["config"]["control"]["model"], lag, identified,
+                    "PATCH");
   const json m_aware = run(aware, *r, kDuration);
   ASSERT_EQ(m_aware["stop_reason"], "duration") << m_aware.dump();
 

@@ -53,45 +53,47 @@ const std::vector<std::string> kKnownMotors = {
     "--left-forward", "12:90",           "--left-reverse", "14:110",        "--right-forward",
     "13.5:95",        "--right-reverse", "12.5:105",       "--battery-sag", "0"};
 
-TEST(RobotServer, CalibratesSurvivesKill9AndTracksTheSinePathOnTheRobot) {
-  TempDir dir;
-  const std::uint16_t robot_port = free_port();
-  std::unique_ptr<Child> robot;
-  json before;
-  {
-    Server server(dir.path(), robot_port);
-    ASSERT_NE(server.port(), 0);
-    EXPECT_NE(server.bridge_line().find(std::to_string(robot_port)), std::string::npos);
-    const std::string key_file = write_key_file(dir.path(), "cal-1", server.enroll("cal-1"));
-    std::vector<std::string> args = robot_args(robot_port, "cal-1", kKnownMotors);
-    args.insert(args.end(), {"--key-file", key_file});
-    robot = std::make_unique<Child>(args);
-    ASSERT_TRUE(eventually(
-        [&] { return server.get_json("/api/v1/robots/cal-1").value("connected", false); }));
-    EXPECT_EQ(server.get("/api/v1/robots/cal-1/calibration").status, 404);
-    const auto started = server.post("/api/v1/robots/cal-1/calibration",
-                                     R"({"settle_time": 0.2, "measure_time": 0.3})");
-    ASSERT_EQ(started.status, 202) << started.body;
-    EXPECT_NE(started.headers.find("/api/v1/robots/cal-1/calibration/job"), std::string::npos);
-    EXPECT_EQ(server.post("/api/v1/robots/cal-1/calibration").status, 409);  // one at a time
-    double progress = 0.0;
-    json job;
-    ASSERT_TRUE(eventually(
-        [&] {
-          job = server.get_json("/api/v1/robots/cal-1/calibration/job");
-          EXPECT_GE(job.value("progress", 0.0), progress);  // never goes back
-          progress = job.value("progress", 0.0);
-          return job.value("state", "") == "done" || job.value("state", "") == "failed";
-        },
-        60s));
-    ASSERT_EQ(job["state"], "done") << job.dump();
-    const auto acknowledged = server.get("/api/v1/robots/cal-1/calibration");
-    ASSERT_EQ(acknowledged.status, 200);
-    server.process().kill(SIGKILL);  // right after the 200
-    server.process().wait();
-    before = json::parse(acknowledged.body);
-  }
-  EXPECT_EQ(integrity_check(dir.path() / "ddrive.sqlite3"), "ok");
+// A server on `dir` with robot cal-1 (kKnownMotors) enrolled and connected: its calibration
+// over REST to done, one job at a time, its progress never going back, then the server killed
+// with SIGKILL right after the 200 that acknowledged it. `robot` is the emulator, left running;
+// `acknowledged` what the 200 said.
+void calibrate_then_kill(const fs::path& dir, std::uint16_t robot_port,
+                         std::unique_ptr<Child>& robot, json& acknowledged) {
+  Server server(dir, robot_port);
+  ASSERT_NE(server.port(), 0);
+  EXPECT_NE(server.bridge_line().find(std::to_string(robot_port)), std::string::npos);
+  const std::string key_file = write_key_file(dir, "cal-1", server.enroll("cal-1"));
+  std::vector<std::string> args = robot_args(robot_port, "cal-1", kKnownMotors);
+  args.insert(args.end(), {"--key-file", key_file});
+  robot = std::make_unique<Child>(args);
+  ASSERT_TRUE(eventually(
+      [&] { return server.get_json("/api/v1/robots/cal-1").value("connected", false); }));
+  EXPECT_EQ(server.get("/api/v1/robots/cal-1/calibration").status, 404);
+  const auto started = server.post("/api/v1/robots/cal-1/calibration",
+                                   R"({"settle_time": 0.2, "measure_time": 0.3})");
+  ASSERT_EQ(started.status, 202) << started.body;
+  EXPECT_NE(started.headers.find("/api/v1/robots/cal-1/calibration/job"), std::string::npos);
+  EXPECT_EQ(server.post("/api/v1/robots/cal-1/calibration").status, 409);  // one at a time
+  double progress = 0.0;
+  json job;
+  ASSERT_TRUE(eventually(
+      [&] {
+        job = server.get_json("/api/v1/robots/cal-1/calibration/job");
+        EXPECT_GE(job.value("progress", 0.0), progress);  // never goes back
+        progress = job.value("progress", 0.0);
+        return job.value("state", "") == "done" || job.value("state", "") == "failed";
+      },
+      60s));
+  ASSERT_EQ(job["state"], "done") << job.dump();
+  const auto answer = server.get("/api/v1/robots/cal-1/calibration");
+  ASSERT_EQ(answer.status, 200);
+  server.process().kill(SIGKILL);  // right after the 200
+  server.process().wait();
+  acknowledged = json::parse(answer.body);
+}
+
+// Each wheel's and direction's deadband within 3 counts and slope within 3 % of kKnownMotors.
+void expect_known_motors(const json& calibration) {
   struct Expected {
     const char* wheel;
     const char* direction;
@@ -101,7 +103,7 @@ TEST(RobotServer, CalibratesSurvivesKill9AndTracksTheSinePathOnTheRobot) {
   for (const Expected& e :
        {Expected{"left", "forward", 12, 90}, Expected{"left", "reverse", 14, 110},
         Expected{"right", "forward", 13.5, 95}, Expected{"right", "reverse", 12.5, 105}}) {
-    const json& c = before[e.wheel][e.direction];
+    const json& c = calibration[e.wheel][e.direction];
     const double l = c["deadband"];
     const double slope = c["slope"];
     std::printf(
@@ -112,45 +114,24 @@ TEST(RobotServer, CalibratesSurvivesKill9AndTracksTheSinePathOnTheRobot) {
     EXPECT_NEAR(l, e.deadband, 3.0);
     EXPECT_NEAR(slope, e.slope, 0.03 * e.slope);
   }
+}
 
-  // Restarted on the same data: the calibration is the one acknowledged, bit for bit.
-  Server server(dir.path(), robot_port);
-  const json after = server.get_json("/api/v1/robots/cal-1/calibration");
-  for (const char* key : {"left", "right", "id", "created"})
-    EXPECT_EQ(after[key], before[key]) << key;
-  EXPECT_EQ(server.get_json("/api/v1/robots/cal-1/calibrations")["calibrations"].size(), 1u);
-
-  // The emulated robot reconnects with its key, which the store kept; its first command from
-  // the new server is 0 0.
-  ASSERT_TRUE(robot->line_with(" connected", 5s));
-  const auto first = next_command(*robot, 2s);
+// The emulated robot reconnects with its key, which the store kept; its first command from
+// the new server is 0 0.
+void expect_reconnected(Server& server, Child& robot) {
+  ASSERT_TRUE(robot.line_with(" connected", 5s));
+  const auto first = next_command(robot, 2s);
   ASSERT_TRUE(first);
   EXPECT_TRUE(first->zero());
   ASSERT_TRUE(eventually(
       [&] { return server.get_json("/api/v1/robots/cal-1").value("connected", false); }));
   EXPECT_TRUE(server.get_json("/api/v1/robots/cal-1")["authenticated"].get<bool>());
+}
 
-  // A session on the robot uses its calibration and reaches every waypoint.
-  const std::string id = server.sine_session("cal-1");
-  const json config = server.get_json("/api/v1/sessions/" + id)["config"];
-  EXPECT_TRUE(config["constraints"]["enabled"].get<bool>());
-  EXPECT_EQ(config["constraints"]["motor"]["left"]["reverse"]["slope"],
-            before["left"]["reverse"]["slope"]);
-  EXPECT_EQ(server.post("/api/v1/sessions/" + id + "/start", R"({"rate": 10})").status, 422);
-  ASSERT_EQ(server.post("/api/v1/sessions/" + id + "/start").status, 200);
-  const json robots = server.get_json("/api/v1/robots");
-  EXPECT_EQ(robots["robots"][0]["session"], id);
-  const json ended = wait_session_end(server, id, 90s);
-  ASSERT_EQ(ended["state"], "finished") << ended.dump();
-  const json metrics = server.get_json("/api/v1/sessions/" + id)["metrics"];
-  std::printf(
-      "sine path on the calibrated robot: %d of %d waypoints in %.2f s, mean error %.3f m\n",
-      metrics["waypoints_reached"].get<int>(), metrics["waypoint_count"].get<int>(),
-      metrics["time_to_finish"].is_null() ? -1.0 : metrics["time_to_finish"].get<double>(),
-      metrics["mean_error"].get<double>());
-  EXPECT_EQ(metrics["waypoints_reached"], metrics["waypoint_count"]);
-  EXPECT_GT(metrics["waypoint_count"].get<int>(), 10);
-  // The run is recorded with its frames (as it went; its end with the next batch).
+// Session `id`'s run on cal-1 is recorded with its frames (as it went; its end with the next
+// batch), listed by its plant, mode and robot, and summarized.
+void expect_recorded(Server& server, const std::string& id, const json& config,
+                     const json& metrics) {
   ASSERT_TRUE(eventually([&] {
     const json runs = server.get_json("/api/v1/runs")["runs"];
     return !runs.empty() && runs[0]["state"] != "running";
@@ -172,6 +153,46 @@ TEST(RobotServer, CalibratesSurvivesKill9AndTracksTheSinePathOnTheRobot) {
   EXPECT_TRUE(server.get_json("/api/v1/runs?robot=cal-2")["runs"].empty());
   EXPECT_EQ(server.get_json("/api/v1/runs/" + std::to_string(run["id"].get<long>()))["config"],
             config);
+}
+
+TEST(RobotServer, CalibratesSurvivesKill9AndTracksTheSinePathOnTheRobot) {
+  TempDir dir;
+  const std::uint16_t robot_port = free_port();
+  std::unique_ptr<Child> robot;
+  json before;
+  ASSERT_NO_FATAL_FAILURE(calibrate_then_kill(dir.path(), robot_port, robot, before));
+  EXPECT_EQ(integrity_check(dir.path() / "ddrive.sqlite3"), "ok");
+  expect_known_motors(before);
+
+  // Restarted on the same data: the calibration is the one acknowledged, bit for bit.
+  Server server(dir.path(), robot_port);
+  const json after = server.get_json("/api/v1/robots/cal-1/calibration");
+  for (const char* key : {"left", "right", "id", "created"})
+    EXPECT_EQ(after[key], before[key]) << key;
+  EXPECT_EQ(server.get_json("/api/v1/robots/cal-1/calibrations")["calibrations"].size(), 1u);
+  ASSERT_NO_FATAL_FAILURE(expect_reconnected(server, *robot));
+
+  // A session on the robot uses its calibration and reaches every waypoint.
+  const std::string id = server.sine_session("cal-1");
+  const json config = server.get_json("/api/v1/sessions/" + id)["config"];
+  EXPECT_TRUE(config["constraints"]["enabled"].get<bool>());
+  EXPECT_EQ(config["constraints"]["motor"]["left"]["reverse"]["slope"],
+            before["left"]["reverse"]["slope"]);
+  EXPECT_EQ(server.post("/api/v1/sessions/" + id + "/start", R"({"rate": 10})").status, 422);
+  ASSERT_EQ(server.post("/api/v1/sessions/" + id + "/start").status, 200);
+  const json robots = server.get_json("/api/v1/robots");
+  EXPECT_EQ(robots["robots"][0]["session"], id);
+  const json ended = wait_session_end(server, id, 90s);
+  ASSERT_EQ(ended["state"], "finished") << ended.dump();
+  const json metrics = server.get_json("/api/v1/sessions/" + id)["metrics"];
+  std::printf(
+      "sine path on the calibrated robot: %d of %d waypoints in %.2f s, mean error %.3f m\n",
+      metrics["waypoints_reached"].get<int>(), metrics["waypoint_count"].get<int>(),
+      metrics["time_to_finish"].is_null() ? -1.0 : metrics["time_to_finish"].get<double>(),
+      metrics["mean_error"].get<double>());
+  EXPECT_EQ(metrics["waypoints_reached"], metrics["waypoint_count"]);
+  EXPECT_GT(metrics["waypoint_count"].get<int>(), 10);
+  expect_recorded(server, id, config, metrics);
 }
 
 // The ENC lines of a robot written by hand: "ENC <t_ms> 0 0" every 20 ms (50 Hz) on a clock
