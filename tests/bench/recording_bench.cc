@@ -55,26 +55,32 @@ double cpu_seconds() {
   return seconds(usage.ru_utime) + seconds(usage.ru_stime);
 }
 
-void BM_Record(benchmark::State& state) {
-  const int sessions = static_cast<int>(state.range(0));
-  const long frames_each = state.range(1);
+// What both recording benchmarks feed their tapes: the run's frames, its metrics (as a
+// session's end carries them, and as JSON), and a folder of their own, removed at the end.
+struct RecordInputs {
   const std::vector<Frame>& frames = run_frames();
   const RunMetrics run_metrics = Simulation(figure_eight()).metrics();
-  const auto metrics =
+  const std::shared_ptr<const std::string> metrics =
       std::make_shared<const std::string>(api::metrics_to_json(run_metrics).dump());
-  std::random_device random;
-  const fs::path dir =
-      fs::temp_directory_path() /
-      ("ddrive-record-bench-" + std::to_string(::getpid()) + "-" + std::to_string(random()));
-  double cpu_per_frame = 0.0;
-  double session_per_frame = 0.0;
-  double dropped = 0.0;
-  double stored = 0.0;
-  for (auto _ : state) {
-    fs::remove_all(dir);
-    persistence::Store store(dir);
-    recording::RunRecorder recorder(store, {});
+  const fs::path dir = [] {
+    std::random_device random;
+    return fs::temp_directory_path() /
+           ("ddrive-record-bench-" + std::to_string(::getpid()) + "-" + std::to_string(random()));
+  }();
+
+  RecordInputs() = default;
+  RecordInputs(const RecordInputs&) = delete;
+  RecordInputs& operator=(const RecordInputs&) = delete;
+  ~RecordInputs() { fs::remove_all(dir); }
+};
+
+// One iteration's recorder: a new store in `dir` (emptied first), its run recorder started.
+struct Recording {
+  explicit Recording(const fs::path& dir) : store(emptied(dir)), recorder(store, {}) {
     recorder.start();
+  }
+  // A tape for each of `sessions` sessions on the ideal plant.
+  std::vector<std::shared_ptr<server::RunTape>> begin_tapes(int sessions) {
     std::vector<std::shared_ptr<server::RunTape>> tapes;
     for (int i = 0; i < sessions; ++i) {
       server::RunStart start;
@@ -83,34 +89,58 @@ void BM_Record(benchmark::State& state) {
       start.config_json = std::make_shared<const std::string>("{}");
       tapes.push_back(recorder.begin(std::move(start)));
     }
+    return tapes;
+  }
+
+  persistence::Store store;
+  recording::RunRecorder recorder;
+
+ private:
+  static const fs::path& emptied(const fs::path& dir) {
+    fs::remove_all(dir);
+    return dir;
+  }
+};
+
+void BM_Record(benchmark::State& state) {
+  const int sessions = static_cast<int>(state.range(0));
+  const long frames_each = state.range(1);
+  const RecordInputs inputs;
+  const std::vector<Frame>& frames = inputs.frames;
+  double cpu_per_frame = 0.0;
+  double session_per_frame = 0.0;
+  double dropped = 0.0;
+  double stored = 0.0;
+  for (auto _ : state) {
+    Recording recording(inputs.dir);
+    std::vector<std::shared_ptr<server::RunTape>> tapes = recording.begin_tapes(sessions);
     const double cpu_start = cpu_seconds();
     std::chrono::steady_clock::duration appending{};
     for (long step = 0; step < frames_each; ++step) {
       const Frame& frame = frames[static_cast<std::size_t>(step) % frames.size()];
       for (auto& tape : tapes) {
         while (tape->backlogged()) {  // as a session at rate "max" waits
-          if (tape->wants_metrics()) tape->set_metrics(run_metrics, step);
+          if (tape->wants_metrics()) tape->set_metrics(inputs.run_metrics, step);
           std::this_thread::sleep_for(std::chrono::milliseconds(1));
         }
         const auto t0 = std::chrono::steady_clock::now();
         tape->append(step, frame);
-        if (tape->wants_metrics()) tape->set_metrics(run_metrics, step + 1);
+        if (tape->wants_metrics()) tape->set_metrics(inputs.run_metrics, step + 1);
         appending += std::chrono::steady_clock::now() - t0;
       }
     }
-    for (auto& tape : tapes) tape->end("finished", metrics, frames_each, false);
-    recorder.stop();
-    stored = static_cast<double>(store.recorded_bytes());
+    for (auto& tape : tapes) tape->end("finished", inputs.metrics, frames_each, false);
+    recording.recorder.stop();
+    stored = static_cast<double>(recording.store.recorded_bytes());
     const double total = static_cast<double>(sessions) * static_cast<double>(frames_each);
     cpu_per_frame = (cpu_seconds() - cpu_start) / total * 1e9;
     session_per_frame = std::chrono::duration<double, std::nano>(appending).count() / total;
-    const recording::RecorderCounters counters = recorder.counters();
+    const recording::RecorderCounters counters = recording.recorder.counters();
     dropped = static_cast<double>(counters.dropped);
     if (counters.frames != static_cast<std::uint64_t>(total)) {
       state.SkipWithError("not every frame was committed");
     }
   }
-  fs::remove_all(dir);
   state.counters["cpu_ns_per_frame"] = cpu_per_frame;
   state.counters["session_ns"] = session_per_frame;
   state.counters["dropped"] = dropped;
@@ -146,31 +176,15 @@ void BM_RecordPaced(benchmark::State& state) {
   const int sessions = static_cast<int>(state.range(0));
   const long hz = state.range(1);
   const long steps = hz * state.range(2);
-  const std::vector<Frame>& frames = run_frames();
-  const RunMetrics run_metrics = Simulation(figure_eight()).metrics();
-  const auto metrics =
-      std::make_shared<const std::string>(api::metrics_to_json(run_metrics).dump());
-  std::random_device random;
-  const fs::path dir =
-      fs::temp_directory_path() /
-      ("ddrive-record-bench-" + std::to_string(::getpid()) + "-" + std::to_string(random()));
+  const RecordInputs inputs;
+  const std::vector<Frame>& frames = inputs.frames;
   double cpu_per_frame = 0.0;
   double rss_per_session = 0.0;
   double dropped = 0.0;
   for (auto _ : state) {
-    fs::remove_all(dir);
-    persistence::Store store(dir);
-    recording::RunRecorder recorder(store, {});
-    recorder.start();
+    Recording recording(inputs.dir);
     const double rss_start = resident_bytes();
-    std::vector<std::shared_ptr<server::RunTape>> tapes;
-    for (int i = 0; i < sessions; ++i) {
-      server::RunStart start;
-      start.session_id = "bench-" + std::to_string(i);
-      start.plant = "ideal";
-      start.config_json = std::make_shared<const std::string>("{}");
-      tapes.push_back(recorder.begin(std::move(start)));
-    }
+    std::vector<std::shared_ptr<server::RunTape>> tapes = recording.begin_tapes(sessions);
     const double cpu_start = cpu_seconds();
     const auto tick = std::chrono::nanoseconds(1'000'000'000 / hz);
     auto next = std::chrono::steady_clock::now();
@@ -178,21 +192,20 @@ void BM_RecordPaced(benchmark::State& state) {
       const Frame& frame = frames[static_cast<std::size_t>(step) % frames.size()];
       for (auto& tape : tapes) {
         tape->append(step, frame);
-        if (tape->wants_metrics()) tape->set_metrics(run_metrics, step + 1);
+        if (tape->wants_metrics()) tape->set_metrics(inputs.run_metrics, step + 1);
       }
       next += tick;
       std::this_thread::sleep_until(next);
     }
     rss_per_session = (resident_bytes() - rss_start) / static_cast<double>(sessions);
-    for (auto& tape : tapes) tape->end("finished", metrics, steps, false);
-    recorder.stop();
+    for (auto& tape : tapes) tape->end("finished", inputs.metrics, steps, false);
+    recording.recorder.stop();
     const double total = static_cast<double>(sessions) * static_cast<double>(steps);
     cpu_per_frame = (cpu_seconds() - cpu_start) / total * 1e9;
     // Frames the queue had no room for (a writer starved on a loaded machine) are counted,
     // not hidden: the figure is the CPU of what was written.
-    dropped = static_cast<double>(recorder.counters().dropped);
+    dropped = static_cast<double>(recording.recorder.counters().dropped);
   }
-  fs::remove_all(dir);
   state.counters["cpu_ns_per_frame"] = cpu_per_frame;
   state.counters["rss_KiB_per_session"] = rss_per_session / 1024.0;
   state.counters["dropped"] = dropped;

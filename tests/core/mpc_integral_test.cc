@@ -88,6 +88,26 @@ Input finite_horizon_du(const std::vector<StageModel>& models, const Eigen::Matr
   return -k * x0 - kff;
 }
 
+// The lag-aware stages' models over `horizon` stages (lag_model() with integrals or without:
+// x = [e; z; d] or [e; d]): c[k] is the lead through B, B[k] l[k] (none without one), plus the
+// reference's speed change on d, u_d[k] - u_d[k+1].
+std::vector<StageModel> lag_stage_models(const std::vector<MpcStage>& stages, int horizon,
+                                         double lag, bool integral) {
+  std::vector<StageModel> models;
+  for (int k = 0; k < horizon; ++k) {
+    const MpcStage& now = stages[static_cast<std::size_t>(k)];
+    const MpcStage& next = stages[static_cast<std::size_t>(k + 1)];
+    StageModel m;
+    lag_model(now.v_d, now.theta_d, kDt, lag, integral, m.a, m.b);
+    m.c = m.b * Input(now.v_lead, now.omega_lead);
+    const Eigen::Index n = m.c.size();
+    m.c(n - 2) += now.v_d - next.v_d;
+    m.c(n - 1) += now.omega_d - next.omega_d;
+    models.push_back(m);
+  }
+  return models;
+}
+
 // With integral action, no lag and no active bound, the first command is the finite-horizon
 // LQI's (the backward Riccati recursion of x = [e; z] over the stages' augmented_model(),
 // terminal cost LqiSolver's P at the last stage) to 1e-9: random references, errors,
@@ -176,18 +196,8 @@ TEST(MpcWithIntegrals, WithTheLagUnboundedEqualsTheFiniteHorizonLqi) {
     ASSERT_TRUE(step.converged);
     EXPECT_EQ(step.active_count, 0);
 
-    std::vector<StageModel> models;
-    for (int k = 0; k < horizon; ++k) {
-      const MpcStage& now = stages[static_cast<std::size_t>(k)];
-      const MpcStage& next = stages[static_cast<std::size_t>(k + 1)];
-      StageModel m;
-      lag_model(now.v_d, now.theta_d, kDt, lag, true, m.a, m.b);
-      m.c = Eigen::VectorXd::Zero(7);
-      m.c(5) = now.v_d - next.v_d;
-      m.c(6) = now.omega_d - next.omega_d;
-      models.push_back(m);
-    }
-    const Input du = finite_horizon_du(models, integral_stage_weight(q, q_z, 7), r, p, x0);
+    const Input du = finite_horizon_du(lag_stage_models(stages, horizon, lag, true),
+                                       integral_stage_weight(q, q_z, 7), r, p, x0);
     expect_command(step, stages[0], du, 1e-9);
   }
 }
@@ -241,21 +251,12 @@ TEST(MpcWithIntegrals, ALeadAndATrimAreTheFiniteHorizonLqiAboutThem) {
     ASSERT_TRUE(p.allFinite());
     ASSERT_TRUE(step.converged);
     EXPECT_EQ(step.active_count, 0);
-    std::vector<StageModel> models;
-    for (int k = 0; k < horizon; ++k) {
-      const MpcStage& now = stages[static_cast<std::size_t>(k)];
-      const MpcStage& next = stages[static_cast<std::size_t>(k + 1)];
-      StageModel m;
-      lag_model(now.v_d, now.theta_d, kDt, lag, integral, m.a, m.b);
-      m.c = m.b * Input(now.v_lead, now.omega_lead);  // the lead, through B
-      m.c(n - 2) += now.v_d - next.v_d;
-      m.c(n - 1) += now.omega_d - next.omega_d;
-      models.push_back(m);
-    }
-    const Input du = finite_horizon_du(models, q_n, r, p, x0);
-    EXPECT_NEAR(step.command.v, stages[0].v_d + stages[0].v_lead + du(0), 1e-9);
-    EXPECT_NEAR(step.command.omega,
-                stages[0].omega_d + stages[0].omega_lead + stages[0].omega_trim + du(1), 1e-9);
+    const Input du =
+        finite_horizon_du(lag_stage_models(stages, horizon, lag, integral), q_n, r, p, x0);
+    // The command about u_ref[0] + t[0]: u_d[0] plus the lead, the trim and du_0.
+    const MpcStage& first = stages[0];
+    expect_command(step, first, du + Input(first.v_lead, first.omega_lead + first.omega_trim),
+                   1e-9);
   }
 }
 
@@ -408,6 +409,24 @@ TEST(MpcWithIntegrals, RemovesTheWeakMotorsSteadyOffset) {
   }
 }
 
+// A circle of our own, `radius` [m] at `speed` [m/s] for 30 s from (radius, 0) facing along
+// it, by bounded MPC (turn first) on `plant` with its left or right motor 5 % weak.
+RunConfig weak_motor_circle(double radius, double speed, bool weak_left, PlantConfig plant) {
+  RunConfig config;
+  config.duration = 30.0;
+  const double rate = speed / radius;  // [rad/s]
+  config.initial_pose = {radius, 0.0, kPi / 2.0};
+  config.trajectory.x = {Curve::kCos, radius, rate};
+  config.trajectory.y = {Curve::kSin, radius, rate};
+  config.constraints.enabled = true;
+  config.constraints.allocation = Allocation::kTurnFirst;
+  plant.motor_gain =
+      weak_left ? std::array<double, 2>{0.95, 1.0} : std::array<double, 2>{1.0, 0.95};
+  config.plant = plant;
+  config.control.law = ControlLaw::kMpc;
+  return config;
+}
+
 // Instances of our own: circles of other radii and speeds on the lab motors (bounded MPC),
 // the weak motor on either side, by exact odometry with wheel-speed noise of several seeds.
 // Integral action takes most of the weak motor's offset away: MPC with lqr.integral has under
@@ -423,21 +442,11 @@ TEST(MpcWithIntegrals, WeakMotorCirclesOfOurOwn) {
       {0.6, 0.15, false, 7}, {1.5, 0.25, true, 8}, {0.8, 0.3, true, 9}, {2.0, 0.1, false, 10}};
   for (const Instance& instance : instances) {
     auto run = [&instance](bool integral) {
-      RunConfig config;
-      config.duration = 30.0;
-      const double rate = instance.speed / instance.radius;  // [rad/s]
-      config.initial_pose = {instance.radius, 0.0, kPi / 2.0};
-      config.trajectory.x = {Curve::kCos, instance.radius, rate};
-      config.trajectory.y = {Curve::kSin, instance.radius, rate};
-      config.constraints.enabled = true;
-      config.constraints.allocation = Allocation::kTurnFirst;
       PlantConfig plant;
-      plant.motor_gain =
-          instance.weak_left ? std::array<double, 2>{0.95, 1.0} : std::array<double, 2>{1.0, 0.95};
       plant.wheel_speed_noise = 0.05;
       plant.seed = instance.seed;
-      config.plant = plant;
-      config.control.law = ControlLaw::kMpc;
+      RunConfig config =
+          weak_motor_circle(instance.radius, instance.speed, instance.weak_left, plant);
       if (integral) config.integral = IntegralConfig{};
       Simulation simulation(config);
       for (const Frame& frame : run_to_end(simulation)) EXPECT_FALSE(frame.saturated);
@@ -463,21 +472,11 @@ TEST(MpcWithIntegrals, WithTheModelTheWeakMotorsOffsetGoes) {
   const Instance instances[] = {{1.0, 0.2, false}, {0.7, 0.15, true}};
   for (const Instance& instance : instances) {
     auto run = [&instance](bool integral) {
-      RunConfig config;
-      config.duration = 30.0;
-      const double rate = instance.speed / instance.radius;  // [rad/s]
-      config.initial_pose = {instance.radius, 0.0, kPi / 2.0};
-      config.trajectory.x = {Curve::kCos, instance.radius, rate};
-      config.trajectory.y = {Curve::kSin, instance.radius, rate};
-      config.constraints.enabled = true;
-      config.constraints.allocation = Allocation::kTurnFirst;
       PlantConfig plant = lab_robot_plant();
       plant.motor_lag = {0.25, 0.25};
       plant.latency = 0.15;
-      plant.motor_gain =
-          instance.weak_left ? std::array<double, 2>{0.95, 1.0} : std::array<double, 2>{1.0, 0.95};
-      config.plant = plant;
-      config.control.law = ControlLaw::kMpc;
+      RunConfig config =
+          weak_motor_circle(instance.radius, instance.speed, instance.weak_left, plant);
       config.control.model = ControlModel{0.25, 0.15};
       if (integral) config.integral = IntegralConfig{};
       Simulation simulation(config);
@@ -535,6 +534,18 @@ TEST(MpcWithIntegrals, FollowsTheCrosstrackPathOnTheLabRobot) {
 namespace ddrive {
 namespace {
 
+// `config` on the slow lab robot (lag 0.25 s, latency 0.15 s: lab_robot_plant() otherwise)
+// under `law`, with the model believed exactly and integral action of q_z = [2, 2].
+void on_the_slow_lab_robot(RunConfig& config, ControlLaw law) {
+  PlantConfig plant = lab_robot_plant();
+  plant.motor_lag = {0.25, 0.25};
+  plant.latency = 0.15;
+  config.plant = plant;
+  config.integral = IntegralConfig{{2.0, 2.0}};
+  config.control.model = ControlModel{0.25, 0.15};
+  config.control.law = law;
+}
+
 // The slow lab robot of the standard suite (lag 0.25 s, latency 0.15 s, 1440-tick encoders
 // and odometry, 5 % weak right motor) with "all + model"'s options (time scaling auto, align,
 // turn first, LQI with q_z = [2, 2], the model believed exactly), the law lqr against mpc.
@@ -550,13 +561,7 @@ TEST(MpcWithIntegrals, WithTheModelTracksAsTheModelLawOnTheSlowLabRobot) {
     config.constraints.allocation = Allocation::kTurnFirst;
     config.trajectory.time_scaling.mode = TimeScalingMode::kAuto;
     config.trajectory.align = AlignConfig{};
-    PlantConfig plant = lab_robot_plant();
-    plant.motor_lag = {0.25, 0.25};
-    plant.latency = 0.15;
-    config.plant = plant;
-    config.integral = IntegralConfig{{2.0, 2.0}};
-    config.control.model = ControlModel{0.25, 0.15};
-    config.control.law = law;
+    on_the_slow_lab_robot(config, law);
     validate(config);
     Simulation simulation(config);
     const std::vector<Frame> frames = run_to_end(simulation);
@@ -599,13 +604,7 @@ TEST(MpcWithIntegrals, WithTheModelHorizonOneIsTheModelLawsStep) {
     config.trajectory.x = {Curve::kCos, 1.0, 0.2};
     config.trajectory.y = {Curve::kSin, 1.0, 0.2};
     config.constraints.enabled = false;
-    PlantConfig plant = lab_robot_plant();
-    plant.motor_lag = {0.25, 0.25};
-    plant.latency = 0.15;
-    config.plant = plant;
-    config.integral = IntegralConfig{{2.0, 2.0}};
-    config.control.model = ControlModel{0.25, 0.15};
-    config.control.law = law;
+    on_the_slow_lab_robot(config, law);
     config.control.horizon = 1;
     validate(config);
     Simulation simulation(config);

@@ -451,43 +451,63 @@ TEST(RobotSafety, ANonFiniteCommandNeverLeavesTheServer) {
   EXPECT_FALSE(raw.line(200ms).has_value());
 }
 
+// An emulated robot driven as a session's run loop drives it, from this thread: a plant on the
+// robot, stepped with 0 0 at the config's period (the link's traffic without moving), the
+// emulator's trace read as it goes.
+class SteppedRobot {
+ public:
+  // Emulator `id` on `bridge`, connected and claimed by the plant, which is reset; then
+  // stepped for 0.5 s without a fault.
+  void start(Bridge& bridge, const std::string& id) {
+    emulator_.emplace(robot_args(bridge.port(), id));
+    robot_ = bridge.connected_robot(id);
+    ASSERT_TRUE(robot_ && robot_->claim("session"));
+    plant_.emplace(robot_, "session");
+    plant_->reset(config_);
+    const auto before = step_for(500ms);
+    ASSERT_FALSE(before.has_value()) << *before;
+  }
+  // Steps at the config's period for `span`; the first fault, if any.
+  std::optional<std::string> step_for(std::chrono::milliseconds span) {
+    const auto end = std::chrono::steady_clock::now() + span;
+    while (std::chrono::steady_clock::now() < end) {
+      if (auto fault = plant_->fault()) return fault;
+      plant_->apply(still_, config_);
+      while (emulator_->line(0ms)) {
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return std::nullopt;
+  }
+  Child& emulator() { return *emulator_; }
+  Robot& robot() { return *robot_; }
+
+ private:
+  std::optional<Child> emulator_;
+  std::shared_ptr<Robot> robot_;
+  std::optional<RobotPlant> plant_;
+  RunConfig config_;
+  const Frame still_;
+};
+
 // A robot's silence counts only while the bridge listens: its threads held for 0.6 s (over
 // the 0.35 s encoder timeout) while the robot goes on sending, a plant stepped on time on
 // another thread (a session's) finds no fault; once the bridge runs, the lines that waited in
 // the socket are read. Without the bridge's heartbeat the plant faults 0.35 s into the hold.
 TEST(RobotSafety, ABridgeHeldUpDoesNotFaultARobotThatKeptSending) {
   Bridge bridge;
-  Child emulator(robot_args(bridge.port(), "held-1"));
-  auto robot = bridge.connected_robot("held-1");
-  ASSERT_TRUE(robot && robot->claim("session"));
-  RobotPlant plant(robot, "session");
-  RunConfig config;
-  plant.reset(config);
-  const Frame still;  // 0 0 each step: the link's traffic without moving
-  // Steps at the config's period for `span`; the first fault, if any.
-  auto step_for = [&](std::chrono::milliseconds span) -> std::optional<std::string> {
-    const auto end = std::chrono::steady_clock::now() + span;
-    while (std::chrono::steady_clock::now() < end) {
-      if (auto fault = plant.fault()) return fault;
-      plant.apply(still, config);
-      while (emulator.line(0ms)) {
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    return std::nullopt;
-  };
-  const auto before = step_for(500ms);
-  ASSERT_FALSE(before.has_value()) << *before;
+  SteppedRobot stepped;
+  ASSERT_NO_FATAL_FAILURE(stepped.start(bridge, "held-1"));
   // Both of the bridge's threads held up, as by a burst of other work on them.
   for (int i = 0; i < 2; ++i) {
     boost::asio::post(bridge.ioc(), [] { std::this_thread::sleep_for(600ms); });
   }
-  const auto held = step_for(1500ms);
+  const auto held = stepped.step_for(1500ms);
   EXPECT_FALSE(held.has_value()) << *held;
   // A robot that does fall silent is still found out, the bridge listening.
-  emulator.kill(SIGSTOP);
-  const auto fault = step_for(2s);
-  emulator.kill(SIGCONT);
+  stepped.emulator().kill(SIGSTOP);
+  const auto fault = stepped.step_for(2s);
+  stepped.emulator().kill(SIGCONT);
   ASSERT_TRUE(fault.has_value());
   EXPECT_EQ(fault->rfind("no encoder data from the robot", 0), 0u) << *fault;
 }
@@ -502,28 +522,10 @@ TEST(RobotSafety, ABridgeHeldUpDoesNotFaultARobotThatKeptSending) {
 // silent has nothing waiting and is still faulted, later by at most the bridge's own delay.
 TEST(RobotSafety, ALinkWithBytesWaitingIsNotSilentWhileTheBridgeRunsBehind) {
   Bridge bridge(1);
-  Child emulator(robot_args(bridge.port(), "behind-1"));
-  auto robot = bridge.connected_robot("behind-1");
-  ASSERT_TRUE(robot && robot->claim("session"));
-  RobotPlant plant(robot, "session");
-  RunConfig config;
-  plant.reset(config);
-  const Frame still;
-  auto step_for = [&](std::chrono::milliseconds span) -> std::optional<std::string> {
-    const auto end = std::chrono::steady_clock::now() + span;
-    while (std::chrono::steady_clock::now() < end) {
-      if (auto fault = plant.fault()) return fault;
-      plant.apply(still, config);
-      while (emulator.line(0ms)) {
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    return std::nullopt;
-  };
-  const auto before = step_for(500ms);
-  ASSERT_FALSE(before.has_value()) << *before;
+  SteppedRobot stepped;
+  ASSERT_NO_FATAL_FAILURE(stepped.start(bridge, "behind-1"));
 
-  auto lines = [&] { return robot->status_json()["link"]["lines"].get<std::uint64_t>(); };
+  auto lines = [&] { return stepped.robot().status_json()["link"]["lines"].get<std::uint64_t>(); };
   const std::uint64_t lines_before = lines();
   // 40 handlers of 10 ms: a pass of 0.4 s, longer than the encoder timeout.
   constexpr int kHandlers = 40;
@@ -535,15 +537,15 @@ TEST(RobotSafety, ALinkWithBytesWaitingIsNotSilentWhileTheBridgeRunsBehind) {
     boost::asio::post(bridge.ioc(), work);
   };
   for (int i = 0; i < kHandlers; ++i) boost::asio::post(bridge.ioc(), work);
-  const auto behind = step_for(3s);
+  const auto behind = stepped.step_for(3s);
   EXPECT_FALSE(behind.has_value()) << *behind;
   // Lines were read through it, late: the robot was heard, not only excused.
   EXPECT_GT(lines(), lines_before);
 
   // Silent under the same load: faulted, naming the encoders.
-  emulator.kill(SIGSTOP);
-  const auto fault = step_for(3s);
-  emulator.kill(SIGCONT);
+  stepped.emulator().kill(SIGSTOP);
+  const auto fault = stepped.step_for(3s);
+  stepped.emulator().kill(SIGCONT);
   busy.store(false);
   ASSERT_TRUE(fault.has_value());
   EXPECT_EQ(fault->rfind("no encoder data from the robot", 0), 0u) << *fault;

@@ -264,6 +264,23 @@ class RobotSafety : public EnrolledRobotsTest {
     }
     return {count, zero};
   }
+  // A robot written by hand, sending its ENC lines, on a sine session of its own.
+  struct FedRobot {
+    std::unique_ptr<RawRobot> raw;
+    std::unique_ptr<EncFeeder> enc;  // declared after `raw`: it stops before the robot goes
+    std::string session;
+  };
+  // Robot `id` written by hand and fed, its session started and run for `running` without a
+  // 0 0 sent to the robot.
+  void start_fed(const std::string& id, std::chrono::milliseconds running, FedRobot& fed) {
+    fed.raw = raw_robot(id);
+    fed.enc = std::make_unique<EncFeeder>(*fed.raw);
+    fed.session = server_->sine_session(id);
+    drain_commands(*fed.raw);  // the binding's 0 0
+    ASSERT_EQ(server_->post("/api/v1/sessions/" + fed.session + "/start").status, 200);
+    std::this_thread::sleep_for(running);
+    ASSERT_FALSE(drain_commands(*fed.raw).second) << "faulted while the robot was sending";
+  }
   // A running session on `id`, once the robot has moved.
   std::string running(const std::string& id, Child& robot) {
     const std::string session = server_->sine_session(id);
@@ -442,25 +459,23 @@ TEST_F(RobotSafety, AnEncoderFaultStopsTheRobotWithinHalfASecond) {
 // steps: the 0 0 comes with the step 0.35 s after the line was sent, 70 ms after it arrived,
 // one or two steps; counted from its reading it would come 0.35 s after, six or seven steps.
 TEST_F(RobotSafety, AnEncoderLineReadLateIsAsOldAsItsStamp) {
-  auto raw = raw_robot("late-1");
-  EncFeeder enc(*raw);
-  const std::string a = server_->sine_session("late-1");
-  drain_commands(*raw);  // the binding's 0 0
-  ASSERT_EQ(server_->post("/api/v1/sessions/" + a + "/start").status, 200);
-  std::this_thread::sleep_for(1s);  // a second of steps: the link's least delay is known
-  ASSERT_FALSE(drain_commands(*raw).second) << "faulted while the robot was sending";
-  const long last = enc.pause();
+  FedRobot fed;
+  // A second of steps: the link's least delay is known.
+  ASSERT_NO_FATAL_FAILURE(start_fed("late-1", 1s, fed));
+  RawRobot& raw = *fed.raw;
+  const std::string& a = fed.session;
+  const long last = fed.enc->pause();
   // The robot's next line, stamped 20 ms after its last, reaches the server 280 ms after that.
   std::this_thread::sleep_for(250ms);
-  const auto [before, zero_before] = drain_commands(*raw);
+  const auto [before, zero_before] = drain_commands(raw);
   if (zero_before) GTEST_SKIP() << "the run faulted before the late line: too slow a machine";
   ASSERT_GT(before, 0);
-  raw->send("ENC " + std::to_string(last + 20) + " 0 0\n");
+  raw.send("ENC " + std::to_string(last + 20) + " 0 0\n");
   int after = 0;  // commands after the late line, before its 0 0
   std::optional<std::string> zero;
   const auto end = std::chrono::steady_clock::now() + 3s;
   while (!zero && std::chrono::steady_clock::now() < end) {
-    const auto line = raw->line(1s);
+    const auto line = raw.line(1s);
     if (!line) continue;
     const auto f = fields(*line);
     if (f.size() != 4 || f[0] != "CMD") continue;
@@ -484,22 +499,19 @@ TEST_F(RobotSafety, AnEncoderLineReadLateIsAsOldAsItsStamp) {
 // the 0.35 s encoder timeout, while the robot sent nothing either, it finds the robot's lines
 // coming again once it runs, and the run goes on.
 TEST_F(RobotSafety, AServerThatDidNotRunDoesNotFaultTheRobotForItsSilence) {
-  auto raw = raw_robot("stall-1");
-  EncFeeder enc(*raw);
-  const std::string a = server_->sine_session("stall-1");
-  drain_commands(*raw);  // the binding's 0 0
-  ASSERT_EQ(server_->post("/api/v1/sessions/" + a + "/start").status, 200);
-  std::this_thread::sleep_for(500ms);
-  ASSERT_FALSE(drain_commands(*raw).second);
-  enc.pause();
+  FedRobot fed;
+  ASSERT_NO_FATAL_FAILURE(start_fed("stall-1", 500ms, fed));
+  RawRobot& raw = *fed.raw;
+  const std::string& a = fed.session;
+  fed.enc->pause();
   server_->process().kill(SIGSTOP);
   std::this_thread::sleep_for(600ms);
   server_->process().kill(SIGCONT);
   // The robot runs again a little after the server: its first step after the stop comes first.
   std::this_thread::sleep_for(20ms);
-  enc.resume();
+  fed.enc->resume();
   std::this_thread::sleep_for(1s);
-  const auto [count, zero] = drain_commands(*raw);
+  const auto [count, zero] = drain_commands(raw);
   EXPECT_GT(count, 10);  // the missed steps and a second's more
   EXPECT_FALSE(zero) << "the robot was stopped";
   const json session = server_->get_json("/api/v1/sessions/" + a);
