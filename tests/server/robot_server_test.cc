@@ -53,45 +53,47 @@ const std::vector<std::string> kKnownMotors = {
     "--left-forward", "12:90",           "--left-reverse", "14:110",        "--right-forward",
     "13.5:95",        "--right-reverse", "12.5:105",       "--battery-sag", "0"};
 
-TEST(RobotServer, CalibratesSurvivesKill9AndTracksTheSinePathOnTheRobot) {
-  TempDir dir;
-  const std::uint16_t robot_port = free_port();
-  std::unique_ptr<Child> robot;
-  json before;
-  {
-    Server server(dir.path(), robot_port);
-    ASSERT_NE(server.port(), 0);
-    EXPECT_NE(server.bridge_line().find(std::to_string(robot_port)), std::string::npos);
-    const std::string key_file = write_key_file(dir.path(), "cal-1", server.enroll("cal-1"));
-    std::vector<std::string> args = robot_args(robot_port, "cal-1", kKnownMotors);
-    args.insert(args.end(), {"--key-file", key_file});
-    robot = std::make_unique<Child>(args);
-    ASSERT_TRUE(eventually(
-        [&] { return server.get_json("/api/v1/robots/cal-1").value("connected", false); }));
-    EXPECT_EQ(server.get("/api/v1/robots/cal-1/calibration").status, 404);
-    const auto started = server.post("/api/v1/robots/cal-1/calibration",
-                                     R"({"settle_time": 0.2, "measure_time": 0.3})");
-    ASSERT_EQ(started.status, 202) << started.body;
-    EXPECT_NE(started.headers.find("/api/v1/robots/cal-1/calibration/job"), std::string::npos);
-    EXPECT_EQ(server.post("/api/v1/robots/cal-1/calibration").status, 409);  // one at a time
-    double progress = 0.0;
-    json job;
-    ASSERT_TRUE(eventually(
-        [&] {
-          job = server.get_json("/api/v1/robots/cal-1/calibration/job");
-          EXPECT_GE(job.value("progress", 0.0), progress);  // never goes back
-          progress = job.value("progress", 0.0);
-          return job.value("state", "") == "done" || job.value("state", "") == "failed";
-        },
-        60s));
-    ASSERT_EQ(job["state"], "done") << job.dump();
-    const auto acknowledged = server.get("/api/v1/robots/cal-1/calibration");
-    ASSERT_EQ(acknowledged.status, 200);
-    server.process().kill(SIGKILL);  // right after the 200
-    server.process().wait();
-    before = json::parse(acknowledged.body);
-  }
-  EXPECT_EQ(integrity_check(dir.path() / "ddrive.sqlite3"), "ok");
+// A server on `dir` with robot cal-1 (kKnownMotors) enrolled and connected: its calibration
+// over REST to done, one job at a time, its progress never going back, then the server killed
+// with SIGKILL right after the 200 that acknowledged it. `robot` is the emulator, left running;
+// `acknowledged` what the 200 said.
+void calibrate_then_kill(const fs::path& dir, std::uint16_t robot_port,
+                         std::unique_ptr<Child>& robot, json& acknowledged) {
+  Server server(dir, robot_port);
+  ASSERT_NE(server.port(), 0);
+  EXPECT_NE(server.bridge_line().find(std::to_string(robot_port)), std::string::npos);
+  const std::string key_file = write_key_file(dir, "cal-1", server.enroll("cal-1"));
+  std::vector<std::string> args = robot_args(robot_port, "cal-1", kKnownMotors);
+  args.insert(args.end(), {"--key-file", key_file});
+  robot = std::make_unique<Child>(args);
+  ASSERT_TRUE(eventually(
+      [&] { return server.get_json("/api/v1/robots/cal-1").value("connected", false); }));
+  EXPECT_EQ(server.get("/api/v1/robots/cal-1/calibration").status, 404);
+  const auto started = server.post("/api/v1/robots/cal-1/calibration",
+                                   R"({"settle_time": 0.2, "measure_time": 0.3})");
+  ASSERT_EQ(started.status, 202) << started.body;
+  EXPECT_NE(started.headers.find("/api/v1/robots/cal-1/calibration/job"), std::string::npos);
+  EXPECT_EQ(server.post("/api/v1/robots/cal-1/calibration").status, 409);  // one at a time
+  double progress = 0.0;
+  json job;
+  ASSERT_TRUE(eventually(
+      [&] {
+        job = server.get_json("/api/v1/robots/cal-1/calibration/job");
+        EXPECT_GE(job.value("progress", 0.0), progress);  // never goes back
+        progress = job.value("progress", 0.0);
+        return job.value("state", "") == "done" || job.value("state", "") == "failed";
+      },
+      60s));
+  ASSERT_EQ(job["state"], "done") << job.dump();
+  const auto answer = server.get("/api/v1/robots/cal-1/calibration");
+  ASSERT_EQ(answer.status, 200);
+  server.process().kill(SIGKILL);  // right after the 200
+  server.process().wait();
+  acknowledged = json::parse(answer.body);
+}
+
+// Each wheel's and direction's deadband within 3 counts and slope within 3 % of kKnownMotors.
+void expect_known_motors(const json& calibration) {
   struct Expected {
     const char* wheel;
     const char* direction;
@@ -101,7 +103,7 @@ TEST(RobotServer, CalibratesSurvivesKill9AndTracksTheSinePathOnTheRobot) {
   for (const Expected& e :
        {Expected{"left", "forward", 12, 90}, Expected{"left", "reverse", 14, 110},
         Expected{"right", "forward", 13.5, 95}, Expected{"right", "reverse", 12.5, 105}}) {
-    const json& c = before[e.wheel][e.direction];
+    const json& c = calibration[e.wheel][e.direction];
     const double l = c["deadband"];
     const double slope = c["slope"];
     std::printf(
@@ -112,45 +114,24 @@ TEST(RobotServer, CalibratesSurvivesKill9AndTracksTheSinePathOnTheRobot) {
     EXPECT_NEAR(l, e.deadband, 3.0);
     EXPECT_NEAR(slope, e.slope, 0.03 * e.slope);
   }
+}
 
-  // Restarted on the same data: the calibration is the one acknowledged, bit for bit.
-  Server server(dir.path(), robot_port);
-  const json after = server.get_json("/api/v1/robots/cal-1/calibration");
-  for (const char* key : {"left", "right", "id", "created"})
-    EXPECT_EQ(after[key], before[key]) << key;
-  EXPECT_EQ(server.get_json("/api/v1/robots/cal-1/calibrations")["calibrations"].size(), 1u);
-
-  // The emulated robot reconnects with its key, which the store kept; its first command from
-  // the new server is 0 0.
-  ASSERT_TRUE(robot->line_with(" connected", 5s));
-  const auto first = next_command(*robot, 2s);
+// The emulated robot reconnects with its key, which the store kept; its first command from
+// the new server is 0 0.
+void expect_reconnected(Server& server, Child& robot) {
+  ASSERT_TRUE(robot.line_with(" connected", 5s));
+  const auto first = next_command(robot, 2s);
   ASSERT_TRUE(first);
   EXPECT_TRUE(first->zero());
   ASSERT_TRUE(eventually(
       [&] { return server.get_json("/api/v1/robots/cal-1").value("connected", false); }));
   EXPECT_TRUE(server.get_json("/api/v1/robots/cal-1")["authenticated"].get<bool>());
+}
 
-  // A session on the robot uses its calibration and reaches every waypoint.
-  const std::string id = server.sine_session("cal-1");
-  const json config = server.get_json("/api/v1/sessions/" + id)["config"];
-  EXPECT_TRUE(config["constraints"]["enabled"].get<bool>());
-  EXPECT_EQ(config["constraints"]["motor"]["left"]["reverse"]["slope"],
-            before["left"]["reverse"]["slope"]);
-  EXPECT_EQ(server.post("/api/v1/sessions/" + id + "/start", R"({"rate": 10})").status, 422);
-  ASSERT_EQ(server.post("/api/v1/sessions/" + id + "/start").status, 200);
-  const json robots = server.get_json("/api/v1/robots");
-  EXPECT_EQ(robots["robots"][0]["session"], id);
-  const json ended = wait_session_end(server, id, 90s);
-  ASSERT_EQ(ended["state"], "finished") << ended.dump();
-  const json metrics = server.get_json("/api/v1/sessions/" + id)["metrics"];
-  std::printf(
-      "sine path on the calibrated robot: %d of %d waypoints in %.2f s, mean error %.3f m\n",
-      metrics["waypoints_reached"].get<int>(), metrics["waypoint_count"].get<int>(),
-      metrics["time_to_finish"].is_null() ? -1.0 : metrics["time_to_finish"].get<double>(),
-      metrics["mean_error"].get<double>());
-  EXPECT_EQ(metrics["waypoints_reached"], metrics["waypoint_count"]);
-  EXPECT_GT(metrics["waypoint_count"].get<int>(), 10);
-  // The run is recorded with its frames (as it went; its end with the next batch).
+// Session `id`'s run on cal-1 is recorded with its frames (as it went; its end with the next
+// batch), listed by its plant, mode and robot, and summarized.
+void expect_recorded(Server& server, const std::string& id, const json& config,
+                     const json& metrics) {
   ASSERT_TRUE(eventually([&] {
     const json runs = server.get_json("/api/v1/runs")["runs"];
     return !runs.empty() && runs[0]["state"] != "running";
@@ -172,6 +153,46 @@ TEST(RobotServer, CalibratesSurvivesKill9AndTracksTheSinePathOnTheRobot) {
   EXPECT_TRUE(server.get_json("/api/v1/runs?robot=cal-2")["runs"].empty());
   EXPECT_EQ(server.get_json("/api/v1/runs/" + std::to_string(run["id"].get<long>()))["config"],
             config);
+}
+
+TEST(RobotServer, CalibratesSurvivesKill9AndTracksTheSinePathOnTheRobot) {
+  TempDir dir;
+  const std::uint16_t robot_port = free_port();
+  std::unique_ptr<Child> robot;
+  json before;
+  ASSERT_NO_FATAL_FAILURE(calibrate_then_kill(dir.path(), robot_port, robot, before));
+  EXPECT_EQ(integrity_check(dir.path() / "ddrive.sqlite3"), "ok");
+  expect_known_motors(before);
+
+  // Restarted on the same data: the calibration is the one acknowledged, bit for bit.
+  Server server(dir.path(), robot_port);
+  const json after = server.get_json("/api/v1/robots/cal-1/calibration");
+  for (const char* key : {"left", "right", "id", "created"})
+    EXPECT_EQ(after[key], before[key]) << key;
+  EXPECT_EQ(server.get_json("/api/v1/robots/cal-1/calibrations")["calibrations"].size(), 1u);
+  ASSERT_NO_FATAL_FAILURE(expect_reconnected(server, *robot));
+
+  // A session on the robot uses its calibration and reaches every waypoint.
+  const std::string id = server.sine_session("cal-1");
+  const json config = server.get_json("/api/v1/sessions/" + id)["config"];
+  EXPECT_TRUE(config["constraints"]["enabled"].get<bool>());
+  EXPECT_EQ(config["constraints"]["motor"]["left"]["reverse"]["slope"],
+            before["left"]["reverse"]["slope"]);
+  EXPECT_EQ(server.post("/api/v1/sessions/" + id + "/start", R"({"rate": 10})").status, 422);
+  ASSERT_EQ(server.post("/api/v1/sessions/" + id + "/start").status, 200);
+  const json robots = server.get_json("/api/v1/robots");
+  EXPECT_EQ(robots["robots"][0]["session"], id);
+  const json ended = wait_session_end(server, id, 90s);
+  ASSERT_EQ(ended["state"], "finished") << ended.dump();
+  const json metrics = server.get_json("/api/v1/sessions/" + id)["metrics"];
+  std::printf(
+      "sine path on the calibrated robot: %d of %d waypoints in %.2f s, mean error %.3f m\n",
+      metrics["waypoints_reached"].get<int>(), metrics["waypoint_count"].get<int>(),
+      metrics["time_to_finish"].is_null() ? -1.0 : metrics["time_to_finish"].get<double>(),
+      metrics["mean_error"].get<double>());
+  EXPECT_EQ(metrics["waypoints_reached"], metrics["waypoint_count"]);
+  EXPECT_GT(metrics["waypoint_count"].get<int>(), 10);
+  expect_recorded(server, id, config, metrics);
 }
 
 // The ENC lines of a robot written by hand: "ENC <t_ms> 0 0" every 20 ms (50 Hz) on a clock
@@ -242,6 +263,23 @@ class RobotSafety : public EnrolledRobotsTest {
       zero = zero || (f[2] == "0" && f[3] == "0");
     }
     return {count, zero};
+  }
+  // A robot written by hand, sending its ENC lines, on a sine session of its own.
+  struct FedRobot {
+    std::unique_ptr<RawRobot> raw;
+    std::unique_ptr<EncFeeder> enc;  // declared after `raw`: it stops before the robot goes
+    std::string session;
+  };
+  // Robot `id` written by hand and fed, its session started and run for `running` without a
+  // 0 0 sent to the robot.
+  void start_fed(const std::string& id, std::chrono::milliseconds running, FedRobot& fed) {
+    fed.raw = raw_robot(id);
+    fed.enc = std::make_unique<EncFeeder>(*fed.raw);
+    fed.session = server_->sine_session(id);
+    drain_commands(*fed.raw);  // the binding's 0 0
+    ASSERT_EQ(server_->post("/api/v1/sessions/" + fed.session + "/start").status, 200);
+    std::this_thread::sleep_for(running);
+    ASSERT_FALSE(drain_commands(*fed.raw).second) << "faulted while the robot was sending";
   }
   // A running session on `id`, once the robot has moved.
   std::string running(const std::string& id, Child& robot) {
@@ -421,25 +459,23 @@ TEST_F(RobotSafety, AnEncoderFaultStopsTheRobotWithinHalfASecond) {
 // steps: the 0 0 comes with the step 0.35 s after the line was sent, 70 ms after it arrived,
 // one or two steps; counted from its reading it would come 0.35 s after, six or seven steps.
 TEST_F(RobotSafety, AnEncoderLineReadLateIsAsOldAsItsStamp) {
-  auto raw = raw_robot("late-1");
-  EncFeeder enc(*raw);
-  const std::string a = server_->sine_session("late-1");
-  drain_commands(*raw);  // the binding's 0 0
-  ASSERT_EQ(server_->post("/api/v1/sessions/" + a + "/start").status, 200);
-  std::this_thread::sleep_for(1s);  // a second of steps: the link's least delay is known
-  ASSERT_FALSE(drain_commands(*raw).second) << "faulted while the robot was sending";
-  const long last = enc.pause();
+  FedRobot fed;
+  // A second of steps: the link's least delay is known.
+  ASSERT_NO_FATAL_FAILURE(start_fed("late-1", 1s, fed));
+  RawRobot& raw = *fed.raw;
+  const std::string& a = fed.session;
+  const long last = fed.enc->pause();
   // The robot's next line, stamped 20 ms after its last, reaches the server 280 ms after that.
   std::this_thread::sleep_for(250ms);
-  const auto [before, zero_before] = drain_commands(*raw);
+  const auto [before, zero_before] = drain_commands(raw);
   if (zero_before) GTEST_SKIP() << "the run faulted before the late line: too slow a machine";
   ASSERT_GT(before, 0);
-  raw->send("ENC " + std::to_string(last + 20) + " 0 0\n");
+  raw.send("ENC " + std::to_string(last + 20) + " 0 0\n");
   int after = 0;  // commands after the late line, before its 0 0
   std::optional<std::string> zero;
   const auto end = std::chrono::steady_clock::now() + 3s;
   while (!zero && std::chrono::steady_clock::now() < end) {
-    const auto line = raw->line(1s);
+    const auto line = raw.line(1s);
     if (!line) continue;
     const auto f = fields(*line);
     if (f.size() != 4 || f[0] != "CMD") continue;
@@ -463,22 +499,19 @@ TEST_F(RobotSafety, AnEncoderLineReadLateIsAsOldAsItsStamp) {
 // the 0.35 s encoder timeout, while the robot sent nothing either, it finds the robot's lines
 // coming again once it runs, and the run goes on.
 TEST_F(RobotSafety, AServerThatDidNotRunDoesNotFaultTheRobotForItsSilence) {
-  auto raw = raw_robot("stall-1");
-  EncFeeder enc(*raw);
-  const std::string a = server_->sine_session("stall-1");
-  drain_commands(*raw);  // the binding's 0 0
-  ASSERT_EQ(server_->post("/api/v1/sessions/" + a + "/start").status, 200);
-  std::this_thread::sleep_for(500ms);
-  ASSERT_FALSE(drain_commands(*raw).second);
-  enc.pause();
+  FedRobot fed;
+  ASSERT_NO_FATAL_FAILURE(start_fed("stall-1", 500ms, fed));
+  RawRobot& raw = *fed.raw;
+  const std::string& a = fed.session;
+  fed.enc->pause();
   server_->process().kill(SIGSTOP);
   std::this_thread::sleep_for(600ms);
   server_->process().kill(SIGCONT);
   // The robot runs again a little after the server: its first step after the stop comes first.
   std::this_thread::sleep_for(20ms);
-  enc.resume();
+  fed.enc->resume();
   std::this_thread::sleep_for(1s);
-  const auto [count, zero] = drain_commands(*raw);
+  const auto [count, zero] = drain_commands(raw);
   EXPECT_GT(count, 10);  // the missed steps and a second's more
   EXPECT_FALSE(zero) << "the robot was stopped";
   const json session = server_->get_json("/api/v1/sessions/" + a);
