@@ -35,6 +35,119 @@ void require(bool condition, const std::string& message) {
   if (!condition) throw std::invalid_argument("box QP: " + message);
 }
 
+// The warm start: the given bounds, and the given point clamped into the box (0 for a point
+// that is not finite). Returns whether any bound was given.
+bool warm_start(const Eigen::Ref<const Eigen::VectorXd>& lo,
+                const Eigen::Ref<const Eigen::VectorXd>& hi, Eigen::Ref<Eigen::VectorXd> x,
+                const Eigen::Ref<const Eigen::VectorXi>& active) noexcept {
+  bool warm_set = false;
+  for (Eigen::Index i = 0; i < x.size(); ++i) {
+    warm_set = warm_set || active(i) != kFree;
+    if (active(i) == kAtLower)
+      x(i) = lo(i);
+    else if (active(i) == kAtUpper)
+      x(i) = hi(i);
+    else
+      x(i) = clamp(std::isfinite(x(i)) ? x(i) : 0.0, lo(i), hi(i));
+  }
+  return warm_set;
+}
+
+// grad = H x + g into `gradient`; returns the KKT residual ||x - clamp(x - grad, lo, hi)||_inf.
+double gradient_and_residual(const Eigen::Ref<const Eigen::MatrixXd>& h,
+                             const Eigen::Ref<const Eigen::VectorXd>& g,
+                             const Eigen::Ref<const Eigen::VectorXd>& lo,
+                             const Eigen::Ref<const Eigen::VectorXd>& hi,
+                             const Eigen::Ref<const Eigen::VectorXd>& x,
+                             Eigen::Ref<Eigen::VectorXd> gradient) noexcept {
+  gradient.noalias() = h.selfadjointView<Eigen::Lower>() * x;
+  gradient += g;
+  double residual = 0.0;
+  for (Eigen::Index i = 0; i < x.size(); ++i)
+    residual = std::max(residual, std::abs(x(i) - clamp(x(i) - gradient(i), lo(i), hi(i))));
+  return residual;
+}
+
+// The direction on the binding set B into `step`, the free set F into `free`; returns |F|.
+// A face step takes B = {i : active(i) != 0} and stays on its face, d_B = 0; the others take
+// B = {i : x_i within eps of a bound and grad_i pushing it out}, eps = min(residual, ..), with
+// the scaled gradient step d_B = -grad_B / diag(H)_B. A fixed variable (lo = hi) is always in B.
+Eigen::Index binding_step(const Eigen::Ref<const Eigen::MatrixXd>& h,
+                          const Eigen::Ref<const Eigen::VectorXd>& lo,
+                          const Eigen::Ref<const Eigen::VectorXd>& hi,
+                          const Eigen::Ref<const Eigen::VectorXd>& x,
+                          const Eigen::Ref<const Eigen::VectorXd>& gradient,
+                          const Eigen::Ref<const Eigen::VectorXi>& active, double residual,
+                          bool face_step, Eigen::Ref<Eigen::VectorXd> step,
+                          Eigen::VectorXi& free) noexcept {
+  Eigen::Index free_count = 0;
+  for (Eigen::Index i = 0; i < x.size(); ++i) {
+    const double eps = std::min(residual, kBindingWidth * (hi(i) - lo(i)));
+    const bool binding = face_step
+                             ? active(i) != kFree || lo(i) == hi(i)
+                             : (x(i) - lo(i) <= eps && gradient(i) > 0.0) ||
+                                   (hi(i) - x(i) <= eps && gradient(i) < 0.0) || lo(i) == hi(i);
+    if (face_step && binding)
+      step(i) = 0.0;  // d_B = 0: stay on the face
+    else if (binding)
+      step(i) = -gradient(i) / h(i, i);  // d_B = -grad_B / diag(H)_B
+    else
+      free(free_count++) = static_cast<int>(i);
+  }
+  return free_count;
+}
+
+// H_FF d_F = -grad_F into `step` on the free set's first `free_count` indices, by a Cholesky
+// factorization in place in `factor` (and `reduced`, the right-hand side), so that nothing is
+// allocated. Returns false when H_FF is not numerically positive definite.
+bool free_newton_step(const Eigen::Ref<const Eigen::MatrixXd>& h,
+                      const Eigen::Ref<const Eigen::VectorXd>& gradient,
+                      const Eigen::VectorXi& free, Eigen::Index free_count, Eigen::MatrixXd& factor,
+                      Eigen::VectorXd& reduced, Eigen::Ref<Eigen::VectorXd> step) noexcept {
+  for (Eigen::Index a = 0; a < free_count; ++a) {
+    for (Eigen::Index b = 0; b <= a; ++b) factor(a, b) = h(free(a), free(b));
+    reduced(a) = -gradient(free(a));
+  }
+  Eigen::Ref<Eigen::MatrixXd> block = factor.topLeftCorner(free_count, free_count);
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(block);
+  if (llt.info() != Eigen::Success) return false;
+  Eigen::Ref<Eigen::VectorXd> rhs = reduced.head(free_count);
+  llt.solveInPlace(rhs);
+  for (Eigen::Index a = 0; a < free_count; ++a) step(free(a)) = reduced(a);
+  return true;
+}
+
+// Armijo along the projection arc: f(x(alpha)) <= f(x) + sigma grad^T (x(alpha) - x), alpha
+// halved from 1. Returns whether some x(alpha) passed, left in `trial`.
+bool armijo_search(
+    const Eigen::Ref<const Eigen::MatrixXd>& h, const Eigen::Ref<const Eigen::VectorXd>& g,
+    const Eigen::Ref<const Eigen::VectorXd>& lo, const Eigen::Ref<const Eigen::VectorXd>& hi,
+    const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& gradient,
+    const Eigen::Ref<const Eigen::VectorXd>& step, Eigen::Ref<Eigen::VectorXd> trial) noexcept {
+  const double value = objective(h, g, x);
+  double alpha = 1.0;
+  for (int backtrack = 0; backtrack < kMaxBacktracks; ++backtrack, alpha *= 0.5) {
+    for (Eigen::Index i = 0; i < x.size(); ++i)
+      trial(i) = clamp(x(i) + alpha * step(i), lo(i), hi(i));
+    const double predicted = gradient.dot(trial - x);
+    if (objective(h, g, trial) <= value + kArmijo * predicted) return true;
+  }
+  return false;
+}
+
+// Where each variable of the answer sits, into `active`; returns how many are at a bound.
+int read_active_set(const Eigen::Ref<const Eigen::VectorXd>& lo,
+                    const Eigen::Ref<const Eigen::VectorXd>& hi,
+                    const Eigen::Ref<const Eigen::VectorXd>& x,
+                    Eigen::Ref<Eigen::VectorXi> active) noexcept {
+  int count = 0;
+  for (Eigen::Index i = 0; i < x.size(); ++i) {
+    active(i) = x(i) == lo(i) ? kAtLower : (x(i) == hi(i) ? kAtUpper : kFree);
+    if (active(i) != kFree) ++count;
+  }
+  return count;
+}
+
 }  // namespace
 
 BoxQpSolver::BoxQpSolver(int max_size) : max_size_(max_size) {
@@ -89,27 +202,12 @@ BoxQpResult BoxQpSolver::solve_unchecked(const Eigen::Ref<const Eigen::MatrixXd>
                                          const BoxQpOptions& options) noexcept {
   const Eigen::Index n = g.size();
   BoxQpResult result;
-  // The warm start: the given bounds, and the given point clamped into the box.
-  bool warm_set = false;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    warm_set = warm_set || active(i) != kFree;
-    if (active(i) == kAtLower)
-      x(i) = lo(i);
-    else if (active(i) == kAtUpper)
-      x(i) = hi(i);
-    else
-      x(i) = clamp(std::isfinite(x(i)) ? x(i) : 0.0, lo(i), hi(i));
-  }
+  const bool warm_set = warm_start(lo, hi, x, active);
   Eigen::Ref<Eigen::VectorXd> gradient = gradient_.head(n);
   Eigen::Ref<Eigen::VectorXd> step = step_.head(n);
   Eigen::Ref<Eigen::VectorXd> trial = trial_.head(n);
   for (int iteration = 0;; ++iteration) {
-    // grad = H x + g
-    gradient.noalias() = h.selfadjointView<Eigen::Lower>() * x;
-    gradient += g;
-    double residual = 0.0;
-    for (Eigen::Index i = 0; i < n; ++i)
-      residual = std::max(residual, std::abs(x(i) - clamp(x(i) - gradient(i), lo(i), hi(i))));
+    const double residual = gradient_and_residual(h, g, lo, hi, x, gradient);
     result.iterations = iteration;
     result.kkt_residual = residual;
     if (!gradient.allFinite()) {
@@ -122,59 +220,21 @@ BoxQpResult BoxQpSolver::solve_unchecked(const Eigen::Ref<const Eigen::MatrixXd>
     }
     if (iteration >= options.max_iterations) break;
 
-    // The first step from a warm start keeps the given active set, B = {i : active(i) != 0}, and
-    // goes to the minimizer on its face (one step when the set is the solution's). The others
-    // take B = {i : x_i within eps of a bound and grad_i pushing it out}, eps = min(residual, ..).
+    // The first step from a warm start keeps the given active set and goes to the minimizer
+    // on its face (one step when the set is the solution's); the others take the binding set.
     const bool face_step = iteration == 0 && warm_set;
-    Eigen::Index free_count = 0;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const double eps = std::min(residual, kBindingWidth * (hi(i) - lo(i)));
-      const bool binding = face_step
-                               ? active(i) != kFree || lo(i) == hi(i)
-                               : (x(i) - lo(i) <= eps && gradient(i) > 0.0) ||
-                                     (hi(i) - x(i) <= eps && gradient(i) < 0.0) || lo(i) == hi(i);
-      if (face_step && binding)
-        step(i) = 0.0;  // d_B = 0: stay on the face
-      else if (binding)
-        step(i) = -gradient(i) / h(i, i);  // d_B = -grad_B / diag(H)_B
-      else
-        free_(free_count++) = static_cast<int>(i);
+    const Eigen::Index free_count =
+        binding_step(h, lo, hi, x, gradient, active, residual, face_step, step, free_);
+    if (free_count > 0 &&
+        !free_newton_step(h, gradient, free_, free_count, factor_, reduced_, step)) {
+      break;
     }
-    // H_FF d_F = -grad_F, by a Cholesky factorization in place in the workspace.
-    if (free_count > 0) {
-      for (Eigen::Index a = 0; a < free_count; ++a) {
-        for (Eigen::Index b = 0; b <= a; ++b) factor_(a, b) = h(free_(a), free_(b));
-        reduced_(a) = -gradient(free_(a));
-      }
-      Eigen::Ref<Eigen::MatrixXd> block = factor_.topLeftCorner(free_count, free_count);
-      Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(block);
-      if (llt.info() != Eigen::Success) break;
-      Eigen::Ref<Eigen::VectorXd> rhs = reduced_.head(free_count);
-      llt.solveInPlace(rhs);
-      for (Eigen::Index a = 0; a < free_count; ++a) step(free_(a)) = reduced_(a);
-    }
-
-    // Armijo along the projection arc: f(x(alpha)) <= f(x) + sigma grad^T (x(alpha) - x).
-    const double value = objective(h, g, x);
-    double alpha = 1.0;
-    bool accepted = false;
-    for (int backtrack = 0; backtrack < kMaxBacktracks; ++backtrack, alpha *= 0.5) {
-      for (Eigen::Index i = 0; i < n; ++i) trial(i) = clamp(x(i) + alpha * step(i), lo(i), hi(i));
-      const double predicted = gradient.dot(trial - x);
-      if (objective(h, g, trial) <= value + kArmijo * predicted) {
-        accepted = true;
-        break;
-      }
-    }
+    const bool accepted = armijo_search(h, g, lo, hi, x, gradient, step, trial);
     if (face_step && !accepted) continue;  // the face's minimizer left the box: plain steps
     if (!accepted || !trial.allFinite()) break;
     x = trial;
   }
-  result.active_count = 0;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    active(i) = x(i) == lo(i) ? kAtLower : (x(i) == hi(i) ? kAtUpper : kFree);
-    if (active(i) != kFree) ++result.active_count;
-  }
+  result.active_count = read_active_set(lo, hi, x, active);
   return result;
 }
 
