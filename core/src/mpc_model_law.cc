@@ -30,6 +30,65 @@ std::optional<std::array<double, 2>> integral_weights(const RunConfig& config) {
 
 namespace {
 
+// A point or waypoint to head for: every stage stands still, at the heading towards it from
+// the landing pose `q`. Returns the landing's error e = [0, 0, theta - theta_d].
+State heading_stages(const LawInput& input, const Pose& q, std::vector<MpcStage>& stages) noexcept {
+  State error = State::Zero();
+  const DesiredState goal = input.ahead->at(0);
+  double theta_d = std::atan2(goal.pose.y - q.y, goal.pose.x - q.x);
+  if (input.v_d < 0.0) theta_d = wrap_angle(theta_d + kPi);
+  for (MpcStage& stage : stages) stage = MpcStage{input.v_d, theta_d, 0.0};
+  error << 0.0, 0.0, wrap_angle(q.theta - theta_d);
+  return error;
+}
+
+// The stages from the follower's steps ahead (into `ahead`, each oriented against the one
+// before it): stage k at t + L + k dt lies between the steps whole + k and whole + k + 1,
+// whole + share = `lead_steps` (L / dt). Returns the landing pose `q`'s error at stage 0.
+State reference_stages(const LawInput& input, const Pose& q, double lead_steps,
+                       std::vector<DesiredState>& ahead, std::vector<MpcStage>& stages) noexcept {
+  State error = State::Zero();
+  const long whole = static_cast<long>(std::floor(lead_steps + 1e-9));
+  const double share = std::max(0.0, lead_steps - static_cast<double>(whole));
+  const int first = static_cast<int>(whole);
+  double theta = input.theta_d;
+  for (std::size_t i = 0; i < ahead.size(); ++i) {
+    ahead[i] = oriented_like(input.ahead->at(first + static_cast<int>(i)), theta);
+    theta = ahead[i].pose.theta;
+  }
+  for (std::size_t k = 0; k < stages.size(); ++k) {
+    const DesiredState desired = interpolated(ahead[k], ahead[k + 1], share);
+    stages[k] = MpcStage{desired.v, desired.pose.theta, desired.omega};
+    if (k == 0) {
+      error << q.x - desired.pose.x, q.y - desired.pose.y, wrap_angle(q.theta - desired.pose.theta);
+    }
+  }
+  return error;
+}
+
+// Each stage but the last taken about the model law's feedforward: the lead s tau du_d/dt
+// (lead = tau / dt, s within the wheels when `constrained`) and the weak motor's turn
+// cancelled, omega_trim = -speed_bias()(1) (V_d + v_lead).
+void lead_stages(const ModelLaw& fallback, double lead, bool constrained,
+                 std::vector<MpcStage>& stages) noexcept {
+  const double turn_bias = fallback.speed_bias()(1);
+  for (std::size_t k = 0; k + 1 < stages.size(); ++k) {
+    MpcStage& stage = stages[k];
+    const MpcStage& next = stages[k + 1];
+    double lead_v = lead * (next.v_d - stage.v_d);
+    double lead_omega = lead * (next.omega_d - stage.omega_d);
+    if (constrained) {
+      const double s = fallback.lead_share(UnicycleInput{stage.v_d, stage.omega_d},
+                                           UnicycleInput{lead_v, lead_omega});
+      lead_v *= s;
+      lead_omega *= s;
+    }
+    stage.v_lead = lead_v;
+    stage.omega_lead = lead_omega;
+    stage.omega_trim = -turn_bias * (stage.v_d + lead_v);
+  }
+}
+
 // G = B R^{-1} B^T, then the doubling iteration of riccati.cc; NaN when it did not converge.
 template <int N>
 Eigen::Matrix<double, N, N> doubling_weight(const Eigen::Matrix<double, N, N>& a,
@@ -102,31 +161,9 @@ UnicycleInput ModelMpcLaw::control(const LawInput& input, LqrSolution& report) n
   // 2. The reference from then on, and 3. the landing state.
   State error = State::Zero();
   if (input.heading) {
-    // A point or waypoint to head for: it stands still, the heading towards it from where the
-    // robot will be.
-    const DesiredState goal = input.ahead->at(0);
-    double theta_d = std::atan2(goal.pose.y - q.y, goal.pose.x - q.x);
-    if (input.v_d < 0.0) theta_d = wrap_angle(theta_d + kPi);
-    for (MpcStage& stage : stages_) stage = MpcStage{input.v_d, theta_d, 0.0};
-    error << 0.0, 0.0, wrap_angle(q.theta - theta_d);
+    error = heading_stages(input, q, stages_);
   } else {
-    // Stage k at t + L + k dt lies between the follower's steps whole + k and whole + k + 1.
-    const long whole = static_cast<long>(std::floor(lead_steps_ + 1e-9));
-    const double share = std::max(0.0, lead_steps_ - static_cast<double>(whole));
-    const int first = static_cast<int>(whole);
-    double theta = input.theta_d;
-    for (std::size_t i = 0; i < ahead_.size(); ++i) {
-      ahead_[i] = oriented_like(input.ahead->at(first + static_cast<int>(i)), theta);
-      theta = ahead_[i].pose.theta;
-    }
-    for (std::size_t k = 0; k < stages_.size(); ++k) {
-      const DesiredState desired = interpolated(ahead_[k], ahead_[k + 1], share);
-      stages_[k] = MpcStage{desired.v, desired.pose.theta, desired.omega};
-      if (k == 0) {
-        error << q.x - desired.pose.x, q.y - desired.pose.y,
-            wrap_angle(q.theta - desired.pose.theta);
-      }
-    }
+    error = reference_stages(input, q, lead_steps_, ahead_, stages_);
     // The input each stage is taken about, as the model law's feedforward: u_d led by
     // s tau du_d/dt (s within the wheels under constraints), with the weak motor's estimated
     // turn cancelled. About u_d alone the QP pays R for the lead the lag needs and leads it
@@ -138,25 +175,7 @@ UnicycleInput ModelMpcLaw::control(const LawInput& input, LqrSolution& report) n
     DesiredState nearest;
     DesiredState nearest_next;
     const bool on_path = input.ahead->nearest(q, nearest, nearest_next);
-    if (!on_path) {
-      const double lead = motor_lag_ / dt_;
-      const double turn_bias = fallback_.speed_bias()(1);
-      for (std::size_t k = 0; k + 1 < stages_.size(); ++k) {
-        MpcStage& stage = stages_[k];
-        const MpcStage& next = stages_[k + 1];
-        double lead_v = lead * (next.v_d - stage.v_d);
-        double lead_omega = lead * (next.omega_d - stage.omega_d);
-        if (constrained_) {
-          const double s = fallback_.lead_share(UnicycleInput{stage.v_d, stage.omega_d},
-                                                UnicycleInput{lead_v, lead_omega});
-          lead_v *= s;
-          lead_omega *= s;
-        }
-        stage.v_lead = lead_v;
-        stage.omega_lead = lead_omega;
-        stage.omega_trim = -turn_bias * (stage.v_d + lead_v);
-      }
-    }
+    if (!on_path) lead_stages(fallback_, motor_lag_ / dt_, constrained_, stages_);
     MpcStage& now = stages_[0];
     if (std::abs(now.v_d) < kMinReferenceSpeed) {
       now.v_d = std::copysign(kMinReferenceSpeed, now.v_d);
