@@ -16,6 +16,118 @@ std::optional<std::array<double, 2>> integral_weights(const RunConfig& config, b
   return config.integral->q;
 }
 
+// The chassis speeds [m/s, rad/s] the robot made over the last step beyond the model: the
+// pose `measured` against the one `expected` a step of `dt` before, along the expected
+// heading and in its turn.
+Eigen::Vector2d seen_beyond(const Pose& measured, const Pose& expected, double dt) noexcept {
+  const double c0 = std::cos(expected.theta);
+  const double s0 = std::sin(expected.theta);
+  const Eigen::Vector2d seen((c0 * (measured.x - expected.x) + s0 * (measured.y - expected.y)) / dt,
+                             wrap_angle(measured.theta - expected.theta) / dt);
+  return seen;
+}
+
+// `landing` with the speed bias `bias` (per m/s of believed speed) taken in: its travel over
+// the `latency` [s] at about the landing's speed, and its chassis speeds.
+Landing biased(Landing landing, double latency, const Eigen::Vector2d& bias) noexcept {
+  if (latency > 0.0) {
+    // Over the latency at about the landing's speed.
+    const Eigen::Vector2d travel = bias * (landing.velocity.v * latency);
+    const double heading = landing.pose.theta + 0.5 * travel(1);
+    landing.pose.x += travel(0) * std::cos(heading);
+    landing.pose.y += travel(0) * std::sin(heading);
+    landing.pose.theta = wrap_angle(landing.pose.theta + travel(1));
+  }
+  const Eigen::Vector2d offset = bias * landing.velocity.v;
+  landing.velocity.v += offset(0);
+  landing.velocity.omega += offset(1);
+  return landing;
+}
+
+// The reference where the command lands and the error e at it.
+struct LandingTarget {
+  bool on_path = false;  // the path's point nearest the landing: no error along the path
+  DesiredState desired;
+  DesiredState next;  // a step later, for the lead
+  State error;
+};
+
+// The reference at the landing pose `q`: the heading towards a point or waypoint headed for,
+// a path's nearest point, or the follower's steps ahead interpolated at `lead_steps` (L / dt).
+LandingTarget landing_target(const LawInput& input, const Pose& q, double lead_steps) noexcept {
+  LandingTarget target;
+  if (input.heading) {
+    // A point or waypoint to head for: the heading towards it from where the robot will be.
+    const DesiredState goal = input.ahead->at(0);
+    double theta_d = std::atan2(goal.pose.y - q.y, goal.pose.x - q.x);
+    if (input.v_d < 0.0) theta_d = wrap_angle(theta_d + kPi);
+    target.desired = DesiredState{Pose{goal.pose.x, goal.pose.y, theta_d}, input.v_d, 0.0};
+    target.next = target.desired;
+    target.error << 0.0, 0.0, wrap_angle(q.theta - theta_d);
+    return target;
+  }
+  DesiredState& desired = target.desired;
+  if (input.ahead->nearest(q, desired, target.next)) {
+    // A path: its point nearest where the robot will be (no error along the path).
+    target.on_path = true;
+    desired = oriented_like(desired, input.theta_d);
+    target.next = oriented_like(target.next, input.theta_d);
+  } else {
+    const long whole = static_cast<long>(std::floor(lead_steps + 1e-9));
+    const double share = std::max(0.0, lead_steps - static_cast<double>(whole));
+    const int first = static_cast<int>(whole);
+    const DesiredState a = oriented_like(input.ahead->at(first), input.theta_d);
+    const DesiredState b = oriented_like(input.ahead->at(first + 1), input.theta_d);
+    const DesiredState c = oriented_like(input.ahead->at(first + 2), input.theta_d);
+    desired = interpolated(a, b, share);
+    target.next = interpolated(b, c, share);
+  }
+  target.error << q.x - desired.pose.x, q.y - desired.pose.y,
+      wrap_angle(q.theta - desired.pose.theta);
+  return target;
+}
+
+// The feedforward leading the lag, u_d + s tau du_d/dt with lead = tau / dt: the reference's
+// own derivative over the step ahead (`desired` to `next`), V_d the floored `v_d`.
+UnicycleInput led_feedforward(const ModelLaw& law, double lead, bool constrained, double v_d,
+                              const DesiredState& desired, const DesiredState& next) noexcept {
+  double lead_v = lead * (next.v - desired.v);
+  double lead_omega = lead * (next.omega - desired.omega);
+  if (constrained) {
+    // No more lead than the wheels can give: a corner's step in omega_d led by tau / dt asks
+    // several times the turn the wheels can make (the zigzag's corners).
+    const double share =
+        law.lead_share(UnicycleInput{v_d, desired.omega}, UnicycleInput{lead_v, lead_omega});
+    lead_v *= share;
+    lead_omega *= share;
+  }
+  const double v_ff = v_d + lead_v;
+  const double omega_ff = desired.omega + lead_omega;
+  return UnicycleInput{v_ff, omega_ff};
+}
+
+void report_gain(const LagLqrSolution& gain, LqrSolution& report) noexcept {
+  report.k = gain.k_error;
+  report.spectral_radius = gain.spectral_radius;
+  report.converged = gain.converged;
+  report.iterations = gain.iterations;
+  report.residual = gain.residual;
+}
+
+// The integrals' increment over the step: dt times the position error in the desired frame at
+// theta_d, along and across the direction of travel (nothing along on a path), of
+// `input.integrand` in the error's place when the follower gives one.
+Eigen::Vector2d integral_increment(const LawInput& input, const State& error, double theta_d,
+                                   bool on_path, double dt) noexcept {
+  const double ex = input.integrand ? (*input.integrand)(0) : error(0);
+  const double ey = input.integrand ? (*input.integrand)(1) : error(1);
+  const double c = std::cos(theta_d);
+  const double s = std::sin(theta_d);
+  const Eigen::Vector2d increment =
+      dt * Eigen::Vector2d(on_path ? 0.0 : c * ex + s * ey, -s * ex + c * ey);
+  return increment;
+}
+
 }  // namespace
 
 ModelLaw::ModelLaw(const RunConfig& config, bool integral)
@@ -35,11 +147,7 @@ ModelLaw::ModelLaw(const RunConfig& config, bool integral)
 UnicycleInput ModelLaw::control(const LawInput& input, LqrSolution& report) noexcept {
   // 0. What the robot made of the last step beyond the model: along its heading and its turn.
   if (has_expected_) {
-    const double c0 = std::cos(expected_.theta);
-    const double s0 = std::sin(expected_.theta);
-    const Eigen::Vector2d seen(
-        (c0 * (input.pose.x - expected_.x) + s0 * (input.pose.y - expected_.y)) / dt_,
-        wrap_angle(input.pose.theta - expected_.theta) / dt_);
+    const Eigen::Vector2d seen = seen_beyond(input.pose, expected_, dt_);
     // A weak motor's share of the speed: as large backwards as forwards, per metre driven.
     if (std::abs(expected_speed_) > kBiasMinSpeed) {
       bias_ += (dt_ / kBiasTime) * (seen / expected_speed_ - bias_);
@@ -47,51 +155,13 @@ UnicycleInput ModelLaw::control(const LawInput& input, LqrSolution& report) noex
   }
   measured_ = input.pose;
   // 1. Where the command lands, the bias carried over the latency.
-  Landing landing = predictor_.predict(input.pose);
-  const double latency = predictor_.latency();
-  if (latency > 0.0) {
-    // Over the latency at about the landing's speed.
-    const Eigen::Vector2d travel = bias_ * (landing.velocity.v * latency);
-    const double heading = landing.pose.theta + 0.5 * travel(1);
-    landing.pose.x += travel(0) * std::cos(heading);
-    landing.pose.y += travel(0) * std::sin(heading);
-    landing.pose.theta = wrap_angle(landing.pose.theta + travel(1));
-  }
-  const Eigen::Vector2d offset = bias_ * landing.velocity.v;
-  landing.velocity.v += offset(0);
-  landing.velocity.omega += offset(1);
-  const Pose& q = landing.pose;
+  const Landing predicted = predictor_.predict(input.pose);
+  const Landing landing = biased(predicted, predictor_.latency(), bias_);
 
   // 2. The reference then, and 3. the error.
-  bool on_path = false;
-  DesiredState desired;
-  DesiredState next;  // a step later, for the lead
-  State error;
-  if (input.heading) {
-    // A point or waypoint to head for: the heading towards it from where the robot will be.
-    const DesiredState goal = input.ahead->at(0);
-    double theta_d = std::atan2(goal.pose.y - q.y, goal.pose.x - q.x);
-    if (input.v_d < 0.0) theta_d = wrap_angle(theta_d + kPi);
-    desired = DesiredState{Pose{goal.pose.x, goal.pose.y, theta_d}, input.v_d, 0.0};
-    next = desired;
-    error << 0.0, 0.0, wrap_angle(q.theta - theta_d);
-  } else if (input.ahead->nearest(q, desired, next)) {
-    // A path: its point nearest where the robot will be (no error along the path).
-    on_path = true;
-    desired = oriented_like(desired, input.theta_d);
-    next = oriented_like(next, input.theta_d);
-    error << q.x - desired.pose.x, q.y - desired.pose.y, wrap_angle(q.theta - desired.pose.theta);
-  } else {
-    const long whole = static_cast<long>(std::floor(lead_steps_ + 1e-9));
-    const double share = std::max(0.0, lead_steps_ - static_cast<double>(whole));
-    const int first = static_cast<int>(whole);
-    const DesiredState a = oriented_like(input.ahead->at(first), input.theta_d);
-    const DesiredState b = oriented_like(input.ahead->at(first + 1), input.theta_d);
-    const DesiredState c = oriented_like(input.ahead->at(first + 2), input.theta_d);
-    desired = interpolated(a, b, share);
-    next = interpolated(b, c, share);
-    error << q.x - desired.pose.x, q.y - desired.pose.y, wrap_angle(q.theta - desired.pose.theta);
-  }
+  const LandingTarget target = landing_target(input, landing.pose, lead_steps_);
+  const DesiredState& desired = target.desired;
+  const State& error = target.error;
   double v_d = desired.v;
   if (std::abs(v_d) < kMinReferenceSpeed) v_d = std::copysign(kMinReferenceSpeed, v_d);
   const double theta_d = desired.pose.theta;
@@ -107,7 +177,7 @@ UnicycleInput ModelLaw::control(const LawInput& input, LqrSolution& report) noex
   // Kept, it asks a speed the path does not for the rest of the run (the slow lab robot's sine
   // path believing 1.3x its lag: +0.19 m/s, about half the steps saturated, where the
   // conditional anti-windup freezes it), so it restarts at each step on the path.
-  if (on_path) z_(0) = 0.0;
+  if (target.on_path) z_(0) = 0.0;
 
   // 4. The gain at the landing reference, and the command.
   const LagLqrSolution gain = solver_.solve_warm(v_d, theta_d);
@@ -120,33 +190,12 @@ UnicycleInput ModelLaw::control(const LawInput& input, LqrSolution& report) noex
   u.noalias() = -gain.k_error * error;
   u.noalias() -= gain.k_speed * speed_deviation;
   if (integral_) u.noalias() -= gain.k_integral * z_;
-  // The lead: u_d + tau du_d/dt, the reference's own derivative over the step ahead.
-  const double lead = motor_lag_ / dt_;
-  double lead_v = lead * (next.v - desired.v);
-  double lead_omega = lead * (next.omega - desired.omega);
-  if (constrained_) {
-    // No more lead than the wheels can give: a corner's step in omega_d led by tau / dt asks
-    // several times the turn the wheels can make (the zigzag's corners).
-    const double share =
-        lead_share(UnicycleInput{v_d, desired.omega}, UnicycleInput{lead_v, lead_omega});
-    lead_v *= share;
-    lead_omega *= share;
-  }
-  const double v_ff = v_d + lead_v;
-  const double omega_ff = desired.omega + lead_omega;
+  const UnicycleInput feedforward =
+      led_feedforward(*this, motor_lag_ / dt_, constrained_, v_d, desired, target.next);
 
-  report.k = gain.k_error;
-  report.spectral_radius = gain.spectral_radius;
-  report.converged = gain.converged;
-  report.iterations = gain.iterations;
-  report.residual = gain.residual;
+  report_gain(gain, report);
   if (integral_) {
-    // The position error in the desired frame: along and across the direction of travel.
-    const double ex = input.integrand ? (*input.integrand)(0) : error(0);
-    const double ey = input.integrand ? (*input.integrand)(1) : error(1);
-    const double c = std::cos(theta_d);
-    const double s = std::sin(theta_d);
-    pending_ = dt_ * Eigen::Vector2d(on_path ? 0.0 : c * ex + s * ey, -s * ex + c * ey);
+    pending_ = integral_increment(input, error, theta_d, target.on_path, dt_);
     has_pending_ = true;
   }
   // The weak motor's turn, cancelled: the estimate's turn per m/s of believed speed at the
@@ -154,8 +203,8 @@ UnicycleInput ModelLaw::control(const LawInput& input, LqrSolution& report) noex
   // and the 5 % weak motor of the slow lab robot's sine path turns it off by 53 mm before
   // its first waypoint (the unaware law: 48 mm). Its share along the path is left to the
   // prediction: on a plant without a weak motor, a wrong lag makes one up.
-  const double turn_bias = bias_(1) * v_ff;
-  return UnicycleInput{u(0) + v_ff, u(1) + omega_ff - turn_bias};
+  const double turn_bias = bias_(1) * feedforward.v;
+  return UnicycleInput{u(0) + feedforward.v, u(1) + feedforward.omega - turn_bias};
 }
 
 void ModelLaw::applied(const AppliedCommand& command) noexcept {
