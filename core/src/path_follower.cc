@@ -36,6 +36,24 @@ double steered_heading(const SmoothedPath::Point& point, const Pose& pose, doubl
   return wrap_angle(point.heading - std::atan(lateral / lookahead));
 }
 
+// V_d towards a waypoint `distance` [m] away at heading error `e_theta` [rad], from the
+// speed `v_d` [m/s] (its sign kept, at least kMinReferenceSpeed): at the speed while it faces
+// the waypoint within pi/2, turning on the spot beyond: a robot that turns as it drives
+// towards the path gets there sooner (the way in from a ring's centre is most of its RMS
+// distance), one facing away would drive off. And no faster than the last command's turn
+// `last_omega` [rad/s] lets it reach the waypoint: the circle tangent to the heading through
+// the waypoint has radius d / (2 |sin e_theta|), the robot turns on one of radius |V / omega|.
+// Faster, it circles the waypoint (the report's Fig. 5; with omega expensive,
+// R = diag(1, 10), it circled a waypoint of the lab sine path for 250 steps at 6 cm).
+double waypoint_speed(double v_d, double e_theta, double last_omega, double distance) noexcept {
+  double reach_speed = std::abs(e_theta) <= 0.5 * kPi ? std::abs(v_d) : 0.0;
+  const double sine = std::abs(std::sin(e_theta));
+  if (sine > 1e-9) {
+    reach_speed = std::min(reach_speed, std::abs(last_omega) * distance / (2.0 * sine));
+  }
+  return std::copysign(std::max(kMinReferenceSpeed, reach_speed), v_d);
+}
+
 }  // namespace
 
 SmoothedPath::SmoothedPath(const std::vector<Waypoint>& input, double corner_tolerance) {
@@ -245,7 +263,6 @@ ControlStep CrosstrackFollower::update(long step, const Pose& pose) noexcept {
   cursor_.advance(pose);
   if (cursor_.finished()) return cursor_.finished_step(pose);
   ControlStep out;
-  const Waypoint& target = cursor_.target();
   out.waypoint = cursor_.next();
   out.distance = cursor_.distance(pose);
   if (recovering_ && recovering_for_ != cursor_.next()) recovering_ = false;
@@ -260,68 +277,68 @@ ControlStep CrosstrackFollower::update(long step, const Pose& pose) noexcept {
     recovering_for_ = cursor_.next();
   }
   if (!recovering_) element_ = here.element;
+  if (recovering_ || approaching_end_ ||
+      (here.s >= path_.length() - 1e-9 && cursor_.next() + 1 == cursor_.count())) {
+    // Past the path's end (not at the last waypoint) there is nothing more to follow: so from
+    // then on.
+    if (!recovering_) approaching_end_ = true;
+    head_for_waypoint(step, pose, target_s, out);
+  } else {
+    follow_path(step, pose, here, target_s, out);
+  }
+  return out;
+}
+
+void CrosstrackFollower::head_for_waypoint(long step, const Pose& pose, double target_s,
+                                           ControlStep& out) noexcept {
+  // Heading for the waypoint as the report's follower does, e = [0, 0, theta - theta_d],
+  // slowing as it comes closer to the last (0.5 m/s per metre left), turning on the spot
+  // while it faces away and never faster than its turn reaches the waypoint (below), so
+  // that it comes onto the waypoint rather than circling it as in the report's Fig. 5.
+  const Waypoint& target = cursor_.target();
+  const HeadingApproach heading = approach(target, pose);
+  // Only the last waypoint is slowed for by distance: the robot stops there.
+  const double speed =
+      approaching_end_ ? std::min(speed_at(target_s), 0.5 * out.distance) : speed_at(target_s);
+  double theta_d = heading.theta_d;
+  double v_d = speed;
+  // A waypoint just passed (within 4 tolerances, behind the robot) is backed onto, as
+  // choose_direction drives a point behind: turning round for it costs the most.
+  if (recovering_ && out.distance <= 4.0 * tolerance_) {
+    out.reversed = choose_direction(pose.theta, theta_d, v_d);
+  }
+  out.error << 0.0, 0.0, wrap_angle(pose.theta - theta_d);
+  v_d = waypoint_speed(v_d, out.error(2), last_omega_, out.distance);
+  out.desired = Pose{target.x, target.y, theta_d};
   LawInput input;
   input.step = step;
   input.pose = pose;
-  if (recovering_ || approaching_end_ ||
-      (here.s >= path_.length() - 1e-9 && cursor_.next() + 1 == cursor_.count())) {
-    // Heading for the waypoint as the report's follower does, e = [0, 0, theta - theta_d],
-    // slowing as it comes closer to the last (0.5 m/s per metre left), turning on the spot
-    // while it faces away and never faster than its turn reaches the waypoint (below), so
-    // that it comes onto the waypoint rather than circling it as in the report's Fig. 5.
-    // Past the path's end
-    // (not at the last waypoint) there is nothing more to follow: so from then on.
-    if (!recovering_) approaching_end_ = true;
-    const HeadingApproach heading = approach(target, pose);
-    // Only the last waypoint is slowed for by distance: the robot stops there.
-    const double speed =
-        approaching_end_ ? std::min(speed_at(target_s), 0.5 * out.distance) : speed_at(target_s);
-    double theta_d = heading.theta_d;
-    double v_d = speed;
-    // A waypoint just passed (within 4 tolerances, behind the robot) is backed onto, as
-    // choose_direction drives a point behind: turning round for it costs the most.
-    if (recovering_ && out.distance <= 4.0 * tolerance_) {
-      out.reversed = choose_direction(pose.theta, theta_d, v_d);
-    }
-    out.error << 0.0, 0.0, wrap_angle(pose.theta - theta_d);
-    // At the speed while it faces the waypoint within pi/2, turning on the spot beyond: a
-    // robot that turns as it drives towards the path gets there sooner (the way in from a
-    // ring's centre is most of its RMS distance), one facing away would drive off.
-    double reach_speed = std::abs(out.error(2)) <= 0.5 * kPi ? std::abs(v_d) : 0.0;
-    // And no faster than the last command's turn omega lets it reach the waypoint: the circle
-    // tangent to the heading through the waypoint has radius d / (2 |sin e_theta|), the robot
-    // turns on one of radius |V / omega|. Faster, it circles the waypoint (the report's Fig. 5;
-    // with omega expensive, R = diag(1, 10), it circled a waypoint of the lab sine path for
-    // 250 steps at 6 cm).
-    const double sine = std::abs(std::sin(out.error(2)));
-    if (sine > 1e-9) {
-      reach_speed = std::min(reach_speed, std::abs(last_omega_) * out.distance / (2.0 * sine));
-    }
-    v_d = std::copysign(std::max(kMinReferenceSpeed, reach_speed), v_d);
-    out.desired = Pose{target.x, target.y, theta_d};
-    input.error = out.error;
-    input.v_d = v_d;
-    input.omega_d = 0.0;
-    input.theta_d = theta_d;
-    input.heading = true;
-    ConstantAhead ahead(DesiredState{out.desired, v_d, 0.0});
-    input.ahead = &ahead;
-    if (approaching_end_) {
-      out.command = end_law_.control(input, out.lqr);
-      last_ = LastCommand::kFollower;  // the law keeps the commands in flight
-      return out;
-    }
-    // Back onto the path with the follower's own law, as the heading follower heads for a
-    // waypoint: an integrating law integrates the offset from the leg into it.
-    const int next = cursor_.next();
-    const Waypoint& from =
-        next > 0 ? cursor_.waypoints()[static_cast<std::size_t>(next - 1)] : target;
-    input.integrand = offset_from_leg(from, target, pose);
-    out.command = law_->control(input, out.lqr);
-    out.mpc = law_->mpc_report();
-    last_ = LastCommand::kLaw;
-    return out;
+  input.error = out.error;
+  input.v_d = v_d;
+  input.omega_d = 0.0;
+  input.theta_d = theta_d;
+  input.heading = true;
+  ConstantAhead ahead(DesiredState{out.desired, v_d, 0.0});
+  input.ahead = &ahead;
+  if (approaching_end_) {
+    out.command = end_law_.control(input, out.lqr);
+    last_ = LastCommand::kFollower;  // the law keeps the commands in flight
+    return;
   }
+  // Back onto the path with the follower's own law, as the heading follower heads for a
+  // waypoint: an integrating law integrates the offset from the leg into it.
+  const int next = cursor_.next();
+  const Waypoint& from =
+      next > 0 ? cursor_.waypoints()[static_cast<std::size_t>(next - 1)] : target;
+  input.integrand = offset_from_leg(from, target, pose);
+  out.command = law_->control(input, out.lqr);
+  out.mpc = law_->mpc_report();
+  last_ = LastCommand::kLaw;
+}
+
+void CrosstrackFollower::follow_path(long step, const Pose& pose,
+                                     const SmoothedPath::Projection& here, double target_s,
+                                     ControlStep& out) noexcept {
   const SmoothedPath::Point& point = here.point;
   out.desired = Pose{point.x, point.y, point.heading};
   // Steering for the path: theta_ref = theta_s - atan(n / L), n the offset left of the path
@@ -351,6 +368,9 @@ ControlStep CrosstrackFollower::update(long step, const Pose& pose) noexcept {
   // its chords' turn: a curvature that starts mid-step is felt in that step, not the next.
   const double heading_ahead = path_.at(here.s + v_d * dt_).heading;
   const double omega_d = wrap_angle(heading_ahead - point.heading) / dt_;
+  LawInput input;
+  input.step = step;
+  input.pose = pose;
   input.error = out.error;
   input.v_d = v_d;
   input.omega_d = omega_d;
@@ -360,7 +380,6 @@ ControlStep CrosstrackFollower::update(long step, const Pose& pose) noexcept {
   out.command = law_->control(input, out.lqr);
   out.mpc = law_->mpc_report();
   last_ = LastCommand::kLaw;
-  return out;
 }
 
 }  // namespace ddrive

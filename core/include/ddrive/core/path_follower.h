@@ -101,6 +101,13 @@ class CrosstrackFollower final : public Tracker {
     int done_ = 0;  // steps ahead s_ is at
   };
 
+  // update()'s two ways of making the step's command into `out`: heading for the waypoint
+  // approached (off the path, or past its end), or along the path from the robot's
+  // projection `here`; `target_s` [m] is where the waypoint approached lies along the path.
+  void head_for_waypoint(long step, const Pose& pose, double target_s, ControlStep& out) noexcept;
+  void follow_path(long step, const Pose& pose, const SmoothedPath::Projection& here,
+                   double target_s, ControlStep& out) noexcept;
+
   WaypointCursor cursor_;
   SmoothedPath path_;
   std::unique_ptr<FeedbackLaw> law_;
