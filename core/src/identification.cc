@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -394,6 +395,220 @@ struct DirectionData {
   int moving_samples = 0;  // measured speed beyond moving_speed this way
 };
 
+// What the data holds per wheel and direction, before any fit.
+using Seen = std::array<std::array<DirectionData, 2>, kWheels>;
+
+// Why the record cannot identify the wheels (too few samples, too short, too few changes of
+// the command), or nothing when it can.
+std::optional<std::string> too_short(const Prepared& data, const IdentificationOptions& options) {
+  const std::size_t samples = data.span.size();
+  const double span = data.probe_t.empty() ? 0.0 : data.probe_t.back() - data.probe_t.front();
+  if (samples < 10 || span < options.min_duration) {
+    return "the record holds " + std::to_string(samples) + " wheel-speed samples over " +
+           format(span) + " s: record at least " + format(options.min_duration) + " s";
+  }
+  if (data.command_t.size() < static_cast<std::size_t>(options.min_changes)) {
+    return "the commands change " + std::to_string(data.command_t.size()) +
+           " times: the time constant and the dead time need at least " +
+           std::to_string(options.min_changes) + " steps (use the signal prbs or steps)";
+  }
+  return std::nullopt;
+}
+
+// Each wheel's and direction's commands, largest command and samples measured turning faster
+// than `moving_speed` [rad/s] that way.
+Seen what_data_holds(const Prepared& data, double moving_speed) {
+  Seen seen{};
+  for (const std::array<int, 2>& n : data.command_n) {
+    for (std::size_t i = 0; i < kWheels; ++i) {
+      if (n[i] == 0) continue;
+      DirectionData& d = seen[i][n[i] > 0 ? 0 : 1];
+      ++d.commands;
+      d.max_counts = std::max(d.max_counts, std::abs(n[i]));
+    }
+  }
+  for (std::size_t i = 0; i < kWheels; ++i) {
+    const Eigen::VectorXd& y = data.measured[i];
+    for (Eigen::Index k = 0; k < y.size(); ++k) {
+      if (y(k) > moving_speed) ++seen[i][0].moving_samples;
+      if (y(k) < -moving_speed) ++seen[i][1].moving_samples;
+    }
+  }
+  return seen;
+}
+
+// A message for each wheel and direction never commanded or never seen turning; false if
+// there is one.
+bool report_unseen(const Seen& seen, const IdentificationOptions& options,
+                   std::vector<std::string>& messages) {
+  bool sufficient = true;
+  for (std::size_t i = 0; i < kWheels; ++i) {
+    for (std::size_t way = 0; way < 2; ++way) {
+      const DirectionData& d = seen[i][way];
+      const std::string direction = way == 0 ? "forward" : "reverse";
+      const std::string wheel = kWheelNames[i];
+      if (d.commands == 0) {
+        messages.push_back("no " + direction + " motion above the deadband: the " + wheel +
+                           " wheel was never commanded " + direction);
+        sufficient = false;
+      } else if (d.moving_samples == 0) {
+        std::string message = "no " + direction + " motion above the deadband: the " + wheel +
+                              " wheel never turned " + direction + " at up to " +
+                              std::to_string(d.max_counts) + " counts";
+        if (options.amplitude) {
+          message = "amplitude " + format(*options.amplitude) + " is below the deadband of the " +
+                    wheel + " wheel (" + direction + ": it never turned at up to " +
+                    std::to_string(d.max_counts) + " counts): raise the amplitude";
+        }
+        messages.push_back(message);
+        sufficient = false;
+      }
+    }
+  }
+  return sufficient;
+}
+
+// Classifies each wheel's levels by the deadbands fitted at (latency, tau); true if that
+// changed which commands stall.
+bool reclassify(Fitter& fitter, double latency, const std::array<double, 2>& tau) {
+  bool changed = false;
+  for (int i = 0; i < kWheels; ++i) {
+    WheelFit& fit = fitter.wheel(i);
+    const Theta theta = fit.solve(latency, tau[static_cast<std::size_t>(i)], nullptr);
+    const auto deadband = [](double a, double b) {
+      return a > 0.0 ? std::clamp(b / a, 0.0, kMaxCommand - 1.0) : 0.0;
+    };
+    changed = fit.classify(deadband(theta(0), theta(1)), deadband(theta(2), theta(3))) || changed;
+  }
+  return changed;
+}
+
+// The dead time and time constants: fit, classify the levels by the fitted deadbands, and
+// again until they hold (which levels stall depends on the dead time).
+void fit_timing(Fitter& fitter, double* latency, std::array<double, 2>* tau) {
+  fitter.coarse(latency, tau);
+  for (int again = 0; again < 10 && reclassify(fitter, *latency, *tau); ++again) {
+  }
+  for (int again = 0; again < 3; ++again) {
+    fitter.fine(latency, tau);
+    if (!reclassify(fitter, *latency, *tau)) break;
+  }
+}
+
+// The model fitted `way` (0 forward, 1 reverse) of wheel `index` (theta, the regressors x):
+// its slope, deadband, samples and levels into `direction`, and a message for a direction seen
+// moving that the fit cannot describe; false if there is one.
+bool report_direction(std::size_t index, int way, const Theta& theta, const Regressors& x,
+                      const Prepared& data, const DirectionData& seen,
+                      IdentifiedDirection& direction, std::vector<std::string>& messages) {
+  const double a = theta(2 * way);
+  const double b = theta(2 * way + 1);
+  if (a > 0.0) {
+    direction.slope = 1.0 / a;
+    direction.deadband = b / a;
+  }
+  for (Eigen::Index k = 0; k < x.rows(); ++k) {
+    if (x(k, 2 * way) != 0.0) ++direction.samples;
+  }
+  std::vector<int> levels;
+  for (const std::array<int, 2>& n : data.command_n) {
+    const int counts = way == 0 ? n[index] : -n[index];
+    if (counts > direction.deadband) levels.push_back(counts);
+  }
+  std::sort(levels.begin(), levels.end());
+  direction.levels = static_cast<int>(std::unique(levels.begin(), levels.end()) - levels.begin());
+  const std::string name =
+      std::string(kWheelNames[index]) + " wheel's " + (way == 0 ? "forward" : "reverse");
+  if (seen.moving_samples == 0) return true;
+  if (!(a > 0.0)) {
+    messages.push_back("the " + name +
+                       " speed does not rise with the command: check the wiring and "
+                       "the encoder's sign");
+    return false;
+  }
+  if (direction.levels < 2) {
+    messages.push_back("the " + name + " commands hold " + std::to_string(direction.levels) +
+                       " level above the deadband: slope and deadband need at least 2 "
+                       "(raise the amplitude)");
+    return false;
+  }
+  if (direction.deadband < 0.0) {
+    messages.push_back("the " + name + " deadband fits below zero (" + format(direction.deadband) +
+                       " counts): spread the command levels wider");
+    return false;
+  }
+  return true;
+}
+
+// Wheel `i` at the fit (latency, tau) by the accurate solve: its figures and motor map into
+// `result` (and its simulated speeds), its squared residuals and deviations added to the
+// totals, and the messages for what the fit cannot describe; false if there is one.
+bool report_wheel(int i, WheelFit& fit, double latency, double tau, const Prepared& data,
+                  const Seen& seen, const IdentificationOptions& options,
+                  IdentificationResult& result, double* total_ssr, double* total_sst) {
+  const auto index = static_cast<std::size_t>(i);
+  double ssr = 0.0;
+  const Theta theta = fit.solve(latency, tau, &ssr);
+  const Eigen::VectorXd& y = fit.measured();
+  const double sst = (y.array() - y.mean()).square().sum();
+  IdentifiedWheel& wheel = i == 0 ? result.left : result.right;
+  wheel.time_constant = tau;
+  wheel.r2 = sst > 0.0 ? 1.0 - ssr / sst : 0.0;
+  wheel.rmse = std::sqrt(ssr / static_cast<double>(data.span.size()));
+  *total_ssr += ssr;
+  *total_sst += sst;
+  bool sufficient = true;
+  for (int way = 0; way < 2; ++way) {
+    IdentifiedDirection& direction = way == 0 ? wheel.forward : wheel.reverse;
+    if (!report_direction(index, way, theta, fit.regressors(), data,
+                          seen[index][static_cast<std::size_t>(way)], direction, result.messages)) {
+      sufficient = false;
+    }
+  }
+  const Eigen::VectorXd speed = fit.predicted(theta);
+  for (std::size_t k = 0; k < data.kept.size(); ++k) {
+    (i == 0 ? result.simulated[data.kept[k]].left : result.simulated[data.kept[k]].right) =
+        speed(static_cast<Eigen::Index>(k));
+  }
+  if (wheel.time_constant >= options.max_lag * (1.0 - 1e-9)) {
+    result.messages.push_back("the " + std::string(kWheelNames[i]) +
+                              " wheel's time constant reached the search's end (" +
+                              format(options.max_lag) + " s): hold each level longer");
+    sufficient = false;
+  }
+  return sufficient;
+}
+
+// The messages for a fit at the dead time's search end or explaining too little of the
+// speeds (result.r2 below min_r2); false if there is one.
+bool report_fit(IdentificationResult& result, const IdentificationOptions& options) {
+  bool sufficient = true;
+  if (result.latency >= options.max_latency * (1.0 - 1e-9)) {
+    result.messages.push_back("the dead time reached the search's end (" +
+                              format(options.max_latency) +
+                              " s): is the record's clock the commands' clock?");
+    sufficient = false;
+  }
+  if (result.r2 < options.min_r2) {
+    result.messages.push_back("the model explains R^2 = " + format(result.r2) +
+                              " of the wheel speeds (at least " + format(options.min_r2) +
+                              " needed): the wheels slip, stall or are noisier than the "
+                              "excitation; raise the amplitude");
+    sufficient = false;
+  }
+  return sufficient;
+}
+
+// The record's samples with no simulated speed yet (NaN), for the fitted model's to fill.
+std::vector<SpeedSample> blank_simulation(const IdentificationRecord& record) {
+  std::vector<SpeedSample> out(record.speeds.size());
+  for (std::size_t k = 0; k < record.speeds.size(); ++k) {
+    out[k] = record.speeds[k];
+    out[k].left = out[k].right = std::numeric_limits<double>::quiet_NaN();
+  }
+  return out;
+}
+
 }  // namespace
 
 std::vector<SpeedSample> speeds_from_ticks(const std::vector<TickSample>& ticks,
@@ -440,11 +655,7 @@ std::vector<SpeedSample> simulate_wheels(const IdentificationRecord& record,
                                          const std::array<double, 2>& time_constants,
                                          double latency) {
   const Prepared data = prepare(record);
-  std::vector<SpeedSample> out(record.speeds.size());
-  for (std::size_t k = 0; k < record.speeds.size(); ++k) {
-    out[k] = record.speeds[k];
-    out[k].left = out[k].right = std::numeric_limits<double>::quiet_NaN();
-  }
+  std::vector<SpeedSample> out = blank_simulation(record);
   for (int i = 0; i < kWheels; ++i) {
     const WheelMotor& wheel_motor = i == 0 ? motor.left : motor.right;
     WheelFit fit(data, i);
@@ -467,179 +678,34 @@ IdentificationResult identify(const IdentificationRecord& record,
                               const IdentificationOptions& options) {
   IdentificationResult result;
   const Prepared data = prepare(record);
-  const std::size_t samples = data.span.size();
-  const double span = data.probe_t.empty() ? 0.0 : data.probe_t.back() - data.probe_t.front();
-  if (samples < 10 || span < options.min_duration) {
-    result.messages.push_back("the record holds " + std::to_string(samples) +
-                              " wheel-speed samples over " + format(span) + " s: record at least " +
-                              format(options.min_duration) + " s");
+  if (std::optional<std::string> message = too_short(data, options)) {
+    result.messages.push_back(*message);
     return result;
   }
-  if (data.command_t.size() < static_cast<std::size_t>(options.min_changes)) {
-    result.messages.push_back("the commands change " + std::to_string(data.command_t.size()) +
-                              " times: the time constant and the dead time need at least " +
-                              std::to_string(options.min_changes) +
-                              " steps (use the signal prbs or steps)");
-    return result;
-  }
-
-  // What the data holds per wheel and direction, before any fit.
-  std::array<std::array<DirectionData, 2>, kWheels> seen{};
-  for (const std::array<int, 2>& n : data.command_n) {
-    for (std::size_t i = 0; i < kWheels; ++i) {
-      if (n[i] == 0) continue;
-      DirectionData& d = seen[i][n[i] > 0 ? 0 : 1];
-      ++d.commands;
-      d.max_counts = std::max(d.max_counts, std::abs(n[i]));
-    }
-  }
-  for (std::size_t i = 0; i < kWheels; ++i) {
-    const Eigen::VectorXd& y = data.measured[i];
-    for (Eigen::Index k = 0; k < y.size(); ++k) {
-      if (y(k) > options.moving_speed) ++seen[i][0].moving_samples;
-      if (y(k) < -options.moving_speed) ++seen[i][1].moving_samples;
-    }
-  }
-  bool sufficient = true;
-  for (std::size_t i = 0; i < kWheels; ++i) {
-    for (std::size_t way = 0; way < 2; ++way) {
-      const DirectionData& d = seen[i][way];
-      const std::string direction = way == 0 ? "forward" : "reverse";
-      const std::string wheel = kWheelNames[i];
-      if (d.commands == 0) {
-        result.messages.push_back("no " + direction + " motion above the deadband: the " + wheel +
-                                  " wheel was never commanded " + direction);
-        sufficient = false;
-      } else if (d.moving_samples == 0) {
-        std::string message = "no " + direction + " motion above the deadband: the " + wheel +
-                              " wheel never turned " + direction + " at up to " +
-                              std::to_string(d.max_counts) + " counts";
-        if (options.amplitude) {
-          message = "amplitude " + format(*options.amplitude) + " is below the deadband of the " +
-                    wheel + " wheel (" + direction + ": it never turned at up to " +
-                    std::to_string(d.max_counts) + " counts): raise the amplitude";
-        }
-        result.messages.push_back(message);
-        sufficient = false;
-      }
-    }
-  }
+  const Seen seen = what_data_holds(data, options.moving_speed);
+  bool sufficient = report_unseen(seen, options, result.messages);
 
   Fitter fitter(data, options);
   double latency = 0.0;
   std::array<double, 2> tau{0.0, 0.0};
-  // Fit, classify the levels by the fitted deadbands, and again until they hold.
-  const auto reclassify = [&]() {
-    bool changed = false;
-    for (int i = 0; i < kWheels; ++i) {
-      WheelFit& fit = fitter.wheel(i);
-      const Theta theta = fit.solve(latency, tau[static_cast<std::size_t>(i)], nullptr);
-      const auto deadband = [](double a, double b) {
-        return a > 0.0 ? std::clamp(b / a, 0.0, kMaxCommand - 1.0) : 0.0;
-      };
-      changed = fit.classify(deadband(theta(0), theta(1)), deadband(theta(2), theta(3))) || changed;
-    }
-    return changed;
-  };
-  fitter.coarse(&latency, &tau);
-  for (int again = 0; again < 10 && reclassify(); ++again) {
-  }
-  for (int again = 0; again < 3; ++again) {
-    fitter.fine(&latency, &tau);
-    if (!reclassify()) break;
-  }
+  fit_timing(fitter, &latency, &tau);
 
   // The result at the fit, with the accurate solve.
   result.latency = latency;
-  result.simulated.resize(record.speeds.size());
-  for (std::size_t k = 0; k < record.speeds.size(); ++k) {
-    result.simulated[k] = record.speeds[k];
-    result.simulated[k].left = result.simulated[k].right = std::numeric_limits<double>::quiet_NaN();
-  }
+  result.simulated = blank_simulation(record);
   double total_ssr = 0.0;
   double total_sst = 0.0;
   for (int i = 0; i < kWheels; ++i) {
-    const auto index = static_cast<std::size_t>(i);
-    WheelFit& fit = fitter.wheel(i);
-    double ssr = 0.0;
-    const Theta theta = fit.solve(latency, tau[index], &ssr);
-    const Eigen::VectorXd& y = fit.measured();
-    const double sst = (y.array() - y.mean()).square().sum();
-    IdentifiedWheel& wheel = i == 0 ? result.left : result.right;
-    wheel.time_constant = tau[index];
-    wheel.r2 = sst > 0.0 ? 1.0 - ssr / sst : 0.0;
-    wheel.rmse = std::sqrt(ssr / static_cast<double>(samples));
-    total_ssr += ssr;
-    total_sst += sst;
-    const Regressors& x = fit.regressors();
-    for (int way = 0; way < 2; ++way) {
-      IdentifiedDirection& direction = way == 0 ? wheel.forward : wheel.reverse;
-      const double a = theta(2 * way);
-      const double b = theta(2 * way + 1);
-      if (a > 0.0) {
-        direction.slope = 1.0 / a;
-        direction.deadband = b / a;
-      }
-      for (Eigen::Index k = 0; k < x.rows(); ++k) {
-        if (x(k, 2 * way) != 0.0) ++direction.samples;
-      }
-      std::vector<int> levels;
-      for (const std::array<int, 2>& n : data.command_n) {
-        const int counts = way == 0 ? n[index] : -n[index];
-        if (counts > direction.deadband) levels.push_back(counts);
-      }
-      std::sort(levels.begin(), levels.end());
-      direction.levels =
-          static_cast<int>(std::unique(levels.begin(), levels.end()) - levels.begin());
-      const std::string name =
-          std::string(kWheelNames[i]) + " wheel's " + (way == 0 ? "forward" : "reverse");
-      if (seen[index][static_cast<std::size_t>(way)].moving_samples == 0) continue;
-      if (!(a > 0.0)) {
-        result.messages.push_back("the " + name +
-                                  " speed does not rise with the command: check the wiring and "
-                                  "the encoder's sign");
-        sufficient = false;
-      } else if (direction.levels < 2) {
-        result.messages.push_back("the " + name + " commands hold " +
-                                  std::to_string(direction.levels) +
-                                  " level above the deadband: slope and deadband need at least 2 "
-                                  "(raise the amplitude)");
-        sufficient = false;
-      } else if (direction.deadband < 0.0) {
-        result.messages.push_back("the " + name + " deadband fits below zero (" +
-                                  format(direction.deadband) +
-                                  " counts): spread the command levels wider");
-        sufficient = false;
-      }
-    }
-    const Eigen::VectorXd speed = fit.predicted(theta);
-    for (std::size_t k = 0; k < data.kept.size(); ++k) {
-      (i == 0 ? result.simulated[data.kept[k]].left : result.simulated[data.kept[k]].right) =
-          speed(static_cast<Eigen::Index>(k));
-    }
-    if (wheel.time_constant >= options.max_lag * (1.0 - 1e-9)) {
-      result.messages.push_back("the " + std::string(kWheelNames[i]) +
-                                " wheel's time constant reached the search's end (" +
-                                format(options.max_lag) + " s): hold each level longer");
-      sufficient = false;
-    }
+    const bool wheel_sufficient =
+        report_wheel(i, fitter.wheel(i), latency, tau[static_cast<std::size_t>(i)], data, seen,
+                     options, result, &total_ssr, &total_sst);
+    sufficient = wheel_sufficient && sufficient;
   }
+  const std::size_t samples = data.span.size();
   result.r2 = total_sst > 0.0 ? 1.0 - total_ssr / total_sst : 0.0;
   result.rmse = std::sqrt(total_ssr / static_cast<double>(2 * samples));
-  if (latency >= options.max_latency * (1.0 - 1e-9)) {
-    result.messages.push_back("the dead time reached the search's end (" +
-                              format(options.max_latency) +
-                              " s): is the record's clock the commands' clock?");
-    sufficient = false;
-  }
-  if (result.r2 < options.min_r2) {
-    result.messages.push_back("the model explains R^2 = " + format(result.r2) +
-                              " of the wheel speeds (at least " + format(options.min_r2) +
-                              " needed): the wheels slip, stall or are noisier than the "
-                              "excitation; raise the amplitude");
-    sufficient = false;
-  }
-  result.ok = sufficient;
+  const bool fit_sufficient = report_fit(result, options);
+  result.ok = sufficient && fit_sufficient;
   return result;
 }
 
