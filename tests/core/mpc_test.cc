@@ -3,6 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
 #include <random>
 #include <stdexcept>
 
@@ -459,6 +463,76 @@ TEST(MpcPlanPath, DecimatesTheHorizonAlongThePlannedArcs) {
   mpc_plan_path(Pose{}, WheelSpeeds{}, planned, kDt, robot, LagDiscretization{}, out);
   EXPECT_LT(lagged.path[4][0], out.path[4][0]);
   EXPECT_GT(lagged.path[4][0], 0.0);
+}
+
+// The least mean error any robot can have after 2 s on the forward-backward reference
+// (x_ref = sin t, y_ref = 0) when its speed is at most v_max: the error is at least |x - x_ref|
+// and |dx/dt| <= |V|, so no such robot has a smaller mean of |x - x_ref| over the frames at
+// t >= 2 s. That least mean is a dynamic program over x on a grid of h from x = 0 at frame 0,
+// each step at most floor((v_max dt + h) / h) cells, so that every motion within v_max, rounded
+// to the grid, is among those searched; less h / 2 for the rounding.
+double least_mean_error(const std::vector<Frame>& frames, double v_max, double h) {
+  constexpr double kExtent = 1.3;  // [m], beyond the reference's amplitude of 1 m
+  const long cells = 2 * std::lround(kExtent / h) + 1;
+  const long reach = static_cast<long>(std::floor((v_max * kDt + h) / h + 1e-12));
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> cost(static_cast<std::size_t>(cells), inf);
+  cost[static_cast<std::size_t>(cells / 2)] = 0.0;  // x = 0
+  std::vector<double> next(cost.size());
+  std::deque<long> window;  // the indices of the running minimum over [i - reach, i + reach]
+  int counted = 0;
+  for (std::size_t k = 1; k < frames.size(); ++k) {
+    const bool late = frames[k].t >= 2.0 - 1e-9;
+    counted += late ? 1 : 0;
+    window.clear();
+    long j = 0;
+    for (long i = 0; i < cells; ++i) {
+      for (; j <= std::min(cells - 1, i + reach); ++j) {
+        while (!window.empty() &&
+               cost[static_cast<std::size_t>(window.back())] >= cost[static_cast<std::size_t>(j)]) {
+          window.pop_back();
+        }
+        window.push_back(j);
+      }
+      while (window.front() < i - reach) window.pop_front();
+      const double x = -kExtent + h * static_cast<double>(i);
+      next[static_cast<std::size_t>(i)] = cost[static_cast<std::size_t>(window.front())] +
+                                          (late ? std::abs(x - frames[k].x_ref) : 0.0);
+    }
+    cost.swap(next);
+  }
+  return *std::min_element(cost.begin(), cost.end()) / counted - 0.5 * h;
+}
+
+// Where the wheels bind the whole run, MPC is near the best any controller can do, and the
+// 30 % over turn first that issue 20 hoped for is out of reach for every controller: on the
+// report's constrained forward-backward reference (x = sin t at up to 1 m/s, the wheels at most
+// (255 - 100) / 13 rad/s, 0.388 m/s) no robot's mean error after 2 s is below the bound above,
+// about 323 mm, while turn first's is about 365 mm (30 % lower: 255 mm) and MPC's 348 mm.
+TEST(MpcLaw, IsNearTheLeastErrorWhereTheWheelsBindThroughout) {
+  RunConfig config = forward_backward_scenario(true);
+  config.constraints.allocation = Allocation::kTurnFirst;
+  Simulation turn_first_run(config);
+  run_to_end(turn_first_run);
+  config.control.law = ControlLaw::kMpc;
+  Simulation mpc_run(config);
+  const std::vector<Frame> frames = run_to_end(mpc_run);
+  ASSERT_GT(frames.size(), 100u);
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    ASSERT_EQ(frames[k].step, static_cast<long>(k));
+    ASSERT_NEAR(frames[k].y_ref, 0.0, 1e-12);
+  }
+  const WheelLimits limits = wheel_limits(config.constraints.motor);
+  const double v_max =
+      config.robot.wheel_radius * std::max({limits.left_forward, limits.left_reverse,
+                                            limits.right_forward, limits.right_reverse});
+  const double bound = least_mean_error(frames, v_max, 0.0005);
+  const double mpc = mpc_run.controller().metrics().mean_error_after_2s;
+  const double turn_first = turn_first_run.controller().metrics().mean_error_after_2s;
+  EXPECT_GE(mpc, bound);  // a bound: nothing is below it
+  EXPECT_LE(mpc, 1.1 * bound);
+  EXPECT_LT(mpc, turn_first);
+  EXPECT_LT(0.7 * turn_first, bound);
 }
 
 }  // namespace
