@@ -472,8 +472,9 @@ TEST(MpcPlanPath, DecimatesTheHorizonAlongThePlannedArcs) {
 // each step at most floor((v_max dt + h) / h) cells, so that every motion within v_max, rounded
 // to the grid, is among those searched; less h / 2 for the rounding.
 double least_mean_error(const std::vector<Frame>& frames, double v_max, double h) {
-  constexpr double kExtent = 1.3;  // [m], beyond the reference's amplitude of 1 m
-  const long cells = 2 * std::lround(kExtent / h) + 1;
+  double extent = 0.3;  // [m], beyond the reference's reach
+  for (const Frame& frame : frames) extent = std::max(extent, std::abs(frame.x_ref) + 0.3);
+  const long cells = 2 * std::lround(extent / h) + 1;
   const long reach = static_cast<long>(std::floor((v_max * kDt + h) / h + 1e-12));
   const double inf = std::numeric_limits<double>::infinity();
   std::vector<double> cost(static_cast<std::size_t>(cells), inf);
@@ -495,7 +496,7 @@ double least_mean_error(const std::vector<Frame>& frames, double v_max, double h
         window.push_back(j);
       }
       while (window.front() < i - reach) window.pop_front();
-      const double x = -kExtent + h * static_cast<double>(i);
+      const double x = -extent + h * static_cast<double>(i);
       next[static_cast<std::size_t>(i)] = cost[static_cast<std::size_t>(window.front())] +
                                           (late ? std::abs(x - frames[k].x_ref) : 0.0);
     }
@@ -533,6 +534,35 @@ TEST(MpcLaw, IsNearTheLeastErrorWhereTheWheelsBindThroughout) {
   EXPECT_LE(mpc, 1.1 * bound);
   EXPECT_LT(mpc, turn_first);
   EXPECT_LT(0.7 * turn_first, bound);
+}
+
+// Forward-backward references of our own, x = A sin(w t), each beyond the wheels for most of
+// the run (peak speeds 0.75 to 0.96 m/s against 0.388): MPC is below turn first and, like
+// every controller, above the least error; 30 % under turn first is below that least error on
+// each. Measured: A, w = 0.5 m, 1.5 rad/s: least 109.6 mm, MPC 121.6, turn first 132.5;
+// 1.5, 0.6: 419.4, 518.8, 533.9; 0.8, 1.2: 246.3, 267.5, 283.2.
+TEST(MpcLaw, BeatsTurnFirstButNotTheFloorOnOtherForwardBackwardReferences) {
+  const double cases[][2] = {{0.5, 1.5}, {1.5, 0.6}, {0.8, 1.2}};  // A [m], w [rad/s]
+  for (const auto& amplitude_frequency : cases) {
+    RunConfig config = forward_backward_scenario(true);
+    config.trajectory.x = {Curve::kSin, amplitude_frequency[0], amplitude_frequency[1]};
+    config.constraints.allocation = Allocation::kTurnFirst;
+    Simulation turn_first_run(config);
+    run_to_end(turn_first_run);
+    config.control.law = ControlLaw::kMpc;
+    Simulation mpc_run(config);
+    const std::vector<Frame> frames = run_to_end(mpc_run);
+    const WheelLimits limits = wheel_limits(config.constraints.motor);
+    const double v_max =
+        config.robot.wheel_radius * std::max({limits.left_forward, limits.left_reverse,
+                                              limits.right_forward, limits.right_reverse});
+    const double bound = least_mean_error(frames, v_max, 0.0005);
+    const double mpc = mpc_run.controller().metrics().mean_error_after_2s;
+    const double turn_first = turn_first_run.controller().metrics().mean_error_after_2s;
+    EXPECT_GE(mpc, bound) << amplitude_frequency[0];
+    EXPECT_LT(mpc, turn_first) << amplitude_frequency[0];
+    EXPECT_LT(0.7 * turn_first, bound) << amplitude_frequency[0];
+  }
 }
 
 }  // namespace
