@@ -262,6 +262,12 @@ class Tape final : public server::RunTape {
   bool reason_written_ = false;
 };
 
+struct RunRecorder::Batch {
+  persistence::RunBatch store;
+  std::vector<Tape*> chunk_tapes;  // store.chunks[i] is chunk_tapes[i]'s
+  std::vector<std::pair<Tape*, Tape::Taken>> taken;
+};
+
 RunRecorder::RunRecorder(persistence::Store& store, RunRecorderOptions options)
     : store_(store), options_(options) {}
 
@@ -339,38 +345,53 @@ void RunRecorder::flush() {
   }
   if (tapes.empty()) return;
   const auto started = std::chrono::steady_clock::now();
-  persistence::RunBatch batch;
-  batch.now_ms = unix_ms();
-  std::vector<std::pair<Tape*, Tape::Taken>> taken;
-  taken.reserve(tapes.size());
-  std::vector<Tape*> chunk_tapes;  // batch.chunks[i] is chunk_tapes[i]'s
-  std::optional<std::string> open_error;
-  {
-    // The rows of the runs begun since the last batch, in one transaction: sessions created
-    // together (2,000 of them) made as many commits and fsyncs before this batch's.
-    std::vector<Tape*> opening;
-    std::vector<persistence::RunRecord> records;
-    for (const auto& tape : tapes) {
-      if (tape->run_id() != 0) continue;
-      persistence::RunRecord record;
-      const server::RunStart& start = tape->start();
-      record.session_id = start.session_id;
-      record.robot_id = start.robot_id;
-      record.config_json = start.config_json ? *start.config_json : "{}";
-      record.plant = start.plant;
-      record.started_ms = start.started_ms;
-      records.push_back(std::move(record));
-      opening.push_back(tape.get());
-    }
+  const std::optional<std::string> open_error = open_new_runs(tapes);
+  Batch batch = take_batch(tapes);
+  std::optional<std::string> batch_error;
+  if (!batch.store.chunks.empty() || !batch.store.updates.empty()) {
     try {
-      const std::vector<std::int64_t> ids = store_.open_runs(records);
-      for (std::size_t i = 0; i < opening.size() && i < ids.size(); ++i) {
-        opening[i]->set_run_id(ids[i]);
-      }
+      store_.commit_batch(batch.store,
+                          {static_cast<std::int64_t>(options_.max_runs), options_.max_bytes});
     } catch (const std::exception& e) {
-      open_error = e.what();
+      batch_error = e.what();
     }
   }
+  settle_batch(batch, open_error, batch_error, started);
+}
+
+std::optional<std::string> RunRecorder::open_new_runs(
+    const std::vector<std::shared_ptr<Tape>>& tapes) {
+  // The rows of the runs begun since the last batch, in one transaction: sessions created
+  // together (2,000 of them) made as many commits and fsyncs before this batch's.
+  std::vector<Tape*> opening;
+  std::vector<persistence::RunRecord> records;
+  for (const auto& tape : tapes) {
+    if (tape->run_id() != 0) continue;
+    persistence::RunRecord record;
+    const server::RunStart& start = tape->start();
+    record.session_id = start.session_id;
+    record.robot_id = start.robot_id;
+    record.config_json = start.config_json ? *start.config_json : "{}";
+    record.plant = start.plant;
+    record.started_ms = start.started_ms;
+    records.push_back(std::move(record));
+    opening.push_back(tape.get());
+  }
+  try {
+    const std::vector<std::int64_t> ids = store_.open_runs(records);
+    for (std::size_t i = 0; i < opening.size() && i < ids.size(); ++i) {
+      opening[i]->set_run_id(ids[i]);
+    }
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return std::nullopt;
+}
+
+RunRecorder::Batch RunRecorder::take_batch(const std::vector<std::shared_ptr<Tape>>& tapes) {
+  Batch batch;
+  batch.store.now_ms = unix_ms();
+  batch.taken.reserve(tapes.size());
   for (const auto& tape : tapes) {
     Tape::Taken t = tape->take();
     const std::int64_t id = tape->run_id();
@@ -381,8 +402,8 @@ void RunRecorder::flush() {
         chunk.first_step = segment.first_step;
         chunk.count = segment.count;
         chunk.frames = std::move(segment.frames);
-        batch.chunks.push_back(std::move(chunk));
-        chunk_tapes.push_back(tape.get());
+        batch.store.chunks.push_back(std::move(chunk));
+        batch.chunk_tapes.push_back(tape.get());
       }
       persistence::RunUpdate update;
       update.run_id = id;
@@ -398,33 +419,31 @@ void RunRecorder::flush() {
       }
       update.incomplete = t.incomplete;
       if (update.metrics_json || update.state || update.incomplete)
-        batch.updates.push_back(std::move(update));
+        batch.store.updates.push_back(std::move(update));
     }
-    taken.emplace_back(tape.get(), std::move(t));
+    batch.taken.emplace_back(tape.get(), std::move(t));
   }
-  std::optional<std::string> batch_error;
-  if (!batch.chunks.empty() || !batch.updates.empty()) {
-    try {
-      store_.commit_batch(batch,
-                          {static_cast<std::int64_t>(options_.max_runs), options_.max_bytes});
-    } catch (const std::exception& e) {
-      batch_error = e.what();
-    }
-  }
-  for (std::size_t i = 0; i < batch.chunks.size(); ++i) {
-    chunk_tapes[i]->recycle(std::move(batch.chunks[i].frames));
+  return batch;
+}
+
+void RunRecorder::settle_batch(Batch& batch, const std::optional<std::string>& open_error,
+                               const std::optional<std::string>& batch_error,
+                               std::chrono::steady_clock::time_point started) {
+  for (std::size_t i = 0; i < batch.store.chunks.size(); ++i) {
+    batch.chunk_tapes[i]->recycle(std::move(batch.store.chunks[i].frames));
   }
   const std::optional<std::string>& error = batch_error ? batch_error : open_error;
   std::size_t bytes = 0;
   std::uint64_t frames = 0;
-  for (auto& [tape, t] : taken) {
+  for (auto& entry : batch.taken) {
+    Tape* tape = entry.first;
+    const Tape::Taken& t = entry.second;
     // A tape whose row could not be made loses what it took, as a failed batch does.
     const std::string* reason = tape->run_id() == 0 ? (open_error ? &*open_error : nullptr)
                                                     : (batch_error ? &*batch_error : nullptr);
-    const bool failed = reason != nullptr;
     tape->settle(t, reason);
     bytes += t.bytes;
-    if (!failed) {
+    if (reason == nullptr) {
       for (const Segment& segment : t.segments) frames += static_cast<std::uint64_t>(segment.count);
     }
   }

@@ -24,6 +24,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -94,6 +95,16 @@ class RunRecorder final : public server::RunSink {
 
  private:
   friend class Tape;
+  // One batch as flush() takes it from the tapes: the store's part, and what each tape gave.
+  struct Batch;
+  // flush()'s steps: the rows of the runs begun since the last batch (the error when they
+  // could not be made); what each tape has for the batch; then each tape's frames settled
+  // (committed, or lost with the error), their buffers handed back and the counters kept.
+  std::optional<std::string> open_new_runs(const std::vector<std::shared_ptr<Tape>>& tapes);
+  Batch take_batch(const std::vector<std::shared_ptr<Tape>>& tapes);
+  void settle_batch(Batch& batch, const std::optional<std::string>& open_error,
+                    const std::optional<std::string>& batch_error,
+                    std::chrono::steady_clock::time_point started);
   void run();
   void wake();
   void note_incomplete();
