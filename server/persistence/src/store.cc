@@ -719,24 +719,31 @@ std::vector<std::int64_t> Store::open_runs(const std::vector<RunRecord>& runs) {
   return ids;
 }
 
-void Store::commit_batch(const RunBatch& batch, const RunRetention& retention) {
-  std::lock_guard lock(recording_mutex_);
-  Database& db = recording_db_;
-  // The cache holds the last leaf of each run in the batch (and the leaves beside it that a
-  // split reads), so that a batch reads none back: runs' chunks are apart in the key order,
-  // and a cache below the batch's leaves read each of them back and wrote some twice (a
-  // spill mid-transaction), a pread and a pwrite a run per batch. It grows with the runs
-  // recorded and shrinks again when they end.
-  std::int64_t runs_in_batch = 0;
+namespace {
+
+// What one batch adds to a run's row: the frames and bytes of its chunks, and the update (if
+// any) that gives its fields.
+struct RunDelta {
+  std::int64_t frames = 0;
+  std::int64_t bytes = 0;  // [B]
+  const RunUpdate* update = nullptr;
+};
+using RunDeltas = std::map<std::int64_t, RunDelta>;
+
+// The runs a batch has chunks of (its chunks come run by run).
+std::int64_t runs_in(const RunBatch& batch) {
+  std::int64_t runs = 0;
   for (std::size_t i = 0; i < batch.chunks.size(); ++i) {
-    if (i == 0 || batch.chunks[i].run_id != batch.chunks[i - 1].run_id) ++runs_in_batch;
+    if (i == 0 || batch.chunks[i].run_id != batch.chunks[i - 1].run_id) ++runs;
   }
-  const std::int64_t cache_pages = kRecordingCachePages + kCachePagesPerRun * runs_in_batch;
-  if (cache_pages > recording_cache_pages_ || cache_pages * 2 < recording_cache_pages_) {
-    db.exec("PRAGMA cache_size=" + std::to_string(cache_pages));
-    recording_cache_pages_ = cache_pages;
-  }
-  Transaction transaction(db);
+  return runs;
+}
+
+// Inserts the batch's chunks, each encoded and compressed into `columns` and `compressed`
+// with `compressor`, and returns what they add to each run.
+// @throws std::invalid_argument for a chunk whose count is not its frames'.
+RunDeltas insert_chunks(Database& db, const RunBatch& batch, ZSTD_CCtx* compressor,
+                        std::string& columns, std::string& compressed) {
   // A plain INSERT: a tape's steps only grow, so a chunk never meets its key again. OR REPLACE
   // made every insert a statement that may delete (REPLACE) and abort (the foreign key), which
   // SQLite guards with a statement journal: a temporary file written a page at a time, about 18
@@ -744,14 +751,7 @@ void Store::commit_batch(const RunBatch& batch, const RunRetention& retention) {
   auto chunk = db.prepare(
       "INSERT INTO run_chunks (run_id, first_step, count, lines, codec) "
       "VALUES (?1, ?2, ?3, ?4, ?5)");
-  // One UPDATE a run and batch: the frames and bytes its chunks add, and each field its update
-  // gives (COALESCE keeps the others, and a reason once given).
-  struct RunDelta {
-    std::int64_t frames = 0;
-    std::int64_t bytes = 0;
-    const RunUpdate* update = nullptr;
-  };
-  std::map<std::int64_t, RunDelta> deltas;
+  RunDeltas deltas;
   for (const RunChunk& c : batch.chunks) {
     if (c.count <= 0) continue;
     std::string_view stored;
@@ -760,11 +760,11 @@ void Store::commit_batch(const RunBatch& batch, const RunRetention& retention) {
       if (static_cast<std::int64_t>(c.frames.size()) != c.count) {
         throw std::invalid_argument("a chunk's count is not its frames'");
       }
-      encode_frame_columns(c.frames, c.first_step, columns_);
-      stored = compress_chunk(compressor_.get(), columns_, compressed_);
+      encode_frame_columns(c.frames, c.first_step, columns);
+      stored = compress_chunk(compressor, columns, compressed);
       codec = kChunkColumns;
     } else {
-      stored = compress_chunk(compressor_.get(), c.lines, compressed_);
+      stored = compress_chunk(compressor, c.lines, compressed);
     }
     chunk.bind(1, c.run_id).bind(2, c.first_step).bind(3, c.count);
     chunk.bind_blob(4, stored).bind(5, codec);
@@ -773,7 +773,12 @@ void Store::commit_batch(const RunBatch& batch, const RunRetention& retention) {
     delta.frames += c.count;
     delta.bytes += static_cast<std::int64_t>(stored.size());
   }
-  for (const RunUpdate& u : batch.updates) deltas[u.run_id].update = &u;
+  return deltas;
+}
+
+// One UPDATE a run and batch: the frames and bytes its chunks add, and each field its update
+// gives (COALESCE keeps the others, and a reason once given).
+void update_runs(Database& db, const RunDeltas& deltas, std::int64_t now_ms) {
   auto update = db.prepare(
       "UPDATE runs SET frames = frames + ?2, bytes = bytes + ?3, "
       "metrics_json = COALESCE(?4, metrics_json), state = COALESCE(?5, state), "
@@ -789,35 +794,16 @@ void Store::commit_batch(const RunBatch& batch, const RunRetention& retention) {
     } else {
       update.bind_null(4).bind_null(5).bind_null(6).bind_null(7);
     }
-    update.bind(8, batch.now_ms);
+    update.bind(8, now_ms);
     update.run();
   }
-  // Retention: the oldest ended runs go first (ids only grow); a run still recording stays.
-  // Their chunks go by the foreign key's ON DELETE CASCADE. The count and bytes of every run
-  // are kept from batch to batch rather than counted and summed over the runs table each time
-  // (that scan read the table's pages back from the file, about 120 preads a batch at 1,000
-  // runs); they are counted again when another connection has committed since (data_version).
-  const bool retain = retention.max_runs > 0 || retention.max_bytes > 0;
-  std::int64_t seen = 0;  // data_version
-  std::int64_t runs = 0;
-  std::int64_t bytes = 0;
-  if (retain) {
-    auto version = db.prepare("PRAGMA data_version");
-    seen = version.step() ? version.column_int(0) : 0;
-    version.reset();
-    if (!totals_ || seen != totals_->data_version) {
-      auto count = db.prepare("SELECT COUNT(*), COALESCE(SUM(bytes), 0) FROM runs");
-      if (count.step()) {
-        runs = count.column_int(0);
-        bytes = count.column_int(1);
-      }
-      count.reset();  // after the UPDATE above: this batch's bytes are in the sum
-    } else {
-      runs = totals_->runs;
-      bytes = totals_->bytes;
-      for (const auto& entry : deltas) bytes += entry.second.bytes;
-    }
-  }
+}
+
+// Deletes the oldest ended runs (ids only grow; a run still recording stays) until `runs` and
+// `bytes` [B], which it keeps up to date, are within the retention. Their chunks go by the
+// foreign key's ON DELETE CASCADE.
+void delete_oldest_runs(Database& db, const RunRetention& retention, std::int64_t& runs,
+                        std::int64_t& bytes) {
   // Deletes `sql` (bound to `bound`), returning the rows' bytes.
   const auto delete_runs = [&db, &runs, &bytes](const char* sql, std::int64_t bound) {
     auto s = db.prepare(sql);
@@ -846,6 +832,60 @@ void Store::commit_batch(const RunBatch& batch, const RunRetention& retention) {
     if (last > 0) {
       delete_runs("DELETE FROM runs WHERE id <= ?1 AND state != 'running' RETURNING bytes", last);
     }
+  }
+}
+
+}  // namespace
+
+// The count and bytes of every run are kept from batch to batch rather than counted and summed
+// over the runs table each time (that scan read the table's pages back from the file, about
+// 120 preads a batch at 1,000 runs); they are counted again when another connection has
+// committed since (data_version).
+std::int64_t Store::recorded_totals(std::int64_t batch_bytes, std::int64_t& runs,
+                                    std::int64_t& bytes) {
+  auto version = recording_db_.prepare("PRAGMA data_version");
+  const std::int64_t seen = version.step() ? version.column_int(0) : 0;
+  version.reset();
+  if (!totals_ || seen != totals_->data_version) {
+    auto count = recording_db_.prepare("SELECT COUNT(*), COALESCE(SUM(bytes), 0) FROM runs");
+    if (count.step()) {
+      runs = count.column_int(0);
+      bytes = count.column_int(1);
+    }
+    count.reset();  // after the batch's UPDATE: its bytes are in the sum
+  } else {
+    runs = totals_->runs;
+    bytes = totals_->bytes + batch_bytes;
+  }
+  return seen;
+}
+
+void Store::commit_batch(const RunBatch& batch, const RunRetention& retention) {
+  std::lock_guard lock(recording_mutex_);
+  Database& db = recording_db_;
+  // The cache holds the last leaf of each run in the batch (and the leaves beside it that a
+  // split reads), so that a batch reads none back: runs' chunks are apart in the key order,
+  // and a cache below the batch's leaves read each of them back and wrote some twice (a
+  // spill mid-transaction), a pread and a pwrite a run per batch. It grows with the runs
+  // recorded and shrinks again when they end.
+  const std::int64_t cache_pages = kRecordingCachePages + kCachePagesPerRun * runs_in(batch);
+  if (cache_pages > recording_cache_pages_ || cache_pages * 2 < recording_cache_pages_) {
+    db.exec("PRAGMA cache_size=" + std::to_string(cache_pages));
+    recording_cache_pages_ = cache_pages;
+  }
+  Transaction transaction(db);
+  RunDeltas deltas = insert_chunks(db, batch, compressor_.get(), columns_, compressed_);
+  for (const RunUpdate& u : batch.updates) deltas[u.run_id].update = &u;
+  update_runs(db, deltas, batch.now_ms);
+  const bool retain = retention.max_runs > 0 || retention.max_bytes > 0;
+  std::int64_t seen = 0;  // data_version
+  std::int64_t runs = 0;
+  std::int64_t bytes = 0;  // [B]
+  if (retain) {
+    std::int64_t batch_bytes = 0;
+    for (const auto& entry : deltas) batch_bytes += entry.second.bytes;
+    seen = recorded_totals(batch_bytes, runs, bytes);
+    delete_oldest_runs(db, retention, runs, bytes);
   }
   try {
     transaction.commit();

@@ -236,6 +236,9 @@ class Store {
  private:
   static void migrate(Database& db, int target);
   RunRecord read_run(Statement& s);
+  // Sets `runs` and `bytes` [B] to every run's, this batch's `batch_bytes` included, under
+  // recording_mutex_ and in the batch's transaction; returns the data_version they are of.
+  std::int64_t recorded_totals(std::int64_t batch_bytes, std::int64_t& runs, std::int64_t& bytes);
 
   std::mutex mutex_;
   Database db_;
