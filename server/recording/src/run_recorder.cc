@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <utility>
@@ -56,6 +57,7 @@ class Tape final : public server::RunTape {
       try {
         if (open_.count > 0 && step != open_.first_step + open_.count) close_open_locked();
         if (open_.count == 0) open_.first_step = step;
+        if (open_.frames.size() == open_.frames.capacity()) grow_open_locked();
         open_.frames.push_back(frame);  // into a reused buffer: no allocation once warm
         ++open_.count;
       } catch (...) {  // out of memory: this frame is lost, the run goes on
@@ -94,7 +96,7 @@ class Tape final : public server::RunTape {
       if (ended_) return;
       close_open_locked();
       open_.frames = std::vector<Frame>();  // no more frames: the buffers go
-      spare_ = std::vector<Frame>();
+      spares_ = std::vector<std::vector<Frame>>();
       covered_ = closed_.size();
       end_metrics_ = std::move(metrics_json);
       steps_ = steps;
@@ -205,13 +207,24 @@ class Tape final : public server::RunTape {
   }
 
   // A segment's buffer back from the writer once its batch is done: the next segment fills it
-  // rather than growing a new one (the larger of the two is kept).
+  // rather than growing a new one. Up to kSpares are kept (the largest): at rate max a segment
+  // fills while the one before waits for the batch after the one being written, and with one
+  // spare the third buffer was freed and grown again from nothing a batch in three, 11
+  // reallocations of up to 736 KiB each time (heaptrack: 970 over a 6 h run), whose freed
+  // blocks of every size the allocator kept as RSS.
   // An ended run's tape keeps none: a finished session may stay for long.
   void recycle(std::vector<Frame>&& frames) {
     std::lock_guard lock(mutex_);
-    if (ended_ || frames.capacity() <= spare_.capacity()) return;
-    spare_ = std::move(frames);
-    spare_.clear();
+    if (ended_ || frames.capacity() == 0) return;
+    frames.clear();
+    if (spares_.size() < kSpares) {
+      spares_.push_back(std::move(frames));
+    } else {
+      auto smallest = std::min_element(
+          spares_.begin(), spares_.end(),
+          [](const auto& a, const auto& b) { return a.capacity() < b.capacity(); });
+      if (frames.capacity() > smallest->capacity()) *smallest = std::move(frames);
+    }
   }
 
   const server::RunStart& start() const { return start_; }
@@ -223,8 +236,21 @@ class Tape final : public server::RunTape {
     if (open_.count == 0) return;
     closed_.push_back(std::move(open_));
     open_ = Segment{};
-    open_.frames = std::move(spare_);
-    spare_ = std::vector<Frame>();
+    if (spares_.empty()) return;
+    auto largest =
+        std::max_element(spares_.begin(), spares_.end(),
+                         [](const auto& a, const auto& b) { return a.capacity() < b.capacity(); });
+    open_.frames = std::move(*largest);
+    spares_.erase(largest);
+  }
+  // The open segment's buffer full: it doubles as a vector does, except that the step that
+  // would pass the backlog (the most a session at rate max queues before it waits) grows it to
+  // the backlog exactly, so the buffers at rate max are all of one size (1,425 frames, 512 KiB)
+  // rather than 2,048 frames (736 KiB) and whatever a regrowth reached.
+  void grow_open_locked() {
+    const std::size_t capacity = open_.frames.capacity();
+    const std::size_t backlog = (recorder_.options_.backlog_bytes + kFrameBytes - 1) / kFrameBytes;
+    if (capacity < backlog && capacity * 2 > backlog) open_.frames.reserve(backlog);
   }
   void drop_locked(long frames, std::string reason) {
     close_open_locked();  // the next frame starts a segment after the gap
@@ -245,9 +271,10 @@ class Tape final : public server::RunTape {
   std::mutex mutex_;
   Segment open_;
   std::vector<Segment> closed_;
-  std::vector<Frame> spare_;  // a buffer for the next segment, empty
-  std::size_t covered_ = 0;   // closed_[0, covered_) are covered by metrics_
-  std::size_t queued_ = 0;    // [B] in open_ and closed_
+  static constexpr std::size_t kSpares = 2;
+  std::vector<std::vector<Frame>> spares_;  // buffers for the next segments, empty
+  std::size_t covered_ = 0;                 // closed_[0, covered_) are covered by metrics_
+  std::size_t queued_ = 0;                  // [B] in open_ and closed_
   RunMetrics metrics_;
   std::uint64_t metrics_version_ = 0;  // bumps with each set_metrics()
   std::uint64_t written_version_ = 0;  // the last committed
