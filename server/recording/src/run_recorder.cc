@@ -79,14 +79,22 @@ class Tape final : public server::RunTape {
   }
 
   void set_metrics(const RunMetrics& metrics, long steps) noexcept override {
-    std::lock_guard lock(mutex_);
-    if (ended_) return;
-    close_open_locked();
-    covered_ = closed_.size();
-    metrics_ = metrics;
-    ++metrics_version_;
-    steps_ = steps;
-    want_metrics_.store(false, std::memory_order_relaxed);
+    bool wake = false;
+    {
+      std::lock_guard lock(mutex_);
+      if (ended_) return;
+      close_open_locked();
+      covered_ = closed_.size();
+      metrics_ = metrics;
+      ++metrics_version_;
+      steps_ = steps;
+      want_metrics_.store(false, std::memory_order_relaxed);
+      // A backlogged session (rate max) waits for this tape's batch, and the batch its backlog
+      // woke found nothing covered yet: the frames now covered go at once, not a period later
+      // (else a session at rate max ran at one backlog a period, 5,700 frames/s, for stretches).
+      wake = queued_ >= recorder_.options_.backlog_bytes;
+    }
+    if (wake) recorder_.wake();
   }
 
   void end(std::string_view state, std::shared_ptr<const std::string> metrics_json, long steps,
