@@ -189,13 +189,19 @@ long rss_kib(pid_t pid) {
   return -1;
 }
 
-// An hour of run time (72,000 frames; DDRIVE_RECORDING_HOURS=6 for 432,000, the goal's 6 h;
-// up to 24) at rate "max" with a 5 s window (100 frames): the server's RSS from
-// a tenth of the run (the window long full) to the end stays bounded (under 8 MiB), where the
-// frames alone would take 17 MB an hour (240 B each), and every frame is on disk.
+// The goal's 6 h of run time (432,000 frames, about 2 s at rate "max"; an hour under the
+// sanitizers; DDRIVE_RECORDING_HOURS=N for N hours, up to 24) with a 5 s window (100 frames):
+// the server's RSS does not grow with the run (the peak over its second half within 2 MiB of
+// the peak from a tenth to the half, the goal), where the frames alone would take 17 MB an
+// hour (240 B each), and every frame is on disk.
 TEST(Recording, AnHourAtMaxRateKeepsItsWindowInMemoryAndEveryFrameOnDisk) {
   const char* hours_text = std::getenv("DDRIVE_RECORDING_HOURS");
-  const long hours = hours_text ? std::max(1L, std::atol(hours_text)) : 1;
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  constexpr long kDefaultHours = 1;
+#else
+  constexpr long kDefaultHours = 6;
+#endif
+  const long hours = hours_text ? std::max(1L, std::atol(hours_text)) : kDefaultHours;
   const long expected_steps = hours * 72000;
   TempDir dir;
   Server server(dir.path(), free_port(), {"--history-window", "5"});
@@ -209,14 +215,22 @@ TEST(Recording, AnHourAtMaxRateKeepsItsWindowInMemoryAndEveryFrameOnDisk) {
   ASSERT_EQ(server.post(path + "/start", R"({"rate": "max"})").status, 200);
   long start_rss = -1;
   long peak_rss = 0;
+  long first_half_peak = 0;   // [KiB] from a tenth of the run to its half
+  long second_half_peak = 0;  // [KiB] from the half to the end
   json session;
   const auto started = std::chrono::steady_clock::now();
   ASSERT_TRUE(eventually(
       [&] {
         session = server.get_json(path);
         const long rss = rss_kib(server.process().pid());
-        if (start_rss < 0 && session.value("step", 0L) >= expected_steps / 10) start_rss = rss;
+        const long step = session.value("step", 0L);
+        if (start_rss < 0 && step >= expected_steps / 10) start_rss = rss;
         if (start_rss >= 0) peak_rss = std::max(peak_rss, rss);
+        if (start_rss >= 0 && step < expected_steps / 2) {
+          first_half_peak = std::max(first_half_peak, rss);
+        } else if (start_rss >= 0) {
+          second_half_peak = std::max(second_half_peak, rss);
+        }
         return session.value("state", "") == "finished";
       },
       300s));
@@ -228,15 +242,22 @@ TEST(Recording, AnHourAtMaxRateKeepsItsWindowInMemoryAndEveryFrameOnDisk) {
   EXPECT_EQ(steps, expected_steps);
   std::printf(
       "%ld frames at max rate, 5 s window: RSS %ld KiB at a tenth, peak %ld KiB after "
-      "(+%ld KiB)\n",
-      steps, start_rss, peak_rss, peak_rss - start_rss);
+      "(+%ld KiB); peak %ld KiB from a tenth to the half, %ld KiB after it (%+ld KiB)\n",
+      steps, start_rss, peak_rss, peak_rss - start_rss, first_half_peak, second_half_peak,
+      second_half_peak - first_half_peak);
   EXPECT_GT(start_rss, 0);
-  // Bounded: the frames alone would add 17 MB an hour. The goal is 2 MiB; measured here +1.5 to
-  // +4.2 MiB over 1 h and 6 h (server/README.md), so the bound is looser than the goal.
+  EXPECT_GT(first_half_peak, 0);
+  EXPECT_GT(second_half_peak, 0);
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
   // A sanitizer's quarantine and shadow memory hold freed blocks: RSS says nothing here.
 #else
-  EXPECT_LT(peak_rss - start_rss, 8192);
+  // Growth with the run, the goal: what the frames would add (17 MB an hour) or anything kept
+  // per frame or batch shows as a second half's peak above the first's. Peaks, not samples:
+  // the RSS swings by 1 to 2.5 MiB from batch to batch (the segment buffers in flight, and the
+  // allocator's freed pages decommitted every half second or so), the same early and late.
+  EXPECT_LT(second_half_peak - first_half_peak, 2048);
+  // The swing itself, from the sample at a tenth (up to +2.5 MiB measured).
+  EXPECT_LT(peak_rss - start_rss, 4096);
 #endif
   // The record: every frame, complete, finished.
   json run;
