@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <thread>
 
 #include "allocation_counter.h"
 #include "ddrive/api/config_json.h"
@@ -200,6 +201,71 @@ TEST_F(RunRecorderTest, ManyRunsBegunTogetherEachKeepEveryFrame) {
   EXPECT_EQ(kept.back().session_id, "s-50");
   EXPECT_EQ(store.run_frames(kept.back().id).size(), 20u);
   EXPECT_EQ(store.integrity_check(), "ok");
+}
+
+// At rate "max" a segment fills while the one before waits for the next batch: two closed
+// segments a batch. Both buffers come back and are kept, so from the third batch on nothing is
+// allocated (with one spare kept, the second segment of every batch grew a new buffer from
+// nothing: 8 allocations for 100 frames here, 11 of up to 736 KiB at rate max).
+TEST_F(RunRecorderTest, TwoSegmentsABatchAllocateNothingOnceTheBuffersAreWarm) {
+  const std::vector<Frame> frames =
+      frames_of(R"({"duration": 40, "plant": {"motor_lag": 0.06, "encoder_ticks": 1440}})");
+  persistence::Store store(dir_);
+  RunRecorder recorder(store, {});  // no writer thread: the test cuts the batches
+  const std::shared_ptr<server::RunTape> tape = begin(recorder, "max");
+  const RunMetrics metrics;
+  constexpr long kSegment = 100;
+  long step = 0;
+  long allocations_in_batch[4] = {};
+  for (long& allocations : allocations_in_batch) {
+    for (int segment = 0; segment < 2; ++segment) {
+      for (long i = 0; i < kSegment; ++i, ++step) {
+        test::allocations = 0;
+        test::counting_allocations = true;
+        tape->append(step, frames[static_cast<std::size_t>(step)]);
+        test::counting_allocations = false;
+        allocations += test::allocations;
+      }
+      tape->set_metrics(metrics, step);  // closes the segment; the batch takes both
+    }
+    recorder.flush();
+  }
+  EXPECT_GT(allocations_in_batch[0], 0);
+  EXPECT_EQ(allocations_in_batch[2], 0);
+  EXPECT_EQ(allocations_in_batch[3], 0);
+  EXPECT_EQ(tape->settled_steps(), 8 * kSegment);
+  EXPECT_EQ(store.run_frames(store.runs().at(0).id).size(), static_cast<std::size_t>(8 * kSegment));
+}
+
+// A backlogged tape wakes the writer, whose batch finds none of its frames covered by metrics
+// yet (the session answers the request at its next step); the metrics then wake it again, so
+// the frames go at once and not a period (here an hour) later.
+TEST_F(RunRecorderTest, ABackloggedTapesMetricsWakeTheWriter) {
+  const std::vector<Frame> frames = frames_of(R"({"duration": 5})");
+  persistence::Store store(dir_);
+  RunRecorderOptions options;
+  options.period = std::chrono::hours(1);
+  options.backlog_bytes = 10 * sizeof(Frame);  // backlogged at 10 frames
+  RunRecorder recorder(store, options);
+  recorder.start();
+  const std::shared_ptr<server::RunTape> tape = begin(recorder, "backlogged");
+  for (long step = 0; step < 10; ++step) tape->append(step, frames[static_cast<std::size_t>(step)]);
+  EXPECT_TRUE(tape->backlogged());
+  // The batch the backlog woke: it opens the run's row and asks for metrics, commits no frame.
+  const auto until = [](const std::function<bool()>& done) {
+    for (int i = 0; i < 2000 && !done(); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    return done();
+  };
+  ASSERT_TRUE(until([&] { return recorder.counters().batches >= 1; }));
+  EXPECT_EQ(tape->settled_steps(), 0);
+  ASSERT_TRUE(tape->wants_metrics());
+  tape->set_metrics(RunMetrics{}, 10);
+  EXPECT_TRUE(until([&] { return tape->settled_steps() == 10; }));
+  EXPECT_EQ(recorder.counters().frames, 10u);
+  EXPECT_FALSE(tape->backlogged());
+  tape->end("finished", std::make_shared<const std::string>("{}"), 10, false);
+  recorder.stop();
 }
 
 }  // namespace
