@@ -38,13 +38,15 @@ class IoPool {
   }
   std::size_t size() const { return contexts_.size(); }
 
-  // Runs every context (the first on the calling thread) until stop().
+  // Runs every context, each on a thread of its own, until stop(). Not the calling thread: the
+  // process's first thread allocated before configure_allocator() (the allocator's setup for
+  // the threads started after it), and the sessions' histories in its heap went back to the
+  // system whenever they were freed together (ddrive/allocator/allocator.h).
   void run() {
     std::vector<std::thread> threads;
-    for (std::size_t i = 1; i < contexts_.size(); ++i) {
-      threads.emplace_back([context = contexts_[i].get()] { context->run(); });
+    for (auto& context : contexts_) {
+      threads.emplace_back([context = context.get()] { context->run(); });
     }
-    contexts_.front()->run();
     for (auto& thread : threads) thread.join();
   }
   void stop() {

@@ -23,6 +23,7 @@
 
 #include "allocation_counter.h"
 #include "ddrive/api/problem.h"
+#include "io_pool.h"
 #include "message_pool.h"
 #include "model_plant.h"
 #include "rate_limiter.h"
@@ -634,6 +635,28 @@ TEST_F(Registry, ARunThatEndsByItselfHasNoFault) {
   std::string body;
   api::append_summary_json(body, session);
   EXPECT_TRUE(json::parse(body)["fault"].is_null());
+}
+
+// IoPool runs no context on the thread that calls run(): that thread, the process's first,
+// allocated before the allocator's setup, and the histories of the sessions it stepped lived in
+// memory that mimalloc gives back to the system 25 ms after a free (a software stop that ended
+// every run dropped the soak's RSS by a third, to fault it in again over the next lap).
+TEST(IoPool, RunsEveryContextOnAThreadOfItsOwn) {
+  IoPool pool(2);
+  std::mutex mutex;
+  std::vector<std::thread::id> ran_on;
+  for (std::size_t i = 0; i < pool.size(); ++i) {
+    boost::asio::post(pool.next(), [&] {
+      std::lock_guard lock(mutex);
+      ran_on.push_back(std::this_thread::get_id());
+      if (ran_on.size() == pool.size()) pool.stop();
+    });
+  }
+  pool.run();
+  pool.drain();
+  ASSERT_EQ(ran_on.size(), 2U);
+  EXPECT_NE(ran_on[0], ran_on[1]) << "one thread per context";
+  for (const std::thread::id id : ran_on) EXPECT_NE(id, std::this_thread::get_id());
 }
 
 }  // namespace
