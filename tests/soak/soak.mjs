@@ -13,13 +13,15 @@
 // Criteria (each a key of the report's `criteria`):
 //   no_crash     no process exits but the ones killed on purpose; no sanitizer report; the
 //                server exits 0 on SIGTERM at the end.
-//   rss          after each start's warm-up, no RSS sample of a 10-minute window (or of the
-//                rest of that start, when shorter) 10 % above the window's first 30 s, and
-//                its last 30 s within +-10 % of them.
+//   rss          after each start's warm-up, in each 10-minute window (or the rest of that
+//                start, at least 2 minutes): RSS's level (the median of the last minute's
+//                samples) within +-10 % of the window's first minute's, all along.
 //   streams      healthy streams (every session stream but the slow reader's): p99 frame
 //                lateness <= 20 ms and no frame lost. Lateness as in stream_load.cc: arrival -
 //                (t0 + step * dt), t0 the earliest (arrival - step * dt) of the stretch of
-//                steps without a pause.
+//                steps without a pause. The simulated sessions' streams come from a native
+//                client (ddrive-stream-loop, outside the restart windows); the robot
+//                sessions' streams, read here, count for the lost frames.
 //   fault_stop   every robot fault (stopped, killed, muted encoders, the software stop, the
 //                server killed) is answered by CMD 0 0 reaching the robot within 0.5 s, or
 //                the robot stops by itself (its watchdog, or its link lost); its session ends
@@ -94,7 +96,8 @@ function parseOptions(argv) {
 const options = parseOptions(process.argv.slice(2));
 const SERVER_BIN = process.env.DDRIVE_SERVER_BIN || path.join(options.build, 'server', 'ddrive-server');
 const ROBOT_BIN = process.env.DDRIVE_ROBOT_BIN || path.join(options.build, 'server', 'robot_emulator', 'ddrive-robot');
-for (const bin of [SERVER_BIN, ROBOT_BIN]) {
+const STREAM_LOOP_BIN = process.env.DDRIVE_STREAM_LOOP_BIN || path.join(options.build, 'tests', 'bench', 'server', 'ddrive-stream-loop');
+for (const bin of [SERVER_BIN, ROBOT_BIN, STREAM_LOOP_BIN]) {
   if (!fs.existsSync(bin)) {
     console.error(`soak: ${bin} not built`);
     process.exit(2);
@@ -533,6 +536,53 @@ class StreamClient {
   }
 }
 
+// The simulated sessions' streams, looping at 1x, from a native process of their own
+// (ddrive-stream-loop): their lateness is the server's, not this event loop's. It reports each
+// run's end (`end ID STATE T_MS`, the persistence check's), and at `stop` its figures.
+class NativeStreams {
+  constructor(sessions) {
+    this.sessions = sessions;
+    this.report = null;
+    if (!sessions) return;
+    const child = spawn(STREAM_LOOP_BIN, ['--port', String(server.port), '--token', TOKEN, '--sessions', String(sessions), '--threads', '2'],
+      { stdio: ['pipe', 'pipe', 'pipe'] });
+    this.child = child;
+    this.expectExit = false;
+    readline.createInterface({ input: child.stdout }).on('line', (line) => {
+      if (line.startsWith('end ')) {
+        const [, id, , at] = line.split(' ');
+        sawEnd(id, Number(at));
+      } else if (line.startsWith('report ')) {
+        this.report = JSON.parse(line.slice(7));
+      }
+    });
+    let err = '';
+    child.stderr.on('data', (c) => {
+      const text = c.toString();
+      err = (err + text).slice(-4000);
+      if (SANITIZER.test(text)) crashes.push({ what: 'sanitizer report in ddrive-stream-loop', at_s: rel(mono()), excerpt: text.slice(0, 2000) });
+    });
+    child.stdin.on('error', () => {});
+    this.exited = new Promise((resolve) => child.once('exit', (code, signal) => {
+      if (!this.expectExit || code !== 0) crashes.push({ what: 'ddrive-stream-loop exited', at_s: rel(mono()), code, signal, stderr: err });
+      resolve();
+    }));
+  }
+
+  // A restart window opens (frames from now on are counted apart) or closes.
+  window(open) { this.child?.stdin.write(open ? 'window-open\n' : 'window-close\n'); }
+
+  async stop() {
+    if (!this.child) return;
+    this.expectExit = true;
+    this.child.stdin.end('stop\n');
+    const timer = setTimeout(() => this.child.kill('SIGKILL'), 30000);
+    await this.exited;
+    clearTimeout(timer);
+  }
+}
+let nativeStreams = null;
+
 // ---- the load ----------------------------------------------------------------------------
 
 const finishedSeen = new Map();  // session id -> runs seen to end (finished, stopped, faulted)
@@ -608,7 +658,7 @@ async function driveRobot(robot) {
   }
 }
 
-// A simulated session on a loop at 1x with one stream (or the slow reader): reset and start.
+// The slow reader's simulated session, on a loop at 1x: reset and start.
 async function simulatedLoop(kind, index) {
   while (!stopping) {
     if (!server.ready) { await sleep(200); continue; }
@@ -748,8 +798,10 @@ function sampleRss(samples) {
     if (!server.ready || !pid) return;
     try {
       const status = fs.readFileSync(`/proc/${pid}/status`, 'utf8');
-      const kib = Number(/VmRSS:\s+(\d+)/.exec(status)?.[1]);
-      if (kib) samples.push({ t: rel(mono()), epoch: server.epoch, mib: +(kib / 1024).toFixed(2) });
+      const mib = (key) => +(Number(new RegExp(`${key}:\\s+(\\d+)`).exec(status)?.[1]) / 1024).toFixed(2);
+      const rss = mib('VmRSS');
+      // The anonymous part (the heap) and the file-backed one (the program's pages) apart.
+      if (rss) samples.push({ t: rel(mono()), epoch: server.epoch, mib: rss, anon_mib: mib('RssAnon'), file_mib: mib('RssFile') });
     } catch { /* exited */ }
   }, 1000);
   return () => clearInterval(timer);
@@ -978,6 +1030,7 @@ async function killServer(robots) {
   const watches = moving.map((r) => r.watch('zero', at, 2000));
   restartWindows.push([at, Infinity]);
   const window = restartWindows[restartWindows.length - 1];
+  nativeStreams?.window(true);
   await server.kill();
   const stops = await Promise.all(watches);
   moving.forEach((r, i) => {
@@ -994,6 +1047,7 @@ async function killServer(robots) {
   const watches2 = robots.filter((r) => !r.faulted).map((r) => ({ robot: r.id, got: r.watch('admit', robotsSince, 120000) }));
   readyAt = await server.start();
   window[1] = readyAt + 3000;
+  setTimeout(() => nativeStreams?.window(false), 3000);
   const admitted = await Promise.all(watches2.map(async ({ robot, got }) => {
     const g = await Promise.race([got, sleep(Math.max(0, readyAt + 8000 - mono())).then(() => null)]);
     if (g) g.after_ms = Math.max(0, g.after_ms - (readyAt - robotsSince));
@@ -1077,10 +1131,10 @@ async function main() {
   const stopSampling = sampleRss(samples);
   const fleet = [new StreamClient('fleet', '/api/v1/stream'), new StreamClient('fleet', '/api/v1/stream?view=map')];
   const simulated = Math.max(0, options.streams - options.robots - fleet.length - 1);
+  nativeStreams = new NativeStreams(simulated);
   const tasks = [
     ...robots.map((r) => driveRobot(r)),
     simulatedLoop('slow', 0),
-    ...Array.from({ length: simulated }, (_, i) => simulatedLoop('session', i + 1)),
     ...Array.from({ length: options.restClients }, (_, i) => restClient(i)),
     compareJobs(),
     watchBindings(),
@@ -1092,6 +1146,7 @@ async function main() {
   // Wind down: the last runs end, the streams close, then the final checks.
   stopping = true;
   await Promise.race([Promise.all(tasks), sleep(options.lap * 1000 + 15000)]);
+  await nativeStreams.stop();
   for (const f of fleet) f.close();
   stopping = false;  // the final requests count as any other
   await sleep(2000);  // the last runs' records
@@ -1106,25 +1161,34 @@ async function main() {
   const c = report.criteria;
   c.no_crash = { ok: crashes.length === 0, injected_server_kills: persistence.length, crashes };
 
+  // RSS's level at a time: the median of the samples of the minute up to it (a dip or a peak
+  // shorter than 30 s, such as the fleet's histories freed at once by a software stop, does
+  // not move it). In each 10-minute window after a start's warm-up (or what is left of that
+  // start, at least 2 minutes), every level from the window's first full minute on is within
+  // +-10 % of the first one (the median of the window's first minute).
   const windows = [];
+  const median = (values) => {
+    const sorted = [...values].sort((a, b) => a - b);
+    return sorted[Math.floor(sorted.length / 2)];
+  };
   for (const s of server.starts) {
     const from = rel(s.ready) + options.warmup;
     const own = samples.filter((x) => x.epoch === s.epoch && x.t >= from);
     for (let w = from; own.length && w < own[own.length - 1].t; w += 600) {
       const inWindow = own.filter((x) => x.t >= w && x.t < w + 600);
-      if (inWindow.length < 30) continue;
-      const first = inWindow.filter((x) => x.t < w + 30).map((x) => x.mib).sort((a, b) => a - b);
-      const ref = first[Math.floor(first.length / 2)];
+      if (!inWindow.length || inWindow[inWindow.length - 1].t - w < 120) continue;
+      const levels = [];
+      for (let i = 0, j = 0; i < inWindow.length; ++i) {
+        while (inWindow[j].t <= inWindow[i].t - 60) ++j;
+        if (inWindow[i].t - w >= 60) levels.push({ t: inWindow[i].t, mib: median(inWindow.slice(j, i + 1).map((x) => x.mib)) });
+      }
+      const ref = levels[0].mib;
+      const lv = levels.map((l) => l.mib);
       const values = inWindow.map((x) => x.mib);
-      const min = Math.min(...values);
-      const max = Math.max(...values);
-      const lastT = inWindow[inWindow.length - 1].t;
-      const last = inWindow.filter((x) => x.t > lastT - 30).map((x) => x.mib).sort((a, b) => a - b);
-      const end = last[Math.floor(last.length / 2)];
-      // Growth is the failure: no sample above +10 %, and the window ends within +-10 % of
-      // where it began (the allocator giving pages back dips below; that is no leak).
-      windows.push({ start: s.epoch, from_s: +w.toFixed(1), to_s: lastT, reference_mib: ref, end_mib: end, min_mib: min, max_mib: max,
-        ok: max <= ref * 1.1 && end <= ref * 1.1 && end >= ref * 0.9 });
+      windows.push({ start: s.epoch, from_s: +w.toFixed(1), to_s: inWindow[inWindow.length - 1].t, reference_mib: ref,
+        level_min_mib: Math.min(...lv), level_max_mib: Math.max(...lv), end_mib: lv[lv.length - 1],
+        sample_min_mib: Math.min(...values), sample_max_mib: Math.max(...values),
+        ok: lv.every((v) => v <= ref * 1.1 && v >= ref * 0.9) });
     }
   }
   const svg = path.join(options.out, 'rss.svg');
@@ -1133,11 +1197,15 @@ async function main() {
   // A start too short for a window past its warm-up (a 1-minute soak) leaves RSS unjudged.
   c.rss = { ok: windows.every((w) => w.ok), evaluated: windows.length > 0, windows, peak_mib: Math.max(...samples.map((x) => x.mib)), svg };
 
-  const p99 = percentile(0.99);
-  c.streams = { ok: streamTotals.frames > 0 && streamTotals.lost === 0 && p99 !== null && p99 <= 20,
-    healthy_frames: streamTotals.frames, stretches: streamTotals.stretches, lost: streamTotals.lost,
-    lateness_ms: { p50: percentile(0.5), p99, p999: percentile(0.999), max: percentile(1) },
-    lost_examples: streamTotals.lost_examples ?? [],
+  // The healthy streams' lateness is the native client's; the robot sessions' streams, read
+  // here beside the robots' traces, are counted for lost frames, their lateness beside.
+  const native = nativeStreams.report;
+  const simulatedOk = !nativeStreams.sessions || (!!native && native.frames > 0 && native.lost === 0 && native.lateness_ms.p99 <= 20);
+  c.streams = { ok: simulatedOk && streamTotals.frames > 0 && streamTotals.lost === 0,
+    simulated: native ?? { sessions: nativeStreams.sessions, error: 'no report from ddrive-stream-loop' },
+    robot_sessions: { frames: streamTotals.frames, stretches: streamTotals.stretches, lost: streamTotals.lost,
+      lateness_ms: { p50: percentile(0.5), p99: percentile(0.99), p999: percentile(0.999), max: percentile(1) },
+      lost_examples: streamTotals.lost_examples ?? [] },
     slow_reader: { frames: streamTotals.slow_frames, lost: streamTotals.slow_lost, disconnects: streamTotals.slow_disconnects },
     fleet: { messages: streamTotals.fleet_messages, max_gap_ms: Math.round(streamTotals.fleet_max_gap_ms) },
     harness_event_loop_delay_ms: { p99: +(eventLoop.percentile(99) / 1e6).toFixed(1), max: +(eventLoop.max / 1e6).toFixed(1) } };

@@ -8,6 +8,12 @@ if(DDRIVE_BUILD_SERVER)
   target_compile_definitions(ddrive-stream-load PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
   target_link_libraries(ddrive-stream-load PRIVATE Boost::headers CLI11::CLI11 Threads::Threads
     ddrive_warnings)
+  # The soak's looping session streams (tests/soak/soak.mjs), native so that their lateness is
+  # the server's.
+  add_executable(ddrive-stream-loop stream_loop.cc)
+  target_compile_definitions(ddrive-stream-loop PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
+  target_link_libraries(ddrive-stream-loop PRIVATE Boost::headers CLI11::CLI11 Threads::Threads
+    ddrive_warnings)
 endif()
 
 # The bare Beast WebSocket baseline the streaming benchmark measures ddrive-server against.
