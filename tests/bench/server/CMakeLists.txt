@@ -28,6 +28,9 @@ if(DDRIVE_BUILD_SERVER AND DDRIVE_BUILD_TESTS)
   add_test(NAME bench.bare_ws_server_smoke
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/bare_ws_smoke.sh
                    $<TARGET_FILE:ddrive-bare-ws-server> $<TARGET_FILE:ddrive-stream-load>)
+  add_test(NAME bench.stream_loop_smoke
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/stream_loop_smoke.sh
+                   $<TARGET_FILE:ddrive-server> $<TARGET_FILE:ddrive-stream-loop>)
   add_test(NAME bench.fleet_load_smoke
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/fleet_load_smoke.sh
                    $<TARGET_FILE:ddrive-server> $<TARGET_FILE:ddrive-stream-load>)
