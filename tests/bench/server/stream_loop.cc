@@ -305,7 +305,9 @@ class LoopClient : public std::enable_shared_from_this<LoopClient> {
                      [ws = ws_](beast::error_code, std::size_t) {});
   }
   void send_start() { send(R"({"type":"start","rate":1})"); }
-  void resend() { send(last_command_); }
+  void resend() {
+    if (*last_command_ != '\0') send(last_command_);
+  }
   void do_read() {
     ws_->async_read(buffer_, [self = shared_from_this(), ws = ws_](
                                  beast::error_code ec, std::size_t) { self->on_read(ec); });
