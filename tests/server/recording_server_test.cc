@@ -189,6 +189,54 @@ long rss_kib(pid_t pid) {
   return -1;
 }
 
+// The sampled RSS of a run [KiB]: at a tenth of its steps, and the peaks from there to the half
+// and after it.
+struct RssOverTheRun {
+  long expected_steps = 0;
+  long at_a_tenth = -1;
+  long peak = 0;
+  long first_half_peak = 0;
+  long second_half_peak = 0;
+
+  void sample(long rss, long step) {
+    if (at_a_tenth < 0 && step >= expected_steps / 10) at_a_tenth = rss;
+    if (at_a_tenth < 0) return;
+    peak = std::max(peak, rss);
+    long& half_peak = step < expected_steps / 2 ? first_half_peak : second_half_peak;
+    half_peak = std::max(half_peak, rss);
+  }
+};
+
+// The finished session `id`'s record holds its `steps` frames, complete, and its older frames
+// come back from it: a range, and the CSV export streamed whole.
+void expect_every_frame_recorded(Server& server, const std::filesystem::path& data_dir,
+                                 const std::string& id, long steps) {
+  const std::string path = "/api/v1/sessions/" + id;
+  // The record: every frame, complete, finished.
+  json run;
+  ASSERT_TRUE(eventually(
+      [&] {
+        const json runs = server.get_json("/api/v1/runs")["runs"];
+        if (runs.empty()) return false;
+        run = runs[0];
+        return run["state"] == "finished";
+      },
+      10s));
+  EXPECT_EQ(run["frames"], steps);
+  EXPECT_FALSE(run["incomplete"].get<bool>());
+  EXPECT_EQ(contiguous_frames(data_dir / "ddrive.sqlite3", id), steps);
+  // The session's older frames come back from the record, the CSV export streams them all.
+  const json early = server.get_json(path + "/frames?from=10&to=15")["frames"];
+  ASSERT_EQ(early.size(), 5u);
+  EXPECT_EQ(early[0]["step"], 10);
+  const auto csv = server.get(path + "/frames?format=csv");
+  ASSERT_EQ(csv.status, 200);
+  EXPECT_NE(csv.headers.find("chunked"), std::string::npos);
+  EXPECT_EQ(std::count(csv.body.begin(), csv.body.end(), '\n'), steps);  // the header + rows
+  EXPECT_EQ(csv.body.substr(csv.body.rfind('\n') + 1, std::to_string(steps - 1).size() + 1),
+            std::to_string(steps - 1) + ",");
+}
+
 // The goal's 6 h of run time (432,000 frames, about 2 s at rate "max"; an hour under the
 // sanitizers; DDRIVE_RECORDING_HOURS=N for N hours, up to 24) with a 5 s window (100 frames):
 // the server's RSS does not grow with the run (the peak over its second half within 2 MiB of
@@ -213,27 +261,20 @@ TEST(Recording, AnHourAtMaxRateKeepsItsWindowInMemoryAndEveryFrameOnDisk) {
   const std::string id = json::parse(created.body)["id"];
   const std::string path = "/api/v1/sessions/" + id;
   ASSERT_EQ(server.post(path + "/start", R"({"rate": "max"})").status, 200);
-  long start_rss = -1;
-  long peak_rss = 0;
-  long first_half_peak = 0;   // [KiB] from a tenth of the run to its half
-  long second_half_peak = 0;  // [KiB] from the half to the end
+  RssOverTheRun rss{expected_steps};
   json session;
   const auto started = std::chrono::steady_clock::now();
   ASSERT_TRUE(eventually(
       [&] {
         session = server.get_json(path);
-        const long rss = rss_kib(server.process().pid());
-        const long step = session.value("step", 0L);
-        if (start_rss < 0 && step >= expected_steps / 10) start_rss = rss;
-        if (start_rss >= 0) peak_rss = std::max(peak_rss, rss);
-        if (start_rss >= 0 && step < expected_steps / 2) {
-          first_half_peak = std::max(first_half_peak, rss);
-        } else if (start_rss >= 0) {
-          second_half_peak = std::max(second_half_peak, rss);
-        }
+        rss.sample(rss_kib(server.process().pid()), session.value("step", 0L));
         return session.value("state", "") == "finished";
       },
       300s));
+  const long start_rss = rss.at_a_tenth;
+  const long peak_rss = rss.peak;
+  const long first_half_peak = rss.first_half_peak;
+  const long second_half_peak = rss.second_half_peak;
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   const long steps = session["metrics"]["steps"];
@@ -259,29 +300,7 @@ TEST(Recording, AnHourAtMaxRateKeepsItsWindowInMemoryAndEveryFrameOnDisk) {
   // The swing itself, from the sample at a tenth (up to +2.5 MiB measured).
   EXPECT_LT(peak_rss - start_rss, 4096);
 #endif
-  // The record: every frame, complete, finished.
-  json run;
-  ASSERT_TRUE(eventually(
-      [&] {
-        const json runs = server.get_json("/api/v1/runs")["runs"];
-        if (runs.empty()) return false;
-        run = runs[0];
-        return run["state"] == "finished";
-      },
-      10s));
-  EXPECT_EQ(run["frames"], steps);
-  EXPECT_FALSE(run["incomplete"].get<bool>());
-  EXPECT_EQ(contiguous_frames(dir.path() / "ddrive.sqlite3", id), steps);
-  // The session's older frames come back from the record, the CSV export streams them all.
-  const json early = server.get_json(path + "/frames?from=10&to=15")["frames"];
-  ASSERT_EQ(early.size(), 5u);
-  EXPECT_EQ(early[0]["step"], 10);
-  const auto csv = server.get(path + "/frames?format=csv");
-  ASSERT_EQ(csv.status, 200);
-  EXPECT_NE(csv.headers.find("chunked"), std::string::npos);
-  EXPECT_EQ(std::count(csv.body.begin(), csv.body.end(), '\n'), steps);  // the header + rows
-  EXPECT_EQ(csv.body.substr(csv.body.rfind('\n') + 1, std::to_string(steps - 1).size() + 1),
-            std::to_string(steps - 1) + ",");
+  expect_every_frame_recorded(server, dir.path(), id, steps);
 }
 
 // The database locked by another process past the server's 5 s busy timeout: a batch fails.

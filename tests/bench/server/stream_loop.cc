@@ -402,21 +402,69 @@ class LoopClient : public std::enable_shared_from_this<LoopClient> {
   std::vector<Arrival> arrivals_;
 };
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  Options options;
-  CLI::App app{"ddrive looping stream client for the soak (loopback only)"};
+void add_options(CLI::App& app, Options& options) {
   app.add_option("--port", options.port)->required();
   app.add_option("--token", options.token)->required();
   app.add_option("--sessions", options.sessions)->capture_default_str();
   app.add_option("--threads", options.threads, "Client threads (one io_context each)")
       ->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+}
+
+// One descriptor a stream, and the REST calls beside them.
+void raise_file_limit() {
   rlimit limit{};
   getrlimit(RLIMIT_NOFILE, &limit);
   limit.rlim_cur = limit.rlim_max;
   setrlimit(RLIMIT_NOFILE, &limit);
+}
+
+// The threads' totals as one.
+Totals merged(const std::vector<Totals>& per_thread) {
+  Totals all;
+  for (const Totals& t : per_thread) {
+    all.healthy.merge(t.healthy);
+    all.window.merge(t.window);
+    all.lost += t.lost;
+    all.window_lost += t.window_lost;
+    all.stretches += t.stretches;
+    all.runs_ended += t.runs_ended;
+    all.streams_opened += t.streams_opened;
+    all.stream_failures += t.stream_failures;
+    all.create_failures += t.create_failures;
+    for (const std::string& e : t.lost_examples) {
+      if (all.lost_examples.size() < 10) all.lost_examples.push_back(e);
+    }
+  }
+  return all;
+}
+
+// The report line soak.mjs reads.
+void print_report(const Options& options, const Totals& all) {
+  std::string examples;
+  for (const std::string& e : all.lost_examples) {
+    examples += (examples.empty() ? "\"" : ",\"") + e + "\"";
+  }
+  char head[512];
+  std::snprintf(head, sizeof head,
+                "report {\"sessions\":%d,\"frames\":%ld,\"lost\":%ld,\"stretches\":%ld,"
+                "\"runs_ended\":%ld,\"streams_opened\":%ld,\"stream_failures\":%ld,"
+                "\"create_failures\":%ld,\"lateness_ms\":",
+                options.sessions, all.healthy.count, all.lost, all.stretches, all.runs_ended,
+                all.streams_opened, all.stream_failures, all.create_failures);
+  print_line(std::string(head) + all.healthy.json() + ",\"lost_examples\":[" + examples +
+             "],\"restart_windows\":{\"frames\":" + std::to_string(all.window.count) +
+             ",\"lost\":" + std::to_string(all.window_lost) +
+             ",\"lateness_ms\":" + all.window.json() + "}}");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options options;
+  CLI::App app{"ddrive looping stream client for the soak (loopback only)"};
+  add_options(app, options);
+  CLI11_PARSE(app, argc, argv);
+  raise_file_limit();
 
   const auto threads = static_cast<std::size_t>(std::max(1, options.threads));
   std::vector<std::unique_ptr<asio::io_context>> contexts;
@@ -464,35 +512,6 @@ int main(int argc, char** argv) {
   }
   rest.drain(std::chrono::seconds(10));
 
-  Totals all;
-  for (const Totals& t : per_thread) {
-    all.healthy.merge(t.healthy);
-    all.window.merge(t.window);
-    all.lost += t.lost;
-    all.window_lost += t.window_lost;
-    all.stretches += t.stretches;
-    all.runs_ended += t.runs_ended;
-    all.streams_opened += t.streams_opened;
-    all.stream_failures += t.stream_failures;
-    all.create_failures += t.create_failures;
-    for (const std::string& e : t.lost_examples) {
-      if (all.lost_examples.size() < 10) all.lost_examples.push_back(e);
-    }
-  }
-  std::string examples;
-  for (const std::string& e : all.lost_examples) {
-    examples += (examples.empty() ? "\"" : ",\"") + e + "\"";
-  }
-  char head[512];
-  std::snprintf(head, sizeof head,
-                "report {\"sessions\":%d,\"frames\":%ld,\"lost\":%ld,\"stretches\":%ld,"
-                "\"runs_ended\":%ld,\"streams_opened\":%ld,\"stream_failures\":%ld,"
-                "\"create_failures\":%ld,\"lateness_ms\":",
-                options.sessions, all.healthy.count, all.lost, all.stretches, all.runs_ended,
-                all.streams_opened, all.stream_failures, all.create_failures);
-  print_line(std::string(head) + all.healthy.json() + ",\"lost_examples\":[" + examples +
-             "],\"restart_windows\":{\"frames\":" + std::to_string(all.window.count) +
-             ",\"lost\":" + std::to_string(all.window_lost) +
-             ",\"lateness_ms\":" + all.window.json() + "}}");
+  print_report(options, merged(per_thread));
   return 0;
 }
