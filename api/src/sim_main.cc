@@ -78,6 +78,34 @@ bool write_file(const std::string& path, const std::string& text) {
 // The run's files go out a chunk at a time: no copy of the whole run in memory.
 constexpr std::size_t kWriteChunk = 64 * 1024;  // [bytes]
 
+// A file written in chunks that says why when it cannot be opened or written.
+class OutputFile {
+ public:
+  bool open(const std::string& path) {
+    path_ = path;
+    file_.open(path, std::ios::binary);
+    return file_ ? true : fail();
+  }
+  bool is_open() const { return file_.is_open(); }
+  void write(const std::string& bytes) {
+    file_.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  }
+  // Closes the file; false after saying why (a write that failed shows here).
+  bool close() {
+    file_.close();
+    return file_ ? true : fail();
+  }
+
+ private:
+  bool fail() const {
+    std::cerr << "ddrive-sim: cannot write " << path_ << "\n";
+    return false;
+  }
+
+  std::string path_;
+  std::ofstream file_;
+};
+
 // The frames as CSV rows through one reused buffer: no allocation per row. Nothing without a
 // path.
 class CsvOutput {
@@ -85,12 +113,7 @@ class CsvOutput {
   // Opens the file and starts the rows with the header; false after saying why.
   bool open(const std::string& path, const ddrive::RunConfig& config) {
     if (path.empty()) return true;
-    path_ = path;
-    file_.open(path, std::ios::binary);
-    if (!file_) {
-      std::cerr << "ddrive-sim: cannot write " << path << "\n";
-      return false;
-    }
+    if (!file_.open(path)) return false;
     rows_.reserve(kWriteChunk + 4096);
     rows_ += ddrive::api::csv_header(config.plant.has_value(),
                                      config.control.law == ddrive::ControlLaw::kMpc);
@@ -107,22 +130,16 @@ class CsvOutput {
   bool close() {
     if (!file_.is_open()) return true;
     write_rows();
-    file_.close();
-    if (!file_) {
-      std::cerr << "ddrive-sim: cannot write " << path_ << "\n";
-      return false;
-    }
-    return true;
+    return file_.close();
   }
 
  private:
   void write_rows() {
-    file_.write(rows_.data(), static_cast<std::streamsize>(rows_.size()));
+    file_.write(rows_);
     rows_.clear();
   }
 
-  std::string path_;
-  std::ofstream file_;
+  OutputFile file_;
   std::string rows_;
 };
 
@@ -132,12 +149,7 @@ class McapOutput {
   // Opens the file and starts the recording; false after saying why.
   bool open(const std::string& path, const ddrive::RunConfig& config) {
     if (path.empty()) return true;
-    path_ = path;
-    file_.open(path, std::ios::binary);
-    if (!file_) {
-      std::cerr << "ddrive-sim: cannot write " << path << "\n";
-      return false;
-    }
+    if (!file_.open(path)) return false;
     mcap_.emplace(config, ddrive::api::dump(ddrive::api::encode_config(config)),
                   ddrive::api::mcap::KeyValues{{"source", "ddrive-sim"}});
     return true;
@@ -157,22 +169,13 @@ class McapOutput {
         {faulted ? "faulted" : "finished", metrics.stop_reason,
          faulted ? std::optional<std::string>("a non-finite pose or command") : std::nullopt});
     write_taken();
-    file_.close();
-    if (!file_) {
-      std::cerr << "ddrive-sim: cannot write " << path_ << "\n";
-      return false;
-    }
-    return true;
+    return file_.close();
   }
 
  private:
-  void write_taken() {
-    const std::string bytes = mcap_->take_bytes();
-    file_.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  }
+  void write_taken() { file_.write(mcap_->take_bytes()); }
 
-  std::string path_;
-  std::ofstream file_;
+  OutputFile file_;
   std::optional<ddrive::api::RunMcap> mcap_;
 };
 

@@ -69,5 +69,13 @@ check "identify refuses an amplitude above 1 by name" "[ $? -eq 2 ] && grep -q '
 "$sim" identify --plant "$work/truth.json" --signal sine 2>"$work/err.txt"
 check "identify refuses an unknown signal" "[ $? -eq 2 ] && grep -q 'prbs, steps or chirp' '$work/err.txt'"
 
-echo "$((24 - failures)) passed, $failures failed"
+for output in csv mcap; do
+  "$sim" run "$data/figure_eight.json" --$output /nonexistent/run.$output >/dev/null 2>"$work/err.txt"
+  code=$?
+  "$sim" run "$data/figure_eight.json" --$output /dev/full >/dev/null 2>>"$work/err.txt"
+  check "--$output to a missing folder and to a full disk exits 2 naming each file" \
+    "[ $code -eq 2 ] && [ $? -eq 2 ] && grep -q 'cannot write /nonexistent/run.$output' '$work/err.txt' && grep -q 'cannot write /dev/full' '$work/err.txt'"
+done
+
+echo "$((26 - failures)) passed, $failures failed"
 [ "$failures" -eq 0 ]
