@@ -76,7 +76,8 @@ struct RecordInputs {
 
 // One iteration's recorder: a new store in `dir` (emptied first), its run recorder started.
 struct Recording {
-  explicit Recording(const fs::path& dir) : store(emptied(dir)), recorder(store, {}) {
+  explicit Recording(const fs::path& dir, recording::RunRecorderOptions options = {})
+      : store(emptied(dir)), recorder(store, options) {
     recorder.start();
   }
   // A tape for each of `sessions` sessions on the ideal plant.
@@ -166,23 +167,28 @@ double resident_bytes() {
   return static_cast<double>(resident) * static_cast<double>(::sysconf(_SC_PAGESIZE));
 }
 
-// RecordPaced/sessions/hz/seconds: the server's case, where a batch holds few frames of each
-// of many runs: N tapes each given a frame every 1/hz s (all of them at each tick, as sessions
-// on their timers are) for `seconds`, then ended. cpu_ns_per_frame as above (the appending
-// thread sleeps between ticks, so it is the recording's CPU alone); rss_KiB_per_session is
-// the resident set the tapes and the recording's cache added by the last tick, over N (run
-// this one alone: memory the benchmarks before it freed would be counted as reused).
+// RecordPaced/sessions/hz/seconds/max_loss: the server's case, where a batch holds few frames
+// of each of many runs: N tapes each given a frame every 1/hz s (all of them at each tick, as
+// sessions on their timers are) for `seconds`, then ended; the recorder's max_loss [ms] (its
+// default 900: each run about every 0.75 s; 0: every run in every batch, the peer).
+// cpu_ns_per_frame as above (the appending thread sleeps between ticks, so it is the recording's
+// CPU alone); rss_KiB_per_session is the resident set the tapes and the recording's cache added by
+// the last tick, over N (run this one alone: memory the benchmarks before it freed would be counted
+// as reused).
 void BM_RecordPaced(benchmark::State& state) {
   const int sessions = static_cast<int>(state.range(0));
   const long hz = state.range(1);
   const long steps = hz * state.range(2);
+  recording::RunRecorderOptions options;
+  options.max_loss = std::chrono::milliseconds(state.range(3));
   const RecordInputs inputs;
   const std::vector<Frame>& frames = inputs.frames;
   double cpu_per_frame = 0.0;
   double rss_per_session = 0.0;
   double dropped = 0.0;
+  double chunks_per_run_s = 0.0;
   for (auto _ : state) {
-    Recording recording(inputs.dir);
+    Recording recording(inputs.dir, options);
     const double rss_start = resident_bytes();
     std::vector<std::shared_ptr<server::RunTape>> tapes = recording.begin_tapes(sessions);
     const double cpu_start = cpu_seconds();
@@ -204,15 +210,20 @@ void BM_RecordPaced(benchmark::State& state) {
     cpu_per_frame = (cpu_seconds() - cpu_start) / total * 1e9;
     // Frames the queue had no room for (a writer starved on a loaded machine) are counted,
     // not hidden: the figure is the CPU of what was written.
-    dropped = static_cast<double>(recording.recorder.counters().dropped);
+    const recording::RecorderCounters counters = recording.recorder.counters();
+    dropped = static_cast<double>(counters.dropped);
+    chunks_per_run_s = static_cast<double>(counters.chunks) / static_cast<double>(sessions) /
+                       static_cast<double>(state.range(2));
   }
   state.counters["cpu_ns_per_frame"] = cpu_per_frame;
   state.counters["rss_KiB_per_session"] = rss_per_session / 1024.0;
   state.counters["dropped"] = dropped;
+  state.counters["chunks_per_run_s"] = chunks_per_run_s;
 }
 BENCHMARK(BM_RecordPaced)
     ->Name("RecordPaced/sessions_hz_seconds")
-    ->Args({2000, 20, 6})
+    ->Args({2000, 20, 6, 900})
+    ->Args({2000, 20, 6, 0})
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 

@@ -867,8 +867,11 @@ void Store::commit_batch(const RunBatch& batch, const RunRetention& retention) {
   // split reads), so that a batch reads none back: runs' chunks are apart in the key order,
   // and a cache below the batch's leaves read each of them back and wrote some twice (a
   // spill mid-transaction), a pread and a pwrite a run per batch. It grows with the runs
-  // recorded and shrinks again when they end.
-  const std::int64_t cache_pages = kRecordingCachePages + kCachePagesPerRun * runs_in(batch);
+  // recorded and shrinks again when they end: every run recording counts, as a batch holds a
+  // share of them (the recorder's plan), and a cache sized to that share read each run's leaf
+  // back when its turn came, 2 preads a chunk.
+  const std::int64_t cache_pages =
+      kRecordingCachePages + kCachePagesPerRun * std::max(runs_in(batch), batch.recording_runs);
   if (cache_pages > recording_cache_pages_ || cache_pages * 2 < recording_cache_pages_) {
     db.exec("PRAGMA cache_size=" + std::to_string(cache_pages));
     recording_cache_pages_ = cache_pages;

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <utility>
@@ -36,13 +37,26 @@ std::string server_stopped(const std::string& metrics_json) {
   return metrics.dump();
 }
 
+using Clock = std::chrono::steady_clock;
+
+// When a batch takes a tape (run_recorder.h): the batch's time, the period and max_loss, and
+// the time a batch takes as estimated.
+struct Plan {
+  Clock::time_point now;
+  Clock::duration period{};
+  Clock::duration max_loss{};  // zero: every tape in every batch
+  Clock::duration batch{};
+  bool all = false;  // flush(), or the queue half full: every tape now
+};
+
 }  // namespace
 
 // One run's record: what the session appended and the writer has not taken yet.
 class Tape final : public server::RunTape {
  public:
-  Tape(RunRecorder& recorder, server::RunStart start)
-      : recorder_(recorder), start_(std::move(start)) {}
+  // `stagger` puts the first cut earlier: the tapes begun together go in different batches.
+  Tape(RunRecorder& recorder, server::RunStart start, Clock::duration stagger)
+      : recorder_(recorder), start_(std::move(start)), committed_cut_(Clock::now() - stagger) {}
 
   void append(long step, const Frame& frame) noexcept override {
     const std::size_t bytes = kFrameBytes;
@@ -85,6 +99,8 @@ class Tape final : public server::RunTape {
       if (ended_) return;
       close_open_locked();
       covered_ = closed_.size();
+      covered_cut_ = requested_at_;  // every frame appended before it is covered now
+      answered_ = true;
       metrics_ = metrics;
       ++metrics_version_;
       steps_ = steps;
@@ -146,12 +162,31 @@ class Tape final : public server::RunTape {
     long steps = 0;
     bool end = false;
     std::optional<std::string> incomplete;
+    // Every frame appended before it is in `segments` or an earlier batch (when the metrics
+    // answered a request since the last batch).
+    std::optional<Clock::time_point> cut;
   };
 
-  // What the next batch writes of this tape: the segments its latest metrics cover.
-  Taken take() {
-    Taken out;
+  // What the batch `plan` makes writes of this tape (the segments its latest metrics cover), or
+  // nothing when the tape can wait for a later batch.
+  std::optional<Taken> take(const Plan& plan) {
     std::lock_guard lock(mutex_);
+    const bool unwritten_reason = reason_ && !reason_written_;
+    if (queued_ == 0 && !ended_ && !unwritten_reason && metrics_version_ == written_version_) {
+      // Nothing to write: every frame before now is settled (the batches before this one are).
+      committed_cut_ = plan.now;
+      if (plan.all) request_locked(plan.now);
+      return std::nullopt;
+    }
+    const bool forced = plan.all || plan.max_loss == Clock::duration::zero() || ended_ ||
+                        unwritten_reason || queued_ >= recorder_.options_.backlog_bytes;
+    const Clock::time_point deadline = committed_cut_ + plan.max_loss;
+    if (!forced && plan.now + plan.period + plan.batch <= deadline) {
+      // The next batch is soon enough. Ask for metrics a batch ahead of the one that takes it.
+      if (plan.now + 2 * plan.period + plan.batch > deadline) request_locked(plan.now);
+      return std::nullopt;
+    }
+    Taken out;
     out.segments.reserve(covered_);
     for (std::size_t i = 0; i < covered_; ++i) {
       out.bytes += closed_[i].frames.size() * kFrameBytes;
@@ -168,8 +203,12 @@ class Tape final : public server::RunTape {
     out.steps = steps_;
     out.end = ended_ && !end_written_;
     if (out.end) out.end_metrics = end_metrics_;
-    if (reason_ && !reason_written_) out.incomplete = reason_;
-    if (!ended_) want_metrics_.store(true, std::memory_order_relaxed);
+    if (unwritten_reason) out.incomplete = reason_;
+    if (answered_) out.cut = covered_cut_;
+    answered_ = false;
+    // A forced batch asks again at once (a session at rate max goes on as its batch is taken);
+    // so does one that found the request of a batch ago not answered.
+    if (!ended_ && (forced || !out.cut)) request_locked(plan.now);
     return out;
   }
 
@@ -187,6 +226,7 @@ class Tape final : public server::RunTape {
       if (frames > 0) drop_locked(frames, "a write failed: " + *error);
     } else {
       if (taken.metrics) written_version_ = std::max(written_version_, taken.metrics_version);
+      if (taken.cut) committed_cut_ = std::max(committed_cut_, *taken.cut);
       if (taken.incomplete) reason_written_ = true;
       if (taken.end) {
         end_written_ = true;
@@ -240,6 +280,10 @@ class Tape final : public server::RunTape {
   void set_run_id(std::int64_t id) { run_id_.store(id, std::memory_order_release); }
 
  private:
+  void request_locked(Clock::time_point now) {
+    requested_at_ = now;
+    want_metrics_.store(true, std::memory_order_relaxed);
+  }
   void close_open_locked() {
     if (open_.count == 0) return;
     closed_.push_back(std::move(open_));
@@ -295,6 +339,13 @@ class Tape final : public server::RunTape {
   std::int64_t ended_ms_ = 0;
   std::optional<std::string> reason_;  // why frames are missing
   bool reason_written_ = false;
+  // The plan's (run_recorder.h): every frame appended before committed_cut_ is on disk (or lost
+  // for good); the last request for metrics was made at requested_at_, and the metrics that
+  // answered it (answered_ since the last take) cover every frame appended before covered_cut_.
+  Clock::time_point committed_cut_;
+  Clock::time_point requested_at_ = Clock::now();  // the first batch asks too
+  Clock::time_point covered_cut_;
+  bool answered_ = false;
 };
 
 struct RunRecorder::Batch {
@@ -326,7 +377,19 @@ void RunRecorder::stop() {
 }
 
 std::shared_ptr<server::RunTape> RunRecorder::begin(server::RunStart start) {
-  auto tape = std::make_shared<Tape>(*this, std::move(start));
+  std::uint64_t k = 0;
+  {
+    std::lock_guard lock(mutex_);
+    k = begun_++;
+  }
+  // The k-th tape's first cut k x 0.618... (modulo 1) of the span between its takes earlier:
+  // runs begun together then go in different batches, each batch about as many (an earlier
+  // cut only makes its first batch come sooner, within the bound).
+  const auto span = std::max(Clock::duration::zero(), Clock::duration(options_.max_loss) -
+                                                          2 * Clock::duration(options_.period));
+  const double share = std::fmod(static_cast<double>(k) * 0.6180339887498949, 1.0);
+  const auto stagger = std::chrono::duration_cast<Clock::duration>(span * share);
+  auto tape = std::make_shared<Tape>(*this, std::move(start), stagger);
   {
     std::lock_guard lock(mutex_);
     tapes_.push_back(tape);
@@ -366,12 +429,14 @@ void RunRecorder::run() {
     if (stopping_) break;
     urgent_.store(false, std::memory_order_relaxed);
     lock.unlock();
-    flush();
+    batch(false);
     lock.lock();
   }
 }
 
-void RunRecorder::flush() {
+void RunRecorder::flush() { batch(true); }
+
+void RunRecorder::batch(bool all) {
   std::lock_guard flushing(flush_mutex_);
   std::vector<std::shared_ptr<Tape>> tapes;
   {
@@ -381,17 +446,19 @@ void RunRecorder::flush() {
   if (tapes.empty()) return;
   const auto started = std::chrono::steady_clock::now();
   const std::optional<std::string> open_error = open_new_runs(tapes);
-  Batch batch = take_batch(tapes);
+  Batch taken = take_batch(tapes, all);
   std::optional<std::string> batch_error;
-  if (!batch.store.chunks.empty() || !batch.store.updates.empty()) {
+  if (!taken.store.chunks.empty() || !taken.store.updates.empty()) {
     try {
-      store_.commit_batch(batch.store,
+      store_.commit_batch(taken.store,
                           {static_cast<std::int64_t>(options_.max_runs), options_.max_bytes});
     } catch (const std::exception& e) {
       batch_error = e.what();
     }
   }
-  settle_batch(batch, open_error, batch_error, started);
+  settle_batch(taken, open_error, batch_error, started);
+  const double seconds = std::chrono::duration<double>(Clock::now() - started).count();
+  batch_estimate_ = std::max(seconds, batch_estimate_ * 0.875);
 }
 
 std::optional<std::string> RunRecorder::open_new_runs(
@@ -423,12 +490,22 @@ std::optional<std::string> RunRecorder::open_new_runs(
   return std::nullopt;
 }
 
-RunRecorder::Batch RunRecorder::take_batch(const std::vector<std::shared_ptr<Tape>>& tapes) {
+RunRecorder::Batch RunRecorder::take_batch(const std::vector<std::shared_ptr<Tape>>& tapes,
+                                           bool all) {
   Batch batch;
   batch.store.now_ms = unix_ms();
-  batch.taken.reserve(tapes.size());
+  batch.store.recording_runs = static_cast<std::int64_t>(tapes.size());
+  Plan plan;
+  plan.now = Clock::now();
+  plan.period = options_.period;
+  plan.max_loss = options_.max_loss;
+  plan.batch =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(batch_estimate_));
+  plan.all = all || queued_bytes_.load(std::memory_order_relaxed) * 2 > options_.queue_bytes;
   for (const auto& tape : tapes) {
-    Tape::Taken t = tape->take();
+    std::optional<Tape::Taken> taken = tape->take(plan);
+    if (!taken) continue;
+    Tape::Taken& t = *taken;
     const std::int64_t id = tape->run_id();
     if (id != 0) {
       for (Segment& segment : t.segments) {
@@ -491,6 +568,7 @@ void RunRecorder::settle_batch(Batch& batch, const std::optional<std::string>& o
     } else {
       ++written_.batches;
       written_.frames += frames;
+      written_.chunks += batch.store.chunks.size();
     }
     written_.last_batch_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();

@@ -119,6 +119,9 @@ struct RunBatch {
   std::vector<RunChunk> chunks;
   std::vector<RunUpdate> updates;
   std::int64_t now_ms = 0;  // [ms since the Unix epoch] the batch's time, kept as `updated`
+  // Runs being recorded, in this batch or not: the page cache keeps the last leaves of each
+  // (a batch that holds some of them reads none back); 0: the runs in this batch.
+  std::int64_t recording_runs = 0;
 };
 
 // How much of the data directory the run records may hold; the oldest ended runs go first.

@@ -2,12 +2,25 @@
 //
 // A session hands each frame to its tape (ddrive/server/run_sink.h): a copy into the tape's open
 // segment (a buffer the writer hands back after its batch) under the tape's own lock, nothing
-// else on the control step's thread. The
-// recorder's writer thread takes every tape's segments each `period` (250 ms) and commits them
-// in one transaction with synchronous=FULL (Store::commit_batch): one fsync a batch, a chunk row
-// a segment, its frames as columns (persistence/frame_columns.h). A batch commits the frames that
-// the metrics beside it cover, so a record cut by a kill -9 or a power loss ends at a frame with
-// its metrics, at most about two periods (0.5 s) before the cut.
+// else on the control step's thread. The recorder's writer thread makes a batch each `period`
+// (125 ms) and commits it in one transaction with synchronous=FULL (Store::commit_batch): one
+// fsync a batch, a chunk row a segment, its frames as columns (persistence/frame_columns.h). A
+// batch commits the frames that the metrics beside it cover, so a record cut by a kill -9 or a
+// power loss ends at a frame with its metrics.
+//
+// A batch takes a run only when it must (`max_loss`): when the batch after it would put on disk
+// too late the run's oldest frame not yet there. Each run then costs a chunk row, a rewritten
+// leaf of run_chunks and its `runs` row about every 0.75 s, not every batch. With L = max_loss,
+// P = period and D the time a batch takes (the longest of late, decaying), a run whose frames
+// up to time c are on disk is taken by the batch at t when t + P + D > c + L, and is asked for
+// its metrics a batch earlier (when t + 2P + D > c + L), so that batch's cut is the request's
+// time, t - P at the earliest. A kill -9 at k then loses k - c <= t + D - c <= L + (D - the D
+// estimated): below 1 s at the default L = 900 ms unless a batch takes 100 ms longer than the
+// slowest of late. At P = 125 ms a run goes every 6 batches (0.75 s: j batches apart for the
+// least j with (j + 2) P + D > L), and a kill loses at most 7 P + D = 0.875 s + D. The runs
+// begun together are spread
+// over those batches (their first cut taken earlier by a golden-ratio share), so each batch holds
+// about a sixth of them.
 //
 // The queue is bounded (`queue_bytes` over every tape): a frame that finds it full is dropped,
 // and so are the frames of a batch whose write fails (a full disk, a read-only file); the run
@@ -35,10 +48,13 @@
 namespace ddrive::recording {
 
 struct RunRecorderOptions {
-  unsigned max_runs = 1000;                            // runs kept (0: every one)
-  std::int64_t max_bytes = std::int64_t{8} << 30;      // [B] of frame text kept (0: no limit)
-  std::size_t queue_bytes = std::size_t{64} << 20;     // [B] queued over every tape
-  std::chrono::milliseconds period{250};               // between batches
+  unsigned max_runs = 1000;                         // runs kept (0: every one)
+  std::int64_t max_bytes = std::int64_t{8} << 30;   // [B] of frame text kept (0: no limit)
+  std::size_t queue_bytes = std::size_t{64} << 20;  // [B] queued over every tape
+  std::chrono::milliseconds period{125};            // between batches
+  // The most of a run's recent frames a kill -9 may lose (see above); 0: every run in every
+  // batch.
+  std::chrono::milliseconds max_loss{900};
   std::size_t backlog_bytes = std::size_t{512} << 10;  // [B] queued by one tape: "backlogged"
 
   // Adds --max-runs, --max-record-bytes and --record-queue-bytes to a CLI11 app.
@@ -62,6 +78,7 @@ struct RecorderCounters {
   std::uint64_t frames = 0;          // committed
   std::uint64_t dropped = 0;         // lost: the queue full, or their batch failed
   std::uint64_t batches = 0;         // committed
+  std::uint64_t chunks = 0;          // committed: a run's segment a row
   std::uint64_t write_failures = 0;  // batches that failed
   std::uint64_t incomplete_runs = 0;
   std::uint64_t queued_bytes = 0;   // [B] now
@@ -100,8 +117,10 @@ class RunRecorder final : public server::RunSink {
   // flush()'s steps: the rows of the runs begun since the last batch (the error when they
   // could not be made); what each tape has for the batch; then each tape's frames settled
   // (committed, or lost with the error), their buffers handed back and the counters kept.
+  // A batch of the tapes that must go now (`all`: every one, as flush() takes them).
+  void batch(bool all);
   std::optional<std::string> open_new_runs(const std::vector<std::shared_ptr<Tape>>& tapes);
-  Batch take_batch(const std::vector<std::shared_ptr<Tape>>& tapes);
+  Batch take_batch(const std::vector<std::shared_ptr<Tape>>& tapes, bool all);
   void settle_batch(Batch& batch, const std::optional<std::string>& open_error,
                     const std::optional<std::string>& batch_error,
                     std::chrono::steady_clock::time_point started);
@@ -126,6 +145,10 @@ class RunRecorder final : public server::RunSink {
   RecorderCounters written_;  // frames, batches, failures, last_batch_seconds (under mutex_)
   std::chrono::steady_clock::time_point last_log_{};
   std::uint64_t unlogged_failures_ = 0;
+  // [s] a batch's time as the plan counts it: the longest of late, decaying by 1/8 a batch
+  // (under flush_mutex_).
+  double batch_estimate_ = 0.0;
+  std::uint64_t begun_ = 0;  // tapes begun, for their stagger (under mutex_)
 };
 
 }  // namespace ddrive::recording
