@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -266,6 +268,53 @@ TEST_F(RunRecorderTest, ABackloggedTapesMetricsWakeTheWriter) {
   EXPECT_FALSE(tape->backlogged());
   tape->end("finished", std::make_shared<const std::string>("{}"), 10, false);
   recorder.stop();
+}
+
+// Sessions at 20 Hz on the writer's own clock (the defaults: a batch every P = 125 ms, max_loss
+// L = 900 ms): a batch takes a run only when the next one would be too late, so a run goes
+// about every 6 batches (the least j with (j + 2) P + D > L, D the time a batch takes: 0.75 s,
+// 15 frames) rather than in every batch (2.5 frames a chunk). Over 4 s (80 frames) that is about
+// 5 chunks a run and the one its end writes; the test allows 10 (8 frames a chunk on average,
+// room for batches up to 0.3 s slow: L - P - D = 0.475 s apart at the least, 4 s / 0.475 + 2),
+// where a run in every batch made 33, or 17 at the former 250 ms. And what a kill -9 would
+// lose stays within the bound at every step: the frames not yet settled (on disk) are at most
+// those of the last second, 20.
+TEST_F(RunRecorderTest, ARunIsWrittenAboutEvery750MsAndNeverMoreThanASecondBehind) {
+  const std::vector<Frame> frames = frames_of(R"({"duration": 4})");
+  ASSERT_EQ(frames.size(), 80u);  // 4 s at 20 Hz
+  persistence::Store store(dir_);
+  const RunRecorderOptions options;
+  ASSERT_EQ(options.period, std::chrono::milliseconds(125));
+  ASSERT_EQ(options.max_loss, std::chrono::milliseconds(900));
+  RunRecorder recorder(store, options);
+  recorder.start();
+  constexpr int kRuns = 3;
+  std::vector<std::shared_ptr<server::RunTape>> tapes;
+  for (int i = 0; i < kRuns; ++i) tapes.push_back(begin(recorder, "paced-" + std::to_string(i)));
+  const RunMetrics metrics{};
+  long worst_behind = 0;  // [frames] appended and not settled, the most seen after a step
+  auto next = std::chrono::steady_clock::now();
+  for (std::size_t step = 0; step < frames.size(); ++step) {
+    for (auto& tape : tapes) {
+      tape->append(static_cast<long>(step), frames[step]);
+      if (tape->wants_metrics()) tape->set_metrics(metrics, static_cast<long>(step) + 1);
+      worst_behind = std::max(worst_behind, static_cast<long>(step) + 1 - tape->settled_steps());
+    }
+    next += std::chrono::milliseconds(50);
+    std::this_thread::sleep_until(next);
+  }
+  const auto json = std::make_shared<const std::string>("{}");
+  for (auto& tape : tapes) tape->end("finished", json, 80, false);
+  recorder.stop();
+  const RecorderCounters counters = recorder.counters();
+  EXPECT_EQ(counters.frames, static_cast<std::uint64_t>(kRuns) * 80);
+  EXPECT_EQ(counters.dropped, 0u);
+  std::printf("%llu chunks for %d runs of 80 frames; at most %ld frames of a run not on disk\n",
+              static_cast<unsigned long long>(counters.chunks), kRuns, worst_behind);
+  EXPECT_LE(counters.chunks, static_cast<std::uint64_t>(kRuns) * 10);
+  EXPECT_GE(counters.chunks, static_cast<std::uint64_t>(kRuns) * 2);  // batches, not one at the end
+  EXPECT_LE(worst_behind, 20);
+  for (const auto& run : store.runs()) EXPECT_EQ(store.run_frames(run.id).size(), 80u);
 }
 
 }  // namespace

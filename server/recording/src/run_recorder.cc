@@ -1,5 +1,6 @@
 #include "ddrive/recording/run_recorder.h"
 
+#include <pthread.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -362,7 +363,11 @@ RunRecorder::~RunRecorder() { stop(); }
 int RunRecorder::start() {
   const int closed = store_.close_interrupted_runs();
   std::lock_guard lock(mutex_);
-  if (!writer_.joinable() && !stopping_) writer_ = std::thread([this] { run(); });
+  if (!writer_.joinable() && !stopping_) {
+    writer_ = std::thread([this] { run(); });
+    // Named, so that top -H and /proc/PID/task/*/comm tell the writer's CPU from the I/O's.
+    ::pthread_setname_np(writer_.native_handle(), "ddrive-record");
+  }
   return closed;
 }
 
@@ -614,6 +619,9 @@ std::string RunRecorder::metrics_text() const {
        std::to_string(c.dropped));
   line("ddrive_record_batches_total", "counter", "Batches of frames committed.",
        std::to_string(c.batches));
+  line("ddrive_record_chunks_total", "counter",
+       "Chunks of frames committed: a run's frames a row, each run about every 0.75 s.",
+       std::to_string(c.chunks));
   line("ddrive_record_write_failures_total", "counter",
        "Batches whose write failed (a full disk, a read-only database).",
        std::to_string(c.write_failures));
