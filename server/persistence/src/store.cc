@@ -135,6 +135,11 @@ constexpr std::int64_t kChunkColumns = 2;
 // sixth of their text, and it costs less CPU than writing the pages it saves. The columns'
 // planes are mostly runs of zeros, which every level finds.
 constexpr int kChunkZstdLevel = 1;
+// The columns' chunks at level -1 (zstd's first "fast" level): chunks of a run's last 0.75 s
+// (2 to 6 KiB of columns) compressed to the same size as at level 1 and 2.9 times as fast
+// (`zstd -b -B3248` on chunks of a recorded run: 14,207 B of 37,144 at both, 241 against
+// 700 MB/s); level 1's matchfinder costs more than it finds in planes of XORed bits.
+constexpr int kColumnsZstdLevel = -1;
 
 // The recording connection's page cache: 256 pages (1 MiB at SQLite's 4 KiB pages) and 3 a
 // run in the batch (its last leaf, and the neighbours a split reads).
@@ -144,10 +149,11 @@ constexpr std::int64_t kCachePagesPerRun = 3;
 void free_compressor(ZSTD_CCtx* context) { ZSTD_freeCCtx(context); }
 
 // `lines` as one zstd frame, in `out` (reused); the view is into `out`.
-std::string_view compress_chunk(ZSTD_CCtx* context, std::string_view lines, std::string& out) {
+std::string_view compress_chunk(ZSTD_CCtx* context, std::string_view lines, std::string& out,
+                                int level = kChunkZstdLevel) {
   out.resize(ZSTD_compressBound(lines.size()));
-  const std::size_t size = ZSTD_compressCCtx(context, out.data(), out.size(), lines.data(),
-                                             lines.size(), kChunkZstdLevel);
+  const std::size_t size =
+      ZSTD_compressCCtx(context, out.data(), out.size(), lines.data(), lines.size(), level);
   if (ZSTD_isError(size)) {
     throw std::runtime_error(std::string("compressing a chunk of frames: ") +
                              ZSTD_getErrorName(size));
@@ -761,7 +767,7 @@ RunDeltas insert_chunks(Database& db, const RunBatch& batch, ZSTD_CCtx* compress
         throw std::invalid_argument("a chunk's count is not its frames'");
       }
       encode_frame_columns(c.frames, c.first_step, columns);
-      stored = compress_chunk(compressor, columns, compressed);
+      stored = compress_chunk(compressor, columns, compressed, kColumnsZstdLevel);
       codec = kChunkColumns;
     } else {
       stored = compress_chunk(compressor, c.lines, compressed);
