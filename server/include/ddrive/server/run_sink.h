@@ -32,8 +32,9 @@ class RunTape {
   // The frame of step `step` (0, 1, 2, ... in order), a copy. A frame the queue has no room for
   // is dropped, and the record is marked incomplete.
   virtual void append(long step, const Frame& frame) noexcept = 0;
-  // Whether the recorder asks for the run's metrics (once a batch): a batch commits the frames
-  // that its metrics cover, so a record cut by a crash holds the metrics of its last frame.
+  // Whether the recorder asks for the run's metrics (a batch before the one that takes the
+  // run): a batch commits the frames that its metrics cover, so a record cut by a crash holds
+  // the metrics of its last frame.
   virtual bool wants_metrics() const noexcept = 0;
   // The metrics after the first `steps` frames: those appended so far. A copy: the recorder's
   // thread makes their JSON.
