@@ -170,7 +170,8 @@ double resident_bytes() {
 // RecordPaced/sessions/hz/seconds/max_loss: the server's case, where a batch holds few frames
 // of each of many runs: N tapes each given a frame every 1/hz s (all of them at each tick, as
 // sessions on their timers are) for `seconds`, then ended; the recorder's max_loss [ms] (its
-// default 900: each run about every 0.75 s; 0: every run in every batch, the peer).
+// default 800: each run about every 0.625 s; 700: 0.5 s; 900: 0.75 s; 0: every run in every
+// batch, the peer).
 // cpu_ns_per_frame as above (the appending thread sleeps between ticks, so it is the recording's
 // CPU alone); rss_KiB_per_session is the resident set the tapes and the recording's cache added by
 // the last tick, over N (run this one alone: memory the benchmarks before it freed would be counted
@@ -222,6 +223,8 @@ void BM_RecordPaced(benchmark::State& state) {
 }
 BENCHMARK(BM_RecordPaced)
     ->Name("RecordPaced/sessions_hz_seconds")
+    ->Args({2000, 20, 6, 700})
+    ->Args({2000, 20, 6, 800})
     ->Args({2000, 20, 6, 900})
     ->Args({2000, 20, 6, 0})
     ->Iterations(1)

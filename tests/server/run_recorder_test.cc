@@ -271,21 +271,21 @@ TEST_F(RunRecorderTest, ABackloggedTapesMetricsWakeTheWriter) {
 }
 
 // Sessions at 20 Hz on the writer's own clock (the defaults: a batch every P = 125 ms, max_loss
-// L = 900 ms): a batch takes a run only when the next one would be too late, so a run goes
-// about every 6 batches (the least j with (j + 2) P + D > L, D the time a batch takes: 0.75 s,
-// 15 frames) rather than in every batch (2.5 frames a chunk). Over 4 s (80 frames) that is about
-// 5 chunks a run and the one its end writes; the test allows 10 (8 frames a chunk on average,
-// room for batches up to 0.3 s slow: L - P - D = 0.475 s apart at the least, 4 s / 0.475 + 2),
-// where a run in every batch made 33, or 17 at the former 250 ms. And what a kill -9 would
+// L = 800 ms): a batch takes a run only when the next one would be too late, so a run goes
+// about every 5 batches (the least j with (j + 2) P + D > L, D the time a batch takes: 0.625 s,
+// 12.5 frames) rather than in every batch (2.5 frames a chunk). Over 4 s (80 frames) that is
+// about 6 chunks a run and the one its end writes; the test allows 12 (room for batches up to
+// 0.3 s slow: L - P - D = 0.375 s apart at the least, 4 s / 0.375 + 2), where a run in every
+// batch made 33, or 17 at the former 250 ms. And what a kill -9 would
 // lose stays within the bound at every step: the frames not yet settled (on disk) are at most
 // those of the last second, 20.
-TEST_F(RunRecorderTest, ARunIsWrittenAboutEvery750MsAndNeverMoreThanASecondBehind) {
+TEST_F(RunRecorderTest, ARunIsWrittenAboutEvery625MsAndNeverMoreThanASecondBehind) {
   const std::vector<Frame> frames = frames_of(R"({"duration": 4})");
   ASSERT_EQ(frames.size(), 80u);  // 4 s at 20 Hz
   persistence::Store store(dir_);
   const RunRecorderOptions options;
   ASSERT_EQ(options.period, std::chrono::milliseconds(125));
-  ASSERT_EQ(options.max_loss, std::chrono::milliseconds(900));
+  ASSERT_EQ(options.max_loss, std::chrono::milliseconds(800));
   RunRecorder recorder(store, options);
   recorder.start();
   constexpr int kRuns = 3;
@@ -311,7 +311,7 @@ TEST_F(RunRecorderTest, ARunIsWrittenAboutEvery750MsAndNeverMoreThanASecondBehin
   EXPECT_EQ(counters.dropped, 0u);
   std::printf("%llu chunks for %d runs of 80 frames; at most %ld frames of a run not on disk\n",
               static_cast<unsigned long long>(counters.chunks), kRuns, worst_behind);
-  EXPECT_LE(counters.chunks, static_cast<std::uint64_t>(kRuns) * 10);
+  EXPECT_LE(counters.chunks, static_cast<std::uint64_t>(kRuns) * 12);
   EXPECT_GE(counters.chunks, static_cast<std::uint64_t>(kRuns) * 2);  // batches, not one at the end
   EXPECT_LE(worst_behind, 20);
   for (const auto& run : store.runs()) EXPECT_EQ(store.run_frames(run.id).size(), 80u);

@@ -620,7 +620,7 @@ std::string RunRecorder::metrics_text() const {
   line("ddrive_record_batches_total", "counter", "Batches of frames committed.",
        std::to_string(c.batches));
   line("ddrive_record_chunks_total", "counter",
-       "Chunks of frames committed: a run's frames a row, each run about every 0.75 s.",
+       "Chunks of frames committed: a run's frames a row, each run about every 0.625 s.",
        std::to_string(c.chunks));
   line("ddrive_record_write_failures_total", "counter",
        "Batches whose write failed (a full disk, a read-only database).",

@@ -10,17 +10,18 @@
 //
 // A batch takes a run only when it must (`max_loss`): when the batch after it would put on disk
 // too late the run's oldest frame not yet there. Each run then costs a chunk row, a rewritten
-// leaf of run_chunks and its `runs` row about every 0.75 s, not every batch. With L = max_loss,
+// leaf of run_chunks and its `runs` row about every 0.625 s, not every batch. With L = max_loss,
 // P = period and D the time a batch takes (the longest of late, decaying), a run whose frames
 // up to time c are on disk is taken by the batch at t when t + P + D > c + L, and is asked for
 // its metrics a batch earlier (when t + 2P + D > c + L), so that batch's cut is the request's
 // time, t - P at the earliest. A kill -9 at k then loses k - c <= t + D - c <= L + (D - the D
-// estimated): below 1 s at the default L = 900 ms unless a batch takes 100 ms longer than the
-// slowest of late. At P = 125 ms a run goes every 6 batches (0.75 s: j batches apart for the
-// least j with (j + 2) P + D > L), and a kill loses at most 7 P + D = 0.875 s + D. The runs
-// begun together are spread
-// over those batches (their first cut taken earlier by a golden-ratio share), so each batch holds
-// about a sixth of them.
+// estimated). At P = 125 ms a run goes every 5 batches (0.625 s: j batches apart for the least
+// j with (j + 2) P + D > L), and a kill loses at most 6 P + D = 0.75 s + D. The default
+// L = 800 ms leaves 0.2 s of the 1 s bound to a batch slower than the slowest of late and to a
+// writer thread that a loaded machine runs late (L = 900 ms writes 20 % less but leaves 0.1 s;
+// the recording benchmark measures 700, 800, 900 and 0). The runs begun together are spread over
+// those batches (their first cut taken earlier by a golden-ratio share), so each batch holds
+// about a fifth of them.
 //
 // The queue is bounded (`queue_bytes` over every tape): a frame that finds it full is dropped,
 // and so are the frames of a batch whose write fails (a full disk, a read-only file); the run
@@ -54,7 +55,7 @@ struct RunRecorderOptions {
   std::chrono::milliseconds period{125};            // between batches
   // The most of a run's recent frames a kill -9 may lose (see above); 0: every run in every
   // batch.
-  std::chrono::milliseconds max_loss{900};
+  std::chrono::milliseconds max_loss{800};
   std::size_t backlog_bytes = std::size_t{512} << 10;  // [B] queued by one tape: "backlogged"
 
   // Adds --max-runs, --max-record-bytes and --record-queue-bytes to a CLI11 app.
