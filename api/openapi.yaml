@@ -3113,12 +3113,20 @@ components:
               pointer: {type: string}
               detail: {type: string}
     FleetMessage:
-      description: Every session's summary, on connect and at 5 Hz.
+      description: |
+        Every session's summary, on connect and at 5 Hz. Each periodic summary carries its
+        tick: the server makes one every 200 ms from its start, tick k at tick 0's time plus
+        k * 200 ms, so a client measures a summary's lateness against its own tick's time. A
+        client is sent ticks n + 1, n + 2, ... after the message on connect (tick n, the latest
+        tick, with the fleet as it is at connect); a gap in the numbers is that many summaries
+        dropped for it, oldest first, while it did not read.
       type: object
       additionalProperties: false
-      required: [type, sessions, estop]
+      required: [type, tick, tick_time, sessions, estop]
       properties:
         type: {const: fleet}
+        tick: {type: integer, minimum: 0, description: "the fleet tick this summary was made at, counted from the server's start (0 before the first)"}
+        tick_time: {type: integer, description: "[ms since the Unix epoch] the tick's scheduled time, whole milliseconds: tick 0's time + tick * 200"}
         sessions: {type: array, items: {$ref: '#/components/schemas/SessionSummary'}}
         estop: {type: boolean, description: the software stop latch}
     FleetMapMessage:
@@ -3126,12 +3134,15 @@ components:
         The fleet stream's map view (`view=map`) of the periodic summary, on connect and at
         5 Hz: what a map of the fleet, its alerts and its table show of each session, one array
         per field; entry i of every array is session i (oldest first, as in `fleet`). The
-        figures are rounded to what a supervisor reads; the full view has them exact.
+        figures are rounded to what a supervisor reads; the full view has them exact. `tick`
+        and `tick_time` are those of `fleet`: the two views of one tick carry the same.
       type: object
       additionalProperties: false
-      required: [type, estop, sessions]
+      required: [type, tick, tick_time, estop, sessions]
       properties:
         type: {const: fleet_map}
+        tick: {type: integer, minimum: 0, description: "the fleet tick, as in `fleet`"}
+        tick_time: {type: integer, description: "[ms since the Unix epoch] the tick's scheduled time, as in `fleet`"}
         estop: {type: boolean, description: the software stop latch}
         sessions:
           type: object

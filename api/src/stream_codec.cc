@@ -126,6 +126,15 @@ void append_integer(std::string& out, long value) {
   out.append(buffer, result.ptr);
 }
 
+// ,"tick":N,"tick_time":T: first after the type, so a client reads them without the rest.
+void append_tick(std::string& out, const FleetTick& tick) {
+  char buffer[24];
+  out += ",\"tick\":";
+  out.append(buffer, std::to_chars(buffer, buffer + sizeof buffer, tick.number).ptr);
+  out += ",\"tick_time\":";
+  out.append(buffer, std::to_chars(buffer, buffer + sizeof buffer, tick.time).ptr);
+}
+
 }  // namespace
 
 FleetView fleet_view_from_query(std::string_view query) {
@@ -154,8 +163,10 @@ void append_rounded(std::string& out, double value, int decimals) {
 }
 
 void append_fleet_message(std::string& out, const std::vector<SessionSnapshot>& sessions,
-                          bool estop) {
-  out += R"({"type":"fleet","sessions":[)";
+                          bool estop, const FleetTick& tick) {
+  out += R"({"type":"fleet")";
+  append_tick(out, tick);
+  out += R"(,"sessions":[)";
   for (std::size_t i = 0; i < sessions.size(); ++i) {
     if (i > 0) out += ',';
     append_summary_json(out, sessions[i]);
@@ -255,8 +266,10 @@ void append_link(std::string& out, const Session& s) {
 }  // namespace
 
 void append_fleet_map_message(std::string& out, const std::vector<SessionSnapshot>& sessions,
-                              bool estop) {
-  out += R"({"type":"fleet_map","estop":)";
+                              bool estop, const FleetTick& tick) {
+  out += R"({"type":"fleet_map")";
+  append_tick(out, tick);
+  out += R"(,"estop":)";
   out += estop ? "true" : "false";
   out += ",\"sessions\":{";
   append_identity_columns(out, sessions);

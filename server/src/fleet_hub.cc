@@ -4,11 +4,13 @@
 
 namespace ddrive::server {
 
-void FleetHub::subscribe(const std::shared_ptr<StreamSubscriber>& subscriber, api::FleetView view,
-                         std::shared_ptr<const std::string> first) {
+bool FleetHub::subscribe(const std::shared_ptr<StreamSubscriber>& subscriber, api::FleetView view,
+                         std::shared_ptr<const std::string> first, std::uint64_t first_tick) {
   std::lock_guard lock(mutex_);
+  if (last_tick_.number != first_tick) return false;
   subscriber->deliver(std::move(first), false);
   clients_.push_back({subscriber, view, false});
+  return true;
 }
 
 void FleetHub::subscribe_events(const std::shared_ptr<StreamSubscriber>& subscriber) {
@@ -27,14 +29,21 @@ void FleetHub::broadcast(const std::shared_ptr<const std::string>& message, bool
   for (const Client& client : clients_) client.subscriber->deliver(message, droppable);
 }
 
-void FleetHub::broadcast_summary(const std::shared_ptr<const std::string>& full,
+void FleetHub::broadcast_summary(const api::FleetTick& tick,
+                                 const std::shared_ptr<const std::string>& full,
                                  const std::shared_ptr<const std::string>& map) {
   std::lock_guard lock(mutex_);
+  last_tick_ = tick;
   for (const Client& client : clients_) {
     if (client.events_only) continue;
     const auto& message = client.view == api::FleetView::kMap ? map : full;
     if (message) client.subscriber->deliver(message, true);
   }
+}
+
+api::FleetTick FleetHub::last_tick() {
+  std::lock_guard lock(mutex_);
+  return last_tick_;
 }
 
 bool FleetHub::watched(api::FleetView view) {

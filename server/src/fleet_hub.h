@@ -2,6 +2,7 @@
 // for (api/stream_codec.h), and events as they happen.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -15,19 +16,27 @@ namespace ddrive::server {
 
 class FleetHub {
  public:
-  // Adds a client of `view`; `first` is its first message (the current fleet in that view).
-  void subscribe(const std::shared_ptr<StreamSubscriber>& subscriber, api::FleetView view,
-                 std::shared_ptr<const std::string> first);
+  // Adds a client of `view`; `first` is its first message (the current fleet in that view),
+  // made with `first_tick`, the number of last_tick() when it was read. When a summary went
+  // out since (a tick passed while `first` was made), the client is not added and this
+  // returns false: its next summary would not be first_tick + 1, so the caller makes `first`
+  // again. Added, the client's summaries are numbered first_tick + 1, + 2, ..., a gap only
+  // where one was dropped for it.
+  bool subscribe(const std::shared_ptr<StreamSubscriber>& subscriber, api::FleetView view,
+                 std::shared_ptr<const std::string> first, std::uint64_t first_tick);
   // Adds an in-process listener of the events only (created, deleted, state, estop, event):
   // no summaries, and it counts in none of watched(), empty() and size().
   void subscribe_events(const std::shared_ptr<StreamSubscriber>& subscriber);
   void unsubscribe(const StreamSubscriber* subscriber);
   // Queues an event to every client; events are not droppable.
   void broadcast(const std::shared_ptr<const std::string>& message, bool droppable);
-  // Queues the periodic summary, droppable: `full` to the clients of the full view, `map` to
-  // those of the map view; a null message is skipped (made only for a view someone watches).
-  void broadcast_summary(const std::shared_ptr<const std::string>& full,
+  // Queues the periodic summary of `tick`, droppable: `full` to the clients of the full view,
+  // `map` to those of the map view; a null message is skipped (made only for a view someone
+  // watches). Called at every tick, watched or not, so that last_tick() is the latest.
+  void broadcast_summary(const api::FleetTick& tick, const std::shared_ptr<const std::string>& full,
                          const std::shared_ptr<const std::string>& map);
+  // The tick of the latest broadcast_summary(), {0, 0} before the first.
+  api::FleetTick last_tick();
   // Whether a client watches `view`.
   bool watched(api::FleetView view);
   bool empty();
@@ -43,6 +52,7 @@ class FleetHub {
 
   std::mutex mutex_;
   std::vector<Client> clients_;
+  api::FleetTick last_tick_;
 };
 
 }  // namespace ddrive::server

@@ -22,14 +22,15 @@ using api::ApiError;
 constexpr auto kFleetPeriod = std::chrono::milliseconds(200);  // 5 Hz
 
 std::shared_ptr<const std::string> encode_fleet(const std::vector<api::SessionSnapshot>& sessions,
-                                                bool estop, api::FleetView view) {
+                                                bool estop, api::FleetView view,
+                                                const api::FleetTick& tick) {
   std::string message;
   if (view == api::FleetView::kMap) {
     message.reserve(256 + sessions.size() * 128);
-    api::append_fleet_map_message(message, sessions, estop);
+    api::append_fleet_map_message(message, sessions, estop, tick);
   } else {
-    message.reserve(64 + sessions.size() * 900);
-    api::append_fleet_message(message, sessions, estop);
+    message.reserve(96 + sessions.size() * 900);
+    api::append_fleet_message(message, sessions, estop, tick);
   }
   return std::make_shared<const std::string>(std::move(message));
 }
@@ -237,7 +238,20 @@ void SessionManager::publish_event(std::string_view event, const nlohmann::json&
 }
 
 std::shared_ptr<const std::string> SessionManager::fleet_message(api::FleetView view) {
-  return encode_fleet(list(), estop_.load(), view);
+  return encode_fleet(list(), estop_.load(), view, fleet_.last_tick());
+}
+
+void SessionManager::subscribe_fleet(const std::shared_ptr<StreamSubscriber>& subscriber,
+                                     api::FleetView view) {
+  // Made again only when a tick passed while it was made: at most once or twice, as a tick
+  // comes every 200 ms and a message is made in a few.
+  for (;;) {
+    const api::FleetTick latest = fleet_.last_tick();
+    if (fleet_.subscribe(subscriber, view, encode_fleet(list(), estop_.load(), view, latest),
+                         latest.number)) {
+      return;
+    }
+  }
 }
 
 void SessionManager::on_state_change(std::string_view, api::SessionState,
@@ -249,8 +263,20 @@ void SessionManager::on_state_change(std::string_view, api::SessionState,
 
 void SessionManager::start() {
   if (fleet_thread_.joinable()) return;
-  asio::post(fleet_io_, [this] {
-    fleet_timer_.expires_after(kFleetPeriod);
+  // Tick 0 at the next whole millisecond of the system clock, so that tick k's time is a
+  // whole number of milliseconds, epoch_ + k * 200, and is when the steady timer fires. Set
+  // here, before start() returns: a client added from then on gets tick 0's time.
+  const auto system_now = std::chrono::system_clock::now();
+  const auto steady_now = std::chrono::steady_clock::now();
+  const auto epoch = std::chrono::ceil<std::chrono::milliseconds>(system_now);
+  epoch_ = epoch.time_since_epoch().count();
+  fleet_.broadcast_summary({0, epoch_}, nullptr, nullptr);
+  const auto first =
+      steady_now +
+      std::chrono::duration_cast<std::chrono::steady_clock::duration>(epoch - system_now) +
+      kFleetPeriod;
+  asio::post(fleet_io_, [this, first] {
+    fleet_timer_.expires_at(first);
     fleet_timer_.async_wait([this](const boost::system::error_code& ec) {
       if (!ec) tick();
     });
@@ -268,23 +294,27 @@ void SessionManager::tick() {
     std::lock_guard lock(mutex_);
     if (stopped_) return;
   }
-  if (++ticks_ % 5 == 0) {  // once a second
+  ++ticks_;
+  const api::FleetTick made{ticks_,
+                            epoch_ + static_cast<std::int64_t>(ticks_) * kFleetPeriod.count()};
+  if (ticks_ % 5 == 0) {  // once a second
     const long steps = steps_total_.total();
     steps_per_second_.store(static_cast<double>(steps - last_steps_));
     last_steps_ = steps;
   }
-  // Each view is made only when a client watches it, from one snapshot of the sessions.
+  // Each view is made only when a client watches it, from one snapshot of the sessions; the
+  // tick is counted whether or not.
+  std::shared_ptr<const std::string> full;
+  std::shared_ptr<const std::string> map;
   if (!fleet_.empty()) {
     const std::vector<api::SessionSnapshot> sessions = list();
     const bool estop = estop_.load();
-    std::shared_ptr<const std::string> full;
-    std::shared_ptr<const std::string> map;
     if (fleet_.watched(api::FleetView::kFull))
-      full = encode_fleet(sessions, estop, api::FleetView::kFull);
+      full = encode_fleet(sessions, estop, api::FleetView::kFull, made);
     if (fleet_.watched(api::FleetView::kMap))
-      map = encode_fleet(sessions, estop, api::FleetView::kMap);
-    fleet_.broadcast_summary(full, map);
+      map = encode_fleet(sessions, estop, api::FleetView::kMap, made);
   }
+  fleet_.broadcast_summary(made, full, map);
   fleet_timer_.expires_at(fleet_timer_.expiry() + kFleetPeriod);
   fleet_timer_.async_wait([this](const boost::system::error_code& ec) {
     if (!ec) tick();

@@ -69,13 +69,20 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
   void set_context_source(std::function<boost::asio::io_context&()> source);
   void publish_event(std::string_view event, const nlohmann::json& fields);
   FleetHub& fleet() { return fleet_; }
-  // The fleet summary in `view`: {"type":"fleet","sessions":[...],"estop":bool}, or the map
-  // view's {"type":"fleet_map",...} (api/stream_codec.h).
+  // The fleet summary in `view`: {"type":"fleet","tick",...,"sessions":[...],"estop":bool}, or
+  // the map view's {"type":"fleet_map",...} (api/stream_codec.h), with the latest tick.
   std::shared_ptr<const std::string> fleet_message(api::FleetView view);
+  // Adds a fleet stream client of `view`: its first message is the fleet now, with the latest
+  // tick's number and time, and its summaries from the next tick on are numbered one more
+  // each (FleetHub::subscribe).
+  void subscribe_fleet(const std::shared_ptr<StreamSubscriber>& subscriber, api::FleetView view);
 
   // Starts the 5 Hz fleet tick on a thread of its own, below the I/O threads' priority: a
   // summary of thousands of sessions (their snapshots, 0.5 to 2 MB of text) never holds up an
   // I/O thread's timers and sockets, and on a busy machine it waits for them, not they for it.
+  // Tick k is scheduled at the next whole millisecond of the system clock plus k * 200 ms (on
+  // the steady clock from there), each made however late, so each summary carries its exact
+  // scheduled time (api::FleetTick).
   void start();
   // Whether the calling thread is the fleet tick's (for tests).
   bool on_fleet_thread() const { return std::this_thread::get_id() == fleet_thread_.get_id(); }
@@ -126,7 +133,8 @@ class SessionManager final : public api::SessionRegistry, public SessionEvents {
   ShardedCounter steps_total_;
   std::atomic<double> steps_per_second_{0.0};
   long last_steps_ = 0;
-  int ticks_ = 0;
+  std::uint64_t ticks_ = 0;   // fleet ticks made (fleet_thread_ only)
+  std::int64_t epoch_ = 0;    // [ms since the Unix epoch] tick 0's time, set by start()
   std::thread fleet_thread_;  // last: joined before the members it uses go
 };
 

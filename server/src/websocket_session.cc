@@ -77,8 +77,7 @@ void WebsocketSession<Stream>::on_accept(const boost::system::error_code& ec) {
   if (session_) {
     session_->subscribe(this->shared_from_this());
   } else {
-    state_->sessions().fleet().subscribe(this->shared_from_this(), view_,
-                                         state_->sessions().fleet_message(view_));
+    state_->sessions().subscribe_fleet(this->shared_from_this(), view_);
   }
   if (close_pending_) {
     do_close(*close_pending_);

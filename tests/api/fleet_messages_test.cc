@@ -63,9 +63,10 @@ std::vector<SessionSnapshot> sample_sessions() {
   return out;
 }
 
-std::string map_message(const std::vector<SessionSnapshot>& sessions, bool estop) {
+std::string map_message(const std::vector<SessionSnapshot>& sessions, bool estop,
+                        const FleetTick& tick = {}) {
   std::string out;
-  append_fleet_map_message(out, sessions, estop);
+  append_fleet_map_message(out, sessions, estop, tick);
   return out;
 }
 
@@ -113,9 +114,10 @@ void expect_map_agrees_with_full(const json& map, const json& full) {
   }
 }
 
-std::string full_message(const std::vector<SessionSnapshot>& sessions, bool estop) {
+std::string full_message(const std::vector<SessionSnapshot>& sessions, bool estop,
+                         const FleetTick& tick = {}) {
   std::string out;
-  append_fleet_message(out, sessions, estop);
+  append_fleet_message(out, sessions, estop, tick);
   return out;
 }
 
@@ -183,7 +185,7 @@ TEST(FleetCodec, AnEmptyFleetHasEmptyColumns) {
     EXPECT_EQ(column, json::array()) << name;
   }
   EXPECT_EQ(json::parse(full_message({}, false)),
-            json::parse(R"({"type":"fleet","sessions":[],"estop":false})"));
+            json::parse(R"({"type":"fleet","tick":0,"tick_time":0,"sessions":[],"estop":false})"));
 }
 
 TEST(FleetCodec, TheMapViewIsAFractionOfTheFullOne) {
@@ -217,9 +219,7 @@ TEST(FleetCodec, TheMapViewIsAFractionOfTheFullOne) {
 
 TEST(FleetCodec, TheFullViewIsEverySummary) {
   const std::vector<SessionSnapshot> sessions = sample_sessions();
-  std::string out;
-  append_fleet_message(out, sessions, false);
-  const json message = json::parse(out);
+  const json message = json::parse(full_message(sessions, false));
   EXPECT_EQ(message["type"], "fleet");
   EXPECT_EQ(message["estop"], false);
   ASSERT_EQ(message["sessions"].size(), 3U);
@@ -229,6 +229,27 @@ TEST(FleetCodec, TheFullViewIsEverySummary) {
     EXPECT_EQ(message["sessions"][i], json::parse(summary));
   }
   EXPECT_EQ(message["sessions"][1]["frame"]["x"], 1.20004999);  // exact in the full view
+}
+
+TEST(FleetCodec, BothViewsCarryTheTickNumberAndItsTime) {
+  // Three summaries of a server whose tick 0 was at 1,798,000,000,000 ms since the epoch
+  // (Dec 2026): tick k at that + k * 200 ms, whole milliseconds, exact in a JSON double (below
+  // 2^53). Each view carries the number and the time it was given, one more tick each time.
+  constexpr std::int64_t kEpoch = 1'798'000'000'000;
+  const std::vector<SessionSnapshot> sessions = sample_sessions();
+  for (std::uint64_t k = 41; k <= 43; ++k) {
+    const FleetTick tick{k, kEpoch + static_cast<std::int64_t>(k) * 200};
+    const std::string full = full_message(sessions, false, tick);
+    const std::string map = map_message(sessions, false, tick);
+    for (const std::string* text : {&full, &map}) {
+      const json message = json::parse(*text);
+      EXPECT_EQ(message["tick"], k);
+      EXPECT_EQ(message["tick_time"], 1'798'000'008'200 + (k - 41) * 200);  // 41 * 200 = 8,200
+      // Right after the type, before the sessions: a client that wants only the tick (a load
+      // client timing 2 MB summaries) finds it in the first few dozen bytes.
+      EXPECT_LT(text->find("\"tick\":"), text->find("\"sessions\""));
+    }
+  }
 }
 
 TEST(FleetCodec, RoundedNumbersAreValidJson) {

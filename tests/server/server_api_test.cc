@@ -245,6 +245,38 @@ TEST(Server, FleetStreamMapViewBesideTheFullOne) {
   EXPECT_EQ(upgrade_status(server.port(), "/api/v1/stream?view=map&" + token, self), 101);
 }
 
+TEST(Server, FleetSummariesAreNumberedByTheirTick) {
+  ServerProcess server;
+  Client client(server.port());
+  create_session(client, "{}");
+  const std::string token = std::string("token=") + kToken;
+  StreamClient full(server.port(), "/api/v1/stream?" + token);
+  StreamClient map(server.port(), "/api/v1/stream?view=map&" + token);
+  // A client that reads is sent every summary: after the first message (the latest tick, n),
+  // n + 1, n + 2, ... with no gap, tick k at tick 0's time + k * 200 ms. The two views of one
+  // tick carry the same number and time.
+  std::map<std::uint64_t, std::int64_t> time_of;
+  for (auto* stream : {&full, &map}) {
+    std::uint64_t previous = 0;
+    for (int i = 0; i < 6; ++i) {
+      const json message = stream->read();
+      ASSERT_TRUE(message.contains("tick")) << message.dump();
+      const std::uint64_t tick = message["tick"];
+      const std::int64_t time = message["tick_time"];
+      if (i > 0) {
+        EXPECT_EQ(tick, previous + 1) << "message " << i;
+      }
+      previous = tick;
+      EXPECT_EQ(time_of.emplace(tick, time).first->second, time) << "tick " << tick << " twice";
+    }
+  }
+  const std::int64_t epoch =
+      time_of.begin()->second - static_cast<std::int64_t>(time_of.begin()->first) * 200;
+  for (const auto& entry : time_of) {
+    EXPECT_EQ(entry.second, epoch + static_cast<std::int64_t>(entry.first) * 200) << entry.first;
+  }
+}
+
 TEST(Server, BadInputIsAProblemAndChangesNothing) {
   ServerProcess server;
   Client client(server.port());

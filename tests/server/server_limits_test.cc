@@ -169,6 +169,58 @@ TEST(Limits, SlowReaderDropsOldFramesThenIsDisconnected) {
   EXPECT_TRUE(gap);
 }
 
+TEST(Limits, AFleetClientThatStallsSeesTheDroppedSummariesAsAGapInTheTicks) {
+  // 400 sessions: a full summary of some 250 KB, so that the socket's buffers (64 KB to read,
+  // what the kernel gives the server to send) fill within seconds of not reading, then the
+  // queue's 4, then the oldest summaries drop. The stuck timeout is long enough for a reader
+  // that comes back not to be let go.
+  ServerProcess server({"--ws-queue", "4", "--ws-stuck-timeout", "60", "--max-sessions", "400"});
+  Client client(server.port());
+  for (int i = 0; i < 400; ++i) ASSERT_EQ(client.post("/api/v1/sessions", "{}").status, 201);
+  const auto dropped = [&] {
+    const std::string text = client.get("/metrics").body;
+    const std::size_t at = text.find("\nddrive_frames_dropped_total ");
+    return at == std::string::npos ? 0L : std::stol(text.substr(at + 29));
+  };
+  ASSERT_EQ(dropped(), 0);
+  StreamClient fleet(server.port(), std::string("/api/v1/stream?token=") + kToken);
+  beast::get_lowest_layer(fleet.ws())
+      .socket()
+      .set_option(asio::socket_base::receive_buffer_size(65536));
+  const auto tick_of = [&] {
+    const json message = fleet.read();
+    EXPECT_EQ(message["type"], "fleet");  // the sessions were created before: no events
+    return message["tick"].get<long>();
+  };
+  long previous = tick_of();     // the first message: the latest tick
+  for (int i = 0; i < 3; ++i) {  // reading: consecutive
+    const long tick = tick_of();
+    EXPECT_EQ(tick, previous + 1);
+    previous = tick;
+  }
+  // Not reading until the server drops a summary for this client, its only stream.
+  ASSERT_TRUE(eventually([&] { return dropped() > 0; }));
+  // Reading again: first what the buffers held (consecutive), then the queue after the drops:
+  // the client counts the gap, tick - previous - 1 summaries. It reads on until 10 in a row
+  // came after the last gap (2 s: it keeps up again, nothing more drops), then the count it
+  // made is the count the server made (each drop is one summary, one tick).
+  long skipped = 0;
+  int since_gap = -1;  // -1: no gap yet
+  while (since_gap < 10) {
+    const long tick = tick_of();
+    ASSERT_GT(tick, previous);
+    if (tick > previous + 1) {
+      skipped += tick - previous - 1;
+      since_gap = 0;
+    } else if (since_gap >= 0) {
+      ++since_gap;
+    }
+    previous = tick;
+  }
+  EXPECT_GT(skipped, 0);
+  EXPECT_EQ(skipped, dropped());
+}
+
 TEST(Shutdown, SigtermClosesStreamsAndExitsZero) {
   ServerProcess server;
   Client client(server.port());

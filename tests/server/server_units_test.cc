@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -389,8 +390,7 @@ TEST_F(Registry, TheFleetSummaryIsMadeOffTheIoThreads) {
   // would wait behind it and never come. They come, from the fleet tick's own thread.
   for (int i = 0; i < 3; ++i) manager_.create(RunConfig{});
   auto threads = std::make_shared<SummaryThreads>(manager_);
-  manager_.fleet().subscribe(threads, api::FleetView::kMap,
-                             manager_.fleet_message(api::FleetView::kMap));
+  manager_.subscribe_fleet(threads, api::FleetView::kMap);
   manager_.start();
   std::atomic<bool> held{false};
   std::atomic<bool> released{false};
@@ -400,6 +400,64 @@ TEST_F(Registry, TheFleetSummaryIsMadeOffTheIoThreads) {
   });
   ASSERT_TRUE(eventually([&] { return held && released; }));
   EXPECT_EQ(threads->elsewhere_.load(), 0);
+}
+
+TEST_F(Registry, EverySummaryCarriesTheNextTickAndItsScheduledTime) {
+  // One client of each view from the start, a third that joins while the ticks run. Each is
+  // sent a first message with the latest tick (n), then summaries numbered n + 1, n + 2, ...
+  // (nothing drops: a Recorder takes every message), tick k at tick 0's time + k * 200 ms.
+  // The two views of one tick carry the same number and time.
+  manager_.create(RunConfig{});
+  manager_.start();
+  auto full = std::make_shared<Recorder>();
+  auto map = std::make_shared<Recorder>();
+  manager_.subscribe_fleet(full, api::FleetView::kFull);
+  manager_.subscribe_fleet(map, api::FleetView::kMap);
+  ASSERT_TRUE(eventually([&] { return map->messages().size() >= 3; }));
+  auto late = std::make_shared<Recorder>();
+  manager_.subscribe_fleet(late, api::FleetView::kMap);
+  ASSERT_TRUE(eventually([&] { return late->messages().size() >= 4; }));
+  std::map<std::uint64_t, std::int64_t> time_of;  // tick -> its time, across the clients
+  for (const auto& [client, type] :
+       {std::pair{full, "fleet"}, std::pair{map, "fleet_map"}, std::pair{late, "fleet_map"}}) {
+    const std::vector<json> messages = client->messages();
+    ASSERT_GE(messages.size(), 3U);
+    const std::uint64_t first = messages[0]["tick"];
+    for (std::size_t i = 0; i < messages.size(); ++i) {
+      EXPECT_EQ(messages[i]["type"], type);
+      const std::uint64_t tick = messages[i]["tick"];
+      const std::int64_t time = messages[i]["tick_time"];
+      EXPECT_EQ(tick, first + i) << type << " message " << i;
+      EXPECT_EQ(time_of.emplace(tick, time).first->second, time) << "tick " << tick << " twice";
+    }
+  }
+  // One schedule: tick 0's time is every tick's time less its number of periods.
+  const std::int64_t epoch =
+      time_of.begin()->second - static_cast<std::int64_t>(time_of.begin()->first) * 200;
+  for (const auto& entry : time_of) {
+    EXPECT_EQ(entry.second, epoch + static_cast<std::int64_t>(entry.first) * 200) << entry.first;
+  }
+  EXPECT_GT(epoch, 1'700'000'000'000);  // [ms since the Unix epoch]: a time of this century
+}
+
+TEST(FleetHub, AClientIsAddedOnlyWithTheLatestTicksFirstMessage) {
+  // A first message made before tick 5 went out (with tick 4) is refused, so the caller makes
+  // it again: the client would otherwise get tick 4's fleet, then tick 6, a gap it never had.
+  FleetHub hub;
+  auto client = std::make_shared<Recorder>();
+  const auto text = [](const std::string& s) { return std::make_shared<const std::string>(s); };
+  hub.broadcast_summary({5, 1000}, nullptr, text(R"({"type":"fleet_map","tick":5})"));
+  EXPECT_EQ(hub.last_tick().number, 5U);
+  EXPECT_EQ(hub.last_tick().time, 1000);
+  EXPECT_FALSE(hub.subscribe(client, api::FleetView::kMap, text(R"({"first":4})"), 4));
+  EXPECT_TRUE(client->messages().empty());
+  EXPECT_EQ(hub.size(), 0U);
+  EXPECT_TRUE(hub.subscribe(client, api::FleetView::kMap, text(R"({"first":5})"), 5));
+  hub.broadcast_summary({6, 1200}, nullptr, text(R"({"type":"fleet_map","tick":6})"));
+  const std::vector<json> messages = client->messages();
+  ASSERT_EQ(messages.size(), 2U);
+  EXPECT_EQ(messages[0]["first"], 5);
+  EXPECT_EQ(messages[1]["tick"], 6);
 }
 
 // Holds its session's lock from inside deliver() until released: a thread set aside by the

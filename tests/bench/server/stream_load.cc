@@ -17,6 +17,7 @@
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -46,7 +47,8 @@ struct Options {
   double deadline = 0.0;  // [s], 0: duration + 30
   int threads = 2;
   // Fleet stream clients (/api/v1/stream) in this view ("map" or "full"); 0: none. Their
-  // summaries' lateness against the 5 Hz schedule is reported as "fleet_lateness_ms".
+  // summaries' lateness against each one's tick time is reported as "fleet_lateness_ms", the
+  // summaries dropped for them (gaps in the tick numbers) as "fleet_skipped".
   int fleet_clients = 0;
   std::string fleet_view = "map";
   bool dump = std::getenv("DDRIVE_LOAD_DUMP") != nullptr;  // every frame's lateness to stderr
@@ -239,8 +241,11 @@ class StreamClient : public std::enable_shared_from_this<StreamClient> {
   std::vector<std::pair<long, Clock::time_point>> arrivals_;
 };
 
-// A fleet stream client: the arrival of each periodic summary, its lateness against the 5 Hz
-// schedule measured as the frames' is (from the earliest arrival less k periods).
+// A fleet stream client: each periodic summary's lateness, its arrival on the system clock
+// less its tick's scheduled time (the server's "tick_time": tick k at tick 0's time + k * 200
+// ms, on the clock this client reads, loopback being one machine), and the summaries the
+// server dropped for it, a gap in the tick numbers, counted apart: a dropped summary has no
+// lateness, and the next one is measured against its own tick, not shifted by a period.
 class FleetClient : public std::enable_shared_from_this<FleetClient> {
  public:
   FleetClient(asio::io_context& io, const Options& options, Clock::time_point until)
@@ -262,30 +267,32 @@ class FleetClient : public std::enable_shared_from_this<FleetClient> {
         });
   }
   // Lateness of every summary [ms], after the run.
-  std::vector<double> lateness() const {
-    std::vector<double> out;
-    double t0 = 1e300;
-    for (std::size_t k = 0; k < arrivals_.size(); ++k) {
-      t0 = std::min(t0, arrivals_[k] - static_cast<double>(k) * kPeriod);
-    }
-    for (std::size_t k = 0; k < arrivals_.size(); ++k) {
-      out.push_back((arrivals_[k] - t0 - static_cast<double>(k) * kPeriod) * 1e3);
-    }
-    return out;
-  }
+  const std::vector<double>& lateness() const { return lateness_; }
+  // Summaries dropped for this client: ticks missing between two it was sent.
+  long skipped() const { return skipped_; }
+  // Summaries whose time was not tick 0's time + tick * 200 ms (the first message's tick 0's
+  // time): 0 from a server that keeps its schedule.
+  long off_schedule() const { return off_schedule_; }
 
  private:
-  static constexpr double kPeriod = 0.2;  // [s]
+  static constexpr std::int64_t kPeriod = 200;  // [ms]
+  // The integer after "name": in the head of `text` (the tick comes right after the type).
+  static std::int64_t field(std::string_view text, std::string_view name) {
+    const std::size_t at = text.substr(0, 128).find(name);
+    if (at == std::string_view::npos) return -1;
+    return std::strtoll(text.data() + at + name.size(), nullptr, 10);
+  }
   void do_read() {
     ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
       if (ec) return;
       const auto now = Clock::now();
+      const double arrival =  // [ms since the Unix epoch]
+          std::chrono::duration<double, std::milli>(
+              std::chrono::system_clock::now().time_since_epoch())
+              .count();
       const auto data = self->buffer_.cdata();
       const std::string_view text(static_cast<const char*>(data.data()), data.size());
-      // The first summary comes on connect, off the schedule: counted from the second.
-      if (text.starts_with(R"({"type":"fleet)") && ++self->summaries_ > 1) {
-        self->arrivals_.push_back(std::chrono::duration<double>(now.time_since_epoch()).count());
-      }
+      if (text.starts_with(R"({"type":"fleet)")) self->on_summary(text, arrival);
       self->buffer_.consume(self->buffer_.size());
       if (now < self->until_) {
         self->do_read();
@@ -294,13 +301,34 @@ class FleetClient : public std::enable_shared_from_this<FleetClient> {
       }
     });
   }
+  void on_summary(std::string_view text, double arrival) {
+    const std::int64_t tick = field(text, "\"tick\":");
+    const std::int64_t time = field(text, "\"tick_time\":");
+    if (tick < 0 || time < 0) {
+      std::fprintf(stderr, "a fleet summary without its tick: %.80s\n", text.data());
+      std::exit(1);
+    }
+    // The first message comes on connect with the latest tick, off the schedule: it only sets
+    // where the count starts and tick 0's time.
+    if (last_tick_ < 0) {
+      epoch_ = time - tick * kPeriod;
+    } else {
+      if (tick > last_tick_ + 1) skipped_ += tick - last_tick_ - 1;
+      if (time != epoch_ + tick * kPeriod) ++off_schedule_;
+      lateness_.push_back(arrival - static_cast<double>(time));
+    }
+    last_tick_ = tick;
+  }
 
   websocket::stream<beast::tcp_stream> ws_;
   const Options& options_;
   Clock::time_point until_;
   beast::flat_buffer buffer_;
-  long summaries_ = 0;
-  std::vector<double> arrivals_;  // [s] on the steady clock
+  std::int64_t last_tick_ = -1;  // -1 before the first message
+  std::int64_t epoch_ = 0;       // [ms since the Unix epoch] tick 0's time
+  long skipped_ = 0;
+  long off_schedule_ = 0;
+  std::vector<double> lateness_;  // [ms]
 };
 
 double percentile(std::vector<double>& values, double p) {
@@ -356,6 +384,8 @@ struct Memory {
 struct StreamsResult {
   Totals totals;                   // of every stream
   std::vector<double> fleet_late;  // [ms], every fleet summary's lateness
+  long fleet_skipped = 0;          // summaries dropped for the fleet clients
+  long fleet_off_schedule = 0;     // summaries not at their tick's time
   bool fleet = false;              // there were fleet clients
   long rss_peak = 0;               // [KiB]
   double server_cpu = 0.0;         // [s] while streaming
@@ -428,8 +458,10 @@ StreamsResult stream(const Options& options, const std::vector<std::string>& ids
   }
   result.server_cpu = cpu_seconds(options.server_pid) - cpu_before;
   for (const auto& client : fleet) {
-    const std::vector<double> l = client->lateness();
+    const std::vector<double>& l = client->lateness();
     result.fleet_late.insert(result.fleet_late.end(), l.begin(), l.end());
+    result.fleet_skipped += client->skipped();
+    result.fleet_off_schedule += client->off_schedule();
   }
   result.fleet = !fleet.empty();
   return result;
@@ -449,15 +481,15 @@ int report(const Options& options, StreamsResult& result, double create_seconds,
   const double p999 = percentile(late, 0.999);
   const double worst = late.empty() ? 0.0 : *std::max_element(late.begin(), late.end());
   std::vector<double>& fleet_late = result.fleet_late;
-  char fleet_json[160] = "";
+  char fleet_json[256] = "";
   if (result.fleet) {
     const double fleet_max =
         fleet_late.empty() ? 0.0 : *std::max_element(fleet_late.begin(), fleet_late.end());
     std::snprintf(fleet_json, sizeof fleet_json,
-                  ",\"fleet_summaries\":%zu,\"fleet_lateness_ms\":{\"p50\":%.2f,\"p99\":%.2f,"
-                  "\"max\":%.2f}",
-                  fleet_late.size(), percentile(fleet_late, 0.5), percentile(fleet_late, 0.99),
-                  fleet_max);
+                  ",\"fleet_summaries\":%zu,\"fleet_skipped\":%ld,\"fleet_off_schedule\":%ld,"
+                  "\"fleet_lateness_ms\":{\"p50\":%.2f,\"p99\":%.2f,\"max\":%.2f}",
+                  fleet_late.size(), result.fleet_skipped, result.fleet_off_schedule,
+                  percentile(fleet_late, 0.5), percentile(fleet_late, 0.99), fleet_max);
   }
   const double server_cpu = result.server_cpu;
   std::printf(

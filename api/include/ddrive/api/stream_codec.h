@@ -3,6 +3,7 @@
 // `out`. The server composes none itself: a message's shape lives here and in the spec only.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <string_view>
 
@@ -55,11 +56,22 @@ enum class FleetView { kFull, kMap };
 // @throws ApiError 422 for any other value.
 FleetView fleet_view_from_query(std::string_view query);
 
-// Appends {"type":"fleet","sessions":[SessionSummary...],"estop":bool}, the sessions in order.
-void append_fleet_message(std::string& out, const std::vector<SessionSnapshot>& sessions,
-                          bool estop);
+// The fleet tick a summary was made at: the server makes one every 200 ms from its start, tick
+// k at the start's time plus k * 200 ms, so a client measures a summary's lateness against its
+// own tick's time, and a gap in the numbers is summaries it was not sent (dropped, oldest
+// first, for a client that did not read them in time).
+struct FleetTick {
+  std::uint64_t number = 0;  // ticks since the server started, 0 before the first
+  std::int64_t time = 0;     // [ms since the Unix epoch] the tick's scheduled time
+};
 
-// Appends {"type":"fleet_map","estop":bool,"sessions":{"id":[...],"state":[...],"mode":[...],
+// Appends {"type":"fleet","tick":N,"tick_time":T,"sessions":[SessionSummary...],"estop":bool},
+// the sessions in order.
+void append_fleet_message(std::string& out, const std::vector<SessionSnapshot>& sessions,
+                          bool estop, const FleetTick& tick);
+
+// Appends
+// {"type":"fleet_map","tick":N,"tick_time":T,"estop":bool,"sessions":{"id":[...],"state":[...],"mode":[...],
 // "plant":[...],"robot":[...],"step":[...],"stop_reason":[...],"t":[...],"x":[...],"y":[...],
 // "theta":[...],"error":[...],"twin_error":[...],"saturated_fraction":[...],"saturated_recent":[...],
 // "link":[...]}}: entry i of every array is sessions[i]. t, x, y, theta and error are those of
@@ -68,7 +80,7 @@ void append_fleet_message(std::string& out, const std::vector<SessionSnapshot>& 
 // latency to 0.01 [ms] and its line rate to 0.1 [lines/s]. twin_error [m, to 0.1 mm] is the
 // latest frame's when the session runs the robot's twin, else null.
 void append_fleet_map_message(std::string& out, const std::vector<SessionSnapshot>& sessions,
-                              bool estop);
+                              bool estop, const FleetTick& tick);
 
 // Appends `value` with at most `decimals` (0..9) digits after the point, trailing zeros and a
 // trailing point dropped (1.5000 -> 1.5, 2.0000 -> 2, -0.00001 -> 0). A non-finite value is
