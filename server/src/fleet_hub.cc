@@ -5,9 +5,10 @@
 namespace ddrive::server {
 
 bool FleetHub::subscribe(const std::shared_ptr<StreamSubscriber>& subscriber, api::FleetView view,
-                         std::shared_ptr<const std::string> first, std::uint64_t first_tick) {
+                         std::shared_ptr<const std::string> first, std::uint64_t first_tick,
+                         bool even_if_passed) {
   std::lock_guard lock(mutex_);
-  if (last_tick_.number != first_tick) return false;
+  if (last_tick_.number != first_tick && !even_if_passed) return false;
   subscriber->deliver(std::move(first), false);
   clients_.push_back({subscriber, view, false});
   return true;

@@ -20,10 +20,12 @@ class FleetHub {
   // made with `first_tick`, the number of last_tick() when it was read. When a summary went
   // out since (a tick passed while `first` was made), the client is not added and this
   // returns false: its next summary would not be first_tick + 1, so the caller makes `first`
-  // again. Added, the client's summaries are numbered first_tick + 1, + 2, ..., a gap only
+  // again; with `even_if_passed` it is added all the same (its first summary then follows a
+  // gap). Added, the client's summaries are numbered first_tick + 1, + 2, ..., a gap only
   // where one was dropped for it.
   bool subscribe(const std::shared_ptr<StreamSubscriber>& subscriber, api::FleetView view,
-                 std::shared_ptr<const std::string> first, std::uint64_t first_tick);
+                 std::shared_ptr<const std::string> first, std::uint64_t first_tick,
+                 bool even_if_passed = false);
   // Adds an in-process listener of the events only (created, deleted, state, estop, event):
   // no summaries, and it counts in none of watched(), empty() and size().
   void subscribe_events(const std::shared_ptr<StreamSubscriber>& subscriber);

@@ -243,12 +243,15 @@ std::shared_ptr<const std::string> SessionManager::fleet_message(api::FleetView 
 
 void SessionManager::subscribe_fleet(const std::shared_ptr<StreamSubscriber>& subscriber,
                                      api::FleetView view) {
-  // Made again only when a tick passed while it was made: at most once or twice, as a tick
-  // comes every 200 ms and a message is made in a few.
-  for (;;) {
+  // Made again only when a tick passed while it was made: rare, as a tick comes every 200 ms
+  // and a message is made in a few. This runs on an I/O thread, so a machine too busy to make
+  // one within a period gets a third try at most, then the client all the same (a gap before
+  // its first summary) rather than an I/O thread held for as long as the load lasts.
+  constexpr int kTries = 3;
+  for (int attempt = 1;; ++attempt) {
     const api::FleetTick latest = fleet_.last_tick();
     if (fleet_.subscribe(subscriber, view, encode_fleet(list(), estop_.load(), view, latest),
-                         latest.number)) {
+                         latest.number, attempt == kTries)) {
       return;
     }
   }

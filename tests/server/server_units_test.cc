@@ -453,11 +453,16 @@ TEST(FleetHub, AClientIsAddedOnlyWithTheLatestTicksFirstMessage) {
   EXPECT_TRUE(client->messages().empty());
   EXPECT_EQ(hub.size(), 0U);
   EXPECT_TRUE(hub.subscribe(client, api::FleetView::kMap, text(R"({"first":5})"), 5));
+  // Asked to, the hub adds a client whose first message is late (the last of its tries).
+  auto late = std::make_shared<Recorder>();
+  EXPECT_TRUE(hub.subscribe(late, api::FleetView::kMap, text(R"({"first":3})"), 3, true));
+  EXPECT_EQ(hub.size(), 2U);
   hub.broadcast_summary({6, 1200}, nullptr, text(R"({"type":"fleet_map","tick":6})"));
   const std::vector<json> messages = client->messages();
   ASSERT_EQ(messages.size(), 2U);
   EXPECT_EQ(messages[0]["first"], 5);
   EXPECT_EQ(messages[1]["tick"], 6);
+  EXPECT_EQ(late->messages().size(), 2U);  // its late first, then tick 6
 }
 
 // Holds its session's lock from inside deliver() until released: a thread set aside by the

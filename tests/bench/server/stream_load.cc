@@ -268,6 +268,8 @@ class FleetClient : public std::enable_shared_from_this<FleetClient> {
   }
   // Lateness of every summary [ms], after the run.
   const std::vector<double>& lateness() const { return lateness_; }
+  // When its first message came (Clock::time_point{} before).
+  Clock::time_point joined() const { return joined_; }
   // Summaries dropped for this client: ticks missing between two it was sent.
   long skipped() const { return skipped_; }
   // Summaries whose time was not tick 0's time + tick * 200 ms (the first message's tick 0's
@@ -292,7 +294,10 @@ class FleetClient : public std::enable_shared_from_this<FleetClient> {
               .count();
       const auto data = self->buffer_.cdata();
       const std::string_view text(static_cast<const char*>(data.data()), data.size());
-      if (text.starts_with(R"({"type":"fleet)")) self->on_summary(text, arrival);
+      if (text.starts_with(R"({"type":"fleet)")) {
+        if (self->last_tick_ < 0) self->joined_ = now;
+        self->on_summary(text, arrival);
+      }
       self->buffer_.consume(self->buffer_.size());
       if (now < self->until_) {
         self->do_read();
@@ -325,7 +330,8 @@ class FleetClient : public std::enable_shared_from_this<FleetClient> {
   Clock::time_point until_;
   beast::flat_buffer buffer_;
   std::int64_t last_tick_ = -1;  // -1 before the first message
-  std::int64_t epoch_ = 0;       // [ms since the Unix epoch] tick 0's time
+  Clock::time_point joined_;
+  std::int64_t epoch_ = 0;  // [ms since the Unix epoch] tick 0's time
   long skipped_ = 0;
   long off_schedule_ = 0;
   std::vector<double> lateness_;  // [ms]
@@ -386,9 +392,10 @@ struct StreamsResult {
   std::vector<double> fleet_late;  // [ms], every fleet summary's lateness
   long fleet_skipped = 0;          // summaries dropped for the fleet clients
   long fleet_off_schedule = 0;     // summaries not at their tick's time
-  bool fleet = false;              // there were fleet clients
-  long rss_peak = 0;               // [KiB]
-  double server_cpu = 0.0;         // [s] while streaming
+  double fleet_joined = 0.0;  // [s] after the first start, the last fleet client's first message
+  bool fleet = false;         // there were fleet clients
+  long rss_peak = 0;          // [KiB]
+  double server_cpu = 0.0;    // [s] while streaming
 };
 
 // Streams every session at 1x over `options.threads` client threads, the fleet clients on a
@@ -417,8 +424,9 @@ StreamsResult stream(const Options& options, const std::vector<std::string>& ids
   // destroyed after its context touched freed memory at exit, and the report was lost).
   asio::io_context fleet_context(1);
   std::vector<std::shared_ptr<FleetClient>> fleet;
-  const auto fleet_until = first_start + std::chrono::duration_cast<Clock::duration>(
-                                             std::chrono::duration<double>(options.duration));
+  // To the last frame, not its schedule: on a server that runs late the frames go on after
+  // it, and so do the summaries measured beside them. The context stops once the streams end.
+  const auto fleet_until = Clock::time_point::max();
   for (int i = 0; i < options.fleet_clients; ++i) {
     fleet.push_back(std::make_shared<FleetClient>(fleet_context, options, fleet_until));
     fleet.back()->run();
@@ -462,6 +470,8 @@ StreamsResult stream(const Options& options, const std::vector<std::string>& ids
     result.fleet_late.insert(result.fleet_late.end(), l.begin(), l.end());
     result.fleet_skipped += client->skipped();
     result.fleet_off_schedule += client->off_schedule();
+    result.fleet_joined = std::max(
+        result.fleet_joined, std::chrono::duration<double>(client->joined() - first_start).count());
   }
   result.fleet = !fleet.empty();
   return result;
@@ -487,9 +497,11 @@ int report(const Options& options, StreamsResult& result, double create_seconds,
         fleet_late.empty() ? 0.0 : *std::max_element(fleet_late.begin(), fleet_late.end());
     std::snprintf(fleet_json, sizeof fleet_json,
                   ",\"fleet_summaries\":%zu,\"fleet_skipped\":%ld,\"fleet_off_schedule\":%ld,"
-                  "\"fleet_lateness_ms\":{\"p50\":%.2f,\"p99\":%.2f,\"max\":%.2f}",
+                  "\"fleet_joined_s\":%.2f,\"fleet_lateness_ms\":{\"p50\":%.2f,\"p99\":%.2f,"
+                  "\"max\":%.2f}",
                   fleet_late.size(), result.fleet_skipped, result.fleet_off_schedule,
-                  percentile(fleet_late, 0.5), percentile(fleet_late, 0.99), fleet_max);
+                  result.fleet_joined, percentile(fleet_late, 0.5), percentile(fleet_late, 0.99),
+                  fleet_max);
   }
   const double server_cpu = result.server_cpu;
   std::printf(
