@@ -17,6 +17,7 @@
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -268,6 +269,15 @@ class FleetClient : public std::enable_shared_from_this<FleetClient> {
   }
   // Lateness of every summary [ms], after the run.
   const std::vector<double>& lateness() const { return lateness_; }
+  // Ticks scheduled at least 1 s before `end` [ms since the Unix epoch] that it was never sent
+  // (neither received nor skipped): summaries a stalled tick never made, or a stalled write
+  // never sent, by the time the streams ended.
+  long overdue(double end) const {
+    if (last_tick_ < 0) return 0;
+    const auto due = static_cast<std::int64_t>(
+        std::floor((end - 1000.0 - static_cast<double>(epoch_)) / static_cast<double>(kPeriod)));
+    return static_cast<long>(std::max<std::int64_t>(0, due - last_tick_));
+  }
   // When its first message came (Clock::time_point{} before).
   Clock::time_point joined() const { return joined_; }
   // Summaries dropped for this client: ticks missing between two it was sent.
@@ -392,6 +402,7 @@ struct StreamsResult {
   std::vector<double> fleet_late;  // [ms], every fleet summary's lateness
   long fleet_skipped = 0;          // summaries dropped for the fleet clients
   long fleet_off_schedule = 0;     // summaries not at their tick's time
+  long fleet_overdue = 0;          // ticks due by the streams' end, never sent
   double fleet_joined = 0.0;  // [s] after the first start, the last fleet client's first message
   bool fleet = false;         // there were fleet clients
   long rss_peak = 0;          // [KiB]
@@ -452,6 +463,9 @@ StreamsResult stream(const Options& options, const std::vector<std::string>& ids
     pool.emplace_back([&, i] { contexts[static_cast<std::size_t>(i)]->run_for(budget); });
   }
   for (auto& thread : pool) thread.join();
+  const double streams_end =  // [ms since the Unix epoch]
+      std::chrono::duration<double, std::milli>(std::chrono::system_clock::now().time_since_epoch())
+          .count();
   fleet_context.stop();
   fleet_thread.join();
   for (Totals& t : per_thread) {
@@ -470,6 +484,7 @@ StreamsResult stream(const Options& options, const std::vector<std::string>& ids
     result.fleet_late.insert(result.fleet_late.end(), l.begin(), l.end());
     result.fleet_skipped += client->skipped();
     result.fleet_off_schedule += client->off_schedule();
+    result.fleet_overdue += client->overdue(streams_end);
     result.fleet_joined = std::max(
         result.fleet_joined, std::chrono::duration<double>(client->joined() - first_start).count());
   }
@@ -496,12 +511,13 @@ int report(const Options& options, StreamsResult& result, double create_seconds,
     const double fleet_max =
         fleet_late.empty() ? 0.0 : *std::max_element(fleet_late.begin(), fleet_late.end());
     std::snprintf(fleet_json, sizeof fleet_json,
-                  ",\"fleet_summaries\":%zu,\"fleet_skipped\":%ld,\"fleet_off_schedule\":%ld,"
+                  ",\"fleet_summaries\":%zu,\"fleet_skipped\":%ld,\"fleet_overdue\":%ld,"
+                  "\"fleet_off_schedule\":%ld,"
                   "\"fleet_joined_s\":%.2f,\"fleet_lateness_ms\":{\"p50\":%.2f,\"p99\":%.2f,"
                   "\"max\":%.2f}",
-                  fleet_late.size(), result.fleet_skipped, result.fleet_off_schedule,
-                  result.fleet_joined, percentile(fleet_late, 0.5), percentile(fleet_late, 0.99),
-                  fleet_max);
+                  fleet_late.size(), result.fleet_skipped, result.fleet_overdue,
+                  result.fleet_off_schedule, result.fleet_joined, percentile(fleet_late, 0.5),
+                  percentile(fleet_late, 0.99), fleet_max);
   }
   const double server_cpu = result.server_cpu;
   std::printf(
