@@ -5,7 +5,9 @@
 # load. Prints one JSON line per server and N, with "server":"ddrive" or "bare".
 # With BEFORE_SERVER=PATH, that ddrive-server binary (an older build) runs first as "before".
 # With FLEET=K, K fleet stream clients (FLEET_VIEW=map|full, map by default) watch ddrive's
-# 5 Hz summaries, their lateness reported too (the bare server has no fleet stream).
+# 5 Hz summaries, their lateness reported too, each against its own tick's time, with the
+# summaries dropped for them (fleet_skipped) and never sent (fleet_overdue) counted apart (the
+# bare server has no fleet stream).
 # With ROUNDS=R, each N runs R rounds, the order of the servers rotating by one each round
 # (a machine that slows down or speeds up over a series then weighs on every server alike).
 # Usage: tests/bench/server/stream_bench.sh BUILD_DIR [DURATION_S] N...
