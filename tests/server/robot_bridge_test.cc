@@ -5,6 +5,7 @@
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -551,6 +552,61 @@ TEST(RobotSafety, ALinkWithBytesWaitingIsNotSilentWhileTheBridgeRunsBehind) {
   EXPECT_EQ(fault->rfind("no encoder data from the robot", 0), 0u) << *fault;
   // The last handlers run out before `work` goes out of scope.
   std::this_thread::sleep_for(3 * kHandlers * kHandlerWork);
+}
+
+// A fault's 0 0 leaves from the thread that found the fault (a session's), not from the
+// bridge's queue: with the bridge's one thread held (as behind a queue of other work), the
+// commands, the stop among them, reach the robot while it is still held. Without the direct
+// write they wait for the bridge, here until the hold ends after the read has given up.
+TEST(RobotSafety, AStopReachesTheRobotWhileTheBridgeIsHeldUp) {
+  Bridge bridge(1);
+  test::RawRobot raw(bridge.port());
+  raw.send("HELLO held-stop 1000\n");
+  ASSERT_FALSE(raw.challenge().empty());
+  ASSERT_EQ(raw.line(2s).value_or(""), "CMD 0 0 0");  // admitted
+  raw.send("ENC 0 0 0\n");
+  auto robot = bridge.registry().find("held-stop");
+  ASSERT_TRUE(robot && robot->claim("session"));
+  RobotPlant plant(robot, "session");
+  RunConfig config;
+  plant.reset(config);
+  ASSERT_EQ(raw.line(2s).value_or(""), "CMD 1 0 0");
+
+  std::mutex mutex;
+  std::condition_variable changed;
+  bool holding = false;
+  bool released = false;
+  boost::asio::post(bridge.ioc(), [&] {
+    std::unique_lock lock(mutex);
+    holding = true;
+    changed.notify_all();
+    changed.wait_for(lock, 10s, [&] { return released; });  // the cap: never a hung test
+  });
+  {
+    std::unique_lock lock(mutex);
+    ASSERT_TRUE(changed.wait_for(lock, 5s, [&] { return holding; }));
+  }
+  Frame frame;
+  frame.omega_left = 6.0;
+  frame.omega_right = 6.5;
+  plant.apply(frame, config);  // a step's command
+  plant.halt();                // the fault's 0 0 (TrackingSession::end_run_locked)
+  const auto moving = raw.line(3s);
+  const auto stop = raw.line(3s);
+  {
+    std::lock_guard lock(mutex);
+    released = true;
+  }
+  changed.notify_all();
+  EXPECT_EQ(moving.value_or("nothing while held"), "CMD 2 178 185");
+  EXPECT_EQ(stop.value_or("nothing while held"), "CMD 3 0 0");
+  // Once the bridge runs again the link goes on as before: its reads, then a command.
+  auto lines = [&] { return robot->status_json()["link"]["lines"].get<std::uint64_t>(); };
+  const std::uint64_t lines_before = lines();
+  raw.send("ENC 10 0 0\n");
+  ASSERT_TRUE(eventually([&] { return lines() > lines_before; }, 2s));
+  robot->stop();
+  EXPECT_EQ(raw.line(2s).value_or(""), "CMD 4 0 0");
 }
 
 // api/openapi.yaml and the robot service's routes (its own and identification's) name the same

@@ -3,10 +3,14 @@
 // closes), feeds ENC and POSE to the robot, writes CMD lines. The stream's executor must be a
 // strand: every handler runs on it. A TCP link waits for its socket to be readable and reads it
 // in that handler, so what has arrived stays in the socket (unread(), for the silence judged on
-// other threads) until the lines are handled, not in a buffer behind the strand's queue.
+// other threads) until the lines are handled, not in a buffer behind the strand's queue. Once
+// its robot is admitted, a TCP link writes a command from the sender's thread when nothing is
+// queued before it (non-blocking; what does not fit queues for the strand, in order), so that a
+// stop does not wait behind the strand's queue either.
 #pragma once
 
 #include <sys/ioctl.h>
+#include <sys/socket.h>
 
 #include <array>
 #include <boost/asio/ip/tcp.hpp>
@@ -51,6 +55,37 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
   }
 
   void send(std::string line) override {
+    if constexpr (kWaitsToRead) {
+      // An admitted robot's command is written from the caller's thread (a session's step, a
+      // fault's 0 0) when nothing is queued before it: the bridge's thread, behind its queue,
+      // would hold it as long as it is behind, and the stop with it.
+      bool kick = false;
+      {
+        std::lock_guard lock(fd_mutex_);
+        if (direct_) {
+          if (!writing_ && pending_.empty()) {
+            const ssize_t n = ::send(fd_, line.data(), line.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+            if (n == static_cast<ssize_t>(line.size())) return;
+            // The socket's buffer full (or an error the strand's write will meet): the rest
+            // waits in the queue, in order, for the strand.
+            if (n > 0) line.erase(0, static_cast<std::size_t>(n));
+          }
+          if (pending_.size() + line.size() > kMaxQueuedBytes) {
+            ++counters().dropped;
+            return;
+          }
+          pending_ += line;
+          if (writing_) return;  // the strand's write in flight takes it next
+          writing_ = true;
+          kick = true;
+        }
+      }
+      if (kick) {
+        boost::asio::post(stream_.get_executor(),
+                          [self = this->shared_from_this()] { self->do_write(); });
+        return;
+      }
+    }
     boost::asio::post(stream_.get_executor(),
                       [self = this->shared_from_this(), line = std::move(line)]() mutable {
                         self->queue(std::move(line));
@@ -60,7 +95,13 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
   void close() override {
     boost::asio::post(stream_.get_executor(), [self = this->shared_from_this()] {
       self->closing_ = true;
-      if (!self->writing_) self->do_close();
+      bool writing = false;
+      {
+        std::lock_guard lock(self->fd_mutex_);
+        self->direct_ = false;
+        writing = self->writing_;
+      }
+      if (!writing) self->do_close();
     });
   }
 
@@ -116,7 +157,12 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
     timer_.cancel();
     queue(api::format_error("auth"));
     closing_ = true;
-    if (!writing_) do_close();
+    bool writing = false;
+    {
+      std::lock_guard lock(fd_mutex_);
+      writing = writing_;
+    }
+    if (!writing) do_close();
   }
 
   void do_read() {
@@ -204,6 +250,12 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
       if (!robot_) {
         registry_.count_refused();
         do_close();  // a connected robot already has this id
+        return;
+      }
+      if constexpr (kWaitsToRead) {
+        // Admitted: its commands may be written from other threads from now on.
+        std::lock_guard lock(fd_mutex_);
+        direct_ = fd_ >= 0;
       }
     } else {
       ++counters().malformed;  // CMD, CHALLENGE and ERR go the other way
@@ -217,23 +269,34 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
 
   void queue(std::string line) {
     if (closed_ || closing_) return;
-    if (pending_.size() + line.size() > kMaxQueuedBytes) {
-      ++counters().dropped;
-      return;
+    {
+      std::lock_guard lock(fd_mutex_);
+      if (pending_.size() + line.size() > kMaxQueuedBytes) {
+        ++counters().dropped;
+        return;
+      }
+      pending_ += line;
+      if (writing_) return;
+      writing_ = true;
     }
-    pending_ += line;
-    if (!writing_) do_write();
+    do_write();
   }
 
+  // On the strand, with writing_ set: writes what is pending, or clears writing_.
   void do_write() {
-    if (pending_.empty()) {
-      writing_ = false;
+    {
+      std::lock_guard lock(fd_mutex_);
+      if (pending_.empty()) {
+        writing_ = false;
+      } else {
+        writing_buffer_.swap(pending_);
+        pending_.clear();
+      }
+    }
+    if (writing_buffer_.empty()) {
       if (closing_) do_close();
       return;
     }
-    writing_ = true;
-    writing_buffer_.swap(pending_);
-    pending_.clear();
     boost::asio::async_write(
         stream_, boost::asio::buffer(writing_buffer_),
         [self = this->shared_from_this()](boost::system::error_code ec, std::size_t) {
@@ -242,8 +305,12 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
   }
 
   void on_write(boost::system::error_code ec) {
+    writing_buffer_.clear();
     if (ec) {
-      writing_ = false;
+      {
+        std::lock_guard lock(fd_mutex_);
+        writing_ = false;
+      }
       do_close();
       return;
     }
@@ -258,6 +325,7 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
     {
       std::lock_guard lock(fd_mutex_);
       fd_ = -1;
+      direct_ = false;
       stream_.close(ignored);
     }
     if (robot_) registry_.detach(robot_, this);
@@ -275,13 +343,15 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
   std::shared_ptr<Robot> robot_;
   std::array<char, 4096> buffer_{};
   api::LineSplitter splitter_;
-  std::string pending_;
-  std::string writing_buffer_;
-  bool writing_ = false;
+  std::string writing_buffer_;  // the write in flight (the strand's)
   bool closing_ = false;
   bool closed_ = false;
   mutable std::mutex fd_mutex_;
   int fd_ = -1;  // the stream's descriptor while open, for unread() (guarded by fd_mutex_)
+  // Guarded by fd_mutex_, as the senders on other threads share them with the strand:
+  std::string pending_;   // queued behind the write in flight
+  bool writing_ = false;  // a write in flight, or the strand about to start one
+  bool direct_ = false;   // an admitted TCP link: send() may write from the caller's thread
 };
 
 }  // namespace ddrive::robot
