@@ -69,15 +69,16 @@ function parseOptions(argv) {
   const o = {
     minutes: NaN, robots: 20, streams: 50, seed: 1, build: path.join(repo, 'build', 'release'),
     out: '', warmup: NaN, faultEvery: 6, lap: 20, serverKills: 1, restClients: 2, gate: '',
+    faults: '',
   };
   const names = { '--robots': 'robots', '--streams': 'streams', '--seed': 'seed', '--build': 'build',
     '--out': 'out', '--warmup': 'warmup', '--fault-every': 'faultEvery', '--lap': 'lap',
-    '--server-kills': 'serverKills', '--rest-clients': 'restClients', '--gate': 'gate' };
+    '--server-kills': 'serverKills', '--rest-clients': 'restClients', '--gate': 'gate', '--faults': 'faults' };
   for (let i = 0; i < argv.length; ++i) {
     const a = argv[i];
     if (names[a]) {
       const v = argv[++i];
-      o[names[a]] = ['build', 'out', 'gate'].includes(names[a]) ? v : Number(v);
+      o[names[a]] = ['build', 'out', 'gate', 'faults'].includes(names[a]) ? v : Number(v);
     } else if (!a.startsWith('-') && Number.isNaN(o.minutes)) {
       o.minutes = Number(a);
     } else {
@@ -148,11 +149,23 @@ async function freePort() {
 
 // ---- what the report collects ------------------------------------------------------------
 
+// This process's scheduling policy (its children's): under SCHED_IDLE every other runnable
+// thread on the machine goes first, and the timing criteria measure the machine, not the server.
+function schedulingPolicy() {
+  try {
+    const stat = fs.readFileSync('/proc/self/stat', 'utf8');
+    const policy = Number(stat.slice(stat.lastIndexOf(')') + 2).split(' ')[38]);
+    return { 0: 'SCHED_OTHER', 1: 'SCHED_FIFO', 2: 'SCHED_RR', 3: 'SCHED_BATCH', 5: 'SCHED_IDLE' }[policy] ?? `policy ${policy}`;
+  } catch {
+    return 'unknown';
+  }
+}
+
 const TOKEN = crypto.randomBytes(16).toString('hex');
 const report = {
   seed: options.seed, minutes: options.minutes, robots: options.robots, streams: options.streams,
   warmup_s: options.warmup, load_average_start: os.loadavg().map((x) => +x.toFixed(2)),
-  out: options.out, faults: [], criteria: {},
+  out: options.out, faults: [], criteria: {}, scheduling: schedulingPolicy(),
 };
 const crashes = [];           // unexpected exits and sanitizer reports
 const restartWindows = [];    // [from, to] [ms]; `to` is Infinity while the server is down
@@ -381,7 +394,14 @@ class RobotProcess {
   watch(kind, since, timeout, from = since, minSeq = undefined) {
     return new Promise((resolve) => {
       const w = { kind, since, from, minSeq };
-      const timer = setTimeout(() => { this.watchers.delete(w); resolve(null); }, timeout);
+      // The verdict is the trace's stamps (after_ms), so the watch may end late: a second timer
+      // lets the lines that came while this event loop was held (they wait behind the timers
+      // already due) be read first, not judged missing.
+      const timer = setTimeout(() => setTimeout(() => {
+        if (!this.watchers.has(w)) return;
+        this.watchers.delete(w);
+        resolve(null);
+      }, 250), timeout);
       w.done = (result) => { clearTimeout(timer); this.watchers.delete(w); resolve(result); };
       this.watchers.add(w);
     });
@@ -952,6 +972,7 @@ async function softwareStop(robots, hold) {
   await until(() => moving.every((r, i) => r.lastEnd?.id === sessions[i]), 2000);
   const states = moving.map((r, i) => (r.lastEnd?.id === sessions[i] ? r.lastEnd.state : 'still running'));
   const faults = moving.map((r, i) => (r.lastEnd?.id === sessions[i] ? r.lastEnd.fault : null));
+  entry.released_at_s = rel(mono());
   await call('POST', '/api/v1/estop', { engaged: false });
   estopEngaged = false;
   moving.forEach((r, i) => {
@@ -1069,7 +1090,8 @@ async function faultScheduler(robots, spareId, endAt) {
     const lo = 0.3 + (0.45 * k) / options.serverKills;
     kills.push(mono() + total * (lo + faultRandom() * 0.45 / options.serverKills));
   }
-  const kinds = ['stop', 'kill', 'mute', 'malformed', 'wrong-key', 'estop'];
+  // `--faults` draws from fewer kinds (a targeted run); the server kills come whatever it says.
+  const kinds = options.faults ? options.faults.split(',') : ['stop', 'kill', 'mute', 'malformed', 'wrong-key', 'estop'];
   const active = new Set();
   const track = (promise) => { active.add(promise); promise.finally(() => active.delete(promise)); };
   while (mono() < endAt - 15000) {
@@ -1200,6 +1222,20 @@ async function main() {
   // The healthy streams' lateness is the native client's; the robot sessions' streams, read
   // here beside the robots' traces, are counted for lost frames, their lateness beside.
   const native = nativeStreams.report;
+  if (native?.late_seconds) {
+    // When the late frames (over 20 ms) arrived: the seconds with most of them, and how many
+    // came in the 5 s after a software stop's release (the whole fleet starting again).
+    const seconds = native.late_seconds.map(([t, frames, max]) => ({ at_s: rel(t * 1000), frames, max_ms: max }));
+    fs.writeFileSync(path.join(options.out, 'late.json'), JSON.stringify(seconds));
+    const releases = report.faults.filter((f) => f.released_at_s !== undefined).map((f) => f.released_at_s);
+    const afterRelease = (x) => releases.some((r) => x.at_s >= r - 1 && x.at_s < r + 5);
+    const total = seconds.reduce((n, x) => n + x.frames, 0);
+    native.late_frames = { over_ms: 20, frames: total,
+      after_release: seconds.filter(afterRelease).reduce((n, x) => n + x.frames, 0),
+      release_windows_s: releases.length * 6,
+      top_seconds: [...seconds].sort((a, b) => b.frames - a.frames).slice(0, 10) };
+    delete native.late_seconds;
+  }
   const simulatedOk = !nativeStreams.sessions || (!!native && native.frames > 0 && native.lost === 0 && native.lateness_ms.p99 <= 20);
   c.streams = { ok: simulatedOk && streamTotals.frames > 0 && streamTotals.lost === 0,
     simulated: native ?? { sessions: nativeStreams.sessions, error: 'no report from ddrive-stream-loop' },

@@ -12,7 +12,8 @@
 // now on are counted apart, as the restart window's), `window-close`, `stop` (or the end of
 // input: close the streams, delete the sessions, report). Standard output: `end ID STATE T_MS`
 // when a run ends (T_MS on CLOCK_MONOTONIC, the clock of the harness and of ddrive-robot
-// --trace), and last `report {JSON}`.
+// --trace), and last `report {JSON}`. The report's `late_seconds` says when the late frames
+// (over kLateMs, the soak's criterion) arrived: [second on CLOCK_MONOTONIC, frames, max ms].
 #include <sys/resource.h>
 
 #include <CLI/CLI.hpp>
@@ -23,11 +24,13 @@
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstdio>
 #include <deque>
 #include <functional>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -90,6 +93,14 @@ struct Histogram {
   }
 };
 
+constexpr double kLateMs = 20.0;  // [ms] the soak's criterion for a healthy stream's p99
+
+// Frames later than kLateMs by the second they arrived in (CLOCK_MONOTONIC).
+struct LateSecond {
+  long frames = 0;
+  double max = 0.0;  // [ms]
+};
+
 // One thread's figures (each client adds to its own thread's).
 struct Totals {
   Histogram healthy;  // frames outside the restart windows
@@ -102,6 +113,7 @@ struct Totals {
   long stream_failures = 0;
   long create_failures = 0;
   std::vector<std::string> lost_examples;
+  std::map<long, LateSecond> late_seconds;  // outside the restart windows
 };
 
 std::atomic<bool> in_window{false};
@@ -374,7 +386,13 @@ class LoopClient : public std::enable_shared_from_this<LoopClient> {
     double t0 = 1e300;
     for (const Arrival& a : arrivals_) t0 = std::min(t0, a.at - a.step * kDt);
     for (const Arrival& a : arrivals_) {
-      (a.in_window ? totals_.window : totals_.healthy).add(a.at - (t0 + a.step * kDt));
+      const double late = a.at - (t0 + a.step * kDt);
+      (a.in_window ? totals_.window : totals_.healthy).add(late);
+      if (!a.in_window && late > kLateMs) {
+        LateSecond& second = totals_.late_seconds[static_cast<long>(std::floor(a.at / 1000.0))];
+        ++second.frames;
+        second.max = std::max(second.max, late);
+      }
     }
     ++totals_.stretches;
     arrivals_.clear();
@@ -434,6 +452,11 @@ Totals merged(const std::vector<Totals>& per_thread) {
     for (const std::string& e : t.lost_examples) {
       if (all.lost_examples.size() < 10) all.lost_examples.push_back(e);
     }
+    for (const auto& [second, late] : t.late_seconds) {
+      LateSecond& into = all.late_seconds[second];
+      into.frames += late.frames;
+      into.max = std::max(into.max, late.max);
+    }
   }
   return all;
 }
@@ -451,10 +474,17 @@ void print_report(const Options& options, const Totals& all) {
                 "\"create_failures\":%ld,\"lateness_ms\":",
                 options.sessions, all.healthy.count, all.lost, all.stretches, all.runs_ended,
                 all.streams_opened, all.stream_failures, all.create_failures);
+  std::string late;
+  for (const auto& [second, l] : all.late_seconds) {
+    char entry[64];
+    std::snprintf(entry, sizeof entry, "%s[%ld,%ld,%.1f]", late.empty() ? "" : ",", second,
+                  l.frames, l.max);
+    late += entry;
+  }
   print_line(std::string(head) + all.healthy.json() + ",\"lost_examples\":[" + examples +
              "],\"restart_windows\":{\"frames\":" + std::to_string(all.window.count) +
              ",\"lost\":" + std::to_string(all.window_lost) +
-             ",\"lateness_ms\":" + all.window.json() + "}}");
+             ",\"lateness_ms\":" + all.window.json() + "},\"late_seconds\":[" + late + "]}");
 }
 
 }  // namespace

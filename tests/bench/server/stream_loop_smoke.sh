@@ -39,6 +39,8 @@ cat "$work/loop"
 report=$(sed -n 's/^report //p' "$work/loop")
 # Both streams failed at the kill and were opened again on new sessions: 4 opened.
 echo "$report" | grep -q '"lost":0,' || { echo "FAIL frames lost"; exit 1; }
+# When the late frames came ([second, frames, max ms]; none at all is an empty list).
+echo "$report" | grep -q '"late_seconds":\[' || { echo "FAIL no late_seconds"; exit 1; }
 echo "$report" | grep -q '"streams_opened":4,"stream_failures":2,' ||
   { echo "FAIL the streams were not opened again after the restart"; exit 1; }
 kill -TERM "$pid"
