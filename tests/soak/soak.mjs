@@ -151,14 +151,14 @@ async function freePort() {
 
 // This process's scheduling policy (its children's): under SCHED_IDLE every other runnable
 // thread on the machine goes first, and the timing criteria measure the machine, not the server.
+// With autogroups on, the machine's CPU is shared between sessions (autogroups) first: another
+// session's SCHED_IDLE work takes its group's share from this one, whatever this one's policy.
 function schedulingPolicy() {
-  try {
-    const stat = fs.readFileSync('/proc/self/stat', 'utf8');
-    const policy = Number(stat.slice(stat.lastIndexOf(')') + 2).split(' ')[38]);
-    return { 0: 'SCHED_OTHER', 1: 'SCHED_FIFO', 2: 'SCHED_RR', 3: 'SCHED_BATCH', 5: 'SCHED_IDLE' }[policy] ?? `policy ${policy}`;
-  } catch {
-    return 'unknown';
-  }
+  const read = (file) => { try { return fs.readFileSync(file, 'utf8').trim(); } catch { return null; } };
+  const stat = read('/proc/self/stat');
+  const policy = stat ? Number(stat.slice(stat.lastIndexOf(')') + 2).split(' ')[38]) : NaN;
+  return { policy: { 0: 'SCHED_OTHER', 1: 'SCHED_FIFO', 2: 'SCHED_RR', 3: 'SCHED_BATCH', 5: 'SCHED_IDLE' }[policy] ?? 'unknown',
+    autogroups: read('/proc/sys/kernel/sched_autogroup_enabled') === '1', autogroup: read('/proc/self/autogroup') };
 }
 
 const TOKEN = crypto.randomBytes(16).toString('hex');
@@ -812,6 +812,42 @@ async function watchBindings() {
   }
 }
 
+// The server's threads' time on a CPU and waiting for one while runnable, so far [ms]
+// (/proc/PID/task/*/schedstat): a server late by its waits was not run, not slow.
+function schedstat(pid) {
+  let run = 0;
+  let wait = 0;
+  try {
+    for (const tid of fs.readdirSync(`/proc/${pid}/task`)) {
+      try {
+        const [r, w] = fs.readFileSync(`/proc/${pid}/task/${tid}/schedstat`, 'utf8').split(' ').map(Number);
+        run += r;
+        wait += w;
+      } catch { /* the thread ended */ }
+    }
+  } catch {
+    return {};
+  }
+  return { run_ms: Math.round(run / 1e6), wait_ms: Math.round(wait / 1e6) };
+}
+
+// Per start of the server: its threads' CPU time and runnable wait [s], and the worst second's.
+function serverScheduling(samples) {
+  const out = { run_s: 0, waited_s: 0, worst_second_wait_ms: 0 };
+  for (let i = 1; i < samples.length; ++i) {
+    const a = samples[i - 1];
+    const b = samples[i];
+    if (a.epoch !== b.epoch || a.run_ms === undefined || b.run_ms === undefined) continue;
+    out.run_s += (b.run_ms - a.run_ms) / 1000;
+    out.waited_s += (b.wait_ms - a.wait_ms) / 1000;
+    out.worst_second_wait_ms = Math.max(out.worst_second_wait_ms, (b.wait_ms - a.wait_ms) / Math.max(0.001, b.t - a.t));
+  }
+  out.run_s = +out.run_s.toFixed(1);
+  out.waited_s = +out.waited_s.toFixed(1);
+  out.worst_second_wait_ms = Math.round(out.worst_second_wait_ms);
+  return out;
+}
+
 function sampleRss(samples) {
   const timer = setInterval(() => {
     const pid = server.pid();
@@ -821,7 +857,7 @@ function sampleRss(samples) {
       const mib = (key) => +(Number(new RegExp(`${key}:\\s+(\\d+)`).exec(status)?.[1]) / 1024).toFixed(2);
       const rss = mib('VmRSS');
       // The anonymous part (the heap) and the file-backed one (the program's pages) apart.
-      if (rss) samples.push({ t: rel(mono()), epoch: server.epoch, mib: rss, anon_mib: mib('RssAnon'), file_mib: mib('RssFile') });
+      if (rss) samples.push({ t: rel(mono()), epoch: server.epoch, mib: rss, anon_mib: mib('RssAnon'), file_mib: mib('RssFile'), ...schedstat(pid) });
     } catch { /* exited */ }
   }, 1000);
   return () => clearInterval(timer);
@@ -1244,7 +1280,8 @@ async function main() {
       lost_examples: streamTotals.lost_examples ?? [] },
     slow_reader: { frames: streamTotals.slow_frames, lost: streamTotals.slow_lost, disconnects: streamTotals.slow_disconnects },
     fleet: { messages: streamTotals.fleet_messages, max_gap_ms: Math.round(streamTotals.fleet_max_gap_ms) },
-    harness_event_loop_delay_ms: { p99: +(eventLoop.percentile(99) / 1e6).toFixed(1), max: +(eventLoop.max / 1e6).toFixed(1) } };
+    harness_event_loop_delay_ms: { p99: +(eventLoop.percentile(99) / 1e6).toFixed(1), max: +(eventLoop.max / 1e6).toFixed(1) },
+    server_scheduling: serverScheduling(samples) };
 
   const stopTimes = faultResults.filter((f) => f.stop).map((f) => f.stop.after_ms);
   c.fault_stop = { ok: faultResults.length > 0 && faultResults.every((f) => f.ok) && unprovoked.length === 0, faults: faultResults.length,

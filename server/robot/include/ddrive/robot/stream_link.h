@@ -155,6 +155,10 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
   // One "ERR auth" line, then the link closes once it is written.
   void refuse() {
     timer_.cancel();
+    {
+      std::lock_guard lock(fd_mutex_);
+      direct_ = false;  // nothing but the refusal goes out
+    }
     queue(api::format_error("auth"));
     closing_ = true;
     bool writing = false;
@@ -244,18 +248,18 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
       if (robot_) return void(++counters().malformed);  // a second HELLO changes nothing
       ++counters().lines;
       timer_.cancel();
+      if constexpr (kWaitsToRead) {
+        // Before the admission, whose first 0 0 is sent inside it: that line and every command
+        // after it, from any thread, then take the same path, in the order they are sent.
+        std::lock_guard lock(fd_mutex_);
+        direct_ = fd_ >= 0;
+      }
       Admission admission = registry_.attach(*hello, this->shared_from_this(), nonce_);
       if (admission.refusal) return refuse();  // counted and reported by the registry
       robot_ = std::move(admission.robot);
       if (!robot_) {
         registry_.count_refused();
         do_close();  // a connected robot already has this id
-        return;
-      }
-      if constexpr (kWaitsToRead) {
-        // Admitted: its commands may be written from other threads from now on.
-        std::lock_guard lock(fd_mutex_);
-        direct_ = fd_ >= 0;
       }
     } else {
       ++counters().malformed;  // CMD, CHALLENGE and ERR go the other way
