@@ -69,15 +69,16 @@ function parseOptions(argv) {
   const o = {
     minutes: NaN, robots: 20, streams: 50, seed: 1, build: path.join(repo, 'build', 'release'),
     out: '', warmup: NaN, faultEvery: 6, lap: 20, serverKills: 1, restClients: 2, gate: '',
+    faults: '',
   };
   const names = { '--robots': 'robots', '--streams': 'streams', '--seed': 'seed', '--build': 'build',
     '--out': 'out', '--warmup': 'warmup', '--fault-every': 'faultEvery', '--lap': 'lap',
-    '--server-kills': 'serverKills', '--rest-clients': 'restClients', '--gate': 'gate' };
+    '--server-kills': 'serverKills', '--rest-clients': 'restClients', '--gate': 'gate', '--faults': 'faults' };
   for (let i = 0; i < argv.length; ++i) {
     const a = argv[i];
     if (names[a]) {
       const v = argv[++i];
-      o[names[a]] = ['build', 'out', 'gate'].includes(names[a]) ? v : Number(v);
+      o[names[a]] = ['build', 'out', 'gate', 'faults'].includes(names[a]) ? v : Number(v);
     } else if (!a.startsWith('-') && Number.isNaN(o.minutes)) {
       o.minutes = Number(a);
     } else {
@@ -148,11 +149,23 @@ async function freePort() {
 
 // ---- what the report collects ------------------------------------------------------------
 
+// This process's scheduling policy (its children's): under SCHED_IDLE every other runnable
+// thread on the machine goes first, and the timing criteria measure the machine, not the server.
+// With autogroups on, the machine's CPU is shared between sessions (autogroups) first: another
+// session's SCHED_IDLE work takes its group's share from this one, whatever this one's policy.
+function schedulingPolicy() {
+  const read = (file) => { try { return fs.readFileSync(file, 'utf8').trim(); } catch { return null; } };
+  const stat = read('/proc/self/stat');
+  const policy = stat ? Number(stat.slice(stat.lastIndexOf(')') + 2).split(' ')[38]) : NaN;
+  return { policy: { 0: 'SCHED_OTHER', 1: 'SCHED_FIFO', 2: 'SCHED_RR', 3: 'SCHED_BATCH', 5: 'SCHED_IDLE' }[policy] ?? 'unknown',
+    autogroups: read('/proc/sys/kernel/sched_autogroup_enabled') === '1', autogroup: read('/proc/self/autogroup') };
+}
+
 const TOKEN = crypto.randomBytes(16).toString('hex');
 const report = {
   seed: options.seed, minutes: options.minutes, robots: options.robots, streams: options.streams,
   warmup_s: options.warmup, load_average_start: os.loadavg().map((x) => +x.toFixed(2)),
-  out: options.out, faults: [], criteria: {},
+  out: options.out, faults: [], criteria: {}, scheduling: schedulingPolicy(),
 };
 const crashes = [];           // unexpected exits and sanitizer reports
 const restartWindows = [];    // [from, to] [ms]; `to` is Infinity while the server is down
@@ -381,7 +394,14 @@ class RobotProcess {
   watch(kind, since, timeout, from = since, minSeq = undefined) {
     return new Promise((resolve) => {
       const w = { kind, since, from, minSeq };
-      const timer = setTimeout(() => { this.watchers.delete(w); resolve(null); }, timeout);
+      // The verdict is the trace's stamps (after_ms), so the watch may end late: a second timer
+      // lets the lines that came while this event loop was held (they wait behind the timers
+      // already due) be read first, not judged missing.
+      const timer = setTimeout(() => setTimeout(() => {
+        if (!this.watchers.has(w)) return;
+        this.watchers.delete(w);
+        resolve(null);
+      }, 250), timeout);
       w.done = (result) => { clearTimeout(timer); this.watchers.delete(w); resolve(result); };
       this.watchers.add(w);
     });
@@ -792,6 +812,42 @@ async function watchBindings() {
   }
 }
 
+// The server's threads' time on a CPU and waiting for one while runnable, so far [ms]
+// (/proc/PID/task/*/schedstat): a server late by its waits was not run, not slow.
+function schedstat(pid) {
+  let run = 0;
+  let wait = 0;
+  try {
+    for (const tid of fs.readdirSync(`/proc/${pid}/task`)) {
+      try {
+        const [r, w] = fs.readFileSync(`/proc/${pid}/task/${tid}/schedstat`, 'utf8').split(' ').map(Number);
+        run += r;
+        wait += w;
+      } catch { /* the thread ended */ }
+    }
+  } catch {
+    return {};
+  }
+  return { run_ms: Math.round(run / 1e6), wait_ms: Math.round(wait / 1e6) };
+}
+
+// Per start of the server: its threads' CPU time and runnable wait [s], and the worst second's.
+function serverScheduling(samples) {
+  const out = { run_s: 0, waited_s: 0, worst_second_wait_ms: 0 };
+  for (let i = 1; i < samples.length; ++i) {
+    const a = samples[i - 1];
+    const b = samples[i];
+    if (a.epoch !== b.epoch || a.run_ms === undefined || b.run_ms === undefined) continue;
+    out.run_s += (b.run_ms - a.run_ms) / 1000;
+    out.waited_s += (b.wait_ms - a.wait_ms) / 1000;
+    out.worst_second_wait_ms = Math.max(out.worst_second_wait_ms, (b.wait_ms - a.wait_ms) / Math.max(0.001, b.t - a.t));
+  }
+  out.run_s = +out.run_s.toFixed(1);
+  out.waited_s = +out.waited_s.toFixed(1);
+  out.worst_second_wait_ms = Math.round(out.worst_second_wait_ms);
+  return out;
+}
+
 function sampleRss(samples) {
   const timer = setInterval(() => {
     const pid = server.pid();
@@ -801,7 +857,7 @@ function sampleRss(samples) {
       const mib = (key) => +(Number(new RegExp(`${key}:\\s+(\\d+)`).exec(status)?.[1]) / 1024).toFixed(2);
       const rss = mib('VmRSS');
       // The anonymous part (the heap) and the file-backed one (the program's pages) apart.
-      if (rss) samples.push({ t: rel(mono()), epoch: server.epoch, mib: rss, anon_mib: mib('RssAnon'), file_mib: mib('RssFile') });
+      if (rss) samples.push({ t: rel(mono()), epoch: server.epoch, mib: rss, anon_mib: mib('RssAnon'), file_mib: mib('RssFile'), ...schedstat(pid) });
     } catch { /* exited */ }
   }, 1000);
   return () => clearInterval(timer);
@@ -952,6 +1008,7 @@ async function softwareStop(robots, hold) {
   await until(() => moving.every((r, i) => r.lastEnd?.id === sessions[i]), 2000);
   const states = moving.map((r, i) => (r.lastEnd?.id === sessions[i] ? r.lastEnd.state : 'still running'));
   const faults = moving.map((r, i) => (r.lastEnd?.id === sessions[i] ? r.lastEnd.fault : null));
+  entry.released_at_s = rel(mono());
   await call('POST', '/api/v1/estop', { engaged: false });
   estopEngaged = false;
   moving.forEach((r, i) => {
@@ -1069,7 +1126,8 @@ async function faultScheduler(robots, spareId, endAt) {
     const lo = 0.3 + (0.45 * k) / options.serverKills;
     kills.push(mono() + total * (lo + faultRandom() * 0.45 / options.serverKills));
   }
-  const kinds = ['stop', 'kill', 'mute', 'malformed', 'wrong-key', 'estop'];
+  // `--faults` draws from fewer kinds (a targeted run); the server kills come whatever it says.
+  const kinds = options.faults ? options.faults.split(',') : ['stop', 'kill', 'mute', 'malformed', 'wrong-key', 'estop'];
   const active = new Set();
   const track = (promise) => { active.add(promise); promise.finally(() => active.delete(promise)); };
   while (mono() < endAt - 15000) {
@@ -1200,6 +1258,20 @@ async function main() {
   // The healthy streams' lateness is the native client's; the robot sessions' streams, read
   // here beside the robots' traces, are counted for lost frames, their lateness beside.
   const native = nativeStreams.report;
+  if (native?.late_seconds) {
+    // When the late frames (over 20 ms) arrived: the seconds with most of them, and how many
+    // came in the 5 s after a software stop's release (the whole fleet starting again).
+    const seconds = native.late_seconds.map(([t, frames, max]) => ({ at_s: rel(t * 1000), frames, max_ms: max }));
+    fs.writeFileSync(path.join(options.out, 'late.json'), JSON.stringify(seconds));
+    const releases = report.faults.filter((f) => f.released_at_s !== undefined).map((f) => f.released_at_s);
+    const afterRelease = (x) => releases.some((r) => x.at_s >= r - 1 && x.at_s < r + 5);
+    const total = seconds.reduce((n, x) => n + x.frames, 0);
+    native.late_frames = { over_ms: 20, frames: total,
+      after_release: seconds.filter(afterRelease).reduce((n, x) => n + x.frames, 0),
+      release_windows_s: releases.length * 6,
+      top_seconds: [...seconds].sort((a, b) => b.frames - a.frames).slice(0, 10) };
+    delete native.late_seconds;
+  }
   const simulatedOk = !nativeStreams.sessions || (!!native && native.frames > 0 && native.lost === 0 && native.lateness_ms.p99 <= 20);
   c.streams = { ok: simulatedOk && streamTotals.frames > 0 && streamTotals.lost === 0,
     simulated: native ?? { sessions: nativeStreams.sessions, error: 'no report from ddrive-stream-loop' },
@@ -1208,7 +1280,8 @@ async function main() {
       lost_examples: streamTotals.lost_examples ?? [] },
     slow_reader: { frames: streamTotals.slow_frames, lost: streamTotals.slow_lost, disconnects: streamTotals.slow_disconnects },
     fleet: { messages: streamTotals.fleet_messages, max_gap_ms: Math.round(streamTotals.fleet_max_gap_ms) },
-    harness_event_loop_delay_ms: { p99: +(eventLoop.percentile(99) / 1e6).toFixed(1), max: +(eventLoop.max / 1e6).toFixed(1) } };
+    harness_event_loop_delay_ms: { p99: +(eventLoop.percentile(99) / 1e6).toFixed(1), max: +(eventLoop.max / 1e6).toFixed(1) },
+    server_scheduling: serverScheduling(samples) };
 
   const stopTimes = faultResults.filter((f) => f.stop).map((f) => f.stop.after_ms);
   c.fault_stop = { ok: faultResults.length > 0 && faultResults.every((f) => f.ok) && unprovoked.length === 0, faults: faultResults.length,
