@@ -73,11 +73,12 @@ void append_fleet_message(std::string& out, const std::vector<SessionSnapshot>& 
 // Appends {"type":"fleet_map","tick":N,"tick_time":T,"estop":bool,"sessions":{"id":[...],
 // "state":[...],"mode":[...],"plant":[...],"robot":[...],"step":[...],"stop_reason":[...],
 // "t":[...],"x":[...],"y":[...],"theta":[...],"error":[...],"twin_error":[...],
-// "saturated_fraction":[...],"saturated_recent":[...],"link":[...]}}: entry i of every array is sessions[i]. t, x, y, theta and error are those of
-// the latest frame (SessionSnapshot::latest), null before the first: t to 1 ms [s], x, y and
-// error to 0.1 mm [m], theta to 1e-4 [rad]; the saturated shares to 1e-4; a link's command
-// latency to 0.01 [ms] and its line rate to 0.1 [lines/s]. twin_error [m, to 0.1 mm] is the
-// latest frame's when the session runs the robot's twin, else null.
+// "saturated_fraction":[...],"saturated_recent":[...],"link":[...]}}: entry i of every array is
+// sessions[i]. t, x, y, theta and error are those of the latest frame (SessionSnapshot::latest),
+// null before the first: t to 1 ms [s], x, y and error to 0.1 mm [m], theta to 1e-4 [rad]; the
+// saturated shares to 1e-4; a link's command latency to 0.01 [ms] and its line rate to 0.1
+// [lines/s]. twin_error [m, to 0.1 mm] is the latest frame's when the session runs the robot's
+// twin, else null.
 void append_fleet_map_message(std::string& out, const std::vector<SessionSnapshot>& sessions,
                               bool estop, const FleetTick& tick);
 
