@@ -605,10 +605,16 @@ let nativeStreams = null;
 
 // ---- the load ----------------------------------------------------------------------------
 
-const finishedSeen = new Map();  // session id -> runs seen to end (finished, stopped, faulted)
-const sawEnd = (id, at) => {
+// Runs are recorded as they go: after a kill at most the last second of frames may be missing
+// (the recorder's bound, issue 23), so a run begun and ended within that second may be missing
+// whole. A run must be listed when it ended before the kill and began at least this long before.
+const LOSS_BOUND_MS = 1000;
+const finishedSeen = new Map();  // session id -> runs seen to end: [{start, end}] [ms, mono()]
+// `start`: when its start was answered, no earlier than the run began (-Infinity when not known:
+// such a run is always required).
+const sawEnd = (id, end, start = -Infinity) => {
   const list = finishedSeen.get(id) || [];
-  list.push(at);
+  list.push({ start, end });
   finishedSeen.set(id, list);
 };
 
@@ -656,10 +662,11 @@ async function driveRobot(robot) {
     sessionStates.set(id, { state: 'created' });
     const started = await call('POST', `/api/v1/sessions/${id}/start`, {});
     if (started.status === 200) {
-      sessionStates.set(id, { state: 'running', lapEnd: mono() + options.lap * 1000 });
+      const startedAt = mono();
+      sessionStates.set(id, { state: 'running', lapEnd: startedAt + options.lap * 1000 });
       const ended = await waitForEnd(id, epoch, options.lap * 1000 + 10000);
       if (ended) {
-        sawEnd(id, mono());
+        sawEnd(id, mono(), startedAt);
         const got = await call('GET', `/api/v1/sessions/${id}`);
         robot.lastEnd = { id, state: got.json?.state ?? ended.state, fault: got.json?.fault ?? ended.fault ?? null, at: mono() };
         // A run faulted while nothing was done to its robot, the fleet or the server.
@@ -694,10 +701,11 @@ async function simulatedLoop(kind, index) {
       const started = await call('POST', `/api/v1/sessions/${id}/start`, {});
       if (started.status === 404 || started.status === 0) break;
       if (started.status !== 200) { await sleep(300); continue; }
+      const startedAt = mono();
       sessionStates.set(id, { state: 'running' });
       const ended = await waitForEnd(id, epoch, 60000);
       if (!ended) break;
-      sawEnd(id, mono());
+      sawEnd(id, mono(), startedAt);
       const reset = await call('POST', `/api/v1/sessions/${id}/reset`);
       if (reset.status !== 200) break;
       sessionStates.set(id, { state: 'created' });
@@ -725,11 +733,12 @@ async function restClient(index) {
       const started = await call('POST', `/api/v1/sessions/${id}/start`, { rate: rng() < 0.7 ? 'max' : 10 });
       if (started.status === 200) {
         const epoch = server.epoch;
+        const startedAt = mono();
         for (let i = 0; i < 100; ++i) {
           const got = await call('GET', `/api/v1/sessions/${id}`);
           if (got.status !== 200 || server.epoch !== epoch) break;
           if (got.json.state !== 'running') {
-            sawEnd(id, mono());
+            sawEnd(id, mono(), startedAt);
             break;
           }
           await sleep(100);
@@ -1045,8 +1054,9 @@ async function runsInFile(dataDir) {
   return count;
 }
 
-// Every run seen to end before `before` [ms], counted per session, against GET /api/v1/runs.
-async function missingRuns(before) {
+// Every run seen to end before `before` [ms] and begun at least `lossMs` before it, counted per
+// session, against GET /api/v1/runs.
+async function missingRuns(before, lossMs) {
   // The list holds at most 1000 runs: one list per plant.
   const count = new Map();
   let total = 0;
@@ -1070,14 +1080,17 @@ async function missingRuns(before) {
     }
   }
   let seen = 0;
+  let recent = 0;  // ended before `before` but begun within `loss_ms` of it: may be missing
   const missing = [];
-  for (const [id, ends] of finishedSeen) {
-    const n = ends.filter((t) => t < before).length;
-    seen += n;
+  for (const [id, runs] of finishedSeen) {
+    const ended = runs.filter((r) => r.end < before);
+    const required = ended.filter((r) => r.start <= before - lossMs).length;
+    seen += ended.length;
+    recent += ended.length - required;
     const have = count.get(id) || 0;
-    if (have < n && missing.length < 20) missing.push({ session: id, seen: n, listed: have });
+    if (have < required && missing.length < 20) missing.push({ session: id, seen: ended.length, required, listed: have });
   }
-  return { seen, listed: total, counted_in: source, missing, truncated };
+  return { seen, recent, loss_ms: lossMs, listed: total, counted_in: source, missing, truncated };
 }
 
 async function killServer(robots) {
@@ -1113,7 +1126,7 @@ async function killServer(robots) {
   for (const { robot, got } of admitted) {
     admissions.push({ at_s: rel(readyAt), robot, after: 'server restarted', start_ms: Math.round(readyAt - robotsSince), ...got, ok: !!got && got.after_ms <= 2000 && got.first === '0 0' });
   }
-  const runs = await missingRuns(at);
+  const runs = await missingRuns(at, LOSS_BOUND_MS);
   persistence.push({ at_s: rel(at), down_ms: Math.round(readyAt - robotsSince), integrity, runs,
     ok: integrity.length > 0 && integrity.every((i) => i.result === 'ok') && !runs.error && runs.missing.length === 0 });
 }
@@ -1208,7 +1221,7 @@ async function main() {
   for (const f of fleet) f.close();
   stopping = false;  // the final requests count as any other
   await sleep(2000);  // the last runs' records
-  const finalRuns = await missingRuns(mono());
+  const finalRuns = await missingRuns(mono(), 0);  // after a clean stop every run is there
   stopping = true;
   stopSampling();
   const exit = await server.stop();
