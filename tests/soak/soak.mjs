@@ -606,7 +606,7 @@ let nativeStreams = null;
 // ---- the load ----------------------------------------------------------------------------
 
 // Runs are recorded as they go: after a kill at most the last second of frames may be missing
-// (the recorder's bound, issue 23), so a run begun and ended within that second may be missing
+// (the recorder's bound, server/README.md), so a run begun and ended within that second may be missing
 // whole. A run must be listed when it ended before the kill and began at least this long before.
 const LOSS_BOUND_MS = 1000;
 const finishedSeen = new Map();  // session id -> runs seen to end: [{start, end}] [ms, mono()]
