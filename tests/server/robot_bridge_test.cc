@@ -13,6 +13,7 @@
 #include <iterator>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <thread>
 
@@ -423,19 +424,36 @@ TEST(RobotSafety, StopAllZeroesEveryRobotAndLatches) {
   EXPECT_NO_THROW(bridge.registry().start_calibration("latch", quick_options()));
 }
 
+// A raw robot admitted by a bridge and claimed by a session's plant, which is reset: the
+// admission's "CMD 0 0 0" and the reset's "CMD 1 0 0" are read, the next line is the plant's.
+struct AdmittedRawRobot {
+  explicit AdmittedRawRobot(Bridge& bridge) : raw(bridge.port()) {}
+
+  void admit(Bridge& bridge, const std::string& id) {
+    raw.send("HELLO " + id + " 1000\n");
+    ASSERT_FALSE(raw.challenge().empty());
+    ASSERT_EQ(raw.line(2s).value_or(""), "CMD 0 0 0");  // admitted
+    raw.send("ENC 0 0 0\n");
+    robot = bridge.registry().find(id);
+    ASSERT_TRUE(robot && robot->claim("session"));
+    plant.emplace(robot, "session");
+    plant->reset(config);
+    ASSERT_EQ(raw.line(2s).value_or(""), "CMD 1 0 0");  // reset stands the robot still
+  }
+
+  test::RawRobot raw;
+  std::shared_ptr<Robot> robot;
+  std::optional<RobotPlant> plant;
+  RunConfig config;
+};
+
 TEST(RobotSafety, ANonFiniteCommandNeverLeavesTheServer) {
   Bridge bridge;
-  test::RawRobot raw(bridge.port());
-  raw.send("HELLO nan-1 1000\n");
-  ASSERT_FALSE(raw.challenge().empty());
-  ASSERT_EQ(raw.line(2s).value_or(""), "CMD 0 0 0");
-  raw.send("ENC 0 0 0\n");
-  auto robot = bridge.registry().find("nan-1");
-  ASSERT_TRUE(robot && robot->claim("session"));
-  RobotPlant plant(robot, "session");
-  RunConfig config;
-  plant.reset(config);
-  EXPECT_EQ(raw.line(2s).value_or(""), "CMD 1 0 0");  // reset stands the robot still
+  AdmittedRawRobot admitted(bridge);
+  ASSERT_NO_FATAL_FAILURE(admitted.admit(bridge, "nan-1"));
+  test::RawRobot& raw = admitted.raw;
+  RobotPlant& plant = *admitted.plant;
+  const RunConfig& config = admitted.config;
   Frame frame;
   frame.v = 0.2;
   frame.omega_left = 6.0;
@@ -560,17 +578,12 @@ TEST(RobotSafety, ALinkWithBytesWaitingIsNotSilentWhileTheBridgeRunsBehind) {
 // write they wait for the bridge, here until the hold ends after the read has given up.
 TEST(RobotSafety, AStopReachesTheRobotWhileTheBridgeIsHeldUp) {
   Bridge bridge(1);
-  test::RawRobot raw(bridge.port());
-  raw.send("HELLO held-stop 1000\n");
-  ASSERT_FALSE(raw.challenge().empty());
-  ASSERT_EQ(raw.line(2s).value_or(""), "CMD 0 0 0");  // admitted
-  raw.send("ENC 0 0 0\n");
-  auto robot = bridge.registry().find("held-stop");
-  ASSERT_TRUE(robot && robot->claim("session"));
-  RobotPlant plant(robot, "session");
-  RunConfig config;
-  plant.reset(config);
-  ASSERT_EQ(raw.line(2s).value_or(""), "CMD 1 0 0");
+  AdmittedRawRobot admitted(bridge);
+  ASSERT_NO_FATAL_FAILURE(admitted.admit(bridge, "held-stop"));
+  test::RawRobot& raw = admitted.raw;
+  const std::shared_ptr<Robot>& robot = admitted.robot;
+  RobotPlant& plant = *admitted.plant;
+  const RunConfig& config = admitted.config;
 
   std::mutex mutex;
   std::condition_variable changed;

@@ -22,6 +22,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <string_view>
 #include <type_traits>
 
 #include "ddrive/api/robot_protocol.h"
@@ -70,13 +71,7 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
             // waits in the queue, in order, for the strand.
             if (n > 0) line.erase(0, static_cast<std::size_t>(n));
           }
-          if (pending_.size() + line.size() > kMaxQueuedBytes) {
-            ++counters().dropped;
-            return;
-          }
-          pending_ += line;
-          if (writing_) return;  // the strand's write in flight takes it next
-          writing_ = true;
+          if (!enqueue_locked(line)) return;  // dropped, or the write in flight takes it next
           kick = true;
         }
       }
@@ -273,17 +268,26 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
 
   void queue(std::string line) {
     if (closed_ || closing_) return;
+    bool start = false;
     {
       std::lock_guard lock(fd_mutex_);
-      if (pending_.size() + line.size() > kMaxQueuedBytes) {
-        ++counters().dropped;
-        return;
-      }
-      pending_ += line;
-      if (writing_) return;
-      writing_ = true;
+      start = enqueue_locked(line);
     }
-    do_write();
+    if (start) do_write();
+  }
+
+  // With fd_mutex_ held: appends `line` to what is pending (dropped, and counted, beyond
+  // kMaxQueuedBytes). True when no write is in flight: writing_ is set, and the caller starts
+  // the strand's write; otherwise the write in flight takes it next.
+  bool enqueue_locked(std::string_view line) {
+    if (pending_.size() + line.size() > kMaxQueuedBytes) {
+      ++counters().dropped;
+      return false;
+    }
+    pending_ += line;
+    if (writing_) return false;
+    writing_ = true;
+    return true;
   }
 
   // On the strand, with writing_ set: writes what is pending, or clears writing_.
