@@ -462,7 +462,9 @@ TEST_F(PersistenceTest, RunsOpenedTogetherAreAllListedOrNoneWhenTheWriteFails) {
   // is not kept without it.
   std::vector<RunRecord> big(2, recorded("big"));
   for (RunRecord& r : big) r.config_json = "{\"pad\":\"" + std::string(40000, 'x') + "\"}";
-  store.limit_pages_for_test(12);
+  // 48 KiB more: room for one of the 40 KB configs, not both.
+  const long page = std::stol(pragma(Store::database_path(dir_), "PRAGMA page_size"));
+  store.limit_pages_for_test(48 * 1024 / page);
   EXPECT_THROW(store.open_runs(big), SqliteError);
   store.limit_pages_for_test(0);
   EXPECT_EQ(store.runs().size(), 3u);
@@ -880,6 +882,38 @@ TEST(FrameColumns, WordAtATimeColumnsAreTheDescribedLayoutByteForByte) {
     ASSERT_EQ(back.size(), n);
     for (std::size_t i = 0; i < n; ++i) expect_same_bits(back[i], all[i]);
   }
+}
+
+// A new database gets 8 KiB pages (a run's chunk at 20 Hz stays in its B-tree leaf); one made
+// with 4 KiB pages (an older build's) keeps them, and records and reads runs as before.
+TEST_F(PersistenceTest, ANewDatabaseHas8KiBPagesAndAnOlderOneKeeps4KiB) {
+  { Store store(dir_); }
+  EXPECT_EQ(pragma(Store::database_path(dir_), "PRAGMA page_size"), "8192");
+  const fs::path older = dir_ / "older";
+  fs::create_directories(older);
+  {
+    Database db(Store::database_path(older));
+    db.exec("PRAGMA page_size=4096");
+    db.exec("PRAGMA journal_mode=WAL");
+    db.exec("CREATE TABLE placeholder (x INTEGER)");
+  }
+  Store store(older);
+  EXPECT_EQ(pragma(Store::database_path(older), "PRAGMA page_size"), "4096");
+  const std::vector<Frame> frames = varied_frames();
+  std::vector<Frame> steps(frames.begin(), frames.begin() + 20);
+  for (std::size_t i = 0; i < steps.size(); ++i) steps[i].step = static_cast<long>(i);
+  const std::int64_t id = store.open_run(recorded("s"));
+  RunBatch batch;
+  RunChunk c{id, 0, 20, {}, {}};
+  c.frames = steps;
+  batch.chunks = {c};
+  batch.updates = {{id, std::string("{\"steps\":20}"), std::string("finished"), 5, {}}};
+  store.commit_batch(batch);
+  const auto back = store.run_frames(id);
+  ASSERT_EQ(back.size(), 20u);
+  EXPECT_EQ(back.back().frame_json, json_of(steps.back()));
+  EXPECT_EQ(store.run(id)->frame_count, 20);
+  EXPECT_EQ(store.integrity_check(), "ok");
 }
 
 // One run with a chunk of each codec a build has written: the text of schema 6 (codec 0),

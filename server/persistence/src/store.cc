@@ -141,7 +141,15 @@ constexpr int kChunkZstdLevel = 1;
 // 700 MB/s); level 1's matchfinder costs more than it finds in planes of XORed bits.
 constexpr int kColumnsZstdLevel = -1;
 
-// The recording connection's page cache: 256 pages (1 MiB at SQLite's 4 KiB pages) and 3 a
+// A new database's page size [B]: a chunk of a run at 20 Hz (1 to 1.6 KiB) is above the most a
+// 4 KiB page's index B-tree keeps in its leaf (about 1,000 B), so each went with an overflow
+// page of its own, and 3 chunks filled a run's leaf, whose split rewrote the next run's first
+// leaf too. At 8 KiB a chunk stays in its leaf and a leaf holds 6: RecordPaced 0.71 to 0.81 of
+// the CPU at 4 KiB (tests/bench/RESULTS.md). A database made with other pages keeps them (WAL
+// mode cannot change them), and works as before.
+constexpr int kNewDatabasePageSize = 8192;
+
+// The recording connection's page cache: 256 pages (2 MiB at kNewDatabasePageSize) and 3 a
 // run in the batch (its last leaf, and the neighbours a split reads).
 constexpr std::int64_t kRecordingCachePages = 256;
 constexpr std::int64_t kCachePagesPerRun = 3;
@@ -218,6 +226,8 @@ int user_version(Database& db) {
 }
 
 void configure(Database& db) {
+  // Before WAL mode: SQLite takes a page size only for a database without pages yet.
+  db.exec("PRAGMA page_size=" + std::to_string(kNewDatabasePageSize));
   db.exec("PRAGMA journal_mode=WAL");
   db.exec("PRAGMA synchronous=NORMAL");
   db.exec("PRAGMA foreign_keys=ON");
