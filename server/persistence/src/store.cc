@@ -144,15 +144,16 @@ constexpr int kColumnsZstdLevel = -1;
 // A new database's page size [B]: a chunk of a run at 20 Hz (1 to 1.6 KiB) is above the most a
 // 4 KiB page's index B-tree keeps in its leaf (about 1,000 B), so each went with an overflow
 // page of its own, and 3 chunks filled a run's leaf, whose split rewrote the next run's first
-// leaf too. At 8 KiB a chunk stays in its leaf and a leaf holds 6: RecordPaced 0.71 to 0.81 of
+// leaf too. At 8 KiB a chunk stays in its leaf and a leaf holds 6: RecordPaced 0.71 to 0.72 of
 // the CPU at 4 KiB (tests/bench/RESULTS.md). A database made with other pages keeps them (WAL
 // mode cannot change them), and works as before.
 constexpr int kNewDatabasePageSize = 8192;
 
-// The recording connection's page cache: 256 pages (2 MiB at kNewDatabasePageSize) and 3 a
-// run in the batch (its last leaf, and the neighbours a split reads).
-constexpr std::int64_t kRecordingCachePages = 256;
-constexpr std::int64_t kCachePagesPerRun = 3;
+// The recording connection's page cache: 128 pages (1 MiB at kNewDatabasePageSize) and 2 a
+// run recording (its last leaf, and a neighbour a split reads). A third page a run took 3 KiB
+// more of RSS a session at 2,000 runs and no CPU off RecordPaced.
+constexpr std::int64_t kRecordingCachePages = 128;
+constexpr std::int64_t kCachePagesPerRun = 2;
 
 void free_compressor(ZSTD_CCtx* context) { ZSTD_freeCCtx(context); }
 
@@ -295,7 +296,8 @@ Store::Store(const std::filesystem::path& data_dir)
   recording_cache_pages_ = kRecordingCachePages;
   // Every batch rewrites the last leaf of each run it records (run_chunks is keyed by run):
   // a checkpoint every 1,000 pages (SQLite's default) copied each leaf to the file about once
-  // per batch at 2,000 runs; every 4,000 pages (16 MiB of WAL) copies each once per few batches.
+  // per batch at 2,000 runs; every 4,000 pages (32 MiB of WAL at 8 KiB) copies each once per few
+  // batches.
   recording_db_.exec("PRAGMA wal_autocheckpoint=4000");
 }
 
