@@ -324,6 +324,7 @@ class RobotProcess {
     this.watchers = new Set();
     this.session = null;       // the session driving it
     this.lastMoving = 0;       // [ms] the last moving command's arrival
+    this.lastZero = 0;         // [ms] the last 0 0's arrival
     this.faulted = false;      // a fault is being injected or recovered from
     this.disconnects = 0;
     this.spawns = 0;
@@ -362,7 +363,8 @@ class RobotProcess {
       const right = Number(f[5]);
       const zero = left === 0 && right === 0;
       const seq = Number(f[3]);
-      if (!zero) this.lastMoving = at;
+      if (zero) this.lastZero = at;
+      else this.lastMoving = at;
       this.lastCmd = { seq, at };
       for (const w of this.watchers) {
         if (w.minSeq !== undefined ? seq <= w.minSeq : at < w.since) continue;
@@ -425,7 +427,9 @@ class RobotProcess {
     clearTimeout(timer);
   }
 
-  moving() { return mono() - this.lastMoving < 200; }
+  // A command that moves it in the last 200 ms, and no 0 0 since: a robot whose run has just
+  // ended (its 0 0 came) is stopped already, and a fault after it has no stop to show.
+  moving() { return mono() - this.lastMoving < 200 && !(this.lastZero > this.lastMoving); }
 }
 
 // ---- streams -----------------------------------------------------------------------------
