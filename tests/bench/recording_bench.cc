@@ -227,8 +227,77 @@ BENCHMARK(BM_RecordPaced)
     ->Args({2000, 20, 6, 800})
     ->Args({2000, 20, 6, 900})
     ->Args({2000, 20, 6, 0})
+    ->Args({2000, 20, 120, 800})
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
+
+// ReadRecorded/runs: what reading a recorded run back costs (the frames routes, CSV, JSON,
+// MCAP and replay all visit its frames as JSON), from a file the way the recorder leaves it:
+// `runs` runs of 60 s at 20 Hz recorded together, a chunk of 12 frames (0.6 s) of each run a
+// batch, so one run's chunks lie among every other run's. Each iteration reads one run whole
+// on a new connection (the OS's page cache warm, SQLite's cold, as a request finds it);
+// ns_per_frame is the wall time per frame visited, on this thread alone.
+// Peer: the same store with one run (its chunks adjacent).
+void BM_ReadRecorded(benchmark::State& state) {
+  const int runs = static_cast<int>(state.range(0));
+  constexpr long kFramesPerChunk = 12;
+  constexpr long kFramesPerRun = 1200;  // [frames] 60 s at 20 Hz
+  const RecordInputs inputs;
+  const std::vector<Frame>& frames = inputs.frames;
+  std::vector<std::int64_t> ids;
+  {
+    fs::remove_all(inputs.dir);
+    persistence::Store store(inputs.dir);
+    for (int i = 0; i < runs; ++i) {
+      persistence::RunRecord run;
+      run.session_id = "bench-" + std::to_string(i);
+      run.config_json = "{}";
+      run.plant = "ideal";
+      run.started_ms = 1;
+      ids.push_back(store.open_run(run));
+    }
+    for (long first = 0; first < kFramesPerRun; first += kFramesPerChunk) {
+      persistence::RunBatch batch;
+      batch.now_ms = first;
+      for (const std::int64_t id : ids) {
+        persistence::RunChunk chunk{id, first, kFramesPerChunk, {}, {}};
+        for (long step = first; step < first + kFramesPerChunk; ++step) {
+          Frame frame = frames[static_cast<std::size_t>(step) % frames.size()];
+          frame.step = step;
+          chunk.frames.push_back(frame);
+        }
+        batch.chunks.push_back(std::move(chunk));
+      }
+      store.commit_batch(batch);
+    }
+  }
+  long visited = 0;
+  double reading = 0.0;  // [s]
+  std::size_t next = 0;
+  for (auto _ : state) {
+    persistence::Store store(inputs.dir);
+    const std::int64_t id = ids[next++ % ids.size()];
+    std::size_t bytes = 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    store.visit_frames(id, 0, kFramesPerRun, [&](std::int64_t, std::string_view json) {
+      bytes += json.size();
+      ++visited;
+      return true;
+    });
+    const auto elapsed = std::chrono::steady_clock::now() - t0;
+    const double seconds = std::chrono::duration<double>(elapsed).count();
+    reading += seconds;
+    state.SetIterationTime(seconds);
+    benchmark::DoNotOptimize(bytes);
+  }
+  state.counters["ns_per_frame"] = visited > 0 ? reading / static_cast<double>(visited) * 1e9 : 0.0;
+}
+BENCHMARK(BM_ReadRecorded)
+    ->Name("ReadRecorded/runs")
+    ->Arg(1)
+    ->Arg(500)
+    ->UseManualTime()
+    ->Unit(benchmark::kMicrosecond);
 
 // The peer: a control step of the same run and its frame's JSON.
 void BM_StepAndEncode(benchmark::State& state) {

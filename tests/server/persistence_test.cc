@@ -376,7 +376,9 @@ TEST_F(PersistenceTest, AFullDatabaseFailsTheWholeBatchAndKeepsTheRecordConsiste
   store.commit_batch(first);
   store.limit_pages_for_test(1);  // SQLite's own "database or disk is full"
   RunBatch big;
-  big.chunks = {chunk(id, 10, 20000)};  // far more than a page
+  // Far more than the one page left, stored (checked below): a chunk that fits the table's
+  // last leaf beside the first would need no page.
+  big.chunks = {chunk(id, 10, 200000)};
   try {
     store.commit_batch(big);
     ADD_FAILURE() << "the batch fit";
@@ -386,9 +388,11 @@ TEST_F(PersistenceTest, AFullDatabaseFailsTheWholeBatchAndKeepsTheRecordConsiste
   // Nothing of the failed batch: the count and the frames agree.
   EXPECT_EQ(store.run(id)->frame_count, 10);
   EXPECT_EQ(store.run_frames(id).size(), 10u);
+  const std::int64_t first_bytes = store.run(id)->bytes;
   store.limit_pages_for_test(0);
   store.commit_batch(big);
-  EXPECT_EQ(store.run(id)->frame_count, 20010);
+  EXPECT_EQ(store.run(id)->frame_count, 200010);
+  EXPECT_GT(store.run(id)->bytes - first_bytes, 4 * 8192);
   EXPECT_EQ(store.integrity_check(), "ok");
 }
 
@@ -427,7 +431,7 @@ TEST_F(PersistenceTest, RetentionCountsWhatEitherConnectionChangedBetweenBatches
   const std::int64_t open = store.open_run(recorded("s-4"));
   store.limit_pages_for_test(1);
   RunBatch big;
-  big.chunks = {chunk(open, 0, 20000)};
+  big.chunks = {chunk(open, 0, 200000)};  // far more than a page, stored
   EXPECT_THROW(store.commit_batch(big, {3, 0}), SqliteError);
   store.limit_pages_for_test(0);
   // 4 runs with s-4 (running, kept): one ended run goes, the oldest.
@@ -914,6 +918,151 @@ TEST_F(PersistenceTest, ANewDatabaseHas8KiBPagesAndAnOlderOneKeeps4KiB) {
   EXPECT_EQ(back.back().frame_json, json_of(steps.back()));
   EXPECT_EQ(store.run(id)->frame_count, 20);
   EXPECT_EQ(store.integrity_check(), "ok");
+}
+
+// Schema 7 kept the chunks keyed by run; 8 moves them to a table in the order they were
+// written, found through an index by run. Two runs' chunks, written interleaved by the older
+// build, read back whole and in order after the migration, beside a chunk written since.
+TEST_F(PersistenceTest, ChunksKeyedByRunInAnOlderBuildReadBackFromTheTableInWrittenOrder) {
+  Store::migrate_for_test(dir_, 7);
+  {
+    Database db(Store::database_path(dir_));
+    db.exec(
+        "INSERT INTO runs (id, session_id, config_json, state, started_ms, frames, bytes) VALUES "
+        "(3, 'a', '{}', 'finished', 1, 4, 44), (4, 'b', '{}', 'running', 1, 4, 44)");
+    auto insert = db.prepare(
+        "INSERT INTO run_chunks (run_id, first_step, count, lines, codec) VALUES (?1, ?2, 2, ?3, "
+        "0)");
+    for (const std::int64_t first : {0, 2}) {
+      for (const std::int64_t run : {4, 3}) {  // written interleaved, the later run first
+        const std::string lines =
+            "{\"run\":" + std::to_string(run) + ",\"step\":" + std::to_string(first) +
+            "}\n{\"run\":" + std::to_string(run) + ",\"step\":" + std::to_string(first + 1) + "}\n";
+        insert.bind(1, run).bind(2, first).bind(3, std::string_view(lines));
+        insert.run();
+        insert.reset();
+      }
+    }
+  }
+  Store store(dir_);
+  EXPECT_EQ(store.schema_version(), 8);
+  const fs::path file = Store::database_path(dir_);
+  EXPECT_EQ(pragma(file, "SELECT COUNT(*) FROM run_chunks"), "4");
+  EXPECT_EQ(pragma(file,
+                   "SELECT sql IS NOT NULL FROM sqlite_master WHERE name = "
+                   "'run_chunks_by_run'"),
+            "1");
+  // Copied run by run: run 3's chunks have the lower ids.
+  EXPECT_EQ(pragma(file,
+                   "SELECT group_concat(run_id) FROM (SELECT run_id FROM run_chunks "
+                   "ORDER BY id)"),
+            "3,3,4,4");
+  RunBatch batch;
+  batch.now_ms = 2;
+  batch.chunks = {chunk(4, 4, 3)};
+  store.commit_batch(batch);
+  for (const std::int64_t run : {3, 4}) {
+    const auto frames = store.run_frames(run);
+    ASSERT_EQ(frames.size(), run == 3 ? 4u : 7u) << "run " << run;
+    for (std::size_t i = 0; i < 4; ++i) {
+      EXPECT_EQ(frames[i].frame_json,
+                "{\"run\":" + std::to_string(run) + ",\"step\":" + std::to_string(i) + "}");
+    }
+  }
+  EXPECT_EQ(store.run_frames(4).back().frame_json, "{\"step\":6}");
+  // A chunk at a step a run already has is refused, as the old key refused it.
+  RunBatch again;
+  again.chunks = {chunk(4, 4, 1)};
+  EXPECT_THROW(store.commit_batch(again), SqliteError);
+  EXPECT_EQ(store.run(4)->frame_count, 7);
+  EXPECT_EQ(pragma(file, "PRAGMA foreign_key_check"), "");
+  EXPECT_EQ(store.integrity_check(), "ok");
+}
+
+// Migration 8 moves schema 7's chunks a run a transaction: a start killed after some runs
+// moved goes on from the rest at the next, and no frame is lost or read twice.
+TEST_F(PersistenceTest, AMoveOfChunksCutShortGoesOnAtTheNextStart) {
+  Store::migrate_for_test(dir_, 7);
+  {
+    Database db(Store::database_path(dir_));
+    db.exec(
+        "INSERT INTO runs (id, session_id, config_json, state, started_ms, frames, bytes) VALUES "
+        "(1, 'a', '{}', 'finished', 1, 2, 22), (2, 'b', '{}', 'finished', 1, 2, 22)");
+    db.exec(
+        "INSERT INTO run_chunks (run_id, first_step, count, lines) VALUES "
+        "(1, 0, 2, '{\"step\":0}\n{\"step\":1}\n'), (2, 0, 1, '{\"step\":0}\n'), "
+        "(2, 1, 1, '{\"step\":1}\n')");
+    // As the move leaves it after run 1's transaction.
+    db.exec(
+        "CREATE TABLE run_chunks_in_order (id INTEGER PRIMARY KEY, run_id INTEGER NOT NULL "
+        "REFERENCES runs (id) ON DELETE CASCADE, first_step INTEGER NOT NULL, count INTEGER NOT "
+        "NULL, lines TEXT NOT NULL, codec INTEGER NOT NULL DEFAULT 0)");
+    db.exec(
+        "INSERT INTO run_chunks_in_order (run_id, first_step, count, lines, codec) SELECT "
+        "run_id, first_step, count, lines, codec FROM run_chunks WHERE run_id = 1");
+    db.exec("DELETE FROM run_chunks WHERE run_id = 1");
+  }
+  Store store(dir_);
+  EXPECT_EQ(store.schema_version(), 8);
+  for (const std::int64_t run : {1, 2}) {
+    const auto frames = store.run_frames(run);
+    ASSERT_EQ(frames.size(), 2u) << "run " << run;
+    EXPECT_EQ(frames[0].frame_json, "{\"step\":0}");
+    EXPECT_EQ(frames[1].frame_json, "{\"step\":1}");
+  }
+  EXPECT_EQ(pragma(Store::database_path(dir_),
+                   "SELECT COUNT(*) FROM sqlite_master WHERE name = "
+                   "'run_chunks_in_order'"),
+            "0");
+  EXPECT_EQ(store.integrity_check(), "ok");
+}
+
+// What the order buys: a batch of many runs' small chunks (20 Hz runs, each chunk about 0.6 s
+// of frames) writes the table's last pages, not a page a run. 200 runs that each have more
+// than a leaf's worth of chunks already: keyed by run, the batch rewrote each run's last leaf
+// (670 pages to the WAL here, with the splits); in written order its chunks fill the table's
+// last pages (200 chunks of about 1.8 KiB: 44 at 8 KiB), plus the index's and the runs' leaves
+// (59 in all).
+TEST_F(PersistenceTest, ABatchOfManyRunsWritesTheTablesLastPagesNotALeafARun) {
+  const std::vector<Frame> frames = varied_frames();
+  constexpr int kRuns = 200;
+  constexpr std::int64_t kFramesPerChunk = 12;
+  Store store(dir_);
+  std::vector<std::int64_t> ids;
+  for (int i = 0; i < kRuns; ++i) ids.push_back(store.open_run(recorded("s-" + std::to_string(i))));
+  const auto batch_at = [&](int k) {
+    RunBatch batch;
+    batch.now_ms = k;
+    for (const std::int64_t id : ids) {
+      RunChunk c{id, k * kFramesPerChunk, kFramesPerChunk, {}, {}};
+      for (std::int64_t j = 0; j < kFramesPerChunk; ++j) {
+        Frame f = frames[static_cast<std::size_t>((id * 37 + k * kFramesPerChunk + j) %
+                                                  static_cast<std::int64_t>(frames.size()))];
+        f.step = static_cast<long>(k * kFramesPerChunk + j);
+        c.frames.push_back(f);
+      }
+      batch.chunks.push_back(std::move(c));
+    }
+    return batch;
+  };
+  constexpr int kEarlier = 16;
+  for (int k = 0; k < kEarlier; ++k) store.commit_batch(batch_at(k));
+  const fs::path file = Store::database_path(dir_);
+  const std::int64_t stored_before = store.recorded_bytes();
+  // Each run has more than a leaf of chunks: the premise of the count below.
+  ASSERT_GT(stored_before / kRuns, 8192);
+  EXPECT_EQ(pragma(file, "PRAGMA wal_checkpoint(TRUNCATE)"), "0");  // the WAL emptied
+  store.commit_batch(batch_at(kEarlier));
+  const std::int64_t batch_bytes = store.recorded_bytes() - stored_before;
+  const fs::path wal = file.string() + "-wal";
+  const auto wal_size = static_cast<std::int64_t>(fs::file_size(wal));
+  const std::int64_t pages_written = (wal_size - 32) / (8192 + 24);  // its header, its frames
+  // The chunks' pages, and at most as many again for the index, the runs and the tree above.
+  EXPECT_LT(pages_written, 2 * (batch_bytes / 8192 + 1) + 8)
+      << pages_written << " pages for " << batch_bytes << " B of chunks of " << kRuns << " runs";
+  EXPECT_LT(pages_written, kRuns / 2);
+  EXPECT_EQ(store.run_frames(ids.back()).size(),
+            static_cast<std::size_t>((kEarlier + 1) * kFramesPerChunk));
 }
 
 // One run with a chunk of each codec a build has written: the text of schema 6 (codec 0),

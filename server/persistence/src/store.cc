@@ -22,7 +22,10 @@ namespace ddrive::persistence {
 namespace {
 
 // Each migration moves the schema from version i to i + 1; never edit one once released.
-constexpr std::array<std::string_view, 7> kMigrations = {
+// The schema whose chunks are in the order they were written (migration 8).
+constexpr int kChunksInWrittenOrder = 8;
+
+constexpr std::array<std::string_view, 8> kMigrations = {
     // 1: the first schema.
     R"sql(
       CREATE TABLE robots (
@@ -123,6 +126,18 @@ constexpr std::array<std::string_view, 7> kMigrations = {
     R"sql(
       ALTER TABLE run_chunks ADD COLUMN codec INTEGER NOT NULL DEFAULT 0;
     )sql",
+    // 8: chunks in the order they were written (a rowid), found by run through an index. Keyed
+    // by run, each batch inserted its runs' chunks into as many leaves, one page written (to the
+    // WAL, and again by the checkpoint) for each chunk of about 1 KiB. In rowid order a batch's
+    // chunks fill the table's last pages, and only the index's small entries go by run:
+    // RecordPaced 0.33 of the CPU with runs of 120 s (tests/bench/RESULTS.md). The chunks of
+    // schema 7 are moved first, a run a transaction (move_chunks_in_written_order); this is
+    // the last step, in the migration's transaction.
+    R"sql(
+      DROP TABLE run_chunks;
+      ALTER TABLE run_chunks_in_order RENAME TO run_chunks;
+      CREATE UNIQUE INDEX run_chunks_by_run ON run_chunks (run_id, first_step);
+    )sql",
 };
 
 // The codecs of run_chunks.lines (the column has no schema of its own: a chunk says how it is
@@ -141,17 +156,19 @@ constexpr int kChunkZstdLevel = 1;
 // 700 MB/s); level 1's matchfinder costs more than it finds in planes of XORed bits.
 constexpr int kColumnsZstdLevel = -1;
 
-// A new database's page size [B]: a chunk of a run at 20 Hz (1 to 1.6 KiB) is above the most a
-// 4 KiB page's index B-tree keeps in its leaf (about 1,000 B), so each went with an overflow
-// page of its own, and 3 chunks filled a run's leaf, whose split rewrote the next run's first
-// leaf too. At 8 KiB a chunk stays in its leaf and a leaf holds 6: RecordPaced 0.71 to 0.72 of
-// the CPU at 4 KiB (tests/bench/RESULTS.md). A database made with other pages keeps them (WAL
-// mode cannot change them), and works as before.
+// A new database's page size [B]. With the chunks keyed by run (schema 7), a chunk of a run at
+// 20 Hz (1 to 1.6 KiB) was above the most a 4 KiB page's index B-tree keeps in its leaf (about
+// 1,000 B), so each went with an overflow page of its own: RecordPaced 0.71 to 0.72 of the CPU
+// at 4 KiB. In written order (schema 8) 8 KiB is still 0.83 to 0.98 of 4 KiB's CPU, for 8 KiB
+// more RSS a session at 2,000 (tests/bench/RESULTS.md). A database made with other pages keeps
+// them (WAL mode cannot change them), and works as before.
 constexpr int kNewDatabasePageSize = 8192;
 
 // The recording connection's page cache: 128 pages (1 MiB at kNewDatabasePageSize) and 2 a
-// run recording (its last leaf, and a neighbour a split reads). A third page a run took 3 KiB
-// more of RSS a session at 2,000 runs and no CPU off RecordPaced.
+// run recording (the index leaf with its last chunk's entry, and its row's leaf of runs). A
+// third page a run took 3 KiB more of RSS a session at 2,000 runs and no CPU off RecordPaced;
+// one page a run took 8 KiB less and cost 1.41x the CPU once the runs were 5 minutes long
+// (their index entries past a leaf each).
 constexpr std::int64_t kRecordingCachePages = 128;
 constexpr std::int64_t kCachePagesPerRun = 2;
 
@@ -246,6 +263,40 @@ StoredCalibration read_calibration(Statement& s) {
 
 }  // namespace
 
+// Migration 8's move (kMigrations[7]): schema 7's chunks into a table in rowid order, run by
+// run, so that an older run still reads from adjacent pages. A run a transaction, each moved
+// whole and deleted from the old table in it: the WAL holds one run's pages at a time (not the
+// whole file's), and the pages freed are the next run's. A move cut short (a kill) goes on
+// from the runs left at the next start: the schema is still 7 until the last step. A chunk of
+// no run (none is, with the foreign key) is not moved.
+void move_chunks_in_written_order(Database& db) {
+  db.exec(R"sql(
+    CREATE TABLE IF NOT EXISTS run_chunks_in_order (
+      id INTEGER PRIMARY KEY,
+      run_id INTEGER NOT NULL REFERENCES runs (id) ON DELETE CASCADE,
+      first_step INTEGER NOT NULL,
+      count INTEGER NOT NULL,
+      lines TEXT NOT NULL,
+      codec INTEGER NOT NULL DEFAULT 0
+    )
+  )sql");
+  for (;;) {
+    auto next = db.prepare("SELECT MIN(run_id) FROM run_chunks");
+    if (!next.step() || next.column_is_null(0)) break;
+    const std::int64_t run_id = next.column_int(0);
+    next.reset();
+    Transaction transaction(db);
+    db.prepare(
+          "INSERT INTO run_chunks_in_order (run_id, first_step, count, lines, codec) "
+          "SELECT run_id, first_step, count, lines, codec FROM run_chunks WHERE run_id = ?1 "
+          "AND EXISTS (SELECT 1 FROM runs WHERE id = ?1) ORDER BY first_step")
+        .bind(1, run_id)
+        .run();
+    db.prepare("DELETE FROM run_chunks WHERE run_id = ?1").bind(1, run_id).run();
+    transaction.commit();
+  }
+}
+
 int Store::latest_schema_version() { return static_cast<int>(kMigrations.size()); }
 
 std::filesystem::path Store::database_path(const std::filesystem::path& data_dir) {
@@ -260,6 +311,7 @@ void Store::migrate(Database& db, int target) {
                              std::to_string(latest_schema_version()));
   }
   for (int version = current; version < target; ++version) {
+    if (version + 1 == kChunksInWrittenOrder) move_chunks_in_written_order(db);
     Transaction transaction(db);
     db.exec(kMigrations[static_cast<std::size_t>(version)]);
     db.exec("PRAGMA user_version = " + std::to_string(version + 1));
@@ -286,18 +338,18 @@ Store::Store(const std::filesystem::path& data_dir)
   // Its own connection: every batch syncs the WAL at its commit, so a batch acknowledged is
   // on disk even through a power loss; one fsync a batch, whatever the frames in it.
   recording_db_.exec("PRAGMA synchronous=FULL");
-  // One run appends at the end of its part of run_chunks and updates its row of runs: the
-  // path to its last leaf and the pages a batch writes are what it reads back. A cache below a
-  // batch's pages (256 KiB: 64 pages) reads them back from the WAL again and again, a pread a
-  // page (43,000 for 200,000 frames at rate max, 7,000 with 1 MiB, a third of the writer's
-  // CPU); more, for one run, would hold pages written once. commit_batch() adds pages for
-  // each run in the batch.
+  // A batch appends its chunks at the end of run_chunks, and for each run in it adds an entry
+  // to the index's leaf of that run and updates its row of runs: those pages and the paths to
+  // them are what it reads back. A cache below a batch's pages (256 KiB: 64 pages) reads them
+  // back from the WAL again and again, a pread a page (43,000 for 200,000 frames at rate max,
+  // 7,000 with 1 MiB, a third of the writer's CPU); more, for one run, would hold pages
+  // written once. commit_batch() adds pages for each run recording.
   recording_db_.exec("PRAGMA cache_size=" + std::to_string(kRecordingCachePages));
   recording_cache_pages_ = kRecordingCachePages;
-  // Every batch rewrites the last leaf of each run it records (run_chunks is keyed by run):
-  // a checkpoint every 1,000 pages (SQLite's default) copied each leaf to the file about once
-  // per batch at 2,000 runs; every 4,000 pages (32 MiB of WAL at 8 KiB) copies each once per few
-  // batches.
+  // Every batch rewrites the index leaf of each run it records (the index is keyed by run): a
+  // checkpoint every 1,000 pages (SQLite's default) copied each such leaf to the file about
+  // once per batch at 2,000 runs; every 4,000 pages (32 MiB of WAL at 8 KiB) copies each once
+  // per few batches (RecordPaced 0.94-0.97 of the CPU with 1,000).
   recording_db_.exec("PRAGMA wal_autocheckpoint=4000");
 }
 
@@ -881,10 +933,10 @@ std::int64_t Store::recorded_totals(std::int64_t batch_bytes, std::int64_t& runs
 void Store::commit_batch(const RunBatch& batch, const RunRetention& retention) {
   std::lock_guard lock(recording_mutex_);
   Database& db = recording_db_;
-  // The cache holds the last leaf of each run in the batch (and the leaves beside it that a
-  // split reads), so that a batch reads none back: runs' chunks are apart in the key order,
-  // and a cache below the batch's leaves read each of them back and wrote some twice (a
-  // spill mid-transaction), a pread and a pwrite a run per batch. It grows with the runs
+  // The cache holds the index leaf and the runs leaf of each run in the batch, so that a batch
+  // reads none back: runs' entries are apart in the index's order, and a cache below the
+  // batch's leaves read each of them back and wrote some twice (a spill mid-transaction), a
+  // pread and a pwrite a run per batch. It grows with the runs
   // recorded and shrinks again when they end: every run recording counts, as a batch holds a
   // share of them (the recorder's plan), and a cache sized to that share read each run's leaf
   // back when its turn came, 2 preads a chunk.

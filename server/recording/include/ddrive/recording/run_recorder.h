@@ -10,10 +10,10 @@
 //
 // A batch takes a run only when it must (`max_loss`): when the batch after it would put on disk
 // too late the run's oldest frame not yet there. Each run then costs a chunk row, a rewritten
-// leaf of run_chunks and its `runs` row about every 0.625 s, not every batch. With L = max_loss,
-// P = period and D the time a batch takes (the longest of late, decaying), a run whose frames
-// up to time c are on disk is taken by the batch at t when t + P + D > c + L, and is asked for
-// its metrics a batch earlier (when t + 2P + D > c + L), so that batch's cut is the request's
+// run_chunks index entry and its `runs` row about every 0.625 s, not every batch. With L =
+// max_loss, P = period and D the time a batch takes (the longest of late, decaying), a run whose
+// frames up to time c are on disk is taken by the batch at t when t + P + D > c + L, and is asked
+// for its metrics a batch earlier (when t + 2P + D > c + L), so that batch's cut is the request's
 // time, t - P at the earliest. A kill -9 at k then loses k - c <= t + D - c <= L + (D - the D
 // estimated). At P = 125 ms a run goes every 5 batches (0.625 s: j batches apart for the least
 // j with (j + 2) P + D > L), and a kill loses at most 6 P + D = 0.75 s + D. The default
