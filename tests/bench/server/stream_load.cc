@@ -1,6 +1,7 @@
 // Streaming load client: N sessions at 1x with one WebSocket stream each, against a running
-// ddrive-server on loopback. Reports frames lost, frame lateness percentiles and the server's
-// memory per session. Bounded in time; loopback only.
+// ddrive-server on loopback. Reports frames lost, frame lateness percentiles, the server's
+// memory per session and its CPU per frame (the recording writer thread's apart). Bounded in
+// time; loopback only.
 //
 // Lateness of a frame = arrival - (t0 + step * dt), where t0 is the stream's earliest
 // (arrival - step * dt): how far behind the best arrival on the stream's own 1x schedule it
@@ -21,6 +22,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <memory>
@@ -55,13 +57,18 @@ struct Options {
   bool dump = std::getenv("DDRIVE_LOAD_DUMP") != nullptr;  // every frame's lateness to stderr
 };
 
-// utime + stime of a process [s].
-double cpu_seconds(int pid) {
-  if (pid <= 0) return 0.0;
-  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+// The server's recording writer thread's name (recording/run_recorder.cc).
+const std::string kRecorderThread = "ddrive-record";
+
+// utime + stime [s] of a /proc stat file (a process's, or a thread's) whose comm is `name`
+// (any, when empty).
+double stat_cpu_seconds(const std::string& file, const std::string& name = {}) {
+  std::ifstream in(file);
   std::string text((std::istreambuf_iterator<char>(in)), {});
+  const std::size_t open = text.find('(');
   const std::size_t close = text.rfind(')');
-  if (close == std::string::npos) return 0.0;
+  if (open == std::string::npos || close == std::string::npos || close < open) return 0.0;
+  if (!name.empty() && text.compare(open + 1, close - open - 1, name) != 0) return 0.0;
   std::istringstream fields(text.substr(close + 2));
   std::string field;
   double ticks = 0.0;
@@ -69,6 +76,25 @@ double cpu_seconds(int pid) {
     if (i == 14 || i == 15) ticks += std::stod(field);
   }
   return ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+// utime + stime of a process [s].
+double cpu_seconds(int pid) {
+  if (pid <= 0) return 0.0;
+  return stat_cpu_seconds("/proc/" + std::to_string(pid) + "/stat");
+}
+
+// utime + stime [s] of a process's threads named `name` (the server's recording writer is
+// "ddrive-record").
+double thread_cpu_seconds(int pid, const std::string& name) {
+  if (pid <= 0) return 0.0;
+  double seconds = 0.0;
+  std::error_code error;
+  const std::filesystem::path tasks = "/proc/" + std::to_string(pid) + "/task";
+  for (const auto& task : std::filesystem::directory_iterator(tasks, error)) {
+    seconds += stat_cpu_seconds((task.path() / "stat").string(), name);
+  }
+  return seconds;
 }
 
 long rss_kib(int pid) {
@@ -407,6 +433,7 @@ struct StreamsResult {
   bool fleet = false;         // there were fleet clients
   long rss_peak = 0;          // [KiB]
   double server_cpu = 0.0;    // [s] while streaming
+  double recorder_cpu = 0.0;  // [s] of that, the recording writer thread's
 };
 
 // Streams every session at 1x over `options.threads` client threads, the fleet clients on a
@@ -414,6 +441,7 @@ struct StreamsResult {
 StreamsResult stream(const Options& options, const std::vector<std::string>& ids) {
   StreamsResult result;
   const double cpu_before = cpu_seconds(options.server_pid);
+  const double recorder_before = thread_cpu_seconds(options.server_pid, kRecorderThread);
   const int threads = std::max(1, options.threads);
   std::vector<std::unique_ptr<asio::io_context>> contexts;
   std::vector<Totals> per_thread(static_cast<std::size_t>(threads));
@@ -479,6 +507,7 @@ StreamsResult stream(const Options& options, const std::vector<std::string>& ids
     std::fputs(t.dump.c_str(), stderr);
   }
   result.server_cpu = cpu_seconds(options.server_pid) - cpu_before;
+  result.recorder_cpu = thread_cpu_seconds(options.server_pid, kRecorderThread) - recorder_before;
   for (const auto& client : fleet) {
     const std::vector<double>& l = client->lateness();
     result.fleet_late.insert(result.fleet_late.end(), l.begin(), l.end());
@@ -525,12 +554,14 @@ int report(const Options& options, StreamsResult& result, double create_seconds,
       "\"lost\":%ld,\"missing\":%ld,\"out_of_order\":%ld,\"lateness_ms\":{\"p50\":%.2f,"
       "\"p99\":%.2f,\"p999\":%.2f,\"max\":%.2f},\"create_seconds\":%.3f,"
       "\"server_rss_kib\":{\"base\":%ld,\"created\":%ld,\"peak\":%ld},"
-      "\"rss_per_session_kib\":%.1f,\"server_cpu_s\":%.2f,\"server_cpu_us_per_frame\":%.2f%s}\n",
+      "\"rss_per_session_kib\":%.1f,\"server_cpu_s\":%.2f,\"server_cpu_us_per_frame\":%.2f,"
+      "\"recorder_cpu_us_per_frame\":%.2f%s}\n",
       options.sessions, totals.finished, totals.failed, totals.frames, expected, totals.lost,
       missing, totals.out_of_order, p50, p99, p999, worst, create_seconds, rss.base, rss.created,
       rss.peak,
       options.sessions > 0 ? static_cast<double>(rss.peak - rss.base) / options.sessions : 0.0,
       server_cpu, totals.frames > 0 ? server_cpu * 1e6 / static_cast<double>(totals.frames) : 0.0,
+      totals.frames > 0 ? result.recorder_cpu * 1e6 / static_cast<double>(totals.frames) : 0.0,
       fleet_json);
   std::fflush(stdout);  // the report reaches a pipe whatever happens after
   const bool ok = totals.finished == options.sessions && missing == 0 && totals.lost == 0;
