@@ -290,10 +290,21 @@ class StreamLink : public RobotLink, public std::enable_shared_from_this<StreamL
     return true;
   }
 
-  // On the strand, with writing_ set: writes what is pending, or clears writing_.
+  // On the strand, with writing_ set: writes what is pending, or clears writing_. A TCP link
+  // writes it at once when the socket takes it (non-blocking, as send() does) and clears
+  // writing_ in the same breath: a write left to the completion handler kept writing_
+  // set until the bridge's thread ran it, so while that thread was held up every command after
+  // a queued line (the challenge, or one the socket had no room for) queued behind the hold too.
   void do_write() {
     {
       std::lock_guard lock(fd_mutex_);
+      if constexpr (kWaitsToRead) {
+        if (fd_ >= 0 && !pending_.empty()) {
+          const ssize_t n =
+              ::send(fd_, pending_.data(), pending_.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+          if (n > 0) pending_.erase(0, static_cast<std::size_t>(n));
+        }
+      }
       if (pending_.empty()) {
         writing_ = false;
       } else {
