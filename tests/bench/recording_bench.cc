@@ -22,6 +22,7 @@
 
 #include "ddrive/api/config_json.h"
 #include "ddrive/api/frame_codec.h"
+#include "ddrive/api/json_input.h"
 #include "ddrive/core/simulation.h"
 #include "ddrive/recording/run_recorder.h"
 
@@ -87,13 +88,17 @@ struct Recording {
       server::RunStart start;
       start.session_id = "bench-" + std::to_string(i);
       start.plant = "ideal";
-      start.config_json = std::make_shared<const std::string>("{}");
+      start.config_json = config_json;  // as a session gives its encoded config
       tapes.push_back(recorder.begin(std::move(start)));
     }
     return tapes;
   }
 
   persistence::Store store;
+  // The figure-8's config as a session encodes it (every field, its defaults included): the
+  // runs' rows are the server's size.
+  const std::shared_ptr<const std::string> config_json =
+      std::make_shared<const std::string>(api::dump(api::encode_config(figure_eight())));
   recording::RunRecorder recorder;
 
  private:
@@ -188,6 +193,7 @@ void BM_RecordPaced(benchmark::State& state) {
   double rss_per_session = 0.0;
   double dropped = 0.0;
   double chunks_per_run_s = 0.0;
+  double wal_pages_per_chunk = 0.0;
   for (auto _ : state) {
     Recording recording(inputs.dir, options);
     const double rss_start = resident_bytes();
@@ -215,11 +221,14 @@ void BM_RecordPaced(benchmark::State& state) {
     dropped = static_cast<double>(counters.dropped);
     chunks_per_run_s = static_cast<double>(counters.chunks) / static_cast<double>(sessions) /
                        static_cast<double>(state.range(2));
+    wal_pages_per_chunk = static_cast<double>(recording.store.recording_pages_written()) /
+                          static_cast<double>(std::max<std::uint64_t>(counters.chunks, 1));
   }
   state.counters["cpu_ns_per_frame"] = cpu_per_frame;
   state.counters["rss_KiB_per_session"] = rss_per_session / 1024.0;
   state.counters["dropped"] = dropped;
   state.counters["chunks_per_run_s"] = chunks_per_run_s;
+  state.counters["wal_pages_per_chunk"] = wal_pages_per_chunk;
 }
 BENCHMARK(BM_RecordPaced)
     ->Name("RecordPaced/sessions_hz_seconds")

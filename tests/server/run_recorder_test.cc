@@ -18,6 +18,7 @@
 #include "ddrive/api/frame_codec.h"
 #include "ddrive/api/stream_codec.h"
 #include "ddrive/core/simulation.h"
+#include "ddrive/persistence/sqlite.h"
 #include "ddrive/persistence/store.h"
 
 namespace ddrive::recording {
@@ -315,6 +316,76 @@ TEST_F(RunRecorderTest, ARunIsWrittenAboutEvery625MsAndNeverMoreThanASecondBehin
   EXPECT_GE(counters.chunks, static_cast<std::uint64_t>(kRuns) * 2);  // batches, not one at the end
   EXPECT_LE(worst_behind, 20);
   for (const auto& run : store.runs()) EXPECT_EQ(store.run_frames(run.id).size(), 80u);
+}
+
+// Sessions created together are spread over the batches by blocks of neighbours (a block of
+// 64 runs begun one after the other shares its batches): the runs a batch takes are then
+// together in the runs table and the chunk index, a few pages for many runs, where runs
+// spread one by one (the k-th run's phase k x 0.618) had every batch touch most of the
+// pages of both (RecordPaced: 0.77 -> 0.45 WAL pages a chunk, tests/bench/RESULTS.md).
+// Checked on the mechanism: in the order the chunks were written, the next run is mostly the
+// next by id; and on what it costs: pages written per chunk.
+TEST_F(RunRecorderTest, RunsBegunTogetherAreTakenInBlocksOfNeighbours) {
+  const std::vector<Frame> frames = frames_of(R"({"duration": 2})");
+  ASSERT_EQ(frames.size(), 40u);  // 2 s at 20 Hz: each run taken at least twice (every 0.625 s)
+  persistence::Store store(dir_);
+  RunRecorder recorder(store, RunRecorderOptions{});
+  recorder.start();
+  constexpr int kRuns = 320;  // 5 blocks of 64
+  // A session's encoded config is about 1.5 KB (every field given): 5 runs' rows a page.
+  const auto config = std::make_shared<const std::string>(std::string(1500, ' ') + "{}");
+  std::vector<std::shared_ptr<server::RunTape>> tapes;
+  for (int i = 0; i < kRuns; ++i) {
+    server::RunStart start;
+    start.session_id = "block-" + std::to_string(i);
+    start.plant = "ideal";
+    start.config_json = config;
+    tapes.push_back(recorder.begin(std::move(start)));
+  }
+  const RunMetrics metrics{};
+  auto next = std::chrono::steady_clock::now();
+  for (std::size_t step = 0; step < frames.size(); ++step) {
+    for (auto& tape : tapes) {
+      tape->append(static_cast<long>(step), frames[step]);
+      if (tape->wants_metrics()) tape->set_metrics(metrics, static_cast<long>(step) + 1);
+    }
+    next += std::chrono::milliseconds(50);
+    std::this_thread::sleep_until(next);
+  }
+  // The chunks written while the runs ran (not those of the last flush, which takes them all
+  // in order anyway).
+  const std::int64_t pages = store.recording_pages_written();
+  const std::uint64_t chunks = recorder.counters().chunks;
+  const auto json = std::make_shared<const std::string>("{}");
+  for (auto& tape : tapes) tape->end("finished", json, 40, false);
+  recorder.stop();
+
+  persistence::Database db(persistence::Store::database_path(dir_));
+  auto order = db.prepare("SELECT run_id FROM run_chunks ORDER BY rowid LIMIT ?1");
+  order.bind(1, static_cast<std::int64_t>(chunks));
+  std::int64_t previous = -1;
+  int pairs = 0;
+  int neighbours = 0;  // the next run written is the next run by id
+  while (order.step()) {
+    const std::int64_t run = order.column_int(0);
+    if (run == previous) continue;  // a run's second segment in a batch
+    if (previous >= 0) {
+      ++pairs;
+      if (run == previous + 1) ++neighbours;
+    }
+    previous = run;
+  }
+  const double pages_per_chunk =
+      static_cast<double>(pages) / static_cast<double>(std::max<std::uint64_t>(chunks, 1));
+  std::printf("%d of %d runs in written order follow their neighbour; %.2f WAL pages a chunk\n",
+              neighbours, pairs, pages_per_chunk);
+  ASSERT_GE(pairs, kRuns);  // every run taken while running, at least once
+  // A block's runs go together: only where a batch passes from one block to the next (and a
+  // block split by its first cut's instant) does a run follow one other than its neighbour.
+  EXPECT_GE(neighbours, pairs * 3 / 4);
+  // A batch of a block writes its 64 chunks (about 45 KB) in 6 pages, its rows in 13 and its
+  // index entries in 1 or 2; spread one by one, each chunk cost about a page of rows.
+  EXPECT_LT(pages_per_chunk, 0.6);
 }
 
 }  // namespace

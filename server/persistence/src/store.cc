@@ -1,6 +1,7 @@
 #include "ddrive/persistence/store.h"
 
 #include <fcntl.h>
+#include <sqlite3.h>
 #include <sys/stat.h>
 #include <unistd.h>
 #include <zstd.h>
@@ -984,6 +985,14 @@ std::int64_t Store::recorded_bytes() {
   std::lock_guard lock(mutex_);
   auto s = db_.prepare("SELECT COALESCE(SUM(bytes), 0) FROM runs");
   return s.step() ? s.column_int(0) : 0;
+}
+
+std::int64_t Store::recording_pages_written() {
+  std::lock_guard lock(recording_mutex_);
+  int current = 0;
+  int highwater = 0;
+  sqlite3_db_status(recording_db_.handle(), SQLITE_DBSTATUS_CACHE_WRITE, &current, &highwater, 0);
+  return current;
 }
 
 void Store::limit_pages_for_test(std::int64_t pages) {

@@ -27,6 +27,9 @@ struct Segment {
   std::vector<Frame> frames;
 };
 
+// Runs begun one after the other share their batches by blocks of this many (run_recorder.h).
+constexpr std::uint64_t kStaggerGroup = 64;
+
 // [B] a queued frame holds.
 constexpr std::size_t kFrameBytes = sizeof(Frame);
 
@@ -387,12 +390,16 @@ std::shared_ptr<server::RunTape> RunRecorder::begin(server::RunStart start) {
     std::lock_guard lock(mutex_);
     k = begun_++;
   }
-  // The k-th tape's first cut k x 0.618... (modulo 1) of the span between its takes earlier:
-  // runs begun together then go in different batches, each batch about as many (an earlier
-  // cut only makes its first batch come sooner, within the bound).
+  // The k-th tape's first cut b x 0.618... (modulo 1) of the span between its takes earlier,
+  // b = k / 64 its block: blocks of runs begun together then go in different batches, each
+  // batch about as many (an earlier cut only makes its first batch come sooner, within the
+  // bound). A block's runs have neighbouring ids, so a batch's runs share the pages of their
+  // rows and of their index entries: spread run by run (b = k), a batch touched most pages of
+  // both for every fifth of the runs it took (RecordPaced 2,000 x 20 Hz, 120 s: 1.47 WAL pages
+  // a chunk and 2.85 us a frame, against 0.68 and 2.38 by blocks).
   const auto span = std::max(Clock::duration::zero(), Clock::duration(options_.max_loss) -
                                                           2 * Clock::duration(options_.period));
-  const double share = std::fmod(static_cast<double>(k) * 0.6180339887498949, 1.0);
+  const double share = std::fmod(static_cast<double>(k / kStaggerGroup) * 0.6180339887498949, 1.0);
   const auto stagger = std::chrono::duration_cast<Clock::duration>(span * share);
   auto tape = std::make_shared<Tape>(*this, std::move(start), stagger);
   {

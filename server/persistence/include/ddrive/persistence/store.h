@@ -229,6 +229,10 @@ class Store {
   int close_interrupted_runs();
   // [B] the frame text of every run.
   std::int64_t recorded_bytes();
+  // The pages the recording connection has written to the WAL since it opened (SQLite's
+  // SQLITE_DBSTATUS_CACHE_WRITE; the checkpoints' copies not counted): what a layout costs the
+  // disk, for the recording benchmark.
+  std::int64_t recording_pages_written();
   // Makes the recording connection's writes fail as on a full disk once the file holds
   // `pages` pages (SQLite's max_page_count); 0 lifts it. For tests of a failed write.
   void limit_pages_for_test(std::int64_t pages);

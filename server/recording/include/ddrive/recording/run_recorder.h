@@ -20,8 +20,9 @@
 // L = 800 ms leaves 0.2 s of the 1 s bound to a batch slower than the slowest of late and to a
 // writer thread that a loaded machine runs late (L = 900 ms writes 20 % less but leaves 0.1 s;
 // the recording benchmark measures 700, 800, 900 and 0). The runs begun together are spread over
-// those batches (their first cut taken earlier by a golden-ratio share), so each batch holds
-// about a fifth of them.
+// those batches by blocks of 64 neighbours (a block's first cut taken earlier by a golden-ratio
+// share), so each batch holds about a fifth of them, and the runs it holds have neighbouring ids:
+// their rows and index entries share pages.
 //
 // The queue is bounded (`queue_bytes` over every tape): a frame that finds it full is dropped,
 // and so are the frames of a batch whose write fails (a full disk, a read-only file); the run
