@@ -553,4 +553,57 @@ nlohmann::json metrics_to_json(const RunMetrics& metrics) {
   return out;
 }
 
+void append_metrics_json(std::string& out, const RunMetrics& metrics) {
+  // Room: 14 numbers of kMaxNumberChars, the keys (under 300 characters) and the stop reason.
+  std::array<char, 1024> buffer;
+  char* at = buffer.data();
+  bool first = true;
+  const auto key = [&at, &first](std::string_view name) {
+    at = put(at, first ? "{\"" : ",\"");
+    first = false;
+    at = put(at, name);
+    at = put(at, "\":");
+  };
+  const auto number = [&at, &key](std::string_view name, double value) {
+    key(name);
+    at = std::isfinite(value) ? write_number(at, value) : put(at, "null");
+  };
+  const auto integer = [&at, &key](std::string_view name, long value) {
+    key(name);
+    at = write_integer(at, value);
+  };
+  const auto optional = [&at, &key, &number](std::string_view name, std::optional<double> value,
+                                             bool null_when_empty) {
+    if (value) {
+      number(name, *value);
+    } else if (null_when_empty) {
+      key(name);
+      at = put(at, "null");
+    }
+  };
+  // Sorted as nlohmann's object (a std::map) sorts its keys.
+  number("effort", metrics.effort);
+  number("final_error", metrics.final_error);
+  number("max_error", metrics.max_error);
+  number("mean_error", metrics.mean_error);
+  number("mean_error_after_2s", metrics.mean_error_after_2s);
+  integer("mpc_fallbacks", metrics.mpc_fallbacks);
+  optional("path_deviation_rms", metrics.path_deviation_rms, true);
+  number("rms_error", metrics.rms_error);
+  number("saturated_fraction", metrics.saturated_fraction);
+  number("smoothness", metrics.smoothness);
+  integer("steps", metrics.steps);
+  key("stop_reason");
+  at = put(at, "\"");
+  at = put(at, stop_reason_name(metrics.stop_reason));  // [a-z_]: nothing to escape
+  at = put(at, "\"");
+  optional("time_to_finish", metrics.time_to_finish, true);
+  optional("twin_error_max", metrics.twin_error_max, false);
+  optional("twin_error_mean", metrics.twin_error_mean, false);
+  integer("waypoint_count", metrics.waypoint_count);
+  integer("waypoints_reached", metrics.waypoints_reached);
+  at = put(at, "}");
+  out.append(buffer.data(), static_cast<std::size_t>(at - buffer.data()));
+}
+
 }  // namespace ddrive::api

@@ -213,6 +213,69 @@ TEST(FrameCodec, NeverWritesInvalidNumbers) {
   EXPECT_NO_THROW([[maybe_unused]] const nlohmann::json parsed = nlohmann::json::parse(out));
 }
 
+// The metrics as the recording writes them with each batch (append_metrics_json) are the
+// object metrics_to_json() makes: the same keys in the same order, each number the same double
+// (read back from the shortest digits), a non-finite one null as nlohmann dumps it. Checked on
+// the metrics of real runs (each mode, a plant with lag, a run cut at its first steps)
+// and on made ones with every optional field set, empty and not finite.
+TEST(FrameCodec, MetricsWrittenDirectlyAreTheObjectsMetricsToJsonMakes) {
+  std::vector<RunMetrics> cases;
+  for (const char* config : {
+           R"({"mode": "trajectory", "duration": 20})",
+           R"({"mode": "path", "duration": 40, "path": {"waypoints": [[0, 0], [1, 0.5], [2, -0.5]],
+               "speed": 0.3}})",
+           R"({"duration": 30, "plant": {"motor_lag": 0.06, "latency": 0.05}})",
+           R"({"duration": 0.1})",
+       }) {
+    Simulation simulation(decode_config(nlohmann::json::parse(config)));
+    while (simulation.step()) {
+    }
+    cases.push_back(simulation.metrics());
+  }
+  RunMetrics all;
+  all.steps = 123456;
+  all.mean_error = 1.0 / 3.0;
+  all.rms_error = 2.0;  // an integral double: "2" here, "2.0" from nlohmann, the same number
+  all.max_error = 1e-300;
+  all.final_error = -0.0;
+  all.saturated_fraction = 0.1 + 0.2;
+  all.effort = 6.02e23;
+  all.smoothness = std::numeric_limits<double>::quiet_NaN();
+  all.mean_error_after_2s = std::numeric_limits<double>::infinity();
+  all.path_deviation_rms = 0.015625;
+  all.waypoints_reached = 3;
+  all.waypoint_count = 4;
+  all.time_to_finish = 17.35;
+  all.stop_reason = StopReason::kFault;
+  all.mpc_fallbacks = 7;
+  all.twin_error_mean = 0.004;
+  all.twin_error_max = std::numeric_limits<double>::quiet_NaN();
+  cases.push_back(all);
+  cases.push_back(RunMetrics{});
+  for (const RunMetrics& metrics : cases) {
+    std::string text = "prefix";  // appended, not replaced
+    append_metrics_json(text, metrics);
+    ASSERT_EQ(text.rfind("prefix", 0), 0u);
+    const std::string written = text.substr(6);
+    const nlohmann::ordered_json direct = nlohmann::ordered_json::parse(written);
+    const nlohmann::ordered_json made =
+        nlohmann::ordered_json::parse(metrics_to_json(metrics).dump());
+    ASSERT_EQ(direct.size(), made.size()) << written;
+    auto d = direct.begin();
+    for (auto m = made.begin(); m != made.end(); ++m, ++d) {
+      EXPECT_EQ(d.key(), m.key()) << written;
+      if (m->is_number()) {
+        ASSERT_TRUE(d->is_number()) << d.key();
+        EXPECT_EQ(std::bit_cast<std::uint64_t>(d->get<double>() + 0.0),
+                  std::bit_cast<std::uint64_t>(m->get<double>() + 0.0))
+            << d.key();  // + 0.0: -0 is written "-0", and read back as 0 when an integer
+      } else {
+        EXPECT_EQ(*d, *m) << d.key();
+      }
+    }
+  }
+}
+
 TEST(FrameCodec, MetricsCarryTheSummaryFields) {
   RunMetrics metrics;
   metrics.steps = 400;

@@ -535,7 +535,10 @@ RunRecorder::Batch RunRecorder::take_batch(const std::vector<std::shared_ptr<Tap
         update.metrics_json =
             tape->ended_server_stopped() ? server_stopped(*t.end_metrics) : *t.end_metrics;
       } else if (t.metrics) {
-        update.metrics_json = api::metrics_to_json(*t.metrics).dump();
+        // Written directly: each run's take makes one, and nlohmann's object of it (a node and
+        // a string a field) was 4 % of the writer's CPU.
+        std::string& json = update.metrics_json.emplace();
+        api::append_metrics_json(json, *t.metrics);
       }
       if (t.end) {
         update.state = tape->end_state();

@@ -38,6 +38,11 @@ std::string csv_header(bool with_true_pose = false, bool with_mpc = false, bool 
 void append_frame_csv(std::string& out, const Frame& frame);
 
 nlohmann::json metrics_to_json(const RunMetrics& metrics);
+// Appends the object metrics_to_json() makes, as compact JSON without building it (the
+// recording writes a run's metrics with every batch of its frames): the same keys in the same
+// order (nlohmann's, sorted), numbers as append_frame_json writes them, a non-finite one as
+// null (as nlohmann dumps it).
+void append_metrics_json(std::string& out, const RunMetrics& metrics);
 
 // {"feasible","peak_ratio","worst_t","worst_wheel":"left"|"right","worst_demand","worst_limit",
 //  "infeasible_fraction","uniform_time_scale","scaled_peak_ratio"}
