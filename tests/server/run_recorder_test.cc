@@ -8,9 +8,12 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <random>
+#include <string_view>
 #include <thread>
 
 #include "allocation_counter.h"
@@ -386,6 +389,53 @@ TEST_F(RunRecorderTest, RunsBegunTogetherAreTakenInBlocksOfNeighbours) {
   // A batch of a block writes its 64 chunks (about 45 KB) in 6 pages, its rows in 13 and its
   // index entries in 1 or 2; spread one by one, each chunk cost about a page of rows.
   EXPECT_LT(pages_per_chunk, 0.6);
+}
+
+// The writer thread runs at nice 10 (its batch's burst yields the cores to the control steps
+// and the streams: at 2,000 streamed sessions the frames' p99 lateness 5.04-5.53 -> 4.74-5.13
+// ms, the fleet map's 11.8-21.8 -> 8.7-9.7 ms, tests/bench/RESULTS.md). Read from the thread's
+// /proc stat (field 19, after the parenthesised name), found by its name.
+TEST_F(RunRecorderTest, TheWriterThreadRunsNiced) {
+  const auto nice_of = [](const fs::path& task) -> std::optional<int> {
+    std::FILE* file = std::fopen((task / "stat").c_str(), "r");
+    if (!file) return std::nullopt;
+    char line[1024] = {};
+    const bool read = std::fgets(line, sizeof line, file) != nullptr;
+    std::fclose(file);
+    const char* after_name = read ? std::strrchr(line, ')') : nullptr;
+    if (!after_name) return std::nullopt;
+    // Fields 3 to 19 follow: state, then 15 numbers, then nice.
+    std::string rest(after_name + 2);
+    std::size_t at = 0;
+    for (int field = 3; field < 19; ++field) at = rest.find(' ', at) + 1;
+    return std::stoi(rest.substr(at));
+  };
+  const std::optional<int> own = nice_of("/proc/thread-self");
+  ASSERT_TRUE(own.has_value());
+  if (*own > 10) GTEST_SKIP() << "the test runs at nice " << *own << ", above the writer's";
+  persistence::Store store(dir_);
+  RunRecorder recorder(store, RunRecorderOptions{});
+  recorder.start();
+  // The thread sets its own nice as it starts: looked for until it has (or 5 s went by).
+  std::optional<int> writer;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (writer != 10 && std::chrono::steady_clock::now() < deadline) {
+    for (const auto& task : fs::directory_iterator("/proc/self/task")) {
+      std::FILE* comm = std::fopen((task.path() / "comm").c_str(), "r");
+      if (!comm) continue;
+      char name[64] = {};
+      const bool read = std::fgets(name, sizeof name, comm) != nullptr;
+      std::fclose(comm);
+      if (read && std::string_view(name).starts_with("ddrive-record")) {
+        writer = nice_of(task.path());
+      }
+    }
+    if (writer != 10) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  recorder.stop();
+  ASSERT_TRUE(writer.has_value()) << "no thread named ddrive-record";
+  EXPECT_EQ(*writer, 10);
+  EXPECT_EQ(nice_of("/proc/thread-self"), own);  // this thread's is its own
 }
 
 }  // namespace

@@ -2,6 +2,8 @@
 
 #include <pthread.h>
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -367,7 +369,14 @@ int RunRecorder::start() {
   const int closed = store_.close_interrupted_runs();
   std::lock_guard lock(mutex_);
   if (!writer_.joinable() && !stopping_) {
-    writer_ = std::thread([this] { run(); });
+    writer_ = std::thread([this] {
+      // Nice 10 for this thread only (Linux), as the fleet's tick: a batch's burst (about 13 ms
+      // at 2,000 sessions) then yields the cores to the control steps and the streams rather
+      // than delaying them; its deadline is the loss bound, hundreds of milliseconds away, and
+      // the plan counts a batch that ran late. Not allowed (a sandbox): it runs unniced.
+      static_cast<void>(::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10));
+      run();
+    });
     // Named, so that top -H and /proc/PID/task/*/comm tell the writer's CPU from the I/O's.
     ::pthread_setname_np(writer_.native_handle(), "ddrive-record");
   }
