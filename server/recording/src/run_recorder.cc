@@ -370,7 +370,7 @@ int RunRecorder::start() {
   std::lock_guard lock(mutex_);
   if (!writer_.joinable() && !stopping_) {
     writer_ = std::thread([this] {
-      // Nice 10 for this thread only (Linux), as the fleet's tick: a batch's burst (about 13 ms
+      // Nice 10 for this thread only (Linux), as the fleet's tick: a batch's burst (10 ms of a core
       // at 2,000 sessions) then yields the cores to the control steps and the streams rather
       // than delaying them; its deadline is the loss bound, hundreds of milliseconds away, and
       // the plan counts a batch that ran late. Not allowed (a sandbox): it runs unniced.
