@@ -79,17 +79,18 @@ ddrive_require_links(ddrive_api ddrive_core nlohmann_json::nlohmann_json fmt::fm
 # Inside server/: the HTTP server library, the robot bridge, persistence and the emulated
 # robot know nothing of each other; only ddrive_robot_server (the robot side's plug-in) and
 # the program in server/app see both the server library and the robot side, and the run
-# recorder sees the server library and persistence.
+# recorder sees the server library and persistence. All may use ddrive_threads (a header: the
+# background threads' priority).
 if(TARGET ddrive_server_lib)
   ddrive_require_links(ddrive_server_lib ddrive_api Boost::headers OpenSSL::SSL OpenSSL::Crypto
-    spdlog::spdlog Threads::Threads ddrive_warnings)
+    spdlog::spdlog Threads::Threads ddrive_threads ddrive_warnings)
   ddrive_require_links(ddrive_robot ddrive_api ddrive_robot_challenge Boost::headers
-    Threads::Threads ddrive_warnings)
+    Threads::Threads ddrive_threads ddrive_warnings)
   ddrive_require_links(ddrive_persistence ddrive_api SQLite::SQLite3 zstd::libzstd_shared
     ddrive_warnings)
   # The run recorder sees the server library's sink and the store, nothing of robots.
   ddrive_require_links(ddrive_recording ddrive_persistence ddrive_server_lib spdlog::spdlog
-    Threads::Threads ddrive_warnings)
+    Threads::Threads ddrive_threads ddrive_warnings)
   # The robot side's plug-in: the server library's public headers (ddrive/server/plant.h),
   # never its internals; it reaches the sessions through robot::SessionHooks.
   ddrive_require_links(ddrive_robot_server ddrive_robot ddrive_persistence ddrive_server_lib

@@ -5,6 +5,10 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
+# The background threads' priority, shared by the server library, the robot bridge and the
+# recorder.
+add_subdirectory(threads)
+
 add_library(ddrive_server_lib STATIC
   src/tracking_session.cc
   src/message_pool.cc
@@ -32,7 +36,7 @@ target_include_directories(ddrive_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_compile_definitions(ddrive_server_lib PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW
   BOOST_ASIO_NO_DEPRECATED)
 target_link_libraries(ddrive_server_lib PUBLIC ddrive_api Boost::headers OpenSSL::SSL
-  OpenSSL::Crypto spdlog::spdlog Threads::Threads PRIVATE ddrive_warnings)
+  OpenSSL::Crypto spdlog::spdlog Threads::Threads PRIVATE ddrive_threads ddrive_warnings)
 
 # The library's own headers, for the program that wires it (server/app) and the white-box tests:
 # not for the robot side or the recorder (checked at the end of the top CMakeLists.txt).

@@ -5,4 +5,4 @@ find_package(Threads REQUIRED)
 add_library(ddrive_recording STATIC src/run_recorder.cc)
 target_include_directories(ddrive_recording PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ddrive_recording PUBLIC ddrive_persistence ddrive_server_lib spdlog::spdlog
-  Threads::Threads PRIVATE ddrive_warnings)
+  Threads::Threads PRIVATE ddrive_threads ddrive_warnings)

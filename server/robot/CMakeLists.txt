@@ -24,7 +24,7 @@ add_library(ddrive_robot STATIC
 target_include_directories(ddrive_robot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(ddrive_robot PUBLIC BOOST_ASIO_NO_DEPRECATED)
 target_link_libraries(ddrive_robot PUBLIC ddrive_api ddrive_robot_challenge Boost::headers
-  Threads::Threads PRIVATE ddrive_warnings)
+  Threads::Threads PRIVATE ddrive_threads ddrive_warnings)
 
 # What ddrive-server adds for robots: the robot-bound plant, the REST routes, persistence and
 # the emulated fleet. It plugs into the server library's extension points.

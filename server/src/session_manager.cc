@@ -1,8 +1,5 @@
 #include "session_manager.h"
 
-#include <sys/resource.h>
-#include <unistd.h>
-
 #include <boost/asio/post.hpp>
 #include <cmath>
 #include <cstdio>
@@ -11,6 +8,7 @@
 #include "ddrive/api/json_input.h"
 #include "ddrive/api/problem.h"
 #include "ddrive/api/stream_codec.h"
+#include "ddrive/threads/priority.h"
 #include "model_plant.h"
 
 namespace ddrive::server {
@@ -285,9 +283,9 @@ void SessionManager::start() {
     });
   });
   fleet_thread_ = std::thread([this] {
-    // Nice 10 for this thread only (Linux): about a tenth of an I/O thread's weight when both
-    // want a core. Not allowed (a sandbox): the tick still runs, at the I/O threads' priority.
-    static_cast<void>(setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), 10));
+    // Niced: about a tenth of an I/O thread's weight when both want a core. Not allowed (a
+    // sandbox): the tick still runs, at the I/O threads' priority.
+    static_cast<void>(threads::lower_this_threads_priority());
     fleet_io_.run();
   });
 }

@@ -1,20 +1,17 @@
 #include "shared_state.h"
 
-#include <sys/resource.h>
-#include <unistd.h>
-
 #include <boost/asio/post.hpp>
 #include <boost/beast/websocket/rfc6455.hpp>
 #include <cstdio>
 
+#include "ddrive/threads/priority.h"
+
 namespace ddrive::server {
 namespace {
 
-// Linux nice values are per thread: a niced worker yields the cores to the control steps and
-// the streams instead of delaying them.
-void lower_this_threads_priority() {
-  ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10);
-}
+// A niced worker yields the cores to the control steps and the streams instead of delaying
+// them.
+void lower_this_threads_priority() { static_cast<void>(threads::lower_this_threads_priority()); }
 
 }  // namespace
 

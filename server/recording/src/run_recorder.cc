@@ -2,8 +2,6 @@
 
 #include <pthread.h>
 #include <spdlog/spdlog.h>
-#include <sys/resource.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -12,6 +10,7 @@
 #include <utility>
 
 #include "ddrive/api/frame_codec.h"
+#include "ddrive/threads/priority.h"
 
 namespace ddrive::recording {
 namespace {
@@ -370,11 +369,11 @@ int RunRecorder::start() {
   std::lock_guard lock(mutex_);
   if (!writer_.joinable() && !stopping_) {
     writer_ = std::thread([this] {
-      // Nice 10 for this thread only (Linux), as the fleet's tick: a batch's burst (10 ms of a core
+      // Niced, as the fleet's tick: a batch's burst (10 ms of a core
       // at 2,000 sessions) then yields the cores to the control steps and the streams rather
       // than delaying them; its deadline is the loss bound, hundreds of milliseconds away, and
       // the plan counts a batch that ran late. Not allowed (a sandbox): it runs unniced.
-      static_cast<void>(::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10));
+      static_cast<void>(threads::lower_this_threads_priority());
       run();
     });
     // Named, so that top -H and /proc/PID/task/*/comm tell the writer's CPU from the I/O's.

@@ -1,13 +1,11 @@
 #include "ddrive/robot/robot_registry.h"
 
-#include <sys/resource.h>
-#include <unistd.h>
-
 #include <boost/asio/post.hpp>
 
 #include "ddrive/api/problem.h"
 #include "ddrive/robot/calibration_job.h"
 #include "ddrive/robot/identification_job.h"
+#include "ddrive/threads/priority.h"
 
 namespace ddrive::robot {
 
@@ -16,9 +14,7 @@ RobotRegistry::RobotRegistry(boost::asio::io_context& ioc, RegistryHooks hooks)
   beat();
   // The blocking thread writes SQLite (run records of thousands of frames at a run's end);
   // niced, it yields the cores to the control steps and the streams instead of delaying them.
-  // Linux nice values are per thread.
-  boost::asio::post(blocking_,
-                    [] { ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10); });
+  boost::asio::post(blocking_, [] { static_cast<void>(threads::lower_this_threads_priority()); });
 }
 
 RobotRegistry::~RobotRegistry() { blocking_.join(); }
