@@ -5,7 +5,8 @@ add_executable(robot_protocol_test ${CMAKE_CURRENT_SOURCE_DIR}/../api/robot_prot
 target_link_libraries(robot_protocol_test PRIVATE ddrive_api GTest::gtest_main ddrive_warnings)
 gtest_discover_tests(robot_protocol_test)
 
-add_executable(persistence_test ${CMAKE_CURRENT_SOURCE_DIR}/persistence_test.cc)
+add_executable(persistence_test ${CMAKE_CURRENT_SOURCE_DIR}/persistence_test.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/wal_write_buffer_test.cc)
 target_link_libraries(persistence_test PRIVATE ddrive_persistence GTest::gtest_main ddrive_warnings)
 gtest_discover_tests(persistence_test)
 

@@ -18,6 +18,7 @@
 #include "ddrive/api/calibration_json.h"
 #include "ddrive/api/frame_codec.h"
 #include "ddrive/persistence/frame_columns.h"
+#include "ddrive/persistence/wal_write_buffer.h"
 
 namespace ddrive::persistence {
 namespace {
@@ -330,7 +331,8 @@ void Store::migrate_for_test(const std::filesystem::path& data_dir, int version)
 Store::Store(const std::filesystem::path& data_dir)
     : db_((std::filesystem::create_directories(data_dir),
            restrict_to_owner(database_path(data_dir)), database_path(data_dir))),
-      recording_db_(database_path(data_dir)),
+      // Its WAL writes gathered, a batch's frames in a few pwrites rather than two a page.
+      recording_db_(database_path(data_dir), wal_write_buffer_vfs()),
       compressor_(ZSTD_createCCtx(), free_compressor) {
   if (!compressor_) throw std::runtime_error("out of memory for the recording's compressor");
   configure(db_);

@@ -62,7 +62,8 @@ class Statement {
 
 class Database {
  public:
-  explicit Database(const std::filesystem::path& file);
+  // `vfs`: a registered VFS's name (wal_write_buffer.h), or nullptr for the default one.
+  explicit Database(const std::filesystem::path& file, const char* vfs = nullptr);
   ~Database();
   Database(const Database&) = delete;
   Database& operator=(const Database&) = delete;
