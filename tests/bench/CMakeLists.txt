@@ -37,6 +37,9 @@ target_link_libraries(ddrive_bench_tune PRIVATE ddrive_api benchmark::benchmark 
 # step and its frame's JSON, in the same run.
 if(DDRIVE_BUILD_SERVER)
   add_executable(ddrive_bench_recording recording_bench.cc)
-  target_link_libraries(ddrive_bench_recording PRIVATE ddrive_recording benchmark::benchmark
-    ddrive_warnings)
+  # On the server's allocator (mimalloc with large pages, as ddrive-server's main() sets it up):
+  # the writer's SQLite page splits allocate and free large scratch blocks a batch, which glibc
+  # gives back to the system and faults in again.
+  target_link_libraries(ddrive_bench_recording PRIVATE ddrive_allocator ddrive_recording
+    benchmark::benchmark ddrive_warnings)
 endif()

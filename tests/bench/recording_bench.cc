@@ -20,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include "ddrive/allocator/allocator.h"
 #include "ddrive/api/config_json.h"
 #include "ddrive/api/frame_codec.h"
 #include "ddrive/api/json_input.h"
@@ -337,4 +338,11 @@ BENCHMARK(BM_StepAndEncode);
 }  // namespace
 }  // namespace ddrive
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  ddrive::server::configure_allocator();  // as ddrive-server's main() does
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
