@@ -175,18 +175,13 @@ void encode_frame_columns(std::span<const Frame> frames, std::int64_t first_step
       for (std::size_t w = 0; w < kFrameColumnWords; ++w) block[w][j] = words[w] ^ previous[w];
       previous = words;
     }
+    // A last block of m < 8 frames is transposed whole too, and only its planes' first m bytes
+    // are stored (the words of frames m to 7 are the block before's, never stored): byte by
+    // byte it was a third of the encoding for chunks of 12 or 13 frames.
     for (std::size_t w = 0; w < kFrameColumnWords; ++w) {
       char* column = planes + 8 * w * n + base;
-      if (m == 8) {
-        transpose_bytes(block[w]);
-        for (std::size_t b = 0; b < 8; ++b) std::memcpy(column + b * n, &block[w][b], 8);
-        continue;
-      }
-      for (std::size_t j = 0; j < m; ++j) {
-        for (std::size_t b = 0; b < 8; ++b) {
-          column[b * n + j] = static_cast<char>((block[w][j] >> (8 * b)) & 0xff);
-        }
-      }
+      transpose_bytes(block[w]);
+      for (std::size_t b = 0; b < 8; ++b) std::memcpy(column + b * n, &block[w][b], m);
     }
   }
 }

@@ -815,15 +815,9 @@ std::int64_t runs_in(const RunBatch& batch) {
 // Inserts the batch's chunks, each encoded and compressed into `columns` and `compressed`
 // with `compressor`, and returns what they add to each run.
 // @throws std::invalid_argument for a chunk whose count is not its frames'.
-RunDeltas insert_chunks(Database& db, const RunBatch& batch, ZSTD_CCtx* compressor,
+RunDeltas insert_chunks(Statement& chunk, const RunBatch& batch, ZSTD_CCtx* compressor,
                         std::string& columns, std::string& compressed) {
-  // A plain INSERT: a tape's steps only grow, so a chunk never meets its key again. OR REPLACE
-  // made every insert a statement that may delete (REPLACE) and abort (the foreign key), which
-  // SQLite guards with a statement journal: a temporary file written a page at a time, about 18
-  // pages a batch at 1,000 tapes.
-  auto chunk = db.prepare(
-      "INSERT INTO run_chunks (run_id, first_step, count, lines, codec) "
-      "VALUES (?1, ?2, ?3, ?4, ?5)");
+  chunk.reset();  // a batch before may have failed mid-way
   RunDeltas deltas;
   for (const RunChunk& c : batch.chunks) {
     if (c.count <= 0) continue;
@@ -851,12 +845,8 @@ RunDeltas insert_chunks(Database& db, const RunBatch& batch, ZSTD_CCtx* compress
 
 // One UPDATE a run and batch: the frames and bytes its chunks add, and each field its update
 // gives (COALESCE keeps the others, and a reason once given).
-void update_runs(Database& db, const RunDeltas& deltas, std::int64_t now_ms) {
-  auto update = db.prepare(
-      "UPDATE runs SET frames = frames + ?2, bytes = bytes + ?3, "
-      "metrics_json = COALESCE(?4, metrics_json), state = COALESCE(?5, state), "
-      "ended_ms = COALESCE(?6, ended_ms), incomplete = COALESCE(incomplete, ?7), "
-      "updated_ms = ?8 WHERE id = ?1");
+void update_runs(Statement& update, const RunDeltas& deltas, std::int64_t now_ms) {
+  update.reset();  // a batch before may have failed mid-way
   for (const auto& [id, delta] : deltas) {
     update.bind(1, id).bind(2, delta.frames).bind(3, delta.bytes);
     const RunUpdate* u = delta.update;
@@ -916,7 +906,11 @@ void delete_oldest_runs(Database& db, const RunRetention& retention, std::int64_
 // committed since (data_version).
 std::int64_t Store::recorded_totals(std::int64_t batch_bytes, std::int64_t& runs,
                                     std::int64_t& bytes) {
-  auto version = recording_db_.prepare("PRAGMA data_version");
+  if (!data_version_statement_) {
+    data_version_statement_.emplace(recording_db_.prepare("PRAGMA data_version"));
+  }
+  Statement& version = *data_version_statement_;
+  version.reset();
   const std::int64_t seen = version.step() ? version.column_int(0) : 0;
   version.reset();
   if (!totals_ || seen != totals_->data_version) {
@@ -950,9 +944,25 @@ void Store::commit_batch(const RunBatch& batch, const RunRetention& retention) {
     recording_cache_pages_ = cache_pages;
   }
   Transaction transaction(db);
-  RunDeltas deltas = insert_chunks(db, batch, compressor_.get(), columns_, compressed_);
+  // Prepared once: parsing them a batch was 2 % of the writer's CPU at 2,000 runs.
+  if (!insert_chunk_statement_) {
+    // A plain INSERT: a tape's steps only grow, so a chunk never meets its key again. OR
+    // REPLACE made every insert a statement that may delete (REPLACE) and abort (the foreign
+    // key), which SQLite guards with a statement journal: a temporary file written a page at a
+    // time, about 18 pages a batch at 1,000 tapes.
+    insert_chunk_statement_.emplace(
+        db.prepare("INSERT INTO run_chunks (run_id, first_step, count, lines, codec) "
+                   "VALUES (?1, ?2, ?3, ?4, ?5)"));
+    update_run_statement_.emplace(
+        db.prepare("UPDATE runs SET frames = frames + ?2, bytes = bytes + ?3, "
+                   "metrics_json = COALESCE(?4, metrics_json), state = COALESCE(?5, state), "
+                   "ended_ms = COALESCE(?6, ended_ms), incomplete = COALESCE(incomplete, ?7), "
+                   "updated_ms = ?8 WHERE id = ?1"));
+  }
+  RunDeltas deltas =
+      insert_chunks(*insert_chunk_statement_, batch, compressor_.get(), columns_, compressed_);
   for (const RunUpdate& u : batch.updates) deltas[u.run_id].update = &u;
-  update_runs(db, deltas, batch.now_ms);
+  update_runs(*update_run_statement_, deltas, batch.now_ms);
   const bool retain = retention.max_runs > 0 || retention.max_bytes > 0;
   std::int64_t seen = 0;  // data_version
   std::int64_t runs = 0;

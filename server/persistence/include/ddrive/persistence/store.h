@@ -265,6 +265,10 @@ class Store {
   };
   std::optional<RunTotals> totals_;
   std::int64_t recording_cache_pages_ = 0;  // the recording connection's cache_size
+  // The batches' statements, prepared on the first batch (under recording_mutex_).
+  std::optional<Statement> insert_chunk_statement_;
+  std::optional<Statement> update_run_statement_;
+  std::optional<Statement> data_version_statement_;
 };
 
 }  // namespace ddrive::persistence
