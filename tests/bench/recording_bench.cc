@@ -1,7 +1,8 @@
 // What recording a run costs per frame, against what making the frame costs, in the same run.
 //
+// The process runs on the server's allocator (mimalloc with large pages, main() below).
 // Record/sessions:N: N tapes of the real run recorder on a real SQLite file (WAL,
-// synchronous=FULL batches every 250 ms), each fed a real run's frames (the figure-8 on the
+// synchronous=FULL batches every 125 ms), each fed a real run's frames (the figure-8 on the
 // ideal plant) with its metrics once a batch, as a session does; a tape the writer has not caught
 // up with waits, as a session at rate "max" does. cpu_ns_per_frame is the process's CPU (user +
 // system, the writer thread's included) over every frame appended and committed, from the first
