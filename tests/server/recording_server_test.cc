@@ -297,8 +297,13 @@ TEST(Recording, AnHourAtMaxRateKeepsItsWindowInMemoryAndEveryFrameOnDisk) {
   // the RSS swings by 1 to 2.5 MiB from batch to batch (the segment buffers in flight, and the
   // allocator's freed pages decommitted every half second or so), the same early and late.
   EXPECT_LT(second_half_peak - first_half_peak, 2048);
-  // The swing itself, from the sample at a tenth (up to +2.5 MiB measured).
-  EXPECT_LT(peak_rss - start_rss, 4096);
+  // The swing itself, from the sample at a tenth. The server's allocator takes memory in 2 MiB
+  // pages, so the RSS moves by whole pages: +4 KiB, +2,052 KiB (one page) or +4,100 KiB (two)
+  // in 13 runs since the WAL writes were gathered, where the run takes 1.0 to 1.2 s and its
+  // tenth comes 0.1 s in, before the buffers in flight and SQLite's cache have their size (+0.2
+  // to +2.8 MiB before, at 1.7 to 2.3 s a run). At most two pages, and 1 MiB of small ones.
+  constexpr long kLargePageKiB = 2048;
+  EXPECT_LE(peak_rss - start_rss, 2 * kLargePageKiB + 1024);
 #endif
   expect_every_frame_recorded(server, dir.path(), id, steps);
 }
